@@ -1,0 +1,25 @@
+//! vrt-core: the GPU-free half of vrt. Scene model, camera, transfer functions, volume and mesh
+//! loaders, and the two-level BVH (triangle meshes and volume boxes as separate top levels).
+
+pub mod accel;
+pub mod bucky;
+pub mod camera;
+pub mod default_scene;
+pub mod error;
+pub mod info;
+pub mod io;
+pub mod mesh;
+pub mod scene;
+pub mod scene_file;
+pub mod settings;
+pub mod transfer;
+pub mod volume;
+
+pub use camera::{Camera, Projection, RayBasis};
+pub use default_scene::default_scene;
+pub use error::{LoadError, LoadErrorKind, SceneError};
+pub use mesh::{Material, Mesh};
+pub use scene::{MeshInstance, Scene, VolumeInstance};
+pub use settings::{AoSettings, Light, RenderSettings};
+pub use transfer::{ControlPoint, Preset, TransferFunction};
+pub use volume::{Volume, VolumeStats, VoxelData, VoxelType};

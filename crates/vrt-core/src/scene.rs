@@ -1,0 +1,136 @@
+//! The scene model: volumes and meshes with instances, lights, camera and settings.
+
+use glam::{Mat4, Vec3};
+
+use crate::{Camera, Light, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume};
+
+/// A placed volume: which volume, its world transform (applied after the volume's own grid
+/// placement) and its transfer function.
+#[derive(Clone, Debug)]
+pub struct VolumeInstance {
+    pub volume: usize,
+    pub transform: Mat4,
+    pub transfer: TransferFunction,
+    pub visible: bool,
+}
+
+/// A placed mesh.
+#[derive(Clone, Debug)]
+pub struct MeshInstance {
+    pub mesh: usize,
+    pub transform: Mat4,
+    /// Replaces every material of the mesh when set.
+    pub material_override: Option<Material>,
+    pub visible: bool,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub volumes: Vec<Volume>,
+    pub meshes: Vec<Mesh>,
+    pub volume_instances: Vec<VolumeInstance>,
+    pub mesh_instances: Vec<MeshInstance>,
+    pub lights: Vec<Light>,
+    pub camera: Camera,
+    pub settings: RenderSettings,
+}
+
+impl Scene {
+    /// Adds a volume with one instance; returns the instance index.
+    pub fn add_volume(&mut self, volume: Volume, transform: Mat4, transfer: TransferFunction) -> usize {
+        self.volumes.push(volume);
+        self.volume_instances.push(VolumeInstance { volume: self.volumes.len() - 1, transform, transfer, visible: true });
+        self.volume_instances.len() - 1
+    }
+
+    /// Adds a mesh with one instance; returns the instance index.
+    pub fn add_mesh(&mut self, mesh: Mesh, transform: Mat4) -> usize {
+        self.meshes.push(mesh);
+        self.mesh_instances.push(MeshInstance { mesh: self.meshes.len() - 1, transform, material_override: None, visible: true });
+        self.mesh_instances.len() - 1
+    }
+
+    /// Checks every reference, transform and setting; the renderer calls this before upload.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let inv = |m: String| SceneError::Invalid(m);
+        self.settings.validate().map_err(SceneError::InvalidSetting)?;
+        self.camera.validate().map_err(inv)?;
+        for l in &self.lights {
+            l.validate().map_err(inv)?;
+        }
+        let check_tf = |t: &Mat4, what: String| -> Result<(), SceneError> {
+            if !t.is_finite() {
+                return Err(inv(format!("{what}: transform is not finite")));
+            }
+            if t.determinant().abs() < 1e-20 {
+                return Err(inv(format!("{what}: transform is singular")));
+            }
+            Ok(())
+        };
+        for (i, vi) in self.volume_instances.iter().enumerate() {
+            let v = self.volumes.get(vi.volume).ok_or_else(|| inv(format!("volume instance {i} names volume {} of {}", vi.volume, self.volumes.len())))?;
+            check_tf(&vi.transform, format!("volume instance {i} ({})", v.name))?;
+            vi.transfer.validate().map_err(|e| inv(format!("volume instance {i} ({}): {e}", v.name)))?;
+            if v.axes.determinant().abs() < 1e-30 || !v.axes.is_finite() || !v.origin.is_finite() {
+                return Err(inv(format!("volume {}: grid axes are singular or not finite", v.name)));
+            }
+            if v.dims.contains(&0) {
+                return Err(inv(format!("volume {}: dims {:?} contain 0", v.name, v.dims)));
+            }
+        }
+        for (i, mi) in self.mesh_instances.iter().enumerate() {
+            let m = self.meshes.get(mi.mesh).ok_or_else(|| inv(format!("mesh instance {i} names mesh {} of {}", mi.mesh, self.meshes.len())))?;
+            check_tf(&mi.transform, format!("mesh instance {i} ({})", m.name))?;
+            m.validate().map_err(|e| inv(format!("mesh {}: {e}", m.name)))?;
+            if let Some(mat) = &mi.material_override {
+                mat.validate().map_err(|e| inv(format!("mesh instance {i}: {e}")))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// World bounds of everything visible; `None` for an empty scene.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        let mut any = false;
+        let mut add = |t: &Mat4, pts: &mut dyn Iterator<Item = Vec3>| {
+            for p in pts {
+                let w = t.transform_point3(p);
+                lo = lo.min(w);
+                hi = hi.max(w);
+                any = true;
+            }
+        };
+        for vi in self.volume_instances.iter().filter(|v| v.visible) {
+            if let Some(v) = self.volumes.get(vi.volume) {
+                add(&vi.transform, &mut v.world_corners().into_iter());
+            }
+        }
+        for mi in self.mesh_instances.iter().filter(|m| m.visible) {
+            if let Some((a, b)) = self.meshes.get(mi.mesh).and_then(|m| m.bounds()) {
+                let corners = (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
+                add(&mi.transform, &mut corners.into_iter());
+            }
+        }
+        any.then_some((lo, hi))
+    }
+
+    /// Places the camera to look at the whole scene from its current direction.
+    pub fn fit_camera(&mut self) {
+        if let Some((lo, hi)) = self.bounds() {
+            let c = (lo + hi) * 0.5;
+            let r = ((hi - lo).length() * 0.5).max(1e-6);
+            let dir = self.camera.forward();
+            let dist = match self.camera.projection {
+                crate::Projection::Perspective { fov_y_deg } => r / (fov_y_deg.to_radians() * 0.5).sin(),
+                crate::Projection::Orthographic { .. } => {
+                    self.camera.projection = crate::Projection::Orthographic { height: 2.0 * r };
+                    2.0 * r
+                }
+            };
+            self.camera.eye = c - dir * dist;
+            self.camera.target = c;
+        }
+    }
+}

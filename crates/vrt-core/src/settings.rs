@@ -1,0 +1,138 @@
+//! Render settings and lights.
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Light {
+    /// Light arriving from direction `-direction` (i.e. `direction` points from the light into the scene).
+    Directional { direction: Vec3, color: [f32; 3], intensity: f32 },
+    Point { position: Vec3, color: [f32; 3], intensity: f32 },
+}
+
+impl Light {
+    pub fn validate(&self) -> Result<(), String> {
+        let (v, c, i) = match self {
+            Light::Directional { direction, color, intensity } => {
+                if direction.length_squared() < 1e-20 {
+                    return Err("directional light has a zero direction".into());
+                }
+                (*direction, color, intensity)
+            }
+            Light::Point { position, color, intensity } => (*position, color, intensity),
+        };
+        if !v.is_finite() || c.iter().any(|x| !x.is_finite() || *x < 0.0) || !i.is_finite() || *i < 0.0 {
+            return Err(format!("light {self:?} has a non-finite or negative value"));
+        }
+        Ok(())
+    }
+}
+
+/// Ambient occlusion (Hernell et al. 2010 local AO for volumes; ray-cast AO for surfaces).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AoSettings {
+    pub enabled: bool,
+    /// Radius of the AO sphere in voxels (of the volume being shaded) for volume AO.
+    pub radius_voxels: f32,
+    /// Radius in world units for surface AO.
+    pub surface_radius: f32,
+    /// Number of directions.
+    pub directions: u32,
+    /// March steps along each direction.
+    pub steps: u32,
+    /// 0 = no darkening, 1 = full.
+    pub strength: f32,
+}
+
+impl Default for AoSettings {
+    fn default() -> Self {
+        Self { enabled: false, radius_voxels: 4.0, surface_radius: 0.25, directions: 16, steps: 8, strength: 1.0 }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Ray-march step as a fraction of the volume's smallest voxel spacing.
+    pub step_size: f32,
+    /// Shadow rays from triangle hits to each light.
+    pub shadows: bool,
+    /// Honour material opacity < 1 (otherwise every triangle is opaque).
+    pub transparency: bool,
+    /// Most translucent layers (triangles) composited per ray.
+    pub max_layers: u32,
+    pub ao: AoSettings,
+    /// Premultiplied RGBA background shown where rays leave the scene.
+    pub background: [f32; 4],
+    /// Ambient light term for surfaces.
+    pub ambient: f32,
+    /// Empty-space skipping with the macrocell grid.
+    pub empty_space_skipping: bool,
+    /// Stop a ray once its accumulated opacity passes this.
+    pub early_termination: f32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            width: 1024,
+            height: 768,
+            step_size: 0.5,
+            shadows: true,
+            transparency: true,
+            max_layers: 8,
+            ao: AoSettings::default(),
+            background: [0.1, 0.1, 0.12, 1.0],
+            ambient: 0.15,
+            empty_space_skipping: true,
+            early_termination: 0.995,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// Rejects impossible settings with a message naming the setting.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.width == 0 || self.height == 0 {
+            return Err(format!("resolution {}x{} must be at least 1x1", self.width, self.height));
+        }
+        if self.width > 16384 || self.height > 16384 {
+            return Err(format!("resolution {}x{} exceeds 16384 on a side", self.width, self.height));
+        }
+        if !(self.step_size.is_finite() && self.step_size >= 0.01 && self.step_size <= 8.0) {
+            return Err(format!("step size {} (fraction of a voxel) must be in [0.01, 8]", self.step_size));
+        }
+        if self.max_layers == 0 || self.max_layers > 256 {
+            return Err(format!("max translucent layers {} must be in 1..=256", self.max_layers));
+        }
+        if self.background.iter().any(|c| !c.is_finite() || *c < 0.0 || *c > 1.0) {
+            return Err(format!("background {:?} must be in [0, 1]", self.background));
+        }
+        if !(self.early_termination > 0.0 && self.early_termination <= 1.0) {
+            return Err(format!("early termination {} must be in (0, 1]", self.early_termination));
+        }
+        if !(self.ambient.is_finite() && self.ambient >= 0.0) {
+            return Err(format!("ambient {} must be >= 0", self.ambient));
+        }
+        let ao = &self.ao;
+        if ao.enabled {
+            if ao.directions == 0 || ao.directions > 1024 {
+                return Err(format!("AO directions {} must be in 1..=1024", ao.directions));
+            }
+            if ao.steps == 0 || ao.steps > 256 {
+                return Err(format!("AO steps {} must be in 1..=256", ao.steps));
+            }
+            if !(ao.radius_voxels.is_finite() && ao.radius_voxels > 0.0) || !(ao.surface_radius.is_finite() && ao.surface_radius > 0.0) {
+                return Err("AO radii must be > 0".into());
+            }
+            if !(0.0..=1.0).contains(&ao.strength) {
+                return Err(format!("AO strength {} must be in [0, 1]", ao.strength));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,153 @@
+//! 1D transfer functions: control points over a value domain, sampled to an RGBA lookup table.
+//!
+//! Colours are straight (not premultiplied) RGB. Alpha is the opacity accumulated over one
+//! *reference length*, which is one voxel (the volume's smallest voxel spacing); the marcher
+//! corrects it for its actual step `dt` as `1 - (1 - alpha)^(dt / ref)`, so the picture does not
+//! depend on the step size. Equivalently the extinction is `sigma = -ln(1 - alpha) / ref`.
+
+use serde::{Deserialize, Serialize};
+
+/// One control point: a value in data units and its colour and opacity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControlPoint {
+    pub value: f32,
+    pub rgba: [f32; 4],
+}
+
+/// A piecewise-linear transfer function.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TransferFunction {
+    /// Control points, sorted by value. Values outside the first and last point clamp.
+    pub points: Vec<ControlPoint>,
+    /// Multiplies every alpha (before the step correction). 1 = as given.
+    #[serde(default = "one")]
+    pub opacity_scale: f32,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// Named presets.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// Black transparent to white opaque over [min, max].
+    Grey,
+    /// Cryo-EM density: transparent below mean + k*rms, rising to opaque gold above.
+    Density,
+    /// Red (negative) - white (0) - blue (positive), symmetric about 0, transparent near 0.
+    Diverging,
+}
+
+impl TransferFunction {
+    pub fn new(mut points: Vec<ControlPoint>) -> Self {
+        points.sort_by(|a, b| a.value.total_cmp(&b.value));
+        Self { points, opacity_scale: 1.0 }
+    }
+
+    /// A constant colour and opacity over the domain `[lo, hi]`.
+    pub fn constant(lo: f32, hi: f32, rgba: [f32; 4]) -> Self {
+        Self::new(vec![ControlPoint { value: lo, rgba }, ControlPoint { value: hi, rgba }])
+    }
+
+    /// Grey ramp over `[lo, hi]`: transparent black to white with the given peak opacity.
+    pub fn grey(lo: f32, hi: f32, max_alpha: f32) -> Self {
+        Self::new(vec![
+            ControlPoint { value: lo, rgba: [0.0, 0.0, 0.0, 0.0] },
+            ControlPoint { value: hi, rgba: [1.0, 1.0, 1.0, max_alpha] },
+        ])
+    }
+
+    /// Density preset for cryo-EM maps: zero below `mean + k*rms`, ramping to a warm opaque
+    /// colour by `mean + (k + 3)*rms` and held up to `max`.
+    pub fn density(mean: f32, rms: f32, k: f32, max: f32) -> Self {
+        let rms = if rms > 0.0 { rms } else { 1.0 };
+        let t0 = mean + k * rms;
+        let t1 = mean + (k + 1.5) * rms;
+        let t2 = (mean + (k + 3.0) * rms).max(t1 + 1e-6);
+        let hi = max.max(t2 + 1e-6);
+        Self::new(vec![
+            ControlPoint { value: t0.min(t1 - 1e-6), rgba: [0.9, 0.6, 0.3, 0.0] },
+            ControlPoint { value: t1, rgba: [0.95, 0.75, 0.4, 0.3] },
+            ControlPoint { value: t2, rgba: [1.0, 0.9, 0.7, 0.8] },
+            ControlPoint { value: hi, rgba: [1.0, 0.95, 0.85, 0.9] },
+        ])
+    }
+
+    /// Diverging red-white-blue preset symmetric about 0 over `[-a, a]`.
+    pub fn diverging(a: f32) -> Self {
+        let a = if a > 0.0 { a } else { 1.0 };
+        Self::new(vec![
+            ControlPoint { value: -a, rgba: [0.8, 0.05, 0.05, 0.8] },
+            ControlPoint { value: -0.2 * a, rgba: [1.0, 0.6, 0.6, 0.05] },
+            ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0] },
+            ControlPoint { value: 0.2 * a, rgba: [0.6, 0.6, 1.0, 0.05] },
+            ControlPoint { value: a, rgba: [0.05, 0.1, 0.8, 0.8] },
+        ])
+    }
+
+    /// A preset keyed to a volume's statistics.
+    pub fn preset(p: Preset, stats: &crate::VolumeStats) -> Self {
+        match p {
+            Preset::Grey => Self::grey(stats.min, stats.max.max(stats.min + 1e-6), 0.5),
+            Preset::Density => Self::density(stats.mean as f32, stats.rms.max(stats.std) as f32, 1.0, stats.max),
+            Preset::Diverging => Self::diverging(stats.min.abs().max(stats.max.abs())),
+        }
+    }
+
+    /// Value domain `[lo, hi]` covered by the control points (never empty).
+    pub fn domain(&self) -> (f32, f32) {
+        match (self.points.first(), self.points.last()) {
+            (Some(a), Some(b)) if b.value > a.value => (a.value, b.value),
+            (Some(a), _) => (a.value, a.value + 1.0),
+            _ => (0.0, 1.0),
+        }
+    }
+
+    /// Evaluates at a value (piecewise linear, clamped), alpha scaled by `opacity_scale`.
+    pub fn eval(&self, v: f32) -> [f32; 4] {
+        let p = &self.points;
+        let mut c = match p.len() {
+            0 => [0.0; 4],
+            _ if v <= p[0].value => p[0].rgba,
+            _ if v >= p[p.len() - 1].value => p[p.len() - 1].rgba,
+            _ => {
+                let i = p.partition_point(|q| q.value <= v).max(1);
+                let (a, b) = (&p[i - 1], &p[i]);
+                let t = if b.value > a.value { (v - a.value) / (b.value - a.value) } else { 0.0 };
+                std::array::from_fn(|k| a.rgba[k] + (b.rgba[k] - a.rgba[k]) * t)
+            }
+        };
+        c[3] = (c[3] * self.opacity_scale).clamp(0.0, 1.0);
+        c
+    }
+
+    /// Samples `n` entries uniformly over the domain: entry `i` is the value at
+    /// `lo + (hi - lo) * i / (n - 1)`, so a linearly filtered texture read at
+    /// `(0.5 + t * (n - 1)) / n` reproduces the function at normalised value `t`.
+    pub fn lut(&self, n: usize) -> Vec<[f32; 4]> {
+        let n = n.max(2);
+        let (lo, hi) = self.domain();
+        (0..n).map(|i| self.eval(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect()
+    }
+
+    /// Checks that the function is usable: finite values, alpha in [0, 1].
+    pub fn validate(&self) -> Result<(), String> {
+        if self.points.is_empty() {
+            return Err("transfer function has no control points".into());
+        }
+        for p in &self.points {
+            if !p.value.is_finite() || p.rgba.iter().any(|c| !c.is_finite()) {
+                return Err(format!("transfer function control point {:?} is not finite", p));
+            }
+            if !(0.0..=1.0).contains(&p.rgba[3]) {
+                return Err(format!("transfer function alpha {} outside [0, 1]", p.rgba[3]));
+            }
+        }
+        if !(self.opacity_scale.is_finite() && self.opacity_scale >= 0.0) {
+            return Err(format!("opacity scale {} must be finite and >= 0", self.opacity_scale));
+        }
+        Ok(())
+    }
+}
