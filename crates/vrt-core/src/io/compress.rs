@@ -1,0 +1,84 @@
+//! Transparent gzip input: files are recognised as gzip by their magic bytes (`1f 8b`), not by
+//! their name, and decompressed as a stream (multi-member gzip included).
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
+
+use crate::LoadErrorKind;
+
+/// The gzip magic number.
+pub const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
+
+/// Whether a byte slice starts with the gzip magic number.
+pub fn is_gzip(bytes: &[u8]) -> bool {
+    bytes.len() >= 2 && bytes[..2] == GZIP_MAGIC
+}
+
+/// An opened input file, decompressed on the fly when it is gzip.
+pub struct Input {
+    /// The (decompressed) byte stream.
+    pub reader: Box<dyn BufRead>,
+    /// Whether the file is gzip-compressed.
+    pub compressed: bool,
+    /// Size of the file on disk (compressed size for gzip).
+    pub file_len: u64,
+}
+
+/// Opens a file, detecting gzip.
+pub fn open(path: &Path) -> Result<Input, LoadErrorKind> {
+    let f = File::open(path)?;
+    let file_len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    if f.metadata().map(|m| m.is_dir()).unwrap_or(false) {
+        return Err(LoadErrorKind::Io(std::io::Error::other("is a directory, not a file")));
+    }
+    let mut br = BufReader::with_capacity(1 << 16, f);
+    let head = br.fill_buf()?;
+    if is_gzip(head) {
+        let gz = flate2::bufread::MultiGzDecoder::new(br);
+        Ok(Input { reader: Box::new(BufReader::with_capacity(1 << 16, GzErrors(gz))), compressed: true, file_len })
+    } else {
+        Ok(Input { reader: Box::new(br), compressed: false, file_len })
+    }
+}
+
+/// Maps flate2's errors on corrupt streams to `InvalidData` with a clear message, and keeps
+/// `UnexpectedEof` (a cut-off gzip stream) as it is, so it reads as truncation.
+struct GzErrors<R: Read>(R);
+
+impl<R: Read> Read for GzErrors<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read(buf).map_err(|e| match e.kind() {
+            std::io::ErrorKind::UnexpectedEof => e,
+            _ => std::io::Error::new(std::io::ErrorKind::InvalidData, format!("corrupt gzip stream: {e}")),
+        })
+    }
+}
+
+/// Reads a whole file into memory, decompressing gzip, refusing more than `limit` bytes
+/// (after decompression). Returns the bytes and whether the file was compressed.
+pub fn read_all(path: &Path, limit: u64) -> Result<(Vec<u8>, bool), LoadErrorKind> {
+    let mut inp = open(path)?;
+    if !inp.compressed && inp.file_len > limit {
+        return Err(LoadErrorKind::TooLarge(format!(
+            "the file has {} bytes, more than the limit of {}",
+            inp.file_len,
+            super::human_bytes(limit)
+        )));
+    }
+    let mut buf = Vec::new();
+    let got = (&mut inp.reader).take(limit.saturating_add(1)).read_to_end(&mut buf).map_err(map_read_error)?;
+    if got as u64 > limit {
+        return Err(LoadErrorKind::TooLarge(format!("the decompressed data pass the limit of {}", super::human_bytes(limit))));
+    }
+    Ok((buf, inp.compressed))
+}
+
+/// A read error as a load error: a cut-off stream becomes `Truncated`.
+pub(crate) fn map_read_error(e: std::io::Error) -> LoadErrorKind {
+    match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => LoadErrorKind::Truncated(format!("the compressed stream ends early ({e})")),
+        std::io::ErrorKind::InvalidData => LoadErrorKind::BadData(e.to_string()),
+        _ => LoadErrorKind::Io(e),
+    }
+}

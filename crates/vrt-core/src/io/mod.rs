@@ -1,0 +1,591 @@
+//! Volume and mesh loaders.
+//!
+//! [`load_volume`] picks a reader by file extension (case-insensitive, a trailing `.gz` is
+//! stripped first; gzip is detected by its magic bytes, so a compressed file without `.gz`
+//! loads too):
+//!
+//! | extension | reader |
+//! |---|---|
+//! | `.mrc .map .ccp4 .mrcs` | [`mrc`]: MRC 2014 / CCP4 maps, modes 0, 1, 2, 6 and 12 |
+//! | `.dx` | [`dx`]: OpenDX scalar grids (APBS, GridDataFormats, PyMOL) |
+//! | `.cube .cub` | [`cube`]: Gaussian cube files |
+//! | `.nrrd .nhdr` | [`nrrd`]: NRRD, attached or detached, raw / gzip / text encodings |
+//! | `.raw` | [`raw`]: headerless voxels described by a [`RawSpec`] |
+//!
+//! Every loader returns voxels x fastest in the file's own grid frame and places them with
+//! `Volume::origin` (centre of voxel 0,0,0) and `Volume::axes` (one column per grid step), in
+//! the file's length unit (Å for MRC, DX and cube; NRRD's space unit, usually mm). Loaders never
+//! panic on bad input: every problem is a [`LoadError`] naming the file.
+//!
+//! Memory: [`LoadOptions::max_bytes`] caps the voxel memory and is checked against the header
+//! dims before anything is allocated. Files whose axes must be reordered (MRC with
+//! MAPC/MAPR/MAPS other than 1,2,3, DX, cube) need a second buffer of that size while loading.
+
+pub mod obj;
+pub use obj::{load_obj, parse_obj_str};
+
+pub mod compress;
+pub mod cube;
+pub mod dx;
+pub mod mrc;
+pub mod nrrd;
+pub mod raw;
+pub(crate) mod text;
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::{LoadError, LoadErrorKind, Mesh, Volume, VoxelData, VoxelType};
+
+/// Default [`LoadOptions::max_bytes`]: 8 GiB.
+pub const DEFAULT_MAX_BYTES: u64 = 8 << 30;
+
+/// Length unit of a Gaussian cube file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Units {
+    /// Bohr radii (0.529177210903 Å); converted to Å on load.
+    Bohr,
+    /// Ångström.
+    Angstrom,
+}
+
+/// Description of a headerless `.raw` volume.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpec {
+    /// Grid size, x fastest in the file.
+    pub dims: [u32; 3],
+    /// Voxel type (`"u8"`, `"i8"`, `"u16"`, `"i16"`, `"f32"`); `type` in scene files.
+    #[serde(rename = "type", alias = "voxel_type")]
+    pub voxel_type: VoxelType,
+    /// Byte order of multi-byte voxels (default little-endian).
+    #[serde(default)]
+    pub big_endian: bool,
+    /// Bytes to skip at the start of the file.
+    #[serde(default)]
+    pub header_bytes: u64,
+    /// Voxel spacing in world units (default 1).
+    #[serde(default = "unit_spacing")]
+    pub spacing: [f32; 3],
+}
+
+fn unit_spacing() -> [f32; 3] {
+    [1.0; 3]
+}
+
+impl RawSpec {
+    /// Little-endian, no header, unit spacing.
+    pub fn new(dims: [u32; 3], voxel_type: VoxelType) -> Self {
+        Self { dims, voxel_type, big_endian: false, header_bytes: 0, spacing: [1.0; 3] }
+    }
+}
+
+/// Options for [`load_volume_with`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadOptions {
+    /// Largest voxel array (in memory) a loader may allocate; also caps the decompressed size
+    /// of gzip input and the text held for text formats. Default 8 GiB.
+    pub max_bytes: u64,
+    /// Layout of a headerless `.raw` file (required for `.raw`, ignored otherwise).
+    pub raw: Option<RawSpec>,
+    /// Forces the length unit of cube files, overriding both the sign convention of the axis
+    /// counts and the bond-length check (see [`cube`]).
+    pub cube_units: Option<Units>,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self { max_bytes: DEFAULT_MAX_BYTES, raw: None, cube_units: None }
+    }
+}
+
+/// The volume formats [`load_volume`] knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VolumeFormat {
+    Mrc,
+    Dx,
+    Cube,
+    Nrrd,
+    Raw,
+}
+
+/// Lower-case extension of a path after removing a trailing `.gz`, and whether `.gz` was there.
+fn effective_extension(path: &Path) -> (Option<String>, bool) {
+    let name = match path.file_name() {
+        Some(n) => n.to_string_lossy().to_ascii_lowercase(),
+        None => return (None, false),
+    };
+    let (stem, gz) = match name.strip_suffix(".gz") {
+        Some(s) => (s.to_string(), true),
+        None => (name, false),
+    };
+    (Path::new(&stem).extension().map(|e| e.to_string_lossy().into_owned()), gz)
+}
+
+/// The volume format for a path, from its extension (case-insensitive, `.gz` stripped).
+pub fn volume_format(path: &Path) -> Option<VolumeFormat> {
+    match effective_extension(path).0?.as_str() {
+        "mrc" | "map" | "ccp4" | "mrcs" => Some(VolumeFormat::Mrc),
+        "dx" => Some(VolumeFormat::Dx),
+        "cube" | "cub" => Some(VolumeFormat::Cube),
+        "nrrd" | "nhdr" => Some(VolumeFormat::Nrrd),
+        "raw" => Some(VolumeFormat::Raw),
+        _ => None,
+    }
+}
+
+/// Whether [`load_volume`] would try to read this path (by extension only).
+pub fn is_volume_path(path: &Path) -> bool {
+    volume_format(path).is_some()
+}
+
+/// Whether [`load_mesh`] would try to read this path (`.obj`, case-insensitive).
+pub fn is_mesh_path(path: &Path) -> bool {
+    matches!(effective_extension(path), (Some(e), false) if e == "obj")
+}
+
+/// Loads a volume with default options.
+pub fn load_volume(path: &Path) -> Result<Volume, LoadError> {
+    load_volume_with(path, &LoadOptions::default())
+}
+
+/// Loads a volume, dispatching on the extension.
+pub fn load_volume_with(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
+    let fmt = volume_format(path).ok_or_else(|| {
+        let ext = effective_extension(path).0.unwrap_or_default();
+        LoadError::new(path, LoadErrorKind::UnknownFormat(ext))
+    })?;
+    let vol = match fmt {
+        VolumeFormat::Mrc => mrc::load_mrc(path, opts),
+        VolumeFormat::Dx => dx::load_dx(path, opts),
+        VolumeFormat::Cube => cube::load_cube(path, opts),
+        VolumeFormat::Nrrd => nrrd::load_nrrd(path, opts),
+        VolumeFormat::Raw => match &opts.raw {
+            Some(spec) => raw::load_raw(path, spec, opts),
+            None => Err(LoadError::new(
+                path,
+                LoadErrorKind::Unsupported(
+                    "a .raw file has no header: give its layout (dims, voxel type, and optionally byte order, header bytes and spacing), \
+                     e.g. `--raw-dims 32,32,32 --raw-type u8` on the command line or a `raw = { dims = [32, 32, 32], type = \"u8\" }` table in a scene file"
+                        .into(),
+                ),
+            )),
+        },
+    }?;
+    Ok(vol)
+}
+
+/// Loads a triangle mesh (Wavefront OBJ with its `.mtl` materials).
+pub fn load_mesh(path: &Path) -> Result<Mesh, LoadError> {
+    if !is_mesh_path(path) {
+        let ext = effective_extension(path).0.unwrap_or_default();
+        return Err(LoadError::new(path, LoadErrorKind::UnknownFormat(ext)));
+    }
+    load_obj(path)
+}
+
+/// The default volume name for a path: the file name without `.gz` and without its extension.
+pub fn volume_name(path: &Path) -> String {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = if name.to_ascii_lowercase().ends_with(".gz") { name[..name.len() - 3].to_string() } else { name };
+    match Path::new(&name).file_stem() {
+        Some(s) => s.to_string_lossy().into_owned(),
+        None => name,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Helpers shared by the loaders.
+
+/// Element type as stored in a file (a superset of [`VoxelType`]; the wide types are converted
+/// to f32 on load).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum FileType {
+    U8,
+    I8,
+    U16,
+    I16,
+    F32,
+    I32,
+    U32,
+    I64,
+    U64,
+    F64,
+    F16,
+}
+
+impl FileType {
+    pub(crate) fn size(self) -> u64 {
+        match self {
+            FileType::U8 | FileType::I8 => 1,
+            FileType::U16 | FileType::I16 | FileType::F16 => 2,
+            FileType::F32 | FileType::I32 | FileType::U32 => 4,
+            FileType::F64 | FileType::I64 | FileType::U64 => 8,
+        }
+    }
+    /// Type held in memory.
+    pub(crate) fn voxel_type(self) -> VoxelType {
+        match self {
+            FileType::U8 => VoxelType::U8,
+            FileType::I8 => VoxelType::I8,
+            FileType::U16 => VoxelType::U16,
+            FileType::I16 => VoxelType::I16,
+            _ => VoxelType::F32,
+        }
+    }
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            FileType::U8 => "u8",
+            FileType::I8 => "i8",
+            FileType::U16 => "u16",
+            FileType::I16 => "i16",
+            FileType::F32 => "f32",
+            FileType::I32 => "i32",
+            FileType::U32 => "u32",
+            FileType::I64 => "i64",
+            FileType::U64 => "u64",
+            FileType::F64 => "f64",
+            FileType::F16 => "f16",
+        }
+    }
+    pub(crate) fn from_voxel_type(t: VoxelType) -> Self {
+        match t {
+            VoxelType::U8 => FileType::U8,
+            VoxelType::I8 => FileType::I8,
+            VoxelType::U16 => FileType::U16,
+            VoxelType::I16 => FileType::I16,
+            VoxelType::F32 => FileType::F32,
+        }
+    }
+}
+
+/// Number of voxels of `dims`, rejecting zero and overflowing sizes and anything whose memory
+/// (at `mem_elem` bytes a voxel) would pass `max_bytes`. Runs before any allocation.
+pub(crate) fn checked_voxel_count(dims: [u64; 3], mem_elem: u64, max_bytes: u64) -> Result<usize, LoadErrorKind> {
+    if dims.contains(&0) {
+        return Err(LoadErrorKind::BadHeader(format!("grid size {}x{}x{} has a zero dimension", dims[0], dims[1], dims[2])));
+    }
+    if dims.iter().any(|&d| d > u32::MAX as u64) {
+        return Err(LoadErrorKind::TooLarge(format!("grid size {}x{}x{}: each dimension must fit in 32 bits", dims[0], dims[1], dims[2])));
+    }
+    let n = dims[0].checked_mul(dims[1]).and_then(|n| n.checked_mul(dims[2]));
+    let bytes = n.and_then(|n| n.checked_mul(mem_elem));
+    match (n, bytes) {
+        (Some(n), Some(b)) if b <= max_bytes && usize::try_from(b).is_ok() => Ok(n as usize),
+        (_, Some(b)) => Err(LoadErrorKind::TooLarge(format!(
+            "grid size {}x{}x{} needs {} in memory, more than the limit of {}",
+            dims[0],
+            dims[1],
+            dims[2],
+            human_bytes(b),
+            human_bytes(max_bytes)
+        ))),
+        _ => Err(LoadErrorKind::TooLarge(format!("grid size {}x{}x{}: the voxel count overflows 64 bits", dims[0], dims[1], dims[2]))),
+    }
+}
+
+/// "1.5 MiB" style sizes.
+pub fn human_bytes(b: u64) -> String {
+    const U: [&str; 5] = ["bytes", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = b as f64;
+    let mut i = 0;
+    while v >= 1024.0 && i + 1 < U.len() {
+        v /= 1024.0;
+        i += 1;
+    }
+    if i == 0 {
+        format!("{b} bytes")
+    } else {
+        format!("{v:.1} {}", U[i])
+    }
+}
+
+/// Reads `n` elements of plain data, growing the buffer in chunks so that a header that lies
+/// about the size of a compressed stream costs no more memory than the data really present.
+/// On a short read returns the number of bytes that were read.
+fn read_pod<T: bytemuck::Pod>(r: &mut dyn Read, n: usize) -> Result<Vec<T>, (u64, std::io::Error)> {
+    const CHUNK_BYTES: usize = 64 << 20;
+    let size = std::mem::size_of::<T>();
+    let chunk = (CHUNK_BYTES / size).max(1);
+    let mut v: Vec<T> = Vec::new();
+    while v.len() < n {
+        let start = v.len();
+        let end = (start + chunk).min(n);
+        v.resize(end, T::zeroed());
+        let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut v[start..end]);
+        let mut got = 0;
+        while got < bytes.len() {
+            match r.read(&mut bytes[got..]) {
+                Ok(0) => {
+                    let total = (start * size + got) as u64;
+                    return Err((total, std::io::Error::from(std::io::ErrorKind::UnexpectedEof)));
+                }
+                Ok(k) => got += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(((start * size + got) as u64, e)),
+            }
+        }
+    }
+    Ok(v)
+}
+
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = ((h as u32) & 0x8000) << 16;
+    let exp = ((h >> 10) & 0x1f) as u32;
+    let man = (h & 0x3ff) as u32;
+    let bits = match (exp, man) {
+        (0, 0) => sign,
+        (0, m) => {
+            // Subnormal: normalise.
+            let mut e = 127 - 15 + 1;
+            let mut m = m;
+            while m & 0x400 == 0 {
+                m <<= 1;
+                e -= 1;
+            }
+            sign | ((e as u32) << 23) | ((m & 0x3ff) << 13)
+        }
+        (0x1f, 0) => sign | 0x7f80_0000,
+        (0x1f, m) => sign | 0x7fc0_0000 | (m << 13),
+        (e, m) => sign | ((e + 127 - 15) << 23) | (m << 13),
+    };
+    f32::from_bits(bits)
+}
+
+/// Reads `n` voxels of file type `ty` and converts them to the in-memory [`VoxelData`].
+/// Errors are short reads: `Truncated` with the byte counts.
+pub(crate) fn read_voxels(r: &mut dyn Read, n: usize, ty: FileType, big_endian: bool) -> Result<VoxelData, LoadErrorKind> {
+    let need = n as u64 * ty.size();
+    let trunc = |(got, e): (u64, std::io::Error)| {
+        match e.kind() {
+            std::io::ErrorKind::UnexpectedEof => {
+                LoadErrorKind::Truncated(format!("expected {need} bytes of voxel data ({n} x {}), found only {got}", ty.name()))
+            }
+            std::io::ErrorKind::InvalidData => LoadErrorKind::BadData(format!("{e} (after {got} of {need} voxel bytes)")),
+            _ => LoadErrorKind::Io(e),
+        }
+    };
+    macro_rules! fix16 {
+        ($v:expr) => {{
+            let mut v: Vec<u16> = $v;
+            if big_endian {
+                v.iter_mut().for_each(|x| *x = u16::from_be(*x));
+            } else {
+                v.iter_mut().for_each(|x| *x = u16::from_le(*x));
+            }
+            v
+        }};
+    }
+    macro_rules! fix32 {
+        ($v:expr) => {{
+            let mut v: Vec<u32> = $v;
+            if big_endian {
+                v.iter_mut().for_each(|x| *x = u32::from_be(*x));
+            } else {
+                v.iter_mut().for_each(|x| *x = u32::from_le(*x));
+            }
+            v
+        }};
+    }
+    macro_rules! fix64 {
+        ($v:expr) => {{
+            let mut v: Vec<u64> = $v;
+            if big_endian {
+                v.iter_mut().for_each(|x| *x = u64::from_be(*x));
+            } else {
+                v.iter_mut().for_each(|x| *x = u64::from_le(*x));
+            }
+            v
+        }};
+    }
+    Ok(match ty {
+        FileType::U8 => VoxelData::U8(read_pod::<u8>(r, n).map_err(trunc)?),
+        FileType::I8 => VoxelData::I8(bytemuck::cast_vec(read_pod::<u8>(r, n).map_err(trunc)?)),
+        FileType::U16 => VoxelData::U16(fix16!(read_pod::<u16>(r, n).map_err(trunc)?)),
+        FileType::I16 => VoxelData::I16(bytemuck::cast_vec(fix16!(read_pod::<u16>(r, n).map_err(trunc)?))),
+        FileType::F16 => VoxelData::F32(fix16!(read_pod::<u16>(r, n).map_err(trunc)?).into_iter().map(f16_to_f32).collect()),
+        FileType::F32 => VoxelData::F32(bytemuck::cast_vec(fix32!(read_pod::<u32>(r, n).map_err(trunc)?))),
+        FileType::I32 => VoxelData::F32(fix32!(read_pod::<u32>(r, n).map_err(trunc)?).into_iter().map(|x| x as i32 as f32).collect()),
+        FileType::U32 => VoxelData::F32(fix32!(read_pod::<u32>(r, n).map_err(trunc)?).into_iter().map(|x| x as f32).collect()),
+        FileType::I64 => VoxelData::F32(fix64!(read_pod::<u64>(r, n).map_err(trunc)?).into_iter().map(|x| x as i64 as f32).collect()),
+        FileType::U64 => VoxelData::F32(fix64!(read_pod::<u64>(r, n).map_err(trunc)?).into_iter().map(|x| x as f32).collect()),
+        FileType::F64 => VoxelData::F32(fix64!(read_pod::<u64>(r, n).map_err(trunc)?).into_iter().map(|x| f64::from_bits(x) as f32).collect()),
+    })
+}
+
+/// Whether the reader has at least one more byte.
+pub(crate) fn has_more(r: &mut dyn Read) -> Result<bool, LoadErrorKind> {
+    let mut b = [0u8; 1];
+    loop {
+        match r.read(&mut b) {
+            Ok(0) => return Ok(false),
+            Ok(_) => return Ok(true),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(LoadErrorKind::Io(e)),
+        }
+    }
+}
+
+/// Skips `n` bytes; `Truncated` if the stream ends first.
+pub(crate) fn skip_bytes(r: &mut dyn Read, n: u64, what: &str) -> Result<(), LoadErrorKind> {
+    let got = std::io::copy(&mut r.take(n), &mut std::io::sink())?;
+    if got < n {
+        return Err(LoadErrorKind::Truncated(format!("{what}: expected {n} bytes, found only {got}")));
+    }
+    Ok(())
+}
+
+/// Reorders a grid stored with file axis 0 fastest into x-fastest order, where file axis `i`
+/// is grid axis `map[i]` (a permutation of 0, 1, 2). `file_dims[i]` is the size of file axis i.
+pub(crate) fn permute<T: Copy>(src: &[T], file_dims: [usize; 3], map: [usize; 3]) -> Vec<T> {
+    if map == [0, 1, 2] {
+        return src.to_vec();
+    }
+    let mut d = [0usize; 3];
+    for i in 0..3 {
+        d[map[i]] = file_dims[i];
+    }
+    let axis_stride = [1, d[0], d[0] * d[1]];
+    let s = [axis_stride[map[0]], axis_stride[map[1]], axis_stride[map[2]]];
+    if src.is_empty() {
+        return Vec::new();
+    }
+    let mut out = vec![src[0]; src.len()];
+    let mut k = 0;
+    for c in 0..file_dims[2] {
+        for b in 0..file_dims[1] {
+            let base = c * s[2] + b * s[1];
+            for a in 0..file_dims[0] {
+                out[base + a * s[0]] = src[k];
+                k += 1;
+            }
+        }
+    }
+    out
+}
+
+/// [`permute`] on any [`VoxelData`].
+pub(crate) fn permute_data(data: VoxelData, file_dims: [usize; 3], map: [usize; 3]) -> VoxelData {
+    if map == [0, 1, 2] {
+        return data;
+    }
+    match data {
+        VoxelData::U8(v) => VoxelData::U8(permute(&v, file_dims, map)),
+        VoxelData::I8(v) => VoxelData::I8(permute(&v, file_dims, map)),
+        VoxelData::U16(v) => VoxelData::U16(permute(&v, file_dims, map)),
+        VoxelData::I16(v) => VoxelData::I16(permute(&v, file_dims, map)),
+        VoxelData::F32(v) => VoxelData::F32(permute(&v, file_dims, map)),
+    }
+}
+
+/// Builds the volume, checks geometry and values, and sets `name` and `source`.
+pub(crate) fn finish(path: &Path, dims: [u32; 3], data: VoxelData, origin: glam::Vec3, axes: glam::Mat3, format: String) -> Result<Volume, LoadErrorKind> {
+    if data.len() as u64 != dims.iter().map(|&d| d as u64).product::<u64>() {
+        return Err(LoadErrorKind::BadData(format!("{} voxels read for a {}x{}x{} grid", data.len(), dims[0], dims[1], dims[2])));
+    }
+    if !axes.is_finite() || !origin.is_finite() {
+        return Err(LoadErrorKind::BadHeader(format!("grid placement is not finite (origin {origin}, axes {axes})")));
+    }
+    let det = axes.determinant();
+    let scale = axes.x_axis.length() * axes.y_axis.length() * axes.z_axis.length();
+    if scale <= 0.0 || det.is_nan() || det.abs() <= 1e-6 * scale {
+        return Err(LoadErrorKind::BadHeader(format!(
+            "grid axes are degenerate (zero or coplanar voxel steps {}, {}, {})",
+            axes.x_axis, axes.y_axis, axes.z_axis
+        )));
+    }
+    let mut v = Volume::new(volume_name(path), dims, data, origin, axes, format);
+    let bad = v.stats.nan_count + v.stats.inf_count;
+    if bad == v.voxel_count() {
+        return Err(LoadErrorKind::BadData(format!(
+            "no finite voxel: all {} values are NaN or infinite ({} NaN, {} Inf)",
+            bad, v.stats.nan_count, v.stats.inf_count
+        )));
+    }
+    v.source = Some(PathBuf::from(path));
+    Ok(v)
+}
+
+/// Layout hints needed to reload a volume exactly, recovered from the `format` string that
+/// this module's loaders write: the raw layout of a `.raw` volume and the forced unit of a
+/// cube. Used by scene files when saving.
+pub fn reload_hints(v: &Volume) -> (Option<RawSpec>, Option<Units>) {
+    let f = &v.format;
+    if let Some(rest) = f.strip_prefix("raw ") {
+        let big_endian = rest.contains("big-endian");
+        let header_bytes = rest
+            .split(", ")
+            .find_map(|p| p.strip_suffix("-byte header"))
+            .and_then(|n| n.trim().parse().ok())
+            .unwrap_or(0);
+        let s = v.voxel_size();
+        let spec = RawSpec { dims: v.dims, voxel_type: v.data.voxel_type(), big_endian, header_bytes, spacing: [s.x, s.y, s.z] };
+        return (Some(spec), None);
+    }
+    if f.starts_with("Gaussian cube") {
+        if f.contains("units bohr (forced)") {
+            return (None, Some(Units::Bohr));
+        }
+        if f.contains("units Å (forced)") {
+            return (None, Some(Units::Angstrom));
+        }
+    }
+    (None, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extensions() {
+        assert_eq!(volume_format(Path::new("a/3pqr.CCP4.gz")), Some(VolumeFormat::Mrc));
+        assert_eq!(volume_format(Path::new("x.Map")), Some(VolumeFormat::Mrc));
+        assert_eq!(volume_format(Path::new("x.dx.gz")), Some(VolumeFormat::Dx));
+        assert_eq!(volume_format(Path::new("x.cub")), Some(VolumeFormat::Cube));
+        assert_eq!(volume_format(Path::new("x.nhdr")), Some(VolumeFormat::Nrrd));
+        assert_eq!(volume_format(Path::new("x.RAW")), Some(VolumeFormat::Raw));
+        assert_eq!(volume_format(Path::new("x.obj")), None);
+        assert_eq!(volume_format(Path::new("x.gz")), None);
+        assert!(is_mesh_path(Path::new("a/B.OBJ")));
+        assert!(!is_mesh_path(Path::new("a/b.mrc")));
+        assert_eq!(volume_name(Path::new("d/3pqr.ccp4.gz")), "3pqr");
+        assert_eq!(volume_name(Path::new("EMD-3001.map")), "EMD-3001");
+    }
+
+    #[test]
+    fn permutation_roundtrip() {
+        // File axes (fast to slow) = z, y, x with sizes 2, 3, 4 -> grid dims 4, 3, 2.
+        let (nx, ny, nz) = (4usize, 3usize, 2usize);
+        let src: Vec<u32> = (0..24).collect();
+        let out = permute(&src, [nz, ny, nx], [2, 1, 0]);
+        for x in 0..nx {
+            for y in 0..ny {
+                for z in 0..nz {
+                    assert_eq!(out[x + nx * (y + ny * z)], src[z + nz * (y + ny * x)]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn half_floats() {
+        assert_eq!(f16_to_f32(0x3c00), 1.0);
+        assert_eq!(f16_to_f32(0xc000), -2.0);
+        assert_eq!(f16_to_f32(0x7bff), 65504.0);
+        assert_eq!(f16_to_f32(0x0001), 2f32.powi(-24));
+        assert!(f16_to_f32(0x7e00).is_nan());
+        assert_eq!(f16_to_f32(0xfc00), f32::NEG_INFINITY);
+    }
+
+    #[test]
+    fn voxel_count_limits() {
+        assert!(matches!(checked_voxel_count([0, 1, 1], 4, 100), Err(LoadErrorKind::BadHeader(_))));
+        assert!(matches!(checked_voxel_count([1 << 30, 1 << 30, 1 << 30], 4, u64::MAX), Err(LoadErrorKind::TooLarge(_))));
+        assert!(matches!(checked_voxel_count([10, 10, 10], 4, 3999), Err(LoadErrorKind::TooLarge(_))));
+        assert_eq!(checked_voxel_count([10, 10, 10], 4, 4000).unwrap(), 1000);
+    }
+}
