@@ -1,0 +1,390 @@
+//! Building the trees with obvhs and flattening them into the `SceneAccel` buffers.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use glam::{Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
+use obvhs::cwbvh::CwBvh;
+use obvhs::triangle::Triangle;
+
+use super::{
+    instance_matrices, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuInstance, GpuTriangle, InstanceKind, SceneAccel, INVALID,
+    TLAS_BOX_PAD,
+};
+use crate::{Mesh, Scene};
+
+/// A finished BLAS before it is appended to the shared buffers.
+struct Blas {
+    bvh: CwBvh,
+    build_time: Duration,
+}
+
+/// Checks a mesh and builds its BLAS (`None` for a mesh without triangles).
+fn build_blas(mi: usize, mesh: &Mesh, params: &AccelParams) -> Result<Option<Blas>, AccelError> {
+    if let Some(v) = mesh.positions.iter().position(|p| !p.is_finite()) {
+        return Err(AccelError::NonFiniteVertex { mesh: mi, name: mesh.name.clone(), vertex: v });
+    }
+    if mesh.indices.is_empty() {
+        return Ok(None);
+    }
+    let nv = mesh.positions.len();
+    let mut tris = Vec::with_capacity(mesh.indices.len());
+    for (ti, t) in mesh.indices.iter().enumerate() {
+        if let Some(&bad) = t.iter().find(|&&i| i as usize >= nv) {
+            return Err(AccelError::IndexOutOfRange { mesh: mi, name: mesh.name.clone(), triangle: ti, index: bad, vertex_count: nv });
+        }
+        let [a, b, c] = t.map(|i| Vec3A::from(mesh.positions[i as usize]));
+        tris.push(Triangle { v0: a, v1: b, v2: c });
+    }
+    let mut build_time = Duration::ZERO;
+    let bvh = build_cwbvh_from_tris(&tris, params.blas, &mut build_time);
+    Ok(Some(Blas { bvh, build_time }))
+}
+
+/// Builds every mesh's BLAS, on several threads when allowed and useful.
+fn build_all_blas(scene: &Scene, params: &AccelParams) -> Result<Vec<Option<Blas>>, AccelError> {
+    let n = scene.meshes.len();
+    let threads = if params.parallel {
+        let work = scene.meshes.iter().filter(|m| !m.indices.is_empty()).count();
+        std::thread::available_parallelism().map(|p| p.get()).unwrap_or(1).min(work)
+    } else {
+        1
+    };
+    if threads <= 1 {
+        return scene.meshes.iter().enumerate().map(|(i, m)| build_blas(i, m, params)).collect();
+    }
+    // Largest meshes first, so that one big mesh does not start last.
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(scene.meshes[i].indices.len()));
+    let next = AtomicUsize::new(0);
+    type Slot = Option<Result<Option<Blas>, AccelError>>;
+    let results: Mutex<Vec<Slot>> = Mutex::new((0..n).map(|_| None).collect());
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= n {
+                    break;
+                }
+                let i = order[k];
+                let r = build_blas(i, &scene.meshes[i], params);
+                results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+            });
+        }
+    });
+    results.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().map(|r| r.expect("every mesh was built")).collect()
+}
+
+/// Depth of the deepest inner node below `root` (root = 0), over the flattened nodes.
+pub(super) fn tree_depth(nodes: &[CwBvhNode], root: u32) -> u32 {
+    let mut stack = vec![(root, 0u32)];
+    let mut max = 0;
+    while let Some((ni, d)) = stack.pop() {
+        max = max.max(d);
+        let n = &nodes[ni as usize];
+        for i in 0..8 {
+            if n.imask & (1 << i) != 0 {
+                stack.push((child_node(n, i), d + 1));
+            }
+        }
+    }
+    max
+}
+
+/// Absolute node index of inner child slot `i`.
+#[inline]
+pub(super) fn child_node(n: &CwBvhNode, i: u32) -> u32 {
+    n.child_base_idx + (n.imask as u32 & ((1u32 << i) - 1)).count_ones()
+}
+
+/// Appends a tree's nodes with rebased indices; returns its root.
+fn append_tree(nodes: &mut Vec<CwBvhNode>, tree: &[CwBvhNode], primitive_offset: u32) -> Result<u32, AccelError> {
+    let base = u32::try_from(nodes.len()).map_err(|_| AccelError::TooLarge("BVH nodes"))?;
+    if nodes.len() + tree.len() >= INVALID as usize {
+        return Err(AccelError::TooLarge("BVH nodes"));
+    }
+    nodes.extend(tree.iter().map(|n| {
+        let mut n = *n;
+        n.child_base_idx = n.child_base_idx.wrapping_add(base);
+        n.primitive_base_idx = n.primitive_base_idx.wrapping_add(primitive_offset);
+        n
+    }));
+    Ok(base)
+}
+
+/// World box of the 8 corners of `lo..hi` under `rows`, grown by `TLAS_BOX_PAD`.
+fn world_box(rows: &[[f32; 4]; 3], lo: Vec3, hi: Vec3) -> Aabb {
+    let mut b = Aabb::empty();
+    for i in 0..8 {
+        let c = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+        b.extend(super::xform_point(rows, c).into());
+    }
+    let size = (b.max - b.min).max_element();
+    let dist = b.min.abs().max(b.max.abs()).max_element();
+    let pad = TLAS_BOX_PAD * size.max(dist) + f32::MIN_POSITIVE;
+    Aabb::new(b.min - pad, b.max + pad)
+}
+
+/// Builds a TLAS over `boxes`, appends it, and returns (root, depth, node count, primitive order).
+fn build_tlas(nodes: &mut Vec<CwBvhNode>, boxes: &[Aabb], params: &AccelParams) -> Result<(u32, u32, u32, Vec<u32>), AccelError> {
+    if boxes.is_empty() {
+        return Ok((INVALID, 0, 0, Vec::new()));
+    }
+    let mut core_time = Duration::ZERO;
+    let bvh = build_cwbvh(boxes, params.tlas, &mut core_time);
+    debug_assert_eq!(bvh.primitive_indices.len(), boxes.len());
+    let root = append_tree(nodes, &bvh.nodes, 0)?;
+    let depth = tree_depth(nodes, root);
+    Ok((root, depth, bvh.nodes.len() as u32, bvh.primitive_indices))
+}
+
+pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, AccelError> {
+    let t_start = Instant::now();
+    // Reference and transform checks first: they are cheap.
+    for (i, mi) in scene.mesh_instances.iter().enumerate() {
+        if mi.mesh >= scene.meshes.len() {
+            return Err(AccelError::BadReference { kind: InstanceKind::Mesh, instance: i, target: mi.mesh, count: scene.meshes.len() });
+        }
+    }
+    for (i, vi) in scene.volume_instances.iter().enumerate() {
+        if vi.volume >= scene.volumes.len() {
+            return Err(AccelError::BadReference { kind: InstanceKind::Volume, instance: i, target: vi.volume, count: scene.volumes.len() });
+        }
+    }
+    if scene.meshes.len() >= INVALID as usize || scene.mesh_instances.len() >= INVALID as usize || scene.volume_instances.len() >= INVALID as usize {
+        return Err(AccelError::TooLarge("meshes or instances"));
+    }
+
+    let mut acc = SceneAccel { mesh_tlas_root: INVALID, volume_tlas_root: INVALID, ..Default::default() };
+    let mut stats = AccelStats::default();
+
+    // BLASes.
+    let t_blas = Instant::now();
+    let blases = build_all_blas(scene, params)?;
+    stats.blas_build_time = t_blas.elapsed();
+    let mut blas_bounds = vec![None; scene.meshes.len()];
+    let mut blas_depth = vec![0u32; scene.meshes.len()];
+    for (mi, blas) in blases.into_iter().enumerate() {
+        let Some(blas) = blas else {
+            acc.blas_roots.push(INVALID);
+            continue;
+        };
+        let mesh = &scene.meshes[mi];
+        let first = acc.triangles.len();
+        if first + blas.bvh.primitive_indices.len() >= INVALID as usize {
+            return Err(AccelError::TooLarge("triangles"));
+        }
+        let root = append_tree(&mut acc.nodes, &blas.bvh.nodes, first as u32)?;
+        acc.triangles.extend(blas.bvh.primitive_indices.iter().map(|&pi| {
+            let [a, b, c] = mesh.indices[pi as usize].map(|i| mesh.positions[i as usize]);
+            GpuTriangle { v0: a.to_array(), prim: pi, e1: (b - a).to_array(), mesh: mi as u32, e2: (c - a).to_array(), _pad: 0 }
+        }));
+        let depth = tree_depth(&acc.nodes, root);
+        blas_depth[mi] = depth;
+        blas_bounds[mi] = Some((Vec3::from(blas.bvh.total_aabb.min), Vec3::from(blas.bvh.total_aabb.max)));
+        acc.blas_roots.push(root);
+        stats.blas.push(BlasStats {
+            mesh: mi,
+            root,
+            node_count: blas.bvh.nodes.len() as u32,
+            first_triangle: first as u32,
+            triangle_count: blas.bvh.primitive_indices.len() as u32,
+            depth,
+            build_time: blas.build_time,
+        });
+        stats.max_blas_depth = stats.max_blas_depth.max(depth);
+    }
+    stats.blas_node_count = acc.nodes.len() as u32;
+
+    // Instances.
+    let mut mesh_insts = Vec::new();
+    let mut mesh_boxes = Vec::new();
+    let mut instanced_blas_depth = 0;
+    for (i, mi) in scene.mesh_instances.iter().enumerate() {
+        if !mi.visible {
+            continue;
+        }
+        let Some((lo, hi)) = blas_bounds[mi.mesh] else { continue };
+        let (o2w, w2o) = instance_matrices(mi.transform.as_dmat4()).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Mesh, instance: i, reason })?;
+        mesh_boxes.push(world_box(&o2w, lo, hi));
+        mesh_insts.push(GpuInstance {
+            world_to_object: w2o,
+            object_to_world: o2w,
+            blas_root: acc.blas_roots[mi.mesh],
+            index: i as u32,
+            kind_data: mi.mesh as u32,
+            flags: 0,
+        });
+        instanced_blas_depth = instanced_blas_depth.max(blas_depth[mi.mesh]);
+    }
+    let mut vol_insts = Vec::new();
+    let mut vol_boxes = Vec::new();
+    for (i, vi) in scene.volume_instances.iter().enumerate() {
+        if !vi.visible {
+            continue;
+        }
+        let vol = &scene.volumes[vi.volume];
+        let m = vi.transform.as_dmat4() * vol.unit_to_world().as_dmat4();
+        let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Volume, instance: i, reason })?;
+        vol_boxes.push(world_box(&o2w, Vec3::ZERO, Vec3::ONE));
+        vol_insts.push(GpuInstance { world_to_object: w2o, object_to_world: o2w, blas_root: INVALID, index: i as u32, kind_data: vi.volume as u32, flags: 0 });
+    }
+
+    // TLASes.
+    let t_tlas = Instant::now();
+    let (root, depth, count, order) = build_tlas(&mut acc.nodes, &mesh_boxes, params)?;
+    acc.mesh_tlas_root = root;
+    stats.mesh_tlas_depth = depth;
+    stats.mesh_tlas_node_count = count;
+    acc.mesh_instances = order.iter().map(|&k| mesh_insts[k as usize]).collect();
+    let (root, depth, count, order) = build_tlas(&mut acc.nodes, &vol_boxes, params)?;
+    acc.volume_tlas_root = root;
+    stats.volume_tlas_depth = depth;
+    stats.volume_tlas_node_count = count;
+    acc.volume_instances = order.iter().map(|&k| vol_insts[k as usize]).collect();
+    stats.tlas_build_time = t_tlas.elapsed();
+
+    // Stack bounds.
+    if acc.mesh_tlas_root != INVALID {
+        stats.mesh_stack_needed = stats.mesh_tlas_depth + 2 + instanced_blas_depth;
+    }
+    if acc.volume_tlas_root != INVALID {
+        stats.volume_stack_needed = stats.volume_tlas_depth;
+    }
+    if stats.mesh_stack_needed as usize > params.stack_size {
+        return Err(AccelError::TooDeep {
+            what: format!("mesh TLAS (depth {}) + BLAS (depth {})", stats.mesh_tlas_depth, instanced_blas_depth),
+            needed: stats.mesh_stack_needed as usize,
+            stack_size: params.stack_size,
+        });
+    }
+    if stats.volume_stack_needed as usize > params.stack_size {
+        return Err(AccelError::TooDeep {
+            what: format!("volume TLAS (depth {})", stats.volume_tlas_depth),
+            needed: stats.volume_stack_needed as usize,
+            stack_size: params.stack_size,
+        });
+    }
+
+    stats.build_time = t_start.elapsed();
+    acc.stats = stats;
+    Ok(acc)
+}
+
+/// Walks one tree, checking index ranges; returns how often each primitive (relative to
+/// `prim_range.start`) was reached.
+fn walk_tree(acc: &SceneAccel, root: u32, node_range: std::ops::Range<u32>, prim_range: std::ops::Range<u32>, what: &str) -> Result<Vec<u32>, String> {
+    let mut seen = vec![0u32; (prim_range.end - prim_range.start) as usize];
+    let mut nodes_seen = 0u32;
+    let mut stack = vec![root];
+    while let Some(ni) = stack.pop() {
+        if !node_range.contains(&ni) {
+            return Err(format!("{what}: node {ni} outside {node_range:?}"));
+        }
+        nodes_seen += 1;
+        let n = &acc.nodes[ni as usize];
+        for i in 0..8u32 {
+            let meta = n.child_meta[i as usize];
+            if meta == 0 {
+                if n.imask & (1 << i) != 0 {
+                    return Err(format!("{what}: node {ni} slot {i} is empty but marked inner"));
+                }
+                continue;
+            }
+            if n.imask & (1 << i) != 0 {
+                if meta & 31 != 24 + i as u8 {
+                    return Err(format!("{what}: node {ni} slot {i}: inner meta {meta:#010b}"));
+                }
+                stack.push(child_node(n, i));
+            } else {
+                let first = n.primitive_base_idx + (meta & 31) as u32;
+                let count = (meta >> 5).count_ones();
+                if !matches!(meta >> 5, 0b001 | 0b011 | 0b111) {
+                    return Err(format!("{what}: node {ni} slot {i}: leaf meta {meta:#010b}"));
+                }
+                for p in first..first + count {
+                    if !prim_range.contains(&p) {
+                        return Err(format!("{what}: node {ni} primitive {p} outside {prim_range:?}"));
+                    }
+                    seen[(p - prim_range.start) as usize] += 1;
+                }
+            }
+        }
+    }
+    if nodes_seen != node_range.end - node_range.start {
+        return Err(format!("{what}: reached {nodes_seen} of {} nodes", node_range.end - node_range.start));
+    }
+    Ok(seen)
+}
+
+pub(super) fn check_layout(acc: &SceneAccel) -> Result<(), String> {
+    let s = &acc.stats;
+    let mut next_node = 0u32;
+    for b in &s.blas {
+        if b.root != next_node || acc.blas_roots.get(b.mesh) != Some(&b.root) {
+            return Err(format!("BLAS of mesh {} starts at {} (expected {next_node})", b.mesh, b.root));
+        }
+        let what = format!("BLAS of mesh {}", b.mesh);
+        let seen = walk_tree(acc, b.root, b.root..b.root + b.node_count, b.first_triangle..b.first_triangle + b.triangle_count, &what)?;
+        if let Some(p) = seen.iter().position(|&c| c != 1) {
+            return Err(format!("{what}: triangle slot {p} reached {} times", seen[p]));
+        }
+        let tris = &acc.triangles[b.first_triangle as usize..(b.first_triangle + b.triangle_count) as usize];
+        if tris.iter().any(|t| t.mesh as usize != b.mesh) {
+            return Err(format!("{what}: triangle with another mesh index"));
+        }
+        // Every triangle of the mesh appears (more than once only with spatial splits).
+        let mut prims: Vec<u32> = tris.iter().map(|t| t.prim).collect();
+        prims.sort_unstable();
+        prims.dedup();
+        if prims.iter().enumerate().any(|(i, &p)| p != i as u32) {
+            return Err(format!("{what}: triangle prims do not cover 0..n"));
+        }
+        if tree_depth(&acc.nodes, b.root) != b.depth {
+            return Err(format!("{what}: depth mismatch"));
+        }
+        next_node += b.node_count;
+    }
+    if next_node != s.blas_node_count {
+        return Err("BLAS node count mismatch".into());
+    }
+    let trees = [
+        (acc.mesh_tlas_root, s.mesh_tlas_node_count, acc.mesh_instances.len(), s.mesh_tlas_depth, "mesh TLAS"),
+        (acc.volume_tlas_root, s.volume_tlas_node_count, acc.volume_instances.len(), s.volume_tlas_depth, "volume TLAS"),
+    ];
+    for (root, count, n_inst, depth, what) in trees {
+        if root == INVALID {
+            if count != 0 || n_inst != 0 {
+                return Err(format!("{what}: absent but has nodes or instances"));
+            }
+            continue;
+        }
+        if root != next_node {
+            return Err(format!("{what}: root {root}, expected {next_node}"));
+        }
+        let seen = walk_tree(acc, root, root..root + count, 0..n_inst as u32, what)?;
+        if let Some(p) = seen.iter().position(|&c| c != 1) {
+            return Err(format!("{what}: instance slot {p} reached {} times", seen[p]));
+        }
+        if tree_depth(&acc.nodes, root) != depth {
+            return Err(format!("{what}: depth mismatch"));
+        }
+        next_node += count;
+    }
+    if next_node as usize != acc.nodes.len() {
+        return Err(format!("{} nodes, trees cover {next_node}", acc.nodes.len()));
+    }
+    for inst in &acc.mesh_instances {
+        let mesh = inst.kind_data as usize;
+        if acc.blas_roots.get(mesh) != Some(&inst.blas_root) || inst.blas_root == INVALID {
+            return Err(format!("mesh instance {}: blas_root {} does not match mesh {mesh}", inst.index, inst.blas_root));
+        }
+    }
+    if acc.volume_instances.iter().any(|i| i.blas_root != INVALID) {
+        return Err("volume instance with a BLAS root".into());
+    }
+    Ok(())
+}
