@@ -1,0 +1,21 @@
+//! vrt-gpu: uploads a vrt scene and renders it with WGSL compute megakernels on any device wgpu
+//! reaches. It takes a `wgpu::Device` and `Queue` from the caller; [`GpuContext`] opens one for
+//! binaries that have none.
+
+pub mod context;
+pub mod error;
+pub mod layout;
+pub mod passes;
+pub mod renderer;
+pub mod scene_gpu;
+pub mod shader;
+pub mod target;
+pub mod timing;
+pub mod util;
+
+pub use context::{describe_adapter, GpuContext};
+pub use error::GpuError;
+pub use passes::trivial::run_trivial;
+pub use renderer::{AoMode, FrameInfo, Renderer};
+pub use scene_gpu::PreparedScene;
+pub use target::RenderTarget;

@@ -1,0 +1,3 @@
+//! One module per GPU pass: its bind-group layout, pipeline and dispatch.
+pub mod primary;
+pub mod trivial;

@@ -1,0 +1,212 @@
+//! The renderer: the thesis's interface made idiomatic. Create it on a device and queue you own,
+//! `prepare` a scene (the thesis's "compile"), then `render` frames with any camera and read back.
+//!
+//! ```no_run
+//! # fn main() -> Result<(), vrt_gpu::GpuError> {
+//! let ctx = vrt_gpu::GpuContext::new(None)?;
+//! let renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
+//! let scene = vrt_core::default_scene();
+//! let prepared = renderer.prepare(&scene)?;
+//! let mut target = renderer.create_target(640, 480)?;
+//! renderer.render(&prepared, &mut target, &scene.camera, &scene.settings)?;
+//! let rgba8 = target.read_rgba8(&ctx.device, &ctx.queue)?;
+//! # Ok(()) }
+//! ```
+
+use vrt_core::{Camera, RenderSettings, Scene, TransferFunction};
+
+use crate::layout::*;
+use crate::passes::primary::PrimaryPass;
+use crate::scene_gpu::{classify, lut_entries, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
+use crate::target::RenderTarget;
+use crate::timing::GpuTimer;
+use crate::GpuError;
+
+/// How progressive accumulation is used for AO.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AoMode {
+    /// All directions every frame.
+    Full,
+    /// A few random directions per frame, averaged across frames while the view rests.
+    Progressive { directions_per_frame: u32 },
+}
+
+/// What a frame did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FrameInfo {
+    /// GPU time of the passes in milliseconds, when timestamps were requested and are available.
+    pub gpu_ms: Option<f64>,
+}
+
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    scene_layout: wgpu::BindGroupLayout,
+    primary: PrimaryPass,
+    timer: Option<GpuTimer>,
+    /// Set to true to time every frame with timestamp queries (blocks on the result).
+    pub timing: bool,
+    pub ao_mode: AoMode,
+    /// Debug mode: write closest-hit ids and t instead of colour (tests).
+    pub debug_hits: bool,
+}
+
+impl Renderer {
+    /// Builds the pipelines on the given device. Shader errors name the file and line.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, GpuError> {
+        let scene_layout = crate::scene_gpu::scene_layout(device);
+        let primary = PrimaryPass::new(device, &scene_layout)?;
+        let timer = GpuTimer::new(device, queue);
+        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, timer, timing: false, ao_mode: AoMode::Full, debug_hits: false })
+    }
+
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+    pub fn has_timestamps(&self) -> bool {
+        self.timer.is_some()
+    }
+    pub fn scene_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.scene_layout
+    }
+
+    /// Uploads a scene: validation, GPU limit checks, BVH build, textures and buffers.
+    pub fn prepare(&self, scene: &Scene) -> Result<PreparedScene, GpuError> {
+        PreparedScene::new(&self.device, &self.queue, scene)
+    }
+
+    /// A render target of the given size.
+    pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, GpuError> {
+        RenderTarget::new(&self.device, width, height)
+    }
+
+    /// Replaces the transfer function of volume instance `instance`: rewrites its LUT and
+    /// macrocell occupancy without re-uploading the volume.
+    pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<(), GpuError> {
+        tf.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::InvalidSetting(e)))?;
+        let info = *scene.volume_info.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
+        let lut = lut_entries(tf);
+        let base = info.atlas_offset[3] as u64;
+        self.queue.write_buffer(&scene.lut_buffer, base * 16, bytemuck::cast_slice(&lut));
+        // Rewrite the LUT mapping for the new domain.
+        let vol = (0..scene.slots.len()).find(|&v| {
+            scene.slots[v].is_some_and(|s| s.dims == [info.dims[0], info.dims[1], info.dims[2]]) && scene.ranges[v].as_ref().is_some_and(|r| r.dims == [info.mc_dims[0], info.mc_dims[1], info.mc_dims[2]])
+        });
+        if let Some(v) = vol {
+            let slot = scene.slots[v].expect("slot");
+            let (lo, hi) = tf.domain();
+            let mut ni = info;
+            ni.atlas_scale[3] = slot.value_range / (hi - lo);
+            ni.clamp_lo[3] = (slot.value_min - lo) / (hi - lo);
+            scene.volume_info[instance] = ni;
+            self.queue.write_buffer(&scene.volume_info_buffer, (instance * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&ni));
+            let cells = classify(scene.ranges[v].as_ref().expect("ranges"), &lut, tf);
+            self.queue.write_buffer(&scene.macrocell_buffer, info.dims[3] as u64 * 4, bytemuck::cast_slice(&cells));
+        }
+        scene.transfers[instance] = tf.clone();
+        let _ = LUT_SIZE;
+        Ok(())
+    }
+
+    fn frame_uniforms(&self, scene: &PreparedScene, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuFrame {
+        let aspect = target.width as f32 / target.height as f32;
+        let b = camera.basis(aspect);
+        let mut flags = 0;
+        if s.shadows {
+            flags |= FLAG_SHADOWS;
+        }
+        if s.transparency {
+            flags |= FLAG_TRANSPARENCY;
+        }
+        if s.ao.enabled {
+            flags |= FLAG_AO;
+        }
+        if s.empty_space_skipping {
+            flags |= FLAG_ESS;
+        }
+        if self.debug_hits {
+            flags |= FLAG_DEBUG_HITS;
+        }
+        if b.orthographic {
+            flags |= FLAG_ORTHO;
+        }
+        let mut per_frame = s.ao.directions;
+        let mut blend = 1.0;
+        if let (true, AoMode::Progressive { directions_per_frame }) = (s.ao.enabled, self.ao_mode) {
+            flags |= FLAG_AO_PROGRESSIVE;
+            per_frame = directions_per_frame.max(1);
+            blend = 1.0 / (target.accumulated as f32 + 1.0);
+        }
+        GpuFrame {
+            eye: b.eye.extend(0.0).into(),
+            cam_u: b.u.extend(0.0).into(),
+            cam_v: b.v.extend(0.0).into(),
+            cam_w: b.w.extend(0.0).into(),
+            background: s.background,
+            size: [target.width, target.height, target.accumulated, flags],
+            roots: [scene.accel.mesh_tlas_root, scene.accel.volume_tlas_root, scene.lights.len() as u32, s.max_layers],
+            params: [s.early_termination, s.ambient, s.ao.strength, s.ao.surface_radius],
+            ao: [s.ao.directions, s.ao.steps, per_frame, 0x9e37_79b9],
+            params2: [s.ao.radius_voxels, blend, 0.0, 0.0],
+            counts: [scene.volume_instance_count, scene.mesh_instance_count, LUT_SIZE as u32, MACROCELL],
+            pad: [0; 4],
+        }
+    }
+
+    /// Keeps the per-instance march step in line with `settings.step_size`.
+    fn sync_step(&self, scene: &mut PreparedScene, s: &RenderSettings, volumes: Option<&Scene>) {
+        let _ = volumes;
+        for (i, info) in scene.volume_info.iter_mut().enumerate() {
+            let reference = 1.0 / info.clamp_hi[3];
+            let want = s.step_size * reference;
+            if info.clamp_hi[3] > 0.0 && (info.step[0] - want).abs() > 1e-9 * reference {
+                info.step[0] = want;
+                self.queue.write_buffer(&scene.volume_info_buffer, (i * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(info));
+            }
+        }
+    }
+
+    /// Renders one frame into `target` (submits; does not wait unless timing is on).
+    pub fn render(&self, scene: &PreparedScene, target: &mut RenderTarget, camera: &Camera, settings: &RenderSettings) -> Result<FrameInfo, GpuError> {
+        settings.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::InvalidSetting(e)))?;
+        camera.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
+        let frame = self.frame_uniforms(scene, target, camera, settings);
+        self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        let outputs = self.primary.bind_group(&self.device, target);
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt frame") });
+        let timer = self.timer.as_ref().filter(|_| self.timing);
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
+            self.primary.dispatch(&mut pass, scene, &outputs, target.width, target.height);
+        }
+        if let Some(t) = timer {
+            t.resolve(&mut enc);
+        }
+        self.queue.submit([enc.finish()]);
+        target.accumulated = target.accumulated.saturating_add(1);
+        let gpu_ms = match timer {
+            Some(t) => Some(t.read_ms(&self.device, &self.queue)?),
+            None => None,
+        };
+        Ok(FrameInfo { gpu_ms })
+    }
+
+    /// Updates step sizes after a settings change (call before `render` if `step_size` changed).
+    pub fn apply_settings(&self, scene: &mut PreparedScene, settings: &RenderSettings) {
+        self.sync_step(scene, settings, None);
+    }
+
+    /// Blocks until the GPU is idle.
+    pub fn wait(&self) -> Result<(), GpuError> {
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Other(e.to_string()))
+    }
+}
+
+/// World length of one voxel of an instance (re-exported helper for tests).
+pub fn instance_reference_length(scene: &Scene, instance: usize) -> f32 {
+    let vi = &scene.volume_instances[instance];
+    reference_length(&scene.volumes[vi.volume], &vi.transform)
+}

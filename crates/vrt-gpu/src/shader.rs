@@ -1,0 +1,154 @@
+//! WGSL composition and validation.
+//!
+//! Shaders live in `shaders/` at the workspace root and are embedded at build time. An entry file
+//! pulls shared code with `#import "lib/name.wgsl"` lines; each file is included once, in the order
+//! first imported. The composed text keeps a line map so that every naga error names the original
+//! file and line (`shaders/lib/bvh_functions.wgsl:42:7: ...`), not a line of the composed blob.
+//! Entry points and workgroup sizes are read back from the naga module, not repeated in Rust.
+
+use crate::GpuError;
+
+/// Every shader file, by its path relative to `shaders/`.
+pub const SHADER_FILES: &[(&str, &str)] = &[
+    ("lib/scene_types.wgsl", include_str!("../../../shaders/lib/scene_types.wgsl")),
+    ("lib/scene_bindings.wgsl", include_str!("../../../shaders/lib/scene_bindings.wgsl")),
+    ("lib/bvh_functions.wgsl", include_str!("../../../shaders/lib/bvh_functions.wgsl")),
+    ("lib/volume_functions.wgsl", include_str!("../../../shaders/lib/volume_functions.wgsl")),
+    ("lib/shading_functions.wgsl", include_str!("../../../shaders/lib/shading_functions.wgsl")),
+    ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
+    ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
+    ("trivial.wgsl", include_str!("../../../shaders/trivial.wgsl")),
+];
+
+/// Entry files (one per pass); everything else is a library file.
+pub const ENTRY_FILES: &[&str] = &["primary.wgsl", "trivial.wgsl"];
+
+/// Composed WGSL with a map from composed line to (file, line).
+#[derive(Clone, Debug)]
+pub struct Composed {
+    pub entry: String,
+    pub source: String,
+    /// `lines[i]` = (file, 1-based line in that file) of composed line `i + 1`.
+    pub lines: Vec<(String, usize)>,
+}
+
+impl Composed {
+    /// File and line of a 1-based composed line.
+    pub fn origin(&self, line: usize) -> (String, usize) {
+        self.lines.get(line.saturating_sub(1)).cloned().unwrap_or_else(|| (self.entry.clone(), line))
+    }
+}
+
+/// Parses an import line: `#import "path"` (quotes optional). Returns the path.
+fn parse_import(line: &str) -> Option<&str> {
+    let rest = line.trim().strip_prefix("#import")?;
+    Some(rest.trim().trim_matches('"').trim_end_matches(';'))
+}
+
+/// Composes `entry` with its imports from `files` (path, text).
+pub fn compose_from(entry: &str, files: &[(&str, &str)]) -> Result<Composed, GpuError> {
+    fn visit(path: &str, files: &[(&str, &str)], seen: &mut Vec<String>, stack: &mut Vec<String>, out: &mut Composed) -> Result<(), GpuError> {
+        if seen.iter().any(|s| s == path) {
+            return Ok(());
+        }
+        if stack.iter().any(|s| s == path) {
+            return Err(GpuError::ShaderImport(format!("import cycle: {} -> {path}", stack.join(" -> "))));
+        }
+        let text = files
+            .iter()
+            .find(|(p, _)| *p == path)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| GpuError::ShaderImport(format!("shaders/{} imports shaders/{path}, which does not exist", stack.last().map(String::as_str).unwrap_or("?"))))?;
+        stack.push(path.to_string());
+        for (i, line) in text.lines().enumerate() {
+            if let Some(dep) = parse_import(line) {
+                visit(dep, files, seen, stack, out)?;
+            } else {
+                out.source.push_str(line);
+                out.source.push('\n');
+                out.lines.push((format!("shaders/{path}"), i + 1));
+            }
+        }
+        stack.pop();
+        seen.push(path.to_string());
+        Ok(())
+    }
+    let mut out = Composed { entry: format!("shaders/{entry}"), source: String::new(), lines: Vec::new() };
+    visit(entry, files, &mut Vec::new(), &mut Vec::new(), &mut out)?;
+    Ok(out)
+}
+
+/// Composes an embedded entry file.
+pub fn compose(entry: &str) -> Result<Composed, GpuError> {
+    compose_from(entry, SHADER_FILES)
+}
+
+/// Parses and validates composed WGSL with naga, mapping errors to the original file and line.
+pub fn validate(c: &Composed) -> Result<naga::Module, GpuError> {
+    let module = naga::front::wgsl::parse_str(&c.source).map_err(|e| shader_error(c, e.emit_to_string(&c.source)))?;
+    let mut v = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
+    v.validate(&module).map_err(|e| shader_error(c, e.emit_to_string(&c.source)))?;
+    Ok(module)
+}
+
+/// Builds an error from naga's report: the first `wgsl:LINE:COL` it points at is mapped back to
+/// the original file, and every composed line reference in the text is rewritten to `file:line`.
+fn shader_error(c: &Composed, report: String) -> GpuError {
+    let mut first: Option<(String, usize, usize)> = None;
+    let mut msg = String::with_capacity(report.len());
+    let mut rest = report.as_str();
+    while let Some(i) = rest.find("wgsl:") {
+        msg.push_str(&rest[..i]);
+        let tail = &rest[i + 5..];
+        let num: String = tail.chars().take_while(|ch| ch.is_ascii_digit()).collect();
+        let after = &tail[num.len()..];
+        let col: String = after.strip_prefix(':').map(|a| a.chars().take_while(|ch| ch.is_ascii_digit()).collect()).unwrap_or_default();
+        match num.parse::<usize>() {
+            Ok(line) => {
+                let (file, l) = c.origin(line);
+                let column = col.parse().unwrap_or(0);
+                if first.is_none() {
+                    first = Some((file.clone(), l, column));
+                }
+                msg.push_str(&format!("{file}:{l}"));
+                rest = after;
+            }
+            Err(_) => {
+                msg.push_str("wgsl:");
+                rest = tail;
+            }
+        }
+    }
+    msg.push_str(rest);
+    let (file, line, column) = first.unwrap_or_else(|| (c.entry.clone(), 0, 0));
+    GpuError::Shader { file, line, column, msg }
+}
+
+/// Workgroup size of a compute entry point, read from the naga module.
+pub fn workgroup_size(module: &naga::Module, entry_point: &str) -> Option<[u32; 3]> {
+    module.entry_points.iter().find(|e| e.name == entry_point).map(|e| e.workgroup_size)
+}
+
+/// A validated shader module ready for pipelines.
+pub struct Shader {
+    pub module: wgpu::ShaderModule,
+    pub naga: naga::Module,
+    pub composed: Composed,
+}
+
+impl Shader {
+    /// Composes, validates with naga (errors name file and line) and creates the wgpu module.
+    pub fn load(device: &wgpu::Device, entry: &str) -> Result<Self, GpuError> {
+        let composed = compose(entry)?;
+        let naga = validate(&composed)?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(entry),
+            source: wgpu::ShaderSource::Wgsl(composed.source.clone().into()),
+        });
+        Ok(Self { module, naga, composed })
+    }
+
+    pub fn workgroup_size(&self, entry_point: &str) -> [u32; 3] {
+        workgroup_size(&self.naga, entry_point).unwrap_or([1, 1, 1])
+    }
+}

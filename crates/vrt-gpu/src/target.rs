@@ -1,0 +1,74 @@
+//! Render targets: the float colour buffer (premultiplied, linear, accumulated for progressive
+//! refinement), the RGBA8 image for display, and a counter buffer for statistics.
+
+use crate::util::*;
+use crate::GpuError;
+
+pub struct RenderTarget {
+    pub width: u32,
+    pub height: u32,
+    pub color: wgpu::Buffer,
+    pub image: wgpu::Texture,
+    pub image_view: wgpu::TextureView,
+    pub stats: wgpu::Buffer,
+    /// Frames accumulated since the last reset (progressive refinement).
+    pub accumulated: u32,
+}
+
+impl RenderTarget {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, GpuError> {
+        let limits = device.limits();
+        let max2d = limits.max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max2d || height > max2d {
+            return Err(GpuError::Limits(format!("resolution {width}x{height} is outside 1..={max2d} on a side for this GPU")));
+        }
+        let bytes = width as u64 * height as u64 * 16;
+        if bytes > limits.max_storage_buffer_binding_size as u64 {
+            return Err(GpuError::Limits(format!(
+                "resolution {width}x{height} needs a {bytes}-byte colour buffer but this GPU binds at most {} bytes; use a smaller resolution",
+                limits.max_storage_buffer_binding_size
+            )));
+        }
+        let color = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("colour"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let image = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("image"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let image_view = image.create_view(&Default::default());
+        let stats = storage_buffer(device, "stats", &[0u32; 4]);
+        Ok(Self { width, height, color, image, image_view, stats, accumulated: 0 })
+    }
+
+    /// Restarts progressive accumulation (call on any change of camera, scene or settings).
+    pub fn reset_accumulation(&mut self) {
+        self.accumulated = 0;
+    }
+
+    /// The float colour buffer: premultiplied RGBA per pixel, rows top to bottom.
+    pub fn read_color(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<[f32; 4]>, GpuError> {
+        let b = read_buffer(device, queue, &self.color, self.color.size())?;
+        Ok(bytemuck::cast_slice(&b).to_vec())
+    }
+
+    /// The colour buffer as 8-bit RGBA (what the PNG and the viewer show).
+    pub fn read_rgba8(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u8>, GpuError> {
+        Ok(self.read_color(device, queue)?.iter().flat_map(|c| c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)).collect())
+    }
+
+    /// Volume samples taken since the counter was last cleared.
+    pub fn read_sample_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
+        let b = read_buffer(device, queue, &self.stats, 16)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&b)[0])
+    }
+}

@@ -1,0 +1,291 @@
+// Two-level compressed wide BVH (CWBVH, Ylitie et al. 2017, "Efficient Incoherent Ray Traversal on
+// GPUs Through Compressed Wide BVHs") traversal, ported from the CPU reference over the same
+// flattened buffers in crates/vrt-core/src/accel. Node layout (CwBvhNode, 80 bytes = 5 x vec4<u32>):
+//   q0 = (p.x, p.y, p.z, e0 | e1 << 8 | e2 << 16 | imask << 24)
+//   q1 = (child_base_idx, primitive_base_idx, child_meta[0..4], child_meta[4..8])
+//   q2 = (child_min_x[0..4], child_min_x[4..8], child_max_x[0..4], child_max_x[4..8])
+//   q3, q4: the same for y and z.
+// A node group is (base index, mask): mask bits 24..31 are inner children still to visit, bits
+// 0..23 triangles (BLAS) or instances (TLAS) relative to the base index.
+#import "lib/scene_bindings.wgsl"
+
+const STACK_SIZE: u32 = 32u;
+
+struct Ray {
+    o: vec3<f32>,
+    d: vec3<f32>,
+    inv_d: vec3<f32>,
+    oct_inv4: u32,
+};
+
+fn safe_inverse(x: f32) -> f32 {
+    if abs(x) < 1e-30 {
+        return select(-1e30, 1e30, x >= 0.0);
+    }
+    return 1.0 / x;
+}
+
+fn make_ray(o: vec3<f32>, d: vec3<f32>) -> Ray {
+    var r: Ray;
+    r.o = o;
+    r.d = d;
+    r.inv_d = vec3<f32>(safe_inverse(d.x), safe_inverse(d.y), safe_inverse(d.z));
+    r.oct_inv4 = select(0u, 0x04040404u, d.x >= 0.0) | select(0u, 0x02020202u, d.y >= 0.0) | select(0u, 0x01010101u, d.z >= 0.0);
+    return r;
+}
+
+fn xform_point(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(r0.xyz, p) + r0.w, dot(r1.xyz, p) + r1.w, dot(r2.xyz, p) + r2.w);
+}
+
+fn xform_vector(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(r0.xyz, v), dot(r1.xyz, v), dot(r2.xyz, v));
+}
+
+fn byte_of(w: u32, i: u32) -> u32 {
+    return (w >> (i * 8u)) & 0xffu;
+}
+
+fn firstbithigh(x: u32) -> u32 {
+    return 31u - countLeadingZeros(x);
+}
+
+// Hit mask of the children of node `ni` for ray `r` within (tmin, tmax): inner children in bits
+// 24..31 (by traversal priority), leaf primitives in bits 0..23.
+fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
+    let q0 = nodes[ni * 5u + 0u];
+    let q1 = nodes[ni * 5u + 1u];
+    let q2 = nodes[ni * 5u + 2u];
+    let q3 = nodes[ni * 5u + 3u];
+    let q4 = nodes[ni * 5u + 4u];
+    let p = vec3<f32>(bitcast<f32>(q0.x), bitcast<f32>(q0.y), bitcast<f32>(q0.z));
+    let e = vec3<u32>(q0.w & 0xffu, (q0.w >> 8u) & 0xffu, (q0.w >> 16u) & 0xffu);
+    let extent = vec3<f32>(bitcast<f32>(e.x << 23u), bitcast<f32>(e.y << 23u), bitcast<f32>(e.z << 23u));
+    let adj_inv = extent * r.inv_d;
+    let adj_o = (p - r.o) * r.inv_d;
+    let neg = r.d < vec3<f32>(0.0);
+    var hitmask = 0u;
+    for (var half = 0u; half < 2u; half++) {
+        let meta4 = select(q1.z, q1.w, half == 1u);
+        // Inner children (meta in [24, 32)) have both bits 3 and 4 set.
+        let is_inner4 = (meta4 & (meta4 << 1u)) & 0x10101010u;
+        let inner_mask4 = (is_inner4 >> 4u) * 0xffu;
+        let bit_index4 = (meta4 ^ (r.oct_inv4 & inner_mask4)) & 0x1f1f1f1fu;
+        let child_bits4 = (meta4 >> 5u) & 0x07070707u;
+        let lo_x = select(q2.x, q2.y, half == 1u);
+        let hi_x = select(q2.z, q2.w, half == 1u);
+        let lo_y = select(q3.x, q3.y, half == 1u);
+        let hi_y = select(q3.z, q3.w, half == 1u);
+        let lo_z = select(q4.x, q4.y, half == 1u);
+        let hi_z = select(q4.z, q4.w, half == 1u);
+        for (var j = 0u; j < 4u; j++) {
+            let child_bits = byte_of(child_bits4, j);
+            if child_bits == 0u {
+                continue;
+            }
+            let qlo = vec3<f32>(f32(byte_of(lo_x, j)), f32(byte_of(lo_y, j)), f32(byte_of(lo_z, j)));
+            let qhi = vec3<f32>(f32(byte_of(hi_x, j)), f32(byte_of(hi_y, j)), f32(byte_of(hi_z, j)));
+            let near = select(qlo, qhi, neg);
+            let far = select(qhi, qlo, neg);
+            let t0 = near * adj_inv + adj_o;
+            let t1 = far * adj_inv + adj_o;
+            let tn = max(max(t0.x, t0.y), max(t0.z, tmin));
+            let tf = min(min(t1.x, t1.y), min(t1.z, tmax));
+            if tn <= tf {
+                hitmask |= child_bits << byte_of(bit_index4, j);
+            }
+        }
+    }
+    return vec4<u32>(hitmask, q1.x, q1.y, (q0.w >> 24u) & 0xffu);
+}
+
+// Moller-Trumbore, two-sided. Returns (t, u, v) with t = INF on a miss outside (tmin, tmax).
+fn intersect_triangle(tri: Triangle, r: Ray, tmin: f32, tmax: f32) -> vec3<f32> {
+    let pv = cross(r.d, tri.e2);
+    let det = dot(tri.e1, pv);
+    if abs(det) < 1e-30 {
+        return vec3<f32>(INF, 0.0, 0.0);
+    }
+    let inv_det = 1.0 / det;
+    let tv = r.o - tri.v0;
+    let u = dot(tv, pv) * inv_det;
+    let qv = cross(tv, tri.e1);
+    let v = dot(r.d, qv) * inv_det;
+    let t = dot(tri.e2, qv) * inv_det;
+    if u < 0.0 || v < 0.0 || u + v > 1.0 || t <= tmin || t >= tmax {
+        return vec3<f32>(INF, 0.0, 0.0);
+    }
+    return vec3<f32>(t, u, v);
+}
+
+// Closest triangle with t in (tmin, tmax) through mesh TLAS + BLASes. With `any` set, returns the
+// first hit found (shadow rays).
+fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, any: bool) -> Hit {
+    var hit: Hit;
+    hit.t = tmax_in;
+    hit.inst = NONE;
+    hit.tri = NONE;
+    let root = frame.roots.x;
+    if root == NONE {
+        return hit;
+    }
+    let world = make_ray(wo, wd);
+    var r = world;
+    var stack: array<vec2<u32>, STACK_SIZE>;
+    var sp = 0u;
+    var tlas_sp = NONE;      // stack size when the current BLAS was entered; NONE while in the TLAS
+    var cur_inst = NONE;
+    var cur = vec2<u32>(root, 0x80000000u);
+    loop {
+        var prim = vec2<u32>(0u, 0u);
+        if (cur.y & 0xff000000u) != 0u {
+            let hits_imask = cur.y;
+            let child_offset = firstbithigh(hits_imask);
+            cur.y &= ~(1u << child_offset);
+            if (cur.y & 0xff000000u) != 0u {
+                stack[sp] = cur;
+                sp += 1u;
+            }
+            let slot_index = (child_offset - 24u) ^ (r.oct_inv4 & 0xffu);
+            let relative = countOneBits(hits_imask & ~(0xffffffffu << slot_index));
+            let child = cur.x + relative;
+            let res = intersect_node(child, r, tmin, hit.t);
+            // A node group keeps imask in its low byte (for the relative index); one with no inner
+            // hits left is dropped, so a group without bits 24..31 is always a primitive group.
+            cur = select(vec2<u32>(0u, 0u), vec2<u32>(res.y, (res.x & 0xff000000u) | res.w), (res.x & 0xff000000u) != 0u);
+            prim = vec2<u32>(res.z, res.x & 0x00ffffffu);
+        } else {
+            // A group holding only primitives (pushed below, or left from a node).
+            prim = cur;
+            cur = vec2<u32>(0u, 0u);
+        }
+        while prim.y != 0u {
+            let local = firstbithigh(prim.y);
+            prim.y &= ~(1u << local);
+            let index = prim.x + local;
+            if tlas_sp == NONE {
+                // TLAS leaf: an instance. Save what is left, enter its BLAS in object space.
+                if prim.y != 0u {
+                    stack[sp] = prim;
+                    sp += 1u;
+                }
+                if (cur.y & 0xff000000u) != 0u {
+                    stack[sp] = cur;
+                    sp += 1u;
+                }
+                let inst = mesh_instances[index];
+                cur_inst = index;
+                tlas_sp = sp;
+                r = make_ray(xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo), xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd));
+                cur = vec2<u32>(inst.blas_root, 0x80000000u);
+                prim.y = 0u;
+            } else {
+                let h = intersect_triangle(triangles[index], r, tmin, hit.t);
+                if h.x < hit.t {
+                    hit.t = h.x;
+                    hit.u = h.y;
+                    hit.v = h.z;
+                    hit.inst = cur_inst;
+                    hit.tri = index;
+                    if any {
+                        return hit;
+                    }
+                }
+            }
+        }
+        if (cur.y & 0xff000000u) == 0u && (cur.y & 0x00ffffffu) == 0u {
+            if sp == tlas_sp {
+                // Leaving the BLAS: back to the world-space ray.
+                tlas_sp = NONE;
+                r = world;
+            }
+            if sp == 0u {
+                break;
+            }
+            sp -= 1u;
+            cur = stack[sp];
+        }
+    }
+    return hit;
+}
+
+// Every volume box crossed by the ray in (tmin, tmax), sorted by entry; at most MAX_INTERVALS.
+const MAX_INTERVALS: u32 = 8u;
+
+struct Intervals {
+    n: u32,
+    iv: array<Interval, MAX_INTERVALS>,
+};
+
+fn box_unit(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
+    let inv = vec3<f32>(safe_inverse(d.x), safe_inverse(d.y), safe_inverse(d.z));
+    let a = (vec3<f32>(0.0) - o) * inv;
+    let b = (vec3<f32>(1.0) - o) * inv;
+    let lo = min(a, b);
+    let hi = max(a, b);
+    return vec2<f32>(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
+}
+
+fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Intervals {
+    var out: Intervals;
+    out.n = 0u;
+    let root = frame.roots.y;
+    if root == NONE {
+        return out;
+    }
+    let r = make_ray(wo, wd);
+    var stack: array<vec2<u32>, STACK_SIZE>;
+    var sp = 0u;
+    var cur = vec2<u32>(root, 0x80000000u);
+    loop {
+        var prim = vec2<u32>(0u, 0u);
+        if (cur.y & 0xff000000u) != 0u {
+            let hits_imask = cur.y;
+            let child_offset = firstbithigh(hits_imask);
+            cur.y &= ~(1u << child_offset);
+            if (cur.y & 0xff000000u) != 0u {
+                stack[sp] = cur;
+                sp += 1u;
+            }
+            let slot_index = (child_offset - 24u) ^ (r.oct_inv4 & 0xffu);
+            let relative = countOneBits(hits_imask & ~(0xffffffffu << slot_index));
+            let res = intersect_node(cur.x + relative, r, tmin, tmax);
+            // A node group keeps imask in its low byte (for the relative index); one with no inner
+            // hits left is dropped, so a group without bits 24..31 is always a primitive group.
+            cur = select(vec2<u32>(0u, 0u), vec2<u32>(res.y, (res.x & 0xff000000u) | res.w), (res.x & 0xff000000u) != 0u);
+            prim = vec2<u32>(res.z, res.x & 0x00ffffffu);
+        } else {
+            prim = cur;
+            cur = vec2<u32>(0u, 0u);
+        }
+        while prim.y != 0u {
+            let local = firstbithigh(prim.y);
+            prim.y &= ~(1u << local);
+            let slot = prim.x + local;
+            let inst = volume_instances[slot];
+            let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
+            let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+            let tt = box_unit(uo, ud);
+            let t0 = max(tt.x, tmin);
+            let t1 = min(tt.y, tmax);
+            if t0 < t1 && out.n < MAX_INTERVALS {
+                // insertion sort by entry
+                var k = out.n;
+                while k > 0u && out.iv[k - 1u].t0 > t0 {
+                    out.iv[k] = out.iv[k - 1u];
+                    k -= 1u;
+                }
+                out.iv[k] = Interval(t0, t1, inst.index, slot);
+                out.n += 1u;
+            }
+        }
+        if (cur.y & 0xff000000u) == 0u && (cur.y & 0x00ffffffu) == 0u {
+            if sp == 0u {
+                break;
+            }
+            sp -= 1u;
+            cur = stack[sp];
+        }
+    }
+    return out;
+}

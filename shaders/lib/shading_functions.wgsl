@@ -1,0 +1,153 @@
+// Surface shading: Phong with shadow rays to each light, and surface AO.
+#import "lib/volume_functions.wgsl"
+#import "lib/random_functions.wgsl"
+
+fn oct_decode(p: u32) -> vec3<f32> {
+    let e = vec2<f32>(f32(p & 0xffffu), f32(p >> 16u)) / 65535.0 * 2.0 - 1.0;
+    var n = vec3<f32>(e.x, e.y, 1.0 - abs(e.x) - abs(e.y));
+    if n.z < 0.0 {
+        let s = vec2<f32>(select(-1.0, 1.0, n.x >= 0.0), select(-1.0, 1.0, n.y >= 0.0));
+        let xy = (1.0 - abs(n.yx)) * s;
+        n = vec3<f32>(xy.x, xy.y, n.z);
+    }
+    return normalize(n);
+}
+
+struct SurfacePoint {
+    p: vec3<f32>,
+    n: vec3<f32>,       // shading normal, facing the viewer
+    ng: vec3<f32>,      // geometric normal, facing the viewer
+    mat: u32,
+};
+
+fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
+    let inst = mesh_instances[hit.inst];
+    let tri = triangles[hit.tri];
+    let at = tri_attrs[hit.tri];
+    var sp: SurfacePoint;
+    sp.p = wo + wd * hit.t;
+    let w = 1.0 - hit.u - hit.v;
+    let n_obj = oct_decode(at.x) * w + oct_decode(at.y) * hit.u + oct_decode(at.z) * hit.v;
+    let ng_obj = cross(tri.e1, tri.e2);
+    // Normals transform by the inverse transpose: n_world = transpose(W2O) * n_obj.
+    let n = normalize(inst.w2o0.xyz * n_obj.x + inst.w2o1.xyz * n_obj.y + inst.w2o2.xyz * n_obj.z);
+    let ng = normalize(inst.w2o0.xyz * ng_obj.x + inst.w2o1.xyz * ng_obj.y + inst.w2o2.xyz * ng_obj.z);
+    let flip = select(1.0, -1.0, dot(ng, wd) > 0.0);
+    sp.ng = ng * flip;
+    sp.n = n * flip;
+    if dot(sp.n, sp.ng) < 0.0 {
+        sp.n = sp.ng;
+    }
+    sp.mat = select(at.w, inst.flags - 1u, inst.flags != 0u);
+    return sp;
+}
+
+fn material_opacity(m: u32) -> f32 {
+    return select(1.0, materials[m].diffuse.w, (frame.size.w & FLAG_TRANSPARENCY) != 0u);
+}
+
+// Offset along the geometric normal, scaled to the magnitude of the position (float spacing).
+fn offset_origin(p: vec3<f32>, ng: vec3<f32>) -> vec3<f32> {
+    let s = max(1.0, max(abs(p.x), max(abs(p.y), abs(p.z))));
+    return p + ng * (2e-4 * s);
+}
+
+// Fraction of light reaching p through triangles (translucent ones pass 1 - opacity) and volumes.
+fn shadow_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
+    var trans = 1.0;
+    if (frame.size.w & FLAG_TRANSPARENCY) == 0u {
+        let h = trace_triangles(o, dir, 0.0, tmax, true);
+        if h.inst != NONE {
+            return 0.0;
+        }
+    } else {
+        var t = 0.0;
+        for (var k = 0u; k < frame.roots.w; k++) {
+            let h = trace_triangles(o, dir, t, tmax, false);
+            if h.inst == NONE {
+                break;
+            }
+            let inst = mesh_instances[h.inst];
+            let m = select(tri_attrs[h.tri].w, inst.flags - 1u, inst.flags != 0u);
+            trans *= 1.0 - material_opacity(m);
+            if trans < 1e-3 {
+                return 0.0;
+            }
+            t = h.t;
+        }
+    }
+    return trans;
+}
+
+// Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by its opacity.
+fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
+    var seed = seed_in;
+    if (frame.size.w & FLAG_AO) == 0u {
+        return 1.0;
+    }
+    let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
+    let ndir = select(frame.ao.x, frame.ao.z, progressive);
+    let radius = frame.params.w;
+    let basis = onb(sp.ng);
+    let o = offset_origin(sp.p, sp.ng);
+    let rot = select(0.5, rand01(&seed), (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u);
+    var occ = 0.0;
+    for (var i = 0u; i < ndir; i++) {
+        // Stratified: direction i of ndir in a Fibonacci spiral over the disk, jittered by rot.
+        let u1 = (f32(i) + 0.5) / f32(ndir);
+        let u2 = fract(f32(i) * 0.6180339887 + rot);
+        let d = basis * cosine_hemisphere(u1, u2);
+        var trans = 1.0;
+        var t = 0.0;
+        for (var k = 0u; k < 4u; k++) {
+            let h = trace_triangles(o, d, t, radius, false);
+            if h.inst == NONE {
+                break;
+            }
+            let inst = mesh_instances[h.inst];
+            let m = select(tri_attrs[h.tri].w, inst.flags - 1u, inst.flags != 0u);
+            trans *= 1.0 - material_opacity(m);
+            if trans < 1e-3 {
+                break;
+            }
+            t = h.t;
+        }
+        occ += 1.0 - trans;
+    }
+    return 1.0 - frame.params.z * occ / f32(ndir);
+}
+
+// Phong shading of a surface point, straight (not premultiplied) colour.
+fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32) -> vec3<f32> {
+    let m = materials[sp.mat];
+    let ao = surface_ao(sp, seed);
+    var c = m.diffuse.rgb * frame.params.y * ao;
+    let o = offset_origin(sp.p, sp.ng);
+    for (var i = 0u; i < frame.roots.z; i++) {
+        let l = lights[i];
+        var ldir: vec3<f32>;
+        var ldist = INF;
+        if l.pos_dir.w == 0.0 {
+            ldir = l.pos_dir.xyz;
+        } else {
+            let dl = l.pos_dir.xyz - sp.p;
+            ldist = length(dl);
+            ldir = dl / max(ldist, 1e-20);
+        }
+        let ndl = dot(sp.n, ldir);
+        if ndl <= 0.0 || dot(sp.ng, ldir) <= 0.0 {
+            continue;
+        }
+        var vis = 1.0;
+        if (frame.size.w & FLAG_SHADOWS) != 0u {
+            vis = shadow_transmittance(o, ldir, ldist);
+            if vis <= 0.0 {
+                continue;
+            }
+        }
+        let r = reflect(-ldir, sp.n);
+        let spec = pow(max(dot(r, -wd), 0.0), max(m.specular.w, 1.0));
+        c += vis * l.color.rgb * (m.diffuse.rgb * ndl + m.specular.rgb * spec);
+    }
+    return c;
+}

@@ -1,0 +1,219 @@
+// Volume sampling and front-to-back emission-absorption marching of every volume along a ray.
+//
+// The transfer function LUT holds (rgb, sigma_ref) with sigma_ref = -ln(1 - alpha): the extinction
+// over one reference length (one voxel), so a sub-interval of world length L composites with
+// alpha = 1 - exp(-sigma_ref * L / ref). Sub-intervals lie on a grid of the world step anchored at
+// the last volume entry or exit, clipped to the segment being marched, and each is sampled at its
+// midpoint. Clipping to a triangle's t and to box faces therefore leaves no gap and loses no
+// triangle in the last step (the thesis's Figure 4.2 artifact), and a constant box integrates to
+// exactly exp(-sigma * L). Overlapping volumes are marched together: their extinctions add and
+// their colours mix in proportion to extinction.
+#import "lib/bvh_functions.wgsl"
+
+struct Sample {
+    rgb: vec3<f32>,
+    sigma: f32,   // extinction per world length
+};
+
+fn atlas_coord(vi: VolumeInfo, u: vec3<f32>) -> vec3<f32> {
+    return clamp(vi.atlas_offset.xyz + u * vi.atlas_scale.xyz, vi.clamp_lo.xyz, vi.clamp_hi.xyz);
+}
+
+fn lut_lookup(vi: VolumeInfo, s: f32) -> vec4<f32> {
+    let n = frame.counts.z;
+    let lc = clamp(s * vi.atlas_scale.w + vi.clamp_lo.w, 0.0, 1.0) * f32(n - 1u);
+    let i0 = min(u32(lc), n - 2u);
+    let f = lc - f32(i0);
+    let base = u32(vi.atlas_offset.w);
+    return mix(luts[base + i0], luts[base + i0 + 1u], f);
+}
+
+fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
+    let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, u), 0.0).r;
+    let c = lut_lookup(vi, s);
+    return Sample(c.rgb, c.a * vi.clamp_hi.w);
+}
+
+// Volume AO factor (1 = unoccluded) at unit position u of instance `vol`.
+fn volume_ao(vol: u32, vi: VolumeInfo, u: vec3<f32>, seed: u32) -> f32 {
+    if (frame.size.w & FLAG_AO) == 0u {
+        return 1.0;
+    }
+    if (frame.size.w & FLAG_AO_VOLUME_TEX) != 0u && vi.mc_dims.w != NONE {
+        let tc = clamp(vi.ao_offset.xyz + u * vi.atlas_scale.xyz, vi.clamp_lo.xyz - vi.atlas_offset.xyz + vi.ao_offset.xyz, vi.clamp_hi.xyz - vi.atlas_offset.xyz + vi.ao_offset.xyz);
+        return textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
+    }
+    return volume_ao_rays(vi, u, seed);
+}
+
+// Hernell et al. 2010 local AO by rays: for a sample, rays in N directions march a radius of R
+// voxels through the volume accumulating the transfer function's opacity; the mean occlusion,
+// times the strength, darkens the sample (black composited in front with that alpha). Defined in
+// voxel space, so it does not depend on the instance transform.
+fn volume_ao_rays(vi: VolumeInfo, u: vec3<f32>, seed_in: u32) -> f32 {
+    var seed = seed_in;
+    let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
+    let ndir = select(frame.ao.x, frame.ao.z, progressive);
+    let nsteps = frame.ao.y;
+    let step_vox = frame.params2.x / f32(nsteps);
+    let rot = select(0.0, rand01(&seed), progressive);
+    let du_scale = step_vox / vec3<f32>(vi.dims.xyz);
+    var occ = 0.0;
+    for (var i = 0u; i < ndir; i++) {
+        // Progressive: a randomly rotated spherical Fibonacci set per frame and pixel.
+        let du = fibonacci_sphere(i, ndir, rot) * du_scale;
+        var tau = 0.0;
+        for (var k = 0u; k < nsteps; k++) {
+            let p = u + du * (f32(k) + 0.5);
+            if any(p < vec3<f32>(0.0)) || any(p > vec3<f32>(1.0)) {
+                break;
+            }
+            let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, p), 0.0).r;
+            tau += lut_lookup(vi, s).a;
+        }
+        occ += 1.0 - exp(-tau * step_vox);
+    }
+    return 1.0 - frame.params.z * occ / f32(ndir);
+}
+
+// Occupancy of the macrocell holding unit position u of instance vi (1 = may be visible).
+fn macrocell_cell(vi: VolumeInfo, u: vec3<f32>) -> vec3<u32> {
+    let mcs = f32(frame.counts.w);
+    let c = vec3<i32>(floor(u * vec3<f32>(vi.dims.xyz) / mcs));
+    return vec3<u32>(clamp(c, vec3<i32>(0), vec3<i32>(vi.mc_dims.xyz) - vec3<i32>(1)));
+}
+
+fn macrocell_occupied(vi: VolumeInfo, c: vec3<u32>) -> bool {
+    let idx = vi.dims.w + c.x + vi.mc_dims.x * (c.y + vi.mc_dims.y * c.z);
+    return macrocells[idx] != 0u;
+}
+
+// Parametric exit of the ray (unit space uo + t * ud) from macrocell c.
+fn macrocell_exit(vi: VolumeInfo, c: vec3<u32>, uo: vec3<f32>, ud: vec3<f32>) -> f32 {
+    let mcs = f32(frame.counts.w);
+    let dims = vec3<f32>(vi.dims.xyz);
+    let lo = vec3<f32>(c) * mcs / dims;
+    let hi = min((vec3<f32>(c) + 1.0) * mcs / dims, vec3<f32>(1.0));
+    let inv = vec3<f32>(safe_inverse(ud.x), safe_inverse(ud.y), safe_inverse(ud.z));
+    let a = (lo - uo) * inv;
+    let b = (hi - uo) * inv;
+    let m = max(a, b);
+    return min(min(m.x, m.y), m.z);
+}
+
+struct MarchState {
+    acc: vec4<f32>,
+    seed: u32,
+    samples: u32,
+};
+
+// Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back.
+// (State passes by value: naga 30's SPIR-V writer panics on struct pointers used this way.)
+fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
+    var st = st_in;
+    let n = ivs.n;
+    if n == 0u {
+        return st;
+    }
+    let term = frame.params.x;
+    let ess = (frame.size.w & FLAG_ESS) != 0u;
+    // Unit-space rays of each interval's volume.
+    var uo: array<vec3<f32>, MAX_INTERVALS>;
+    var ud: array<vec3<f32>, MAX_INTERVALS>;
+    for (var i = 0u; i < n; i++) {
+        let inst = volume_instances[ivs.iv[i].slot];
+        uo[i] = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
+        ud[i] = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+    }
+    var t = max(a, ivs.iv[0].t0);
+    var guard = 0u;
+    loop {
+        if t >= b || st.acc.a >= term {
+            break;
+        }
+        guard += 1u;
+        if guard > 1000000u {
+            break;
+        }
+        // Active set, next event and grid anchor at t.
+        var next_event = b;
+        var anchor = -INF;
+        var dt = INF;
+        var live = 0u; // bit mask over intervals
+        for (var i = 0u; i < n; i++) {
+            let iv = ivs.iv[i];
+            if iv.t0 > t {
+                next_event = min(next_event, iv.t0);
+            } else if iv.t1 > t {
+                live |= 1u << i;
+                dt = min(dt, volumes[iv.vol].step.x);
+                next_event = min(next_event, iv.t1);
+                anchor = max(anchor, iv.t0);
+            } else {
+                anchor = max(anchor, iv.t1);
+            }
+        }
+        if live == 0u {
+            t = next_event;
+            continue;
+        }
+        let k = floor((t - anchor) / dt);
+        var end = min(anchor + (k + 1.0) * dt, next_event);
+        if end <= t {
+            end = min(t + dt, next_event);
+        }
+        if ess {
+            // Skip whole grid steps inside macrocells that are empty for every live volume.
+            var skip_to = INF;
+            var empty = true;
+            for (var i = 0u; i < n; i++) {
+                if (live & (1u << i)) == 0u {
+                    continue;
+                }
+                let vi = volumes[ivs.iv[i].vol];
+                let p = uo[i] + ud[i] * t;
+                let c = macrocell_cell(vi, p);
+                if macrocell_occupied(vi, c) {
+                    empty = false;
+                    break;
+                }
+                skip_to = min(skip_to, macrocell_exit(vi, c, uo[i], ud[i]));
+            }
+            if empty {
+                let target_t = min(skip_to, next_event);
+                let snapped = anchor + floor((target_t - anchor) / dt) * dt;
+                if snapped > t {
+                    t = min(snapped, b);
+                    continue;
+                }
+            }
+        }
+        let mid = 0.5 * (t + end);
+        var sigma = 0.0;
+        var col = vec3<f32>(0.0);
+        for (var i = 0u; i < n; i++) {
+            if (live & (1u << i)) == 0u {
+                continue;
+            }
+            let vidx = ivs.iv[i].vol;
+            let vi = volumes[vidx];
+            let p = uo[i] + ud[i] * mid;
+            let smp = sample_volume(vi, p);
+            if smp.sigma > 0.0 {
+                // Seeds pass by value: naga 30's SPIR-V writer panics on pointers to members
+                // passed to functions (gfx-rs/wgpu#6875).
+                let ao = volume_ao(vidx, vi, p, pcg(st.seed + st.samples * 7919u + i));
+                sigma += smp.sigma;
+                col += smp.rgb * (smp.sigma * ao);
+            }
+        }
+        st.samples += 1u;
+        if sigma > 0.0 {
+            let alpha = 1.0 - exp(-sigma * (end - t));
+            let c = col / sigma;
+            st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
+        }
+        t = end;
+    }
+    return st;
+}

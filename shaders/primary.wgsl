@@ -1,0 +1,99 @@
+// Primary-ray megakernel: per pixel, march every volume along the ray up to the closest triangle,
+// composite that triangle (Phong, shadow rays, surface AO), and continue behind it while it is
+// translucent, front to back with premultiplied alpha, for up to max_layers triangles. Volumes in
+// front of, around and behind triangles all composite in depth order with no recursion.
+#import "lib/shading_functions.wgsl"
+
+@group(1) @binding(0) var<storage, read_write> out_color: array<vec4<f32>>;
+@group(1) @binding(1) var out_image: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(2) var<storage, read_write> out_stats: array<atomic<u32>>;
+
+fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
+    let w = f32(frame.size.x);
+    let h = f32(frame.size.y);
+    let sx = 2.0 * (f32(px.x) + 0.5) / w - 1.0;
+    let sy = 1.0 - 2.0 * (f32(px.y) + 0.5) / h;
+    if (frame.size.w & FLAG_ORTHO) != 0u {
+        return array<vec3<f32>, 2>(frame.eye.xyz + frame.cam_u.xyz * sx + frame.cam_v.xyz * sy, frame.cam_w.xyz);
+    }
+    return array<vec3<f32>, 2>(frame.eye.xyz, normalize(frame.cam_w.xyz + frame.cam_u.xyz * sx + frame.cam_v.xyz * sy));
+}
+
+var<workgroup> wg_samples: atomic<u32>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    if lid == 0u {
+        atomicStore(&wg_samples, 0u);
+    }
+    workgroupBarrier();
+    if gid.x < frame.size.x && gid.y < frame.size.y {
+        let n = render_pixel(gid.xy);
+        if n > 0u {
+            atomicAdd(&wg_samples, n);
+        }
+    }
+    workgroupBarrier();
+    if lid == 0u {
+        let total = atomicLoad(&wg_samples);
+        if total > 0u {
+            atomicAdd(&out_stats[0], total);
+        }
+    }
+}
+
+// Renders one pixel; returns the number of volume samples taken.
+fn render_pixel(gid: vec2<u32>) -> u32 {
+    let idx = gid.x + gid.y * frame.size.x;
+    let cr = camera_ray(gid);
+    let wo = cr[0];
+    let wd = cr[1];
+
+    if (frame.size.w & FLAG_DEBUG_HITS) != 0u {
+        // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
+        let h = trace_triangles(wo, wd, 0.0, INF, false);
+        var id = NONE;
+        var tri = NONE;
+        if h.inst != NONE {
+            id = mesh_instances[h.inst].index;
+            tri = triangles[h.tri].prim;
+        }
+        out_color[idx] = vec4<f32>(bitcast<f32>(id), bitcast<f32>(tri), select(-1.0, h.t, h.inst != NONE), 0.0);
+        return 0u;
+    }
+
+    var st: MarchState;
+    st.acc = vec4<f32>(0.0);
+    st.seed = pcg(idx ^ pcg(frame.size.z * 9781u + frame.ao.w));
+    st.samples = 0u;
+    var ivs = volume_intervals(wo, wd, 0.0, INF);
+    let term = frame.params.x;
+    var t = 0.0;
+    var layers = 0u;
+    loop {
+        let hit = trace_triangles(wo, wd, t, INF, false);
+        let t_end = select(INF, hit.t, hit.inst != NONE);
+        st = march_volumes(st, ivs, wo, wd, t, t_end);
+        if st.acc.a >= term || hit.inst == NONE {
+            break;
+        }
+        let sp = surface_point(hit, wo, wd);
+        let alpha = material_opacity(sp.mat);
+        let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u));
+        st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
+        layers += 1u;
+        if st.acc.a >= term || layers >= frame.roots.w {
+            break;
+        }
+        t = hit.t;
+    }
+    var c = st.acc + (1.0 - st.acc.a) * frame.background;
+    // Progressive refinement: running mean over frames since the last reset.
+    let blend = frame.params2.y;
+    if blend < 1.0 {
+        c = mix(out_color[idx], c, blend);
+    }
+    out_color[idx] = c;
+    textureStore(out_image, gid, clamp(c, vec4<f32>(0.0), vec4<f32>(1.0)));
+    return st.samples;
+}
