@@ -1,0 +1,4 @@
+use clap::Args;
+#[derive(Args, Debug)]
+pub struct BenchArgs {}
+pub fn run(_a: BenchArgs) -> anyhow::Result<()> { anyhow::bail!("not yet") }

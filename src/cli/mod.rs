@@ -1,0 +1,136 @@
+//! Command-line interface of the `vrt` binary.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+pub mod bench;
+pub mod render;
+
+#[derive(Parser, Debug)]
+#[command(name = "vrt", version, about = "Real-time ray tracing of volumetric data with triangle meshes (wgpu)")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a scene file, volumes and meshes, or the built-in default scene, to a PNG.
+    Render(render::RenderArgs),
+    /// Benchmark standard scenes (or given files) and print a table (or JSON).
+    Bench(bench::BenchArgs),
+    /// Print what a volume or mesh file holds; with no file (or --gpu), the GPU adapter.
+    Info(InfoArgs),
+}
+
+/// Options shared by commands that open a GPU.
+#[derive(Args, Debug, Clone, Default)]
+pub struct GpuArgs {
+    /// Adapter to use: substring of its name or a backend (vulkan, gl, ...). Also $VRT_ADAPTER.
+    #[arg(long)]
+    pub adapter: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// Volume (.mrc .map .ccp4 .dx .cube .nrrd .nhdr .raw, optionally .gz) or mesh (.obj) files.
+    pub files: Vec<PathBuf>,
+    /// Also open the GPU, list adapters and run a trivial compute shader.
+    #[arg(long)]
+    pub gpu: bool,
+    #[command(flatten)]
+    pub gpu_args: GpuArgs,
+    #[command(flatten)]
+    pub raw: RawArgs,
+}
+
+/// How to read a headerless `.raw` volume.
+#[derive(Args, Debug, Clone, Default)]
+pub struct RawArgs {
+    /// Dimensions of a .raw volume, e.g. 32x32x32.
+    #[arg(long, value_name = "XxYxZ")]
+    pub raw_dims: Option<String>,
+    /// Voxel type of a .raw volume: u8, i8, u16, i16, f32.
+    #[arg(long, default_value = "u8")]
+    pub raw_type: String,
+    /// A .raw volume is big-endian.
+    #[arg(long)]
+    pub raw_big_endian: bool,
+}
+
+impl RawArgs {
+    pub fn load_options(&self) -> Result<vrt_core::io::LoadOptions> {
+        let mut o = vrt_core::io::LoadOptions::default();
+        if let Some(d) = &self.raw_dims {
+            let dims: Vec<u32> = d.split(['x', 'X', ',']).map(|s| s.trim().parse::<u32>()).collect::<Result<_, _>>().with_context(|| format!("--raw-dims {d:?}: expected e.g. 32x32x32"))?;
+            if dims.len() != 3 {
+                bail!("--raw-dims {d:?}: expected three numbers, e.g. 32x32x32");
+            }
+            let voxel_type = match self.raw_type.as_str() {
+                "u8" => vrt_core::VoxelType::U8,
+                "i8" => vrt_core::VoxelType::I8,
+                "u16" => vrt_core::VoxelType::U16,
+                "i16" => vrt_core::VoxelType::I16,
+                "f32" => vrt_core::VoxelType::F32,
+                t => bail!("--raw-type {t:?}: expected u8, i8, u16, i16 or f32"),
+            };
+            o.raw = Some(vrt_core::io::RawSpec { dims: [dims[0], dims[1], dims[2]], voxel_type, big_endian: self.raw_big_endian, header_bytes: 0, spacing: [1.0; 3] });
+        }
+        Ok(o)
+    }
+}
+
+pub fn open_gpu(args: &GpuArgs) -> Result<vrt_gpu::GpuContext> {
+    let ctx = vrt_gpu::GpuContext::new(args.adapter.as_deref())?;
+    Ok(ctx)
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Info(a) => info(a),
+    }
+}
+
+fn info(a: InfoArgs) -> Result<()> {
+    let opts = a.raw.load_options()?;
+    for f in &a.files {
+        let text = if vrt_core::io::is_mesh_path(f) || opts.raw.is_none() {
+            vrt_core::info::describe_file(f)?
+        } else {
+            let v = vrt_core::io::load_volume_with(f, &opts)?;
+            vrt_core::info::describe_volume(&v)
+        };
+        println!("{text}");
+    }
+    if a.gpu || a.files.is_empty() {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env());
+        let adapters = vrt_gpu::GpuContext::adapters(&instance);
+        println!("adapters:");
+        for ad in &adapters {
+            println!("  {}", vrt_gpu::describe_adapter(&ad.get_info()));
+        }
+        let ctx = open_gpu(&a.gpu_args)?;
+        let info = ctx.info();
+        println!("using: {}", vrt_gpu::describe_adapter(&info));
+        let l = ctx.device.limits();
+        println!(
+            "limits: 3D texture {}, storage buffer binding {} MiB, buffer {} MiB; timestamps: {}",
+            l.max_texture_dimension_3d,
+            l.max_storage_buffer_binding_size / (1 << 20),
+            l.max_buffer_size / (1 << 20),
+            ctx.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+        );
+        let input: Vec<u32> = (0..256).collect();
+        let out = vrt_gpu::run_trivial(&ctx.device, &ctx.queue, &input)?;
+        let ok = out.iter().enumerate().all(|(i, &v)| v == (i as u32) * (i as u32) + i as u32);
+        println!("trivial compute shader: {}", if ok { "ok" } else { "WRONG RESULT" });
+        if !ok {
+            bail!("the trivial compute shader returned wrong values on {}", info.name);
+        }
+    }
+    Ok(())
+}

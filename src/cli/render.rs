@@ -1,0 +1,240 @@
+//! `vrt render`: render a scene to a PNG.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use vrt_core::{Light, Preset, Scene, TransferFunction};
+
+use super::{open_gpu, GpuArgs, RawArgs};
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct EffectArgs {
+    /// Image width in pixels.
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// March step as a fraction of a voxel.
+    #[arg(long)]
+    pub step: Option<f32>,
+    /// Turn triangle shadow rays on or off.
+    #[arg(long)]
+    pub shadows: Option<bool>,
+    /// Honour material opacity (translucent triangles) or draw every triangle opaque.
+    #[arg(long)]
+    pub transparency: Option<bool>,
+    /// Ambient occlusion on or off.
+    #[arg(long)]
+    pub ao: Option<bool>,
+    /// AO directions.
+    #[arg(long)]
+    pub ao_directions: Option<u32>,
+    /// AO march steps per direction.
+    #[arg(long)]
+    pub ao_steps: Option<u32>,
+    /// AO radius in voxels (volumes).
+    #[arg(long)]
+    pub ao_radius: Option<f32>,
+    /// AO radius in world units (surfaces).
+    #[arg(long)]
+    pub ao_surface_radius: Option<f32>,
+    /// AO strength in [0, 1].
+    #[arg(long)]
+    pub ao_strength: Option<f32>,
+    /// Empty-space skipping on or off.
+    #[arg(long)]
+    pub skipping: Option<bool>,
+    /// Most translucent layers per ray.
+    #[arg(long)]
+    pub max_layers: Option<u32>,
+    /// Background colour as r,g,b (0..1).
+    #[arg(long, value_name = "R,G,B")]
+    pub background: Option<String>,
+}
+
+impl EffectArgs {
+    pub fn apply(&self, s: &mut vrt_core::RenderSettings) -> Result<()> {
+        if let Some(v) = self.width {
+            s.width = v;
+        }
+        if let Some(v) = self.height {
+            s.height = v;
+        }
+        if let Some(v) = self.step {
+            s.step_size = v;
+        }
+        if let Some(v) = self.shadows {
+            s.shadows = v;
+        }
+        if let Some(v) = self.transparency {
+            s.transparency = v;
+        }
+        if let Some(v) = self.ao {
+            s.ao.enabled = v;
+        }
+        if let Some(v) = self.ao_directions {
+            s.ao.directions = v;
+        }
+        if let Some(v) = self.ao_steps {
+            s.ao.steps = v;
+        }
+        if let Some(v) = self.ao_radius {
+            s.ao.radius_voxels = v;
+        }
+        if let Some(v) = self.ao_surface_radius {
+            s.ao.surface_radius = v;
+        }
+        if let Some(v) = self.ao_strength {
+            s.ao.strength = v;
+        }
+        if let Some(v) = self.skipping {
+            s.empty_space_skipping = v;
+        }
+        if let Some(v) = self.max_layers {
+            s.max_layers = v;
+        }
+        if let Some(b) = &self.background {
+            let c: Vec<f32> = b.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().with_context(|| format!("--background {b:?}: expected r,g,b"))?;
+            if c.len() != 3 {
+                bail!("--background {b:?}: expected three numbers r,g,b");
+            }
+            s.background = [c[0], c[1], c[2], 1.0];
+        }
+        s.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(())
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// Scene file (.toml), or volume and mesh files to show together. None: the default scene.
+    pub inputs: Vec<PathBuf>,
+    /// Output PNG.
+    #[arg(short, long, default_value = "vrt.png")]
+    pub output: PathBuf,
+    /// Render N frames and print the median and spread of the frame time.
+    #[arg(long, default_value_t = 1)]
+    pub frames: u32,
+    /// Progressive AO: accumulate this many frames with a few directions each.
+    #[arg(long)]
+    pub progressive: Option<u32>,
+    #[command(flatten)]
+    pub effects: EffectArgs,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+    #[command(flatten)]
+    pub raw: RawArgs,
+}
+
+/// A preset transfer function for a freshly loaded volume.
+pub fn auto_transfer(v: &vrt_core::Volume) -> TransferFunction {
+    let s = &v.stats;
+    if s.min < 0.0 && s.max > 0.0 && s.min.abs() > 0.2 * s.max.abs() {
+        TransferFunction::preset(Preset::Diverging, s)
+    } else if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
+        TransferFunction::preset(Preset::Density, s)
+    } else {
+        TransferFunction::preset(Preset::Grey, s)
+    }
+}
+
+/// Builds a scene from inputs: a scene file, or volumes and meshes (camera fitted).
+pub fn scene_from_inputs(inputs: &[PathBuf], raw: &RawArgs) -> Result<Scene> {
+    if inputs.is_empty() {
+        return Ok(vrt_core::default_scene());
+    }
+    if inputs.len() == 1 && is_scene_file(&inputs[0]) {
+        return Ok(vrt_core::scene_file::load_scene(&inputs[0])?);
+    }
+    let opts = raw.load_options()?;
+    let mut scene = Scene::default();
+    for f in inputs {
+        if is_scene_file(f) {
+            bail!("{}: a scene file must be given alone", f.display());
+        } else if vrt_core::io::is_mesh_path(f) {
+            let m = vrt_core::io::load_mesh(f)?;
+            scene.add_mesh(m, glam::Mat4::IDENTITY);
+        } else {
+            let v = vrt_core::io::load_volume_with(f, &opts)?;
+            let tf = auto_transfer(&v);
+            scene.add_volume(v, glam::Mat4::IDENTITY, tf);
+        }
+    }
+    scene.lights.push(Light::Directional { direction: glam::Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+    scene.camera = vrt_core::Camera::look_at(glam::Vec3::new(0.0, 0.0, 1.0), glam::Vec3::ZERO, glam::Vec3::Y, 40.0);
+    scene.fit_camera();
+    Ok(scene)
+}
+
+fn is_scene_file(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+}
+
+pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n == 0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let q = |p: f64| v[((n - 1) as f64 * p).round() as usize];
+    (q(0.5), q(0.05), q(0.95))
+}
+
+pub fn run(a: RenderArgs) -> Result<()> {
+    let mut scene = scene_from_inputs(&a.inputs, &a.raw)?;
+    a.effects.apply(&mut scene.settings)?;
+    let ctx = open_gpu(&a.gpu)?;
+    let info = ctx.info();
+    eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));
+    let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
+    let t0 = Instant::now();
+    let prepared = renderer.prepare(&scene)?;
+    eprintln!(
+        "prepared in {:.1} ms: {} volume instances, {} mesh instances, {} triangles, {:.1} MiB on the GPU",
+        t0.elapsed().as_secs_f64() * 1e3,
+        prepared.volume_instance_count,
+        prepared.mesh_instance_count,
+        prepared.accel.triangles.len(),
+        prepared.gpu_bytes as f64 / (1 << 20) as f64
+    );
+    let (w, h) = (scene.settings.width, scene.settings.height);
+    let mut target = renderer.create_target(w, h)?;
+    let frames = match a.progressive {
+        Some(n) => {
+            renderer.ao_mode = vrt_gpu::AoMode::Progressive { directions_per_frame: (scene.settings.ao.directions / n.max(1)).max(1) };
+            n.max(a.frames)
+        }
+        None => a.frames.max(1),
+    };
+    renderer.timing = frames > 1 && renderer.has_timestamps();
+    let mut wall = Vec::new();
+    let mut gpu = Vec::new();
+    for _ in 0..frames {
+        let t = Instant::now();
+        let fi = renderer.render(&prepared, &mut target, &scene.camera, &scene.settings)?;
+        renderer.wait()?;
+        wall.push(t.elapsed().as_secs_f64() * 1e3);
+        if let Some(g) = fi.gpu_ms {
+            gpu.push(g);
+        }
+        if a.progressive.is_none() {
+            target.reset_accumulation();
+        }
+    }
+    if frames > 1 {
+        // The first frame includes pipeline warm-up: leave it out.
+        let (m, lo, hi) = median_and_spread(&mut wall[1..].to_vec());
+        eprintln!("{} frames at {w}x{h}: wall median {m:.3} ms (p5 {lo:.3}, p95 {hi:.3}), {:.1} fps", frames - 1, 1e3 / m);
+        if gpu.len() > 1 {
+            let (m, lo, hi) = median_and_spread(&mut gpu[1..].to_vec());
+            eprintln!("GPU median {m:.3} ms (p5 {lo:.3}, p95 {hi:.3}), {:.1} fps", 1e3 / m);
+        }
+    }
+    let px = target.read_rgba8(&ctx.device, &ctx.queue)?;
+    crate::save_png(&a.output, w, h, px)?;
+    eprintln!("wrote {}", a.output.display());
+    Ok(())
+}

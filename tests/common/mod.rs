@@ -1,0 +1,73 @@
+//! Shared helpers of the GPU tests: one device for the whole test binary (lavapipe in CI), and
+//! small analytic scenes.
+#![allow(dead_code)]
+
+use std::sync::OnceLock;
+
+use glam::{Mat3, Mat4, Vec3};
+use vrt::{Camera, Material, Mesh, Projection, Scene, TransferFunction, Volume, VoxelData};
+
+pub struct Gpu {
+    pub ctx: vrt::GpuContext,
+}
+
+pub fn gpu() -> &'static vrt::GpuContext {
+    static G: OnceLock<vrt::GpuContext> = OnceLock::new();
+    G.get_or_init(|| {
+        let ctx = vrt::GpuContext::new(None).expect("a GPU adapter (CI installs lavapipe: mesa-vulkan-drivers)");
+        eprintln!("test adapter: {}", vrt::gpu::describe_adapter(&ctx.info()));
+        ctx
+    })
+}
+
+pub fn renderer() -> vrt::Renderer {
+    let g = gpu();
+    vrt::Renderer::new(&g.device, &g.queue).expect("renderer")
+}
+
+/// Renders and returns the float colour buffer.
+pub fn render_color(r: &vrt::Renderer, scene: &Scene) -> Vec<[f32; 4]> {
+    let g = gpu();
+    let p = r.prepare(scene).expect("prepare");
+    let mut t = r.create_target(scene.settings.width, scene.settings.height).expect("target");
+    r.render(&p, &mut t, &scene.camera, &scene.settings).expect("render");
+    t.read_color(&g.device, &g.queue).expect("read back")
+}
+
+/// A constant-valued f32 volume of n^3 voxels filling the unit cube [-0.5, 0.5]^3.
+pub fn constant_volume(n: u32, value: f32) -> Volume {
+    let voxel = 1.0 / n as f32;
+    Volume::new("const", [n, n, n], VoxelData::F32(vec![value; (n * n * n) as usize]), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
+}
+
+/// A square of side 2 in the z = 0 plane (two triangles) with one material.
+pub fn quad(material: Material) -> Mesh {
+    let p = vec![Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];
+    Mesh::from_triangles("quad", p, vec![[0, 1, 2], [0, 2, 3]], material)
+}
+
+pub fn flat(rgb: [f32; 3], opacity: f32) -> Material {
+    Material { diffuse: rgb, specular: [0.0; 3], shininess: 1.0, opacity }
+}
+
+/// An empty analytic scene: no lights, ambient 1 (surfaces show their diffuse colour exactly),
+/// transparent black background, no AO, orthographic camera looking down -z.
+pub fn analytic_scene(size: u32) -> Scene {
+    let mut s = Scene::default();
+    s.settings.width = size;
+    s.settings.height = size;
+    s.settings.ambient = 1.0;
+    s.settings.background = [0.0; 4];
+    s.settings.shadows = false;
+    s.settings.early_termination = 1.0;
+    s.camera = Camera { eye: Vec3::new(0.0, 0.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, projection: Projection::Orthographic { height: 3.0 } };
+    s
+}
+
+pub fn constant_tf(alpha: f32, rgb: [f32; 3]) -> TransferFunction {
+    TransferFunction::constant(0.0, 2.0, [rgb[0], rgb[1], rgb[2], alpha])
+}
+
+pub fn scale(s: f32) -> Mat4 {
+    Mat4::from_scale(Vec3::splat(s))
+}
