@@ -19,8 +19,9 @@ struct Ray {
 };
 
 fn safe_inverse(x: f32) -> f32 {
-    if abs(x) < 1e-30 {
-        return select(-1e30, 1e30, x >= 0.0);
+    // Same clamp as the CPU reference (vrt_core::accel::RCP_CLAMP = 1e-20).
+    if abs(x) < 1e-20 {
+        return select(-1e20, 1e20, x >= 0.0);
     }
     return 1.0 / x;
 }
@@ -64,6 +65,9 @@ fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
     let adj_inv = extent * r.inv_d;
     let adj_o = (p - r.o) * r.inv_d;
     let neg = r.d < vec3<f32>(0.0);
+    // Conservative padding (vrt_core::accel::NODE_PAD = 2^-16): quantised child boxes must not
+    // miss a ray that the exact triangle test would accept at an edge.
+    let pad = 1.52587890625e-5 * (abs(adj_o) + 255.0 * abs(adj_inv));
     var hitmask = 0u;
     for (var half = 0u; half < 2u; half++) {
         let meta4 = select(q1.z, q1.w, half == 1u);
@@ -87,8 +91,8 @@ fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
             let qhi = vec3<f32>(f32(byte_of(hi_x, j)), f32(byte_of(hi_y, j)), f32(byte_of(hi_z, j)));
             let near = select(qlo, qhi, neg);
             let far = select(qhi, qlo, neg);
-            let t0 = near * adj_inv + adj_o;
-            let t1 = far * adj_inv + adj_o;
+            let t0 = near * adj_inv + adj_o - pad;
+            let t1 = far * adj_inv + adj_o + pad;
             let tn = max(max(t0.x, t0.y), max(t0.z, tmin));
             let tf = min(min(t1.x, t1.y), min(t1.z, tmax));
             if tn <= tf {

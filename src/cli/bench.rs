@@ -1,4 +1,273 @@
+//! `vrt bench`: the headless benchmark. Named standard scenes × effect settings; per
+//! configuration a warm-up, then many frames timed with GPU timestamps (where the adapter has
+//! them) and wall clock; median and p95, fps, rays/s, volume samples/s and GPU memory.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
 use clap::Args;
+use glam::{Mat4, Vec3};
+use serde::Serialize;
+use vrt_core::{Camera, ControlPoint, Light, Material, RenderSettings, Scene, TransferFunction};
+
+use super::render::{median_and_spread, scene_from_inputs, EffectArgs};
+use super::{open_gpu, GpuArgs, RawArgs};
+
 #[derive(Args, Debug)]
-pub struct BenchArgs {}
-pub fn run(_a: BenchArgs) -> anyhow::Result<()> { anyhow::bail!("not yet") }
+pub struct BenchArgs {
+    /// Only configurations whose name contains this.
+    #[arg(long)]
+    pub scene: Option<String>,
+    /// Measured frames per configuration.
+    #[arg(long, default_value_t = 100)]
+    pub frames: u32,
+    /// Warm-up frames per configuration.
+    #[arg(long, default_value_t = 10)]
+    pub warmup: u32,
+    /// Tiny run for CI: 2 frames, small sizes, small volumes (a run, not a timing).
+    #[arg(long)]
+    pub quick: bool,
+    /// Print JSON instead of a markdown table.
+    #[arg(long)]
+    pub json: bool,
+    /// Benchmark these volume files instead of the standard scenes.
+    #[arg(long)]
+    pub volume: Vec<PathBuf>,
+    /// Benchmark these mesh files (with --volume, or alone).
+    #[arg(long)]
+    pub mesh: Vec<PathBuf>,
+    /// Edge of the synthetic large volume (default 512).
+    #[arg(long, default_value_t = 512)]
+    pub big: u32,
+    #[command(flatten)]
+    pub effects: EffectArgs,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+    #[command(flatten)]
+    pub raw: RawArgs,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct BenchResult {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub settings: String,
+    pub frames: u32,
+    pub gpu_ms_median: Option<f64>,
+    pub gpu_ms_p95: Option<f64>,
+    pub wall_ms_median: f64,
+    pub wall_ms_p95: f64,
+    pub fps: f64,
+    pub rays_per_s: f64,
+    pub samples_per_frame: u64,
+    pub samples_per_s: f64,
+    pub gpu_mib: f64,
+    pub volume_mib: f64,
+    pub voxel_mib: f64,
+    pub triangles: usize,
+}
+
+#[derive(Serialize)]
+struct Report {
+    adapter: String,
+    driver: String,
+    timestamps: bool,
+    results: Vec<BenchResult>,
+}
+
+struct Config {
+    name: String,
+    scene: Scene,
+}
+
+fn effects(s: &mut RenderSettings, name: &str) {
+    s.shadows = false;
+    s.transparency = false;
+    s.ao.enabled = false;
+    match name {
+        "none" => {}
+        "shadows" => s.shadows = true,
+        "transparency" => s.transparency = true,
+        "all_but_ao" => {
+            s.shadows = true;
+            s.transparency = true;
+        }
+        "all" => {
+            s.shadows = true;
+            s.transparency = true;
+            s.ao.enabled = true;
+        }
+        _ => unreachable!("unknown effect set {name}"),
+    }
+}
+
+/// The density preset of the big synthetic volume: opaque above about half an atom's peak.
+fn atoms_transfer() -> TransferFunction {
+    TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
+        ControlPoint { value: 0.25, rgba: [0.3, 0.5, 1.0, 0.0] },
+        ControlPoint { value: 0.5, rgba: [0.9, 0.7, 0.4, 0.25] },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+    ])
+}
+
+/// The 512^3 scene: a synthetic protein-like density, optionally with a 120k-triangle torus inside.
+pub fn big_scene(n: u32, with_mesh: bool, quick: bool) -> Scene {
+    let mut s = Scene::default();
+    let atoms = if quick { 200 } else { 4000 };
+    let v = vrt_core::synthetic::gaussian_atoms(n, atoms, 7);
+    s.add_volume(v, Mat4::from_scale(Vec3::splat(2.0)), atoms_transfer());
+    if with_mesh {
+        let (su, sv) = if quick { (40, 20) } else { (400, 150) };
+        let m = vrt_core::synthetic::torus(0.55, 0.12, su, sv, Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6 });
+        s.add_mesh(m, Mat4::from_rotation_x(0.5));
+    }
+    s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+    s.camera = Camera::look_at(Vec3::new(0.4, 0.6, 3.2), Vec3::ZERO, Vec3::Y, 40.0);
+    s
+}
+
+fn standard_configs(a: &BenchArgs) -> Vec<Config> {
+    let mut out = Vec::new();
+    let bucky = if a.quick { 16 } else { 32 };
+    let thesis = [("small", 1, 1), ("two_volumes", 1, 2), ("two_meshes", 2, 1), ("both_doubled", 2, 2)];
+    let res: &[(u32, u32)] = if a.quick { &[(64, 48)] } else { &[(1024, 768), (2048, 1536)] };
+    for &(w, h) in res {
+        for (scene, cows, vols) in thesis {
+            let sets: &[&str] = if scene == "small" { &["none", "shadows", "transparency", "all_but_ao", "all"] } else { &["all_but_ao", "all"] };
+            for e in sets {
+                let mut s = vrt_core::default_scene::thesis_scene(bucky, cows, vols);
+                s.settings.width = w;
+                s.settings.height = h;
+                effects(&mut s.settings, e);
+                out.push(Config { name: format!("thesis_{scene}_{e}_{w}x{h}"), scene: s });
+            }
+        }
+    }
+    let n = if a.quick { 32 } else { a.big };
+    let (w, h) = if a.quick { (64, 48) } else { (1920, 1080) };
+    for (mesh, e, ess, label) in [
+        (false, "none", true, "volume"),
+        (false, "none", false, "volume_noskip"),
+        (false, "all", true, "volume_ao"),
+        (true, "all_but_ao", true, "volume_mesh"),
+        (true, "all", true, "volume_mesh_ao"),
+    ] {
+        let mut s = big_scene(n, mesh, a.quick);
+        s.settings.width = w;
+        s.settings.height = h;
+        effects(&mut s.settings, e);
+        s.settings.empty_space_skipping = ess;
+        out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
+    }
+    out
+}
+
+fn settings_label(s: &RenderSettings) -> String {
+    format!(
+        "step {} shadows {} transp {} ao {} ({} dirs x {} steps) skip {}",
+        s.step_size,
+        s.shadows as u8,
+        s.transparency as u8,
+        s.ao.enabled as u8,
+        s.ao.directions,
+        s.ao.steps,
+        s.empty_space_skipping as u8
+    )
+}
+
+pub fn run(a: BenchArgs) -> Result<()> {
+    let ctx = open_gpu(&a.gpu)?;
+    let info = ctx.info();
+    let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
+    let (frames, warmup) = if a.quick { (2, 1) } else { (a.frames.max(1), a.warmup) };
+    let mut configs = if a.volume.is_empty() && a.mesh.is_empty() {
+        standard_configs(&a)
+    } else {
+        let inputs: Vec<PathBuf> = a.volume.iter().chain(a.mesh.iter()).cloned().collect();
+        let s = scene_from_inputs(&inputs, &a.raw)?;
+        vec![Config { name: "files".into(), scene: s }]
+    };
+    if let Some(f) = &a.scene {
+        configs.retain(|c| c.name.contains(f.as_str()));
+    }
+    let mut results = Vec::new();
+    for mut c in configs {
+        a.effects.apply(&mut c.scene.settings)?;
+        let s = c.scene.settings;
+        let prepared = renderer.prepare(&c.scene)?;
+        let mut target = renderer.create_target(s.width, s.height)?;
+        renderer.timing = false;
+        for _ in 0..warmup {
+            renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
+        }
+        renderer.wait()?;
+        // Samples of one frame.
+        target.clear_stats(&ctx.queue);
+        renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
+        let samples = target.read_sample_count(&ctx.device, &ctx.queue)? as u64;
+        renderer.timing = renderer.has_timestamps();
+        let mut wall = Vec::new();
+        let mut gpu = Vec::new();
+        for _ in 0..frames {
+            let t = Instant::now();
+            let fi = renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
+            renderer.wait()?;
+            wall.push(t.elapsed().as_secs_f64() * 1e3);
+            if let Some(g) = fi.gpu_ms {
+                gpu.push(g);
+            }
+            target.reset_accumulation();
+        }
+        let (wm, _, wp95) = median_and_spread(&mut wall);
+        let (gm, gp95) = if gpu.is_empty() {
+            (None, None)
+        } else {
+            let (m, _, p) = median_and_spread(&mut gpu);
+            (Some(m), Some(p))
+        };
+        let t_ms = gm.unwrap_or(wm);
+        let r = BenchResult {
+            name: c.name.clone(),
+            width: s.width,
+            height: s.height,
+            settings: settings_label(&s),
+            frames,
+            gpu_ms_median: gm,
+            gpu_ms_p95: gp95,
+            wall_ms_median: wm,
+            wall_ms_p95: wp95,
+            fps: 1e3 / t_ms,
+            rays_per_s: (s.width as f64 * s.height as f64) / (t_ms * 1e-3),
+            samples_per_frame: samples,
+            samples_per_s: samples as f64 / (t_ms * 1e-3),
+            gpu_mib: (prepared.gpu_bytes + target.gpu_bytes()) as f64 / (1 << 20) as f64,
+            volume_mib: prepared.atlas_bytes as f64 / (1 << 20) as f64,
+            voxel_mib: prepared.voxel_bytes as f64 / (1 << 20) as f64,
+            triangles: prepared.accel.triangles.len(),
+        };
+        if !a.json {
+            eprintln!("{}: {:.3} ms ({:.1} fps)", r.name, t_ms, r.fps);
+        }
+        results.push(r);
+    }
+    let report = Report { adapter: info.name.clone(), driver: format!("{} {}", info.driver, info.driver_info), timestamps: renderer.has_timestamps(), results };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("adapter: {} ({:?}), driver {}; GPU timestamps: {}\n", report.adapter, info.backend, report.driver, report.timestamps);
+        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "n/a".into());
+        for r in &report.results {
+            println!(
+                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} |",
+                r.name, r.width, r.height, f(r.gpu_ms_median), f(r.gpu_ms_p95), r.wall_ms_median, r.wall_ms_p95, r.fps, r.rays_per_s / 1e6, r.samples_per_s / 1e9, r.samples_per_frame, r.gpu_mib, r.volume_mib, r.voxel_mib, r.triangles
+            );
+        }
+        println!("\nsettings: {}", report.results.first().map(|r| r.settings.as_str()).unwrap_or(""));
+    }
+    Ok(())
+}

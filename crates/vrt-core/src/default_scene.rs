@@ -12,7 +12,7 @@ pub const SPOT_OBJ: &str = include_str!("../assets/spot_triangulated.obj");
 pub fn spot_cow() -> Mesh {
     let mut m = parse_obj_str("spot", SPOT_OBJ).expect("embedded Spot OBJ parses");
     for mat in &mut m.materials {
-        *mat = Material { diffuse: [0.75, 0.75, 0.78], specular: [0.35, 0.35, 0.35], shininess: 40.0, opacity: 1.0 };
+        *mat = Material { diffuse: [0.75, 0.75, 0.78], specular: [0.35, 0.35, 0.35], shininess: 40.0, opacity: 0.75 };
     }
     m
 }
@@ -46,8 +46,8 @@ pub fn thesis_scene(n: u32, cows: u32, volumes: u32) -> Scene {
     for i in 0..cows {
         let t = Mat4::from_scale_rotation_translation(
             Vec3::splat(1.1),
-            Quat::from_rotation_y(-0.6 + 1.2 * i as f32),
-            Vec3::new(0.2 + 0.9 * i as f32, -0.1, 0.1 - 1.4 * i as f32),
+            Quat::from_rotation_y(2.2 + 1.2 * i as f32),
+            Vec3::new(-0.15 + 1.3 * i as f32, -0.15, 0.2 - 1.4 * i as f32),
         );
         if i == 0 {
             s.add_mesh(cow.clone(), t);

@@ -12,6 +12,7 @@ pub mod mesh;
 pub mod scene;
 pub mod scene_file;
 pub mod settings;
+pub mod synthetic;
 pub mod transfer;
 pub mod volume;
 

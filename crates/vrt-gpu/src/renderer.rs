@@ -17,7 +17,8 @@ use vrt_core::{Camera, RenderSettings, Scene, TransferFunction};
 
 use crate::layout::*;
 use crate::passes::primary::PrimaryPass;
-use crate::scene_gpu::{classify, lut_entries, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
+use crate::passes::macrocells::MacrocellPass;
+use crate::scene_gpu::{classify_job, lut_entries, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
 use crate::GpuError;
@@ -43,6 +44,7 @@ pub struct Renderer {
     queue: wgpu::Queue,
     scene_layout: wgpu::BindGroupLayout,
     primary: PrimaryPass,
+    macrocells: MacrocellPass,
     timer: Option<GpuTimer>,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
     pub timing: bool,
@@ -57,7 +59,8 @@ impl Renderer {
         let scene_layout = crate::scene_gpu::scene_layout(device);
         let primary = PrimaryPass::new(device, &scene_layout)?;
         let timer = GpuTimer::new(device, queue);
-        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, timer, timing: false, ao_mode: AoMode::Full, debug_hits: false })
+        let macrocells = MacrocellPass::new(device)?;
+        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, macrocells, timer, timing: false, ao_mode: AoMode::Full, debug_hits: false })
     }
 
     pub fn device(&self) -> &wgpu::Device {
@@ -75,7 +78,7 @@ impl Renderer {
 
     /// Uploads a scene: validation, GPU limit checks, BVH build, textures and buffers.
     pub fn prepare(&self, scene: &Scene) -> Result<PreparedScene, GpuError> {
-        PreparedScene::new(&self.device, &self.queue, scene)
+        PreparedScene::new(&self.device, &self.queue, scene, &self.macrocells)
     }
 
     /// A render target of the given size.
@@ -91,23 +94,19 @@ impl Renderer {
         let lut = lut_entries(tf);
         let base = info.atlas_offset[3] as u64;
         self.queue.write_buffer(&scene.lut_buffer, base * 16, bytemuck::cast_slice(&lut));
-        // Rewrite the LUT mapping for the new domain.
-        let vol = (0..scene.slots.len()).find(|&v| {
-            scene.slots[v].is_some_and(|s| s.dims == [info.dims[0], info.dims[1], info.dims[2]]) && scene.ranges[v].as_ref().is_some_and(|r| r.dims == [info.mc_dims[0], info.mc_dims[1], info.mc_dims[2]])
-        });
-        if let Some(v) = vol {
-            let slot = scene.slots[v].expect("slot");
-            let (lo, hi) = tf.domain();
-            let mut ni = info;
-            ni.atlas_scale[3] = slot.value_range / (hi - lo);
-            ni.clamp_lo[3] = (slot.value_min - lo) / (hi - lo);
-            scene.volume_info[instance] = ni;
-            self.queue.write_buffer(&scene.volume_info_buffer, (instance * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&ni));
-            let cells = classify(scene.ranges[v].as_ref().expect("ranges"), &lut, tf);
-            self.queue.write_buffer(&scene.macrocell_buffer, info.dims[3] as u64 * 4, bytemuck::cast_slice(&cells));
-        }
+        // Rewrite the LUT mapping for the new domain, then reclassify the macrocells on the GPU.
+        let v = scene.instance_volume[instance];
+        let slot = scene.slots[v].ok_or_else(|| GpuError::Other(format!("volume instance {instance} is not uploaded (invisible)")))?;
+        let (lo, hi) = tf.domain();
+        let mut ni = info;
+        ni.atlas_scale[3] = slot.value_range / (hi - lo);
+        ni.clamp_lo[3] = (slot.value_min - lo) / (hi - lo);
+        scene.volume_info[instance] = ni;
+        self.queue.write_buffer(&scene.volume_info_buffer, (instance * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&ni));
+        let (_, base) = scene.cells[v].expect("cells");
+        let job = classify_job(&ni, base);
+        self.macrocells.run(&self.device, &self.queue, &scene.atlas_view, &scene.minmax_buffer, &scene.lut_buffer, &scene.macrocell_buffer, &job, true);
         scene.transfers[instance] = tf.clone();
-        let _ = LUT_SIZE;
         Ok(())
     }
 

@@ -6,6 +6,7 @@ use vrt_core::accel::SceneAccel;
 use vrt_core::{Light, Scene, TransferFunction, Volume, VoxelData};
 
 use crate::layout::*;
+use crate::passes::macrocells::{MacrocellJob, MacrocellPass};
 use crate::util::*;
 use crate::GpuError;
 
@@ -44,7 +45,10 @@ pub struct PreparedScene {
     pub atlas: wgpu::Texture,
     pub atlas_format: wgpu::TextureFormat,
     pub slots: Vec<Option<AtlasSlot>>,
-    pub ranges: Vec<Option<MacrocellRanges>>,
+    /// Per volume: macrocell grid dims and first cell in `minmax_buffer`.
+    pub cells: Vec<Option<([u32; 3], u32)>>,
+    pub minmax_buffer: wgpu::Buffer,
+    pub atlas_view: wgpu::TextureView,
     pub lights: Vec<GpuLight>,
     pub mesh_instance_count: u32,
     pub volume_instance_count: u32,
@@ -55,6 +59,8 @@ pub struct PreparedScene {
     /// Bytes of voxels at the stored precision (atlas without padding).
     pub voxel_bytes: u64,
     pub transfers: Vec<TransferFunction>,
+    /// Scene volume index of each volume instance.
+    pub instance_volume: Vec<usize>,
     pub ao_atlas: wgpu::Texture,
 }
 
@@ -112,7 +118,8 @@ fn value_range(v: &Volume) -> (f32, f32) {
     }
 }
 
-/// Macrocell value ranges including a one-voxel apron (the support of trilinear samples).
+/// CPU reference of the GPU `minmax_main` pass (in data values): macrocell value ranges
+/// including a one-voxel apron (the support of trilinear samples). Used by tests and benches.
 pub fn macrocell_ranges(v: &Volume) -> MacrocellRanges {
     let [nx, ny, nz] = v.dims;
     let mc = |n: u32| n.div_ceil(MACROCELL);
@@ -146,6 +153,7 @@ pub fn macrocell_ranges(v: &Volume) -> MacrocellRanges {
     MacrocellRanges { dims, min_max: mm }
 }
 
+/// CPU reference of the GPU `classify_main` pass.
 /// Occupancy of each macrocell for a transfer function: 1 when some value in the cell's range
 /// (padded by one LUT entry for linear filtering) has nonzero opacity.
 pub fn classify(r: &MacrocellRanges, lut: &[[f32; 4]], tf: &TransferFunction) -> Vec<u32> {
@@ -174,7 +182,7 @@ pub fn reference_length(v: &Volume, transform: &glam::Mat4) -> f32 {
 
 impl PreparedScene {
     /// Validates, checks GPU limits and uploads the scene.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Result<Self, GpuError> {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, mc_pass: &MacrocellPass) -> Result<Self, GpuError> {
         scene.validate()?;
         let limits = device.limits();
         let accel = SceneAccel::build(scene)?;
@@ -291,26 +299,32 @@ impl PreparedScene {
             );
         }
 
-        // Per-instance volume info, LUTs and macrocells.
-        let ranges: Vec<Option<MacrocellRanges>> = scene.volumes.iter().zip(&used).map(|(v, u)| u.then(|| macrocell_ranges(v))).collect();
+        // Per-volume macrocell grids (texel ranges computed on the GPU below).
+        let mut cells_of = vec![None; scene.volumes.len()];
+        let mut minmax_len = 0u32;
+        for (i, v) in scene.volumes.iter().enumerate() {
+            if used[i] {
+                let d = v.dims.map(|n| n.div_ceil(MACROCELL));
+                cells_of[i] = Some((d, minmax_len));
+                minmax_len += d[0] * d[1] * d[2];
+            }
+        }
+        // Per-instance volume info and LUTs; occupancy is classified on the GPU below.
         let mut luts: Vec<[f32; 4]> = Vec::new();
-        let mut cells: Vec<u32> = Vec::new();
+        let mut cell_count = 0u32;
         let mut volume_info = vec![GpuVolumeInfo::default(); scene.volume_instances.len().max(1)];
         for (k, vi) in scene.volume_instances.iter().enumerate() {
             let Some(slot) = slots[vi.volume] else { continue };
             let v = &scene.volumes[vi.volume];
             let lut = lut_entries(&vi.transfer);
             let (lo, hi) = vi.transfer.domain();
-            let r = ranges[vi.volume].as_ref().expect("used volume has ranges");
-            let info = volume_info_for(v, &slot, [ax, ay, az], vi, luts.len() as u32, cells.len() as u32, r.dims, scene.settings.step_size, lo, hi);
-            cells.extend(classify(r, &lut, &vi.transfer));
+            let (mc_dims, _) = cells_of[vi.volume].expect("used volume has cells");
+            let info = volume_info_for(v, &slot, [ax, ay, az], vi, luts.len() as u32, cell_count, mc_dims, scene.settings.step_size, lo, hi);
+            cell_count += mc_dims[0] * mc_dims[1] * mc_dims[2];
             luts.extend(lut);
             volume_info[k] = info;
         }
-        if luts.is_empty() {
-            luts.push([0.0; 4]);
-            luts.push([0.0; 4]);
-        }
+        let cells = vec![0u32; cell_count as usize];
         let ao_atlas = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("ao atlas (none)"),
             size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
@@ -350,6 +364,19 @@ impl PreparedScene {
         });
         let layout = scene_layout(device);
         let atlas_view = atlas.create_view(&Default::default());
+        let minmax_buffer = storage_buffer(device, "macrocell ranges", &vec![[0f32; 2]; minmax_len as usize]);
+        for (i, c) in cells_of.iter().enumerate() {
+            if let (Some((d, base)), Some(slot)) = (c, slots[i]) {
+                let job = MacrocellJob { dims: [slot.dims[0], slot.dims[1], slot.dims[2], slot.z_offset], mc_dims: [d[0], d[1], d[2], 0], lut: [0.0; 4], misc: [MACROCELL, *base, 0, 0] };
+                mc_pass.run(device, queue, &atlas_view, &minmax_buffer, &lut_buffer, &macrocell_buffer, &job, false);
+            }
+        }
+        for (k, vi) in scene.volume_instances.iter().enumerate() {
+            if slots[vi.volume].is_some() {
+                let job = classify_job(&volume_info[k], cells_of[vi.volume].expect("cells").1);
+                mc_pass.run(device, queue, &atlas_view, &minmax_buffer, &lut_buffer, &macrocell_buffer, &job, true);
+            }
+        }
         let ao_view = ao_atlas.create_view(&Default::default());
         let buffers = [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer];
         let mut entries: Vec<wgpu::BindGroupEntry> = vec![wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() }];
@@ -362,6 +389,7 @@ impl PreparedScene {
         entries.push(wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&ao_view) });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout: &layout, entries: &entries });
         let gpu_bytes = atlas_bytes
+            + minmax_buffer.size()
             + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer].iter().map(|b| b.size()).sum::<u64>();
         Ok(Self {
             mesh_instance_count: accel.mesh_instances.len() as u32,
@@ -377,14 +405,27 @@ impl PreparedScene {
             atlas,
             atlas_format: format,
             slots,
-            ranges,
+            cells: cells_of,
+            minmax_buffer,
+            atlas_view,
             lights,
             gpu_bytes,
             atlas_bytes,
             voxel_bytes,
             transfers: scene.volume_instances.iter().map(|v| v.transfer.clone()).collect(),
+            instance_volume: scene.volume_instances.iter().map(|v| v.volume).collect(),
             ao_atlas,
         })
+    }
+}
+
+/// The classification job of a volume instance from its GPU info.
+pub fn classify_job(info: &GpuVolumeInfo, minmax_base: u32) -> MacrocellJob {
+    MacrocellJob {
+        dims: [info.dims[0], info.dims[1], info.dims[2], 0],
+        mc_dims: [info.mc_dims[0], info.mc_dims[1], info.mc_dims[2], info.dims[3]],
+        lut: [info.atlas_scale[3], info.clamp_lo[3], info.atlas_offset[3], LUT_SIZE as f32],
+        misc: [MACROCELL, minmax_base, 0, 0],
     }
 }
 

@@ -66,6 +66,16 @@ impl RenderTarget {
         Ok(self.read_color(device, queue)?.iter().flat_map(|c| c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)).collect())
     }
 
+    /// Zeroes the statistics counters (queued; takes effect before the next frame).
+    pub fn clear_stats(&self, queue: &wgpu::Queue) {
+        queue.write_buffer(&self.stats, 0, &[0u8; 16]);
+    }
+
+    /// Bytes of GPU memory held by the target.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.color.size() + self.width as u64 * self.height as u64 * 4 + self.stats.size()
+    }
+
     /// Volume samples taken since the counter was last cleared.
     pub fn read_sample_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
         let b = read_buffer(device, queue, &self.stats, 16)?;

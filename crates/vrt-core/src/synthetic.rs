@@ -1,0 +1,117 @@
+//! Deterministic synthetic data for benchmarks: a protein-like density of Gaussian "atoms" on a
+//! chain, and a parametric torus mesh of any triangle count.
+
+use glam::{Mat3, Vec3};
+
+use crate::{Material, Mesh, Volume, VoxelData};
+
+/// Tiny deterministic PRNG (SplitMix64) so the data are the same on every machine.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = Vec3::new(self.next(), self.next(), self.next()) * 2.0 - 1.0;
+            let l = v.length_squared();
+            if l > 1e-4 && l <= 1.0 {
+                return v / l.sqrt();
+            }
+        }
+    }
+}
+
+/// An `n^3` f32 density: `atoms` Gaussians (sigma 2.5 voxels at n = 512, scaled with n) on a
+/// self-avoiding-ish random-walk chain with 1.5-sigma bond steps, confined to a ball of radius
+/// 0.4 n, like a folded protein in a cryo-EM box. Unit world cube `[-0.5, 0.5]^3`.
+pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
+    let mut rng = SplitMix(seed);
+    let nf = n as f32;
+    let sigma = 2.5 * nf / 512.0;
+    let bond = 2.4 * sigma;
+    let centre = Vec3::splat(nf * 0.5);
+    let radius = 0.4 * nf;
+    let mut pos = centre;
+    let mut dir = rng.unit();
+    let mut centres = Vec::with_capacity(atoms as usize);
+    for _ in 0..atoms {
+        // Persistent random walk, pulled back inside the ball.
+        dir = (dir * 0.6 + rng.unit() * 0.8).normalize();
+        let mut next = pos + dir * bond;
+        if next.distance(centre) > radius {
+            dir = (centre - pos).normalize();
+            next = pos + dir * bond;
+        }
+        pos = next;
+        centres.push(pos);
+    }
+    let nu = n as usize;
+    let mut data = vec![0f32; nu * nu * nu];
+    let cut = (3.0 * sigma).ceil() as i32;
+    let inv2s2 = 1.0 / (2.0 * sigma * sigma);
+    for c in &centres {
+        let ci = c.floor().as_ivec3();
+        for dz in -cut..=cut {
+            let z = ci.z + dz;
+            if z < 0 || z >= n as i32 {
+                continue;
+            }
+            for dy in -cut..=cut {
+                let y = ci.y + dy;
+                if y < 0 || y >= n as i32 {
+                    continue;
+                }
+                for dx in -cut..=cut {
+                    let x = ci.x + dx;
+                    if x < 0 || x >= n as i32 {
+                        continue;
+                    }
+                    let p = Vec3::new(x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5);
+                    let w = (-(p.distance_squared(*c)) * inv2s2).exp();
+                    data[x as usize + nu * (y as usize + nu * z as usize)] += w;
+                }
+            }
+        }
+    }
+    let voxel = 1.0 / nf;
+    Volume::new(
+        format!("atoms{n}"),
+        [n, n, n],
+        VoxelData::F32(data),
+        Vec3::splat(-0.5 + 0.5 * voxel),
+        Mat3::from_diagonal(Vec3::splat(voxel)),
+        format!("synthetic density: {atoms} Gaussian atoms on a chain (seed {seed})"),
+    )
+}
+
+/// A torus (major radius `r_major`, minor `r_minor`, in the xz plane) of `2 * seg_u * seg_v`
+/// triangles.
+pub fn torus(r_major: f32, r_minor: f32, seg_u: u32, seg_v: u32, material: Material) -> Mesh {
+    let mut p = Vec::with_capacity((seg_u * seg_v) as usize);
+    for i in 0..seg_u {
+        let a = i as f32 / seg_u as f32 * std::f32::consts::TAU;
+        for j in 0..seg_v {
+            let b = j as f32 / seg_v as f32 * std::f32::consts::TAU;
+            let r = r_major + r_minor * b.cos();
+            p.push(Vec3::new(r * a.cos(), r_minor * b.sin(), r * a.sin()));
+        }
+    }
+    let mut idx = Vec::with_capacity((2 * seg_u * seg_v) as usize);
+    for i in 0..seg_u {
+        for j in 0..seg_v {
+            let a = i * seg_v + j;
+            let b = ((i + 1) % seg_u) * seg_v + j;
+            let c = ((i + 1) % seg_u) * seg_v + (j + 1) % seg_v;
+            let d = i * seg_v + (j + 1) % seg_v;
+            idx.push([a, b, c]);
+            idx.push([a, c, d]);
+        }
+    }
+    Mesh::from_triangles("torus", p, idx, material)
+}

@@ -1,0 +1,76 @@
+// Macrocell grid for empty-space skipping, built on the GPU.
+// `minmax_main`: per macrocell of one volume, the texel range over its voxels plus a one-voxel
+// apron (the support of trilinear samples taken inside the cell). Run once per volume upload.
+// `classify_main`: per macrocell of one volume instance, 1 when some value in its range has
+// nonzero extinction under the instance's transfer function (the LUT range padded by one entry
+// for linear filtering), else 0. Run whenever that transfer function changes.
+// These passes write buffers that the scene group binds read-only, so they use their own group.
+
+struct Job {
+    dims: vec4<u32>,     // volume dims; w: z offset in the atlas
+    mc_dims: vec4<u32>,  // macrocell dims; w: first cell of this instance in `cells`
+    lut: vec4<f32>,      // texel -> LUT coordinate scale a, offset b; first LUT entry; LUT size
+    misc: vec4<u32>,     // x: macrocell size in voxels, y: first cell of this volume in `minmax`
+};
+
+@group(0) @binding(0) var atlas: texture_3d<f32>;
+@group(0) @binding(1) var<storage, read_write> minmax: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read> luts: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read_write> cells: array<u32>;
+@group(0) @binding(4) var<uniform> job: Job;
+
+fn cell_coord(c: u32) -> vec3<u32> {
+    let m = job.mc_dims.xyz;
+    return vec3<u32>(c % m.x, (c / m.x) % m.y, c / (m.x * m.y));
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn minmax_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let count = job.mc_dims.x * job.mc_dims.y * job.mc_dims.z;
+    let c = gid.x + gid.y * (65535u * 64u);
+    if c >= count {
+        return;
+    }
+    let cc = cell_coord(c);
+    let ms = job.misc.x;
+    let n = vec3<i32>(job.dims.xyz);
+    let lo = max(vec3<i32>(cc * ms) - vec3<i32>(1), vec3<i32>(0));
+    let hi = min(vec3<i32>((cc + 1u) * ms), n - vec3<i32>(1));
+    var mn = 3.0e38;
+    var mx = -3.0e38;
+    for (var z = lo.z; z <= hi.z; z++) {
+        for (var y = lo.y; y <= hi.y; y++) {
+            for (var x = lo.x; x <= hi.x; x++) {
+                let v = textureLoad(atlas, vec3<i32>(x, y, z + i32(job.dims.w)), 0).r;
+                mn = min(mn, v);
+                mx = max(mx, v);
+            }
+        }
+    }
+    minmax[job.misc.y + c] = vec2<f32>(mn, mx);
+}
+
+@compute @workgroup_size(64, 1, 1)
+fn classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let count = job.mc_dims.x * job.mc_dims.y * job.mc_dims.z;
+    let c = gid.x + gid.y * (65535u * 64u);
+    if c >= count {
+        return;
+    }
+    let mm = minmax[job.misc.y + c];
+    let n = u32(job.lut.w);
+    let top = f32(n - 1u);
+    let l0 = clamp(mm.x * job.lut.x + job.lut.y, 0.0, 1.0) * top;
+    let l1 = clamp(mm.y * job.lut.x + job.lut.y, 0.0, 1.0) * top;
+    let i0 = u32(floor(min(l0, l1)));
+    let i1 = min(u32(ceil(max(l0, l1))), n - 1u);
+    let base = u32(job.lut.z);
+    var occupied = 0u;
+    for (var i = i0; i <= i1; i++) {
+        if luts[base + i].a > 0.0 {
+            occupied = 1u;
+            break;
+        }
+    }
+    cells[job.mc_dims.w + c] = occupied;
+}

@@ -1,0 +1,72 @@
+//! Empty-space skipping: the GPU macrocell classification against the CPU reference, and the
+//! image with and without skipping the same within 1/255 per channel.
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use vrt::{Camera, ControlPoint, Light, TransferFunction};
+
+fn scene(n: u32) -> vrt::Scene {
+    let mut s = vrt::Scene::default();
+    let v = vrt::synthetic::gaussian_atoms(n, 150, 3);
+    let tf = TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [0.0; 4] },
+        ControlPoint { value: 0.3, rgba: [0.3, 0.5, 1.0, 0.0] },
+        ControlPoint { value: 0.6, rgba: [0.9, 0.7, 0.4, 0.3] },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+    ]);
+    s.add_volume(v, Mat4::from_scale(Vec3::splat(2.0)), tf);
+    s.add_mesh(vrt::synthetic::torus(0.5, 0.1, 48, 16, flat([0.3, 0.8, 0.4], 0.5)), Mat4::from_rotation_x(0.4));
+    s.lights.push(Light::Directional { direction: Vec3::new(-0.3, -1.0, -0.4).normalize(), color: [1.0; 3], intensity: 1.0 });
+    s.camera = Camera::look_at(Vec3::new(0.5, 0.6, 3.4), Vec3::ZERO, Vec3::Y, 40.0);
+    s.settings.width = 64;
+    s.settings.height = 48;
+    s.settings.background = [0.0; 4];
+    s
+}
+
+#[test]
+fn skipping_does_not_change_the_image() {
+    let r = renderer();
+    let mut s = scene(48);
+    s.settings.empty_space_skipping = false;
+    let a = render_color(&r, &s);
+    s.settings.empty_space_skipping = true;
+    let b = render_color(&r, &s);
+    let worst = a.iter().zip(&b).flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs())).fold(0.0f32, f32::max);
+    assert!(worst <= 1.0 / 255.0, "skipping changed a channel by {worst} (> 1/255)");
+    // ...and the scene really has both empty and occupied space on screen.
+    let lit = a.iter().filter(|c| c[3] > 0.05).count();
+    assert!(lit > 100 && lit < a.len(), "{lit} of {} pixels show the volume", a.len());
+}
+
+#[test]
+fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
+    let g = gpu();
+    let r = renderer();
+    let s = scene(40);
+    let mut p = r.prepare(&s).unwrap();
+    let read = |p: &vrt::PreparedScene| -> Vec<u32> {
+        let b = vrt::gpu::util::read_buffer(&g.device, &g.queue, &p.macrocell_buffer, p.macrocell_buffer.size()).unwrap();
+        bytemuck::cast_slice(&b).to_vec()
+    };
+    let v = &s.volumes[0];
+    let ranges = vrt::gpu::scene_gpu::macrocell_ranges(v);
+    let check = |gpu_cells: &[u32], tf: &TransferFunction| {
+        let cpu = vrt::gpu::scene_gpu::classify(&ranges, &vrt::gpu::scene_gpu::lut_entries(tf), tf);
+        let n = cpu.len();
+        let differ = cpu.iter().zip(&gpu_cells[..n]).filter(|(a, b)| a != b).count();
+        // The GPU works on f16 texels; only cells at a threshold may differ.
+        assert!(differ * 100 <= n, "{differ} of {n} cells differ from the CPU classification");
+        let occ = gpu_cells[..n].iter().filter(|&&c| c == 1).count();
+        (occ, n)
+    };
+    let (occ, n) = check(&read(&p), &s.volume_instances[0].transfer);
+    assert!(occ > 0 && occ < n, "{occ} of {n} cells occupied: the test needs both kinds");
+    // A transfer function opaque only at the very top leaves fewer cells occupied.
+    let tf2 = TransferFunction::new(vec![ControlPoint { value: 0.0, rgba: [0.0; 4] }, ControlPoint { value: 1.0, rgba: [0.0; 4] }, ControlPoint { value: 1.3, rgba: [1.0, 1.0, 1.0, 1.0] }]);
+    r.set_transfer(&mut p, 0, &tf2).unwrap();
+    let (occ2, _) = check(&read(&p), &tf2);
+    assert!(occ2 < occ, "higher threshold should occupy fewer cells: {occ2} vs {occ}");
+}
