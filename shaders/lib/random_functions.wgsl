@@ -13,10 +13,11 @@ fn rand01(seed: ptr<function, u32>) -> f32 {
 
 // Direction i of n on the unit sphere (spherical Fibonacci), rotated by `rot` in [0, 1).
 fn fibonacci_sphere(i: u32, n: u32, rot: f32) -> vec3<f32> {
-    let golden = 2.399963229728653; // pi * (3 - sqrt(5))
     let z = 1.0 - (2.0 * f32(i) + 1.0) / f32(n);
     let r = sqrt(max(0.0, 1.0 - z * z));
-    let phi = f32(i) * golden + rot * 6.283185307179586;
+    // Golden angle as a fraction of a turn (1 - 1/phi), reduced before cos/sin: GPU sin/cos
+    // lose accuracy on large arguments (lavapipe's do at i * 2.4 rad for i in the hundreds).
+    let phi = fract(f32(i) * 0.3819660112501051 + rot) * 6.283185307179586;
     return vec3<f32>(r * cos(phi), r * sin(phi), z);
 }
 

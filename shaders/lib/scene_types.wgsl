@@ -67,7 +67,7 @@ struct Light {
     color: vec4<f32>,     // rgb * intensity
 };
 
-// 128 bytes, indexed by scene volume instance
+// 176 bytes, indexed by scene volume instance
 struct VolumeInfo {
     atlas_offset: vec4<f32>, // xyz: atlas texcoord of unit (0,0,0); w: first LUT entry (as f32)
     atlas_scale: vec4<f32>,  // xyz: atlas texcoord per unit; w: LUT coordinate scale (a)
@@ -77,6 +77,9 @@ struct VolumeInfo {
     mc_dims: vec4<u32>,      // macrocell grid dims; w: AO volume slot (NONE if none)
     step: vec4<f32>,         // x: world step, y: AO radius (unit space, per axis mean), z: unit length per world length, w: unused
     ao_offset: vec4<f32>,    // xyz: AO atlas texcoord of unit (0,0,0), w unused
+    ao_scale: vec4<f32>,     // xyz: AO atlas texcoord per unit
+    ao_lo: vec4<f32>,        // xyz: lowest AO atlas texcoord
+    ao_hi: vec4<f32>,        // xyz: highest AO atlas texcoord
 };
 
 // Closest triangle hit.

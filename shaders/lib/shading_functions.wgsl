@@ -94,7 +94,8 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
     var occ = 0.0;
     for (var i = 0u; i < ndir; i++) {
         // Stratified: direction i of ndir in a Fibonacci spiral over the disk, jittered by rot.
-        let u1 = (f32(i) + 0.5) / f32(ndir);
+        // Progressive: each stratum jittered per frame and pixel (unbiased); else its centre.
+        let u1 = (f32(i) + select(0.5, rand01(&seed), progressive)) / f32(ndir);
         let u2 = fract(f32(i) * 0.6180339887 + rot);
         let d = basis * cosine_hemisphere(u1, u2);
         var trans = 1.0;
@@ -118,9 +119,20 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
 }
 
 // Phong shading of a surface point, straight (not premultiplied) colour.
-fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32) -> vec3<f32> {
+fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Intervals) -> vec3<f32> {
     let m = materials[sp.mat];
-    let ao = surface_ao(sp, seed);
+    var ao = surface_ao(sp, seed);
+    // Volumes occlude surfaces inside them too: the volume AO at the surface point.
+    if (frame.size.w & FLAG_AO) != 0u {
+        for (var i = 0u; i < ivs.n; i++) {
+            let iv = ivs.iv[i];
+            if iv.t0 <= t && t <= iv.t1 {
+                let inst = volume_instances[iv.slot];
+                let u = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, sp.p);
+                ao *= volume_ao(iv.vol, volumes[iv.vol], clamp(u, vec3<f32>(0.0), vec3<f32>(1.0)), pcg(seed + i));
+            }
+        }
+    }
     var c = m.diffuse.rgb * frame.params.y * ao;
     let o = offset_origin(sp.p, sp.ng);
     for (var i = 0u; i < frame.roots.z; i++) {

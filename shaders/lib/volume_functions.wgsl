@@ -9,6 +9,7 @@
 // exactly exp(-sigma * L). Overlapping volumes are marched together: their extinctions add and
 // their colours mix in proportion to extinction.
 #import "lib/bvh_functions.wgsl"
+#import "lib/random_functions.wgsl"
 
 struct Sample {
     rgb: vec3<f32>,
@@ -34,46 +35,66 @@ fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
     return Sample(c.rgb, c.a * vi.clamp_hi.w);
 }
 
-// Volume AO factor (1 = unoccluded) at unit position u of instance `vol`.
+// Volume AO factor (1 = unoccluded) at unit position u of instance `vol`: from the precomputed
+// AO volume when there is one, else by marching AO rays now (all directions, or a few random
+// ones per frame when progressive).
 fn volume_ao(vol: u32, vi: VolumeInfo, u: vec3<f32>, seed: u32) -> f32 {
     if (frame.size.w & FLAG_AO) == 0u {
         return 1.0;
     }
     if (frame.size.w & FLAG_AO_VOLUME_TEX) != 0u && vi.mc_dims.w != NONE {
-        let tc = clamp(vi.ao_offset.xyz + u * vi.atlas_scale.xyz, vi.clamp_lo.xyz - vi.atlas_offset.xyz + vi.ao_offset.xyz, vi.clamp_hi.xyz - vi.atlas_offset.xyz + vi.ao_offset.xyz);
-        return textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
+        let tc = clamp(vi.ao_offset.xyz + u * vi.ao_scale.xyz, vi.ao_lo.xyz, vi.ao_hi.xyz);
+        return 1.0 - frame.params.z * textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
     }
-    return volume_ao_rays(vi, u, seed);
+    let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
+    if progressive {
+        return 1.0 - frame.params.z * volume_occlusion_random(vi, u, frame.ao.z, seed);
+    }
+    return 1.0 - frame.params.z * volume_occlusion(vi, u, frame.ao.x, 0.0);
 }
 
-// Hernell et al. 2010 local AO by rays: for a sample, rays in N directions march a radius of R
-// voxels through the volume accumulating the transfer function's opacity; the mean occlusion,
-// times the strength, darkens the sample (black composited in front with that alpha). Defined in
-// voxel space, so it does not depend on the instance transform.
-fn volume_ao_rays(vi: VolumeInfo, u: vec3<f32>, seed_in: u32) -> f32 {
-    var seed = seed_in;
-    let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
-    let ndir = select(frame.ao.x, frame.ao.z, progressive);
+// Occlusion along one voxel-space direction `dir` from unit position u.
+fn occlusion_along(vi: VolumeInfo, u: vec3<f32>, dir: vec3<f32>) -> f32 {
     let nsteps = frame.ao.y;
     let step_vox = frame.params2.x / f32(nsteps);
-    let rot = select(0.0, rand01(&seed), progressive);
-    let du_scale = step_vox / vec3<f32>(vi.dims.xyz);
+    let du = dir * (step_vox / vec3<f32>(vi.dims.xyz));
+    var tau = 0.0;
+    for (var k = 0u; k < nsteps; k++) {
+        let p = u + du * (f32(k) + 0.5);
+        if any(p < vec3<f32>(0.0)) || any(p > vec3<f32>(1.0)) {
+            break;
+        }
+        let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, p), 0.0).r;
+        tau += lut_lookup(vi, s).a;
+    }
+    return 1.0 - exp(-tau * step_vox);
+}
+
+// Monte Carlo estimate with `ndir` uniformly random directions (progressive refinement: the mean
+// over frames converges to the full integral as 1/sqrt(frames * ndir)).
+fn volume_occlusion_random(vi: VolumeInfo, u: vec3<f32>, ndir: u32, seed: u32) -> f32 {
+    var s = seed;
     var occ = 0.0;
     for (var i = 0u; i < ndir; i++) {
-        // Progressive: a randomly rotated spherical Fibonacci set per frame and pixel.
-        let du = fibonacci_sphere(i, ndir, rot) * du_scale;
-        var tau = 0.0;
-        for (var k = 0u; k < nsteps; k++) {
-            let p = u + du * (f32(k) + 0.5);
-            if any(p < vec3<f32>(0.0)) || any(p > vec3<f32>(1.0)) {
-                break;
-            }
-            let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, p), 0.0).r;
-            tau += lut_lookup(vi, s).a;
-        }
-        occ += 1.0 - exp(-tau * step_vox);
+        let z = 1.0 - 2.0 * rand01(&s);
+        let phi = 6.283185307179586 * rand01(&s);
+        let r = sqrt(max(0.0, 1.0 - z * z));
+        occ += occlusion_along(vi, u, vec3<f32>(r * cos(phi), r * sin(phi), z));
     }
-    return 1.0 - frame.params.z * occ / f32(ndir);
+    return occ / f32(ndir);
+}
+
+// Hernell et al. 2010 local AO: for a sample, rays in `ndir` directions march a radius of R
+// voxels (frame.params2.x, in frame.ao.y steps) through the volume accumulating the transfer
+// function's opacity; the result is the mean opacity over directions (0 = unoccluded). Defined in
+// voxel space, so it does not depend on the instance transform. `rot` rotates the spherical
+// Fibonacci direction set (random per frame and pixel when progressive).
+fn volume_occlusion(vi: VolumeInfo, u: vec3<f32>, ndir: u32, rot: f32) -> f32 {
+    var occ = 0.0;
+    for (var i = 0u; i < ndir; i++) {
+        occ += occlusion_along(vi, u, fibonacci_sphere(i, ndir, rot));
+    }
+    return occ / f32(ndir);
 }
 
 // Occupancy of the macrocell holding unit position u of instance vi (1 = may be visible).

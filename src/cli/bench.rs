@@ -37,6 +37,10 @@ pub struct BenchArgs {
     /// Benchmark these mesh files (with --volume, or alone).
     #[arg(long)]
     pub mesh: Vec<PathBuf>,
+    /// Volume AO strategy: precomputed (AO volume, the default), progressive (2 directions per
+    /// frame) or full (all directions per sample every frame).
+    #[arg(long, default_value = "precomputed")]
+    pub ao_mode: String,
     /// Edge of the synthetic large volume (default 512).
     #[arg(long, default_value_t = 512)]
     pub big: u32,
@@ -67,6 +71,8 @@ pub struct BenchResult {
     pub volume_mib: f64,
     pub voxel_mib: f64,
     pub triangles: usize,
+    /// Wall time of building the precomputed AO volume (AO configurations).
+    pub ao_build_ms: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -182,6 +188,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
+    renderer.ao_mode = match a.ao_mode.as_str() {
+        "precomputed" => vrt_gpu::AoMode::Precomputed,
+        "progressive" => vrt_gpu::AoMode::Progressive { directions_per_frame: 2 },
+        "full" => vrt_gpu::AoMode::Full,
+        m => anyhow::bail!("--ao-mode {m:?}: expected precomputed, progressive or full"),
+    };
     let (frames, warmup) = if a.quick { (2, 1) } else { (a.frames.max(1), a.warmup) };
     let mut configs = if a.volume.is_empty() && a.mesh.is_empty() {
         standard_configs(&a)
@@ -200,6 +212,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let prepared = renderer.prepare(&c.scene)?;
         let mut target = renderer.create_target(s.width, s.height)?;
         renderer.timing = false;
+        let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.ao_slots.iter().any(Option::is_some) {
+            // Warm the pipeline once, then time a rebuild.
+            renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?;
+            Some(renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?)
+        } else {
+            None
+        };
         for _ in 0..warmup {
             renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
         }
@@ -247,9 +266,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
             volume_mib: prepared.atlas_bytes as f64 / (1 << 20) as f64,
             voxel_mib: prepared.voxel_bytes as f64 / (1 << 20) as f64,
             triangles: prepared.accel.triangles.len(),
+            ao_build_ms,
         };
         if !a.json {
-            eprintln!("{}: {:.3} ms ({:.1} fps)", r.name, t_ms, r.fps);
+            eprintln!("{}: {:.3} ms ({:.1} fps){}", r.name, t_ms, r.fps, r.ao_build_ms.map(|m| format!(", AO volume built in {m:.1} ms")).unwrap_or_default());
         }
         results.push(r);
     }
@@ -258,13 +278,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("adapter: {} ({:?}), driver {}; GPU timestamps: {}\n", report.adapter, info.backend, report.driver, report.timestamps);
-        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles | AO build ms |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "n/a".into());
         for r in &report.results {
             println!(
-                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} |",
-                r.name, r.width, r.height, f(r.gpu_ms_median), f(r.gpu_ms_p95), r.wall_ms_median, r.wall_ms_p95, r.fps, r.rays_per_s / 1e6, r.samples_per_s / 1e9, r.samples_per_frame, r.gpu_mib, r.volume_mib, r.voxel_mib, r.triangles
+                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} |",
+                r.name, r.width, r.height, f(r.gpu_ms_median), f(r.gpu_ms_p95), r.wall_ms_median, r.wall_ms_p95, r.fps, r.rays_per_s / 1e6, r.samples_per_s / 1e9, r.samples_per_frame, r.gpu_mib, r.volume_mib, r.voxel_mib, r.triangles, f(r.ao_build_ms)
             );
         }
         println!("\nsettings: {}", report.results.first().map(|r| r.settings.as_str()).unwrap_or(""));

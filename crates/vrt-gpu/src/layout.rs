@@ -59,7 +59,7 @@ pub struct GpuLight {
     pub color: [f32; 4],
 }
 
-/// `struct VolumeInfo`, 128 bytes, one per scene volume instance.
+/// `struct VolumeInfo`, 176 bytes, one per scene volume instance.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuVolumeInfo {
@@ -79,12 +79,17 @@ pub struct GpuVolumeInfo {
     pub step: [f32; 4],
     /// xyz AO atlas texcoord of unit (0,0,0)
     pub ao_offset: [f32; 4],
+    /// xyz AO atlas texcoord per unit
+    pub ao_scale: [f32; 4],
+    /// xyz lowest / highest AO atlas texcoord (half a texel in)
+    pub ao_lo: [f32; 4],
+    pub ao_hi: [f32; 4],
 }
 
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 192);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 32);
-const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 128);
+const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 176);
 
 /// Octahedral encoding of a unit normal into 2 x 16 bits (decoded by `oct_decode` in WGSL).
 pub fn oct_encode(n: glam::Vec3) -> u32 {

@@ -17,16 +17,21 @@ use vrt_core::{Camera, RenderSettings, Scene, TransferFunction};
 
 use crate::layout::*;
 use crate::passes::primary::PrimaryPass;
+use crate::passes::ao_volume::AoVolumePass;
 use crate::passes::macrocells::MacrocellPass;
 use crate::scene_gpu::{classify_job, lut_entries, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
 use crate::GpuError;
 
-/// How progressive accumulation is used for AO.
+/// How volume AO is computed (surface AO always traces rays).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AoMode {
-    /// All directions every frame.
+    /// An AO volume precomputed on the GPU (rebuilt when the transfer function or the AO
+    /// parameters change) and read once per sample. The default. Needs the scene to be prepared
+    /// with AO on; otherwise falls back to `Full`.
+    Precomputed,
+    /// All directions marched per sample, every frame (the reference).
     Full,
     /// A few random directions per frame, averaged across frames while the view rests.
     Progressive { directions_per_frame: u32 },
@@ -45,6 +50,7 @@ pub struct Renderer {
     scene_layout: wgpu::BindGroupLayout,
     primary: PrimaryPass,
     macrocells: MacrocellPass,
+    ao_pass: AoVolumePass,
     timer: Option<GpuTimer>,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
     pub timing: bool,
@@ -60,7 +66,8 @@ impl Renderer {
         let primary = PrimaryPass::new(device, &scene_layout)?;
         let timer = GpuTimer::new(device, queue);
         let macrocells = MacrocellPass::new(device)?;
-        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, macrocells, timer, timing: false, ao_mode: AoMode::Full, debug_hits: false })
+        let ao_pass = AoVolumePass::new(device, &scene_layout)?;
+        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, macrocells, timer, timing: false, ao_mode: AoMode::Precomputed, debug_hits: false, ao_pass })
     }
 
     pub fn device(&self) -> &wgpu::Device {
@@ -107,6 +114,7 @@ impl Renderer {
         let job = classify_job(&ni, base);
         self.macrocells.run(&self.device, &self.queue, &scene.atlas_view, &scene.minmax_buffer, &scene.lut_buffer, &scene.macrocell_buffer, &job, true);
         scene.transfers[instance] = tf.clone();
+        scene.transfer_generation.set(scene.transfer_generation.get() + 1);
         Ok(())
     }
 
@@ -131,6 +139,9 @@ impl Renderer {
         }
         if b.orthographic {
             flags |= FLAG_ORTHO;
+        }
+        if s.ao.enabled && self.ao_mode == AoMode::Precomputed && scene.ao_slots.iter().any(Option::is_some) {
+            flags |= FLAG_AO_VOLUME_TEX;
         }
         let mut per_frame = s.ao.directions;
         let mut blend = 1.0;
@@ -177,6 +188,13 @@ impl Renderer {
         let outputs = self.primary.bind_group(&self.device, target);
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt frame") });
         let timer = self.timer.as_ref().filter(|_| self.timing);
+        if frame.size[3] & FLAG_AO_VOLUME_TEX != 0 {
+            let key = (settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.transfer_generation.get());
+            if scene.ao_built.get() != Some(key) {
+                self.ao_pass.encode(&self.device, &self.queue, &mut enc, scene);
+                scene.ao_built.set(Some(key));
+            }
+        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
             self.primary.dispatch(&mut pass, scene, &outputs, target.width, target.height);
@@ -191,6 +209,50 @@ impl Renderer {
             None => None,
         };
         Ok(FrameInfo { gpu_ms })
+    }
+
+    /// Builds the precomputed AO volume now (normally `render` does it when needed) and waits;
+    /// returns the wall time in milliseconds. Errors if the scene was prepared without AO.
+    pub fn precompute_ao(&self, scene: &PreparedScene, settings: &RenderSettings, target: &RenderTarget, camera: &Camera) -> Result<f64, GpuError> {
+        if !scene.ao_slots.iter().any(Option::is_some) {
+            return Err(GpuError::Other("the scene was prepared with AO off: there is no AO volume to build".into()));
+        }
+        let frame = self.frame_uniforms(scene, target, camera, settings);
+        self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        self.wait()?;
+        let t = std::time::Instant::now();
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ao volume") });
+        self.ao_pass.encode(&self.device, &self.queue, &mut enc, scene);
+        self.queue.submit([enc.finish()]);
+        self.wait()?;
+        scene.ao_built.set(Some((settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.transfer_generation.get())));
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    }
+
+    /// Reads back the precomputed occlusion (0 = unoccluded, 1 = fully) of volume instance
+    /// `instance`, x fastest, on its AO grid (`scene.ao_slots[instance].dims`). For tests.
+    pub fn read_ao_volume(&self, scene: &PreparedScene, instance: usize) -> Result<Vec<f32>, GpuError> {
+        let slot = scene.ao_slots.get(instance).copied().flatten().ok_or_else(|| GpuError::Other(format!("volume instance {instance} has no AO volume")))?;
+        let [nx, ny, nz] = slot.dims;
+        let pitch = nx.div_ceil(256) * 256;
+        let size = pitch as u64 * ny as u64 * nz as u64;
+        let buf = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("ao readback"), size, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo { texture: &scene.ao_atlas, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset }, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyBufferInfo { buffer: &buf, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(pitch), rows_per_image: Some(ny) } },
+            wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
+        );
+        self.queue.submit([enc.finish()]);
+        let bytes = crate::util::read_buffer(&self.device, &self.queue, &buf, size)?;
+        let mut out = Vec::with_capacity((nx * ny * nz) as usize);
+        for z in 0..nz {
+            for y in 0..ny {
+                let row = ((z * ny + y) * pitch) as usize;
+                out.extend(bytes[row..row + nx as usize].iter().map(|&b| b as f32 / 255.0));
+            }
+        }
+        Ok(out)
     }
 
     /// Updates step sizes after a settings change (call before `render` if `step_size` changed).

@@ -25,6 +25,26 @@ pub struct AtlasSlot {
     pub value_range: f32,
 }
 
+/// Where a volume instance's precomputed AO lives in the AO atlas.
+#[derive(Clone, Copy, Debug)]
+pub struct AoSlot {
+    pub z_offset: u32,
+    pub dims: [u32; 3],
+}
+
+/// What the AO atlas was last built for: (radius, directions, steps, transfer generation).
+pub type AoKey = (f32, u32, u32, u64);
+
+/// AO grid of a volume: its resolution, halved per axis above 2^24 voxels (AO is smooth).
+pub fn ao_dims(dims: [u32; 3]) -> [u32; 3] {
+    let voxels: u64 = dims.iter().map(|&d| d as u64).product();
+    if voxels > 1 << 24 {
+        dims.map(|d| d.div_ceil(2))
+    } else {
+        dims
+    }
+}
+
 /// Per-cell value range of each volume (with a one-voxel apron for trilinear support).
 #[derive(Clone, Debug)]
 pub struct MacrocellRanges {
@@ -61,7 +81,13 @@ pub struct PreparedScene {
     pub transfers: Vec<TransferFunction>,
     /// Scene volume index of each volume instance.
     pub instance_volume: Vec<usize>,
+    /// Precomputed AO: atlas (R8Unorm occlusion) and per-instance slots; allocated when the scene
+    /// is prepared with AO enabled (otherwise AO is ray-marched per sample).
     pub ao_atlas: wgpu::Texture,
+    pub ao_slots: Vec<Option<AoSlot>>,
+    pub ao_built: std::cell::Cell<Option<AoKey>>,
+    /// Bumped on every transfer-function change (invalidates the AO atlas).
+    pub transfer_generation: std::cell::Cell<u64>,
 }
 
 pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
@@ -325,16 +351,49 @@ impl PreparedScene {
             volume_info[k] = info;
         }
         let cells = vec![0u32; cell_count as usize];
+        // AO atlas: one slot per visible volume instance when AO is on at prepare time.
+        let mut ao_slots = vec![None; scene.volume_instances.len()];
+        let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
+        if scene.settings.ao.enabled {
+            for (k, vi) in scene.volume_instances.iter().enumerate() {
+                if slots[vi.volume].is_none() {
+                    continue;
+                }
+                let d = ao_dims(scene.volumes[vi.volume].dims);
+                ao_slots[k] = Some(AoSlot { z_offset: bz, dims: d });
+                bx = bx.max(d[0]);
+                by = by.max(d[1]);
+                bz += d[2];
+            }
+        }
+        let bz = bz.max(1);
+        if bz > max3d {
+            return Err(GpuError::Limits(format!("the AO volumes stack to {bz} slices but this GPU's largest 3D texture is {max3d}; turn AO off or use fewer volumes")));
+        }
+        for (k, slot) in ao_slots.iter().enumerate() {
+            if let Some(sl) = slot {
+                let a = Vec3::new(bx as f32, by as f32, bz as f32);
+                let d = Vec3::new(sl.dims[0] as f32, sl.dims[1] as f32, sl.dims[2] as f32);
+                let off = Vec3::new(0.0, 0.0, sl.z_offset as f32);
+                let info = &mut volume_info[k];
+                info.ao_offset = (off / a).extend(0.0).into();
+                info.ao_scale = (d / a).extend(0.0).into();
+                info.ao_lo = ((off + Vec3::splat(0.5)) / a).extend(0.0).into();
+                info.ao_hi = ((off + d - Vec3::splat(0.5)) / a).extend(0.0).into();
+                info.mc_dims[3] = k as u32;
+            }
+        }
         let ao_atlas = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("ao atlas (none)"),
-            size: wgpu::Extent3d { width: 1, height: 1, depth_or_array_layers: 1 },
+            label: Some("ao atlas"),
+            size: wgpu::Extent3d { width: bx, height: by, depth_or_array_layers: bz },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
             format: wgpu::TextureFormat::R8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
+        let ao_bytes = bx as u64 * by as u64 * bz as u64;
 
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
@@ -389,6 +448,7 @@ impl PreparedScene {
         entries.push(wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&ao_view) });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout: &layout, entries: &entries });
         let gpu_bytes = atlas_bytes
+            + ao_bytes
             + minmax_buffer.size()
             + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer].iter().map(|b| b.size()).sum::<u64>();
         Ok(Self {
@@ -415,6 +475,9 @@ impl PreparedScene {
             transfers: scene.volume_instances.iter().map(|v| v.transfer.clone()).collect(),
             instance_volume: scene.volume_instances.iter().map(|v| v.volume).collect(),
             ao_atlas,
+            ao_slots,
+            ao_built: std::cell::Cell::new(None),
+            transfer_generation: std::cell::Cell::new(0),
         })
     }
 }
@@ -463,5 +526,8 @@ fn volume_info_for(
         mc_dims: [mc_dims[0], mc_dims[1], mc_dims[2], NONE],
         step: [step_fraction * reference, 0.0, 0.0, 0.0],
         ao_offset: [0.0; 4],
+        ao_scale: [0.0; 4],
+        ao_lo: [0.0; 4],
+        ao_hi: [0.0; 4],
     }
 }

@@ -2,3 +2,4 @@
 pub mod primary;
 pub mod trivial;
 pub mod macrocells;
+pub mod ao_volume;
