@@ -128,6 +128,60 @@ struct MarchState {
     samples: u32,
 };
 
+// The common case, one volume along the ray: its info is loaded once, and empty-space skipping
+// walks the macrocells (checking a cell once on entry, not every step). Same step grid, same
+// midpoint samples as the general loop below, so the two give the same image.
+fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
+    var st = st_in;
+    let term = frame.params.x;
+    let ess = (frame.size.w & FLAG_ESS) != 0u;
+    let inst = volume_instances[iv.slot];
+    let vi = volumes[iv.vol];
+    let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
+    let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+    let dt = vi.step.x;
+    let anchor = iv.t0;
+    let t_end = min(b, iv.t1);
+    var t = max(a, iv.t0);
+    var cell_until = -INF; // t up to which the current macrocell is known to be occupied
+    var samples = 0u;
+    loop {
+        if t >= t_end || st.acc.a >= term {
+            break;
+        }
+        if ess && t >= cell_until {
+            let c = macrocell_cell(vi, uo + ud * t);
+            let exit = macrocell_exit(vi, c, uo, ud);
+            if !macrocell_occupied(vi, c) {
+                let snapped = anchor + floor((min(exit, t_end) - anchor) / dt) * dt;
+                if snapped > t {
+                    t = snapped;
+                    continue;
+                }
+                cell_until = t; // exit within this step: march it and look again after
+            } else {
+                cell_until = exit;
+            }
+        }
+        let k = floor((t - anchor) / dt);
+        var end = min(anchor + (k + 1.0) * dt, t_end);
+        if end <= t {
+            end = min(t + dt, t_end);
+        }
+        let p = uo + ud * (0.5 * (t + end));
+        let smp = sample_volume(vi, p);
+        samples += 1u;
+        if smp.sigma > 0.0 {
+            let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
+            let alpha = 1.0 - exp(-smp.sigma * (end - t));
+            st.acc += (1.0 - st.acc.a) * vec4<f32>(smp.rgb * (alpha * ao), alpha);
+        }
+        t = end;
+    }
+    st.samples += samples;
+    return st;
+}
+
 // Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back.
 // (State passes by value: naga 30's SPIR-V writer panics on struct pointers used this way.)
 fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
@@ -135,6 +189,9 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
     let n = ivs.n;
     if n == 0u {
         return st;
+    }
+    if n == 1u {
+        return march_one(st, ivs.iv[0], wo, wd, a, b);
     }
     let term = frame.params.x;
     let ess = (frame.size.w & FLAG_ESS) != 0u;

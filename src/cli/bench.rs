@@ -206,6 +206,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
         configs.retain(|c| c.name.contains(f.as_str()));
     }
     let mut results = Vec::new();
+    // Bring the GPU out of its idle clocks before the first configuration (~0.5 s of work).
+    if let Some(c) = configs.first() {
+        let p = renderer.prepare(&c.scene)?;
+        let mut t = renderer.create_target(c.scene.settings.width, c.scene.settings.height)?;
+        let t0 = Instant::now();
+        while t0.elapsed().as_secs_f64() < if a.quick { 0.0 } else { 0.5 } {
+            renderer.render(&p, &mut t, &c.scene.camera, &c.scene.settings)?;
+            renderer.wait()?;
+        }
+    }
     for mut c in configs {
         a.effects.apply(&mut c.scene.settings)?;
         let s = c.scene.settings;
