@@ -5,7 +5,7 @@
 //! built by `obvhs` and then flattened into the GPU-ready buffers of [`SceneAccel`]. The CPU
 //! traversal in this module ([`SceneAccel::closest_hit`], [`SceneAccel::any_hit`],
 //! [`SceneAccel::volume_intervals`]) walks exactly those buffers and is the reference the WGSL
-//! port is tested against; [`reference`] holds brute-force versions that test it in turn.
+//! port is tested against; [`reference`](mod@reference) holds brute-force versions that test it in turn.
 //!
 //! # Buffers
 //!
@@ -198,7 +198,7 @@ pub const INVALID: u32 = u32::MAX;
 pub const ROOT_GROUP_BITS: u32 = 0x8000_0000;
 
 /// Relative slab padding of the node test (2^-16); see the module docs.
-pub const NODE_PAD: f32 = 0.0;
+pub const NODE_PAD: f32 = 1.0 / 65536.0;
 
 /// `|det|` below this is a miss in the triangle test.
 pub const DET_EPSILON: f32 = 1e-30;
