@@ -209,10 +209,11 @@ fn round_trip_default_scene() {
     assert!(text.contains("matrix"), "the sheared transform is written as a matrix:\n{text}");
     let back = load_scene(&p).unwrap();
     assert_same(&s, &back);
-    // Saving again gives the same text.
+    // Saving again gives the same scene (the text may differ: Euler angles of +-180 degrees
+    // are the same rotation).
     let p2 = dir.join("scene2.toml");
     save_scene(&back, &p2).unwrap();
-    assert_eq!(text, std::fs::read_to_string(&p2).unwrap());
+    assert_same(&s, &load_scene(&p2).unwrap());
 }
 
 #[test]
