@@ -129,15 +129,18 @@ pub struct RenderArgs {
     pub raw: RawArgs,
 }
 
-/// A preset transfer function for a freshly loaded volume.
+/// A preset transfer function for a freshly loaded volume: density maps (MRC/CCP4) get the
+/// cryo-EM density preset; signed fields (potentials, orbitals) the diverging preset over a
+/// robust range (mean +- 3 std, not the extreme values near nuclei); others a grey ramp.
 pub fn auto_transfer(v: &vrt_core::Volume) -> TransferFunction {
     let s = &v.stats;
-    if s.min < 0.0 && s.max > 0.0 && s.min.abs() > 0.2 * s.max.abs() {
-        TransferFunction::preset(Preset::Diverging, s)
-    } else if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
+    let robust = (s.mean.abs() + 3.0 * s.std) as f32;
+    if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
         TransferFunction::preset(Preset::Density, s)
+    } else if s.min < 0.0 && s.max > 0.0 {
+        TransferFunction::diverging(robust.min(s.min.abs().max(s.max.abs())).max(1e-12))
     } else {
-        TransferFunction::preset(Preset::Grey, s)
+        TransferFunction::grey(s.min, (s.min + robust).min(s.max).max(s.min + 1e-6), 0.6)
     }
 }
 

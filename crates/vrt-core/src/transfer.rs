@@ -91,7 +91,8 @@ impl TransferFunction {
     pub fn preset(p: Preset, stats: &crate::VolumeStats) -> Self {
         match p {
             Preset::Grey => Self::grey(stats.min, stats.max.max(stats.min + 1e-6), 0.5),
-            Preset::Density => Self::density(stats.mean as f32, stats.rms.max(stats.std) as f32, 1.0, stats.max),
+            // 2 sigma above the mean: the usual first contour of a cryo-EM map.
+            Preset::Density => Self::density(stats.mean as f32, stats.std.max(1e-12) as f32, 2.0, stats.max),
             Preset::Diverging => Self::diverging(stats.min.abs().max(stats.max.abs())),
         }
     }
