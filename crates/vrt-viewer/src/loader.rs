@@ -1,0 +1,265 @@
+//! Background loading: files are parsed on worker threads (`std::thread`) and the results come
+//! back over a channel, so the window keeps drawing while a large volume loads. The GPU upload
+//! (`Renderer::prepare`) happens on the UI thread when a result is merged into the scene.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::time::Instant;
+
+use vrt_core::{Mesh, Preset, Scene, TransferFunction, Volume};
+
+/// Number of histogram bins computed per volume.
+pub const HISTOGRAM_BINS: usize = 256;
+
+/// Value histogram of a volume over `[lo, hi]` (its finite min and max).
+#[derive(Clone, Debug, Default)]
+pub struct Histogram {
+    pub lo: f32,
+    pub hi: f32,
+    pub bins: Vec<u32>,
+}
+
+impl Histogram {
+    pub fn compute(v: &Volume) -> Self {
+        let lo = v.stats.min;
+        let hi = if v.stats.max > lo { v.stats.max } else { lo + 1.0 };
+        let n = HISTOGRAM_BINS;
+        let mut bins = vec![0u32; n];
+        let scale = n as f32 / (hi - lo);
+        v.data.for_each(|x| {
+            if x.is_finite() {
+                let b = ((x - lo) * scale) as isize;
+                bins[b.clamp(0, n as isize - 1) as usize] += 1;
+            }
+        });
+        Self { lo, hi, bins }
+    }
+}
+
+/// What to load.
+#[derive(Clone, Debug)]
+pub enum Source {
+    /// The built-in default scene (`vrt_core::default_scene`).
+    DefaultScene,
+    File(PathBuf),
+}
+
+impl Source {
+    pub fn label(&self) -> String {
+        match self {
+            Source::DefaultScene => "default scene".into(),
+            Source::File(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// A loaded item, ready to merge into the scene.
+pub enum Item {
+    /// A whole scene (scene file or the default scene): replaces the current one.
+    Scene(Box<Scene>, Vec<Histogram>),
+    /// A volume with an automatic transfer function: added to the scene.
+    Volume(Box<Volume>, TransferFunction, Histogram),
+    /// A mesh: added to the scene.
+    Mesh(Box<Mesh>),
+}
+
+pub enum Msg {
+    Started(String),
+    Loaded { label: String, item: Item, ms: f64 },
+    Failed { label: String, error: String },
+}
+
+/// Is this path a scene file (by extension)?
+pub fn is_scene_path(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+}
+
+/// The preset the viewer gives a freshly loaded volume (same rule as `vrt render`).
+pub fn auto_transfer(v: &Volume) -> TransferFunction {
+    let s = &v.stats;
+    if s.min < 0.0 && s.max > 0.0 && s.min.abs() > 0.2 * s.max.abs() {
+        TransferFunction::preset(Preset::Diverging, s)
+    } else if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
+        TransferFunction::preset(Preset::Density, s)
+    } else {
+        TransferFunction::preset(Preset::Grey, s)
+    }
+}
+
+/// Loads one source (blocking; runs on a worker thread).
+pub fn load(src: &Source) -> Result<Item, String> {
+    match src {
+        Source::DefaultScene => {
+            let s = vrt_core::default_scene();
+            let h = s.volumes.iter().map(Histogram::compute).collect();
+            Ok(Item::Scene(Box::new(s), h))
+        }
+        Source::File(p) if is_scene_path(p) => {
+            let s = vrt_core::scene_file::load_scene(p).map_err(|e| e.to_string())?;
+            s.validate().map_err(|e| format!("{}: {e}", p.display()))?;
+            let h = s.volumes.iter().map(Histogram::compute).collect();
+            Ok(Item::Scene(Box::new(s), h))
+        }
+        Source::File(p) if vrt_core::io::is_mesh_path(p) => {
+            let m = vrt_core::io::load_mesh(p).map_err(|e| e.to_string())?;
+            m.validate().map_err(|e| format!("{}: {e}", p.display()))?;
+            if m.positions.is_empty() || m.indices.is_empty() {
+                return Err(format!("{}: the mesh has no triangles", p.display()));
+            }
+            Ok(Item::Mesh(Box::new(m)))
+        }
+        Source::File(p) => {
+            if !p.exists() {
+                return Err(format!("{}: no such file", p.display()));
+            }
+            let v = vrt_core::io::load_volume(p).map_err(|e| e.to_string())?;
+            let tf = auto_transfer(&v);
+            let h = Histogram::compute(&v);
+            Ok(Item::Volume(Box::new(v), tf, h))
+        }
+    }
+}
+
+/// Runs loads on worker threads; poll [`Loader::poll`] each frame.
+pub struct Loader {
+    tx: Sender<Msg>,
+    rx: Receiver<Msg>,
+    /// Sources queued or loading.
+    pub pending: usize,
+    /// What is loading right now (for the progress line).
+    pub current: Option<String>,
+    repaint: Option<egui::Context>,
+}
+
+impl Default for Loader {
+    fn default() -> Self {
+        Self::new(None)
+    }
+}
+
+impl Loader {
+    pub fn new(repaint: Option<egui::Context>) -> Self {
+        let (tx, rx) = channel();
+        Self { tx, rx, pending: 0, current: None, repaint }
+    }
+
+    pub fn busy(&self) -> bool {
+        self.pending > 0
+    }
+
+    /// Starts loading `sources` in order on one worker thread.
+    pub fn spawn(&mut self, sources: Vec<Source>) {
+        if sources.is_empty() {
+            return;
+        }
+        // Absolute paths: error messages and saved scene files then name the real file.
+        let sources: Vec<Source> = sources
+            .into_iter()
+            .map(|s| match s {
+                Source::File(p) => Source::File(std::fs::canonicalize(&p).unwrap_or(p)),
+                other => other,
+            })
+            .collect();
+        self.pending += sources.len();
+        let tx = self.tx.clone();
+        let ctx = self.repaint.clone();
+        let poke = move || {
+            if let Some(c) = &ctx {
+                c.request_repaint();
+            }
+        };
+        let spawned = std::thread::Builder::new().name("vrt-loader".into()).spawn(move || {
+            for src in sources {
+                let label = src.label();
+                let _ = tx.send(Msg::Started(label.clone()));
+                poke();
+                let t0 = Instant::now();
+                // A panicking loader must not take the viewer down.
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load(&src)))
+                    .unwrap_or_else(|p| Err(format!("{label}: loader panicked: {}", panic_text(&p))));
+                let msg = match r {
+                    Ok(item) => Msg::Loaded { label, item, ms: t0.elapsed().as_secs_f64() * 1e3 },
+                    Err(error) => Msg::Failed { label, error },
+                };
+                if tx.send(msg).is_err() {
+                    return;
+                }
+                poke();
+            }
+        });
+        if let Err(e) = spawned {
+            // Could not start a thread: report every source as failed.
+            self.pending = 0;
+            let _ = self.tx.send(Msg::Failed { label: "loader".into(), error: format!("cannot start a loader thread: {e}") });
+        }
+    }
+
+    /// Messages that arrived since the last call (non-blocking).
+    pub fn poll(&mut self) -> Vec<Msg> {
+        let mut out = Vec::new();
+        while let Ok(m) = self.rx.try_recv() {
+            match &m {
+                Msg::Started(l) => self.current = Some(l.clone()),
+                Msg::Loaded { .. } | Msg::Failed { .. } => {
+                    self.pending = self.pending.saturating_sub(1);
+                    if self.pending == 0 {
+                        self.current = None;
+                    }
+                }
+            }
+            out.push(m);
+        }
+        out
+    }
+}
+
+pub fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wait(l: &mut Loader, n: usize) -> Vec<Msg> {
+        let t0 = Instant::now();
+        let mut got = Vec::new();
+        while got.iter().filter(|m| !matches!(m, Msg::Started(_))).count() < n {
+            got.extend(l.poll());
+            assert!(t0.elapsed().as_secs() < 60, "loader timed out");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        got
+    }
+
+    #[test]
+    fn bad_files_fail_and_good_ones_load() {
+        let dir = std::env::temp_dir().join(format!("vrt-viewer-loader-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("bad.mrc");
+        std::fs::write(&bad, b"not an mrc file").unwrap();
+        let mut l = Loader::new(None);
+        l.spawn(vec![Source::File(bad), Source::File(dir.join("missing.obj")), Source::File(dir.join("x.unknown")), Source::DefaultScene]);
+        assert!(l.busy());
+        let msgs = wait(&mut l, 4);
+        let results: Vec<&Msg> = msgs.iter().filter(|m| !matches!(m, Msg::Started(_))).collect();
+        assert!(matches!(results[0], Msg::Failed { .. }));
+        assert!(matches!(results[1], Msg::Failed { .. }));
+        assert!(matches!(results[2], Msg::Failed { .. }));
+        match results[3] {
+            Msg::Loaded { item: Item::Scene(s, h), .. } => {
+                assert_eq!(s.volumes.len(), h.len());
+                assert_eq!(h[0].bins.iter().map(|&c| c as u64).sum::<u64>(), s.volumes[0].voxel_count());
+            }
+            _ => panic!("default scene did not load"),
+        }
+        assert!(!l.busy());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

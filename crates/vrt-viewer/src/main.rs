@@ -1,0 +1,205 @@
+//! vrt-viewer: interactive viewer for volumes and triangle meshes, rendered by vrt's wgpu compute
+//! ray tracer on eframe's own wgpu device and shown as a texture in egui.
+//!
+//! ```text
+//! vrt-viewer [OPTIONS] [FILE...]
+//! ```
+//! With no files it opens the default scene. FILEs are volumes (.mrc .map .ccp4 .dx .cube .nrrd
+//! ...), Wavefront .obj meshes and .toml scene files (a scene file replaces the scene, the others
+//! are added). Files can also be dropped on the window or typed into the path field.
+
+mod app;
+mod camera_controller;
+mod loader;
+mod panels;
+mod script;
+mod tf_editor;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::Arc;
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use eframe::egui_wgpu::{WgpuSetup, WgpuSetupCreateNew};
+
+const USAGE: &str = "\
+vrt-viewer: interactive viewer for volumes and triangle meshes (vrt wgpu ray tracer)
+
+USAGE: vrt-viewer [OPTIONS] [FILE...]
+
+With no FILE the default scene (bucky ball and Spot the cow) opens. FILEs are volumes
+(.mrc .map .ccp4 .mrcs .dx .cube .nrrd, optionally .gz), .obj meshes and .toml scene files.
+
+OPTIONS:
+  --size WxH                 window size in points (default 1280x800)
+  --hide-panels              start with the side panels hidden (F1 toggles)
+  --no-gpu-timing            do not time frames with GPU timestamp queries
+  --screenshot-after N       scripted: render N frames after loading, then take the screenshot
+  --screenshot PATH          scripted: save the render texture as PNG to PATH
+  --synthetic-drag DX,DY     scripted: after the screenshot, orbit as if dragged by DX,DY pixels,
+                             render N more frames and save PATH with suffix -after-drag.png
+  --test-script SCRIPT       scripted: a script file, or inline steps separated by ';'
+                             (wait-loaded, frames N, screenshot P, orbit DX DY, pan DX DY,
+                             zoom D, open P, expect-error, save-scene P, exit)
+  --exit                     scripted: exit when the script is done (status 1 if a step failed)
+  -h, --help                 this help
+
+ENVIRONMENT:
+  VRT_ADAPTER                pick the adapter by a substring of its name or its backend
+  WGPU_BACKEND               restrict wgpu backends (vulkan, gl, ...)
+";
+
+struct Args {
+    app: app::Options,
+    size: [f32; 2],
+}
+
+fn parse_args() -> Result<Args> {
+    let mut inputs = Vec::new();
+    let mut size = [1280.0f32, 800.0];
+    let mut hide_panels = false;
+    let mut gpu_timing = true;
+    let mut shot_after = None;
+    let mut shot = None;
+    let mut drag = None;
+    let mut script_arg = None;
+    let mut exit = false;
+    let mut it = std::env::args().skip(1);
+    let value = |it: &mut dyn Iterator<Item = String>, flag: &str| it.next().ok_or_else(|| anyhow!("{flag} needs a value"));
+    while let Some(a) = it.next() {
+        let (flag, inline) = match a.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
+            _ => (a.clone(), None),
+        };
+        let val = |it: &mut dyn Iterator<Item = String>| -> Result<String> {
+            match &inline {
+                Some(v) => Ok(v.clone()),
+                None => value(it, &flag),
+            }
+        };
+        match flag.as_str() {
+            "-h" | "--help" => {
+                print!("{USAGE}");
+                std::process::exit(0);
+            }
+            "--size" => {
+                let v = val(&mut it)?;
+                let (w, h) = v.split_once(['x', 'X', ',']).ok_or_else(|| anyhow!("--size wants WxH, got {v:?}"))?;
+                size = [w.trim().parse().context("--size width")?, h.trim().parse().context("--size height")?];
+                if !(size[0] >= 64.0 && size[1] >= 64.0) {
+                    bail!("--size {v}: the window must be at least 64x64");
+                }
+            }
+            "--hide-panels" => hide_panels = true,
+            "--no-gpu-timing" => gpu_timing = false,
+            "--screenshot-after" => shot_after = Some(val(&mut it)?.parse::<u32>().context("--screenshot-after wants a frame count")?),
+            "--screenshot" => shot = Some(PathBuf::from(val(&mut it)?)),
+            "--synthetic-drag" => {
+                let v = val(&mut it)?;
+                let (x, y) = v.split_once(',').ok_or_else(|| anyhow!("--synthetic-drag wants DX,DY, got {v:?}"))?;
+                drag = Some((x.trim().parse::<f32>().context("--synthetic-drag DX")?, y.trim().parse::<f32>().context("--synthetic-drag DY")?));
+            }
+            "--test-script" => script_arg = Some(val(&mut it)?),
+            "--exit" => exit = true,
+            f if f.starts_with('-') && f.len() > 1 => bail!("unknown option {f}\n\n{USAGE}"),
+            _ => inputs.push(PathBuf::from(a)),
+        }
+    }
+    let mut steps = script::from_flags(shot_after, shot.as_deref(), drag);
+    if let Some(s) = script_arg {
+        if steps.is_empty() {
+            steps.push(script::Step::WaitLoaded);
+        }
+        steps.extend(script::load(&s).map_err(|e| anyhow!("--test-script: {e}"))?);
+    }
+    if exit {
+        if steps.is_empty() {
+            steps.push(script::Step::WaitLoaded);
+            steps.push(script::Step::Frames(1));
+        }
+        if steps.last() != Some(&script::Step::Exit) {
+            steps.push(script::Step::Exit);
+        }
+    }
+    Ok(Args { app: app::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
+}
+
+fn rank(info: &wgpu::AdapterInfo) -> i32 {
+    let ty = match info.device_type {
+        wgpu::DeviceType::DiscreteGpu => 40,
+        wgpu::DeviceType::IntegratedGpu => 30,
+        wgpu::DeviceType::VirtualGpu => 20,
+        wgpu::DeviceType::Cpu => 10,
+        wgpu::DeviceType::Other => 0,
+    };
+    let be = match info.backend {
+        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 2,
+        _ => 0,
+    };
+    ty + be
+}
+
+/// Picks the adapter: `$VRT_ADAPTER` if set, else the best ranked one that can present to the
+/// window (discrete GPU first, Vulkan/Metal/DX12 before GL), like `vrt_gpu::GpuContext`.
+fn select_adapter(adapters: &[wgpu::Adapter], surface: Option<&wgpu::Surface<'_>>) -> Result<wgpu::Adapter, String> {
+    let describe = |a: &wgpu::Adapter| vrt_gpu::describe_adapter(&a.get_info());
+    let available = adapters.iter().map(describe).collect::<Vec<_>>().join("; ");
+    let mut cands: Vec<wgpu::Adapter> = adapters.iter().filter(|a| surface.is_none_or(|s| a.is_surface_supported(s))).cloned().collect();
+    if let Some(w) = std::env::var(vrt_gpu::context::ADAPTER_ENV).ok().filter(|s| !s.is_empty()) {
+        let wl = w.to_lowercase();
+        cands.retain(|a| {
+            let i = a.get_info();
+            i.name.to_lowercase().contains(&wl) || format!("{:?}", i.backend).to_lowercase() == wl
+        });
+        if cands.is_empty() {
+            return Err(format!("no adapter that can draw to the window matches {}={w:?}; available: {available}", vrt_gpu::context::ADAPTER_ENV));
+        }
+    }
+    cands.sort_by_key(|a| -rank(&a.get_info()));
+    cands.into_iter().next().ok_or_else(|| format!("no adapter can draw to this window; available: {available}"))
+}
+
+fn main() {
+    let args = match parse_args() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("vrt-viewer: {e:#}");
+            std::process::exit(2);
+        }
+    };
+    let exit_code = args.app.exit_code.clone();
+    let scripted = !args.app.script.is_empty();
+
+    let mut options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_title("vrt viewer").with_inner_size(args.size).with_min_inner_size([64.0, 64.0]).with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        persist_window: false,
+        ..Default::default()
+    };
+    // Device: the adapter's own limits (vrt binds more storage buffers than wgpu's defaults allow)
+    // and timestamp queries when the adapter has them, so the viewer can show GPU time.
+    let setup = WgpuSetupCreateNew {
+        native_adapter_selector: Some(Arc::new(select_adapter)),
+        device_descriptor: Arc::new(|adapter: &wgpu::Adapter| wgpu::DeviceDescriptor {
+            label: Some("vrt-viewer"),
+            required_features: vrt_gpu::context::wanted_features(adapter),
+            required_limits: adapter.limits(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            ..Default::default()
+        }),
+        ..WgpuSetupCreateNew::without_display_handle()
+    };
+    options.wgpu_options.wgpu_setup = WgpuSetup::CreateNew(setup);
+    if scripted {
+        // Do not wait for vsync in test runs.
+        options.wgpu_options.surface.present_mode = wgpu::PresentMode::AutoNoVsync;
+    }
+
+    let app_opts = args.app;
+    let r = eframe::run_native("vrt viewer", options, Box::new(move |cc| Ok(Box::new(app::ViewerApp::new(cc, app_opts)))));
+    if let Err(e) = r {
+        eprintln!("vrt-viewer: cannot open the window: {e}");
+        std::process::exit(2);
+    }
+    std::process::exit(exit_code.load(Ordering::SeqCst));
+}

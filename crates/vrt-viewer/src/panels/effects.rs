@@ -1,0 +1,51 @@
+//! Effects and render settings: shadows, transparency, AO, step size, empty-space skipping,
+//! background colour, progressive accumulation and timing.
+
+use crate::app::ViewerApp;
+use crate::tf_editor::color_edit;
+
+pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    ui.heading("Rendering");
+    let s = &mut app.scene.settings;
+    ui.checkbox(&mut s.shadows, "Shadows").on_hover_text("Shadow rays from surface hits to each light");
+    ui.checkbox(&mut s.transparency, "Transparency").on_hover_text("Honour material opacity < 1");
+    ui.add_enabled(s.transparency, egui::Slider::new(&mut s.max_layers, 1..=32).text("max layers"));
+    ui.checkbox(&mut s.empty_space_skipping, "Empty-space skipping");
+    ui.add(egui::Slider::new(&mut s.step_size, 0.05..=4.0).logarithmic(true).text("step (voxels)"));
+    ui.add(egui::Slider::new(&mut s.early_termination, 0.5..=1.0).text("early termination"));
+    ui.add(egui::Slider::new(&mut s.ambient, 0.0..=1.0).text("ambient"));
+
+    ui.separator();
+    ui.checkbox(&mut s.ao.enabled, "Ambient occlusion");
+    ui.add_enabled_ui(s.ao.enabled, |ui| {
+        ui.add(egui::Slider::new(&mut s.ao.radius_voxels, 0.5..=32.0).logarithmic(true).text("volume radius (voxels)"));
+        ui.add(egui::Slider::new(&mut s.ao.surface_radius, 0.01..=2.0).logarithmic(true).text("surface radius"));
+        ui.add(egui::Slider::new(&mut s.ao.directions, 1..=128).text("directions"));
+        ui.add(egui::Slider::new(&mut s.ao.steps, 1..=64).text("steps"));
+        ui.add(egui::Slider::new(&mut s.ao.strength, 0.0..=1.0).text("strength"));
+        ui.checkbox(&mut app.progressive, "Progressive").on_hover_text("A few directions per frame, accumulated while the view rests");
+        ui.add_enabled_ui(app.progressive, |ui| {
+            ui.add(egui::Slider::new(&mut app.directions_per_frame, 1..=16).text("directions / frame"));
+            ui.add(egui::Slider::new(&mut app.max_accumulation, 1..=1024).logarithmic(true).text("frames to accumulate"));
+        });
+    });
+
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("Background");
+        let mut rgb = [s.background[0], s.background[1], s.background[2]];
+        if color_edit(ui, &mut rgb) {
+            // Opaque background (premultiplied RGBA with alpha 1).
+            s.background = [rgb[0], rgb[1], rgb[2], 1.0];
+        }
+    });
+
+    ui.separator();
+    ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).text("render scale"))
+        .on_hover_text("Render at a fraction of the view's resolution (faster on slow GPUs); the image is scaled up");
+    ui.checkbox(&mut app.continuous, "Continuous rendering").on_hover_text("Re-render every frame (to measure FPS); otherwise only after changes");
+    let has_ts = app.gpu.as_ref().is_some_and(|g| g.renderer.has_timestamps());
+    ui.add_enabled(has_ts, egui::Checkbox::new(&mut app.gpu_timing, "GPU timing"))
+        .on_hover_text("Timestamp queries around the render pass (waits for the GPU each frame)")
+        .on_disabled_hover_text("This device has no TIMESTAMP_QUERY feature");
+}

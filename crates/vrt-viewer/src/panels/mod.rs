@@ -1,0 +1,8 @@
+//! The viewer's panels, one module each.
+
+pub mod effects;
+pub mod files;
+pub mod light;
+pub mod objects;
+pub mod status;
+pub mod transfer;

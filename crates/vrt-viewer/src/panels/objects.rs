@@ -1,0 +1,137 @@
+//! Scene objects: every volume and mesh instance with a visibility toggle, translation and
+//! uniform scale, and removal.
+
+use glam::{Mat3, Mat4, Vec3};
+
+use crate::app::ViewerApp;
+
+/// Uniform scale factor of a transform's linear part (cube root of |det|).
+pub fn uniform_scale(t: &Mat4) -> f32 {
+    Mat3::from_mat4(*t).determinant().abs().cbrt()
+}
+
+/// Scales a transform by `k` about the world point `centre`.
+pub fn scale_about(t: &Mat4, centre: Vec3, k: f32) -> Mat4 {
+    Mat4::from_translation(centre) * Mat4::from_scale(Vec3::splat(k)) * Mat4::from_translation(-centre) * *t
+}
+
+/// Translation and uniform-scale editors for one transform; `local_centre` is the object's
+/// centre before the transform. Returns true on change.
+fn transform_ui(ui: &mut egui::Ui, t: &mut Mat4, local_centre: Vec3, speed: f32) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label("move");
+        for (axis, name) in [(0usize, "x "), (1, "y "), (2, "z ")] {
+            let mut v = t.w_axis[axis];
+            if ui.add(egui::DragValue::new(&mut v).speed(speed).prefix(name).max_decimals(3)).changed() && v.is_finite() {
+                t.w_axis[axis] = v;
+                changed = true;
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("scale");
+        let s0 = uniform_scale(t);
+        let mut s = s0;
+        if ui.add(egui::DragValue::new(&mut s).speed((s0 * 0.005).max(1e-5)).range(1e-4..=1e6).max_decimals(4)).changed() && s > 0.0 && s0 > 0.0 {
+            let c = t.transform_point3(local_centre);
+            *t = scale_about(t, c, s / s0);
+            changed = true;
+        }
+        if ui.small_button("×½").clicked() {
+            *t = scale_about(t, t.transform_point3(local_centre), 0.5);
+            changed = true;
+        }
+        if ui.small_button("×2").clicked() {
+            *t = scale_about(t, t.transform_point3(local_centre), 2.0);
+            changed = true;
+        }
+    });
+    changed
+}
+
+pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    ui.heading("Scene");
+    let size = app.scene.bounds().map(|(lo, hi)| (hi - lo).length()).unwrap_or(1.0).max(1e-3);
+    let speed = size / 300.0;
+    let mut remove_volume = None;
+    let mut remove_mesh = None;
+    if app.scene.volume_instances.is_empty() && app.scene.mesh_instances.is_empty() {
+        ui.weak("(empty)");
+    }
+    for i in 0..app.scene.volume_instances.len() {
+        let scene = &mut app.scene;
+        let vi = &mut scene.volume_instances[i];
+        let Some(v) = scene.volumes.get(vi.volume) else { continue };
+        let c = v.world_corners().iter().fold(Vec3::ZERO, |a, &p| a + p) / 8.0;
+        let title = format!("{} ({}x{}x{} {})", v.name, v.dims[0], v.dims[1], v.dims[2], v.data.voxel_type().name());
+        egui::CollapsingHeader::new(format!("volume {i}")).id_salt(("vol", i)).default_open(true).show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut vi.visible, "").on_hover_text("visible");
+                ui.label(&title).on_hover_text(format!(
+                    "{}\nvalues {:.4} .. {:.4}, mean {:.4}, rms {:.4}\n{}",
+                    v.format,
+                    v.stats.min,
+                    v.stats.max,
+                    v.stats.mean,
+                    v.stats.rms,
+                    v.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into())
+                ));
+                if ui.small_button("remove").clicked() {
+                    remove_volume = Some(i);
+                }
+            });
+            transform_ui(ui, &mut vi.transform, c, speed);
+        });
+    }
+    for i in 0..app.scene.mesh_instances.len() {
+        let scene = &mut app.scene;
+        let mi = &mut scene.mesh_instances[i];
+        let Some(m) = scene.meshes.get(mi.mesh) else { continue };
+        let c = m.bounds().map(|(lo, hi)| (lo + hi) * 0.5).unwrap_or(Vec3::ZERO);
+        let title = format!("{} ({} triangles)", m.name, m.triangle_count());
+        egui::CollapsingHeader::new(format!("mesh {i}")).id_salt(("mesh", i)).default_open(true).show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut mi.visible, "").on_hover_text("visible");
+                ui.label(&title).on_hover_text(m.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into()));
+                if ui.small_button("remove").clicked() {
+                    remove_mesh = Some(i);
+                }
+            });
+            transform_ui(ui, &mut mi.transform, c, speed);
+            let mut opacity = mi.material_override.map(|m| m.opacity).unwrap_or_else(|| m.materials.first().map(|m| m.opacity).unwrap_or(1.0));
+            ui.horizontal(|ui| {
+                ui.label("opacity");
+                if ui.add(egui::Slider::new(&mut opacity, 0.0..=1.0)).changed() {
+                    let mut mat = mi.material_override.unwrap_or_else(|| m.materials.first().copied().unwrap_or_default());
+                    mat.opacity = opacity;
+                    mi.material_override = Some(mat);
+                }
+                if mi.material_override.is_some() && ui.small_button("reset").on_hover_text("use the mesh's own materials").clicked() {
+                    mi.material_override = None;
+                }
+            });
+        });
+    }
+    if let Some(i) = remove_volume {
+        app.remove_volume_instance(i);
+    }
+    if let Some(i) = remove_mesh {
+        app.remove_mesh_instance(i);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scale_about_keeps_the_centre() {
+        let t = Mat4::from_scale_rotation_translation(Vec3::splat(1.1), glam::Quat::from_rotation_y(0.4), Vec3::new(0.2, -0.1, 0.1));
+        let local = Vec3::new(0.1, 0.2, 0.3);
+        let c = t.transform_point3(local);
+        let t2 = scale_about(&t, c, 2.0);
+        assert!((t2.transform_point3(local) - c).length() < 1e-5);
+        assert!((uniform_scale(&t2) - 2.2).abs() < 1e-4);
+    }
+}

@@ -1,0 +1,47 @@
+//! Bottom status bar: loading progress, FPS, GPU time, resolution, accumulation, scene size.
+
+use crate::app::ViewerApp;
+
+pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    // One line; narrow windows clip the tail rather than growing the bar.
+    ui.horizontal(|ui| {
+        if app.loader.busy() {
+            ui.spinner();
+            ui.label(format!("loading {} ({} queued)", app.loader.current.clone().unwrap_or_default(), app.loader.pending));
+            ui.separator();
+        }
+        match app.stats.fps() {
+            Some(fps) if fps < 10.0 => ui.label(format!("{fps:.2} fps")),
+            Some(fps) => ui.label(format!("{fps:.1} fps")),
+            None => ui.label("idle").on_hover_text("Nothing changed, so nothing is re-rendered; turn on 'continuous' to measure"),
+        };
+        ui.label(format!("frame {:.1} ms", app.stats.submit_ms)).on_hover_text("Wall-clock time of the last render call (submit; includes the wait for GPU timestamps when GPU timing is on)");
+        let has_ts = app.gpu.as_ref().is_some_and(|g| g.renderer.has_timestamps());
+        match (app.gpu_timing && has_ts, app.stats.gpu_ms) {
+            (true, Some(ms)) => {
+                ui.label(format!("GPU {ms:.2} ms"));
+            }
+            (false, _) if !has_ts => {
+                ui.weak("GPU time n/a").on_hover_text("The device has no TIMESTAMP_QUERY feature; wall-clock frame time only");
+            }
+            _ => {}
+        }
+        ui.separator();
+        if let Some(t) = app.gpu.as_ref().and_then(|g| g.target.as_ref()) {
+            ui.label(format!("{}x{}", t.width, t.height));
+            if app.scene.settings.ao.enabled && app.progressive {
+                ui.label(format!("AO {}/{}", t.accumulated.min(app.max_accumulation), app.max_accumulation));
+            }
+        }
+        ui.separator();
+        let s = &app.scene;
+        ui.label(format!("{} volume(s), {} mesh(es)", s.volume_instances.len(), s.mesh_instances.len()));
+        let log_label = if app.error_count > 0 { format!("{} error(s)", app.error_count) } else { "log".to_string() };
+        if !app.messages.is_empty() && ui.small_button(log_label).clicked() {
+            app.show_messages = true;
+        }
+        if let Some(g) = &app.gpu {
+            ui.weak(&g.adapter);
+        }
+    });
+}

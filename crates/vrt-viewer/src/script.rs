@@ -1,0 +1,220 @@
+//! Scripted test mode: a list of steps the app runs frame by frame (for CI under Xvfb).
+//!
+//! Script syntax: one step per line or `;`-separated; `#` starts a comment.
+//!
+//! ```text
+//! wait-loaded            # until every queued file is loaded and the scene is on the GPU
+//! frames N               # render N frames
+//! screenshot PATH        # save the render texture as PNG
+//! window-screenshot PATH # save the whole window (UI included) as PNG
+//! set KEY VALUE          # ao|shadows|transparency|ess|progressive|panels on|off, step F,
+//!                        # ao-radius F, ao-directions N, ao-steps N, ao-strength F, scale F
+//! orbit DX DY            # synthetic orbit drag in pixels (also: drag DX DY)
+//! pan DX DY              # synthetic pan drag in pixels
+//! zoom DELTA             # synthetic wheel delta (positive = in)
+//! mouse-drag X0 Y0 X1 Y1 [left|right|middle]  # real pointer events (window points), over frames
+//! click X Y [left|right|middle]
+//! scroll X Y DY          # mouse wheel at (X, Y), DY points (positive = zoom in)
+//! open PATH              # start loading a file in the background (as the Open button)
+//! drop PATH              # a file dropped on the window (through egui's dropped_files)
+//! expect-error           # fail unless an error was reported since the last expect-error
+//! save-scene PATH        # write the scene file
+//! exit                   # close the viewer (exit status 0, or 1 if a step failed)
+//! ```
+
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    WaitLoaded,
+    Frames(u32),
+    Screenshot(PathBuf),
+    WindowScreenshot(PathBuf),
+    Set(String, String),
+    MouseDrag { from: (f32, f32), to: (f32, f32), button: Button },
+    Click { at: (f32, f32), button: Button },
+    Scroll { at: (f32, f32), dy: f32 },
+    Orbit(f32, f32),
+    Pan(f32, f32),
+    Zoom(f32),
+    Open(PathBuf),
+    Drop(PathBuf),
+    ExpectError,
+    SaveScene(PathBuf),
+    Exit,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Button {
+    Left,
+    Right,
+    Middle,
+}
+
+fn button(arg: Option<&&str>) -> Result<Button, String> {
+    match arg.map(|s| s.to_ascii_lowercase()).as_deref() {
+        None | Some("left") | Some("primary") => Ok(Button::Left),
+        Some("right") | Some("secondary") => Ok(Button::Right),
+        Some("middle") => Ok(Button::Middle),
+        Some(o) => Err(format!("unknown mouse button {o:?}")),
+    }
+}
+
+fn nums(args: &[&str], n: usize, what: &str) -> Result<Vec<f32>, String> {
+    if args.len() < n {
+        return Err(format!("{what} needs {n} numbers, got {args:?}"));
+    }
+    args[..n].iter().map(|a| a.parse::<f32>().map_err(|_| format!("{what}: bad number {a:?}"))).collect()
+}
+
+fn two(args: &[&str], what: &str) -> Result<(f32, f32), String> {
+    let joined = args.join(" ");
+    let parts: Vec<&str> = joined.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty()).collect();
+    match parts.as_slice() {
+        [a, b] => Ok((a.parse().map_err(|_| format!("{what}: bad number {a:?}"))?, b.parse().map_err(|_| format!("{what}: bad number {b:?}"))?)),
+        _ => Err(format!("{what} needs two numbers DX DY (or DX,DY), got {joined:?}")),
+    }
+}
+
+/// Parses script text.
+pub fn parse(text: &str) -> Result<Vec<Step>, String> {
+    let mut out = Vec::new();
+    for raw in text.split(['\n', ';']) {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let mut words = line.split_whitespace();
+        let cmd = words.next().unwrap_or("").to_ascii_lowercase();
+        let args: Vec<&str> = words.collect();
+        let rest = || -> Result<PathBuf, String> {
+            if args.is_empty() {
+                Err(format!("{cmd} needs a path"))
+            } else {
+                Ok(PathBuf::from(args.join(" ")))
+            }
+        };
+        let step = match cmd.as_str() {
+            "wait-loaded" | "wait_loaded" => Step::WaitLoaded,
+            "frames" | "wait" => Step::Frames(args.first().ok_or("frames needs a count")?.parse().map_err(|_| format!("frames: bad count in {line:?}"))?),
+            "screenshot" => Step::Screenshot(rest()?),
+            "window-screenshot" | "window_screenshot" => Step::WindowScreenshot(rest()?),
+            "set" => match args.as_slice() {
+                [k, v] => Step::Set(k.to_ascii_lowercase(), v.to_string()),
+                _ => return Err(format!("set needs KEY VALUE, got {line:?}")),
+            },
+            "orbit" | "drag" => {
+                let (a, b) = two(&args, "orbit")?;
+                Step::Orbit(a, b)
+            }
+            "mouse-drag" | "mouse_drag" => {
+                let v = nums(&args, 4, "mouse-drag")?;
+                Step::MouseDrag { from: (v[0], v[1]), to: (v[2], v[3]), button: button(args.get(4))? }
+            }
+            "click" => {
+                let v = nums(&args, 2, "click")?;
+                Step::Click { at: (v[0], v[1]), button: button(args.get(2))? }
+            }
+            "scroll" => {
+                let v = nums(&args, 3, "scroll")?;
+                Step::Scroll { at: (v[0], v[1]), dy: v[2] }
+            }
+            "pan" => {
+                let (a, b) = two(&args, "pan")?;
+                Step::Pan(a, b)
+            }
+            "zoom" => Step::Zoom(args.first().ok_or("zoom needs a delta")?.parse().map_err(|_| format!("zoom: bad delta in {line:?}"))?),
+            "open" => Step::Open(rest()?),
+            "drop" => Step::Drop(rest()?),
+            "expect-error" | "expect_error" => Step::ExpectError,
+            "save-scene" | "save_scene" => Step::SaveScene(rest()?),
+            "exit" | "quit" => Step::Exit,
+            other => return Err(format!("unknown script step {other:?} in {line:?}")),
+        };
+        out.push(step);
+    }
+    Ok(out)
+}
+
+/// `--test-script` takes a file path or inline script text.
+pub fn load(arg: &str) -> Result<Vec<Step>, String> {
+    let p = Path::new(arg);
+    if p.is_file() {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        parse(&text).map_err(|e| format!("{}: {e}", p.display()))
+    } else {
+        parse(arg)
+    }
+}
+
+/// `shot.png` -> `shot-after-drag.png` (the second screenshot of `--synthetic-drag`).
+pub fn after_drag_path(p: &Path) -> PathBuf {
+    let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "screenshot".into());
+    p.with_file_name(format!("{stem}-after-drag.png"))
+}
+
+/// The steps the simple flags stand for: wait for loading, render N frames, screenshot; then the
+/// synthetic drag, N more frames and the second screenshot.
+pub fn from_flags(screenshot_after: Option<u32>, screenshot: Option<&Path>, drag: Option<(f32, f32)>) -> Vec<Step> {
+    let mut s = Vec::new();
+    if screenshot.is_none() && screenshot_after.is_none() && drag.is_none() {
+        return s;
+    }
+    let n = screenshot_after.unwrap_or(1).max(1);
+    s.push(Step::WaitLoaded);
+    s.push(Step::Frames(n));
+    if let Some(p) = screenshot {
+        s.push(Step::Screenshot(p.to_path_buf()));
+    }
+    if let Some((dx, dy)) = drag {
+        s.push(Step::Orbit(dx, dy));
+        s.push(Step::Frames(n));
+        if let Some(p) = screenshot {
+            s.push(Step::Screenshot(after_drag_path(p)));
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_scripts() {
+        assert_eq!(parse("set ao on; window-screenshot w.png").unwrap(), vec![Step::Set("ao".into(), "on".into()), Step::WindowScreenshot("w.png".into())]);
+        let s = parse("wait-loaded; frames 3\nscreenshot out/a b.png # comment\norbit 10,-5; pan 1 2; zoom -30\nopen x.mrc; expect-error; exit").unwrap();
+        assert_eq!(
+            s,
+            vec![
+                Step::WaitLoaded,
+                Step::Frames(3),
+                Step::Screenshot("out/a b.png".into()),
+                Step::Orbit(10.0, -5.0),
+                Step::Pan(1.0, 2.0),
+                Step::Zoom(-30.0),
+                Step::Open("x.mrc".into()),
+                Step::ExpectError,
+                Step::Exit
+            ]
+        );
+        assert_eq!(
+            parse("mouse-drag 1 2 3 4 right; click 5 6; scroll 7 8 -9").unwrap(),
+            vec![
+                Step::MouseDrag { from: (1.0, 2.0), to: (3.0, 4.0), button: Button::Right },
+                Step::Click { at: (5.0, 6.0), button: Button::Left },
+                Step::Scroll { at: (7.0, 8.0), dy: -9.0 }
+            ]
+        );
+        assert!(parse("frobnicate").is_err());
+        assert!(parse("orbit 1").is_err());
+    }
+
+    #[test]
+    fn flags_expand() {
+        let s = from_flags(Some(4), Some(Path::new("/tmp/s.png")), Some((80.0, 0.0)));
+        assert_eq!(s.last(), Some(&Step::Screenshot("/tmp/s-after-drag.png".into())));
+        assert_eq!(s.len(), 6);
+        assert!(from_flags(None, None, None).is_empty());
+    }
+}

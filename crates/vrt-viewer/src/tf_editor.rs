@@ -1,0 +1,233 @@
+//! Transfer-function editor widget: the volume's value histogram (log counts) drawn with the egui
+//! painter, the opacity curve through the control points, a colour strip, and draggable control
+//! points (x = value, y = opacity). Click on empty space adds a point, right-click or
+//! double-click deletes one; the selected point's colour, value and opacity are edited below.
+
+use egui::{pos2, vec2, Color32, Rect, Sense, Stroke, StrokeKind};
+use vrt_core::{ControlPoint, Preset, TransferFunction, VolumeStats};
+
+use crate::loader::Histogram;
+
+/// Pick radius for control points, in points.
+const PICK_RADIUS: f32 = 9.0;
+
+#[derive(Clone, Default)]
+struct EditState {
+    selected: Option<usize>,
+    dragging: Option<usize>,
+}
+
+/// Colour of a straight RGB triple as shown by egui (vrt writes these values straight to 8 bits).
+pub fn to_color32(rgb: [f32; 3], a: f32) -> Color32 {
+    let c = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+    Color32::from_rgba_unmultiplied(c(rgb[0]), c(rgb[1]), c(rgb[2]), c(a))
+}
+
+/// Edits `[f32; 3]` colour values as display (sRGB-encoded) bytes, matching how vrt shows them.
+pub fn color_edit(ui: &mut egui::Ui, rgb: &mut [f32; 3]) -> bool {
+    let mut b = rgb.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
+    let before = b;
+    ui.color_edit_button_srgb(&mut b);
+    if b != before {
+        *rgb = b.map(|x| x as f32 / 255.0);
+        true
+    } else {
+        false
+    }
+}
+
+/// Value range shown on the x axis: the data range united with the function's domain.
+pub fn display_range(tf: &TransferFunction, hist: Option<&Histogram>) -> (f32, f32) {
+    let (mut lo, mut hi) = tf.domain();
+    if let Some(h) = hist {
+        lo = lo.min(h.lo);
+        hi = hi.max(h.hi);
+    }
+    if hi.is_nan() || hi <= lo {
+        hi = lo + 1.0;
+    }
+    (lo, hi)
+}
+
+/// Shows the editor; returns true when `tf` changed.
+pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, hist: Option<&Histogram>, stats: &VolumeStats) -> bool {
+    let id = ui.make_persistent_id(("tf-editor", id_salt));
+    let mut st: EditState = ui.data_mut(|d| d.get_temp::<EditState>(id)).unwrap_or_default();
+    let mut changed = false;
+
+    ui.horizontal(|ui| {
+        ui.label("Preset:");
+        for (name, p) in [("Grey", Preset::Grey), ("Density", Preset::Density), ("Diverging", Preset::Diverging)] {
+            if ui.button(name).clicked() {
+                let scale = tf.opacity_scale;
+                *tf = TransferFunction::preset(p, stats);
+                tf.opacity_scale = scale;
+                st.selected = None;
+                st.dragging = None;
+                changed = true;
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("Opacity scale");
+        changed |= ui.add(egui::Slider::new(&mut tf.opacity_scale, 0.0..=20.0).logarithmic(true).smallest_positive(0.01)).changed();
+    });
+
+    // --- canvas ---
+    let width = ui.available_width().max(120.0);
+    let (rect, resp) = ui.allocate_exact_size(vec2(width, 130.0), Sense::click_and_drag());
+    let strip_h = 10.0;
+    let plot = Rect::from_min_max(rect.min + vec2(4.0, 4.0), pos2(rect.max.x - 4.0, rect.max.y - strip_h - 6.0));
+    let strip = Rect::from_min_max(pos2(plot.min.x, rect.max.y - strip_h - 2.0), pos2(plot.max.x, rect.max.y - 2.0));
+    let (vlo, vhi) = display_range(tf, hist);
+    let to_x = |v: f32| plot.min.x + (v - vlo) / (vhi - vlo) * plot.width();
+    let from_x = |x: f32| vlo + ((x - plot.min.x) / plot.width()).clamp(0.0, 1.0) * (vhi - vlo);
+    let to_y = |a: f32| plot.max.y - a.clamp(0.0, 1.0) * plot.height();
+    let from_y = |y: f32| ((plot.max.y - y) / plot.height()).clamp(0.0, 1.0);
+
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 3.0, Color32::from_gray(24));
+    // Histogram (log counts).
+    if let Some(h) = hist {
+        let max = h.bins.iter().copied().max().unwrap_or(0).max(1) as f32;
+        let lmax = (1.0 + max).ln();
+        let n = h.bins.len().max(1) as f32;
+        for (i, &c) in h.bins.iter().enumerate() {
+            if c == 0 {
+                continue;
+            }
+            let v0 = h.lo + (h.hi - h.lo) * i as f32 / n;
+            let v1 = h.lo + (h.hi - h.lo) * (i + 1) as f32 / n;
+            let hgt = (1.0 + c as f32).ln() / lmax * plot.height();
+            let r = Rect::from_min_max(pos2(to_x(v0), plot.max.y - hgt), pos2(to_x(v1).max(to_x(v0) + 1.0), plot.max.y));
+            painter.rect_filled(r, 0.0, Color32::from_gray(70));
+        }
+    }
+    // Colour strip and the opacity curve sampled from the function.
+    let samples = 160;
+    // The curve shows the control-point opacities (before the opacity scale).
+    let raw = TransferFunction { points: tf.points.clone(), opacity_scale: 1.0 };
+    let mut curve = Vec::with_capacity(samples + 1);
+    for i in 0..samples {
+        let v0 = vlo + (vhi - vlo) * i as f32 / samples as f32;
+        let v1 = vlo + (vhi - vlo) * (i + 1) as f32 / samples as f32;
+        let c = tf.eval(0.5 * (v0 + v1));
+        painter.rect_filled(Rect::from_min_max(pos2(to_x(v0), strip.min.y), pos2(to_x(v1) + 0.5, strip.max.y)), 0.0, to_color32([c[0], c[1], c[2]], 1.0));
+    }
+    for i in 0..=samples {
+        let v = vlo + (vhi - vlo) * i as f32 / samples as f32;
+        let c = raw.eval(v);
+        curve.push(pos2(to_x(v), to_y(c[3])));
+    }
+    painter.line(curve, Stroke::new(1.5, Color32::from_rgb(230, 230, 230)));
+    painter.rect_stroke(plot, 0.0, Stroke::new(1.0, Color32::from_gray(60)), StrokeKind::Inside);
+
+    // --- interaction ---
+    let point_pos = |p: &ControlPoint| pos2(to_x(p.value), to_y(p.rgba[3]));
+    let nearest = |pos: egui::Pos2, tf: &TransferFunction| -> Option<usize> {
+        tf.points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, point_pos(p).distance(pos)))
+            .filter(|(_, d)| *d <= PICK_RADIUS)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    };
+    if resp.drag_started_by(egui::PointerButton::Primary) {
+        let origin = ui.input(|i| i.pointer.press_origin()).or(resp.interact_pointer_pos());
+        st.dragging = origin.and_then(|p| nearest(p, tf));
+        if st.dragging.is_some() {
+            st.selected = st.dragging;
+        }
+    }
+    if let (Some(i), Some(pos)) = (st.dragging, resp.interact_pointer_pos()) {
+        if resp.dragged_by(egui::PointerButton::Primary) && i < tf.points.len() {
+            let lo = if i > 0 { tf.points[i - 1].value } else { f32::NEG_INFINITY };
+            let hi = if i + 1 < tf.points.len() { tf.points[i + 1].value } else { f32::INFINITY };
+            let v = from_x(pos.x).clamp(lo, hi);
+            let a = from_y(pos.y);
+            let p = &mut tf.points[i];
+            if p.value != v || p.rgba[3] != a {
+                p.value = v;
+                p.rgba[3] = a;
+                changed = true;
+            }
+        }
+    }
+    if resp.drag_stopped() {
+        st.dragging = None;
+    }
+    if resp.clicked() {
+        if let Some(pos) = resp.interact_pointer_pos() {
+            match nearest(pos, tf) {
+                Some(i) => st.selected = Some(i),
+                None if plot.contains(pos) => {
+                    // Add a point with the colour the function has there.
+                    let v = from_x(pos.x);
+                    let c = tf.eval(v);
+                    let a = from_y(pos.y);
+                    let idx = tf.points.partition_point(|p| p.value <= v);
+                    tf.points.insert(idx, ControlPoint { value: v, rgba: [c[0], c[1], c[2], a] });
+                    st.selected = Some(idx);
+                    changed = true;
+                }
+                None => {}
+            }
+        }
+    }
+    if resp.secondary_clicked() || resp.double_clicked() {
+        if let Some(i) = resp.interact_pointer_pos().and_then(|p| nearest(p, tf)) {
+            if tf.points.len() > 2 {
+                tf.points.remove(i);
+                st.selected = None;
+                changed = true;
+            }
+        }
+    }
+    // Points on top.
+    for (i, p) in tf.points.iter().enumerate() {
+        let sel = st.selected == Some(i);
+        painter.circle(
+            point_pos(p),
+            if sel { 6.0 } else { 4.5 },
+            to_color32([p.rgba[0], p.rgba[1], p.rgba[2]], 1.0),
+            Stroke::new(if sel { 2.0 } else { 1.0 }, if sel { Color32::YELLOW } else { Color32::WHITE }),
+        );
+    }
+    let hover_text = resp.hover_pos().map(|p| format!("value {:.4}, opacity {:.3}", from_x(p.x), from_y(p.y)));
+    resp.on_hover_text(hover_text.unwrap_or_default() + "\nclick: add point / select  drag: move  right-click: delete");
+
+    ui.label(format!("range {vlo:.4} .. {vhi:.4}   ({} points)", tf.points.len()));
+
+    // --- selected point ---
+    if let Some(i) = st.selected.filter(|&i| i < tf.points.len()) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(format!("point {i}:"));
+            let lo = if i > 0 { tf.points[i - 1].value } else { f32::MIN };
+            let hi = if i + 1 < tf.points.len() { tf.points[i + 1].value } else { f32::MAX };
+            let p = &mut tf.points[i];
+            let speed = ((vhi - vlo) / 300.0).max(1e-6);
+            changed |= ui.add(egui::DragValue::new(&mut p.value).speed(speed).range(lo..=hi).prefix("value ")).changed();
+            changed |= ui.add(egui::DragValue::new(&mut p.rgba[3]).speed(0.005).range(0.0..=1.0).prefix("opacity ")).changed();
+            let mut rgb = [p.rgba[0], p.rgba[1], p.rgba[2]];
+            if color_edit(ui, &mut rgb) {
+                p.rgba[..3].copy_from_slice(&rgb);
+                changed = true;
+            }
+            if ui.add_enabled(tf.points.len() > 2, egui::Button::new("Delete")).clicked() {
+                tf.points.remove(i);
+                st.selected = None;
+                changed = true;
+            }
+        });
+    } else {
+        ui.weak("Click a control point to edit its colour.");
+    }
+
+    if changed {
+        // Keep the invariant the renderer relies on (sorted points).
+        tf.points.sort_by(|a, b| a.value.total_cmp(&b.value));
+    }
+    ui.data_mut(|d| d.insert_temp(id, st));
+    changed
+}

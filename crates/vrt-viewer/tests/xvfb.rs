@@ -1,0 +1,243 @@
+//! End-to-end test of the viewer window: runs `vrt-viewer` on the default scene in scripted mode
+//! (`--screenshot-after`, `--synthetic-drag`, `--test-script`, `--exit`) and checks its own
+//! screenshots of the render texture.
+//!
+//! Needs an X display: CI runs the workspace tests under `xvfb-run -a` with the lavapipe
+//! software Vulkan driver. Without `DISPLAY` the test is skipped (it says so on stderr).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+
+/// The whole run takes about 30 s with lavapipe on an idle 2-core machine; busy machines are
+/// several times slower.
+const TIMEOUT: Duration = Duration::from_secs(240);
+
+struct Image {
+    w: u32,
+    h: u32,
+    px: Vec<[u8; 4]>,
+}
+
+impl Image {
+    fn load(p: &Path) -> Image {
+        let img = image::open(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display())).to_rgba8();
+        let (w, h) = img.dimensions();
+        Image { w, h, px: img.pixels().map(|p| p.0).collect() }
+    }
+    fn at(&self, x: u32, y: u32) -> [u8; 4] {
+        self.px[(y * self.w + x) as usize]
+    }
+    /// Mean RGB over a square window around (x, y).
+    fn mean(&self, x: f32, y: f32, r: i32) -> [f32; 3] {
+        let (mut s, mut n) = ([0f32; 3], 0f32);
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (px, py) = (x.round() as i32 + dx, y.round() as i32 + dy);
+                if px >= 0 && py >= 0 && (px as u32) < self.w && (py as u32) < self.h {
+                    let c = self.at(px as u32, py as u32);
+                    for k in 0..3 {
+                        s[k] += c[k] as f32;
+                    }
+                    n += 1.0;
+                }
+            }
+        }
+        s.map(|v| v / n.max(1.0))
+    }
+}
+
+fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
+    (0..3).map(|k| (a[k] - b[k]).abs()).sum::<f32>() / 3.0
+}
+
+/// Mean absolute difference of the RGB channels (0..255).
+fn mean_abs_diff(a: &Image, b: &Image) -> f64 {
+    assert_eq!((a.w, a.h), (b.w, b.h), "screenshots differ in size");
+    let s: u64 = a.px.iter().zip(&b.px).map(|(p, q)| (0..3).map(|k| (p[k] as i32 - q[k] as i32).unsigned_abs() as u64).sum::<u64>()).sum();
+    s as f64 / (a.px.len() as f64 * 3.0)
+}
+
+/// Pixel position of a world point for the camera (same ray basis as the renderer).
+fn project(cam: &vrt_core::Camera, p: Vec3, w: u32, h: u32) -> (f32, f32) {
+    let b = cam.basis(w as f32 / h as f32);
+    let d = p - b.eye;
+    let t = d.dot(b.w);
+    assert!(t > 0.0, "point behind the camera");
+    let sx = d.dot(b.u) / (t * b.u.length_squared());
+    let sy = d.dot(b.v) / (t * b.v.length_squared());
+    ((sx + 1.0) * 0.5 * w as f32 - 0.5, (1.0 - sy) * 0.5 * h as f32 - 0.5)
+}
+
+/// Screen-space box of world bounds.
+fn project_box(cam: &vrt_core::Camera, lo: Vec3, hi: Vec3, w: u32, h: u32) -> (f32, f32, f32, f32) {
+    let mut r = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for i in 0..8 {
+        let c = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+        let (x, y) = project(cam, c, w, h);
+        r = (r.0.min(x), r.1.min(y), r.2.max(x), r.3.max(y));
+    }
+    r
+}
+
+fn out_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("vrt-viewer-xvfb-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn viewer_renders_the_default_scene_and_orbits() {
+    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
+        // Written to the stderr handle directly so that it shows even though libtest captures
+        // the output of passing tests.
+        let _ = std::io::Write::write_all(
+            &mut std::io::stderr(),
+            b"SKIPPED viewer_renders_the_default_scene_and_orbits: DISPLAY is unset (run it under `xvfb-run -a cargo test -p vrt-viewer`)\n",
+        );
+        return;
+    }
+    let dir = out_dir();
+    let shot = dir.join("shot.png");
+    let after = dir.join("shot-after-drag.png");
+    let after_error = dir.join("after-error.png");
+    let bad = dir.join("broken.mrc");
+    std::fs::write(&bad, b"this is not an MRC file").unwrap();
+    let log_path = dir.join("viewer.log");
+    let log = std::fs::File::create(&log_path).unwrap();
+
+    // After the two screenshots: real pointer events through egui, a left drag on the view
+    // (orbit) and a wheel scroll (zoom out), each followed by a screenshot. Then a broken file is
+    // dropped on the window: the viewer must report an error, keep running and keep the scene
+    // (the last screenshot equals the one before).
+    let mouse = dir.join("mouse-drag.png");
+    let wheel = dir.join("wheel.png");
+    let script = format!(
+        "mouse-drag 160 120 100 100; frames 2; screenshot {}; scroll 160 120 -250; frames 2; screenshot {}; drop {}; wait-loaded; expect-error; frames 2; screenshot {}",
+        mouse.display(),
+        wheel.display(),
+        bad.display(),
+        after_error.display(),
+    );
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vrt-viewer"));
+    cmd.args(["--size", "320x240", "--hide-panels", "--screenshot-after", "3", "--screenshot"])
+        .arg(&shot)
+        .args(["--synthetic-drag", "80,0", "--test-script", &script, "--exit"])
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().unwrap())
+        .stderr(log);
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let xdg = dir.join("xdg");
+        std::fs::create_dir_all(&xdg).unwrap();
+        cmd.env("XDG_RUNTIME_DIR", &xdg);
+    }
+    let t0 = Instant::now();
+    let mut child = cmd.spawn().expect("start vrt-viewer");
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("vrt-viewer did not exit within {TIMEOUT:?}; log:\n{}", std::fs::read_to_string(&log_path).unwrap_or_default());
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let log_text = std::fs::read_to_string(&log_path).unwrap_or_default();
+    eprintln!("vrt-viewer exited with {status} after {:.1} s; log:\n{log_text}", t0.elapsed().as_secs_f64());
+    assert!(status.success(), "vrt-viewer failed ({status}); log:\n{log_text}");
+    assert!(log_text.contains("broken.mrc"), "the broken file's error was not reported");
+
+    let a = Image::load(&shot);
+    let b = Image::load(&after);
+    let c = Image::load(&after_error);
+    assert!(a.w >= 100 && a.h >= 100, "render texture only {}x{}", a.w, a.h);
+
+    // (a) The scene is visible: the central region differs from the background colour.
+    let scene = vrt_core::default_scene();
+    let bg = scene.settings.background.map(|x| x * 255.0);
+    let bg = [bg[0], bg[1], bg[2]];
+    let (mut differ, mut total) = (0, 0);
+    for y in a.h / 4..a.h * 3 / 4 {
+        for x in a.w / 4..a.w * 3 / 4 {
+            let p = a.at(x, y);
+            total += 1;
+            if dist([p[0] as f32, p[1] as f32, p[2] as f32], bg) > 8.0 {
+                differ += 1;
+            }
+        }
+    }
+    let frac = differ as f64 / total as f64;
+    eprintln!("central region: {:.1}% of pixels differ from the background", frac * 100.0);
+    assert!(frac > 0.3, "only {:.1}% of the central region differs from the background", frac * 100.0);
+
+    // The cow: projected centre of the mesh instance's world bounds.
+    let cam = scene.camera;
+    let mi = &scene.mesh_instances[0];
+    let (mlo, mhi) = scene.meshes[mi.mesh].bounds().unwrap();
+    let cow_centre = mi.transform.transform_point3((mlo + mhi) * 0.5);
+    let (cx, cy) = project(&cam, cow_centre, a.w, a.h);
+    let cow_box = {
+        let pts: Vec<Vec3> = (0..8).map(|i| mi.transform.transform_point3(Vec3::new(if i & 1 == 0 { mlo.x } else { mhi.x }, if i & 2 == 0 { mlo.y } else { mhi.y }, if i & 4 == 0 { mlo.z } else { mhi.z }))).collect();
+        let lo = pts.iter().fold(Vec3::splat(f32::MAX), |m, p| m.min(*p));
+        let hi = pts.iter().fold(Vec3::splat(f32::MIN), |m, p| m.max(*p));
+        project_box(&cam, lo, hi, a.w, a.h)
+    };
+    // Where only the volume is: inside the volume's projected box, outside the cow's.
+    let vi = &scene.volume_instances[0];
+    let corners = scene.volumes[vi.volume].world_corners().map(|p| vi.transform.transform_point3(p));
+    let vlo = corners.iter().fold(Vec3::splat(f32::MAX), |m, p| m.min(*p));
+    let vhi = corners.iter().fold(Vec3::splat(f32::MIN), |m, p| m.max(*p));
+    let vol_box = project_box(&cam, vlo, vhi, a.w, a.h);
+    // Search the volume box left of the cow box for the pixel farthest from the background.
+    let (mut best, mut best_d) = ((0.0, 0.0), -1.0);
+    let mut y = vol_box.1.max(2.0);
+    while y < vol_box.3.min(a.h as f32 - 3.0) {
+        let mut x = vol_box.0.max(2.0);
+        while x < vol_box.2.min(cow_box.0 - 4.0).min(a.w as f32 - 3.0) {
+            let d = dist(a.mean(x, y, 1), bg);
+            if d > best_d {
+                best = (x, y);
+                best_d = d;
+            }
+            x += 2.0;
+        }
+        y += 2.0;
+    }
+    let cow = a.mean(cx, cy, 2);
+    let vol = a.mean(best.0, best.1, 1);
+    eprintln!(
+        "{}x{} image; cow centre at ({cx:.1}, {cy:.1}) colour {cow:?}; cow box {cow_box:?}; volume box {vol_box:?}; volume-only pixel ({:.0}, {:.0}) colour {vol:?}; background {bg:?}",
+        a.w, a.h, best.0, best.1
+    );
+    assert!(cx > 0.0 && cy > 0.0 && cx < a.w as f32 && cy < a.h as f32, "the cow projects off screen");
+    assert!(dist(cow, bg) > 20.0, "the cow pixel {cow:?} looks like the background {bg:?}");
+    assert!(best_d > 20.0, "no volume-only pixel differs from the background (best {vol:?})");
+    // The cow is grey, the bucky ball's transfer function is coloured (orange / blue).
+    let chroma = |c: [f32; 3]| c.iter().cloned().fold(f32::MIN, f32::max) - c.iter().cloned().fold(f32::MAX, f32::min);
+    eprintln!("colour distance cow - volume {:.1}; chroma cow {:.1}, volume {:.1}", dist(cow, vol), chroma(cow), chroma(vol));
+    assert!(dist(cow, vol) > 12.0, "cow colour {cow:?} and volume-only colour {vol:?} are alike");
+    assert!(chroma(vol) > chroma(cow) + 25.0, "the volume-only pixel {vol:?} should be more saturated than the grey cow {cow:?}");
+
+    // (b) The synthetic orbit drag changes the picture.
+    let mad = mean_abs_diff(&a, &b);
+    eprintln!("mean absolute difference after the drag: {mad:.2} (of 255)");
+    assert!(mad > 3.0, "the after-drag screenshot differs by only {mad:.2} (mean absolute difference, 0..255)");
+    // Real mouse input reaches the camera controller.
+    let m = Image::load(&mouse);
+    let w = Image::load(&wheel);
+    let mad_mouse = mean_abs_diff(&b, &m);
+    let mad_wheel = mean_abs_diff(&m, &w);
+    eprintln!("mean absolute difference after the mouse drag: {mad_mouse:.2}; after the wheel: {mad_wheel:.2}");
+    assert!(mad_mouse > 3.0, "a left drag on the view changed the picture by only {mad_mouse:.2}");
+    assert!(mad_wheel > 3.0, "the mouse wheel changed the picture by only {mad_wheel:.2}");
+    // The broken file changed nothing.
+    let mad_err = mean_abs_diff(&w, &c);
+    eprintln!("mean absolute difference after the failed load: {mad_err:.3}");
+    assert!(mad_err < 0.5, "the scene changed after a failed load (difference {mad_err:.2})");
+    let _ = std::fs::remove_dir_all(&dir);
+}
