@@ -266,3 +266,24 @@ fn overlapping_volumes_are_marched_together() {
         assert!((c[k] - acc[k]).abs() < 1e-3, "channel {k}: {} vs {}", c[k], acc[k]);
     }
 }
+
+#[test]
+fn set_lights_changes_lighting_without_a_new_upload() {
+    let r = renderer();
+    let g = gpu();
+    let mut s = analytic_scene(8);
+    s.settings.ambient = 0.1;
+    s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
+    s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
+    let mut p = r.prepare(&s).unwrap();
+    let mut t = r.create_target(8, 8).unwrap();
+    r.render(&p, &mut t, &s.camera, &s.settings).unwrap();
+    let lit = t.read_color(&g.device, &g.queue).unwrap()[4 * 8 + 4];
+    assert!((lit[0] - 1.1).abs() < 1e-4, "{lit:?}");
+    r.set_lights(&mut p, &[Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 0.5 }]).unwrap();
+    r.render(&p, &mut t, &s.camera, &s.settings).unwrap();
+    let half = t.read_color(&g.device, &g.queue).unwrap()[4 * 8 + 4];
+    assert!((half[0] - 0.6).abs() < 1e-4, "{half:?}");
+    let two = [s.lights[0], s.lights[0]];
+    assert!(r.set_lights(&mut p, &two).is_err(), "more lights than prepared is an error");
+}

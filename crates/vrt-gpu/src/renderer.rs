@@ -118,6 +118,23 @@ impl Renderer {
         Ok(())
     }
 
+    /// Replaces the lights without re-uploading the scene. The count may shrink, or grow up to
+    /// the count the scene was prepared with (else prepare again).
+    pub fn set_lights(&self, scene: &mut PreparedScene, lights: &[vrt_core::Light]) -> Result<(), GpuError> {
+        for l in lights {
+            l.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
+        }
+        let capacity = (scene.light_buffer.size() as usize) / std::mem::size_of::<GpuLight>();
+        if lights.len() > capacity {
+            return Err(GpuError::Other(format!("{} lights but the scene was prepared with room for {capacity}; prepare it again", lights.len())));
+        }
+        scene.lights = lights.iter().map(crate::scene_gpu::light_gpu).collect();
+        if !scene.lights.is_empty() {
+            self.queue.write_buffer(&scene.light_buffer, 0, bytemuck::cast_slice(&scene.lights));
+        }
+        Ok(())
+    }
+
     fn frame_uniforms(&self, scene: &PreparedScene, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuFrame {
         let aspect = target.width as f32 / target.height as f32;
         let b = camera.basis(aspect);

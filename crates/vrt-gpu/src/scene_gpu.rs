@@ -70,6 +70,7 @@ pub struct PreparedScene {
     pub minmax_buffer: wgpu::Buffer,
     pub atlas_view: wgpu::TextureView,
     pub lights: Vec<GpuLight>,
+    pub light_buffer: wgpu::Buffer,
     pub mesh_instance_count: u32,
     pub volume_instance_count: u32,
     /// Bytes of GPU memory held by the scene (buffers and textures).
@@ -469,6 +470,7 @@ impl PreparedScene {
             minmax_buffer,
             atlas_view,
             lights,
+            light_buffer: lbuf,
             gpu_bytes,
             atlas_bytes,
             voxel_bytes,
