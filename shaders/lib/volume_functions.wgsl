@@ -235,6 +235,17 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             t = next_event;
             continue;
         }
+        if countOneBits(live) == 1u {
+            // One volume over this span (no overlap): the single-volume loop, on the grid
+            // anchored at the span's start event, up to the next event.
+            var one = ivs.iv[firstTrailingBit(live)];
+            one.t0 = anchor;
+            one.t1 = min(one.t1, next_event);
+            let stop = min(b, next_event);
+            st = march_one(st, one, wo, wd, t, stop);
+            t = stop;
+            continue;
+        }
         let k = floor((t - anchor) / dt);
         var end = min(anchor + (k + 1.0) * dt, next_event);
         if end <= t {
