@@ -287,3 +287,19 @@ fn set_lights_changes_lighting_without_a_new_upload() {
     let two = [s.lights[0], s.lights[0]];
     assert!(r.set_lights(&mut p, &two).is_err(), "more lights than prepared is an error");
 }
+
+#[test]
+fn translucent_occluder_casts_a_partial_shadow() {
+    let r = renderer();
+    let mut s = analytic_scene(16);
+    s.settings.shadows = true;
+    s.settings.ambient = 0.1;
+    // Receiver at z = 0, a large occluder of opacity 0.3 at z = 0.5, light straight down; seen
+    // through the occluder from above: pixel = 0.3 * black + 0.7 * (0.1 + 0.7 * 1.0).
+    s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
+    s.add_mesh(quad(flat([0.0, 0.0, 0.0], 0.3)), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(10.0));
+    s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
+    let c = render_color(&r, &s)[8 * 16 + 8];
+    let expect = 0.7 * (0.1 + 0.7);
+    assert!((c[0] - expect).abs() < 1e-4, "got {c:?}, expected red {expect}");
+}

@@ -52,29 +52,26 @@ fn offset_origin(p: vec3<f32>, ng: vec3<f32>) -> vec3<f32> {
     return p + ng * (2e-4 * s);
 }
 
-// Fraction of light reaching p through triangles (translucent ones pass 1 - opacity) and volumes.
-fn shadow_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
-    var trans = 1.0;
+// Fraction of light passing along (o, dir) up to tmax through the triangles: an opaque one
+// stops it, a translucent one passes 1 - opacity (up to `layers` of them). Shadow and AO rays.
+fn triangle_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32, layers: u32) -> f32 {
     if (frame.size.w & FLAG_TRANSPARENCY) == 0u {
-        let h = trace_triangles(o, dir, 0.0, tmax, true);
-        if h.inst != NONE {
+        return select(1.0, 0.0, trace_triangles(o, dir, 0.0, tmax, true).inst != NONE);
+    }
+    var trans = 1.0;
+    var t = 0.0;
+    for (var k = 0u; k < layers; k++) {
+        let h = trace_triangles(o, dir, t, tmax, false);
+        if h.inst == NONE {
+            break;
+        }
+        let inst = mesh_instances[h.inst];
+        let m = select(tri_attrs[h.tri].w, inst.flags - 1u, inst.flags != 0u);
+        trans *= 1.0 - material_opacity(m);
+        if trans < 1e-3 {
             return 0.0;
         }
-    } else {
-        var t = 0.0;
-        for (var k = 0u; k < frame.roots.w; k++) {
-            let h = trace_triangles(o, dir, t, tmax, false);
-            if h.inst == NONE {
-                break;
-            }
-            let inst = mesh_instances[h.inst];
-            let m = select(tri_attrs[h.tri].w, inst.flags - 1u, inst.flags != 0u);
-            trans *= 1.0 - material_opacity(m);
-            if trans < 1e-3 {
-                return 0.0;
-            }
-            t = h.t;
-        }
+        t = h.t;
     }
     return trans;
 }
@@ -98,21 +95,7 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
         let u1 = (f32(i) + select(0.5, rand01(&seed), progressive)) / f32(ndir);
         let u2 = fract(f32(i) * 0.6180339887 + rot);
         let d = basis * cosine_hemisphere(u1, u2);
-        var trans = 1.0;
-        var t = 0.0;
-        for (var k = 0u; k < 4u; k++) {
-            let h = trace_triangles(o, d, t, radius, false);
-            if h.inst == NONE {
-                break;
-            }
-            let inst = mesh_instances[h.inst];
-            let m = select(tri_attrs[h.tri].w, inst.flags - 1u, inst.flags != 0u);
-            trans *= 1.0 - material_opacity(m);
-            if trans < 1e-3 {
-                break;
-            }
-            t = h.t;
-        }
+        let trans = triangle_transmittance(o, d, radius, 4u);
         occ += 1.0 - trans;
     }
     return 1.0 - frame.params.z * occ / f32(ndir);
@@ -152,7 +135,7 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
         }
         var vis = 1.0;
         if (frame.size.w & FLAG_SHADOWS) != 0u {
-            vis = shadow_transmittance(o, ldir, ldist);
+            vis = triangle_transmittance(o, ldir, ldist, frame.roots.w);
             if vis <= 0.0 {
                 continue;
             }

@@ -25,7 +25,8 @@ pub fn describe_adapter(info: &wgpu::AdapterInfo) -> String {
     format!("{} ({:?}, {:?}, driver {} {})", info.name, info.device_type, info.backend, info.driver, info.driver_info)
 }
 
-fn rank(info: &wgpu::AdapterInfo) -> i32 {
+/// Preference of an adapter: discrete GPU first, Vulkan/Metal/DX12 before GL (higher is better).
+pub fn rank(info: &wgpu::AdapterInfo) -> i32 {
     let ty = match info.device_type {
         wgpu::DeviceType::DiscreteGpu => 40,
         wgpu::DeviceType::IntegratedGpu => 30,

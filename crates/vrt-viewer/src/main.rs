@@ -124,21 +124,6 @@ fn parse_args() -> Result<Args> {
     Ok(Args { app: app::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
 }
 
-fn rank(info: &wgpu::AdapterInfo) -> i32 {
-    let ty = match info.device_type {
-        wgpu::DeviceType::DiscreteGpu => 40,
-        wgpu::DeviceType::IntegratedGpu => 30,
-        wgpu::DeviceType::VirtualGpu => 20,
-        wgpu::DeviceType::Cpu => 10,
-        wgpu::DeviceType::Other => 0,
-    };
-    let be = match info.backend {
-        wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 2,
-        _ => 0,
-    };
-    ty + be
-}
-
 /// Picks the adapter: `$VRT_ADAPTER` if set, else the best ranked one that can present to the
 /// window (discrete GPU first, Vulkan/Metal/DX12 before GL), like `vrt_gpu::GpuContext`.
 fn select_adapter(adapters: &[wgpu::Adapter], surface: Option<&wgpu::Surface<'_>>) -> Result<wgpu::Adapter, String> {
@@ -155,7 +140,7 @@ fn select_adapter(adapters: &[wgpu::Adapter], surface: Option<&wgpu::Surface<'_>
             return Err(format!("no adapter that can draw to the window matches {}={w:?}; available: {available}", vrt_gpu::context::ADAPTER_ENV));
         }
     }
-    cands.sort_by_key(|a| -rank(&a.get_info()));
+    cands.sort_by_key(|a| -vrt_gpu::context::rank(&a.get_info()));
     cands.into_iter().next().ok_or_else(|| format!("no adapter can draw to this window; available: {available}"))
 }
 
