@@ -103,6 +103,32 @@ fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
     return vec4<u32>(hitmask, q1.x, q1.y, (q0.w >> 24u) & 0xffu);
 }
 
+// One descent step of a node group (the loop body shared by both traversals): takes the
+// highest-priority inner child out of `cur`, intersects it, and returns the rest of `cur` to push
+// (`push.y == 0`: nothing), the child's node group and its primitive group.
+struct NodeStep {
+    push: vec2<u32>,
+    cur: vec2<u32>,
+    prim: vec2<u32>,
+};
+
+fn node_step(cur_in: vec2<u32>, r: Ray, tmin: f32, tmax: f32) -> NodeStep {
+    var cur = cur_in;
+    let hits_imask = cur.y;
+    let child_offset = firstbithigh(hits_imask);
+    cur.y &= ~(1u << child_offset);
+    var out: NodeStep;
+    out.push = select(vec2<u32>(0u, 0u), cur, (cur.y & 0xff000000u) != 0u);
+    let slot_index = (child_offset - 24u) ^ (r.oct_inv4 & 0xffu);
+    let relative = countOneBits(hits_imask & ~(0xffffffffu << slot_index));
+    let res = intersect_node(cur.x + relative, r, tmin, tmax);
+    // A node group keeps imask in its low byte (for the relative index); one with no inner hits
+    // left is dropped, so a group without bits 24..31 is always a primitive group.
+    out.cur = select(vec2<u32>(0u, 0u), vec2<u32>(res.y, (res.x & 0xff000000u) | res.w), (res.x & 0xff000000u) != 0u);
+    out.prim = vec2<u32>(res.z, res.x & 0x00ffffffu);
+    return out;
+}
+
 // Moller-Trumbore, two-sided. Returns (t, u, v) with t = INF on a miss outside (tmin, tmax).
 fn intersect_triangle(tri: Triangle, r: Ray, tmin: f32, tmax: f32) -> vec3<f32> {
     let pv = cross(r.d, tri.e2);
@@ -143,21 +169,13 @@ fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, any: b
     loop {
         var prim = vec2<u32>(0u, 0u);
         if (cur.y & 0xff000000u) != 0u {
-            let hits_imask = cur.y;
-            let child_offset = firstbithigh(hits_imask);
-            cur.y &= ~(1u << child_offset);
-            if (cur.y & 0xff000000u) != 0u {
-                stack[sp] = cur;
+            let ns = node_step(cur, r, tmin, hit.t);
+            if ns.push.y != 0u {
+                stack[sp] = ns.push;
                 sp += 1u;
             }
-            let slot_index = (child_offset - 24u) ^ (r.oct_inv4 & 0xffu);
-            let relative = countOneBits(hits_imask & ~(0xffffffffu << slot_index));
-            let child = cur.x + relative;
-            let res = intersect_node(child, r, tmin, hit.t);
-            // A node group keeps imask in its low byte (for the relative index); one with no inner
-            // hits left is dropped, so a group without bits 24..31 is always a primitive group.
-            cur = select(vec2<u32>(0u, 0u), vec2<u32>(res.y, (res.x & 0xff000000u) | res.w), (res.x & 0xff000000u) != 0u);
-            prim = vec2<u32>(res.z, res.x & 0x00ffffffu);
+            cur = ns.cur;
+            prim = ns.prim;
         } else {
             // A group holding only primitives (pushed below, or left from a node).
             prim = cur;
@@ -244,20 +262,13 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Inter
     loop {
         var prim = vec2<u32>(0u, 0u);
         if (cur.y & 0xff000000u) != 0u {
-            let hits_imask = cur.y;
-            let child_offset = firstbithigh(hits_imask);
-            cur.y &= ~(1u << child_offset);
-            if (cur.y & 0xff000000u) != 0u {
-                stack[sp] = cur;
+            let ns = node_step(cur, r, tmin, tmax);
+            if ns.push.y != 0u {
+                stack[sp] = ns.push;
                 sp += 1u;
             }
-            let slot_index = (child_offset - 24u) ^ (r.oct_inv4 & 0xffu);
-            let relative = countOneBits(hits_imask & ~(0xffffffffu << slot_index));
-            let res = intersect_node(cur.x + relative, r, tmin, tmax);
-            // A node group keeps imask in its low byte (for the relative index); one with no inner
-            // hits left is dropped, so a group without bits 24..31 is always a primitive group.
-            cur = select(vec2<u32>(0u, 0u), vec2<u32>(res.y, (res.x & 0xff000000u) | res.w), (res.x & 0xff000000u) != 0u);
-            prim = vec2<u32>(res.z, res.x & 0x00ffffffu);
+            cur = ns.cur;
+            prim = ns.prim;
         } else {
             prim = cur;
             cur = vec2<u32>(0u, 0u);
