@@ -184,8 +184,7 @@ impl Renderer {
     }
 
     /// Keeps the per-instance march step in line with `settings.step_size`.
-    fn sync_step(&self, scene: &mut PreparedScene, s: &RenderSettings, volumes: Option<&Scene>) {
-        let _ = volumes;
+    fn sync_step(&self, scene: &mut PreparedScene, s: &RenderSettings) {
         for (i, info) in scene.volume_info.iter_mut().enumerate() {
             let reference = 1.0 / info.clamp_hi[3];
             let want = s.step_size * reference;
@@ -202,7 +201,11 @@ impl Renderer {
         camera.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
         let frame = self.frame_uniforms(scene, target, camera, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
-        let outputs = self.primary.bind_group(&self.device, target);
+        // The target's output bind group is made once, not every frame.
+        if target.outputs.is_none() {
+            target.outputs = Some(self.primary.bind_group(&self.device, target));
+        }
+        let outputs = target.outputs.as_ref().expect("just set");
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt frame") });
         let timer = self.timer.as_ref().filter(|_| self.timing);
         if frame.size[3] & FLAG_AO_VOLUME_TEX != 0 {
@@ -214,7 +217,7 @@ impl Renderer {
         }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            self.primary.dispatch(&mut pass, scene, &outputs, target.width, target.height);
+            self.primary.dispatch(&mut pass, scene, outputs, target.width, target.height);
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);
@@ -274,7 +277,7 @@ impl Renderer {
 
     /// Updates step sizes after a settings change (call before `render` if `step_size` changed).
     pub fn apply_settings(&self, scene: &mut PreparedScene, settings: &RenderSettings) {
-        self.sync_step(scene, settings, None);
+        self.sync_step(scene, settings);
     }
 
     /// Blocks until the GPU is idle.

@@ -13,6 +13,8 @@ pub struct RenderTarget {
     pub stats: wgpu::Buffer,
     /// Frames accumulated since the last reset (progressive refinement).
     pub accumulated: u32,
+    /// The primary pass's `@group(1)` over this target, made on first render.
+    pub(crate) outputs: Option<wgpu::BindGroup>,
 }
 
 impl RenderTarget {
@@ -47,7 +49,7 @@ impl RenderTarget {
         });
         let image_view = image.create_view(&Default::default());
         let stats = storage_buffer(device, "stats", &[0u32; 4]);
-        Ok(Self { width, height, color, image, image_view, stats, accumulated: 0 })
+        Ok(Self { width, height, color, image, image_view, stats, accumulated: 0, outputs: None })
     }
 
     /// Restarts progressive accumulation (call on any change of camera, scene or settings).
