@@ -51,7 +51,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
 
     if (frame.size.w & FLAG_DEBUG_HITS) != 0u {
         // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
-        let h = trace_triangles(wo, wd, 0.0, INF, false);
+        let h = trace_triangles(wo, wd, 0.0, INF, TRACE_CLOSEST);
         var id = NONE;
         var tri = NONE;
         if h.inst != NONE {
@@ -71,7 +71,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     var t = 0.0;
     var layers = 0u;
     loop {
-        let hit = trace_triangles(wo, wd, t, INF, false);
+        let hit = trace_triangles(wo, wd, t, INF, TRACE_CLOSEST);
         let t_end = select(INF, hit.t, hit.inst != NONE);
         st = march_volumes(st, ivs, wo, wd, t, t_end);
         if st.acc.a >= term || hit.inst == NONE {

@@ -148,11 +148,26 @@ fn intersect_triangle(tri: Triangle, r: Ray, tmin: f32, tmax: f32) -> vec3<f32> 
     return vec3<f32>(t, u, v);
 }
 
-// Closest triangle with t in (tmin, tmax) through mesh TLAS + BLASes. With `any` set, returns the
-// first hit found (shadow rays).
-fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, any: bool) -> Hit {
+// Traversal modes of trace_triangles.
+const TRACE_CLOSEST: u32 = 0u;   // closest hit
+const TRACE_ANY: u32 = 1u;       // first hit found (opaque shadow and AO rays)
+const TRACE_TRANSMIT: u32 = 2u;  // product of (1 - opacity) over every hit, in hit.u
+
+// Opacity of triangle `tri` of mesh instance `inst` (its material's, or the instance override's).
+fn triangle_opacity(inst: u32, tri: u32) -> f32 {
+    let flags = mesh_instances[inst].flags;
+    let m = select(tri_attrs[tri].w, flags - 1u, flags != 0u);
+    return materials[m].diffuse.w;
+}
+
+// Triangles with t in (tmin, tmax) through mesh TLAS + BLASes: the closest hit, any hit, or the
+// transmittance of all of them (see the TRACE_ modes). Transmittance multiplies, so it does not
+// depend on the order hits are found in: one traversal, no per-layer restarts; it stops once
+// below 1e-3 (returned as 0) and then also sets hit.inst.
+fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u32) -> Hit {
     var hit: Hit;
     hit.t = tmax_in;
+    hit.u = 1.0;
     hit.inst = NONE;
     hit.tri = NONE;
     let root = frame.roots.x;
@@ -204,12 +219,22 @@ fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, any: b
             } else {
                 let h = intersect_triangle(triangles[index], r, tmin, hit.t);
                 if h.x < hit.t {
+                    if mode == TRACE_TRANSMIT {
+                        hit.u *= 1.0 - triangle_opacity(cur_inst, index);
+                        if hit.u < 1e-3 {
+                            hit.u = 0.0;
+                            hit.inst = cur_inst;
+                            hit.tri = index;
+                            return hit;
+                        }
+                        continue;
+                    }
                     hit.t = h.x;
                     hit.u = h.y;
                     hit.v = h.z;
                     hit.inst = cur_inst;
                     hit.tri = index;
-                    if any {
+                    if mode == TRACE_ANY {
                         return hit;
                     }
                 }

@@ -53,27 +53,12 @@ fn offset_origin(p: vec3<f32>, ng: vec3<f32>) -> vec3<f32> {
 }
 
 // Fraction of light passing along (o, dir) up to tmax through the triangles: an opaque one
-// stops it, a translucent one passes 1 - opacity (up to `layers` of them). Shadow and AO rays.
-fn triangle_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32, layers: u32) -> f32 {
+// stops it, each translucent one passes 1 - opacity. Shadow and AO rays, one traversal each.
+fn triangle_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
     if (frame.size.w & FLAG_TRANSPARENCY) == 0u {
-        return select(1.0, 0.0, trace_triangles(o, dir, 0.0, tmax, true).inst != NONE);
+        return select(1.0, 0.0, trace_triangles(o, dir, 0.0, tmax, TRACE_ANY).inst != NONE);
     }
-    var trans = 1.0;
-    var t = 0.0;
-    for (var k = 0u; k < layers; k++) {
-        let h = trace_triangles(o, dir, t, tmax, false);
-        if h.inst == NONE {
-            break;
-        }
-        let inst = mesh_instances[h.inst];
-        let m = select(tri_attrs[h.tri].w, inst.flags - 1u, inst.flags != 0u);
-        trans *= 1.0 - material_opacity(m);
-        if trans < 1e-3 {
-            return 0.0;
-        }
-        t = h.t;
-    }
-    return trans;
+    return trace_triangles(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
 }
 
 // Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by its opacity.
@@ -95,7 +80,7 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
         let u1 = (f32(i) + select(0.5, rand01(&seed), progressive)) / f32(ndir);
         let u2 = fract(f32(i) * 0.6180339887 + rot);
         let d = basis * cosine_hemisphere(u1, u2);
-        let trans = triangle_transmittance(o, d, radius, 4u);
+        let trans = triangle_transmittance(o, d, radius);
         occ += 1.0 - trans;
     }
     return 1.0 - frame.params.z * occ / f32(ndir);
@@ -135,7 +120,7 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
         }
         var vis = 1.0;
         if (frame.size.w & FLAG_SHADOWS) != 0u {
-            vis = triangle_transmittance(o, ldir, ldist, frame.roots.w);
+            vis = triangle_transmittance(o, ldir, ldist);
             if vis <= 0.0 {
                 continue;
             }
