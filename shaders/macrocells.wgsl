@@ -1,9 +1,10 @@
 // Macrocell grid for empty-space skipping, built on the GPU.
 // `minmax_main`: per macrocell of one volume, the texel range over its voxels plus a one-voxel
 // apron (the support of trilinear samples taken inside the cell). Run once per volume upload.
-// `classify_main`: per macrocell of one volume instance, 1 when some value in its range has
-// nonzero extinction under the instance's transfer function (the LUT range padded by one entry
-// for linear filtering), else 0. Run whenever that transfer function changes.
+// `classify_main`: per macrocell of one volume instance, the largest extinction (LUT sigma per
+// reference length, as f32 bits) that any value in its range has under the instance's transfer
+// function (the LUT range padded by one entry for linear filtering): 0 = empty, skipped; the
+// marcher also sizes its adaptive step from it. Run whenever that transfer function changes.
 // These passes write buffers that the scene group binds read-only, so they use their own group.
 
 struct Job {
@@ -65,12 +66,10 @@ fn classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i0 = u32(floor(min(l0, l1)));
     let i1 = min(u32(ceil(max(l0, l1))), n - 1u);
     let base = u32(job.lut.z);
-    var occupied = 0u;
+    var sigma_max = 0.0;
     for (var i = i0; i <= i1; i++) {
-        if luts[base + i].a > 0.0 {
-            occupied = 1u;
-            break;
-        }
+        sigma_max = max(sigma_max, luts[base + i].a);
     }
-    cells[job.mc_dims.w + c] = occupied;
+    // 0u for empty, never the bits of -0.0 (-ln(1 - 0) is -0.0).
+    cells[job.mc_dims.w + c] = select(0u, bitcast<u32>(sigma_max), sigma_max > 0.0);
 }

@@ -1,5 +1,6 @@
 //! Empty-space skipping: the GPU macrocell classification against the CPU reference, and the
-//! image with and without skipping the same within 1/255 per channel.
+//! image with and without skipping the same within 1/255 per channel. The adaptive step: close
+//! to the fixed-step image (stated metric below) with fewer samples.
 
 mod common;
 
@@ -26,10 +27,23 @@ fn scene(n: u32) -> vrt::Scene {
     s
 }
 
+/// Low-opacity haze over most of the value range, dense only at the top: a transfer function
+/// like those used for cryo-EM maps with a faint envelope around the high-density core.
+fn haze_transfer() -> TransferFunction {
+    TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [0.0; 4] },
+        ControlPoint { value: 0.15, rgba: [0.3, 0.5, 1.0, 0.02] },
+        ControlPoint { value: 0.7, rgba: [0.4, 0.6, 1.0, 0.03] },
+        ControlPoint { value: 0.9, rgba: [0.9, 0.7, 0.4, 0.5] },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+    ])
+}
+
 #[test]
 fn skipping_does_not_change_the_image() {
     let r = renderer();
     let mut s = scene(48);
+    s.settings.adaptive_step = 0.0;
     s.settings.empty_space_skipping = false;
     let a = render_color(&r, &s);
     s.settings.empty_space_skipping = true;
@@ -56,10 +70,14 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     let check = |gpu_cells: &[u32], tf: &TransferFunction| {
         let cpu = vrt::gpu::scene_gpu::classify(&ranges, &vrt::gpu::scene_gpu::lut_entries(tf), tf);
         let n = cpu.len();
-        let differ = cpu.iter().zip(&gpu_cells[..n]).filter(|(a, b)| a != b).count();
+        // Cells hold the largest extinction in their range as f32 bits, 0 when empty.
+        let sigma = |c: u32| f32::from_bits(c);
+        let differ = cpu.iter().zip(&gpu_cells[..n]).filter(|(&a, &b)| (a != 0) != (b != 0)).count();
         // The GPU works on f16 texels; only cells at a threshold may differ.
         assert!(differ * 100 <= n, "{differ} of {n} cells differ from the CPU classification");
-        let occ = gpu_cells[..n].iter().filter(|&&c| c == 1).count();
+        let off = cpu.iter().zip(&gpu_cells[..n]).filter(|(&a, &b)| (sigma(a) - sigma(b)).abs() > 0.02 * sigma(a).max(sigma(b)) + 1e-4).count();
+        assert!(off * 100 <= n, "{off} of {n} cells have a maximum extinction off the CPU's by more than 2%");
+        let occ = gpu_cells[..n].iter().filter(|&&c| c != 0).count();
         (occ, n)
     };
     let (occ, n) = check(&read(&p), &s.volume_instances[0].transfer);
@@ -69,4 +87,29 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     r.set_transfer(&mut p, 0, &tf2).unwrap();
     let (occ2, _) = check(&read(&p), &tf2);
     assert!(occ2 < occ, "higher threshold should occupy fewer cells: {occ2} vs {occ}");
+}
+
+/// The adaptive step marches low-extinction macrocells coarser. Metric, on a volume whose
+/// transfer function has a faint haze below a dense core: against the fixed-step image, mean
+/// absolute error per channel <= 0.25/255 and worst channel <= 4/255, with at least 5% fewer
+/// samples (the haze-only cells are marched in longer steps).
+#[test]
+fn adaptive_step_stays_close_to_the_fixed_step_image_with_fewer_samples() {
+    let r = renderer();
+    let mut s = scene(48);
+    s.volume_instances[0].transfer = haze_transfer();
+    s.settings.adaptive_step = 0.0;
+    let (a, na) = render_color_and_samples(&r, &s);
+    s.settings.adaptive_step = vrt::settings::DEFAULT_ADAPTIVE_STEP;
+    let (b, nb) = render_color_and_samples(&r, &s);
+    let diffs: Vec<f32> = a.iter().zip(&b).flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs())).collect();
+    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    let worst = diffs.iter().cloned().fold(0.0f32, f32::max);
+    assert!(mean <= 0.25 / 255.0 && worst <= 4.0 / 255.0, "adaptive step: mean error {:.3}/255, worst {:.3}/255", mean * 255.0, worst * 255.0);
+    assert!((nb as f64) < 0.95 * na as f64, "adaptive step took {nb} samples against {na} fixed");
+    // Without skipping there are no macrocells to size steps by: the fixed-step image exactly.
+    s.settings.empty_space_skipping = false;
+    let (c, _) = render_color_and_samples(&r, &s);
+    let worst_noskip = a.iter().zip(&c).flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs())).fold(0.0f32, f32::max);
+    assert!(worst_noskip <= 1.0 / 255.0, "adaptive step without skipping changed a channel by {worst_noskip}");
 }

@@ -25,7 +25,7 @@ struct Frame {
     roots: vec4<u32>,      // mesh TLAS root, volume TLAS root, light count, max layers
     params: vec4<f32>,     // early termination alpha, ambient, AO strength, surface AO radius (world)
     ao: vec4<u32>,         // AO directions, AO steps, AO directions per frame (progressive), seed
-    params2: vec4<f32>,    // AO radius in voxels, 1/(accumulated frames), unused, unused
+    params2: vec4<f32>,    // AO radius in voxels, 1/(accumulated frames), adaptive step optical depth (0 = off), unused
     counts: vec4<u32>,     // volume instance count, mesh instance count, lut size, macrocell size
     pad: vec4<u32>,
 };

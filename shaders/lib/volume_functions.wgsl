@@ -105,8 +105,29 @@ fn macrocell_cell(vi: VolumeInfo, u: vec3<f32>) -> vec3<u32> {
 }
 
 fn macrocell_occupied(vi: VolumeInfo, c: vec3<u32>) -> bool {
+    return macrocell_sigma(vi, c) > 0.0;
+}
+
+// Largest extinction (per reference length) the transfer function gives any value in cell c;
+// 0 for an empty cell.
+fn macrocell_sigma(vi: VolumeInfo, c: vec3<u32>) -> f32 {
     let idx = vi.dims.w + c.x + vi.mc_dims.x * (c.y + vi.mc_dims.y * c.z);
-    return macrocells[idx] != 0u;
+    return bitcast<f32>(macrocells[idx]);
+}
+
+// Adaptive step: how many base steps one step may span in a cell whose extinction is at most
+// sigma_ref (per reference length): the largest power of two up to MAX_STEP_MULT for which one
+// step's optical depth stays within frame.params2.z (0: adaptive step off). Low-opacity cells
+// are marched coarser, and no step there composites more than that opacity.
+const MAX_STEP_MULT: f32 = 8.0;
+
+fn step_multiplier(vi: VolumeInfo, sigma_ref: f32, dt: f32) -> f32 {
+    let tau = frame.params2.z;
+    let depth = sigma_ref * vi.clamp_hi.w * dt;
+    if tau <= 0.0 || depth * 2.0 > tau {
+        return 1.0;
+    }
+    return min(MAX_STEP_MULT, exp2(floor(log2(tau / depth))));
 }
 
 // Parametric exit of the ray (unit space uo + t * ud) from macrocell c.
@@ -130,7 +151,9 @@ struct MarchState {
 
 // The common case, one volume along the ray: its info is loaded once, and empty-space skipping
 // walks the macrocells (checking a cell once on entry, not every step). Same step grid, same
-// midpoint samples as the general loop below, so the two give the same image.
+// midpoint samples as the general loop below, so the two give the same image. With the adaptive
+// step, an occupied cell of low extinction is marched in steps of several grid steps, clipped to
+// the grid point at or after the cell's exit, so step ends stay on the grid.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.params.x;
@@ -144,6 +167,8 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
     let t_end = min(b, iv.t1);
     var t = max(a, iv.t0);
     var cell_until = -INF; // t up to which the current macrocell is known to be occupied
+    var mult = 1.0;        // grid steps per step in the current cell
+    var cell_grid_end = INF; // first grid point at or after the current cell's exit
     var samples = 0u;
     loop {
         if t >= t_end || st.acc.a >= term {
@@ -152,7 +177,9 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
         if ess && t >= cell_until {
             let c = macrocell_cell(vi, uo + ud * t);
             let exit = macrocell_exit(vi, c, uo, ud);
-            if !macrocell_occupied(vi, c) {
+            let sigma_cell = macrocell_sigma(vi, c);
+            mult = 1.0;
+            if sigma_cell <= 0.0 {
                 let snapped = anchor + floor((min(exit, t_end) - anchor) / dt) * dt;
                 if snapped > t {
                     t = snapped;
@@ -161,10 +188,15 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
                 cell_until = t; // exit within this step: march it and look again after
             } else {
                 cell_until = exit;
+                mult = step_multiplier(vi, sigma_cell, dt);
+                cell_grid_end = anchor + ceil((exit - anchor) / dt) * dt;
             }
         }
         let k = floor((t - anchor) / dt);
-        var end = min(anchor + (k + 1.0) * dt, t_end);
+        var end = min(anchor + (k + mult) * dt, t_end);
+        if mult > 1.0 {
+            end = min(end, max(cell_grid_end, anchor + (k + 1.0) * dt));
+        }
         if end <= t {
             end = min(t + dt, t_end);
         }

@@ -154,18 +154,22 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     }
     let n = if a.quick { 32 } else { a.big };
     let (w, h) = if a.quick { (64, 48) } else { (1920, 1080) };
-    for (mesh, e, ess, label) in [
-        (false, "none", true, "volume"),
-        (false, "none", false, "volume_noskip"),
-        (false, "all", true, "volume_ao"),
-        (true, "all_but_ao", true, "volume_mesh"),
-        (true, "all", true, "volume_mesh_ao"),
+    for (mesh, e, ess, adaptive, label) in [
+        (false, "none", true, true, "volume"),
+        (false, "none", true, false, "volume_fixedstep"),
+        (false, "none", false, false, "volume_noskip"),
+        (false, "all", true, true, "volume_ao"),
+        (true, "all_but_ao", true, true, "volume_mesh"),
+        (true, "all", true, true, "volume_mesh_ao"),
     ] {
         let mut s = big_scene(n, mesh, a.quick);
         s.settings.width = w;
         s.settings.height = h;
         effects(&mut s.settings, e);
         s.settings.empty_space_skipping = ess;
+        if !adaptive {
+            s.settings.adaptive_step = 0.0;
+        }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
     out
@@ -173,8 +177,9 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
 
 fn settings_label(s: &RenderSettings) -> String {
     format!(
-        "step {} shadows {} transp {} ao {} ({} dirs x {} steps) skip {}",
+        "step {} (adaptive {}) shadows {} transp {} ao {} ({} dirs x {} steps) skip {}",
         s.step_size,
+        s.adaptive_step,
         s.shadows as u8,
         s.transparency as u8,
         s.ao.enabled as u8,

@@ -47,6 +47,10 @@ pub struct EffectArgs {
     /// Empty-space skipping on or off.
     #[arg(long)]
     pub skipping: Option<bool>,
+    /// Adaptive step: largest opacity one step may composite in low-extinction macrocells
+    /// (steps grow up to 8x there); 0 = off. Default 0.05. Needs skipping.
+    #[arg(long, value_name = "ALPHA")]
+    pub adaptive_step: Option<f32>,
     /// Most translucent layers per ray.
     #[arg(long)]
     pub max_layers: Option<u32>,
@@ -92,6 +96,9 @@ impl EffectArgs {
         }
         if let Some(v) = self.skipping {
             s.empty_space_skipping = v;
+        }
+        if let Some(v) = self.adaptive_step {
+            s.adaptive_step = v;
         }
         if let Some(v) = self.max_layers {
             s.max_layers = v;

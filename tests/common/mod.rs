@@ -34,6 +34,17 @@ pub fn render_color(r: &vrt::Renderer, scene: &Scene) -> Vec<[f32; 4]> {
     t.read_color(&g.device, &g.queue).expect("read back")
 }
 
+/// Renders once; returns the float colour buffer and the number of volume samples taken.
+pub fn render_color_and_samples(r: &vrt::Renderer, scene: &Scene) -> (Vec<[f32; 4]>, u32) {
+    let g = gpu();
+    let p = r.prepare(scene).expect("prepare");
+    let mut t = r.create_target(scene.settings.width, scene.settings.height).expect("target");
+    t.clear_stats(&g.queue);
+    r.render(&p, &mut t, &scene.camera, &scene.settings).expect("render");
+    let samples = t.read_sample_count(&g.device, &g.queue).expect("samples");
+    (t.read_color(&g.device, &g.queue).expect("read back"), samples)
+}
+
 /// A constant-valued f32 volume of n^3 voxels filling the unit cube [-0.5, 0.5]^3.
 pub fn constant_volume(n: u32, value: f32) -> Volume {
     let voxel = 1.0 / n as f32;

@@ -52,6 +52,9 @@ impl Default for AoSettings {
     }
 }
 
+/// Default largest opacity of one adaptive march step (see `RenderSettings::adaptive_step`).
+pub const DEFAULT_ADAPTIVE_STEP: f32 = 0.05;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RenderSettings {
@@ -72,6 +75,10 @@ pub struct RenderSettings {
     pub ambient: f32,
     /// Empty-space skipping with the macrocell grid.
     pub empty_space_skipping: bool,
+    /// Adaptive step (needs empty-space skipping): in a macrocell whose transfer function gives
+    /// low extinction, a step spans up to 8 base steps as long as one step composites at most
+    /// this opacity; dense cells keep `step_size`. 0 turns it off (every step is `step_size`).
+    pub adaptive_step: f32,
     /// Stop a ray once its accumulated opacity passes this.
     pub early_termination: f32,
 }
@@ -89,6 +96,7 @@ impl Default for RenderSettings {
             background: [0.1, 0.1, 0.12, 1.0],
             ambient: 0.15,
             empty_space_skipping: true,
+            adaptive_step: DEFAULT_ADAPTIVE_STEP,
             early_termination: 0.995,
         }
     }
@@ -105,6 +113,9 @@ impl RenderSettings {
         }
         if !(self.step_size.is_finite() && self.step_size >= 0.01 && self.step_size <= 8.0) {
             return Err(format!("step size {} (fraction of a voxel) must be in [0.01, 8]", self.step_size));
+        }
+        if !(self.adaptive_step.is_finite() && (0.0..=0.5).contains(&self.adaptive_step)) {
+            return Err(format!("adaptive step opacity {} must be in [0, 0.5] (0 = off)", self.adaptive_step));
         }
         if self.max_layers == 0 || self.max_layers > 256 {
             return Err(format!("max translucent layers {} must be in 1..=256", self.max_layers));

@@ -31,7 +31,7 @@ pub struct GpuFrame {
     pub params: [f32; 4],
     /// AO directions, AO steps, AO directions per frame, seed
     pub ao: [u32; 4],
-    /// AO radius (voxels), progressive blend weight, unused, unused
+    /// AO radius (voxels), progressive blend weight, adaptive-step optical depth per step (0 = off), unused
     pub params2: [f32; 4],
     /// volume instances, mesh instances, LUT size, macrocell size (voxels)
     pub counts: [u32; 4],

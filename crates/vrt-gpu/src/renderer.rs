@@ -177,7 +177,8 @@ impl Renderer {
             roots: [scene.accel.mesh_tlas_root, scene.accel.volume_tlas_root, scene.lights.len() as u32, s.max_layers],
             params: [s.early_termination, s.ambient, s.ao.strength, s.ao.surface_radius],
             ao: [s.ao.directions, s.ao.steps, per_frame, 0x9e37_79b9],
-            params2: [s.ao.radius_voxels, blend, 0.0, 0.0],
+            // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
+            params2: [s.ao.radius_voxels, blend, if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 }, 0.0],
             counts: [scene.volume_instance_count, scene.mesh_instance_count, LUT_SIZE as u32, MACROCELL],
             pad: [0; 4],
         }

@@ -129,7 +129,8 @@ pub fn lut_entries(tf: &TransferFunction) -> Vec<[f32; 4]> {
         .into_iter()
         .map(|c| {
             let a = c[3].clamp(0.0, 1.0 - 1e-6);
-            [c[0], c[1], c[2], -(1.0 - a).ln()]
+            // 0.0 - ln(1) is +0.0 (a bare negation would give -0.0).
+            [c[0], c[1], c[2], 0.0 - (1.0 - a).ln()]
         })
         .collect()
 }
@@ -181,8 +182,9 @@ pub fn macrocell_ranges(v: &Volume) -> MacrocellRanges {
 }
 
 /// CPU reference of the GPU `classify_main` pass.
-/// Occupancy of each macrocell for a transfer function: 1 when some value in the cell's range
-/// (padded by one LUT entry for linear filtering) has nonzero opacity.
+/// Per macrocell, the largest LUT extinction (sigma per reference length) of any value in the
+/// cell's range (padded by one LUT entry for linear filtering), as the f32 bits the GPU stores:
+/// 0 = empty (skipped), otherwise it also bounds the cell's adaptive step.
 pub fn classify(r: &MacrocellRanges, lut: &[[f32; 4]], tf: &TransferFunction) -> Vec<u32> {
     let (lo, hi) = tf.domain();
     let n = lut.len();
@@ -196,7 +198,12 @@ pub fn classify(r: &MacrocellRanges, lut: &[[f32; 4]], tf: &TransferFunction) ->
             let to_idx = |v: f32| ((v - lo) / (hi - lo)).clamp(0.0, 1.0) * (n - 1) as f32;
             let i0 = (to_idx(a).floor() as usize).min(n - 1);
             let i1 = (to_idx(b).ceil() as usize).min(n - 1);
-            u32::from(lut[i0..=i1].iter().any(|c| c[3] > 0.0))
+            let m = lut[i0..=i1].iter().fold(0.0f32, |m, c| m.max(c[3]));
+            if m > 0.0 {
+                m.to_bits()
+            } else {
+                0
+            }
         })
         .collect()
 }

@@ -796,6 +796,7 @@ impl ViewerApp {
             "progressive" => self.progressive = on()?,
             "panels" => self.show_panels = on()?,
             "step" => s.step_size = num()?,
+            "adaptive-step" => s.adaptive_step = num()?,
             "ao-radius" => s.ao.radius_voxels = num()?,
             "ao-directions" => s.ao.directions = num()? as u32,
             "ao-steps" => s.ao.steps = num()? as u32,

@@ -11,6 +11,8 @@ pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.checkbox(&mut s.transparency, "Transparency").on_hover_text("Honour material opacity < 1");
     ui.add_enabled(s.transparency, egui::Slider::new(&mut s.max_layers, 1..=32).text("max layers"));
     ui.checkbox(&mut s.empty_space_skipping, "Empty-space skipping");
+    ui.add_enabled(s.empty_space_skipping, egui::Slider::new(&mut s.adaptive_step, 0.0..=0.2).text("adaptive step opacity"))
+        .on_hover_text("Low-opacity macrocells are marched in longer steps, each compositing at most this opacity; 0 = off");
     ui.add(egui::Slider::new(&mut s.step_size, 0.05..=4.0).logarithmic(true).text("step (voxels)"));
     ui.add(egui::Slider::new(&mut s.early_termination, 0.5..=1.0).text("early termination"));
     ui.add(egui::Slider::new(&mut s.ambient, 0.0..=1.0).text("ambient"));
