@@ -60,10 +60,16 @@ pub fn thesis_scene(n: u32, cows: u32, volumes: u32) -> Scene {
     s
 }
 
-/// The default scene shown by `vrt render` and the viewer with no arguments.
+/// The default scene shown by `vrt render` and the viewer with no arguments. Ambient occlusion
+/// is on (it stays interactive: see BENCHMARKS.md), at half strength and a 2-voxel volume radius,
+/// so the dense C60 shell keeps its colour while its pentagon and hexagon rims and the cow's
+/// folds and contact with the shell read darker.
 pub fn default_scene() -> Scene {
     let mut s = thesis_scene(64, 1, 1);
     s.settings.width = 1024;
     s.settings.height = 768;
+    s.settings.ao.enabled = true;
+    s.settings.ao.strength = 0.5;
+    s.settings.ao.radius_voxels = 2.0;
     s
 }
