@@ -79,7 +79,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         }
         let sp = surface_point(hit, wo, wd);
         let alpha = material_opacity(sp.mat);
-        let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs);
+        let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
         st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
         layers += 1u;
         if st.acc.a >= term || layers >= frame.roots.w {

@@ -164,7 +164,7 @@ fn mean_abs(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
 
 #[test]
 fn progressive_ao_converges_as_one_over_sqrt_n() {
-    let mut s = bucky_ao_scene();
+    let s = bucky_ao_scene();
     // High-sample reference: 64 frames x 16 random directions (1024 per sample, error about 1/6
     // of the 32-frame single-direction estimate). A 1024-direction `Full` frame was not used:
     // on lavapipe it drifts from the 64/256-direction results (see the closing notes).
@@ -199,3 +199,40 @@ fn precomputed_and_progressive_agree() {
     assert!(d_full < 0.2 * effect && d_prog < 0.25 * effect, "strategies disagree: {d_full:.4} / {d_prog:.4} against an AO effect of {effect:.4}");
 }
 
+
+/// A surface seen through a translucent layer gets fewer AO directions (in proportion to the
+/// light that still reaches the eye from it, at least 4), so its coarser AO costs the pixel about
+/// what the first layer's direction count does: the pixel error (the layer's weight times the AO
+/// difference from the full-direction AO of the same surface seen directly) stays within 0.03.
+#[test]
+fn surface_ao_behind_a_translucent_layer_agrees_with_direct_ao() {
+    let r = renderer();
+    let n = 32u32;
+    let mut s = analytic_scene(n);
+    s.settings.ao.enabled = true;
+    s.settings.ao.directions = 16;
+    s.settings.ao.surface_radius = 0.5;
+    // White floor at z = 0 with an opaque wall standing on it in the x = 0 plane (edge-on to the
+    // camera, between two pixel columns): floor points next to the wall are occluded.
+    s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
+    s.add_mesh(quad(flat([0.0, 0.0, 0.0], 1.0)), Mat4::from_rotation_y(std::f32::consts::FRAC_PI_2));
+    let ratios = |s: &mut vrt::Scene| {
+        s.settings.ao.enabled = true;
+        let with = render_color(&r, s);
+        s.settings.ao.enabled = false;
+        let without = render_color(&r, s);
+        let px = |x: u32| ((n / 2) * n + x) as usize;
+        [px(n / 2), px(n / 2 + 1), px(n / 2 + 6)].map(|i| with[i][0] / without[i][0])
+    };
+    let direct = ratios(&mut s);
+    // A black sheet of opacity 0.9 above the floor, beyond the AO radius: the floor is now the
+    // second layer, weighted 0.1, and gets max(4, 16 * 0.1) directions.
+    s.add_mesh(quad(flat([0.0, 0.0, 0.0], 0.9)), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.6)) * scale(3.0));
+    let through = ratios(&mut s);
+    assert!(direct[0] < 0.85, "the wall should occlude the floor next to it: AO {direct:?}");
+    assert!(direct[2] > direct[0], "farther from the wall is less occluded: {direct:?}");
+    for k in 0..3 {
+        assert!(through[k].is_finite() && 0.1 * (through[k] - direct[k]).abs() <= 0.03, "AO through the sheet {through:?} against direct {direct:?}");
+    }
+    assert!(through[0] < 0.85 && through[2] > 0.95, "seen through the sheet the wall still occludes: {through:?}");
+}

@@ -62,13 +62,18 @@ fn triangle_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
 }
 
 // Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by its opacity.
-fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
+// `weight` is the share of the pixel this surface can still contribute (the transmittance in
+// front of it): a layer seen through translucent layers gets directions in proportion, at least
+// min(N, 4), so its share of the pixel's AO noise stays about that of the first layer.
+fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
     var seed = seed_in;
     if (frame.size.w & FLAG_AO) == 0u {
         return 1.0;
     }
     let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
-    let ndir = select(frame.ao.x, frame.ao.z, progressive);
+    let n_full = frame.ao.x;
+    let n_layer = max(min(n_full, 4u), u32(ceil(f32(n_full) * clamp(weight, 0.0, 1.0))));
+    let ndir = select(n_layer, frame.ao.z, progressive);
     let radius = frame.params.w;
     let basis = onb(sp.ng);
     let o = offset_origin(sp.p, sp.ng);
@@ -87,9 +92,9 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32) -> f32 {
 }
 
 // Phong shading of a surface point, straight (not premultiplied) colour.
-fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Intervals) -> vec3<f32> {
+fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Intervals, weight: f32) -> vec3<f32> {
     let m = materials[sp.mat];
-    var ao = surface_ao(sp, seed);
+    var ao = surface_ao(sp, seed, weight);
     // Volumes occlude surfaces inside them too: the volume AO at the surface point.
     if (frame.size.w & FLAG_AO) != 0u {
         for (var i = 0u; i < ivs.n; i++) {
