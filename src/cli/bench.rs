@@ -119,6 +119,18 @@ fn atoms_transfer() -> TransferFunction {
     ])
 }
 
+/// A faint haze over most of the value range and a dense core only above 0.8: the kind of
+/// transfer function (a translucent envelope around the high density) the adaptive step is for.
+fn haze_transfer() -> TransferFunction {
+    TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
+        ControlPoint { value: 0.05, rgba: [0.3, 0.5, 1.0, 0.01] },
+        ControlPoint { value: 0.6, rgba: [0.4, 0.6, 1.0, 0.02] },
+        ControlPoint { value: 0.8, rgba: [0.9, 0.7, 0.4, 0.4] },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+    ])
+}
+
 /// The 512^3 scene: a synthetic protein-like density, optionally with a 120k-triangle torus inside.
 pub fn big_scene(n: u32, with_mesh: bool, quick: bool) -> Scene {
     let mut s = Scene::default();
@@ -157,6 +169,8 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     for (mesh, e, ess, adaptive, label) in [
         (false, "none", true, true, "volume"),
         (false, "none", true, false, "volume_fixedstep"),
+        (false, "none", true, true, "volume_haze"),
+        (false, "none", true, false, "volume_haze_fixedstep"),
         (false, "none", false, false, "volume_noskip"),
         (false, "all", true, true, "volume_ao"),
         (true, "all_but_ao", true, true, "volume_mesh"),
@@ -169,6 +183,9 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         s.settings.empty_space_skipping = ess;
         if !adaptive {
             s.settings.adaptive_step = 0.0;
+        }
+        if label.contains("haze") {
+            s.volume_instances[0].transfer = haze_transfer();
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
