@@ -94,7 +94,7 @@ impl Renderer {
     }
 
     /// Replaces the transfer function of volume instance `instance`: rewrites its LUT and
-    /// macrocell occupancy without re-uploading the volume.
+    /// macrocell classification (largest extinction per cell) without re-uploading the volume.
     pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<(), GpuError> {
         tf.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::InvalidSetting(e)))?;
         let info = *scene.volume_info.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;

@@ -343,7 +343,7 @@ impl PreparedScene {
                 minmax_len += d[0] * d[1] * d[2];
             }
         }
-        // Per-instance volume info and LUTs; occupancy is classified on the GPU below.
+        // Per-instance volume info and LUTs; the cells (largest extinction, 0 = empty) are classified on the GPU below.
         let mut luts: Vec<[f32; 4]> = Vec::new();
         let mut cell_count = 0u32;
         let mut volume_info = vec![GpuVolumeInfo::default(); scene.volume_instances.len().max(1)];

@@ -46,7 +46,7 @@ impl MacrocellPass {
         Ok(Self { minmax: mk("minmax_main"), classify: mk("classify_main"), workgroup: shader.workgroup_size("minmax_main")[0], layout })
     }
 
-    /// Runs one job (`classify == false`: texel ranges; `true`: occupancy) and submits it.
+    /// Runs one job (`classify == false`: texel ranges; `true`: per-cell largest extinction, 0 = empty) and submits it.
     #[allow(clippy::too_many_arguments)]
     pub fn run(&self, device: &wgpu::Device, queue: &wgpu::Queue, atlas: &wgpu::TextureView, minmax: &wgpu::Buffer, luts: &wgpu::Buffer, cells: &wgpu::Buffer, job: &MacrocellJob, classify: bool) {
         let uniform = device.create_buffer(&wgpu::BufferDescriptor { label: Some("macrocell job"), size: 64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
