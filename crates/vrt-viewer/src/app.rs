@@ -519,6 +519,14 @@ impl ViewerApp {
             self.prepared_sig = Some(sig);
             return;
         }
+        // Only the lights changed: rewrite the light buffer instead of uploading the scene again
+        // (a full upload of a large volume would stall every step of a light drag).
+        if let (Some(old), Some(prepared), Some(gpu)) = (self.prepared_sig.as_mut(), self.prepared.as_mut(), self.gpu.as_ref()) {
+            if old.lights != sig.lights && (SceneSignature { lights: sig.lights.clone(), ..old.clone() }) == sig && gpu.renderer.set_lights(prepared, &self.scene.lights).is_ok() {
+                old.lights = sig.lights.clone();
+                self.force_render = true;
+            }
+        }
         if self.prepared_sig.as_ref() != Some(&sig) && self.prepare_failed_sig.as_ref() != Some(&sig) {
             // Slow uploads wait for the end of a slider drag.
             if !(pointer_down && self.stats.last_prepare_ms > 60.0) {
@@ -797,6 +805,14 @@ impl ViewerApp {
             "panels" => self.show_panels = on()?,
             "step" => s.step_size = num()?,
             "adaptive-step" => s.adaptive_step = num()?,
+            "light-intensity" => {
+                let v = num()?;
+                for l in &mut self.scene.lights {
+                    match l {
+                        Light::Directional { intensity, .. } | Light::Point { intensity, .. } => *intensity = v,
+                    }
+                }
+            }
             "ao-radius" => s.ao.radius_voxels = num()?,
             "ao-directions" => s.ao.directions = num()? as u32,
             "ao-steps" => s.ao.steps = num()? as u32,

@@ -113,14 +113,18 @@ fn viewer_renders_the_default_scene_and_orbits() {
     // (orbit) and a wheel scroll (zoom out), each followed by a screenshot. Then a broken file is
     // dropped on the window: the viewer must report an error, keep running and keep the scene
     // (the last screenshot equals the one before).
+    // Last, the light is switched off (only the lights change: the viewer rewrites the light
+    // buffer instead of uploading the scene) and the cow must turn darker.
     let mouse = dir.join("mouse-drag.png");
     let wheel = dir.join("wheel.png");
+    let dark = dir.join("light-off.png");
     let script = format!(
-        "mouse-drag 160 120 100 100; frames 2; screenshot {}; scroll 160 120 -250; frames 2; screenshot {}; drop {}; wait-loaded; expect-error; frames 2; screenshot {}",
+        "mouse-drag 160 120 100 100; frames 2; screenshot {}; scroll 160 120 -250; frames 2; screenshot {}; drop {}; wait-loaded; expect-error; frames 2; screenshot {}; set light-intensity 0; frames 2; screenshot {}",
         mouse.display(),
         wheel.display(),
         bad.display(),
         after_error.display(),
+        dark.display(),
     );
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vrt-viewer"));
     cmd.args(["--size", "320x240", "--hide-panels", "--screenshot-after", "3", "--screenshot"])
@@ -239,5 +243,20 @@ fn viewer_renders_the_default_scene_and_orbits() {
     let mad_err = mean_abs_diff(&w, &c);
     eprintln!("mean absolute difference after the failed load: {mad_err:.3}");
     assert!(mad_err < 0.5, "the scene changed after a failed load (difference {mad_err:.2})");
+    // Light off: the lit cow loses its diffuse and specular terms, the volume is unchanged.
+    let d = Image::load(&dark);
+    let luma = |im: &Image| {
+        let mut s = 0.0;
+        for y in 0..im.h {
+            for x in 0..im.w {
+                let p = im.at(x, y);
+                s += (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0;
+            }
+        }
+        s / (im.w * im.h) as f64
+    };
+    let (lit, unlit) = (luma(&c), luma(&d));
+    eprintln!("mean brightness with the light {lit:.2}, without {unlit:.2}");
+    assert!(unlit < lit - 2.0, "switching the light off left the picture as bright ({unlit:.2} vs {lit:.2})");
     let _ = std::fs::remove_dir_all(&dir);
 }
