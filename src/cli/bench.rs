@@ -172,6 +172,7 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         (false, "none", true, true, "volume_haze"),
         (false, "none", true, false, "volume_haze_fixedstep"),
         (false, "none", false, false, "volume_noskip"),
+        (false, "none", true, true, "volume_noterm"),
         (false, "all", true, true, "volume_ao"),
         (true, "all_but_ao", true, true, "volume_mesh"),
         (true, "all", true, true, "volume_mesh_ao"),
@@ -183,6 +184,10 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         s.settings.empty_space_skipping = ess;
         if !adaptive {
             s.settings.adaptive_step = 0.0;
+        }
+        if label.ends_with("noterm") {
+            // Early ray termination off: rays march until they leave the volume.
+            s.settings.early_termination = 1.0;
         }
         if label.contains("haze") {
             s.volume_instances[0].transfer = haze_transfer();
