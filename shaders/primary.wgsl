@@ -19,6 +19,11 @@ fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
     return array<vec3<f32>, 2>(frame.eye.xyz, normalize(frame.cam_w.xyz + frame.cam_u.xyz * sx + frame.cam_v.xyz * sy));
 }
 
+// Pipeline-overridable: a scene with no triangles (or no volumes) runs a pipeline with that
+// code compiled out, so the volume march does not pay for the triangle traversal's registers.
+override HAS_TRIANGLES: bool = true;
+override HAS_VOLUMES: bool = true;
+
 var<workgroup> wg_samples: atomic<u32>;
 
 @compute @workgroup_size(8, 8, 1)
@@ -51,7 +56,11 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
 
     if (frame.size.w & FLAG_DEBUG_HITS) != 0u {
         // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
-        let h = trace_triangles(wo, wd, 0.0, INF, TRACE_CLOSEST);
+        var h: Hit;
+        h.inst = NONE;
+        if HAS_TRIANGLES {
+            h = trace_triangles(wo, wd, 0.0, INF, TRACE_CLOSEST);
+        }
         var id = NONE;
         var tri = NONE;
         if h.inst != NONE {
@@ -66,15 +75,25 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     st.acc = vec4<f32>(0.0);
     st.seed = pcg(idx ^ pcg(frame.size.z * 9781u + frame.ao.w));
     st.samples = 0u;
-    var ivs = volume_intervals(wo, wd, 0.0, INF);
+    var ivs: Intervals;
+    ivs.n = 0u;
+    if HAS_VOLUMES {
+        ivs = volume_intervals(wo, wd, 0.0, INF);
+    }
     let term = frame.params.x;
     var t = 0.0;
     var layers = 0u;
     loop {
-        let hit = trace_triangles(wo, wd, t, INF, TRACE_CLOSEST);
+        var hit: Hit;
+        hit.inst = NONE;
+        if HAS_TRIANGLES {
+            hit = trace_triangles(wo, wd, t, INF, TRACE_CLOSEST);
+        }
         let t_end = select(INF, hit.t, hit.inst != NONE);
-        st = march_volumes(st, ivs, wo, wd, t, t_end);
-        if st.acc.a >= term || hit.inst == NONE {
+        if HAS_VOLUMES {
+            st = march_volumes(st, ivs, wo, wd, t, t_end);
+        }
+        if st.acc.a >= term || hit.inst == NONE || !HAS_TRIANGLES {
             break;
         }
         let sp = surface_point(hit, wo, wd);

@@ -218,7 +218,7 @@ impl Renderer {
         }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            self.primary.dispatch(&mut pass, scene, outputs, target.width, target.height);
+            self.primary.dispatch(&self.device, &mut pass, scene, outputs, target.width, target.height);
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);

@@ -61,20 +61,35 @@ fn every_entry_point_compiles_to_spirv() {
         let module = validate(&c).unwrap();
         let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all()).validate(&module).unwrap();
         let opts = naga::back::spv::Options::default();
-        let r = std::panic::catch_unwind(|| naga::back::spv::write_vec(&module, &info, &opts, None));
-        match r {
-            Ok(Ok(words)) => assert!(words.len() > 100, "{entry}: SPIR-V too short"),
-            Ok(Err(e)) => panic!("{entry}: SPIR-V error {e}"),
-            Err(_) => {
-                // Find the function whose expression the writer choked on, to name it.
-                for (_, f) in module.functions.iter() {
-                    eprintln!("function {:?}: {} expressions", f.name, f.expressions.len());
-                    if let Some((h, e)) = f.expressions.iter().nth(256) {
-                        eprintln!("   expression {h:?} = {e:?}; span {:?}", f.expressions.get_span(h).location(&c.source));
-                    }
+        // Every specialisation the renderer may create (override constants, as wgpu resolves
+        // them at pipeline creation); shaders without overrides have the one.
+        let variants: Vec<Vec<(&str, f64)>> = if *entry == "primary.wgsl" {
+            [(true, true), (true, false), (false, true), (false, false)].iter().map(|&(t, v)| vrt_gpu::passes::primary::PrimaryPass::constants(t, v).to_vec()).collect()
+        } else {
+            vec![vec![]]
+        };
+        for constants in variants {
+            let pc: naga::back::PipelineConstants = constants.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+            let (m, i) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &pc).unwrap_or_else(|e| panic!("{entry} {constants:?}: {e}"));
+            let r = std::panic::catch_unwind(|| naga::back::spv::write_vec(&m, &i, &opts, None));
+            check_spirv(entry, &c, &module, r);
+        }
+    }
+}
+
+fn check_spirv(entry: &str, c: &vrt_gpu::shader::Composed, module: &naga::Module, r: std::thread::Result<Result<Vec<u32>, naga::back::spv::Error>>) {
+    match r {
+        Ok(Ok(words)) => assert!(words.len() > 100, "{entry}: SPIR-V too short"),
+        Ok(Err(e)) => panic!("{entry}: SPIR-V error {e}"),
+        Err(_) => {
+            // Find the function whose expression the writer choked on, to name it.
+            for (_, f) in module.functions.iter() {
+                eprintln!("function {:?}: {} expressions", f.name, f.expressions.len());
+                if let Some((h, e)) = f.expressions.iter().nth(256) {
+                    eprintln!("   expression {h:?} = {e:?}; span {:?}", f.expressions.get_span(h).location(&c.source));
                 }
-                panic!("{entry}: naga's SPIR-V writer panicked");
             }
+            panic!("{entry}: naga's SPIR-V writer panicked");
         }
     }
 }

@@ -1,15 +1,22 @@
 //! The primary-ray megakernel pass (`shaders/primary.wgsl`): `@group(1)` = colour buffer, image,
 //! statistics counter.
 
+use std::sync::OnceLock;
+
+use crate::layout::NONE;
 use crate::scene_gpu::PreparedScene;
 use crate::shader::Shader;
 use crate::target::RenderTarget;
 use crate::util::*;
 use crate::GpuError;
 
+/// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
+/// index `has_triangles as usize | (has_volumes as usize) << 1`. Each is compiled on first use.
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
-    pub pipeline: wgpu::ComputePipeline,
+    pipeline_layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 4],
     pub workgroup: [u32; 3],
 }
 
@@ -20,16 +27,30 @@ impl PrimaryPass {
             label: Some("primary outputs"),
             entries: &[entry_storage(0, false), entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2), entry_storage(2, false)],
         });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("primary"), bind_group_layouts: &[Some(scene_layout), Some(&layout)], immediate_size: 0 });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("primary"),
-            layout: Some(&pl),
-            module: &shader.module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        Ok(Self { layout, pipeline, workgroup: shader.workgroup_size("main") })
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("primary"), bind_group_layouts: &[Some(scene_layout), Some(&layout)], immediate_size: 0 });
+        let workgroup = shader.workgroup_size("main");
+        Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: Default::default(), workgroup })
+    }
+
+    /// Values of the shader's override constants for a scene with / without triangles and volumes.
+    pub fn constants(has_triangles: bool, has_volumes: bool) -> [(&'static str, f64); 2] {
+        [("HAS_TRIANGLES", f64::from(u8::from(has_triangles))), ("HAS_VOLUMES", f64::from(u8::from(has_volumes)))]
+    }
+
+    /// The pipeline specialised for this scene (compiled on first use).
+    pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene) -> &wgpu::ComputePipeline {
+        let tris = scene.accel.mesh_tlas_root != NONE;
+        let vols = scene.accel.volume_tlas_root != NONE;
+        self.pipelines[usize::from(tris) | usize::from(vols) << 1].get_or_init(|| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("primary"),
+                layout: Some(&self.pipeline_layout),
+                module: &self.module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols), ..Default::default() },
+                cache: None,
+            })
+        })
     }
 
     pub fn bind_group(&self, device: &wgpu::Device, target: &RenderTarget) -> wgpu::BindGroup {
@@ -44,8 +65,8 @@ impl PrimaryPass {
         })
     }
 
-    pub fn dispatch(&self, pass: &mut wgpu::ComputePass<'_>, scene: &PreparedScene, outputs: &wgpu::BindGroup, width: u32, height: u32) {
-        pass.set_pipeline(&self.pipeline);
+    pub fn dispatch(&self, device: &wgpu::Device, pass: &mut wgpu::ComputePass<'_>, scene: &PreparedScene, outputs: &wgpu::BindGroup, width: u32, height: u32) {
+        pass.set_pipeline(self.pipeline(device, scene));
         pass.set_bind_group(0, &scene.bind_group, &[]);
         pass.set_bind_group(1, outputs, &[]);
         pass.dispatch_workgroups(width.div_ceil(self.workgroup[0]), height.div_ceil(self.workgroup[1]), 1);
