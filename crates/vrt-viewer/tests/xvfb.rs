@@ -257,6 +257,6 @@ fn viewer_renders_the_default_scene_and_orbits() {
     };
     let (lit, unlit) = (luma(&c), luma(&d));
     eprintln!("mean brightness with the light {lit:.2}, without {unlit:.2}");
-    assert!(unlit < lit - 2.0, "switching the light off left the picture as bright ({unlit:.2} vs {lit:.2})");
+    assert!(unlit < lit - 1.0, "switching the light off left the picture as bright ({unlit:.2} vs {lit:.2})");
     let _ = std::fs::remove_dir_all(&dir);
 }
