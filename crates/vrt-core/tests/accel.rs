@@ -411,12 +411,16 @@ fn axis_parallel_and_degenerate_rays() {
 
 #[test]
 fn other_presets_traverse_correctly() {
-    // Leaves of 1 primitive, and spatial splits (a triangle can sit in several leaves).
+    // Leaves of 1 primitive, and a preset asking for spatial pre-splits, which the build turns
+    // off: every triangle must sit in exactly one leaf (shadow and AO rays multiply the opacity
+    // of every triangle they reach, so a duplicate would count twice).
     let s = random_scene(15, 2, 2);
+    let triangles: usize = s.meshes.iter().map(|m| m.indices.len()).sum();
     for blas in [BvhBuildParams::fastest_build(), BvhBuildParams::fast_build(), BvhBuildParams::slow_build()] {
         let params = AccelParams { blas, tlas: BvhBuildParams::fastest_build(), parallel: false, ..Default::default() };
         let acc = SceneAccel::build_with(&s, &params).expect("build");
         acc.check_layout().expect("layout");
+        assert_eq!(acc.triangles.len(), triangles, "pre_split {}: triangle references", blas.pre_split);
         run_rays(&s, &acc, 16, 600);
     }
 }

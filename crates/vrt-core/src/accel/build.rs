@@ -40,7 +40,10 @@ fn build_blas(mi: usize, mesh: &Mesh, params: &AccelParams) -> Result<Option<Bla
         tris.push(Triangle { v0: a, v1: b, v2: c });
     }
     let mut build_time = Duration::ZERO;
-    let bvh = build_cwbvh_from_tris(&tris, params.blas, &mut build_time);
+    // No spatial pre-splits: a triangle must sit in exactly one leaf, because shadow and AO rays
+    // multiply (1 - opacity) over every triangle they reach (a duplicate would count twice).
+    let blas_params = obvhs::BvhBuildParams { pre_split: false, ..params.blas };
+    let bvh = build_cwbvh_from_tris(&tris, blas_params, &mut build_time);
     Ok(Some(Blas { bvh, build_time }))
 }
 

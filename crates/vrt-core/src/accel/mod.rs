@@ -407,7 +407,8 @@ pub enum AccelError {
 /// Build settings. [`AccelParams::default`] is what [`SceneAccel::build`] uses.
 #[derive(Clone, Copy, Debug)]
 pub struct AccelParams {
-    /// obvhs preset for each BLAS (default `BvhBuildParams::medium_build()`).
+    /// obvhs preset for each BLAS (default `BvhBuildParams::medium_build()`); `pre_split` is
+    /// always turned off (every triangle must be in exactly one leaf).
     pub blas: BvhBuildParams,
     /// obvhs preset for the two TLASes (default `BvhBuildParams::medium_build()`).
     pub tlas: BvhBuildParams,
