@@ -303,3 +303,31 @@ fn translucent_occluder_casts_a_partial_shadow() {
     let expect = 0.7 * (0.1 + 0.7);
     assert!((c[0] - expect).abs() < 1e-4, "got {c:?}, expected red {expect}");
 }
+
+/// Volumes cast shadows: a white quad under a black constant box, lit straight down through the
+/// box and seen straight down through it. The view ray and the shadow ray each cross the box
+/// (L = 1), so the quad shows albedo * exp(-2 sigma L); with volume shadows off exp(-sigma L);
+/// outside the box's footprint the albedo exactly. Within 1e-3.
+#[test]
+fn volumes_cast_shadows_of_exp_minus_sigma_l() {
+    let r = renderer();
+    let n = 32u32;
+    let mut s = analytic_scene(n);
+    s.settings.shadows = true;
+    s.settings.ambient = 0.0;
+    let alpha = 0.15f32;
+    // The box [-0.5, 0.5]^2 x [0.5, 1.5], between the quad (z = 0) and both camera and light.
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 1.0)), constant_tf(alpha, [0.0; 3]));
+    s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
+    s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
+    let sigma = -(1.0 - alpha).ln() / vrt::gpu::renderer::instance_reference_length(&s, 0);
+    let t = (-sigma * 1.0).exp();
+    let centre = (n / 2 * n + n / 2) as usize; // x = y = 0.047: under the box
+    let outside = (n / 2 * n + 6) as usize; // x = -0.89: on the quad, beside the box
+    let img = render_color(&r, &s);
+    assert!((img[centre][0] - t * t).abs() < 1e-3, "shadowed through the box: {} vs exp(-2 sigma L) = {}", img[centre][0], t * t);
+    assert!((img[outside][0] - 1.0).abs() < 1e-3, "beside the box the quad is fully lit: {}", img[outside][0]);
+    s.settings.volume_shadows = false;
+    let img = render_color(&r, &s);
+    assert!((img[centre][0] - t).abs() < 1e-3, "volume shadows off: {} vs exp(-sigma L) = {}", img[centre][0], t);
+}

@@ -13,6 +13,7 @@ const FLAG_DEBUG_HITS: u32 = 16u;
 const FLAG_AO_PROGRESSIVE: u32 = 32u;
 const FLAG_AO_VOLUME_TEX: u32 = 64u;
 const FLAG_ORTHO: u32 = 128u;
+const FLAG_VOLUME_SHADOWS: u32 = 256u;
 
 // 192 bytes
 struct Frame {

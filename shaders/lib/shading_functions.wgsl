@@ -126,6 +126,10 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
         var vis = 1.0;
         if (frame.size.w & FLAG_SHADOWS) != 0u {
             vis = triangle_transmittance(o, ldir, ldist);
+            if vis > 0.0 && (frame.size.w & FLAG_VOLUME_SHADOWS) != 0u {
+                // Volumes between the surface and the light absorb its light too.
+                vis *= volume_transmittance(o, ldir, ldist);
+            }
             if vis <= 0.0 {
                 continue;
             }

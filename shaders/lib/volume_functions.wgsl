@@ -214,6 +214,75 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
     return st;
 }
 
+// Optical depth of volume interval `iv` over [a, b] of the world ray (wo, wd), for shadow rays:
+// the same step grid, empty-space skipping and adaptive step as march_one, extinction only.
+fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
+    let ess = (frame.size.w & FLAG_ESS) != 0u;
+    let inst = volume_instances[iv.slot];
+    let vi = volumes[iv.vol];
+    let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
+    let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+    let dt = vi.step.x;
+    let anchor = iv.t0;
+    let t_end = min(b, iv.t1);
+    var t = max(a, iv.t0);
+    var cell_until = -INF;
+    var mult = 1.0;
+    var cell_grid_end = INF;
+    var tau = 0.0;
+    loop {
+        if t >= t_end || tau > SHADOW_OPAQUE_DEPTH {
+            break;
+        }
+        if ess && t >= cell_until {
+            let c = macrocell_cell(vi, uo + ud * t);
+            let exit = macrocell_exit(vi, c, uo, ud);
+            let sigma_cell = macrocell_sigma(vi, c);
+            mult = 1.0;
+            if sigma_cell <= 0.0 {
+                let snapped = anchor + floor((min(exit, t_end) - anchor) / dt) * dt;
+                if snapped > t {
+                    t = snapped;
+                    continue;
+                }
+                cell_until = t;
+            } else {
+                cell_until = exit;
+                mult = step_multiplier(vi, sigma_cell, dt);
+                cell_grid_end = anchor + ceil((exit - anchor) / dt) * dt;
+            }
+        }
+        let k = floor((t - anchor) / dt);
+        var end = min(anchor + (k + mult) * dt, t_end);
+        if mult > 1.0 {
+            end = min(end, max(cell_grid_end, anchor + (k + 1.0) * dt));
+        }
+        if end <= t {
+            end = min(t + dt, t_end);
+        }
+        tau += sample_volume(vi, uo + ud * (0.5 * (t + end))).sigma * (end - t);
+        t = end;
+    }
+    return tau;
+}
+
+// Optical depth beyond which a shadow ray counts as blocked (transmittance below 1e-3).
+const SHADOW_OPAQUE_DEPTH: f32 = 6.9077554;
+
+// Transmittance of the volumes along a shadow ray (o, dir) up to tmax: exp(-optical depth),
+// summed over every box crossed (overlapping volumes add their extinctions, in any order).
+fn volume_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
+    let ivs = volume_intervals(o, dir, 0.0, tmax);
+    var tau = 0.0;
+    for (var i = 0u; i < ivs.n; i++) {
+        tau += interval_optical_depth(ivs.iv[i], o, dir, 0.0, tmax);
+        if tau > SHADOW_OPAQUE_DEPTH {
+            return 0.0;
+        }
+    }
+    return exp(-tau);
+}
+
 // Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back.
 // (State passes by value: naga 30's SPIR-V writer panics on struct pointers used this way.)
 fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {

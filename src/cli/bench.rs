@@ -199,10 +199,11 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
 
 fn settings_label(s: &RenderSettings) -> String {
     format!(
-        "step {} (adaptive {}) shadows {} transp {} ao {} ({} dirs x {} steps) skip {}",
+        "step {} (adaptive {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {}",
         s.step_size,
         s.adaptive_step,
         s.shadows as u8,
+        s.volume_shadows as u8,
         s.transparency as u8,
         s.ao.enabled as u8,
         s.ao.directions,

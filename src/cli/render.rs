@@ -23,6 +23,9 @@ pub struct EffectArgs {
     /// Turn triangle shadow rays on or off.
     #[arg(long)]
     pub shadows: Option<bool>,
+    /// Volumes cast shadows on surfaces (shadow rays march them) or not.
+    #[arg(long)]
+    pub volume_shadows: Option<bool>,
     /// Honour material opacity (translucent triangles) or draw every triangle opaque.
     #[arg(long)]
     pub transparency: Option<bool>,
@@ -72,6 +75,9 @@ impl EffectArgs {
         }
         if let Some(v) = self.shadows {
             s.shadows = v;
+        }
+        if let Some(v) = self.volume_shadows {
+            s.volume_shadows = v;
         }
         if let Some(v) = self.transparency {
             s.transparency = v;

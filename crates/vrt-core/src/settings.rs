@@ -64,6 +64,9 @@ pub struct RenderSettings {
     pub step_size: f32,
     /// Shadow rays from triangle hits to each light.
     pub shadows: bool,
+    /// Shadow rays also pass through the volumes, which absorb by their transfer function's
+    /// extinction (exp(-optical depth) of the light reaching a surface). Needs `shadows`.
+    pub volume_shadows: bool,
     /// Honour material opacity < 1 (otherwise every triangle is opaque).
     pub transparency: bool,
     /// Most translucent layers (triangles) composited per ray.
@@ -90,6 +93,7 @@ impl Default for RenderSettings {
             height: 768,
             step_size: 0.5,
             shadows: true,
+            volume_shadows: true,
             transparency: true,
             max_layers: 8,
             ao: AoSettings::default(),

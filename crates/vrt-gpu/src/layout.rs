@@ -11,6 +11,7 @@ pub const FLAG_DEBUG_HITS: u32 = 16;
 pub const FLAG_AO_PROGRESSIVE: u32 = 32;
 pub const FLAG_AO_VOLUME_TEX: u32 = 64;
 pub const FLAG_ORTHO: u32 = 128;
+pub const FLAG_VOLUME_SHADOWS: u32 = 256;
 
 pub const NONE: u32 = u32::MAX;
 

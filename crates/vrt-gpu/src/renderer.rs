@@ -141,6 +141,9 @@ impl Renderer {
         let mut flags = 0;
         if s.shadows {
             flags |= FLAG_SHADOWS;
+            if s.volume_shadows {
+                flags |= FLAG_VOLUME_SHADOWS;
+            }
         }
         if s.transparency {
             flags |= FLAG_TRANSPARENCY;

@@ -799,6 +799,7 @@ impl ViewerApp {
         match key {
             "ao" => s.ao.enabled = on()?,
             "shadows" => s.shadows = on()?,
+            "volume-shadows" => s.volume_shadows = on()?,
             "transparency" => s.transparency = on()?,
             "ess" | "empty-space-skipping" => s.empty_space_skipping = on()?,
             "progressive" => self.progressive = on()?,
