@@ -14,7 +14,7 @@ const PRESETS: &[(&str, Preset)] = &[("grey", Preset::Grey), ("density", Preset:
 
 fn transfer(c: &mut Criterion) {
     let volume = vrt::synthetic::gaussian_atoms(128, 500, 7);
-    let stats = volume.stats.clone();
+    let stats = volume.stats;
 
     let mut group = c.benchmark_group("transfer");
     group.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));

@@ -50,7 +50,7 @@ fn impossible_settings_and_targets_are_errors() {
     ] {
         let mut st = s.settings;
         bad(&mut st);
-        let e = r.render(&p, &mut t, &s.camera, &st).err().expect("invalid setting must be refused");
+        let e = r.render(&p, &mut t, &s.camera, &st).expect_err("invalid setting must be refused");
         assert!(e.to_string().contains("invalid setting"), "{e}");
     }
     let mut cam = s.camera;

@@ -234,14 +234,31 @@ pub fn run(a: BenchArgs) -> Result<()> {
         configs.retain(|c| c.name.contains(f.as_str()));
     }
     let mut results = Vec::new();
-    // Bring the GPU out of its idle clocks before the first configuration (~0.5 s of work).
-    if let Some(c) = configs.first() {
+    // Bring the GPU out of its idle clocks before the first configuration: render it until the
+    // median frame time of the last 50 frames is within 2% of the 50 before (at least 0.5 s,
+    // at most 5 s). A fixed 0.5 s was not always enough on a freshly started machine.
+    if let (Some(c), false) = (configs.first(), a.quick) {
         let p = renderer.prepare(&c.scene)?;
         let mut t = renderer.create_target(c.scene.settings.width, c.scene.settings.height)?;
         let t0 = Instant::now();
-        while t0.elapsed().as_secs_f64() < if a.quick { 0.0 } else { 0.5 } {
+        let mut times: Vec<f64> = Vec::new();
+        loop {
+            let f = Instant::now();
             renderer.render(&p, &mut t, &c.scene.camera, &c.scene.settings)?;
             renderer.wait()?;
+            times.push(f.elapsed().as_secs_f64());
+            let elapsed = t0.elapsed().as_secs_f64();
+            if elapsed > 5.0 {
+                break;
+            }
+            if elapsed >= 0.5 && times.len() >= 100 {
+                let n = times.len();
+                let (mut prev, mut last) = (times[n - 100..n - 50].to_vec(), times[n - 50..].to_vec());
+                let (pm, lm) = (median_and_spread(&mut prev).0, median_and_spread(&mut last).0);
+                if (lm - pm).abs() <= 0.02 * pm {
+                    break;
+                }
+            }
         }
     }
     for mut c in configs {

@@ -141,7 +141,7 @@ impl RenderSettings {
             if ao.steps == 0 || ao.steps > 256 {
                 return Err(format!("AO steps {} must be in 1..=256", ao.steps));
             }
-            if !(ao.radius_voxels.is_finite() && ao.radius_voxels > 0.0) || !(ao.surface_radius.is_finite() && ao.surface_radius > 0.0) {
+            if !(ao.radius_voxels.is_finite() && ao.radius_voxels > 0.0 && ao.surface_radius.is_finite() && ao.surface_radius > 0.0) {
                 return Err("AO radii must be > 0".into());
             }
             if !(0.0..=1.0).contains(&ao.strength) {

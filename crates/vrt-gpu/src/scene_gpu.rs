@@ -291,7 +291,7 @@ impl PreparedScene {
         }
         let atlas_bytes = ax as u64 * ay as u64 * az as u64 * texel;
         let voxel_bytes: u64 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).map(|(v, _)| v.voxel_count() * texel).sum();
-        let max_buf = limits.max_storage_buffer_binding_size as u64;
+        let max_buf = limits.max_storage_buffer_binding_size;
         for (what, bytes) in [
             ("BVH nodes", (accel.nodes.len() * 80) as u64),
             ("triangles", (accel.triangles.len() * 48) as u64),

@@ -25,7 +25,7 @@ impl RenderTarget {
             return Err(GpuError::Limits(format!("resolution {width}x{height} is outside 1..={max2d} on a side for this GPU")));
         }
         let bytes = width as u64 * height as u64 * 16;
-        if bytes > limits.max_storage_buffer_binding_size as u64 {
+        if bytes > limits.max_storage_buffer_binding_size {
             return Err(GpuError::Limits(format!(
                 "resolution {width}x{height} needs a {bytes}-byte colour buffer but this GPU binds at most {} bytes; use a smaller resolution",
                 limits.max_storage_buffer_binding_size
