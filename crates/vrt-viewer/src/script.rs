@@ -7,7 +7,8 @@
 //! frames N               # render N frames
 //! screenshot PATH        # save the render texture as PNG
 //! window-screenshot PATH # save the whole window (UI included) as PNG
-//! set KEY VALUE          # ao|shadows|transparency|ess|progressive|panels on|off, step F,
+//! set KEY VALUE          # ao|shadows|volume-shadows|transparency|ess|progressive|panels on|off,
+//!                        # step F, adaptive-step F, light-intensity F (every light),
 //!                        # ao-radius F, ao-directions N, ao-steps N, ao-strength F, scale F
 //! orbit DX DY            # synthetic orbit drag in pixels (also: drag DX DY)
 //! pan DX DY              # synthetic pan drag in pixels
