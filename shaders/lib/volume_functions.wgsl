@@ -149,119 +149,128 @@ struct MarchState {
     samples: u32,
 };
 
-// The common case, one volume along the ray: its info is loaded once, and empty-space skipping
-// walks the macrocells (checking a cell once on entry, not every step). Same step grid, same
-// midpoint samples as the general loop below, so the two give the same image. With the adaptive
-// step, an occupied cell of low extinction is marched in steps of several grid steps, clipped to
-// the grid point at or after the cell's exit, so step ends stay on the grid.
+// One volume's ray segment walked step by step on its grid (anchored at the segment's entry),
+// skipping empty macrocells and, with the adaptive step, spanning several grid steps in a cell
+// of low extinction, clipped to the grid point at or after the cell's exit so step ends stay on
+// the grid. Shared by the primary march and shadow rays. (Passed by value: naga 30's SPIR-V
+// writer panics on pointers to struct members, gfx-rs/wgpu#6875.)
+struct SegmentWalk {
+    uo: vec3<f32>,      // unit-space ray of the volume instance
+    ud: vec3<f32>,
+    anchor: f32,        // grid origin (world t)
+    dt: f32,            // grid step (world)
+    t_end: f32,         // end of the segment
+    t: f32,             // the current step is [t, end)
+    end: f32,
+    cell_until: f32,    // t up to which the current macrocell is known to be occupied
+    mult: f32,          // grid steps per step in the current cell
+    cell_grid_end: f32, // first grid point at or after the current cell's exit
+};
+
+fn walk_begin(vi: VolumeInfo, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> SegmentWalk {
+    let inst = volume_instances[iv.slot];
+    var w: SegmentWalk;
+    w.uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
+    w.ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+    w.dt = vi.step.x;
+    w.anchor = iv.t0;
+    w.t_end = min(b, iv.t1);
+    w.t = max(a, iv.t0);
+    w.end = w.t;
+    w.cell_until = -INF;
+    w.mult = 1.0;
+    w.cell_grid_end = INF;
+    return w;
+}
+
+// Moves to the next step to sample, [w.t, w.end), past empty macrocells; w.t >= w.t_end when the
+// segment is done.
+fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
+    var w = w_in;
+    let ess = (frame.size.w & FLAG_ESS) != 0u;
+    loop {
+        if w.t >= w.t_end {
+            break;
+        }
+        if ess && w.t >= w.cell_until {
+            let c = macrocell_cell(vi, w.uo + w.ud * w.t);
+            let exit = macrocell_exit(vi, c, w.uo, w.ud);
+            let sigma_cell = macrocell_sigma(vi, c);
+            w.mult = 1.0;
+            if sigma_cell <= 0.0 {
+                let snapped = w.anchor + floor((min(exit, w.t_end) - w.anchor) / w.dt) * w.dt;
+                if snapped > w.t {
+                    w.t = snapped;
+                    continue;
+                }
+                w.cell_until = w.t; // exit within this step: march it and look again after
+            } else {
+                w.cell_until = exit;
+                w.mult = step_multiplier(vi, sigma_cell, w.dt);
+                w.cell_grid_end = w.anchor + ceil((exit - w.anchor) / w.dt) * w.dt;
+            }
+        }
+        let k = floor((w.t - w.anchor) / w.dt);
+        w.end = min(w.anchor + (k + w.mult) * w.dt, w.t_end);
+        if w.mult > 1.0 {
+            w.end = min(w.end, max(w.cell_grid_end, w.anchor + (k + 1.0) * w.dt));
+        }
+        if w.end <= w.t {
+            w.end = min(w.t + w.dt, w.t_end);
+        }
+        break;
+    }
+    return w;
+}
+
+// The common case, one volume along the ray: its info is loaded once, and the segment walk skips
+// empty macrocells (checking a cell once on entry, not every step). Same step grid, same
+// midpoint samples as the general loop below (with the adaptive step off), so the two give the
+// same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.params.x;
-    let ess = (frame.size.w & FLAG_ESS) != 0u;
-    let inst = volume_instances[iv.slot];
     let vi = volumes[iv.vol];
-    let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
-    let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
-    let dt = vi.step.x;
-    let anchor = iv.t0;
-    let t_end = min(b, iv.t1);
-    var t = max(a, iv.t0);
-    var cell_until = -INF; // t up to which the current macrocell is known to be occupied
-    var mult = 1.0;        // grid steps per step in the current cell
-    var cell_grid_end = INF; // first grid point at or after the current cell's exit
+    var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
     loop {
-        if t >= t_end || st.acc.a >= term {
+        if st.acc.a >= term {
             break;
         }
-        if ess && t >= cell_until {
-            let c = macrocell_cell(vi, uo + ud * t);
-            let exit = macrocell_exit(vi, c, uo, ud);
-            let sigma_cell = macrocell_sigma(vi, c);
-            mult = 1.0;
-            if sigma_cell <= 0.0 {
-                let snapped = anchor + floor((min(exit, t_end) - anchor) / dt) * dt;
-                if snapped > t {
-                    t = snapped;
-                    continue;
-                }
-                cell_until = t; // exit within this step: march it and look again after
-            } else {
-                cell_until = exit;
-                mult = step_multiplier(vi, sigma_cell, dt);
-                cell_grid_end = anchor + ceil((exit - anchor) / dt) * dt;
-            }
+        w = walk_next(vi, w);
+        if w.t >= w.t_end {
+            break;
         }
-        let k = floor((t - anchor) / dt);
-        var end = min(anchor + (k + mult) * dt, t_end);
-        if mult > 1.0 {
-            end = min(end, max(cell_grid_end, anchor + (k + 1.0) * dt));
-        }
-        if end <= t {
-            end = min(t + dt, t_end);
-        }
-        let p = uo + ud * (0.5 * (t + end));
+        let p = w.uo + w.ud * (0.5 * (w.t + w.end));
         let smp = sample_volume(vi, p);
         samples += 1u;
         if smp.sigma > 0.0 {
             let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
-            let alpha = 1.0 - exp(-smp.sigma * (end - t));
+            let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
             st.acc += (1.0 - st.acc.a) * vec4<f32>(smp.rgb * (alpha * ao), alpha);
         }
-        t = end;
+        w.t = w.end;
     }
     st.samples += samples;
     return st;
 }
 
 // Optical depth of volume interval `iv` over [a, b] of the world ray (wo, wd), for shadow rays:
-// the same step grid, empty-space skipping and adaptive step as march_one, extinction only.
+// the same segment walk as march_one, extinction only.
 fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
-    let ess = (frame.size.w & FLAG_ESS) != 0u;
-    let inst = volume_instances[iv.slot];
     let vi = volumes[iv.vol];
-    let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
-    let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
-    let dt = vi.step.x;
-    let anchor = iv.t0;
-    let t_end = min(b, iv.t1);
-    var t = max(a, iv.t0);
-    var cell_until = -INF;
-    var mult = 1.0;
-    var cell_grid_end = INF;
+    var w = walk_begin(vi, iv, wo, wd, a, b);
     var tau = 0.0;
     loop {
-        if t >= t_end || tau > SHADOW_OPAQUE_DEPTH {
+        if tau > SHADOW_OPAQUE_DEPTH {
             break;
         }
-        if ess && t >= cell_until {
-            let c = macrocell_cell(vi, uo + ud * t);
-            let exit = macrocell_exit(vi, c, uo, ud);
-            let sigma_cell = macrocell_sigma(vi, c);
-            mult = 1.0;
-            if sigma_cell <= 0.0 {
-                let snapped = anchor + floor((min(exit, t_end) - anchor) / dt) * dt;
-                if snapped > t {
-                    t = snapped;
-                    continue;
-                }
-                cell_until = t;
-            } else {
-                cell_until = exit;
-                mult = step_multiplier(vi, sigma_cell, dt);
-                cell_grid_end = anchor + ceil((exit - anchor) / dt) * dt;
-            }
+        w = walk_next(vi, w);
+        if w.t >= w.t_end {
+            break;
         }
-        let k = floor((t - anchor) / dt);
-        var end = min(anchor + (k + mult) * dt, t_end);
-        if mult > 1.0 {
-            end = min(end, max(cell_grid_end, anchor + (k + 1.0) * dt));
-        }
-        if end <= t {
-            end = min(t + dt, t_end);
-        }
-        tau += sample_volume(vi, uo + ud * (0.5 * (t + end))).sigma * (end - t);
-        t = end;
+        tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
+        w.t = w.end;
     }
     return tau;
 }
