@@ -70,6 +70,6 @@ fn classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var i = i0; i <= i1; i++) {
         sigma_max = max(sigma_max, luts[base + i].a);
     }
-    // 0u for empty, never the bits of -0.0 (-ln(1 - 0) is -0.0).
-    cells[job.mc_dims.w + c] = select(0u, bitcast<u32>(sigma_max), sigma_max > 0.0);
+    // LUT extinctions are >= +0.0 (scene_gpu::lut_entries), so an empty cell stores 0u.
+    cells[job.mc_dims.w + c] = bitcast<u32>(sigma_max);
 }

@@ -198,12 +198,7 @@ pub fn classify(r: &MacrocellRanges, lut: &[[f32; 4]], tf: &TransferFunction) ->
             let to_idx = |v: f32| ((v - lo) / (hi - lo)).clamp(0.0, 1.0) * (n - 1) as f32;
             let i0 = (to_idx(a).floor() as usize).min(n - 1);
             let i1 = (to_idx(b).ceil() as usize).min(n - 1);
-            let m = lut[i0..=i1].iter().fold(0.0f32, |m, c| m.max(c[3]));
-            if m > 0.0 {
-                m.to_bits()
-            } else {
-                0
-            }
+            lut[i0..=i1].iter().fold(0.0f32, |m, c| m.max(c[3])).to_bits()
         })
         .collect()
 }
