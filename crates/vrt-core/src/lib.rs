@@ -9,6 +9,7 @@ pub mod error;
 pub mod info;
 pub mod io;
 pub mod mesh;
+pub mod molecule;
 pub mod scene;
 pub mod scene_file;
 pub mod settings;
