@@ -1,1 +1,1 @@
-//! (being written)
+//! Bonds from distances (being written).
