@@ -19,9 +19,10 @@ fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
     return array<vec3<f32>, 2>(frame.eye.xyz, normalize(frame.cam_w.xyz + frame.cam_u.xyz * sx + frame.cam_v.xyz * sy));
 }
 
-// Pipeline-overridable: a scene with no triangles (or no volumes) runs a pipeline with that
-// code compiled out, so the volume march does not pay for the triangle traversal's registers.
-override HAS_TRIANGLES: bool = true;
+// Pipeline-overridable: a scene with no surfaces (triangles or molecule primitives), or no
+// volumes, runs a pipeline with that code compiled out, so the volume march does not pay for the
+// surface traversal's registers.
+override HAS_SURFACES: bool = true;
 override HAS_VOLUMES: bool = true;
 
 var<workgroup> wg_samples: atomic<u32>;
@@ -58,16 +59,24 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
         var h: Hit;
         h.inst = NONE;
-        if HAS_TRIANGLES {
-            h = trace_triangles(wo, wd, 0.0, INF, TRACE_CLOSEST);
+        if HAS_SURFACES {
+            h = trace_surfaces(wo, wd, 0.0, INF, TRACE_CLOSEST);
         }
+        // (scene instance, triangle's index in its mesh or the prim_refs entry, t, 1 for a molecule hit)
         var id = NONE;
         var tri = NONE;
+        var kind = 0.0;
         if h.inst != NONE {
-            id = mesh_instances[h.inst].index;
-            tri = triangles[h.tri].prim;
+            let inst = surface_instances[h.inst];
+            id = inst.index;
+            if (inst.flags & MOLECULE_INSTANCE) != 0u {
+                tri = prim_refs[h.tri];
+                kind = 1.0;
+            } else {
+                tri = triangles[h.tri].prim;
+            }
         }
-        out_color[idx] = vec4<f32>(bitcast<f32>(id), bitcast<f32>(tri), select(-1.0, h.t, h.inst != NONE), 0.0);
+        out_color[idx] = vec4<f32>(bitcast<f32>(id), bitcast<f32>(tri), select(-1.0, h.t, h.inst != NONE), kind);
         return 0u;
     }
 
@@ -86,14 +95,14 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     loop {
         var hit: Hit;
         hit.inst = NONE;
-        if HAS_TRIANGLES {
-            hit = trace_triangles(wo, wd, t, INF, TRACE_CLOSEST);
+        if HAS_SURFACES {
+            hit = trace_surfaces(wo, wd, t, INF, TRACE_CLOSEST);
         }
         let t_end = select(INF, hit.t, hit.inst != NONE);
         if HAS_VOLUMES {
             st = march_volumes(st, ivs, wo, wd, t, t_end);
         }
-        if st.acc.a >= term || hit.inst == NONE || !HAS_TRIANGLES {
+        if st.acc.a >= term || hit.inst == NONE || !HAS_SURFACES {
             break;
         }
         let sp = surface_point(hit, wo, wd);

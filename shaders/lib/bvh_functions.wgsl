@@ -148,29 +148,137 @@ fn intersect_triangle(tri: Triangle, r: Ray, tmin: f32, tmax: f32) -> vec3<f32> 
     return vec3<f32>(t, u, v);
 }
 
-// Traversal modes of trace_triangles.
-const TRACE_CLOSEST: u32 = 0u;   // closest hit
-const TRACE_ANY: u32 = 1u;       // first hit found (opaque shadow and AO rays)
-const TRACE_TRANSMIT: u32 = 2u;  // product of (1 - opacity) over every hit, in hit.u
-
-// Opacity of triangle `tri` of mesh instance `inst` (its material's, or the instance override's).
-fn triangle_opacity(inst: u32, tri: u32) -> f32 {
-    let flags = mesh_instances[inst].flags;
-    let m = select(tri_attrs[tri].w, flags - 1u, flags != 0u);
-    return materials[m].diffuse.w;
+// Analytic molecule primitives (vrt_core::accel::molecules, operation for operation). Both
+// return the solid's entry and exit (t_in, t_out, code_in, code_out) with t_in = INF on a miss;
+// codes: 0 = sphere or cylinder side, 1 = cap at p0, 2 = cap at p1.
+fn sphere_interval(c: vec3<f32>, radius: f32, r: Ray) -> vec4<f32> {
+    // Closest-approach form (Haines et al., Ray Tracing Gems ch. 7): accurate far from the sphere.
+    let oc = r.o - c;
+    let a = dot(r.d, r.d);
+    let b = dot(oc, r.d);
+    let q = oc - r.d * (b / a);
+    let h = radius * radius - dot(q, q);
+    if !(h >= 0.0) {
+        return vec4<f32>(INF, -INF, 0.0, 0.0);
+    }
+    let s = sqrt(a * h);
+    return vec4<f32>((-b - s) / a, (-b + s) / a, 0.0, 0.0);
 }
 
-// Triangles with t in (tmin, tmax) through mesh TLAS + BLASes: the closest hit, any hit, or the
-// transmittance of all of them (see the TRACE_ modes). Transmittance multiplies, so it does not
-// depend on the order hits are found in: one traversal, no per-layer restarts; it stops once
-// below 1e-3 (returned as 0) and then also sets hit.inst.
-fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u32) -> Hit {
+fn cylinder_interval(p0: vec3<f32>, p1: vec3<f32>, radius: f32, r: Ray) -> vec4<f32> {
+    let miss = vec4<f32>(INF, -INF, 0.0, 0.0);
+    let ba = p1 - p0;
+    let l2 = dot(ba, ba);
+    let oc = r.o - p0;
+    let bd = dot(ba, r.d);
+    let bo = dot(ba, oc);
+    // Slab between the cap planes.
+    var s_in = -INF;
+    var s_out = INF;
+    var c_in = 0.0;
+    var c_out = 0.0;
+    if abs(bd) < 1e-30 * l2 {
+        if !(bo >= 0.0 && bo <= l2) {
+            return miss;
+        }
+    } else {
+        let ta = (0.0 - bo) / bd;
+        let tb = (l2 - bo) / bd;
+        if ta < tb {
+            s_in = ta; s_out = tb; c_in = 1.0; c_out = 2.0;
+        } else {
+            s_in = tb; s_out = ta; c_in = 2.0; c_out = 1.0;
+        }
+    }
+    // Infinite cylinder.
+    let dp = r.d - ba * (bd / l2);
+    let op = oc - ba * (bo / l2);
+    let a = dot(dp, dp);
+    var r_in = -INF;
+    var r_out = INF;
+    if a < 1e-30 * dot(r.d, r.d) {
+        if !(dot(op, op) <= radius * radius) {
+            return miss;
+        }
+    } else {
+        let b = dot(op, dp);
+        let q = op - dp * (b / a);
+        let h = radius * radius - dot(q, q);
+        if !(h >= 0.0) {
+            return miss;
+        }
+        let s = sqrt(a * h);
+        r_in = (-b - s) / a;
+        r_out = (-b + s) / a;
+    }
+    var out = vec4<f32>(r_in, r_out, 0.0, 0.0);
+    if s_in > r_in {
+        out.x = s_in;
+        out.z = c_in;
+    }
+    if s_out < r_out {
+        out.y = s_out;
+        out.w = c_out;
+    }
+    if !(out.x <= out.y) {
+        return miss;
+    }
+    return out;
+}
+
+// Solid interval of the molecule primitive a prim_refs entry names.
+fn primitive_interval(pref: u32, r: Ray) -> vec4<f32> {
+    let i = pref & ~PRIM_CYLINDER;
+    if (pref & PRIM_CYLINDER) != 0u {
+        let c = cylinders[i];
+        return cylinder_interval(c.p0, c.p1, c.radius, r);
+    }
+    let s = spheres[i];
+    return sphere_interval(s.center, s.radius, r);
+}
+
+fn primitive_representation(pref: u32) -> u32 {
+    let i = pref & ~PRIM_CYLINDER;
+    if (pref & PRIM_CYLINDER) != 0u {
+        return cylinders[i].representation;
+    }
+    return spheres[i].representation;
+}
+
+// Traversal modes of trace_surfaces.
+const TRACE_CLOSEST: u32 = 0u;   // closest hit
+const TRACE_ANY: u32 = 1u;       // first hit found (opaque shadow and AO rays)
+const TRACE_TRANSMIT: u32 = 2u;  // product of (1 - opacity) over every surface crossing, in hit.u
+
+// Material of a surface hit: a triangle's (or its instance's override), or a molecule
+// primitive's representation (the instance's first material + representation).
+fn hit_material(inst: u32, tri: u32) -> u32 {
+    let flags = surface_instances[inst].flags;
+    if (flags & MOLECULE_INSTANCE) != 0u {
+        return (flags & ~MOLECULE_INSTANCE) + primitive_representation(prim_refs[tri]);
+    }
+    return select(tri_attrs[tri].w, flags - 1u, flags != 0u);
+}
+
+// Surfaces with t in (tmin, tmax): the mesh group (mesh TLAS + triangle BLASes), then the
+// molecule group (molecule TLAS + sphere/cylinder BLASes) on the same, then empty, stack, with
+// t_max carried over. Closest hit, any hit, or the transmittance of every surface crossing (see
+// the TRACE_ modes; a ray through a sphere or cylinder crosses its surface twice, as it crosses a
+// closed mesh twice). Transmittance multiplies, so it does not depend on the order hits are found
+// in: one traversal, no per-layer restarts; it stops once below 1e-3 (returned as 0) and then
+// also sets hit.inst.
+fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u32) -> Hit {
     var hit: Hit;
     hit.t = tmax_in;
     hit.u = 1.0;
     hit.inst = NONE;
     hit.tri = NONE;
-    let root = frame.roots.x;
+    var group = 0u;
+    var root = frame.roots.x;
+    if root == NONE {
+        group = 1u;
+        root = frame.roots2.x;
+    }
     if root == NONE {
         return hit;
     }
@@ -210,17 +318,33 @@ fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: 
                     stack[sp] = cur;
                     sp += 1u;
                 }
-                let inst = mesh_instances[index];
+                let inst = surface_instances[index];
                 cur_inst = index;
                 tlas_sp = sp;
                 r = make_ray(xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo), xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd));
                 cur = vec2<u32>(inst.blas_root, 0x80000000u);
                 prim.y = 0u;
             } else {
-                let h = intersect_triangle(triangles[index], r, tmin, hit.t);
+                // t, then (u, v) for a triangle or (surface code, -) for a molecule primitive;
+                // `crossings` surface crossings in (tmin, t_max) for TRACE_TRANSMIT.
+                var h = vec3<f32>(INF, 0.0, 0.0);
+                var crossings = 1.0;
+                if group == 0u {
+                    h = intersect_triangle(triangles[index], r, tmin, hit.t);
+                } else {
+                    let iv = primitive_interval(prim_refs[index], r);
+                    let in_ok = iv.x > tmin && iv.x < hit.t;
+                    let out_ok = iv.y > tmin && iv.y < hit.t;
+                    if in_ok {
+                        h = vec3<f32>(iv.x, iv.z, 0.0);
+                    } else if out_ok {
+                        h = vec3<f32>(iv.y, iv.w, 0.0);
+                    }
+                    crossings = select(1.0, 2.0, in_ok && out_ok);
+                }
                 if h.x < hit.t {
                     if mode == TRACE_TRANSMIT {
-                        hit.u *= 1.0 - triangle_opacity(cur_inst, index);
+                        hit.u *= pow(1.0 - materials[hit_material(cur_inst, index)].diffuse.w, crossings);
                         if hit.u < 1e-3 {
                             hit.u = 0.0;
                             hit.inst = cur_inst;
@@ -247,6 +371,12 @@ fn trace_triangles(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: 
                 r = world;
             }
             if sp == 0u {
+                if group == 0u && frame.roots2.x != NONE {
+                    // Mesh group done: the molecule group, with the t_max found so far.
+                    group = 1u;
+                    cur = vec2<u32>(frame.roots2.x, 0x80000000u);
+                    continue;
+                }
                 break;
             }
             sp -= 1u;

@@ -5,7 +5,7 @@
 @group(0) @binding(1) var<storage, read> nodes: array<vec4<u32>>;        // CwBvhNode, 5 x vec4<u32> each
 @group(0) @binding(2) var<storage, read> triangles: array<Triangle>;
 @group(0) @binding(3) var<storage, read> tri_attrs: array<vec4<u32>>;    // oct normals n0, n1, n2; material
-@group(0) @binding(4) var<storage, read> mesh_instances: array<Instance>;
+@group(0) @binding(4) var<storage, read> surface_instances: array<Instance>; // mesh instances, then molecule instances
 @group(0) @binding(5) var<storage, read> volume_instances: array<Instance>;
 @group(0) @binding(6) var<storage, read> materials: array<Material>;
 @group(0) @binding(7) var<storage, read> lights: array<Light>;
@@ -15,3 +15,6 @@
 @group(0) @binding(11) var linear_clamp: sampler;
 @group(0) @binding(12) var<storage, read> macrocells: array<u32>;        // 1 = occupied for that instance's TF
 @group(0) @binding(13) var ao_atlas: texture_3d<f32>;                    // precomputed volume AO (1 = unoccluded)
+@group(0) @binding(14) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(15) var<storage, read> cylinders: array<Cylinder>;
+@group(0) @binding(16) var<storage, read> prim_refs: array<u32>;         // molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index

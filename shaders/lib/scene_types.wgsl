@@ -28,7 +28,7 @@ struct Frame {
     ao: vec4<u32>,         // AO directions, AO steps, AO directions per frame (progressive), seed
     params2: vec4<f32>,    // AO radius in voxels, 1/(accumulated frames), adaptive step optical depth (0 = off), unused
     counts: vec4<u32>,     // volume instance count, mesh instance count, lut size, macrocell size
-    pad: vec4<u32>,
+    roots2: vec4<u32>,     // x: molecule TLAS root (leaves index surface_instances past the mesh instances); yzw unused
 };
 
 // 48 bytes: object-space triangle, BVH primitive order (vrt_core::accel::GpuTriangle)
@@ -52,7 +52,34 @@ struct Instance {
     blas_root: u32,
     index: u32,      // scene instance index
     kind_data: u32,  // mesh index / volume index
-    flags: u32,      // meshes: material override + 1 (0 = none)
+    flags: u32,      // meshes: material override + 1 (0 = none); molecules: MOLECULE_INSTANCE | first material
+};
+
+// Instance.flags bit of molecule instances (vrt_core::accel::MOLECULE_INSTANCE_FLAG).
+const MOLECULE_INSTANCE: u32 = 0x80000000u;
+// prim_refs bit of cylinders (vrt_core::accel::PRIM_CYLINDER); the other bits index the array.
+const PRIM_CYLINDER: u32 = 0x80000000u;
+
+// 32 bytes (vrt_core::accel::GpuSphere), molecule frame
+struct Sphere {
+    center: vec3<f32>,
+    radius: f32,
+    color: u32,            // linear RGB, pack4x8unorm
+    representation: u32,   // material = instance's first material + representation
+    atom: u32,
+    pad: u32,
+};
+
+// 48 bytes (vrt_core::accel::GpuCylinder): capped cylinder p0 -> p1, each half in its atom's colour
+struct Cylinder {
+    p0: vec3<f32>,
+    radius: f32,
+    p1: vec3<f32>,
+    color0: u32,
+    color1: u32,
+    representation: u32,
+    atom0: u32,
+    atom1: u32,
 };
 
 // 48 bytes
@@ -83,13 +110,13 @@ struct VolumeInfo {
     ao_hi: vec4<f32>,        // xyz: highest AO atlas texcoord
 };
 
-// Closest triangle hit.
+// Closest surface hit: a triangle, or a molecule sphere / cylinder.
 struct Hit {
     t: f32,
-    u: f32,
-    v: f32,
-    inst: u32,   // slot in mesh_instances (TLAS order), NONE for a miss
-    tri: u32,    // index into triangles
+    u: f32,      // triangles: barycentric u; molecules: surface code (0 side, 1 cap at p0, 2 cap at p1)
+    v: f32,      // triangles: barycentric v
+    inst: u32,   // slot in surface_instances (TLAS order), NONE for a miss
+    tri: u32,    // index into triangles, or into prim_refs for a molecule instance
 };
 
 // A volume box crossed by the ray.

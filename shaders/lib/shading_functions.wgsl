@@ -17,18 +17,53 @@ struct SurfacePoint {
     p: vec3<f32>,
     n: vec3<f32>,       // shading normal, facing the viewer
     ng: vec3<f32>,      // geometric normal, facing the viewer
+    albedo: vec3<f32>,  // diffuse colour: the material's, or a molecule primitive's colour
     mat: u32,
 };
 
+// Object-space normal and colour of a molecule primitive at object point `po` (hit.u = surface code).
+fn molecule_normal_color(pref: u32, po: vec3<f32>, code: u32) -> array<vec3<f32>, 2> {
+    let i = pref & ~PRIM_CYLINDER;
+    if (pref & PRIM_CYLINDER) != 0u {
+        let c = cylinders[i];
+        let ba = c.p1 - c.p0;
+        let y = clamp(dot(po - c.p0, ba) / dot(ba, ba), 0.0, 1.0);
+        var n = po - (c.p0 + ba * y);
+        if code == 1u {
+            n = -ba;
+        } else if code == 2u {
+            n = ba;
+        }
+        // Each half of a bond in its atom's colour.
+        let col = unpack4x8unorm(select(c.color0, c.color1, y >= 0.5)).rgb;
+        return array<vec3<f32>, 2>(n, col);
+    }
+    let s = spheres[i];
+    return array<vec3<f32>, 2>(po - s.center, unpack4x8unorm(s.color).rgb);
+}
+
 fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
-    let inst = mesh_instances[hit.inst];
-    let tri = triangles[hit.tri];
-    let at = tri_attrs[hit.tri];
+    let inst = surface_instances[hit.inst];
     var sp: SurfacePoint;
     sp.p = wo + wd * hit.t;
-    let w = 1.0 - hit.u - hit.v;
-    let n_obj = oct_decode(at.x) * w + oct_decode(at.y) * hit.u + oct_decode(at.z) * hit.v;
-    let ng_obj = cross(tri.e1, tri.e2);
+    var n_obj: vec3<f32>;
+    var ng_obj: vec3<f32>;
+    if (inst.flags & MOLECULE_INSTANCE) != 0u {
+        let po = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, sp.p);
+        let nc = molecule_normal_color(prim_refs[hit.tri], po, u32(hit.u));
+        n_obj = nc[0];
+        ng_obj = nc[0];
+        sp.albedo = nc[1];
+        sp.mat = hit_material(hit.inst, hit.tri);
+    } else {
+        let tri = triangles[hit.tri];
+        let at = tri_attrs[hit.tri];
+        let w = 1.0 - hit.u - hit.v;
+        n_obj = oct_decode(at.x) * w + oct_decode(at.y) * hit.u + oct_decode(at.z) * hit.v;
+        ng_obj = cross(tri.e1, tri.e2);
+        sp.mat = select(at.w, inst.flags - 1u, inst.flags != 0u);
+        sp.albedo = materials[sp.mat].diffuse.rgb;
+    }
     // Normals transform by the inverse transpose: n_world = transpose(W2O) * n_obj.
     let n = normalize(inst.w2o0.xyz * n_obj.x + inst.w2o1.xyz * n_obj.y + inst.w2o2.xyz * n_obj.z);
     let ng = normalize(inst.w2o0.xyz * ng_obj.x + inst.w2o1.xyz * ng_obj.y + inst.w2o2.xyz * ng_obj.z);
@@ -38,7 +73,6 @@ fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
     if dot(sp.n, sp.ng) < 0.0 {
         sp.n = sp.ng;
     }
-    sp.mat = select(at.w, inst.flags - 1u, inst.flags != 0u);
     return sp;
 }
 
@@ -52,13 +86,14 @@ fn offset_origin(p: vec3<f32>, ng: vec3<f32>) -> vec3<f32> {
     return p + ng * (2e-4 * s);
 }
 
-// Fraction of light passing along (o, dir) up to tmax through the triangles: an opaque one
-// stops it, each translucent one passes 1 - opacity. Shadow and AO rays, one traversal each.
-fn triangle_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
+// Fraction of light passing along (o, dir) up to tmax through the surfaces (triangles and
+// molecule primitives): an opaque one stops it, each crossing of a translucent one passes
+// 1 - opacity. Shadow and AO rays, one traversal each.
+fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
     if (frame.size.w & FLAG_TRANSPARENCY) == 0u {
-        return select(1.0, 0.0, trace_triangles(o, dir, 0.0, tmax, TRACE_ANY).inst != NONE);
+        return select(1.0, 0.0, trace_surfaces(o, dir, 0.0, tmax, TRACE_ANY).inst != NONE);
     }
-    return trace_triangles(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
+    return trace_surfaces(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
 }
 
 // Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by its opacity.
@@ -85,7 +120,7 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
         let u1 = (f32(i) + select(0.5, rand01(&seed), progressive)) / f32(ndir);
         let u2 = fract(f32(i) * 0.6180339887 + rot);
         let d = basis * cosine_hemisphere(u1, u2);
-        let trans = triangle_transmittance(o, d, radius);
+        let trans = surface_transmittance(o, d, radius);
         occ += 1.0 - trans;
     }
     return 1.0 - frame.params.z * occ / f32(ndir);
@@ -106,7 +141,7 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
             }
         }
     }
-    var c = m.diffuse.rgb * frame.params.y * ao;
+    var c = sp.albedo * frame.params.y * ao;
     let o = offset_origin(sp.p, sp.ng);
     for (var i = 0u; i < frame.roots.z; i++) {
         let l = lights[i];
@@ -125,7 +160,7 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
         }
         var vis = 1.0;
         if (frame.size.w & FLAG_SHADOWS) != 0u {
-            vis = triangle_transmittance(o, ldir, ldist);
+            vis = surface_transmittance(o, ldir, ldist);
             if vis > 0.0 && (frame.size.w & FLAG_VOLUME_SHADOWS) != 0u {
                 // Volumes between the surface and the light absorb its light too.
                 vis *= volume_transmittance(o, ldir, ldist);
@@ -136,7 +171,7 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
         }
         let r = reflect(-ldir, sp.n);
         let spec = pow(max(dot(r, -wd), 0.0), max(m.specular.w, 1.0));
-        c += vis * l.color.rgb * (m.diffuse.rgb * ndl + m.specular.rgb * spec);
+        c += vis * l.color.rgb * (sp.albedo * ndl + m.specular.rgb * spec);
     }
     return c;
 }

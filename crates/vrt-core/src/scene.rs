@@ -2,6 +2,7 @@
 
 use glam::{Mat4, Vec3};
 
+use crate::molecule::{Molecule, Representation};
 use crate::{Camera, Light, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume};
 
 /// A placed volume: which volume, its world transform (applied after the volume's own grid
@@ -24,12 +25,27 @@ pub struct MeshInstance {
     pub visible: bool,
 }
 
+/// A placed molecule: which molecule, its world transform, its representations and which
+/// biological assembly to build (each assembly operator places one more copy, sharing one
+/// bottom-level BVH).
+#[derive(Clone, Debug)]
+pub struct MoleculeInstance {
+    pub molecule: usize,
+    pub transform: Mat4,
+    pub representations: Vec<Representation>,
+    /// Assembly id (`Molecule::assemblies`); `None` = the model as stored.
+    pub assembly: Option<String>,
+    pub visible: bool,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
     pub volumes: Vec<Volume>,
     pub meshes: Vec<Mesh>,
     pub volume_instances: Vec<VolumeInstance>,
     pub mesh_instances: Vec<MeshInstance>,
+    pub molecules: Vec<Molecule>,
+    pub molecule_instances: Vec<MoleculeInstance>,
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub settings: RenderSettings,
@@ -48,6 +64,16 @@ impl Scene {
         self.meshes.push(mesh);
         self.mesh_instances.push(MeshInstance { mesh: self.meshes.len() - 1, transform, material_override: None, visible: true });
         self.mesh_instances.len() - 1
+    }
+
+    /// Adds a molecule with one instance of the given representations (the default, ball and
+    /// stick coloured by element without waters, when `representations` is empty); returns the
+    /// instance index.
+    pub fn add_molecule(&mut self, molecule: Molecule, transform: Mat4, representations: Vec<Representation>) -> usize {
+        self.molecules.push(molecule);
+        let representations = if representations.is_empty() { vec![Representation::default()] } else { representations };
+        self.molecule_instances.push(MoleculeInstance { molecule: self.molecules.len() - 1, transform, representations, assembly: None, visible: true });
+        self.molecule_instances.len() - 1
     }
 
     /// Checks every reference, transform and setting; the renderer calls this before upload.
@@ -86,6 +112,14 @@ impl Scene {
                 mat.validate().map_err(|e| inv(format!("mesh instance {i}: {e}")))?;
             }
         }
+        for (i, mi) in self.molecule_instances.iter().enumerate() {
+            let m = self.molecules.get(mi.molecule).ok_or_else(|| inv(format!("molecule instance {i} names molecule {} of {}", mi.molecule, self.molecules.len())))?;
+            check_tf(&mi.transform, format!("molecule instance {i} ({})", m.name))?;
+            for r in &mi.representations {
+                r.validate().map_err(|e| inv(format!("molecule instance {i} ({}): {e}", m.name)))?;
+            }
+            m.assembly_operators(mi.assembly.as_deref()).map_err(inv)?;
+        }
         Ok(())
     }
 
@@ -111,6 +145,15 @@ impl Scene {
             if let Some((a, b)) = self.meshes.get(mi.mesh).and_then(|m| m.bounds()) {
                 let corners = (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
                 add(&mi.transform, &mut corners.into_iter());
+            }
+        }
+        for mi in self.molecule_instances.iter().filter(|m| m.visible) {
+            let Some(m) = self.molecules.get(mi.molecule) else { continue };
+            let Some((a, b)) = crate::molecule::build_geometry(m, &mi.representations).bounds() else { continue };
+            let ops = m.assembly_operators(mi.assembly.as_deref()).unwrap_or_else(|_| vec![Mat4::IDENTITY]);
+            for op in ops {
+                let corners = (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
+                add(&(mi.transform * op), &mut corners.into_iter());
             }
         }
         any.then_some((lo, hi))

@@ -36,7 +36,8 @@ pub struct GpuFrame {
     pub params2: [f32; 4],
     /// volume instances, mesh instances, LUT size, macrocell size (voxels)
     pub counts: [u32; 4],
-    pub pad: [u32; 4],
+    /// molecule TLAS root, unused x3
+    pub roots2: [u32; 4],
 }
 
 /// `struct Material`, 48 bytes.

@@ -183,7 +183,7 @@ impl Renderer {
             // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
             params2: [s.ao.radius_voxels, blend, if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 }, 0.0],
             counts: [scene.volume_instance_count, scene.mesh_instance_count, LUT_SIZE as u32, MACROCELL],
-            pad: [0; 4],
+            roots2: [scene.accel.molecule_tlas_root, 0, 0, 0],
         }
     }
 

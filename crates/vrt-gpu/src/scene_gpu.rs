@@ -100,6 +100,9 @@ pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     e.push(entry_sampler(11));
     e.push(entry_storage(12, true));
     e.push(entry_texture_3d(13));
+    for b in 14..=16 {
+        e.push(entry_storage(b, true));
+    }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vrt scene"), entries: &e })
 }
 
@@ -231,6 +234,23 @@ impl PreparedScene {
                 gi.flags = materials.len() as u32; // override index + 1
             }
         }
+        // Molecule instances: their representations' materials (the colour comes from each
+        // primitive), and the first one's index in the instance flags.
+        let mut molecule_material_base = vec![0u32; scene.molecule_instances.len()];
+        for (i, mi) in scene.molecule_instances.iter().enumerate() {
+            molecule_material_base[i] = materials.len() as u32;
+            materials.extend(mi.representations.iter().map(|r| material_gpu(&r.material)));
+        }
+        if materials.len() as u64 >= vrt_core::accel::MOLECULE_INSTANCE_FLAG as u64 {
+            return Err(GpuError::Limits(format!("{} materials do not fit the 31-bit material index", materials.len())));
+        }
+        // One instance array for both surface groups: mesh instances, then molecule instances
+        // (the molecule TLAS's leaves are rebased past the mesh instances).
+        for gi in &accel.molecule_instances {
+            let mut gi = *gi;
+            gi.flags = vrt_core::accel::MOLECULE_INSTANCE_FLAG | molecule_material_base[gi.index as usize];
+            mesh_instances.push(gi);
+        }
         if materials.is_empty() {
             materials.push(material_gpu(&Default::default()));
         }
@@ -290,9 +310,13 @@ impl PreparedScene {
         for (what, bytes) in [
             ("BVH nodes", (accel.nodes.len() * 80) as u64),
             ("triangles", (accel.triangles.len() * 48) as u64),
+            ("molecule spheres", (accel.spheres.len() * 32) as u64),
+            ("molecule cylinders", (accel.cylinders.len() * 48) as u64),
+            ("molecule primitive references", (accel.prim_refs.len() * 4) as u64),
+            ("surface instances", (mesh_instances.len() * 112) as u64),
         ] {
             if bytes > max_buf {
-                return Err(GpuError::Limits(format!("{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh")));
+                return Err(GpuError::Limits(format!("{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh or molecule")));
             }
         }
         let atlas = device.create_texture(&wgpu::TextureDescriptor {
@@ -409,6 +433,9 @@ impl PreparedScene {
         let attrs = storage_buffer(device, "triangle attributes", &tri_attrs);
         let minst = storage_buffer(device, "mesh instances", &mesh_instances);
         let vinst = storage_buffer(device, "volume instances", &accel.volume_instances);
+        let spheres = storage_buffer(device, "molecule spheres", &accel.spheres);
+        let cylinders = storage_buffer(device, "molecule cylinders", &accel.cylinders);
+        let prim_refs = storage_buffer(device, "molecule primitive references", &accel.prim_refs);
         let mats = storage_buffer(device, "materials", &materials);
         let lbuf = storage_buffer(device, "lights", &lights);
         let volume_info_buffer = storage_buffer(device, "volume info", &volume_info);
@@ -449,11 +476,17 @@ impl PreparedScene {
         entries.push(wgpu::BindGroupEntry { binding: 11, resource: wgpu::BindingResource::Sampler(&sampler) });
         entries.push(wgpu::BindGroupEntry { binding: 12, resource: macrocell_buffer.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&ao_view) });
+        entries.push(wgpu::BindGroupEntry { binding: 14, resource: spheres.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 15, resource: cylinders.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 16, resource: prim_refs.as_entire_binding() });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout: &layout, entries: &entries });
         let gpu_bytes = atlas_bytes
             + ao_bytes
             + minmax_buffer.size()
-            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer].iter().map(|b| b.size()).sum::<u64>();
+            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer, &spheres, &cylinders, &prim_refs]
+                .iter()
+                .map(|b| b.size())
+                .sum::<u64>();
         Ok(Self {
             mesh_instance_count: accel.mesh_instances.len() as u32,
             volume_instance_count: accel.volume_instances.len() as u32,

@@ -10,8 +10,9 @@ use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::cwbvh::CwBvh;
 use obvhs::triangle::Triangle;
 
+use super::molecules::{primitive_boxes, MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER};
 use super::{
-    instance_matrices, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuInstance, GpuTriangle, InstanceKind, SceneAccel, INVALID,
+    instance_matrices, GpuCylinder, GpuSphere, MoleculeBlasStats, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuInstance, GpuTriangle, InstanceKind, SceneAccel, INVALID,
     TLAS_BOX_PAD,
 };
 use crate::{Mesh, Scene};
@@ -161,7 +162,13 @@ pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, A
         return Err(AccelError::TooLarge("meshes or instances"));
     }
 
-    let mut acc = SceneAccel { mesh_tlas_root: INVALID, volume_tlas_root: INVALID, ..Default::default() };
+    for (i, mi) in scene.molecule_instances.iter().enumerate() {
+        if mi.molecule >= scene.molecules.len() {
+            return Err(AccelError::BadReference { kind: InstanceKind::Molecule, instance: i, target: mi.molecule, count: scene.molecules.len() });
+        }
+    }
+
+    let mut acc = SceneAccel { mesh_tlas_root: INVALID, volume_tlas_root: INVALID, molecule_tlas_root: INVALID, ..Default::default() };
     let mut stats = AccelStats::default();
 
     // BLASes.
@@ -250,7 +257,16 @@ pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, A
     acc.volume_instances = order.iter().map(|&k| vol_insts[k as usize]).collect();
     stats.tlas_build_time = t_tlas.elapsed();
 
+    build_molecule_group(scene, params, &mut acc, &mut stats)?;
+
     // Stack bounds.
+    if stats.molecule_stack_needed as usize > params.stack_size {
+        return Err(AccelError::TooDeep {
+            what: format!("molecule TLAS (depth {}) + BLAS (depth {})", stats.molecule_tlas_depth, stats.max_molecule_blas_depth),
+            needed: stats.molecule_stack_needed as usize,
+            stack_size: params.stack_size,
+        });
+    }
     if acc.mesh_tlas_root != INVALID {
         stats.mesh_stack_needed = stats.mesh_tlas_depth + 2 + instanced_blas_depth;
     }
@@ -275,6 +291,89 @@ pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, A
     stats.build_time = t_start.elapsed();
     acc.stats = stats;
     Ok(acc)
+}
+
+/// The molecule group: per visible molecule instance, its representations' spheres and
+/// cylinders in one BLAS (appended after the volume TLAS), one TLAS entry per assembly copy, and
+/// the molecule TLAS (its leaves rebased past the mesh instances; see `accel::molecules`).
+fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAccel, stats: &mut AccelStats) -> Result<(), AccelError> {
+    let t0 = Instant::now();
+    let first_node = acc.nodes.len();
+    let mut insts = Vec::new();
+    let mut boxes = Vec::new();
+    for (i, mi) in scene.molecule_instances.iter().enumerate() {
+        if !mi.visible {
+            continue;
+        }
+        let mol = &scene.molecules[mi.molecule];
+        let ops = mol.assembly_operators(mi.assembly.as_deref()).map_err(|reason| AccelError::BadMolecule { instance: i, reason })?;
+        let geom = crate::molecule::build_geometry(mol, &mi.representations);
+        if geom.is_empty() {
+            continue;
+        }
+        if geom.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
+            || geom.cylinders.iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
+        {
+            return Err(AccelError::BadMolecule { instance: i, reason: format!("molecule {} has a non-finite atom position or radius", mol.name) });
+        }
+        let (n_s, n_c) = (acc.spheres.len(), acc.cylinders.len());
+        let total = acc.prim_refs.len() + geom.spheres.len() + geom.cylinders.len();
+        if total >= (PRIM_CYLINDER as usize) || n_s + geom.spheres.len() >= PRIM_CYLINDER as usize || n_c + geom.cylinders.len() >= PRIM_CYLINDER as usize {
+            return Err(AccelError::TooLarge("molecule primitives"));
+        }
+        let pboxes: Vec<Aabb> = primitive_boxes(&geom).into_iter().map(|(lo, hi)| Aabb::new(lo.into(), hi.into())).collect();
+        let mut core_time = Duration::ZERO;
+        let bvh = build_cwbvh(&pboxes, params.molecule_blas, &mut core_time);
+        let first_ref = acc.prim_refs.len() as u32;
+        let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
+        // Primitives in BLAS order, each kind in its own array.
+        let ns = geom.spheres.len() as u32;
+        for &pi in &bvh.primitive_indices {
+            if pi < ns {
+                acc.prim_refs.push(acc.spheres.len() as u32);
+                acc.spheres.push(GpuSphere::from(&geom.spheres[pi as usize]));
+            } else {
+                acc.prim_refs.push(PRIM_CYLINDER | acc.cylinders.len() as u32);
+                acc.cylinders.push(GpuCylinder::from(&geom.cylinders[(pi - ns) as usize]));
+            }
+        }
+        let depth = tree_depth(&acc.nodes, root);
+        stats.max_molecule_blas_depth = stats.max_molecule_blas_depth.max(depth);
+        acc.molecule_blas.push(MoleculeBlasStats {
+            instance: i,
+            root,
+            node_count: bvh.nodes.len() as u32,
+            first_ref,
+            sphere_count: (acc.spheres.len() - n_s) as u32,
+            cylinder_count: (acc.cylinders.len() - n_c) as u32,
+            depth,
+        });
+        let (lo, hi) = (Vec3::from(bvh.total_aabb.min), Vec3::from(bvh.total_aabb.max));
+        for (copy, op) in ops.iter().enumerate() {
+            let m = (mi.transform * *op).as_dmat4();
+            let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Molecule, instance: i, reason })?;
+            boxes.push(world_box(&o2w, lo, hi));
+            insts.push(GpuInstance { world_to_object: w2o, object_to_world: o2w, blas_root: root, index: i as u32, kind_data: copy as u32, flags: MOLECULE_INSTANCE_FLAG });
+        }
+    }
+    stats.molecule_blas_node_count = (acc.nodes.len() - first_node) as u32;
+    let (root, depth, count, order) = build_tlas(&mut acc.nodes, &boxes, params)?;
+    if root != INVALID {
+        // Leaves index the GPU's one instance array: mesh instances first, then these.
+        let base = acc.mesh_instances.len() as u32;
+        for n in &mut acc.nodes[root as usize..] {
+            n.primitive_base_idx = n.primitive_base_idx.wrapping_add(base);
+        }
+    }
+    acc.molecule_tlas_root = root;
+    stats.molecule_tlas_depth = depth;
+    stats.molecule_tlas_node_count = count;
+    acc.molecule_instances = order.iter().map(|&k| insts[k as usize]).collect();
+    if root != INVALID {
+        stats.molecule_stack_needed = depth + 2 + stats.max_molecule_blas_depth;
+    }
+    stats.molecule_build_time = t0.elapsed();
+    Ok(())
 }
 
 /// Walks one tree, checking index ranges; returns how often each primitive (relative to
@@ -376,6 +475,55 @@ pub(super) fn check_layout(acc: &SceneAccel) -> Result<(), String> {
             return Err(format!("{what}: depth mismatch"));
         }
         next_node += count;
+    }
+    for b in &acc.molecule_blas {
+        if b.root != next_node {
+            return Err(format!("molecule BLAS of instance {} starts at {} (expected {next_node})", b.instance, b.root));
+        }
+        let what = format!("molecule BLAS of instance {}", b.instance);
+        let n = b.sphere_count + b.cylinder_count;
+        let seen = walk_tree(acc, b.root, b.root..b.root + b.node_count, b.first_ref..b.first_ref + n, &what)?;
+        if let Some(p) = seen.iter().position(|&c| c != 1) {
+            return Err(format!("{what}: primitive slot {p} reached {} times", seen[p]));
+        }
+        if tree_depth(&acc.nodes, b.root) != b.depth {
+            return Err(format!("{what}: depth mismatch"));
+        }
+        next_node += b.node_count;
+    }
+    if next_node - s.blas_node_count - s.mesh_tlas_node_count - s.volume_tlas_node_count != s.molecule_blas_node_count {
+        return Err("molecule BLAS node count mismatch".into());
+    }
+    let refs_ok = acc.prim_refs.iter().all(|&r| {
+        let i = (r & super::PRIM_INDEX) as usize;
+        if r & PRIM_CYLINDER != 0 {
+            i < acc.cylinders.len()
+        } else {
+            i < acc.spheres.len()
+        }
+    });
+    if !refs_ok || acc.prim_refs.len() != acc.spheres.len() + acc.cylinders.len() {
+        return Err("molecule primitive references do not cover the spheres and cylinders".into());
+    }
+    if acc.molecule_tlas_root != INVALID {
+        if acc.molecule_tlas_root != next_node {
+            return Err(format!("molecule TLAS: root {}, expected {next_node}", acc.molecule_tlas_root));
+        }
+        let base = acc.mesh_instances.len() as u32;
+        let range = base..base + acc.molecule_instances.len() as u32;
+        let seen = walk_tree(acc, acc.molecule_tlas_root, next_node..next_node + s.molecule_tlas_node_count, range, "molecule TLAS")?;
+        if let Some(p) = seen.iter().position(|&c| c != 1) {
+            return Err(format!("molecule TLAS: instance slot {p} reached {} times", seen[p]));
+        }
+        if tree_depth(&acc.nodes, acc.molecule_tlas_root) != s.molecule_tlas_depth {
+            return Err("molecule TLAS: depth mismatch".into());
+        }
+        next_node += s.molecule_tlas_node_count;
+    } else if !acc.molecule_instances.is_empty() {
+        return Err("molecule TLAS absent but has instances".into());
+    }
+    if acc.molecule_instances.iter().any(|i| i.flags & MOLECULE_INSTANCE_FLAG == 0) || acc.mesh_instances.iter().any(|i| i.flags & MOLECULE_INSTANCE_FLAG != 0) {
+        return Err("instance kind flags are wrong".into());
     }
     if next_node as usize != acc.nodes.len() {
         return Err(format!("{} nodes, trees cover {next_node}", acc.nodes.len()));

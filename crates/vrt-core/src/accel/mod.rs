@@ -173,6 +173,7 @@
 //! the 8 transformed corners of the BLAS root bounds (meshes) or of the unit cube (volumes).
 
 mod build;
+pub mod molecules;
 #[doc(hidden)]
 pub mod reference;
 mod traverse;
@@ -184,6 +185,7 @@ use glam::{DMat4, Mat4, Vec3, Vec4};
 pub use obvhs::cwbvh::node::CwBvhNode;
 pub use obvhs::BvhBuildParams;
 
+pub use molecules::{GpuCylinder, GpuSphere, MoleculeHit, MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER, PRIM_INDEX};
 pub use traverse::TraceStats;
 
 /// Entries of the fixed-size traversal stack the GPU uses (`array<vec2<u32>, 32>`). The build
@@ -376,6 +378,7 @@ pub struct VolumeInterval {
 pub enum InstanceKind {
     Mesh,
     Volume,
+    Molecule,
 }
 
 impl std::fmt::Display for InstanceKind {
@@ -383,6 +386,7 @@ impl std::fmt::Display for InstanceKind {
         f.write_str(match self {
             InstanceKind::Mesh => "mesh",
             InstanceKind::Volume => "volume",
+            InstanceKind::Molecule => "molecule",
         })
     }
 }
@@ -400,6 +404,8 @@ pub enum AccelError {
     BadTransform { kind: InstanceKind, instance: usize, reason: &'static str },
     #[error("{what} is too deep: its traversal needs {needed} stack entries but the stack holds {stack_size}")]
     TooDeep { what: String, needed: usize, stack_size: usize },
+    #[error("molecule instance {instance}: {reason}")]
+    BadMolecule { instance: usize, reason: String },
     #[error("too many {0} for 32-bit indices")]
     TooLarge(&'static str),
 }
@@ -412,6 +418,9 @@ pub struct AccelParams {
     pub blas: BvhBuildParams,
     /// obvhs preset for the two TLASes (default `BvhBuildParams::medium_build()`).
     pub tlas: BvhBuildParams,
+    /// obvhs preset for each molecule BLAS (default `BvhBuildParams::fast_build()`: molecules
+    /// reach millions of primitives and are rebuilt when a representation changes).
+    pub molecule_blas: BvhBuildParams,
     /// Stack entries available to the traversal (default [`TRAVERSAL_STACK_SIZE`]).
     pub stack_size: usize,
     /// Build BLASes of different meshes on several threads (default true).
@@ -420,7 +429,11 @@ pub struct AccelParams {
 
 impl Default for AccelParams {
     fn default() -> Self {
-        Self { blas: BvhBuildParams::medium_build(), tlas: BvhBuildParams::medium_build(), stack_size: TRAVERSAL_STACK_SIZE, parallel: true }
+        Self {
+            blas: BvhBuildParams::medium_build(),
+            tlas: BvhBuildParams::medium_build(),
+            molecule_blas: BvhBuildParams::fast_build(),
+            stack_size: TRAVERSAL_STACK_SIZE, parallel: true }
     }
 }
 
@@ -469,6 +482,32 @@ pub struct AccelStats {
     pub mesh_stack_needed: u32,
     /// Bound on the stack entries a volume traversal uses (`volume_tlas_depth`).
     pub volume_stack_needed: u32,
+    /// Nodes of all molecule BLASes.
+    pub molecule_blas_node_count: u32,
+    pub molecule_tlas_node_count: u32,
+    /// Deepest molecule BLAS; 0 without molecules.
+    pub max_molecule_blas_depth: u32,
+    pub molecule_tlas_depth: u32,
+    /// `molecule_tlas_depth + 2 + max_molecule_blas_depth` (0 without molecule instances). The
+    /// surface traversal runs the mesh group and then the molecule group on one empty stack, so
+    /// it needs the larger of this and `mesh_stack_needed`.
+    pub molecule_stack_needed: u32,
+    /// Wall time of the molecule BLAS builds (representations to primitives included).
+    pub molecule_build_time: Duration,
+}
+
+/// Per molecule-instance BLAS facts.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MoleculeBlasStats {
+    /// Index in `Scene::molecule_instances`.
+    pub instance: usize,
+    pub root: u32,
+    pub node_count: u32,
+    /// First entry in `SceneAccel::prim_refs`.
+    pub first_ref: u32,
+    pub sphere_count: u32,
+    pub cylinder_count: u32,
+    pub depth: u32,
 }
 
 /// The flattened two-level BVH; see the module docs for the layout and traversal.
@@ -488,6 +527,17 @@ pub struct SceneAccel {
     pub volume_tlas_root: u32,
     /// BLAS root node per `Scene::meshes` entry; `INVALID` for meshes without triangles.
     pub blas_roots: Vec<u32>,
+    /// Molecule group (see [`molecules`]): spheres and cylinders of every molecule BLAS.
+    pub spheres: Vec<GpuSphere>,
+    pub cylinders: Vec<GpuCylinder>,
+    /// Leaf primitive references of the molecule BLASes (`PRIM_CYLINDER | index` or an index).
+    pub prim_refs: Vec<u32>,
+    /// One entry per (visible molecule instance, assembly copy), in molecule-TLAS order.
+    pub molecule_instances: Vec<GpuInstance>,
+    /// Node index of the molecule TLAS root; `INVALID` without molecule instances.
+    pub molecule_tlas_root: u32,
+    /// One entry per molecule instance that has primitives.
+    pub molecule_blas: Vec<MoleculeBlasStats>,
     pub stats: AccelStats,
 }
 
@@ -518,9 +568,13 @@ impl SceneAccel {
     pub fn volume_instance_count(&self) -> usize {
         self.volume_instances.len()
     }
-    /// Whether nothing can be hit (no mesh and no volume instance).
+    /// Whether nothing can be hit (no mesh, molecule or volume instance).
     pub fn is_empty(&self) -> bool {
-        self.mesh_tlas_root == INVALID && self.volume_tlas_root == INVALID
+        self.mesh_tlas_root == INVALID && self.volume_tlas_root == INVALID && self.molecule_tlas_root == INVALID
+    }
+    /// Whether a surface (triangle or molecule primitive) can be hit.
+    pub fn has_surfaces(&self) -> bool {
+        self.mesh_tlas_root != INVALID || self.molecule_tlas_root != INVALID
     }
 
     /// `nodes` as bytes for upload (80 bytes per node).
@@ -539,6 +593,11 @@ impl SceneAccel {
     pub fn volume_instance_bytes(&self) -> &[u8] {
         bytemuck::cast_slice(&self.volume_instances)
     }
+    /// GPU bytes of the molecule group: spheres, cylinders, references and instances.
+    pub fn molecule_bytes(&self) -> usize {
+        std::mem::size_of_val(&self.spheres[..]) + std::mem::size_of_val(&self.cylinders[..]) + 4 * self.prim_refs.len() + std::mem::size_of_val(&self.molecule_instances[..])
+    }
+
     /// Total bytes of the four buffers (any of which may be empty: pad before creating GPU
     /// buffers if zero-sized bindings are not allowed).
     pub fn gpu_bytes(&self) -> usize {
@@ -559,6 +618,17 @@ impl SceneAccel {
     /// traversal counters.
     pub fn trace_with_stats(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, any_hit: bool) -> (Option<TriHit>, TraceStats) {
         self.trace_meshes(origin, dir, t_min, t_max, any_hit)
+    }
+
+    /// Closest molecule primitive hit with `t` in `(t_min, t_max)` (the molecule group alone).
+    pub fn closest_molecule_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<MoleculeHit> {
+        self.trace_molecules(origin, dir, t_min, t_max, false).0
+    }
+
+    /// [`closest_molecule_hit`](Self::closest_molecule_hit) (or, with `any_hit`, the first hit
+    /// found) plus traversal counters.
+    pub fn trace_molecules_with_stats(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, any_hit: bool) -> (Option<MoleculeHit>, TraceStats) {
+        self.trace_molecules(origin, dir, t_min, t_max, any_hit)
     }
 
     /// Every volume instance box the ray crosses: the interval `[t_enter, t_exit]` of the ray

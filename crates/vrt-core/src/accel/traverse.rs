@@ -3,6 +3,7 @@
 
 use glam::{UVec2, Vec3};
 
+use super::molecules::{primitive_interval, MoleculeHit};
 use super::{
     CwBvhNode, GpuTriangle, SceneAccel, TriHit, VolumeInterval, DET_EPSILON, INVALID, NODE_PAD, RCP_CLAMP, ROOT_GROUP_BITS, TRAVERSAL_STACK_SIZE,
 };
@@ -176,10 +177,29 @@ fn groups(n: &CwBvhNode, hits: u32) -> (UVec2, UVec2) {
 }
 
 impl SceneAccel {
-    /// Mesh traversal: TLAS and BLASes on one stack (closest hit, or the first hit with `any`).
-    pub(super) fn trace_meshes(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, any: bool) -> (Option<TriHit>, TraceStats) {
+    /// Two-level traversal of one surface group (meshes or molecules): TLAS and BLASes on one
+    /// stack. `instances[idx - inst_base]` is the instance a TLAS leaf `idx` enters; `leaf(prim,
+    /// instance slot, ray, t_min, t_max)` tests one BLAS primitive and returns `(t, a, b)` for a
+    /// hit strictly inside `(t_min, t_max)`. Returns the closest (or, with `any`, the first) hit
+    /// as `(t, a, b, instance slot, primitive index)`.
+    #[allow(clippy::too_many_arguments)]
+    fn trace_two_level<L>(
+        &self,
+        root: u32,
+        instances: &[super::GpuInstance],
+        inst_base: u32,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        t_max: f32,
+        any: bool,
+        mut leaf: L,
+    ) -> (Option<(f32, f32, f32, u32, u32)>, TraceStats)
+    where
+        L: FnMut(u32, u32, &RayState, f32, f32) -> Option<(f32, f32, f32)>,
+    {
         let mut st = TraceStats::default();
-        if self.mesh_tlas_root == INVALID {
+        if root == INVALID {
             return (None, st);
         }
         let mut t_max = t_max;
@@ -187,9 +207,9 @@ impl SceneAccel {
         let mut r = world;
         let mut stack = Stack::new();
         let mut tlas_sp = usize::MAX; // stack size when the current BLAS was entered; MAX = in TLAS
-        let mut inst = 0u32; // current entry of mesh_instances
-        let mut best: Option<TriHit> = None;
-        let mut cur = UVec2::new(self.mesh_tlas_root, ROOT_GROUP_BITS);
+        let mut inst = 0u32; // current instance slot
+        let mut best = None;
+        let mut cur = UVec2::new(root, ROOT_GROUP_BITS);
         loop {
             let mut prim;
             if cur.y & INNER_BITS != 0 {
@@ -215,18 +235,17 @@ impl SceneAccel {
                         stack.push(prim);
                     }
                     tlas_sp = stack.sp;
-                    inst = idx;
-                    let gi = &self.mesh_instances[idx as usize];
+                    inst = idx - inst_base;
+                    let gi = &instances[inst as usize];
                     st.instances_visited += 1;
                     r = RayState::new(gi.to_object_point(origin), gi.to_object_vector(dir));
                     cur = UVec2::new(gi.blas_root, ROOT_GROUP_BITS);
                     prim.y = 0;
                 } else {
-                    let tri = &self.triangles[idx as usize];
                     st.triangles_tested += 1;
-                    if let Some((t, u, v)) = intersect_triangle(tri, r.o, r.d, t_min, t_max) {
+                    if let Some((t, a, b)) = leaf(idx, inst, &r, t_min, t_max) {
                         t_max = t;
-                        best = Some(TriHit { t, u, v, instance: self.mesh_instances[inst as usize].index, triangle: tri.prim, mesh: tri.mesh });
+                        best = Some((t, a, b, inst, idx));
                         if any {
                             st.max_stack = stack.max as u32;
                             return (best, st);
@@ -248,6 +267,33 @@ impl SceneAccel {
         }
         st.max_stack = stack.max as u32;
         (best, st)
+    }
+
+    /// Mesh traversal: TLAS and BLASes on one stack (closest hit, or the first hit with `any`).
+    pub(super) fn trace_meshes(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, any: bool) -> (Option<TriHit>, TraceStats) {
+        let leaf = |idx: u32, _inst: u32, r: &RayState, t0: f32, t1: f32| intersect_triangle(&self.triangles[idx as usize], r.o, r.d, t0, t1);
+        let (hit, st) = self.trace_two_level(self.mesh_tlas_root, &self.mesh_instances, 0, origin, dir, t_min, t_max, any, leaf);
+        let hit = hit.map(|(t, u, v, inst, idx)| {
+            let tri = &self.triangles[idx as usize];
+            TriHit { t, u, v, instance: self.mesh_instances[inst as usize].index, triangle: tri.prim, mesh: tri.mesh }
+        });
+        (hit, st)
+    }
+
+    /// Molecule traversal: the molecule TLAS (leaves rebased past the mesh instances) and the
+    /// molecule BLASes of spheres and cylinders.
+    pub(super) fn trace_molecules(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, any: bool) -> (Option<MoleculeHit>, TraceStats) {
+        let leaf = |idx: u32, _inst: u32, r: &RayState, t0: f32, t1: f32| {
+            let iv = primitive_interval(&self.spheres, &self.cylinders, self.prim_refs[idx as usize], r.o, r.d)?;
+            iv.nearest(t0, t1).map(|(t, code)| (t, code as f32, 0.0))
+        };
+        let base = self.mesh_instances.len() as u32;
+        let (hit, st) = self.trace_two_level(self.molecule_tlas_root, &self.molecule_instances, base, origin, dir, t_min, t_max, any, leaf);
+        let hit = hit.map(|(t, code, _, inst, idx)| {
+            let gi = &self.molecule_instances[inst as usize];
+            MoleculeHit { t, instance: gi.index, copy: gi.kind_data, prim_ref: self.prim_refs[idx as usize], surface: code as u32 }
+        });
+        (hit, st)
     }
 
     /// Volume traversal: every instance box on the ray, sorted by entry.

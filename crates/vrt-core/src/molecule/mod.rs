@@ -9,12 +9,14 @@ pub mod elements;
 pub mod bonds;
 pub mod pdb;
 pub mod mmcif;
+pub mod repr;
 
 use std::path::Path;
 
 use glam::{Mat4, Vec3};
 
 pub use elements::Element;
+pub use repr::{build_geometry, ColorBy, Cylinder, MoleculeGeometry, Representation, Selection, Sphere, Style};
 
 use crate::LoadError;
 
@@ -40,6 +42,26 @@ pub struct Atom {
     pub hetero: bool,
     /// Serial number from the file (PDB `serial`, mmCIF `id`), used to resolve CONECT records.
     pub serial: i64,
+}
+
+impl Atom {
+    /// An atom with the given position and element and neutral defaults elsewhere (residue
+    /// `UNK` 1 of chain `A`, occupancy 1, B 0), for molecules made in memory.
+    pub fn new(position: Vec3, element: Element) -> Atom {
+        Atom {
+            position,
+            element,
+            name: String::new(),
+            residue_name: "UNK".into(),
+            residue_seq: 1,
+            insertion_code: ' ',
+            chain: "A".into(),
+            b_factor: 0.0,
+            occupancy: 1.0,
+            hetero: false,
+            serial: 0,
+        }
+    }
 }
 
 /// Where the bonds of a molecule came from.
@@ -94,9 +116,39 @@ pub struct Molecule {
     pub assemblies: Vec<Assembly>,
     /// Number of models in the file.
     pub model_count: u32,
+    /// The file it was read from (`None` for molecules made in memory).
+    pub source: Option<std::path::PathBuf>,
 }
 
 impl Molecule {
+    /// A molecule made in memory from atoms and bonds (pairs are normalised to `a < b`,
+    /// sorted and deduplicated; pairs naming a missing atom or an atom twice are dropped).
+    pub fn from_atoms(name: &str, atoms: Vec<Atom>, bonds: Vec<[u32; 2]>) -> Molecule {
+        let n = atoms.len() as u32;
+        let mut bonds: Vec<[u32; 2]> = bonds.into_iter().filter(|&[a, b]| a < n && b < n && a != b).map(|[a, b]| [a.min(b), a.max(b)]).collect();
+        bonds.sort_unstable();
+        bonds.dedup();
+        let bond_source = if bonds.is_empty() { BondSource::None } else { BondSource::File };
+        Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies: Vec::new(), model_count: 1, source: None }
+    }
+
+    /// The operators of assembly `id` (`None` = the asymmetric unit as stored: identity).
+    pub fn assembly_operators(&self, id: Option<&str>) -> Result<Vec<Mat4>, String> {
+        match id {
+            None => Ok(vec![Mat4::IDENTITY]),
+            Some(id) => {
+                let a = self.assemblies.iter().find(|a| a.id == id).ok_or_else(|| {
+                    let known: Vec<&str> = self.assemblies.iter().map(|a| a.id.as_str()).collect();
+                    format!("molecule {} has no assembly {id:?} (it has: {})", self.name, if known.is_empty() { "none".to_string() } else { known.join(", ") })
+                })?;
+                if a.operators.is_empty() {
+                    return Err(format!("molecule {}: assembly {id:?} has no operators", self.name));
+                }
+                Ok(a.operators.clone())
+            }
+        }
+    }
+
     /// Number of residues: runs of atoms with the same (chain, residue_seq, insertion_code, residue_name).
     pub fn residue_count(&self) -> usize {
         let mut n = 0;

@@ -11,7 +11,8 @@ use crate::util::*;
 use crate::GpuError;
 
 /// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
-/// index `has_triangles as usize | (has_volumes as usize) << 1`. Each is compiled on first use.
+/// index `has_surfaces as usize | (has_volumes as usize) << 1` (surfaces: triangles or molecule
+/// primitives). Each is compiled on first use.
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
@@ -32,14 +33,15 @@ impl PrimaryPass {
         Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: Default::default(), workgroup })
     }
 
-    /// Values of the shader's override constants for a scene with / without triangles and volumes.
-    pub fn constants(has_triangles: bool, has_volumes: bool) -> [(&'static str, f64); 2] {
-        [("HAS_TRIANGLES", f64::from(u8::from(has_triangles))), ("HAS_VOLUMES", f64::from(u8::from(has_volumes)))]
+    /// Values of the shader's override constants for a scene with / without surfaces (triangles
+    /// or molecule primitives) and volumes.
+    pub fn constants(has_surfaces: bool, has_volumes: bool) -> [(&'static str, f64); 2] {
+        [("HAS_SURFACES", f64::from(u8::from(has_surfaces))), ("HAS_VOLUMES", f64::from(u8::from(has_volumes)))]
     }
 
     /// The pipeline specialised for this scene (compiled on first use).
     pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene) -> &wgpu::ComputePipeline {
-        let tris = scene.accel.mesh_tlas_root != NONE;
+        let tris = scene.accel.has_surfaces();
         let vols = scene.accel.volume_tlas_root != NONE;
         self.pipelines[usize::from(tris) | usize::from(vols) << 1].get_or_init(|| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
