@@ -71,6 +71,9 @@ pub struct BenchResult {
     pub volume_mib: f64,
     pub voxel_mib: f64,
     pub triangles: usize,
+    /// Atoms drawn (all copies) and the molecule BLAS build time (representations included).
+    pub atoms: u64,
+    pub molecule_build_ms: f64,
     /// Wall time of building the precomputed AO volume (AO configurations).
     pub ao_build_ms: Option<f64>,
 }
@@ -194,7 +197,43 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
+    // Molecules: `copies` copies of a 10,000-atom protein-like molecule on a grid, as one
+    // assembly (one BLAS, one TLAS entry per copy): 1M atoms in ball-and-stick.
+    let (copies, atoms) = if a.quick { (8, 500) } else { (100, 10_000) };
+    for (e, label) in [("shadows", "molecule_1m_bs_shadows"), ("all", "molecule_1m_bs_ao")] {
+        let mut s = molecule_scene(copies, atoms);
+        s.settings.width = w;
+        s.settings.height = h;
+        effects(&mut s.settings, e);
+        if e == "all" {
+            s.settings.shadows = true;
+        }
+        out.push(Config { name: format!("{label}_{w}x{h}"), scene: s });
+    }
     out
+}
+
+/// `copies` copies (a 5 x 5 x 4 grid for 100) of a protein-like molecule of `atoms` atoms, in
+/// ball-and-stick coloured by element, with one light and a 4 Å surface-AO radius.
+pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
+    let mut s = Scene::default();
+    let mut m = vrt_core::synthetic::protein_like_molecule(atoms, 11);
+    let spacing = 2.2 * (atoms as f32 * 12.0 * 3.0 / (4.0 * std::f32::consts::PI)).cbrt();
+    let side = (copies as f32).cbrt().ceil() as u32;
+    let mut ops = Vec::new();
+    for k in 0..copies {
+        let (x, y, z) = (k % side, (k / side) % side, k / (side * side));
+        let c = (Vec3::new(x as f32, y as f32, z as f32) - Vec3::splat((side - 1) as f32 * 0.5)) * spacing;
+        ops.push(Mat4::from_translation(c) * Mat4::from_rotation_y(k as f32 * 0.7) * Mat4::from_rotation_x(k as f32 * 0.3));
+    }
+    m.assemblies.push(vrt_core::molecule::Assembly { id: "grid".into(), operators: ops });
+    let i = s.add_molecule(m, Mat4::IDENTITY, vec![vrt_core::Representation::new(vrt_core::molecule::Style::BallAndStick)]);
+    s.molecule_instances[i].assembly = Some("grid".into());
+    s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+    s.settings.ao.surface_radius = 4.0;
+    s.camera = Camera::look_at(Vec3::new(0.6, 0.5, 1.0), Vec3::ZERO, Vec3::Y, 40.0);
+    s.fit_camera();
+    s
 }
 
 fn settings_label(s: &RenderSettings) -> String {
@@ -321,6 +360,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
             volume_mib: prepared.atlas_bytes as f64 / (1 << 20) as f64,
             voxel_mib: prepared.voxel_bytes as f64 / (1 << 20) as f64,
             triangles: prepared.accel.triangles.len(),
+            atoms: c.scene.molecule_instances.iter().filter(|m| m.visible).map(|mi| {
+                let m = &c.scene.molecules[mi.molecule];
+                m.atoms.len() as u64 * m.assembly_operators(mi.assembly.as_deref()).map(|o| o.len() as u64).unwrap_or(1)
+            }).sum(),
+            molecule_build_ms: prepared.accel.stats.molecule_build_time.as_secs_f64() * 1e3,
             ao_build_ms,
         };
         if !a.json {
@@ -333,13 +377,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("adapter: {} ({:?}), driver {}; GPU timestamps: {}\n", report.adapter, info.backend, report.driver, report.timestamps);
-        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles | AO build ms |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles | atoms | AO build ms |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "n/a".into());
         for r in &report.results {
             println!(
-                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} |",
-                r.name, r.width, r.height, f(r.gpu_ms_median), f(r.gpu_ms_p95), r.wall_ms_median, r.wall_ms_p95, r.fps, r.rays_per_s / 1e6, r.samples_per_s / 1e9, r.samples_per_frame, r.gpu_mib, r.volume_mib, r.voxel_mib, r.triangles, f(r.ao_build_ms)
+                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} | {} |",
+                r.name, r.width, r.height, f(r.gpu_ms_median), f(r.gpu_ms_p95), r.wall_ms_median, r.wall_ms_p95, r.fps, r.rays_per_s / 1e6, r.samples_per_s / 1e9, r.samples_per_frame, r.gpu_mib, r.volume_mib, r.voxel_mib, r.triangles, r.atoms, f(r.ao_build_ms)
             );
         }
         println!("\nsettings: {}", report.results.first().map(|r| r.settings.as_str()).unwrap_or(""));

@@ -98,7 +98,7 @@ pub fn run(cli: Cli) -> Result<()> {
 fn info(a: InfoArgs) -> Result<()> {
     let opts = a.raw.load_options()?;
     for f in &a.files {
-        let text = if vrt_core::io::is_mesh_path(f) || opts.raw.is_none() {
+        let text = if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
             vrt_core::info::describe_file(f)?
         } else {
             let v = vrt_core::io::load_volume_with(f, &opts)?;

@@ -121,9 +121,47 @@ impl EffectArgs {
     }
 }
 
+/// How molecule files given on the command line are shown.
+#[derive(Args, Debug, Clone, Default)]
+pub struct MoleculeArgs {
+    /// Molecule style: space-filling, ball-and-stick (default) or licorice.
+    #[arg(long, value_name = "STYLE")]
+    pub style: Option<String>,
+    /// Molecule colours: element (default), chain, residue, b-factor, or r,g,b.
+    #[arg(long, value_name = "SCHEME")]
+    pub color_by: Option<String>,
+    /// Which atoms to draw, e.g. "not water" (default), "protein", "chain A and not hydrogen".
+    #[arg(long, value_name = "SELECTION")]
+    pub selection: Option<String>,
+    /// Opacity of the molecule (0..1).
+    #[arg(long)]
+    pub molecule_opacity: Option<f32>,
+    /// Model number of multi-model files (1-based; default the first).
+    #[arg(long, value_name = "N")]
+    pub model: Option<u32>,
+    /// Build this biological assembly (e.g. 1) instead of the stored model.
+    #[arg(long, value_name = "ID")]
+    pub assembly: Option<String>,
+}
+
+impl MoleculeArgs {
+    /// The representation these flags describe.
+    pub fn representation(&self) -> Result<vrt_core::Representation> {
+        use vrt_core::molecule::scene_entry::{ColorSpec, RepresentationSpec};
+        let spec = RepresentationSpec {
+            style: self.style.clone(),
+            color: self.color_by.clone().map(ColorSpec::Name),
+            selection: self.selection.clone(),
+            opacity: self.molecule_opacity,
+            ..Default::default()
+        };
+        spec.to_representation().map_err(|e| anyhow::anyhow!("molecule flags: {e}"))
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// Scene file (.toml), or volume and mesh files to show together. None: the default scene.
+    /// Scene file (.toml), or volume, mesh and molecule (.pdb, .cif) files to show together. None: the default scene.
     pub inputs: Vec<PathBuf>,
     /// Output PNG.
     #[arg(short, long, default_value = "vrt.png")]
@@ -140,6 +178,8 @@ pub struct RenderArgs {
     pub gpu: GpuArgs,
     #[command(flatten)]
     pub raw: RawArgs,
+    #[command(flatten)]
+    pub molecules: MoleculeArgs,
 }
 
 /// A preset transfer function for a freshly loaded volume: density maps (MRC/CCP4) get the
@@ -159,6 +199,12 @@ pub fn auto_transfer(v: &vrt_core::Volume) -> TransferFunction {
 
 /// Builds a scene from inputs: a scene file, or volumes and meshes (camera fitted).
 pub fn scene_from_inputs(inputs: &[PathBuf], raw: &RawArgs) -> Result<Scene> {
+    scene_from_inputs_with(inputs, raw, &MoleculeArgs::default())
+}
+
+/// [`scene_from_inputs`] with molecule flags: volumes, meshes and molecules (PDB, mmCIF) shown
+/// together in their files' frames, so a map and its model line up.
+pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeArgs) -> Result<Scene> {
     if inputs.is_empty() {
         return Ok(vrt_core::default_scene());
     }
@@ -170,6 +216,17 @@ pub fn scene_from_inputs(inputs: &[PathBuf], raw: &RawArgs) -> Result<Scene> {
     for f in inputs {
         if is_scene_file(f) {
             bail!("{}: a scene file must be given alone", f.display());
+        } else if vrt_core::molecule::is_molecule_path(f) {
+            let opts = vrt_core::molecule::MoleculeOptions { model: mol.model, ..Default::default() };
+            let mut m = vrt_core::molecule::load_molecule_with(f, &opts)?;
+            if m.source.is_none() {
+                m.source = Some(f.clone());
+            }
+            if let Some(a) = &mol.assembly {
+                m.assembly_operators(Some(a)).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+            }
+            let i = scene.add_molecule(m, glam::Mat4::IDENTITY, vec![mol.representation()?]);
+            scene.molecule_instances[i].assembly = mol.assembly.clone();
         } else if vrt_core::io::is_mesh_path(f) {
             let m = vrt_core::io::load_mesh(f)?;
             scene.add_mesh(m, glam::Mat4::IDENTITY);
@@ -200,7 +257,7 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
 }
 
 pub fn run(a: RenderArgs) -> Result<()> {
-    let mut scene = scene_from_inputs(&a.inputs, &a.raw)?;
+    let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
@@ -209,11 +266,14 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;
     eprintln!(
-        "prepared in {:.1} ms: {} volume instances, {} mesh instances, {} triangles, {:.1} MiB on the GPU",
+        "prepared in {:.1} ms: {} volume instances, {} mesh instances, {} triangles, {} molecule copies ({} spheres, {} cylinders), {:.1} MiB on the GPU",
         t0.elapsed().as_secs_f64() * 1e3,
         prepared.volume_instance_count,
         prepared.mesh_instance_count,
         prepared.accel.triangles.len(),
+        prepared.accel.molecule_instances.len(),
+        prepared.accel.spheres.len(),
+        prepared.accel.cylinders.len(),
         prepared.gpu_bytes as f64 / (1 << 20) as f64
     );
     let (w, h) = (scene.settings.width, scene.settings.height);

@@ -15,7 +15,10 @@ pub fn describe_file(path: &Path) -> Result<String, LoadError> {
 
 /// [`describe_file`] with load options (a raw layout, forced cube units, a memory cap).
 pub fn describe_file_with(path: &Path, opts: &LoadOptions) -> Result<String, LoadError> {
-    if io::is_mesh_path(path) {
+    if crate::molecule::is_molecule_path(path) {
+        let m = crate::molecule::load_molecule(path)?;
+        Ok(crate::molecule::describe::describe_molecule(&m))
+    } else if io::is_mesh_path(path) {
         let m = io::load_mesh(path)?;
         Ok(describe_mesh(&m))
     } else {

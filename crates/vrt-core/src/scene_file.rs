@@ -77,6 +77,9 @@ pub struct SceneFile {
     pub volumes: Vec<VolumeEntry>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub meshes: Vec<MeshEntry>,
+    /// Atomic models (see [`crate::molecule::scene_entry`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub molecules: Vec<crate::molecule::scene_entry::MoleculeEntry>,
 }
 
 /// A volume and its instance(s).
@@ -421,6 +424,14 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             scene.mesh_instances.push(MeshInstance { mesh: mi, transform, material_override, visible });
         }
     }
+    for (i, e) in file.molecules.iter().enumerate() {
+        let loaded = e.load(base_dir, spec_matrix).map_err(|m| fail(format!("molecule {i} ({}): {m}", e.file)))?;
+        scene.molecules.push(loaded.molecule);
+        let m = scene.molecules.len() - 1;
+        for (transform, representations, assembly, visible) in loaded.instances {
+            scene.molecule_instances.push(crate::MoleculeInstance { molecule: m, transform, representations, assembly, visible });
+        }
+    }
     scene.lights = match file.lights {
         Some(l) => l,
         None => vec![Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 }],
@@ -611,6 +622,38 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             );
         }
         out.meshes.push(e);
+    }
+    for (i, m) in scene.molecules.iter().enumerate() {
+        use crate::molecule::scene_entry::{MoleculeEntry, MoleculeInstanceEntry, RepresentationSpec};
+        let Some(src) = &m.source else {
+            return Err(fail(format!("molecule {i} ({}) has no source file; write it to a PDB or mmCIF file and set its source first", m.name)));
+        };
+        let mut e = MoleculeEntry { file: path_string(&relative_path(src, scene_dir)), ..Default::default() };
+        let stem = crate::io::volume_name(src);
+        if m.name != stem {
+            e.name = Some(m.name.clone());
+        }
+        let specs = |r: &[crate::Representation]| Some(r.iter().map(RepresentationSpec::from_representation).collect());
+        let insts: Vec<&crate::MoleculeInstance> = scene.molecule_instances.iter().filter(|mi| mi.molecule == i).collect();
+        if insts.len() == 1 {
+            e.transform = TransformSpec::from_mat4(&insts[0].transform);
+            e.assembly = insts[0].assembly.clone();
+            e.visible = (!insts[0].visible).then_some(false);
+            e.representations = specs(&insts[0].representations);
+        } else {
+            e.instances = Some(
+                insts
+                    .iter()
+                    .map(|mi| MoleculeInstanceEntry {
+                        visible: (!mi.visible).then_some(false),
+                        transform: TransformSpec::from_mat4(&mi.transform),
+                        assembly: mi.assembly.clone(),
+                        representations: specs(&mi.representations),
+                    })
+                    .collect(),
+            );
+        }
+        out.molecules.push(e);
     }
     Ok(out)
 }

@@ -115,3 +115,58 @@ pub fn torus(r_major: f32, r_minor: f32, seg_u: u32, seg_v: u32, material: Mater
     }
     Mesh::from_triangles("torus", p, idx, material)
 }
+
+/// A protein-like synthetic molecule of `atoms` heavy atoms: chains of 1,000 atoms each
+/// (`A`, `B`, ...) walking in 1.5 Å steps inside a ball of protein density (one atom per
+/// 12 Å^3), each atom bonded to the previous one of its chain; elements C/N/O/S in protein
+/// proportions (62/17/20/1 %). For benchmarks (`vrt bench`'s molecule rows).
+pub fn protein_like_molecule(atoms: u32, seed: u64) -> crate::Molecule {
+    use crate::molecule::{Atom, Element};
+    let mut rng = SplitMix(seed);
+    let radius = (atoms as f32 * 12.0 * 3.0 / (4.0 * std::f32::consts::PI)).cbrt();
+    let mut out = Vec::with_capacity(atoms as usize);
+    let mut bonds = Vec::with_capacity(atoms as usize);
+    let mut p = Vec3::ZERO;
+    let mut dir = rng.unit();
+    for i in 0..atoms {
+        let chain_pos = i % 1000;
+        if chain_pos == 0 {
+            p = rng.unit() * radius * 0.8 * rng.next().cbrt();
+        } else {
+            // A persistent random walk, turned back inside the ball.
+            dir = (dir * 0.6 + rng.unit() * 0.8).normalize_or(Vec3::X);
+            let next = p + dir * 1.5;
+            if next.length() > radius {
+                dir = (-p.normalize_or(Vec3::X) + rng.unit() * 0.3).normalize_or(Vec3::X);
+            }
+            p += dir * 1.5;
+            bonds.push([i - 1, i]);
+        }
+        let r = rng.next();
+        let element = if r < 0.62 {
+            Element::C
+        } else if r < 0.79 {
+            Element::N
+        } else if r < 0.99 {
+            Element::O
+        } else {
+            Element::S
+        };
+        let mut a = Atom::new(p, element);
+        a.chain = chain_name(i / 1000);
+        a.residue_seq = (chain_pos / 8) as i32 + 1;
+        a.residue_name = "ALA".into();
+        out.push(a);
+    }
+    crate::Molecule::from_atoms("protein_like", out, bonds)
+}
+
+/// `A`..`Z`, then `AA`, `AB`, ...
+fn chain_name(i: u32) -> String {
+    let letters = |k: u32| char::from(b'A' + (k % 26) as u8);
+    if i < 26 {
+        letters(i).to_string()
+    } else {
+        format!("{}{}", letters(i / 26 - 1), letters(i))
+    }
+}

@@ -9,7 +9,9 @@ pub mod elements;
 pub mod bonds;
 pub mod pdb;
 pub mod mmcif;
+pub mod describe;
 pub mod repr;
+pub mod scene_entry;
 
 use std::path::Path;
 

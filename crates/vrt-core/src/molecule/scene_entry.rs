@@ -1,0 +1,198 @@
+//! `[[molecules]]` entries of TOML scene files.
+//!
+//! ```toml
+//! [[molecules]]
+//! file = "3pqr.pdb"                # .pdb .ent .cif .mmcif, plain or .gz; paths relative to the scene file
+//! # model = 1                      # 1-based model number (default: the first)
+//! # assembly = "1"                 # biological assembly id (default: the model as stored)
+//! # transform = { translate = [0, 0, 0] }   # default: none, so a map and its model line up
+//! # visible = false
+//! [[molecules.representations]]    # absent: ball-and-stick, coloured by element, without waters
+//! style = "licorice"               # "space-filling" | "ball-and-stick" | "licorice"
+//! color = "element"                # "chain" | "residue" | "b-factor" | [r, g, b]
+//! selection = "not water"          # see vrt_core::molecule::Selection
+//! # opacity = 1.0
+//! # atom_scale = 0.25              # sphere radius / van der Waals radius (space-filling, ball-and-stick)
+//! # bond_radius = 0.15             # Å (ball-and-stick, licorice)
+//! # specular = [0.25, 0.25, 0.25]
+//! # shininess = 48
+//! ```
+//! Several copies: `instances = [{ transform = {...}, assembly = "1", visible = true,
+//! representations = [...] }, ...]` instead of the inline `transform`/`assembly`/`visible` (inline
+//! `representations` are then the default of the instances).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::{ColorBy, MoleculeOptions, Representation, Selection, Style};
+use crate::scene_file::TransformSpec;
+use crate::Material;
+
+/// A molecule and its instance(s).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoleculeEntry {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub file: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assembly: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visible: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform: Option<TransformSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub representations: Option<Vec<RepresentationSpec>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instances: Option<Vec<MoleculeInstanceEntry>>,
+}
+
+/// One placed copy of a molecule.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoleculeInstanceEntry {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub visible: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform: Option<TransformSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub assembly: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub representations: Option<Vec<RepresentationSpec>>,
+}
+
+/// A colour scheme name or an RGB colour.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ColorSpec {
+    Rgb([f32; 3]),
+    Name(String),
+}
+
+/// One representation; missing fields take the style's defaults.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepresentationSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub style: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<ColorSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opacity: Option<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atom_scale: Option<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_radius: Option<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub specular: Option<[f32; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shininess: Option<f32>,
+}
+
+impl RepresentationSpec {
+    pub fn to_representation(&self) -> Result<Representation, String> {
+        let style = match &self.style {
+            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice)"))?,
+            None => Style::BallAndStick,
+        };
+        let mut r = Representation::new(style);
+        match &self.color {
+            Some(ColorSpec::Rgb(c)) => r.color = ColorBy::Uniform(*c),
+            Some(ColorSpec::Name(n)) => r.color = ColorBy::parse(n).ok_or_else(|| format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, or [r, g, b])"))?,
+            None => {}
+        }
+        if let Some(sel) = &self.selection {
+            r.selection = Selection::parse(sel).map_err(|e| e.to_string())?;
+        }
+        let m: &mut Material = &mut r.material;
+        if let Some(o) = self.opacity {
+            m.opacity = o;
+        }
+        if let Some(s) = self.specular {
+            m.specular = s;
+        }
+        if let Some(s) = self.shininess {
+            m.shininess = s;
+        }
+        if let Some(a) = self.atom_scale {
+            r.atom_scale = a;
+        }
+        if let Some(b) = self.bond_radius {
+            r.bond_radius = b;
+        }
+        r.validate()?;
+        Ok(r)
+    }
+
+    pub fn from_representation(r: &Representation) -> Self {
+        RepresentationSpec {
+            style: Some(r.style.name().to_string()),
+            color: Some(match &r.color {
+                ColorBy::Uniform(c) => ColorSpec::Rgb(*c),
+                other => ColorSpec::Name(other.name()),
+            }),
+            selection: Some(r.selection.as_str().to_string()),
+            opacity: Some(r.material.opacity),
+            atom_scale: Some(r.atom_scale),
+            bond_radius: Some(r.bond_radius),
+            specular: Some(r.material.specular),
+            shininess: Some(r.material.shininess),
+        }
+    }
+}
+
+fn reps(list: Option<&Vec<RepresentationSpec>>) -> Result<Vec<Representation>, String> {
+    match list {
+        None => Ok(vec![Representation::default()]),
+        Some(l) => l.iter().enumerate().map(|(k, r)| r.to_representation().map_err(|e| format!("representation {k}: {e}"))).collect(),
+    }
+}
+
+/// What one entry adds to a scene: the molecule and its instances.
+pub struct LoadedEntry {
+    pub molecule: super::Molecule,
+    /// (transform, representations, assembly, visible)
+    pub instances: Vec<(glam::Mat4, Vec<Representation>, Option<String>, bool)>,
+}
+
+impl MoleculeEntry {
+    /// Reads the file (relative to `base_dir`) and resolves the instances. Errors are plain
+    /// messages; the scene-file loader adds the file and entry.
+    pub fn load(&self, base_dir: &Path, spec_matrix: impl Fn(Option<&TransformSpec>) -> Result<glam::Mat4, String>) -> Result<LoadedEntry, String> {
+        let path = if Path::new(&self.file).is_absolute() { Path::new(&self.file).to_path_buf() } else { base_dir.join(&self.file) };
+        let opts = MoleculeOptions { model: self.model, ..Default::default() };
+        let mut molecule = super::load_molecule_with(&path, &opts).map_err(|e| e.to_string())?;
+        if molecule.source.is_none() {
+            molecule.source = Some(path.clone());
+        }
+        if let Some(n) = &self.name {
+            molecule.name = n.clone();
+        }
+        let mut instances = Vec::new();
+        match &self.instances {
+            Some(list) => {
+                if self.transform.is_some() || self.visible.is_some() || self.assembly.is_some() {
+                    return Err("with `instances`, put `transform`, `assembly` and `visible` in each instance".into());
+                }
+                for (k, inst) in list.iter().enumerate() {
+                    let t = spec_matrix(inst.transform.as_ref()).map_err(|m| format!("instance {k}: {m}"))?;
+                    let r = reps(inst.representations.as_ref().or(self.representations.as_ref())).map_err(|m| format!("instance {k}: {m}"))?;
+                    instances.push((t, r, inst.assembly.clone(), inst.visible.unwrap_or(true)));
+                }
+            }
+            None => {
+                let t = spec_matrix(self.transform.as_ref())?;
+                instances.push((t, reps(self.representations.as_ref())?, self.assembly.clone(), self.visible.unwrap_or(true)));
+            }
+        }
+        for (_, _, a, _) in &instances {
+            molecule.assembly_operators(a.as_deref())?;
+        }
+        Ok(LoadedEntry { molecule, instances })
+    }
+}
