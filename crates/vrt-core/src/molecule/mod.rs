@@ -16,7 +16,7 @@ use glam::{Mat4, Vec3};
 
 pub use elements::Element;
 
-use crate::LoadError;
+use crate::{LoadError, LoadErrorKind};
 
 /// One atom of the chosen model.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,10 +56,26 @@ pub enum BondSource {
 
 /// A biological assembly: the model placed once per operator (mmCIF `pdbx_struct_assembly_gen`
 /// with `pdbx_struct_oper_list`, PDB `REMARK 350`).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Assembly {
     pub id: String,
-    /// One world transform per copy (identity included where the file lists it).
+    /// One world transform per copy (identity included where the file lists it): the operators
+    /// of all [`Assembly::parts`] in order. Exact for the common case of one part that applies to
+    /// every chain; where the parts select different chains, use `parts`.
+    pub operators: Vec<Mat4>,
+    /// Which chains each group of operators applies to (one part per mmCIF
+    /// `pdbx_struct_assembly_gen` row, per PDB `APPLY THE FOLLOWING TO CHAINS` line).
+    pub parts: Vec<AssemblyPart>,
+}
+
+/// Operators applied to a set of chains of an [`Assembly`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AssemblyPart {
+    /// Author chain ids, as in [`Atom::chain`] (mmCIF `asym_id_list` entries are mapped from
+    /// label to author ids); empty = every chain.
+    pub chains: Vec<String>,
+    /// mmCIF operator expressions expand to the Cartesian product in the file's order:
+    /// `(1-3)(4-5)` gives `M1·M4, M1·M5, M2·M4, ...` (the right factor is applied first).
     pub operators: Vec<Mat4>,
 }
 
@@ -74,11 +90,30 @@ pub enum AltLocPolicy {
 }
 
 /// Reading options.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct MoleculeOptions {
     /// 1-based model number (`MODEL n`, `pdbx_PDB_model_num`); `None` = the first model.
     pub model: Option<u32>,
     pub altloc: AltLocPolicy,
+    /// Compute bonds from distances (default on); off, only the file's records (CONECT,
+    /// `struct_conn`) are bonds. See [`bonds`].
+    pub distance_bonds: bool,
+}
+
+impl Default for MoleculeOptions {
+    fn default() -> Self {
+        Self { model: None, altloc: AltLocPolicy::default(), distance_bonds: true }
+    }
+}
+
+/// Largest molecule file (after decompression) [`load_molecule_with`] reads: 2 GiB.
+pub const MAX_MOLECULE_FILE_BYTES: u64 = 2 << 30;
+
+/// The molecule formats [`load_molecule_with`] knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MoleculeFormat {
+    Pdb,
+    Mmcif,
 }
 
 /// An atomic model (one model of the file).
@@ -145,6 +180,123 @@ pub fn load_molecule(path: &Path) -> Result<Molecule, LoadError> {
 /// Reads a PDB or mmCIF file (plain or gzip; the format from the extension, else from the
 /// content), bonds included (see [`bonds`]).
 pub fn load_molecule_with(path: &Path, opts: &MoleculeOptions) -> Result<Molecule, LoadError> {
-    let _ = (path, opts);
-    todo!("molecule reader")
+    let fail = |kind| LoadError::new(path, kind);
+    // Refuse devices, FIFOs and directories before reading (`/dev/zero` would never end).
+    let meta = std::fs::metadata(path).map_err(|e| fail(LoadErrorKind::Io(e)))?;
+    if !meta.is_file() {
+        return Err(fail(LoadErrorKind::Unsupported("not a regular file".into())));
+    }
+    let (bytes, _gz) = crate::io::compress::read_all(path, MAX_MOLECULE_FILE_BYTES).map_err(fail)?;
+    let format = molecule_format(path).or_else(|| sniff_format(&bytes)).ok_or_else(|| {
+        fail(LoadErrorKind::Unsupported(
+            "not a molecule file: the extension is none of .pdb .ent .cif .mmcif (optionally .gz) and the content looks neither like PDB nor like mmCIF".into(),
+        ))
+    })?;
+    let name = crate::io::volume_name(path);
+    let mol = match format {
+        MoleculeFormat::Pdb => pdb::parse_pdb(&bytes, &name, opts),
+        MoleculeFormat::Mmcif => mmcif::parse_mmcif(&bytes, &name, opts),
+    }
+    .map_err(fail)?;
+    Ok(mol)
+}
+
+/// The molecule format of a path from its extension (case-insensitive, `.gz` stripped).
+pub fn molecule_format(path: &Path) -> Option<MoleculeFormat> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("").to_ascii_lowercase();
+    let name = name.strip_suffix(".gz").unwrap_or(&name);
+    if name.ends_with(".pdb") || name.ends_with(".ent") {
+        Some(MoleculeFormat::Pdb)
+    } else if name.ends_with(".cif") || name.ends_with(".mmcif") {
+        Some(MoleculeFormat::Mmcif)
+    } else {
+        None
+    }
+}
+
+/// The molecule format from the content: mmCIF when the first token (after blank lines and
+/// `#` comments) is a `data_` block header, PDB when a line of the first 64 KiB starts with a PDB
+/// record name.
+pub fn sniff_format(bytes: &[u8]) -> Option<MoleculeFormat> {
+    let head = &bytes[..bytes.len().min(1 << 16)];
+    for line in head.split(|&c| c == b'\n') {
+        let t = line.trim_ascii_start();
+        if t.is_empty() || t[0] == b'#' {
+            continue;
+        }
+        if t.len() >= 5 && t[..5].eq_ignore_ascii_case(b"data_") {
+            return Some(MoleculeFormat::Mmcif);
+        }
+        break;
+    }
+    const RECORDS: [&[u8]; 8] = [b"ATOM  ", b"HETATM", b"HEADER", b"CRYST1", b"MODEL ", b"REMARK", b"COMPND", b"TITLE "];
+    head.split(|&c| c == b'\n').any(|l| RECORDS.iter().any(|r| l.starts_with(r))).then_some(MoleculeFormat::Pdb)
+}
+
+/// Resolves alternate locations: `alt[i]` is atom `i`'s altloc (0 = none). Atoms without an
+/// altloc are all kept; of the atoms with one, one per (chain, residue number, insertion code,
+/// atom name) is kept (the residue name is left out of the key, so microheterogeneity, two
+/// residue types at one position, resolves to one of them). Returns the kept indices in file
+/// order.
+pub(crate) fn resolve_altlocs(atoms: &[Atom], alt: &[u8], policy: AltLocPolicy) -> Vec<usize> {
+    use std::collections::HashMap;
+    let mut best: HashMap<(&str, i32, char, &str), usize> = HashMap::new();
+    for (i, a) in atoms.iter().enumerate() {
+        if alt.get(i).copied().unwrap_or(0) == 0 {
+            continue;
+        }
+        let key = (a.chain.as_str(), a.residue_seq, a.insertion_code, a.name.as_str());
+        match best.get_mut(&key) {
+            None => {
+                best.insert(key, i);
+            }
+            Some(b) => {
+                if policy == AltLocPolicy::HighestOccupancy && a.occupancy > atoms[*b].occupancy {
+                    *b = i;
+                }
+            }
+        }
+    }
+    let mut keep = vec![false; atoms.len()];
+    for (i, k) in keep.iter_mut().enumerate() {
+        *k = alt.get(i).copied().unwrap_or(0) == 0;
+    }
+    for &i in best.values() {
+        keep[i] = true;
+    }
+    (0..atoms.len()).filter(|&i| keep[i]).collect()
+}
+
+/// A decimal number with surrounding spaces; `None` when it is not one or not finite.
+pub(crate) fn parse_f32(b: &[u8]) -> Option<f32> {
+    let t = b.trim_ascii();
+    if t.is_empty() {
+        return None;
+    }
+    std::str::from_utf8(t).ok()?.parse::<f32>().ok().filter(|v| v.is_finite())
+}
+
+/// A decimal integer with surrounding spaces and an optional sign; `None` when it is not one or
+/// does not fit.
+pub(crate) fn parse_int(b: &[u8]) -> Option<i64> {
+    let t = b.trim_ascii();
+    let (neg, digits) = match t.first() {
+        Some(b'-') => (true, &t[1..]),
+        Some(b'+') => (false, &t[1..]),
+        _ => (false, t),
+    };
+    if digits.is_empty() || digits.len() > 18 || !digits.iter().all(u8::is_ascii_digit) {
+        return None;
+    }
+    let v = digits.iter().fold(0i64, |v, &d| v * 10 + (d - b'0') as i64);
+    Some(if neg { -v } else { v })
+}
+
+/// Bytes as an owned string (invalid UTF-8 replaced), trimmed.
+pub(crate) fn owned(b: &[u8]) -> String {
+    let t = b.trim_ascii();
+    match std::str::from_utf8(t) {
+        Ok(s) => s.to_owned(),
+        Err(_) => String::from_utf8_lossy(t).into_owned(),
+    }
 }
