@@ -247,11 +247,12 @@ pub fn load_molecule_with(path: &Path, opts: &MoleculeOptions) -> Result<Molecul
         ))
     })?;
     let name = crate::io::volume_name(path);
-    let mol = match format {
+    let mut mol = match format {
         MoleculeFormat::Pdb => pdb::parse_pdb(&bytes, &name, opts),
         MoleculeFormat::Mmcif => mmcif::parse_mmcif(&bytes, &name, opts),
     }
     .map_err(fail)?;
+    mol.source = Some(path.to_path_buf());
     Ok(mol)
 }
 

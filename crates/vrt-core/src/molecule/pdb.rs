@@ -282,6 +282,7 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         bond_source,
         assemblies,
         model_count: models.len().max(1) as u32,
+        source: None,
     })
 }
 
