@@ -57,7 +57,7 @@ fn orthographic_sphere_is_a_disc_of_the_exact_radius_with_exact_depth_and_normal
         let (mut inside, mut worst_shade, mut worst_t) = (0, 0.0f32, 0.0f32);
         for y in 0..n {
             for x in 0..n {
-                let (o, d) = basis.ray(x as f32, y as f32, n, n);
+                let (o, _) = basis.ray(x as f32, y as f32, n, n);
                 let rho = Vec3::new(o.x - world_c.x, o.y - world_c.y, 0.0).length();
                 let k = (y * n + x) as usize;
                 if (rho - world_r).abs() < 2e-3 {

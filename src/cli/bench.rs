@@ -226,7 +226,7 @@ pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
         let c = (Vec3::new(x as f32, y as f32, z as f32) - Vec3::splat((side - 1) as f32 * 0.5)) * spacing;
         ops.push(Mat4::from_translation(c) * Mat4::from_rotation_y(k as f32 * 0.7) * Mat4::from_rotation_x(k as f32 * 0.3));
     }
-    m.assemblies.push(vrt_core::molecule::Assembly { id: "grid".into(), operators: ops });
+    m.assemblies.push(vrt_core::molecule::Assembly { id: "grid".into(), operators: ops, parts: Vec::new() });
     let i = s.add_molecule(m, Mat4::IDENTITY, vec![vrt_core::Representation::new(vrt_core::molecule::Style::BallAndStick)]);
     s.molecule_instances[i].assembly = Some("grid".into());
     s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });

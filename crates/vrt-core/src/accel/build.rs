@@ -306,54 +306,69 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
             continue;
         }
         let mol = &scene.molecules[mi.molecule];
-        let ops = mol.assembly_operators(mi.assembly.as_deref()).map_err(|reason| AccelError::BadMolecule { instance: i, reason })?;
-        let geom = crate::molecule::build_geometry(mol, &mi.representations);
-        if geom.is_empty() {
-            continue;
-        }
-        if geom.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
-            || geom.cylinders.iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
+        let parts = mol.assembly_parts(mi.assembly.as_deref()).map_err(|reason| AccelError::BadMolecule { instance: i, reason })?;
+        let full = crate::molecule::build_geometry(mol, &mi.representations);
+        if full.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
+            || full.cylinders.iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
         {
             return Err(AccelError::BadMolecule { instance: i, reason: format!("molecule {} has a non-finite atom position or radius", mol.name) });
         }
-        let (n_s, n_c) = (acc.spheres.len(), acc.cylinders.len());
-        let total = acc.prim_refs.len() + geom.spheres.len() + geom.cylinders.len();
-        if total >= (PRIM_CYLINDER as usize) || n_s + geom.spheres.len() >= PRIM_CYLINDER as usize || n_c + geom.cylinders.len() >= PRIM_CYLINDER as usize {
-            return Err(AccelError::TooLarge("molecule primitives"));
-        }
-        let pboxes: Vec<Aabb> = primitive_boxes(&geom).into_iter().map(|(lo, hi)| Aabb::new(lo.into(), hi.into())).collect();
-        let mut core_time = Duration::ZERO;
-        let bvh = build_cwbvh(&pboxes, params.molecule_blas, &mut core_time);
-        let first_ref = acc.prim_refs.len() as u32;
-        let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
-        // Primitives in BLAS order, each kind in its own array.
-        let ns = geom.spheres.len() as u32;
-        for &pi in &bvh.primitive_indices {
-            if pi < ns {
-                acc.prim_refs.push(acc.spheres.len() as u32);
-                acc.spheres.push(GpuSphere::from(&geom.spheres[pi as usize]));
+        let mut copy = 0u32;
+        for (chains, ops) in parts {
+            // A part that names chains gets its own BLAS of those chains' primitives.
+            let geom = if chains.is_empty() {
+                std::borrow::Cow::Borrowed(&full)
             } else {
-                acc.prim_refs.push(PRIM_CYLINDER | acc.cylinders.len() as u32);
-                acc.cylinders.push(GpuCylinder::from(&geom.cylinders[(pi - ns) as usize]));
+                let keep = |atom: u32| chains.iter().any(|c| *c == mol.atoms[atom as usize].chain);
+                std::borrow::Cow::Owned(crate::molecule::MoleculeGeometry {
+                    spheres: full.spheres.iter().filter(|s| keep(s.atom)).copied().collect(),
+                    cylinders: full.cylinders.iter().filter(|c| keep(c.atoms[0])).copied().collect(),
+                })
+            };
+            if geom.is_empty() {
+                copy += ops.len() as u32;
+                continue;
             }
-        }
-        let depth = tree_depth(&acc.nodes, root);
-        stats.max_molecule_blas_depth = stats.max_molecule_blas_depth.max(depth);
-        acc.molecule_blas.push(MoleculeBlasStats {
-            instance: i,
-            root,
-            node_count: bvh.nodes.len() as u32,
-            first_ref,
-            sphere_count: (acc.spheres.len() - n_s) as u32,
-            cylinder_count: (acc.cylinders.len() - n_c) as u32,
-            depth,
-        });
-        let (lo, hi) = (Vec3::from(bvh.total_aabb.min), Vec3::from(bvh.total_aabb.max));
-        for (copy, op) in ops.iter().enumerate() {
-            let m = (mi.transform * *op).as_dmat4();
-            let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Molecule, instance: i, reason })?;
-            boxes.push(world_box(&o2w, lo, hi));
-            insts.push(GpuInstance { world_to_object: w2o, object_to_world: o2w, blas_root: root, index: i as u32, kind_data: copy as u32, flags: MOLECULE_INSTANCE_FLAG });
+            let (n_s, n_c) = (acc.spheres.len(), acc.cylinders.len());
+            let total = acc.prim_refs.len() + geom.spheres.len() + geom.cylinders.len();
+            if total >= (PRIM_CYLINDER as usize) || n_s + geom.spheres.len() >= PRIM_CYLINDER as usize || n_c + geom.cylinders.len() >= PRIM_CYLINDER as usize {
+                return Err(AccelError::TooLarge("molecule primitives"));
+            }
+            let pboxes: Vec<Aabb> = primitive_boxes(&geom).into_iter().map(|(lo, hi)| Aabb::new(lo.into(), hi.into())).collect();
+            let mut core_time = Duration::ZERO;
+            let bvh = build_cwbvh(&pboxes, params.molecule_blas, &mut core_time);
+            let first_ref = acc.prim_refs.len() as u32;
+            let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
+            // Primitives in BLAS order, each kind in its own array.
+            let ns = geom.spheres.len() as u32;
+            for &pi in &bvh.primitive_indices {
+                if pi < ns {
+                    acc.prim_refs.push(acc.spheres.len() as u32);
+                    acc.spheres.push(GpuSphere::from(&geom.spheres[pi as usize]));
+                } else {
+                    acc.prim_refs.push(PRIM_CYLINDER | acc.cylinders.len() as u32);
+                    acc.cylinders.push(GpuCylinder::from(&geom.cylinders[(pi - ns) as usize]));
+                }
+            }
+            let depth = tree_depth(&acc.nodes, root);
+            stats.max_molecule_blas_depth = stats.max_molecule_blas_depth.max(depth);
+            acc.molecule_blas.push(MoleculeBlasStats {
+                instance: i,
+                root,
+                node_count: bvh.nodes.len() as u32,
+                first_ref,
+                sphere_count: (acc.spheres.len() - n_s) as u32,
+                cylinder_count: (acc.cylinders.len() - n_c) as u32,
+                depth,
+            });
+            let (lo, hi) = (Vec3::from(bvh.total_aabb.min), Vec3::from(bvh.total_aabb.max));
+            for op in &ops {
+                let m = (mi.transform * *op).as_dmat4();
+                let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Molecule, instance: i, reason })?;
+                boxes.push(world_box(&o2w, lo, hi));
+                insts.push(GpuInstance { world_to_object: w2o, object_to_world: o2w, blas_root: root, index: i as u32, kind_data: copy, flags: MOLECULE_INSTANCE_FLAG });
+                copy += 1;
+            }
         }
     }
     stats.molecule_blas_node_count = (acc.nodes.len() - first_node) as u32;

@@ -169,6 +169,20 @@ impl Molecule {
         Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies: Vec::new(), model_count: 1, source: None }
     }
 
+    /// The parts of assembly `id` as (chains, operators), chains empty = every chain; `None` =
+    /// the model as stored (every chain, identity). An assembly without parts is one part of
+    /// every chain with its `operators`.
+    pub fn assembly_parts(&self, id: Option<&str>) -> Result<Vec<(Vec<String>, Vec<Mat4>)>, String> {
+        let ops = self.assembly_operators(id)?;
+        let Some(a) = id.and_then(|id| self.assemblies.iter().find(|a| a.id == id)) else { return Ok(vec![(Vec::new(), ops)]) };
+        let parts: Vec<(Vec<String>, Vec<Mat4>)> = a.parts.iter().filter(|p| !p.operators.is_empty()).map(|p| (p.chains.clone(), p.operators.clone())).collect();
+        if parts.is_empty() {
+            Ok(vec![(Vec::new(), ops)])
+        } else {
+            Ok(parts)
+        }
+    }
+
     /// The operators of assembly `id` (`None` = the asymmetric unit as stored: identity).
     pub fn assembly_operators(&self, id: Option<&str>) -> Result<Vec<Mat4>, String> {
         match id {
