@@ -70,8 +70,20 @@ pub struct CifTokens<'a> {
     line: usize,
 }
 
+/// CIF whitespace, as a table (the tokenizer's inner loops test every byte).
+const SPACE: [bool; 256] = {
+    let mut t = [false; 256];
+    t[b' ' as usize] = true;
+    t[b'\t' as usize] = true;
+    t[b'\r' as usize] = true;
+    t[b'\n' as usize] = true;
+    t[0x0b] = true;
+    t[0x0c] = true;
+    t
+};
+
 fn is_space(c: u8) -> bool {
-    matches!(c, b' ' | b'\t' | b'\r' | b'\n' | 0x0b | 0x0c)
+    SPACE[c as usize]
 }
 
 impl<'a> CifTokens<'a> {
@@ -145,10 +157,7 @@ impl<'a> CifTokens<'a> {
             }
             return Err(LoadErrorKind::BadData(format!("line {}: a value opened by {} is not closed on its line", self.line, c as char)));
         }
-        let mut i = start;
-        while i < s.len() && !is_space(s[i]) {
-            i += 1;
-        }
+        let i = s[start..].iter().position(|&b| is_space(b)).map_or(s.len(), |k| start + k);
         self.pos = i;
         let t = &s[start..i];
         let tok = if t[0] == b'_' {
@@ -170,6 +179,17 @@ impl<'a> CifTokens<'a> {
     }
 }
 
+/// A value stored as a range of the text (8 bytes instead of a 24-byte [`Value`]: a 50k-atom
+/// `_atom_site` holds 1.4M of them); `len` [`CELL_UNKNOWN`] / [`CELL_INAPPLICABLE`] for `?` / `.`.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    start: u32,
+    len: u32,
+}
+
+const CELL_UNKNOWN: u32 = u32::MAX;
+const CELL_INAPPLICABLE: u32 = u32::MAX - 1;
+
 /// One category of a data block: its item names and its values row by row.
 #[derive(Debug)]
 pub struct Category<'a> {
@@ -178,7 +198,8 @@ pub struct Category<'a> {
     /// Item names after the `.` (`Cartn_x`); empty for a tag without a dot.
     pub items: Vec<&'a [u8]>,
     /// `rows * items.len()` values, row-major.
-    pub values: Vec<Value<'a>>,
+    cells: Vec<Cell>,
+    text: &'a [u8],
 }
 
 impl<'a> Category<'a> {
@@ -186,7 +207,7 @@ impl<'a> Category<'a> {
         if self.items.is_empty() {
             0
         } else {
-            self.values.len() / self.items.len()
+            self.cells.len() / self.items.len()
         }
     }
 
@@ -198,7 +219,14 @@ impl<'a> Category<'a> {
     /// The value at a row and column (`Unknown` outside the table).
     pub fn get(&self, row: usize, col: Option<usize>) -> Value<'a> {
         match col {
-            Some(c) if c < self.items.len() => self.values.get(row * self.items.len() + c).copied().unwrap_or(Value::Unknown),
+            Some(c) if c < self.items.len() => match self.cells.get(row * self.items.len() + c) {
+                None => Value::Unknown,
+                Some(&Cell { len: CELL_UNKNOWN, .. }) => Value::Unknown,
+                Some(&Cell { len: CELL_INAPPLICABLE, .. }) => Value::Inapplicable,
+                Some(&Cell { start, len }) => {
+                    self.text.get(start as usize..start as usize + len as usize).map_or(Value::Unknown, Value::Str)
+                }
+            },
             _ => Value::Unknown,
         }
     }
@@ -235,6 +263,16 @@ fn split_tag(tag: &[u8]) -> (&[u8], &[u8]) {
 /// Reads the first data block of a CIF text (values before any `data_` line are an error; save
 /// frames are skipped).
 pub fn parse_first_block(text: &[u8]) -> Result<Block<'_>, LoadErrorKind> {
+    if text.len() >= CELL_INAPPLICABLE as usize {
+        return Err(LoadErrorKind::TooLarge(format!("{} bytes of CIF text; at most 4 GiB can be read", text.len())));
+    }
+    // Values are slices of `text`: store their offsets.
+    let base = text.as_ptr() as usize;
+    let cell = |v: Value| match v {
+        Value::Unknown => Cell { start: 0, len: CELL_UNKNOWN },
+        Value::Inapplicable => Cell { start: 0, len: CELL_INAPPLICABLE },
+        Value::Str(s) => Cell { start: (s.as_ptr() as usize - base) as u32, len: s.len() as u32 },
+    };
     let mut tk = CifTokens::new(text);
     let mut block: Option<Block> = None;
     let mut pending: Option<Token> = None;
@@ -273,7 +311,7 @@ pub fn parse_first_block(text: &[u8]) -> Result<Block<'_>, LoadErrorKind> {
                             if items.is_empty() {
                                 return Err(LoadErrorKind::BadData(format!("line {line}: loop_ without tags")));
                             }
-                            values.push(v);
+                            values.push(cell(v));
                         }
                         other => {
                             pending = other;
@@ -292,7 +330,7 @@ pub fn parse_first_block(text: &[u8]) -> Result<Block<'_>, LoadErrorKind> {
                         items.len()
                     )));
                 }
-                b.categories.push(Category { name, items, values });
+                b.categories.push(Category { name, items, cells: values, text });
             }
             Token::Tag(t) => {
                 let b = block.as_mut().ok_or_else(|| no_block(tk.line()))?;
@@ -307,9 +345,9 @@ pub fn parse_first_block(text: &[u8]) -> Result<Block<'_>, LoadErrorKind> {
                 match b.categories.iter_mut().rev().find(|k| k.name.eq_ignore_ascii_case(c)) {
                     Some(k) if k.rows() == 1 && k.column_bytes(i).is_none() => {
                         k.items.push(i);
-                        k.values.push(v);
+                        k.cells.push(cell(v));
                     }
-                    _ => b.categories.push(Category { name: c, items: vec![i], values: vec![v] }),
+                    _ => b.categories.push(Category { name: c, items: vec![i], cells: vec![cell(v)], text }),
                 }
             }
             Token::Value(_) => {
@@ -464,6 +502,31 @@ fn conn_key<'a>(k: [Option<&'a [u8]>; 5], use_auth: bool, use_ins: bool) -> Conn
     (k[0].unwrap_or(b""), seq.unwrap_or(b""), ins, k[4].unwrap_or(b""))
 }
 
+/// FNV-1a (Fowler, Noll, Vo), for the short byte-string keys of the `struct_conn` index: hashing
+/// every atom's key with std's SipHash cost about 10 ms for 50k atoms.
+#[derive(Clone, Copy, Default)]
+struct Fnv;
+
+struct FnvHasher(u64);
+
+impl std::hash::BuildHasher for Fnv {
+    type Hasher = FnvHasher;
+    fn build_hasher(&self) -> FnvHasher {
+        FnvHasher(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl std::hash::Hasher for FnvHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+}
+
 /// `struct_conn` bonds between kept atoms (see the module comment for which are taken).
 fn struct_conn_bonds<'a>(conn: &Category<'a>, keys: &[[Option<&'a [u8]>; 5]]) -> Vec<[u32; 2]> {
     let ty = conn.column("conn_type_id");
@@ -482,7 +545,7 @@ fn struct_conn_bonds<'a>(conn: &Category<'a>, keys: &[[Option<&'a [u8]>; 5]]) ->
     // Match on the author residue number where both tables have it.
     let use_auth = p1[2].is_some() && p2[2].is_some() && keys.iter().any(|k| k[2].is_some());
     let use_ins = p1[3].is_some() && p2[3].is_some();
-    let mut index: HashMap<ConnKey<'a>, u32> = HashMap::with_capacity(keys.len());
+    let mut index: HashMap<ConnKey<'a>, u32, Fnv> = HashMap::with_capacity_and_hasher(keys.len(), Fnv);
     for (i, k) in keys.iter().enumerate() {
         index.entry(conn_key(*k, use_auth, use_ins)).or_insert(i as u32);
     }
