@@ -8,9 +8,13 @@
 //! resolved before (the readers keep one location per atom), or the two copies would bond.
 //!
 //! The search is a uniform grid whose cell is the longest possible bond among the elements
-//! present (`2 r_max + tolerance`), so every bonded pair lies in the same or in adjacent cells.
+//! present (`2 r_max + tolerance`, with `r_max` capped at 1.2 Å), so every bonded pair lies in the
+//! same or in adjacent cells; the rare atoms with a larger radius (metals, iodine) each search
+//! the cells within their own longest bond.
 //! Atoms are counting-sorted by cell; each cell is paired with itself and its 13 "forward"
-//! neighbours, so every pair of atoms is tested exactly once.
+//! neighbours, so every pair of atoms is tested exactly once. Single-threaded: ~1.2M atoms (4UPY
+//! on a lattice) bond in about 0.2-0.4 s of CPU time on this project's 2-core test machine (see
+//! `benches/molecule_read.rs`).
 
 use glam::Vec3;
 
@@ -20,6 +24,9 @@ use super::{Atom, BondSource, Element};
 pub const DEFAULT_TOLERANCE: f32 = 0.45;
 /// Atoms closer than this (Å) are never bonded (overlapping or duplicated atoms).
 pub const MIN_BOND_DISTANCE: f32 = 0.4;
+/// Covalent radius (Å) above which an atom is searched on its own instead of sizing the grid:
+/// Se and Br (1.20) are in the grid, Zn (1.22), Fe, Mg, Ca, I and the alkali metals are not.
+const BIG_RADIUS: f32 = 1.2;
 
 /// Distance bonds of a set of atoms with the default tolerance; pairs `a < b`, sorted.
 pub fn distance_bonds(atoms: &[Atom]) -> Vec<[u32; 2]> {
@@ -38,7 +45,11 @@ pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: 
     let tolerance = if tolerance.is_finite() { tolerance.max(0.0) } else { DEFAULT_TOLERANCE };
     let radius: Vec<f32> = elements[..n].iter().map(|e| e.covalent_radius()).collect();
     let r_max = radius.iter().copied().fold(0.0f32, f32::max);
-    let reach = 2.0 * r_max + tolerance;
+    // The grid is sized for the common atoms (r <= BIG_RADIUS); the few larger ones (metal ions,
+    // iodine) search a wider neighbourhood of their own, so one Mg does not double the cell volume.
+    let r_grid = r_max.min(BIG_RADIUS);
+    let reach = 2.0 * r_grid + tolerance;
+    let big_reach = r_max + r_max.max(r_grid) + tolerance;
 
     // Bounds of the finite positions; non-finite atoms are left out of the search.
     let finite = |p: Vec3| p.is_finite();
@@ -88,65 +99,87 @@ pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: 
     }
     let placed = start[ncells] as usize;
     let mut fill = start.clone();
-    // Sorted copies: position, radius (negative for hydrogen), original index.
-    let mut sp = vec![Vec3::ZERO; placed];
-    let mut sr = vec![0.0f32; placed];
+    // Sorted copies, one 16-byte record per atom: x, y, z and the radius (negative for hydrogen),
+    // plus the original index.
+    let mut sp = vec![[0.0f32; 4]; placed];
     let mut si = vec![0u32; placed];
     for i in 0..n {
         let c = cell_id[i];
         if c != u32::MAX {
             let k = fill[c as usize] as usize;
             fill[c as usize] += 1;
-            sp[k] = positions[i];
-            sr[k] = if elements[i] == Element::H { -radius[i] } else { radius[i] };
+            let p = positions[i];
+            sp[k] = [p.x, p.y, p.z, if elements[i] == Element::H { -radius[i] } else { radius[i] }];
             si[k] = i as u32;
         }
     }
     drop(fill);
     drop(cell_id);
 
-    let min2 = MIN_BOND_DISTANCE * MIN_BOND_DISTANCE;
     let mut out: Vec<[u32; 2]> = Vec::with_capacity(n + n / 4);
-    let test = |a: usize, b: usize, out: &mut Vec<[u32; 2]>| {
-        let (ra, rb) = (sr[a], sr[b]);
-        if ra < 0.0 && rb < 0.0 {
-            return; // H-H
-        }
-        let cut = ra.abs() + rb.abs() + tolerance;
-        let d2 = sp[a].distance_squared(sp[b]);
-        if d2 > min2 && d2 < cut * cut {
-            let (i, j) = (si[a], si[b]);
-            out.push(if i < j { [i, j] } else { [j, i] });
-        }
-    };
-    // The 13 forward neighbours of a cell (half of the 26, so each cell pair is visited once).
-    const FORWARD: [[isize; 3]; 13] = [
-        [1, 0, 0], [-1, 1, 0], [0, 1, 0], [1, 1, 0],
-        [-1, -1, 1], [0, -1, 1], [1, -1, 1], [-1, 0, 1], [0, 0, 1], [1, 0, 1], [-1, 1, 1], [0, 1, 1], [1, 1, 1],
-    ];
+    let reach2 = reach * reach;
+    // The 13 "forward" neighbours of a cell (half of the 26, so each pair of cells is visited
+    // once): x+1 in the same row, and x-1..=x+1 in the rows (y+1, z), (y-1, z+1), (y, z+1) and
+    // (y+1, z+1). Three cells of a row are contiguous in the sorted order, so they are one range
+    // (5 ranges instead of 13 lookups: 1.2M atoms bond in about half the time).
+    const ROWS: [[isize; 2]; 4] = [[1, 0], [-1, 1], [0, 1], [1, 1]];
     for z in 0..nz {
         for y in 0..ny {
+            let row = flat([0, y, z]);
             for x in 0..nx {
-                let c = flat([x, y, z]);
+                let c = row + x;
                 let (s0, s1) = (start[c] as usize, start[c + 1] as usize);
                 if s0 == s1 {
                     continue;
                 }
+                // Own cell and the next one in the row: pairs after `a` in the sorted order.
+                let own_end = if x + 1 < nx { start[c + 2] as usize } else { s1 };
                 for a in s0..s1 {
-                    for b in a + 1..s1 {
-                        test(a, b, &mut out);
-                    }
+                    pair_block(&sp, &si, a, a + 1..own_end, reach2, tolerance, &mut out);
                 }
-                for d in FORWARD {
-                    let (qx, qy, qz) = (x as isize + d[0], y as isize + d[1], z as isize + d[2]);
-                    if qx < 0 || qy < 0 || qz < 0 || qx >= nx as isize || qy >= ny as isize || qz >= nz as isize {
+                let (x0, x1) = (x.saturating_sub(1), (x + 1).min(nx - 1));
+                for [dy, dz] in ROWS {
+                    let (qy, qz) = (y as isize + dy, z as isize + dz);
+                    if qy < 0 || qy >= ny as isize || qz >= nz as isize {
                         continue;
                     }
-                    let q = flat([qx as usize, qy as usize, qz as usize]);
-                    let (t0, t1) = (start[q] as usize, start[q + 1] as usize);
+                    let r = flat([0, qy as usize, qz as usize]);
+                    let (t0, t1) = (start[r + x0] as usize, start[r + x1 + 1] as usize);
+                    if t0 == t1 {
+                        continue;
+                    }
                     for a in s0..s1 {
-                        for b in t0..t1 {
-                            test(a, b, &mut out);
+                        pair_block(&sp, &si, a, t0..t1, reach2, tolerance, &mut out);
+                    }
+                }
+            }
+        }
+    }
+    if r_max > BIG_RADIUS {
+        // Pairs with a large atom: all cells within `big_reach` of it (every pair once: a large
+        // atom pairs with small ones, and with large ones of a higher sorted index).
+        let k = (big_reach as f64 / cell).ceil() as isize;
+        let min2 = MIN_BOND_DISTANCE * MIN_BOND_DISTANCE;
+        for a in 0..placed {
+            let [ax, ay, az, ra] = sp[a];
+            if ra <= BIG_RADIUS {
+                continue;
+            }
+            let ca = cell_of(Vec3::new(ax, ay, az)).map(|v| v as isize);
+            for qz in (ca[2] - k).max(0)..=(ca[2] + k).min(nz as isize - 1) {
+                for qy in (ca[1] - k).max(0)..=(ca[1] + k).min(ny as isize - 1) {
+                    let r = flat([0, qy as usize, qz as usize]);
+                    let (x0, x1) = ((ca[0] - k).max(0) as usize, (ca[0] + k).min(nx as isize - 1) as usize);
+                    for b in start[r + x0] as usize..start[r + x1 + 1] as usize {
+                        let [bx, by, bz, rb] = sp[b];
+                        if b == a || (rb > BIG_RADIUS && b < a) {
+                            continue;
+                        }
+                        let d2 = (ax - bx) * (ax - bx) + (ay - by) * (ay - by) + (az - bz) * (az - bz);
+                        let cut = ra + rb.abs() + tolerance;
+                        if d2 > min2 && d2 < cut * cut {
+                            let (i, j) = (si[a], si[b]);
+                            out.push(if i < j { [i, j] } else { [j, i] });
                         }
                     }
                 }
@@ -155,6 +188,28 @@ pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: 
     }
     out.sort_unstable();
     out
+}
+
+/// Tests sorted atom `a` against the sorted atoms `bs` and records the bonded pairs.
+#[inline(always)]
+fn pair_block(sp: &[[f32; 4]], si: &[u32], a: usize, bs: std::ops::Range<usize>, reach2: f32, tolerance: f32, out: &mut Vec<[u32; 2]>) {
+    let [ax, ay, az, ra] = sp[a];
+    let min2 = MIN_BOND_DISTANCE * MIN_BOND_DISTANCE;
+    for b in bs {
+        let [bx, by, bz, rb] = sp[b];
+        let d2 = (ax - bx) * (ax - bx) + (ay - by) * (ay - by) + (az - bz) * (az - bz);
+        if d2 >= reach2 || d2 <= min2 {
+            continue; // the common case: too far for any pair of the elements present
+        }
+        if (ra < 0.0 && rb < 0.0) || ra > BIG_RADIUS || rb > BIG_RADIUS {
+            continue; // H-H, or a large atom (searched separately)
+        }
+        let cut = ra.abs() + rb.abs() + tolerance;
+        if d2 < cut * cut {
+            let (i, j) = (si[a], si[b]);
+            out.push(if i < j { [i, j] } else { [j, i] });
+        }
+    }
 }
 
 /// Normalises bond pairs in place: `a < b`, no self-bonds, no pair naming an atom `>= n_atoms`,
@@ -220,7 +275,7 @@ mod tests {
             s ^= s << 17;
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        let kinds = [Element::C, Element::N, Element::O, Element::H, Element::H, Element::S, Element(30), Element(0)];
+        let kinds = [Element::C, Element::N, Element::O, Element::H, Element::H, Element::S, Element(30), Element(0), Element(55), Element(12)];
         let mut pos = Vec::new();
         let mut el = Vec::new();
         for _ in 0..3000 {

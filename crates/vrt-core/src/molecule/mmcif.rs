@@ -378,12 +378,14 @@ fn num(v: Option<&[u8]>) -> Option<f32> {
     super::parse_f32(b)
 }
 
+/// Label asym id, label seq id, auth seq id, insertion code and label atom name of an atom.
+type SiteKey<'a> = [Option<&'a [u8]>; 5];
+
 /// Atom rows kept from `_atom_site`, with what struct_conn and assemblies need.
 struct SiteRows<'a> {
     atoms: Vec<Atom>,
     alt: Vec<u8>,
-    /// Label asym id, label seq id, auth seq id, insertion code and label atom name of each atom.
-    keys: Vec<[Option<&'a [u8]>; 5]>,
+    keys: Vec<SiteKey<'a>>,
 }
 
 fn letters_element(b: &[u8]) -> Option<Element> {
@@ -496,7 +498,7 @@ fn read_atom_site<'a>(site: &Category<'a>, opts: &MoleculeOptions) -> Result<(Si
 type ConnKey<'a> = (&'a [u8], &'a [u8], &'a [u8], &'a [u8]);
 
 /// [`ConnKey`] from (label asym, label seq, auth seq, insertion code, label atom).
-fn conn_key<'a>(k: [Option<&'a [u8]>; 5], use_auth: bool, use_ins: bool) -> ConnKey<'a> {
+fn conn_key<'a>(k: SiteKey<'a>, use_auth: bool, use_ins: bool) -> ConnKey<'a> {
     let seq = if use_auth { k[2] } else { k[1] };
     let ins = if use_ins { k[3].unwrap_or(b"") } else { b"" };
     (k[0].unwrap_or(b""), seq.unwrap_or(b""), ins, k[4].unwrap_or(b""))
@@ -528,7 +530,7 @@ impl std::hash::Hasher for FnvHasher {
 }
 
 /// `struct_conn` bonds between kept atoms (see the module comment for which are taken).
-fn struct_conn_bonds<'a>(conn: &Category<'a>, keys: &[[Option<&'a [u8]>; 5]]) -> Vec<[u32; 2]> {
+fn struct_conn_bonds<'a>(conn: &Category<'a>, keys: &[SiteKey<'a>]) -> Vec<[u32; 2]> {
     let ty = conn.column("conn_type_id");
     let cols = |p: char| {
         let n = |s: &str| conn.column(&s.replace('#', &p.to_string()));
@@ -710,7 +712,7 @@ pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mo
         return Err(LoadErrorKind::BadData("no atoms (_atom_site has no rows)".into()));
     }
     let keep = resolve_altlocs(&rows.atoms, &rows.alt, opts.altloc);
-    let (atoms, keys): (Vec<Atom>, Vec<[Option<&[u8]>; 5]>) = if keep.len() == rows.atoms.len() {
+    let (atoms, keys): (Vec<Atom>, Vec<SiteKey>) = if keep.len() == rows.atoms.len() {
         (rows.atoms, rows.keys)
     } else {
         let mut slots: Vec<Option<Atom>> = rows.atoms.into_iter().map(Some).collect();
