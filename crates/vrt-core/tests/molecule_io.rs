@@ -238,6 +238,11 @@ fn hand_checked_bonds_of_two_alanines() {
     let want: Vec<[u32; 2]> = vec![[0, 1], [1, 2], [2, 3], [2, 5], [3, 4], [3, 6], [6, 7], [7, 8], [7, 10], [8, 9], [8, 11]];
     assert_eq!(m.bonds, want);
     assert_eq!(m.residue_count(), 4);
+    // The same with CRLF line ends, and with a TER record and a blank line in between.
+    let crlf = ALA_ALA.replace("ATOM    331", "TER\n\nATOM    331").replace('\n', "\r\n");
+    let m2 = load_molecule(&write("ala-crlf.pdb", crlf.as_bytes())).unwrap();
+    assert_eq!(m2.bonds, want);
+    assert_eq!(m2.atoms, m.atoms);
 }
 
 #[test]
@@ -505,7 +510,7 @@ fn assembly_operator_products() {
 fn bad_input_is_an_error_naming_the_file() {
     let line = "ATOM      1  N   MET A   1     -68.369 -25.337  40.428  1.00 94.93           N\n";
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
-        ("truncated.pdb", line[..40].as_bytes().to_vec(), "truncated"),
+        ("truncated.pdb", line.as_bytes()[..40].to_vec(), "truncated"),
         ("nan.pdb", line.replace("-25.337", "  abc  ").into_bytes(), "not a number"),
         ("empty.pdb", b"HEADER    NOTHING\nEND\n".to_vec(), "no atoms"),
         ("empty.cif", b"data_x\n_entry.id x\n".to_vec(), "no atoms"),
