@@ -307,7 +307,9 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
         }
         let mol = &scene.molecules[mi.molecule];
         let parts = mol.assembly_parts(mi.assembly.as_deref()).map_err(|reason| AccelError::BadMolecule { instance: i, reason })?;
+        let tg = Instant::now();
         let full = crate::molecule::build_geometry(mol, &mi.representations);
+        stats.molecule_geometry_time += tg.elapsed();
         if full.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
             || full.cylinders.iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
         {
@@ -335,8 +337,10 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
                 return Err(AccelError::TooLarge("molecule primitives"));
             }
             let pboxes: Vec<Aabb> = primitive_boxes(&geom).into_iter().map(|(lo, hi)| Aabb::new(lo.into(), hi.into())).collect();
+            let tb = Instant::now();
             let mut core_time = Duration::ZERO;
             let bvh = build_cwbvh(&pboxes, params.molecule_blas, &mut core_time);
+            stats.molecule_blas_time += tb.elapsed();
             let first_ref = acc.prim_refs.len() as u32;
             let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
             // Primitives in BLAS order, each kind in its own array.

@@ -492,8 +492,12 @@ pub struct AccelStats {
     /// surface traversal runs the mesh group and then the molecule group on one empty stack, so
     /// it needs the larger of this and `mesh_stack_needed`.
     pub molecule_stack_needed: u32,
-    /// Wall time of the molecule BLAS builds (representations to primitives included).
+    /// Wall time of the molecule group (representations to primitives, BLASes, TLAS).
     pub molecule_build_time: Duration,
+    /// Part of it spent turning representations into spheres and cylinders.
+    pub molecule_geometry_time: Duration,
+    /// Part of it spent in obvhs building the molecule BLASes.
+    pub molecule_blas_time: Duration,
 }
 
 /// Per molecule-instance BLAS facts.
