@@ -12,11 +12,11 @@
 //! same or in adjacent cells; the rare atoms with a larger radius (metals, iodine) each search
 //! the cells within their own longest bond.
 //! Atoms are counting-sorted by cell; each cell is paired with itself and its 13 "forward"
-//! neighbours, so every pair of atoms is tested exactly once. Single-threaded: ~1.2M atoms (4UPY
-//! on a lattice) bond in about 0.2-0.4 s of CPU time on this project's 2-core test machine (see
-//! `benches/molecule_read.rs`).
+//! neighbours, so every pair of atoms is tested exactly once. Slabs of the grid run in parallel
+//! (rayon) from 20,000 atoms on; see `benches/molecule_read.rs` for timings.
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 use super::{Atom, BondSource, Element};
 
@@ -38,6 +38,15 @@ pub fn distance_bonds(atoms: &[Atom]) -> Vec<[u32; 2]> {
 /// Distance bonds of atoms given by positions and elements (same length; extra entries of the
 /// longer slice are ignored); pairs `a < b`, sorted.
 pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: f32) -> Vec<[u32; 2]> {
+    grid_bonds(positions, elements, tolerance, true)
+}
+
+/// [`distance_bonds_with`] on the calling thread only (the reference for the parallel search).
+pub fn distance_bonds_serial(positions: &[Vec3], elements: &[Element], tolerance: f32) -> Vec<[u32; 2]> {
+    grid_bonds(positions, elements, tolerance, false)
+}
+
+fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel: bool) -> Vec<[u32; 2]> {
     let n = positions.len().min(elements.len()).min(u32::MAX as usize);
     if n < 2 {
         return Vec::new();
@@ -116,45 +125,61 @@ pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: 
     drop(fill);
     drop(cell_id);
 
-    let mut out: Vec<[u32; 2]> = Vec::with_capacity(n + n / 4);
     let reach2 = reach * reach;
     // The 13 "forward" neighbours of a cell (half of the 26, so each pair of cells is visited
     // once): x+1 in the same row, and x-1..=x+1 in the rows (y+1, z), (y-1, z+1), (y, z+1) and
     // (y+1, z+1). Three cells of a row are contiguous in the sorted order, so they are one range
-    // (5 ranges instead of 13 lookups: 1.2M atoms bond in about half the time).
+    // (5 ranges instead of 13 lookups). Slabs of z planes run in parallel (each cell's pairs are
+    // found by the slab that holds the cell).
     const ROWS: [[isize; 2]; 4] = [[1, 0], [-1, 1], [0, 1], [1, 1]];
-    for z in 0..nz {
-        for y in 0..ny {
-            let row = flat([0, y, z]);
-            for x in 0..nx {
-                let c = row + x;
-                let (s0, s1) = (start[c] as usize, start[c + 1] as usize);
-                if s0 == s1 {
-                    continue;
-                }
-                // Own cell and the next one in the row: pairs after `a` in the sorted order.
-                let own_end = if x + 1 < nx { start[c + 2] as usize } else { s1 };
-                for a in s0..s1 {
-                    pair_block(&sp, &si, a, a + 1..own_end, reach2, tolerance, &mut out);
-                }
-                let (x0, x1) = (x.saturating_sub(1), (x + 1).min(nx - 1));
-                for [dy, dz] in ROWS {
-                    let (qy, qz) = (y as isize + dy, z as isize + dz);
-                    if qy < 0 || qy >= ny as isize || qz >= nz as isize {
+    let slab = |zs: std::ops::Range<usize>| -> Vec<[u32; 2]> {
+        let mut out = Vec::new();
+        for z in zs {
+            for y in 0..ny {
+                let row = flat([0, y, z]);
+                for x in 0..nx {
+                    let c = row + x;
+                    let (s0, s1) = (start[c] as usize, start[c + 1] as usize);
+                    if s0 == s1 {
                         continue;
                     }
-                    let r = flat([0, qy as usize, qz as usize]);
-                    let (t0, t1) = (start[r + x0] as usize, start[r + x1 + 1] as usize);
-                    if t0 == t1 {
-                        continue;
-                    }
+                    // Own cell and the next one in the row: pairs after `a` in the sorted order.
+                    let own_end = if x + 1 < nx { start[c + 2] as usize } else { s1 };
                     for a in s0..s1 {
-                        pair_block(&sp, &si, a, t0..t1, reach2, tolerance, &mut out);
+                        pair_block(&sp, &si, a, a + 1..own_end, reach2, tolerance, &mut out);
+                    }
+                    let (x0, x1) = (x.saturating_sub(1), (x + 1).min(nx - 1));
+                    for [dy, dz] in ROWS {
+                        let (qy, qz) = (y as isize + dy, z as isize + dz);
+                        if qy < 0 || qy >= ny as isize || qz >= nz as isize {
+                            continue;
+                        }
+                        let r = flat([0, qy as usize, qz as usize]);
+                        let (t0, t1) = (start[r + x0] as usize, start[r + x1 + 1] as usize);
+                        if t0 == t1 {
+                            continue;
+                        }
+                        for a in s0..s1 {
+                            pair_block(&sp, &si, a, t0..t1, reach2, tolerance, &mut out);
+                        }
                     }
                 }
             }
         }
-    }
+        out
+    };
+    let mut out: Vec<[u32; 2]> = if !parallel || n < 20_000 {
+        slab(0..nz)
+    } else {
+        let chunks = (rayon::current_num_threads() * 4).clamp(1, nz);
+        let per = nz.div_ceil(chunks);
+        let parts: Vec<Vec<[u32; 2]>> = (0..chunks).into_par_iter().map(|k| slab((k * per).min(nz)..((k + 1) * per).min(nz))).collect();
+        let mut all = Vec::with_capacity(parts.iter().map(Vec::len).sum::<usize>() + n / 64);
+        for p in parts {
+            all.extend_from_slice(&p);
+        }
+        all
+    };
     if r_max > BIG_RADIUS {
         // Pairs with a large atom: all cells within `big_reach` of it (every pair once: a large
         // atom pairs with small ones, and with large ones of a higher sorted index).
@@ -186,7 +211,11 @@ pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: 
             }
         }
     }
-    out.sort_unstable();
+    if parallel && out.len() > 100_000 {
+        out.par_sort_unstable();
+    } else {
+        out.sort_unstable();
+    }
     out
 }
 
@@ -286,6 +315,27 @@ mod tests {
         let want = brute(&pos, &el, DEFAULT_TOLERANCE);
         assert!(want.len() > 1000, "{}", want.len());
         assert_eq!(got, want);
+    }
+
+    #[test]
+    fn parallel_equals_serial() {
+        // 80k atoms in a 100 Å box (parallel from 20k on), with H and metals.
+        let mut s = 0x853c49e6748fea9bu64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let kinds = [Element::C, Element::N, Element::O, Element::H, Element(15), Element(26), Element(11)];
+        let (mut pos, mut el) = (Vec::new(), Vec::new());
+        for _ in 0..80_000 {
+            pos.push(Vec3::new(rnd(), rnd(), rnd()) * 100.0);
+            el.push(kinds[(rnd() * kinds.len() as f32) as usize % kinds.len()]);
+        }
+        let par = distance_bonds_with(&pos, &el, DEFAULT_TOLERANCE);
+        assert!(par.len() > 5_000, "{}", par.len());
+        assert_eq!(par, distance_bonds_serial(&pos, &el, DEFAULT_TOLERANCE));
     }
 
     #[test]
