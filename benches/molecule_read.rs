@@ -1,7 +1,8 @@
 //! Molecule readers and distance bonding: `load_molecule` on the real files in `tests/data/`
 //! (read, parse, bond), `parse_mmcif` on a synthetic ~54k-atom mmCIF made in memory (1U19's
-//! `_atom_site` rows repeated 9 times with shifted coordinates and new ids), and the grid
-//! distance bonder on ~1M atoms (4UPY repeated on a lattice of non-overlapping copies).
+//! `_atom_site` rows repeated 9 times with shifted coordinates and new ids; its `struct_conn`
+//! rows resolve to the first copy only), and the grid distance bonder on ~1.2M atoms (4UPY
+//! repeated on a 5x5x4 lattice of non-overlapping copies), parallel (rayon) and serial.
 //!
 //! Run: `cargo bench --bench molecule_read` (add `-- --quick` for a shorter run).
 
@@ -93,8 +94,11 @@ fn molecule_read(c: &mut Criterion) {
     let mut group = c.benchmark_group("distance_bonds");
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(5));
     group.throughput(Throughput::Elements(pos.len() as u64));
-    group.bench_function(BenchmarkId::from_parameter(pos.len()), |b| {
+    group.bench_function(BenchmarkId::new("parallel", pos.len()), |b| {
         b.iter(|| bonds::distance_bonds_with(std::hint::black_box(&pos), &el, bonds::DEFAULT_TOLERANCE))
+    });
+    group.bench_function(BenchmarkId::new("serial", pos.len()), |b| {
+        b.iter(|| bonds::distance_bonds_serial(std::hint::black_box(&pos), &el, bonds::DEFAULT_TOLERANCE))
     });
     group.finish();
 }
