@@ -259,6 +259,10 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
 pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
+    if !a.inputs.is_empty() && !(a.inputs.len() == 1 && is_scene_file(&a.inputs[0])) {
+        // Files given directly: frame them for the final image size.
+        scene.fit_camera();
+    }
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));
