@@ -1,0 +1,449 @@
+//! `vrt.Scene`: volumes, meshes, lights, camera and settings, as in a scene file.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use glam::{Mat3, Vec3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde_json::Value;
+use vrt_core::io::{LoadOptions, RawSpec, Units};
+use vrt_core::{Camera, Light, Projection, Scene};
+
+use crate::convert::{self, AxisOrder};
+use crate::errors::*;
+
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
+
+/// A scene. Settings are keyword arguments with the scene file's `[settings]` names.
+#[pyclass(name = "Scene", module = "vrt", subclass)]
+pub struct PyScene {
+    pub scene: Scene,
+    /// Until the camera is placed (`look_at`, `camera = ...`, `fit`, a loaded scene file),
+    /// adding a volume or mesh fits it to the scene, as a scene file without `[camera]` does.
+    pub camera_placed: bool,
+    /// Identifies this scene to a renderer's cache of prepared (uploaded) scenes.
+    pub id: u64,
+    /// Bumped by every change that needs a new upload (volumes, meshes, transfer functions).
+    pub generation: u64,
+    /// Volumes and meshes made from arrays (written beside the scene file by `save`).
+    pub in_memory_volumes: Vec<usize>,
+    pub in_memory_meshes: Vec<usize>,
+}
+
+fn default_light() -> Light {
+    Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 }
+}
+
+impl PyScene {
+    pub fn from_scene(scene: Scene, camera_placed: bool) -> Self {
+        Self { scene, camera_placed, id: NEXT_ID.fetch_add(1, Ordering::Relaxed), generation: 0, in_memory_volumes: vec![], in_memory_meshes: vec![] }
+    }
+
+    fn changed(&mut self) {
+        self.generation += 1;
+        if !self.camera_placed {
+            self.scene.fit_camera();
+        }
+    }
+
+    fn check_volume(&self, instance: usize) -> PyResult<()> {
+        if instance >= self.scene.volume_instances.len() {
+            return Err(arg_err(format!("no volume instance {instance} (the scene has {})", self.scene.volume_instances.len())));
+        }
+        Ok(())
+    }
+
+    fn camera_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::json_to_py(py, &serde_json::to_value(self.scene.camera).expect("serialisable"))
+    }
+}
+
+#[pymethods]
+impl PyScene {
+    /// `Scene(**settings)`: an empty scene with one white directional light (as a scene file
+    /// without `[[lights]]`), the default settings overridden by the keyword arguments.
+    #[new]
+    #[pyo3(signature = (**settings))]
+    fn new(settings: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut scene = Scene::default();
+        scene.lights.push(default_light());
+        if let Some(kw) = settings {
+            convert::apply_settings(&mut scene.settings, kw)?;
+        }
+        Ok(Self::from_scene(scene, false))
+    }
+
+    /// Adds a volume from a 3-D numpy array; returns its volume instance index.
+    ///
+    /// `array[z, y, x]` (the default `axes="zyx"`, as mrcfile gives it; x varies fastest in a
+    /// C-ordered array) or `array[x, y, z]` with `axes="xyz"`. The centre of voxel `[0, 0, 0]`
+    /// lies at `origin`, and neighbouring voxel centres are `spacing` apart along x, y and z
+    /// (both given in x, y, z order), so the box spans `origin - spacing/2` to
+    /// `origin + (n - 1/2) * spacing`: the placement vrt's MRC reader gives a map whose header
+    /// ORIGIN is `origin` and whose voxel size is `spacing`.
+    ///
+    /// dtypes: uint8, int8, uint16, int16, float32 are stored as they are; float64 is converted
+    /// to float32. vrt keeps its own x-fastest copy of the voxels (the GPU upload reads it): a
+    /// C-ordered `zyx` array (or a Fortran-ordered `xyz` one) is copied with one memcpy, any
+    /// other layout (Fortran order, strided slices) in one strided pass; no temporary copy is
+    /// made in either case.
+    #[pyo3(signature = (array, spacing=None, origin=None, transfer=None, *, axes="zyx", name=None, transform=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_volume(
+        &mut self,
+        py: Python<'_>,
+        array: &Bound<'_, PyAny>,
+        spacing: Option<&Bound<'_, PyAny>>,
+        origin: Option<&Bound<'_, PyAny>>,
+        transfer: Option<&Bound<'_, PyAny>>,
+        axes: &str,
+        name: Option<String>,
+        transform: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<usize> {
+        let order = AxisOrder::parse(axes)?;
+        let spacing = match spacing {
+            Some(s) if !s.is_none() => convert::vec3(s, "add_volume: spacing")?,
+            _ => Vec3::ONE,
+        };
+        let origin = match origin {
+            Some(o) if !o.is_none() => convert::vec3(o, "add_volume: origin")?,
+            _ => Vec3::ZERO,
+        };
+        let t = convert::transform(transform)?;
+        let name = name.unwrap_or_else(|| format!("array{}", self.scene.volumes.len()));
+        let vol = convert::volume_from_array(py, array, spacing, origin, order, name)?;
+        let tf = convert::transfer(transfer, &vol.stats)?;
+        let i = self.scene.add_volume(vol, t, tf);
+        self.in_memory_volumes.push(self.scene.volumes.len() - 1);
+        self.changed();
+        Ok(i)
+    }
+
+    /// Adds a triangle mesh from `vertices` (N, 3) and `faces` (M, 3) vertex indices; returns
+    /// its mesh instance index. `material` is a dict with the scene file's keys (`diffuse`,
+    /// `specular`, `shininess`, `opacity`). Normals are area-weighted vertex normals.
+    #[pyo3(signature = (vertices, faces, *, material=None, transform=None, name=None))]
+    fn add_mesh(
+        &mut self,
+        vertices: &Bound<'_, PyAny>,
+        faces: &Bound<'_, PyAny>,
+        material: Option<&Bound<'_, PyAny>>,
+        transform: Option<&Bound<'_, PyAny>>,
+        name: Option<String>,
+    ) -> PyResult<usize> {
+        let mat = convert::material(material)?;
+        let t = convert::transform(transform)?;
+        let name = name.unwrap_or_else(|| format!("mesh{}", self.scene.meshes.len()));
+        let mesh = convert::mesh_from_arrays(vertices, faces, mat, name)?;
+        let i = self.scene.add_mesh(mesh, t);
+        // As the instance material, so that a saved scene file keeps it.
+        self.scene.mesh_instances[i].material_override = Some(mat);
+        self.in_memory_meshes.push(self.scene.meshes.len() - 1);
+        self.changed();
+        Ok(i)
+    }
+
+    /// Loads a volume or mesh file of any format vrt reads (MRC/CCP4, DX, cube, NRRD, raw with
+    /// `raw={"dims": [...], "type": "u8", ...}`, OBJ); returns the new volume or mesh instance
+    /// index. A volume takes `transfer` (default: the grey preset, as in scene files).
+    #[pyo3(signature = (path, transfer=None, *, raw=None, cube_units=None, transform=None, material=None, name=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn load(
+        &mut self,
+        py: Python<'_>,
+        path: PathBuf,
+        transfer: Option<&Bound<'_, PyAny>>,
+        raw: Option<&Bound<'_, PyAny>>,
+        cube_units: Option<&str>,
+        transform: Option<&Bound<'_, PyAny>>,
+        material: Option<&Bound<'_, PyAny>>,
+        name: Option<String>,
+    ) -> PyResult<usize> {
+        let t = convert::transform(transform)?;
+        if vrt_core::io::is_mesh_path(&path) {
+            let mat = material.filter(|m| !m.is_none()).map(|m| convert::material(Some(m))).transpose()?;
+            let mut mesh = py.detach(|| guard(|| vrt_core::io::load_mesh(&path).map_err(load_err)))?;
+            if let Some(n) = name {
+                mesh.name = n;
+            }
+            let i = self.scene.add_mesh(mesh, t);
+            self.scene.mesh_instances[i].material_override = mat;
+            self.changed();
+            return Ok(i);
+        }
+        let mut opts = LoadOptions::default();
+        if let Some(r) = raw.filter(|r| !r.is_none()) {
+            opts.raw = Some(convert::from_json::<RawSpec>(convert::to_json(r, "raw")?, "raw")?);
+        }
+        if let Some(u) = cube_units {
+            opts.cube_units = Some(convert::from_json::<Units>(Value::from(u), "cube_units")?);
+        }
+        let mut vol = py.detach(|| guard(|| vrt_core::io::load_volume_with(&path, &opts).map_err(load_err)))?;
+        if let Some(n) = name {
+            vol.name = n;
+        }
+        let tf = convert::transfer(transfer, &vol.stats)?;
+        let i = self.scene.add_volume(vol, t, tf);
+        self.changed();
+        Ok(i)
+    }
+
+    /// Replaces the transfer function of volume instance `instance`.
+    fn set_transfer(&mut self, instance: usize, transfer: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.check_volume(instance)?;
+        let v = self.scene.volume_instances[instance].volume;
+        let tf = convert::transfer(Some(transfer), &self.scene.volumes[v].stats)?;
+        self.scene.volume_instances[instance].transfer = tf;
+        self.generation += 1;
+        Ok(())
+    }
+
+    /// What vrt knows of volume instance `instance`: name, dims (x, y, z), voxel type,
+    /// format, source file, spacing, origin, value statistics, the transfer function's points,
+    /// `unit_to_world` (4x4, rows: the unit cube [0, 1]^3 to the world box, instance transform
+    /// included) and `reference_length` (the world length over which a transfer-function alpha
+    /// applies: the shortest voxel edge).
+    fn volume_info<'py>(&self, py: Python<'py>, instance: usize) -> PyResult<Bound<'py, PyAny>> {
+        self.check_volume(instance)?;
+        let vi = &self.scene.volume_instances[instance];
+        let v = &self.scene.volumes[vi.volume];
+        let m = vi.transform * v.unit_to_world();
+        let st = &v.stats;
+        let info = serde_json::json!({
+            "name": v.name,
+            "dims": v.dims,
+            "voxel_type": v.data.voxel_type().name(),
+            "format": v.format,
+            "source": v.source.as_ref().map(|p| p.display().to_string()),
+            "spacing": v.voxel_size().to_array(),
+            "origin": v.origin.to_array(),
+            "stats": { "min": st.min, "max": st.max, "mean": st.mean, "std": st.std, "rms": st.rms, "nan_count": st.nan_count, "inf_count": st.inf_count },
+            "transfer": vrt_core::scene_file::TransferSpec::from_transfer(&vi.transfer),
+            "unit_to_world": m.transpose().to_cols_array_2d(),
+            "reference_length": vrt_gpu::renderer::instance_reference_length(&self.scene, instance),
+            "visible": vi.visible,
+        });
+        convert::json_to_py(py, &info)
+    }
+
+    /// Number of volume instances.
+    #[getter]
+    fn volume_count(&self) -> usize {
+        self.scene.volume_instances.len()
+    }
+
+    /// Number of mesh instances.
+    #[getter]
+    fn mesh_count(&self) -> usize {
+        self.scene.mesh_instances.len()
+    }
+
+    // --- camera ---------------------------------------------------------------------------
+
+    /// Places the camera at `eye` looking at `target`. `fov_y_deg` switches to (or sets) a
+    /// perspective projection, `orthographic_height` to an orthographic one; otherwise the
+    /// projection stays.
+    #[pyo3(signature = (eye, target, up=None, *, fov_y_deg=None, orthographic_height=None))]
+    fn look_at(
+        &mut self,
+        eye: &Bound<'_, PyAny>,
+        target: &Bound<'_, PyAny>,
+        up: Option<&Bound<'_, PyAny>>,
+        fov_y_deg: Option<f32>,
+        orthographic_height: Option<f32>,
+    ) -> PyResult<()> {
+        let mut cam = self.scene.camera;
+        cam.eye = convert::vec3(eye, "look_at: eye")?;
+        cam.target = convert::vec3(target, "look_at: target")?;
+        cam.up = match up {
+            Some(u) if !u.is_none() => convert::vec3(u, "look_at: up")?,
+            _ => Vec3::Y,
+        };
+        match (fov_y_deg, orthographic_height) {
+            (Some(_), Some(_)) => return Err(arg_err("look_at: give fov_y_deg or orthographic_height, not both")),
+            (Some(f), None) => cam.projection = Projection::Perspective { fov_y_deg: f },
+            (None, Some(h)) => cam.projection = Projection::Orthographic { height: h },
+            (None, None) => {}
+        }
+        cam.validate().map_err(|e| arg_err(format!("look_at: {e}")))?;
+        self.scene.camera = cam;
+        self.camera_placed = true;
+        Ok(())
+    }
+
+    /// Moves the camera back along its view direction until the whole scene is in view.
+    fn fit(&mut self) {
+        self.scene.fit_camera();
+        self.camera_placed = true;
+    }
+
+    /// Orbits the camera about its target: `yaw_deg` about the up vector, then `pitch_deg`
+    /// about the camera's right axis (positive looks from higher up).
+    #[pyo3(signature = (yaw_deg, pitch_deg=0.0))]
+    fn orbit(&mut self, yaw_deg: f32, pitch_deg: f32) -> PyResult<()> {
+        if !(yaw_deg.is_finite() && pitch_deg.is_finite()) {
+            return Err(arg_err(format!("orbit: angles {yaw_deg}, {pitch_deg} must be finite")));
+        }
+        let c = &mut self.scene.camera;
+        let up = c.up.normalize_or(Vec3::Y);
+        let offset = c.eye - c.target;
+        let right = (-offset).cross(up).normalize_or(Vec3::X);
+        let r = Mat3::from_axis_angle(right, -pitch_deg.to_radians()) * Mat3::from_axis_angle(up, yaw_deg.to_radians());
+        let new_offset = r * offset;
+        if new_offset.normalize_or_zero().cross(up).length() < 1e-4 {
+            return Err(arg_err("orbit: the camera would look straight along its up vector"));
+        }
+        c.eye = c.target + new_offset;
+        self.camera_placed = true;
+        Ok(())
+    }
+
+    /// The camera as a scene-file dict (`eye`, `target`, `up`, `projection`); assign a dict
+    /// with the same keys to replace it.
+    #[getter]
+    fn get_camera<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.camera_dict(py)
+    }
+
+    #[setter]
+    fn set_camera(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut base = serde_json::to_value(self.scene.camera).expect("serialisable");
+        let given = convert::to_json(value, "camera")?;
+        let Value::Object(g) = given else { return Err(arg_err("camera: expected a dict with eye, target, up, projection")) };
+        for (k, v) in g {
+            if !base.as_object().expect("object").contains_key(&k) {
+                return Err(arg_err(format!("unknown camera key `{k}` (known: eye, target, up, projection)")));
+            }
+            base[&k] = v;
+        }
+        let cam: Camera = convert::from_json(base, "camera")?;
+        cam.validate().map_err(|e| arg_err(format!("camera: {e}")))?;
+        self.scene.camera = cam;
+        self.camera_placed = true;
+        Ok(())
+    }
+
+    // --- lights ---------------------------------------------------------------------------
+
+    /// Adds a light with the scene file's keys: `type="directional"` with `direction` (from the
+    /// light into the scene) or `type="point"` with `position`; `color`, `intensity`.
+    #[pyo3(signature = (**light))]
+    fn add_light(&mut self, py: Python<'_>, light: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let d = match light {
+            Some(d) => d.clone(),
+            None => PyDict::new(py),
+        };
+        let l = convert::light(d.as_any())?;
+        self.scene.lights.push(l);
+        Ok(())
+    }
+
+    /// Removes every light (surfaces then show only the ambient term).
+    fn clear_lights(&mut self) {
+        self.scene.lights.clear();
+    }
+
+    /// The lights as scene-file dicts; assign a list of dicts to replace them.
+    #[getter]
+    fn get_lights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::json_to_py(py, &serde_json::to_value(&self.scene.lights).expect("serialisable"))
+    }
+
+    #[setter]
+    fn set_lights(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut lights = Vec::new();
+        for (i, item) in value.try_iter()?.enumerate() {
+            lights.push(convert::light(&item?).map_err(|e| arg_err(format!("lights[{i}]: {e}")))?);
+        }
+        self.scene.lights = lights;
+        Ok(())
+    }
+
+    // --- settings -------------------------------------------------------------------------
+
+    /// Changes settings by keyword, with the scene file's `[settings]` names: `width`, `height`,
+    /// `step_size`, `shadows`, `volume_shadows`, `transparency`, `max_layers`, `ao` (a dict of
+    /// `enabled`, `radius_voxels`, `surface_radius`, `directions`, `steps`, `strength`, or a
+    /// bool), `background` (3 or 4 numbers), `ambient`, `empty_space_skipping`,
+    /// `adaptive_step`, `early_termination`.
+    #[pyo3(signature = (**settings))]
+    fn set(&mut self, settings: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        if let Some(kw) = settings {
+            convert::apply_settings(&mut self.scene.settings, kw)?;
+        }
+        Ok(())
+    }
+
+    /// The settings as a scene-file dict (a copy: change them with `set(...)`).
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::json_to_py(py, &serde_json::to_value(self.scene.settings).expect("serialisable"))
+    }
+
+    // --- files ----------------------------------------------------------------------------
+
+    /// The scene-file TOML text, with file paths relative to `relative_to` (a directory,
+    /// default the current one). A volume or mesh made from arrays has no file to name: this
+    /// raises `SceneError` for such a scene; `save(path)` writes their data beside the scene
+    /// file and works for every scene.
+    #[pyo3(signature = (relative_to=None))]
+    fn to_toml(&self, relative_to: Option<PathBuf>) -> PyResult<String> {
+        let dir = relative_to.unwrap_or_else(|| PathBuf::from("."));
+        let unsaved = self.scene.volumes.iter().filter(|v| v.source.is_none() && v.format.starts_with("numpy")).count()
+            + self.in_memory_meshes.iter().filter(|&&i| self.scene.meshes[i].source.is_none()).count();
+        if unsaved > 0 {
+            return Err(SceneError::new_err(format!(
+                "{unsaved} volume(s) or mesh(es) of this scene come from arrays and have no file for to_toml() to name; \
+                 scene.save(path) writes them beside the scene file (as .raw and .obj) and then the TOML"
+            )));
+        }
+        vrt_core::scene_file::scene_to_string(&self.scene, &dir, std::path::Path::new("<scene>")).map_err(scene_err)
+    }
+
+    /// Writes the scene file `path`. Volumes and meshes made from arrays are first written
+    /// beside it as `<stem>.volume<i>.raw` (little-endian voxels, x fastest; the scene file
+    /// records dims, type and spacing, and the origin moves into the instance transform) and
+    /// `<stem>.mesh<i>.obj`; `vrt.load_scene(path)` reads it all back.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let (scene, vols, meshes) = (&self.scene, &self.in_memory_volumes, &self.in_memory_meshes);
+        py.detach(|| {
+            guard(|| {
+                let with_files = crate::sidecar::with_sidecars(scene, &path, vols, meshes).map_err(scene_err)?;
+                vrt_core::scene_file::save_scene(&with_files, &path).map_err(scene_err)
+            })
+        })
+    }
+
+    /// Moves the contents of `other` into this scene (used by `vrt.load_scene` to fill an
+    /// instance of a Python subclass); `other` is left empty.
+    fn _take_from(&mut self, other: &Bound<'_, PyScene>) -> PyResult<()> {
+        let mut o = other.try_borrow_mut()?;
+        self.scene = std::mem::take(&mut o.scene);
+        self.camera_placed = o.camera_placed;
+        self.in_memory_volumes = std::mem::take(&mut o.in_memory_volumes);
+        self.in_memory_meshes = std::mem::take(&mut o.in_memory_meshes);
+        self.generation += 1;
+        o.generation += 1;
+        Ok(())
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.scene;
+        format!(
+            "vrt.Scene({} volume instance(s), {} mesh instance(s), {} light(s), {}x{})",
+            s.volume_instances.len(),
+            s.mesh_instances.len(),
+            s.lights.len(),
+            s.settings.width,
+            s.settings.height
+        )
+    }
+}
+
+/// Reads a scene file (TOML; see the README's scene-file section) into a `Scene`.
+#[pyfunction]
+pub fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
+    let scene = py.detach(|| guard(|| vrt_core::scene_file::load_scene(&path).map_err(scene_err)))?;
+    Ok(PyScene::from_scene(scene, true))
+}
