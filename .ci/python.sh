@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# CI for the Python package: builds the `vrt` wheel with maturin (reusing the workspace's
+# target/ directory, so the Rust crates built by `cargo test --release` are not rebuilt),
+# installs it into a fresh venv and runs the pytest suite on whatever adapter wgpu finds
+# (lavapipe in CI: .ci/run installs it before calling this). Exits non-zero on any failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+if ! "$PY" -m venv --help >/dev/null 2>&1 && command -v apt-get >/dev/null; then
+  apt-get install -y -qq python3 python3-venv python3-pip >/dev/null
+fi
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}; chmod 700 "$XDG_RUNTIME_DIR"
+WORK=$(mktemp -d)
+"$PY" -m venv "$WORK/venv"
+VPY="$WORK/venv/bin/python"
+"$VPY" -m pip install -q --upgrade pip
+"$VPY" -m pip install -q maturin numpy pytest mrcfile
+# Optional dependency: without it the colormap test is skipped, nothing else changes.
+"$VPY" -m pip install -q matplotlib || echo "python.sh: matplotlib did not install; the colormap test will be skipped"
+# The wheel (abi3, Python >= 3.9).
+(cd python && "$WORK/venv/bin/maturin" build --release -i "$VPY" --out "$WORK/wheels")
+"$VPY" -m pip install -q --force-reinstall --no-deps "$WORK"/wheels/vrt-*.whl
+# From the repository root, so that `import vrt` finds the installed wheel, not python/vrt/.
+"$VPY" -m pytest -q -rs python/tests
+# The benchmark script runs (a tiny configuration: a run, not a timing).
+"$VPY" python/bench_render.py --size 32 --width 64 --height 48 --frames 2 --warmup 1
+rm -rf "$WORK"
