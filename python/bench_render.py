@@ -10,12 +10,19 @@ line. The issue's bound: Python <= 1.1x (Rust render + copy-out).
 """
 
 import argparse
+import os
 import statistics
+import sys
 import time
 
 import numpy as np
 
-import vrt
+# Run as a script, Python would put python/ first on the path and import the source tree's
+# vrt/ (which has no compiled module): use the installed package.
+_here = os.path.dirname(os.path.abspath(__file__))
+sys.path = [p for p in sys.path if os.path.abspath(p or ".") != _here]
+
+import vrt  # noqa: E402
 
 
 def volume(n, dtype):
