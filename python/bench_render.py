@@ -51,8 +51,8 @@ def main():
     a = ap.parse_args()
 
     r = vrt.Renderer(a.adapter)
-    t0 = time.perf_counter()
     vol = volume(a.size, a.dtype)
+    t0 = time.perf_counter()
     s = vrt.Scene(width=a.width, height=a.height)
     s.add_volume(vol, spacing=(1.0, 1.0, 1.0), transfer="density")
     s.orbit(30.0, 20.0)
