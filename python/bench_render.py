@@ -63,22 +63,22 @@ def main():
     for _ in range(a.warmup):
         r.render(s)
     # Interleaved, so that a busy machine slows both sides alike.
-    py, rs_render, rs_read, rs_total, rs_gpu = [], [], [], [], []
+    py, rs_render, rs_read, rs_total = [], [], [], []
     for _ in range(a.frames):
         t = time.perf_counter()
         img = r.render(s)
         py.append((time.perf_counter() - t) * 1e3)
         del img
-        one = r.time_frames(s, frames=1, warmup=0)
+        one = r.time_frames(s, frames=1, warmup=0, gpu_timestamps=False)
         rs_render.append(one["render_ms"])
         rs_read.append(one["readback_ms"])
         rs_total.append(one["total_ms"])
-        if one["gpu_ms"] is not None:
-            rs_gpu.append(one["gpu_ms"])
     rust = {"render_ms": statistics.median(rs_render), "readback_ms": statistics.median(rs_read), "total_ms": statistics.median(rs_total)}
     py_ms = statistics.median(py)
     ratio = py_ms / rust["total_ms"]
-    gpu = f"{statistics.median(rs_gpu):.2f} ms" if rs_gpu else "n/a"
+    # GPU time of the primary pass by timestamps, in separate frames (timing blocks per frame).
+    g = r.time_frames(s, frames=a.frames, warmup=0)["gpu_ms"]
+    gpu = f"{g:.2f} ms" if g is not None else "n/a"
     print(
         f"vrt python bench: adapter {r.adapter}; volume {a.size}^3 {a.dtype} (add_volume {t_add * 1e3:.0f} ms, upload {prepare_ms:.0f} ms); "
         f"{a.width}x{a.height}, median of {a.frames} frames: python render() {py_ms:.2f} ms; "

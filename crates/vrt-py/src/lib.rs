@@ -40,6 +40,12 @@ mod module {
         })
     }
 
+    /// Panics inside the boundary guard (tests that a Rust panic becomes a `VrtError`).
+    #[pyfunction]
+    fn _panic_for_test() -> PyResult<()> {
+        guard(|| panic!("a deliberate test panic"))
+    }
+
     #[pymodule]
     fn _vrt(m: &Bound<'_, PyModule>) -> PyResult<()> {
         let py = m.py();
@@ -52,6 +58,7 @@ mod module {
         m.add_class::<crate::scene::PyScene>()?;
         m.add_class::<crate::renderer::PyRenderer>()?;
         m.add_function(wrap_pyfunction!(adapters, m)?)?;
+        m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
         m.add_function(wrap_pyfunction!(crate::scene::load_scene, m)?)?;
         m.add_function(wrap_pyfunction!(crate::renderer::encode_png, m)?)?;
         m.add_function(wrap_pyfunction!(crate::renderer::rust_constant_box, m)?)?;

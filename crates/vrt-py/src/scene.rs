@@ -221,7 +221,7 @@ impl PyScene {
             "stats": { "min": st.min, "max": st.max, "mean": st.mean, "std": st.std, "rms": st.rms, "nan_count": st.nan_count, "inf_count": st.inf_count },
             "transfer": vrt_core::scene_file::TransferSpec::from_transfer(&vi.transfer),
             "unit_to_world": m.transpose().to_cols_array_2d(),
-            "reference_length": vrt_gpu::renderer::instance_reference_length(&self.scene, instance),
+            "reference_length": guard(|| Ok(vrt_gpu::renderer::instance_reference_length(&self.scene, instance)))?,
             "visible": vi.visible,
         });
         convert::json_to_py(py, &info)
@@ -398,7 +398,7 @@ impl PyScene {
                  scene.save(path) writes them beside the scene file (as .raw and .obj) and then the TOML"
             )));
         }
-        vrt_core::scene_file::scene_to_string(&self.scene, &dir, std::path::Path::new("<scene>")).map_err(scene_err)
+        guard(|| vrt_core::scene_file::scene_to_string(&self.scene, &dir, std::path::Path::new("<scene>")).map_err(scene_err))
     }
 
     /// Writes the scene file `path`. Volumes and meshes made from arrays are first written
