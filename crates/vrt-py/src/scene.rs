@@ -15,7 +15,14 @@ use crate::errors::*;
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
-/// A scene. Settings are keyword arguments with the scene file's `[settings]` names.
+/// `Scene(**settings)`: volumes, meshes, lights, a camera and render settings, as in a scene file.
+///
+/// A new scene is empty with one white directional light (as a scene file without
+/// `[[lights]]`) and the default settings, changed by keyword arguments with the scene file's
+/// `[settings]` names (`Scene(width=640, height=480, ao=True, step_size=0.25)`; see `set`).
+/// Until the camera is placed (`look_at`, `orbit`, `fit`, `camera = {...}`) it is fitted to
+/// the scene whenever a volume or mesh is added. Volume and mesh instances are numbered
+/// separately, in the order they were added.
 #[pyclass(name = "Scene", module = "vrt", subclass)]
 pub struct PyScene {
     pub scene: Scene,
