@@ -6,12 +6,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-if ! "$PY" -m venv --help >/dev/null 2>&1 && command -v apt-get >/dev/null; then
-  apt-get install -y -qq python3 python3-venv python3-pip >/dev/null
-fi
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}; chmod 700 "$XDG_RUNTIME_DIR"
 WORK=$(mktemp -d)
-"$PY" -m venv "$WORK/venv"
+# Debian's python3 makes venvs only with python3-venv (ensurepip) installed.
+if ! { command -v "$PY" >/dev/null && "$PY" -m venv "$WORK/venv" >/dev/null 2>&1; }; then
+  command -v apt-get >/dev/null || { echo "python.sh: $PY cannot make a venv" >&2; exit 1; }
+  apt-get install -y -qq python3 python3-venv python3-pip >/dev/null
+  rm -rf "$WORK/venv"
+  "$PY" -m venv "$WORK/venv"
+fi
 VPY="$WORK/venv/bin/python"
 "$VPY" -m pip install -q --upgrade pip
 "$VPY" -m pip install -q maturin numpy pytest mrcfile
