@@ -36,6 +36,8 @@ VOL = np.zeros((4, 5, 6), np.float32)
         (lambda s: s.load("/nonexistent/map.mrc"), vrt.LoadError, ["/nonexistent/map.mrc"]),
         (lambda s: s.load("notes.txt"), vrt.LoadError, ["unknown file format", ".mrc"]),
         (lambda s: s.set_transfer(3, "grey"), vrt.ArgumentError, ["no volume instance 3"]),
+        (lambda s: s.load("x.mrc", material={"opacity": 0.5}), vrt.ArgumentError, ["material", "meshes"]),
+        (lambda s: s.load("x.obj", transfer="grey"), vrt.ArgumentError, ["transfer", "volumes"]),
     ],
 )
 def test_bad_arguments_raise_with_a_message(call, exc, words):

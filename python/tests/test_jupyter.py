@@ -31,6 +31,12 @@ def test_repr_png_of_scene_and_image(renderer, monkeypatch):
     assert img[0]._repr_png_() is None  # a row is no image
 
 
+def test_renderer_render_returns_an_image(renderer):
+    img = renderer.render(small_scene(), 20, 10)
+    assert isinstance(img, vrt.Image) and img.shape == (10, 20, 4)
+    assert img._repr_png_().startswith(PNG_MAGIC)
+
+
 def test_save_png(renderer, tmp_path):
     s = small_scene()
     s.save_png(tmp_path / "a.png", renderer=renderer)

@@ -159,7 +159,7 @@ impl PyRenderer {
     }
 
     /// Renders `scene` at `width x height` (default: its `width`/`height` settings) and returns
-    /// an (H, W, 4) array, rows top to bottom: uint8 RGBA (what `save_png` writes), or with
+    /// an (H, W, 4) `vrt.Image` (a numpy array), rows top to bottom: uint8 RGBA (what `save_png` writes), or with
     /// `dtype="float32"` the linear, premultiplied colour buffer. The GIL is released while
     /// the scene is uploaded (only when it changed since this renderer's last render), while
     /// the frame renders and while it is read back.
@@ -194,7 +194,11 @@ impl PyRenderer {
             Pixels::Rgba8(v) => Array3::from_shape_vec((h, w, 4), v).map_err(|e| GpuError::new_err(e.to_string()))?.into_pyarray(py).into_any(),
             Pixels::Float(v) => Array3::from_shape_vec((h, w, 4), v).map_err(|e| GpuError::new_err(e.to_string()))?.into_pyarray(py).into_any(),
         };
-        Ok(arr)
+        // As a `vrt.Image` view (shows inline in Jupyter, `save_png`), when the package is there.
+        match py.import("vrt").and_then(|m| m.getattr("Image")) {
+            Ok(cls) => arr.call_method1("view", (cls,)),
+            Err(_) => Ok(arr),
+        }
     }
 
     /// Milliseconds of the last `render` by stage: `prepare_ms` (upload; 0 when the cached

@@ -168,7 +168,11 @@ impl PyScene {
         name: Option<String>,
     ) -> PyResult<usize> {
         let t = convert::transform(transform)?;
+        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
         if vrt_core::io::is_mesh_path(&path) {
+            if given(transfer) || given(raw) || cube_units.is_some() {
+                return Err(arg_err(format!("load {}: `transfer`, `raw` and `cube_units` apply to volumes, not meshes", path.display())));
+            }
             let mat = material.filter(|m| !m.is_none()).map(|m| convert::material(Some(m))).transpose()?;
             let mut mesh = py.detach(|| guard(|| vrt_core::io::load_mesh(&path).map_err(load_err)))?;
             if let Some(n) = name {
@@ -178,6 +182,9 @@ impl PyScene {
             self.scene.mesh_instances[i].material_override = mat;
             self.changed();
             return Ok(i);
+        }
+        if given(material) {
+            return Err(arg_err(format!("load {}: `material` applies to meshes, not volumes", path.display())));
         }
         let mut opts = LoadOptions::default();
         if let Some(r) = raw.filter(|r| !r.is_none()) {
