@@ -63,6 +63,22 @@ class Scene:
         material: Optional[Dict[str, Any]] = None,
         name: Optional[str] = None,
     ) -> int: ...
+    def add_molecule(
+        self,
+        path: PathLike,
+        *,
+        style: Optional[str] = None,
+        color: Union[str, Vec3, None] = None,
+        selection: Optional[str] = None,
+        opacity: Optional[float] = None,
+        representations: Optional[List[Dict[str, Any]]] = None,
+        model: Optional[int] = None,
+        assembly: Optional[str] = None,
+        transform: Transform = None,
+        name: Optional[str] = None,
+    ) -> int: ...
+    @property
+    def molecule_count(self) -> int: ...
     def set_transfer(self, instance: int, transfer: Transfer) -> None: ...
     def volume_info(self, instance: int) -> Dict[str, Any]: ...
     @property

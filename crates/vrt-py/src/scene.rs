@@ -169,6 +169,18 @@ impl PyScene {
     ) -> PyResult<usize> {
         let t = convert::transform(transform)?;
         let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
+        if vrt_core::molecule::is_molecule_path(&path) {
+            if given(transfer) || given(raw) || cube_units.is_some() || given(material) {
+                return Err(arg_err(format!("load {}: `transfer`, `raw`, `cube_units` and `material` do not apply to molecules (see add_molecule)", path.display())));
+            }
+            let mut mol = py.detach(|| guard(|| vrt_core::molecule::load_molecule(&path).map_err(load_err)))?;
+            if let Some(n) = name {
+                mol.name = n;
+            }
+            let i = self.scene.add_molecule(mol, t, Vec::new());
+            self.changed();
+            return Ok(i);
+        }
         if vrt_core::io::is_mesh_path(&path) {
             if given(transfer) || given(raw) || cube_units.is_some() {
                 return Err(arg_err(format!("load {}: `transfer`, `raw` and `cube_units` apply to volumes, not meshes", path.display())));
@@ -201,6 +213,77 @@ impl PyScene {
         let i = self.scene.add_volume(vol, t, tf);
         self.changed();
         Ok(i)
+    }
+
+    /// Adds an atomic model from a PDB or mmCIF file (plain or `.gz`), in the file's frame (a
+    /// map and its model line up without a transform). `representations` is a list of dicts with
+    /// the scene file's keys (`style` = "space-filling" | "ball-and-stick" | "licorice", `color` =
+    /// "element" | "chain" | "residue" | "b-factor" | (r, g, b), `selection`, `opacity`,
+    /// `atom_scale`, `bond_radius`, `specular`, `shininess`); the keyword arguments `style`,
+    /// `color`, `selection` and `opacity` describe one representation instead. Default:
+    /// ball-and-stick coloured by element, without waters. `model` is 1-based; `assembly` builds
+    /// a biological assembly. Returns the molecule instance index.
+    #[pyo3(signature = (path, *, style=None, color=None, selection=None, opacity=None, representations=None, model=None, assembly=None, transform=None, name=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_molecule(
+        &mut self,
+        py: Python<'_>,
+        path: PathBuf,
+        style: Option<String>,
+        color: Option<&Bound<'_, PyAny>>,
+        selection: Option<String>,
+        opacity: Option<f32>,
+        representations: Option<&Bound<'_, PyAny>>,
+        model: Option<u32>,
+        assembly: Option<String>,
+        transform: Option<&Bound<'_, PyAny>>,
+        name: Option<String>,
+    ) -> PyResult<usize> {
+        use vrt_core::molecule::scene_entry::{ColorSpec, RepresentationSpec};
+        let t = convert::transform(transform)?;
+        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
+        let single = style.is_some() || given(color) || selection.is_some() || opacity.is_some();
+        let specs: Vec<RepresentationSpec> = match representations.filter(|r| !r.is_none()) {
+            Some(r) => {
+                if single {
+                    return Err(arg_err("add_molecule: give either `representations` or `style`/`color`/`selection`/`opacity`, not both".to_string()));
+                }
+                convert::from_json(convert::to_json(r, "representations")?, "representations")?
+            }
+            None => {
+                let color = match color.filter(|c| !c.is_none()) {
+                    Some(c) => Some(convert::from_json::<ColorSpec>(convert::to_json(c, "color")?, "color")?),
+                    None => None,
+                };
+                vec![RepresentationSpec { style, color, selection, opacity, ..Default::default() }]
+            }
+        };
+        if specs.is_empty() {
+            return Err(arg_err("add_molecule: `representations` is empty".to_string()));
+        }
+        let reps = specs
+            .iter()
+            .enumerate()
+            .map(|(k, s)| s.to_representation().map_err(|e| arg_err(format!("add_molecule {}: representation {k}: {e}", path.display()))))
+            .collect::<PyResult<Vec<_>>>()?;
+        let opts = vrt_core::molecule::MoleculeOptions { model, ..Default::default() };
+        let mut mol = py.detach(|| guard(|| vrt_core::molecule::load_molecule_with(&path, &opts).map_err(load_err)))?;
+        if let Some(a) = &assembly {
+            mol.assembly_operators(Some(a)).map_err(|e| arg_err(format!("add_molecule {}: {e}", path.display())))?;
+        }
+        if let Some(n) = name {
+            mol.name = n;
+        }
+        let i = self.scene.add_molecule(mol, t, reps);
+        self.scene.molecule_instances[i].assembly = assembly;
+        self.changed();
+        Ok(i)
+    }
+
+    /// Number of molecule instances.
+    #[getter]
+    fn molecule_count(&self) -> usize {
+        self.scene.molecule_instances.len()
     }
 
     /// Replaces the transfer function of volume instance `instance`.
