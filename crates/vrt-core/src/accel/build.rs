@@ -44,6 +44,7 @@ fn build_blas(mi: usize, mesh: &Mesh, params: &AccelParams) -> Result<Option<Bla
     // multiply (1 - opacity) over every triangle they reach (a duplicate would count twice).
     let blas_params = obvhs::BvhBuildParams { pre_split: false, ..params.blas };
     let bvh = build_cwbvh_from_tris(&tris, blas_params, &mut build_time);
+    let bvh = super::bounded::shallow_enough(bvh, &tris, super::bounded::depth_budget(params.stack_size), blas_params.max_prims_per_leaf);
     Ok(Some(Blas { bvh, build_time }))
 }
 
@@ -138,6 +139,7 @@ fn build_tlas(nodes: &mut Vec<CwBvhNode>, boxes: &[Aabb], params: &AccelParams) 
     }
     let mut core_time = Duration::ZERO;
     let bvh = build_cwbvh(boxes, params.tlas, &mut core_time);
+    let bvh = super::bounded::shallow_enough(bvh, boxes, super::bounded::depth_budget(params.stack_size), params.tlas.max_prims_per_leaf);
     debug_assert_eq!(bvh.primitive_indices.len(), boxes.len());
     let root = append_tree(nodes, &bvh.nodes, 0)?;
     let depth = tree_depth(nodes, root);

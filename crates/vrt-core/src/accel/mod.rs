@@ -136,9 +136,13 @@
 //! With the root at depth 0 and `D` the deepest inner node, a traversal holds at most `D`
 //! entries within one tree; entering an instance adds at most 2 (the node group and the rest of
 //! the leaf). So the mesh traversal needs at most `mesh_tlas_depth + 2 + max_blas_depth`
-//! entries and the volume traversal `volume_tlas_depth`. [`SceneAccel::build`] fails with
-//! [`AccelError::TooDeep`] when either exceeds [`TRAVERSAL_STACK_SIZE`] (32). Typical BLAS
-//! depths are 4..8 and a TLAS over a few instances 0..3.
+//! entries and the volume traversal `volume_tlas_depth`. Typical BLAS depths are 4..8 and a
+//! TLAS over a few instances 0..3, but PLOC chains coincident primitives (duplicate faces, a
+//! fan polygon, instances at one place) into trees of depth 30 and more: any tree deeper than
+//! `(stack_size - 2) / 2` is rebuilt by [`bounded`] (a Morton-ordered median split: `ceil(log2 n)`
+//! binary levels, about a third of that once collapsed 8 wide; 3 for 300 triangles).
+//! [`SceneAccel::build`] still checks the bound and fails with [`AccelError::TooDeep`] when a
+//! smaller `stack_size` is asked for than the trees need.
 //!
 //! # Triangle test and epsilons
 //!
@@ -172,6 +176,7 @@
 //! is the inverse computed in f64 and rounded to f32. TLAS primitive boxes are the world AABBs of
 //! the 8 transformed corners of the BLAS root bounds (meshes) or of the unit cube (volumes).
 
+pub mod bounded;
 mod build;
 #[doc(hidden)]
 pub mod reference;
