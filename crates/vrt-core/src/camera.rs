@@ -65,24 +65,20 @@ impl Camera {
         (self.target - self.eye).normalize_or(Vec3::NEG_Z)
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), CameraError> {
         let f = self.target - self.eye;
         if !(self.eye.is_finite() && self.target.is_finite() && self.up.is_finite()) {
-            return Err("camera eye, target and up must be finite".into());
+            return Err(CameraError::NotFinite { eye: self.eye, target: self.target, up: self.up });
         }
         if f.length_squared() < 1e-20 {
-            return Err("camera eye and target coincide".into());
+            return Err(CameraError::EyeAtTarget { eye: self.eye });
         }
         if f.normalize().cross(self.up).length_squared() < 1e-12 {
-            return Err("camera up vector is parallel to the view direction".into());
+            return Err(CameraError::UpParallel { up: self.up });
         }
         match self.projection {
-            Projection::Perspective { fov_y_deg } if !(fov_y_deg > 0.0 && fov_y_deg < 179.0) => {
-                Err(format!("perspective field of view {fov_y_deg} degrees must be in (0, 179)"))
-            }
-            Projection::Orthographic { height } if !(height > 0.0 && height.is_finite()) => {
-                Err(format!("orthographic height {height} must be > 0"))
-            }
+            Projection::Perspective { fov_y_deg } if !(fov_y_deg > 0.0 && fov_y_deg < 179.0) => Err(CameraError::FieldOfView(fov_y_deg)),
+            Projection::Orthographic { height } if !(height > 0.0 && height.is_finite()) => Err(CameraError::OrthographicHeight(height)),
             _ => Ok(()),
         }
     }
@@ -103,6 +99,21 @@ impl Camera {
             }
         }
     }
+}
+
+/// What [`Camera::validate`] found wrong.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    #[error("camera eye {eye}, target {target} and up {up} must be finite (a scene placed far beyond what 32-bit floats resolve gives such a camera: check the files' origins)")]
+    NotFinite { eye: Vec3, target: Vec3, up: Vec3 },
+    #[error("camera eye and target coincide (at {eye})")]
+    EyeAtTarget { eye: Vec3 },
+    #[error("camera up vector {up} is parallel to the view direction")]
+    UpParallel { up: Vec3 },
+    #[error("perspective field of view {0} degrees must be in (0, 179)")]
+    FieldOfView(f32),
+    #[error("orthographic height {0} must be > 0")]
+    OrthographicHeight(f32),
 }
 
 impl RayBasis {

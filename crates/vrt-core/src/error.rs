@@ -43,7 +43,20 @@ pub enum SceneError {
     #[error("scene file {}: {msg}", path.display())]
     SceneFile { path: PathBuf, msg: String },
     #[error("invalid setting: {0}")]
-    InvalidSetting(String),
+    InvalidSetting(#[from] crate::settings::SettingsError),
+    #[error("invalid camera: {0}")]
+    Camera(#[from] crate::camera::CameraError),
+    #[error("light {index}: {source}")]
+    Light { index: usize, source: crate::settings::LightError },
+    #[error("volume instance {instance} ({volume}): {source}")]
+    Transfer { instance: usize, volume: String, source: crate::transfer::TransferError },
+    #[error("mesh {mesh}: {source}")]
+    Mesh { mesh: String, source: crate::mesh::MeshError },
+    #[error("mesh instance {instance}: material override: {source}")]
+    Material { instance: usize, source: crate::mesh::MaterialError },
+    /// A volume instance placed where 32-bit float coordinates no longer resolve its voxels.
+    #[error("volume instance {instance} ({volume}{}): {msg}", source_file.as_ref().map(|p| format!(", {}", p.display())).unwrap_or_default())]
+    Placement { instance: usize, volume: String, source_file: Option<PathBuf>, msg: String },
     #[error("invalid scene: {0}")]
     Invalid(String),
 }

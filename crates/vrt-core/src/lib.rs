@@ -10,6 +10,7 @@ pub mod info;
 pub mod io;
 pub mod mesh;
 pub mod molecule;
+pub mod placement;
 pub mod scene;
 pub mod scene_file;
 pub mod settings;

@@ -32,19 +32,45 @@ impl Default for Material {
 }
 
 impl Material {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), MaterialError> {
         let all = self.diffuse.iter().chain(self.specular.iter()).chain([&self.shininess, &self.opacity]);
         if all.clone().any(|x| !x.is_finite()) {
-            return Err(format!("material {self:?} has a non-finite value"));
+            return Err(MaterialError::NotFinite(*self));
         }
         if !(0.0..=1.0).contains(&self.opacity) {
-            return Err(format!("material opacity {} outside [0, 1]", self.opacity));
+            return Err(MaterialError::Opacity(self.opacity));
         }
         if self.shininess < 0.0 {
-            return Err(format!("material shininess {} must be >= 0", self.shininess));
+            return Err(MaterialError::Shininess(self.shininess));
         }
         Ok(())
     }
+}
+
+/// What [`Material::validate`] found wrong.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum MaterialError {
+    #[error("material {0:?} has a non-finite value")]
+    NotFinite(Material),
+    #[error("material opacity {0} outside [0, 1]")]
+    Opacity(f32),
+    #[error("material shininess {0} must be >= 0")]
+    Shininess(f32),
+}
+
+/// What [`Mesh::validate`] found wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    #[error("triangle {triangle:?} indexes past the {vertices} vertices")]
+    IndexOutOfRange { triangle: [u32; 3], vertices: u32 },
+    #[error("vertex {0} has a NaN or infinite position")]
+    NonFiniteVertex(usize),
+    #[error("{what}: {got} for {expected} {of}")]
+    LengthMismatch { what: &'static str, got: usize, expected: usize, of: &'static str },
+    #[error("material id {id} past the {count} materials")]
+    MaterialId { id: u32, count: usize },
+    #[error(transparent)]
+    Material(#[from] MaterialError),
 }
 
 /// An indexed triangle mesh. `normals` and `uvs` are per vertex (same length as `positions`,
@@ -103,25 +129,26 @@ impl Mesh {
     }
 
     /// Checks indices, lengths and finiteness.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), MeshError> {
         let nv = self.positions.len() as u32;
         if let Some(t) = self.indices.iter().find(|t| t.iter().any(|&i| i >= nv)) {
-            return Err(format!("triangle {t:?} indexes past the {nv} vertices"));
+            return Err(MeshError::IndexOutOfRange { triangle: *t, vertices: nv });
         }
-        if self.positions.iter().any(|p| !p.is_finite()) {
-            return Err("a vertex position is NaN or infinite".into());
+        if let Some(v) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(MeshError::NonFiniteVertex(v));
         }
+        let mismatch = |what, got, expected, of| MeshError::LengthMismatch { what, got, expected, of };
         if self.normals.len() != self.positions.len() {
-            return Err(format!("{} normals for {} vertices", self.normals.len(), self.positions.len()));
+            return Err(mismatch("normals", self.normals.len(), self.positions.len(), "vertices"));
         }
         if !self.uvs.is_empty() && self.uvs.len() != self.positions.len() {
-            return Err(format!("{} uvs for {} vertices", self.uvs.len(), self.positions.len()));
+            return Err(mismatch("uvs", self.uvs.len(), self.positions.len(), "vertices"));
         }
         if self.material_ids.len() != self.indices.len() {
-            return Err(format!("{} material ids for {} triangles", self.material_ids.len(), self.indices.len()));
+            return Err(mismatch("material ids", self.material_ids.len(), self.indices.len(), "triangles"));
         }
         if let Some(&m) = self.material_ids.iter().find(|&&m| m as usize >= self.materials.len()) {
-            return Err(format!("material id {m} past the {} materials", self.materials.len()));
+            return Err(MeshError::MaterialId { id: m, count: self.materials.len() });
         }
         for m in &self.materials {
             m.validate()?;

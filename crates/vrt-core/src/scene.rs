@@ -51,12 +51,13 @@ impl Scene {
     }
 
     /// Checks every reference, transform and setting; the renderer calls this before upload.
+    /// Volumes and meshes are checked before the camera: a camera made non-finite by
+    /// `fit_camera` on a far-away volume is reported as that volume's placement.
     pub fn validate(&self) -> Result<(), SceneError> {
         let inv = |m: String| SceneError::Invalid(m);
-        self.settings.validate().map_err(SceneError::InvalidSetting)?;
-        self.camera.validate().map_err(inv)?;
-        for l in &self.lights {
-            l.validate().map_err(inv)?;
+        self.settings.validate()?;
+        for (index, l) in self.lights.iter().enumerate() {
+            l.validate().map_err(|source| SceneError::Light { index, source })?;
         }
         let check_tf = |t: &Mat4, what: String| -> Result<(), SceneError> {
             if !t.is_finite() {
@@ -70,22 +71,26 @@ impl Scene {
         for (i, vi) in self.volume_instances.iter().enumerate() {
             let v = self.volumes.get(vi.volume).ok_or_else(|| inv(format!("volume instance {i} names volume {} of {}", vi.volume, self.volumes.len())))?;
             check_tf(&vi.transform, format!("volume instance {i} ({})", v.name))?;
-            vi.transfer.validate().map_err(|e| inv(format!("volume instance {i} ({}): {e}", v.name)))?;
+            vi.transfer.validate().map_err(|source| SceneError::Transfer { instance: i, volume: v.name.clone(), source })?;
             if v.axes.determinant().abs() < 1e-30 || !v.axes.is_finite() || !v.origin.is_finite() {
                 return Err(inv(format!("volume {}: grid axes are singular or not finite", v.name)));
             }
             if v.dims.contains(&0) {
                 return Err(inv(format!("volume {}: dims {:?} contain 0", v.name, v.dims)));
             }
+            if let Err(msg) = crate::placement::check_instance(v, &vi.transform) {
+                return Err(SceneError::Placement { instance: i, volume: v.name.clone(), source_file: v.source.clone(), msg });
+            }
         }
         for (i, mi) in self.mesh_instances.iter().enumerate() {
             let m = self.meshes.get(mi.mesh).ok_or_else(|| inv(format!("mesh instance {i} names mesh {} of {}", mi.mesh, self.meshes.len())))?;
             check_tf(&mi.transform, format!("mesh instance {i} ({})", m.name))?;
-            m.validate().map_err(|e| inv(format!("mesh {}: {e}", m.name)))?;
+            m.validate().map_err(|source| SceneError::Mesh { mesh: m.name.clone(), source })?;
             if let Some(mat) = &mi.material_override {
-                mat.validate().map_err(|e| inv(format!("mesh instance {i}: {e}")))?;
+                mat.validate().map_err(|source| SceneError::Material { instance: i, source })?;
             }
         }
+        self.camera.validate()?;
         Ok(())
     }
 

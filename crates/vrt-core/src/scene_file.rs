@@ -274,7 +274,7 @@ impl TransferSpec {
         if let Some(s) = self.opacity_scale {
             tf.opacity_scale = s;
         }
-        tf.validate()?;
+        tf.validate().map_err(|e| e.to_string())?;
         Ok(tf)
     }
 
@@ -284,9 +284,14 @@ impl TransferSpec {
     }
 }
 
+/// Largest scene file read (a scene file names its data; it does not hold it).
+pub const MAX_SCENE_FILE_BYTES: u64 = 16 << 20;
+
 /// Loads a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError::SceneFile { path: path.to_path_buf(), msg: format!("cannot read: {e}") })?;
+    let fail = |msg: String| SceneError::SceneFile { path: path.to_path_buf(), msg };
+    let bytes = crate::io::compress::read_text_file(path, MAX_SCENE_FILE_BYTES, "scene file").map_err(|k| fail(format!("cannot read: {k}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| fail(format!("cannot read: not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
     let base = path.parent().unwrap_or(Path::new("."));
     load_scene_str(&text, base, path)
 }

@@ -12,21 +12,59 @@ pub enum Light {
 }
 
 impl Light {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), LightError> {
         let (v, c, i) = match self {
             Light::Directional { direction, color, intensity } => {
                 if direction.length_squared() < 1e-20 {
-                    return Err("directional light has a zero direction".into());
+                    return Err(LightError::ZeroDirection);
                 }
                 (*direction, color, intensity)
             }
             Light::Point { position, color, intensity } => (*position, color, intensity),
         };
         if !v.is_finite() || c.iter().any(|x| !x.is_finite() || *x < 0.0) || !i.is_finite() || *i < 0.0 {
-            return Err(format!("light {self:?} has a non-finite or negative value"));
+            return Err(LightError::BadValue(*self));
         }
         Ok(())
     }
+}
+
+/// What [`Light::validate`] found wrong.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum LightError {
+    #[error("directional light has a zero direction")]
+    ZeroDirection,
+    #[error("light {0:?} has a non-finite or negative value")]
+    BadValue(Light),
+}
+
+/// What [`RenderSettings::validate`] found wrong; each message names the setting.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    #[error("resolution {0}x{1} must be at least 1x1")]
+    ResolutionZero(u32, u32),
+    #[error("resolution {0}x{1} exceeds 16384 on a side")]
+    ResolutionTooLarge(u32, u32),
+    #[error("step size {0} (fraction of a voxel) must be in [0.01, 8]")]
+    StepSize(f32),
+    #[error("adaptive step opacity {0} must be in [0, 0.5] (0 = off)")]
+    AdaptiveStep(f32),
+    #[error("max translucent layers {0} must be in 1..=256")]
+    MaxLayers(u32),
+    #[error("background {0:?} must be in [0, 1]")]
+    Background([f32; 4]),
+    #[error("early termination {0} must be in (0, 1]")]
+    EarlyTermination(f32),
+    #[error("ambient {0} must be >= 0")]
+    Ambient(f32),
+    #[error("AO directions {0} must be in 1..=1024")]
+    AoDirections(u32),
+    #[error("AO steps {0} must be in 1..=256")]
+    AoSteps(u32),
+    #[error("AO radii must be > 0 (volume radius {0} voxels, surface radius {1})")]
+    AoRadius(f32, f32),
+    #[error("AO strength {0} must be in [0, 1]")]
+    AoStrength(f32),
 }
 
 /// Ambient occlusion (Hernell et al. 2010 local AO for volumes; ray-cast AO for surfaces).
@@ -108,44 +146,45 @@ impl Default for RenderSettings {
 
 impl RenderSettings {
     /// Rejects impossible settings with a message naming the setting.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        use SettingsError as E;
         if self.width == 0 || self.height == 0 {
-            return Err(format!("resolution {}x{} must be at least 1x1", self.width, self.height));
+            return Err(E::ResolutionZero(self.width, self.height));
         }
         if self.width > 16384 || self.height > 16384 {
-            return Err(format!("resolution {}x{} exceeds 16384 on a side", self.width, self.height));
+            return Err(E::ResolutionTooLarge(self.width, self.height));
         }
         if !(self.step_size.is_finite() && self.step_size >= 0.01 && self.step_size <= 8.0) {
-            return Err(format!("step size {} (fraction of a voxel) must be in [0.01, 8]", self.step_size));
+            return Err(E::StepSize(self.step_size));
         }
         if !(self.adaptive_step.is_finite() && (0.0..=0.5).contains(&self.adaptive_step)) {
-            return Err(format!("adaptive step opacity {} must be in [0, 0.5] (0 = off)", self.adaptive_step));
+            return Err(E::AdaptiveStep(self.adaptive_step));
         }
         if self.max_layers == 0 || self.max_layers > 256 {
-            return Err(format!("max translucent layers {} must be in 1..=256", self.max_layers));
+            return Err(E::MaxLayers(self.max_layers));
         }
         if self.background.iter().any(|c| !c.is_finite() || *c < 0.0 || *c > 1.0) {
-            return Err(format!("background {:?} must be in [0, 1]", self.background));
+            return Err(E::Background(self.background));
         }
         if !(self.early_termination > 0.0 && self.early_termination <= 1.0) {
-            return Err(format!("early termination {} must be in (0, 1]", self.early_termination));
+            return Err(E::EarlyTermination(self.early_termination));
         }
         if !(self.ambient.is_finite() && self.ambient >= 0.0) {
-            return Err(format!("ambient {} must be >= 0", self.ambient));
+            return Err(E::Ambient(self.ambient));
         }
         let ao = &self.ao;
         if ao.enabled {
             if ao.directions == 0 || ao.directions > 1024 {
-                return Err(format!("AO directions {} must be in 1..=1024", ao.directions));
+                return Err(E::AoDirections(ao.directions));
             }
             if ao.steps == 0 || ao.steps > 256 {
-                return Err(format!("AO steps {} must be in 1..=256", ao.steps));
+                return Err(E::AoSteps(ao.steps));
             }
             if !(ao.radius_voxels.is_finite() && ao.radius_voxels > 0.0 && ao.surface_radius.is_finite() && ao.surface_radius > 0.0) {
-                return Err("AO radii must be > 0".into());
+                return Err(E::AoRadius(ao.radius_voxels, ao.surface_radius));
             }
             if !(0.0..=1.0).contains(&ao.strength) {
-                return Err(format!("AO strength {} must be in [0, 1]", ao.strength));
+                return Err(E::AoStrength(ao.strength));
             }
         }
         Ok(())

@@ -134,21 +134,34 @@ impl TransferFunction {
     }
 
     /// Checks that the function is usable: finite values, alpha in [0, 1].
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), TransferError> {
         if self.points.is_empty() {
-            return Err("transfer function has no control points".into());
+            return Err(TransferError::NoPoints);
         }
         for p in &self.points {
             if !p.value.is_finite() || p.rgba.iter().any(|c| !c.is_finite()) {
-                return Err(format!("transfer function control point {:?} is not finite", p));
+                return Err(TransferError::NotFinite(*p));
             }
             if !(0.0..=1.0).contains(&p.rgba[3]) {
-                return Err(format!("transfer function alpha {} outside [0, 1]", p.rgba[3]));
+                return Err(TransferError::Alpha(p.rgba[3]));
             }
         }
         if !(self.opacity_scale.is_finite() && self.opacity_scale >= 0.0) {
-            return Err(format!("opacity scale {} must be finite and >= 0", self.opacity_scale));
+            return Err(TransferError::OpacityScale(self.opacity_scale));
         }
         Ok(())
     }
+}
+
+/// What [`TransferFunction::validate`] found wrong.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum TransferError {
+    #[error("transfer function has no control points")]
+    NoPoints,
+    #[error("transfer function control point {0:?} is not finite")]
+    NotFinite(ControlPoint),
+    #[error("transfer function alpha {0} outside [0, 1]")]
+    Alpha(f32),
+    #[error("opacity scale {0} must be finite and >= 0")]
+    OpacityScale(f32),
 }

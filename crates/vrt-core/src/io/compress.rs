@@ -25,13 +25,41 @@ pub struct Input {
     pub file_len: u64,
 }
 
-/// Opens a file, detecting gzip.
-pub fn open(path: &Path) -> Result<Input, LoadErrorKind> {
+/// Opens a regular file for reading and returns it with its size. Directories, devices
+/// (`/dev/zero`), pipes and sockets are refused before a byte is read: their size says nothing
+/// about what reading them would cost, and `/dev/zero` never ends.
+pub fn open_regular(path: &Path) -> Result<(File, u64), LoadErrorKind> {
     let f = File::open(path)?;
-    let file_len = f.metadata().map(|m| m.len()).unwrap_or(0);
-    if f.metadata().map(|m| m.is_dir()).unwrap_or(false) {
+    let meta = f.metadata()?;
+    if meta.is_dir() {
         return Err(LoadErrorKind::Io(std::io::Error::other("is a directory, not a file")));
     }
+    if !meta.is_file() {
+        return Err(LoadErrorKind::Unsupported("not a regular file (a device, pipe or socket): vrt reads only regular files".into()));
+    }
+    Ok((f, meta.len()))
+}
+
+/// Reads a whole regular, uncompressed text file of at most `limit` bytes (checked against its
+/// size before reading). `what` names the kind of file in the message.
+pub fn read_text_file(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, LoadErrorKind> {
+    let (f, len) = open_regular(path)?;
+    if len > limit {
+        return Err(LoadErrorKind::TooLarge(format!("{what} of {}, more than the limit of {}", super::human_bytes(len), super::human_bytes(limit))));
+    }
+    let mut buf = Vec::new();
+    buf.try_reserve_exact(len as usize).map_err(|_| LoadErrorKind::TooLarge(format!("cannot allocate {} for the {what}", super::human_bytes(len))))?;
+    // `take`: a file that grows while it is read still stops at the limit.
+    f.take(limit.saturating_add(1)).read_to_end(&mut buf)?;
+    if buf.len() as u64 > limit {
+        return Err(LoadErrorKind::TooLarge(format!("{what} grew past the limit of {} while it was read", super::human_bytes(limit))));
+    }
+    Ok(buf)
+}
+
+/// Opens a file, detecting gzip. Only regular files are read ([`open_regular`]).
+pub fn open(path: &Path) -> Result<Input, LoadErrorKind> {
+    let (f, file_len) = open_regular(path)?;
     let mut br = BufReader::with_capacity(1 << 16, f);
     let head = br.fill_buf()?;
     if is_gzip(head) {

@@ -22,7 +22,7 @@
 //! MAPC/MAPR/MAPS other than 1,2,3, DX, cube) need a second buffer of that size while loading.
 
 pub mod obj;
-pub use obj::{load_obj, parse_obj_str};
+pub use obj::{load_obj, parse_obj_bytes, parse_obj_str};
 
 pub mod compress;
 pub mod cube;
@@ -481,6 +481,34 @@ pub(crate) fn permute_data(data: VoxelData, file_dims: [usize; 3], map: [usize; 
     }
 }
 
+/// How many of its smallest voxel steps a grid may lie from the world origin. f32 coordinates
+/// near a magnitude `M` are spaced `M / 2^23` apart; at `2^19` voxels that is 1/16 voxel,
+/// still below the march step. Farther out, sample positions lose the voxel size and the
+/// picture comes out blank or blocky, so the loaders refuse such placements.
+pub const MAX_PLACEMENT_VOXELS: f64 = (1u64 << 19) as f64;
+
+/// Refuses a placement whose farthest corner lies more than [`MAX_PLACEMENT_VOXELS`] smallest
+/// voxel steps from the origin. `field` names the header field that placed the grid.
+pub(crate) fn check_placement(dims: [u32; 3], origin: glam::DVec3, axes: glam::DMat3, field: &str) -> Result<(), LoadErrorKind> {
+    let step = axes.x_axis.length().min(axes.y_axis.length()).min(axes.z_axis.length());
+    let far = axes * glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+    let reach = origin.abs().max_element().max((origin + far).abs().max_element());
+    if !reach.is_finite() || !step.is_finite() {
+        return Err(LoadErrorKind::BadHeader(format!("{field}: the grid placement is not finite (origin {origin}, voxel steps {}, {}, {})", axes.x_axis, axes.y_axis, axes.z_axis)));
+    }
+    if step > 0.0 && reach > MAX_PLACEMENT_VOXELS * step {
+        return Err(LoadErrorKind::BadHeader(format!(
+            "{field}: the grid lies {:.3e} voxels from the origin (coordinate {reach:.3e}, voxel size {step:.3e}); 32-bit float coordinates \
+             resolve the voxels only up to {MAX_PLACEMENT_VOXELS} voxels away, so the picture would be wrong. The header's placement is probably corrupt",
+            reach / step
+        )));
+    }
+    if reach > f32::MAX as f64 / 4.0 {
+        return Err(LoadErrorKind::BadHeader(format!("{field}: grid coordinate {reach:.3e} overflows 32-bit floats")));
+    }
+    Ok(())
+}
+
 /// Builds the volume, checks geometry and values, and sets `name` and `source`.
 pub(crate) fn finish(path: &Path, dims: [u32; 3], data: VoxelData, origin: glam::Vec3, axes: glam::Mat3, format: String) -> Result<Volume, LoadErrorKind> {
     if data.len() as u64 != dims.iter().map(|&d| d as u64).product::<u64>() {
@@ -489,6 +517,7 @@ pub(crate) fn finish(path: &Path, dims: [u32; 3], data: VoxelData, origin: glam:
     if !axes.is_finite() || !origin.is_finite() {
         return Err(LoadErrorKind::BadHeader(format!("grid placement is not finite (origin {origin}, axes {axes})")));
     }
+    check_placement(dims, origin.as_dvec3(), axes.as_dmat3(), "origin")?;
     let det = axes.determinant();
     let scale = axes.x_axis.length() * axes.y_axis.length() * axes.z_axis.length();
     if scale <= 0.0 || det.is_nan() || det.abs() <= 1e-6 * scale {

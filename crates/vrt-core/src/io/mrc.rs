@@ -385,6 +385,8 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     if inp.compressed {
         format.push_str(", gzip");
     }
+    let field = if use_origin { "ORIGIN (header words 50-52)" } else { "NSTART (header words 5-7) times the voxel size" };
+    super::check_placement(dims, origin, axes, field)?;
     let origin = Vec3::new(origin.x as f32, origin.y as f32, origin.z as f32);
     finish(path, dims, data, origin, axes.as_mat3(), format)
 }

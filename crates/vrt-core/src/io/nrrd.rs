@@ -10,7 +10,6 @@
 //! millimetres); the format string names that space. `bzip2`/`hex` encodings, `data file:
 //! LIST` and multi-file data are rejected with a clear error.
 
-use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
@@ -67,7 +66,7 @@ fn parse_vectors(s: &str) -> Result<Vec<Option<Vec<f64>>>, String> {
 
 fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     let err = |k| LoadError::new(path, k);
-    let f = File::open(path).map_err(|e| err(e.into()))?;
+    let (f, file_len) = compress::open_regular(path).map_err(err)?;
     let mut r = BufReader::new(f);
     // Header: lines up to a blank line or the end of the file.
     let mut fields: Vec<(usize, String, String)> = Vec::new();
@@ -170,15 +169,31 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     } else if let Some((ln, sp)) = get("spacings") {
         let v: Option<Vec<f64>> = sp.split_whitespace().map(parse_f64).collect();
         let v = v.filter(|v| v.len() == dim).ok_or_else(|| bad(ln, format!("spacings {sp:?} must be {dim} numbers")))?;
+        // NaN is NRRD's "no spacing known" for an axis: unit spacing, said in the format
+        // string. Zero and infinite spacings place nothing and are refused; a negative one
+        // mirrors its axis (kept, and said).
+        let mut unknown = Vec::new();
         for (i, s) in v.iter().enumerate() {
-            let s = if s.is_finite() && *s != 0.0 { *s as f32 } else { 1.0 };
-            axes[i] *= s;
+            if s.is_nan() {
+                unknown.push(i.to_string());
+                continue;
+            }
+            if !s.is_finite() || *s == 0.0 || (*s as f32).abs() < f32::MIN_POSITIVE {
+                return Err(bad(ln, format!("spacings {sp:?}: axis {i} has spacing {s}; a spacing must be a finite non-zero number (or nan for unknown)")));
+            }
+            if *s < 0.0 {
+                geo_note.push_str(&format!(", axis {i} spacing {s} (mirrored)"));
+            }
+            axes[i] *= *s as f32;
+        }
+        if !unknown.is_empty() {
+            geo_note.push_str(&format!(", spacing of axis {} unknown (nan): unit voxels", unknown.join(", ")));
         }
         if let Some((_, mins)) = get("axis mins") {
             let m: Option<Vec<f64>> = mins.split_whitespace().map(parse_f64).collect();
             if let Some(m) = m.filter(|m| m.len() == dim && m.iter().all(|x| x.is_finite())) {
                 origin = Vec3::new(m[0] as f32, m[1] as f32, m.get(2).copied().unwrap_or(0.0) as f32);
-                geo_note = ", origin from axis mins".into();
+                geo_note.push_str(", origin from axis mins");
             }
         }
     } else {
@@ -210,22 +225,42 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
 
     // Where the data are.
     let detached = get("data file").or_else(|| get("datafile"));
-    let (data_path, mut reader, data_start): (PathBuf, Box<dyn BufRead>, u64) = match &detached {
+    let (data_path, mut reader, data_start, data_len): (PathBuf, Box<dyn BufRead>, u64, u64) = match &detached {
         Some((ln, df)) => {
             let first = df.split_whitespace().next().unwrap_or("");
             if first == "LIST" || df.split_whitespace().count() > 1 {
                 return Err(err(LoadErrorKind::Unsupported(format!("line {ln}: multi-file data (`data file: {df}`) is not supported"))));
             }
             let p = if Path::new(df).is_absolute() { PathBuf::from(df) } else { path.parent().unwrap_or(Path::new(".")).join(df) };
-            let f = File::open(&p).map_err(|e| {
-                LoadError::new(&p, LoadErrorKind::Io(std::io::Error::new(e.kind(), format!("data file named by the NRRD header {}: {e}", path.display()))))
+            let (f, len) = compress::open_regular(&p).map_err(|k| {
+                let named = format!("data file named by the NRRD header {}", path.display());
+                LoadError::new(&p, match k {
+                    LoadErrorKind::Io(e) => LoadErrorKind::Io(std::io::Error::new(e.kind(), format!("{named}: {e}"))),
+                    LoadErrorKind::Unsupported(m) => LoadErrorKind::Unsupported(format!("{named}: {m}")),
+                    k => k,
+                })
             })?;
-            (p, Box::new(BufReader::new(f)), 0)
+            (p, Box::new(BufReader::new(f)), 0, len)
         }
-        None => (path.to_path_buf(), Box::new(r), header_len as u64),
+        None => (path.to_path_buf(), Box::new(r), header_len as u64, file_len),
     };
     let derr = |k| LoadError::new(&data_path, k);
-    let data_len = std::fs::metadata(&data_path).map(|m| m.len()).unwrap_or(0);
+    // Uncompressed raw data: the file's size must hold what the header implies, checked
+    // before anything is read (a header that promises 4 GiB over a 1 KiB file costs nothing).
+    if enc == "raw" && byte_skip >= 0 && line_skip == 0 {
+        let need = data_start.saturating_add(byte_skip as u64).saturating_add(data_bytes);
+        if data_len < need {
+            return Err(derr(LoadErrorKind::Truncated(format!(
+                "sizes {}x{}x{} ({}) need {data_bytes} data bytes{}, the file has only {} after the header",
+                sizes[0],
+                sizes[1],
+                sizes[2],
+                ty.name(),
+                if byte_skip > 0 { format!(" after a byte skip of {byte_skip}") } else { String::new() },
+                data_len.saturating_sub(data_start)
+            ))));
+        }
+    }
     for i in 0..line_skip {
         let mut buf = Vec::new();
         let got = (&mut reader).take(1 << 20).read_until(b'\n', &mut buf).map_err(|e| derr(e.into()))?;
@@ -243,7 +278,7 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
                 if data_len < data_bytes {
                     return Err(derr(LoadErrorKind::Truncated(format!("byte skip -1: the file has {data_len} bytes, the data need {data_bytes}"))));
                 }
-                let mut f = File::open(&data_path).map_err(|e| derr(e.into()))?;
+                let (mut f, _) = compress::open_regular(&data_path).map_err(derr)?;
                 f.seek(SeekFrom::Start(data_len - data_bytes)).map_err(|e| derr(e.into()))?;
                 read_voxels(&mut BufReader::new(f), n, ty, big_endian).map_err(derr)?
             } else {
@@ -281,10 +316,12 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
             v
         }
         _ => {
+            // No number needs more than 128 characters: text beyond that per value is not read.
+            let limit = opts.max_bytes.min((n as u64).saturating_mul(128).saturating_add(1 << 20));
             let mut text = Vec::new();
-            (&mut reader).take(opts.max_bytes.saturating_add(1)).read_to_end(&mut text).map_err(|e| derr(e.into()))?;
-            if text.len() as u64 > opts.max_bytes {
-                return Err(derr(LoadErrorKind::TooLarge(format!("text data pass the limit of {}", super::human_bytes(opts.max_bytes)))));
+            (&mut reader).take(limit.saturating_add(1)).read_to_end(&mut text).map_err(|e| derr(e.into()))?;
+            if text.len() as u64 > limit {
+                return Err(derr(LoadErrorKind::TooLarge(format!("text data pass the limit of {} for {n} values", super::human_bytes(limit)))));
             }
             let mut sc = Scanner::new(&text, 0);
             let v = sc.data(n, "NRRD text data").map_err(derr)?;

@@ -7,16 +7,25 @@ use glam::{Vec2, Vec3};
 
 use crate::{LoadError, LoadErrorKind, Material, Mesh};
 
+/// Largest OBJ (or `.mtl`) file read: tobj holds the whole text plus its parsed arrays.
+pub const MAX_OBJ_BYTES: u64 = 4 << 30;
+/// Longest line accepted in an OBJ file: a face of about 100,000 vertices. tobj reads a line
+/// into one string and splits it; a longer line is not a mesh a person made.
+pub const MAX_OBJ_LINE: usize = 1 << 20;
+
 /// Loads an OBJ file (and the `.mtl` files it names, relative to it).
 pub fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
     let err = |k| LoadError::new(path, k);
-    let text = std::fs::read(path).map_err(|e| err(LoadErrorKind::Io(e)))?;
+    let text = super::compress::read_text_file(path, MAX_OBJ_BYTES, "OBJ file").map_err(err)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     parse_obj(&name, &text, |mtl| {
         let p = dir.join(mtl);
-        let f = std::fs::File::open(&p).map_err(|_| tobj::LoadError::OpenFileFailed)?;
-        tobj::load_mtl_buf(&mut BufReader::new(f))
+        let bytes = super::compress::read_text_file(&p, MAX_OBJ_BYTES, "MTL file").map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        if check_lines(&bytes).is_err() {
+            return Err(tobj::LoadError::ReadError);
+        }
+        tobj::load_mtl_buf(&mut BufReader::new(bytes.as_slice()))
     })
     .map(|mut m| {
         m.source = Some(path.to_path_buf());
@@ -25,12 +34,34 @@ pub fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
     .map_err(err)
 }
 
+/// Refuses text with a line longer than [`MAX_OBJ_LINE`], before tobj sees it.
+fn check_lines(bytes: &[u8]) -> Result<(), LoadErrorKind> {
+    let mut line = 1usize;
+    for l in bytes.split(|&c| c == b'\n') {
+        if l.len() > MAX_OBJ_LINE {
+            return Err(LoadErrorKind::TooLarge(format!(
+                "line {line} has {} characters, more than the {} accepted in an OBJ file",
+                l.len(),
+                MAX_OBJ_LINE
+            )));
+        }
+        line += 1;
+    }
+    Ok(())
+}
+
+/// Parses OBJ bytes already in memory (`.mtl` references are ignored); for tools and fuzzing.
+pub fn parse_obj_bytes(name: &str, bytes: &[u8]) -> Result<Mesh, LoadErrorKind> {
+    parse_obj(name, bytes, |_| Err(tobj::LoadError::OpenFileFailed))
+}
+
 /// Parses OBJ text already in memory; `.mtl` references are ignored.
 pub fn parse_obj_str(name: &str, text: &str) -> Result<Mesh, LoadErrorKind> {
     parse_obj(name, text.as_bytes(), |_| Err(tobj::LoadError::OpenFileFailed))
 }
 
 fn parse_obj(name: &str, bytes: &[u8], mtl: impl Fn(&Path) -> tobj::MTLLoadResult) -> Result<Mesh, LoadErrorKind> {
+    check_lines(bytes)?;
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
     let (models, mats) = tobj::load_obj_buf(&mut BufReader::new(bytes), &opts, |p| mtl(p))
         .map_err(|e| LoadErrorKind::BadData(format!("OBJ parse error: {e}")))?;
