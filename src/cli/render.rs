@@ -202,6 +202,9 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
 pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs(&a.inputs, &a.raw)?;
     a.effects.apply(&mut scene.settings)?;
+    if let Some(c) = vrt_core::placement::recenter(&mut scene) {
+        eprintln!("warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)", c.x, c.y, c.z);
+    }
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));

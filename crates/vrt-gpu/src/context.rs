@@ -84,8 +84,12 @@ impl GpuContext {
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         };
-        pollster::block_on(adapter.request_device(&desc))
-            .map_err(|e| GpuError::RequestDevice { adapter: describe_adapter(&adapter.get_info()), msg: e.to_string() })
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|e| GpuError::RequestDevice { adapter: describe_adapter(&adapter.get_info()), msg: e.to_string() })?;
+        // wgpu's default uncaptured-error handler panics; record instead (a Renderer made on
+        // this device installs its own record, see `gpu_error`).
+        crate::gpu_error::DeviceHealth::install(&device).install_error_handler(&device);
+        Ok((device, queue))
     }
 
     pub fn info(&self) -> wgpu::AdapterInfo {

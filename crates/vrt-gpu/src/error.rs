@@ -18,6 +18,17 @@ pub enum GpuError {
     Scene(#[from] vrt_core::SceneError),
     #[error(transparent)]
     Accel(#[from] vrt_core::accel::AccelError),
+    #[error("out of GPU memory while creating {what}: {detail}. Use smaller or fewer volumes (downsample, crop), a smaller image, or a GPU with more memory")]
+    OutOfMemory { what: String, detail: String },
+    #[error("GPU validation error while creating {what}: {msg}")]
+    Validation { what: String, msg: String },
+    #[error("internal GPU error while creating {what}: {msg}")]
+    Internal { what: String, msg: String },
+    /// The device is gone (driver reset, GPU removed, out of memory at submit). Nothing made on
+    /// it can be used again: drop the renderer and its prepared scenes, open a new device, and
+    /// prepare the scene again (see [`crate::gpu_error`]).
+    #[error("the GPU device was lost ({reason}); a new device must be opened and the scene prepared again")]
+    DeviceLost { reason: String },
     #[error("GPU read-back failed: {0}")]
     Readback(String),
     #[error("{0}")]

@@ -4,6 +4,7 @@
 
 pub mod context;
 pub mod error;
+pub mod gpu_error;
 pub mod layout;
 pub mod passes;
 pub mod renderer;
@@ -15,6 +16,7 @@ pub mod util;
 
 pub use context::{describe_adapter, GpuContext};
 pub use error::GpuError;
+pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::trivial::run_trivial;
 pub use renderer::{AoMode, FrameInfo, Renderer};
 pub use scene_gpu::PreparedScene;

@@ -22,6 +22,7 @@ use crate::passes::macrocells::MacrocellPass;
 use crate::scene_gpu::{classify_job, lut_entries, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
+use crate::gpu_error::{scoped, DeviceHealth, ErrorScope};
 use crate::GpuError;
 
 /// How volume AO is computed (surface AO always traces rays).
@@ -52,6 +53,7 @@ pub struct Renderer {
     macrocells: MacrocellPass,
     ao_pass: AoVolumePass,
     timer: Option<GpuTimer>,
+    health: DeviceHealth,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
     pub timing: bool,
     pub ao_mode: AoMode,
@@ -61,13 +63,49 @@ pub struct Renderer {
 
 impl Renderer {
     /// Builds the pipelines on the given device. Shader errors name the file and line.
+    ///
+    /// The renderer sets the device's device-lost callback and its uncaptured-error handler
+    /// (which records instead of panicking; see [`crate::gpu_error`]): after a loss every call
+    /// returns [`GpuError::DeviceLost`].
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, GpuError> {
-        let scene_layout = crate::scene_gpu::scene_layout(device);
-        let primary = PrimaryPass::new(device, &scene_layout)?;
-        let timer = GpuTimer::new(device, queue);
-        let macrocells = MacrocellPass::new(device)?;
-        let ao_pass = AoVolumePass::new(device, &scene_layout)?;
-        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, macrocells, timer, timing: false, ao_mode: AoMode::Precomputed, debug_hits: false, ao_pass })
+        let health = DeviceHealth::install(device);
+        health.install_error_handler(device);
+        let (scene_layout, primary, timer, macrocells, ao_pass) = scoped(
+            device,
+            || "the render pipelines".to_string(),
+            || -> Result<_, GpuError> {
+                let scene_layout = crate::scene_gpu::scene_layout(device);
+                let primary = PrimaryPass::new(device, &scene_layout)?;
+                let timer = GpuTimer::new(device, queue);
+                let macrocells = MacrocellPass::new(device)?;
+                let ao_pass = AoVolumePass::new(device, &scene_layout)?;
+                Ok((scene_layout, primary, timer, macrocells, ao_pass))
+            },
+        )??;
+        Ok(Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            scene_layout,
+            primary,
+            macrocells,
+            timer,
+            health,
+            timing: false,
+            ao_mode: AoMode::Precomputed,
+            debug_hits: false,
+            ao_pass,
+        })
+    }
+
+    /// The record of the device's loss and of errors no error scope caught.
+    pub fn health(&self) -> &DeviceHealth {
+        &self.health
+    }
+
+    /// `Err(GpuError::DeviceLost)` once the device is lost: drop this renderer and its prepared
+    /// scenes, open a new device, build a new renderer and prepare the scene again.
+    pub fn check_device(&self) -> Result<(), GpuError> {
+        self.health.check()
     }
 
     pub fn device(&self) -> &wgpu::Device {
@@ -84,20 +122,29 @@ impl Renderer {
     }
 
     /// Uploads a scene: validation, GPU limit checks, BVH build, textures and buffers.
+    /// GPU failures (out of memory, limits) come back as errors naming what was being created.
     pub fn prepare(&self, scene: &Scene) -> Result<PreparedScene, GpuError> {
-        PreparedScene::new(&self.device, &self.queue, scene, &self.macrocells)
+        self.check_device()?;
+        let scope = ErrorScope::push(&self.device);
+        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.macrocells)?;
+        scope.pop(|| format!("the scene upload ({} volumes, {} meshes)", scene.volumes.len(), scene.meshes.len()))?;
+        self.check_device()?;
+        Ok(prepared)
     }
 
     /// A render target of the given size.
     pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, GpuError> {
-        RenderTarget::new(&self.device, width, height)
+        self.check_device()?;
+        let bytes = width as u64 * height as u64 * 20;
+        scoped(&self.device, || format!("a {width}x{height} render target ({})", vrt_core::io::human_bytes(bytes)), || RenderTarget::new(&self.device, width, height))?
     }
 
     /// Replaces the transfer function of volume instance `instance`: rewrites its LUT and
     /// macrocell classification (largest extinction per cell) without re-uploading the volume.
     pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<(), GpuError> {
-        tf.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::InvalidSetting(e)))?;
+        self.check_device()?;
         let info = *scene.volume_info.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
+        tf.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", scene.instance_volume[instance]), source }))?;
         let lut = lut_entries(tf);
         let base = info.atlas_offset[3] as u64;
         self.queue.write_buffer(&scene.lut_buffer, base * 16, bytemuck::cast_slice(&lut));
@@ -121,8 +168,8 @@ impl Renderer {
     /// Replaces the lights without re-uploading the scene. The count may shrink, or grow up to
     /// the count the scene was prepared with (else prepare again).
     pub fn set_lights(&self, scene: &mut PreparedScene, lights: &[vrt_core::Light]) -> Result<(), GpuError> {
-        for l in lights {
-            l.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
+        for (index, l) in lights.iter().enumerate() {
+            l.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Light { index, source }))?;
         }
         let capacity = (scene.light_buffer.size() as usize) / std::mem::size_of::<GpuLight>();
         if lights.len() > capacity {
@@ -201,8 +248,17 @@ impl Renderer {
 
     /// Renders one frame into `target` (submits; does not wait unless timing is on).
     pub fn render(&self, scene: &PreparedScene, target: &mut RenderTarget, camera: &Camera, settings: &RenderSettings) -> Result<FrameInfo, GpuError> {
-        settings.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::InvalidSetting(e)))?;
-        camera.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
+        self.check_device()?;
+        let scope = ErrorScope::push(&self.device);
+        let info = self.render_frame(scene, target, camera, settings)?;
+        scope.pop(|| format!("a {}x{} frame (pipelines compiled on first use, bind groups, dispatch)", target.width, target.height))?;
+        self.check_device()?;
+        Ok(info)
+    }
+
+    fn render_frame(&self, scene: &PreparedScene, target: &mut RenderTarget, camera: &Camera, settings: &RenderSettings) -> Result<FrameInfo, GpuError> {
+        settings.validate().map_err(|e| GpuError::Scene(e.into()))?;
+        camera.validate().map_err(|e| GpuError::Scene(e.into()))?;
         let frame = self.frame_uniforms(scene, target, camera, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
         // The target's output bind group is made once, not every frame.
@@ -286,7 +342,9 @@ impl Renderer {
 
     /// Blocks until the GPU is idle.
     pub fn wait(&self) -> Result<(), GpuError> {
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Other(e.to_string()))
+        self.check_device()?;
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Other(e.to_string()))?;
+        self.check_device()
     }
 }
 

@@ -295,6 +295,7 @@ impl PreparedScene {
                 return Err(GpuError::Limits(format!("{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh")));
             }
         }
+        let atlas_scope = crate::gpu_error::ErrorScope::push(device);
         let atlas = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("volume atlas"),
             size: wgpu::Extent3d { width: ax, height: ay, depth_or_array_layers: az },
@@ -327,6 +328,8 @@ impl PreparedScene {
                 wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
             );
         }
+
+        atlas_scope.pop(|| format!("the volume atlas ({ax}x{ay}x{az} {format:?}, {}) and its upload", vrt_core::io::human_bytes(atlas_bytes)))?;
 
         // Per-volume macrocell grids (texel ranges computed on the GPU below).
         let mut cells_of = vec![None; scene.volumes.len()];
@@ -386,6 +389,22 @@ impl PreparedScene {
                 info.mc_dims[3] = k as u32;
             }
         }
+        crate::gpu_error::check_buffer_sizes(
+            &limits,
+            &[
+                ("BVH nodes", (accel.nodes.len() * 80) as u64, "use a smaller mesh or fewer instances"),
+                ("triangles", (accel.triangles.len() * 48) as u64, "use a smaller mesh"),
+                ("triangle attributes", (tri_attrs.len() * 16) as u64, "use a smaller mesh"),
+                ("mesh instances", (mesh_instances.len() * std::mem::size_of::<vrt_core::accel::GpuInstance>()) as u64, "use fewer mesh instances"),
+                ("volume instances", (accel.volume_instances.len() * std::mem::size_of::<vrt_core::accel::GpuInstance>()) as u64, "use fewer volume instances"),
+                ("materials", (materials.len() * std::mem::size_of::<GpuMaterial>()) as u64, "use fewer materials"),
+                ("volume info", (volume_info.len() * std::mem::size_of::<GpuVolumeInfo>()) as u64, "use fewer volume instances"),
+                ("transfer-function LUTs", (luts.len() * 16) as u64, "use fewer volume instances (each holds a 16 KiB LUT)"),
+                ("macrocells", (cells.len() * 4) as u64, "use fewer or smaller volume instances"),
+                ("macrocell ranges", (minmax_len as u64) * 8, "use fewer or smaller volumes"),
+            ],
+        )?;
+        let upload_scope = crate::gpu_error::ErrorScope::push(device);
         let ao_atlas = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("ao atlas"),
             size: wgpu::Extent3d { width: bx, height: by, depth_or_array_layers: bz },
@@ -450,6 +469,12 @@ impl PreparedScene {
         entries.push(wgpu::BindGroupEntry { binding: 12, resource: macrocell_buffer.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 13, resource: wgpu::BindingResource::TextureView(&ao_view) });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout: &layout, entries: &entries });
+        upload_scope.pop(|| {
+            format!(
+                "the scene buffers ({} in all, AO atlas {bx}x{by}x{bz}) and the scene bind group",
+                vrt_core::io::human_bytes(ao_bytes + (accel.nodes.len() * 80 + accel.triangles.len() * 64 + luts.len() * 16 + cells.len() * 4) as u64)
+            )
+        })?;
         let gpu_bytes = atlas_bytes
             + ao_bytes
             + minmax_buffer.size()

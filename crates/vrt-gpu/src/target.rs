@@ -63,9 +63,11 @@ impl RenderTarget {
         Ok(bytemuck::cast_slice(&b).to_vec())
     }
 
-    /// The colour buffer as 8-bit RGBA (what the PNG and the viewer show).
+    /// The colour buffer as 8-bit RGBA with straight (not premultiplied) alpha, as PNG
+    /// stores it and every PNG reader expects: what `vrt render` and the viewer's Save PNG write.
+    /// With a background alpha of 1 this is the colour buffer itself.
     pub fn read_rgba8(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u8>, GpuError> {
-        Ok(self.read_color(device, queue)?.iter().flat_map(|c| c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)).collect())
+        Ok(straight_rgba8(&self.read_color(device, queue)?))
     }
 
     /// Zeroes the statistics counters (queued; takes effect before the next frame).
@@ -82,5 +84,34 @@ impl RenderTarget {
     pub fn read_sample_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
         let b = read_buffer(device, queue, &self.stats, 16)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[0])
+    }
+}
+
+/// Premultiplied linear RGBA to 8-bit straight-alpha RGBA: colour divided by alpha (0 where
+/// alpha rounds to 0 in 8 bits), each channel clamped to 0..1 and rounded.
+pub fn straight_rgba8(premultiplied: &[[f32; 4]]) -> Vec<u8> {
+    let q = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+    premultiplied
+        .iter()
+        .flat_map(|&[r, g, b, a]| {
+            let a8 = q(a);
+            if a8 == 0 {
+                return [0, 0, 0, 0];
+            }
+            let a = a.clamp(0.0, 1.0);
+            [q(r / a), q(g / a), q(b / a), a8]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn straight_alpha() {
+        // 50 % grey at alpha 0.5 is stored premultiplied as 0.25; PNG wants 0.5.
+        assert_eq!(super::straight_rgba8(&[[0.25, 0.1, 0.0, 0.5]]), vec![128, 51, 0, 128]);
+        assert_eq!(super::straight_rgba8(&[[0.2, 0.3, 0.4, 1.0]]), vec![51, 77, 102, 255]);
+        assert_eq!(super::straight_rgba8(&[[0.0, 0.0, 0.0, 0.0]]), vec![0, 0, 0, 0]);
+        assert_eq!(super::straight_rgba8(&[[0.001, 0.0, 0.0, 0.001]]), vec![0, 0, 0, 0]);
     }
 }
