@@ -60,3 +60,67 @@ fn impossible_settings_and_targets_are_errors() {
     s.volume_instances[0].transform = glam::Mat4::ZERO;
     assert!(r.prepare(&s).is_err());
 }
+
+/// An injected GPU error (a buffer over `max_buffer_size`, a validation error that wgpu's
+/// default handler turns into a panic) comes back from an error scope as a `GpuError` that names
+/// what was created and its size; the renderer on the same device still renders afterwards.
+#[test]
+fn injected_gpu_error_is_returned_and_the_renderer_stays_usable() {
+    let r = renderer();
+    let device = &gpu().device;
+    let size = device.limits().max_buffer_size.saturating_add(4).next_multiple_of(4);
+    let scope = vrt::gpu::ErrorScope::push(device);
+    let _buf = device.create_buffer(&wgpu::BufferDescriptor { label: Some("oversized test buffer"), size, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+    let e = scope.pop(|| format!("the oversized test buffer ({size} bytes)")).expect_err("over max_buffer_size must fail");
+    assert!(matches!(e, vrt::GpuError::Validation { .. } | vrt::GpuError::OutOfMemory { .. }), "{e:?}");
+    let msg = e.to_string();
+    assert!(msg.contains("oversized test buffer") && msg.contains(&size.to_string()), "names what and how big: {msg}");
+    // No error escaped to the uncaptured handler, and the renderer works.
+    assert!(r.health().take_uncaptured().is_empty());
+    let mut s = analytic_scene(16);
+    s.settings.background = [0.2, 0.3, 0.4, 1.0];
+    let img = render_color(&r, &s);
+    assert!(img.iter().all(|p| *p == [0.2, 0.3, 0.4, 1.0]), "renders the background after the error");
+}
+
+/// 10,000 volume instances need 160 MiB of transfer-function LUTs, over lavapipe's 128 MiB
+/// storage binding limit: before, `create_bind_group` panicked (exit 101); now a limits error
+/// says what is needed, what the GPU has, and what to do.
+#[test]
+fn too_many_volume_instances_is_a_limits_error() {
+    let r = renderer();
+    let max = gpu().device.limits().max_storage_buffer_binding_size.min(gpu().device.limits().max_buffer_size);
+    let n = (max / (1024 * 16) + 1) as usize;
+    if n > 40_000 {
+        eprintln!("skipped: this GPU binds {max} bytes, {n} instances would be needed");
+        return;
+    }
+    let mut s = analytic_scene(8);
+    s.volumes.push(constant_volume(2, 1.0));
+    for _ in 0..n {
+        s.volume_instances.push(vrt::VolumeInstance { volume: 0, transform: scale(1.0), transfer: constant_tf(0.5, [1.0; 3]), visible: true });
+    }
+    let e = r.prepare(&s).err().expect("over the binding limit");
+    let msg = e.to_string();
+    assert!(matches!(e, vrt::GpuError::Limits(_)), "{e:?}");
+    assert!(msg.contains("LUTs") && msg.contains(&max.to_string()) && msg.contains("fewer volume instances"), "{msg}");
+    let mut s = analytic_scene(8);
+    s.add_volume(constant_volume(4, 1.0), scale(1.0), constant_tf(0.5, [1.0; 3]));
+    assert!(r.prepare(&s).is_ok(), "the renderer still prepares a small scene");
+}
+
+/// After the device is lost every renderer call returns `GpuError::DeviceLost` (the viewer
+/// then opens a new device and prepares its scene again).
+#[test]
+fn device_loss_is_reported() {
+    let r = renderer();
+    let mut s = analytic_scene(8);
+    s.add_volume(constant_volume(4, 1.0), scale(1.0), constant_tf(0.5, [1.0; 3]));
+    let p = r.prepare(&s).unwrap();
+    let mut t = r.create_target(8, 8).unwrap();
+    r.health().mark_lost("test: simulated loss");
+    let e = r.render(&p, &mut t, &s.camera, &s.settings).expect_err("lost");
+    assert!(matches!(e, vrt::GpuError::DeviceLost { .. }) && e.to_string().contains("simulated loss"), "{e}");
+    assert!(matches!(r.prepare(&s), Err(vrt::GpuError::DeviceLost { .. })));
+    assert!(matches!(r.create_target(8, 8), Err(vrt::GpuError::DeviceLost { .. })));
+}
