@@ -124,3 +124,53 @@ fn device_loss_is_reported() {
     assert!(matches!(r.prepare(&s), Err(vrt::GpuError::DeviceLost { .. })));
     assert!(matches!(r.create_target(8, 8), Err(vrt::GpuError::DeviceLost { .. })));
 }
+
+/// A real out-of-memory error: 16 GiB volume-atlas-sized textures (2048^3 R16Float) are created
+/// under error scopes until the GPU refuses one; the error must come back as a value (wgpu's
+/// default handler panics: the "write_texture out-of-memory, exit 101" of issue 14), and the
+/// renderer must render after the textures are freed. Ignored by default (it fills the GPU's
+/// memory; on lavapipe that is host memory): run with `VRT_OOM_TEST=1 cargo test --release
+/// --test gpu_errors -- --ignored real_out_of_memory`.
+#[test]
+#[ignore]
+fn real_out_of_memory_is_an_error_and_the_renderer_recovers() {
+    if std::env::var("VRT_OOM_TEST").is_err() {
+        eprintln!("skipped: set VRT_OOM_TEST=1");
+        return;
+    }
+    let r = renderer();
+    let device = &gpu().device;
+    let n = device.limits().max_texture_dimension_3d.min(2048);
+    let bytes = n as u64 * n as u64 * n as u64 * 2;
+    let mut held = Vec::new();
+    let mut failure = None;
+    for i in 0..64 {
+        let scope = vrt::gpu::ErrorScope::push(device);
+        let t = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("oom test texture"),
+            size: wgpu::Extent3d { width: n, height: n, depth_or_array_layers: n },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::R16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        match scope.pop(|| format!("oom test texture {i} ({n}^3 R16Float, {bytes} bytes)")) {
+            Ok(()) => held.push(t),
+            Err(e) => {
+                failure = Some(e);
+                break;
+            }
+        }
+    }
+    let e = failure.expect("64 textures of 16 GiB cannot all fit");
+    eprintln!("after {} textures ({} GiB): {e}", held.len(), held.len() as u64 * bytes >> 30);
+    assert!(matches!(e, vrt::GpuError::OutOfMemory { .. }), "{e:?}");
+    assert!(e.to_string().contains("oom test texture"));
+    drop(held);
+    let mut s = analytic_scene(16);
+    s.add_volume(constant_volume(8, 1.0), scale(1.0), constant_tf(0.5, [1.0; 3]));
+    let img = render_color(&r, &s);
+    assert!(img.iter().any(|p| p[3] > 0.1), "renders after the out-of-memory error");
+}
