@@ -279,3 +279,22 @@ fn coincident_instances_build() {
     }
     check_scene(&s);
 }
+
+/// A volume instance moved where f32 loses its voxels is named (instance, volume, file) by
+/// `Scene::validate`, before the camera that `fit_camera` made non-finite from it. Before: the
+/// message was "camera eye, target and up must be finite", naming neither file nor cause.
+#[test]
+fn far_instance_is_named_before_the_camera() {
+    let mut s = Scene::default();
+    let mut v = Volume::new("far", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::ZERO, Mat3::IDENTITY, "test");
+    v.source = Some(PathBuf::from("maps/far.mrc"));
+    s.add_volume(v, Mat4::from_translation(Vec3::splat(1e37)), TransferFunction::grey(0.0, 255.0, 1.0));
+    s.fit_camera();
+    let e = s.validate().err().expect("far instance").to_string();
+    assert!(e.contains("volume instance 0") && e.contains("far") && e.contains("maps/far.mrc") && e.contains("voxels from the world origin"), "{e}");
+    // Moved back within reach, it validates; recenter() leaves such a scene alone.
+    s.volume_instances[0].transform = Mat4::from_translation(Vec3::splat(100.0));
+    s.fit_camera();
+    s.validate().unwrap();
+    assert!(vrt_core::placement::recenter(&mut s).is_none());
+}
