@@ -130,7 +130,8 @@ fn device_loss_is_reported() {
 /// default handler panics: the "write_texture out-of-memory, exit 101" of issue 14), and the
 /// renderer must render after the textures are freed. Ignored by default (it fills the GPU's
 /// memory; on lavapipe that is host memory): run with `VRT_OOM_TEST=1 cargo test --release
-/// --test gpu_errors -- --ignored real_out_of_memory`.
+/// --test gpu_errors -- --ignored real_out_of_memory`. Not yet run on a real GPU (2026-12-15:
+/// the GPU machine could not be reached with this branch's build); run it there before relying on it.
 #[test]
 #[ignore]
 fn real_out_of_memory_is_an_error_and_the_renderer_recovers() {
