@@ -259,6 +259,9 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
 pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
+    if let Some(c) = vrt_core::placement::recenter(&mut scene) {
+        eprintln!("warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)", c.x, c.y, c.z);
+    }
     if !a.inputs.is_empty() && !(a.inputs.len() == 1 && is_scene_file(&a.inputs[0])) {
         // Files given directly: frame them for the final image size.
         scene.fit_camera();

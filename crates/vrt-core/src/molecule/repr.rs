@@ -310,19 +310,33 @@ impl Representation {
         }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
-        self.material.validate()?;
+    pub fn validate(&self) -> Result<(), RepresentationError> {
+        let style = self.style.name();
+        self.material.validate().map_err(|source| RepresentationError::Material { style, source })?;
         let (s, b) = (self.atom_scale, self.bond_radius);
         if !s.is_finite() || !b.is_finite() || s < 0.0 || b < 0.0 {
-            return Err(format!("representation {}: atom_scale {s} and bond_radius {b} must be finite and >= 0", self.style.name()));
+            return Err(RepresentationError::BadRadii { style, atom_scale: s, bond_radius: b });
         }
         match self.style {
             // Ball-and-stick with atom_scale 0 draws the sticks alone.
-            Style::SpaceFilling if s <= 0.0 => Err(format!("representation {}: atom_scale must be > 0", self.style.name())),
-            Style::BallAndStick | Style::Licorice if b <= 0.0 => Err(format!("representation {}: bond_radius must be > 0", self.style.name())),
+            Style::SpaceFilling if s <= 0.0 => Err(RepresentationError::ZeroAtomScale { style }),
+            Style::BallAndStick | Style::Licorice if b <= 0.0 => Err(RepresentationError::ZeroBondRadius { style }),
             _ => Ok(()),
         }
     }
+}
+
+/// Why a [`Representation`] is invalid.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RepresentationError {
+    #[error("representation {style}: {source}")]
+    Material { style: &'static str, source: crate::mesh::MaterialError },
+    #[error("representation {style}: atom_scale {atom_scale} and bond_radius {bond_radius} must be finite and >= 0")]
+    BadRadii { style: &'static str, atom_scale: f32, bond_radius: f32 },
+    #[error("representation {style}: atom_scale must be > 0")]
+    ZeroAtomScale { style: &'static str },
+    #[error("representation {style}: bond_radius must be > 0")]
+    ZeroBondRadius { style: &'static str },
 }
 
 impl Default for Representation {

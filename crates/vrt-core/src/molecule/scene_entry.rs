@@ -125,7 +125,7 @@ impl RepresentationSpec {
         if let Some(b) = self.bond_radius {
             r.bond_radius = b;
         }
-        r.validate()?;
+        r.validate().map_err(|e| e.to_string())?;
         Ok(r)
     }
 
