@@ -342,6 +342,8 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
             let tb = Instant::now();
             let mut core_time = Duration::ZERO;
             let bvh = build_cwbvh(&pboxes, params.molecule_blas, &mut core_time);
+            // Coincident atoms make obvhs trees too deep for the traversal stack.
+            let bvh = super::bounded::shallow_enough(bvh, &pboxes, super::bounded::depth_budget(params.stack_size), params.molecule_blas.max_prims_per_leaf);
             stats.molecule_blas_time += tb.elapsed();
             let first_ref = acc.prim_refs.len() as u32;
             let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
