@@ -87,6 +87,43 @@ impl Camera {
         }
     }
 
+    /// Frames the world box `(lo, hi)` for an image of aspect `aspect` (width / height): looks at
+    /// the box centre along the current view direction from the nearest distance at which all
+    /// eight corners lie inside both the vertical and the horizontal field of view, with a 5%
+    /// margin on each side. Orthographic cameras set their view height the same way and stand
+    /// outside the box's bounding sphere. A non-finite or non-positive aspect counts as 1.
+    pub fn fit_bounds(&mut self, lo: Vec3, hi: Vec3, aspect: f32) {
+        /// Share of the half field of view the box may use.
+        const FILL: f32 = 0.95;
+        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let c = (lo + hi) * 0.5;
+        let r = ((hi - lo).length() * 0.5).max(1e-6);
+        let w = self.forward();
+        let right = w.cross(self.up).normalize_or(Vec3::X);
+        let up = right.cross(w);
+        // Corners relative to the centre, in camera axes (x right, y up, z away from the eye).
+        let corners = (0..8).map(|i| {
+            let p = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z }) - c;
+            Vec3::new(p.dot(right), p.dot(up), p.dot(w))
+        });
+        let dist = match &mut self.projection {
+            Projection::Perspective { fov_y_deg } => {
+                let ty = (fov_y_deg.to_radians() * 0.5).tan() * FILL;
+                let tx = ty * aspect;
+                // Corner depth d + z must reach |x| / tx and |y| / ty (and stay in front).
+                let d = corners.map(|p| (p.x.abs() / tx).max(p.y.abs() / ty) - p.z).fold(0.0f32, f32::max);
+                d.max(r * 1e-3)
+            }
+            Projection::Orthographic { height } => {
+                let half = corners.map(|p| p.y.abs().max(p.x.abs() / aspect)).fold(0.0f32, f32::max);
+                *height = (2.0 * half / FILL).max(1e-6);
+                2.0 * r
+            }
+        };
+        self.eye = c - w * dist;
+        self.target = c;
+    }
+
     /// Ray basis for an image of the given aspect ratio (width / height).
     pub fn basis(&self, aspect: f32) -> RayBasis {
         let w = self.forward();

@@ -116,21 +116,12 @@ impl Scene {
         any.then_some((lo, hi))
     }
 
-    /// Places the camera to look at the whole scene from its current direction.
+    /// Places the camera to look at the whole scene from its current direction, framed in both
+    /// the vertical and the horizontal field of view of a `settings.width x settings.height` image.
     pub fn fit_camera(&mut self) {
         if let Some((lo, hi)) = self.bounds() {
-            let c = (lo + hi) * 0.5;
-            let r = ((hi - lo).length() * 0.5).max(1e-6);
-            let dir = self.camera.forward();
-            let dist = match self.camera.projection {
-                crate::Projection::Perspective { fov_y_deg } => r / (fov_y_deg.to_radians() * 0.5).sin(),
-                crate::Projection::Orthographic { .. } => {
-                    self.camera.projection = crate::Projection::Orthographic { height: 2.0 * r };
-                    2.0 * r
-                }
-            };
-            self.camera.eye = c - dir * dist;
-            self.camera.target = c;
+            let aspect = self.settings.width.max(1) as f32 / self.settings.height.max(1) as f32;
+            self.camera.fit_bounds(lo, hi, aspect);
         }
     }
 }

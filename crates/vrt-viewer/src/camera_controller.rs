@@ -139,22 +139,16 @@ impl CameraController {
         self.camera = self.home;
     }
 
-    /// Frames world bounds `(lo, hi)` from the current view direction (like `Scene::fit_camera`).
-    pub fn fit(&mut self, bounds: Option<(Vec3, Vec3)>) {
+    /// Frames world bounds `(lo, hi)` from the current view direction in a view of aspect
+    /// `aspect` (width / height), in both the vertical and the horizontal field of view
+    /// (`Camera::fit_bounds`, also used by `Scene::fit_camera`).
+    pub fn fit(&mut self, bounds: Option<(Vec3, Vec3)>, aspect: f32) {
         let Some((lo, hi)) = bounds else { return };
-        let c = (lo + hi) * 0.5;
-        let r = ((hi - lo).length() * 0.5).max(1e-6);
-        let dir = self.camera.forward();
-        let dist = match &mut self.camera.projection {
-            Projection::Perspective { fov_y_deg } => r / (fov_y_deg.to_radians() * 0.5).sin(),
-            Projection::Orthographic { height } => {
-                *height = 2.0 * r;
-                2.0 * r
-            }
-        };
-        self.set_scale_from_distance(r);
-        self.camera.eye = c - dir * dist;
-        self.camera.target = c;
+        if !(lo.is_finite() && hi.is_finite()) {
+            return;
+        }
+        self.camera.fit_bounds(lo, hi, aspect);
+        self.set_scale_from_distance(((hi - lo).length() * 0.5).max(1e-6));
     }
 }
 
@@ -279,10 +273,52 @@ mod tests {
         c.zoom(300.0);
         c.reset();
         assert_eq!(c.camera, home);
-        c.fit(Some((Vec3::splat(-1.0), Vec3::splat(1.0))));
+        c.fit(Some((Vec3::splat(-1.0), Vec3::splat(1.0))), 1.5);
         assert!(c.camera.target.length() < 1e-6);
+        // Outside the cube, and no farther than the bounding-sphere fit would stand.
         let r = 3f32.sqrt();
-        assert!(close(c.distance(), r / (20.0f32).to_radians().sin(), 1e-4));
+        assert!(c.distance() > r && c.distance() <= r / (20.0f32).to_radians().sin() * 1.06, "distance {}", c.distance());
         assert!(c.camera.forward().dot(home.forward()) > 0.9999);
+    }
+
+    /// Pixel position of a world point in a `w x h` image (same ray basis as the renderer).
+    fn project(cam: &Camera, p: Vec3, w: f32, h: f32) -> (f32, f32) {
+        let b = cam.basis(w / h);
+        let d = p - b.eye;
+        let t = d.dot(b.w);
+        assert!(t > 0.0, "point behind the camera");
+        let (sx, sy) = if b.orthographic {
+            (d.dot(b.u) / b.u.length_squared(), d.dot(b.v) / b.v.length_squared())
+        } else {
+            (d.dot(b.u) / (t * b.u.length_squared()), d.dot(b.v) / (t * b.v.length_squared()))
+        };
+        ((sx + 1.0) * 0.5 * w, (1.0 - sy) * 0.5 * h)
+    }
+
+    #[test]
+    fn fit_frames_the_box_on_both_axes() {
+        // An elongated box seen from several directions, in tall and wide views: every corner
+        // projects inside the image on both axes, and the box is not tiny (it spans at least a
+        // third of the limiting axis).
+        let (lo, hi) = (Vec3::new(-3.0, -0.5, -1.0), Vec3::new(5.0, 1.5, 0.2));
+        for (w, h) in [(400.0f32, 1000.0f32), (1000.0, 400.0), (375.0, 600.0), (600.0, 600.0)] {
+            for (proj, eye) in [
+                (Projection::Perspective { fov_y_deg: 40.0 }, Vec3::new(0.3, 0.8, 4.6)),
+                (Projection::Perspective { fov_y_deg: 70.0 }, Vec3::new(-4.0, 1.0, 0.5)),
+                (Projection::Orthographic { height: 3.0 }, Vec3::new(1.0, 5.0, 1.0)),
+            ] {
+                let mut c = CameraController::new(Camera { eye, target: Vec3::ZERO, up: Vec3::Y, projection: proj });
+                c.fit(Some((lo, hi)), w / h);
+                let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+                for i in 0..8 {
+                    let p = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+                    let (x, y) = project(&c.camera, p, w, h);
+                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+                }
+                assert!(x0 >= 0.0 && x1 <= w && y0 >= 0.0 && y1 <= h, "{w}x{h} {proj:?}: box projects to x {x0:.1}..{x1:.1}, y {y0:.1}..{y1:.1}");
+                let fill = ((x1 - x0) / w).max((y1 - y0) / h);
+                assert!(fill > 0.33, "{w}x{h} {proj:?}: the box fills only {fill:.2} of the view");
+            }
+        }
     }
 }

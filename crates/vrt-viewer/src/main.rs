@@ -10,9 +10,12 @@
 
 mod app;
 mod camera_controller;
+mod level;
 mod loader;
 mod panels;
+mod scene_util;
 mod script;
+mod state;
 mod tf_editor;
 
 use std::path::PathBuf;
@@ -50,7 +53,7 @@ ENVIRONMENT:
 ";
 
 struct Args {
-    app: app::Options,
+    app: state::Options,
     size: [f32; 2],
 }
 
@@ -121,7 +124,7 @@ fn parse_args() -> Result<Args> {
             steps.push(script::Step::Exit);
         }
     }
-    Ok(Args { app: app::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
+    Ok(Args { app: state::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
 }
 
 /// Picks the adapter: `$VRT_ADAPTER` if set, else the best ranked one that can present to the
@@ -181,7 +184,7 @@ fn main() {
     }
 
     let app_opts = args.app;
-    let r = eframe::run_native("vrt viewer", options, Box::new(move |cc| Ok(Box::new(app::ViewerApp::new(cc, app_opts)))));
+    let r = eframe::run_native("vrt viewer", options, Box::new(move |cc| Ok(Box::new(state::ViewerApp::new(cc, app_opts)))));
     if let Err(e) = r {
         eprintln!("vrt-viewer: cannot open the window: {e}");
         std::process::exit(2);

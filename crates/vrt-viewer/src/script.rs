@@ -9,7 +9,16 @@
 //! window-screenshot PATH # save the whole window (UI included) as PNG
 //! set KEY VALUE          # ao|shadows|volume-shadows|transparency|ess|progressive|panels on|off,
 //!                        # step F, adaptive-step F, light-intensity F (every light),
-//!                        # ao-radius F, ao-directions N, ao-steps N, ao-strength F, scale F
+//!                        # ao-radius F, ao-directions N, ao-steps N, ao-strength F, scale F,
+//!                        # level F | level-sigma F | level-width F (volume instance 0),
+//!                        # mesh-scale F (multiplies mesh instance 0's size about its centre),
+//!                        # reduce-while-moving on|off, gpu-timing on|off, tolerant-clicks on|off,
+//!                        # debug-long-frame MS (the next rendered frame takes MS longer)
+//! expect KEY VALUE       # fail unless: panels on|off, size-warning on|off
+//! fit                    # the toolbar's Fit
+//! frame volume|mesh I    # the object list's "frame" button of one instance
+//! click-on NAME [MS]     # click the named toolbar widget (panels, scene-panel, render-panel);
+//!                        # with MS, the frame between press and release takes MS longer
 //! orbit DX DY            # synthetic orbit drag in pixels (also: drag DX DY)
 //! pan DX DY              # synthetic pan drag in pixels
 //! zoom DELTA             # synthetic wheel delta (positive = in)
@@ -34,6 +43,11 @@ pub enum Step {
     Set(String, String),
     MouseDrag { from: (f32, f32), to: (f32, f32), button: Button },
     Click { at: (f32, f32), button: Button },
+    /// Click a named widget; the frame between press and release sleeps `hold_ms`.
+    ClickOn { name: String, hold_ms: u64 },
+    Expect(String, String),
+    Fit,
+    Frame { mesh: bool, index: usize },
     Scroll { at: (f32, f32), dy: f32 },
     Orbit(f32, f32),
     Pan(f32, f32),
@@ -103,6 +117,22 @@ pub fn parse(text: &str) -> Result<Vec<Step>, String> {
             "set" => match args.as_slice() {
                 [k, v] => Step::Set(k.to_ascii_lowercase(), v.to_string()),
                 _ => return Err(format!("set needs KEY VALUE, got {line:?}")),
+            },
+            "expect" => match args.as_slice() {
+                [k, v] => Step::Expect(k.to_ascii_lowercase(), v.to_ascii_lowercase()),
+                _ => return Err(format!("expect needs KEY VALUE, got {line:?}")),
+            },
+            "fit" => Step::Fit,
+            "frame" => match args.as_slice() {
+                [kind, i] if kind.eq_ignore_ascii_case("volume") || kind.eq_ignore_ascii_case("mesh") => {
+                    Step::Frame { mesh: kind.eq_ignore_ascii_case("mesh"), index: i.parse().map_err(|_| format!("frame: bad index in {line:?}"))? }
+                }
+                _ => return Err(format!("frame needs volume|mesh INDEX, got {line:?}")),
+            },
+            "click-on" | "click_on" => match args.as_slice() {
+                [name] => Step::ClickOn { name: name.to_string(), hold_ms: 0 },
+                [name, ms] => Step::ClickOn { name: name.to_string(), hold_ms: ms.parse().map_err(|_| format!("click-on: bad milliseconds in {line:?}"))? },
+                _ => return Err(format!("click-on needs NAME [MS], got {line:?}")),
             },
             "orbit" | "drag" => {
                 let (a, b) = two(&args, "orbit")?;
@@ -207,6 +237,16 @@ mod tests {
                 Step::Scroll { at: (7.0, 8.0), dy: -9.0 }
             ]
         );
+        assert_eq!(
+            parse("expect panels off; fit; frame mesh 1; click-on panels 3000").unwrap(),
+            vec![
+                Step::Expect("panels".into(), "off".into()),
+                Step::Fit,
+                Step::Frame { mesh: true, index: 1 },
+                Step::ClickOn { name: "panels".into(), hold_ms: 3000 }
+            ]
+        );
+        assert!(parse("frame cube 1").is_err());
         assert!(parse("frobnicate").is_err());
         assert!(parse("orbit 1").is_err());
     }

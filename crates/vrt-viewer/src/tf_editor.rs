@@ -11,10 +11,59 @@ use crate::loader::Histogram;
 /// Pick radius for control points, in points.
 const PICK_RADIUS: f32 = 9.0;
 
+/// Pixels of vertical pointer travel before a drag starts changing the opacity (a horizontal
+/// drag keeps the opacity exactly).
+const OPACITY_DEAD_ZONE: f32 = 4.0;
+/// Opacities dragged to within this many pixels of the bottom become exactly 0.
+const SNAP_TO_ZERO_PX: f32 = 4.0;
+/// The opacity-scale slider's range (logarithmic).
+const OPACITY_SCALE_RANGE: (f32, f32) = (0.01, 10.0);
+
 #[derive(Clone, Default)]
 struct EditState {
     selected: Option<usize>,
     dragging: Option<usize>,
+    /// The dragged point's value and opacity, and the pointer position, when the drag began.
+    drag_origin: Option<(f32, f32, egui::Pos2)>,
+}
+
+/// The opacity of a point dragged vertically by `dy` pixels (down positive) from opacity `a0` in
+/// a plot `height` pixels tall: unchanged within the dead zone, exactly 0 near the bottom.
+pub fn dragged_opacity(a0: f32, dy: f32, height: f32) -> f32 {
+    if dy.abs() <= OPACITY_DEAD_ZONE || !(height > 0.0) {
+        return a0;
+    }
+    let above_bottom = a0.clamp(0.0, 1.0) * height - dy;
+    if above_bottom <= SNAP_TO_ZERO_PX {
+        0.0
+    } else {
+        (above_bottom / height).clamp(0.0, 1.0)
+    }
+}
+
+/// A logarithmic slider for the opacity scale: equal pointer travel multiplies the scale by the
+/// same factor (three decades over the slider), with the value typed or reset to 1 beside it.
+fn opacity_scale_slider(ui: &mut egui::Ui, scale: &mut f32) -> bool {
+    let (lo, hi) = OPACITY_SCALE_RANGE;
+    let mut e = scale.clamp(lo, hi).log10();
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label("Opacity scale");
+        let r = ui.add(egui::Slider::new(&mut e, lo.log10()..=hi.log10()).show_value(false));
+        if r.changed() {
+            // Two significant digits, so that slider positions give round numbers.
+            let v = 10f32.powf(e);
+            let m = 10f32.powf(v.log10().floor() - 1.0);
+            *scale = ((v / m).round() * m).clamp(lo, hi);
+            changed = true;
+        }
+        changed |= ui.add(egui::DragValue::new(scale).range(0.0..=hi).speed(0.01).max_decimals(3)).changed();
+        if ui.small_button("×1").on_hover_text("Opacity scale 1").clicked() && *scale != 1.0 {
+            *scale = 1.0;
+            changed = true;
+        }
+    });
+    changed
 }
 
 /// Colour of a straight RGB triple as shown by egui (vrt writes these values straight to 8 bits).
@@ -58,20 +107,16 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
     ui.horizontal(|ui| {
         ui.label("Preset:");
         for (name, p) in [("Grey", Preset::Grey), ("Density", Preset::Density), ("Diverging", Preset::Diverging)] {
-            if ui.button(name).clicked() {
-                let scale = tf.opacity_scale;
+            if ui.button(name).on_hover_text("Replaces every point and resets the opacity scale to 1").clicked() {
+                // A preset owns every parameter: points, level, width and opacity scale.
                 *tf = TransferFunction::preset(p, stats);
-                tf.opacity_scale = scale;
                 st.selected = None;
                 st.dragging = None;
                 changed = true;
             }
         }
     });
-    ui.horizontal(|ui| {
-        ui.label("Opacity scale");
-        changed |= ui.add(egui::Slider::new(&mut tf.opacity_scale, 0.0..=20.0).logarithmic(true).smallest_positive(0.01)).changed();
-    });
+    changed |= opacity_scale_slider(ui, &mut tf.opacity_scale);
 
     // --- canvas ---
     let width = ui.available_width().max(120.0);
@@ -136,16 +181,23 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
     if resp.drag_started_by(egui::PointerButton::Primary) {
         let origin = ui.input(|i| i.pointer.press_origin()).or(resp.interact_pointer_pos());
         st.dragging = origin.and_then(|p| nearest(p, tf));
+        st.drag_origin = st.dragging.zip(origin).map(|(i, o)| (tf.points[i].value, tf.points[i].rgba[3], o));
         if st.dragging.is_some() {
             st.selected = st.dragging;
         }
     }
-    if let (Some(i), Some(pos)) = (st.dragging, resp.interact_pointer_pos()) {
+    if let (Some(i), Some(pos), Some((v0, a0, o))) = (st.dragging, resp.interact_pointer_pos(), st.drag_origin) {
         if resp.dragged_by(egui::PointerButton::Primary) && i < tf.points.len() {
+            // The point follows the pointer's travel from where the drag began (it does not jump
+            // to the pointer), in value and in opacity. Small vertical travel leaves the opacity
+            // exactly as it was, and opacities near the bottom become exactly 0: a horizontal
+            // drag of a transparent point never leaves it at 0.009, which would fill the whole
+            // box with haze.
             let lo = if i > 0 { tf.points[i - 1].value } else { f32::NEG_INFINITY };
             let hi = if i + 1 < tf.points.len() { tf.points[i + 1].value } else { f32::INFINITY };
-            let v = from_x(pos.x).clamp(lo, hi);
-            let a = from_y(pos.y);
+            let d = pos - o;
+            let v = (v0 + d.x / plot.width() * (vhi - vlo)).clamp(lo, hi);
+            let a = dragged_opacity(a0, d.y, plot.height());
             let p = &mut tf.points[i];
             if p.value != v || p.rgba[3] != a {
                 p.value = v;
@@ -156,6 +208,7 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
     }
     if resp.drag_stopped() {
         st.dragging = None;
+        st.drag_origin = None;
     }
     if resp.clicked() {
         if let Some(pos) = resp.interact_pointer_pos() {
@@ -230,4 +283,25 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
     }
     ui.data_mut(|d| d.insert_temp(id, st));
     changed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dragged_opacity_keeps_or_snaps() {
+        // A horizontal drag with a little jitter keeps the opacity exactly (0 stays 0).
+        for dy in [-3.9, -1.0, 0.0, 2.5, 4.0] {
+            assert_eq!(dragged_opacity(0.0, dy, 100.0), 0.0);
+            assert_eq!(dragged_opacity(0.3, dy, 100.0), 0.3);
+        }
+        // Dragged to within a few pixels of the bottom: exactly 0, not 0.009.
+        assert_eq!(dragged_opacity(0.3, 27.5, 100.0), 0.0);
+        assert_eq!(dragged_opacity(0.3, 29.1, 100.0), 0.0);
+        // Elsewhere it follows the pointer's travel.
+        assert!((dragged_opacity(0.3, -20.0, 100.0) - 0.5).abs() < 1e-6);
+        assert!((dragged_opacity(0.3, 10.0, 100.0) - 0.2).abs() < 1e-6);
+        assert_eq!(dragged_opacity(0.9, -50.0, 100.0), 1.0);
+    }
 }

@@ -89,6 +89,163 @@ fn out_dir() -> PathBuf {
     d
 }
 
+/// Skips (with a note on stderr) when there is no X display.
+fn have_display(test: &str) -> bool {
+    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
+        let _ = std::io::Write::write_all(&mut std::io::stderr(), format!("SKIPPED {test}: DISPLAY is unset (run it under `xvfb-run -a cargo test -p vrt-viewer`)\n").as_bytes());
+        return false;
+    }
+    true
+}
+
+/// Runs the viewer with `args` to completion (it must exit by itself); returns its log, after
+/// asserting a zero exit status.
+fn run_viewer(dir: &Path, name: &str, args: &[&str]) -> String {
+    let log_path = dir.join(format!("{name}.log"));
+    let log = std::fs::File::create(&log_path).unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vrt-viewer"));
+    cmd.args(args).stdin(Stdio::null()).stdout(log.try_clone().unwrap()).stderr(log);
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let xdg = dir.join("xdg");
+        std::fs::create_dir_all(&xdg).unwrap();
+        cmd.env("XDG_RUNTIME_DIR", &xdg);
+    }
+    let t0 = Instant::now();
+    let mut child = cmd.spawn().expect("start vrt-viewer");
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("vrt-viewer ({name}) did not exit within {TIMEOUT:?}; log:\n{}", std::fs::read_to_string(&log_path).unwrap_or_default());
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let text = std::fs::read_to_string(&log_path).unwrap_or_default();
+    eprintln!("vrt-viewer ({name}) exited with {status} after {:.1} s; log:\n{text}", t0.elapsed().as_secs_f64());
+    assert!(status.success(), "vrt-viewer ({name}) failed ({status}); log:\n{text}");
+    text
+}
+
+fn data(name: &str) -> String {
+    format!("{}/../../tests/data/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Share of pixels that differ from the background colour `bg` (0..255 RGB) by more than 8.
+fn foreground_share(im: &Image, bg: [f32; 3]) -> f64 {
+    let n = im.px.iter().filter(|p| dist([p[0] as f32, p[1] as f32, p[2] as f32], bg) > 8.0).count();
+    n as f64 / im.px.len() as f64
+}
+
+/// Bounding box (x0, y0, x1, y1) of the pixels that differ from the background.
+fn foreground_box(im: &Image, bg: [f32; 3]) -> Option<(u32, u32, u32, u32)> {
+    let mut r: Option<(u32, u32, u32, u32)> = None;
+    for y in 0..im.h {
+        for x in 0..im.w {
+            let p = im.at(x, y);
+            if dist([p[0] as f32, p[1] as f32, p[2] as f32], bg) > 8.0 {
+                r = Some(match r {
+                    None => (x, y, x, y),
+                    Some((a, b, c, d)) => (a.min(x), b.min(y), c.max(x), d.max(y)),
+                });
+            }
+        }
+    }
+    r
+}
+
+fn background() -> [f32; 3] {
+    let bg = vrt_core::RenderSettings::default().background.map(|x| x * 255.0);
+    [bg[0], bg[1], bg[2]]
+}
+
+/// betaGal (a cryo-EM map): raising the level from the automatic 2 sigma to 3 and 4 sigma
+/// changes the picture and shrinks the share of non-background pixels step by step. In the same
+/// run, a click on the toolbar's Panels button whose press and release straddle a 2.5 s frame
+/// still toggles the panels (and, with the frame-time tolerance switched off, the same click is
+/// lost: the test can fail).
+#[test]
+fn level_slider_and_clicks_during_slow_frames() {
+    if !have_display("level_slider_and_clicks_during_slow_frames") {
+        return;
+    }
+    let dir = out_dir().join("level");
+    std::fs::create_dir_all(&dir).unwrap();
+    let shots: Vec<PathBuf> = ["2s", "3s", "4s"].iter().map(|s| dir.join(format!("level-{s}.png"))).collect();
+    let script = format!(
+        "wait-loaded; frames 1; screenshot {}; set level-sigma 3; frames 1; screenshot {}; set level-sigma 4; frames 1; screenshot {}; \
+         set tolerant-clicks off; click-on panels 2500; frames 1; expect panels off; \
+         set tolerant-clicks on; click-on panels 2500; frames 1; expect panels on; exit",
+        shots[0].display(),
+        shots[1].display(),
+        shots[2].display()
+    );
+    run_viewer(&dir, "level", &["--size", "300x260", "--hide-panels", &data("betaGal.mrc"), "--test-script", &script]);
+    let bg = background();
+    let ims: Vec<Image> = shots.iter().map(|p| Image::load(p)).collect();
+    let shares: Vec<f64> = ims.iter().map(|im| foreground_share(im, bg)).collect();
+    eprintln!("non-background share at 2, 3, 4 sigma: {shares:?}");
+    assert!(shares[0] > 0.05, "at the automatic level only {:.3} of the view shows the map", shares[0]);
+    assert!(shares[1] < shares[0] * 0.95 && shares[2] < shares[1] * 0.95, "the share of non-background pixels must fall as the level rises: {shares:?}");
+    let mad = mean_abs_diff(&ims[0], &ims[1]);
+    eprintln!("mean absolute difference 2 sigma -> 3 sigma: {mad:.2}");
+    assert!(mad > 1.0, "moving the level to 3 sigma changed the picture by only {mad:.2}");
+}
+
+/// Fit frames the scene in tall and wide windows: nothing touches the image border and the
+/// scene fills a good part of the limiting axis.
+#[test]
+fn fit_frames_the_scene_in_tall_and_wide_windows() {
+    if !have_display("fit_frames_the_scene_in_tall_and_wide_windows") {
+        return;
+    }
+    let dir = out_dir().join("fit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bg = background();
+    for (name, size) in [("tall", "160x400"), ("wide", "500x200")] {
+        let shot = dir.join(format!("fit-{name}.png"));
+        let script = format!("wait-loaded; fit; frames 1; screenshot {}; exit", shot.display());
+        run_viewer(&dir, name, &["--size", size, "--hide-panels", "--test-script", &script]);
+        let im = Image::load(&shot);
+        let aspect = im.w as f32 / im.h as f32;
+        let (x0, y0, x1, y1) = foreground_box(&im, bg).expect("the fitted scene is visible");
+        eprintln!("{name}: {}x{} view (aspect {aspect:.2}), scene spans x {x0}..{x1}, y {y0}..{y1}", im.w, im.h);
+        assert!(x0 >= 1 && y0 >= 1 && x1 + 2 <= im.w && y1 + 2 <= im.h, "{name}: the scene touches the border of the {}x{} view: x {x0}..{x1}, y {y0}..{y1}", im.w, im.h);
+        let fill = ((x1 - x0) as f32 / im.w as f32).max((y1 - y0) as f32 / im.h as f32);
+        assert!(fill > 0.35, "{name}: the fitted scene spans only {fill:.2} of the view");
+    }
+}
+
+/// A map in Angstrom and a mesh 10,000x smaller: the size warning is on, and "frame this
+/// object" makes each one fill the view.
+#[test]
+fn objects_of_very_different_sizes_can_each_be_framed() {
+    if !have_display("objects_of_very_different_sizes_can_each_be_framed") {
+        return;
+    }
+    let dir = out_dir().join("scales");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (vol, mesh) = (dir.join("frame-volume.png"), dir.join("frame-mesh.png"));
+    let script = format!(
+        "wait-loaded; set mesh-scale 0.05; frames 1; expect size-warning on; frame volume 0; frames 1; screenshot {}; frame mesh 0; frames 1; screenshot {}; exit",
+        vol.display(),
+        mesh.display()
+    );
+    let log = run_viewer(&dir, "scales", &["--size", "420x300", &data("betaGal.mrc"), &data("meshes/spot_triangulated.obj"), "--test-script", &script]);
+    assert!(log.contains("size warning"), "the object list did not warn about the sizes");
+    let bg = background();
+    for (name, p) in [("volume", &vol), ("mesh", &mesh)] {
+        let im = Image::load(p);
+        let (x0, y0, x1, y1) = foreground_box(&im, bg).unwrap_or_else(|| panic!("framing the {name} shows nothing"));
+        let fill = ((x1 - x0) as f32 / im.w as f32).max((y1 - y0) as f32 / im.h as f32);
+        let share = foreground_share(&im, bg);
+        eprintln!("framed {name}: {}x{} view, spans x {x0}..{x1}, y {y0}..{y1} (fill {fill:.2}), {share:.3} of the pixels", im.w, im.h);
+        assert!(fill > 0.35, "framing the {name} fills only {fill:.2} of the view");
+    }
+}
+
 #[test]
 fn viewer_renders_the_default_scene_and_orbits() {
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {

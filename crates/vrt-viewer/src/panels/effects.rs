@@ -1,7 +1,7 @@
 //! Effects and render settings: shadows, transparency, AO, step size, empty-space skipping,
 //! background colour, progressive accumulation and timing.
 
-use crate::app::ViewerApp;
+use crate::state::ViewerApp;
 use crate::tf_editor::color_edit;
 
 pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {

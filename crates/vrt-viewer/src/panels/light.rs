@@ -3,7 +3,7 @@
 use glam::Vec3;
 use vrt_core::Light;
 
-use crate::app::ViewerApp;
+use crate::state::ViewerApp;
 use crate::tf_editor::color_edit;
 
 /// (azimuth, elevation) in degrees of the direction *towards* the light, around +Y.

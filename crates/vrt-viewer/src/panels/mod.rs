@@ -6,3 +6,4 @@ pub mod light;
 pub mod objects;
 pub mod status;
 pub mod transfer;
+pub mod viewport;

@@ -1,9 +1,11 @@
 //! Scene objects: every volume and mesh instance with a visibility toggle, translation and
 //! uniform scale, and removal.
 
+use egui::Color32;
 use glam::{Mat3, Mat4, Vec3};
 
-use crate::app::ViewerApp;
+use crate::scene_util::{match_reference, size_mismatch, ObjectRef};
+use crate::state::ViewerApp;
 
 /// Uniform scale factor of a transform's linear part (cube root of |det|).
 pub fn uniform_scale(t: &Mat4) -> f32 {
@@ -56,8 +58,39 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     let speed = size / 300.0;
     let mut remove_volume = None;
     let mut remove_mesh = None;
+    let mut frame = None;
+    let mut scale_mesh = None;
     if app.scene.volume_instances.is_empty() && app.scene.mesh_instances.is_empty() {
         ui.weak("(empty)");
+    }
+    // Objects of very different sizes: the small one is invisible in a view that fits the big.
+    let mismatch = size_mismatch(&app.scene);
+    if let Some(m) = mismatch {
+        egui::Frame::group(ui.style()).fill(Color32::from_rgb(70, 50, 20)).show(ui, |ui| {
+            ui.colored_label(
+                Color32::from_rgb(255, 200, 90),
+                format!("⚠ {} is {:.0}x larger than {}: units differ (metres and Å?). Use 'frame' to look at one object.", m.largest, m.ratio, m.smallest),
+            );
+            if let ObjectRef::Mesh(i) = m.smallest {
+                if let Some(r) = match_reference(&app.scene, i) {
+                    if ui.button(format!("Scale {} to match {r}", m.smallest)).on_hover_text("Uniform scale about its centre, then centred on the other object").clicked() {
+                        scale_mesh = Some((i, r));
+                    }
+                }
+            } else if let ObjectRef::Mesh(i) = m.largest {
+                if let Some(r) = match_reference(&app.scene, i) {
+                    if ui.button(format!("Scale {} to match {r}", m.largest)).on_hover_text("Uniform scale about its centre, then centred on the other object").clicked() {
+                        scale_mesh = Some((i, r));
+                    }
+                }
+            }
+        });
+    }
+    if app.size_warning_logged != mismatch.map(|m| (m.largest, m.smallest)) {
+        app.size_warning_logged = mismatch.map(|m| (m.largest, m.smallest));
+        if let Some(m) = mismatch {
+            app.info(format!("size warning: {} is {:.0}x larger than {}", m.largest, m.ratio, m.smallest));
+        }
     }
     for i in 0..app.scene.volume_instances.len() {
         let scene = &mut app.scene;
@@ -77,6 +110,9 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                     v.stats.rms,
                     v.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into())
                 ));
+                if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
+                    frame = Some(ObjectRef::Volume(i));
+                }
                 if ui.small_button("remove").clicked() {
                     remove_volume = Some(i);
                 }
@@ -94,6 +130,9 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             ui.horizontal(|ui| {
                 ui.checkbox(&mut mi.visible, "").on_hover_text("visible");
                 ui.label(&title).on_hover_text(m.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into()));
+                if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
+                    frame = Some(ObjectRef::Mesh(i));
+                }
                 if ui.small_button("remove").clicked() {
                     remove_mesh = Some(i);
                 }
@@ -112,6 +151,12 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 }
             });
         });
+    }
+    if let Some(o) = frame {
+        app.frame_object(o);
+    }
+    if let Some((i, r)) = scale_mesh {
+        app.scale_mesh_to_match(i, r);
     }
     if let Some(i) = remove_volume {
         app.remove_volume_instance(i);

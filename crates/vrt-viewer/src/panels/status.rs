@@ -1,6 +1,6 @@
 //! Bottom status bar: loading progress, FPS, GPU time, resolution, accumulation, scene size.
 
-use crate::app::ViewerApp;
+use crate::state::ViewerApp;
 
 pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
     // One line; narrow windows clip the tail rather than growing the bar.
@@ -27,8 +27,9 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             _ => {}
         }
         ui.separator();
-        if let Some(t) = app.gpu.as_ref().and_then(|g| g.target.as_ref()) {
-            ui.label(format!("{}x{}", t.width, t.height));
+        if let Some((t, _)) = app.gpu.as_ref().and_then(|g| g.shown()) {
+            let moving = app.gpu.as_ref().is_some_and(|g| g.showing_fast);
+            ui.label(format!("{}x{}{}", t.width, t.height, if moving { " (moving)" } else { "" }));
             if app.scene.settings.ao.enabled && app.progressive {
                 ui.label(format!("AO {}/{}", t.accumulated.min(app.max_accumulation), app.max_accumulation));
             }
@@ -39,6 +40,9 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let log_label = if app.error_count > 0 { format!("{} error(s)", app.error_count) } else { "log".to_string() };
         if !app.messages.is_empty() && ui.small_button(log_label).clicked() {
             app.show_messages = true;
+        }
+        if let Some(ms) = app.gpu.as_ref().and_then(|g| g.done.lock().ok().and_then(|d| d.full_ms)) {
+            ui.weak(format!("full frame {ms:.0} ms")).on_hover_text("Submit-to-completion time of the last full-resolution frame (the GPU time when nothing else was queued)");
         }
         if let Some(g) = &app.gpu {
             ui.weak(&g.adapter);

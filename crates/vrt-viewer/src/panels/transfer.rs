@@ -1,7 +1,25 @@
-//! Per-volume transfer-function editors (histogram, control points, presets, opacity scale).
+//! Per-volume transfer functions: the level control (one slider over the histogram, in data units
+//! and in sigma, plus a width; CT windows for Hounsfield data), the point editor (histogram,
+//! control points, presets, opacity scale) and undo for both.
 
-use crate::app::ViewerApp;
+use egui::{pos2, vec2, Color32, Rect, Sense, Stroke, StrokeKind};
+use vrt_core::{TransferFunction, VolumeStats};
+
+use crate::level;
+use crate::loader::Histogram;
+use crate::state::ViewerApp;
 use crate::tf_editor::tf_editor;
+
+/// Undo steps kept per volume instance.
+const UNDO_DEPTH: usize = 64;
+
+/// Undo history of one instance's transfer function (kept in egui memory).
+#[derive(Clone, Default)]
+struct History {
+    undo: Vec<TransferFunction>,
+    /// An edit gesture (a drag) is in progress: its changes form one undo step.
+    in_gesture: bool,
+}
 
 pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Transfer functions");
@@ -14,7 +32,107 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let Some(v) = scene.volumes.get(vi.volume) else { continue };
         egui::CollapsingHeader::new(format!("{} (instance {i})", v.name)).id_salt(("tf", i)).default_open(i == 0).show(ui, |ui| {
             // Changes are picked up by the app, which rewrites only this instance's LUT.
-            tf_editor(ui, i, &mut vi.transfer, app.histograms.get(vi.volume), &v.stats);
+            let hid = ui.make_persistent_id(("tf-history", i));
+            let mut hist: History = ui.data_mut(|d| d.get_temp::<History>(hid)).unwrap_or_default();
+            let before = vi.transfer.clone();
+            let h = app.histograms.get(vi.volume);
+            let mut changed = level_control(ui, &mut vi.transfer, h, &v.stats);
+            ui.add_space(4.0);
+            changed |= tf_editor(ui, i, &mut vi.transfer, h, &v.stats);
+            let pointer_down = ui.input(|inp| inp.pointer.any_down());
+            if changed && vi.transfer != before {
+                if !hist.in_gesture {
+                    hist.undo.push(before);
+                    if hist.undo.len() > UNDO_DEPTH {
+                        hist.undo.remove(0);
+                    }
+                }
+                hist.in_gesture = pointer_down;
+            } else if !pointer_down {
+                hist.in_gesture = false;
+            }
+            ui.horizontal(|ui| {
+                let undo = ui.add_enabled(!hist.undo.is_empty(), egui::Button::new(format!("Undo ({})", hist.undo.len()))).on_hover_text("Undo the last edit of this transfer function (Ctrl+Z while the pointer is over it)");
+                let key = ui.ui_contains_pointer() && ui.input(|inp| inp.modifiers.command && inp.key_pressed(egui::Key::Z));
+                if (undo.clicked() || key) && !hist.undo.is_empty() {
+                    vi.transfer = hist.undo.pop().expect("not empty");
+                    hist.in_gesture = false;
+                }
+            });
+            ui.data_mut(|d| d.insert_temp(hid, hist));
         });
     }
+}
+
+/// The level slider with the histogram behind it, its value in data units and in sigma, the
+/// width, and CT windows when the data look like Hounsfield units. Returns true on change.
+pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<&Histogram>, stats: &VolumeStats) -> bool {
+    let mut changed = false;
+    let (lo, hi) = match hist {
+        Some(h) if h.hi > h.lo => (h.lo, h.hi),
+        _ => (stats.min, if stats.max > stats.min { stats.max } else { stats.min + 1.0 }),
+    };
+    let lvl = level::level(tf);
+    let w = level::width(tf);
+
+    // --- the slider: histogram (log counts), the visible band and the level line ---
+    let width = ui.available_width().max(120.0);
+    let (rect, resp) = ui.allocate_exact_size(vec2(width, 36.0), Sense::click_and_drag());
+    let plot = rect.shrink2(vec2(4.0, 2.0));
+    let to_x = |v: f32| plot.min.x + ((v - lo) / (hi - lo)).clamp(0.0, 1.0) * plot.width();
+    let from_x = |x: f32| lo + ((x - plot.min.x) / plot.width()).clamp(0.0, 1.0) * (hi - lo);
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 3.0, Color32::from_gray(24));
+    if let Some(h) = hist {
+        let max = h.bins.iter().copied().max().unwrap_or(0).max(1) as f32;
+        let lmax = (1.0 + max).ln();
+        let n = h.bins.len().max(1) as f32;
+        for (b, &c) in h.bins.iter().enumerate().filter(|(_, c)| **c > 0) {
+            let v0 = h.lo + (h.hi - h.lo) * b as f32 / n;
+            let v1 = h.lo + (h.hi - h.lo) * (b + 1) as f32 / n;
+            let hgt = (1.0 + c as f32).ln() / lmax * plot.height();
+            painter.rect_filled(Rect::from_min_max(pos2(to_x(v0), plot.max.y - hgt), pos2(to_x(v1).max(to_x(v0) + 1.0), plot.max.y)), 0.0, Color32::from_gray(75));
+        }
+    }
+    let band = Rect::from_min_max(pos2(to_x(lvl), plot.min.y), pos2(to_x(lvl + w).max(to_x(lvl) + 1.0), plot.max.y));
+    painter.rect_filled(band, 0.0, Color32::from_rgba_unmultiplied(230, 170, 60, 50));
+    painter.line_segment([pos2(to_x(lvl), rect.min.y), pos2(to_x(lvl), rect.max.y)], Stroke::new(2.0, Color32::from_rgb(255, 200, 80)));
+    painter.rect_stroke(plot, 0.0, Stroke::new(1.0, Color32::from_gray(60)), StrokeKind::Inside);
+    if resp.clicked() || resp.dragged() {
+        if let Some(p) = resp.interact_pointer_pos() {
+            changed |= level::set_level(tf, from_x(p.x));
+        }
+    }
+    resp.on_hover_text("Level: click or drag to move the whole transfer function; the shaded band is the ramp up to full opacity");
+
+    // --- numbers ---
+    ui.horizontal_wrapped(|ui| {
+        let speed = ((hi - lo) / 500.0).max(1e-9);
+        let mut l = level::level(tf);
+        ui.label("level");
+        if ui.add(egui::DragValue::new(&mut l).speed(speed).max_decimals(5)).on_hover_text("In data units").changed() {
+            changed |= level::set_level(tf, l);
+        }
+        let mut k = level::to_sigma(level::level(tf), stats);
+        if ui.add(egui::DragValue::new(&mut k).speed(0.02).max_decimals(2).suffix(" σ")).on_hover_text("In standard deviations above the mean").changed() {
+            changed |= level::set_level(tf, level::from_sigma(k, stats));
+        }
+        let mut wv = level::width(tf);
+        ui.label("width");
+        if ui.add(egui::DragValue::new(&mut wv).speed(speed).range(speed..=f32::MAX).max_decimals(5)).on_hover_text("From the level to full opacity").changed() {
+            changed |= level::set_width(tf, wv);
+        }
+    });
+    if level::looks_like_hounsfield(stats) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label("CT window:");
+            for win in level::CT_WINDOWS {
+                if ui.button(win.name).on_hover_text(format!("centre {} HU, width {} HU", win.centre, win.width)).clicked() {
+                    *tf = win.transfer();
+                    changed = true;
+                }
+            }
+        });
+    }
+    changed
 }

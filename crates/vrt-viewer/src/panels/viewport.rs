@@ -1,0 +1,88 @@
+//! The central view: the render texture scaled to the panel, with overlays (loading, drop hint,
+//! errors) over it. Camera input is handled by `ViewerApp::view_input`.
+
+use egui::Color32;
+
+use crate::state::ViewerApp;
+
+/// Draws the view into `ui`'s remaining space.
+pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let (rect, resp) = app.view_input(ui);
+    let painter = ui.painter_at(rect);
+    let bg = app.scene.settings.background;
+    painter.rect_filled(rect, 0.0, crate::tf_editor::to_color32([bg[0], bg[1], bg[2]], 1.0));
+    // The full-resolution image, or the reduced one (scaled up by the linear sampler) while the
+    // camera moves.
+    if let Some(id) = app.gpu.as_ref().and_then(|g| g.shown()).map(|s| s.1) {
+        if app.prepared.is_some() {
+            painter.image(id, rect, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), Color32::WHITE);
+        }
+    }
+    // Overlays: loading spinner, drop hint, GPU error.
+    if app.loader.busy() {
+        let text = format!("loading {}…", app.loader.current.clone().unwrap_or_default());
+        let c = rect.center();
+        egui::Area::new(egui::Id::unique("loading-overlay")).fixed_pos(c - egui::vec2(120.0, 14.0)).show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(text);
+                });
+            });
+        });
+    }
+    let hovering = ui.input(|i| !i.raw.hovered_files.is_empty());
+    if hovering {
+        painter.rect_filled(rect, 0.0, Color32::from_black_alpha(120));
+        painter.text(rect.center(), egui::Align2::CENTER_CENTER, "Drop volumes, OBJ meshes or .toml scenes to open", egui::FontId::proportional(18.0), Color32::WHITE);
+    }
+    if let Some(e) = &app.gpu_error {
+        painter.text(rect.center(), egui::Align2::CENTER_CENTER, e, egui::FontId::proportional(14.0), Color32::LIGHT_RED);
+    } else if app.scene_is_empty() && !app.loader.busy() {
+        painter.text(rect.center(), egui::Align2::CENTER_CENTER, "Empty scene: open a file (path field above) or drop one here", egui::FontId::proportional(14.0), Color32::GRAY);
+    }
+    // Toasts: confirmations (saves) for a few seconds, over the bottom of the view.
+    let now = std::time::Instant::now();
+    app.toasts.retain(|t| t.1 > now);
+    if !app.toasts.is_empty() {
+        egui::Area::new(egui::Id::unique("toasts")).fixed_pos(rect.left_bottom() + egui::vec2(8.0, -8.0 - 26.0 * app.toasts.len() as f32)).show(ui.ctx(), |ui| {
+            for (text, _) in &app.toasts {
+                egui::Frame::popup(ui.style()).fill(Color32::from_rgb(30, 70, 40)).show(ui, |ui| {
+                    ui.colored_label(Color32::WHITE, format!("✔ {text}"));
+                });
+            }
+        });
+    }
+    resp.on_hover_text_at_pointer("left drag: orbit   right drag: pan   wheel: zoom   double-click: fit");
+}
+
+pub fn messages_window(app: &mut ViewerApp, ctx: &egui::Context) {
+    if !app.show_messages || app.messages.is_empty() {
+        return;
+    }
+    let mut open = true;
+    let mut clear = false;
+    let screen = ctx.content_rect();
+    let width = (screen.width() * 0.6).clamp(120.0, 480.0);
+    let height = (screen.height() * 0.3).clamp(40.0, 200.0);
+    egui::Window::new("Messages").open(&mut open).default_width(width).max_width(width).anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-8.0, -40.0)).show(ctx, |ui| {
+        egui::ScrollArea::vertical().max_height(height).stick_to_bottom(true).show(ui, |ui| {
+            for m in &app.messages {
+                if m.error {
+                    ui.colored_label(Color32::from_rgb(255, 110, 100), &m.text);
+                } else {
+                    ui.label(&m.text);
+                }
+            }
+        });
+        if ui.button("Clear").clicked() {
+            clear = true;
+        }
+    });
+    if clear {
+        app.messages.clear();
+    }
+    if !open || clear {
+        app.show_messages = false;
+    }
+}

@@ -1,0 +1,241 @@
+//! Files in and out: background loading merged into the scene, object removal, view fitting,
+//! screenshots and scene files.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Vec3};
+use vrt_core::Light;
+
+use super::ViewerApp;
+use crate::scene_util::{object_bounds, ObjectRef};
+use crate::camera_controller::CameraController;
+use crate::loader::{Histogram, Item, Msg, Source};
+use vrt_core::Scene;
+
+impl ViewerApp {
+
+    /// Starts loading files in the background.
+    pub fn open_paths(&mut self, paths: Vec<PathBuf>) {
+        if paths.is_empty() {
+            return;
+        }
+        self.loader.spawn(paths.into_iter().map(Source::File).collect());
+    }
+
+    /// Merges a loaded item. Whole scenes replace the current one; volumes and meshes are added.
+    /// If the result cannot be uploaded, the previous scene is kept.
+    pub(crate) fn merge(&mut self, label: String, item: Item, ms: f64) {
+        /// How to take a merge back if the GPU upload fails (no copy of the scene's voxels).
+        enum Undo {
+            Replace(Box<Scene>, Vec<Histogram>),
+            PopVolume,
+            PopMesh,
+        }
+        // Files added to a scene with nothing visible: look at them (a scene file has its camera).
+        let fit = !self.any_visible() && !matches!(item, Item::Scene(..));
+        let old_controller = self.controller.clone();
+        let old_lights = self.scene.lights.clone();
+        let undo = match item {
+            Item::Scene(s, h) => {
+                let old = std::mem::replace(&mut self.scene, *s);
+                let old_h = std::mem::replace(&mut self.histograms, h);
+                self.controller = CameraController::new(self.scene.camera);
+                if let Some((lo, hi)) = self.scene.bounds() {
+                    self.controller.set_scale_from_distance((hi - lo).length() * 0.5);
+                }
+                Undo::Replace(Box::new(old), old_h)
+            }
+            Item::Volume(v, tf, h) => {
+                self.scene.add_volume(*v, Mat4::IDENTITY, tf);
+                self.histograms.push(h);
+                Undo::PopVolume
+            }
+            Item::Mesh(m) => {
+                self.scene.add_mesh(*m, Mat4::IDENTITY);
+                Undo::PopMesh
+            }
+        };
+        if self.scene.lights.is_empty() {
+            self.scene.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+        }
+        if fit {
+            self.controller.fit(self.scene.bounds(), self.view_aspect());
+            self.controller.home = self.controller.camera;
+        }
+        self.generation += 1;
+        match self.prepare_now() {
+            Ok(prep_ms) => self.info(format!("loaded {label} in {ms:.0} ms (GPU upload {prep_ms:.0} ms)")),
+            Err(e) => {
+                // Keep everything that was loaded before.
+                match undo {
+                    Undo::Replace(old, old_h) => {
+                        self.scene = *old;
+                        self.histograms = old_h;
+                    }
+                    Undo::PopVolume => {
+                        self.scene.volume_instances.pop();
+                        self.scene.volumes.pop();
+                        self.histograms.pop();
+                    }
+                    Undo::PopMesh => {
+                        self.scene.mesh_instances.pop();
+                        self.scene.meshes.pop();
+                    }
+                }
+                self.scene.lights = old_lights;
+                self.controller = old_controller;
+                self.generation += 1;
+                self.error(format!("{label}: {e}"));
+                if !self.scene_is_empty() {
+                    if let Err(e) = self.prepare_now() {
+                        self.error(format!("cannot upload the previous scene again: {e}"));
+                    }
+                }
+            }
+        }
+    }
+
+
+
+    /// Removes a volume instance (and its volume when no other instance uses it).
+    pub fn remove_volume_instance(&mut self, i: usize) {
+        if i >= self.scene.volume_instances.len() {
+            return;
+        }
+        let v = self.scene.volume_instances.remove(i).volume;
+        if !self.scene.volume_instances.iter().any(|vi| vi.volume == v) {
+            self.scene.volumes.remove(v);
+            if v < self.histograms.len() {
+                self.histograms.remove(v);
+            }
+            for vi in &mut self.scene.volume_instances {
+                if vi.volume > v {
+                    vi.volume -= 1;
+                }
+            }
+        }
+        self.generation += 1;
+    }
+
+    /// Removes a mesh instance (and its mesh when no other instance uses it).
+    pub fn remove_mesh_instance(&mut self, i: usize) {
+        if i >= self.scene.mesh_instances.len() {
+            return;
+        }
+        let m = self.scene.mesh_instances.remove(i).mesh;
+        if !self.scene.mesh_instances.iter().any(|mi| mi.mesh == m) {
+            self.scene.meshes.remove(m);
+            for mi in &mut self.scene.mesh_instances {
+                if mi.mesh > m {
+                    mi.mesh -= 1;
+                }
+            }
+        }
+        self.generation += 1;
+    }
+
+    /// Whether any object is visible.
+    pub fn any_visible(&self) -> bool {
+        self.scene.volume_instances.iter().any(|v| v.visible) || self.scene.mesh_instances.iter().any(|m| m.visible)
+    }
+
+    /// Width / height of the view (1 before the first frame).
+    pub fn view_aspect(&self) -> f32 {
+        let [w, h] = self.viewport_px;
+        if w == 0 || h == 0 {
+            1.0
+        } else {
+            w as f32 / h as f32
+        }
+    }
+
+    /// Frames every visible object in both fields of view.
+    pub fn fit_view(&mut self) {
+        self.controller.fit(self.scene.bounds(), self.view_aspect());
+    }
+
+    /// Frames one object (hidden ones too).
+    pub fn frame_object(&mut self, o: ObjectRef) {
+        match object_bounds(&self.scene, o) {
+            Some(b) => self.controller.fit(Some(b), self.view_aspect()),
+            None => self.error(format!("{o} has no extent to frame")),
+        }
+    }
+
+    /// Scales mesh instance `i` uniformly about its centre so that its size matches `reference`'s,
+    /// and moves its centre onto the reference's centre.
+    pub fn scale_mesh_to_match(&mut self, i: usize, reference: ObjectRef) {
+        let (Some((lo, hi)), Some((rlo, rhi))) = (object_bounds(&self.scene, ObjectRef::Mesh(i)), object_bounds(&self.scene, reference)) else { return };
+        let (size, rsize) = ((hi - lo).length(), (rhi - rlo).length());
+        if !(size > 0.0 && rsize > 0.0) {
+            return;
+        }
+        let k = rsize / size;
+        let (c, rc) = ((lo + hi) * 0.5, (rlo + rhi) * 0.5);
+        let mi = &mut self.scene.mesh_instances[i];
+        mi.transform = Mat4::from_translation(rc) * Mat4::from_scale(Vec3::splat(k)) * Mat4::from_translation(-c) * mi.transform;
+        self.info(format!("mesh {i} scaled by {k:.4} and centred on {reference}"));
+    }
+
+    pub fn reset_view(&mut self) {
+        self.controller.reset();
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Saving
+
+    pub fn save_screenshot(&mut self, path: &Path) -> Result<(), String> {
+        let gpu = self.gpu.as_ref().ok_or("no GPU")?;
+        let t = gpu.target.as_ref().ok_or("nothing rendered yet")?;
+        let rs = &gpu.render_state;
+        let rgba = t.read_rgba8(&rs.device, &rs.queue).map_err(|e| e.to_string())?;
+        let (w, h, accumulated) = (t.width, t.height, t.accumulated);
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        image::save_buffer_with_format(path, &rgba, w, h, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        self.toast(format!("saved screenshot {} ({w}x{h}, {accumulated} accumulated frames)", abs.display()));
+        Ok(())
+    }
+
+    pub fn save_scene(&mut self, path: &Path) -> Result<(), String> {
+        self.scene.camera = self.controller.camera;
+        vrt_core::scene_file::save_scene(&self.scene, path).map_err(|e| e.to_string())?;
+        let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        self.toast(format!("saved scene {}", abs.display()));
+        Ok(())
+    }
+
+
+    pub(crate) fn poll_background(&mut self, ctx: &egui::Context) {
+        for m in self.loader.poll() {
+            match m {
+                Msg::Started(_) => {}
+                Msg::Loaded { label, item, ms } => self.merge(label, item, ms),
+                Msg::Failed { label, error } => {
+                    let text = if error.contains(&label) { error } else { format!("{label}: {error}") };
+                    self.error(text);
+                }
+            }
+        }
+        let wgpu_errors: Vec<String> = self.gpu.as_ref().and_then(|g| g.uncaptured.lock().ok().map(|mut v| std::mem::take(&mut *v))).unwrap_or_default();
+        for e in wgpu_errors {
+            // The same validation error tends to come back every frame: report it once.
+            if self.script.is_some() && self.script_failure.is_none() {
+                self.script_failure = Some(format!("GPU error: {e}"));
+            }
+            if self.seen_gpu_errors.insert(e.clone()) {
+                self.error(format!("GPU: {e}"));
+            } else {
+                self.repeated_gpu_errors += 1;
+            }
+        }
+        // Drag and drop.
+        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        if !dropped.is_empty() {
+            self.open_paths(dropped);
+        }
+    }
+}

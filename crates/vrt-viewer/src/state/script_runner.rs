@@ -1,0 +1,296 @@
+//! The scripted test mode's runner: steps run frame by frame (see `crate::script`).
+
+use std::collections::VecDeque;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use vrt_core::Light;
+
+use super::input::input_batches;
+use super::ViewerApp;
+use crate::script::Step;
+
+/// Where a whole-window screenshot callback leaves its result.
+pub(crate) type ShotSlot = Arc<Mutex<Option<Result<(), String>>>>;
+
+/// The scripted test mode's progress.
+pub(crate) struct ScriptRunner {
+    pub(crate) steps: VecDeque<Step>,
+    /// Frame counter when the current `Frames` step began.
+    pub(crate) frames_at_start: Option<u64>,
+    /// Errors counted at the last `expect-error`.
+    pub(crate) errors_seen: usize,
+    pub(crate) exit_when_done: bool,
+    pub(crate) started: Instant,
+    /// Result of a pending whole-window screenshot.
+    pub(crate) window_shot: Option<ShotSlot>,
+    /// The current input step has queued its events.
+    pub(crate) input_started: bool,
+}
+
+impl ViewerApp {
+    /// `set KEY VALUE` of the test script.
+    pub(crate) fn apply_setting(&mut self, key: &str, value: &str) -> Result<(), String> {
+        let on = || match value.to_ascii_lowercase().as_str() {
+            "on" | "true" | "1" | "yes" => Ok(true),
+            "off" | "false" | "0" | "no" => Ok(false),
+            _ => Err(format!("expected on or off, got {value:?}")),
+        };
+        let num = || value.parse::<f32>().map_err(|_| format!("expected a number, got {value:?}"));
+        let s = &mut self.scene.settings;
+        match key {
+            "ao" => s.ao.enabled = on()?,
+            "shadows" => s.shadows = on()?,
+            "volume-shadows" => s.volume_shadows = on()?,
+            "transparency" => s.transparency = on()?,
+            "ess" | "empty-space-skipping" => s.empty_space_skipping = on()?,
+            "progressive" => self.progressive = on()?,
+            "panels" => self.show_panels = on()?,
+            "step" => s.step_size = num()?,
+            "adaptive-step" => s.adaptive_step = num()?,
+            "light-intensity" => {
+                let v = num()?;
+                for l in &mut self.scene.lights {
+                    match l {
+                        Light::Directional { intensity, .. } | Light::Point { intensity, .. } => *intensity = v,
+                    }
+                }
+            }
+            "ao-radius" => s.ao.radius_voxels = num()?,
+            "ao-directions" => s.ao.directions = num()? as u32,
+            "ao-steps" => s.ao.steps = num()? as u32,
+            "ao-strength" => s.ao.strength = num()?,
+            "scale" | "render-scale" => self.render_scale = num()?.clamp(0.1, 1.0),
+            "reduce-while-moving" => self.interactive_reduction = on()?,
+            "gpu-timing" => self.gpu_timing = on()?,
+            "tolerant-clicks" => self.tolerant_clicks = on()?,
+            "debug-long-frame" => self.debug_long_frame_ms = Some(num()?.max(0.0) as u64),
+            "level" | "level-sigma" | "level-width" => {
+                let x = num()?;
+                let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
+                let stats = &self.scene.volumes[vi.volume].stats;
+                let tf = &mut vi.transfer;
+                match key {
+                    "level" => crate::level::set_level(tf, x),
+                    "level-sigma" => crate::level::set_level(tf, crate::level::from_sigma(x, stats)),
+                    _ => crate::level::set_width(tf, x),
+                };
+            }
+            "mesh-scale" => {
+                let k = num()?;
+                if !(k.is_finite() && k > 0.0) {
+                    return Err(format!("mesh-scale {k} must be > 0"));
+                }
+                let b = crate::scene_util::object_bounds(&self.scene, crate::scene_util::ObjectRef::Mesh(0)).ok_or("no mesh instance")?;
+                let mi = &mut self.scene.mesh_instances[0];
+                mi.transform = crate::panels::objects::scale_about(&mi.transform, (b.0 + b.1) * 0.5, k);
+            }
+            _ => return Err(format!("unknown setting {key:?}")),
+        }
+        Ok(())
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Script
+
+    pub(crate) fn run_script(&mut self, ctx: &egui::Context) {
+        let Some(mut sc) = self.script.take() else { return };
+        let mut fail: Option<String> = self.script_failure.take();
+        let mut exit = false;
+        while let Some(step) = sc.steps.front().cloned().filter(|_| fail.is_none()) {
+            let done = match &step {
+                Step::WaitLoaded => {
+                    !self.loader.busy()
+                        && (self.prepared.is_some() || self.scene_is_empty())
+                        && self.gpu.as_ref().is_some_and(|g| g.target.is_some())
+                        && !self.force_render
+                }
+                Step::Frames(n) => {
+                    // Full-resolution frames (reduced ones while the camera moves do not count).
+                    let start = *sc.frames_at_start.get_or_insert(self.stats.full_frames);
+                    self.stats.full_frames >= start + *n as u64
+                }
+                Step::Expect(k, v) => {
+                    let got = match k.as_str() {
+                        "panels" => Some(if self.show_panels { "on" } else { "off" }),
+                        "size-warning" => Some(if crate::scene_util::size_mismatch(&self.scene).is_some() { "on" } else { "off" }),
+                        _ => None,
+                    };
+                    match got {
+                        None => fail = Some(format!("expect: unknown key {k:?}")),
+                        Some(g) if g != v => fail = Some(format!("expect {k} {v}: it is {g}")),
+                        Some(_) => {}
+                    }
+                    true
+                }
+                Step::Fit => {
+                    self.fit_view();
+                    true
+                }
+                Step::Frame { mesh, index } => {
+                    let o = if *mesh { crate::scene_util::ObjectRef::Mesh(*index) } else { crate::scene_util::ObjectRef::Volume(*index) };
+                    if crate::scene_util::object_bounds(&self.scene, o).is_none() {
+                        fail = Some(format!("frame: there is no {o}"));
+                    } else {
+                        self.frame_object(o);
+                    }
+                    true
+                }
+                Step::ClickOn { name, hold_ms } => {
+                    if !sc.input_started {
+                        match self.widget_rects.get(name.as_str()) {
+                            Some(r) => {
+                                sc.input_started = true;
+                                self.input_queue.extend(super::input::click_batches(r.center(), *hold_ms));
+                                false
+                            }
+                            None => {
+                                fail = Some(format!("click-on: no widget {name:?} (known: {:?})", self.widget_rects.keys().collect::<Vec<_>>()));
+                                true
+                            }
+                        }
+                    } else if self.input_queue.is_empty() {
+                        sc.input_started = false;
+                        true
+                    } else {
+                        false
+                    }
+                }
+                Step::Screenshot(p) => {
+                    if let Err(e) = self.save_screenshot(p) {
+                        fail = Some(format!("screenshot: {e}"));
+                    }
+                    true
+                }
+                Step::WindowScreenshot(p) => match &sc.window_shot {
+                    None => {
+                        let slot = Arc::new(Mutex::new(None));
+                        sc.window_shot = Some(slot.clone());
+                        let path = p.clone();
+                        let repaint = ctx.clone();
+                        ctx.request_screenshot(move |img| {
+                            let bytes: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
+                            let r = image::save_buffer_with_format(&path, &bytes, img.size[0] as u32, img.size[1] as u32, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
+                                .map_err(|e| format!("{}: {e}", path.display()));
+                            if let Ok(mut s) = slot.lock() {
+                                *s = Some(r);
+                            }
+                            repaint.request_repaint();
+                        });
+                        false
+                    }
+                    Some(slot) => {
+                        let taken = slot.lock().ok().and_then(|mut s| s.take());
+                        match taken {
+                            Some(r) => {
+                                if let Err(e) = r {
+                                    fail = Some(format!("window-screenshot: {e}"));
+                                }
+                                sc.window_shot = None;
+                                true
+                            }
+                            None => false,
+                        }
+                    }
+                },
+                Step::MouseDrag { .. } | Step::Click { .. } | Step::Scroll { .. } => {
+                    if !sc.input_started {
+                        sc.input_started = true;
+                        self.input_queue.extend(input_batches(&step).into_iter().map(|b| (b, 0)));
+                        false
+                    } else if self.input_queue.is_empty() {
+                        sc.input_started = false;
+                        true
+                    } else {
+                        false
+                    }
+                }
+                Step::Set(k, v) => {
+                    if let Err(e) = self.apply_setting(k, v) {
+                        fail = Some(format!("set {k} {v}: {e}"));
+                    }
+                    true
+                }
+                Step::Orbit(dx, dy) => {
+                    self.controller.orbit(*dx, *dy);
+                    true
+                }
+                Step::Pan(dx, dy) => {
+                    self.controller.pan(*dx, *dy, self.viewport_px[1] as f32);
+                    true
+                }
+                Step::Zoom(d) => {
+                    self.controller.zoom(*d);
+                    true
+                }
+                Step::Open(p) => {
+                    self.open_paths(vec![p.clone()]);
+                    true
+                }
+                Step::Drop(p) => {
+                    self.pending_drops.push(p.clone());
+                    true
+                }
+                Step::ExpectError => {
+                    if self.error_count > sc.errors_seen {
+                        sc.errors_seen = self.error_count;
+                    } else {
+                        fail = Some("expect-error: no error was reported".into());
+                    }
+                    true
+                }
+                Step::SaveScene(p) => {
+                    if let Err(e) = self.save_scene(p) {
+                        fail = Some(format!("save-scene: {e}"));
+                    }
+                    true
+                }
+                Step::Exit => {
+                    exit = true;
+                    true
+                }
+            };
+            if !done {
+                break;
+            }
+            eprintln!(
+                "vrt-viewer: script: {step:?} done at {:.1} s (last frame {:.0} ms{})",
+                sc.started.elapsed().as_secs_f64(),
+                self.stats.submit_ms,
+                self.stats.gpu_ms.map(|g| format!(", GPU {g:.0} ms")).unwrap_or_default()
+            );
+            sc.steps.pop_front();
+            sc.frames_at_start = None;
+            if fail.is_some() || exit {
+                break;
+            }
+            if matches!(
+                step,
+                Step::Orbit(..) | Step::Pan(..) | Step::Zoom(..) | Step::Open(_) | Step::Drop(_) | Step::Set(..) | Step::MouseDrag { .. } | Step::Click { .. } | Step::Scroll { .. } | Step::ClickOn { .. } | Step::Fit | Step::Frame { .. }
+            ) {
+                break; // let the next frame see the change
+            }
+        }
+        if self.gpu.is_none() {
+            fail = Some(self.gpu_error.clone().unwrap_or_else(|| "no GPU".into()));
+            self.exit_code.store(2, Ordering::SeqCst);
+            exit = true;
+        }
+        if let Some(f) = fail {
+            eprintln!("vrt-viewer: script failed: {f}");
+            if self.exit_code.load(Ordering::SeqCst) == 0 {
+                self.exit_code.store(1, Ordering::SeqCst);
+            }
+            exit = exit || sc.exit_when_done;
+        }
+        if exit {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            return;
+        }
+        self.script_wants_frames = matches!(sc.steps.front(), Some(Step::Frames(_)));
+        if !sc.steps.is_empty() {
+            self.script = Some(sc);
+        }
+    }
+}
