@@ -15,7 +15,8 @@ const CLICK_SECONDS: f64 = 0.8;
 
 impl ViewerApp {
     /// egui drops a click whose press and release are more than `max_click_duration` apart, and
-    /// measures that between frame start times. A click whose press and release straddle one
+    /// measures that between frame start times (called from `raw_input_hook`, before egui reads
+    /// the frame's input). A click whose press and release straddle one
     /// slow frame (a software rasteriser can take a second or more) would be lost, so the limit
     /// grows with the last frame's duration.
     fn frame_time_tolerant_clicks(&mut self, ctx: &egui::Context) {
@@ -34,13 +35,14 @@ impl ViewerApp {
 }
 
 impl eframe::App for ViewerApp {
-    fn raw_input_hook(&mut self, _ctx: &egui::Context, raw_input: &mut egui::RawInput) {
+    fn raw_input_hook(&mut self, ctx: &egui::Context, raw_input: &mut egui::RawInput) {
         self.feed_raw_input(raw_input);
+        // Before egui reads this frame's input, so a release after a slow frame sees the limit.
+        self.frame_time_tolerant_clicks(ctx);
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        self.frame_time_tolerant_clicks(&ctx);
         self.stats.frame_nr = ctx.cumulative_pass_nr();
         self.poll_background(&ctx);
         if ctx.input(|i| i.key_pressed(egui::Key::F1) || (i.key_pressed(egui::Key::Tab) && i.modifiers.ctrl)) {
@@ -78,9 +80,11 @@ impl eframe::App for ViewerApp {
             // `VRT_VIEWER_FRAME_LOG=1`: where each frame's time goes (the previous frame's total
             // includes eframe's paint and present, which run after `ui`).
             eprintln!(
-                "vrt-viewer: frame {}: previous frame {:.0} ms; view (sync + render submit) {view_ms:.0} ms; {}; GPU busy skips {}",
+                "vrt-viewer: frame {}: previous frame {:.0} ms; view (sync + render submit) {view_ms:.0} ms, of which render call {:.0} ms (GPU {:?} ms); {}; GPU busy skips {}",
                 self.stats.frame_nr,
                 self.last_ui_frame_s * 1e3,
+                self.stats.submit_ms,
+                self.stats.gpu_ms.map(|g| g.round()),
                 match self.gpu.as_ref().and_then(|g| g.shown()) {
                     Some((t, _)) => format!("showing {}x{}", t.width, t.height),
                     None => "nothing shown".into(),

@@ -16,6 +16,23 @@ use vrt_core::{TransferFunction, VolumeStats};
 /// Opacities at or below this count as transparent.
 const CLEAR: f32 = 1e-6;
 
+/// Whether the function is transparent at its lowest value, so that a level means "visible
+/// above this". A function opaque at its bottom (the diverging preset) would, once shifted up,
+/// fill everything below its first point with that opacity.
+pub fn starts_transparent(tf: &TransferFunction) -> bool {
+    tf.points.first().is_some_and(|p| p.rgba[3] <= CLEAR)
+}
+
+/// Makes `tf` usable by the level control: a function opaque at its lowest value is replaced by
+/// the density preset (transparent below its level). Returns true when it was replaced.
+pub fn make_thresholdable(tf: &mut TransferFunction, stats: &VolumeStats) -> bool {
+    if starts_transparent(tf) {
+        return false;
+    }
+    *tf = TransferFunction::preset(vrt_core::Preset::Density, stats);
+    true
+}
+
 /// The value where the opacity starts to rise (see the module notes).
 pub fn level(tf: &TransferFunction) -> f32 {
     match tf.points.iter().position(|p| p.rgba[3] > CLEAR) {
@@ -147,6 +164,18 @@ mod tests {
         // Below the new level nothing is visible.
         assert_eq!(tf.eval(from_sigma(2.9, &s))[3], 0.0);
         assert!(tf.eval(from_sigma(4.0, &s))[3] > 0.0);
+    }
+
+    #[test]
+    fn an_opaque_bottom_is_replaced_before_thresholding() {
+        let s = stats();
+        let mut tf = TransferFunction::preset(Preset::Diverging, &s);
+        assert!(!starts_transparent(&tf));
+        assert!(make_thresholdable(&mut tf, &s));
+        assert!(starts_transparent(&tf));
+        assert!(!make_thresholdable(&mut tf, &s));
+        set_level(&mut tf, from_sigma(3.0, &s));
+        assert_eq!(tf.eval(s.min)[3], 0.0, "below the level everything is transparent");
     }
 
     #[test]

@@ -74,13 +74,16 @@ pub fn is_scene_path(p: &Path) -> bool {
     p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
 }
 
-/// The preset the viewer gives a freshly loaded volume (same rule as `vrt render`).
+/// The preset the viewer gives a freshly loaded volume: density for MRC/CCP4 maps, diverging for
+/// other signed data, grey otherwise (the order `vrt render` uses).
 pub fn auto_transfer(v: &Volume) -> TransferFunction {
     let s = &v.stats;
-    if s.min < 0.0 && s.max > 0.0 && s.min.abs() > 0.2 * s.max.abs() {
-        TransferFunction::preset(Preset::Diverging, s)
-    } else if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
+    // Cryo-EM and crystallographic maps have negative background values but are thresholded
+    // from above (ChimeraX's level): density first, then signed data (orbitals, potentials).
+    if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
         TransferFunction::preset(Preset::Density, s)
+    } else if s.min < 0.0 && s.max > 0.0 && s.min.abs() > 0.2 * s.max.abs() {
+        TransferFunction::preset(Preset::Diverging, s)
     } else {
         TransferFunction::preset(Preset::Grey, s)
     }

@@ -100,6 +100,7 @@ pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<
     painter.rect_stroke(plot, 0.0, Stroke::new(1.0, Color32::from_gray(60)), StrokeKind::Inside);
     if resp.clicked() || resp.dragged() {
         if let Some(p) = resp.interact_pointer_pos() {
+            changed |= level::make_thresholdable(tf, stats);
             changed |= level::set_level(tf, from_x(p.x));
         }
     }
@@ -111,10 +112,12 @@ pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<
         let mut l = level::level(tf);
         ui.label("level");
         if ui.add(egui::DragValue::new(&mut l).speed(speed).max_decimals(5)).on_hover_text("In data units").changed() {
+            changed |= level::make_thresholdable(tf, stats);
             changed |= level::set_level(tf, l);
         }
         let mut k = level::to_sigma(level::level(tf), stats);
         if ui.add(egui::DragValue::new(&mut k).speed(0.02).max_decimals(2).suffix(" σ")).on_hover_text("In standard deviations above the mean").changed() {
+            changed |= level::make_thresholdable(tf, stats);
             changed |= level::set_level(tf, level::from_sigma(k, stats));
         }
         let mut wv = level::width(tf);
@@ -123,6 +126,9 @@ pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<
             changed |= level::set_width(tf, wv);
         }
     });
+    if !level::starts_transparent(tf) {
+        ui.weak("This function is opaque at its lowest value: moving the level switches to the density preset.");
+    }
     if level::looks_like_hounsfield(stats) {
         ui.horizontal_wrapped(|ui| {
             ui.label("CT window:");

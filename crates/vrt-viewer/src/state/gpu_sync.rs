@@ -94,6 +94,10 @@ impl ViewerApp {
                 self.force_render = true;
                 let ms = t0.elapsed().as_secs_f64() * 1e3;
                 self.stats.last_prepare_ms = ms;
+                self.stats.prepares += 1;
+                if self.frame_log {
+                    eprintln!("vrt-viewer: scene upload (prepare) {ms:.0} ms");
+                }
                 Ok(ms)
             }
             Err(e) => {
@@ -271,7 +275,8 @@ impl ViewerApp {
         s.height = target.height;
         let ao_mode = if self.progressive { AoMode::Progressive { directions_per_frame: self.directions_per_frame.max(1) } } else { AoMode::Full };
         gpu.renderer.ao_mode = ao_mode;
-        gpu.renderer.timing = self.gpu_timing && gpu.renderer.has_timestamps();
+        // Timestamps make `render` wait for the GPU: only at rest, never while the camera moves.
+        gpu.renderer.timing = self.gpu_timing && gpu.renderer.has_timestamps() && !fast;
         // Settings other than the resolution (which differs between the two targets).
         let key = RenderSettings { width: 0, height: 0, ..*s };
         let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || gpu.showing_fast != fast;

@@ -57,6 +57,8 @@ pub struct FrameStats {
     /// Frames rendered at full resolution (the script's `frames N` counts these).
     pub full_frames: u64,
     pub last_prepare_ms: f64,
+    /// Scene uploads so far (camera moves must not add any).
+    pub prepares: u64,
 }
 
 impl FrameStats {

@@ -71,6 +71,9 @@ impl ViewerApp {
                 let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
                 let stats = &self.scene.volumes[vi.volume].stats;
                 let tf = &mut vi.transfer;
+                if key != "level-width" {
+                    crate::level::make_thresholdable(tf, stats);
+                }
                 match key {
                     "level" => crate::level::set_level(tf, x),
                     "level-sigma" => crate::level::set_level(tf, crate::level::from_sigma(x, stats)),
