@@ -55,7 +55,9 @@ impl eframe::App for ViewerApp {
         let max_side = (ctx.content_rect().width() * SIDE_PANEL_MAX_SHARE).max(80.0);
         if self.show_panels && self.show_left {
             egui::Panel::left("scene-panel").resizable(true).default_size(280.0f32.min(max_side)).size_range(80.0..=max_side).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
+                // Scrolls both ways: a narrow panel clips nothing, it scrolls.
+                egui::ScrollArea::both().show(ui, |ui| {
+                    ui.spacing_mut().slider_width = 90.0;
                     panels::objects::objects_panel(self, ui);
                     ui.separator();
                     panels::transfer::transfer_panel(self, ui);
@@ -64,7 +66,9 @@ impl eframe::App for ViewerApp {
         }
         if self.show_panels && self.show_right {
             egui::Panel::right("render-panel").resizable(true).default_size(230.0f32.min(max_side)).size_range(80.0..=max_side).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
+                // Scrolls both ways: a narrow panel clips nothing, it scrolls.
+                egui::ScrollArea::both().show(ui, |ui| {
+                    ui.spacing_mut().slider_width = 90.0;
                     panels::effects::effects_panel(self, ui);
                     ui.separator();
                     panels::light::light_panel(self, ui);

@@ -69,7 +69,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         egui::Frame::group(ui.style()).fill(Color32::from_rgb(70, 50, 20)).show(ui, |ui| {
             ui.colored_label(
                 Color32::from_rgb(255, 200, 90),
-                format!("⚠ {} is {:.0}x larger than {}: units differ (metres and Å?). Use 'frame' to look at one object.", m.largest, m.ratio, m.smallest),
+                format!("Warning: {} is {:.0}x larger than {}: units differ (metres and Å?). Use 'frame' to look at one object.", m.largest, m.ratio, m.smallest),
             );
             if let ObjectRef::Mesh(i) = m.smallest {
                 if let Some(r) = match_reference(&app.scene, i) {
@@ -101,6 +101,13 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         egui::CollapsingHeader::new(format!("volume {i}")).id_salt(("vol", i)).default_open(true).show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.checkbox(&mut vi.visible, "").on_hover_text("visible");
+                // Buttons first: a long name must not push them out of a narrow panel.
+                if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
+                    frame = Some(ObjectRef::Volume(i));
+                }
+                if ui.small_button("remove").clicked() {
+                    remove_volume = Some(i);
+                }
                 ui.label(&title).on_hover_text(format!(
                     "{}\nvalues {:.4} .. {:.4}, mean {:.4}, rms {:.4}\n{}",
                     v.format,
@@ -110,12 +117,6 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                     v.stats.rms,
                     v.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into())
                 ));
-                if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
-                    frame = Some(ObjectRef::Volume(i));
-                }
-                if ui.small_button("remove").clicked() {
-                    remove_volume = Some(i);
-                }
             });
             transform_ui(ui, &mut vi.transform, c, speed);
         });
@@ -129,13 +130,14 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         egui::CollapsingHeader::new(format!("mesh {i}")).id_salt(("mesh", i)).default_open(true).show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.checkbox(&mut mi.visible, "").on_hover_text("visible");
-                ui.label(&title).on_hover_text(m.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into()));
+                // Buttons first: a long name must not push them out of a narrow panel.
                 if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
                     frame = Some(ObjectRef::Mesh(i));
                 }
                 if ui.small_button("remove").clicked() {
                     remove_mesh = Some(i);
                 }
+                ui.label(&title).on_hover_text(m.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "built in".into()));
             });
             transform_ui(ui, &mut mi.transform, c, speed);
             let mut opacity = mi.material_override.map(|m| m.opacity).unwrap_or_else(|| m.materials.first().map(|m| m.opacity).unwrap_or(1.0));

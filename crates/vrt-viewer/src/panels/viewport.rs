@@ -48,7 +48,7 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
         egui::Area::new(egui::Id::unique("toasts")).fixed_pos(rect.left_bottom() + egui::vec2(8.0, -8.0 - 26.0 * app.toasts.len() as f32)).show(ui.ctx(), |ui| {
             for (text, _) in &app.toasts {
                 egui::Frame::popup(ui.style()).fill(Color32::from_rgb(30, 70, 40)).show(ui, |ui| {
-                    ui.colored_label(Color32::WHITE, format!("✔ {text}"));
+                    ui.colored_label(Color32::WHITE, text);
                 });
             }
         });
