@@ -43,12 +43,14 @@ OPTIONS:
                              render N more frames and save PATH with suffix -after-drag.png
   --test-script SCRIPT       scripted: a script file, or inline steps separated by ';'
                              (wait-loaded, frames N, screenshot P, orbit DX DY, pan DX DY,
-                             zoom D, open P, expect-error, save-scene P, exit)
+                             zoom D, open P, set K V, expect K V, fit, frame volume|mesh I,
+                             click-on NAME [MS], expect-error, save-scene P, exit; see script.rs)
   --exit                     scripted: exit when the script is done (status 1 if a step failed)
   -h, --help                 this help
 
 ENVIRONMENT:
   VRT_ADAPTER                pick the adapter by a substring of its name or its backend
+  VRT_VIEWER_FRAME_LOG=1     log each frame's time (view, render call, GPU) to stderr
   WGPU_BACKEND               restrict wgpu backends (vulkan, gl, ...)
 ";
 

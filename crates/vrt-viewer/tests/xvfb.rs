@@ -1,6 +1,7 @@
-//! End-to-end test of the viewer window: runs `vrt-viewer` on the default scene in scripted mode
-//! (`--screenshot-after`, `--synthetic-drag`, `--test-script`, `--exit`) and checks its own
-//! screenshots of the render texture.
+//! End-to-end tests of the viewer window: run `vrt-viewer` in scripted mode (`--screenshot-after`,
+//! `--synthetic-drag`, `--test-script`, `--exit`) and check its own screenshots of the render
+//! texture: the default scene and camera input; betaGal's level slider; Fit in tall and wide
+//! windows; framing one of two objects 12,000x apart; a click across a forced 2.5 s frame.
 //!
 //! Needs an X display: CI runs the workspace tests under `xvfb-run -a` with the lavapipe
 //! software Vulkan driver. Without `DISPLAY` the test is skipped (it says so on stderr).
