@@ -91,6 +91,11 @@ fn out_dir(test: &str) -> PathBuf {
     d
 }
 
+/// The viewer runs one at a time (one window on the Xvfb display at a time; also less load on a
+/// software rasteriser). While the default-scene test's wheel step failed (picture unchanged),
+/// runs were side by side; the cause was not pinned down, see the viewer's commit log.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Skips (with a note on stderr) when there is no X display.
 fn have_display(test: &str) -> bool {
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
@@ -170,6 +175,7 @@ fn background() -> [f32; 3] {
 /// lost: the test can fail).
 #[test]
 fn level_slider_and_clicks_during_slow_frames() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     if !have_display("level_slider_and_clicks_during_slow_frames") {
         return;
     }
@@ -203,6 +209,7 @@ fn level_slider_and_clicks_during_slow_frames() {
 /// scene fills a good part of the limiting axis.
 #[test]
 fn fit_frames_the_scene_in_tall_and_wide_windows() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     if !have_display("fit_frames_the_scene_in_tall_and_wide_windows") {
         return;
     }
@@ -228,6 +235,7 @@ fn fit_frames_the_scene_in_tall_and_wide_windows() {
 /// object" makes each one fill the view.
 #[test]
 fn objects_of_very_different_sizes_can_each_be_framed() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     if !have_display("objects_of_very_different_sizes_can_each_be_framed") {
         return;
     }
@@ -256,6 +264,7 @@ fn objects_of_very_different_sizes_can_each_be_framed() {
 
 #[test]
 fn viewer_renders_the_default_scene_and_orbits() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
         // Written to the stderr handle directly so that it shows even though libtest captures
         // the output of passing tests.

@@ -37,6 +37,7 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         ui.separator();
         let s = &app.scene;
         ui.label(format!("{} volume(s), {} mesh(es)", s.volume_instances.len(), s.mesh_instances.len()));
+        ui.weak("?").on_hover_text("left drag: orbit   right drag: pan   wheel: zoom   double-click: fit");
         let log_label = if app.error_count > 0 { format!("{} error(s)", app.error_count) } else { "log".to_string() };
         if !app.messages.is_empty() && ui.small_button(log_label).clicked() {
             app.show_messages = true;

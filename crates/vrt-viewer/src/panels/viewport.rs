@@ -53,7 +53,10 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         });
     }
-    resp.on_hover_text_at_pointer("left drag: orbit   right drag: pan   wheel: zoom   double-click: fit");
+    // No hover tooltip on the view: egui shows it at the pointer once the pointer rests, and over
+    // a slow frame it then sits on top of the view and takes the next wheel or drag. The help
+    // is the status bar's "?".
+    let _ = resp;
 }
 
 pub fn messages_window(app: &mut ViewerApp, ctx: &egui::Context) {

@@ -326,8 +326,8 @@ impl ViewerApp {
             return Some(std::time::Duration::ZERO);
         }
         if busy {
-            // Poll for the end of the GPU frame without spinning.
-            return Some(std::time::Duration::from_millis(5));
+            // Poll for the end of the GPU frame without spinning (the UI still redraws meanwhile).
+            return Some(std::time::Duration::from_millis(15));
         }
         if refine {
             // The full-resolution frame follows once the camera has rested for REST_MS.

@@ -33,7 +33,10 @@ impl ViewerApp {
             let d = resp.drag_delta() * ppp;
             self.controller.pan(d.x, d.y, full_h);
         }
-        if resp.hovered() {
+        // The pointer over the view (and no window above it): `resp.hovered()` is not used, since
+        // it turns false while egui's hover tooltip of the view shows, which on a slow frame
+        // comes before the wheel event and swallowed it.
+        if ui.rect_contains_pointer(rect) {
             // Raw wheel events (not egui's smoothed scroll): one zoom step, and one render, per
             // wheel notch.
             let delta: f32 = ui.input(|i| {
@@ -69,6 +72,12 @@ impl ViewerApp {
 
     /// Feeds the script's queued events and dropped files into egui's raw input.
     pub fn feed_raw_input(&mut self, raw_input: &mut egui::RawInput) {
+        if self.script.is_some() {
+            // Scripted runs see only the script's pointer: under Xvfb, other windows mapped over
+            // this one make the X server report the real pointer leaving and moving between the
+            // script's events (tests running in parallel share one display).
+            raw_input.events.retain(|e| !matches!(e, egui::Event::PointerMoved(_) | egui::Event::PointerGone | egui::Event::PointerButton { .. } | egui::Event::MouseWheel { .. }));
+        }
         if let Some((batch, sleep_ms)) = self.input_queue.pop_front() {
             raw_input.events.extend(batch);
             if sleep_ms > 0 {
@@ -139,9 +148,11 @@ pub fn input_batches(step: &Step) -> Vec<Vec<egui::Event>> {
                 vec![],
             ]
         }
+        // The wheel batch repeats the pointer position: under Xvfb another window mapped over
+        // this one makes the X server report the real pointer as gone in between.
         Step::Scroll { at, dy } => vec![
             vec![egui::Event::PointerMoved(egui::pos2(at.0, at.1))],
-            vec![egui::Event::MouseWheel {
+            vec![egui::Event::PointerMoved(egui::pos2(at.0, at.1)), egui::Event::MouseWheel {
                 unit: egui::MouseWheelUnit::Point,
                 delta: egui::vec2(0.0, *dy),
                 phase: egui::TouchPhase::Move,
