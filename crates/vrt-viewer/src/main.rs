@@ -10,9 +10,12 @@
 
 mod app;
 mod camera_controller;
+mod level;
 mod loader;
 mod panels;
+mod scene_util;
 mod script;
+mod state;
 mod tf_editor;
 
 use std::path::PathBuf;
@@ -40,17 +43,19 @@ OPTIONS:
                              render N more frames and save PATH with suffix -after-drag.png
   --test-script SCRIPT       scripted: a script file, or inline steps separated by ';'
                              (wait-loaded, frames N, screenshot P, orbit DX DY, pan DX DY,
-                             zoom D, open P, expect-error, save-scene P, exit)
+                             zoom D, open P, set K V, expect K V, fit, frame volume|mesh I,
+                             click-on NAME [MS], expect-error, save-scene P, exit; see script.rs)
   --exit                     scripted: exit when the script is done (status 1 if a step failed)
   -h, --help                 this help
 
 ENVIRONMENT:
   VRT_ADAPTER                pick the adapter by a substring of its name or its backend
+  VRT_VIEWER_FRAME_LOG=1     log each frame's time (view, render call, GPU) to stderr
   WGPU_BACKEND               restrict wgpu backends (vulkan, gl, ...)
 ";
 
 struct Args {
-    app: app::Options,
+    app: state::Options,
     size: [f32; 2],
 }
 
@@ -121,7 +126,7 @@ fn parse_args() -> Result<Args> {
             steps.push(script::Step::Exit);
         }
     }
-    Ok(Args { app: app::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
+    Ok(Args { app: state::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
 }
 
 /// Picks the adapter: `$VRT_ADAPTER` if set, else the best ranked one that can present to the
@@ -181,7 +186,7 @@ fn main() {
     }
 
     let app_opts = args.app;
-    let r = eframe::run_native("vrt viewer", options, Box::new(move |cc| Ok(Box::new(app::ViewerApp::new(cc, app_opts)))));
+    let r = eframe::run_native("vrt viewer", options, Box::new(move |cc| Ok(Box::new(state::ViewerApp::new(cc, app_opts)))));
     if let Err(e) = r {
         eprintln!("vrt-viewer: cannot open the window: {e}");
         std::process::exit(2);
