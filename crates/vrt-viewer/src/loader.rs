@@ -61,6 +61,8 @@ pub enum Item {
     Volume(Box<Volume>, TransferFunction, Histogram),
     /// A mesh: added to the scene.
     Mesh(Box<Mesh>),
+    /// An atomic model (PDB, mmCIF): added to the scene in its default representation.
+    Molecule(Box<vrt_core::Molecule>),
 }
 
 pub enum Msg {
@@ -102,6 +104,10 @@ pub fn load(src: &Source) -> Result<Item, String> {
             s.validate().map_err(|e| format!("{}: {e}", p.display()))?;
             let h = s.volumes.iter().map(Histogram::compute).collect();
             Ok(Item::Scene(Box::new(s), h))
+        }
+        Source::File(p) if vrt_core::molecule::is_molecule_path(p) => {
+            let m = vrt_core::molecule::load_molecule(p).map_err(|e| e.to_string())?;
+            Ok(Item::Molecule(Box::new(m)))
         }
         Source::File(p) if vrt_core::io::is_mesh_path(p) => {
             let m = vrt_core::io::load_mesh(p).map_err(|e| e.to_string())?;

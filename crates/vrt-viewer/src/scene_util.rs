@@ -9,6 +9,7 @@ use vrt_core::Scene;
 pub enum ObjectRef {
     Volume(usize),
     Mesh(usize),
+    Molecule(usize),
 }
 
 impl std::fmt::Display for ObjectRef {
@@ -16,6 +17,7 @@ impl std::fmt::Display for ObjectRef {
         match self {
             ObjectRef::Volume(i) => write!(f, "volume {i}"),
             ObjectRef::Mesh(i) => write!(f, "mesh {i}"),
+            ObjectRef::Molecule(i) => write!(f, "molecule {i}"),
         }
     }
 }
@@ -36,6 +38,17 @@ pub fn object_bounds(scene: &Scene, o: ObjectRef) -> Option<(Vec3, Vec3)> {
             let (lo, hi) = scene.meshes.get(mi.mesh)?.bounds()?;
             (mi.transform, box_corners(lo, hi))
         }
+        ObjectRef::Molecule(i) => {
+            let mi = scene.molecule_instances.get(i)?;
+            let m = scene.molecules.get(mi.molecule)?;
+            let (lo, hi) = vrt_core::molecule::build_geometry(m, &mi.representations).bounds()?;
+            // Every copy of the assembly.
+            let ops = m.assembly_operators(mi.assembly.as_deref()).ok()?;
+            let pts: Vec<Vec3> = ops.iter().flat_map(|op| box_corners(lo, hi).map(|p| (mi.transform * *op).transform_point3(p))).collect();
+            let lo = pts.iter().fold(Vec3::splat(f32::INFINITY), |m, p| m.min(*p));
+            let hi = pts.iter().fold(Vec3::splat(f32::NEG_INFINITY), |m, p| m.max(*p));
+            return (lo.is_finite() && hi.is_finite()).then_some((lo, hi));
+        }
     };
     let pts = corners.map(|p| t.transform_point3(p));
     let lo = pts.iter().fold(Vec3::splat(f32::INFINITY), |m, p| m.min(*p));
@@ -45,7 +58,10 @@ pub fn object_bounds(scene: &Scene, o: ObjectRef) -> Option<(Vec3, Vec3)> {
 
 /// Every instance, volumes first.
 pub fn objects(scene: &Scene) -> impl Iterator<Item = ObjectRef> {
-    (0..scene.volume_instances.len()).map(ObjectRef::Volume).chain((0..scene.mesh_instances.len()).map(ObjectRef::Mesh))
+    (0..scene.volume_instances.len())
+        .map(ObjectRef::Volume)
+        .chain((0..scene.mesh_instances.len()).map(ObjectRef::Mesh))
+        .chain((0..scene.molecule_instances.len()).map(ObjectRef::Molecule))
 }
 
 /// Objects whose sizes differ by more than this factor get a warning.
@@ -64,6 +80,7 @@ pub fn size_mismatch(scene: &Scene) -> Option<SizeMismatch> {
     let visible = |o: &ObjectRef| match *o {
         ObjectRef::Volume(i) => scene.volume_instances[i].visible,
         ObjectRef::Mesh(i) => scene.mesh_instances[i].visible,
+        ObjectRef::Molecule(i) => scene.molecule_instances[i].visible,
     };
     let sizes: Vec<(ObjectRef, f32)> =
         objects(scene).filter(visible).filter_map(|o| object_bounds(scene, o).map(|(lo, hi)| (o, (hi - lo).length()))).filter(|(_, s)| *s > 0.0).collect();

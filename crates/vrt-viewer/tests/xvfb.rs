@@ -205,6 +205,34 @@ fn level_slider_and_clicks_during_slow_frames() {
     assert!(rel > 0.05, "moving the level to 3 sigma changed only {changed} pixels ({rel:.3} of the map's)");
 }
 
+/// A molecule file opens in the default representation (ball-and-stick by element) framed in
+/// the view; switching the style to space-filling covers more of the view, and colouring by
+/// chain changes the picture (the representation choosers drive the same fields).
+#[test]
+fn molecule_opens_and_its_representation_changes() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    if !have_display("molecule_opens_and_its_representation_changes") {
+        return;
+    }
+    let dir = out_dir("molecule");
+    let shots: Vec<PathBuf> = ["bs", "vdw", "chain"].iter().map(|s| dir.join(format!("molecule-{s}.png"))).collect();
+    let script = format!(
+        "wait-loaded; frames 1; screenshot {}; set molecule-style space-filling; frames 1; screenshot {}; set molecule-color chain; frames 1; screenshot {}; exit",
+        shots[0].display(),
+        shots[1].display(),
+        shots[2].display()
+    );
+    run_viewer(&dir, "molecule", &["--size", "360x280", "--hide-panels", &data("3pqr.pdb"), "--test-script", &script]);
+    let bg = background();
+    let ims: Vec<Image> = shots.iter().map(|p| Image::load(p)).collect();
+    let shares: Vec<f64> = ims.iter().map(|im| foreground_share(im, bg)).collect();
+    eprintln!("molecule foreground share: ball-and-stick {:.3}, space-filling {:.3}, by chain {:.3}", shares[0], shares[1], shares[2]);
+    assert!(shares[0] > 0.02, "the molecule covers only {:.4} of the view", shares[0]);
+    assert!(shares[1] > 1.3 * shares[0], "space-filling must cover more than ball-and-stick: {shares:?}");
+    let diff = mean_abs_diff(&ims[1], &ims[2]);
+    assert!(diff > 2.0, "colouring by chain changed the picture by only {diff:.2}");
+}
+
 /// Fit frames the scene in tall and wide windows: nothing touches the image border and the
 /// scene fills a good part of the limiting axis.
 #[test]

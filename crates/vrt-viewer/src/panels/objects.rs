@@ -1,5 +1,6 @@
-//! Scene objects: every volume and mesh instance with a visibility toggle, translation and
-//! uniform scale, and removal.
+//! Scene objects: every volume, mesh and molecule instance with a visibility toggle, translation
+//! and uniform scale, and removal; molecules also get their representations (style, colouring,
+//! selection, opacity, radii) and the choice of biological assembly.
 
 use egui::Color32;
 use glam::{Mat3, Mat4, Vec3};
@@ -60,7 +61,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     let mut remove_mesh = None;
     let mut frame = None;
     let mut scale_mesh = None;
-    if app.scene.volume_instances.is_empty() && app.scene.mesh_instances.is_empty() {
+    if app.scene.volume_instances.is_empty() && app.scene.mesh_instances.is_empty() && app.scene.molecule_instances.is_empty() {
         ui.weak("(empty)");
     }
     // Objects of very different sizes: the small one is invisible in a view that fits the big.
@@ -154,6 +155,47 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             });
         });
     }
+    let mut remove_molecule = None;
+    let mut changed_molecule = false;
+    for i in 0..app.scene.molecule_instances.len() {
+        let scene = &mut app.scene;
+        let mi = &mut scene.molecule_instances[i];
+        let Some(m) = scene.molecules.get(mi.molecule) else { continue };
+        let c = m.bounds().map(|(lo, hi)| (lo + hi) * 0.5).unwrap_or(Vec3::ZERO);
+        let copies = m.assembly_operators(mi.assembly.as_deref()).map(|o| o.len()).unwrap_or(1);
+        let title = format!("{} ({} atoms, {} bonds{})", m.name, m.atoms.len(), m.bonds.len(), if copies > 1 { format!(", {copies} copies") } else { String::new() });
+        egui::CollapsingHeader::new(format!("molecule {i}")).id_salt(("mol", i)).default_open(true).show(ui, |ui| {
+            ui.horizontal(|ui| {
+                changed_molecule |= ui.checkbox(&mut mi.visible, "").on_hover_text("visible").changed();
+                if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
+                    frame = Some(ObjectRef::Molecule(i));
+                }
+                if ui.small_button("remove").clicked() {
+                    remove_molecule = Some(i);
+                }
+                ui.label(&title).on_hover_text(m.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "made in memory".into()));
+            });
+            changed_molecule |= transform_ui(ui, &mut mi.transform, c, speed);
+            if !m.assemblies.is_empty() {
+                ui.horizontal(|ui| {
+                    ui.label("assembly");
+                    let current = mi.assembly.clone().unwrap_or_else(|| "as stored".into());
+                    egui::ComboBox::from_id_salt(("assembly", i)).selected_text(current).show_ui(ui, |ui| {
+                        changed_molecule |= ui.selectable_value(&mut mi.assembly, None, "as stored").changed();
+                        for a in &m.assemblies {
+                            changed_molecule |= ui.selectable_value(&mut mi.assembly, Some(a.id.clone()), format!("{} ({} copies)", a.id, a.operators.len())).changed();
+                        }
+                    });
+                });
+            }
+            changed_molecule |= representations_ui(ui, i, &mut mi.representations);
+        });
+    }
+    // (A change shows in the scene signature, which triggers the new upload.)
+    let _ = changed_molecule;
+    if let Some(i) = remove_molecule {
+        app.remove_molecule_instance(i);
+    }
     if let Some(o) = frame {
         app.frame_object(o);
     }
@@ -166,6 +208,103 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     if let Some(i) = remove_mesh {
         app.remove_mesh_instance(i);
     }
+}
+
+/// Style, colouring, selection and opacity of each representation of molecule instance `mol`,
+/// with add and remove. Returns true on change. A selection is applied when it parses (the
+/// error is shown beside the field otherwise).
+fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Representation>) -> bool {
+    use vrt_core::molecule::{ColorBy, Selection, Style};
+    let mut changed = false;
+    let mut remove = None;
+    let n = reps.len();
+    for (k, r) in reps.iter_mut().enumerate() {
+        ui.separator();
+        ui.horizontal(|ui| {
+            let before = r.style;
+            egui::ComboBox::from_id_salt(("style", mol, k)).selected_text(r.style.name()).show_ui(ui, |ui| {
+                for st in [Style::SpaceFilling, Style::BallAndStick, Style::Licorice] {
+                    ui.selectable_value(&mut r.style, st, st.name());
+                }
+            });
+            if r.style != before {
+                // A new style starts from its own radii.
+                r.atom_scale = r.style.default_atom_scale();
+                r.bond_radius = r.style.default_bond_radius();
+                changed = true;
+            }
+            let name = match &r.color {
+                ColorBy::Uniform(_) => "uniform".to_string(),
+                other => other.name(),
+            };
+            egui::ComboBox::from_id_salt(("color", mol, k)).selected_text(name).show_ui(ui, |ui| {
+                for (label, c) in [("element", ColorBy::Element), ("chain", ColorBy::Chain), ("residue", ColorBy::ResidueType), ("b-factor", ColorBy::BFactor)] {
+                    changed |= ui.selectable_value(&mut r.color, c, label).changed();
+                }
+                if ui.selectable_label(matches!(r.color, ColorBy::Uniform(_)), "uniform").clicked() && !matches!(r.color, ColorBy::Uniform(_)) {
+                    r.color = ColorBy::Uniform([0.8, 0.8, 0.8]);
+                    changed = true;
+                }
+            });
+            if let ColorBy::Uniform(c) = &mut r.color {
+                changed |= ui.color_edit_button_rgb(c).changed();
+            }
+            if n > 1 && ui.small_button("remove").clicked() {
+                remove = Some(k);
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("atoms");
+            let id = egui::Id::unique(("vrt-molecule-selection", mol, k));
+            let mut text: String = ui.data_mut(|d| d.get_temp::<String>(id)).unwrap_or_else(|| r.selection.as_str().to_string());
+            let resp = ui.add(egui::TextEdit::singleline(&mut text).desired_width(140.0).hint_text("e.g. protein, not water, chain A"));
+            if resp.changed() {
+                ui.data_mut(|d| d.insert_temp(id, text.clone()));
+            }
+            if resp.lost_focus() || ui.input(|i| i.key_pressed(egui::Key::Enter)) && resp.has_focus() {
+                match Selection::parse(&text) {
+                    Ok(sel) if sel != r.selection => {
+                        r.selection = sel;
+                        changed = true;
+                    }
+                    Ok(_) => {}
+                    Err(e) => {
+                        ui.data_mut(|d| d.insert_temp(id.with("err"), e.reason.clone()));
+                    }
+                }
+            }
+            if let Some(err) = ui.data(|d| d.get_temp::<String>(id.with("err"))) {
+                if Selection::parse(&text).is_err() {
+                    ui.colored_label(Color32::from_rgb(255, 120, 90), err).on_hover_text(text.clone());
+                }
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("opacity");
+            changed |= ui.add(egui::Slider::new(&mut r.material.opacity, 0.0..=1.0)).changed();
+        });
+        ui.horizontal(|ui| {
+            if r.style != Style::Licorice {
+                ui.label("atoms ×");
+                changed |= ui.add(egui::DragValue::new(&mut r.atom_scale).speed(0.01).range(if r.style == Style::SpaceFilling { 0.05..=3.0 } else { 0.0..=3.0 })).changed();
+            }
+            if r.style != Style::SpaceFilling {
+                ui.label("bonds Å");
+                changed |= ui.add(egui::DragValue::new(&mut r.bond_radius).speed(0.005).range(0.02..=2.0)).changed();
+            }
+        });
+    }
+    if let Some(k) = remove {
+        reps.remove(k);
+        changed = true;
+    }
+    if ui.small_button("add representation").on_hover_text("e.g. licorice for the ligand over a translucent space-filling protein").clicked() {
+        let mut r = vrt_core::Representation::new(Style::Licorice);
+        r.selection = Selection::parse("ligand").expect("valid");
+        reps.push(r);
+        changed = true;
+    }
+    changed
 }
 
 #[cfg(test)]

@@ -39,6 +39,7 @@ pub(crate) struct SceneSignature {
     generation: u64,
     volumes: Vec<(usize, bool, Mat4)>,
     meshes: Vec<(usize, bool, Mat4, Option<Material>)>,
+    molecules: Vec<(usize, bool, Mat4, Vec<vrt_core::Representation>, Option<String>)>,
     lights: Vec<Light>,
 }
 
@@ -48,6 +49,7 @@ impl SceneSignature {
             generation,
             volumes: scene.volume_instances.iter().map(|v| (v.volume, v.visible, v.transform)).collect(),
             meshes: scene.mesh_instances.iter().map(|m| (m.mesh, m.visible, m.transform, m.material_override)).collect(),
+            molecules: scene.molecule_instances.iter().map(|m| (m.molecule, m.visible, m.transform, m.representations.clone(), m.assembly.clone())).collect(),
             lights: scene.lights.clone(),
         }
     }

@@ -30,6 +30,7 @@ impl ViewerApp {
             Replace(Box<Scene>, Vec<Histogram>),
             PopVolume,
             PopMesh,
+            PopMolecule,
         }
         // Files added to a scene with nothing visible: look at them (a scene file has its camera).
         let fit = !self.any_visible() && !matches!(item, Item::Scene(..));
@@ -53,6 +54,10 @@ impl ViewerApp {
             Item::Mesh(m) => {
                 self.scene.add_mesh(*m, Mat4::IDENTITY);
                 Undo::PopMesh
+            }
+            Item::Molecule(m) => {
+                self.scene.add_molecule(*m, Mat4::IDENTITY, Vec::new());
+                Undo::PopMolecule
             }
         };
         if self.scene.lights.is_empty() {
@@ -80,6 +85,10 @@ impl ViewerApp {
                     Undo::PopMesh => {
                         self.scene.mesh_instances.pop();
                         self.scene.meshes.pop();
+                    }
+                    Undo::PopMolecule => {
+                        self.scene.molecule_instances.pop();
+                        self.scene.molecules.pop();
                     }
                 }
                 self.scene.lights = old_lights;
@@ -134,9 +143,26 @@ impl ViewerApp {
         self.generation += 1;
     }
 
+    /// Removes a molecule instance (and its molecule when no other instance uses it).
+    pub fn remove_molecule_instance(&mut self, i: usize) {
+        if i >= self.scene.molecule_instances.len() {
+            return;
+        }
+        let m = self.scene.molecule_instances.remove(i).molecule;
+        if !self.scene.molecule_instances.iter().any(|mi| mi.molecule == m) {
+            self.scene.molecules.remove(m);
+            for mi in &mut self.scene.molecule_instances {
+                if mi.molecule > m {
+                    mi.molecule -= 1;
+                }
+            }
+        }
+        self.generation += 1;
+    }
+
     /// Whether any object is visible.
     pub fn any_visible(&self) -> bool {
-        self.scene.volume_instances.iter().any(|v| v.visible) || self.scene.mesh_instances.iter().any(|m| m.visible)
+        self.scene.volume_instances.iter().any(|v| v.visible) || self.scene.mesh_instances.iter().any(|m| m.visible) || self.scene.molecule_instances.iter().any(|m| m.visible)
     }
 
     /// Width / height of the view (1 before the first frame).

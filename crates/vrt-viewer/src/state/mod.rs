@@ -310,6 +310,6 @@ impl ViewerApp {
     }
 
     pub fn scene_is_empty(&self) -> bool {
-        self.scene.volume_instances.is_empty() && self.scene.mesh_instances.is_empty()
+        self.scene.volume_instances.is_empty() && self.scene.mesh_instances.is_empty() && self.scene.molecule_instances.is_empty()
     }
 }

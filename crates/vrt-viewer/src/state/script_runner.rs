@@ -89,6 +89,21 @@ impl ViewerApp {
                 let mi = &mut self.scene.mesh_instances[0];
                 mi.transform = crate::panels::objects::scale_about(&mi.transform, (b.0 + b.1) * 0.5, k);
             }
+            "molecule-style" | "molecule-color" | "molecule-selection" | "molecule-opacity" => {
+                use vrt_core::molecule::{ColorBy, Selection, Style};
+                let mi = self.scene.molecule_instances.first_mut().ok_or("no molecule instance")?;
+                let r = mi.representations.first_mut().ok_or("the molecule has no representation")?;
+                match key {
+                    "molecule-style" => {
+                        r.style = Style::parse(value).ok_or_else(|| format!("unknown style {value:?}"))?;
+                        r.atom_scale = r.style.default_atom_scale();
+                        r.bond_radius = r.style.default_bond_radius();
+                    }
+                    "molecule-color" => r.color = ColorBy::parse(value).ok_or_else(|| format!("unknown colour scheme {value:?}"))?,
+                    "molecule-selection" => r.selection = Selection::parse(value).map_err(|e| e.to_string())?,
+                    _ => r.material.opacity = num()?.clamp(0.0, 1.0),
+                }
+            }
             _ => return Err(format!("unknown setting {key:?}")),
         }
         Ok(())
