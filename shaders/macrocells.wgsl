@@ -11,8 +11,13 @@ struct Job {
     dims: vec4<u32>,     // volume dims; w: z offset in the atlas
     mc_dims: vec4<u32>,  // macrocell dims; w: first cell of this instance in `cells`
     lut: vec4<f32>,      // texel -> LUT coordinate scale a, offset b; first LUT entry; LUT size
-    misc: vec4<u32>,     // x: macrocell size in voxels, y: first cell of this volume in `minmax`
+    misc: vec4<u32>,     // x: macrocell size in voxels, y: first cell of this volume in `minmax`, z: isosurface count
+    iso_levels: array<vec4<f32>, 2>, // isosurface levels in texel units, the first misc.z of them
 };
+
+// Extinction bound stored for a cell that holds an isosurface level (ISO_CELL_SIGMA in
+// volume_functions.wgsl): never skipped, and so large that the adaptive step stays at the base step.
+const ISO_CELL_SIGMA: f32 = 1.0e20;
 
 @group(0) @binding(0) var atlas: texture_3d<f32>;
 @group(0) @binding(1) var<storage, read_write> minmax: array<vec2<f32>>;
@@ -69,6 +74,12 @@ fn classify_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var sigma_max = 0.0;
     for (var i = i0; i <= i1; i++) {
         sigma_max = max(sigma_max, luts[base + i].a);
+    }
+    for (var k = 0u; k < job.misc.z; k++) {
+        let level = job.iso_levels[k / 4u][k % 4u];
+        if mm.x <= level && level <= mm.y {
+            sigma_max = ISO_CELL_SIGMA;
+        }
     }
     // LUT extinctions are >= +0.0 (scene_gpu::lut_entries), so an empty cell stores 0u.
     cells[job.mc_dims.w + c] = bitcast<u32>(sigma_max);

@@ -2,7 +2,7 @@
 // composite that triangle (Phong, shadow rays, surface AO), and continue behind it while it is
 // translucent, front to back with premultiplied alpha, for up to max_layers triangles. Volumes in
 // front of, around and behind triangles all composite in depth order with no recursion.
-#import "lib/shading_functions.wgsl"
+#import "lib/iso_shading.wgsl"
 
 @group(1) @binding(0) var<storage, read_write> out_color: array<vec4<f32>>;
 @group(1) @binding(1) var out_image: texture_storage_2d<rgba8unorm, write>;
@@ -48,6 +48,21 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     }
 }
 
+// Debug output (tests): the first isosurface hit's world normal (facing the viewer) and t, or
+// t = -1 where the ray crosses none.
+fn debug_first_iso(idx: u32, st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>) -> u32 {
+    var st = st_in;
+    var out = vec4<f32>(0.0, 0.0, 0.0, -1.0);
+    if HAS_VOLUMES {
+        st = march_volumes(st, ivs, wo, wd, 0.0, INF);
+        if st.iso_t < INF {
+            out = vec4<f32>(iso_surface_point(st, wo, wd).n, st.iso_t);
+        }
+    }
+    out_color[idx] = out;
+    return st.samples;
+}
+
 // Renders one pixel; returns the number of volume samples taken.
 fn render_pixel(gid: vec2<u32>) -> u32 {
     let idx = gid.x + gid.y * frame.size.x;
@@ -84,23 +99,48 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     st.acc = vec4<f32>(0.0);
     st.seed = pcg(idx ^ pcg(frame.size.z * 9781u + frame.ao.w));
     st.samples = 0u;
+    st.iso_t = INF;
+    st.iso_vol = NONE;
     var ivs: Intervals;
     ivs.n = 0u;
     if HAS_VOLUMES {
         ivs = volume_intervals(wo, wd, 0.0, INF);
     }
+    if (frame.size.w & FLAG_DEBUG_ISO) != 0u {
+        return debug_first_iso(idx, st, ivs, wo, wd);
+    }
     let term = frame.params.x;
     var t = 0.0;
     var layers = 0u;
+    var hit: Hit;
+    var traced = false; // `hit` is still the closest surface beyond t
     loop {
-        var hit: Hit;
-        hit.inst = NONE;
-        if HAS_SURFACES {
-            hit = trace_surfaces(wo, wd, t, INF, TRACE_CLOSEST);
+        if !traced {
+            hit.inst = NONE;
+            if HAS_SURFACES {
+                hit = trace_surfaces(wo, wd, t, INF, TRACE_CLOSEST);
+            }
         }
+        traced = false;
         let t_end = select(INF, hit.t, hit.inst != NONE);
         if HAS_VOLUMES {
+            st.iso_t = INF;
             st = march_volumes(st, ivs, wo, wd, t, t_end);
+            if st.iso_t < INF && st.acc.a < term {
+                // An isosurface in front of the surface: shade and composite it like a
+                // triangle, then march on behind it up to the same surface.
+                let sp = iso_surface_point(st, wo, wd);
+                let alpha = material_opacity(sp.mat);
+                let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
+                st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
+                layers += 1u;
+                if st.acc.a >= term || layers >= frame.roots.w {
+                    break;
+                }
+                t = st.iso_resume;
+                traced = true;
+                continue;
+            }
         }
         if st.acc.a >= term || hit.inst == NONE || !HAS_SURFACES {
             break;

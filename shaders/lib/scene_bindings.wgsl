@@ -18,3 +18,4 @@
 @group(0) @binding(14) var<storage, read> spheres: array<Sphere>;
 @group(0) @binding(15) var<storage, read> cylinders: array<Cylinder>;
 @group(0) @binding(16) var<storage, read> prim_refs: array<u32>;         // molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index
+@group(0) @binding(17) var<storage, read> isos: array<IsoLevel>;                  // isosurfaces of every volume instance (VolumeInfo.iso_first)

@@ -14,6 +14,7 @@ const FLAG_AO_PROGRESSIVE: u32 = 32u;
 const FLAG_AO_VOLUME_TEX: u32 = 64u;
 const FLAG_ORTHO: u32 = 128u;
 const FLAG_VOLUME_SHADOWS: u32 = 256u;
+const FLAG_DEBUG_ISO: u32 = 512u;
 
 // 192 bytes
 struct Frame {
@@ -95,7 +96,7 @@ struct Light {
     color: vec4<f32>,     // rgb * intensity
 };
 
-// 176 bytes, indexed by scene volume instance
+// 192 bytes, indexed by scene volume instance
 struct VolumeInfo {
     atlas_offset: vec4<f32>, // xyz: atlas texcoord of unit (0,0,0); w: first LUT entry (as f32)
     atlas_scale: vec4<f32>,  // xyz: atlas texcoord per unit; w: LUT coordinate scale (a)
@@ -108,6 +109,18 @@ struct VolumeInfo {
     ao_scale: vec4<f32>,     // xyz: AO atlas texcoord per unit
     ao_lo: vec4<f32>,        // xyz: lowest AO atlas texcoord
     ao_hi: vec4<f32>,        // xyz: highest AO atlas texcoord
+    iso_first: u32,          // first IsoLevel of this instance in `isos`
+    iso_count: u32,          // number of isosurfaces (0: the plain march)
+    dvr: u32,                // 1: the transfer function's volume is drawn; 0: only isosurfaces (zero LUT)
+    pad: u32,
+};
+
+// 16 bytes (layout::GpuIsoLevel): one isosurface of a volume instance.
+struct IsoLevel {
+    texel: f32,     // level in texel units (the atlas's normalised value)
+    material: u32,  // index into `materials`
+    pad0: u32,
+    pad1: u32,
 };
 
 // Closest surface hit: a triangle, or a molecule sphere / cylinder.

@@ -10,6 +10,7 @@
 // their colours mix in proportion to extinction.
 #import "lib/bvh_functions.wgsl"
 #import "lib/random_functions.wgsl"
+#import "lib/iso_march.wgsl"
 
 struct Sample {
     rgb: vec3<f32>,
@@ -147,6 +148,16 @@ struct MarchState {
     acc: vec4<f32>,
     seed: u32,
     samples: u32,
+    // An isosurface crossing that stopped the march (iso_march.wgsl): its t (INF: none), where
+    // the march continues behind it, its volume instance (VolumeInfo index; NONE: none) and
+    // slot in volume_instances, its level (index into `isos`), and 1 when the ray leaves it
+    // above the level (the march resuming there takes that side as known).
+    iso_t: f32,
+    iso_resume: f32,
+    iso_vol: u32,
+    iso_slot: u32,
+    iso_level: u32,
+    iso_side: u32,
 };
 
 // One volume's ray segment walked step by step on its grid (anchored at the segment's entry),
@@ -228,9 +239,12 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
 // midpoint samples as the general loop below (with the adaptive step off), so the two give the
 // same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
+    let vi = volumes[iv.vol];
+    if vi.iso_count > 0u {
+        return march_one_iso(st_in, iv, wo, wd, a, b);
+    }
     var st = st_in;
     let term = frame.params.x;
-    let vi = volumes[iv.vol];
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
     loop {
@@ -259,6 +273,9 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
 // the same segment walk as march_one, extinction only.
 fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
     let vi = volumes[iv.vol];
+    if vi.iso_count > 0u {
+        return interval_optical_depth_iso(iv, wo, wd, a, b);
+    }
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var tau = 0.0;
     loop {
@@ -292,7 +309,9 @@ fn volume_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
     return exp(-tau);
 }
 
-// Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back.
+// Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back,
+// stopping at the first isosurface crossing (st.iso_t < INF; the caller sets iso_t = INF).
+// Isosurfaces are found where one volume is marched alone, not inside overlaps of volumes.
 // (State passes by value: naga 30's SPIR-V writer panics on struct pointers used this way.)
 fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
@@ -353,6 +372,9 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             one.t1 = min(one.t1, next_event);
             let stop = min(b, next_event);
             st = march_one(st, one, wo, wd, t, stop);
+            if st.iso_t < INF {
+                return st; // an isosurface hit: the main loop shades it and resumes behind it
+            }
             t = stop;
             continue;
         }

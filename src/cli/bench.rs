@@ -197,6 +197,14 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
+    // Isosurface of the synthetic at half an atom's peak (opaque, DVR off), with shadow rays
+    // (through the isosurface: it shadows itself).
+    let mut s = big_scene(n, false, a.quick);
+    s.settings.width = w;
+    s.settings.height = h;
+    effects(&mut s.settings, "shadows");
+    s.volume_instances[0].display = vrt_core::VolumeDisplay::isosurfaces(&[0.5]);
+    out.push(Config { name: format!("big{n}_iso_shadows_{w}x{h}"), scene: s });
     // Molecules: `copies` copies of a 10,000-atom protein-like molecule on a grid, as one
     // assembly (one BLAS, one TLAS entry per copy): 1M atoms in ball-and-stick.
     let (copies, atoms) = if a.quick { (8, 500) } else { (100, 10_000) };

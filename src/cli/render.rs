@@ -159,6 +159,62 @@ impl MoleculeArgs {
     }
 }
 
+/// How the volumes are shown (every volume instance of the scene or the command line).
+#[derive(Args, Debug, Clone, Default)]
+pub struct VolumeArgs {
+    /// Isosurfaces at these levels (data units, comma-separated, at most 8), e.g. `--iso 0.8,1.2`.
+    #[arg(long, value_name = "LEVELS")]
+    pub iso: Option<String>,
+    /// Isosurface opacity (0..1; below 1 they composite with what is behind).
+    #[arg(long, value_name = "A")]
+    pub iso_opacity: Option<f32>,
+    /// Isosurface colour as r,g,b (0..1).
+    #[arg(long, value_name = "R,G,B")]
+    pub iso_color: Option<String>,
+    /// Draw the transfer function's volume (DVR) or not; `--iso` alone turns it off.
+    #[arg(long)]
+    pub dvr: Option<bool>,
+}
+
+fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
+    text.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().with_context(|| format!("--{flag} {text:?}: expected comma-separated numbers"))
+}
+
+impl VolumeArgs {
+    /// Applies the flags to every volume instance.
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        let levels = self.iso.as_deref().map(|t| parse_list("iso", t)).transpose()?;
+        let color = match &self.iso_color {
+            Some(t) => {
+                let c = parse_list("iso-color", t)?;
+                if c.len() != 3 {
+                    bail!("--iso-color {t:?}: expected three numbers r,g,b");
+                }
+                Some([c[0], c[1], c[2]])
+            }
+            None => None,
+        };
+        for vi in &mut scene.volume_instances {
+            if let Some(l) = &levels {
+                vi.display = vrt_core::VolumeDisplay::isosurfaces(l);
+            }
+            for s in &mut vi.display.isosurfaces {
+                if let Some(a) = self.iso_opacity {
+                    s.opacity = a;
+                }
+                if let Some(c) = color {
+                    s.color = c;
+                }
+            }
+            if let Some(d) = self.dvr {
+                vi.display.dvr = d;
+            }
+            vi.display.validate().map_err(|e| anyhow::anyhow!("volume flags: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     /// Scene file (.toml), or volume, mesh and molecule (.pdb, .cif) files to show together. None: the default scene.
@@ -180,6 +236,8 @@ pub struct RenderArgs {
     pub raw: RawArgs,
     #[command(flatten)]
     pub molecules: MoleculeArgs,
+    #[command(flatten)]
+    pub volumes: VolumeArgs,
 }
 
 /// A preset transfer function for a freshly loaded volume: density maps (MRC/CCP4) get the
@@ -259,6 +317,7 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
 pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
+    a.volumes.apply(&mut scene)?;
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));

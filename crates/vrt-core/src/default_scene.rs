@@ -39,7 +39,7 @@ pub fn thesis_scene(n: u32, cows: u32, volumes: u32) -> Scene {
         if i == 0 {
             s.add_volume(vol.clone(), t, bucky_transfer());
         } else {
-            s.volume_instances.push(crate::VolumeInstance { volume: 0, transform: t, transfer: bucky_transfer(), visible: true });
+            s.volume_instances.push(crate::VolumeInstance { volume: 0, transform: t, transfer: bucky_transfer(), visible: true, display: Default::default() });
         }
     }
     let cow = spot_cow();

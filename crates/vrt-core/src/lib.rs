@@ -5,6 +5,7 @@ pub mod accel;
 pub mod bucky;
 pub mod camera;
 pub mod default_scene;
+pub mod display;
 pub mod error;
 pub mod info;
 pub mod io;
@@ -19,6 +20,7 @@ pub mod volume;
 
 pub use camera::{Camera, Projection, RayBasis};
 pub use default_scene::default_scene;
+pub use display::{Isosurface, VolumeDisplay};
 pub use error::{LoadError, LoadErrorKind, SceneError};
 pub use mesh::{Material, Mesh};
 pub use molecule::{Molecule, Representation};

@@ -3,7 +3,7 @@
 use glam::{Mat4, Vec3};
 
 use crate::molecule::{Molecule, Representation};
-use crate::{Camera, Light, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume};
+use crate::{Camera, Light, VolumeDisplay, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume};
 
 /// A placed volume: which volume, its world transform (applied after the volume's own grid
 /// placement) and its transfer function.
@@ -13,6 +13,8 @@ pub struct VolumeInstance {
     pub transform: Mat4,
     pub transfer: TransferFunction,
     pub visible: bool,
+    /// Isosurfaces and whether the transfer function's volume is drawn (default: DVR only).
+    pub display: VolumeDisplay,
 }
 
 /// A placed mesh.
@@ -55,7 +57,7 @@ impl Scene {
     /// Adds a volume with one instance; returns the instance index.
     pub fn add_volume(&mut self, volume: Volume, transform: Mat4, transfer: TransferFunction) -> usize {
         self.volumes.push(volume);
-        self.volume_instances.push(VolumeInstance { volume: self.volumes.len() - 1, transform, transfer, visible: true });
+        self.volume_instances.push(VolumeInstance { volume: self.volumes.len() - 1, transform, transfer, visible: true, display: VolumeDisplay::default() });
         self.volume_instances.len() - 1
     }
 
@@ -97,6 +99,7 @@ impl Scene {
             let v = self.volumes.get(vi.volume).ok_or_else(|| inv(format!("volume instance {i} names volume {} of {}", vi.volume, self.volumes.len())))?;
             check_tf(&vi.transform, format!("volume instance {i} ({})", v.name))?;
             vi.transfer.validate().map_err(|e| inv(format!("volume instance {i} ({}): {e}", v.name)))?;
+            vi.display.validate().map_err(|e| inv(format!("volume instance {i} ({}): {e}", v.name)))?;
             if v.axes.determinant().abs() < 1e-30 || !v.axes.is_finite() || !v.origin.is_finite() {
                 return Err(inv(format!("volume {}: grid axes are singular or not finite", v.name)));
             }

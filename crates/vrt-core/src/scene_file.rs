@@ -28,6 +28,8 @@
 //! transfer = { preset = "density" }    # "grey" | "density" | "diverging", keyed to the volume's statistics
 //! # transfer = { points = [{ value = 0, rgba = [0,0,0,0] }, { value = 1, rgba = [1,1,1,0.5] }], opacity_scale = 1.0 }
 //! # visible = false
+//! # isosurfaces = [{ level = 0.8, color = [0.7, 0.75, 0.85], opacity = 1.0, specular = [0.3, 0.3, 0.3], shininess = 32 }]
+//! # dvr = false                # draw only the isosurfaces (default true)
 //!
 //! [[meshes]]
 //! builtin = "spot"              # or file = "cow.obj"
@@ -107,6 +109,12 @@ pub struct VolumeEntry {
     pub transfer: Option<TransferSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub instances: Option<Vec<VolumeInstanceEntry>>,
+    /// Contour surfaces (`crate::display::Isosurface`: level, color, opacity, specular, shininess).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub isosurfaces: Option<Vec<crate::Isosurface>>,
+    /// false: draw only the isosurfaces, not the transfer function's volume.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dvr: Option<bool>,
 }
 
 /// One placed copy of a volume.
@@ -119,6 +127,10 @@ pub struct VolumeInstanceEntry {
     pub transform: Option<TransformSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transfer: Option<TransferSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub isosurfaces: Option<Vec<crate::Isosurface>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dvr: Option<bool>,
 }
 
 /// A mesh and its instance(s).
@@ -357,6 +369,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 (None, None) => Ok(TransferFunction::preset(Preset::Grey, &vol.stats)),
             }
         };
+        let make_display = |iso: Option<&Vec<crate::Isosurface>>, dvr: Option<bool>| crate::VolumeDisplay { dvr: dvr.unwrap_or(true), isosurfaces: iso.cloned().unwrap_or_default() };
         let mut instances = Vec::new();
         match &e.instances {
             Some(list) => {
@@ -366,18 +379,20 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 for (k, inst) in list.iter().enumerate() {
                     let transform = spec_matrix(inst.transform.as_ref()).map_err(|m| ctx(format!("instance {k}: {m}")))?;
                     let transfer = make_tf(inst.transfer.as_ref().or(e.transfer.as_ref()))?;
-                    instances.push((transform, transfer, inst.visible.unwrap_or(true)));
+                    let display = make_display(inst.isosurfaces.as_ref().or(e.isosurfaces.as_ref()), inst.dvr.or(e.dvr));
+                    instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
                 }
             }
             None => {
                 let transform = spec_matrix(e.transform.as_ref()).map_err(ctx)?;
-                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true)));
+                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true), make_display(e.isosurfaces.as_ref(), e.dvr)));
             }
         }
         scene.volumes.push(vol);
         let vi = scene.volumes.len() - 1;
-        for (transform, transfer, visible) in instances {
-            scene.volume_instances.push(VolumeInstance { volume: vi, transform, transfer, visible });
+        for (k, (transform, transfer, visible, display)) in instances.into_iter().enumerate() {
+            display.validate().map_err(|m| fail(format!("volume {i} instance {k}: {m}")))?;
+            scene.volume_instances.push(VolumeInstance { volume: vi, transform, transfer, visible, display });
         }
     }
     for (i, e) in file.meshes.iter().enumerate() {
@@ -446,6 +461,11 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
 }
 
 /// Every key of `given` (recursively through tables) must exist in `known`.
+/// The scene-file keys of a display (absent where default).
+fn display_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::Isosurface>>, Option<bool>) {
+    ((!d.isosurfaces.is_empty()).then(|| d.isosurfaces.clone()), (!d.dvr).then_some(false))
+}
+
 fn check_keys(given: &toml::Value, known: &toml::Value, path: &str) -> Result<(), String> {
     if let (Some(g), Some(k)) = (given.as_table(), known.as_table()) {
         for (key, v) in g {
@@ -576,14 +596,20 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             e.transform = TransformSpec::from_mat4(&insts[0].transform);
             e.transfer = Some(TransferSpec::from_transfer(&insts[0].transfer));
             e.visible = (!insts[0].visible).then_some(false);
+            (e.isosurfaces, e.dvr) = display_entry(&insts[0].display);
         } else {
             e.instances = Some(
                 insts
                     .iter()
-                    .map(|vi| VolumeInstanceEntry {
-                        visible: (!vi.visible).then_some(false),
-                        transform: TransformSpec::from_mat4(&vi.transform),
-                        transfer: Some(TransferSpec::from_transfer(&vi.transfer)),
+                    .map(|vi| {
+                        let (isosurfaces, dvr) = display_entry(&vi.display);
+                        VolumeInstanceEntry {
+                            visible: (!vi.visible).then_some(false),
+                            transform: TransformSpec::from_mat4(&vi.transform),
+                            transfer: Some(TransferSpec::from_transfer(&vi.transfer)),
+                            isosurfaces,
+                            dvr,
+                        }
                     })
                     .collect(),
             );

@@ -65,7 +65,7 @@ fn test_volumes() -> Vec<Volume> {
 }
 
 fn add_volume_instance(s: &mut Scene, volume: usize, transform: Mat4, visible: bool) {
-    s.volume_instances.push(VolumeInstance { volume, transform, transfer: TransferFunction::grey(0.0, 255.0, 1.0), visible });
+    s.volume_instances.push(VolumeInstance { volume, transform, transfer: TransferFunction::grey(0.0, 255.0, 1.0), visible, display: Default::default() });
 }
 
 fn add_mesh_instance(s: &mut Scene, mesh: usize, transform: Mat4, visible: bool) {

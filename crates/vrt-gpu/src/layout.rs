@@ -12,6 +12,8 @@ pub const FLAG_AO_PROGRESSIVE: u32 = 32;
 pub const FLAG_AO_VOLUME_TEX: u32 = 64;
 pub const FLAG_ORTHO: u32 = 128;
 pub const FLAG_VOLUME_SHADOWS: u32 = 256;
+/// Debug mode: the first isosurface hit's world normal and t instead of colour (tests).
+pub const FLAG_DEBUG_ISO: u32 = 512;
 
 pub const NONE: u32 = u32::MAX;
 
@@ -61,7 +63,7 @@ pub struct GpuLight {
     pub color: [f32; 4],
 }
 
-/// `struct VolumeInfo`, 176 bytes, one per scene volume instance.
+/// `struct VolumeInfo`, 192 bytes, one per scene volume instance.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuVolumeInfo {
@@ -86,12 +88,31 @@ pub struct GpuVolumeInfo {
     /// xyz lowest / highest AO atlas texcoord (half a texel in)
     pub ao_lo: [f32; 4],
     pub ao_hi: [f32; 4],
+    /// First entry of this instance's isosurfaces in the `isos` buffer.
+    pub iso_first: u32,
+    /// Number of isosurfaces (0: the march takes the plain path).
+    pub iso_count: u32,
+    /// 1: the transfer function's volume is drawn; 0: only the isosurfaces (the LUT is zero).
+    pub dvr: u32,
+    pub pad: u32,
+}
+
+/// `struct IsoLevel`, 16 bytes: one isosurface of a volume instance.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuIsoLevel {
+    /// The level in texel units (the atlas's normalised value: (level - value_min) / value_range).
+    pub texel: f32,
+    /// Its material in the materials buffer.
+    pub material: u32,
+    pub pad: [u32; 2],
 }
 
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 192);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 32);
-const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 176);
+const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 192);
+const _: () = assert!(std::mem::size_of::<GpuIsoLevel>() == 16);
 
 /// Octahedral encoding of a unit normal into 2 x 16 bits (decoded by `oct_decode` in WGSL).
 pub fn oct_encode(n: glam::Vec3) -> u32 {

@@ -4,6 +4,7 @@
 
 pub mod context;
 pub mod error;
+pub mod iso;
 pub mod layout;
 pub mod passes;
 pub mod renderer;

@@ -19,7 +19,7 @@ use crate::layout::*;
 use crate::passes::primary::PrimaryPass;
 use crate::passes::ao_volume::AoVolumePass;
 use crate::passes::macrocells::MacrocellPass;
-use crate::scene_gpu::{classify_job, lut_entries, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
+use crate::scene_gpu::{classify_job, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
 use crate::GpuError;
@@ -57,6 +57,9 @@ pub struct Renderer {
     pub ao_mode: AoMode,
     /// Debug mode: write closest-hit ids and t instead of colour (tests).
     pub debug_hits: bool,
+    /// Debug mode: write the first isosurface hit's world normal (xyz) and t (w; -1 for none)
+    /// instead of colour (tests).
+    pub debug_iso: bool,
 }
 
 impl Renderer {
@@ -67,7 +70,7 @@ impl Renderer {
         let timer = GpuTimer::new(device, queue);
         let macrocells = MacrocellPass::new(device)?;
         let ao_pass = AoVolumePass::new(device, &scene_layout)?;
-        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, macrocells, timer, timing: false, ao_mode: AoMode::Precomputed, debug_hits: false, ao_pass })
+        Ok(Self { device: device.clone(), queue: queue.clone(), scene_layout, primary, macrocells, timer, timing: false, ao_mode: AoMode::Precomputed, debug_hits: false, debug_iso: false, ao_pass })
     }
 
     pub fn device(&self) -> &wgpu::Device {
@@ -98,7 +101,7 @@ impl Renderer {
     pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<(), GpuError> {
         tf.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::InvalidSetting(e)))?;
         let info = *scene.volume_info.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
-        let lut = lut_entries(tf);
+        let lut = crate::scene_gpu::instance_lut(tf, &scene.displays[instance]);
         let base = info.atlas_offset[3] as u64;
         self.queue.write_buffer(&scene.lut_buffer, base * 16, bytemuck::cast_slice(&lut));
         // Rewrite the LUT mapping for the new domain, then reclassify the macrocells on the GPU.
@@ -111,7 +114,7 @@ impl Renderer {
         scene.volume_info[instance] = ni;
         self.queue.write_buffer(&scene.volume_info_buffer, (instance * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&ni));
         let (_, base) = scene.cells[v].expect("cells");
-        let job = classify_job(&ni, base);
+        let job = classify_job(&ni, base, &scene.iso_levels);
         self.macrocells.run(&self.device, &self.queue, &scene.atlas_view, &scene.minmax_buffer, &scene.lut_buffer, &scene.macrocell_buffer, &job, true);
         scene.transfers[instance] = tf.clone();
         scene.transfer_generation.set(scene.transfer_generation.get() + 1);
@@ -156,6 +159,9 @@ impl Renderer {
         }
         if self.debug_hits {
             flags |= FLAG_DEBUG_HITS;
+        }
+        if self.debug_iso {
+            flags |= FLAG_DEBUG_ISO;
         }
         if b.orthographic {
             flags |= FLAG_ORTHO;

@@ -89,6 +89,10 @@ pub struct PreparedScene {
     pub ao_built: std::cell::Cell<Option<AoKey>>,
     /// Bumped on every transfer-function change (invalidates the AO atlas).
     pub transfer_generation: std::cell::Cell<u64>,
+    /// Isosurface levels of every instance (`GpuVolumeInfo::iso_first`, `iso_count`) and the
+    /// display each instance was prepared with.
+    pub iso_levels: Vec<GpuIsoLevel>,
+    pub displays: Vec<vrt_core::VolumeDisplay>,
 }
 
 pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
@@ -100,7 +104,7 @@ pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     e.push(entry_sampler(11));
     e.push(entry_storage(12, true));
     e.push(entry_texture_3d(13));
-    for b in 14..=16 {
+    for b in 14..=17 {
         e.push(entry_storage(b, true));
     }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vrt scene"), entries: &e })
@@ -251,9 +255,6 @@ impl PreparedScene {
             gi.flags = vrt_core::accel::MOLECULE_INSTANCE_FLAG | molecule_material_base[gi.index as usize];
             mesh_instances.push(gi);
         }
-        if materials.is_empty() {
-            materials.push(material_gpu(&Default::default()));
-        }
         // Per-triangle normals and material.
         let tri_attrs: Vec<[u32; 4]> = accel
             .triangles
@@ -369,7 +370,7 @@ impl PreparedScene {
         for (k, vi) in scene.volume_instances.iter().enumerate() {
             let Some(slot) = slots[vi.volume] else { continue };
             let v = &scene.volumes[vi.volume];
-            let lut = lut_entries(&vi.transfer);
+            let lut = instance_lut(&vi.transfer, &vi.display);
             let (lo, hi) = vi.transfer.domain();
             let (mc_dims, _) = cells_of[vi.volume].expect("used volume has cells");
             let info = volume_info_for(v, &slot, [ax, ay, az], vi, luts.len() as u32, cell_count, mc_dims, scene.settings.step_size, lo, hi);
@@ -378,6 +379,7 @@ impl PreparedScene {
             volume_info[k] = info;
         }
         let cells = vec![0u32; cell_count as usize];
+        let iso_levels = crate::iso::upload_levels(scene, &slots, &mut volume_info, &mut materials, material_gpu);
         // AO atlas: one slot per visible volume instance when AO is on at prepare time.
         let mut ao_slots = vec![None; scene.volume_instances.len()];
         let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
@@ -436,7 +438,11 @@ impl PreparedScene {
         let spheres = storage_buffer(device, "molecule spheres", &accel.spheres);
         let cylinders = storage_buffer(device, "molecule cylinders", &accel.cylinders);
         let prim_refs = storage_buffer(device, "molecule primitive references", &accel.prim_refs);
+        if materials.is_empty() {
+            materials.push(material_gpu(&Default::default()));
+        }
         let mats = storage_buffer(device, "materials", &materials);
+        let isos = storage_buffer(device, "isosurfaces", &iso_levels);
         let lbuf = storage_buffer(device, "lights", &lights);
         let volume_info_buffer = storage_buffer(device, "volume info", &volume_info);
         let lut_buffer = storage_buffer(device, "luts", &luts);
@@ -456,13 +462,13 @@ impl PreparedScene {
         let minmax_buffer = storage_buffer(device, "macrocell ranges", &vec![[0f32; 2]; minmax_len as usize]);
         for (i, c) in cells_of.iter().enumerate() {
             if let (Some((d, base)), Some(slot)) = (c, slots[i]) {
-                let job = MacrocellJob { dims: [slot.dims[0], slot.dims[1], slot.dims[2], slot.z_offset], mc_dims: [d[0], d[1], d[2], 0], lut: [0.0; 4], misc: [MACROCELL, *base, 0, 0] };
+                let job = MacrocellJob { dims: [slot.dims[0], slot.dims[1], slot.dims[2], slot.z_offset], mc_dims: [d[0], d[1], d[2], 0], lut: [0.0; 4], misc: [MACROCELL, *base, 0, 0], iso_levels: [[0.0; 4]; 2] };
                 mc_pass.run(device, queue, &atlas_view, &minmax_buffer, &lut_buffer, &macrocell_buffer, &job, false);
             }
         }
         for (k, vi) in scene.volume_instances.iter().enumerate() {
             if slots[vi.volume].is_some() {
-                let job = classify_job(&volume_info[k], cells_of[vi.volume].expect("cells").1);
+                let job = classify_job(&volume_info[k], cells_of[vi.volume].expect("cells").1, &iso_levels);
                 mc_pass.run(device, queue, &atlas_view, &minmax_buffer, &lut_buffer, &macrocell_buffer, &job, true);
             }
         }
@@ -479,11 +485,12 @@ impl PreparedScene {
         entries.push(wgpu::BindGroupEntry { binding: 14, resource: spheres.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 15, resource: cylinders.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 16, resource: prim_refs.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 17, resource: isos.as_entire_binding() });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout: &layout, entries: &entries });
         let gpu_bytes = atlas_bytes
             + ao_bytes
             + minmax_buffer.size()
-            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer, &spheres, &cylinders, &prim_refs]
+            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer, &spheres, &cylinders, &prim_refs, &isos]
                 .iter()
                 .map(|b| b.size())
                 .sum::<u64>();
@@ -515,17 +522,32 @@ impl PreparedScene {
             ao_slots,
             ao_built: std::cell::Cell::new(None),
             transfer_generation: std::cell::Cell::new(0),
+            iso_levels,
+            displays: scene.volume_instances.iter().map(|v| v.display.clone()).collect(),
         })
     }
 }
 
-/// The classification job of a volume instance from its GPU info.
-pub fn classify_job(info: &GpuVolumeInfo, minmax_base: u32) -> MacrocellJob {
+/// The LUT of an instance: its transfer function's, or all zero when its DVR is off (only
+/// isosurfaces are drawn).
+pub fn instance_lut(tf: &TransferFunction, display: &vrt_core::VolumeDisplay) -> Vec<[f32; 4]> {
+    if display.dvr {
+        lut_entries(tf)
+    } else {
+        vec![[0.0; 4]; LUT_SIZE]
+    }
+}
+
+/// The classification job of a volume instance from its GPU info (and the scene's isosurface
+/// levels: cells holding one of the instance's are classified dense).
+pub fn classify_job(info: &GpuVolumeInfo, minmax_base: u32, iso_levels: &[GpuIsoLevel]) -> MacrocellJob {
+    let (levels, n) = crate::iso::job_levels(iso_levels, info);
     MacrocellJob {
+        iso_levels: levels,
         dims: [info.dims[0], info.dims[1], info.dims[2], 0],
         mc_dims: [info.mc_dims[0], info.mc_dims[1], info.mc_dims[2], info.dims[3]],
         lut: [info.atlas_scale[3], info.clamp_lo[3], info.atlas_offset[3], LUT_SIZE as f32],
-        misc: [MACROCELL, minmax_base, 0, 0],
+        misc: [MACROCELL, minmax_base, n, 0],
     }
 }
 
@@ -566,5 +588,9 @@ fn volume_info_for(
         ao_scale: [0.0; 4],
         ao_lo: [0.0; 4],
         ao_hi: [0.0; 4],
+        iso_first: 0,
+        iso_count: 0,
+        dvr: 1,
+        pad: 0,
     }
 }

@@ -14,6 +14,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/scene_bindings.wgsl", include_str!("../../../shaders/lib/scene_bindings.wgsl")),
     ("lib/bvh_functions.wgsl", include_str!("../../../shaders/lib/bvh_functions.wgsl")),
     ("lib/volume_functions.wgsl", include_str!("../../../shaders/lib/volume_functions.wgsl")),
+    ("lib/iso_march.wgsl", include_str!("../../../shaders/lib/iso_march.wgsl")),
+    ("lib/iso_shading.wgsl", include_str!("../../../shaders/lib/iso_shading.wgsl")),
     ("lib/shading_functions.wgsl", include_str!("../../../shaders/lib/shading_functions.wgsl")),
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),

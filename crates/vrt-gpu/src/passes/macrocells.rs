@@ -14,9 +14,13 @@ pub struct MacrocellJob {
     pub dims: [u32; 4],
     pub mc_dims: [u32; 4],
     pub lut: [f32; 4],
+    /// x: macrocell size, y: first cell of the volume in `minmax`, z: isosurface count, w unused
     pub misc: [u32; 4],
+    /// Isosurface levels in texel units (the first `misc[2]`): a cell whose range holds one is
+    /// classified dense, so it is never skipped and is marched at the base step.
+    pub iso_levels: [[f32; 4]; 2],
 }
-const _: () = assert!(std::mem::size_of::<MacrocellJob>() == 64);
+const _: () = assert!(std::mem::size_of::<MacrocellJob>() == 96);
 
 pub struct MacrocellPass {
     layout: wgpu::BindGroupLayout,
@@ -49,7 +53,7 @@ impl MacrocellPass {
     /// Runs one job (`classify == false`: texel ranges; `true`: per-cell largest extinction, 0 = empty) and submits it.
     #[allow(clippy::too_many_arguments)]
     pub fn run(&self, device: &wgpu::Device, queue: &wgpu::Queue, atlas: &wgpu::TextureView, minmax: &wgpu::Buffer, luts: &wgpu::Buffer, cells: &wgpu::Buffer, job: &MacrocellJob, classify: bool) {
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor { label: Some("macrocell job"), size: 64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor { label: Some("macrocell job"), size: std::mem::size_of::<MacrocellJob>() as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         queue.write_buffer(&uniform, 0, bytemuck::bytes_of(job));
         let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("macrocells"),

@@ -1,0 +1,87 @@
+//! How a volume instance is shown besides its transfer function: isosurfaces (contour surfaces)
+//! and whether the direct volume rendering (DVR) of the transfer function is drawn at all.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Material;
+
+/// Most isosurface levels one volume instance may have (the shader tracks them in a bit mask).
+pub const MAX_ISO_LEVELS: usize = 8;
+
+/// One contour surface: where the trilinearly interpolated field equals `level` (data units),
+/// shaded like a triangle of the material `color`, `specular`, `shininess`, `opacity`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Isosurface {
+    pub level: f32,
+    #[serde(default = "default_color")]
+    pub color: [f32; 3],
+    #[serde(default = "one")]
+    pub opacity: f32,
+    #[serde(default = "default_specular")]
+    pub specular: [f32; 3],
+    #[serde(default = "default_shininess")]
+    pub shininess: f32,
+}
+
+/// The default isosurface colour: a light grey-blue.
+fn default_color() -> [f32; 3] {
+    [0.7, 0.75, 0.85]
+}
+fn one() -> f32 {
+    1.0
+}
+fn default_specular() -> [f32; 3] {
+    [0.3, 0.3, 0.3]
+}
+fn default_shininess() -> f32 {
+    32.0
+}
+
+impl Isosurface {
+    /// An opaque isosurface of the default material at `level`.
+    pub fn new(level: f32) -> Self {
+        Self { level, color: default_color(), opacity: 1.0, specular: default_specular(), shininess: default_shininess() }
+    }
+
+    /// The surface material it is shaded with.
+    pub fn material(&self) -> Material {
+        Material { diffuse: self.color, specular: self.specular, shininess: self.shininess, opacity: self.opacity }
+    }
+}
+
+/// Per-instance display options beyond the transfer function.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VolumeDisplay {
+    /// Draw the transfer function's emission-absorption volume (true by default); false shows
+    /// only the isosurfaces.
+    pub dvr: bool,
+    /// Contour surfaces, at most [`MAX_ISO_LEVELS`].
+    pub isosurfaces: Vec<Isosurface>,
+}
+
+impl Default for VolumeDisplay {
+    fn default() -> Self {
+        Self { dvr: true, isosurfaces: Vec::new() }
+    }
+}
+
+impl VolumeDisplay {
+    /// Only isosurfaces at these levels (no DVR).
+    pub fn isosurfaces(levels: &[f32]) -> Self {
+        Self { dvr: false, isosurfaces: levels.iter().map(|&l| Isosurface::new(l)).collect() }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        if self.isosurfaces.len() > MAX_ISO_LEVELS {
+            return Err(format!("{} isosurfaces but at most {MAX_ISO_LEVELS} per volume instance", self.isosurfaces.len()));
+        }
+        for s in &self.isosurfaces {
+            if !s.level.is_finite() {
+                return Err(format!("isosurface level {} is not finite", s.level));
+            }
+            s.material().validate().map_err(|e| format!("isosurface at {}: {e}", s.level))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,66 @@
+//! Isosurfaces on the GPU: per volume instance, its levels in texel units and their materials
+//! (`GpuIsoLevel`, the `isos` buffer at `@group(0) @binding(17)`), and the macrocell rule that
+//! keeps every cell holding a level from being skipped or coarsely stepped.
+
+use vrt_core::Scene;
+
+use crate::layout::{GpuIsoLevel, GpuVolumeInfo};
+use crate::scene_gpu::AtlasSlot;
+
+/// Extinction bound the classification stores for a cell whose value range holds an isosurface
+/// level (`ISO_CELL_SIGMA` in `shaders/macrocells.wgsl`): such a cell is never skipped, and the
+/// adaptive step keeps the base step in it, so skipping never changes the surface.
+pub const ISO_CELL_SIGMA: f32 = 1.0e20;
+
+/// A data value in the atlas's texel units (data = value_min + texel * value_range).
+pub fn texel_of(slot: &AtlasSlot, value: f32) -> f32 {
+    (value - slot.value_min) / slot.value_range
+}
+
+/// Appends every visible instance's isosurface materials to `materials` (through `material`)
+/// and returns the `isos` buffer, filling each instance's `iso_first`, `iso_count` and `dvr`.
+pub fn upload_levels<M>(
+    scene: &Scene,
+    slots: &[Option<AtlasSlot>],
+    volume_info: &mut [GpuVolumeInfo],
+    materials: &mut Vec<M>,
+    material: impl Fn(&vrt_core::Material) -> M,
+) -> Vec<GpuIsoLevel> {
+    let mut out = Vec::new();
+    for (k, vi) in scene.volume_instances.iter().enumerate() {
+        let Some(slot) = slots.get(vi.volume).copied().flatten() else { continue };
+        let info = &mut volume_info[k];
+        info.dvr = u32::from(vi.display.dvr);
+        info.iso_first = out.len() as u32;
+        info.iso_count = vi.display.isosurfaces.len() as u32;
+        for s in &vi.display.isosurfaces {
+            out.push(GpuIsoLevel { texel: texel_of(&slot, s.level), material: materials.len() as u32, pad: [0; 2] });
+            materials.push(material(&s.material()));
+        }
+    }
+    if out.is_empty() {
+        out.push(GpuIsoLevel::default()); // a storage buffer may not be empty
+    }
+    out
+}
+
+/// An instance's levels (texel units) as the macrocell job carries them, and their count.
+pub fn job_levels(levels: &[GpuIsoLevel], info: &GpuVolumeInfo) -> ([[f32; 4]; 2], u32) {
+    let mut out = [[0.0; 4]; 2];
+    let first = info.iso_first as usize;
+    let n = (info.iso_count as usize).min(8);
+    for (k, l) in levels.iter().skip(first).take(n).enumerate() {
+        out[k / 4][k % 4] = l.texel;
+    }
+    (out, n as u32)
+}
+
+/// CPU twin of the classification's isosurface rule (data units): the cells whose value range
+/// holds one of `levels` are stored as dense (`ISO_CELL_SIGMA`).
+pub fn mark_iso_cells(ranges: &crate::scene_gpu::MacrocellRanges, cells: &mut [u32], levels: &[f32]) {
+    for (c, &[lo, hi]) in cells.iter_mut().zip(&ranges.min_max) {
+        if levels.iter().any(|&l| lo <= l && l <= hi) {
+            *c = ISO_CELL_SIGMA.to_bits();
+        }
+    }
+}

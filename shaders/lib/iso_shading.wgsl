@@ -1,0 +1,23 @@
+// The surface point of an isosurface hit returned by the march (iso_march.wgsl), shaded by
+// shade_surface like a triangle: position on the ray, normal from the field's gradient facing
+// the viewer, the isosurface's material.
+#import "lib/shading_functions.wgsl"
+
+fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
+    let inst = volume_instances[st.iso_slot];
+    let vi = volumes[st.iso_vol];
+    var sp: SurfacePoint;
+    sp.p = wo + wd * st.iso_t;
+    let u = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, sp.p);
+    let g = iso_gradient(vi, inst, u);
+    let len = length(g);
+    var n = select(-wd, g / len, len > 0.0);
+    if dot(n, wd) > 0.0 {
+        n = -n;
+    }
+    sp.n = n;
+    sp.ng = n;
+    sp.mat = isos[st.iso_level].material;
+    sp.albedo = materials[sp.mat].diffuse.rgb;
+    return sp;
+}
