@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use vrt_core::{Light, Preset, Scene, TransferFunction};
+use vrt_core::{Light, Scene};
 
 use super::{open_gpu, GpuArgs, RawArgs};
 
@@ -240,21 +240,6 @@ pub struct RenderArgs {
     pub volumes: VolumeArgs,
 }
 
-/// A preset transfer function for a freshly loaded volume: density maps (MRC/CCP4) get the
-/// cryo-EM density preset; signed fields (potentials, orbitals) the diverging preset over a
-/// robust range (mean +- 3 std, not the extreme values near nuclei); others a grey ramp.
-pub fn auto_transfer(v: &vrt_core::Volume) -> TransferFunction {
-    let s = &v.stats;
-    let robust = (s.mean.abs() + 3.0 * s.std) as f32;
-    if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
-        TransferFunction::preset(Preset::Density, s)
-    } else if s.min < 0.0 && s.max > 0.0 {
-        TransferFunction::diverging(robust.min(s.min.abs().max(s.max.abs())).max(1e-12))
-    } else {
-        TransferFunction::grey(s.min, (s.min + robust).min(s.max).max(s.min + 1e-6), 0.6)
-    }
-}
-
 /// Builds a scene from inputs: a scene file, or volumes and meshes (camera fitted).
 pub fn scene_from_inputs(inputs: &[PathBuf], raw: &RawArgs) -> Result<Scene> {
     scene_from_inputs_with(inputs, raw, &MoleculeArgs::default())
@@ -271,6 +256,9 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
     }
     let opts = raw.load_options()?;
     let mut scene = Scene::default();
+    // The structure's bounds when every input is a volume whose first picture has a focus.
+    let mut focus: Option<(glam::Vec3, glam::Vec3)> = None;
+    let mut all_focused = true;
     for f in inputs {
         if is_scene_file(f) {
             bail!("{}: a scene file must be given alone", f.display());
@@ -290,13 +278,23 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             scene.add_mesh(m, glam::Mat4::IDENTITY);
         } else {
             let v = vrt_core::io::load_volume_with(f, &opts)?;
-            let tf = auto_transfer(&v);
-            scene.add_volume(v, glam::Mat4::IDENTITY, tf);
+            // The first picture: one rule for the CLI, the viewer and the library.
+            let auto = vrt_core::auto_representation(&v);
+            eprintln!("{}: {}", f.display(), auto.reason);
+            let k = scene.add_volume(v, glam::Mat4::IDENTITY, auto.transfer);
+            scene.volume_instances[k].display = auto.display;
+            match auto.focus {
+                Some((a, b)) => focus = Some(focus.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b)))),
+                None => all_focused = false,
+            }
         }
     }
     scene.lights.push(Light::Directional { direction: glam::Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
     scene.camera = vrt_core::Camera::look_at(glam::Vec3::new(0.0, 0.0, 1.0), glam::Vec3::ZERO, glam::Vec3::Y, 40.0);
     scene.fit_camera();
+    if let (true, true, Some((lo, hi))) = (all_focused, scene.meshes.is_empty() && scene.molecules.is_empty(), focus) {
+        scene.fit_camera_to(lo, hi);
+    }
     Ok(scene)
 }
 

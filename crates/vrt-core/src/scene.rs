@@ -165,6 +165,13 @@ impl Scene {
     /// Places the camera to look at the whole scene from its current direction.
     pub fn fit_camera(&mut self) {
         if let Some((lo, hi)) = self.bounds() {
+            self.fit_camera_to(lo, hi);
+        }
+    }
+
+    /// Places the camera to look at the world box [lo, hi] from its current direction.
+    pub fn fit_camera_to(&mut self, lo: Vec3, hi: Vec3) {
+        {
             let c = (lo + hi) * 0.5;
             let r = ((hi - lo).length() * 0.5).max(1e-6);
             let dir = self.camera.forward();
