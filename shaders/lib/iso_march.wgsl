@@ -109,13 +109,17 @@ fn iso_opacity(k: u32) -> f32 {
     return select(1.0, materials[isos[k].material].diffuse.w, (frame.size.w & FLAG_TRANSPARENCY) != 0u);
 }
 
-// march_one for an instance with isosurfaces: the same walk and DVR composite, plus the
-// crossing test at step ends. Stops at the first crossing with st.iso_* set (st.iso_t < INF).
+// march_one for an instance with isosurfaces or lit DVR: the same walk and DVR composite, plus
+// the crossing test at step ends and the lighting of samples. Stops at the first crossing with
+// st.iso_* set (st.iso_t < INF).
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.params.x;
     let vi = volumes[iv.vol];
     let dvr = vi.dvr != 0u;
+    let lit = vi.lit != 0u;
+    let has_iso = vi.iso_count > 0u;
+    let inst = volume_instances[iv.slot];
     let tol = ISO_TOL / vi.clamp_hi.w;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
@@ -129,7 +133,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
         if w.t >= w.t_end {
             break;
         }
-        if w.t != prev_end {
+        if has_iso && w.t != prev_end {
             // A fresh start (the segment's first step, or after skipped cells).
             above = iso_above(vi, volume_value(vi, w.uo + w.ud * w.t));
             samples += 1u;
@@ -140,8 +144,11 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             }
         }
         st.iso_vol = NONE;
-        let above_end = iso_above(vi, volume_value(vi, w.uo + w.ud * w.end));
-        samples += 1u;
+        var above_end = 0u;
+        if has_iso {
+            above_end = iso_above(vi, volume_value(vi, w.uo + w.ud * w.end));
+            samples += 1u;
+        }
         let changed = above ^ above_end;
         if changed != 0u {
             // The earliest crossing among the levels crossed in this step.
@@ -158,13 +165,18 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             }
             if dvr && best.x > w.t {
                 // The volume in front of the surface, [w.t, crossing).
-                let p = w.uo + w.ud * (0.5 * (w.t + best.x));
+                let tm = 0.5 * (w.t + best.x);
+                let p = w.uo + w.ud * tm;
                 let smp = sample_volume(vi, p);
                 samples += 1u;
                 if smp.sigma > 0.0 {
+                    var rgb = smp.rgb;
+                    if lit {
+                        rgb = lit_sample_color(vi, inst, p, rgb, wo + wd * tm, wd);
+                    }
                     let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
                     let alpha = 1.0 - exp(-smp.sigma * (best.x - w.t));
-                    st.acc += (1.0 - st.acc.a) * vec4<f32>(smp.rgb * (alpha * ao), alpha);
+                    st.acc += (1.0 - st.acc.a) * vec4<f32>(rgb * (alpha * ao), alpha);
                 }
             }
             st.iso_t = best.x;
@@ -176,13 +188,18 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             break;
         }
         if dvr {
-            let p = w.uo + w.ud * (0.5 * (w.t + w.end));
+            let tm = 0.5 * (w.t + w.end);
+            let p = w.uo + w.ud * tm;
             let smp = sample_volume(vi, p);
             samples += 1u;
             if smp.sigma > 0.0 {
+                var rgb = smp.rgb;
+                if lit {
+                    rgb = lit_sample_color(vi, inst, p, rgb, wo + wd * tm, wd);
+                }
                 let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
                 let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
-                st.acc += (1.0 - st.acc.a) * vec4<f32>(smp.rgb * (alpha * ao), alpha);
+                st.acc += (1.0 - st.acc.a) * vec4<f32>(rgb * (alpha * ao), alpha);
             }
         }
         above = above_end;

@@ -112,7 +112,7 @@ struct VolumeInfo {
     iso_first: u32,          // first IsoLevel of this instance in `isos`
     iso_count: u32,          // number of isosurfaces (0: the plain march)
     dvr: u32,                // 1: the transfer function's volume is drawn; 0: only isosurfaces (zero LUT)
-    pad: u32,
+    lit: u32,                // 1: lit DVR (volume_lighting.wgsl)
 };
 
 // 16 bytes (layout::GpuIsoLevel): one isosurface of a volume instance.

@@ -11,6 +11,7 @@
 #import "lib/bvh_functions.wgsl"
 #import "lib/random_functions.wgsl"
 #import "lib/iso_march.wgsl"
+#import "lib/volume_lighting.wgsl"
 
 struct Sample {
     rgb: vec3<f32>,
@@ -240,7 +241,7 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
 // same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     let vi = volumes[iv.vol];
-    if vi.iso_count > 0u {
+    if vi.iso_count > 0u || vi.lit != 0u {
         return march_one_iso(st_in, iv, wo, wd, a, b);
     }
     var st = st_in;

@@ -197,6 +197,13 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
+    // Lit DVR of the synthetic (compare with big{n}_volume: the issue allows 1.5x).
+    let mut s = big_scene(n, false, a.quick);
+    s.settings.width = w;
+    s.settings.height = h;
+    effects(&mut s.settings, "none");
+    s.volume_instances[0].display.lit = true;
+    out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: s });
     // Isosurface of the synthetic at half an atom's peak (opaque, DVR off), with shadow rays
     // (through the isosurface: it shadows itself).
     let mut s = big_scene(n, false, a.quick);

@@ -174,6 +174,9 @@ pub struct VolumeArgs {
     /// Draw the transfer function's volume (DVR) or not; `--iso` alone turns it off.
     #[arg(long)]
     pub dvr: Option<bool>,
+    /// Lit DVR: gradient Blinn-Phong of the volume samples from the lights (default off).
+    #[arg(long)]
+    pub lit: Option<bool>,
 }
 
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
@@ -208,6 +211,9 @@ impl VolumeArgs {
             }
             if let Some(d) = self.dvr {
                 vi.display.dvr = d;
+            }
+            if let Some(l) = self.lit {
+                vi.display.lit = l;
             }
             vi.display.validate().map_err(|e| anyhow::anyhow!("volume flags: {e}"))?;
         }

@@ -58,18 +58,21 @@ pub struct VolumeDisplay {
     pub dvr: bool,
     /// Contour surfaces, at most [`MAX_ISO_LEVELS`].
     pub isosurfaces: Vec<Isosurface>,
+    /// Lit DVR: gradient-based Blinn-Phong of the volume samples from the scene's lights,
+    /// weighted by the gradient magnitude so that homogeneous regions stay unlit (off by default).
+    pub lit: bool,
 }
 
 impl Default for VolumeDisplay {
     fn default() -> Self {
-        Self { dvr: true, isosurfaces: Vec::new() }
+        Self { dvr: true, isosurfaces: Vec::new(), lit: false }
     }
 }
 
 impl VolumeDisplay {
     /// Only isosurfaces at these levels (no DVR).
     pub fn isosurfaces(levels: &[f32]) -> Self {
-        Self { dvr: false, isosurfaces: levels.iter().map(|&l| Isosurface::new(l)).collect() }
+        Self { dvr: false, isosurfaces: levels.iter().map(|&l| Isosurface::new(l)).collect(), lit: false }
     }
 
     pub fn validate(&self) -> Result<(), String> {

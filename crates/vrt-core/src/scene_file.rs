@@ -30,6 +30,7 @@
 //! # visible = false
 //! # isosurfaces = [{ level = 0.8, color = [0.7, 0.75, 0.85], opacity = 1.0, specular = [0.3, 0.3, 0.3], shininess = 32 }]
 //! # dvr = false                # draw only the isosurfaces (default true)
+//! # lit = true                 # lit DVR: gradient Blinn-Phong from the lights (default false)
 //!
 //! [[meshes]]
 //! builtin = "spot"              # or file = "cow.obj"
@@ -115,6 +116,9 @@ pub struct VolumeEntry {
     /// false: draw only the isosurfaces, not the transfer function's volume.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dvr: Option<bool>,
+    /// true: lit DVR (gradient Blinn-Phong from the scene's lights).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lit: Option<bool>,
 }
 
 /// One placed copy of a volume.
@@ -131,6 +135,8 @@ pub struct VolumeInstanceEntry {
     pub isosurfaces: Option<Vec<crate::Isosurface>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dvr: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lit: Option<bool>,
 }
 
 /// A mesh and its instance(s).
@@ -369,7 +375,11 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 (None, None) => Ok(TransferFunction::preset(Preset::Grey, &vol.stats)),
             }
         };
-        let make_display = |iso: Option<&Vec<crate::Isosurface>>, dvr: Option<bool>| crate::VolumeDisplay { dvr: dvr.unwrap_or(true), isosurfaces: iso.cloned().unwrap_or_default() };
+        let make_display = |iso: Option<&Vec<crate::Isosurface>>, dvr: Option<bool>, lit: Option<bool>| crate::VolumeDisplay {
+            dvr: dvr.unwrap_or(true),
+            isosurfaces: iso.cloned().unwrap_or_default(),
+            lit: lit.unwrap_or(false),
+        };
         let mut instances = Vec::new();
         match &e.instances {
             Some(list) => {
@@ -379,13 +389,13 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 for (k, inst) in list.iter().enumerate() {
                     let transform = spec_matrix(inst.transform.as_ref()).map_err(|m| ctx(format!("instance {k}: {m}")))?;
                     let transfer = make_tf(inst.transfer.as_ref().or(e.transfer.as_ref()))?;
-                    let display = make_display(inst.isosurfaces.as_ref().or(e.isosurfaces.as_ref()), inst.dvr.or(e.dvr));
+                    let display = make_display(inst.isosurfaces.as_ref().or(e.isosurfaces.as_ref()), inst.dvr.or(e.dvr), inst.lit.or(e.lit));
                     instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
                 }
             }
             None => {
                 let transform = spec_matrix(e.transform.as_ref()).map_err(ctx)?;
-                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true), make_display(e.isosurfaces.as_ref(), e.dvr)));
+                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true), make_display(e.isosurfaces.as_ref(), e.dvr, e.lit)));
             }
         }
         scene.volumes.push(vol);
@@ -462,8 +472,8 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
 
 /// Every key of `given` (recursively through tables) must exist in `known`.
 /// The scene-file keys of a display (absent where default).
-fn display_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::Isosurface>>, Option<bool>) {
-    ((!d.isosurfaces.is_empty()).then(|| d.isosurfaces.clone()), (!d.dvr).then_some(false))
+fn display_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::Isosurface>>, Option<bool>, Option<bool>) {
+    ((!d.isosurfaces.is_empty()).then(|| d.isosurfaces.clone()), (!d.dvr).then_some(false), d.lit.then_some(true))
 }
 
 fn check_keys(given: &toml::Value, known: &toml::Value, path: &str) -> Result<(), String> {
@@ -596,19 +606,20 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             e.transform = TransformSpec::from_mat4(&insts[0].transform);
             e.transfer = Some(TransferSpec::from_transfer(&insts[0].transfer));
             e.visible = (!insts[0].visible).then_some(false);
-            (e.isosurfaces, e.dvr) = display_entry(&insts[0].display);
+            (e.isosurfaces, e.dvr, e.lit) = display_entry(&insts[0].display);
         } else {
             e.instances = Some(
                 insts
                     .iter()
                     .map(|vi| {
-                        let (isosurfaces, dvr) = display_entry(&vi.display);
+                        let (isosurfaces, dvr, lit) = display_entry(&vi.display);
                         VolumeInstanceEntry {
                             visible: (!vi.visible).then_some(false),
                             transform: TransformSpec::from_mat4(&vi.transform),
                             transfer: Some(TransferSpec::from_transfer(&vi.transfer)),
                             isosurfaces,
                             dvr,
+                            lit,
                         }
                     })
                     .collect(),

@@ -31,6 +31,7 @@ pub fn upload_levels<M>(
         let Some(slot) = slots.get(vi.volume).copied().flatten() else { continue };
         let info = &mut volume_info[k];
         info.dvr = u32::from(vi.display.dvr);
+        info.lit = u32::from(vi.display.lit);
         info.iso_first = out.len() as u32;
         info.iso_count = vi.display.isosurfaces.len() as u32;
         for s in &vi.display.isosurfaces {

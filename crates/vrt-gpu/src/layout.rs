@@ -94,7 +94,8 @@ pub struct GpuVolumeInfo {
     pub iso_count: u32,
     /// 1: the transfer function's volume is drawn; 0: only the isosurfaces (the LUT is zero).
     pub dvr: u32,
-    pub pad: u32,
+    /// 1: lit DVR (gradient Blinn-Phong of the samples, `shaders/lib/volume_lighting.wgsl`).
+    pub lit: u32,
 }
 
 /// `struct IsoLevel`, 16 bytes: one isosurface of a volume instance.

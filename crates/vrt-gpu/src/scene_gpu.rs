@@ -591,6 +591,6 @@ fn volume_info_for(
         iso_first: 0,
         iso_count: 0,
         dvr: 1,
-        pad: 0,
+        lit: 0,
     }
 }

@@ -15,6 +15,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/bvh_functions.wgsl", include_str!("../../../shaders/lib/bvh_functions.wgsl")),
     ("lib/volume_functions.wgsl", include_str!("../../../shaders/lib/volume_functions.wgsl")),
     ("lib/iso_march.wgsl", include_str!("../../../shaders/lib/iso_march.wgsl")),
+    ("lib/volume_lighting.wgsl", include_str!("../../../shaders/lib/volume_lighting.wgsl")),
     ("lib/iso_shading.wgsl", include_str!("../../../shaders/lib/iso_shading.wgsl")),
     ("lib/shading_functions.wgsl", include_str!("../../../shaders/lib/shading_functions.wgsl")),
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
