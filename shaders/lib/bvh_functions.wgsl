@@ -403,6 +403,27 @@ fn box_unit(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
+// The part [t0, t1] of a ray's box interval inside volume instance `vol`'s clipping
+// half-spaces (planes and box, world space n.x + d >= 0): a convex region, so one interval.
+fn clip_interval(vol: u32, wo: vec3<f32>, wd: vec3<f32>, tt: vec2<f32>) -> vec2<f32> {
+    var t = tt;
+    let n = volumes[vol].clip_count;
+    let first = volumes[vol].clip_first;
+    for (var k = 0u; k < n; k++) {
+        let h = clips[first + k];
+        let num = dot(h.xyz, wo) + h.w;
+        let den = dot(h.xyz, wd);
+        if den > 0.0 {
+            t.x = max(t.x, -num / den);
+        } else if den < 0.0 {
+            t.y = min(t.y, -num / den);
+        } else if num < 0.0 {
+            t.y = t.x - 1.0;
+        }
+    }
+    return t;
+}
+
 fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Intervals {
     var out: Intervals;
     out.n = 0u;
@@ -435,7 +456,7 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Inter
             let inst = volume_instances[slot];
             let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
             let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
-            let tt = box_unit(uo, ud);
+            let tt = clip_interval(inst.index, wo, wd, box_unit(uo, ud));
             let t0 = max(tt.x, tmin);
             let t1 = min(tt.y, tmax);
             if t0 < t1 && out.n < MAX_INTERVALS {

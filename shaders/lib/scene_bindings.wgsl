@@ -19,3 +19,4 @@
 @group(0) @binding(15) var<storage, read> cylinders: array<Cylinder>;
 @group(0) @binding(16) var<storage, read> prim_refs: array<u32>;         // molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index
 @group(0) @binding(17) var<storage, read> isos: array<IsoLevel>;                  // isosurfaces of every volume instance (VolumeInfo.iso_first)
+@group(0) @binding(18) var<storage, read> clips: array<vec4<f32>>;               // clipping half-spaces n.x + d >= 0 (world), VolumeInfo.clip_first

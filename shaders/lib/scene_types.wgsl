@@ -96,7 +96,7 @@ struct Light {
     color: vec4<f32>,     // rgb * intensity
 };
 
-// 192 bytes, indexed by scene volume instance
+// 208 bytes, indexed by scene volume instance
 struct VolumeInfo {
     atlas_offset: vec4<f32>, // xyz: atlas texcoord of unit (0,0,0); w: first LUT entry (as f32)
     atlas_scale: vec4<f32>,  // xyz: atlas texcoord per unit; w: LUT coordinate scale (a)
@@ -113,6 +113,10 @@ struct VolumeInfo {
     iso_count: u32,          // number of isosurfaces (0: the plain march)
     dvr: u32,                // 1: the transfer function's volume is drawn; 0: only isosurfaces (zero LUT)
     lit: u32,                // 1: lit DVR (volume_lighting.wgsl)
+    clip_first: u32,         // first clipping half-space in `clips`
+    clip_count: u32,
+    pad0: u32,
+    pad1: u32,
 };
 
 // 16 bytes (layout::GpuIsoLevel): one isosurface of a volume instance.

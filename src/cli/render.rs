@@ -177,6 +177,13 @@ pub struct VolumeArgs {
     /// Lit DVR: gradient Blinn-Phong of the volume samples from the lights (default off).
     #[arg(long)]
     pub lit: Option<bool>,
+    /// A clipping plane through point p with normal n (world; the normal's side is kept), as
+    /// px,py,pz,nx,ny,nz; repeat for more (at most 8).
+    #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ")]
+    pub clip_plane: Vec<String>,
+    /// Clipping box in voxel index coordinates, as i0,j0,k0,i1,j1,k1.
+    #[arg(long, value_name = "I0,J0,K0,I1,J1,K1")]
+    pub clip_box: Option<String>,
 }
 
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
@@ -197,9 +204,34 @@ impl VolumeArgs {
             }
             None => None,
         };
+        let mut planes = Vec::new();
+        for t in &self.clip_plane {
+            let c = parse_list("clip-plane", t)?;
+            if c.len() != 6 {
+                bail!("--clip-plane {t:?}: expected six numbers px,py,pz,nx,ny,nz");
+            }
+            planes.push(vrt_core::ClipPlane { point: [c[0], c[1], c[2]], normal: [c[3], c[4], c[5]] });
+        }
+        let clip_box = match &self.clip_box {
+            Some(t) => {
+                let c = parse_list("clip-box", t)?;
+                if c.len() != 6 {
+                    bail!("--clip-box {t:?}: expected six numbers i0,j0,k0,i1,j1,k1");
+                }
+                Some(vrt_core::ClipBox { min: [c[0], c[1], c[2]], max: [c[3], c[4], c[5]] })
+            }
+            None => None,
+        };
         for vi in &mut scene.volume_instances {
+            if !planes.is_empty() {
+                vi.display.clip_planes = planes.clone();
+            }
+            if clip_box.is_some() {
+                vi.display.clip_box = clip_box;
+            }
             if let Some(l) = &levels {
-                vi.display = vrt_core::VolumeDisplay::isosurfaces(l);
+                vi.display.isosurfaces = l.iter().map(|&x| vrt_core::Isosurface::new(x)).collect();
+                vi.display.dvr = false;
             }
             for s in &mut vi.display.isosurfaces {
                 if let Some(a) = self.iso_opacity {

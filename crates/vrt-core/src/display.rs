@@ -61,23 +61,62 @@ pub struct VolumeDisplay {
     /// Lit DVR: gradient-based Blinn-Phong of the volume samples from the scene's lights,
     /// weighted by the gradient magnitude so that homogeneous regions stay unlit (off by default).
     pub lit: bool,
+    /// Clipping planes (world space), at most [`MAX_CLIP_PLANES`]: only what lies on the side
+    /// each normal points to is drawn (DVR and isosurfaces; shadow rays see the clipped volume).
+    pub clip_planes: Vec<ClipPlane>,
+    /// Axis-aligned clipping box in the volume's grid (voxel index) coordinates.
+    pub clip_box: Option<ClipBox>,
+}
+
+/// Most clipping planes per volume instance.
+pub const MAX_CLIP_PLANES: usize = 8;
+
+/// A clipping plane through `point` keeping the half-space `normal` points into.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClipPlane {
+    pub point: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+/// A box `[min, max]` in voxel index coordinates (voxel centres at integers; the whole grid is
+/// `[-0.5, n - 0.5]`): only the part of the volume inside it is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClipBox {
+    pub min: [f32; 3],
+    pub max: [f32; 3],
 }
 
 impl Default for VolumeDisplay {
     fn default() -> Self {
-        Self { dvr: true, isosurfaces: Vec::new(), lit: false }
+        Self { dvr: true, isosurfaces: Vec::new(), lit: false, clip_planes: Vec::new(), clip_box: None }
     }
 }
 
 impl VolumeDisplay {
     /// Only isosurfaces at these levels (no DVR).
     pub fn isosurfaces(levels: &[f32]) -> Self {
-        Self { dvr: false, isosurfaces: levels.iter().map(|&l| Isosurface::new(l)).collect(), lit: false }
+        Self { dvr: false, isosurfaces: levels.iter().map(|&l| Isosurface::new(l)).collect(), ..Default::default() }
     }
 
     pub fn validate(&self) -> Result<(), String> {
         if self.isosurfaces.len() > MAX_ISO_LEVELS {
             return Err(format!("{} isosurfaces but at most {MAX_ISO_LEVELS} per volume instance", self.isosurfaces.len()));
+        }
+        if self.clip_planes.len() > MAX_CLIP_PLANES {
+            return Err(format!("{} clipping planes but at most {MAX_CLIP_PLANES} per volume instance", self.clip_planes.len()));
+        }
+        for p in &self.clip_planes {
+            let n = glam::Vec3::from(p.normal);
+            if !(p.point.iter().all(|x| x.is_finite()) && n.is_finite() && n.length() > 1e-12) {
+                return Err(format!("clipping plane {p:?} needs a finite point and a non-zero normal"));
+            }
+        }
+        if let Some(b) = &self.clip_box {
+            if !(b.min.iter().chain(&b.max).all(|x| x.is_finite()) && (0..3).all(|a| b.min[a] <= b.max[a])) {
+                return Err(format!("clipping box {b:?} needs finite min <= max"));
+            }
         }
         for s in &self.isosurfaces {
             if !s.level.is_finite() {

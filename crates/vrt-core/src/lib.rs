@@ -21,7 +21,7 @@ pub mod volume;
 
 pub use camera::{Camera, Projection, RayBasis};
 pub use default_scene::default_scene;
-pub use display::{Isosurface, VolumeDisplay};
+pub use display::{ClipBox, ClipPlane, Isosurface, VolumeDisplay};
 pub use first_picture::{auto_representation, AutoRepresentation};
 pub use error::{LoadError, LoadErrorKind, SceneError};
 pub use mesh::{Material, Mesh};

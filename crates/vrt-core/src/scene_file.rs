@@ -31,6 +31,8 @@
 //! # isosurfaces = [{ level = 0.8, color = [0.7, 0.75, 0.85], opacity = 1.0, specular = [0.3, 0.3, 0.3], shininess = 32 }]
 //! # dvr = false                # draw only the isosurfaces (default true)
 //! # lit = true                 # lit DVR: gradient Blinn-Phong from the lights (default false)
+//! # clip_planes = [{ point = [0, 0, 0], normal = [0, 0, -1] }]   # keep the side the normal points to
+//! # clip_box = { min = [0, 0, 0], max = [31, 31, 15] }          # in voxel index coordinates
 //!
 //! [[meshes]]
 //! builtin = "spot"              # or file = "cow.obj"
@@ -118,7 +120,12 @@ pub struct VolumeEntry {
     pub dvr: Option<bool>,
     /// true: lit DVR (gradient Blinn-Phong from the scene's lights).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lit: Option<bool>,
+    pub lit: Option<bool>,    /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_planes: Option<Vec<crate::ClipPlane>>,
+    /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_box: Option<crate::ClipBox>,
 }
 
 /// One placed copy of a volume.
@@ -136,7 +143,12 @@ pub struct VolumeInstanceEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dvr: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lit: Option<bool>,
+    pub lit: Option<bool>,    /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_planes: Option<Vec<crate::ClipPlane>>,
+    /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clip_box: Option<crate::ClipBox>,
 }
 
 /// A mesh and its instance(s).
@@ -375,10 +387,12 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 (None, None) => Ok(TransferFunction::preset(Preset::Grey, &vol.stats)),
             }
         };
-        let make_display = |iso: Option<&Vec<crate::Isosurface>>, dvr: Option<bool>, lit: Option<bool>| crate::VolumeDisplay {
+        let make_display = |iso: Option<&Vec<crate::Isosurface>>, dvr: Option<bool>, lit: Option<bool>, planes: Option<&Vec<crate::ClipPlane>>, clip_box: Option<crate::ClipBox>| crate::VolumeDisplay {
             dvr: dvr.unwrap_or(true),
             isosurfaces: iso.cloned().unwrap_or_default(),
             lit: lit.unwrap_or(false),
+            clip_planes: planes.cloned().unwrap_or_default(),
+            clip_box,
         };
         let mut instances = Vec::new();
         match &e.instances {
@@ -389,13 +403,19 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 for (k, inst) in list.iter().enumerate() {
                     let transform = spec_matrix(inst.transform.as_ref()).map_err(|m| ctx(format!("instance {k}: {m}")))?;
                     let transfer = make_tf(inst.transfer.as_ref().or(e.transfer.as_ref()))?;
-                    let display = make_display(inst.isosurfaces.as_ref().or(e.isosurfaces.as_ref()), inst.dvr.or(e.dvr), inst.lit.or(e.lit));
+                    let display = make_display(
+                        inst.isosurfaces.as_ref().or(e.isosurfaces.as_ref()),
+                        inst.dvr.or(e.dvr),
+                        inst.lit.or(e.lit),
+                        inst.clip_planes.as_ref().or(e.clip_planes.as_ref()),
+                        inst.clip_box.or(e.clip_box),
+                    );
                     instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
                 }
             }
             None => {
                 let transform = spec_matrix(e.transform.as_ref()).map_err(ctx)?;
-                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true), make_display(e.isosurfaces.as_ref(), e.dvr, e.lit)));
+                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true), make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box)));
             }
         }
         scene.volumes.push(vol);
@@ -474,6 +494,11 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
 /// The scene-file keys of a display (absent where default).
 fn display_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::Isosurface>>, Option<bool>, Option<bool>) {
     ((!d.isosurfaces.is_empty()).then(|| d.isosurfaces.clone()), (!d.dvr).then_some(false), d.lit.then_some(true))
+}
+
+/// The scene-file clipping keys of a display (absent where default).
+fn clip_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::ClipPlane>>, Option<crate::ClipBox>) {
+    ((!d.clip_planes.is_empty()).then(|| d.clip_planes.clone()), d.clip_box)
 }
 
 fn check_keys(given: &toml::Value, known: &toml::Value, path: &str) -> Result<(), String> {
@@ -607,12 +632,14 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             e.transfer = Some(TransferSpec::from_transfer(&insts[0].transfer));
             e.visible = (!insts[0].visible).then_some(false);
             (e.isosurfaces, e.dvr, e.lit) = display_entry(&insts[0].display);
+            (e.clip_planes, e.clip_box) = clip_entry(&insts[0].display);
         } else {
             e.instances = Some(
                 insts
                     .iter()
                     .map(|vi| {
                         let (isosurfaces, dvr, lit) = display_entry(&vi.display);
+                        let (clip_planes, clip_box) = clip_entry(&vi.display);
                         VolumeInstanceEntry {
                             visible: (!vi.visible).then_some(false),
                             transform: TransformSpec::from_mat4(&vi.transform),
@@ -620,6 +647,8 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                             isosurfaces,
                             dvr,
                             lit,
+                            clip_planes,
+                            clip_box,
                         }
                     })
                     .collect(),

@@ -63,7 +63,7 @@ pub struct GpuLight {
     pub color: [f32; 4],
 }
 
-/// `struct VolumeInfo`, 192 bytes, one per scene volume instance.
+/// `struct VolumeInfo`, 208 bytes, one per scene volume instance.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuVolumeInfo {
@@ -96,6 +96,10 @@ pub struct GpuVolumeInfo {
     pub dvr: u32,
     /// 1: lit DVR (gradient Blinn-Phong of the samples, `shaders/lib/volume_lighting.wgsl`).
     pub lit: u32,
+    /// First clipping half-space of this instance in the `clips` buffer, and their count.
+    pub clip_first: u32,
+    pub clip_count: u32,
+    pub pad: [u32; 2],
 }
 
 /// `struct IsoLevel`, 16 bytes: one isosurface of a volume instance.
@@ -112,7 +116,7 @@ pub struct GpuIsoLevel {
 const _: () = assert!(std::mem::size_of::<GpuFrame>() == 192);
 const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 32);
-const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 192);
+const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 208);
 const _: () = assert!(std::mem::size_of::<GpuIsoLevel>() == 16);
 
 /// Octahedral encoding of a unit normal into 2 x 16 bits (decoded by `oct_decode` in WGSL).

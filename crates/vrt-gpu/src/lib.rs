@@ -2,6 +2,7 @@
 //! reaches. It takes a `wgpu::Device` and `Queue` from the caller; [`GpuContext`] opens one for
 //! binaries that have none.
 
+pub mod clip;
 pub mod context;
 pub mod error;
 pub mod iso;

@@ -104,7 +104,7 @@ pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     e.push(entry_sampler(11));
     e.push(entry_storage(12, true));
     e.push(entry_texture_3d(13));
-    for b in 14..=17 {
+    for b in 14..=18 {
         e.push(entry_storage(b, true));
     }
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vrt scene"), entries: &e })
@@ -380,6 +380,7 @@ impl PreparedScene {
         }
         let cells = vec![0u32; cell_count as usize];
         let iso_levels = crate::iso::upload_levels(scene, &slots, &mut volume_info, &mut materials, material_gpu);
+        let clip_spaces = crate::clip::upload_clips(scene, &mut volume_info);
         // AO atlas: one slot per visible volume instance when AO is on at prepare time.
         let mut ao_slots = vec![None; scene.volume_instances.len()];
         let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
@@ -443,6 +444,7 @@ impl PreparedScene {
         }
         let mats = storage_buffer(device, "materials", &materials);
         let isos = storage_buffer(device, "isosurfaces", &iso_levels);
+        let clips = storage_buffer(device, "clipping half-spaces", &clip_spaces);
         let lbuf = storage_buffer(device, "lights", &lights);
         let volume_info_buffer = storage_buffer(device, "volume info", &volume_info);
         let lut_buffer = storage_buffer(device, "luts", &luts);
@@ -486,11 +488,12 @@ impl PreparedScene {
         entries.push(wgpu::BindGroupEntry { binding: 15, resource: cylinders.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 16, resource: prim_refs.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry { binding: 17, resource: isos.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry { binding: 18, resource: clips.as_entire_binding() });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout: &layout, entries: &entries });
         let gpu_bytes = atlas_bytes
             + ao_bytes
             + minmax_buffer.size()
-            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer, &spheres, &cylinders, &prim_refs, &isos]
+            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer, &spheres, &cylinders, &prim_refs, &isos, &clips]
                 .iter()
                 .map(|b| b.size())
                 .sum::<u64>();
@@ -592,5 +595,8 @@ fn volume_info_for(
         iso_count: 0,
         dvr: 1,
         lit: 0,
+        clip_first: 0,
+        clip_count: 0,
+        pad: [0; 2],
     }
 }
