@@ -98,7 +98,7 @@ fn too_many_volume_instances_is_a_limits_error() {
     let mut s = analytic_scene(8);
     s.volumes.push(constant_volume(2, 1.0));
     for _ in 0..n {
-        s.volume_instances.push(vrt::VolumeInstance { volume: 0, transform: scale(1.0), transfer: constant_tf(0.5, [1.0; 3]), visible: true });
+        s.volume_instances.push(vrt::VolumeInstance { volume: 0, transform: scale(1.0), transfer: constant_tf(0.5, [1.0; 3]), visible: true, display: Default::default() });
     }
     let e = r.prepare(&s).err().expect("over the binding limit");
     let msg = e.to_string();

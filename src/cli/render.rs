@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use vrt_core::{Light, Preset, Scene, TransferFunction};
+use vrt_core::{Light, Scene};
 
 use super::{open_gpu, GpuArgs, RawArgs};
 
@@ -159,6 +159,100 @@ impl MoleculeArgs {
     }
 }
 
+/// How the volumes are shown (every volume instance of the scene or the command line).
+#[derive(Args, Debug, Clone, Default)]
+pub struct VolumeArgs {
+    /// Isosurfaces at these levels (data units, comma-separated, at most 8), e.g. `--iso 0.8,1.2`.
+    #[arg(long, value_name = "LEVELS")]
+    pub iso: Option<String>,
+    /// Isosurface opacity (0..1; below 1 they composite with what is behind).
+    #[arg(long, value_name = "A")]
+    pub iso_opacity: Option<f32>,
+    /// Isosurface colour as r,g,b (0..1).
+    #[arg(long, value_name = "R,G,B")]
+    pub iso_color: Option<String>,
+    /// Draw the transfer function's volume (DVR) or not; `--iso` alone turns it off.
+    #[arg(long)]
+    pub dvr: Option<bool>,
+    /// Lit DVR: gradient Blinn-Phong of the volume samples from the lights (default off).
+    #[arg(long)]
+    pub lit: Option<bool>,
+    /// A clipping plane through point p with normal n (world; the normal's side is kept), as
+    /// px,py,pz,nx,ny,nz; repeat for more (at most 8).
+    #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ")]
+    pub clip_plane: Vec<String>,
+    /// Clipping box in voxel index coordinates, as i0,j0,k0,i1,j1,k1.
+    #[arg(long, value_name = "I0,J0,K0,I1,J1,K1")]
+    pub clip_box: Option<String>,
+}
+
+fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
+    text.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().with_context(|| format!("--{flag} {text:?}: expected comma-separated numbers"))
+}
+
+impl VolumeArgs {
+    /// Applies the flags to every volume instance.
+    pub fn apply(&self, scene: &mut Scene) -> Result<()> {
+        let levels = self.iso.as_deref().map(|t| parse_list("iso", t)).transpose()?;
+        let color = match &self.iso_color {
+            Some(t) => {
+                let c = parse_list("iso-color", t)?;
+                if c.len() != 3 {
+                    bail!("--iso-color {t:?}: expected three numbers r,g,b");
+                }
+                Some([c[0], c[1], c[2]])
+            }
+            None => None,
+        };
+        let mut planes = Vec::new();
+        for t in &self.clip_plane {
+            let c = parse_list("clip-plane", t)?;
+            if c.len() != 6 {
+                bail!("--clip-plane {t:?}: expected six numbers px,py,pz,nx,ny,nz");
+            }
+            planes.push(vrt_core::ClipPlane { point: [c[0], c[1], c[2]], normal: [c[3], c[4], c[5]] });
+        }
+        let clip_box = match &self.clip_box {
+            Some(t) => {
+                let c = parse_list("clip-box", t)?;
+                if c.len() != 6 {
+                    bail!("--clip-box {t:?}: expected six numbers i0,j0,k0,i1,j1,k1");
+                }
+                Some(vrt_core::ClipBox { min: [c[0], c[1], c[2]], max: [c[3], c[4], c[5]] })
+            }
+            None => None,
+        };
+        for vi in &mut scene.volume_instances {
+            if !planes.is_empty() {
+                vi.display.clip_planes = planes.clone();
+            }
+            if clip_box.is_some() {
+                vi.display.clip_box = clip_box;
+            }
+            if let Some(l) = &levels {
+                vi.display.isosurfaces = l.iter().map(|&x| vrt_core::Isosurface::new(x)).collect();
+                vi.display.dvr = false;
+            }
+            for s in &mut vi.display.isosurfaces {
+                if let Some(a) = self.iso_opacity {
+                    s.opacity = a;
+                }
+                if let Some(c) = color {
+                    s.color = c;
+                }
+            }
+            if let Some(d) = self.dvr {
+                vi.display.dvr = d;
+            }
+            if let Some(l) = self.lit {
+                vi.display.lit = l;
+            }
+            vi.display.validate().map_err(|e| anyhow::anyhow!("volume flags: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     /// Scene file (.toml), or volume, mesh and molecule (.pdb, .cif) files to show together. None: the default scene.
@@ -180,31 +274,20 @@ pub struct RenderArgs {
     pub raw: RawArgs,
     #[command(flatten)]
     pub molecules: MoleculeArgs,
-}
-
-/// A preset transfer function for a freshly loaded volume: density maps (MRC/CCP4) get the
-/// cryo-EM density preset; signed fields (potentials, orbitals) the diverging preset over a
-/// robust range (mean +- 3 std, not the extreme values near nuclei); others a grey ramp.
-pub fn auto_transfer(v: &vrt_core::Volume) -> TransferFunction {
-    let s = &v.stats;
-    let robust = (s.mean.abs() + 3.0 * s.std) as f32;
-    if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
-        TransferFunction::preset(Preset::Density, s)
-    } else if s.min < 0.0 && s.max > 0.0 {
-        TransferFunction::diverging(robust.min(s.min.abs().max(s.max.abs())).max(1e-12))
-    } else {
-        TransferFunction::grey(s.min, (s.min + robust).min(s.max).max(s.min + 1e-6), 0.6)
-    }
+    #[command(flatten)]
+    pub volumes: VolumeArgs,
 }
 
 /// Builds a scene from inputs: a scene file, or volumes and meshes (camera fitted).
 pub fn scene_from_inputs(inputs: &[PathBuf], raw: &RawArgs) -> Result<Scene> {
-    scene_from_inputs_with(inputs, raw, &MoleculeArgs::default())
+    scene_from_inputs_with(inputs, raw, &MoleculeArgs::default(), None)
 }
 
 /// [`scene_from_inputs`] with molecule flags: volumes, meshes and molecules (PDB, mmCIF) shown
 /// together in their files' frames, so a map and its model line up.
-pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeArgs) -> Result<Scene> {
+/// With `effects`, the image size (and the other settings) are applied before the camera is
+/// framed, so the framing fits the final image.
+pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeArgs, effects: Option<&EffectArgs>) -> Result<Scene> {
     if inputs.is_empty() {
         return Ok(vrt_core::default_scene());
     }
@@ -213,6 +296,9 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
     }
     let opts = raw.load_options()?;
     let mut scene = Scene::default();
+    // The structure's bounds when every input is a volume whose first picture has a focus.
+    let mut focus: Option<(glam::Vec3, glam::Vec3)> = None;
+    let mut all_focused = true;
     for f in inputs {
         if is_scene_file(f) {
             bail!("{}: a scene file must be given alone", f.display());
@@ -232,13 +318,26 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             scene.add_mesh(m, glam::Mat4::IDENTITY);
         } else {
             let v = vrt_core::io::load_volume_with(f, &opts)?;
-            let tf = auto_transfer(&v);
-            scene.add_volume(v, glam::Mat4::IDENTITY, tf);
+            // The first picture: one rule for the CLI, the viewer and the library.
+            let auto = vrt_core::auto_representation(&v);
+            eprintln!("{}: {}", f.display(), auto.reason);
+            let k = scene.add_volume(v, glam::Mat4::IDENTITY, auto.transfer);
+            scene.volume_instances[k].display = auto.display;
+            match auto.focus {
+                Some((a, b)) => focus = Some(focus.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b)))),
+                None => all_focused = false,
+            }
         }
     }
     scene.lights.push(Light::Directional { direction: glam::Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
     scene.camera = vrt_core::Camera::look_at(glam::Vec3::new(0.0, 0.0, 1.0), glam::Vec3::ZERO, glam::Vec3::Y, 40.0);
+    if let Some(e) = effects {
+        e.apply(&mut scene.settings)?;
+    }
     scene.fit_camera();
+    if let (true, true, Some((lo, hi))) = (all_focused, scene.meshes.is_empty() && scene.molecules.is_empty(), focus) {
+        scene.fit_camera_to(lo, hi);
+    }
     Ok(scene)
 }
 
@@ -257,15 +356,12 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
 }
 
 pub fn run(a: RenderArgs) -> Result<()> {
-    let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules)?;
+    let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
     a.effects.apply(&mut scene.settings)?;
     if let Some(c) = vrt_core::placement::recenter(&mut scene) {
         eprintln!("warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)", c.x, c.y, c.z);
     }
-    if !a.inputs.is_empty() && !(a.inputs.len() == 1 && is_scene_file(&a.inputs[0])) {
-        // Files given directly: frame them for the final image size.
-        scene.fit_camera();
-    }
+    a.volumes.apply(&mut scene)?;
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));

@@ -5,7 +5,9 @@ pub mod accel;
 pub mod bucky;
 pub mod camera;
 pub mod default_scene;
+pub mod display;
 pub mod error;
+pub mod first_picture;
 pub mod info;
 pub mod io;
 pub mod mesh;
@@ -20,6 +22,8 @@ pub mod volume;
 
 pub use camera::{Camera, Projection, RayBasis};
 pub use default_scene::default_scene;
+pub use display::{ClipBox, ClipPlane, Isosurface, VolumeDisplay};
+pub use first_picture::{auto_representation, AutoRepresentation};
 pub use error::{LoadError, LoadErrorKind, SceneError};
 pub use mesh::{Material, Mesh};
 pub use molecule::{Molecule, Representation};

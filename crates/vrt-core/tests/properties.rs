@@ -115,7 +115,7 @@ fn scene() -> impl Strategy<Value = Scene> {
         for (stack, at) in vols {
             let n = if stack { dup } else { 1 };
             for _ in 0..n {
-                s.volume_instances.push(VolumeInstance { volume: 0, transform: Mat4::from_translation(at), transfer: TransferFunction::grey(0.0, 1.0, 1.0), visible: true });
+                s.volume_instances.push(VolumeInstance { volume: 0, transform: Mat4::from_translation(at), transfer: TransferFunction::grey(0.0, 1.0, 1.0), visible: true, display: Default::default() });
             }
         }
         s

@@ -268,7 +268,7 @@ fn coincident_instances_build() {
     let v = Volume::new("v", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::splat(-0.25), Mat3::from_diagonal(Vec3::splat(0.5)), "test");
     s.volumes.push(v);
     for _ in 0..1000 {
-        s.volume_instances.push(VolumeInstance { volume: 0, transform: Mat4::IDENTITY, transfer: TransferFunction::grey(0.0, 255.0, 1.0), visible: true });
+        s.volume_instances.push(VolumeInstance { volume: 0, transform: Mat4::IDENTITY, transfer: TransferFunction::grey(0.0, 255.0, 1.0), visible: true, display: Default::default() });
     }
     check_scene(&s);
     // And 1,000 mesh instances at one place.

@@ -2,9 +2,11 @@
 //! reaches. It takes a `wgpu::Device` and `Queue` from the caller; [`GpuContext`] opens one for
 //! binaries that have none.
 
+pub mod clip;
 pub mod context;
 pub mod error;
 pub mod gpu_error;
+pub mod iso;
 pub mod layout;
 pub mod passes;
 pub mod renderer;

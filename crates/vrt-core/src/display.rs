@@ -1,0 +1,129 @@
+//! How a volume instance is shown besides its transfer function: isosurfaces (contour surfaces)
+//! and whether the direct volume rendering (DVR) of the transfer function is drawn at all.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Material;
+
+/// Most isosurface levels one volume instance may have (the shader tracks them in a bit mask).
+pub const MAX_ISO_LEVELS: usize = 8;
+
+/// One contour surface: where the trilinearly interpolated field equals `level` (data units),
+/// shaded like a triangle of the material `color`, `specular`, `shininess`, `opacity`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Isosurface {
+    pub level: f32,
+    #[serde(default = "default_color")]
+    pub color: [f32; 3],
+    #[serde(default = "one")]
+    pub opacity: f32,
+    #[serde(default = "default_specular")]
+    pub specular: [f32; 3],
+    #[serde(default = "default_shininess")]
+    pub shininess: f32,
+}
+
+/// The default isosurface colour: a light grey-blue.
+fn default_color() -> [f32; 3] {
+    [0.7, 0.75, 0.85]
+}
+fn one() -> f32 {
+    1.0
+}
+fn default_specular() -> [f32; 3] {
+    [0.3, 0.3, 0.3]
+}
+fn default_shininess() -> f32 {
+    32.0
+}
+
+impl Isosurface {
+    /// An opaque isosurface of the default material at `level`.
+    pub fn new(level: f32) -> Self {
+        Self { level, color: default_color(), opacity: 1.0, specular: default_specular(), shininess: default_shininess() }
+    }
+
+    /// The surface material it is shaded with.
+    pub fn material(&self) -> Material {
+        Material { diffuse: self.color, specular: self.specular, shininess: self.shininess, opacity: self.opacity }
+    }
+}
+
+/// Per-instance display options beyond the transfer function.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VolumeDisplay {
+    /// Draw the transfer function's emission-absorption volume (true by default); false shows
+    /// only the isosurfaces.
+    pub dvr: bool,
+    /// Contour surfaces, at most [`MAX_ISO_LEVELS`].
+    pub isosurfaces: Vec<Isosurface>,
+    /// Lit DVR: gradient-based Blinn-Phong of the volume samples from the scene's lights,
+    /// weighted by the gradient magnitude so that homogeneous regions stay unlit (off by default).
+    pub lit: bool,
+    /// Clipping planes (world space), at most [`MAX_CLIP_PLANES`]: only what lies on the side
+    /// each normal points to is drawn (DVR and isosurfaces; shadow rays see the clipped volume).
+    pub clip_planes: Vec<ClipPlane>,
+    /// Axis-aligned clipping box in the volume's grid (voxel index) coordinates.
+    pub clip_box: Option<ClipBox>,
+}
+
+/// Most clipping planes per volume instance.
+pub const MAX_CLIP_PLANES: usize = 8;
+
+/// A clipping plane through `point` keeping the half-space `normal` points into.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClipPlane {
+    pub point: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+/// A box `[min, max]` in voxel index coordinates (voxel centres at integers; the whole grid is
+/// `[-0.5, n - 0.5]`): only the part of the volume inside it is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClipBox {
+    pub min: [f32; 3],
+    pub max: [f32; 3],
+}
+
+impl Default for VolumeDisplay {
+    fn default() -> Self {
+        Self { dvr: true, isosurfaces: Vec::new(), lit: false, clip_planes: Vec::new(), clip_box: None }
+    }
+}
+
+impl VolumeDisplay {
+    /// Only isosurfaces at these levels (no DVR).
+    pub fn isosurfaces(levels: &[f32]) -> Self {
+        Self { dvr: false, isosurfaces: levels.iter().map(|&l| Isosurface::new(l)).collect(), ..Default::default() }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        if self.isosurfaces.len() > MAX_ISO_LEVELS {
+            return Err(format!("{} isosurfaces but at most {MAX_ISO_LEVELS} per volume instance", self.isosurfaces.len()));
+        }
+        if self.clip_planes.len() > MAX_CLIP_PLANES {
+            return Err(format!("{} clipping planes but at most {MAX_CLIP_PLANES} per volume instance", self.clip_planes.len()));
+        }
+        for p in &self.clip_planes {
+            let n = glam::Vec3::from(p.normal);
+            if !(p.point.iter().all(|x| x.is_finite()) && n.is_finite() && n.length() > 1e-12) {
+                return Err(format!("clipping plane {p:?} needs a finite point and a non-zero normal"));
+            }
+        }
+        if let Some(b) = &self.clip_box {
+            if !(b.min.iter().chain(&b.max).all(|x| x.is_finite()) && (0..3).all(|a| b.min[a] <= b.max[a])) {
+                return Err(format!("clipping box {b:?} needs finite min <= max"));
+            }
+        }
+        for s in &self.isosurfaces {
+            if !s.level.is_finite() {
+                return Err(format!("isosurface level {} is not finite", s.level));
+            }
+            s.material().validate().map_err(|e| format!("isosurface at {}: {e}", s.level))?;
+        }
+        Ok(())
+    }
+}
