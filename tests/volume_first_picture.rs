@@ -15,10 +15,10 @@ fn data(name: &str) -> PathBuf {
 
 /// Fraction of pixels that differ from the background by more than 2/255 in some channel.
 fn covered(name: &str, raw: &RawArgs) -> f64 {
-    let mut s = vrt::cli::render::scene_from_inputs(&[data(name)], raw).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+    // As `vrt render FILE --width 48 --height 48`: the camera is framed for the final image.
     let size = 48;
-    s.settings.width = size;
-    s.settings.height = size;
+    let effects = vrt::cli::render::EffectArgs { width: Some(size), height: Some(size), ..Default::default() };
+    let s = vrt::cli::render::scene_from_inputs_with(&[data(name)], raw, &Default::default(), Some(&effects)).unwrap_or_else(|e| panic!("{name}: {e:#}"));
     let r = renderer();
     let img = render_color(&r, &s);
     let bg = s.settings.background;
