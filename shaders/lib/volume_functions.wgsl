@@ -13,6 +13,12 @@
 #import "lib/iso_march.wgsl"
 #import "lib/volume_lighting.wgsl"
 
+// Pipeline-overridable: false compiles the isosurface / lit-DVR march out (the renderer sets it
+// from the scene). The megakernel's registers are sized for everything it contains, so a scene
+// without isosurfaces or lit volumes must not carry that code: with it the plain 512^3 march ran
+// 1.5-1.8x slower on an H200 (BENCHMARKS.md, run 5).
+override HAS_ISO: bool = true;
+
 struct Sample {
     rgb: vec3<f32>,
     sigma: f32,   // extinction per world length
@@ -241,7 +247,7 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
 // same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     let vi = volumes[iv.vol];
-    if vi.iso_count > 0u || vi.lit != 0u {
+    if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u) {
         return march_one_iso(st_in, iv, wo, wd, a, b);
     }
     var st = st_in;
@@ -274,7 +280,7 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
 // the same segment walk as march_one, extinction only.
 fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
     let vi = volumes[iv.vol];
-    if vi.iso_count > 0u {
+    if HAS_ISO && vi.iso_count > 0u {
         return interval_optical_depth_iso(iv, wo, wd, a, b);
     }
     var w = walk_begin(vi, iv, wo, wd, a, b);

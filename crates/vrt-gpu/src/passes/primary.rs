@@ -11,13 +11,13 @@ use crate::util::*;
 use crate::GpuError;
 
 /// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
-/// index `has_surfaces as usize | (has_volumes as usize) << 1` (surfaces: triangles or molecule
-/// primitives). Each is compiled on first use.
+/// index `has_surfaces | has_volumes << 1 | has_iso << 2` (surfaces: triangles or molecule
+/// primitives; iso: some volume instance has isosurfaces or lit DVR). Each is compiled on first use.
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 4],
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 8],
     pub workgroup: [u32; 3],
 }
 
@@ -34,22 +34,23 @@ impl PrimaryPass {
     }
 
     /// Values of the shader's override constants for a scene with / without surfaces (triangles
-    /// or molecule primitives) and volumes.
-    pub fn constants(has_surfaces: bool, has_volumes: bool) -> [(&'static str, f64); 2] {
-        [("HAS_SURFACES", f64::from(u8::from(has_surfaces))), ("HAS_VOLUMES", f64::from(u8::from(has_volumes)))]
+    /// or molecule primitives), volumes, and isosurfaces or lit volumes.
+    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool) -> [(&'static str, f64); 3] {
+        [("HAS_SURFACES", f64::from(u8::from(has_surfaces))), ("HAS_VOLUMES", f64::from(u8::from(has_volumes))), ("HAS_ISO", f64::from(u8::from(has_iso)))]
     }
 
     /// The pipeline specialised for this scene (compiled on first use).
     pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene) -> &wgpu::ComputePipeline {
         let tris = scene.accel.has_surfaces();
         let vols = scene.accel.volume_tlas_root != NONE;
-        self.pipelines[usize::from(tris) | usize::from(vols) << 1].get_or_init(|| {
+        let iso = vols && scene.displays.iter().any(|d| !d.isosurfaces.is_empty() || d.lit);
+        self.pipelines[usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2].get_or_init(|| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),
                 layout: Some(&self.pipeline_layout),
                 module: &self.module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols), ..Default::default() },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso), ..Default::default() },
                 cache: None,
             })
         })
