@@ -37,9 +37,7 @@ fn loaders(c: &mut Criterion) {
         let p = Path::new(path);
         vrt::io::load_volume(p).unwrap_or_else(|e| panic!("{path}: {e}"));
         group.throughput(Throughput::Bytes(file_size(path)));
-        group.bench_with_input(BenchmarkId::from_parameter(name), p, |b, p| {
-            b.iter(|| vrt::io::load_volume(std::hint::black_box(p)).expect("load_volume"))
-        });
+        group.bench_with_input(BenchmarkId::from_parameter(name), p, |b, p| b.iter(|| vrt::io::load_volume(std::hint::black_box(p)).expect("load_volume")));
     }
     group.finish();
 
@@ -49,9 +47,7 @@ fn loaders(c: &mut Criterion) {
         let p = Path::new(path);
         vrt::io::load_mesh(p).unwrap_or_else(|e| panic!("{path}: {e}"));
         group.throughput(Throughput::Bytes(file_size(path)));
-        group.bench_with_input(BenchmarkId::from_parameter(name), p, |b, p| {
-            b.iter(|| vrt::io::load_mesh(std::hint::black_box(p)).expect("load_mesh"))
-        });
+        group.bench_with_input(BenchmarkId::from_parameter(name), p, |b, p| b.iter(|| vrt::io::load_mesh(std::hint::black_box(p)).expect("load_mesh")));
     }
     group.finish();
 }

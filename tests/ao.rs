@@ -71,7 +71,11 @@ fn deep_inside_an_opaque_ball_is_fully_occluded() {
     let c = N as f32 / 2.0;
     let s = ao_scene(volume_from(|x, y, z| {
         let p = Vec3::new(x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5) - Vec3::splat(c);
-        if p.length() < 10.0 { 1.0 } else { 0.0 }
+        if p.length() < 10.0 {
+            1.0
+        } else {
+            0.0
+        }
     }));
     let occ = occlusion(&s);
     let o = at(&occ, N / 2, N / 2, N / 2);
@@ -198,7 +202,6 @@ fn precomputed_and_progressive_agree() {
     assert!(effect > 0.005, "AO must visibly change the image (mean {effect})");
     assert!(d_full < 0.2 * effect && d_prog < 0.25 * effect, "strategies disagree: {d_full:.4} / {d_prog:.4} against an AO effect of {effect:.4}");
 }
-
 
 /// A surface seen through a translucent layer gets fewer AO directions (in proportion to the
 /// light that still reaches the eye from it, at least 4), so its coarser AO costs the pixel about

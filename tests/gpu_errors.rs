@@ -14,7 +14,7 @@ fn volume_larger_than_the_3d_texture_limit_is_refused_with_advice() {
     let v = Volume::new("long", [n, 1, 1], VoxelData::U8(vec![1; n as usize]), Vec3::ZERO, Mat3::IDENTITY, "test");
     let mut s = analytic_scene(8);
     s.add_volume(v, scale(1.0), constant_tf(0.5, [1.0; 3]));
-    let e = r.prepare(&s).err().expect("must not fit").to_string();
+    let e = r.prepare(&s).err().unwrap_or_else(|| panic!("must not fit")).to_string();
     assert!(e.contains("largest 3D texture") && e.contains(&max.to_string()) && e.contains("downsample"), "message should say the limit and what to do: {e}");
 }
 
@@ -24,7 +24,7 @@ fn all_nan_volume_is_an_error() {
     let mut s = analytic_scene(8);
     let v = Volume::new("nan", [4, 4, 4], VoxelData::F32(vec![f32::NAN; 64]), Vec3::ZERO, Mat3::IDENTITY, "test");
     s.add_volume(v, scale(1.0), constant_tf(0.5, [1.0; 3]));
-    let e = r.prepare(&s).err().expect("all-NaN volume").to_string();
+    let e = r.prepare(&s).err().unwrap_or_else(|| panic!("all-NaN volume")).to_string();
     assert!(e.contains("no finite value"), "{e}");
 }
 
@@ -70,7 +70,12 @@ fn injected_gpu_error_is_returned_and_the_renderer_stays_usable() {
     let device = &gpu().device;
     let size = device.limits().max_buffer_size.saturating_add(4).next_multiple_of(4);
     let scope = vrt::gpu::ErrorScope::push(device);
-    let _buf = device.create_buffer(&wgpu::BufferDescriptor { label: Some("oversized test buffer"), size, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+    let _buf = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("oversized test buffer"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
     let e = scope.pop(|| format!("the oversized test buffer ({size} bytes)")).expect_err("over max_buffer_size must fail");
     assert!(matches!(e, vrt::GpuError::Validation { .. } | vrt::GpuError::OutOfMemory { .. }), "{e:?}");
     let msg = e.to_string();
@@ -98,9 +103,15 @@ fn too_many_volume_instances_is_a_limits_error() {
     let mut s = analytic_scene(8);
     s.volumes.push(constant_volume(2, 1.0));
     for _ in 0..n {
-        s.volume_instances.push(vrt::VolumeInstance { volume: 0, transform: scale(1.0), transfer: constant_tf(0.5, [1.0; 3]), visible: true, display: Default::default() });
+        s.volume_instances.push(vrt::VolumeInstance {
+            volume: 0,
+            transform: scale(1.0),
+            transfer: constant_tf(0.5, [1.0; 3]),
+            visible: true,
+            display: Default::default(),
+        });
     }
-    let e = r.prepare(&s).err().expect("over the binding limit");
+    let e = r.prepare(&s).err().unwrap_or_else(|| panic!("over the binding limit"));
     let msg = e.to_string();
     assert!(matches!(e, vrt::GpuError::Limits(_)), "{e:?}");
     assert!(msg.contains("LUTs") && msg.contains(&max.to_string()) && msg.contains("fewer volume instances"), "{msg}");
@@ -166,7 +177,7 @@ fn real_out_of_memory_is_an_error_and_the_renderer_recovers() {
         }
     }
     let e = failure.expect("64 textures of 16 GiB cannot all fit");
-    eprintln!("after {} textures ({} GiB): {e}", held.len(), held.len() as u64 * bytes >> 30);
+    eprintln!("after {} textures ({} GiB): {e}", held.len(), (held.len() as u64 * bytes) >> 30);
     assert!(matches!(e, vrt::GpuError::OutOfMemory { .. }), "{e:?}");
     assert!(e.to_string().contains("oom test texture"));
     drop(held);

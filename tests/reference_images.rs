@@ -45,7 +45,12 @@ fn compare(name: &str, w: u32, h: u32, actual: Vec<u8>, mean_max: f64, outlier_f
         std::fs::create_dir_all(&out).unwrap();
         vrt::save_png(&out.join(format!("{name}-actual.png")), w, h, actual).unwrap();
         vrt::save_png(&out.join(format!("{name}-difference.png")), w, h, diff).unwrap();
-        panic!("{name}: mean difference {mean:.3}/255 (max {mean_max}), {:.3}% pixels over 16/255 (max {:.3}%); see {}", frac * 100.0, outlier_frac * 100.0, out.display());
+        panic!(
+            "{name}: mean difference {mean:.3}/255 (max {mean_max}), {:.3}% pixels over 16/255 (max {:.3}%); see {}",
+            frac * 100.0,
+            outlier_frac * 100.0,
+            out.display()
+        );
     }
 }
 

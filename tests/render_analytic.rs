@@ -37,8 +37,9 @@ fn constant_box_transmittance_is_exp_minus_sigma_l() {
     let mut s = analytic_scene(48);
     let n = 8;
     let alpha = 0.2f32; // opacity per voxel
-    // A rotated, non-uniformly scaled box seen in perspective: L varies across the image.
-    let transform = Mat4::from_scale_rotation_translation(Vec3::new(2.0, 1.6, 1.2), Quat::from_euler(glam::EulerRot::XYZ, 0.4, 0.7, 0.2), Vec3::new(0.1, -0.05, 0.0));
+                        // A rotated, non-uniformly scaled box seen in perspective: L varies across the image.
+    let transform =
+        Mat4::from_scale_rotation_translation(Vec3::new(2.0, 1.6, 1.2), Quat::from_euler(glam::EulerRot::XYZ, 0.4, 0.7, 0.2), Vec3::new(0.1, -0.05, 0.0));
     let vol = constant_volume(n, 1.0);
     let unit_to_world = transform * vol.unit_to_world();
     s.add_volume(vol, transform, constant_tf(alpha, [1.0, 1.0, 1.0]));

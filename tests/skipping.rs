@@ -83,7 +83,11 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     let (occ, n) = check(&read(&p), &s.volume_instances[0].transfer);
     assert!(occ > 0 && occ < n, "{occ} of {n} cells occupied: the test needs both kinds");
     // A transfer function opaque only at the very top leaves fewer cells occupied.
-    let tf2 = TransferFunction::new(vec![ControlPoint { value: 0.0, rgba: [0.0; 4] }, ControlPoint { value: 1.0, rgba: [0.0; 4] }, ControlPoint { value: 1.3, rgba: [1.0, 1.0, 1.0, 1.0] }]);
+    let tf2 = TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [0.0; 4] },
+        ControlPoint { value: 1.0, rgba: [0.0; 4] },
+        ControlPoint { value: 1.3, rgba: [1.0, 1.0, 1.0, 1.0] },
+    ]);
     r.set_transfer(&mut p, 0, &tf2).unwrap();
     let (occ2, _) = check(&read(&p), &tf2);
     assert!(occ2 < occ, "higher threshold should occupy fewer cells: {occ2} vs {occ}");

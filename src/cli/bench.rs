@@ -375,10 +375,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
             volume_mib: prepared.atlas_bytes as f64 / (1 << 20) as f64,
             voxel_mib: prepared.voxel_bytes as f64 / (1 << 20) as f64,
             triangles: prepared.accel.triangles.len(),
-            atoms: c.scene.molecule_instances.iter().filter(|m| m.visible).map(|mi| {
-                let m = &c.scene.molecules[mi.molecule];
-                m.atoms.len() as u64 * m.assembly_operators(mi.assembly.as_deref()).map(|o| o.len() as u64).unwrap_or(1)
-            }).sum(),
+            atoms: c
+                .scene
+                .molecule_instances
+                .iter()
+                .filter(|m| m.visible)
+                .map(|mi| {
+                    let m = &c.scene.molecules[mi.molecule];
+                    m.atoms.len() as u64 * m.assembly_operators(mi.assembly.as_deref()).map(|o| o.len() as u64).unwrap_or(1)
+                })
+                .sum(),
             molecule_build_ms: prepared.accel.stats.molecule_build_time.as_secs_f64() * 1e3,
             ao_build_ms,
         };
@@ -398,7 +404,23 @@ pub fn run(a: BenchArgs) -> Result<()> {
         for r in &report.results {
             println!(
                 "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} | {} |",
-                r.name, r.width, r.height, f(r.gpu_ms_median), f(r.gpu_ms_p95), r.wall_ms_median, r.wall_ms_p95, r.fps, r.rays_per_s / 1e6, r.samples_per_s / 1e9, r.samples_per_frame, r.gpu_mib, r.volume_mib, r.voxel_mib, r.triangles, r.atoms, f(r.ao_build_ms)
+                r.name,
+                r.width,
+                r.height,
+                f(r.gpu_ms_median),
+                f(r.gpu_ms_p95),
+                r.wall_ms_median,
+                r.wall_ms_p95,
+                r.fps,
+                r.rays_per_s / 1e6,
+                r.samples_per_s / 1e9,
+                r.samples_per_frame,
+                r.gpu_mib,
+                r.volume_mib,
+                r.voxel_mib,
+                r.triangles,
+                r.atoms,
+                f(r.ao_build_ms)
             );
         }
         println!("\nsettings: {}", report.results.first().map(|r| r.settings.as_str()).unwrap_or(""));

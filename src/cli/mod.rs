@@ -64,7 +64,11 @@ impl RawArgs {
     pub fn load_options(&self) -> Result<vrt_core::io::LoadOptions> {
         let mut o = vrt_core::io::LoadOptions::default();
         if let Some(d) = &self.raw_dims {
-            let dims: Vec<u32> = d.split(['x', 'X', ',']).map(|s| s.trim().parse::<u32>()).collect::<Result<_, _>>().with_context(|| format!("--raw-dims {d:?}: expected e.g. 32x32x32"))?;
+            let dims: Vec<u32> = d
+                .split(['x', 'X', ','])
+                .map(|s| s.trim().parse::<u32>())
+                .collect::<Result<_, _>>()
+                .with_context(|| format!("--raw-dims {d:?}: expected e.g. 32x32x32"))?;
             if dims.len() != 3 {
                 bail!("--raw-dims {d:?}: expected three numbers, e.g. 32x32x32");
             }
@@ -76,7 +80,13 @@ impl RawArgs {
                 "f32" => vrt_core::VoxelType::F32,
                 t => bail!("--raw-type {t:?}: expected u8, i8, u16, i16 or f32"),
             };
-            o.raw = Some(vrt_core::io::RawSpec { dims: [dims[0], dims[1], dims[2]], voxel_type, big_endian: self.raw_big_endian, header_bytes: 0, spacing: [1.0; 3] });
+            o.raw = Some(vrt_core::io::RawSpec {
+                dims: [dims[0], dims[1], dims[2]],
+                voxel_type,
+                big_endian: self.raw_big_endian,
+                header_bytes: 0,
+                spacing: [1.0; 3],
+            });
         }
         Ok(o)
     }

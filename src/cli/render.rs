@@ -110,7 +110,8 @@ impl EffectArgs {
             s.max_layers = v;
         }
         if let Some(b) = &self.background {
-            let c: Vec<f32> = b.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().with_context(|| format!("--background {b:?}: expected r,g,b"))?;
+            let c: Vec<f32> =
+                b.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().with_context(|| format!("--background {b:?}: expected r,g,b"))?;
             if c.len() != 3 {
                 bail!("--background {b:?}: expected three numbers r,g,b");
             }
@@ -359,7 +360,10 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
     a.effects.apply(&mut scene.settings)?;
     if let Some(c) = vrt_core::placement::recenter(&mut scene) {
-        eprintln!("warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)", c.x, c.y, c.z);
+        eprintln!(
+            "warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)",
+            c.x, c.y, c.z
+        );
     }
     a.volumes.apply(&mut scene)?;
     let ctx = open_gpu(&a.gpu)?;

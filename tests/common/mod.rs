@@ -48,7 +48,14 @@ pub fn render_color_and_samples(r: &vrt::Renderer, scene: &Scene) -> (Vec<[f32; 
 /// A constant-valued f32 volume of n^3 voxels filling the unit cube [-0.5, 0.5]^3.
 pub fn constant_volume(n: u32, value: f32) -> Volume {
     let voxel = 1.0 / n as f32;
-    Volume::new("const", [n, n, n], VoxelData::F32(vec![value; (n * n * n) as usize]), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
+    Volume::new(
+        "const",
+        [n, n, n],
+        VoxelData::F32(vec![value; (n * n * n) as usize]),
+        Vec3::splat(-0.5 + 0.5 * voxel),
+        Mat3::from_diagonal(Vec3::splat(voxel)),
+        "test",
+    )
 }
 
 /// A square of side 2 in the z = 0 plane (two triangles) with one material.

@@ -92,7 +92,8 @@ impl Mesh {
     /// A mesh with one material, computing area-weighted vertex normals.
     pub fn from_triangles(name: impl Into<String>, positions: Vec<Vec3>, indices: Vec<[u32; 3]>, material: Material) -> Self {
         let n = indices.len();
-        let mut m = Self { name: name.into(), positions, normals: vec![], uvs: vec![], indices, material_ids: vec![0; n], materials: vec![material], source: None };
+        let mut m =
+            Self { name: name.into(), positions, normals: vec![], uvs: vec![], indices, material_ids: vec![0; n], materials: vec![material], source: None };
         m.compute_normals();
         m
     }

@@ -3,7 +3,7 @@
 use glam::{Mat4, Vec3};
 
 use crate::molecule::{Molecule, Representation};
-use crate::{Camera, Light, VolumeDisplay, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume};
+use crate::{Camera, Light, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume, VolumeDisplay};
 
 /// A placed volume: which volume, its world transform (applied after the volume's own grid
 /// placement) and its transfer function.
@@ -30,7 +30,7 @@ pub struct MeshInstance {
 /// A placed molecule: which molecule, its world transform, its representations and which
 /// biological assembly to build (each assembly operator places one more copy, sharing one
 /// bottom-level BVH).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MoleculeInstance {
     pub molecule: usize,
     pub transform: Mat4,
@@ -120,7 +120,10 @@ impl Scene {
             }
         }
         for (i, mi) in self.molecule_instances.iter().enumerate() {
-            let m = self.molecules.get(mi.molecule).ok_or_else(|| inv(format!("molecule instance {i} names molecule {} of {}", mi.molecule, self.molecules.len())))?;
+            let m = self
+                .molecules
+                .get(mi.molecule)
+                .ok_or_else(|| inv(format!("molecule instance {i} names molecule {} of {}", mi.molecule, self.molecules.len())))?;
             check_tf(&mi.transform, format!("molecule instance {i} ({})", m.name))?;
             for r in &mi.representations {
                 r.validate().map_err(|e| inv(format!("molecule instance {i} ({}): {e}", m.name)))?;
@@ -151,7 +154,8 @@ impl Scene {
         }
         for mi in self.mesh_instances.iter().filter(|m| m.visible) {
             if let Some((a, b)) = self.meshes.get(mi.mesh).and_then(|m| m.bounds()) {
-                let corners = (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
+                let corners =
+                    (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
                 add(&mi.transform, &mut corners.into_iter());
             }
         }
@@ -160,7 +164,8 @@ impl Scene {
             let Some((a, b)) = crate::molecule::build_geometry(m, &mi.representations).bounds() else { continue };
             let ops = m.assembly_operators(mi.assembly.as_deref()).unwrap_or_else(|_| vec![Mat4::IDENTITY]);
             for op in ops {
-                let corners = (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
+                let corners =
+                    (0..8).map(|i| Vec3::new(if i & 1 == 0 { a.x } else { b.x }, if i & 2 == 0 { a.y } else { b.y }, if i & 4 == 0 { a.z } else { b.z }));
                 add(&(mi.transform * op), &mut corners.into_iter());
             }
         }

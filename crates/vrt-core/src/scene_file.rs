@@ -120,7 +120,8 @@ pub struct VolumeEntry {
     pub dvr: Option<bool>,
     /// true: lit DVR (gradient Blinn-Phong from the scene's lights).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lit: Option<bool>,    /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
+    pub lit: Option<bool>,
+    /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_planes: Option<Vec<crate::ClipPlane>>,
     /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
@@ -143,7 +144,8 @@ pub struct VolumeInstanceEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dvr: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lit: Option<bool>,    /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
+    pub lit: Option<bool>,
+    /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_planes: Option<Vec<crate::ClipPlane>>,
     /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
@@ -392,7 +394,11 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 (None, None) => Ok(TransferFunction::preset(Preset::Grey, &vol.stats)),
             }
         };
-        let make_display = |iso: Option<&Vec<crate::Isosurface>>, dvr: Option<bool>, lit: Option<bool>, planes: Option<&Vec<crate::ClipPlane>>, clip_box: Option<crate::ClipBox>| crate::VolumeDisplay {
+        let make_display = |iso: Option<&Vec<crate::Isosurface>>,
+                            dvr: Option<bool>,
+                            lit: Option<bool>,
+                            planes: Option<&Vec<crate::ClipPlane>>,
+                            clip_box: Option<crate::ClipBox>| crate::VolumeDisplay {
             dvr: dvr.unwrap_or(true),
             isosurfaces: iso.cloned().unwrap_or_default(),
             lit: lit.unwrap_or(false),
@@ -420,7 +426,12 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             }
             None => {
                 let transform = spec_matrix(e.transform.as_ref()).map_err(ctx)?;
-                instances.push((transform, make_tf(e.transfer.as_ref())?, e.visible.unwrap_or(true), make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box)));
+                instances.push((
+                    transform,
+                    make_tf(e.transfer.as_ref())?,
+                    e.visible.unwrap_or(true),
+                    make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box),
+                ));
             }
         }
         scene.volumes.push(vol);
@@ -688,7 +699,11 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             e.instances = Some(
                 insts
                     .iter()
-                    .map(|mi| MeshInstanceEntry { visible: (!mi.visible).then_some(false), transform: TransformSpec::from_mat4(&mi.transform), material: mi.material_override })
+                    .map(|mi| MeshInstanceEntry {
+                        visible: (!mi.visible).then_some(false),
+                        transform: TransformSpec::from_mat4(&mi.transform),
+                        material: mi.material_override,
+                    })
                     .collect(),
             );
         }
@@ -761,7 +776,9 @@ mod tests {
 
     #[test]
     fn transform_roundtrip() {
-        let m = Mat4::from_translation(Vec3::new(1.0, -2.0, 3.0)) * Mat4::from_mat3(rotation_from_deg([10.0, 20.0, 30.0])) * Mat4::from_scale(Vec3::new(2.0, 2.0, 2.0));
+        let m = Mat4::from_translation(Vec3::new(1.0, -2.0, 3.0))
+            * Mat4::from_mat3(rotation_from_deg([10.0, 20.0, 30.0]))
+            * Mat4::from_scale(Vec3::new(2.0, 2.0, 2.0));
         let s = TransformSpec::from_mat4(&m).unwrap();
         assert!(s.matrix.is_none());
         assert_eq!(s.scale, Some(Scale::Uniform(2.0)));

@@ -7,8 +7,16 @@ use serde::{Deserialize, Serialize};
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum Light {
     /// Light arriving from direction `-direction` (i.e. `direction` points from the light into the scene).
-    Directional { direction: Vec3, color: [f32; 3], intensity: f32 },
-    Point { position: Vec3, color: [f32; 3], intensity: f32 },
+    Directional {
+        direction: Vec3,
+        color: [f32; 3],
+        intensity: f32,
+    },
+    Point {
+        position: Vec3,
+        color: [f32; 3],
+        intensity: f32,
+    },
 }
 
 impl Light {

@@ -53,10 +53,7 @@ impl TransferFunction {
 
     /// Grey ramp over `[lo, hi]`: transparent black to white with the given peak opacity.
     pub fn grey(lo: f32, hi: f32, max_alpha: f32) -> Self {
-        Self::new(vec![
-            ControlPoint { value: lo, rgba: [0.0, 0.0, 0.0, 0.0] },
-            ControlPoint { value: hi, rgba: [1.0, 1.0, 1.0, max_alpha] },
-        ])
+        Self::new(vec![ControlPoint { value: lo, rgba: [0.0, 0.0, 0.0, 0.0] }, ControlPoint { value: hi, rgba: [1.0, 1.0, 1.0, max_alpha] }])
     }
 
     /// Density preset for cryo-EM maps: zero below `mean + k*rms`, ramping to a warm opaque

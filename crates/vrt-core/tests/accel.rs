@@ -59,7 +59,12 @@ fn small_volume(name: &str, dims: [u32; 3], origin: Vec3, axes: Mat3) -> Volume 
 /// A skewed grid (non-orthogonal axes) and an axis-aligned one.
 fn test_volumes() -> Vec<Volume> {
     vec![
-        small_volume("skewed", [6, 5, 4], Vec3::new(0.3, -0.2, 0.1), Mat3::from_cols(Vec3::new(0.2, 0.0, 0.0), Vec3::new(0.06, 0.25, 0.0), Vec3::new(0.03, -0.05, 0.3))),
+        small_volume(
+            "skewed",
+            [6, 5, 4],
+            Vec3::new(0.3, -0.2, 0.1),
+            Mat3::from_cols(Vec3::new(0.2, 0.0, 0.0), Vec3::new(0.06, 0.25, 0.0), Vec3::new(0.03, -0.05, 0.3)),
+        ),
         vrt_core::bucky::bucky_ball(8),
     ]
 }
@@ -118,7 +123,8 @@ fn random_ray(rng: &mut StdRng, targets: &[Vec3]) -> (Vec3, Vec3) {
 }
 
 fn targets(s: &Scene) -> Vec<Vec3> {
-    let mut v: Vec<Vec3> = s.mesh_instances.iter().filter_map(|mi| s.meshes[mi.mesh].bounds().map(|(lo, hi)| mi.transform.transform_point3((lo + hi) * 0.5))).collect();
+    let mut v: Vec<Vec3> =
+        s.mesh_instances.iter().filter_map(|mi| s.meshes[mi.mesh].bounds().map(|(lo, hi)| mi.transform.transform_point3((lo + hi) * 0.5))).collect();
     v.extend(s.volume_instances.iter().map(|vi| {
         let (lo, hi) = s.volumes[vi.volume].world_bounds();
         vi.transform.transform_point3((lo + hi) * 0.5)
@@ -186,7 +192,9 @@ fn check_intervals(s: &Scene, acc: &SceneAccel, o: Vec3, d: Vec3, t0: f32, t1: f
     let cmp = |p: &[VolumeInterval], q: &[VolumeInterval]| {
         for x in p {
             match q.iter().find(|y| y.instance == x.instance) {
-                Some(y) => assert!((x.t_enter - y.t_enter).abs() <= tol(x.t_enter) && (x.t_exit - y.t_exit).abs() <= tol(x.t_exit), "interval ends differ: {}", ctx()),
+                Some(y) => {
+                    assert!((x.t_enter - y.t_enter).abs() <= tol(x.t_enter) && (x.t_exit - y.t_exit).abs() <= tol(x.t_exit), "interval ends differ: {}", ctx())
+                }
                 None => assert!(x.t_exit - x.t_enter <= tol(x.t_exit), "interval missing: {}", ctx()),
             }
         }
@@ -213,7 +221,9 @@ fn run_rays(s: &Scene, acc: &SceneAccel, seed: u64, n: usize) -> (usize, usize) 
     let (mut hits, mut vols) = (0, 0);
     for i in 0..2 * n {
         let (o, d) = random_ray(&mut rng, &tg);
-        let (t0, t1) = if i < n { (0.0, f32::INFINITY) } else {
+        let (t0, t1) = if i < n {
+            (0.0, f32::INFINITY)
+        } else {
             let a = rng.random_range(0.0..4.0);
             (a, a + rng.random_range(0.05..5.0))
         };

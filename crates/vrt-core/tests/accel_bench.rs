@@ -37,7 +37,10 @@ fn blas_presets() {
         ("medium", BvhBuildParams::medium_build()),
         ("slow", BvhBuildParams::slow_build()),
     ];
-    println!("{:<10} {:<10} {:>6} {:>6} {:>5} {:>11} {:>11} {:>8} {:>8} {:>9}", "mesh", "preset", "tris", "nodes", "depth", "core build", "total build", "nodes/r", "tris/r", "ns/ray");
+    println!(
+        "{:<10} {:<10} {:>6} {:>6} {:>5} {:>11} {:>11} {:>8} {:>8} {:>9}",
+        "mesh", "preset", "tris", "nodes", "depth", "core build", "total build", "nodes/r", "tris/r", "ns/ray"
+    );
     for name in ["spot", "bunny_npm", "1crn"] {
         let m = mesh(name);
         let (lo, hi) = m.bounds().unwrap();
@@ -47,11 +50,13 @@ fn blas_presets() {
         s.mesh_instances.push(MeshInstance { mesh: 0, transform: Mat4::IDENTITY, material_override: None, visible: true });
         // Rays from a sphere around the mesh towards points near its centre.
         let mut rng = StdRng::seed_from_u64(1);
-        let rays: Vec<(Vec3, Vec3)> = (0..100_000).map(|_| {
-            let o = c + unit_vec(&mut rng) * 2.0 * r;
-            let t = c + unit_vec(&mut rng) * rng.random_range(0.0..0.7) * r;
-            (o, (t - o).normalize())
-        }).collect();
+        let rays: Vec<(Vec3, Vec3)> = (0..100_000)
+            .map(|_| {
+                let o = c + unit_vec(&mut rng) * 2.0 * r;
+                let t = c + unit_vec(&mut rng) * rng.random_range(0.0..0.7) * r;
+                (o, (t - o).normalize())
+            })
+            .collect();
         for (pname, p) in presets {
             let params = AccelParams { blas: p, parallel: false, ..Default::default() };
             // Best of 5 builds.
@@ -74,9 +79,16 @@ fn blas_presets() {
             let b = &acc.stats.blas[0];
             println!(
                 "{:<10} {:<10} {:>6} {:>6} {:>5} {:>9.2}ms {:>9.2}ms {:>8.2} {:>8.2} {:>9.0}",
-                name, pname, b.triangle_count, b.node_count, b.depth,
-                best.0.as_secs_f64() * 1e3, best.1.as_secs_f64() * 1e3,
-                nodes as f64 / rays.len() as f64, tris as f64 / rays.len() as f64, ns
+                name,
+                pname,
+                b.triangle_count,
+                b.node_count,
+                b.depth,
+                best.0.as_secs_f64() * 1e3,
+                best.1.as_secs_f64() * 1e3,
+                nodes as f64 / rays.len() as f64,
+                tris as f64 / rays.len() as f64,
+                ns
             );
         }
     }

@@ -74,7 +74,8 @@ fn replay(target: &str, data: &[u8]) {
 #[test]
 fn regression_corpus_replays_cleanly() {
     let dir = corpus_dir();
-    let mut targets: Vec<_> = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())).map(|e| e.unwrap().path()).filter(|p| p.is_dir()).collect();
+    let mut targets: Vec<_> =
+        std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())).map(|e| e.unwrap().path()).filter(|p| p.is_dir()).collect();
     targets.sort();
     let mut count = 0;
     for t in &targets {

@@ -36,7 +36,11 @@ fn brute_force(scene: &Scene, o: Vec3, d: Vec3) -> Option<f32> {
         for op in m.assembly_operators(mi.assembly.as_deref()).unwrap() {
             let w2o = (mi.transform * op).inverse();
             let (oo, od) = (w2o.transform_point3(o), w2o.transform_vector3(d));
-            let ivs = g.spheres.iter().filter_map(|s| sphere_interval(s.center, s.radius, oo, od)).chain(g.cylinders.iter().filter_map(|c| cylinder_interval(c.p0, c.p1, c.radius, oo, od)));
+            let ivs = g
+                .spheres
+                .iter()
+                .filter_map(|s| sphere_interval(s.center, s.radius, oo, od))
+                .chain(g.cylinders.iter().filter_map(|c| cylinder_interval(c.p0, c.p1, c.radius, oo, od)));
             for iv in ivs {
                 if let Some((t, _)) = iv.nearest(0.0, best.unwrap_or(f32::INFINITY)) {
                     best = Some(t);

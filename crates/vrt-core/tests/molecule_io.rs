@@ -23,9 +23,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
-use vrt_core::molecule::{
-    bonds, load_molecule, load_molecule_with, mmcif, AltLocPolicy, Atom, BondSource, Element, Molecule, MoleculeOptions,
-};
+use vrt_core::molecule::{bonds, load_molecule, load_molecule_with, mmcif, AltLocPolicy, Atom, BondSource, Element, Molecule, MoleculeOptions};
 use vrt_core::{LoadError, LoadErrorKind};
 
 fn data(name: &str) -> PathBuf {
@@ -190,8 +188,7 @@ fn distance_bonds_agree_with_conect() {
         assert_eq!(found, intra.len(), "{f}: CONECT pairs inside a ligand that distance bonding misses");
         // 2. Inside HETATM residues that have CONECT records, every distance bond is a CONECT pair
         //    (the distance bonder invents no bond inside a ligand).
-        let covered: HashSet<(String, i32)> =
-            intra.iter().map(|&[a, _]| (m.atoms[a as usize].chain.clone(), m.atoms[a as usize].residue_seq)).collect();
+        let covered: HashSet<(String, i32)> = intra.iter().map(|&[a, _]| (m.atoms[a as usize].chain.clone(), m.atoms[a as usize].residue_seq)).collect();
         let extra: Vec<[u32; 2]> = dist
             .iter()
             .copied()
@@ -266,7 +263,7 @@ END
     let m = load_molecule(&p).unwrap();
     assert_eq!(m.bond_source, BondSource::Distance);
     assert_eq!(m.bonds, vec![[0, 1], [0, 2], [0, 3]]); // distance 0-1, 0-3 plus CONECT 0-2
-    // No records and no distance bonding: no bonds.
+                                                       // No records and no distance bonding: no bonds.
     let m = load_molecule_with(&write("noconect.pdb", pdb.replace("CONECT", "REMARK").as_bytes()), &no_distance()).unwrap();
     assert_eq!(m.bond_source, BondSource::None);
     assert!(m.bonds.is_empty());
@@ -332,8 +329,19 @@ fn altloc_policies() {
 fn cif_atoms(rows: &[&str]) -> String {
     let mut s = String::from("data_TEST\n#\nloop_\n");
     for c in [
-        "group_PDB", "id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id", "auth_asym_id", "auth_seq_id", "Cartn_x", "Cartn_y",
-        "Cartn_z", "occupancy", "pdbx_PDB_model_num",
+        "group_PDB",
+        "id",
+        "type_symbol",
+        "label_atom_id",
+        "label_alt_id",
+        "label_comp_id",
+        "auth_asym_id",
+        "auth_seq_id",
+        "Cartn_x",
+        "Cartn_y",
+        "Cartn_z",
+        "occupancy",
+        "pdbx_PDB_model_num",
     ] {
         s += &format!("_atom_site.{c}\n");
     }
@@ -480,8 +488,8 @@ fn assembly_operator_products() {
     assert_eq!(a.id, "1");
     assert_eq!(a.parts.len(), 1);
     assert_eq!(a.parts[0].chains, ["X"]); // label asyms A, B are both author chain X
-    // (1-3)(4-5): M1·M4, M1·M5, M2·M4, M2·M5, M3·M4, M3·M5 (the right factor applies first): the
-    // origin goes to R_i (t_j, 0, 0). R1 (90°) maps x to y, R2 (180°) x to -x, R3 (270°) x to -y.
+                                          // (1-3)(4-5): M1·M4, M1·M5, M2·M4, M2·M5, M3·M4, M3·M5 (the right factor applies first): the
+                                          // origin goes to R_i (t_j, 0, 0). R1 (90°) maps x to y, R2 (180°) x to -x, R3 (270°) x to -y.
     let want = [(0.0, 10.0), (0.0, 20.0), (-10.0, 0.0), (-20.0, 0.0), (0.0, -10.0), (0.0, -20.0)];
     assert_eq!(a.operators.len(), 6);
     for (op, (x, y)) in a.operators.iter().zip(want) {

@@ -11,9 +11,10 @@
 //!   more than the model: only the best-ordered atoms reach it.
 //! - 3ek3: 546 of 1,705 atoms inside the box (the cube covers about a third of the model);
 //!   17.6% above the 1% level (2.13), 20.5% above mean + 1 sd (0.43). The grid is read in bohr
-//!   (positive counts); read as Å (what `../shared/data/README.md` suggests) only 1.3% of the atoms
+//!   (positive counts); read as Å (what the data provenance notes suggest) only 1.3% of the atoms
 //!   in the box are above the 1% level, i.e. chance, so bohr is right; but the fit is weaker
 //!   than 3pqr's, and no other scale or axis order does better (scanned 0.3..3x, both orders).
+//!
 //! The asserts keep a margin under these numbers and stay far above chance.
 
 use std::path::PathBuf;
@@ -65,7 +66,11 @@ fn fit_with(map: &str, model: &str, opts: &vrt_core::io::LoadOptions) -> (usize,
     let above = vals.iter().filter(|&&x| x >= level).count();
     let sigma1 = (v.stats.mean + v.stats.std) as f32;
     let above1 = vals.iter().filter(|&&x| x >= sigma1).count();
-    eprintln!("{model} in {map}: {} of {} atoms inside the map box, {above} above the 1% level {level}, {above1} above mean + 1 sd {sigma1}", vals.len(), m.atoms.len());
+    eprintln!(
+        "{model} in {map}: {} of {} atoms inside the map box, {above} above the 1% level {level}, {above1} above mean + 1 sd {sigma1}",
+        vals.len(),
+        m.atoms.len()
+    );
     let n = vals.len().max(1) as f64;
     (vals.len(), above as f64 / n, above1 as f64 / n)
 }

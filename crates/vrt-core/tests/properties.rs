@@ -20,7 +20,10 @@ fn unit() -> impl Strategy<Value = Vec3> {
 /// Rotation, non-uniform scale, a second rotation (shear) and translation.
 fn transform() -> impl Strategy<Value = Mat4> {
     (unit(), 0.0f32..6.3, (0.05f32..20.0, 0.05f32..20.0, 0.05f32..20.0), unit(), 0.0f32..6.3, vec3(100.0)).prop_map(|(a1, r1, s, a2, r2, t)| {
-        Mat4::from_translation(t) * Mat4::from_quat(Quat::from_axis_angle(a1, r1)) * Mat4::from_scale(Vec3::new(s.0, s.1, s.2)) * Mat4::from_quat(Quat::from_axis_angle(a2, r2))
+        Mat4::from_translation(t)
+            * Mat4::from_quat(Quat::from_axis_angle(a1, r1))
+            * Mat4::from_scale(Vec3::new(s.0, s.1, s.2))
+            * Mat4::from_quat(Quat::from_axis_angle(a2, r2))
     })
 }
 
@@ -86,8 +89,8 @@ fn soup() -> impl Strategy<Value = Mesh> {
         for (a, e1, e2, kind) in ts {
             let b = p.len() as u32;
             match kind {
-                0 => p.extend([a, a, a]),                         // a point
-                1 => p.extend([a, a + e1, a + e1 * 2.0]),         // a line
+                0 => p.extend([a, a, a]),                 // a point
+                1 => p.extend([a, a + e1, a + e1 * 2.0]), // a line
                 2 if b > 0 => {
                     // a duplicate of the previous triangle (scanned meshes have them)
                     idx.push(*idx.last().unwrap());
@@ -103,23 +106,30 @@ fn soup() -> impl Strategy<Value = Mesh> {
 
 fn scene() -> impl Strategy<Value = Scene> {
     let inst = (0usize..2, prop::bool::weighted(0.3), transform().prop_map(|m| m * Mat4::from_scale(Vec3::splat(0.01))));
-    (soup(), soup(), prop::collection::vec(inst, 1..12), prop::collection::vec((prop::bool::ANY, vec3(1.0)), 0..6), 1usize..200).prop_map(|(a, b, insts, vols, dup)| {
-        let mut s = Scene::default();
-        s.meshes = vec![a, b];
-        for (mesh, same, t) in insts {
-            // `same`: an instance at the same place as the first (coincident instances).
-            let transform = if same { Mat4::IDENTITY } else { Mat4::from_translation(t.w_axis.truncate()) * Mat4::from_quat(Quat::from_mat4(&t)) };
-            s.mesh_instances.push(MeshInstance { mesh, transform, material_override: None, visible: true });
-        }
-        s.volumes.push(Volume::new("v", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::splat(-0.25), glam::Mat3::from_diagonal(Vec3::splat(0.5)), "test"));
-        for (stack, at) in vols {
-            let n = if stack { dup } else { 1 };
-            for _ in 0..n {
-                s.volume_instances.push(VolumeInstance { volume: 0, transform: Mat4::from_translation(at), transfer: TransferFunction::grey(0.0, 1.0, 1.0), visible: true, display: Default::default() });
+    (soup(), soup(), prop::collection::vec(inst, 1..12), prop::collection::vec((prop::bool::ANY, vec3(1.0)), 0..6), 1usize..200).prop_map(
+        |(a, b, insts, vols, dup)| {
+            let mut s = Scene { meshes: vec![a, b], ..Default::default() };
+            for (mesh, same, t) in insts {
+                // `same`: an instance at the same place as the first (coincident instances).
+                let transform = if same { Mat4::IDENTITY } else { Mat4::from_translation(t.w_axis.truncate()) * Mat4::from_quat(Quat::from_mat4(&t)) };
+                s.mesh_instances.push(MeshInstance { mesh, transform, material_override: None, visible: true });
             }
-        }
-        s
-    })
+            s.volumes.push(Volume::new("v", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::splat(-0.25), glam::Mat3::from_diagonal(Vec3::splat(0.5)), "test"));
+            for (stack, at) in vols {
+                let n = if stack { dup } else { 1 };
+                for _ in 0..n {
+                    s.volume_instances.push(VolumeInstance {
+                        volume: 0,
+                        transform: Mat4::from_translation(at),
+                        transfer: TransferFunction::grey(0.0, 1.0, 1.0),
+                        visible: true,
+                        display: Default::default(),
+                    });
+                }
+            }
+            s
+        },
+    )
 }
 
 proptest! {

@@ -39,9 +39,9 @@ fn device_files_are_refused_under_every_extension() {
         std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
         let t = std::time::Instant::now();
         let msg = match ext {
-            "obj" => load_mesh(&link).err().expect("obj").to_string(),
-            "toml" => vrt_core::scene_file::load_scene(&link).err().expect("toml").to_string(),
-            _ => load_volume(&link).err().expect(ext).to_string(),
+            "obj" => load_mesh(&link).expect_err("obj").to_string(),
+            "toml" => vrt_core::scene_file::load_scene(&link).expect_err("toml").to_string(),
+            _ => load_volume(&link).expect_err(ext).to_string(),
         };
         assert!(msg.contains("not a regular file"), "{ext}: {msg}");
         assert!(msg.contains(&*link.to_string_lossy()), "{ext}: the message names the file: {msg}");
@@ -55,7 +55,7 @@ fn device_files_are_refused_under_every_extension() {
 fn nrrd_detached_data_size_checked_before_reading() {
     write("short.raw", &[0u8; 10]);
     let p = write("short.nhdr", b"NRRD0004\ntype: float\ndimension: 3\nsizes: 512 512 512\nendian: little\nencoding: raw\ndata file: short.raw\n\n");
-    let e = load_volume(&p).err().expect("short data");
+    let e = load_volume(&p).expect_err("short data");
     let msg = e.to_string();
     assert!(matches!(e.kind, LoadErrorKind::Truncated(_)), "{msg}");
     assert!(msg.contains("need 536870912 data bytes") && msg.contains("has only 10"), "{msg}");
@@ -72,7 +72,7 @@ fn obj_with_one_very_long_line_is_refused() {
     }
     text.push('\n');
     let p = write("long_line.obj", text.as_bytes());
-    let e = load_mesh(&p).err().expect("long line");
+    let e = load_mesh(&p).expect_err("long line");
     assert!(matches!(e.kind, LoadErrorKind::TooLarge(_)) && e.to_string().contains("line 4"), "{e}");
 }
 
@@ -88,9 +88,9 @@ fn nrrd_with_spacings(name: &str, spacings: &str) -> PathBuf {
 /// Before: `spacings: -1 nan 0` loaded with spacing 1 on the bad axes, without a word.
 #[test]
 fn nrrd_bad_spacings_are_named() {
-    let e = load_volume(&nrrd_with_spacings("sp_bad.nrrd", "-1 nan 0")).err().expect("zero spacing").to_string();
+    let e = load_volume(&nrrd_with_spacings("sp_bad.nrrd", "-1 nan 0")).expect_err("zero spacing").to_string();
     assert!(e.contains("spacings") && e.contains("axis 2"), "{e}");
-    let e = load_volume(&nrrd_with_spacings("sp_inf.nrrd", "1 inf 1")).err().expect("infinite spacing").to_string();
+    let e = load_volume(&nrrd_with_spacings("sp_inf.nrrd", "1 inf 1")).expect_err("infinite spacing").to_string();
     assert!(e.contains("axis 1"), "{e}");
     // NaN is NRRD's "unknown": unit spacing, said in the format string.
     let v = load_volume(&nrrd_with_spacings("sp_nan.nrrd", "2 nan 3")).unwrap();
@@ -137,16 +137,16 @@ fn far_placements_are_named_errors() {
     assert!(load_volume(&ok).is_ok());
     let mut b = small_mrc();
     set_i32(&mut b, 5, i32::MIN);
-    let e = load_volume(&write("nstart.mrc", &b)).err().expect("NSTART 2^31").to_string();
+    let e = load_volume(&write("nstart.mrc", &b)).expect_err("NSTART 2^31").to_string();
     assert!(e.contains("NSTART") && e.contains("voxels from the origin"), "{e}");
     let mut b = small_mrc();
     set_f32(&mut b, 50, 1e38);
-    let e = load_volume(&write("origin.mrc", &b)).err().expect("ORIGIN 1e38").to_string();
+    let e = load_volume(&write("origin.mrc", &b)).expect_err("ORIGIN 1e38").to_string();
     assert!(e.contains("ORIGIN"), "{e}");
     // The same through the text formats.
     let dx = "object 1 class gridpositions counts 2 2 2\norigin 1e38 0 0\ndelta 1 0 0\ndelta 0 1 0\ndelta 0 0 1\n\
               object 2 class gridconnections counts 2 2 2\nobject 3 class array type double rank 0 items 8 data follows\n1 2 3 4 5 6 7 8\n";
-    let e = load_volume(&write("far.dx", dx.as_bytes())).err().expect("DX origin 1e38").to_string();
+    let e = load_volume(&write("far.dx", dx.as_bytes())).expect_err("DX origin 1e38").to_string();
     assert!(e.contains("origin"), "{e}");
     // A large but resolvable offset still loads: 1000 voxels out.
     let mut b = small_mrc();
@@ -159,7 +159,7 @@ fn far_placements_are_named_errors() {
 #[test]
 fn memory_cap_applies_before_reading() {
     let p = write("cap.mrc", &small_mrc());
-    let e = load_volume_with(&p, &LoadOptions { max_bytes: 4, ..Default::default() }).err().expect("over the cap");
+    let e = load_volume_with(&p, &LoadOptions { max_bytes: 4, ..Default::default() }).expect_err("over the cap");
     assert!(matches!(e.kind, LoadErrorKind::TooLarge(_)), "{e}");
 }
 
@@ -225,10 +225,12 @@ fn coincident_triangles_build() {
 #[test]
 fn fan_polygon_builds() {
     let n = 800;
-    let p: Vec<Vec3> = (0..n).map(|i| {
-        let a = i as f32 / n as f32 * std::f32::consts::TAU;
-        Vec3::new(a.cos(), a.sin(), 0.0)
-    }).collect();
+    let p: Vec<Vec3> = (0..n)
+        .map(|i| {
+            let a = i as f32 / n as f32 * std::f32::consts::TAU;
+            Vec3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
     let idx: Vec<[u32; 3]> = (1..n as u32 - 1).map(|i| [0, i, i + 1]).collect();
     check_scene(&mesh_scene(Mesh::from_triangles("fan", p, idx, Material::default())));
     // The same fan as an OBJ face line through the loader.
@@ -268,7 +270,13 @@ fn coincident_instances_build() {
     let v = Volume::new("v", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::splat(-0.25), Mat3::from_diagonal(Vec3::splat(0.5)), "test");
     s.volumes.push(v);
     for _ in 0..1000 {
-        s.volume_instances.push(VolumeInstance { volume: 0, transform: Mat4::IDENTITY, transfer: TransferFunction::grey(0.0, 255.0, 1.0), visible: true, display: Default::default() });
+        s.volume_instances.push(VolumeInstance {
+            volume: 0,
+            transform: Mat4::IDENTITY,
+            transfer: TransferFunction::grey(0.0, 255.0, 1.0),
+            visible: true,
+            display: Default::default(),
+        });
     }
     check_scene(&s);
     // And 1,000 mesh instances at one place.
@@ -290,7 +298,7 @@ fn far_instance_is_named_before_the_camera() {
     v.source = Some(PathBuf::from("maps/far.mrc"));
     s.add_volume(v, Mat4::from_translation(Vec3::splat(1e37)), TransferFunction::grey(0.0, 255.0, 1.0));
     s.fit_camera();
-    let e = s.validate().err().expect("far instance").to_string();
+    let e = s.validate().expect_err("far instance").to_string();
     assert!(e.contains("volume instance 0") && e.contains("far") && e.contains("maps/far.mrc") && e.contains("voxels from the world origin"), "{e}");
     // Moved back within reach, it validates; recenter() leaves such a scene alone.
     s.volume_instances[0].transform = Mat4::from_translation(Vec3::splat(100.0));

@@ -24,7 +24,10 @@ fn close_mat(a: &Mat4, b: &Mat4) -> bool {
 fn same_tf(a: &TransferFunction, b: &TransferFunction) -> bool {
     a.points.len() == b.points.len()
         && (a.opacity_scale - b.opacity_scale).abs() < 1e-6
-        && a.points.iter().zip(&b.points).all(|(p, q)| (p.value - q.value).abs() <= 1e-6 * p.value.abs().max(1.0) && p.rgba.iter().zip(q.rgba).all(|(x, y)| (x - y).abs() < 1e-6))
+        && a.points
+            .iter()
+            .zip(&b.points)
+            .all(|(p, q)| (p.value - q.value).abs() <= 1e-6 * p.value.abs().max(1.0) && p.rgba.iter().zip(q.rgba).all(|(x, y)| (x - y).abs() < 1e-6))
 }
 
 /// Asserts that two scenes have the same content.
@@ -192,7 +195,13 @@ fn round_trip_default_scene() {
         transform: Mat4::from_rotation_x(0.3) * Mat4::from_scale(Vec3::new(1.0, 2.0, 3.0)),
         transfer: TransferFunction::grey(0.0, 200.0, 0.4),
         visible: false,
-        display: vrt_core::VolumeDisplay { dvr: false, isosurfaces: vec![vrt_core::Isosurface { opacity: 0.5, color: [0.2, 0.4, 0.6], ..vrt_core::Isosurface::new(100.0) }], lit: true, clip_planes: vec![vrt_core::ClipPlane { point: [1.0, 2.0, 3.0], normal: [0.0, 0.0, -1.0] }], clip_box: Some(vrt_core::ClipBox { min: [0.0, 1.0, 2.0], max: [10.0, 11.0, 12.0] }) },
+        display: vrt_core::VolumeDisplay {
+            dvr: false,
+            isosurfaces: vec![vrt_core::Isosurface { opacity: 0.5, color: [0.2, 0.4, 0.6], ..vrt_core::Isosurface::new(100.0) }],
+            lit: true,
+            clip_planes: vec![vrt_core::ClipPlane { point: [1.0, 2.0, 3.0], normal: [0.0, 0.0, -1.0] }],
+            clip_box: Some(vrt_core::ClipBox { min: [0.0, 1.0, 2.0], max: [10.0, 11.0, 12.0] }),
+        },
     });
     s.mesh_instances[0].material_override = Some(Material { diffuse: [0.9, 0.2, 0.1], specular: [0.5; 3], shininess: 10.0, opacity: 0.5 });
     let mut shear = Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0));

@@ -15,14 +15,14 @@
 
 use vrt_core::{Camera, RenderSettings, Scene, TransferFunction};
 
+use crate::gpu_error::{scoped, DeviceHealth, ErrorScope};
 use crate::layout::*;
-use crate::passes::primary::PrimaryPass;
 use crate::passes::ao_volume::AoVolumePass;
 use crate::passes::macrocells::MacrocellPass;
+use crate::passes::primary::PrimaryPass;
 use crate::scene_gpu::{classify_job, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
-use crate::gpu_error::{scoped, DeviceHealth, ErrorScope};
 use crate::GpuError;
 
 /// How volume AO is computed (surface AO always traces rays).
@@ -140,7 +140,11 @@ impl Renderer {
     pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, GpuError> {
         self.check_device()?;
         let bytes = width as u64 * height as u64 * 20;
-        scoped(&self.device, || format!("a {width}x{height} render target ({})", vrt_core::io::human_bytes(bytes)), || RenderTarget::new(&self.device, width, height))?
+        scoped(
+            &self.device,
+            || format!("a {width}x{height} render target ({})", vrt_core::io::human_bytes(bytes)),
+            || RenderTarget::new(&self.device, width, height),
+        )?
     }
 
     /// Replaces the transfer function of volume instance `instance`: rewrites its LUT and
@@ -148,7 +152,9 @@ impl Renderer {
     pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<(), GpuError> {
         self.check_device()?;
         let info = *scene.volume_info.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
-        tf.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", scene.instance_volume[instance]), source }))?;
+        tf.validate().map_err(|source| {
+            GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", scene.instance_volume[instance]), source })
+        })?;
         let lut = crate::scene_gpu::instance_lut(tf, &scene.displays[instance]);
         let base = info.atlas_offset[3] as u64;
         self.queue.write_buffer(&scene.lut_buffer, base * 16, bytemuck::cast_slice(&lut));
@@ -323,10 +329,20 @@ impl Renderer {
         let [nx, ny, nz] = slot.dims;
         let pitch = nx.div_ceil(256) * 256;
         let size = pitch as u64 * ny as u64 * nz as u64;
-        let buf = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("ao readback"), size, usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ao readback"),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture: &scene.ao_atlas, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset }, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyTextureInfo {
+                texture: &scene.ao_atlas,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
+                aspect: wgpu::TextureAspect::All,
+            },
             wgpu::TexelCopyBufferInfo { buffer: &buf, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(pitch), rows_per_image: Some(ny) } },
             wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
         );

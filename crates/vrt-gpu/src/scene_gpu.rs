@@ -317,7 +317,9 @@ impl PreparedScene {
             ("surface instances", (mesh_instances.len() * 112) as u64),
         ] {
             if bytes > max_buf {
-                return Err(GpuError::Limits(format!("{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh or molecule")));
+                return Err(GpuError::Limits(format!(
+                    "{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh or molecule"
+                )));
             }
         }
         let atlas_scope = crate::gpu_error::ErrorScope::push(device);
@@ -347,7 +349,12 @@ impl PreparedScene {
             };
             let [nx, ny, nz] = v.dims;
             queue.write_texture(
-                wgpu::TexelCopyTextureInfo { texture: &atlas, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset }, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &atlas,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
+                    aspect: wgpu::TextureAspect::All,
+                },
                 &bytes,
                 wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nx * texel as u32), rows_per_image: Some(ny) },
                 wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
@@ -401,7 +408,9 @@ impl PreparedScene {
         }
         let bz = bz.max(1);
         if bz > max3d {
-            return Err(GpuError::Limits(format!("the AO volumes stack to {bz} slices but this GPU's largest 3D texture is {max3d}; turn AO off or use fewer volumes")));
+            return Err(GpuError::Limits(format!(
+                "the AO volumes stack to {bz} slices but this GPU's largest 3D texture is {max3d}; turn AO off or use fewer volumes"
+            )));
         }
         for (k, slot) in ao_slots.iter().enumerate() {
             if let Some(sl) = slot {
@@ -483,7 +492,13 @@ impl PreparedScene {
         let minmax_buffer = storage_buffer(device, "macrocell ranges", &vec![[0f32; 2]; minmax_len as usize]);
         for (i, c) in cells_of.iter().enumerate() {
             if let (Some((d, base)), Some(slot)) = (c, slots[i]) {
-                let job = MacrocellJob { dims: [slot.dims[0], slot.dims[1], slot.dims[2], slot.z_offset], mc_dims: [d[0], d[1], d[2], 0], lut: [0.0; 4], misc: [MACROCELL, *base, 0, 0], iso_levels: [[0.0; 4]; 2] };
+                let job = MacrocellJob {
+                    dims: [slot.dims[0], slot.dims[1], slot.dims[2], slot.z_offset],
+                    mc_dims: [d[0], d[1], d[2], 0],
+                    lut: [0.0; 4],
+                    misc: [MACROCELL, *base, 0, 0],
+                    iso_levels: [[0.0; 4]; 2],
+                };
                 mc_pass.run(device, queue, &atlas_view, &minmax_buffer, &lut_buffer, &macrocell_buffer, &job, false);
             }
         }
@@ -518,10 +533,27 @@ impl PreparedScene {
         let gpu_bytes = atlas_bytes
             + ao_bytes
             + minmax_buffer.size()
-            + [&nodes, &tris, &attrs, &minst, &vinst, &mats, &lbuf, &volume_info_buffer, &lut_buffer, &macrocell_buffer, &frame_buffer, &spheres, &cylinders, &prim_refs, &isos, &clips]
-                .iter()
-                .map(|b| b.size())
-                .sum::<u64>();
+            + [
+                &nodes,
+                &tris,
+                &attrs,
+                &minst,
+                &vinst,
+                &mats,
+                &lbuf,
+                &volume_info_buffer,
+                &lut_buffer,
+                &macrocell_buffer,
+                &frame_buffer,
+                &spheres,
+                &cylinders,
+                &prim_refs,
+                &isos,
+                &clips,
+            ]
+            .iter()
+            .map(|b| b.size())
+            .sum::<u64>();
         Ok(Self {
             mesh_instance_count: accel.mesh_instances.len() as u32,
             volume_instance_count: accel.volume_instances.len() as u32,

@@ -59,11 +59,9 @@ pub fn compose_from(entry: &str, files: &[(&str, &str)]) -> Result<Composed, Gpu
         if stack.iter().any(|s| s == path) {
             return Err(GpuError::ShaderImport(format!("import cycle: {} -> {path}", stack.join(" -> "))));
         }
-        let text = files
-            .iter()
-            .find(|(p, _)| *p == path)
-            .map(|(_, t)| *t)
-            .ok_or_else(|| GpuError::ShaderImport(format!("shaders/{} imports shaders/{path}, which does not exist", stack.last().map(String::as_str).unwrap_or("?"))))?;
+        let text = files.iter().find(|(p, _)| *p == path).map(|(_, t)| *t).ok_or_else(|| {
+            GpuError::ShaderImport(format!("shaders/{} imports shaders/{path}, which does not exist", stack.last().map(String::as_str).unwrap_or("?")))
+        })?;
         stack.push(path.to_string());
         for (i, line) in text.lines().enumerate() {
             if let Some(dep) = parse_import(line) {
@@ -146,10 +144,8 @@ impl Shader {
     pub fn load(device: &wgpu::Device, entry: &str) -> Result<Self, GpuError> {
         let composed = compose(entry)?;
         let naga = validate(&composed)?;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(entry),
-            source: wgpu::ShaderSource::Wgsl(composed.source.clone().into()),
-        });
+        let module =
+            device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(entry), source: wgpu::ShaderSource::Wgsl(composed.source.clone().into()) });
         Ok(Self { module, naga, composed })
     }
 

@@ -256,7 +256,9 @@ pub fn transfer(obj: Option<&Bound<'_, PyAny>>, stats: &VolumeStats) -> PyResult
     let spec = match to_json(obj, "transfer")? {
         Value::String(s) => {
             let preset: Preset = serde_json::from_value(Value::String(s.clone())).map_err(|_| {
-                arg_err(format!("transfer: unknown preset {s:?} (presets: \"grey\", \"density\", \"diverging\"; vrt.Scene also takes matplotlib colormap names)"))
+                arg_err(format!(
+                    "transfer: unknown preset {s:?} (presets: \"grey\", \"density\", \"diverging\"; vrt.Scene also takes matplotlib colormap names)"
+                ))
             })?;
             TransferSpec { preset: Some(preset), ..Default::default() }
         }
@@ -271,7 +273,9 @@ pub fn transfer(obj: Option<&Bound<'_, PyAny>>, stats: &VolumeStats) -> PyResult
                         Ok(serde_json::json!({ "value": value, "rgba": rgba }))
                     }
                     obj @ Value::Object(_) => Ok(obj),
-                    other => Err(arg_err(format!("transfer point {i}: expected (value, (r, g, b, a)) or {{\"value\": v, \"rgba\": [r, g, b, a]}}, got {other}"))),
+                    other => {
+                        Err(arg_err(format!("transfer point {i}: expected (value, (r, g, b, a)) or {{\"value\": v, \"rgba\": [r, g, b, a]}}, got {other}")))
+                    }
                 })
                 .collect::<PyResult<Vec<_>>>()?;
             from_json(serde_json::json!({ "points": pts }), "transfer")?

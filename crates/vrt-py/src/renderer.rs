@@ -72,7 +72,8 @@ impl PyRenderer {
             let t0 = Instant::now();
             let prepared = st.renderer.prepare(scene).map_err(gpu_err)?;
             timing.prepare_ms = t0.elapsed().as_secs_f64() * 1e3;
-            st.cache = Some(Cached { scene_id: key.0, generation: key.1, ao_enabled: settings.ao.enabled, lights: scene.lights.clone(), prepared, target: None });
+            st.cache =
+                Some(Cached { scene_id: key.0, generation: key.1, ao_enabled: settings.ao.enabled, lights: scene.lights.clone(), prepared, target: None });
         }
         let State { renderer, cache, .. } = st;
         let c = cache.as_mut().expect("just prepared");
@@ -339,7 +340,12 @@ pub fn rust_constant_box<'py>(
                 Mat3::from_diagonal(Vec3::splat(voxel)),
                 "test",
             );
-            let spec = vrt_core::scene_file::TransformSpec { translate: Some(translate), rotate_deg: Some(rotate_deg), scale: Some(vrt_core::scene_file::Scale::PerAxis(scale)), matrix: None };
+            let spec = vrt_core::scene_file::TransformSpec {
+                translate: Some(translate),
+                rotate_deg: Some(rotate_deg),
+                scale: Some(vrt_core::scene_file::Scale::PerAxis(scale)),
+                matrix: None,
+            };
             let t = spec.to_mat4().map_err(arg_err)?;
             let mut s = Scene::default();
             s.settings.width = size;
@@ -359,7 +365,9 @@ pub fn rust_constant_box<'py>(
         })
     })?;
     match px {
-        Some(Pixels::Float(v)) => Ok(Array3::from_shape_vec((size as usize, size as usize, 4), v).map_err(|e| GpuError::new_err(e.to_string()))?.into_pyarray(py)),
+        Some(Pixels::Float(v)) => {
+            Ok(Array3::from_shape_vec((size as usize, size as usize, 4), v).map_err(|e| GpuError::new_err(e.to_string()))?.into_pyarray(py))
+        }
         _ => Err(VrtError::new_err("rust_constant_box: no float read-back")),
     }
 }

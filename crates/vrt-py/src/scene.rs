@@ -171,7 +171,10 @@ impl PyScene {
         let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
         if vrt_core::molecule::is_molecule_path(&path) {
             if given(transfer) || given(raw) || cube_units.is_some() || given(material) {
-                return Err(arg_err(format!("load {}: `transfer`, `raw`, `cube_units` and `material` do not apply to molecules (see add_molecule)", path.display())));
+                return Err(arg_err(format!(
+                    "load {}: `transfer`, `raw`, `cube_units` and `material` do not apply to molecules (see add_molecule)",
+                    path.display()
+                )));
             }
             let mut mol = py.detach(|| guard(|| vrt_core::molecule::load_molecule(&path).map_err(load_err)))?;
             if let Some(n) = name {

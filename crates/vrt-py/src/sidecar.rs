@@ -104,7 +104,14 @@ mod tests {
         let dir = temp_dir("roundtrip");
         let mut s = Scene::default();
         let data: Vec<i16> = (0..4 * 3 * 2).map(|k| k as i16 * 37 - 300).collect();
-        let vol = Volume::new("blob", [4, 3, 2], VoxelData::I16(data.clone()), Vec3::new(-1.5, 0.25, 2.0), Mat3::from_diagonal(Vec3::new(0.5, 0.75, 1.25)), "numpy int16");
+        let vol = Volume::new(
+            "blob",
+            [4, 3, 2],
+            VoxelData::I16(data.clone()),
+            Vec3::new(-1.5, 0.25, 2.0),
+            Mat3::from_diagonal(Vec3::new(0.5, 0.75, 1.25)),
+            "numpy int16",
+        );
         let tf = TransferFunction::grey(-300.0, 600.0, 0.5);
         s.add_volume(vol, Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)), tf.clone());
         let mesh = Mesh::from_triangles("tri", vec![Vec3::ZERO, Vec3::X, Vec3::new(0.1, 0.7, 0.3)], vec![[0, 1, 2]], Material::default());
@@ -138,7 +145,11 @@ mod tests {
         let mut s = Scene::default();
         let mut axes = Mat3::IDENTITY;
         axes.y_axis.x = 0.3;
-        s.add_volume(Volume::new("skew", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::ZERO, axes, "numpy"), Mat4::IDENTITY, TransferFunction::grey(0.0, 1.0, 0.5));
+        s.add_volume(
+            Volume::new("skew", [2, 2, 2], VoxelData::U8(vec![1; 8]), Vec3::ZERO, axes, "numpy"),
+            Mat4::IDENTITY,
+            TransferFunction::grey(0.0, 1.0, 0.5),
+        );
         let e = with_sidecars(&s, &dir.join("s.toml"), &[0], &[]).unwrap_err().to_string();
         assert!(e.contains("axis-aligned"), "{e}");
         std::fs::remove_dir_all(&dir).ok();

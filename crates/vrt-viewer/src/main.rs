@@ -161,7 +161,11 @@ fn main() {
     let scripted = !args.app.script.is_empty();
 
     let mut options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default().with_title("vrt viewer").with_inner_size(args.size).with_min_inner_size([64.0, 64.0]).with_drag_and_drop(true),
+        viewport: egui::ViewportBuilder::default()
+            .with_title("vrt viewer")
+            .with_inner_size(args.size)
+            .with_min_inner_size([64.0, 64.0])
+            .with_drag_and_drop(true),
         renderer: eframe::Renderer::Wgpu,
         persist_window: false,
         ..Default::default()

@@ -41,14 +41,30 @@ pub enum Step {
     Screenshot(PathBuf),
     WindowScreenshot(PathBuf),
     Set(String, String),
-    MouseDrag { from: (f32, f32), to: (f32, f32), button: Button },
-    Click { at: (f32, f32), button: Button },
+    MouseDrag {
+        from: (f32, f32),
+        to: (f32, f32),
+        button: Button,
+    },
+    Click {
+        at: (f32, f32),
+        button: Button,
+    },
     /// Click a named widget; the frame between press and release sleeps `hold_ms`.
-    ClickOn { name: String, hold_ms: u64 },
+    ClickOn {
+        name: String,
+        hold_ms: u64,
+    },
     Expect(String, String),
     Fit,
-    Frame { mesh: bool, index: usize },
-    Scroll { at: (f32, f32), dy: f32 },
+    Frame {
+        mesh: bool,
+        index: usize,
+    },
+    Scroll {
+        at: (f32, f32),
+        dy: f32,
+    },
     Orbit(f32, f32),
     Pan(f32, f32),
     Zoom(f32),

@@ -30,7 +30,7 @@ struct EditState {
 /// The opacity of a point dragged vertically by `dy` pixels (down positive) from opacity `a0` in
 /// a plot `height` pixels tall: unchanged within the dead zone, exactly 0 near the bottom.
 pub fn dragged_opacity(a0: f32, dy: f32, height: f32) -> f32 {
-    if dy.abs() <= OPACITY_DEAD_ZONE || !(height > 0.0) {
+    if dy.abs() <= OPACITY_DEAD_ZONE || height.is_nan() || height <= 0.0 {
         return a0;
     }
     let above_bottom = a0.clamp(0.0, 1.0) * height - dy;

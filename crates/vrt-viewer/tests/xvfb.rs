@@ -99,7 +99,10 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// Skips (with a note on stderr) when there is no X display.
 fn have_display(test: &str) -> bool {
     if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
-        let _ = std::io::Write::write_all(&mut std::io::stderr(), format!("SKIPPED {test}: DISPLAY is unset (run it under `xvfb-run -a cargo test -p vrt-viewer`)\n").as_bytes());
+        let _ = std::io::Write::write_all(
+            &mut std::io::stderr(),
+            format!("SKIPPED {test}: DISPLAY is unset (run it under `xvfb-run -a cargo test -p vrt-viewer`)\n").as_bytes(),
+        );
         return false;
     }
     true
@@ -196,10 +199,14 @@ fn level_slider_and_clicks_during_slow_frames() {
     eprintln!("non-background share at 2, 3, 5 sigma: {shares:?}");
     // The fitted view shows the whole 354 A box; the protein covers about 2.5% of it.
     assert!(shares[0] > 0.01, "at the automatic level only {:.4} of the view shows the map", shares[0]);
-    assert!(shares[1] < shares[0] && shares[2] < shares[1] && shares[2] < shares[0] * 0.95, "the share of non-background pixels must fall as the level rises: {shares:?}");
+    assert!(
+        shares[1] < shares[0] && shares[2] < shares[1] && shares[2] < shares[0] * 0.95,
+        "the share of non-background pixels must fall as the level rises: {shares:?}"
+    );
     // The picture changes: pixels that differ by more than 8 (of 255) between 2 and 3 sigma, as
     // a share of the map's pixels at 2 sigma (the map covers only a small part of the view).
-    let changed = ims[0].px.iter().zip(&ims[1].px).filter(|(p, q)| dist([p[0] as f32, p[1] as f32, p[2] as f32], [q[0] as f32, q[1] as f32, q[2] as f32]) > 8.0).count();
+    let changed =
+        ims[0].px.iter().zip(&ims[1].px).filter(|(p, q)| dist([p[0] as f32, p[1] as f32, p[2] as f32], [q[0] as f32, q[1] as f32, q[2] as f32]) > 8.0).count();
     let rel = changed as f64 / (shares[0] * ims[0].px.len() as f64);
     eprintln!("2 sigma -> 3 sigma: {changed} pixels changed, {rel:.3} of the map's pixels");
     assert!(rel > 0.05, "moving the level to 3 sigma changed only {changed} pixels ({rel:.3} of the map's)");
@@ -253,7 +260,12 @@ fn fit_frames_the_scene_in_tall_and_wide_windows() {
         let (x0, y0, x1, y1) = foreground_box(&im, bg).expect("the fitted scene is visible");
         eprintln!("{name}: {}x{} view (aspect {aspect:.2}), scene spans x {x0}..{x1}, y {y0}..{y1}", im.w, im.h);
         assert!(if tall { aspect < 0.5 } else { aspect > 2.0 }, "{name}: the view's aspect is {aspect:.2}");
-        assert!(x0 >= 1 && y0 >= 1 && x1 + 2 <= im.w && y1 + 2 <= im.h, "{name}: the scene touches the border of the {}x{} view: x {x0}..{x1}, y {y0}..{y1}", im.w, im.h);
+        assert!(
+            x0 >= 1 && y0 >= 1 && x1 + 2 <= im.w && y1 + 2 <= im.h,
+            "{name}: the scene touches the border of the {}x{} view: x {x0}..{x1}, y {y0}..{y1}",
+            im.w,
+            im.h
+        );
         let fill = ((x1 - x0) as f32 / im.w as f32).max((y1 - y0) as f32 / im.h as f32);
         assert!(fill > 0.35, "{name}: the fitted scene spans only {fill:.2} of the view");
     }
@@ -388,7 +400,15 @@ fn viewer_renders_the_default_scene_and_orbits() {
     let cow_centre = mi.transform.transform_point3((mlo + mhi) * 0.5);
     let (cx, cy) = project(&cam, cow_centre, a.w, a.h);
     let cow_box = {
-        let pts: Vec<Vec3> = (0..8).map(|i| mi.transform.transform_point3(Vec3::new(if i & 1 == 0 { mlo.x } else { mhi.x }, if i & 2 == 0 { mlo.y } else { mhi.y }, if i & 4 == 0 { mlo.z } else { mhi.z }))).collect();
+        let pts: Vec<Vec3> = (0..8)
+            .map(|i| {
+                mi.transform.transform_point3(Vec3::new(
+                    if i & 1 == 0 { mlo.x } else { mhi.x },
+                    if i & 2 == 0 { mlo.y } else { mhi.y },
+                    if i & 4 == 0 { mlo.z } else { mhi.z },
+                ))
+            })
+            .collect();
         let lo = pts.iter().fold(Vec3::splat(f32::MAX), |m, p| m.min(*p));
         let hi = pts.iter().fold(Vec3::splat(f32::MIN), |m, p| m.max(*p));
         project_box(&cam, lo, hi, a.w, a.h)

@@ -12,8 +12,8 @@ use obvhs::triangle::Triangle;
 
 use super::molecules::{primitive_boxes, MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER};
 use super::{
-    instance_matrices, GpuCylinder, GpuSphere, MoleculeBlasStats, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuInstance, GpuTriangle, InstanceKind, SceneAccel, INVALID,
-    TLAS_BOX_PAD,
+    instance_matrices, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuCylinder, GpuInstance, GpuSphere, GpuTriangle, InstanceKind,
+    MoleculeBlasStats, SceneAccel, INVALID, TLAS_BOX_PAD,
 };
 use crate::{Mesh, Scene};
 
@@ -220,7 +220,8 @@ pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, A
             continue;
         }
         let Some((lo, hi)) = blas_bounds[mi.mesh] else { continue };
-        let (o2w, w2o) = instance_matrices(mi.transform.as_dmat4()).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Mesh, instance: i, reason })?;
+        let (o2w, w2o) =
+            instance_matrices(mi.transform.as_dmat4()).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Mesh, instance: i, reason })?;
         mesh_boxes.push(world_box(&o2w, lo, hi));
         mesh_insts.push(GpuInstance {
             world_to_object: w2o,
@@ -374,7 +375,14 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
                 let m = (mi.transform * *op).as_dmat4();
                 let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Molecule, instance: i, reason })?;
                 boxes.push(world_box(&o2w, lo, hi));
-                insts.push(GpuInstance { world_to_object: w2o, object_to_world: o2w, blas_root: root, index: i as u32, kind_data: copy, flags: MOLECULE_INSTANCE_FLAG });
+                insts.push(GpuInstance {
+                    world_to_object: w2o,
+                    object_to_world: o2w,
+                    blas_root: root,
+                    index: i as u32,
+                    kind_data: copy,
+                    flags: MOLECULE_INSTANCE_FLAG,
+                });
                 copy += 1;
             }
         }
@@ -545,7 +553,8 @@ pub(super) fn check_layout(acc: &SceneAccel) -> Result<(), String> {
     } else if !acc.molecule_instances.is_empty() {
         return Err("molecule TLAS absent but has instances".into());
     }
-    if acc.molecule_instances.iter().any(|i| i.flags & MOLECULE_INSTANCE_FLAG == 0) || acc.mesh_instances.iter().any(|i| i.flags & MOLECULE_INSTANCE_FLAG != 0) {
+    if acc.molecule_instances.iter().any(|i| i.flags & MOLECULE_INSTANCE_FLAG == 0) || acc.mesh_instances.iter().any(|i| i.flags & MOLECULE_INSTANCE_FLAG != 0)
+    {
         return Err("instance kind flags are wrong".into());
     }
     if next_node as usize != acc.nodes.len() {

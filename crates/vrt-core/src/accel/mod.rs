@@ -438,7 +438,9 @@ impl Default for AccelParams {
             blas: BvhBuildParams::medium_build(),
             tlas: BvhBuildParams::medium_build(),
             molecule_blas: BvhBuildParams::fast_build(),
-            stack_size: TRAVERSAL_STACK_SIZE, parallel: true }
+            stack_size: TRAVERSAL_STACK_SIZE,
+            parallel: true,
+        }
     }
 }
 
@@ -604,7 +606,10 @@ impl SceneAccel {
     }
     /// GPU bytes of the molecule group: spheres, cylinders, references and instances.
     pub fn molecule_bytes(&self) -> usize {
-        std::mem::size_of_val(&self.spheres[..]) + std::mem::size_of_val(&self.cylinders[..]) + 4 * self.prim_refs.len() + std::mem::size_of_val(&self.molecule_instances[..])
+        std::mem::size_of_val(&self.spheres[..])
+            + std::mem::size_of_val(&self.cylinders[..])
+            + 4 * self.prim_refs.len()
+            + std::mem::size_of_val(&self.molecule_instances[..])
     }
 
     /// Total bytes of the four buffers (any of which may be empty: pad before creating GPU

@@ -40,6 +40,9 @@
 //! cylinder side, 1 = the cap at `p0`, 2 = the cap at `p1`; the axial coordinate `y` in [0, 1]
 //! of the hit picks the half colour of a cylinder.
 
+// `!(x >= 0.0)` is meant: it rejects NaN as well, exactly as the WGSL twins do.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 

@@ -4,9 +4,7 @@
 use glam::{UVec2, Vec3};
 
 use super::molecules::{primitive_interval, MoleculeHit};
-use super::{
-    CwBvhNode, GpuTriangle, SceneAccel, TriHit, VolumeInterval, DET_EPSILON, INVALID, NODE_PAD, RCP_CLAMP, ROOT_GROUP_BITS, TRAVERSAL_STACK_SIZE,
-};
+use super::{CwBvhNode, GpuTriangle, SceneAccel, TriHit, VolumeInterval, DET_EPSILON, INVALID, NODE_PAD, RCP_CLAMP, ROOT_GROUP_BITS, TRAVERSAL_STACK_SIZE};
 
 /// Counters of one traversal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -20,6 +18,9 @@ pub struct TraceStats {
     /// Most stack entries in use at once.
     pub max_stack: u32,
 }
+
+/// A hit of [`SceneAccel::trace_two_level`]: (t, a, b, instance slot, primitive index).
+type GroupHit = (f32, f32, f32, u32, u32);
 
 /// Inner-child bits of a group's mask.
 const INNER_BITS: u32 = 0xff00_0000;
@@ -194,7 +195,7 @@ impl SceneAccel {
         t_max: f32,
         any: bool,
         mut leaf: L,
-    ) -> (Option<(f32, f32, f32, u32, u32)>, TraceStats)
+    ) -> (Option<GroupHit>, TraceStats)
     where
         L: FnMut(u32, u32, &RayState, f32, f32) -> Option<(f32, f32, f32)>,
     {

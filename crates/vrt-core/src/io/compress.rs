@@ -88,11 +88,7 @@ impl<R: Read> Read for GzErrors<R> {
 pub fn read_all(path: &Path, limit: u64) -> Result<(Vec<u8>, bool), LoadErrorKind> {
     let mut inp = open(path)?;
     if !inp.compressed && inp.file_len > limit {
-        return Err(LoadErrorKind::TooLarge(format!(
-            "the file has {} bytes, more than the limit of {}",
-            inp.file_len,
-            super::human_bytes(limit)
-        )));
+        return Err(LoadErrorKind::TooLarge(format!("the file has {} bytes, more than the limit of {}", inp.file_len, super::human_bytes(limit))));
     }
     let mut buf = Vec::new();
     let got = (&mut inp.reader).take(limit.saturating_add(1)).read_to_end(&mut buf).map_err(map_read_error)?;

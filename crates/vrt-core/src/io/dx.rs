@@ -103,7 +103,9 @@ fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volu
                     _ => {}
                 }
             }
-            "origin" => origin = Some(num3(&toks[1..]).map(|v| Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)).ok_or_else(|| bad("origin needs three numbers"))?),
+            "origin" => {
+                origin = Some(num3(&toks[1..]).map(|v| Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)).ok_or_else(|| bad("origin needs three numbers"))?)
+            }
             "delta" => {
                 let v = num3(&toks[1..]).ok_or_else(|| bad("delta needs three numbers"))?;
                 if deltas.len() == 3 {
@@ -118,7 +120,8 @@ fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volu
             }
         }
     }
-    let (data_pos, items, ty) = data_start.ok_or_else(|| LoadErrorKind::BadHeader("no `object ... class array ... follows` line: not an OpenDX scalar grid".into()))?;
+    let (data_pos, items, ty) =
+        data_start.ok_or_else(|| LoadErrorKind::BadHeader("no `object ... class array ... follows` line: not an OpenDX scalar grid".into()))?;
     let counts = counts.ok_or_else(|| LoadErrorKind::BadHeader("no `class gridpositions counts` line".into()))?;
     let origin = origin.ok_or_else(|| LoadErrorKind::BadHeader("no `origin` line".into()))?;
     if deltas.len() != 3 {

@@ -359,14 +359,10 @@ fn f16_to_f32(h: u16) -> f32 {
 /// Errors are short reads: `Truncated` with the byte counts.
 pub(crate) fn read_voxels(r: &mut dyn Read, n: usize, ty: FileType, big_endian: bool) -> Result<VoxelData, LoadErrorKind> {
     let need = n as u64 * ty.size();
-    let trunc = |(got, e): (u64, std::io::Error)| {
-        match e.kind() {
-            std::io::ErrorKind::UnexpectedEof => {
-                LoadErrorKind::Truncated(format!("expected {need} bytes of voxel data ({n} x {}), found only {got}", ty.name()))
-            }
-            std::io::ErrorKind::InvalidData => LoadErrorKind::BadData(format!("{e} (after {got} of {need} voxel bytes)")),
-            _ => LoadErrorKind::Io(e),
-        }
+    let trunc = |(got, e): (u64, std::io::Error)| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => LoadErrorKind::Truncated(format!("expected {need} bytes of voxel data ({n} x {}), found only {got}", ty.name())),
+        std::io::ErrorKind::InvalidData => LoadErrorKind::BadData(format!("{e} (after {got} of {need} voxel bytes)")),
+        _ => LoadErrorKind::Io(e),
     };
     macro_rules! fix16 {
         ($v:expr) => {{
@@ -494,7 +490,10 @@ pub(crate) fn check_placement(dims: [u32; 3], origin: glam::DVec3, axes: glam::D
     let far = axes * glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
     let reach = origin.abs().max_element().max((origin + far).abs().max_element());
     if !reach.is_finite() || !step.is_finite() {
-        return Err(LoadErrorKind::BadHeader(format!("{field}: the grid placement is not finite (origin {origin}, voxel steps {}, {}, {})", axes.x_axis, axes.y_axis, axes.z_axis)));
+        return Err(LoadErrorKind::BadHeader(format!(
+            "{field}: the grid placement is not finite (origin {origin}, voxel steps {}, {}, {})",
+            axes.x_axis, axes.y_axis, axes.z_axis
+        )));
     }
     if step > 0.0 && reach > MAX_PLACEMENT_VOXELS * step {
         return Err(LoadErrorKind::BadHeader(format!(
@@ -545,11 +544,7 @@ pub fn reload_hints(v: &Volume) -> (Option<RawSpec>, Option<Units>) {
     let f = &v.format;
     if let Some(rest) = f.strip_prefix("raw ") {
         let big_endian = rest.contains("big-endian");
-        let header_bytes = rest
-            .split(", ")
-            .find_map(|p| p.strip_suffix("-byte header"))
-            .and_then(|n| n.trim().parse().ok())
-            .unwrap_or(0);
+        let header_bytes = rest.split(", ").find_map(|p| p.strip_suffix("-byte header")).and_then(|n| n.trim().parse().ok()).unwrap_or(0);
         let s = v.voxel_size();
         let spec = RawSpec { dims: v.dims, voxel_type: v.data.voxel_type(), big_endian, header_bytes, spacing: [s.x, s.y, s.z] };
         return (Some(spec), None);

@@ -128,11 +128,7 @@ pub fn parse_header(h: &[u8]) -> Result<MrcHeader, LoadErrorKind> {
                 )
             };
             let map = if &h[208..211] == b"MAP" { "" } else { " and no 'MAP ' word at byte 208" };
-            return Err(LoadErrorKind::BadHeader(format!(
-                "not a valid MRC/CCP4 header{map}: little-endian it reads {}; big-endian {}",
-                w(false),
-                w(true)
-            )));
+            return Err(LoadErrorKind::BadHeader(format!("not a valid MRC/CCP4 header{map}: little-endian it reads {}; big-endian {}", w(false), w(true))));
         }
     };
     let b = big_endian;
@@ -185,7 +181,11 @@ impl MrcHeader {
             2 => Ok(FileType::F32),
             6 => Ok(FileType::U16),
             12 => Ok(FileType::F16),
-            3 | 4 => Err(LoadErrorKind::Unsupported(format!("MRC mode {} (complex {}) is not a scalar map", self.mode, if self.mode == 3 { "int16" } else { "float32" }))),
+            3 | 4 => Err(LoadErrorKind::Unsupported(format!(
+                "MRC mode {} (complex {}) is not a scalar map",
+                self.mode,
+                if self.mode == 3 { "int16" } else { "float32" }
+            ))),
             101 => Err(LoadErrorKind::Unsupported("MRC mode 101 (4-bit packed) is not supported".into())),
             m => Err(LoadErrorKind::Unsupported(format!("unknown MRC mode {m} (supported: 0 int8, 1 int16, 2 float32, 6 uint16, 12 float16)"))),
         }
@@ -287,10 +287,12 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
         notes.push(format!("{ext}-byte extended header skipped"));
     }
     let data = read_voxels(&mut inp.reader, n, ty, h.big_endian)?;
-    if inp.compressed && has_more(&mut inp.reader).map_err(|e| match e {
-        LoadErrorKind::Io(e) => compress::map_read_error(e),
-        e => e,
-    })? {
+    if inp.compressed
+        && has_more(&mut inp.reader).map_err(|e| match e {
+            LoadErrorKind::Io(e) => compress::map_read_error(e),
+            e => e,
+        })?
+    {
         return Err(LoadErrorKind::BadData(format!(
             "the decompressed file continues past the {data_bytes} data bytes that header dims {}x{}x{} (mode {}) describe",
             h.n[0], h.n[1], h.n[2], h.mode
@@ -373,7 +375,10 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
         format.push_str(", big-endian");
     }
     if h.order_guessed {
-        format.push_str(&format!(", byte order detected (machine stamp {:02x}{:02x}{:02x}{:02x} not trusted)", h.machst[0], h.machst[1], h.machst[2], h.machst[3]));
+        format.push_str(&format!(
+            ", byte order detected (machine stamp {:02x}{:02x}{:02x}{:02x} not trusted)",
+            h.machst[0], h.machst[1], h.machst[2], h.machst[3]
+        ));
     }
     if !h.has_map_word {
         format.push_str(", no 'MAP ' word (pre-2000 header)");

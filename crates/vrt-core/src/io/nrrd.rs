@@ -106,7 +106,10 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
             }
         }
         let Some(i) = line.find(": ") else {
-            return Err(err(LoadErrorKind::BadHeader(format!("line {line_no}: expected `field: value`, found {:?}", line.chars().take(60).collect::<String>()))));
+            return Err(err(LoadErrorKind::BadHeader(format!(
+                "line {line_no}: expected `field: value`, found {:?}",
+                line.chars().take(60).collect::<String>()
+            ))));
         };
         fields.push((line_no, line[..i].trim().to_ascii_lowercase(), line[i + 2..].trim().to_string()));
     }
@@ -139,7 +142,9 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
         Some((_, e)) if e.eq_ignore_ascii_case("big") => true,
         Some((_, e)) if e.eq_ignore_ascii_case("little") => false,
         Some((ln, e)) => return Err(bad(ln, format!("endian {e:?} must be little or big"))),
-        None if ty.size() > 1 && enc != "text" => return Err(err(LoadErrorKind::BadHeader("field `endian` is missing (required for multi-byte types)".into()))),
+        None if ty.size() > 1 && enc != "text" => {
+            return Err(err(LoadErrorKind::BadHeader("field `endian` is missing (required for multi-byte types)".into())))
+        }
         None => false,
     };
 
@@ -153,7 +158,9 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
             return Err(bad(ln, format!("space directions has {} entries for dimension {dim}", v.len())));
         }
         for (i, d) in v.iter().enumerate() {
-            let d = d.as_ref().ok_or_else(|| err(LoadErrorKind::Unsupported(format!("line {ln}: axis {i} is not a space axis (`none`); only scalar volumes are supported"))))?;
+            let d = d.as_ref().ok_or_else(|| {
+                err(LoadErrorKind::Unsupported(format!("line {ln}: axis {i} is not a space axis (`none`); only scalar volumes are supported")))
+            })?;
             if d.len() != 3 && !(d.len() == 2 && dim == 2) {
                 return Err(err(LoadErrorKind::Unsupported(format!("line {ln}: {}-D space directions; only 3-D space is supported", d.len()))));
             }
@@ -234,11 +241,14 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
             let p = if Path::new(df).is_absolute() { PathBuf::from(df) } else { path.parent().unwrap_or(Path::new(".")).join(df) };
             let (f, len) = compress::open_regular(&p).map_err(|k| {
                 let named = format!("data file named by the NRRD header {}", path.display());
-                LoadError::new(&p, match k {
-                    LoadErrorKind::Io(e) => LoadErrorKind::Io(std::io::Error::new(e.kind(), format!("{named}: {e}"))),
-                    LoadErrorKind::Unsupported(m) => LoadErrorKind::Unsupported(format!("{named}: {m}")),
-                    k => k,
-                })
+                LoadError::new(
+                    &p,
+                    match k {
+                        LoadErrorKind::Io(e) => LoadErrorKind::Io(std::io::Error::new(e.kind(), format!("{named}: {e}"))),
+                        LoadErrorKind::Unsupported(m) => LoadErrorKind::Unsupported(format!("{named}: {m}")),
+                        k => k,
+                    },
+                )
             })?;
             (p, Box::new(BufReader::new(f)), 0, len)
         }
@@ -301,10 +311,12 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
             let mut gz: Box<dyn Read> = Box::new(GzRead(flate2::bufread::MultiGzDecoder::new(reader)));
             skip_bytes(&mut gz, byte_skip as u64, "byte skip (after decompression)").map_err(derr)?;
             let v = read_voxels(&mut gz, n, ty, big_endian).map_err(derr)?;
-            if has_more(&mut gz).map_err(|k| derr(match k {
-                LoadErrorKind::Io(e) => compress::map_read_error(e),
-                k => k,
-            }))? {
+            if has_more(&mut gz).map_err(|k| {
+                derr(match k {
+                    LoadErrorKind::Io(e) => compress::map_read_error(e),
+                    k => k,
+                })
+            })? {
                 return Err(derr(LoadErrorKind::BadData(format!(
                     "the decompressed data continue past the {data_bytes} bytes of sizes {}x{}x{} ({}) (dims disagree with the data size)",
                     sizes[0],
@@ -335,7 +347,13 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     let format = format!(
         "NRRD {}{note}, {}{}{space}{geo_note}",
         ty_s,
-        if enc == "raw" { "raw" } else if enc == "gzip" { "gzip" } else { "text" },
+        if enc == "raw" {
+            "raw"
+        } else if enc == "gzip" {
+            "gzip"
+        } else {
+            "text"
+        },
         if detached.is_some() { ", detached data" } else { "" }
     );
     finish(path, dims, data, origin, Mat3::from_cols(axes[0], axes[1], axes[2]), format).map_err(err)

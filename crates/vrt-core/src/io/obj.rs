@@ -36,16 +36,10 @@ pub fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
 
 /// Refuses text with a line longer than [`MAX_OBJ_LINE`], before tobj sees it.
 fn check_lines(bytes: &[u8]) -> Result<(), LoadErrorKind> {
-    let mut line = 1usize;
-    for l in bytes.split(|&c| c == b'\n') {
+    for (i, l) in bytes.split(|&c| c == b'\n').enumerate() {
         if l.len() > MAX_OBJ_LINE {
-            return Err(LoadErrorKind::TooLarge(format!(
-                "line {line} has {} characters, more than the {} accepted in an OBJ file",
-                l.len(),
-                MAX_OBJ_LINE
-            )));
+            return Err(LoadErrorKind::TooLarge(format!("line {} has {} characters, more than the {} accepted in an OBJ file", i + 1, l.len(), MAX_OBJ_LINE)));
         }
-        line += 1;
     }
     Ok(())
 }
@@ -63,8 +57,8 @@ pub fn parse_obj_str(name: &str, text: &str) -> Result<Mesh, LoadErrorKind> {
 fn parse_obj(name: &str, bytes: &[u8], mtl: impl Fn(&Path) -> tobj::MTLLoadResult) -> Result<Mesh, LoadErrorKind> {
     check_lines(bytes)?;
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-    let (models, mats) = tobj::load_obj_buf(&mut BufReader::new(bytes), &opts, |p| mtl(p))
-        .map_err(|e| LoadErrorKind::BadData(format!("OBJ parse error: {e}")))?;
+    let (models, mats) =
+        tobj::load_obj_buf(&mut BufReader::new(bytes), &opts, |p| mtl(p)).map_err(|e| LoadErrorKind::BadData(format!("OBJ parse error: {e}")))?;
     // A missing or broken .mtl is not fatal: the mesh keeps a default material.
     let mats = mats.unwrap_or_default();
     let mut materials: Vec<Material> = mats

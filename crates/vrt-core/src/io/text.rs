@@ -37,12 +37,7 @@ impl<'a> Scanner<'a> {
 
     /// The text of the token at the current position (for messages), at most 24 bytes.
     pub fn token_here(&self) -> String {
-        let end = self.text[self.pos..]
-            .iter()
-            .position(|c| c.is_ascii_whitespace())
-            .map(|k| self.pos + k)
-            .unwrap_or(self.text.len())
-            .min(self.pos + 24);
+        let end = self.text[self.pos..].iter().position(|c| c.is_ascii_whitespace()).map(|k| self.pos + k).unwrap_or(self.text.len()).min(self.pos + 24);
         String::from_utf8_lossy(&self.text[self.pos..end]).into_owned()
     }
 

@@ -29,7 +29,7 @@ pub fn describe_molecule(m: &Molecule) -> String {
             None => counts.push((a.element, 1)),
         }
     }
-    counts.sort_by(|a, b| b.1.cmp(&a.1));
+    counts.sort_by_key(|c| std::cmp::Reverse(c.1));
     let el: Vec<String> = counts.iter().take(12).map(|(e, n)| format!("{} {n}", e.symbol())).collect();
     let _ = writeln!(s, "  elements: {}", el.join(", "));
     if let Some((lo, hi)) = m.bounds() {

@@ -22,12 +22,11 @@ pub struct Element(pub u8);
 
 /// Symbols with conventional case, index = Z - 1.
 const SYMBOLS: [&str; 118] = [
-    "H", "He", "Li", "Be", "B", "C", "N", "O", "F", "Ne", "Na", "Mg", "Al", "Si", "P", "S", "Cl", "Ar", "K", "Ca", "Sc", "Ti", "V", "Cr", "Mn",
-    "Fe", "Co", "Ni", "Cu", "Zn", "Ga", "Ge", "As", "Se", "Br", "Kr", "Rb", "Sr", "Y", "Zr", "Nb", "Mo", "Tc", "Ru", "Rh", "Pd", "Ag", "Cd",
-    "In", "Sn", "Sb", "Te", "I", "Xe", "Cs", "Ba", "La", "Ce", "Pr", "Nd", "Pm", "Sm", "Eu", "Gd", "Tb", "Dy", "Ho", "Er", "Tm", "Yb", "Lu",
-    "Hf", "Ta", "W", "Re", "Os", "Ir", "Pt", "Au", "Hg", "Tl", "Pb", "Bi", "Po", "At", "Rn", "Fr", "Ra", "Ac", "Th", "Pa", "U", "Np", "Pu",
-    "Am", "Cm", "Bk", "Cf", "Es", "Fm", "Md", "No", "Lr", "Rf", "Db", "Sg", "Bh", "Hs", "Mt", "Ds", "Rg", "Cn", "Nh", "Fl", "Mc", "Lv", "Ts",
-    "Og",
+    "H", "He", "Li", "Be", "B", "C", "N", "O", "F", "Ne", "Na", "Mg", "Al", "Si", "P", "S", "Cl", "Ar", "K", "Ca", "Sc", "Ti", "V", "Cr", "Mn", "Fe", "Co",
+    "Ni", "Cu", "Zn", "Ga", "Ge", "As", "Se", "Br", "Kr", "Rb", "Sr", "Y", "Zr", "Nb", "Mo", "Tc", "Ru", "Rh", "Pd", "Ag", "Cd", "In", "Sn", "Sb", "Te", "I",
+    "Xe", "Cs", "Ba", "La", "Ce", "Pr", "Nd", "Pm", "Sm", "Eu", "Gd", "Tb", "Dy", "Ho", "Er", "Tm", "Yb", "Lu", "Hf", "Ta", "W", "Re", "Os", "Ir", "Pt", "Au",
+    "Hg", "Tl", "Pb", "Bi", "Po", "At", "Rn", "Fr", "Ra", "Ac", "Th", "Pa", "U", "Np", "Pu", "Am", "Cm", "Bk", "Cf", "Es", "Fm", "Md", "No", "Lr", "Rf", "Db",
+    "Sg", "Bh", "Hs", "Mt", "Ds", "Rg", "Cn", "Nh", "Fl", "Mc", "Lv", "Ts", "Og",
 ];
 
 /// Cordero et al. 2008 covalent radii in Å, index = Z - 1, Z = 1..=96 (H .. Cm).
@@ -59,7 +58,8 @@ const VDW: [f32; 99] = [
     1.93, 2.17, 2.47, 2.06, 1.98, 2.16, // In b, Sn b, Sb, Te b, I b, Xe b
     3.48, 3.03, // Cs, Ba
     2.98, 2.88, 2.92, 2.95, 0.0, 2.90, 2.87, 2.83, 2.79, 2.87, 2.81, 2.83, 2.79, 2.80, 2.74, // La .. Lu (no Pm)
-    2.63, 2.53, 2.57, 2.49, 2.48, 2.41, 1.75, 1.66, 1.55, 1.96, 2.02, 2.54, 0.0, 0.0, 0.0, // Hf, Ta, W, Re, Os, Ir, Pt b, Au b, Hg b, Tl b, Pb b, Bi, Po, At, Rn
+    2.63, 2.53, 2.57, 2.49, 2.48, 2.41, 1.75, 1.66, 1.55, 1.96, 2.02, 2.54, 0.0, 0.0,
+    0.0, // Hf, Ta, W, Re, Os, Ir, Pt b, Au b, Hg b, Tl b, Pb b, Bi, Po, At, Rn
     0.0, 0.0, // Fr, Ra
     2.80, 2.93, 2.88, 1.86, 2.82, 2.81, 2.83, 3.05, 3.40, 3.05, 2.70, // Ac, Th, Pa, U b, Np, Pu, Am, Cm, Bk, Cf, Es
 ];
@@ -76,13 +76,13 @@ const JMOL: [u32; 109] = [
     0x702EB0, 0x00FF00, 0x94FFFF, 0x94E0E0, 0x73C2C9, 0x54B5B5, 0x3B9E9E, 0x248F8F, 0x0A7D8C, 0x006985, 0xC0C0C0, 0xFFD98F, // Rb .. Cd
     0xA67573, 0x668080, 0x9E63B5, 0xD47A00, 0x940094, 0x429EB0, // In .. Xe
     0x57178F, 0x00C900, // Cs Ba
-    0x70D4FF, 0xFFFFC7, 0xD9FFC7, 0xC7FFC7, 0xA3FFC7, 0x8FFFC7, 0x61FFC7, 0x45FFC7, 0x30FFC7, 0x1FFFC7, 0x00FF9C, 0x00E675, 0x00D452,
-    0x00BF38, 0x00AB24, // La .. Lu
-    0x4DC2FF, 0x4DA6FF, 0x2194D6, 0x267DAB, 0x266696, 0x175487, 0xD0D0E0, 0xFFD123, 0xB8B8D0, 0xA6544D, 0x575961, 0x9E4FB5, 0xAB5C00,
-    0x754F45, 0x428296, // Hf .. Rn
+    0x70D4FF, 0xFFFFC7, 0xD9FFC7, 0xC7FFC7, 0xA3FFC7, 0x8FFFC7, 0x61FFC7, 0x45FFC7, 0x30FFC7, 0x1FFFC7, 0x00FF9C, 0x00E675, 0x00D452, 0x00BF38,
+    0x00AB24, // La .. Lu
+    0x4DC2FF, 0x4DA6FF, 0x2194D6, 0x267DAB, 0x266696, 0x175487, 0xD0D0E0, 0xFFD123, 0xB8B8D0, 0xA6544D, 0x575961, 0x9E4FB5, 0xAB5C00, 0x754F45,
+    0x428296, // Hf .. Rn
     0x420066, 0x007D00, // Fr Ra
-    0x70ABFA, 0x00BAFF, 0x00A1FF, 0x008FFF, 0x0080FF, 0x006BFF, 0x545CF2, 0x785CE3, 0x8A4FE3, 0xA136D4, 0xB31FD4, 0xB31FBA, 0xB30DA6,
-    0xBD0D87, 0xC70066, // Ac .. Lr
+    0x70ABFA, 0x00BAFF, 0x00A1FF, 0x008FFF, 0x0080FF, 0x006BFF, 0x545CF2, 0x785CE3, 0x8A4FE3, 0xA136D4, 0xB31FD4, 0xB31FBA, 0xB30DA6, 0xBD0D87,
+    0xC70066, // Ac .. Lr
     0xCC0059, 0xD1004F, 0xD90045, 0xE00038, 0xE6002E, 0xEB0026, // Rf .. Mt
 ];
 
@@ -126,11 +126,13 @@ impl Element {
         if b.is_none() && (a == b'D' || a == b'T') {
             return Some(Element::H);
         }
-        SYMBOLS.iter().position(|sym| {
-            let sb = sym.as_bytes();
-            sb[0] == a && sb.get(1).copied() == b
-        })
-        .map(|i| Element(i as u8 + 1))
+        SYMBOLS
+            .iter()
+            .position(|sym| {
+                let sb = sym.as_bytes();
+                sb[0] == a && sb.get(1).copied() == b
+            })
+            .map(|i| Element(i as u8 + 1))
     }
 
     /// From an atomic number; `None` outside 1..=118.

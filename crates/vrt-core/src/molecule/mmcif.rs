@@ -223,9 +223,7 @@ impl<'a> Category<'a> {
                 None => Value::Unknown,
                 Some(&Cell { len: CELL_UNKNOWN, .. }) => Value::Unknown,
                 Some(&Cell { len: CELL_INAPPLICABLE, .. }) => Value::Inapplicable,
-                Some(&Cell { start, len }) => {
-                    self.text.get(start as usize..start as usize + len as usize).map_or(Value::Unknown, Value::Str)
-                }
+                Some(&Cell { start, len }) => self.text.get(start as usize..start as usize + len as usize).map_or(Value::Unknown, Value::Str),
             },
             _ => Value::Unknown,
         }
@@ -461,12 +459,8 @@ fn read_atom_site<'a>(site: &Category<'a>, opts: &MoleculeOptions) -> Result<(Si
         let position = Vec3::new(coord(cx, "x")?, coord(cy, "y")?, coord(cz, "z")?);
         let name_b = site.str(r, auth_atom).or_else(|| site.str(r, label_atom)).unwrap_or(b"");
         let element = site.str(r, type_symbol).and_then(letters_element).unwrap_or_else(|| element_from_name(name_b));
-        let seq = site
-            .str(r, auth_seq)
-            .and_then(parse_int)
-            .or_else(|| site.str(r, label_seq).and_then(parse_int))
-            .and_then(|v| i32::try_from(v).ok())
-            .unwrap_or(0);
+        let seq =
+            site.str(r, auth_seq).and_then(parse_int).or_else(|| site.str(r, label_seq).and_then(parse_int)).and_then(|v| i32::try_from(v).ok()).unwrap_or(0);
         let icode = site.str(r, ins).and_then(|b| b.first().copied()).filter(u8::is_ascii_graphic).map_or(' ', char::from);
         let serial = site.str(r, id).and_then(parse_int).unwrap_or(r as i64 + 1);
         out.atoms.push(Atom {
@@ -534,14 +528,7 @@ fn struct_conn_bonds<'a>(conn: &Category<'a>, keys: &[SiteKey<'a>]) -> Vec<[u32;
     let ty = conn.column("conn_type_id");
     let cols = |p: char| {
         let n = |s: &str| conn.column(&s.replace('#', &p.to_string()));
-        [
-            n("ptnr#_label_asym_id"),
-            n("ptnr#_label_seq_id"),
-            n("ptnr#_auth_seq_id"),
-            n("pdbx_ptnr#_PDB_ins_code"),
-            n("ptnr#_label_atom_id"),
-            n("ptnr#_symmetry"),
-        ]
+        [n("ptnr#_label_asym_id"), n("ptnr#_label_seq_id"), n("ptnr#_auth_seq_id"), n("pdbx_ptnr#_PDB_ins_code"), n("ptnr#_label_atom_id"), n("ptnr#_symmetry")]
     };
     let (p1, p2) = (cols('1'), cols('2'));
     // Match on the author residue number where both tables have it.

@@ -5,11 +5,11 @@
 //! Coordinates are in Å in the file's frame, the same frame as a map fitted to the model, so a
 //! map and its model line up without a transform.
 
-pub mod elements;
 pub mod bonds;
-pub mod pdb;
-pub mod mmcif;
 pub mod describe;
+pub mod elements;
+pub mod mmcif;
+pub mod pdb;
 pub mod repr;
 pub mod scene_entry;
 
@@ -103,6 +103,9 @@ pub struct AssemblyPart {
     pub operators: Vec<Mat4>,
 }
 
+/// (chains, operators) of one part of an assembly; chains empty = every chain.
+pub type AssemblyPartOps = (Vec<String>, Vec<Mat4>);
+
 /// Which alternate location to keep.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AltLocPolicy {
@@ -172,10 +175,11 @@ impl Molecule {
     /// The parts of assembly `id` as (chains, operators), chains empty = every chain; `None` =
     /// the model as stored (every chain, identity). An assembly without parts is one part of
     /// every chain with its `operators`.
-    pub fn assembly_parts(&self, id: Option<&str>) -> Result<Vec<(Vec<String>, Vec<Mat4>)>, String> {
+    pub fn assembly_parts(&self, id: Option<&str>) -> Result<Vec<AssemblyPartOps>, String> {
         let ops = self.assembly_operators(id)?;
         let Some(a) = id.and_then(|id| self.assemblies.iter().find(|a| a.id == id)) else { return Ok(vec![(Vec::new(), ops)]) };
-        let parts: Vec<(Vec<String>, Vec<Mat4>)> = a.parts.iter().filter(|p| !p.operators.is_empty()).map(|p| (p.chains.clone(), p.operators.clone())).collect();
+        let parts: Vec<(Vec<String>, Vec<Mat4>)> =
+            a.parts.iter().filter(|p| !p.operators.is_empty()).map(|p| (p.chains.clone(), p.operators.clone())).collect();
         if parts.is_empty() {
             Ok(vec![(Vec::new(), ops)])
         } else {

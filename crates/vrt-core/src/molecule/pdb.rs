@@ -127,9 +127,10 @@ impl Remark350 {
             let _serial = tok.next();
             let mut v = [0.0f32; 4];
             for x in v.iter_mut() {
-                *x = tok.next().and_then(|t| parse_f32(t.as_bytes())).ok_or_else(|| {
-                    LoadErrorKind::BadData(format!("line {lineno}: REMARK 350 BIOMT{} needs 3 matrix numbers and a translation", k + 1))
-                })?;
+                *x = tok
+                    .next()
+                    .and_then(|t| parse_f32(t.as_bytes()))
+                    .ok_or_else(|| LoadErrorKind::BadData(format!("line {lineno}: REMARK 350 BIOMT{} needs 3 matrix numbers and a translation", k + 1)))?;
             }
             self.rows[k] = Some(v);
             if k == 2 {
@@ -270,20 +271,11 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
     for (i, a) in atoms.iter().enumerate() {
         by_serial.entry(a.serial).or_insert(i as u32);
     }
-    let file_bonds: Vec<[u32; 2]> =
-        conect.iter().filter_map(|&[a, b]| Some([*by_serial.get(&a)?, *by_serial.get(&b)?])).collect();
+    let file_bonds: Vec<[u32; 2]> = conect.iter().filter_map(|&[a, b]| Some([*by_serial.get(&a)?, *by_serial.get(&b)?])).collect();
     let (bonds, bond_source) = bonds::bond_policy(&atoms, file_bonds, opts.distance_bonds);
 
     let assemblies = remark.assemblies.into_iter().filter(|a| !a.operators.is_empty()).collect();
-    Ok(Molecule {
-        name: name.to_string(),
-        atoms,
-        bonds,
-        bond_source,
-        assemblies,
-        model_count: models.len().max(1) as u32,
-        source: None,
-    })
+    Ok(Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies, model_count: models.len().max(1) as u32, source: None })
 }
 
 #[cfg(test)]

@@ -209,8 +209,8 @@ impl Selection {
                 }
                 other => {
                     return Err(err(format!(
-                        "unknown term {other:?}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M"
-                    )))
+                    "unknown term {other:?}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M"
+                )))
                 }
             };
             terms.push((negate, term));
@@ -245,8 +245,8 @@ fn split_and(s: &str) -> Vec<String> {
 }
 
 const AMINO: [&str; 28] = [
-    "ALA", "ARG", "ASN", "ASP", "CYS", "GLN", "GLU", "GLY", "HIS", "ILE", "LEU", "LYS", "MET", "PHE", "PRO", "SER", "THR", "TRP", "TYR", "VAL", "SEC", "PYL", "MSE",
-    "HID", "HIE", "HIP", "CYX", "ASX",
+    "ALA", "ARG", "ASN", "ASP", "CYS", "GLN", "GLU", "GLY", "HIS", "ILE", "LEU", "LYS", "MET", "PHE", "PRO", "SER", "THR", "TRP", "TYR", "VAL", "SEC", "PYL",
+    "MSE", "HID", "HIE", "HIP", "CYX", "ASX",
 ];
 const NUCLEIC: [&str; 13] = ["A", "C", "G", "U", "T", "I", "DA", "DC", "DG", "DT", "DU", "DI", "N"];
 const WATER: [&str; 6] = ["HOH", "WAT", "H2O", "DOD", "SOL", "TIP3"];
@@ -450,7 +450,8 @@ pub fn atom_colors(m: &Molecule, scheme: &ColorBy) -> Vec<[f32; 3]> {
         }
         ColorBy::ResidueType => m.atoms.iter().map(|a| residue_color(&a.residue_name)).collect(),
         ColorBy::BFactor => {
-            let (lo, hi) = m.atoms.iter().filter(|a| a.b_factor.is_finite()).fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), a| (l.min(a.b_factor), h.max(a.b_factor)));
+            let (lo, hi) =
+                m.atoms.iter().filter(|a| a.b_factor.is_finite()).fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), a| (l.min(a.b_factor), h.max(a.b_factor)));
             let span = if hi > lo { hi - lo } else { 1.0 };
             m.atoms.iter().map(|a| blue_white_red((a.b_factor - lo) / span)).collect()
         }
@@ -488,7 +489,15 @@ pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry
                 if p0.distance_squared(p1) <= 0.0 {
                     continue;
                 }
-                g.cylinders.push(Cylinder { p0, p1, radius: rep.bond_radius, color0: colors[ia], color1: colors[ib], representation: ri as u32, atoms: [a, b] });
+                g.cylinders.push(Cylinder {
+                    p0,
+                    p1,
+                    radius: rep.bond_radius,
+                    color0: colors[ia],
+                    color1: colors[ib],
+                    representation: ri as u32,
+                    atoms: [a, b],
+                });
             }
         }
     }

@@ -103,7 +103,9 @@ impl RepresentationSpec {
         let mut r = Representation::new(style);
         match &self.color {
             Some(ColorSpec::Rgb(c)) => r.color = ColorBy::Uniform(*c),
-            Some(ColorSpec::Name(n)) => r.color = ColorBy::parse(n).ok_or_else(|| format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, or [r, g, b])"))?,
+            Some(ColorSpec::Name(n)) => {
+                r.color = ColorBy::parse(n).ok_or_else(|| format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, or [r, g, b])"))?
+            }
             None => {}
         }
         if let Some(sel) = &self.selection {

@@ -26,8 +26,13 @@ pub struct AoVolumePass {
 impl AoVolumePass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "ao_volume.wgsl")?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("ao volume"), entries: &[entry_storage(0, false), entry_uniform(1)] });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("ao volume"), bind_group_layouts: &[Some(scene_layout), Some(&layout)], immediate_size: 0 });
+        let layout = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("ao volume"), entries: &[entry_storage(0, false), entry_uniform(1)] });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ao volume"),
+            bind_group_layouts: &[Some(scene_layout), Some(&layout)],
+            immediate_size: 0,
+        });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("ao volume"),
             layout: Some(&pl),
@@ -48,13 +53,26 @@ impl AoVolumePass {
             let pitch_bytes = nx.div_ceil(256) * 256;
             let words_x = nx.div_ceil(4);
             let size = pitch_bytes as u64 * ny as u64 * nz as u64;
-            let out = device.create_buffer(&wgpu::BufferDescriptor { label: Some("ao out"), size, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
-            let uniform = device.create_buffer(&wgpu::BufferDescriptor { label: Some("ao job"), size: 32, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+            let out = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("ao out"),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("ao job"),
+                size: 32,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
             queue.write_buffer(&uniform, 0, bytemuck::bytes_of(&AoJob { dims: [nx, ny, nz, k as u32], pitch: [pitch_bytes / 4, 0, 0, 0] }));
             let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("ao volume"),
                 layout: &self.layout,
-                entries: &[wgpu::BindGroupEntry { binding: 0, resource: out.as_entire_binding() }, wgpu::BindGroupEntry { binding: 1, resource: uniform.as_entire_binding() }],
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: out.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: uniform.as_entire_binding() },
+                ],
             });
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("ao volume"), timestamp_writes: None });
@@ -65,8 +83,16 @@ impl AoVolumePass {
                 pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
             }
             enc.copy_buffer_to_texture(
-                wgpu::TexelCopyBufferInfo { buffer: &out, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(pitch_bytes), rows_per_image: Some(ny) } },
-                wgpu::TexelCopyTextureInfo { texture: &scene.ao_atlas, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset }, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &out,
+                    layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(pitch_bytes), rows_per_image: Some(ny) },
+                },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &scene.ao_atlas,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
+                    aspect: wgpu::TextureAspect::All,
+                },
                 wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
             );
         }

@@ -36,7 +36,11 @@ impl MacrocellPass {
             label: Some("macrocells"),
             entries: &[entry_texture_3d(0), entry_storage(1, false), entry_storage(2, true), entry_storage(3, false), entry_uniform(4)],
         });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("macrocells"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("macrocells"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
         let mk = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -52,8 +56,23 @@ impl MacrocellPass {
 
     /// Runs one job (`classify == false`: texel ranges; `true`: per-cell largest extinction, 0 = empty) and submits it.
     #[allow(clippy::too_many_arguments)]
-    pub fn run(&self, device: &wgpu::Device, queue: &wgpu::Queue, atlas: &wgpu::TextureView, minmax: &wgpu::Buffer, luts: &wgpu::Buffer, cells: &wgpu::Buffer, job: &MacrocellJob, classify: bool) {
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor { label: Some("macrocell job"), size: std::mem::size_of::<MacrocellJob>() as u64, usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+    pub fn run(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        atlas: &wgpu::TextureView,
+        minmax: &wgpu::Buffer,
+        luts: &wgpu::Buffer,
+        cells: &wgpu::Buffer,
+        job: &MacrocellJob,
+        classify: bool,
+    ) {
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("macrocell job"),
+            size: std::mem::size_of::<MacrocellJob>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         queue.write_buffer(&uniform, 0, bytemuck::bytes_of(job));
         let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("macrocells"),

@@ -26,9 +26,17 @@ impl PrimaryPass {
         let shader = Shader::load(device, "primary.wgsl")?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("primary outputs"),
-            entries: &[entry_storage(0, false), entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2), entry_storage(2, false)],
+            entries: &[
+                entry_storage(0, false),
+                entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
+                entry_storage(2, false),
+            ],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("primary"), bind_group_layouts: &[Some(scene_layout), Some(&layout)], immediate_size: 0 });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("primary"),
+            bind_group_layouts: &[Some(scene_layout), Some(&layout)],
+            immediate_size: 0,
+        });
         let workgroup = shader.workgroup_size("main");
         Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: Default::default(), workgroup })
     }

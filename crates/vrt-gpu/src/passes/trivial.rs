@@ -7,7 +7,8 @@ use crate::GpuError;
 
 pub fn run_trivial(device: &wgpu::Device, queue: &wgpu::Queue, input: &[u32]) -> Result<Vec<u32>, GpuError> {
     let shader = Shader::load(device, "trivial.wgsl")?;
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("trivial"), entries: &[entry_storage(0, true), entry_storage(1, false)] });
+    let layout = device
+        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("trivial"), entries: &[entry_storage(0, true), entry_storage(1, false)] });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("trivial"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("trivial"),
@@ -22,7 +23,10 @@ pub fn run_trivial(device: &wgpu::Device, queue: &wgpu::Queue, input: &[u32]) ->
     let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("trivial"),
         layout: &layout,
-        entries: &[wgpu::BindGroupEntry { binding: 0, resource: inb.as_entire_binding() }, wgpu::BindGroupEntry { binding: 1, resource: outb.as_entire_binding() }],
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: inb.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: outb.as_entire_binding() },
+        ],
     });
     let wg = shader.workgroup_size("main")[0];
     let mut enc = device.create_command_encoder(&Default::default());

@@ -8,7 +8,8 @@ pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Rendering");
     let s = &mut app.scene.settings;
     ui.checkbox(&mut s.shadows, "Shadows").on_hover_text("Shadow rays from surface hits to each light");
-    ui.add_enabled(s.shadows, egui::Checkbox::new(&mut s.volume_shadows, "Volumes cast shadows")).on_hover_text("Shadow rays are absorbed by the volumes they cross");
+    ui.add_enabled(s.shadows, egui::Checkbox::new(&mut s.volume_shadows, "Volumes cast shadows"))
+        .on_hover_text("Shadow rays are absorbed by the volumes they cross");
     ui.checkbox(&mut s.transparency, "Transparency").on_hover_text("Honour material opacity < 1");
     ui.add_enabled(s.transparency, egui::Slider::new(&mut s.max_layers, 1..=32).text("max layers"));
     ui.checkbox(&mut s.empty_space_skipping, "Empty-space skipping");

@@ -34,7 +34,11 @@ pub fn light_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     let Light::Directional { direction, color, intensity } = &mut lights[k] else { return };
     // Angles persist in egui memory so the azimuth survives passing through the poles.
     let id = ui.make_persistent_id("light-angles");
-    let (mut az, mut el) = ui.data_mut(|d| d.get_temp::<(f32, f32, Vec3)>(id)).filter(|(_, _, dir)| *dir == *direction).map(|(a, e, _)| (a, e)).unwrap_or_else(|| angles_of(*direction));
+    let (mut az, mut el) = ui
+        .data_mut(|d| d.get_temp::<(f32, f32, Vec3)>(id))
+        .filter(|(_, _, dir)| *dir == *direction)
+        .map(|(a, e, _)| (a, e))
+        .unwrap_or_else(|| angles_of(*direction));
     let mut changed = false;
     changed |= ui.add(egui::Slider::new(&mut az, -180.0..=180.0).text("azimuth °")).changed();
     changed |= ui.add(egui::Slider::new(&mut el, -89.0..=89.0).text("elevation °")).changed();

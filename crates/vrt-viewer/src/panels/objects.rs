@@ -70,17 +70,28 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         egui::Frame::group(ui.style()).fill(Color32::from_rgb(70, 50, 20)).show(ui, |ui| {
             ui.colored_label(
                 Color32::from_rgb(255, 200, 90),
-                format!("Warning: {} is {:.0}x larger than {}: units differ (metres and Å?). Use 'frame' to look at one object.", m.largest, m.ratio, m.smallest),
+                format!(
+                    "Warning: {} is {:.0}x larger than {}: units differ (metres and Å?). Use 'frame' to look at one object.",
+                    m.largest, m.ratio, m.smallest
+                ),
             );
             if let ObjectRef::Mesh(i) = m.smallest {
                 if let Some(r) = match_reference(&app.scene, i) {
-                    if ui.button(format!("Scale {} to match {r}", m.smallest)).on_hover_text("Uniform scale about its centre, then centred on the other object").clicked() {
+                    if ui
+                        .button(format!("Scale {} to match {r}", m.smallest))
+                        .on_hover_text("Uniform scale about its centre, then centred on the other object")
+                        .clicked()
+                    {
                         scale_mesh = Some((i, r));
                     }
                 }
             } else if let ObjectRef::Mesh(i) = m.largest {
                 if let Some(r) = match_reference(&app.scene, i) {
-                    if ui.button(format!("Scale {} to match {r}", m.largest)).on_hover_text("Uniform scale about its centre, then centred on the other object").clicked() {
+                    if ui
+                        .button(format!("Scale {} to match {r}", m.largest))
+                        .on_hover_text("Uniform scale about its centre, then centred on the other object")
+                        .clicked()
+                    {
                         scale_mesh = Some((i, r));
                     }
                 }
@@ -163,7 +174,8 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let Some(m) = scene.molecules.get(mi.molecule) else { continue };
         let c = m.bounds().map(|(lo, hi)| (lo + hi) * 0.5).unwrap_or(Vec3::ZERO);
         let copies = m.assembly_operators(mi.assembly.as_deref()).map(|o| o.len()).unwrap_or(1);
-        let title = format!("{} ({} atoms, {} bonds{})", m.name, m.atoms.len(), m.bonds.len(), if copies > 1 { format!(", {copies} copies") } else { String::new() });
+        let title =
+            format!("{} ({} atoms, {} bonds{})", m.name, m.atoms.len(), m.bonds.len(), if copies > 1 { format!(", {copies} copies") } else { String::new() });
         egui::CollapsingHeader::new(format!("molecule {i}")).id_salt(("mol", i)).default_open(true).show(ui, |ui| {
             ui.horizontal(|ui| {
                 changed_molecule |= ui.checkbox(&mut mi.visible, "").on_hover_text("visible").changed();
@@ -183,7 +195,8 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                     egui::ComboBox::from_id_salt(("assembly", i)).selected_text(current).show_ui(ui, |ui| {
                         changed_molecule |= ui.selectable_value(&mut mi.assembly, None, "as stored").changed();
                         for a in &m.assemblies {
-                            changed_molecule |= ui.selectable_value(&mut mi.assembly, Some(a.id.clone()), format!("{} ({} copies)", a.id, a.operators.len())).changed();
+                            changed_molecule |=
+                                ui.selectable_value(&mut mi.assembly, Some(a.id.clone()), format!("{} ({} copies)", a.id, a.operators.len())).changed();
                         }
                     });
                 });
@@ -238,7 +251,8 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
                 other => other.name(),
             };
             egui::ComboBox::from_id_salt(("color", mol, k)).selected_text(name).show_ui(ui, |ui| {
-                for (label, c) in [("element", ColorBy::Element), ("chain", ColorBy::Chain), ("residue", ColorBy::ResidueType), ("b-factor", ColorBy::BFactor)] {
+                for (label, c) in [("element", ColorBy::Element), ("chain", ColorBy::Chain), ("residue", ColorBy::ResidueType), ("b-factor", ColorBy::BFactor)]
+                {
                     changed |= ui.selectable_value(&mut r.color, c, label).changed();
                 }
                 if ui.selectable_label(matches!(r.color, ColorBy::Uniform(_)), "uniform").clicked() && !matches!(r.color, ColorBy::Uniform(_)) {
@@ -286,7 +300,9 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
         ui.horizontal(|ui| {
             if r.style != Style::Licorice {
                 ui.label("atoms ×");
-                changed |= ui.add(egui::DragValue::new(&mut r.atom_scale).speed(0.01).range(if r.style == Style::SpaceFilling { 0.05..=3.0 } else { 0.0..=3.0 })).changed();
+                changed |= ui
+                    .add(egui::DragValue::new(&mut r.atom_scale).speed(0.01).range(if r.style == Style::SpaceFilling { 0.05..=3.0 } else { 0.0..=3.0 }))
+                    .changed();
             }
             if r.style != Style::SpaceFilling {
                 ui.label("bonds Å");

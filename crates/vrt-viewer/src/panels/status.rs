@@ -15,7 +15,8 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             Some(fps) => ui.label(format!("{fps:.1} fps")),
             None => ui.label("idle").on_hover_text("Nothing changed, so nothing is re-rendered; turn on 'continuous' to measure"),
         };
-        ui.label(format!("frame {:.1} ms", app.stats.submit_ms)).on_hover_text("Wall-clock time of the last render call (submit; includes the wait for GPU timestamps when GPU timing is on)");
+        ui.label(format!("frame {:.1} ms", app.stats.submit_ms))
+            .on_hover_text("Wall-clock time of the last render call (submit; includes the wait for GPU timestamps when GPU timing is on)");
         let has_ts = app.gpu.as_ref().is_some_and(|g| g.renderer.has_timestamps());
         match (app.gpu_timing && has_ts, app.stats.gpu_ms) {
             (true, Some(ms)) => {
@@ -43,7 +44,8 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.show_messages = true;
         }
         if let Some(ms) = app.gpu.as_ref().and_then(|g| g.done.lock().ok().and_then(|d| d.full_ms)) {
-            ui.weak(format!("full frame {ms:.0} ms")).on_hover_text("Submit-to-completion time of the last full-resolution frame (the GPU time when nothing else was queued)");
+            ui.weak(format!("full frame {ms:.0} ms"))
+                .on_hover_text("Submit-to-completion time of the last full-resolution frame (the GPU time when nothing else was queued)");
         }
         if let Some(g) = &app.gpu {
             ui.weak(&g.adapter);

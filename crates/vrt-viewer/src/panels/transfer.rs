@@ -52,7 +52,9 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 hist.in_gesture = false;
             }
             ui.horizontal(|ui| {
-                let undo = ui.add_enabled(!hist.undo.is_empty(), egui::Button::new(format!("Undo ({})", hist.undo.len()))).on_hover_text("Undo the last edit of this transfer function (Ctrl+Z while the pointer is over it)");
+                let undo = ui
+                    .add_enabled(!hist.undo.is_empty(), egui::Button::new(format!("Undo ({})", hist.undo.len())))
+                    .on_hover_text("Undo the last edit of this transfer function (Ctrl+Z while the pointer is over it)");
                 let key = ui.ui_contains_pointer() && ui.input(|inp| inp.modifiers.command && inp.key_pressed(egui::Key::Z));
                 if (undo.clicked() || key) && !hist.undo.is_empty() {
                     vi.transfer = hist.undo.pop().expect("not empty");
@@ -91,7 +93,11 @@ pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<
             let v0 = h.lo + (h.hi - h.lo) * b as f32 / n;
             let v1 = h.lo + (h.hi - h.lo) * (b + 1) as f32 / n;
             let hgt = (1.0 + c as f32).ln() / lmax * plot.height();
-            painter.rect_filled(Rect::from_min_max(pos2(to_x(v0), plot.max.y - hgt), pos2(to_x(v1).max(to_x(v0) + 1.0), plot.max.y)), 0.0, Color32::from_gray(75));
+            painter.rect_filled(
+                Rect::from_min_max(pos2(to_x(v0), plot.max.y - hgt), pos2(to_x(v1).max(to_x(v0) + 1.0), plot.max.y)),
+                0.0,
+                Color32::from_gray(75),
+            );
         }
     }
     let band = Rect::from_min_max(pos2(to_x(lvl), plot.min.y), pos2(to_x(lvl + w).max(to_x(lvl) + 1.0), plot.max.y));
@@ -122,7 +128,8 @@ pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<
         }
         let mut wv = level::width(tf);
         ui.label("width");
-        if ui.add(egui::DragValue::new(&mut wv).speed(speed).range(speed..=f32::MAX).max_decimals(5)).on_hover_text("From the level to full opacity").changed() {
+        if ui.add(egui::DragValue::new(&mut wv).speed(speed).range(speed..=f32::MAX).max_decimals(5)).on_hover_text("From the level to full opacity").changed()
+        {
             changed |= level::set_width(tf, wv);
         }
     });

@@ -34,24 +34,39 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
     let hovering = ui.input(|i| !i.raw.hovered_files.is_empty());
     if hovering {
         painter.rect_filled(rect, 0.0, Color32::from_black_alpha(120));
-        painter.text(rect.center(), egui::Align2::CENTER_CENTER, "Drop volumes, OBJ meshes or .toml scenes to open", egui::FontId::proportional(18.0), Color32::WHITE);
+        painter.text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "Drop volumes, OBJ meshes or .toml scenes to open",
+            egui::FontId::proportional(18.0),
+            Color32::WHITE,
+        );
     }
     if let Some(e) = &app.gpu_error {
         painter.text(rect.center(), egui::Align2::CENTER_CENTER, e, egui::FontId::proportional(14.0), Color32::LIGHT_RED);
     } else if app.scene_is_empty() && !app.loader.busy() {
-        painter.text(rect.center(), egui::Align2::CENTER_CENTER, "Empty scene: open a file (path field above) or drop one here", egui::FontId::proportional(14.0), Color32::GRAY);
+        painter.text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "Empty scene: open a file (path field above) or drop one here",
+            egui::FontId::proportional(14.0),
+            Color32::GRAY,
+        );
     }
     // Toasts: confirmations (saves) for a few seconds, over the bottom of the view.
     let now = std::time::Instant::now();
     app.toasts.retain(|t| t.1 > now);
     if !app.toasts.is_empty() {
-        egui::Area::new(egui::Id::unique("toasts")).fixed_pos(rect.left_bottom() + egui::vec2(8.0, -8.0 - 26.0 * app.toasts.len() as f32)).show(ui.ctx(), |ui| {
-            for (text, _) in &app.toasts {
-                egui::Frame::popup(ui.style()).fill(Color32::from_rgb(30, 70, 40)).show(ui, |ui| {
-                    ui.colored_label(Color32::WHITE, text);
-                });
-            }
-        });
+        egui::Area::new(egui::Id::unique("toasts")).fixed_pos(rect.left_bottom() + egui::vec2(8.0, -8.0 - 26.0 * app.toasts.len() as f32)).show(
+            ui.ctx(),
+            |ui| {
+                for (text, _) in &app.toasts {
+                    egui::Frame::popup(ui.style()).fill(Color32::from_rgb(30, 70, 40)).show(ui, |ui| {
+                        ui.colored_label(Color32::WHITE, text);
+                    });
+                }
+            },
+        );
     }
     // No hover tooltip on the view: egui shows it at the pointer once the pointer rests, and over
     // a slow frame it then sits on top of the view and takes the next wheel or drag. The help
@@ -68,20 +83,23 @@ pub fn messages_window(app: &mut ViewerApp, ctx: &egui::Context) {
     let screen = ctx.content_rect();
     let width = (screen.width() * 0.6).clamp(120.0, 480.0);
     let height = (screen.height() * 0.3).clamp(40.0, 200.0);
-    egui::Window::new("Messages").open(&mut open).default_width(width).max_width(width).anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-8.0, -40.0)).show(ctx, |ui| {
-        egui::ScrollArea::vertical().max_height(height).stick_to_bottom(true).show(ui, |ui| {
-            for m in &app.messages {
-                if m.error {
-                    ui.colored_label(Color32::from_rgb(255, 110, 100), &m.text);
-                } else {
-                    ui.label(&m.text);
+    egui::Window::new("Messages").open(&mut open).default_width(width).max_width(width).anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-8.0, -40.0)).show(
+        ctx,
+        |ui| {
+            egui::ScrollArea::vertical().max_height(height).stick_to_bottom(true).show(ui, |ui| {
+                for m in &app.messages {
+                    if m.error {
+                        ui.colored_label(Color32::from_rgb(255, 110, 100), &m.text);
+                    } else {
+                        ui.label(&m.text);
+                    }
                 }
+            });
+            if ui.button("Clear").clicked() {
+                clear = true;
             }
-        });
-        if ui.button("Clear").clicked() {
-            clear = true;
-        }
-    });
+        },
+    );
     if clear {
         app.messages.clear();
     }

@@ -39,7 +39,7 @@ pub(crate) struct SceneSignature {
     generation: u64,
     volumes: Vec<(usize, bool, Mat4)>,
     meshes: Vec<(usize, bool, Mat4, Option<Material>)>,
-    molecules: Vec<(usize, bool, Mat4, Vec<vrt_core::Representation>, Option<String>)>,
+    molecules: Vec<vrt_core::MoleculeInstance>,
     lights: Vec<Light>,
 }
 
@@ -49,7 +49,7 @@ impl SceneSignature {
             generation,
             volumes: scene.volume_instances.iter().map(|v| (v.volume, v.visible, v.transform)).collect(),
             meshes: scene.mesh_instances.iter().map(|m| (m.mesh, m.visible, m.transform, m.material_override)).collect(),
-            molecules: scene.molecule_instances.iter().map(|m| (m.molecule, m.visible, m.transform, m.representations.clone(), m.assembly.clone())).collect(),
+            molecules: scene.molecule_instances.clone(),
             lights: scene.lights.clone(),
         }
     }
@@ -109,7 +109,6 @@ impl ViewerApp {
         }
     }
 
-
     /// Keeps the GPU copy of the scene in step with `self.scene` (re-upload, transfer functions).
     pub(crate) fn sync_gpu_scene(&mut self, pointer_down: bool) {
         self.handle_device_loss();
@@ -126,7 +125,10 @@ impl ViewerApp {
         // Only the lights changed: rewrite the light buffer instead of uploading the scene again
         // (a full upload of a large volume would stall every step of a light drag).
         if let (Some(old), Some(prepared), Some(gpu)) = (self.prepared_sig.as_mut(), self.prepared.as_mut(), self.gpu.as_ref()) {
-            if old.lights != sig.lights && (SceneSignature { lights: sig.lights.clone(), ..old.clone() }) == sig && gpu.renderer.set_lights(prepared, &self.scene.lights).is_ok() {
+            if old.lights != sig.lights
+                && (SceneSignature { lights: sig.lights.clone(), ..old.clone() }) == sig
+                && gpu.renderer.set_lights(prepared, &self.scene.lights).is_ok()
+            {
                 old.lights = sig.lights.clone();
                 self.force_render = true;
             }
@@ -321,7 +323,8 @@ impl ViewerApp {
     /// Whether another frame should be scheduled right away, or after how long.
     pub(crate) fn repaint_after(&self) -> Option<std::time::Duration> {
         let gpu = self.gpu.as_ref();
-        let accumulating = self.scene.settings.ao.enabled && self.progressive && gpu.and_then(|g| g.target.as_ref()).is_some_and(|t| t.accumulated < self.max_accumulation);
+        let accumulating =
+            self.scene.settings.ao.enabled && self.progressive && gpu.and_then(|g| g.target.as_ref()).is_some_and(|t| t.accumulated < self.max_accumulation);
         let busy = gpu.is_some_and(|g| g.busy.load(Ordering::Acquire));
         let refine = gpu.is_some_and(|g| g.showing_fast);
         if self.continuous || accumulating || self.loader.busy() || self.script.is_some() {

@@ -76,7 +76,9 @@ impl ViewerApp {
             // Scripted runs see only the script's pointer: under Xvfb, other windows mapped over
             // this one make the X server report the real pointer leaving and moving between the
             // script's events (tests running in parallel share one display).
-            raw_input.events.retain(|e| !matches!(e, egui::Event::PointerMoved(_) | egui::Event::PointerGone | egui::Event::PointerButton { .. } | egui::Event::MouseWheel { .. }));
+            raw_input.events.retain(|e| {
+                !matches!(e, egui::Event::PointerMoved(_) | egui::Event::PointerGone | egui::Event::PointerButton { .. } | egui::Event::MouseWheel { .. })
+            });
         }
         if let Some((batch, sleep_ms)) = self.input_queue.pop_front() {
             raw_input.events.extend(batch);
@@ -144,7 +146,10 @@ pub fn input_batches(step: &Step) -> Vec<Vec<egui::Event>> {
             // frame on a software rasteriser can take longer than that.
             vec![
                 vec![egui::Event::PointerMoved(p)],
-                vec![egui::Event::PointerButton { pos: p, button: b, pressed: true, modifiers: m }, egui::Event::PointerButton { pos: p, button: b, pressed: false, modifiers: m }],
+                vec![
+                    egui::Event::PointerButton { pos: p, button: b, pressed: true, modifiers: m },
+                    egui::Event::PointerButton { pos: p, button: b, pressed: false, modifiers: m },
+                ],
                 vec![],
             ]
         }
@@ -152,13 +157,16 @@ pub fn input_batches(step: &Step) -> Vec<Vec<egui::Event>> {
         // this one makes the X server report the real pointer as gone in between.
         Step::Scroll { at, dy } => vec![
             vec![egui::Event::PointerMoved(egui::pos2(at.0, at.1))],
-            vec![egui::Event::PointerMoved(egui::pos2(at.0, at.1)), egui::Event::MouseWheel {
-                unit: egui::MouseWheelUnit::Point,
-                delta: egui::vec2(0.0, *dy),
-                phase: egui::TouchPhase::Move,
-                source: egui::MouseWheelSource::Wheel,
-                modifiers: m,
-            }],
+            vec![
+                egui::Event::PointerMoved(egui::pos2(at.0, at.1)),
+                egui::Event::MouseWheel {
+                    unit: egui::MouseWheelUnit::Point,
+                    delta: egui::vec2(0.0, *dy),
+                    phase: egui::TouchPhase::Move,
+                    source: egui::MouseWheelSource::Wheel,
+                    modifiers: m,
+                },
+            ],
             vec![],
         ],
         _ => Vec::new(),

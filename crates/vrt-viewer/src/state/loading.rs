@@ -7,13 +7,12 @@ use glam::{Mat4, Vec3};
 use vrt_core::Light;
 
 use super::ViewerApp;
-use crate::scene_util::{object_bounds, ObjectRef};
 use crate::camera_controller::CameraController;
 use crate::loader::{Histogram, Item, Msg, Source};
+use crate::scene_util::{object_bounds, ObjectRef};
 use vrt_core::Scene;
 
 impl ViewerApp {
-
     /// Starts loading files in the background.
     pub fn open_paths(&mut self, paths: Vec<PathBuf>) {
         if paths.is_empty() {
@@ -104,8 +103,6 @@ impl ViewerApp {
         }
     }
 
-
-
     /// Removes a volume instance (and its volume when no other instance uses it).
     pub fn remove_volume_instance(&mut self, i: usize) {
         if i >= self.scene.volume_instances.len() {
@@ -162,7 +159,9 @@ impl ViewerApp {
 
     /// Whether any object is visible.
     pub fn any_visible(&self) -> bool {
-        self.scene.volume_instances.iter().any(|v| v.visible) || self.scene.mesh_instances.iter().any(|m| m.visible) || self.scene.molecule_instances.iter().any(|m| m.visible)
+        self.scene.volume_instances.iter().any(|v| v.visible)
+            || self.scene.mesh_instances.iter().any(|m| m.visible)
+            || self.scene.molecule_instances.iter().any(|m| m.visible)
     }
 
     /// Width / height of the view (1 before the first frame).
@@ -233,7 +232,6 @@ impl ViewerApp {
         self.toast(format!("saved scene {}", abs.display()));
         Ok(())
     }
-
 
     pub(crate) fn poll_background(&mut self, ctx: &egui::Context) {
         for m in self.loader.poll() {

@@ -189,8 +189,15 @@ impl ViewerApp {
                         let repaint = ctx.clone();
                         ctx.request_screenshot(move |img| {
                             let bytes: Vec<u8> = img.pixels.iter().flat_map(|c| c.to_array()).collect();
-                            let r = image::save_buffer_with_format(&path, &bytes, img.size[0] as u32, img.size[1] as u32, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-                                .map_err(|e| format!("{}: {e}", path.display()));
+                            let r = image::save_buffer_with_format(
+                                &path,
+                                &bytes,
+                                img.size[0] as u32,
+                                img.size[1] as u32,
+                                image::ExtendedColorType::Rgba8,
+                                image::ImageFormat::Png,
+                            )
+                            .map_err(|e| format!("{}: {e}", path.display()));
                             if let Ok(mut s) = slot.lock() {
                                 *s = Some(r);
                             }
@@ -285,7 +292,18 @@ impl ViewerApp {
             }
             if matches!(
                 step,
-                Step::Orbit(..) | Step::Pan(..) | Step::Zoom(..) | Step::Open(_) | Step::Drop(_) | Step::Set(..) | Step::MouseDrag { .. } | Step::Click { .. } | Step::Scroll { .. } | Step::ClickOn { .. } | Step::Fit | Step::Frame { .. }
+                Step::Orbit(..)
+                    | Step::Pan(..)
+                    | Step::Zoom(..)
+                    | Step::Open(_)
+                    | Step::Drop(_)
+                    | Step::Set(..)
+                    | Step::MouseDrag { .. }
+                    | Step::Click { .. }
+                    | Step::Scroll { .. }
+                    | Step::ClickOn { .. }
+                    | Step::Fit
+                    | Step::Frame { .. }
             ) {
                 break; // let the next frame see the change
             }
