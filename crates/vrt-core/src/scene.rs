@@ -161,7 +161,7 @@ impl Scene {
         }
         for mi in self.molecule_instances.iter().filter(|m| m.visible) {
             let Some(m) = self.molecules.get(mi.molecule) else { continue };
-            let Some((a, b)) = crate::molecule::build_geometry(m, &mi.representations).bounds() else { continue };
+            let Some((a, b)) = crate::molecule::geometry_bounds(m, &mi.representations) else { continue };
             let ops = m.assembly_operators(mi.assembly.as_deref()).unwrap_or_else(|_| vec![Mat4::IDENTITY]);
             for op in ops {
                 let corners =

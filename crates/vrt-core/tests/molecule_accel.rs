@@ -126,3 +126,16 @@ fn solid_intervals_match_their_closed_forms() {
     assert_eq!(c.nearest(0.0, f32::INFINITY), Some((1.0, 0)));
     assert_eq!(c.crossings(0.0, f32::INFINITY), 1);
 }
+
+#[test]
+fn geometry_bounds_contain_the_built_geometry() {
+    let m = random_molecule(200, 11);
+    for style in [Style::SpaceFilling, Style::BallAndStick, Style::Licorice] {
+        let reps = vec![Representation::new(style)];
+        let (glo, ghi) = vrt_core::molecule::build_geometry(&m, &reps).bounds().unwrap();
+        let (lo, hi) = vrt_core::molecule::geometry_bounds(&m, &reps).unwrap();
+        assert!(lo.cmple(glo).all() && hi.cmpge(ghi).all(), "{style:?}: {lo:?}..{hi:?} does not contain {glo:?}..{ghi:?}");
+        // Padded by at most the largest radius: not much larger than the geometry.
+        assert!((glo - lo).max_element() < 1.0 && (hi - ghi).max_element() < 1.0, "{style:?}: too loose");
+    }
+}

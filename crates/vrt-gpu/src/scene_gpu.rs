@@ -93,6 +93,8 @@ pub struct PreparedScene {
     /// display each instance was prepared with.
     pub iso_levels: Vec<GpuIsoLevel>,
     pub displays: Vec<vrt_core::VolumeDisplay>,
+    /// Some visible volume instance has isosurfaces or lit DVR (selects the primary pipeline).
+    pub has_iso: bool,
 }
 
 pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
@@ -584,6 +586,7 @@ impl PreparedScene {
             transfer_generation: std::cell::Cell::new(0),
             iso_levels,
             displays: scene.volume_instances.iter().map(|v| v.display.clone()).collect(),
+            has_iso: scene.volume_instances.iter().any(|v| v.visible && (!v.display.isosurfaces.is_empty() || v.display.lit)),
         })
     }
 }

@@ -41,7 +41,7 @@ pub fn object_bounds(scene: &Scene, o: ObjectRef) -> Option<(Vec3, Vec3)> {
         ObjectRef::Molecule(i) => {
             let mi = scene.molecule_instances.get(i)?;
             let m = scene.molecules.get(mi.molecule)?;
-            let (lo, hi) = vrt_core::molecule::build_geometry(m, &mi.representations).bounds()?;
+            let (lo, hi) = vrt_core::molecule::geometry_bounds(m, &mi.representations)?;
             // Every copy of the assembly.
             let ops = m.assembly_operators(mi.assembly.as_deref()).ok()?;
             let pts: Vec<Vec3> = ops.iter().flat_map(|op| box_corners(lo, hi).map(|p| (mi.transform * *op).transform_point3(p))).collect();

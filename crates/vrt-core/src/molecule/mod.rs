@@ -18,7 +18,7 @@ use std::path::Path;
 use glam::{Mat4, Vec3};
 
 pub use elements::Element;
-pub use repr::{build_geometry, ColorBy, Cylinder, MoleculeGeometry, Representation, Selection, Sphere, Style};
+pub use repr::{build_geometry, geometry_bounds, ColorBy, Cylinder, MoleculeGeometry, Representation, Selection, Sphere, Style};
 
 use crate::{LoadError, LoadErrorKind};
 

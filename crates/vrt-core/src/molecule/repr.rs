@@ -459,6 +459,27 @@ pub fn atom_colors(m: &Molecule, scheme: &ColorBy) -> Vec<[f32; 3]> {
     }
 }
 
+/// Bounds of what [`build_geometry`] would draw, without building it (for framing and the
+/// viewer's per-frame checks): the selected atom centres, padded by the largest sphere or bond
+/// radius of the representations. Never smaller than the geometry's bounds.
+pub fn geometry_bounds(m: &Molecule, reps: &[Representation]) -> Option<(Vec3, Vec3)> {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    let mut pad = 0.0f32;
+    for rep in reps {
+        for a in m.atoms.iter().filter(|a| a.position.is_finite() && rep.selection.matches(a)) {
+            let r = match rep.style {
+                Style::SpaceFilling | Style::BallAndStick => (a.element.vdw_radius() * rep.atom_scale).max(rep.bond_radius),
+                Style::Licorice => rep.bond_radius,
+            };
+            pad = pad.max(r);
+            lo = lo.min(a.position);
+            hi = hi.max(a.position);
+        }
+    }
+    (lo.x <= hi.x).then_some((lo - pad, hi + pad))
+}
+
 /// The spheres and cylinders of every representation, in the molecule's frame. Atoms with a
 /// non-finite position are skipped (and so are their bonds).
 pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry {
