@@ -33,10 +33,11 @@ impl ViewerApp {
             let d = resp.drag_delta() * ppp;
             self.controller.pan(d.x, d.y, full_h);
         }
-        // The pointer over the view (and no window above it): `resp.hovered()` is not used, since
-        // it turns false while egui's hover tooltip of the view shows, which on a slow frame
-        // comes before the wheel event and swallowed it.
-        if ui.rect_contains_pointer(rect) {
+        // The pointer over the view's rectangle: neither `resp.hovered()` nor
+        // `ui.rect_contains_pointer` (both also ask that no layer lies above the pointer), since
+        // a transient layer there (a tooltip or a toast, which on a slow frame can come before
+        // the wheel event) swallowed the wheel: the Xvfb wheel check failed now and then.
+        if ui.input(|i| i.pointer.hover_pos()).is_some_and(|p| rect.contains(p)) {
             // Raw wheel events (not egui's smoothed scroll): one zoom step, and one render, per
             // wheel notch.
             let delta: f32 = ui.input(|i| {
