@@ -4,10 +4,6 @@
 // Rebuilt when the volume's transfer function or the AO parameters change.
 #import "lib/volume_functions.wgsl"
 
-struct AoJob {
-    dims: vec4<u32>,   // AO grid dims; w: volume instance
-    pitch: vec4<u32>,  // x: row pitch in u32 words
-};
 
 @group(1) @binding(0) var<storage, read_write> ao_out: array<u32>;
 @group(1) @binding(1) var<uniform> job: AoJob;
@@ -23,16 +19,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let wx = w % words_x;
     let y = (w / words_x) % job.dims.y;
     let z = w / (words_x * job.dims.y);
-    let vi = volumes[job.dims.w];
+    let vi = volumes[job.instance];
     var packed = 0u;
     for (var k = 0u; k < 4u; k++) {
         let x = wx * 4u + k;
         if x >= job.dims.x {
             break;
         }
-        let u = (vec3<f32>(f32(x), f32(y), f32(z)) + 0.5) / vec3<f32>(job.dims.xyz);
-        let occ = volume_occlusion(vi, u, frame.ao.x, 0.0);
+        let u = (vec3<f32>(f32(x), f32(y), f32(z)) + 0.5) / vec3<f32>(job.dims);
+        let occ = volume_occlusion(vi, u, frame.ao_directions, 0.0);
         packed |= u32(round(clamp(occ, 0.0, 1.0) * 255.0)) << (8u * k);
     }
-    ao_out[wx + job.pitch.x * (y + job.dims.y * z)] = packed;
+    ao_out[wx + job.pitch_words * (y + job.dims.y * z)] = packed;
 }

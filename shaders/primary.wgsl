@@ -9,14 +9,14 @@
 @group(1) @binding(2) var<storage, read_write> out_stats: array<atomic<u32>>;
 
 fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
-    let w = f32(frame.size.x);
-    let h = f32(frame.size.y);
+    let w = f32(frame.width);
+    let h = f32(frame.height);
     let sx = 2.0 * (f32(px.x) + 0.5) / w - 1.0;
     let sy = 1.0 - 2.0 * (f32(px.y) + 0.5) / h;
-    if (frame.size.w & FLAG_ORTHO) != 0u {
-        return array<vec3<f32>, 2>(frame.eye.xyz + frame.cam_u.xyz * sx + frame.cam_v.xyz * sy, frame.cam_w.xyz);
+    if (frame.flags & FLAG_ORTHO) != 0u {
+        return array<vec3<f32>, 2>(frame.eye + frame.cam_u * sx + frame.cam_v * sy, frame.cam_w);
     }
-    return array<vec3<f32>, 2>(frame.eye.xyz, normalize(frame.cam_w.xyz + frame.cam_u.xyz * sx + frame.cam_v.xyz * sy));
+    return array<vec3<f32>, 2>(frame.eye, normalize(frame.cam_w + frame.cam_u * sx + frame.cam_v * sy));
 }
 
 // Pipeline-overridable: a scene with no surfaces (triangles or molecule primitives), or no
@@ -33,7 +33,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         atomicStore(&wg_samples, 0u);
     }
     workgroupBarrier();
-    if gid.x < frame.size.x && gid.y < frame.size.y {
+    if gid.x < frame.width && gid.y < frame.height {
         let n = render_pixel(gid.xy);
         if n > 0u {
             atomicAdd(&wg_samples, n);
@@ -65,12 +65,12 @@ fn debug_first_iso(idx: u32, st_in: MarchState, ivs: Intervals, wo: vec3<f32>, w
 
 // Renders one pixel; returns the number of volume samples taken.
 fn render_pixel(gid: vec2<u32>) -> u32 {
-    let idx = gid.x + gid.y * frame.size.x;
+    let idx = gid.x + gid.y * frame.width;
     let cr = camera_ray(gid);
     let wo = cr[0];
     let wd = cr[1];
 
-    if (frame.size.w & FLAG_DEBUG_HITS) != 0u {
+    if (frame.flags & FLAG_DEBUG_HITS) != 0u {
         // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
         var h: Hit;
         h.inst = NONE;
@@ -97,7 +97,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
 
     var st: MarchState;
     st.acc = vec4<f32>(0.0);
-    st.seed = pcg(idx ^ pcg(frame.size.z * 9781u + frame.ao.w));
+    st.seed = pcg(idx ^ pcg(frame.frame_index * 9781u + frame.ao_seed));
     st.samples = 0u;
     st.iso_t = INF;
     st.iso_vol = NONE;
@@ -106,10 +106,10 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     if HAS_VOLUMES {
         ivs = volume_intervals(wo, wd, 0.0, INF);
     }
-    if HAS_ISO && (frame.size.w & FLAG_DEBUG_ISO) != 0u {
+    if HAS_ISO && (frame.flags & FLAG_DEBUG_ISO) != 0u {
         return debug_first_iso(idx, st, ivs, wo, wd);
     }
-    let term = frame.params.x;
+    let term = frame.early_termination;
     var t = 0.0;
     var layers = 0u;
     var hit: Hit;
@@ -134,7 +134,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
                 let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
                 st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
                 layers += 1u;
-                if st.acc.a >= term || layers >= frame.roots.w {
+                if st.acc.a >= term || layers >= frame.max_layers {
                     break;
                 }
                 t = st.iso_resume;
@@ -150,14 +150,14 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
         st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
         layers += 1u;
-        if st.acc.a >= term || layers >= frame.roots.w {
+        if st.acc.a >= term || layers >= frame.max_layers {
             break;
         }
         t = hit.t;
     }
     var c = st.acc + (1.0 - st.acc.a) * frame.background;
     // Progressive refinement: running mean over frames since the last reset.
-    let blend = frame.params2.y;
+    let blend = frame.ao_blend;
     if blend < 1.0 {
         c = mix(out_color[idx], c, blend);
     }

@@ -9,7 +9,6 @@
 // 0..23 triangles (BLAS) or instances (TLAS) relative to the base index.
 #import "lib/scene_bindings.wgsl"
 
-const STACK_SIZE: u32 = 32u;
 
 struct Ray {
     o: vec3<f32>,
@@ -19,9 +18,9 @@ struct Ray {
 };
 
 fn safe_inverse(x: f32) -> f32 {
-    // Same clamp as the CPU reference (vrt_core::accel::RCP_CLAMP = 1e-20).
-    if abs(x) < 1e-20 {
-        return select(-1e20, 1e20, x >= 0.0);
+    // Same clamp as the CPU reference.
+    if abs(x) < RCP_CLAMP {
+        return 1.0 / select(-RCP_CLAMP, RCP_CLAMP, x >= 0.0);
     }
     return 1.0 / x;
 }
@@ -35,12 +34,13 @@ fn make_ray(o: vec3<f32>, d: vec3<f32>) -> Ray {
     return r;
 }
 
-fn xform_point(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, p: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(r0.xyz, p) + r0.w, dot(r1.xyz, p) + r1.w, dot(r2.xyz, p) + r2.w);
+// `m`: the rows of an affine 3x4 map (Instance.world_to_object / object_to_world).
+fn xform_point(m: array<vec4<f32>, 3>, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(m[0].xyz, p) + m[0].w, dot(m[1].xyz, p) + m[1].w, dot(m[2].xyz, p) + m[2].w);
 }
 
-fn xform_vector(r0: vec4<f32>, r1: vec4<f32>, r2: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(r0.xyz, v), dot(r1.xyz, v), dot(r2.xyz, v));
+fn xform_vector(m: array<vec4<f32>, 3>, v: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(m[0].xyz, v), dot(m[1].xyz, v), dot(m[2].xyz, v));
 }
 
 fn byte_of(w: u32, i: u32) -> u32 {
@@ -65,9 +65,9 @@ fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
     let adj_inv = extent * r.inv_d;
     let adj_o = (p - r.o) * r.inv_d;
     let neg = r.d < vec3<f32>(0.0);
-    // Conservative padding (vrt_core::accel::NODE_PAD = 2^-16): quantised child boxes must not
-    // miss a ray that the exact triangle test would accept at an edge.
-    let pad = 1.52587890625e-5 * (abs(adj_o) + 255.0 * abs(adj_inv));
+    // Conservative padding: quantised child boxes must not miss a ray that the exact triangle
+    // test would accept at an edge.
+    let pad = NODE_PAD * (abs(adj_o) + 255.0 * abs(adj_inv));
     var hitmask = 0u;
     for (var half = 0u; half < 2u; half++) {
         let meta4 = select(q1.z, q1.w, half == 1u);
@@ -133,7 +133,7 @@ fn node_step(cur_in: vec2<u32>, r: Ray, tmin: f32, tmax: f32) -> NodeStep {
 fn intersect_triangle(tri: Triangle, r: Ray, tmin: f32, tmax: f32) -> vec3<f32> {
     let pv = cross(r.d, tri.e2);
     let det = dot(tri.e1, pv);
-    if abs(det) < 1e-30 {
+    if abs(det) < DET_EPSILON {
         return vec3<f32>(INF, 0.0, 0.0);
     }
     let inv_det = 1.0 / det;
@@ -274,10 +274,10 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
     hit.inst = NONE;
     hit.tri = NONE;
     var group = 0u;
-    var root = frame.roots.x;
+    var root = frame.mesh_root;
     if root == NONE {
         group = 1u;
-        root = frame.roots2.x;
+        root = frame.molecule_root;
     }
     if root == NONE {
         return hit;
@@ -321,7 +321,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 let inst = surface_instances[index];
                 cur_inst = index;
                 tlas_sp = sp;
-                r = make_ray(xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo), xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd));
+                r = make_ray(xform_point(inst.world_to_object, wo), xform_vector(inst.world_to_object, wd));
                 cur = vec2<u32>(inst.blas_root, 0x80000000u);
                 prim.y = 0u;
             } else {
@@ -344,7 +344,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 }
                 if h.x < hit.t {
                     if mode == TRACE_TRANSMIT {
-                        hit.u *= pow(1.0 - materials[hit_material(cur_inst, index)].diffuse.w, crossings);
+                        hit.u *= pow(1.0 - materials[hit_material(cur_inst, index)].opacity, crossings);
                         if hit.u < 1e-3 {
                             hit.u = 0.0;
                             hit.inst = cur_inst;
@@ -371,10 +371,10 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 r = world;
             }
             if sp == 0u {
-                if group == 0u && frame.roots2.x != NONE {
+                if group == 0u && frame.molecule_root != NONE {
                     // Mesh group done: the molecule group, with the t_max found so far.
                     group = 1u;
-                    cur = vec2<u32>(frame.roots2.x, 0x80000000u);
+                    cur = vec2<u32>(frame.molecule_root, 0x80000000u);
                     continue;
                 }
                 break;
@@ -427,7 +427,7 @@ fn clip_interval(vol: u32, wo: vec3<f32>, wd: vec3<f32>, tt: vec2<f32>) -> vec2<
 fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Intervals {
     var out: Intervals;
     out.n = 0u;
-    let root = frame.roots.y;
+    let root = frame.volume_root;
     if root == NONE {
         return out;
     }
@@ -454,8 +454,8 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Inter
             prim.y &= ~(1u << local);
             let slot = prim.x + local;
             let inst = volume_instances[slot];
-            let uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
-            let ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+            let uo = xform_point(inst.world_to_object, wo);
+            let ud = xform_vector(inst.world_to_object, wd);
             let tt = clip_interval(inst.index, wo, wd, box_unit(uo, ud));
             let t0 = max(tt.x, tmin);
             let t1 = min(tt.y, tmax);

@@ -27,13 +27,13 @@ fn volume_value(vi: VolumeInfo, u: vec3<f32>) -> f32 {
 // Trilinear interpolation with f32 weights from the eight texels around unit position u, with
 // the sampler's addressing (texel centres at (i + 0.5) / dims, clamped to the edge texels).
 fn volume_value_exact(vi: VolumeInfo, u: vec3<f32>) -> f32 {
-    let dims = vec3<f32>(vi.dims.xyz);
+    let dims = vec3<f32>(vi.dims);
     let p = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
-    let top = vec3<i32>(vi.dims.xyz) - vec3<i32>(1);
+    let top = vec3<i32>(vi.dims) - vec3<i32>(1);
     let i0 = min(vec3<i32>(floor(p)), top);
     let f = p - vec3<f32>(i0);
     let i1 = min(i0 + vec3<i32>(1), top);
-    let base = vec3<i32>(round(vi.atlas_offset.xyz * vec3<f32>(textureDimensions(atlas))));
+    let base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(textureDimensions(atlas))));
     let a = base + i0;
     let b = base + i1;
     let c000 = textureLoad(atlas, vec3<i32>(a.x, a.y, a.z), 0).r;
@@ -106,7 +106,7 @@ fn iso_refine(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, level: f32, t0: f32,
 
 // Opacity of isosurface `k` (index into `isos`), as triangles see it (1 with transparency off).
 fn iso_opacity(k: u32) -> f32 {
-    return select(1.0, materials[isos[k].material].diffuse.w, (frame.size.w & FLAG_TRANSPARENCY) != 0u);
+    return select(1.0, materials[isos[k].material].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
 // march_one for an instance with isosurfaces or lit DVR: the same walk and DVR composite, plus
@@ -114,13 +114,13 @@ fn iso_opacity(k: u32) -> f32 {
 // st.iso_* set (st.iso_t < INF).
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
-    let term = frame.params.x;
+    let term = frame.early_termination;
     let vi = volumes[iv.vol];
     let dvr = vi.dvr != 0u;
     let lit = vi.lit != 0u;
     let has_iso = vi.iso_count > 0u;
     let inst = volume_instances[iv.slot];
-    let tol = ISO_TOL / vi.clamp_hi.w;
+    let tol = ISO_TOL / vi.inv_reference_length;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
     var prev_end = -INF;
@@ -215,7 +215,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
 fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
     let vi = volumes[iv.vol];
     let dvr = vi.dvr != 0u;
-    let t_min = a + ISO_SHADOW_START / vi.clamp_hi.w;
+    let t_min = a + ISO_SHADOW_START / vi.inv_reference_length;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var tau = 0.0;
     var prev_end = -INF;
@@ -254,12 +254,12 @@ fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
 // volume instance, by central differences one voxel apart (the per-cell interpolation error
 // cancels to first order at that spacing). Zero where the field is flat.
 fn iso_gradient(vi: VolumeInfo, inst: Instance, u: vec3<f32>) -> vec3<f32> {
-    let dims = vec3<f32>(vi.dims.xyz);
+    let dims = vec3<f32>(vi.dims);
     let d = 1.0 / dims;
     let gx = volume_value(vi, u + vec3<f32>(d.x, 0.0, 0.0)) - volume_value(vi, u - vec3<f32>(d.x, 0.0, 0.0));
     let gy = volume_value(vi, u + vec3<f32>(0.0, d.y, 0.0)) - volume_value(vi, u - vec3<f32>(0.0, d.y, 0.0));
     let gz = volume_value(vi, u + vec3<f32>(0.0, 0.0, d.z)) - volume_value(vi, u - vec3<f32>(0.0, 0.0, d.z));
     let g = vec3<f32>(gx, gy, gz) * (0.5 * dims);
     // Unit-space gradient to world: transpose(W2O) * g.
-    return inst.w2o0.xyz * g.x + inst.w2o1.xyz * g.y + inst.w2o2.xyz * g.z;
+    return inst.world_to_object[0].xyz * g.x + inst.world_to_object[1].xyz * g.y + inst.world_to_object[2].xyz * g.z;
 }

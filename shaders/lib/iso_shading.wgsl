@@ -8,7 +8,7 @@ fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoi
     let vi = volumes[st.iso_vol];
     var sp: SurfacePoint;
     sp.p = wo + wd * st.iso_t;
-    let u = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, sp.p);
+    let u = xform_point(inst.world_to_object, sp.p);
     let g = iso_gradient(vi, inst, u);
     let len = length(g);
     var n = select(-wd, g / len, len > 0.0);
@@ -18,6 +18,6 @@ fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoi
     sp.n = n;
     sp.ng = n;
     sp.mat = isos[st.iso_level].material;
-    sp.albedo = materials[sp.mat].diffuse.rgb;
+    sp.albedo = materials[sp.mat].diffuse;
     return sp;
 }

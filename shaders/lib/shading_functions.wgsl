@@ -49,7 +49,7 @@ fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
     var n_obj: vec3<f32>;
     var ng_obj: vec3<f32>;
     if (inst.flags & MOLECULE_INSTANCE) != 0u {
-        let po = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, sp.p);
+        let po = xform_point(inst.world_to_object, sp.p);
         let nc = molecule_normal_color(prim_refs[hit.tri], po, u32(hit.u));
         n_obj = nc[0];
         ng_obj = nc[0];
@@ -62,11 +62,11 @@ fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
         n_obj = oct_decode(at.x) * w + oct_decode(at.y) * hit.u + oct_decode(at.z) * hit.v;
         ng_obj = cross(tri.e1, tri.e2);
         sp.mat = select(at.w, inst.flags - 1u, inst.flags != 0u);
-        sp.albedo = materials[sp.mat].diffuse.rgb;
+        sp.albedo = materials[sp.mat].diffuse;
     }
     // Normals transform by the inverse transpose: n_world = transpose(W2O) * n_obj.
-    let n = normalize(inst.w2o0.xyz * n_obj.x + inst.w2o1.xyz * n_obj.y + inst.w2o2.xyz * n_obj.z);
-    let ng = normalize(inst.w2o0.xyz * ng_obj.x + inst.w2o1.xyz * ng_obj.y + inst.w2o2.xyz * ng_obj.z);
+    let n = normalize(inst.world_to_object[0].xyz * n_obj.x + inst.world_to_object[1].xyz * n_obj.y + inst.world_to_object[2].xyz * n_obj.z);
+    let ng = normalize(inst.world_to_object[0].xyz * ng_obj.x + inst.world_to_object[1].xyz * ng_obj.y + inst.world_to_object[2].xyz * ng_obj.z);
     let flip = select(1.0, -1.0, dot(ng, wd) > 0.0);
     sp.ng = ng * flip;
     sp.n = n * flip;
@@ -77,7 +77,7 @@ fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
 }
 
 fn material_opacity(m: u32) -> f32 {
-    return select(1.0, materials[m].diffuse.w, (frame.size.w & FLAG_TRANSPARENCY) != 0u);
+    return select(1.0, materials[m].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
 // Offset along the geometric normal, scaled to the magnitude of the position (float spacing).
@@ -90,7 +90,7 @@ fn offset_origin(p: vec3<f32>, ng: vec3<f32>) -> vec3<f32> {
 // molecule primitives): an opaque one stops it, each crossing of a translucent one passes
 // 1 - opacity. Shadow and AO rays, one traversal each.
 fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
-    if (frame.size.w & FLAG_TRANSPARENCY) == 0u {
+    if (frame.flags & FLAG_TRANSPARENCY) == 0u {
         return select(1.0, 0.0, trace_surfaces(o, dir, 0.0, tmax, TRACE_ANY).inst != NONE);
     }
     return trace_surfaces(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
@@ -102,17 +102,17 @@ fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
 // min(N, 4), so its share of the pixel's AO noise stays about that of the first layer.
 fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
     var seed = seed_in;
-    if (frame.size.w & FLAG_AO) == 0u {
+    if (frame.flags & FLAG_AO) == 0u {
         return 1.0;
     }
-    let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
-    let n_full = frame.ao.x;
+    let progressive = (frame.flags & FLAG_AO_PROGRESSIVE) != 0u;
+    let n_full = frame.ao_directions;
     let n_layer = max(min(n_full, 4u), u32(ceil(f32(n_full) * clamp(weight, 0.0, 1.0))));
-    let ndir = select(n_layer, frame.ao.z, progressive);
-    let radius = frame.params.w;
+    let ndir = select(n_layer, frame.ao_directions_per_frame, progressive);
+    let radius = frame.surface_ao_radius;
     let basis = onb(sp.ng);
     let o = offset_origin(sp.p, sp.ng);
-    let rot = select(0.5, rand01(&seed), (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u);
+    let rot = select(0.5, rand01(&seed), (frame.flags & FLAG_AO_PROGRESSIVE) != 0u);
     var occ = 0.0;
     for (var i = 0u; i < ndir; i++) {
         // Stratified: direction i of ndir in a Fibonacci spiral over the disk, jittered by rot.
@@ -123,7 +123,7 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
         let trans = surface_transmittance(o, d, radius);
         occ += 1.0 - trans;
     }
-    return 1.0 - frame.params.z * occ / f32(ndir);
+    return 1.0 - frame.ao_strength * occ / f32(ndir);
 }
 
 // Phong shading of a surface point, straight (not premultiplied) colour.
@@ -131,26 +131,26 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
     let m = materials[sp.mat];
     var ao = surface_ao(sp, seed, weight);
     // Volumes occlude surfaces inside them too: the volume AO at the surface point.
-    if (frame.size.w & FLAG_AO) != 0u {
+    if (frame.flags & FLAG_AO) != 0u {
         for (var i = 0u; i < ivs.n; i++) {
             let iv = ivs.iv[i];
             if iv.t0 <= t && t <= iv.t1 {
                 let inst = volume_instances[iv.slot];
-                let u = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, sp.p);
+                let u = xform_point(inst.world_to_object, sp.p);
                 ao *= volume_ao(iv.vol, volumes[iv.vol], clamp(u, vec3<f32>(0.0), vec3<f32>(1.0)), pcg(seed + i));
             }
         }
     }
-    var c = sp.albedo * frame.params.y * ao;
+    var c = sp.albedo * frame.ambient * ao;
     let o = offset_origin(sp.p, sp.ng);
-    for (var i = 0u; i < frame.roots.z; i++) {
+    for (var i = 0u; i < frame.light_count; i++) {
         let l = lights[i];
         var ldir: vec3<f32>;
         var ldist = INF;
-        if l.pos_dir.w == 0.0 {
-            ldir = l.pos_dir.xyz;
+        if l.kind == LIGHT_DIRECTIONAL {
+            ldir = l.position;
         } else {
-            let dl = l.pos_dir.xyz - sp.p;
+            let dl = l.position - sp.p;
             ldist = length(dl);
             ldir = dl / max(ldist, 1e-20);
         }
@@ -159,9 +159,9 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
             continue;
         }
         var vis = 1.0;
-        if (frame.size.w & FLAG_SHADOWS) != 0u {
+        if (frame.flags & FLAG_SHADOWS) != 0u {
             vis = surface_transmittance(o, ldir, ldist);
-            if vis > 0.0 && (frame.size.w & FLAG_VOLUME_SHADOWS) != 0u {
+            if vis > 0.0 && (frame.flags & FLAG_VOLUME_SHADOWS) != 0u {
                 // Volumes between the surface and the light absorb its light too.
                 vis *= volume_transmittance(o, ldir, ldist);
             }
@@ -170,8 +170,8 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
             }
         }
         let r = reflect(-ldir, sp.n);
-        let spec = pow(max(dot(r, -wd), 0.0), max(m.specular.w, 1.0));
-        c += vis * l.color.rgb * (sp.albedo * ndl + m.specular.rgb * spec);
+        let spec = pow(max(dot(r, -wd), 0.0), max(m.shininess, 1.0));
+        c += vis * l.color * (sp.albedo * ndl + m.specular * spec);
     }
     return c;
 }

@@ -25,47 +25,47 @@ struct Sample {
 };
 
 fn atlas_coord(vi: VolumeInfo, u: vec3<f32>) -> vec3<f32> {
-    return clamp(vi.atlas_offset.xyz + u * vi.atlas_scale.xyz, vi.clamp_lo.xyz, vi.clamp_hi.xyz);
+    return clamp(vi.atlas_offset + u * vi.atlas_scale, vi.clamp_lo, vi.clamp_hi);
 }
 
 fn lut_lookup(vi: VolumeInfo, s: f32) -> vec4<f32> {
-    let n = frame.counts.z;
-    let lc = clamp(s * vi.atlas_scale.w + vi.clamp_lo.w, 0.0, 1.0) * f32(n - 1u);
+    let n = frame.lut_size;
+    let lc = clamp(s * vi.lut_scale + vi.lut_offset, 0.0, 1.0) * f32(n - 1u);
     let i0 = min(u32(lc), n - 2u);
     let f = lc - f32(i0);
-    let base = u32(vi.atlas_offset.w);
+    let base = vi.lut_first;
     return mix(luts[base + i0], luts[base + i0 + 1u], f);
 }
 
 fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
     let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, u), 0.0).r;
     let c = lut_lookup(vi, s);
-    return Sample(c.rgb, c.a * vi.clamp_hi.w);
+    return Sample(c.rgb, c.a * vi.inv_reference_length);
 }
 
 // Volume AO factor (1 = unoccluded) at unit position u of instance `vol`: from the precomputed
 // AO volume when there is one, else by marching AO rays now (all directions, or a few random
 // ones per frame when progressive).
 fn volume_ao(vol: u32, vi: VolumeInfo, u: vec3<f32>, seed: u32) -> f32 {
-    if (frame.size.w & FLAG_AO) == 0u {
+    if (frame.flags & FLAG_AO) == 0u {
         return 1.0;
     }
-    if (frame.size.w & FLAG_AO_VOLUME_TEX) != 0u && vi.mc_dims.w != NONE {
-        let tc = clamp(vi.ao_offset.xyz + u * vi.ao_scale.xyz, vi.ao_lo.xyz, vi.ao_hi.xyz);
-        return 1.0 - frame.params.z * textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
+    if (frame.flags & FLAG_AO_VOLUME_TEX) != 0u && vi.ao_slot != NONE {
+        let tc = clamp(vi.ao_offset + u * vi.ao_scale, vi.ao_lo, vi.ao_hi);
+        return 1.0 - frame.ao_strength * textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
     }
-    let progressive = (frame.size.w & FLAG_AO_PROGRESSIVE) != 0u;
+    let progressive = (frame.flags & FLAG_AO_PROGRESSIVE) != 0u;
     if progressive {
-        return 1.0 - frame.params.z * volume_occlusion_random(vi, u, frame.ao.z, seed);
+        return 1.0 - frame.ao_strength * volume_occlusion_random(vi, u, frame.ao_directions_per_frame, seed);
     }
-    return 1.0 - frame.params.z * volume_occlusion(vi, u, frame.ao.x, 0.0);
+    return 1.0 - frame.ao_strength * volume_occlusion(vi, u, frame.ao_directions, 0.0);
 }
 
 // Occlusion along one voxel-space direction `dir` from unit position u.
 fn occlusion_along(vi: VolumeInfo, u: vec3<f32>, dir: vec3<f32>) -> f32 {
-    let nsteps = frame.ao.y;
-    let step_vox = frame.params2.x / f32(nsteps);
-    let du = dir * (step_vox / vec3<f32>(vi.dims.xyz));
+    let nsteps = frame.ao_steps;
+    let step_vox = frame.ao_radius_voxels / f32(nsteps);
+    let du = dir * (step_vox / vec3<f32>(vi.dims));
     var tau = 0.0;
     for (var k = 0u; k < nsteps; k++) {
         let p = u + du * (f32(k) + 0.5);
@@ -93,7 +93,7 @@ fn volume_occlusion_random(vi: VolumeInfo, u: vec3<f32>, ndir: u32, seed: u32) -
 }
 
 // Hernell et al. 2010 local AO: for a sample, rays in `ndir` directions march a radius of R
-// voxels (frame.params2.x, in frame.ao.y steps) through the volume accumulating the transfer
+// voxels (frame.ao_radius_voxels, in frame.ao_steps steps) through the volume accumulating the transfer
 // function's opacity; the result is the mean opacity over directions (0 = unoccluded). Defined in
 // voxel space, so it does not depend on the instance transform. `rot` rotates the spherical
 // Fibonacci direction set (random per frame and pixel when progressive).
@@ -107,9 +107,9 @@ fn volume_occlusion(vi: VolumeInfo, u: vec3<f32>, ndir: u32, rot: f32) -> f32 {
 
 // Occupancy of the macrocell holding unit position u of instance vi (1 = may be visible).
 fn macrocell_cell(vi: VolumeInfo, u: vec3<f32>) -> vec3<u32> {
-    let mcs = f32(frame.counts.w);
-    let c = vec3<i32>(floor(u * vec3<f32>(vi.dims.xyz) / mcs));
-    return vec3<u32>(clamp(c, vec3<i32>(0), vec3<i32>(vi.mc_dims.xyz) - vec3<i32>(1)));
+    let mcs = f32(frame.macrocell_size);
+    let c = vec3<i32>(floor(u * vec3<f32>(vi.dims) / mcs));
+    return vec3<u32>(clamp(c, vec3<i32>(0), vec3<i32>(vi.mc_dims) - vec3<i32>(1)));
 }
 
 fn macrocell_occupied(vi: VolumeInfo, c: vec3<u32>) -> bool {
@@ -119,19 +119,19 @@ fn macrocell_occupied(vi: VolumeInfo, c: vec3<u32>) -> bool {
 // Largest extinction (per reference length) the transfer function gives any value in cell c;
 // 0 for an empty cell.
 fn macrocell_sigma(vi: VolumeInfo, c: vec3<u32>) -> f32 {
-    let idx = vi.dims.w + c.x + vi.mc_dims.x * (c.y + vi.mc_dims.y * c.z);
+    let idx = vi.first_macrocell + c.x + vi.mc_dims.x * (c.y + vi.mc_dims.y * c.z);
     return bitcast<f32>(macrocells[idx]);
 }
 
 // Adaptive step: how many base steps one step may span in a cell whose extinction is at most
 // sigma_ref (per reference length): the largest power of two up to MAX_STEP_MULT for which one
-// step's optical depth stays within frame.params2.z (0: adaptive step off). Low-opacity cells
+// step's optical depth stays within frame.adaptive_depth (0: adaptive step off). Low-opacity cells
 // are marched coarser, and no step there composites more than that opacity.
 const MAX_STEP_MULT: f32 = 8.0;
 
 fn step_multiplier(vi: VolumeInfo, sigma_ref: f32, dt: f32) -> f32 {
-    let tau = frame.params2.z;
-    let depth = sigma_ref * vi.clamp_hi.w * dt;
+    let tau = frame.adaptive_depth;
+    let depth = sigma_ref * vi.inv_reference_length * dt;
     if tau <= 0.0 || depth * 2.0 > tau {
         return 1.0;
     }
@@ -140,8 +140,8 @@ fn step_multiplier(vi: VolumeInfo, sigma_ref: f32, dt: f32) -> f32 {
 
 // Parametric exit of the ray (unit space uo + t * ud) from macrocell c.
 fn macrocell_exit(vi: VolumeInfo, c: vec3<u32>, uo: vec3<f32>, ud: vec3<f32>) -> f32 {
-    let mcs = f32(frame.counts.w);
-    let dims = vec3<f32>(vi.dims.xyz);
+    let mcs = f32(frame.macrocell_size);
+    let dims = vec3<f32>(vi.dims);
     let lo = vec3<f32>(c) * mcs / dims;
     let hi = min((vec3<f32>(c) + 1.0) * mcs / dims, vec3<f32>(1.0));
     let inv = vec3<f32>(safe_inverse(ud.x), safe_inverse(ud.y), safe_inverse(ud.z));
@@ -188,9 +188,9 @@ struct SegmentWalk {
 fn walk_begin(vi: VolumeInfo, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> SegmentWalk {
     let inst = volume_instances[iv.slot];
     var w: SegmentWalk;
-    w.uo = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
-    w.ud = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
-    w.dt = vi.step.x;
+    w.uo = xform_point(inst.world_to_object, wo);
+    w.ud = xform_vector(inst.world_to_object, wd);
+    w.dt = frame.step_size * vi.reference_length;
     w.anchor = iv.t0;
     w.t_end = min(b, iv.t1);
     w.t = max(a, iv.t0);
@@ -205,7 +205,7 @@ fn walk_begin(vi: VolumeInfo, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
 // segment is done.
 fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
     var w = w_in;
-    let ess = (frame.size.w & FLAG_ESS) != 0u;
+    let ess = (frame.flags & FLAG_ESS) != 0u;
     loop {
         if w.t >= w.t_end {
             break;
@@ -251,7 +251,7 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
         return march_one_iso(st_in, iv, wo, wd, a, b);
     }
     var st = st_in;
-    let term = frame.params.x;
+    let term = frame.early_termination;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
     loop {
@@ -329,15 +329,15 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
     if n == 1u {
         return march_one(st, ivs.iv[0], wo, wd, a, b);
     }
-    let term = frame.params.x;
-    let ess = (frame.size.w & FLAG_ESS) != 0u;
+    let term = frame.early_termination;
+    let ess = (frame.flags & FLAG_ESS) != 0u;
     // Unit-space rays of each interval's volume.
     var uo: array<vec3<f32>, MAX_INTERVALS>;
     var ud: array<vec3<f32>, MAX_INTERVALS>;
     for (var i = 0u; i < n; i++) {
         let inst = volume_instances[ivs.iv[i].slot];
-        uo[i] = xform_point(inst.w2o0, inst.w2o1, inst.w2o2, wo);
-        ud[i] = xform_vector(inst.w2o0, inst.w2o1, inst.w2o2, wd);
+        uo[i] = xform_point(inst.world_to_object, wo);
+        ud[i] = xform_vector(inst.world_to_object, wd);
     }
     var t = max(a, ivs.iv[0].t0);
     var guard = 0u;
@@ -360,7 +360,7 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
                 next_event = min(next_event, iv.t0);
             } else if iv.t1 > t {
                 live |= 1u << i;
-                dt = min(dt, volumes[iv.vol].step.x);
+                dt = min(dt, frame.step_size * volumes[iv.vol].reference_length);
                 next_event = min(next_event, iv.t1);
                 anchor = max(anchor, iv.t0);
             } else {

@@ -13,22 +13,22 @@ fn lit_sample_color(vi: VolumeInfo, inst: Instance, u: vec3<f32>, rgb: vec3<f32>
     let g = iso_gradient(vi, inst, u);
     let mag = length(g);
     // |g| is per world length; per voxel it is |g| * reference length = |g| / clamp_hi.w.
-    let w = clamp(mag / (vi.clamp_hi.w * LIT_FULL_GRADIENT), 0.0, 1.0);
+    let w = clamp(mag / (vi.inv_reference_length * LIT_FULL_GRADIENT), 0.0, 1.0);
     if w <= 0.0 {
         return rgb;
     }
     let n = g / mag;
-    var c = rgb * frame.params.y;
-    for (var i = 0u; i < frame.roots.z; i++) {
+    var c = rgb * frame.ambient;
+    for (var i = 0u; i < frame.light_count; i++) {
         let l = lights[i];
-        var ldir = l.pos_dir.xyz;
-        if l.pos_dir.w != 0.0 {
-            ldir = normalize(l.pos_dir.xyz - p_world);
+        var ldir = l.position;
+        if l.kind == LIGHT_POINT {
+            ldir = normalize(l.position - p_world);
         }
         let ndl = abs(dot(n, ldir));
         let h = normalize(ldir - wd);
         let spec = pow(abs(dot(n, h)), LIT_SHININESS);
-        c += l.color.rgb * (rgb * ndl + vec3<f32>(LIT_SPECULAR * spec));
+        c += l.color * (rgb * ndl + vec3<f32>(LIT_SPECULAR * spec));
     }
     return mix(rgb, c, w);
 }

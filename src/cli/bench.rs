@@ -321,7 +321,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let prepared = renderer.prepare(&c.scene)?;
         let mut target = renderer.create_target(s.width, s.height)?;
         renderer.timing = false;
-        let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.ao_slots.iter().any(Option::is_some) {
+        let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.has_ao_volume() {
             // Warm the pipeline once, then time a rebuild.
             renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?;
             Some(renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?)
@@ -371,9 +371,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
             rays_per_s: (s.width as f64 * s.height as f64) / (t_ms * 1e-3),
             samples_per_frame: samples,
             samples_per_s: samples as f64 / (t_ms * 1e-3),
-            gpu_mib: (prepared.gpu_bytes + target.gpu_bytes()) as f64 / (1 << 20) as f64,
-            volume_mib: prepared.atlas_bytes as f64 / (1 << 20) as f64,
-            voxel_mib: prepared.voxel_bytes as f64 / (1 << 20) as f64,
+            gpu_mib: (prepared.memory.gpu_bytes + target.gpu_bytes()) as f64 / (1 << 20) as f64,
+            volume_mib: prepared.memory.atlas_bytes as f64 / (1 << 20) as f64,
+            voxel_mib: prepared.memory.voxel_bytes as f64 / (1 << 20) as f64,
             triangles: prepared.accel.triangles.len(),
             atoms: c
                 .scene

@@ -375,13 +375,13 @@ pub fn run(a: RenderArgs) -> Result<()> {
     eprintln!(
         "prepared in {:.1} ms: {} volume instances, {} mesh instances, {} triangles, {} molecule copies ({} spheres, {} cylinders), {:.1} MiB on the GPU",
         t0.elapsed().as_secs_f64() * 1e3,
-        prepared.volume_instance_count,
-        prepared.mesh_instance_count,
+        prepared.volume_instance_count(),
+        prepared.mesh_instance_count(),
         prepared.accel.triangles.len(),
         prepared.accel.molecule_instances.len(),
         prepared.accel.spheres.len(),
         prepared.accel.cylinders.len(),
-        prepared.gpu_bytes as f64 / (1 << 20) as f64
+        prepared.memory.gpu_bytes as f64 / (1 << 20) as f64
     );
     let (w, h) = (scene.settings.width, scene.settings.height);
     let mut target = renderer.create_target(w, h)?;

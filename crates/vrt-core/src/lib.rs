@@ -8,6 +8,7 @@ pub mod default_scene;
 pub mod display;
 pub mod error;
 pub mod first_picture;
+pub mod gpu_layout;
 pub mod info;
 pub mod io;
 pub mod mesh;

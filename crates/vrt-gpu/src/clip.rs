@@ -6,7 +6,7 @@
 use glam::{Mat4, Vec4};
 use vrt_core::Scene;
 
-use crate::layout::GpuVolumeInfo;
+use crate::scene_gpu::VolumeInstanceState;
 
 /// World-space half-spaces (n, d) of an instance: its planes, then its box's six faces.
 pub fn instance_half_spaces(scene: &Scene, instance: usize) -> Vec<[f32; 4]> {
@@ -34,15 +34,18 @@ pub fn instance_half_spaces(scene: &Scene, instance: usize) -> Vec<[f32; 4]> {
     out
 }
 
+/// Number of half-spaces of a display's clipping (planes, and six for a box).
+pub fn half_space_count(d: &vrt_core::VolumeDisplay) -> usize {
+    d.clip_planes.len() + if d.clip_box.is_some() { 6 } else { 0 }
+}
+
 /// The `clips` buffer, filling each instance's `clip_first` and `clip_count`.
-pub fn upload_clips(scene: &Scene, volume_info: &mut [GpuVolumeInfo]) -> Vec<[f32; 4]> {
+pub fn half_spaces(scene: &Scene, states: &mut [VolumeInstanceState]) -> Vec<[f32; 4]> {
     let mut out = Vec::new();
-    for k in 0..scene.volume_instances.len() {
+    for (k, st) in states.iter_mut().enumerate() {
         let hs = instance_half_spaces(scene, k);
-        if let Some(info) = volume_info.get_mut(k) {
-            info.clip_first = out.len() as u32;
-            info.clip_count = hs.len() as u32;
-        }
+        st.clip_first = out.len() as u32;
+        st.clip_count = hs.len() as u32;
         out.extend(hs);
     }
     if out.is_empty() {

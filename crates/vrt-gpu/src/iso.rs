@@ -2,10 +2,8 @@
 //! (`GpuIsoLevel`, the `isos` buffer at `@group(0) @binding(17)`), and the macrocell rule that
 //! keeps every cell holding a level from being skipped or coarsely stepped.
 
-use vrt_core::Scene;
-
-use crate::layout::{GpuIsoLevel, GpuVolumeInfo};
-use crate::scene_gpu::AtlasSlot;
+use crate::layout::GpuIsoLevel;
+use crate::scene_gpu::{AtlasSlot, VolumeInstanceState};
 
 /// Extinction bound the classification stores for a cell whose value range holds an isosurface
 /// level (`ISO_CELL_SIGMA` in `shaders/macrocells.wgsl`): such a cell is never skipped, and the
@@ -17,25 +15,16 @@ pub fn texel_of(slot: &AtlasSlot, value: f32) -> f32 {
     (value - slot.value_min) / slot.value_range
 }
 
-/// Appends every visible instance's isosurface materials to `materials` (through `material`)
-/// and returns the `isos` buffer, filling each instance's `iso_first`, `iso_count` and `dvr`.
-pub fn upload_levels<M>(
-    scene: &Scene,
-    slots: &[Option<AtlasSlot>],
-    volume_info: &mut [GpuVolumeInfo],
-    materials: &mut Vec<M>,
-    material: impl Fn(&vrt_core::Material) -> M,
-) -> Vec<GpuIsoLevel> {
+/// Appends every uploaded instance's isosurface materials to `materials` (through `material`)
+/// and returns the `isos` buffer, filling each instance's `iso_first` and `iso_count`.
+pub fn levels<M>(states: &mut [VolumeInstanceState], materials: &mut Vec<M>, material: impl Fn(&vrt_core::Material) -> M) -> Vec<GpuIsoLevel> {
     let mut out = Vec::new();
-    for (k, vi) in scene.volume_instances.iter().enumerate() {
-        let Some(slot) = slots.get(vi.volume).copied().flatten() else { continue };
-        let info = &mut volume_info[k];
-        info.dvr = u32::from(vi.display.dvr);
-        info.lit = u32::from(vi.display.lit);
-        info.iso_first = out.len() as u32;
-        info.iso_count = vi.display.isosurfaces.len() as u32;
-        for s in &vi.display.isosurfaces {
-            out.push(GpuIsoLevel { texel: texel_of(&slot, s.level), material: materials.len() as u32, pad: [0; 2] });
+    for st in states.iter_mut() {
+        let Some(slot) = st.slot else { continue };
+        st.iso_first = out.len() as u32;
+        st.iso_count = st.display.isosurfaces.len() as u32;
+        for s in &st.display.isosurfaces {
+            out.push(GpuIsoLevel { texel: texel_of(&slot, s.level), material: materials.len() as u32, pad0: 0, pad1: 0 });
             materials.push(material(&s.material()));
         }
     }
@@ -45,12 +34,11 @@ pub fn upload_levels<M>(
     out
 }
 
-/// An instance's levels (texel units) as the macrocell job carries them, and their count.
-pub fn job_levels(levels: &[GpuIsoLevel], info: &GpuVolumeInfo) -> ([[f32; 4]; 2], u32) {
+/// An instance's levels (texel units) as the macrocell job carries them (at most 8), and their count.
+pub fn job_levels(levels: &[GpuIsoLevel], first: u32, count: u32) -> ([[f32; 4]; 2], u32) {
     let mut out = [[0.0; 4]; 2];
-    let first = info.iso_first as usize;
-    let n = (info.iso_count as usize).min(8);
-    for (k, l) in levels.iter().skip(first).take(n).enumerate() {
+    let n = (count as usize).min(8);
+    for (k, l) in levels.iter().skip(first as usize).take(n).enumerate() {
         out[k / 4][k % 4] = l.texel;
     }
     (out, n as u32)

@@ -1,8 +1,13 @@
-//! CPU mirrors of the WGSL structs in `shaders/lib/scene_types.wgsl`. The CPU type is the GPU
-//! layout: `#[repr(C)]`, Pod, explicit padding, and each size asserted against the WGSL side.
+//! The structs and constants the shaders share with the CPU, each defined once, here (or in
+//! `vrt_core::accel` for the BVH's). [`vrt_core::gpu_struct!`] gives every struct its WGSL
+//! declaration; [`wgsl_prelude`] collects them with the constants into the generated file
+//! `gen/shared.wgsl` that `shaders/lib/scene_types.wgsl` imports. `tests/gpu_layout.rs` checks
+//! every member's offset and size against naga's layouter.
 
-use bytemuck::{Pod, Zeroable};
+use vrt_core::gpu_layout::{GpuStruct, SharedConst};
+use vrt_core::gpu_struct;
 
+/// `Frame::flags` bits.
 pub const FLAG_SHADOWS: u32 = 1;
 pub const FLAG_TRANSPARENCY: u32 = 2;
 pub const FLAG_AO: u32 = 4;
@@ -15,109 +20,268 @@ pub const FLAG_VOLUME_SHADOWS: u32 = 256;
 /// Debug mode: the first isosurface hit's world normal and t instead of colour (tests).
 pub const FLAG_DEBUG_ISO: u32 = 512;
 
+/// "No index" (no AO slot, no root).
 pub const NONE: u32 = u32::MAX;
+/// `Light::kind` of a directional light (`position` is the unit direction towards the light).
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+/// `Light::kind` of a point light.
+pub const LIGHT_POINT: u32 = 1;
 
-/// `struct Frame` (uniform), 192 bytes.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuFrame {
-    pub eye: [f32; 4],
-    pub cam_u: [f32; 4],
-    pub cam_v: [f32; 4],
-    pub cam_w: [f32; 4],
-    pub background: [f32; 4],
-    /// width, height, frame index, flags
-    pub size: [u32; 4],
-    /// mesh TLAS root, volume TLAS root, light count, max layers
-    pub roots: [u32; 4],
-    /// early termination, ambient, AO strength, surface AO radius
-    pub params: [f32; 4],
-    /// AO directions, AO steps, AO directions per frame, seed
-    pub ao: [u32; 4],
-    /// AO radius (voxels), progressive blend weight, adaptive-step optical depth per step (0 = off), unused
-    pub params2: [f32; 4],
-    /// volume instances, mesh instances, LUT size, macrocell size (voxels)
-    pub counts: [u32; 4],
-    /// molecule TLAS root, unused x3
-    pub roots2: [u32; 4],
+gpu_struct! {
+    /// Per-frame uniforms (`frame`).
+    pub struct GpuFrame as "Frame" {
+        /// Camera position.
+        pub eye: [f32; 3],
+        /// Frame index since the view last changed (progressive AO).
+        pub frame_index: u32,
+        /// Half-width vector of the image plane at distance 1.
+        pub cam_u: [f32; 3],
+        /// `FLAG_*` bits.
+        pub flags: u32,
+        /// Half-height vector of the image plane at distance 1.
+        pub cam_v: [f32; 3],
+        pub width: u32,
+        /// Unit view direction.
+        pub cam_w: [f32; 3],
+        pub height: u32,
+        /// Premultiplied RGBA.
+        pub background: [f32; 4],
+        /// Mesh TLAS root (`INVALID` if none).
+        pub mesh_root: u32,
+        pub volume_root: u32,
+        /// Molecule TLAS root; its leaves index `surface_instances` past the mesh instances.
+        pub molecule_root: u32,
+        pub light_count: u32,
+        /// Most translucent surface layers a ray passes.
+        pub max_layers: u32,
+        pub volume_instance_count: u32,
+        pub mesh_instance_count: u32,
+        /// Entries per transfer-function LUT.
+        pub lut_size: u32,
+        /// Macrocell edge in voxels.
+        pub macrocell_size: u32,
+        /// AO directions (all of them: precomputed and full AO).
+        pub ao_directions: u32,
+        /// AO samples per direction.
+        pub ao_steps: u32,
+        /// AO directions per frame (progressive AO).
+        pub ao_directions_per_frame: u32,
+        pub ao_seed: u32,
+        /// Accumulated opacity at which a ray stops.
+        pub early_termination: f32,
+        pub ambient: f32,
+        pub ao_strength: f32,
+        /// Surface AO ray length (world).
+        pub surface_ao_radius: f32,
+        /// Volume AO radius in voxels.
+        pub ao_radius_voxels: f32,
+        /// Blend weight of this frame into the progressive accumulation, 1 / (accumulated frames).
+        pub ao_blend: f32,
+        /// Adaptive step: optical depth per step (0 = off).
+        pub adaptive_depth: f32,
+        /// March step as a fraction of each volume instance's reference length.
+        pub step_size: f32,
+        pub pad0: u32,
+        pub pad1: u32,
+        pub pad2: u32,
+    }
 }
 
-/// `struct Material`, 48 bytes.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuMaterial {
-    /// rgb diffuse, opacity
-    pub diffuse: [f32; 4],
-    /// rgb specular, shininess
-    pub specular: [f32; 4],
-    pub extra: [f32; 4],
+gpu_struct! {
+    /// A surface material.
+    pub struct GpuMaterial as "Material" {
+        pub diffuse: [f32; 3],
+        pub opacity: f32,
+        pub specular: [f32; 3],
+        pub shininess: f32,
+    }
 }
 
-/// `struct Light`, 32 bytes.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuLight {
-    /// w = 0: xyz unit direction towards the light; w = 1: xyz position
-    pub pos_dir: [f32; 4],
-    /// rgb * intensity
-    pub color: [f32; 4],
+gpu_struct! {
+    /// A light.
+    pub struct GpuLight as "Light" {
+        /// `LIGHT_DIRECTIONAL`: the unit direction towards the light; `LIGHT_POINT`: its position.
+        pub position: [f32; 3],
+        pub kind: u32,
+        /// RGB times intensity.
+        pub color: [f32; 3],
+        pub pad: u32,
+    }
 }
 
-/// `struct VolumeInfo`, 208 bytes, one per scene volume instance.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuVolumeInfo {
-    /// xyz atlas texcoord of unit (0,0,0); w first LUT entry
-    pub atlas_offset: [f32; 4],
-    /// xyz atlas texcoord per unit; w LUT coordinate scale
-    pub atlas_scale: [f32; 4],
-    /// xyz lowest atlas texcoord; w LUT coordinate offset
-    pub clamp_lo: [f32; 4],
-    /// xyz highest atlas texcoord; w 1 / reference length (world)
-    pub clamp_hi: [f32; 4],
-    /// voxel dims; w first macrocell
-    pub dims: [u32; 4],
-    /// macrocell dims; w AO slot (NONE if none)
-    pub mc_dims: [u32; 4],
-    /// x world step, y unused, z unused, w unused
-    pub step: [f32; 4],
-    /// xyz AO atlas texcoord of unit (0,0,0)
-    pub ao_offset: [f32; 4],
-    /// xyz AO atlas texcoord per unit
-    pub ao_scale: [f32; 4],
-    /// xyz lowest / highest AO atlas texcoord (half a texel in)
-    pub ao_lo: [f32; 4],
-    pub ao_hi: [f32; 4],
-    /// First entry of this instance's isosurfaces in the `isos` buffer.
-    pub iso_first: u32,
-    /// Number of isosurfaces (0: the march takes the plain path).
-    pub iso_count: u32,
-    /// 1: the transfer function's volume is drawn; 0: only the isosurfaces (the LUT is zero).
-    pub dvr: u32,
-    /// 1: lit DVR (gradient Blinn-Phong of the samples, `shaders/lib/volume_lighting.wgsl`).
-    pub lit: u32,
-    /// First clipping half-space of this instance in the `clips` buffer, and their count.
-    pub clip_first: u32,
-    pub clip_count: u32,
-    pub pad: [u32; 2],
+gpu_struct! {
+    /// One per scene volume instance (`volumes`): where its voxels, LUT, macrocells, AO,
+    /// isosurfaces and clipping planes are. Unit space is the volume's [0, 1]^3 box.
+    pub struct GpuVolumeInfo as "VolumeInfo" {
+        /// Atlas texcoord of unit (0, 0, 0).
+        pub atlas_offset: [f32; 3],
+        /// First entry of this instance's LUT in `luts`.
+        pub lut_first: u32,
+        /// Atlas texcoord per unit.
+        pub atlas_scale: [f32; 3],
+        /// Texel value to LUT coordinate: `lc = texel * lut_scale + lut_offset`.
+        pub lut_scale: f32,
+        /// Lowest atlas texcoord (half a texel in).
+        pub clamp_lo: [f32; 3],
+        pub lut_offset: f32,
+        /// Highest atlas texcoord (half a texel in).
+        pub clamp_hi: [f32; 3],
+        /// 1 / reference length (world): LUT extinction is per reference length.
+        pub inv_reference_length: f32,
+        /// Voxel dims.
+        pub dims: [u32; 3],
+        /// First macrocell of this instance in `macrocells`.
+        pub first_macrocell: u32,
+        /// Macrocell grid dims.
+        pub mc_dims: [u32; 3],
+        /// Slot in the AO atlas (`NONE` if none).
+        pub ao_slot: u32,
+        /// AO atlas texcoord of unit (0, 0, 0).
+        pub ao_offset: [f32; 3],
+        /// World length of the shortest voxel edge; the march step is `frame.step_size` times it.
+        pub reference_length: f32,
+        /// AO atlas texcoord per unit.
+        pub ao_scale: [f32; 3],
+        /// First isosurface of this instance in `isos`.
+        pub iso_first: u32,
+        /// Lowest AO atlas texcoord (half a texel in).
+        pub ao_lo: [f32; 3],
+        /// Number of isosurfaces (0: the plain march).
+        pub iso_count: u32,
+        /// Highest AO atlas texcoord.
+        pub ao_hi: [f32; 3],
+        /// 1: the transfer function's volume is drawn; 0: only the isosurfaces (the LUT is zero).
+        pub dvr: u32,
+        /// 1: lit DVR (gradient Blinn-Phong of the samples, `shaders/lib/volume_lighting.wgsl`).
+        pub lit: u32,
+        /// First clipping half-space of this instance in `clips`.
+        pub clip_first: u32,
+        pub clip_count: u32,
+        pub pad: u32,
+    }
 }
 
-/// `struct IsoLevel`, 16 bytes: one isosurface of a volume instance.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuIsoLevel {
-    /// The level in texel units (the atlas's normalised value: (level - value_min) / value_range).
-    pub texel: f32,
-    /// Its material in the materials buffer.
-    pub material: u32,
-    pub pad: [u32; 2],
+gpu_struct! {
+    /// One isosurface of a volume instance.
+    pub struct GpuIsoLevel as "IsoLevel" {
+        /// The level in texel units (the atlas's normalised value: (level - value_min) / value_range).
+        pub texel: f32,
+        /// Its material in `materials`.
+        pub material: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+    }
 }
 
-const _: () = assert!(std::mem::size_of::<GpuFrame>() == 192);
-const _: () = assert!(std::mem::size_of::<GpuMaterial>() == 48);
-const _: () = assert!(std::mem::size_of::<GpuLight>() == 32);
-const _: () = assert!(std::mem::size_of::<GpuVolumeInfo>() == 208);
-const _: () = assert!(std::mem::size_of::<GpuIsoLevel>() == 16);
+/// Every constant the shaders share with the CPU.
+pub fn shared_constants() -> Vec<SharedConst> {
+    let mut c = vec![
+        SharedConst::u32("NONE", NONE, "no index"),
+        SharedConst::u32("FLAG_SHADOWS", FLAG_SHADOWS, ""),
+        SharedConst::u32("FLAG_TRANSPARENCY", FLAG_TRANSPARENCY, ""),
+        SharedConst::u32("FLAG_AO", FLAG_AO, ""),
+        SharedConst::u32("FLAG_ESS", FLAG_ESS, "empty-space skipping"),
+        SharedConst::u32("FLAG_DEBUG_HITS", FLAG_DEBUG_HITS, "closest-hit ids and t instead of colour"),
+        SharedConst::u32("FLAG_AO_PROGRESSIVE", FLAG_AO_PROGRESSIVE, ""),
+        SharedConst::u32("FLAG_AO_VOLUME_TEX", FLAG_AO_VOLUME_TEX, "volume AO read from the precomputed AO atlas"),
+        SharedConst::u32("FLAG_ORTHO", FLAG_ORTHO, "orthographic camera"),
+        SharedConst::u32("FLAG_VOLUME_SHADOWS", FLAG_VOLUME_SHADOWS, "shadow rays attenuated by volumes"),
+        SharedConst::u32("FLAG_DEBUG_ISO", FLAG_DEBUG_ISO, "first isosurface hit's normal and t instead of colour"),
+        SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
+        SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
+    ];
+    c.extend(vrt_core::gpu_layout::accel_constants());
+    c
+}
+
+/// The WGSL declarations of every shared struct and constant: the generated `gen/shared.wgsl`.
+pub fn wgsl_prelude() -> String {
+    use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
+    let mut s = String::from("// Generated from the Rust definitions in crates/vrt-gpu/src/layout.rs and vrt_core::accel; do not edit.\n\n");
+    for c in shared_constants() {
+        s.push_str(&c.wgsl());
+    }
+    for decl in [
+        GpuFrame::wgsl(),
+        GpuMaterial::wgsl(),
+        GpuLight::wgsl(),
+        GpuVolumeInfo::wgsl(),
+        GpuIsoLevel::wgsl(),
+        GpuTriangle::wgsl(),
+        GpuInstance::wgsl(),
+        GpuSphere::wgsl(),
+        GpuCylinder::wgsl(),
+        crate::passes::macrocells::MacrocellJob::wgsl(),
+        crate::passes::ao_volume::AoJob::wgsl(),
+    ] {
+        s.push('\n');
+        s.push_str(&decl);
+    }
+    s
+}
+
+/// Name, WGSL name and Rust members of every shared struct (for the layout test).
+pub fn shared_structs() -> Vec<(&'static str, Vec<vrt_core::gpu_layout::Member>, usize)> {
+    use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
+    fn e<T: GpuStruct>() -> (&'static str, Vec<vrt_core::gpu_layout::Member>, usize) {
+        (T::WGSL_NAME, T::members(), std::mem::size_of::<T>())
+    }
+    vec![
+        e::<GpuFrame>(),
+        e::<GpuMaterial>(),
+        e::<GpuLight>(),
+        e::<GpuVolumeInfo>(),
+        e::<GpuIsoLevel>(),
+        e::<GpuTriangle>(),
+        e::<GpuInstance>(),
+        e::<GpuSphere>(),
+        e::<GpuCylinder>(),
+        e::<crate::passes::macrocells::MacrocellJob>(),
+        e::<crate::passes::ao_volume::AoJob>(),
+    ]
+}
+
+/// Compares every shared struct's Rust layout with the layout naga computes for its WGSL
+/// declaration in `module` (member names, offsets and sizes, and the struct size). Returns one
+/// line per difference.
+pub fn check_against_wgsl(module: &naga::Module, structs: &[(&str, Vec<vrt_core::gpu_layout::Member>, usize)]) -> Result<(), Vec<String>> {
+    let mut layouter = naga::proc::Layouter::default();
+    if let Err(e) = layouter.update(module.to_ctx()) {
+        return Err(vec![format!("naga layouter: {e}")]);
+    }
+    let mut errors = Vec::new();
+    for (name, rust, rust_size) in structs {
+        let Some((handle, ty)) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(*name)) else {
+            errors.push(format!("{name}: no WGSL struct of that name"));
+            continue;
+        };
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            errors.push(format!("{name}: not a struct in WGSL"));
+            continue;
+        };
+        if *span as usize != *rust_size || layouter[handle].size as usize != *rust_size {
+            errors.push(format!("{name}: {span} bytes in WGSL, {rust_size} in Rust"));
+        }
+        if members.len() != rust.len() {
+            errors.push(format!("{name}: {} members in WGSL, {} in Rust", members.len(), rust.len()));
+        }
+        for (w, r) in members.iter().zip(rust) {
+            let wname = w.name.as_deref().unwrap_or("?");
+            let wsize = layouter[w.ty].size as usize;
+            if wname != r.name || w.offset as usize != r.offset || wsize != r.size {
+                errors.push(format!(
+                    "{name}: WGSL member {wname} at offset {} ({wsize} bytes), Rust field {} at offset {} ({} bytes)",
+                    w.offset, r.name, r.offset, r.size
+                ));
+            }
+        }
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors)
+    }
+}
 
 /// Octahedral encoding of a unit normal into 2 x 16 bits (decoded by `oct_decode` in WGSL).
 pub fn oct_encode(n: glam::Vec3) -> u32 {

@@ -21,5 +21,5 @@ pub use error::GpuError;
 pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::trivial::run_trivial;
 pub use renderer::{AoMode, FrameInfo, Renderer};
-pub use scene_gpu::PreparedScene;
+pub use scene_gpu::{GpuWrite, PreparedScene, SceneSnapshot, SceneUpdate};
 pub use target::RenderTarget;

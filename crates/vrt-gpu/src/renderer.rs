@@ -20,7 +20,7 @@ use crate::layout::*;
 use crate::passes::ao_volume::AoVolumePass;
 use crate::passes::macrocells::MacrocellPass;
 use crate::passes::primary::PrimaryPass;
-use crate::scene_gpu::{classify_job, reference_length, PreparedScene, LUT_SIZE, MACROCELL};
+use crate::scene_gpu::{reference_length, GpuWrite, PreparedScene, SceneUpdate, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
 use crate::GpuError;
@@ -77,7 +77,7 @@ impl Renderer {
             device,
             || "the render pipelines".to_string(),
             || -> Result<_, GpuError> {
-                let scene_layout = crate::scene_gpu::scene_layout(device);
+                let scene_layout = crate::scene_gpu::bindings::scene_layout(device);
                 let primary = PrimaryPass::new(device, &scene_layout)?;
                 let timer = GpuTimer::new(device, queue);
                 let macrocells = MacrocellPass::new(device)?;
@@ -130,7 +130,7 @@ impl Renderer {
     pub fn prepare(&self, scene: &Scene) -> Result<PreparedScene, GpuError> {
         self.check_device()?;
         let scope = ErrorScope::push(&self.device);
-        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.macrocells)?;
+        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.scene_layout, &self.macrocells)?;
         scope.pop(|| format!("the scene upload ({} volumes, {} meshes)", scene.volumes.len(), scene.meshes.len()))?;
         self.check_device()?;
         Ok(prepared)
@@ -147,32 +147,28 @@ impl Renderer {
         )?
     }
 
-    /// Replaces the transfer function of volume instance `instance`: rewrites its LUT and
-    /// macrocell classification (largest extinction per cell) without re-uploading the volume.
-    pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<(), GpuError> {
+    /// Replaces the transfer function of volume instance `instance`: rewrites its LUT, its record
+    /// and its macrocell classification (largest extinction per cell) without re-uploading the
+    /// volume. Touches no other instance. Returns what was written.
+    pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<Vec<GpuWrite>, GpuError> {
         self.check_device()?;
-        let info = *scene.volume_info.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
-        tf.validate().map_err(|source| {
-            GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", scene.instance_volume[instance]), source })
-        })?;
-        let lut = crate::scene_gpu::instance_lut(tf, &scene.displays[instance]);
-        let base = info.atlas_offset[3] as u64;
-        self.queue.write_buffer(&scene.lut_buffer, base * 16, bytemuck::cast_slice(&lut));
-        // Rewrite the LUT mapping for the new domain, then reclassify the macrocells on the GPU.
-        let v = scene.instance_volume[instance];
-        let slot = scene.slots[v].ok_or_else(|| GpuError::Other(format!("volume instance {instance} is not uploaded (invisible)")))?;
-        let (lo, hi) = tf.domain();
-        let mut ni = info;
-        ni.atlas_scale[3] = slot.value_range / (hi - lo);
-        ni.clamp_lo[3] = (slot.value_min - lo) / (hi - lo);
-        scene.volume_info[instance] = ni;
-        self.queue.write_buffer(&scene.volume_info_buffer, (instance * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&ni));
-        let (_, base) = scene.cells[v].expect("cells");
-        let job = classify_job(&ni, base, &scene.iso_levels);
-        self.macrocells.run(&self.device, &self.queue, &scene.atlas_view, &scene.minmax_buffer, &scene.lut_buffer, &scene.macrocell_buffer, &job, true);
-        scene.transfers[instance] = tf.clone();
-        scene.transfer_generation.set(scene.transfer_generation.get() + 1);
-        Ok(())
+        let st = scene.volumes.states.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
+        tf.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", st.volume), source }))?;
+        scene.volumes.states[instance].transfer = tf.clone();
+        Ok(self.rewrite_instance(scene, instance))
+    }
+
+    /// Rewrites one uploaded instance's LUT, record and classification from its state.
+    fn rewrite_instance(&self, scene: &mut PreparedScene, k: usize) -> Vec<GpuWrite> {
+        if scene.volumes.states[k].slot.is_none() {
+            // Not on the GPU (no visible instance uses its volume): the state is enough.
+            return Vec::new();
+        }
+        scene.write_lut(&self.queue, k);
+        scene.write_info(&self.queue, k);
+        scene.reclassify(&self.device, &self.queue, &self.macrocells, k);
+        scene.ao.invalidate();
+        vec![GpuWrite::Lut(k), GpuWrite::VolumeInfo(k), GpuWrite::Classify(k)]
     }
 
     /// Replaces the lights without re-uploading the scene. The count may shrink, or grow up to
@@ -181,15 +177,106 @@ impl Renderer {
         for (index, l) in lights.iter().enumerate() {
             l.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Light { index, source }))?;
         }
-        let capacity = (scene.light_buffer.size() as usize) / std::mem::size_of::<GpuLight>();
-        if lights.len() > capacity {
-            return Err(GpuError::Other(format!("{} lights but the scene was prepared with room for {capacity}; prepare it again", lights.len())));
+        if lights.len() > scene.lights.capacity {
+            return Err(GpuError::Other(format!(
+                "{} lights but the scene was prepared with room for {}; prepare it again",
+                lights.len(),
+                scene.lights.capacity
+            )));
         }
-        scene.lights = lights.iter().map(crate::scene_gpu::light_gpu).collect();
-        if !scene.lights.is_empty() {
-            self.queue.write_buffer(&scene.light_buffer, 0, bytemuck::cast_slice(&scene.lights));
+        scene.lights.lights = lights.iter().map(crate::scene_gpu::light_gpu).collect();
+        if !scene.lights.lights.is_empty() {
+            self.queue.write_buffer(&scene.lights.buffer, 0, bytemuck::cast_slice(&scene.lights.lights));
         }
         Ok(())
+    }
+
+    /// Brings a prepared scene in line with `scene`, rewriting only what changed: a transfer
+    /// function rewrites that instance's LUT, record and classification; isosurface levels and
+    /// colours, DVR and lighting toggles, clipping planes and lights are rewritten in place; a
+    /// change of structure (volumes, meshes, molecules, instances, transforms, visibility, the
+    /// number of isosurfaces or clipping half-spaces of an instance, AO turned on, more lights)
+    /// prepares the scene again. Returns what was written. Data arrays are compared by identity
+    /// (address and length): after editing voxels in place, call `prepare`.
+    pub fn update(&self, prepared: &mut PreparedScene, scene: &Scene) -> Result<SceneUpdate, GpuError> {
+        self.check_device()?;
+        // AO turned off keeps the AO atlas (it is just not read); turned on needs one.
+        if prepared.needs_prepare(scene) {
+            *prepared = self.prepare(scene)?;
+            return Ok(SceneUpdate { writes: vec![GpuWrite::Full] });
+        }
+        let mut writes = Vec::new();
+        let (mut isos_changed, mut clips_changed) = (false, false);
+        for (k, vi) in scene.volume_instances.iter().enumerate() {
+            let st = &prepared.volumes.states[k];
+            let tf_changed = st.transfer != vi.transfer;
+            let dvr_changed = st.display.dvr != vi.display.dvr;
+            let lit_changed = st.display.lit != vi.display.lit;
+            let iso_changed = st.display.isosurfaces != vi.display.isosurfaces;
+            let clip_changed = st.display.clip_planes != vi.display.clip_planes || st.display.clip_box != vi.display.clip_box;
+            if !(tf_changed || dvr_changed || lit_changed || iso_changed || clip_changed) {
+                continue;
+            }
+            if tf_changed {
+                vi.transfer
+                    .validate()
+                    .map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance: k, volume: format!("volume {}", vi.volume), source }))?;
+            }
+            vi.display.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume instance {k}: {e}"))))?;
+            let st = &mut prepared.volumes.states[k];
+            st.transfer = vi.transfer.clone();
+            st.display = vi.display.clone();
+            isos_changed |= iso_changed;
+            clips_changed |= clip_changed;
+            if tf_changed || dvr_changed {
+                writes.extend(self.rewrite_instance(prepared, k));
+            } else if lit_changed && prepared.volumes.states[k].slot.is_some() {
+                prepared.write_info(&self.queue, k);
+                writes.push(GpuWrite::VolumeInfo(k));
+            }
+        }
+        if isos_changed {
+            // Same number of levels per instance (else the snapshot differs): rewrite the levels
+            // and their materials, then reclassify the instances whose levels changed.
+            let mut materials = prepared.surfaces.materials[..prepared.surfaces.base_materials].to_vec();
+            let isos = crate::iso::levels(&mut prepared.volumes.states, &mut materials, crate::scene_gpu::material_gpu);
+            if materials.is_empty() {
+                materials.push(crate::scene_gpu::material_gpu(&Default::default()));
+            }
+            let changed: Vec<usize> = (0..prepared.volumes.states.len())
+                .filter(|&k| {
+                    let st = &prepared.volumes.states[k];
+                    let r = st.iso_first as usize..(st.iso_first + st.iso_count) as usize;
+                    st.iso_count > 0
+                        && prepared.volumes.isos.get(r.clone()).map(|l| l.iter().map(|x| x.texel).collect::<Vec<_>>())
+                            != isos.get(r).map(|l| l.iter().map(|x| x.texel).collect::<Vec<_>>())
+                })
+                .collect();
+            prepared.volumes.isos = isos;
+            prepared.surfaces.materials = materials;
+            self.queue.write_buffer(&prepared.volumes.iso_buffer, 0, bytemuck::cast_slice(&prepared.volumes.isos));
+            self.queue.write_buffer(&prepared.surfaces.material_buffer, 0, bytemuck::cast_slice(&prepared.surfaces.materials));
+            writes.push(GpuWrite::Isosurfaces);
+            writes.push(GpuWrite::Materials);
+            for k in changed {
+                if !writes.contains(&GpuWrite::Classify(k)) {
+                    prepared.reclassify(&self.device, &self.queue, &self.macrocells, k);
+                    writes.push(GpuWrite::Classify(k));
+                }
+            }
+            prepared.ao.invalidate();
+        }
+        if clips_changed {
+            prepared.volumes.clips = crate::clip::half_spaces(scene, &mut prepared.volumes.states);
+            self.queue.write_buffer(&prepared.volumes.clip_buffer, 0, bytemuck::cast_slice(&prepared.volumes.clips));
+            writes.push(GpuWrite::Clips);
+        }
+        let lights: Vec<_> = scene.lights.iter().map(crate::scene_gpu::light_gpu).collect();
+        if lights != prepared.lights.lights {
+            self.set_lights(prepared, &scene.lights)?;
+            writes.push(GpuWrite::Lights);
+        }
+        Ok(SceneUpdate { writes })
     }
 
     fn frame_uniforms(&self, scene: &PreparedScene, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuFrame {
@@ -220,7 +307,7 @@ impl Renderer {
         if b.orthographic {
             flags |= FLAG_ORTHO;
         }
-        if s.ao.enabled && self.ao_mode == AoMode::Precomputed && scene.ao_slots.iter().any(Option::is_some) {
+        if s.ao.enabled && self.ao_mode == AoMode::Precomputed && scene.has_ao_volume() {
             flags |= FLAG_AO_VOLUME_TEX;
         }
         let mut per_frame = s.ao.directions;
@@ -231,31 +318,38 @@ impl Renderer {
             blend = 1.0 / (target.accumulated as f32 + 1.0);
         }
         GpuFrame {
-            eye: b.eye.extend(0.0).into(),
-            cam_u: b.u.extend(0.0).into(),
-            cam_v: b.v.extend(0.0).into(),
-            cam_w: b.w.extend(0.0).into(),
+            eye: b.eye.into(),
+            frame_index: target.accumulated,
+            cam_u: b.u.into(),
+            flags,
+            cam_v: b.v.into(),
+            width: target.width,
+            cam_w: b.w.into(),
+            height: target.height,
             background: s.background,
-            size: [target.width, target.height, target.accumulated, flags],
-            roots: [scene.accel.mesh_tlas_root, scene.accel.volume_tlas_root, scene.lights.len() as u32, s.max_layers],
-            params: [s.early_termination, s.ambient, s.ao.strength, s.ao.surface_radius],
-            ao: [s.ao.directions, s.ao.steps, per_frame, 0x9e37_79b9],
+            mesh_root: scene.accel.mesh_tlas_root,
+            volume_root: scene.accel.volume_tlas_root,
+            molecule_root: scene.accel.molecule_tlas_root,
+            light_count: scene.lights.lights.len() as u32,
+            max_layers: s.max_layers,
+            volume_instance_count: scene.volume_instance_count(),
+            mesh_instance_count: scene.mesh_instance_count(),
+            lut_size: LUT_SIZE as u32,
+            macrocell_size: MACROCELL,
+            ao_directions: s.ao.directions,
+            ao_steps: s.ao.steps,
+            ao_directions_per_frame: per_frame,
+            ao_seed: 0x9e37_79b9,
+            early_termination: s.early_termination,
+            ambient: s.ambient,
+            ao_strength: s.ao.strength,
+            surface_ao_radius: s.ao.surface_radius,
+            ao_radius_voxels: s.ao.radius_voxels,
+            ao_blend: blend,
             // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
-            params2: [s.ao.radius_voxels, blend, if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 }, 0.0],
-            counts: [scene.volume_instance_count, scene.mesh_instance_count, LUT_SIZE as u32, MACROCELL],
-            roots2: [scene.accel.molecule_tlas_root, 0, 0, 0],
-        }
-    }
-
-    /// Keeps the per-instance march step in line with `settings.step_size`.
-    fn sync_step(&self, scene: &mut PreparedScene, s: &RenderSettings) {
-        for (i, info) in scene.volume_info.iter_mut().enumerate() {
-            let reference = 1.0 / info.clamp_hi[3];
-            let want = s.step_size * reference;
-            if info.clamp_hi[3] > 0.0 && (info.step[0] - want).abs() > 1e-9 * reference {
-                info.step[0] = want;
-                self.queue.write_buffer(&scene.volume_info_buffer, (i * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(info));
-            }
+            adaptive_depth: if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 },
+            step_size: s.step_size,
+            ..Default::default()
         }
     }
 
@@ -281,11 +375,11 @@ impl Renderer {
         let outputs = target.outputs.as_ref().expect("just set");
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt frame") });
         let timer = self.timer.as_ref().filter(|_| self.timing);
-        if frame.size[3] & FLAG_AO_VOLUME_TEX != 0 {
-            let key = (settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.transfer_generation.get());
-            if scene.ao_built.get() != Some(key) {
+        if frame.flags & FLAG_AO_VOLUME_TEX != 0 {
+            let key = (settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.ao.generation.get());
+            if scene.ao.built.get() != Some(key) {
                 self.ao_pass.encode(&self.device, &self.queue, &mut enc, scene);
-                scene.ao_built.set(Some(key));
+                scene.ao.built.set(Some(key));
             }
         }
         {
@@ -307,7 +401,7 @@ impl Renderer {
     /// Builds the precomputed AO volume now (normally `render` does it when needed) and waits;
     /// returns the wall time in milliseconds. Errors if the scene was prepared without AO.
     pub fn precompute_ao(&self, scene: &PreparedScene, settings: &RenderSettings, target: &RenderTarget, camera: &Camera) -> Result<f64, GpuError> {
-        if !scene.ao_slots.iter().any(Option::is_some) {
+        if !scene.has_ao_volume() {
             return Err(GpuError::Other("the scene was prepared with AO off: there is no AO volume to build".into()));
         }
         let frame = self.frame_uniforms(scene, target, camera, settings);
@@ -318,14 +412,19 @@ impl Renderer {
         self.ao_pass.encode(&self.device, &self.queue, &mut enc, scene);
         self.queue.submit([enc.finish()]);
         self.wait()?;
-        scene.ao_built.set(Some((settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.transfer_generation.get())));
+        scene.ao.built.set(Some((settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.ao.generation.get())));
         Ok(t.elapsed().as_secs_f64() * 1e3)
     }
 
     /// Reads back the precomputed occlusion (0 = unoccluded, 1 = fully) of volume instance
-    /// `instance`, x fastest, on its AO grid (`scene.ao_slots[instance].dims`). For tests.
+    /// `instance`, x fastest, on its AO grid (`scene.volumes.states[instance].ao_slot`). For tests.
     pub fn read_ao_volume(&self, scene: &PreparedScene, instance: usize) -> Result<Vec<f32>, GpuError> {
-        let slot = scene.ao_slots.get(instance).copied().flatten().ok_or_else(|| GpuError::Other(format!("volume instance {instance} has no AO volume")))?;
+        let slot = scene
+            .volumes
+            .states
+            .get(instance)
+            .and_then(|s| s.ao_slot)
+            .ok_or_else(|| GpuError::Other(format!("volume instance {instance} has no AO volume")))?;
         let [nx, ny, nz] = slot.dims;
         let pitch = nx.div_ceil(256) * 256;
         let size = pitch as u64 * ny as u64 * nz as u64;
@@ -338,7 +437,7 @@ impl Renderer {
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &scene.ao_atlas,
+                texture: &scene.ao.texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
                 aspect: wgpu::TextureAspect::All,
@@ -356,11 +455,6 @@ impl Renderer {
             }
         }
         Ok(out)
-    }
-
-    /// Updates step sizes after a settings change (call before `render` if `step_size` changed).
-    pub fn apply_settings(&self, scene: &mut PreparedScene, settings: &RenderSettings) {
-        self.sync_step(scene, settings);
     }
 
     /// Blocks until the GPU is idle.

@@ -81,9 +81,23 @@ pub fn compose_from(entry: &str, files: &[(&str, &str)]) -> Result<Composed, Gpu
     Ok(out)
 }
 
+/// The generated shader files (`gen/...`): the WGSL declarations of the structs, constants and
+/// scene bindings defined in Rust (see [`crate::layout`] and [`crate::scene_gpu::bindings`]).
+pub fn generated_files() -> &'static [(&'static str, String)] {
+    static GEN: std::sync::OnceLock<Vec<(&'static str, String)>> = std::sync::OnceLock::new();
+    GEN.get_or_init(|| vec![("gen/shared.wgsl", crate::layout::wgsl_prelude()), ("gen/scene_bindings.wgsl", crate::scene_gpu::bindings::wgsl())])
+}
+
+/// Every shader file: the embedded ones and the generated ones.
+pub fn all_files() -> Vec<(&'static str, &'static str)> {
+    let mut files: Vec<(&'static str, &'static str)> = SHADER_FILES.to_vec();
+    files.extend(generated_files().iter().map(|(p, t)| (*p, t.as_str())));
+    files
+}
+
 /// Composes an embedded entry file.
 pub fn compose(entry: &str) -> Result<Composed, GpuError> {
-    compose_from(entry, SHADER_FILES)
+    compose_from(entry, &all_files())
 }
 
 /// Parses and validates composed WGSL with naga, mapping errors to the original file and line.

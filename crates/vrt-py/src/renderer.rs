@@ -8,7 +8,7 @@ use numpy::prelude::*;
 use numpy::PyArray3;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use vrt_core::{Light, RenderSettings, Scene};
+use vrt_core::{RenderSettings, Scene};
 use vrt_gpu::{GpuContext, PreparedScene, RenderTarget, Renderer};
 
 use crate::errors::*;
@@ -17,9 +17,6 @@ use crate::scene::PyScene;
 /// The prepared (uploaded) scene of the last render, reused while the scene is unchanged.
 struct Cached {
     scene_id: u64,
-    generation: u64,
-    ao_enabled: bool,
-    lights: Vec<Light>,
     prepared: PreparedScene,
     target: Option<RenderTarget>,
 }
@@ -66,22 +63,25 @@ impl PyRenderer {
     fn render_frame(&self, st: &mut State, key: (u64, u64), scene: &Scene, settings: &RenderSettings, read: Option<bool>) -> PyResult<Option<Pixels>> {
         let (w, h) = (settings.width, settings.height);
         let mut timing = Timing::default();
-        let reusable = matches!(&st.cache, Some(c) if c.scene_id == key.0 && c.generation == key.1 && c.ao_enabled == settings.ao.enabled);
-        if !reusable {
-            st.cache = None; // free the old upload before making the new one
-            let t0 = Instant::now();
-            let prepared = st.renderer.prepare(scene).map_err(gpu_err)?;
-            timing.prepare_ms = t0.elapsed().as_secs_f64() * 1e3;
-            st.cache =
-                Some(Cached { scene_id: key.0, generation: key.1, ao_enabled: settings.ao.enabled, lights: scene.lights.clone(), prepared, target: None });
+        // The same scene object: bring its upload in line (only what changed is rewritten,
+        // see `Renderer::update`); another scene: prepare it.
+        match &mut st.cache {
+            Some(c) if c.scene_id == key.0 => {
+                let t0 = Instant::now();
+                if st.renderer.update(&mut c.prepared, scene).map_err(gpu_err)?.is_full() {
+                    timing.prepare_ms = t0.elapsed().as_secs_f64() * 1e3;
+                }
+            }
+            _ => {
+                st.cache = None; // free the old upload before making the new one
+                let t0 = Instant::now();
+                let prepared = st.renderer.prepare(scene).map_err(gpu_err)?;
+                timing.prepare_ms = t0.elapsed().as_secs_f64() * 1e3;
+                st.cache = Some(Cached { scene_id: key.0, prepared, target: None });
+            }
         }
         let State { renderer, cache, .. } = st;
         let c = cache.as_mut().expect("just prepared");
-        if c.lights != scene.lights {
-            renderer.set_lights(&mut c.prepared, &scene.lights).map_err(gpu_err)?;
-            c.lights = scene.lights.clone();
-        }
-        renderer.apply_settings(&mut c.prepared, settings);
         if !matches!(&c.target, Some(t) if t.width == w && t.height == h) {
             c.target = None;
             c.target = Some(renderer.create_target(w, h).map_err(gpu_err)?);

@@ -185,7 +185,6 @@ mod traverse;
 
 use std::time::Duration;
 
-use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, Mat4, Vec3, Vec4};
 pub use obvhs::cwbvh::node::CwBvhNode;
 pub use obvhs::BvhBuildParams;
@@ -241,44 +240,42 @@ const _: () = assert!(std::mem::offset_of!(GpuInstance, index) == 100);
 const _: () = assert!(std::mem::offset_of!(GpuInstance, kind_data) == 104);
 const _: () = assert!(std::mem::offset_of!(GpuInstance, flags) == 108);
 
-/// One triangle in object space, 48 bytes; WGSL: `struct { v0: vec3<f32>, prim: u32,
-/// e1: vec3<f32>, mesh: u32, e2: vec3<f32>, _pad: u32 }`.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
-pub struct GpuTriangle {
-    /// First vertex, object space (the mesh's own coordinates).
-    pub v0: [f32; 3],
-    /// Index of the triangle in its `Mesh::indices`.
-    pub prim: u32,
-    /// Edge `v1 - v0`, object space.
-    pub e1: [f32; 3],
-    /// Index of the mesh in `Scene::meshes`.
-    pub mesh: u32,
-    /// Edge `v2 - v0`, object space.
-    pub e2: [f32; 3],
-    /// Always 0.
-    pub _pad: u32,
+crate::gpu_struct! {
+    /// One triangle in object space, 48 bytes, in BVH primitive order.
+    pub struct GpuTriangle as "Triangle" {
+        /// First vertex, object space (the mesh's own coordinates).
+        pub v0: [f32; 3],
+        /// Index of the triangle in its `Mesh::indices`.
+        pub prim: u32,
+        /// Edge `v1 - v0`, object space.
+        pub e1: [f32; 3],
+        /// Index of the mesh in `Scene::meshes`.
+        pub mesh: u32,
+        /// Edge `v2 - v0`, object space.
+        pub e2: [f32; 3],
+        /// Always 0.
+        pub _pad: u32,
+    }
 }
 
-/// One visible instance, 112 bytes; WGSL: `struct { w2o: array<vec4<f32>, 3>,
-/// o2w: array<vec4<f32>, 3>, blas_root: u32, index: u32, kind_data: u32, flags: u32 }`.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
-pub struct GpuInstance {
-    /// Rows of the affine 3x4 world-to-object map (the inverse of `object_to_world`):
-    /// `p_obj.x = dot(row0.xyz, p) + row0.w`, and so on; directions leave out `w`.
-    pub world_to_object: [[f32; 4]; 3],
-    /// Rows of the affine 3x4 object-to-world map: the instance transform for meshes,
-    /// `transform * volume.unit_to_world()` for volumes (object space = unit cube).
-    pub object_to_world: [[f32; 4]; 3],
-    /// Node index of the mesh's BLAS root; `INVALID` for volumes.
-    pub blas_root: u32,
-    /// Index into `Scene::mesh_instances` or `Scene::volume_instances`.
-    pub index: u32,
-    /// Mesh index (`Scene::meshes`) for meshes, volume index (`Scene::volumes`) for volumes.
-    pub kind_data: u32,
-    /// 0 for now.
-    pub flags: u32,
+crate::gpu_struct! {
+    /// One visible instance, 112 bytes: rows of 3x4 affine maps.
+    pub struct GpuInstance as "Instance" {
+        /// Rows of the affine 3x4 world-to-object map (the inverse of `object_to_world`):
+        /// `p_obj.x = dot(row0.xyz, p) + row0.w`, and so on; directions leave out `w`.
+        pub world_to_object: [[f32; 4]; 3],
+        /// Rows of the affine 3x4 object-to-world map: the instance transform for meshes,
+        /// `transform * volume.unit_to_world()` for volumes (object space = unit cube).
+        pub object_to_world: [[f32; 4]; 3],
+        /// Node index of the mesh's or molecule's BLAS root; `INVALID` for volumes.
+        pub blas_root: u32,
+        /// Index into `Scene::mesh_instances`, `Scene::volume_instances` or `Scene::molecule_instances`.
+        pub index: u32,
+        /// Mesh index (`Scene::meshes`) for meshes, volume index (`Scene::volumes`) for volumes, the assembly copy for molecules.
+        pub kind_data: u32,
+        /// Meshes: material override + 1 (0 = none); molecules: `MOLECULE_INSTANCE_FLAG` | first material.
+        pub flags: u32,
+    }
 }
 
 impl GpuInstance {

@@ -43,7 +43,6 @@
 // `!(x >= 0.0)` is meant: it rejects NaN as well, exactly as the WGSL twins do.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use crate::molecule::{Cylinder, MoleculeGeometry, Sphere};
@@ -61,37 +60,35 @@ const _: () = assert!(std::mem::offset_of!(GpuSphere, color) == 16);
 const _: () = assert!(std::mem::offset_of!(GpuCylinder, p1) == 16);
 const _: () = assert!(std::mem::offset_of!(GpuCylinder, color1) == 32);
 
-/// A sphere, 32 bytes; WGSL: `struct Sphere { center: vec3<f32>, radius: f32, color: u32,
-/// representation: u32, atom: u32, pad: u32 }`.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
-pub struct GpuSphere {
-    pub center: [f32; 3],
-    pub radius: f32,
-    /// Linear RGB as RGBA8 (`pack4x8unorm`, alpha 255).
-    pub color: u32,
-    /// Representation index within its molecule instance (its material).
-    pub representation: u32,
-    /// Index into `Molecule::atoms`.
-    pub atom: u32,
-    pub _pad: u32,
+crate::gpu_struct! {
+    /// A sphere, 32 bytes, in the molecule's frame.
+    pub struct GpuSphere as "Sphere" {
+        pub center: [f32; 3],
+        pub radius: f32,
+        /// Linear RGB as RGBA8 (`pack4x8unorm`, alpha 255).
+        pub color: u32,
+        /// Representation index within its molecule instance (its material: the instance's first material + this).
+        pub representation: u32,
+        /// Index into `Molecule::atoms`.
+        pub atom: u32,
+        pub _pad: u32,
+    }
 }
 
-/// A capped cylinder, 48 bytes; WGSL: `struct Cylinder { p0: vec3<f32>, radius: f32,
-/// p1: vec3<f32>, color0: u32, color1: u32, representation: u32, atom0: u32, atom1: u32 }`.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
-pub struct GpuCylinder {
-    pub p0: [f32; 3],
-    pub radius: f32,
-    pub p1: [f32; 3],
-    /// Colour of the half at `p0` (RGBA8).
-    pub color0: u32,
-    /// Colour of the half at `p1`.
-    pub color1: u32,
-    pub representation: u32,
-    pub atom0: u32,
-    pub atom1: u32,
+crate::gpu_struct! {
+    /// A capped cylinder `p0 -> p1`, 48 bytes, each half in its atom's colour.
+    pub struct GpuCylinder as "Cylinder" {
+        pub p0: [f32; 3],
+        pub radius: f32,
+        pub p1: [f32; 3],
+        /// Colour of the half at `p0` (RGBA8).
+        pub color0: u32,
+        /// Colour of the half at `p1`.
+        pub color1: u32,
+        pub representation: u32,
+        pub atom0: u32,
+        pub atom1: u32,
+    }
 }
 
 /// Linear RGB in [0, 1] to RGBA8 with alpha 255 (the WGSL `unpack4x8unorm` order).

@@ -2,20 +2,25 @@
 //! on a grid of the volume's resolution (halved on each axis above 2^24 voxels: AO is smooth),
 //! written as 8-bit into a row-padded buffer and copied into the AO atlas. `@group(0)` is the scene.
 
-use bytemuck::{Pod, Zeroable};
-
 use crate::scene_gpu::PreparedScene;
 use crate::shader::Shader;
 use crate::util::*;
 use crate::GpuError;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-struct AoJob {
-    dims: [u32; 4],
-    pitch: [u32; 4],
+vrt_core::gpu_struct! {
+    /// One volume instance's AO grid.
+    pub struct AoJob as "AoJob" {
+        /// AO grid dims.
+        pub dims: [u32; 3],
+        /// The volume instance.
+        pub instance: u32,
+        /// Row pitch of `ao_out` in u32 words.
+        pub pitch_words: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+        pub pad2: u32,
+    }
 }
-const _: () = assert!(std::mem::size_of::<AoJob>() == 32);
 
 pub struct AoVolumePass {
     layout: wgpu::BindGroupLayout,
@@ -47,8 +52,8 @@ impl AoVolumePass {
     /// Encodes the AO build of every instance that has an AO slot into `enc` (the frame uniform
     /// must already hold the AO parameters).
     pub fn encode(&self, device: &wgpu::Device, queue: &wgpu::Queue, enc: &mut wgpu::CommandEncoder, scene: &PreparedScene) {
-        for (k, slot) in scene.ao_slots.iter().enumerate() {
-            let Some(slot) = slot else { continue };
+        for (k, st) in scene.volumes.states.iter().enumerate() {
+            let Some(slot) = st.ao_slot else { continue };
             let [nx, ny, nz] = slot.dims;
             let pitch_bytes = nx.div_ceil(256) * 256;
             let words_x = nx.div_ceil(4);
@@ -65,7 +70,11 @@ impl AoVolumePass {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            queue.write_buffer(&uniform, 0, bytemuck::bytes_of(&AoJob { dims: [nx, ny, nz, k as u32], pitch: [pitch_bytes / 4, 0, 0, 0] }));
+            queue.write_buffer(
+                &uniform,
+                0,
+                bytemuck::bytes_of(&AoJob { dims: [nx, ny, nz], instance: k as u32, pitch_words: pitch_bytes / 4, ..Default::default() }),
+            );
             let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("ao volume"),
                 layout: &self.layout,
@@ -88,7 +97,7 @@ impl AoVolumePass {
                     layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(pitch_bytes), rows_per_image: Some(ny) },
                 },
                 wgpu::TexelCopyTextureInfo {
-                    texture: &scene.ao_atlas,
+                    texture: &scene.ao.texture,
                     mip_level: 0,
                     origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
                     aspect: wgpu::TextureAspect::All,

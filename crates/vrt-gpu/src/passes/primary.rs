@@ -51,7 +51,7 @@ impl PrimaryPass {
     pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene) -> &wgpu::ComputePipeline {
         let tris = scene.accel.has_surfaces();
         let vols = scene.accel.volume_tlas_root != NONE;
-        let iso = vols && scene.has_iso;
+        let iso = vols && scene.has_iso();
         self.pipelines[usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2].get_or_init(|| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),

@@ -6,8 +6,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use eframe::egui_wgpu;
-use glam::Mat4;
-use vrt_core::{Light, Material, RenderSettings, Scene};
+use vrt_core::RenderSettings;
 use vrt_gpu::{AoMode, RenderTarget};
 
 use super::ViewerApp;
@@ -33,27 +32,9 @@ pub struct Gpu {
     pub uncaptured: Arc<Mutex<Vec<String>>>,
 }
 
-/// What the uploaded `PreparedScene` was built from; a difference triggers `prepare`.
-#[derive(Clone, PartialEq)]
-pub(crate) struct SceneSignature {
-    generation: u64,
-    volumes: Vec<(usize, bool, Mat4)>,
-    meshes: Vec<(usize, bool, Mat4, Option<Material>)>,
-    molecules: Vec<vrt_core::MoleculeInstance>,
-    lights: Vec<Light>,
-}
-
-impl SceneSignature {
-    pub(crate) fn of(scene: &Scene, generation: u64) -> Self {
-        Self {
-            generation,
-            volumes: scene.volume_instances.iter().map(|v| (v.volume, v.visible, v.transform)).collect(),
-            meshes: scene.mesh_instances.iter().map(|m| (m.mesh, m.visible, m.transform, m.material_override)).collect(),
-            molecules: scene.molecule_instances.clone(),
-            lights: scene.lights.clone(),
-        }
-    }
-}
+/// What a failed upload was tried for (the scene's structure and the viewer's load count): the
+/// upload is not retried every frame until one of them changes.
+pub(crate) type FailedUpload = (vrt_gpu::SceneSnapshot, u64);
 
 impl ViewerApp {
     /// After a device loss: drops every GPU resource made from the scene (the prepared scene,
@@ -63,7 +44,6 @@ impl ViewerApp {
     pub(crate) fn handle_device_loss(&mut self) {
         let Some(why) = self.gpu.as_ref().and_then(|g| g.lost.lock().ok().and_then(|mut l| l.take())) else { return };
         self.prepared = None;
-        self.prepared_sig = None;
         if let Some(g) = self.gpu.as_mut() {
             g.target = None;
             g.fast = None;
@@ -83,16 +63,13 @@ impl ViewerApp {
             return Err("the GPU device was lost; restart the viewer".into());
         }
         let Some(gpu) = &self.gpu else { return Err("no GPU".into()) };
-        let sig = SceneSignature::of(&self.scene, self.generation);
         let t0 = Instant::now();
         self.scene.settings.width = self.viewport_px[0].max(1);
         self.scene.settings.height = self.viewport_px[1].max(1);
         match gpu.renderer.prepare(&self.scene) {
-            Ok(mut p) => {
-                gpu.renderer.apply_settings(&mut p, &self.scene.settings);
+            Ok(p) => {
                 self.prepared = Some(p);
-                self.prepared_sig = Some(sig);
-                self.prepare_failed_sig = None;
+                self.prepare_failed = None;
                 self.force_render = true;
                 let ms = t0.elapsed().as_secs_f64() * 1e3;
                 self.stats.last_prepare_ms = ms;
@@ -103,7 +80,7 @@ impl ViewerApp {
                 Ok(ms)
             }
             Err(e) => {
-                self.prepare_failed_sig = Some(sig);
+                self.prepare_failed = Some((vrt_gpu::SceneSnapshot::of(&self.scene), self.generation));
                 Err(e.to_string())
             }
         }
@@ -115,78 +92,30 @@ impl ViewerApp {
         if self.gpu.is_none() || self.device_lost {
             return;
         }
-        let sig = SceneSignature::of(&self.scene, self.generation);
         if self.scene_is_empty() {
             // Nothing to upload (or show) until something is loaded.
             self.prepared = None;
-            self.prepared_sig = Some(sig);
             return;
         }
-        // Only the lights changed: rewrite the light buffer instead of uploading the scene again
-        // (a full upload of a large volume would stall every step of a light drag).
-        if let (Some(old), Some(prepared), Some(gpu)) = (self.prepared_sig.as_mut(), self.prepared.as_mut(), self.gpu.as_ref()) {
-            if old.lights != sig.lights
-                && (SceneSignature { lights: sig.lights.clone(), ..old.clone() }) == sig
-                && gpu.renderer.set_lights(prepared, &self.scene.lights).is_ok()
-            {
-                old.lights = sig.lights.clone();
-                self.force_render = true;
-            }
-        }
-        if self.prepared_sig.as_ref() != Some(&sig) && self.prepare_failed_sig.as_ref() != Some(&sig) {
+        let gpu = self.gpu.as_ref().expect("gpu");
+        let needs_prepare = self.prepared.as_ref().is_none_or(|p| p.needs_prepare(&self.scene));
+        if needs_prepare {
+            let failed_before = self.prepare_failed.as_ref().is_some_and(|(s, g)| *g == self.generation && *s == vrt_gpu::SceneSnapshot::of(&self.scene));
             // Slow uploads wait for the end of a slider drag.
-            if !(pointer_down && self.stats.last_prepare_ms > 60.0) {
+            if !failed_before && !(pointer_down && self.stats.last_prepare_ms > 60.0) {
                 if let Err(e) = self.prepare_now() {
                     self.error(format!("cannot upload the scene: {e}"));
                 }
             }
+            return;
         }
-        // Transfer functions: rewrite only the changed instances' LUTs.
+        // Everything else (transfer functions, isosurface levels, display toggles, clipping,
+        // lights) is rewritten in place, only for what changed.
         let Some(prepared) = self.prepared.as_mut() else { return };
-        let gpu = self.gpu.as_ref().expect("gpu");
-        let mut reprepare = false;
-        let mut errors = Vec::new();
-        for (i, vi) in self.scene.volume_instances.iter().enumerate() {
-            if prepared.transfers.get(i) == Some(&vi.transfer) {
-                continue;
-            }
-            if i >= prepared.transfers.len() {
-                reprepare = true;
-                break;
-            }
-            if !vi.visible {
-                prepared.transfers[i] = vi.transfer.clone();
-                continue;
-            }
-            // `Renderer::set_transfer` finds the volume by its dimensions; with two visible
-            // volumes of the same dimensions that is ambiguous, so upload everything instead.
-            let dims = self.scene.volumes[vi.volume].dims;
-            let same_dims = self
-                .scene
-                .volumes
-                .iter()
-                .enumerate()
-                .filter(|(k, v)| v.dims == dims && self.scene.volume_instances.iter().any(|o| o.visible && o.volume == *k))
-                .count();
-            if same_dims > 1 {
-                reprepare = true;
-                continue;
-            }
-            match gpu.renderer.set_transfer(prepared, i, &vi.transfer) {
-                Ok(()) => self.force_render = true,
-                Err(e) => {
-                    prepared.transfers[i] = vi.transfer.clone();
-                    errors.push(format!("transfer function of volume instance {i}: {e}"));
-                }
-            }
-        }
-        for e in errors {
-            self.error(e);
-        }
-        if reprepare {
-            if let Err(e) = self.prepare_now() {
-                self.error(format!("cannot upload the scene: {e}"));
-            }
+        match gpu.renderer.update(prepared, &self.scene) {
+            Ok(u) if u.is_empty() => {}
+            Ok(_) => self.force_render = true,
+            Err(e) => self.render_error(format!("cannot update the scene on the GPU: {e}")),
         }
     }
 
@@ -285,9 +214,6 @@ impl ViewerApp {
         let key = RenderSettings { width: 0, height: 0, ..*s };
         let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || gpu.showing_fast != fast;
         if self.last_settings != Some(key) {
-            if self.last_settings.is_none_or(|l| l.step_size != s.step_size) {
-                gpu.renderer.apply_settings(prepared, s);
-            }
             changed = true;
         }
         // Each target remembers the camera it accumulated for.

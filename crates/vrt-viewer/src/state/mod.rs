@@ -21,7 +21,7 @@ use vrt_gpu::{AoMode, PreparedScene};
 use crate::camera_controller::CameraController;
 use crate::loader::{Histogram, Loader, Source};
 use crate::script::Step;
-use gpu_sync::{Gpu, SceneSignature};
+use gpu_sync::{FailedUpload, Gpu};
 use script_runner::ScriptRunner;
 
 /// Options from the command line.
@@ -99,8 +99,8 @@ pub struct ViewerApp {
     /// Bumped whenever `scene.volumes` or `scene.meshes` change.
     pub generation: u64,
     pub(crate) prepared: Option<PreparedScene>,
-    pub(crate) prepared_sig: Option<SceneSignature>,
-    pub(crate) prepare_failed_sig: Option<SceneSignature>,
+    /// The last upload that failed (not retried until the scene changes).
+    pub(crate) prepare_failed: Option<FailedUpload>,
     pub controller: CameraController,
     pub loader: Loader,
     pub messages: Vec<Message>,
@@ -222,8 +222,7 @@ impl ViewerApp {
             histograms: Vec::new(),
             generation: 0,
             prepared: None,
-            prepared_sig: None,
-            prepare_failed_sig: None,
+            prepare_failed: None,
             controller,
             loader,
             messages: Vec::new(),

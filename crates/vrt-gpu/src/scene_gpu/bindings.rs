@@ -1,0 +1,112 @@
+//! The scene's `@group(0)`, listed once: the WGSL declarations (the generated
+//! `gen/scene_bindings.wgsl`), the bind-group layout and the bind group all come from
+//! [`SCENE_BINDINGS`]. A pass adds only its own `@group(1)`.
+
+/// What a binding holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    Uniform,
+    /// A read-only storage buffer.
+    Storage,
+    /// A filterable float 3D texture.
+    Texture3d,
+    /// A filtering sampler.
+    Sampler,
+}
+
+/// One entry of the scene group: binding index = position in [`SCENE_BINDINGS`].
+#[derive(Clone, Copy, Debug)]
+pub struct SceneBinding {
+    /// The WGSL variable name.
+    pub name: &'static str,
+    pub kind: BindingKind,
+    /// WGSL type of the variable.
+    pub wgsl_type: &'static str,
+    pub doc: &'static str,
+}
+
+const fn b(name: &'static str, kind: BindingKind, wgsl_type: &'static str, doc: &'static str) -> SceneBinding {
+    SceneBinding { name, kind, wgsl_type, doc }
+}
+
+use BindingKind::*;
+
+/// Every binding of the scene group, in binding order.
+pub const SCENE_BINDINGS: &[SceneBinding] = &[
+    b("frame", Uniform, "Frame", "per-frame uniforms"),
+    b("nodes", Storage, "array<vec4<u32>>", "obvhs CwBvhNode, 5 x vec4<u32> each: every BLAS, then the mesh, volume and molecule TLAS"),
+    b("triangles", Storage, "array<Triangle>", "object-space triangles in BLAS primitive order"),
+    b("tri_attrs", Storage, "array<vec4<u32>>", "per triangle: oct-encoded vertex normals n0, n1, n2; material"),
+    b("surface_instances", Storage, "array<Instance>", "mesh instances, then molecule instances (TLAS order)"),
+    b("volume_instances", Storage, "array<Instance>", "volume boxes in volume-TLAS order"),
+    b("materials", Storage, "array<Material>", "mesh materials, overrides, molecule representations, isosurfaces"),
+    b("lights", Storage, "array<Light>", ""),
+    b("volumes", Storage, "array<VolumeInfo>", "one per scene volume instance"),
+    b("luts", Storage, "array<vec4<f32>>", "transfer-function LUTs: rgb, extinction per reference length"),
+    b("atlas", Texture3d, "texture_3d<f32>", "the volume atlas (normalised texel values)"),
+    b("linear_clamp", Sampler, "sampler", ""),
+    b("macrocells", Storage, "array<u32>", "per macrocell: the largest extinction in its value range (f32 bits, 0 = empty)"),
+    b("ao_atlas", Texture3d, "texture_3d<f32>", "precomputed volume occlusion (0 = unoccluded)"),
+    b("spheres", Storage, "array<Sphere>", "molecule spheres, each BLAS's block in its primitive order"),
+    b("cylinders", Storage, "array<Cylinder>", "molecule cylinders"),
+    b("prim_refs", Storage, "array<u32>", "molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index"),
+    b("isos", Storage, "array<IsoLevel>", "isosurfaces of every volume instance (VolumeInfo.iso_first)"),
+    b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world), VolumeInfo.clip_first"),
+];
+
+/// Binding index of a scene binding by its WGSL name.
+pub fn binding_index(name: &str) -> Option<u32> {
+    SCENE_BINDINGS.iter().position(|e| e.name == name).map(|i| i as u32)
+}
+
+/// The WGSL declarations of the scene group.
+pub fn wgsl() -> String {
+    let mut s = String::from("// Generated from SCENE_BINDINGS in crates/vrt-gpu/src/scene_gpu/bindings.rs; do not edit.\n");
+    for (i, e) in SCENE_BINDINGS.iter().enumerate() {
+        let var = match e.kind {
+            Uniform => "var<uniform>",
+            Storage => "var<storage, read>",
+            Texture3d | Sampler => "var",
+        };
+        let doc = if e.doc.is_empty() { String::new() } else { format!(" // {}", e.doc) };
+        s.push_str(&format!("@group(0) @binding({i}) {var} {}: {};{doc}\n", e.name, e.wgsl_type));
+    }
+    s
+}
+
+/// The bind-group layout entries of the scene group.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    use crate::util::*;
+    SCENE_BINDINGS
+        .iter()
+        .enumerate()
+        .map(|(i, e)| match e.kind {
+            Uniform => entry_uniform(i as u32),
+            Storage => entry_storage(i as u32, true),
+            Texture3d => entry_texture_3d(i as u32),
+            Sampler => entry_sampler(i as u32),
+        })
+        .collect()
+}
+
+pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vrt scene"), entries: &layout_entries() })
+}
+
+/// Builds the scene bind group from resources given by name; every binding must be given once.
+pub fn bind_group<'a>(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    resources: Vec<(&'static str, wgpu::BindingResource<'a>)>,
+) -> Result<wgpu::BindGroup, crate::GpuError> {
+    let mut entries = Vec::with_capacity(SCENE_BINDINGS.len());
+    for (name, resource) in resources {
+        let binding = binding_index(name).ok_or_else(|| crate::GpuError::Other(format!("no scene binding named {name}")))?;
+        entries.push(wgpu::BindGroupEntry { binding, resource });
+    }
+    entries.sort_by_key(|e| e.binding);
+    if entries.len() != SCENE_BINDINGS.len() || entries.iter().enumerate().any(|(i, e)| e.binding != i as u32) {
+        return Err(crate::GpuError::Other("the scene bind group does not give every binding exactly once".into()));
+    }
+    Ok(device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("vrt scene"), layout, entries: &entries }))
+}

@@ -1,0 +1,910 @@
+//! Scene upload (the thesis's "compile") as typed GPU resources, each owning its buffers, its
+//! upload and its incremental update:
+//!
+//! * [`SurfaceData`]: BVH nodes, triangles and their attributes, the surface instances, molecule
+//!   primitives and every material;
+//! * [`VolumeAtlas`]: the voxels of every used volume in one 3D texture;
+//! * [`VolumeInstances`]: per volume instance its CPU state ([`VolumeInstanceState`], from which
+//!   its [`GpuVolumeInfo`] is derived), the transfer-function LUTs, isosurface levels and clipping
+//!   half-spaces;
+//! * [`MacrocellGrid`]: per-cell value ranges and their classification;
+//! * [`AoAtlas`]: the precomputed volume AO;
+//! * [`LightBuffer`].
+//!
+//! [`PreparedScene`] holds them with the `@group(0)` bind group (from
+//! [`bindings::SCENE_BINDINGS`]) and a snapshot of what it was made from, so that
+//! [`crate::Renderer::update`] rewrites only what changed.
+
+pub mod bindings;
+
+use std::cell::Cell;
+
+use glam::{Mat3, Mat4, Vec3};
+use vrt_core::accel::SceneAccel;
+use vrt_core::{Light, Scene, TransferFunction, Volume, VolumeDisplay, VoxelData};
+
+use crate::gpu_error::ErrorScope;
+use crate::layout::*;
+use crate::passes::macrocells::{MacrocellJob, MacrocellPass};
+use crate::util::*;
+use crate::GpuError;
+
+/// Entries per transfer-function LUT.
+pub const LUT_SIZE: usize = 1024;
+/// Macrocell edge in voxels.
+pub const MACROCELL: u32 = 8;
+
+/// Where a volume lives in the atlas.
+#[derive(Clone, Copy, Debug)]
+pub struct AtlasSlot {
+    pub z_offset: u32,
+    pub dims: [u32; 3],
+    /// data value = value_min + texel * value_range
+    pub value_min: f32,
+    pub value_range: f32,
+}
+
+/// Where a volume instance's precomputed AO lives in the AO atlas.
+#[derive(Clone, Copy, Debug)]
+pub struct AoSlot {
+    pub z_offset: u32,
+    pub dims: [u32; 3],
+}
+
+/// What the AO atlas was last built for: (radius, directions, steps, transfer generation).
+pub type AoKey = (f32, u32, u32, u64);
+
+/// AO grid of a volume: its resolution, halved per axis above 2^24 voxels (AO is smooth).
+pub fn ao_dims(dims: [u32; 3]) -> [u32; 3] {
+    let voxels: u64 = dims.iter().map(|&d| d as u64).product();
+    if voxels > 1 << 24 {
+        dims.map(|d| d.div_ceil(2))
+    } else {
+        dims
+    }
+}
+
+/// Per-cell value range of each volume (with a one-voxel apron for trilinear support).
+#[derive(Clone, Debug)]
+pub struct MacrocellRanges {
+    pub dims: [u32; 3],
+    pub min_max: Vec<[f32; 2]>,
+}
+
+pub fn material_gpu(m: &vrt_core::Material) -> GpuMaterial {
+    GpuMaterial { diffuse: m.diffuse, opacity: m.opacity, specular: m.specular, shininess: m.shininess }
+}
+
+pub fn light_gpu(l: &Light) -> GpuLight {
+    match *l {
+        Light::Directional { direction, color, intensity } => {
+            let d = -direction.normalize();
+            GpuLight { position: d.into(), kind: LIGHT_DIRECTIONAL, color: color.map(|c| c * intensity), pad: 0 }
+        }
+        Light::Point { position, color, intensity } => GpuLight { position: position.into(), kind: LIGHT_POINT, color: color.map(|c| c * intensity), pad: 0 },
+    }
+}
+
+/// LUT of (rgb, sigma_ref = -ln(1 - alpha)) for a transfer function.
+pub fn lut_entries(tf: &TransferFunction) -> Vec<[f32; 4]> {
+    tf.lut(LUT_SIZE)
+        .into_iter()
+        .map(|c| {
+            let a = c[3].clamp(0.0, 1.0 - 1e-6);
+            // 0.0 - ln(1) is +0.0 (a bare negation would give -0.0).
+            [c[0], c[1], c[2], 0.0 - (1.0 - a).ln()]
+        })
+        .collect()
+}
+
+/// Value range of the volume used for normalising texels, ignoring NaN/Inf.
+fn value_range(v: &Volume) -> (f32, f32) {
+    match v.data {
+        VoxelData::U8(_) => (0.0, 255.0),
+        _ => {
+            let (lo, hi) = (v.stats.min, v.stats.max);
+            (lo, if hi > lo { hi - lo } else { 1.0 })
+        }
+    }
+}
+
+/// CPU reference of the GPU `minmax_main` pass (in data values): macrocell value ranges
+/// including a one-voxel apron (the support of trilinear samples). Used by tests and benches.
+pub fn macrocell_ranges(v: &Volume) -> MacrocellRanges {
+    let [nx, ny, nz] = v.dims;
+    let mc = |n: u32| n.div_ceil(MACROCELL);
+    let dims = [mc(nx), mc(ny), mc(nz)];
+    let mut mm = vec![[f32::INFINITY, f32::NEG_INFINITY]; (dims[0] * dims[1] * dims[2]) as usize];
+    // Per voxel: contribute to every cell whose apron covers it (cells c with c*M-1 <= i <= (c+1)*M).
+    let cells = |i: u32, ncell: u32| {
+        let lo = (i.saturating_sub(1)) / MACROCELL;
+        let hi = ((i + 1) / MACROCELL).min(ncell - 1);
+        lo..=hi
+    };
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let mut val = v.value(x, y, z);
+                if !val.is_finite() {
+                    val = v.stats.min;
+                }
+                for cz in cells(z, dims[2]) {
+                    for cy in cells(y, dims[1]) {
+                        for cx in cells(x, dims[0]) {
+                            let e = &mut mm[(cx + dims[0] * (cy + dims[1] * cz)) as usize];
+                            e[0] = e[0].min(val);
+                            e[1] = e[1].max(val);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    MacrocellRanges { dims, min_max: mm }
+}
+
+/// CPU reference of the GPU `classify_main` pass.
+/// Per macrocell, the largest LUT extinction (sigma per reference length) of any value in the
+/// cell's range (padded by one LUT entry for linear filtering), as the f32 bits the GPU stores:
+/// 0 = empty (skipped), otherwise it also bounds the cell's adaptive step.
+pub fn classify(r: &MacrocellRanges, lut: &[[f32; 4]], tf: &TransferFunction) -> Vec<u32> {
+    let (lo, hi) = tf.domain();
+    let n = lut.len();
+    // prefix max of LUT extinction per index range: brute force over the range (cells are few)
+    r.min_max
+        .iter()
+        .map(|&[a, b]| {
+            if a > b {
+                return 0;
+            }
+            let to_idx = |v: f32| ((v - lo) / (hi - lo)).clamp(0.0, 1.0) * (n - 1) as f32;
+            let i0 = (to_idx(a).floor() as usize).min(n - 1);
+            let i1 = (to_idx(b).ceil() as usize).min(n - 1);
+            lut[i0..=i1].iter().fold(0.0f32, |m, c| m.max(c[3])).to_bits()
+        })
+        .collect()
+}
+
+/// World length of the shortest voxel edge of a volume instance.
+pub fn reference_length(v: &Volume, transform: &glam::Mat4) -> f32 {
+    let l = Mat3::from_mat4(*transform) * v.axes;
+    l.x_axis.length().min(l.y_axis.length()).min(l.z_axis.length())
+}
+
+/// The LUT of an instance: its transfer function's, or all zero when its DVR is off (only
+/// isosurfaces are drawn).
+pub fn instance_lut(tf: &TransferFunction, display: &vrt_core::VolumeDisplay) -> Vec<[f32; 4]> {
+    if display.dvr {
+        lut_entries(tf)
+    } else {
+        vec![[0.0; 4]; LUT_SIZE]
+    }
+}
+
+/// Texel value to LUT coordinate of an instance: `lc = texel * scale + offset`, from the atlas
+/// slot's value range and the transfer function's domain (data = value_min + texel * range;
+/// lc = (data - lo) / (hi - lo)).
+pub fn lut_mapping(slot: &AtlasSlot, tf: &TransferFunction) -> (f32, f32) {
+    let (lo, hi) = tf.domain();
+    let span = hi - lo;
+    (slot.value_range / span, (slot.value_min - lo) / span)
+}
+
+/// The volume atlas: every used volume (one with a visible instance) stacked along z in one 3D
+/// texture of one format (R8Unorm when all are u8, else R16Float of normalised values).
+pub struct VolumeAtlas {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub format: wgpu::TextureFormat,
+    /// Size in texels.
+    pub size: [u32; 3],
+    /// Per scene volume: where it lives; `None` when no visible instance uses it.
+    pub slots: Vec<Option<AtlasSlot>>,
+    /// Bytes of the texture.
+    pub bytes: u64,
+    /// Bytes of the voxels at the stored precision (the texture without padding).
+    pub voxel_bytes: u64,
+}
+
+impl VolumeAtlas {
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, limits: &wgpu::Limits) -> Result<Self, GpuError> {
+        let mut used = vec![false; scene.volumes.len()];
+        for vi in scene.volume_instances.iter().filter(|v| v.visible) {
+            used[vi.volume] = true;
+        }
+        let all_u8 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).all(|(v, _)| matches!(v.data, VoxelData::U8(_)));
+        let format = if all_u8 { wgpu::TextureFormat::R8Unorm } else { wgpu::TextureFormat::R16Float };
+        let texel = if all_u8 { 1u64 } else { 2 };
+        let mut slots = vec![None; scene.volumes.len()];
+        let (mut ax, mut ay, mut az) = (1u32, 1u32, 0u32);
+        let max3d = limits.max_texture_dimension_3d;
+        for (i, v) in scene.volumes.iter().enumerate() {
+            if !used[i] {
+                continue;
+            }
+            let [nx, ny, nz] = v.dims;
+            if nx > max3d || ny > max3d || nz > max3d {
+                return Err(GpuError::Limits(format!(
+                    "volume {} is {nx}x{ny}x{nz} voxels but this GPU's largest 3D texture is {max3d} on a side; downsample or crop it",
+                    v.name
+                )));
+            }
+            if v.stats.nan_count + v.stats.inf_count == v.voxel_count() {
+                return Err(GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume {} has no finite value", v.name))));
+            }
+            let (vmin, vrange) = value_range(v);
+            slots[i] = Some(AtlasSlot { z_offset: az, dims: v.dims, value_min: vmin, value_range: vrange });
+            ax = ax.max(nx);
+            ay = ay.max(ny);
+            az += nz;
+        }
+        let az = az.max(1);
+        if az > max3d {
+            return Err(GpuError::Limits(format!(
+                "the volumes stack to {az} slices in the atlas but this GPU's largest 3D texture is {max3d}; use fewer or smaller volumes"
+            )));
+        }
+        let bytes = ax as u64 * ay as u64 * az as u64 * texel;
+        let voxel_bytes: u64 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).map(|(v, _)| v.voxel_count() * texel).sum();
+        let scope = ErrorScope::push(device);
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("volume atlas"),
+            size: wgpu::Extent3d { width: ax, height: ay, depth_or_array_layers: az },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for (i, v) in scene.volumes.iter().enumerate() {
+            let Some(slot) = slots[i] else { continue };
+            let bytes: Vec<u8> = match (&v.data, all_u8) {
+                (VoxelData::U8(d), true) => d.clone(),
+                _ => {
+                    let mut out = Vec::with_capacity(v.data.len() * 2);
+                    let inv = 1.0 / slot.value_range;
+                    v.data.for_each(|x| {
+                        let n = if x.is_finite() { ((x - slot.value_min) * inv).clamp(0.0, 1.0) } else { 0.0 };
+                        out.extend_from_slice(&f32_to_f16(n).to_le_bytes());
+                    });
+                    out
+                }
+            };
+            let [nx, ny, nz] = v.dims;
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &bytes,
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nx * texel as u32), rows_per_image: Some(ny) },
+                wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
+            );
+        }
+        scope.pop(|| format!("the volume atlas ({ax}x{ay}x{az} {format:?}, {}) and its upload", vrt_core::io::human_bytes(bytes)))?;
+        let view = texture.create_view(&Default::default());
+        Ok(Self { texture, view, format, size: [ax, ay, az], slots, bytes, voxel_bytes })
+    }
+}
+
+/// Empty-space skipping: per macrocell of every used volume its texel range (with a one-voxel
+/// apron), and per cell of every uploaded volume instance the largest extinction its transfer
+/// function gives that range (f32 bits, 0 = empty).
+pub struct MacrocellGrid {
+    pub minmax: wgpu::Buffer,
+    pub cells: wgpu::Buffer,
+    /// Per scene volume: its grid dims and first entry in `minmax`.
+    pub per_volume: Vec<Option<([u32; 3], u32)>>,
+}
+
+/// What one volume instance is on the GPU: the CPU values its [`GpuVolumeInfo`] is derived from.
+#[derive(Clone, Debug)]
+pub struct VolumeInstanceState {
+    /// Index into `Scene::volumes`.
+    pub volume: usize,
+    /// The volume's atlas slot; `None` when the volume is not uploaded (no visible instance).
+    pub slot: Option<AtlasSlot>,
+    pub transfer: TransferFunction,
+    pub display: VolumeDisplay,
+    /// First entry of its LUT in the LUT buffer.
+    pub lut_first: u32,
+    /// First cell of its classification in the macrocell buffer, and the grid's dims.
+    pub first_macrocell: u32,
+    pub mc_dims: [u32; 3],
+    /// World length of the shortest voxel edge (the unit of `RenderSettings::step_size`).
+    pub reference_length: f32,
+    /// Its precomputed AO, when the scene was prepared with AO on.
+    pub ao_slot: Option<AoSlot>,
+    pub iso_first: u32,
+    pub iso_count: u32,
+    pub clip_first: u32,
+    pub clip_count: u32,
+}
+
+impl VolumeInstanceState {
+    /// The GPU record of instance `k`, derived from this state (all zero when not uploaded).
+    pub fn gpu_info(&self, k: usize, atlas_size: [u32; 3], ao_size: [u32; 3]) -> GpuVolumeInfo {
+        let Some(slot) = self.slot else { return GpuVolumeInfo::default() };
+        let a = Vec3::from(atlas_size.map(|x| x as f32));
+        let n = Vec3::from(slot.dims.map(|x| x as f32));
+        let off = Vec3::new(0.0, 0.0, slot.z_offset as f32);
+        let (lut_scale, lut_offset) = lut_mapping(&slot, &self.transfer);
+        let mut info = GpuVolumeInfo {
+            atlas_offset: (off / a).into(),
+            lut_first: self.lut_first,
+            atlas_scale: (n / a).into(),
+            lut_scale,
+            clamp_lo: ((off + Vec3::splat(0.5)) / a).into(),
+            lut_offset,
+            clamp_hi: ((off + n - Vec3::splat(0.5)) / a).into(),
+            inv_reference_length: 1.0 / self.reference_length,
+            dims: slot.dims,
+            first_macrocell: self.first_macrocell,
+            mc_dims: self.mc_dims,
+            ao_slot: NONE,
+            reference_length: self.reference_length,
+            iso_first: self.iso_first,
+            iso_count: self.iso_count,
+            dvr: u32::from(self.display.dvr),
+            lit: u32::from(self.display.lit),
+            clip_first: self.clip_first,
+            clip_count: self.clip_count,
+            ..Default::default()
+        };
+        if let Some(ao) = self.ao_slot {
+            let b = Vec3::from(ao_size.map(|x| x as f32));
+            let d = Vec3::from(ao.dims.map(|x| x as f32));
+            let off = Vec3::new(0.0, 0.0, ao.z_offset as f32);
+            info.ao_offset = (off / b).into();
+            info.ao_scale = (d / b).into();
+            info.ao_lo = ((off + Vec3::splat(0.5)) / b).into();
+            info.ao_hi = ((off + d - Vec3::splat(0.5)) / b).into();
+            info.ao_slot = k as u32;
+        }
+        info
+    }
+
+    /// Its classification job (`None` when not uploaded); `minmax_base` is its volume's first
+    /// range in the macrocell grid.
+    pub fn classify_job(&self, minmax_base: u32, isos: &[GpuIsoLevel]) -> Option<MacrocellJob> {
+        let slot = self.slot?;
+        let (lut_scale, lut_offset) = lut_mapping(&slot, &self.transfer);
+        let (iso_levels, iso_count) = crate::iso::job_levels(isos, self.iso_first, self.iso_count);
+        Some(MacrocellJob {
+            dims: slot.dims,
+            atlas_z: 0,
+            mc_dims: self.mc_dims,
+            first_cell: self.first_macrocell,
+            lut_scale,
+            lut_offset,
+            lut_first: self.lut_first,
+            lut_size: LUT_SIZE as u32,
+            macrocell_size: MACROCELL,
+            first_minmax: minmax_base,
+            iso_count,
+            pad: 0,
+            iso_levels,
+        })
+    }
+}
+
+/// Every volume instance's state and GPU record, LUTs, isosurface levels and clipping planes.
+pub struct VolumeInstances {
+    pub states: Vec<VolumeInstanceState>,
+    /// The GPU records, as last written (derived from `states`).
+    pub infos: Vec<GpuVolumeInfo>,
+    pub info_buffer: wgpu::Buffer,
+    pub lut_buffer: wgpu::Buffer,
+    pub isos: Vec<GpuIsoLevel>,
+    pub iso_buffer: wgpu::Buffer,
+    pub clips: Vec<[f32; 4]>,
+    pub clip_buffer: wgpu::Buffer,
+}
+
+/// The precomputed volume AO: an R8Unorm atlas of every instance's occlusion (slots in
+/// [`VolumeInstanceState::ao_slot`]), allocated when the scene is prepared with AO on.
+pub struct AoAtlas {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub size: [u32; 3],
+    /// What it was last built for.
+    pub built: Cell<Option<AoKey>>,
+    /// Bumped on every change of what the occlusion depends on (transfer functions, isosurface
+    /// display); part of the key.
+    pub generation: Cell<u64>,
+}
+
+impl AoAtlas {
+    /// Forgets the current build (a transfer function or display changed).
+    pub fn invalidate(&self) {
+        self.generation.set(self.generation.get() + 1);
+    }
+}
+
+/// Surfaces: the BVH, triangles, instances, molecule primitives and the materials.
+pub struct SurfaceData {
+    pub nodes: wgpu::Buffer,
+    pub triangles: wgpu::Buffer,
+    pub tri_attrs: wgpu::Buffer,
+    pub instances: wgpu::Buffer,
+    pub volume_instances: wgpu::Buffer,
+    pub spheres: wgpu::Buffer,
+    pub cylinders: wgpu::Buffer,
+    pub prim_refs: wgpu::Buffer,
+    /// Mesh, override and molecule materials (the first `base_materials`), then one per isosurface.
+    pub materials: Vec<GpuMaterial>,
+    pub base_materials: usize,
+    pub material_buffer: wgpu::Buffer,
+}
+
+/// The scene's lights.
+pub struct LightBuffer {
+    pub lights: Vec<GpuLight>,
+    pub buffer: wgpu::Buffer,
+    /// Lights the buffer holds room for.
+    pub capacity: usize,
+}
+
+/// Bytes a prepared scene holds on the GPU.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GpuMemory {
+    /// All buffers and textures of the scene.
+    pub gpu_bytes: u64,
+    /// The volume atlas.
+    pub atlas_bytes: u64,
+    /// The voxels at the stored precision (the atlas without padding).
+    pub voxel_bytes: u64,
+}
+
+/// A GPU write made by [`crate::Renderer::update`] (or the setters it uses).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpuWrite {
+    /// The whole scene was prepared again.
+    Full,
+    /// One instance's transfer-function LUT.
+    Lut(usize),
+    /// One instance's `GpuVolumeInfo`.
+    VolumeInfo(usize),
+    /// One instance's macrocell classification.
+    Classify(usize),
+    Isosurfaces,
+    Materials,
+    Clips,
+    Lights,
+}
+
+/// What `Renderer::update` did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SceneUpdate {
+    pub writes: Vec<GpuWrite>,
+}
+
+impl SceneUpdate {
+    pub fn is_full(&self) -> bool {
+        self.writes.contains(&GpuWrite::Full)
+    }
+    pub fn is_empty(&self) -> bool {
+        self.writes.is_empty()
+    }
+}
+
+/// A scene's structure: what needs a new upload when it changes (volumes, meshes, molecules,
+/// instances, transforms, visibility, the number of isosurfaces and clipping half-spaces of each
+/// volume instance). Data arrays are compared by identity (address and length), not content:
+/// after editing voxels, vertices or atoms in place, prepare again.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneSnapshot {
+    volumes: Vec<(usize, usize, [u32; 3], Vec3, Mat3)>,
+    meshes: Vec<(usize, usize, usize, usize, Vec<vrt_core::Material>)>,
+    molecules: Vec<(usize, usize, usize, usize)>,
+    volume_instances: Vec<(usize, bool, Mat4, usize, usize)>,
+    mesh_instances: Vec<(usize, bool, Mat4, Option<vrt_core::Material>)>,
+    molecule_instances: Vec<vrt_core::MoleculeInstance>,
+}
+
+fn data_identity(d: &VoxelData) -> (usize, usize) {
+    match d {
+        VoxelData::U8(v) => (v.as_ptr() as usize, v.len()),
+        VoxelData::I8(v) => (v.as_ptr() as usize, v.len()),
+        VoxelData::U16(v) => (v.as_ptr() as usize, v.len()),
+        VoxelData::I16(v) => (v.as_ptr() as usize, v.len()),
+        VoxelData::F32(v) => (v.as_ptr() as usize, v.len()),
+    }
+}
+
+impl SceneSnapshot {
+    pub fn of(scene: &Scene) -> Self {
+        Self {
+            volumes: scene
+                .volumes
+                .iter()
+                .map(|v| {
+                    let (p, n) = data_identity(&v.data);
+                    (p, n, v.dims, v.origin, v.axes)
+                })
+                .collect(),
+            meshes: scene
+                .meshes
+                .iter()
+                .map(|m| (m.positions.as_ptr() as usize, m.positions.len(), m.indices.as_ptr() as usize, m.indices.len(), m.materials.clone()))
+                .collect(),
+            molecules: scene.molecules.iter().map(|m| (m.atoms.as_ptr() as usize, m.atoms.len(), m.bonds.as_ptr() as usize, m.bonds.len())).collect(),
+            volume_instances: scene
+                .volume_instances
+                .iter()
+                .map(|v| (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), crate::clip::half_space_count(&v.display)))
+                .collect(),
+            mesh_instances: scene.mesh_instances.iter().map(|m| (m.mesh, m.visible, m.transform, m.material_override)).collect(),
+            molecule_instances: scene.molecule_instances.clone(),
+        }
+    }
+}
+
+/// A scene on the GPU: everything the passes bind at `@group(0)`.
+pub struct PreparedScene {
+    pub accel: SceneAccel,
+    pub surfaces: SurfaceData,
+    pub atlas: VolumeAtlas,
+    pub volumes: VolumeInstances,
+    pub macrocells: MacrocellGrid,
+    pub ao: AoAtlas,
+    pub lights: LightBuffer,
+    pub frame_buffer: wgpu::Buffer,
+    pub bind_group: wgpu::BindGroup,
+    pub memory: GpuMemory,
+    /// The structure it was prepared from.
+    pub snapshot: SceneSnapshot,
+    /// Prepared with AO on (AO slots were allotted).
+    ao_prepared: bool,
+}
+
+impl PreparedScene {
+    /// Validates, checks GPU limits and uploads the scene.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, layout: &wgpu::BindGroupLayout, mc_pass: &MacrocellPass) -> Result<Self, GpuError> {
+        scene.validate()?;
+        let limits = device.limits();
+        let accel = SceneAccel::build(scene)?;
+        let (mut materials, mesh_instances, tri_attrs) = surface_records(scene, &accel)?;
+        let base_materials = materials.len();
+        check_surface_sizes(&limits, &accel, mesh_instances.len())?;
+        let atlas = VolumeAtlas::new(device, queue, scene, &limits)?;
+
+        // Per-volume macrocell grids (texel ranges computed on the GPU below).
+        let mut per_volume = vec![None; scene.volumes.len()];
+        let mut minmax_len = 0u32;
+        for (i, v) in scene.volumes.iter().enumerate() {
+            if atlas.slots[i].is_some() {
+                let d = v.dims.map(|n| n.div_ceil(MACROCELL));
+                per_volume[i] = Some((d, minmax_len));
+                minmax_len += d[0] * d[1] * d[2];
+            }
+        }
+        // Per-instance state: LUT and macrocell ranges, AO slots, isosurfaces, clipping.
+        let mut states = Vec::with_capacity(scene.volume_instances.len());
+        let (mut lut_len, mut cell_count) = (0u32, 0u32);
+        let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
+        for vi in &scene.volume_instances {
+            let v = &scene.volumes[vi.volume];
+            let slot = atlas.slots[vi.volume];
+            let mut st = VolumeInstanceState {
+                volume: vi.volume,
+                slot,
+                transfer: vi.transfer.clone(),
+                display: vi.display.clone(),
+                lut_first: 0,
+                first_macrocell: 0,
+                mc_dims: [0; 3],
+                reference_length: reference_length(v, &vi.transform),
+                ao_slot: None,
+                iso_first: 0,
+                iso_count: 0,
+                clip_first: 0,
+                clip_count: 0,
+            };
+            if slot.is_some() {
+                let (mc_dims, _) = per_volume[vi.volume].expect("an uploaded volume has cells");
+                st.lut_first = lut_len;
+                st.first_macrocell = cell_count;
+                st.mc_dims = mc_dims;
+                lut_len += LUT_SIZE as u32;
+                cell_count += mc_dims[0] * mc_dims[1] * mc_dims[2];
+                if scene.settings.ao.enabled {
+                    let d = ao_dims(v.dims);
+                    st.ao_slot = Some(AoSlot { z_offset: bz, dims: d });
+                    bx = bx.max(d[0]);
+                    by = by.max(d[1]);
+                    bz += d[2];
+                }
+            }
+            states.push(st);
+        }
+        let bz = bz.max(1);
+        let max3d = limits.max_texture_dimension_3d;
+        if bz > max3d {
+            return Err(GpuError::Limits(format!(
+                "the AO volumes stack to {bz} slices but this GPU's largest 3D texture is {max3d}; turn AO off or use fewer volumes"
+            )));
+        }
+        let isos = crate::iso::levels(&mut states, &mut materials, material_gpu);
+        let clips = crate::clip::half_spaces(scene, &mut states);
+        let ao_size = [bx, by, bz];
+        let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, atlas.size, ao_size)).collect();
+        let mut luts: Vec<[f32; 4]> = Vec::with_capacity(lut_len as usize);
+        for st in states.iter().filter(|s| s.slot.is_some()) {
+            luts.extend(instance_lut(&st.transfer, &st.display));
+        }
+        crate::gpu_error::check_buffer_sizes(
+            &limits,
+            &[
+                ("triangle attributes", (tri_attrs.len() * 16) as u64, "use a smaller mesh"),
+                ("volume instances", (accel.volume_instances.len() * std::mem::size_of::<vrt_core::accel::GpuInstance>()) as u64, "use fewer volume instances"),
+                ("materials", (materials.len() * std::mem::size_of::<GpuMaterial>()) as u64, "use fewer materials"),
+                ("volume info", (infos.len() * std::mem::size_of::<GpuVolumeInfo>()) as u64, "use fewer volume instances"),
+                ("transfer-function LUTs", (luts.len() * 16) as u64, "use fewer volume instances (each holds a 16 KiB LUT)"),
+                ("macrocells", (cell_count as u64) * 4, "use fewer or smaller volume instances"),
+                ("macrocell ranges", (minmax_len as u64) * 8, "use fewer or smaller volumes"),
+            ],
+        )?;
+        let scope = ErrorScope::push(device);
+        let ao_texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("ao atlas"),
+            size: wgpu::Extent3d { width: bx, height: by, depth_or_array_layers: bz },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::R8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let ao =
+            AoAtlas { view: ao_texture.create_view(&Default::default()), texture: ao_texture, size: ao_size, built: Cell::new(None), generation: Cell::new(0) };
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<GpuFrame>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if materials.is_empty() {
+            materials.push(material_gpu(&Default::default()));
+        }
+        let surfaces = SurfaceData {
+            nodes: storage_buffer(device, "bvh nodes", &accel.nodes),
+            triangles: storage_buffer(device, "triangles", &accel.triangles),
+            tri_attrs: storage_buffer(device, "triangle attributes", &tri_attrs),
+            instances: storage_buffer(device, "surface instances", &mesh_instances),
+            volume_instances: storage_buffer(device, "volume instances", &accel.volume_instances),
+            spheres: storage_buffer(device, "molecule spheres", &accel.spheres),
+            cylinders: storage_buffer(device, "molecule cylinders", &accel.cylinders),
+            prim_refs: storage_buffer(device, "molecule primitive references", &accel.prim_refs),
+            material_buffer: storage_buffer(device, "materials", &materials),
+            materials,
+            base_materials,
+        };
+        let gpu_lights: Vec<GpuLight> = scene.lights.iter().map(light_gpu).collect();
+        let lights = LightBuffer { buffer: storage_buffer(device, "lights", &gpu_lights), capacity: gpu_lights.len(), lights: gpu_lights };
+        let volumes = VolumeInstances {
+            info_buffer: storage_buffer(device, "volume info", &infos),
+            lut_buffer: storage_buffer(device, "luts", &luts),
+            iso_buffer: storage_buffer(device, "isosurfaces", &isos),
+            clip_buffer: storage_buffer(device, "clipping half-spaces", &clips),
+            states,
+            infos,
+            isos,
+            clips,
+        };
+        let macrocells = MacrocellGrid {
+            minmax: storage_buffer(device, "macrocell ranges", &vec![[0f32; 2]; minmax_len as usize]),
+            cells: storage_buffer(device, "macrocells", &vec![0u32; cell_count as usize]),
+            per_volume,
+        };
+        for (i, c) in macrocells.per_volume.iter().enumerate() {
+            if let (Some((d, base)), Some(slot)) = (c, atlas.slots[i]) {
+                let job =
+                    MacrocellJob { dims: slot.dims, atlas_z: slot.z_offset, mc_dims: *d, macrocell_size: MACROCELL, first_minmax: *base, ..Default::default() };
+                mc_pass.run(device, queue, &atlas.view, &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, false);
+            }
+        }
+        for st in &volumes.states {
+            let base = macrocells.per_volume[st.volume].map_or(0, |c| c.1);
+            if let Some(job) = st.classify_job(base, &volumes.isos) {
+                mc_pass.run(device, queue, &atlas.view, &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, true);
+            }
+        }
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("linear clamp"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+            ..Default::default()
+        });
+        use wgpu::BindingResource::{Sampler, TextureView};
+        let bind_group = bindings::bind_group(
+            device,
+            layout,
+            vec![
+                ("frame", frame_buffer.as_entire_binding()),
+                ("nodes", surfaces.nodes.as_entire_binding()),
+                ("triangles", surfaces.triangles.as_entire_binding()),
+                ("tri_attrs", surfaces.tri_attrs.as_entire_binding()),
+                ("surface_instances", surfaces.instances.as_entire_binding()),
+                ("volume_instances", surfaces.volume_instances.as_entire_binding()),
+                ("materials", surfaces.material_buffer.as_entire_binding()),
+                ("lights", lights.buffer.as_entire_binding()),
+                ("volumes", volumes.info_buffer.as_entire_binding()),
+                ("luts", volumes.lut_buffer.as_entire_binding()),
+                ("atlas", TextureView(&atlas.view)),
+                ("linear_clamp", Sampler(&sampler)),
+                ("macrocells", macrocells.cells.as_entire_binding()),
+                ("ao_atlas", TextureView(&ao.view)),
+                ("spheres", surfaces.spheres.as_entire_binding()),
+                ("cylinders", surfaces.cylinders.as_entire_binding()),
+                ("prim_refs", surfaces.prim_refs.as_entire_binding()),
+                ("isos", volumes.iso_buffer.as_entire_binding()),
+                ("clips", volumes.clip_buffer.as_entire_binding()),
+            ],
+        )?;
+        let ao_bytes = bx as u64 * by as u64 * bz as u64;
+        let buffers = [
+            &surfaces.nodes,
+            &surfaces.triangles,
+            &surfaces.tri_attrs,
+            &surfaces.instances,
+            &surfaces.volume_instances,
+            &surfaces.spheres,
+            &surfaces.cylinders,
+            &surfaces.prim_refs,
+            &surfaces.material_buffer,
+            &lights.buffer,
+            &volumes.info_buffer,
+            &volumes.lut_buffer,
+            &volumes.iso_buffer,
+            &volumes.clip_buffer,
+            &macrocells.minmax,
+            &macrocells.cells,
+            &frame_buffer,
+        ];
+        let buffer_bytes: u64 = buffers.iter().map(|b| b.size()).sum();
+        scope.pop(|| {
+            format!("the scene buffers ({} in all, AO atlas {bx}x{by}x{bz}) and the scene bind group", vrt_core::io::human_bytes(ao_bytes + buffer_bytes))
+        })?;
+        let memory = GpuMemory { gpu_bytes: atlas.bytes + ao_bytes + buffer_bytes, atlas_bytes: atlas.bytes, voxel_bytes: atlas.voxel_bytes };
+        Ok(Self {
+            snapshot: SceneSnapshot::of(scene),
+            ao_prepared: scene.settings.ao.enabled,
+            accel,
+            surfaces,
+            atlas,
+            volumes,
+            macrocells,
+            ao,
+            lights,
+            frame_buffer,
+            bind_group,
+            memory,
+        })
+    }
+
+    /// Whether `scene` differs from this upload in more than [`crate::Renderer::update`] can
+    /// rewrite in place (its structure, more lights than there is room for, or AO turned on
+    /// for a scene prepared without it).
+    pub fn needs_prepare(&self, scene: &Scene) -> bool {
+        (scene.settings.ao.enabled && !self.ao_allocated()) || scene.lights.len() > self.lights.capacity || SceneSnapshot::of(scene) != self.snapshot
+    }
+    /// Whether the scene was prepared with AO on (it holds an AO atlas, possibly empty).
+    fn ao_allocated(&self) -> bool {
+        self.ao_prepared
+    }
+
+    /// Some visible volume instance has isosurfaces or lit DVR (selects the primary pipeline).
+    pub fn has_iso(&self) -> bool {
+        self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit))
+    }
+    /// Whether the scene holds a precomputed AO volume (prepared with AO on).
+    pub fn has_ao_volume(&self) -> bool {
+        self.volumes.states.iter().any(|s| s.ao_slot.is_some())
+    }
+    pub fn mesh_instance_count(&self) -> u32 {
+        self.accel.mesh_instances.len() as u32
+    }
+    pub fn volume_instance_count(&self) -> u32 {
+        self.accel.volume_instances.len() as u32
+    }
+    /// The transfer function instance `k` was last uploaded with.
+    pub fn transfer(&self, k: usize) -> Option<&TransferFunction> {
+        self.volumes.states.get(k).map(|s| &s.transfer)
+    }
+
+    /// Rewrites instance `k`'s record from its state.
+    pub(crate) fn write_info(&mut self, queue: &wgpu::Queue, k: usize) {
+        let info = self.volumes.states[k].gpu_info(k, self.atlas.size, self.ao.size);
+        self.volumes.infos[k] = info;
+        queue.write_buffer(&self.volumes.info_buffer, (k * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&info));
+    }
+
+    /// Rewrites instance `k`'s LUT from its state.
+    pub(crate) fn write_lut(&self, queue: &wgpu::Queue, k: usize) {
+        let st = &self.volumes.states[k];
+        let lut = instance_lut(&st.transfer, &st.display);
+        queue.write_buffer(&self.volumes.lut_buffer, st.lut_first as u64 * 16, bytemuck::cast_slice(&lut));
+    }
+
+    /// Classifies instance `k`'s macrocells again (after its LUT or levels changed).
+    pub(crate) fn reclassify(&self, device: &wgpu::Device, queue: &wgpu::Queue, mc_pass: &MacrocellPass, k: usize) {
+        let st = &self.volumes.states[k];
+        let base = self.macrocells.per_volume[st.volume].map_or(0, |c| c.1);
+        if let Some(job) = st.classify_job(base, &self.volumes.isos) {
+            mc_pass.run(device, queue, &self.atlas.view, &self.macrocells.minmax, &self.volumes.lut_buffer, &self.macrocells.cells, &job, true);
+        }
+    }
+}
+
+/// Materials (each mesh's, instance overrides, molecule representations), the surface instance
+/// array (mesh instances, then molecule instances) and per-triangle normals and material.
+fn surface_records(scene: &Scene, accel: &SceneAccel) -> Result<(Vec<GpuMaterial>, Vec<vrt_core::accel::GpuInstance>, Vec<[u32; 4]>), GpuError> {
+    let mut materials = Vec::new();
+    let mut mat_base = Vec::new();
+    for m in &scene.meshes {
+        mat_base.push(materials.len() as u32);
+        materials.extend(m.materials.iter().map(material_gpu));
+    }
+    let mut instances = accel.mesh_instances.clone();
+    for gi in &mut instances {
+        gi.flags = 0;
+        if let Some(mo) = &scene.mesh_instances[gi.index as usize].material_override {
+            materials.push(material_gpu(mo));
+            gi.flags = materials.len() as u32; // override index + 1
+        }
+    }
+    // Molecule instances: their representations' materials (the colour comes from each
+    // primitive), and the first one's index in the instance flags.
+    let mut molecule_material_base = vec![0u32; scene.molecule_instances.len()];
+    for (i, mi) in scene.molecule_instances.iter().enumerate() {
+        molecule_material_base[i] = materials.len() as u32;
+        materials.extend(mi.representations.iter().map(|r| material_gpu(&r.material)));
+    }
+    if materials.len() as u64 >= vrt_core::accel::MOLECULE_INSTANCE_FLAG as u64 {
+        return Err(GpuError::Limits(format!("{} materials do not fit the 31-bit material index", materials.len())));
+    }
+    // The molecule TLAS's leaves are rebased past the mesh instances.
+    for gi in &accel.molecule_instances {
+        let mut gi = *gi;
+        gi.flags = vrt_core::accel::MOLECULE_INSTANCE_FLAG | molecule_material_base[gi.index as usize];
+        instances.push(gi);
+    }
+    let tri_attrs: Vec<[u32; 4]> = accel
+        .triangles
+        .iter()
+        .map(|t| {
+            let mesh = &scene.meshes[t.mesh as usize];
+            let idx = mesh.indices[t.prim as usize];
+            let n = idx.map(|i| oct_encode(mesh.normals[i as usize]));
+            [n[0], n[1], n[2], mat_base[t.mesh as usize] + mesh.material_ids[t.prim as usize]]
+        })
+        .collect();
+    Ok((materials, instances, tri_attrs))
+}
+
+fn check_surface_sizes(limits: &wgpu::Limits, accel: &SceneAccel, instances: usize) -> Result<(), GpuError> {
+    let max_buf = limits.max_storage_buffer_binding_size;
+    for (what, bytes) in [
+        ("BVH nodes", (accel.nodes.len() * 80) as u64),
+        ("triangles", (accel.triangles.len() * 48) as u64),
+        ("molecule spheres", (accel.spheres.len() * 32) as u64),
+        ("molecule cylinders", (accel.cylinders.len() * 48) as u64),
+        ("molecule primitive references", (accel.prim_refs.len() * 4) as u64),
+        ("surface instances", (instances * 112) as u64),
+    ] {
+        if bytes > max_buf {
+            return Err(GpuError::Limits(format!(
+                "{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh or molecule"
+            )));
+        }
+    }
+    Ok(())
+}
