@@ -23,6 +23,8 @@ pub use vrt_core::*;
 pub use vrt_gpu as gpu;
 pub use vrt_gpu::{AoMode, FrameInfo, GpuContext, GpuError, PreparedScene, RenderTarget, Renderer};
 
+/// The `vrt` command's implementation (feature `cli`, on by default; it brings clap).
+#[cfg(feature = "cli")]
 pub mod cli;
 
 /// Writes 8-bit RGBA pixels (rows top to bottom) to a PNG.

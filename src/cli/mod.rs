@@ -40,6 +40,10 @@ pub struct InfoArgs {
     /// Also open the GPU, list adapters and run a trivial compute shader.
     #[arg(long)]
     pub gpu: bool,
+    /// Print the WGSL that the shaders share with the CPU (generated from the Rust definitions:
+    /// structs, constants and the scene's bindings) and exit.
+    #[arg(long)]
+    pub wgsl: bool,
     #[command(flatten)]
     pub gpu_args: GpuArgs,
     #[command(flatten)]
@@ -106,6 +110,12 @@ pub fn run(cli: Cli) -> Result<()> {
 }
 
 fn info(a: InfoArgs) -> Result<()> {
+    if a.wgsl {
+        for (path, text) in vrt_gpu::shader::generated_files() {
+            println!("// ---- {path}\n{text}");
+        }
+        return Ok(());
+    }
     let opts = a.raw.load_options()?;
     for f in &a.files {
         let text = if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
