@@ -139,3 +139,79 @@ fn geometry_bounds_contain_the_built_geometry() {
         assert!((glo - lo).max_element() < 1.0 && (hi - ghi).max_element() < 1.0, "{style:?}: too loose");
     }
 }
+
+/// A molecule large enough for the split BLAS conversion (>= 65,536 primitives) and for several
+/// chunks of the parallel `prim_refs` fill, drawn as two assembly parts that name chains (so
+/// each part's BLAS holds a subset): layout checks, and the traversal against brute force over
+/// the parts' own primitives.
+#[test]
+fn large_molecule_with_chain_parts_matches_brute_force() {
+    use vrt_core::molecule::AssemblyPart;
+    let mut m = vrt_core::synthetic::protein_like_molecule(40_000, 9);
+    let chains: Vec<String> = m.chains().iter().map(|c| c.to_string()).collect();
+    let (first, rest) = chains.split_at(25);
+    let shift = Mat4::from_translation(Vec3::new(0.0, 0.0, 90.0));
+    m.assemblies.push(Assembly {
+        id: "1".into(),
+        operators: vec![Mat4::IDENTITY, shift],
+        parts: vec![
+            AssemblyPart { chains: first.to_vec(), operators: vec![Mat4::IDENTITY, shift] },
+            AssemblyPart { chains: rest.to_vec(), operators: vec![Mat4::IDENTITY] },
+        ],
+    });
+    let mut scene = Scene::default();
+    let i = scene.add_molecule(m, Mat4::IDENTITY, vec![Representation::new(Style::BallAndStick)]);
+    scene.molecule_instances[i].assembly = Some("1".into());
+    let acc = SceneAccel::build(&scene).unwrap();
+    acc.check_layout().unwrap();
+    let m = &scene.molecules[0];
+    let g = vrt_core::molecule::build_geometry(m, &scene.molecule_instances[0].representations);
+    assert!(g.spheres.len() + g.cylinders.len() > 70_000);
+    assert_eq!(acc.molecule_blas.len(), 2, "one BLAS per part");
+    assert_eq!(acc.molecule_instances.len(), 3, "part 1 twice, part 2 once");
+    assert_eq!(acc.spheres.len(), g.spheres.len());
+    assert!(acc.stats.molecule_stack_needed as usize <= vrt_core::accel::TRAVERSAL_STACK_SIZE);
+    let parts = m.assembly_parts(Some("1")).unwrap();
+    let brute = |o: Vec3, d: Vec3| -> Option<f32> {
+        let mut best: Option<f32> = None;
+        for (chains, ops) in &parts {
+            let keep = |atom: u32| chains.contains(&m.atoms[atom as usize].chain);
+            for op in ops {
+                let w2o = op.inverse();
+                let (oo, od) = (w2o.transform_point3(o), w2o.transform_vector3(d));
+                let ivs = g
+                    .spheres
+                    .iter()
+                    .filter(|s| keep(s.atom))
+                    .filter_map(|s| sphere_interval(s.center, s.radius, oo, od))
+                    .chain(g.cylinders.iter().filter(|c| keep(c.atoms[0])).filter_map(|c| cylinder_interval(c.p0, c.p1, c.radius, oo, od)));
+                for iv in ivs {
+                    if let Some((t, _)) = iv.nearest(0.0, best.unwrap_or(f32::INFINITY)) {
+                        best = Some(t);
+                    }
+                }
+            }
+        }
+        best
+    };
+    let (lo, hi) = m.bounds().unwrap();
+    let (c, r) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
+    let mut s = 3u32;
+    let (mut hits, mut agree) = (0, 0);
+    let n = 150;
+    for _ in 0..n {
+        let o = c + Vec3::new(rng(&mut s) - 0.5, rng(&mut s) - 0.5, 2.0) * 2.0 * r;
+        let target = c + Vec3::new(rng(&mut s) - 0.5, rng(&mut s) - 0.5, rng(&mut s) * 3.0 - 0.5) * r;
+        let d = (target - o).normalize();
+        let cpu = acc.closest_molecule_hit(o, d, 0.0, f32::INFINITY).map(|h| h.t);
+        let bf = brute(o, d);
+        hits += usize::from(bf.is_some());
+        agree += usize::from(match (cpu, bf) {
+            (None, None) => true,
+            (Some(a), Some(b)) => (a - b).abs() <= 1e-4 * b.max(1.0),
+            _ => false,
+        });
+    }
+    assert!(hits > n / 3, "{hits} rays hit");
+    assert_eq!(agree, n, "the traversal must equal brute force on every ray");
+}

@@ -4,17 +4,20 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use bytemuck::Zeroable;
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::cwbvh::CwBvh;
 use obvhs::triangle::Triangle;
+use rayon::prelude::*;
 
-use super::molecules::{primitive_boxes, MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER};
+use super::molecules::{cylinder_bounds, sphere_bounds, MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER};
 use super::{
     instance_matrices, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuCylinder, GpuInstance, GpuSphere, GpuTriangle, InstanceKind,
     MoleculeBlasStats, SceneAccel, INVALID, TLAS_BOX_PAD,
 };
+use crate::molecule::{Cylinder, MoleculeGeometry, Sphere};
 use crate::{Mesh, Scene};
 
 /// A finished BLAS before it is appended to the shared buffers.
@@ -313,52 +316,58 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
         let tg = Instant::now();
         let full = crate::molecule::build_geometry(mol, &mi.representations);
         stats.molecule_geometry_time += tg.elapsed();
-        if full.spheres.iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
-            || full.cylinders.iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
+        let tc = Instant::now();
+        if full.spheres.par_iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
+            || full.cylinders.par_iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
         {
             return Err(AccelError::BadMolecule { instance: i, reason: format!("molecule {} has a non-finite atom position or radius", mol.name) });
         }
+        stats.molecule_boxes_time += tc.elapsed();
         let mut copy = 0u32;
         for (chains, ops) in parts {
-            // A part that names chains gets its own BLAS of those chains' primitives.
-            let geom = if chains.is_empty() {
-                std::borrow::Cow::Borrowed(&full)
+            let tc = Instant::now();
+            // A part that names chains gets its own BLAS of those chains' primitives (indices
+            // into `full`, so that nothing is copied for the common part without chains).
+            let part = if chains.is_empty() {
+                PartPrims::All
             } else {
                 let keep = |atom: u32| chains.iter().any(|c| *c == mol.atoms[atom as usize].chain);
-                std::borrow::Cow::Owned(crate::molecule::MoleculeGeometry {
-                    spheres: full.spheres.iter().filter(|s| keep(s.atom)).copied().collect(),
-                    cylinders: full.cylinders.iter().filter(|c| keep(c.atoms[0])).copied().collect(),
-                })
+                PartPrims::Subset {
+                    spheres: full.spheres.par_iter().enumerate().filter(|(_, s)| keep(s.atom)).map(|(k, _)| k as u32).collect(),
+                    cylinders: full.cylinders.par_iter().enumerate().filter(|(_, c)| keep(c.atoms[0])).map(|(k, _)| k as u32).collect(),
+                }
             };
-            if geom.is_empty() {
+            let (ns, nc) = part.counts(&full);
+            if ns + nc == 0 {
                 copy += ops.len() as u32;
                 continue;
             }
             let (n_s, n_c) = (acc.spheres.len(), acc.cylinders.len());
-            let total = acc.prim_refs.len() + geom.spheres.len() + geom.cylinders.len();
-            if total >= (PRIM_CYLINDER as usize) || n_s + geom.spheres.len() >= PRIM_CYLINDER as usize || n_c + geom.cylinders.len() >= PRIM_CYLINDER as usize {
+            let total = acc.prim_refs.len() + ns + nc;
+            if total >= (PRIM_CYLINDER as usize) || n_s + ns >= PRIM_CYLINDER as usize || n_c + nc >= PRIM_CYLINDER as usize {
                 return Err(AccelError::TooLarge("molecule primitives"));
             }
-            let pboxes: Vec<Aabb> = primitive_boxes(&geom).into_iter().map(|(lo, hi)| Aabb::new(lo.into(), hi.into())).collect();
+            // Build primitive k: sphere k for k < ns, else cylinder k - ns (of the part).
+            let pboxes: Vec<Aabb> = (0..ns + nc)
+                .into_par_iter()
+                .map(|k| {
+                    let (lo, hi) = if k < ns { sphere_bounds(part.sphere(&full, k)) } else { cylinder_bounds(part.cylinder(&full, k - ns)) };
+                    Aabb::new(lo.into(), hi.into())
+                })
+                .collect();
+            stats.molecule_boxes_time += tc.elapsed();
             let tb = Instant::now();
             let mut core_time = Duration::ZERO;
-            let bvh = build_cwbvh(&pboxes, params.molecule_blas, &mut core_time);
+            let bvh = super::split_convert::build_cwbvh_split(&pboxes, params.molecule_blas, super::split_convert::SplitParams::default(), &mut core_time);
             // Coincident atoms make obvhs trees too deep for the traversal stack.
             let bvh = super::bounded::shallow_enough(bvh, &pboxes, super::bounded::depth_budget(params.stack_size), params.molecule_blas.max_prims_per_leaf);
+            drop(pboxes);
             stats.molecule_blas_time += tb.elapsed();
+            let tf = Instant::now();
             let first_ref = acc.prim_refs.len() as u32;
             let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
             // Primitives in BLAS order, each kind in its own array.
-            let ns = geom.spheres.len() as u32;
-            for &pi in &bvh.primitive_indices {
-                if pi < ns {
-                    acc.prim_refs.push(acc.spheres.len() as u32);
-                    acc.spheres.push(GpuSphere::from(&geom.spheres[pi as usize]));
-                } else {
-                    acc.prim_refs.push(PRIM_CYLINDER | acc.cylinders.len() as u32);
-                    acc.cylinders.push(GpuCylinder::from(&geom.cylinders[(pi - ns) as usize]));
-                }
-            }
+            push_part_primitives(acc, &bvh.primitive_indices, ns as u32, &part, &full);
             let depth = tree_depth(&acc.nodes, root);
             stats.max_molecule_blas_depth = stats.max_molecule_blas_depth.max(depth);
             acc.molecule_blas.push(MoleculeBlasStats {
@@ -371,6 +380,7 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
                 depth,
             });
             let (lo, hi) = (Vec3::from(bvh.total_aabb.min), Vec3::from(bvh.total_aabb.max));
+            stats.molecule_flatten_time += tf.elapsed();
             for op in &ops {
                 let m = (mi.transform * *op).as_dmat4();
                 let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Molecule, instance: i, reason })?;
@@ -405,6 +415,78 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
     }
     stats.molecule_build_time = t0.elapsed();
     Ok(())
+}
+
+/// Which primitives of a molecule instance's geometry one assembly part draws.
+enum PartPrims {
+    /// All of them.
+    All,
+    /// Those of the part's chains (indices into the geometry's spheres and cylinders).
+    Subset { spheres: Vec<u32>, cylinders: Vec<u32> },
+}
+
+impl PartPrims {
+    fn counts(&self, g: &MoleculeGeometry) -> (usize, usize) {
+        match self {
+            PartPrims::All => (g.spheres.len(), g.cylinders.len()),
+            PartPrims::Subset { spheres, cylinders } => (spheres.len(), cylinders.len()),
+        }
+    }
+    #[inline]
+    fn sphere<'g>(&self, g: &'g MoleculeGeometry, k: usize) -> &'g Sphere {
+        match self {
+            PartPrims::All => &g.spheres[k],
+            PartPrims::Subset { spheres, .. } => &g.spheres[spheres[k] as usize],
+        }
+    }
+    #[inline]
+    fn cylinder<'g>(&self, g: &'g MoleculeGeometry, k: usize) -> &'g Cylinder {
+        match self {
+            PartPrims::All => &g.cylinders[k],
+            PartPrims::Subset { cylinders, .. } => &g.cylinders[cylinders[k] as usize],
+        }
+    }
+}
+
+/// Appends a BLAS's primitives in its primitive order `order` (build primitive `k` is sphere
+/// `k` of the part for `k < ns`, else cylinder `k - ns`): the `j`-th sphere met goes to
+/// `spheres[first_sphere + j]` with `prim_refs` entry `first_sphere + j`, the `j`-th cylinder to
+/// `cylinders[first_cylinder + j]` with entry `PRIM_CYLINDER | (first_cylinder + j)`. In parallel
+/// over chunks of `order`, each writing its own ranges of the three arrays.
+fn push_part_primitives(acc: &mut SceneAccel, order: &[u32], ns: u32, part: &PartPrims, full: &MoleculeGeometry) {
+    const CHUNK: usize = 1 << 15;
+    let spheres_in: Vec<usize> = order.par_chunks(CHUNK).map(|c| c.iter().filter(|&&pi| pi < ns).count()).collect();
+    let nc = order.len() - spheres_in.iter().sum::<usize>();
+    let (s0, c0, r0) = (acc.spheres.len(), acc.cylinders.len(), acc.prim_refs.len());
+    acc.spheres.resize(s0 + (order.len() - nc), GpuSphere::zeroed());
+    acc.cylinders.resize(c0 + nc, GpuCylinder::zeroed());
+    acc.prim_refs.resize(r0 + order.len(), 0);
+    // Split the new ranges into one piece per chunk.
+    let (mut s_rest, mut c_rest) = (&mut acc.spheres[s0..], &mut acc.cylinders[c0..]);
+    let (mut s_at, mut c_at) = (s0 as u32, c0 as u32);
+    let mut jobs = Vec::with_capacity(spheres_in.len());
+    for ((refs, src), &k) in acc.prim_refs[r0..].chunks_mut(CHUNK).zip(order.chunks(CHUNK)).zip(&spheres_in) {
+        let (sa, sb) = std::mem::take(&mut s_rest).split_at_mut(k);
+        let (ca, cb) = std::mem::take(&mut c_rest).split_at_mut(src.len() - k);
+        (s_rest, c_rest) = (sb, cb);
+        jobs.push((refs, src, sa, ca, s_at, c_at));
+        s_at += k as u32;
+        c_at += (src.len() - k) as u32;
+    }
+    jobs.into_par_iter().for_each(|(refs, src, sa, ca, s_at, c_at)| {
+        let (mut si, mut ci) = (0usize, 0usize);
+        for (r, &pi) in refs.iter_mut().zip(src) {
+            if pi < ns {
+                sa[si] = GpuSphere::from(part.sphere(full, pi as usize));
+                *r = s_at + si as u32;
+                si += 1;
+            } else {
+                ca[ci] = GpuCylinder::from(part.cylinder(full, (pi - ns) as usize));
+                *r = PRIM_CYLINDER | (c_at + ci as u32);
+                ci += 1;
+            }
+        }
+    });
 }
 
 /// Walks one tree, checking index ranges; returns how often each primitive (relative to

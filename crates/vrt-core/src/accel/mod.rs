@@ -181,6 +181,7 @@ mod build;
 pub mod molecules;
 #[doc(hidden)]
 pub mod reference;
+mod split_convert;
 mod traverse;
 
 use std::time::Duration;
@@ -503,8 +504,13 @@ pub struct AccelStats {
     pub molecule_build_time: Duration,
     /// Part of it spent turning representations into spheres and cylinders.
     pub molecule_geometry_time: Duration,
-    /// Part of it spent in obvhs building the molecule BLASes.
+    /// Part of it spent checking the primitives and computing their boxes.
+    pub molecule_boxes_time: Duration,
+    /// Part of it spent in obvhs building the molecule BLASes (and the bounded-depth fallback).
     pub molecule_blas_time: Duration,
+    /// Part of it spent writing the primitives in BLAS order (`spheres`, `cylinders`,
+    /// `prim_refs`) and appending the nodes.
+    pub molecule_flatten_time: Duration,
 }
 
 /// Per molecule-instance BLAS facts.

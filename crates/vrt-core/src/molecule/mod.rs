@@ -220,9 +220,11 @@ impl Molecule {
 
     /// Distinct chain identifiers in order of first appearance.
     pub fn chains(&self) -> Vec<&str> {
+        let mut seen = std::collections::HashSet::new();
         let mut out: Vec<&str> = Vec::new();
         for a in &self.atoms {
-            if !out.contains(&a.chain.as_str()) {
+            // Consecutive atoms mostly share their chain: skip the set for them.
+            if out.last() != Some(&a.chain.as_str()) && seen.insert(a.chain.as_str()) {
                 out.push(a.chain.as_str());
             }
         }

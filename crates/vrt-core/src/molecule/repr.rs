@@ -8,6 +8,7 @@
 use std::fmt;
 
 use glam::Vec3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{Atom, Element, Molecule};
@@ -443,17 +444,19 @@ pub fn blue_white_red(x: f32) -> [f32; 3] {
 /// Per-atom colours of a scheme.
 pub fn atom_colors(m: &Molecule, scheme: &ColorBy) -> Vec<[f32; 3]> {
     match scheme {
-        ColorBy::Element => m.atoms.iter().map(|a| a.element.cpk_color()).collect(),
+        ColorBy::Element => m.atoms.par_iter().map(|a| a.element.cpk_color()).collect(),
         ColorBy::Chain => {
-            let chains = m.chains();
-            m.atoms.iter().map(|a| CHAIN_PALETTE[chains.iter().position(|c| *c == a.chain).unwrap_or(0) % CHAIN_PALETTE.len()]).collect()
+            // Chain rank in order of first appearance, looked up by name (a 1M-atom structure
+            // has a thousand chains: a linear search per atom was 10^9 comparisons).
+            let rank: std::collections::HashMap<&str, usize> = m.chains().into_iter().enumerate().map(|(k, c)| (c, k)).collect();
+            m.atoms.par_iter().map(|a| CHAIN_PALETTE[rank.get(a.chain.as_str()).copied().unwrap_or(0) % CHAIN_PALETTE.len()]).collect()
         }
-        ColorBy::ResidueType => m.atoms.iter().map(|a| residue_color(&a.residue_name)).collect(),
+        ColorBy::ResidueType => m.atoms.par_iter().map(|a| residue_color(&a.residue_name)).collect(),
         ColorBy::BFactor => {
             let (lo, hi) =
                 m.atoms.iter().filter(|a| a.b_factor.is_finite()).fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), a| (l.min(a.b_factor), h.max(a.b_factor)));
             let span = if hi > lo { hi - lo } else { 1.0 };
-            m.atoms.iter().map(|a| blue_white_red((a.b_factor - lo) / span)).collect()
+            m.atoms.par_iter().map(|a| blue_white_red((a.b_factor - lo) / span)).collect()
         }
         ColorBy::Uniform(c) => vec![*c; m.atoms.len()],
     }
@@ -481,45 +484,36 @@ pub fn geometry_bounds(m: &Molecule, reps: &[Representation]) -> Option<(Vec3, V
 }
 
 /// The spheres and cylinders of every representation, in the molecule's frame. Atoms with a
-/// non-finite position are skipped (and so are their bonds).
+/// non-finite position are skipped (and so are their bonds). Each representation's atoms and
+/// bonds are turned into primitives in parallel; the order is that of the atoms and bonds.
 pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry {
     let mut g = MoleculeGeometry::default();
     for (ri, rep) in reps.iter().enumerate() {
         let colors = atom_colors(m, &rep.color);
-        let selected: Vec<bool> = m.atoms.iter().map(|a| a.position.is_finite() && rep.selection.matches(a)).collect();
+        let selected: Vec<bool> = m.atoms.par_iter().map(|a| a.position.is_finite() && rep.selection.matches(a)).collect();
         let sphere_radius = |a: &Atom| match rep.style {
             Style::SpaceFilling | Style::BallAndStick => a.element.vdw_radius() * rep.atom_scale,
             Style::Licorice => rep.bond_radius,
         };
         let has_spheres = !(rep.style == Style::BallAndStick && rep.atom_scale == 0.0);
-        for (i, a) in m.atoms.iter().enumerate() {
-            if selected[i] && has_spheres {
-                let radius = sphere_radius(a);
-                if radius > 0.0 {
-                    g.spheres.push(Sphere { center: a.position, radius, color: colors[i], representation: ri as u32, atom: i as u32 });
-                }
-            }
+        if has_spheres {
+            g.spheres.par_extend(m.atoms.par_iter().enumerate().filter_map(|(i, a)| {
+                let radius = if selected[i] { sphere_radius(a) } else { 0.0 };
+                (radius > 0.0).then(|| Sphere { center: a.position, radius, color: colors[i], representation: ri as u32, atom: i as u32 })
+            }));
         }
         if matches!(rep.style, Style::BallAndStick | Style::Licorice) {
-            for &[a, b] in &m.bonds {
+            g.cylinders.par_extend(m.bonds.par_iter().filter_map(|&[a, b]| {
                 let (ia, ib) = (a as usize, b as usize);
                 if ia >= m.atoms.len() || ib >= m.atoms.len() || !selected[ia] || !selected[ib] {
-                    continue;
+                    return None;
                 }
                 let (p0, p1) = (m.atoms[ia].position, m.atoms[ib].position);
                 if p0.distance_squared(p1) <= 0.0 {
-                    continue;
+                    return None;
                 }
-                g.cylinders.push(Cylinder {
-                    p0,
-                    p1,
-                    radius: rep.bond_radius,
-                    color0: colors[ia],
-                    color1: colors[ib],
-                    representation: ri as u32,
-                    atoms: [a, b],
-                });
-            }
+                Some(Cylinder { p0, p1, radius: rep.bond_radius, color0: colors[ia], color1: colors[ib], representation: ri as u32, atoms: [a, b] })
+            }));
         }
     }
     g
