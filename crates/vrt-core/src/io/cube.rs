@@ -19,26 +19,30 @@
 //! [0.85, 1.65] file units: bond lengths in Å, while real bonds in bohr are >= 1.73) and the
 //! counts say bohr, the format string says so, as a hint for files that really are all in Å.
 
+use std::io::BufRead;
 use std::path::Path;
 
 use glam::{Mat3, Vec3};
 
-use super::text::{parse_f64, Scanner};
+use super::text::{parse_f64, read_values, LineReader, Values};
 use super::{checked_voxel_count, compress, finish, permute, LoadOptions, Units};
 use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
 
 /// Bohr radius in Å (CODATA 2018).
 pub const BOHR_IN_ANGSTROM: f64 = 0.529177210903;
 
-/// Loads a Gaussian cube file.
+/// Loads a Gaussian cube file, streaming it line by line (gzip decompressed on the fly):
+/// memory is one capped line plus the voxels, which the header's counts must fit into
+/// `LoadOptions::max_bytes` before they are read.
 pub fn load_cube(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
-    let (bytes, gz) = compress::read_all(path, opts.max_bytes).map_err(|k| LoadError::new(path, k))?;
-    parse(path, &bytes, gz, opts).map_err(|k| LoadError::new(path, k))
+    let inp = compress::open(path).map_err(|k| LoadError::new(path, k))?;
+    let room = (!inp.compressed).then_some(inp.file_len);
+    parse(path, LineReader::new(inp.reader), inp.compressed, room, opts).map_err(|k| LoadError::new(path, k))
 }
 
 /// Parses cube text already in memory (`path` names the volume and its errors).
 pub fn parse_cube(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Volume, LoadError> {
-    parse(path, bytes, false, opts).map_err(|k| LoadError::new(path, k))
+    parse(path, LineReader::new(bytes), false, Some(bytes.len() as u64), opts).map_err(|k| LoadError::new(path, k))
 }
 
 /// Median nearest-neighbour distance (file units) from heavy atoms to any other atom, or
@@ -71,33 +75,15 @@ pub fn heavy_atom_nn_median(atoms: &[(i32, Vec3)]) -> Option<f64> {
     Some(nn[nn.len() / 2])
 }
 
-struct Lines<'a> {
-    bytes: &'a [u8],
-    pos: usize,
-    line: usize,
-}
-
-impl<'a> Lines<'a> {
-    fn next(&mut self) -> Option<String> {
-        if self.pos >= self.bytes.len() {
-            return None;
-        }
-        let end = self.bytes[self.pos..].iter().position(|&c| c == b'\n').map(|k| self.pos + k).unwrap_or(self.bytes.len());
-        let s = String::from_utf8_lossy(&self.bytes[self.pos..end]).into_owned();
-        self.pos = (end + 1).min(self.bytes.len());
-        self.line += 1;
-        Some(s)
-    }
-}
-
-fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
-    if bytes.iter().all(|c| c.is_ascii_whitespace()) {
-        return Err(LoadErrorKind::BadHeader("the file is empty".into()));
-    }
-    let mut lines = Lines { bytes, pos: 0, line: 0 };
+/// `room`: size of the input in bytes when known (bounds the first allocation of the values).
+fn parse<R: BufRead>(path: &Path, mut lines: LineReader<R>, gz: bool, room: Option<u64>, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     let mut next_line = |what: &str| -> Result<(usize, String), LoadErrorKind> {
-        let l = lines.next().ok_or_else(|| LoadErrorKind::Truncated(format!("the file ends before the {what} line")))?;
-        Ok((lines.line, l))
+        let got = lines.next_line()?.map(|(ln, l)| (ln, String::from_utf8_lossy(l).into_owned()));
+        match got {
+            Some(l) => Ok(l),
+            None if !lines.saw_text => Err(LoadErrorKind::BadHeader("the file is empty".into())),
+            None => Err(LoadErrorKind::Truncated(format!("the file ends before the {what} line"))),
+        }
     };
     let title = next_line("first comment")?.1;
     next_line("second comment")?;
@@ -192,16 +178,16 @@ fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volu
         }
     }
 
-    let mut sc = Scanner::new(bytes, lines.pos);
-    let values = sc.data(total, "cube data")?;
-    if sc.number_follows() {
+    let room = room.map(|r| r.saturating_sub(lines.consumed));
+    let Values { values, extra_at } = read_values(&mut lines, total, "cube data", room)?;
+    if let Some(line) = extra_at {
         return Err(LoadErrorKind::BadData(format!(
             "more values than the {}x{}x{} grid{} holds (line {})",
             n_abs[0],
             n_abs[1],
             n_abs[2],
             if nval > 1 { format!(" x {nval}") } else { String::new() },
-            sc.line_of(sc.pos)
+            line
         )));
     }
     let values = if nval > 1 { values.chunks_exact(nval as usize).map(|c| c[0]).collect() } else { values };

@@ -7,46 +7,42 @@
 //! ... class field` / `component` lines are accepted. Binary (`binary`, `ieee`, `data file`)
 //! arrays and arrays of vectors (rank > 0) are rejected with a clear error.
 
+use std::io::BufRead;
 use std::path::Path;
 
 use glam::{Mat3, Vec3};
 
-use super::text::{parse_f64, Scanner};
+use super::text::{parse_f64, read_values, LineReader, Values};
 use super::{checked_voxel_count, compress, finish, permute, LoadOptions};
 use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
 
-/// Loads an OpenDX file.
+/// Loads an OpenDX file, streaming it line by line (gzip decompressed on the fly): memory is
+/// one capped line plus the voxels, which the header's counts must fit into
+/// `LoadOptions::max_bytes` before they are read.
 pub fn load_dx(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
-    let (bytes, gz) = compress::read_all(path, opts.max_bytes).map_err(|k| LoadError::new(path, k))?;
-    parse(path, &bytes, gz, opts).map_err(|k| LoadError::new(path, k))
+    let inp = compress::open(path).map_err(|k| LoadError::new(path, k))?;
+    let room = (!inp.compressed).then_some(inp.file_len);
+    parse(path, LineReader::new(inp.reader), inp.compressed, room, opts).map_err(|k| LoadError::new(path, k))
 }
 
 /// Parses OpenDX text already in memory (`path` names the volume and its errors).
 pub fn parse_dx(path: &Path, bytes: &[u8], opts: &LoadOptions) -> Result<Volume, LoadError> {
-    parse(path, bytes, false, opts).map_err(|k| LoadError::new(path, k))
+    parse(path, LineReader::new(bytes), false, Some(bytes.len() as u64), opts).map_err(|k| LoadError::new(path, k))
 }
 
-fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
-    if bytes.iter().all(|c| c.is_ascii_whitespace()) {
-        return Err(LoadErrorKind::BadHeader("the file is empty".into()));
-    }
+/// `room`: size of the input in bytes when known (bounds the first allocation of the values).
+fn parse<R: BufRead>(path: &Path, mut lines: LineReader<R>, gz: bool, room: Option<u64>, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     let mut counts: Option<[u64; 3]> = None;
     let mut origin: Option<Vec3> = None;
     let mut deltas: Vec<Vec3> = Vec::new();
-    let mut pos = 0usize;
-    let mut line_no = 0usize;
-    let mut data_start: Option<(usize, u64, String)> = None;
-    while pos < bytes.len() {
-        let end = bytes[pos..].iter().position(|&c| c == b'\n').map(|k| pos + k).unwrap_or(bytes.len());
-        let raw_line = &bytes[pos..end];
-        pos = (end + 1).min(bytes.len());
-        line_no += 1;
+    let mut data_start: Option<(u64, String)> = None;
+    while let Some((line_no, raw_line)) = lines.next_line()? {
         let line = String::from_utf8_lossy(raw_line);
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        if raw_line.iter().any(|&c| c == 0 || (c < 0x20 && !matches!(c, b'\t' | b'\r'))) {
+        if raw_line.iter().any(|&c| c < 0x20 && !matches!(c, b'\t' | b'\r')) {
             return Err(LoadErrorKind::BadHeader(format!("line {line_no}: binary bytes in the header (not an OpenDX text file?)")));
         }
         let toks: Vec<String> = line.split_whitespace().map(|t| t.trim_matches('"').to_ascii_lowercase()).collect();
@@ -96,7 +92,7 @@ fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volu
                                 "line {line_no}: data not inline (no `follows`); DX data in a separate file or at a byte offset are not supported"
                             )));
                         }
-                        data_start = Some((pos, items, ty));
+                        data_start = Some((items, ty));
                         break;
                     }
                     // gridconnections, field and anything else carry nothing we need.
@@ -120,8 +116,10 @@ fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volu
             }
         }
     }
-    let (data_pos, items, ty) =
-        data_start.ok_or_else(|| LoadErrorKind::BadHeader("no `object ... class array ... follows` line: not an OpenDX scalar grid".into()))?;
+    if !lines.saw_text {
+        return Err(LoadErrorKind::BadHeader("the file is empty".into()));
+    }
+    let (items, ty) = data_start.ok_or_else(|| LoadErrorKind::BadHeader("no `object ... class array ... follows` line: not an OpenDX scalar grid".into()))?;
     let counts = counts.ok_or_else(|| LoadErrorKind::BadHeader("no `class gridpositions counts` line".into()))?;
     let origin = origin.ok_or_else(|| LoadErrorKind::BadHeader("no `origin` line".into()))?;
     if deltas.len() != 3 {
@@ -134,10 +132,10 @@ fn parse(path: &Path, bytes: &[u8], gz: bool, opts: &LoadOptions) -> Result<Volu
             counts[0], counts[1], counts[2]
         )));
     }
-    let mut sc = Scanner::new(bytes, data_pos);
-    let values = sc.data(n, "DX data")?;
-    if sc.number_follows() {
-        return Err(LoadErrorKind::BadData(format!("more than the {n} values the header declares (line {})", sc.line_of(sc.pos))));
+    let room = room.map(|r| r.saturating_sub(lines.consumed));
+    let Values { values, extra_at } = read_values(&mut lines, n, "DX data", room)?;
+    if let Some(line) = extra_at {
+        return Err(LoadErrorKind::BadData(format!("more than the {n} values the header declares (line {line})")));
     }
     let dims = [counts[0] as u32, counts[1] as u32, counts[2] as u32];
     // DX order: z fastest, then y, then x.

@@ -86,8 +86,10 @@ impl RawSpec {
 /// Options for [`load_volume_with`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadOptions {
-    /// Largest voxel array (in memory) a loader may allocate; also caps the decompressed size
-    /// of gzip input and the text held for text formats. Default 8 GiB.
+    /// Largest voxel array (in memory) a loader may allocate, checked against the header
+    /// before the data are read; also caps the decompressed size of gzip input that a reader
+    /// holds whole. Text grids (DX, cube, NRRD text data) are streamed a line at a time, each
+    /// line capped, so their text may be larger than this. Default 8 GiB.
     pub max_bytes: u64,
     /// Layout of a headerless `.raw` file (required for `.raw`, ignored otherwise).
     pub raw: Option<RawSpec>,

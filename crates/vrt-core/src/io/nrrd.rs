@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Vec3};
 
-use super::text::{parse_f64, Scanner};
+use super::text::{parse_f64, read_values, LineReader, Values, MAX_NRRD_TEXT_LINE_BYTES};
 use super::{checked_voxel_count, compress, finish, has_more, read_voxels, skip_bytes, FileType, LoadOptions};
 use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
 
@@ -328,17 +328,11 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
             v
         }
         _ => {
-            // No number needs more than 128 characters: text beyond that per value is not read.
-            let limit = opts.max_bytes.min((n as u64).saturating_mul(128).saturating_add(1 << 20));
-            let mut text = Vec::new();
-            (&mut reader).take(limit.saturating_add(1)).read_to_end(&mut text).map_err(|e| derr(e.into()))?;
-            if text.len() as u64 > limit {
-                return Err(derr(LoadErrorKind::TooLarge(format!("text data pass the limit of {} for {n} values", super::human_bytes(limit)))));
-            }
-            let mut sc = Scanner::new(&text, 0);
-            let v = sc.data(n, "NRRD text data").map_err(derr)?;
-            if sc.number_follows() {
-                return Err(derr(LoadErrorKind::BadData(format!("more than the {n} values the sizes declare"))));
+            // Streamed line by line (each line capped), so only the values take memory.
+            let mut lines = LineReader::with_cap(&mut reader, MAX_NRRD_TEXT_LINE_BYTES);
+            let Values { values: v, extra_at } = read_values(&mut lines, n, "NRRD text data", Some(data_len.saturating_sub(data_start))).map_err(derr)?;
+            if let Some(line) = extra_at {
+                return Err(derr(LoadErrorKind::BadData(format!("more than the {n} values the sizes declare (data line {line})"))));
             }
             to_type(v, ty)
         }
