@@ -145,7 +145,7 @@ pub fn big_scene(n: u32, with_mesh: bool, quick: bool) -> Scene {
         let m = vrt_core::synthetic::torus(0.55, 0.12, su, sv, Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6 });
         s.add_mesh(m, Mat4::from_rotation_x(0.5));
     }
-    s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+    s.lights.push(Light::default_key());
     s.camera = Camera::look_at(Vec3::new(0.4, 0.6, 3.2), Vec3::ZERO, Vec3::Y, 40.0);
     s
 }
@@ -244,7 +244,7 @@ pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
     m.assemblies.push(vrt_core::molecule::Assembly { id: "grid".into(), operators: ops, parts: Vec::new() });
     let i = s.add_molecule(m, Mat4::IDENTITY, vec![vrt_core::Representation::new(vrt_core::molecule::Style::BallAndStick)]);
     s.molecule_instances[i].assembly = Some("grid".into());
-    s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+    s.lights.push(Light::default_key());
     s.settings.ao.surface_radius = 4.0;
     s.camera = Camera::look_at(Vec3::new(0.6, 0.5, 1.0), Vec3::ZERO, Vec3::Y, 40.0);
     s.fit_camera();

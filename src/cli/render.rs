@@ -330,7 +330,7 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             }
         }
     }
-    scene.lights.push(Light::Directional { direction: glam::Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
+    scene.lights.push(Light::default_key());
     scene.camera = vrt_core::Camera::look_at(glam::Vec3::new(0.0, 0.0, 1.0), glam::Vec3::ZERO, glam::Vec3::Y, 40.0);
     if let Some(e) = effects {
         e.apply(&mut scene.settings)?;

@@ -55,7 +55,7 @@ pub fn thesis_scene(n: u32, cows: u32, volumes: u32) -> Scene {
             s.mesh_instances.push(crate::MeshInstance { mesh: 0, transform: t, material_override: None, visible: true });
         }
     }
-    s.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0, 1.0, 1.0], intensity: 1.0 });
+    s.lights.push(Light::default_key());
     s.camera = Camera::look_at(Vec3::new(0.3, 0.8, 4.6), Vec3::new(-0.2, 0.0, 0.0), Vec3::Y, 40.0);
     s
 }

@@ -495,7 +495,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
     }
     scene.lights = match file.lights {
         Some(l) => l,
-        None => vec![Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 }],
+        None => vec![Light::default_key()],
     };
     scene.settings = file.settings.unwrap_or_default();
     match file.camera {

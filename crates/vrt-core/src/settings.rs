@@ -20,6 +20,12 @@ pub enum Light {
 }
 
 impl Light {
+    /// The default light of every scene vrt builds itself (the CLI, scene files without lights,
+    /// the default scene, Python): white, from the upper left front.
+    pub fn default_key() -> Self {
+        Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 }
+    }
+
     pub fn validate(&self) -> Result<(), LightError> {
         let (v, c, i) = match self {
             Light::Directional { direction, color, intensity } => {

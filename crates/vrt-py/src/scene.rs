@@ -39,7 +39,7 @@ pub struct PyScene {
 }
 
 fn default_light() -> Light {
-    Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 }
+    Light::default_key()
 }
 
 impl PyScene {
