@@ -74,4 +74,5 @@ pub fn bucky_ball(n: u32) -> Volume {
     let voxel = 1.0 / n as f32;
     let origin = Vec3::splat(-0.5 + 0.5 * voxel);
     Volume::new(format!("bucky{n}"), [n, n, n], VoxelData::U8(data), origin, Mat3::from_diagonal(Vec3::splat(voxel)), "synthetic C60 density (u8)")
+        .with_file_format(crate::VolumeFileFormat::Synthetic)
 }

@@ -11,7 +11,7 @@
 //!
 //! A scene file or a `vrt render` flag overrides it.
 
-use crate::{TransferFunction, Volume, VolumeDisplay, VoxelType};
+use crate::{TransferFunction, Volume, VolumeDisplay, VolumeFileFormat, VoxelType};
 
 /// Which kind of data the rule took the volume for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -91,9 +91,9 @@ pub fn auto_representation(v: &Volume) -> AutoRepresentation {
     let q = Quantiles::new(v);
     let s = &v.stats;
     let fmt = v.format.as_str();
-    let is_map = fmt.starts_with("MRC") || fmt.starts_with("CCP4");
+    let is_map = matches!(v.file_format, VolumeFileFormat::Mrc);
     let integer = v.data.voxel_type() != VoxelType::F32;
-    let is_scan = !is_map && (fmt.starts_with("NRRD") || fmt.starts_with("raw") || integer);
+    let is_scan = !is_map && (matches!(v.file_format, VolumeFileFormat::Nrrd | VolumeFileFormat::Raw(_)) || integer);
     let signed = !is_map && !is_scan && q.at(0.01) < 0.0 && q.at(0.99) > 0.0;
     if is_scan {
         let (mut lo, mut hi) = (q.at(0.5), q.at(0.995));
@@ -170,15 +170,15 @@ mod tests {
     use crate::VoxelData;
     use glam::{Mat3, Vec3};
 
-    fn vol(format: &str, data: VoxelData, n: u32) -> Volume {
-        Volume::new("t", [n, n, n], data, Vec3::ZERO, Mat3::IDENTITY, format)
+    fn vol(file_format: VolumeFileFormat, data: VoxelData, n: u32) -> Volume {
+        Volume::new("t", [n, n, n], data, Vec3::ZERO, Mat3::IDENTITY, format!("{file_format:?}")).with_file_format(file_format)
     }
 
     #[test]
     fn a_map_gets_the_level_enclosing_one_percent() {
         let n = 20u32;
         let d: Vec<f32> = (0..n * n * n).map(|i| i as f32).collect();
-        let r = auto_representation(&vol("MRC mode 2", VoxelData::F32(d), n));
+        let r = auto_representation(&vol(VolumeFileFormat::Mrc, VoxelData::F32(d), n));
         assert_eq!(r.kind, VolumeKind::DensityMap);
         assert!(!r.display.dvr);
         let level = r.display.isosurfaces[0].level;
@@ -190,14 +190,14 @@ mod tests {
     fn signed_fields_get_the_diverging_preset_and_scans_a_grey_ramp() {
         let n = 10u32;
         let d: Vec<f32> = (0..n * n * n).map(|i| (i as f32 * 0.37).sin()).collect();
-        assert_eq!(auto_representation(&vol("OpenDX double", VoxelData::F32(d), n)).kind, VolumeKind::Signed);
+        assert_eq!(auto_representation(&vol(VolumeFileFormat::Dx, VoxelData::F32(d), n)).kind, VolumeKind::Signed);
         let d: Vec<i16> = (0..n * n * n).map(|i| (i % 300) as i16 - 1000).collect();
-        let r = auto_representation(&vol("NRRD short", VoxelData::I16(d), n));
+        let r = auto_representation(&vol(VolumeFileFormat::Nrrd, VoxelData::I16(d), n));
         assert_eq!(r.kind, VolumeKind::Scan);
         assert!(r.display.dvr && r.display.isosurfaces.is_empty());
         // A mask (two values, mostly zero) still gets a ramp over its range.
         let d: Vec<u8> = (0..n * n * n).map(|i| if i % 10 == 0 { 255 } else { 0 }).collect();
-        let r = auto_representation(&vol("raw u8", VoxelData::U8(d), n));
+        let r = auto_representation(&vol(VolumeFileFormat::Raw(crate::io::RawSpec::new([n, n, n], VoxelType::U8)), VoxelData::U8(d), n));
         assert_eq!(r.transfer.domain(), (0.0, 255.0));
     }
 }

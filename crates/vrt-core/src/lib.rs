@@ -30,4 +30,4 @@ pub use molecule::{Molecule, Representation};
 pub use scene::{MeshInstance, MoleculeInstance, Scene, VolumeInstance};
 pub use settings::{AoSettings, Light, RenderSettings};
 pub use transfer::{ControlPoint, Preset, TransferFunction};
-pub use volume::{Volume, VolumeStats, VoxelData, VoxelType};
+pub use volume::{Volume, VolumeFileFormat, VolumeStats, VoxelData, VoxelType};

@@ -629,7 +629,9 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                     e.name = Some(v.name.clone());
                 }
             }
-            None => match v.name.strip_prefix("bucky").and_then(|n| n.parse::<u32>().ok()) {
+            // Only a volume vrt made is saved as a builtin (an in-memory array named "bucky32"
+            // is not the C60 density).
+            None => match v.name.strip_prefix("bucky").and_then(|n| n.parse::<u32>().ok()).filter(|_| v.file_format == crate::VolumeFileFormat::Synthetic) {
                 Some(n) if (2..=MAX_BUCKY_SIZE).contains(&n) => {
                     e.builtin = Some("bucky".into());
                     e.size = Some(n);

@@ -88,6 +88,7 @@ pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
         Mat3::from_diagonal(Vec3::splat(voxel)),
         format!("synthetic density: {atoms} Gaussian atoms on a chain (seed {seed})"),
     )
+    .with_file_format(crate::VolumeFileFormat::Synthetic)
 }
 
 /// A torus (major radius `r_major`, minor `r_minor`, in the xz plane) of `2 * seg_u * seg_v`

@@ -128,6 +128,46 @@ impl VolumeStats {
     }
 }
 
+/// What a volume was read from, as a type: the readers set it, and code that must know (the
+/// first picture's choice of representation, saving a scene file) matches on it instead of
+/// parsing [`Volume::format`], which is a description for people.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum VolumeFileFormat {
+    /// MRC 2014 or CCP4 map (one reader, [`crate::io::mrc`]).
+    Mrc,
+    /// OpenDX scalar grid.
+    Dx,
+    /// Gaussian cube file; `forced_units` is the length unit the load was told to use
+    /// (`LoadOptions::cube_units`), `None` when the file's sign convention decided.
+    Cube { forced_units: Option<crate::io::Units> },
+    /// NRRD (attached or detached, any encoding).
+    Nrrd,
+    /// Headerless voxels read with this layout (byte order, header bytes, voxel type, dims,
+    /// spacing: what reloading needs).
+    Raw(crate::io::RawSpec),
+    /// Made by vrt (the C60 test density, the synthetic generators).
+    Synthetic,
+    /// Voxels handed over in memory (e.g. a numpy array): no file behind them. The default of
+    /// [`Volume::new`].
+    #[default]
+    InMemory,
+}
+
+impl VolumeFileFormat {
+    /// The reader that loads this format, for formats read from files.
+    pub fn reader(&self) -> Option<crate::io::VolumeFormat> {
+        use crate::io::VolumeFormat as F;
+        match self {
+            VolumeFileFormat::Mrc => Some(F::Mrc),
+            VolumeFileFormat::Dx => Some(F::Dx),
+            VolumeFileFormat::Cube { .. } => Some(F::Cube),
+            VolumeFileFormat::Nrrd => Some(F::Nrrd),
+            VolumeFileFormat::Raw(_) => Some(F::Raw),
+            VolumeFileFormat::Synthetic | VolumeFileFormat::InMemory => None,
+        }
+    }
+}
+
 /// A scalar volume on a regular (possibly skewed) grid.
 ///
 /// World placement: the centre of voxel `(i, j, k)` lies at `origin + axes * (i, j, k)`.
@@ -142,8 +182,12 @@ pub struct Volume {
     pub origin: Vec3,
     pub axes: Mat3,
     pub stats: VolumeStats,
-    /// Format description, e.g. "MRC mode 2".
+    /// Format description for people, e.g. "MRC mode 2 (f32), axes 1,2,3"; code matches on
+    /// [`file_format`](Self::file_format) instead.
     pub format: String,
+    /// What the voxels were read from (set by the readers; [`VolumeFileFormat::InMemory`] from
+    /// [`Volume::new`], change it with [`with_file_format`](Self::with_file_format)).
+    pub file_format: VolumeFileFormat,
     /// File it was read from, if any (scene files save this path).
     pub source: Option<std::path::PathBuf>,
 }
@@ -153,7 +197,13 @@ impl Volume {
     pub fn new(name: impl Into<String>, dims: [u32; 3], data: VoxelData, origin: Vec3, axes: Mat3, format: impl Into<String>) -> Self {
         assert_eq!(data.len() as u64, dims.iter().map(|&d| d as u64).product::<u64>(), "voxel count does not match dims");
         let stats = VolumeStats::compute(&data);
-        Self { name: name.into(), dims, data, origin, axes, stats, format: format.into(), source: None }
+        Self { name: name.into(), dims, data, origin, axes, stats, format: format.into(), file_format: VolumeFileFormat::default(), source: None }
+    }
+
+    /// The volume with its [`file_format`](Self::file_format) set.
+    pub fn with_file_format(mut self, file_format: VolumeFileFormat) -> Self {
+        self.file_format = file_format;
+        self
     }
 
     pub fn voxel_count(&self) -> u64 {

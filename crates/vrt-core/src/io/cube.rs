@@ -26,7 +26,7 @@ use glam::{Mat3, Vec3};
 
 use super::text::{parse_f64, read_values, LineReader, Values};
 use super::{checked_voxel_count, compress, finish, permute, LoadOptions, Units};
-use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
+use crate::{LoadError, LoadErrorKind, Volume, VolumeFileFormat, VoxelData};
 
 /// Bohr radius in Å (CODATA 2018).
 pub const BOHR_IN_ANGSTROM: f64 = 0.529177210903;
@@ -196,5 +196,13 @@ fn parse<R: BufRead>(path: &Path, mut lines: LineReader<R>, gz: bool, room: Opti
     let title = title.trim();
     let title = if title.is_empty() { String::new() } else { format!(", \"{}\"", title.chars().take(60).collect::<String>()) };
     let format = format!("Gaussian cube, {} atoms{mo_note}, {why}{}{title}", atoms.len(), if gz { ", gzip" } else { "" });
-    finish(path, dims, VoxelData::F32(values), origin, Mat3::from_cols(axes[0], axes[1], axes[2]), format)
+    finish(
+        path,
+        dims,
+        VoxelData::F32(values),
+        origin,
+        Mat3::from_cols(axes[0], axes[1], axes[2]),
+        format,
+        VolumeFileFormat::Cube { forced_units: opts.cube_units },
+    )
 }

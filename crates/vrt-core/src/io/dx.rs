@@ -14,7 +14,7 @@ use glam::{Mat3, Vec3};
 
 use super::text::{parse_f64, read_values, LineReader, Values};
 use super::{checked_voxel_count, compress, finish, permute, LoadOptions};
-use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
+use crate::{LoadError, LoadErrorKind, Volume, VolumeFileFormat, VoxelData};
 
 /// Loads an OpenDX file, streaming it line by line (gzip decompressed on the fly): memory is
 /// one capped line plus the voxels, which the header's counts must fit into
@@ -144,7 +144,7 @@ fn parse<R: BufRead>(path: &Path, mut lines: LineReader<R>, gz: bool, room: Opti
     let skew = if is_diag(axes) { "" } else { ", skewed deltas" };
     let note = if matches!(ty.as_str(), "double") { " (double read as f32)" } else { "" };
     let format = format!("OpenDX {ty}{note}{skew}{}", if gz { ", gzip" } else { "" });
-    finish(path, dims, VoxelData::F32(values), origin, axes, format)
+    finish(path, dims, VoxelData::F32(values), origin, axes, format, VolumeFileFormat::Dx)
 }
 
 fn is_diag(m: Mat3) -> bool {

@@ -511,7 +511,15 @@ pub(crate) fn check_placement(dims: [u32; 3], origin: glam::DVec3, axes: glam::D
 }
 
 /// Builds the volume, checks geometry and values, and sets `name` and `source`.
-pub(crate) fn finish(path: &Path, dims: [u32; 3], data: VoxelData, origin: glam::Vec3, axes: glam::Mat3, format: String) -> Result<Volume, LoadErrorKind> {
+pub(crate) fn finish(
+    path: &Path,
+    dims: [u32; 3],
+    data: VoxelData,
+    origin: glam::Vec3,
+    axes: glam::Mat3,
+    format: String,
+    file_format: crate::VolumeFileFormat,
+) -> Result<Volume, LoadErrorKind> {
     if data.len() as u64 != dims.iter().map(|&d| d as u64).product::<u64>() {
         return Err(LoadErrorKind::BadData(format!("{} voxels read for a {}x{}x{} grid", data.len(), dims[0], dims[1], dims[2])));
     }
@@ -527,7 +535,7 @@ pub(crate) fn finish(path: &Path, dims: [u32; 3], data: VoxelData, origin: glam:
             axes.x_axis, axes.y_axis, axes.z_axis
         )));
     }
-    let mut v = Volume::new(volume_name(path), dims, data, origin, axes, format);
+    let mut v = Volume::new(volume_name(path), dims, data, origin, axes, format).with_file_format(file_format);
     let bad = v.stats.nan_count + v.stats.inf_count;
     if bad == v.voxel_count() {
         return Err(LoadErrorKind::BadData(format!(
@@ -539,27 +547,19 @@ pub(crate) fn finish(path: &Path, dims: [u32; 3], data: VoxelData, origin: glam:
     Ok(v)
 }
 
-/// Layout hints needed to reload a volume exactly, recovered from the `format` string that
-/// this module's loaders write: the raw layout of a `.raw` volume and the forced unit of a
-/// cube. Used by scene files when saving.
+/// Layout hints needed to reload a volume exactly, from its typed
+/// [`file_format`](Volume::file_format): the raw layout of a `.raw` volume (byte order and
+/// header bytes as loaded; dims, voxel type and spacing as the volume has them now) and the
+/// forced unit of a cube. Used by scene files when saving.
 pub fn reload_hints(v: &Volume) -> (Option<RawSpec>, Option<Units>) {
-    let f = &v.format;
-    if let Some(rest) = f.strip_prefix("raw ") {
-        let big_endian = rest.contains("big-endian");
-        let header_bytes = rest.split(", ").find_map(|p| p.strip_suffix("-byte header")).and_then(|n| n.trim().parse().ok()).unwrap_or(0);
-        let s = v.voxel_size();
-        let spec = RawSpec { dims: v.dims, voxel_type: v.data.voxel_type(), big_endian, header_bytes, spacing: [s.x, s.y, s.z] };
-        return (Some(spec), None);
-    }
-    if f.starts_with("Gaussian cube") {
-        if f.contains("units bohr (forced)") {
-            return (None, Some(Units::Bohr));
+    match v.file_format {
+        crate::VolumeFileFormat::Raw(spec) => {
+            let s = v.voxel_size();
+            (Some(RawSpec { dims: v.dims, voxel_type: v.data.voxel_type(), spacing: [s.x, s.y, s.z], ..spec }), None)
         }
-        if f.contains("units Å (forced)") {
-            return (None, Some(Units::Angstrom));
-        }
+        crate::VolumeFileFormat::Cube { forced_units } => (None, forced_units),
+        _ => (None, None),
     }
-    (None, None)
 }
 
 #[cfg(test)]

@@ -393,7 +393,7 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     let field = if use_origin { "ORIGIN (header words 50-52)" } else { "NSTART (header words 5-7) times the voxel size" };
     super::check_placement(dims, origin, axes, field)?;
     let origin = Vec3::new(origin.x as f32, origin.y as f32, origin.z as f32);
-    finish(path, dims, data, origin, axes.as_mat3(), format)
+    finish(path, dims, data, origin, axes.as_mat3(), format, crate::VolumeFileFormat::Mrc)
 }
 
 /// The header of an MRC file, for inspection.

@@ -350,7 +350,7 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
         },
         if detached.is_some() { ", detached data" } else { "" }
     );
-    finish(path, dims, data, origin, Mat3::from_cols(axes[0], axes[1], axes[2]), format).map_err(err)
+    finish(path, dims, data, origin, Mat3::from_cols(axes[0], axes[1], axes[2]), format, crate::VolumeFileFormat::Nrrd).map_err(err)
 }
 
 /// Text values to the in-memory type of `ty` (saturating for integer types).

@@ -55,5 +55,5 @@ fn read(path: &Path, spec: &RawSpec, opts: &LoadOptions) -> Result<Volume, LoadE
         if inp.compressed { ", gzip" } else { "" }
     );
     let axes = Mat3::from_diagonal(Vec3::from_array(spec.spacing));
-    finish(path, spec.dims, data, Vec3::ZERO, axes, format)
+    finish(path, spec.dims, data, Vec3::ZERO, axes, format, crate::VolumeFileFormat::Raw(*spec))
 }
