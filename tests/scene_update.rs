@@ -126,6 +126,21 @@ fn render_follows_the_step_size_without_another_call() {
     // prepare time unless `apply_settings` was called).
     let r = renderer();
     let mut s = two_volumes();
+    // A narrow opaque band of values: how many samples land in it depends on the step.
+    let band = TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0] },
+        ControlPoint { value: 0.45, rgba: [1.0, 1.0, 1.0, 0.0] },
+        ControlPoint { value: 0.5, rgba: [1.0, 1.0, 1.0, 0.95] },
+        ControlPoint { value: 0.55, rgba: [1.0, 1.0, 1.0, 0.0] },
+        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.0] },
+    ]);
+    s.volume_instances[0].transfer = band;
+    // Values rising along the view direction (z), so each ray crosses the band.
+    let n = 12u32;
+    let v = &mut s.volumes[0];
+    v.data = vrt::VoxelData::F32((0..n * n * n).map(|i| (i / (n * n)) as f32 / (n - 1) as f32).collect());
+    v.stats = vrt::VolumeStats::compute(&v.data);
+    s.settings.adaptive_step = 0.0;
     let p = r.prepare(&s).unwrap();
     s.settings.step_size = 2.0;
     let coarse_updated = render(&r, &p, &s);

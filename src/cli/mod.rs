@@ -111,8 +111,13 @@ pub fn run(cli: Cli) -> Result<()> {
 
 fn info(a: InfoArgs) -> Result<()> {
     if a.wgsl {
+        use std::io::Write;
+        let mut out = std::io::stdout().lock();
         for (path, text) in vrt_gpu::shader::generated_files() {
-            println!("// ---- {path}\n{text}");
+            // A closed pipe (`| head`) ends the listing quietly.
+            if writeln!(out, "// ---- {path}\n{text}").is_err() {
+                break;
+            }
         }
         return Ok(());
     }
