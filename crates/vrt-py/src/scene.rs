@@ -490,7 +490,7 @@ impl PyScene {
     #[pyo3(signature = (relative_to=None))]
     fn to_toml(&self, relative_to: Option<PathBuf>) -> PyResult<String> {
         let dir = relative_to.unwrap_or_else(|| PathBuf::from("."));
-        let unsaved = self.scene.volumes.iter().filter(|v| v.source.is_none() && v.format.starts_with("numpy")).count()
+        let unsaved = self.scene.volumes.iter().filter(|v| v.source.is_none() && v.file_format == vrt_core::VolumeFileFormat::InMemory).count()
             + self.in_memory_meshes.iter().filter(|&&i| self.scene.meshes[i].source.is_none()).count();
         if unsaved > 0 {
             return Err(SceneError::new_err(format!(
