@@ -10,8 +10,11 @@
 //! * In **sigma**, a level is `(level - mean) / std` of the volume's values.
 //! * **CT windows** (level/width in Hounsfield units, the centre and width radiologists use) are
 //!   offered for data that look like Hounsfield units.
+//! * A volume that shows **isosurfaces** is thresholded by its first isosurface instead: the
+//!   level is that surface's level (ChimeraX's map level), there is no width, and the transfer
+//!   function is left alone ([`volume_level`], [`set_volume_level`]).
 
-use vrt_core::{TransferFunction, VolumeStats};
+use vrt_core::{TransferFunction, VolumeInstance, VolumeStats};
 
 /// Opacities at or below this count as transparent.
 const CLEAR: f32 = 1e-6;
@@ -79,6 +82,51 @@ pub fn set_width(tf: &mut TransferFunction, new: f32) -> bool {
         }
     }
     true
+}
+
+/// What the level control of a volume instance moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LevelTarget {
+    /// The level of the first isosurface (the instance shows isosurfaces).
+    Isosurface,
+    /// The whole transfer function (DVR only).
+    Transfer,
+}
+
+pub fn level_target(vi: &VolumeInstance) -> LevelTarget {
+    if vi.display.isosurfaces.is_empty() {
+        LevelTarget::Transfer
+    } else {
+        LevelTarget::Isosurface
+    }
+}
+
+/// The instance's level: its first isosurface's, else its transfer function's.
+pub fn volume_level(vi: &VolumeInstance) -> f32 {
+    match vi.display.isosurfaces.first() {
+        Some(s) => s.level,
+        None => level(&vi.transfer),
+    }
+}
+
+/// Sets the instance's level (data units): the first isosurface's level when it shows
+/// isosurfaces (the transfer function stays as it is), else moves the whole transfer function
+/// (replacing one opaque at its bottom first, see [`make_thresholdable`]). Returns true on change.
+pub fn set_volume_level(vi: &mut VolumeInstance, stats: &VolumeStats, new: f32) -> bool {
+    if !new.is_finite() {
+        return false;
+    }
+    match vi.display.isosurfaces.first_mut() {
+        Some(s) if s.level == new => false,
+        Some(s) => {
+            s.level = new;
+            true
+        }
+        None => {
+            let replaced = make_thresholdable(&mut vi.transfer, stats);
+            set_level(&mut vi.transfer, new) || replaced
+        }
+    }
 }
 
 /// Standard deviation used for sigma units (never zero).
@@ -193,6 +241,35 @@ mod tests {
         assert_eq!(v, vec![-1.0, 0.0, 2.0, 4.0]);
         assert!(!set_width(&mut tf, -1.0));
         assert!(!set_width(&mut tf, f32::NAN));
+    }
+
+    fn instance(display: vrt_core::VolumeDisplay) -> VolumeInstance {
+        VolumeInstance { volume: 0, transform: glam::Mat4::IDENTITY, transfer: TransferFunction::preset(Preset::Density, &stats()), visible: true, display }
+    }
+
+    #[test]
+    fn the_level_of_an_isosurface_volume_is_its_first_surface() {
+        let s = stats();
+        let mut vi = instance(vrt_core::VolumeDisplay::isosurfaces(&[0.05, 0.1]));
+        let tf = vi.transfer.clone();
+        assert_eq!(level_target(&vi), LevelTarget::Isosurface);
+        assert_eq!(volume_level(&vi), 0.05);
+        assert!(set_volume_level(&mut vi, &s, from_sigma(3.0, &s)));
+        assert!((to_sigma(vi.display.isosurfaces[0].level, &s) - 3.0).abs() < 1e-4);
+        assert_eq!(vi.display.isosurfaces[1].level, 0.1, "only the first surface follows the slider");
+        assert_eq!(vi.transfer, tf, "the transfer function is left alone");
+        assert!(!set_volume_level(&mut vi, &s, vi.display.isosurfaces[0].level), "no change, no re-upload");
+        assert!(!set_volume_level(&mut vi, &s, f32::NAN));
+    }
+
+    #[test]
+    fn the_level_of_a_dvr_volume_moves_its_transfer_function() {
+        let s = stats();
+        let mut vi = instance(vrt_core::VolumeDisplay::default());
+        assert_eq!(level_target(&vi), LevelTarget::Transfer);
+        assert!(set_volume_level(&mut vi, &s, from_sigma(3.0, &s)));
+        assert!((to_sigma(volume_level(&vi), &s) - 3.0).abs() < 1e-4);
+        assert!(vi.display.isosurfaces.is_empty());
     }
 
     #[test]

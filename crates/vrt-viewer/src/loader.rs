@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::time::Instant;
 
-use vrt_core::{Mesh, Preset, Scene, TransferFunction, Volume};
+use vrt_core::{AutoRepresentation, Mesh, Scene, Volume};
 
 /// Number of histogram bins computed per volume.
 pub const HISTOGRAM_BINS: usize = 256;
@@ -57,8 +57,9 @@ impl Source {
 pub enum Item {
     /// A whole scene (scene file or the default scene): replaces the current one.
     Scene(Box<Scene>, Vec<Histogram>),
-    /// A volume with an automatic transfer function: added to the scene.
-    Volume(Box<Volume>, TransferFunction, Histogram),
+    /// A volume with its first picture (`vrt_core::auto_representation`: transfer function,
+    /// display, the reason and the structure to frame): added to the scene.
+    Volume(Box<Volume>, Box<AutoRepresentation>, Histogram),
     /// A mesh: added to the scene.
     Mesh(Box<Mesh>),
     /// An atomic model (PDB, mmCIF): added to the scene in its default representation.
@@ -74,21 +75,6 @@ pub enum Msg {
 /// Is this path a scene file (by extension)?
 pub fn is_scene_path(p: &Path) -> bool {
     p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
-}
-
-/// The preset the viewer gives a freshly loaded volume: density for MRC/CCP4 maps, diverging for
-/// other signed data, grey otherwise (the order `vrt render` uses).
-pub fn auto_transfer(v: &Volume) -> TransferFunction {
-    let s = &v.stats;
-    // Cryo-EM and crystallographic maps have negative background values but are thresholded
-    // from above (ChimeraX's level): density first, then signed data (orbitals, potentials).
-    if v.format.starts_with("MRC") || v.format.starts_with("CCP4") {
-        TransferFunction::preset(Preset::Density, s)
-    } else if s.min < 0.0 && s.max > 0.0 && s.min.abs() > 0.2 * s.max.abs() {
-        TransferFunction::preset(Preset::Diverging, s)
-    } else {
-        TransferFunction::preset(Preset::Grey, s)
-    }
 }
 
 /// Loads one source (blocking; runs on a worker thread).
@@ -122,9 +108,11 @@ pub fn load(src: &Source) -> Result<Item, String> {
                 return Err(format!("{}: no such file", p.display()));
             }
             let v = vrt_core::io::load_volume(p).map_err(|e| e.to_string())?;
-            let tf = auto_transfer(&v);
+            // The one first-picture rule (also `vrt render`'s), on the worker thread: it sorts a
+            // sample of the values and scans the grid for the structure's bounds.
+            let auto = vrt_core::auto_representation(&v);
             let h = Histogram::compute(&v);
-            Ok(Item::Volume(Box::new(v), tf, h))
+            Ok(Item::Volume(Box::new(v), Box::new(auto), h))
         }
     }
 }

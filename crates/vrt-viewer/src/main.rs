@@ -13,6 +13,7 @@ mod camera_controller;
 mod level;
 mod loader;
 mod panels;
+mod refine;
 mod scene_util;
 mod script;
 mod state;
@@ -37,6 +38,10 @@ OPTIONS:
   --size WxH                 window size in points (default 1280x800)
   --hide-panels              start with the side panels hidden (F1 toggles)
   --no-gpu-timing            do not time frames with GPU timestamp queries
+  --render-device own|shared own (default): the renderer opens a device of its own and each
+                             frame is copied to the window, so egui never waits behind a long
+                             frame and a lost device is replaced; shared: it renders on the
+                             window's device (no copy; a lost device ends rendering)
   --screenshot-after N       scripted: render N frames after loading, then take the screenshot
   --screenshot PATH          scripted: save the render texture as PNG to PATH
   --synthetic-drag DX,DY     scripted: after the screenshot, orbit as if dragged by DX,DY pixels,
@@ -64,6 +69,7 @@ fn parse_args() -> Result<Args> {
     let mut size = [1280.0f32, 800.0];
     let mut hide_panels = false;
     let mut gpu_timing = true;
+    let mut own_device = true;
     let mut shot_after = None;
     let mut shot = None;
     let mut drag = None;
@@ -97,6 +103,13 @@ fn parse_args() -> Result<Args> {
             }
             "--hide-panels" => hide_panels = true,
             "--no-gpu-timing" => gpu_timing = false,
+            "--render-device" => {
+                own_device = match val(&mut it)?.as_str() {
+                    "own" => true,
+                    "shared" => false,
+                    v => bail!("--render-device wants own or shared, got {v:?}"),
+                }
+            }
             "--screenshot-after" => shot_after = Some(val(&mut it)?.parse::<u32>().context("--screenshot-after wants a frame count")?),
             "--screenshot" => shot = Some(PathBuf::from(val(&mut it)?)),
             "--synthetic-drag" => {
@@ -126,7 +139,7 @@ fn parse_args() -> Result<Args> {
             steps.push(script::Step::Exit);
         }
     }
-    Ok(Args { app: state::Options { inputs, script: steps, hide_panels, gpu_timing, exit_code: Arc::new(AtomicI32::new(0)) }, size })
+    Ok(Args { app: state::Options { inputs, script: steps, hide_panels, gpu_timing, own_device, exit_code: Arc::new(AtomicI32::new(0)) }, size })
 }
 
 /// Picks the adapter: `$VRT_ADAPTER` if set, else the best ranked one that can present to the

@@ -10,11 +10,17 @@
 //! set KEY VALUE          # ao|shadows|volume-shadows|transparency|ess|progressive|panels on|off,
 //!                        # step F, adaptive-step F, light-intensity F (every light),
 //!                        # ao-radius F, ao-directions N, ao-steps N, ao-strength F, scale F,
-//!                        # level F | level-sigma F | level-width F (volume instance 0),
+//!                        # level F | level-sigma F | level-width F (volume instance 0's
+//!                        # level slider: its first isosurface's level when it shows
+//!                        # isosurfaces, else the transfer function), dvr on|off, lit on|off,
+//!                        # iso-opacity F (volume instance 0),
 //!                        # mesh-scale F (multiplies mesh instance 0's size about its centre),
 //!                        # reduce-while-moving on|off, gpu-timing on|off, tolerant-clicks on|off,
-//!                        # debug-long-frame MS (the next rendered frame takes MS longer)
-//! expect KEY VALUE       # fail unless: panels on|off, size-warning on|off
+//!                        # debug-long-frame MS (the next rendered frame takes MS longer),
+//!                        # debug-lose-device mark|destroy (a device loss: recorded, or the
+//!                        # renderer's own device destroyed)
+//! expect KEY VALUE       # fail unless: panels on|off, size-warning on|off, iso on|off (volume
+//!                        # instance 0 shows isosurfaces), dvr on|off, device-restarts N
 //! fit                    # the toolbar's Fit
 //! frame volume|mesh I    # the object list's "frame" button of one instance
 //! click-on NAME [MS]     # click the named toolbar widget (panels, scene-panel, render-panel);

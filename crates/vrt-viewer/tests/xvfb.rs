@@ -1,7 +1,8 @@
 //! End-to-end tests of the viewer window: run `vrt-viewer` in scripted mode (`--screenshot-after`,
 //! `--synthetic-drag`, `--test-script`, `--exit`) and check its own screenshots of the render
-//! texture: the default scene and camera input; betaGal's level slider; Fit in tall and wide
-//! windows; framing one of two objects 12,000x apart; a click across a forced 2.5 s frame.
+//! texture: the default scene and camera input; betaGal's first picture (an isosurface) and
+//! its level slider; Fit in tall and wide windows; framing one of two objects 12,000x apart; a
+//! click across a forced 2.5 s frame; recovery from a lost device.
 //!
 //! Needs an X display: CI runs the workspace tests under `xvfb-run -a` with the lavapipe
 //! software Vulkan driver. Without `DISPLAY` the test is skipped (it says so on stderr).
@@ -171,45 +172,87 @@ fn background() -> [f32; 3] {
     [bg[0], bg[1], bg[2]]
 }
 
-/// betaGal (a cryo-EM map): raising the level from the automatic 2 sigma to 3 and 5 sigma
-/// changes the picture and shrinks the share of non-background pixels step by step. In the same
-/// run, a click on the toolbar's Panels button whose press and release straddle a 2.5 s frame
-/// still toggles the panels (and, with the frame-time tolerance switched off, the same click is
-/// lost: the test can fail).
+/// betaGal (a cryo-EM map) opens by the one first-picture rule (`vrt_core::auto_representation`):
+/// an isosurface, no DVR, the reason logged, the camera framed on the structure (not on the
+/// whole box, in which the protein covers about a fifth). The level slider then drives the
+/// isosurface's level: at 2, 3 and 5 sigma the share of non-background pixels falls step by step.
+/// In the same run, a click on the toolbar's Panels button whose press and release straddle a
+/// 2.5 s frame still toggles the panels (and, with the frame-time tolerance switched off, the same
+/// click is lost: the test can fail).
 #[test]
-fn level_slider_and_clicks_during_slow_frames() {
+fn map_opens_as_an_isosurface_the_level_slider_moves_it_and_clicks_survive_slow_frames() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    if !have_display("level_slider_and_clicks_during_slow_frames") {
+    if !have_display("map_opens_as_an_isosurface_the_level_slider_moves_it_and_clicks_survive_slow_frames") {
         return;
     }
     let dir = out_dir("level");
-    let shots: Vec<PathBuf> = ["2s", "3s", "5s"].iter().map(|s| dir.join(format!("level-{s}.png"))).collect();
+    let shots: Vec<PathBuf> = ["auto", "2s", "3s", "5s"].iter().map(|s| dir.join(format!("level-{s}.png"))).collect();
     let script = format!(
-        "wait-loaded; frames 1; screenshot {}; set level-sigma 3; frames 1; screenshot {}; set level-sigma 5; frames 1; screenshot {}; \
+        "wait-loaded; expect iso on; expect dvr off; frames 1; screenshot {}; set level-sigma 2; frames 1; screenshot {}; set level-sigma 3; frames 1; screenshot {}; \
+         set level-sigma 5; frames 1; screenshot {}; \
          set tolerant-clicks off; click-on panels 2500; frames 1; expect panels off; \
          set tolerant-clicks on; click-on panels 2500; frames 1; expect panels on; exit",
         shots[0].display(),
         shots[1].display(),
-        shots[2].display()
+        shots[2].display(),
+        shots[3].display()
     );
-    run_viewer(&dir, "level", &["--size", "420x320", "--hide-panels", &data("betaGal.mrc"), "--test-script", &script]);
+    let log = run_viewer(&dir, "level", &["--size", "420x320", "--hide-panels", &data("betaGal.mrc"), "--test-script", &script]);
+    assert!(log.contains("isosurface at") && log.contains("enclosing 1% of the grid points"), "the first picture's reason was not shown");
     let bg = background();
     let ims: Vec<Image> = shots.iter().map(|p| Image::load(p)).collect();
     let shares: Vec<f64> = ims.iter().map(|im| foreground_share(im, bg)).collect();
-    eprintln!("non-background share at 2, 3, 5 sigma: {shares:?}");
-    // The fitted view shows the whole 354 A box; the protein covers about 2.5% of it.
-    assert!(shares[0] > 0.01, "at the automatic level only {:.4} of the view shows the map", shares[0]);
+    eprintln!("non-background share at the automatic level and at 2, 3, 5 sigma: {shares:?}");
+    // Framed on the structure: it spans most of the view (framing the whole box, it spanned
+    // about a fifth).
+    let (x0, y0, x1, y1) = foreground_box(&ims[0], bg).expect("the map is visible at its automatic level");
+    let fill = ((x1 - x0) as f32 / ims[0].w as f32).max((y1 - y0) as f32 / ims[0].h as f32);
+    eprintln!("automatic level: the structure spans x {x0}..{x1}, y {y0}..{y1} of {}x{} (fill {fill:.2})", ims[0].w, ims[0].h);
+    assert!(fill > 0.6, "the first view is not framed on the structure: it spans only {fill:.2} of the view");
+    assert!(shares[0] > 0.05, "at the automatic level only {:.4} of the view shows the map", shares[0]);
     assert!(
-        shares[1] < shares[0] && shares[2] < shares[1] && shares[2] < shares[0] * 0.95,
-        "the share of non-background pixels must fall as the level rises: {shares:?}"
+        shares[2] < shares[1] && shares[3] < shares[2] && shares[3] < shares[1] * 0.95,
+        "the share of non-background pixels must fall as the isosurface level rises: {shares:?}"
     );
     // The picture changes: pixels that differ by more than 8 (of 255) between 2 and 3 sigma, as
-    // a share of the map's pixels at 2 sigma (the map covers only a small part of the view).
+    // a share of the map's pixels at 2 sigma.
     let changed =
-        ims[0].px.iter().zip(&ims[1].px).filter(|(p, q)| dist([p[0] as f32, p[1] as f32, p[2] as f32], [q[0] as f32, q[1] as f32, q[2] as f32]) > 8.0).count();
-    let rel = changed as f64 / (shares[0] * ims[0].px.len() as f64);
+        ims[1].px.iter().zip(&ims[2].px).filter(|(p, q)| dist([p[0] as f32, p[1] as f32, p[2] as f32], [q[0] as f32, q[1] as f32, q[2] as f32]) > 8.0).count();
+    let rel = changed as f64 / (shares[1] * ims[1].px.len() as f64);
     eprintln!("2 sigma -> 3 sigma: {changed} pixels changed, {rel:.3} of the map's pixels");
     assert!(rel > 0.05, "moving the level to 3 sigma changed only {changed} pixels ({rel:.3} of the map's)");
+}
+
+/// Issue 14: a lost device is replaced and the scene the viewer holds is uploaded again. With
+/// the renderer on its own device, the device is destroyed (every wgpu call on it fails from
+/// then on); with the renderer on eframe's device, a loss is recorded (destroying eframe's
+/// device would end the window, which eframe 0.37 cannot recreate) and the renderer moves to a
+/// device of its own. Either way the picture after the restart equals the one before.
+#[test]
+fn a_lost_device_is_replaced_and_the_scene_uploaded_again() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    if !have_display("a_lost_device_is_replaced_and_the_scene_uploaded_again") {
+        return;
+    }
+    let dir = out_dir("device-loss");
+    let bg = background();
+    for (mode, how) in [("own", "destroy"), ("shared", "mark")] {
+        let (before, after) = (dir.join(format!("{mode}-before.png")), dir.join(format!("{mode}-after.png")));
+        let script = format!(
+            "wait-loaded; set progressive off; frames 1; screenshot {}; expect device-restarts 0; set debug-lose-device {how}; frames 2; expect device-restarts 1; screenshot {}; exit",
+            before.display(),
+            after.display()
+        );
+        let log = run_viewer(&dir, mode, &["--size", "320x240", "--hide-panels", "--render-device", mode, &data("betaGal.mrc"), "--test-script", &script]);
+        assert!(log.contains("device was lost"), "{mode}: the loss was not reported");
+        assert!(log.contains("renderer restarted"), "{mode}: the renderer was not restarted");
+        let (a, b) = (Image::load(&before), Image::load(&after));
+        let share = foreground_share(&b, bg);
+        let mad = mean_abs_diff(&a, &b);
+        eprintln!("{mode}: after the restart {share:.3} of the view shows the map; difference to before {mad:.3}");
+        assert!(share > 0.05, "{mode}: after the restart the map is not shown ({share:.4} of the view)");
+        assert!(mad < 1.0, "{mode}: the picture after the restart differs from the one before by {mad:.2}");
+    }
 }
 
 /// A molecule file opens in the default representation (ball-and-stick by element) framed in

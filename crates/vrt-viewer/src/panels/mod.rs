@@ -4,6 +4,7 @@ pub mod effects;
 pub mod files;
 pub mod light;
 pub mod objects;
+pub mod representation;
 pub mod status;
 pub mod transfer;
 pub mod viewport;

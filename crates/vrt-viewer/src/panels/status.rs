@@ -38,12 +38,17 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         ui.separator();
         let s = &app.scene;
         ui.label(format!("{} volume(s), {} mesh(es)", s.volume_instances.len(), s.mesh_instances.len()));
+        if let Some(note) = &app.first_picture_note {
+            // Short in the bar, whole on hover.
+            let short: String = if note.chars().count() > 60 { note.chars().take(57).chain("...".chars()).collect() } else { note.clone() };
+            ui.weak(short).on_hover_text(format!("First picture of the last opened volume: {note}"));
+        }
         ui.weak("?").on_hover_text("left drag: orbit   right drag: pan   wheel: zoom   double-click: fit");
         let log_label = if app.error_count > 0 { format!("{} error(s)", app.error_count) } else { "log".to_string() };
         if !app.messages.is_empty() && ui.small_button(log_label).clicked() {
             app.show_messages = true;
         }
-        if let Some(ms) = app.gpu.as_ref().and_then(|g| g.done.lock().ok().and_then(|d| d.full_ms)) {
+        if let Some(ms) = app.gpu.as_ref().and_then(|g| g.done.lock().ok().and_then(|d| d.measured.full_ms)) {
             ui.weak(format!("full frame {ms:.0} ms"))
                 .on_hover_text("Submit-to-completion time of the last full-resolution frame (the GPU time when nothing else was queued)");
         }

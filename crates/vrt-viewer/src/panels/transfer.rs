@@ -1,9 +1,11 @@
-//! Per-volume transfer functions: the level control (one slider over the histogram, in data units
-//! and in sigma, plus a width; CT windows for Hounsfield data), the point editor (histogram,
-//! control points, presets, opacity scale) and undo for both.
+//! Per-volume representation and transfer functions: the representation (DVR on or off, lit
+//! DVR, isosurfaces with level, colour and opacity), the level control (one slider over the
+//! histogram, in data units and in sigma, that moves the first isosurface's level or else the
+//! whole transfer function, plus a width; CT windows for Hounsfield data), the point editor
+//! (histogram, control points, presets, opacity scale) and undo for all of them.
 
 use egui::{pos2, vec2, Color32, Rect, Sense, Stroke, StrokeKind};
-use vrt_core::{TransferFunction, VolumeStats};
+use vrt_core::{TransferFunction, VolumeDisplay, VolumeInstance, VolumeStats};
 
 use crate::level;
 use crate::loader::Histogram;
@@ -13,16 +15,16 @@ use crate::tf_editor::tf_editor;
 /// Undo steps kept per volume instance.
 const UNDO_DEPTH: usize = 64;
 
-/// Undo history of one instance's transfer function (kept in egui memory).
+/// Undo history of one instance's transfer function and display (kept in egui memory).
 #[derive(Clone, Default)]
 struct History {
-    undo: Vec<TransferFunction>,
+    undo: Vec<(TransferFunction, VolumeDisplay)>,
     /// An edit gesture (a drag) is in progress: its changes form one undo step.
     in_gesture: bool,
 }
 
 pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
-    ui.heading("Transfer functions");
+    ui.heading("Volumes");
     if app.scene.volume_instances.is_empty() {
         ui.weak("(no volumes)");
         return;
@@ -34,13 +36,21 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             // Changes are picked up by the app, which rewrites only this instance's LUT.
             let hid = ui.make_persistent_id(("tf-history", i));
             let mut hist: History = ui.data_mut(|d| d.get_temp::<History>(hid)).unwrap_or_default();
-            let before = vi.transfer.clone();
+            let before = (vi.transfer.clone(), vi.display.clone());
             let h = app.histograms.get(vi.volume);
-            let mut changed = level_control(ui, &mut vi.transfer, h, &v.stats);
+            let mut changed = crate::panels::representation::representation_ui(ui, i, vi, v);
             ui.add_space(4.0);
-            changed |= tf_editor(ui, i, &mut vi.transfer, h, &v.stats);
+            changed |= level_control(ui, vi, h, &v.stats);
+            ui.add_space(4.0);
+            if vi.display.dvr {
+                changed |= tf_editor(ui, i, &mut vi.transfer, h, &v.stats);
+            } else {
+                ui.collapsing("Transfer function (DVR is off)", |ui| {
+                    changed |= tf_editor(ui, i, &mut vi.transfer, h, &v.stats);
+                });
+            }
             let pointer_down = ui.input(|inp| inp.pointer.any_down());
-            if changed && vi.transfer != before {
+            if changed && (vi.transfer != before.0 || vi.display != before.1) {
                 if !hist.in_gesture {
                     hist.undo.push(before);
                     if hist.undo.len() > UNDO_DEPTH {
@@ -54,10 +64,10 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             ui.horizontal(|ui| {
                 let undo = ui
                     .add_enabled(!hist.undo.is_empty(), egui::Button::new(format!("Undo ({})", hist.undo.len())))
-                    .on_hover_text("Undo the last edit of this transfer function (Ctrl+Z while the pointer is over it)");
+                    .on_hover_text("Undo the last edit of this volume's representation or transfer function (Ctrl+Z while the pointer is over it)");
                 let key = ui.ui_contains_pointer() && ui.input(|inp| inp.modifiers.command && inp.key_pressed(egui::Key::Z));
                 if (undo.clicked() || key) && !hist.undo.is_empty() {
-                    vi.transfer = hist.undo.pop().expect("not empty");
+                    (vi.transfer, vi.display) = hist.undo.pop().expect("not empty");
                     hist.in_gesture = false;
                 }
             });
@@ -67,15 +77,18 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
 }
 
 /// The level slider with the histogram behind it, its value in data units and in sigma, the
-/// width, and CT windows when the data look like Hounsfield units. Returns true on change.
-pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<&Histogram>, stats: &VolumeStats) -> bool {
+/// width, and CT windows when the data look like Hounsfield units. On a volume that shows
+/// isosurfaces it moves the first isosurface's level (no width, no CT windows); otherwise the
+/// whole transfer function. Returns true on change.
+pub fn level_control(ui: &mut egui::Ui, vi: &mut VolumeInstance, hist: Option<&Histogram>, stats: &VolumeStats) -> bool {
     let mut changed = false;
+    let iso = level::level_target(vi) == level::LevelTarget::Isosurface;
     let (lo, hi) = match hist {
         Some(h) if h.hi > h.lo => (h.lo, h.hi),
         _ => (stats.min, if stats.max > stats.min { stats.max } else { stats.min + 1.0 }),
     };
-    let lvl = level::level(tf);
-    let w = level::width(tf);
+    let lvl = level::volume_level(vi);
+    let w = level::width(&vi.transfer);
 
     // --- the slider: histogram (log counts), the visible band and the level line ---
     let width = ui.available_width().max(120.0);
@@ -100,39 +113,60 @@ pub fn level_control(ui: &mut egui::Ui, tf: &mut TransferFunction, hist: Option<
             );
         }
     }
-    let band = Rect::from_min_max(pos2(to_x(lvl), plot.min.y), pos2(to_x(lvl + w).max(to_x(lvl) + 1.0), plot.max.y));
-    painter.rect_filled(band, 0.0, Color32::from_rgba_unmultiplied(230, 170, 60, 50));
+    if iso {
+        // Every isosurface as a thin line in its colour; the first (the slider's) as the thick one.
+        for s in vi.display.isosurfaces.iter().skip(1) {
+            let c = crate::tf_editor::to_color32(s.color, 1.0);
+            painter.line_segment([pos2(to_x(s.level), plot.min.y), pos2(to_x(s.level), plot.max.y)], Stroke::new(1.0, c));
+        }
+        // What lies above the level (inside the surface).
+        let band = Rect::from_min_max(pos2(to_x(lvl), plot.min.y), pos2(plot.max.x, plot.max.y));
+        painter.rect_filled(band, 0.0, Color32::from_rgba_unmultiplied(120, 170, 230, 40));
+    } else {
+        let band = Rect::from_min_max(pos2(to_x(lvl), plot.min.y), pos2(to_x(lvl + w).max(to_x(lvl) + 1.0), plot.max.y));
+        painter.rect_filled(band, 0.0, Color32::from_rgba_unmultiplied(230, 170, 60, 50));
+    }
     painter.line_segment([pos2(to_x(lvl), rect.min.y), pos2(to_x(lvl), rect.max.y)], Stroke::new(2.0, Color32::from_rgb(255, 200, 80)));
     painter.rect_stroke(plot, 0.0, Stroke::new(1.0, Color32::from_gray(60)), StrokeKind::Inside);
     if resp.clicked() || resp.dragged() {
         if let Some(p) = resp.interact_pointer_pos() {
-            changed |= level::make_thresholdable(tf, stats);
-            changed |= level::set_level(tf, from_x(p.x));
+            changed |= level::set_volume_level(vi, stats, from_x(p.x));
         }
     }
-    resp.on_hover_text("Level: click or drag to move the whole transfer function; the shaded band is the ramp up to full opacity");
+    resp.on_hover_text(if iso {
+        "Isosurface level: click or drag to move the first isosurface; the shaded part of the histogram lies inside it"
+    } else {
+        "Level: click or drag to move the whole transfer function; the shaded band is the ramp up to full opacity"
+    });
 
     // --- numbers ---
     ui.horizontal_wrapped(|ui| {
         let speed = ((hi - lo) / 500.0).max(1e-9);
-        let mut l = level::level(tf);
-        ui.label("level");
+        let mut l = level::volume_level(vi);
+        ui.label(if iso { "iso level" } else { "level" });
         if ui.add(egui::DragValue::new(&mut l).speed(speed).max_decimals(5)).on_hover_text("In data units").changed() {
-            changed |= level::make_thresholdable(tf, stats);
-            changed |= level::set_level(tf, l);
+            changed |= level::set_volume_level(vi, stats, l);
         }
-        let mut k = level::to_sigma(level::level(tf), stats);
+        let mut k = level::to_sigma(level::volume_level(vi), stats);
         if ui.add(egui::DragValue::new(&mut k).speed(0.02).max_decimals(2).suffix(" σ")).on_hover_text("In standard deviations above the mean").changed() {
-            changed |= level::make_thresholdable(tf, stats);
-            changed |= level::set_level(tf, level::from_sigma(k, stats));
+            changed |= level::set_volume_level(vi, stats, level::from_sigma(k, stats));
         }
-        let mut wv = level::width(tf);
-        ui.label("width");
-        if ui.add(egui::DragValue::new(&mut wv).speed(speed).range(speed..=f32::MAX).max_decimals(5)).on_hover_text("From the level to full opacity").changed()
-        {
-            changed |= level::set_width(tf, wv);
+        if !iso {
+            let mut wv = level::width(&vi.transfer);
+            ui.label("width");
+            if ui
+                .add(egui::DragValue::new(&mut wv).speed(speed).range(speed..=f32::MAX).max_decimals(5))
+                .on_hover_text("From the level to full opacity")
+                .changed()
+            {
+                changed |= level::set_width(&mut vi.transfer, wv);
+            }
         }
     });
+    if iso {
+        return changed;
+    }
+    let tf = &mut vi.transfer;
     if !level::starts_transparent(tf) {
         ui.weak("This function is opaque at its lowest value: moving the level switches to the density preset.");
     }

@@ -42,8 +42,18 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
             Color32::WHITE,
         );
     }
-    if let Some(e) = &app.gpu_error {
-        painter.text(rect.center(), egui::Align2::CENTER_CENTER, e, egui::FontId::proportional(14.0), Color32::LIGHT_RED);
+    if let Some(e) = app.gpu_error.clone() {
+        painter.text(rect.center(), egui::Align2::CENTER_CENTER, &e, egui::FontId::proportional(14.0), Color32::LIGHT_RED);
+        if app.device_lost && app.gpu.is_some() {
+            // The scene is still in memory: a new device gets it uploaded again.
+            let mut restart = false;
+            egui::Area::new(egui::Id::unique("restart-renderer")).fixed_pos(rect.center() + egui::vec2(-70.0, 24.0)).show(ui.ctx(), |ui| {
+                restart = ui.button("Restart renderer").on_hover_text("Open a new GPU device and upload the scene again").clicked();
+            });
+            if restart {
+                app.restart_renderer();
+            }
+        }
     } else if app.scene_is_empty() && !app.loader.busy() {
         painter.text(
             rect.center(),

@@ -1,37 +1,17 @@
-//! The GPU side of the state: the device objects, the uploaded scene kept in step with the CPU
-//! scene, the render target shown in the view, and the render loop's decision to render.
+//! The GPU side of the state: the uploaded scene kept in step with the CPU scene, the render
+//! targets, the render loop's decision to render, and recovery from a lost device (the device
+//! and the way frames reach the view are in `present`).
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use eframe::egui_wgpu;
 use glam::Mat4;
 use vrt_core::{Light, Material, RenderSettings, Scene};
-use vrt_gpu::{AoMode, RenderTarget};
+use vrt_gpu::AoMode;
 
+pub use super::present::Gpu;
+use crate::refine;
 use super::ViewerApp;
-
-/// Everything that lives on eframe's wgpu device.
-pub struct Gpu {
-    pub render_state: egui_wgpu::RenderState,
-    pub renderer: vrt_gpu::Renderer,
-    /// The full-resolution target (the view's pixels times the render scale) and its texture.
-    pub target: Option<RenderTarget>,
-    pub texture: Option<egui::TextureId>,
-    /// The reduced-resolution target rendered while the camera moves, and its texture.
-    pub fast: Option<(RenderTarget, egui::TextureId)>,
-    /// The view shows `fast` (the last frame was rendered while moving).
-    pub showing_fast: bool,
-    /// A submitted frame has not completed yet (cleared by the queue's work-done callback).
-    pub busy: Arc<AtomicBool>,
-    pub done: Arc<Mutex<FrameDone>>,
-    /// Set by the device-lost callback: why the device was lost.
-    pub lost: Arc<Mutex<Option<String>>>,
-    pub adapter: String,
-    /// wgpu errors raised outside any error scope (shown as messages instead of panicking).
-    pub uncaptured: Arc<Mutex<Vec<String>>>,
-}
 
 /// What the uploaded `PreparedScene` was built from; a difference triggers `prepare`.
 #[derive(Clone, PartialEq)]
@@ -41,6 +21,12 @@ pub(crate) struct SceneSignature {
     meshes: Vec<(usize, bool, Mat4, Option<Material>)>,
     molecules: Vec<vrt_core::MoleculeInstance>,
     lights: Vec<Light>,
+    // VIEWER-DISPLAY (until `Renderer::update` exists): each volume instance's display (DVR on
+    // or off, isosurfaces, lit DVR, clipping) is baked into the prepared scene (iso levels,
+    // macrocell classification, the pipeline's HAS_ISO choice), and vrt-gpu has no call that
+    // rewrites it, so a display change (the level slider on an isosurface) uploads the scene
+    // again. Slow uploads wait for the end of a drag (`sync_gpu_scene`).
+    displays: Vec<vrt_core::VolumeDisplay>,
 }
 
 impl SceneSignature {
@@ -51,30 +37,51 @@ impl SceneSignature {
             meshes: scene.mesh_instances.iter().map(|m| (m.mesh, m.visible, m.transform, m.material_override)).collect(),
             molecules: scene.molecule_instances.clone(),
             lights: scene.lights.clone(),
+            displays: scene.volume_instances.iter().map(|v| v.display.clone()).collect(),
         }
     }
 }
 
 impl ViewerApp {
-    /// After a device loss: drops every GPU resource made from the scene (the prepared scene,
-    /// both targets) but keeps the CPU `Scene`, so it can still be saved, and stops rendering.
-    /// eframe 0.37 owns the wgpu device and surface and cannot create them again, so the view
-    /// stays dark until the viewer is restarted; the message says so.
+    /// After a device loss (issue 14): drops every GPU resource made from the scene (the
+    /// prepared scene, both targets) but keeps the CPU `Scene`, then restarts the renderer on a
+    /// new device of its own; the next frame uploads the scene again. If no device can be
+    /// opened, nothing renders until "Restart renderer" (viewport) succeeds; the scene can still
+    /// be saved.
     pub(crate) fn handle_device_loss(&mut self) {
-        let Some(why) = self.gpu.as_ref().and_then(|g| g.lost.lock().ok().and_then(|mut l| l.take())) else { return };
+        let Some(why) = self.gpu.as_ref().and_then(|g| g.take_loss()) else { return };
+        self.error(format!("the GPU device was lost ({why}); restarting the renderer on a new device"));
+        self.device_lost = true;
+        self.restart_renderer();
+    }
+
+    /// Replaces the renderer by one on a new device (after a loss, or the "Restart renderer"
+    /// button) and schedules the upload of the scene it still holds.
+    pub fn restart_renderer(&mut self) {
+        let Some(g) = self.gpu.as_mut() else { return };
         self.prepared = None;
         self.prepared_sig = None;
-        if let Some(g) = self.gpu.as_mut() {
-            g.target = None;
-            g.fast = None;
-            g.busy.store(false, Ordering::Release);
+        self.prepare_failed_sig = None;
+        self.last_settings = None;
+        self.last_camera = None;
+        self.fast_camera = None;
+        self.force_render = true;
+        let t0 = Instant::now();
+        match g.restart() {
+            Ok(()) => {
+                let adapter = g.adapter.clone();
+                self.device_lost = false;
+                self.gpu_error = None;
+                self.last_render_error = None;
+                self.device_restarts += 1;
+                self.toast(format!("renderer restarted on {adapter} in {:.0} ms; uploading the scene again", t0.elapsed().as_secs_f64() * 1e3));
+            }
+            Err(e) => {
+                let msg = format!("the renderer could not be restarted: {e}. The scene is kept in memory (Save scene works); try \"Restart renderer\"");
+                self.gpu_error = Some(msg.clone());
+                self.render_error(msg);
+            }
         }
-        self.device_lost = true;
-        let msg = format!(
-            "the GPU device was lost ({why}). The scene is kept in memory: Save scene still works, and reopening the saved file after restarting the viewer restores it (eframe cannot create its device again)"
-        );
-        self.gpu_error = Some(msg.clone());
-        self.render_error(msg);
     }
 
     /// Uploads the scene now. Returns the time taken in ms.
@@ -199,7 +206,7 @@ impl ViewerApp {
         if gpu.target.as_ref().is_some_and(|t| t.width == w && t.height == h) {
             return;
         }
-        match gpu.make_target(w, h, gpu.texture) {
+        match gpu.make_target(w, h, gpu.texture, true) {
             Ok((t, id)) => {
                 gpu.target = Some(t);
                 gpu.texture = Some(id);
@@ -219,25 +226,32 @@ impl ViewerApp {
         }
     }
 
-    /// The fraction of the full resolution to render at while the camera moves: 1 when a full
-    /// frame fits the budget, else 1/2 or 1/4 (whichever fits, by the measured full-frame time).
-    fn moving_scale(&self) -> f32 {
+    /// The resolution of the next frame (`crate::refine`): the moving step while the camera
+    /// moves, else the next step up the ladder for this camera (1 once full resolution is done).
+    fn next_scale(&self, moving: bool, camera: &vrt_core::Camera) -> f32 {
         if !self.interactive_reduction {
             return 1.0;
         }
-        match self.gpu.as_ref().and_then(|g| g.done.lock().ok().and_then(|d| d.full_ms)) {
-            Some(ms) if ms <= MOVING_BUDGET_MS => 1.0,
-            Some(ms) if ms * 0.25 <= MOVING_BUDGET_MS => 0.5,
-            // Unknown yet (first frames) or slow: the smallest.
-            _ => 0.25,
+        let m = self.gpu.as_ref().and_then(|g| g.done.lock().ok().map(|d| d.measured)).unwrap_or_default();
+        if moving {
+            return refine::moving_scale(&m);
         }
+        let rendered = if self.last_camera.as_ref() == Some(camera) {
+            Some(1.0)
+        } else if self.fast_camera.as_ref() == Some(camera) {
+            Some(self.fast_scale)
+        } else {
+            None
+        };
+        refine::rest_scale(rendered, &m).unwrap_or(1.0)
     }
 
     /// Renders a frame when something changed, while progressive AO accumulates, or always in
     /// continuous mode. While the camera moves (and for `REST_MS` after), frames go to a
-    /// reduced-resolution target that the view scales up; once it rests, the full-resolution
-    /// target is rendered and accumulates. At most one frame is on the GPU at a time: while
-    /// the last one runs, this frame skips rendering and egui keeps handling input.
+    /// reduced-resolution target that the view scales up; once it rests, the picture climbs
+    /// the resolution ladder (`crate::refine`) to the full-resolution target, which then
+    /// accumulates. At most one frame is on the GPU at a time: while the last one runs, this
+    /// frame skips rendering and egui keeps handling input.
     pub(crate) fn render_if_needed(&mut self) {
         let now = Instant::now();
         let camera = self.controller.camera;
@@ -246,13 +260,16 @@ impl ViewerApp {
             self.camera_moved_at = Some(now);
         }
         let moving = self.pointer_dragging_view || self.camera_moved_at.is_some_and(|t| now.duration_since(t).as_secs_f64() * 1e3 < REST_MS);
-        let scale = if moving { self.moving_scale() } else { 1.0 };
+        let scale = self.next_scale(moving, &camera);
         if self.device_lost {
             return;
         }
         let Some(gpu) = self.gpu.as_mut() else { return };
-        // Runs the queue's completion callbacks (non-blocking).
-        let _ = gpu.render_state.device.poll(wgpu::PollType::Poll);
+        // Runs the queue's completion callbacks (non-blocking); a finished copy goes to the view.
+        if let Err(e) = gpu.poll() {
+            self.render_error(e);
+            return;
+        }
         if gpu.busy.load(Ordering::Acquire) {
             self.gpu_busy_skips += 1;
             return;
@@ -260,11 +277,16 @@ impl ViewerApp {
         let Some(prepared) = self.prepared.as_mut() else { return };
         let Some(full) = gpu.target.as_ref() else { return };
         let fast = scale < 1.0;
+        let mut resized = false;
         if fast {
             let (w, h) = (((full.width as f32 * scale).round() as u32).max(1), ((full.height as f32 * scale).round() as u32).max(1));
             if !gpu.fast.as_ref().is_some_and(|(t, _)| t.width == w && t.height == h) {
-                match gpu.make_target(w, h, gpu.fast.as_ref().map(|f| f.1)) {
-                    Ok(f) => gpu.fast = Some(f),
+                let reuse = gpu.fast.as_ref().map(|f| f.1);
+                match gpu.make_target(w, h, reuse, false) {
+                    Ok(f) => {
+                        gpu.fast = Some(f);
+                        resized = true;
+                    }
                     Err(e) => {
                         let msg = format!("cannot create a {w}x{h} render target: {e}");
                         self.render_error(msg);
@@ -283,7 +305,7 @@ impl ViewerApp {
         gpu.renderer.timing = self.gpu_timing && gpu.renderer.has_timestamps() && !fast;
         // Settings other than the resolution (which differs between the two targets).
         let key = RenderSettings { width: 0, height: 0, ..*s };
-        let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || gpu.showing_fast != fast;
+        let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || gpu.showing_fast != fast || resized;
         if self.last_settings != Some(key) {
             if self.last_settings.is_none_or(|l| l.step_size != s.step_size) {
                 gpu.renderer.apply_settings(prepared, s);
@@ -307,9 +329,15 @@ impl ViewerApp {
         let t0 = Instant::now();
         match gpu.renderer.render(prepared, target, &camera, s) {
             Ok(info) => {
-                gpu.showing_fast = fast;
-                gpu.watch_completion(t0, !fast);
-                self.stats.rendered(t0.elapsed().as_secs_f64() * 1e3, info.gpu_ms);
+                let submit_ms = t0.elapsed().as_secs_f64() * 1e3;
+                if fast {
+                    self.fast_scale = scale;
+                }
+                if let Err(e) = gpu.frame_submitted(t0, !fast, scale) {
+                    self.render_error(e);
+                    return;
+                }
+                self.stats.rendered(submit_ms, info.gpu_ms);
                 if !fast {
                     self.stats.full_frames += 1;
                 }
@@ -343,88 +371,23 @@ impl ViewerApp {
     }
 }
 
-/// While the camera moves, frames should take at most this long (ms).
-pub const MOVING_BUDGET_MS: f64 = 50.0;
 /// The camera counts as resting this long (ms) after its last change.
 pub const REST_MS: f64 = 250.0;
 
-/// Completion times reported by the queue's submitted-work-done callback.
+/// Completion times reported when a frame reaches the view (the queue's submitted-work-done
+/// callback, or the frame's copy landing): submit-to-done wall time (ms), the GPU time when the
+/// queue was idle before, of the last full-resolution frame and of the last reduced one.
 #[derive(Default)]
 pub struct FrameDone {
-    /// Submit-to-done wall time of the last full-resolution frame (ms): the GPU time when the
-    /// queue was idle before.
-    pub full_ms: Option<f64>,
-    /// Same for the last reduced-resolution frame.
-    pub fast_ms: Option<f64>,
+    pub measured: refine::Measured,
 }
 
-impl Gpu {
-    pub fn new(render_state: egui_wgpu::RenderState, renderer: vrt_gpu::Renderer, adapter: String, uncaptured: Arc<Mutex<Vec<String>>>) -> Self {
-        Self {
-            render_state,
-            renderer,
-            target: None,
-            texture: None,
-            fast: None,
-            showing_fast: false,
-            busy: Arc::new(AtomicBool::new(false)),
-            done: Arc::new(Mutex::new(FrameDone::default())),
-            lost: Arc::new(Mutex::new(None)),
-            adapter,
-            uncaptured,
-        }
-        .watching_device_loss()
-    }
-
-    fn watching_device_loss(self) -> Self {
-        let lost = self.lost.clone();
-        self.render_state.device.set_device_lost_callback(move |reason, msg| {
-            eprintln!("vrt-viewer: GPU device lost ({reason:?}): {msg}");
-            if let Ok(mut l) = lost.lock() {
-                *l = Some(format!("{reason:?}: {msg}"));
-            }
-        });
-        self
-    }
-
-    /// A render target of `w x h` shown through egui texture `reuse` (or a new one).
-    fn make_target(&self, w: u32, h: u32, reuse: Option<egui::TextureId>) -> Result<(RenderTarget, egui::TextureId), vrt_gpu::GpuError> {
-        let t = self.renderer.create_target(w, h)?;
-        let rs = &self.render_state;
-        let mut r = rs.renderer.write();
-        let id = match reuse {
-            Some(id) => {
-                r.update_egui_texture_from_wgpu_texture(&rs.device, &t.image_view, wgpu::FilterMode::Linear, id);
-                id
-            }
-            None => r.register_native_texture(&rs.device, &t.image_view, wgpu::FilterMode::Linear),
-        };
-        Ok((t, id))
-    }
-
-    /// Marks the GPU busy until the frame just submitted completes, and records how long it took.
-    fn watch_completion(&self, submitted: Instant, full: bool) {
-        self.busy.store(true, Ordering::Release);
-        let (busy, done) = (self.busy.clone(), self.done.clone());
-        self.render_state.queue.on_submitted_work_done(move || {
-            let ms = submitted.elapsed().as_secs_f64() * 1e3;
-            if let Ok(mut d) = done.lock() {
-                if full {
-                    d.full_ms = Some(ms);
-                } else {
-                    d.fast_ms = Some(ms);
-                }
-            }
-            busy.store(false, Ordering::Release);
-        });
-    }
-
-    /// The texture the view shows and its target.
-    pub fn shown(&self) -> Option<(&RenderTarget, egui::TextureId)> {
-        if self.showing_fast {
-            self.fast.as_ref().map(|(t, id)| (t, *id))
+impl FrameDone {
+    pub(crate) fn record(&mut self, scale: f32, ms: f64) {
+        if scale >= 1.0 {
+            self.measured.full_ms = Some(ms);
         } else {
-            self.target.as_ref().zip(self.texture)
+            self.measured.reduced = Some((ms, scale));
         }
     }
 }

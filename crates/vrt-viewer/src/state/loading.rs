@@ -35,6 +35,8 @@ impl ViewerApp {
         let fit = !self.any_visible() && !matches!(item, Item::Scene(..));
         let old_controller = self.controller.clone();
         let old_lights = self.scene.lights.clone();
+        // A volume's first picture: why it shows as it does, and the structure to frame.
+        let mut first_picture: Option<(String, Option<(Vec3, Vec3)>)> = None;
         let undo = match item {
             Item::Scene(s, h) => {
                 let old = std::mem::replace(&mut self.scene, *s);
@@ -45,8 +47,14 @@ impl ViewerApp {
                 }
                 Undo::Replace(Box::new(old), old_h)
             }
-            Item::Volume(v, tf, h) => {
-                self.scene.add_volume(*v, Mat4::IDENTITY, tf);
+            Item::Volume(v, auto, h) => {
+                let auto = *auto;
+                let i = self.scene.add_volume(*v, Mat4::IDENTITY, auto.transfer);
+                let vi = &mut self.scene.volume_instances[i];
+                vi.display = auto.display;
+                // The focus is in the volume's own frame: through the instance transform.
+                let focus = auto.focus.map(|(lo, hi)| world_box(&vi.transform, lo, hi));
+                first_picture = Some((auto.reason, focus));
                 self.histograms.push(h);
                 Undo::PopVolume
             }
@@ -63,12 +71,22 @@ impl ViewerApp {
             self.scene.lights.push(Light::Directional { direction: Vec3::new(-0.4, -0.8, -0.5).normalize(), color: [1.0; 3], intensity: 1.0 });
         }
         if fit {
-            self.controller.fit(self.scene.bounds(), self.view_aspect());
+            // A map opened as an isosurface frames the structure inside its box, not the box.
+            let focus = first_picture.as_ref().and_then(|f| f.1);
+            self.controller.fit(focus.or_else(|| self.scene.bounds()), self.view_aspect());
             self.controller.home = self.controller.camera;
         }
         self.generation += 1;
         match self.prepare_now() {
-            Ok(prep_ms) => self.info(format!("loaded {label} in {ms:.0} ms (GPU upload {prep_ms:.0} ms)")),
+            Ok(prep_ms) => {
+                self.info(format!("loaded {label} in {ms:.0} ms (GPU upload {prep_ms:.0} ms)"));
+                if let Some((reason, _)) = first_picture {
+                    let name = Path::new(&label).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or(label.clone());
+                    let note = format!("{name}: {reason}");
+                    self.first_picture_note = Some(note.clone());
+                    self.toast(note);
+                }
+            }
             Err(e) => {
                 // Keep everything that was loaded before.
                 match undo {
@@ -212,8 +230,7 @@ impl ViewerApp {
     pub fn save_screenshot(&mut self, path: &Path) -> Result<(), String> {
         let gpu = self.gpu.as_ref().ok_or("no GPU")?;
         let t = gpu.target.as_ref().ok_or("nothing rendered yet")?;
-        let rs = &gpu.render_state;
-        let rgba = t.read_rgba8(&rs.device, &rs.queue).map_err(|e| e.to_string())?;
+        let rgba = t.read_rgba8(gpu.device(), gpu.queue()).map_err(|e| e.to_string())?;
         let (w, h, accumulated) = (t.width, t.height, t.accumulated);
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -244,7 +261,7 @@ impl ViewerApp {
                 }
             }
         }
-        let wgpu_errors: Vec<String> = self.gpu.as_ref().and_then(|g| g.uncaptured.lock().ok().map(|mut v| std::mem::take(&mut *v))).unwrap_or_default();
+        let wgpu_errors: Vec<String> = self.gpu.as_ref().map(|g| g.take_uncaptured()).unwrap_or_default();
         for e in wgpu_errors {
             // The same validation error tends to come back every frame: report it once.
             if self.script.is_some() && self.script_failure.is_none() {
@@ -262,4 +279,13 @@ impl ViewerApp {
             self.open_paths(dropped);
         }
     }
+}
+
+/// The world-space axis-aligned box of the local box `[lo, hi]` under `t`.
+fn world_box(t: &Mat4, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
+    (0..8).fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(a, b), i| {
+        let c = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+        let p = t.transform_point3(c);
+        (a.min(p), b.max(p))
+    })
 }

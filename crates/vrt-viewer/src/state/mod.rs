@@ -7,12 +7,13 @@
 pub mod gpu_sync;
 pub mod input;
 pub mod loading;
+pub mod present;
 pub mod script_runner;
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicI32, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Instant;
 
 use vrt_core::{Camera, RenderSettings, Scene};
@@ -30,6 +31,8 @@ pub struct Options {
     pub script: Vec<Step>,
     pub hide_panels: bool,
     pub gpu_timing: bool,
+    /// The renderer gets a device of its own (else it shares eframe's; see `present`).
+    pub own_device: bool,
     /// Exit status of the process, set by the script (0 ok, 1 a step failed, 2 no GPU).
     pub exit_code: Arc<AtomicI32>,
 }
@@ -149,6 +152,8 @@ pub struct ViewerApp {
     pub interactive_reduction: bool,
     /// Camera the reduced-resolution target was last rendered with.
     pub(crate) fast_camera: Option<Camera>,
+    /// The scale of the reduced-resolution frame last rendered (for `fast_camera`).
+    pub(crate) fast_scale: f32,
     /// Frames that skipped rendering because the GPU was still busy with the last one.
     pub gpu_busy_skips: u64,
     /// Test hook: the current frame takes this much longer (ms), as a slow render would.
@@ -160,8 +165,13 @@ pub struct ViewerApp {
     pub tolerant_clicks: bool,
     /// Log each frame's timing to stderr (`VRT_VIEWER_FRAME_LOG=1`).
     pub frame_log: bool,
-    /// The device was lost: nothing renders any more (see `handle_device_loss`).
+    /// The device was lost and no new one could be opened yet: nothing renders until
+    /// "Restart renderer" succeeds (see `handle_device_loss`).
     pub device_lost: bool,
+    /// Renderer restarts after a device loss (or by the button).
+    pub device_restarts: u64,
+    /// Why the last opened volume shows as it does (`AutoRepresentation::reason`; status bar).
+    pub first_picture_note: Option<String>,
     /// Short confirmations shown over the view (text, shown until).
     pub toasts: Vec<(String, Instant)>,
     /// Screen rectangles of named widgets (the script's `click-on NAME`).
@@ -177,26 +187,18 @@ impl ViewerApp {
     pub fn new(cc: &eframe::CreationContext<'_>, opts: Options) -> Self {
         let mut gpu_error = None;
         let gpu = match &cc.wgpu_render_state {
-            // A shader the driver's compiler rejects must not take the window down with it.
-            Some(rs) => match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| vrt_gpu::Renderer::new(&rs.device, &rs.queue)))
-                .unwrap_or_else(|p| Err(vrt_gpu::GpuError::Other(format!("panic while building the pipelines: {}", crate::loader::panic_text(&p)))))
-            {
-                Ok(renderer) => {
-                    let info = rs.adapter.get_info();
-                    let adapter = vrt_gpu::describe_adapter(&info);
-                    eprintln!("vrt-viewer: adapter {adapter}; timestamps {}", if renderer.has_timestamps() { "available" } else { "unavailable" });
-                    let uncaptured = Arc::new(Mutex::new(Vec::new()));
-                    let sink = uncaptured.clone();
-                    rs.device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-                        eprintln!("vrt-viewer: wgpu error: {e}");
-                        if let Ok(mut v) = sink.lock() {
-                            v.push(e.to_string());
-                        }
-                    }));
-                    Some(Gpu::new(rs.clone(), renderer, adapter, uncaptured))
+            Some(rs) => match Gpu::new(rs.clone(), cc.egui_ctx.clone(), opts.own_device) {
+                Ok(g) => {
+                    eprintln!(
+                        "vrt-viewer: renderer on {}; window on {}; timestamps {}",
+                        g.adapter,
+                        vrt_gpu::describe_adapter(&rs.adapter.get_info()),
+                        if g.renderer.has_timestamps() { "available" } else { "unavailable" }
+                    );
+                    Some(g)
                 }
                 Err(e) => {
-                    gpu_error = Some(format!("cannot build the vrt renderer on this device: {e}"));
+                    gpu_error = Some(e);
                     None
                 }
             },
@@ -267,13 +269,16 @@ impl ViewerApp {
             pointer_dragging_view: false,
             interactive_reduction: true,
             fast_camera: None,
+            fast_scale: 1.0,
             gpu_busy_skips: 0,
             debug_long_frame_ms: None,
             last_ui_start: None,
             last_ui_frame_s: 0.0,
             tolerant_clicks: true,
             device_lost: false,
+            device_restarts: 0,
             frame_log: std::env::var_os("VRT_VIEWER_FRAME_LOG").is_some_and(|v| !v.is_empty() && v != "0"),
+            first_picture_note: None,
             toasts: Vec::new(),
             widget_rects: Default::default(),
             size_warning_logged: None,

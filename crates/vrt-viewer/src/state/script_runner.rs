@@ -66,19 +66,51 @@ impl ViewerApp {
             "gpu-timing" => self.gpu_timing = on()?,
             "tolerant-clicks" => self.tolerant_clicks = on()?,
             "debug-long-frame" => self.debug_long_frame_ms = Some(num()?.max(0.0) as u64),
+            "debug-lose-device" => {
+                // Issue 14's recovery path: `mark` records a loss as the device-lost callback
+                // would; `destroy` also destroys the renderer's own device (wgpu then fails every
+                // call on it), as a driver reset would.
+                let g = self.gpu.as_ref().ok_or("no GPU")?;
+                let destroy = match value {
+                    "mark" => false,
+                    "destroy" if g.own.is_some() => true,
+                    "destroy" => return Err("destroy needs --render-device own (destroying eframe's device ends the window)".into()),
+                    _ => return Err(format!("expected mark or destroy, got {value:?}")),
+                };
+                g.renderer.health().mark_lost("simulated by the test script (set debug-lose-device)");
+                if destroy {
+                    g.renderer.device().destroy();
+                }
+            }
             "level" | "level-sigma" | "level-width" => {
+                // The level slider of volume instance 0: its first isosurface's level when it
+                // shows isosurfaces, else the whole transfer function.
                 let x = num()?;
                 let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
                 let stats = &self.scene.volumes[vi.volume].stats;
-                let tf = &mut vi.transfer;
-                if key != "level-width" {
-                    crate::level::make_thresholdable(tf, stats);
-                }
                 match key {
-                    "level" => crate::level::set_level(tf, x),
-                    "level-sigma" => crate::level::set_level(tf, crate::level::from_sigma(x, stats)),
-                    _ => crate::level::set_width(tf, x),
+                    "level" => crate::level::set_volume_level(vi, stats, x),
+                    "level-sigma" => crate::level::set_volume_level(vi, stats, crate::level::from_sigma(x, stats)),
+                    _ if crate::level::level_target(vi) == crate::level::LevelTarget::Isosurface => {
+                        return Err("volume instance 0 shows isosurfaces, which have no width (set dvr on and remove them first)".into())
+                    }
+                    _ => crate::level::set_width(&mut vi.transfer, x),
                 };
+            }
+            "dvr" | "lit" => {
+                let v = on()?;
+                let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
+                if key == "dvr" {
+                    vi.display.dvr = v;
+                } else {
+                    vi.display.lit = v;
+                }
+            }
+            "iso-opacity" => {
+                let v = num()?;
+                let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
+                let s = vi.display.isosurfaces.first_mut().ok_or("volume instance 0 has no isosurface")?;
+                s.opacity = v.clamp(0.0, 1.0);
             }
             "mesh-scale" => {
                 let k = num()?;
@@ -130,14 +162,19 @@ impl ViewerApp {
                     self.stats.full_frames >= start + *n as u64
                 }
                 Step::Expect(k, v) => {
+                    let onoff = |b: bool| if b { "on".to_string() } else { "off".to_string() };
+                    let vi0 = self.scene.volume_instances.first();
                     let got = match k.as_str() {
-                        "panels" => Some(if self.show_panels { "on" } else { "off" }),
-                        "size-warning" => Some(if crate::scene_util::size_mismatch(&self.scene).is_some() { "on" } else { "off" }),
+                        "panels" => Some(onoff(self.show_panels)),
+                        "iso" => vi0.map(|v| onoff(!v.display.isosurfaces.is_empty())),
+                        "dvr" => vi0.map(|v| onoff(v.display.dvr)),
+                        "device-restarts" => Some(self.device_restarts.to_string()),
+                        "size-warning" => Some(onoff(crate::scene_util::size_mismatch(&self.scene).is_some())),
                         _ => None,
                     };
                     match got {
-                        None => fail = Some(format!("expect: unknown key {k:?}")),
-                        Some(g) if g != v => fail = Some(format!("expect {k} {v}: it is {g}")),
+                        None => fail = Some(format!("expect: unknown key {k:?} (or no volume instance)")),
+                        Some(g) if g != *v => fail = Some(format!("expect {k} {v}: it is {g}")),
                         Some(_) => {}
                     }
                     true
