@@ -258,7 +258,8 @@ mod tests {
         assert!((to_sigma(vi.display.isosurfaces[0].level, &s) - 3.0).abs() < 1e-4);
         assert_eq!(vi.display.isosurfaces[1].level, 0.1, "only the first surface follows the slider");
         assert_eq!(vi.transfer, tf, "the transfer function is left alone");
-        assert!(!set_volume_level(&mut vi, &s, vi.display.isosurfaces[0].level), "no change, no re-upload");
+        let same = vi.display.isosurfaces[0].level;
+        assert!(!set_volume_level(&mut vi, &s, same), "no change, no re-upload");
         assert!(!set_volume_level(&mut vi, &s, f32::NAN));
     }
 

@@ -51,7 +51,10 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
                     changed = true;
                 }
                 let mut sg = level::to_sigma(s.level, &v.stats);
-                if ui.add(egui::DragValue::new(&mut sg).speed(0.02).max_decimals(2).suffix(" σ")).on_hover_text("Level in standard deviations above the mean").changed()
+                if ui
+                    .add(egui::DragValue::new(&mut sg).speed(0.02).max_decimals(2).suffix(" σ"))
+                    .on_hover_text("Level in standard deviations above the mean")
+                    .changed()
                     && sg.is_finite()
                 {
                     s.level = level::from_sigma(sg, &v.stats);

@@ -10,8 +10,8 @@ use vrt_core::{Light, Material, RenderSettings, Scene};
 use vrt_gpu::AoMode;
 
 pub use super::present::Gpu;
-use crate::refine;
 use super::ViewerApp;
+use crate::refine;
 
 /// What the uploaded `PreparedScene` was built from; a difference triggers `prepare`.
 #[derive(Clone, PartialEq)]
@@ -301,8 +301,11 @@ impl ViewerApp {
         s.height = target.height;
         let ao_mode = if self.progressive { AoMode::Progressive { directions_per_frame: self.directions_per_frame.max(1) } } else { AoMode::Full };
         gpu.renderer.ao_mode = ao_mode;
-        // Timestamps make `render` wait for the GPU: only at rest, never while the camera moves.
-        gpu.renderer.timing = self.gpu_timing && gpu.renderer.has_timestamps() && !fast;
+        // Timestamps make `render` wait for the GPU, on this (the UI) thread: a full frame of
+        // seconds on a software rasteriser would hold the window that long. Only at rest and only
+        // on a shared device (the old behaviour); on an own device the frame time is the
+        // submit-to-display wall time (`FrameDone`), measured without waiting.
+        gpu.renderer.timing = self.gpu_timing && gpu.renderer.has_timestamps() && !fast && gpu.own.is_none();
         // Settings other than the resolution (which differs between the two targets).
         let key = RenderSettings { width: 0, height: 0, ..*s };
         let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || gpu.showing_fast != fast || resized;

@@ -46,21 +46,99 @@ pub struct Gpu {
     pub adapter: String,
     /// Shared device: wgpu errors raised outside any error scope (shown as messages).
     pub uncaptured: Arc<Mutex<Vec<String>>>,
-    /// Own device: the copy of the last frame on its way to egui.
-    copy: Option<PendingCopy>,
+    /// Own device: the thread that copies finished frames back for display.
+    copier: Option<Copier>,
     /// Own device: the egui textures the copies land in, full resolution and reduced.
     copy_textures: [Option<egui::TextureHandle>; 2],
 }
 
-/// A frame's image being copied to a mappable buffer (own device).
-struct PendingCopy {
-    buffer: wgpu::Buffer,
+/// A finished frame to copy back (own device).
+struct CopyJob {
+    image: wgpu::Texture,
     full: bool,
     scale: f32,
     size: [u32; 2],
-    bytes_per_row: u32,
     submitted: Instant,
-    mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
+}
+
+/// A frame's pixels, read back (premultiplied RGBA8, rows top to bottom, no padding).
+struct CopyDone {
+    full: bool,
+    scale: f32,
+    size: [u32; 2],
+    submitted: Instant,
+    pixels: Result<Vec<u8>, String>,
+}
+
+/// The copy-back thread of an own device. The copy runs off the UI thread because a software
+/// rasteriser executes it inside `Queue::submit`, after waiting for the compute frame that wrote
+/// the image (lavapipe: measured 1.8-1.9 s per submit for a 420x224 betaGal frame, i.e. the whole
+/// frame), and wgpu's device locks are held meanwhile: the UI thread leaves the renderer's device
+/// alone while a copy is on its way (`Gpu::poll`).
+struct Copier {
+    jobs: std::sync::mpsc::Sender<CopyJob>,
+    done: std::sync::mpsc::Receiver<CopyDone>,
+}
+
+impl Copier {
+    fn spawn(device: wgpu::Device, queue: wgpu::Queue, repaint: egui::Context) -> Result<Self, String> {
+        let (jobs, job_rx) = std::sync::mpsc::channel::<CopyJob>();
+        let (done_tx, done) = std::sync::mpsc::channel();
+        std::thread::Builder::new()
+            .name("vrt-frame-copy".into())
+            .spawn(move || {
+                // Ends when the Gpu (the job sender) goes, e.g. after a device loss.
+                for job in job_rx {
+                    let pixels = read_back(&device, &queue, &job.image, job.size);
+                    let d = CopyDone { full: job.full, scale: job.scale, size: job.size, submitted: job.submitted, pixels };
+                    if done_tx.send(d).is_err() {
+                        return;
+                    }
+                    repaint.request_repaint();
+                }
+            })
+            .map_err(|e| format!("cannot start the frame-copy thread: {e}"))?;
+        Ok(Self { jobs, done })
+    }
+}
+
+/// Copies `image` into a mappable buffer and reads it (blocking: runs on the copy thread).
+fn read_back(device: &wgpu::Device, queue: &wgpu::Queue, image: &wgpu::Texture, [w, h]: [u32; 2]) -> Result<Vec<u8>, String> {
+    let bytes_per_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("vrt-viewer frame copy"),
+        size: bytes_per_row as u64 * h as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt-viewer frame copy") });
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo { texture: image, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_row), rows_per_image: Some(h) },
+        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+    );
+    queue.submit([enc.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| format!("waiting for the frame copy: {e}"))?;
+    rx.recv().map_err(|e| e.to_string())?.map_err(|e| format!("the frame could not be read back for display: {e}"))?;
+    let pixels = {
+        let view = buffer.slice(..).get_mapped_range().map_err(|e| format!("the frame copy could not be read: {e:?}"))?;
+        let row = w as usize * 4;
+        let mut px = Vec::with_capacity(row * h as usize);
+        for y in 0..h as usize {
+            let start = y * bytes_per_row as usize;
+            px.extend_from_slice(&view[start..start + row]);
+        }
+        px
+    };
+    buffer.unmap();
+    Ok(pixels)
 }
 
 /// Builds a renderer on `device`; a shader the driver's compiler rejects must not take the
@@ -84,12 +162,13 @@ impl Gpu {
     pub fn new(render_state: egui_wgpu::RenderState, egui_ctx: egui::Context, own: bool) -> Result<Self, String> {
         let uncaptured = Arc::new(Mutex::new(Vec::new()));
         let lost = Arc::new(Mutex::new(None));
-        let (renderer, ctx, adapter) = if own {
+        let (renderer, ctx, adapter, copier) = if own {
             let (ctx, renderer, adapter) = open_own()?;
-            (renderer, Some(ctx), format!("{adapter} (own device)"))
+            let copier = Copier::spawn(ctx.device.clone(), ctx.queue.clone(), egui_ctx.clone())?;
+            (renderer, Some(ctx), format!("{adapter} (own device)"), Some(copier))
         } else {
             let renderer = new_renderer(&render_state.device, &render_state.queue)?;
-            (renderer, None, vrt_gpu::describe_adapter(&render_state.adapter.get_info()))
+            (renderer, None, vrt_gpu::describe_adapter(&render_state.adapter.get_info()), None)
         };
         // eframe's device: errors outside scopes become messages instead of panics, and a loss
         // is recorded (these replace the renderer's own record on a shared device).
@@ -121,7 +200,7 @@ impl Gpu {
             lost,
             adapter,
             uncaptured,
-            copy: None,
+            copier,
             copy_textures: [None, None],
         })
     }
@@ -154,6 +233,7 @@ impl Gpu {
     /// first frame of the new renderer lands. The caller uploads the scene again.
     pub fn restart(&mut self) -> Result<(), String> {
         let (ctx, renderer, adapter) = open_own()?;
+        let copier = Copier::spawn(ctx.device.clone(), ctx.queue.clone(), self.egui_ctx.clone())?;
         if self.own.is_none() {
             // The view sampled the old targets' images directly: those textures go.
             let mut r = self.render_state.renderer.write();
@@ -161,7 +241,8 @@ impl Gpu {
                 r.free_texture(&id);
             }
         }
-        self.copy = None;
+        // The old copy thread ends with its channel; a copy still on its way is dropped.
+        self.copier = Some(copier);
         self.target = None;
         self.fast = None;
         self.texture = None;
@@ -215,61 +296,27 @@ impl Gpu {
         Ok(())
     }
 
-    /// Own device: copies the target's image into a mappable buffer and starts mapping it.
+    /// Own device: hands the target's image to the copy thread.
     fn start_copy(&mut self, submitted: Instant, full: bool, scale: f32) -> Result<(), String> {
         let t = if full { self.target.as_ref() } else { self.fast.as_ref().map(|f| &f.0) }.ok_or("no target to copy")?;
-        let (w, h) = (t.width, t.height);
-        let bytes_per_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let size = bytes_per_row as u64 * h as u64;
-        let device = self.renderer.device();
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vrt-viewer frame copy"),
-            size,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt-viewer frame copy") });
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture: &t.image, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            wgpu::TexelCopyBufferInfo { buffer: &buffer, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_row), rows_per_image: Some(h) } },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-        );
-        self.renderer.queue().submit([enc.finish()]);
-        let mapped = Arc::new(Mutex::new(None));
-        let slot = mapped.clone();
-        let ctx = self.egui_ctx.clone();
-        buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            if let Ok(mut s) = slot.lock() {
-                *s = Some(r);
-            }
-            ctx.request_repaint();
-        });
+        let job = CopyJob { image: t.image.clone(), full, scale, size: [t.width, t.height], submitted };
+        self.copier.as_ref().ok_or("no frame-copy thread")?.jobs.send(job).map_err(|_| "the frame-copy thread has ended".to_string())?;
         self.busy.store(true, Ordering::Release);
-        self.copy = Some(PendingCopy { buffer, full, scale, size: [w, h], bytes_per_row, submitted, mapped });
         Ok(())
     }
 
-    /// Runs the device's completion callbacks without blocking; on an own device, moves a copy
-    /// that has landed into its egui texture (the view shows it from then on).
+    /// Shared device: runs the queue's completion callbacks without blocking. Own device: moves
+    /// a copy that has landed into its egui texture (the view shows it from then on); while a
+    /// copy is on its way the renderer's device is left alone (see `Copier`).
     pub fn poll(&mut self) -> Result<(), String> {
-        let _ = self.renderer.device().poll(wgpu::PollType::Poll);
-        let Some(c) = &self.copy else { return Ok(()) };
-        let Some(r) = c.mapped.lock().ok().and_then(|mut m| m.take()) else { return Ok(()) };
-        let c = self.copy.take().expect("checked");
-        self.busy.store(false, Ordering::Release);
-        r.map_err(|e| format!("the frame could not be read back for display: {e}"))?;
-        let [w, h] = c.size;
-        let pixels = {
-            let view = c.buffer.slice(..).get_mapped_range().map_err(|e| format!("the frame copy could not be read: {e:?}"))?;
-            let row = w as usize * 4;
-            let mut px = Vec::with_capacity(row * h as usize);
-            for y in 0..h as usize {
-                let start = y * c.bytes_per_row as usize;
-                px.extend_from_slice(&view[start..start + row]);
-            }
-            px
+        let Some(copier) = &self.copier else {
+            let _ = self.renderer.device().poll(wgpu::PollType::Poll);
+            return Ok(());
         };
-        c.buffer.unmap();
+        let Ok(c) = copier.done.try_recv() else { return Ok(()) };
+        self.busy.store(false, Ordering::Release);
+        let pixels = c.pixels?;
+        let [w, h] = c.size;
         // The image holds what the view sampled on a shared device: premultiplied 8-bit RGBA.
         let image = egui::ColorImage::from_rgba_premultiplied([w as usize, h as usize], &pixels);
         if let Some(t) = &mut self.copy_textures[usize::from(!c.full)] {
