@@ -49,9 +49,23 @@ impl ViewerApp {
     /// opened, nothing renders until "Restart renderer" (viewport) succeeds; the scene can still
     /// be saved.
     pub(crate) fn handle_device_loss(&mut self) {
+        if self.device_lost {
+            return;
+        }
         let Some(why) = self.gpu.as_ref().and_then(|g| g.take_loss()) else { return };
-        self.error(format!("the GPU device was lost ({why}); restarting the renderer on a new device"));
         self.device_lost = true;
+        // A device lost again right after a restart (a frame that hangs the GPU every time)
+        // must not restart in a loop: then only the button restarts.
+        let now = Instant::now();
+        let recent = self.last_auto_restart.is_some_and(|t| now.duration_since(t).as_secs_f64() < AUTO_RESTART_MIN_S);
+        if recent {
+            let msg = format!("the GPU device was lost again ({why}) within {AUTO_RESTART_MIN_S} s of a restart. The scene is kept in memory (Save scene works); press \"Restart renderer\" to try again");
+            self.gpu_error = Some(msg.clone());
+            self.render_error(msg);
+            return;
+        }
+        self.last_auto_restart = Some(now);
+        self.error(format!("the GPU device was lost ({why}); restarting the renderer on a new device"));
         self.restart_renderer();
     }
 
@@ -358,12 +372,14 @@ impl ViewerApp {
             self.scene.settings.ao.enabled && self.progressive && gpu.and_then(|g| g.target.as_ref()).is_some_and(|t| t.accumulated < self.max_accumulation);
         let busy = gpu.is_some_and(|g| g.busy.load(Ordering::Acquire));
         let refine = gpu.is_some_and(|g| g.showing_fast);
+        if busy {
+            // Poll for the end of the GPU frame without spinning: input still repaints at once,
+            // but on a software rasteriser every idle egui frame takes CPU from the frame being
+            // rendered (tests under load took minutes with the UI redrawing at 40 fps).
+            return Some(std::time::Duration::from_millis(BUSY_POLL_MS));
+        }
         if self.continuous || accumulating || self.loader.busy() || self.script.is_some() {
             return Some(std::time::Duration::ZERO);
-        }
-        if busy {
-            // Poll for the end of the GPU frame without spinning (the UI still redraws meanwhile).
-            return Some(std::time::Duration::from_millis(15));
         }
         if refine {
             // The full-resolution frame follows once the camera has rested for REST_MS.
@@ -373,6 +389,13 @@ impl ViewerApp {
         None
     }
 }
+
+/// A device lost again within this many seconds of an automatic restart is not restarted
+/// automatically.
+const AUTO_RESTART_MIN_S: f64 = 10.0;
+
+/// While a frame is on the GPU, the UI looks for its end this often (ms).
+const BUSY_POLL_MS: u64 = 50;
 
 /// The camera counts as resting this long (ms) after its last change.
 pub const REST_MS: f64 = 250.0;

@@ -168,8 +168,10 @@ pub struct ViewerApp {
     /// The device was lost and no new one could be opened yet: nothing renders until
     /// "Restart renderer" succeeds (see `handle_device_loss`).
     pub device_lost: bool,
-    /// Renderer restarts after a device loss (or by the button).
+    /// Renderer restarts after a device loss (or by the button), and when the last automatic
+    /// one was.
     pub device_restarts: u64,
+    pub(crate) last_auto_restart: Option<Instant>,
     /// Why the last opened volume shows as it does (`AutoRepresentation::reason`; status bar).
     pub first_picture_note: Option<String>,
     /// Short confirmations shown over the view (text, shown until).
@@ -277,6 +279,7 @@ impl ViewerApp {
             tolerant_clicks: true,
             device_lost: false,
             device_restarts: 0,
+            last_auto_restart: None,
             frame_log: std::env::var_os("VRT_VIEWER_FRAME_LOG").is_some_and(|v| !v.is_empty() && v != "0"),
             first_picture_note: None,
             toasts: Vec::new(),
