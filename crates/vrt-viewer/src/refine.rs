@@ -2,9 +2,11 @@
 //!
 //! While the camera moves, frames render at the largest step of [`LADDER`] whose predicted time
 //! fits [`MOVING_BUDGET_MS`] (at least the smallest). Once it rests, the picture climbs the
-//! ladder to full resolution, one submitted frame per step, skipping every step below the
-//! largest one predicted to fit [`REST_STEP_BUDGET_MS`]: a fast GPU goes straight to full
-//! resolution, a software rasteriser shows 1/2 first and then the full frame. Any camera change
+//! ladder to full resolution, one submitted frame per step: the next step is the largest one
+//! predicted to fit [`REST_STEP_BUDGET_MS`], and when none fits, the full frame. So a fast GPU
+//! goes straight to full resolution, a middling one (full frame 250 ms to 1 s) shows 1/2 first,
+//! and a software rasteriser (full frame of seconds) goes from the moving 1/4 to the full frame,
+//! as an intermediate 1/2 frame of half a second or more would only delay it. Any camera change
 //! starts over from the moving step, so the steps not yet submitted are cancelled; a step that
 //! is already on the GPU runs to its end (wgpu cannot cancel submitted work), on the renderer's
 //! own device, where it does not hold up the window (`state::present`).
@@ -17,8 +19,8 @@ pub const LADDER: [f32; 3] = [0.25, 0.5, 1.0];
 
 /// While the camera moves, frames should take at most this long (ms).
 pub const MOVING_BUDGET_MS: f64 = 50.0;
-/// At rest, steps predicted to fit this (ms) are not worth showing first: the ladder skips to
-/// the largest of them.
+/// At rest, the next step is the largest one predicted to fit this (ms); when none does, the
+/// full frame.
 pub const REST_STEP_BUDGET_MS: f64 = 250.0;
 
 /// The last measured frame times (submit to completion, ms).
@@ -51,13 +53,10 @@ pub fn moving_scale(m: &Measured) -> f32 {
 /// current camera (`None`: nothing yet); `None` when the full-resolution frame is done.
 pub fn rest_scale(rendered: Option<f32>, m: &Measured) -> Option<f32> {
     let above: Vec<f32> = LADDER.iter().copied().filter(|&s| rendered.is_none_or(|r| s > r + 1e-3)).collect();
-    let first = *above.first()?;
-    // Nothing measured yet (the first frames after loading): the full frame.
-    if m.predict(1.0).is_none() {
-        return Some(1.0);
-    }
-    // The largest step that fits the budget, else the next step up: every step makes progress.
-    Some(above.iter().rev().copied().find(|&s| m.predict(s).is_some_and(|ms| ms <= REST_STEP_BUDGET_MS)).unwrap_or(first))
+    above.first()?;
+    // The largest step predicted to fit the budget, else (nothing fits, or nothing was measured
+    // yet) the full frame: an intermediate step is only worth it when it comes quickly.
+    Some(above.iter().rev().copied().find(|&s| m.predict(s).is_some_and(|ms| ms <= REST_STEP_BUDGET_MS)).unwrap_or(1.0))
 }
 
 #[cfg(test)]
@@ -78,8 +77,9 @@ mod tests {
     }
 
     #[test]
-    fn a_slow_gpu_climbs_the_ladder_one_step_at_a_time() {
-        // lavapipe-like: a full frame of 2 s, so 1/2 takes about 500 ms and 1/4 about 125 ms.
+    fn a_slow_gpu_goes_from_the_moving_step_to_the_full_frame() {
+        // lavapipe-like: a full frame of 2 s, so 1/2 takes about 500 ms and 1/4 about 125 ms:
+        // no intermediate step fits 250 ms.
         let m = full(2000.0);
         assert_eq!(moving_scale(&m), 0.25);
         let mut shown = Some(moving_scale(&m));
@@ -89,12 +89,12 @@ mod tests {
             shown = Some(s);
             assert!(steps.len() < 5, "the ladder does not end: {steps:?}");
         }
-        assert_eq!(steps, vec![0.5, 1.0]);
+        assert_eq!(steps, vec![1.0]);
     }
 
     #[test]
     fn a_medium_gpu_skips_steps_that_fit_the_budget() {
-        // Full 600 ms: 1/2 (150 ms) fits the rest budget, so from nothing it goes 1/2 then full;
+        // Full 600 ms: 1/2 (150 ms) fits the rest budget, so it shows 1/2, then the full frame;
         // moving it renders 1/4 (37.5 ms fits 50 ms).
         let m = full(600.0);
         assert_eq!(moving_scale(&m), 0.25);
