@@ -13,7 +13,8 @@
 //!                        # level F | level-sigma F | level-width F (volume instance 0's
 //!                        # level slider: its first isosurface's level when it shows
 //!                        # isosurfaces, else the transfer function), dvr on|off, lit on|off,
-//!                        # iso-opacity F (volume instance 0),
+//!                        # iso on|off (off: DVR with the density preset), iso-opacity F
+//!                        # (volume instance 0),
 //!                        # mesh-scale F (multiplies mesh instance 0's size about its centre),
 //!                        # reduce-while-moving on|off, gpu-timing on|off, tolerant-clicks on|off,
 //!                        # debug-long-frame MS (the next rendered frame takes MS longer),

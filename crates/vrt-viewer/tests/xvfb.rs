@@ -326,11 +326,14 @@ fn objects_of_very_different_sizes_can_each_be_framed() {
     let dir = out_dir("scales");
     let (vol, mesh) = (dir.join("frame-volume.png"), dir.join("frame-mesh.png"));
     let script = format!(
-        "wait-loaded; set mesh-scale 0.02; frames 1; expect size-warning on; frame volume 0; frames 1; screenshot {}; frame mesh 0; frames 1; screenshot {}; exit",
+        "wait-loaded; set iso off; set mesh-scale 0.02; frames 1; expect size-warning on; frame volume 0; frames 1; screenshot {}; frame mesh 0; frames 1; screenshot {}; exit",
         vol.display(),
         mesh.display()
     );
     // The cow (about 2.6 units) scaled by 0.02 next to betaGal's 354 A box: about 12,000x.
+    // betaGal as DVR with the density preset (`set iso off`): with its first picture, the 1%
+    // isosurface, the frame with the camera on the tiny cow took 150 s on lavapipe (the
+    // renderer's iso march in that view; reported, not the viewer's concern here: framing).
     let log = run_viewer(&dir, "scales", &["--size", "420x300", &data("betaGal.mrc"), &data("meshes/spot_triangulated.obj"), "--test-script", &script]);
     assert!(log.contains("size warning"), "the object list did not warn about the sizes");
     let bg = background();

@@ -372,11 +372,14 @@ impl ViewerApp {
             self.scene.settings.ao.enabled && self.progressive && gpu.and_then(|g| g.target.as_ref()).is_some_and(|t| t.accumulated < self.max_accumulation);
         let busy = gpu.is_some_and(|g| g.busy.load(Ordering::Acquire));
         let refine = gpu.is_some_and(|g| g.showing_fast);
-        if busy {
-            // Poll for the end of the GPU frame without spinning: input still repaints at once,
-            // but on a software rasteriser every idle egui frame takes CPU from the frame being
-            // rendered (tests under load took minutes with the UI redrawing at 40 fps).
-            return Some(std::time::Duration::from_millis(BUSY_POLL_MS));
+        if busy && self.input_queue.is_empty() {
+            // No redraws while a frame is on the GPU unless something asks for one: input
+            // repaints at once, and on an own device the copy thread asks when the frame lands
+            // (the long poll is only a fallback). On lavapipe every egui frame drawn meanwhile
+            // competes with the compute frame for the same rasteriser threads: redrawing every
+            // 50 ms, the Xvfb test of two objects 12,000x apart took over 150 s instead of 8 s.
+            let own = gpu.is_some_and(|g| g.own.is_some());
+            return Some(std::time::Duration::from_millis(if own { BUSY_FALLBACK_MS } else { BUSY_POLL_MS }));
         }
         if self.continuous || accumulating || self.loader.busy() || self.script.is_some() {
             return Some(std::time::Duration::ZERO);
@@ -394,8 +397,10 @@ impl ViewerApp {
 /// automatically.
 const AUTO_RESTART_MIN_S: f64 = 10.0;
 
-/// While a frame is on the GPU, the UI looks for its end this often (ms).
+/// While a frame is on eframe's device, the UI polls for its end this often (ms); on an own
+/// device the frame's copy asks for a redraw when it lands, and the UI looks only this often.
 const BUSY_POLL_MS: u64 = 50;
+const BUSY_FALLBACK_MS: u64 = 1000;
 
 /// The camera counts as resting this long (ms) after its last change.
 pub const REST_MS: f64 = 250.0;

@@ -106,6 +106,24 @@ impl ViewerApp {
                     vi.display.lit = v;
                 }
             }
+            "iso" => {
+                // `off`: volume instance 0 as DVR with the density preset (what the viewer showed
+                // for a map before the first-picture rule); `on`: its isosurface at the 1% level.
+                let v = on()?;
+                let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
+                let vol = &self.scene.volumes[vi.volume];
+                if v {
+                    if vi.display.isosurfaces.is_empty() {
+                        let q = vrt_core::first_picture::Quantiles::new(vol);
+                        let l = vrt_core::first_picture::enclosing_level(vol, &q, vrt_core::first_picture::ENCLOSED_FRACTION);
+                        vi.display.isosurfaces.push(vrt_core::Isosurface::new(l));
+                    }
+                } else {
+                    vi.display.isosurfaces.clear();
+                    vi.display.dvr = true;
+                    vi.transfer = vrt_core::TransferFunction::preset(vrt_core::Preset::Density, &vol.stats);
+                }
+            }
             "iso-opacity" => {
                 let v = num()?;
                 let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
