@@ -57,6 +57,14 @@ pub fn with_sidecars(scene: &Scene, scene_path: &Path, in_memory_volumes: &[usiz
         let shift = Mat4::from_translation(v.origin);
         v.origin = Vec3::ZERO;
         v.format = format!("raw {}, little-endian, 0-byte header", v.data.voxel_type().name());
+        // What the scene file records to read it back.
+        v.file_format = vrt_core::VolumeFileFormat::Raw(vrt_core::io::RawSpec {
+            dims: v.dims,
+            voxel_type: v.data.voxel_type(),
+            big_endian: false,
+            header_bytes: 0,
+            spacing: [a.x_axis.x, a.y_axis.y, a.z_axis.z],
+        });
         v.source = Some(path);
         for vi in out.volume_instances.iter_mut().filter(|vi| vi.volume == i) {
             vi.transform *= shift;
