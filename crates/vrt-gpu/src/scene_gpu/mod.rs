@@ -846,7 +846,10 @@ impl PreparedScene {
 
 /// Materials (each mesh's, instance overrides, molecule representations), the surface instance
 /// array (mesh instances, then molecule instances) and per-triangle normals and material.
-fn surface_records(scene: &Scene, accel: &SceneAccel) -> Result<(Vec<GpuMaterial>, Vec<vrt_core::accel::GpuInstance>, Vec<[u32; 4]>), GpuError> {
+/// Materials, surface instances and per-triangle attributes (see [`surface_records`]).
+type SurfaceRecords = (Vec<GpuMaterial>, Vec<vrt_core::accel::GpuInstance>, Vec<[u32; 4]>);
+
+fn surface_records(scene: &Scene, accel: &SceneAccel) -> Result<SurfaceRecords, GpuError> {
     let mut materials = Vec::new();
     let mut mat_base = Vec::new();
     for m in &scene.meshes {

@@ -116,7 +116,8 @@ impl ViewerApp {
         if needs_prepare {
             let failed_before = self.prepare_failed.as_ref().is_some_and(|(s, g)| *g == self.generation && *s == vrt_gpu::SceneSnapshot::of(&self.scene));
             // Slow uploads wait for the end of a slider drag.
-            if !failed_before && !(pointer_down && self.stats.last_prepare_ms > 60.0) {
+            let wait_for_drag = pointer_down && self.stats.last_prepare_ms > 60.0;
+            if !(failed_before || wait_for_drag) {
                 if let Err(e) = self.prepare_now() {
                     self.error(format!("cannot upload the scene: {e}"));
                 }
