@@ -247,9 +247,9 @@ impl Renderer {
                 .filter(|&k| {
                     let st = &prepared.volumes.states[k];
                     let r = st.iso_first as usize..(st.iso_first + st.iso_count) as usize;
-                    st.iso_count > 0
-                        && prepared.volumes.isos.get(r.clone()).map(|l| l.iter().map(|x| x.texel).collect::<Vec<_>>())
-                            != isos.get(r).map(|l| l.iter().map(|x| x.texel).collect::<Vec<_>>())
+                    // The cells depend on the levels only (not on colours or opacities); the
+                    // number of levels per instance is unchanged (else the scene was prepared again).
+                    st.iso_count > 0 && !prepared.volumes.isos[r.clone()].iter().zip(&isos[r]).all(|(a, b)| a.texel == b.texel)
                 })
                 .collect();
             prepared.volumes.isos = isos;
@@ -271,8 +271,8 @@ impl Renderer {
             self.queue.write_buffer(&prepared.volumes.clip_buffer, 0, bytemuck::cast_slice(&prepared.volumes.clips));
             writes.push(GpuWrite::Clips);
         }
-        let lights: Vec<_> = scene.lights.iter().map(crate::scene_gpu::light_gpu).collect();
-        if lights != prepared.lights.lights {
+        let held = &prepared.lights.lights;
+        if held.len() != scene.lights.len() || held.iter().zip(&scene.lights).any(|(g, l)| *g != crate::scene_gpu::light_gpu(l)) {
             self.set_lights(prepared, &scene.lights)?;
             writes.push(GpuWrite::Lights);
         }

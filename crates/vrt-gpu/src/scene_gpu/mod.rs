@@ -247,16 +247,7 @@ impl VolumeAtlas {
         let bytes = ax as u64 * ay as u64 * az as u64 * texel;
         let voxel_bytes: u64 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).map(|(v, _)| v.voxel_count() * texel).sum();
         let scope = ErrorScope::push(device);
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("volume atlas"),
-            size: wgpu::Extent3d { width: ax, height: ay, depth_or_array_layers: az },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let texture = texture_3d(device, "volume atlas", [ax, ay, az], format, wgpu::TextureUsages::empty());
         for (i, v) in scene.volumes.iter().enumerate() {
             let Some(slot) = slots[i] else { continue };
             let bytes: Vec<u8> = match (&v.data, all_u8) {
@@ -424,6 +415,20 @@ impl AoAtlas {
     }
 }
 
+/// A sampled 3D texture written by copies (`extra`: further usages).
+fn texture_3d(device: &wgpu::Device, label: &str, size: [u32; 3], format: wgpu::TextureFormat, extra: wgpu::TextureUsages) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | extra,
+        view_formats: &[],
+    })
+}
+
 /// Surfaces: the BVH, triangles, instances, molecule primitives and the materials.
 pub struct SurfaceData {
     pub nodes: wgpu::Buffer,
@@ -515,31 +520,57 @@ fn data_identity(d: &VoxelData) -> (usize, usize) {
     }
 }
 
+type VolumeKey = (usize, usize, [u32; 3], Vec3, Mat3);
+type MeshKey = (usize, usize, usize, usize);
+
+fn volume_key(v: &Volume) -> VolumeKey {
+    let (p, n) = data_identity(&v.data);
+    (p, n, v.dims, v.origin, v.axes)
+}
+fn mesh_key(m: &vrt_core::Mesh) -> MeshKey {
+    (m.positions.as_ptr() as usize, m.positions.len(), m.indices.as_ptr() as usize, m.indices.len())
+}
+fn molecule_key(m: &vrt_core::Molecule) -> (usize, usize, usize, usize) {
+    (m.atoms.as_ptr() as usize, m.atoms.len(), m.bonds.as_ptr() as usize, m.bonds.len())
+}
+fn volume_instance_key(v: &vrt_core::VolumeInstance) -> (usize, bool, Mat4, usize, usize) {
+    (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), crate::clip::half_space_count(&v.display))
+}
+fn mesh_instance_key(m: &vrt_core::MeshInstance) -> (usize, bool, Mat4, Option<vrt_core::Material>) {
+    (m.mesh, m.visible, m.transform, m.material_override)
+}
+
+/// Element-wise equality of a snapshot's list with the keys of a scene's list.
+fn same<T, K: PartialEq>(snap: &[K], items: &[T], key: impl Fn(&T) -> K) -> bool {
+    snap.len() == items.len() && snap.iter().zip(items).all(|(k, t)| *k == key(t))
+}
+
 impl SceneSnapshot {
     pub fn of(scene: &Scene) -> Self {
         Self {
-            volumes: scene
-                .volumes
-                .iter()
-                .map(|v| {
-                    let (p, n) = data_identity(&v.data);
-                    (p, n, v.dims, v.origin, v.axes)
-                })
-                .collect(),
+            volumes: scene.volumes.iter().map(volume_key).collect(),
             meshes: scene
                 .meshes
                 .iter()
                 .map(|m| (m.positions.as_ptr() as usize, m.positions.len(), m.indices.as_ptr() as usize, m.indices.len(), m.materials.clone()))
                 .collect(),
-            molecules: scene.molecules.iter().map(|m| (m.atoms.as_ptr() as usize, m.atoms.len(), m.bonds.as_ptr() as usize, m.bonds.len())).collect(),
-            volume_instances: scene
-                .volume_instances
-                .iter()
-                .map(|v| (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), crate::clip::half_space_count(&v.display)))
-                .collect(),
-            mesh_instances: scene.mesh_instances.iter().map(|m| (m.mesh, m.visible, m.transform, m.material_override)).collect(),
+            molecules: scene.molecules.iter().map(molecule_key).collect(),
+            volume_instances: scene.volume_instances.iter().map(volume_instance_key).collect(),
+            mesh_instances: scene.mesh_instances.iter().map(mesh_instance_key).collect(),
             molecule_instances: scene.molecule_instances.clone(),
         }
+    }
+
+    /// Whether `scene` has this structure (the same as `*self == SceneSnapshot::of(scene)`,
+    /// without building a snapshot: the viewer asks every frame).
+    pub fn matches(&self, scene: &Scene) -> bool {
+        same(&self.volumes, &scene.volumes, volume_key)
+            && self.meshes.len() == scene.meshes.len()
+            && self.meshes.iter().zip(&scene.meshes).all(|(k, m)| (k.0, k.1, k.2, k.3) == mesh_key(m) && k.4 == m.materials)
+            && same(&self.molecules, &scene.molecules, molecule_key)
+            && same(&self.volume_instances, &scene.volume_instances, volume_instance_key)
+            && same(&self.mesh_instances, &scene.mesh_instances, mesh_instance_key)
+            && self.molecule_instances == scene.molecule_instances
     }
 }
 
@@ -569,7 +600,7 @@ impl PreparedScene {
         let accel = SceneAccel::build(scene)?;
         let (mut materials, mesh_instances, tri_attrs) = surface_records(scene, &accel)?;
         let base_materials = materials.len();
-        check_surface_sizes(&limits, &accel, mesh_instances.len())?;
+        check_surface_sizes(&limits, &accel, mesh_instances.len(), tri_attrs.len())?;
         let atlas = VolumeAtlas::new(device, queue, scene, &limits)?;
 
         // Per-volume macrocell grids (texel ranges computed on the GPU below).
@@ -639,7 +670,6 @@ impl PreparedScene {
         crate::gpu_error::check_buffer_sizes(
             &limits,
             &[
-                ("triangle attributes", (tri_attrs.len() * 16) as u64, "use a smaller mesh"),
                 ("volume instances", (accel.volume_instances.len() * std::mem::size_of::<vrt_core::accel::GpuInstance>()) as u64, "use fewer volume instances"),
                 ("materials", (materials.len() * std::mem::size_of::<GpuMaterial>()) as u64, "use fewer materials"),
                 ("volume info", (infos.len() * std::mem::size_of::<GpuVolumeInfo>()) as u64, "use fewer volume instances"),
@@ -649,16 +679,8 @@ impl PreparedScene {
             ],
         )?;
         let scope = ErrorScope::push(device);
-        let ao_texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("ao atlas"),
-            size: wgpu::Extent3d { width: bx, height: by, depth_or_array_layers: bz },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::R8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        // COPY_SRC: tests read the occlusion back.
+        let ao_texture = texture_3d(device, "ao atlas", ao_size, wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::COPY_SRC);
         let ao =
             AoAtlas { view: ao_texture.create_view(&Default::default()), texture: ao_texture, size: ao_size, built: Cell::new(None), generation: Cell::new(0) };
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -794,7 +816,7 @@ impl PreparedScene {
     /// rewrite in place (its structure, more lights than there is room for, or AO turned on
     /// for a scene prepared without it).
     pub fn needs_prepare(&self, scene: &Scene) -> bool {
-        (scene.settings.ao.enabled && !self.ao_allocated()) || scene.lights.len() > self.lights.capacity || SceneSnapshot::of(scene) != self.snapshot
+        (scene.settings.ao.enabled && !self.ao_allocated()) || scene.lights.len() > self.lights.capacity || !self.snapshot.matches(scene)
     }
     /// Whether the scene was prepared with AO on (it holds an AO atlas, possibly empty).
     fn ao_allocated(&self) -> bool {
@@ -893,21 +915,19 @@ fn surface_records(scene: &Scene, accel: &SceneAccel) -> Result<SurfaceRecords, 
     Ok((materials, instances, tri_attrs))
 }
 
-fn check_surface_sizes(limits: &wgpu::Limits, accel: &SceneAccel, instances: usize) -> Result<(), GpuError> {
-    let max_buf = limits.max_storage_buffer_binding_size;
-    for (what, bytes) in [
-        ("BVH nodes", (accel.nodes.len() * 80) as u64),
-        ("triangles", (accel.triangles.len() * 48) as u64),
-        ("molecule spheres", (accel.spheres.len() * 32) as u64),
-        ("molecule cylinders", (accel.cylinders.len() * 48) as u64),
-        ("molecule primitive references", (accel.prim_refs.len() * 4) as u64),
-        ("surface instances", (instances * 112) as u64),
-    ] {
-        if bytes > max_buf {
-            return Err(GpuError::Limits(format!(
-                "{what} need {bytes} bytes but this GPU binds at most {max_buf} bytes per storage buffer; use a smaller mesh or molecule"
-            )));
-        }
-    }
-    Ok(())
+/// The surface buffers against the binding limit, before anything large is allocated.
+fn check_surface_sizes(limits: &wgpu::Limits, accel: &SceneAccel, instances: usize, tri_attrs: usize) -> Result<(), GpuError> {
+    use std::mem::size_of;
+    crate::gpu_error::check_buffer_sizes(
+        limits,
+        &[
+            ("BVH nodes", (accel.nodes.len() * 80) as u64, "use a smaller mesh or molecule, or fewer instances"),
+            ("triangles", (accel.triangles.len() * size_of::<vrt_core::accel::GpuTriangle>()) as u64, "use a smaller mesh"),
+            ("triangle attributes", (tri_attrs * 16) as u64, "use a smaller mesh"),
+            ("molecule spheres", (accel.spheres.len() * size_of::<vrt_core::accel::GpuSphere>()) as u64, "use a smaller molecule or representation"),
+            ("molecule cylinders", (accel.cylinders.len() * size_of::<vrt_core::accel::GpuCylinder>()) as u64, "use a smaller molecule or representation"),
+            ("molecule primitive references", (accel.prim_refs.len() * 4) as u64, "use a smaller molecule"),
+            ("surface instances", (instances * size_of::<vrt_core::accel::GpuInstance>()) as u64, "use fewer mesh or molecule instances"),
+        ],
+    )
 }

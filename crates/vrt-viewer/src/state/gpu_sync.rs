@@ -114,7 +114,7 @@ impl ViewerApp {
         let gpu = self.gpu.as_ref().expect("gpu");
         let needs_prepare = self.prepared.as_ref().is_none_or(|p| p.needs_prepare(&self.scene));
         if needs_prepare {
-            let failed_before = self.prepare_failed.as_ref().is_some_and(|(s, g)| *g == self.generation && *s == vrt_gpu::SceneSnapshot::of(&self.scene));
+            let failed_before = self.prepare_failed.as_ref().is_some_and(|(s, g)| *g == self.generation && s.matches(&self.scene));
             // Slow uploads wait for the end of a slider drag.
             let wait_for_drag = pointer_down && self.stats.last_prepare_ms > 60.0;
             if !(failed_before || wait_for_drag) {
