@@ -194,51 +194,49 @@ pub fn shared_constants() -> Vec<SharedConst> {
     c
 }
 
+/// Applies a generic function to every shared struct type, in prelude order (the one list).
+macro_rules! each_shared_struct {
+    ($f:ident) => {{
+        use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
+        use $crate::passes::{ao_volume::AoJob, macrocells::MacrocellJob};
+        vec![
+            $f::<GpuFrame>(),
+            $f::<GpuMaterial>(),
+            $f::<GpuLight>(),
+            $f::<GpuVolumeInfo>(),
+            $f::<GpuIsoLevel>(),
+            $f::<GpuTriangle>(),
+            $f::<GpuInstance>(),
+            $f::<GpuSphere>(),
+            $f::<GpuCylinder>(),
+            $f::<MacrocellJob>(),
+            $f::<AoJob>(),
+        ]
+    }};
+}
+
 /// The WGSL declarations of every shared struct and constant: the generated `gen/shared.wgsl`.
 pub fn wgsl_prelude() -> String {
-    use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
+    fn decl<T: GpuStruct>() -> String {
+        T::wgsl()
+    }
     let mut s = String::from("// Generated from the Rust definitions in crates/vrt-gpu/src/layout.rs and vrt_core::accel; do not edit.\n\n");
     for c in shared_constants() {
         s.push_str(&c.wgsl());
     }
-    for decl in [
-        GpuFrame::wgsl(),
-        GpuMaterial::wgsl(),
-        GpuLight::wgsl(),
-        GpuVolumeInfo::wgsl(),
-        GpuIsoLevel::wgsl(),
-        GpuTriangle::wgsl(),
-        GpuInstance::wgsl(),
-        GpuSphere::wgsl(),
-        GpuCylinder::wgsl(),
-        crate::passes::macrocells::MacrocellJob::wgsl(),
-        crate::passes::ao_volume::AoJob::wgsl(),
-    ] {
+    for d in each_shared_struct!(decl) {
         s.push('\n');
-        s.push_str(&decl);
+        s.push_str(&d);
     }
     s
 }
 
 /// Name, WGSL name and Rust members of every shared struct (for the layout test).
 pub fn shared_structs() -> Vec<(&'static str, Vec<vrt_core::gpu_layout::Member>, usize)> {
-    use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-    fn e<T: GpuStruct>() -> (&'static str, Vec<vrt_core::gpu_layout::Member>, usize) {
+    fn entry<T: GpuStruct>() -> (&'static str, Vec<vrt_core::gpu_layout::Member>, usize) {
         (T::WGSL_NAME, T::members(), std::mem::size_of::<T>())
     }
-    vec![
-        e::<GpuFrame>(),
-        e::<GpuMaterial>(),
-        e::<GpuLight>(),
-        e::<GpuVolumeInfo>(),
-        e::<GpuIsoLevel>(),
-        e::<GpuTriangle>(),
-        e::<GpuInstance>(),
-        e::<GpuSphere>(),
-        e::<GpuCylinder>(),
-        e::<crate::passes::macrocells::MacrocellJob>(),
-        e::<crate::passes::ao_volume::AoJob>(),
-    ]
+    each_shared_struct!(entry)
 }
 
 /// Compares every shared struct's Rust layout with the layout naga computes for its WGSL
