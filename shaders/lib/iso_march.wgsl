@@ -109,15 +109,16 @@ fn iso_opacity(k: u32) -> f32 {
     return select(1.0, materials[isos[k].material].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
-// march_one for an instance with isosurfaces or lit DVR: the same walk and DVR composite, plus
-// the crossing test at step ends and the lighting of samples. Stops at the first crossing with
+// march_one for an instance with isosurfaces, lit DVR or self-shadowing: the same walk and DVR
+// composite, plus the crossing test at step ends and the shading of samples. Stops at the first crossing with
 // st.iso_* set (st.iso_t < INF).
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.early_termination;
     let vi = volumes[iv.vol];
     let dvr = vi.dvr != 0u;
-    let lit = vi.lit != 0u;
+    // Lit DVR or self-shadowing: the samples are shaded (shade_sample).
+    let shade = vi.lit != 0u || vi.shadow_slot != NONE;
     let has_iso = vi.iso_count > 0u;
     let inst = volume_instances[iv.slot];
     let tol = ISO_TOL / vi.inv_reference_length;
@@ -171,8 +172,8 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                 samples += 1u;
                 if smp.sigma > 0.0 {
                     var rgb = smp.rgb;
-                    if lit {
-                        rgb = lit_sample_color(vi, inst, p, rgb, wo + wd * tm, wd);
+                    if shade {
+                        rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
                     }
                     let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
                     let alpha = 1.0 - exp(-smp.sigma * (best.x - w.t));
@@ -194,8 +195,8 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             samples += 1u;
             if smp.sigma > 0.0 {
                 var rgb = smp.rgb;
-                if lit {
-                    rgb = lit_sample_color(vi, inst, p, rgb, wo + wd * tm, wd);
+                if shade {
+                    rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
                 }
                 let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
                 let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));

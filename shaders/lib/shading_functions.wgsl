@@ -96,6 +96,27 @@ fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
     return trace_surfaces(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
 }
 
+// Transmittance from world point p towards light i, for volume self-shadowing: through every
+// volume (always) and, with shadows on, the surfaces.
+fn light_transmittance(p: vec3<f32>, i: u32) -> f32 {
+    let l = lights[i];
+    var ldir = l.position;
+    var ldist = INF;
+    if l.kind != LIGHT_DIRECTIONAL {
+        let dl = l.position - p;
+        ldist = length(dl);
+        ldir = dl / max(ldist, 1e-20);
+    }
+    var vis = 1.0;
+    if (frame.flags & FLAG_SHADOWS) != 0u {
+        vis = surface_transmittance(p, ldir, ldist);
+    }
+    if vis > 0.0 {
+        vis *= volume_transmittance(p, ldir, ldist);
+    }
+    return vis;
+}
+
 // Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by its opacity.
 // `weight` is the share of the pixel this surface can still contribute (the transmittance in
 // front of it): a layer seen through translucent layers gets directions in proportion, at least

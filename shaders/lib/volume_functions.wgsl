@@ -13,7 +13,7 @@
 #import "lib/iso_march.wgsl"
 #import "lib/volume_lighting.wgsl"
 
-// Pipeline-overridable: false compiles the isosurface / lit-DVR march out (the renderer sets it
+// Pipeline-overridable: false compiles the isosurface / lit-DVR / self-shadowing march out (the renderer sets it
 // from the scene). The megakernel's registers are sized for everything it contains, so a scene
 // without isosurfaces or lit volumes must not carry that code: with it the plain 512^3 march ran
 // 1.5-1.8x slower on an H200 (BENCHMARKS.md, run 5).
@@ -247,7 +247,7 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
 // same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     let vi = volumes[iv.vol];
-    if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u) {
+    if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u || vi.shadow_slot != NONE) {
         return march_one_iso(st_in, iv, wo, wd, a, b);
     }
     var st = st_in;
@@ -431,8 +431,13 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
                 // Seeds pass by value: naga 30's SPIR-V writer panics on pointers to members
                 // passed to functions (gfx-rs/wgpu#6875).
                 let ao = volume_ao(vidx, vi, p, pcg(st.seed + st.samples * 7919u + i));
+                var rgb = smp.rgb;
+                if HAS_ISO && vi.shadow_slot != NONE {
+                    // Self-shadowing inside overlaps too (lit DVR is not applied here).
+                    rgb *= shadow_factor(sample_shadow(vi, p, wo + wd * mid));
+                }
                 sigma += smp.sigma;
-                col += smp.rgb * (smp.sigma * ao);
+                col += rgb * (smp.sigma * ao);
             }
         }
         st.samples += 1u;

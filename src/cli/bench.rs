@@ -76,6 +76,8 @@ pub struct BenchResult {
     pub molecule_build_ms: f64,
     /// Wall time of building the precomputed AO volume (AO configurations).
     pub ao_build_ms: Option<f64>,
+    /// Wall time of building the light atlas of self-shadowed volumes (what a moved light costs).
+    pub light_build_ms: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -204,6 +206,18 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     effects(&mut s.settings, "none");
     s.volume_instances[0].display.lit = true;
     out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: s });
+    // Self-shadowed DVR of the synthetic: the light atlas (rebuilt when the light moves; its
+    // build time is reported), and the per-sample shadow-ray reference at a quarter of the
+    // pixels (a shadow ray per sample is that slow).
+    let mut s = big_scene(n, false, a.quick);
+    s.settings.width = w;
+    s.settings.height = h;
+    effects(&mut s.settings, "none");
+    s.volume_instances[0].display.shadows = true;
+    out.push(Config { name: format!("big{n}_volume_shadows_{w}x{h}"), scene: s.clone() });
+    s.settings.width = (w / 2).max(1);
+    s.settings.height = (h / 2).max(1);
+    out.push(Config { name: format!("big{n}_volume_shadow_rays_{}x{}", s.settings.width, s.settings.height), scene: s });
     // Isosurface of the synthetic at half an atom's peak (opaque, DVR off), with shadow rays
     // (through the isosurface: it shadows itself).
     let mut s = big_scene(n, false, a.quick);
@@ -318,6 +332,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     for mut c in configs {
         a.effects.apply(&mut c.scene.settings)?;
         let s = c.scene.settings;
+        renderer.shadow_mode = if c.name.contains("shadow_rays") { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
         let prepared = renderer.prepare(&c.scene)?;
         let mut target = renderer.create_target(s.width, s.height)?;
         renderer.timing = false;
@@ -325,6 +340,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
             // Warm the pipeline once, then time a rebuild.
             renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?;
             Some(renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?)
+        } else {
+            None
+        };
+        let light_build_ms = if renderer.shadow_mode == vrt_gpu::ShadowMode::LightVolume && prepared.has_self_shadows() {
+            renderer.precompute_shadows(&prepared, &s, &target, &c.scene.camera)?;
+            Some(renderer.precompute_shadows(&prepared, &s, &target, &c.scene.camera)?)
         } else {
             None
         };
@@ -387,9 +408,17 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 .sum(),
             molecule_build_ms: prepared.accel.stats.molecule_build_time.as_secs_f64() * 1e3,
             ao_build_ms,
+            light_build_ms,
         };
         if !a.json {
-            eprintln!("{}: {:.3} ms ({:.1} fps){}", r.name, t_ms, r.fps, r.ao_build_ms.map(|m| format!(", AO volume built in {m:.1} ms")).unwrap_or_default());
+            eprintln!(
+                "{}: {:.3} ms ({:.1} fps){}{}",
+                r.name,
+                t_ms,
+                r.fps,
+                r.ao_build_ms.map(|m| format!(", AO volume built in {m:.1} ms")).unwrap_or_default(),
+                r.light_build_ms.map(|m| format!(", light atlas built in {m:.1} ms")).unwrap_or_default()
+            );
         }
         results.push(r);
     }
@@ -398,12 +427,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("adapter: {} ({:?}), driver {}; GPU timestamps: {}\n", report.adapter, info.backend, report.driver, report.timestamps);
-        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles | atoms | AO build ms |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles | atoms | AO build ms | light build ms |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "n/a".into());
         for r in &report.results {
             println!(
-                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} | {} |",
+                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} | {} | {} |",
                 r.name,
                 r.width,
                 r.height,
@@ -420,7 +449,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 r.voxel_mib,
                 r.triangles,
                 r.atoms,
-                f(r.ao_build_ms)
+                f(r.ao_build_ms),
+                f(r.light_build_ms)
             );
         }
         println!("\nsettings: {}", report.results.first().map(|r| r.settings.as_str()).unwrap_or(""));

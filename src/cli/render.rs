@@ -178,6 +178,15 @@ pub struct VolumeArgs {
     /// Lit DVR: gradient Blinn-Phong of the volume samples from the lights (default off).
     #[arg(long)]
     pub lit: Option<bool>,
+    /// Volume self-shadowing: the volume samples are shadowed by the volumes (this one
+    /// included) and surfaces between them and each light (default off).
+    #[arg(long)]
+    pub self_shadows: Option<bool>,
+    /// How self-shadowing finds the light at each sample: light-volume (a precomputed
+    /// transmittance grid, the default) or rays (a shadow ray per sample and light: the slow
+    /// reference).
+    #[arg(long, value_name = "MODE", default_value = "light-volume")]
+    pub shadow_mode: String,
     /// A clipping plane through point p with normal n (world; the normal's side is kept), as
     /// px,py,pz,nx,ny,nz; repeat for more (at most 8).
     #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ")]
@@ -192,6 +201,15 @@ fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
 }
 
 impl VolumeArgs {
+    /// The `--shadow-mode` flag.
+    pub fn shadow_mode(&self) -> Result<vrt_gpu::ShadowMode> {
+        match self.shadow_mode.as_str() {
+            "light-volume" => Ok(vrt_gpu::ShadowMode::LightVolume),
+            "rays" => Ok(vrt_gpu::ShadowMode::Rays),
+            m => bail!("--shadow-mode {m:?}: expected light-volume or rays"),
+        }
+    }
+
     /// Applies the flags to every volume instance.
     pub fn apply(&self, scene: &mut Scene) -> Result<()> {
         let levels = self.iso.as_deref().map(|t| parse_list("iso", t)).transpose()?;
@@ -247,6 +265,9 @@ impl VolumeArgs {
             }
             if let Some(l) = self.lit {
                 vi.display.lit = l;
+            }
+            if let Some(sh) = self.self_shadows {
+                vi.display.shadows = sh;
             }
             vi.display.validate().map_err(|e| anyhow::anyhow!("volume flags: {e}"))?;
         }
@@ -370,6 +391,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let info = ctx.info();
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
+    renderer.shadow_mode = a.volumes.shadow_mode()?;
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;
     eprintln!(

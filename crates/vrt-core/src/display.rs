@@ -61,6 +61,9 @@ pub struct VolumeDisplay {
     /// Lit DVR: gradient-based Blinn-Phong of the volume samples from the scene's lights,
     /// weighted by the gradient magnitude so that homogeneous regions stay unlit (off by default).
     pub lit: bool,
+    /// Volume self-shadowing: the DVR samples are lit by what reaches them from each light
+    /// through the volumes (this one included) and the surfaces in between (off by default).
+    pub shadows: bool,
     /// Clipping planes (world space), at most [`MAX_CLIP_PLANES`]: only what lies on the side
     /// each normal points to is drawn (DVR and isosurfaces; shadow rays see the clipped volume).
     pub clip_planes: Vec<ClipPlane>,
@@ -90,7 +93,7 @@ pub struct ClipBox {
 
 impl Default for VolumeDisplay {
     fn default() -> Self {
-        Self { dvr: true, isosurfaces: Vec::new(), lit: false, clip_planes: Vec::new(), clip_box: None }
+        Self { dvr: true, isosurfaces: Vec::new(), lit: false, shadows: false, clip_planes: Vec::new(), clip_box: None }
     }
 }
 

@@ -31,6 +31,7 @@
 //! # isosurfaces = [{ level = 0.8, color = [0.7, 0.75, 0.85], opacity = 1.0, specular = [0.3, 0.3, 0.3], shininess = 32 }]
 //! # dvr = false                # draw only the isosurfaces (default true)
 //! # lit = true                 # lit DVR: gradient Blinn-Phong from the lights (default false)
+//! # shadows = true             # self-shadowing: samples shadowed towards each light (default false)
 //! # clip_planes = [{ point = [0, 0, 0], normal = [0, 0, -1] }]   # keep the side the normal points to
 //! # clip_box = { min = [0, 0, 0], max = [31, 31, 15] }          # in voxel index coordinates
 //!
@@ -121,6 +122,10 @@ pub struct VolumeEntry {
     /// true: lit DVR (gradient Blinn-Phong from the scene's lights).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lit: Option<bool>,
+    /// true: volume self-shadowing (the samples are shadowed by the volumes and surfaces
+    /// between them and each light).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<bool>,
     /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_planes: Option<Vec<crate::ClipPlane>>,
@@ -145,6 +150,8 @@ pub struct VolumeInstanceEntry {
     pub dvr: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lit: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<bool>,
     /// Clipping planes `[{ point = [x, y, z], normal = [x, y, z] }]` (world; the normal's side is kept).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_planes: Option<Vec<crate::ClipPlane>>,
@@ -402,6 +409,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             dvr: dvr.unwrap_or(true),
             isosurfaces: iso.cloned().unwrap_or_default(),
             lit: lit.unwrap_or(false),
+            shadows: false,
             clip_planes: planes.cloned().unwrap_or_default(),
             clip_box,
         };
@@ -414,13 +422,14 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 for (k, inst) in list.iter().enumerate() {
                     let transform = spec_matrix(inst.transform.as_ref()).map_err(|m| ctx(format!("instance {k}: {m}")))?;
                     let transfer = make_tf(inst.transfer.as_ref().or(e.transfer.as_ref()))?;
-                    let display = make_display(
+                    let mut display = make_display(
                         inst.isosurfaces.as_ref().or(e.isosurfaces.as_ref()),
                         inst.dvr.or(e.dvr),
                         inst.lit.or(e.lit),
                         inst.clip_planes.as_ref().or(e.clip_planes.as_ref()),
                         inst.clip_box.or(e.clip_box),
                     );
+                    display.shadows = inst.shadows.or(e.shadows).unwrap_or(false);
                     instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
                 }
             }
@@ -430,7 +439,10 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     transform,
                     make_tf(e.transfer.as_ref())?,
                     e.visible.unwrap_or(true),
-                    make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box),
+                    crate::VolumeDisplay {
+                        shadows: e.shadows.unwrap_or(false),
+                        ..make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box)
+                    },
                 ));
             }
         }
@@ -651,6 +663,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             e.visible = (!insts[0].visible).then_some(false);
             (e.isosurfaces, e.dvr, e.lit) = display_entry(&insts[0].display);
             (e.clip_planes, e.clip_box) = clip_entry(&insts[0].display);
+            e.shadows = insts[0].display.shadows.then_some(true);
         } else {
             e.instances = Some(
                 insts
@@ -665,6 +678,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                             isosurfaces,
                             dvr,
                             lit,
+                            shadows: vi.display.shadows.then_some(true),
                             clip_planes,
                             clip_box,
                         }

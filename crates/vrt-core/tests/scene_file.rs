@@ -199,6 +199,7 @@ fn round_trip_default_scene() {
             dvr: false,
             isosurfaces: vec![vrt_core::Isosurface { opacity: 0.5, color: [0.2, 0.4, 0.6], ..vrt_core::Isosurface::new(100.0) }],
             lit: true,
+            shadows: true,
             clip_planes: vec![vrt_core::ClipPlane { point: [1.0, 2.0, 3.0], normal: [0.0, 0.0, -1.0] }],
             clip_box: Some(vrt_core::ClipBox { min: [0.0, 1.0, 2.0], max: [10.0, 11.0, 12.0] }),
         },

@@ -157,7 +157,20 @@ gpu_struct! {
         /// First clipping half-space of this instance in `clips`.
         pub clip_first: u32,
         pub clip_count: u32,
-        pub pad: u32,
+        /// Slot in the light atlas (`NONE`: the samples are not self-shadowed).
+        pub shadow_slot: u32,
+        /// Light-atlas texcoord of unit (0, 0, 0).
+        pub shadow_offset: [f32; 3],
+        pub shadow_pad0: u32,
+        /// Light-atlas texcoord per unit.
+        pub shadow_scale: [f32; 3],
+        pub shadow_pad1: u32,
+        /// Lowest light-atlas texcoord (half a texel in).
+        pub shadow_lo: [f32; 3],
+        pub shadow_pad2: u32,
+        /// Highest light-atlas texcoord (half a texel in).
+        pub shadow_hi: [f32; 3],
+        pub shadow_pad3: u32,
     }
 }
 
@@ -189,6 +202,11 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("FLAG_DEBUG_ISO", FLAG_DEBUG_ISO, "first isosurface hit's normal and t instead of colour"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
+        SharedConst::u32(
+            "SHADOW_LIGHTS",
+            crate::passes::light_volume::SHADOW_LIGHTS as u32,
+            "lights whose shadows fall on self-shadowed volumes (light atlas channels)",
+        ),
     ];
     c.extend(vrt_core::gpu_layout::accel_constants());
     c
@@ -198,7 +216,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::passes::{ao_volume::AoJob, macrocells::MacrocellJob};
+        use $crate::passes::{ao_volume::AoJob, light_volume::ShadowJob, macrocells::MacrocellJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),
@@ -211,6 +229,7 @@ macro_rules! each_shared_struct {
             $f::<GpuCylinder>(),
             $f::<MacrocellJob>(),
             $f::<AoJob>(),
+            $f::<ShadowJob>(),
         ]
     }};
 }

@@ -18,6 +18,7 @@ use vrt_core::{Camera, RenderSettings, Scene, TransferFunction};
 use crate::gpu_error::{scoped, DeviceHealth, ErrorScope};
 use crate::layout::*;
 use crate::passes::ao_volume::AoVolumePass;
+use crate::passes::light_volume::{light_step, LightVolumePass};
 use crate::passes::macrocells::MacrocellPass;
 use crate::passes::primary::PrimaryPass;
 use crate::scene_gpu::{reference_length, GpuWrite, PreparedScene, SceneUpdate, LUT_SIZE, MACROCELL};
@@ -38,6 +39,17 @@ pub enum AoMode {
     Progressive { directions_per_frame: u32 },
 }
 
+/// How volume self-shadowing (`VolumeDisplay::shadows`) finds the light reaching each sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowMode {
+    /// A light-transmittance grid per self-shadowed instance, precomputed on the GPU (rebuilt when
+    /// a light, a transfer function, an isosurface or a clipping plane changes) and read once per
+    /// sample. The default.
+    LightVolume,
+    /// A shadow ray per light from every sample, every frame (the reference; slow).
+    Rays,
+}
+
 /// What a frame did.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameInfo {
@@ -52,11 +64,13 @@ pub struct Renderer {
     primary: PrimaryPass,
     macrocells: MacrocellPass,
     ao_pass: AoVolumePass,
+    light_pass: LightVolumePass,
     timer: Option<GpuTimer>,
     health: DeviceHealth,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
     pub timing: bool,
     pub ao_mode: AoMode,
+    pub shadow_mode: ShadowMode,
     /// Debug mode: write closest-hit ids and t instead of colour (tests).
     pub debug_hits: bool,
     /// Debug mode: write the first isosurface hit's world normal (xyz) and t (w; -1 for none)
@@ -73,7 +87,7 @@ impl Renderer {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, GpuError> {
         let health = DeviceHealth::install(device);
         health.install_error_handler(device);
-        let (scene_layout, primary, timer, macrocells, ao_pass) = scoped(
+        let (scene_layout, primary, timer, macrocells, ao_pass, light_pass) = scoped(
             device,
             || "the render pipelines".to_string(),
             || -> Result<_, GpuError> {
@@ -82,7 +96,8 @@ impl Renderer {
                 let timer = GpuTimer::new(device, queue);
                 let macrocells = MacrocellPass::new(device)?;
                 let ao_pass = AoVolumePass::new(device, &scene_layout)?;
-                Ok((scene_layout, primary, timer, macrocells, ao_pass))
+                let light_pass = LightVolumePass::new(device, &scene_layout)?;
+                Ok((scene_layout, primary, timer, macrocells, ao_pass, light_pass))
             },
         )??;
         Ok(Self {
@@ -95,9 +110,11 @@ impl Renderer {
             health,
             timing: false,
             ao_mode: AoMode::Precomputed,
+            shadow_mode: ShadowMode::LightVolume,
             debug_hits: false,
             debug_iso: false,
             ao_pass,
+            light_pass,
         })
     }
 
@@ -167,7 +184,7 @@ impl Renderer {
         scene.write_lut(&self.queue, k);
         scene.write_info(&self.queue, k);
         scene.reclassify(&self.device, &self.queue, &self.macrocells, k);
-        scene.ao.invalidate();
+        scene.invalidate_derived();
         vec![GpuWrite::Lut(k), GpuWrite::VolumeInfo(k), GpuWrite::Classify(k)]
     }
 
@@ -211,7 +228,7 @@ impl Renderer {
             let st = &prepared.volumes.states[k];
             let tf_changed = st.transfer != vi.transfer;
             let dvr_changed = st.display.dvr != vi.display.dvr;
-            let lit_changed = st.display.lit != vi.display.lit;
+            let lit_changed = st.display.lit != vi.display.lit || st.display.shadows != vi.display.shadows;
             let iso_changed = st.display.isosurfaces != vi.display.isosurfaces;
             let clip_changed = st.display.clip_planes != vi.display.clip_planes || st.display.clip_box != vi.display.clip_box;
             if !(tf_changed || dvr_changed || lit_changed || iso_changed || clip_changed) {
@@ -232,6 +249,8 @@ impl Renderer {
                 writes.extend(self.rewrite_instance(prepared, k));
             } else if lit_changed && prepared.volumes.states[k].slot.is_some() {
                 prepared.write_info(&self.queue, k);
+                // What this instance absorbs is unchanged, but whether it is shadowed may be.
+                prepared.shadow.invalidate();
                 writes.push(GpuWrite::VolumeInfo(k));
             }
         }
@@ -264,9 +283,10 @@ impl Renderer {
                     writes.push(GpuWrite::Classify(k));
                 }
             }
-            prepared.ao.invalidate();
+            prepared.invalidate_derived();
         }
         if clips_changed {
+            prepared.shadow.invalidate();
             prepared.volumes.clips = crate::clip::half_spaces(scene, &mut prepared.volumes.states);
             self.queue.write_buffer(&prepared.volumes.clip_buffer, 0, bytemuck::cast_slice(&prepared.volumes.clips));
             writes.push(GpuWrite::Clips);
@@ -382,9 +402,13 @@ impl Renderer {
                 scene.ao.built.set(Some(key));
             }
         }
+        let shadow_rays = self.shadow_mode == ShadowMode::Rays;
+        if !shadow_rays {
+            self.encode_light_volume(scene, &frame, &mut enc, false);
+        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            self.primary.dispatch(&self.device, &mut pass, scene, outputs, target.width, target.height);
+            self.primary.dispatch(&self.device, &mut pass, scene, outputs, [target.width, target.height], shadow_rays);
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);
@@ -396,6 +420,62 @@ impl Renderer {
             None => None,
         };
         Ok(FrameInfo { gpu_ms })
+    }
+
+    /// The light pass's frame uniform: the frame's scene-wide values (what its shadow rays
+    /// see) with the light step, and the camera and per-frame values cleared so that it keys the
+    /// build (moving the camera does not rebuild).
+    fn light_frame(&self, scene: &PreparedScene, frame: &GpuFrame) -> GpuFrame {
+        let factor = scene.volumes.states.iter().filter_map(|s| s.shadow_slot.map(|sl| sl.factor)).max().unwrap_or(1);
+        GpuFrame {
+            eye: [0.0; 3],
+            cam_u: [0.0; 3],
+            cam_v: [0.0; 3],
+            cam_w: [0.0; 3],
+            frame_index: 0,
+            width: 0,
+            height: 0,
+            ao_blend: 0.0,
+            flags: frame.flags & (FLAG_SHADOWS | FLAG_TRANSPARENCY | FLAG_ESS),
+            step_size: light_step(frame.step_size, factor),
+            ..*frame
+        }
+    }
+
+    /// Encodes the light-atlas build when the scene has self-shadowed volumes and what the
+    /// atlas depends on changed since it was built (or always, with `force`). Returns whether it did.
+    fn encode_light_volume(&self, scene: &PreparedScene, frame: &GpuFrame, enc: &mut wgpu::CommandEncoder, force: bool) -> bool {
+        if !scene.has_self_shadows() {
+            return false;
+        }
+        let lf = self.light_frame(scene, frame);
+        let mut key = bytemuck::bytes_of(&lf).to_vec();
+        key.extend_from_slice(bytemuck::cast_slice(&scene.lights.lights));
+        key.extend_from_slice(&scene.shadow.generation.get().to_le_bytes());
+        if !force && scene.shadow.built.borrow().as_ref() == Some(&key) {
+            return false;
+        }
+        self.queue.write_buffer(&scene.shadow.frame_buffer, 0, bytemuck::bytes_of(&lf));
+        self.light_pass.encode(&self.device, &self.queue, enc, scene);
+        *scene.shadow.built.borrow_mut() = Some(key);
+        true
+    }
+
+    /// Builds the light atlas of the self-shadowed volumes now (normally `render` does it when
+    /// needed) and waits; returns the wall time in milliseconds. Errors if no volume is
+    /// self-shadowed.
+    pub fn precompute_shadows(&self, scene: &PreparedScene, settings: &RenderSettings, target: &RenderTarget, camera: &Camera) -> Result<f64, GpuError> {
+        if !scene.has_self_shadows() {
+            return Err(GpuError::Other("no volume instance is self-shadowed (VolumeDisplay::shadows): there is no light atlas to build".into()));
+        }
+        let frame = self.frame_uniforms(scene, target, camera, settings);
+        self.wait()?;
+        let t = std::time::Instant::now();
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light volume") });
+        self.encode_light_volume(scene, &frame, &mut enc, true);
+        self.queue.submit([enc.finish()]);
+        self.wait()?;
+        Ok(t.elapsed().as_secs_f64() * 1e3)
     }
 
     /// Builds the precomputed AO volume now (normally `render` does it when needed) and waits;

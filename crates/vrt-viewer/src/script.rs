@@ -13,6 +13,7 @@
 //!                        # level F | level-sigma F | level-width F (volume instance 0's
 //!                        # level slider: its first isosurface's level when it shows
 //!                        # isosurfaces, else the transfer function), dvr on|off, lit on|off,
+//!                        # self-shadows on|off,
 //!                        # iso on|off (off: DVR with the density preset), iso-opacity F
 //!                        # (volume instance 0),
 //!                        # mesh-scale F (multiplies mesh instance 0's size about its centre),

@@ -11,13 +11,15 @@ use crate::util::*;
 use crate::GpuError;
 
 /// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
-/// index `has_surfaces | has_volumes << 1 | has_iso << 2` (surfaces: triangles or molecule
-/// primitives; iso: some volume instance has isosurfaces or lit DVR). Each is compiled on first use.
+/// index `has_surfaces | has_volumes << 1 | has_iso << 2 | shadow_rays << 3` (surfaces: triangles
+/// or molecule primitives; iso: some volume instance has isosurfaces, lit DVR or self-shadowing;
+/// shadow rays: self-shadowing by a shadow ray per sample, [`crate::ShadowMode::Rays`]). Each is
+/// compiled on first use.
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 8],
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 16],
     pub workgroup: [u32; 3],
 }
 
@@ -42,23 +44,26 @@ impl PrimaryPass {
     }
 
     /// Values of the shader's override constants for a scene with / without surfaces (triangles
-    /// or molecule primitives), volumes, and isosurfaces or lit volumes.
-    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool) -> [(&'static str, f64); 3] {
-        [("HAS_SURFACES", f64::from(u8::from(has_surfaces))), ("HAS_VOLUMES", f64::from(u8::from(has_volumes))), ("HAS_ISO", f64::from(u8::from(has_iso)))]
+    /// or molecule primitives), volumes, isosurfaces or lit / self-shadowed volumes, and per-sample
+    /// shadow rays for self-shadowing.
+    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool, shadow_rays: bool) -> [(&'static str, f64); 4] {
+        let f = |b: bool| f64::from(u8::from(b));
+        [("HAS_SURFACES", f(has_surfaces)), ("HAS_VOLUMES", f(has_volumes)), ("HAS_ISO", f(has_iso)), ("SHADOW_RAYS", f(shadow_rays))]
     }
 
     /// The pipeline specialised for this scene (compiled on first use).
-    pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene) -> &wgpu::ComputePipeline {
+    pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene, shadow_rays: bool) -> &wgpu::ComputePipeline {
         let tris = scene.accel.has_surfaces();
         let vols = scene.accel.volume_tlas_root != NONE;
         let iso = vols && scene.has_iso();
-        self.pipelines[usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2].get_or_init(|| {
+        let rays = iso && shadow_rays && scene.has_self_shadows();
+        self.pipelines[usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2 | usize::from(rays) << 3].get_or_init(|| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),
                 layout: Some(&self.pipeline_layout),
                 module: &self.module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso), ..Default::default() },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso, rays), ..Default::default() },
                 cache: None,
             })
         })
@@ -76,8 +81,18 @@ impl PrimaryPass {
         })
     }
 
-    pub fn dispatch(&self, device: &wgpu::Device, pass: &mut wgpu::ComputePass<'_>, scene: &PreparedScene, outputs: &wgpu::BindGroup, width: u32, height: u32) {
-        pass.set_pipeline(self.pipeline(device, scene));
+    /// Records the frame's dispatch (`shadow_rays`: self-shadowing by per-sample shadow rays).
+    pub fn dispatch(
+        &self,
+        device: &wgpu::Device,
+        pass: &mut wgpu::ComputePass<'_>,
+        scene: &PreparedScene,
+        outputs: &wgpu::BindGroup,
+        size: [u32; 2],
+        shadow_rays: bool,
+    ) {
+        let [width, height] = size;
+        pass.set_pipeline(self.pipeline(device, scene, shadow_rays));
         pass.set_bind_group(0, &scene.bind_group, &[]);
         pass.set_bind_group(1, outputs, &[]);
         pass.dispatch_workgroups(width.div_ceil(self.workgroup[0]), height.div_ceil(self.workgroup[1]), 1);

@@ -52,6 +52,7 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
     b("prim_refs", Storage, "array<u32>", "molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index"),
     b("isos", Storage, "array<IsoLevel>", "isosurfaces of every volume instance (VolumeInfo.iso_first)"),
     b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world), VolumeInfo.clip_first"),
+    b("shadow_atlas", Texture3d, "texture_3d<f32>", "light atlas: transmittance towards each of the first SHADOW_LIGHTS lights (self-shadowing)"),
 ];
 
 /// Binding index of a scene binding by its WGSL name.

@@ -17,7 +17,7 @@
 
 pub mod bindings;
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 
 use glam::{Mat3, Mat4, Vec3};
 use vrt_core::accel::SceneAccel;
@@ -49,6 +49,15 @@ pub struct AtlasSlot {
 pub struct AoSlot {
     pub z_offset: u32,
     pub dims: [u32; 3],
+}
+
+/// Where a volume instance's light grid (self-shadowing) lives in the light atlas.
+#[derive(Clone, Copy, Debug)]
+pub struct ShadowSlot {
+    pub z_offset: u32,
+    pub dims: [u32; 3],
+    /// Voxels per light-grid texel along each axis.
+    pub factor: u32,
 }
 
 /// What the AO atlas was last built for: (radius, directions, steps, transfer generation).
@@ -309,6 +318,8 @@ pub struct VolumeInstanceState {
     pub reference_length: f32,
     /// Its precomputed AO, when the scene was prepared with AO on.
     pub ao_slot: Option<AoSlot>,
+    /// Its light grid, when it was prepared with self-shadowing on (`VolumeDisplay::shadows`).
+    pub shadow_slot: Option<ShadowSlot>,
     pub iso_first: u32,
     pub iso_count: u32,
     pub clip_first: u32,
@@ -317,7 +328,7 @@ pub struct VolumeInstanceState {
 
 impl VolumeInstanceState {
     /// The GPU record of instance `k`, derived from this state (all zero when not uploaded).
-    pub fn gpu_info(&self, k: usize, atlas_size: [u32; 3], ao_size: [u32; 3]) -> GpuVolumeInfo {
+    pub fn gpu_info(&self, k: usize, atlas_size: [u32; 3], ao_size: [u32; 3], shadow_size: [u32; 3]) -> GpuVolumeInfo {
         let Some(slot) = self.slot else { return GpuVolumeInfo::default() };
         let a = Vec3::from(atlas_size.map(|x| x as f32));
         let n = Vec3::from(slot.dims.map(|x| x as f32));
@@ -343,8 +354,19 @@ impl VolumeInstanceState {
             lit: u32::from(self.display.lit),
             clip_first: self.clip_first,
             clip_count: self.clip_count,
+            shadow_slot: NONE,
             ..Default::default()
         };
+        if let (Some(sh), true) = (self.shadow_slot, self.display.shadows) {
+            let b = Vec3::from(shadow_size.map(|x| x as f32));
+            let d = Vec3::from(sh.dims.map(|x| x as f32));
+            let off = Vec3::new(0.0, 0.0, sh.z_offset as f32);
+            info.shadow_offset = (off / b).into();
+            info.shadow_scale = (d / b).into();
+            info.shadow_lo = ((off + Vec3::splat(0.5)) / b).into();
+            info.shadow_hi = ((off + d - Vec3::splat(0.5)) / b).into();
+            info.shadow_slot = k as u32;
+        }
         if let Some(ao) = self.ao_slot {
             let b = Vec3::from(ao_size.map(|x| x as f32));
             let d = Vec3::from(ao.dims.map(|x| x as f32));
@@ -356,6 +378,11 @@ impl VolumeInstanceState {
             info.ao_slot = k as u32;
         }
         info
+    }
+
+    /// Self-shadowed: asked for and given a light grid.
+    pub fn self_shadowed(&self) -> bool {
+        self.display.shadows && self.shadow_slot.is_some()
     }
 
     /// Its classification job (`None` when not uploaded); `minmax_base` is its volume's first
@@ -412,6 +439,36 @@ impl AoAtlas {
     /// Forgets the current build (a transfer function or display changed).
     pub fn invalidate(&self) {
         self.generation.set(self.generation.get() + 1);
+    }
+}
+
+/// The light atlas of volume self-shadowing: per instance with `VolumeDisplay::shadows`, the
+/// transmittance towards each of the first four lights on its light grid (`Rgba8Unorm`, one
+/// channel per light; slots in [`VolumeInstanceState::shadow_slot`]), built on the GPU by
+/// [`crate::passes::light_volume`] when something it depends on changed. Holds the light pass's
+/// own frame uniform and scene bind group (the same resources with that uniform).
+pub struct ShadowAtlas {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub size: [u32; 3],
+    /// The light pass's frame uniform (the frame's values with the light step).
+    pub frame_buffer: wgpu::Buffer,
+    pub bind_group: wgpu::BindGroup,
+    /// What it was last built for (the light frame uniform, the lights and the generation, as bytes).
+    pub built: RefCell<Option<Vec<u8>>>,
+    /// Bumped on every change of what the transmittance depends on besides the lights and the
+    /// frame (transfer functions, isosurfaces, clipping, display).
+    pub generation: Cell<u64>,
+}
+
+impl ShadowAtlas {
+    /// Forgets the current build.
+    pub fn invalidate(&self) {
+        self.generation.set(self.generation.get() + 1);
+    }
+    /// Texels allotted to light grids.
+    pub fn bytes(&self) -> u64 {
+        self.size.iter().map(|&x| x as u64).product::<u64>() * 4
     }
 }
 
@@ -582,6 +639,7 @@ pub struct PreparedScene {
     pub volumes: VolumeInstances,
     pub macrocells: MacrocellGrid,
     pub ao: AoAtlas,
+    pub shadow: ShadowAtlas,
     pub lights: LightBuffer,
     pub frame_buffer: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
@@ -617,6 +675,7 @@ impl PreparedScene {
         let mut states = Vec::with_capacity(scene.volume_instances.len());
         let (mut lut_len, mut cell_count) = (0u32, 0u32);
         let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
+        let (mut sx, mut sy, mut sz) = (1u32, 1u32, 0u32);
         for vi in &scene.volume_instances {
             let v = &scene.volumes[vi.volume];
             let slot = atlas.slots[vi.volume];
@@ -630,6 +689,7 @@ impl PreparedScene {
                 mc_dims: [0; 3],
                 reference_length: reference_length(v, &vi.transform),
                 ao_slot: None,
+                shadow_slot: None,
                 iso_first: 0,
                 iso_count: 0,
                 clip_first: 0,
@@ -649,11 +709,24 @@ impl PreparedScene {
                     by = by.max(d[1]);
                     bz += d[2];
                 }
+                if vi.display.shadows {
+                    let (d, factor) = crate::passes::light_volume::light_dims(v.dims);
+                    st.shadow_slot = Some(ShadowSlot { z_offset: sz, dims: d, factor });
+                    sx = sx.max(d[0]);
+                    sy = sy.max(d[1]);
+                    sz += d[2];
+                }
             }
             states.push(st);
         }
         let bz = bz.max(1);
+        let sz = sz.max(1);
         let max3d = limits.max_texture_dimension_3d;
+        if sz > max3d {
+            return Err(GpuError::Limits(format!(
+                "the light grids of the self-shadowed volumes stack to {sz} slices but this GPU's largest 3D texture is {max3d}; turn self-shadowing off for some volumes"
+            )));
+        }
         if bz > max3d {
             return Err(GpuError::Limits(format!(
                 "the AO volumes stack to {bz} slices but this GPU's largest 3D texture is {max3d}; turn AO off or use fewer volumes"
@@ -662,7 +735,8 @@ impl PreparedScene {
         let isos = crate::iso::levels(&mut states, &mut materials, material_gpu);
         let clips = crate::clip::half_spaces(scene, &mut states);
         let ao_size = [bx, by, bz];
-        let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, atlas.size, ao_size)).collect();
+        let shadow_size = [sx, sy, sz];
+        let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, atlas.size, ao_size, shadow_size)).collect();
         let mut luts: Vec<[f32; 4]> = Vec::with_capacity(lut_len as usize);
         for st in states.iter().filter(|s| s.slot.is_some()) {
             luts.extend(instance_lut(&st.transfer, &st.display));
@@ -683,12 +757,18 @@ impl PreparedScene {
         let ao_texture = texture_3d(device, "ao atlas", ao_size, wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::COPY_SRC);
         let ao =
             AoAtlas { view: ao_texture.create_view(&Default::default()), texture: ao_texture, size: ao_size, built: Cell::new(None), generation: Cell::new(0) };
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: std::mem::size_of::<GpuFrame>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let frame_uniform = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<GpuFrame>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let frame_buffer = frame_uniform("frame");
+        let shadow_frame = frame_uniform("light volume frame");
+        let shadow_texture = texture_3d(device, "light atlas", shadow_size, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureUsages::COPY_SRC);
+        let shadow_view = shadow_texture.create_view(&Default::default());
         if materials.is_empty() {
             materials.push(material_gpu(&Default::default()));
         }
@@ -746,32 +826,46 @@ impl PreparedScene {
             ..Default::default()
         });
         use wgpu::BindingResource::{Sampler, TextureView};
-        let bind_group = bindings::bind_group(
-            device,
-            layout,
-            vec![
-                ("frame", frame_buffer.as_entire_binding()),
-                ("nodes", surfaces.nodes.as_entire_binding()),
-                ("triangles", surfaces.triangles.as_entire_binding()),
-                ("tri_attrs", surfaces.tri_attrs.as_entire_binding()),
-                ("surface_instances", surfaces.instances.as_entire_binding()),
-                ("volume_instances", surfaces.volume_instances.as_entire_binding()),
-                ("materials", surfaces.material_buffer.as_entire_binding()),
-                ("lights", lights.buffer.as_entire_binding()),
-                ("volumes", volumes.info_buffer.as_entire_binding()),
-                ("luts", volumes.lut_buffer.as_entire_binding()),
-                ("atlas", TextureView(&atlas.view)),
-                ("linear_clamp", Sampler(&sampler)),
-                ("macrocells", macrocells.cells.as_entire_binding()),
-                ("ao_atlas", TextureView(&ao.view)),
-                ("spheres", surfaces.spheres.as_entire_binding()),
-                ("cylinders", surfaces.cylinders.as_entire_binding()),
-                ("prim_refs", surfaces.prim_refs.as_entire_binding()),
-                ("isos", volumes.iso_buffer.as_entire_binding()),
-                ("clips", volumes.clip_buffer.as_entire_binding()),
-            ],
-        )?;
-        let ao_bytes = bx as u64 * by as u64 * bz as u64;
+        // The scene group, with the given frame uniform (the light pass has its own).
+        let scene_group = |frame: &wgpu::Buffer| {
+            bindings::bind_group(
+                device,
+                layout,
+                vec![
+                    ("frame", frame.as_entire_binding()),
+                    ("nodes", surfaces.nodes.as_entire_binding()),
+                    ("triangles", surfaces.triangles.as_entire_binding()),
+                    ("tri_attrs", surfaces.tri_attrs.as_entire_binding()),
+                    ("surface_instances", surfaces.instances.as_entire_binding()),
+                    ("volume_instances", surfaces.volume_instances.as_entire_binding()),
+                    ("materials", surfaces.material_buffer.as_entire_binding()),
+                    ("lights", lights.buffer.as_entire_binding()),
+                    ("volumes", volumes.info_buffer.as_entire_binding()),
+                    ("luts", volumes.lut_buffer.as_entire_binding()),
+                    ("atlas", TextureView(&atlas.view)),
+                    ("linear_clamp", Sampler(&sampler)),
+                    ("macrocells", macrocells.cells.as_entire_binding()),
+                    ("ao_atlas", TextureView(&ao.view)),
+                    ("spheres", surfaces.spheres.as_entire_binding()),
+                    ("cylinders", surfaces.cylinders.as_entire_binding()),
+                    ("prim_refs", surfaces.prim_refs.as_entire_binding()),
+                    ("isos", volumes.iso_buffer.as_entire_binding()),
+                    ("clips", volumes.clip_buffer.as_entire_binding()),
+                    ("shadow_atlas", TextureView(&shadow_view)),
+                ],
+            )
+        };
+        let bind_group = scene_group(&frame_buffer)?;
+        let shadow = ShadowAtlas {
+            bind_group: scene_group(&shadow_frame)?,
+            frame_buffer: shadow_frame,
+            texture: shadow_texture,
+            view: shadow_view,
+            size: shadow_size,
+            built: RefCell::new(None),
+            generation: Cell::new(0),
+        };
+        let ao_bytes = bx as u64 * by as u64 * bz as u64 + shadow.bytes();
         let buffers = [
             &surfaces.nodes,
             &surfaces.triangles,
@@ -790,10 +884,14 @@ impl PreparedScene {
             &macrocells.minmax,
             &macrocells.cells,
             &frame_buffer,
+            &shadow.frame_buffer,
         ];
         let buffer_bytes: u64 = buffers.iter().map(|b| b.size()).sum();
         scope.pop(|| {
-            format!("the scene buffers ({} in all, AO atlas {bx}x{by}x{bz}) and the scene bind group", vrt_core::io::human_bytes(ao_bytes + buffer_bytes))
+            format!(
+                "the scene buffers ({} in all, AO atlas {bx}x{by}x{bz}, light atlas {sx}x{sy}x{sz}) and the scene bind group",
+                vrt_core::io::human_bytes(ao_bytes + buffer_bytes)
+            )
         })?;
         let memory = GpuMemory { gpu_bytes: atlas.bytes + ao_bytes + buffer_bytes, atlas_bytes: atlas.bytes, voxel_bytes: atlas.voxel_bytes };
         Ok(Self {
@@ -805,6 +903,7 @@ impl PreparedScene {
             volumes,
             macrocells,
             ao,
+            shadow,
             lights,
             frame_buffer,
             bind_group,
@@ -816,16 +915,34 @@ impl PreparedScene {
     /// rewrite in place (its structure, more lights than there is room for, or AO turned on
     /// for a scene prepared without it).
     pub fn needs_prepare(&self, scene: &Scene) -> bool {
-        (scene.settings.ao.enabled && !self.ao_allocated()) || scene.lights.len() > self.lights.capacity || !self.snapshot.matches(scene)
+        (scene.settings.ao.enabled && !self.ao_allocated())
+            || scene.lights.len() > self.lights.capacity
+            || !self.snapshot.matches(scene)
+            || self.needs_light_grid(scene)
+    }
+    /// Some uploaded instance turned self-shadowing on but has no light grid.
+    fn needs_light_grid(&self, scene: &Scene) -> bool {
+        scene.volume_instances.iter().zip(&self.volumes.states).any(|(vi, st)| vi.display.shadows && st.slot.is_some() && st.shadow_slot.is_none())
     }
     /// Whether the scene was prepared with AO on (it holds an AO atlas, possibly empty).
     fn ao_allocated(&self) -> bool {
         self.ao_prepared
     }
 
-    /// Some visible volume instance has isosurfaces or lit DVR (selects the primary pipeline).
+    /// Some visible volume instance has isosurfaces, lit DVR or self-shadowing (selects the
+    /// primary pipeline).
     pub fn has_iso(&self) -> bool {
-        self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit))
+        self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit || s.self_shadowed()))
+    }
+    /// Some visible volume instance is self-shadowed (needs the light atlas).
+    pub fn has_self_shadows(&self) -> bool {
+        self.volumes.states.iter().any(|s| s.slot.is_some() && s.self_shadowed())
+    }
+    /// Forgets what the precomputed AO and light atlas were built for (a transfer function,
+    /// isosurface or clipping plane changed).
+    pub(crate) fn invalidate_derived(&self) {
+        self.ao.invalidate();
+        self.shadow.invalidate();
     }
     /// Whether the scene holds a precomputed AO volume (prepared with AO on).
     pub fn has_ao_volume(&self) -> bool {
@@ -844,7 +961,7 @@ impl PreparedScene {
 
     /// Rewrites instance `k`'s record from its state.
     pub(crate) fn write_info(&mut self, queue: &wgpu::Queue, k: usize) {
-        let info = self.volumes.states[k].gpu_info(k, self.atlas.size, self.ao.size);
+        let info = self.volumes.states[k].gpu_info(k, self.atlas.size, self.ao.size, self.shadow.size);
         self.volumes.infos[k] = info;
         queue.write_buffer(&self.volumes.info_buffer, (k * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&info));
     }

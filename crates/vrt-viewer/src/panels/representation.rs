@@ -1,5 +1,5 @@
 //! How one volume instance is drawn (`VolumeInstance::display`): the transfer function's volume
-//! (DVR) on or off, lit DVR, and up to `MAX_ISO_LEVELS` isosurfaces, each with its level (data
+//! (DVR) on or off, lit DVR, self-shadowing, and up to `MAX_ISO_LEVELS` isosurfaces, each with its level (data
 //! units and sigma), colour and opacity. A change is uploaded by `state::gpu_sync` (the display is
 //! part of its scene signature).
 
@@ -27,6 +27,10 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
         changed |= ui
             .add_enabled(d.dvr, egui::Checkbox::new(&mut d.lit, "lit"))
             .on_hover_text("Shade the DVR samples by the field's gradient from the scene's lights")
+            .changed();
+        changed |= ui
+            .add_enabled(d.dvr, egui::Checkbox::new(&mut d.shadows, "shadows"))
+            .on_hover_text("Self-shadowing: the DVR samples are shadowed by the volumes (this one included) and surfaces between them and each light")
             .changed();
         if ui
             .add_enabled(d.isosurfaces.len() < MAX_ISO_LEVELS, egui::Button::new("+ isosurface"))

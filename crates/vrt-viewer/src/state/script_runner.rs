@@ -97,13 +97,13 @@ impl ViewerApp {
                     _ => crate::level::set_width(&mut vi.transfer, x),
                 };
             }
-            "dvr" | "lit" => {
+            "dvr" | "lit" | "self-shadows" => {
                 let v = on()?;
                 let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
-                if key == "dvr" {
-                    vi.display.dvr = v;
-                } else {
-                    vi.display.lit = v;
+                match key {
+                    "dvr" => vi.display.dvr = v,
+                    "lit" => vi.display.lit = v,
+                    _ => vi.display.shadows = v,
                 }
             }
             "iso" => {
