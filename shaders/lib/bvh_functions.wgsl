@@ -245,6 +245,19 @@ fn primitive_representation(pref: u32) -> u32 {
     return spheres[i].representation;
 }
 
+// Whether world point p lies outside a scene clipping plane that clips surfaces (the first
+// frame.surface_clip_count entries of `clips`): such hits do not exist for any ray. With no
+// such plane the loop does no work.
+fn surface_clipped(p: vec3<f32>) -> bool {
+    for (var k = 0u; k < frame.surface_clip_count; k++) {
+        let h = clips[k];
+        if dot(h.xyz, p) + h.w < 0.0 {
+            return true;
+        }
+    }
+    return false;
+}
+
 // Traversal modes of trace_surfaces.
 const TRACE_CLOSEST: u32 = 0u;   // closest hit
 const TRACE_ANY: u32 = 1u;       // first hit found (opaque shadow and AO rays)
@@ -266,7 +279,8 @@ fn hit_material(inst: u32, tri: u32) -> u32 {
 // the TRACE_ modes; a ray through a sphere or cylinder crosses its surface twice, as it crosses a
 // closed mesh twice). Transmittance multiplies, so it does not depend on the order hits are found
 // in: one traversal, no per-layer restarts; it stops once below 1e-3 (returned as 0) and then
-// also sets hit.inst.
+// also sets hit.inst. Hits outside a surface clipping plane are skipped (surface_clipped), so
+// a ray passes through the cut into a mesh or a sphere and sees its far side from inside.
 fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u32) -> Hit {
     var hit: Hit;
     hit.t = tmax_in;
@@ -329,12 +343,21 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 // `crossings` surface crossings in (tmin, t_max) for TRACE_TRANSMIT.
                 var h = vec3<f32>(INF, 0.0, 0.0);
                 var crossings = 1.0;
+                // The object-space ray shares the world ray's t, so wo + t wd is the hit point.
+                let clipping = frame.surface_clip_count != 0u;
                 if group == 0u {
                     h = intersect_triangle(triangles[index], r, tmin, hit.t);
+                    if clipping && h.x < hit.t && surface_clipped(wo + h.x * wd) {
+                        h.x = INF;
+                    }
                 } else {
                     let iv = primitive_interval(prim_refs[index], r);
-                    let in_ok = iv.x > tmin && iv.x < hit.t;
-                    let out_ok = iv.y > tmin && iv.y < hit.t;
+                    var in_ok = iv.x > tmin && iv.x < hit.t;
+                    var out_ok = iv.y > tmin && iv.y < hit.t;
+                    if clipping {
+                        in_ok = in_ok && !surface_clipped(wo + iv.x * wd);
+                        out_ok = out_ok && !surface_clipped(wo + iv.y * wd);
+                    }
                     if in_ok {
                         h = vec3<f32>(iv.x, iv.z, 0.0);
                     } else if out_ok {
@@ -403,14 +426,17 @@ fn box_unit(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
-// The part [t0, t1] of a ray's box interval inside volume instance `vol`'s clipping
-// half-spaces (planes and box, world space n.x + d >= 0): a convex region, so one interval.
+// The part [t0, t1] of a ray's box interval inside the scene clipping planes and volume
+// instance `vol`'s own half-spaces (planes and box, world space n.x + d >= 0): a convex
+// region, so one interval. The scene planes are entries [0, frame.scene_clip_count).
 fn clip_interval(vol: u32, wo: vec3<f32>, wd: vec3<f32>, tt: vec2<f32>) -> vec2<f32> {
     var t = tt;
-    let n = volumes[vol].clip_count;
+    let own = volumes[vol].clip_count;
     let first = volumes[vol].clip_first;
-    for (var k = 0u; k < n; k++) {
-        let h = clips[first + k];
+    let n = frame.scene_clip_count + own;
+    for (var j = 0u; j < n; j++) {
+        let k = select(first + j - frame.scene_clip_count, j, j < frame.scene_clip_count);
+        let h = clips[k];
         let num = dot(h.xyz, wo) + h.w;
         let den = dot(h.xyz, wd);
         if den > 0.0 {

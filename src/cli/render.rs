@@ -185,6 +185,28 @@ pub struct VolumeArgs {
     /// Clipping box in voxel index coordinates, as i0,j0,k0,i1,j1,k1.
     #[arg(long, value_name = "I0,J0,K0,I1,J1,K1")]
     pub clip_box: Option<String>,
+    /// A scene-wide clipping plane through point p with normal n (world; the normal's side is
+    /// kept): clips every volume instance, and with a trailing `,surfaces` also the meshes and
+    /// molecules (their inside shows through the cut; clipped parts cast no shadow). Added to the
+    /// scene file's `[[clip_planes]]`; repeat for more (at most 8 in all).
+    #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ[,surfaces]")]
+    pub scene_clip_plane: Vec<String>,
+}
+
+/// Parses `px,py,pz,nx,ny,nz[,surfaces]` (the `--scene-clip-plane` value).
+pub fn parse_scene_clip_plane(t: &str) -> Result<vrt_core::SceneClipPlane> {
+    let mut parts: Vec<&str> = t.split(',').map(str::trim).collect();
+    let surfaces = parts.last() == Some(&"surfaces");
+    if surfaces {
+        parts.pop();
+    }
+    let c = parse_list("scene-clip-plane", &parts.join(","))?;
+    if c.len() != 6 {
+        bail!("--scene-clip-plane {t:?}: expected six numbers px,py,pz,nx,ny,nz, optionally followed by `,surfaces`");
+    }
+    let p = vrt_core::SceneClipPlane { point: [c[0], c[1], c[2]], normal: [c[3], c[4], c[5]], surfaces };
+    p.plane().validate().map_err(|e| anyhow::anyhow!("--scene-clip-plane {t:?}: {e}"))?;
+    Ok(p)
 }
 
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
@@ -250,6 +272,10 @@ impl VolumeArgs {
             }
             vi.display.validate().map_err(|e| anyhow::anyhow!("volume flags: {e}"))?;
         }
+        for t in &self.scene_clip_plane {
+            scene.clip_planes.push(parse_scene_clip_plane(t)?);
+        }
+        vrt_core::SceneClipPlane::validate_all(&scene.clip_planes).map_err(|e| anyhow::anyhow!("--scene-clip-plane: {e}"))?;
         Ok(())
     }
 }

@@ -79,6 +79,59 @@ pub struct ClipPlane {
     pub normal: [f32; 3],
 }
 
+impl ClipPlane {
+    /// Checks that the point is finite and the normal finite and non-zero.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = glam::Vec3::from(self.normal);
+        if !(self.point.iter().all(|x| x.is_finite()) && n.is_finite() && n.length() > 1e-12) {
+            return Err(format!("clipping plane (point {:?}, normal {:?}) needs a finite point and a finite, non-zero normal", self.point, self.normal));
+        }
+        Ok(())
+    }
+
+    /// The kept half-space as `(n, d)` with unit `n`: `n . x + d >= 0`.
+    pub fn half_space(&self) -> [f32; 4] {
+        let n = glam::Vec3::from(self.normal).normalize();
+        [n.x, n.y, n.z, -n.dot(glam::Vec3::from(self.point))]
+    }
+}
+
+/// Most scene-wide clipping planes ([`crate::Scene::clip_planes`]).
+pub const MAX_SCENE_CLIP_PLANES: usize = 8;
+
+/// A scene-wide clipping plane through `point` keeping the half-space `normal` points into. It
+/// clips every volume instance (DVR and isosurfaces, combined with the instance's own planes and
+/// box) and, with `surfaces`, also the triangle meshes and molecules: their hits in the removed
+/// half-space are ignored by every ray (camera, shadow and AO rays alike), so the cut opens the
+/// surface and shows its inside, and clipped-away geometry casts no shadow.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneClipPlane {
+    pub point: [f32; 3],
+    pub normal: [f32; 3],
+    /// Also clip meshes and molecules (default false: volumes only).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub surfaces: bool,
+}
+
+impl SceneClipPlane {
+    /// The plane without the surface flag.
+    pub fn plane(&self) -> ClipPlane {
+        ClipPlane { point: self.point, normal: self.normal }
+    }
+
+    /// Checks every plane of a scene: at most [`MAX_SCENE_CLIP_PLANES`], each finite with a non-zero normal.
+    pub fn validate_all(planes: &[SceneClipPlane]) -> Result<(), String> {
+        if planes.len() > MAX_SCENE_CLIP_PLANES {
+            return Err(format!("{} scene clipping planes but at most {MAX_SCENE_CLIP_PLANES}", planes.len()));
+        }
+        for (i, p) in planes.iter().enumerate() {
+            p.plane().validate().map_err(|e| format!("scene {e} (plane {i})"))?;
+        }
+        Ok(())
+    }
+}
+
 /// A box `[min, max]` in voxel index coordinates (voxel centres at integers; the whole grid is
 /// `[-0.5, n - 0.5]`): only the part of the volume inside it is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -108,10 +161,7 @@ impl VolumeDisplay {
             return Err(format!("{} clipping planes but at most {MAX_CLIP_PLANES} per volume instance", self.clip_planes.len()));
         }
         for p in &self.clip_planes {
-            let n = glam::Vec3::from(p.normal);
-            if !(p.point.iter().all(|x| x.is_finite()) && n.is_finite() && n.length() > 1e-12) {
-                return Err(format!("clipping plane {p:?} needs a finite point and a non-zero normal"));
-            }
+            p.validate()?;
         }
         if let Some(b) = &self.clip_box {
             if !(b.min.iter().chain(&b.max).all(|x| x.is_finite()) && (0..3).all(|a| b.min[a] <= b.max[a])) {

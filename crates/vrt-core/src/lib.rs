@@ -23,7 +23,7 @@ pub mod volume;
 
 pub use camera::{Camera, Projection, RayBasis};
 pub use default_scene::default_scene;
-pub use display::{ClipBox, ClipPlane, Isosurface, VolumeDisplay};
+pub use display::{ClipBox, ClipPlane, Isosurface, SceneClipPlane, VolumeDisplay, MAX_CLIP_PLANES, MAX_SCENE_CLIP_PLANES};
 pub use error::{LoadError, LoadErrorKind, SceneError};
 pub use first_picture::{auto_representation, AutoRepresentation};
 pub use mesh::{Material, Mesh};

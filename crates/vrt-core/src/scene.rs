@@ -3,7 +3,7 @@
 use glam::{Mat4, Vec3};
 
 use crate::molecule::{Molecule, Representation};
-use crate::{Camera, Light, Material, Mesh, RenderSettings, SceneError, TransferFunction, Volume, VolumeDisplay};
+use crate::{Camera, Light, Material, Mesh, RenderSettings, SceneClipPlane, SceneError, TransferFunction, Volume, VolumeDisplay};
 
 /// A placed volume: which volume, its world transform (applied after the volume's own grid
 /// placement) and its transfer function.
@@ -51,6 +51,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub settings: RenderSettings,
+    /// Scene-wide clipping planes, at most [`crate::MAX_SCENE_CLIP_PLANES`]: every volume
+    /// instance is clipped by them (with its own planes and box), surfaces by those with `surfaces`.
+    pub clip_planes: Vec<SceneClipPlane>,
 }
 
 impl Scene {
@@ -84,6 +87,7 @@ impl Scene {
     pub fn validate(&self) -> Result<(), SceneError> {
         let inv = |m: String| SceneError::Invalid(m);
         self.settings.validate()?;
+        SceneClipPlane::validate_all(&self.clip_planes).map_err(inv)?;
         for (index, l) in self.lights.iter().enumerate() {
             l.validate().map_err(|source| SceneError::Light { index, source })?;
         }

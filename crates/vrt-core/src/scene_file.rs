@@ -34,6 +34,11 @@
 //! # clip_planes = [{ point = [0, 0, 0], normal = [0, 0, -1] }]   # keep the side the normal points to
 //! # clip_box = { min = [0, 0, 0], max = [31, 31, 15] }          # in voxel index coordinates
 //!
+//! [[clip_planes]]              # scene-wide, at most 8: every volume instance is clipped
+//! point = [0.0, 0.0, 0.0]
+//! normal = [0.0, 0.0, -1.0]     # keep the side the normal points to
+//! surfaces = true               # also clip meshes and molecules (default false)
+//!
 //! [[meshes]]
 //! builtin = "spot"              # or file = "cow.obj"
 //! transform = { translate = [0.2, -0.1, 0.1], rotate_deg = [0, -34.4, 0], scale = 1.1 }
@@ -85,6 +90,9 @@ pub struct SceneFile {
     /// Atomic models (see [`crate::molecule::scene_entry`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub molecules: Vec<crate::molecule::scene_entry::MoleculeEntry>,
+    /// Scene-wide clipping planes (`[[clip_planes]]` with `point`, `normal`, `surfaces`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clip_planes: Vec<crate::SceneClipPlane>,
 }
 
 /// A volume and its instance(s).
@@ -348,6 +356,8 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             return Err(fail(format!("scene file version {v} is newer than this program's ({SCENE_FILE_VERSION})")));
         }
     }
+    // Checked before any file is read.
+    crate::SceneClipPlane::validate_all(&file.clip_planes).map_err(|m| fail(format!("clip_planes: {m}")))?;
     let mut scene = Scene::default();
     for (i, e) in file.volumes.iter().enumerate() {
         let what = || match (&e.file, &e.builtin) {
@@ -498,6 +508,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
         None => vec![Light::default_key()],
     };
     scene.settings = file.settings.unwrap_or_default();
+    scene.clip_planes = file.clip_planes;
     match file.camera {
         Some(c) => scene.camera = c,
         None => scene.fit_camera(),
@@ -615,6 +626,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         camera: Some(scene.camera),
         settings: Some(scene.settings),
         lights: Some(scene.lights.clone()),
+        clip_planes: scene.clip_planes.clone(),
         ..Default::default()
     };
     for (i, v) in scene.volumes.iter().enumerate() {

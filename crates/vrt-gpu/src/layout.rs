@@ -81,8 +81,10 @@ gpu_struct! {
         pub adaptive_depth: f32,
         /// March step as a fraction of each volume instance's reference length.
         pub step_size: f32,
-        pub pad0: u32,
-        pub pad1: u32,
+        /// Scene-wide clipping planes at the start of `clips` (they clip every volume instance).
+        pub scene_clip_count: u32,
+        /// The first of them that also clip surfaces (0: surface hits are not tested).
+        pub surface_clip_count: u32,
         pub pad2: u32,
     }
 }

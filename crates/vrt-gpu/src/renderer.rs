@@ -193,9 +193,10 @@ impl Renderer {
 
     /// Brings a prepared scene in line with `scene`, rewriting only what changed: a transfer
     /// function rewrites that instance's LUT, record and classification; isosurface levels and
-    /// colours, DVR and lighting toggles, clipping planes and lights are rewritten in place; a
-    /// change of structure (volumes, meshes, molecules, instances, transforms, visibility, the
-    /// number of isosurfaces or clipping half-spaces of an instance, AO turned on, more lights)
+    /// colours, DVR and lighting toggles, clipping (scene planes, instance planes and boxes, their
+    /// number included) and lights are rewritten in place; a change of structure (volumes,
+    /// meshes, molecules, instances, transforms, visibility, the number of isosurfaces of an
+    /// instance, AO turned on, more lights)
     /// prepares the scene again. Returns what was written. Data arrays are compared by identity
     /// (address and length): after editing voxels in place, call `prepare`.
     pub fn update(&self, prepared: &mut PreparedScene, scene: &Scene) -> Result<SceneUpdate, GpuError> {
@@ -266,10 +267,27 @@ impl Renderer {
             }
             prepared.ao.invalidate();
         }
+        if prepared.volumes.scene_clip_planes != scene.clip_planes {
+            vrt_core::SceneClipPlane::validate_all(&scene.clip_planes).map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
+            prepared.volumes.scene_clip_planes = scene.clip_planes.clone();
+            clips_changed = true;
+        }
         if clips_changed {
+            // Fixed layout (room for every plane): only the half-spaces, and the records of the
+            // instances whose count changed.
+            let counts: Vec<u32> = prepared.volumes.states.iter().map(|st| st.clip_count).collect();
             prepared.volumes.clips = crate::clip::half_spaces(scene, &mut prepared.volumes.states);
-            self.queue.write_buffer(&prepared.volumes.clip_buffer, 0, bytemuck::cast_slice(&prepared.volumes.clips));
+            self.queue.write_buffer(&prepared.volumes.clip_buffer, 0, bytemuck::cast_slice(&prepared.volumes.clips.half_spaces));
             writes.push(GpuWrite::Clips);
+            for (k, before) in counts.into_iter().enumerate() {
+                let st = &prepared.volumes.states[k];
+                if st.clip_count != before && st.slot.is_some() {
+                    prepared.write_info(&self.queue, k);
+                    if !writes.contains(&GpuWrite::VolumeInfo(k)) {
+                        writes.push(GpuWrite::VolumeInfo(k));
+                    }
+                }
+            }
         }
         let held = &prepared.lights.lights;
         if held.len() != scene.lights.len() || held.iter().zip(&scene.lights).any(|(g, l)| *g != crate::scene_gpu::light_gpu(l)) {
@@ -349,6 +367,8 @@ impl Renderer {
             // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
             adaptive_depth: if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 },
             step_size: s.step_size,
+            scene_clip_count: scene.volumes.clips.scene_count,
+            surface_clip_count: scene.volumes.clips.surface_count,
             ..Default::default()
         }
     }

@@ -51,7 +51,7 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
     b("cylinders", Storage, "array<Cylinder>", "molecule cylinders"),
     b("prim_refs", Storage, "array<u32>", "molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index"),
     b("isos", Storage, "array<IsoLevel>", "isosurfaces of every volume instance (VolumeInfo.iso_first)"),
-    b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world), VolumeInfo.clip_first"),
+    b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world): the scene planes (Frame.scene_clip_count), then VolumeInfo.clip_first"),
 ];
 
 /// Binding index of a scene binding by its WGSL name.

@@ -391,8 +391,11 @@ pub struct VolumeInstances {
     pub lut_buffer: wgpu::Buffer,
     pub isos: Vec<GpuIsoLevel>,
     pub iso_buffer: wgpu::Buffer,
-    pub clips: Vec<[f32; 4]>,
+    /// The `clips` buffer's contents (fixed layout, see [`crate::clip`]) and the scene block's counts.
+    pub clips: crate::clip::ClipData,
     pub clip_buffer: wgpu::Buffer,
+    /// The scene-wide clipping planes, as last written.
+    pub scene_clip_planes: Vec<vrt_core::SceneClipPlane>,
 }
 
 /// The precomputed volume AO: an R8Unorm atlas of every instance's occlusion (slots in
@@ -497,15 +500,15 @@ impl SceneUpdate {
 }
 
 /// A scene's structure: what needs a new upload when it changes (volumes, meshes, molecules,
-/// instances, transforms, visibility, the number of isosurfaces and clipping half-spaces of each
-/// volume instance). Data arrays are compared by identity (address and length), not content:
+/// instances, transforms, visibility, the number of isosurfaces of each volume instance; not
+/// clipping, whose buffer has room for every plane). Data arrays are compared by identity (address and length), not content:
 /// after editing voxels, vertices or atoms in place, prepare again.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneSnapshot {
     volumes: Vec<(usize, usize, [u32; 3], Vec3, Mat3)>,
     meshes: Vec<(usize, usize, usize, usize, Vec<vrt_core::Material>)>,
     molecules: Vec<(usize, usize, usize, usize)>,
-    volume_instances: Vec<(usize, bool, Mat4, usize, usize)>,
+    volume_instances: Vec<(usize, bool, Mat4, usize)>,
     mesh_instances: Vec<(usize, bool, Mat4, Option<vrt_core::Material>)>,
     molecule_instances: Vec<vrt_core::MoleculeInstance>,
 }
@@ -533,8 +536,8 @@ fn mesh_key(m: &vrt_core::Mesh) -> MeshKey {
 fn molecule_key(m: &vrt_core::Molecule) -> (usize, usize, usize, usize) {
     (m.atoms.as_ptr() as usize, m.atoms.len(), m.bonds.as_ptr() as usize, m.bonds.len())
 }
-fn volume_instance_key(v: &vrt_core::VolumeInstance) -> (usize, bool, Mat4, usize, usize) {
-    (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), crate::clip::half_space_count(&v.display))
+fn volume_instance_key(v: &vrt_core::VolumeInstance) -> (usize, bool, Mat4, usize) {
+    (v.volume, v.visible, v.transform, v.display.isosurfaces.len())
 }
 fn mesh_instance_key(m: &vrt_core::MeshInstance) -> (usize, bool, Mat4, Option<vrt_core::Material>) {
     (m.mesh, m.visible, m.transform, m.material_override)
@@ -676,6 +679,7 @@ impl PreparedScene {
                 ("transfer-function LUTs", (luts.len() * 16) as u64, "use fewer volume instances (each holds a 16 KiB LUT)"),
                 ("macrocells", (cell_count as u64) * 4, "use fewer or smaller volume instances"),
                 ("macrocell ranges", (minmax_len as u64) * 8, "use fewer or smaller volumes"),
+                ("clipping half-spaces", (clips.half_spaces.len() * 16) as u64, "use fewer volume instances"),
             ],
         )?;
         let scope = ErrorScope::push(device);
@@ -711,7 +715,8 @@ impl PreparedScene {
             info_buffer: storage_buffer(device, "volume info", &infos),
             lut_buffer: storage_buffer(device, "luts", &luts),
             iso_buffer: storage_buffer(device, "isosurfaces", &isos),
-            clip_buffer: storage_buffer(device, "clipping half-spaces", &clips),
+            clip_buffer: storage_buffer(device, "clipping half-spaces", &clips.half_spaces),
+            scene_clip_planes: scene.clip_planes.clone(),
             states,
             infos,
             isos,
