@@ -253,7 +253,8 @@ fn moving_toggling_adding_and_removing_planes_rewrites_only_the_clips() {
         r.render(p, &mut t, &s.camera, &s.settings).unwrap();
         t.read_rgba8(&g.device, &g.queue).unwrap()
     };
-    let steps: Vec<(&str, Box<dyn Fn(&mut Scene)>, Vec<GpuWrite>)> = vec![
+    type Step = (&'static str, Box<dyn Fn(&mut Scene)>, Vec<GpuWrite>);
+    let steps: Vec<Step> = vec![
         ("move", Box::new(|s: &mut Scene| s.clip_planes[0].point = [0.3, 0.0, 0.0]), vec![GpuWrite::Clips]),
         ("tilt", Box::new(|s: &mut Scene| s.clip_planes[0].normal = [1.0, 1.0, 0.2]), vec![GpuWrite::Clips]),
         ("toggle surfaces", Box::new(|s: &mut Scene| s.clip_planes[0].surfaces = false), vec![GpuWrite::Clips]),

@@ -195,18 +195,7 @@ pub struct VolumeArgs {
 
 /// Parses `px,py,pz,nx,ny,nz[,surfaces]` (the `--scene-clip-plane` value).
 pub fn parse_scene_clip_plane(t: &str) -> Result<vrt_core::SceneClipPlane> {
-    let mut parts: Vec<&str> = t.split(',').map(str::trim).collect();
-    let surfaces = parts.last() == Some(&"surfaces");
-    if surfaces {
-        parts.pop();
-    }
-    let c = parse_list("scene-clip-plane", &parts.join(","))?;
-    if c.len() != 6 {
-        bail!("--scene-clip-plane {t:?}: expected six numbers px,py,pz,nx,ny,nz, optionally followed by `,surfaces`");
-    }
-    let p = vrt_core::SceneClipPlane { point: [c[0], c[1], c[2]], normal: [c[3], c[4], c[5]], surfaces };
-    p.plane().validate().map_err(|e| anyhow::anyhow!("--scene-clip-plane {t:?}: {e}"))?;
-    Ok(p)
+    vrt_core::SceneClipPlane::parse(t).map_err(|e| anyhow::anyhow!("--scene-clip-plane {e}"))
 }
 
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {

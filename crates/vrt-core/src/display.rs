@@ -120,6 +120,23 @@ impl SceneClipPlane {
         ClipPlane { point: self.point, normal: self.normal }
     }
 
+    /// Parses `px,py,pz,nx,ny,nz[,surfaces]` (the command line's and the viewer script's form)
+    /// and checks the plane.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut parts: Vec<&str> = text.split(',').map(str::trim).collect();
+        let surfaces = parts.last() == Some(&"surfaces");
+        if surfaces {
+            parts.pop();
+        }
+        let c = parts.iter().map(|x| x.parse::<f32>()).collect::<Result<Vec<f32>, _>>().map_err(|_| format!("{text:?}: expected comma-separated numbers"))?;
+        if c.len() != 6 {
+            return Err(format!("{text:?}: expected six numbers px,py,pz,nx,ny,nz, optionally followed by `,surfaces`"));
+        }
+        let p = Self { point: [c[0], c[1], c[2]], normal: [c[3], c[4], c[5]], surfaces };
+        p.plane().validate().map_err(|e| format!("{text:?}: {e}"))?;
+        Ok(p)
+    }
+
     /// Checks every plane of a scene: at most [`MAX_SCENE_CLIP_PLANES`], each finite with a non-zero normal.
     pub fn validate_all(planes: &[SceneClipPlane]) -> Result<(), String> {
         if planes.len() > MAX_SCENE_CLIP_PLANES {

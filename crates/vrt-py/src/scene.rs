@@ -460,6 +460,28 @@ impl PyScene {
         Ok(())
     }
 
+    // --- clipping -------------------------------------------------------------------------
+
+    /// The scene-wide clipping planes as scene-file dicts (`point`, `normal`, `surfaces`);
+    /// assign a list of dicts (at most 8) to replace them. Each clips every volume and, with
+    /// `surfaces=True`, the meshes and molecules.
+    #[getter]
+    fn get_clip_planes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::json_to_py(py, &serde_json::to_value(&self.scene.clip_planes).expect("serialisable"))
+    }
+
+    #[setter]
+    fn set_clip_planes(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut planes = Vec::new();
+        for (i, item) in value.try_iter()?.enumerate() {
+            let what = format!("clip_planes[{i}]");
+            planes.push(convert::from_json::<vrt_core::SceneClipPlane>(convert::to_json(&item?, &what)?, &what)?);
+        }
+        vrt_core::SceneClipPlane::validate_all(&planes).map_err(|e| arg_err(format!("clip_planes: {e}")))?;
+        self.scene.clip_planes = planes;
+        Ok(())
+    }
+
     // --- settings -------------------------------------------------------------------------
 
     /// Changes settings by keyword, with the scene file's `[settings]` names: `width`, `height`,

@@ -16,12 +16,16 @@
 //!                        # iso on|off (off: DVR with the density preset), iso-opacity F
 //!                        # (volume instance 0),
 //!                        # mesh-scale F (multiplies mesh instance 0's size about its centre),
+//!                        # scene-clip off|NX,NY,NZ[,surfaces] (one scene clipping plane through
+//!                        # the scene's centre), scene-clip-offset F (plane 0 moved to F times
+//!                        # the scene's half extent along its normal, -1..1),
 //!                        # reduce-while-moving on|off, gpu-timing on|off, tolerant-clicks on|off,
 //!                        # debug-long-frame MS (the next rendered frame takes MS longer),
 //!                        # debug-lose-device mark|destroy (a device loss: recorded, or the
 //!                        # renderer's own device destroyed)
 //! expect KEY VALUE       # fail unless: panels on|off, size-warning on|off, iso on|off (volume
-//!                        # instance 0 shows isosurfaces), dvr on|off, device-restarts N
+//!                        # instance 0 shows isosurfaces), dvr on|off, device-restarts N,
+//!                        # prepares N (scene uploads so far), scene-clip-planes N
 //! fit                    # the toolbar's Fit
 //! frame volume|mesh I    # the object list's "frame" button of one instance
 //! click-on NAME [MS]     # click the named toolbar widget (panels, scene-panel, render-panel);

@@ -2,7 +2,7 @@
 //! `--synthetic-drag`, `--test-script`, `--exit`) and check its own screenshots of the render
 //! texture: the default scene and camera input; betaGal's first picture (an isosurface) and
 //! its level slider; Fit in tall and wide windows; framing one of two objects 12,000x apart; a
-//! click across a forced 2.5 s frame; recovery from a lost device.
+//! click across a forced 2.5 s frame; recovery from a lost device; a scene clipping plane.
 //!
 //! Needs an X display: CI runs the workspace tests under `xvfb-run -a` with the lavapipe
 //! software Vulkan driver. Without `DISPLAY` the test is skipped (it says so on stderr).
@@ -282,6 +282,40 @@ fn molecule_opens_and_its_representation_changes() {
     assert!(shares[1] > 1.3 * shares[0], "space-filling must cover more than ball-and-stick: {shares:?}");
     let diff = mean_abs_diff(&ims[1], &ims[2]);
     assert!(diff > 2.0, "colouring by chain changed the picture by only {diff:.2}");
+}
+
+/// A scene clipping plane through betaGal's centre (normal +x, the view's right) removes the
+/// map's left half; moved halfway to the edge it removes more, moved to the far side nothing.
+/// Every step rewrites the clipping data in place: the scene is uploaded once.
+#[test]
+fn a_scene_clipping_plane_cuts_the_map_and_moves_without_a_new_upload() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    if !have_display("a_scene_clipping_plane_cuts_the_map_and_moves_without_a_new_upload") {
+        return;
+    }
+    let dir = out_dir("clip");
+    let shots: Vec<PathBuf> = ["full", "half", "quarter", "all"].iter().map(|s| dir.join(format!("clip-{s}.png"))).collect();
+    let script = format!(
+        "wait-loaded; frames 1; screenshot {}; set scene-clip 1,0,0,surfaces; frames 1; screenshot {}; set scene-clip-offset 0.5; frames 1; screenshot {}; \
+         set scene-clip-offset -1; frames 1; screenshot {}; expect scene-clip-planes 1; expect prepares 1; set scene-clip off; frames 1; \
+         expect scene-clip-planes 0; expect prepares 1; exit",
+        shots[0].display(),
+        shots[1].display(),
+        shots[2].display(),
+        shots[3].display()
+    );
+    run_viewer(&dir, "clip", &["--size", "320x240", "--hide-panels", &data("betaGal.mrc"), "--test-script", &script]);
+    let bg = background();
+    let ims: Vec<Image> = shots.iter().map(|p| Image::load(p)).collect();
+    let shares: Vec<f64> = ims.iter().map(|im| foreground_share(im, bg)).collect();
+    eprintln!("clipped foreground shares (whole, centre, halfway, far side): {shares:?}");
+    assert!(shares[0] > 0.05, "the map covers only {:.4} of the view", shares[0]);
+    assert!(shares[1] > 0.25 * shares[0] && shares[1] < 0.75 * shares[0], "a plane through the centre must remove about half: {shares:?}");
+    assert!(shares[2] < 0.8 * shares[1], "the plane moved halfway to the edge must remove more: {shares:?}");
+    assert!((shares[3] - shares[0]).abs() < 0.05 * shares[0], "the plane on the far side must keep everything: {shares:?}");
+    let (x0, _, x1, _) = foreground_box(&ims[0], bg).expect("map visible");
+    let (h0, _, _, _) = foreground_box(&ims[1], bg).expect("half the map visible");
+    assert!(h0 as f32 > x0 as f32 + 0.3 * (x1 - x0) as f32, "the left part is not cut away: whole x {x0}..{x1}, clipped from {h0}");
 }
 
 /// Fit frames the scene in tall and wide windows: nothing touches the image border and the

@@ -1,5 +1,6 @@
 //! The viewer's panels, one module each.
 
+pub mod clipping;
 pub mod effects;
 pub mod files;
 pub mod light;

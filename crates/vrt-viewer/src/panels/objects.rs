@@ -1,6 +1,7 @@
 //! Scene objects: every volume, mesh and molecule instance with a visibility toggle, translation
 //! and uniform scale, and removal; molecules also get their representations (style, colouring,
-//! selection, opacity, radii) and the choice of biological assembly.
+//! selection, opacity, radii) and the choice of biological assembly; then the scene-wide
+//! clipping planes (`panels::clipping`).
 
 use egui::Color32;
 use glam::{Mat3, Mat4, Vec3};
@@ -206,6 +207,9 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     }
     // (A change shows in the scene signature, which triggers the new upload.)
     let _ = changed_molecule;
+    // Scene-wide clipping planes (rewritten in place by `Renderer::update`).
+    ui.add_space(4.0);
+    crate::panels::clipping::scene_clip_ui(ui, &mut app.scene);
     if let Some(i) = remove_molecule {
         app.remove_molecule_instance(i);
     }

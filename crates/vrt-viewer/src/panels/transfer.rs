@@ -1,5 +1,5 @@
 //! Per-volume representation and transfer functions: the representation (DVR on or off, lit
-//! DVR, isosurfaces with level, colour and opacity), the level control (one slider over the
+//! DVR, isosurfaces with level, colour and opacity), clipping (`panels::clipping`), the level control (one slider over the
 //! histogram, in data units and in sigma, that moves the first isosurface's level or else the
 //! whole transfer function, plus a width; CT windows for Hounsfield data), the point editor
 //! (histogram, control points, presets, opacity scale) and undo for all of them.
@@ -39,6 +39,7 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             let before = (vi.transfer.clone(), vi.display.clone());
             let h = app.histograms.get(vi.volume);
             let mut changed = crate::panels::representation::representation_ui(ui, i, vi, v);
+            changed |= crate::panels::clipping::instance_clip_ui(ui, i, vi, v);
             ui.add_space(4.0);
             changed |= level_control(ui, vi, h, &v.stats);
             ui.add_space(4.0);

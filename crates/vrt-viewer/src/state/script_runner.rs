@@ -124,6 +124,29 @@ impl ViewerApp {
                     vi.transfer = vrt_core::TransferFunction::preset(vrt_core::Preset::Density, &vol.stats);
                 }
             }
+            "scene-clip" => {
+                // `off`, or one scene plane through the scene's centre with normal NX,NY,NZ
+                // (`,surfaces`: it clips meshes and molecules too).
+                if value.eq_ignore_ascii_case("off") {
+                    self.scene.clip_planes.clear();
+                } else {
+                    let (lo, hi) = self.scene.bounds().ok_or("scene-clip: the scene is empty")?;
+                    let c = (lo + hi) * 0.5;
+                    let p = vrt_core::SceneClipPlane::parse(&format!("{},{},{},{value}", c.x, c.y, c.z))
+                        .map_err(|e| format!("scene-clip NX,NY,NZ[,surfaces]: {e}"))?;
+                    self.scene.clip_planes = vec![p];
+                }
+            }
+            "scene-clip-offset" => {
+                // Scene plane 0 moved along its normal to F times the scene's half extent along
+                // it from the centre (-1: keeps everything, 1: nothing), as its offset slider.
+                let f = num()?;
+                let (lo, hi) = self.scene.bounds().ok_or("scene-clip-offset: the scene is empty")?;
+                let p = self.scene.clip_planes.first_mut().ok_or("scene-clip-offset: no scene clipping plane (set scene-clip first)")?;
+                let n = glam::Vec3::from(p.normal).normalize();
+                let (c, half) = ((lo + hi) * 0.5, (hi - lo).abs().dot(n.abs()) * 0.5);
+                p.point = (c + n * f * half).into();
+            }
             "iso-opacity" => {
                 let v = num()?;
                 let vi = self.scene.volume_instances.first_mut().ok_or("no volume instance")?;
@@ -187,6 +210,8 @@ impl ViewerApp {
                         "iso" => vi0.map(|v| onoff(!v.display.isosurfaces.is_empty())),
                         "dvr" => vi0.map(|v| onoff(v.display.dvr)),
                         "device-restarts" => Some(self.device_restarts.to_string()),
+                        "prepares" => Some(self.stats.prepares.to_string()),
+                        "scene-clip-planes" => Some(self.scene.clip_planes.len().to_string()),
                         "size-warning" => Some(onoff(crate::scene_util::size_mismatch(&self.scene).is_some())),
                         _ => None,
                     };
