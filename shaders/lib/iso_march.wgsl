@@ -109,8 +109,9 @@ fn iso_opacity(k: u32) -> f32 {
     return select(1.0, materials[isos[k].material].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
-// march_one for an instance with isosurfaces or lit DVR: the same walk and DVR composite, plus
-// the crossing test at step ends and the lighting of samples. Stops at the first crossing with
+// march_one for an instance with isosurfaces, lit DVR or colour by a second volume: the same
+// walk and DVR composite, plus the crossing test at step ends, the colouring and the lighting of
+// samples. Stops at the first crossing with
 // st.iso_* set (st.iso_t < INF).
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
@@ -118,6 +119,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
     let vi = volumes[iv.vol];
     let dvr = vi.dvr != 0u;
     let lit = vi.lit != 0u;
+    let colored = vi.color_on != 0u;
     let has_iso = vi.iso_count > 0u;
     let inst = volume_instances[iv.slot];
     let tol = ISO_TOL / vi.inv_reference_length;
@@ -171,6 +173,9 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                 samples += 1u;
                 if smp.sigma > 0.0 {
                     var rgb = smp.rgb;
+                    if colored {
+                        rgb = color_by_volume(vi, p, rgb);
+                    }
                     if lit {
                         rgb = lit_sample_color(vi, inst, p, rgb, wo + wd * tm, wd);
                     }
@@ -194,6 +199,9 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             samples += 1u;
             if smp.sigma > 0.0 {
                 var rgb = smp.rgb;
+                if colored {
+                    rgb = color_by_volume(vi, p, rgb);
+                }
                 if lit {
                     rgb = lit_sample_color(vi, inst, p, rgb, wo + wd * tm, wd);
                 }

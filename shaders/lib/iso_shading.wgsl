@@ -1,6 +1,7 @@
 // The surface point of an isosurface hit returned by the march (iso_march.wgsl), shaded by
 // shade_surface like a triangle: position on the ray, normal from the field's gradient facing
-// the viewer, the isosurface's material.
+// the viewer, the isosurface's material (its colour from the colouring volume when the instance
+// is coloured by one).
 #import "lib/shading_functions.wgsl"
 
 fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
@@ -19,5 +20,8 @@ fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoi
     sp.ng = n;
     sp.mat = isos[st.iso_level].material;
     sp.albedo = materials[sp.mat].diffuse;
+    if vi.color_on != 0u {
+        sp.albedo = color_by_volume(vi, u, sp.albedo);
+    }
     return sp;
 }

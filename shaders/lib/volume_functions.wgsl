@@ -37,6 +37,24 @@ fn lut_lookup(vi: VolumeInfo, s: f32) -> vec4<f32> {
     return mix(luts[base + i0], luts[base + i0 + 1u], f);
 }
 
+// Colour by a second volume (VolumeInfo.color_*, set when color_on != 0): the colour map's
+// colour at the colouring volume's value (trilinear) at unit position u of this instance, the
+// value mapped linearly from the range to the map's ends and clamped; `fallback` (the instance's
+// own colour) where u lies outside the colouring volume's box. Called only where HAS_ISO.
+fn color_by_volume(vi: VolumeInfo, u: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    let c = vi.color_ux * u.x + vi.color_uy * u.y + vi.color_uz * u.z + vi.color_u0;
+    if any(c < vec3<f32>(0.0)) || any(c > vec3<f32>(1.0)) {
+        return fallback;
+    }
+    let tc = clamp(vi.color_atlas_offset + c * vi.color_atlas_scale, vi.color_clamp_lo, vi.color_clamp_hi);
+    let s = textureSampleLevel(atlas, linear_clamp, tc, 0.0).r;
+    let lc = clamp(s * vi.color_lut_scale + vi.color_lut_offset, 0.0, 1.0) * f32(COLOR_LUT_SIZE - 1u);
+    let i0 = min(u32(lc), COLOR_LUT_SIZE - 2u);
+    let f = lc - f32(i0);
+    let base = vi.color_lut_first;
+    return mix(luts[base + i0].rgb, luts[base + i0 + 1u].rgb, f);
+}
+
 fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
     let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, u), 0.0).r;
     let c = lut_lookup(vi, s);
@@ -247,7 +265,7 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
 // same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     let vi = volumes[iv.vol];
-    if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u) {
+    if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u || vi.color_on != 0u) {
         return march_one_iso(st_in, iv, wo, wd, a, b);
     }
     var st = st_in;
@@ -431,8 +449,12 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
                 // Seeds pass by value: naga 30's SPIR-V writer panics on pointers to members
                 // passed to functions (gfx-rs/wgpu#6875).
                 let ao = volume_ao(vidx, vi, p, pcg(st.seed + st.samples * 7919u + i));
+                var rgb = smp.rgb;
+                if HAS_ISO && vi.color_on != 0u {
+                    rgb = color_by_volume(vi, p, rgb);
+                }
                 sigma += smp.sigma;
-                col += smp.rgb * (smp.sigma * ao);
+                col += rgb * (smp.sigma * ao);
             }
         }
         st.samples += 1u;

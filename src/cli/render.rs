@@ -185,6 +185,25 @@ pub struct VolumeArgs {
     /// Clipping box in voxel index coordinates, as i0,j0,k0,i1,j1,k1.
     #[arg(long, value_name = "I0,J0,K0,I1,J1,K1")]
     pub clip_box: Option<String>,
+    /// Colour every volume (DVR and isosurfaces) by this second volume, sampled at the same
+    /// world point through `--color-map` (e.g. a map by its local-resolution map). The file is
+    /// loaded but not drawn itself.
+    #[arg(long, value_name = "FILE")]
+    pub color_by_volume: Option<PathBuf>,
+    /// Voxel size of the `--color-by-volume` file, replacing its header's: one number or x,y,z
+    /// (e.g. 3.54 for NGL's localResolution.mrc over betaGal.mrc).
+    #[arg(long, value_name = "S|X,Y,Z")]
+    pub color_by_voxel_size: Option<String>,
+    /// Origin (world position of voxel 0,0,0) of the `--color-by-volume` file, replacing its header's.
+    #[arg(long, value_name = "X,Y,Z")]
+    pub color_by_origin: Option<String>,
+    /// Colour map of colouring by a volume: rainbow (default; red = low), viridis, grey, blue-white-red.
+    #[arg(long, value_name = "NAME")]
+    pub color_map: Option<String>,
+    /// Value range of the colouring volume (its data units) mapped to the colour map's ends, as
+    /// lo,hi (default: its minimum and maximum); values outside clamp.
+    #[arg(long, value_name = "LO,HI")]
+    pub color_range: Option<String>,
 }
 
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
@@ -223,7 +242,64 @@ impl VolumeArgs {
             }
             None => None,
         };
+        let color_map = self.color_map.as_deref().map(|m| m.parse::<vrt_core::ColorMap>().map_err(|e| anyhow::anyhow!("--color-map: {e}"))).transpose()?;
+        let color_range = match &self.color_range {
+            Some(t) => {
+                let c = parse_list("color-range", t)?;
+                if c.len() != 2 || !(c[0] < c[1]) {
+                    bail!("--color-range {t:?}: expected two numbers lo,hi with lo < hi");
+                }
+                Some([c[0], c[1]])
+            }
+            None => None,
+        };
+        let color_volume = match &self.color_by_volume {
+            Some(f) => {
+                let mut v = vrt_core::io::load_volume(f).with_context(|| format!("--color-by-volume {}", f.display()))?;
+                let size = match &self.color_by_voxel_size {
+                    Some(t) => {
+                        let c = parse_list("color-by-voxel-size", t)?;
+                        match c.len() {
+                            1 => Some(glam::Vec3::splat(c[0])),
+                            3 => Some(glam::Vec3::from_slice(&c)),
+                            _ => bail!("--color-by-voxel-size {t:?}: expected one number or x,y,z"),
+                        }
+                    }
+                    None => None,
+                };
+                let origin = match &self.color_by_origin {
+                    Some(t) => {
+                        let c = parse_list("color-by-origin", t)?;
+                        if c.len() != 3 {
+                            bail!("--color-by-origin {t:?}: expected three numbers x,y,z");
+                        }
+                        Some(glam::Vec3::from_slice(&c))
+                    }
+                    None => None,
+                };
+                v.override_placement(origin, size).map_err(|e| anyhow::anyhow!("--color-by-volume {}: {e}", f.display()))?;
+                scene.volumes.push(v);
+                Some(scene.volumes.len() - 1)
+            }
+            None => {
+                if self.color_by_voxel_size.is_some() || self.color_by_origin.is_some() {
+                    bail!("--color-by-voxel-size and --color-by-origin need --color-by-volume FILE");
+                }
+                None
+            }
+        };
         for vi in &mut scene.volume_instances {
+            if let Some(c) = color_volume {
+                vi.display.color_by = Some(vrt_core::ColorByVolume::new(c));
+            }
+            if let Some(cb) = &mut vi.display.color_by {
+                if let Some(m) = color_map {
+                    cb.map = m;
+                }
+                if color_range.is_some() {
+                    cb.range = color_range;
+                }
+            }
             if !planes.is_empty() {
                 vi.display.clip_planes = planes.clone();
             }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::Material;
+use crate::{ColorMap, Material};
 
 /// Most isosurface levels one volume instance may have (the shader tracks them in a bit mask).
 pub const MAX_ISO_LEVELS: usize = 8;
@@ -66,6 +66,71 @@ pub struct VolumeDisplay {
     pub clip_planes: Vec<ClipPlane>,
     /// Axis-aligned clipping box in the volume's grid (voxel index) coordinates.
     pub clip_box: Option<ClipBox>,
+    /// Colour by a second volume: replaces the RGB of the DVR samples and the colour of the
+    /// isosurfaces (off by default).
+    pub color_by: Option<ColorByVolume>,
+}
+
+/// Colouring a volume instance by another volume sampled at the same world point through a
+/// colour map (ChimeraX's "color by volume data value", e.g. a map by its local resolution).
+///
+/// The colouring volume is placed by its own grid placement (origin, axes) composed with the
+/// coloured instance's transform, so two maps that share a frame line up. Its value (trilinear)
+/// maps linearly from `range` to the colour map's [0, 1], clamped. Where the point lies outside
+/// the colouring volume's box, the instance's own colour is kept (the transfer function's RGB,
+/// the isosurface's material colour). Extinction and opacity still come from the instance's own
+/// transfer function and isosurfaces; lit DVR and isosurface shading shade the new colour.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColorByVolume {
+    /// The colouring volume: an index into `Scene::volumes` (in a scene file, the 0-based
+    /// position of its `[[volumes]]` entry). It is uploaded even with no visible instance.
+    pub volume: usize,
+    /// The colour map (default rainbow).
+    #[serde(default)]
+    pub map: ColorMap,
+    /// `[low, high]` in the colouring volume's data units, mapped to the colour map's two ends;
+    /// `None`: the colouring volume's finite minimum and maximum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<[f32; 2]>,
+}
+
+impl ColorByVolume {
+    /// Colouring by volume `volume` with the rainbow map over its whole value range.
+    pub fn new(volume: usize) -> Self {
+        Self { volume, map: ColorMap::Rainbow, range: None }
+    }
+
+    /// The range used for a colouring volume with these statistics: `range`, or min..max
+    /// (widened to a non-empty interval for a constant volume).
+    pub fn effective_range(&self, stats: &crate::VolumeStats) -> [f32; 2] {
+        match self.range {
+            Some(r) => r,
+            None => {
+                let (lo, hi) = (stats.min, stats.max);
+                if hi > lo {
+                    [lo, hi]
+                } else {
+                    [lo - 0.5, lo + 0.5]
+                }
+            }
+        }
+    }
+
+    /// The colour at data value `v` (the CPU twin of the shader's lookup).
+    pub fn color_at(&self, v: f32, stats: &crate::VolumeStats) -> [f32; 3] {
+        let [lo, hi] = self.effective_range(stats);
+        self.map.eval((v - lo) / (hi - lo))
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some([lo, hi]) = self.range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(format!("color_by range [{lo}, {hi}] needs finite low < high"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Most clipping planes per volume instance.
@@ -90,7 +155,7 @@ pub struct ClipBox {
 
 impl Default for VolumeDisplay {
     fn default() -> Self {
-        Self { dvr: true, isosurfaces: Vec::new(), lit: false, clip_planes: Vec::new(), clip_box: None }
+        Self { dvr: true, isosurfaces: Vec::new(), lit: false, clip_planes: Vec::new(), clip_box: None, color_by: None }
     }
 }
 
@@ -117,6 +182,9 @@ impl VolumeDisplay {
             if !(b.min.iter().chain(&b.max).all(|x| x.is_finite()) && (0..3).all(|a| b.min[a] <= b.max[a])) {
                 return Err(format!("clipping box {b:?} needs finite min <= max"));
             }
+        }
+        if let Some(c) = &self.color_by {
+            c.validate()?;
         }
         for s in &self.isosurfaces {
             if !s.level.is_finite() {

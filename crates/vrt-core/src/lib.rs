@@ -4,6 +4,7 @@
 pub mod accel;
 pub mod bucky;
 pub mod camera;
+pub mod colormap;
 pub mod default_scene;
 pub mod display;
 pub mod error;
@@ -22,8 +23,9 @@ pub mod transfer;
 pub mod volume;
 
 pub use camera::{Camera, Projection, RayBasis};
+pub use colormap::{ColorMap, COLOR_LUT_SIZE};
 pub use default_scene::default_scene;
-pub use display::{ClipBox, ClipPlane, Isosurface, VolumeDisplay};
+pub use display::{ClipBox, ClipPlane, ColorByVolume, Isosurface, VolumeDisplay};
 pub use error::{LoadError, LoadErrorKind, SceneError};
 pub use first_picture::{auto_representation, AutoRepresentation};
 pub use mesh::{Material, Mesh};
@@ -31,4 +33,4 @@ pub use molecule::{Molecule, Representation};
 pub use scene::{MeshInstance, MoleculeInstance, Scene, VolumeInstance};
 pub use settings::{AoSettings, Light, RenderSettings};
 pub use transfer::{ControlPoint, Preset, TransferFunction};
-pub use volume::{Volume, VolumeFileFormat, VolumeStats, VoxelData, VoxelType};
+pub use volume::{PlacementOverride, Volume, VolumeFileFormat, VolumeStats, VoxelData, VoxelType};

@@ -101,6 +101,16 @@ impl Scene {
             check_tf(&vi.transform, format!("volume instance {i} ({})", v.name))?;
             vi.transfer.validate().map_err(|source| SceneError::Transfer { instance: i, volume: v.name.clone(), source })?;
             vi.display.validate().map_err(|e| inv(format!("volume instance {i} ({}): {e}", v.name)))?;
+            if let Some(c) = &vi.display.color_by {
+                if c.volume >= self.volumes.len() {
+                    return Err(inv(format!(
+                        "volume instance {i} ({}): color_by names volume {} but the scene has {} volumes",
+                        v.name,
+                        c.volume,
+                        self.volumes.len()
+                    )));
+                }
+            }
             if v.axes.determinant().abs() < 1e-30 || !v.axes.is_finite() || !v.origin.is_finite() {
                 return Err(inv(format!("volume {}: grid axes are singular or not finite", v.name)));
             }

@@ -33,6 +33,9 @@
 //! # lit = true                 # lit DVR: gradient Blinn-Phong from the lights (default false)
 //! # clip_planes = [{ point = [0, 0, 0], normal = [0, 0, -1] }]   # keep the side the normal points to
 //! # clip_box = { min = [0, 0, 0], max = [31, 31, 15] }          # in voxel index coordinates
+//! # color_by = { volume = 1, map = "rainbow", range = [7.0, 14.0] } # colour by [[volumes]] entry 1
+//! # origin = [0, 0, 0]          # replaces the header's placement: world position of voxel (0,0,0)
+//! # voxel_size = 3.54           # or [x, y, z]: voxel edge lengths (axis directions kept)
 //!
 //! [[meshes]]
 //! builtin = "spot"              # or file = "cow.obj"
@@ -127,6 +130,17 @@ pub struct VolumeEntry {
     /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_box: Option<crate::ClipBox>,
+    /// Colour by another volume: `{ volume = <index of its [[volumes]] entry>, map = "rainbow",
+    /// range = [low, high] }` (`crate::ColorByVolume`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color_by: Option<crate::ColorByVolume>,
+    /// World position of voxel (0, 0, 0)'s centre, replacing the file header's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<[f32; 3]>,
+    /// Voxel edge lengths (one number or `[x, y, z]`), replacing the file header's; the grid
+    /// axis directions are kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_size: Option<Scale>,
 }
 
 /// One placed copy of a volume.
@@ -151,6 +165,9 @@ pub struct VolumeInstanceEntry {
     /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_box: Option<crate::ClipBox>,
+    /// Colour by another volume (see [`VolumeEntry::color_by`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color_by: Option<crate::ColorByVolume>,
 }
 
 /// A mesh and its instance(s).
@@ -387,6 +404,13 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
         if let Some(n) = &e.name {
             vol.name = n.clone();
         }
+        if e.origin.is_some() || e.voxel_size.is_some() {
+            let size = e.voxel_size.map(|s| match s {
+                Scale::Uniform(x) => Vec3::splat(x),
+                Scale::PerAxis(a) => Vec3::from_array(a),
+            });
+            vol.override_placement(e.origin.map(Vec3::from_array), size).map_err(ctx)?;
+        }
         let make_tf = |spec: Option<&TransferSpec>| -> Result<TransferFunction, SceneError> {
             match (spec, &default_tf) {
                 (Some(s), _) => s.to_transfer(&vol.stats).map_err(|m| ctx(format!("transfer: {m}"))),
@@ -398,12 +422,14 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                             dvr: Option<bool>,
                             lit: Option<bool>,
                             planes: Option<&Vec<crate::ClipPlane>>,
-                            clip_box: Option<crate::ClipBox>| crate::VolumeDisplay {
+                            clip_box: Option<crate::ClipBox>,
+                            color_by: Option<crate::ColorByVolume>| crate::VolumeDisplay {
             dvr: dvr.unwrap_or(true),
             isosurfaces: iso.cloned().unwrap_or_default(),
             lit: lit.unwrap_or(false),
             clip_planes: planes.cloned().unwrap_or_default(),
             clip_box,
+            color_by,
         };
         let mut instances = Vec::new();
         match &e.instances {
@@ -420,6 +446,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                         inst.lit.or(e.lit),
                         inst.clip_planes.as_ref().or(e.clip_planes.as_ref()),
                         inst.clip_box.or(e.clip_box),
+                        inst.color_by.or(e.color_by),
                     );
                     instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
                 }
@@ -430,7 +457,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     transform,
                     make_tf(e.transfer.as_ref())?,
                     e.visible.unwrap_or(true),
-                    make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box),
+                    make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box, e.color_by),
                 ));
             }
         }
@@ -440,6 +467,24 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             display.validate().map_err(|m| fail(format!("volume {i} instance {k}: {m}")))?;
             scene.volume_instances.push(VolumeInstance { volume: vi, transform, transfer, visible, display });
         }
+    }
+    // Colour-by references (the colouring volume may come later in the file).
+    let mut first_instance = 0;
+    for (i, e) in file.volumes.iter().enumerate() {
+        let n = e.instances.as_ref().map_or(1, Vec::len);
+        for vi in &scene.volume_instances[first_instance..first_instance + n] {
+            if let Some(c) = &vi.display.color_by {
+                if c.volume >= scene.volumes.len() {
+                    let name = e.file.as_deref().or(e.builtin.as_deref()).unwrap_or("?");
+                    return Err(fail(format!(
+                        "volume {i} ({name}): color_by.volume = {} but the file has {} [[volumes]] entries (0-based)",
+                        c.volume,
+                        scene.volumes.len()
+                    )));
+                }
+            }
+        }
+        first_instance += n;
     }
     for (i, e) in file.meshes.iter().enumerate() {
         let what = match (&e.file, &e.builtin) {
@@ -510,6 +555,13 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
 /// The scene-file keys of a display (absent where default).
 fn display_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::Isosurface>>, Option<bool>, Option<bool>) {
     ((!d.isosurfaces.is_empty()).then(|| d.isosurfaces.clone()), (!d.dvr).then_some(false), d.lit.then_some(true))
+}
+
+/// The scene-file placement keys of a volume (absent unless overridden).
+fn placement_entry(v: &crate::Volume) -> (Option<[f32; 3]>, Option<Scale>) {
+    let p = v.placement_override;
+    let size = p.voxel_size.map(|s| if s.x == s.y && s.y == s.z { Scale::Uniform(s.x) } else { Scale::PerAxis(s.to_array()) });
+    (p.origin.map(|o| o.to_array()), size)
 }
 
 /// The scene-file clipping keys of a display (absent where default).
@@ -644,6 +696,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                 }
             },
         }
+        (e.origin, e.voxel_size) = placement_entry(v);
         let insts: Vec<&VolumeInstance> = scene.volume_instances.iter().filter(|vi| vi.volume == i).collect();
         if insts.len() == 1 {
             e.transform = TransformSpec::from_mat4(&insts[0].transform);
@@ -651,6 +704,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             e.visible = (!insts[0].visible).then_some(false);
             (e.isosurfaces, e.dvr, e.lit) = display_entry(&insts[0].display);
             (e.clip_planes, e.clip_box) = clip_entry(&insts[0].display);
+            e.color_by = insts[0].display.color_by;
         } else {
             e.instances = Some(
                 insts
@@ -667,6 +721,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                             lit,
                             clip_planes,
                             clip_box,
+                            color_by: vi.display.color_by,
                         }
                     })
                     .collect(),

@@ -190,6 +190,17 @@ pub struct Volume {
     pub file_format: VolumeFileFormat,
     /// File it was read from, if any (scene files save this path).
     pub source: Option<std::path::PathBuf>,
+    /// Placement given instead of the file header's (scene-file `origin` / `voxel_size`), already
+    /// applied to `origin` and `axes`; kept so that saving the scene writes it again.
+    pub placement_override: PlacementOverride,
+}
+
+/// A grid placement that replaces the file header's: the world position of voxel (0, 0, 0)'s
+/// centre, and the voxel edge lengths along the grid axes (their directions are kept).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlacementOverride {
+    pub origin: Option<Vec3>,
+    pub voxel_size: Option<Vec3>,
 }
 
 impl Volume {
@@ -197,7 +208,18 @@ impl Volume {
     pub fn new(name: impl Into<String>, dims: [u32; 3], data: VoxelData, origin: Vec3, axes: Mat3, format: impl Into<String>) -> Self {
         assert_eq!(data.len() as u64, dims.iter().map(|&d| d as u64).product::<u64>(), "voxel count does not match dims");
         let stats = VolumeStats::compute(&data);
-        Self { name: name.into(), dims, data, origin, axes, stats, format: format.into(), file_format: VolumeFileFormat::default(), source: None }
+        Self {
+            name: name.into(),
+            dims,
+            data,
+            origin,
+            axes,
+            stats,
+            format: format.into(),
+            file_format: VolumeFileFormat::default(),
+            source: None,
+            placement_override: PlacementOverride::default(),
+        }
     }
 
     /// The volume with its [`file_format`](Self::file_format) set.
@@ -218,6 +240,30 @@ impl Volume {
     #[inline]
     pub fn value(&self, x: u32, y: u32, z: u32) -> f32 {
         self.data.get(self.index(x, y, z))
+    }
+
+    /// Replaces the grid placement (origin and / or voxel size; the axis directions are kept) and
+    /// records it in [`placement_override`](Self::placement_override). Errors on a non-finite
+    /// origin or a voxel size that is not finite and positive.
+    pub fn override_placement(&mut self, origin: Option<Vec3>, voxel_size: Option<Vec3>) -> Result<(), String> {
+        if let Some(o) = origin {
+            if !o.is_finite() {
+                return Err(format!("origin {o} is not finite"));
+            }
+        }
+        if let Some(s) = voxel_size {
+            if !(s.is_finite() && s.min_element() > 0.0) {
+                return Err(format!("voxel_size {s} must be finite and positive"));
+            }
+            let dir = |a: Vec3| if a.length() > 0.0 { a / a.length() } else { a };
+            self.axes = Mat3::from_cols(dir(self.axes.x_axis) * s.x, dir(self.axes.y_axis) * s.y, dir(self.axes.z_axis) * s.z);
+            self.placement_override.voxel_size = Some(s);
+        }
+        if let Some(o) = origin {
+            self.origin = o;
+            self.placement_override.origin = Some(o);
+        }
+        Ok(())
     }
 
     /// Length of one voxel step along each grid axis, in world units.

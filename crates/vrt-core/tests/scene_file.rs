@@ -201,6 +201,7 @@ fn round_trip_default_scene() {
             lit: true,
             clip_planes: vec![vrt_core::ClipPlane { point: [1.0, 2.0, 3.0], normal: [0.0, 0.0, -1.0] }],
             clip_box: Some(vrt_core::ClipBox { min: [0.0, 1.0, 2.0], max: [10.0, 11.0, 12.0] }),
+            color_by: Some(vrt_core::ColorByVolume { volume: 0, map: vrt_core::ColorMap::Viridis, range: Some([10.0, 90.0]) }),
         },
     });
     s.mesh_instances[0].material_override = Some(Material { diffuse: [0.9, 0.2, 0.1], specular: [0.5; 3], shininess: 10.0, opacity: 0.5 });

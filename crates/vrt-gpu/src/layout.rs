@@ -158,6 +158,32 @@ gpu_struct! {
         pub clip_first: u32,
         pub clip_count: u32,
         pub pad: u32,
+        /// Colour by a second volume (`shaders/lib/volume_functions.wgsl`, `color_by_volume`):
+        /// the colouring volume's unit position of this instance's unit position u is
+        /// `color_ux * u.x + color_uy * u.y + color_uz * u.z + color_u0`.
+        pub color_ux: [f32; 3],
+        /// 1: colour by a second volume (the `color_*` fields); 0: off.
+        pub color_on: u32,
+        pub color_uy: [f32; 3],
+        /// First entry of the colour-map LUT (`COLOR_LUT_SIZE` entries of rgb) in `luts`.
+        pub color_lut_first: u32,
+        pub color_uz: [f32; 3],
+        /// Colouring texel to colour-map coordinate: `t = texel * color_lut_scale + color_lut_offset`
+        /// (0 and 1 are the two ends of the value range).
+        pub color_lut_scale: f32,
+        pub color_u0: [f32; 3],
+        pub color_lut_offset: f32,
+        /// Atlas texcoord of the colouring volume's unit (0, 0, 0).
+        pub color_atlas_offset: [f32; 3],
+        pub color_pad0: u32,
+        /// Atlas texcoord per unit of the colouring volume.
+        pub color_atlas_scale: [f32; 3],
+        pub color_pad1: u32,
+        /// Lowest and highest atlas texcoord of the colouring volume (half a texel in).
+        pub color_clamp_lo: [f32; 3],
+        pub color_pad2: u32,
+        pub color_clamp_hi: [f32; 3],
+        pub color_pad3: u32,
     }
 }
 
@@ -189,6 +215,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("FLAG_DEBUG_ISO", FLAG_DEBUG_ISO, "first isosurface hit's normal and t instead of colour"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
+        SharedConst::u32("COLOR_LUT_SIZE", vrt_core::COLOR_LUT_SIZE as u32, "entries per colour-map LUT (colour by a second volume)"),
     ];
     c.extend(vrt_core::gpu_layout::accel_constants());
     c

@@ -193,9 +193,11 @@ impl Renderer {
 
     /// Brings a prepared scene in line with `scene`, rewriting only what changed: a transfer
     /// function rewrites that instance's LUT, record and classification; isosurface levels and
-    /// colours, DVR and lighting toggles, clipping planes and lights are rewritten in place; a
+    /// colours, DVR and lighting toggles, clipping planes, the colour map and range of colouring
+    /// by a second volume, and lights are rewritten in place; a
     /// change of structure (volumes, meshes, molecules, instances, transforms, visibility, the
-    /// number of isosurfaces or clipping half-spaces of an instance, AO turned on, more lights)
+    /// number of isosurfaces or clipping half-spaces of an instance, which volume colours it,
+    /// AO turned on, more lights)
     /// prepares the scene again. Returns what was written. Data arrays are compared by identity
     /// (address and length): after editing voxels in place, call `prepare`.
     pub fn update(&self, prepared: &mut PreparedScene, scene: &Scene) -> Result<SceneUpdate, GpuError> {
@@ -214,7 +216,9 @@ impl Renderer {
             let lit_changed = st.display.lit != vi.display.lit;
             let iso_changed = st.display.isosurfaces != vi.display.isosurfaces;
             let clip_changed = st.display.clip_planes != vi.display.clip_planes || st.display.clip_box != vi.display.clip_box;
-            if !(tf_changed || dvr_changed || lit_changed || iso_changed || clip_changed) {
+            // Same colouring volume or none (else the snapshot differs): its map or range.
+            let color_changed = st.display.color_by != vi.display.color_by;
+            if !(tf_changed || dvr_changed || lit_changed || iso_changed || clip_changed || color_changed) {
                 continue;
             }
             if tf_changed {
@@ -228,11 +232,16 @@ impl Renderer {
             st.display = vi.display.clone();
             isos_changed |= iso_changed;
             clips_changed |= clip_changed;
+            let uploaded = prepared.volumes.states[k].slot.is_some();
             if tf_changed || dvr_changed {
                 writes.extend(self.rewrite_instance(prepared, k));
-            } else if lit_changed && prepared.volumes.states[k].slot.is_some() {
+            } else if (lit_changed || color_changed) && uploaded {
                 prepared.write_info(&self.queue, k);
                 writes.push(GpuWrite::VolumeInfo(k));
+            }
+            if color_changed && prepared.volumes.states[k].color.is_some() {
+                prepared.write_color_lut(&self.queue, k);
+                writes.push(GpuWrite::ColorByVolume(k));
             }
         }
         if isos_changed {

@@ -5,8 +5,8 @@
 //!   primitives and every material;
 //! * [`VolumeAtlas`]: the voxels of every used volume in one 3D texture;
 //! * [`VolumeInstances`]: per volume instance its CPU state ([`VolumeInstanceState`], from which
-//!   its [`GpuVolumeInfo`] is derived), the transfer-function LUTs, isosurface levels and clipping
-//!   half-spaces;
+//!   its [`GpuVolumeInfo`] is derived), the transfer-function LUTs (then the colour-map LUTs of
+//!   the instances coloured by a second volume), isosurface levels and clipping half-spaces;
 //! * [`MacrocellGrid`]: per-cell value ranges and their classification;
 //! * [`AoAtlas`]: the precomputed volume AO;
 //! * [`LightBuffer`].
@@ -21,7 +21,7 @@ use std::cell::Cell;
 
 use glam::{Mat3, Mat4, Vec3};
 use vrt_core::accel::SceneAccel;
-use vrt_core::{Light, Scene, TransferFunction, Volume, VolumeDisplay, VoxelData};
+use vrt_core::{ColorByVolume, Light, Scene, TransferFunction, Volume, VolumeDisplay, VoxelData, COLOR_LUT_SIZE};
 
 use crate::gpu_error::ErrorScope;
 use crate::layout::*;
@@ -190,7 +190,12 @@ pub fn lut_mapping(slot: &AtlasSlot, tf: &TransferFunction) -> (f32, f32) {
     (slot.value_range / span, (slot.value_min - lo) / span)
 }
 
-/// The volume atlas: every used volume (one with a visible instance) stacked along z in one 3D
+/// The colour-map LUT of an instance coloured by a second volume (rgb, 0).
+pub fn color_lut(c: &ColorByVolume) -> Vec<[f32; 4]> {
+    c.map.lut(COLOR_LUT_SIZE).into_iter().map(|c| [c[0], c[1], c[2], 0.0]).collect()
+}
+
+/// The volume atlas: every used volume (one with a visible instance, or colouring one) stacked along z in one 3D
 /// texture of one format (R8Unorm when all are u8, else R16Float of normalised values).
 pub struct VolumeAtlas {
     pub texture: wgpu::Texture,
@@ -198,7 +203,8 @@ pub struct VolumeAtlas {
     pub format: wgpu::TextureFormat,
     /// Size in texels.
     pub size: [u32; 3],
-    /// Per scene volume: where it lives; `None` when no visible instance uses it.
+    /// Per scene volume: where it lives; `None` when no visible instance uses it (shows it or is
+    /// coloured by it).
     pub slots: Vec<Option<AtlasSlot>>,
     /// Bytes of the texture.
     pub bytes: u64,
@@ -211,6 +217,9 @@ impl VolumeAtlas {
         let mut used = vec![false; scene.volumes.len()];
         for vi in scene.volume_instances.iter().filter(|v| v.visible) {
             used[vi.volume] = true;
+            if let Some(c) = &vi.display.color_by {
+                used[c.volume] = true;
+            }
         }
         let all_u8 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).all(|(v, _)| matches!(v.data, VoxelData::U8(_)));
         let format = if all_u8 { wgpu::TextureFormat::R8Unorm } else { wgpu::TextureFormat::R16Float };
@@ -313,6 +322,32 @@ pub struct VolumeInstanceState {
     pub iso_count: u32,
     pub clip_first: u32,
     pub clip_count: u32,
+    /// Colour by a second volume: set when the display has `color_by` and both volumes are
+    /// uploaded (the map and range come from `display.color_by`).
+    pub color: Option<ColorState>,
+}
+
+/// Where the colouring volume of an instance is (see [`vrt_core::ColorByVolume`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ColorState {
+    /// The colouring volume's atlas slot.
+    pub slot: AtlasSlot,
+    /// This instance's unit space to the colouring volume's unit space (both placed by their
+    /// grid placement under the instance's transform, which cancels).
+    pub unit_map: Mat4,
+    /// The range used when `ColorByVolume::range` is `None` (the colouring volume's min..max).
+    pub default_range: [f32; 2],
+    /// First entry of its colour-map LUT in the LUT buffer.
+    pub lut_first: u32,
+}
+
+impl ColorState {
+    /// Colouring instance unit space by volume `c` (index `cb.volume` of the scene) for an
+    /// instance of volume `own`.
+    pub fn new(own: &Volume, c: &Volume, slot: AtlasSlot, cb: &ColorByVolume) -> Self {
+        let unit_map = c.unit_to_world().inverse() * own.unit_to_world();
+        Self { slot, unit_map, default_range: ColorByVolume { range: None, ..*cb }.effective_range(&c.stats), lut_first: 0 }
+    }
 }
 
 impl VolumeInstanceState {
@@ -354,6 +389,24 @@ impl VolumeInstanceState {
             info.ao_lo = ((off + Vec3::splat(0.5)) / b).into();
             info.ao_hi = ((off + d - Vec3::splat(0.5)) / b).into();
             info.ao_slot = k as u32;
+        }
+        if let (Some(c), Some(cb)) = (self.color, &self.display.color_by) {
+            let [lo, hi] = cb.range.unwrap_or(c.default_range);
+            let m = c.unit_map;
+            let cn = Vec3::from(c.slot.dims.map(|x| x as f32));
+            let coff = Vec3::new(0.0, 0.0, c.slot.z_offset as f32);
+            info.color_on = 1;
+            info.color_ux = m.x_axis.truncate().into();
+            info.color_uy = m.y_axis.truncate().into();
+            info.color_uz = m.z_axis.truncate().into();
+            info.color_u0 = m.w_axis.truncate().into();
+            info.color_lut_first = c.lut_first;
+            info.color_lut_scale = c.slot.value_range / (hi - lo);
+            info.color_lut_offset = (c.slot.value_min - lo) / (hi - lo);
+            info.color_atlas_offset = (coff / a).into();
+            info.color_atlas_scale = (cn / a).into();
+            info.color_clamp_lo = ((coff + Vec3::splat(0.5)) / a).into();
+            info.color_clamp_hi = ((coff + cn - Vec3::splat(0.5)) / a).into();
         }
         info
     }
@@ -475,6 +528,9 @@ pub enum GpuWrite {
     VolumeInfo(usize),
     /// One instance's macrocell classification.
     Classify(usize),
+    /// One instance's colour-by-volume colour map (its colour-map LUT; the range is in its
+    /// `GpuVolumeInfo`, reported as `VolumeInfo`).
+    ColorByVolume(usize),
     Isosurfaces,
     Materials,
     Clips,
@@ -498,14 +554,14 @@ impl SceneUpdate {
 
 /// A scene's structure: what needs a new upload when it changes (volumes, meshes, molecules,
 /// instances, transforms, visibility, the number of isosurfaces and clipping half-spaces of each
-/// volume instance). Data arrays are compared by identity (address and length), not content:
+/// volume instance, and which volume colours it, if any). Data arrays are compared by identity (address and length), not content:
 /// after editing voxels, vertices or atoms in place, prepare again.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneSnapshot {
     volumes: Vec<(usize, usize, [u32; 3], Vec3, Mat3)>,
     meshes: Vec<(usize, usize, usize, usize, Vec<vrt_core::Material>)>,
     molecules: Vec<(usize, usize, usize, usize)>,
-    volume_instances: Vec<(usize, bool, Mat4, usize, usize)>,
+    volume_instances: Vec<VolumeInstanceKey>,
     mesh_instances: Vec<(usize, bool, Mat4, Option<vrt_core::Material>)>,
     molecule_instances: Vec<vrt_core::MoleculeInstance>,
 }
@@ -533,8 +589,9 @@ fn mesh_key(m: &vrt_core::Mesh) -> MeshKey {
 fn molecule_key(m: &vrt_core::Molecule) -> (usize, usize, usize, usize) {
     (m.atoms.as_ptr() as usize, m.atoms.len(), m.bonds.as_ptr() as usize, m.bonds.len())
 }
-fn volume_instance_key(v: &vrt_core::VolumeInstance) -> (usize, bool, Mat4, usize, usize) {
-    (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), crate::clip::half_space_count(&v.display))
+type VolumeInstanceKey = (usize, bool, Mat4, usize, usize, Option<usize>);
+fn volume_instance_key(v: &vrt_core::VolumeInstance) -> VolumeInstanceKey {
+    (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), crate::clip::half_space_count(&v.display), v.display.color_by.map(|c| c.volume))
 }
 fn mesh_instance_key(m: &vrt_core::MeshInstance) -> (usize, bool, Mat4, Option<vrt_core::Material>) {
     (m.mesh, m.visible, m.transform, m.material_override)
@@ -634,6 +691,7 @@ impl PreparedScene {
                 iso_count: 0,
                 clip_first: 0,
                 clip_count: 0,
+                color: None,
             };
             if slot.is_some() {
                 let (mc_dims, _) = per_volume[vi.volume].expect("an uploaded volume has cells");
@@ -652,6 +710,17 @@ impl PreparedScene {
             }
             states.push(st);
         }
+        // Colour-map LUTs after every transfer-function LUT.
+        for (st, vi) in states.iter_mut().zip(&scene.volume_instances) {
+            if let (Some(_), Some(cb)) = (st.slot, &vi.display.color_by) {
+                if let Some(cslot) = atlas.slots[cb.volume] {
+                    let mut c = ColorState::new(&scene.volumes[vi.volume], &scene.volumes[cb.volume], cslot, cb);
+                    c.lut_first = lut_len;
+                    lut_len += COLOR_LUT_SIZE as u32;
+                    st.color = Some(c);
+                }
+            }
+        }
         let bz = bz.max(1);
         let max3d = limits.max_texture_dimension_3d;
         if bz > max3d {
@@ -666,6 +735,11 @@ impl PreparedScene {
         let mut luts: Vec<[f32; 4]> = Vec::with_capacity(lut_len as usize);
         for st in states.iter().filter(|s| s.slot.is_some()) {
             luts.extend(instance_lut(&st.transfer, &st.display));
+        }
+        for st in &states {
+            if let (Some(_), Some(cb)) = (st.color, &st.display.color_by) {
+                luts.extend(color_lut(cb));
+            }
         }
         crate::gpu_error::check_buffer_sizes(
             &limits,
@@ -823,9 +897,10 @@ impl PreparedScene {
         self.ao_prepared
     }
 
-    /// Some visible volume instance has isosurfaces or lit DVR (selects the primary pipeline).
+    /// Some visible volume instance has isosurfaces, lit DVR or colour by a second volume
+    /// (selects the primary pipeline).
     pub fn has_iso(&self) -> bool {
-        self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit))
+        self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit || s.color.is_some()))
     }
     /// Whether the scene holds a precomputed AO volume (prepared with AO on).
     pub fn has_ao_volume(&self) -> bool {
@@ -854,6 +929,14 @@ impl PreparedScene {
         let st = &self.volumes.states[k];
         let lut = instance_lut(&st.transfer, &st.display);
         queue.write_buffer(&self.volumes.lut_buffer, st.lut_first as u64 * 16, bytemuck::cast_slice(&lut));
+    }
+
+    /// Rewrites instance `k`'s colour-map LUT from its state (when it is coloured by a volume).
+    pub(crate) fn write_color_lut(&self, queue: &wgpu::Queue, k: usize) {
+        let st = &self.volumes.states[k];
+        if let (Some(c), Some(cb)) = (st.color, &st.display.color_by) {
+            queue.write_buffer(&self.volumes.lut_buffer, c.lut_first as u64 * 16, bytemuck::cast_slice(&color_lut(cb)));
+        }
     }
 
     /// Classifies instance `k`'s macrocells again (after its LUT or levels changed).

@@ -1,11 +1,12 @@
 //! How one volume instance is drawn (`VolumeInstance::display`): the transfer function's volume
-//! (DVR) on or off, lit DVR, and up to `MAX_ISO_LEVELS` isosurfaces, each with its level (data
-//! units and sigma), colour and opacity. A change is uploaded by `state::gpu_sync` (the display is
+//! (DVR) on or off, lit DVR, up to `MAX_ISO_LEVELS` isosurfaces, each with its level (data
+//! units and sigma), colour and opacity, and colouring by another loaded volume (its colour map
+//! and value range). A change is uploaded by `state::gpu_sync` (the display is
 //! part of its scene signature).
 
 use vrt_core::display::MAX_ISO_LEVELS;
 use vrt_core::first_picture::{enclosing_level, Quantiles, ENCLOSED_FRACTION};
-use vrt_core::{Isosurface, Volume, VolumeInstance};
+use vrt_core::{ColorByVolume, ColorMap, Isosurface, Volume, VolumeInstance};
 
 use crate::level;
 
@@ -18,8 +19,70 @@ fn new_level(v: &Volume, existing: &[Isosurface]) -> f32 {
     }
 }
 
-/// The representation controls of instance `i` (of volume `v`). Returns true on change.
-pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v: &Volume) -> bool {
+/// Colour by a second volume: which loaded volume (or none), the colour map and the value range
+/// (in the colouring volume's data units, sliders over its minimum..maximum). Returns true on change.
+fn color_by_ui(ui: &mut egui::Ui, i: usize, color_by: &mut Option<ColorByVolume>, volumes: &[Volume]) -> bool {
+    let mut changed = false;
+    ui.horizontal_wrapped(|ui| {
+        ui.label("colour by").on_hover_text(
+            "Colour the DVR samples and isosurfaces by another volume sampled at the same world point \
+             (e.g. a local-resolution map); outside its box the own colour is kept",
+        );
+        let current = color_by.map(|c| c.volume);
+        let text = current.and_then(|j| volumes.get(j)).map_or("none".to_string(), |w| w.name.clone());
+        egui::ComboBox::from_id_salt(("color-by", i)).selected_text(text).show_ui(ui, |ui| {
+            if ui.selectable_label(current.is_none(), "none").clicked() && current.is_some() {
+                *color_by = None;
+                changed = true;
+            }
+            for (j, w) in volumes.iter().enumerate() {
+                if ui.selectable_label(current == Some(j), format!("{} (volume {j})", w.name)).clicked() && current != Some(j) {
+                    let map = color_by.map_or(ColorMap::Rainbow, |c| c.map);
+                    *color_by = Some(ColorByVolume { volume: j, map, range: None });
+                    changed = true;
+                }
+            }
+        });
+        if let Some(cb) = color_by.as_mut() {
+            egui::ComboBox::from_id_salt(("color-map", i)).selected_text(cb.map.name()).show_ui(ui, |ui| {
+                for m in ColorMap::ALL {
+                    changed |= ui.selectable_value(&mut cb.map, m, m.name()).changed();
+                }
+            });
+        }
+    });
+    if let Some(cb) = color_by.as_mut() {
+        let Some(w) = volumes.get(cb.volume) else { return changed };
+        let [mut lo, mut hi] = cb.effective_range(&w.stats);
+        let (a, b) = (w.stats.min.min(lo), w.stats.max.max(hi));
+        let (a, b) = if b > a { (a, b) } else { (a - 0.5, a + 0.5) };
+        ui.horizontal_wrapped(|ui| {
+            let r0 = ui.add(egui::Slider::new(&mut lo, a..=b).text("low")).on_hover_text("Value at the colour map's low end (data units)");
+            let r1 = ui.add(egui::Slider::new(&mut hi, a..=b).text("high")).on_hover_text("Value at the colour map's high end (data units)");
+            if (r0.changed() || r1.changed()) && lo.is_finite() && hi.is_finite() {
+                if lo >= hi {
+                    let eps = (b - a) * 1e-3;
+                    if r0.changed() {
+                        lo = hi - eps;
+                    } else {
+                        hi = lo + eps;
+                    }
+                }
+                cb.range = Some([lo, hi]);
+                changed = true;
+            }
+            if cb.range.is_some() && ui.small_button("min..max").on_hover_text("Use the colouring volume's whole value range").clicked() {
+                cb.range = None;
+                changed = true;
+            }
+        });
+    }
+    changed
+}
+
+/// The representation controls of instance `i` (of volume `v`; `volumes`: every loaded volume,
+/// for colouring by one). Returns true on change.
+pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v: &Volume, volumes: &[Volume]) -> bool {
     let mut changed = false;
     let d = &mut vi.display;
     ui.horizontal_wrapped(|ui| {
@@ -72,6 +135,7 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
         d.isosurfaces.remove(k);
         changed = true;
     }
+    changed |= color_by_ui(ui, i, &mut d.color_by, volumes);
     if !d.dvr && d.isosurfaces.is_empty() {
         ui.colored_label(egui::Color32::from_rgb(255, 200, 90), "Nothing is drawn: turn DVR on or add an isosurface.");
     }

@@ -38,7 +38,7 @@ pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             let mut hist: History = ui.data_mut(|d| d.get_temp::<History>(hid)).unwrap_or_default();
             let before = (vi.transfer.clone(), vi.display.clone());
             let h = app.histograms.get(vi.volume);
-            let mut changed = crate::panels::representation::representation_ui(ui, i, vi, v);
+            let mut changed = crate::panels::representation::representation_ui(ui, i, vi, v, &scene.volumes);
             ui.add_space(4.0);
             changed |= level_control(ui, vi, h, &v.stats);
             ui.add_space(4.0);
