@@ -204,6 +204,14 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     effects(&mut s.settings, "none");
     s.volume_instances[0].display.lit = true;
     out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: s });
+    // Coloured by a second volume (here itself, through the rainbow map): compare with
+    // big{n}_volume for the cost of colouring (one more texture read per sample).
+    let mut s = big_scene(n, false, a.quick);
+    s.settings.width = w;
+    s.settings.height = h;
+    effects(&mut s.settings, "none");
+    s.volume_instances[0].display.color_by = Some(vrt_core::ColorByVolume::new(0));
+    out.push(Config { name: format!("big{n}_volume_colored_{w}x{h}"), scene: s });
     // Isosurface of the synthetic at half an atom's peak (opaque, DVR off), with shadow rays
     // (through the isosurface: it shadows itself).
     let mut s = big_scene(n, false, a.quick);

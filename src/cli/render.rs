@@ -246,7 +246,7 @@ impl VolumeArgs {
         let color_range = match &self.color_range {
             Some(t) => {
                 let c = parse_list("color-range", t)?;
-                if c.len() != 2 || !(c[0] < c[1]) {
+                if c.len() != 2 || !c.iter().all(|x| x.is_finite()) || c[0] >= c[1] {
                     bail!("--color-range {t:?}: expected two numbers lo,hi with lo < hi");
                 }
                 Some([c[0], c[1]])

@@ -56,6 +56,8 @@ pub fn with_sidecars(scene: &Scene, scene_path: &Path, in_memory_volumes: &[usiz
         // The raw reader places voxel 0 at the origin: carry the origin in the instance transforms.
         let shift = Mat4::from_translation(v.origin);
         v.origin = Vec3::ZERO;
+        // The raw layout and the transforms now carry the whole placement.
+        v.placement_override = Default::default();
         v.format = format!("raw {}, little-endian, 0-byte header", v.data.voxel_type().name());
         // What the scene file records to read it back.
         v.file_format = vrt_core::VolumeFileFormat::Raw(vrt_core::io::RawSpec {
