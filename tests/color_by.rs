@@ -334,5 +334,7 @@ fn bad_colour_by_input_gives_clear_errors() {
     let e = format!("{:#}", args.apply(&mut s).unwrap_err());
     assert!(e.contains("--color-by-volume no_such_colour.mrc"), "{e}");
     let args = vrt::cli::render::VolumeArgs { color_range: Some("5,1".into()), ..Default::default() };
-    assert!(format!("{:#}", args.apply(&mut s).unwrap_err()).contains("--color-range"));
+    assert!(format!("{:#}", args.apply(&mut s).unwrap_err()).contains("--color-range \"5,1\""));
+    let args = vrt::cli::render::VolumeArgs { color_map: Some("viridis".into()), ..Default::default() };
+    assert!(format!("{:#}", args.apply(&mut s).unwrap_err()).contains("need --color-by-volume"));
 }

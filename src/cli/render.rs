@@ -326,6 +326,9 @@ impl VolumeArgs {
             }
             vi.display.validate().map_err(|e| anyhow::anyhow!("volume flags: {e}"))?;
         }
+        if (color_map.is_some() || color_range.is_some()) && !scene.volume_instances.iter().any(|vi| vi.display.color_by.is_some()) {
+            bail!("--color-map and --color-range need --color-by-volume FILE (or a scene file's color_by)");
+        }
         Ok(())
     }
 }

@@ -121,13 +121,14 @@ impl ViewerApp {
         }
     }
 
-    /// Removes a volume instance (and its volume when no other instance uses it).
+    /// Removes a volume instance (and its volume when no other instance shows it or is coloured
+    /// by it).
     pub fn remove_volume_instance(&mut self, i: usize) {
         if i >= self.scene.volume_instances.len() {
             return;
         }
         let v = self.scene.volume_instances.remove(i).volume;
-        if !self.scene.volume_instances.iter().any(|vi| vi.volume == v) {
+        if !self.scene.volume_instances.iter().any(|vi| vi.volume == v || vi.display.color_by.is_some_and(|c| c.volume == v)) {
             self.scene.volumes.remove(v);
             if v < self.histograms.len() {
                 self.histograms.remove(v);
@@ -135,6 +136,9 @@ impl ViewerApp {
             for vi in &mut self.scene.volume_instances {
                 if vi.volume > v {
                     vi.volume -= 1;
+                }
+                if let Some(c) = vi.display.color_by.as_mut().filter(|c| c.volume > v) {
+                    c.volume -= 1;
                 }
             }
         }
