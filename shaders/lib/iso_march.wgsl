@@ -109,8 +109,9 @@ fn iso_opacity(k: u32) -> f32 {
     return select(1.0, materials[isos[k].material].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
-// march_one for an instance with isosurfaces, lit DVR or self-shadowing: the same walk and DVR
-// composite, plus the crossing test at step ends and the shading of samples. Stops at the first crossing with
+// march_one for an instance with isosurfaces, lit DVR, self-shadowing or colour by a second
+// volume: the same walk and DVR composite, plus the crossing test at step ends, the colouring
+// and the shading of samples. Stops at the first crossing with
 // st.iso_* set (st.iso_t < INF).
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
@@ -119,6 +120,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
     let dvr = vi.dvr != 0u;
     // Lit DVR or self-shadowing: the samples are shaded (shade_sample).
     let shade = vi.lit != 0u || vi.shadow_slot != NONE;
+    let colored = vi.color_on != 0u;
     let has_iso = vi.iso_count > 0u;
     let inst = volume_instances[iv.slot];
     let tol = ISO_TOL / vi.inv_reference_length;
@@ -172,6 +174,9 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                 samples += 1u;
                 if smp.sigma > 0.0 {
                     var rgb = smp.rgb;
+                    if colored {
+                        rgb = color_by_volume(vi, p, rgb);
+                    }
                     if shade {
                         rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
                     }
@@ -195,6 +200,9 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             samples += 1u;
             if smp.sigma > 0.0 {
                 var rgb = smp.rgb;
+                if colored {
+                    rgb = color_by_volume(vi, p, rgb);
+                }
                 if shade {
                     rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
                 }

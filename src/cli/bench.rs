@@ -206,6 +206,14 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     effects(&mut s.settings, "none");
     s.volume_instances[0].display.lit = true;
     out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: s });
+    // Coloured by a second volume (here itself, through the rainbow map): compare with
+    // big{n}_volume for the cost of colouring (one more texture read per sample).
+    let mut s = big_scene(n, false, a.quick);
+    s.settings.width = w;
+    s.settings.height = h;
+    effects(&mut s.settings, "none");
+    s.volume_instances[0].display.color_by = Some(vrt_core::ColorByVolume::new(0));
+    out.push(Config { name: format!("big{n}_volume_colored_{w}x{h}"), scene: s });
     // Self-shadowed DVR of the synthetic: the light atlas (rebuilt when the light moves; its
     // build time is reported), and the per-sample shadow-ray reference at a quarter of the
     // pixels (a shadow ray per sample is that slow).

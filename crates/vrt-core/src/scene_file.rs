@@ -34,6 +34,9 @@
 //! # shadows = true             # self-shadowing: samples shadowed towards each light (default false)
 //! # clip_planes = [{ point = [0, 0, 0], normal = [0, 0, -1] }]   # keep the side the normal points to
 //! # clip_box = { min = [0, 0, 0], max = [31, 31, 15] }          # in voxel index coordinates
+//! # color_by = { volume = 1, map = "rainbow", range = [7.0, 14.0] } # colour by [[volumes]] entry 1
+//! # origin = [0, 0, 0]          # replaces the header's placement: world position of voxel (0,0,0)
+//! # voxel_size = 3.54           # or [x, y, z]: voxel edge lengths (axis directions kept)
 //!
 //! [[clip_planes]]              # scene-wide, at most 8: every volume instance is clipped
 //! point = [0.0, 0.0, 0.0]
@@ -140,6 +143,17 @@ pub struct VolumeEntry {
     /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_box: Option<crate::ClipBox>,
+    /// Colour by another volume: `{ volume = <index of its [[volumes]] entry>, map = "rainbow",
+    /// range = [low, high] }` (`crate::ColorByVolume`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color_by: Option<crate::ColorByVolume>,
+    /// World position of voxel (0, 0, 0)'s centre, replacing the file header's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<[f32; 3]>,
+    /// Voxel edge lengths (one number or `[x, y, z]`), replacing the file header's; the grid
+    /// axis directions are kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel_size: Option<Scale>,
 }
 
 /// One placed copy of a volume.
@@ -166,6 +180,9 @@ pub struct VolumeInstanceEntry {
     /// Clipping box `{ min = [i, j, k], max = [i, j, k] }` in voxel index coordinates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip_box: Option<crate::ClipBox>,
+    /// Colour by another volume (see [`VolumeEntry::color_by`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color_by: Option<crate::ColorByVolume>,
 }
 
 /// A mesh and its instance(s).
@@ -404,6 +421,13 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
         if let Some(n) = &e.name {
             vol.name = n.clone();
         }
+        if e.origin.is_some() || e.voxel_size.is_some() {
+            let size = e.voxel_size.map(|s| match s {
+                Scale::Uniform(x) => Vec3::splat(x),
+                Scale::PerAxis(a) => Vec3::from_array(a),
+            });
+            vol.override_placement(e.origin.map(Vec3::from_array), size).map_err(ctx)?;
+        }
         let make_tf = |spec: Option<&TransferSpec>| -> Result<TransferFunction, SceneError> {
             match (spec, &default_tf) {
                 (Some(s), _) => s.to_transfer(&vol.stats).map_err(|m| ctx(format!("transfer: {m}"))),
@@ -415,13 +439,15 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                             dvr: Option<bool>,
                             lit: Option<bool>,
                             planes: Option<&Vec<crate::ClipPlane>>,
-                            clip_box: Option<crate::ClipBox>| crate::VolumeDisplay {
+                            clip_box: Option<crate::ClipBox>,
+                            color_by: Option<crate::ColorByVolume>| crate::VolumeDisplay {
             dvr: dvr.unwrap_or(true),
             isosurfaces: iso.cloned().unwrap_or_default(),
             lit: lit.unwrap_or(false),
             shadows: false,
             clip_planes: planes.cloned().unwrap_or_default(),
             clip_box,
+            color_by,
         };
         let mut instances = Vec::new();
         match &e.instances {
@@ -438,6 +464,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                         inst.lit.or(e.lit),
                         inst.clip_planes.as_ref().or(e.clip_planes.as_ref()),
                         inst.clip_box.or(e.clip_box),
+                        inst.color_by.or(e.color_by),
                     );
                     display.shadows = inst.shadows.or(e.shadows).unwrap_or(false);
                     instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
@@ -451,7 +478,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     e.visible.unwrap_or(true),
                     crate::VolumeDisplay {
                         shadows: e.shadows.unwrap_or(false),
-                        ..make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box)
+                        ..make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box, e.color_by)
                     },
                 ));
             }
@@ -462,6 +489,24 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             display.validate().map_err(|m| fail(format!("volume {i} instance {k}: {m}")))?;
             scene.volume_instances.push(VolumeInstance { volume: vi, transform, transfer, visible, display });
         }
+    }
+    // Colour-by references (the colouring volume may come later in the file).
+    let mut first_instance = 0;
+    for (i, e) in file.volumes.iter().enumerate() {
+        let n = e.instances.as_ref().map_or(1, Vec::len);
+        for vi in &scene.volume_instances[first_instance..first_instance + n] {
+            if let Some(c) = &vi.display.color_by {
+                if c.volume >= scene.volumes.len() {
+                    let name = e.file.as_deref().or(e.builtin.as_deref()).unwrap_or("?");
+                    return Err(fail(format!(
+                        "volume {i} ({name}): color_by.volume = {} but the file has {} [[volumes]] entries (0-based)",
+                        c.volume,
+                        scene.volumes.len()
+                    )));
+                }
+            }
+        }
+        first_instance += n;
     }
     for (i, e) in file.meshes.iter().enumerate() {
         let what = match (&e.file, &e.builtin) {
@@ -533,6 +578,13 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
 /// The scene-file keys of a display (absent where default).
 fn display_entry(d: &crate::VolumeDisplay) -> (Option<Vec<crate::Isosurface>>, Option<bool>, Option<bool>) {
     ((!d.isosurfaces.is_empty()).then(|| d.isosurfaces.clone()), (!d.dvr).then_some(false), d.lit.then_some(true))
+}
+
+/// The scene-file placement keys of a volume (absent unless overridden).
+fn placement_entry(v: &crate::Volume) -> (Option<[f32; 3]>, Option<Scale>) {
+    let p = v.placement_override;
+    let size = p.voxel_size.map(|s| if s.x == s.y && s.y == s.z { Scale::Uniform(s.x) } else { Scale::PerAxis(s.to_array()) });
+    (p.origin.map(|o| o.to_array()), size)
 }
 
 /// The scene-file clipping keys of a display (absent where default).
@@ -668,6 +720,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                 }
             },
         }
+        (e.origin, e.voxel_size) = placement_entry(v);
         let insts: Vec<&VolumeInstance> = scene.volume_instances.iter().filter(|vi| vi.volume == i).collect();
         if insts.len() == 1 {
             e.transform = TransformSpec::from_mat4(&insts[0].transform);
@@ -676,6 +729,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             (e.isosurfaces, e.dvr, e.lit) = display_entry(&insts[0].display);
             (e.clip_planes, e.clip_box) = clip_entry(&insts[0].display);
             e.shadows = insts[0].display.shadows.then_some(true);
+            e.color_by = insts[0].display.color_by;
         } else {
             e.instances = Some(
                 insts
@@ -693,6 +747,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                             shadows: vi.display.shadows.then_some(true),
                             clip_planes,
                             clip_box,
+                            color_by: vi.display.color_by,
                         }
                     })
                     .collect(),
