@@ -106,7 +106,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     if HAS_VOLUMES {
         ivs = volume_intervals(wo, wd, 0.0, INF);
     }
-    if HAS_ISO && (frame.flags & FLAG_DEBUG_ISO) != 0u {
+    if HAS_ISO && HAS_ISO_LEVELS && (frame.flags & FLAG_DEBUG_ISO) != 0u {
         return debug_first_iso(idx, st, ivs, wo, wd);
     }
     let term = frame.early_termination;
@@ -126,7 +126,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         if HAS_VOLUMES {
             st.iso_t = INF;
             st = march_volumes(st, ivs, wo, wd, t, t_end);
-            if HAS_ISO && st.iso_t < INF && st.acc.a < term {
+            if HAS_ISO && HAS_ISO_LEVELS && st.iso_t < INF && st.acc.a < term {
                 // An isosurface in front of the surface: shade and composite it like a
                 // triangle, then march on behind it up to the same surface.
                 let sp = iso_surface_point(st, wo, wd);

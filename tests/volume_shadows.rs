@@ -13,6 +13,8 @@
 mod common;
 
 use common::*;
+use std::sync::OnceLock;
+
 use glam::{Mat4, Vec3};
 use vrt::{Light, Scene, ShadowMode};
 
@@ -36,10 +38,17 @@ fn scene(with_occluder: bool) -> Scene {
     s
 }
 
-fn renderer_with(mode: ShadowMode) -> vrt::Renderer {
-    let mut r = renderer();
-    r.shadow_mode = mode;
-    r
+/// One renderer per mode for the whole binary: lavapipe compiles each pipeline variant once
+/// (the shadow-ray megakernel takes it minutes).
+fn renderer_with(mode: ShadowMode) -> &'static vrt::Renderer {
+    static RAYS: OnceLock<vrt::Renderer> = OnceLock::new();
+    static GRID: OnceLock<vrt::Renderer> = OnceLock::new();
+    let cell = if mode == ShadowMode::Rays { &RAYS } else { &GRID };
+    cell.get_or_init(|| {
+        let mut r = renderer();
+        r.shadow_mode = mode;
+        r
+    })
 }
 
 /// World x and y of pixel (px, py)'s centre (orthographic, view height 3).
@@ -69,7 +78,7 @@ fn a_constant_box_shadows_itself_as_the_closed_form() {
     let pixels = inner_pixels();
     assert!(pixels.len() > 50, "{} pixels inside the box", pixels.len());
     for mode in [ShadowMode::Rays, ShadowMode::LightVolume] {
-        let img = render_color(&renderer_with(mode), &scene(false));
+        let img = render_color(renderer_with(mode), &scene(false));
         let mut worst = 0.0f32;
         for &(i, x0) in &pixels {
             let expect = 0.9 * (-sigma * (0.5 - x0)).exp() * (1.0 - (-sigma).exp());
@@ -86,8 +95,8 @@ fn a_box_between_the_light_and_a_volume_darkens_it_by_exp_minus_sigma_d() {
     let expect = (1.0 - ALPHA_A).powi(N as i32);
     for mode in [ShadowMode::Rays, ShadowMode::LightVolume] {
         let r = renderer_with(mode);
-        let lit = render_color(&r, &scene(false));
-        let shadowed = render_color(&r, &scene(true));
+        let lit = render_color(r, &scene(false));
+        let shadowed = render_color(r, &scene(true));
         let mut worst = 0.0f32;
         for (i, _) in inner_pixels() {
             for k in 0..3 {
@@ -101,16 +110,16 @@ fn a_box_between_the_light_and_a_volume_darkens_it_by_exp_minus_sigma_d() {
 
 #[test]
 fn shadows_off_is_the_unlit_image_and_on_changes_only_colour() {
-    let r = renderer();
+    let r = renderer_with(ShadowMode::LightVolume);
     let mut off = scene(true);
     off.volume_instances[0].display.shadows = false;
     let mut plain = scene(true);
     plain.lights.clear();
     plain.volume_instances[0].display.shadows = false;
-    let a = render_color(&r, &off);
-    let b = render_color(&r, &plain);
+    let a = render_color(r, &off);
+    let b = render_color(r, &plain);
     assert_eq!(a, b, "with self-shadowing off, the lights must not change a DVR image");
-    let on = render_color(&r, &scene(true));
+    let on = render_color(r, &scene(true));
     assert!(on.iter().zip(&a).any(|(x, y)| (x[0] - y[0]).abs() > 0.05), "self-shadowing changed nothing");
 }
 
@@ -118,7 +127,7 @@ fn shadows_off_is_the_unlit_image_and_on_changes_only_colour() {
 /// rebuilds the light atlas: the image equals a fresh upload of the edited scene.
 #[test]
 fn the_light_atlas_follows_the_light_and_the_transfer_functions() {
-    let r = renderer();
+    let r = renderer_with(ShadowMode::LightVolume);
     let g = gpu();
     let mut s = scene(true);
     let mut p = r.prepare(&s).unwrap();
@@ -131,11 +140,11 @@ fn the_light_atlas_follows_the_light_and_the_transfer_functions() {
     r.render(&p, &mut t, &s.camera, &s.settings).unwrap();
     let moved = t.read_color(&g.device, &g.queue).unwrap();
     assert_ne!(before, moved, "moving the light changed nothing");
-    assert_eq!(moved, render_color(&r, &s), "after the light moved the image differs from a fresh upload");
+    assert_eq!(moved, render_color(r, &s), "after the light moved the image differs from a fresh upload");
     s.volume_instances[1].transfer = constant_tf(0.5, [0.2, 0.2, 0.2]);
     r.update(&mut p, &s).unwrap();
     r.render(&p, &mut t, &s.camera, &s.settings).unwrap();
-    assert_eq!(t.read_color(&g.device, &g.queue).unwrap(), render_color(&r, &s), "after the occluder's transfer function changed");
+    assert_eq!(t.read_color(&g.device, &g.queue).unwrap(), render_color(r, &s), "after the occluder's transfer function changed");
 }
 
 /// The light atlas against per-sample shadow rays on a field with structure (Gaussian blobs),
@@ -158,11 +167,11 @@ fn the_light_atlas_is_close_to_per_sample_shadow_rays() {
     s.add_volume(vol, Mat4::from_scale(Vec3::splat(2.0)), vrt::TransferFunction::grey(0.1, 0.9, 0.5));
     s.volume_instances[0].display.shadows = true;
     s.lights.push(Light::Directional { direction: Vec3::new(-0.5, -0.6, -0.6).normalize(), color: [1.0; 3], intensity: 1.0 });
-    let rays = render_color(&renderer_with(ShadowMode::Rays), &s);
-    let grid = render_color(&renderer_with(ShadowMode::LightVolume), &s);
+    let rays = render_color(renderer_with(ShadowMode::Rays), &s);
+    let grid = render_color(renderer_with(ShadowMode::LightVolume), &s);
     let mut off = s.clone();
     off.volume_instances[0].display.shadows = false;
-    let unshadowed = render_color(&renderer(), &off);
+    let unshadowed = render_color(renderer_with(ShadowMode::LightVolume), &off);
     let shadow_effect = rays.iter().zip(&unshadowed).map(|(a, b)| (a[0] - b[0]).abs()).sum::<f32>() / rays.len() as f32;
     let mut errs: Vec<f32> = rays.iter().zip(&grid).map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max)).collect();
     let mean = errs.iter().sum::<f32>() / errs.len() as f32;

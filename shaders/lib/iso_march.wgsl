@@ -121,7 +121,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
     // Lit DVR or self-shadowing: the samples are shaded (shade_sample).
     let shade = vi.lit != 0u || vi.shadow_slot != NONE;
     let colored = vi.color_on != 0u;
-    let has_iso = vi.iso_count > 0u;
+    let has_iso = HAS_ISO_LEVELS && vi.iso_count > 0u;
     let inst = volume_instances[iv.slot];
     let tol = ISO_TOL / vi.inv_reference_length;
     var w = walk_begin(vi, iv, wo, wd, a, b);
@@ -153,7 +153,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
             samples += 1u;
         }
         let changed = above ^ above_end;
-        if changed != 0u {
+        if HAS_ISO_LEVELS && changed != 0u {
             // The earliest crossing among the levels crossed in this step.
             var best = vec2<f32>(INF, INF);
             var best_k = 0u;

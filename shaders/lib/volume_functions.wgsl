@@ -18,6 +18,10 @@
 // without isosurfaces or lit volumes must not carry that code: with it the plain 512^3 march ran
 // 1.5-1.8x slower on an H200 (BENCHMARKS.md, run 5).
 override HAS_ISO: bool = true;
+// Pipeline-overridable: false compiles the isosurface crossings out (some instance is lit,
+// self-shadowed or coloured, none has isosurface levels), so shading-only scenes do not carry
+// the crossing, refinement and surface-shading code.
+override HAS_ISO_LEVELS: bool = true;
 
 struct Sample {
     rgb: vec3<f32>,
@@ -298,7 +302,7 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
 // the same segment walk as march_one, extinction only.
 fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
     let vi = volumes[iv.vol];
-    if HAS_ISO && vi.iso_count > 0u {
+    if HAS_ISO && HAS_ISO_LEVELS && vi.iso_count > 0u {
         return interval_optical_depth_iso(iv, wo, wd, a, b);
     }
     var w = walk_begin(vi, iv, wo, wd, a, b);

@@ -11,15 +11,16 @@ use crate::util::*;
 use crate::GpuError;
 
 /// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
-/// index `has_surfaces | has_volumes << 1 | has_iso << 2 | shadow_rays << 3` (surfaces: triangles
-/// or molecule primitives; iso: some volume instance has isosurfaces, lit DVR or self-shadowing;
-/// shadow rays: self-shadowing by a shadow ray per sample, [`crate::ShadowMode::Rays`]). Each is
-/// compiled on first use.
+/// index `has_surfaces | has_volumes << 1 | has_iso << 2 | shadow_rays << 3 | iso_levels << 4`
+/// (surfaces: triangles or molecule primitives; iso: some volume instance has isosurfaces, lit
+/// DVR, self-shadowing or colour by a second volume; shadow rays: self-shadowing by a shadow ray
+/// per sample, [`crate::ShadowMode::Rays`]; iso levels: some instance has isosurfaces, without
+/// which the crossing code is compiled out). Each is compiled on first use.
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 16],
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 32],
     pub workgroup: [u32; 3],
 }
 
@@ -45,10 +46,16 @@ impl PrimaryPass {
 
     /// Values of the shader's override constants for a scene with / without surfaces (triangles
     /// or molecule primitives), volumes, isosurfaces or lit / self-shadowed volumes, and per-sample
-    /// shadow rays for self-shadowing.
-    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool, shadow_rays: bool) -> [(&'static str, f64); 4] {
+    /// shadow rays for self-shadowing, and isosurface levels.
+    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool, shadow_rays: bool, iso_levels: bool) -> [(&'static str, f64); 5] {
         let f = |b: bool| f64::from(u8::from(b));
-        [("HAS_SURFACES", f(has_surfaces)), ("HAS_VOLUMES", f(has_volumes)), ("HAS_ISO", f(has_iso)), ("SHADOW_RAYS", f(shadow_rays))]
+        [
+            ("HAS_SURFACES", f(has_surfaces)),
+            ("HAS_VOLUMES", f(has_volumes)),
+            ("HAS_ISO", f(has_iso)),
+            ("SHADOW_RAYS", f(shadow_rays)),
+            ("HAS_ISO_LEVELS", f(iso_levels)),
+        ]
     }
 
     /// The pipeline specialised for this scene (compiled on first use).
@@ -57,13 +64,15 @@ impl PrimaryPass {
         let vols = scene.accel.volume_tlas_root != NONE;
         let iso = vols && scene.has_iso();
         let rays = iso && shadow_rays && scene.has_self_shadows();
-        self.pipelines[usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2 | usize::from(rays) << 3].get_or_init(|| {
+        let levels = iso && scene.has_iso_levels();
+        let index = usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2 | usize::from(rays) << 3 | usize::from(levels) << 4;
+        self.pipelines[index].get_or_init(|| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),
                 layout: Some(&self.pipeline_layout),
                 module: &self.module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso, rays), ..Default::default() },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso, rays, levels), ..Default::default() },
                 cache: None,
             })
         })

@@ -1013,6 +1013,10 @@ impl PreparedScene {
     pub fn has_iso(&self) -> bool {
         self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit || s.self_shadowed() || s.color.is_some()))
     }
+    /// Some visible volume instance has isosurface levels.
+    pub fn has_iso_levels(&self) -> bool {
+        self.volumes.states.iter().any(|s| s.slot.is_some() && s.iso_count > 0)
+    }
     /// Some visible volume instance is self-shadowed (needs the light atlas).
     pub fn has_self_shadows(&self) -> bool {
         self.volumes.states.iter().any(|s| s.slot.is_some() && s.self_shadowed())
