@@ -50,11 +50,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
 
 // Debug output (tests): the first isosurface hit's world normal (facing the viewer) and t, or
 // t = -1 where the ray crosses none.
-fn debug_first_iso(idx: u32, st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>) -> u32 {
+fn debug_first_iso(idx: u32, st_in: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> u32 {
     var st = st_in;
     var out = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     if HAS_VOLUMES {
-        st = march_volumes(st, ivs, wo, wd, 0.0, INF);
+        st = march_volumes(st, volume_intervals(wo, wd, 0.0, INF, -INF), wo, wd, 0.0, INF);
         if st.iso_t < INF {
             out = vec4<f32>(iso_surface_point(st, wo, wd).n, st.iso_t);
         }
@@ -101,13 +101,12 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     st.samples = 0u;
     st.iso_t = INF;
     st.iso_vol = NONE;
-    var ivs: Intervals;
-    ivs.n = 0u;
-    if HAS_VOLUMES {
-        ivs = volume_intervals(wo, wd, 0.0, INF);
-    }
+    // The volume boxes along the ray, queried where the march first needs them (and again past
+    // t_trunc when the ray crosses more than one list holds).
+    var ivs = no_intervals();
+    var lost = 0u;
     if HAS_ISO && HAS_ISO_LEVELS && (frame.flags & FLAG_DEBUG_ISO) != 0u {
-        return debug_first_iso(idx, st, ivs, wo, wd);
+        return debug_first_iso(idx, st, wo, wd);
     }
     let term = frame.early_termination;
     var t = 0.0;
@@ -125,7 +124,19 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         let t_end = select(INF, hit.t, hit.inst != NONE);
         if HAS_VOLUMES {
             st.iso_t = INF;
-            st = march_volumes(st, ivs, wo, wd, t, t_end);
+            var a = t;
+            for (var guard = 0u; guard < 100000u; guard++) {
+                if ivs.t_trunc <= a {
+                    ivs = volume_intervals(wo, wd, 0.0, INF, a);
+                    lost |= ivs.lost;
+                }
+                let b = min(t_end, ivs.t_trunc);
+                st = march_volumes(st, ivs, wo, wd, a, b);
+                if st.iso_t < INF || st.acc.a >= term || b >= t_end {
+                    break;
+                }
+                a = b;
+            }
             if HAS_ISO && HAS_ISO_LEVELS && st.iso_t < INF && st.acc.a < term {
                 // An isosurface in front of the surface: shade and composite it like a
                 // triangle, then march on behind it up to the same surface.
@@ -163,5 +174,8 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     }
     out_color[idx] = c;
     textureStore(out_image, gid, clamp(c, vec4<f32>(0.0), vec4<f32>(1.0)));
+    if lost != 0u {
+        atomicAdd(&out_stats[1], 1u);
+    }
     return st.samples;
 }

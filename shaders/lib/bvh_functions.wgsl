@@ -409,13 +409,30 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
     return hit;
 }
 
-// Every volume box crossed by the ray in (tmin, tmax), sorted by entry; at most MAX_INTERVALS.
+// The volume boxes crossed by a ray, sorted by entry: at most MAX_INTERVALS at a time. A ray
+// crossing more boxes is marched in windows: a list holds the MAX_INTERVALS nearest boxes (by
+// entry) that the ray has not left, and is valid up to t_trunc, the entry of the nearest box it
+// had no room for (INF: it holds them all); the march queries the next list from there. Only
+// where more than MAX_INTERVALS boxes overlap at one point does a box go unmarched (`lost`).
 const MAX_INTERVALS: u32 = 8u;
 
 struct Intervals {
     n: u32,
+    // The list holds every box the ray is in or enters before t_trunc.
+    t_trunc: f32,
+    // Boxes left out because more than MAX_INTERVALS overlap where the list begins.
+    lost: u32,
     iv: array<Interval, MAX_INTERVALS>,
 };
+
+// An empty list that covers no t (the march queries one first).
+fn no_intervals() -> Intervals {
+    var out: Intervals;
+    out.n = 0u;
+    out.t_trunc = -INF;
+    out.lost = 0u;
+    return out;
+}
 
 fn box_unit(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
     let inv = vec3<f32>(safe_inverse(d.x), safe_inverse(d.y), safe_inverse(d.z));
@@ -450,9 +467,13 @@ fn clip_interval(vol: u32, wo: vec3<f32>, wd: vec3<f32>, tt: vec2<f32>) -> vec2<
     return t;
 }
 
-fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Intervals {
+// The list of the boxes crossed in (tmin, tmax) that the ray leaves after `after`: the
+// MAX_INTERVALS nearest by entry, valid up to out.t_trunc (> after).
+fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32, after: f32) -> Intervals {
     var out: Intervals;
     out.n = 0u;
+    out.t_trunc = INF;
+    out.lost = 0u;
     let root = frame.volume_root;
     if root == NONE {
         return out;
@@ -485,7 +506,18 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Inter
             let tt = clip_interval(inst.index, wo, wd, box_unit(uo, ud));
             let t0 = max(tt.x, tmin);
             let t1 = min(tt.y, tmax);
-            if t0 < t1 && out.n < MAX_INTERVALS {
+            if t0 < t1 && t1 > after {
+                if out.n == MAX_INTERVALS {
+                    // Full: the farthest entry leaves the list (or this box stays out); the list
+                    // is valid up to the nearest entry left out.
+                    let last = out.iv[MAX_INTERVALS - 1u];
+                    if last.t0 <= t0 {
+                        out.t_trunc = min(out.t_trunc, t0);
+                        continue;
+                    }
+                    out.t_trunc = min(out.t_trunc, last.t0);
+                    out.n -= 1u;
+                }
                 // insertion sort by entry
                 var k = out.n;
                 while k > 0u && out.iv[k - 1u].t0 > t0 {
@@ -503,6 +535,12 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32) -> Inter
             sp -= 1u;
             cur = stack[sp];
         }
+    }
+    if out.t_trunc <= after {
+        // More than MAX_INTERVALS boxes overlap at `after`: the farthest-entered ones there are
+        // left out, and the list is taken as complete (the march must progress).
+        out.lost = 1u;
+        out.t_trunc = INF;
     }
     return out;
 }

@@ -224,7 +224,8 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
 fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
     let vi = volumes[iv.vol];
     let dvr = vi.dvr != 0u;
-    let t_min = a + ISO_SHADOW_START / vi.inv_reference_length;
+    // Measured from the shadow ray's origin (t = 0), also in a later list window (a > 0).
+    let t_min = ISO_SHADOW_START / vi.inv_reference_length;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var tau = 0.0;
     var prev_end = -INF;

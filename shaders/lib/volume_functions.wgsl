@@ -325,15 +325,24 @@ fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b:
 const SHADOW_OPAQUE_DEPTH: f32 = 6.9077554;
 
 // Transmittance of the volumes along a shadow ray (o, dir) up to tmax: exp(-optical depth),
-// summed over every box crossed (overlapping volumes add their extinctions, in any order).
+// summed over every box crossed (overlapping volumes add their extinctions, in any order), list
+// window by list window when the ray crosses more than MAX_INTERVALS boxes.
 fn volume_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
-    let ivs = volume_intervals(o, dir, 0.0, tmax);
     var tau = 0.0;
-    for (var i = 0u; i < ivs.n; i++) {
-        tau += interval_optical_depth(ivs.iv[i], o, dir, 0.0, tmax);
-        if tau > SHADOW_OPAQUE_DEPTH {
-            return 0.0;
+    var a = 0.0;
+    for (var guard = 0u; guard < 100000u; guard++) {
+        let ivs = volume_intervals(o, dir, 0.0, tmax, a);
+        let b = min(tmax, ivs.t_trunc);
+        for (var i = 0u; i < ivs.n; i++) {
+            tau += interval_optical_depth(ivs.iv[i], o, dir, a, b);
+            if tau > SHADOW_OPAQUE_DEPTH {
+                return 0.0;
+            }
         }
+        if b >= tmax {
+            break;
+        }
+        a = b;
     }
     return exp(-tau);
 }

@@ -532,6 +532,13 @@ pub fn run(a: RenderArgs) -> Result<()> {
             eprintln!("GPU median {m:.3} ms (p5 {lo:.3}, p95 {hi:.3}), {:.1} fps", 1e3 / m);
         }
     }
+    let lost = target.read_lost_box_pixels(&ctx.device, &ctx.queue)?;
+    if lost > 0 {
+        eprintln!(
+            "warning: {} pixel rays met more than 8 volume boxes overlapping at one point; the farthest-entered of them were not marched there (boxes in sequence are all marched)",
+            lost / frames.max(1)
+        );
+    }
     let px = target.read_rgba8(&ctx.device, &ctx.queue)?;
     crate::save_png(&a.output, w, h, px)?;
     eprintln!("wrote {}", a.output.display());

@@ -85,6 +85,15 @@ impl RenderTarget {
         let b = read_buffer(device, queue, &self.stats, 16)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[0])
     }
+
+    /// Pixels (summed over frames since the counters were last cleared) whose ray met more than
+    /// `MAX_INTERVALS` (8) volume boxes overlapping at one point, so that the farthest-entered of
+    /// them were not marched there. Boxes in sequence are all marched (the list is queried again
+    /// past the eighth); only overlap at one point beyond eight is lost.
+    pub fn read_lost_box_pixels(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
+        let b = read_buffer(device, queue, &self.stats, 16)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&b)[1])
+    }
 }
 
 /// Premultiplied linear RGBA to 8-bit straight-alpha RGBA: colour divided by alpha (0 where
