@@ -171,6 +171,11 @@ impl Renderer {
         self.check_device()?;
         let st = scene.volumes.states.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
         tf.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", st.volume), source }))?;
+        if st.shared {
+            return Err(GpuError::Other(format!(
+                "volume instance {instance} shares its LUT with other instances of the same volume and transfer function (the scene has more instances than the LUT buffer holds one each); change the scene and call Renderer::update, which prepares it again"
+            )));
+        }
         scene.volumes.states[instance].transfer = tf.clone();
         Ok(self.rewrite_instance(scene, instance))
     }
@@ -220,7 +225,16 @@ impl Renderer {
     pub fn update(&self, prepared: &mut PreparedScene, scene: &Scene) -> Result<SceneUpdate, GpuError> {
         self.check_device()?;
         // AO turned off keeps the AO atlas (it is just not read); turned on needs one.
-        if prepared.needs_prepare(scene) {
+        // An instance sharing its LUT and classification with others (thousands of instances)
+        // cannot be rewritten alone: its transfer function, DVR switch or levels changing
+        // prepares the scene again.
+        let shared_edit = scene.volume_instances.iter().zip(&prepared.volumes.states).any(|(vi, st)| {
+            st.shared
+                && (st.transfer != vi.transfer
+                    || st.display.dvr != vi.display.dvr
+                    || st.display.isosurfaces.iter().zip(&vi.display.isosurfaces).any(|(a, b)| a.level != b.level))
+        });
+        if shared_edit || prepared.needs_prepare(scene) {
             *prepared = self.prepare(scene)?;
             return Ok(SceneUpdate { writes: vec![GpuWrite::Full] });
         }

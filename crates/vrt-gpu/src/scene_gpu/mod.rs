@@ -336,6 +336,10 @@ pub struct VolumeInstanceState {
     /// Colour by a second volume: set when the display has `color_by` and both volumes are
     /// uploaded (the map and range come from `display.color_by`).
     pub color: Option<ColorState>,
+    /// Its LUT and macrocell classification are shared with other instances of the same volume,
+    /// transfer function and levels (only when one LUT each would not fit the adapter's
+    /// storage-buffer binding: thousands of instances). Editing them then prepares the scene again.
+    pub shared: bool,
 }
 
 /// Where the colouring volume of an instance is (see [`vrt_core::ColorByVolume`]).
@@ -732,8 +736,14 @@ impl PreparedScene {
             }
         }
         // Per-instance state: LUT and macrocell ranges, AO slots, isosurfaces, clipping.
-        let mut states = Vec::with_capacity(scene.volume_instances.len());
+        let mut states: Vec<VolumeInstanceState> = Vec::with_capacity(scene.volume_instances.len());
         let (mut lut_len, mut cell_count) = (0u32, 0u32);
+        // One LUT and classification per instance, unless that would not fit the storage-buffer
+        // binding: then instances of the same volume, transfer function, DVR switch and
+        // isosurface levels share them (10,000 copies of a map need one).
+        let uploaded = scene.volume_instances.iter().filter(|vi| atlas.slots[vi.volume].is_some()).count() as u64;
+        let share = uploaded * (LUT_SIZE as u64) * 16 > limits.max_storage_buffer_binding_size as u64;
+        let mut shared_by: std::collections::HashMap<String, (u32, u32, usize)> = std::collections::HashMap::new();
         let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
         let (mut sx, mut sy, mut sz) = (1u32, 1u32, 0u32);
         for vi in &scene.volume_instances {
@@ -755,14 +765,32 @@ impl PreparedScene {
                 clip_first: 0,
                 clip_count: 0,
                 color: None,
+                shared: false,
             };
             if slot.is_some() {
                 let (mc_dims, _) = per_volume[vi.volume].expect("an uploaded volume has cells");
-                st.lut_first = lut_len;
-                st.first_macrocell = cell_count;
                 st.mc_dims = mc_dims;
-                lut_len += LUT_SIZE as u32;
-                cell_count += mc_dims[0] * mc_dims[1] * mc_dims[2];
+                let key = share.then(|| {
+                    let levels: Vec<u32> = vi.display.isosurfaces.iter().map(|s| s.level.to_bits()).collect();
+                    format!("{}|{:?}|{}|{levels:?}", vi.volume, vi.transfer, vi.display.dvr)
+                });
+                match key.as_ref().and_then(|k| shared_by.get(k)) {
+                    Some(&(lut, cells, owner)) => {
+                        st.lut_first = lut;
+                        st.first_macrocell = cells;
+                        st.shared = true;
+                        states[owner].shared = true;
+                    }
+                    None => {
+                        st.lut_first = lut_len;
+                        st.first_macrocell = cell_count;
+                        if let Some(k) = key {
+                            shared_by.insert(k, (lut_len, cell_count, states.len()));
+                        }
+                        lut_len += LUT_SIZE as u32;
+                        cell_count += mc_dims[0] * mc_dims[1] * mc_dims[2];
+                    }
+                }
                 if scene.settings.ao.enabled {
                     let d = ao_dims(v.dims);
                     st.ao_slot = Some(AoSlot { z_offset: bz, dims: d });
@@ -811,7 +839,10 @@ impl PreparedScene {
         let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, atlas.size, ao_size, shadow_size)).collect();
         let mut luts: Vec<[f32; 4]> = Vec::with_capacity(lut_len as usize);
         for st in states.iter().filter(|s| s.slot.is_some()) {
-            luts.extend(instance_lut(&st.transfer, &st.display));
+            // Each LUT once (shared ones at their first instance), in lut_first order.
+            if st.lut_first as usize == luts.len() {
+                luts.extend(instance_lut(&st.transfer, &st.display));
+            }
         }
         for st in &states {
             if let (Some(_), Some(cb)) = (st.color, &st.display.color_by) {
@@ -888,8 +919,12 @@ impl PreparedScene {
                 mc_pass.run(device, queue, &atlas.view, &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, false);
             }
         }
+        let mut classified = std::collections::HashSet::new();
         for st in &volumes.states {
             let base = macrocells.per_volume[st.volume].map_or(0, |c| c.1);
+            if st.slot.is_some() && !classified.insert(st.first_macrocell) {
+                continue; // shared with an instance already classified
+            }
             if let Some(job) = st.classify_job(base, &volumes.isos) {
                 mc_pass.run(device, queue, &atlas.view, &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, true);
             }
