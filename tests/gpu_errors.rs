@@ -88,9 +88,10 @@ fn injected_gpu_error_is_returned_and_the_renderer_stays_usable() {
     assert!(img.iter().all(|p| *p == [0.2, 0.3, 0.4, 1.0]), "renders the background after the error");
 }
 
-/// 10,000 volume instances need 160 MiB of transfer-function LUTs, over lavapipe's 128 MiB
-/// storage binding limit: before, `create_bind_group` panicked (exit 101); now a limits error
-/// says what is needed, what the GPU has, and what to do.
+/// 10,000 volume instances with distinct transfer functions need 160 MiB of LUTs, over
+/// lavapipe's 128 MiB storage binding limit (instances with the same one share it,
+/// `tests/many_instances.rs`): before, `create_bind_group` panicked (exit 101); now a limits
+/// error says what is needed, what the GPU has, and what to do.
 #[test]
 fn too_many_volume_instances_is_a_limits_error() {
     let r = renderer();
@@ -102,11 +103,11 @@ fn too_many_volume_instances_is_a_limits_error() {
     }
     let mut s = analytic_scene(8);
     s.volumes.push(constant_volume(2, 1.0));
-    for _ in 0..n {
+    for k in 0..n {
         s.volume_instances.push(vrt::VolumeInstance {
             volume: 0,
             transform: scale(1.0),
-            transfer: constant_tf(0.5, [1.0; 3]),
+            transfer: constant_tf(0.5, [k as f32 / n as f32, 1.0, 1.0]),
             visible: true,
             display: Default::default(),
         });

@@ -855,7 +855,7 @@ impl PreparedScene {
                 ("volume instances", (accel.volume_instances.len() * std::mem::size_of::<vrt_core::accel::GpuInstance>()) as u64, "use fewer volume instances"),
                 ("materials", (materials.len() * std::mem::size_of::<GpuMaterial>()) as u64, "use fewer materials"),
                 ("volume info", (infos.len() * std::mem::size_of::<GpuVolumeInfo>()) as u64, "use fewer volume instances"),
-                ("transfer-function LUTs", (luts.len() * 16) as u64, "use fewer volume instances (each holds a 16 KiB LUT)"),
+                ("transfer-function LUTs", (luts.len() * 16) as u64, "use fewer volume instances or fewer distinct transfer functions (each holds a 16 KiB LUT; instances of one volume with the same transfer function share theirs when one each does not fit)"),
                 ("macrocells", (cell_count as u64) * 4, "use fewer or smaller volume instances"),
                 ("macrocell ranges", (minmax_len as u64) * 8, "use fewer or smaller volumes"),
                 ("clipping half-spaces", (clips.half_spaces.len() * 16) as u64, "use fewer volume instances"),
