@@ -21,7 +21,7 @@ const ISO_SHADOW_START: f32 = 0.25;
 
 // Texel value (texture-unit trilinear) at unit position u.
 fn volume_value(vi: VolumeInfo, u: vec3<f32>) -> f32 {
-    return textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, u), 0.0).r;
+    return atlas_sample(vi.atlas16, atlas_coord(vi, u));
 }
 
 // Trilinear interpolation with f32 weights from the eight texels around unit position u, with
@@ -33,17 +33,17 @@ fn volume_value_exact(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     let i0 = min(vec3<i32>(floor(p)), top);
     let f = p - vec3<f32>(i0);
     let i1 = min(i0 + vec3<i32>(1), top);
-    let base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(textureDimensions(atlas))));
+    let base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(atlas_dims(vi.atlas16))));
     let a = base + i0;
     let b = base + i1;
-    let c000 = textureLoad(atlas, vec3<i32>(a.x, a.y, a.z), 0).r;
-    let c100 = textureLoad(atlas, vec3<i32>(b.x, a.y, a.z), 0).r;
-    let c010 = textureLoad(atlas, vec3<i32>(a.x, b.y, a.z), 0).r;
-    let c110 = textureLoad(atlas, vec3<i32>(b.x, b.y, a.z), 0).r;
-    let c001 = textureLoad(atlas, vec3<i32>(a.x, a.y, b.z), 0).r;
-    let c101 = textureLoad(atlas, vec3<i32>(b.x, a.y, b.z), 0).r;
-    let c011 = textureLoad(atlas, vec3<i32>(a.x, b.y, b.z), 0).r;
-    let c111 = textureLoad(atlas, vec3<i32>(b.x, b.y, b.z), 0).r;
+    let c000 = atlas_load(vi.atlas16, vec3<i32>(a.x, a.y, a.z));
+    let c100 = atlas_load(vi.atlas16, vec3<i32>(b.x, a.y, a.z));
+    let c010 = atlas_load(vi.atlas16, vec3<i32>(a.x, b.y, a.z));
+    let c110 = atlas_load(vi.atlas16, vec3<i32>(b.x, b.y, a.z));
+    let c001 = atlas_load(vi.atlas16, vec3<i32>(a.x, a.y, b.z));
+    let c101 = atlas_load(vi.atlas16, vec3<i32>(b.x, a.y, b.z));
+    let c011 = atlas_load(vi.atlas16, vec3<i32>(a.x, b.y, b.z));
+    let c111 = atlas_load(vi.atlas16, vec3<i32>(b.x, b.y, b.z));
     let x00 = mix(c000, c100, f.x);
     let x10 = mix(c010, c110, f.x);
     let x01 = mix(c001, c101, f.x);

@@ -28,6 +28,30 @@ struct Sample {
     sigma: f32,   // extinction per world length
 };
 
+// The normalised value at atlas texcoord tc of the atlas a volume lives in (`wide`:
+// VolumeInfo.atlas16, the R16Float atlas; else the R8Unorm one), trilinear.
+fn atlas_sample(wide: u32, tc: vec3<f32>) -> f32 {
+    if wide != 0u {
+        return textureSampleLevel(atlas16, linear_clamp, tc, 0.0).r;
+    }
+    return textureSampleLevel(atlas, linear_clamp, tc, 0.0).r;
+}
+
+// One texel of that atlas.
+fn atlas_load(wide: u32, p: vec3<i32>) -> f32 {
+    if wide != 0u {
+        return textureLoad(atlas16, p, 0).r;
+    }
+    return textureLoad(atlas, p, 0).r;
+}
+
+fn atlas_dims(wide: u32) -> vec3<u32> {
+    if wide != 0u {
+        return textureDimensions(atlas16);
+    }
+    return textureDimensions(atlas);
+}
+
 fn atlas_coord(vi: VolumeInfo, u: vec3<f32>) -> vec3<f32> {
     return clamp(vi.atlas_offset + u * vi.atlas_scale, vi.clamp_lo, vi.clamp_hi);
 }
@@ -51,7 +75,7 @@ fn color_by_volume(vi: VolumeInfo, u: vec3<f32>, fallback: vec3<f32>) -> vec3<f3
         return fallback;
     }
     let tc = clamp(vi.color_atlas_offset + c * vi.color_atlas_scale, vi.color_clamp_lo, vi.color_clamp_hi);
-    let s = textureSampleLevel(atlas, linear_clamp, tc, 0.0).r;
+    let s = atlas_sample(vi.color_atlas16, tc);
     let lc = clamp(s * vi.color_lut_scale + vi.color_lut_offset, 0.0, 1.0) * f32(COLOR_LUT_SIZE - 1u);
     let i0 = min(u32(lc), COLOR_LUT_SIZE - 2u);
     let f = lc - f32(i0);
@@ -60,7 +84,7 @@ fn color_by_volume(vi: VolumeInfo, u: vec3<f32>, fallback: vec3<f32>) -> vec3<f3
 }
 
 fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
-    let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, u), 0.0).r;
+    let s = atlas_sample(vi.atlas16, atlas_coord(vi, u));
     let c = lut_lookup(vi, s);
     return Sample(c.rgb, c.a * vi.inv_reference_length);
 }
@@ -94,7 +118,7 @@ fn occlusion_along(vi: VolumeInfo, u: vec3<f32>, dir: vec3<f32>) -> f32 {
         if any(p < vec3<f32>(0.0)) || any(p > vec3<f32>(1.0)) {
             break;
         }
-        let s = textureSampleLevel(atlas, linear_clamp, atlas_coord(vi, p), 0.0).r;
+        let s = atlas_sample(vi.atlas16, atlas_coord(vi, p));
         tau += lut_lookup(vi, s).a;
     }
     return 1.0 - exp(-tau * step_vox);

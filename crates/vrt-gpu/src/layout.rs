@@ -163,7 +163,9 @@ gpu_struct! {
         pub shadow_slot: u32,
         /// Light-atlas texcoord of unit (0, 0, 0).
         pub shadow_offset: [f32; 3],
-        pub shadow_pad0: u32,
+        /// 1: the voxels live in `atlas16` (R16Float, the volumes of more than 8 bits); 0: in
+        /// `atlas` (R8Unorm, u8 and i8 volumes, exact).
+        pub atlas16: u32,
         /// Light-atlas texcoord per unit.
         pub shadow_scale: [f32; 3],
         pub shadow_pad1: u32,
@@ -190,7 +192,8 @@ gpu_struct! {
         pub color_lut_offset: f32,
         /// Atlas texcoord of the colouring volume's unit (0, 0, 0).
         pub color_atlas_offset: [f32; 3],
-        pub color_pad0: u32,
+        /// 1: the colouring volume lives in `atlas16`; 0: in `atlas`.
+        pub color_atlas16: u32,
         /// Atlas texcoord per unit of the colouring volume.
         pub color_atlas_scale: [f32; 3],
         pub color_pad1: u32,

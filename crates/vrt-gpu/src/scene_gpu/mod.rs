@@ -37,6 +37,9 @@ pub const MACROCELL: u32 = 8;
 /// Where a volume lives in the atlas.
 #[derive(Clone, Copy, Debug)]
 pub struct AtlasSlot {
+    /// In the 16-bit atlas (R16Float: volumes of more than 8 bits) or the 8-bit one (R8Unorm:
+    /// u8 and i8 volumes, stored exactly).
+    pub wide: bool,
     pub z_offset: u32,
     pub dims: [u32; 3],
     /// data value = value_min + texel * value_range
@@ -110,6 +113,7 @@ pub fn lut_entries(tf: &TransferFunction) -> Vec<[f32; 4]> {
 fn value_range(v: &Volume) -> (f32, f32) {
     match v.data {
         VoxelData::U8(_) => (0.0, 255.0),
+        VoxelData::I8(_) => (-128.0, 255.0),
         _ => {
             let (lo, hi) = (v.stats.min, v.stats.max);
             (lo, if hi > lo { hi - lo } else { 1.0 })
@@ -204,24 +208,46 @@ pub fn color_lut(c: &ColorByVolume) -> Vec<[f32; 4]> {
     c.map.lut(COLOR_LUT_SIZE).into_iter().map(|c| [c[0], c[1], c[2], 0.0]).collect()
 }
 
-/// The volume atlas: every used volume (one with a visible instance, or colouring one) stacked along z in one 3D
-/// texture of one format (R8Unorm when all are u8, else R16Float of normalised values).
+/// The volume atlases: every used volume (one with a visible instance, or colouring one) stacked
+/// along z in one of two 3D textures by its precision: u8 and i8 volumes in an R8Unorm atlas (one
+/// byte a voxel, exact), the others in an R16Float atlas of normalised values.
 pub struct VolumeAtlas {
+    /// The 8-bit atlas (R8Unorm): u8 and i8 volumes, one byte a voxel, exact.
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
-    pub format: wgpu::TextureFormat,
-    /// Size in texels.
+    /// The 16-bit atlas (R16Float of normalised values): u16, i16 and f32 volumes.
+    pub texture16: wgpu::Texture,
+    pub view16: wgpu::TextureView,
+    /// Sizes in texels of the 8-bit and the 16-bit atlas (1x1x1 when it holds nothing).
     pub size: [u32; 3],
+    pub size16: [u32; 3],
     /// Per scene volume: where it lives; `None` when no visible instance uses it (shows it or is
     /// coloured by it).
     pub slots: Vec<Option<AtlasSlot>>,
-    /// Bytes of the texture.
+    /// Bytes of the textures.
     pub bytes: u64,
-    /// Bytes of the voxels at the stored precision (the texture without padding).
+    /// Bytes of the voxels at the stored precision (the textures without padding).
     pub voxel_bytes: u64,
 }
 
 impl VolumeAtlas {
+    /// The size of the atlas a slot lives in.
+    pub fn size_of(&self, slot: &AtlasSlot) -> [u32; 3] {
+        if slot.wide {
+            self.size16
+        } else {
+            self.size
+        }
+    }
+    /// The view of the atlas a slot lives in.
+    pub fn view_of(&self, slot: &AtlasSlot) -> &wgpu::TextureView {
+        if slot.wide {
+            &self.view16
+        } else {
+            &self.view
+        }
+    }
+
     fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, limits: &wgpu::Limits) -> Result<Self, GpuError> {
         let mut used = vec![false; scene.volumes.len()];
         for vi in scene.volume_instances.iter().filter(|v| v.visible) {
@@ -230,11 +256,9 @@ impl VolumeAtlas {
                 used[c.volume] = true;
             }
         }
-        let all_u8 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).all(|(v, _)| matches!(v.data, VoxelData::U8(_)));
-        let format = if all_u8 { wgpu::TextureFormat::R8Unorm } else { wgpu::TextureFormat::R16Float };
-        let texel = if all_u8 { 1u64 } else { 2 };
         let mut slots = vec![None; scene.volumes.len()];
-        let (mut ax, mut ay, mut az) = (1u32, 1u32, 0u32);
+        // Per atlas (8-bit, 16-bit): its extent in x, y and its stack of slices.
+        let mut ext = [[1u32, 1, 0]; 2];
         let max3d = limits.max_texture_dimension_3d;
         for (i, v) in scene.volumes.iter().enumerate() {
             if !used[i] {
@@ -250,26 +274,35 @@ impl VolumeAtlas {
             if v.stats.nan_count + v.stats.inf_count == v.voxel_count() {
                 return Err(GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume {} has no finite value", v.name))));
             }
+            let wide = !matches!(v.data, VoxelData::U8(_) | VoxelData::I8(_));
+            let e = &mut ext[usize::from(wide)];
             let (vmin, vrange) = value_range(v);
-            slots[i] = Some(AtlasSlot { z_offset: az, dims: v.dims, value_min: vmin, value_range: vrange });
-            ax = ax.max(nx);
-            ay = ay.max(ny);
-            az += nz;
+            slots[i] = Some(AtlasSlot { wide, z_offset: e[2], dims: v.dims, value_min: vmin, value_range: vrange });
+            e[0] = e[0].max(nx);
+            e[1] = e[1].max(ny);
+            e[2] += nz;
         }
-        let az = az.max(1);
-        if az > max3d {
-            return Err(GpuError::Limits(format!(
-                "the volumes stack to {az} slices in the atlas but this GPU's largest 3D texture is {max3d}; use fewer or smaller volumes"
-            )));
+        for (e, what) in ext.iter_mut().zip(["8-bit", "16-bit"]) {
+            e[2] = e[2].max(1);
+            if e[2] > max3d {
+                return Err(GpuError::Limits(format!(
+                    "the {what} volumes stack to {} slices in the atlas but this GPU's largest 3D texture is {max3d}; use fewer or smaller volumes",
+                    e[2]
+                )));
+            }
         }
-        let bytes = ax as u64 * ay as u64 * az as u64 * texel;
-        let voxel_bytes: u64 = scene.volumes.iter().zip(&used).filter(|(_, u)| **u).map(|(v, _)| v.voxel_count() * texel).sum();
+        let texels = |e: [u32; 3]| e.iter().map(|&x| x as u64).product::<u64>();
+        let bytes = texels(ext[0]) + 2 * texels(ext[1]);
+        let voxel_bytes: u64 = scene.volumes.iter().zip(&slots).filter_map(|(v, s)| s.map(|s| v.voxel_count() * if s.wide { 2 } else { 1 })).sum();
         let scope = ErrorScope::push(device);
-        let texture = texture_3d(device, "volume atlas", [ax, ay, az], format, wgpu::TextureUsages::empty());
+        let texture = texture_3d(device, "volume atlas (8-bit)", ext[0], wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::empty());
+        let texture16 = texture_3d(device, "volume atlas (16-bit)", ext[1], wgpu::TextureFormat::R16Float, wgpu::TextureUsages::empty());
         for (i, v) in scene.volumes.iter().enumerate() {
             let Some(slot) = slots[i] else { continue };
-            let bytes: Vec<u8> = match (&v.data, all_u8) {
-                (VoxelData::U8(d), true) => d.clone(),
+            let bytes: Vec<u8> = match &v.data {
+                VoxelData::U8(d) => d.clone(),
+                // (x + 128) / 255 of value_min = -128, value_range = 255: exact.
+                VoxelData::I8(d) => d.iter().map(|&x| (x as i16 + 128) as u8).collect(),
                 _ => {
                     let mut out = Vec::with_capacity(v.data.len() * 2);
                     let inv = 1.0 / slot.value_range;
@@ -283,19 +316,31 @@ impl VolumeAtlas {
             let [nx, ny, nz] = v.dims;
             queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
+                    texture: if slot.wide { &texture16 } else { &texture },
                     mip_level: 0,
                     origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
                     aspect: wgpu::TextureAspect::All,
                 },
                 &bytes,
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nx * texel as u32), rows_per_image: Some(ny) },
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nx * if slot.wide { 2 } else { 1 }), rows_per_image: Some(ny) },
                 wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
             );
         }
-        scope.pop(|| format!("the volume atlas ({ax}x{ay}x{az} {format:?}, {}) and its upload", vrt_core::io::human_bytes(bytes)))?;
+        scope.pop(|| {
+            format!(
+                "the volume atlases ({}x{}x{} R8Unorm, {}x{}x{} R16Float, {}) and their upload",
+                ext[0][0],
+                ext[0][1],
+                ext[0][2],
+                ext[1][0],
+                ext[1][1],
+                ext[1][2],
+                vrt_core::io::human_bytes(bytes)
+            )
+        })?;
         let view = texture.create_view(&Default::default());
-        Ok(Self { texture, view, format, size: [ax, ay, az], slots, bytes, voxel_bytes })
+        let view16 = texture16.create_view(&Default::default());
+        Ok(Self { texture, view, texture16, view16, size: ext[0], size16: ext[1], slots, bytes, voxel_bytes })
     }
 }
 
@@ -367,9 +412,9 @@ impl ColorState {
 
 impl VolumeInstanceState {
     /// The GPU record of instance `k`, derived from this state (all zero when not uploaded).
-    pub fn gpu_info(&self, k: usize, atlas_size: [u32; 3], ao_size: [u32; 3], shadow_size: [u32; 3]) -> GpuVolumeInfo {
+    pub fn gpu_info(&self, k: usize, atlas: &VolumeAtlas, ao_size: [u32; 3], shadow_size: [u32; 3]) -> GpuVolumeInfo {
         let Some(slot) = self.slot else { return GpuVolumeInfo::default() };
-        let a = Vec3::from(atlas_size.map(|x| x as f32));
+        let a = Vec3::from(atlas.size_of(&slot).map(|x| x as f32));
         let n = Vec3::from(slot.dims.map(|x| x as f32));
         let off = Vec3::new(0.0, 0.0, slot.z_offset as f32);
         let (lut_scale, lut_offset) = lut_mapping(&slot, &self.transfer);
@@ -394,6 +439,7 @@ impl VolumeInstanceState {
             clip_first: self.clip_first,
             clip_count: self.clip_count,
             shadow_slot: NONE,
+            atlas16: u32::from(slot.wide),
             ..Default::default()
         };
         if let (Some(sh), true) = (self.shadow_slot, self.display.shadows) {
@@ -421,7 +467,9 @@ impl VolumeInstanceState {
             let m = c.unit_map;
             let cn = Vec3::from(c.slot.dims.map(|x| x as f32));
             let coff = Vec3::new(0.0, 0.0, c.slot.z_offset as f32);
+            let a = Vec3::from(atlas.size_of(&c.slot).map(|x| x as f32));
             info.color_on = 1;
+            info.color_atlas16 = u32::from(c.slot.wide);
             info.color_ux = m.x_axis.truncate().into();
             info.color_uy = m.y_axis.truncate().into();
             info.color_uz = m.z_axis.truncate().into();
@@ -836,7 +884,7 @@ impl PreparedScene {
         let clips = crate::clip::half_spaces(scene, &mut states);
         let ao_size = [bx, by, bz];
         let shadow_size = [sx, sy, sz];
-        let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, atlas.size, ao_size, shadow_size)).collect();
+        let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, &atlas, ao_size, shadow_size)).collect();
         let mut luts: Vec<[f32; 4]> = Vec::with_capacity(lut_len as usize);
         for st in states.iter().filter(|s| s.slot.is_some()) {
             // Each LUT once (shared ones at their first instance), in lut_first order.
@@ -916,7 +964,7 @@ impl PreparedScene {
             if let (Some((d, base)), Some(slot)) = (c, atlas.slots[i]) {
                 let job =
                     MacrocellJob { dims: slot.dims, atlas_z: slot.z_offset, mc_dims: *d, macrocell_size: MACROCELL, first_minmax: *base, ..Default::default() };
-                mc_pass.run(device, queue, &atlas.view, &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, false);
+                mc_pass.run(device, queue, atlas.view_of(&slot), &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, false);
             }
         }
         let mut classified = std::collections::HashSet::new();
@@ -957,6 +1005,7 @@ impl PreparedScene {
                     ("volumes", volumes.info_buffer.as_entire_binding()),
                     ("luts", volumes.lut_buffer.as_entire_binding()),
                     ("atlas", TextureView(&atlas.view)),
+                    ("atlas16", TextureView(&atlas.view16)),
                     ("linear_clamp", Sampler(&sampler)),
                     ("macrocells", macrocells.cells.as_entire_binding()),
                     ("ao_atlas", TextureView(&ao.view)),
@@ -1079,7 +1128,7 @@ impl PreparedScene {
 
     /// Rewrites instance `k`'s record from its state.
     pub(crate) fn write_info(&mut self, queue: &wgpu::Queue, k: usize) {
-        let info = self.volumes.states[k].gpu_info(k, self.atlas.size, self.ao.size, self.shadow.size);
+        let info = self.volumes.states[k].gpu_info(k, &self.atlas, self.ao.size, self.shadow.size);
         self.volumes.infos[k] = info;
         queue.write_buffer(&self.volumes.info_buffer, (k * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&info));
     }
