@@ -59,13 +59,13 @@ fn a_constant_colouring_volume_gives_the_colour_maps_colour_in_dvr() {
     // 13 in [0, 40]: t = 0.325, between rainbow's yellow (0.25) and green (0.5): (0.7, 1, 0).
     let expect = ColorMap::Rainbow.eval(13.0 / 40.0);
     assert!(max_diff(expect, [0.7, 1.0, 0.0]) < 1e-6);
-    let r = renderer();
+    let r = shared_renderer();
     let plain = {
         let mut s = dvr_scene(constant_volume(4, 13.0), ColorMap::Rainbow, Some([0.0, 40.0]));
         s.volume_instances[0].display.color_by = None;
-        render_color(&r, &s)
+        render_color(r, &s)
     };
-    let coloured = render_color(&r, &dvr_scene(constant_volume(4, 13.0), ColorMap::Rainbow, Some([0.0, 40.0])));
+    let coloured = render_color(r, &dvr_scene(constant_volume(4, 13.0), ColorMap::Rainbow, Some([0.0, 40.0])));
     // Closed form of the alpha: 1 - 0.8^(2 / (2 / 8)) through the box.
     let alpha = 1.0 - 0.8f32.powi(8);
     let mut inside = 0;
@@ -90,7 +90,7 @@ fn a_constant_colouring_volume_gives_the_colour_maps_colour_on_isosurfaces() {
     let c = (n as f32 - 1.0) / 2.0;
     let sphere = field("sphere", n, |x, y, z| (Vec3::new(x as f32, y as f32, z as f32) - Vec3::splat(c)).length());
     let expect = ColorMap::Viridis.eval(0.3);
-    let r = renderer();
+    let r = shared_renderer();
     for colour_by in [false, true] {
         let mut s = analytic_scene(SIZE);
         s.add_volume(sphere.clone(), scale(2.0), constant_tf(0.0, OWN_RGB));
@@ -100,7 +100,7 @@ fn a_constant_colouring_volume_gives_the_colour_maps_colour_on_isosurfaces() {
         if colour_by {
             s.volume_instances[0].display.color_by = Some(ColorByVolume { volume: 1, map: ColorMap::Viridis, range: Some([0.0, 1.0]) });
         }
-        let img = render_color(&r, &s);
+        let img = render_color(r, &s);
         let want = if colour_by { expect } else { own };
         let hits: Vec<&[f32; 4]> = img.iter().filter(|p| p[3] > 0.999).collect();
         assert!(hits.len() > 50, "the sphere covers {} pixels", hits.len());
@@ -118,7 +118,7 @@ fn a_ramp_colouring_volume_gives_the_colour_map_ramp_across_the_image() {
     // so pixel colour / alpha = rainbow(t(x)) with t = clamp(index(x), 0, 15) / 15.
     let n = 16u32;
     let ramp = field("ramp", n, |x, _, _| x as f32);
-    let img = render_color(&renderer(), &dvr_scene(ramp, ColorMap::Rainbow, Some([0.0, 15.0])));
+    let img = render_color(shared_renderer(), &dvr_scene(ramp, ColorMap::Rainbow, Some([0.0, 15.0])));
     let mut checked = 0;
     let mut worst = 0.0f32;
     for py in 0..SIZE {
@@ -153,7 +153,7 @@ fn outside_the_colouring_volumes_box_the_own_colour_stays() {
     // half by its own placement): the right half keeps the transfer function's colour.
     let mut colour = constant_volume(4, 0.0);
     colour.override_placement(Some(Vec3::new(-0.5 + 0.125 / 2.0, -0.5 + 0.125, -0.5 + 0.125)), Some(Vec3::new(0.125, 0.25, 0.25))).unwrap();
-    let img = render_color(&renderer(), &dvr_scene(colour, ColorMap::BlueWhiteRed, Some([0.0, 1.0])));
+    let img = render_color(shared_renderer(), &dvr_scene(colour, ColorMap::BlueWhiteRed, Some([0.0, 1.0])));
     let (mut left, mut right) = (0, 0);
     for py in 0..SIZE {
         for px in 0..SIZE {
@@ -177,7 +177,7 @@ fn outside_the_colouring_volumes_box_the_own_colour_stays() {
 
 #[test]
 fn changing_the_map_or_range_rewrites_in_place_and_matches_a_fresh_upload() {
-    let r = renderer();
+    let r = shared_renderer();
     let g = gpu();
     let ramp = field("ramp", 16, |x, _, _| x as f32);
     let mut s = dvr_scene(ramp, ColorMap::Rainbow, None);
@@ -233,8 +233,8 @@ fn betagal_coloured_by_its_local_resolution_spans_the_map() {
     s.settings.width = 64;
     s.settings.height = 48;
     s.settings.background = [0.0; 4]; // surface pixels are the opaque ones
-    let r = renderer();
-    let img = render_color(&r, &s);
+    let r = shared_renderer();
+    let img = render_color(r, &s);
     let (red, blue, covered) = red_and_blue(&img);
     eprintln!("betaGal: {covered} surface pixels, {red} red, {blue} blue");
     assert!(covered > 400, "the surface covers {covered} pixels");
@@ -255,7 +255,7 @@ fn betagal_coloured_by_its_local_resolution_spans_the_map() {
     };
     let overlaid = greyish(&img);
     s.volumes[1] = header;
-    let wrong = render_color(&r, &s);
+    let wrong = render_color(r, &s);
     let misplaced = greyish(&wrong);
     eprintln!("own-coloured pixels: {overlaid} overlaid, {misplaced} with the header's voxel size");
     assert!(overlaid * 20 < covered, "{overlaid} of {covered} pixels keep the own colour though the maps overlay");
@@ -325,7 +325,7 @@ fn bad_colour_by_input_gives_clear_errors() {
     let mut s = analytic_scene(8);
     s.add_volume(constant_volume(4, 1.0), Mat4::IDENTITY, constant_tf(0.1, [1.0; 3]));
     s.volume_instances[0].display.color_by = Some(ColorByVolume::new(3));
-    let e = renderer().prepare(&s).map(|_| ()).unwrap_err().to_string();
+    let e = shared_renderer().prepare(&s).map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("color_by names volume 3") && e.contains("1 volumes"), "{e}");
     // The command line: an unreadable --color-by-volume file is named.
     let args = vrt::cli::render::VolumeArgs { color_by_volume: Some("no_such_colour.mrc".into()), ..Default::default() };

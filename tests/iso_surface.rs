@@ -152,8 +152,7 @@ fn iso_scene(perspective: bool, ess: bool, size: u32) -> Scene {
 fn check_sphere(perspective: bool, ess: bool) {
     let size = 40;
     let s = iso_scene(perspective, ess, size);
-    let mut r = renderer();
-    r.debug_iso = true;
+    let r = debug_iso_renderer();
     let img = render_color(&r, &s);
     let field = StoredField::new(&s.volumes[0]);
     let basis = s.camera.basis(1.0);
@@ -222,8 +221,7 @@ fn sphere_perspective_skipping_off() {
 /// Skipping must not change the surface: the same hits with and without it, and fewer samples.
 #[test]
 fn skipping_does_not_change_the_surface() {
-    let mut r = renderer();
-    r.debug_iso = true;
+    let r = debug_iso_renderer();
     let a = render_color_and_samples(&r, &iso_scene(true, true, 32));
     let b = render_color_and_samples(&r, &iso_scene(true, false, 32));
     let worst = a.0.iter().zip(&b.0).map(|(x, y)| (x[3] - y[3]).abs()).fold(0.0f32, f32::max);
@@ -248,7 +246,7 @@ fn translucent_isosurface_inside_a_constant_box() {
     s.volume_instances[0].display.isosurfaces[0].color = iso_rgb;
     s.volume_instances[0].display.isosurfaces[0].opacity = a;
     s.camera.projection = Projection::Orthographic { height: 1.2 };
-    let r = renderer();
+    let r = shared_renderer();
     let img = render_color(&r, &s);
     let basis = s.camera.basis(1.0);
     let voxel = 1.0 / N as f32;
@@ -308,7 +306,7 @@ fn a_sphere_does_not_shadow_itself() {
     let mut s = iso_scene(true, true, size);
     s.lights.push(vrt::Light::Directional { direction: Vec3::new(-0.3, -0.5, -1.0).normalize(), color: [1.0; 3], intensity: 1.0 });
     s.settings.ambient = 0.1;
-    let r = renderer();
+    let r = shared_renderer();
     s.settings.shadows = true;
     let lit = render_color(&r, &s);
     s.settings.shadows = false;
@@ -317,4 +315,15 @@ fn a_sphere_does_not_shadow_itself() {
     let brightest = lit.iter().map(|c| c[0]).fold(0.0f32, f32::max);
     assert!(brightest > 0.5, "the lit sphere's brightest pixel is {brightest}");
     assert!(worst <= 1.0 / 255.0, "shadow rays darken the convex sphere by up to {worst}");
+}
+
+/// One renderer writing the first isosurface hit's normal and t (debug_iso) for the binary:
+/// lavapipe compiles each pipeline variant once.
+fn debug_iso_renderer() -> &'static vrt::Renderer {
+    static R: std::sync::OnceLock<vrt::Renderer> = std::sync::OnceLock::new();
+    R.get_or_init(|| {
+        let mut r = renderer();
+        r.debug_iso = true;
+        r
+    })
 }

@@ -75,7 +75,7 @@ fn centre(img: &[[f32; 4]]) -> Vec<[f32; 4]> {
 }
 
 fn check(boxes: &[(f32, f32, [f32; 3])], what: &str) {
-    let r = renderer();
+    let r = shared_renderer();
     let g = gpu();
     let s = scene_of(boxes);
     let p = r.prepare(&s).unwrap();
@@ -110,7 +110,7 @@ fn twelve_staggered_overlapping_boxes_composite_to_the_closed_form() {
 
 #[test]
 fn more_than_eight_boxes_overlapping_at_one_point_are_reported() {
-    let r = renderer();
+    let r = shared_renderer();
     let g = gpu();
     let boxes: Vec<_> = (0..10).map(|k| (-0.5, 1.0, colour(k, 10))).collect();
     let s = scene_of(&boxes);
@@ -134,7 +134,7 @@ fn a_shadow_ray_through_twenty_boxes_is_attenuated_by_all_of_them() {
     s.settings.volume_shadows = true;
     s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
     s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
-    let img = render_color(&renderer(), &s);
+    let img = render_color(&shared_renderer(), &s);
     let tr = 1.0 - closed_form(&boxes)[3];
     // The quad's colour: light through the boxes (tr) times the view through them (tr).
     let want = tr * tr;

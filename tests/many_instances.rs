@@ -37,7 +37,7 @@ fn grid(n: usize, view: u32) -> Scene {
 fn check(n: usize) {
     let view = 4u32;
     let s = grid(n, view);
-    let r = renderer();
+    let r = shared_renderer();
     let p = r.prepare(&s).unwrap_or_else(|e| panic!("{n} instances: {e}"));
     assert!(p.volumes.states.iter().all(|st| st.shared), "{n} instances should share their LUT");
     let g = gpu();
@@ -71,7 +71,7 @@ fn a_hundred_thousand_instances_render() {
 #[test]
 fn editing_a_shared_instance_prepares_the_scene_again() {
     let mut s = grid(10_000, 2);
-    let r = renderer();
+    let r = shared_renderer();
     let mut p = r.prepare(&s).unwrap();
     assert!(r.set_transfer(&mut p, 3, &constant_tf(0.5, [1.0; 3])).is_err(), "set_transfer on a shared LUT must refuse");
     s.volume_instances[3].transfer = constant_tf(0.5, [1.0; 3]);

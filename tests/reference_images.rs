@@ -56,7 +56,7 @@ fn compare(name: &str, w: u32, h: u32, actual: Vec<u8>, mean_max: f64, outlier_f
 
 #[test]
 fn default_scene_matches_reference() {
-    let r = renderer();
+    let r = shared_renderer();
     let g = gpu();
     let mut s = vrt::default_scene();
     s.settings.width = 160;

@@ -33,7 +33,7 @@ fn box_length(m: &Mat4, o: Vec3, d: Vec3) -> f32 {
 
 #[test]
 fn constant_box_transmittance_is_exp_minus_sigma_l() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(48);
     let n = 8;
     let alpha = 0.2f32; // opacity per voxel
@@ -67,7 +67,7 @@ fn constant_box_transmittance_is_exp_minus_sigma_l() {
 
 #[test]
 fn transmittance_does_not_depend_on_step_size() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(16);
     s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(0.3, [1.0, 0.5, 0.2]));
     let mut out = Vec::new();
@@ -85,7 +85,7 @@ fn transmittance_does_not_depend_on_step_size() {
 
 #[test]
 fn miss_shows_background_exactly() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(32);
     s.settings.background = [0.2, 0.3, 0.4, 1.0];
     s.add_volume(constant_volume(4, 1.0), scale(0.5), constant_tf(0.5, [1.0, 1.0, 1.0]));
@@ -98,7 +98,7 @@ fn miss_shows_background_exactly() {
 
 #[test]
 fn opaque_triangle_in_front_hides_the_volume() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut with = analytic_scene(32);
     with.add_volume(constant_volume(8, 1.0), scale(1.0), constant_tf(0.5, [0.0, 1.0, 0.0]));
     with.add_mesh(quad(flat([0.8, 0.1, 0.1], 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, 1.0)));
@@ -118,7 +118,7 @@ fn opaque_triangle_in_front_hides_the_volume() {
 
 #[test]
 fn triangle_inside_box_is_attenuated_by_the_front_segment() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(32);
     let alpha = 0.15;
     // Box [-1,1]^3 (8 voxels of 0.25); quad at z = 0.3: front segment 0.7 long.
@@ -140,7 +140,7 @@ fn triangle_inside_box_is_attenuated_by_the_front_segment() {
 
 #[test]
 fn translucent_stacks_composite_in_depth_order() {
-    let r = renderer();
+    let r = shared_renderer();
     let red = flat([1.0, 0.0, 0.0], 0.5);
     let blue = flat([0.0, 0.0, 1.0], 0.5);
     let mut s = analytic_scene(16);
@@ -167,7 +167,7 @@ fn translucent_stacks_composite_in_depth_order() {
 
 #[test]
 fn translucent_triangle_in_front_inside_and_behind_a_volume() {
-    let r = renderer();
+    let r = shared_renderer();
     let alpha = 0.1f32;
     let sigma = -(1.0f32 - alpha).ln() / 0.25; // box [-1,1]^3 of 8 voxels
     let vc = [0.0f32, 1.0, 0.0];
@@ -198,7 +198,7 @@ fn translucent_triangle_in_front_inside_and_behind_a_volume() {
 
 #[test]
 fn shadow_rays_darken_points_in_shadow() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(32);
     s.settings.shadows = true;
     s.settings.ambient = 0.1;
@@ -238,7 +238,7 @@ fn shadow_rays_darken_points_in_shadow() {
 
 #[test]
 fn overlapping_volumes_are_marched_together() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(16);
     // Two constant boxes [-1,1]^3, the second shifted 0.5 along z: they overlap over 1.5 units.
     // Extinctions add where they overlap, so the optical depth is the sum of both boxes.
@@ -270,7 +270,7 @@ fn overlapping_volumes_are_marched_together() {
 
 #[test]
 fn set_lights_changes_lighting_without_a_new_upload() {
-    let r = renderer();
+    let r = shared_renderer();
     let g = gpu();
     let mut s = analytic_scene(8);
     s.settings.ambient = 0.1;
@@ -291,7 +291,7 @@ fn set_lights_changes_lighting_without_a_new_upload() {
 
 #[test]
 fn translucent_occluder_casts_a_partial_shadow() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(16);
     s.settings.shadows = true;
     s.settings.ambient = 0.1;
@@ -311,7 +311,7 @@ fn translucent_occluder_casts_a_partial_shadow() {
 /// outside the box's footprint the albedo exactly. Within 1e-3.
 #[test]
 fn volumes_cast_shadows_of_exp_minus_sigma_l() {
-    let r = renderer();
+    let r = shared_renderer();
     let n = 32u32;
     let mut s = analytic_scene(n);
     s.settings.shadows = true;

@@ -46,7 +46,7 @@ fn worst_transmittance_error(s: &Scene, img: &[[f32; 4]], sigma: f32, path: impl
 
 #[test]
 fn a_scene_plane_shortens_the_path_through_a_constant_box_per_pixel() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(16);
     let sigma = constant_box(&mut s, 0.2);
     // Keep x + z >= 0: the ray at x crosses z in [max(-1, -x), 1], L = 1 + x (|x| <= 1).
@@ -59,7 +59,7 @@ fn a_scene_plane_shortens_the_path_through_a_constant_box_per_pixel() {
 
 #[test]
 fn a_scene_plane_and_an_instance_plane_clip_to_their_intersection() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(16);
     let sigma = constant_box(&mut s, 0.2);
     // Scene: keep z <= 0.3 (also clipping surfaces, of which there are none); instance: keep
@@ -99,7 +99,7 @@ fn kept(p: Vec3) -> f32 {
 
 #[test]
 fn a_surface_plane_opens_a_quad_onto_what_lies_behind() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(32);
     // Red quad at z = 0.5 in front of a green one at z = -0.5 (both 2 x 2; ambient 1, no lights).
     s.add_mesh(quad(flat(RED, 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)));
@@ -139,7 +139,7 @@ fn a_surface_plane_opens_a_quad_onto_what_lies_behind() {
 
 #[test]
 fn a_surface_plane_opens_a_sphere_onto_its_inside_and_what_lies_behind() {
-    let r = renderer();
+    let r = shared_renderer();
     let n = 32u32;
     let mut s = analytic_scene(n);
     let (c, radius) = (Vec3::new(0.0, 0.0, 0.5), 0.95f32);
@@ -192,7 +192,7 @@ fn a_surface_plane_opens_a_sphere_onto_its_inside_and_what_lies_behind() {
 
 #[test]
 fn clipped_surfaces_cast_no_shadow() {
-    let r = renderer();
+    let r = shared_renderer();
     let n = 48u32;
     let mut s = analytic_scene(n);
     s.settings.shadows = true;
@@ -241,7 +241,7 @@ fn clipped_surfaces_cast_no_shadow() {
 
 #[test]
 fn moving_toggling_adding_and_removing_planes_rewrites_only_the_clips() {
-    let r = renderer();
+    let r = shared_renderer();
     let g = gpu();
     let mut s = analytic_scene(16);
     constant_box(&mut s, 0.2);

@@ -57,7 +57,7 @@ fn cells(p: &vrt::PreparedScene) -> Vec<u32> {
 
 #[test]
 fn one_transfer_function_of_two_same_sized_volumes_rewrites_only_its_lut() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = two_volumes();
     let mut p = r.prepare(&s).unwrap();
     let (lut0, cells0) = (luts(&p), cells(&p));
@@ -90,7 +90,7 @@ fn one_transfer_function_of_two_same_sized_volumes_rewrites_only_its_lut() {
 
 #[test]
 fn display_lights_and_structure_changes() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = two_volumes();
     s.volume_instances[0].display.isosurfaces = vec![Isosurface::new(0.5)];
     let mut p = r.prepare(&s).unwrap();
@@ -124,7 +124,7 @@ fn display_lights_and_structure_changes() {
 fn render_follows_the_step_size_without_another_call() {
     // The march step is `settings.step_size` at render time (it used to be the value at
     // prepare time unless `apply_settings` was called).
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = two_volumes();
     // A narrow opaque band of values: how many samples land in it depends on the step.
     let band = TransferFunction::new(vec![

@@ -41,7 +41,7 @@ fn haze_transfer() -> TransferFunction {
 
 #[test]
 fn skipping_does_not_change_the_image() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = scene(48);
     s.settings.adaptive_step = 0.0;
     s.settings.empty_space_skipping = false;
@@ -58,7 +58,7 @@ fn skipping_does_not_change_the_image() {
 #[test]
 fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     let g = gpu();
-    let r = renderer();
+    let r = shared_renderer();
     let s = scene(40);
     let mut p = r.prepare(&s).unwrap();
     let read = |p: &vrt::PreparedScene| -> Vec<u32> {
@@ -99,7 +99,7 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
 /// samples (the haze-only cells are marched in longer steps).
 #[test]
 fn adaptive_step_stays_close_to_the_fixed_step_image_with_fewer_samples() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = scene(48);
     s.volume_instances[0].transfer = haze_transfer();
     s.settings.adaptive_step = 0.0;

@@ -8,7 +8,7 @@ use vrt::{ClipBox, ClipPlane};
 
 #[test]
 fn a_clipping_plane_shortens_the_path_through_a_constant_box() {
-    let r = renderer();
+    let r = shared_renderer();
     let mut s = analytic_scene(16);
     let alpha = 0.2f32;
     // 8^3 voxels scaled to [-1, 1]^3: a voxel is 0.25, sigma = -ln(1 - alpha) / 0.25.

@@ -18,7 +18,7 @@ fn lit_scene(vol: Volume, lit: bool) -> vrt::Scene {
 
 #[test]
 fn a_constant_field_keeps_the_unlit_colour_exactly() {
-    let r = renderer();
+    let r = shared_renderer();
     let unlit = render_color(&r, &lit_scene(constant_volume(8, 1.0), false));
     let lit = render_color(&r, &lit_scene(constant_volume(8, 1.0), true));
     let worst = unlit.iter().zip(&lit).flat_map(|(a, b)| (0..4).map(move |k| (a[k] - b[k]).abs())).fold(0.0f32, f32::max);
@@ -32,7 +32,7 @@ fn a_ramp_is_lit() {
     let d: Vec<f32> = (0..n * n * n).map(|i| (i % n) as f32 / (n - 1) as f32 * 2.0).collect();
     let voxel = 1.0 / n as f32;
     let vol = || Volume::new("ramp", [n, n, n], VoxelData::F32(d.clone()), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test");
-    let r = renderer();
+    let r = shared_renderer();
     let unlit = render_color(&r, &lit_scene(vol(), false));
     let lit = render_color(&r, &lit_scene(vol(), true));
     let changed = unlit.iter().zip(&lit).filter(|(a, b)| (a[0] - b[0]).abs() > 0.02).count();

@@ -37,7 +37,7 @@ fn scene(v: Volume) -> vrt::Scene {
 #[test]
 fn an_i8_map_renders_like_its_values_as_f32() {
     let v = values();
-    let r = renderer();
+    let r = shared_renderer();
     let a = render_color(&r, &scene(volume(VoxelData::I8(v.clone()))));
     let b = render_color(&r, &scene(volume(VoxelData::F32(v.iter().map(|&x| x as f32).collect()))));
     let diffs: Vec<f32> = a.iter().zip(&b).flat_map(|(p, q)| (0..4).map(move |k| (p[k] - q[k]).abs())).collect();
@@ -57,7 +57,7 @@ fn eight_bit_volumes_keep_one_byte_a_voxel_next_to_a_sixteen_bit_one() {
     u8v.name = "u8".into();
     s.add_volume(u8v, scale(1.0), constant_tf(0.1, [1.0; 3]));
     s.add_volume(volume(VoxelData::F32(vec![0.5; (N * N * N) as usize])), scale(1.0), constant_tf(0.1, [1.0; 3]));
-    let r = renderer();
+    let r = shared_renderer();
     let p = r.prepare(&s).unwrap();
     let n = (N * N * N) as u64;
     assert_eq!(p.memory.voxel_bytes, n + n + 2 * n, "one byte for the i8 and u8 voxels, two for the f32 ones");

@@ -25,6 +25,13 @@ pub fn renderer() -> vrt::Renderer {
     vrt::Renderer::new(&g.device, &g.queue).expect("renderer")
 }
 
+/// One renderer (default modes) for the whole test binary: lavapipe compiles each pipeline
+/// variant once instead of once per test (the isosurface variants take it seconds each).
+pub fn shared_renderer() -> &'static vrt::Renderer {
+    static R: OnceLock<vrt::Renderer> = OnceLock::new();
+    R.get_or_init(renderer)
+}
+
 /// Renders and returns the float colour buffer.
 pub fn render_color(r: &vrt::Renderer, scene: &Scene) -> Vec<[f32; 4]> {
     let g = gpu();
