@@ -153,7 +153,7 @@ fn check_sphere(perspective: bool, ess: bool) {
     let size = 40;
     let s = iso_scene(perspective, ess, size);
     let r = debug_iso_renderer();
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let field = StoredField::new(&s.volumes[0]);
     let basis = s.camera.basis(1.0);
     let voxel = 1.0 / N as f32;
@@ -222,8 +222,8 @@ fn sphere_perspective_skipping_off() {
 #[test]
 fn skipping_does_not_change_the_surface() {
     let r = debug_iso_renderer();
-    let a = render_color_and_samples(&r, &iso_scene(true, true, 32));
-    let b = render_color_and_samples(&r, &iso_scene(true, false, 32));
+    let a = render_color_and_samples(r, &iso_scene(true, true, 32));
+    let b = render_color_and_samples(r, &iso_scene(true, false, 32));
     let worst = a.0.iter().zip(&b.0).map(|(x, y)| (x[3] - y[3]).abs()).fold(0.0f32, f32::max);
     assert!(worst * N as f32 <= 1e-3, "hits differ by {} voxel with skipping on and off", worst * N as f32);
     assert!(a.1 < b.1, "skipping took {} samples, no skipping {}", a.1, b.1);
@@ -247,7 +247,7 @@ fn translucent_isosurface_inside_a_constant_box() {
     s.volume_instances[0].display.isosurfaces[0].opacity = a;
     s.camera.projection = Projection::Orthographic { height: 1.2 };
     let r = shared_renderer();
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let basis = s.camera.basis(1.0);
     let voxel = 1.0 / N as f32;
     let sigma = -(1.0 - box_alpha).ln() / voxel;
@@ -308,9 +308,9 @@ fn a_sphere_does_not_shadow_itself() {
     s.settings.ambient = 0.1;
     let r = shared_renderer();
     s.settings.shadows = true;
-    let lit = render_color(&r, &s);
+    let lit = render_color(r, &s);
     s.settings.shadows = false;
-    let unshadowed = render_color(&r, &s);
+    let unshadowed = render_color(r, &s);
     let worst = lit.iter().zip(&unshadowed).map(|(a, b)| (a[0] - b[0]).abs()).fold(0.0f32, f32::max);
     let brightest = lit.iter().map(|c| c[0]).fold(0.0f32, f32::max);
     assert!(brightest > 0.5, "the lit sphere's brightest pixel is {brightest}");

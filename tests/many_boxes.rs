@@ -134,7 +134,7 @@ fn a_shadow_ray_through_twenty_boxes_is_attenuated_by_all_of_them() {
     s.settings.volume_shadows = true;
     s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
     s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
-    let img = render_color(&shared_renderer(), &s);
+    let img = render_color(shared_renderer(), &s);
     let tr = 1.0 - closed_form(&boxes)[3];
     // The quad's colour: light through the boxes (tr) times the view through them (tr).
     let want = tr * tr;

@@ -47,7 +47,7 @@ fn constant_box_transmittance_is_exp_minus_sigma_l() {
     s.settings.step_size = 0.37; // an awkward step: the result must not depend on it
     let reference = vrt::gpu::renderer::instance_reference_length(&s, 0);
     let sigma = -(1.0 - alpha).ln() / reference;
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let basis = s.camera.basis(1.0);
     let mut worst = 0.0f32;
     let mut inside = 0;
@@ -73,7 +73,7 @@ fn transmittance_does_not_depend_on_step_size() {
     let mut out = Vec::new();
     for step in [0.1, 0.5, 1.0, 2.5] {
         s.settings.step_size = step;
-        out.push(render_color(&r, &s));
+        out.push(render_color(r, &s));
     }
     // Orthographic through a 2-unit box: L = 2 = 8 voxels, T = 0.7^8.
     let expect = 0.7f32.powi(8);
@@ -90,7 +90,7 @@ fn miss_shows_background_exactly() {
     s.settings.background = [0.2, 0.3, 0.4, 1.0];
     s.add_volume(constant_volume(4, 1.0), scale(0.5), constant_tf(0.5, [1.0, 1.0, 1.0]));
     s.add_mesh(quad(flat([1.0, 0.0, 0.0], 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, -1.0)) * scale(0.3));
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     for &(x, y) in &[(0, 0), (31, 0), (0, 31), (31, 31), (2, 16)] {
         assert_eq!(img[y * 32 + x], [0.2, 0.3, 0.4, 1.0], "pixel ({x},{y}) must be the background exactly");
     }
@@ -104,8 +104,8 @@ fn opaque_triangle_in_front_hides_the_volume() {
     with.add_mesh(quad(flat([0.8, 0.1, 0.1], 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, 1.0)));
     let mut without = analytic_scene(32);
     without.add_mesh(quad(flat([0.8, 0.1, 0.1], 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, 1.0)));
-    let a = render_color(&r, &with);
-    let b = render_color(&r, &without);
+    let a = render_color(r, &with);
+    let b = render_color(r, &without);
     // The quad spans [-1, 1]^2 = the middle two thirds of the 3-unit view.
     for y in 8..24 {
         for x in 8..24 {
@@ -124,7 +124,7 @@ fn triangle_inside_box_is_attenuated_by_the_front_segment() {
     // Box [-1,1]^3 (8 voxels of 0.25); quad at z = 0.3: front segment 0.7 long.
     s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(alpha, [0.2, 0.4, 1.0]));
     s.add_mesh(quad(flat([1.0, 0.5, 0.0], 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.3)) * scale(0.5));
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let sigma = -(1.0f32 - alpha).ln() / 0.25;
     let t = (-sigma * 0.7).exp();
     let expect = [0.2 * (1.0 - t) + t * 1.0, 0.4 * (1.0 - t) + t * 0.5, 1.0 * (1.0 - t), 1.0];
@@ -146,7 +146,7 @@ fn translucent_stacks_composite_in_depth_order() {
     let mut s = analytic_scene(16);
     s.add_mesh(quad(red), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)));
     s.add_mesh(quad(blue), Mat4::IDENTITY);
-    let front = render_color(&r, &s)[8 * 16 + 8];
+    let front = render_color(r, &s)[8 * 16 + 8];
     // red over blue: (0.5 * red) + (1 - 0.5) * (0.5 * blue)
     let expect = [0.5, 0.0, 0.25, 0.75];
     for k in 0..4 {
@@ -154,14 +154,14 @@ fn translucent_stacks_composite_in_depth_order() {
     }
     // From behind: blue over red.
     s.camera = Camera { eye: Vec3::new(0.0, 0.0, -5.0), target: Vec3::ZERO, up: Vec3::Y, projection: Projection::Orthographic { height: 3.0 } };
-    let back = render_color(&r, &s)[8 * 16 + 8];
+    let back = render_color(r, &s)[8 * 16 + 8];
     let expect = [0.25, 0.0, 0.5, 0.75];
     for k in 0..4 {
         assert!((back[k] - expect[k]).abs() < 1e-5, "blue over red channel {k}: {}", back[k]);
     }
     // With transparency off both are opaque: the front one wins.
     s.settings.transparency = false;
-    let opaque = render_color(&r, &s)[8 * 16 + 8];
+    let opaque = render_color(r, &s)[8 * 16 + 8];
     assert_eq!(opaque, [0.0, 0.0, 1.0, 1.0]);
 }
 
@@ -177,7 +177,7 @@ fn translucent_triangle_in_front_inside_and_behind_a_volume() {
         let mut s = analytic_scene(16);
         s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(alpha, vc));
         s.add_mesh(quad(flat(tri, op)), Mat4::from_translation(Vec3::new(0.0, 0.0, z)) * scale(0.6));
-        let c = render_color(&r, &s)[8 * 16 + 8];
+        let c = render_color(r, &s)[8 * 16 + 8];
         // front volume segment, then the triangle, then the back segment
         let mut acc = [0.0f32; 4];
         let mut over = |rgb: [f32; 3], a: f32| {
@@ -208,7 +208,7 @@ fn shadow_rays_darken_points_in_shadow() {
     s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
     // Look from the side so the occluder does not cover the shadowed spot.
     s.camera = Camera { eye: Vec3::new(0.0, -5.0, 5.0), target: Vec3::ZERO, up: Vec3::Z, projection: Projection::Orthographic { height: 3.5 } };
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let basis = s.camera.basis(1.0);
     // Find pixels whose ray hits the ground at known points.
     let pixel_of = |p: Vec3| -> usize {
@@ -231,7 +231,7 @@ fn shadow_rays_darken_points_in_shadow() {
     assert!((shadowed[0] - 0.1).abs() < 1e-3, "shadowed point shows only ambient 0.1, got {:?}", shadowed);
     assert!((lit[0] - 1.1).abs() < 1e-3, "lit point shows ambient 0.1 + diffuse 1.0, got {:?}", lit);
     s.settings.shadows = false;
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let unshadowed = img[pixel_of(Vec3::new(-0.5, 0.0, 0.0))];
     assert!((unshadowed[0] - 1.1).abs() < 1e-3, "without shadow rays the same point is lit, got {:?}", unshadowed);
 }
@@ -245,7 +245,7 @@ fn overlapping_volumes_are_marched_together() {
     let (a1, a2) = (0.1f32, 0.2f32);
     s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(a1, [1.0, 0.0, 0.0]));
     s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(2.0), constant_tf(a2, [0.0, 0.0, 1.0]));
-    let c = render_color(&r, &s)[8 * 16 + 8];
+    let c = render_color(r, &s)[8 * 16 + 8];
     let (s1, s2) = (-(1.0 - a1).ln() / 0.25, -(1.0 - a2).ln() / 0.25);
     let t = (-(s1 + s2) * 2.0).exp();
     assert!((1.0 - c[3] - t).abs() < 1e-3, "T {} vs {t}", 1.0 - c[3]);
@@ -300,7 +300,7 @@ fn translucent_occluder_casts_a_partial_shadow() {
     s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
     s.add_mesh(quad(flat([0.0, 0.0, 0.0], 0.3)), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(10.0));
     s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
-    let c = render_color(&r, &s)[8 * 16 + 8];
+    let c = render_color(r, &s)[8 * 16 + 8];
     let expect = 0.7 * (0.1 + 0.7);
     assert!((c[0] - expect).abs() < 1e-4, "got {c:?}, expected red {expect}");
 }
@@ -325,10 +325,10 @@ fn volumes_cast_shadows_of_exp_minus_sigma_l() {
     let t = (-sigma * 1.0).exp();
     let centre = (n / 2 * n + n / 2) as usize; // x = y = 0.047: under the box
     let outside = (n / 2 * n + 6) as usize; // x = -0.89: on the quad, beside the box
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     assert!((img[centre][0] - t * t).abs() < 1e-3, "shadowed through the box: {} vs exp(-2 sigma L) = {}", img[centre][0], t * t);
     assert!((img[outside][0] - 1.0).abs() < 1e-3, "beside the box the quad is fully lit: {}", img[outside][0]);
     s.settings.volume_shadows = false;
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     assert!((img[centre][0] - t).abs() < 1e-3, "volume shadows off: {} vs exp(-sigma L) = {}", img[centre][0], t);
 }

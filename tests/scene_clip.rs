@@ -51,7 +51,7 @@ fn a_scene_plane_shortens_the_path_through_a_constant_box_per_pixel() {
     let sigma = constant_box(&mut s, 0.2);
     // Keep x + z >= 0: the ray at x crosses z in [max(-1, -x), 1], L = 1 + x (|x| <= 1).
     s.clip_planes = vec![plane([0.0; 3], [1.0, 0.0, 1.0], false)];
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let (worst, count) = worst_transmittance_error(&s, &img, sigma, |x, _| 1.0 + x);
     assert!(count >= 100, "{count} pixels");
     assert!(worst < 1e-3, "scene plane: worst transmittance error {worst}");
@@ -66,12 +66,12 @@ fn a_scene_plane_and_an_instance_plane_clip_to_their_intersection() {
     // x + z >= 0. The ray at x crosses z in [max(-1, -x), 0.3].
     s.clip_planes = vec![plane([0.0, 0.0, 0.3], [0.0, 0.0, -1.0], true)];
     s.volume_instances[0].display.clip_planes = vec![ClipPlane { point: [0.0; 3], normal: [1.0, 0.0, 1.0] }];
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let (worst, _) = worst_transmittance_error(&s, &img, sigma, |x, _| (0.3 - (-x).max(-1.0)).max(0.0));
     assert!(worst < 1e-3, "scene and instance planes: worst transmittance error {worst}");
     // The scene plane alone: L = 1.3 everywhere.
     s.volume_instances[0].display.clip_planes.clear();
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let (worst, _) = worst_transmittance_error(&s, &img, sigma, |_, _| 1.3);
     assert!(worst < 1e-3, "scene plane alone: worst transmittance error {worst}");
 }
@@ -127,13 +127,13 @@ fn a_surface_plane_opens_a_quad_onto_what_lies_behind() {
         (red, green)
     };
     // Without clipping (and with a plane that clips volumes only) the front quad is whole.
-    let whole = render_color(&r, &s);
+    let whole = render_color(r, &s);
     assert_eq!(check(&whole, false).1, 0);
     s.clip_planes = vec![SceneClipPlane { surfaces: false, ..cut() }];
-    assert_eq!(render_color(&r, &s), whole, "a plane without `surfaces` changed a mesh");
+    assert_eq!(render_color(r, &s), whole, "a plane without `surfaces` changed a mesh");
     // Clipping surfaces: left of x = 0 the red quad is gone and the green one shows.
     s.clip_planes = vec![cut()];
-    let (red, green) = check(&render_color(&r, &s), true);
+    let (red, green) = check(&render_color(r, &s), true);
     assert!(red > 150 && green > 150, "{red} red and {green} green pixels");
 }
 
@@ -147,7 +147,7 @@ fn a_surface_plane_opens_a_sphere_onto_its_inside_and_what_lies_behind() {
     s.add_molecule(mol, Mat4::IDENTITY, vec![white_sphere(radius)]);
     s.add_mesh(quad(flat(GREEN, 1.0)), Mat4::from_translation(Vec3::new(0.0, 0.0, -0.5)));
     s.clip_planes = vec![cut()];
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let basis = s.camera.basis(1.0);
     let px = 3.0 / n as f32;
     // Each pixel's ray is the exact one (`RayBasis::ray`), so only crossings within a fifth of a
@@ -230,13 +230,13 @@ fn clipped_surfaces_cast_no_shadow() {
             assert!((img[i][0] - want).abs() < 1e-3, "{what}: ground pixel {i}: {}, expected {want}", img[i][0]);
         }
     };
-    check(&render_color(&r, &s), true, "no clipping");
+    check(&render_color(r, &s), true, "no clipping");
     // Keep z <= 0.75: the occluder is gone for every ray, its shadow too; the ground is whole.
     s.clip_planes = vec![plane([0.0, 0.0, 0.75], [0.0, 0.0, -1.0], true)];
-    check(&render_color(&r, &s), false, "occluder clipped");
+    check(&render_color(r, &s), false, "occluder clipped");
     // The same plane for volumes only leaves the shadow.
     s.clip_planes[0].surfaces = false;
-    check(&render_color(&r, &s), true, "volumes-only plane");
+    check(&render_color(r, &s), true, "volumes-only plane");
 }
 
 #[test]

@@ -83,7 +83,7 @@ fn one_transfer_function_of_two_same_sized_volumes_rewrites_only_its_lut() {
 
     // The updated upload draws what a fresh one draws, to the byte.
     let fresh = r.prepare(&s).unwrap();
-    assert_eq!(render(&r, &p, &s), render(&r, &fresh, &s));
+    assert_eq!(render(r, &p, &s), render(r, &fresh, &s));
     // Nothing changed: nothing written.
     assert!(r.update(&mut p, &s).unwrap().is_empty());
 }
@@ -99,12 +99,12 @@ fn display_lights_and_structure_changes() {
     s.volume_instances[0].display.isosurfaces[0].level = 0.7;
     let u = r.update(&mut p, &s).unwrap();
     assert_eq!(u.writes, vec![GpuWrite::Isosurfaces, GpuWrite::Materials, GpuWrite::Classify(0)]);
-    assert_eq!(render(&r, &p, &s), render(&r, &r.prepare(&s).unwrap(), &s));
+    assert_eq!(render(r, &p, &s), render(r, &r.prepare(&s).unwrap(), &s));
 
     // DVR off on the second: its LUT (now zero), record and cells.
     s.volume_instances[1].display.dvr = false;
     assert_eq!(r.update(&mut p, &s).unwrap().writes, vec![GpuWrite::Lut(1), GpuWrite::VolumeInfo(1), GpuWrite::Classify(1)]);
-    assert_eq!(render(&r, &p, &s), render(&r, &r.prepare(&s).unwrap(), &s));
+    assert_eq!(render(r, &p, &s), render(r, &r.prepare(&s).unwrap(), &s));
 
     // A light's intensity: the light buffer only.
     s.lights[0] = Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 0.5 };
@@ -117,7 +117,7 @@ fn display_lights_and_structure_changes() {
     assert!(r.update(&mut p, &s).unwrap().is_full());
     s.lights.push(s.lights[0]);
     assert!(r.update(&mut p, &s).unwrap().is_full());
-    assert_eq!(render(&r, &p, &s), render(&r, &r.prepare(&s).unwrap(), &s));
+    assert_eq!(render(r, &p, &s), render(r, &r.prepare(&s).unwrap(), &s));
 }
 
 #[test]
@@ -143,9 +143,9 @@ fn render_follows_the_step_size_without_another_call() {
     s.settings.adaptive_step = 0.0;
     let p = r.prepare(&s).unwrap();
     s.settings.step_size = 2.0;
-    let coarse_updated = render(&r, &p, &s);
-    let coarse_fresh = render(&r, &r.prepare(&s).unwrap(), &s);
+    let coarse_updated = render(r, &p, &s);
+    let coarse_fresh = render(r, &r.prepare(&s).unwrap(), &s);
     assert_eq!(coarse_updated, coarse_fresh);
     s.settings.step_size = 0.25;
-    assert_ne!(render(&r, &p, &s), coarse_fresh, "the step size has no effect");
+    assert_ne!(render(r, &p, &s), coarse_fresh, "the step size has no effect");
 }

@@ -45,9 +45,9 @@ fn skipping_does_not_change_the_image() {
     let mut s = scene(48);
     s.settings.adaptive_step = 0.0;
     s.settings.empty_space_skipping = false;
-    let a = render_color(&r, &s);
+    let a = render_color(r, &s);
     s.settings.empty_space_skipping = true;
-    let b = render_color(&r, &s);
+    let b = render_color(r, &s);
     let worst = a.iter().zip(&b).flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs())).fold(0.0f32, f32::max);
     assert!(worst <= 1.0 / 255.0, "skipping changed a channel by {worst} (> 1/255)");
     // ...and the scene really has both empty and occupied space on screen.
@@ -103,9 +103,9 @@ fn adaptive_step_stays_close_to_the_fixed_step_image_with_fewer_samples() {
     let mut s = scene(48);
     s.volume_instances[0].transfer = haze_transfer();
     s.settings.adaptive_step = 0.0;
-    let (a, na) = render_color_and_samples(&r, &s);
+    let (a, na) = render_color_and_samples(r, &s);
     s.settings.adaptive_step = vrt::settings::DEFAULT_ADAPTIVE_STEP;
-    let (b, nb) = render_color_and_samples(&r, &s);
+    let (b, nb) = render_color_and_samples(r, &s);
     let diffs: Vec<f32> = a.iter().zip(&b).flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs())).collect();
     let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
     let worst = diffs.iter().cloned().fold(0.0f32, f32::max);
@@ -113,7 +113,7 @@ fn adaptive_step_stays_close_to_the_fixed_step_image_with_fewer_samples() {
     assert!((nb as f64) < 0.95 * na as f64, "adaptive step took {nb} samples against {na} fixed");
     // Without skipping there are no macrocells to size steps by: the fixed-step image exactly.
     s.settings.empty_space_skipping = false;
-    let (c, _) = render_color_and_samples(&r, &s);
+    let (c, _) = render_color_and_samples(r, &s);
     let worst_noskip = a.iter().zip(&c).flat_map(|(x, y)| (0..4).map(move |k| (x[k] - y[k]).abs())).fold(0.0f32, f32::max);
     assert!(worst_noskip <= 1.0 / 255.0, "adaptive step without skipping changed a channel by {worst_noskip}");
 }

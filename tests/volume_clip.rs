@@ -16,13 +16,13 @@ fn a_clipping_plane_shortens_the_path_through_a_constant_box() {
     let sigma = -(1.0 - alpha).ln() / 0.25;
     // Keep z <= 0.3 (the normal points to -z): the orthographic rays along -z cross 1.3, not 2.
     s.volume_instances[0].display.clip_planes = vec![ClipPlane { point: [0.0, 0.0, 0.3], normal: [0.0, 0.0, -1.0] }];
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let got = 1.0 - img[8 * 16 + 8][3];
     let expect = (-sigma * 1.3f32).exp();
     assert!((got - expect).abs() < 1e-3, "plane: transmittance {got}, expected {expect}");
     // A tilted plane through the centre: keep x + z >= 0, the ray at x = xp crosses z in [-xp, 1].
     s.volume_instances[0].display.clip_planes = vec![ClipPlane { point: [0.0, 0.0, 0.0], normal: [1.0, 0.0, 1.0] }];
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let basis = s.camera.basis(1.0);
     let mut worst = 0.0f32;
     for x in 2..14 {
@@ -36,7 +36,7 @@ fn a_clipping_plane_shortens_the_path_through_a_constant_box() {
     // A box of voxel indices k in [0, 3] (z in [-0.875, -0.125]): L = 0.75.
     s.volume_instances[0].display.clip_planes.clear();
     s.volume_instances[0].display.clip_box = Some(ClipBox { min: [0.0, 0.0, 0.0], max: [7.0, 7.0, 3.0] });
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let got = 1.0 - img[8 * 16 + 8][3];
     let expect = (-sigma * 0.75f32).exp();
     assert!((got - expect).abs() < 1e-3, "box: transmittance {got}, expected {expect}");

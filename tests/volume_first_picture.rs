@@ -20,7 +20,7 @@ fn covered(name: &str, raw: &RawArgs) -> f64 {
     let effects = vrt::cli::render::EffectArgs { width: Some(size), height: Some(size), ..Default::default() };
     let s = vrt::cli::render::scene_from_inputs_with(&[data(name)], raw, &Default::default(), Some(&effects)).unwrap_or_else(|e| panic!("{name}: {e:#}"));
     let r = shared_renderer();
-    let img = render_color(&r, &s);
+    let img = render_color(r, &s);
     let bg = s.settings.background;
     let differ = img.iter().filter(|c| (0..4).any(|k| (c[k].clamp(0.0, 1.0) - bg[k]).abs() > 2.0 / 255.0)).count();
     differ as f64 / img.len() as f64

@@ -19,8 +19,8 @@ fn lit_scene(vol: Volume, lit: bool) -> vrt::Scene {
 #[test]
 fn a_constant_field_keeps_the_unlit_colour_exactly() {
     let r = shared_renderer();
-    let unlit = render_color(&r, &lit_scene(constant_volume(8, 1.0), false));
-    let lit = render_color(&r, &lit_scene(constant_volume(8, 1.0), true));
+    let unlit = render_color(r, &lit_scene(constant_volume(8, 1.0), false));
+    let lit = render_color(r, &lit_scene(constant_volume(8, 1.0), true));
     let worst = unlit.iter().zip(&lit).flat_map(|(a, b)| (0..4).map(move |k| (a[k] - b[k]).abs())).fold(0.0f32, f32::max);
     assert!(unlit.iter().any(|c| c[3] > 0.5), "the box is visible");
     assert_eq!(worst, 0.0, "lighting a constant field changed a pixel by {worst}");
@@ -33,8 +33,8 @@ fn a_ramp_is_lit() {
     let voxel = 1.0 / n as f32;
     let vol = || Volume::new("ramp", [n, n, n], VoxelData::F32(d.clone()), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test");
     let r = shared_renderer();
-    let unlit = render_color(&r, &lit_scene(vol(), false));
-    let lit = render_color(&r, &lit_scene(vol(), true));
+    let unlit = render_color(r, &lit_scene(vol(), false));
+    let lit = render_color(r, &lit_scene(vol(), true));
     let changed = unlit.iter().zip(&lit).filter(|(a, b)| (a[0] - b[0]).abs() > 0.02).count();
     // Alpha does not depend on lighting.
     let worst_alpha = unlit.iter().zip(&lit).map(|(a, b)| (a[3] - b[3]).abs()).fold(0.0f32, f32::max);

@@ -38,8 +38,8 @@ fn scene(v: Volume) -> vrt::Scene {
 fn an_i8_map_renders_like_its_values_as_f32() {
     let v = values();
     let r = shared_renderer();
-    let a = render_color(&r, &scene(volume(VoxelData::I8(v.clone()))));
-    let b = render_color(&r, &scene(volume(VoxelData::F32(v.iter().map(|&x| x as f32).collect()))));
+    let a = render_color(r, &scene(volume(VoxelData::I8(v.clone()))));
+    let b = render_color(r, &scene(volume(VoxelData::F32(v.iter().map(|&x| x as f32).collect()))));
     let diffs: Vec<f32> = a.iter().zip(&b).flat_map(|(p, q)| (0..4).map(move |k| (p[k] - q[k]).abs())).collect();
     let worst = diffs.iter().fold(0.0f32, |m, &d| m.max(d));
     let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;

@@ -790,7 +790,7 @@ impl PreparedScene {
         // binding: then instances of the same volume, transfer function, DVR switch and
         // isosurface levels share them (10,000 copies of a map need one).
         let uploaded = scene.volume_instances.iter().filter(|vi| atlas.slots[vi.volume].is_some()).count() as u64;
-        let share = uploaded * (LUT_SIZE as u64) * 16 > limits.max_storage_buffer_binding_size as u64;
+        let share = uploaded * (LUT_SIZE as u64) * 16 > limits.max_storage_buffer_binding_size;
         let mut shared_by: std::collections::HashMap<String, (u32, u32, usize)> = std::collections::HashMap::new();
         let (mut bx, mut by, mut bz) = (1u32, 1u32, 0u32);
         let (mut sx, mut sy, mut sz) = (1u32, 1u32, 0u32);
