@@ -187,6 +187,15 @@ pub struct VolumeArgs {
     /// reference).
     #[arg(long, value_name = "MODE", default_value = "light-volume")]
     pub shadow_mode: String,
+    /// Draw only this region of every volume's grid: voxel index ranges x0:x1,y0:y1,z0:z1 (end
+    /// exclusive; an empty side is the grid's start or end, e.g. `:,:,100:300`), placed where it
+    /// lies in the volume. For maps larger than the GPU's 3D-texture size or memory.
+    #[arg(long, value_name = "X0:X1,Y0:Y1,Z0:Z1")]
+    pub region: Option<String>,
+    /// Average every volume over blocks of N^3 voxels (after --region): N times fewer voxels per
+    /// axis, for maps larger than the GPU's 3D-texture size or memory.
+    #[arg(long, value_name = "N")]
+    pub downsample: Option<u32>,
     /// A clipping plane through point p with normal n (world; the normal's side is kept), as
     /// px,py,pz,nx,ny,nz; repeat for more (at most 8).
     #[arg(long, value_name = "PX,PY,PZ,NX,NY,NZ")]
@@ -231,6 +240,24 @@ fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
 }
 
 impl VolumeArgs {
+    /// `--region` and `--downsample` applied to every volume of the scene (before anything is
+    /// uploaded); returns whether a volume changed.
+    pub fn resample(&self, scene: &mut Scene) -> Result<bool> {
+        let region = self.region.as_deref().map(|t| vrt_core::Region::parse(t).map_err(|e| anyhow::anyhow!("--region {e}"))).transpose()?;
+        if region.is_none() && self.downsample.is_none_or(|f| f == 1) {
+            return Ok(false);
+        }
+        for v in &mut scene.volumes {
+            if let Some(r) = region {
+                *v = v.crop(r).map_err(|e| anyhow::anyhow!("--region: {e}"))?;
+            }
+            if let Some(f) = self.downsample {
+                *v = v.downsample(f).map_err(|e| anyhow::anyhow!("--downsample {f}: {e}"))?;
+            }
+        }
+        Ok(true)
+    }
+
     /// The `--shadow-mode` flag.
     pub fn shadow_mode(&self) -> Result<vrt_gpu::ShadowMode> {
         match self.shadow_mode.as_str() {
@@ -479,6 +506,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
             "warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)",
             c.x, c.y, c.z
         );
+    }
+    let scene_file = a.inputs.iter().any(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")));
+    if a.volumes.resample(&mut scene)? && a.volumes.region.is_some() && !scene_file {
+        // Frame the region (a scene file's camera stays).
+        scene.fit_camera();
     }
     a.volumes.apply(&mut scene)?;
     let ctx = open_gpu(&a.gpu)?;

@@ -21,6 +21,7 @@ pub mod settings;
 pub mod synthetic;
 pub mod transfer;
 pub mod volume;
+pub mod volume_ops;
 
 pub use camera::{Camera, Projection, RayBasis};
 pub use colormap::{ColorMap, COLOR_LUT_SIZE};
@@ -34,3 +35,4 @@ pub use scene::{MeshInstance, MoleculeInstance, Scene, VolumeInstance};
 pub use settings::{AoSettings, Light, RenderSettings};
 pub use transfer::{ControlPoint, Preset, TransferFunction};
 pub use volume::{PlacementOverride, Volume, VolumeFileFormat, VolumeStats, VoxelData, VoxelType};
+pub use volume_ops::Region;

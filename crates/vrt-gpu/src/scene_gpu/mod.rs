@@ -267,7 +267,7 @@ impl VolumeAtlas {
             let [nx, ny, nz] = v.dims;
             if nx > max3d || ny > max3d || nz > max3d {
                 return Err(GpuError::Limits(format!(
-                    "volume {} is {nx}x{ny}x{nz} voxels but this GPU's largest 3D texture is {max3d} on a side; downsample or crop it",
+                    "volume {} is {nx}x{ny}x{nz} voxels but this GPU's largest 3D texture is {max3d} on a side; downsample or crop it (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1; Volume::downsample / Volume::crop)",
                     v.name
                 )));
             }
