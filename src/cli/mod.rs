@@ -40,6 +40,11 @@ pub struct InfoArgs {
     /// Also open the GPU, list adapters and run a trivial compute shader.
     #[arg(long)]
     pub gpu: bool,
+    /// Read only the header (MRC / CCP4, also .gz), not the voxels: grid, type, the bytes it
+    /// takes in memory and on the GPU, placement, the header's statistics. For maps too large to
+    /// read just to look at.
+    #[arg(long)]
+    pub header: bool,
     /// Print the WGSL that the shaders share with the CPU (generated from the Rust definitions:
     /// structs, constants and the scene's bindings) and exit.
     #[arg(long)]
@@ -123,6 +128,10 @@ fn info(a: InfoArgs) -> Result<()> {
     }
     let opts = a.raw.load_options()?;
     for f in &a.files {
+        if a.header {
+            println!("{}", vrt_core::info::describe_mrc_header(f)?);
+            continue;
+        }
         let text = if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
             vrt_core::info::describe_file(f)?
         } else {

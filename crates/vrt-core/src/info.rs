@@ -145,3 +145,63 @@ pub fn describe_mesh(m: &Mesh) -> String {
     }
     s
 }
+
+/// What `vrt info --header` prints for an MRC / CCP4 map (also gzip-compressed) without reading
+/// its voxels: the grid in file and in x, y, z order, the voxel type, the bytes the voxels take
+/// in memory and on the GPU (8-bit types one byte a voxel, the others two: the 16-bit atlas),
+/// the voxel size, origin and start, the header's statistics and labels. Errors for other
+/// formats, whose headers are not read on their own.
+pub fn describe_mrc_header(path: &Path) -> Result<String, LoadError> {
+    if io::volume_format(path) != Some(io::VolumeFormat::Mrc) {
+        return Err(LoadError::new(
+            path,
+            crate::error::LoadErrorKind::Unsupported("--header reads only MRC / CCP4 headers; leave it out to read the file".into()),
+        ));
+    }
+    let h = io::mrc::read_header(path)?;
+    let err = |k| LoadError::new(path, k);
+    let ft = h.file_type().map_err(err)?;
+    let map = h.axis_map().map_err(err)?;
+    let mut xyz = [0i32; 3];
+    for (file_axis, &crystal) in map.iter().enumerate() {
+        xyz[crystal] = h.n[file_axis];
+    }
+    let voxels: u64 = h.n.iter().map(|&d| d.max(0) as u64).product();
+    let vt = ft.voxel_type();
+    let gpu_texel = if matches!(vt, crate::VoxelType::U8 | crate::VoxelType::I8) { 1 } else { 2 };
+    let mut s = String::new();
+    let _ = writeln!(s, "{} (header only)", path.display());
+    let _ = writeln!(s, "  format: MRC/CCP4 mode {} ({:?} in the file, {} in memory), axes {},{},{}", h.mode, ft, vt.name(), h.axes[0], h.axes[1], h.axes[2]);
+    let _ = writeln!(s, "  grid: {}x{}x{} (file order), {}x{}x{} (x, y, z): {voxels} voxels", h.n[0], h.n[1], h.n[2], xyz[0], xyz[1], xyz[2]);
+    let _ = writeln!(
+        s,
+        "  bytes: {} in the file, {} in memory, {} on the GPU ({})",
+        io::human_bytes(voxels * ft.size()),
+        io::human_bytes(voxels * vt.size_bytes() as u64),
+        io::human_bytes(voxels * gpu_texel),
+        if gpu_texel == 1 { "8-bit atlas, exact" } else { "16-bit atlas" }
+    );
+    let vs: Vec<String> = (0..3).map(|a| g(if h.m[a] > 0 { h.cell[a] / h.m[a] as f32 } else { 0.0 })).collect();
+    let _ = writeln!(
+        s,
+        "  cell: {} x {} x {} Å, angles {} {} {}; sampling {} {} {}: voxel {} x {} x {} Å",
+        g(h.cell[0]),
+        g(h.cell[1]),
+        g(h.cell[2]),
+        g(h.angles[0]),
+        g(h.angles[1]),
+        g(h.angles[2]),
+        h.m[0],
+        h.m[1],
+        h.m[2],
+        vs[0],
+        vs[1],
+        vs[2]
+    );
+    let _ = writeln!(s, "  start: {} {} {}; origin: {} {} {}", h.nstart[0], h.nstart[1], h.nstart[2], g(h.origin[0]), g(h.origin[1]), g(h.origin[2]));
+    let _ = writeln!(s, "  header statistics: min {} max {} mean {} rms {}", g(h.dmin), g(h.dmax), g(h.dmean), g(h.rms));
+    for l in h.labels.iter().filter(|l| !l.trim().is_empty()) {
+        let _ = writeln!(s, "  label: {}", l.trim());
+    }
+    Ok(s.trim_end().to_string())
+}

@@ -306,3 +306,20 @@ fn far_instance_is_named_before_the_camera() {
     s.validate().unwrap();
     assert!(vrt_core::placement::recenter(&mut s).is_none());
 }
+
+/// `vrt info --header`: an MRC map's header without its voxels (a gzip-compressed one too), and a
+/// clear error for formats whose headers are not read alone.
+#[test]
+fn mrc_headers_are_described_without_reading_the_voxels() {
+    let data = |n: &str| std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data")).join(n);
+    let full = vrt_core::io::load_volume(&data("betaGal.mrc")).unwrap();
+    let h = vrt_core::info::describe_mrc_header(&data("betaGal.mrc")).unwrap();
+    let [x, y, z] = full.dims;
+    assert!(h.contains(&format!("{x}x{y}x{z} (x, y, z)")), "{h}");
+    assert!(h.contains("mode 2") && h.contains("on the GPU"), "{h}");
+    let gz = vrt_core::info::describe_mrc_header(&data("3pqr.ccp4.gz")).unwrap();
+    let p = vrt_core::io::load_volume(&data("3pqr.ccp4.gz")).unwrap();
+    assert!(gz.contains(&format!("{}x{}x{} (x, y, z)", p.dims[0], p.dims[1], p.dims[2])) && gz.contains("axes 2,1,3"), "{gz}");
+    let e = vrt_core::info::describe_mrc_header(&data("esp.dx")).unwrap_err().to_string();
+    assert!(e.contains("esp.dx") && e.contains("only MRC"), "{e}");
+}
