@@ -223,9 +223,8 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     effects(&mut s.settings, "none");
     s.volume_instances[0].display.shadows = true;
     out.push(Config { name: format!("big{n}_volume_shadows_{w}x{h}"), scene: s.clone() });
-    s.settings.width = (w / 2).max(1);
-    s.settings.height = (h / 2).max(1);
-    out.push(Config { name: format!("big{n}_volume_shadow_rays_{}x{}", s.settings.width, s.settings.height), scene: s });
+    // (halved in `run`, after the size flags)
+    out.push(Config { name: format!("big{n}_volume_shadow_rays_{w}x{h}"), scene: s });
     // Isosurface of the synthetic at half an atom's peak (opaque, DVR off), with shadow rays
     // (through the isosurface: it shadows itself).
     let mut s = big_scene(n, false, a.quick);
@@ -339,6 +338,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
     }
     for mut c in configs {
         a.effects.apply(&mut c.scene.settings)?;
+        if c.name.contains("shadow_rays") {
+            // The shadow-ray reference runs at a quarter of the pixels of the size asked for.
+            let st = &mut c.scene.settings;
+            (st.width, st.height) = ((st.width / 2).max(1), (st.height / 2).max(1));
+            let prefix = c.name.rsplit_once('_').map_or(c.name.clone(), |(p, _)| p.to_string());
+            c.name = format!("{prefix}_{}x{}", st.width, st.height);
+        }
         let s = c.scene.settings;
         renderer.shadow_mode = if c.name.contains("shadow_rays") { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
         let prepared = renderer.prepare(&c.scene)?;
