@@ -66,6 +66,19 @@ pub fn describe_volume(v: &Volume) -> String {
     let _ = writeln!(w, "dims:        {nx} x {ny} x {nz} ({} voxels)", v.voxel_count());
     let bytes = v.voxel_count() * v.data.voxel_type().size_bytes() as u64;
     let _ = writeln!(w, "type:        {} ({} in memory)", v.data.voxel_type().name(), io::human_bytes(bytes));
+    let _ = match crate::precision::gpu_quantisation_error(v) {
+        None => writeln!(w, "on the GPU:  8-bit atlas, exact ({})", io::human_bytes(v.voxel_count())),
+        Some(e) => {
+            let (_, range) = crate::precision::atlas_value_range(v);
+            writeln!(
+                w,
+                "on the GPU:  16-bit atlas ({}), f16 of the range-normalised values: largest error {} ({:.2e} of the range)",
+                io::human_bytes(2 * v.voxel_count()),
+                g(e),
+                e / range
+            )
+        }
+    };
     let _ = writeln!(w, "voxel size:  {}", v3(v.voxel_size()));
     let _ = writeln!(w, "origin:      {} (centre of voxel 0,0,0)", v3(v.origin));
     if v.is_orthogonal() {

@@ -15,6 +15,7 @@ pub mod io;
 pub mod mesh;
 pub mod molecule;
 pub mod placement;
+pub mod precision;
 pub mod scene;
 pub mod scene_file;
 pub mod settings;

@@ -84,3 +84,31 @@ fn mesh_details() {
     let s = describe_file(&data("meshes/bunny_npm.obj")).unwrap();
     assert!(line(&s, "triangles:").contains("3674"), "{s}");
 }
+
+/// `vrt info` states how each real map in tests/data is held on the GPU: the 8-bit types exactly,
+/// the others as f16 of the range-normalised value with their largest error, which is at most a
+/// 4096th of the range (half an f16 step in [0.5, 1)).
+#[test]
+fn info_states_the_gpu_quantisation_error_of_every_test_map() {
+    let dir = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data"));
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| vrt_core::io::volume_format(std::path::Path::new(n)).is_some() && !n.ends_with(".raw"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 14, "{names:?}");
+    for n in &names {
+        let v = vrt_core::io::load_volume(&dir.join(n)).unwrap_or_else(|e| panic!("{n}: {e}"));
+        let text = vrt_core::info::describe_volume(&v);
+        match vrt_core::precision::gpu_quantisation_error(&v) {
+            None => assert!(matches!(v.data, vrt_core::VoxelData::U8(_) | vrt_core::VoxelData::I8(_)) && text.contains("8-bit atlas, exact"), "{n}: {text}"),
+            Some(e) => {
+                let (_, range) = vrt_core::precision::atlas_value_range(&v);
+                // (plus the f32 rounding of normalising and back)
+                assert!(e <= range / 4096.0 * 1.01, "{n}: f16 error {e} over a 4096th of the range {range}");
+                assert!(text.contains("16-bit atlas") && text.contains("largest error"), "{n}: {text}");
+            }
+        }
+    }
+}

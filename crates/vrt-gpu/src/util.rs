@@ -66,36 +66,7 @@ pub fn entry_storage_texture(binding: u32, format: wgpu::TextureFormat, dim: wgp
 }
 
 /// IEEE half from f32 (round to nearest even), for R16Float uploads.
-pub fn f32_to_f16(x: f32) -> u16 {
-    let b = x.to_bits();
-    let sign = ((b >> 16) & 0x8000) as u16;
-    let exp = ((b >> 23) & 0xff) as i32;
-    let man = b & 0x7f_ffff;
-    if exp == 0xff {
-        return sign | 0x7c00 | if man != 0 { 0x200 } else { 0 };
-    }
-    let e = exp - 127 + 15;
-    if e >= 0x1f {
-        return sign | 0x7c00;
-    }
-    if e <= 0 {
-        if e < -10 {
-            return sign;
-        }
-        let m = man | 0x80_0000;
-        let shift = (14 - e) as u32;
-        let half = 1u32 << (shift - 1);
-        let rounded = (m + half - 1 + ((m >> shift) & 1)) >> shift;
-        return sign | rounded as u16;
-    }
-    let half_man = man >> 13;
-    let rest = man & 0x1fff;
-    let mut h = ((e as u32) << 10) | half_man;
-    if rest > 0x1000 || (rest == 0x1000 && (half_man & 1) == 1) {
-        h += 1;
-    }
-    sign | h as u16
-}
+pub use vrt_core::precision::f32_to_f16;
 
 /// Copies a GPU buffer to the CPU (blocking).
 pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, GpuError> {

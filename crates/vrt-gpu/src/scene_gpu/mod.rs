@@ -111,14 +111,7 @@ pub fn lut_entries(tf: &TransferFunction) -> Vec<[f32; 4]> {
 
 /// Value range of the volume used for normalising texels, ignoring NaN/Inf.
 fn value_range(v: &Volume) -> (f32, f32) {
-    match v.data {
-        VoxelData::U8(_) => (0.0, 255.0),
-        VoxelData::I8(_) => (-128.0, 255.0),
-        _ => {
-            let (lo, hi) = (v.stats.min, v.stats.max);
-            (lo, if hi > lo { hi - lo } else { 1.0 })
-        }
-    }
+    vrt_core::precision::atlas_value_range(v)
 }
 
 /// CPU reference of the GPU `minmax_main` pass (in data values): macrocell value ranges
@@ -274,7 +267,7 @@ impl VolumeAtlas {
             if v.stats.nan_count + v.stats.inf_count == v.voxel_count() {
                 return Err(GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume {} has no finite value", v.name))));
             }
-            let wide = !matches!(v.data, VoxelData::U8(_) | VoxelData::I8(_));
+            let wide = vrt_core::precision::is_wide(v);
             let e = &mut ext[usize::from(wide)];
             let (vmin, vrange) = value_range(v);
             slots[i] = Some(AtlasSlot { wide, z_offset: e[2], dims: v.dims, value_min: vmin, value_range: vrange });
