@@ -4,8 +4,8 @@
 mod common;
 
 use common::*;
-use glam::{Mat3, Mat4, Vec3};
-use vrt::{AoMode, ControlPoint, Scene, TransferFunction, Volume, VoxelData};
+use glam::{Mat4, Vec3};
+use vrt::{AoMode, ControlPoint, Scene, TransferFunction, Volume};
 
 const N: u32 = 24;
 
@@ -20,16 +20,7 @@ fn step_tf() -> TransferFunction {
 }
 
 fn volume_from(f: impl Fn(u32, u32, u32) -> f32) -> Volume {
-    let mut d = Vec::with_capacity((N * N * N) as usize);
-    for z in 0..N {
-        for y in 0..N {
-            for x in 0..N {
-                d.push(f(x, y, z));
-            }
-        }
-    }
-    let voxel = 1.0 / N as f32;
-    Volume::new("ao", [N, N, N], VoxelData::F32(d), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
+    field("ao", N, f)
 }
 
 fn ao_scene(v: Volume) -> Scene {

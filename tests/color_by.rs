@@ -12,7 +12,7 @@ use std::path::Path;
 use common::*;
 use glam::{Mat3, Mat4, Vec3};
 use vrt::gpu::GpuWrite;
-use vrt::{ColorByVolume, ColorMap, Isosurface, Scene, Volume, VolumeDisplay, VoxelData};
+use vrt::{ColorByVolume, ColorMap, Isosurface, Scene, Volume, VolumeDisplay};
 
 const SIZE: u32 = 32;
 const OWN_RGB: [f32; 3] = [0.8, 0.5, 0.3];
@@ -38,20 +38,6 @@ fn unpremultiply(c: [f32; 4]) -> [f32; 3] {
 
 fn max_diff(a: [f32; 3], b: [f32; 3]) -> f32 {
     (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f32::max)
-}
-
-/// A field of n^3 voxels over [-0.5, 0.5]^3 whose value at voxel (x, y, z) is f(x, y, z).
-fn field(name: &str, n: u32, f: impl Fn(u32, u32, u32) -> f32) -> Volume {
-    let mut d = Vec::with_capacity((n * n * n) as usize);
-    for z in 0..n {
-        for y in 0..n {
-            for x in 0..n {
-                d.push(f(x, y, z));
-            }
-        }
-    }
-    let voxel = 1.0 / n as f32;
-    Volume::new(name, [n, n, n], VoxelData::F32(d), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
 }
 
 #[test]

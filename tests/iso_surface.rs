@@ -36,16 +36,6 @@ fn sphere_volume() -> Volume {
     Volume::new("sphere", [N, N, N], VoxelData::F32(d), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
 }
 
-fn f16_to_f32(h: u16) -> f32 {
-    let e = ((h >> 10) & 0x1f) as i32;
-    let m = (h & 0x3ff) as f32;
-    let s = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    s * match e {
-        0 => m * 2f32.powi(-24),
-        _ => (1.0 + m / 1024.0) * 2f32.powi(e - 15),
-    }
-}
-
 /// The field as the atlas holds it (R16Float of the normalised value), back in data units.
 struct StoredField {
     v: Vec<f32>,
@@ -56,7 +46,7 @@ impl StoredField {
         let (lo, hi) = (vol.stats.min, vol.stats.max);
         let inv = 1.0 / (hi - lo);
         let mut v = Vec::new();
-        vol.data.for_each(|x| v.push(lo + f16_to_f32(vrt::gpu::util::f32_to_f16(((x - lo) * inv).clamp(0.0, 1.0))) * (hi - lo)));
+        vol.data.for_each(|x| v.push(lo + vrt::precision::f16_to_f32(vrt::precision::f32_to_f16(((x - lo) * inv).clamp(0.0, 1.0))) * (hi - lo)));
         Self { v }
     }
     fn at(&self, x: i32, y: i32, z: i32) -> f32 {

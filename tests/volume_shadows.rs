@@ -39,12 +39,13 @@ fn scene(with_occluder: bool) -> Scene {
 }
 
 /// One renderer per mode for the whole binary: lavapipe compiles each pipeline variant once
-/// (the shadow-ray megakernel takes it minutes).
+/// (the shadow-ray megakernel takes it minutes). The light atlas is the default mode.
 fn renderer_with(mode: ShadowMode) -> &'static vrt::Renderer {
     static RAYS: OnceLock<vrt::Renderer> = OnceLock::new();
-    static GRID: OnceLock<vrt::Renderer> = OnceLock::new();
-    let cell = if mode == ShadowMode::Rays { &RAYS } else { &GRID };
-    cell.get_or_init(|| {
+    if mode == ShadowMode::LightVolume {
+        return shared_renderer();
+    }
+    RAYS.get_or_init(|| {
         let mut r = renderer();
         r.shadow_mode = mode;
         r

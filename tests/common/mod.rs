@@ -65,6 +65,20 @@ pub fn constant_volume(n: u32, value: f32) -> Volume {
     )
 }
 
+/// A field of n^3 voxels over [-0.5, 0.5]^3 whose value at voxel (x, y, z) is f(x, y, z).
+pub fn field(name: &str, n: u32, f: impl Fn(u32, u32, u32) -> f32) -> Volume {
+    let mut d = Vec::with_capacity((n * n * n) as usize);
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                d.push(f(x, y, z));
+            }
+        }
+    }
+    let voxel = 1.0 / n as f32;
+    Volume::new(name, [n, n, n], VoxelData::F32(d), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
+}
+
 /// A square of side 2 in the z = 0 plane (two triangles) with one material.
 pub fn quad(material: Material) -> Mesh {
     let p = vec![Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, 1.0, 0.0)];

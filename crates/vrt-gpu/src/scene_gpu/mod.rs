@@ -109,11 +109,6 @@ pub fn lut_entries(tf: &TransferFunction) -> Vec<[f32; 4]> {
         .collect()
 }
 
-/// Value range of the volume used for normalising texels, ignoring NaN/Inf.
-fn value_range(v: &Volume) -> (f32, f32) {
-    vrt_core::precision::atlas_value_range(v)
-}
-
 /// CPU reference of the GPU `minmax_main` pass (in data values): macrocell value ranges
 /// including a one-voxel apron (the support of trilinear samples). Used by tests and benches.
 pub fn macrocell_ranges(v: &Volume) -> MacrocellRanges {
@@ -269,7 +264,7 @@ impl VolumeAtlas {
             }
             let wide = vrt_core::precision::is_wide(v);
             let e = &mut ext[usize::from(wide)];
-            let (vmin, vrange) = value_range(v);
+            let (vmin, vrange) = vrt_core::precision::atlas_value_range(v);
             slots[i] = Some(AtlasSlot { wide, z_offset: e[2], dims: v.dims, value_min: vmin, value_range: vrange });
             e[0] = e[0].max(nx);
             e[1] = e[1].max(ny);
