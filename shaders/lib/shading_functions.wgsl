@@ -96,17 +96,24 @@ fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
     return trace_surfaces(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
 }
 
+// Unit direction from world point p towards light i (xyz) and its distance (w; INF for a
+// directional light).
+fn light_toward(i: u32, p: vec3<f32>) -> vec4<f32> {
+    let l = lights[i];
+    if l.kind == LIGHT_DIRECTIONAL {
+        return vec4<f32>(l.position, INF);
+    }
+    let dl = l.position - p;
+    let d = length(dl);
+    return vec4<f32>(dl / max(d, 1e-20), d);
+}
+
 // Transmittance from world point p towards light i, for volume self-shadowing: through every
 // volume (always) and, with shadows on, the surfaces.
 fn light_transmittance(p: vec3<f32>, i: u32) -> f32 {
-    let l = lights[i];
-    var ldir = l.position;
-    var ldist = INF;
-    if l.kind != LIGHT_DIRECTIONAL {
-        let dl = l.position - p;
-        ldist = length(dl);
-        ldir = dl / max(ldist, 1e-20);
-    }
+    let lt = light_toward(i, p);
+    let ldir = lt.xyz;
+    let ldist = lt.w;
     var vis = 1.0;
     if (frame.flags & FLAG_SHADOWS) != 0u {
         vis = surface_transmittance(p, ldir, ldist);
@@ -166,15 +173,9 @@ fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Interv
     let o = offset_origin(sp.p, sp.ng);
     for (var i = 0u; i < frame.light_count; i++) {
         let l = lights[i];
-        var ldir: vec3<f32>;
-        var ldist = INF;
-        if l.kind == LIGHT_DIRECTIONAL {
-            ldir = l.position;
-        } else {
-            let dl = l.position - sp.p;
-            ldist = length(dl);
-            ldir = dl / max(ldist, 1e-20);
-        }
+        let lt = light_toward(i, sp.p);
+        let ldir = lt.xyz;
+        let ldist = lt.w;
         let ndl = dot(sp.n, ldir);
         if ndl <= 0.0 || dot(sp.ng, ldir) <= 0.0 {
             continue;

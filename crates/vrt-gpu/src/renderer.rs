@@ -491,15 +491,13 @@ impl Renderer {
             return false;
         }
         let lf = self.light_frame(scene, frame);
-        let mut key = bytemuck::bytes_of(&lf).to_vec();
-        key.extend_from_slice(bytemuck::cast_slice(&scene.lights.lights));
-        key.extend_from_slice(&scene.shadow.generation.get().to_le_bytes());
-        if !force && scene.shadow.built.borrow().as_ref() == Some(&key) {
+        let generation = scene.shadow.generation.get();
+        if !force && scene.shadow.built.borrow().as_ref().is_some_and(|k| k.matches(&lf, &scene.lights.lights, generation)) {
             return false;
         }
         self.queue.write_buffer(&scene.shadow.frame_buffer, 0, bytemuck::bytes_of(&lf));
         self.light_pass.encode(&self.device, &self.queue, enc, scene);
-        *scene.shadow.built.borrow_mut() = Some(key);
+        *scene.shadow.built.borrow_mut() = Some(crate::scene_gpu::ShadowKey { frame: lf, lights: scene.lights.lights.clone(), generation });
         true
     }
 

@@ -550,11 +550,28 @@ pub struct ShadowAtlas {
     /// The light pass's frame uniform (the frame's values with the light step).
     pub frame_buffer: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
-    /// What it was last built for (the light frame uniform, the lights and the generation, as bytes).
-    pub built: RefCell<Option<Vec<u8>>>,
+    /// What it was last built for.
+    pub built: RefCell<Option<ShadowKey>>,
     /// Bumped on every change of what the transmittance depends on besides the lights and the
     /// frame (transfer functions, isosurfaces, clipping, display).
     pub generation: Cell<u64>,
+}
+
+/// What the light atlas depends on besides the voxels: the light pass's frame uniform (camera
+/// fields cleared), the lights and [`ShadowAtlas::generation`].
+#[derive(Clone, Debug)]
+pub struct ShadowKey {
+    pub frame: GpuFrame,
+    pub lights: Vec<GpuLight>,
+    pub generation: u64,
+}
+
+impl ShadowKey {
+    /// Whether the atlas built for this key is current for these inputs (compared in place: asked
+    /// every frame).
+    pub fn matches(&self, frame: &GpuFrame, lights: &[GpuLight], generation: u64) -> bool {
+        self.generation == generation && bytemuck::bytes_of(&self.frame) == bytemuck::bytes_of(frame) && self.lights == lights
+    }
 }
 
 impl ShadowAtlas {
