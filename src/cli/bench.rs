@@ -199,40 +199,29 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
-    // Lit DVR of the synthetic (compare with big{n}_volume: the issue allows 1.5x).
-    let mut s = big_scene(n, false, a.quick);
-    s.settings.width = w;
-    s.settings.height = h;
-    effects(&mut s.settings, "none");
-    s.volume_instances[0].display.lit = true;
-    out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: s });
-    // Coloured by a second volume (here itself, through the rainbow map): compare with
-    // big{n}_volume for the cost of colouring (one more texture read per sample).
-    let mut s = big_scene(n, false, a.quick);
-    s.settings.width = w;
-    s.settings.height = h;
-    effects(&mut s.settings, "none");
-    s.volume_instances[0].display.color_by = Some(vrt_core::ColorByVolume::new(0));
-    out.push(Config { name: format!("big{n}_volume_colored_{w}x{h}"), scene: s });
-    // Self-shadowed DVR of the synthetic: the light atlas (rebuilt when the light moves; its
-    // build time is reported), and the per-sample shadow-ray reference at a quarter of the
-    // pixels (a shadow ray per sample is that slow).
-    let mut s = big_scene(n, false, a.quick);
-    s.settings.width = w;
-    s.settings.height = h;
-    effects(&mut s.settings, "none");
-    s.volume_instances[0].display.shadows = true;
+    // The synthetic with one volume option (no triangles), compared with big{n}_volume.
+    let variant = |effect: &str, edit: &dyn Fn(&mut vrt_core::VolumeDisplay)| {
+        let mut s = big_scene(n, false, a.quick);
+        s.settings.width = w;
+        s.settings.height = h;
+        effects(&mut s.settings, effect);
+        edit(&mut s.volume_instances[0].display);
+        s
+    };
+    // Lit DVR (the issue allows 1.5x).
+    out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: variant("none", &|d| d.lit = true) });
+    // Coloured by a second volume (here itself, through the rainbow map): one more texture read
+    // per sample.
+    out.push(Config { name: format!("big{n}_volume_colored_{w}x{h}"), scene: variant("none", &|d| d.color_by = Some(vrt_core::ColorByVolume::new(0))) });
+    // Self-shadowed DVR: the light atlas (rebuilt when the light moves; its build time is
+    // reported), and the per-sample shadow-ray reference at a quarter of the pixels (halved in
+    // `run`, after the size flags: a shadow ray per sample is that slow).
+    let s = variant("none", &|d| d.shadows = true);
     out.push(Config { name: format!("big{n}_volume_shadows_{w}x{h}"), scene: s.clone() });
-    // (halved in `run`, after the size flags)
     out.push(Config { name: format!("big{n}_volume_shadow_rays_{w}x{h}"), scene: s });
-    // Isosurface of the synthetic at half an atom's peak (opaque, DVR off), with shadow rays
-    // (through the isosurface: it shadows itself).
-    let mut s = big_scene(n, false, a.quick);
-    s.settings.width = w;
-    s.settings.height = h;
-    effects(&mut s.settings, "shadows");
-    s.volume_instances[0].display = vrt_core::VolumeDisplay::isosurfaces(&[0.5]);
-    out.push(Config { name: format!("big{n}_iso_shadows_{w}x{h}"), scene: s });
+    // Isosurface at half an atom's peak (opaque, DVR off), with shadow rays (through the
+    // isosurface: it shadows itself).
+    out.push(Config { name: format!("big{n}_iso_shadows_{w}x{h}"), scene: variant("shadows", &|d| *d = vrt_core::VolumeDisplay::isosurfaces(&[0.5])) });
     // Molecules: `copies` copies of a 10,000-atom protein-like molecule on a grid, as one
     // assembly (one BLAS, one TLAS entry per copy): 1M atoms in ball-and-stick.
     let (copies, atoms) = if a.quick { (8, 500) } else { (100, 10_000) };
