@@ -336,6 +336,7 @@ impl Renderer {
             self.set_lights(prepared, &scene.lights)?;
             writes.push(GpuWrite::Lights);
         }
+        prepared.refresh_features();
         Ok(SceneUpdate { writes })
     }
 

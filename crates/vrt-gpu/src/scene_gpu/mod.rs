@@ -748,6 +748,27 @@ impl SceneSnapshot {
     }
 }
 
+/// What the volume instances of a prepared scene use, which selects the primary pipeline's
+/// specialisation; derived at prepare and after an update, not every frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneFeatures {
+    /// Isosurfaces, lit DVR, self-shadowing or colour by a second volume.
+    pub iso: bool,
+    pub iso_levels: bool,
+    pub self_shadows: bool,
+}
+
+impl SceneFeatures {
+    pub fn of(states: &[VolumeInstanceState]) -> Self {
+        let up = || states.iter().filter(|s| s.slot.is_some());
+        Self {
+            iso: up().any(|s| s.iso_count > 0 || s.display.lit || s.self_shadowed() || s.color.is_some()),
+            iso_levels: up().any(|s| s.iso_count > 0),
+            self_shadows: up().any(|s| s.self_shadowed()),
+        }
+    }
+}
+
 /// A scene on the GPU: everything the passes bind at `@group(0)`.
 pub struct PreparedScene {
     pub accel: SceneAccel,
@@ -765,6 +786,7 @@ pub struct PreparedScene {
     pub snapshot: SceneSnapshot,
     /// Prepared with AO on (AO slots were allotted).
     ao_prepared: bool,
+    features: SceneFeatures,
 }
 
 impl PreparedScene {
@@ -1065,6 +1087,7 @@ impl PreparedScene {
         Ok(Self {
             snapshot: SceneSnapshot::of(scene),
             ao_prepared: scene.settings.ao.enabled,
+            features: SceneFeatures::of(&volumes.states),
             accel,
             surfaces,
             atlas,
@@ -1100,15 +1123,20 @@ impl PreparedScene {
     /// Some visible volume instance has isosurfaces, lit DVR, self-shadowing or colour by a
     /// second volume (selects the primary pipeline).
     pub fn has_iso(&self) -> bool {
-        self.volumes.states.iter().any(|s| s.slot.is_some() && (s.iso_count > 0 || s.display.lit || s.self_shadowed() || s.color.is_some()))
+        self.features.iso
     }
     /// Some visible volume instance has isosurface levels.
     pub fn has_iso_levels(&self) -> bool {
-        self.volumes.states.iter().any(|s| s.slot.is_some() && s.iso_count > 0)
+        self.features.iso_levels
     }
     /// Some visible volume instance is self-shadowed (needs the light atlas).
     pub fn has_self_shadows(&self) -> bool {
-        self.volumes.states.iter().any(|s| s.slot.is_some() && s.self_shadowed())
+        self.features.self_shadows
+    }
+    /// Derives the features from the instance states again (after `Renderer::update` changed
+    /// displays); the frame reads the cached ones.
+    pub(crate) fn refresh_features(&mut self) {
+        self.features = SceneFeatures::of(&self.volumes.states);
     }
     /// Forgets what the precomputed AO and light atlas were built for (a transfer function,
     /// isosurface or clipping plane changed).
