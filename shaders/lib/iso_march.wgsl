@@ -21,7 +21,7 @@ const ISO_SHADOW_START: f32 = 0.25;
 
 // Texel value (texture-unit trilinear) at unit position u.
 fn volume_value(vi: VolumeInfo, u: vec3<f32>) -> f32 {
-    return atlas_sample(vi.atlas16, atlas_coord(vi, u));
+    return volume_texel(vi, u);
 }
 
 // Trilinear interpolation with f32 weights from the eight texels around unit position u, with
@@ -33,7 +33,19 @@ fn volume_value_exact(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     let i0 = min(vec3<i32>(floor(p)), top);
     let f = p - vec3<f32>(i0);
     let i1 = min(i0 + vec3<i32>(1), top);
-    let base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(atlas_dims(vi.atlas16))));
+    var base = vec3<i32>(0);
+    if HAS_BRICKS && (vi.atlas16 & ATLAS_BRICKED) != 0u {
+        // The brick holding i0; its slot also holds i0 + 1 (the apron).
+        let bs = i32(vi.brick_size);
+        let b = min(i0 / bs, vec3<i32>(vi.brick_dims) - vec3<i32>(1));
+        let page = brick_page(vi, vec3<u32>(b));
+        if (page & PAGE_CONSTANT) != 0u {
+            return page_constant(page);
+        }
+        base = vec3<i32>(pool_origin(vi, page)) - b * bs;
+    } else {
+        base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(atlas_dims(vi.atlas16))));
+    }
     let a = base + i0;
     let b = base + i1;
     let c000 = atlas_load(vi.atlas16, vec3<i32>(a.x, a.y, a.z));

@@ -28,28 +28,85 @@ struct Sample {
     sigma: f32,   // extinction per world length
 };
 
-// The normalised value at atlas texcoord tc of the atlas a volume lives in (`wide`:
-// VolumeInfo.atlas16, the R16Float atlas; else the R8Unorm one), trilinear.
-fn atlas_sample(wide: u32, tc: vec3<f32>) -> f32 {
-    if wide != 0u {
+// Pipeline-overridable: false compiles the bricked-volume path (page table, brick pool) out;
+// the renderer sets it when no uploaded volume is bricked (crate::bricks).
+override HAS_BRICKS: bool = true;
+
+// The normalised value at texcoord tc of the texture a volume lives in (`kind`: VolumeInfo.atlas16,
+// bits ATLAS_WIDE (R16Float, else R8Unorm) and ATLAS_BRICKED (the brick pool, else the dense
+// atlas)), trilinear.
+fn atlas_sample(kind: u32, tc: vec3<f32>) -> f32 {
+    if HAS_BRICKS && (kind & ATLAS_BRICKED) != 0u {
+        if (kind & ATLAS_WIDE) != 0u {
+            return textureSampleLevel(bricks16, linear_clamp, tc, 0.0).r;
+        }
+        return textureSampleLevel(bricks, linear_clamp, tc, 0.0).r;
+    }
+    if (kind & ATLAS_WIDE) != 0u {
         return textureSampleLevel(atlas16, linear_clamp, tc, 0.0).r;
     }
     return textureSampleLevel(atlas, linear_clamp, tc, 0.0).r;
 }
 
-// One texel of that atlas.
-fn atlas_load(wide: u32, p: vec3<i32>) -> f32 {
-    if wide != 0u {
+// One texel of that texture.
+fn atlas_load(kind: u32, p: vec3<i32>) -> f32 {
+    if HAS_BRICKS && (kind & ATLAS_BRICKED) != 0u {
+        if (kind & ATLAS_WIDE) != 0u {
+            return textureLoad(bricks16, p, 0).r;
+        }
+        return textureLoad(bricks, p, 0).r;
+    }
+    if (kind & ATLAS_WIDE) != 0u {
         return textureLoad(atlas16, p, 0).r;
     }
     return textureLoad(atlas, p, 0).r;
 }
 
-fn atlas_dims(wide: u32) -> vec3<u32> {
-    if wide != 0u {
+fn atlas_dims(kind: u32) -> vec3<u32> {
+    if (kind & ATLAS_WIDE) != 0u {
         return textureDimensions(atlas16);
     }
     return textureDimensions(atlas);
+}
+
+// First texel of brick-pool slot s.
+fn pool_origin(vi: VolumeInfo, s: u32) -> vec3<u32> {
+    let g = vec3<u32>(s % vi.pool_grid_x, (s / vi.pool_grid_x) % vi.pool_grid_y, s / (vi.pool_grid_x * vi.pool_grid_y));
+    return g * (vi.brick_size + 1u);
+}
+
+// The page of brick b (brick coordinates) of a bricked volume: a pool slot, or PAGE_CONSTANT
+// with the f16 texel value of a brick that is not resident.
+fn brick_page(vi: VolumeInfo, b: vec3<u32>) -> u32 {
+    return pages[vi.page_first + b.x + vi.brick_dims.x * (b.y + vi.brick_dims.y * b.z)];
+}
+
+fn page_constant(page: u32) -> f32 {
+    return unpack2x16float(page & 0xffffu).x;
+}
+
+// Trilinear texel value of a bricked volume at unit position u: the brick holding the sample's
+// lower texel, read from its slot (which holds one more voxel on each axis, so the filter's
+// eight texels are all in it and seams match a dense texture), or the brick's constant.
+fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
+    let dims = vec3<f32>(vi.dims);
+    let x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
+    let bs = f32(vi.brick_size);
+    let b = min(vec3<u32>(x / bs), vi.brick_dims - vec3<u32>(1u));
+    let page = brick_page(vi, b);
+    if (page & PAGE_CONSTANT) != 0u {
+        return page_constant(page);
+    }
+    let tc = (vec3<f32>(pool_origin(vi, page)) + (x - vec3<f32>(b) * bs) + 0.5) * vi.pool_inv_size;
+    return atlas_sample(vi.atlas16, tc);
+}
+
+// The normalised (texel) value of a volume at unit position u, trilinear: dense or bricked.
+fn volume_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
+    if HAS_BRICKS && (vi.atlas16 & ATLAS_BRICKED) != 0u {
+        return brick_texel(vi, u);
+    }
+    return atlas_sample(vi.atlas16, atlas_coord(vi, u));
 }
 
 fn atlas_coord(vi: VolumeInfo, u: vec3<f32>) -> vec3<f32> {
@@ -84,7 +141,7 @@ fn color_by_volume(vi: VolumeInfo, u: vec3<f32>, fallback: vec3<f32>) -> vec3<f3
 }
 
 fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
-    let s = atlas_sample(vi.atlas16, atlas_coord(vi, u));
+    let s = volume_texel(vi, u);
     let c = lut_lookup(vi, s);
     return Sample(c.rgb, c.a * vi.inv_reference_length);
 }
@@ -118,7 +175,7 @@ fn occlusion_along(vi: VolumeInfo, u: vec3<f32>, dir: vec3<f32>) -> f32 {
         if any(p < vec3<f32>(0.0)) || any(p > vec3<f32>(1.0)) {
             break;
         }
-        let s = atlas_sample(vi.atlas16, atlas_coord(vi, p));
+        let s = volume_texel(vi, p);
         tau += lut_lookup(vi, s).a;
     }
     return 1.0 - exp(-tau * step_vox);

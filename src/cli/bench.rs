@@ -47,6 +47,8 @@ pub struct BenchArgs {
     #[command(flatten)]
     pub effects: EffectArgs,
     #[command(flatten)]
+    pub storage: super::StorageArgs,
+    #[command(flatten)]
     pub gpu: GpuArgs,
     #[command(flatten)]
     pub raw: RawArgs,
@@ -280,6 +282,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
+    renderer.storage = a.storage.options()?;
     renderer.ao_mode = match a.ao_mode.as_str() {
         "precomputed" => vrt_gpu::AoMode::Precomputed,
         "progressive" => vrt_gpu::AoMode::Progressive { directions_per_frame: 2 },

@@ -55,6 +55,61 @@ pub struct InfoArgs {
     pub raw: RawArgs,
 }
 
+/// How volumes are stored on the GPU (`vrt_gpu::StorageOptions`).
+#[derive(Args, Debug, Clone, Default)]
+pub struct StorageArgs {
+    /// Volume storage: auto (dense where a volume fits one 3D texture and the atlas, bricked
+    /// where not or where the memory budget needs it), always (every volume bricked) or never.
+    #[arg(long, value_name = "MODE", default_value = "auto")]
+    pub bricks: String,
+    /// Brick edge in voxels (a multiple of 8; stored with a one-voxel apron).
+    #[arg(long, value_name = "N", default_value_t = 64)]
+    pub brick_size: u32,
+    /// Sparse bricks: leave bricks that every transfer function and level shows empty off the GPU.
+    #[arg(long, value_name = "BOOL", default_value_t = true, action = clap::ArgAction::Set)]
+    pub sparse: bool,
+    /// GPU memory the volumes may use, e.g. 512M or 6G (also $VRT_GPU_BUDGET): a scene that needs
+    /// more is refused with what it needs and which flag helps, before anything is allocated.
+    #[arg(long, value_name = "BYTES")]
+    pub gpu_budget: Option<String>,
+}
+
+impl StorageArgs {
+    pub fn options(&self) -> Result<vrt_gpu::StorageOptions> {
+        let mode = match self.bricks.as_str() {
+            "auto" => vrt_gpu::BrickMode::Auto,
+            "always" => vrt_gpu::BrickMode::Always,
+            "never" => vrt_gpu::BrickMode::Never,
+            m => bail!("--bricks {m:?}: expected auto, always or never"),
+        };
+        let budget = match (&self.gpu_budget, std::env::var("VRT_GPU_BUDGET").ok()) {
+            (Some(b), _) => Some(parse_bytes(b).with_context(|| format!("--gpu-budget {b:?}"))?),
+            (None, Some(b)) => Some(parse_bytes(&b).with_context(|| format!("VRT_GPU_BUDGET={b:?}"))?),
+            (None, None) => None,
+        };
+        let o = vrt_gpu::StorageOptions { mode, brick_size: self.brick_size, sparse: self.sparse, max_texture_3d: None, memory_budget: budget };
+        o.validate().map_err(|e| anyhow::anyhow!("--brick-size: {e}"))?;
+        Ok(o)
+    }
+}
+
+/// Bytes from `123`, `512K`, `64M`, `1.5G` (powers of 1024).
+pub fn parse_bytes(s: &str) -> Result<u64> {
+    let t = s.trim();
+    let (num, mult) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
+        Some('K') => (&t[..t.len() - 1], 1u64 << 10),
+        Some('M') => (&t[..t.len() - 1], 1 << 20),
+        Some('G') => (&t[..t.len() - 1], 1 << 30),
+        Some('T') => (&t[..t.len() - 1], 1 << 40),
+        _ => (t, 1),
+    };
+    let x: f64 = num.trim().parse().map_err(|_| anyhow::anyhow!("expected a size such as 512M or 6G"))?;
+    if !x.is_finite() || x <= 0.0 {
+        bail!("expected a positive size such as 512M or 6G");
+    }
+    Ok((x * mult as f64) as u64)
+}
+
 /// How to read a headerless `.raw` volume.
 #[derive(Args, Debug, Clone, Default)]
 pub struct RawArgs {

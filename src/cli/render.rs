@@ -419,6 +419,8 @@ pub struct RenderArgs {
     pub molecules: MoleculeArgs,
     #[command(flatten)]
     pub volumes: VolumeArgs,
+    #[command(flatten)]
+    pub storage: super::StorageArgs,
 }
 
 /// Builds a scene from inputs: a scene file, or volumes and meshes (camera fitted).
@@ -518,6 +520,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.shadow_mode = a.volumes.shadow_mode()?;
+    renderer.storage = a.storage.options()?;
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;
     eprintln!(

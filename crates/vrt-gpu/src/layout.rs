@@ -19,6 +19,10 @@ pub const FLAG_ORTHO: u32 = 128;
 pub const FLAG_VOLUME_SHADOWS: u32 = 256;
 /// Debug mode: the first isosurface hit's world normal and t instead of colour (tests).
 pub const FLAG_DEBUG_ISO: u32 = 512;
+/// `VolumeInfo.atlas16` bits: the volume lives in a 16-bit texture (R16Float; else R8Unorm).
+pub const ATLAS_WIDE: u32 = 1;
+/// `VolumeInfo.atlas16` bits: the volume is bricked (the brick pool of its precision, through `pages`).
+pub const ATLAS_BRICKED: u32 = 2;
 
 /// "No index" (no AO slot, no root).
 pub const NONE: u32 = u32::MAX;
@@ -202,6 +206,19 @@ gpu_struct! {
         pub color_pad2: u32,
         pub color_clamp_hi: [f32; 3],
         pub color_pad3: u32,
+        /// Bricked storage (`atlas16 & ATLAS_BRICKED`, [`crate::bricks`]): bricks per axis.
+        pub brick_dims: [u32; 3],
+        /// First page of this volume in `pages`.
+        pub page_first: u32,
+        /// 1 / the brick pool's size in texels.
+        pub pool_inv_size: [f32; 3],
+        /// Brick edge in voxels (stored with a one-voxel apron: `brick_size + 1` texels).
+        pub brick_size: u32,
+        /// Slots per row and per slab of the brick pool.
+        pub pool_grid_x: u32,
+        pub pool_grid_y: u32,
+        pub brick_pad0: u32,
+        pub brick_pad1: u32,
     }
 }
 
@@ -231,6 +248,9 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("FLAG_ORTHO", FLAG_ORTHO, "orthographic camera"),
         SharedConst::u32("FLAG_VOLUME_SHADOWS", FLAG_VOLUME_SHADOWS, "shadow rays attenuated by volumes"),
         SharedConst::u32("FLAG_DEBUG_ISO", FLAG_DEBUG_ISO, "first isosurface hit's normal and t instead of colour"),
+        SharedConst::u32("ATLAS_WIDE", ATLAS_WIDE, "VolumeInfo.atlas16: the 16-bit texture (R16Float)"),
+        SharedConst::u32("ATLAS_BRICKED", ATLAS_BRICKED, "VolumeInfo.atlas16: bricked, in the brick pool through `pages`"),
+        SharedConst::u32("PAGE_CONSTANT", crate::bricks::PAGE_CONSTANT, "pages: a brick not resident; the low 16 bits are its f16 texel value"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
         SharedConst::u32(

@@ -2,6 +2,7 @@
 //! reaches. It takes a `wgpu::Device` and `Queue` from the caller; [`GpuContext`] opens one for
 //! binaries that have none.
 
+pub mod bricks;
 pub mod clip;
 pub mod context;
 pub mod error;
@@ -17,6 +18,7 @@ pub mod timing;
 pub mod util;
 
 pub use context::{describe_adapter, GpuContext};
+pub use bricks::{BrickMode, StorageOptions};
 pub use error::GpuError;
 pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::trivial::run_trivial;

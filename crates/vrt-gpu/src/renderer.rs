@@ -71,6 +71,9 @@ pub struct Renderer {
     pub timing: bool,
     pub ao_mode: AoMode,
     pub shadow_mode: ShadowMode,
+    /// How volumes are stored on the GPU (dense or bricked, sparse residency, memory budget);
+    /// read by [`Renderer::prepare`].
+    pub storage: crate::StorageOptions,
     /// Debug mode: write closest-hit ids and t instead of colour (tests).
     pub debug_hits: bool,
     /// Debug mode: write the first isosurface hit's world normal (xyz) and t (w; -1 for none)
@@ -111,6 +114,7 @@ impl Renderer {
             timing: false,
             ao_mode: AoMode::Precomputed,
             shadow_mode: ShadowMode::LightVolume,
+            storage: Default::default(),
             debug_hits: false,
             debug_iso: false,
             ao_pass,
@@ -145,9 +149,15 @@ impl Renderer {
     /// Uploads a scene: validation, GPU limit checks, BVH build, textures and buffers.
     /// GPU failures (out of memory, limits) come back as errors naming what was being created.
     pub fn prepare(&self, scene: &Scene) -> Result<PreparedScene, GpuError> {
+        self.prepare_with(scene, &self.storage)
+    }
+
+    /// [`Renderer::prepare`] with these storage options instead of [`Renderer::storage`] (the
+    /// prepared scene keeps them: an update that prepares it again uses them too).
+    pub fn prepare_with(&self, scene: &Scene, storage: &crate::StorageOptions) -> Result<PreparedScene, GpuError> {
         self.check_device()?;
         let scope = ErrorScope::push(&self.device);
-        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.scene_layout, &self.macrocells)?;
+        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.scene_layout, &self.macrocells, storage)?;
         scope.pop(|| format!("the scene upload ({} volumes, {} meshes)", scene.volumes.len(), scene.meshes.len()))?;
         self.check_device()?;
         Ok(prepared)
@@ -175,6 +185,22 @@ impl Renderer {
             return Err(GpuError::Other(format!(
                 "volume instance {instance} shares its LUT with other instances of the same volume and transfer function (the scene has more instances than the LUT buffer holds one each); change the scene and call Renderer::update, which prepares it again"
             )));
+        }
+        if let Some(g) = &scene.atlas.grids[st.volume] {
+            let slot = st.slot.expect("a bricked volume is uploaded");
+            let (scale, offset) = crate::scene_gpu::lut_mapping(&slot, tf);
+            let need = crate::bricks::InstanceNeed {
+                lut: crate::scene_gpu::instance_lut(tf, &st.display),
+                scale,
+                offset,
+                levels: Vec::new(),
+                gradients: false,
+            };
+            if !g.covers(&g.needed(&[need], true, false)) {
+                return Err(GpuError::Other(format!(
+                    "volume instance {instance}'s new transfer function shows bricks of its sparse volume that are not on the GPU; change the scene and call Renderer::update, which uploads them"
+                )));
+            }
         }
         scene.volumes.states[instance].transfer = tf.clone();
         Ok(self.rewrite_instance(scene, instance))
@@ -234,8 +260,13 @@ impl Renderer {
                     || st.display.dvr != vi.display.dvr
                     || st.display.isosurfaces.iter().zip(&vi.display.isosurfaces).any(|(a, b)| a.level != b.level))
         });
-        if shared_edit || prepared.needs_prepare(scene) {
-            *prepared = self.prepare(scene)?;
+        // A sparse bricked volume whose instances now show bricks that are not resident.
+        let residency_edit = scene.volume_instances.iter().zip(&prepared.volumes.states).any(|(vi, st)| {
+            prepared.atlas.grids.get(vi.volume).is_some_and(|g| g.is_some()) && (st.transfer != vi.transfer || st.display != vi.display)
+        }) && !prepared.atlas.residency_covers(scene);
+        if shared_edit || residency_edit || prepared.needs_prepare(scene) {
+            let storage = prepared.storage;
+            *prepared = self.prepare_with(scene, &storage)?;
             return Ok(SceneUpdate { writes: vec![GpuWrite::Full] });
         }
         let mut writes = Vec::new();

@@ -54,6 +54,9 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
     b("isos", Storage, "array<IsoLevel>", "isosurfaces of every volume instance (VolumeInfo.iso_first)"),
     b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world): the scene planes (Frame.scene_clip_count), then VolumeInfo.clip_first"),
     b("shadow_atlas", Texture3d, "texture_3d<f32>", "light atlas: transmittance towards each of the first SHADOW_LIGHTS lights (self-shadowing)"),
+    b("bricks", Texture3d, "texture_3d<f32>", "the 8-bit brick pool (bricked volumes, crate::bricks)"),
+    b("bricks16", Texture3d, "texture_3d<f32>", "the 16-bit brick pool"),
+    b("pages", Storage, "array<u32>", "page tables of bricked volumes (VolumeInfo.page_first): pool slot, or PAGE_CONSTANT | f16 value"),
 ];
 
 /// Binding index of a scene binding by its WGSL name.

@@ -23,6 +23,9 @@ use glam::{Mat3, Mat4, Vec3};
 use vrt_core::accel::SceneAccel;
 use vrt_core::{ColorByVolume, Light, Scene, TransferFunction, Volume, VolumeDisplay, VoxelData, COLOR_LUT_SIZE};
 
+use rayon::prelude::*;
+
+use crate::bricks::{macrocell_texel_ranges, BrickGrid, BrickMode, InstanceNeed, PoolLayout, StorageOptions, TexelMap};
 use crate::gpu_error::ErrorScope;
 use crate::layout::*;
 use crate::passes::macrocells::{MacrocellJob, MacrocellPass};
@@ -45,6 +48,18 @@ pub struct AtlasSlot {
     /// data value = value_min + texel * value_range
     pub value_min: f32,
     pub value_range: f32,
+    /// Bricked ([`crate::bricks`]): its page table; `None`: dense, at `z_offset` of its atlas.
+    pub bricks: Option<BrickRef>,
+}
+
+/// Where a bricked volume's page table is.
+#[derive(Clone, Copy, Debug)]
+pub struct BrickRef {
+    pub page_first: u32,
+    /// Bricks per axis.
+    pub dims: [u32; 3],
+    /// Brick edge in voxels.
+    pub brick: u32,
 }
 
 /// Where a volume instance's precomputed AO lives in the AO atlas.
@@ -196,9 +211,10 @@ pub fn color_lut(c: &ColorByVolume) -> Vec<[f32; 4]> {
     c.map.lut(COLOR_LUT_SIZE).into_iter().map(|c| [c[0], c[1], c[2], 0.0]).collect()
 }
 
-/// The volume atlases: every used volume (one with a visible instance, or colouring one) stacked
-/// along z in one of two 3D textures by its precision: u8 and i8 volumes in an R8Unorm atlas (one
-/// byte a voxel, exact), the others in an R16Float atlas of normalised values.
+/// The volume atlases: every used volume (one with a visible instance, or colouring one) in one
+/// of two 3D textures by its precision: u8 and i8 volumes in an R8Unorm atlas (one byte a voxel,
+/// exact), the others in an R16Float atlas of normalised values; dense volumes stacked along z,
+/// bricked ones ([`crate::bricks`]) in a brick pool of that precision through their page tables.
 pub struct VolumeAtlas {
     /// The 8-bit atlas (R8Unorm): u8 and i8 volumes, one byte a voxel, exact.
     pub texture: wgpu::Texture,
@@ -209,13 +225,52 @@ pub struct VolumeAtlas {
     /// Sizes in texels of the 8-bit and the 16-bit atlas (1x1x1 when it holds nothing).
     pub size: [u32; 3],
     pub size16: [u32; 3],
+    /// The brick pools (8-bit, 16-bit), their layouts, and the page tables.
+    pub pools: [wgpu::Texture; 2],
+    pub pool_views: [wgpu::TextureView; 2],
+    pub pool_layouts: [PoolLayout; 2],
+    pub pages: wgpu::Buffer,
+    /// Per scene volume: its bricks and their residency when bricked.
+    pub grids: Vec<Option<BrickGrid>>,
     /// Per scene volume: where it lives; `None` when no visible instance uses it (shows it or is
     /// coloured by it).
     pub slots: Vec<Option<AtlasSlot>>,
-    /// Bytes of the textures.
+    /// Bytes of the textures and page tables.
     pub bytes: u64,
     /// Bytes of the voxels at the stored precision (the textures without padding).
     pub voxel_bytes: u64,
+    /// Per bricked volume until the scene is prepared: its macrocell texel ranges.
+    pub(crate) mc_ranges: Vec<Option<Vec<[f32; 2]>>>,
+}
+
+/// What residency needs from each visible instance of volume `i` (its LUT, levels, gradients).
+pub fn instance_needs(scene: &Scene, i: usize, slot: &AtlasSlot) -> Vec<InstanceNeed> {
+    scene
+        .volume_instances
+        .iter()
+        .filter(|vi| vi.visible && vi.volume == i)
+        .map(|vi| {
+            let (scale, offset) = lut_mapping(slot, &vi.transfer);
+            InstanceNeed {
+                lut: instance_lut(&vi.transfer, &vi.display),
+                scale,
+                offset,
+                levels: vi.display.isosurfaces.iter().map(|l| crate::iso::texel_of(slot, l.level)).collect(),
+                gradients: vi.display.lit || !vi.display.isosurfaces.is_empty(),
+            }
+        })
+        .collect()
+}
+
+/// Volumes that colour a visible instance (read everywhere: never sparse, and kept dense).
+fn colouring(scene: &Scene) -> Vec<bool> {
+    let mut c = vec![false; scene.volumes.len()];
+    for vi in scene.volume_instances.iter().filter(|v| v.visible) {
+        if let Some(cb) = &vi.display.color_by {
+            c[cb.volume] = true;
+        }
+    }
+    c
 }
 
 impl VolumeAtlas {
@@ -236,7 +291,22 @@ impl VolumeAtlas {
         }
     }
 
-    fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, limits: &wgpu::Limits) -> Result<Self, GpuError> {
+    /// Bricked volumes: (resident bricks, bricks).
+    pub fn brick_counts(&self) -> (usize, usize) {
+        self.grids.iter().flatten().fold((0, 0), |(r, n), g| (r + g.resident_count(), n + g.count()))
+    }
+
+    /// Whether the bricks resident now hold everything `scene`'s visible instances need (an edit
+    /// of transfer functions, levels or lighting can then be made in place).
+    pub fn residency_covers(&self, scene: &Scene) -> bool {
+        self.grids.iter().enumerate().all(|(i, g)| match (g, self.slots[i]) {
+            (Some(g), Some(slot)) => g.covers(&g.needed(&instance_needs(scene, i, &slot), true, false)),
+            _ => true,
+        })
+    }
+
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, limits: &wgpu::Limits, options: &StorageOptions) -> Result<Self, GpuError> {
+        options.validate().map_err(GpuError::Limits)?;
         let mut used = vec![false; scene.volumes.len()];
         for vi in scene.volume_instances.iter().filter(|v| v.visible) {
             used[vi.volume] = true;
@@ -244,49 +314,134 @@ impl VolumeAtlas {
                 used[c.volume] = true;
             }
         }
-        let mut slots = vec![None; scene.volumes.len()];
-        // Per atlas (8-bit, 16-bit): its extent in x, y and its stack of slices.
-        let mut ext = [[1u32, 1, 0]; 2];
-        let max3d = limits.max_texture_dimension_3d;
+        let colours = colouring(scene);
+        let max3d = options.max_texture_3d.map_or(limits.max_texture_dimension_3d, |m| m.min(limits.max_texture_dimension_3d));
         for (i, v) in scene.volumes.iter().enumerate() {
-            if !used[i] {
-                continue;
+            if used[i] && v.stats.nan_count + v.stats.inf_count == v.voxel_count() {
+                return Err(GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume {} has no finite value", v.name))));
             }
-            let [nx, ny, nz] = v.dims;
-            if nx > max3d || ny > max3d || nz > max3d {
+        }
+        // Which volumes are bricked: by the mode, then (auto) every volume over the texture
+        // edge, then the largest dense ones until each precision's stack fits.
+        let fits = |v: &Volume| v.dims.iter().all(|&n| n <= max3d);
+        let mut bricked: Vec<bool> = scene
+            .volumes
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                used[i]
+                    && !colours[i]
+                    && match options.mode {
+                        BrickMode::Always => true,
+                        BrickMode::Never => false,
+                        BrickMode::Auto => !fits(v),
+                    }
+            })
+            .collect();
+        for (i, v) in scene.volumes.iter().enumerate() {
+            if used[i] && !bricked[i] && !fits(v) {
+                let [nx, ny, nz] = v.dims;
+                let why = if colours[i] { "it colours another volume, and colouring volumes are kept dense" } else { "bricked storage is off (--bricks never)" };
                 return Err(GpuError::Limits(format!(
-                    "volume {} is {nx}x{ny}x{nz} voxels but this GPU's largest 3D texture is {max3d} on a side; downsample or crop it (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1; Volume::downsample / Volume::crop)",
+                    "volume {} is {nx}x{ny}x{nz} voxels but this GPU's largest 3D texture is {max3d} on a side, and {why}; downsample or crop it (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1; Volume::downsample / Volume::crop)",
                     v.name
                 )));
             }
-            if v.stats.nan_count + v.stats.inf_count == v.voxel_count() {
-                return Err(GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume {} has no finite value", v.name))));
-            }
-            let wide = vrt_core::precision::is_wide(v);
-            let e = &mut ext[usize::from(wide)];
-            let (vmin, vrange) = vrt_core::precision::atlas_value_range(v);
-            slots[i] = Some(AtlasSlot { wide, z_offset: e[2], dims: v.dims, value_min: vmin, value_range: vrange });
-            e[0] = e[0].max(nx);
-            e[1] = e[1].max(ny);
-            e[2] += nz;
         }
-        for (e, what) in ext.iter_mut().zip(["8-bit", "16-bit"]) {
-            e[2] = e[2].max(1);
-            if e[2] > max3d {
+        let stack = |bricked: &[bool], wide: bool| -> u64 {
+            scene.volumes.iter().enumerate().filter(|(i, v)| used[*i] && !bricked[*i] && vrt_core::precision::is_wide(v) == wide).map(|(_, v)| v.dims[2] as u64).sum()
+        };
+        for wide in [false, true] {
+            while stack(&bricked, wide) > max3d as u64 {
+                let largest = scene
+                    .volumes
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, v)| used[*i] && !bricked[*i] && !colours[*i] && vrt_core::precision::is_wide(v) == wide)
+                    .max_by_key(|(_, v)| v.voxel_count())
+                    .map(|(i, _)| i);
+                match (largest, options.mode) {
+                    (Some(i), BrickMode::Auto) => bricked[i] = true,
+                    _ => {
+                        return Err(GpuError::Limits(format!(
+                            "the {} volumes stack to {} slices in the atlas but this GPU's largest 3D texture is {max3d}; use fewer or smaller volumes{}",
+                            if wide { "16-bit" } else { "8-bit" },
+                            stack(&bricked, wide),
+                            if options.mode == BrickMode::Never { ", or let large volumes be bricked (--bricks auto)" } else { "" }
+                        )))
+                    }
+                }
+            }
+        }
+        let mut plan = AtlasPlan::new(scene, &used, &bricked, options, max3d)?;
+        if let Some(budget) = options.memory_budget {
+            if plan.bytes > budget && options.mode == BrickMode::Auto && options.sparse {
+                // Dense does not fit the budget: brick every volume and keep only what is seen.
+                let all: Vec<bool> = (0..scene.volumes.len()).map(|i| used[i] && !colours[i]).collect();
+                if all != bricked {
+                    let sparse = AtlasPlan::new(scene, &used, &all, options, max3d)?;
+                    if sparse.bytes < plan.bytes {
+                        plan = sparse;
+                    }
+                }
+            }
+            if plan.bytes > budget {
                 return Err(GpuError::Limits(format!(
-                    "the {what} volumes stack to {} slices in the atlas but this GPU's largest 3D texture is {max3d}; use fewer or smaller volumes",
-                    e[2]
+                    "the volumes need {} of GPU memory ({}) but the memory budget is {}; downsample or crop them (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1), or hide volumes{}",
+                    vrt_core::io::human_bytes(plan.bytes),
+                    plan.describe(scene),
+                    vrt_core::io::human_bytes(budget),
+                    if options.sparse { "" } else { "; sparse bricks (--sparse true) keep only the bricks a transfer function shows" }
                 )));
             }
         }
-        let texels = |e: [u32; 3]| e.iter().map(|&x| x as u64).product::<u64>();
-        let bytes = texels(ext[0]) + 2 * texels(ext[1]);
-        let voxel_bytes: u64 = scene.volumes.iter().zip(&slots).filter_map(|(v, s)| s.map(|s| v.voxel_count() * if s.wide { 2 } else { 1 })).sum();
+        Self::upload(device, queue, scene, plan)
+    }
+
+    fn upload(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, plan: AtlasPlan) -> Result<Self, GpuError> {
+        let AtlasPlan { slots, ext, grids, pool_layouts, pages, bytes, voxel_bytes, mc_ranges, .. } = plan;
         let scope = ErrorScope::push(device);
         let texture = texture_3d(device, "volume atlas (8-bit)", ext[0], wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::empty());
         let texture16 = texture_3d(device, "volume atlas (16-bit)", ext[1], wgpu::TextureFormat::R16Float, wgpu::TextureUsages::empty());
+        let pools = [
+            texture_3d(device, "brick pool (8-bit)", pool_layouts[0].size(), wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::empty()),
+            texture_3d(device, "brick pool (16-bit)", pool_layouts[1].size(), wgpu::TextureFormat::R16Float, wgpu::TextureUsages::empty()),
+        ];
+        let page_buffer = storage_buffer(device, "brick pages", if pages.is_empty() { &[0u32][..] } else { &pages });
+        let mut staged = 0u64;
         for (i, v) in scene.volumes.iter().enumerate() {
             let Some(slot) = slots[i] else { continue };
+            if let (Some(g), Some(br)) = (&grids[i], slot.bricks) {
+                // Resident bricks, in parallel chunks; submitted every 256 MiB so that the
+                // staging memory stays bounded.
+                let map = TexelMap::of(v);
+                let layout = pool_layouts[usize::from(slot.wide)];
+                let resident: Vec<usize> = (0..g.count()).filter(|&b| g.resident[b]).collect();
+                let p = layout.p;
+                for chunk in resident.chunks(64) {
+                    let texels: Vec<Vec<u8>> = chunk.par_iter().map(|&b| g.brick_texels(v, &map, b)).collect();
+                    for (&b, t) in chunk.iter().zip(&texels) {
+                        let o = layout.origin(pages[br.page_first as usize + b]);
+                        queue.write_texture(
+                            wgpu::TexelCopyTextureInfo {
+                                texture: &pools[usize::from(slot.wide)],
+                                mip_level: 0,
+                                origin: wgpu::Origin3d { x: o[0], y: o[1], z: o[2] },
+                                aspect: wgpu::TextureAspect::All,
+                            },
+                            t,
+                            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(p * map.bpp() as u32), rows_per_image: Some(p) },
+                            wgpu::Extent3d { width: p, height: p, depth_or_array_layers: p },
+                        );
+                        staged += t.len() as u64;
+                    }
+                    if staged > 256 << 20 {
+                        queue.submit([]);
+                        staged = 0;
+                    }
+                }
+                continue;
+            }
             let bytes: Vec<u8> = match &v.data {
                 VoxelData::U8(d) => d.clone(),
                 // (x + 128) / 255 of value_min = -128, value_range = 255: exact.
@@ -316,19 +471,143 @@ impl VolumeAtlas {
         }
         scope.pop(|| {
             format!(
-                "the volume atlases ({}x{}x{} R8Unorm, {}x{}x{} R16Float, {}) and their upload",
+                "the volume atlases ({}x{}x{} R8Unorm, {}x{}x{} R16Float, brick pools {:?} and {:?}, {}) and their upload",
                 ext[0][0],
                 ext[0][1],
                 ext[0][2],
                 ext[1][0],
                 ext[1][1],
                 ext[1][2],
+                pool_layouts[0].size(),
+                pool_layouts[1].size(),
                 vrt_core::io::human_bytes(bytes)
             )
         })?;
         let view = texture.create_view(&Default::default());
         let view16 = texture16.create_view(&Default::default());
-        Ok(Self { texture, view, texture16, view16, size: ext[0], size16: ext[1], slots, bytes, voxel_bytes })
+        let pool_views = [pools[0].create_view(&Default::default()), pools[1].create_view(&Default::default())];
+        Ok(Self {
+            texture,
+            view,
+            texture16,
+            view16,
+            size: ext[0],
+            size16: ext[1],
+            pools,
+            pool_views,
+            pool_layouts,
+            pages: page_buffer,
+            grids,
+            slots,
+            bytes,
+            voxel_bytes,
+            mc_ranges,
+        })
+    }
+}
+
+/// Where every volume goes (dense slot or bricks and residency) and what it costs, before any
+/// GPU allocation.
+pub struct AtlasPlan {
+    pub slots: Vec<Option<AtlasSlot>>,
+    /// Dense atlas sizes (8-bit, 16-bit).
+    pub ext: [[u32; 3]; 2],
+    pub grids: Vec<Option<BrickGrid>>,
+    pub pool_layouts: [PoolLayout; 2],
+    pub pages: Vec<u32>,
+    /// Textures and page tables.
+    pub bytes: u64,
+    pub voxel_bytes: u64,
+    /// Per volume: GPU bytes (dense texels, or resident bricks with aprons and the page table).
+    pub per_volume: Vec<u64>,
+    /// Per bricked volume: its macrocell texel ranges (uploaded in place of the GPU range pass).
+    pub mc_ranges: Vec<Option<Vec<[f32; 2]>>>,
+}
+
+impl AtlasPlan {
+    /// Plans the atlas for the used volumes, `bricked` ones in bricks of `options.brick_size`.
+    pub fn new(scene: &Scene, used: &[bool], bricked: &[bool], options: &StorageOptions, max3d: u32) -> Result<Self, GpuError> {
+        let n = scene.volumes.len();
+        let mut slots = vec![None; n];
+        let mut grids: Vec<Option<BrickGrid>> = vec![None; n];
+        let mut per_volume = vec![0u64; n];
+        let mut mc_ranges = vec![None; n];
+        let mut ext = [[1u32, 1, 0]; 2];
+        let mut pool_slots = [0u64; 2];
+        let mut pages: Vec<u32> = Vec::new();
+        let colours = colouring(scene);
+        for (i, v) in scene.volumes.iter().enumerate() {
+            if !used[i] {
+                continue;
+            }
+            let wide = vrt_core::precision::is_wide(v);
+            let (vmin, vrange) = vrt_core::precision::atlas_value_range(v);
+            let bpp = if wide { 2u64 } else { 1 };
+            let mut slot = AtlasSlot { wide, z_offset: 0, dims: v.dims, value_min: vmin, value_range: vrange, bricks: None };
+            if bricked[i] {
+                let map = TexelMap::of(v);
+                let (mc_dims, mc) = macrocell_texel_ranges(v, &map, MACROCELL);
+                let mut g = BrickGrid::new(v.dims, options.brick_size, MACROCELL, mc_dims, &mc);
+                g.resident = g.needed(&instance_needs(scene, i, &slot), options.sparse, colours[i]);
+                let k = usize::from(wide);
+                let first = pages.len() as u32;
+                pages.extend(g.pages(pool_slots[k] as u32));
+                pool_slots[k] += g.resident_count() as u64;
+                let p = options.brick_size as u64 + 1;
+                per_volume[i] = g.resident_count() as u64 * p * p * p * bpp + g.count() as u64 * 4;
+                slot.bricks = Some(BrickRef { page_first: first, dims: g.dims, brick: options.brick_size });
+                grids[i] = Some(g);
+                mc_ranges[i] = Some(mc);
+            } else {
+                let e = &mut ext[usize::from(wide)];
+                slot.z_offset = e[2];
+                e[0] = e[0].max(v.dims[0]);
+                e[1] = e[1].max(v.dims[1]);
+                e[2] += v.dims[2];
+                per_volume[i] = v.voxel_count() * bpp;
+            }
+            slots[i] = Some(slot);
+        }
+        for e in ext.iter_mut() {
+            e[2] = e[2].max(1);
+        }
+        let p = options.brick_size + 1;
+        let mut pool_layouts = [PoolLayout { p, grid: [1, 1, 1] }; 2];
+        for k in 0..2 {
+            if pool_slots[k] == 0 {
+                pool_layouts[k] = PoolLayout { p: 1, grid: [1, 1, 1] };
+                continue;
+            }
+            pool_layouts[k] = PoolLayout::plan(pool_slots[k], p, max3d).ok_or_else(|| {
+                GpuError::Limits(format!(
+                    "the {} resident bricks of {p}³ texels ({} volumes) do not fit a brick pool within this GPU's largest 3D texture ({max3d} on a side); downsample or crop the volumes (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1)",
+                    pool_slots[k],
+                    if k == 1 { "16-bit" } else { "8-bit" }
+                ))
+            })?;
+        }
+        if (pages.len() as u64) * 4 > u32::MAX as u64 {
+            return Err(GpuError::Limits(format!("{} brick pages are more than one buffer holds; use larger bricks", pages.len())));
+        }
+        let texels = |e: [u32; 3]| e.iter().map(|&x| x as u64).product::<u64>();
+        let pool_bytes = pool_layouts[0].texels() + 2 * pool_layouts[1].texels();
+        let bytes = texels(ext[0]) + 2 * texels(ext[1]) + pool_bytes + pages.len() as u64 * 4;
+        let voxel_bytes: u64 = scene.volumes.iter().zip(&slots).filter_map(|(v, s)| s.map(|s| v.voxel_count() * if s.wide { 2 } else { 1 })).sum();
+        Ok(Self { slots, ext, grids, pool_layouts, pages, bytes, voxel_bytes, per_volume, mc_ranges })
+    }
+
+    /// Per volume: name, storage and bytes.
+    pub fn describe(&self, scene: &Scene) -> String {
+        let mut parts = Vec::new();
+        for (i, v) in scene.volumes.iter().enumerate() {
+            let Some(s) = self.slots[i] else { continue };
+            let how = match &self.grids[i] {
+                Some(g) => format!("{} of {} bricks resident", g.resident_count(), g.count()),
+                None => "dense".to_string(),
+            };
+            parts.push(format!("{}: {} at {}-bit, {how}", v.name, vrt_core::io::human_bytes(self.per_volume[i]), if s.wide { 16 } else { 8 }));
+        }
+        parts.join("; ")
     }
 }
 
@@ -430,6 +709,16 @@ impl VolumeInstanceState {
             atlas16: u32::from(slot.wide),
             ..Default::default()
         };
+        if let Some(b) = slot.bricks {
+            let pool = atlas.pool_layouts[usize::from(slot.wide)];
+            info.atlas16 |= ATLAS_BRICKED;
+            info.brick_dims = b.dims;
+            info.page_first = b.page_first;
+            info.brick_size = b.brick;
+            info.pool_inv_size = pool.size().map(|x| 1.0 / x as f32);
+            info.pool_grid_x = pool.grid[0];
+            info.pool_grid_y = pool.grid[1];
+        }
         if let (Some(sh), true) = (self.shadow_slot, self.display.shadows) {
             let b = Vec3::from(shadow_size.map(|x| x as f32));
             let d = Vec3::from(sh.dims.map(|x| x as f32));
@@ -756,6 +1045,8 @@ pub struct SceneFeatures {
     pub iso: bool,
     pub iso_levels: bool,
     pub self_shadows: bool,
+    /// Some uploaded volume is bricked.
+    pub bricks: bool,
 }
 
 impl SceneFeatures {
@@ -765,6 +1056,7 @@ impl SceneFeatures {
             iso: up().any(|s| s.iso_count > 0 || s.display.lit || s.self_shadowed() || s.color.is_some()),
             iso_levels: up().any(|s| s.iso_count > 0),
             self_shadows: up().any(|s| s.self_shadowed()),
+            bricks: up().any(|s| s.slot.is_some_and(|b| b.bricks.is_some())),
         }
     }
 }
@@ -784,6 +1076,8 @@ pub struct PreparedScene {
     pub memory: GpuMemory,
     /// The structure it was prepared from.
     pub snapshot: SceneSnapshot,
+    /// The storage options it was prepared with.
+    pub storage: StorageOptions,
     /// Prepared with AO on (AO slots were allotted).
     ao_prepared: bool,
     features: SceneFeatures,
@@ -791,14 +1085,21 @@ pub struct PreparedScene {
 
 impl PreparedScene {
     /// Validates, checks GPU limits and uploads the scene.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, layout: &wgpu::BindGroupLayout, mc_pass: &MacrocellPass) -> Result<Self, GpuError> {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        scene: &Scene,
+        layout: &wgpu::BindGroupLayout,
+        mc_pass: &MacrocellPass,
+        storage: &StorageOptions,
+    ) -> Result<Self, GpuError> {
         scene.validate()?;
         let limits = device.limits();
         let accel = SceneAccel::build(scene)?;
         let (mut materials, mesh_instances, tri_attrs) = surface_records(scene, &accel)?;
         let base_materials = materials.len();
         check_surface_sizes(&limits, &accel, mesh_instances.len(), tri_attrs.len())?;
-        let atlas = VolumeAtlas::new(device, queue, scene, &limits)?;
+        let mut atlas = VolumeAtlas::new(device, queue, scene, &limits, storage)?;
 
         // Per-volume macrocell grids (texel ranges computed on the GPU below).
         let mut per_volume = vec![None; scene.volumes.len()];
@@ -989,6 +1290,12 @@ impl PreparedScene {
         };
         for (i, c) in macrocells.per_volume.iter().enumerate() {
             if let (Some((d, base)), Some(slot)) = (c, atlas.slots[i]) {
+                if slot.bricks.is_some() {
+                    // Bricked: the ranges come from the CPU (the pass reads a dense atlas).
+                    let ranges = atlas.mc_ranges[i].take().expect("a bricked volume has its ranges");
+                    queue.write_buffer(&macrocells.minmax, *base as u64 * 8, bytemuck::cast_slice(&ranges));
+                    continue;
+                }
                 let job =
                     MacrocellJob { dims: slot.dims, atlas_z: slot.z_offset, mc_dims: *d, macrocell_size: MACROCELL, first_minmax: *base, ..Default::default() };
                 mc_pass.run(device, queue, atlas.view_of(&slot), &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, false);
@@ -1042,6 +1349,9 @@ impl PreparedScene {
                     ("isos", volumes.iso_buffer.as_entire_binding()),
                     ("clips", volumes.clip_buffer.as_entire_binding()),
                     ("shadow_atlas", TextureView(&shadow_view)),
+                    ("bricks", TextureView(&atlas.pool_views[0])),
+                    ("bricks16", TextureView(&atlas.pool_views[1])),
+                    ("pages", atlas.pages.as_entire_binding()),
                 ],
             )
         };
@@ -1086,6 +1396,7 @@ impl PreparedScene {
         let memory = GpuMemory { gpu_bytes: atlas.bytes + ao_bytes + buffer_bytes, atlas_bytes: atlas.bytes, voxel_bytes: atlas.voxel_bytes };
         Ok(Self {
             snapshot: SceneSnapshot::of(scene),
+            storage: *storage,
             ao_prepared: scene.settings.ao.enabled,
             features: SceneFeatures::of(&volumes.states),
             accel,
@@ -1132,6 +1443,10 @@ impl PreparedScene {
     /// Some visible volume instance is self-shadowed (needs the light atlas).
     pub fn has_self_shadows(&self) -> bool {
         self.features.self_shadows
+    }
+    /// Some uploaded volume is bricked (needs the page-table path).
+    pub fn has_bricks(&self) -> bool {
+        self.features.bricks
     }
     /// Derives the features from the instance states again (after `Renderer::update` changed
     /// displays); the frame reads the cached ones.
