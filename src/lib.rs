@@ -21,7 +21,9 @@
 pub use vrt_core as core;
 pub use vrt_core::*;
 pub use vrt_gpu as gpu;
-pub use vrt_gpu::{AoMode, BrickMode, FrameInfo, GpuContext, GpuError, GpuWrite, PreparedScene, RenderTarget, Renderer, SceneUpdate, ShadowMode, StorageOptions};
+pub use vrt_gpu::{
+    AoMode, BrickMode, FrameInfo, GpuContext, GpuError, GpuWrite, PreparedScene, RenderTarget, Renderer, SceneUpdate, ShadowMode, StorageOptions,
+};
 
 /// The `vrt` command's implementation (feature `cli`, on by default; it brings clap).
 #[cfg(feature = "cli")]

@@ -80,6 +80,11 @@ pub struct BenchResult {
     pub ao_build_ms: Option<f64>,
     /// Wall time of building the light atlas of self-shadowed volumes (what a moved light costs).
     pub light_build_ms: Option<f64>,
+    /// Bricked volumes: resident bricks and all bricks (0, 0 when every volume is dense).
+    pub bricks_resident: u64,
+    pub bricks_total: u64,
+    /// Wall time of `Renderer::prepare` (upload, BVH, classification).
+    pub prepare_ms: f64,
 }
 
 #[derive(Serialize)]
@@ -240,6 +245,41 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
     out
 }
 
+/// The large u8 maps (issue 13), built only when `--scene` names them (a 2048³ map is 8 GiB
+/// of host memory): `big{n}u8_volume` dense where the adapter's 3D textures allow, and
+/// `_bricked` in 64³ bricks (sparse residency) for n = 1024 and 2048; `big4096u8_sparse`
+/// bricked and sparse (dense it would be 64 GiB). The atoms transfer function at the u8 scale.
+fn large_configs(filter: &str, quick: bool) -> Vec<Config> {
+    let (w, h) = if quick { (64, 48) } else { (1920, 1080) };
+    let names = |n: u32| -> Vec<String> {
+        if n == 4096 {
+            vec![format!("big{n}u8_sparse_{w}x{h}")]
+        } else {
+            vec![format!("big{n}u8_volume_{w}x{h}"), format!("big{n}u8_volume_bricked_{w}x{h}")]
+        }
+    };
+    let mut out = Vec::new();
+    for n in [1024u32, 2048, 4096] {
+        let wanted: Vec<String> = names(n).into_iter().filter(|name| name.contains(filter)).collect();
+        if wanted.is_empty() || !filter.contains("u8") {
+            continue;
+        }
+        let v = vrt_core::synthetic::gaussian_atoms_u8(if quick { 64 } else { n }, 4000, 7);
+        let tf = TransferFunction::new(atoms_transfer().points.iter().map(|p| ControlPoint { value: p.value * 200.0, rgba: p.rgba }).collect());
+        for name in wanted {
+            let mut s = Scene::default();
+            s.add_volume(v.clone(), Mat4::from_scale(Vec3::splat(2.0)), tf.clone());
+            s.lights.push(Light::default_key());
+            s.camera = Camera::look_at(Vec3::new(0.4, 0.6, 3.2), Vec3::ZERO, Vec3::Y, 40.0);
+            s.settings.width = w;
+            s.settings.height = h;
+            effects(&mut s.settings, "none");
+            out.push(Config { name, scene: s });
+        }
+    }
+    out
+}
+
 /// `copies` copies (a 5 x 5 x 4 grid for 100) of a protein-like molecule of `atoms` atoms, in
 /// ball-and-stick coloured by element, with one light and a 4 Å surface-AO radius.
 pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
@@ -299,6 +339,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     };
     if let Some(f) = &a.scene {
         configs.retain(|c| c.name.contains(f.as_str()));
+        configs.extend(large_configs(f, a.quick));
     }
     let mut results = Vec::new();
     // Bring the GPU out of its idle clocks before the first configuration: render it until the
@@ -339,7 +380,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
         let s = c.scene.settings;
         renderer.shadow_mode = if c.name.contains("shadow_rays") { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
-        let prepared = renderer.prepare(&c.scene)?;
+        // `_bricked` / `_sparse` rows: every volume bricked (64³, sparse residency).
+        let t_prepare = Instant::now();
+        let prepared = if c.name.contains("_bricked") || c.name.contains("_sparse") {
+            renderer.prepare_with(&c.scene, &vrt_gpu::StorageOptions { mode: vrt_gpu::BrickMode::Always, sparse: true, ..renderer.storage })?
+        } else {
+            renderer.prepare(&c.scene)?
+        };
+        let prepare_ms = t_prepare.elapsed().as_secs_f64() * 1e3;
+        let (bricks_resident, bricks_total) = prepared.atlas.brick_counts();
         let mut target = renderer.create_target(s.width, s.height)?;
         renderer.timing = false;
         let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.has_ao_volume() {
@@ -415,13 +464,25 @@ pub fn run(a: BenchArgs) -> Result<()> {
             molecule_build_ms: prepared.accel.stats.molecule_build_time.as_secs_f64() * 1e3,
             ao_build_ms,
             light_build_ms,
+            bricks_resident: bricks_resident as u64,
+            bricks_total: bricks_total as u64,
+            prepare_ms,
         };
         if !a.json {
             eprintln!(
-                "{}: {:.3} ms ({:.1} fps){}{}",
+                "{}: {:.3} ms ({:.1} fps), prepared in {:.0} ms{}{}{}",
                 r.name,
                 t_ms,
                 r.fps,
+                r.prepare_ms,
+                if r.bricks_total > 0 {
+                    format!(
+                        ", {} of {} bricks resident, volume {:.1} MiB on the GPU for {:.1} MiB of voxels",
+                        r.bricks_resident, r.bricks_total, r.volume_mib, r.voxel_mib
+                    )
+                } else {
+                    String::new()
+                },
                 r.ao_build_ms.map(|m| format!(", AO volume built in {m:.1} ms")).unwrap_or_default(),
                 r.light_build_ms.map(|m| format!(", light atlas built in {m:.1} ms")).unwrap_or_default()
             );

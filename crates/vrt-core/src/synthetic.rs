@@ -27,10 +27,8 @@ impl SplitMix {
     }
 }
 
-/// An `n^3` f32 density: `atoms` Gaussians (sigma 2.5 voxels at n = 512, scaled with n) on a
-/// self-avoiding-ish random-walk chain with 1.5-sigma bond steps, confined to a ball of radius
-/// 0.4 n, like a folded protein in a cryo-EM box. Unit world cube `[-0.5, 0.5]^3`.
-pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
+/// The atoms' centres (voxel units) and sigma of [`gaussian_atoms`].
+fn atom_chain(n: u32, atoms: u32, seed: u64) -> (Vec<Vec3>, f32) {
     let mut rng = SplitMix(seed);
     let nf = n as f32;
     let sigma = 2.5 * nf / 512.0;
@@ -51,6 +49,14 @@ pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
         pos = next;
         centres.push(pos);
     }
+    (centres, sigma)
+}
+
+/// An `n^3` f32 density: `atoms` Gaussians (sigma 2.5 voxels at n = 512, scaled with n) on a
+/// self-avoiding-ish random-walk chain with 1.5-sigma bond steps, confined to a ball of radius
+/// 0.4 n, like a folded protein in a cryo-EM box. Unit world cube `[-0.5, 0.5]^3`.
+pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
+    let (centres, sigma) = atom_chain(n, atoms, seed);
     let nu = n as usize;
     let mut data = vec![0f32; nu * nu * nu];
     let cut = (3.0 * sigma).ceil() as i32;
@@ -79,7 +85,7 @@ pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
             }
         }
     }
-    let voxel = 1.0 / nf;
+    let voxel = 1.0 / n as f32;
     Volume::new(
         format!("atoms{n}"),
         [n, n, n],
@@ -87,6 +93,58 @@ pub fn gaussian_atoms(n: u32, atoms: u32, seed: u64) -> Volume {
         Vec3::splat(-0.5 + 0.5 * voxel),
         Mat3::from_diagonal(Vec3::splat(voxel)),
         format!("synthetic density: {atoms} Gaussian atoms on a chain (seed {seed})"),
+    )
+    .with_file_format(crate::VolumeFileFormat::Synthetic)
+}
+
+/// [`gaussian_atoms`] as u8 (`min(255, round(200 * density))`: an atom's peak is 200), built
+/// in parallel plane by plane without an f32 copy of the grid: for the 1024³-4096³ benchmark
+/// maps (a 2048³ one is 8 GiB). The atoms' sigma scales with n as there, so every n shows the
+/// same structure at its resolution (sparser in bricks as n grows: `vrt bench` reports the
+/// share of resident bricks).
+pub fn gaussian_atoms_u8(n: u32, atoms: u32, seed: u64) -> Volume {
+    use rayon::prelude::*;
+    let (mut centres, sigma) = atom_chain(n, atoms, seed);
+    centres.sort_by(|a, b| a.z.total_cmp(&b.z));
+    let nu = n as usize;
+    let cut = (3.0 * sigma).ceil();
+    let inv2s2 = 1.0 / (2.0 * sigma * sigma);
+    let mut data = vec![0u8; nu * nu * nu];
+    data.par_chunks_mut(nu * nu).enumerate().for_each_init(
+        || vec![0f32; nu * nu],
+        |acc, (z, out)| {
+            let pz = z as f32 + 0.5;
+            let first = centres.partition_point(|c| c.z < pz - cut - 1.0);
+            let mut any = false;
+            for c in centres[first..].iter().take_while(|c| c.z <= pz + cut + 1.0) {
+                let dz2 = (pz - c.z) * (pz - c.z);
+                let (x0, x1) = (((c.x - cut).floor().max(0.0)) as usize, ((c.x + cut).ceil() as usize).min(nu - 1));
+                let (y0, y1) = (((c.y - cut).floor().max(0.0)) as usize, ((c.y + cut).ceil() as usize).min(nu - 1));
+                for y in y0..=y1 {
+                    let dy = y as f32 + 0.5 - c.y;
+                    for x in x0..=x1 {
+                        let dx = x as f32 + 0.5 - c.x;
+                        acc[x + nu * y] += (-(dx * dx + dy * dy + dz2) * inv2s2).exp();
+                    }
+                }
+                any = true;
+            }
+            if any {
+                for (o, a) in out.iter_mut().zip(acc.iter_mut()) {
+                    *o = (200.0 * *a).round().min(255.0) as u8;
+                    *a = 0.0;
+                }
+            }
+        },
+    );
+    let voxel = 1.0 / n as f32;
+    Volume::new(
+        format!("atoms{n}_u8"),
+        [n, n, n],
+        VoxelData::U8(data),
+        Vec3::splat(-0.5 + 0.5 * voxel),
+        Mat3::from_diagonal(Vec3::splat(voxel)),
+        format!("synthetic density (u8, peak 200): {atoms} Gaussian atoms on a chain (seed {seed})"),
     )
     .with_file_format(crate::VolumeFileFormat::Synthetic)
 }

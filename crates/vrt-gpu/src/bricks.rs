@@ -108,6 +108,14 @@ impl TexelMap {
             _ => f16_to_f32(self.half(d.get(i))),
         }
     }
+    /// The texel bytes of voxels `range` (storage order).
+    pub fn texel_bytes(&self, d: &VoxelData, range: std::ops::Range<usize>) -> Vec<u8> {
+        let mut out = Vec::with_capacity(range.len() * self.bpp() as usize);
+        for i in range {
+            self.push(d, i, &mut out);
+        }
+        out
+    }
     /// Appends voxel `i`'s texel bytes.
     #[inline]
     fn push(&self, d: &VoxelData, i: usize, out: &mut Vec<u8>) {
@@ -230,8 +238,7 @@ impl BrickGrid {
         if !sparse || all {
             return vec![true; self.count()];
         }
-        let mut need: Vec<bool> =
-            self.ranges.par_iter().map(|&r| needs.iter().any(|n| range_sigma(r, &n.lut, n.scale, n.offset, &n.levels) > 0.0)).collect();
+        let mut need: Vec<bool> = self.ranges.par_iter().map(|&r| needs.iter().any(|n| range_sigma(r, &n.lut, n.scale, n.offset, &n.levels) > 0.0)).collect();
         if needs.iter().any(|n| n.gradients) {
             let d = self.dims;
             let idx = |x: u32, y: u32, z: u32| (x + d[0] * (y + d[1] * z)) as usize;

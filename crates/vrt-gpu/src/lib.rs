@@ -17,8 +17,8 @@ pub mod target;
 pub mod timing;
 pub mod util;
 
-pub use context::{describe_adapter, GpuContext};
 pub use bricks::{BrickMode, StorageOptions};
+pub use context::{describe_adapter, GpuContext};
 pub use error::GpuError;
 pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::trivial::run_trivial;

@@ -189,13 +189,8 @@ impl Renderer {
         if let Some(g) = &scene.atlas.grids[st.volume] {
             let slot = st.slot.expect("a bricked volume is uploaded");
             let (scale, offset) = crate::scene_gpu::lut_mapping(&slot, tf);
-            let need = crate::bricks::InstanceNeed {
-                lut: crate::scene_gpu::instance_lut(tf, &st.display),
-                scale,
-                offset,
-                levels: Vec::new(),
-                gradients: false,
-            };
+            let need =
+                crate::bricks::InstanceNeed { lut: crate::scene_gpu::instance_lut(tf, &st.display), scale, offset, levels: Vec::new(), gradients: false };
             if !g.covers(&g.needed(&[need], true, false)) {
                 return Err(GpuError::Other(format!(
                     "volume instance {instance}'s new transfer function shows bricks of its sparse volume that are not on the GPU; change the scene and call Renderer::update, which uploads them"
@@ -261,9 +256,12 @@ impl Renderer {
                     || st.display.isosurfaces.iter().zip(&vi.display.isosurfaces).any(|(a, b)| a.level != b.level))
         });
         // A sparse bricked volume whose instances now show bricks that are not resident.
-        let residency_edit = scene.volume_instances.iter().zip(&prepared.volumes.states).any(|(vi, st)| {
-            prepared.atlas.grids.get(vi.volume).is_some_and(|g| g.is_some()) && (st.transfer != vi.transfer || st.display != vi.display)
-        }) && !prepared.atlas.residency_covers(scene);
+        let residency_edit = scene
+            .volume_instances
+            .iter()
+            .zip(&prepared.volumes.states)
+            .any(|(vi, st)| prepared.atlas.grids.get(vi.volume).is_some_and(|g| g.is_some()) && (st.transfer != vi.transfer || st.display != vi.display))
+            && !prepared.atlas.residency_covers(scene);
         if shared_edit || residency_edit || prepared.needs_prepare(scene) {
             let storage = prepared.storage;
             *prepared = self.prepare_with(scene, &storage)?;

@@ -76,7 +76,10 @@ impl PrimaryPass {
                 layout: Some(&self.pipeline_layout),
                 module: &self.module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso, rays, levels, bricks), ..Default::default() },
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &Self::constants(tris, vols, iso, rays, levels, bricks),
+                    ..Default::default()
+                },
                 cache: None,
             })
         })

@@ -341,7 +341,8 @@ impl VolumeAtlas {
         for (i, v) in scene.volumes.iter().enumerate() {
             if used[i] && !bricked[i] && !fits(v) {
                 let [nx, ny, nz] = v.dims;
-                let why = if colours[i] { "it colours another volume, and colouring volumes are kept dense" } else { "bricked storage is off (--bricks never)" };
+                let why =
+                    if colours[i] { "it colours another volume, and colouring volumes are kept dense" } else { "bricked storage is off (--bricks never)" };
                 return Err(GpuError::Limits(format!(
                     "volume {} is {nx}x{ny}x{nz} voxels but this GPU's largest 3D texture is {max3d} on a side, and {why}; downsample or crop it (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1; Volume::downsample / Volume::crop)",
                     v.name
@@ -349,7 +350,13 @@ impl VolumeAtlas {
             }
         }
         let stack = |bricked: &[bool], wide: bool| -> u64 {
-            scene.volumes.iter().enumerate().filter(|(i, v)| used[*i] && !bricked[*i] && vrt_core::precision::is_wide(v) == wide).map(|(_, v)| v.dims[2] as u64).sum()
+            scene
+                .volumes
+                .iter()
+                .enumerate()
+                .filter(|(i, v)| used[*i] && !bricked[*i] && vrt_core::precision::is_wide(v) == wide)
+                .map(|(_, v)| v.dims[2] as u64)
+                .sum()
         };
         for wide in [false, true] {
             while stack(&bricked, wide) > max3d as u64 {
@@ -442,32 +449,38 @@ impl VolumeAtlas {
                 }
                 continue;
             }
-            let bytes: Vec<u8> = match &v.data {
-                VoxelData::U8(d) => d.clone(),
-                // (x + 128) / 255 of value_min = -128, value_range = 255: exact.
-                VoxelData::I8(d) => d.iter().map(|&x| (x as i16 + 128) as u8).collect(),
-                _ => {
-                    let mut out = Vec::with_capacity(v.data.len() * 2);
-                    let inv = 1.0 / slot.value_range;
-                    v.data.for_each(|x| {
-                        let n = if x.is_finite() { ((x - slot.value_min) * inv).clamp(0.0, 1.0) } else { 0.0 };
-                        out.extend_from_slice(&f32_to_f16(n).to_le_bytes());
-                    });
-                    out
-                }
-            };
+            // In slabs of z of at most 64 MiB, each converted as it is written (no copy of the
+            // whole volume) and submitted, so that staging memory stays bounded.
+            let map = TexelMap::of(v);
             let [nx, ny, nz] = v.dims;
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: if slot.wide { &texture16 } else { &texture },
-                    mip_level: 0,
-                    origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &bytes,
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nx * if slot.wide { 2 } else { 1 }), rows_per_image: Some(ny) },
-                wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: nz },
-            );
+            let plane = nx as u64 * ny as u64;
+            let slab = ((64u64 << 20) / (plane * map.bpp())).clamp(1, nz as u64) as u32;
+            let mut z0 = 0;
+            while z0 < nz {
+                let dz = slab.min(nz - z0);
+                let range = (plane * z0 as u64) as usize..(plane * (z0 + dz) as u64) as usize;
+                let bytes: std::borrow::Cow<[u8]> = match &v.data {
+                    VoxelData::U8(d) => std::borrow::Cow::Borrowed(&d[range]),
+                    _ => std::borrow::Cow::Owned(map.texel_bytes(&v.data, range)),
+                };
+                queue.write_texture(
+                    wgpu::TexelCopyTextureInfo {
+                        texture: if slot.wide { &texture16 } else { &texture },
+                        mip_level: 0,
+                        origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset + z0 },
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    &bytes,
+                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(nx * map.bpp() as u32), rows_per_image: Some(ny) },
+                    wgpu::Extent3d { width: nx, height: ny, depth_or_array_layers: dz },
+                );
+                staged += bytes.len() as u64;
+                if staged > 256 << 20 {
+                    queue.submit([]);
+                    staged = 0;
+                }
+                z0 += dz;
+            }
         }
         scope.pop(|| {
             format!(
