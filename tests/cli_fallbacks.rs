@@ -1,5 +1,7 @@
-//! A volume longer than the GPU's largest 3D texture: `vrt render` refuses it with a message that
-//! names the limit and the flags that help, and each flag (`--downsample 2`, `--region`) renders.
+//! A volume longer than the GPU's largest 3D texture: `vrt render` bricks it (auto storage);
+//! with bricking off (`--bricks never`) or under a memory budget it cannot meet
+//! (`--gpu-budget`) it refuses it with a message that names the limit and the flags that help,
+//! and each flag (`--downsample 2`, `--region`) renders.
 
 use clap::Parser;
 
@@ -26,6 +28,13 @@ fn a_volume_past_the_texture_limit_renders_with_each_fallback_flag() {
     let base = ["--raw-dims", dims.as_str(), "--width", "16", "--height", "8", "-o", png_s];
     let mut args = vec![raw_s];
     args.extend_from_slice(&base);
+    render(&args).unwrap_or_else(|e| panic!("auto storage bricks it: {e:#}"));
+    assert_eq!(image::open(&png).expect("PNG").to_rgba8().dimensions(), (16, 8));
+    let mut budget = args.clone();
+    budget.extend_from_slice(&["--gpu-budget", "1K"]);
+    let e = format!("{:#}", render(&budget).expect_err("over the budget"));
+    assert!(e.contains("memory budget") && e.contains("--downsample") && e.contains("--region"), "the message names the budget and the flags: {e}");
+    args.extend_from_slice(&["--bricks", "never"]);
     let e = format!("{:#}", render(&args).expect_err("longer than the 3D-texture limit"));
     assert!(e.contains(&max.to_string()) && e.contains("--downsample") && e.contains("--region"), "the message names the limit and the flags: {e}");
     for flag in [["--downsample", "2"], ["--region", "0:100,:,:"]] {

@@ -6,15 +6,20 @@ use common::*;
 use glam::{Mat3, Vec3};
 use vrt::{Volume, VoxelData};
 
+/// Past the 3D-texture limit a volume is bricked (auto storage); with bricking off it is refused
+/// with the limit and what to do.
 #[test]
-fn volume_larger_than_the_3d_texture_limit_is_refused_with_advice() {
-    let r = renderer();
+fn volume_larger_than_the_3d_texture_limit_is_bricked_or_refused_with_advice() {
+    let r = shared_renderer();
     let max = gpu().device.limits().max_texture_dimension_3d;
     let n = max + 1;
     let v = Volume::new("long", [n, 1, 1], VoxelData::U8(vec![1; n as usize]), Vec3::ZERO, Mat3::IDENTITY, "test");
     let mut s = analytic_scene(8);
     s.add_volume(v, scale(1.0), constant_tf(0.5, [1.0; 3]));
-    let e = r.prepare(&s).err().unwrap_or_else(|| panic!("must not fit")).to_string();
+    let p = r.prepare(&s).expect("bricked");
+    assert!(p.atlas.grids[0].is_some());
+    let never = vrt::StorageOptions { mode: vrt::BrickMode::Never, ..Default::default() };
+    let e = r.prepare_with(&s, &never).err().unwrap_or_else(|| panic!("must not fit")).to_string();
     assert!(e.contains("largest 3D texture") && e.contains(&max.to_string()) && e.contains("downsample"), "message should say the limit and what to do: {e}");
 }
 

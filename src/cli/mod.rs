@@ -45,6 +45,18 @@ pub struct InfoArgs {
     /// read just to look at.
     #[arg(long)]
     pub header: bool,
+    /// Also plan each volume's GPU storage without a GPU: bytes dense and in 64³ bricks with
+    /// sparse residency under the first picture's transfer function or isosurface, against the
+    /// voxel bytes at the GPU precision (with --brick-size, --max-texture-3d).
+    #[arg(long)]
+    pub gpu_plan: bool,
+    /// Brick edge for --gpu-plan.
+    #[arg(long, value_name = "N", default_value_t = 64)]
+    pub brick_size: u32,
+    /// Largest 3D texture edge --gpu-plan assumes (wgpu's default limit is 2048; NVIDIA and AMD
+    /// Vulkan drivers allow 16384).
+    #[arg(long, value_name = "N", default_value_t = 16384)]
+    pub max_texture_3d: u32,
     /// Print the WGSL that the shaders share with the CPU (generated from the Rust definitions:
     /// structs, constants and the scene's bindings) and exit.
     #[arg(long)]
@@ -194,6 +206,9 @@ fn info(a: InfoArgs) -> Result<()> {
             vrt_core::info::describe_volume(&v)
         };
         println!("{text}");
+        if a.gpu_plan && vrt_core::io::volume_format(f).is_some() {
+            println!("{}", gpu_plan(f, &a)?);
+        }
     }
     if a.gpu || a.files.is_empty() {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env());
@@ -222,4 +237,41 @@ fn info(a: InfoArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `vrt info --gpu-plan`: the volume's GPU bytes dense and bricked (sparse under the first
+/// picture's display), planned on the CPU as `Renderer::prepare` would.
+fn gpu_plan(f: &std::path::Path, a: &InfoArgs) -> Result<String> {
+    use vrt_gpu::scene_gpu::AtlasPlan;
+    let scene = render::scene_from_inputs(&[f.to_path_buf()], &a.raw)?;
+    let used: Vec<bool> = scene.volumes.iter().map(|_| true).collect();
+    let o = vrt_gpu::StorageOptions { brick_size: a.brick_size, ..Default::default() };
+    o.validate().map_err(|e| anyhow::anyhow!("--brick-size: {e}"))?;
+    let v = &scene.volumes[0];
+    let bits = if vrt_core::precision::is_wide(v) { 16 } else { 8 };
+    let voxel_bytes = v.voxel_count() * bits / 8;
+    let ratio = |b: u64| b as f64 / voxel_bytes as f64;
+    let mut out = format!("GPU plan ({bits}-bit texels, {} of voxels):", vrt_core::io::human_bytes(voxel_bytes));
+    if v.dims.iter().all(|&n| n <= a.max_texture_3d) {
+        out += &format!("\n  dense: {} ({:.2}x)", vrt_core::io::human_bytes(voxel_bytes), 1.0);
+    } else {
+        out += &format!("\n  dense: not possible (a side over {} voxels)", a.max_texture_3d);
+    }
+    for sparse in [false, true] {
+        let o = vrt_gpu::StorageOptions { sparse, ..o };
+        let p = AtlasPlan::new(&scene, &used, &used, &o, a.max_texture_3d).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let g = p.grids[0].as_ref().expect("bricked");
+        out += &format!(
+            "\n  bricked {}³{}: {} of {} bricks, {} with aprons and page table ({:.2}x); the pool texture {} ({:.2}x)",
+            a.brick_size,
+            if sparse { ", sparse under the first picture" } else { ", all resident" },
+            g.resident_count(),
+            g.count(),
+            vrt_core::io::human_bytes(p.per_volume[0]),
+            ratio(p.per_volume[0]),
+            vrt_core::io::human_bytes(p.bytes),
+            ratio(p.bytes)
+        );
+    }
+    Ok(out)
 }
