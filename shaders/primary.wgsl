@@ -26,11 +26,16 @@ override HAS_SURFACES: bool = true;
 override HAS_VOLUMES: bool = true;
 
 var<workgroup> wg_samples: atomic<u32>;
+var<workgroup> wg_cells: atomic<u32>;
 
+// Statistics (out_stats): [0] volume samples, [1] pixels that lost volume boxes, [2] macrocells
+// examined by the skipping walks (cells_visited), summed in workgroup memory and added once per
+// workgroup.
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     if lid == 0u {
         atomicStore(&wg_samples, 0u);
+        atomicStore(&wg_cells, 0u);
     }
     workgroupBarrier();
     if gid.x < frame.width && gid.y < frame.height {
@@ -38,12 +43,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         if n > 0u {
             atomicAdd(&wg_samples, n);
         }
+        if cells_visited > 0u {
+            atomicAdd(&wg_cells, cells_visited);
+        }
     }
     workgroupBarrier();
     if lid == 0u {
         let total = atomicLoad(&wg_samples);
         if total > 0u {
             atomicAdd(&out_stats[0], total);
+        }
+        let cells = atomicLoad(&wg_cells);
+        if cells > 0u {
+            atomicAdd(&out_stats[2], cells);
         }
     }
 }

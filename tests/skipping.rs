@@ -70,14 +70,16 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     let check = |gpu_cells: &[u32], tf: &TransferFunction| {
         let cpu = vrt::gpu::scene_gpu::classify(&ranges, &vrt::gpu::scene_gpu::lut_entries(tf), tf);
         let n = cpu.len();
-        // Cells hold the largest extinction in their range as f32 bits, 0 when empty.
-        let sigma = |c: u32| f32::from_bits(c);
-        let differ = cpu.iter().zip(&gpu_cells[..n]).filter(|(&a, &b)| (a != 0) != (b != 0)).count();
+        // Cells hold the largest extinction in their range as f32 bits, > 0 when occupied; the
+        // GPU's empty cells hold minus their distance to an occupied cell (tests/skip_walk.rs),
+        // the CPU reference's 0.
+        let sigma = |c: u32| f32::from_bits(c).max(0.0);
+        let differ = cpu.iter().zip(&gpu_cells[..n]).filter(|(&a, &b)| (sigma(a) > 0.0) != (sigma(b) > 0.0)).count();
         // The GPU works on f16 texels; only cells at a threshold may differ.
         assert!(differ * 100 <= n, "{differ} of {n} cells differ from the CPU classification");
         let off = cpu.iter().zip(&gpu_cells[..n]).filter(|(&a, &b)| (sigma(a) - sigma(b)).abs() > 0.02 * sigma(a).max(sigma(b)) + 1e-4).count();
         assert!(off * 100 <= n, "{off} of {n} cells have a maximum extinction off the CPU's by more than 2%");
-        let occ = gpu_cells[..n].iter().filter(|&&c| c != 0).count();
+        let occ = gpu_cells[..n].iter().filter(|&&c| sigma(c) > 0.0).count();
         (occ, n)
     };
     let (occ, n) = check(&read(&p), &s.volume_instances[0].transfer);

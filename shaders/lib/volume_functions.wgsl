@@ -151,19 +151,22 @@ fn volume_occlusion(vi: VolumeInfo, u: vec3<f32>, ndir: u32, rot: f32) -> f32 {
     return occ / f32(ndir);
 }
 
-// Occupancy of the macrocell holding unit position u of instance vi (1 = may be visible).
+// Macrocells examined by the skipping walks of this invocation (walk_next and the overlap loop
+// of march_volumes; shadow rays included): primary.wgsl adds it to the statistics counter once
+// per workgroup. Private variables start at zero in every invocation.
+var<private> cells_visited: u32;
+
+// The macrocell holding unit position u of instance vi.
 fn macrocell_cell(vi: VolumeInfo, u: vec3<f32>) -> vec3<u32> {
     let mcs = f32(frame.macrocell_size);
     let c = vec3<i32>(floor(u * vec3<f32>(vi.dims) / mcs));
     return vec3<u32>(clamp(c, vec3<i32>(0), vec3<i32>(vi.mc_dims) - vec3<i32>(1)));
 }
 
-fn macrocell_occupied(vi: VolumeInfo, c: vec3<u32>) -> bool {
-    return macrocell_sigma(vi, c) > 0.0;
-}
-
-// Largest extinction (per reference length) the transfer function gives any value in cell c;
-// 0 for an empty cell.
+// Largest extinction (per reference length) the transfer function gives any value in cell c,
+// > 0 for an occupied cell; <= 0 for an empty one, where -value is the Chebyshev distance in
+// cells to the nearest occupied cell of the instance's grid (1 ..= MACROCELL_DISTANCE_CAP;
+// shaders/macrocell_distance.wgsl), so every cell within distance - 1 of it is empty too.
 fn macrocell_sigma(vi: VolumeInfo, c: vec3<u32>) -> f32 {
     let idx = vi.first_macrocell + c.x + vi.mc_dims.x * (c.y + vi.mc_dims.y * c.z);
     return bitcast<f32>(macrocells[idx]);
@@ -186,15 +189,33 @@ fn step_multiplier(vi: VolumeInfo, sigma_ref: f32, dt: f32) -> f32 {
 
 // Parametric exit of the ray (unit space uo + t * ud) from macrocell c.
 fn macrocell_exit(vi: VolumeInfo, c: vec3<u32>, uo: vec3<f32>, ud: vec3<f32>) -> f32 {
+    return macrocell_cube_exit(vi, c, 0u, uo, ud);
+}
+
+// Parametric exit of the ray from the cube of macrocells within Chebyshev distance r of cell c,
+// clipped to the grid (r = 0: the cell itself; its faces are computed exactly as the cell's).
+fn macrocell_cube_exit(vi: VolumeInfo, c: vec3<u32>, r: u32, uo: vec3<f32>, ud: vec3<f32>) -> f32 {
     let mcs = f32(frame.macrocell_size);
     let dims = vec3<f32>(vi.dims);
-    let lo = vec3<f32>(c) * mcs / dims;
-    let hi = min((vec3<f32>(c) + 1.0) * mcs / dims, vec3<f32>(1.0));
+    let c_lo = vec3<u32>(max(vec3<i32>(c) - vec3<i32>(i32(r)), vec3<i32>(0)));
+    let c_hi = min(c + vec3<u32>(r + 1u), vi.mc_dims);
+    let lo = vec3<f32>(c_lo) * mcs / dims;
+    let hi = min(vec3<f32>(c_hi) * mcs / dims, vec3<f32>(1.0));
     let inv = vec3<f32>(safe_inverse(ud.x), safe_inverse(ud.y), safe_inverse(ud.z));
     let a = (lo - uo) * inv;
     let b = (hi - uo) * inv;
     let m = max(a, b);
     return min(min(m.x, m.y), m.z);
+}
+
+// How far the walk may leave an empty cell whose macrocell value is sigma_cell (<= 0) in one
+// step: the Chebyshev radius of the empty cube around it (distance - 1) with the distance walk
+// (FLAG_DISTANCE_WALK), 0 (the cell alone) with the cell-by-cell walk.
+fn empty_cube_radius(sigma_cell: f32) -> u32 {
+    if (frame.flags & FLAG_DISTANCE_WALK) == 0u || sigma_cell >= 0.0 {
+        return 0u;
+    }
+    return u32(max(-sigma_cell, 1.0)) - 1u;
 }
 
 struct MarchState {
@@ -258,17 +279,21 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
         }
         if ess && w.t >= w.cell_until {
             let c = macrocell_cell(vi, w.uo + w.ud * w.t);
-            let exit = macrocell_exit(vi, c, w.uo, w.ud);
+            cells_visited += 1u;
             let sigma_cell = macrocell_sigma(vi, c);
             w.mult = 1.0;
             if sigma_cell <= 0.0 {
-                let snapped = w.anchor + floor((min(exit, w.t_end) - w.anchor) / w.dt) * w.dt;
+                // Leave the empty cell, or with the distance walk the whole empty cube around
+                // it, at the last grid point before its exit.
+                let exit_empty = macrocell_cube_exit(vi, c, empty_cube_radius(sigma_cell), w.uo, w.ud);
+                let snapped = w.anchor + floor((min(exit_empty, w.t_end) - w.anchor) / w.dt) * w.dt;
                 if snapped > w.t {
                     w.t = snapped;
                     continue;
                 }
                 w.cell_until = w.t; // exit within this step: march it and look again after
             } else {
+                let exit = macrocell_exit(vi, c, w.uo, w.ud);
                 w.cell_until = exit;
                 w.mult = step_multiplier(vi, sigma_cell, w.dt);
                 w.cell_grid_end = w.anchor + ceil((exit - w.anchor) / w.dt) * w.dt;
@@ -446,7 +471,8 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             end = min(t + dt, next_event);
         }
         if ess {
-            // Skip whole grid steps inside macrocells that are empty for every live volume.
+            // Skip whole grid steps inside macrocells (or, with the distance walk, empty cubes
+            // of them) that are empty for every live volume.
             var skip_to = INF;
             var empty = true;
             for (var i = 0u; i < n; i++) {
@@ -456,11 +482,13 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
                 let vi = volumes[ivs.iv[i].vol];
                 let p = uo[i] + ud[i] * t;
                 let c = macrocell_cell(vi, p);
-                if macrocell_occupied(vi, c) {
+                cells_visited += 1u;
+                let sigma_cell = macrocell_sigma(vi, c);
+                if sigma_cell > 0.0 {
                     empty = false;
                     break;
                 }
-                skip_to = min(skip_to, macrocell_exit(vi, c, uo[i], ud[i]));
+                skip_to = min(skip_to, macrocell_cube_exit(vi, c, empty_cube_radius(sigma_cell), uo[i], ud[i]));
             }
             if empty {
                 let target_t = min(skip_to, next_event);

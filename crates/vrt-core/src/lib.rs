@@ -33,7 +33,7 @@ pub use first_picture::{auto_representation, AutoRepresentation};
 pub use mesh::{Material, Mesh};
 pub use molecule::{Molecule, Representation};
 pub use scene::{MeshInstance, MoleculeInstance, Scene, VolumeInstance};
-pub use settings::{AoSettings, Light, RenderSettings};
+pub use settings::{AoSettings, Light, RenderSettings, SkipWalk};
 pub use transfer::{ControlPoint, Preset, TransferFunction};
 pub use volume::{PlacementOverride, Volume, VolumeFileFormat, VolumeStats, VoxelData, VoxelType};
 pub use volume_ops::Region;

@@ -104,6 +104,19 @@ impl Default for AoSettings {
     }
 }
 
+/// How empty-space skipping walks past empty macrocells (the image is the same either way; the
+/// distance walk examines fewer cells).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SkipWalk {
+    /// One empty macrocell per step.
+    Cells,
+    /// An empty cell stores its Chebyshev distance d to the nearest occupied cell; the ray
+    /// leaves the whole empty cube of (2d - 1)^3 cells around it in one step.
+    #[default]
+    Distance,
+}
+
 /// Default largest opacity of one adaptive march step (see `RenderSettings::adaptive_step`).
 pub const DEFAULT_ADAPTIVE_STEP: f32 = 0.05;
 
@@ -130,6 +143,8 @@ pub struct RenderSettings {
     pub ambient: f32,
     /// Empty-space skipping with the macrocell grid.
     pub empty_space_skipping: bool,
+    /// How the skipping walk crosses empty macrocells.
+    pub skip_walk: SkipWalk,
     /// Adaptive step (needs empty-space skipping): in a macrocell whose transfer function gives
     /// low extinction, a step spans up to 8 base steps as long as one step composites at most
     /// this opacity; dense cells keep `step_size`. 0 turns it off (every step is `step_size`).
@@ -152,6 +167,7 @@ impl Default for RenderSettings {
             background: [0.1, 0.1, 0.12, 1.0],
             ambient: 0.15,
             empty_space_skipping: true,
+            skip_walk: SkipWalk::Distance,
             adaptive_step: DEFAULT_ADAPTIVE_STEP,
             early_termination: 0.995,
         }

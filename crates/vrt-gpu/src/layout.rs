@@ -19,6 +19,12 @@ pub const FLAG_ORTHO: u32 = 128;
 pub const FLAG_VOLUME_SHADOWS: u32 = 256;
 /// Debug mode: the first isosurface hit's world normal and t instead of colour (tests).
 pub const FLAG_DEBUG_ISO: u32 = 512;
+/// Empty-space skipping leaves an empty macrocell's whole empty cube in one step (the distance
+/// walk, `SkipWalk::Distance`) instead of cell by cell.
+pub const FLAG_DISTANCE_WALK: u32 = 4096;
+/// Largest Chebyshev distance (in macrocells) to the nearest occupied cell that the distance
+/// pass stores in an empty cell (`shaders/macrocell_distance.wgsl`); farther cells store this.
+pub const MACROCELL_DISTANCE_CAP: u32 = 32;
 
 /// "No index" (no AO slot, no root).
 pub const NONE: u32 = u32::MAX;
@@ -231,6 +237,8 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("FLAG_ORTHO", FLAG_ORTHO, "orthographic camera"),
         SharedConst::u32("FLAG_VOLUME_SHADOWS", FLAG_VOLUME_SHADOWS, "shadow rays attenuated by volumes"),
         SharedConst::u32("FLAG_DEBUG_ISO", FLAG_DEBUG_ISO, "first isosurface hit's normal and t instead of colour"),
+        SharedConst::u32("FLAG_DISTANCE_WALK", FLAG_DISTANCE_WALK, "skipping leaves empty cubes of macrocells in one step"),
+        SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
         SharedConst::u32(
@@ -248,7 +256,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::passes::{ao_volume::AoJob, light_volume::ShadowJob, macrocells::MacrocellJob};
+        use $crate::passes::{ao_volume::AoJob, ceiling::CeilingJob, light_volume::ShadowJob, macrocells::MacrocellJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),
@@ -262,6 +270,7 @@ macro_rules! each_shared_struct {
             $f::<MacrocellJob>(),
             $f::<AoJob>(),
             $f::<ShadowJob>(),
+            $f::<CeilingJob>(),
         ]
     }};
 }

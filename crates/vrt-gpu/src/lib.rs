@@ -19,6 +19,7 @@ pub mod util;
 pub use context::{describe_adapter, GpuContext};
 pub use error::GpuError;
 pub use gpu_error::{DeviceHealth, ErrorScope};
+pub use passes::ceiling;
 pub use passes::trivial::run_trivial;
 pub use renderer::{AoMode, FrameInfo, Renderer, ShadowMode};
 pub use scene_gpu::{GpuWrite, PreparedScene, SceneSnapshot, SceneUpdate};

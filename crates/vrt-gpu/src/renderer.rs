@@ -358,6 +358,9 @@ impl Renderer {
         }
         if s.empty_space_skipping {
             flags |= FLAG_ESS;
+            if s.skip_walk == vrt_core::SkipWalk::Distance {
+                flags |= FLAG_DISTANCE_WALK;
+            }
         }
         if self.debug_hits {
             flags |= FLAG_DEBUG_HITS;

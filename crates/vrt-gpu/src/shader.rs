@@ -23,11 +23,14 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("ao_volume.wgsl", include_str!("../../../shaders/ao_volume.wgsl")),
     ("light_volume.wgsl", include_str!("../../../shaders/light_volume.wgsl")),
     ("macrocells.wgsl", include_str!("../../../shaders/macrocells.wgsl")),
+    ("macrocell_distance.wgsl", include_str!("../../../shaders/macrocell_distance.wgsl")),
+    ("ceiling.wgsl", include_str!("../../../shaders/ceiling.wgsl")),
     ("trivial.wgsl", include_str!("../../../shaders/trivial.wgsl")),
 ];
 
 /// Entry files (one per pass); everything else is a library file.
-pub const ENTRY_FILES: &[&str] = &["primary.wgsl", "ao_volume.wgsl", "light_volume.wgsl", "macrocells.wgsl", "trivial.wgsl"];
+pub const ENTRY_FILES: &[&str] =
+    &["primary.wgsl", "ao_volume.wgsl", "light_volume.wgsl", "macrocells.wgsl", "macrocell_distance.wgsl", "ceiling.wgsl", "trivial.wgsl"];
 
 /// Composed WGSL with a map from composed line to (file, line).
 #[derive(Clone, Debug)]

@@ -1,5 +1,6 @@
 //! Render targets: the float colour buffer (premultiplied, linear, accumulated for progressive
-//! refinement), the RGBA8 image for display, and a counter buffer for statistics.
+//! refinement), the RGBA8 image for display, and a counter buffer for statistics: [0] volume
+//! samples, [1] pixels that lost volume boxes, [2] macrocells examined by the skipping walks.
 
 use crate::util::*;
 use crate::GpuError;
@@ -84,6 +85,15 @@ impl RenderTarget {
     pub fn read_sample_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
         let b = read_buffer(device, queue, &self.stats, 16)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[0])
+    }
+
+    /// Macrocells examined by the skipping walks since the counter was last cleared, summed over
+    /// pixels: every cell lookup of `walk_next` (primary and shadow rays) and of the overlap
+    /// loop of `march_volumes`. Divided by the pixels of a frame: cells visited per ray. 0 with
+    /// skipping off. (u32: at 1080p it holds about 2000 cells per pixel per frame.)
+    pub fn read_cell_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
+        let b = read_buffer(device, queue, &self.stats, 16)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&b)[2])
     }
 
     /// Pixels (summed over frames since the counters were last cleared) whose ray met more than

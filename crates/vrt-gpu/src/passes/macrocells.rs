@@ -1,6 +1,8 @@
 //! Macrocell passes (`shaders/macrocells.wgsl`): per-cell texel ranges of each volume (once per
 //! upload) and their classification against each instance's transfer function (on every
-//! transfer-function change). Own bind group: they write buffers the scene group reads.
+//! transfer-function change), followed by the distance to the nearest occupied cell in every
+//! empty cell (`shaders/macrocell_distance.wgsl`, for the distance walk). Own bind groups: they
+//! write buffers the scene group reads.
 
 use crate::shader::Shader;
 use crate::util::*;
@@ -43,6 +45,17 @@ pub struct MacrocellPass {
     minmax: wgpu::ComputePipeline,
     classify: wgpu::ComputePipeline,
     workgroup: u32,
+    distance_layout: wgpu::BindGroupLayout,
+    /// The x, y and z passes of the distance transform.
+    distance: [wgpu::ComputePipeline; 3],
+    distance_workgroup: u32,
+}
+
+/// Workgroups of a 1D job of `count` invocations, folded past 65535 into y (the shaders unfold
+/// `gid.x + gid.y * 65535 * 64`).
+fn groups_2d(count: u32, workgroup: u32) -> (u32, u32) {
+    let groups = count.div_ceil(workgroup);
+    (groups.min(65535), groups.div_ceil(65535))
 }
 
 impl MacrocellPass {
@@ -67,10 +80,41 @@ impl MacrocellPass {
                 cache: None,
             })
         };
-        Ok(Self { minmax: mk("minmax_main"), classify: mk("classify_main"), workgroup: shader.workgroup_size("minmax_main")[0], layout })
+        let dshader = Shader::load(device, "macrocell_distance.wgsl")?;
+        let distance_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("macrocell distance"),
+            entries: &[entry_storage(0, false), entry_storage(1, false), entry_uniform(2)],
+        });
+        let dpl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("macrocell distance"),
+            bind_group_layouts: &[Some(&distance_layout)],
+            immediate_size: 0,
+        });
+        let dmk = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&dpl),
+                module: &dshader.module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Ok(Self {
+            minmax: mk("minmax_main"),
+            classify: mk("classify_main"),
+            workgroup: shader.workgroup_size("minmax_main")[0],
+            layout,
+            distance: [dmk("distance_x"), dmk("distance_y"), dmk("distance_z")],
+            distance_workgroup: dshader.workgroup_size("distance_x")[0],
+            distance_layout,
+        })
     }
 
-    /// Runs one job (`classify == false`: texel ranges; `true`: per-cell largest extinction, 0 = empty) and submits it.
+    /// Runs one job and submits it. `classify == false`: texel ranges. `true`: per cell the
+    /// largest extinction (> 0: occupied), then in every empty cell its Chebyshev distance d to
+    /// the nearest occupied cell as -d (capped at `MACROCELL_DISTANCE_CAP`), so wherever the
+    /// classification is redone (prepare, transfer-function and level edits) so is the distance.
     #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
@@ -107,10 +151,40 @@ impl MacrocellPass {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(if classify { &self.classify } else { &self.minmax });
             pass.set_bind_group(0, &bg, &[]);
-            // 2D dispatch past 65535 workgroups; the shader folds gid.y back in (64 x 65535).
-            let groups = count.div_ceil(self.workgroup);
-            pass.dispatch_workgroups(groups.min(65535), groups.div_ceil(65535), 1);
+            let (gx, gy) = groups_2d(count, self.workgroup);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        if classify {
+            self.encode_distance(device, &mut enc, cells, &uniform, count);
         }
         queue.submit([enc.finish()]);
+    }
+
+    /// The three passes of the distance transform over the job's cells (after classification,
+    /// in the same encoder; each pass sees the previous one's writes).
+    fn encode_distance(&self, device: &wgpu::Device, enc: &mut wgpu::CommandEncoder, cells: &wgpu::Buffer, job: &wgpu::Buffer, count: u32) {
+        let scratch = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("macrocell distance scratch"),
+            size: (2 * count.max(1) as u64) * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("macrocell distance"),
+            layout: &self.distance_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: cells.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: scratch.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: job.as_entire_binding() },
+            ],
+        });
+        let (gx, gy) = groups_2d(count, self.distance_workgroup);
+        for pipeline in &self.distance {
+            // One compute pass per axis: wgpu orders passes that write and read the same buffer.
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("macrocell distance"), timestamp_writes: None });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
     }
 }

@@ -1,0 +1,297 @@
+//! The texture-rate ceiling (`shaders/ceiling.wgsl`): a dense trilinear march of one volume
+//! texture along the camera rays of one frame, with no transfer function, compositing, early
+//! termination or skipping. `vrt bench --ceiling` reports every configuration's samples/s as a
+//! share of this rate, measured on the same device in the same run with the same texture format,
+//! box, camera and step.
+
+use std::time::Instant;
+
+use glam::{Mat4, Vec3};
+use vrt_core::{Camera, Volume};
+
+use crate::shader::Shader;
+use crate::timing::GpuTimer;
+use crate::util::*;
+use crate::GpuError;
+
+vrt_core::gpu_struct! {
+    /// One ceiling frame: the camera rays and the volume's box.
+    pub struct CeilingJob as "CeilingJob" {
+        /// Camera position (world).
+        pub eye: [f32; 3],
+        pub width: u32,
+        /// Half-width vector of the image plane at distance 1.
+        pub cam_u: [f32; 3],
+        pub height: u32,
+        /// Half-height vector of the image plane at distance 1.
+        pub cam_v: [f32; 3],
+        /// 1: orthographic camera.
+        pub orthographic: u32,
+        /// Unit view direction.
+        pub cam_w: [f32; 3],
+        /// March step (world).
+        pub dt: f32,
+        /// Rows of the affine map from world to the volume's unit box.
+        pub world_to_unit: [[f32; 4]; 3],
+        /// Lowest texcoord sampled (half a texel in).
+        pub clamp_lo: [f32; 3],
+        /// Most samples per ray (a guard).
+        pub max_steps: u32,
+        /// Highest texcoord sampled (half a texel in).
+        pub clamp_hi: [f32; 3],
+        pub pad: u32,
+    }
+}
+
+/// The texture formats the renderer's atlases use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CeilingFormat {
+    /// The 8-bit atlas (u8 and i8 volumes).
+    R8Unorm,
+    /// The 16-bit atlas (u16, i16 and f32 volumes, as half floats).
+    R16Float,
+}
+
+impl CeilingFormat {
+    pub fn texture_format(self) -> wgpu::TextureFormat {
+        match self {
+            CeilingFormat::R8Unorm => wgpu::TextureFormat::R8Unorm,
+            CeilingFormat::R16Float => wgpu::TextureFormat::R16Float,
+        }
+    }
+
+    /// The format of the atlas a volume is uploaded into.
+    pub fn of(v: &Volume) -> Self {
+        if vrt_core::precision::is_wide(v) {
+            CeilingFormat::R16Float
+        } else {
+            CeilingFormat::R8Unorm
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            CeilingFormat::R8Unorm => "r8unorm",
+            CeilingFormat::R16Float => "r16float",
+        }
+    }
+
+    fn texel_bytes(self) -> u32 {
+        match self {
+            CeilingFormat::R8Unorm => 1,
+            CeilingFormat::R16Float => 2,
+        }
+    }
+}
+
+/// What to march: a volume's voxels in `format` (normalised to its value range as the atlas
+/// holds them), placed in the world by `transform`, seen by `camera` at `width` x `height`, at
+/// world step `step` (the renderer's `step_size` times the instance's reference length).
+pub struct CeilingSetup<'a> {
+    pub volume: &'a Volume,
+    pub transform: Mat4,
+    pub format: CeilingFormat,
+    pub camera: &'a Camera,
+    pub width: u32,
+    pub height: u32,
+    pub step: f32,
+    /// Timed frames (after `warmup` untimed ones).
+    pub frames: u32,
+    pub warmup: u32,
+}
+
+/// A measured ceiling.
+#[derive(Clone, Debug)]
+pub struct CeilingResult {
+    pub format: CeilingFormat,
+    pub dims: [u32; 3],
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub samples_per_frame: u64,
+    /// Median GPU time of a frame (timestamps), when the device has them.
+    pub gpu_ms_median: Option<f64>,
+    pub wall_ms_median: f64,
+    /// Samples per second over the GPU time (the wall time without timestamps).
+    pub samples_per_s: f64,
+}
+
+/// The volume's voxels as `format` texels (x fastest), normalised as the atlas holds them:
+/// `(value - value_min) / value_range`, u8-rounded or f16.
+pub fn texels(v: &Volume, format: CeilingFormat) -> Vec<u8> {
+    let (lo, range) = vrt_core::precision::atlas_value_range(v);
+    let inv = 1.0 / range;
+    let mut out = Vec::with_capacity(v.voxel_count() as usize * format.texel_bytes() as usize);
+    v.data.for_each(|x| {
+        let n = if x.is_finite() { ((x - lo) * inv).clamp(0.0, 1.0) } else { 0.0 };
+        match format {
+            CeilingFormat::R8Unorm => out.push((n * 255.0).round() as u8),
+            CeilingFormat::R16Float => out.extend_from_slice(&vrt_core::precision::f32_to_f16(n).to_le_bytes()),
+        }
+    });
+    out
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Uploads the texture, runs `warmup` + `frames` frames of the dense march and returns the rate.
+pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>) -> Result<CeilingResult, GpuError> {
+    let dims = s.volume.dims;
+    let max3d = device.limits().max_texture_dimension_3d;
+    if dims.iter().any(|&d| d == 0 || d > max3d) {
+        return Err(GpuError::Limits(format!("ceiling volume {dims:?} is outside 1..={max3d} on a side for this GPU")));
+    }
+    if s.width == 0 || s.height == 0 || !(s.step.is_finite() && s.step > 0.0) {
+        return Err(GpuError::Other(format!("ceiling: resolution {}x{} and step {} must be positive", s.width, s.height, s.step)));
+    }
+    let shader = Shader::load(device, "ceiling.wgsl")?;
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ceiling"),
+        entries: &[entry_texture_3d(0), entry_sampler(1), entry_storage(2, false), entry_storage(3, false), entry_uniform(4)],
+    });
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("ceiling"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("ceiling"),
+        layout: Some(&pl),
+        module: &shader.module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let wg = shader.workgroup_size("main");
+
+    let size = wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("ceiling volume"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: s.format.texture_format(),
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let data = texels(s.volume, s.format);
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        &data,
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(dims[0] * s.format.texel_bytes()), rows_per_image: Some(dims[1]) },
+        size,
+    );
+    drop(data);
+    let view = texture.create_view(&Default::default());
+    // The renderer's sampler: trilinear, clamped.
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("ceiling"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+        ..Default::default()
+    });
+    let pixels = s.width as u64 * s.height as u64;
+    let out = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("ceiling sums"),
+        size: pixels * 4,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    if out.size() > device.limits().max_storage_buffer_binding_size {
+        return Err(GpuError::Limits(format!("ceiling: {}x{} needs a larger storage buffer than this GPU binds", s.width, s.height)));
+    }
+    let stats = storage_buffer(device, "ceiling stats", &[0u32; 4]);
+
+    let b = s.camera.basis(s.width as f32 / s.height as f32);
+    let w2u = (s.transform * s.volume.unit_to_world()).inverse();
+    let row = |i: usize| [w2u.row(i).x, w2u.row(i).y, w2u.row(i).z, w2u.row(i).w];
+    let half = Vec3::new(0.5 / dims[0] as f32, 0.5 / dims[1] as f32, 0.5 / dims[2] as f32);
+    let job = CeilingJob {
+        eye: b.eye.into(),
+        width: s.width,
+        cam_u: b.u.into(),
+        height: s.height,
+        cam_v: b.v.into(),
+        orthographic: u32::from(b.orthographic),
+        cam_w: b.w.into(),
+        dt: s.step,
+        world_to_unit: [row(0), row(1), row(2)],
+        clamp_lo: half.into(),
+        max_steps: 1 << 16,
+        clamp_hi: (Vec3::ONE - half).into(),
+        pad: 0,
+    };
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("ceiling job"),
+        size: std::mem::size_of::<CeilingJob>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    queue.write_buffer(&uniform, 0, bytemuck::bytes_of(&job));
+    let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("ceiling"),
+        layout: &layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+            wgpu::BindGroupEntry { binding: 2, resource: out.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 3, resource: stats.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 4, resource: uniform.as_entire_binding() },
+        ],
+    });
+
+    let timer = GpuTimer::new(device, queue);
+    let wait = || device.poll(wgpu::PollType::wait_indefinitely()).map(|_| ()).map_err(|e| GpuError::Other(e.to_string()));
+    let frame = |timed: bool| {
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ceiling") });
+        {
+            let t = timer.as_ref().filter(|_| timed);
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("ceiling"), timestamp_writes: t.map(|t| t.writes()) });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.dispatch_workgroups(s.width.div_ceil(wg[0]), s.height.div_ceil(wg[1]), 1);
+        }
+        if let Some(t) = timer.as_ref().filter(|_| timed) {
+            t.resolve(&mut enc);
+        }
+        queue.submit([enc.finish()]);
+    };
+    for _ in 0..s.warmup {
+        frame(false);
+    }
+    wait()?;
+    // Samples of one frame, counted on the GPU.
+    queue.write_buffer(&stats, 0, &[0u8; 16]);
+    frame(false);
+    let counted = read_buffer(device, queue, &stats, 16)?;
+    let samples = bytemuck::cast_slice::<u8, u32>(&counted)[0] as u64;
+    let frames = s.frames.max(1);
+    let (mut wall, mut gpu) = (Vec::new(), Vec::new());
+    for _ in 0..frames {
+        let t = Instant::now();
+        frame(true);
+        wait()?;
+        wall.push(t.elapsed().as_secs_f64() * 1e3);
+        if let Some(t) = &timer {
+            gpu.push(t.read_ms(device, queue)?);
+        }
+    }
+    let wall_ms = median(&mut wall);
+    let gpu_ms = if gpu.is_empty() { None } else { Some(median(&mut gpu)) };
+    let ms = gpu_ms.unwrap_or(wall_ms).max(1e-6);
+    Ok(CeilingResult {
+        format: s.format,
+        dims,
+        width: s.width,
+        height: s.height,
+        frames,
+        samples_per_frame: samples,
+        gpu_ms_median: gpu_ms,
+        wall_ms_median: wall_ms,
+        samples_per_s: samples as f64 / (ms * 1e-3),
+    })
+}
