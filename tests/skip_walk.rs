@@ -163,16 +163,16 @@ fn gpu_distance_transform_matches_brute_force() {
         let occupied: Vec<[usize; 3]> = (0..n).filter(|&i| v[i] > 0.0).map(|i| [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])]).collect();
         let cap = vrt::gpu::layout::MACROCELL_DISTANCE_CAP as usize;
         let mut wrong = 0;
-        for i in 0..n {
-            if v[i] > 0.0 {
+        for (i, &value) in v.iter().enumerate() {
+            if value > 0.0 {
                 continue;
             }
             let c = [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])];
             let brute = occupied.iter().map(|o| (0..3).map(|k| o[k].abs_diff(c[k])).max().unwrap()).min().unwrap_or(cap).min(cap);
-            if v[i] != -(brute as f32) {
+            if value != -(brute as f32) {
                 wrong += 1;
                 if wrong < 5 {
-                    eprintln!("{what}: cell {c:?} holds {} , brute force {brute}", v[i]);
+                    eprintln!("{what}: cell {c:?} holds {value}, brute force {brute}");
                 }
             }
         }

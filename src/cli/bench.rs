@@ -1,6 +1,9 @@
 //! `vrt bench`: the headless benchmark. Named standard scenes × effect settings; per
 //! configuration a warm-up, then many frames timed with GPU timestamps (where the adapter has
-//! them) and wall clock; median and p95, fps, rays/s, volume samples/s and GPU memory.
+//! them) and wall clock; median and p95, fps, rays/s, volume samples/s, macrocells visited per
+//! ray and GPU memory. With `--ceiling`, also the texture-rate ceiling of each atlas format (a
+//! dense trilinear march of the big synthetic volume with no compositing, `vrt_gpu::ceiling`),
+//! and every row's samples/s as a share of the ceiling of its volumes' format.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -44,12 +47,29 @@ pub struct BenchArgs {
     /// Edge of the synthetic large volume (default 512).
     #[arg(long, default_value_t = 512)]
     pub big: u32,
+    /// Also measure the texture-rate ceiling (a dense trilinear march of the big volume's box
+    /// with no compositing, R8Unorm and R16Float) and report every row's samples/s as a share
+    /// of it.
+    #[arg(long)]
+    pub ceiling: bool,
+    /// Empty-space skipping walk of every configuration: distance (leave empty cubes of
+    /// macrocells in one step, the default) or cells (one macrocell per step). The
+    /// `*_cellwalk` row always uses cells.
+    #[arg(long, value_enum, default_value_t = SkipWalkArg::Distance)]
+    pub skip_walk: SkipWalkArg,
     #[command(flatten)]
     pub effects: EffectArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
     #[command(flatten)]
     pub raw: RawArgs,
+}
+
+/// `--skip-walk`: [`vrt_core::SkipWalk`] on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SkipWalkArg {
+    Distance,
+    Cells,
 }
 
 #[derive(Serialize, Debug, Clone)]
@@ -67,6 +87,15 @@ pub struct BenchResult {
     pub rays_per_s: f64,
     pub samples_per_frame: u64,
     pub samples_per_s: f64,
+    /// Macrocells examined by the skipping walks in one frame (primary and shadow rays), and
+    /// per pixel.
+    pub cells_per_frame: u64,
+    pub cells_per_ray: f64,
+    /// Texture format of the row's volumes (`r8unorm`, `r16float`; none without volumes or with
+    /// both kinds).
+    pub texture_format: Option<String>,
+    /// samples_per_s over the ceiling of that format measured in this run (`--ceiling`).
+    pub ceiling_share: Option<f64>,
     pub gpu_mib: f64,
     pub volume_mib: f64,
     pub voxel_mib: f64,
@@ -85,7 +114,24 @@ struct Report {
     adapter: String,
     driver: String,
     timestamps: bool,
+    /// The texture-rate ceilings (`--ceiling`; empty without).
+    ceiling: Vec<CeilingRow>,
     results: Vec<BenchResult>,
+}
+
+/// One measured ceiling (`vrt_gpu::ceiling::measure`).
+#[derive(Serialize, Debug, Clone)]
+pub struct CeilingRow {
+    pub format: String,
+    pub dims: [u32; 3],
+    pub width: u32,
+    pub height: u32,
+    pub step_voxels: f32,
+    pub frames: u32,
+    pub samples_per_frame: u64,
+    pub gpu_ms_median: Option<f64>,
+    pub wall_ms_median: f64,
+    pub samples_per_s: f64,
 }
 
 struct Config {
@@ -178,6 +224,7 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         (false, "none", true, false, "volume_haze_fixedstep"),
         (false, "none", false, false, "volume_noskip"),
         (false, "none", true, true, "volume_noterm"),
+        (false, "none", true, true, "volume_cellwalk"),
         (false, "all", true, true, "volume_ao"),
         (true, "all_but_ao", true, true, "volume_mesh"),
         (true, "all", true, true, "volume_mesh_ao"),
@@ -196,6 +243,10 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         if label.contains("haze") {
             s.volume_instances[0].transfer = haze_transfer();
+        }
+        if label.ends_with("cellwalk") {
+            // The cell-by-cell skipping walk, compared with big{n}_volume's distance walk.
+            s.settings.skip_walk = vrt_core::SkipWalk::Cells;
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
@@ -263,7 +314,7 @@ pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
 
 fn settings_label(s: &RenderSettings) -> String {
     format!(
-        "step {} (adaptive {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {}",
+        "step {} (adaptive {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {} ({:?} walk)",
         s.step_size,
         s.adaptive_step,
         s.shadows as u8,
@@ -272,8 +323,47 @@ fn settings_label(s: &RenderSettings) -> String {
         s.ao.enabled as u8,
         s.ao.directions,
         s.ao.steps,
-        s.empty_space_skipping as u8
+        s.empty_space_skipping as u8,
+        s.skip_walk
     )
+}
+
+/// The texture format of a scene's visible volumes, when they share one.
+fn scene_format(scene: &Scene) -> Option<vrt_gpu::ceiling::CeilingFormat> {
+    let mut formats = scene.volume_instances.iter().filter(|i| i.visible).map(|i| vrt_gpu::ceiling::CeilingFormat::of(&scene.volumes[i.volume]));
+    let first = formats.next()?;
+    formats.all(|f| f == first).then_some(first)
+}
+
+/// The ceilings of both atlas formats: the big synthetic volume's box, camera, resolution and
+/// step, marched densely (`vrt_gpu::ceiling`).
+fn measure_ceilings(ctx: &vrt_gpu::GpuContext, a: &BenchArgs, frames: u32, warmup: u32) -> Result<Vec<CeilingRow>> {
+    let n = if a.quick { 32 } else { a.big };
+    let (w, h) = if a.quick { (64, 48) } else { (1920, 1080) };
+    let mut s = big_scene(n, false, a.quick);
+    a.effects.apply(&mut s.settings)?;
+    let inst = &s.volume_instances[0];
+    let v = &s.volumes[inst.volume];
+    let step = s.settings.step_size * vrt_gpu::scene_gpu::reference_length(v, &inst.transform);
+    let mut out = Vec::new();
+    for format in [vrt_gpu::ceiling::CeilingFormat::R8Unorm, vrt_gpu::ceiling::CeilingFormat::R16Float] {
+        let setup =
+            vrt_gpu::ceiling::CeilingSetup { volume: v, transform: inst.transform, format, camera: &s.camera, width: w, height: h, step, frames, warmup };
+        let r = vrt_gpu::ceiling::measure(&ctx.device, &ctx.queue, &setup)?;
+        out.push(CeilingRow {
+            format: format.name().into(),
+            dims: r.dims,
+            width: r.width,
+            height: r.height,
+            step_voxels: s.settings.step_size,
+            frames: r.frames,
+            samples_per_frame: r.samples_per_frame,
+            gpu_ms_median: r.gpu_ms_median,
+            wall_ms_median: r.wall_ms_median,
+            samples_per_s: r.samples_per_s,
+        });
+    }
+    Ok(out)
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
@@ -287,6 +377,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
         m => anyhow::bail!("--ao-mode {m:?}: expected precomputed, progressive or full"),
     };
     let (frames, warmup) = if a.quick { (2, 1) } else { (a.frames.max(1), a.warmup) };
+    let skip_walk = match a.skip_walk {
+        SkipWalkArg::Distance => vrt_core::SkipWalk::Distance,
+        SkipWalkArg::Cells => vrt_core::SkipWalk::Cells,
+    };
     let mut configs = if a.volume.is_empty() && a.mesh.is_empty() {
         standard_configs(&a)
     } else {
@@ -325,7 +419,17 @@ pub fn run(a: BenchArgs) -> Result<()> {
             }
         }
     }
+    // The ceilings after the clocks are up, before the configurations that are shares of them.
+    let ceiling = if a.ceiling { measure_ceilings(&ctx, &a, frames, warmup)? } else { Vec::new() };
+    if !a.json {
+        for c in &ceiling {
+            eprintln!("ceiling {} {:?} at {}x{}: {:.2} G samples/s", c.format, c.dims, c.width, c.height, c.samples_per_s / 1e9);
+        }
+    }
     for mut c in configs {
+        if !c.name.contains("_cellwalk_") {
+            c.scene.settings.skip_walk = skip_walk;
+        }
         a.effects.apply(&mut c.scene.settings)?;
         if c.name.contains("shadow_rays") {
             // The shadow-ray reference runs at a quarter of the pixels of the size asked for.
@@ -360,6 +464,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         target.clear_stats(&ctx.queue);
         renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
         let samples = target.read_sample_count(&ctx.device, &ctx.queue)? as u64;
+        let cells = target.read_cell_count(&ctx.device, &ctx.queue)? as u64;
+        let format = scene_format(&c.scene);
         renderer.timing = renderer.has_timestamps();
         let mut wall = Vec::new();
         let mut gpu = Vec::new();
@@ -395,6 +501,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
             rays_per_s: (s.width as f64 * s.height as f64) / (t_ms * 1e-3),
             samples_per_frame: samples,
             samples_per_s: samples as f64 / (t_ms * 1e-3),
+            cells_per_frame: cells,
+            cells_per_ray: cells as f64 / (s.width as f64 * s.height as f64),
+            texture_format: format.map(|f| f.name().to_string()),
+            ceiling_share: format
+                .and_then(|f| ceiling.iter().find(|c| c.format == f.name()))
+                .map(|c| samples as f64 / (t_ms * 1e-3) / c.samples_per_s)
+                .filter(|_| samples > 0),
             gpu_mib: (prepared.memory.gpu_bytes + target.gpu_bytes()) as f64 / (1 << 20) as f64,
             volume_mib: prepared.memory.atlas_bytes as f64 / (1 << 20) as f64,
             voxel_mib: prepared.memory.voxel_bytes as f64 / (1 << 20) as f64,
@@ -425,17 +538,39 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
         results.push(r);
     }
-    let report = Report { adapter: info.name.clone(), driver: format!("{} {}", info.driver, info.driver_info), timestamps: renderer.has_timestamps(), results };
+    let report =
+        Report { adapter: info.name.clone(), driver: format!("{} {}", info.driver, info.driver_info), timestamps: renderer.has_timestamps(), ceiling, results };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("adapter: {} ({:?}), driver {}; GPU timestamps: {}\n", report.adapter, info.backend, report.driver, report.timestamps);
-        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | samples/frame | GPU MiB | volume MiB (voxels) | triangles | atoms | AO build ms | light build ms |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "n/a".into());
+        if !report.ceiling.is_empty() {
+            println!("| ceiling (dense trilinear march, no compositing) | resolution | volume | step (voxels) | GPU ms median | wall ms median | samples/frame | Gsamples/s |");
+            println!("|---|---|---|---|---|---|---|---|");
+            for c in &report.ceiling {
+                println!(
+                    "| ceiling_{} | {}x{} | {}x{}x{} | {} | {} | {:.3} | {} | {:.2} |",
+                    c.format,
+                    c.width,
+                    c.height,
+                    c.dims[0],
+                    c.dims[1],
+                    c.dims[2],
+                    c.step_voxels,
+                    f(c.gpu_ms_median),
+                    c.wall_ms_median,
+                    c.samples_per_frame,
+                    c.samples_per_s / 1e9
+                );
+            }
+            println!();
+        }
+        println!("| configuration | resolution | GPU ms median | GPU ms p95 | wall ms median | wall ms p95 | fps | Mrays/s | Gsamples/s | % of ceiling | cells/ray | samples/frame | GPU MiB | volume MiB (voxels) | triangles | atoms | AO build ms | light build ms |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &report.results {
             println!(
-                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} | {} | {} |",
+                "| {} | {}x{} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.2} | {} | {:.2} | {} | {:.1} | {:.1} ({:.1}) | {} | {} | {} | {} |",
                 r.name,
                 r.width,
                 r.height,
@@ -446,6 +581,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 r.fps,
                 r.rays_per_s / 1e6,
                 r.samples_per_s / 1e9,
+                r.ceiling_share.map(|x| format!("{:.1} ({})", 100.0 * x, r.texture_format.as_deref().unwrap_or(""))).unwrap_or_default(),
+                r.cells_per_ray,
                 r.samples_per_frame,
                 r.gpu_mib,
                 r.volume_mib,
