@@ -23,6 +23,12 @@ pub const FLAG_DEBUG_ISO: u32 = 512;
 pub const ATLAS_WIDE: u32 = 1;
 /// `VolumeInfo.atlas16` bits: the volume is bricked (the brick pool of its precision, through `pages`).
 pub const ATLAS_BRICKED: u32 = 2;
+/// Empty-space skipping leaves an empty macrocell's whole empty cube in one step (the distance
+/// walk, `SkipWalk::Distance`) instead of cell by cell.
+pub const FLAG_DISTANCE_WALK: u32 = 4096;
+/// Largest Chebyshev distance (in macrocells) to the nearest occupied cell that the distance
+/// pass stores in an empty cell (`shaders/macrocell_distance.wgsl`); farther cells store this.
+pub const MACROCELL_DISTANCE_CAP: u32 = 32;
 
 /// "No index" (no AO slot, no root).
 pub const NONE: u32 = u32::MAX;
@@ -251,6 +257,8 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("ATLAS_WIDE", ATLAS_WIDE, "VolumeInfo.atlas16: the 16-bit texture (R16Float)"),
         SharedConst::u32("ATLAS_BRICKED", ATLAS_BRICKED, "VolumeInfo.atlas16: bricked, in the brick pool through `pages`"),
         SharedConst::u32("PAGE_CONSTANT", crate::bricks::PAGE_CONSTANT, "pages: a brick not resident; the low 16 bits are its f16 texel value"),
+        SharedConst::u32("FLAG_DISTANCE_WALK", FLAG_DISTANCE_WALK, "skipping leaves empty cubes of macrocells in one step"),
+        SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
         SharedConst::u32(
@@ -268,7 +276,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::passes::{ao_volume::AoJob, light_volume::ShadowJob, macrocells::MacrocellJob};
+        use $crate::passes::{ao_volume::AoJob, ceiling::CeilingJob, light_volume::ShadowJob, macrocells::MacrocellJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),
@@ -282,6 +290,7 @@ macro_rules! each_shared_struct {
             $f::<MacrocellJob>(),
             $f::<AoJob>(),
             $f::<ShadowJob>(),
+            $f::<CeilingJob>(),
         ]
     }};
 }
