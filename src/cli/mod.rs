@@ -20,7 +20,7 @@ pub enum Command {
     /// Render a scene file, volumes and meshes, or the built-in default scene, to a PNG.
     Render(Box<render::RenderArgs>),
     /// Benchmark standard scenes (or given files) and print a table (or JSON).
-    Bench(bench::BenchArgs),
+    Bench(Box<bench::BenchArgs>),
     /// Print what a volume or mesh file holds; with no file (or --gpu), the GPU adapter.
     Info(InfoArgs),
 }
@@ -176,7 +176,7 @@ pub fn open_gpu(args: &GpuArgs) -> Result<vrt_gpu::GpuContext> {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(a) => render::run(*a),
-        Command::Bench(a) => bench::run(a),
+        Command::Bench(a) => bench::run(*a),
         Command::Info(a) => info(a),
     }
 }

@@ -61,7 +61,7 @@ impl Default for StorageOptions {
 
 impl StorageOptions {
     pub fn validate(&self) -> Result<(), String> {
-        if self.brick_size < 8 || self.brick_size % 8 != 0 || self.brick_size > 512 {
+        if self.brick_size < 8 || !self.brick_size.is_multiple_of(8) || self.brick_size > 512 {
             return Err(format!("brick size {} must be a multiple of 8 between 8 and 512", self.brick_size));
         }
         if self.max_texture_3d.is_some_and(|m| m < self.brick_size + 1) {
