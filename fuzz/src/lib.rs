@@ -21,7 +21,7 @@ pub fn scratch_file(ext: &str, data: &[u8]) -> PathBuf {
 /// consistent and that an error names the file.
 pub fn volume(ext: &str, data: &[u8], raw: Option<vrt_core::io::RawSpec>) {
     let p = scratch_file(ext, data);
-    let opts = vrt_core::io::LoadOptions { max_bytes: FUZZ_MAX_BYTES, raw, cube_units: None };
+    let opts = vrt_core::io::LoadOptions { max_bytes: FUZZ_MAX_BYTES, raw, cube_units: None, ..Default::default() };
     match vrt_core::io::load_volume_with(&p, &opts) {
         Ok(v) => {
             assert_eq!(v.data.len() as u64, v.voxel_count());

@@ -202,7 +202,7 @@ fn info(a: InfoArgs) -> Result<()> {
         let text = if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
             vrt_core::info::describe_file(f)?
         } else {
-            let v = vrt_core::io::load_volume_with(f, &opts)?;
+            let v = vrt_core::io::load_volume_with(f, &with_progress(&opts, f))?;
             vrt_core::info::describe_volume(&v)
         };
         println!("{text}");
@@ -274,4 +274,36 @@ fn gpu_plan(f: &std::path::Path, a: &InfoArgs) -> Result<String> {
         );
     }
     Ok(out)
+}
+
+/// `opts` with a progress bar on stderr for reading `f`'s voxels, shown once a load has taken a
+/// second (and only when stderr is a terminal).
+pub fn with_progress(opts: &vrt_core::io::LoadOptions, f: &std::path::Path) -> vrt_core::io::LoadOptions {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return opts.clone();
+    }
+    let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let start = std::time::Instant::now();
+    let bar: std::sync::Mutex<Option<indicatif::ProgressBar>> = std::sync::Mutex::new(None);
+    let progress = vrt_core::io::Progress::new(move |done, total| {
+        let mut b = bar.lock().unwrap_or_else(|e| e.into_inner());
+        if b.is_none() && start.elapsed().as_secs_f64() > 1.0 && done < total {
+            let p = indicatif::ProgressBar::new(total);
+            p.set_style(
+                indicatif::ProgressStyle::with_template("reading {msg} [{bar:40}] {bytes}/{total_bytes} ({bytes_per_sec}, {eta})")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            p.set_message(name.clone());
+            *b = Some(p);
+        }
+        if let Some(p) = b.as_ref() {
+            p.set_position(done);
+            if done >= total {
+                p.finish_and_clear();
+            }
+        }
+    });
+    vrt_core::io::LoadOptions { progress, ..opts.clone() }
 }

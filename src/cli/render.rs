@@ -462,7 +462,7 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             let m = vrt_core::io::load_mesh(f)?;
             scene.add_mesh(m, glam::Mat4::IDENTITY);
         } else {
-            let v = vrt_core::io::load_volume_with(f, &opts)?;
+            let v = vrt_core::io::load_volume_with(f, &super::with_progress(&opts, f))?;
             // The first picture: one rule for the CLI, the viewer and the library.
             let auto = vrt_core::auto_representation(&v);
             eprintln!("{}: {}", f.display(), auto.reason);

@@ -25,7 +25,7 @@ fn scratch(target: &str, ext: &str, data: &[u8]) -> PathBuf {
 
 fn volume(target: &str, ext: &str, data: &[u8], raw: Option<RawSpec>) {
     let p = scratch(target, ext, data);
-    let opts = LoadOptions { max_bytes: MAX_BYTES, raw, cube_units: None };
+    let opts = LoadOptions { max_bytes: MAX_BYTES, raw, cube_units: None, ..Default::default() };
     match vrt_core::io::load_volume_with(&p, &opts) {
         Ok(v) => {
             assert_eq!(v.data.len() as u64, v.voxel_count());

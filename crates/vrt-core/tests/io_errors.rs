@@ -233,7 +233,7 @@ fn mrc_nan_and_inf_values() {
 #[test]
 fn fuzz_real_files() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(2024);
-    let opts = LoadOptions { max_bytes: 64 << 20, raw: Some(RawSpec::new([32, 32, 32], VoxelType::U8)), cube_units: None };
+    let opts = LoadOptions { max_bytes: 64 << 20, raw: Some(RawSpec::new([32, 32, 32], VoxelType::U8)), cube_units: None, ..Default::default() };
     let files = ["EMD-3197.map", "EMD-3001.map", "h2o-elf-nstart-origin.mrc", "test.dx", "test.dx.gz", "mapskewed.dx", "BallBinary30x30x30.nrrd", "Bucky.raw"];
     for f in files {
         let src = std::fs::read(data(f)).unwrap();

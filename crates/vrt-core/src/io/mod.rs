@@ -96,11 +96,41 @@ pub struct LoadOptions {
     /// Forces the length unit of cube files, overriding both the sign convention of the axis
     /// counts and the bond-length check (see [`cube`]).
     pub cube_units: Option<Units>,
+    /// Called as binary voxel data are read (MRC/CCP4 and raw): bytes read so far, bytes in all.
+    pub progress: Progress,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        Self { max_bytes: DEFAULT_MAX_BYTES, raw: None, cube_units: None }
+        Self { max_bytes: DEFAULT_MAX_BYTES, raw: None, cube_units: None, progress: Progress::default() }
+    }
+}
+
+/// A load-progress callback (`bytes read, bytes in all`), e.g. for a progress bar.
+#[derive(Clone, Default)]
+pub struct Progress(pub Option<std::sync::Arc<dyn Fn(u64, u64) + Send + Sync>>);
+
+impl Progress {
+    pub fn new(f: impl Fn(u64, u64) + Send + Sync + 'static) -> Self {
+        Self(Some(std::sync::Arc::new(f)))
+    }
+    fn report(&self, done: u64, total: u64) {
+        if let Some(f) = &self.0 {
+            f(done, total);
+        }
+    }
+}
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() { "Progress(callback)" } else { "Progress(none)" })
+    }
+}
+
+impl PartialEq for Progress {
+    /// Callbacks do not change what is loaded: any two compare equal.
+    fn eq(&self, _: &Self) -> bool {
+        true
     }
 }
 
@@ -414,6 +444,131 @@ pub(crate) fn read_voxels(r: &mut dyn Read, n: usize, ty: FileType, big_endian: 
     })
 }
 
+/// Reads `file_dims` voxels of file type `ty` (fastest axis first) straight into the in-memory
+/// array in the axis order `map` gives (file axis i becomes grid axis `map[i]`), converting each
+/// value as it is read: the only full-size allocation is the result (peak memory the voxel array
+/// plus one 8 MiB read buffer when `exact`: the size is known to be there; see [`stream`]), and
+/// `progress` hears of every buffer.
+/// Errors are short reads: `Truncated` with the byte counts.
+pub(crate) fn read_voxels_mapped(
+    r: &mut dyn Read,
+    ty: FileType,
+    big_endian: bool,
+    file_dims: [usize; 3],
+    map: [usize; 3],
+    exact: bool,
+    progress: &Progress,
+) -> Result<VoxelData, LoadErrorKind> {
+    let n = file_dims[0] * file_dims[1] * file_dims[2];
+    let need = n as u64 * ty.size();
+    let trunc = |(got, e): (u64, std::io::Error)| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => LoadErrorKind::Truncated(format!("expected {need} bytes of voxel data ({n} x {}), found only {got}", ty.name())),
+        std::io::ErrorKind::InvalidData => LoadErrorKind::BadData(format!("{e} (after {got} of {need} voxel bytes)")),
+        _ => LoadErrorKind::Io(e),
+    };
+    let be = big_endian;
+    let b2 = move |b: &[u8]| if be { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) };
+    let b4 = move |b: &[u8]| {
+        let a = [b[0], b[1], b[2], b[3]];
+        if be {
+            u32::from_be_bytes(a)
+        } else {
+            u32::from_le_bytes(a)
+        }
+    };
+    let b8 = move |b: &[u8]| {
+        let a = [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
+        if be {
+            u64::from_be_bytes(a)
+        } else {
+            u64::from_le_bytes(a)
+        }
+    };
+    let go = |esize: usize| StreamSpec { esize, file_dims, map, need, exact };
+    Ok(match ty {
+        FileType::U8 => VoxelData::U8(stream(r, go(1), |b| b[0], progress).map_err(trunc)?),
+        FileType::I8 => VoxelData::I8(stream(r, go(1), |b| b[0] as i8, progress).map_err(trunc)?),
+        FileType::U16 => VoxelData::U16(stream(r, go(2), b2, progress).map_err(trunc)?),
+        FileType::I16 => VoxelData::I16(stream(r, go(2), move |b| b2(b) as i16, progress).map_err(trunc)?),
+        FileType::F16 => VoxelData::F32(stream(r, go(2), move |b| f16_to_f32(b2(b)), progress).map_err(trunc)?),
+        FileType::F32 => VoxelData::F32(stream(r, go(4), move |b| f32::from_bits(b4(b)), progress).map_err(trunc)?),
+        FileType::I32 => VoxelData::F32(stream(r, go(4), move |b| b4(b) as i32 as f32, progress).map_err(trunc)?),
+        FileType::U32 => VoxelData::F32(stream(r, go(4), move |b| b4(b) as f32, progress).map_err(trunc)?),
+        FileType::I64 => VoxelData::F32(stream(r, go(8), move |b| b8(b) as i64 as f32, progress).map_err(trunc)?),
+        FileType::U64 => VoxelData::F32(stream(r, go(8), move |b| b8(b) as f32, progress).map_err(trunc)?),
+        FileType::F64 => VoxelData::F32(stream(r, go(8), move |b| f64::from_bits(b8(b)) as f32, progress).map_err(trunc)?),
+    })
+}
+
+struct StreamSpec {
+    esize: usize,
+    file_dims: [usize; 3],
+    map: [usize; 3],
+    need: u64,
+    exact: bool,
+}
+
+/// The reading loop of [`read_voxels_mapped`] for one element type.
+fn stream<T: Copy + Default>(r: &mut dyn Read, spec: StreamSpec, conv: impl Fn(&[u8]) -> T, progress: &Progress) -> Result<Vec<T>, (u64, std::io::Error)> {
+    const BUF: usize = 8 << 20;
+    let StreamSpec { esize, file_dims, map, need, exact } = spec;
+    let n = file_dims[0] * file_dims[1] * file_dims[2];
+    let mut d = [0usize; 3];
+    for i in 0..3 {
+        d[map[i]] = file_dims[i];
+    }
+    let axis_stride = [1, d[0], d[0] * d[1]];
+    let st = [axis_stride[map[0]], axis_stride[map[1]], axis_stride[map[2]]];
+    let identity = map == [0, 1, 2];
+    // The array is allocated whole when the size is known to be there (`exact`: an uncompressed
+    // file whose length was checked) or the axes are permuted (writes land anywhere); else it
+    // grows with the data read, so a compressed stream whose header lies about its size costs no
+    // more than the data really present.
+    let mut out: Vec<T> = if exact || !identity { vec![T::default(); n] } else { Vec::new() };
+    let mut buf = vec![0u8; ((BUF / esize).max(1) * esize).min(n * esize)];
+    let (mut k, mut a, mut b, mut c) = (0usize, 0usize, 0usize, 0usize);
+    let mut done = 0u64;
+    while k < n {
+        let want = ((n - k) * esize).min(buf.len());
+        let mut got = 0;
+        while got < want {
+            match r.read(&mut buf[got..want]) {
+                Ok(0) => return Err((done + got as u64, std::io::Error::from(std::io::ErrorKind::UnexpectedEof))),
+                Ok(m) => got += m,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err((done + got as u64, e)),
+            }
+        }
+        let chunk = &buf[..want];
+        if identity && out.len() < n {
+            out.extend(chunk.chunks_exact(esize).map(&conv));
+            k += want / esize;
+        } else if identity {
+            for (o, e) in out[k..k + want / esize].iter_mut().zip(chunk.chunks_exact(esize)) {
+                *o = conv(e);
+            }
+            k += want / esize;
+        } else {
+            for e in chunk.chunks_exact(esize) {
+                out[a * st[0] + b * st[1] + c * st[2]] = conv(e);
+                k += 1;
+                a += 1;
+                if a == file_dims[0] {
+                    a = 0;
+                    b += 1;
+                    if b == file_dims[1] {
+                        b = 0;
+                        c += 1;
+                    }
+                }
+            }
+        }
+        done += want as u64;
+        progress.report(done, need);
+    }
+    Ok(out)
+}
+
 /// Whether the reader has at least one more byte.
 pub(crate) fn has_more(r: &mut dyn Read) -> Result<bool, LoadErrorKind> {
     let mut b = [0u8; 1];
@@ -463,20 +618,6 @@ pub(crate) fn permute<T: Copy>(src: &[T], file_dims: [usize; 3], map: [usize; 3]
         }
     }
     out
-}
-
-/// [`permute`] on any [`VoxelData`].
-pub(crate) fn permute_data(data: VoxelData, file_dims: [usize; 3], map: [usize; 3]) -> VoxelData {
-    if map == [0, 1, 2] {
-        return data;
-    }
-    match data {
-        VoxelData::U8(v) => VoxelData::U8(permute(&v, file_dims, map)),
-        VoxelData::I8(v) => VoxelData::I8(permute(&v, file_dims, map)),
-        VoxelData::U16(v) => VoxelData::U16(permute(&v, file_dims, map)),
-        VoxelData::I16(v) => VoxelData::I16(permute(&v, file_dims, map)),
-        VoxelData::F32(v) => VoxelData::F32(permute(&v, file_dims, map)),
-    }
 }
 
 /// How many of its smallest voxel steps a grid may lie from the world origin. f32 coordinates

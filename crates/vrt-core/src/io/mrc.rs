@@ -22,8 +22,8 @@ use std::path::Path;
 
 use glam::{DMat3, DVec3, Mat3, Vec3};
 
-use super::{checked_voxel_count, compress, finish, has_more, permute_data, read_voxels, skip_bytes, FileType, LoadOptions};
-use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
+use super::{checked_voxel_count, compress, finish, has_more, read_voxels_mapped, skip_bytes, FileType, LoadOptions};
+use crate::{LoadError, LoadErrorKind, Volume};
 
 /// Size of the fixed MRC header.
 pub const HEADER_BYTES: usize = 1024;
@@ -286,7 +286,10 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     if ext > 0 {
         notes.push(format!("{ext}-byte extended header skipped"));
     }
-    let data = read_voxels(&mut inp.reader, n, ty, h.big_endian)?;
+    let file_dims = [h.n[0] as usize, h.n[1] as usize, h.n[2] as usize];
+    // Read straight into the grid's axis order (MAPC/MAPR/MAPS), no second full-size copy.
+    let data = read_voxels_mapped(&mut inp.reader, ty, h.big_endian, file_dims, map, !inp.compressed, &opts.progress)?;
+    debug_assert_eq!(data.len(), n);
     if inp.compressed
         && has_more(&mut inp.reader).map_err(|e| match e {
             LoadErrorKind::Io(e) => compress::map_read_error(e),
@@ -298,8 +301,6 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
             h.n[0], h.n[1], h.n[2], h.mode
         )));
     }
-    let file_dims = [h.n[0] as usize, h.n[1] as usize, h.n[2] as usize];
-    let data: VoxelData = permute_data(data, file_dims, map);
     let mut dims = [0u32; 3];
     let mut nstart = [0f64; 3];
     for i in 0..3 {

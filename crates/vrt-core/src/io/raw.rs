@@ -7,7 +7,7 @@ use std::path::Path;
 
 use glam::{Mat3, Vec3};
 
-use super::{checked_voxel_count, compress, finish, has_more, read_voxels, skip_bytes, FileType, LoadOptions, RawSpec};
+use super::{checked_voxel_count, compress, finish, has_more, skip_bytes, FileType, LoadOptions, RawSpec};
 use crate::{LoadError, LoadErrorKind, Volume};
 
 /// Loads a raw volume with the given layout.
@@ -43,7 +43,15 @@ fn read(path: &Path, spec: &RawSpec, opts: &LoadOptions) -> Result<Volume, LoadE
         }
     }
     skip_bytes(&mut inp.reader, spec.header_bytes, "raw header")?;
-    let data = read_voxels(&mut inp.reader, n, ty, spec.big_endian)?;
+    let data = super::read_voxels_mapped(
+        &mut inp.reader,
+        ty,
+        spec.big_endian,
+        [spec.dims[0] as usize, spec.dims[1] as usize, spec.dims[2] as usize],
+        [0, 1, 2],
+        !inp.compressed,
+        &opts.progress,
+    )?;
     if inp.compressed && has_more(&mut inp.reader)? {
         return Err(LoadErrorKind::BadData(format!("the decompressed file is longer than the {} it should hold", describe())));
     }
