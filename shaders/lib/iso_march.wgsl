@@ -128,6 +128,9 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
     var samples = 0u;
     var prev_end = -INF;
     var above = 0u;
+    // PREINT: the value at the step's front, carried from the last step's back (taken at front_t).
+    var front = 0.0;
+    var front_t = -INF;
     loop {
         if st.acc.a >= term {
             break;
@@ -170,7 +173,17 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                 // The volume in front of the surface, [w.t, crossing).
                 let tm = 0.5 * (w.t + best.x);
                 let p = w.uo + w.ud * tm;
-                let smp = sample_volume(vi, p);
+                var smp: Sample;
+                if PREINT {
+                    if w.t != front_t {
+                        front = volume_value(vi, w.uo + w.ud * w.t);
+                        samples += 1u;
+                    }
+                    let e = preint_segment(vi, front, volume_value(vi, w.uo + w.ud * best.x));
+                    smp = Sample(e.rgb, e.a);
+                } else {
+                    smp = sample_volume(vi, p);
+                }
                 samples += 1u;
                 if smp.sigma > 0.0 {
                     var rgb = smp.rgb;
@@ -196,7 +209,20 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
         if dvr {
             let tm = 0.5 * (w.t + w.end);
             let p = w.uo + w.ud * tm;
-            let smp = sample_volume(vi, p);
+            var smp: Sample;
+            if PREINT {
+                if w.t != front_t {
+                    front = volume_value(vi, w.uo + w.ud * w.t);
+                    samples += 1u;
+                }
+                let back = volume_value(vi, w.uo + w.ud * w.end);
+                let e = preint_segment(vi, front, back);
+                smp = Sample(e.rgb, e.a);
+                front = back;
+                front_t = w.end;
+            } else {
+                smp = sample_volume(vi, p);
+            }
             samples += 1u;
             if smp.sigma > 0.0 {
                 var rgb = smp.rgb;
@@ -251,7 +277,13 @@ fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
             }
         }
         if dvr {
-            tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
+            if PREINT {
+                let sf = volume_value(vi, w.uo + w.ud * w.t);
+                let sb = volume_value(vi, w.uo + w.ud * w.end);
+                tau += preint_segment_sigma(vi, sf, sb) * (w.end - w.t);
+            } else {
+                tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
+            }
         }
         above = above_end;
         prev_end = w.end;

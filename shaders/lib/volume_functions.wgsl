@@ -7,11 +7,15 @@
 // midpoint. Clipping to a triangle's t and to box faces therefore leaves no gap and loses no
 // triangle in the last step (the thesis's Figure 4.2 artifact), and a constant box integrates to
 // exactly exp(-sigma * L). Overlapping volumes are marched together: their extinctions add and
-// their colours mix in proportion to extinction.
+// their colours mix in proportion to extinction. With PREINT (lib/preintegration.wgsl) each
+// sub-interval instead takes the values at its two ends (the back one is the next one's front,
+// so one texture read per step; the front is read again after a skip) and composites the
+// pre-integrated segment between them.
 #import "lib/bvh_functions.wgsl"
 #import "lib/random_functions.wgsl"
 #import "lib/iso_march.wgsl"
 #import "lib/volume_lighting.wgsl"
+#import "lib/preintegration.wgsl"
 
 // Pipeline-overridable: false compiles the isosurface / lit-DVR / self-shadowing march out (the renderer sets it
 // from the scene). The megakernel's registers are sized for everything it contains, so a scene
@@ -22,6 +26,10 @@ override HAS_ISO: bool = true;
 // self-shadowed or coloured, none has isosurface levels), so shading-only scenes do not carry
 // the crossing, refinement and surface-shading code.
 override HAS_ISO_LEVELS: bool = true;
+// Pipeline-overridable: true marches with pre-integrated transfer functions (the renderer sets
+// it from RenderSettings::preintegrate when the scene holds its tables); false keeps midpoint
+// samples. Passes other than the primary one (AO, light atlas) keep the default.
+override PREINT: bool = false;
 
 struct Sample {
     rgb: vec3<f32>,
@@ -300,6 +308,9 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
     let term = frame.early_termination;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
+    // PREINT: the value at the step's front, carried from the last step's back (taken at front_t).
+    var front = 0.0;
+    var front_t = -INF;
     loop {
         if st.acc.a >= term {
             break;
@@ -309,7 +320,20 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
             break;
         }
         let p = w.uo + w.ud * (0.5 * (w.t + w.end));
-        let smp = sample_volume(vi, p);
+        var smp: Sample;
+        if PREINT {
+            if w.t != front_t {
+                front = volume_value(vi, w.uo + w.ud * w.t);
+                samples += 1u;
+            }
+            let back = volume_value(vi, w.uo + w.ud * w.end);
+            let e = preint_segment(vi, front, back);
+            smp = Sample(e.rgb, e.a);
+            front = back;
+            front_t = w.end;
+        } else {
+            smp = sample_volume(vi, p);
+        }
         samples += 1u;
         if smp.sigma > 0.0 {
             let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
@@ -331,6 +355,8 @@ fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b:
     }
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var tau = 0.0;
+    var front = 0.0;
+    var front_t = -INF;
     loop {
         if tau > SHADOW_OPAQUE_DEPTH {
             break;
@@ -339,7 +365,17 @@ fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b:
         if w.t >= w.t_end {
             break;
         }
-        tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
+        if PREINT {
+            if w.t != front_t {
+                front = volume_value(vi, w.uo + w.ud * w.t);
+            }
+            let back = volume_value(vi, w.uo + w.ud * w.end);
+            tau += preint_segment_sigma(vi, front, back) * (w.end - w.t);
+            front = back;
+            front_t = w.end;
+        } else {
+            tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
+        }
         w.t = w.end;
     }
     return tau;
@@ -481,7 +517,14 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             let vidx = ivs.iv[i].vol;
             let vi = volumes[vidx];
             let p = uo[i] + ud[i] * mid;
-            let smp = sample_volume(vi, p);
+            var smp: Sample;
+            if PREINT {
+                // Both ends read every step here (the overlap loop carries no per-volume state).
+                let e = preint_segment(vi, volume_value(vi, uo[i] + ud[i] * t), volume_value(vi, uo[i] + ud[i] * end));
+                smp = Sample(e.rgb, e.a);
+            } else {
+                smp = sample_volume(vi, p);
+            }
             if smp.sigma > 0.0 {
                 // Seeds pass by value: naga 30's SPIR-V writer panics on pointers to members
                 // passed to functions (gfx-rs/wgpu#6875).

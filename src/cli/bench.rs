@@ -199,6 +199,28 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
+    // Pre-integrated transfer functions (README "Pre-integrated transfer functions"): the
+    // image at step 2 against the midpoint rule at 2 and at the 0.05 reference, fixed and
+    // adaptive step, for the speed gained at a longer step.
+    for (step, preint, adaptive, label) in [
+        (2.0, true, true, "volume_preint_step2"),
+        (2.0, true, false, "volume_preint_step2_fixedstep"),
+        (1.0, true, true, "volume_preint_step1"),
+        (0.5, true, true, "volume_preint_step05"),
+        (2.0, false, true, "volume_step2"),
+        (0.05, false, false, "volume_step005_fixedstep"),
+    ] {
+        let mut s = big_scene(n, false, a.quick);
+        s.settings.width = w;
+        s.settings.height = h;
+        effects(&mut s.settings, "none");
+        s.settings.step_size = step;
+        s.settings.preintegrate = preint;
+        if !adaptive {
+            s.settings.adaptive_step = 0.0;
+        }
+        out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
+    }
     // The synthetic with one volume option (no triangles), compared with big{n}_volume.
     let variant = |effect: &str, edit: &dyn Fn(&mut vrt_core::VolumeDisplay)| {
         let mut s = big_scene(n, false, a.quick);
@@ -263,9 +285,10 @@ pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
 
 fn settings_label(s: &RenderSettings) -> String {
     format!(
-        "step {} (adaptive {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {}",
+        "step {} (adaptive {}, preint {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {}",
         s.step_size,
         s.adaptive_step,
+        s.preintegrate as u8,
         s.shadows as u8,
         s.volume_shadows as u8,
         s.transparency as u8,
@@ -337,6 +360,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let s = c.scene.settings;
         renderer.shadow_mode = if c.name.contains("shadow_rays") { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
         let prepared = renderer.prepare(&c.scene)?;
+        if let (true, Some(why)) = (s.preintegrate, prepared.preint_unavailable()) {
+            eprintln!("warning: {}: {why}", c.name);
+        }
         let mut target = renderer.create_target(s.width, s.height)?;
         renderer.timing = false;
         let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.has_ao_volume() {

@@ -54,6 +54,11 @@ pub struct EffectArgs {
     /// (steps grow up to 8x there); 0 = off. Default 0.05. Needs skipping.
     #[arg(long, value_name = "ALPHA")]
     pub adaptive_step: Option<f32>,
+    /// Pre-integrated transfer functions on or off (each step composites the integral between
+    /// its two end values instead of a midpoint sample; README "Pre-integrated transfer
+    /// functions"). Default off.
+    #[arg(long)]
+    pub preintegrate: Option<bool>,
     /// Most translucent layers per ray.
     #[arg(long)]
     pub max_layers: Option<u32>,
@@ -105,6 +110,9 @@ impl EffectArgs {
         }
         if let Some(v) = self.adaptive_step {
             s.adaptive_step = v;
+        }
+        if let Some(v) = self.preintegrate {
+            s.preintegrate = v;
         }
         if let Some(v) = self.max_layers {
             s.max_layers = v;
@@ -531,6 +539,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
         prepared.accel.cylinders.len(),
         prepared.memory.gpu_bytes as f64 / (1 << 20) as f64
     );
+    if let (true, Some(why)) = (scene.settings.preintegrate, prepared.preint_unavailable()) {
+        eprintln!("warning: {why}");
+    }
     let (w, h) = (scene.settings.width, scene.settings.height);
     let mut target = renderer.create_target(w, h)?;
     let frames = match a.progressive {

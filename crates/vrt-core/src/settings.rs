@@ -136,6 +136,12 @@ pub struct RenderSettings {
     pub adaptive_step: f32,
     /// Stop a ray once its accumulated opacity passes this.
     pub early_termination: f32,
+    /// Pre-integrated transfer functions (Engel, Kraus, Ertl 2001): each march step composites
+    /// the emission-absorption integral between its front and back sample values (exact
+    /// opacity for a field linear over the step; colour from a table built at `step_size`)
+    /// instead of one midpoint sample. Needs the scene prepared with it on (the tables are
+    /// allocated then). README "Pre-integrated transfer functions".
+    pub preintegrate: bool,
 }
 
 impl Default for RenderSettings {
@@ -154,6 +160,7 @@ impl Default for RenderSettings {
             empty_space_skipping: true,
             adaptive_step: DEFAULT_ADAPTIVE_STEP,
             early_termination: 0.995,
+            preintegrate: false,
         }
     }
 }

@@ -248,7 +248,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::passes::{ao_volume::AoJob, light_volume::ShadowJob, macrocells::MacrocellJob};
+        use $crate::passes::{ao_volume::AoJob, light_volume::ShadowJob, macrocells::MacrocellJob, preintegration::PreintJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),
@@ -262,6 +262,7 @@ macro_rules! each_shared_struct {
             $f::<MacrocellJob>(),
             $f::<AoJob>(),
             $f::<ShadowJob>(),
+            $f::<PreintJob>(),
         ]
     }};
 }

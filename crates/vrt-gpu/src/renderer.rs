@@ -20,6 +20,7 @@ use crate::layout::*;
 use crate::passes::ao_volume::AoVolumePass;
 use crate::passes::light_volume::{light_step, LightVolumePass};
 use crate::passes::macrocells::MacrocellPass;
+use crate::passes::preintegration::PreintPass;
 use crate::passes::primary::PrimaryPass;
 use crate::scene_gpu::{reference_length, GpuWrite, PreparedScene, SceneUpdate, LUT_SIZE, MACROCELL};
 use crate::target::RenderTarget;
@@ -55,6 +56,11 @@ pub enum ShadowMode {
 pub struct FrameInfo {
     /// GPU time of the passes in milliseconds, when timestamps were requested and are available.
     pub gpu_ms: Option<f64>,
+    /// The volumes were marched with pre-integrated transfer functions (asked for by
+    /// `RenderSettings::preintegrate` and available: [`PreparedScene::preint_ready`]).
+    pub preintegrated: bool,
+    /// The tables were (re)built in this frame.
+    pub preint_built: bool,
 }
 
 pub struct Renderer {
@@ -65,6 +71,7 @@ pub struct Renderer {
     macrocells: MacrocellPass,
     ao_pass: AoVolumePass,
     light_pass: LightVolumePass,
+    preint_pass: PreintPass,
     timer: Option<GpuTimer>,
     health: DeviceHealth,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
@@ -87,7 +94,7 @@ impl Renderer {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, GpuError> {
         let health = DeviceHealth::install(device);
         health.install_error_handler(device);
-        let (scene_layout, primary, timer, macrocells, ao_pass, light_pass) = scoped(
+        let (scene_layout, primary, timer, macrocells, ao_pass, light_pass, preint_pass) = scoped(
             device,
             || "the render pipelines".to_string(),
             || -> Result<_, GpuError> {
@@ -97,7 +104,8 @@ impl Renderer {
                 let macrocells = MacrocellPass::new(device)?;
                 let ao_pass = AoVolumePass::new(device, &scene_layout)?;
                 let light_pass = LightVolumePass::new(device, &scene_layout)?;
-                Ok((scene_layout, primary, timer, macrocells, ao_pass, light_pass))
+                let preint_pass = PreintPass::new(device, &scene_layout)?;
+                Ok((scene_layout, primary, timer, macrocells, ao_pass, light_pass, preint_pass))
             },
         )??;
         Ok(Self {
@@ -115,6 +123,7 @@ impl Renderer {
             debug_iso: false,
             ao_pass,
             light_pass,
+            preint_pass,
         })
     }
 
@@ -449,9 +458,22 @@ impl Renderer {
         if !shadow_rays {
             self.encode_light_volume(scene, &frame, &mut enc, false);
         }
+        // Pre-integration, when asked for and the scene holds its tables (else the midpoint
+        // rule; `PreparedScene::preint_unavailable` says why): the tables are built for the
+        // frame's step when a LUT or the step changed since they were.
+        let preint = settings.preintegrate && scene.preint_ready();
+        let mut preint_built = false;
+        if preint {
+            let key = (settings.step_size.to_bits(), scene.preint.generation.get());
+            if scene.preint.built.get() != Some(key) {
+                self.preint_pass.encode(&self.device, &self.queue, &mut enc, scene, settings.step_size);
+                scene.preint.built.set(Some(key));
+                preint_built = true;
+            }
+        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            self.primary.dispatch(&self.device, &mut pass, scene, outputs, [target.width, target.height], shadow_rays);
+            self.primary.dispatch(&self.device, &mut pass, scene, outputs, [target.width, target.height], shadow_rays, preint);
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);
@@ -462,7 +484,7 @@ impl Renderer {
             Some(t) => Some(t.read_ms(&self.device, &self.queue)?),
             None => None,
         };
-        Ok(FrameInfo { gpu_ms })
+        Ok(FrameInfo { gpu_ms, preintegrated: preint, preint_built })
     }
 
     /// The light pass's frame uniform: the frame's scene-wide values (what its shadow rays

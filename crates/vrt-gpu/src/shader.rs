@@ -19,15 +19,17 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/iso_shading.wgsl", include_str!("../../../shaders/lib/iso_shading.wgsl")),
     ("lib/shading_functions.wgsl", include_str!("../../../shaders/lib/shading_functions.wgsl")),
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
+    ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
     ("ao_volume.wgsl", include_str!("../../../shaders/ao_volume.wgsl")),
     ("light_volume.wgsl", include_str!("../../../shaders/light_volume.wgsl")),
     ("macrocells.wgsl", include_str!("../../../shaders/macrocells.wgsl")),
     ("trivial.wgsl", include_str!("../../../shaders/trivial.wgsl")),
+    ("preint_table.wgsl", include_str!("../../../shaders/preint_table.wgsl")),
 ];
 
 /// Entry files (one per pass); everything else is a library file.
-pub const ENTRY_FILES: &[&str] = &["primary.wgsl", "ao_volume.wgsl", "light_volume.wgsl", "macrocells.wgsl", "trivial.wgsl"];
+pub const ENTRY_FILES: &[&str] = &["primary.wgsl", "ao_volume.wgsl", "light_volume.wgsl", "macrocells.wgsl", "trivial.wgsl", "preint_table.wgsl"];
 
 /// Composed WGSL with a map from composed line to (file, line).
 #[derive(Clone, Debug)]

@@ -64,7 +64,9 @@ fn every_entry_point_compiles_to_spirv() {
         // Every specialisation the renderer may create (override constants, as wgpu resolves
         // them at pipeline creation); shaders without overrides have the one.
         let variants: Vec<Vec<(&str, f64)>> = if *entry == "primary.wgsl" {
-            (0..32u32).map(|k| vrt_gpu::passes::primary::PrimaryPass::constants(k & 1 != 0, k & 2 != 0, k & 4 != 0, k & 8 != 0, k & 16 != 0).to_vec()).collect()
+            (0..64u32)
+                .map(|k| vrt_gpu::passes::primary::PrimaryPass::constants(k & 1 != 0, k & 2 != 0, k & 4 != 0, k & 8 != 0, k & 16 != 0, k & 32 != 0).to_vec())
+                .collect()
         } else {
             vec![vec![]]
         };

@@ -2,6 +2,7 @@
 pub mod ao_volume;
 pub mod light_volume;
 pub mod macrocells;
+pub mod preintegration;
 pub mod primary;
 pub mod trivial;
 

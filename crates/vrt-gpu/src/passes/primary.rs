@@ -11,16 +11,18 @@ use crate::util::*;
 use crate::GpuError;
 
 /// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
-/// index `has_surfaces | has_volumes << 1 | has_iso << 2 | shadow_rays << 3 | iso_levels << 4`
+/// index `has_surfaces | has_volumes << 1 | has_iso << 2 | shadow_rays << 3 | iso_levels << 4 |
+/// preint << 5`
 /// (surfaces: triangles or molecule primitives; iso: some volume instance has isosurfaces, lit
 /// DVR, self-shadowing or colour by a second volume; shadow rays: self-shadowing by a shadow ray
 /// per sample, [`crate::ShadowMode::Rays`]; iso levels: some instance has isosurfaces, without
-/// which the crossing code is compiled out). Each is compiled on first use.
+/// which the crossing code is compiled out; preint: pre-integrated transfer functions,
+/// `shaders/lib/preintegration.wgsl`, instead of midpoint samples). Each is compiled on first use.
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 32],
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 64],
     pub workgroup: [u32; 3],
 }
 
@@ -41,13 +43,13 @@ impl PrimaryPass {
             immediate_size: 0,
         });
         let workgroup = shader.workgroup_size("main");
-        Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: Default::default(), workgroup })
+        Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: std::array::from_fn(|_| OnceLock::new()), workgroup })
     }
 
     /// Values of the shader's override constants for a scene with / without surfaces (triangles
     /// or molecule primitives), volumes, isosurfaces or lit / self-shadowed volumes, and per-sample
-    /// shadow rays for self-shadowing, and isosurface levels.
-    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool, shadow_rays: bool, iso_levels: bool) -> [(&'static str, f64); 5] {
+    /// shadow rays for self-shadowing, isosurface levels, and pre-integration.
+    pub fn constants(has_surfaces: bool, has_volumes: bool, has_iso: bool, shadow_rays: bool, iso_levels: bool, preint: bool) -> [(&'static str, f64); 6] {
         let f = |b: bool| f64::from(u8::from(b));
         [
             ("HAS_SURFACES", f(has_surfaces)),
@@ -55,24 +57,31 @@ impl PrimaryPass {
             ("HAS_ISO", f(has_iso)),
             ("SHADOW_RAYS", f(shadow_rays)),
             ("HAS_ISO_LEVELS", f(iso_levels)),
+            ("PREINT", f(preint)),
         ]
     }
 
-    /// The pipeline specialised for this scene (compiled on first use).
-    pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene, shadow_rays: bool) -> &wgpu::ComputePipeline {
+    /// The pipeline specialised for this scene (compiled on first use); `preint`: pre-integrated
+    /// transfer functions (the scene's tables must be built).
+    pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene, shadow_rays: bool, preint: bool) -> &wgpu::ComputePipeline {
         let tris = scene.accel.has_surfaces();
         let vols = scene.accel.volume_tlas_root != NONE;
         let iso = vols && scene.has_iso();
         let rays = iso && shadow_rays && scene.has_self_shadows();
         let levels = iso && scene.has_iso_levels();
-        let index = usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2 | usize::from(rays) << 3 | usize::from(levels) << 4;
+        let preint = vols && preint;
+        let index =
+            usize::from(tris) | usize::from(vols) << 1 | usize::from(iso) << 2 | usize::from(rays) << 3 | usize::from(levels) << 4 | usize::from(preint) << 5;
         self.pipelines[index].get_or_init(|| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),
                 layout: Some(&self.pipeline_layout),
                 module: &self.module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &Self::constants(tris, vols, iso, rays, levels), ..Default::default() },
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &Self::constants(tris, vols, iso, rays, levels, preint),
+                    ..Default::default()
+                },
                 cache: None,
             })
         })
@@ -90,7 +99,8 @@ impl PrimaryPass {
         })
     }
 
-    /// Records the frame's dispatch (`shadow_rays`: self-shadowing by per-sample shadow rays).
+    /// Records the frame's dispatch (`shadow_rays`: self-shadowing by per-sample shadow rays;
+    /// `preint`: pre-integrated transfer functions).
     pub fn dispatch(
         &self,
         device: &wgpu::Device,
@@ -99,9 +109,10 @@ impl PrimaryPass {
         outputs: &wgpu::BindGroup,
         size: [u32; 2],
         shadow_rays: bool,
+        preint: bool,
     ) {
         let [width, height] = size;
-        pass.set_pipeline(self.pipeline(device, scene, shadow_rays));
+        pass.set_pipeline(self.pipeline(device, scene, shadow_rays, preint));
         pass.set_bind_group(0, &scene.bind_group, &[]);
         pass.set_bind_group(1, outputs, &[]);
         pass.dispatch_workgroups(width.div_ceil(self.workgroup[0]), height.div_ceil(self.workgroup[1]), 1);

@@ -10,6 +10,8 @@ pub enum BindingKind {
     Storage,
     /// A filterable float 3D texture.
     Texture3d,
+    /// A filterable float 2D array texture.
+    Texture2dArray,
     /// A filtering sampler.
     Sampler,
 }
@@ -54,6 +56,18 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
     b("isos", Storage, "array<IsoLevel>", "isosurfaces of every volume instance (VolumeInfo.iso_first)"),
     b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world): the scene planes (Frame.scene_clip_count), then VolumeInfo.clip_first"),
     b("shadow_atlas", Texture3d, "texture_3d<f32>", "light atlas: transmittance towards each of the first SHADOW_LIGHTS lights (self-shadowing)"),
+    b(
+        "preint_sums",
+        Storage,
+        "array<vec4<f32>>",
+        "pre-integration: per transfer-function LUT entry (VolumeInfo.lut_first) the prefix integrals of emission (rgb) and extinction (a)",
+    ),
+    b(
+        "preint_table",
+        Texture2dArray,
+        "texture_2d_array<f32>",
+        "pre-integration: per LUT (layer lut_first / lut_size) the segment colour and opacity at the base step by (front, back) LUT coordinate",
+    ),
 ];
 
 /// Binding index of a scene binding by its WGSL name.
@@ -68,7 +82,7 @@ pub fn wgsl() -> String {
         let var = match e.kind {
             Uniform => "var<uniform>",
             Storage => "var<storage, read>",
-            Texture3d | Sampler => "var",
+            Texture3d | Texture2dArray | Sampler => "var",
         };
         let doc = if e.doc.is_empty() { String::new() } else { format!(" // {}", e.doc) };
         s.push_str(&format!("@group(0) @binding({i}) {var} {}: {};{doc}\n", e.name, e.wgsl_type));
@@ -86,6 +100,7 @@ pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
             Uniform => entry_uniform(i as u32),
             Storage => entry_storage(i as u32, true),
             Texture3d => entry_texture_3d(i as u32),
+            Texture2dArray => entry_texture_2d_array(i as u32),
             Sampler => entry_sampler(i as u32),
         })
         .collect()

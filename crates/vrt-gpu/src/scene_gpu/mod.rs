@@ -9,6 +9,7 @@
 //!   the instances coloured by a second volume), isosurface levels and clipping half-spaces;
 //! * [`MacrocellGrid`]: per-cell value ranges and their classification;
 //! * [`AoAtlas`]: the precomputed volume AO;
+//! * [`PreintTables`]: the pre-integration tables of the transfer-function LUTs;
 //! * [`LightBuffer`].
 //!
 //! [`PreparedScene`] holds them with the `@group(0)` bind group (from
@@ -599,6 +600,73 @@ fn texture_3d(device: &wgpu::Device, label: &str, size: [u32; 3], format: wgpu::
     })
 }
 
+/// Pre-integrated transfer functions ([`crate::passes::preintegration`]): per transfer-function
+/// LUT (layer `lut_first / LUT_SIZE`) its prefix sums (`sums`, one vec4 per LUT entry, the
+/// layout of the LUT buffer's transfer-function part) and its table (one layer of `texture`),
+/// allocated when the scene is prepared with `RenderSettings::preintegrate` on, and the tables
+/// built on the GPU when a frame asks for them and a LUT or the step changed since.
+pub struct PreintTables {
+    /// Rgba16Float, `TABLE_SIZE`^2 x `layers` (1 x 1 x 1 when not allocated).
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub sums: wgpu::Buffer,
+    /// Tables held (0: not allocated).
+    pub layers: u32,
+    /// Why the tables are not there although the scene asked for them.
+    pub unavailable: Option<String>,
+    /// What they were last built for: (step size bits, generation).
+    pub built: Cell<Option<(u32, u64)>>,
+    /// Bumped on every LUT rewrite.
+    pub generation: Cell<u64>,
+}
+
+impl PreintTables {
+    /// The tables of `layers` LUTs from `luts` (the LUT buffer's contents), or placeholders when
+    /// `wanted` is off or they do not fit (then `unavailable` says why).
+    fn new(device: &wgpu::Device, limits: &wgpu::Limits, wanted: bool, layers: u32, luts: &[[f32; 4]]) -> Self {
+        use crate::passes::preintegration::{prefix_sums, MAX_TABLES, TABLE_SIZE};
+        let max_layers = limits.max_texture_array_layers.min(MAX_TABLES);
+        let mut unavailable = None;
+        if wanted && layers > max_layers {
+            unavailable = Some(format!(
+                "the scene has {layers} transfer-function LUTs but at most {max_layers} pre-integration tables fit (adapter limit {} array layers, vrt's budget {MAX_TABLES}); the march keeps midpoint samples. Use fewer distinct transfer functions",
+                limits.max_texture_array_layers
+            ));
+        }
+        if wanted && TABLE_SIZE > limits.max_texture_dimension_2d {
+            unavailable = Some(format!("the {TABLE_SIZE}^2 pre-integration tables exceed this GPU's largest 2D texture ({})", limits.max_texture_dimension_2d));
+        }
+        let on = wanted && layers > 0 && unavailable.is_none();
+        let (size, layers) = if on { (TABLE_SIZE, layers) } else { (1, 0) };
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("pre-integration tables"),
+            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: layers.max(1) },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
+        let sums: Vec<[f32; 4]> = if on { luts[..(layers as usize * LUT_SIZE)].chunks(LUT_SIZE).flat_map(prefix_sums).collect() } else { Vec::new() };
+        Self {
+            texture,
+            view,
+            sums: storage_buffer(device, "pre-integration sums", &sums),
+            layers,
+            unavailable,
+            built: Cell::new(None),
+            generation: Cell::new(0),
+        }
+    }
+    /// Bytes of the tables and sums.
+    pub fn bytes(&self) -> u64 {
+        let t = crate::passes::preintegration::TABLE_SIZE as u64;
+        self.layers as u64 * (t * t * 8 + LUT_SIZE as u64 * 16)
+    }
+}
+
 /// Surfaces: the BVH, triangles, instances, molecule primitives and the materials.
 pub struct SurfaceData {
     pub nodes: wgpu::Buffer,
@@ -778,6 +846,7 @@ pub struct PreparedScene {
     pub macrocells: MacrocellGrid,
     pub ao: AoAtlas,
     pub shadow: ShadowAtlas,
+    pub preint: PreintTables,
     pub lights: LightBuffer,
     pub frame_buffer: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
@@ -884,6 +953,7 @@ impl PreparedScene {
             states.push(st);
         }
         // Colour-map LUTs after every transfer-function LUT.
+        let tf_lut_blocks = lut_len / LUT_SIZE as u32;
         for (st, vi) in states.iter_mut().zip(&scene.volume_instances) {
             if let (Some(_), Some(cb)) = (st.slot, &vi.display.color_by) {
                 if let Some(cslot) = atlas.slots[cb.volume] {
@@ -953,6 +1023,7 @@ impl PreparedScene {
         let shadow_frame = frame_uniform("light volume frame");
         let shadow_texture = texture_3d(device, "light atlas", shadow_size, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureUsages::COPY_SRC);
         let shadow_view = shadow_texture.create_view(&Default::default());
+        let preint = PreintTables::new(device, &limits, scene.settings.preintegrate, tf_lut_blocks, &luts);
         if materials.is_empty() {
             materials.push(material_gpu(&Default::default()));
         }
@@ -1042,6 +1113,8 @@ impl PreparedScene {
                     ("isos", volumes.iso_buffer.as_entire_binding()),
                     ("clips", volumes.clip_buffer.as_entire_binding()),
                     ("shadow_atlas", TextureView(&shadow_view)),
+                    ("preint_sums", preint.sums.as_entire_binding()),
+                    ("preint_table", TextureView(&preint.view)),
                 ],
             )
         };
@@ -1055,7 +1128,7 @@ impl PreparedScene {
             built: RefCell::new(None),
             generation: Cell::new(0),
         };
-        let ao_bytes = bx as u64 * by as u64 * bz as u64 + shadow.bytes();
+        let ao_bytes = bx as u64 * by as u64 * bz as u64 + shadow.bytes() + preint.bytes();
         let buffers = [
             &surfaces.nodes,
             &surfaces.triangles,
@@ -1095,6 +1168,7 @@ impl PreparedScene {
             macrocells,
             ao,
             shadow,
+            preint,
             lights,
             frame_buffer,
             bind_group,
@@ -1107,6 +1181,7 @@ impl PreparedScene {
     /// for a scene prepared without it).
     pub fn needs_prepare(&self, scene: &Scene) -> bool {
         (scene.settings.ao.enabled && !self.ao_allocated())
+            || (scene.settings.preintegrate && !self.preint_allocated())
             || scene.lights.len() > self.lights.capacity
             || !self.snapshot.matches(scene)
             || self.needs_light_grid(scene)
@@ -1114,6 +1189,20 @@ impl PreparedScene {
     /// Some uploaded instance turned self-shadowing on but has no light grid.
     fn needs_light_grid(&self, scene: &Scene) -> bool {
         scene.volume_instances.iter().zip(&self.volumes.states).any(|(vi, st)| vi.display.shadows && st.slot.is_some() && st.shadow_slot.is_none())
+    }
+    /// Whether the scene was prepared with pre-integration on (it holds its tables, or they
+    /// did not fit: asking again would not help).
+    fn preint_allocated(&self) -> bool {
+        self.preint.layers > 0 || self.preint.unavailable.is_some() || self.volumes.states.iter().all(|s| s.slot.is_none())
+    }
+    /// Whether frames can use pre-integrated transfer functions (the tables are allocated).
+    pub fn preint_ready(&self) -> bool {
+        self.preint.layers > 0
+    }
+    /// Why pre-integration is unavailable although the scene was prepared with it on (too many
+    /// LUTs for the adapter's array layers or vrt's budget).
+    pub fn preint_unavailable(&self) -> Option<&str> {
+        self.preint.unavailable.as_deref()
     }
     /// Whether the scene was prepared with AO on (it holds an AO atlas, possibly empty).
     fn ao_allocated(&self) -> bool {
@@ -1166,11 +1255,17 @@ impl PreparedScene {
         queue.write_buffer(&self.volumes.info_buffer, (k * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&info));
     }
 
-    /// Rewrites instance `k`'s LUT from its state.
+    /// Rewrites instance `k`'s LUT from its state (and its pre-integration sums, marking the
+    /// tables for a rebuild).
     pub(crate) fn write_lut(&self, queue: &wgpu::Queue, k: usize) {
         let st = &self.volumes.states[k];
         let lut = instance_lut(&st.transfer, &st.display);
         queue.write_buffer(&self.volumes.lut_buffer, st.lut_first as u64 * 16, bytemuck::cast_slice(&lut));
+        if self.preint.layers > 0 {
+            let sums = crate::passes::preintegration::prefix_sums(&lut);
+            queue.write_buffer(&self.preint.sums, st.lut_first as u64 * 16, bytemuck::cast_slice(&sums));
+            self.preint.generation.set(self.preint.generation.get() + 1);
+        }
     }
 
     /// Rewrites instance `k`'s colour-map LUT from its state (when it is coloured by a volume).

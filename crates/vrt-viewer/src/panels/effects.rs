@@ -16,6 +16,9 @@ pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.add_enabled(s.empty_space_skipping, egui::Slider::new(&mut s.adaptive_step, 0.0..=0.2).text("adaptive step opacity"))
         .on_hover_text("Low-opacity macrocells are marched in longer steps, each compositing at most this opacity; 0 = off");
     ui.add(egui::Slider::new(&mut s.step_size, 0.05..=4.0).logarithmic(true).text("step (voxels)"));
+    ui.checkbox(&mut s.preintegrate, "Pre-integrated transfer functions").on_hover_text(
+        "Each step composites the integral between its two end values (exact opacity for a field linear over the step), so a longer step keeps the image",
+    );
     ui.add(egui::Slider::new(&mut s.early_termination, 0.5..=1.0).text("early termination"));
     ui.add(egui::Slider::new(&mut s.ambient, 0.0..=1.0).text("ambient"));
 
