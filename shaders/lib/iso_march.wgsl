@@ -179,7 +179,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                         front = volume_value(vi, w.uo + w.ud * w.t);
                         samples += 1u;
                     }
-                    let e = preint_segment(vi, front, volume_value(vi, w.uo + w.ud * best.x));
+                    let e = preint_segment(vi, front, volume_value(vi, w.uo + w.ud * best.x), best.x - w.t);
                     smp = Sample(e.rgb, e.a);
                 } else {
                     smp = sample_volume(vi, p);
@@ -216,7 +216,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                     samples += 1u;
                 }
                 let back = volume_value(vi, w.uo + w.ud * w.end);
-                let e = preint_segment(vi, front, back);
+                let e = preint_segment(vi, front, back, w.end - w.t);
                 smp = Sample(e.rgb, e.a);
                 front = back;
                 front_t = w.end;

@@ -33,9 +33,10 @@
 // the same number as TABLE_SIZE).
 const PREINT_TABLE_SIZE: u32 = 256u;
 
-// LUT coordinate (in entries, [0, n - 1]) of texel value s.
+// LUT coordinate (in entries) of texel value s, not clamped: values outside the transfer
+// function's domain lie outside [0, n - 1], where the extinction is that of the nearer end.
 fn preint_x(vi: VolumeInfo, s: f32, n: u32) -> f32 {
-    return clamp(s * vi.lut_scale + vi.lut_offset, 0.0, 1.0) * f32(n - 1u);
+    return (s * vi.lut_scale + vi.lut_offset) * f32(n - 1u);
 }
 
 // The LUT's extinction (per reference length) at LUT coordinate x of the LUT at `first`.
@@ -56,11 +57,31 @@ fn preint_prefix(first: u32, n: u32, x: f32) -> f32 {
 }
 
 // Mean extinction (per reference length) over the LUT coordinates between xa and xb (either
-// order): the optical depth of a segment of length L over which the value runs linearly from
-// one to the other is L times this.
+// order, not clamped): the optical depth of a segment of length L over which the value runs
+// linearly from one to the other is L times this. The parts outside [0, n - 1] have the
+// extinction of the nearer end (the LUT clamps), so a segment that leaves the transfer
+// function's domain (a map's background below a density threshold) weighs its outside part.
 fn preint_mean_sigma(first: u32, n: u32, xa: f32, xb: f32) -> f32 {
+    let top = f32(n - 1u);
     let lo = min(xa, xb);
     let hi = max(xa, xb);
+    let clo = clamp(lo, 0.0, top);
+    let chi = clamp(hi, 0.0, top);
+    let len = hi - lo;
+    if chi - clo >= len {
+        return preint_mean_sigma_inside(first, n, clo, chi);
+    }
+    let below = max(min(hi, 0.0) - lo, 0.0);
+    let above = max(hi - max(lo, top), 0.0);
+    var sum = below * luts[first].a + above * luts[first + n - 1u].a;
+    if chi > clo {
+        sum += (chi - clo) * preint_mean_sigma_inside(first, n, clo, chi);
+    }
+    return sum / len;
+}
+
+// preint_mean_sigma for 0 <= lo <= hi <= n - 1.
+fn preint_mean_sigma_inside(first: u32, n: u32, lo: f32, hi: f32) -> f32 {
     let knot = floor(lo) + 1.0;
     if hi <= knot {
         // One LUT cell: the extinction is linear (also lo == hi).
@@ -90,25 +111,76 @@ fn preint_table_at(first: u32, n: u32, xf: f32, xb: f32) -> vec4<f32> {
     return textureSampleLevel(preint_table, linear_clamp, uv, i32(first / n), 0.0);
 }
 
-// The segment whose value runs linearly from texel value sf (front) to sb (back), as a sample
-// to composite over the segment's length like a midpoint sample: its colour (from the table at
-// the base length; rgb) and its mean extinction per world length (exact; a).
-fn preint_segment(vi: VolumeInfo, sf: f32, sb: f32) -> vec4<f32> {
+// The segment whose value runs linearly from texel value sf (front) to sb (back) over world
+// length `len`, as a sample to composite over that length like a midpoint sample: its colour
+// (rgb; the table's, at the base length) and its mean extinction per world length (a; exact).
+// A segment that leaves the transfer function's domain is split where its value crosses the
+// domain's ends: the parts outside have the end's constant colour and extinction (exact), the
+// part inside takes its colour from the table; the parts composite front to back.
+fn preint_segment(vi: VolumeInfo, sf: f32, sb: f32, len: f32) -> vec4<f32> {
     let n = frame.lut_size;
+    let first = vi.lut_first;
     let xf = preint_x(vi, sf, n);
     let xb = preint_x(vi, sb, n);
-    let sigma = preint_mean_sigma(vi.lut_first, n, xf, xb);
+    let sigma = preint_mean_sigma(first, n, xf, xb);
     if sigma <= 0.0 {
         return vec4<f32>(0.0);
     }
-    let e = preint_table_at(vi.lut_first, n, xf, xb);
-    // Where the table has (almost) no opacity but the exact integral has some (a feature
-    // narrower than a texel): the colour at the segment's middle value.
-    var rgb = preint_lut_rgb(vi.lut_first, n, 0.5 * (xf + xb));
-    if e.a > 1.0e-4 {
-        rgb = e.rgb / e.a;
+    let top = f32(n - 1u);
+    let cf = clamp(xf, 0.0, top);
+    let cb = clamp(xb, 0.0, top);
+    if cf == xf && cb == xb {
+        return vec4<f32>(preint_table_rgb(first, n, xf, xb), sigma * vi.inv_reference_length);
+    }
+    if cf == cb {
+        // Wholly outside, on one side: the end's colour.
+        return vec4<f32>(preint_lut_rgb(first, n, cf), sigma * vi.inv_reference_length);
+    }
+    // Segment parameters (0 = front, 1 = back) where the value crosses 0 and n - 1.
+    let d = xb - xf;
+    var u0 = clamp((0.0 - xf) / d, 0.0, 1.0);
+    var u1 = clamp((top - xf) / d, 0.0, 1.0);
+    if u0 > u1 {
+        let u = u0;
+        u0 = u1;
+        u1 = u;
+    }
+    // Three pieces [0, u0), [u0, u1), [u1, 1): the outer two outside (possibly empty).
+    var c = vec3<f32>(0.0);
+    var trans = 1.0;
+    for (var k = 0u; k < 3u; k++) {
+        let ua = select(select(u1, u0, k == 1u), 0.0, k == 0u);
+        let ub = select(select(1.0, u1, k == 1u), u0, k == 0u);
+        if ub <= ua {
+            continue;
+        }
+        let xa = clamp(mix(xf, xb, ua), 0.0, top);
+        let xc = clamp(mix(xf, xb, ub), 0.0, top);
+        let s = preint_mean_sigma(first, n, xa, xc);
+        let a = 1.0 - exp(-s * vi.inv_reference_length * len * (ub - ua));
+        var rgb = preint_lut_rgb(first, n, xa);
+        if k == 1u {
+            rgb = preint_table_rgb(first, n, xa, xc);
+        }
+        c += (trans * a) * rgb;
+        trans *= 1.0 - a;
+    }
+    var rgb = preint_lut_rgb(first, n, 0.5 * (cf + cb));
+    if trans < 1.0 {
+        rgb = c / (1.0 - trans);
     }
     return vec4<f32>(rgb, sigma * vi.inv_reference_length);
+}
+
+// The colour of a segment from LUT coordinate xf to xb (both in [0, n - 1]) from the table:
+// C / A, or where the table has (almost) no opacity but the exact integral has some (a feature
+// narrower than a texel) the colour at the segment's middle value.
+fn preint_table_rgb(first: u32, n: u32, xf: f32, xb: f32) -> vec3<f32> {
+    let e = preint_table_at(first, n, xf, xb);
+    if e.a > 1.0e-4 {
+        return e.rgb / e.a;
+    }
+    return preint_lut_rgb(first, n, 0.5 * (xf + xb));
 }
 
 // Extinction only (shadow rays): the segment's mean extinction per world length.

@@ -327,7 +327,7 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
                 samples += 1u;
             }
             let back = volume_value(vi, w.uo + w.ud * w.end);
-            let e = preint_segment(vi, front, back);
+            let e = preint_segment(vi, front, back, w.end - w.t);
             smp = Sample(e.rgb, e.a);
             front = back;
             front_t = w.end;
@@ -520,7 +520,7 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             var smp: Sample;
             if PREINT {
                 // Both ends read every step here (the overlap loop carries no per-volume state).
-                let e = preint_segment(vi, volume_value(vi, uo[i] + ud[i] * t), volume_value(vi, uo[i] + ud[i] * end));
+                let e = preint_segment(vi, volume_value(vi, uo[i] + ud[i] * t), volume_value(vi, uo[i] + ud[i] * end), end - t);
                 smp = Sample(e.rgb, e.a);
             } else {
                 smp = sample_volume(vi, p);
