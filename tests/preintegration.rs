@@ -240,15 +240,24 @@ fn blobs() -> Volume {
     })
 }
 
-fn blob_scene(step: f32, preint: bool, adaptive: bool) -> Scene {
+/// A smooth transfer function (opacity rising over most of the blobs' range) and a sharp one
+/// (opacity 0 to 0.6 over 0.04 of it: a surface-like threshold, as used for cryo-EM maps).
+fn blob_tf(sharp: bool) -> TransferFunction {
+    if sharp {
+        TransferFunction::new(vec![cp(0.48, [0.2, 0.3, 0.8, 0.0]), cp(0.52, [1.0, 0.8, 0.5, 0.6]), cp(1.2, [1.0, 1.0, 1.0, 0.6])])
+    } else {
+        TransferFunction::new(vec![
+            cp(0.15, [0.2, 0.3, 0.8, 0.0]),
+            cp(0.4, [0.9, 0.6, 0.3, 0.15]),
+            cp(0.7, [1.0, 0.85, 0.6, 0.5]),
+            cp(1.2, [1.0, 1.0, 1.0, 0.8]),
+        ])
+    }
+}
+
+fn blob_scene(sharp: bool, step: f32, preint: bool, adaptive: bool) -> Scene {
     let mut s = analytic_scene(64);
-    let tf = TransferFunction::new(vec![
-        cp(0.15, [0.2, 0.3, 0.8, 0.0]),
-        cp(0.4, [0.9, 0.6, 0.3, 0.15]),
-        cp(0.7, [1.0, 0.85, 0.6, 0.5]),
-        cp(1.2, [1.0, 1.0, 1.0, 0.8]),
-    ]);
-    s.add_volume(blobs(), Mat4::IDENTITY, tf);
+    s.add_volume(blobs(), Mat4::IDENTITY, blob_tf(sharp));
     s.camera = Camera::look_at(Vec3::new(0.9, 0.7, 1.6), Vec3::ZERO, Vec3::Y, 45.0);
     s.settings.step_size = step;
     s.settings.preintegrate = preint;
@@ -256,32 +265,56 @@ fn blob_scene(step: f32, preint: bool, adaptive: bool) -> Scene {
     s
 }
 
+/// Differences of the image at `step` from `reference`: (largest, 99th percentile over pixels
+/// of the largest over premultiplied RGBA channels, mean over pixels and channels).
+fn blob_errors(sharp: bool, step: f32, preint: bool, adaptive: bool, reference: &[[f64; 4]]) -> (f64, f64, f64) {
+    let (img, samples) = render_color_and_samples(shared_renderer(), &blob_scene(sharp, step, preint, adaptive));
+    let (worst, mean) = errors(&img, reference);
+    let mut per_pixel: Vec<f64> = img.iter().zip(reference).map(|(a, b)| (0..4).map(|k| (a[k] as f64 - b[k]).abs()).fold(0.0, f64::max)).collect();
+    per_pixel.sort_by(f64::total_cmp);
+    let p99 = per_pixel[per_pixel.len() * 99 / 100];
+    eprintln!(
+        "blobs, {} TF, step {step}, preint {preint}, adaptive {adaptive}: max {worst:.5} ({:.2} levels), p99 {p99:.5} ({:.2} levels), mean {mean:.6}, {samples} samples",
+        if sharp { "sharp" } else { "smooth" },
+        worst / LEVEL as f64,
+        p99 / LEVEL as f64
+    );
+    (worst, p99, mean)
+}
+
+/// The midpoint rule at step 0.05 (converged to well below a level here).
+fn blob_reference(sharp: bool) -> Vec<[f64; 4]> {
+    render_color(shared_renderer(), &blob_scene(sharp, 0.05, false, false)).iter().map(|c| c.map(|x| x as f64)).collect()
+}
+
 #[test]
-fn blobs_at_step_2_stay_close_to_the_fine_midpoint_image() {
-    // The reference: the midpoint rule at step 0.05 (converged to well below a level here).
-    // Metric: mean and largest absolute difference over pixels and premultiplied RGBA channels.
-    let r = shared_renderer();
-    let reference: Vec<[f64; 4]> = render_color(r, &blob_scene(0.05, false, false)).iter().map(|c| c.map(|x| x as f64)).collect();
-    let run = |step: f32, preint: bool, adaptive: bool| {
-        let (img, samples) = render_color_and_samples(r, &blob_scene(step, preint, adaptive));
-        let (worst, mean) = errors(&img, &reference);
-        eprintln!(
-            "blobs step {step} preint {preint} adaptive {adaptive}: max {worst:.5} ({:.2} levels), mean {mean:.6}, {samples} samples",
-            worst / LEVEL as f64
-        );
-        (worst, mean)
-    };
-    let (pre_max, pre_mean) = run(2.0, true, false);
-    let (mid_max, mid_mean) = run(2.0, false, false);
-    let (pre_ad_max, pre_ad_mean) = run(2.0, true, true);
-    let (mid_ad_max, mid_ad_mean) = run(2.0, false, true);
-    let (pre1_max, _) = run(1.0, true, false);
-    assert!(pre_mean < 0.5 * mid_mean, "pre-integration at step 2 should at least halve the mean error: {pre_mean} vs midpoint {mid_mean}");
-    assert!(pre_max < mid_max, "and lower the largest error: {pre_max} vs {mid_max}");
-    assert!(pre_max < 2.0 * LEVEL as f64, "pre-integrated step 2 off by {pre_max} >= 2/255");
-    assert!(pre1_max < LEVEL as f64, "pre-integrated step 1 off by {pre1_max} >= 1/255");
-    assert!(pre_ad_mean < mid_ad_mean, "adaptive step: pre-integrated mean {pre_ad_mean} vs midpoint {mid_ad_mean}");
-    assert!(pre_ad_max < 4.0 * LEVEL as f64, "pre-integrated adaptive step 2 off by {pre_ad_max} (midpoint {mid_ad_max})");
+fn blobs_with_a_sharp_transfer_function_at_step_2_stay_closer_to_the_fine_image() {
+    // A smooth field (not linear along a step) with a sharp transfer function: what
+    // pre-integration is for. The largest error is not compared: it sits on silhouettes where a
+    // blob's peak grazes the threshold between two step ends, which either rule can miss (the
+    // field is sampled at step 2 either way).
+    let reference = blob_reference(true);
+    let (_, pre_p99, pre_mean) = blob_errors(true, 2.0, true, false, &reference);
+    let (_, mid_p99, mid_mean) = blob_errors(true, 2.0, false, false, &reference);
+    let (_, ad_p99, ad_mean) = blob_errors(true, 2.0, true, true, &reference);
+    let (_, mid_ad_p99, mid_ad_mean) = blob_errors(true, 2.0, false, true, &reference);
+    assert!(pre_mean < 0.5 * mid_mean, "pre-integration at step 2 should halve the mean error: {pre_mean} vs midpoint {mid_mean}");
+    assert!(pre_p99 < 0.5 * mid_p99, "and the 99th percentile: {pre_p99} vs {mid_p99}");
+    assert!(ad_mean < 0.5 * mid_ad_mean && ad_p99 < 0.5 * mid_ad_p99, "adaptive step: {ad_p99}/{ad_mean} vs midpoint {mid_ad_p99}/{mid_ad_mean}");
+}
+
+#[test]
+fn blobs_with_a_smooth_transfer_function_at_step_2_are_no_better_than_the_midpoint_rule() {
+    // A smooth field with a smooth transfer function: the error is the field's curvature over a
+    // step, which pre-integration (the value linear between the step's two ends, like the
+    // trapezoid rule) does not remove; its mean error is about the midpoint rule's, up to twice
+    // it (the trapezoid rule's error is twice the midpoint rule's).
+    let reference = blob_reference(false);
+    let (pre_max, _, pre_mean) = blob_errors(false, 2.0, true, false, &reference);
+    let (mid_max, _, mid_mean) = blob_errors(false, 2.0, false, false, &reference);
+    let (pre1_max, _, pre1_mean) = blob_errors(false, 1.0, true, false, &reference);
+    assert!(pre_mean < 2.5 * mid_mean && pre_max < 1.2 * mid_max, "pre-integrated {pre_max}/{pre_mean} vs midpoint {mid_max}/{mid_mean}");
+    assert!(pre1_mean < 0.5 * pre_mean && pre1_max < 0.5 * pre_max, "halving the step should cut the error: {pre1_max}/{pre1_mean}");
 }
 
 #[test]
