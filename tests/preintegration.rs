@@ -7,7 +7,7 @@ mod common;
 
 use common::*;
 use glam::{Mat4, Vec3};
-use vrt::{Camera, ControlPoint, Projection, Scene, TransferFunction, Volume, VoxelData};
+use vrt::{Camera, ControlPoint, Light, Projection, Scene, TransferFunction, Volume, VoxelData};
 
 /// Edge of the ramp volume in voxels.
 const N: u32 = 32;
@@ -200,35 +200,93 @@ fn linear_ramp_matches_the_exact_integral() {
     }
 }
 
-#[test]
-fn constant_box_is_unchanged() {
-    // exp(-sigma L) through a constant box, L from the ray's span (tilted orthographic rays).
+/// Largest difference of the pre-integrated image of a constant box (tilted orthographic rays)
+/// from exp(-sigma L) (alpha) and its constant colour times 1 - exp(-sigma L), with `display`.
+fn constant_box_error(step: f32, display: vrt::VolumeDisplay) -> f64 {
     let alpha = 0.2f32;
-    for step in [0.37f32, 1.0, 2.0] {
-        let mut s = analytic_scene(24);
-        s.add_volume(constant_volume(8, 1.0), Mat4::IDENTITY, constant_tf(alpha, [0.3, 0.6, 0.9]));
-        s.camera = Camera { eye: Vec3::new(1.3, 0.9, 5.0), target: Vec3::ZERO, up: Vec3::Y, projection: Projection::Orthographic { height: 1.7 } };
-        s.settings.step_size = step;
-        s.settings.preintegrate = true;
-        let img = render_color(shared_renderer(), &s);
-        let basis = s.camera.basis(1.0);
-        let sigma = -(1.0 - alpha as f64).ln() * 8.0;
-        let mut worst = 0.0f64;
-        for y in 0..24 {
-            for x in 0..24 {
-                let (o, d) = basis.ray(x as f32, y as f32, 24, 24);
-                let l = box_span(o, d).map_or(0.0, |(a, b)| (b - a) * d.length() as f64);
-                let t = (-sigma * l).exp();
-                let c = img[(y * 24 + x) as usize];
-                let expect = [0.3 * (1.0 - t), 0.6 * (1.0 - t), 0.9 * (1.0 - t), 1.0 - t];
-                for k in 0..4 {
-                    worst = worst.max((c[k] as f64 - expect[k]).abs());
-                }
+    let mut s = analytic_scene(24);
+    let k = s.add_volume(constant_volume(8, 1.0), Mat4::IDENTITY, constant_tf(alpha, [0.3, 0.6, 0.9]));
+    s.volume_instances[k].display = display;
+    s.camera = Camera { eye: Vec3::new(1.3, 0.9, 5.0), target: Vec3::ZERO, up: Vec3::Y, projection: Projection::Orthographic { height: 1.7 } };
+    s.settings.step_size = step;
+    s.settings.preintegrate = true;
+    let img = render_color(shared_renderer(), &s);
+    let basis = s.camera.basis(1.0);
+    let sigma = -(1.0 - alpha as f64).ln() * 8.0;
+    let mut worst = 0.0f64;
+    for y in 0..24 {
+        for x in 0..24 {
+            let (o, d) = basis.ray(x as f32, y as f32, 24, 24);
+            let l = box_span(o, d).map_or(0.0, |(a, b)| (b - a) * d.length() as f64);
+            let t = (-sigma * l).exp();
+            let c = img[(y * 24 + x) as usize];
+            let expect = [0.3 * (1.0 - t), 0.6 * (1.0 - t), 0.9 * (1.0 - t), 1.0 - t];
+            for k in 0..4 {
+                worst = worst.max((c[k] as f64 - expect[k]).abs());
             }
         }
+    }
+    worst
+}
+
+#[test]
+fn constant_box_is_unchanged() {
+    for step in [0.37f32, 1.0, 2.0] {
+        let worst = constant_box_error(step, Default::default());
         eprintln!("constant box, pre-integrated, step {step}: max error {worst:.6}");
         assert!(worst < 1e-3, "step {step}: max error {worst} >= 1e-3");
     }
+    // The isosurface march (march_one_iso) with a level the constant field never crosses.
+    let mut iso = vrt::VolumeDisplay::isosurfaces(&[5.0]);
+    iso.dvr = true;
+    let worst = constant_box_error(2.0, iso);
+    eprintln!("constant box, isosurface march, pre-integrated, step 2: max error {worst:.6}");
+    assert!(worst < 1e-3, "isosurface march: max error {worst} >= 1e-3");
+}
+
+#[test]
+fn overlaps_and_shadow_rays_keep_their_closed_forms() {
+    let r = shared_renderer();
+    // Two overlapping constant boxes (the overlap loop): extinctions add, colours mix by them.
+    let mut s = analytic_scene(16);
+    s.settings.preintegrate = true;
+    s.settings.step_size = 2.0;
+    let (a1, a2) = (0.1f32, 0.2f32);
+    s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(a1, [1.0, 0.0, 0.0]));
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(2.0), constant_tf(a2, [0.0, 0.0, 1.0]));
+    let c = render_color(r, &s)[8 * 16 + 8];
+    let (s1, s2) = (-(1.0 - a1).ln() / 0.25, -(1.0 - a2).ln() / 0.25);
+    let mut acc = [0.0f32; 4];
+    let mut over = |rgb: [f32; 3], sigma: f32, l: f32| {
+        let alpha = 1.0 - (-sigma * l).exp();
+        let w = 1.0 - acc[3];
+        for k in 0..3 {
+            acc[k] += w * rgb[k] * alpha;
+        }
+        acc[3] += w * alpha;
+    };
+    over([0.0, 0.0, 1.0], s2, 0.5);
+    over([s1 / (s1 + s2), 0.0, s2 / (s1 + s2)], s1 + s2, 1.5);
+    over([1.0, 0.0, 0.0], s1, 0.5);
+    for k in 0..4 {
+        assert!((c[k] - acc[k]).abs() < 1e-3, "overlap, channel {k}: {} vs {}", c[k], acc[k]);
+    }
+    // A box between a quad and the light (and the camera): the quad is lit by exp(-sigma L)
+    // through the shadow ray's march (interval_optical_depth) and seen through exp(-sigma L).
+    let n = 32u32;
+    let mut s = analytic_scene(n);
+    s.settings.preintegrate = true;
+    s.settings.step_size = 2.0;
+    s.settings.shadows = true;
+    s.settings.ambient = 0.0;
+    let alpha = 0.15f32;
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 1.0)), constant_tf(alpha, [0.0; 3]));
+    s.add_mesh(quad(flat([1.0, 1.0, 1.0], 1.0)), Mat4::IDENTITY);
+    s.lights.push(Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: 1.0 });
+    let t = (-(-(1.0 - alpha).ln() * 8.0)).exp();
+    let centre = (n / 2 * n + n / 2) as usize;
+    let img = render_color(r, &s);
+    assert!((img[centre][0] - t * t).abs() < 1e-3, "shadowed through the box: {} vs exp(-2 sigma L) = {}", img[centre][0], t * t);
 }
 
 /// Four Gaussian blobs of different widths on a 48^3 f32 grid (values up to about 1).
