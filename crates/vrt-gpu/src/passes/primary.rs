@@ -101,6 +101,7 @@ impl PrimaryPass {
 
     /// Records the frame's dispatch (`shadow_rays`: self-shadowing by per-sample shadow rays;
     /// `preint`: pre-integrated transfer functions).
+    #[allow(clippy::too_many_arguments)]
     pub fn dispatch(
         &self,
         device: &wgpu::Device,
