@@ -5,9 +5,9 @@
 // midpoint sample. Read by the march (volume_functions.wgsl, iso_march.wgsl, behind the PREINT
 // override) and by the table build (preint_table.wgsl).
 //
-// LUT coordinates: x = clamp(texel * lut_scale + lut_offset, 0, 1) * (n - 1), in LUT entries
-// (n = LUT entries). The LUT's extinction sigma_ref(x) (per reference length) is piecewise
-// linear in x, as lut_lookup reads it.
+// LUT coordinates: x = (texel * lut_scale + lut_offset) * (n - 1), in LUT entries (n = LUT
+// entries). The LUT's extinction sigma_ref(x) (per reference length) is piecewise linear in x,
+// as lut_lookup reads it, and constant outside [0, n - 1] (lut_lookup clamps).
 //
 // Opacity, exact for any segment length L: with s linear over the segment, the optical depth is
 // L * (mean of sigma_ref over [xf, xb]) / reference length, and the mean is
@@ -15,9 +15,9 @@
 // `preint_sums` (.a, from the CPU in f64) and completed inside an entry in closed form
 // (sigma_ref is linear there). Spans of at most two LUT cells use the trapezoid rule on their
 // one or two linear pieces instead (exact too, and free of the cancellation of S(xb) - S(xf)).
-// The f32 prefix difference errs by about 6e-8 * S(1) / (xb - xf) with xb - xf >= 1 entry:
-// below 1e-4 for S(1) < 1000, i.e. any transfer function whose mean extinction over the whole
-// domain is below one opaque voxel per entry-sum of about 1000 (sigma_ref < 1 on average).
+// The f32 prefix difference errs by about 6e-8 * S(n - 1) / (xb - xf), with xb - xf > 2
+// entries there: below 3e-5 for S(n - 1) < 1000, i.e. a mean sigma_ref over the domain below 1
+// (an opacity below 0.63 per voxel on average).
 //
 // Colour, from a 2D table per LUT (`preint_table`, layer lut_first / n, PREINT_TABLE_SIZE^2
 // texels over (xf, xb) in [0, n - 1]^2, bilinear): the emission C (premultiplied rgb) and the
@@ -27,11 +27,8 @@
 // the weighting of front against back is that of the base length (a shorter or adaptive segment
 // weighs its back a little differently) and the table's bilinear filter smooths colour changes
 // narrower than a texel ((n - 1) / (PREINT_TABLE_SIZE - 1) LUT entries).
+// PREINT_TABLE_SIZE comes from crates/vrt-gpu/src/passes/preintegration.rs (TABLE_SIZE).
 #import "lib/scene_bindings.wgsl"
-
-// Texels per side of a pre-integration table (crates/vrt-gpu/src/passes/preintegration.rs has
-// the same number as TABLE_SIZE).
-const PREINT_TABLE_SIZE: u32 = 256u;
 
 // LUT coordinate (in entries) of texel value s, not clamped: values outside the transfer
 // function's domain lie outside [0, n - 1], where the extinction is that of the nearer end.

@@ -239,6 +239,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
             "lights whose shadows fall on self-shadowed volumes (light atlas channels)",
         ),
         SharedConst::u32("COLOR_LUT_SIZE", vrt_core::COLOR_LUT_SIZE as u32, "entries per colour-map LUT (colour by a second volume)"),
+        SharedConst::u32("PREINT_TABLE_SIZE", crate::passes::preintegration::TABLE_SIZE, "texels per side of a pre-integration table"),
     ];
     c.extend(vrt_core::gpu_layout::accel_constants());
     c

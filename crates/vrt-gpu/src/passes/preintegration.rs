@@ -10,7 +10,7 @@
 use crate::scene_gpu::{PreparedScene, LUT_SIZE};
 use crate::GpuError;
 
-/// Texels per side of a table (`PREINT_TABLE_SIZE` in `shaders/lib/preintegration.wgsl`): one
+/// Texels per side of a table (`PREINT_TABLE_SIZE` in the shaders): one
 /// texel per 4 of the 1024 LUT entries. It bounds only the colour's resolution (the opacity
 /// comes from the prefix sums at the LUT's own resolution); 512 KiB a table.
 pub const TABLE_SIZE: u32 = 256;
