@@ -257,6 +257,28 @@ fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
     }
+    // Pre-integrated transfer functions (README "Pre-integrated transfer functions"): the
+    // image at step 2 against the midpoint rule at 2 and at the 0.05 reference, fixed and
+    // adaptive step, for the speed gained at a longer step.
+    for (step, preint, adaptive, label) in [
+        (2.0, true, true, "volume_preint_step2"),
+        (2.0, true, false, "volume_preint_step2_fixedstep"),
+        (1.0, true, true, "volume_preint_step1"),
+        (0.5, true, true, "volume_preint_step05"),
+        (2.0, false, true, "volume_step2"),
+        (0.05, false, false, "volume_step005_fixedstep"),
+    ] {
+        let mut s = big_scene(n, false, a.quick);
+        s.settings.width = w;
+        s.settings.height = h;
+        effects(&mut s.settings, "none");
+        s.settings.step_size = step;
+        s.settings.preintegrate = preint;
+        if !adaptive {
+            s.settings.adaptive_step = 0.0;
+        }
+        out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
+    }
     // The synthetic with one volume option (no triangles), compared with big{n}_volume.
     let variant = |effect: &str, edit: &dyn Fn(&mut vrt_core::VolumeDisplay)| {
         let mut s = big_scene(n, false, a.quick);
@@ -356,9 +378,10 @@ pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
 
 fn settings_label(s: &RenderSettings) -> String {
     format!(
-        "step {} (adaptive {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {} ({:?} walk)",
+        "step {} (adaptive {}, preint {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {} ({:?} walk)",
         s.step_size,
         s.adaptive_step,
+        s.preintegrate as u8,
         s.shadows as u8,
         s.volume_shadows as u8,
         s.transparency as u8,
@@ -493,6 +516,9 @@ pub fn run(a: BenchArgs) -> Result<()> {
         };
         let prepare_ms = t_prepare.elapsed().as_secs_f64() * 1e3;
         let (bricks_resident, bricks_total) = prepared.atlas.brick_counts();
+        if let (true, Some(why)) = (s.preintegrate, prepared.preint_unavailable()) {
+            eprintln!("warning: {}: {why}", c.name);
+        }
         let mut target = renderer.create_target(s.width, s.height)?;
         renderer.timing = false;
         let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.has_ao_volume() {

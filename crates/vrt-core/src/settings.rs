@@ -151,6 +151,12 @@ pub struct RenderSettings {
     pub adaptive_step: f32,
     /// Stop a ray once its accumulated opacity passes this.
     pub early_termination: f32,
+    /// Pre-integrated transfer functions (Engel, Kraus, Ertl 2001): each march step composites
+    /// the emission-absorption integral between its front and back sample values (exact
+    /// opacity for a field linear over the step; colour from a table built at `step_size`)
+    /// instead of one midpoint sample. Needs the scene prepared with it on (the tables are
+    /// allocated then). README "Pre-integrated transfer functions".
+    pub preintegrate: bool,
 }
 
 impl Default for RenderSettings {
@@ -170,6 +176,7 @@ impl Default for RenderSettings {
             skip_walk: SkipWalk::Distance,
             adaptive_step: DEFAULT_ADAPTIVE_STEP,
             early_termination: 0.995,
+            preintegrate: false,
         }
     }
 }

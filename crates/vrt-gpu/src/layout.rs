@@ -267,6 +267,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
             "lights whose shadows fall on self-shadowed volumes (light atlas channels)",
         ),
         SharedConst::u32("COLOR_LUT_SIZE", vrt_core::COLOR_LUT_SIZE as u32, "entries per colour-map LUT (colour by a second volume)"),
+        SharedConst::u32("PREINT_TABLE_SIZE", crate::passes::preintegration::TABLE_SIZE, "texels per side of a pre-integration table"),
     ];
     c.extend(vrt_core::gpu_layout::accel_constants());
     c
@@ -276,7 +277,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::passes::{ao_volume::AoJob, ceiling::CeilingJob, light_volume::ShadowJob, macrocells::MacrocellJob};
+        use $crate::passes::{ao_volume::AoJob, ceiling::CeilingJob, light_volume::ShadowJob, macrocells::MacrocellJob, preintegration::PreintJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),
@@ -291,6 +292,7 @@ macro_rules! each_shared_struct {
             $f::<AoJob>(),
             $f::<ShadowJob>(),
             $f::<CeilingJob>(),
+            $f::<PreintJob>(),
         ]
     }};
 }

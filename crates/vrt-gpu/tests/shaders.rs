@@ -64,8 +64,11 @@ fn every_entry_point_compiles_to_spirv() {
         // Every specialisation the renderer may create (override constants, as wgpu resolves
         // them at pipeline creation); shaders without overrides have the one.
         let variants: Vec<Vec<(&str, f64)>> = if *entry == "primary.wgsl" {
-            (0..64u32)
-                .map(|k| vrt_gpu::passes::primary::PrimaryPass::constants(k & 1 != 0, k & 2 != 0, k & 4 != 0, k & 8 != 0, k & 16 != 0, k & 32 != 0).to_vec())
+            (0..128u32)
+                .map(|k| {
+                    let b = |i: u32| k & (1 << i) != 0;
+                    vrt_gpu::passes::primary::PrimaryPass::constants(b(0), b(1), b(2), b(3), b(4), b(5), b(6)).to_vec()
+                })
                 .collect()
         } else {
             vec![vec![]]

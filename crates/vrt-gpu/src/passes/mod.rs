@@ -3,6 +3,7 @@ pub mod ao_volume;
 pub mod ceiling;
 pub mod light_volume;
 pub mod macrocells;
+pub mod preintegration;
 pub mod primary;
 pub mod trivial;
 
