@@ -31,16 +31,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
 ];
 
 /// Entry files (one per pass); everything else is a library file.
-pub const ENTRY_FILES: &[&str] = &[
-    "primary.wgsl",
-    "ao_volume.wgsl",
-    "light_volume.wgsl",
-    "macrocells.wgsl",
-    "macrocell_distance.wgsl",
-    "ceiling.wgsl",
-    "trivial.wgsl",
-    "preint_table.wgsl",
-];
+pub const ENTRY_FILES: &[&str] =
+    &["primary.wgsl", "ao_volume.wgsl", "light_volume.wgsl", "macrocells.wgsl", "macrocell_distance.wgsl", "ceiling.wgsl", "trivial.wgsl", "preint_table.wgsl"];
 
 /// Composed WGSL with a map from composed line to (file, line).
 #[derive(Clone, Debug)]
