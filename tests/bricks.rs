@@ -37,7 +37,7 @@ fn beta_gal_dvr(lit: bool) -> Scene {
 }
 
 fn storage(mode: BrickMode, sparse: bool) -> StorageOptions {
-    StorageOptions { mode, brick_size: 16, sparse, max_texture_3d: Some(128), memory_budget: None }
+    StorageOptions { mode, brick_size: 16, sparse, max_texture_3d: Some(128), ..Default::default() }
 }
 
 fn render(scene: &Scene, o: &StorageOptions) -> (Vec<[f32; 4]>, vrt::PreparedScene) {
@@ -160,4 +160,26 @@ fn a_memory_budget_picks_sparse_bricks_or_says_what_helps() {
     let big_enough = StorageOptions { memory_budget: Some(dense_bytes / 100), ..o };
     let (img, _) = render(&small, &big_enough);
     assert!(visible(&img) > 20, "the downsampled map fits and shows");
+}
+
+/// `--precision u8`: an f32 map stored in 8 bits takes half the GPU memory of R16Float and
+/// renders close to it (the values rounded to 1/255 of the range); a budget between the two
+/// sizes refuses the 16-bit volume naming `--precision u8`, and fits the 8-bit one.
+#[test]
+fn eight_bit_storage_halves_an_f32_map() {
+    let s = beta_gal_dvr(false);
+    let never = storage(BrickMode::Never, true);
+    let (wide, pw) = render(&s, &never);
+    let eight = StorageOptions { eight_bit: true, ..never };
+    let (narrow, pn) = render(&s, &eight);
+    assert!(!pn.atlas.slots[0].unwrap().wide && pw.atlas.slots[0].unwrap().wide);
+    let voxels = s.volumes[0].voxel_count();
+    assert!(pn.memory.atlas_bytes < voxels + 4096 && pw.memory.atlas_bytes >= 2 * voxels, "{} and {} bytes", pn.memory.atlas_bytes, pw.memory.atlas_bytes);
+    let (worst, mean) = diff(&wide, &narrow);
+    eprintln!("betaGal DVR, 8-bit against 16-bit storage: max {worst:.2}/255, mean {mean:.3}/255");
+    assert!(mean < 1.0 && worst < 24.0, "8-bit storage: mean {mean}/255, max {worst}/255 (allowed 1 and 24)");
+    let budget = Some(voxels * 3 / 2);
+    let err = shared_renderer().prepare_with(&s, &StorageOptions { memory_budget: budget, ..never }).err().expect("16-bit over the budget").to_string();
+    assert!(err.contains("--precision u8"), "{err}");
+    shared_renderer().prepare_with(&s, &StorageOptions { memory_budget: budget, ..eight }).expect("8-bit fits the budget");
 }

@@ -84,6 +84,10 @@ pub struct StorageArgs {
     /// more is refused with what it needs and which flag helps, before anything is allocated.
     #[arg(long, value_name = "BYTES")]
     pub gpu_budget: Option<String>,
+    /// GPU precision of u16, i16 and f32 volumes: auto (R16Float of values normalised to the
+    /// range) or u8 (8 bits, 1/255 of the range: half the memory); u8 and i8 are exact either way.
+    #[arg(long, value_name = "P", default_value = "auto")]
+    pub precision: String,
 }
 
 impl StorageArgs {
@@ -99,7 +103,12 @@ impl StorageArgs {
             (None, Some(b)) => Some(parse_bytes(&b).with_context(|| format!("VRT_GPU_BUDGET={b:?}"))?),
             (None, None) => None,
         };
-        let o = vrt_gpu::StorageOptions { mode, brick_size: self.brick_size, sparse: self.sparse, max_texture_3d: None, memory_budget: budget };
+        let eight_bit = match self.precision.as_str() {
+            "auto" => false,
+            "u8" => true,
+            p => bail!("--precision {p:?}: expected auto or u8"),
+        };
+        let o = vrt_gpu::StorageOptions { mode, brick_size: self.brick_size, sparse: self.sparse, max_texture_3d: None, memory_budget: budget, eight_bit };
         o.validate().map_err(|e| anyhow::anyhow!("--brick-size: {e}"))?;
         Ok(o)
     }

@@ -51,15 +51,24 @@ pub struct StorageOptions {
     /// GPU memory the scene may use (bytes); `None`: only the adapter's limits are checked
     /// (wgpu reports no memory size), and an allocation that fails is reported as it happens.
     pub memory_budget: Option<u64>,
+    /// Store every volume in 8 bits (`--precision u8`): u16, i16 and f32 values normalised to
+    /// the volume's range and rounded to 1/255 of it, in the R8Unorm atlas (half the memory of
+    /// R16Float); u8 and i8 volumes are exact either way.
+    pub eight_bit: bool,
 }
 
 impl Default for StorageOptions {
     fn default() -> Self {
-        Self { mode: BrickMode::Auto, brick_size: 64, sparse: true, max_texture_3d: None, memory_budget: None }
+        Self { mode: BrickMode::Auto, brick_size: 64, sparse: true, max_texture_3d: None, memory_budget: None, eight_bit: false }
     }
 }
 
 impl StorageOptions {
+    /// Whether volume `v` is stored in the 16-bit atlas under these options.
+    pub fn wide(&self, v: &Volume) -> bool {
+        vrt_core::precision::is_wide(v) && !self.eight_bit
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         if self.brick_size < 8 || !self.brick_size.is_multiple_of(8) || self.brick_size > 512 {
             return Err(format!("brick size {} must be a multiple of 8 between 8 and 512", self.brick_size));
@@ -71,8 +80,9 @@ impl StorageOptions {
     }
 }
 
-/// A volume's voxels as GPU texels: for the 8-bit atlas the byte, for the 16-bit one the f16
-/// of the value normalised to [value_min, value_min + value_range] (non-finite: 0).
+/// A volume's voxels as GPU texels: for the 8-bit atlas the byte (u8, i8 + 128, or another
+/// type's value normalised to [value_min, value_min + value_range] and rounded to 1/255), for
+/// the 16-bit one the f16 of the normalised value (non-finite: 0).
 #[derive(Clone, Copy, Debug)]
 pub struct TexelMap {
     pub wide: bool,
@@ -81,9 +91,26 @@ pub struct TexelMap {
 }
 
 impl TexelMap {
+    /// As the volume's own precision stores it.
     pub fn of(v: &Volume) -> Self {
+        Self::stored(v, vrt_core::precision::is_wide(v))
+    }
+    /// In the 16-bit atlas (`wide`) or the 8-bit one.
+    pub fn stored(v: &Volume, wide: bool) -> Self {
         let (value_min, range) = vrt_core::precision::atlas_value_range(v);
-        Self { wide: vrt_core::precision::is_wide(v), value_min, inv_range: 1.0 / range }
+        Self { wide, value_min, inv_range: 1.0 / range }
+    }
+    #[inline]
+    fn normalised(&self, x: f32) -> f32 {
+        if x.is_finite() {
+            ((x - self.value_min) * self.inv_range).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+    #[inline]
+    fn byte(&self, x: f32) -> u8 {
+        (self.normalised(x) * 255.0).round() as u8
     }
     /// Bytes per texel.
     pub fn bpp(&self) -> u64 {
@@ -96,8 +123,7 @@ impl TexelMap {
     /// The f16 bits of a wide volume's value.
     #[inline]
     fn half(&self, x: f32) -> u16 {
-        let n = if x.is_finite() { ((x - self.value_min) * self.inv_range).clamp(0.0, 1.0) } else { 0.0 };
-        f32_to_f16(n)
+        f32_to_f16(self.normalised(x))
     }
     /// The texel value the GPU reads for voxel `i` (what its trilinear filter starts from).
     #[inline]
@@ -105,6 +131,7 @@ impl TexelMap {
         match d {
             VoxelData::U8(v) => v[i] as f32 / 255.0,
             VoxelData::I8(v) => (v[i] as i16 + 128) as f32 / 255.0,
+            _ if !self.wide => self.byte(d.get(i)) as f32 / 255.0,
             _ => f16_to_f32(self.half(d.get(i))),
         }
     }
@@ -122,6 +149,7 @@ impl TexelMap {
         match d {
             VoxelData::U8(v) => out.push(v[i]),
             VoxelData::I8(v) => out.push((v[i] as i16 + 128) as u8),
+            _ if !self.wide => out.push(self.byte(d.get(i))),
             _ => out.extend_from_slice(&self.half(d.get(i)).to_le_bytes()),
         }
     }

@@ -77,8 +77,27 @@ pub fn is_scene_path(p: &Path) -> bool {
     p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
 }
 
-/// Loads one source (blocking; runs on a worker thread).
-pub fn load(src: &Source) -> Result<Item, String> {
+/// Bytes of voxel data read so far and in all by the load in progress (MRC/CCP4 and raw;
+/// both 0 for other sources), shared with the status bar's progress bar.
+#[derive(Clone, Default)]
+pub struct LoadProgress(pub std::sync::Arc<(std::sync::atomic::AtomicU64, std::sync::atomic::AtomicU64)>);
+
+impl LoadProgress {
+    /// (bytes read, bytes in all).
+    pub fn get(&self) -> (u64, u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        (self.0 .0.load(Relaxed), self.0 .1.load(Relaxed))
+    }
+    fn set(&self, done: u64, total: u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.0 .0.store(done, Relaxed);
+        self.0 .1.store(total, Relaxed);
+    }
+}
+
+/// Loads one source (blocking; runs on a worker thread), reporting the voxel bytes read to
+/// `progress`.
+pub fn load_with(src: &Source, progress: &LoadProgress) -> Result<Item, String> {
     match src {
         Source::DefaultScene => {
             let s = vrt_core::default_scene();
@@ -107,7 +126,9 @@ pub fn load(src: &Source) -> Result<Item, String> {
             if !p.exists() {
                 return Err(format!("{}: no such file", p.display()));
             }
-            let v = vrt_core::io::load_volume(p).map_err(|e| e.to_string())?;
+            let pr = progress.clone();
+            let opts = vrt_core::io::LoadOptions { progress: vrt_core::io::Progress::new(move |d, t| pr.set(d, t)), ..Default::default() };
+            let v = vrt_core::io::load_volume_with(p, &opts).map_err(|e| e.to_string())?;
             // The one first-picture rule (also `vrt render`'s), on the worker thread: it sorts a
             // sample of the values and scans the grid for the structure's bounds.
             let auto = vrt_core::auto_representation(&v);
@@ -123,8 +144,11 @@ pub struct Loader {
     rx: Receiver<Msg>,
     /// Sources queued or loading.
     pub pending: usize,
-    /// What is loading right now (for the progress line).
+    /// What is loading right now (for the progress line), and since when.
     pub current: Option<String>,
+    pub current_since: Option<Instant>,
+    /// Bytes read of the current load (the status bar draws a bar for loads over a second).
+    pub progress: LoadProgress,
     repaint: Option<egui::Context>,
 }
 
@@ -137,7 +161,7 @@ impl Default for Loader {
 impl Loader {
     pub fn new(repaint: Option<egui::Context>) -> Self {
         let (tx, rx) = channel();
-        Self { tx, rx, pending: 0, current: None, repaint }
+        Self { tx, rx, pending: 0, current: None, current_since: None, progress: LoadProgress::default(), repaint }
     }
 
     pub fn busy(&self) -> bool {
@@ -159,6 +183,7 @@ impl Loader {
             .collect();
         self.pending += sources.len();
         let tx = self.tx.clone();
+        let progress = self.progress.clone();
         let ctx = self.repaint.clone();
         let poke = move || {
             if let Some(c) = &ctx {
@@ -168,11 +193,12 @@ impl Loader {
         let spawned = std::thread::Builder::new().name("vrt-loader".into()).spawn(move || {
             for src in sources {
                 let label = src.label();
+                progress.set(0, 0);
                 let _ = tx.send(Msg::Started(label.clone()));
                 poke();
                 let t0 = Instant::now();
                 // A panicking loader must not take the viewer down.
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load(&src)))
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| load_with(&src, &progress)))
                     .unwrap_or_else(|p| Err(format!("{label}: loader panicked: {}", panic_text(&p))));
                 let msg = match r {
                     Ok(item) => Msg::Loaded { label, item, ms: t0.elapsed().as_secs_f64() * 1e3 },
@@ -196,11 +222,15 @@ impl Loader {
         let mut out = Vec::new();
         while let Ok(m) = self.rx.try_recv() {
             match &m {
-                Msg::Started(l) => self.current = Some(l.clone()),
+                Msg::Started(l) => {
+                    self.current = Some(l.clone());
+                    self.current_since = Some(Instant::now());
+                }
                 Msg::Loaded { .. } | Msg::Failed { .. } => {
                     self.pending = self.pending.saturating_sub(1);
                     if self.pending == 0 {
                         self.current = None;
+                        self.current_since = None;
                     }
                 }
             }
@@ -258,5 +288,16 @@ mod tests {
         }
         assert!(!l.busy());
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A map's load reports its voxel bytes to the shared progress (what the status bar draws).
+    #[test]
+    fn a_map_load_reports_its_progress() {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/betaGal.mrc");
+        let progress = LoadProgress::default();
+        let item = load_with(&Source::File(p), &progress).expect("betaGal loads");
+        let Item::Volume(v, _, _) = item else { panic!("a volume") };
+        let bytes = v.voxel_count() * 4;
+        assert_eq!(progress.get(), (bytes, bytes));
     }
 }

@@ -351,13 +351,7 @@ impl VolumeAtlas {
             }
         }
         let stack = |bricked: &[bool], wide: bool| -> u64 {
-            scene
-                .volumes
-                .iter()
-                .enumerate()
-                .filter(|(i, v)| used[*i] && !bricked[*i] && vrt_core::precision::is_wide(v) == wide)
-                .map(|(_, v)| v.dims[2] as u64)
-                .sum()
+            scene.volumes.iter().enumerate().filter(|(i, v)| used[*i] && !bricked[*i] && options.wide(v) == wide).map(|(_, v)| v.dims[2] as u64).sum()
         };
         for wide in [false, true] {
             while stack(&bricked, wide) > max3d as u64 {
@@ -365,7 +359,7 @@ impl VolumeAtlas {
                     .volumes
                     .iter()
                     .enumerate()
-                    .filter(|(i, v)| used[*i] && !bricked[*i] && !colours[*i] && vrt_core::precision::is_wide(v) == wide)
+                    .filter(|(i, v)| used[*i] && !bricked[*i] && !colours[*i] && options.wide(v) == wide)
                     .max_by_key(|(_, v)| v.voxel_count())
                     .map(|(i, _)| i);
                 match (largest, options.mode) {
@@ -395,10 +389,11 @@ impl VolumeAtlas {
             }
             if plan.bytes > budget {
                 return Err(GpuError::Limits(format!(
-                    "the volumes need {} of GPU memory ({}) but the memory budget is {}; downsample or crop them (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1), or hide volumes{}",
+                    "the volumes need {} of GPU memory ({}) but the memory budget is {}; downsample or crop them (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1), or hide volumes{}{}",
                     vrt_core::io::human_bytes(plan.bytes),
                     plan.describe(scene),
                     vrt_core::io::human_bytes(budget),
+                    if options.eight_bit { "" } else { "; 8-bit storage (--precision u8) halves 16-bit volumes" },
                     if options.sparse { "" } else { "; sparse bricks (--sparse true) keep only the bricks a transfer function shows" }
                 )));
             }
@@ -422,7 +417,7 @@ impl VolumeAtlas {
             if let (Some(g), Some(br)) = (&grids[i], slot.bricks) {
                 // Resident bricks, in parallel chunks; submitted every 256 MiB so that the
                 // staging memory stays bounded.
-                let map = TexelMap::of(v);
+                let map = TexelMap::stored(v, slot.wide);
                 let layout = pool_layouts[usize::from(slot.wide)];
                 let resident: Vec<usize> = (0..g.count()).filter(|&b| g.resident[b]).collect();
                 let p = layout.p;
@@ -452,7 +447,7 @@ impl VolumeAtlas {
             }
             // In slabs of z of at most 64 MiB, each converted as it is written (no copy of the
             // whole volume) and submitted, so that staging memory stays bounded.
-            let map = TexelMap::of(v);
+            let map = TexelMap::stored(v, slot.wide);
             let [nx, ny, nz] = v.dims;
             let plane = nx as u64 * ny as u64;
             let slab = ((64u64 << 20) / (plane * map.bpp())).clamp(1, nz as u64) as u32;
@@ -554,12 +549,12 @@ impl AtlasPlan {
             if !used[i] {
                 continue;
             }
-            let wide = vrt_core::precision::is_wide(v);
+            let wide = options.wide(v);
             let (vmin, vrange) = vrt_core::precision::atlas_value_range(v);
             let bpp = if wide { 2u64 } else { 1 };
             let mut slot = AtlasSlot { wide, z_offset: 0, dims: v.dims, value_min: vmin, value_range: vrange, bricks: None };
             if bricked[i] {
-                let map = TexelMap::of(v);
+                let map = TexelMap::stored(v, wide);
                 let (mc_dims, mc) = macrocell_texel_ranges(v, &map, MACROCELL);
                 let mut g = BrickGrid::new(v.dims, options.brick_size, MACROCELL, mc_dims, &mc);
                 g.resident = g.needed(&instance_needs(scene, i, &slot), options.sparse, colours[i]);

@@ -8,6 +8,13 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         if app.loader.busy() {
             ui.spinner();
             ui.label(format!("loading {} ({} queued)", app.loader.current.clone().unwrap_or_default(), app.loader.pending));
+            // A bar of the voxel bytes read, for loads that take over a second.
+            let (done, total) = app.loader.progress.get();
+            if total > 0 && app.loader.current_since.is_some_and(|t| t.elapsed().as_secs_f64() > 1.0) {
+                let f = done as f32 / total as f32;
+                ui.add(egui::ProgressBar::new(f).desired_width(160.0).text(format!("{:.0}% of {}", 100.0 * f, vrt_core::io::human_bytes(total))));
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
+            }
             ui.separator();
         }
         match app.stats.fps() {
