@@ -19,10 +19,6 @@ const ISO_TOL: f32 = 5.0e-4;
 // Shadow rays ignore crossings closer than this to their origin (voxels): the surface they leave.
 const ISO_SHADOW_START: f32 = 0.25;
 
-// Texel value (texture-unit trilinear) at unit position u.
-fn volume_value(vi: VolumeInfo, u: vec3<f32>) -> f32 {
-    return volume_texel(vi, u);
-}
 
 // Trilinear interpolation with f32 weights from the eight texels around unit position u, with
 // the sampler's addressing (texel centres at (i + 0.5) / dims, clamped to the edge texels).
@@ -140,9 +136,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
     var samples = 0u;
     var prev_end = -INF;
     var above = 0u;
-    // PREINT: the value at the step's front, carried from the last step's back (taken at front_t).
-    var front = 0.0;
-    var front_t = -INF;
+    var front = StepFront(0.0, -INF);
     loop {
         if st.acc.a >= term {
             break;
@@ -153,7 +147,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
         }
         if has_iso && w.t != prev_end {
             // A fresh start (the segment's first step, or after skipped cells).
-            above = iso_above(vi, volume_value(vi, w.uo + w.ud * w.t));
+            above = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.t));
             samples += 1u;
             if st.iso_vol == iv.vol {
                 // Resuming behind a crossing of this instance: that level's side is known.
@@ -164,7 +158,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
         st.iso_vol = NONE;
         var above_end = 0u;
         if has_iso {
-            above_end = iso_above(vi, volume_value(vi, w.uo + w.ud * w.end));
+            above_end = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.end));
             samples += 1u;
         }
         let changed = above ^ above_end;
@@ -185,18 +179,10 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                 // The volume in front of the surface, [w.t, crossing).
                 let tm = 0.5 * (w.t + best.x);
                 let p = w.uo + w.ud * tm;
-                var smp: Sample;
-                if PREINT {
-                    if w.t != front_t {
-                        front = volume_value(vi, w.uo + w.ud * w.t);
-                        samples += 1u;
-                    }
-                    let e = preint_segment(vi, front, volume_value(vi, w.uo + w.ud * best.x), best.x - w.t);
-                    smp = Sample(e.rgb, e.a);
-                } else {
-                    smp = sample_volume(vi, p);
-                }
-                samples += 1u;
+                // (The march resumes behind the surface, so the front is not carried on.)
+                let ss = step_sample(vi, w.uo, w.ud, w.t, best.x, front);
+                let smp = ss.smp;
+                samples += ss.reads;
                 if smp.sigma > 0.0 {
                     var rgb = smp.rgb;
                     if colored {
@@ -221,21 +207,10 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
         if dvr {
             let tm = 0.5 * (w.t + w.end);
             let p = w.uo + w.ud * tm;
-            var smp: Sample;
-            if PREINT {
-                if w.t != front_t {
-                    front = volume_value(vi, w.uo + w.ud * w.t);
-                    samples += 1u;
-                }
-                let back = volume_value(vi, w.uo + w.ud * w.end);
-                let e = preint_segment(vi, front, back, w.end - w.t);
-                smp = Sample(e.rgb, e.a);
-                front = back;
-                front_t = w.end;
-            } else {
-                smp = sample_volume(vi, p);
-            }
-            samples += 1u;
+            let ss = step_sample(vi, w.uo, w.ud, w.t, w.end, front);
+            let smp = ss.smp;
+            front = ss.front;
+            samples += ss.reads;
             if smp.sigma > 0.0 {
                 var rgb = smp.rgb;
                 if colored {
@@ -277,9 +252,9 @@ fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
             break;
         }
         if w.t != prev_end || w.t < t_min {
-            above = iso_above(vi, volume_value(vi, w.uo + w.ud * max(w.t, min(t_min, w.t_end))));
+            above = iso_above(vi, volume_texel(vi, w.uo + w.ud * max(w.t, min(t_min, w.t_end))));
         }
-        let above_end = iso_above(vi, volume_value(vi, w.uo + w.ud * w.end));
+        let above_end = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.end));
         let changed = above ^ above_end;
         if changed != 0u && w.end > t_min {
             for (var k = 0u; k < vi.iso_count; k++) {
@@ -290,8 +265,8 @@ fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
         }
         if dvr {
             if PREINT {
-                let sf = volume_value(vi, w.uo + w.ud * w.t);
-                let sb = volume_value(vi, w.uo + w.ud * w.end);
+                let sf = volume_texel(vi, w.uo + w.ud * w.t);
+                let sb = volume_texel(vi, w.uo + w.ud * w.end);
                 tau += preint_segment_sigma(vi, sf, sb) * (w.end - w.t);
             } else {
                 tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
@@ -310,9 +285,9 @@ fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
 fn iso_gradient(vi: VolumeInfo, inst: Instance, u: vec3<f32>) -> vec3<f32> {
     let dims = vec3<f32>(vi.dims);
     let d = 1.0 / dims;
-    let gx = volume_value(vi, u + vec3<f32>(d.x, 0.0, 0.0)) - volume_value(vi, u - vec3<f32>(d.x, 0.0, 0.0));
-    let gy = volume_value(vi, u + vec3<f32>(0.0, d.y, 0.0)) - volume_value(vi, u - vec3<f32>(0.0, d.y, 0.0));
-    let gz = volume_value(vi, u + vec3<f32>(0.0, 0.0, d.z)) - volume_value(vi, u - vec3<f32>(0.0, 0.0, d.z));
+    let gx = volume_texel(vi, u + vec3<f32>(d.x, 0.0, 0.0)) - volume_texel(vi, u - vec3<f32>(d.x, 0.0, 0.0));
+    let gy = volume_texel(vi, u + vec3<f32>(0.0, d.y, 0.0)) - volume_texel(vi, u - vec3<f32>(0.0, d.y, 0.0));
+    let gz = volume_texel(vi, u + vec3<f32>(0.0, 0.0, d.z)) - volume_texel(vi, u - vec3<f32>(0.0, 0.0, d.z));
     let g = vec3<f32>(gx, gy, gz) * (0.5 * dims);
     // Unit-space gradient to world: transpose(W2O) * g.
     return inst.world_to_object[0].xyz * g.x + inst.world_to_object[1].xyz * g.y + inst.world_to_object[2].xyz * g.z;

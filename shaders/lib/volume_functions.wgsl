@@ -154,6 +154,38 @@ fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
     return Sample(c.rgb, c.a * vi.inv_reference_length);
 }
 
+// PREINT: the value at a step's front, carried over from the last step's back (taken at t).
+struct StepFront {
+    value: f32,
+    t: f32,
+};
+
+struct StepSample {
+    smp: Sample,
+    // The front of a step that begins where this one ends.
+    front: StepFront,
+    // Volume reads taken.
+    reads: u32,
+};
+
+// Step [t0, t1) of the unit-space ray (uo, ud): its colour and extinction per world length,
+// pre-integrated between the values at its two ends (PREINT; the front is the last step's back
+// when that step ended at t0) or sampled at its midpoint.
+fn step_sample(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t0: f32, t1: f32, f: StepFront) -> StepSample {
+    if PREINT {
+        var front = f.value;
+        var reads = 1u;
+        if t0 != f.t {
+            front = volume_texel(vi, uo + ud * t0);
+            reads += 1u;
+        }
+        let back = volume_texel(vi, uo + ud * t1);
+        let e = preint_segment(vi, front, back, t1 - t0);
+        return StepSample(Sample(e.rgb, e.a), StepFront(back, t1), reads);
+    }
+    return StepSample(sample_volume(vi, uo + ud * (0.5 * (t0 + t1))), f, 1u);
+}
+
 // Volume AO factor (1 = unoccluded) at unit position u of instance `vol`: from the precomputed
 // AO volume when there is one, else by marching AO rays now (all directions, or a few random
 // ones per frame when progressive).
@@ -390,9 +422,7 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
     let term = frame.early_termination;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
-    // PREINT: the value at the step's front, carried from the last step's back (taken at front_t).
-    var front = 0.0;
-    var front_t = -INF;
+    var front = StepFront(0.0, -INF);
     loop {
         if st.acc.a >= term {
             break;
@@ -402,21 +432,10 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
             break;
         }
         let p = w.uo + w.ud * (0.5 * (w.t + w.end));
-        var smp: Sample;
-        if PREINT {
-            if w.t != front_t {
-                front = volume_value(vi, w.uo + w.ud * w.t);
-                samples += 1u;
-            }
-            let back = volume_value(vi, w.uo + w.ud * w.end);
-            let e = preint_segment(vi, front, back, w.end - w.t);
-            smp = Sample(e.rgb, e.a);
-            front = back;
-            front_t = w.end;
-        } else {
-            smp = sample_volume(vi, p);
-        }
-        samples += 1u;
+        let ss = step_sample(vi, w.uo, w.ud, w.t, w.end, front);
+        let smp = ss.smp;
+        front = ss.front;
+        samples += ss.reads;
         if smp.sigma > 0.0 {
             let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
             let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
@@ -437,8 +456,7 @@ fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b:
     }
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var tau = 0.0;
-    var front = 0.0;
-    var front_t = -INF;
+    var front = StepFront(0.0, -INF);
     loop {
         if tau > SHADOW_OPAQUE_DEPTH {
             break;
@@ -448,13 +466,13 @@ fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b:
             break;
         }
         if PREINT {
-            if w.t != front_t {
-                front = volume_value(vi, w.uo + w.ud * w.t);
+            var fv = front.value;
+            if w.t != front.t {
+                fv = volume_texel(vi, w.uo + w.ud * w.t);
             }
-            let back = volume_value(vi, w.uo + w.ud * w.end);
-            tau += preint_segment_sigma(vi, front, back) * (w.end - w.t);
-            front = back;
-            front_t = w.end;
+            let back = volume_texel(vi, w.uo + w.ud * w.end);
+            tau += preint_segment_sigma(vi, fv, back) * (w.end - w.t);
+            front = StepFront(back, w.end);
         } else {
             tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
         }
@@ -605,7 +623,7 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             var smp: Sample;
             if PREINT {
                 // Both ends read every step here (the overlap loop carries no per-volume state).
-                let e = preint_segment(vi, volume_value(vi, uo[i] + ud[i] * t), volume_value(vi, uo[i] + ud[i] * end), end - t);
+                let e = preint_segment(vi, volume_texel(vi, uo[i] + ud[i] * t), volume_texel(vi, uo[i] + ud[i] * end), end - t);
                 smp = Sample(e.rgb, e.a);
             } else {
                 smp = sample_volume(vi, p);
