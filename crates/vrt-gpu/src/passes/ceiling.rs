@@ -119,17 +119,7 @@ pub struct CeilingResult {
 /// The volume's voxels as `format` texels (x fastest), normalised as the atlas holds them:
 /// `(value - value_min) / value_range`, u8-rounded or f16.
 pub fn texels(v: &Volume, format: CeilingFormat) -> Vec<u8> {
-    let (lo, range) = vrt_core::precision::atlas_value_range(v);
-    let inv = 1.0 / range;
-    let mut out = Vec::with_capacity(v.voxel_count() as usize * format.texel_bytes() as usize);
-    v.data.for_each(|x| {
-        let n = if x.is_finite() { ((x - lo) * inv).clamp(0.0, 1.0) } else { 0.0 };
-        match format {
-            CeilingFormat::R8Unorm => out.push((n * 255.0).round() as u8),
-            CeilingFormat::R16Float => out.extend_from_slice(&vrt_core::precision::f32_to_f16(n).to_le_bytes()),
-        }
-    });
-    out
+    crate::bricks::TexelMap::stored(v, format == CeilingFormat::R16Float).texel_bytes(&v.data, 0..v.voxel_count() as usize)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -164,16 +154,7 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>)
     let wg = shader.workgroup_size("main");
 
     let size = wgpu::Extent3d { width: dims[0], height: dims[1], depth_or_array_layers: dims[2] };
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("ceiling volume"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format: s.format.texture_format(),
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
+    let texture = texture_3d(device, "ceiling volume", dims, s.format.texture_format(), wgpu::TextureUsages::empty());
     let data = texels(s.volume, s.format);
     queue.write_texture(
         wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
@@ -183,17 +164,7 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>)
     );
     drop(data);
     let view = texture.create_view(&Default::default());
-    // The renderer's sampler: trilinear, clamped.
-    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-        label: Some("ceiling"),
-        address_mode_u: wgpu::AddressMode::ClampToEdge,
-        address_mode_v: wgpu::AddressMode::ClampToEdge,
-        address_mode_w: wgpu::AddressMode::ClampToEdge,
-        mag_filter: wgpu::FilterMode::Linear,
-        min_filter: wgpu::FilterMode::Linear,
-        mipmap_filter: wgpu::MipmapFilterMode::Nearest,
-        ..Default::default()
-    });
+    let sampler = linear_clamp_sampler(device, "ceiling");
     let pixels = s.width as u64 * s.height as u64;
     let out = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("ceiling sums"),

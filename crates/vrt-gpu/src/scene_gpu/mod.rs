@@ -883,19 +883,6 @@ impl ShadowAtlas {
     }
 }
 
-/// A sampled 3D texture written by copies (`extra`: further usages).
-fn texture_3d(device: &wgpu::Device, label: &str, size: [u32; 3], format: wgpu::TextureFormat, extra: wgpu::TextureUsages) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | extra,
-        view_formats: &[],
-    })
-}
 
 /// Pre-integrated transfer functions ([`crate::passes::preintegration`]): per transfer-function
 /// LUT (layer `lut_first / LUT_SIZE`) its prefix sums (`sums`, one vec4 per LUT entry, the
@@ -1390,16 +1377,7 @@ impl PreparedScene {
                 mc_pass.run(device, queue, &atlas.view, &macrocells.minmax, &volumes.lut_buffer, &macrocells.cells, &job, true);
             }
         }
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("linear clamp"),
-            address_mode_u: wgpu::AddressMode::ClampToEdge,
-            address_mode_v: wgpu::AddressMode::ClampToEdge,
-            address_mode_w: wgpu::AddressMode::ClampToEdge,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Nearest,
-            ..Default::default()
-        });
+        let sampler = linear_clamp_sampler(device, "linear clamp");
         use wgpu::BindingResource::{Sampler, TextureView};
         // The scene group, with the given frame uniform (the light pass has its own).
         let scene_group = |frame: &wgpu::Buffer| {
