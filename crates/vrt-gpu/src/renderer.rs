@@ -197,9 +197,7 @@ impl Renderer {
         }
         if let Some(g) = &scene.atlas.grids[st.volume] {
             let slot = st.slot.expect("a bricked volume is uploaded");
-            let (scale, offset) = crate::scene_gpu::lut_mapping(&slot, tf);
-            let need =
-                crate::bricks::InstanceNeed { lut: crate::scene_gpu::instance_lut(tf, &st.display), scale, offset, levels: Vec::new(), gradients: false };
+            let need = crate::scene_gpu::instance_need(&slot, tf, &st.display);
             if !g.covers(&g.needed(&[need], true, false)) {
                 return Err(GpuError::Other(format!(
                     "volume instance {instance}'s new transfer function shows bricks of its sparse volume that are not on the GPU; change the scene and call Renderer::update, which uploads them"

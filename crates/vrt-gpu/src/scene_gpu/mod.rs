@@ -250,17 +250,20 @@ pub fn instance_needs(scene: &Scene, i: usize, slot: &AtlasSlot) -> Vec<Instance
         .volume_instances
         .iter()
         .filter(|vi| vi.visible && vi.volume == i)
-        .map(|vi| {
-            let (scale, offset) = lut_mapping(slot, &vi.transfer);
-            InstanceNeed {
-                lut: instance_lut(&vi.transfer, &vi.display),
-                scale,
-                offset,
-                levels: vi.display.isosurfaces.iter().map(|l| crate::iso::texel_of(slot, l.level)).collect(),
-                gradients: vi.display.lit || !vi.display.isosurfaces.is_empty(),
-            }
-        })
+        .map(|vi| instance_need(slot, &vi.transfer, &vi.display))
         .collect()
+}
+
+/// What residency needs from one instance of a volume in `slot` shown with `tf` and `display`.
+pub fn instance_need(slot: &AtlasSlot, tf: &TransferFunction, display: &VolumeDisplay) -> InstanceNeed {
+    let (scale, offset) = lut_mapping(slot, tf);
+    InstanceNeed {
+        lut: instance_lut(tf, display),
+        scale,
+        offset,
+        levels: display.isosurfaces.iter().map(|l| crate::iso::texel_of(slot, l.level)).collect(),
+        gradients: display.lit || !display.isosurfaces.is_empty(),
+    }
 }
 
 /// Volumes that colour a visible instance (read everywhere: never sparse, and kept dense).
