@@ -248,26 +248,10 @@ fn constant_box_is_unchanged() {
 fn overlaps_and_shadow_rays_keep_their_closed_forms() {
     let r = shared_renderer();
     // Two overlapping constant boxes (the overlap loop): extinctions add, colours mix by them.
-    let mut s = analytic_scene(16);
+    let (mut s, acc) = overlapping_boxes();
     s.settings.preintegrate = true;
     s.settings.step_size = 2.0;
-    let (a1, a2) = (0.1f32, 0.2f32);
-    s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(a1, [1.0, 0.0, 0.0]));
-    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(2.0), constant_tf(a2, [0.0, 0.0, 1.0]));
     let c = render_color(r, &s)[8 * 16 + 8];
-    let (s1, s2) = (-(1.0 - a1).ln() / 0.25, -(1.0 - a2).ln() / 0.25);
-    let mut acc = [0.0f32; 4];
-    let mut over = |rgb: [f32; 3], sigma: f32, l: f32| {
-        let alpha = 1.0 - (-sigma * l).exp();
-        let w = 1.0 - acc[3];
-        for k in 0..3 {
-            acc[k] += w * rgb[k] * alpha;
-        }
-        acc[3] += w * alpha;
-    };
-    over([0.0, 0.0, 1.0], s2, 0.5);
-    over([s1 / (s1 + s2), 0.0, s2 / (s1 + s2)], s1 + s2, 1.5);
-    over([1.0, 0.0, 0.0], s1, 0.5);
     for k in 0..4 {
         assert!((c[k] - acc[k]).abs() < 1e-3, "overlap, channel {k}: {} vs {}", c[k], acc[k]);
     }

@@ -239,30 +239,13 @@ fn shadow_rays_darken_points_in_shadow() {
 #[test]
 fn overlapping_volumes_are_marched_together() {
     let r = shared_renderer();
-    let mut s = analytic_scene(16);
-    // Two constant boxes [-1,1]^3, the second shifted 0.5 along z: they overlap over 1.5 units.
-    // Extinctions add where they overlap, so the optical depth is the sum of both boxes.
-    let (a1, a2) = (0.1f32, 0.2f32);
-    s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(a1, [1.0, 0.0, 0.0]));
-    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(2.0), constant_tf(a2, [0.0, 0.0, 1.0]));
+    // Two constant boxes overlapping over 1.5 of a central ray (common::overlapping_boxes).
+    let (s, acc) = overlapping_boxes();
     let c = render_color(r, &s)[8 * 16 + 8];
-    let (s1, s2) = (-(1.0 - a1).ln() / 0.25, -(1.0 - a2).ln() / 0.25);
+    // The optical depth is the sum of both boxes' over their 2 units each.
+    let (s1, s2) = (-(1.0f32 - 0.1).ln() / 0.25, -(1.0f32 - 0.2).ln() / 0.25);
     let t = (-(s1 + s2) * 2.0).exp();
     assert!((1.0 - c[3] - t).abs() < 1e-3, "T {} vs {t}", 1.0 - c[3]);
-    // Front to back: the second box alone for 0.5, the mix for 1.5, the first alone for 0.5.
-    let mut acc = [0.0f32; 4];
-    let mut over = |rgb: [f32; 3], sigma: f32, l: f32| {
-        let alpha = 1.0 - (-sigma * l).exp();
-        let w = 1.0 - acc[3];
-        for k in 0..3 {
-            acc[k] += w * rgb[k] * alpha;
-        }
-        acc[3] += w * alpha;
-    };
-    over([0.0, 0.0, 1.0], s2, 0.5);
-    let mix = [s1 / (s1 + s2), 0.0, s2 / (s1 + s2)];
-    over(mix, s1 + s2, 1.5);
-    over([1.0, 0.0, 0.0], s1, 0.5);
     for k in 0..4 {
         assert!((c[k] - acc[k]).abs() < 1e-3, "channel {k}: {} vs {}", c[k], acc[k]);
     }

@@ -110,3 +110,28 @@ pub fn constant_tf(alpha: f32, rgb: [f32; 3]) -> TransferFunction {
 pub fn scale(s: f32) -> Mat4 {
     Mat4::from_scale(Vec3::splat(s))
 }
+
+/// Two constant boxes [-1,1]^3 (alphas 0.1 red and 0.2 blue per voxel of 0.25), the second
+/// shifted 0.5 along z, so that a central ray crosses the second alone for 0.5, both for 1.5 and
+/// the first alone for 0.5; returns the scene (16x16) and that ray's closed-form colour
+/// (extinctions add in the overlap, colours mix by them), front to back.
+pub fn overlapping_boxes() -> (Scene, [f32; 4]) {
+    let mut s = analytic_scene(16);
+    let (a1, a2) = (0.1f32, 0.2f32);
+    s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(a1, [1.0, 0.0, 0.0]));
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, 0.5)) * scale(2.0), constant_tf(a2, [0.0, 0.0, 1.0]));
+    let (s1, s2) = (-(1.0 - a1).ln() / 0.25, -(1.0 - a2).ln() / 0.25);
+    let mut acc = [0.0f32; 4];
+    let mut over = |rgb: [f32; 3], sigma: f32, l: f32| {
+        let alpha = 1.0 - (-sigma * l).exp();
+        let w = 1.0 - acc[3];
+        for k in 0..3 {
+            acc[k] += w * rgb[k] * alpha;
+        }
+        acc[3] += w * alpha;
+    };
+    over([0.0, 0.0, 1.0], s2, 0.5);
+    over([s1 / (s1 + s2), 0.0, s2 / (s1 + s2)], s1 + s2, 1.5);
+    over([1.0, 0.0, 0.0], s1, 0.5);
+    (s, acc)
+}

@@ -246,12 +246,7 @@ pub struct VolumeAtlas {
 
 /// What residency needs from each visible instance of volume `i` (its LUT, levels, gradients).
 pub fn instance_needs(scene: &Scene, i: usize, slot: &AtlasSlot) -> Vec<InstanceNeed> {
-    scene
-        .volume_instances
-        .iter()
-        .filter(|vi| vi.visible && vi.volume == i)
-        .map(|vi| instance_need(slot, &vi.transfer, &vi.display))
-        .collect()
+    scene.volume_instances.iter().filter(|vi| vi.visible && vi.volume == i).map(|vi| instance_need(slot, &vi.transfer, &vi.display)).collect()
 }
 
 /// What residency needs from one instance of a volume in `slot` shown with `tf` and `display`.
@@ -885,7 +880,6 @@ impl ShadowAtlas {
         self.size.iter().map(|&x| x as u64).product::<u64>() * 4
     }
 }
-
 
 /// Pre-integrated transfer functions ([`crate::passes::preintegration`]): per transfer-function
 /// LUT (layer `lut_first / LUT_SIZE`) its prefix sums (`sums`, one vec4 per LUT entry, the
