@@ -22,7 +22,7 @@ pub use vrt_core as core;
 pub use vrt_core::*;
 pub use vrt_gpu as gpu;
 pub use vrt_gpu::{
-    AoMode, BrickMode, FrameInfo, GpuContext, GpuError, GpuWrite, PreparedScene, RenderTarget, Renderer, SceneUpdate, ShadowMode, StorageOptions,
+    AoMode, BrickMode, FrameBlock, FrameInfo, GpuContext, GpuError, GpuWrite, PreparedScene, RenderTarget, Renderer, SceneUpdate, ShadowMode, StorageOptions,
 };
 
 /// The `vrt` command's implementation (feature `cli`, on by default; it brings clap).

@@ -170,9 +170,9 @@ fn eight_bit_storage_halves_an_f32_map() {
     let s = beta_gal_dvr(false);
     let never = storage(BrickMode::Never, true);
     let (wide, pw) = render(&s, &never);
-    let eight = StorageOptions { eight_bit: true, ..never };
+    let eight = StorageOptions { precision: vrt::precision::Precision::U8, ..never };
     let (narrow, pn) = render(&s, &eight);
-    assert!(!pn.atlas.slots[0].unwrap().wide && pw.atlas.slots[0].unwrap().wide);
+    assert!(pn.atlas.slots[0].unwrap().texels == vrt::precision::Texels::Byte && pw.atlas.slots[0].unwrap().texels == vrt::precision::Texels::Half);
     let voxels = s.volumes[0].voxel_count();
     assert!(pn.memory.atlas_bytes < voxels + 4096 && pw.memory.atlas_bytes >= 2 * voxels, "{} and {} bytes", pn.memory.atlas_bytes, pw.memory.atlas_bytes);
     let (worst, mean) = diff(&wide, &narrow);

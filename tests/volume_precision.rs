@@ -61,6 +61,60 @@ fn eight_bit_volumes_keep_one_byte_a_voxel_next_to_a_sixteen_bit_one() {
     let p = r.prepare(&s).unwrap();
     let n = (N * N * N) as u64;
     assert_eq!(p.memory.voxel_bytes, n + n + 2 * n, "one byte for the i8 and u8 voxels, two for the f32 ones");
-    let wide: Vec<bool> = p.atlas.slots.iter().map(|s| s.unwrap().wide).collect();
-    assert_eq!(wide, vec![false, false, true]);
+    use vrt::precision::Texels;
+    let texels: Vec<Texels> = p.atlas.slots.iter().map(|s| s.unwrap().texels).collect();
+    assert_eq!(texels, vec![Texels::Byte, Texels::Byte, Texels::Half]);
+}
+
+/// Precision f32 (R32Float, bricked): an isosurface of a ramp lies where the f32 field crosses
+/// the level, within the refinement's 1e-3 voxel, where R16Float's rounding of the normalised
+/// values moves it by several thousandths (its bound: half an f16 step of the range, 0.015
+/// voxel here). Without FLOAT32_FILTERABLE the scene is refused with a message naming the volume.
+#[test]
+fn f32_precision_puts_an_isosurface_where_the_f32_field_crosses_the_level() {
+    use vrt::precision::{Precision, Texels};
+    const M: u32 = 64;
+    const LEVEL: f32 = 40.3; // voxel z index of the crossing: the field is z itself
+    let ramp = |precision: Precision| {
+        let mut v = field("ramp", M, |_, _, z| z as f32);
+        v.precision = precision;
+        let mut s = analytic_scene(12);
+        s.camera.projection = vrt::Projection::Orthographic { height: 0.9 };
+        let tf = vrt::TransferFunction::constant(0.0, M as f32, [0.0; 4]);
+        let k = s.add_volume(v, glam::Mat4::IDENTITY, tf);
+        s.volume_instances[k].display = vrt::VolumeDisplay::isosurfaces(&[LEVEL]);
+        s
+    };
+    let mut r = renderer();
+    r.debug_iso = true;
+    let f32_scene = ramp(Precision::F32);
+    if !gpu().device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) {
+        let e = r.prepare(&f32_scene).err().expect("refused without FLOAT32_FILTERABLE").to_string();
+        assert!(e.contains("ramp") && e.contains("f32") && e.contains("FLOAT32_FILTERABLE"), "{e}");
+        eprintln!("skipped the f32 comparison: this adapter cannot filter R32Float ({e})");
+        return;
+    }
+    let p = r.prepare(&f32_scene).expect("prepare f32");
+    assert_eq!(p.atlas.slots[0].unwrap().texels, Texels::Float);
+    assert!(p.atlas.slots[0].unwrap().bricks.is_some(), "f32 volumes are bricked");
+    assert_eq!(p.memory.voxel_bytes, 4 * (M * M * M) as u64);
+    // Worst distance (voxels) of the first hit from the plane z = LEVEL, over every pixel.
+    let worst = |s: &vrt::Scene| {
+        let img = render_color(&r, s);
+        img.iter()
+            .map(|c| {
+                assert!(c[3] >= 0.0, "a ray missed the isosurface");
+                let world_z = s.camera.eye.z - c[3];
+                let z = (world_z + 0.5) * M as f32 - 0.5;
+                (z - LEVEL).abs()
+            })
+            .fold(0.0f32, f32::max)
+    };
+    let exact = worst(&f32_scene);
+    let half = worst(&ramp(Precision::Auto));
+    eprintln!("isosurface off the f32 crossing: f32 {exact:.2e} voxel, f16 {half:.2e} voxel");
+    assert!(exact <= 1e-3, "f32 storage: the surface is {exact} voxel off the crossing (allowed 1e-3)");
+    let f16_bound = 0.5 * 2f32.powi(-11) * (M - 1) as f32 + 1e-3;
+    assert!(half <= f16_bound, "f16 storage: {half} voxel, over its bound {f16_bound}");
+    assert!(half > 2.0 * exact && half > 2e-3, "f16 storage should move this surface measurably: {half} voxel (f32: {exact})");
 }

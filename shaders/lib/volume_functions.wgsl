@@ -41,10 +41,13 @@ struct Sample {
 override HAS_BRICKS: bool = true;
 
 // The normalised value at texcoord tc of the texture a volume lives in (`kind`: VolumeInfo.atlas16,
-// bits ATLAS_WIDE (R16Float, else R8Unorm) and ATLAS_BRICKED (the brick pool, else the dense
-// atlas)), trilinear.
+// bits ATLAS_WIDE (R16Float, else R8Unorm), ATLAS_BRICKED (the brick pool, else the dense
+// atlas) and ATLAS_F32 (the R32Float brick pool)), trilinear.
 fn atlas_sample(kind: u32, tc: vec3<f32>) -> f32 {
     if HAS_BRICKS && (kind & ATLAS_BRICKED) != 0u {
+        if (kind & ATLAS_F32) != 0u {
+            return textureSampleLevel(bricks32, linear_clamp, tc, 0.0).r;
+        }
         if (kind & ATLAS_WIDE) != 0u {
             return textureSampleLevel(bricks16, linear_clamp, tc, 0.0).r;
         }
@@ -59,6 +62,9 @@ fn atlas_sample(kind: u32, tc: vec3<f32>) -> f32 {
 // One texel of that texture.
 fn atlas_load(kind: u32, p: vec3<i32>) -> f32 {
     if HAS_BRICKS && (kind & ATLAS_BRICKED) != 0u {
+        if (kind & ATLAS_F32) != 0u {
+            return textureLoad(bricks32, p, 0).r;
+        }
         if (kind & ATLAS_WIDE) != 0u {
             return textureLoad(bricks16, p, 0).r;
         }

@@ -84,8 +84,10 @@ pub struct StorageArgs {
     /// more is refused with what it needs and which flag helps, before anything is allocated.
     #[arg(long, value_name = "BYTES")]
     pub gpu_budget: Option<String>,
-    /// GPU precision of u16, i16 and f32 volumes: auto (R16Float of values normalised to the
-    /// range) or u8 (8 bits, 1/255 of the range: half the memory); u8 and i8 are exact either way.
+    /// GPU precision of u16, i16 and f32 volumes (a scene file's per-volume `precision` wins):
+    /// auto (R16Float of values normalised to the range), u8 (8 bits, 1/255 of the range: half
+    /// the memory) or f32 (R32Float, bricked: twice the memory; needs a GPU that filters 32-bit
+    /// float textures); u8 and i8 are exact either way.
     #[arg(long, value_name = "P", default_value = "auto")]
     pub precision: String,
 }
@@ -103,12 +105,8 @@ impl StorageArgs {
             (None, Some(b)) => Some(parse_bytes(&b).with_context(|| format!("VRT_GPU_BUDGET={b:?}"))?),
             (None, None) => None,
         };
-        let eight_bit = match self.precision.as_str() {
-            "auto" => false,
-            "u8" => true,
-            p => bail!("--precision {p:?}: expected auto or u8"),
-        };
-        let o = vrt_gpu::StorageOptions { mode, brick_size: self.brick_size, sparse: self.sparse, max_texture_3d: None, memory_budget: budget, eight_bit };
+        let precision = vrt_core::precision::Precision::parse(&self.precision).map_err(|e| anyhow::anyhow!("--{e}"))?;
+        let o = vrt_gpu::StorageOptions { mode, brick_size: self.brick_size, sparse: self.sparse, max_texture_3d: None, memory_budget: budget, precision };
         o.validate().map_err(|e| anyhow::anyhow!("--brick-size: {e}"))?;
         Ok(o)
     }
@@ -194,7 +192,7 @@ fn info(a: InfoArgs) -> Result<()> {
     if a.wgsl {
         use std::io::Write;
         let mut out = std::io::stdout().lock();
-        for (path, text) in vrt_gpu::shader::generated_files() {
+        for (path, text) in vrt_gpu::shader::generated_files(Default::default()) {
             // A closed pipe (`| head`) ends the listing quietly.
             if writeln!(out, "// ---- {path}\n{text}").is_err() {
                 break;
@@ -257,7 +255,7 @@ fn gpu_plan(f: &std::path::Path, a: &InfoArgs) -> Result<String> {
     let o = vrt_gpu::StorageOptions { brick_size: a.brick_size, ..Default::default() };
     o.validate().map_err(|e| anyhow::anyhow!("--brick-size: {e}"))?;
     let v = &scene.volumes[0];
-    let bits = if vrt_core::precision::is_wide(v) { 16 } else { 8 };
+    let bits = o.texels(v).bits();
     let voxel_bytes = v.voxel_count() * bits / 8;
     let ratio = |b: u64| b as f64 / voxel_bytes as f64;
     let mut out = format!("GPU plan ({bits}-bit texels, {} of voxels):", vrt_core::io::human_bytes(voxel_bytes));

@@ -72,10 +72,12 @@ pub fn describe_volume(v: &Volume) -> String {
             let (_, range) = crate::precision::atlas_value_range(v);
             writeln!(
                 w,
-                "on the GPU:  16-bit atlas ({}), f16 of the range-normalised values: largest error {} ({:.2e} of the range)",
+                "on the GPU:  16-bit atlas ({}), f16 of the range-normalised values: largest error {} ({:.2e} of the range)\n             precision f32 ({}, bricked): largest error {}",
                 io::human_bytes(2 * v.voxel_count()),
                 g(e),
-                e / range
+                e / range,
+                io::human_bytes(4 * v.voxel_count()),
+                g(crate::precision::quantisation_error(v, crate::precision::Texels::Float).unwrap_or(0.0)),
             )
         }
     };

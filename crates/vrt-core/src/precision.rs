@@ -1,9 +1,80 @@
-//! How a volume's voxels are held on the GPU: u8 and i8 volumes exactly in an 8-bit atlas, the
-//! others as IEEE half floats (f16, 11 significant bits) of their value normalised to the
-//! volume's range. One definition of that normalisation for the uploader (`vrt-gpu`) and for
-//! `vrt info`, which states the quantisation error of each map.
+//! How a volume's voxels are held on the GPU: u8 and i8 volumes exactly in 8 bits, the others as
+//! IEEE half floats (f16, 11 significant bits) of their value normalised to the volume's range,
+//! or, asked for with [`Precision`], in 8 bits (half the memory) or as f32 (exact to f32
+//! rounding, twice the memory). One definition of that normalisation for the uploader (`vrt-gpu`)
+//! and for `vrt info`, which states the quantisation error of each map.
 
 use crate::{Volume, VoxelData};
+
+/// The GPU precision asked for a volume: scene-file `precision = "auto" | "u8" | "f32"` on a
+/// `[[volumes]]` entry, or `vrt render --precision` for every volume left at `Auto`. u8 and i8
+/// volumes are stored exactly in 8 bits whatever is asked.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Precision {
+    /// u16, i16 and f32 volumes as f16 of the range-normalised value (R16Float).
+    #[default]
+    Auto,
+    /// 8 bits of the range-normalised value (R8Unorm): 1/255 of the range, half the memory.
+    U8,
+    /// f32 of the range-normalised value (R32Float): twice the memory of f16; needs an adapter
+    /// that filters 32-bit float textures (wgpu `FLOAT32_FILTERABLE`). Such volumes are bricked.
+    F32,
+}
+
+impl Precision {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "u8" => Ok(Self::U8),
+            "f32" => Ok(Self::F32),
+            _ => Err(format!("precision {s:?}: expected auto, u8 or f32")),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::U8 => "u8",
+            Self::F32 => "f32",
+        }
+    }
+}
+
+/// How a volume's texels are stored on the GPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Texels {
+    /// R8Unorm: u8, i8 + 128, or another type's normalised value rounded to 1/255.
+    Byte,
+    /// R16Float of the normalised value.
+    Half,
+    /// R32Float of the normalised value.
+    Float,
+}
+
+impl Texels {
+    /// Bytes per texel.
+    pub fn bytes(self) -> u64 {
+        match self {
+            Self::Byte => 1,
+            Self::Half => 2,
+            Self::Float => 4,
+        }
+    }
+    pub fn bits(self) -> u64 {
+        8 * self.bytes()
+    }
+}
+
+/// The texels of volume `v`: its own [`Volume::precision`], or `default` where that is `Auto`.
+pub fn texels(v: &Volume, default: Precision) -> Texels {
+    if !is_wide(v) {
+        return Texels::Byte;
+    }
+    match if v.precision == Precision::Auto { default } else { v.precision } {
+        Precision::Auto => Texels::Half,
+        Precision::U8 => Texels::Byte,
+        Precision::F32 => Texels::Float,
+    }
+}
 
 /// IEEE half from f32 (round to nearest even), for R16Float uploads.
 pub fn f32_to_f16(x: f32) -> u16 {
@@ -61,7 +132,8 @@ pub fn atlas_value_range(v: &Volume) -> (f32, f32) {
     }
 }
 
-/// Whether the volume lives in the 16-bit atlas (else the exact 8-bit one).
+/// Whether the volume's type is wider than 8 bits (u16, i16, f32): stored as f16 by default
+/// (else exactly in 8 bits).
 pub fn is_wide(v: &Volume) -> bool {
     !matches!(v.data, VoxelData::U8(_) | VoxelData::I8(_))
 }
@@ -71,6 +143,11 @@ pub fn is_wide(v: &Volume) -> bool {
 /// (at most a 4096th of the range for values in its upper half). Non-finite voxels (drawn as the
 /// minimum) are left out.
 pub fn gpu_quantisation_error(v: &Volume) -> Option<f32> {
+    quantisation_error(v, Texels::Half)
+}
+
+/// As [`gpu_quantisation_error`] for the texels `t` (`None` for the exact 8-bit types).
+pub fn quantisation_error(v: &Volume, t: Texels) -> Option<f32> {
     if !is_wide(v) {
         return None;
     }
@@ -80,8 +157,12 @@ pub fn gpu_quantisation_error(v: &Volume) -> Option<f32> {
     v.data.for_each(|x| {
         if x.is_finite() {
             let n = ((x - lo) * inv).clamp(0.0, 1.0);
-            let back = lo + f16_to_f32(f32_to_f16(n)) * range;
-            worst = worst.max((back - x).abs());
+            let q = match t {
+                Texels::Byte => (n * 255.0).round() / 255.0,
+                Texels::Half => f16_to_f32(f32_to_f16(n)),
+                Texels::Float => n,
+            };
+            worst = worst.max((lo + q * range - x).abs());
         }
     });
     Some(worst)

@@ -37,6 +37,7 @@
 //! # color_by = { volume = 1, map = "rainbow", range = [7.0, 14.0] } # colour by [[volumes]] entry 1
 //! # origin = [0, 0, 0]          # replaces the header's placement: world position of voxel (0,0,0)
 //! # voxel_size = 3.54           # or [x, y, z]: voxel edge lengths (axis directions kept)
+//! # precision = "f32"           # GPU precision of u16/i16/f32 data: "auto" (f16), "u8" or "f32"
 //!
 //! [[clip_planes]]              # scene-wide, at most 8: every volume instance is clipped
 //! point = [0.0, 0.0, 0.0]
@@ -154,6 +155,10 @@ pub struct VolumeEntry {
     /// axis directions are kept.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub voxel_size: Option<Scale>,
+    /// GPU precision of u16, i16 and f32 data: "auto" (f16 of the range-normalised value), "u8"
+    /// or "f32" ([`crate::precision::Precision`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precision: Option<String>,
 }
 
 /// One placed copy of a volume.
@@ -427,6 +432,9 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                 Scale::PerAxis(a) => Vec3::from_array(a),
             });
             vol.override_placement(e.origin.map(Vec3::from_array), size).map_err(ctx)?;
+        }
+        if let Some(p) = &e.precision {
+            vol.precision = crate::precision::Precision::parse(p).map_err(ctx)?;
         }
         let make_tf = |spec: Option<&TransferSpec>| -> Result<TransferFunction, SceneError> {
             match (spec, &default_tf) {
@@ -721,6 +729,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             },
         }
         (e.origin, e.voxel_size) = placement_entry(v);
+        e.precision = (v.precision != crate::precision::Precision::Auto).then(|| v.precision.name().to_string());
         let insts: Vec<&VolumeInstance> = scene.volume_instances.iter().filter(|vi| vi.volume == i).collect();
         if insts.len() == 1 {
             e.transform = TransformSpec::from_mat4(&insts[0].transform);

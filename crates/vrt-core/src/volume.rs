@@ -193,6 +193,9 @@ pub struct Volume {
     /// Placement given instead of the file header's (scene-file `origin` / `voxel_size`), already
     /// applied to `origin` and `axes`; kept so that saving the scene writes it again.
     pub placement_override: PlacementOverride,
+    /// GPU precision asked for this volume (scene-file `precision`); `Auto` follows the
+    /// renderer's default (`vrt render --precision`).
+    pub precision: crate::precision::Precision,
 }
 
 /// A grid placement that replaces the file header's: the world position of voxel (0, 0, 0)'s
@@ -219,6 +222,7 @@ impl Volume {
             file_format: VolumeFileFormat::default(),
             source: None,
             placement_override: PlacementOverride::default(),
+            precision: Default::default(),
         }
     }
 

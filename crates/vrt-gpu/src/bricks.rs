@@ -1,7 +1,8 @@
 //! Bricked volume storage: a volume too large for one 3D texture (or for the dense atlas stack,
 //! or forced by [`StorageOptions`]) is split into bricks of `B`³ voxels, each stored with a
 //! one-voxel apron on its high side ((B+1)³ texels) in a brick pool texture of its precision
-//! (`bricks`: R8Unorm, `bricks16`: R16Float), so hardware trilinear filtering inside a brick
+//! (`bricks`: R8Unorm, `bricks16`: R16Float, `bricks32`: R32Float for volumes of precision
+//! f32, which are always bricked), so hardware trilinear filtering inside a brick
 //! reads exactly the texels a dense texture would and brick seams are invisible. A page table
 //! per volume (the `pages` buffer) maps brick coordinates to pool slots.
 //!
@@ -18,7 +19,7 @@
 //! and the adaptive step are those of the dense volume.
 
 use rayon::prelude::*;
-use vrt_core::precision::{f16_to_f32, f32_to_f16};
+use vrt_core::precision::{f16_to_f32, f32_to_f16, Precision, Texels};
 use vrt_core::{Volume, VoxelData};
 
 /// Page-table flag: the brick is not resident; the low 16 bits are the f16 texel value the
@@ -51,22 +52,24 @@ pub struct StorageOptions {
     /// GPU memory the scene may use (bytes); `None`: only the adapter's limits are checked
     /// (wgpu reports no memory size), and an allocation that fails is reported as it happens.
     pub memory_budget: Option<u64>,
-    /// Store every volume in 8 bits (`--precision u8`): u16, i16 and f32 values normalised to
-    /// the volume's range and rounded to 1/255 of it, in the R8Unorm atlas (half the memory of
-    /// R16Float); u8 and i8 volumes are exact either way.
-    pub eight_bit: bool,
+    /// GPU precision of the volumes whose own [`Volume::precision`] is `Auto` (`--precision`):
+    /// `Auto` keeps u16, i16 and f32 volumes as R16Float; `U8` stores them in 8 bits, their values
+    /// normalised to the volume's range and rounded to 1/255 of it (half the memory); `F32` as
+    /// R32Float, bricked (twice the memory; needs `FLOAT32_FILTERABLE`). u8 and i8 volumes are
+    /// exact either way.
+    pub precision: Precision,
 }
 
 impl Default for StorageOptions {
     fn default() -> Self {
-        Self { mode: BrickMode::Auto, brick_size: 64, sparse: true, max_texture_3d: None, memory_budget: None, eight_bit: false }
+        Self { mode: BrickMode::Auto, brick_size: 64, sparse: true, max_texture_3d: None, memory_budget: None, precision: Precision::Auto }
     }
 }
 
 impl StorageOptions {
-    /// Whether volume `v` is stored in the 16-bit atlas under these options.
-    pub fn wide(&self, v: &Volume) -> bool {
-        vrt_core::precision::is_wide(v) && !self.eight_bit
+    /// How volume `v` is stored under these options (its own precision, else theirs).
+    pub fn texels(&self, v: &Volume) -> Texels {
+        vrt_core::precision::texels(v, self.precision)
     }
 
     pub fn validate(&self) -> Result<(), String> {
@@ -80,25 +83,25 @@ impl StorageOptions {
     }
 }
 
-/// A volume's voxels as GPU texels: for the 8-bit atlas the byte (u8, i8 + 128, or another
-/// type's value normalised to [value_min, value_min + value_range] and rounded to 1/255), for
-/// the 16-bit one the f16 of the normalised value (non-finite: 0).
+/// A volume's voxels as GPU texels: for 8-bit texels the byte (u8, i8 + 128, or another type's
+/// value normalised to [value_min, value_min + value_range] and rounded to 1/255), for 16- and
+/// 32-bit ones the f16 or f32 of the normalised value (non-finite: 0).
 #[derive(Clone, Copy, Debug)]
 pub struct TexelMap {
-    pub wide: bool,
+    pub texels: Texels,
     pub value_min: f32,
     pub inv_range: f32,
 }
 
 impl TexelMap {
-    /// As the volume's own precision stores it.
+    /// As the default precision stores the volume.
     pub fn of(v: &Volume) -> Self {
-        Self::stored(v, vrt_core::precision::is_wide(v))
+        Self::stored(v, vrt_core::precision::texels(v, Precision::Auto))
     }
-    /// In the 16-bit atlas (`wide`) or the 8-bit one.
-    pub fn stored(v: &Volume, wide: bool) -> Self {
+    /// As `texels`.
+    pub fn stored(v: &Volume, texels: Texels) -> Self {
         let (value_min, range) = vrt_core::precision::atlas_value_range(v);
-        Self { wide, value_min, inv_range: 1.0 / range }
+        Self { texels, value_min, inv_range: 1.0 / range }
     }
     #[inline]
     fn normalised(&self, x: f32) -> f32 {
@@ -114,11 +117,7 @@ impl TexelMap {
     }
     /// Bytes per texel.
     pub fn bpp(&self) -> u64 {
-        if self.wide {
-            2
-        } else {
-            1
-        }
+        self.texels.bytes()
     }
     /// The f16 bits of a wide volume's value.
     #[inline]
@@ -131,8 +130,11 @@ impl TexelMap {
         match d {
             VoxelData::U8(v) => v[i] as f32 / 255.0,
             VoxelData::I8(v) => (v[i] as i16 + 128) as f32 / 255.0,
-            _ if !self.wide => self.byte(d.get(i)) as f32 / 255.0,
-            _ => f16_to_f32(self.half(d.get(i))),
+            _ => match self.texels {
+                Texels::Byte => self.byte(d.get(i)) as f32 / 255.0,
+                Texels::Half => f16_to_f32(self.half(d.get(i))),
+                Texels::Float => self.normalised(d.get(i)),
+            },
         }
     }
     /// The texel bytes of voxels `range` (storage order).
@@ -149,10 +151,27 @@ impl TexelMap {
         match d {
             VoxelData::U8(v) => out.push(v[i]),
             VoxelData::I8(v) => out.push((v[i] as i16 + 128) as u8),
-            _ if !self.wide => out.push(self.byte(d.get(i))),
-            _ => out.extend_from_slice(&self.half(d.get(i)).to_le_bytes()),
+            _ => match self.texels {
+                Texels::Byte => out.push(self.byte(d.get(i))),
+                Texels::Half => out.extend_from_slice(&self.half(d.get(i)).to_le_bytes()),
+                Texels::Float => out.extend_from_slice(&self.normalised(d.get(i)).to_le_bytes()),
+            },
         }
     }
+}
+
+/// The f16 bits of a value inside the texel range `[lo, hi]` (non-negative: texels are
+/// normalised), nearest to `lo`: `None` where no f16 lies in it (a narrow range of 32-bit texels).
+pub fn constant_page_value(range: [f32; 2]) -> Option<u16> {
+    let [lo, hi] = range;
+    if !lo.is_finite() {
+        return Some(0);
+    }
+    let mut h = f32_to_f16(lo.max(0.0));
+    if f16_to_f32(h) < lo {
+        h += 1;
+    }
+    (f16_to_f32(h) <= hi).then_some(h)
 }
 
 /// Per macrocell of `m`³ voxels, the texel range over its voxels with a one-voxel apron
@@ -300,8 +319,18 @@ impl BrickGrid {
         self.resident.iter().filter(|&&r| r).count()
     }
 
+    /// Makes resident every brick whose texel range holds no f16 value (a constant page could
+    /// not stand for it: the constant must lie inside the range to be empty and cross no level).
+    pub fn pin_unrepresentable(&mut self) {
+        for (r, range) in self.resident.iter_mut().zip(&self.ranges) {
+            if !*r && range[0].is_finite() && constant_page_value(*range).is_none() {
+                *r = true;
+            }
+        }
+    }
+
     /// The page table: resident bricks numbered from `first_slot` in brick order; the others
-    /// `PAGE_CONSTANT | f16(range min)`.
+    /// `PAGE_CONSTANT | ` an f16 inside their texel range ([`constant_page_value`]).
     pub fn pages(&self, first_slot: u32) -> Vec<u32> {
         let mut slot = first_slot;
         self.resident
@@ -312,8 +341,7 @@ impl BrickGrid {
                     slot += 1;
                     slot - 1
                 } else {
-                    let v = if range[0].is_finite() { range[0] } else { 0.0 };
-                    PAGE_CONSTANT | f32_to_f16(v) as u32
+                    PAGE_CONSTANT | constant_page_value(*range).unwrap_or(0) as u32
                 }
             })
             .collect()

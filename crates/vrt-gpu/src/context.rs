@@ -16,7 +16,8 @@ pub const ADAPTER_ENV: &str = "VRT_ADAPTER";
 
 /// Features vrt uses when the adapter has them; none is required.
 pub fn wanted_features(adapter: &wgpu::Adapter) -> wgpu::Features {
-    let want = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+    // FLOAT32_FILTERABLE: volumes of precision f32 (R32Float, filtered).
+    let want = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS | wgpu::Features::FLOAT32_FILTERABLE;
     adapter.features() & want
 }
 

@@ -23,6 +23,9 @@ pub const FLAG_DEBUG_ISO: u32 = 512;
 pub const ATLAS_WIDE: u32 = 1;
 /// `VolumeInfo.atlas16` bits: the volume is bricked (the brick pool of its precision, through `pages`).
 pub const ATLAS_BRICKED: u32 = 2;
+/// `VolumeInfo.atlas16` bit: stored as R32Float (precision f32; always with `ATLAS_BRICKED`, in
+/// the 32-bit brick pool).
+pub const ATLAS_F32: u32 = 4;
 /// Empty-space skipping leaves an empty macrocell's whole empty cube in one step (the distance
 /// walk, `SkipWalk::Distance`) instead of cell by cell.
 pub const FLAG_DISTANCE_WALK: u32 = 4096;
@@ -256,6 +259,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("FLAG_DEBUG_ISO", FLAG_DEBUG_ISO, "first isosurface hit's normal and t instead of colour"),
         SharedConst::u32("ATLAS_WIDE", ATLAS_WIDE, "VolumeInfo.atlas16: the 16-bit texture (R16Float)"),
         SharedConst::u32("ATLAS_BRICKED", ATLAS_BRICKED, "VolumeInfo.atlas16: bricked, in the brick pool through `pages`"),
+        SharedConst::u32("ATLAS_F32", ATLAS_F32, "VolumeInfo.atlas16: R32Float, in the 32-bit brick pool (with ATLAS_BRICKED)"),
         SharedConst::u32("PAGE_CONSTANT", crate::bricks::PAGE_CONSTANT, "pages: a brick not resident; the low 16 bits are its f16 texel value"),
         SharedConst::u32("FLAG_DISTANCE_WALK", FLAG_DISTANCE_WALK, "skipping leaves empty cubes of macrocells in one step"),
         SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),

@@ -24,5 +24,6 @@ pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::ceiling;
 pub use passes::trivial::run_trivial;
 pub use renderer::{AoMode, FrameInfo, Renderer, ShadowMode};
+pub use scene_gpu::bindings::FrameBlock;
 pub use scene_gpu::{GpuWrite, PreparedScene, SceneSnapshot, SceneUpdate};
 pub use target::RenderTarget;

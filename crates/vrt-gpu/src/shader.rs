@@ -6,6 +6,7 @@
 //! file and line (`shaders/lib/bvh_functions.wgsl:42:7: ...`), not a line of the composed blob.
 //! Entry points and workgroup sizes are read back from the naga module, not repeated in Rust.
 
+use crate::scene_gpu::bindings::FrameBlock;
 use crate::GpuError;
 
 /// Every shader file, by its path relative to `shaders/`.
@@ -88,22 +89,29 @@ pub fn compose_from(entry: &str, files: &[(&str, &str)]) -> Result<Composed, Gpu
 }
 
 /// The generated shader files (`gen/...`): the WGSL declarations of the structs, constants and
-/// scene bindings defined in Rust (see [`crate::layout`] and [`crate::scene_gpu::bindings`]).
-pub fn generated_files() -> &'static [(&'static str, String)] {
-    static GEN: std::sync::OnceLock<Vec<(&'static str, String)>> = std::sync::OnceLock::new();
-    GEN.get_or_init(|| vec![("gen/shared.wgsl", crate::layout::wgsl_prelude()), ("gen/scene_bindings.wgsl", crate::scene_gpu::bindings::wgsl())])
+/// scene bindings defined in Rust (see [`crate::layout`] and [`crate::scene_gpu::bindings`]),
+/// with the frame block bound as `block` says.
+pub fn generated_files(block: FrameBlock) -> &'static [(&'static str, String)] {
+    static GEN: [std::sync::OnceLock<Vec<(&'static str, String)>>; 2] = [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
+    GEN[block as usize]
+        .get_or_init(|| vec![("gen/shared.wgsl", crate::layout::wgsl_prelude()), ("gen/scene_bindings.wgsl", crate::scene_gpu::bindings::wgsl(block))])
 }
 
-/// Every shader file: the embedded ones and the generated ones.
-pub fn all_files() -> Vec<(&'static str, &'static str)> {
+/// Every shader file: the embedded ones and the generated ones (frame block as `block` says).
+pub fn all_files(block: FrameBlock) -> Vec<(&'static str, &'static str)> {
     let mut files: Vec<(&'static str, &'static str)> = SHADER_FILES.to_vec();
-    files.extend(generated_files().iter().map(|(p, t)| (*p, t.as_str())));
+    files.extend(generated_files(block).iter().map(|(p, t)| (*p, t.as_str())));
     files
 }
 
-/// Composes an embedded entry file.
+/// Composes an embedded entry file (the frame block a uniform buffer).
 pub fn compose(entry: &str) -> Result<Composed, GpuError> {
-    compose_from(entry, &all_files())
+    compose_with(entry, FrameBlock::UniformBuffer)
+}
+
+/// Composes an embedded entry file with the frame block bound as `block` says.
+pub fn compose_with(entry: &str, block: FrameBlock) -> Result<Composed, GpuError> {
+    compose_from(entry, &all_files(block))
 }
 
 /// Parses and validates composed WGSL with naga, mapping errors to the original file and line.
@@ -160,9 +168,10 @@ pub struct Shader {
 }
 
 impl Shader {
-    /// Composes, validates with naga (errors name file and line) and creates the wgpu module.
+    /// Composes (the frame block as [`FrameBlock::for_device`] says), validates with naga
+    /// (errors name file and line) and creates the wgpu module.
     pub fn load(device: &wgpu::Device, entry: &str) -> Result<Self, GpuError> {
-        let composed = compose(entry)?;
+        let composed = compose_with(entry, FrameBlock::for_device(device))?;
         let naga = validate(&composed)?;
         let module =
             device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(entry), source: wgpu::ShaderSource::Wgsl(composed.source.clone().into()) });

@@ -38,9 +38,12 @@ impl RenderTarget {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
+        // On CPU adapters the image is a texel wider / taller where a side is a power of two
+        // (`util::npot_textures`); the frame fills its top-left `width x height` ([`Self::image_uv`]).
+        let (iw, ih) = if npot_textures(device) { (npot(width, max2d), npot(height, max2d)) } else { (width, height) };
         let image = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("image"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d { width: iw, height: ih, depth_or_array_layers: 1 },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -51,6 +54,12 @@ impl RenderTarget {
         let image_view = image.create_view(&Default::default());
         let stats = storage_buffer(device, "stats", &[0u32; 4]);
         Ok(Self { width, height, color, image, image_view, stats, accumulated: 0, outputs: None })
+    }
+
+    /// The texture coordinates of the frame's bottom-right corner in [`Self::image`] (1, 1 unless
+    /// the image was made larger than the frame).
+    pub fn image_uv(&self) -> [f32; 2] {
+        [self.width as f32 / self.image.width() as f32, self.height as f32 / self.image.height() as f32]
     }
 
     /// Restarts progressive accumulation (call on any change of camera, scene or settings).

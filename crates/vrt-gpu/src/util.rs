@@ -103,6 +103,28 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffe
     Ok(data)
 }
 
+/// Whether textures on `device` get sizes that are not powers of two ([`npot`]): on CPU adapters.
+/// Lavapipe compiles a shader variant per combination of its bound textures' power-of-two-ness
+/// (each dimension of each texture and image), 40-60 s for the primary megakernel, so scenes and
+/// resolutions that differ only in that would each compile it again; with every size off the
+/// powers of two they share one variant.
+pub fn npot_textures(device: &wgpu::Device) -> bool {
+    device.adapter_info().device_type == wgpu::DeviceType::Cpu
+}
+
+/// `d`, or the next size that is not a power of two (1 -> 3, 2^k -> 2^k + 1) where `max` allows.
+pub fn npot(d: u32, max: u32) -> u32 {
+    if !d.is_power_of_two() {
+        return d;
+    }
+    let p = if d == 1 { 3 } else { d + 1 };
+    if p <= max {
+        p
+    } else {
+        d
+    }
+}
+
 /// A sampled 3D texture written by copies (`extra`: further usages).
 pub fn texture_3d(device: &wgpu::Device, label: &str, size: [u32; 3], format: wgpu::TextureFormat, extra: wgpu::TextureUsages) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {

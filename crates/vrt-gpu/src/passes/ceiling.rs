@@ -119,7 +119,8 @@ pub struct CeilingResult {
 /// The volume's voxels as `format` texels (x fastest), normalised as the atlas holds them:
 /// `(value - value_min) / value_range`, u8-rounded or f16.
 pub fn texels(v: &Volume, format: CeilingFormat) -> Vec<u8> {
-    crate::bricks::TexelMap::stored(v, format == CeilingFormat::R16Float).texel_bytes(&v.data, 0..v.voxel_count() as usize)
+    crate::bricks::TexelMap::stored(v, if format == CeilingFormat::R16Float { vrt_core::precision::Texels::Half } else { vrt_core::precision::Texels::Byte })
+        .texel_bytes(&v.data, 0..v.voxel_count() as usize)
 }
 
 fn median(v: &mut [f64]) -> f64 {

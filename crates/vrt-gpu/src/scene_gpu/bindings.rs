@@ -6,6 +6,9 @@
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
     Uniform,
+    /// The per-frame block: a uniform buffer, or a read-only storage buffer where
+    /// [`FrameBlock::for_device`] says so.
+    Frame,
     /// A read-only storage buffer.
     Storage,
     /// A filterable float 3D texture.
@@ -35,7 +38,7 @@ use BindingKind::*;
 
 /// Every binding of the scene group, in binding order.
 pub const SCENE_BINDINGS: &[SceneBinding] = &[
-    b("frame", Uniform, "Frame", "per-frame uniforms"),
+    b("frame", Frame, "Frame", "per-frame uniforms"),
     b("nodes", Storage, "array<vec4<u32>>", "obvhs CwBvhNode, 5 x vec4<u32> each: every BLAS, then the mesh, volume and molecule TLAS"),
     b("triangles", Storage, "array<Triangle>", "object-space triangles in BLAS primitive order"),
     b("tri_attrs", Storage, "array<vec4<u32>>", "per triangle: oct-encoded vertex normals n0, n1, n2; material"),
@@ -58,6 +61,7 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
     b("shadow_atlas", Texture3d, "texture_3d<f32>", "light atlas: transmittance towards each of the first SHADOW_LIGHTS lights (self-shadowing)"),
     b("bricks", Texture3d, "texture_3d<f32>", "the 8-bit brick pool (bricked volumes, crate::bricks)"),
     b("bricks16", Texture3d, "texture_3d<f32>", "the 16-bit brick pool"),
+    b("bricks32", Texture3d, "texture_3d<f32>", "the 32-bit brick pool (R32Float: volumes of precision f32)"),
     b("pages", Storage, "array<u32>", "page tables of bricked volumes (VolumeInfo.page_first): pool slot, or PAGE_CONSTANT | f16 value"),
     b(
         "preint_sums",
@@ -78,12 +82,42 @@ pub fn binding_index(name: &str) -> Option<u32> {
     SCENE_BINDINGS.iter().position(|e| e.name == name).map(|i| i as u32)
 }
 
-/// The WGSL declarations of the scene group.
-pub fn wgsl() -> String {
+/// Where the scene's `frame` block is bound.
+///
+/// A uniform buffer everywhere but on CPU adapters. Lavapipe (Mesa's software Vulkan driver)
+/// specialises a shader on the values of the uniform-buffer words its branches and loop bounds
+/// test ("inline uniforms"), so every scene with new frame values would compile the primary
+/// megakernel again: 40-60 s on lavapipe, once per distinct scene. A read-only storage buffer holds
+/// the same bytes (the struct's layout is the same in both address spaces) and is not
+/// specialised. `VRT_FRAME_BLOCK=uniform` or `=storage` overrides the choice (tests compare both).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FrameBlock {
+    #[default]
+    UniformBuffer,
+    StorageBuffer,
+}
+
+impl FrameBlock {
+    /// The block for a device: `VRT_FRAME_BLOCK` if set, else a storage buffer on CPU adapters
+    /// and a uniform buffer on the others.
+    pub fn for_device(device: &wgpu::Device) -> Self {
+        match std::env::var("VRT_FRAME_BLOCK").as_deref() {
+            Ok("uniform") => Self::UniformBuffer,
+            Ok("storage") => Self::StorageBuffer,
+            _ if device.adapter_info().device_type == wgpu::DeviceType::Cpu => Self::StorageBuffer,
+            _ => Self::UniformBuffer,
+        }
+    }
+}
+
+/// The WGSL declarations of the scene group, with the frame block bound as `block` says.
+pub fn wgsl(block: FrameBlock) -> String {
     let mut s = String::from("// Generated from SCENE_BINDINGS in crates/vrt-gpu/src/scene_gpu/bindings.rs; do not edit.\n");
     for (i, e) in SCENE_BINDINGS.iter().enumerate() {
         let var = match e.kind {
             Uniform => "var<uniform>",
+            Frame if block == FrameBlock::UniformBuffer => "var<uniform>",
+            Frame => "var<storage, read>",
             Storage => "var<storage, read>",
             Texture3d | Texture2dArray | Sampler => "var",
         };
@@ -94,14 +128,15 @@ pub fn wgsl() -> String {
 }
 
 /// The bind-group layout entries of the scene group.
-pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+pub fn layout_entries(block: FrameBlock) -> Vec<wgpu::BindGroupLayoutEntry> {
     use crate::util::*;
     SCENE_BINDINGS
         .iter()
         .enumerate()
         .map(|(i, e)| match e.kind {
             Uniform => entry_uniform(i as u32),
-            Storage => entry_storage(i as u32, true),
+            Frame if block == FrameBlock::UniformBuffer => entry_uniform(i as u32),
+            Storage | Frame => entry_storage(i as u32, true),
             Texture3d => entry_texture_3d(i as u32),
             Texture2dArray => entry_texture_2d_array(i as u32),
             Sampler => entry_sampler(i as u32),
@@ -109,8 +144,10 @@ pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
         .collect()
 }
 
+/// The scene group's layout on `device` (its frame block as [`FrameBlock::for_device`] says, as
+/// in the shaders [`crate::shader::Shader::load`] builds for it).
 pub fn scene_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vrt scene"), entries: &layout_entries() })
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("vrt scene"), entries: &layout_entries(FrameBlock::for_device(device)) })
 }
 
 /// Builds the scene bind group from resources given by name; every binding must be given once.

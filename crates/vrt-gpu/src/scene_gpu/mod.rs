@@ -32,6 +32,7 @@ use crate::layout::*;
 use crate::passes::macrocells::{MacrocellJob, MacrocellPass};
 use crate::util::*;
 use crate::GpuError;
+use vrt_core::precision::Texels;
 
 /// Entries per transfer-function LUT.
 pub const LUT_SIZE: usize = 1024;
@@ -41,9 +42,9 @@ pub const MACROCELL: u32 = 8;
 /// Where a volume lives in the atlas.
 #[derive(Clone, Copy, Debug)]
 pub struct AtlasSlot {
-    /// In the 16-bit atlas (R16Float: volumes of more than 8 bits) or the 8-bit one (R8Unorm:
-    /// u8 and i8 volumes, stored exactly).
-    pub wide: bool,
+    /// How its texels are stored: R8Unorm (u8 and i8 volumes, exactly; others at precision u8),
+    /// R16Float (u16, i16 and f32 volumes by default) or R32Float (precision f32, always bricked).
+    pub texels: Texels,
     pub z_offset: u32,
     pub dims: [u32; 3],
     /// data value = value_min + texel * value_range
@@ -226,10 +227,11 @@ pub struct VolumeAtlas {
     /// Sizes in texels of the 8-bit and the 16-bit atlas (1x1x1 when it holds nothing).
     pub size: [u32; 3],
     pub size16: [u32; 3],
-    /// The brick pools (8-bit, 16-bit), their layouts, and the page tables.
-    pub pools: [wgpu::Texture; 2],
-    pub pool_views: [wgpu::TextureView; 2],
-    pub pool_layouts: [PoolLayout; 2],
+    /// The brick pools (8-bit, 16-bit, 32-bit: [`pool_index`]), their layouts, and the page
+    /// tables.
+    pub pools: [wgpu::Texture; 3],
+    pub pool_views: [wgpu::TextureView; 3],
+    pub pool_layouts: [PoolLayout; 3],
     pub pages: wgpu::Buffer,
     /// Per scene volume: its bricks and their residency when bricked.
     pub grids: Vec<Option<BrickGrid>>,
@@ -272,18 +274,41 @@ fn colouring(scene: &Scene) -> Vec<bool> {
     c
 }
 
+/// The dense atlas of texels `t` (0: 8-bit, 1: 16-bit; 32-bit volumes are always bricked).
+pub fn dense_index(t: Texels) -> usize {
+    usize::from(t != Texels::Byte)
+}
+
+/// The brick pool of texels `t` (0: 8-bit, 1: 16-bit, 2: 32-bit).
+pub fn pool_index(t: Texels) -> usize {
+    match t {
+        Texels::Byte => 0,
+        Texels::Half => 1,
+        Texels::Float => 2,
+    }
+}
+
+/// How volume `i` of `scene` is stored: as `options` say, except that a volume colouring another
+/// (kept dense) holds f16 where f32 is asked.
+pub fn planned_texels(scene: &Scene, colours: &[bool], options: &StorageOptions, i: usize) -> Texels {
+    match options.texels(&scene.volumes[i]) {
+        Texels::Float if colours[i] => Texels::Half,
+        t => t,
+    }
+}
+
 impl VolumeAtlas {
-    /// The size of the atlas a slot lives in.
+    /// The size of the dense atlas a slot lives in.
     pub fn size_of(&self, slot: &AtlasSlot) -> [u32; 3] {
-        if slot.wide {
+        if dense_index(slot.texels) == 1 {
             self.size16
         } else {
             self.size
         }
     }
-    /// The view of the atlas a slot lives in.
+    /// The view of the dense atlas a slot lives in.
     pub fn view_of(&self, slot: &AtlasSlot) -> &wgpu::TextureView {
-        if slot.wide {
+        if dense_index(slot.texels) == 1 {
             &self.view16
         } else {
             &self.view
@@ -306,6 +331,7 @@ impl VolumeAtlas {
 
     fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, limits: &wgpu::Limits, options: &StorageOptions) -> Result<Self, GpuError> {
         options.validate().map_err(GpuError::Limits)?;
+        let float32 = device.features().contains(wgpu::Features::FLOAT32_FILTERABLE);
         let mut used = vec![false; scene.volumes.len()];
         for vi in scene.volume_instances.iter().filter(|v| v.visible) {
             used[vi.volume] = true;
@@ -315,9 +341,25 @@ impl VolumeAtlas {
         }
         let colours = colouring(scene);
         let max3d = options.max_texture_3d.map_or(limits.max_texture_dimension_3d, |m| m.min(limits.max_texture_dimension_3d));
+        let texels: Vec<Texels> = (0..scene.volumes.len()).map(|i| planned_texels(scene, &colours, options, i)).collect();
         for (i, v) in scene.volumes.iter().enumerate() {
             if used[i] && v.stats.nan_count + v.stats.inf_count == v.voxel_count() {
                 return Err(GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume {} has no finite value", v.name))));
+            }
+            if used[i] && texels[i] == Texels::Float {
+                if !float32 {
+                    return Err(GpuError::Limits(format!(
+                        "volume {} asks for precision f32, but this GPU cannot filter 32-bit float textures (wgpu FLOAT32_FILTERABLE); use precision \"auto\" (f16 of the range-normalised values: `vrt info {}` states the largest error)",
+                        v.name,
+                        v.source.as_deref().map_or(v.name.clone(), |p| p.display().to_string())
+                    )));
+                }
+                if options.mode == BrickMode::Never {
+                    return Err(GpuError::Limits(format!(
+                        "volume {} asks for precision f32, which is stored in bricks, but bricked storage is off (--bricks never); use --bricks auto",
+                        v.name
+                    )));
+                }
             }
         }
         // Which volumes are bricked: by the mode, then (auto) every volume over the texture
@@ -330,11 +372,12 @@ impl VolumeAtlas {
             .map(|(i, v)| {
                 used[i]
                     && !colours[i]
-                    && match options.mode {
-                        BrickMode::Always => true,
-                        BrickMode::Never => false,
-                        BrickMode::Auto => !fits(v),
-                    }
+                    && (texels[i] == Texels::Float
+                        || match options.mode {
+                            BrickMode::Always => true,
+                            BrickMode::Never => false,
+                            BrickMode::Auto => !fits(v),
+                        })
             })
             .collect();
         for (i, v) in scene.volumes.iter().enumerate() {
@@ -349,7 +392,13 @@ impl VolumeAtlas {
             }
         }
         let stack = |bricked: &[bool], wide: bool| -> u64 {
-            scene.volumes.iter().enumerate().filter(|(i, v)| used[*i] && !bricked[*i] && options.wide(v) == wide).map(|(_, v)| v.dims[2] as u64).sum()
+            scene
+                .volumes
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| used[*i] && !bricked[*i] && dense_index(texels[*i]) == usize::from(wide))
+                .map(|(_, v)| v.dims[2] as u64)
+                .sum()
         };
         for wide in [false, true] {
             while stack(&bricked, wide) > max3d as u64 {
@@ -357,7 +406,7 @@ impl VolumeAtlas {
                     .volumes
                     .iter()
                     .enumerate()
-                    .filter(|(i, v)| used[*i] && !bricked[*i] && !colours[*i] && options.wide(v) == wide)
+                    .filter(|(i, _)| used[*i] && !bricked[*i] && !colours[*i] && dense_index(texels[*i]) == usize::from(wide))
                     .max_by_key(|(_, v)| v.voxel_count())
                     .map(|(i, _)| i);
                 match (largest, options.mode) {
@@ -391,9 +440,14 @@ impl VolumeAtlas {
                     vrt_core::io::human_bytes(plan.bytes),
                     plan.describe(scene),
                     vrt_core::io::human_bytes(budget),
-                    if options.eight_bit { "" } else { "; 8-bit storage (--precision u8) halves 16-bit volumes" },
+                    if options.precision == vrt_core::precision::Precision::U8 { "" } else { "; 8-bit storage (--precision u8) halves 16-bit volumes" },
                     if options.sparse { "" } else { "; sparse bricks (--sparse true) keep only the bricks a transfer function shows" }
                 )));
+            }
+        }
+        if npot_textures(device) {
+            for e in plan.ext.iter_mut() {
+                *e = e.map(|d| npot(d, max3d));
             }
         }
         Self::upload(device, queue, scene, plan)
@@ -404,9 +458,14 @@ impl VolumeAtlas {
         let scope = ErrorScope::push(device);
         let texture = texture_3d(device, "volume atlas (8-bit)", ext[0], wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::empty());
         let texture16 = texture_3d(device, "volume atlas (16-bit)", ext[1], wgpu::TextureFormat::R16Float, wgpu::TextureUsages::empty());
+        // Without FLOAT32_FILTERABLE no volume is stored in 32 bits and the (1-texel) 32-bit
+        // pool is an R16Float placeholder, which the filterable binding accepts.
+        let format32 =
+            if device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) { wgpu::TextureFormat::R32Float } else { wgpu::TextureFormat::R16Float };
         let pools = [
             texture_3d(device, "brick pool (8-bit)", pool_layouts[0].size(), wgpu::TextureFormat::R8Unorm, wgpu::TextureUsages::empty()),
             texture_3d(device, "brick pool (16-bit)", pool_layouts[1].size(), wgpu::TextureFormat::R16Float, wgpu::TextureUsages::empty()),
+            texture_3d(device, "brick pool (32-bit)", pool_layouts[2].size(), format32, wgpu::TextureUsages::empty()),
         ];
         let page_buffer = storage_buffer(device, "brick pages", if pages.is_empty() { &[0u32][..] } else { &pages });
         let mut staged = 0u64;
@@ -415,8 +474,8 @@ impl VolumeAtlas {
             if let (Some(g), Some(br)) = (&grids[i], slot.bricks) {
                 // Resident bricks, in parallel chunks; submitted every 256 MiB so that the
                 // staging memory stays bounded.
-                let map = TexelMap::stored(v, slot.wide);
-                let layout = pool_layouts[usize::from(slot.wide)];
+                let map = TexelMap::stored(v, slot.texels);
+                let layout = pool_layouts[pool_index(slot.texels)];
                 let resident: Vec<usize> = (0..g.count()).filter(|&b| g.resident[b]).collect();
                 let p = layout.p;
                 for chunk in resident.chunks(64) {
@@ -425,7 +484,7 @@ impl VolumeAtlas {
                         let o = layout.origin(pages[br.page_first as usize + b]);
                         queue.write_texture(
                             wgpu::TexelCopyTextureInfo {
-                                texture: &pools[usize::from(slot.wide)],
+                                texture: &pools[pool_index(slot.texels)],
                                 mip_level: 0,
                                 origin: wgpu::Origin3d { x: o[0], y: o[1], z: o[2] },
                                 aspect: wgpu::TextureAspect::All,
@@ -445,7 +504,7 @@ impl VolumeAtlas {
             }
             // In slabs of z of at most 64 MiB, each converted as it is written (no copy of the
             // whole volume) and submitted, so that staging memory stays bounded.
-            let map = TexelMap::stored(v, slot.wide);
+            let map = TexelMap::stored(v, slot.texels);
             let [nx, ny, nz] = v.dims;
             let plane = nx as u64 * ny as u64;
             let slab = ((64u64 << 20) / (plane * map.bpp())).clamp(1, nz as u64) as u32;
@@ -459,7 +518,7 @@ impl VolumeAtlas {
                 };
                 queue.write_texture(
                     wgpu::TexelCopyTextureInfo {
-                        texture: if slot.wide { &texture16 } else { &texture },
+                        texture: if dense_index(slot.texels) == 1 { &texture16 } else { &texture },
                         mip_level: 0,
                         origin: wgpu::Origin3d { x: 0, y: 0, z: slot.z_offset + z0 },
                         aspect: wgpu::TextureAspect::All,
@@ -478,7 +537,7 @@ impl VolumeAtlas {
         }
         scope.pop(|| {
             format!(
-                "the volume atlases ({}x{}x{} R8Unorm, {}x{}x{} R16Float, brick pools {:?} and {:?}, {}) and their upload",
+                "the volume atlases ({}x{}x{} R8Unorm, {}x{}x{} R16Float, brick pools {:?}, {:?} and {:?}, {}) and their upload",
                 ext[0][0],
                 ext[0][1],
                 ext[0][2],
@@ -487,12 +546,13 @@ impl VolumeAtlas {
                 ext[1][2],
                 pool_layouts[0].size(),
                 pool_layouts[1].size(),
+                pool_layouts[2].size(),
                 vrt_core::io::human_bytes(bytes)
             )
         })?;
         let view = texture.create_view(&Default::default());
         let view16 = texture16.create_view(&Default::default());
-        let pool_views = [pools[0].create_view(&Default::default()), pools[1].create_view(&Default::default())];
+        let pool_views = [pools[0].create_view(&Default::default()), pools[1].create_view(&Default::default()), pools[2].create_view(&Default::default())];
         Ok(Self {
             texture,
             view,
@@ -520,7 +580,7 @@ pub struct AtlasPlan {
     /// Dense atlas sizes (8-bit, 16-bit).
     pub ext: [[u32; 3]; 2],
     pub grids: Vec<Option<BrickGrid>>,
-    pub pool_layouts: [PoolLayout; 2],
+    pub pool_layouts: [PoolLayout; 3],
     pub pages: Vec<u32>,
     /// Textures and page tables.
     pub bytes: u64,
@@ -540,23 +600,24 @@ impl AtlasPlan {
         let mut per_volume = vec![0u64; n];
         let mut mc_ranges = vec![None; n];
         let mut ext = [[1u32, 1, 0]; 2];
-        let mut pool_slots = [0u64; 2];
+        let mut pool_slots = [0u64; 3];
         let mut pages: Vec<u32> = Vec::new();
         let colours = colouring(scene);
         for (i, v) in scene.volumes.iter().enumerate() {
             if !used[i] {
                 continue;
             }
-            let wide = options.wide(v);
+            let texels = planned_texels(scene, &colours, options, i);
             let (vmin, vrange) = vrt_core::precision::atlas_value_range(v);
-            let bpp = if wide { 2u64 } else { 1 };
-            let mut slot = AtlasSlot { wide, z_offset: 0, dims: v.dims, value_min: vmin, value_range: vrange, bricks: None };
+            let bpp = texels.bytes();
+            let mut slot = AtlasSlot { texels, z_offset: 0, dims: v.dims, value_min: vmin, value_range: vrange, bricks: None };
             if bricked[i] {
-                let map = TexelMap::stored(v, wide);
+                let map = TexelMap::stored(v, texels);
                 let (mc_dims, mc) = macrocell_texel_ranges(v, &map, MACROCELL);
                 let mut g = BrickGrid::new(v.dims, options.brick_size, MACROCELL, mc_dims, &mc);
                 g.resident = g.needed(&instance_needs(scene, i, &slot), options.sparse, colours[i]);
-                let k = usize::from(wide);
+                g.pin_unrepresentable();
+                let k = pool_index(texels);
                 let first = pages.len() as u32;
                 pages.extend(g.pages(pool_slots[k] as u32));
                 pool_slots[k] += g.resident_count() as u64;
@@ -566,7 +627,7 @@ impl AtlasPlan {
                 grids[i] = Some(g);
                 mc_ranges[i] = Some(mc);
             } else {
-                let e = &mut ext[usize::from(wide)];
+                let e = &mut ext[dense_index(texels)];
                 slot.z_offset = e[2];
                 e[0] = e[0].max(v.dims[0]);
                 e[1] = e[1].max(v.dims[1]);
@@ -579,17 +640,19 @@ impl AtlasPlan {
             e[2] = e[2].max(1);
         }
         let p = options.brick_size + 1;
-        let mut pool_layouts = [PoolLayout { p, grid: [1, 1, 1] }; 2];
-        for k in 0..2 {
+        let mut pool_layouts = [PoolLayout { p, grid: [1, 1, 1] }; 3];
+        for k in 0..3 {
             if pool_slots[k] == 0 {
-                pool_layouts[k] = PoolLayout { p: 1, grid: [1, 1, 1] };
+                // 3 texels on a side: an empty pool's placeholder, off the powers of two as every
+                // real pool is ((B + 1) x slots, B + 1 odd; see `util::npot_textures`).
+                pool_layouts[k] = PoolLayout { p: 3, grid: [1, 1, 1] };
                 continue;
             }
             pool_layouts[k] = PoolLayout::plan(pool_slots[k], p, max3d).ok_or_else(|| {
                 GpuError::Limits(format!(
                     "the {} resident bricks of {p}³ texels ({} volumes) do not fit a brick pool within this GPU's largest 3D texture ({max3d} on a side); downsample or crop the volumes (vrt render --downsample 2, or --region x0:x1,y0:y1,z0:z1)",
                     pool_slots[k],
-                    if k == 1 { "16-bit" } else { "8-bit" }
+                    ["8-bit", "16-bit", "32-bit"][k]
                 ))
             })?;
         }
@@ -597,9 +660,9 @@ impl AtlasPlan {
             return Err(GpuError::Limits(format!("{} brick pages are more than one buffer holds; use larger bricks", pages.len())));
         }
         let texels = |e: [u32; 3]| e.iter().map(|&x| x as u64).product::<u64>();
-        let pool_bytes = pool_layouts[0].texels() + 2 * pool_layouts[1].texels();
+        let pool_bytes = pool_layouts[0].texels() + 2 * pool_layouts[1].texels() + 4 * pool_layouts[2].texels();
         let bytes = texels(ext[0]) + 2 * texels(ext[1]) + pool_bytes + pages.len() as u64 * 4;
-        let voxel_bytes: u64 = scene.volumes.iter().zip(&slots).filter_map(|(v, s)| s.map(|s| v.voxel_count() * if s.wide { 2 } else { 1 })).sum();
+        let voxel_bytes: u64 = scene.volumes.iter().zip(&slots).filter_map(|(v, s)| s.map(|s| v.voxel_count() * s.texels.bytes())).sum();
         Ok(Self { slots, ext, grids, pool_layouts, pages, bytes, voxel_bytes, per_volume, mc_ranges })
     }
 
@@ -612,7 +675,7 @@ impl AtlasPlan {
                 Some(g) => format!("{} of {} bricks resident", g.resident_count(), g.count()),
                 None => "dense".to_string(),
             };
-            parts.push(format!("{}: {} at {}-bit, {how}", v.name, vrt_core::io::human_bytes(self.per_volume[i]), if s.wide { 16 } else { 8 }));
+            parts.push(format!("{}: {} at {}-bit, {how}", v.name, vrt_core::io::human_bytes(self.per_volume[i]), s.texels.bits()));
         }
         parts.join("; ")
     }
@@ -713,11 +776,15 @@ impl VolumeInstanceState {
             clip_first: self.clip_first,
             clip_count: self.clip_count,
             shadow_slot: NONE,
-            atlas16: u32::from(slot.wide),
+            atlas16: match slot.texels {
+                Texels::Byte => 0,
+                Texels::Half => ATLAS_WIDE,
+                Texels::Float => ATLAS_WIDE | ATLAS_F32,
+            },
             ..Default::default()
         };
         if let Some(b) = slot.bricks {
-            let pool = atlas.pool_layouts[usize::from(slot.wide)];
+            let pool = atlas.pool_layouts[pool_index(slot.texels)];
             info.atlas16 |= ATLAS_BRICKED;
             info.brick_dims = b.dims;
             info.page_first = b.page_first;
@@ -753,7 +820,7 @@ impl VolumeInstanceState {
             let coff = Vec3::new(0.0, 0.0, c.slot.z_offset as f32);
             let a = Vec3::from(atlas.size_of(&c.slot).map(|x| x as f32));
             info.color_on = 1;
-            info.color_atlas16 = u32::from(c.slot.wide);
+            info.color_atlas16 = dense_index(c.slot.texels) as u32;
             info.color_ux = m.x_axis.truncate().into();
             info.color_uy = m.y_axis.truncate().into();
             info.color_uz = m.z_axis.truncate().into();
@@ -1272,8 +1339,11 @@ impl PreparedScene {
         }
         let isos = crate::iso::levels(&mut states, &mut materials, material_gpu);
         let clips = crate::clip::half_spaces(scene, &mut states);
-        let ao_size = [bx, by, bz];
-        let shadow_size = [sx, sy, sz];
+        let (mut ao_size, mut shadow_size) = ([bx, by, bz], [sx, sy, sz]);
+        if npot_textures(device) {
+            ao_size = ao_size.map(|d| npot(d, max3d));
+            shadow_size = shadow_size.map(|d| npot(d, max3d));
+        }
         let infos: Vec<GpuVolumeInfo> = states.iter().enumerate().map(|(k, st)| st.gpu_info(k, &atlas, ao_size, shadow_size)).collect();
         let mut luts: Vec<[f32; 4]> = Vec::with_capacity(lut_len as usize);
         for st in states.iter().filter(|s| s.slot.is_some()) {
@@ -1308,7 +1378,8 @@ impl PreparedScene {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: std::mem::size_of::<GpuFrame>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                // STORAGE: bound as a storage buffer on CPU adapters (`bindings::FrameBlock`).
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             })
         };
@@ -1405,6 +1476,7 @@ impl PreparedScene {
                     ("shadow_atlas", TextureView(&shadow_view)),
                     ("bricks", TextureView(&atlas.pool_views[0])),
                     ("bricks16", TextureView(&atlas.pool_views[1])),
+                    ("bricks32", TextureView(&atlas.pool_views[2])),
                     ("pages", atlas.pages.as_entire_binding()),
                     ("preint_sums", preint.sums.as_entire_binding()),
                     ("preint_table", TextureView(&preint.view)),

@@ -13,9 +13,9 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
     painter.rect_filled(rect, 0.0, crate::tf_editor::to_color32([bg[0], bg[1], bg[2]], 1.0));
     // The full-resolution image, or the reduced one (scaled up by the linear sampler) while the
     // camera moves.
-    if let Some(id) = app.gpu.as_ref().and_then(|g| g.shown()).map(|s| s.1) {
+    if let Some((uv, id)) = app.gpu.as_ref().and_then(|g| g.shown_uv()) {
         if app.prepared.is_some() {
-            painter.image(id, rect, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)), Color32::WHITE);
+            painter.image(id, rect, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(uv[0], uv[1])), Color32::WHITE);
         }
     }
     // Overlays: loading spinner, drop hint, GPU error.

@@ -330,6 +330,14 @@ impl Gpu {
     }
 
     /// The texture the view shows and its target.
+    /// The texture shown and the texture coordinates of the frame's far corner in it: the copy
+    /// (own device) holds the frame alone; the target's image may be larger than the frame
+    /// ([`RenderTarget::image_uv`]).
+    pub fn shown_uv(&self) -> Option<([f32; 2], egui::TextureId)> {
+        let (t, id) = self.shown()?;
+        Some((if self.own.is_some() { [1.0, 1.0] } else { t.image_uv() }, id))
+    }
+
     pub fn shown(&self) -> Option<(&RenderTarget, egui::TextureId)> {
         if self.showing_fast {
             self.fast.as_ref().map(|(t, id)| (t, *id))
