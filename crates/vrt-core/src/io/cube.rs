@@ -179,7 +179,7 @@ fn parse<R: BufRead>(path: &Path, mut lines: LineReader<R>, gz: bool, room: Opti
     }
 
     let room = room.map(|r| r.saturating_sub(lines.consumed));
-    let Values { values, extra_at } = read_values(&mut lines, total, "cube data", room)?;
+    let Values { values, extra_at } = read_values(&mut lines, total, "cube data", room, &opts.progress)?;
     if let Some(line) = extra_at {
         return Err(LoadErrorKind::BadData(format!(
             "more values than the {}x{}x{} grid{} holds (line {})",

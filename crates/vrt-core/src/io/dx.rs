@@ -133,7 +133,7 @@ fn parse<R: BufRead>(path: &Path, mut lines: LineReader<R>, gz: bool, room: Opti
         )));
     }
     let room = room.map(|r| r.saturating_sub(lines.consumed));
-    let Values { values, extra_at } = read_values(&mut lines, n, "DX data", room)?;
+    let Values { values, extra_at } = read_values(&mut lines, n, "DX data", room, &opts.progress)?;
     if let Some(line) = extra_at {
         return Err(LoadErrorKind::BadData(format!("more than the {n} values the header declares (line {line})")));
     }

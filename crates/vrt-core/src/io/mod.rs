@@ -96,7 +96,8 @@ pub struct LoadOptions {
     /// Forces the length unit of cube files, overriding both the sign convention of the axis
     /// counts and the bond-length check (see [`cube`]).
     pub cube_units: Option<Units>,
-    /// Called as binary voxel data are read (MRC/CCP4 and raw): bytes read so far, bytes in all.
+    /// Called as voxel data are read (MRC/CCP4, raw, NRRD, DX and cube, compressed or not):
+    /// bytes read so far and bytes in all, of the voxel data (text formats: 4 bytes a value).
     pub progress: Progress,
 }
 
@@ -114,7 +115,7 @@ impl Progress {
     pub fn new(f: impl Fn(u64, u64) + Send + Sync + 'static) -> Self {
         Self(Some(std::sync::Arc::new(f)))
     }
-    fn report(&self, done: u64, total: u64) {
+    pub(crate) fn report(&self, done: u64, total: u64) {
         if let Some(f) = &self.0 {
             f(done, total);
         }
@@ -335,35 +336,6 @@ pub fn human_bytes(b: u64) -> String {
     }
 }
 
-/// Reads `n` elements of plain data, growing the buffer in chunks so that a header that lies
-/// about the size of a compressed stream costs no more memory than the data really present.
-/// On a short read returns the number of bytes that were read.
-fn read_pod<T: bytemuck::Pod>(r: &mut dyn Read, n: usize) -> Result<Vec<T>, (u64, std::io::Error)> {
-    const CHUNK_BYTES: usize = 64 << 20;
-    let size = std::mem::size_of::<T>();
-    let chunk = (CHUNK_BYTES / size).max(1);
-    let mut v: Vec<T> = Vec::new();
-    while v.len() < n {
-        let start = v.len();
-        let end = (start + chunk).min(n);
-        v.resize(end, T::zeroed());
-        let bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut v[start..end]);
-        let mut got = 0;
-        while got < bytes.len() {
-            match r.read(&mut bytes[got..]) {
-                Ok(0) => {
-                    let total = (start * size + got) as u64;
-                    return Err((total, std::io::Error::from(std::io::ErrorKind::UnexpectedEof)));
-                }
-                Ok(k) => got += k,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(((start * size + got) as u64, e)),
-            }
-        }
-    }
-    Ok(v)
-}
-
 fn f16_to_f32(h: u16) -> f32 {
     let sign = ((h as u32) & 0x8000) << 16;
     let exp = ((h >> 10) & 0x1f) as u32;
@@ -385,63 +357,6 @@ fn f16_to_f32(h: u16) -> f32 {
         (e, m) => sign | ((e + 127 - 15) << 23) | (m << 13),
     };
     f32::from_bits(bits)
-}
-
-/// Reads `n` voxels of file type `ty` and converts them to the in-memory [`VoxelData`].
-/// Errors are short reads: `Truncated` with the byte counts.
-pub(crate) fn read_voxels(r: &mut dyn Read, n: usize, ty: FileType, big_endian: bool) -> Result<VoxelData, LoadErrorKind> {
-    let need = n as u64 * ty.size();
-    let trunc = |(got, e): (u64, std::io::Error)| match e.kind() {
-        std::io::ErrorKind::UnexpectedEof => LoadErrorKind::Truncated(format!("expected {need} bytes of voxel data ({n} x {}), found only {got}", ty.name())),
-        std::io::ErrorKind::InvalidData => LoadErrorKind::BadData(format!("{e} (after {got} of {need} voxel bytes)")),
-        _ => LoadErrorKind::Io(e),
-    };
-    macro_rules! fix16 {
-        ($v:expr) => {{
-            let mut v: Vec<u16> = $v;
-            if big_endian {
-                v.iter_mut().for_each(|x| *x = u16::from_be(*x));
-            } else {
-                v.iter_mut().for_each(|x| *x = u16::from_le(*x));
-            }
-            v
-        }};
-    }
-    macro_rules! fix32 {
-        ($v:expr) => {{
-            let mut v: Vec<u32> = $v;
-            if big_endian {
-                v.iter_mut().for_each(|x| *x = u32::from_be(*x));
-            } else {
-                v.iter_mut().for_each(|x| *x = u32::from_le(*x));
-            }
-            v
-        }};
-    }
-    macro_rules! fix64 {
-        ($v:expr) => {{
-            let mut v: Vec<u64> = $v;
-            if big_endian {
-                v.iter_mut().for_each(|x| *x = u64::from_be(*x));
-            } else {
-                v.iter_mut().for_each(|x| *x = u64::from_le(*x));
-            }
-            v
-        }};
-    }
-    Ok(match ty {
-        FileType::U8 => VoxelData::U8(read_pod::<u8>(r, n).map_err(trunc)?),
-        FileType::I8 => VoxelData::I8(bytemuck::cast_vec(read_pod::<u8>(r, n).map_err(trunc)?)),
-        FileType::U16 => VoxelData::U16(fix16!(read_pod::<u16>(r, n).map_err(trunc)?)),
-        FileType::I16 => VoxelData::I16(bytemuck::cast_vec(fix16!(read_pod::<u16>(r, n).map_err(trunc)?))),
-        FileType::F16 => VoxelData::F32(fix16!(read_pod::<u16>(r, n).map_err(trunc)?).into_iter().map(f16_to_f32).collect()),
-        FileType::F32 => VoxelData::F32(bytemuck::cast_vec(fix32!(read_pod::<u32>(r, n).map_err(trunc)?))),
-        FileType::I32 => VoxelData::F32(fix32!(read_pod::<u32>(r, n).map_err(trunc)?).into_iter().map(|x| x as i32 as f32).collect()),
-        FileType::U32 => VoxelData::F32(fix32!(read_pod::<u32>(r, n).map_err(trunc)?).into_iter().map(|x| x as f32).collect()),
-        FileType::I64 => VoxelData::F32(fix64!(read_pod::<u64>(r, n).map_err(trunc)?).into_iter().map(|x| x as i64 as f32).collect()),
-        FileType::U64 => VoxelData::F32(fix64!(read_pod::<u64>(r, n).map_err(trunc)?).into_iter().map(|x| x as f32).collect()),
-        FileType::F64 => VoxelData::F32(fix64!(read_pod::<u64>(r, n).map_err(trunc)?).into_iter().map(|x| f64::from_bits(x) as f32).collect()),
-    })
 }
 
 /// Reads `file_dims` voxels of file type `ty` (fastest axis first) straight into the in-memory

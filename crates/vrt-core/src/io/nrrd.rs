@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use glam::{Mat3, Vec3};
 
 use super::text::{parse_f64, read_values, LineReader, Values, MAX_NRRD_TEXT_LINE_BYTES};
-use super::{checked_voxel_count, compress, finish, has_more, read_voxels, skip_bytes, FileType, LoadOptions};
+use super::{checked_voxel_count, compress, finish, has_more, read_voxels_mapped, skip_bytes, FileType, LoadOptions};
 use crate::{LoadError, LoadErrorKind, Volume, VoxelData};
 
 const MAX_HEADER_BYTES: usize = 1 << 20;
@@ -290,10 +290,11 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
                 }
                 let (mut f, _) = compress::open_regular(&data_path).map_err(derr)?;
                 f.seek(SeekFrom::Start(data_len - data_bytes)).map_err(|e| derr(e.into()))?;
-                read_voxels(&mut BufReader::new(f), n, ty, big_endian).map_err(derr)?
+                read_voxels_mapped(&mut BufReader::new(f), ty, big_endian, [n, 1, 1], [0, 1, 2], true, &opts.progress).map_err(derr)?
             } else {
                 skip_bytes(&mut reader, byte_skip as u64, "byte skip").map_err(derr)?;
-                let v = read_voxels(&mut reader, n, ty, big_endian).map_err(derr)?;
+                let there = data_len >= data_start + byte_skip as u64 + data_bytes;
+                let v = read_voxels_mapped(&mut reader, ty, big_endian, [n, 1, 1], [0, 1, 2], there, &opts.progress).map_err(derr)?;
                 if has_more(&mut reader).map_err(derr)? {
                     let extra = data_len.saturating_sub(data_start + byte_skip as u64 + data_bytes);
                     return Err(derr(LoadErrorKind::BadData(format!(
@@ -310,7 +311,7 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
         "gzip" => {
             let mut gz: Box<dyn Read> = Box::new(GzRead(flate2::bufread::MultiGzDecoder::new(reader)));
             skip_bytes(&mut gz, byte_skip as u64, "byte skip (after decompression)").map_err(derr)?;
-            let v = read_voxels(&mut gz, n, ty, big_endian).map_err(derr)?;
+            let v = read_voxels_mapped(&mut gz, ty, big_endian, [n, 1, 1], [0, 1, 2], false, &opts.progress).map_err(derr)?;
             if has_more(&mut gz).map_err(|k| {
                 derr(match k {
                     LoadErrorKind::Io(e) => compress::map_read_error(e),
@@ -330,7 +331,8 @@ fn read(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
         _ => {
             // Streamed line by line (each line capped), so only the values take memory.
             let mut lines = LineReader::with_cap(&mut reader, MAX_NRRD_TEXT_LINE_BYTES);
-            let Values { values: v, extra_at } = read_values(&mut lines, n, "NRRD text data", Some(data_len.saturating_sub(data_start))).map_err(derr)?;
+            let Values { values: v, extra_at } =
+                read_values(&mut lines, n, "NRRD text data", Some(data_len.saturating_sub(data_start)), &opts.progress).map_err(derr)?;
             if let Some(line) = extra_at {
                 return Err(derr(LoadErrorKind::BadData(format!("more than the {n} values the sizes declare (data line {line})"))));
             }

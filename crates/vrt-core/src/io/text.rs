@@ -109,8 +109,16 @@ pub(crate) struct Values {
 /// Reads exactly `n` numbers from the lines that follow, then looks whether another number
 /// follows. `room` bounds what the rest of the input can hold (its size in bytes when known),
 /// so a header that promises more values than the file holds costs no memory for them.
-/// `what` names the data section in messages.
-pub(crate) fn read_values<R: BufRead>(lines: &mut LineReader<R>, n: usize, what: &str, room: Option<u64>) -> Result<Values, LoadErrorKind> {
+/// `what` names the data section in messages. `progress` hears of the values parsed as voxel
+/// bytes (4 a value) about every 256 Ki values.
+pub(crate) fn read_values<R: BufRead>(
+    lines: &mut LineReader<R>,
+    n: usize,
+    what: &str,
+    room: Option<u64>,
+    progress: &super::Progress,
+) -> Result<Values, LoadErrorKind> {
+    let mut reported = 0usize;
     // Every number takes at least two bytes (a digit and a separator or sign).
     let first = room.map(|r| (r / 2 + 1).min(n as u64) as usize).unwrap_or(n.min(1 << 20));
     let mut out: Vec<f32> = Vec::new();
@@ -140,6 +148,10 @@ pub(crate) fn read_values<R: BufRead>(lines: &mut LineReader<R>, n: usize, what:
                     )))
                 }
             }
+        }
+        if out.len() >= reported + (1 << 18) || out.len() == n {
+            reported = out.len();
+            progress.report(4 * reported as u64, 4 * n as u64);
         }
         if out.len() == n {
             // Another number on the same line, or first on the next line that is not blank?
