@@ -31,7 +31,10 @@ var<workgroup> wg_cells: atomic<u32>;
 // Statistics (out_stats): [0] volume samples, [1] pixels that lost volume boxes, [2] macrocells
 // examined by the skipping walks (cells_visited), summed in workgroup memory and added once per
 // workgroup.
-@compute @workgroup_size(8, 8, 1)
+// Workgroup shape (pixels): 8 x 8 unless VRT_WORKGROUP=WxH says otherwise (PrimaryPass).
+override WG_X: u32 = 8u;
+override WG_Y: u32 = 8u;
+@compute @workgroup_size(WG_X, WG_Y, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     if lid == 0u {
         atomicStore(&wg_samples, 0u);

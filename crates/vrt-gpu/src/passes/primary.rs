@@ -27,6 +27,20 @@ pub struct PrimaryPass {
     pub workgroup: [u32; 3],
 }
 
+/// The primary pass's workgroup shape in pixels: `VRT_WORKGROUP=WxH` (e.g. `16x8`; at most 1024
+/// invocations, the adapter's limits checked by wgpu), else 8 x 8. An experiment knob for
+/// `vrt bench` (BENCHMARKS.md), read when the renderer is made.
+pub fn workgroup_shape() -> Result<[u32; 3], GpuError> {
+    let Ok(s) = std::env::var("VRT_WORKGROUP") else { return Ok([8, 8, 1]) };
+    let bad = || GpuError::Other(format!("VRT_WORKGROUP={s:?}: expected WxH with W, H >= 1 and W * H <= 1024, e.g. 16x8"));
+    let (w, h) = s.split_once('x').ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    if w == 0 || h == 0 || w * h > 1024 {
+        return Err(bad());
+    }
+    Ok([w, h, 1])
+}
+
 impl PrimaryPass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "primary.wgsl")?;
@@ -43,7 +57,7 @@ impl PrimaryPass {
             bind_group_layouts: &[Some(scene_layout), Some(&layout)],
             immediate_size: 0,
         });
-        let workgroup = shader.workgroup_size("main");
+        let workgroup = workgroup_shape()?;
         Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: std::array::from_fn(|_| OnceLock::new()), workgroup })
     }
 
@@ -96,7 +110,11 @@ impl PrimaryPass {
                 module: &self.module,
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &Self::constants(tris, vols, iso, rays, levels, preint, bricks),
+                    constants: &[
+                        &Self::constants(tris, vols, iso, rays, levels, preint, bricks)[..],
+                        &[("WG_X", f64::from(self.workgroup[0])), ("WG_Y", f64::from(self.workgroup[1]))],
+                    ]
+                    .concat(),
                     ..Default::default()
                 },
                 cache: None,
