@@ -278,3 +278,21 @@ fn unsaveable_scenes_say_why() {
     let e = save_scene(&s, &tmp_dir("bad").join("y.toml")).unwrap_err();
     assert!(e.to_string().contains("cow") && e.to_string().contains("no source"), "{e}");
 }
+
+/// A volume's `precision` key: parsed, saved again, and a bad value named.
+#[test]
+fn volume_precision_key_round_trips() {
+    use vrt_core::precision::Precision;
+    let text = "[[volumes]]\nbuiltin = \"bucky\"\nsize = 8\nprecision = \"f32\"\n";
+    let s = load_scene_str(text, Path::new("."), Path::new("p.toml")).unwrap();
+    assert_eq!(s.volumes[0].precision, Precision::F32);
+    let saved = scene_to_string(&s, Path::new("."), Path::new("p.toml")).unwrap();
+    assert!(saved.contains("precision = \"f32\""), "{saved}");
+    let back = load_scene_str(&saved, Path::new("."), Path::new("p.toml")).unwrap();
+    assert_eq!(back.volumes[0].precision, Precision::F32);
+    let plain = load_scene_str("[[volumes]]\nbuiltin = \"bucky\"\nsize = 8\n", Path::new("."), Path::new("p.toml")).unwrap();
+    assert_eq!(plain.volumes[0].precision, Precision::Auto);
+    assert!(!scene_to_string(&plain, Path::new("."), Path::new("p.toml")).unwrap().contains("precision"));
+    let e = err("[[volumes]]\nbuiltin = \"bucky\"\nsize = 8\nprecision = \"f64\"\n");
+    assert!(e.contains("precision") && e.contains("f64") && e.contains("auto, u8 or f32"), "{e}");
+}
