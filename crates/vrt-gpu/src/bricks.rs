@@ -160,20 +160,6 @@ impl TexelMap {
     }
 }
 
-/// The f16 bits of a value inside the texel range `[lo, hi]` (non-negative: texels are
-/// normalised), nearest to `lo`: `None` where no f16 lies in it (a narrow range of 32-bit texels).
-pub fn constant_page_value(range: [f32; 2]) -> Option<u16> {
-    let [lo, hi] = range;
-    if !lo.is_finite() {
-        return Some(0);
-    }
-    let mut h = f32_to_f16(lo.max(0.0));
-    if f16_to_f32(h) < lo {
-        h += 1;
-    }
-    (f16_to_f32(h) <= hi).then_some(h)
-}
-
 /// Per macrocell of `m`³ voxels, the texel range over its voxels with a one-voxel apron
 /// (`c*m - 1 ..= (c+1)*m`, clamped), as the GPU `minmax_main` pass computes it from a dense
 /// atlas; separable, in parallel over slabs of cells. Returns the grid dims and [min, max] per cell.
@@ -271,6 +257,14 @@ impl BrickGrid {
                 }
             }
         }
+        // A brick that is not resident reads as one f16 constant, its range minimum rounded to
+        // f16 (`pages`). The range residency is decided on holds that constant too, so leaving a
+        // brick off is exact for 8- and 32-bit texels as well (their values need not be f16s).
+        for r in ranges.iter_mut().filter(|r| r[0].is_finite()) {
+            let c = f16_to_f32(f32_to_f16(r[0]));
+            r[0] = r[0].min(c);
+            r[1] = r[1].max(c);
+        }
         let resident = vec![true; ranges.len()];
         Self { brick, dims: bd, ranges, resident }
     }
@@ -319,18 +313,8 @@ impl BrickGrid {
         self.resident.iter().filter(|&&r| r).count()
     }
 
-    /// Makes resident every brick whose texel range holds no f16 value (a constant page could
-    /// not stand for it: the constant must lie inside the range to be empty and cross no level).
-    pub fn pin_unrepresentable(&mut self) {
-        for (r, range) in self.resident.iter_mut().zip(&self.ranges) {
-            if !*r && range[0].is_finite() && constant_page_value(*range).is_none() {
-                *r = true;
-            }
-        }
-    }
-
     /// The page table: resident bricks numbered from `first_slot` in brick order; the others
-    /// `PAGE_CONSTANT | ` an f16 inside their texel range ([`constant_page_value`]).
+    /// `PAGE_CONSTANT | f16(range min)` (inside the range: see [`BrickGrid::new`]).
     pub fn pages(&self, first_slot: u32) -> Vec<u32> {
         let mut slot = first_slot;
         self.resident
@@ -341,7 +325,8 @@ impl BrickGrid {
                     slot += 1;
                     slot - 1
                 } else {
-                    PAGE_CONSTANT | constant_page_value(*range).unwrap_or(0) as u32
+                    let v = if range[0].is_finite() { range[0] } else { 0.0 };
+                    PAGE_CONSTANT | f32_to_f16(v) as u32
                 }
             })
             .collect()
@@ -484,5 +469,27 @@ mod tests {
         assert_eq!(p[1], 5);
         assert_eq!(p[0], PAGE_CONSTANT | f32_to_f16(0.0) as u32);
         assert!((f16_to_f32((p[2] & 0xffff) as u16) - 0.2).abs() < 1e-3);
+    }
+
+    /// Texel values that are no f16 (8-bit 3/255, a narrow 32-bit range): the grid's ranges hold
+    /// the page constant that stands for a brick left off, so residency is decided on it.
+    #[test]
+    fn page_constants_lie_in_the_ranges_residency_sees() {
+        let third = 3.0 / 255.0;
+        let narrow = [0.300_000_1, 0.300_000_2];
+        assert_ne!(f16_to_f32(f32_to_f16(third)), third);
+        let mc = [[third, third], narrow];
+        let g = BrickGrid::new([16, 8, 8], 8, 8, [2, 1, 1], &mc);
+        let g = BrickGrid { resident: vec![false, false], ..g };
+        for (b, page) in g.pages(0).into_iter().enumerate() {
+            let c = f16_to_f32((page & 0xffff) as u16);
+            let [lo, hi] = g.ranges[b];
+            assert!(page & PAGE_CONSTANT != 0 && lo <= c && c <= hi, "brick {b}: constant {c} outside [{lo}, {hi}]");
+            assert!(lo <= mc[b][0] && hi >= mc[b][1], "brick {b}: the range still holds its texels");
+        }
+        // A level between a texel and its f16 constant keeps the brick resident.
+        let between = 0.5 * (third + f16_to_f32(f32_to_f16(third)));
+        let need = InstanceNeed { lut: vec![[0.0; 4]; 11], scale: 1.0, offset: 0.0, levels: vec![between], gradients: false };
+        assert_eq!(g.needed(&[need], true, false), vec![true, false]);
     }
 }

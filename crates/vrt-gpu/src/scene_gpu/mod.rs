@@ -616,7 +616,6 @@ impl AtlasPlan {
                 let (mc_dims, mc) = macrocell_texel_ranges(v, &map, MACROCELL);
                 let mut g = BrickGrid::new(v.dims, options.brick_size, MACROCELL, mc_dims, &mc);
                 g.resident = g.needed(&instance_needs(scene, i, &slot), options.sparse, colours[i]);
-                g.pin_unrepresentable();
                 let k = pool_index(texels);
                 let first = pages.len() as u32;
                 pages.extend(g.pages(pool_slots[k] as u32));
