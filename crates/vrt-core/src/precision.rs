@@ -151,21 +151,98 @@ pub fn quantisation_error(v: &Volume, t: Texels) -> Option<f32> {
     if !is_wide(v) {
         return None;
     }
-    let (lo, range) = atlas_value_range(v);
-    let inv = 1.0 / range;
+    let map = TexelMap::stored(v, t);
+    let (_, range) = atlas_value_range(v);
     let mut worst = 0f32;
     v.data.for_each(|x| {
         if x.is_finite() {
-            let n = ((x - lo) * inv).clamp(0.0, 1.0);
-            let q = match t {
-                Texels::Byte => (n * 255.0).round() / 255.0,
-                Texels::Half => f16_to_f32(f32_to_f16(n)),
-                Texels::Float => n,
-            };
-            worst = worst.max((lo + q * range - x).abs());
+            worst = worst.max((map.value_min + map.quantised(x) * range - x).abs());
         }
     });
     Some(worst)
+}
+
+/// A volume's voxels as GPU texels (what `vrt-gpu` uploads, and what [`quantisation_error`]
+/// measures): for 8-bit texels the byte (u8, i8 + 128, or another type's
+/// value normalised to [value_min, value_min + value_range] and rounded to 1/255), for 16- and
+/// 32-bit ones the f16 or f32 of the normalised value (non-finite: 0).
+#[derive(Clone, Copy, Debug)]
+pub struct TexelMap {
+    pub texels: Texels,
+    pub value_min: f32,
+    pub inv_range: f32,
+}
+
+impl TexelMap {
+    /// As the default precision stores the volume.
+    pub fn of(v: &Volume) -> Self {
+        Self::stored(v, texels(v, Precision::Auto))
+    }
+    /// As `texels`.
+    pub fn stored(v: &Volume, texels: Texels) -> Self {
+        let (value_min, range) = atlas_value_range(v);
+        Self { texels, value_min, inv_range: 1.0 / range }
+    }
+    #[inline]
+    fn normalised(&self, x: f32) -> f32 {
+        if x.is_finite() {
+            ((x - self.value_min) * self.inv_range).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+    #[inline]
+    fn byte(&self, x: f32) -> u8 {
+        (self.normalised(x) * 255.0).round() as u8
+    }
+    /// Bytes per texel.
+    pub fn bpp(&self) -> u64 {
+        self.texels.bytes()
+    }
+    /// The f16 bits of a wide volume's value.
+    #[inline]
+    fn half(&self, x: f32) -> u16 {
+        f32_to_f16(self.normalised(x))
+    }
+    /// The texel value (normalised) that a value of a u16, i16 or f32 volume is stored as.
+    #[inline]
+    pub fn quantised(&self, x: f32) -> f32 {
+        match self.texels {
+            Texels::Byte => self.byte(x) as f32 / 255.0,
+            Texels::Half => f16_to_f32(self.half(x)),
+            Texels::Float => self.normalised(x),
+        }
+    }
+    /// The texel value the GPU reads for voxel `i` (what its trilinear filter starts from).
+    #[inline]
+    pub fn texel(&self, d: &VoxelData, i: usize) -> f32 {
+        match d {
+            VoxelData::U8(v) => v[i] as f32 / 255.0,
+            VoxelData::I8(v) => (v[i] as i16 + 128) as f32 / 255.0,
+            _ => self.quantised(d.get(i)),
+        }
+    }
+    /// The texel bytes of voxels `range` (storage order).
+    pub fn texel_bytes(&self, d: &VoxelData, range: std::ops::Range<usize>) -> Vec<u8> {
+        let mut out = Vec::with_capacity(range.len() * self.bpp() as usize);
+        for i in range {
+            self.push(d, i, &mut out);
+        }
+        out
+    }
+    /// Appends voxel `i`'s texel bytes.
+    #[inline]
+    pub fn push(&self, d: &VoxelData, i: usize, out: &mut Vec<u8>) {
+        match d {
+            VoxelData::U8(v) => out.push(v[i]),
+            VoxelData::I8(v) => out.push((v[i] as i16 + 128) as u8),
+            _ => match self.texels {
+                Texels::Byte => out.push(self.byte(d.get(i))),
+                Texels::Half => out.extend_from_slice(&self.half(d.get(i)).to_le_bytes()),
+                Texels::Float => out.extend_from_slice(&self.normalised(d.get(i)).to_le_bytes()),
+            },
+        }
+    }
 }
 
 #[cfg(test)]

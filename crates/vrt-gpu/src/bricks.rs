@@ -19,8 +19,9 @@
 //! and the adaptive step are those of the dense volume.
 
 use rayon::prelude::*;
+pub use vrt_core::precision::TexelMap;
 use vrt_core::precision::{f16_to_f32, f32_to_f16, Precision, Texels};
-use vrt_core::{Volume, VoxelData};
+use vrt_core::Volume;
 
 /// Page-table flag: the brick is not resident; the low 16 bits are the f16 texel value the
 /// sampler returns inside it.
@@ -80,83 +81,6 @@ impl StorageOptions {
             return Err(format!("a largest 3D texture of {:?} cannot hold one brick of {}³ voxels plus apron", self.max_texture_3d, self.brick_size));
         }
         Ok(())
-    }
-}
-
-/// A volume's voxels as GPU texels: for 8-bit texels the byte (u8, i8 + 128, or another type's
-/// value normalised to [value_min, value_min + value_range] and rounded to 1/255), for 16- and
-/// 32-bit ones the f16 or f32 of the normalised value (non-finite: 0).
-#[derive(Clone, Copy, Debug)]
-pub struct TexelMap {
-    pub texels: Texels,
-    pub value_min: f32,
-    pub inv_range: f32,
-}
-
-impl TexelMap {
-    /// As the default precision stores the volume.
-    pub fn of(v: &Volume) -> Self {
-        Self::stored(v, vrt_core::precision::texels(v, Precision::Auto))
-    }
-    /// As `texels`.
-    pub fn stored(v: &Volume, texels: Texels) -> Self {
-        let (value_min, range) = vrt_core::precision::atlas_value_range(v);
-        Self { texels, value_min, inv_range: 1.0 / range }
-    }
-    #[inline]
-    fn normalised(&self, x: f32) -> f32 {
-        if x.is_finite() {
-            ((x - self.value_min) * self.inv_range).clamp(0.0, 1.0)
-        } else {
-            0.0
-        }
-    }
-    #[inline]
-    fn byte(&self, x: f32) -> u8 {
-        (self.normalised(x) * 255.0).round() as u8
-    }
-    /// Bytes per texel.
-    pub fn bpp(&self) -> u64 {
-        self.texels.bytes()
-    }
-    /// The f16 bits of a wide volume's value.
-    #[inline]
-    fn half(&self, x: f32) -> u16 {
-        f32_to_f16(self.normalised(x))
-    }
-    /// The texel value the GPU reads for voxel `i` (what its trilinear filter starts from).
-    #[inline]
-    pub fn texel(&self, d: &VoxelData, i: usize) -> f32 {
-        match d {
-            VoxelData::U8(v) => v[i] as f32 / 255.0,
-            VoxelData::I8(v) => (v[i] as i16 + 128) as f32 / 255.0,
-            _ => match self.texels {
-                Texels::Byte => self.byte(d.get(i)) as f32 / 255.0,
-                Texels::Half => f16_to_f32(self.half(d.get(i))),
-                Texels::Float => self.normalised(d.get(i)),
-            },
-        }
-    }
-    /// The texel bytes of voxels `range` (storage order).
-    pub fn texel_bytes(&self, d: &VoxelData, range: std::ops::Range<usize>) -> Vec<u8> {
-        let mut out = Vec::with_capacity(range.len() * self.bpp() as usize);
-        for i in range {
-            self.push(d, i, &mut out);
-        }
-        out
-    }
-    /// Appends voxel `i`'s texel bytes.
-    #[inline]
-    fn push(&self, d: &VoxelData, i: usize, out: &mut Vec<u8>) {
-        match d {
-            VoxelData::U8(v) => out.push(v[i]),
-            VoxelData::I8(v) => out.push((v[i] as i16 + 128) as u8),
-            _ => match self.texels {
-                Texels::Byte => out.push(self.byte(d.get(i))),
-                Texels::Half => out.extend_from_slice(&self.half(d.get(i)).to_le_bytes()),
-                Texels::Float => out.extend_from_slice(&self.normalised(d.get(i)).to_le_bytes()),
-            },
-        }
     }
 }
 
@@ -409,7 +333,7 @@ mod tests {
                 }
             }
         }
-        Volume::new("ramp", [n; 3], VoxelData::F32(d), glam::Vec3::ZERO, glam::Mat3::IDENTITY, "test")
+        Volume::new("ramp", [n; 3], vrt_core::VoxelData::F32(d), glam::Vec3::ZERO, glam::Mat3::IDENTITY, "test")
     }
 
     /// The separable macrocell ranges equal a brute-force scan of each cell's apron window.
