@@ -103,13 +103,20 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffe
     Ok(data)
 }
 
+/// Whether `device` is a CPU adapter (lavapipe), where vrt works around the driver's shader
+/// specialisations: the frame block as a storage buffer (`scene_gpu::bindings::FrameBlock`) and
+/// texture sizes off the powers of two ([`npot_textures`]).
+pub fn cpu_adapter(device: &wgpu::Device) -> bool {
+    device.adapter_info().device_type == wgpu::DeviceType::Cpu
+}
+
 /// Whether textures on `device` get sizes that are not powers of two ([`npot`]): on CPU adapters.
 /// Lavapipe compiles a shader variant per combination of its bound textures' power-of-two-ness
 /// (each dimension of each texture and image), 40-60 s for the primary megakernel, so scenes and
 /// resolutions that differ only in that would each compile it again; with every size off the
 /// powers of two they share one variant.
 pub fn npot_textures(device: &wgpu::Device) -> bool {
-    device.adapter_info().device_type == wgpu::DeviceType::Cpu
+    cpu_adapter(device)
 }
 
 /// `d`, or the next size that is not a power of two (1 -> 3, 2^k -> 2^k + 1) where `max` allows.

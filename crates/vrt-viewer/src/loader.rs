@@ -77,8 +77,8 @@ pub fn is_scene_path(p: &Path) -> bool {
     p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
 }
 
-/// Bytes of voxel data read so far and in all by the load in progress (MRC/CCP4 and raw;
-/// both 0 for other sources), shared with the status bar's progress bar.
+/// Bytes of voxel data read so far and in all by the load in progress (every volume format;
+/// both 0 for meshes, molecules and scenes), shared with the status bar's progress bar.
 #[derive(Clone, Default)]
 pub struct LoadProgress(pub std::sync::Arc<(std::sync::atomic::AtomicU64, std::sync::atomic::AtomicU64)>);
 

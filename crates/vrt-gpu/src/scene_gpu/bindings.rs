@@ -104,7 +104,7 @@ impl FrameBlock {
         match std::env::var("VRT_FRAME_BLOCK").as_deref() {
             Ok("uniform") => Self::UniformBuffer,
             Ok("storage") => Self::StorageBuffer,
-            _ if device.adapter_info().device_type == wgpu::DeviceType::Cpu => Self::StorageBuffer,
+            _ if crate::util::cpu_adapter(device) => Self::StorageBuffer,
             _ => Self::UniformBuffer,
         }
     }
