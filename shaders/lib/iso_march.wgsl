@@ -264,13 +264,8 @@ fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
             }
         }
         if dvr {
-            if PREINT {
-                let sf = volume_texel(vi, w.uo + w.ud * w.t);
-                let sb = volume_texel(vi, w.uo + w.ud * w.end);
-                tau += preint_segment_sigma(vi, sf, sb) * (w.end - w.t);
-            } else {
-                tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
-            }
+            // (Both ends read every step, as the front is not carried here.)
+            tau += step_depth(vi, w.uo, w.ud, w.t, w.end, StepFront(0.0, -INF)).tau;
         }
         above = above_end;
         prev_end = w.end;

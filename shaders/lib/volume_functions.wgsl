@@ -192,6 +192,24 @@ fn step_sample(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t0: f32, t1: f32, f
     return StepSample(sample_volume(vi, uo + ud * (0.5 * (t0 + t1))), f, 1u);
 }
 
+struct StepDepth {
+    tau: f32,
+    front: StepFront,
+};
+
+// The optical depth of step [t0, t1) as step_sample integrates it (shadow rays: extinction only).
+fn step_depth(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t0: f32, t1: f32, f: StepFront) -> StepDepth {
+    if PREINT {
+        var front = f.value;
+        if t0 != f.t {
+            front = volume_texel(vi, uo + ud * t0);
+        }
+        let back = volume_texel(vi, uo + ud * t1);
+        return StepDepth(preint_segment_sigma(vi, front, back) * (t1 - t0), StepFront(back, t1));
+    }
+    return StepDepth(sample_volume(vi, uo + ud * (0.5 * (t0 + t1))).sigma * (t1 - t0), f);
+}
+
 // Volume AO factor (1 = unoccluded) at unit position u of instance `vol`: from the precomputed
 // AO volume when there is one, else by marching AO rays now (all directions, or a few random
 // ones per frame when progressive).
@@ -471,17 +489,9 @@ fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b:
         if w.t >= w.t_end {
             break;
         }
-        if PREINT {
-            var fv = front.value;
-            if w.t != front.t {
-                fv = volume_texel(vi, w.uo + w.ud * w.t);
-            }
-            let back = volume_texel(vi, w.uo + w.ud * w.end);
-            tau += preint_segment_sigma(vi, fv, back) * (w.end - w.t);
-            front = StepFront(back, w.end);
-        } else {
-            tau += sample_volume(vi, w.uo + w.ud * (0.5 * (w.t + w.end))).sigma * (w.end - w.t);
-        }
+        let sd = step_depth(vi, w.uo, w.ud, w.t, w.end, front);
+        tau += sd.tau;
+        front = sd.front;
         w.t = w.end;
     }
     return tau;
