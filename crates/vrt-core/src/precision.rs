@@ -174,10 +174,6 @@ pub struct TexelMap {
 }
 
 impl TexelMap {
-    /// As the default precision stores the volume.
-    pub fn of(v: &Volume) -> Self {
-        Self::stored(v, texels(v, Precision::Auto))
-    }
     /// As `texels`.
     pub fn stored(v: &Volume, texels: Texels) -> Self {
         let (value_min, range) = atlas_value_range(v);

@@ -340,7 +340,7 @@ mod tests {
     #[test]
     fn macrocell_ranges_match_brute_force() {
         let v = ramp(21);
-        let map = TexelMap::of(&v);
+        let map = TexelMap::stored(&v, vrt_core::precision::texels(&v, Precision::Auto));
         let (mc, r) = macrocell_texel_ranges(&v, &map, 8);
         assert_eq!(mc, [3, 3, 3]);
         for cz in 0..3u32 {

@@ -76,10 +76,11 @@ impl CeilingFormat {
         }
     }
 
-    fn texel_bytes(self) -> u32 {
+    /// The renderer's texels of this format.
+    fn texels(self) -> vrt_core::precision::Texels {
         match self {
-            CeilingFormat::R8Unorm => 1,
-            CeilingFormat::R16Float => 2,
+            CeilingFormat::R8Unorm => vrt_core::precision::Texels::Byte,
+            CeilingFormat::R16Float => vrt_core::precision::Texels::Half,
         }
     }
 }
@@ -119,8 +120,7 @@ pub struct CeilingResult {
 /// The volume's voxels as `format` texels (x fastest), normalised as the atlas holds them:
 /// `(value - value_min) / value_range`, u8-rounded or f16.
 pub fn texels(v: &Volume, format: CeilingFormat) -> Vec<u8> {
-    crate::bricks::TexelMap::stored(v, if format == CeilingFormat::R16Float { vrt_core::precision::Texels::Half } else { vrt_core::precision::Texels::Byte })
-        .texel_bytes(&v.data, 0..v.voxel_count() as usize)
+    crate::bricks::TexelMap::stored(v, format.texels()).texel_bytes(&v.data, 0..v.voxel_count() as usize)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -160,7 +160,7 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>)
     queue.write_texture(
         wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
         &data,
-        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(dims[0] * s.format.texel_bytes()), rows_per_image: Some(dims[1]) },
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(dims[0] * s.format.texels().bytes() as u32), rows_per_image: Some(dims[1]) },
         size,
     );
     drop(data);
