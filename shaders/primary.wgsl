@@ -27,10 +27,23 @@ override HAS_VOLUMES: bool = true;
 
 var<workgroup> wg_samples: atomic<u32>;
 var<workgroup> wg_cells: atomic<u32>;
+var<workgroup> wg_work: array<atomic<u32>, WORK_COUNTERS>;
+
+// The work counters of lib/counters.wgsl, in the order of out_stats[3..].
+const WORK_COUNTERS: u32 = 5u;
+fn work_counter(i: u32) -> u32 {
+    switch i {
+        case 0u: { return bvh_nodes; }
+        case 1u: { return prims_tested; }
+        case 2u: { return texel_reads; }
+        case 3u: { return table_reads; }
+        default: { return shadow_steps; }
+    }
+}
 
 // Statistics (out_stats): [0] volume samples, [1] pixels that lost volume boxes, [2] macrocells
-// examined by the skipping walks (cells_visited), summed in workgroup memory and added once per
-// workgroup.
+// examined by the skipping walks (cells_visited), [3..8] the work counters (work_counter), each
+// summed in workgroup memory and added once per workgroup.
 // Workgroup shape (pixels): 8 x 8 unless VRT_WORKGROUP=WxH says otherwise (PrimaryPass).
 override WG_X: u32 = 8u;
 override WG_Y: u32 = 8u;
@@ -39,6 +52,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     if lid == 0u {
         atomicStore(&wg_samples, 0u);
         atomicStore(&wg_cells, 0u);
+        for (var i = 0u; i < WORK_COUNTERS; i++) {
+            atomicStore(&wg_work[i], 0u);
+        }
     }
     workgroupBarrier();
     if gid.x < frame.width && gid.y < frame.height {
@@ -48,6 +64,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         }
         if cells_visited > 0u {
             atomicAdd(&wg_cells, cells_visited);
+        }
+        for (var i = 0u; i < WORK_COUNTERS; i++) {
+            let w = work_counter(i);
+            if w > 0u {
+                atomicAdd(&wg_work[i], w);
+            }
         }
     }
     workgroupBarrier();
@@ -59,6 +81,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         let cells = atomicLoad(&wg_cells);
         if cells > 0u {
             atomicAdd(&out_stats[2], cells);
+        }
+        for (var i = 0u; i < WORK_COUNTERS; i++) {
+            let w = atomicLoad(&wg_work[i]);
+            if w > 0u {
+                atomicAdd(&out_stats[3u + i], w);
+            }
         }
     }
 }

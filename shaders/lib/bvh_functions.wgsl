@@ -7,6 +7,7 @@
 //   q3, q4: the same for y and z.
 // A node group is (base index, mask): mask bits 24..31 are inner children still to visit, bits
 // 0..23 triangles (BLAS) or instances (TLAS) relative to the base index.
+#import "lib/counters.wgsl"
 #import "lib/scene_bindings.wgsl"
 
 
@@ -54,6 +55,7 @@ fn firstbithigh(x: u32) -> u32 {
 // Hit mask of the children of node `ni` for ray `r` within (tmin, tmax): inner children in bits
 // 24..31 (by traversal priority), leaf primitives in bits 0..23.
 fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
+    bvh_nodes += 1u;
     let q0 = nodes[ni * 5u + 0u];
     let q1 = nodes[ni * 5u + 1u];
     let q2 = nodes[ni * 5u + 2u];
@@ -343,6 +345,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 // `crossings` surface crossings in (tmin, t_max) for TRACE_TRANSMIT.
                 var h = vec3<f32>(INF, 0.0, 0.0);
                 var crossings = 1.0;
+                prims_tested += 1u;
                 // The object-space ray shares the world ray's t, so wo + t wd is the hit point.
                 let clipping = frame.surface_clip_count != 0u;
                 if group == 0u {

@@ -28,6 +28,7 @@
 // weighs its back a little differently) and the table's bilinear filter smooths colour changes
 // narrower than a texel ((n - 1) / (PREINT_TABLE_SIZE - 1) LUT entries).
 // PREINT_TABLE_SIZE comes from crates/vrt-gpu/src/passes/preintegration.rs (TABLE_SIZE).
+#import "lib/counters.wgsl"
 #import "lib/scene_bindings.wgsl"
 
 // LUT coordinate (in entries) of texel value s, not clamped: values outside the transfer
@@ -38,6 +39,7 @@ fn preint_x(vi: VolumeInfo, s: f32, n: u32) -> f32 {
 
 // The LUT's extinction (per reference length) at LUT coordinate x of the LUT at `first`.
 fn preint_lut_sigma(first: u32, n: u32, x: f32) -> f32 {
+    table_reads += 1u;
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
     return mix(luts[first + i0].a, luts[first + i0 + 1u].a, f);
@@ -46,6 +48,7 @@ fn preint_lut_sigma(first: u32, n: u32, x: f32) -> f32 {
 // S(x) = integral of the extinction over [0, x] (in LUT entries), exact for the piecewise-linear
 // extinction.
 fn preint_prefix(first: u32, n: u32, x: f32) -> f32 {
+    table_reads += 1u;
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
     let s0 = luts[first + i0].a;
@@ -96,6 +99,7 @@ fn preint_mean_sigma_inside(first: u32, n: u32, lo: f32, hi: f32) -> f32 {
 
 // The LUT's colour at LUT coordinate x.
 fn preint_lut_rgb(first: u32, n: u32, x: f32) -> vec3<f32> {
+    table_reads += 1u;
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
     return mix(luts[first + i0].rgb, luts[first + i0 + 1u].rgb, f);
@@ -103,6 +107,7 @@ fn preint_lut_rgb(first: u32, n: u32, x: f32) -> vec3<f32> {
 
 // The table entry (C rgb, A) of the segment from LUT coordinate xf to xb of the LUT at `first`.
 fn preint_table_at(first: u32, n: u32, xf: f32, xb: f32) -> vec4<f32> {
+    table_reads += 1u;
     let scale = f32(PREINT_TABLE_SIZE - 1u) / f32(n - 1u);
     let uv = (vec2<f32>(xf, xb) * scale + 0.5) / f32(PREINT_TABLE_SIZE);
     return textureSampleLevel(preint_table, linear_clamp, uv, i32(first / n), 0.0);

@@ -11,6 +11,7 @@
 // sub-interval instead takes the values at its two ends (the back one is the next one's front,
 // so one texture read per step; the front is read again after a skip) and composites the
 // pre-integrated segment between them.
+#import "lib/counters.wgsl"
 #import "lib/bvh_functions.wgsl"
 #import "lib/random_functions.wgsl"
 #import "lib/iso_march.wgsl"
@@ -117,6 +118,7 @@ fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
 
 // The normalised (texel) value of a volume at unit position u, trilinear: dense or bricked.
 fn volume_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
+    texel_reads += 1u;
     if HAS_BRICKS && (vi.atlas16 & ATLAS_BRICKED) != 0u {
         return brick_texel(vi, u);
     }
@@ -128,6 +130,7 @@ fn atlas_coord(vi: VolumeInfo, u: vec3<f32>) -> vec3<f32> {
 }
 
 fn lut_lookup(vi: VolumeInfo, s: f32) -> vec4<f32> {
+    table_reads += 1u;
     let n = frame.lut_size;
     let lc = clamp(s * vi.lut_scale + vi.lut_offset, 0.0, 1.0) * f32(n - 1u);
     let i0 = min(u32(lc), n - 2u);
@@ -199,6 +202,7 @@ struct StepDepth {
 
 // The optical depth of step [t0, t1) as step_sample integrates it (shadow rays: extinction only).
 fn step_depth(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t0: f32, t1: f32, f: StepFront) -> StepDepth {
+    shadow_steps += 1u;
     if PREINT {
         var front = f.value;
         if t0 != f.t {
@@ -219,6 +223,7 @@ fn volume_ao(vol: u32, vi: VolumeInfo, u: vec3<f32>, seed: u32) -> f32 {
     }
     if (frame.flags & FLAG_AO_VOLUME_TEX) != 0u && vi.ao_slot != NONE {
         let tc = clamp(vi.ao_offset + u * vi.ao_scale, vi.ao_lo, vi.ao_hi);
+        table_reads += 1u;
         return 1.0 - frame.ao_strength * textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
     }
     let progressive = (frame.flags & FLAG_AO_PROGRESSIVE) != 0u;

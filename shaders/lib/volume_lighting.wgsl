@@ -50,6 +50,7 @@ fn sample_shadow(vi: VolumeInfo, u: vec3<f32>, p_world: vec3<f32>) -> vec4<f32> 
         return t;
     }
     let tc = clamp(vi.shadow_offset + u * vi.shadow_scale, vi.shadow_lo, vi.shadow_hi);
+    table_reads += 1u;
     return textureSampleLevel(shadow_atlas, linear_clamp, tc, 0.0);
 }
 

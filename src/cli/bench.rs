@@ -57,6 +57,10 @@ pub struct BenchArgs {
     /// `*_cellwalk` row always uses cells.
     #[arg(long, value_enum, default_value_t = SkipWalkArg::Distance)]
     pub skip_walk: SkipWalkArg,
+    /// Also print every row's work counters per ray (samples, macrocells, BVH nodes, primitives,
+    /// texel and table reads, shadow steps; the same on every adapter). JSON always has them.
+    #[arg(long)]
+    pub counters: bool,
     #[command(flatten)]
     pub effects: EffectArgs,
     #[command(flatten)]
@@ -114,6 +118,8 @@ pub struct BenchResult {
     pub bricks_total: u64,
     /// Wall time of `Renderer::prepare` (upload, BVH, classification).
     pub prepare_ms: f64,
+    /// The work of one frame, counted by the kernel (`vrt_gpu::WorkCounters`).
+    pub counters: vrt_gpu::WorkCounters,
 }
 
 #[derive(Serialize)]
@@ -541,8 +547,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         // Samples of one frame.
         target.clear_stats(&ctx.queue);
         renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
-        let samples = target.read_sample_count(&ctx.device, &ctx.queue)? as u64;
-        let cells = target.read_cell_count(&ctx.device, &ctx.queue)? as u64;
+        let counters = target.read_counters(&ctx.device, &ctx.queue)?;
+        let (samples, cells) = (counters.samples, counters.cells);
         let format = scene_format(&c.scene);
         renderer.timing = renderer.has_timestamps();
         let mut wall = Vec::new();
@@ -606,6 +612,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
             bricks_resident: bricks_resident as u64,
             bricks_total: bricks_total as u64,
             prepare_ms,
+            counters,
         };
         if !a.json {
             eprintln!(
@@ -683,7 +690,23 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 f(r.light_build_ms)
             );
         }
+        if a.counters {
+            print_counters(&report.results);
+        }
         println!("\nsettings: {}", report.results.first().map(|r| r.settings.as_str()).unwrap_or(""));
     }
     Ok(())
+}
+
+/// The work counters of every row, per ray (primary rays = pixels): adapter-independent, so a
+/// change's effect on a frame's work shows on lavapipe as on a GPU.
+fn print_counters(results: &[BenchResult]) {
+    let names = vrt_gpu::WorkCounters::default().named().map(|(n, _)| n);
+    println!("\n| configuration (work per ray) | {} |", names.join(" | "));
+    println!("|---|{}", "---|".repeat(names.len()));
+    for r in results {
+        let rays = (r.width as f64 * r.height as f64).max(1.0);
+        let cols: Vec<String> = r.counters.named().iter().map(|(_, v)| format!("{:.2}", *v as f64 / rays)).collect();
+        println!("| {} | {} |", r.name, cols.join(" | "));
+    }
 }

@@ -26,4 +26,4 @@ pub use passes::trivial::run_trivial;
 pub use renderer::{AoMode, FrameInfo, Renderer, ShadowMode};
 pub use scene_gpu::bindings::FrameBlock;
 pub use scene_gpu::{GpuWrite, PreparedScene, SceneSnapshot, SceneUpdate};
-pub use target::RenderTarget;
+pub use target::{RenderTarget, WorkCounters};

@@ -13,6 +13,7 @@ use crate::GpuError;
 pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/scene_types.wgsl", include_str!("../../../shaders/lib/scene_types.wgsl")),
     ("lib/scene_bindings.wgsl", include_str!("../../../shaders/lib/scene_bindings.wgsl")),
+    ("lib/counters.wgsl", include_str!("../../../shaders/lib/counters.wgsl")),
     ("lib/bvh_functions.wgsl", include_str!("../../../shaders/lib/bvh_functions.wgsl")),
     ("lib/volume_functions.wgsl", include_str!("../../../shaders/lib/volume_functions.wgsl")),
     ("lib/iso_march.wgsl", include_str!("../../../shaders/lib/iso_march.wgsl")),

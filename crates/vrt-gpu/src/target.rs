@@ -1,9 +1,50 @@
 //! Render targets: the float colour buffer (premultiplied, linear, accumulated for progressive
 //! refinement), the RGBA8 image for display, and a counter buffer for statistics: [0] volume
-//! samples, [1] pixels that lost volume boxes, [2] macrocells examined by the skipping walks.
+//! samples, [1] pixels that lost volume boxes, [2] macrocells examined by the skipping walks,
+//! [3..8] the work counters of `shaders/lib/counters.wgsl` ([`WorkCounters`]).
 
 use crate::util::*;
 use crate::GpuError;
+
+/// u32 words of the statistics buffer (`out_stats` in primary.wgsl).
+const STATS_WORDS: usize = 8;
+
+/// What a frame (or the frames since [`RenderTarget::clear_stats`]) did, counted by the primary
+/// pass itself: the same on every adapter for the same scene, camera and settings, so a change's
+/// effect on the work of a frame shows without a GPU (`vrt bench --counters`, the counter gate
+/// in `tests/counters_gate.rs`). Sums over pixels; divide by the pixels for per-ray figures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct WorkCounters {
+    /// Volume march samples of primary rays (the samples composited).
+    pub samples: u64,
+    /// Macrocells the skipping walks looked up (primary and shadow rays, the overlap loop).
+    pub cells: u64,
+    /// BVH nodes whose children were tested (both top levels, every BLAS, the volume boxes).
+    pub bvh_nodes: u64,
+    /// Surface primitives intersected (triangles, spheres, cylinders).
+    pub prims_tested: u64,
+    /// Trilinear volume reads (march and shadow steps, gradients, refinement, AO marches).
+    pub texel_reads: u64,
+    /// Transfer-function LUT lookups and pre-integration table fetches.
+    pub table_reads: u64,
+    /// Optical-depth steps of shadow rays through volumes.
+    pub shadow_steps: u64,
+}
+
+impl WorkCounters {
+    /// The counters by name, in a fixed order (JSON keys, table columns, the gate).
+    pub fn named(&self) -> [(&'static str, u64); 7] {
+        [
+            ("samples", self.samples),
+            ("cells", self.cells),
+            ("bvh_nodes", self.bvh_nodes),
+            ("prims_tested", self.prims_tested),
+            ("texel_reads", self.texel_reads),
+            ("table_reads", self.table_reads),
+            ("shadow_steps", self.shadow_steps),
+        ]
+    }
+}
 
 pub struct RenderTarget {
     pub width: u32,
@@ -52,7 +93,7 @@ impl RenderTarget {
             view_formats: &[],
         });
         let image_view = image.create_view(&Default::default());
-        let stats = storage_buffer(device, "stats", &[0u32; 4]);
+        let stats = storage_buffer(device, "stats", &[0u32; STATS_WORDS]);
         Ok(Self { width, height, color, image, image_view, stats, accumulated: 0, outputs: None })
     }
 
@@ -82,7 +123,7 @@ impl RenderTarget {
 
     /// Zeroes the statistics counters (queued; takes effect before the next frame).
     pub fn clear_stats(&self, queue: &wgpu::Queue) {
-        queue.write_buffer(&self.stats, 0, &[0u8; 16]);
+        queue.write_buffer(&self.stats, 0, &[0u8; STATS_WORDS * 4]);
     }
 
     /// Bytes of GPU memory held by the target.
@@ -92,7 +133,7 @@ impl RenderTarget {
 
     /// Volume samples taken since the counter was last cleared.
     pub fn read_sample_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
-        let b = read_buffer(device, queue, &self.stats, 16)?;
+        let b = read_buffer(device, queue, &self.stats, STATS_WORDS as u64 * 4)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[0])
     }
 
@@ -101,8 +142,24 @@ impl RenderTarget {
     /// loop of `march_volumes`. Divided by the pixels of a frame: cells visited per ray. 0 with
     /// skipping off. (u32: at 1080p it holds about 2000 cells per pixel per frame.)
     pub fn read_cell_count(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
-        let b = read_buffer(device, queue, &self.stats, 16)?;
+        let b = read_buffer(device, queue, &self.stats, STATS_WORDS as u64 * 4)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[2])
+    }
+
+    /// Every work counter since the counters were last cleared (u32 on the GPU: a frame of
+    /// 1080p holds about 2000 of each per pixel).
+    pub fn read_counters(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<WorkCounters, GpuError> {
+        let b = read_buffer(device, queue, &self.stats, STATS_WORDS as u64 * 4)?;
+        let w: &[u32] = bytemuck::cast_slice(&b);
+        Ok(WorkCounters {
+            samples: w[0] as u64,
+            cells: w[2] as u64,
+            bvh_nodes: w[3] as u64,
+            prims_tested: w[4] as u64,
+            texel_reads: w[5] as u64,
+            table_reads: w[6] as u64,
+            shadow_steps: w[7] as u64,
+        })
     }
 
     /// Pixels (summed over frames since the counters were last cleared) whose ray met more than
@@ -110,7 +167,7 @@ impl RenderTarget {
     /// them were not marched there. Boxes in sequence are all marched (the list is queried again
     /// past the eighth); only overlap at one point beyond eight is lost.
     pub fn read_lost_box_pixels(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<u32, GpuError> {
-        let b = read_buffer(device, queue, &self.stats, 16)?;
+        let b = read_buffer(device, queue, &self.stats, STATS_WORDS as u64 * 4)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[1])
     }
 }
