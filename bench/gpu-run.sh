@@ -41,10 +41,13 @@ F=(--frames 30 --warmup 5)
 
 # 1. The targets of issue 31 (big512: skipping, noskip vs the ceiling, lit, shadows, iso, colour,
 #    pre-integration, cell walk), this build against the baseline.
-step big512_build 150 "$B" bench --ceiling --scene big512 "${F[@]}"
+step big512_build 150 "$B" bench --ceiling --counters --scene big512 "${F[@]}"
 step big512_base 120 "$A" bench --scene big512 "${F[@]}"
+# 1b. The work counters of the quick rows on this GPU, to compare with lavapipe's in
+#     bench/counters.json (they should be equal: the counters do not depend on the adapter).
+step quick_counters_json 60 "$B" bench --quick --frames 1 --warmup 0 --json
 # 2. The thesis scenes (all effects + AO, 1024x768 and 2048x1536).
-step thesis_build 90 "$B" bench --scene thesis "${F[@]}"
+step thesis_build 90 "$B" bench --counters --scene thesis "${F[@]}"
 step thesis_base 90 "$A" bench --scene thesis "${F[@]}"
 # 3. 4K (target >= 250 fps with skipping).
 step big512_4k_build 40 "$B" bench --scene big512_volume_1920 --width 3840 --height 2160 "${F[@]}"
