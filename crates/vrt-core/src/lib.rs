@@ -18,6 +18,7 @@ pub mod placement;
 pub mod precision;
 pub mod scene;
 pub mod scene_file;
+pub mod scene_warnings;
 pub mod settings;
 pub mod synthetic;
 pub mod transfer;

@@ -506,11 +506,16 @@ fn assembly_operator_products() {
     // Zinc: "ZN" type symbol, HETATM, label_seq_id '.', author number 101.
     assert_eq!((m.atoms[1].element.symbol(), m.atoms[1].hetero, m.atoms[1].residue_seq), ("Zn", true, 101));
 
-    // An operator that is not in the list, and a range that is too long: errors naming the file.
-    for (bad, what) in [("'(1-3)(4-6)'", "operator \"6\""), ("'(1-100000000)'", "too long")] {
+    // An operator that is not in the list, and a range that is too long: the file loads (issue
+    // 32: only the assembly that uses the expression is refused, when it is asked for), assembly
+    // 2 still builds, and asking for assembly 1 is an error naming the file and the operator.
+    for (bad, what) in [("'(1-3)(4-6)'", "operator \"6\""), ("'(1-100000000)'", "longer than 100000")] {
         let p = write("asm-bad.cif", ASSEMBLY_CIF.replace("'(1-3)(4-5)'", bad).as_bytes());
-        let e = err(load_molecule(&p));
-        assert!(e.to_string().contains(what) && e.to_string().contains("asm-bad.cif"), "{e}");
+        let m = load_molecule(&p).unwrap_or_else(|e| panic!("{bad}: {e}"));
+        assert_eq!(m.assembly_operators(Some("2")).map(|o| o.len()), Ok(3), "{bad}");
+        let e = m.assembly_operators(Some("1")).expect_err(bad);
+        assert!(e.contains(what) && e.contains("asm-bad.cif") && e.contains("assembly \"1\""), "{e}");
+        assert!(!e.contains('\n') && e.len() < 300, "{e}");
     }
 }
 

@@ -11,6 +11,11 @@
 //! geometry, then collapses it to the 8-wide compressed layout with obvhs's `bvh2_to_cwbvh`,
 //! the same conversion the normal build ends with (so the GPU reads it unchanged). Its quality
 //! is below PLOC's on ordinary meshes, which is why it is only the fallback.
+//!
+//! Inputs where many primitives share one box exactly ([`mostly_identical`]: the coincident
+//! stacks of issue 32, a pile of copies at one place) skip obvhs and go to this builder at once:
+//! PLOC's nearest-neighbour merging degenerates there (millions of identical cylinders ran for
+//! more than 10 minutes), while the median split is `O(n log n)` whatever the boxes.
 
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::node::Bvh2Node;
@@ -49,6 +54,26 @@ pub(super) fn shallow_enough<T: Boundable>(bvh: CwBvh, prims: &[T], budget: u32,
     } else {
         bvh
     }
+}
+
+/// Whether at least an eighth of `prims` have the box of another primitive bit for bit (see
+/// the module docs); `O(n log n)`, on several threads from 100k primitives on.
+pub fn mostly_identical<T: Boundable + Sync>(prims: &[T]) -> bool {
+    use rayon::prelude::*;
+    if prims.len() < 64 {
+        return false;
+    }
+    let key = |b: Aabb| -> u64 {
+        // FNV-1a over the six coordinates' bits: equal boxes give equal keys.
+        [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z]
+            .iter()
+            .fold(0xcbf2_9ce4_8422_2325u64, |h, v| (h ^ v.to_bits() as u64).wrapping_mul(0x0100_0000_01b3))
+    };
+    let mut keys: Vec<u64> =
+        if prims.len() >= 100_000 { prims.par_iter().map(|p| key(p.aabb())).collect() } else { prims.iter().map(|p| key(p.aabb())).collect() };
+    keys.par_sort_unstable();
+    let dups = keys.windows(2).filter(|w| w[0] == w[1]).count();
+    dups * 8 >= prims.len()
 }
 
 /// Spreads the low 10 bits of `v` to every third bit.

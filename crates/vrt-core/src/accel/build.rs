@@ -47,7 +47,11 @@ fn build_blas(mi: usize, mesh: &Mesh, params: &AccelParams) -> Result<Option<Bla
     // No spatial pre-splits: a triangle must sit in exactly one leaf, because shadow and AO rays
     // multiply (1 - opacity) over every triangle they reach (a duplicate would count twice).
     let blas_params = obvhs::BvhBuildParams { pre_split: false, ..params.blas };
-    let bvh = build_cwbvh_from_tris(&tris, blas_params, &mut build_time);
+    let bvh = if super::bounded::mostly_identical(&tris) {
+        super::bounded::build_bounded_cwbvh(&tris, blas_params.max_prims_per_leaf)
+    } else {
+        build_cwbvh_from_tris(&tris, blas_params, &mut build_time)
+    };
     let bvh = super::bounded::shallow_enough(bvh, &tris, super::bounded::depth_budget(params.stack_size), blas_params.max_prims_per_leaf);
     Ok(Some(Blas { bvh, build_time }))
 }
@@ -142,7 +146,11 @@ fn build_tlas(nodes: &mut Vec<CwBvhNode>, boxes: &[Aabb], params: &AccelParams) 
         return Ok((INVALID, 0, 0, Vec::new()));
     }
     let mut core_time = Duration::ZERO;
-    let bvh = build_cwbvh(boxes, params.tlas, &mut core_time);
+    let bvh = if super::bounded::mostly_identical(boxes) {
+        super::bounded::build_bounded_cwbvh(boxes, params.tlas.max_prims_per_leaf)
+    } else {
+        build_cwbvh(boxes, params.tlas, &mut core_time)
+    };
     let bvh = super::bounded::shallow_enough(bvh, boxes, super::bounded::depth_budget(params.stack_size), params.tlas.max_prims_per_leaf);
     debug_assert_eq!(bvh.primitive_indices.len(), boxes.len());
     let root = append_tree(nodes, &bvh.nodes, 0)?;
@@ -172,6 +180,10 @@ pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, A
             return Err(AccelError::BadReference { kind: InstanceKind::Molecule, instance: i, target: mi.molecule, count: scene.molecules.len() });
         }
     }
+
+    // The molecule group's counts, before any tree is built (see `budget`).
+    let budget = super::budget::molecule_budget(scene)?;
+    super::budget::check_host(&budget, format!("{} spheres, {} cylinders, {} molecule copies", budget.spheres, budget.cylinders, budget.copies))?;
 
     let mut acc = SceneAccel { mesh_tlas_root: INVALID, volume_tlas_root: INVALID, molecule_tlas_root: INVALID, ..Default::default() };
     let mut stats = AccelStats::default();
@@ -358,7 +370,11 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
             stats.molecule_boxes_time += tc.elapsed();
             let tb = Instant::now();
             let mut core_time = Duration::ZERO;
-            let bvh = super::split_convert::build_cwbvh_split(&pboxes, params.molecule_blas, super::split_convert::SplitParams::default(), &mut core_time);
+            let bvh = if super::bounded::mostly_identical(&pboxes) {
+                super::bounded::build_bounded_cwbvh(&pboxes, params.molecule_blas.max_prims_per_leaf)
+            } else {
+                super::split_convert::build_cwbvh_split(&pboxes, params.molecule_blas, super::split_convert::SplitParams::default(), &mut core_time)
+            };
             // Coincident atoms make obvhs trees too deep for the traversal stack.
             let bvh = super::bounded::shallow_enough(bvh, &pboxes, super::bounded::depth_budget(params.stack_size), params.molecule_blas.max_prims_per_leaf);
             drop(pboxes);

@@ -177,6 +177,7 @@
 //! the 8 transformed corners of the BLAS root bounds (meshes) or of the unit cube (volumes).
 
 pub mod bounded;
+pub mod budget;
 mod build;
 pub mod molecules;
 #[doc(hidden)]
@@ -411,6 +412,9 @@ pub enum AccelError {
     BadMolecule { instance: usize, reason: String },
     #[error("too many {0} for 32-bit indices")]
     TooLarge(&'static str),
+    /// Refused from the counts, before anything was built (see [`budget`]).
+    #[error("{0}")]
+    Budget(#[from] budget::BudgetError),
 }
 
 /// Build settings. [`AccelParams::default`] is what [`SceneAccel::build`] uses.

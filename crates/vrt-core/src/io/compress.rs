@@ -86,16 +86,68 @@ impl<R: Read> Read for GzErrors<R> {
 /// Reads a whole file into memory, decompressing gzip, refusing more than `limit` bytes
 /// (after decompression). Returns the bytes and whether the file was compressed.
 pub fn read_all(path: &Path, limit: u64) -> Result<(Vec<u8>, bool), LoadErrorKind> {
-    let mut inp = open(path)?;
-    if !inp.compressed && inp.file_len > limit {
-        return Err(LoadErrorKind::TooLarge(format!("the file has {} bytes, more than the limit of {}", inp.file_len, super::human_bytes(limit))));
+    read_all_with(path, limit, None)
+}
+
+/// Inflated bytes after which [`read_all_with`] starts comparing the inflation ratio.
+pub const RATIO_CHECK_AFTER: u64 = 64 << 20;
+
+/// [`read_all`], and with `max_ratio` a gzip stream that inflates to more than `max_ratio`
+/// times the compressed bytes it has consumed (checked as it goes, once
+/// [`RATIO_CHECK_AFTER`] bytes are out) is refused there: a 37 MB file that inflates to 10 GB
+/// stops after 64 MiB instead of filling memory up to the limit. For text formats whose real
+/// files compress a few times (molecules: 4 to 8), never for volumes (an empty mask compresses
+/// a thousandfold).
+pub fn read_all_with(path: &Path, limit: u64, max_ratio: Option<u64>) -> Result<(Vec<u8>, bool), LoadErrorKind> {
+    let (f, file_len) = open_regular(path)?;
+    let consumed = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let mut br = BufReader::with_capacity(1 << 16, Counting { inner: f, n: consumed.clone() });
+    let compressed = is_gzip(br.fill_buf()?);
+    if !compressed && file_len > limit {
+        return Err(LoadErrorKind::TooLarge(format!("the file has {file_len} bytes, more than the limit of {}", super::human_bytes(limit))));
     }
+    let mut reader: Box<dyn Read> = if compressed { Box::new(GzErrors(flate2::bufread::MultiGzDecoder::new(br))) } else { Box::new(br) };
     let mut buf = Vec::new();
-    let got = (&mut inp.reader).take(limit.saturating_add(1)).read_to_end(&mut buf).map_err(map_read_error)?;
-    if got as u64 > limit {
-        return Err(LoadErrorKind::TooLarge(format!("the decompressed data pass the limit of {}", super::human_bytes(limit))));
+    if !compressed {
+        buf.try_reserve_exact(file_len as usize).map_err(|_| LoadErrorKind::TooLarge(format!("cannot allocate {}", super::human_bytes(file_len))))?;
     }
-    Ok((buf, inp.compressed))
+    let mut piece = vec![0u8; 1 << 20];
+    loop {
+        let n = reader.read(&mut piece).map_err(map_read_error)?;
+        if n == 0 {
+            break;
+        }
+        if buf.len() as u64 + n as u64 > limit {
+            return Err(LoadErrorKind::TooLarge(format!("the decompressed data pass the limit of {}", super::human_bytes(limit))));
+        }
+        buf.extend_from_slice(&piece[..n]);
+        if let (true, Some(r)) = (compressed, max_ratio) {
+            let out = buf.len() as u64;
+            let used = consumed.load(std::sync::atomic::Ordering::Relaxed).max(1);
+            if out >= RATIO_CHECK_AFTER && out > r.saturating_mul(used) {
+                return Err(LoadErrorKind::TooLarge(format!(
+                    "the gzip stream inflates more than {r} times ({} from {} read so far; a gzip bomb?): stopped reading",
+                    super::human_bytes(out),
+                    super::human_bytes(used)
+                )));
+            }
+        }
+    }
+    Ok((buf, compressed))
+}
+
+/// Counts the bytes read through it.
+struct Counting<R: Read> {
+    inner: R,
+    n: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl<R: Read> Read for Counting<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let k = self.inner.read(buf)?;
+        self.n.fetch_add(k as u64, std::sync::atomic::Ordering::Relaxed);
+        Ok(k)
+    }
 }
 
 /// A read error as a load error: a cut-off stream becomes `Truncated`.

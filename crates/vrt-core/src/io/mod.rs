@@ -29,6 +29,7 @@ pub mod cube;
 pub mod dx;
 pub mod mrc;
 pub mod nrrd;
+pub mod quote;
 pub mod raw;
 pub(crate) mod text;
 

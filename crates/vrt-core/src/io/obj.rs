@@ -16,15 +16,12 @@ pub const MAX_OBJ_LINE: usize = 1 << 20;
 /// Loads an OBJ file (and the `.mtl` files it names, relative to it).
 pub fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
     let err = |k| LoadError::new(path, k);
-    let text = super::compress::read_text_file(path, MAX_OBJ_BYTES, "OBJ file").map_err(err)?;
+    let text = read_lines_capped(path, MAX_OBJ_BYTES, "OBJ file").map_err(err)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     parse_obj(&name, &text, |mtl| {
         let p = dir.join(mtl);
-        let bytes = super::compress::read_text_file(&p, MAX_OBJ_BYTES, "MTL file").map_err(|_| tobj::LoadError::OpenFileFailed)?;
-        if check_lines(&bytes).is_err() {
-            return Err(tobj::LoadError::ReadError);
-        }
+        let bytes = read_lines_capped(&p, MAX_OBJ_BYTES, "MTL file").map_err(|_| tobj::LoadError::OpenFileFailed)?;
         tobj::load_mtl_buf(&mut BufReader::new(bytes.as_slice()))
     })
     .map(|mut m| {
@@ -32,6 +29,48 @@ pub fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
         m
     })
     .map_err(err)
+}
+
+/// Reads a regular text file of at most `limit` bytes in 1 MiB pieces, refusing it as soon as a
+/// line grows past [`MAX_OBJ_LINE`]: a file that is one 1 GiB line costs one piece of reading,
+/// not the whole gigabyte.
+fn read_lines_capped(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, LoadErrorKind> {
+    use std::io::Read;
+    let (f, len) = super::compress::open_regular(path)?;
+    if len > limit {
+        return Err(LoadErrorKind::TooLarge(format!("{what} of {}, more than the limit of {}", super::human_bytes(len), super::human_bytes(limit))));
+    }
+    let mut f = f.take(limit.saturating_add(1));
+    let mut buf: Vec<u8> = Vec::new();
+    let (mut line, mut run) = (1usize, 0usize);
+    let mut piece = vec![0u8; 1 << 20];
+    loop {
+        let n = f.read(&mut piece)?;
+        if n == 0 {
+            break;
+        }
+        for &c in &piece[..n] {
+            if c == b'\n' {
+                line += 1;
+                run = 0;
+            } else {
+                run += 1;
+                if run > MAX_OBJ_LINE {
+                    return Err(LoadErrorKind::TooLarge(format!(
+                        "line {line} is longer than the {MAX_OBJ_LINE} characters accepted in an {what} (stopped reading there)"
+                    )));
+                }
+            }
+        }
+        if buf.len() as u64 + n as u64 > limit {
+            return Err(LoadErrorKind::TooLarge(format!("{what} grew past the limit of {} while it was read", super::human_bytes(limit))));
+        }
+        if buf.is_empty() {
+            buf.try_reserve_exact(len as usize).map_err(|_| LoadErrorKind::TooLarge(format!("cannot allocate {} for the {what}", super::human_bytes(len))))?;
+        }
+        buf.extend_from_slice(&piece[..n]);
+    }
+    Ok(buf)
 }
 
 /// Refuses text with a line longer than [`MAX_OBJ_LINE`], before tobj sees it.

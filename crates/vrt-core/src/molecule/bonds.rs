@@ -14,6 +14,13 @@
 //! Atoms are counting-sorted by cell; each cell is paired with itself and its 13 "forward"
 //! neighbours, so every pair of atoms is tested exactly once. Slabs of the grid run in parallel
 //! (rayon) from 20,000 atoms on; see `benches/molecule_read.rs` for timings.
+//!
+//! The search is bounded whatever the coordinates: coincident or near-coincident atoms (a pile
+//! of copies at one place, stacks of atoms 1.5 Å apart) would otherwise pair every atom with
+//! every other. Each atom tests at most [`MAX_PAIR_TESTS_PER_ATOM`] candidates and keeps at most
+//! [`MAX_BONDS_PER_ATOM`] bonds (no covalent structure comes near either: an atom of a protein
+//! has about 30 candidates within reach and at most 4 bonds, a metal at most 12); the
+//! [`BondNotes`] say when either bound cut the search, and the readers turn them into warnings.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -27,6 +34,41 @@ pub const MIN_BOND_DISTANCE: f32 = 0.4;
 /// Covalent radius (Å) above which an atom is searched on its own instead of sizing the grid:
 /// Se and Br (1.20) are in the grid, Zn (1.22), Fe, Mg, Ca, I and the alkali metals are not.
 const BIG_RADIUS: f32 = 1.2;
+/// Most bonds one atom keeps (distance bonds and file records alike; see the module docs).
+pub const MAX_BONDS_PER_ATOM: usize = 12;
+/// Most candidate partners one atom tests in the distance search (see the module docs).
+pub const MAX_PAIR_TESTS_PER_ATOM: u32 = 1024;
+
+/// What bounded a bond search or the bonding policy (all zero for ordinary structures).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BondNotes {
+    /// Atoms whose distance search stopped after [`MAX_PAIR_TESTS_PER_ATOM`] candidates.
+    pub search_cut: usize,
+    /// Atoms that had more than [`MAX_BONDS_PER_ATOM`] bonds (the rest were dropped).
+    pub degree_cut: usize,
+    /// Bonds dropped by the per-atom cap.
+    pub bonds_dropped: usize,
+}
+
+impl BondNotes {
+    /// One warning line per bound that cut (none for ordinary structures).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.search_cut > 0 {
+            w.push(format!(
+                "{} atoms have more than {MAX_PAIR_TESTS_PER_ATOM} atoms within bonding reach (coincident or overlapping atoms?); their bond search stopped there",
+                self.search_cut
+            ));
+        }
+        if self.degree_cut > 0 {
+            w.push(format!(
+                "{} atoms have more than {MAX_BONDS_PER_ATOM} bonds (coincident atoms or repeated CONECT records?); {} bonds beyond the first {MAX_BONDS_PER_ATOM} of each were dropped",
+                self.degree_cut, self.bonds_dropped
+            ));
+        }
+        w
+    }
+}
 
 /// Distance bonds of a set of atoms with the default tolerance; pairs `a < b`, sorted.
 pub fn distance_bonds(atoms: &[Atom]) -> Vec<[u32; 2]> {
@@ -38,18 +80,23 @@ pub fn distance_bonds(atoms: &[Atom]) -> Vec<[u32; 2]> {
 /// Distance bonds of atoms given by positions and elements (same length; extra entries of the
 /// longer slice are ignored); pairs `a < b`, sorted.
 pub fn distance_bonds_with(positions: &[Vec3], elements: &[Element], tolerance: f32) -> Vec<[u32; 2]> {
+    grid_bonds(positions, elements, tolerance, true).0
+}
+
+/// [`distance_bonds_with`] plus what bounded the search (see the module docs).
+pub fn distance_bonds_noted(positions: &[Vec3], elements: &[Element], tolerance: f32) -> (Vec<[u32; 2]>, BondNotes) {
     grid_bonds(positions, elements, tolerance, true)
 }
 
 /// [`distance_bonds_with`] on the calling thread only (the reference for the parallel search).
 pub fn distance_bonds_serial(positions: &[Vec3], elements: &[Element], tolerance: f32) -> Vec<[u32; 2]> {
-    grid_bonds(positions, elements, tolerance, false)
+    grid_bonds(positions, elements, tolerance, false).0
 }
 
-fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel: bool) -> Vec<[u32; 2]> {
+fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel: bool) -> (Vec<[u32; 2]>, BondNotes) {
     let n = positions.len().min(elements.len()).min(u32::MAX as usize);
     if n < 2 {
-        return Vec::new();
+        return (Vec::new(), BondNotes::default());
     }
     let tolerance = if tolerance.is_finite() { tolerance.max(0.0) } else { DEFAULT_TOLERANCE };
     let radius: Vec<f32> = elements[..n].iter().map(|e| e.covalent_radius()).collect();
@@ -69,7 +116,7 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
         hi = hi.max(p);
     }
     if lo.x > hi.x {
-        return Vec::new();
+        return (Vec::new(), BondNotes::default());
     }
 
     // Grid dimensions: cell >= reach, and at most ~8 cells per atom (a sparse box with far-apart
@@ -132,8 +179,13 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
     // (5 ranges instead of 13 lookups). Slabs of z planes run in parallel (each cell's pairs are
     // found by the slab that holds the cell).
     const ROWS: [[isize; 2]; 4] = [[1, 0], [-1, 1], [0, 1], [1, 1]];
-    let slab = |zs: std::ops::Range<usize>| -> Vec<[u32; 2]> {
+    // Each atom's candidates are its own cell after it and the forward rows; it stops after
+    // MAX_PAIR_TESTS_PER_ATOM tests or twice MAX_BONDS_PER_ATOM forward bonds (so the pairs
+    // held before `cap_degree` stay linear in the atoms; module docs).
+    let slab = |zs: std::ops::Range<usize>| -> (Vec<[u32; 2]>, usize) {
         let mut out = Vec::new();
+        let mut cut = 0usize;
+        let mut ranges: [(usize, usize); 4] = [(0, 0); 4];
         for z in zs {
             for y in 0..ny {
                 let row = flat([0, y, z]);
@@ -145,10 +197,8 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
                     }
                     // Own cell and the next one in the row: pairs after `a` in the sorted order.
                     let own_end = if x + 1 < nx { start[c + 2] as usize } else { s1 };
-                    for a in s0..s1 {
-                        pair_block(&sp, &si, a, a + 1..own_end, reach2, tolerance, &mut out);
-                    }
                     let (x0, x1) = (x.saturating_sub(1), (x + 1).min(nx - 1));
+                    let mut nr = 0;
                     for [dy, dz] in ROWS {
                         let (qy, qz) = (y as isize + dy, z as isize + dz);
                         if qy < 0 || qy >= ny as isize || qz >= nz as isize {
@@ -156,29 +206,37 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
                         }
                         let r = flat([0, qy as usize, qz as usize]);
                         let (t0, t1) = (start[r + x0] as usize, start[r + x1 + 1] as usize);
-                        if t0 == t1 {
-                            continue;
+                        if t0 < t1 {
+                            ranges[nr] = (t0, t1);
+                            nr += 1;
                         }
-                        for a in s0..s1 {
-                            pair_block(&sp, &si, a, t0..t1, reach2, tolerance, &mut out);
+                    }
+                    for a in s0..s1 {
+                        let mut budget = Budget { tests: MAX_PAIR_TESTS_PER_ATOM, bonds: 2 * MAX_BONDS_PER_ATOM as u32 };
+                        pair_block(&sp, &si, a, a + 1..own_end, reach2, tolerance, &mut budget, &mut out);
+                        for &(t0, t1) in &ranges[..nr] {
+                            pair_block(&sp, &si, a, t0..t1, reach2, tolerance, &mut budget, &mut out);
                         }
+                        cut += usize::from(budget.tests == 0);
                     }
                 }
             }
         }
-        out
+        (out, cut)
     };
-    let mut out: Vec<[u32; 2]> = if !parallel || n < 20_000 {
+    let (mut out, mut search_cut): (Vec<[u32; 2]>, usize) = if !parallel || n < 20_000 {
         slab(0..nz)
     } else {
         let chunks = (rayon::current_num_threads() * 4).clamp(1, nz);
         let per = nz.div_ceil(chunks);
-        let parts: Vec<Vec<[u32; 2]>> = (0..chunks).into_par_iter().map(|k| slab((k * per).min(nz)..((k + 1) * per).min(nz))).collect();
-        let mut all = Vec::with_capacity(parts.iter().map(Vec::len).sum::<usize>() + n / 64);
-        for p in parts {
+        let parts: Vec<(Vec<[u32; 2]>, usize)> = (0..chunks).into_par_iter().map(|k| slab((k * per).min(nz)..((k + 1) * per).min(nz))).collect();
+        let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum::<usize>() + n / 64);
+        let mut cut = 0;
+        for (p, c) in parts {
             all.extend_from_slice(&p);
+            cut += c;
         }
-        all
+        (all, cut)
     };
     if r_max > BIG_RADIUS {
         // Pairs with a large atom: all cells within `big_reach` of it (every pair once: a large
@@ -191,7 +249,8 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
                 continue;
             }
             let ca = cell_of(Vec3::new(ax, ay, az)).map(|v| v as isize);
-            for qz in (ca[2] - k).max(0)..=(ca[2] + k).min(nz as isize - 1) {
+            let mut tests = MAX_PAIR_TESTS_PER_ATOM * 4;
+            'search: for qz in (ca[2] - k).max(0)..=(ca[2] + k).min(nz as isize - 1) {
                 for qy in (ca[1] - k).max(0)..=(ca[1] + k).min(ny as isize - 1) {
                     let r = flat([0, qy as usize, qz as usize]);
                     let (x0, x1) = ((ca[0] - k).max(0) as usize, (ca[0] + k).min(nx as isize - 1) as usize);
@@ -200,6 +259,11 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
                         if b == a || (rb > BIG_RADIUS && b < a) {
                             continue;
                         }
+                        if tests == 0 {
+                            search_cut += 1;
+                            break 'search;
+                        }
+                        tests -= 1;
                         let d2 = (ax - bx) * (ax - bx) + (ay - by) * (ay - by) + (az - bz) * (az - bz);
                         let cut = ra + rb.abs() + tolerance;
                         if d2 > min2 && d2 < cut * cut {
@@ -216,14 +280,59 @@ fn grid_bonds(positions: &[Vec3], elements: &[Element], tolerance: f32, parallel
     } else {
         out.sort_unstable();
     }
-    out
+    // Two large atoms may have found the same pair from either side.
+    out.dedup();
+    let mut notes = BondNotes { search_cut, ..Default::default() };
+    cap_degree(&mut out, n, &mut notes);
+    (out, notes)
 }
 
-/// Tests sorted atom `a` against the sorted atoms `bs` and records the bonded pairs.
+/// What one atom may still spend in the distance search.
+struct Budget {
+    tests: u32,
+    bonds: u32,
+}
+
+/// Drops, in order, every pair of sorted `bonds` that would give one of its atoms more than
+/// [`MAX_BONDS_PER_ATOM`] bonds, and counts what it dropped in `notes`.
+fn cap_degree(bonds: &mut Vec<[u32; 2]>, n_atoms: usize, notes: &mut BondNotes) {
+    if bonds.len() <= MAX_BONDS_PER_ATOM {
+        return;
+    }
+    let mut degree = vec![0u16; n_atoms];
+    let mut over = vec![false; n_atoms];
+    let before = bonds.len();
+    bonds.retain(|&[a, b]| {
+        let (a, b) = (a as usize, b as usize);
+        if (degree[a] as usize) < MAX_BONDS_PER_ATOM && (degree[b] as usize) < MAX_BONDS_PER_ATOM {
+            degree[a] += 1;
+            degree[b] += 1;
+            true
+        } else {
+            for k in [a, b] {
+                if degree[k] as usize >= MAX_BONDS_PER_ATOM {
+                    over[k] = true;
+                }
+            }
+            false
+        }
+    });
+    notes.bonds_dropped += before - bonds.len();
+    notes.degree_cut += over.iter().filter(|&&o| o).count();
+}
+
+/// Tests sorted atom `a` against the sorted atoms `bs` and records the bonded pairs, within the
+/// atom's budget.
 #[inline(always)]
-fn pair_block(sp: &[[f32; 4]], si: &[u32], a: usize, bs: std::ops::Range<usize>, reach2: f32, tolerance: f32, out: &mut Vec<[u32; 2]>) {
+#[allow(clippy::too_many_arguments)]
+fn pair_block(sp: &[[f32; 4]], si: &[u32], a: usize, bs: std::ops::Range<usize>, reach2: f32, tolerance: f32, budget: &mut Budget, out: &mut Vec<[u32; 2]>) {
     let [ax, ay, az, ra] = sp[a];
     let min2 = MIN_BOND_DISTANCE * MIN_BOND_DISTANCE;
+    if budget.tests == 0 || budget.bonds == 0 {
+        return;
+    }
+    let bs = bs.start..bs.end.min(bs.start + budget.tests as usize);
+    budget.tests -= bs.len() as u32;
     for b in bs {
         let [bx, by, bz, rb] = sp[b];
         let d2 = (ax - bx) * (ax - bx) + (ay - by) * (ay - by) + (az - bz) * (az - bz);
@@ -237,6 +346,10 @@ fn pair_block(sp: &[[f32; 4]], si: &[u32], a: usize, bs: std::ops::Range<usize>,
         if d2 < cut * cut {
             let (i, j) = (si[a], si[b]);
             out.push(if i < j { [i, j] } else { [j, i] });
+            budget.bonds -= 1;
+            if budget.bonds == 0 {
+                return;
+            }
         }
     }
 }
@@ -256,11 +369,16 @@ pub fn normalize_bonds(bonds: &mut Vec<[u32; 2]>, n_atoms: usize) {
 
 /// The bonding policy: with `distance` on, the distance bonds united with the file's records
 /// ([`BondSource::Distance`]); off, the file's records alone ([`BondSource::File`], or
-/// [`BondSource::None`] without records). Returns normalised pairs.
-pub fn bond_policy(atoms: &[Atom], mut file_bonds: Vec<[u32; 2]>, distance: bool) -> (Vec<[u32; 2]>, BondSource) {
+/// [`BondSource::None`] without records). Returns normalised pairs, at most
+/// [`MAX_BONDS_PER_ATOM`] per atom (a CONECT storm is cut there), and what bounded them.
+pub fn bond_policy(atoms: &[Atom], mut file_bonds: Vec<[u32; 2]>, distance: bool) -> (Vec<[u32; 2]>, BondSource, BondNotes) {
     normalize_bonds(&mut file_bonds, atoms.len());
-    if distance {
-        let mut all = distance_bonds(atoms);
+    let mut notes = BondNotes::default();
+    let (mut all, source) = if distance {
+        let pos: Vec<Vec3> = atoms.iter().map(|a| a.position).collect();
+        let el: Vec<Element> = atoms.iter().map(|a| a.element).collect();
+        let (mut all, n) = grid_bonds(&pos, &el, DEFAULT_TOLERANCE, true);
+        notes = n;
         if !file_bonds.is_empty() {
             all.extend_from_slice(&file_bonds);
             all.sort_unstable();
@@ -271,7 +389,9 @@ pub fn bond_policy(atoms: &[Atom], mut file_bonds: Vec<[u32; 2]>, distance: bool
         (file_bonds, BondSource::None)
     } else {
         (file_bonds, BondSource::File)
-    }
+    };
+    cap_degree(&mut all, atoms.len(), &mut notes);
+    (all, source, notes)
 }
 
 #[cfg(test)]
@@ -312,7 +432,8 @@ mod tests {
             el.push(kinds[(rnd() * kinds.len() as f32) as usize % kinds.len()]);
         }
         let got = distance_bonds_with(&pos, &el, DEFAULT_TOLERANCE);
-        let want = brute(&pos, &el, DEFAULT_TOLERANCE);
+        let mut want = brute(&pos, &el, DEFAULT_TOLERANCE);
+        cap_degree(&mut want, pos.len(), &mut BondNotes::default());
         assert!(want.len() > 1000, "{}", want.len());
         assert_eq!(got, want);
     }
@@ -350,5 +471,38 @@ mod tests {
         let pos = [Vec3::ZERO, Vec3::new(0.3, 0.0, 0.0), Vec3::new(5.0, 0.0, 0.0), Vec3::new(5.7, 0.0, 0.0)];
         let el = [Element::C, Element::C, Element::H, Element::H];
         assert!(distance_bonds_with(&pos, &el, 0.45).is_empty());
+    }
+
+    /// 33 stacks of 366 coincident carbons 1.5 Å apart (issue 32: 4.4 M bonds before): every
+    /// atom keeps at most MAX_BONDS_PER_ATOM bonds, and the notes say so.
+    #[test]
+    fn coincident_stacks_are_capped() {
+        let (mut pos, mut el) = (Vec::new(), Vec::new());
+        for s in 0..33 {
+            for _ in 0..366 {
+                pos.push(Vec3::new(1.5 * s as f32, 0.0, 0.0));
+                el.push(Element::C);
+            }
+        }
+        let t = std::time::Instant::now();
+        let (b, notes) = distance_bonds_noted(&pos, &el, DEFAULT_TOLERANCE);
+        assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());
+        let mut degree = vec![0usize; pos.len()];
+        for &[a, c] in &b {
+            degree[a as usize] += 1;
+            degree[c as usize] += 1;
+            assert!((pos[a as usize].x - pos[c as usize].x).abs() > 1.0, "only neighbouring stacks bond");
+        }
+        assert!(degree.iter().all(|&d| d <= MAX_BONDS_PER_ATOM), "max degree {}", degree.iter().max().unwrap());
+        // Neighbouring stacks still bond (each atom finds at most 2 x MAX_BONDS_PER_ATOM partners,
+        // so the first atoms of each stack take the bonds): 32 stack pairs x 24 partners x 12.
+        assert_eq!(b.len(), 32 * 2 * MAX_BONDS_PER_ATOM * MAX_BONDS_PER_ATOM, "{} bonds", b.len());
+        assert!(notes.degree_cut > 0 && !notes.warnings().is_empty(), "{notes:?}");
+        // A pile of coincident atoms costs at most MAX_PAIR_TESTS_PER_ATOM tests an atom.
+        let pile = vec![Vec3::ZERO; 200_000];
+        let t = std::time::Instant::now();
+        let (b, notes) = distance_bonds_noted(&pile, &vec![Element::C; pile.len()], DEFAULT_TOLERANCE);
+        assert!(b.is_empty() && notes.search_cut > 0, "{notes:?}");
+        assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());
     }
 }

@@ -136,6 +136,10 @@ impl Default for MoleculeOptions {
 /// Largest molecule file (after decompression) [`load_molecule_with`] reads: 2 GiB.
 pub const MAX_MOLECULE_FILE_BYTES: u64 = 2 << 30;
 
+/// Most a molecule file may inflate (decompressed over compressed bytes, checked as it is read,
+/// see [`crate::io::compress::read_all_with`]): real PDB and mmCIF files compress 4 to 8 times.
+pub const MAX_MOLECULE_GZIP_RATIO: u64 = 64;
+
 /// The molecule formats [`load_molecule_with`] knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MoleculeFormat {
@@ -158,6 +162,12 @@ pub struct Molecule {
     pub model_count: u32,
     /// The file it was read from (`None` for molecules made in memory).
     pub source: Option<std::path::PathBuf>,
+    /// What the reader noticed and did not stop for (MODEL/ENDMDL oddities, bonds capped per
+    /// atom): one line each, for the CLI to print and the viewer to show.
+    pub warnings: Vec<String>,
+    /// Assemblies the file names but that cannot be built, with the reason (a bad
+    /// `oper_expression`, a singular operator, too many operators): refused when asked for.
+    pub assembly_errors: Vec<(String, String)>,
 }
 
 impl Molecule {
@@ -169,7 +179,7 @@ impl Molecule {
         bonds.sort_unstable();
         bonds.dedup();
         let bond_source = if bonds.is_empty() { BondSource::None } else { BondSource::File };
-        Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies: Vec::new(), model_count: 1, source: None }
+        Molecule { name: name.to_string(), atoms, bonds, bond_source, model_count: 1, ..Default::default() }
     }
 
     /// The parts of assembly `id` as (chains, operators), chains empty = every chain; `None` =
@@ -192,15 +202,27 @@ impl Molecule {
         match id {
             None => Ok(vec![Mat4::IDENTITY]),
             Some(id) => {
+                if let Some((_, why)) = self.assembly_errors.iter().find(|(a, _)| a == id) {
+                    return Err(format!("{}: assembly {}: {why}", self.display_name(), crate::io::quote::quoted(id, 80)));
+                }
                 let a = self.assemblies.iter().find(|a| a.id == id).ok_or_else(|| {
-                    let known: Vec<&str> = self.assemblies.iter().map(|a| a.id.as_str()).collect();
-                    format!("molecule {} has no assembly {id:?} (it has: {})", self.name, if known.is_empty() { "none".to_string() } else { known.join(", ") })
+                    let known: Vec<&str> = self.assemblies.iter().map(|a| a.id.as_str()).chain(self.assembly_errors.iter().map(|(a, _)| a.as_str())).collect();
+                    let known = if known.is_empty() { "none".to_string() } else { crate::io::quote::truncated(&known.join(", "), 200) };
+                    format!("{} has no assembly {} (it has: {known})", self.display_name(), crate::io::quote::quoted(id, 80))
                 })?;
                 if a.operators.is_empty() {
-                    return Err(format!("molecule {}: assembly {id:?} has no operators", self.name));
+                    return Err(format!("{}: assembly {} has no operators", self.display_name(), crate::io::quote::quoted(id, 80)));
                 }
                 Ok(a.operators.clone())
             }
+        }
+    }
+
+    /// The file it came from, else `molecule NAME` (for messages).
+    pub fn display_name(&self) -> String {
+        match &self.source {
+            Some(p) => p.display().to_string(),
+            None => format!("molecule {}", self.name),
         }
     }
 
@@ -263,7 +285,7 @@ pub fn load_molecule_with(path: &Path, opts: &MoleculeOptions) -> Result<Molecul
     if !meta.is_file() {
         return Err(fail(LoadErrorKind::Unsupported("not a regular file".into())));
     }
-    let (bytes, _gz) = crate::io::compress::read_all(path, MAX_MOLECULE_FILE_BYTES).map_err(fail)?;
+    let (bytes, _gz) = crate::io::compress::read_all_with(path, MAX_MOLECULE_FILE_BYTES, Some(MAX_MOLECULE_GZIP_RATIO)).map_err(fail)?;
     let format = molecule_format(path).or_else(|| sniff_format(&bytes)).ok_or_else(|| {
         fail(LoadErrorKind::Unsupported(
             "not a molecule file: the extension is none of .pdb .ent .cif .mmcif (optionally .gz) and the content looks neither like PDB nor like mmCIF".into(),
@@ -343,6 +365,23 @@ pub(crate) fn resolve_altlocs(atoms: &[Atom], alt: &[u8], policy: AltLocPolicy) 
         keep[i] = true;
     }
     (0..atoms.len()).filter(|&i| keep[i]).collect()
+}
+
+/// Why an assembly operator cannot place a copy (`None` when it can): not finite, or a
+/// singular (or nearly singular) linear part, which would flatten the copy.
+pub(crate) fn operator_problem(m: &Mat4) -> Option<&'static str> {
+    if !m.is_finite() {
+        return Some("is not finite");
+    }
+    let l = glam::Mat3::from_mat4(*m);
+    let scale = l.x_axis.length() * l.y_axis.length() * l.z_axis.length();
+    let det = l.determinant();
+    (!(det.abs() > 1e-6 * scale) || scale == 0.0).then_some("is singular (its 3x3 matrix has determinant 0)")
+}
+
+/// An identifier from the file, quoted and cut for a message.
+pub(crate) fn quote_short(s: &str) -> String {
+    crate::io::quote::quoted(s, crate::io::quote::MAX_QUOTED_CHARS)
 }
 
 /// A decimal number with surrounding spaces; `None` when it is not one or not finite.

@@ -91,6 +91,8 @@ struct Remark350 {
     rows: [Option<[f32; 4]>; 3],
     /// Whether the last line was an `APPLY`/`AND CHAINS` line (consecutive lines extend one part).
     in_chains: bool,
+    /// Assemblies that cannot be built (id, reason): a singular BIOMT operator.
+    errors: Vec<(String, String)>,
 }
 
 impl Remark350 {
@@ -135,12 +137,19 @@ impl Remark350 {
             self.rows[k] = Some(v);
             if k == 2 {
                 if let [Some(a), Some(b), Some(c)] = self.rows {
+                    let serial = r.split_ascii_whitespace().nth(1).unwrap_or("?").to_string();
                     let m = Mat4::from_cols(
                         Vec4::new(a[0], b[0], c[0], 0.0),
                         Vec4::new(a[1], b[1], c[1], 0.0),
                         Vec4::new(a[2], b[2], c[2], 0.0),
                         Vec4::new(a[3], b[3], c[3], 1.0),
                     );
+                    if let Some(why) = super::operator_problem(&m) {
+                        let id = self.current().id.clone();
+                        if !self.errors.iter().any(|(a, _)| *a == id) {
+                            self.errors.push((id, format!("REMARK 350 BIOMT operator {} (line {lineno}) {why}", super::quote_short(&serial))));
+                        }
+                    }
                     let asm = self.current();
                     if asm.parts.is_empty() {
                         asm.parts.push(AssemblyPart::default());
@@ -156,6 +165,13 @@ impl Remark350 {
         }
         self.in_chains = false;
         Ok(())
+    }
+
+    /// The assemblies that can be built and the (id, reason) of those that cannot.
+    fn finish(self) -> (Vec<Assembly>, Vec<(String, String)>) {
+        let errors = self.errors;
+        let ok = self.assemblies.into_iter().filter(|a| !a.operators.is_empty() && !errors.iter().any(|(id, _)| *id == a.id)).collect();
+        (ok, errors)
     }
 
     /// The assembly being read (one without a `BIOMOLECULE` line gets id "1").
@@ -178,6 +194,14 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
     // The model whose atoms are kept: fixed by `opts.model`, else by the first atom's model.
     let mut target: Option<i64> = opts.model.map(i64::from);
     let mut any_atom = false;
+    // MODEL/ENDMDL oddities, reported instead of merged silently: whether a MODEL block is
+    // open, the line of each model number's first MODEL, and what was skipped.
+    let mut in_model = false;
+    let mut model_line: std::collections::HashMap<i64, usize> = std::collections::HashMap::new();
+    let mut warnings: Vec<String> = Vec::new();
+    let mut outside = (0usize, 0usize); // atoms after ENDMDL outside any MODEL: count, first line
+    let mut repeated = (0usize, 0usize); // atoms of a repeated MODEL number: count, first line
+    let mut skip_block = false;
 
     for (i, raw) in text.split(|&c| c == b'\n').enumerate() {
         let lineno = i + 1;
@@ -185,6 +209,16 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         let hetero = line.starts_with(b"HETATM");
         if hetero || line.starts_with(b"ATOM") {
             any_atom = true;
+            if !models.is_empty() && !in_model {
+                outside.1 = if outside.0 == 0 { lineno } else { outside.1 };
+                outside.0 += 1;
+                continue;
+            }
+            if skip_block {
+                repeated.1 = if repeated.0 == 0 { lineno } else { repeated.1 };
+                repeated.0 += 1;
+                continue;
+            }
             let model = current_model.unwrap_or(1);
             match target {
                 None => target = Some(model),
@@ -230,8 +264,22 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
             alt.push(altloc);
         } else if line.starts_with(b"MODEL") {
             let n = super::parse_int(col(line, 7, line.len().min(80))).unwrap_or(models.len() as i64 + 1);
+            in_model = true;
+            skip_block = false;
+            if let Some(&first) = model_line.get(&n) {
+                warnings.push(format!("line {lineno}: a second MODEL {n} (the first is on line {first}); its atoms are not read"));
+                skip_block = true;
+                continue;
+            }
+            model_line.insert(n, lineno);
             models.push(n);
             current_model = Some(n);
+        } else if line.starts_with(b"ENDMDL") {
+            if !in_model {
+                warnings.push(format!("line {lineno}: ENDMDL without a MODEL before it; ignored"));
+            }
+            in_model = false;
+            skip_block = false;
         } else if line.starts_with(b"CONECT") {
             if let Some(a) = hybrid36(col(line, 7, 11), 5) {
                 for k in 0..4 {
@@ -247,6 +295,12 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         }
     }
 
+    if outside.0 > 0 {
+        warnings.push(format!("{} ATOM/HETATM records after ENDMDL outside any MODEL (from line {}) are not read", outside.0, outside.1));
+    }
+    if repeated.0 > 0 {
+        warnings.push(format!("{} ATOM/HETATM records of repeated MODEL numbers (from line {}) are not read", repeated.0, repeated.1));
+    }
     if let Some(want) = opts.model {
         let present = if models.is_empty() { any_atom && want == 1 } else { models.contains(&i64::from(want)) };
         if !present {
@@ -272,10 +326,21 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         by_serial.entry(a.serial).or_insert(i as u32);
     }
     let file_bonds: Vec<[u32; 2]> = conect.iter().filter_map(|&[a, b]| Some([*by_serial.get(&a)?, *by_serial.get(&b)?])).collect();
-    let (bonds, bond_source) = bonds::bond_policy(&atoms, file_bonds, opts.distance_bonds);
+    let (bonds, bond_source, notes) = bonds::bond_policy(&atoms, file_bonds, opts.distance_bonds);
+    warnings.extend(notes.warnings());
 
-    let assemblies = remark.assemblies.into_iter().filter(|a| !a.operators.is_empty()).collect();
-    Ok(Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies, model_count: models.len().max(1) as u32, source: None })
+    let (assemblies, assembly_errors) = remark.finish();
+    Ok(Molecule {
+        name: name.to_string(),
+        atoms,
+        bonds,
+        bond_source,
+        assemblies,
+        model_count: models.len().max(1) as u32,
+        source: None,
+        warnings,
+        assembly_errors,
+    })
 }
 
 #[cfg(test)]

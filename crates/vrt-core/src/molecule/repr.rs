@@ -135,7 +135,7 @@ pub struct Selection {
 
 /// Why a selection string did not parse.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("selection {text:?}: {reason}")]
+#[error("selection {}: {reason}", super::quote_short(text))]
 pub struct SelectionError {
     pub text: String,
     pub reason: String,
@@ -172,14 +172,14 @@ impl Selection {
             let arg = || -> Result<&str, SelectionError> {
                 match words.len() {
                     2 => Ok(words[1]),
-                    _ => Err(err(format!("\"{head}\" takes one argument"))),
+                    _ => Err(err(format!("{} takes one argument", super::quote_short(head)))),
                 }
             };
             let single = |t: Term| -> Result<Term, SelectionError> {
                 if words.len() == 1 {
                     Ok(t)
                 } else {
-                    Err(err(format!("\"{head}\" takes no argument")))
+                    Err(err(format!("{} takes no argument", super::quote_short(head))))
                 }
             };
             let term = match head.to_ascii_lowercase().as_str() {
@@ -195,7 +195,7 @@ impl Selection {
                 "resname" => Term::ResName(arg()?.to_ascii_uppercase()),
                 "element" => {
                     let a = arg()?;
-                    Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {a:?}")))?)
+                    Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {}", super::quote_short(a))))?)
                 }
                 "resid" => {
                     let a = arg()?;
@@ -205,13 +205,14 @@ impl Selection {
                     };
                     match (lo, hi) {
                         (Ok(l), Ok(h)) if l <= h => Term::Resid(l, h),
-                        _ => return Err(err(format!("resid wants N or N-M, got {a:?}"))),
+                        _ => return Err(err(format!("resid wants N or N-M, got {}", super::quote_short(a)))),
                     }
                 }
                 other => {
                     return Err(err(format!(
-                    "unknown term {other:?}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M"
-                )))
+                        "unknown term {}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M",
+                        super::quote_short(other)
+                    )))
                 }
             };
             terms.push((negate, term));
@@ -314,6 +315,11 @@ impl Representation {
     pub fn validate(&self) -> Result<(), RepresentationError> {
         let style = self.style.name();
         self.material.validate().map_err(|source| RepresentationError::Material { style, source })?;
+        if let ColorBy::Uniform(c) = &self.color {
+            if !c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {
+                return Err(RepresentationError::BadColor { style, color: *c });
+            }
+        }
         let (s, b) = (self.atom_scale, self.bond_radius);
         if !s.is_finite() || !b.is_finite() || s < 0.0 || b < 0.0 {
             return Err(RepresentationError::BadRadii { style, atom_scale: s, bond_radius: b });
@@ -334,6 +340,8 @@ pub enum RepresentationError {
     Material { style: &'static str, source: crate::mesh::MaterialError },
     #[error("representation {style}: atom_scale {atom_scale} and bond_radius {bond_radius} must be finite and >= 0")]
     BadRadii { style: &'static str, atom_scale: f32, bond_radius: f32 },
+    #[error("representation {style}: color [{}, {}, {}] must have components in [0, 1]", color[0], color[1], color[2])]
+    BadColor { style: &'static str, color: [f32; 3] },
     #[error("representation {style}: atom_scale must be > 0")]
     ZeroAtomScale { style: &'static str },
     #[error("representation {style}: bond_radius must be > 0")]

@@ -97,14 +97,58 @@ pub struct RepresentationSpec {
 impl RepresentationSpec {
     pub fn to_representation(&self) -> Result<Representation, String> {
         let style = match &self.style {
-            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice)"))?,
+            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {} (known: space-filling, ball-and-stick, licorice)", super::quote_short(s)))?,
             None => Style::BallAndStick,
         };
         let mut r = Representation::new(style);
+        // Every number by its key, before the defaults hide which one was wrong.
+        let unit = |key: &str, v: f32| -> Result<(), String> {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("{key} = {v}: must be a number in [0, 1]"))
+            }
+        };
+        let rgb = |key: &str, c: &[f32; 3]| -> Result<(), String> {
+            if c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {
+                Ok(())
+            } else {
+                Err(format!("{key} = [{}, {}, {}]: each component must be a number in [0, 1]", c[0], c[1], c[2]))
+            }
+        };
+        let non_negative = |key: &str, v: f32| -> Result<(), String> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{key} = {v}: must be a finite number >= 0"))
+            }
+        };
+        if let Some(o) = self.opacity {
+            unit("opacity", o)?;
+        }
+        if let Some(s) = &self.specular {
+            rgb("specular", s)?;
+        }
+        if let Some(s) = self.shininess {
+            non_negative("shininess", s)?;
+        }
+        if let Some(a) = self.atom_scale {
+            non_negative("atom_scale", a)?;
+        }
+        if let Some(b) = self.bond_radius {
+            non_negative("bond_radius", b)?;
+        }
         match &self.color {
-            Some(ColorSpec::Rgb(c)) => r.color = ColorBy::Uniform(*c),
+            Some(ColorSpec::Rgb(c)) => {
+                rgb("color", c)?;
+                r.color = ColorBy::Uniform(*c)
+            }
             Some(ColorSpec::Name(n)) => {
-                r.color = ColorBy::parse(n).ok_or_else(|| format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, or [r, g, b])"))?
+                r.color = ColorBy::parse(n)
+                    .ok_or_else(|| format!("unknown colour scheme {} (known: element, chain, residue, b-factor, or [r, g, b])", super::quote_short(n)))?;
+                if let ColorBy::Uniform(c) = &r.color {
+                    rgb("color", c)?;
+                }
             }
             None => {}
         }
