@@ -23,6 +23,8 @@ seed obj $D/meshes/1crn.obj $D/meshes/bunny_npm.obj $D/meshes/spot_triangulated.
 seed scene_file $D/scenes/*.toml
 seed pdb $D/3pqr.pdb
 seed mmcif $D/3ek3.cif
+seed assembly $D/1U19.cif $D/3ek3.cif
+mkdir -p corpus/selection; [ -d $R/selection ] && cp $R/selection/* corpus/selection/ 2>/dev/null || true
 # raw: the first 6 bytes are the layout (see fuzz_targets/raw.rs): 16^3 u8 + the Bucky voxels.
 mkdir -p corpus/raw
 { printf '\017\017\017\000\000\000'; head -c 4096 $D/Bucky.raw; } > corpus/raw/bucky16

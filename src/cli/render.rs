@@ -157,14 +157,36 @@ impl MoleculeArgs {
     /// The representation these flags describe.
     pub fn representation(&self) -> Result<vrt_core::Representation> {
         use vrt_core::molecule::scene_entry::{ColorSpec, RepresentationSpec};
-        let spec = RepresentationSpec {
-            style: self.style.clone(),
-            color: self.color_by.clone().map(ColorSpec::Name),
-            selection: self.selection.clone(),
-            opacity: self.molecule_opacity,
-            ..Default::default()
-        };
+        // An r,g,b outside [0, 1] is clamped, with a word (a scene file's is refused).
+        let color = self.color_by.clone().map(|c| match vrt_core::molecule::ColorBy::parse(&c) {
+            Some(vrt_core::molecule::ColorBy::Uniform(rgb)) if rgb.iter().any(|v| !(0.0..=1.0).contains(v)) => {
+                let k = rgb.map(|v| v.clamp(0.0, 1.0));
+                eprintln!("warning: --color-by {}: components outside [0, 1] clamped to {},{},{}", vrt_core::io::quote::truncated(&c, 80), k[0], k[1], k[2]);
+                ColorSpec::Rgb(k)
+            }
+            _ => ColorSpec::Name(c),
+        });
+        let spec =
+            RepresentationSpec { style: self.style.clone(), color, selection: self.selection.clone(), opacity: self.molecule_opacity, ..Default::default() };
         spec.to_representation().map_err(|e| anyhow::anyhow!("molecule flags: {e}"))
+    }
+
+    /// The molecule flags that were given (by their names).
+    pub fn given(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        for (set, name) in [
+            (self.style.is_some(), "--style"),
+            (self.color_by.is_some(), "--color-by"),
+            (self.selection.is_some(), "--selection"),
+            (self.molecule_opacity.is_some(), "--molecule-opacity"),
+            (self.model.is_some(), "--model"),
+            (self.assembly.is_some(), "--assembly"),
+        ] {
+            if set {
+                v.push(name);
+            }
+        }
+        v
     }
 }
 
@@ -248,6 +270,32 @@ fn parse_list(flag: &str, text: &str) -> Result<Vec<f32>> {
 }
 
 impl VolumeArgs {
+    /// The volume flags that were given (by their names; `--shadow-mode` has a default and is
+    /// left out).
+    pub fn given(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        for (set, name) in [
+            (self.iso.is_some(), "--iso"),
+            (self.iso_opacity.is_some(), "--iso-opacity"),
+            (self.iso_color.is_some(), "--iso-color"),
+            (self.dvr.is_some(), "--dvr"),
+            (self.lit.is_some(), "--lit"),
+            (self.self_shadows.is_some(), "--self-shadows"),
+            (self.region.is_some(), "--region"),
+            (self.downsample.is_some(), "--downsample"),
+            (!self.clip_plane.is_empty(), "--clip-plane"),
+            (self.clip_box.is_some(), "--clip-box"),
+            (self.color_by_volume.is_some(), "--color-by-volume"),
+            (self.color_map.is_some(), "--color-map"),
+            (self.color_range.is_some(), "--color-range"),
+        ] {
+            if set {
+                v.push(name);
+            }
+        }
+        v
+    }
+
     /// `--region` and `--downsample` applied to every volume of the scene (before anything is
     /// uploaded); returns whether a volume changed.
     pub fn resample(&self, scene: &mut Scene) -> Result<bool> {
@@ -494,6 +542,15 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
     Ok(scene)
 }
 
+/// The inputs for a message (at most three named).
+fn inputs_list(inputs: &[PathBuf]) -> String {
+    match inputs.len() {
+        0 => "the default scene".into(),
+        1..=3 => inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+        n => format!("{} and {} more files", inputs[..3].iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "), n - 3),
+    }
+}
+
 fn is_scene_file(p: &Path) -> bool {
     p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))
 }
@@ -508,8 +565,43 @@ pub fn median_and_spread(v: &mut [f64]) -> (f64, f64, f64) {
     (q(0.5), q(0.05), q(0.95))
 }
 
+/// Refuses flags that would do nothing for the scene: volume flags without a volume, molecule
+/// flags without a molecule file on the command line (a scene file sets its own
+/// representations).
+pub fn check_flags_apply(scene: &Scene, inputs: &[PathBuf], vol: &VolumeArgs, mol: &MoleculeArgs) -> Result<()> {
+    let given = vol.given();
+    if scene.volume_instances.is_empty() && !given.is_empty() {
+        bail!("{} do nothing: the scene has no volume", given.join(", "));
+    }
+    let given = mol.given();
+    let cli_molecules = !(inputs.len() == 1 && is_scene_file(&inputs[0])) && inputs.iter().any(|p| vrt_core::molecule::is_molecule_path(p));
+    if !cli_molecules && !given.is_empty() {
+        if scene.molecules.is_empty() {
+            bail!("{} do nothing: the scene has no molecule", given.join(", "));
+        }
+        bail!(
+            "{} apply to molecule files given on the command line; a scene file sets [[molecules.representations]], model and assembly itself",
+            given.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// After `--region`/`--downsample`, the first picture of each command-line volume again, on the
+/// data as drawn (a small map downsampled keeps its automatic level inside its new range).
+fn redo_first_pictures(scene: &mut Scene) {
+    for vi in &mut scene.volume_instances {
+        let Some(v) = scene.volumes.get(vi.volume) else { continue };
+        let auto = vrt_core::auto_representation(v);
+        eprintln!("{} as drawn: {}", v.name, auto.reason);
+        vi.transfer = auto.transfer;
+        vi.display = auto.display;
+    }
+}
+
 pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
+    check_flags_apply(&scene, &a.inputs, &a.volumes, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
     if let Some(c) = vrt_core::placement::recenter(&mut scene) {
         eprintln!(
@@ -518,14 +610,27 @@ pub fn run(a: RenderArgs) -> Result<()> {
         );
     }
     let scene_file = a.inputs.iter().any(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")));
-    if a.volumes.resample(&mut scene)? && a.volumes.region.is_some() && !scene_file {
-        // Frame the region (a scene file's camera stays).
-        scene.fit_camera();
+    if a.volumes.resample(&mut scene)? && !scene_file {
+        redo_first_pictures(&mut scene);
+        if a.volumes.region.is_some() {
+            // Frame the region (a scene file's camera stays).
+            scene.fit_camera();
+        }
     }
     a.volumes.apply(&mut scene)?;
+    for w in vrt_core::scene_warnings::scene_warnings(&scene) {
+        eprintln!("warning: {w}");
+    }
+    // Named here: the renderer's own check would not say which inputs made the scene.
+    scene.validate().with_context(|| format!("the scene of {}", inputs_list(&a.inputs)))?;
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));
+    // Refused from the counts before any molecule geometry or BVH is built.
+    let l = ctx.device.limits();
+    let limits =
+        vrt_core::accel::budget::BufferLimits { max_storage_buffer_binding_size: l.max_storage_buffer_binding_size, max_buffer_size: l.max_buffer_size };
+    vrt_core::accel::budget::check_scene_budget(&scene, &limits)?;
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.shadow_mode = a.volumes.shadow_mode()?;
     renderer.storage = a.storage.options()?;

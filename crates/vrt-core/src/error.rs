@@ -44,7 +44,7 @@ pub enum SceneError {
     SceneFile { path: PathBuf, msg: String },
     #[error("invalid setting: {0}")]
     InvalidSetting(#[from] crate::settings::SettingsError),
-    #[error("invalid camera: {0}")]
+    #[error("{0}")]
     Camera(#[from] crate::camera::CameraError),
     #[error("light {index}: {source}")]
     Light { index: usize, source: crate::settings::LightError },

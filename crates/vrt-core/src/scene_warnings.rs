@@ -33,10 +33,8 @@ pub fn scene_warnings(scene: &Scene) -> Vec<String> {
             let keeps = (0..3).all(|a| b.max[a] >= -0.5 && b.min[a] <= v.dims[a] as f32 - 0.5 && b.min[a] <= b.max[a]);
             if !keeps {
                 out.push(format!(
-                    "{what}: the clip box {:?}..{:?} (voxel indices) lies outside the grid [-0.5, {} - 0.5] on some axis; nothing of the volume is drawn",
-                    b.min,
-                    b.max,
-                    format!("{:?}", v.dims)
+                    "{what}: the clip box {:?}..{:?} (voxel indices) misses the grid of {:?} voxels on some axis; nothing of the volume is drawn",
+                    b.min, b.max, v.dims
                 ));
             }
         }

@@ -57,8 +57,14 @@ fn replay(target: &str, data: &[u8]) {
         "scene_file" => {
             let Ok(text) = std::str::from_utf8(data) else { return };
             let base = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/scenes"));
-            if let Ok(scene) = vrt_core::scene_file::load_scene_str(text, base, Path::new("fuzz.toml")) {
-                scene.validate().expect("a scene that loads is valid");
+            match vrt_core::scene_file::load_scene_str(text, base, Path::new("fuzz.toml")) {
+                Ok(scene) => {
+                    scene.validate().expect("a scene that loads is valid");
+                    for w in vrt_core::scene_warnings::scene_warnings(&scene) {
+                        assert!(!w.contains('\n'), "{w}");
+                    }
+                }
+                Err(e) => assert!(e.to_string().contains("fuzz.toml"), "{e}"),
             }
         }
         "pdb" => {
@@ -66,6 +72,34 @@ fn replay(target: &str, data: &[u8]) {
         }
         "mmcif" => {
             let _ = vrt_core::molecule::mmcif::parse_mmcif(data, "fuzz", &Default::default());
+        }
+        "selection" => {
+            let Ok(text) = std::str::from_utf8(data) else { return };
+            match vrt_core::molecule::Selection::parse(text) {
+                Ok(sel) => {
+                    let _ = sel.matches(&vrt_core::molecule::Atom::new(Default::default(), vrt_core::molecule::Element::C));
+                }
+                Err(e) => {
+                    let m = e.to_string();
+                    assert!(!m.contains('\n') && m.chars().count() <= 400, "{} characters: {m}", m.chars().count());
+                }
+            }
+        }
+        "assembly" => {
+            let opts = vrt_core::molecule::MoleculeOptions { distance_bonds: false, ..Default::default() };
+            let parsed = [vrt_core::molecule::mmcif::parse_mmcif(data, "fuzz", &opts), vrt_core::molecule::pdb::parse_pdb(data, "fuzz", &opts)];
+            for m in parsed.into_iter().flatten() {
+                let ids: Vec<String> = m.assemblies.iter().map(|a| a.id.clone()).chain(m.assembly_errors.iter().map(|(a, _)| a.clone())).collect();
+                for id in ids {
+                    match m.assembly_parts(Some(&id)) {
+                        Ok(parts) => assert!(parts.iter().map(|p| p.1.len()).sum::<usize>() <= vrt_core::molecule::mmcif::MAX_ASSEMBLY_OPERATORS),
+                        Err(e) => assert!(!e.contains('\n') && e.contains("fuzz") && e.chars().count() <= 400, "{e}"),
+                    }
+                }
+            }
+            if let Ok(text) = std::str::from_utf8(data) {
+                let _ = vrt_core::molecule::mmcif::parse_oper_expression(text);
+            }
         }
         other => panic!("unknown fuzz target folder {other:?}"),
     }
@@ -90,5 +124,5 @@ fn regression_corpus_replays_cleanly() {
         }
     }
     // A missing or empty corpus must not pass silently.
-    assert!(targets.len() >= 6 && count >= 10, "found {} target folders and {count} files under {}", targets.len(), dir.display());
+    assert!(targets.len() >= 9 && count >= 30, "found {} target folders and {count} files under {}", targets.len(), dir.display());
 }

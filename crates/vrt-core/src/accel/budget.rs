@@ -134,13 +134,22 @@ fn rep_counts(m: &Molecule, rep: &Representation, chain_rank: &std::collections:
     }
 }
 
-/// The molecule group's counts (module docs). Instances with the same molecule,
-/// representations and assembly are counted once.
+/// The key under which instances share one BLAS (`accel::build` uses the same): the
+/// molecule, its representations (their exact debug text: equal representations, equal key)
+/// and the chains of the assembly part.
+pub(super) fn blas_key(molecule: usize, reps: &[Representation], chains: &[String]) -> (usize, String, Vec<String>) {
+    (molecule, format!("{reps:?}"), chains.to_vec())
+}
+
+/// The molecule group's counts (module docs). Instances of one molecule with equal
+/// representations share their trees (as the build does); the selection counts of a
+/// representation are computed once per molecule.
 pub fn molecule_budget(scene: &Scene) -> Result<MoleculeBudget, BudgetError> {
+    use std::collections::{HashMap, HashSet};
     let mut b = MoleculeBudget::default();
-    // (molecule, representations, assembly) -> per part (spheres, cylinders, copies)
-    type Key<'a> = (usize, &'a [Representation], Option<&'a str>);
-    let mut cache: Vec<(Key, Vec<(u64, u64, u64)>)> = Vec::new();
+    let mut ranks: HashMap<usize, HashMap<&str, usize>> = HashMap::new();
+    let mut counts: HashMap<(usize, String), Vec<(u64, u64)>> = HashMap::new();
+    let mut seen: HashSet<(usize, String, Vec<String>)> = HashSet::new();
     for (i, mi) in scene.molecule_instances.iter().enumerate() {
         if !mi.visible {
             continue;
@@ -149,43 +158,40 @@ pub fn molecule_budget(scene: &Scene) -> Result<MoleculeBudget, BudgetError> {
             .molecules
             .get(mi.molecule)
             .ok_or_else(|| BudgetError::Molecule { instance: i, reason: format!("names molecule {} of {}", mi.molecule, scene.molecules.len()) })?;
-        let key: Key = (mi.molecule, &mi.representations, mi.assembly.as_deref());
-        let parts = match cache.iter().find(|(k, _)| k.0 == key.0 && k.1 == key.1 && k.2 == key.2) {
-            Some((_, p)) => p.clone(),
-            None => {
-                let parts = mol.assembly_parts(mi.assembly.as_deref()).map_err(|reason| BudgetError::Molecule { instance: i, reason })?;
-                let chains = mol.chains();
-                let rank: std::collections::HashMap<&str, usize> = chains.iter().enumerate().map(|(k, c)| (*c, k)).collect();
-                let mut per_chain = vec![(0u64, 0u64); chains.len().max(1)];
-                for rep in &mi.representations {
-                    rep_counts(mol, rep, &rank, &mut per_chain);
-                }
-                let all = per_chain.iter().fold((0, 0), |(s, c), &(a, b)| (s + a, c + b));
-                let counted: Vec<(u64, u64, u64)> = parts
-                    .iter()
-                    .map(|(names, ops)| {
-                        let (s, c) = if names.is_empty() {
-                            all
-                        } else {
-                            names.iter().filter_map(|n| rank.get(n.as_str())).fold((0, 0), |(s, c), &k| (s + per_chain[k].0, c + per_chain[k].1))
-                        };
-                        (s, c, ops.len() as u64)
-                    })
-                    .collect();
-                cache.push((key, counted.clone()));
-                counted
+        let parts = mol.assembly_parts(mi.assembly.as_deref()).map_err(|reason| BudgetError::Molecule { instance: i, reason })?;
+        let rank = ranks.entry(mi.molecule).or_insert_with(|| mol.chains().into_iter().enumerate().map(|(k, c)| (c, k)).collect());
+        let mut per_chain = vec![(0u64, 0u64); rank.len().max(1)];
+        for rep in &mi.representations {
+            // What decides the counts: the style, the selection and whether the radii are zero.
+            let key = (mi.molecule, format!("{:?}|{:?}|{}|{}", rep.style, rep.selection, rep.atom_scale > 0.0, rep.bond_radius > 0.0));
+            let c = counts.entry(key).or_insert_with(|| {
+                let mut c = vec![(0u64, 0u64); rank.len().max(1)];
+                rep_counts(mol, rep, rank, &mut c);
+                c
+            });
+            for (acc, x) in per_chain.iter_mut().zip(c.iter()) {
+                acc.0 += x.0;
+                acc.1 += x.1;
             }
-        };
-        for (s, c, copies) in parts {
+        }
+        let all = per_chain.iter().fold((0, 0), |(s, c), &(a, b)| (s + a, c + b));
+        for (names, ops) in &parts {
+            let (s, c) = if names.is_empty() {
+                all
+            } else {
+                names.iter().filter_map(|n| rank.get(n.as_str())).fold((0, 0), |(s, c), &k| (s + per_chain[k].0, c + per_chain[k].1))
+            };
             if s + c == 0 {
                 continue;
             }
-            b.spheres += s;
-            b.cylinders += c;
-            b.blas_count += 1;
-            b.largest_blas = b.largest_blas.max(s + c);
-            b.copies += copies;
-            b.min_nodes += (s + c).div_ceil(24);
+            b.copies += ops.len() as u64;
+            if seen.insert(blas_key(mi.molecule, &mi.representations, names)) {
+                b.spheres += s;
+                b.cylinders += c;
+                b.blas_count += 1;
+                b.largest_blas = b.largest_blas.max(s + c);
+                b.min_nodes += (s + c).div_ceil(24);
+            }
         }
     }
     if b.copies > 0 {

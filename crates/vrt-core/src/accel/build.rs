@@ -182,7 +182,10 @@ pub(super) fn build(scene: &Scene, params: &AccelParams) -> Result<SceneAccel, A
     }
 
     // The molecule group's counts, before any tree is built (see `budget`).
-    let budget = super::budget::molecule_budget(scene)?;
+    let budget = super::budget::molecule_budget(scene).map_err(|e| match e {
+        super::budget::BudgetError::Molecule { instance, reason } => AccelError::BadMolecule { instance, reason },
+        e => AccelError::Budget(e),
+    })?;
     super::budget::check_host(&budget, format!("{} spheres, {} cylinders, {} molecule copies", budget.spheres, budget.cylinders, budget.copies))?;
 
     let mut acc = SceneAccel { mesh_tlas_root: INVALID, volume_tlas_root: INVALID, molecule_tlas_root: INVALID, ..Default::default() };
@@ -319,84 +322,51 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
     let first_node = acc.nodes.len();
     let mut insts = Vec::new();
     let mut boxes = Vec::new();
+    // Instances of one molecule with equal representations share a BLAS per assembly part
+    // (10,000 copies of a molecule are one tree and 10,000 TLAS entries).
+    let mut shared: std::collections::HashMap<(usize, String, Vec<String>), (u32, Vec3, Vec3)> = std::collections::HashMap::new();
     for (i, mi) in scene.molecule_instances.iter().enumerate() {
         if !mi.visible {
             continue;
         }
         let mol = &scene.molecules[mi.molecule];
         let parts = mol.assembly_parts(mi.assembly.as_deref()).map_err(|reason| AccelError::BadMolecule { instance: i, reason })?;
-        let tg = Instant::now();
-        let full = crate::molecule::build_geometry(mol, &mi.representations);
-        stats.molecule_geometry_time += tg.elapsed();
-        let tc = Instant::now();
-        if full.spheres.par_iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
-            || full.cylinders.par_iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
-        {
-            return Err(AccelError::BadMolecule { instance: i, reason: format!("molecule {} has a non-finite atom position or radius", mol.name) });
-        }
-        stats.molecule_boxes_time += tc.elapsed();
+        let mut full: Option<MoleculeGeometry> = None;
         let mut copy = 0u32;
         for (chains, ops) in parts {
-            let tc = Instant::now();
-            // A part that names chains gets its own BLAS of those chains' primitives (indices
-            // into `full`, so that nothing is copied for the common part without chains).
-            let part = if chains.is_empty() {
-                PartPrims::All
-            } else {
-                let keep = |atom: u32| chains.iter().any(|c| *c == mol.atoms[atom as usize].chain);
-                PartPrims::Subset {
-                    spheres: full.spheres.par_iter().enumerate().filter(|(_, s)| keep(s.atom)).map(|(k, _)| k as u32).collect(),
-                    cylinders: full.cylinders.par_iter().enumerate().filter(|(_, c)| keep(c.atoms[0])).map(|(k, _)| k as u32).collect(),
+            let key = super::budget::blas_key(mi.molecule, &mi.representations, &chains);
+            let (root, lo, hi) = match shared.get(&key) {
+                Some(&found) => found,
+                None => {
+                    if full.is_none() {
+                        let tg = Instant::now();
+                        let g = crate::molecule::build_geometry(mol, &mi.representations);
+                        stats.molecule_geometry_time += tg.elapsed();
+                        let tc = Instant::now();
+                        if g.spheres.par_iter().any(|s| !s.center.is_finite() || !s.radius.is_finite())
+                            || g.cylinders.par_iter().any(|c| !c.p0.is_finite() || !c.p1.is_finite() || !c.radius.is_finite())
+                        {
+                            return Err(AccelError::BadMolecule {
+                                instance: i,
+                                reason: format!("molecule {} has a non-finite atom position or radius", mol.name),
+                            });
+                        }
+                        stats.molecule_boxes_time += tc.elapsed();
+                        full = Some(g);
+                    }
+                    let full = full.as_ref().expect("built above");
+                    match build_part_blas(mol, &chains, full, i, params, acc, stats)? {
+                        None => {
+                            copy += ops.len() as u32;
+                            continue;
+                        }
+                        Some(found) => {
+                            shared.insert(key, found);
+                            found
+                        }
+                    }
                 }
             };
-            let (ns, nc) = part.counts(&full);
-            if ns + nc == 0 {
-                copy += ops.len() as u32;
-                continue;
-            }
-            let (n_s, n_c) = (acc.spheres.len(), acc.cylinders.len());
-            let total = acc.prim_refs.len() + ns + nc;
-            if total >= (PRIM_CYLINDER as usize) || n_s + ns >= PRIM_CYLINDER as usize || n_c + nc >= PRIM_CYLINDER as usize {
-                return Err(AccelError::TooLarge("molecule primitives"));
-            }
-            // Build primitive k: sphere k for k < ns, else cylinder k - ns (of the part).
-            let pboxes: Vec<Aabb> = (0..ns + nc)
-                .into_par_iter()
-                .map(|k| {
-                    let (lo, hi) = if k < ns { sphere_bounds(part.sphere(&full, k)) } else { cylinder_bounds(part.cylinder(&full, k - ns)) };
-                    Aabb::new(lo.into(), hi.into())
-                })
-                .collect();
-            stats.molecule_boxes_time += tc.elapsed();
-            let tb = Instant::now();
-            let mut core_time = Duration::ZERO;
-            let bvh = if super::bounded::mostly_identical(&pboxes) {
-                super::bounded::build_bounded_cwbvh(&pboxes, params.molecule_blas.max_prims_per_leaf)
-            } else {
-                super::split_convert::build_cwbvh_split(&pboxes, params.molecule_blas, super::split_convert::SplitParams::default(), &mut core_time)
-            };
-            // Coincident atoms make obvhs trees too deep for the traversal stack.
-            let bvh = super::bounded::shallow_enough(bvh, &pboxes, super::bounded::depth_budget(params.stack_size), params.molecule_blas.max_prims_per_leaf);
-            drop(pboxes);
-            stats.molecule_blas_time += tb.elapsed();
-            let tf = Instant::now();
-            let first_ref = acc.prim_refs.len() as u32;
-            let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
-            // Primitives in BLAS order, each kind in its own array.
-            push_part_primitives(acc, &bvh.primitive_indices, ns as u32, &part, &full);
-            let depth = tree_depth(&acc.nodes, root);
-            stats.max_molecule_blas_depth = stats.max_molecule_blas_depth.max(depth);
-            acc.molecule_blas.push(MoleculeBlasStats {
-                instance: i,
-                root,
-                node_count: bvh.nodes.len() as u32,
-                first_ref,
-                sphere_count: (acc.spheres.len() - n_s) as u32,
-                cylinder_count: (acc.cylinders.len() - n_c) as u32,
-                depth,
-            });
-            let (lo, hi) = (Vec3::from(bvh.total_aabb.min), Vec3::from(bvh.total_aabb.max));
-            stats.molecule_flatten_time += tf.elapsed();
             for op in &ops {
                 let m = (mi.transform * *op).as_dmat4();
                 let (o2w, w2o) = instance_matrices(m).map_err(|reason| AccelError::BadTransform { kind: InstanceKind::Molecule, instance: i, reason })?;
@@ -431,6 +401,78 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
     }
     stats.molecule_build_time = t0.elapsed();
     Ok(())
+}
+
+/// Builds the BLAS of one assembly part (the primitives of its chains, all when `chains` is
+/// empty), appends it, and returns its (root, bounds); `None` when the part draws nothing.
+fn build_part_blas(
+    mol: &crate::Molecule,
+    chains: &[String],
+    full: &MoleculeGeometry,
+    i: usize,
+    params: &AccelParams,
+    acc: &mut SceneAccel,
+    stats: &mut AccelStats,
+) -> Result<Option<(u32, Vec3, Vec3)>, AccelError> {
+    let tc = Instant::now();
+    // A part that names chains gets its own BLAS of those chains' primitives (indices into
+    // `full`, so that nothing is copied for the common part without chains).
+    let part = if chains.is_empty() {
+        PartPrims::All
+    } else {
+        let keep = |atom: u32| chains.iter().any(|c| *c == mol.atoms[atom as usize].chain);
+        PartPrims::Subset {
+            spheres: full.spheres.par_iter().enumerate().filter(|(_, s)| keep(s.atom)).map(|(k, _)| k as u32).collect(),
+            cylinders: full.cylinders.par_iter().enumerate().filter(|(_, c)| keep(c.atoms[0])).map(|(k, _)| k as u32).collect(),
+        }
+    };
+    let (ns, nc) = part.counts(full);
+    if ns + nc == 0 {
+        return Ok(None);
+    }
+    let (n_s, n_c) = (acc.spheres.len(), acc.cylinders.len());
+    let total = acc.prim_refs.len() + ns + nc;
+    if total >= (PRIM_CYLINDER as usize) || n_s + ns >= PRIM_CYLINDER as usize || n_c + nc >= PRIM_CYLINDER as usize {
+        return Err(AccelError::TooLarge("molecule primitives"));
+    }
+    // Build primitive k: sphere k for k < ns, else cylinder k - ns (of the part).
+    let pboxes: Vec<Aabb> = (0..ns + nc)
+        .into_par_iter()
+        .map(|k| {
+            let (lo, hi) = if k < ns { sphere_bounds(part.sphere(full, k)) } else { cylinder_bounds(part.cylinder(full, k - ns)) };
+            Aabb::new(lo.into(), hi.into())
+        })
+        .collect();
+    stats.molecule_boxes_time += tc.elapsed();
+    let tb = Instant::now();
+    let mut core_time = Duration::ZERO;
+    let bvh = if super::bounded::mostly_identical(&pboxes) {
+        super::bounded::build_bounded_cwbvh(&pboxes, params.molecule_blas.max_prims_per_leaf)
+    } else {
+        super::split_convert::build_cwbvh_split(&pboxes, params.molecule_blas, super::split_convert::SplitParams::default(), &mut core_time)
+    };
+    // Coincident atoms make obvhs trees too deep for the traversal stack.
+    let bvh = super::bounded::shallow_enough(bvh, &pboxes, super::bounded::depth_budget(params.stack_size), params.molecule_blas.max_prims_per_leaf);
+    drop(pboxes);
+    stats.molecule_blas_time += tb.elapsed();
+    let tf = Instant::now();
+    let first_ref = acc.prim_refs.len() as u32;
+    let root = append_tree(&mut acc.nodes, &bvh.nodes, first_ref)?;
+    // Primitives in BLAS order, each kind in its own array.
+    push_part_primitives(acc, &bvh.primitive_indices, ns as u32, &part, full);
+    let depth = tree_depth(&acc.nodes, root);
+    stats.max_molecule_blas_depth = stats.max_molecule_blas_depth.max(depth);
+    acc.molecule_blas.push(MoleculeBlasStats {
+        instance: i,
+        root,
+        node_count: bvh.nodes.len() as u32,
+        first_ref,
+        sphere_count: (acc.spheres.len() - n_s) as u32,
+        cylinder_count: (acc.cylinders.len() - n_c) as u32,
+        depth,
+    });
+    stats.molecule_flatten_time += tf.elapsed();
+    Ok(Some((root, Vec3::from(bvh.total_aabb.min), Vec3::from(bvh.total_aabb.max))))
 }
 
 /// Which primitives of a molecule instance's geometry one assembly part draws.

@@ -517,7 +517,8 @@ pub struct AccelStats {
 /// Per molecule-instance BLAS facts.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MoleculeBlasStats {
-    /// Index in `Scene::molecule_instances`.
+    /// Index in `Scene::molecule_instances` of the first instance that uses it (instances of
+    /// one molecule with equal representations share their BLASes).
     pub instance: usize,
     pub root: u32,
     pub node_count: u32,
@@ -554,7 +555,8 @@ pub struct SceneAccel {
     pub molecule_instances: Vec<GpuInstance>,
     /// Node index of the molecule TLAS root; `INVALID` without molecule instances.
     pub molecule_tlas_root: u32,
-    /// One entry per molecule instance that has primitives.
+    /// One entry per molecule BLAS (per distinct molecule, representations and assembly part
+    /// with primitives).
     pub molecule_blas: Vec<MoleculeBlasStats>,
     pub stats: AccelStats,
 }

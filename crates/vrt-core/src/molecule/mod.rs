@@ -384,6 +384,11 @@ pub(crate) fn quote_short(s: &str) -> String {
     crate::io::quote::quoted(s, crate::io::quote::MAX_QUOTED_CHARS)
 }
 
+/// A word of a selection or expression, quoted and cut shorter (its whole text is quoted too).
+pub(crate) fn quote_term(s: &str) -> String {
+    crate::io::quote::quoted(s, 30)
+}
+
 /// A decimal number with surrounding spaces; `None` when it is not one or not finite.
 pub(crate) fn parse_f32(b: &[u8]) -> Option<f32> {
     let t = b.trim_ascii();

@@ -135,7 +135,7 @@ pub struct Selection {
 
 /// Why a selection string did not parse.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("selection {}: {reason}", super::quote_short(text))]
+#[error("selection {}: {reason}", crate::io::quote::quoted(text, 60))]
 pub struct SelectionError {
     pub text: String,
     pub reason: String,
@@ -172,14 +172,14 @@ impl Selection {
             let arg = || -> Result<&str, SelectionError> {
                 match words.len() {
                     2 => Ok(words[1]),
-                    _ => Err(err(format!("{} takes one argument", super::quote_short(head)))),
+                    _ => Err(err(format!("{} takes one argument", super::quote_term(head)))),
                 }
             };
             let single = |t: Term| -> Result<Term, SelectionError> {
                 if words.len() == 1 {
                     Ok(t)
                 } else {
-                    Err(err(format!("{} takes no argument", super::quote_short(head))))
+                    Err(err(format!("{} takes no argument", super::quote_term(head))))
                 }
             };
             let term = match head.to_ascii_lowercase().as_str() {
@@ -195,7 +195,7 @@ impl Selection {
                 "resname" => Term::ResName(arg()?.to_ascii_uppercase()),
                 "element" => {
                     let a = arg()?;
-                    Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {}", super::quote_short(a))))?)
+                    Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {}", super::quote_term(a))))?)
                 }
                 "resid" => {
                     let a = arg()?;
@@ -205,13 +205,13 @@ impl Selection {
                     };
                     match (lo, hi) {
                         (Ok(l), Ok(h)) if l <= h => Term::Resid(l, h),
-                        _ => return Err(err(format!("resid wants N or N-M, got {}", super::quote_short(a)))),
+                        _ => return Err(err(format!("resid wants N or N-M, got {}", super::quote_term(a)))),
                     }
                 }
                 other => {
                     return Err(err(format!(
                         "unknown term {}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M",
-                        super::quote_short(other)
+                        super::quote_term(other)
                     )))
                 }
             };

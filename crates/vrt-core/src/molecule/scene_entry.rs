@@ -207,10 +207,26 @@ pub struct LoadedEntry {
 }
 
 impl MoleculeEntry {
+    /// The molecule file's path (relative to `base_dir` unless absolute).
+    pub fn path(&self, base_dir: &Path) -> std::path::PathBuf {
+        if Path::new(&self.file).is_absolute() {
+            Path::new(&self.file).to_path_buf()
+        } else {
+            base_dir.join(&self.file)
+        }
+    }
+
     /// Reads the file (relative to `base_dir`) and resolves the instances. Errors are plain
     /// messages; the scene-file loader adds the file and entry.
     pub fn load(&self, base_dir: &Path, spec_matrix: impl Fn(Option<&TransformSpec>) -> Result<glam::Mat4, String>) -> Result<LoadedEntry, String> {
-        let path = if Path::new(&self.file).is_absolute() { Path::new(&self.file).to_path_buf() } else { base_dir.join(&self.file) };
+        let molecule = self.read(base_dir)?;
+        let instances = self.instances(&molecule, spec_matrix)?;
+        Ok(LoadedEntry { molecule, instances })
+    }
+
+    /// Reads the molecule file (with the entry's model and name).
+    pub fn read(&self, base_dir: &Path) -> Result<super::Molecule, String> {
+        let path = self.path(base_dir);
         let opts = MoleculeOptions { model: self.model, ..Default::default() };
         let mut molecule = super::load_molecule_with(&path, &opts).map_err(|e| e.to_string())?;
         if molecule.source.is_none() {
@@ -219,6 +235,17 @@ impl MoleculeEntry {
         if let Some(n) = &self.name {
             molecule.name = n.clone();
         }
+        Ok(molecule)
+    }
+
+    /// The entry's instances of `molecule` (read from this entry, or from an earlier entry of
+    /// the same file, model and name): (transform, representations, assembly, visible).
+    #[allow(clippy::type_complexity)]
+    pub fn instances(
+        &self,
+        molecule: &super::Molecule,
+        spec_matrix: impl Fn(Option<&TransformSpec>) -> Result<glam::Mat4, String>,
+    ) -> Result<Vec<(glam::Mat4, Vec<Representation>, Option<String>, bool)>, String> {
         let mut instances = Vec::new();
         match &self.instances {
             Some(list) => {
@@ -239,6 +266,6 @@ impl MoleculeEntry {
         for (_, _, a, _) in &instances {
             molecule.assembly_operators(a.as_deref())?;
         }
-        Ok(LoadedEntry { molecule, instances })
+        Ok(instances)
     }
 }

@@ -213,11 +213,21 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             scene.mesh_instances.push(MeshInstance { mesh: mi, transform, material_override, visible });
         }
     }
+    // Entries of one file (same model and name) share one molecule: 10,000 entries of a file
+    // read it once and hold it once.
+    let mut read: Vec<(PathBuf, Option<u32>, Option<String>, usize)> = Vec::new();
     for (i, e) in file.molecules.iter().enumerate() {
-        let loaded = e.load(base_dir, spec_matrix).map_err(|m| fail(format!("molecule {i} ({}): {m}", e.file)))?;
-        scene.molecules.push(loaded.molecule);
-        let m = scene.molecules.len() - 1;
-        for (transform, representations, assembly, visible) in loaded.instances {
+        let ctx = |m: String| fail(format!("molecule {i} ({}): {m}", crate::io::quote::truncated(&e.file, 200)));
+        let path = e.path(base_dir);
+        let m = match read.iter().find(|(p, model, name, _)| *p == path && *model == e.model && *name == e.name) {
+            Some(&(_, _, _, m)) => m,
+            None => {
+                scene.molecules.push(e.read(base_dir).map_err(ctx)?);
+                read.push((path, e.model, e.name.clone(), scene.molecules.len() - 1));
+                scene.molecules.len() - 1
+            }
+        };
+        for (transform, representations, assembly, visible) in e.instances(&scene.molecules[m], spec_matrix).map_err(ctx)? {
             scene.molecule_instances.push(crate::MoleculeInstance { molecule: m, transform, representations, assembly, visible });
         }
     }
