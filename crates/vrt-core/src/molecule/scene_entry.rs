@@ -97,14 +97,58 @@ pub struct RepresentationSpec {
 impl RepresentationSpec {
     pub fn to_representation(&self) -> Result<Representation, String> {
         let style = match &self.style {
-            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice)"))?,
+            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {} (known: space-filling, ball-and-stick, licorice)", super::quote_short(s)))?,
             None => Style::BallAndStick,
         };
         let mut r = Representation::new(style);
+        // Every number by its key, before the defaults hide which one was wrong.
+        let unit = |key: &str, v: f32| -> Result<(), String> {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("{key} = {v}: must be a number in [0, 1]"))
+            }
+        };
+        let rgb = |key: &str, c: &[f32; 3]| -> Result<(), String> {
+            if c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {
+                Ok(())
+            } else {
+                Err(format!("{key} = [{}, {}, {}]: each component must be a number in [0, 1]", c[0], c[1], c[2]))
+            }
+        };
+        let non_negative = |key: &str, v: f32| -> Result<(), String> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{key} = {v}: must be a finite number >= 0"))
+            }
+        };
+        if let Some(o) = self.opacity {
+            unit("opacity", o)?;
+        }
+        if let Some(s) = &self.specular {
+            rgb("specular", s)?;
+        }
+        if let Some(s) = self.shininess {
+            non_negative("shininess", s)?;
+        }
+        if let Some(a) = self.atom_scale {
+            non_negative("atom_scale", a)?;
+        }
+        if let Some(b) = self.bond_radius {
+            non_negative("bond_radius", b)?;
+        }
         match &self.color {
-            Some(ColorSpec::Rgb(c)) => r.color = ColorBy::Uniform(*c),
+            Some(ColorSpec::Rgb(c)) => {
+                rgb("color", c)?;
+                r.color = ColorBy::Uniform(*c)
+            }
             Some(ColorSpec::Name(n)) => {
-                r.color = ColorBy::parse(n).ok_or_else(|| format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, or [r, g, b])"))?
+                r.color = ColorBy::parse(n)
+                    .ok_or_else(|| format!("unknown colour scheme {} (known: element, chain, residue, b-factor, or [r, g, b])", super::quote_short(n)))?;
+                if let ColorBy::Uniform(c) = &r.color {
+                    rgb("color", c)?;
+                }
             }
             None => {}
         }
@@ -163,10 +207,26 @@ pub struct LoadedEntry {
 }
 
 impl MoleculeEntry {
+    /// The molecule file's path (relative to `base_dir` unless absolute).
+    pub fn path(&self, base_dir: &Path) -> std::path::PathBuf {
+        if Path::new(&self.file).is_absolute() {
+            Path::new(&self.file).to_path_buf()
+        } else {
+            base_dir.join(&self.file)
+        }
+    }
+
     /// Reads the file (relative to `base_dir`) and resolves the instances. Errors are plain
     /// messages; the scene-file loader adds the file and entry.
     pub fn load(&self, base_dir: &Path, spec_matrix: impl Fn(Option<&TransformSpec>) -> Result<glam::Mat4, String>) -> Result<LoadedEntry, String> {
-        let path = if Path::new(&self.file).is_absolute() { Path::new(&self.file).to_path_buf() } else { base_dir.join(&self.file) };
+        let molecule = self.read(base_dir)?;
+        let instances = self.instances(&molecule, spec_matrix)?;
+        Ok(LoadedEntry { molecule, instances })
+    }
+
+    /// Reads the molecule file (with the entry's model and name).
+    pub fn read(&self, base_dir: &Path) -> Result<super::Molecule, String> {
+        let path = self.path(base_dir);
         let opts = MoleculeOptions { model: self.model, ..Default::default() };
         let mut molecule = super::load_molecule_with(&path, &opts).map_err(|e| e.to_string())?;
         if molecule.source.is_none() {
@@ -175,6 +235,17 @@ impl MoleculeEntry {
         if let Some(n) = &self.name {
             molecule.name = n.clone();
         }
+        Ok(molecule)
+    }
+
+    /// The entry's instances of `molecule` (read from this entry, or from an earlier entry of
+    /// the same file, model and name): (transform, representations, assembly, visible).
+    #[allow(clippy::type_complexity)]
+    pub fn instances(
+        &self,
+        molecule: &super::Molecule,
+        spec_matrix: impl Fn(Option<&TransformSpec>) -> Result<glam::Mat4, String>,
+    ) -> Result<Vec<(glam::Mat4, Vec<Representation>, Option<String>, bool)>, String> {
         let mut instances = Vec::new();
         match &self.instances {
             Some(list) => {
@@ -195,6 +266,6 @@ impl MoleculeEntry {
         for (_, _, a, _) in &instances {
             molecule.assembly_operators(a.as_deref())?;
         }
-        Ok(LoadedEntry { molecule, instances })
+        Ok(instances)
     }
 }
