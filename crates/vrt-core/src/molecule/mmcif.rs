@@ -722,7 +722,8 @@ pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mo
         }
     }
     let assemblies = assemblies(&block, &chain_of)?;
-    Ok(Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies, model_count: models.len().max(1) as u32, source: None })
+    let secondary = super::secondary::from_mmcif(&block)?;
+    Ok(Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies, model_count: models.len().max(1) as u32, source: None, secondary })
 }
 
 #[cfg(test)]

@@ -5,13 +5,16 @@
 //! Coordinates are in Å in the file's frame, the same frame as a map fitted to the model, so a
 //! map and its model line up without a transform.
 
+pub mod backbone;
 pub mod bonds;
+pub mod cartoon;
 pub mod describe;
 pub mod elements;
 pub mod mmcif;
 pub mod pdb;
 pub mod repr;
 pub mod scene_entry;
+pub mod secondary;
 
 use std::path::Path;
 
@@ -158,6 +161,9 @@ pub struct Molecule {
     pub model_count: u32,
     /// The file it was read from (`None` for molecules made in memory).
     pub source: Option<std::path::PathBuf>,
+    /// Helices and strands the file records (PDB `HELIX`/`SHEET`, mmCIF `struct_conf`/
+    /// `struct_sheet_range`); empty when it has none (a cartoon then computes them).
+    pub secondary: Vec<secondary::SecondaryRange>,
 }
 
 impl Molecule {
@@ -169,7 +175,7 @@ impl Molecule {
         bonds.sort_unstable();
         bonds.dedup();
         let bond_source = if bonds.is_empty() { BondSource::None } else { BondSource::File };
-        Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies: Vec::new(), model_count: 1, source: None }
+        Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies: Vec::new(), model_count: 1, source: None, secondary: Vec::new() }
     }
 
     /// The parts of assembly `id` as (chains, operators), chains empty = every chain; `None` =

@@ -275,7 +275,8 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
     let (bonds, bond_source) = bonds::bond_policy(&atoms, file_bonds, opts.distance_bonds);
 
     let assemblies = remark.assemblies.into_iter().filter(|a| !a.operators.is_empty()).collect();
-    Ok(Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies, model_count: models.len().max(1) as u32, source: None })
+    let secondary = super::secondary::from_pdb_text(text)?;
+    Ok(Molecule { name: name.to_string(), atoms, bonds, bond_source, assemblies, model_count: models.len().max(1) as u32, source: None, secondary })
 }
 
 #[cfg(test)]

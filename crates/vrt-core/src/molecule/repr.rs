@@ -25,6 +25,9 @@ pub enum Style {
     /// Bonds as cylinders of `bond_radius` with spheres of the same radius at every atom (so
     /// the joints are round and unbonded atoms still show).
     Licorice,
+    /// Ribbons, arrows and tubes through the backbone (see [`super::cartoon`]): triangles added
+    /// to the scene's meshes by `cartoon::scene::add_cartoon_meshes`; no spheres or cylinders.
+    Cartoon,
 }
 
 impl Style {
@@ -33,6 +36,7 @@ impl Style {
             "space-filling" | "spacefilling" | "vdw" | "cpk" | "spheres" => Some(Style::SpaceFilling),
             "ball-and-stick" | "ballandstick" | "balls" | "bs" => Some(Style::BallAndStick),
             "licorice" | "sticks" | "stick" => Some(Style::Licorice),
+            "cartoon" | "ribbon" | "ribbons" => Some(Style::Cartoon),
             _ => None,
         }
     }
@@ -41,6 +45,7 @@ impl Style {
             Style::SpaceFilling => "space-filling",
             Style::BallAndStick => "ball-and-stick",
             Style::Licorice => "licorice",
+            Style::Cartoon => "cartoon",
         }
     }
     /// Default sphere scale (of the van der Waals radius) of the style.
@@ -49,13 +54,13 @@ impl Style {
             Style::SpaceFilling => 1.0,
             // ~0.42 Å for carbon, 0.3 Å for hydrogen: balls clearly larger than sticks.
             Style::BallAndStick => 0.25,
-            Style::Licorice => 0.0,
+            Style::Licorice | Style::Cartoon => 0.0,
         }
     }
     /// Default bond radius in Å.
     pub fn default_bond_radius(self) -> f32 {
         match self {
-            Style::SpaceFilling => 0.0,
+            Style::SpaceFilling | Style::Cartoon => 0.0,
             Style::BallAndStick => 0.15,
             Style::Licorice => 0.25,
         }
@@ -76,6 +81,10 @@ pub enum ColorBy {
     BFactor,
     /// One colour (linear RGB).
     Uniform([f32; 3]),
+    /// Helix, strand, coil (the file's records, else computed; see [`super::secondary`]).
+    SecondaryStructure,
+    /// Each chain's residues from blue (N end) to red (C end).
+    Rainbow,
 }
 
 impl ColorBy {
@@ -86,6 +95,8 @@ impl ColorBy {
             "chain" => Some(ColorBy::Chain),
             "residue" | "residue-type" | "restype" => Some(ColorBy::ResidueType),
             "b-factor" | "bfactor" | "beta" | "b" => Some(ColorBy::BFactor),
+            "secondary-structure" | "secondary" | "structure" | "ss" => Some(ColorBy::SecondaryStructure),
+            "rainbow" | "n-to-c" => Some(ColorBy::Rainbow),
             _ => {
                 let parts: Vec<f32> = l.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().ok()?;
                 (parts.len() == 3 && parts.iter().all(|x| x.is_finite())).then(|| ColorBy::Uniform([parts[0], parts[1], parts[2]]))
@@ -98,6 +109,8 @@ impl ColorBy {
             ColorBy::Chain => "chain".into(),
             ColorBy::ResidueType => "residue".into(),
             ColorBy::BFactor => "b-factor".into(),
+            ColorBy::SecondaryStructure => "secondary-structure".into(),
+            ColorBy::Rainbow => "rainbow".into(),
             ColorBy::Uniform(c) => format!("{},{},{}", c[0], c[1], c[2]),
         }
     }
@@ -252,10 +265,10 @@ const AMINO: [&str; 28] = [
 const NUCLEIC: [&str; 13] = ["A", "C", "G", "U", "T", "I", "DA", "DC", "DG", "DT", "DU", "DI", "N"];
 const WATER: [&str; 6] = ["HOH", "WAT", "H2O", "DOD", "SOL", "TIP3"];
 
-fn is_amino(res: &str) -> bool {
+pub(crate) fn is_amino(res: &str) -> bool {
     AMINO.contains(&res)
 }
-fn is_nucleic(res: &str) -> bool {
+pub(crate) fn is_nucleic(res: &str) -> bool {
     NUCLEIC.contains(&res)
 }
 fn is_water(res: &str) -> bool {
@@ -459,6 +472,8 @@ pub fn atom_colors(m: &Molecule, scheme: &ColorBy) -> Vec<[f32; 3]> {
             m.atoms.par_iter().map(|a| blue_white_red((a.b_factor - lo) / span)).collect()
         }
         ColorBy::Uniform(c) => vec![*c; m.atoms.len()],
+        ColorBy::SecondaryStructure => super::secondary::atom_colors(m),
+        ColorBy::Rainbow => super::cartoon::rainbow_atom_colors(m),
     }
 }
 
@@ -474,6 +489,8 @@ pub fn geometry_bounds(m: &Molecule, reps: &[Representation]) -> Option<(Vec3, V
             let r = match rep.style {
                 Style::SpaceFilling | Style::BallAndStick => (a.element.vdw_radius() * rep.atom_scale).max(rep.bond_radius),
                 Style::Licorice => rep.bond_radius,
+                // The widest cartoon part (an arrow head) is 1.7 Å from the curve.
+                Style::Cartoon => 2.0,
             };
             pad = pad.max(r);
             lo = lo.min(a.position);
@@ -494,6 +511,7 @@ pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry
         let sphere_radius = |a: &Atom| match rep.style {
             Style::SpaceFilling | Style::BallAndStick => a.element.vdw_radius() * rep.atom_scale,
             Style::Licorice => rep.bond_radius,
+            Style::Cartoon => 0.0,
         };
         let has_spheres = !(rep.style == Style::BallAndStick && rep.atom_scale == 0.0);
         if has_spheres {

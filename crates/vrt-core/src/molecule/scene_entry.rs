@@ -97,14 +97,16 @@ pub struct RepresentationSpec {
 impl RepresentationSpec {
     pub fn to_representation(&self) -> Result<Representation, String> {
         let style = match &self.style {
-            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice)"))?,
+            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice, cartoon)"))?,
             None => Style::BallAndStick,
         };
         let mut r = Representation::new(style);
         match &self.color {
             Some(ColorSpec::Rgb(c)) => r.color = ColorBy::Uniform(*c),
             Some(ColorSpec::Name(n)) => {
-                r.color = ColorBy::parse(n).ok_or_else(|| format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, or [r, g, b])"))?
+                r.color = ColorBy::parse(n).ok_or_else(|| {
+                    format!("unknown colour scheme {n:?} (known: element, chain, residue, b-factor, secondary-structure, rainbow, or [r, g, b])")
+                })?
             }
             None => {}
         }

@@ -1,0 +1,66 @@
+//! Cartoon representations of a scene's molecules turned into the scene's meshes.
+//!
+//! The ray tracer draws spheres and cylinders in its molecule group and triangles in its mesh
+//! group; a cartoon is triangles, so [`add_cartoon_meshes`] builds, for every visible molecule
+//! instance and every cartoon representation of it, one mesh per assembly part and one mesh
+//! instance per assembly copy, and appends them to the scene. Call it once, after the scene is
+//! complete and before it is uploaded (`vrt render` does); the molecule instances keep their
+//! cartoon representations (which add no spheres), so a saved scene file keeps `style =
+//! "cartoon"` and not the meshes.
+
+use std::time::{Duration, Instant};
+
+use super::{build_cartoon_with, CartoonParams};
+use crate::molecule::{backbone, secondary, Style};
+use crate::{MeshInstance, Scene};
+
+/// What [`add_cartoon_meshes`] added.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CartoonStats {
+    pub meshes: usize,
+    pub mesh_instances: usize,
+    pub triangles: usize,
+    /// Wall time of the residue listing, secondary structure and mesh building.
+    pub build_time: Duration,
+}
+
+/// Whether any molecule instance of the scene has a cartoon representation.
+pub fn has_cartoons(scene: &Scene) -> bool {
+    scene.molecule_instances.iter().any(|mi| mi.representations.iter().any(|r| r.style == Style::Cartoon))
+}
+
+/// Appends the meshes of every cartoon representation (see the module documentation). An
+/// instance whose assembly is unknown is an error naming the molecule.
+pub fn add_cartoon_meshes(scene: &mut Scene, params: &CartoonParams) -> Result<CartoonStats, String> {
+    let t0 = Instant::now();
+    let mut stats = CartoonStats::default();
+    let mut new_meshes = Vec::new();
+    let mut new_instances = Vec::new();
+    for mi in scene.molecule_instances.iter().filter(|mi| mi.visible) {
+        let reps: Vec<_> = mi.representations.iter().filter(|r| r.style == Style::Cartoon).collect();
+        if reps.is_empty() {
+            continue;
+        }
+        let m = &scene.molecules[mi.molecule];
+        let parts = m.assembly_parts(mi.assembly.as_deref())?;
+        let res = backbone::residues(m);
+        let ss = secondary::assign(m, &res, params.secondary);
+        for rep in reps {
+            for (chains, ops) in &parts {
+                let Some(mesh) = build_cartoon_with(m, &res, &ss, rep, chains, params) else { continue };
+                stats.triangles += mesh.indices.len() * ops.len();
+                let k = scene.meshes.len() + new_meshes.len();
+                new_meshes.push(mesh);
+                for op in ops {
+                    new_instances.push(MeshInstance { mesh: k, transform: mi.transform * *op, material_override: None, visible: true });
+                }
+            }
+        }
+    }
+    stats.meshes = new_meshes.len();
+    stats.mesh_instances = new_instances.len();
+    scene.meshes.extend(new_meshes);
+    scene.mesh_instances.extend(new_instances);
+    stats.build_time = t0.elapsed();
+    Ok(stats)
+}
