@@ -133,10 +133,11 @@ impl EffectArgs {
 /// How molecule files given on the command line are shown.
 #[derive(Args, Debug, Clone, Default)]
 pub struct MoleculeArgs {
-    /// Molecule style: space-filling, ball-and-stick (default) or licorice.
+    /// Molecule style: space-filling, ball-and-stick, licorice or cartoon. Without style,
+    /// colour and selection flags, the first picture: cartoon by chain, ligands ball-and-stick.
     #[arg(long, value_name = "STYLE")]
     pub style: Option<String>,
-    /// Molecule colours: element (default), chain, residue, b-factor, or r,g,b.
+    /// Molecule colours: element (default), chain, residue, b-factor, secondary-structure, rainbow, or r,g,b.
     #[arg(long, value_name = "SCHEME")]
     pub color_by: Option<String>,
     /// Which atoms to draw, e.g. "not water" (default), "protein", "chain A and not hydrogen".
@@ -464,7 +465,20 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             if let Some(a) = &mol.assembly {
                 m.assembly_operators(Some(a)).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
             }
-            let i = scene.add_molecule(m, glam::Mat4::IDENTITY, vec![mol.representation()?]);
+            // Without style flags, the first picture (vrt_core::first_picture_molecule).
+            let reps = if mol.style.is_none() && mol.color_by.is_none() && mol.selection.is_none() {
+                let auto = vrt_core::first_picture_molecule::auto_molecule_representation(&m, mol.assembly.as_deref());
+                eprintln!("{}: {}", f.display(), auto.reason);
+                vrt_core::first_picture_molecule::apply_molecule_settings(&mut scene.settings);
+                let mut reps = auto.representations;
+                if let Some(o) = mol.molecule_opacity {
+                    reps.iter_mut().for_each(|r| r.material.opacity = o);
+                }
+                reps
+            } else {
+                vec![mol.representation()?]
+            };
+            let i = scene.add_molecule(m, glam::Mat4::IDENTITY, reps);
             scene.molecule_instances[i].assembly = mol.assembly.clone();
         } else if vrt_core::io::is_mesh_path(f) {
             let m = vrt_core::io::load_mesh(f)?;
@@ -529,6 +543,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.shadow_mode = a.volumes.shadow_mode()?;
     renderer.storage = a.storage.options()?;
+    let derived = vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
+    if !derived.is_empty() {
+        let c = &derived.cartoon;
+        eprintln!("cartoons built in {:.1} ms: {} meshes, {} triangles", c.build_time.as_secs_f64() * 1e3, c.meshes, c.triangles);
+    }
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;
     eprintln!(

@@ -9,6 +9,7 @@ pub mod default_scene;
 pub mod display;
 pub mod error;
 pub mod first_picture;
+pub mod first_picture_molecule;
 pub mod gpu_layout;
 pub mod info;
 pub mod io;

@@ -8,6 +8,7 @@
 pub mod backbone;
 pub mod bonds;
 pub mod cartoon;
+pub mod derived;
 pub mod describe;
 pub mod elements;
 pub mod mmcif;
