@@ -294,3 +294,50 @@ fn record_counts_and_bad_records() {
     let m = load_molecule(&data("1U19.cif")).unwrap();
     assert!(m.secondary.iter().any(|r| r.kind == SecondaryKind::Helix) && m.secondary.iter().any(|r| r.kind == SecondaryKind::Strand));
 }
+
+/// Cartoon build time of a 60k-atom structure: five copies of 4UPY (12,072 atoms each, RNA and
+/// protein) side by side as 15 chains. Prints the time (the bound here is loose: the test
+/// machine's cores are shared); the figure is reported with the machine it ran on.
+#[test]
+fn cartoon_build_time_of_60k_atoms() {
+    let one = load_molecule(&data("4UPY.pdb")).unwrap();
+    let mut atoms = Vec::new();
+    let mut ranges = Vec::new();
+    for k in 0..5 {
+        let shift = Vec3::new(120.0 * k as f32, 0.0, 0.0);
+        atoms.extend(one.atoms.iter().cloned().map(|mut a| {
+            a.position += shift;
+            a.chain = format!("{}{k}", a.chain);
+            a
+        }));
+        ranges.extend(one.secondary.iter().cloned().map(|mut r| {
+            r.chain = format!("{}{k}", r.chain);
+            r
+        }));
+    }
+    let mut m = Molecule::from_atoms("5x4UPY", atoms, Vec::new());
+    m.secondary = ranges;
+    assert!(m.atoms.len() >= 60_000);
+    let mut scene = vrt_core::Scene::default();
+    scene.add_molecule(m, glam::Mat4::IDENTITY, vec![Representation::new(Style::Cartoon)]);
+    let mut best = f64::INFINITY;
+    let mut tris = 0;
+    for _ in 0..5 {
+        let mut s = scene.clone();
+        let stats = vrt_core::molecule::cartoon::scene::add_cartoon_meshes(&mut s, &CartoonParams::default()).unwrap();
+        best = best.min(stats.build_time.as_secs_f64() * 1e3);
+        tris = stats.triangles;
+    }
+    let m = &scene.molecules[0];
+    let res = backbone::residues(m);
+    let t = std::time::Instant::now();
+    let computed = secondary::assign(m, &res, SecondarySource::Computed);
+    let dssp_ms = t.elapsed().as_secs_f64() * 1e3;
+    eprintln!(
+        "{} atoms, {} residues: cartoon from the file records built in {best:.1} ms (best of 5), {tris} triangles; H-bond rule {dssp_ms:.1} ms ({} helix residues)",
+        m.atoms.len(),
+        res.len(),
+        computed.iter().filter(|&&k| k == SecondaryKind::Helix).count()
+    );
+    assert!(best < 1000.0, "cartoon of 60k atoms took {best} ms");
+}
