@@ -546,7 +546,15 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let derived = vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
     if !derived.is_empty() {
         let c = &derived.cartoon;
-        eprintln!("cartoons built in {:.1} ms: {} meshes, {} triangles", c.build_time.as_secs_f64() * 1e3, c.meshes, c.triangles);
+        eprintln!(
+            "molecule geometry: cartoons {} meshes, {} triangles in {:.1} ms; surfaces {} volumes, {} voxels in {:.1} ms (CPU)",
+            c.meshes,
+            c.triangles,
+            c.build_time.as_secs_f64() * 1e3,
+            derived.surfaces,
+            derived.surface_voxels,
+            derived.surface_time.as_secs_f64() * 1e3
+        );
     }
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;

@@ -28,6 +28,9 @@ pub enum Style {
     /// Ribbons, arrows and tubes through the backbone (see [`super::cartoon`]): triangles added
     /// to the scene's meshes by `cartoon::scene::add_cartoon_meshes`; no spheres or cylinders.
     Cartoon,
+    /// A Gaussian molecular surface (see [`super::surface`]): an isosurface of a density grid
+    /// added to the scene's volumes by `derived::add_derived_geometry`; no spheres or cylinders.
+    Surface,
 }
 
 impl Style {
@@ -37,6 +40,7 @@ impl Style {
             "ball-and-stick" | "ballandstick" | "balls" | "bs" => Some(Style::BallAndStick),
             "licorice" | "sticks" | "stick" => Some(Style::Licorice),
             "cartoon" | "ribbon" | "ribbons" => Some(Style::Cartoon),
+            "surface" | "gaussian-surface" | "quicksurf" => Some(Style::Surface),
             _ => None,
         }
     }
@@ -46,6 +50,7 @@ impl Style {
             Style::BallAndStick => "ball-and-stick",
             Style::Licorice => "licorice",
             Style::Cartoon => "cartoon",
+            Style::Surface => "surface",
         }
     }
     /// Default sphere scale (of the van der Waals radius) of the style.
@@ -54,13 +59,13 @@ impl Style {
             Style::SpaceFilling => 1.0,
             // ~0.42 Å for carbon, 0.3 Å for hydrogen: balls clearly larger than sticks.
             Style::BallAndStick => 0.25,
-            Style::Licorice | Style::Cartoon => 0.0,
+            Style::Licorice | Style::Cartoon | Style::Surface => 0.0,
         }
     }
     /// Default bond radius in Å.
     pub fn default_bond_radius(self) -> f32 {
         match self {
-            Style::SpaceFilling | Style::Cartoon => 0.0,
+            Style::SpaceFilling | Style::Cartoon | Style::Surface => 0.0,
             Style::BallAndStick => 0.15,
             Style::Licorice => 0.25,
         }
@@ -309,6 +314,8 @@ pub struct Representation {
     pub atom_scale: f32,
     /// Bond cylinder radius in Å (ball-and-stick, licorice; also the licorice sphere radius).
     pub bond_radius: f32,
+    /// Grid spacing, Gaussian width and level of the surface style.
+    pub surface: super::surface::SurfaceParams,
 }
 
 impl Representation {
@@ -321,12 +328,16 @@ impl Representation {
             material: Material { diffuse: [1.0; 3], specular: [0.25; 3], shininess: 48.0, opacity: 1.0 },
             atom_scale: style.default_atom_scale(),
             bond_radius: style.default_bond_radius(),
+            surface: super::surface::SurfaceParams::default(),
         }
     }
 
     pub fn validate(&self) -> Result<(), RepresentationError> {
         let style = self.style.name();
         self.material.validate().map_err(|source| RepresentationError::Material { style, source })?;
+        if self.style == Style::Surface {
+            self.surface.validate().map_err(|reason| RepresentationError::Surface { style, reason })?;
+        }
         let (s, b) = (self.atom_scale, self.bond_radius);
         if !s.is_finite() || !b.is_finite() || s < 0.0 || b < 0.0 {
             return Err(RepresentationError::BadRadii { style, atom_scale: s, bond_radius: b });
@@ -351,6 +362,8 @@ pub enum RepresentationError {
     ZeroAtomScale { style: &'static str },
     #[error("representation {style}: bond_radius must be > 0")]
     ZeroBondRadius { style: &'static str },
+    #[error("representation {style}: {reason}")]
+    Surface { style: &'static str, reason: String },
 }
 
 impl Default for Representation {
@@ -491,6 +504,7 @@ pub fn geometry_bounds(m: &Molecule, reps: &[Representation]) -> Option<(Vec3, V
                 Style::Licorice => rep.bond_radius,
                 // The widest cartoon part (an arrow head) is 1.7 Å from the curve.
                 Style::Cartoon => 2.0,
+                Style::Surface => rep.surface.sphere_radius(rep.surface.radius_scale * a.element.vdw_radius()) + rep.surface.spacing,
             };
             pad = pad.max(r);
             lo = lo.min(a.position);
@@ -511,7 +525,7 @@ pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry
         let sphere_radius = |a: &Atom| match rep.style {
             Style::SpaceFilling | Style::BallAndStick => a.element.vdw_radius() * rep.atom_scale,
             Style::Licorice => rep.bond_radius,
-            Style::Cartoon => 0.0,
+            Style::Cartoon | Style::Surface => 0.0,
         };
         let has_spheres = !(rep.style == Style::BallAndStick && rep.atom_scale == 0.0);
         if has_spheres {

@@ -8,14 +8,17 @@
 //! # transform = { translate = [0, 0, 0] }   # default: none, so a map and its model line up
 //! # visible = false
 //! [[molecules.representations]]    # absent: ball-and-stick, coloured by element, without waters
-//! style = "licorice"               # "space-filling" | "ball-and-stick" | "licorice"
-//! color = "element"                # "chain" | "residue" | "b-factor" | [r, g, b]
+//! style = "licorice"               # "space-filling" | "ball-and-stick" | "licorice" | "cartoon" | "surface"
+//! color = "element"                # "chain" | "residue" | "b-factor" | "secondary-structure" | "rainbow" | [r, g, b]
 //! selection = "not water"          # see vrt_core::molecule::Selection
 //! # opacity = 1.0
 //! # atom_scale = 0.25              # sphere radius / van der Waals radius (space-filling, ball-and-stick)
 //! # bond_radius = 0.15             # Å (ball-and-stick, licorice)
 //! # specular = [0.25, 0.25, 0.25]
 //! # shininess = 48
+//! # surface_spacing = 0.5          # surface: grid spacing in Å
+//! # surface_radius_scale = 0.7     # surface: Gaussian width / van der Waals radius
+//! # surface_level = 0.5            # surface: isosurface level of the summed Gaussians
 //! ```
 //! Several copies: `instances = [{ transform = {...}, assembly = "1", visible = true,
 //! representations = [...] }, ...]` instead of the inline `transform`/`assembly`/`visible` (inline
@@ -92,12 +95,19 @@ pub struct RepresentationSpec {
     pub specular: Option<[f32; 3]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shininess: Option<f32>,
+    /// Surface style: grid spacing (Å), Gaussian width (x van der Waals radius), level.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface_spacing: Option<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface_radius_scale: Option<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface_level: Option<f32>,
 }
 
 impl RepresentationSpec {
     pub fn to_representation(&self) -> Result<Representation, String> {
         let style = match &self.style {
-            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice, cartoon)"))?,
+            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {s:?} (known: space-filling, ball-and-stick, licorice, cartoon, surface)"))?,
             None => Style::BallAndStick,
         };
         let mut r = Representation::new(style);
@@ -129,6 +139,15 @@ impl RepresentationSpec {
         if let Some(b) = self.bond_radius {
             r.bond_radius = b;
         }
+        if let Some(v) = self.surface_spacing {
+            r.surface.spacing = v;
+        }
+        if let Some(v) = self.surface_radius_scale {
+            r.surface.radius_scale = v;
+        }
+        if let Some(v) = self.surface_level {
+            r.surface.level = v;
+        }
         r.validate().map_err(|e| e.to_string())?;
         Ok(r)
     }
@@ -146,6 +165,9 @@ impl RepresentationSpec {
             bond_radius: Some(r.bond_radius),
             specular: Some(r.material.specular),
             shininess: Some(r.material.shininess),
+            surface_spacing: (r.style == Style::Surface).then_some(r.surface.spacing),
+            surface_radius_scale: (r.style == Style::Surface).then_some(r.surface.radius_scale),
+            surface_level: (r.style == Style::Surface).then_some(r.surface.level),
         }
     }
 }

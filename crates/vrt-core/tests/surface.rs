@@ -1,0 +1,114 @@
+//! Gaussian molecular surfaces against their closed forms: one atom gives a sphere of radius
+//! sigma sqrt(2 ln(1/level)); two equal atoms 2a apart meet in a neck of radius
+//! sqrt(2 sigma^2 ln(2/level) - a^2). The surface is the level crossing of the grid's trilinear
+//! interpolation (what the renderer's exact isosurface intersects), found by bisection.
+
+use glam::Vec3;
+use vrt_core::molecule::surface::{gaussian_density, SurfaceParams};
+use vrt_core::molecule::{Atom, Element, Molecule, Selection};
+use vrt_core::Volume;
+
+/// Trilinear interpolation of the voxel centres at world point p (0 outside).
+fn trilinear(v: &Volume, p: Vec3) -> f32 {
+    let u = (p - v.origin) / Vec3::new(v.axes.x_axis.x, v.axes.y_axis.y, v.axes.z_axis.z);
+    let f = u.floor();
+    let t = u - f;
+    let mut s = 0.0;
+    for k in 0..8u32 {
+        let o = Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, ((k >> 2) & 1) as f32);
+        let i = f + o;
+        if i.min_element() < 0.0 || i.x >= v.dims[0] as f32 || i.y >= v.dims[1] as f32 || i.z >= v.dims[2] as f32 {
+            continue;
+        }
+        let w = (if k & 1 == 1 { t.x } else { 1.0 - t.x }) * (if k & 2 == 2 { t.y } else { 1.0 - t.y }) * (if k & 4 == 4 { t.z } else { 1.0 - t.z });
+        s += w * v.value(i.x as u32, i.y as u32, i.z as u32);
+    }
+    s
+}
+
+/// Distance from `from` along `dir` at which the field falls through `level` (bisection).
+fn crossing(v: &Volume, from: Vec3, dir: Vec3, level: f32, max: f32) -> f32 {
+    let (mut a, mut b) = (0.0f32, max);
+    assert!(trilinear(v, from) > level && trilinear(v, from + dir * max) < level);
+    for _ in 0..40 {
+        let m = 0.5 * (a + b);
+        if trilinear(v, from + dir * m) > level {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+fn carbon(p: Vec3) -> Atom {
+    Atom::new(p, Element::C)
+}
+
+fn directions() -> Vec<Vec3> {
+    let mut d = Vec::new();
+    for i in -1..=1 {
+        for j in -1..=1 {
+            for k in -1..=1 {
+                if (i, j, k) != (0, 0, 0) {
+                    d.push(Vec3::new(i as f32, j as f32, k as f32).normalize());
+                }
+            }
+        }
+    }
+    d.push(Vec3::new(0.3, 0.5, 0.81).normalize());
+    d
+}
+
+#[test]
+fn one_atom_is_a_sphere_of_the_predicted_radius() {
+    let c = Vec3::new(0.31, -0.17, 0.09);
+    let m = Molecule::from_atoms("one", vec![carbon(c)], vec![]);
+    for (spacing, tol) in [(0.25f32, 0.01f32), (0.5, 0.03)] {
+        let p = SurfaceParams { spacing, ..Default::default() };
+        let v = gaussian_density(&m, &Selection::default(), |_| true, &p).unwrap().unwrap();
+        let sigma = p.radius_scale * Element::C.vdw_radius();
+        let want = sigma * (2.0 * (1.0 / p.level).ln()).sqrt();
+        assert!((want - p.sphere_radius(sigma)).abs() < 1e-6);
+        let mut worst = 0.0f32;
+        for d in directions() {
+            let r = crossing(&v, c, d, p.level, 3.0 * want);
+            worst = worst.max((r - want).abs() / want);
+        }
+        eprintln!("one atom at {spacing} Å spacing: radius {want:.4} Å, worst relative error {worst:.5}");
+        assert!(worst < tol, "spacing {spacing}: crossing off by {:.2}% of {want}", 100.0 * worst);
+    }
+}
+
+#[test]
+fn two_atoms_meet_in_the_closed_form_neck() {
+    let (centre, a) = (Vec3::new(0.13, 0.4, -0.22), 1.1f32);
+    let m = Molecule::from_atoms("two", vec![carbon(centre - Vec3::X * a), carbon(centre + Vec3::X * a)], vec![]);
+    let p = SurfaceParams { spacing: 0.25, ..Default::default() };
+    let v = gaussian_density(&m, &Selection::default(), |_| true, &p).unwrap().unwrap();
+    let sigma = p.radius_scale * Element::C.vdw_radius();
+    let want = (2.0 * sigma * sigma * (2.0 / p.level).ln() - a * a).sqrt();
+    for k in 0..12 {
+        let t = std::f32::consts::TAU * k as f32 / 12.0;
+        let d = Vec3::new(0.0, t.cos(), t.sin());
+        let r = crossing(&v, centre, d, p.level, 3.0 * want);
+        assert!((r - want).abs() < 0.01 * want, "neck radius {r} along {d}, closed form {want}");
+    }
+    // The grid's border is below the level: the surface is closed inside the box.
+    let [nx, ny, nz] = v.dims;
+    let border = (0..ny).flat_map(|y| (0..nz).map(move |z| (y, z))).map(|(y, z)| v.value(0, y, z).max(v.value(nx - 1, y, z))).fold(0.0f32, f32::max);
+    assert!(border < 1e-3, "border density {border}");
+}
+
+#[test]
+fn bad_settings_and_empty_selections() {
+    let m = Molecule::from_atoms("one", vec![carbon(Vec3::ZERO)], vec![]);
+    let bad = SurfaceParams { spacing: 0.0, ..Default::default() };
+    assert!(gaussian_density(&m, &Selection::default(), |_| true, &bad).unwrap_err().contains("spacing"));
+    let water = Selection::parse("water").unwrap();
+    assert!(gaussian_density(&m, &water, |_| true, &SurfaceParams::default()).unwrap().is_none());
+    // A grid too large for the spacing is refused with a message, not allocated.
+    let far = Molecule::from_atoms("far", vec![carbon(Vec3::ZERO), carbon(Vec3::splat(2000.0))], vec![]);
+    let e = gaussian_density(&far, &Selection::default(), |_| true, &SurfaceParams { spacing: 0.5, ..Default::default() }).unwrap_err();
+    assert!(e.contains("coarser spacing"), "{e}");
+}
