@@ -171,8 +171,8 @@ fn hairpin() -> Molecule {
     let mut bb: Vec<[Vec3; 4]> = Vec::new();
     let strand = |k: usize, y: f32, dir: f32, x0: f32| {
         let x = x0 + dir * 3.4 * k as f32;
-        let z = if k % 2 == 0 { 0.4 } else { -0.4 };
-        let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let z = if k.is_multiple_of(2) { 0.4 } else { -0.4 };
+        let side = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
         let ca = Vec3::new(x, y, z);
         [ca - Vec3::new(dir * 1.2, 0.3 * side, 0.0), ca, ca + Vec3::new(dir * 1.2, 0.3 * side, 0.0), ca + Vec3::new(dir * 1.5, 1.5 * side, 0.0)]
     };

@@ -133,16 +133,24 @@ enum Term {
     Hetero,
     Hydrogen,
     Backbone,
-    Chain(String),
+    /// Amino-acid atoms that are not backbone.
+    Sidechain,
+    /// Protein or nucleic acid.
+    Polymer,
+    /// Monatomic ions (by residue name: NA, K, CL, MG, CA, ZN, ...).
+    Ion,
+    /// Any of these chains.
+    Chain(Vec<String>),
     ResName(String),
     Element(Element),
-    /// Residue sequence numbers `lo..=hi`.
-    Resid(i32, i32),
+    /// Residue sequence numbers in any of the ranges `lo..=hi`.
+    Resid(Vec<(i32, i32)>),
 }
 
 /// Which atoms a representation draws: terms joined by `and`, each optionally negated with `not`,
 /// e.g. `"protein"`, `"ligand"`, `"not water"`, `"chain A and not hydrogen"`, `"resname RET"`,
-/// `"element S"`, `"resid 10-20"`, `"all"`. Terms: all, protein, nucleic, water, ligand (hetero
+/// `"element S"`, `"resid 10-20"`, `"chain A,B"`, `"all"`. Terms: all, protein, nucleic,
+/// polymer (protein or nucleic), ion (monatomic ion residues), sidechain, water, ligand (hetero
 /// atoms that are not water), hetero, hydrogen, backbone, chain X, resname X, element X,
 /// resid N | N-M.
 #[derive(Clone, Debug, PartialEq)]
@@ -209,26 +217,44 @@ impl Selection {
                 "hetero" | "hetatm" => single(Term::Hetero)?,
                 "hydrogen" | "hydrogens" => single(Term::Hydrogen)?,
                 "backbone" => single(Term::Backbone)?,
-                "chain" => Term::Chain(arg()?.to_string()),
+                "sidechain" | "sidechains" => single(Term::Sidechain)?,
+                "polymer" => single(Term::Polymer)?,
+                "ion" | "ions" => single(Term::Ion)?,
+                // `chain A`, `chain A,B`, `chain A B C`.
+                "chain" | "chains" => {
+                    let list: Vec<String> = words[1..].iter().flat_map(|w| w.split(',')).filter(|c| !c.is_empty()).map(str::to_string).collect();
+                    if list.is_empty() {
+                        return Err(err("\"chain\" takes one or more chain ids (chain A, chain A,B)".into()));
+                    }
+                    Term::Chain(list)
+                }
                 "resname" => Term::ResName(arg()?.to_ascii_uppercase()),
                 "element" => {
                     let a = arg()?;
                     Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {a:?}")))?)
                 }
-                "resid" => {
-                    let a = arg()?;
-                    let (lo, hi) = match a.split_once('-').filter(|(l, _)| !l.is_empty()) {
-                        Some((l, h)) => (l.parse::<i32>(), h.parse::<i32>()),
-                        None => (a.parse::<i32>(), a.parse::<i32>()),
-                    };
-                    match (lo, hi) {
-                        (Ok(l), Ok(h)) if l <= h => Term::Resid(l, h),
-                        _ => return Err(err(format!("resid wants N or N-M, got {a:?}"))),
+                // `resid 10`, `resid 10-20`, `resid 1-5,9,30-40`, `resid 1-5 9`.
+                "resid" | "resids" => {
+                    let mut ranges = Vec::new();
+                    for a in words[1..].iter().flat_map(|w| w.split(',')).filter(|a| !a.is_empty()) {
+                        // A '-' after the first character splits a range (the first may be a sign).
+                        let (lo, hi) = match a.char_indices().skip(1).find(|&(_, c)| c == '-').map(|(k, _)| k) {
+                            Some(k) => (a[..k].parse::<i32>(), a[k + 1..].parse::<i32>()),
+                            None => (a.parse::<i32>(), a.parse::<i32>()),
+                        };
+                        match (lo, hi) {
+                            (Ok(l), Ok(h)) if l <= h => ranges.push((l, h)),
+                            _ => return Err(err(format!("resid wants N or N-M (comma-separated), got {a:?}"))),
+                        }
                     }
+                    if ranges.is_empty() {
+                        return Err(err("resid wants N or N-M (comma-separated)".into()));
+                    }
+                    Term::Resid(ranges)
                 }
                 other => {
                     return Err(err(format!(
-                    "unknown term {other:?}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M"
+                    "unknown term {other:?}; known: all, protein, nucleic, polymer, water, ligand, ion, hetero, hydrogen, backbone, sidechain, chain X[,Y], resname X, element X, resid N-M[,K]"
                 )))
                 }
             };
@@ -268,6 +294,8 @@ const AMINO: [&str; 28] = [
     "MSE", "HID", "HIE", "HIP", "CYX", "ASX",
 ];
 const NUCLEIC: [&str; 13] = ["A", "C", "G", "U", "T", "I", "DA", "DC", "DG", "DT", "DU", "DI", "N"];
+const ION: [&str; 24] =
+    ["NA", "K", "CL", "MG", "CA", "ZN", "MN", "FE", "FE2", "CU", "CU1", "CO", "NI", "CD", "HG", "SR", "BA", "CS", "RB", "LI", "BR", "IOD", "F", "AL"];
 const WATER: [&str; 6] = ["HOH", "WAT", "H2O", "DOD", "SOL", "TIP3"];
 
 pub(crate) fn is_amino(res: &str) -> bool {
@@ -295,10 +323,13 @@ fn term_matches(t: &Term, a: &Atom) -> bool {
             (is_amino(res) && matches!(n, "N" | "CA" | "C" | "O" | "OXT"))
                 || (is_nucleic(res) && matches!(n, "P" | "OP1" | "OP2" | "O5'" | "C5'" | "C4'" | "C3'" | "O3'" | "O1P" | "O2P"))
         }
-        Term::Chain(c) => a.chain == *c,
+        Term::Sidechain => is_amino(res) && !matches!(a.name.as_str(), "N" | "CA" | "C" | "O" | "OXT" | "H" | "HA" | "H1" | "H2" | "H3"),
+        Term::Polymer => is_amino(res) || is_nucleic(res),
+        Term::Ion => ION.contains(&res),
+        Term::Chain(c) => c.contains(&a.chain),
         Term::ResName(r) => res.eq_ignore_ascii_case(r),
         Term::Element(e) => a.element == *e,
-        Term::Resid(lo, hi) => (*lo..=*hi).contains(&a.residue_seq),
+        Term::Resid(r) => r.iter().any(|(lo, hi)| (*lo..=*hi).contains(&a.residue_seq)),
     }
 }
 

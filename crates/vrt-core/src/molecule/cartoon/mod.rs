@@ -150,7 +150,7 @@ pub fn build_cartoon_with(
     let keep = |r: &Residue| {
         r.trace_atom().is_some_and(|a| {
             let atom = &m.atoms[a as usize];
-            rep.selection.matches(atom) && (chains.is_empty() || chains.iter().any(|c| *c == atom.chain))
+            rep.selection.matches(atom) && (chains.is_empty() || chains.contains(&atom.chain))
         })
     };
     // Segments split where a residue is not selected.
