@@ -116,9 +116,12 @@ fn rep_counts(m: &Molecule, rep: &Representation, chain_rank: &std::collections:
             continue;
         }
         selected[i] = true;
+        // Cartoons and surfaces are drawn as meshes and volumes derived before the build
+        // (`molecule::derived`), not as spheres: they count nothing here.
         let radius = match rep.style {
             Style::SpaceFilling | Style::BallAndStick => a.element.vdw_radius() * rep.atom_scale,
             Style::Licorice => rep.bond_radius,
+            Style::Cartoon | Style::Surface => 0.0,
         };
         if has_spheres && radius > 0.0 {
             out[chain_rank.get(a.chain.as_str()).copied().unwrap_or(0)].0 += 1;

@@ -5,13 +5,18 @@
 //! Coordinates are in Å in the file's frame, the same frame as a map fitted to the model, so a
 //! map and its model line up without a transform.
 
+pub mod backbone;
 pub mod bonds;
+pub mod cartoon;
+pub mod derived;
 pub mod describe;
 pub mod elements;
 pub mod mmcif;
 pub mod pdb;
 pub mod repr;
 pub mod scene_entry;
+pub mod secondary;
+pub mod surface;
 
 use std::path::Path;
 
@@ -168,6 +173,9 @@ pub struct Molecule {
     /// Assemblies the file names but that cannot be built, with the reason (a bad
     /// `oper_expression`, a singular operator, too many operators): refused when asked for.
     pub assembly_errors: Vec<(String, String)>,
+    /// Helices and strands the file records (PDB `HELIX`/`SHEET`, mmCIF `struct_conf`/
+    /// `struct_sheet_range`); empty when it has none (a cartoon then computes them).
+    pub secondary: Vec<secondary::SecondaryRange>,
 }
 
 impl Molecule {

@@ -330,6 +330,7 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
     warnings.extend(notes.warnings());
 
     let (assemblies, assembly_errors) = remark.finish();
+    let secondary = super::secondary::from_pdb_text(text)?;
     Ok(Molecule {
         name: name.to_string(),
         atoms,
@@ -340,6 +341,7 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         source: None,
         warnings,
         assembly_errors,
+        secondary,
     })
 }
 

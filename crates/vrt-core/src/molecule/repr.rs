@@ -25,6 +25,12 @@ pub enum Style {
     /// Bonds as cylinders of `bond_radius` with spheres of the same radius at every atom (so
     /// the joints are round and unbonded atoms still show).
     Licorice,
+    /// Ribbons, arrows and tubes through the backbone (see [`super::cartoon`]): triangles added
+    /// to the scene's meshes by `cartoon::scene::add_cartoon_meshes`; no spheres or cylinders.
+    Cartoon,
+    /// A Gaussian molecular surface (see [`super::surface`]): an isosurface of a density grid
+    /// added to the scene's volumes by `derived::add_derived_geometry`; no spheres or cylinders.
+    Surface,
 }
 
 impl Style {
@@ -33,6 +39,8 @@ impl Style {
             "space-filling" | "spacefilling" | "vdw" | "cpk" | "spheres" => Some(Style::SpaceFilling),
             "ball-and-stick" | "ballandstick" | "balls" | "bs" => Some(Style::BallAndStick),
             "licorice" | "sticks" | "stick" => Some(Style::Licorice),
+            "cartoon" | "ribbon" | "ribbons" => Some(Style::Cartoon),
+            "surface" | "gaussian-surface" | "quicksurf" => Some(Style::Surface),
             _ => None,
         }
     }
@@ -41,6 +49,8 @@ impl Style {
             Style::SpaceFilling => "space-filling",
             Style::BallAndStick => "ball-and-stick",
             Style::Licorice => "licorice",
+            Style::Cartoon => "cartoon",
+            Style::Surface => "surface",
         }
     }
     /// Default sphere scale (of the van der Waals radius) of the style.
@@ -49,13 +59,13 @@ impl Style {
             Style::SpaceFilling => 1.0,
             // ~0.42 Å for carbon, 0.3 Å for hydrogen: balls clearly larger than sticks.
             Style::BallAndStick => 0.25,
-            Style::Licorice => 0.0,
+            Style::Licorice | Style::Cartoon | Style::Surface => 0.0,
         }
     }
     /// Default bond radius in Å.
     pub fn default_bond_radius(self) -> f32 {
         match self {
-            Style::SpaceFilling => 0.0,
+            Style::SpaceFilling | Style::Cartoon | Style::Surface => 0.0,
             Style::BallAndStick => 0.15,
             Style::Licorice => 0.25,
         }
@@ -76,6 +86,10 @@ pub enum ColorBy {
     BFactor,
     /// One colour (linear RGB).
     Uniform([f32; 3]),
+    /// Helix, strand, coil (the file's records, else computed; see [`super::secondary`]).
+    SecondaryStructure,
+    /// Each chain's residues from blue (N end) to red (C end).
+    Rainbow,
 }
 
 impl ColorBy {
@@ -86,6 +100,8 @@ impl ColorBy {
             "chain" => Some(ColorBy::Chain),
             "residue" | "residue-type" | "restype" => Some(ColorBy::ResidueType),
             "b-factor" | "bfactor" | "beta" | "b" => Some(ColorBy::BFactor),
+            "secondary-structure" | "secondary" | "structure" | "ss" => Some(ColorBy::SecondaryStructure),
+            "rainbow" | "n-to-c" => Some(ColorBy::Rainbow),
             _ => {
                 let parts: Vec<f32> = l.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().ok()?;
                 (parts.len() == 3 && parts.iter().all(|x| x.is_finite())).then(|| ColorBy::Uniform([parts[0], parts[1], parts[2]]))
@@ -98,6 +114,8 @@ impl ColorBy {
             ColorBy::Chain => "chain".into(),
             ColorBy::ResidueType => "residue".into(),
             ColorBy::BFactor => "b-factor".into(),
+            ColorBy::SecondaryStructure => "secondary-structure".into(),
+            ColorBy::Rainbow => "rainbow".into(),
             ColorBy::Uniform(c) => format!("{},{},{}", c[0], c[1], c[2]),
         }
     }
@@ -115,16 +133,24 @@ enum Term {
     Hetero,
     Hydrogen,
     Backbone,
-    Chain(String),
+    /// Amino-acid atoms that are not backbone.
+    Sidechain,
+    /// Protein or nucleic acid.
+    Polymer,
+    /// Monatomic ions (by residue name: NA, K, CL, MG, CA, ZN, ...).
+    Ion,
+    /// Any of these chains.
+    Chain(Vec<String>),
     ResName(String),
     Element(Element),
-    /// Residue sequence numbers `lo..=hi`.
-    Resid(i32, i32),
+    /// Residue sequence numbers in any of the ranges `lo..=hi`.
+    Resid(Vec<(i32, i32)>),
 }
 
 /// Which atoms a representation draws: terms joined by `and`, each optionally negated with `not`,
 /// e.g. `"protein"`, `"ligand"`, `"not water"`, `"chain A and not hydrogen"`, `"resname RET"`,
-/// `"element S"`, `"resid 10-20"`, `"all"`. Terms: all, protein, nucleic, water, ligand (hetero
+/// `"element S"`, `"resid 10-20"`, `"chain A,B"`, `"all"`. Terms: all, protein, nucleic,
+/// polymer (protein or nucleic), ion (monatomic ion residues), sidechain, water, ligand (hetero
 /// atoms that are not water), hetero, hydrogen, backbone, chain X, resname X, element X,
 /// resid N | N-M.
 #[derive(Clone, Debug, PartialEq)]
@@ -191,26 +217,44 @@ impl Selection {
                 "hetero" | "hetatm" => single(Term::Hetero)?,
                 "hydrogen" | "hydrogens" => single(Term::Hydrogen)?,
                 "backbone" => single(Term::Backbone)?,
-                "chain" => Term::Chain(arg()?.to_string()),
+                "sidechain" | "sidechains" => single(Term::Sidechain)?,
+                "polymer" => single(Term::Polymer)?,
+                "ion" | "ions" => single(Term::Ion)?,
+                // `chain A`, `chain A,B`, `chain A B C`.
+                "chain" | "chains" => {
+                    let list: Vec<String> = words[1..].iter().flat_map(|w| w.split(',')).filter(|c| !c.is_empty()).map(str::to_string).collect();
+                    if list.is_empty() {
+                        return Err(err("\"chain\" takes one or more chain ids (chain A, chain A,B)".into()));
+                    }
+                    Term::Chain(list)
+                }
                 "resname" => Term::ResName(arg()?.to_ascii_uppercase()),
                 "element" => {
                     let a = arg()?;
                     Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {}", super::quote_term(a))))?)
                 }
-                "resid" => {
-                    let a = arg()?;
-                    let (lo, hi) = match a.split_once('-').filter(|(l, _)| !l.is_empty()) {
-                        Some((l, h)) => (l.parse::<i32>(), h.parse::<i32>()),
-                        None => (a.parse::<i32>(), a.parse::<i32>()),
-                    };
-                    match (lo, hi) {
-                        (Ok(l), Ok(h)) if l <= h => Term::Resid(l, h),
-                        _ => return Err(err(format!("resid wants N or N-M, got {}", super::quote_term(a)))),
+                // `resid 10`, `resid 10-20`, `resid 1-5,9,30-40`, `resid 1-5 9`.
+                "resid" | "resids" => {
+                    let mut ranges = Vec::new();
+                    for a in words[1..].iter().flat_map(|w| w.split(',')).filter(|a| !a.is_empty()) {
+                        // A '-' after the first character splits a range (the first may be a sign).
+                        let (lo, hi) = match a.char_indices().skip(1).find(|&(_, c)| c == '-').map(|(k, _)| k) {
+                            Some(k) => (a[..k].parse::<i32>(), a[k + 1..].parse::<i32>()),
+                            None => (a.parse::<i32>(), a.parse::<i32>()),
+                        };
+                        match (lo, hi) {
+                            (Ok(l), Ok(h)) if l <= h => ranges.push((l, h)),
+                            _ => return Err(err(format!("resid wants N or N-M (comma-separated), got {}", super::quote_term(a)))),
+                        }
                     }
+                    if ranges.is_empty() {
+                        return Err(err("resid wants N or N-M (comma-separated)".into()));
+                    }
+                    Term::Resid(ranges)
                 }
                 other => {
                     return Err(err(format!(
-                        "unknown term {}; known: all, protein, nucleic, water, ligand, hetero, hydrogen, backbone, chain X, resname X, element X, resid N-M",
+                        "unknown term {}; known: all, protein, nucleic, polymer, water, ligand, ion, hetero, hydrogen, backbone, sidechain, chain X[,Y], resname X, element X, resid N-M[,K]",
                         super::quote_term(other)
                     )))
                 }
@@ -251,12 +295,14 @@ const AMINO: [&str; 28] = [
     "MSE", "HID", "HIE", "HIP", "CYX", "ASX",
 ];
 const NUCLEIC: [&str; 13] = ["A", "C", "G", "U", "T", "I", "DA", "DC", "DG", "DT", "DU", "DI", "N"];
+const ION: [&str; 24] =
+    ["NA", "K", "CL", "MG", "CA", "ZN", "MN", "FE", "FE2", "CU", "CU1", "CO", "NI", "CD", "HG", "SR", "BA", "CS", "RB", "LI", "BR", "IOD", "F", "AL"];
 const WATER: [&str; 6] = ["HOH", "WAT", "H2O", "DOD", "SOL", "TIP3"];
 
-fn is_amino(res: &str) -> bool {
+pub(crate) fn is_amino(res: &str) -> bool {
     AMINO.contains(&res)
 }
-fn is_nucleic(res: &str) -> bool {
+pub(crate) fn is_nucleic(res: &str) -> bool {
     NUCLEIC.contains(&res)
 }
 fn is_water(res: &str) -> bool {
@@ -278,10 +324,13 @@ fn term_matches(t: &Term, a: &Atom) -> bool {
             (is_amino(res) && matches!(n, "N" | "CA" | "C" | "O" | "OXT"))
                 || (is_nucleic(res) && matches!(n, "P" | "OP1" | "OP2" | "O5'" | "C5'" | "C4'" | "C3'" | "O3'" | "O1P" | "O2P"))
         }
-        Term::Chain(c) => a.chain == *c,
+        Term::Sidechain => is_amino(res) && !matches!(a.name.as_str(), "N" | "CA" | "C" | "O" | "OXT" | "H" | "HA" | "H1" | "H2" | "H3"),
+        Term::Polymer => is_amino(res) || is_nucleic(res),
+        Term::Ion => ION.contains(&res),
+        Term::Chain(c) => c.contains(&a.chain),
         Term::ResName(r) => res.eq_ignore_ascii_case(r),
         Term::Element(e) => a.element == *e,
-        Term::Resid(lo, hi) => (*lo..=*hi).contains(&a.residue_seq),
+        Term::Resid(r) => r.iter().any(|(lo, hi)| (*lo..=*hi).contains(&a.residue_seq)),
     }
 }
 
@@ -297,6 +346,8 @@ pub struct Representation {
     pub atom_scale: f32,
     /// Bond cylinder radius in Å (ball-and-stick, licorice; also the licorice sphere radius).
     pub bond_radius: f32,
+    /// Grid spacing, Gaussian width and level of the surface style.
+    pub surface: super::surface::SurfaceParams,
 }
 
 impl Representation {
@@ -309,6 +360,7 @@ impl Representation {
             material: Material { diffuse: [1.0; 3], specular: [0.25; 3], shininess: 48.0, opacity: 1.0 },
             atom_scale: style.default_atom_scale(),
             bond_radius: style.default_bond_radius(),
+            surface: super::surface::SurfaceParams::default(),
         }
     }
 
@@ -319,6 +371,9 @@ impl Representation {
             if !c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {
                 return Err(RepresentationError::BadColor { style, color: *c });
             }
+        }
+        if self.style == Style::Surface {
+            self.surface.validate().map_err(|reason| RepresentationError::Surface { style, reason })?;
         }
         let (s, b) = (self.atom_scale, self.bond_radius);
         if !s.is_finite() || !b.is_finite() || s < 0.0 || b < 0.0 {
@@ -346,6 +401,8 @@ pub enum RepresentationError {
     ZeroAtomScale { style: &'static str },
     #[error("representation {style}: bond_radius must be > 0")]
     ZeroBondRadius { style: &'static str },
+    #[error("representation {style}: {reason}")]
+    Surface { style: &'static str, reason: String },
 }
 
 impl Default for Representation {
@@ -467,6 +524,8 @@ pub fn atom_colors(m: &Molecule, scheme: &ColorBy) -> Vec<[f32; 3]> {
             m.atoms.par_iter().map(|a| blue_white_red((a.b_factor - lo) / span)).collect()
         }
         ColorBy::Uniform(c) => vec![*c; m.atoms.len()],
+        ColorBy::SecondaryStructure => super::secondary::atom_colors(m),
+        ColorBy::Rainbow => super::cartoon::rainbow_atom_colors(m),
     }
 }
 
@@ -482,6 +541,9 @@ pub fn geometry_bounds(m: &Molecule, reps: &[Representation]) -> Option<(Vec3, V
             let r = match rep.style {
                 Style::SpaceFilling | Style::BallAndStick => (a.element.vdw_radius() * rep.atom_scale).max(rep.bond_radius),
                 Style::Licorice => rep.bond_radius,
+                // The widest cartoon part (an arrow head) is 1.7 Å from the curve.
+                Style::Cartoon => 2.0,
+                Style::Surface => rep.surface.sphere_radius(rep.surface.radius_scale * a.element.vdw_radius()) + rep.surface.spacing,
             };
             pad = pad.max(r);
             lo = lo.min(a.position);
@@ -502,6 +564,7 @@ pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry
         let sphere_radius = |a: &Atom| match rep.style {
             Style::SpaceFilling | Style::BallAndStick => a.element.vdw_radius() * rep.atom_scale,
             Style::Licorice => rep.bond_radius,
+            Style::Cartoon | Style::Surface => 0.0,
         };
         let has_spheres = !(rep.style == Style::BallAndStick && rep.atom_scale == 0.0);
         if has_spheres {

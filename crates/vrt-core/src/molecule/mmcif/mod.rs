@@ -266,6 +266,7 @@ pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mo
         }
     }
     let (assemblies, assembly_errors) = assembly::assemblies(&block, &chain_of);
+    let secondary = super::secondary::from_mmcif(&block)?;
     Ok(Molecule {
         name: name.to_string(),
         atoms,
@@ -276,5 +277,6 @@ pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mo
         source: None,
         warnings: notes.warnings(),
         assembly_errors,
+        secondary,
     })
 }
