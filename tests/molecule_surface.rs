@@ -65,3 +65,52 @@ fn surface_by_chain_shows_each_chain() {
     let f = img.iter().filter(|p| p[3] > 0.5).count() as f64 / img.len() as f64;
     assert!((0.05..=0.8).contains(&f), "{:.1}% covered", 100.0 * f);
 }
+
+/// A world-aligned f32 volume over [-3, 3]^3 Å (13^3 points, 0.5 Å apart) with values f(x, y, z).
+fn potential(f: impl Fn(Vec3) -> f32) -> vrt::Volume {
+    let n = 13u32;
+    let mut d = Vec::new();
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                d.push(f(Vec3::new(i as f32, j as f32, k as f32) * 0.5 - 3.0));
+            }
+        }
+    }
+    vrt::Volume::new("potential", [n; 3], vrt::VoxelData::F32(d), Vec3::splat(-3.0), glam::Mat3::from_diagonal(Vec3::splat(0.5)), "test")
+}
+
+#[test]
+fn surface_coloured_by_a_potential_map() {
+    let n = 64u32;
+    let r = shared_renderer();
+    for linear in [false, true] {
+        let mut s = analytic_scene(n);
+        // The colouring volume, not drawn itself (an instance is not needed: it is uploaded).
+        s.volumes.push(potential(|p| if linear { p.x } else { 0.3 }));
+        let mut rep = surface_rep(ColorBy::Uniform([1.0; 3]), 0.25);
+        rep.material.specular = [0.0; 3];
+        rep.surface.color_by = Some(vrt::ColorByVolume { volume: 0, map: vrt::ColorMap::Viridis, range: Some([-1.5, 1.5]) });
+        s.add_molecule(Molecule::from_atoms("one", vec![Atom::new(Vec3::ZERO, Element::C)], vec![]), glam::Mat4::IDENTITY, vec![rep]);
+        vrt::molecule::derived::add_derived_geometry(&mut s).unwrap();
+        let img = render_color(r, &s);
+        let basis = s.camera.basis(1.0);
+        let mut hits = 0;
+        for y in 0..n {
+            for x in 0..n {
+                let p = img[(y * n + x) as usize];
+                if p[3] < 0.999 {
+                    continue;
+                }
+                hits += 1;
+                let (o, _) = basis.ray(x as f32, y as f32, n, n);
+                let value = if linear { o.x } else { 0.3 };
+                let want = vrt::ColorMap::Viridis.eval((value + 1.5) / 3.0);
+                let d = (0..3).map(|c| (p[c] - want[c]).abs()).fold(0.0f32, f32::max);
+                // The pixel's world x is the surface point's x (orthographic view along -z).
+                assert!(d < 0.03, "linear {linear}: pixel {x},{y} {p:?} vs the map's {want:?} at {value}");
+            }
+        }
+        assert!(hits > 1000, "the surface covers {hits} pixels");
+    }
+}

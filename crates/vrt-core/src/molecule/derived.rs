@@ -39,7 +39,8 @@ pub fn add_derived_geometry(scene: &mut Scene) -> Result<DerivedStats, String> {
 /// atoms ([`super::surface::gaussian_density`]) as a volume shown by its isosurface at the
 /// representation's level (no DVR), in the representation's colour and material, one volume
 /// instance per assembly copy. Coloured by chain, each chain is its own surface in its palette
-/// colour; a uniform colour is used as given; other schemes give one light grey surface.
+/// colour; a uniform colour is used as given; other schemes give one light grey surface. With
+/// `surface.color_by`, the surface takes the colours of that volume of the scene instead.
 pub fn add_surface_volumes(scene: &mut Scene, stats: &mut DerivedStats) -> Result<(), String> {
     let t0 = Instant::now();
     let mut added = Vec::new();
@@ -68,7 +69,7 @@ pub fn add_surface_volumes(scene: &mut Scene, stats: &mut DerivedStats) -> Resul
                         shininess: rep.material.shininess,
                         ..Isosurface::new(rep.surface.level)
                     };
-                    let display = VolumeDisplay { isosurfaces: vec![iso], ..VolumeDisplay::isosurfaces(&[]) };
+                    let display = VolumeDisplay { isosurfaces: vec![iso], color_by: rep.surface.color_by, ..VolumeDisplay::isosurfaces(&[]) };
                     let tf = TransferFunction::grey(v.stats.min, v.stats.max.max(v.stats.min + 1e-6), 0.5);
                     let transforms: Vec<_> = ops.iter().map(|op| mi.transform * *op).collect();
                     added.push((v, tf, display, transforms));

@@ -19,6 +19,7 @@
 //! # surface_spacing = 0.5          # surface: grid spacing in Å
 //! # surface_radius_scale = 0.7     # surface: Gaussian width / van der Waals radius
 //! # surface_level = 0.5            # surface: isosurface level of the summed Gaussians
+//! # surface_color_by = { volume = 0, map = "rainbow", range = [-1, 1] }   # surface: colours of a [[volumes]] entry
 //! ```
 //! Several copies: `instances = [{ transform = {...}, assembly = "1", visible = true,
 //! representations = [...] }, ...]` instead of the inline `transform`/`assembly`/`visible` (inline
@@ -102,6 +103,9 @@ pub struct RepresentationSpec {
     pub surface_radius_scale: Option<f32>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub surface_level: Option<f32>,
+    /// Surface style: colour by a `[[volumes]]` entry (`{ volume = 0, map = "rainbow", range = [lo, hi] }`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface_color_by: Option<crate::ColorByVolume>,
 }
 
 impl RepresentationSpec {
@@ -148,6 +152,9 @@ impl RepresentationSpec {
         if let Some(v) = self.surface_level {
             r.surface.level = v;
         }
+        if let Some(c) = self.surface_color_by {
+            r.surface.color_by = Some(c);
+        }
         r.validate().map_err(|e| e.to_string())?;
         Ok(r)
     }
@@ -168,6 +175,7 @@ impl RepresentationSpec {
             surface_spacing: (r.style == Style::Surface).then_some(r.surface.spacing),
             surface_radius_scale: (r.style == Style::Surface).then_some(r.surface.radius_scale),
             surface_level: (r.style == Style::Surface).then_some(r.surface.level),
+            surface_color_by: r.surface.color_by,
         }
     }
 }

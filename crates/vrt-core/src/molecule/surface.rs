@@ -30,6 +30,10 @@ pub struct SurfaceParams {
     pub radius_scale: f32,
     /// Isosurface level of the density (0 < level < 1 for an isolated atom to show).
     pub level: f32,
+    /// Colour the surface by a volume of the scene (an electrostatic potential from a DX file,
+    /// a local-resolution map) sampled at each surface point, through a colour map and range:
+    /// the volumes' colour-by-volume ([`crate::ColorByVolume`]).
+    pub color_by: Option<crate::ColorByVolume>,
 }
 
 impl Default for SurfaceParams {
@@ -38,7 +42,7 @@ impl Default for SurfaceParams {
         // 1.5 Å apart merge into one smooth body. The grid's trilinear interpolation puts that
         // sphere's crossing within 0.63% of its radius at 0.25 Å spacing, 2.7% at 0.5 Å and 15%
         // at 1 Å (tests/surface.rs), so 0.5 Å.
-        SurfaceParams { spacing: 0.5, radius_scale: 0.7, level: 0.5 }
+        SurfaceParams { spacing: 0.5, radius_scale: 0.7, level: 0.5, color_by: None }
     }
 }
 
