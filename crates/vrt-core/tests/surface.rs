@@ -112,3 +112,19 @@ fn bad_settings_and_empty_selections() {
     let e = gaussian_density(&far, &Selection::default(), |_| true, &SurfaceParams { spacing: 0.5, ..Default::default() }).unwrap_err();
     assert!(e.contains("coarser spacing"), "{e}");
 }
+
+/// Surface compute time of a real 12k-atom model (4UPY) at the default 0.5 Å spacing and at
+/// 1 Å: printed for the report (the bound is loose; the test machine's cores are shared).
+#[test]
+fn surface_time_of_a_real_model() {
+    let m = vrt_core::molecule::load_molecule(&std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/4UPY.pdb")).unwrap();
+    let sel = Selection::parse("not water").unwrap();
+    for spacing in [0.5f32, 1.0] {
+        let p = SurfaceParams { spacing, ..Default::default() };
+        let t = std::time::Instant::now();
+        let v = gaussian_density(&m, &sel, |_| true, &p).unwrap().unwrap();
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        eprintln!("4UPY ({} atoms) surface at {spacing} Å: {:?} grid in {ms:.0} ms", m.atoms.len(), v.dims);
+        assert!(ms < 20_000.0);
+    }
+}
