@@ -66,7 +66,8 @@ pub fn scene_warnings(scene: &Scene) -> Vec<String> {
         if let Some((lo, hi)) = crate::molecule::geometry_bounds(m, &mi.representations) {
             let c = world_corners(Mat4::from_translation(lo) * Mat4::from_scale((hi - lo).max(Vec3::splat(1e-6))), mi.transform);
             let reach = c.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
-            if !(reach <= MAX_MOLECULE_REACH) {
+            let near = reach <= MAX_MOLECULE_REACH; // false for NaN as well
+            if !near {
                 out.push(format!(
                     "{what}: it lies {reach:.3e} Å from the world origin; 32-bit float coordinates cannot draw atoms there (at most {MAX_MOLECULE_REACH:.0e} Å), so it renders blank or blocky. Check its coordinates and transform"
                 ));

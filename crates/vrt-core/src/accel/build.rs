@@ -324,7 +324,8 @@ fn build_molecule_group(scene: &Scene, params: &AccelParams, acc: &mut SceneAcce
     let mut boxes = Vec::new();
     // Instances of one molecule with equal representations share a BLAS per assembly part
     // (10,000 copies of a molecule are one tree and 10,000 TLAS entries).
-    let mut shared: std::collections::HashMap<(usize, String, Vec<String>), (u32, Vec3, Vec3)> = std::collections::HashMap::new();
+    type BlasKey = (usize, String, Vec<String>);
+    let mut shared: std::collections::HashMap<BlasKey, (u32, Vec3, Vec3)> = std::collections::HashMap::new();
     for (i, mi) in scene.molecule_instances.iter().enumerate() {
         if !mi.visible {
             continue;

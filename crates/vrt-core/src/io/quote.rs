@@ -9,16 +9,14 @@ pub const MAX_QUOTED_CHARS: usize = 80;
 /// always one line.
 pub fn truncated(text: &str, max: usize) -> String {
     let mut out = String::with_capacity(text.len().min(max + 32));
-    let mut count = 0usize;
     let mut chars = text.chars();
-    for c in chars.by_ref() {
+    for (count, c) in chars.by_ref().enumerate() {
         if count == max {
             let rest = 1 + chars.count();
             out.push_str(&format!("…({rest} more characters)"));
             return out;
         }
         out.push(if c.is_control() { ' ' } else { c });
-        count += 1;
     }
     out
 }

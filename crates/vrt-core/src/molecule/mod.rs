@@ -376,7 +376,9 @@ pub(crate) fn operator_problem(m: &Mat4) -> Option<&'static str> {
     let l = glam::Mat3::from_mat4(*m);
     let scale = l.x_axis.length() * l.y_axis.length() * l.z_axis.length();
     let det = l.determinant();
-    (!(det.abs() > 1e-6 * scale) || scale == 0.0).then_some("is singular (its 3x3 matrix has determinant 0)")
+    // NaN-safe: a NaN determinant is singular too.
+    let regular = det.abs() > 1e-6 * scale && scale > 0.0;
+    (!regular).then_some("is singular (its 3x3 matrix has determinant 0)")
 }
 
 /// An identifier from the file, quoted and cut for a message.
