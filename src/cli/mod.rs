@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
 pub mod bench;
+pub mod filter_args;
 pub mod render;
 
 #[derive(Parser, Debug)]

@@ -428,6 +428,8 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub volumes: VolumeArgs,
     #[command(flatten)]
+    pub filters: super::filter_args::FilterArgs,
+    #[command(flatten)]
     pub storage: super::StorageArgs,
 }
 
@@ -522,6 +524,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         // Frame the region (a scene file's camera stays).
         scene.fit_camera();
     }
+    a.filters.apply(&mut scene)?;
     a.volumes.apply(&mut scene)?;
     let ctx = open_gpu(&a.gpu)?;
     let info = ctx.info();

@@ -38,6 +38,7 @@
 //! # origin = [0, 0, 0]          # replaces the header's placement: world position of voxel (0,0,0)
 //! # voxel_size = 3.54           # or [x, y, z]: voxel edge lengths (axis directions kept)
 //! # precision = "f32"           # GPU precision of u16/i16/f32 data: "auto" (f16), "u8" or "f32"
+//! # filters = ["gaussian:1.5", "invert"]  # applied in order after reading (`crate::filters`)
 //!
 //! [[clip_planes]]              # scene-wide, at most 8: every volume instance is clipped
 //! point = [0.0, 0.0, 0.0]
@@ -159,6 +160,9 @@ pub struct VolumeEntry {
     /// or "f32" ([`crate::precision::Precision`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precision: Option<String>,
+    /// Filters applied after reading, in order (`crate::filters::scene_key`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filters: Option<Vec<String>>,
 }
 
 /// One placed copy of a volume.
@@ -435,6 +439,9 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
         }
         if let Some(p) = &e.precision {
             vol.precision = crate::precision::Precision::parse(p).map_err(ctx)?;
+        }
+        if let Some(f) = &e.filters {
+            vol = crate::filters::scene_key::apply_entry(vol, f).map_err(ctx)?;
         }
         let make_tf = |spec: Option<&TransferSpec>| -> Result<TransferFunction, SceneError> {
             match (spec, &default_tf) {
@@ -730,6 +737,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         }
         (e.origin, e.voxel_size) = placement_entry(v);
         e.precision = (v.precision != crate::precision::Precision::Auto).then(|| v.precision.name().to_string());
+        e.filters = crate::filters::scene_key::entry(v);
         let insts: Vec<&VolumeInstance> = scene.volume_instances.iter().filter(|vi| vi.volume == i).collect();
         if insts.len() == 1 {
             e.transform = TransformSpec::from_mat4(&insts[0].transform);

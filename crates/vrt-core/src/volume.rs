@@ -196,6 +196,9 @@ pub struct Volume {
     /// GPU precision asked for this volume (scene-file `precision`); `Auto` follows the
     /// renderer's default (`vrt render --precision`).
     pub precision: crate::precision::Precision,
+    /// The filters that made this volume from the voxels of `source` (`crate::filters`), in
+    /// order; saved as the scene file's `filters` key.
+    pub filters: Vec<crate::filters::Filter>,
 }
 
 /// A grid placement that replaces the file header's: the world position of voxel (0, 0, 0)'s
@@ -223,6 +226,7 @@ impl Volume {
             source: None,
             placement_override: PlacementOverride::default(),
             precision: Default::default(),
+            filters: Vec::new(),
         }
     }
 
