@@ -4,11 +4,17 @@
 use std::time::Instant;
 
 use crate::panels;
+use crate::shortcuts::Action;
 use crate::state::ViewerApp;
 
-/// Each side panel takes at most this share of the window's width, so the view keeps at least
-/// half of it.
-const SIDE_PANEL_MAX_SHARE: f32 = 0.25;
+/// Each side panel takes at most this share of the window's width (the user can drag it wider
+/// up to that), so the view keeps at least a fifth of it with both panels open.
+const SIDE_PANEL_MAX_SHARE: f32 = 0.4;
+
+/// Default widths of the side panels (points): their widest rows (the level histogram with its
+/// numbers, the isosurface row with its opacity slider, the CT window buttons) fit unclipped.
+const LEFT_PANEL_WIDTH: f32 = 340.0;
+const RIGHT_PANEL_WIDTH: f32 = 270.0;
 
 /// egui's default longest click (s); see `frame_time_tolerant_clicks`.
 const CLICK_SECONDS: f64 = 0.8;
@@ -44,9 +50,21 @@ impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.stats.frame_nr = ctx.cumulative_pass_nr();
+        self.stats.ui_frame();
+        if self.stats.ui_frames_total == 1 {
+            let ms = crate::state::PROCESS_START.get().map(|t| t.elapsed().as_secs_f64() * 1e3).unwrap_or(0.0);
+            eprintln!("vrt-viewer: first frame drawn {ms:.0} ms after start{}", if self.compiling() { " (shaders compiling)" } else { "" });
+        }
+        self.poll_renderer_build();
         self.poll_background(&ctx);
-        if ctx.input(|i| i.key_pressed(egui::Key::F1) || (i.key_pressed(egui::Key::Tab) && i.modifiers.ctrl)) {
-            self.show_panels = !self.show_panels;
+        for a in crate::shortcuts::pressed(&ctx) {
+            match a {
+                Action::TogglePanels => self.show_panels = !self.show_panels,
+                Action::ToggleHelp => self.show_help = !self.show_help,
+                Action::ToggleSlices => self.slice_view.open = !self.slice_view.open,
+                Action::Fit => self.fit_view(),
+                Action::ResetView => self.reset_view(),
+            }
         }
 
         // The toolbar always shows (path field, saves, panel toggles), the panels fold away.
@@ -54,31 +72,57 @@ impl eframe::App for ViewerApp {
         egui::Panel::bottom("status").show(ui, |ui| panels::status::status_bar(self, ui));
         let max_side = (ctx.content_rect().width() * SIDE_PANEL_MAX_SHARE).max(80.0);
         if self.show_panels && self.show_left {
-            egui::Panel::left("scene-panel").resizable(true).default_size(280.0f32.min(max_side)).size_range(80.0..=max_side).show(ui, |ui| {
-                // Scrolls both ways: a narrow panel clips nothing, it scrolls.
-                egui::ScrollArea::both().show(ui, |ui| {
-                    ui.spacing_mut().slider_width = 90.0;
-                    panels::objects::objects_panel(self, ui);
-                    ui.separator();
-                    panels::transfer::transfer_panel(self, ui);
-                });
-            });
+            egui::Panel::left("scene-panel").resizable(true).default_size(LEFT_PANEL_WIDTH.min(max_side)).size_range(120f32.min(max_side)..=max_side).show(
+                ui,
+                |ui| {
+                    // Rows wrap to the panel's width; it scrolls only vertically.
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        ui.spacing_mut().slider_width = 90.0;
+                        panels::objects::objects_panel(self, ui);
+                        ui.separator();
+                        panels::transfer::transfer_panel(self, ui);
+                    });
+                },
+            );
         }
         if self.show_panels && self.show_right {
-            egui::Panel::right("render-panel").resizable(true).default_size(230.0f32.min(max_side)).size_range(80.0..=max_side).show(ui, |ui| {
-                // Scrolls both ways: a narrow panel clips nothing, it scrolls.
-                egui::ScrollArea::both().show(ui, |ui| {
-                    ui.spacing_mut().slider_width = 90.0;
-                    panels::effects::effects_panel(self, ui);
-                    ui.separator();
-                    panels::light::light_panel(self, ui);
-                });
-            });
+            egui::Panel::right("render-panel").resizable(true).default_size(RIGHT_PANEL_WIDTH.min(max_side)).size_range(120f32.min(max_side)..=max_side).show(
+                ui,
+                |ui| {
+                    // Rows wrap to the panel's width; it scrolls only vertically.
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        ui.spacing_mut().slider_width = 90.0;
+                        panels::effects::effects_panel(self, ui);
+                        ui.separator();
+                        panels::light::light_panel(self, ui);
+                    });
+                },
+            );
+        }
+        if let Some((p, size)) = self.pending_save.clone() {
+            match self.start_save(&p, size) {
+                Ok(true) => {
+                    self.pending_save = None;
+                    self.toast(format!("rendering {}x{} for {}", size[0], size[1], p.display()));
+                }
+                Ok(false) => {}
+                Err(e) => {
+                    self.pending_save = None;
+                    self.error(format!("Save PNG: {e}"));
+                }
+            }
         }
         let t_view = Instant::now();
         egui::CentralPanel::no_frame().show(ui, |ui| panels::viewport::viewport(self, ui));
         let view_ms = t_view.elapsed().as_secs_f64() * 1e3;
         panels::viewport::messages_window(self, &ctx);
+        panels::slice_view::slice_window(self, &ctx);
+        panels::files::save_dialog(self, &ctx);
+        if self.show_help {
+            let mut open = true;
+            panels::overlays::help_window(&mut open, &ctx);
+            self.show_help &= open;
+        }
         self.run_script(&ctx);
         if self.frame_log {
             // `VRT_VIEWER_FRAME_LOG=1`: where each frame's time goes (the previous frame's total
@@ -89,8 +133,8 @@ impl eframe::App for ViewerApp {
                 self.last_ui_frame_s * 1e3,
                 self.stats.submit_ms,
                 self.stats.gpu_ms.map(|g| g.round()),
-                match self.gpu.as_ref().and_then(|g| g.shown()) {
-                    Some((t, _)) => format!("showing {}x{}", t.width, t.height),
+                match self.gpu.as_ref().and_then(|g| g.shown) {
+                    Some(t) => format!("showing {}x{}", t.width, t.height),
                     None => "nothing shown".into(),
                 },
                 self.gpu_busy_skips

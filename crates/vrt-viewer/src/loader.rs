@@ -42,6 +42,14 @@ pub enum Source {
     /// The built-in default scene (`vrt_core::default_scene`).
     DefaultScene,
     File(PathBuf),
+    /// A filtered copy of volume instance `instance` (its volume and transform), made on the
+    /// loader thread (`vrt_core::filters`; a median of 256^3 takes seconds).
+    Filtered {
+        volume: std::sync::Arc<Volume>,
+        filters: Vec<vrt_core::Filter>,
+        instance: usize,
+        transform: glam::Mat4,
+    },
 }
 
 impl Source {
@@ -49,6 +57,9 @@ impl Source {
         match self {
             Source::DefaultScene => "default scene".into(),
             Source::File(p) => p.display().to_string(),
+            Source::Filtered { volume, filters, .. } => {
+                format!("{} filtered ({})", volume.name, filters.iter().map(|f| f.text()).collect::<Vec<_>>().join(", "))
+            }
         }
     }
 }
@@ -64,6 +75,9 @@ pub enum Item {
     Mesh(Box<Mesh>),
     /// An atomic model (PDB, mmCIF): added to the scene in its default representation.
     Molecule(Box<vrt_core::Molecule>),
+    /// A filtered copy of a volume instance: added with the instance's transform, and the
+    /// instance it came from is hidden (as ChimeraX does).
+    Filtered { volume: Box<Volume>, auto: Box<AutoRepresentation>, histogram: Histogram, source_instance: usize, transform: glam::Mat4 },
 }
 
 pub enum Msg {
@@ -99,6 +113,12 @@ impl LoadProgress {
 /// `progress`.
 pub fn load_with(src: &Source, progress: &LoadProgress) -> Result<Item, String> {
     match src {
+        Source::Filtered { volume, filters, instance, transform } => {
+            let v = vrt_core::filters::apply_all(volume, filters).map_err(|e| format!("{}: {e}", volume.name))?;
+            let auto = vrt_core::auto_representation(&v);
+            let histogram = Histogram::compute(&v);
+            Ok(Item::Filtered { volume: Box::new(v), auto: Box::new(auto), histogram, source_instance: *instance, transform: *transform })
+        }
         Source::DefaultScene => {
             let s = vrt_core::default_scene();
             let h = s.volumes.iter().map(Histogram::compute).collect();

@@ -5,8 +5,8 @@
 //! vrt-viewer [OPTIONS] [FILE...]
 //! ```
 //! With no files it opens the default scene. FILEs are volumes (.mrc .map .ccp4 .dx .cube .nrrd
-//! ...), Wavefront .obj meshes and .toml scene files (a scene file replaces the scene, the others
-//! are added). Files can also be dropped on the window or typed into the path field.
+//! ...), atomic models (.pdb .cif), Wavefront .obj meshes and .toml scene files (a scene file
+//! replaces the scene, the others are added). Files can also be dropped on the window or typed into the path field.
 
 mod app;
 mod camera_controller;
@@ -16,6 +16,8 @@ mod panels;
 mod refine;
 mod scene_util;
 mod script;
+mod shortcuts;
+mod slice_state;
 mod state;
 mod tf_editor;
 
@@ -32,7 +34,10 @@ vrt-viewer: interactive viewer for volumes and triangle meshes (vrt wgpu ray tra
 USAGE: vrt-viewer [OPTIONS] [FILE...]
 
 With no FILE the default scene (bucky ball and Spot the cow) opens. FILEs are volumes
-(.mrc .map .ccp4 .mrcs .dx .cube .nrrd, optionally .gz), .obj meshes and .toml scene files.
+(.mrc .map .ccp4 .mrcs, .dx, .cube .cub, .nrrd .nhdr, optionally .gz), atomic models (.pdb .ent
+.cif .mmcif, optionally .gz), .obj meshes and .toml scene files.
+
+KEYS: F1 panels, H help, S slice view, F fit, R reset view (the help window lists them all).
 
 OPTIONS:
   --size WxH                 window size in points (default 1280x800)
@@ -125,10 +130,14 @@ fn parse_args() -> Result<Args> {
     }
     let mut steps = script::from_flags(shot_after, shot.as_deref(), drag);
     if let Some(s) = script_arg {
-        if steps.is_empty() {
+        let mut loaded = script::load(&s).map_err(|e| anyhow!("--test-script: {e}"))?;
+        // A script that starts with `at-launch` runs from the first frame; others after loading.
+        if loaded.first() == Some(&script::Step::AtLaunch) {
+            loaded.remove(0);
+        } else if steps.is_empty() {
             steps.push(script::Step::WaitLoaded);
         }
-        steps.extend(script::load(&s).map_err(|e| anyhow!("--test-script: {e}"))?);
+        steps.extend(loaded);
     }
     if exit {
         if steps.is_empty() {
@@ -163,6 +172,7 @@ fn select_adapter(adapters: &[wgpu::Adapter], surface: Option<&wgpu::Surface<'_>
 }
 
 fn main() {
+    let _ = state::PROCESS_START.set(std::time::Instant::now());
     let args = match parse_args() {
         Ok(a) => a,
         Err(e) => {

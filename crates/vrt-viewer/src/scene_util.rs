@@ -1,8 +1,31 @@
 //! Per-object geometry of a scene: world bounds of one instance, and the check for objects of
 //! very different sizes (a mesh in metres next to a map in Angstrom).
 
-use glam::Vec3;
+use glam::{Mat3, Mat4, Vec3};
 use vrt_core::Scene;
+
+/// Uniform scale factor of a transform's linear part (cube root of |det|).
+pub fn uniform_scale(t: &Mat4) -> f32 {
+    Mat3::from_mat4(*t).determinant().abs().cbrt()
+}
+
+/// Scales a transform by `k` about the world point `centre`.
+pub fn scale_about(t: &Mat4, centre: Vec3, k: f32) -> Mat4 {
+    Mat4::from_translation(centre) * Mat4::from_scale(Vec3::splat(k)) * Mat4::from_translation(-centre) * *t
+}
+
+/// The scene's length unit as its files imply it: millimetres for medical NRRD, Angstrom for
+/// maps and models from structural biology, else plain units.
+pub fn length_unit(scene: &Scene) -> String {
+    if scene.volumes.iter().any(|v| vrt_core::slice::Space::of(v).is_some()) {
+        return "mm".into();
+    }
+    let em = scene.volumes.iter().any(|v| matches!(v.file_format, vrt_core::VolumeFileFormat::Mrc | vrt_core::VolumeFileFormat::Cube { .. }));
+    if em || !scene.molecules.is_empty() {
+        return "Å".into();
+    }
+    "units".into()
+}
 
 /// One object of the scene list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,7 +127,16 @@ pub fn match_reference(scene: &Scene, mesh: usize) -> Option<ObjectRef> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Mat4;
+
+    #[test]
+    fn scale_about_keeps_the_centre() {
+        let t = Mat4::from_scale_rotation_translation(Vec3::splat(1.1), glam::Quat::from_rotation_y(0.4), Vec3::new(0.2, -0.1, 0.1));
+        let local = Vec3::new(0.1, 0.2, 0.3);
+        let c = t.transform_point3(local);
+        let t2 = scale_about(&t, c, 2.0);
+        assert!((t2.transform_point3(local) - c).length() < 1e-5);
+        assert!((uniform_scale(&t2) - 2.2).abs() < 1e-4);
+    }
 
     #[test]
     fn mismatch_of_a_tiny_mesh_next_to_a_map() {

@@ -3,6 +3,7 @@
 //! Script syntax: one step per line or `;`-separated; `#` starts a comment.
 //!
 //! ```text
+//! at-launch              # first step only: start at the first frame (else after loading)
 //! wait-loaded            # until every queued file is loaded and the scene is on the GPU
 //! frames N               # render N frames
 //! screenshot PATH        # save the render texture as PNG
@@ -23,10 +24,18 @@
 //!                        # reduce-while-moving on|off, gpu-timing on|off, tolerant-clicks on|off,
 //!                        # debug-long-frame MS (the next rendered frame takes MS longer),
 //!                        # debug-lose-device mark|destroy (a device loss: recorded, or the
-//!                        # renderer's own device destroyed)
+//!                        # renderer's own device destroyed), debug-slow-render MS (every frame
+//!                        # on the render thread takes MS longer), filter F[,F...] (the
+//!                        # "filtered copy" of volume instance 0, e.g. gaussian:1.5), slices on|off,
+//!                        # head-light on|off, save-png WxH:PATH (the Save PNG dialog's Save)
 //! expect KEY VALUE       # fail unless: panels on|off, size-warning on|off, iso on|off (volume
 //!                        # instance 0 shows isosurfaces), dvr on|off, device-restarts N,
-//!                        # prepares N (scene uploads so far), scene-clip-planes N
+//!                        # prepares N (scene uploads so far), scene-clip-planes N,
+//!                        # compiling on|off (pipelines still building), frame-out on|off (a
+//!                        # frame is out on the render thread), pictures-since-mark N,
+//!                        # help on|off (the help window shows), slice on|off (the slice view),
+//!                        # volumes N (volume instances), camera-home on|off (the camera is the
+//!                        # one the scene opened with)
 //! fit                    # the toolbar's Fit
 //! frame volume|mesh I    # the object list's "frame" button of one instance
 //! click-on NAME [MS]     # click the named toolbar widget (panels, scene-panel, render-panel);
@@ -41,6 +50,11 @@
 //! drop PATH              # a file dropped on the window (through egui's dropped_files)
 //! expect-error           # fail unless an error was reported since the last expect-error
 //! save-scene PATH        # write the scene file
+//! type TEXT              # text typed into the focused widget, a character per frame
+//! key [ctrl+|shift+|alt+]NAME  # a key press and release (Enter, Escape, F1, H, ...)
+//! mark                   # remember the picture and UI frame counts and the time
+//! sleep MS               # wait MS milliseconds while the UI keeps drawing
+//! expect-ui-rate N       # fail unless the UI drew >= N frames a second since the mark
 //! exit                   # close the viewer (exit status 0, or 1 if a step failed)
 //! ```
 
@@ -84,6 +98,20 @@ pub enum Step {
     Drop(PathBuf),
     ExpectError,
     SaveScene(PathBuf),
+    /// Type text into the focused widget, one character per frame.
+    Type(String),
+    /// Press and release a key (`Key::from_name`: Enter, Escape, F1, A, ...), with modifiers
+    /// given as `ctrl+`, `shift+`, `alt+` prefixes.
+    Key(String),
+    /// Remember the picture and UI frame counts and the time (for `expect pictures-since-mark`
+    /// and `expect-ui-rate`).
+    Mark,
+    /// Wait this many milliseconds (UI frames keep coming).
+    Sleep(u64),
+    /// Fail unless the UI drew at least this many frames per second since the last `mark`.
+    ExpectUiRate(f32),
+    /// First in a script: run from the first frame (else the script waits for loading first).
+    AtLaunch,
     Exit,
 }
 
@@ -187,6 +215,14 @@ pub fn parse(text: &str) -> Result<Vec<Step>, String> {
             "drop" => Step::Drop(rest()?),
             "expect-error" | "expect_error" => Step::ExpectError,
             "save-scene" | "save_scene" => Step::SaveScene(rest()?),
+            "type" => Step::Type(args.join(" ")),
+            "key" => Step::Key(args.first().ok_or("key needs a key name, e.g. Enter")?.to_string()),
+            "mark" => Step::Mark,
+            "at-launch" | "at_launch" => Step::AtLaunch,
+            "sleep" => Step::Sleep(args.first().ok_or("sleep needs milliseconds")?.parse().map_err(|_| format!("sleep: bad milliseconds in {line:?}"))?),
+            "expect-ui-rate" | "expect_ui_rate" => Step::ExpectUiRate(
+                args.first().ok_or("expect-ui-rate needs frames per second")?.parse().map_err(|_| format!("expect-ui-rate: bad number in {line:?}"))?,
+            ),
             "exit" | "quit" => Step::Exit,
             other => return Err(format!("unknown script step {other:?} in {line:?}")),
         };

@@ -57,7 +57,7 @@ fn opacity_scale_slider(ui: &mut egui::Ui, scale: &mut f32) -> bool {
             *scale = ((v / m).round() * m).clamp(lo, hi);
             changed = true;
         }
-        changed |= ui.add(egui::DragValue::new(scale).range(0.0..=hi).speed(0.01).max_decimals(3)).changed();
+        changed |= ui.add(egui::DragValue::new(scale).update_while_editing(false).range(0.0..=hi).speed(0.01).max_decimals(3)).changed();
         if ui.small_button("×1").on_hover_text("Opacity scale 1").clicked() && *scale != 1.0 {
             *scale = 1.0;
             changed = true;
@@ -260,8 +260,8 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
             let hi = if i + 1 < tf.points.len() { tf.points[i + 1].value } else { f32::MAX };
             let p = &mut tf.points[i];
             let speed = ((vhi - vlo) / 300.0).max(1e-6);
-            changed |= ui.add(egui::DragValue::new(&mut p.value).speed(speed).range(lo..=hi).prefix("value ")).changed();
-            changed |= ui.add(egui::DragValue::new(&mut p.rgba[3]).speed(0.005).range(0.0..=1.0).prefix("opacity ")).changed();
+            changed |= ui.add(egui::DragValue::new(&mut p.value).update_while_editing(false).speed(speed).range(lo..=hi).prefix("value ")).changed();
+            changed |= ui.add(egui::DragValue::new(&mut p.rgba[3]).update_while_editing(false).speed(0.005).range(0.0..=1.0).prefix("opacity ")).changed();
             let mut rgb = [p.rgba[0], p.rgba[1], p.rgba[2]];
             if color_edit(ui, &mut rgb) {
                 p.rgba[..3].copy_from_slice(&rgb);

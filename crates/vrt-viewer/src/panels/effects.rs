@@ -51,7 +51,7 @@ pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.add(egui::Slider::new(&mut app.render_scale, 0.25..=1.0).text("render scale"))
         .on_hover_text("Render at a fraction of the view's resolution (faster on slow GPUs); the image is scaled up");
     ui.checkbox(&mut app.continuous, "Continuous rendering").on_hover_text("Re-render every frame (to measure FPS); otherwise only after changes");
-    let has_ts = app.gpu.as_ref().is_some_and(|g| g.renderer.has_timestamps());
+    let has_ts = app.gpu.as_ref().is_some_and(|g| g.has_timestamps);
     ui.add_enabled(has_ts, egui::Checkbox::new(&mut app.gpu_timing, "GPU timing"))
         .on_hover_text("Timestamp queries around the render pass (waits for the GPU each frame)")
         .on_disabled_hover_text("This device has no TIMESTAMP_QUERY feature");

@@ -33,10 +33,20 @@ pub fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 app.show_right = !app.show_right;
             }
         });
-        if ui.button("Reset view").clicked() {
+        let r = ui.selectable_label(app.slice_view.open, "Slices").on_hover_text("The 2D slice view: axial, coronal and sagittal slices of a volume (S)");
+        app.widget_rects.insert("slices", r.rect);
+        if r.clicked() {
+            app.slice_view.open = !app.slice_view.open;
+        }
+        let r = ui.selectable_label(app.show_help, "Help").on_hover_text("Keyboard shortcuts and pointer controls (H)");
+        app.widget_rects.insert("help", r.rect);
+        if r.clicked() {
+            app.show_help = !app.show_help;
+        }
+        if ui.button("Reset view").on_hover_text("Back to the camera the scene opened with (R)").clicked() {
             app.reset_view();
         }
-        if ui.button("Fit").on_hover_text("Frame the whole scene (or double-click the view)").clicked() {
+        if ui.button("Fit").on_hover_text("Frame the whole scene (F, or double-click the view)").clicked() {
             app.fit_view();
         }
         // The path field and the save buttons stay in the toolbar whatever panels show.
@@ -51,16 +61,10 @@ pub fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         }
         ui.separator();
-        let r = ui.add(egui::TextEdit::singleline(&mut app.screenshot_path).desired_width(110.0));
-        if ui.button("Save PNG").clicked() || entered(&r, ui) {
-            match path_of(&app.screenshot_path) {
-                Some(p) => {
-                    if let Err(e) = app.save_screenshot(&p) {
-                        app.error(format!("screenshot: {e}"));
-                    }
-                }
-                None => app.error("screenshot: type a file name first"),
-            }
+        let r = ui.button("Save PNG…").on_hover_text("Render the view at a size you choose and save it as a PNG");
+        app.widget_rects.insert("save-png", r.rect);
+        if r.clicked() {
+            app.save_dialog = Some(app.save_dialog.unwrap_or(app.viewport_px));
         }
         ui.separator();
         let r = ui.add(egui::TextEdit::singleline(&mut app.scene_path).desired_width(110.0));
@@ -75,4 +79,46 @@ pub fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
         }
     });
+}
+
+/// The Save PNG dialog: the file and the picture's size (default: the view's), then a frame of
+/// that size is rendered on the render thread and written (the view keeps working).
+pub fn save_dialog(app: &mut ViewerApp, ctx: &egui::Context) {
+    let Some(mut size) = app.save_dialog else { return };
+    let mut open = true;
+    let mut save = false;
+    egui::Window::new("Save PNG").open(&mut open).collapsible(false).resizable(false).show(ctx, |ui| {
+        ui.horizontal(|ui| {
+            ui.label("file");
+            let r = ui.add(egui::TextEdit::singleline(&mut app.screenshot_path).desired_width(220.0));
+            save |= entered(&r, ui);
+        });
+        ui.horizontal(|ui| {
+            ui.label("size");
+            ui.add(egui::DragValue::new(&mut size[0]).update_while_editing(false).range(16..=16384).suffix(" px"));
+            ui.label("x");
+            ui.add(egui::DragValue::new(&mut size[1]).update_while_editing(false).range(16..=16384).suffix(" px"));
+            if ui.small_button("view size").clicked() {
+                size = app.viewport_px;
+            }
+            if ui.small_button("x2").clicked() {
+                size = [size[0] * 2, size[1] * 2];
+            }
+        });
+        ui.weak("One frame (no AO accumulation) at this size; large sizes take long on a software rasteriser.");
+        save |= ui.button("Save").clicked();
+    });
+    app.save_dialog = Some(size);
+    if save {
+        match path_of(&app.screenshot_path) {
+            Some(p) => {
+                app.pending_save = Some((p, size));
+                open = false;
+            }
+            None => app.error("Save PNG: type a file name first"),
+        }
+    }
+    if !open {
+        app.save_dialog = None;
+    }
 }

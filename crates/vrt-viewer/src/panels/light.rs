@@ -1,4 +1,5 @@
-//! Light: azimuth / elevation of the first directional light, its colour and intensity.
+//! Light: the head light, and azimuth / elevation of the first directional light, its colour
+//! and intensity.
 
 use glam::Vec3;
 use vrt_core::Light;
@@ -22,6 +23,8 @@ pub fn direction_of(az_deg: f32, el_deg: f32) -> Vec3 {
 
 pub fn light_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Light");
+    ui.checkbox(&mut app.head_light, "head light")
+        .on_hover_text("A light from just above and left of the camera that turns with it, added to the scene's lights (not saved in scene files)");
     let lights = &mut app.scene.lights;
     let n_lights = lights.len();
     let Some(k) = lights.iter().position(|l| matches!(l, Light::Directional { .. })) else {

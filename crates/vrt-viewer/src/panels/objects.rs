@@ -4,20 +4,11 @@
 //! clipping planes (`panels::clipping`).
 
 use egui::Color32;
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat4, Vec3};
 
-use crate::scene_util::{match_reference, size_mismatch, ObjectRef};
+use crate::scene_util::{match_reference, scale_about, size_mismatch, uniform_scale, ObjectRef};
 use crate::state::ViewerApp;
-
-/// Uniform scale factor of a transform's linear part (cube root of |det|).
-pub fn uniform_scale(t: &Mat4) -> f32 {
-    Mat3::from_mat4(*t).determinant().abs().cbrt()
-}
-
-/// Scales a transform by `k` about the world point `centre`.
-pub fn scale_about(t: &Mat4, centre: Vec3, k: f32) -> Mat4 {
-    Mat4::from_translation(centre) * Mat4::from_scale(Vec3::splat(k)) * Mat4::from_translation(-centre) * *t
-}
+use vrt_core::{Filter, SigmaUnit};
 
 /// Translation and uniform-scale editors for one transform; `local_centre` is the object's
 /// centre before the transform. Returns true on change.
@@ -27,7 +18,7 @@ fn transform_ui(ui: &mut egui::Ui, t: &mut Mat4, local_centre: Vec3, speed: f32)
         ui.label("move");
         for (axis, name) in [(0usize, "x "), (1, "y "), (2, "z ")] {
             let mut v = t.w_axis[axis];
-            if ui.add(egui::DragValue::new(&mut v).speed(speed).prefix(name).max_decimals(3)).changed() && v.is_finite() {
+            if ui.add(egui::DragValue::new(&mut v).update_while_editing(false).speed(speed).prefix(name).max_decimals(3)).changed() && v.is_finite() {
                 t.w_axis[axis] = v;
                 changed = true;
             }
@@ -37,7 +28,10 @@ fn transform_ui(ui: &mut egui::Ui, t: &mut Mat4, local_centre: Vec3, speed: f32)
         ui.label("scale");
         let s0 = uniform_scale(t);
         let mut s = s0;
-        if ui.add(egui::DragValue::new(&mut s).speed((s0 * 0.005).max(1e-5)).range(1e-4..=1e6).max_decimals(4)).changed() && s > 0.0 && s0 > 0.0 {
+        if ui.add(egui::DragValue::new(&mut s).update_while_editing(false).speed((s0 * 0.005).max(1e-5)).range(1e-4..=1e6).max_decimals(4)).changed()
+            && s > 0.0
+            && s0 > 0.0
+        {
             let c = t.transform_point3(local_centre);
             *t = scale_about(t, c, s / s0);
             changed = true;
@@ -54,6 +48,36 @@ fn transform_ui(ui: &mut egui::Ui, t: &mut Mat4, local_centre: Vec3, speed: f32)
     changed
 }
 
+/// The "filtered copy" row of a volume instance: the filter and its parameter, and the button
+/// that makes the copy (kept in egui memory per instance). Returns the filter when clicked.
+fn filter_ui(ui: &mut egui::Ui, instance: usize) -> Option<Filter> {
+    let id = egui::Id::unique(("vrt-filter-choice", instance));
+    let (mut kind, mut sigma, mut world): (usize, f32, bool) = ui.data_mut(|d| d.get_temp(id)).unwrap_or((0, 1.0, false));
+    let names = ["Gaussian", "median 3x3x3", "bin 2", "bin 4", "invert", "normalise"];
+    let mut make = false;
+    ui.horizontal_wrapped(|ui| {
+        egui::ComboBox::from_id_salt(("filter-kind", instance)).selected_text(names[kind]).show_ui(ui, |ui| {
+            for (k, n) in names.iter().enumerate() {
+                ui.selectable_value(&mut kind, k, *n);
+            }
+        });
+        if kind == 0 {
+            ui.add(egui::DragValue::new(&mut sigma).update_while_editing(false).speed(0.05).range(0.05..=64.0).prefix("σ "));
+            ui.checkbox(&mut world, "world units").on_hover_text("Sigma in world units (e.g. Å) instead of voxels");
+        }
+        make = ui.button("filtered copy").on_hover_text("Make a new volume filtered from this one (in the background); this one is hidden").clicked();
+    });
+    ui.data_mut(|d| d.insert_temp(id, (kind, sigma, world)));
+    make.then(|| match kind {
+        0 => Filter::Gaussian { sigma, unit: if world { SigmaUnit::World } else { SigmaUnit::Voxels } },
+        1 => Filter::Median3,
+        2 => Filter::Bin(2),
+        3 => Filter::Bin(4),
+        4 => Filter::Invert,
+        _ => Filter::Normalise,
+    })
+}
+
 pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Scene");
     let size = app.scene.bounds().map(|(lo, hi)| (hi - lo).length()).unwrap_or(1.0).max(1e-3);
@@ -62,6 +86,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     let mut remove_mesh = None;
     let mut frame = None;
     let mut scale_mesh = None;
+    let mut filter = None;
     if app.scene.volume_instances.is_empty() && app.scene.mesh_instances.is_empty() && app.scene.molecule_instances.is_empty() {
         ui.weak("(empty)");
     }
@@ -132,7 +157,13 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                 ));
             });
             transform_ui(ui, &mut vi.transform, c, speed);
+            if let Some(f) = filter_ui(ui, i) {
+                filter = Some((i, f));
+            }
         });
+    }
+    if let Some((i, f)) = filter {
+        app.filtered_copy(i, vec![f]);
     }
     for i in 0..app.scene.mesh_instances.len() {
         let scene = &mut app.scene;
@@ -305,12 +336,16 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
             if r.style != Style::Licorice {
                 ui.label("atoms ×");
                 changed |= ui
-                    .add(egui::DragValue::new(&mut r.atom_scale).speed(0.01).range(if r.style == Style::SpaceFilling { 0.05..=3.0 } else { 0.0..=3.0 }))
+                    .add(egui::DragValue::new(&mut r.atom_scale).update_while_editing(false).speed(0.01).range(if r.style == Style::SpaceFilling {
+                        0.05..=3.0
+                    } else {
+                        0.0..=3.0
+                    }))
                     .changed();
             }
             if r.style != Style::SpaceFilling {
                 ui.label("bonds Å");
-                changed |= ui.add(egui::DragValue::new(&mut r.bond_radius).speed(0.005).range(0.02..=2.0)).changed();
+                changed |= ui.add(egui::DragValue::new(&mut r.bond_radius).update_while_editing(false).speed(0.005).range(0.02..=2.0)).changed();
             }
         });
     }
@@ -325,19 +360,4 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
         changed = true;
     }
     changed
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn scale_about_keeps_the_centre() {
-        let t = Mat4::from_scale_rotation_translation(Vec3::splat(1.1), glam::Quat::from_rotation_y(0.4), Vec3::new(0.2, -0.1, 0.1));
-        let local = Vec3::new(0.1, 0.2, 0.3);
-        let c = t.transform_point3(local);
-        let t2 = scale_about(&t, c, 2.0);
-        assert!((t2.transform_point3(local) - c).length() < 1e-5);
-        assert!((uniform_scale(&t2) - 2.2).abs() < 1e-4);
-    }
 }

@@ -113,13 +113,15 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
             ui.horizontal_wrapped(|ui| {
                 ui.label(format!("iso {k}"));
                 let mut l = s.level;
-                if ui.add(egui::DragValue::new(&mut l).speed(speed).max_decimals(5)).on_hover_text("Level in data units").changed() && l.is_finite() {
+                if ui.add(egui::DragValue::new(&mut l).update_while_editing(false).speed(speed).max_decimals(5)).on_hover_text("Level in data units").changed()
+                    && l.is_finite()
+                {
                     s.level = l;
                     changed = true;
                 }
                 let mut sg = level::to_sigma(s.level, &v.stats);
                 if ui
-                    .add(egui::DragValue::new(&mut sg).speed(0.02).max_decimals(2).suffix(" σ"))
+                    .add(egui::DragValue::new(&mut sg).update_while_editing(false).speed(0.02).max_decimals(2).suffix(" σ"))
                     .on_hover_text("Level in standard deviations above the mean")
                     .changed()
                     && sg.is_finite()
@@ -129,7 +131,7 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
                 }
                 changed |= ui.color_edit_button_rgb(&mut s.color).on_hover_text("Surface colour").changed();
                 changed |= ui.add(egui::Slider::new(&mut s.opacity, 0.0..=1.0).text("opacity")).changed();
-                if ui.small_button("✖").on_hover_text("Remove this isosurface").clicked() {
+                if ui.small_button("remove").on_hover_text("Remove this isosurface").clicked() {
                     remove = Some(k);
                 }
             });

@@ -1,4 +1,6 @@
-//! Bottom status bar: loading progress, FPS, GPU time, resolution, accumulation, scene size.
+//! Bottom status bar: loading progress, what the renderer is doing (compiling, a frame in
+//! progress and for how long, at which resolution), pictures and UI frames per second, GPU time,
+//! resolution, accumulation, scene size.
 
 use crate::state::ViewerApp;
 
@@ -17,34 +19,54 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
             }
             ui.separator();
         }
-        match app.stats.fps() {
-            Some(fps) if fps < 10.0 => ui.label(format!("{fps:.2} fps")),
-            Some(fps) => ui.label(format!("{fps:.1} fps")),
-            None => ui.label("idle").on_hover_text("Nothing changed, so nothing is re-rendered; turn on 'continuous' to measure"),
-        };
-        ui.label(format!("frame {:.1} ms", app.stats.submit_ms))
-            .on_hover_text("Wall-clock time of the last render call (submit; includes the wait for GPU timestamps when GPU timing is on)");
-        let has_ts = app.gpu.as_ref().is_some_and(|g| g.renderer.has_timestamps());
+        // What the renderer is doing now.
+        let out = app.gpu.as_ref().and_then(|g| g.in_flight);
+        if let Some((b, _)) = &app.renderer_build {
+            ui.spinner();
+            ui.label(format!("compiling shaders {:.0} s", b.since.elapsed().as_secs_f64()))
+                .on_hover_text("The render pipelines are being built (seconds on a software rasteriser); the window works meanwhile");
+        } else if let Some(f) = out {
+            ui.spinner();
+            let secs = f.since.elapsed().as_secs_f64();
+            let what = if f.full { "full frame".to_string() } else { format!("rendering at 1/{:.0}", 1.0 / f.scale.max(1e-3)) };
+            ui.label(format!("{what} in progress {secs:.1} s ({}x{})", f.size[0], f.size[1]))
+                .on_hover_text("A frame is rendering on the render thread (its first use of a shader variant compiles it); the window keeps working and the newest change renders next");
+        } else {
+            ui.label("idle").on_hover_text("Nothing changed, so nothing is re-rendered; turn on 'continuous' to measure");
+        }
+        let pps = app.stats.pictures_per_second();
+        ui.label(if pps > 0.0 && pps < 10.0 { format!("{pps:.2} pictures/s") } else { format!("{pps:.1} pictures/s") })
+            .on_hover_text("Rendered pictures shown per second (over the last 2 s)");
+        ui.weak(format!("UI {:.0} fps", app.stats.ui_fps())).on_hover_text("Window redraws per second (over the last 2 s)");
+        ui.label(format!("last frame {:.1} ms", app.stats.submit_ms))
+            .on_hover_text("Wall-clock time of the last picture: submit to display on the render thread (own device), the render call on a shared one");
+        let has_ts = app.gpu.as_ref().is_some_and(|g| g.has_timestamps);
         match (app.gpu_timing && has_ts, app.stats.gpu_ms) {
             (true, Some(ms)) => {
                 ui.label(format!("GPU {ms:.2} ms"));
             }
-            (false, _) if !has_ts => {
+            (false, _) if !has_ts && app.gpu.is_some() => {
                 ui.weak("GPU time n/a").on_hover_text("The device has no TIMESTAMP_QUERY feature; wall-clock frame time only");
             }
             _ => {}
         }
         ui.separator();
-        if let Some((t, _)) = app.gpu.as_ref().and_then(|g| g.shown()) {
-            let moving = app.gpu.as_ref().is_some_and(|g| g.showing_fast);
-            ui.label(format!("{}x{}{}", t.width, t.height, if moving { " (moving)" } else { "" }));
+        if let Some(t) = app.gpu.as_ref().and_then(|g| g.shown) {
+            ui.label(format!("{}x{}{}", t.width, t.height, if t.full { "" } else { " (reduced)" }));
             if app.scene.settings.ao.enabled && app.progressive {
                 ui.label(format!("AO {}/{}", t.accumulated.min(app.max_accumulation), app.max_accumulation));
             }
         }
         ui.separator();
         let s = &app.scene;
-        ui.label(format!("{} volume(s), {} mesh(es)", s.volume_instances.len(), s.mesh_instances.len()));
+        let atoms: usize = s.molecule_instances.iter().filter_map(|m| s.molecules.get(m.molecule)).map(|m| m.atoms.len()).sum();
+        ui.label(format!(
+            "{} volume(s), {} mesh(es), {} molecule(s){}",
+            s.volume_instances.len(),
+            s.mesh_instances.len(),
+            s.molecule_instances.len(),
+            if atoms > 0 { format!(" ({atoms} atoms)") } else { String::new() }
+        ));
         if let Some(note) = &app.first_picture_note {
             // Short in the bar, whole on hover.
             let short: String = if note.chars().count() > 60 { note.chars().take(57).chain("...".chars()).collect() } else { note.clone() };

@@ -23,7 +23,17 @@ struct History {
     in_gesture: bool,
 }
 
+/// Where the first volume's sigma field is (egui memory), for the script's `click-on level-sigma`.
+const SIGMA_RECT_ID: &str = "vrt-level-sigma-rect";
+
 pub fn transfer_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    transfer_panel_inner(app, ui);
+    if let Some(r) = ui.data(|d| d.get_temp::<egui::Rect>(egui::Id::unique(SIGMA_RECT_ID))) {
+        app.widget_rects.insert("level-sigma", r);
+    }
+}
+
+fn transfer_panel_inner(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Volumes");
     if app.scene.volume_instances.is_empty() {
         ui.weak("(no volumes)");
@@ -129,9 +139,18 @@ pub fn level_control(ui: &mut egui::Ui, vi: &mut VolumeInstance, hist: Option<&H
     }
     painter.line_segment([pos2(to_x(lvl), rect.min.y), pos2(to_x(lvl), rect.max.y)], Stroke::new(2.0, Color32::from_rgb(255, 200, 80)));
     painter.rect_stroke(plot, 0.0, Stroke::new(1.0, Color32::from_gray(60)), StrokeKind::Inside);
-    if resp.clicked() || resp.dragged() {
+    // A click puts the level where it is; a drag moves it by the drag's share of the range
+    // (with Shift a tenth of that, for fine steps), so a small drag is a small change.
+    if resp.clicked() {
         if let Some(p) = resp.interact_pointer_pos() {
             changed |= level::set_volume_level(vi, stats, from_x(p.x));
+        }
+    } else if resp.dragged() {
+        let fine = ui.input(|i| i.modifiers.shift);
+        let dx = resp.drag_delta().x * if fine { 0.1 } else { 1.0 };
+        if dx != 0.0 {
+            let dv = dx / plot.width().max(1.0) * (hi - lo);
+            changed |= level::set_volume_level(vi, stats, (lvl + dv).clamp(lo, hi));
         }
     }
     resp.on_hover_text(if iso {
@@ -139,24 +158,29 @@ pub fn level_control(ui: &mut egui::Ui, vi: &mut VolumeInstance, hist: Option<&H
     } else {
         "Level: click or drag to move the whole transfer function; the shaded band is the ramp up to full opacity"
     });
+    axis_labels(ui, lo, hi, stats, width);
 
     // --- numbers ---
     ui.horizontal_wrapped(|ui| {
         let speed = ((hi - lo) / 500.0).max(1e-9);
         let mut l = level::volume_level(vi);
         ui.label(if iso { "iso level" } else { "level" });
-        if ui.add(egui::DragValue::new(&mut l).speed(speed).max_decimals(5)).on_hover_text("In data units").changed() {
+        if ui.add(egui::DragValue::new(&mut l).update_while_editing(false).speed(speed).max_decimals(5)).on_hover_text("In data units").changed() {
             changed |= level::set_volume_level(vi, stats, l);
         }
         let mut k = level::to_sigma(level::volume_level(vi), stats);
-        if ui.add(egui::DragValue::new(&mut k).speed(0.02).max_decimals(2).suffix(" σ")).on_hover_text("In standard deviations above the mean").changed() {
+        let r = ui
+            .add(egui::DragValue::new(&mut k).update_while_editing(false).speed(0.02).max_decimals(2).suffix(" σ"))
+            .on_hover_text("In standard deviations above the mean (typed values apply on Enter)");
+        ui.data_mut(|d| d.insert_temp(egui::Id::unique(SIGMA_RECT_ID), r.rect));
+        if r.changed() {
             changed |= level::set_volume_level(vi, stats, level::from_sigma(k, stats));
         }
         if !iso {
             let mut wv = level::width(&vi.transfer);
             ui.label("width");
             if ui
-                .add(egui::DragValue::new(&mut wv).speed(speed).range(speed..=f32::MAX).max_decimals(5))
+                .add(egui::DragValue::new(&mut wv).update_while_editing(false).speed(speed).range(speed..=f32::MAX).max_decimals(5))
                 .on_hover_text("From the level to full opacity")
                 .changed()
             {
@@ -183,4 +207,33 @@ pub fn level_control(ui: &mut egui::Ui, vi: &mut VolumeInstance, hist: Option<&H
         });
     }
     changed
+}
+
+/// The histogram's x axis: the range's ends and the mean in data units, and where the mean and
+/// +-3 sigma lie.
+fn axis_labels(ui: &mut egui::Ui, lo: f32, hi: f32, stats: &VolumeStats, width: f32) {
+    let (rect, _) = ui.allocate_exact_size(vec2(width, 12.0), Sense::hover());
+    let plot = rect.shrink2(vec2(4.0, 0.0));
+    let painter = ui.painter_at(rect);
+    let font = egui::FontId::proportional(10.0);
+    let c = ui.visuals().weak_text_color();
+    let to_x = |v: f32| plot.min.x + ((v - lo) / (hi - lo)).clamp(0.0, 1.0) * plot.width();
+    painter.text(pos2(plot.min.x, rect.center().y), egui::Align2::LEFT_CENTER, fmt_value(lo), font.clone(), c);
+    painter.text(pos2(plot.max.x, rect.center().y), egui::Align2::RIGHT_CENTER, fmt_value(hi), font.clone(), c);
+    let m = stats.mean as f32;
+    if m > lo && m < hi && (to_x(m) - plot.min.x) > 40.0 && (plot.max.x - to_x(m)) > 40.0 {
+        painter.text(pos2(to_x(m), rect.center().y), egui::Align2::CENTER_CENTER, "mean", font, c);
+    }
+}
+
+/// A value with about four significant digits.
+fn fmt_value(v: f32) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    }
 }

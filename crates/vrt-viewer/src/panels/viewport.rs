@@ -13,10 +13,25 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
     painter.rect_filled(rect, 0.0, crate::tf_editor::to_color32([bg[0], bg[1], bg[2]], 1.0));
     // The full-resolution image, or the reduced one (scaled up by the linear sampler) while the
     // camera moves.
-    if let Some((uv, id)) = app.gpu.as_ref().and_then(|g| g.shown_uv()) {
-        if app.prepared.is_some() {
-            painter.image(id, rect, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(uv[0], uv[1])), Color32::WHITE);
+    if let Some(f) = app.gpu.as_ref().and_then(|g| g.shown) {
+        if app.prepared.is_some() || app.frame_out() {
+            painter.image(f.texture, rect, egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(f.uv[0], f.uv[1])), Color32::WHITE);
         }
+    }
+    if let Some((build, _)) = &app.renderer_build {
+        // The pipelines compile in the background (seconds on a software rasteriser).
+        let text = format!("compiling shaders… {:.0} s", build.since.elapsed().as_secs_f64());
+        egui::Area::new(egui::Id::unique("compiling-overlay")).fixed_pos(rect.center() - egui::vec2(110.0, 40.0)).show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(text);
+                });
+            });
+        });
+    }
+    if !app.scene_is_empty() {
+        panels_overlays(app, &painter, rect);
     }
     // Overlays: loading spinner, drop hint, GPU error.
     if app.loader.busy() {
@@ -37,7 +52,7 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
         painter.text(
             rect.center(),
             egui::Align2::CENTER_CENTER,
-            "Drop volumes, OBJ meshes or .toml scenes to open",
+            "Drop to open: volumes (.mrc .map .ccp4 .dx .cube .nrrd), models (.pdb .cif), .obj meshes, .toml scenes",
             egui::FontId::proportional(18.0),
             Color32::WHITE,
         );
@@ -82,6 +97,13 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
     // a slow frame it then sits on top of the view and takes the next wheel or drag. The help
     // is the status bar's "?".
     let _ = resp;
+}
+
+/// The axes triad and the scale bar.
+fn panels_overlays(app: &ViewerApp, painter: &egui::Painter, rect: egui::Rect) {
+    let cam = app.controller.camera;
+    super::overlays::axes_triad(painter, rect, &cam);
+    super::overlays::scale_bar(painter, rect, &cam, &crate::scene_util::length_unit(&app.scene));
 }
 
 pub fn messages_window(app: &mut ViewerApp, ctx: &egui::Context) {

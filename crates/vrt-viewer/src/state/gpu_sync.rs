@@ -73,6 +73,9 @@ impl ViewerApp {
 
     /// Uploads the scene now. Returns the time taken in ms.
     pub(crate) fn prepare_now(&mut self) -> Result<f64, String> {
+        if self.frame_out() {
+            return Err("a frame is out on the render thread".into());
+        }
         if self.device_lost {
             return Err("the GPU device was lost; restart the viewer".into());
         }
@@ -100,10 +103,28 @@ impl ViewerApp {
         }
     }
 
-    /// Keeps the GPU copy of the scene in step with `self.scene` (re-upload, transfer functions).
+    /// Keeps the GPU copy of the scene in step with `self.scene`, with the head light (see
+    /// [`head_light`]) added to the scene's lights for the upload while it is on.
     pub(crate) fn sync_gpu_scene(&mut self, pointer_down: bool) {
+        if !self.head_light {
+            return self.sync_gpu_scene_lights(pointer_down);
+        }
+        // The head light turns with the camera once a drag ends (not during it: a light change
+        // rebuilds the light volume of self-shadowed volumes).
+        if !pointer_down || self.head_light_dir.is_none() {
+            let b = self.controller.camera.basis(1.0);
+            self.head_light_dir = Some(head_light(b.w, b.u, b.v));
+        }
+        let dir = self.head_light_dir.expect("set");
+        self.scene.lights.push(vrt_core::Light::Directional { direction: dir, color: [1.0; 3], intensity: HEAD_LIGHT_INTENSITY });
+        self.sync_gpu_scene_lights(pointer_down);
+        self.scene.lights.pop();
+    }
+
+    fn sync_gpu_scene_lights(&mut self, pointer_down: bool) {
         self.handle_device_loss();
-        if self.gpu.is_none() || self.device_lost {
+        // While a frame is out, its uploaded scene is lent: changes wait in the CPU scene.
+        if self.gpu.is_none() || self.device_lost || self.frame_out() {
             return;
         }
         if self.scene_is_empty() {
@@ -134,9 +155,14 @@ impl ViewerApp {
         }
     }
 
+    /// A frame is out on the render thread (its scene and target are lent).
+    pub fn frame_out(&self) -> bool {
+        self.gpu.as_ref().is_some_and(|g| g.in_flight.is_some())
+    }
+
     /// Makes sure the full-resolution target matches the viewport size (in physical pixels).
     pub(crate) fn ensure_target(&mut self, w: u32, h: u32) {
-        if self.device_lost {
+        if self.device_lost || self.frame_out() {
             return;
         }
         let Some(gpu) = self.gpu.as_mut() else { return };
@@ -187,8 +213,9 @@ impl ViewerApp {
     /// continuous mode. While the camera moves (and for `REST_MS` after), frames go to a
     /// reduced-resolution target that the view scales up; once it rests, the picture climbs
     /// the resolution ladder (`crate::refine`) to the full-resolution target, which then
-    /// accumulates. At most one frame is on the GPU at a time: while the last one runs, this
-    /// frame skips rendering and egui keeps handling input.
+    /// accumulates. At most one frame is out at a time: while it runs (on the render thread of
+    /// an own device, see `worker`), this frame skips rendering and egui keeps handling input;
+    /// when it is back, the newest state is rendered.
     pub(crate) fn render_if_needed(&mut self) {
         let now = Instant::now();
         let camera = self.controller.camera;
@@ -201,27 +228,26 @@ impl ViewerApp {
         if self.device_lost {
             return;
         }
+        self.take_finished_frame();
         let Some(gpu) = self.gpu.as_mut() else { return };
-        // Runs the queue's completion callbacks (non-blocking); a finished copy goes to the view.
-        if let Err(e) = gpu.poll() {
-            self.render_error(e);
-            return;
-        }
         if gpu.busy.load(Ordering::Acquire) {
             self.gpu_busy_skips += 1;
             return;
         }
-        let Some(prepared) = self.prepared.as_mut() else { return };
+        if self.prepared.is_none() {
+            return;
+        }
         let Some(full) = gpu.target.as_ref() else { return };
         let fast = scale < 1.0;
         let mut resized = false;
         if fast {
             let (w, h) = (((full.width as f32 * scale).round() as u32).max(1), ((full.height as f32 * scale).round() as u32).max(1));
-            if !gpu.fast.as_ref().is_some_and(|(t, _)| t.width == w && t.height == h) {
-                let reuse = gpu.fast.as_ref().map(|f| f.1);
+            if !gpu.fast.as_ref().is_some_and(|t| t.width == w && t.height == h) {
+                let reuse = gpu.fast_texture;
                 match gpu.make_target(w, h, reuse, false) {
-                    Ok(f) => {
-                        gpu.fast = Some(f);
+                    Ok((t, id)) => {
+                        gpu.fast = Some(t);
+                        gpu.fast_texture = Some(id);
                         resized = true;
                     }
                     Err(e) => {
@@ -232,20 +258,19 @@ impl ViewerApp {
                 }
             }
         }
-        let target = if fast { &mut gpu.fast.as_mut().expect("just made").0 } else { gpu.target.as_mut().expect("checked") };
+        let showing_fast = gpu.showing_fast();
+        let target = if fast { gpu.fast.as_mut().expect("just made") } else { gpu.target.as_mut().expect("checked") };
         let s = &mut self.scene.settings;
         s.width = target.width;
         s.height = target.height;
         let ao_mode = if self.progressive { AoMode::Progressive { directions_per_frame: self.directions_per_frame.max(1) } } else { AoMode::Full };
-        gpu.renderer.ao_mode = ao_mode;
-        // Timestamps make `render` wait for the GPU, on this (the UI) thread: a full frame of
-        // seconds on a software rasteriser would hold the window that long. Only at rest and only
-        // on a shared device (the old behaviour); on an own device the frame time is the
-        // submit-to-display wall time (`FrameDone`), measured without waiting.
-        gpu.renderer.timing = self.gpu_timing && gpu.renderer.has_timestamps() && !fast && gpu.own.is_none();
+        // Timestamps make `render` wait for the GPU: only at rest and only on a shared device
+        // (the old behaviour); on an own device the frame time is the submit-to-display wall
+        // time (`FrameDone`).
+        let timing = self.gpu_timing && gpu.has_timestamps && !fast && gpu.own.is_none();
         // Settings other than the resolution (which differs between the two targets).
         let key = RenderSettings { width: 0, height: 0, ..*s };
-        let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || gpu.showing_fast != fast || resized;
+        let mut changed = self.force_render || self.last_ao_mode != Some(ao_mode) || showing_fast != fast || resized;
         if self.last_settings != Some(key) {
             changed = true;
         }
@@ -259,30 +284,97 @@ impl ViewerApp {
         if !(changed || accumulating || self.continuous || self.script_wants_frames) {
             return;
         }
+        let settings = *s;
         *target_camera = Some(camera);
         self.last_settings = Some(key);
         self.last_ao_mode = Some(ao_mode);
         self.force_render = false;
+        if let Some(r) = gpu.renderer_mut() {
+            r.ao_mode = ao_mode;
+            r.timing = timing;
+        }
+        if fast {
+            self.fast_scale = scale;
+        }
         let t0 = Instant::now();
-        match gpu.renderer.render(prepared, target, &camera, s) {
+        if gpu.threaded() {
+            let job = super::worker::Job {
+                renderer: gpu.renderer.clone(),
+                prepared: self.prepared.take().expect("checked"),
+                target: if fast { gpu.fast.take() } else { gpu.target.take() }.expect("checked"),
+                camera,
+                settings,
+                full: !fast,
+                scale,
+                submitted: t0,
+                extra_ms: self.debug_slow_render_ms,
+                save: None,
+            };
+            if let Err(e) = gpu.send(job) {
+                self.render_error(e);
+            }
+            return;
+        }
+        let prepared = self.prepared.as_ref().expect("checked");
+        let target = if fast { gpu.fast.as_mut() } else { gpu.target.as_mut() }.expect("checked");
+        match gpu.renderer.render(prepared, target, &camera, &settings) {
             Ok(info) => {
                 let submit_ms = t0.elapsed().as_secs_f64() * 1e3;
-                if fast {
-                    self.fast_scale = scale;
-                }
-                if let Err(e) = gpu.frame_submitted(t0, !fast, scale) {
-                    self.render_error(e);
-                    return;
-                }
-                self.stats.rendered(submit_ms, info.gpu_ms);
-                if !fast {
-                    self.stats.full_frames += 1;
-                }
+                gpu.frame_submitted(t0, !fast, scale);
+                self.stats.rendered(submit_ms, info.gpu_ms, !fast);
                 self.last_render_error = None;
             }
             Err(e) => self.render_error(format!("render failed: {e}")),
         }
-        self.scene.camera = camera;
+    }
+
+    /// Own device: takes a finished frame back from the render thread (its uploaded scene comes
+    /// home; an error is reported).
+    pub(crate) fn take_finished_frame(&mut self) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        let Some((prepared, outcome)) = gpu.poll() else { return };
+        self.prepared = Some(prepared);
+        match outcome {
+            super::present::Outcome::Shown { full, gpu_ms } => {
+                let ms = gpu.done.lock().ok().and_then(|d| if full { d.measured.full_ms } else { d.measured.reduced.map(|r| r.0) }).unwrap_or(0.0);
+                self.stats.rendered(ms, gpu_ms, full);
+                self.last_render_error = None;
+            }
+            super::present::Outcome::Saved(Ok(msg)) => self.toast(msg),
+            super::present::Outcome::Saved(Err(e)) => self.error(format!("Save PNG: {e}")),
+            super::present::Outcome::Failed(e) => self.render_error(e),
+        }
+    }
+
+    /// Own device: renders one frame of `size` on the render thread into a target of its own and
+    /// writes it to `path` (Save PNG at a chosen size); the view keeps its picture. Waits (returns
+    /// false) while another frame is out or the scene is not uploaded yet.
+    pub(crate) fn start_save(&mut self, path: &std::path::Path, size: [u32; 2]) -> Result<bool, String> {
+        let Some(gpu) = self.gpu.as_mut() else { return Err("no GPU".into()) };
+        if !gpu.threaded() {
+            return Err("Save PNG at a chosen size needs --render-device own (the default)".into());
+        }
+        if gpu.busy.load(Ordering::Acquire) || self.prepared.is_none() {
+            return Ok(false);
+        }
+        let target = gpu.renderer.create_target(size[0].max(1), size[1].max(1)).map_err(|e| format!("cannot create a {}x{} target: {e}", size[0], size[1]))?;
+        let mut settings = self.scene.settings;
+        settings.width = target.width;
+        settings.height = target.height;
+        let job = super::worker::Job {
+            renderer: gpu.renderer.clone(),
+            prepared: self.prepared.take().expect("checked"),
+            target,
+            camera: self.controller.camera,
+            settings,
+            full: false,
+            scale: 1.0,
+            submitted: Instant::now(),
+            extra_ms: 0,
+            save: Some(path.to_path_buf()),
+        };
+        gpu.send(job)?;
+        Ok(true)
     }
 
     /// Whether another frame should be scheduled right away, or after how long.
@@ -291,15 +383,13 @@ impl ViewerApp {
         let accumulating =
             self.scene.settings.ao.enabled && self.progressive && gpu.and_then(|g| g.target.as_ref()).is_some_and(|t| t.accumulated < self.max_accumulation);
         let busy = gpu.is_some_and(|g| g.busy.load(Ordering::Acquire));
-        let refine = gpu.is_some_and(|g| g.showing_fast);
+        let refine = gpu.is_some_and(|g| g.showing_fast());
         if busy && self.input_queue.is_empty() {
-            // No redraws while a frame is on the GPU unless something asks for one: input
-            // repaints at once, and on an own device the copy thread asks when the frame lands
-            // (the long poll is only a fallback). On lavapipe every egui frame drawn meanwhile
-            // competes with the compute frame for the same rasteriser threads: redrawing every
-            // 50 ms, the Xvfb test of two objects 12,000x apart took over 150 s instead of 8 s.
-            let own = gpu.is_some_and(|g| g.own.is_some());
-            return Some(std::time::Duration::from_millis(if own { BUSY_FALLBACK_MS } else { BUSY_POLL_MS }));
+            // While a frame is out the UI still redraws 20 times a second (the status bar's
+            // elapsed time, and input that needs no frame), and at once when the frame lands (the
+            // render thread asks for it). On lavapipe each redraw of the window competes with the
+            // compute frame for the rasteriser threads, which is why it is not more often.
+            return Some(std::time::Duration::from_millis(BUSY_POLL_MS));
         }
         if self.continuous || accumulating || self.loader.busy() || self.script.is_some() {
             return Some(std::time::Duration::ZERO);
@@ -317,10 +407,19 @@ impl ViewerApp {
 /// automatically.
 const AUTO_RESTART_MIN_S: f64 = 10.0;
 
-/// While a frame is on eframe's device, the UI polls for its end this often (ms); on an own
-/// device the frame's copy asks for a redraw when it lands, and the UI looks only this often.
+/// While a frame is out, the UI redraws this often (ms): 20 times a second.
 const BUSY_POLL_MS: u64 = 50;
-const BUSY_FALLBACK_MS: u64 = 1000;
+
+/// The head light's intensity (the scene's own key light keeps its own).
+pub const HEAD_LIGHT_INTENSITY: f32 = 0.6;
+
+/// The head light's direction (from the light into the scene) for a camera looking along `w`
+/// with right `u` and up `v`: from just above and left of the eye, so that every surface the
+/// camera sees is lit from the front and none shows black (issue 29: betaGal opened half black
+/// under the single key light), while the slight offset keeps some modelling.
+pub fn head_light(w: glam::Vec3, u: glam::Vec3, v: glam::Vec3) -> glam::Vec3 {
+    (w.normalize_or_zero() + 0.25 * u.normalize_or_zero() - 0.35 * v.normalize_or_zero()).normalize_or(w)
+}
 
 /// The camera counts as resting this long (ms) after its last change.
 pub const REST_MS: f64 = 250.0;

@@ -106,6 +106,32 @@ pub fn click_batches(p: egui::Pos2, hold_ms: u64) -> Vec<(Vec<egui::Event>, u64)
     }
 }
 
+/// A key press and release (`ctrl+`, `shift+`, `alt+` prefixes for modifiers), one batch
+/// each, then an empty frame.
+pub fn key_batches(name: &str) -> Result<Vec<Vec<egui::Event>>, String> {
+    let mut modifiers = egui::Modifiers::NONE;
+    let mut rest = name;
+    loop {
+        let lower = rest.to_ascii_lowercase();
+        if let Some(r) = lower.strip_prefix("ctrl+") {
+            modifiers.ctrl = true;
+            modifiers.command = true;
+            rest = &rest[rest.len() - r.len()..];
+        } else if let Some(r) = lower.strip_prefix("shift+") {
+            modifiers.shift = true;
+            rest = &rest[rest.len() - r.len()..];
+        } else if let Some(r) = lower.strip_prefix("alt+") {
+            modifiers.alt = true;
+            rest = &rest[rest.len() - r.len()..];
+        } else {
+            break;
+        }
+    }
+    let key = egui::Key::from_name(rest).or_else(|| egui::Key::from_name(&rest.to_ascii_uppercase())).ok_or_else(|| format!("key: unknown key {rest:?}"))?;
+    let ev = |pressed| egui::Event::Key { key, physical_key: None, pressed, repeat: false, modifiers };
+    Ok(vec![vec![ev(true)], vec![ev(false)], vec![]])
+}
+
 /// A file "dropped" by the test script.
 #[derive(Debug)]
 pub struct ScriptDroppedFile(PathBuf);

@@ -21,6 +21,14 @@ impl ViewerApp {
         self.loader.spawn(paths.into_iter().map(Source::File).collect());
     }
 
+    /// Starts making a filtered copy of volume instance `instance` in the background.
+    pub fn filtered_copy(&mut self, instance: usize, filters: Vec<vrt_core::Filter>) {
+        let Some(vi) = self.scene.volume_instances.get(instance) else { return };
+        let Some(v) = self.scene.volumes.get(vi.volume) else { return };
+        let source = Source::Filtered { volume: std::sync::Arc::new(v.clone()), filters, instance, transform: vi.transform };
+        self.loader.spawn(vec![source]);
+    }
+
     /// Merges a loaded item. Whole scenes replace the current one; volumes and meshes are added.
     /// If the result cannot be uploaded, the previous scene is kept.
     pub(crate) fn merge(&mut self, label: String, item: Item, ms: f64) {
@@ -56,6 +64,17 @@ impl ViewerApp {
                 let focus = auto.focus.map(|(lo, hi)| world_box(&vi.transform, lo, hi));
                 first_picture = Some((auto.reason, focus));
                 self.histograms.push(h);
+                Undo::PopVolume
+            }
+            Item::Filtered { volume, auto, histogram, source_instance, transform } => {
+                let auto = *auto;
+                let i = self.scene.add_volume(*volume, transform, auto.transfer);
+                self.scene.volume_instances[i].display = auto.display;
+                first_picture = Some((auto.reason, None));
+                self.histograms.push(histogram);
+                if let Some(src) = self.scene.volume_instances.get_mut(source_instance) {
+                    src.visible = false;
+                }
                 Undo::PopVolume
             }
             Item::Mesh(m) => {
@@ -222,6 +241,8 @@ impl ViewerApp {
         let mi = &mut self.scene.mesh_instances[i];
         mi.transform = Mat4::from_translation(rc) * Mat4::from_scale(Vec3::splat(k)) * Mat4::from_translation(-c) * mi.transform;
         self.info(format!("mesh {i} scaled by {k:.4} and centred on {reference}"));
+        // The camera was framed for the old size: frame the scene again, or the view may be blank.
+        self.fit_view();
     }
 
     pub fn reset_view(&mut self) {
@@ -233,6 +254,9 @@ impl ViewerApp {
 
     pub fn save_screenshot(&mut self, path: &Path) -> Result<(), String> {
         let gpu = self.gpu.as_ref().ok_or("no GPU")?;
+        if gpu.in_flight.is_some() {
+            return Err("a frame is rendering; save again when it is shown".into());
+        }
         let t = gpu.target.as_ref().ok_or("nothing rendered yet")?;
         let rgba = t.read_rgba8(gpu.device(), gpu.queue()).map_err(|e| e.to_string())?;
         let (w, h, accumulated) = (t.width, t.height, t.accumulated);
@@ -255,7 +279,10 @@ impl ViewerApp {
     }
 
     pub(crate) fn poll_background(&mut self, ctx: &egui::Context) {
-        for m in self.loader.poll() {
+        // A loaded item is merged (and uploaded) only while no frame is out: the uploaded scene
+        // is lent to the render thread meanwhile. The results wait in the loader's channel.
+        let loaded = if self.frame_out() || self.compiling() { Vec::new() } else { self.loader.poll() };
+        for m in loaded {
             match m {
                 Msg::Started(_) => {}
                 Msg::Loaded { label, item, ms } => self.merge(label, item, ms),

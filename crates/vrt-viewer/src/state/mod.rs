@@ -3,12 +3,17 @@
 //! [`loading`] (files in, scene edits, saving), [`gpu_sync`] (upload, targets, rendering),
 //! [`input`] (camera input and synthetic events) and [`script_runner`] (the scripted test mode).
 //! The panels (`crate::panels`) draw from and edit this state; `crate::app` composes them.
+//!
+//! The camera has one owner, the controller (`controller.camera`): the renderer reads it for
+//! every frame, input changes it. `Scene::camera` is only the hand-over at the edges: a loaded
+//! scene file's camera becomes the controller's, and saving writes the controller's camera.
 
 pub mod gpu_sync;
 pub mod input;
 pub mod loading;
 pub mod present;
 pub mod script_runner;
+pub mod worker;
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -24,6 +29,10 @@ use crate::loader::{Histogram, Loader, Source};
 use crate::script::Step;
 use gpu_sync::{FailedUpload, Gpu};
 use script_runner::ScriptRunner;
+
+/// When the process started (set first thing in `main`; the log says when the first frame was
+/// drawn after it).
+pub static PROCESS_START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
 
 /// Options from the command line.
 pub struct Options {
@@ -46,55 +55,88 @@ pub struct Message {
 /// Render-rate statistics.
 #[derive(Default)]
 pub struct FrameStats {
-    last_render: Option<Instant>,
-    /// egui frame number of the last render.
-    last_render_frame: Option<u64>,
     /// egui frame number now (set at the start of each frame).
     pub frame_nr: u64,
-    /// Exponential moving average of the interval between renders in consecutive egui frames (ms).
-    pub interval_ms: Option<f64>,
-    /// Wall-clock time of the last `render` call (includes waiting for timestamps when timing is on).
+    /// Wall-clock time of the last frame: the render call on a shared device, submit to
+    /// display on an own one (ms).
     pub submit_ms: f64,
     pub gpu_ms: Option<f64>,
+    /// Pictures shown so far.
     pub frames: u64,
-    /// Frames rendered at full resolution (the script's `frames N` counts these).
+    /// Frames rendered at full resolution and shown (the script's `frames N` counts these).
     pub full_frames: u64,
     pub last_prepare_ms: f64,
     /// Scene uploads so far (camera moves must not add any).
     pub prepares: u64,
+    /// When the last pictures were shown and the last UI frames drawn (the last [`RATE_WINDOW_S`]).
+    pictures: VecDeque<Instant>,
+    ui_frames: VecDeque<Instant>,
+    /// UI frames drawn so far.
+    pub ui_frames_total: u64,
+}
+
+/// Rates are counted over this window (s).
+pub const RATE_WINDOW_S: f64 = 2.0;
+
+fn rate(times: &VecDeque<Instant>) -> f64 {
+    match (times.front(), times.back()) {
+        (Some(a), Some(b)) if times.len() > 1 => {
+            let span = b.duration_since(*a).as_secs_f64().max(times.back().map_or(0.0, |t| t.elapsed().as_secs_f64()));
+            (times.len() - 1) as f64 / span.max(1e-6)
+        }
+        _ => 0.0,
+    }
+}
+
+fn push_recent(times: &mut VecDeque<Instant>, now: Instant) {
+    times.push_back(now);
+    while times.front().is_some_and(|t| now.duration_since(*t).as_secs_f64() > RATE_WINDOW_S) {
+        times.pop_front();
+    }
 }
 
 impl FrameStats {
-    pub(crate) fn rendered(&mut self, submit_ms: f64, gpu_ms: Option<f64>) {
-        let now = Instant::now();
-        let consecutive = self.last_render_frame.is_some_and(|f| f + 1 == self.frame_nr);
-        if let (true, Some(t)) = (consecutive, self.last_render) {
-            let dt = now.duration_since(t).as_secs_f64() * 1e3;
-            self.interval_ms = Some(match self.interval_ms {
-                Some(m) => m * 0.8 + dt * 0.2,
-                None => dt,
-            });
-        } else {
-            self.interval_ms = None;
-        }
-        self.last_render = Some(now);
-        self.last_render_frame = Some(self.frame_nr);
-        self.submit_ms = submit_ms;
+    /// A picture reached the view (`full`: at full resolution).
+    pub(crate) fn rendered(&mut self, ms: f64, gpu_ms: Option<f64>, full: bool) {
+        push_recent(&mut self.pictures, Instant::now());
+        self.submit_ms = ms;
         if gpu_ms.is_some() {
             self.gpu_ms = gpu_ms;
         }
         self.frames += 1;
+        if full {
+            self.full_frames += 1;
+        }
     }
 
-    /// Frames per second while frames are rendered back to back; `None` when idle.
-    pub fn fps(&self) -> Option<f64> {
-        let recent = self.last_render_frame.is_some_and(|f| f + 1 >= self.frame_nr);
-        self.interval_ms.filter(|_| recent).map(|ms| 1e3 / ms.max(1e-6))
+    /// An egui frame began.
+    pub(crate) fn ui_frame(&mut self) {
+        self.ui_frames_total += 1;
+        push_recent(&mut self.ui_frames, Instant::now());
+    }
+
+    /// Pictures shown per second over the last two seconds (0 when idle).
+    pub fn pictures_per_second(&self) -> f64 {
+        let recent = self.pictures.back().is_some_and(|t| t.elapsed().as_secs_f64() < RATE_WINDOW_S);
+        if recent {
+            rate(&self.pictures)
+        } else {
+            0.0
+        }
+    }
+
+    /// UI frames drawn per second over the last two seconds.
+    pub fn ui_fps(&self) -> f64 {
+        rate(&self.ui_frames)
     }
 }
 
 pub struct ViewerApp {
     pub gpu: Option<Gpu>,
+    /// The renderer being built (pipelines compiling) and the window's render state it will
+    /// join; `gpu` is `None` meanwhile.
+    pub(crate) renderer_build: Option<(present::RendererBuild, eframe::egui_wgpu::RenderState)>,
+    pub(crate) egui_ctx: egui::Context,
     pub gpu_error: Option<String>,
     pub scene: Scene,
     /// Histogram per `scene.volumes` entry.
@@ -158,6 +200,8 @@ pub struct ViewerApp {
     pub gpu_busy_skips: u64,
     /// Test hook: the current frame takes this much longer (ms), as a slow render would.
     pub(crate) debug_long_frame_ms: Option<u64>,
+    /// Test hook: every frame on the render thread takes this much longer (ms).
+    pub(crate) debug_slow_render_ms: u64,
     /// When the previous egui frame started, and how long it took (s).
     pub(crate) last_ui_start: Option<Instant>,
     pub last_ui_frame_s: f64,
@@ -183,35 +227,31 @@ pub struct ViewerApp {
     /// Which side panels show.
     pub show_left: bool,
     pub show_right: bool,
+    /// A light from the camera (over the viewer's shoulder) is added to the scene's lights.
+    pub head_light: bool,
+    pub(crate) head_light_dir: Option<glam::Vec3>,
+    /// The Save PNG dialog is open, with the size it shows.
+    pub save_dialog: Option<[u32; 2]>,
+    /// A Save PNG waiting for the render thread: the file and the size.
+    pub pending_save: Option<(PathBuf, [u32; 2])>,
+    /// The help window (keyboard shortcuts) shows.
+    pub show_help: bool,
+    /// The 2D slice view.
+    pub slice_view: crate::slice_state::SliceView,
 }
 
 impl ViewerApp {
     pub fn new(cc: &eframe::CreationContext<'_>, opts: Options) -> Self {
         let mut gpu_error = None;
-        let gpu = match &cc.wgpu_render_state {
-            Some(rs) => match Gpu::new(rs.clone(), cc.egui_ctx.clone(), opts.own_device) {
-                Ok(g) => {
-                    eprintln!(
-                        "vrt-viewer: renderer on {}; window on {}; timestamps {}",
-                        g.adapter,
-                        vrt_gpu::describe_adapter(&rs.adapter.get_info()),
-                        if g.renderer.has_timestamps() { "available" } else { "unavailable" }
-                    );
-                    Some(g)
-                }
-                Err(e) => {
-                    gpu_error = Some(e);
-                    None
-                }
-            },
+        // The pipelines compile on a background thread (seconds on lavapipe): the window draws
+        // meanwhile, with a "compiling shaders" state.
+        let renderer_build = match &cc.wgpu_render_state {
+            Some(rs) => Some((present::RendererBuild::start(rs, opts.own_device, cc.egui_ctx.clone()), rs.clone())),
             None => {
                 gpu_error = Some("eframe did not provide a wgpu render state (the viewer needs the wgpu backend)".into());
                 None
             }
         };
-        if let Some(e) = &gpu_error {
-            eprintln!("vrt-viewer: {e}");
-        }
         let mut loader = Loader::new(Some(cc.egui_ctx.clone()));
         let sources: Vec<Source> = if opts.inputs.is_empty() { vec![Source::DefaultScene] } else { opts.inputs.iter().cloned().map(Source::File).collect() };
         loader.spawn(sources);
@@ -220,7 +260,9 @@ impl ViewerApp {
         let scene = Scene::default();
         let controller = CameraController::new(scene.camera);
         let mut app = Self {
-            gpu,
+            gpu: None,
+            renderer_build,
+            egui_ctx: cc.egui_ctx.clone(),
             gpu_error,
             scene,
             histograms: Vec::new(),
@@ -259,6 +301,8 @@ impl ViewerApp {
                 started: Instant::now(),
                 window_shot: None,
                 input_started: false,
+                mark: None,
+                sleep_until: None,
             }),
             script_failure: None,
             script_wants_frames: false,
@@ -273,6 +317,7 @@ impl ViewerApp {
             fast_scale: 1.0,
             gpu_busy_skips: 0,
             debug_long_frame_ms: None,
+            debug_slow_render_ms: 0,
             last_ui_start: None,
             last_ui_frame_s: 0.0,
             tolerant_clicks: true,
@@ -286,8 +331,14 @@ impl ViewerApp {
             size_warning_logged: None,
             show_left: true,
             show_right: true,
+            show_help: false,
+            save_dialog: None,
+            pending_save: None,
+            head_light: true,
+            head_light_dir: None,
+            slice_view: Default::default(),
         };
-        if app.gpu.is_none() {
+        if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();
             app.error(e);
             if app.script.is_some() {
@@ -322,6 +373,38 @@ impl ViewerApp {
         if self.messages.len() > 200 {
             self.messages.drain(..100);
         }
+    }
+
+    /// Takes the renderer once its background build has finished.
+    pub(crate) fn poll_renderer_build(&mut self) {
+        let Some(r) = self.renderer_build.as_ref().and_then(|(b, _)| b.poll()) else { return };
+        let (build, rs) = self.renderer_build.take().expect("checked");
+        let secs = build.since.elapsed().as_secs_f64();
+        let window = vrt_gpu::describe_adapter(&rs.adapter.get_info());
+        let ctx = self.egui_ctx.clone();
+        match r.and_then(|parts| Gpu::new(rs, ctx, parts)) {
+            Ok(g) => {
+                eprintln!(
+                    "vrt-viewer: renderer on {}; window on {window}; timestamps {}; pipelines built in {secs:.1} s",
+                    g.adapter,
+                    if g.has_timestamps { "available" } else { "unavailable" }
+                );
+                self.gpu = Some(g);
+                self.force_render = true;
+            }
+            Err(e) => {
+                self.gpu_error = Some(e.clone());
+                self.error(e);
+                if self.script.is_some() {
+                    self.exit_code.store(2, Ordering::SeqCst);
+                }
+            }
+        }
+    }
+
+    /// The renderer's pipelines are still compiling.
+    pub fn compiling(&self) -> bool {
+        self.renderer_build.is_some()
     }
 
     pub fn scene_is_empty(&self) -> bool {

@@ -1,20 +1,22 @@
 //! Where the renderer runs and how its image reaches the view.
 //!
 //! * **Own device** (the default, `--render-device own`): the renderer has a device of its own
-//!   (`vrt_gpu::GpuContext`, the same adapter choice as the window's). Each finished frame is
-//!   copied into a mappable buffer on that device and, once the map completes (polled, never
-//!   waited for), into an egui texture. egui's own painting is then never queued behind a long
-//!   compute frame on the same queue, so a slow full-resolution frame does not hold the window
-//!   (measured on lavapipe, see the README's viewer section), and a lost device can be replaced:
-//!   a new context, a new renderer, and the CPU scene uploaded again.
-//! * **Shared** (`--render-device shared`): the renderer uses eframe's device and the view samples
-//!   the render target's image directly (no copy). eframe 0.37 creates its device once
-//!   (`egui_wgpu::winit::Painter` keeps one `RenderState` for the window's life and `eframe::Frame`
-//!   only lends it) and has no way to replace it, so a loss of that device cannot be recovered
-//!   in place; the viewer then moves the renderer to an own device (which helps only where the
-//!   window's device survived, e.g. a loss reported by vrt's own checks).
+//!   (`vrt_gpu::GpuContext`, the same adapter choice as the window's) and renders on the render
+//!   thread ([`super::worker`]): the UI thread lends it the scene and a target per frame and
+//!   gets the finished pixels back into an egui texture. The UI thread never waits for the GPU,
+//!   a pipeline compile or a copy; a lost device can be replaced (a new context, a new renderer,
+//!   the CPU scene uploaded again).
+//! * **Shared** (`--render-device shared`): the renderer uses eframe's device on the UI thread
+//!   and the view samples the render target's image directly (no copy). eframe 0.37 creates its
+//!   device once (`egui_wgpu::winit::Painter` keeps one `RenderState` for the window's life) and
+//!   has no way to replace it, so a loss of that device cannot be recovered in place; the viewer
+//!   then moves the renderer to an own device.
+//!
+//! Both build their pipelines on a background thread at start ([`RendererBuild`]), so the window
+//! draws (with a "compiling shaders" state) while lavapipe compiles for seconds.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Receiver;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -22,23 +24,61 @@ use eframe::egui_wgpu;
 use vrt_gpu::RenderTarget;
 
 use super::gpu_sync::FrameDone;
+use super::worker::{Done, Job, Worker};
+
+/// The frame the view shows: its size, the frames accumulated in it, and where it lies in its
+/// texture.
+#[derive(Clone, Copy, Debug)]
+pub struct ShownFrame {
+    pub width: u32,
+    pub height: u32,
+    pub accumulated: u32,
+    pub full: bool,
+    pub uv: [f32; 2],
+    pub texture: egui::TextureId,
+}
+
+/// What became of a frame that came back from the render thread.
+pub enum Outcome {
+    Shown {
+        full: bool,
+        gpu_ms: Option<f64>,
+    },
+    /// A Save PNG frame: the message (the file and size) or the error.
+    Saved(Result<String, String>),
+    Failed(String),
+}
+
+/// A frame out on the render thread.
+#[derive(Clone, Copy, Debug)]
+pub struct InFlight {
+    pub full: bool,
+    pub scale: f32,
+    pub size: [u32; 2],
+    pub since: Instant,
+}
 
 /// Everything the render loop needs on the GPU side.
 pub struct Gpu {
     /// eframe's device and egui's renderer (textures shown in the view live there).
     pub render_state: egui_wgpu::RenderState,
     pub egui_ctx: egui::Context,
-    pub renderer: vrt_gpu::Renderer,
+    /// Shared with the render thread while a frame is out (then only read here).
+    pub renderer: Arc<vrt_gpu::Renderer>,
     /// The renderer's own device (`None`: it renders on eframe's).
     pub own: Option<vrt_gpu::GpuContext>,
-    /// The full-resolution target (the view's pixels times the render scale) and its texture.
+    /// The full-resolution target (the view's pixels times the render scale) and its texture;
+    /// `None` while lent to the render thread.
     pub target: Option<RenderTarget>,
     pub texture: Option<egui::TextureId>,
     /// The reduced-resolution target rendered while the camera moves, and its texture.
-    pub fast: Option<(RenderTarget, egui::TextureId)>,
-    /// The view shows `fast` (the last frame shown was rendered while moving).
-    pub showing_fast: bool,
-    /// A submitted frame has not completed yet (own device: its copy has not landed in egui).
+    pub fast: Option<RenderTarget>,
+    pub fast_texture: Option<egui::TextureId>,
+    /// The frame on screen.
+    pub shown: Option<ShownFrame>,
+    /// The frame out on the render thread (own device).
+    pub in_flight: Option<InFlight>,
+    /// A submitted frame has not completed yet (own device: it is out on the render thread).
     pub busy: Arc<AtomicBool>,
     pub done: Arc<Mutex<FrameDone>>,
     /// Shared device: set by the device-lost callback (why the device was lost).
@@ -46,99 +86,10 @@ pub struct Gpu {
     pub adapter: String,
     /// Shared device: wgpu errors raised outside any error scope (shown as messages).
     pub uncaptured: Arc<Mutex<Vec<String>>>,
-    /// Own device: the thread that copies finished frames back for display.
-    copier: Option<Copier>,
-    /// Own device: the egui textures the copies land in, full resolution and reduced.
+    pub has_timestamps: bool,
+    worker: Option<Worker>,
+    /// Own device: the egui textures the frames land in, full resolution and reduced.
     copy_textures: [Option<egui::TextureHandle>; 2],
-}
-
-/// A finished frame to copy back (own device).
-struct CopyJob {
-    image: wgpu::Texture,
-    full: bool,
-    scale: f32,
-    size: [u32; 2],
-    submitted: Instant,
-}
-
-/// A frame's pixels, read back (premultiplied RGBA8, rows top to bottom, no padding).
-struct CopyDone {
-    full: bool,
-    scale: f32,
-    size: [u32; 2],
-    submitted: Instant,
-    pixels: Result<Vec<u8>, String>,
-}
-
-/// The copy-back thread of an own device. The copy runs off the UI thread because a software
-/// rasteriser executes it inside `Queue::submit`, after waiting for the compute frame that wrote
-/// the image (lavapipe: measured 1.8-1.9 s per submit for a 420x224 betaGal frame, i.e. the whole
-/// frame), and wgpu's device locks are held meanwhile: the UI thread leaves the renderer's device
-/// alone while a copy is on its way (`Gpu::poll`).
-struct Copier {
-    jobs: std::sync::mpsc::Sender<CopyJob>,
-    done: std::sync::mpsc::Receiver<CopyDone>,
-}
-
-impl Copier {
-    fn spawn(device: wgpu::Device, queue: wgpu::Queue, repaint: egui::Context) -> Result<Self, String> {
-        let (jobs, job_rx) = std::sync::mpsc::channel::<CopyJob>();
-        let (done_tx, done) = std::sync::mpsc::channel();
-        std::thread::Builder::new()
-            .name("vrt-frame-copy".into())
-            .spawn(move || {
-                // Ends when the Gpu (the job sender) goes, e.g. after a device loss.
-                for job in job_rx {
-                    let pixels = read_back(&device, &queue, &job.image, job.size);
-                    let d = CopyDone { full: job.full, scale: job.scale, size: job.size, submitted: job.submitted, pixels };
-                    if done_tx.send(d).is_err() {
-                        return;
-                    }
-                    repaint.request_repaint();
-                }
-            })
-            .map_err(|e| format!("cannot start the frame-copy thread: {e}"))?;
-        Ok(Self { jobs, done })
-    }
-}
-
-/// Copies `image` into a mappable buffer and reads it (blocking: runs on the copy thread).
-fn read_back(device: &wgpu::Device, queue: &wgpu::Queue, image: &wgpu::Texture, [w, h]: [u32; 2]) -> Result<Vec<u8>, String> {
-    let bytes_per_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("vrt-viewer frame copy"),
-        size: bytes_per_row as u64 * h as u64,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt-viewer frame copy") });
-    enc.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo { texture: image, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(bytes_per_row), rows_per_image: Some(h) },
-        },
-        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-    );
-    queue.submit([enc.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| format!("waiting for the frame copy: {e}"))?;
-    rx.recv().map_err(|e| e.to_string())?.map_err(|e| format!("the frame could not be read back for display: {e}"))?;
-    let pixels = {
-        let view = buffer.slice(..).get_mapped_range().map_err(|e| format!("the frame copy could not be read: {e:?}"))?;
-        let row = w as usize * 4;
-        let mut px = Vec::with_capacity(row * h as usize);
-        for y in 0..h as usize {
-            let start = y * bytes_per_row as usize;
-            px.extend_from_slice(&view[start..start + row]);
-        }
-        px
-    };
-    buffer.unmap();
-    Ok(pixels)
 }
 
 /// Builds a renderer on `device`; a shader the driver's compiler rejects must not take the
@@ -149,26 +100,71 @@ fn new_renderer(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<vrt_gpu::R
         .map_err(|e| format!("cannot build the vrt renderer on this device: {e}"))
 }
 
+/// A renderer and, for an own device, its context and adapter description.
+pub struct RendererParts {
+    renderer: vrt_gpu::Renderer,
+    own: Option<(vrt_gpu::GpuContext, String)>,
+}
+
 /// Opens a device of the renderer's own (`$VRT_ADAPTER` or the best ranked adapter).
-fn open_own() -> Result<(vrt_gpu::GpuContext, vrt_gpu::Renderer, String), String> {
+fn open_own() -> Result<RendererParts, String> {
     let ctx = vrt_gpu::GpuContext::new(None).map_err(|e| format!("cannot open a device for the renderer: {e}"))?;
     let renderer = new_renderer(&ctx.device, &ctx.queue)?;
     let adapter = vrt_gpu::describe_adapter(&ctx.info());
-    Ok((ctx, renderer, adapter))
+    Ok(RendererParts { renderer, own: Some((ctx, adapter)) })
+}
+
+/// The renderer being built on a background thread (its pipelines compile there), and when it
+/// started.
+pub struct RendererBuild {
+    rx: Receiver<Result<RendererParts, String>>,
+    pub since: Instant,
+}
+
+impl RendererBuild {
+    /// Starts building: on a device of its own, or on eframe's (`render_state`'s).
+    pub fn start(render_state: &egui_wgpu::RenderState, own: bool, repaint: egui::Context) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let shared = (!own).then(|| (render_state.device.clone(), render_state.queue.clone()));
+        let spawned = std::thread::Builder::new().name("vrt-pipelines".into()).spawn(move || {
+            let r = match shared {
+                None => open_own(),
+                Some((d, q)) => new_renderer(&d, &q).map(|renderer| RendererParts { renderer, own: None }),
+            };
+            let _ = tx.send(r);
+            repaint.request_repaint();
+        });
+        if let Err(e) = spawned {
+            // No thread: report it as the build's result.
+            let (tx, rx2) = std::sync::mpsc::channel();
+            let _ = tx.send(Err(format!("cannot start the pipeline-build thread: {e}")));
+            return Self { rx: rx2, since: Instant::now() };
+        }
+        Self { rx, since: Instant::now() }
+    }
+
+    /// The finished build, if it has finished.
+    pub fn poll(&self) -> Option<Result<RendererParts, String>> {
+        match self.rx.try_recv() {
+            Ok(r) => Some(r),
+            Err(std::sync::mpsc::TryRecvError::Empty) => None,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => Some(Err("the pipeline-build thread ended without a result".into())),
+        }
+    }
 }
 
 impl Gpu {
-    /// The renderer on its own device (`own`) or on eframe's.
-    pub fn new(render_state: egui_wgpu::RenderState, egui_ctx: egui::Context, own: bool) -> Result<Self, String> {
+    /// The window's GPU state around a built renderer.
+    pub fn new(render_state: egui_wgpu::RenderState, egui_ctx: egui::Context, parts: RendererParts) -> Result<Self, String> {
         let uncaptured = Arc::new(Mutex::new(Vec::new()));
         let lost = Arc::new(Mutex::new(None));
-        let (renderer, ctx, adapter, copier) = if own {
-            let (ctx, renderer, adapter) = open_own()?;
-            let copier = Copier::spawn(ctx.device.clone(), ctx.queue.clone(), egui_ctx.clone())?;
-            (renderer, Some(ctx), format!("{adapter} (own device)"), Some(copier))
-        } else {
-            let renderer = new_renderer(&render_state.device, &render_state.queue)?;
-            (renderer, None, vrt_gpu::describe_adapter(&render_state.adapter.get_info()), None)
+        let RendererParts { renderer, own } = parts;
+        let (ctx, adapter, worker) = match own {
+            Some((ctx, adapter)) => {
+                let worker = Worker::spawn(ctx.device.clone(), ctx.queue.clone(), egui_ctx.clone())?;
+                (Some(ctx), format!("{adapter} (own device)"), Some(worker))
+            }
+            None => (None, vrt_gpu::describe_adapter(&render_state.adapter.get_info()), None),
         };
         // eframe's device: errors outside scopes become messages instead of panics, and a loss
         // is recorded (these replace the renderer's own record on a shared device).
@@ -186,21 +182,25 @@ impl Gpu {
                 *l = Some(format!("{reason:?}: {msg}"));
             }
         });
+        let has_timestamps = renderer.has_timestamps();
         Ok(Self {
             render_state,
             egui_ctx,
-            renderer,
+            renderer: Arc::new(renderer),
             own: ctx,
             target: None,
             texture: None,
             fast: None,
-            showing_fast: false,
+            fast_texture: None,
+            shown: None,
+            in_flight: None,
             busy: Arc::new(AtomicBool::new(false)),
             done: Arc::new(Mutex::new(FrameDone::default())),
             lost,
             adapter,
             uncaptured,
-            copier,
+            has_timestamps,
+            worker,
             copy_textures: [None, None],
         })
     }
@@ -210,6 +210,11 @@ impl Gpu {
     }
     pub fn queue(&self) -> &wgpu::Queue {
         self.renderer.queue()
+    }
+
+    /// The renderer, to change its settings; `None` while a frame is out (it is shared then).
+    pub fn renderer_mut(&mut self) -> Option<&mut vrt_gpu::Renderer> {
+        Arc::get_mut(&mut self.renderer)
     }
 
     /// Why the renderer's device was lost, if it was (eframe's callback on a shared device, the
@@ -228,27 +233,30 @@ impl Gpu {
         v
     }
 
-    /// Replaces the renderer with a new one on a new device of its own, dropping every GPU
-    /// resource of the old one (targets, pending copy). The view keeps its last image until the
-    /// first frame of the new renderer lands. The caller uploads the scene again.
+    /// Replaces the renderer with a new one on a new device of its own (built here: a restart
+    /// after a loss may wait for the compile), dropping every GPU resource of the old one
+    /// (targets, a frame still out). The view keeps its last image until the first frame of the
+    /// new renderer lands. The caller uploads the scene again.
     pub fn restart(&mut self) -> Result<(), String> {
-        let (ctx, renderer, adapter) = open_own()?;
-        let copier = Copier::spawn(ctx.device.clone(), ctx.queue.clone(), self.egui_ctx.clone())?;
+        let parts = open_own()?;
+        let (ctx, adapter) = parts.own.expect("own device");
+        let worker = Worker::spawn(ctx.device.clone(), ctx.queue.clone(), self.egui_ctx.clone())?;
         if self.own.is_none() {
             // The view sampled the old targets' images directly: those textures go.
             let mut r = self.render_state.renderer.write();
-            for id in self.texture.take().into_iter().chain(self.fast.as_ref().map(|f| f.1)) {
+            for id in self.texture.take().into_iter().chain(self.fast_texture.take()) {
                 r.free_texture(&id);
             }
+            self.shown = None;
         }
-        // The old copy thread ends with its channel; a copy still on its way is dropped.
-        self.copier = Some(copier);
+        // The old render thread ends with its channel; a frame still out there is dropped.
+        self.worker = Some(worker);
         self.target = None;
         self.fast = None;
-        self.texture = None;
-        self.showing_fast = false;
+        self.in_flight = None;
         self.busy.store(false, Ordering::Release);
-        self.renderer = renderer;
+        self.has_timestamps = parts.renderer.has_timestamps();
+        self.renderer = Arc::new(parts.renderer);
         self.own = Some(ctx);
         self.adapter = format!("{adapter} (own device)");
         Ok(())
@@ -278,13 +286,27 @@ impl Gpu {
         Ok((t, id))
     }
 
-    /// After a frame was submitted to the target `full` (or the reduced one): marks the GPU busy
-    /// until it is shown, and records how long it took.
-    pub fn frame_submitted(&mut self, submitted: Instant, full: bool, scale: f32) -> Result<(), String> {
-        if self.own.is_some() {
-            return self.start_copy(submitted, full, scale);
+    /// Whether frames go to the render thread (own device) rather than render here.
+    pub fn threaded(&self) -> bool {
+        self.worker.is_some()
+    }
+
+    /// Own device: lends the job to the render thread.
+    pub fn send(&mut self, job: Job) -> Result<(), String> {
+        let info = InFlight { full: job.full, scale: job.scale, size: [job.target.width, job.target.height], since: job.submitted };
+        self.worker.as_ref().ok_or("no render thread")?.send(job)?;
+        self.in_flight = Some(info);
+        self.busy.store(true, Ordering::Release);
+        Ok(())
+    }
+
+    /// Shared device: after a frame was submitted to the target `full` (or the reduced one),
+    /// marks the GPU busy until its work is done, and shows it.
+    pub fn frame_submitted(&mut self, submitted: Instant, full: bool, scale: f32) {
+        let (t, id) = if full { (self.target.as_ref(), self.texture) } else { (self.fast.as_ref(), self.fast_texture) };
+        if let (Some(t), Some(id)) = (t, id) {
+            self.shown = Some(ShownFrame { width: t.width, height: t.height, accumulated: t.accumulated, full, uv: t.image_uv(), texture: id });
         }
-        self.showing_fast = !full;
         self.busy.store(true, Ordering::Release);
         let (busy, done) = (self.busy.clone(), self.done.clone());
         self.render_state.queue.on_submitted_work_done(move || {
@@ -293,56 +315,51 @@ impl Gpu {
             }
             busy.store(false, Ordering::Release);
         });
-        Ok(())
     }
 
-    /// Own device: hands the target's image to the copy thread.
-    fn start_copy(&mut self, submitted: Instant, full: bool, scale: f32) -> Result<(), String> {
-        let t = if full { self.target.as_ref() } else { self.fast.as_ref().map(|f| &f.0) }.ok_or("no target to copy")?;
-        let job = CopyJob { image: t.image.clone(), full, scale, size: [t.width, t.height], submitted };
-        self.copier.as_ref().ok_or("no frame-copy thread")?.jobs.send(job).map_err(|_| "the frame-copy thread has ended".to_string())?;
-        self.busy.store(true, Ordering::Release);
-        Ok(())
-    }
-
-    /// Shared device: runs the queue's completion callbacks without blocking. Own device: moves
-    /// a copy that has landed into its egui texture (the view shows it from then on); while a
-    /// copy is on its way the renderer's device is left alone (see `Copier`).
-    pub fn poll(&mut self) -> Result<(), String> {
-        let Some(copier) = &self.copier else {
+    /// Shared device: runs the queue's completion callbacks without blocking. Own device: takes
+    /// a frame back from the render thread, if one has finished: its target goes home, its
+    /// pixels to the view, and its uploaded scene is returned (for the caller to keep) with the
+    /// frame's outcome.
+    pub fn poll(&mut self) -> Option<(vrt_gpu::PreparedScene, Outcome)> {
+        let Some(worker) = &self.worker else {
             let _ = self.renderer.device().poll(wgpu::PollType::Poll);
-            return Ok(());
+            return None;
         };
-        let Ok(c) = copier.done.try_recv() else { return Ok(()) };
+        let Done { prepared, target, full, scale, submitted, result, saved } = worker.try_recv()?;
         self.busy.store(false, Ordering::Release);
-        let pixels = c.pixels?;
-        let [w, h] = c.size;
-        // The image holds what the view sampled on a shared device: premultiplied 8-bit RGBA.
-        let image = egui::ColorImage::from_rgba_premultiplied([w as usize, h as usize], &pixels);
-        if let Some(t) = &mut self.copy_textures[usize::from(!c.full)] {
-            t.set(image, egui::TextureOptions::LINEAR);
+        self.in_flight = None;
+        if let Some(s) = saved {
+            // A Save PNG frame: its target goes, the view keeps what it showed.
+            let size = (target.width, target.height);
+            drop(target);
+            return Some((prepared, Outcome::Saved(s.map(|p| format!("saved {p} ({}x{})", size.0, size.1)))));
         }
-        self.showing_fast = !c.full;
-        if let Ok(mut d) = self.done.lock() {
-            d.record(c.scale, c.submitted.elapsed().as_secs_f64() * 1e3);
-        }
-        Ok(())
-    }
-
-    /// The texture the view shows and its target.
-    /// The texture shown and the texture coordinates of the frame's far corner in it: the copy
-    /// (own device) holds the frame alone; the target's image may be larger than the frame
-    /// ([`RenderTarget::image_uv`]).
-    pub fn shown_uv(&self) -> Option<([f32; 2], egui::TextureId)> {
-        let (t, id) = self.shown()?;
-        Some((if self.own.is_some() { [1.0, 1.0] } else { t.image_uv() }, id))
-    }
-
-    pub fn shown(&self) -> Option<(&RenderTarget, egui::TextureId)> {
-        if self.showing_fast {
-            self.fast.as_ref().map(|(t, id)| (t, *id))
+        let (w, h, accumulated) = (target.width, target.height, target.accumulated);
+        if full {
+            self.target = Some(target);
         } else {
-            self.target.as_ref().zip(self.texture)
+            self.fast = Some(target);
         }
+        let outcome = match result {
+            Ok((info, pixels)) => {
+                let image = egui::ColorImage::from_rgba_premultiplied([w as usize, h as usize], &pixels);
+                if let Some(t) = &mut self.copy_textures[usize::from(!full)] {
+                    t.set(image, egui::TextureOptions::LINEAR);
+                    self.shown = Some(ShownFrame { width: w, height: h, accumulated, full, uv: [1.0, 1.0], texture: t.id() });
+                }
+                if let Ok(mut d) = self.done.lock() {
+                    d.record(scale, submitted.elapsed().as_secs_f64() * 1e3);
+                }
+                Outcome::Shown { full, gpu_ms: info.gpu_ms }
+            }
+            Err(e) => Outcome::Failed(e),
+        };
+        Some((prepared, outcome))
+    }
+
+    /// The view shows the reduced-resolution frame.
+    pub fn showing_fast(&self) -> bool {
+        self.shown.is_some_and(|s| !s.full)
     }
 }

@@ -1,6 +1,7 @@
 //! The scripted test mode's runner: steps run frame by frame (see `crate::script`).
 
 use std::collections::VecDeque;
+use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -27,6 +28,10 @@ pub(crate) struct ScriptRunner {
     pub(crate) window_shot: Option<ShotSlot>,
     /// The current input step has queued its events.
     pub(crate) input_started: bool,
+    /// `mark`: pictures shown and UI frames drawn then, and when.
+    pub(crate) mark: Option<(u64, u64, Instant)>,
+    /// The current `sleep` ends then.
+    pub(crate) sleep_until: Option<Instant>,
 }
 
 impl ViewerApp {
@@ -66,6 +71,24 @@ impl ViewerApp {
             "gpu-timing" => self.gpu_timing = on()?,
             "tolerant-clicks" => self.tolerant_clicks = on()?,
             "debug-long-frame" => self.debug_long_frame_ms = Some(num()?.max(0.0) as u64),
+            "debug-slow-render" => self.debug_slow_render_ms = num()?.max(0.0) as u64,
+            "filter" => {
+                // The "filtered copy" action on volume instance 0.
+                let f = vrt_core::Filter::parse_list(value).map_err(|e| e.to_string())?;
+                if self.scene.volume_instances.is_empty() {
+                    return Err("no volume instance".into());
+                }
+                self.filtered_copy(0, f);
+            }
+            "slices" => self.slice_view.open = on()?,
+            "head-light" => self.head_light = on()?,
+            "save-png" => {
+                // The Save PNG dialog's Save: `set save-png WxH:PATH`.
+                let (size, path) = value.split_once(':').ok_or("expected WxH:PATH")?;
+                let (w, h) = size.split_once('x').ok_or("expected WxH:PATH")?;
+                let n = |t: &str| t.parse::<u32>().map_err(|_| format!("bad size {size:?}"));
+                self.pending_save = Some((PathBuf::from(path), [n(w)?, n(h)?]));
+            }
             "debug-lose-device" => {
                 // Issue 14's recovery path: `mark` records a loss as the device-lost callback
                 // would; `destroy` also destroys the renderer's own device (wgpu then fails every
@@ -160,7 +183,7 @@ impl ViewerApp {
                 }
                 let b = crate::scene_util::object_bounds(&self.scene, crate::scene_util::ObjectRef::Mesh(0)).ok_or("no mesh instance")?;
                 let mi = &mut self.scene.mesh_instances[0];
-                mi.transform = crate::panels::objects::scale_about(&mi.transform, (b.0 + b.1) * 0.5, k);
+                mi.transform = crate::scene_util::scale_about(&mi.transform, (b.0 + b.1) * 0.5, k);
             }
             "molecule-style" | "molecule-color" | "molecule-selection" | "molecule-opacity" => {
                 use vrt_core::molecule::{ColorBy, Selection, Style};
@@ -193,8 +216,8 @@ impl ViewerApp {
             let done = match &step {
                 Step::WaitLoaded => {
                     !self.loader.busy()
-                        && (self.prepared.is_some() || self.scene_is_empty())
-                        && self.gpu.as_ref().is_some_and(|g| g.target.is_some())
+                        && (self.prepared.is_some() || self.frame_out() || self.scene_is_empty())
+                        && self.gpu.as_ref().is_some_and(|g| g.target.is_some() || g.in_flight.is_some())
                         && !self.force_render
                 }
                 Step::Frames(n) => {
@@ -211,6 +234,23 @@ impl ViewerApp {
                         "dvr" => vi0.map(|v| onoff(v.display.dvr)),
                         "device-restarts" => Some(self.device_restarts.to_string()),
                         "prepares" => Some(self.stats.prepares.to_string()),
+                        "compiling" => Some(onoff(self.compiling())),
+                        "volumes" => Some(self.scene.volume_instances.len().to_string()),
+                        "level-sigma" => {
+                            vi0.map(|v| format!("{:.2}", crate::level::to_sigma(crate::level::volume_level(v), &self.scene.volumes[v.volume].stats)))
+                        }
+                        "camera-fit" => {
+                            let mut c = self.controller.clone();
+                            c.fit(self.scene.bounds(), self.view_aspect());
+                            let d = (c.camera.eye - self.controller.camera.eye).length() + (c.camera.target - self.controller.camera.target).length();
+                            let size = self.scene.bounds().map(|(lo, hi)| (hi - lo).length()).unwrap_or(1.0);
+                            Some(onoff(d <= 1e-4 * size.max(1e-6)))
+                        }
+                        "help" => Some(onoff(self.show_help)),
+                        "slice" => Some(onoff(self.slice_view.open)),
+                        "camera-home" => Some(onoff(self.controller.camera == self.controller.home)),
+                        "pictures-since-mark" => sc.mark.map(|m| (self.stats.frames - m.0).to_string()),
+                        "frame-out" => Some(onoff(self.frame_out())),
                         "scene-clip-planes" => Some(self.scene.clip_planes.len().to_string()),
                         "size-warning" => Some(onoff(crate::scene_util::size_mismatch(&self.scene).is_some())),
                         _ => None,
@@ -255,6 +295,8 @@ impl ViewerApp {
                         false
                     }
                 }
+                // The target is lent while a frame is out: the screenshot waits for it.
+                Step::Screenshot(_) if self.frame_out() => false,
                 Step::Screenshot(p) => {
                     if let Err(e) = self.save_screenshot(p) {
                         fail = Some(format!("screenshot: {e}"));
@@ -351,6 +393,67 @@ impl ViewerApp {
                     }
                     true
                 }
+                Step::Type(text) => {
+                    if !sc.input_started {
+                        sc.input_started = true;
+                        self.input_queue.extend(text.chars().map(|c| (vec![egui::Event::Text(c.to_string())], 0)));
+                        false
+                    } else if self.input_queue.is_empty() {
+                        sc.input_started = false;
+                        true
+                    } else {
+                        false
+                    }
+                }
+                Step::Key(name) => {
+                    if !sc.input_started {
+                        match super::input::key_batches(name) {
+                            Ok(b) => {
+                                sc.input_started = true;
+                                self.input_queue.extend(b.into_iter().map(|e| (e, 0)));
+                                false
+                            }
+                            Err(e) => {
+                                fail = Some(e);
+                                true
+                            }
+                        }
+                    } else if self.input_queue.is_empty() {
+                        sc.input_started = false;
+                        true
+                    } else {
+                        false
+                    }
+                }
+                Step::AtLaunch => true,
+                Step::Mark => {
+                    sc.mark = Some((self.stats.frames, self.stats.ui_frames_total, Instant::now()));
+                    true
+                }
+                Step::Sleep(ms) => {
+                    let until = *sc.sleep_until.get_or_insert_with(|| Instant::now() + std::time::Duration::from_millis(*ms));
+                    if Instant::now() >= until {
+                        sc.sleep_until = None;
+                        true
+                    } else {
+                        ctx.request_repaint_after(until - Instant::now());
+                        false
+                    }
+                }
+                Step::ExpectUiRate(min) => {
+                    match sc.mark {
+                        None => fail = Some("expect-ui-rate: no mark before it".into()),
+                        Some((_, ui0, t0)) => {
+                            let secs = t0.elapsed().as_secs_f64();
+                            let rate = (self.stats.ui_frames_total - ui0) as f64 / secs.max(1e-6);
+                            eprintln!("vrt-viewer: script: {} UI frames in {secs:.2} s since the mark: {rate:.1} a second", self.stats.ui_frames_total - ui0);
+                            if rate < *min as f64 {
+                                fail = Some(format!("expect-ui-rate {min}: the UI drew {rate:.1} frames a second since the mark"));
+                            }
+                        }
+                    }
+                    true
+                }
                 Step::Exit => {
                     exit = true;
                     true
@@ -388,7 +491,7 @@ impl ViewerApp {
                 break; // let the next frame see the change
             }
         }
-        if self.gpu.is_none() {
+        if self.gpu.is_none() && !self.compiling() {
             fail = Some(self.gpu_error.clone().unwrap_or_else(|| "no GPU".into()));
             self.exit_code.store(2, Ordering::SeqCst);
             exit = true;
