@@ -477,6 +477,8 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub volumes: VolumeArgs,
     #[command(flatten)]
+    pub filters: super::filter_args::FilterArgs,
+    #[command(flatten)]
     pub storage: super::StorageArgs,
 }
 
@@ -631,6 +633,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
             scene.fit_camera();
         }
     }
+    a.filters.apply(&mut scene)?;
     a.volumes.apply(&mut scene)?;
     for w in vrt_core::scene_warnings::scene_warnings(&scene) {
         eprintln!("warning: {w}");

@@ -89,6 +89,9 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
         if let Some(p) = &e.precision {
             vol.precision = crate::precision::Precision::parse(p).map_err(ctx)?;
         }
+        if let Some(f) = &e.filters {
+            vol = crate::filters::scene_key::apply_entry(vol, f).map_err(ctx)?;
+        }
         let make_tf = |spec: Option<&TransferSpec>| -> Result<TransferFunction, SceneError> {
             match (spec, &default_tf) {
                 (Some(s), _) => s.to_transfer(&vol.stats).map_err(|m| ctx(format!("transfer: {m}"))),

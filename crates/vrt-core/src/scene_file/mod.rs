@@ -38,6 +38,7 @@
 //! # origin = [0, 0, 0]          # replaces the header's placement: world position of voxel (0,0,0)
 //! # voxel_size = 3.54           # or [x, y, z]: voxel edge lengths (axis directions kept)
 //! # precision = "f32"           # GPU precision of u16/i16/f32 data: "auto" (f16), "u8" or "f32"
+//! # filters = ["gaussian:1.5", "invert"]  # applied in order after reading (`crate::filters`)
 //!
 //! [[clip_planes]]              # scene-wide, at most 8: every volume instance is clipped
 //! point = [0.0, 0.0, 0.0]
@@ -168,6 +169,9 @@ pub struct VolumeEntry {
     /// or "f32" ([`crate::precision::Precision`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precision: Option<String>,
+    /// Filters applied after reading, in order (`crate::filters::scene_key`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filters: Option<Vec<String>>,
 }
 
 /// One placed copy of a volume.

@@ -122,6 +122,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         }
         (e.origin, e.voxel_size) = placement_entry(v);
         e.precision = (v.precision != crate::precision::Precision::Auto).then(|| v.precision.name().to_string());
+        e.filters = crate::filters::scene_key::entry(v);
         let insts: Vec<&VolumeInstance> = scene.volume_instances.iter().filter(|vi| vi.volume == i).collect();
         if insts.len() == 1 {
             e.transform = TransformSpec::from_mat4(&insts[0].transform);
