@@ -179,6 +179,7 @@
 pub mod bounded;
 pub mod budget;
 mod build;
+mod check;
 pub mod molecules;
 #[doc(hidden)]
 pub mod reference;
@@ -672,6 +673,6 @@ impl SceneAccel {
     /// TLAS each instance exactly once, and the recorded depths. For tests.
     #[doc(hidden)]
     pub fn check_layout(&self) -> Result<(), String> {
-        build::check_layout(self)
+        check::check_layout(self)
     }
 }
