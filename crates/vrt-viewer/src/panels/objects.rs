@@ -68,7 +68,7 @@ fn filter_ui(ui: &mut egui::Ui, instance: usize) -> Option<Filter> {
         make = ui.button("filtered copy").on_hover_text("Make a new volume filtered from this one (in the background); this one is hidden").clicked();
     });
     ui.data_mut(|d| d.insert_temp(id, (kind, sigma, world)));
-    make.then(|| match kind {
+    make.then_some(match kind {
         0 => Filter::Gaussian { sigma, unit: if world { SigmaUnit::World } else { SigmaUnit::Voxels } },
         1 => Filter::Median3,
         2 => Filter::Bin(2),

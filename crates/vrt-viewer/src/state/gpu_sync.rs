@@ -79,11 +79,21 @@ impl ViewerApp {
         if self.device_lost {
             return Err("the GPU device was lost; restart the viewer".into());
         }
-        let Some(gpu) = &self.gpu else { return Err("no GPU".into()) };
+        if self.gpu.is_none() {
+            return Err("no GPU".into());
+        }
         let t0 = Instant::now();
         self.scene.settings.width = self.viewport_px[0].max(1);
         self.scene.settings.height = self.viewport_px[1].max(1);
-        match gpu.renderer.prepare(&self.scene) {
+        // Uploaded with the head light, as every update sees the lights (`sync_gpu_scene`).
+        let pushed = !self.head_light_pushed && self.head_light;
+        self.push_head_light();
+        let gpu = self.gpu.as_ref().expect("checked");
+        let r = gpu.renderer.prepare(&self.scene);
+        if pushed {
+            self.pop_head_light();
+        }
+        match r {
             Ok(p) => {
                 self.prepared = Some(p);
                 self.prepare_failed = None;
@@ -115,10 +125,27 @@ impl ViewerApp {
             let b = self.controller.camera.basis(1.0);
             self.head_light_dir = Some(head_light(b.w, b.u, b.v));
         }
-        let dir = self.head_light_dir.expect("set");
-        self.scene.lights.push(vrt_core::Light::Directional { direction: dir, color: [1.0; 3], intensity: HEAD_LIGHT_INTENSITY });
+        self.push_head_light();
         self.sync_gpu_scene_lights(pointer_down);
-        self.scene.lights.pop();
+        self.pop_head_light();
+    }
+
+    /// Adds the head light to the scene's lights (for an upload or update), once.
+    fn push_head_light(&mut self) {
+        if !self.head_light || self.head_light_pushed {
+            return;
+        }
+        let b = self.controller.camera.basis(1.0);
+        let dir = *self.head_light_dir.get_or_insert_with(|| head_light(b.w, b.u, b.v));
+        self.scene.lights.push(vrt_core::Light::Directional { direction: dir, color: [1.0; 3], intensity: HEAD_LIGHT_INTENSITY });
+        self.head_light_pushed = true;
+    }
+
+    fn pop_head_light(&mut self) {
+        if self.head_light_pushed {
+            self.scene.lights.pop();
+            self.head_light_pushed = false;
+        }
     }
 
     fn sync_gpu_scene_lights(&mut self, pointer_down: bool) {

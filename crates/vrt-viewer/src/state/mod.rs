@@ -230,6 +230,8 @@ pub struct ViewerApp {
     /// A light from the camera (over the viewer's shoulder) is added to the scene's lights.
     pub head_light: bool,
     pub(crate) head_light_dir: Option<glam::Vec3>,
+    /// The head light is in `scene.lights` now (only around uploads and updates).
+    pub(crate) head_light_pushed: bool,
     /// The Save PNG dialog is open, with the size it shows.
     pub save_dialog: Option<[u32; 2]>,
     /// A Save PNG waiting for the render thread: the file and the size.
@@ -336,6 +338,7 @@ impl ViewerApp {
             pending_save: None,
             head_light: true,
             head_light_dir: None,
+            head_light_pushed: false,
             slice_view: Default::default(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
