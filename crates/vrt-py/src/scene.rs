@@ -299,6 +299,46 @@ impl PyScene {
         Ok(())
     }
 
+    /// Adds a filtered copy of volume instance `instance`'s volume as a new volume (with the
+    /// instance's transform) and returns its instance index. `filters` is one text or a list,
+    /// applied in order: "gaussian:SIGMA" (voxels), "gaussian:SIGMA:world" (world units),
+    /// "median" (3x3x3), "bin:F", "invert", "normalise" (`vrt_core::filters`). `transfer` as in
+    /// `load` (default: the grey preset of the filtered values). The source stays as it was.
+    #[pyo3(signature = (instance, filters, transfer=None, *, name=None))]
+    fn filtered(
+        &mut self,
+        py: Python<'_>,
+        instance: usize,
+        filters: &Bound<'_, PyAny>,
+        transfer: Option<&Bound<'_, PyAny>>,
+        name: Option<String>,
+    ) -> PyResult<usize> {
+        self.check_volume(instance)?;
+        let texts: Vec<String> = match filters.extract::<String>() {
+            Ok(one) => vec![one],
+            Err(_) => filters.extract::<Vec<String>>().map_err(|_| arg_err("filtered: `filters` must be a string or a list of strings"))?,
+        };
+        let chain: Vec<vrt_core::Filter> =
+            texts.iter().map(|t| vrt_core::Filter::parse_list(t)).collect::<Result<Vec<_>, _>>().map_err(|e| arg_err(format!("filtered: {e}")))?.concat();
+        let vi = &self.scene.volume_instances[instance];
+        let (src, t) = (vi.volume, vi.transform);
+        let volume = &self.scene.volumes[src];
+        let mut out = py.detach(|| {
+            guard(|| vrt_core::filters::apply_all(volume, &chain).map_err(|e| arg_err(format!("filtered: volume instance {instance} ({}): {e}", volume.name))))
+        })?;
+        if let Some(n) = name {
+            out.name = n;
+        }
+        let tf = convert::transfer(transfer, &out.stats)?;
+        let in_memory = out.source.is_none();
+        let i = self.scene.add_volume(out, t, tf);
+        if in_memory {
+            self.in_memory_volumes.push(self.scene.volume_instances[i].volume);
+        }
+        self.changed();
+        Ok(i)
+    }
+
     /// What vrt knows of volume instance `instance`: name, dims (x, y, z), voxel type,
     /// format, source file, spacing, origin, value statistics, the transfer function's points,
     /// `unit_to_world` (4x4, rows: the unit cube [0, 1]^3 to the world box, instance transform

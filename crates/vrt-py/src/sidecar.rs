@@ -58,6 +58,8 @@ pub fn with_sidecars(scene: &Scene, scene_path: &Path, in_memory_volumes: &[usiz
         v.origin = Vec3::ZERO;
         // The raw layout and the transforms now carry the whole placement.
         v.placement_override = Default::default();
+        // The file holds the filtered voxels: reading it back must not filter them again.
+        v.filters.clear();
         v.format = format!("raw {}, little-endian, 0-byte header", v.data.voxel_type().name());
         // What the scene file records to read it back.
         v.file_format = vrt_core::VolumeFileFormat::Raw(vrt_core::io::RawSpec {
