@@ -256,6 +256,9 @@ impl ViewerApp {
             return;
         }
         self.take_finished_frame();
+        if self.script_holds_frames {
+            return;
+        }
         let Some(gpu) = self.gpu.as_mut() else { return };
         if gpu.busy.load(Ordering::Acquire) {
             self.gpu_busy_skips += 1;

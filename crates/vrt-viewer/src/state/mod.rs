@@ -176,6 +176,8 @@ pub struct ViewerApp {
     pub(crate) script: Option<ScriptRunner>,
     /// The script waits for rendered frames: render every frame.
     pub(crate) script_wants_frames: bool,
+    /// The script's next step is a screenshot: no new frame goes out (the target stays home).
+    pub(crate) script_holds_frames: bool,
     /// Synthetic input events of the script, one batch per frame (fed by `raw_input_hook`), each
     /// with the milliseconds its frame should be made longer by (test hook, usually 0).
     pub(crate) input_queue: VecDeque<(Vec<egui::Event>, u64)>,
@@ -308,6 +310,7 @@ impl ViewerApp {
             }),
             script_failure: None,
             script_wants_frames: false,
+            script_holds_frames: false,
             input_queue: VecDeque::new(),
             pending_drops: Vec::new(),
             exit_code: opts.exit_code,

@@ -508,6 +508,8 @@ impl ViewerApp {
             return;
         }
         self.script_wants_frames = matches!(sc.steps.front(), Some(Step::Frames(_)));
+        // A screenshot needs the target home: no new frame goes out until it is taken.
+        self.script_holds_frames = matches!(sc.steps.front(), Some(Step::Screenshot(_)));
         if !sc.steps.is_empty() {
             self.script = Some(sc);
         }
