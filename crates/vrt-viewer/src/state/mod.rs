@@ -176,6 +176,8 @@ pub struct ViewerApp {
     pub(crate) script: Option<ScriptRunner>,
     /// The script waits for rendered frames: render every frame.
     pub(crate) script_wants_frames: bool,
+    /// The script's next step is a screenshot: no new frame goes out (the target stays home).
+    pub(crate) script_holds_frames: bool,
     /// Synthetic input events of the script, one batch per frame (fed by `raw_input_hook`), each
     /// with the milliseconds its frame should be made longer by (test hook, usually 0).
     pub(crate) input_queue: VecDeque<(Vec<egui::Event>, u64)>,
@@ -230,6 +232,8 @@ pub struct ViewerApp {
     /// A light from the camera (over the viewer's shoulder) is added to the scene's lights.
     pub head_light: bool,
     pub(crate) head_light_dir: Option<glam::Vec3>,
+    /// The head light is in `scene.lights` now (only around uploads and updates).
+    pub(crate) head_light_pushed: bool,
     /// The Save PNG dialog is open, with the size it shows.
     pub save_dialog: Option<[u32; 2]>,
     /// A Save PNG waiting for the render thread: the file and the size.
@@ -306,6 +310,7 @@ impl ViewerApp {
             }),
             script_failure: None,
             script_wants_frames: false,
+            script_holds_frames: false,
             input_queue: VecDeque::new(),
             pending_drops: Vec::new(),
             exit_code: opts.exit_code,
@@ -336,6 +341,7 @@ impl ViewerApp {
             pending_save: None,
             head_light: true,
             head_light_dir: None,
+            head_light_pushed: false,
             slice_view: Default::default(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
