@@ -52,6 +52,10 @@ pub struct BenchArgs {
     /// of it.
     #[arg(long)]
     pub ceiling: bool,
+    /// Also write each configuration's last frame to `DIR/<configuration>.png` (for comparing
+    /// pictures before and after a change).
+    #[arg(long, value_name = "DIR")]
+    pub png_dir: Option<PathBuf>,
     /// Empty-space skipping walk of every configuration: distance (leave empty cubes of
     /// macrocells in one step, the default) or cells (one macrocell per step). The
     /// `*_cellwalk` row always uses cells.
@@ -556,6 +560,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 gpu.push(g);
             }
             target.reset_accumulation();
+        }
+        if let Some(dir) = &a.png_dir {
+            let px = target.read_rgba8(&ctx.device, &ctx.queue)?;
+            std::fs::create_dir_all(dir)?;
+            crate::save_png(&dir.join(format!("{}.png", c.name)), s.width, s.height, px)?;
         }
         let (wm, _, wp95) = median_and_spread(&mut wall);
         let (gm, gp95) = if gpu.is_empty() {

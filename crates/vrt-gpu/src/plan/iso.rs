@@ -1,0 +1,56 @@
+//! Isosurfaces on the GPU: per volume instance, its levels in texel units and their materials
+//! (`GpuIsoLevel`, the `isos` buffer at `@group(0) @binding(17)`), and the macrocell rule that
+//! keeps every cell holding a level from being skipped or coarsely stepped.
+
+use crate::layout::GpuIsoLevel;
+use super::slots::AtlasSlot;
+use super::state::VolumeInstanceState;
+
+/// Extinction bound the classification stores for a cell whose value range holds an isosurface
+/// level (`ISO_CELL_SIGMA` in `shaders/macrocells.wgsl`): such a cell is never skipped, and the
+/// adaptive step keeps the base step in it, so skipping never changes the surface.
+pub const ISO_CELL_SIGMA: f32 = 1.0e20;
+
+/// A data value in the atlas's texel units (data = value_min + texel * value_range).
+pub fn texel_of(slot: &AtlasSlot, value: f32) -> f32 {
+    (value - slot.value_min) / slot.value_range
+}
+
+/// Appends every uploaded instance's isosurface materials to `materials` (through `material`)
+/// and returns the `isos` buffer, filling each instance's `iso_first` and `iso_count`.
+pub fn levels<M>(states: &mut [VolumeInstanceState], materials: &mut Vec<M>, material: impl Fn(&vrt_core::Material) -> M) -> Vec<GpuIsoLevel> {
+    let mut out = Vec::new();
+    for st in states.iter_mut() {
+        let Some(slot) = st.slot else { continue };
+        st.iso_first = out.len() as u32;
+        st.iso_count = st.display.isosurfaces.len() as u32;
+        for s in &st.display.isosurfaces {
+            out.push(GpuIsoLevel { texel: texel_of(&slot, s.level), material: materials.len() as u32, pad0: 0, pad1: 0 });
+            materials.push(material(&s.material()));
+        }
+    }
+    if out.is_empty() {
+        out.push(GpuIsoLevel::default()); // a storage buffer may not be empty
+    }
+    out
+}
+
+/// An instance's levels (texel units) as the macrocell job carries them (at most 8), and their count.
+pub fn job_levels(levels: &[GpuIsoLevel], first: u32, count: u32) -> ([[f32; 4]; 2], u32) {
+    let mut out = [[0.0; 4]; 2];
+    let n = (count as usize).min(8);
+    for (k, l) in levels.iter().skip(first as usize).take(n).enumerate() {
+        out[k / 4][k % 4] = l.texel;
+    }
+    (out, n as u32)
+}
+
+/// CPU twin of the classification's isosurface rule (data units): the cells whose value range
+/// holds one of `levels` are stored as dense (`ISO_CELL_SIGMA`).
+pub fn mark_iso_cells(ranges: &super::luts::MacrocellRanges, cells: &mut [u32], levels: &[f32]) {
+    for (c, &[lo, hi]) in cells.iter_mut().zip(&ranges.min_max) {
+        if levels.iter().any(|&l| lo <= l && l <= hi) {
+            *c = ISO_CELL_SIGMA.to_bits();
+        }
+    }
+}
