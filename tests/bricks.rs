@@ -65,9 +65,9 @@ fn check(name: &str, scene: &Scene) {
     let (dense, pd) = render(scene, &storage(BrickMode::Never, true));
     let (full, pf) = render(scene, &storage(BrickMode::Always, false));
     let (sparse, ps) = render(scene, &storage(BrickMode::Always, true));
-    assert!(pd.atlas.grids[0].is_none() && pf.atlas.grids[0].is_some(), "{name}: dense, then bricked");
-    let (resident, total) = ps.atlas.brick_counts();
-    assert_eq!(pf.atlas.brick_counts(), (total, total), "{name}: without sparse residency every brick is resident");
+    assert!(pd.atlas().grids[0].is_none() && pf.atlas().grids[0].is_some(), "{name}: dense, then bricked");
+    let (resident, total) = ps.atlas().brick_counts();
+    assert_eq!(pf.atlas().brick_counts(), (total, total), "{name}: without sparse residency every brick is resident");
     assert!(resident < total, "{name}: sparse residency leaves empty bricks out ({resident} of {total})");
     assert!(visible(&dense) > 200, "{name}: the map is visible ({} pixels)", visible(&dense));
     let (worst, mean) = diff(&dense, &full);
@@ -105,7 +105,7 @@ fn a_volume_over_the_texture_limit_is_bricked() {
     let n = s.volumes[0].dims;
     let small = StorageOptions { max_texture_3d: Some(n[0].min(n[1]).min(n[2]) - 8), ..storage(BrickMode::Auto, true) };
     let (auto, p) = render(&s, &small);
-    assert!(p.atlas.grids[0].is_some(), "auto mode bricks a volume over the texture limit");
+    assert!(p.atlas().grids[0].is_some(), "auto mode bricks a volume over the texture limit");
     let (dense, _) = render(&s, &storage(BrickMode::Never, true));
     assert!(diff(&auto, &dense).0 <= 1.0);
     let err = shared_renderer().prepare_with(&s, &StorageOptions { mode: BrickMode::Never, ..small }).err().expect("refused").to_string();
@@ -121,7 +121,7 @@ fn edits_that_need_more_bricks_upload_them() {
     let mut s = beta_gal_dvr(false);
     let o = storage(BrickMode::Always, true);
     let mut p = r.prepare_with(&s, &o).unwrap();
-    let before = p.atlas.brick_counts().0;
+    let before = p.atlas().brick_counts().0;
     // Narrower: fewer bricks needed, in place.
     let st = s.volumes[0].stats;
     s.volume_instances[0].transfer = vrt::TransferFunction::grey((st.mean + 2.5 * st.std) as f32, st.max, 0.6);
@@ -131,8 +131,8 @@ fn edits_that_need_more_bricks_upload_them() {
     s.volume_instances[0].transfer = vrt::TransferFunction::grey(st.mean as f32, st.max, 0.3);
     let u = r.update(&mut p, &s).unwrap();
     assert!(u.writes.contains(&vrt::GpuWrite::Full), "{:?}", u.writes);
-    assert!(p.atlas.brick_counts().0 > before, "more bricks resident");
-    assert_eq!(p.storage, o, "prepared again with its own storage options");
+    assert!(p.atlas().brick_counts().0 > before, "more bricks resident");
+    assert_eq!(p.storage(), o, "prepared again with its own storage options");
     let mut t = r.create_target(64, 64).unwrap();
     r.render(&p, &mut t, &s.camera, &s.settings).unwrap();
     let edited = t.read_color(&g.device, &g.queue).unwrap();
@@ -150,7 +150,7 @@ fn a_memory_budget_picks_sparse_bricks_or_says_what_helps() {
     let (dense, _) = render(&s, &storage(BrickMode::Never, true));
     let o = StorageOptions { memory_budget: Some(dense_bytes / 2), ..storage(BrickMode::Auto, true) };
     let (sparse, p) = render(&s, &o);
-    assert!(p.atlas.grids[0].is_some() && p.atlas.bytes <= dense_bytes / 2);
+    assert!(p.atlas().grids[0].is_some() && p.atlas().bytes <= dense_bytes / 2);
     assert!(diff(&sparse, &dense).0 <= 1.0);
     let tiny = StorageOptions { memory_budget: Some(4096), ..o };
     let err = shared_renderer().prepare_with(&s, &tiny).err().expect("refused").to_string();
@@ -172,7 +172,7 @@ fn eight_bit_storage_halves_an_f32_map() {
     let (wide, pw) = render(&s, &never);
     let eight = StorageOptions { precision: vrt::precision::Precision::U8, ..never };
     let (narrow, pn) = render(&s, &eight);
-    assert!(pn.atlas.slots[0].unwrap().texels == vrt::precision::Texels::Byte && pw.atlas.slots[0].unwrap().texels == vrt::precision::Texels::Half);
+    assert!(pn.atlas().slots[0].unwrap().texels == vrt::precision::Texels::Byte && pw.atlas().slots[0].unwrap().texels == vrt::precision::Texels::Half);
     let voxels = s.volumes[0].voxel_count();
     assert!(pn.memory.atlas_bytes < voxels + 4096 && pw.memory.atlas_bytes >= 2 * voxels, "{} and {} bytes", pn.memory.atlas_bytes, pw.memory.atlas_bytes);
     let (worst, mean) = diff(&wide, &narrow);

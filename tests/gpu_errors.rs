@@ -17,7 +17,7 @@ fn volume_larger_than_the_3d_texture_limit_is_bricked_or_refused_with_advice() {
     let mut s = analytic_scene(8);
     s.add_volume(v, scale(1.0), constant_tf(0.5, [1.0; 3]));
     let p = r.prepare(&s).expect("bricked");
-    assert!(p.atlas.grids[0].is_some());
+    assert!(p.atlas().grids[0].is_some());
     let never = vrt::StorageOptions { mode: vrt::BrickMode::Never, ..Default::default() };
     let e = r.prepare_with(&s, &never).err().unwrap_or_else(|| panic!("must not fit")).to_string();
     assert!(e.contains("largest 3D texture") && e.contains(&max.to_string()) && e.contains("downsample"), "message should say the limit and what to do: {e}");

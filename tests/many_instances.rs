@@ -39,7 +39,7 @@ fn check(n: usize) {
     let s = grid(n, view);
     let r = shared_renderer();
     let p = r.prepare(&s).unwrap_or_else(|e| panic!("{n} instances: {e}"));
-    assert!(p.volumes.states.iter().all(|st| st.shared), "{n} instances should share their LUT");
+    assert!(p.states().iter().all(|st| st.shared), "{n} instances should share their LUT");
     let g = gpu();
     let mut t = r.create_target(8 * view, 8 * view).unwrap();
     r.render(&p, &mut t, &s.camera, &s.settings).unwrap();
@@ -78,5 +78,5 @@ fn editing_a_shared_instance_prepares_the_scene_again() {
     let up = r.update(&mut p, &s).unwrap();
     assert_eq!(up.writes, vec![vrt::GpuWrite::Full]);
     assert_eq!(p.transfer(3), Some(&s.volume_instances[3].transfer));
-    assert!(!p.volumes.states[3].shared, "the edited instance has its own LUT now");
+    assert!(!p.states()[3].shared, "the edited instance has its own LUT now");
 }

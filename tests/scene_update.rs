@@ -45,13 +45,13 @@ fn render(r: &vrt::Renderer, p: &vrt::PreparedScene, s: &Scene) -> Vec<u8> {
 
 fn luts(p: &vrt::PreparedScene) -> Vec<[f32; 4]> {
     let g = gpu();
-    let b = read_buffer(&g.device, &g.queue, &p.volumes.lut_buffer, p.volumes.lut_buffer.size()).unwrap();
+    let b = read_buffer(&g.device, &g.queue, p.lut_buffer(), p.lut_buffer().size()).unwrap();
     bytemuck::cast_slice(&b).to_vec()
 }
 
 fn cells(p: &vrt::PreparedScene) -> Vec<u32> {
     let g = gpu();
-    let b = read_buffer(&g.device, &g.queue, &p.macrocells.cells, p.macrocells.cells.size()).unwrap();
+    let b = read_buffer(&g.device, &g.queue, p.macrocell_buffer(), p.macrocell_buffer().size()).unwrap();
     bytemuck::cast_slice(&b).to_vec()
 }
 
@@ -63,7 +63,7 @@ fn one_transfer_function_of_two_same_sized_volumes_rewrites_only_its_lut() {
     let (lut0, cells0) = (luts(&p), cells(&p));
     let n = vrt::gpu::scene_gpu::LUT_SIZE;
     assert_eq!(lut0.len(), 2 * n);
-    let first_cell_1 = p.volumes.states[1].first_macrocell as usize;
+    let first_cell_1 = p.states()[1].first_macrocell as usize;
 
     // A second instance's new function: opaque green from 0.5 up (its low half becomes empty).
     let tf = TransferFunction::new(vec![

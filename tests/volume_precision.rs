@@ -62,7 +62,7 @@ fn eight_bit_volumes_keep_one_byte_a_voxel_next_to_a_sixteen_bit_one() {
     let n = (N * N * N) as u64;
     assert_eq!(p.memory.voxel_bytes, n + n + 2 * n, "one byte for the i8 and u8 voxels, two for the f32 ones");
     use vrt::precision::Texels;
-    let texels: Vec<Texels> = p.atlas.slots.iter().map(|s| s.unwrap().texels).collect();
+    let texels: Vec<Texels> = p.atlas().slots.iter().map(|s| s.unwrap().texels).collect();
     assert_eq!(texels, vec![Texels::Byte, Texels::Byte, Texels::Half]);
 }
 
@@ -95,8 +95,8 @@ fn f32_precision_puts_an_isosurface_where_the_f32_field_crosses_the_level() {
         return;
     }
     let p = r.prepare(&f32_scene).expect("prepare f32");
-    assert_eq!(p.atlas.slots[0].unwrap().texels, Texels::Float);
-    assert!(p.atlas.slots[0].unwrap().bricks.is_some(), "f32 volumes are bricked");
+    assert_eq!(p.atlas().slots[0].unwrap().texels, Texels::Float);
+    assert!(p.atlas().slots[0].unwrap().bricks.is_some(), "f32 volumes are bricked");
     assert_eq!(p.memory.voxel_bytes, 4 * (M * M * M) as u64);
     // Worst distance (voxels) of the first hit from the plane z = LEVEL, over every pixel.
     let worst = |s: &vrt::Scene| {

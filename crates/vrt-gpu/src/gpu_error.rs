@@ -136,20 +136,3 @@ impl DeviceHealth {
         std::mem::take(&mut self.state.lock().unwrap_or_else(|e| e.into_inner()).uncaptured)
     }
 }
-
-/// Checks storage buffers against the device's binding and buffer size limits before anything
-/// is allocated: `(what, bytes, what to do)` each. The error says what is needed, what the GPU
-/// has, and what to do about it.
-pub fn check_buffer_sizes(limits: &wgpu::Limits, buffers: &[(&str, u64, &str)]) -> Result<(), GpuError> {
-    let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
-    for &(what, bytes, hint) in buffers {
-        if bytes > max {
-            return Err(GpuError::Limits(format!(
-                "the {what} need a storage buffer of {} ({bytes} bytes) but this GPU binds at most {} ({max} bytes) per storage buffer; {hint}",
-                vrt_core::io::human_bytes(bytes),
-                vrt_core::io::human_bytes(max)
-            )));
-        }
-    }
-    Ok(())
-}

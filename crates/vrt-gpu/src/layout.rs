@@ -265,13 +265,9 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
-        SharedConst::u32(
-            "SHADOW_LIGHTS",
-            crate::passes::light_volume::SHADOW_LIGHTS as u32,
-            "lights whose shadows fall on self-shadowed volumes (light atlas channels)",
-        ),
+        SharedConst::u32("SHADOW_LIGHTS", crate::jobs::SHADOW_LIGHTS as u32, "lights whose shadows fall on self-shadowed volumes (light atlas channels)"),
         SharedConst::u32("COLOR_LUT_SIZE", vrt_core::COLOR_LUT_SIZE as u32, "entries per colour-map LUT (colour by a second volume)"),
-        SharedConst::u32("PREINT_TABLE_SIZE", crate::passes::preintegration::TABLE_SIZE, "texels per side of a pre-integration table"),
+        SharedConst::u32("PREINT_TABLE_SIZE", crate::jobs::TABLE_SIZE, "texels per side of a pre-integration table"),
     ];
     c.extend(vrt_core::gpu_layout::accel_constants());
     c
@@ -281,7 +277,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::passes::{ao_volume::AoJob, ceiling::CeilingJob, light_volume::ShadowJob, macrocells::MacrocellJob, preintegration::PreintJob};
+        use $crate::jobs::{AoJob, CeilingJob, MacrocellJob, PreintJob, ShadowJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),

@@ -3,13 +3,13 @@
 //! binaries that have none.
 
 pub mod bricks;
-pub mod clip;
 pub mod context;
 pub mod error;
 pub mod gpu_error;
-pub mod iso;
+pub mod jobs;
 pub mod layout;
 pub mod passes;
+pub mod plan;
 pub mod renderer;
 pub mod scene_gpu;
 pub mod shader;
@@ -23,7 +23,9 @@ pub use error::GpuError;
 pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::ceiling;
 pub use passes::trivial::run_trivial;
+pub use plan::SceneSnapshot;
+pub use plan::{clip, iso, Change, Limits, ScenePlan};
 pub use renderer::{AoMode, FrameInfo, Renderer, ShadowMode};
 pub use scene_gpu::bindings::FrameBlock;
-pub use scene_gpu::{GpuWrite, PreparedScene, SceneSnapshot, SceneUpdate};
+pub use scene_gpu::{GpuWrite, PreparedScene, SceneUpdate};
 pub use target::RenderTarget;

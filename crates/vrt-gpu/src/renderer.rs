@@ -16,13 +16,17 @@
 use vrt_core::{Camera, RenderSettings, Scene, TransferFunction};
 
 use crate::gpu_error::{scoped, DeviceHealth, ErrorScope};
+use crate::jobs::{LUT_SIZE, MACROCELL};
 use crate::layout::*;
 use crate::passes::ao_volume::AoVolumePass;
 use crate::passes::light_volume::{light_step, LightVolumePass};
 use crate::passes::macrocells::MacrocellPass;
 use crate::passes::preintegration::PreintPass;
-use crate::passes::primary::PrimaryPass;
-use crate::scene_gpu::{reference_length, GpuWrite, PreparedScene, SceneUpdate, LUT_SIZE, MACROCELL};
+use crate::passes::primary::{PrimaryPass, Specialisation};
+use crate::plan::luts::reference_length;
+use crate::plan::Change;
+use crate::scene_gpu::macrocells::MacrocellGrid;
+use crate::scene_gpu::{GpuWrite, PreparedScene, SceneUpdate};
 use crate::target::RenderTarget;
 use crate::timing::GpuTimer;
 use crate::GpuError;
@@ -166,10 +170,47 @@ impl Renderer {
     pub fn prepare_with(&self, scene: &Scene, storage: &crate::StorageOptions) -> Result<PreparedScene, GpuError> {
         self.check_device()?;
         let scope = ErrorScope::push(&self.device);
-        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.scene_layout, &self.macrocells, storage)?;
+        let prepared = PreparedScene::new(&self.device, &self.queue, scene, &self.scene_layout, storage)?;
+        self.classify_macrocells(&prepared);
         scope.pop(|| format!("the scene upload ({} volumes, {} meshes)", scene.volumes.len(), scene.meshes.len()))?;
         self.check_device()?;
         Ok(prepared)
+    }
+
+    /// The macrocells of a new upload: the texel ranges of its dense volumes, then every
+    /// instance's classification.
+    fn classify_macrocells(&self, p: &PreparedScene) {
+        let (mc, luts) = (&p.macrocells, &p.volumes.lut_buffer);
+        for (job, slot) in MacrocellGrid::range_jobs(p.plan()) {
+            self.macrocells.run(&self.device, &self.queue, p.atlas.view_of(&slot), &mc.minmax, luts, &mc.cells, &job, false);
+        }
+        for job in p.plan().classify_jobs() {
+            self.macrocells.run(&self.device, &self.queue, &p.atlas.view, &mc.minmax, luts, &mc.cells, &job, true);
+        }
+    }
+
+    /// Classifies instance `k`'s macrocells again (after its LUT or levels changed).
+    fn reclassify(&self, p: &PreparedScene, k: usize) {
+        if let Some(job) = p.plan().classify_job(&p.plan().states[k]) {
+            let mc = &p.macrocells;
+            self.macrocells.run(&self.device, &self.queue, &p.atlas.view, &mc.minmax, &p.volumes.lut_buffer, &mc.cells, &job, true);
+        }
+    }
+
+    /// Runs the classifications `writes` ask for (`GpuWrite::Classify`), each once, and returns
+    /// the writes without duplicates.
+    fn finish_writes(&self, p: &PreparedScene, writes: impl IntoIterator<Item = GpuWrite>) -> Vec<GpuWrite> {
+        let mut out = Vec::new();
+        for w in writes {
+            if out.contains(&w) {
+                continue;
+            }
+            if let GpuWrite::Classify(k) = w {
+                self.reclassify(p, k);
+            }
+            out.push(w);
+        }
+        out
     }
 
     /// A render target of the given size.
@@ -188,37 +229,24 @@ impl Renderer {
     /// volume. Touches no other instance. Returns what was written.
     pub fn set_transfer(&self, scene: &mut PreparedScene, instance: usize, tf: &TransferFunction) -> Result<Vec<GpuWrite>, GpuError> {
         self.check_device()?;
-        let st = scene.volumes.states.get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
+        let st = scene.states().get(instance).ok_or_else(|| GpuError::Other(format!("no volume instance {instance}")))?;
         tf.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance, volume: format!("volume {}", st.volume), source }))?;
         if st.shared {
             return Err(GpuError::Other(format!(
                 "volume instance {instance} shares its LUT with other instances of the same volume and transfer function (the scene has more instances than the LUT buffer holds one each); change the scene and call Renderer::update, which prepares it again"
             )));
         }
-        if let Some(g) = &scene.atlas.grids[st.volume] {
+        if let Some(g) = &scene.atlas().grids[st.volume] {
             let slot = st.slot.expect("a bricked volume is uploaded");
-            let need = crate::scene_gpu::instance_need(&slot, tf, &st.display);
+            let need = crate::plan::atlas::instance_need(&slot, tf, &st.display);
             if !g.covers(&g.needed(&[need], true, false)) {
                 return Err(GpuError::Other(format!(
                     "volume instance {instance}'s new transfer function shows bricks of its sparse volume that are not on the GPU; change the scene and call Renderer::update, which uploads them"
                 )));
             }
         }
-        scene.volumes.states[instance].transfer = tf.clone();
-        Ok(self.rewrite_instance(scene, instance))
-    }
-
-    /// Rewrites one uploaded instance's LUT, record and classification from its state.
-    fn rewrite_instance(&self, scene: &mut PreparedScene, k: usize) -> Vec<GpuWrite> {
-        if scene.volumes.states[k].slot.is_none() {
-            // Not on the GPU (no visible instance uses its volume): the state is enough.
-            return Vec::new();
-        }
-        scene.write_lut(&self.queue, k);
-        scene.write_info(&self.queue, k);
-        scene.reclassify(&self.device, &self.queue, &self.macrocells, k);
-        scene.invalidate_derived();
-        vec![GpuWrite::Lut(k), GpuWrite::VolumeInfo(k), GpuWrite::Classify(k)]
+        let writes = scene.set_transfer(&self.queue, instance, tf);
+        Ok(self.finish_writes(scene, writes))
     }
 
     /// Replaces the lights without re-uploading the scene. The count may shrink, or grow up to
@@ -227,17 +255,11 @@ impl Renderer {
         for (index, l) in lights.iter().enumerate() {
             l.validate().map_err(|source| GpuError::Scene(vrt_core::SceneError::Light { index, source }))?;
         }
-        if lights.len() > scene.lights.capacity {
-            return Err(GpuError::Other(format!(
-                "{} lights but the scene was prepared with room for {}; prepare it again",
-                lights.len(),
-                scene.lights.capacity
-            )));
+        let capacity = scene.plan().light_capacity;
+        if lights.len() > capacity {
+            return Err(GpuError::Other(format!("{} lights but the scene was prepared with room for {capacity}; prepare it again", lights.len())));
         }
-        scene.lights.lights = lights.iter().map(crate::scene_gpu::light_gpu).collect();
-        if !scene.lights.lights.is_empty() {
-            self.queue.write_buffer(&scene.lights.buffer, 0, bytemuck::cast_slice(&scene.lights.lights));
-        }
+        scene.set_lights(&self.queue, lights);
         Ok(())
     }
 
@@ -252,128 +274,18 @@ impl Renderer {
     /// (address and length): after editing voxels in place, call `prepare`.
     pub fn update(&self, prepared: &mut PreparedScene, scene: &Scene) -> Result<SceneUpdate, GpuError> {
         self.check_device()?;
-        // AO turned off keeps the AO atlas (it is just not read); turned on needs one.
-        // An instance sharing its LUT and classification with others (thousands of instances)
-        // cannot be rewritten alone: its transfer function, DVR switch or levels changing
-        // prepares the scene again.
-        let shared_edit = scene.volume_instances.iter().zip(&prepared.volumes.states).any(|(vi, st)| {
-            st.shared
-                && (st.transfer != vi.transfer
-                    || st.display.dvr != vi.display.dvr
-                    || st.display.isosurfaces.iter().zip(&vi.display.isosurfaces).any(|(a, b)| a.level != b.level))
-        });
-        // A sparse bricked volume whose instances now show bricks that are not resident.
-        let residency_edit = scene
-            .volume_instances
-            .iter()
-            .zip(&prepared.volumes.states)
-            .any(|(vi, st)| prepared.atlas.grids.get(vi.volume).is_some_and(|g| g.is_some()) && (st.transfer != vi.transfer || st.display != vi.display))
-            && !prepared.atlas.residency_covers(scene);
-        if shared_edit || residency_edit || prepared.needs_prepare(scene) {
-            let storage = prepared.storage;
+        let changes = prepared.plan().diff(scene)?;
+        if let Some(Change::Prepare(_)) = changes.first() {
+            let storage = prepared.storage();
             *prepared = self.prepare_with(scene, &storage)?;
             return Ok(SceneUpdate { writes: vec![GpuWrite::Full] });
         }
         let mut writes = Vec::new();
-        let (mut isos_changed, mut clips_changed) = (false, false);
-        for (k, vi) in scene.volume_instances.iter().enumerate() {
-            let st = &prepared.volumes.states[k];
-            let tf_changed = st.transfer != vi.transfer;
-            let dvr_changed = st.display.dvr != vi.display.dvr;
-            let lit_changed = st.display.lit != vi.display.lit || st.display.shadows != vi.display.shadows;
-            let iso_changed = st.display.isosurfaces != vi.display.isosurfaces;
-            let clip_changed = st.display.clip_planes != vi.display.clip_planes || st.display.clip_box != vi.display.clip_box;
-            // Same colouring volume or none (else the snapshot differs): its map or range.
-            let color_changed = st.display.color_by != vi.display.color_by;
-            if !(tf_changed || dvr_changed || lit_changed || iso_changed || clip_changed || color_changed) {
-                continue;
-            }
-            if tf_changed {
-                vi.transfer
-                    .validate()
-                    .map_err(|source| GpuError::Scene(vrt_core::SceneError::Transfer { instance: k, volume: format!("volume {}", vi.volume), source }))?;
-            }
-            vi.display.validate().map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(format!("volume instance {k}: {e}"))))?;
-            let st = &mut prepared.volumes.states[k];
-            st.transfer = vi.transfer.clone();
-            st.display = vi.display.clone();
-            isos_changed |= iso_changed;
-            clips_changed |= clip_changed;
-            let uploaded = prepared.volumes.states[k].slot.is_some();
-            if tf_changed || dvr_changed {
-                writes.extend(self.rewrite_instance(prepared, k));
-            } else if (lit_changed || color_changed) && uploaded {
-                prepared.write_info(&self.queue, k);
-                // What this instance absorbs is unchanged, but whether it is shadowed may be.
-                prepared.shadow.invalidate();
-                writes.push(GpuWrite::VolumeInfo(k));
-            }
-            if color_changed && prepared.volumes.states[k].color.is_some() {
-                prepared.write_color_lut(&self.queue, k);
-                writes.push(GpuWrite::ColorByVolume(k));
-            }
+        for change in &changes {
+            writes.extend(prepared.apply(&self.queue, scene, change));
         }
-        if isos_changed {
-            // Same number of levels per instance (else the snapshot differs): rewrite the levels
-            // and their materials, then reclassify the instances whose levels changed.
-            let mut materials = prepared.surfaces.materials[..prepared.surfaces.base_materials].to_vec();
-            let isos = crate::iso::levels(&mut prepared.volumes.states, &mut materials, crate::scene_gpu::material_gpu);
-            if materials.is_empty() {
-                materials.push(crate::scene_gpu::material_gpu(&Default::default()));
-            }
-            let changed: Vec<usize> = (0..prepared.volumes.states.len())
-                .filter(|&k| {
-                    let st = &prepared.volumes.states[k];
-                    let r = st.iso_first as usize..(st.iso_first + st.iso_count) as usize;
-                    // The cells depend on the levels only (not on colours or opacities); the
-                    // number of levels per instance is unchanged (else the scene was prepared again).
-                    st.iso_count > 0 && !prepared.volumes.isos[r.clone()].iter().zip(&isos[r]).all(|(a, b)| a.texel == b.texel)
-                })
-                .collect();
-            prepared.volumes.isos = isos;
-            prepared.surfaces.materials = materials;
-            self.queue.write_buffer(&prepared.volumes.iso_buffer, 0, bytemuck::cast_slice(&prepared.volumes.isos));
-            self.queue.write_buffer(&prepared.surfaces.material_buffer, 0, bytemuck::cast_slice(&prepared.surfaces.materials));
-            writes.push(GpuWrite::Isosurfaces);
-            writes.push(GpuWrite::Materials);
-            for k in changed {
-                if !writes.contains(&GpuWrite::Classify(k)) {
-                    prepared.reclassify(&self.device, &self.queue, &self.macrocells, k);
-                    writes.push(GpuWrite::Classify(k));
-                }
-            }
-            prepared.invalidate_derived();
-        }
-        if prepared.volumes.scene_clip_planes != scene.clip_planes {
-            vrt_core::SceneClipPlane::validate_all(&scene.clip_planes).map_err(|e| GpuError::Scene(vrt_core::SceneError::Invalid(e)))?;
-            prepared.volumes.scene_clip_planes = scene.clip_planes.clone();
-            clips_changed = true;
-        }
-        if clips_changed {
-            prepared.shadow.invalidate();
-            // Fixed layout (room for every plane): only the half-spaces, and the records of the
-            // instances whose count changed.
-            let counts: Vec<u32> = prepared.volumes.states.iter().map(|st| st.clip_count).collect();
-            prepared.volumes.clips = crate::clip::half_spaces(scene, &mut prepared.volumes.states);
-            self.queue.write_buffer(&prepared.volumes.clip_buffer, 0, bytemuck::cast_slice(&prepared.volumes.clips.half_spaces));
-            writes.push(GpuWrite::Clips);
-            for (k, before) in counts.into_iter().enumerate() {
-                let st = &prepared.volumes.states[k];
-                if st.clip_count != before && st.slot.is_some() {
-                    prepared.write_info(&self.queue, k);
-                    if !writes.contains(&GpuWrite::VolumeInfo(k)) {
-                        writes.push(GpuWrite::VolumeInfo(k));
-                    }
-                }
-            }
-        }
-        let held = &prepared.lights.lights;
-        if held.len() != scene.lights.len() || held.iter().zip(&scene.lights).any(|(g, l)| *g != crate::scene_gpu::light_gpu(l)) {
-            self.set_lights(prepared, &scene.lights)?;
-            writes.push(GpuWrite::Lights);
-        }
-        prepared.refresh_features();
-        Ok(SceneUpdate { writes })
+        // Classified after every change is in the plan (the levels included).
+        Ok(SceneUpdate { writes: self.finish_writes(prepared, writes) })
     }
 
     fn frame_uniforms(&self, scene: &PreparedScene, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuFrame {
@@ -430,7 +342,7 @@ impl Renderer {
             mesh_root: scene.accel.mesh_tlas_root,
             volume_root: scene.accel.volume_tlas_root,
             molecule_root: scene.accel.molecule_tlas_root,
-            light_count: scene.lights.lights.len() as u32,
+            light_count: scene.plan().lights.len() as u32,
             max_layers: s.max_layers,
             volume_instance_count: scene.volume_instance_count(),
             mesh_instance_count: scene.mesh_instance_count(),
@@ -449,8 +361,8 @@ impl Renderer {
             // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
             adaptive_depth: if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 },
             step_size: s.step_size,
-            scene_clip_count: scene.volumes.clips.scene_count,
-            surface_clip_count: scene.volumes.clips.surface_count,
+            scene_clip_count: scene.plan().clips.scene_count,
+            surface_clip_count: scene.plan().clips.surface_count,
             ..Default::default()
         }
     }
@@ -480,7 +392,7 @@ impl Renderer {
         if frame.flags & FLAG_AO_VOLUME_TEX != 0 {
             let key = (settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.ao.generation.get());
             if scene.ao.built.get() != Some(key) {
-                self.ao_pass.encode(&self.device, &self.queue, &mut enc, scene);
+                self.ao_pass.encode(&self.device, &self.queue, &mut enc, &scene.bind_group, &scene.ao.texture, scene.states());
                 scene.ao.built.set(Some(key));
             }
         }
@@ -496,14 +408,15 @@ impl Renderer {
         if preint {
             let key = (settings.step_size.to_bits(), scene.preint.generation.get());
             if scene.preint.built.get() != Some(key) {
-                self.preint_pass.encode(&self.device, &self.queue, &mut enc, scene, settings.step_size);
+                self.preint_pass.encode(&self.device, &self.queue, &mut enc, &scene.bind_group, &scene.preint.texture, scene.preint.layers, settings.step_size);
                 scene.preint.built.set(Some(key));
                 preint_built = true;
             }
         }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            self.primary.dispatch(&self.device, &mut pass, scene, outputs, [target.width, target.height], shadow_rays, preint);
+            let spec = specialisation(scene, shadow_rays, preint);
+            self.primary.dispatch(&self.device, &mut pass, &scene.bind_group, outputs, [target.width, target.height], spec);
         }
         if let Some(t) = timer {
             t.resolve(&mut enc);
@@ -521,7 +434,7 @@ impl Renderer {
     /// see) with the light step, and the camera and per-frame values cleared so that it keys the
     /// build (moving the camera does not rebuild).
     fn light_frame(&self, scene: &PreparedScene, frame: &GpuFrame) -> GpuFrame {
-        let factor = scene.volumes.states.iter().filter_map(|s| s.shadow_slot.map(|sl| sl.factor)).max().unwrap_or(1);
+        let factor = scene.states().iter().filter_map(|s| s.shadow_slot.map(|sl| sl.factor)).max().unwrap_or(1);
         GpuFrame {
             eye: [0.0; 3],
             cam_u: [0.0; 3],
@@ -545,12 +458,14 @@ impl Renderer {
         }
         let lf = self.light_frame(scene, frame);
         let generation = scene.shadow.generation.get();
-        if !force && scene.shadow.built.borrow().as_ref().is_some_and(|k| k.matches(&lf, &scene.lights.lights, generation)) {
+        let lights = &scene.plan().lights;
+        if !force && scene.shadow.built.borrow().as_ref().is_some_and(|k| k.matches(&lf, lights, generation)) {
             return false;
         }
         self.queue.write_buffer(&scene.shadow.frame_buffer, 0, bytemuck::bytes_of(&lf));
-        self.light_pass.encode(&self.device, &self.queue, enc, scene);
-        *scene.shadow.built.borrow_mut() = Some(crate::scene_gpu::ShadowKey { frame: lf, lights: scene.lights.lights.clone(), generation });
+        let sh = &scene.shadow;
+        self.light_pass.encode(&self.device, &self.queue, enc, &sh.bind_group, &sh.texture, scene.states(), &scene.accel.volume_instances);
+        *scene.shadow.built.borrow_mut() = Some(crate::scene_gpu::ShadowKey { frame: lf, lights: lights.clone(), generation });
         true
     }
 
@@ -582,7 +497,7 @@ impl Renderer {
         self.wait()?;
         let t = std::time::Instant::now();
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ao volume") });
-        self.ao_pass.encode(&self.device, &self.queue, &mut enc, scene);
+        self.ao_pass.encode(&self.device, &self.queue, &mut enc, &scene.bind_group, &scene.ao.texture, scene.states());
         self.queue.submit([enc.finish()]);
         self.wait()?;
         scene.ao.built.set(Some((settings.ao.radius_voxels, settings.ao.directions, settings.ao.steps, scene.ao.generation.get())));
@@ -590,14 +505,10 @@ impl Renderer {
     }
 
     /// Reads back the precomputed occlusion (0 = unoccluded, 1 = fully) of volume instance
-    /// `instance`, x fastest, on its AO grid (`scene.volumes.states[instance].ao_slot`). For tests.
+    /// `instance`, x fastest, on its AO grid (`scene.states()[instance].ao_slot`). For tests.
     pub fn read_ao_volume(&self, scene: &PreparedScene, instance: usize) -> Result<Vec<f32>, GpuError> {
-        let slot = scene
-            .volumes
-            .states
-            .get(instance)
-            .and_then(|s| s.ao_slot)
-            .ok_or_else(|| GpuError::Other(format!("volume instance {instance} has no AO volume")))?;
+        let slot =
+            scene.states().get(instance).and_then(|s| s.ao_slot).ok_or_else(|| GpuError::Other(format!("volume instance {instance} has no AO volume")))?;
         let [nx, ny, nz] = slot.dims;
         let pitch = nx.div_ceil(256) * 256;
         let size = pitch as u64 * ny as u64 * nz as u64;
@@ -642,4 +553,19 @@ impl Renderer {
 pub fn instance_reference_length(scene: &Scene, instance: usize) -> f32 {
     let vi = &scene.volume_instances[instance];
     reference_length(&scene.volumes[vi.volume], &vi.transform)
+}
+
+/// The primary pipeline's specialisation for a prepared scene (`shadow_rays`: self-shadowing by
+/// per-sample shadow rays; `preint`: pre-integrated transfer functions, tables built).
+pub fn specialisation(scene: &PreparedScene, shadow_rays: bool, preint: bool) -> Specialisation {
+    let vols = scene.accel.volume_tlas_root != crate::layout::NONE;
+    let iso = vols && scene.has_iso();
+    Specialisation::default()
+        .with(Specialisation::SURFACES, scene.accel.has_surfaces())
+        .with(Specialisation::VOLUMES, vols)
+        .with(Specialisation::ISO, iso)
+        .with(Specialisation::SHADOW_RAYS, iso && shadow_rays && scene.has_self_shadows())
+        .with(Specialisation::ISO_LEVELS, iso && scene.has_iso_levels())
+        .with(Specialisation::PREINT, vols && preint)
+        .with(Specialisation::BRICKS, vols && scene.has_bricks())
 }

@@ -114,44 +114,45 @@ pub fn compose_with(entry: &str, block: FrameBlock) -> Result<Composed, GpuError
     compose_from(entry, &all_files(block))
 }
 
-/// Parses and validates composed WGSL with naga, mapping errors to the original file and line.
+/// Parses and validates composed WGSL with naga; errors are placed by naga's spans, mapped to
+/// the original file and line.
 pub fn validate(c: &Composed) -> Result<naga::Module, GpuError> {
-    let module = naga::front::wgsl::parse_str(&c.source).map_err(|e| shader_error(c, e.emit_to_string(&c.source)))?;
+    let module = naga::front::wgsl::parse_str(&c.source).map_err(|e| {
+        let mut msg = e.message().to_string();
+        for note in e.notes() {
+            msg.push_str(&format!("\n  note: {note}"));
+        }
+        shader_error(c, msg, e.labels().map(|(span, label)| (span, label.to_string())).collect())
+    })?;
     let mut v = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all());
-    v.validate(&module).map_err(|e| shader_error(c, e.emit_to_string(&c.source)))?;
+    v.validate(&module).map_err(|e| {
+        // The error and its causes, outermost first.
+        let mut msg = e.as_inner().to_string();
+        let mut cause = std::error::Error::source(e.as_inner());
+        while let Some(c) = cause {
+            msg.push_str(&format!(": {c}"));
+            cause = c.source();
+        }
+        shader_error(c, msg, e.spans().cloned().collect())
+    })?;
     Ok(module)
 }
 
-/// Builds an error from naga's report: the first `wgsl:LINE:COL` it points at is mapped back to
-/// the original file, and every composed line reference in the text is rewritten to `file:line`.
-fn shader_error(c: &Composed, report: String) -> GpuError {
-    let mut first: Option<(String, usize, usize)> = None;
-    let mut msg = String::with_capacity(report.len());
-    let mut rest = report.as_str();
-    while let Some(i) = rest.find("wgsl:") {
-        msg.push_str(&rest[..i]);
-        let tail = &rest[i + 5..];
-        let num: String = tail.chars().take_while(|ch| ch.is_ascii_digit()).collect();
-        let after = &tail[num.len()..];
-        let col: String = after.strip_prefix(':').map(|a| a.chars().take_while(|ch| ch.is_ascii_digit()).collect()).unwrap_or_default();
-        match num.parse::<usize>() {
-            Ok(line) => {
-                let (file, l) = c.origin(line);
-                let column = col.parse().unwrap_or(0);
-                if first.is_none() {
-                    first = Some((file.clone(), l, column));
-                }
-                msg.push_str(&format!("{file}:{l}"));
-                rest = after;
-            }
-            Err(_) => {
-                msg.push_str("wgsl:");
-                rest = tail;
-            }
-        }
+/// An error at naga `spans` (byte ranges of the composed source, each with its label): placed at
+/// the first span's file, line and column, every span listed with its own position after the
+/// message.
+fn shader_error(c: &Composed, mut msg: String, spans: Vec<(naga::Span, String)>) -> GpuError {
+    let at = |span: naga::Span| {
+        let l = span.location(&c.source);
+        let (file, line) = c.origin(l.line_number as usize);
+        (file, line, l.line_position as usize)
+    };
+    let spans: Vec<_> = spans.into_iter().filter(|(s, _)| s.is_defined()).collect();
+    for (span, label) in &spans {
+        let (file, line, column) = at(*span);
+        msg.push_str(&format!("\n  {file}:{line}:{column}: {label}"));
     }
-    msg.push_str(rest);
-    let (file, line, column) = first.unwrap_or_else(|| (c.entry.clone(), 0, 0));
+    let (file, line, column) = spans.first().map(|(s, _)| at(*s)).unwrap_or_else(|| (c.entry.clone(), 0, 0));
     GpuError::Shader { file, line, column, msg }
 }
 

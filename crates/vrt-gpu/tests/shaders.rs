@@ -64,12 +64,8 @@ fn every_entry_point_compiles_to_spirv() {
         // Every specialisation the renderer may create (override constants, as wgpu resolves
         // them at pipeline creation); shaders without overrides have the one.
         let variants: Vec<Vec<(&str, f64)>> = if *entry == "primary.wgsl" {
-            (0..128u32)
-                .map(|k| {
-                    let b = |i: u32| k & (1 << i) != 0;
-                    vrt_gpu::passes::primary::PrimaryPass::constants(b(0), b(1), b(2), b(3), b(4), b(5), b(6)).to_vec()
-                })
-                .collect()
+            use vrt_gpu::passes::primary::Specialisation;
+            (0..Specialisation::COUNT).map(|k| Specialisation::from_index(k).constants()).collect()
         } else {
             vec![vec![]]
         };

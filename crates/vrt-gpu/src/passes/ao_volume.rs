@@ -2,23 +2,9 @@
 //! on a grid of the volume's resolution (halved on each axis above 2^24 voxels: AO is smooth),
 //! written as 8-bit into a row-padded buffer and copied into the AO atlas. `@group(0)` is the scene.
 
-use crate::scene_gpu::PreparedScene;
+pub use crate::jobs::AoJob;
+use crate::plan::VolumeInstanceState;
 use crate::GpuError;
-
-vrt_core::gpu_struct! {
-    /// One volume instance's AO grid.
-    pub struct AoJob as "AoJob" {
-        /// AO grid dims.
-        pub dims: [u32; 3],
-        /// The volume instance.
-        pub instance: u32,
-        /// Row pitch of `ao_out` in u32 words.
-        pub pitch_words: u32,
-        pub pad0: u32,
-        pub pad1: u32,
-        pub pad2: u32,
-    }
-}
 
 pub struct AoVolumePass {
     grid: super::GridPass,
@@ -29,17 +15,25 @@ impl AoVolumePass {
         Ok(Self { grid: super::GridPass::new(device, scene_layout, "ao_volume.wgsl", "ao volume")? })
     }
 
-    /// Encodes the AO build of every instance that has an AO slot into `enc` (the frame uniform
-    /// must already hold the AO parameters).
-    pub fn encode(&self, device: &wgpu::Device, queue: &wgpu::Queue, enc: &mut wgpu::CommandEncoder, scene: &PreparedScene) {
-        for (k, st) in scene.volumes.states.iter().enumerate() {
+    /// Encodes the AO build of every instance of `states` that has an AO slot into `enc`, into
+    /// `atlas` (`scene_group`'s frame uniform must already hold the AO parameters).
+    pub fn encode(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        enc: &mut wgpu::CommandEncoder,
+        scene_group: &wgpu::BindGroup,
+        atlas: &wgpu::Texture,
+        states: &[VolumeInstanceState],
+    ) {
+        for (k, st) in states.iter().enumerate() {
             let Some(slot) = st.ao_slot else { continue };
             let [nx, ny, nz] = slot.dims;
             // One byte a texel, four texels a thread.
             let pitch_bytes = nx.div_ceil(256) * 256;
             let job = AoJob { dims: slot.dims, instance: k as u32, pitch_words: pitch_bytes / 4, ..Default::default() };
-            let copy = super::GridCopy { texture: &scene.ao.texture, dims: slot.dims, z_offset: slot.z_offset, pitch_bytes };
-            self.grid.encode_job(device, queue, enc, &scene.bind_group, bytemuck::bytes_of(&job), nx.div_ceil(4) * ny * nz, copy);
+            let copy = super::GridCopy { texture: atlas, dims: slot.dims, z_offset: slot.z_offset, pitch_bytes };
+            self.grid.encode_job(device, queue, enc, scene_group, bytemuck::bytes_of(&job), nx.div_ceil(4) * ny * nz, copy);
         }
     }
 }

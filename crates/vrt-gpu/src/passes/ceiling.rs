@@ -9,39 +9,11 @@ use std::time::Instant;
 use glam::{Mat4, Vec3};
 use vrt_core::{Camera, Volume};
 
+pub use crate::jobs::CeilingJob;
 use crate::shader::Shader;
 use crate::timing::GpuTimer;
 use crate::util::*;
 use crate::GpuError;
-
-vrt_core::gpu_struct! {
-    /// One ceiling frame: the camera rays and the volume's box.
-    pub struct CeilingJob as "CeilingJob" {
-        /// Camera position (world).
-        pub eye: [f32; 3],
-        pub width: u32,
-        /// Half-width vector of the image plane at distance 1.
-        pub cam_u: [f32; 3],
-        pub height: u32,
-        /// Half-height vector of the image plane at distance 1.
-        pub cam_v: [f32; 3],
-        /// 1: orthographic camera.
-        pub orthographic: u32,
-        /// Unit view direction.
-        pub cam_w: [f32; 3],
-        /// March step (world).
-        pub dt: f32,
-        /// Rows of the affine map from world to the volume's unit box.
-        pub world_to_unit: [[f32; 4]; 3],
-        /// Lowest texcoord sampled (half a texel in).
-        pub clamp_lo: [f32; 3],
-        /// Most samples per ray (a guard).
-        pub max_steps: u32,
-        /// Highest texcoord sampled (half a texel in).
-        pub clamp_hi: [f32; 3],
-        pub pad: u32,
-    }
-}
 
 /// The texture formats the renderer's atlases use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -4,41 +4,10 @@
 //! empty cell (`shaders/macrocell_distance.wgsl`, for the distance walk). Own bind groups: they
 //! write buffers the scene group reads.
 
+pub use crate::jobs::MacrocellJob;
 use crate::shader::Shader;
 use crate::util::*;
 use crate::GpuError;
-
-vrt_core::gpu_struct! {
-    /// One run of a macrocell pass over one volume (`minmax_main`) or one volume instance
-    /// (`classify_main`).
-    pub struct MacrocellJob as "MacrocellJob" {
-        /// Volume dims in voxels.
-        pub dims: [u32; 3],
-        /// z offset of the volume in the atlas.
-        pub atlas_z: u32,
-        /// Macrocell grid dims.
-        pub mc_dims: [u32; 3],
-        /// First cell of this instance in `cells` (classification).
-        pub first_cell: u32,
-        /// Texel value to LUT coordinate: `lc = texel * lut_scale + lut_offset`.
-        pub lut_scale: f32,
-        pub lut_offset: f32,
-        /// First entry of the instance's LUT in `luts`.
-        pub lut_first: u32,
-        /// Entries per LUT.
-        pub lut_size: u32,
-        /// Macrocell edge in voxels.
-        pub macrocell_size: u32,
-        /// First cell of this volume in `minmax`.
-        pub first_minmax: u32,
-        /// Isosurface levels in `iso_levels`.
-        pub iso_count: u32,
-        pub pad: u32,
-        /// Isosurface levels in texel units (the first `iso_count`): a cell whose range holds
-        /// one is classified dense, so it is never skipped and is marched at the base step.
-        pub iso_levels: [[f32; 4]; 2],
-    }
-}
 
 pub struct MacrocellPass {
     layout: wgpu::BindGroupLayout,

@@ -1,29 +1,75 @@
 //! The primary-ray megakernel pass (`shaders/primary.wgsl`): `@group(1)` = colour buffer, image,
-//! statistics counter.
+//! statistics counter; its pipelines specialised by [`Specialisation`].
 
 use std::sync::OnceLock;
 
-use crate::layout::NONE;
-use crate::scene_gpu::PreparedScene;
 use crate::shader::Shader;
 use crate::target::RenderTarget;
 use crate::util::*;
 use crate::GpuError;
 
-/// The pass's pipelines, specialised through WGSL override constants on what the scene holds:
-/// index `has_surfaces | has_volumes << 1 | has_iso << 2 | shadow_rays << 3 | iso_levels << 4 |
-/// preint << 5 | bricks << 6`
-/// (surfaces: triangles or molecule primitives; iso: some volume instance has isosurfaces, lit
-/// DVR, self-shadowing or colour by a second volume; shadow rays: self-shadowing by a shadow ray
-/// per sample, [`crate::ShadowMode::Rays`]; iso levels: some instance has isosurfaces, without
-/// which the crossing code is compiled out; preint: pre-integrated transfer functions,
-/// `shaders/lib/preintegration.wgsl`, instead of midpoint samples; bricks: some volume is
-/// bricked, without which the page-table path is compiled out). Each is compiled on first use.
+/// The primary pipeline's specialisation: one bit per WGSL override constant of
+/// `shaders/primary.wgsl`, in the order of [`Specialisation::BITS`] (written once, there), which
+/// is also the pipeline's index in [`PrimaryPass`]'s cache. Each is compiled on first use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Specialisation(u8);
+
+impl Specialisation {
+    /// Surfaces: triangles or molecule primitives.
+    pub const SURFACES: Self = Self(1 << 0);
+    pub const VOLUMES: Self = Self(1 << 1);
+    /// Some volume instance has isosurfaces, lit DVR, self-shadowing or colour by a second volume.
+    pub const ISO: Self = Self(1 << 2);
+    /// Self-shadowing by a shadow ray per sample ([`crate::ShadowMode::Rays`]).
+    pub const SHADOW_RAYS: Self = Self(1 << 3);
+    /// Some instance has isosurface levels (without, the crossing code is compiled out).
+    pub const ISO_LEVELS: Self = Self(1 << 4);
+    /// Pre-integrated transfer functions (`shaders/lib/preintegration.wgsl`) instead of midpoint samples.
+    pub const PREINT: Self = Self(1 << 5);
+    /// Some volume is bricked (without, the page-table path is compiled out).
+    pub const BRICKS: Self = Self(1 << 6);
+    /// Every bit with its override constant, in bit order.
+    pub const BITS: [(Self, &'static str); 7] = [
+        (Self::SURFACES, "HAS_SURFACES"),
+        (Self::VOLUMES, "HAS_VOLUMES"),
+        (Self::ISO, "HAS_ISO"),
+        (Self::SHADOW_RAYS, "SHADOW_RAYS"),
+        (Self::ISO_LEVELS, "HAS_ISO_LEVELS"),
+        (Self::PREINT, "PREINT"),
+        (Self::BRICKS, "HAS_BRICKS"),
+    ];
+    /// Specialisations there are.
+    pub const COUNT: usize = 1 << Self::BITS.len();
+
+    /// The specialisation of index `i` (< [`Specialisation::COUNT`]).
+    pub fn from_index(i: usize) -> Self {
+        Self(i as u8 & (Self::COUNT - 1) as u8)
+    }
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+    pub fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+    /// `self` with `other` set where `on`.
+    pub fn with(self, other: Self, on: bool) -> Self {
+        if on {
+            Self(self.0 | other.0)
+        } else {
+            self
+        }
+    }
+    /// The override constants' values (1.0 or 0.0), in bit order.
+    pub fn constants(self) -> Vec<(&'static str, f64)> {
+        Self::BITS.iter().map(|&(bit, name)| (name, f64::from(u8::from(self.contains(bit))))).collect()
+    }
+}
+
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 128],
+    pipelines: [OnceLock<wgpu::ComputePipeline>; Specialisation::COUNT],
     pub workgroup: [u32; 3],
 }
 
@@ -61,62 +107,17 @@ impl PrimaryPass {
         Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: std::array::from_fn(|_| OnceLock::new()), workgroup })
     }
 
-    /// Values of the shader's override constants for a scene with / without surfaces (triangles
-    /// or molecule primitives), volumes, isosurfaces or lit / self-shadowed volumes, and per-sample
-    /// shadow rays for self-shadowing, isosurface levels, pre-integration and bricked volumes.
-    #[allow(clippy::too_many_arguments)]
-    pub fn constants(
-        has_surfaces: bool,
-        has_volumes: bool,
-        has_iso: bool,
-        shadow_rays: bool,
-        iso_levels: bool,
-        preint: bool,
-        bricks: bool,
-    ) -> [(&'static str, f64); 7] {
-        let f = |b: bool| f64::from(u8::from(b));
-        [
-            ("HAS_SURFACES", f(has_surfaces)),
-            ("HAS_VOLUMES", f(has_volumes)),
-            ("HAS_ISO", f(has_iso)),
-            ("SHADOW_RAYS", f(shadow_rays)),
-            ("HAS_ISO_LEVELS", f(iso_levels)),
-            ("PREINT", f(preint)),
-            ("HAS_BRICKS", f(bricks)),
-        ]
-    }
-
-    /// The pipeline specialised for this scene (compiled on first use); `preint`: pre-integrated
-    /// transfer functions (the scene's tables must be built).
-    pub fn pipeline(&self, device: &wgpu::Device, scene: &PreparedScene, shadow_rays: bool, preint: bool) -> &wgpu::ComputePipeline {
-        let tris = scene.accel.has_surfaces();
-        let vols = scene.accel.volume_tlas_root != NONE;
-        let iso = vols && scene.has_iso();
-        let rays = iso && shadow_rays && scene.has_self_shadows();
-        let levels = iso && scene.has_iso_levels();
-        let preint = vols && preint;
-        let bricks = vols && scene.has_bricks();
-        let index = usize::from(tris)
-            | usize::from(vols) << 1
-            | usize::from(iso) << 2
-            | usize::from(rays) << 3
-            | usize::from(levels) << 4
-            | usize::from(preint) << 5
-            | usize::from(bricks) << 6;
-        self.pipelines[index].get_or_init(|| {
+    /// The pipeline of specialisation `spec` (compiled on first use).
+    pub fn pipeline(&self, device: &wgpu::Device, spec: Specialisation) -> &wgpu::ComputePipeline {
+        self.pipelines[spec.index()].get_or_init(|| {
+            let mut constants = spec.constants();
+            constants.extend([("WG_X", f64::from(self.workgroup[0])), ("WG_Y", f64::from(self.workgroup[1]))]);
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),
                 layout: Some(&self.pipeline_layout),
                 module: &self.module,
                 entry_point: Some("main"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[
-                        &Self::constants(tris, vols, iso, rays, levels, preint, bricks)[..],
-                        &[("WG_X", f64::from(self.workgroup[0])), ("WG_Y", f64::from(self.workgroup[1]))],
-                    ]
-                    .concat(),
-                    ..Default::default()
-                },
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 cache: None,
             })
         })
@@ -134,22 +135,19 @@ impl PrimaryPass {
         })
     }
 
-    /// Records the frame's dispatch (`shadow_rays`: self-shadowing by per-sample shadow rays;
-    /// `preint`: pre-integrated transfer functions).
-    #[allow(clippy::too_many_arguments)]
+    /// Records the frame's dispatch with the scene group and the target's `outputs`.
     pub fn dispatch(
         &self,
         device: &wgpu::Device,
         pass: &mut wgpu::ComputePass<'_>,
-        scene: &PreparedScene,
+        scene_group: &wgpu::BindGroup,
         outputs: &wgpu::BindGroup,
         size: [u32; 2],
-        shadow_rays: bool,
-        preint: bool,
+        spec: Specialisation,
     ) {
         let [width, height] = size;
-        pass.set_pipeline(self.pipeline(device, scene, shadow_rays, preint));
-        pass.set_bind_group(0, &scene.bind_group, &[]);
+        pass.set_pipeline(self.pipeline(device, spec));
+        pass.set_bind_group(0, scene_group, &[]);
         pass.set_bind_group(1, outputs, &[]);
         pass.dispatch_workgroups(width.div_ceil(self.workgroup[0]), height.div_ceil(self.workgroup[1]), 1);
     }

@@ -2,19 +2,15 @@
 //! (`GpuIsoLevel`, the `isos` buffer at `@group(0) @binding(17)`), and the macrocell rule that
 //! keeps every cell holding a level from being skipped or coarsely stepped.
 
-use crate::layout::GpuIsoLevel;
-use super::slots::AtlasSlot;
+pub use super::slots::texel_of;
+pub use super::state::job_levels;
 use super::state::VolumeInstanceState;
+use crate::layout::GpuIsoLevel;
 
 /// Extinction bound the classification stores for a cell whose value range holds an isosurface
 /// level (`ISO_CELL_SIGMA` in `shaders/macrocells.wgsl`): such a cell is never skipped, and the
 /// adaptive step keeps the base step in it, so skipping never changes the surface.
 pub const ISO_CELL_SIGMA: f32 = 1.0e20;
-
-/// A data value in the atlas's texel units (data = value_min + texel * value_range).
-pub fn texel_of(slot: &AtlasSlot, value: f32) -> f32 {
-    (value - slot.value_min) / slot.value_range
-}
 
 /// Appends every uploaded instance's isosurface materials to `materials` (through `material`)
 /// and returns the `isos` buffer, filling each instance's `iso_first` and `iso_count`.
@@ -33,16 +29,6 @@ pub fn levels<M>(states: &mut [VolumeInstanceState], materials: &mut Vec<M>, mat
         out.push(GpuIsoLevel::default()); // a storage buffer may not be empty
     }
     out
-}
-
-/// An instance's levels (texel units) as the macrocell job carries them (at most 8), and their count.
-pub fn job_levels(levels: &[GpuIsoLevel], first: u32, count: u32) -> ([[f32; 4]; 2], u32) {
-    let mut out = [[0.0; 4]; 2];
-    let n = (count as usize).min(8);
-    for (k, l) in levels.iter().skip(first as usize).take(n).enumerate() {
-        out[k / 4][k % 4] = l.texel;
-    }
-    (out, n as u32)
 }
 
 /// CPU twin of the classification's isosurface rule (data units): the cells whose value range

@@ -10,12 +10,14 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
-use glam::{Mat4, Vec3};
 use serde::Serialize;
-use vrt_core::{Camera, ControlPoint, Light, Material, RenderSettings, Scene, TransferFunction};
+use vrt_core::{RenderSettings, Scene};
+
+mod configs;
 
 use super::render::{median_and_spread, scene_from_inputs, EffectArgs};
 use super::{open_gpu, GpuArgs, RawArgs};
+use configs::{big_scene, large_configs, standard_configs, Config};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -145,241 +147,6 @@ pub struct CeilingRow {
     pub samples_per_s: f64,
 }
 
-struct Config {
-    name: String,
-    scene: Scene,
-}
-
-fn effects(s: &mut RenderSettings, name: &str) {
-    s.shadows = false;
-    s.transparency = false;
-    s.ao.enabled = false;
-    match name {
-        "none" => {}
-        "shadows" => s.shadows = true,
-        "transparency" => s.transparency = true,
-        "all_but_ao" => {
-            s.shadows = true;
-            s.transparency = true;
-        }
-        "all" => {
-            s.shadows = true;
-            s.transparency = true;
-            s.ao.enabled = true;
-        }
-        _ => unreachable!("unknown effect set {name}"),
-    }
-}
-
-/// The density preset of the big synthetic volume: opaque above about half an atom's peak.
-fn atoms_transfer() -> TransferFunction {
-    TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
-        ControlPoint { value: 0.25, rgba: [0.3, 0.5, 1.0, 0.0] },
-        ControlPoint { value: 0.5, rgba: [0.9, 0.7, 0.4, 0.25] },
-        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
-    ])
-}
-
-/// A faint haze over most of the value range and a dense core only above 0.8: the kind of
-/// transfer function (a translucent envelope around the high density) the adaptive step is for.
-fn haze_transfer() -> TransferFunction {
-    TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
-        ControlPoint { value: 0.05, rgba: [0.3, 0.5, 1.0, 0.01] },
-        ControlPoint { value: 0.6, rgba: [0.4, 0.6, 1.0, 0.02] },
-        ControlPoint { value: 0.8, rgba: [0.9, 0.7, 0.4, 0.4] },
-        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
-    ])
-}
-
-/// The 512^3 scene: a synthetic protein-like density, optionally with a 120k-triangle torus inside.
-pub fn big_scene(n: u32, with_mesh: bool, quick: bool) -> Scene {
-    let mut s = Scene::default();
-    let atoms = if quick { 200 } else { 4000 };
-    let v = vrt_core::synthetic::gaussian_atoms(n, atoms, 7);
-    s.add_volume(v, Mat4::from_scale(Vec3::splat(2.0)), atoms_transfer());
-    if with_mesh {
-        let (su, sv) = if quick { (40, 20) } else { (400, 150) };
-        let m = vrt_core::synthetic::torus(0.55, 0.12, su, sv, Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6 });
-        s.add_mesh(m, Mat4::from_rotation_x(0.5));
-    }
-    s.lights.push(Light::default_key());
-    s.camera = Camera::look_at(Vec3::new(0.4, 0.6, 3.2), Vec3::ZERO, Vec3::Y, 40.0);
-    s
-}
-
-fn standard_configs(a: &BenchArgs) -> Vec<Config> {
-    let mut out = Vec::new();
-    let bucky = if a.quick { 16 } else { 32 };
-    let thesis = [("small", 1, 1), ("two_volumes", 1, 2), ("two_meshes", 2, 1), ("both_doubled", 2, 2)];
-    let res: &[(u32, u32)] = if a.quick { &[(64, 48)] } else { &[(1024, 768), (2048, 1536)] };
-    for &(w, h) in res {
-        for (scene, cows, vols) in thesis {
-            let sets: &[&str] = if scene == "small" { &["none", "shadows", "transparency", "all_but_ao", "all"] } else { &["all_but_ao", "all"] };
-            for e in sets {
-                let mut s = vrt_core::default_scene::thesis_scene(bucky, cows, vols);
-                s.settings.width = w;
-                s.settings.height = h;
-                effects(&mut s.settings, e);
-                out.push(Config { name: format!("thesis_{scene}_{e}_{w}x{h}"), scene: s });
-            }
-        }
-    }
-    let n = if a.quick { 32 } else { a.big };
-    let (w, h) = if a.quick { (64, 48) } else { (1920, 1080) };
-    for (mesh, e, ess, adaptive, label) in [
-        (false, "none", true, true, "volume"),
-        (false, "none", true, false, "volume_fixedstep"),
-        (false, "none", true, true, "volume_haze"),
-        (false, "none", true, false, "volume_haze_fixedstep"),
-        (false, "none", false, false, "volume_noskip"),
-        (false, "none", true, true, "volume_noterm"),
-        (false, "none", true, true, "volume_cellwalk"),
-        (false, "all", true, true, "volume_ao"),
-        (true, "all_but_ao", true, true, "volume_mesh"),
-        (true, "all", true, true, "volume_mesh_ao"),
-    ] {
-        let mut s = big_scene(n, mesh, a.quick);
-        s.settings.width = w;
-        s.settings.height = h;
-        effects(&mut s.settings, e);
-        s.settings.empty_space_skipping = ess;
-        if !adaptive {
-            s.settings.adaptive_step = 0.0;
-        }
-        if label.ends_with("noterm") {
-            // Early ray termination off: rays march until they leave the volume.
-            s.settings.early_termination = 1.0;
-        }
-        if label.contains("haze") {
-            s.volume_instances[0].transfer = haze_transfer();
-        }
-        if label.ends_with("cellwalk") {
-            // The cell-by-cell skipping walk, compared with big{n}_volume's distance walk.
-            s.settings.skip_walk = vrt_core::SkipWalk::Cells;
-        }
-        out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
-    }
-    // Pre-integrated transfer functions (README "Pre-integrated transfer functions"): the
-    // image at step 2 against the midpoint rule at 2 and at the 0.05 reference, fixed and
-    // adaptive step, for the speed gained at a longer step.
-    for (step, preint, adaptive, label) in [
-        (2.0, true, true, "volume_preint_step2"),
-        (2.0, true, false, "volume_preint_step2_fixedstep"),
-        (1.0, true, true, "volume_preint_step1"),
-        (0.5, true, true, "volume_preint_step05"),
-        (2.0, false, true, "volume_step2"),
-        (0.05, false, false, "volume_step005_fixedstep"),
-    ] {
-        let mut s = big_scene(n, false, a.quick);
-        s.settings.width = w;
-        s.settings.height = h;
-        effects(&mut s.settings, "none");
-        s.settings.step_size = step;
-        s.settings.preintegrate = preint;
-        if !adaptive {
-            s.settings.adaptive_step = 0.0;
-        }
-        out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s });
-    }
-    // The synthetic with one volume option (no triangles), compared with big{n}_volume.
-    let variant = |effect: &str, edit: &dyn Fn(&mut vrt_core::VolumeDisplay)| {
-        let mut s = big_scene(n, false, a.quick);
-        s.settings.width = w;
-        s.settings.height = h;
-        effects(&mut s.settings, effect);
-        edit(&mut s.volume_instances[0].display);
-        s
-    };
-    // Lit DVR (the issue allows 1.5x).
-    out.push(Config { name: format!("big{n}_volume_lit_{w}x{h}"), scene: variant("none", &|d| d.lit = true) });
-    // Coloured by a second volume (here itself, through the rainbow map): one more texture read
-    // per sample.
-    out.push(Config { name: format!("big{n}_volume_colored_{w}x{h}"), scene: variant("none", &|d| d.color_by = Some(vrt_core::ColorByVolume::new(0))) });
-    // Self-shadowed DVR: the light atlas (rebuilt when the light moves; its build time is
-    // reported), and the per-sample shadow-ray reference at a quarter of the pixels (halved in
-    // `run`, after the size flags: a shadow ray per sample is that slow).
-    let s = variant("none", &|d| d.shadows = true);
-    out.push(Config { name: format!("big{n}_volume_shadows_{w}x{h}"), scene: s.clone() });
-    out.push(Config { name: format!("big{n}_volume_shadow_rays_{w}x{h}"), scene: s });
-    // Isosurface at half an atom's peak (opaque, DVR off), with shadow rays (through the
-    // isosurface: it shadows itself).
-    out.push(Config { name: format!("big{n}_iso_shadows_{w}x{h}"), scene: variant("shadows", &|d| *d = vrt_core::VolumeDisplay::isosurfaces(&[0.5])) });
-    // Molecules: `copies` copies of a 10,000-atom protein-like molecule on a grid, as one
-    // assembly (one BLAS, one TLAS entry per copy): 1M atoms in ball-and-stick.
-    let (copies, atoms) = if a.quick { (8, 500) } else { (100, 10_000) };
-    for (e, label) in [("shadows", "molecule_1m_bs_shadows"), ("all", "molecule_1m_bs_ao")] {
-        let mut s = molecule_scene(copies, atoms);
-        s.settings.width = w;
-        s.settings.height = h;
-        effects(&mut s.settings, e);
-        if e == "all" {
-            s.settings.shadows = true;
-        }
-        out.push(Config { name: format!("{label}_{w}x{h}"), scene: s });
-    }
-    out
-}
-
-/// The large u8 maps (issue 13), built only when `--scene` names them (a 2048³ map is 8 GiB
-/// of host memory): `big{n}u8_volume` dense where the adapter's 3D textures allow, and
-/// `_bricked` in 64³ bricks (sparse residency) for n = 1024 and 2048; `big4096u8_sparse`
-/// bricked and sparse (dense it would be 64 GiB). The atoms transfer function at the u8 scale.
-fn large_configs(filter: &str, quick: bool) -> Vec<Config> {
-    let (w, h) = if quick { (64, 48) } else { (1920, 1080) };
-    let names = |n: u32| -> Vec<String> {
-        if n == 4096 {
-            vec![format!("big{n}u8_sparse_{w}x{h}")]
-        } else {
-            vec![format!("big{n}u8_volume_{w}x{h}"), format!("big{n}u8_volume_bricked_{w}x{h}")]
-        }
-    };
-    let mut out = Vec::new();
-    for n in [1024u32, 2048, 4096] {
-        let wanted: Vec<String> = names(n).into_iter().filter(|name| name.contains(filter)).collect();
-        if wanted.is_empty() || !filter.contains("u8") {
-            continue;
-        }
-        let v = vrt_core::synthetic::gaussian_atoms_u8(if quick { 64 } else { n }, 4000, 7);
-        let tf = TransferFunction::new(atoms_transfer().points.iter().map(|p| ControlPoint { value: p.value * 200.0, rgba: p.rgba }).collect());
-        for name in wanted {
-            let mut s = Scene::default();
-            s.add_volume(v.clone(), Mat4::from_scale(Vec3::splat(2.0)), tf.clone());
-            s.lights.push(Light::default_key());
-            s.camera = Camera::look_at(Vec3::new(0.4, 0.6, 3.2), Vec3::ZERO, Vec3::Y, 40.0);
-            s.settings.width = w;
-            s.settings.height = h;
-            effects(&mut s.settings, "none");
-            out.push(Config { name, scene: s });
-        }
-    }
-    out
-}
-
-/// `copies` copies (a 5 x 5 x 4 grid for 100) of a protein-like molecule of `atoms` atoms, in
-/// ball-and-stick coloured by element, with one light and a 4 Å surface-AO radius.
-pub fn molecule_scene(copies: u32, atoms: u32) -> Scene {
-    let mut s = Scene::default();
-    let mut m = vrt_core::synthetic::protein_like_molecule(atoms, 11);
-    let spacing = 2.2 * (atoms as f32 * 12.0 * 3.0 / (4.0 * std::f32::consts::PI)).cbrt();
-    let side = (copies as f32).cbrt().ceil() as u32;
-    let mut ops = Vec::new();
-    for k in 0..copies {
-        let (x, y, z) = (k % side, (k / side) % side, k / (side * side));
-        let c = (Vec3::new(x as f32, y as f32, z as f32) - Vec3::splat((side - 1) as f32 * 0.5)) * spacing;
-        ops.push(Mat4::from_translation(c) * Mat4::from_rotation_y(k as f32 * 0.7) * Mat4::from_rotation_x(k as f32 * 0.3));
-    }
-    m.assemblies.push(vrt_core::molecule::Assembly { id: "grid".into(), operators: ops, parts: Vec::new() });
-    let i = s.add_molecule(m, Mat4::IDENTITY, vec![vrt_core::Representation::new(vrt_core::molecule::Style::BallAndStick)]);
-    s.molecule_instances[i].assembly = Some("grid".into());
-    s.lights.push(Light::default_key());
-    s.settings.ao.surface_radius = 4.0;
-    s.camera = Camera::look_at(Vec3::new(0.6, 0.5, 1.0), Vec3::ZERO, Vec3::Y, 40.0);
-    s.fit_camera();
-    s
-}
-
 fn settings_label(s: &RenderSettings) -> String {
     format!(
         "step {} (adaptive {}, preint {}) shadows {} (volumes {}) transp {} ao {} ({} dirs x {} steps) skip {} ({:?} walk)",
@@ -456,7 +223,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     } else {
         let inputs: Vec<PathBuf> = a.volume.iter().chain(a.mesh.iter()).cloned().collect();
         let s = scene_from_inputs(&inputs, &a.raw)?;
-        vec![Config { name: "files".into(), scene: s }]
+        vec![Config::new("files".into(), s)]
     };
     if let Some(f) = &a.scene {
         configs.retain(|c| c.name.contains(f.as_str()));
@@ -498,11 +265,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     for mut c in configs {
-        if !c.name.contains("_cellwalk_") {
+        if !c.run.own_skip_walk {
             c.scene.settings.skip_walk = skip_walk;
         }
         a.effects.apply(&mut c.scene.settings)?;
-        if c.name.contains("shadow_rays") {
+        if c.run.shadow_rays {
             // The shadow-ray reference runs at a quarter of the pixels of the size asked for.
             let st = &mut c.scene.settings;
             (st.width, st.height) = ((st.width / 2).max(1), (st.height / 2).max(1));
@@ -510,16 +277,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
             c.name = format!("{prefix}_{}x{}", st.width, st.height);
         }
         let s = c.scene.settings;
-        renderer.shadow_mode = if c.name.contains("shadow_rays") { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
-        // `_bricked` / `_sparse` rows: every volume bricked (64³, sparse residency).
+        renderer.shadow_mode = if c.run.shadow_rays { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
         let t_prepare = Instant::now();
-        let prepared = if c.name.contains("_bricked") || c.name.contains("_sparse") {
+        let prepared = if c.run.bricked {
             renderer.prepare_with(&c.scene, &vrt_gpu::StorageOptions { mode: vrt_gpu::BrickMode::Always, sparse: true, ..renderer.storage })?
         } else {
             renderer.prepare(&c.scene)?
         };
         let prepare_ms = t_prepare.elapsed().as_secs_f64() * 1e3;
-        let (bricks_resident, bricks_total) = prepared.atlas.brick_counts();
+        let (bricks_resident, bricks_total) = prepared.atlas().brick_counts();
         if let (true, Some(why)) = (s.preintegrate, prepared.preint_unavailable()) {
             eprintln!("warning: {}: {why}", c.name);
         }

@@ -1,0 +1,136 @@
+//! The job uniforms of the GPU passes and the constants both the scene plan and the passes use,
+//! defined once here (the passes and [`crate::layout`]'s WGSL prelude import them; this module
+//! imports nothing of the crate, so neither side depends on the other through it).
+
+/// Entries per transfer-function LUT.
+pub const LUT_SIZE: usize = 1024;
+/// Macrocell edge in voxels.
+pub const MACROCELL: u32 = 8;
+
+/// Most lights whose shadows the light atlas holds (one 8-bit channel each); further lights
+/// light the volume samples unshadowed.
+pub const SHADOW_LIGHTS: usize = 4;
+/// Most texels of one instance's light grid (128^3).
+pub const LIGHT_GRID_TEXELS: u64 = 1 << 21;
+
+/// Texels per side of a pre-integration table (`PREINT_TABLE_SIZE` in the shaders): one
+/// texel per 4 of the 1024 LUT entries. It bounds only the colour's resolution (the opacity
+/// comes from the prefix sums at the LUT's own resolution); 512 KiB a table.
+pub const TABLE_SIZE: u32 = 256;
+/// Pieces each table entry's segment is integrated in (exact optical depth per piece).
+pub const SUBSTEPS: u32 = 64;
+/// Most tables (LUTs) a scene holds (64 MiB); above it, or above the adapter's array-layer
+/// limit, pre-integration is unavailable and the march keeps the midpoint rule.
+pub const MAX_TABLES: u32 = 128;
+
+vrt_core::gpu_struct! {
+    /// One run of a macrocell pass over one volume (`minmax_main`) or one volume instance
+    /// (`classify_main`).
+    pub struct MacrocellJob as "MacrocellJob" {
+        /// Volume dims in voxels.
+        pub dims: [u32; 3],
+        /// z offset of the volume in the atlas.
+        pub atlas_z: u32,
+        /// Macrocell grid dims.
+        pub mc_dims: [u32; 3],
+        /// First cell of this instance in `cells` (classification).
+        pub first_cell: u32,
+        /// Texel value to LUT coordinate: `lc = texel * lut_scale + lut_offset`.
+        pub lut_scale: f32,
+        pub lut_offset: f32,
+        /// First entry of the instance's LUT in `luts`.
+        pub lut_first: u32,
+        /// Entries per LUT.
+        pub lut_size: u32,
+        /// Macrocell edge in voxels.
+        pub macrocell_size: u32,
+        /// First cell of this volume in `minmax`.
+        pub first_minmax: u32,
+        /// Isosurface levels in `iso_levels`.
+        pub iso_count: u32,
+        pub pad: u32,
+        /// Isosurface levels in texel units (the first `iso_count`): a cell whose range holds
+        /// one is classified dense, so it is never skipped and is marched at the base step.
+        pub iso_levels: [[f32; 4]; 2],
+    }
+}
+
+vrt_core::gpu_struct! {
+    /// One volume instance's AO grid.
+    pub struct AoJob as "AoJob" {
+        /// AO grid dims.
+        pub dims: [u32; 3],
+        /// The volume instance.
+        pub instance: u32,
+        /// Row pitch of `ao_out` in u32 words.
+        pub pitch_words: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+        pub pad2: u32,
+    }
+}
+
+vrt_core::gpu_struct! {
+    /// One volume instance's light grid.
+    pub struct ShadowJob as "ShadowJob" {
+        /// Light grid dims.
+        pub dims: [u32; 3],
+        /// The volume instance (index into `volumes`).
+        pub instance: u32,
+        /// Its box in `volume_instances` (TLAS order): the unit-to-world map.
+        pub slot: u32,
+        /// Row pitch of `shadow_out` in u32 words.
+        pub pitch_words: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+    }
+}
+
+vrt_core::gpu_struct! {
+    /// One ceiling frame: the camera rays and the volume's box.
+    pub struct CeilingJob as "CeilingJob" {
+        /// Camera position (world).
+        pub eye: [f32; 3],
+        pub width: u32,
+        /// Half-width vector of the image plane at distance 1.
+        pub cam_u: [f32; 3],
+        pub height: u32,
+        /// Half-height vector of the image plane at distance 1.
+        pub cam_v: [f32; 3],
+        /// 1: orthographic camera.
+        pub orthographic: u32,
+        /// Unit view direction.
+        pub cam_w: [f32; 3],
+        /// March step (world).
+        pub dt: f32,
+        /// Rows of the affine map from world to the volume's unit box.
+        pub world_to_unit: [[f32; 4]; 3],
+        /// Lowest texcoord sampled (half a texel in).
+        pub clamp_lo: [f32; 3],
+        /// Most samples per ray (a guard).
+        pub max_steps: u32,
+        /// Highest texcoord sampled (half a texel in).
+        pub clamp_hi: [f32; 3],
+        pub pad: u32,
+    }
+}
+
+vrt_core::gpu_struct! {
+    /// One table build: the LUT at `lut_first`.
+    pub struct PreintJob as "PreintJob" {
+        /// Table texels per side.
+        pub size: u32,
+        /// First entry of the LUT in `luts` (and `preint_sums`).
+        pub lut_first: u32,
+        /// Entries per LUT.
+        pub lut_size: u32,
+        /// Pieces per segment.
+        pub substeps: u32,
+        /// The segment length in reference lengths (the frame's step size).
+        pub base_length: f32,
+        /// Row pitch of `table_out` in u32 words.
+        pub pitch_words: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+    }
+}
