@@ -158,7 +158,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
                 let sp = iso_surface_point(st, wo, wd);
                 let alpha = material_opacity(sp.mat);
                 let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
-                st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
+                st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
                 layers += 1u;
                 if st.acc.a >= term || layers >= frame.max_layers {
                     break;
@@ -174,14 +174,14 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         let sp = surface_point(hit, wo, wd);
         let alpha = material_opacity(sp.mat);
         let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
-        st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
+        st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
         layers += 1u;
         if st.acc.a >= term || layers >= frame.max_layers {
             break;
         }
         t = hit.t;
     }
-    var c = st.acc + (1.0 - st.acc.a) * frame.background;
+    var c = over(st.acc, frame.background);
     // Progressive refinement: running mean over frames since the last reset.
     let blend = frame.ao_blend;
     if blend < 1.0 {

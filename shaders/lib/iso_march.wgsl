@@ -193,7 +193,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                     }
                     let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
                     let alpha = 1.0 - exp(-smp.sigma * (best.x - w.t));
-                    st.acc += (1.0 - st.acc.a) * vec4<f32>(rgb * (alpha * ao), alpha);
+                    st.acc = over(st.acc, vec4<f32>(rgb * (alpha * ao), alpha));
                 }
             }
             st.iso_t = best.x;
@@ -221,7 +221,7 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
                 }
                 let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
                 let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
-                st.acc += (1.0 - st.acc.a) * vec4<f32>(rgb * (alpha * ao), alpha);
+                st.acc = over(st.acc, vec4<f32>(rgb * (alpha * ao), alpha));
             }
         }
         above = above_end;

@@ -12,6 +12,7 @@
 // so one texture read per step; the front is read again after a skip) and composites the
 // pre-integrated segment between them.
 #import "lib/bvh_functions.wgsl"
+#import "lib/composite_functions.wgsl"
 #import "lib/random_functions.wgsl"
 #import "lib/iso_march.wgsl"
 #import "lib/volume_lighting.wgsl"
@@ -463,7 +464,7 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
         if smp.sigma > 0.0 {
             let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
             let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
-            st.acc += (1.0 - st.acc.a) * vec4<f32>(smp.rgb * (alpha * ao), alpha);
+            st.acc = over(st.acc, vec4<f32>(smp.rgb * (alpha * ao), alpha));
         }
         w.t = w.end;
     }
@@ -664,7 +665,7 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
         if sigma > 0.0 {
             let alpha = 1.0 - exp(-sigma * (end - t));
             let c = col / sigma;
-            st.acc += (1.0 - st.acc.a) * vec4<f32>(c * alpha, alpha);
+            st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
         }
         t = end;
     }

@@ -20,6 +20,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/iso_shading.wgsl", include_str!("../../../shaders/lib/iso_shading.wgsl")),
     ("lib/shading_functions.wgsl", include_str!("../../../shaders/lib/shading_functions.wgsl")),
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
+    ("lib/composite_functions.wgsl", include_str!("../../../shaders/lib/composite_functions.wgsl")),
     ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
     ("ao_volume.wgsl", include_str!("../../../shaders/ao_volume.wgsl")),
