@@ -15,7 +15,7 @@
 use glam::{Mat4, Vec4};
 use vrt_core::{Scene, MAX_CLIP_PLANES, MAX_SCENE_CLIP_PLANES};
 
-use crate::scene_gpu::VolumeInstanceState;
+use super::state::VolumeInstanceState;
 
 /// Half-spaces reserved per volume instance: its planes and the six faces of its box.
 pub const INSTANCE_CLIP_CAPACITY: usize = MAX_CLIP_PLANES + 6;
