@@ -8,6 +8,7 @@ use clap::{Args, Parser, Subcommand};
 pub mod bench;
 pub mod filter_args;
 pub mod render;
+pub mod render_args;
 
 #[derive(Parser, Debug)]
 #[command(name = "vrt", version, about = "Real-time ray tracing of volumetric data with triangle meshes (wgpu)")]

@@ -24,7 +24,7 @@ use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::cwbvh::CwBvh;
 use obvhs::Boundable;
 
-use super::build::tree_depth;
+use super::depth::tree_depth;
 
 /// Largest compressed-tree depth accepted from obvhs before the fallback is tried: half of
 /// what the traversal stack leaves after the 2 entries of the instance transition, so a TLAS

@@ -12,6 +12,7 @@ use obvhs::cwbvh::CwBvh;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
+use super::depth::tree_depth;
 use super::molecules::{cylinder_bounds, sphere_bounds, MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER};
 use super::{
     instance_matrices, AccelError, AccelParams, AccelStats, BlasStats, CwBvhNode, GpuCylinder, GpuInstance, GpuSphere, GpuTriangle, InstanceKind,
@@ -88,28 +89,6 @@ fn build_all_blas(scene: &Scene, params: &AccelParams) -> Result<Vec<Option<Blas
         }
     });
     results.into_inner().unwrap_or_else(|e| e.into_inner()).into_iter().map(|r| r.expect("every mesh was built")).collect()
-}
-
-/// Depth of the deepest inner node below `root` (root = 0), over the flattened nodes.
-pub(super) fn tree_depth(nodes: &[CwBvhNode], root: u32) -> u32 {
-    let mut stack = vec![(root, 0u32)];
-    let mut max = 0;
-    while let Some((ni, d)) = stack.pop() {
-        max = max.max(d);
-        let n = &nodes[ni as usize];
-        for i in 0..8 {
-            if n.imask & (1 << i) != 0 {
-                stack.push((child_node(n, i), d + 1));
-            }
-        }
-    }
-    max
-}
-
-/// Absolute node index of inner child slot `i`.
-#[inline]
-pub(super) fn child_node(n: &CwBvhNode, i: u32) -> u32 {
-    n.child_base_idx + (n.imask as u32 & ((1u32 << i) - 1)).count_ones()
 }
 
 /// Appends a tree's nodes with rebased indices; returns its root.

@@ -1,7 +1,7 @@
 //! The flattened layout's self-check (`SceneAccel::check_layout`, for tests): every tree's
 //! indices stay inside it and reach each of its primitives exactly once.
 
-use super::build::{child_node, tree_depth};
+use super::depth::{child_node, tree_depth};
 use super::molecules::{MOLECULE_INSTANCE_FLAG, PRIM_CYLINDER};
 use super::{SceneAccel, INVALID};
 

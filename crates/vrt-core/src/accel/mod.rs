@@ -180,6 +180,7 @@ pub mod bounded;
 pub mod budget;
 mod build;
 mod check;
+mod depth;
 pub mod molecules;
 #[doc(hidden)]
 pub mod reference;

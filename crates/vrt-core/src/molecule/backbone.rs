@@ -2,7 +2,9 @@
 //! backbone atoms of each (N, CA, C, O of amino acids; P, C4' of nucleotides), and the
 //! continuous chain segments a cartoon or the hydrogen-bond rule walks along.
 
-use super::{repr, Molecule};
+use std::collections::HashMap;
+
+use super::Molecule;
 
 /// What kind of polymer unit a residue is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,9 +65,9 @@ pub fn residues(m: &Molecule) -> Vec<Residue> {
             continue;
         }
         let res = &atoms[start].residue_name;
-        let kind = if repr::is_amino(res) {
+        let kind = if is_amino(res) {
             Polymer::Protein
-        } else if repr::is_nucleic(res) {
+        } else if is_nucleic(res) {
             Polymer::Nucleic
         } else {
             Polymer::Other
@@ -126,4 +128,50 @@ pub fn segments(m: &Molecule, res: &[Residue]) -> Vec<std::ops::Range<usize>> {
         i = j;
     }
     out
+}
+
+/// Residue names of amino acids (standard, selenocysteine, pyrrolysine and common variants).
+const AMINO: [&str; 28] = [
+    "ALA", "ARG", "ASN", "ASP", "CYS", "GLN", "GLU", "GLY", "HIS", "ILE", "LEU", "LYS", "MET", "PHE", "PRO", "SER", "THR", "TRP", "TYR", "VAL", "SEC", "PYL",
+    "MSE", "HID", "HIE", "HIP", "CYX", "ASX",
+];
+const NUCLEIC: [&str; 13] = ["A", "C", "G", "U", "T", "I", "DA", "DC", "DG", "DT", "DU", "DI", "N"];
+
+pub(crate) fn is_amino(res: &str) -> bool {
+    AMINO.contains(&res)
+}
+pub(crate) fn is_nucleic(res: &str) -> bool {
+    NUCLEIC.contains(&res)
+}
+
+/// Per-atom rainbow colours: each chain's polymer residues from blue (N / 5' end) to red (C /
+/// 3' end); other atoms grey.
+pub fn rainbow_atom_colors(m: &Molecule) -> Vec<[f32; 3]> {
+    let res = residues(m);
+    let mut out = vec![[0.6, 0.6, 0.6]; m.atoms.len()];
+    let mut by_chain: HashMap<&str, Vec<usize>> = HashMap::new();
+    for (k, r) in res.iter().enumerate().filter(|(_, r)| r.kind != Polymer::Other) {
+        by_chain.entry(m.atoms[r.first as usize].chain.as_str()).or_default().push(k);
+    }
+    for list in by_chain.values() {
+        let n = list.len().max(2) - 1;
+        for (j, &k) in list.iter().enumerate() {
+            let c = rainbow(j as f32 / n as f32);
+            out[res[k].first as usize..res[k].end as usize].fill(c);
+        }
+    }
+    out
+}
+
+/// Hue ramp blue -> cyan -> green -> yellow -> red for x in [0, 1].
+pub fn rainbow(x: f32) -> [f32; 3] {
+    let h = (1.0 - x.clamp(0.0, 1.0)) * 240.0 / 60.0;
+    let f = h - h.floor();
+    match h as u32 {
+        0 => [1.0, f, 0.0],
+        1 => [1.0 - f, 1.0, 0.0],
+        2 => [0.0, 1.0, f],
+        3 => [0.0, 1.0 - f, 1.0],
+        _ => [0.0, 0.0, 1.0],
+    }
 }

@@ -11,6 +11,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::backbone::{is_amino, is_nucleic};
 use super::{Atom, Element, Molecule};
 use crate::Material;
 
@@ -290,21 +291,10 @@ fn split_and(s: &str) -> Vec<String> {
     out
 }
 
-const AMINO: [&str; 28] = [
-    "ALA", "ARG", "ASN", "ASP", "CYS", "GLN", "GLU", "GLY", "HIS", "ILE", "LEU", "LYS", "MET", "PHE", "PRO", "SER", "THR", "TRP", "TYR", "VAL", "SEC", "PYL",
-    "MSE", "HID", "HIE", "HIP", "CYX", "ASX",
-];
-const NUCLEIC: [&str; 13] = ["A", "C", "G", "U", "T", "I", "DA", "DC", "DG", "DT", "DU", "DI", "N"];
 const ION: [&str; 24] =
     ["NA", "K", "CL", "MG", "CA", "ZN", "MN", "FE", "FE2", "CU", "CU1", "CO", "NI", "CD", "HG", "SR", "BA", "CS", "RB", "LI", "BR", "IOD", "F", "AL"];
 const WATER: [&str; 6] = ["HOH", "WAT", "H2O", "DOD", "SOL", "TIP3"];
 
-pub(crate) fn is_amino(res: &str) -> bool {
-    AMINO.contains(&res)
-}
-pub(crate) fn is_nucleic(res: &str) -> bool {
-    NUCLEIC.contains(&res)
-}
 fn is_water(res: &str) -> bool {
     WATER.contains(&res)
 }
@@ -525,7 +515,7 @@ pub fn atom_colors(m: &Molecule, scheme: &ColorBy) -> Vec<[f32; 3]> {
         }
         ColorBy::Uniform(c) => vec![*c; m.atoms.len()],
         ColorBy::SecondaryStructure => super::secondary::atom_colors(m),
-        ColorBy::Rainbow => super::cartoon::rainbow_atom_colors(m),
+        ColorBy::Rainbow => super::backbone::rainbow_atom_colors(m),
     }
 }
 

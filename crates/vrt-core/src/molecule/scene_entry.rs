@@ -30,7 +30,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::{ColorBy, MoleculeOptions, Representation, Selection, Style};
-use crate::scene_file::TransformSpec;
+use crate::scene_file::transform::TransformSpec;
 use crate::Material;
 
 /// A molecule and its instance(s).
@@ -111,7 +111,8 @@ pub struct RepresentationSpec {
 impl RepresentationSpec {
     pub fn to_representation(&self) -> Result<Representation, String> {
         let style = match &self.style {
-            Some(s) => Style::parse(s).ok_or_else(|| format!("unknown style {} (known: space-filling, ball-and-stick, licorice, cartoon, surface)", super::quote_short(s)))?,
+            Some(s) => Style::parse(s)
+                .ok_or_else(|| format!("unknown style {} (known: space-filling, ball-and-stick, licorice, cartoon, surface)", super::quote_short(s)))?,
             None => Style::BallAndStick,
         };
         let mut r = Representation::new(style);

@@ -69,7 +69,7 @@
 
 mod load;
 mod save;
-mod transform;
+pub mod transform;
 
 use serde::{Deserialize, Serialize};
 

@@ -453,21 +453,3 @@ pub fn head_light(w: glam::Vec3, u: glam::Vec3, v: glam::Vec3) -> glam::Vec3 {
 
 /// The camera counts as resting this long (ms) after its last change.
 pub const REST_MS: f64 = 250.0;
-
-/// Completion times reported when a frame reaches the view (the queue's submitted-work-done
-/// callback, or the frame's copy landing): submit-to-done wall time (ms), the GPU time when the
-/// queue was idle before, of the last full-resolution frame and of the last reduced one.
-#[derive(Default)]
-pub struct FrameDone {
-    pub measured: refine::Measured,
-}
-
-impl FrameDone {
-    pub(crate) fn record(&mut self, scale: f32, ms: f64) {
-        if scale >= 1.0 {
-            self.measured.full_ms = Some(ms);
-        } else {
-            self.measured.reduced = Some((ms, scale));
-        }
-    }
-}

@@ -23,8 +23,8 @@ use std::time::Instant;
 use eframe::egui_wgpu;
 use vrt_gpu::RenderTarget;
 
-use super::gpu_sync::FrameDone;
 use super::worker::{Done, Job, Worker};
+use crate::refine;
 
 /// The frame the view shows: its size, the frames accumulated in it, and where it lies in its
 /// texture.
@@ -361,5 +361,23 @@ impl Gpu {
     /// The view shows the reduced-resolution frame.
     pub fn showing_fast(&self) -> bool {
         self.shown.is_some_and(|s| !s.full)
+    }
+}
+
+/// Completion times reported when a frame reaches the view (the queue's submitted-work-done
+/// callback, or the frame's copy landing): submit-to-done wall time (ms), the GPU time when the
+/// queue was idle before, of the last full-resolution frame and of the last reduced one.
+#[derive(Default)]
+pub struct FrameDone {
+    pub measured: refine::Measured,
+}
+
+impl FrameDone {
+    pub(crate) fn record(&mut self, scale: f32, ms: f64) {
+        if scale >= 1.0 {
+            self.measured.full_ms = Some(ms);
+        } else {
+            self.measured.reduced = Some((ms, scale));
+        }
     }
 }

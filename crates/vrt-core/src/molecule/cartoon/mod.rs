@@ -95,38 +95,6 @@ fn drawn_kinds(res: &[Residue], ss: &[SecondaryKind]) -> Vec<SecondaryKind> {
     k
 }
 
-/// Per-atom rainbow colours: each chain's polymer residues from blue (N / 5' end) to red (C /
-/// 3' end); other atoms grey.
-pub fn rainbow_atom_colors(m: &Molecule) -> Vec<[f32; 3]> {
-    let res = backbone::residues(m);
-    let mut out = vec![[0.6, 0.6, 0.6]; m.atoms.len()];
-    let mut by_chain: HashMap<&str, Vec<usize>> = HashMap::new();
-    for (k, r) in res.iter().enumerate().filter(|(_, r)| r.kind != Polymer::Other) {
-        by_chain.entry(m.atoms[r.first as usize].chain.as_str()).or_default().push(k);
-    }
-    for list in by_chain.values() {
-        let n = list.len().max(2) - 1;
-        for (j, &k) in list.iter().enumerate() {
-            let c = rainbow(j as f32 / n as f32);
-            out[res[k].first as usize..res[k].end as usize].fill(c);
-        }
-    }
-    out
-}
-
-/// Hue ramp blue -> cyan -> green -> yellow -> red for x in [0, 1].
-pub fn rainbow(x: f32) -> [f32; 3] {
-    let h = (1.0 - x.clamp(0.0, 1.0)) * 240.0 / 60.0;
-    let f = h - h.floor();
-    match h as u32 {
-        0 => [1.0, f, 0.0],
-        1 => [1.0 - f, 1.0, 0.0],
-        2 => [0.0, 1.0, f],
-        3 => [0.0, 1.0 - f, 1.0],
-        _ => [0.0, 0.0, 1.0],
-    }
-}
-
 /// The cartoon of the residues of `m` that `rep` selects (by their trace atom), restricted to
 /// `chains` when it is not empty, as one mesh in the molecule's frame. `None` when no residue
 /// of a polymer is selected.

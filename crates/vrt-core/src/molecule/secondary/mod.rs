@@ -7,7 +7,7 @@ pub mod dssp;
 use std::collections::HashMap;
 
 use super::backbone::{Polymer, Residue};
-use super::mmcif::Block;
+use super::mmcif::cif::Block;
 use super::{parse_int, Molecule};
 use crate::LoadErrorKind;
 

@@ -1,4 +1,5 @@
-//! No import circle among vrt-gpu's modules: every `crate::` and `super::` path in a source file
+//! No import circle among the modules of any crate of the workspace (vrt-core, vrt-gpu,
+//! vrt-viewer, vrt-py and the root `vrt`): every `crate::` and `super::` path in a source file
 //! (comments left out) is resolved to the module file it names (the longest prefix that is one),
 //! and the graph of files must have no cycle. Fails if it finds no source files.
 
@@ -50,10 +51,17 @@ fn paths_after(src: &str, head: &str) -> Vec<String> {
 
 #[test]
 fn no_module_imports_itself_through_others() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for dir in ["crates/vrt-core/src", "crates/vrt-gpu/src", "crates/vrt-viewer/src", "crates/vrt-py/src", "src"] {
+        check_crate(&root.join(dir));
+    }
+}
+
+/// The import graph of the crate whose sources are under `src`: panics naming a cycle.
+fn check_crate(src: &Path) {
     let mut files = BTreeMap::new();
-    modules(&src, &[], &mut files);
-    assert!(files.len() > 10, "found only {} source files under {}", files.len(), src.display());
+    modules(src, &[], &mut files);
+    assert!(files.len() > 4, "found only {} source files under {}", files.len(), src.display());
     let resolve = |p: &str| -> Option<String> {
         let mut parts: Vec<&str> = p.split("::").collect();
         while !parts.is_empty() {
@@ -67,6 +75,9 @@ fn no_module_imports_itself_through_others() {
     };
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for (m, text) in &files {
+        // Unit-test modules (`#[cfg(test)]`, at the end of a file) are left out: their `super::`
+        // is the file itself.
+        let text = text.split("#[cfg(test)]").next().unwrap_or("");
         let code: String = text.lines().map(|l| l.split("//").next().unwrap_or("")).collect::<Vec<_>>().join("\n");
         let parent: Vec<&str> = m.split("::").filter(|s| !s.is_empty()).collect();
         let parent = parent[..parent.len().saturating_sub(1)].join("::");
@@ -98,9 +109,9 @@ fn no_module_imports_itself_through_others() {
     let mut done = BTreeSet::new();
     for m in graph.keys() {
         if let Some(c) = visit(m, &graph, &mut Vec::new(), &mut done) {
-            panic!("import circle: {}", c.join(" -> "));
+            panic!("import circle in {}: {}", src.display(), c.join(" -> "));
         }
     }
     let edges: usize = graph.values().map(|s| s.len()).sum();
-    assert!(edges > 20, "only {edges} imports found: the parser is broken");
+    assert!(edges > 5, "only {edges} imports found under {}: the parser is broken", src.display());
 }
