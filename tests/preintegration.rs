@@ -1,5 +1,4 @@
-//! Pre-integrated transfer functions (`RenderSettings::preintegrate`, README "Pre-integrated
-//! transfer functions") on the GPU (lavapipe in CI), against the emission-absorption integral
+//! Pre-integrated transfer functions (`RenderSettings::preintegrate`, docs/rendering-model.md) on the GPU (lavapipe in CI), against the emission-absorption integral
 //! computed on the CPU in f64 by fine quadrature of the same model: the texel field as the
 //! sampler interpolates it, the LUT's piecewise-linear extinction and colour.
 

@@ -53,8 +53,7 @@ pub struct EffectArgs {
     #[arg(long, value_name = "ALPHA")]
     pub adaptive_step: Option<f32>,
     /// Pre-integrated transfer functions on or off (each step composites the integral between
-    /// its two end values instead of a midpoint sample; README "Pre-integrated transfer
-    /// functions"). Default off.
+    /// its two end values instead of a midpoint sample; docs/rendering-model.md). Default off.
     #[arg(long)]
     pub preintegrate: Option<bool>,
     /// Most translucent layers per ray.

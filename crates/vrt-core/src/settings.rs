@@ -155,7 +155,7 @@ pub struct RenderSettings {
     /// the emission-absorption integral between its front and back sample values (exact
     /// opacity for a field linear over the step; colour from a table built at `step_size`)
     /// instead of one midpoint sample. Needs the scene prepared with it on (the tables are
-    /// allocated then). README "Pre-integrated transfer functions".
+    /// allocated then). docs/rendering-model.md, "Pre-integrated transfer functions".
     pub preintegrate: bool,
 }
 

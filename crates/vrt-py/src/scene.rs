@@ -603,7 +603,7 @@ impl PyScene {
     }
 }
 
-/// Reads a scene file (TOML; see the README's scene-file section) into a `Scene`.
+/// Reads a scene file (TOML; docs/scene-files.md) into a `Scene`.
 #[pyfunction]
 pub fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
     let scene = py.detach(|| guard(|| vrt_core::scene_file::load_scene(&path).map_err(scene_err)))?;

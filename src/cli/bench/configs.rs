@@ -155,7 +155,7 @@ pub(super) fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config { name: format!("big{n}_{label}_{w}x{h}"), scene: s, run });
     }
-    // Pre-integrated transfer functions (README "Pre-integrated transfer functions"): the
+    // Pre-integrated transfer functions (docs/rendering-model.md, "Pre-integrated transfer functions"): the
     // image at step 2 against the midpoint rule at 2 and at the 0.05 reference, fixed and
     // adaptive step, for the speed gained at a longer step.
     for (step, preint, adaptive, label) in [

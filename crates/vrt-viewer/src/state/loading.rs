@@ -43,6 +43,7 @@ impl ViewerApp {
         let fit = !self.any_visible() && !matches!(item, Item::Scene(..));
         let old_controller = self.controller.clone();
         let old_lights = self.scene.lights.clone();
+        let warnings_before = vrt_core::scene_warnings::scene_warnings(&self.scene);
         // A volume's first picture: why it shows as it does, and the structure to frame.
         let mut first_picture: Option<(String, Option<(Vec3, Vec3)>)> = None;
         let undo = match item {
@@ -99,6 +100,12 @@ impl ViewerApp {
         match self.prepare_now() {
             Ok(prep_ms) => {
                 self.info(format!("loaded {label} in {ms:.0} ms (GPU upload {prep_ms:.0} ms)"));
+                // What would leave the picture empty or wrong without an error (a level outside
+                // the data, a selection matching nothing, a far molecule, the readers' notes):
+                // the warnings this load added, in the messages and as a toast.
+                for w in vrt_core::scene_warnings::scene_warnings(&self.scene).into_iter().filter(|w| !warnings_before.contains(w)) {
+                    self.toast(format!("warning: {w}"));
+                }
                 if let Some((reason, _)) = first_picture {
                     let name = Path::new(&label).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or(label.clone());
                     let note = format!("{name}: {reason}");
