@@ -192,12 +192,14 @@ impl MoleculeArgs {
 #[derive(Args, Debug, Clone, Default)]
 pub struct VolumeArgs {
     /// Isosurfaces at these levels (data units, comma-separated, at most 8), e.g. `--iso 0.8,1.2`.
+    /// Their material: colour 0.7,0.75,0.85, opacity 1, Phong specular 0.3,0.3,0.3 with
+    /// shininess 32 (a scene file sets each per surface).
     #[arg(long, value_name = "LEVELS")]
     pub iso: Option<String>,
     /// Isosurface opacity (0..1; below 1 they composite with what is behind).
     #[arg(long, value_name = "A")]
     pub iso_opacity: Option<f32>,
-    /// Isosurface colour as r,g,b (0..1).
+    /// Isosurface colour as r,g,b (0..1; default 0.7,0.75,0.85).
     #[arg(long, value_name = "R,G,B")]
     pub iso_color: Option<String>,
     /// Draw the transfer function's volume (DVR) or not; `--iso` alone turns it off.
@@ -249,7 +251,9 @@ pub struct VolumeArgs {
     /// Origin (world position of voxel 0,0,0) of the `--color-by-volume` file, replacing its header's.
     #[arg(long, value_name = "X,Y,Z")]
     pub color_by_origin: Option<String>,
-    /// Colour map of colouring by a volume: rainbow (default; red = low), viridis, grey, blue-white-red.
+    /// Colour map of colouring by a volume, piecewise linear through evenly spaced knots: rainbow
+    /// (default: red, yellow, green, cyan, blue, so red = low), viridis (the published map at
+    /// 0, 1/8, ..., 1), grey (black to white), blue-white-red.
     #[arg(long, value_name = "NAME")]
     pub color_map: Option<String>,
     /// Value range of the colouring volume (its data units) mapped to the colour map's ends, as
