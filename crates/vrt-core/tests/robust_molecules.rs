@@ -361,7 +361,9 @@ fn garbage_selection_message_is_short() {
     let e = Selection::parse(&garbage).expect_err("garbage").to_string();
     short_line(&e);
     assert!(e.contains("unknown term") && e.contains("more characters"), "{e}");
-    let words = "chain ".to_string() + &"A ".repeat(500_000);
+    // A term of one argument given half a million (`chain` takes a list since the chain lists,
+    // so `resname`).
+    let words = "resname ".to_string() + &"A ".repeat(500_000);
     short_line(&Selection::parse(&words).expect_err("too many arguments").to_string());
     // In a scene file the path and the entry come first: still one line of a few hundred.
     let e = scene_error(&format!("selection = \"{garbage}\""));
