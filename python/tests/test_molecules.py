@@ -47,7 +47,7 @@ def test_representations_and_a_map_in_one_picture(renderer):
 def test_bad_molecule_arguments_raise():
     s = vrt.Scene()
     with pytest.raises(vrt.ArgumentError, match="unknown style"):
-        s.add_molecule(DATA / "3pqr.pdb", style="cartoon")
+        s.add_molecule(DATA / "3pqr.pdb", style="spaghetti")
     with pytest.raises(vrt.ArgumentError, match="selection"):
         s.add_molecule(DATA / "3pqr.pdb", selection="chain")
     with pytest.raises(vrt.ArgumentError, match="not both"):
