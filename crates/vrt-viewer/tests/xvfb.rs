@@ -10,8 +10,6 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 use common::*;
 use glam::Vec3;
@@ -245,9 +243,6 @@ fn viewer_renders_the_default_scene_and_orbits() {
     let after_error = dir.join("after-error.png");
     let bad = dir.join("broken.mrc");
     std::fs::write(&bad, b"this is not an MRC file").unwrap();
-    let log_path = dir.join("viewer.log");
-    let log = std::fs::File::create(&log_path).unwrap();
-
     // After the two screenshots: real pointer events through egui, a left drag on the view
     // (orbit) and a wheel scroll (zoom out), each followed by a screenshot. Then a broken file is
     // dropped on the window: the viewer must report an error, keep running and keep the scene
@@ -265,34 +260,25 @@ fn viewer_renders_the_default_scene_and_orbits() {
         after_error.display(),
         dark.display(),
     );
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_vrt-viewer"));
-    cmd.args(["--size", "320x240", "--hide-panels", "--screenshot-after", "3", "--screenshot"])
-        .arg(&shot)
-        .args(["--synthetic-drag", "80,0", "--test-script", &script, "--exit"])
-        .stdin(Stdio::null())
-        .stdout(log.try_clone().unwrap())
-        .stderr(log);
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        let xdg = dir.join("xdg");
-        std::fs::create_dir_all(&xdg).unwrap();
-        cmd.env("XDG_RUNTIME_DIR", &xdg);
-    }
-    let t0 = Instant::now();
-    let mut child = cmd.spawn().expect("start vrt-viewer");
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("vrt-viewer did not exit within {TIMEOUT:?}; log:\n{}", std::fs::read_to_string(&log_path).unwrap_or_default());
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    let log_text = std::fs::read_to_string(&log_path).unwrap_or_default();
-    eprintln!("vrt-viewer exited with {status} after {:.1} s; log:\n{log_text}", t0.elapsed().as_secs_f64());
-    assert!(status.success(), "vrt-viewer failed ({status}); log:\n{log_text}");
+    let shot_arg = shot.display().to_string();
+    let log_text = run_viewer(
+        &dir,
+        "viewer",
+        &[
+            "--size",
+            "320x240",
+            "--hide-panels",
+            "--screenshot-after",
+            "3",
+            "--screenshot",
+            &shot_arg,
+            "--synthetic-drag",
+            "80,0",
+            "--test-script",
+            &script,
+            "--exit",
+        ],
+    );
     assert!(log_text.contains("broken.mrc"), "the broken file's error was not reported");
 
     let a = Image::load(&shot);
