@@ -8,7 +8,7 @@
 //                volume-box tree), by primary, shadow and AO rays alike.
 // prims_tested:  surface primitives (triangles, spheres, cylinders) intersected.
 // texel_reads:   trilinear volume reads (every volume_texel: march steps, shadow-ray steps,
-//                gradients, isosurface refinement, AO marched per sample).
+//                gradients, AO marched per sample; not the refinement's texel loads).
 // table_reads:   lookups of precomputed tables: transfer-function LUT entries (a pair each),
 //                pre-integration sums and table fetches, AO-volume and light-atlas fetches.
 // shadow_steps:  optical-depth steps of shadow rays through volumes (step_depth: surface shadow

@@ -23,7 +23,8 @@ pub struct WorkCounters {
     pub bvh_nodes: u64,
     /// Surface primitives intersected (triangles, spheres, cylinders).
     pub prims_tested: u64,
-    /// Trilinear volume reads (march and shadow steps, gradients, refinement, AO marches).
+    /// Trilinear volume reads (march and shadow steps, gradients, AO marches; not the texel
+    /// loads of the isosurface refinement).
     pub texel_reads: u64,
     /// Transfer-function LUT lookups and pre-integration table fetches.
     pub table_reads: u64,
