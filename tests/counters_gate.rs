@@ -18,6 +18,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
@@ -62,6 +63,15 @@ fn bench_rows(extra: &[&str], env: &[(&str, &str)]) -> BTreeMap<String, Counts> 
     }
     assert!(!rows.is_empty(), "vrt bench {extra:?} measured no configuration");
     rows
+}
+
+/// The rows of one `vrt bench --quick` run (storage frame block), shared by the tests of this file:
+/// the quick run compiles every quick pipeline once, and the tests that run more configurations
+/// wait for it, so theirs come from lavapipe's shader cache instead of being compiled again in
+/// parallel (the gate's cost in CI is almost all pipeline compiles).
+fn quick_rows() -> &'static BTreeMap<String, Counts> {
+    static ROWS: OnceLock<BTreeMap<String, Counts>> = OnceLock::new();
+    ROWS.get_or_init(|| bench_rows(&[], &[("VRT_FRAME_BLOCK", "storage")]))
 }
 
 /// Instructions of a SPIR-V module (each instruction's first word holds its word count).
@@ -133,7 +143,7 @@ fn read_baseline() -> Baseline {
 /// The gate itself: every quick configuration and every pipeline against the committed baseline.
 #[test]
 fn work_counters_stay_within_the_baseline() {
-    let rows = bench_rows(&[], &[]);
+    let rows = quick_rows().clone();
     let pipelines = pipeline_sizes();
     if std::env::var("VRT_UPDATE_COUNTERS").is_ok() {
         let b = Baseline { margin: MARGIN, command: format!("vrt {}", BENCH_ARGS.join(" ")), rows, pipelines };
@@ -169,7 +179,8 @@ fn a_doubled_sample_count_is_caught() {
     assert_eq!(fail.len(), 1, "{fail:?}");
     assert!(fail[0].contains(&row) && fail[0].contains("samples"), "{fail:?}");
 
-    let measured = bench_rows(&["--scene", "big32_volume_64x48", "--step", "0.25"], &[]);
+    quick_rows();
+    let measured = bench_rows(&["--scene", "big32_volume_64x48", "--step", "0.25"], &[("VRT_FRAME_BLOCK", "storage")]);
     let (fail, _) = check(&base.rows, &measured, base.margin, "row");
     assert!(fail.iter().any(|f| f.contains("big32_volume_64x48: samples")), "a halved step was not caught: {fail:?}");
 }
@@ -178,12 +189,14 @@ fn a_doubled_sample_count_is_caught() {
 #[test]
 fn counters_repeat_and_do_not_depend_on_the_frame_block() {
     let scene = ["--scene", "thesis_small_all_64x48"];
-    let a = bench_rows(&scene, &[("VRT_FRAME_BLOCK", "storage")]);
+    let name = scene[1];
+    let a: BTreeMap<String, Counts> = quick_rows().iter().filter(|(k, _)| *k == name).map(|(k, v)| (k.clone(), v.clone())).collect();
+    assert_eq!(a.len(), 1, "the quick run has no row {name}");
     let b = bench_rows(&scene, &[("VRT_FRAME_BLOCK", "storage")]);
-    assert_eq!(a, b, "two runs of the same configuration counted differently");
+    assert_eq!(a, b, "two runs of the same configuration (the quick run's and its own) counted differently");
     let c = bench_rows(&scene, &[("VRT_FRAME_BLOCK", "uniform")]);
     assert_eq!(a, c, "the uniform frame block counted differently from the storage one");
-    let counts = &a["thesis_small_all_64x48"];
+    let counts = &a[name];
     for k in ["samples", "bvh_nodes", "prims_tested", "texel_reads", "table_reads", "shadow_steps"] {
         assert!(counts[k] > 0, "{k} is 0 in a scene with volumes, triangles, shadows and AO: {counts:?}");
     }
