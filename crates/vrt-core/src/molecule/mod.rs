@@ -11,14 +11,18 @@ pub mod cartoon;
 pub mod derived;
 pub mod describe;
 pub mod elements;
+pub mod gro;
 pub mod mmcif;
+pub(crate) mod models;
 pub mod pdb;
 pub mod repr;
 pub mod scene_entry;
 pub mod secondary;
 pub mod surface;
+pub mod trajectory;
 
 use std::path::Path;
+use std::sync::Arc;
 
 use glam::{Mat4, Vec3};
 
@@ -150,6 +154,8 @@ pub const MAX_MOLECULE_GZIP_RATIO: u64 = 64;
 pub enum MoleculeFormat {
     Pdb,
     Mmcif,
+    /// GROMACS `.gro` (coordinates in nm, read as Å).
+    Gro,
 }
 
 /// An atomic model (one model of the file).
@@ -176,6 +182,13 @@ pub struct Molecule {
     /// Helices and strands the file records (PDB `HELIX`/`SHEET`, mmCIF `struct_conf`/
     /// `struct_sheet_range`); empty when it has none (a cartoon then computes them).
     pub secondary: Vec<secondary::SecondaryRange>,
+    /// The frames of its coordinates (the later models of a multi-model file, or an MD
+    /// trajectory attached with [`Molecule::attach_trajectory`]); `None`: one frame.
+    pub trajectory: Option<Arc<trajectory::Trajectory>>,
+    /// The frame whose coordinates `atoms` hold (0 = the first model).
+    pub frame: usize,
+    /// The periodic box of the current frame (GRO box line, XTC/DCD frame boxes), if any.
+    pub periodic_box: Option<trajectory::PeriodicBox>,
 }
 
 impl Molecule {
@@ -226,6 +239,49 @@ impl Molecule {
         }
     }
 
+    /// Number of frames (1 without a trajectory).
+    pub fn frame_count(&self) -> usize {
+        self.trajectory.as_ref().map_or(1, |t| t.frame_count())
+    }
+
+    /// Opens an XTC or DCD file as this molecule's trajectory (its atom count must be the
+    /// molecule's) and shows its frame 0.
+    pub fn attach_trajectory(&mut self, path: &Path) -> Result<(), trajectory::TrajectoryError> {
+        let topology = self.source.clone().unwrap_or_else(|| std::path::PathBuf::from(format!("molecule {}", self.name)));
+        let t = trajectory::Trajectory::open(path, &topology, self.atoms.len())?;
+        self.trajectory = Some(Arc::new(t));
+        self.set_frame(0)
+    }
+
+    /// Moves every atom to its position in frame `n` (0-based) and takes that frame's box; bonds,
+    /// names and everything else stay those of the topology. Without a trajectory only frame 0
+    /// exists.
+    pub fn set_frame(&mut self, n: usize) -> Result<(), trajectory::TrajectoryError> {
+        let Some(t) = self.trajectory.clone() else {
+            if n == 0 {
+                return Ok(());
+            }
+            return Err(trajectory::TrajectoryError::OutOfRange { file: self.display_name().into(), frame: n, count: 1 });
+        };
+        let f = t.frame(n)?;
+        if f.positions.len() != self.atoms.len() {
+            return Err(trajectory::TrajectoryError::AtomCount {
+                trajectory: t.display_path(),
+                topology: self.display_name().into(),
+                trajectory_atoms: f.positions.len(),
+                topology_atoms: self.atoms.len(),
+            });
+        }
+        for (a, p) in self.atoms.iter_mut().zip(&f.positions) {
+            a.position = *p;
+        }
+        self.frame = n;
+        if f.periodic_box.is_some() {
+            self.periodic_box = f.periodic_box;
+        }
+        Ok(())
+    }
+
     /// The file it came from, else `molecule NAME` (for messages).
     pub fn display_name(&self) -> String {
         match &self.source {
@@ -269,11 +325,11 @@ impl Molecule {
     }
 }
 
-/// Whether the path names a molecule file (`.pdb .ent .cif .mmcif`, optionally `.gz`).
+/// Whether the path names a molecule file (`.pdb .ent .cif .mmcif .gro`, optionally `.gz`).
 pub fn is_molecule_path(path: &Path) -> bool {
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("").to_ascii_lowercase();
     let name = name.strip_suffix(".gz").unwrap_or(&name);
-    [".pdb", ".ent", ".cif", ".mmcif"].iter().any(|e| name.ends_with(e))
+    [".pdb", ".ent", ".cif", ".mmcif", ".gro"].iter().any(|e| name.ends_with(e))
 }
 
 /// Reads a PDB or mmCIF file (plain or gzip) with default options.
@@ -303,9 +359,13 @@ pub fn load_molecule_with(path: &Path, opts: &MoleculeOptions) -> Result<Molecul
     let mut mol = match format {
         MoleculeFormat::Pdb => pdb::parse_pdb(&bytes, &name, opts),
         MoleculeFormat::Mmcif => mmcif::parse_mmcif(&bytes, &name, opts),
+        MoleculeFormat::Gro => gro::parse_gro(&bytes, &name, opts),
     }
     .map_err(fail)?;
     mol.source = Some(path.to_path_buf());
+    if let Some(t) = mol.trajectory.as_mut().and_then(Arc::get_mut) {
+        t.path = Some(path.to_path_buf());
+    }
     Ok(mol)
 }
 
@@ -317,6 +377,8 @@ pub fn molecule_format(path: &Path) -> Option<MoleculeFormat> {
         Some(MoleculeFormat::Pdb)
     } else if name.ends_with(".cif") || name.ends_with(".mmcif") {
         Some(MoleculeFormat::Mmcif)
+    } else if name.ends_with(".gro") {
+        Some(MoleculeFormat::Gro)
     } else {
         None
     }

@@ -202,6 +202,7 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
     let mut outside = (0usize, 0usize); // atoms after ENDMDL outside any MODEL: count, first line
     let mut repeated = (0usize, 0usize); // atoms of a repeated MODEL number: count, first line
     let mut skip_block = false;
+    let mut frames = super::models::ModelFrames::default();
 
     for (i, raw) in text.split(|&c| c == b'\n').enumerate() {
         let lineno = i + 1;
@@ -222,29 +223,16 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
             let model = current_model.unwrap_or(1);
             match target {
                 None => target = Some(model),
-                Some(t) if t != model => continue,
+                Some(t) if t != model => {
+                    // Later models are frames of the first (only when no model was asked for).
+                    if opts.model.is_none() {
+                        frames.atom(line, lineno, model, &atoms)?;
+                    }
+                    continue;
+                }
                 _ => {}
             }
-            if line.len() < 54 {
-                return Err(LoadErrorKind::Truncated(format!(
-                    "line {lineno}: the {} record ends at column {}, before the end of its coordinates (columns 31-54)",
-                    if hetero { "HETATM" } else { "ATOM" },
-                    line.len()
-                )));
-            }
-            let mut xyz = [0.0f32; 3];
-            for (k, v) in xyz.iter_mut().enumerate() {
-                let f = col(line, 31 + 8 * k, 38 + 8 * k);
-                *v = parse_f32(f).ok_or_else(|| {
-                    LoadErrorKind::BadData(format!(
-                        "line {lineno}: the {} coordinate {:?} (columns {}-{}) is not a number",
-                        ["x", "y", "z"][k],
-                        String::from_utf8_lossy(f).trim(),
-                        31 + 8 * k,
-                        38 + 8 * k
-                    ))
-                })?;
-            }
+            let xyz = coordinates(line, lineno)?;
             let serial = hybrid36(col(line, 7, 11), 5).unwrap_or(atoms.len() as i64 + 1);
             let altloc = col(line, 17, 17).first().copied().filter(|&c| c != b' ').unwrap_or(0);
             let icode = col(line, 27, 27).first().copied().filter(|c| c.is_ascii_graphic()).map_or(' ', char::from);
@@ -274,6 +262,7 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
             model_line.insert(n, lineno);
             models.push(n);
             current_model = Some(n);
+            frames.start(n, lineno, atoms.len())?;
         } else if line.starts_with(b"ENDMDL") {
             if !in_model {
                 warnings.push(format!("line {lineno}: ENDMDL without a MODEL before it; ignored"));
@@ -312,7 +301,9 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         return Err(LoadErrorKind::BadData("no atoms (no ATOM or HETATM records)".into()));
     }
 
+    frames.finish(atoms.len())?;
     let keep = resolve_altlocs(&atoms, &alt, opts.altloc);
+    let trajectory = frames.into_trajectory(&atoms, &keep);
     let atoms: Vec<Atom> = if keep.len() == atoms.len() {
         atoms
     } else {
@@ -342,7 +333,39 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         warnings,
         assembly_errors,
         secondary,
+        trajectory,
+        ..Default::default()
     })
+}
+
+/// The coordinates (columns 31-54) of an ATOM/HETATM line.
+pub(crate) fn coordinates(line: &[u8], lineno: usize) -> Result<[f32; 3], LoadErrorKind> {
+    if line.len() < 54 {
+        return Err(LoadErrorKind::Truncated(format!(
+            "line {lineno}: the {} record ends at column {}, before the end of its coordinates (columns 31-54)",
+            if line.starts_with(b"HETATM") { "HETATM" } else { "ATOM" },
+            line.len()
+        )));
+    }
+    let mut xyz = [0.0f32; 3];
+    for (k, v) in xyz.iter_mut().enumerate() {
+        let f = col(line, 31 + 8 * k, 38 + 8 * k);
+        *v = parse_f32(f).ok_or_else(|| {
+            LoadErrorKind::BadData(format!(
+                "line {lineno}: the {} coordinate {:?} (columns {}-{}) is not a number",
+                ["x", "y", "z"][k],
+                String::from_utf8_lossy(f).trim(),
+                31 + 8 * k,
+                38 + 8 * k
+            ))
+        })?;
+    }
+    Ok(xyz)
+}
+
+/// Atom name (columns 13-16) and residue name (18-20) of an ATOM/HETATM line, trimmed.
+pub(crate) fn atom_names(line: &[u8]) -> (&[u8], &[u8]) {
+    (col(line, 13, 16).trim_ascii(), col(line, 18, 20).trim_ascii())
 }
 
 #[cfg(test)]

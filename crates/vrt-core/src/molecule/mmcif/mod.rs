@@ -51,6 +51,8 @@ type SiteKey<'a> = [Option<&'a [u8]>; 5];
 /// Atom rows kept from `_atom_site`, with what struct_conn and assemblies need.
 struct SiteRows<'a> {
     atoms: Vec<Atom>,
+    /// Later models, as frames of the first (only when no model was asked for).
+    frames: super::models::ModelFrames,
     alt: Vec<u8>,
     keys: Vec<SiteKey<'a>>,
 }
@@ -102,7 +104,12 @@ fn read_atom_site<'a>(site: &Category<'a>, opts: &MoleculeOptions) -> Result<(Si
     let mut models: Vec<i64> = Vec::new();
     let mut last_model: Option<i64> = None;
     let mut target: Option<i64> = opts.model.map(i64::from);
-    let mut out = SiteRows { atoms: Vec::with_capacity(rows), alt: Vec::with_capacity(rows), keys: Vec::with_capacity(rows) };
+    let mut out = SiteRows {
+        atoms: Vec::with_capacity(rows),
+        frames: super::models::ModelFrames::new("_atom_site row"),
+        alt: Vec::with_capacity(rows),
+        keys: Vec::with_capacity(rows),
+    };
     for r in 0..rows {
         let model = match model_col {
             Some(_) => parse_int(site.str(r, model_col).unwrap_or(b"1")).unwrap_or(1),
@@ -114,19 +121,26 @@ fn read_atom_site<'a>(site: &Category<'a>, opts: &MoleculeOptions) -> Result<(Si
                 models.push(model);
             }
         }
-        match target {
-            None => target = Some(model),
-            Some(t) if t != model => continue,
-            _ => {}
-        }
         let coord = |col: Option<usize>, axis: &str| {
             num(site.str(r, col)).ok_or_else(|| {
                 let shown = site.str(r, col).map(|b| String::from_utf8_lossy(b).into_owned()).unwrap_or_else(|| "?".into());
                 LoadErrorKind::BadData(format!("_atom_site row {}: Cartn_{axis} {shown:?} is not a number", r + 1))
             })
         };
-        let position = Vec3::new(coord(cx, "x")?, coord(cy, "y")?, coord(cz, "z")?);
         let name_b = site.str(r, auth_atom).or_else(|| site.str(r, label_atom)).unwrap_or(b"");
+        match target {
+            None => target = Some(model),
+            Some(t) if t != model => {
+                if opts.model.is_none() {
+                    let position = Vec3::new(coord(cx, "x")?, coord(cy, "y")?, coord(cz, "z")?);
+                    let res = site.str(r, auth_comp).or_else(|| site.str(r, label_comp)).unwrap_or(b"");
+                    out.frames.push(r + 1, model, position, name_b.trim_ascii(), res.trim_ascii(), &out.atoms)?;
+                }
+                continue;
+            }
+            _ => {}
+        }
+        let position = Vec3::new(coord(cx, "x")?, coord(cy, "y")?, coord(cz, "z")?);
         let element = site.str(r, type_symbol).and_then(letters_element).unwrap_or_else(|| element_from_name(name_b));
         let seq =
             site.str(r, auth_seq).and_then(parse_int).or_else(|| site.str(r, label_seq).and_then(parse_int)).and_then(|v| i32::try_from(v).ok()).unwrap_or(0);
@@ -233,7 +247,8 @@ fn struct_conn_bonds<'a>(conn: &Category<'a>, keys: &[SiteKey<'a>]) -> Vec<[u32;
 pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Molecule, LoadErrorKind> {
     let block = parse_first_block(text)?;
     let site = block.category("atom_site").ok_or_else(|| LoadErrorKind::BadData("no atoms (no _atom_site category)".into()))?;
-    let (rows, models) = read_atom_site(site, opts)?;
+    let (mut rows, models) = read_atom_site(site, opts)?;
+    rows.frames.finish(rows.atoms.len())?;
     if let Some(want) = opts.model {
         if !models.contains(&i64::from(want)) {
             return Err(LoadErrorKind::BadData(format!("model {want} is not in the file (it has models {models:?})")));
@@ -243,6 +258,7 @@ pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mo
         return Err(LoadErrorKind::BadData("no atoms (_atom_site has no rows)".into()));
     }
     let keep = resolve_altlocs(&rows.atoms, &rows.alt, opts.altloc);
+    let trajectory = std::mem::take(&mut rows.frames).into_trajectory(&rows.atoms, &keep);
     let (atoms, keys): (Vec<Atom>, Vec<SiteKey>) = if keep.len() == rows.atoms.len() {
         (rows.atoms, rows.keys)
     } else {
@@ -278,5 +294,7 @@ pub fn parse_mmcif(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mo
         warnings: notes.warnings(),
         assembly_errors,
         secondary,
+        trajectory,
+        ..Default::default()
     })
 }
