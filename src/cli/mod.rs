@@ -37,7 +37,8 @@ pub struct GpuArgs {
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// Volume (.mrc .map .ccp4 .dx .cube .nrrd .nhdr .raw, optionally .gz) or mesh (.obj) files.
+    /// Volume (.mrc .map .ccp4 .dx .cube .nrrd .nhdr .raw, optionally .gz), mesh (.obj),
+    /// molecule (.pdb .cif .gro) or trajectory (.xtc .dcd: frames, atoms, box) files.
     pub files: Vec<PathBuf>,
     /// Also open the GPU, list adapters and run a trivial compute shader.
     #[arg(long)]
@@ -208,7 +209,9 @@ fn info(a: InfoArgs) -> Result<()> {
             println!("{}", vrt_core::info::describe_mrc_header(f)?);
             continue;
         }
-        let text = if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
+        let text = if vrt_core::molecule::trajectory::TrajectoryFormat::of_path(f).is_some() {
+            vrt_core::molecule::trajectory::describe_trajectory(f)?
+        } else if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
             vrt_core::info::describe_file(f)?
         } else {
             let v = vrt_core::io::load_volume_with(f, &with_progress(&opts, f))?;

@@ -73,6 +73,12 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             if let Some(a) = &mol.assembly {
                 m.assembly_operators(Some(a)).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
             }
+            if let Some(t) = &mol.trajectory {
+                m.attach_trajectory(t)?;
+            }
+            if let Some(n) = mol.frame {
+                m.set_frame(n)?;
+            }
             // Without style flags, the first picture (vrt_core::first_picture_molecule).
             let reps = if mol.style.is_none() && mol.color_by.is_none() && mol.selection.is_none() {
                 let auto = vrt_core::first_picture_molecule::auto_molecule_representation(&m, mol.assembly.as_deref());
@@ -88,6 +94,10 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             };
             let i = scene.add_molecule(m, glam::Mat4::IDENTITY, reps);
             scene.molecule_instances[i].assembly = mol.assembly.clone();
+            if mol.periodic_box {
+                let k = scene.molecule_instances[i].molecule;
+                vrt_core::molecule::trajectory::scene::add_periodic_box(&mut scene, k, i..i + 1).map_err(anyhow::Error::msg)?;
+            }
         } else if vrt_core::io::is_mesh_path(f) {
             let m = vrt_core::io::load_mesh(f)?;
             scene.add_mesh(m, glam::Mat4::IDENTITY);

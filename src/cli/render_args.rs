@@ -149,6 +149,15 @@ pub struct MoleculeArgs {
     /// Build this biological assembly (e.g. 1) instead of the stored model.
     #[arg(long, value_name = "ID")]
     pub assembly: Option<String>,
+    /// An MD trajectory (.xtc, .dcd) of the molecule file (its topology: .pdb, .cif, .gro).
+    #[arg(long, value_name = "FILE")]
+    pub trajectory: Option<std::path::PathBuf>,
+    /// The frame to show (0-based; the models of a multi-model file are frames, model 1 is 0).
+    #[arg(long, value_name = "N")]
+    pub frame: Option<usize>,
+    /// Draw the periodic box (GRO box line, XTC/DCD unit cell) as thin edges.
+    #[arg(long)]
+    pub periodic_box: bool,
 }
 
 impl MoleculeArgs {
@@ -179,6 +188,9 @@ impl MoleculeArgs {
             (self.molecule_opacity.is_some(), "--molecule-opacity"),
             (self.model.is_some(), "--model"),
             (self.assembly.is_some(), "--assembly"),
+            (self.trajectory.is_some(), "--trajectory"),
+            (self.frame.is_some(), "--frame"),
+            (self.periodic_box, "--periodic-box"),
         ] {
             if set {
                 v.push(name);

@@ -284,6 +284,12 @@ impl Renderer {
         for change in &changes {
             writes.extend(prepared.apply(&self.queue, scene, change));
         }
+        // A molecule frame whose rebuilt BVH no longer fits the buffers asks for a new upload.
+        if writes.contains(&GpuWrite::Full) {
+            let storage = prepared.storage();
+            *prepared = self.prepare_with(scene, &storage)?;
+            return Ok(SceneUpdate { writes: vec![GpuWrite::Full] });
+        }
         // Classified after every change is in the plan (the levels included).
         Ok(SceneUpdate { writes: self.finish_writes(prepared, writes) })
     }

@@ -35,6 +35,12 @@ pub fn describe_molecule(m: &Molecule) -> String {
     if let Some((lo, hi)) = m.bounds() {
         let _ = writeln!(s, "  bounds (Å): ({:.2}, {:.2}, {:.2}) .. ({:.2}, {:.2}, {:.2})", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
     }
+    if let Some(t) = &m.trajectory {
+        let _ = writeln!(s, "  frames: {} ({}), showing frame {}", t.frame_count(), t.format.name(), m.frame);
+    }
+    if let Some(b) = &m.periodic_box {
+        let _ = writeln!(s, "  periodic box: {}", super::trajectory::describe_box(b));
+    }
     if m.assemblies.is_empty() {
         let _ = writeln!(s, "  assemblies: none");
     } else {

@@ -5,6 +5,9 @@
 //! file = "3pqr.pdb"                # .pdb .ent .cif .mmcif, plain or .gz; paths relative to the scene file
 //! # model = 1                      # 1-based model number (default: the first)
 //! # assembly = "1"                 # biological assembly id (default: the model as stored)
+//! # trajectory = "traj.xtc"        # an MD trajectory (.xtc, .dcd) of this topology (.pdb, .cif, .gro)
+//! # frame = 0                      # 0-based frame shown (multi-model files: model 1 is frame 0)
+//! # periodic_box = true            # draw the periodic box's edges (GRO/XTC/DCD box)
 //! # transform = { translate = [0, 0, 0] }   # default: none, so a map and its model line up
 //! # visible = false
 //! [[molecules.representations]]    # absent: ball-and-stick, coloured by element, without waters
@@ -52,6 +55,15 @@ pub struct MoleculeEntry {
     pub representations: Option<Vec<RepresentationSpec>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub instances: Option<Vec<MoleculeInstanceEntry>>,
+    /// An MD trajectory (.xtc, .dcd) of this topology, relative to the scene file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<String>,
+    /// The 0-based frame shown (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<usize>,
+    /// Draw the periodic box's edges (default off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic_box: Option<bool>,
 }
 
 /// One placed copy of a molecule.
@@ -269,6 +281,13 @@ impl MoleculeEntry {
         }
         if let Some(n) = &self.name {
             molecule.name = n.clone();
+        }
+        if let Some(t) = &self.trajectory {
+            let tp = if Path::new(t).is_absolute() { Path::new(t).to_path_buf() } else { base_dir.join(t) };
+            molecule.attach_trajectory(&tp).map_err(|e| e.to_string())?;
+        }
+        if let Some(f) = self.frame {
+            molecule.set_frame(f).map_err(|e| e.to_string())?;
         }
         Ok(molecule)
     }

@@ -218,20 +218,27 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
     }
     // Entries of one file (same model and name) share one molecule: 10,000 entries of a file
     // read it once and hold it once.
-    let mut read: Vec<(PathBuf, Option<u32>, Option<String>, usize)> = Vec::new();
+    // (file, model, name, trajectory, frame) -> molecule.
+    type ReadKey = (PathBuf, Option<u32>, Option<String>, Option<String>, Option<usize>);
+    let mut read: Vec<(ReadKey, usize)> = Vec::new();
     for (i, e) in file.molecules.iter().enumerate() {
         let ctx = |m: String| fail(format!("molecule {i} ({}): {m}", crate::io::quote::truncated(&e.file, 200)));
-        let path = e.path(base_dir);
-        let m = match read.iter().find(|(p, model, name, _)| *p == path && *model == e.model && *name == e.name) {
-            Some(&(_, _, _, m)) => m,
+        let key: ReadKey = (e.path(base_dir), e.model, e.name.clone(), e.trajectory.clone(), e.frame);
+        let m = match read.iter().find(|(k, _)| *k == key) {
+            Some(&(_, m)) => m,
             None => {
                 scene.molecules.push(e.read(base_dir).map_err(ctx)?);
-                read.push((path, e.model, e.name.clone(), scene.molecules.len() - 1));
+                read.push((key, scene.molecules.len() - 1));
                 scene.molecules.len() - 1
             }
         };
+        let first_instance = scene.molecule_instances.len();
         for (transform, representations, assembly, visible) in e.instances(&scene.molecules[m], spec_matrix).map_err(ctx)? {
             scene.molecule_instances.push(crate::MoleculeInstance { molecule: m, transform, representations, assembly, visible });
+        }
+        if e.periodic_box == Some(true) {
+            let last = scene.molecule_instances.len();
+            crate::molecule::trajectory::scene::add_periodic_box(&mut scene, m, first_instance..last).map_err(ctx)?;
         }
     }
     scene.lights = match file.lights {

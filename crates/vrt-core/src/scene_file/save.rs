@@ -158,6 +158,10 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         out.volumes.push(e);
     }
     for (i, m) in scene.meshes.iter().enumerate() {
+        // A molecule's periodic box is saved as its `periodic_box` key.
+        if m.source.is_none() && m.name.starts_with(crate::molecule::trajectory::scene::BOX_MESH_PREFIX) {
+            continue;
+        }
         let mut e = MeshEntry::default();
         match &m.source {
             Some(src) => {
@@ -204,6 +208,12 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         if m.name != stem {
             e.name = Some(m.name.clone());
         }
+        if let Some(t) = m.trajectory.as_ref().filter(|t| t.format != crate::molecule::trajectory::TrajectoryFormat::Models) {
+            e.trajectory = t.path.as_ref().map(|p| path_string(&relative_path(p, scene_dir)));
+        }
+        e.frame = (m.frame != 0).then_some(m.frame);
+        let box_name = crate::molecule::trajectory::scene::box_mesh_name(&m.name);
+        e.periodic_box = scene.meshes.iter().any(|mesh| mesh.source.is_none() && mesh.name == box_name).then_some(true);
         let specs = |r: &[crate::Representation]| Some(r.iter().map(RepresentationSpec::from_representation).collect());
         let insts: Vec<&crate::MoleculeInstance> = scene.molecule_instances.iter().filter(|mi| mi.molecule == i).collect();
         if insts.len() == 1 {

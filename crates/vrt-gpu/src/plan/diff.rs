@@ -43,6 +43,9 @@ pub enum Change {
     Clips { records: Vec<usize> },
     /// The lights (at most as many as the plan has room for).
     Lights,
+    /// These molecules show another frame of their trajectory (same atoms, new positions): the
+    /// molecule acceleration structure and primitives (`scene_gpu/molecule_frame.rs`).
+    MoleculeFrames(Vec<usize>),
 }
 
 impl ScenePlan {
@@ -124,6 +127,10 @@ impl ScenePlan {
         if self.lights.len() != scene.lights.len() || self.lights.iter().zip(&scene.lights).any(|(g, l)| *g != light_gpu(l)) {
             out.push(Change::Lights);
         }
+        let moved: Vec<usize> = (0..scene.molecules.len()).filter(|&k| self.molecule_frames.get(k) != Some(&scene.molecules[k].frame)).collect();
+        if !moved.is_empty() {
+            out.push(Change::MoleculeFrames(moved));
+        }
         Ok(out)
     }
 
@@ -183,6 +190,7 @@ impl ScenePlan {
                 }
             }
             Change::Lights => self.lights = scene.lights.iter().map(light_gpu).collect(),
+            Change::MoleculeFrames(_) => self.molecule_frames = scene.molecules.iter().map(|m| m.frame).collect(),
         }
         self.features = SceneFeatures::of(&self.states);
     }

@@ -149,6 +149,8 @@ pub struct ScenePlan {
     /// Planned with AO on (AO slots were allotted).
     pub ao_prepared: bool,
     pub features: SceneFeatures,
+    /// Each molecule's frame when it was uploaded (`Molecule::frame`; see `Change::MoleculeFrames`).
+    pub molecule_frames: Vec<usize>,
 }
 
 impl ScenePlan {
@@ -202,6 +204,7 @@ impl ScenePlan {
             storage: *storage,
             ao_prepared: scene.settings.ao.enabled,
             features: SceneFeatures::of(&states),
+            molecule_frames: scene.molecules.iter().map(|m| m.frame).collect(),
             scene_clip_planes: scene.clip_planes.clone(),
             light_capacity: lights.len(),
             atlas,

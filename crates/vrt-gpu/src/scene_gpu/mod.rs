@@ -18,6 +18,7 @@ pub mod derived;
 pub mod group;
 pub mod instances;
 pub mod macrocells;
+mod molecule_frame;
 pub mod surfaces;
 
 use vrt_core::accel::SceneAccel;
@@ -82,6 +83,8 @@ pub enum GpuWrite {
     ColorByVolume(usize),
     Isosurfaces,
     Materials,
+    /// The acceleration structure and molecule primitives, rebuilt for new molecule frames.
+    MoleculeFrame,
     Clips,
     Lights,
 }
@@ -221,6 +224,9 @@ impl PreparedScene {
     /// `Classify(k)` asks the caller to classify instance `k` again).
     pub(crate) fn apply(&mut self, queue: &wgpu::Queue, scene: &Scene, change: &Change) -> Vec<GpuWrite> {
         self.plan.apply(scene, change);
+        if let Change::MoleculeFrames(_) = change {
+            return self.molecule_frame(queue, scene);
+        }
         self.write_change(queue, change)
     }
 

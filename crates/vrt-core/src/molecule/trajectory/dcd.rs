@@ -29,6 +29,8 @@ pub struct DcdIndex {
     first: u64,
     frame_bytes: u64,
     unit_cell: bool,
+    /// The file's length when indexed.
+    len: u64,
 }
 
 fn int(b: &[u8], at: usize, big: bool) -> i32 {
@@ -109,12 +111,14 @@ impl DcdIndex {
         // The header's frame count (ICNTRL 0) lags behind the file when a writer crashed or
         // appended: the file's length decides.
         let frames = (full + partial) as usize;
-        Ok(DcdIndex { atoms, frames, big_endian: big, first, frame_bytes, unit_cell })
+        Ok(DcdIndex { atoms, frames, big_endian: big, first, frame_bytes, unit_cell, len })
     }
 
     pub fn read(&self, file: &mut std::fs::File, n: usize, path: &Path) -> Result<Frame, TrajectoryError> {
+        let offset = self.first + n as u64 * self.frame_bytes;
+        super::check_in_file(offset, self.frame_bytes, self.len, path, n)?;
         let mut bytes = vec![0u8; self.frame_bytes as usize];
-        read_at(file, self.first + n as u64 * self.frame_bytes, &mut bytes, path, n)?;
+        read_at(file, offset, &mut bytes, path, n)?;
         let big = self.big_endian;
         let bad = |detail: String| TrajectoryError::BadFile { file: path.to_path_buf(), detail: format!("frame {n}: {detail}") };
         let mut at = 0usize;

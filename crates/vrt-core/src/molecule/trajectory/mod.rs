@@ -12,6 +12,7 @@
 
 pub mod dcd;
 pub mod pbox;
+pub mod scene;
 pub mod xtc;
 
 use std::collections::VecDeque;
@@ -139,6 +140,20 @@ impl Trajectory {
     /// Opens an XTC or DCD file (by extension), indexes its frames and checks its atom count
     /// against the topology's (`topology` names the topology file in the message).
     pub fn open(path: &Path, topology: &Path, topology_atoms: usize) -> Result<Trajectory, TrajectoryError> {
+        let t = Self::open_unchecked(path)?;
+        if t.atom_count != topology_atoms {
+            return Err(TrajectoryError::AtomCount {
+                trajectory: path.to_path_buf(),
+                topology: topology.to_path_buf(),
+                trajectory_atoms: t.atom_count,
+                topology_atoms,
+            });
+        }
+        Ok(t)
+    }
+
+    /// Opens and indexes an XTC or DCD file without a topology (`vrt info`).
+    pub fn open_unchecked(path: &Path) -> Result<Trajectory, TrajectoryError> {
         let format = TrajectoryFormat::of_path(path).ok_or_else(|| TrajectoryError::UnknownFormat { file: path.to_path_buf() })?;
         let io = |source| TrajectoryError::Io { file: path.to_path_buf(), source };
         let meta = std::fs::metadata(path).map_err(io)?;
@@ -159,14 +174,6 @@ impl Trajectory {
             }
             TrajectoryFormat::Models => unreachable!("of_path never gives Models"),
         };
-        if atom_count != topology_atoms {
-            return Err(TrajectoryError::AtomCount {
-                trajectory: path.to_path_buf(),
-                topology: topology.to_path_buf(),
-                trajectory_atoms: atom_count,
-                topology_atoms,
-            });
-        }
         let frame_bytes = (atom_count * 12).max(1);
         let capacity = (CACHE_BYTES / frame_bytes).max(2);
         Ok(Trajectory {
@@ -251,6 +258,43 @@ impl Trajectory {
     pub fn cache_capacity(&self) -> usize {
         self.cache.lock().map(|c| c.capacity).unwrap_or(0)
     }
+}
+
+/// `vrt info` text for a trajectory file: format, frames, atoms, the first frame's box.
+pub fn describe_trajectory(path: &Path) -> Result<String, TrajectoryError> {
+    let t = Trajectory::open_unchecked(path)?;
+    let mut s = format!("{}: {} trajectory\n  frames: {}, atoms: {}", path.display(), t.format.name(), t.frame_count(), t.atom_count());
+    // A corrupt header's atom count must not make `vrt info` allocate gigabytes.
+    if t.atom_count() > 100_000_000 {
+        return Ok(s + "\n  periodic box: not read (more than 100M atoms per frame)");
+    }
+    match t.frame(0).map(|f| f.periodic_box) {
+        Ok(Some(b)) => s += &format!("\n  periodic box (frame 0): {}", describe_box(&b)),
+        Ok(None) => s += "\n  periodic box: none",
+        Err(e) => s += &format!("\n  frame 0: {e}"),
+    }
+    Ok(s)
+}
+
+/// Box edge lengths and angles, for messages.
+pub fn describe_box(b: &PeriodicBox) -> String {
+    let [a, bb, c] = b.vectors;
+    let l = b.lengths();
+    let ang = |u: Vec3, v: Vec3| u.angle_between(v).to_degrees();
+    format!("{:.2} x {:.2} x {:.2} Å, angles {:.1} {:.1} {:.1}°", l.x, l.y, l.z, ang(bb, c), ang(a, c), ang(a, bb))
+}
+
+/// A frame of `size` bytes at `offset` must lie in a file of `len` bytes (checked before its
+/// buffer is allocated: a corrupt size must not ask for gigabytes).
+pub(crate) fn check_in_file(offset: u64, size: u64, len: u64, path: &Path, frame: usize) -> Result<(), TrajectoryError> {
+    if offset.saturating_add(size) > len {
+        return Err(TrajectoryError::Truncated {
+            file: path.to_path_buf(),
+            frame,
+            detail: format!("it needs {size} bytes from offset {offset} but the file has {len}"),
+        });
+    }
+    Ok(())
 }
 
 /// Reads exactly `buf.len()` bytes at `offset`; a short read is a truncated frame.

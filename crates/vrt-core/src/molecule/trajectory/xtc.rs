@@ -21,6 +21,8 @@ pub struct XtcIndex {
     pub atoms: usize,
     /// (offset, size) of each frame.
     pub frames: Vec<(u64, u64)>,
+    /// The file's length when indexed.
+    len: u64,
 }
 
 fn be_u32(b: &[u8], at: usize) -> u32 {
@@ -75,12 +77,13 @@ impl XtcIndex {
             at = at.saturating_add(size);
         }
         let atoms = atoms.ok_or_else(|| bad("no frames (the file is empty or shorter than one frame header)".into()))?;
-        Ok(XtcIndex { atoms, frames })
+        Ok(XtcIndex { atoms, frames, len })
     }
 
     /// Decodes frame `n` (in range).
     pub fn read(&self, file: &mut std::fs::File, n: usize, path: &Path) -> Result<Frame, TrajectoryError> {
         let (offset, size) = self.frames[n];
+        super::check_in_file(offset, size, self.len, path, n)?;
         let mut bytes = vec![0u8; size as usize];
         read_at(file, offset, &mut bytes, path, n)?;
         let mut frame = molly::Frame::default();
