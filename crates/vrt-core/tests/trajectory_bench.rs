@@ -78,7 +78,8 @@ fn trajectory_playback_100k_atoms_rebuild_vs_refit() {
         let boxes: Vec<Aabb> = frames[0].positions.iter().map(|&p| r(p)).collect();
         let mut t0 = Duration::ZERO;
         let t = Instant::now();
-        let mut bvh = build_bvh2(&boxes, BvhBuildParams::fast_build(), &mut t0);
+        // One primitive per Bvh2 leaf, as the CWBVH conversion needs (it collapses leaves itself).
+        let mut bvh = build_bvh2(&boxes, BvhBuildParams { max_prims_per_leaf: 1, ..BvhBuildParams::fast_build() }, &mut t0);
         let ploc = t.elapsed();
         bvh.init_primitives_to_nodes_if_uninit();
         let (mut refit, mut convert) = (Vec::new(), Vec::new());
@@ -100,7 +101,7 @@ fn trajectory_playback_100k_atoms_rebuild_vs_refit() {
         let (dec, reb) = (median(decode.clone()), median(rebuild));
         println!(
             "{:?}, {ATOMS} atoms, XTC {:.1} MB for {FRAMES} frames: decode {:.1} ms/frame; rebuild (SceneAccel::build) {:.1} ms (molecule BLAS {:.1} ms) -> {:.1} frames/s; \
-             refit {:.1} ms + CWBVH conversion {:.1} ms (one-thread obvhs; PLOC build of the same boxes {:.1} ms) -> {:.1} frames/s",
+             refit of the sphere boxes only {:.1} ms + CWBVH conversion {:.1} ms (one-thread obvhs; PLOC build of the same boxes {:.1} ms) -> {:.1} frames/s",
             style,
             bytes as f64 / 1e6,
             ms(dec),
