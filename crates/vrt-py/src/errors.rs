@@ -25,6 +25,10 @@ pub fn load_err(e: vrt_core::LoadError) -> PyErr {
     LoadError::new_err(e.to_string())
 }
 
+pub fn trajectory_err(e: vrt_core::molecule::trajectory::TrajectoryError) -> PyErr {
+    LoadError::new_err(e.to_string())
+}
+
 pub fn gpu_err(e: vrt_gpu::GpuError) -> PyErr {
     match e {
         vrt_gpu::GpuError::Scene(s) => scene_err(s),

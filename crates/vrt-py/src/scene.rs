@@ -138,6 +138,8 @@ impl PyScene {
         material: Option<&Bound<'_, PyAny>>,
         transform: Option<&Bound<'_, PyAny>>,
         name: Option<String>,
+        trajectory: Option<PathBuf>,
+        frame: Option<usize>,
     ) -> PyResult<usize> {
         let mat = convert::material(material)?;
         let t = convert::transform(transform)?;
@@ -226,7 +228,7 @@ impl PyScene {
     /// `color`, `selection` and `opacity` describe one representation instead. Default:
     /// ball-and-stick coloured by element, without waters. `model` is 1-based; `assembly` builds
     /// a biological assembly. Returns the molecule instance index.
-    #[pyo3(signature = (path, *, style=None, color=None, selection=None, opacity=None, representations=None, model=None, assembly=None, transform=None, name=None))]
+    #[pyo3(signature = (path, *, style=None, color=None, selection=None, opacity=None, representations=None, model=None, assembly=None, transform=None, name=None, trajectory=None, frame=None))]
     #[allow(clippy::too_many_arguments)]
     fn add_molecule(
         &mut self,
@@ -241,6 +243,8 @@ impl PyScene {
         assembly: Option<String>,
         transform: Option<&Bound<'_, PyAny>>,
         name: Option<String>,
+        trajectory: Option<PathBuf>,
+        frame: Option<usize>,
     ) -> PyResult<usize> {
         use vrt_core::molecule::scene_entry::{ColorSpec, RepresentationSpec};
         let t = convert::transform(transform)?;
@@ -277,6 +281,12 @@ impl PyScene {
         if let Some(n) = name {
             mol.name = n;
         }
+        if let Some(tp) = &trajectory {
+            py.detach(|| guard(|| mol.attach_trajectory(tp).map_err(trajectory_err)))?;
+        }
+        if let Some(f) = frame {
+            mol.set_frame(f).map_err(trajectory_err)?;
+        }
         let i = self.scene.add_molecule(mol, t, reps);
         self.scene.molecule_instances[i].assembly = assembly;
         self.changed();
@@ -287,6 +297,40 @@ impl PyScene {
     #[getter]
     fn molecule_count(&self) -> usize {
         self.scene.molecule_instances.len()
+    }
+
+    /// Shows frame `n` (0-based) of a molecule's trajectory (the later models of a multi-model
+    /// file, or the `trajectory=` file of `add_molecule`): every copy of the molecule moves;
+    /// the next render rebuilds only the molecule acceleration structure. `molecule` is the
+    /// molecule's index (default 0, the first molecule added or loaded). A frame out of range,
+    /// a truncated frame or a file that no longer reads raises `LoadError` naming the file.
+    #[pyo3(signature = (n, molecule=0))]
+    fn set_frame(&mut self, py: Python<'_>, n: usize, molecule: usize) -> PyResult<()> {
+        let count = self.scene.molecules.len();
+        let m = self.scene.molecules.get_mut(molecule).ok_or_else(|| arg_err(format!("set_frame: no molecule {molecule} (the scene has {count})")))?;
+        py.detach(|| guard(|| m.set_frame(n).map_err(trajectory_err)))
+    }
+
+    /// Number of frames of molecule `molecule` (1 without a trajectory).
+    #[pyo3(signature = (molecule=0))]
+    fn frame_count(&self, molecule: usize) -> PyResult<usize> {
+        let m = self
+            .scene
+            .molecules
+            .get(molecule)
+            .ok_or_else(|| arg_err(format!("frame_count: no molecule {molecule} (the scene has {})", self.scene.molecules.len())))?;
+        Ok(m.frame_count())
+    }
+
+    /// The frame molecule `molecule` shows.
+    #[pyo3(signature = (molecule=0))]
+    fn frame(&self, molecule: usize) -> PyResult<usize> {
+        let m = self
+            .scene
+            .molecules
+            .get(molecule)
+            .ok_or_else(|| arg_err(format!("frame: no molecule {molecule} (the scene has {})", self.scene.molecules.len())))?;
+        Ok(m.frame)
     }
 
     /// Replaces the transfer function of volume instance `instance`.

@@ -137,7 +137,7 @@ pub fn parse_gro(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
         at = box_line;
     }
     if let Some(w) = want {
-        if w as i64 > frame_no || atoms.is_empty() {
+        if w > frame_no || atoms.is_empty() {
             return Err(LoadErrorKind::BadData(format!("model {w} is not in the file (it has {frame_no} frames)")));
         }
     }

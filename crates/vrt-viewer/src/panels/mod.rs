@@ -9,5 +9,6 @@ pub mod overlays;
 pub mod representation;
 pub mod slice_view;
 pub mod status;
+pub mod trajectory;
 pub mod transfer;
 pub mod viewport;

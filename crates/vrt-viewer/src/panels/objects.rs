@@ -238,6 +238,12 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     }
     // (A change shows in the scene signature, which triggers the new upload.)
     let _ = changed_molecule;
+    // Trajectory playback of each molecule with frames (panels/trajectory.rs).
+    for k in 0..app.scene.molecules.len() {
+        if let Err(e) = crate::panels::trajectory::trajectory_ui(ui, k, &mut app.scene.molecules[k]) {
+            app.error(e);
+        }
+    }
     // Scene-wide clipping planes (rewritten in place by `Renderer::update`).
     ui.add_space(4.0);
     crate::panels::clipping::scene_clip_ui(ui, &mut app.scene);

@@ -107,7 +107,7 @@ impl DcdIndex {
         let frame_bytes = if unit_cell { 56 } else { 0 } + coords * (8 + 4 * atoms as u64);
         let body = len.saturating_sub(first);
         let full = body / frame_bytes;
-        let partial = (body % frame_bytes != 0) as u64;
+        let partial = (!body.is_multiple_of(frame_bytes)) as u64;
         // The header's frame count (ICNTRL 0) lags behind the file when a writer crashed or
         // appended: the file's length decides.
         let frames = (full + partial) as usize;

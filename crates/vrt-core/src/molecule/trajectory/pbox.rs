@@ -23,13 +23,13 @@ impl PeriodicBox {
     pub fn from_lengths_angles(a: f64, b: f64, c: f64, alpha: f64, beta: f64, gamma: f64) -> Option<PeriodicBox> {
         let (ca, cb, cg) = (alpha.to_radians().cos(), beta.to_radians().cos(), gamma.to_radians().cos());
         let sg = gamma.to_radians().sin();
-        if !(sg.abs() > 1e-6) {
+        if sg.is_nan() || sg.abs() <= 1e-6 {
             return None;
         }
         let cx = c * cb;
         let cy = c * (ca - cb * cg) / sg;
         let cz2 = c * c - cx * cx - cy * cy;
-        if !(cz2 >= 0.0) || ![a, b, c].iter().all(|v| v.is_finite()) {
+        if cz2.is_nan() || cz2 < 0.0 || ![a, b, c].iter().all(|v| v.is_finite()) {
             return None;
         }
         let v = [Vec3::new(a as f32, 0.0, 0.0), Vec3::new((b * cg) as f32, (b * sg) as f32, 0.0), Vec3::new(cx as f32, cy as f32, cz2.sqrt() as f32)];
