@@ -246,3 +246,35 @@ fn gro_reads_atoms_box_and_frames() {
     let e = load_molecule(&path).unwrap_err().to_string();
     assert!(e.contains("water.gro") && e.contains("line 2"), "{e}");
 }
+
+#[test]
+fn scene_file_keys_attach_the_trajectory_pick_the_frame_and_draw_the_box() {
+    let d = tmp("scene");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("top.gro"), gro_frame(7, 0, "top")).unwrap();
+    dcd::write_dcd(&d.join("traj.dcd"), &frames(7, 4, true), false, true).unwrap();
+    let toml = "[[molecules]]\nfile = \"top.gro\"\ntrajectory = \"traj.dcd\"\nframe = 3\nperiodic_box = true\n";
+    std::fs::write(d.join("scene.toml"), toml).unwrap();
+    let s = vrt_core::scene_file::load_scene(&d.join("scene.toml")).unwrap();
+    let m = &s.molecules[0];
+    assert_eq!((m.frame, m.frame_count()), (3, 4));
+    assert_eq!(m.atoms[2].position, known(2, 3));
+    assert!((m.periodic_box.unwrap().lengths().x - 43.0).abs() < 1e-3, "frame 3's box");
+    assert_eq!(s.meshes.len(), 1, "the box mesh");
+    assert_eq!(s.meshes[0].triangle_count(), 96);
+    let (lo, hi) = s.meshes[0].bounds().unwrap();
+    assert!(lo.min_element() < 0.0 && (hi - Vec3::new(43.0, 45.0, 50.0)).abs().max_element() < 0.2, "{lo} {hi}");
+    // Saved and read back: the same keys, no mesh entry for the box.
+    let text = vrt_core::scene_file::scene_to_string(&s, &d, &d.join("scene.toml")).unwrap();
+    assert!(text.contains("trajectory = \"traj.dcd\"") && text.contains("frame = 3") && text.contains("periodic_box = true"), "{text}");
+    assert!(!text.contains("[[meshes]]"), "{text}");
+    std::fs::write(d.join("again.toml"), &text).unwrap();
+    let again = vrt_core::scene_file::load_scene(&d.join("again.toml")).unwrap();
+    assert_eq!((again.molecules[0].frame, again.meshes.len()), (3, 1));
+    // A frame out of range names the molecule entry and the trajectory.
+    std::fs::write(d.join("bad.toml"), toml.replace("frame = 3", "frame = 4")).unwrap();
+    let e = vrt_core::scene_file::load_scene(&d.join("bad.toml")).unwrap_err().to_string();
+    assert!(e.contains("traj.dcd") && e.contains("frame 4") && e.contains("molecule 0"), "{e}");
+    let info = vrt_core::molecule::trajectory::describe_trajectory(&d.join("traj.dcd")).unwrap();
+    assert!(info.contains("DCD") && info.contains("frames: 4, atoms: 7") && info.contains("40.00 x 45.00 x 50.00"), "{info}");
+}
