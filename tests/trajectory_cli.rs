@@ -17,7 +17,7 @@ fn dir() -> PathBuf {
 
 fn position(i: usize, f: usize) -> Vec3 {
     let t = i as f32 * 0.5;
-    Vec3::new(6.0 * t.cos() + 12.0, 6.0 * t.sin() + 12.0, 1.2 * i as f32 + 2.0 * f as f32)
+    Vec3::new(6.0 * t.cos() + 12.0 + 2.0 * f as f32, 6.0 * t.sin() + 12.0, 1.2 * i as f32)
 }
 
 /// A GRO file of 12 atoms (a chain of `C` atoms of residue `UNK`) at frame `f`'s positions.
@@ -54,8 +54,8 @@ fn frame_n_of_a_trajectory_renders_as_a_file_of_frame_n() {
     dcd::write_dcd(&traj, &frames, false, true).unwrap();
     let (a, b) = (d.join("a.png"), d.join("b.png"));
     let s = |p: &PathBuf| p.to_str().unwrap().to_string();
-    render(&[&s(&top), "--trajectory", &s(&traj), "--frame", "2", "--periodic-box", "--style", "licorice", "-o", &s(&a)]).unwrap();
-    render(&[&s(&frame2), "--periodic-box", "--style", "licorice", "-o", &s(&b)]).unwrap();
+    render(&[&s(&top), "--trajectory", &s(&traj), "--frame", "2", "--periodic-box", "--style", "space-filling", "-o", &s(&a)]).unwrap();
+    render(&[&s(&frame2), "--periodic-box", "--style", "space-filling", "-o", &s(&b)]).unwrap();
     let (ia, ib) = (image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8());
     let differ = ia.pixels().zip(ib.pixels()).filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 1)).count();
     assert_eq!(differ, 0, "{differ} pixels differ by more than 1/255");
@@ -63,7 +63,7 @@ fn frame_n_of_a_trajectory_renders_as_a_file_of_frame_n() {
     let drawn = ia.pixels().filter(|p| p.0 != bg).count();
     assert!(drawn > 64 * 48 / 50, "the molecule and box cover {drawn} pixels");
     // Frame 0 (the topology) is another picture.
-    render(&[&s(&top), "--periodic-box", "--style", "licorice", "-o", &s(&b)]).unwrap();
+    render(&[&s(&top), "--periodic-box", "--style", "space-filling", "-o", &s(&b)]).unwrap();
     let i0 = image::open(&b).unwrap().to_rgba8();
     assert!(ia.pixels().zip(i0.pixels()).filter(|(p, q)| p.0 != q.0).count() > 20, "frame 2 differs from frame 0");
 
