@@ -365,7 +365,11 @@ ENDMDL
 END
 ";
     let p = write("models.pdb", pdb.as_bytes());
-    let m = load_molecule(&p).unwrap();
+    // Later models are frames of the first (issue 26): models of other atoms are refused by
+    // default, naming the line; asking for one model reads that model alone.
+    let e = err(load_molecule(&p));
+    assert!(e.to_string().contains("models.pdb") && e.to_string().contains("line 6"), "{e}");
+    let m = load_molecule_with(&p, &MoleculeOptions { model: Some(1), ..Default::default() }).unwrap();
     assert_eq!((m.model_count, m.atoms.len(), m.atoms[0].position.x), (2, 1, 1.0));
     let m = load_molecule_with(&p, &MoleculeOptions { model: Some(2), ..Default::default() }).unwrap();
     assert_eq!((m.atoms.len(), m.atoms[0].position.x), (2, 2.0));
@@ -374,7 +378,9 @@ END
 
     let cif = cif_atoms(&["ATOM 1 C CA . GLY A 1 1.0 0 0 1 1", "ATOM 2 C CA . GLY A 1 2.0 0 0 1 2", "HETATM 3 O O . HOH A 2 9.0 0 0 1 2"]);
     let p = write("models.cif", cif.as_bytes());
-    let m = load_molecule(&p).unwrap();
+    let e = err(load_molecule(&p));
+    assert!(e.to_string().contains("models.cif") && e.to_string().contains("_atom_site row 3"), "{e}");
+    let m = load_molecule_with(&p, &MoleculeOptions { model: Some(1), ..Default::default() }).unwrap();
     assert_eq!((m.model_count, m.atoms.len(), m.atoms[0].position.x), (2, 1, 1.0));
     let m = load_molecule_with(&p, &MoleculeOptions { model: Some(2), ..Default::default() }).unwrap();
     assert_eq!((m.atoms.len(), m.atoms[0].position.x, m.atoms[1].hetero), (2, 2.0, true));

@@ -66,13 +66,6 @@ impl ModelFrames {
         Ok(())
     }
 
-    /// An ATOM/HETATM line of a later model (PDB).
-    pub(crate) fn atom(&mut self, line: &[u8], lineno: usize, model: i64, first: &[Atom]) -> Result<(), LoadErrorKind> {
-        let xyz = super::pdb::coordinates(line, lineno)?;
-        let (name, res) = super::pdb::atom_names(line);
-        self.push(lineno, model, Vec3::from(xyz), name, res, first)
-    }
-
     /// One atom of a later model: its position and names, checked against the first model's
     /// atom at the same index.
     pub(crate) fn push(&mut self, lineno: usize, model: i64, p: Vec3, name: &[u8], res: &[u8], first: &[Atom]) -> Result<(), LoadErrorKind> {

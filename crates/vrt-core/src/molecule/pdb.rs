@@ -226,7 +226,8 @@ pub fn parse_pdb(text: &[u8], name: &str, opts: &MoleculeOptions) -> Result<Mole
                 Some(t) if t != model => {
                     // Later models are frames of the first (only when no model was asked for).
                     if opts.model.is_none() {
-                        frames.atom(line, lineno, model, &atoms)?;
+                        let (name, res) = atom_names(line);
+                        frames.push(lineno, model, Vec3::from(coordinates(line, lineno)?), name, res, &atoms)?;
                     }
                     continue;
                 }
