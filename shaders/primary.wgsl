@@ -3,6 +3,8 @@
 // translucent, front to back with premultiplied alpha, for up to max_layers triangles. Volumes in
 // front of, around and behind triangles all composite in depth order with no recursion.
 #import "lib/iso_shading.wgsl"
+#import "lib/iso_mesh.wgsl"
+#import "lib/plane_shading.wgsl"
 
 @group(1) @binding(0) var<storage, read_write> out_color: array<vec4<f32>>;
 @group(1) @binding(1) var out_image: texture_storage_2d<rgba8unorm, write>;
@@ -182,7 +184,13 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
             }
             if HAS_ISO && HAS_ISO_LEVELS && st.iso_t < INF && st.acc.a < term {
                 // An isosurface in front of the surface: shade and composite it like a
-                // triangle, then march on behind it up to the same surface.
+                // triangle, then march on behind it up to the same surface (mesh style:
+                // only on its grid lines).
+                if iso_mesh_hides(st, wo, wd) {
+                    t = st.iso_resume;
+                    traced = true;
+                    continue;
+                }
                 let sp = iso_surface_point(st, wo, wd);
                 let alpha = material_opacity(sp.mat);
                 let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
@@ -201,7 +209,12 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         }
         let sp = surface_point(hit, wo, wd);
         let alpha = material_opacity(sp.mat);
-        let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
+        var c: vec3<f32>;
+        if HAS_VOLUMES && is_plane_material(sp.mat) {
+            c = plane_color(hit, sp);
+        } else {
+            c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
+        }
         st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
         layers += 1u;
         if st.acc.a >= term || layers >= frame.max_layers {

@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 pub mod bench;
 pub mod filter_args;
+pub mod map_args;
 pub mod render;
 pub mod render_args;
 

@@ -37,6 +37,8 @@ pub struct RenderArgs {
     #[command(flatten)]
     pub filters: super::filter_args::FilterArgs,
     #[command(flatten)]
+    pub maps: super::map_args::MapArgs,
+    #[command(flatten)]
     pub storage: super::StorageArgs,
 }
 
@@ -193,6 +195,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     a.filters.apply(&mut scene)?;
     a.volumes.apply(&mut scene)?;
+    a.maps.apply(&mut scene)?;
     for w in vrt_core::scene_warnings::scene_warnings(&scene) {
         eprintln!("warning: {w}");
     }

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::iso_style::{default_line_width, is_default_line_width, IsoStyle};
 use crate::{ColorMap, Material};
 
 /// Most isosurface levels one volume instance may have (the shader tracks them in a bit mask).
@@ -22,6 +23,13 @@ pub struct Isosurface {
     pub specular: [f32; 3],
     #[serde(default = "default_shininess")]
     pub shininess: f32,
+    /// Solid surface (the default) or mesh: lines where the surface crosses the voxel grid
+    /// planes (`crate::iso_style`).
+    #[serde(default, skip_serializing_if = "IsoStyle::is_solid")]
+    pub style: IsoStyle,
+    /// Mesh style: the lines' width on screen, in pixels.
+    #[serde(default = "default_line_width", skip_serializing_if = "is_default_line_width")]
+    pub line_width: f32,
 }
 
 /// The default isosurface colour: a light grey-blue.
@@ -41,7 +49,15 @@ fn default_shininess() -> f32 {
 impl Isosurface {
     /// An opaque isosurface of the default material at `level`.
     pub fn new(level: f32) -> Self {
-        Self { level, color: default_color(), opacity: 1.0, specular: default_specular(), shininess: default_shininess() }
+        Self {
+            level,
+            color: default_color(),
+            opacity: 1.0,
+            specular: default_specular(),
+            shininess: default_shininess(),
+            style: IsoStyle::Solid,
+            line_width: default_line_width(),
+        }
     }
 
     /// The surface material it is shaded with.
@@ -261,6 +277,9 @@ impl VolumeDisplay {
                 return Err(format!("isosurface level {} is not finite", s.level));
             }
             s.material().validate().map_err(|e| format!("isosurface at {}: {e}", s.level))?;
+            if !(s.line_width.is_finite() && s.line_width > 0.0 && s.line_width <= crate::iso_style::MAX_LINE_WIDTH) {
+                return Err(format!("isosurface at {}: line_width {} must be in (0, {}] pixels", s.level, s.line_width, crate::iso_style::MAX_LINE_WIDTH));
+            }
         }
         Ok(())
     }

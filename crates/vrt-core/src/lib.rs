@@ -14,9 +14,11 @@ pub mod first_picture_molecule;
 pub mod gpu_layout;
 pub mod info;
 pub mod io;
+pub mod iso_style;
 pub mod mesh;
 pub mod molecule;
 pub mod placement;
+pub mod planes;
 pub mod precision;
 pub mod scene;
 pub mod scene_file;
@@ -27,6 +29,7 @@ pub mod synthetic;
 pub mod transfer;
 pub mod volume;
 pub mod volume_ops;
+pub mod zone;
 
 pub use camera::{Camera, Projection, RayBasis};
 pub use colormap::{ColorMap, COLOR_LUT_SIZE};
@@ -35,6 +38,7 @@ pub use display::{ClipBox, ClipPlane, ColorByVolume, Isosurface, SceneClipPlane,
 pub use error::{LoadError, LoadErrorKind, SceneError};
 pub use filters::{Filter, FilterError, SigmaUnit};
 pub use first_picture::{auto_representation, AutoRepresentation};
+pub use iso_style::IsoStyle;
 pub use mesh::{Material, Mesh};
 pub use molecule::{Molecule, Representation};
 pub use scene::{MeshInstance, MoleculeInstance, Scene, VolumeInstance};

@@ -54,6 +54,9 @@ pub struct Scene {
     /// Scene-wide clipping planes, at most [`crate::MAX_SCENE_CLIP_PLANES`]: every volume
     /// instance is clipped by them (with its own planes and box), surfaces by those with `surfaces`.
     pub clip_planes: Vec<SceneClipPlane>,
+    /// Planes of volume instances (`crate::planes`): each set's meshes and mesh instances are in
+    /// `meshes` / `mesh_instances`, drawn textured from its volume.
+    pub planes: Vec<crate::planes::VolumePlanes>,
 }
 
 impl Scene {

@@ -199,6 +199,9 @@ pub struct Volume {
     /// The filters that made this volume from the voxels of `source` (`crate::filters`), in
     /// order; saved as the scene file's `filters` key.
     pub filters: Vec<crate::filters::Filter>,
+    /// The zone this volume was masked to (`crate::zone`), if any; saved as the scene file's
+    /// `zone` key.
+    pub zone: Option<crate::zone::Zone>,
 }
 
 /// A grid placement that replaces the file header's: the world position of voxel (0, 0, 0)'s
@@ -227,6 +230,7 @@ impl Volume {
             placement_override: PlacementOverride::default(),
             precision: Default::default(),
             filters: Vec::new(),
+            zone: None,
         }
     }
 

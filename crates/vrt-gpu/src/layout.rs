@@ -109,6 +109,20 @@ gpu_struct! {
         pub opacity: f32,
         pub specular: [f32; 3],
         pub shininess: f32,
+        /// Planes (`vrt_core::planes`, `shaders/lib/plane_shading.wgsl`): the volume instance
+        /// (index into `volumes`) whose value at the hit point colours the surface, unlit, or
+        /// `NONE` for a plain material.
+        pub tex_volume: u32,
+        /// First entry of its colour-map LUT (`COLOR_LUT_SIZE` rgb entries) in `luts`.
+        pub tex_lut_first: u32,
+        /// Texel value to colour-map coordinate: `t = texel * tex_lut_scale + tex_lut_offset`.
+        pub tex_lut_scale: f32,
+        pub tex_lut_offset: f32,
+        /// Unit-space step between slab samples (along the plane's normal).
+        pub tex_slab_step: [f32; 3],
+        /// Slab samples in the low 16 bits (1: the plane alone); bit 16 set: their maximum, else
+        /// their mean.
+        pub tex_slab: u32,
     }
 }
 
@@ -238,8 +252,10 @@ gpu_struct! {
         pub texel: f32,
         /// Its material in `materials`.
         pub material: u32,
-        pub pad0: u32,
-        pub pad1: u32,
+        /// 0: solid; 1: mesh (`vrt_core::IsoStyle::code`, `shaders/lib/iso_mesh.wgsl`).
+        pub style: u32,
+        /// Mesh style: line width in pixels.
+        pub line_width: f32,
     }
 }
 

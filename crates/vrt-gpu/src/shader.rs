@@ -19,6 +19,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/iso_march.wgsl", include_str!("../../../shaders/lib/iso_march.wgsl")),
     ("lib/volume_lighting.wgsl", include_str!("../../../shaders/lib/volume_lighting.wgsl")),
     ("lib/iso_shading.wgsl", include_str!("../../../shaders/lib/iso_shading.wgsl")),
+    ("lib/iso_mesh.wgsl", include_str!("../../../shaders/lib/iso_mesh.wgsl")),
+    ("lib/plane_shading.wgsl", include_str!("../../../shaders/lib/plane_shading.wgsl")),
     ("lib/shading_functions.wgsl", include_str!("../../../shaders/lib/shading_functions.wgsl")),
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
     ("lib/composite_functions.wgsl", include_str!("../../../shaders/lib/composite_functions.wgsl")),

@@ -64,8 +64,11 @@ impl eframe::App for ViewerApp {
                 Action::ToggleSlices => self.slice_view.open = !self.slice_view.open,
                 Action::Fit => self.fit_view(),
                 Action::ResetView => self.reset_view(),
+                Action::Undo => self.undo(),
+                Action::Redo => self.redo(),
             }
         }
+        self.observe_history();
 
         // The toolbar always shows (path field, saves, panel toggles), the panels fold away.
         egui::Panel::top("toolbar").show(ui, |ui| panels::files::toolbar(self, ui));

@@ -20,6 +20,7 @@ mod shortcuts;
 mod slice_state;
 mod state;
 mod tf_editor;
+mod undo;
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicI32, Ordering};

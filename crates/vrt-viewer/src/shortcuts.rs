@@ -9,23 +9,29 @@ pub enum Action {
     ToggleSlices,
     Fit,
     ResetView,
+    Undo,
+    Redo,
 }
 
-/// A shortcut: its key, whether Ctrl is held, and what it does (as the help window says it).
+/// A shortcut: its key, whether Ctrl (and Shift) are held, and what it does (as the help window
+/// says it).
 pub struct Shortcut {
     pub key: egui::Key,
     pub ctrl: bool,
+    pub shift: bool,
     pub action: Action,
     pub text: &'static str,
 }
 
 pub const SHORTCUTS: &[Shortcut] = &[
-    Shortcut { key: egui::Key::F1, ctrl: false, action: Action::TogglePanels, text: "show or hide the side panels" },
-    Shortcut { key: egui::Key::Tab, ctrl: true, action: Action::TogglePanels, text: "show or hide the side panels" },
-    Shortcut { key: egui::Key::H, ctrl: false, action: Action::ToggleHelp, text: "show or hide this help" },
-    Shortcut { key: egui::Key::S, ctrl: false, action: Action::ToggleSlices, text: "show or hide the slice view (axial, coronal, sagittal)" },
-    Shortcut { key: egui::Key::F, ctrl: false, action: Action::Fit, text: "fit: frame the whole scene (also a double-click on the view)" },
-    Shortcut { key: egui::Key::R, ctrl: false, action: Action::ResetView, text: "reset the view to the camera it opened with" },
+    Shortcut { key: egui::Key::F1, ctrl: false, shift: false, action: Action::TogglePanels, text: "show or hide the side panels" },
+    Shortcut { key: egui::Key::Tab, ctrl: true, shift: false, action: Action::TogglePanels, text: "show or hide the side panels" },
+    Shortcut { key: egui::Key::H, ctrl: false, shift: false, action: Action::ToggleHelp, text: "show or hide this help" },
+    Shortcut { key: egui::Key::S, ctrl: false, shift: false, action: Action::ToggleSlices, text: "show or hide the slice view (axial, coronal, sagittal)" },
+    Shortcut { key: egui::Key::F, ctrl: false, shift: false, action: Action::Fit, text: "fit: frame the whole scene (also a double-click on the view)" },
+    Shortcut { key: egui::Key::R, ctrl: false, shift: false, action: Action::ResetView, text: "reset the view to the camera it opened with" },
+    Shortcut { key: egui::Key::Z, ctrl: true, shift: false, action: Action::Undo, text: "undo the last representation, level or camera change" },
+    Shortcut { key: egui::Key::Z, ctrl: true, shift: true, action: Action::Redo, text: "redo what was undone" },
 ];
 
 /// Pointer controls on the view, listed with the shortcuts.
@@ -39,7 +45,7 @@ pub const POINTER: &[(&str, &str)] = &[
 
 /// The label of a shortcut's key, e.g. "Ctrl+Tab".
 pub fn key_label(s: &Shortcut) -> String {
-    format!("{}{}", if s.ctrl { "Ctrl+" } else { "" }, s.key.name())
+    format!("{}{}{}", if s.ctrl { "Ctrl+" } else { "" }, if s.shift { "Shift+" } else { "" }, s.key.name())
 }
 
 /// The actions whose keys were pressed this frame (letter keys only while no text field takes
@@ -52,7 +58,8 @@ pub fn pressed(ctx: &egui::Context) -> Vec<Action> {
         for e in &i.events {
             let egui::Event::Key { key, pressed: true, repeat: false, modifiers, .. } = e else { continue };
             let ctrl = modifiers.ctrl || modifiers.command;
-            for s in SHORTCUTS.iter().filter(|s| s.key == *key && s.ctrl == ctrl) {
+            // Shift tells Ctrl shortcuts apart (Ctrl+Z, Ctrl+Shift+Z); plain keys ignore it.
+            for s in SHORTCUTS.iter().filter(|s| s.key == *key && s.ctrl == ctrl && (!s.ctrl || s.shift == modifiers.shift)) {
                 if !(typing && !s.ctrl && s.key != egui::Key::F1) {
                     out.push(s.action);
                 }

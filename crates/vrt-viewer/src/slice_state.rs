@@ -21,6 +21,9 @@ pub struct SliceView {
     pub thickness: u32,
     pub mode: SlabMode,
     pub shading: SliceShading,
+    /// Also draw the three planes in 3D with the other objects (`vrt_core::planes`), at the
+    /// sliders' slices, with the slab and shading above.
+    pub in_3d: bool,
     pub(crate) texture: Option<egui::TextureHandle>,
     /// What the texture shows (to redo it only on change).
     pub(crate) key: Option<Key>,
@@ -50,6 +53,7 @@ impl Default for SliceView {
             thickness: 1,
             mode: SlabMode::Max,
             shading: SliceShading::Colours,
+            in_3d: false,
             texture: None,
             key: None,
             aspect: 1.0,
@@ -64,5 +68,30 @@ pub(crate) fn plane(view: View) -> usize {
         View::Axial => 0,
         View::Coronal => 1,
         View::Sagittal => 2,
+    }
+}
+
+/// The 3D planes that show the slice view's state for volume `vol`: the three grid planes at
+/// the sliders' slices, the slab, and the transfer function's colours or the grey window.
+pub(crate) fn planes_of(sv: &SliceView, vol: &vrt_core::Volume) -> vrt_core::planes::Planes {
+    use vrt_core::planes::{PlaneColor, Planes, MAX_SLAB};
+    let mut pos = [0f32; 3];
+    for v in View::ALL {
+        let normal = vrt_core::slice::frame(vol, v).normal;
+        pos[normal] = sv.index[plane(v)].min(vol.dims[normal].saturating_sub(1)) as f32;
+    }
+    let (color, range) = match sv.shading {
+        SliceShading::Colours => (PlaneColor::Transfer, None),
+        SliceShading::Grey { level, width } => (PlaneColor::Map, Some([level - 0.5 * width, level + 0.5 * width.max(1e-6)])),
+    };
+    Planes {
+        axes: "xyz".into(),
+        position: Some(pos),
+        color,
+        colormap: vrt_core::ColorMap::Grey,
+        range,
+        slab: sv.thickness.clamp(1, MAX_SLAB),
+        slab_mode: sv.mode,
+        ..Planes::default()
     }
 }

@@ -234,6 +234,19 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             scene.molecule_instances.push(crate::MoleculeInstance { molecule: m, transform, representations, assembly, visible });
         }
     }
+    // Zones, once the molecules are read (entry i is volume i).
+    for (i, e) in file.volumes.iter().enumerate() {
+        if let Some(z) = &e.zone {
+            crate::zone::apply(&mut scene, i, z).map_err(|err| fail(format!("volume {i}: {err}")))?;
+        }
+    }
+    // Planes last: their meshes follow the [[meshes]] entries (entry i is volume i).
+    for (i, e) in file.volumes.iter().enumerate() {
+        if let Some(p) = &e.planes {
+            let Some(k) = scene.volume_instances.iter().position(|vi| vi.volume == i) else { continue };
+            crate::planes::add(&mut scene, k, p.clone()).map_err(|err| fail(format!("volume {i}: {err}")))?;
+        }
+    }
     scene.lights = match file.lights {
         Some(l) => l,
         None => vec![Light::default_key()],

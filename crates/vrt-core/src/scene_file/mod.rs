@@ -39,6 +39,9 @@
 //! # voxel_size = 3.54           # or [x, y, z]: voxel edge lengths (axis directions kept)
 //! # precision = "f32"           # GPU precision of u16/i16/f32 data: "auto" (f16), "u8" or "f32"
 //! # filters = ["gaussian:1.5", "invert"]  # applied in order after reading (`crate::filters`)
+//! # planes = { axes = "xyz", position = [32, 32, 20], colormap = "grey", range = [0, 255], slab = 5, slab_mode = "max" }
+//! # zone = { molecule = 0, selection = "chain A", distance = 3.0 }  # only near these atoms (`crate::zone`)
+//! # isosurfaces = [{ level = 0.8, style = "mesh", line_width = 1.5 }]  # grid-line mesh (`crate::iso_style`)
 //!
 //! [[clip_planes]]              # scene-wide, at most 8: every volume instance is clipped
 //! point = [0.0, 0.0, 0.0]
@@ -172,6 +175,14 @@ pub struct VolumeEntry {
     /// Filters applied after reading, in order (`crate::filters::scene_key`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub filters: Option<Vec<String>>,
+    /// Show the map only within `distance` of the `selection` atoms of `[[molecules]]` entry
+    /// `molecule` (`crate::zone`), applied after the filters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone: Option<crate::zone::Zone>,
+    /// Planes through the volume drawn in 3D (`crate::planes::Planes`: axes, position, planes,
+    /// color, colormap, range, slab, slab_mode, opacity), of the entry's first instance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planes: Option<crate::planes::Planes>,
 }
 
 /// One placed copy of a volume.

@@ -123,6 +123,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         (e.origin, e.voxel_size) = placement_entry(v);
         e.precision = (v.precision != crate::precision::Precision::Auto).then(|| v.precision.name().to_string());
         e.filters = crate::filters::scene_key::entry(v);
+        e.zone = v.zone.clone();
         let insts: Vec<&VolumeInstance> = scene.volume_instances.iter().filter(|vi| vi.volume == i).collect();
         if insts.len() == 1 {
             e.transform = TransformSpec::from_mat4(&insts[0].transform);
@@ -155,9 +156,16 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                     .collect(),
             );
         }
+        // Planes of the entry's first instance (a scene file gives one set per volume entry).
+        let first = scene.volume_instances.iter().position(|vi| vi.volume == i);
+        e.planes = scene.planes.iter().find(|p| Some(p.volume_instance) == first).map(|p| p.planes.clone());
         out.volumes.push(e);
     }
     for (i, m) in scene.meshes.iter().enumerate() {
+        // Plane meshes are saved as their volume's `planes` key.
+        if scene.mesh_instances.iter().enumerate().any(|(k, mi)| mi.mesh == i && crate::planes::is_plane_instance(scene, k)) {
+            continue;
+        }
         let mut e = MeshEntry::default();
         match &m.source {
             Some(src) => {

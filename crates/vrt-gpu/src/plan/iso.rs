@@ -21,7 +21,7 @@ pub fn levels<M>(states: &mut [VolumeInstanceState], materials: &mut Vec<M>, mat
         st.iso_first = out.len() as u32;
         st.iso_count = st.display.isosurfaces.len() as u32;
         for s in &st.display.isosurfaces {
-            out.push(GpuIsoLevel { texel: texel_of(&slot, s.level), material: materials.len() as u32, pad0: 0, pad1: 0 });
+            out.push(GpuIsoLevel { texel: texel_of(&slot, s.level), material: materials.len() as u32, style: s.style.code(), line_width: s.line_width });
             materials.push(material(&s.material()));
         }
     }

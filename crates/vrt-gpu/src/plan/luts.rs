@@ -48,7 +48,18 @@ pub struct MacrocellRanges {
 }
 
 pub fn material_gpu(m: &vrt_core::Material) -> GpuMaterial {
-    GpuMaterial { diffuse: m.diffuse, opacity: m.opacity, specular: m.specular, shininess: m.shininess }
+    GpuMaterial {
+        diffuse: m.diffuse,
+        opacity: m.opacity,
+        specular: m.specular,
+        shininess: m.shininess,
+        tex_volume: crate::layout::NONE,
+        tex_lut_first: 0,
+        tex_lut_scale: 0.0,
+        tex_lut_offset: 0.0,
+        tex_slab_step: [0.0; 3],
+        tex_slab: 1,
+    }
 }
 
 pub fn light_gpu(l: &Light) -> GpuLight {

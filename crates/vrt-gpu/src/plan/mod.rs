@@ -18,6 +18,7 @@ pub mod clip;
 pub mod diff;
 pub mod iso;
 pub mod luts;
+pub mod planes;
 pub mod slots;
 pub mod snapshot;
 pub mod state;
@@ -129,6 +130,8 @@ pub struct ScenePlan {
     /// colour-map LUTs.
     pub lut_len: u32,
     pub tf_lut_blocks: u32,
+    /// The planes' colour-map LUTs, at the end of the LUT buffer (`planes`).
+    pub plane_luts: Vec<[f32; 4]>,
     pub ao: GridAtlas,
     pub shadow: GridAtlas,
     pub isos: Vec<GpuIsoLevel>,
@@ -161,7 +164,7 @@ impl ScenePlan {
 
     /// Plans a validated `scene` whose BVHs are `accel`.
     pub fn with_accel(scene: &Scene, accel: &SceneAccel, limits: &Limits, storage: &StorageOptions) -> Result<Self, GpuError> {
-        let surfaces = SurfacePlan::new(scene, accel)?;
+        let mut surfaces = SurfacePlan::new(scene, accel)?;
         surfaces.check_sizes(limits, accel)?;
         let atlas = AtlasPlan::for_scene(scene, limits, storage)?;
         // Per-volume macrocell grids (texel ranges computed on the GPU, or from the CPU for
@@ -187,6 +190,11 @@ impl ScenePlan {
                 }
             }
         }
+        // The planes' colour-map LUTs last (their materials carry the offsets).
+        let plane_materials = std::mem::take(&mut surfaces.plane_materials);
+        let plane_luts = planes::plane_luts(scene, &states, &plane_materials, &mut surfaces.materials, lut_len);
+        surfaces.plane_materials = plane_materials;
+        lut_len += plane_luts.len() as u32;
         let (ao, shadow) = grid_atlases(&mut states, scene, limits)?;
         let mut materials = surfaces.materials.clone();
         let isos = iso::levels(&mut states, &mut materials, material_gpu);
@@ -210,6 +218,7 @@ impl ScenePlan {
             macrocells,
             lut_len,
             tf_lut_blocks,
+            plane_luts,
             ao,
             shadow,
             isos,
@@ -236,6 +245,7 @@ impl ScenePlan {
                 luts.extend(color_lut(cb));
             }
         }
+        luts.extend_from_slice(&self.plane_luts);
         luts
     }
 

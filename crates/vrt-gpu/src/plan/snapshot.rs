@@ -15,6 +15,15 @@ pub struct SceneSnapshot {
     volume_instances: Vec<VolumeInstanceKey>,
     mesh_instances: Vec<(usize, bool, Mat4, Option<vrt_core::Material>)>,
     molecule_instances: Vec<vrt_core::MoleculeInstance>,
+    /// The planes, with the transfer function of their volume instance where it colours them.
+    planes: Vec<PlanesKey>,
+}
+
+type PlanesKey = (vrt_core::planes::VolumePlanes, Option<vrt_core::TransferFunction>);
+fn planes_key(scene: &Scene, p: &vrt_core::planes::VolumePlanes) -> PlanesKey {
+    let tf =
+        (p.planes.color == vrt_core::planes::PlaneColor::Transfer).then(|| scene.volume_instances.get(p.volume_instance).map(|v| v.transfer.clone())).flatten();
+    (p.clone(), tf)
 }
 
 fn data_identity(d: &VoxelData) -> (usize, usize) {
@@ -66,6 +75,7 @@ impl SceneSnapshot {
             volume_instances: scene.volume_instances.iter().map(volume_instance_key).collect(),
             mesh_instances: scene.mesh_instances.iter().map(mesh_instance_key).collect(),
             molecule_instances: scene.molecule_instances.clone(),
+            planes: scene.planes.iter().map(|p| planes_key(scene, p)).collect(),
         }
     }
 
@@ -79,5 +89,7 @@ impl SceneSnapshot {
             && same(&self.volume_instances, &scene.volume_instances, volume_instance_key)
             && same(&self.mesh_instances, &scene.mesh_instances, mesh_instance_key)
             && self.molecule_instances == scene.molecule_instances
+            && self.planes.len() == scene.planes.len()
+            && self.planes.iter().zip(&scene.planes).all(|(k, p)| *k == planes_key(scene, p))
     }
 }

@@ -21,6 +21,8 @@ pub struct SurfacePlan {
     /// Per surface instance (the accel's mesh instances, then its molecule instances): its flags
     /// (override material index + 1, or `MOLECULE_INSTANCE_FLAG` | first representation material).
     pub instance_flags: Vec<u32>,
+    /// The planes' materials (`super::planes`): (material index, plane set, plane in the set).
+    pub plane_materials: Vec<(usize, usize, usize)>,
 }
 
 impl SurfacePlan {
@@ -32,11 +34,18 @@ impl SurfacePlan {
             materials.extend(m.materials.iter().map(material_gpu));
         }
         let mut instance_flags = Vec::with_capacity(accel.mesh_instances.len() + accel.molecule_instances.len());
+        let mut plane_materials = Vec::new();
         for gi in &accel.mesh_instances {
             let mut flags = 0;
-            if let Some(mo) = &scene.mesh_instances[gi.index as usize].material_override {
+            let mi = gi.index as usize;
+            if let Some(mo) = &scene.mesh_instances[mi].material_override {
                 materials.push(material_gpu(mo));
                 flags = materials.len() as u32; // override index + 1
+            } else if let Some((set, plane)) = super::planes::plane_of(scene, mi) {
+                // Textured from its volume: the fields are filled once the LUTs are placed.
+                plane_materials.push((materials.len(), set, plane));
+                materials.push(material_gpu(&scene.meshes[scene.mesh_instances[mi].mesh].materials[0]));
+                flags = materials.len() as u32;
             }
             instance_flags.push(flags);
         }
@@ -54,7 +63,7 @@ impl SurfacePlan {
         for gi in &accel.molecule_instances {
             instance_flags.push(vrt_core::accel::MOLECULE_INSTANCE_FLAG | molecule_material_base[gi.index as usize]);
         }
-        Ok(Self { materials, mat_base, instance_flags })
+        Ok(Self { materials, mat_base, instance_flags, plane_materials })
     }
 
     /// The surface buffers against the binding limit, before anything large is allocated.

@@ -6,7 +6,7 @@
 
 use vrt_core::display::MAX_ISO_LEVELS;
 use vrt_core::first_picture::{enclosing_level, Quantiles, ENCLOSED_FRACTION};
-use vrt_core::{ColorByVolume, ColorMap, Isosurface, Volume, VolumeInstance};
+use vrt_core::{ColorByVolume, ColorMap, IsoStyle, Isosurface, Volume, VolumeInstance};
 
 use crate::level;
 
@@ -131,6 +131,23 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
                 }
                 changed |= ui.color_edit_button_rgb(&mut s.color).on_hover_text("Surface colour").changed();
                 changed |= ui.add(egui::Slider::new(&mut s.opacity, 0.0..=1.0).text("opacity")).changed();
+                let mut mesh = s.style == IsoStyle::Mesh;
+                if ui.checkbox(&mut mesh, "mesh").on_hover_text("Mesh style: lines where the surface crosses the voxel grid planes").changed() {
+                    s.style = if mesh { IsoStyle::Mesh } else { IsoStyle::Solid };
+                    changed = true;
+                }
+                if mesh {
+                    changed |= ui
+                        .add(
+                            egui::DragValue::new(&mut s.line_width)
+                                .update_while_editing(false)
+                                .speed(0.05)
+                                .range(0.25..=vrt_core::iso_style::MAX_LINE_WIDTH)
+                                .suffix(" px"),
+                        )
+                        .on_hover_text("Line width in pixels")
+                        .changed();
+                }
                 if ui.small_button("remove").on_hover_text("Remove this isosurface").clicked() {
                     remove = Some(k);
                 }

@@ -7,7 +7,7 @@
 use egui::{Color32, Sense};
 use vrt_core::slice::{self, Shading, SlabMode, SliceSpec, View};
 
-use crate::slice_state::{plane, Key, SliceShading};
+use crate::slice_state::{plane, planes_of, Key, SliceShading};
 use crate::state::ViewerApp;
 
 /// Draws the slice window when it is open.
@@ -73,6 +73,10 @@ pub fn slice_window(app: &mut ViewerApp, ctx: &egui::Context) {
                 ui.add(egui::DragValue::new(width).update_while_editing(false).speed(speed).range(1e-6..=f32::MAX).prefix("width "));
             }
         });
+        ui.checkbox(&mut sv.in_3d, "show planes in 3D").on_hover_text(
+            "Draw the three planes at these slices in the 3D view too, depth-correct with the other objects \
+             (untick DVR in the volume's representation to see only the planes)",
+        );
         let key = Key {
             instance: sv.instance,
             generation: app.generation,
@@ -124,5 +128,25 @@ pub fn slice_window(app: &mut ViewerApp, ctx: &egui::Context) {
     });
     if !open {
         app.slice_view.open = false;
+    }
+    sync_planes(app);
+}
+
+/// Keeps the scene's planes of the slice view's volume in step with the view (added, moved or
+/// removed when "show planes in 3D" changes; the renderer prepares the scene again).
+fn sync_planes(app: &mut ViewerApp) {
+    let k = app.slice_view.instance;
+    let Some(vi) = app.scene.volume_instances.get(k) else { return };
+    let Some(vol) = app.scene.volumes.get(vi.volume) else { return };
+    let have = app.scene.planes.iter().find(|p| p.volume_instance == k).map(|p| &p.planes);
+    if app.slice_view.in_3d {
+        let want = planes_of(&app.slice_view, vol);
+        if have != Some(&want) {
+            if let Err(e) = vrt_core::planes::add(&mut app.scene, k, want) {
+                app.slice_view.error = Some(e.to_string());
+            }
+        }
+    } else if have.is_some() {
+        vrt_core::planes::remove(&mut app.scene, k);
     }
 }

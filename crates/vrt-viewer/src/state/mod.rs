@@ -242,6 +242,8 @@ pub struct ViewerApp {
     pub show_help: bool,
     /// The 2D slice view.
     pub slice_view: crate::slice_state::SliceView,
+    /// Undo and redo of representation, level and camera changes.
+    pub(crate) history: crate::undo::History,
 }
 
 impl ViewerApp {
@@ -343,6 +345,7 @@ impl ViewerApp {
             head_light_dir: None,
             head_light_pushed: false,
             slice_view: Default::default(),
+            history: Default::default(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();
