@@ -11,3 +11,4 @@ pub mod slice_view;
 pub mod status;
 pub mod transfer;
 pub mod viewport;
+pub mod zone;

@@ -39,6 +39,8 @@ fn transfer_panel_inner(app: &mut ViewerApp, ui: &mut egui::Ui) {
         ui.weak("(no volumes)");
         return;
     }
+    let molecules: Vec<String> = app.scene.molecules.iter().map(|m| m.name.clone()).collect();
+    let mut zone_request = None;
     let scene = &mut app.scene;
     for (i, vi) in scene.volume_instances.iter_mut().enumerate() {
         let Some(v) = scene.volumes.get(vi.volume) else { continue };
@@ -50,6 +52,9 @@ fn transfer_panel_inner(app: &mut ViewerApp, ui: &mut egui::Ui) {
             let h = app.histograms.get(vi.volume);
             let mut changed = crate::panels::representation::representation_ui(ui, i, vi, v, &scene.volumes);
             changed |= crate::panels::clipping::instance_clip_ui(ui, i, vi, v);
+            if let Some(r) = crate::panels::zone::zone_ui(ui, vi.volume, v.zone.as_ref(), &molecules) {
+                zone_request = Some((vi.volume, r));
+            }
             ui.add_space(4.0);
             changed |= level_control(ui, vi, h, &v.stats);
             ui.add_space(4.0);
@@ -75,15 +80,17 @@ fn transfer_panel_inner(app: &mut ViewerApp, ui: &mut egui::Ui) {
             ui.horizontal(|ui| {
                 let undo = ui
                     .add_enabled(!hist.undo.is_empty(), egui::Button::new(format!("Undo ({})", hist.undo.len())))
-                    .on_hover_text("Undo the last edit of this volume's representation or transfer function (Ctrl+Z while the pointer is over it)");
-                let key = ui.ui_contains_pointer() && ui.input(|inp| inp.modifiers.command && inp.key_pressed(egui::Key::Z));
-                if (undo.clicked() || key) && !hist.undo.is_empty() {
+                    .on_hover_text("Undo the last edit of this volume's representation or transfer function (Ctrl+Z undoes every change, camera included)");
+                if undo.clicked() && !hist.undo.is_empty() {
                     (vi.transfer, vi.display) = hist.undo.pop().expect("not empty");
                     hist.in_gesture = false;
                 }
             });
             ui.data_mut(|d| d.insert_temp(hid, hist));
         });
+    }
+    if let Some((volume, r)) = zone_request {
+        app.zone_request(volume, r);
     }
 }
 

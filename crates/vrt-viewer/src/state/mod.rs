@@ -244,6 +244,8 @@ pub struct ViewerApp {
     pub slice_view: crate::slice_state::SliceView,
     /// Undo and redo of representation, level and camera changes.
     pub(crate) history: crate::undo::History,
+    /// Volumes masked by a zone (`panels::zone`): their index and unmasked voxels.
+    pub(crate) zone_originals: Vec<(usize, vrt_core::Volume)>,
 }
 
 impl ViewerApp {
@@ -346,6 +348,7 @@ impl ViewerApp {
             head_light_pushed: false,
             slice_view: Default::default(),
             history: Default::default(),
+            zone_originals: Vec::new(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();
