@@ -166,6 +166,18 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
     }
     painter.line(curve, Stroke::new(1.5, Color32::from_rgb(230, 230, 230)));
     painter.rect_stroke(plot, 0.0, Stroke::new(1.0, Color32::from_gray(60)), StrokeKind::Inside);
+    // The x axis: the shown range's ends in data units.
+    let short = |v: f32| match v.abs() {
+        a if a >= 100.0 => format!("{v:.0}"),
+        a if a >= 1.0 => format!("{v:.2}"),
+        _ => format!("{v:.4}"),
+    };
+    ui.horizontal(|ui| {
+        ui.small(short(vlo)).on_hover_text("Data value at the left edge");
+        ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+            ui.small(short(vhi)).on_hover_text("Data value at the right edge");
+        });
+    });
 
     // --- interaction ---
     let point_pos = |p: &ControlPoint| pos2(to_x(p.value), to_y(p.rgba[3]));

@@ -125,6 +125,41 @@ impl History {
     }
 }
 
+impl crate::state::ViewerApp {
+    /// Records this frame's representation, level and camera state (`History::observe`).
+    pub(crate) fn observe_history(&mut self) {
+        if self.scene.volume_instances.len() > MAX_INSTANCES {
+            return; // (copying every instance's display each frame would cost more than it is worth)
+        }
+        let now = State::of(&self.scene, self.controller.camera);
+        self.history.observe(now, Instant::now());
+    }
+
+    /// Ctrl+Z: the state before the last change.
+    pub(crate) fn undo(&mut self) {
+        let now = State::of(&self.scene, self.controller.camera);
+        match self.history.undo(now) {
+            Some(s) => {
+                self.controller.camera = s.apply(&mut self.scene);
+                self.toast("undone".to_string());
+            }
+            None => self.toast("nothing to undo".to_string()),
+        }
+    }
+
+    /// Ctrl+Shift+Z: the state undone last.
+    pub(crate) fn redo(&mut self) {
+        let now = State::of(&self.scene, self.controller.camera);
+        match self.history.redo(now) {
+            Some(s) => {
+                self.controller.camera = s.apply(&mut self.scene);
+                self.toast("redone".to_string());
+            }
+            None => self.toast("nothing to redo".to_string()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,40 +207,5 @@ mod tests {
         let two = State { displays: vec![VolumeDisplay::default(); 2], transfers: vec![TransferFunction::grey(0.0, 1.0, 0.5); 2], ..state(0.0, 0.0) };
         h.observe(two, t0 + Duration::from_secs(1000));
         assert!(h.past.is_empty() && h.future.is_empty());
-    }
-}
-
-impl crate::state::ViewerApp {
-    /// Records this frame's representation, level and camera state (`History::observe`).
-    pub(crate) fn observe_history(&mut self) {
-        if self.scene.volume_instances.len() > MAX_INSTANCES {
-            return; // (copying every instance's display each frame would cost more than it is worth)
-        }
-        let now = State::of(&self.scene, self.controller.camera);
-        self.history.observe(now, Instant::now());
-    }
-
-    /// Ctrl+Z: the state before the last change.
-    pub(crate) fn undo(&mut self) {
-        let now = State::of(&self.scene, self.controller.camera);
-        match self.history.undo(now) {
-            Some(s) => {
-                self.controller.camera = s.apply(&mut self.scene);
-                self.toast("undone".to_string());
-            }
-            None => self.toast("nothing to undo".to_string()),
-        }
-    }
-
-    /// Ctrl+Shift+Z: the state undone last.
-    pub(crate) fn redo(&mut self) {
-        let now = State::of(&self.scene, self.controller.camera);
-        match self.history.redo(now) {
-            Some(s) => {
-                self.controller.camera = s.apply(&mut self.scene);
-                self.toast("redone".to_string());
-            }
-            None => self.toast("nothing to redo".to_string()),
-        }
     }
 }
