@@ -12,3 +12,4 @@ pub mod status;
 pub mod trajectory;
 pub mod transfer;
 pub mod viewport;
+pub mod zone;

@@ -242,6 +242,10 @@ pub struct ViewerApp {
     pub show_help: bool,
     /// The 2D slice view.
     pub slice_view: crate::slice_state::SliceView,
+    /// Undo and redo of representation, level and camera changes.
+    pub(crate) history: crate::undo::History,
+    /// Volumes masked by a zone (`panels::zone`): their index and unmasked voxels.
+    pub(crate) zone_originals: Vec<(usize, vrt_core::Volume)>,
 }
 
 impl ViewerApp {
@@ -343,6 +347,8 @@ impl ViewerApp {
             head_light_dir: None,
             head_light_pushed: false,
             slice_view: Default::default(),
+            history: Default::default(),
+            zone_originals: Vec::new(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();
