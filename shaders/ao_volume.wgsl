@@ -2,7 +2,7 @@
 // instance computes the Hernell occlusion (all directions) at each texel centre and packs the four
 // values as 8-bit into a row-padded buffer, which is then copied into the AO atlas (R8Unorm).
 // Rebuilt when the volume's transfer function or the AO parameters change.
-#import "lib/shading_functions.wgsl"
+#import "lib/volume_functions.wgsl"
 
 
 @group(1) @binding(0) var<storage, read_write> ao_out: array<u32>;

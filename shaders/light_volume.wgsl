@@ -5,7 +5,8 @@
 // (light_transmittance). The four transmittances (1 = unshadowed), 8 bits each, go to a
 // row-padded buffer that is then copied into the light atlas (Rgba8Unorm). Rebuilt when a light,
 // a transfer function, an isosurface, a clipping plane or the shadow settings change.
-#import "lib/iso_shading.wgsl"
+#import "lib/bvh_functions.wgsl"
+#import "lib/shading_functions.wgsl"
 
 @group(1) @binding(0) var<storage, read_write> shadow_out: array<u32>;
 @group(1) @binding(1) var<uniform> job: ShadowJob;

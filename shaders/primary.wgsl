@@ -2,6 +2,7 @@
 // composite that triangle (Phong, shadow rays, surface AO), and continue behind it while it is
 // translucent, front to back with premultiplied alpha, for up to max_layers triangles. Volumes in
 // front of, around and behind triangles all composite in depth order with no recursion.
+#import "lib/volume_march.wgsl"
 #import "lib/iso_shading.wgsl"
 
 @group(1) @binding(0) var<storage, read_write> out_color: array<vec4<f32>>;

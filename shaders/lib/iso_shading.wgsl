@@ -2,6 +2,11 @@
 // shade_surface like a triangle: position on the ray, normal from the field's gradient facing
 // the viewer, the isosurface's material (its colour from the colouring volume when the instance
 // is coloured by one).
+#import "lib/bvh_functions.wgsl"
+#import "lib/scene_bindings.wgsl"
+#import "lib/march_types.wgsl"
+#import "lib/volume_functions.wgsl"
+#import "lib/iso_functions.wgsl"
 #import "lib/shading_functions.wgsl"
 
 fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {

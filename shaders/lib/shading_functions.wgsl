@@ -1,6 +1,9 @@
 // Surface shading: Phong with shadow rays to each light, and surface AO.
-#import "lib/volume_functions.wgsl"
+#import "lib/scene_bindings.wgsl"
+#import "lib/bvh_functions.wgsl"
 #import "lib/random_functions.wgsl"
+#import "lib/volume_functions.wgsl"
+#import "lib/volume_transmittance.wgsl"
 
 fn oct_decode(p: u32) -> vec3<f32> {
     let e = vec2<f32>(f32(p & 0xffffu), f32(p >> 16u)) / 65535.0 * 2.0 - 1.0;

@@ -1,42 +1,29 @@
-// Volume sampling and front-to-back emission-absorption marching of every volume along a ray.
-//
-// The transfer function LUT holds (rgb, sigma_ref) with sigma_ref = -ln(1 - alpha): the extinction
-// over one reference length (one voxel), so a sub-interval of world length L composites with
-// alpha = 1 - exp(-sigma_ref * L / ref). Sub-intervals lie on a grid of the world step anchored at
-// the last volume entry or exit, clipped to the segment being marched, and each is sampled at its
-// midpoint. Clipping to a triangle's t and to box faces therefore leaves no gap and loses no
-// triangle in the last step (the thesis's Figure 4.2 artifact), and a constant box integrates to
-// exactly exp(-sigma * L). Overlapping volumes are marched together: their extinctions add and
-// their colours mix in proportion to extinction. With PREINT (lib/preintegration.wgsl) each
-// sub-interval instead takes the values at its two ends (the back one is the next one's front,
-// so one texture read per step; the front is read again after a skip) and composites the
-// pre-integrated segment between them.
+// Volume sampling (dense and bricked atlases, LUTs, colour by a second volume), one march step
+// (midpoint or pre-integrated), volume AO, and the segment walk over a volume's step grid that
+// skips empty macrocells: what every march (lib/volume_march.wgsl, lib/iso_march.wgsl) and
+// every shadow ray (lib/volume_transmittance.wgsl) is built from.
+#import "lib/scene_bindings.wgsl"
 #import "lib/counters.wgsl"
 #import "lib/bvh_functions.wgsl"
-#import "lib/composite_functions.wgsl"
 #import "lib/random_functions.wgsl"
-#import "lib/iso_march.wgsl"
-#import "lib/volume_lighting.wgsl"
 #import "lib/preintegration.wgsl"
+#import "lib/march_types.wgsl"
 
 // Pipeline-overridable: false compiles the isosurface / lit-DVR / self-shadowing march out (the renderer sets it
 // from the scene). The megakernel's registers are sized for everything it contains, so a scene
 // without isosurfaces or lit volumes must not carry that code: with it the plain 512^3 march ran
 // 1.5-1.8x slower on an H200 (BENCHMARKS.md, run 5).
 override HAS_ISO: bool = true;
+
 // Pipeline-overridable: false compiles the isosurface crossings out (some instance is lit,
 // self-shadowed or coloured, none has isosurface levels), so shading-only scenes do not carry
 // the crossing, refinement and surface-shading code.
 override HAS_ISO_LEVELS: bool = true;
+
 // Pipeline-overridable: true marches with pre-integrated transfer functions (the renderer sets
 // it from RenderSettings::preintegrate when the scene holds its tables); false keeps midpoint
 // samples. Passes other than the primary one (AO, light atlas) keep the default.
 override PREINT: bool = false;
-
-struct Sample {
-    rgb: vec3<f32>,
-    sigma: f32,   // extinction per world length
-};
 
 // Pipeline-overridable: false compiles the bricked-volume path (page table, brick pool) out;
 // the renderer sets it when no uploaded volume is bricked (crate::bricks).
@@ -164,20 +151,6 @@ fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
     return Sample(c.rgb, c.a * vi.inv_reference_length);
 }
 
-// PREINT: the value at a step's front, carried over from the last step's back (taken at t).
-struct StepFront {
-    value: f32,
-    t: f32,
-};
-
-struct StepSample {
-    smp: Sample,
-    // The front of a step that begins where this one ends.
-    front: StepFront,
-    // Volume reads taken.
-    reads: u32,
-};
-
 // Step [t0, t1) of the unit-space ray (uo, ud): its colour and extinction per world length,
 // pre-integrated between the values at its two ends (PREINT; the front is the last step's back
 // when that step ended at t0) or sampled at its midpoint.
@@ -195,11 +168,6 @@ fn step_sample(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t0: f32, t1: f32, f
     }
     return StepSample(sample_volume(vi, uo + ud * (0.5 * (t0 + t1))), f, 1u);
 }
-
-struct StepDepth {
-    tau: f32,
-    front: StepFront,
-};
 
 // The optical depth of step [t0, t1) as step_sample integrates it (shadow rays: extinction only).
 fn step_depth(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t0: f32, t1: f32, f: StepFront) -> StepDepth {
@@ -345,40 +313,6 @@ fn empty_cube_radius(sigma_cell: f32) -> u32 {
     return u32(max(-sigma_cell, 1.0)) - 1u;
 }
 
-struct MarchState {
-    acc: vec4<f32>,
-    seed: u32,
-    samples: u32,
-    // An isosurface crossing that stopped the march (iso_march.wgsl): its t (INF: none), where
-    // the march continues behind it, its volume instance (VolumeInfo index; NONE: none) and
-    // slot in volume_instances, its level (index into `isos`), and 1 when the ray leaves it
-    // above the level (the march resuming there takes that side as known).
-    iso_t: f32,
-    iso_resume: f32,
-    iso_vol: u32,
-    iso_slot: u32,
-    iso_level: u32,
-    iso_side: u32,
-};
-
-// One volume's ray segment walked step by step on its grid (anchored at the segment's entry),
-// skipping empty macrocells and, with the adaptive step, spanning several grid steps in a cell
-// of low extinction, clipped to the grid point at or after the cell's exit so step ends stay on
-// the grid. Shared by the primary march and shadow rays. (Passed by value: naga 30's SPIR-V
-// writer panics on pointers to struct members, gfx-rs/wgpu#6875.)
-struct SegmentWalk {
-    uo: vec3<f32>,      // unit-space ray of the volume instance
-    ud: vec3<f32>,
-    anchor: f32,        // grid origin (world t)
-    dt: f32,            // grid step (world)
-    t_end: f32,         // end of the segment
-    t: f32,             // the current step is [t, end)
-    end: f32,
-    cell_until: f32,    // t up to which the current macrocell is known to be occupied
-    mult: f32,          // grid steps per step in the current cell
-    cell_grid_end: f32, // first grid point at or after the current cell's exit
-};
-
 fn walk_begin(vi: VolumeInfo, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> SegmentWalk {
     let inst = volume_instances[iv.slot];
     var w: SegmentWalk;
@@ -437,242 +371,4 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
         break;
     }
     return w;
-}
-
-// The common case, one volume along the ray: its info is loaded once, and the segment walk skips
-// empty macrocells (checking a cell once on entry, not every step). Same step grid, same
-// midpoint samples as the general loop below (with the adaptive step off), so the two give the
-// same image.
-fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
-    let vi = volumes[iv.vol];
-    if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u || vi.shadow_slot != NONE || vi.color_on != 0u) {
-        return march_one_iso(st_in, iv, wo, wd, a, b);
-    }
-    var st = st_in;
-    let term = frame.early_termination;
-    var w = walk_begin(vi, iv, wo, wd, a, b);
-    var samples = 0u;
-    var front = StepFront(0.0, -INF);
-    loop {
-        if st.acc.a >= term {
-            break;
-        }
-        w = walk_next(vi, w);
-        if w.t >= w.t_end {
-            break;
-        }
-        let p = w.uo + w.ud * (0.5 * (w.t + w.end));
-        let ss = step_sample(vi, w.uo, w.ud, w.t, w.end, front);
-        let smp = ss.smp;
-        front = ss.front;
-        samples += ss.reads;
-        if smp.sigma > 0.0 {
-            let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
-            let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
-            st.acc = over(st.acc, vec4<f32>(smp.rgb * (alpha * ao), alpha));
-        }
-        w.t = w.end;
-    }
-    st.samples += samples;
-    return st;
-}
-
-// Optical depth of volume interval `iv` over [a, b] of the world ray (wo, wd), for shadow rays:
-// the same segment walk as march_one, extinction only.
-fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
-    let vi = volumes[iv.vol];
-    if HAS_ISO && HAS_ISO_LEVELS && vi.iso_count > 0u {
-        return interval_optical_depth_iso(iv, wo, wd, a, b);
-    }
-    var w = walk_begin(vi, iv, wo, wd, a, b);
-    var tau = 0.0;
-    var front = StepFront(0.0, -INF);
-    loop {
-        if tau > SHADOW_OPAQUE_DEPTH {
-            break;
-        }
-        w = walk_next(vi, w);
-        if w.t >= w.t_end {
-            break;
-        }
-        let sd = step_depth(vi, w.uo, w.ud, w.t, w.end, front);
-        tau += sd.tau;
-        front = sd.front;
-        w.t = w.end;
-    }
-    return tau;
-}
-
-// Optical depth beyond which a shadow ray counts as blocked (transmittance below 1e-3).
-const SHADOW_OPAQUE_DEPTH: f32 = 6.9077554;
-
-// Transmittance of the volumes along a shadow ray (o, dir) up to tmax: exp(-optical depth),
-// summed over every box crossed (overlapping volumes add their extinctions, in any order), list
-// window by list window when the ray crosses more than MAX_INTERVALS boxes.
-fn volume_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
-    var tau = 0.0;
-    var a = 0.0;
-    for (var guard = 0u; guard < 100000u; guard++) {
-        let ivs = volume_intervals(o, dir, 0.0, tmax, a);
-        let b = min(tmax, ivs.t_trunc);
-        for (var i = 0u; i < ivs.n; i++) {
-            tau += interval_optical_depth(ivs.iv[i], o, dir, a, b);
-            if tau > SHADOW_OPAQUE_DEPTH {
-                return 0.0;
-            }
-        }
-        if b >= tmax {
-            break;
-        }
-        a = b;
-    }
-    return exp(-tau);
-}
-
-// Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back,
-// stopping at the first isosurface crossing (st.iso_t < INF; the caller sets iso_t = INF).
-// Isosurfaces are found where one volume is marched alone, not inside overlaps of volumes.
-// (State passes by value: naga 30's SPIR-V writer panics on struct pointers used this way.)
-fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
-    var st = st_in;
-    let n = ivs.n;
-    if n == 0u {
-        return st;
-    }
-    if n == 1u {
-        return march_one(st, ivs.iv[0], wo, wd, a, b);
-    }
-    let term = frame.early_termination;
-    let ess = (frame.flags & FLAG_ESS) != 0u;
-    // Unit-space rays of each interval's volume.
-    var uo: array<vec3<f32>, MAX_INTERVALS>;
-    var ud: array<vec3<f32>, MAX_INTERVALS>;
-    for (var i = 0u; i < n; i++) {
-        let inst = volume_instances[ivs.iv[i].slot];
-        uo[i] = xform_point(inst.world_to_object, wo);
-        ud[i] = xform_vector(inst.world_to_object, wd);
-    }
-    var t = max(a, ivs.iv[0].t0);
-    var guard = 0u;
-    loop {
-        if t >= b || st.acc.a >= term {
-            break;
-        }
-        guard += 1u;
-        if guard > 1000000u {
-            break;
-        }
-        // Active set, next event and grid anchor at t.
-        var next_event = b;
-        var anchor = -INF;
-        var dt = INF;
-        var live = 0u; // bit mask over intervals
-        for (var i = 0u; i < n; i++) {
-            let iv = ivs.iv[i];
-            if iv.t0 > t {
-                next_event = min(next_event, iv.t0);
-            } else if iv.t1 > t {
-                live |= 1u << i;
-                dt = min(dt, frame.step_size * volumes[iv.vol].reference_length);
-                next_event = min(next_event, iv.t1);
-                anchor = max(anchor, iv.t0);
-            } else {
-                anchor = max(anchor, iv.t1);
-            }
-        }
-        if live == 0u {
-            t = next_event;
-            continue;
-        }
-        if countOneBits(live) == 1u {
-            // One volume over this span (no overlap): the single-volume loop, on the grid
-            // anchored at the span's start event, up to the next event.
-            var one = ivs.iv[firstTrailingBit(live)];
-            one.t0 = anchor;
-            one.t1 = min(one.t1, next_event);
-            let stop = min(b, next_event);
-            st = march_one(st, one, wo, wd, t, stop);
-            if st.iso_t < INF {
-                return st; // an isosurface hit: the main loop shades it and resumes behind it
-            }
-            t = stop;
-            continue;
-        }
-        let k = floor((t - anchor) / dt);
-        var end = min(anchor + (k + 1.0) * dt, next_event);
-        if end <= t {
-            end = min(t + dt, next_event);
-        }
-        if ess {
-            // Skip whole grid steps inside macrocells (or, with the distance walk, empty cubes
-            // of them) that are empty for every live volume.
-            var skip_to = INF;
-            var empty = true;
-            for (var i = 0u; i < n; i++) {
-                if (live & (1u << i)) == 0u {
-                    continue;
-                }
-                let vi = volumes[ivs.iv[i].vol];
-                let p = uo[i] + ud[i] * t;
-                let c = macrocell_cell(vi, p);
-                cells_visited += 1u;
-                let sigma_cell = macrocell_sigma(vi, c);
-                if sigma_cell > 0.0 {
-                    empty = false;
-                    break;
-                }
-                skip_to = min(skip_to, macrocell_cube_exit(vi, c, empty_cube_radius(sigma_cell), uo[i], ud[i]));
-            }
-            if empty {
-                let target_t = min(skip_to, next_event);
-                let snapped = anchor + floor((target_t - anchor) / dt) * dt;
-                if snapped > t {
-                    t = min(snapped, b);
-                    continue;
-                }
-            }
-        }
-        let mid = 0.5 * (t + end);
-        var sigma = 0.0;
-        var col = vec3<f32>(0.0);
-        for (var i = 0u; i < n; i++) {
-            if (live & (1u << i)) == 0u {
-                continue;
-            }
-            let vidx = ivs.iv[i].vol;
-            let vi = volumes[vidx];
-            let p = uo[i] + ud[i] * mid;
-            var smp: Sample;
-            if PREINT {
-                // Both ends read every step here (the overlap loop carries no per-volume state).
-                let e = preint_segment(vi, volume_texel(vi, uo[i] + ud[i] * t), volume_texel(vi, uo[i] + ud[i] * end), end - t);
-                smp = Sample(e.rgb, e.a);
-            } else {
-                smp = sample_volume(vi, p);
-            }
-            if smp.sigma > 0.0 {
-                // Seeds pass by value: naga 30's SPIR-V writer panics on pointers to members
-                // passed to functions (gfx-rs/wgpu#6875).
-                let ao = volume_ao(vidx, vi, p, pcg(st.seed + st.samples * 7919u + i));
-                var rgb = smp.rgb;
-                if HAS_ISO && vi.color_on != 0u {
-                    rgb = color_by_volume(vi, p, rgb);
-                }
-                if HAS_ISO && vi.shadow_slot != NONE {
-                    // Self-shadowing inside overlaps too (lit DVR is not applied here).
-                    rgb *= shadow_factor(sample_shadow(vi, p, wo + wd * mid));
-                }
-                sigma += smp.sigma;
-                col += rgb * (smp.sigma * ao);
-            }
-        }
-        st.samples += 1u;
-        if sigma > 0.0 {
-            let alpha = 1.0 - exp(-sigma * (end - t));
-            let c = col / sigma;
-            st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
-        }
-        t = end;
-    }
-    return st;
 }

@@ -4,6 +4,10 @@
 // outside). The lit colour blends with the unlit one by the gradient magnitude, fully lit from
 // LIT_FULL_GRADIENT of the value range per voxel, so homogeneous regions (zero gradient) keep
 // exactly their unlit colour. No shadow rays per sample here.
+#import "lib/counters.wgsl"
+#import "lib/scene_bindings.wgsl"
+#import "lib/iso_functions.wgsl"
+#import "lib/shading_functions.wgsl"
 
 const LIT_FULL_GRADIENT: f32 = 0.05;
 const LIT_SPECULAR: f32 = 0.2;
