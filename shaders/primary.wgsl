@@ -10,14 +10,14 @@
 @group(1) @binding(2) var<storage, read_write> out_stats: array<atomic<u32>>;
 
 fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
-    let w = f32(frame.width);
-    let h = f32(frame.height);
+    let w = f32(view.width);
+    let h = f32(view.height);
     let sx = 2.0 * (f32(px.x) + 0.5) / w - 1.0;
     let sy = 1.0 - 2.0 * (f32(px.y) + 0.5) / h;
-    if (frame.flags & FLAG_ORTHO) != 0u {
-        return array<vec3<f32>, 2>(frame.eye + frame.cam_u * sx + frame.cam_v * sy, frame.cam_w);
+    if (view.flags & FLAG_ORTHO) != 0u {
+        return array<vec3<f32>, 2>(view.eye + view.cam_u * sx + view.cam_v * sy, view.cam_w);
     }
-    return array<vec3<f32>, 2>(frame.eye, normalize(frame.cam_w + frame.cam_u * sx + frame.cam_v * sy));
+    return array<vec3<f32>, 2>(view.eye, normalize(view.cam_w + view.cam_u * sx + view.cam_v * sy));
 }
 
 // Pipeline-overridable: a scene with no surfaces (triangles or molecule primitives), or no
@@ -58,7 +58,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         }
     }
     workgroupBarrier();
-    if gid.x < frame.width && gid.y < frame.height {
+    if gid.x < view.width && gid.y < view.height {
         let n = render_pixel(gid.xy);
         if n > 0u {
             atomicAdd(&wg_samples, n);
@@ -109,12 +109,12 @@ fn debug_first_iso(idx: u32, st_in: MarchState, wo: vec3<f32>, wd: vec3<f32>) ->
 
 // Renders one pixel; returns the number of volume samples taken.
 fn render_pixel(gid: vec2<u32>) -> u32 {
-    let idx = gid.x + gid.y * frame.width;
+    let idx = gid.x + gid.y * view.width;
     let cr = camera_ray(gid);
     let wo = cr[0];
     let wd = cr[1];
 
-    if (frame.flags & FLAG_DEBUG_HITS) != 0u {
+    if (view.flags & FLAG_DEBUG_HITS) != 0u {
         // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
         var h: Hit;
         h.inst = NONE;
@@ -141,7 +141,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
 
     var st: MarchState;
     st.acc = vec4<f32>(0.0);
-    st.seed = pcg(idx ^ pcg(frame.frame_index * 9781u + frame.ao_seed));
+    st.seed = pcg(idx ^ pcg(view.frame_index * 9781u + view.ao_seed));
     st.samples = 0u;
     st.iso_t = INF;
     st.iso_vol = NONE;
@@ -149,7 +149,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     // t_trunc when the ray crosses more than one list holds).
     var ivs = no_intervals();
     var lost = 0u;
-    if HAS_ISO && HAS_ISO_LEVELS && (frame.flags & FLAG_DEBUG_ISO) != 0u {
+    if HAS_ISO && HAS_ISO_LEVELS && (view.flags & FLAG_DEBUG_ISO) != 0u {
         return debug_first_iso(idx, st, wo, wd);
     }
     let term = frame.early_termination;
@@ -189,7 +189,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
                 let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
                 st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
                 layers += 1u;
-                if st.acc.a >= term || layers >= frame.max_layers {
+                if st.acc.a >= term || layers >= view.max_layers {
                     break;
                 }
                 t = st.iso_resume;
@@ -205,14 +205,14 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
         st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
         layers += 1u;
-        if st.acc.a >= term || layers >= frame.max_layers {
+        if st.acc.a >= term || layers >= view.max_layers {
             break;
         }
         t = hit.t;
     }
-    var c = over(st.acc, frame.background);
+    var c = over(st.acc, view.background);
     // Progressive refinement: running mean over frames since the last reset.
-    let blend = frame.ao_blend;
+    let blend = view.ao_blend;
     if blend < 1.0 {
         c = mix(out_color[idx], c, blend);
     }

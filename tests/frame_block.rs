@@ -1,6 +1,8 @@
-//! The frame block bound as a uniform buffer (every GPU) and as a read-only storage buffer (CPU
-//! adapters, where lavapipe would otherwise compile the megakernel again for each scene's frame
-//! values: `vrt_gpu::FrameBlock`) renders the same picture, bit for bit.
+//! The frame blocks (the scene block `frame` and the per-view block `view`, `vrt_gpu::layout`)
+//! bound as uniform buffers (every GPU) and as read-only storage buffers (CPU adapters, where
+//! lavapipe would otherwise compile the megakernel again for each scene's frame values:
+//! `vrt_gpu::FrameBlock`) render the same picture, bit for bit. (Their layouts against naga:
+//! crates/vrt-gpu/tests/gpu_layout.rs.)
 //!
 //! So does the primary pass with another workgroup shape (`VRT_WORKGROUP`, an experiment knob of
 //! `vrt bench`).

@@ -136,14 +136,14 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
     if (frame.flags & FLAG_AO) == 0u {
         return 1.0;
     }
-    let progressive = (frame.flags & FLAG_AO_PROGRESSIVE) != 0u;
+    let progressive = (view.flags & FLAG_AO_PROGRESSIVE) != 0u;
     let n_full = frame.ao_directions;
     let n_layer = max(min(n_full, 4u), u32(ceil(f32(n_full) * clamp(weight, 0.0, 1.0))));
-    let ndir = select(n_layer, frame.ao_directions_per_frame, progressive);
+    let ndir = select(n_layer, view.ao_directions_per_frame, progressive);
     let radius = frame.surface_ao_radius;
     let basis = onb(sp.ng);
     let o = offset_origin(sp.p, sp.ng);
-    let rot = select(0.5, rand01(&seed), (frame.flags & FLAG_AO_PROGRESSIVE) != 0u);
+    let rot = select(0.5, rand01(&seed), (view.flags & FLAG_AO_PROGRESSIVE) != 0u);
     var occ = 0.0;
     for (var i = 0u; i < ndir; i++) {
         // Stratified: direction i of ndir in a Fibonacci spiral over the disk, jittered by rot.

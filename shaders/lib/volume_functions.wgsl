@@ -25,6 +25,20 @@ override HAS_ISO_LEVELS: bool = true;
 // samples. Passes other than the primary one (AO, light atlas) keep the default.
 override PREINT: bool = false;
 
+// Pipeline-overridable: true in the light-grid pass (light_volume.wgsl, LightVolumePass): its
+// shadow rays march at the scene block's light_step (the light grid cannot hold what a finer
+// step resolves) and leave empty macrocells one at a time (so the grid does not depend on the
+// walk setting); false in every other pass.
+override LIGHT_GRID: bool = false;
+
+// The step of the segment walk, as a fraction of each instance's reference length.
+fn march_step() -> f32 {
+    if LIGHT_GRID {
+        return frame.light_step;
+    }
+    return frame.step_size;
+}
+
 // Pipeline-overridable: false compiles the bricked-volume path (page table, brick pool) out;
 // the renderer sets it when no uploaded volume is bricked (crate::bricks).
 override HAS_BRICKS: bool = true;
@@ -195,9 +209,9 @@ fn volume_ao(vol: u32, vi: VolumeInfo, u: vec3<f32>, seed: u32) -> f32 {
         table_reads += 1u;
         return 1.0 - frame.ao_strength * textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
     }
-    let progressive = (frame.flags & FLAG_AO_PROGRESSIVE) != 0u;
+    let progressive = (view.flags & FLAG_AO_PROGRESSIVE) != 0u;
     if progressive {
-        return 1.0 - frame.ao_strength * volume_occlusion_random(vi, u, frame.ao_directions_per_frame, seed);
+        return 1.0 - frame.ao_strength * volume_occlusion_random(vi, u, view.ao_directions_per_frame, seed);
     }
     return 1.0 - frame.ao_strength * volume_occlusion(vi, u, frame.ao_directions, 0.0);
 }
@@ -307,7 +321,7 @@ fn macrocell_cube_exit(vi: VolumeInfo, c: vec3<u32>, r: u32, uo: vec3<f32>, ud: 
 // step: the Chebyshev radius of the empty cube around it (distance - 1) with the distance walk
 // (FLAG_DISTANCE_WALK), 0 (the cell alone) with the cell-by-cell walk.
 fn empty_cube_radius(sigma_cell: f32) -> u32 {
-    if (frame.flags & FLAG_DISTANCE_WALK) == 0u || sigma_cell >= 0.0 {
+    if LIGHT_GRID || (frame.flags & FLAG_DISTANCE_WALK) == 0u || sigma_cell >= 0.0 {
         return 0u;
     }
     return u32(max(-sigma_cell, 1.0)) - 1u;
@@ -318,7 +332,7 @@ fn walk_begin(vi: VolumeInfo, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32
     var w: SegmentWalk;
     w.uo = xform_point(inst.world_to_object, wo);
     w.ud = xform_vector(inst.world_to_object, wd);
-    w.dt = frame.step_size * vi.reference_length;
+    w.dt = march_step() * vi.reference_length;
     w.anchor = iv.t0;
     w.t_end = min(b, iv.t1);
     w.t = max(a, iv.t0);

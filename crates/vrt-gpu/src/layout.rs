@@ -7,7 +7,7 @@
 use vrt_core::gpu_layout::{GpuStruct, SharedConst};
 use vrt_core::gpu_struct;
 
-/// `Frame::flags` bits.
+/// `Frame::flags` (scene) and `View::flags` (view) bits; each block holds its own (see [`GpuFrame`], [`GpuView`]).
 pub const FLAG_SHADOWS: u32 = 1;
 pub const FLAG_TRANSPARENCY: u32 = 2;
 pub const FLAG_AO: u32 = 4;
@@ -41,32 +41,20 @@ pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 
 gpu_struct! {
-    /// Per-frame uniforms (`frame`).
+    /// The scene block (`frame`): what the scene and its render settings are, whoever looks at
+    /// it: roots and counts, how volumes are marched and shaded, AO, clipping. No camera: the
+    /// precomputes (AO volume, light atlas) read only this block. (The WGSL name `frame` is kept
+    /// so that the library's function bodies did not change with the split.)
     pub struct GpuFrame as "Frame" {
-        /// Camera position.
-        pub eye: [f32; 3],
-        /// Frame index since the view last changed (progressive AO).
-        pub frame_index: u32,
-        /// Half-width vector of the image plane at distance 1.
-        pub cam_u: [f32; 3],
-        /// `FLAG_*` bits.
+        /// Scene `FLAG_*` bits (`FLAG_SHADOWS`, `FLAG_VOLUME_SHADOWS`, `FLAG_TRANSPARENCY`,
+        /// `FLAG_AO`, `FLAG_AO_VOLUME_TEX`, `FLAG_ESS`, `FLAG_DISTANCE_WALK`).
         pub flags: u32,
-        /// Half-height vector of the image plane at distance 1.
-        pub cam_v: [f32; 3],
-        pub width: u32,
-        /// Unit view direction.
-        pub cam_w: [f32; 3],
-        pub height: u32,
-        /// Premultiplied RGBA.
-        pub background: [f32; 4],
         /// Mesh TLAS root (`INVALID` if none).
         pub mesh_root: u32,
         pub volume_root: u32,
         /// Molecule TLAS root; its leaves index `surface_instances` past the mesh instances.
         pub molecule_root: u32,
         pub light_count: u32,
-        /// Most translucent surface layers a ray passes.
-        pub max_layers: u32,
         pub volume_instance_count: u32,
         pub mesh_instance_count: u32,
         /// Entries per transfer-function LUT.
@@ -77,9 +65,10 @@ gpu_struct! {
         pub ao_directions: u32,
         /// AO samples per direction.
         pub ao_steps: u32,
-        /// AO directions per frame (progressive AO).
-        pub ao_directions_per_frame: u32,
-        pub ao_seed: u32,
+        /// Scene-wide clipping planes at the start of `clips` (they clip every volume instance).
+        pub scene_clip_count: u32,
+        /// The first of them that also clip surfaces (0: surface hits are not tested).
+        pub surface_clip_count: u32,
         /// Accumulated opacity at which a ray stops.
         pub early_termination: f32,
         pub ambient: f32,
@@ -88,17 +77,46 @@ gpu_struct! {
         pub surface_ao_radius: f32,
         /// Volume AO radius in voxels.
         pub ao_radius_voxels: f32,
-        /// Blend weight of this frame into the progressive accumulation, 1 / (accumulated frames).
-        pub ao_blend: f32,
         /// Adaptive step: optical depth per step (0 = off).
         pub adaptive_depth: f32,
         /// March step as a fraction of each volume instance's reference length.
         pub step_size: f32,
-        /// Scene-wide clipping planes at the start of `clips` (they clip every volume instance).
-        pub scene_clip_count: u32,
-        /// The first of them that also clip surfaces (0: surface hits are not tested).
-        pub surface_clip_count: u32,
+        /// The light-grid pass's shadow-ray step, same unit (`passes::light_volume::light_step`;
+        /// read where the `LIGHT_GRID` override is on).
+        pub light_step: f32,
+        pub pad0: u32,
+        pub pad1: u32,
         pub pad2: u32,
+    }
+}
+
+gpu_struct! {
+    /// The per-view block (`view`): the camera, the image and what belongs to one target's
+    /// accumulation. Read by the primary pass only.
+    pub struct GpuView as "View" {
+        /// Camera position.
+        pub eye: [f32; 3],
+        /// Frame index since the view last changed (progressive AO).
+        pub frame_index: u32,
+        /// Half-width vector of the image plane at distance 1.
+        pub cam_u: [f32; 3],
+        /// View `FLAG_*` bits (`FLAG_ORTHO`, `FLAG_AO_PROGRESSIVE`, `FLAG_DEBUG_HITS`, `FLAG_DEBUG_ISO`).
+        pub flags: u32,
+        /// Half-height vector of the image plane at distance 1.
+        pub cam_v: [f32; 3],
+        pub width: u32,
+        /// Unit view direction.
+        pub cam_w: [f32; 3],
+        pub height: u32,
+        /// Premultiplied RGBA.
+        pub background: [f32; 4],
+        /// Most translucent surface layers a ray passes.
+        pub max_layers: u32,
+        /// AO directions per frame (progressive AO).
+        pub ao_directions_per_frame: u32,
+        pub ao_seed: u32,
+        /// Blend weight of this frame into the progressive accumulation, 1 / (accumulated frames).
+        pub ao_blend: f32,
     }
 }
 
@@ -280,6 +298,7 @@ macro_rules! each_shared_struct {
         use $crate::jobs::{AoJob, CeilingJob, MacrocellJob, PreintJob, ShadowJob};
         vec![
             $f::<GpuFrame>(),
+            $f::<GpuView>(),
             $f::<GpuMaterial>(),
             $f::<GpuLight>(),
             $f::<GpuVolumeInfo>(),

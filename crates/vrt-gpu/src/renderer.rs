@@ -288,9 +288,9 @@ impl Renderer {
         Ok(SceneUpdate { writes: self.finish_writes(prepared, writes) })
     }
 
-    fn frame_uniforms(&self, scene: &PreparedScene, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuFrame {
-        let aspect = target.width as f32 / target.height as f32;
-        let b = camera.basis(aspect);
+    /// The scene block: the scene's roots and counts and the settings that shape how it is
+    /// marched and shaded (no camera, no target: the precomputes read only this).
+    fn scene_block(&self, scene: &PreparedScene, s: &RenderSettings) -> GpuFrame {
         let mut flags = 0;
         if s.shadows {
             flags |= FLAG_SHADOWS;
@@ -310,6 +310,42 @@ impl Renderer {
                 flags |= FLAG_DISTANCE_WALK;
             }
         }
+        if s.ao.enabled && self.ao_mode == AoMode::Precomputed && scene.has_ao_volume() {
+            flags |= FLAG_AO_VOLUME_TEX;
+        }
+        let factor = scene.states().iter().filter_map(|s| s.shadow_slot.map(|sl| sl.factor)).max().unwrap_or(1);
+        GpuFrame {
+            flags,
+            mesh_root: scene.accel.mesh_tlas_root,
+            volume_root: scene.accel.volume_tlas_root,
+            molecule_root: scene.accel.molecule_tlas_root,
+            light_count: scene.plan().lights.len() as u32,
+            volume_instance_count: scene.volume_instance_count(),
+            mesh_instance_count: scene.mesh_instance_count(),
+            lut_size: LUT_SIZE as u32,
+            macrocell_size: MACROCELL,
+            ao_directions: s.ao.directions,
+            ao_steps: s.ao.steps,
+            scene_clip_count: scene.plan().clips.scene_count,
+            surface_clip_count: scene.plan().clips.surface_count,
+            early_termination: s.early_termination,
+            ambient: s.ambient,
+            ao_strength: s.ao.strength,
+            surface_ao_radius: s.ao.surface_radius,
+            ao_radius_voxels: s.ao.radius_voxels,
+            // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
+            adaptive_depth: if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 },
+            step_size: s.step_size,
+            light_step: light_step(s.step_size, factor),
+            ..Default::default()
+        }
+    }
+
+    /// The per-view block: the camera, the image and the target's progressive accumulation.
+    fn view_block(&self, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuView {
+        let aspect = target.width as f32 / target.height as f32;
+        let b = camera.basis(aspect);
+        let mut flags = 0;
         if self.debug_hits {
             flags |= FLAG_DEBUG_HITS;
         }
@@ -319,9 +355,6 @@ impl Renderer {
         if b.orthographic {
             flags |= FLAG_ORTHO;
         }
-        if s.ao.enabled && self.ao_mode == AoMode::Precomputed && scene.has_ao_volume() {
-            flags |= FLAG_AO_VOLUME_TEX;
-        }
         let mut per_frame = s.ao.directions;
         let mut blend = 1.0;
         if let (true, AoMode::Progressive { directions_per_frame }) = (s.ao.enabled, self.ao_mode) {
@@ -329,7 +362,7 @@ impl Renderer {
             per_frame = directions_per_frame.max(1);
             blend = 1.0 / (target.accumulated as f32 + 1.0);
         }
-        GpuFrame {
+        GpuView {
             eye: b.eye.into(),
             frame_index: target.accumulated,
             cam_u: b.u.into(),
@@ -339,31 +372,10 @@ impl Renderer {
             cam_w: b.w.into(),
             height: target.height,
             background: s.background,
-            mesh_root: scene.accel.mesh_tlas_root,
-            volume_root: scene.accel.volume_tlas_root,
-            molecule_root: scene.accel.molecule_tlas_root,
-            light_count: scene.plan().lights.len() as u32,
             max_layers: s.max_layers,
-            volume_instance_count: scene.volume_instance_count(),
-            mesh_instance_count: scene.mesh_instance_count(),
-            lut_size: LUT_SIZE as u32,
-            macrocell_size: MACROCELL,
-            ao_directions: s.ao.directions,
-            ao_steps: s.ao.steps,
             ao_directions_per_frame: per_frame,
             ao_seed: 0x9e37_79b9,
-            early_termination: s.early_termination,
-            ambient: s.ambient,
-            ao_strength: s.ao.strength,
-            surface_ao_radius: s.ao.surface_radius,
-            ao_radius_voxels: s.ao.radius_voxels,
             ao_blend: blend,
-            // Adaptive step budget as optical depth per step (0: off; needs the macrocells).
-            adaptive_depth: if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 },
-            step_size: s.step_size,
-            scene_clip_count: scene.plan().clips.scene_count,
-            surface_clip_count: scene.plan().clips.surface_count,
-            ..Default::default()
         }
     }
 
@@ -380,8 +392,9 @@ impl Renderer {
     fn render_frame(&self, scene: &PreparedScene, target: &mut RenderTarget, camera: &Camera, settings: &RenderSettings) -> Result<FrameInfo, GpuError> {
         settings.validate().map_err(|e| GpuError::Scene(e.into()))?;
         camera.validate().map_err(|e| GpuError::Scene(e.into()))?;
-        let frame = self.frame_uniforms(scene, target, camera, settings);
+        let frame = self.scene_block(scene, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        self.queue.write_buffer(&scene.view_buffer, 0, bytemuck::bytes_of(&self.view_block(target, camera, settings)));
         // The target's output bind group is made once, not every frame.
         if target.outputs.is_none() {
             target.outputs = Some(self.primary.bind_group(&self.device, target));
@@ -430,41 +443,28 @@ impl Renderer {
         Ok(FrameInfo { gpu_ms, preintegrated: preint, preint_built })
     }
 
-    /// The light pass's frame uniform: the frame's scene-wide values (what its shadow rays
-    /// see) with the light step, and the camera and per-frame values cleared so that it keys the
-    /// build (moving the camera does not rebuild).
-    fn light_frame(&self, scene: &PreparedScene, frame: &GpuFrame) -> GpuFrame {
-        let factor = scene.states().iter().filter_map(|s| s.shadow_slot.map(|sl| sl.factor)).max().unwrap_or(1);
-        GpuFrame {
-            eye: [0.0; 3],
-            cam_u: [0.0; 3],
-            cam_v: [0.0; 3],
-            cam_w: [0.0; 3],
-            frame_index: 0,
-            width: 0,
-            height: 0,
-            ao_blend: 0.0,
-            flags: frame.flags & (FLAG_SHADOWS | FLAG_TRANSPARENCY | FLAG_ESS),
-            step_size: light_step(frame.step_size, factor),
-            ..*frame
-        }
+    /// What of the scene block the light pass reads, as the key of its build: the scene block
+    /// with the flags its shadow rays do not test and the primary march's step cleared (the
+    /// light-grid pipeline marches at `light_step`, cell by cell: `LIGHT_GRID`), so that turning
+    /// AO on or moving the primary step within the light step does not rebuild.
+    fn light_key(frame: &GpuFrame) -> GpuFrame {
+        GpuFrame { flags: frame.flags & (FLAG_SHADOWS | FLAG_TRANSPARENCY | FLAG_ESS), step_size: 0.0, ..*frame }
     }
 
     /// Encodes the light-atlas build when the scene has self-shadowed volumes and what the
-    /// atlas depends on changed since it was built (or always, with `force`). Returns whether it did.
+    /// atlas depends on changed since it was built (or always, with `force`); `frame` is what
+    /// the scene block holds when `enc` runs. Returns whether it did.
     fn encode_light_volume(&self, scene: &PreparedScene, frame: &GpuFrame, enc: &mut wgpu::CommandEncoder, force: bool) -> bool {
         if !scene.has_self_shadows() {
             return false;
         }
-        let lf = self.light_frame(scene, frame);
+        let lf = Self::light_key(frame);
         let generation = scene.shadow.generation.get();
         let lights = &scene.plan().lights;
         if !force && scene.shadow.built.borrow().as_ref().is_some_and(|k| k.matches(&lf, lights, generation)) {
             return false;
         }
-        self.queue.write_buffer(&scene.shadow.frame_buffer, 0, bytemuck::bytes_of(&lf));
-        let sh = &scene.shadow;
-        self.light_pass.encode(&self.device, &self.queue, enc, &sh.bind_group, &sh.texture, scene.states(), &scene.accel.volume_instances);
+        self.light_pass.encode(&self.device, &self.queue, enc, &scene.bind_group, &scene.shadow.texture, scene.states(), &scene.accel.volume_instances);
         *scene.shadow.built.borrow_mut() = Some(crate::scene_gpu::ShadowKey { frame: lf, lights: lights.clone(), generation });
         true
     }
@@ -472,11 +472,12 @@ impl Renderer {
     /// Builds the light atlas of the self-shadowed volumes now (normally `render` does it when
     /// needed) and waits; returns the wall time in milliseconds. Errors if no volume is
     /// self-shadowed.
-    pub fn precompute_shadows(&self, scene: &PreparedScene, settings: &RenderSettings, target: &RenderTarget, camera: &Camera) -> Result<f64, GpuError> {
+    pub fn precompute_shadows(&self, scene: &PreparedScene, settings: &RenderSettings) -> Result<f64, GpuError> {
         if !scene.has_self_shadows() {
             return Err(GpuError::Other("no volume instance is self-shadowed (VolumeDisplay::shadows): there is no light atlas to build".into()));
         }
-        let frame = self.frame_uniforms(scene, target, camera, settings);
+        let frame = self.scene_block(scene, settings);
+        self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
         self.wait()?;
         let t = std::time::Instant::now();
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("light volume") });
@@ -488,11 +489,11 @@ impl Renderer {
 
     /// Builds the precomputed AO volume now (normally `render` does it when needed) and waits;
     /// returns the wall time in milliseconds. Errors if the scene was prepared without AO.
-    pub fn precompute_ao(&self, scene: &PreparedScene, settings: &RenderSettings, target: &RenderTarget, camera: &Camera) -> Result<f64, GpuError> {
+    pub fn precompute_ao(&self, scene: &PreparedScene, settings: &RenderSettings) -> Result<f64, GpuError> {
         if !scene.has_ao_volume() {
             return Err(GpuError::Other("the scene was prepared with AO off: there is no AO volume to build".into()));
         }
-        let frame = self.frame_uniforms(scene, target, camera, settings);
+        let frame = self.scene_block(scene, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
         self.wait()?;
         let t = std::time::Instant::now();

@@ -299,14 +299,14 @@ pub fn run(a: BenchArgs) -> Result<()> {
         renderer.timing = false;
         let ao_build_ms = if s.ao.enabled && renderer.ao_mode == vrt_gpu::AoMode::Precomputed && prepared.has_ao_volume() {
             // Warm the pipeline once, then time a rebuild.
-            renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?;
-            Some(renderer.precompute_ao(&prepared, &s, &target, &c.scene.camera)?)
+            renderer.precompute_ao(&prepared, &s)?;
+            Some(renderer.precompute_ao(&prepared, &s)?)
         } else {
             None
         };
         let light_build_ms = if renderer.shadow_mode == vrt_gpu::ShadowMode::LightVolume && prepared.has_self_shadows() {
-            renderer.precompute_shadows(&prepared, &s, &target, &c.scene.camera)?;
-            Some(renderer.precompute_shadows(&prepared, &s, &target, &c.scene.camera)?)
+            renderer.precompute_shadows(&prepared, &s)?;
+            Some(renderer.precompute_shadows(&prepared, &s)?)
         } else {
             None
         };

@@ -12,11 +12,12 @@ pub struct AoVolumePass {
 
 impl AoVolumePass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
-        Ok(Self { grid: super::GridPass::new(device, scene_layout, "ao_volume.wgsl", "ao volume")? })
+        Ok(Self { grid: super::GridPass::new(device, scene_layout, "ao_volume.wgsl", "ao volume", &[])? })
     }
 
     /// Encodes the AO build of every instance of `states` that has an AO slot into `enc`, into
-    /// `atlas` (`scene_group`'s frame uniform must already hold the AO parameters).
+    /// `atlas` (`scene_group`'s scene block must already hold the AO parameters; the AO pass
+    /// reads no camera).
     pub fn encode(
         &self,
         device: &wgpu::Device,

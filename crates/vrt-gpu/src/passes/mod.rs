@@ -31,7 +31,14 @@ pub(crate) struct GridCopy<'a> {
 }
 
 impl GridPass {
-    pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout, file: &str, label: &'static str) -> Result<Self, GpuError> {
+    /// The pass of entry file `file`, its pipeline with these override `constants`.
+    pub fn new(
+        device: &wgpu::Device,
+        scene_layout: &wgpu::BindGroupLayout,
+        file: &str,
+        label: &'static str,
+        constants: &[(&str, f64)],
+    ) -> Result<Self, GpuError> {
         let shader = Shader::load(device, file)?;
         let layout =
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[entry_storage(0, false), entry_uniform(1)] });
@@ -45,7 +52,7 @@ impl GridPass {
             layout: Some(&pl),
             module: &shader.module,
             entry_point: Some("main"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
         });
         Ok(Self { label, layout, pipeline, workgroup: shader.workgroup_size("main")[0] })

@@ -18,7 +18,7 @@ pub struct PreintPass {
 
 impl PreintPass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
-        Ok(Self { grid: super::GridPass::new(device, scene_layout, "preint_table.wgsl", "pre-integration table")? })
+        Ok(Self { grid: super::GridPass::new(device, scene_layout, "preint_table.wgsl", "pre-integration table", &[])? })
     }
 
     /// Encodes the build of the first `layers` tables into the layers of `tables` for segments

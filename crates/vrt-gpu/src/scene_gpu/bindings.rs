@@ -6,8 +6,8 @@
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
     Uniform,
-    /// The per-frame block: a uniform buffer, or a read-only storage buffer where
-    /// [`FrameBlock::for_device`] says so.
+    /// A frame block (the scene block `frame`, the per-view block `view`): a uniform buffer, or
+    /// a read-only storage buffer where [`FrameBlock::for_device`] says so.
     Frame,
     /// A read-only storage buffer.
     Storage,
@@ -38,7 +38,7 @@ use BindingKind::*;
 
 /// Every binding of the scene group, in binding order.
 pub const SCENE_BINDINGS: &[SceneBinding] = &[
-    b("frame", Frame, "Frame", "per-frame uniforms"),
+    b("frame", Frame, "Frame", "the scene block: roots, counts, march, shading and AO settings (no camera)"),
     b("nodes", Storage, "array<vec4<u32>>", "obvhs CwBvhNode, 5 x vec4<u32> each: every BLAS, then the mesh, volume and molecule TLAS"),
     b("triangles", Storage, "array<Triangle>", "object-space triangles in BLAS primitive order"),
     b("tri_attrs", Storage, "array<vec4<u32>>", "per triangle: oct-encoded vertex normals n0, n1, n2; material"),
@@ -75,6 +75,7 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
         "texture_2d_array<f32>",
         "pre-integration: per LUT (layer lut_first / lut_size) the segment colour and opacity at the base step by (front, back) LUT coordinate",
     ),
+    b("view", Frame, "View", "the per-view block: camera, image size, progressive accumulation (the primary pass)"),
 ];
 
 /// Binding index of a scene binding by its WGSL name.
@@ -82,7 +83,7 @@ pub fn binding_index(name: &str) -> Option<u32> {
     SCENE_BINDINGS.iter().position(|e| e.name == name).map(|i| i as u32)
 }
 
-/// Where the scene's `frame` block is bound.
+/// Where the scene's frame blocks (`frame`, `view`) are bound.
 ///
 /// A uniform buffer everywhere but on CPU adapters. Lavapipe (Mesa's software Vulkan driver)
 /// specialises a shader on the values of the uniform-buffer words its branches and loop bounds

@@ -50,15 +50,12 @@ impl AoAtlas {
 /// The light atlas of volume self-shadowing: per instance with `VolumeDisplay::shadows`, the
 /// transmittance towards each of the first four lights on its light grid (`Rgba8Unorm`, one
 /// channel per light; slots in [`crate::plan::VolumeInstanceState::shadow_slot`]), built on the
-/// GPU by [`crate::passes::light_volume`] when something it depends on changed. Holds the light
-/// pass's own frame uniform and scene bind group (the same resources with that uniform).
+/// GPU by [`crate::passes::light_volume`] (over the scene group, like every pass) when something
+/// it depends on changed.
 pub struct ShadowAtlas {
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     pub size: [u32; 3],
-    /// The light pass's frame uniform (the frame's values with the light step).
-    pub frame_buffer: wgpu::Buffer,
-    pub bind_group: wgpu::BindGroup,
     /// What it was last built for.
     pub built: RefCell<Option<ShadowKey>>,
     /// Bumped on every change of what the transmittance depends on besides the lights and the
@@ -66,8 +63,9 @@ pub struct ShadowAtlas {
     pub generation: Cell<u64>,
 }
 
-/// What the light atlas depends on besides the voxels: the light pass's frame uniform (camera
-/// fields cleared), the lights and [`ShadowAtlas::generation`].
+/// What the light atlas depends on besides the voxels: the scene block as the light pass reads
+/// it (`Renderer`'s `light_key`: the flags it does not read and the primary step cleared), the
+/// lights and [`ShadowAtlas::generation`].
 #[derive(Clone, Debug)]
 pub struct ShadowKey {
     pub frame: GpuFrame,
@@ -91,8 +89,8 @@ impl ShadowAtlas {
         let view = texture.create_view(&Default::default());
         (texture, view)
     }
-    pub fn new(plan: &ScenePlan, (texture, view): (wgpu::Texture, wgpu::TextureView), frame_buffer: wgpu::Buffer, bind_group: wgpu::BindGroup) -> Self {
-        Self { texture, view, size: plan.shadow.size, frame_buffer, bind_group, built: RefCell::new(None), generation: Cell::new(0) }
+    pub fn new(plan: &ScenePlan, (texture, view): (wgpu::Texture, wgpu::TextureView)) -> Self {
+        Self { texture, view, size: plan.shadow.size, built: RefCell::new(None), generation: Cell::new(0) }
     }
     /// Forgets the current build.
     pub fn invalidate(&self) {

@@ -10,7 +10,7 @@ use super::surfaces::{LightBuffer, SurfaceData};
 use crate::error::GpuError;
 
 /// The resources the scene group binds (the light atlas by its view: it is made before the
-/// groups, and its resource holds the light pass's group).
+/// group).
 pub struct SceneParts<'a> {
     pub surfaces: &'a SurfaceData,
     pub lights: &'a LightBuffer,
@@ -23,12 +23,12 @@ pub struct SceneParts<'a> {
 }
 
 impl SceneParts<'_> {
-    /// The scene group with `frame` as its frame uniform (the light pass has its own).
+    /// The scene group with `frame` as its scene block and `view` as its per-view block.
     pub fn bind_group(
         &self,
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        frame: &wgpu::Buffer,
+        (frame, view): (&wgpu::Buffer, &wgpu::Buffer),
         sampler: &wgpu::Sampler,
     ) -> Result<wgpu::BindGroup, GpuError> {
         use wgpu::BindingResource::{Sampler, TextureView};
@@ -64,6 +64,7 @@ impl SceneParts<'_> {
                 ("pages", a.pages.as_entire_binding()),
                 ("preint_sums", self.preint.sums.as_entire_binding()),
                 ("preint_table", TextureView(&self.preint.view)),
+                ("view", view.as_entire_binding()),
             ],
         )
     }

@@ -35,7 +35,7 @@ pub use derived::{AoAtlas, AoKey, PreintTables, ShadowAtlas, ShadowKey};
 
 use crate::error::GpuError;
 use crate::gpu_error::ErrorScope;
-use crate::layout::GpuFrame;
+use crate::layout::{GpuFrame, GpuView};
 use atlas::VolumeAtlas;
 use instances::VolumeInstances;
 use macrocells::MacrocellGrid;
@@ -114,15 +114,19 @@ pub struct PreparedScene {
     pub(crate) ao: AoAtlas,
     pub(crate) shadow: ShadowAtlas,
     pub(crate) preint: PreintTables,
+    /// The scene block (`GpuFrame`), written by the renderer before each frame and precompute.
     pub(crate) frame_buffer: wgpu::Buffer,
+    /// The per-view block (`GpuView`), written by the renderer before each frame.
+    pub(crate) view_buffer: wgpu::Buffer,
     pub(crate) bind_group: wgpu::BindGroup,
 }
 
-/// A frame uniform (`STORAGE` too: bound as a storage buffer on CPU adapters, `bindings::FrameBlock`).
-fn frame_uniform(device: &wgpu::Device, label: &str) -> wgpu::Buffer {
+/// A frame block of `size` bytes (`STORAGE` too: bound as a storage buffer on CPU adapters,
+/// `bindings::FrameBlock`).
+fn frame_uniform(device: &wgpu::Device, label: &str, size: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
-        size: std::mem::size_of::<GpuFrame>() as u64,
+        size: size as u64,
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
@@ -148,7 +152,8 @@ impl PreparedScene {
         let (volumes, macrocells) = (VolumeInstances::new(device, &plan, &luts), MacrocellGrid::new(device, queue, &plan, ranges));
         let (ao, preint) = (AoAtlas::new(device, &plan), PreintTables::new(device, &plan, &luts));
         let (surfaces, lights) = (SurfaceData::new(device, scene, &accel, &plan), LightBuffer::new(device, &plan));
-        let (frame_buffer, shadow_frame) = (frame_uniform(device, "frame"), frame_uniform(device, "light volume frame"));
+        let frame_buffer = frame_uniform(device, "scene block", std::mem::size_of::<GpuFrame>());
+        let view_buffer = frame_uniform(device, "view block", std::mem::size_of::<GpuView>());
         let shadow_texture = ShadowAtlas::texture(device, &plan);
         let parts = group::SceneParts {
             surfaces: &surfaces,
@@ -161,11 +166,24 @@ impl PreparedScene {
             preint: &preint,
         };
         let sampler = crate::util::linear_clamp_sampler(device, "linear clamp");
-        let bind_group = parts.bind_group(device, layout, &frame_buffer, &sampler)?;
-        let shadow_group = parts.bind_group(device, layout, &shadow_frame, &sampler)?;
-        let shadow = ShadowAtlas::new(&plan, shadow_texture, shadow_frame, shadow_group);
-        let mut scene =
-            Self { accel, memory: GpuMemory::default(), plan, surfaces, lights, atlas, volumes, macrocells, ao, shadow, preint, frame_buffer, bind_group };
+        let bind_group = parts.bind_group(device, layout, (&frame_buffer, &view_buffer), &sampler)?;
+        let shadow = ShadowAtlas::new(&plan, shadow_texture);
+        let mut scene = Self {
+            accel,
+            memory: GpuMemory::default(),
+            plan,
+            surfaces,
+            lights,
+            atlas,
+            volumes,
+            macrocells,
+            ao,
+            shadow,
+            preint,
+            frame_buffer,
+            view_buffer,
+            bind_group,
+        };
         scene.memory = scene.measure();
         let (ao_size, sh) = (scene.plan.ao.stack, scene.plan.shadow.stack);
         scope.pop(|| {
@@ -192,7 +210,7 @@ impl PreparedScene {
             &self.macrocells.minmax,
             &self.macrocells.cells,
             &self.frame_buffer,
-            &self.shadow.frame_buffer,
+            &self.view_buffer,
         ]);
         let buffer_bytes: u64 = buffers.map(|b| b.size()).sum();
         let atlas = &self.plan.atlas;
