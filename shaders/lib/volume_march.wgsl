@@ -188,9 +188,11 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
                 if HAS_ISO && vi.color_on != 0u {
                     rgb = color_by_volume(vi, p, rgb);
                 }
-                if HAS_ISO && vi.shadow_slot != NONE {
-                    // Self-shadowing inside overlaps too (lit DVR is not applied here).
-                    rgb *= shadow_factor(sample_shadow(vi, p, wo + wd * mid));
+                if HAS_ISO && (vi.lit != 0u || vi.shadow_slot != NONE) {
+                    // Lit DVR and self-shadowing inside overlaps too: the sample is shaded as
+                    // march_one_iso shades one (shade_sample; with self-shadowing alone it is
+                    // rgb * shadow_factor(sample_shadow(..)), as before).
+                    rgb = shade_sample(vi, volume_instances[ivs.iv[i].slot], p, rgb, wo + wd * mid, wd);
                 }
                 sigma += smp.sigma;
                 col += rgb * (smp.sigma * ao);
