@@ -140,7 +140,7 @@ impl eframe::App for ViewerApp {
                 self.gpu_busy_skips
             );
         }
-        if let Some(ms) = self.debug_long_frame_ms.take() {
+        if let Some(ms) = self.script.as_mut().and_then(|h| h.long_frame_ms.take()) {
             // Test hook (`set debug-long-frame MS`, `click-on NAME MS`): a frame as long as a
             // slow render; input that arrives meanwhile must still count.
             std::thread::sleep(std::time::Duration::from_millis(ms));

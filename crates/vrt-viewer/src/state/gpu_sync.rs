@@ -207,8 +207,8 @@ impl ViewerApp {
     }
 
     fn render_error(&mut self, msg: String) {
-        if self.script.is_some() && self.script_failure.is_none() {
-            self.script_failure = Some(msg.clone());
+        if let Some(h) = self.script.as_mut().filter(|h| h.runner.is_some() && h.failure.is_none()) {
+            h.failure = Some(msg.clone());
         }
         if self.last_render_error.as_deref() != Some(msg.as_str()) {
             self.last_render_error = Some(msg.clone());
@@ -256,7 +256,7 @@ impl ViewerApp {
             return;
         }
         self.take_finished_frame();
-        if self.script_holds_frames {
+        if self.script.as_ref().is_some_and(|h| h.holds_frames) {
             return;
         }
         let Some(gpu) = self.gpu.as_mut() else { return };
@@ -311,7 +311,7 @@ impl ViewerApp {
             target.reset_accumulation();
         }
         let accumulating = !fast && s.ao.enabled && self.progressive && target.accumulated < self.max_accumulation;
-        if !(changed || accumulating || self.continuous || self.script_wants_frames) {
+        if !(changed || accumulating || self.continuous || self.script.as_ref().is_some_and(|h| h.wants_frames)) {
             return;
         }
         let settings = *s;
@@ -337,7 +337,7 @@ impl ViewerApp {
                 full: !fast,
                 scale,
                 submitted: t0,
-                extra_ms: self.debug_slow_render_ms,
+                extra_ms: self.script.as_ref().map_or(0, |h| h.slow_render_ms),
                 save: None,
             };
             if let Err(e) = gpu.send(job) {
@@ -414,14 +414,14 @@ impl ViewerApp {
             self.scene.settings.ao.enabled && self.progressive && gpu.and_then(|g| g.target.as_ref()).is_some_and(|t| t.accumulated < self.max_accumulation);
         let busy = gpu.is_some_and(|g| g.busy.load(Ordering::Acquire));
         let refine = gpu.is_some_and(|g| g.showing_fast());
-        if busy && self.input_queue.is_empty() {
+        if busy && self.script.as_ref().is_none_or(|h| h.input_queue.is_empty()) {
             // While a frame is out the UI still redraws 20 times a second (the status bar's
             // elapsed time, and input that needs no frame), and at once when the frame lands (the
             // render thread asks for it). On lavapipe each redraw of the window competes with the
             // compute frame for the rasteriser threads, which is why it is not more often.
             return Some(std::time::Duration::from_millis(BUSY_POLL_MS));
         }
-        if self.continuous || accumulating || self.loader.busy() || self.script.is_some() {
+        if self.continuous || accumulating || self.loader.busy() || self.scripted() {
             return Some(std::time::Duration::ZERO);
         }
         if refine {

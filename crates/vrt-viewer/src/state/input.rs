@@ -73,7 +73,7 @@ impl ViewerApp {
 
     /// Feeds the script's queued events and dropped files into egui's raw input.
     pub fn feed_raw_input(&mut self, raw_input: &mut egui::RawInput) {
-        if self.script.is_some() {
+        if self.scripted() {
             // Scripted runs see only the script's pointer: under Xvfb, other windows mapped over
             // this one make the X server report the real pointer leaving and moving between the
             // script's events (tests running in parallel share one display).
@@ -81,13 +81,14 @@ impl ViewerApp {
                 !matches!(e, egui::Event::PointerMoved(_) | egui::Event::PointerGone | egui::Event::PointerButton { .. } | egui::Event::MouseWheel { .. })
             });
         }
-        if let Some((batch, sleep_ms)) = self.input_queue.pop_front() {
+        let Some(h) = self.script.as_mut() else { return };
+        if let Some((batch, sleep_ms)) = h.input_queue.pop_front() {
             raw_input.events.extend(batch);
             if sleep_ms > 0 {
-                self.debug_long_frame_ms = Some(sleep_ms);
+                h.long_frame_ms = Some(sleep_ms);
             }
         }
-        for p in self.pending_drops.drain(..) {
+        for p in h.pending_drops.drain(..) {
             raw_input.dropped_files.push(Arc::new(ScriptDroppedFile(p)));
         }
     }

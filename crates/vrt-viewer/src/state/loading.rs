@@ -302,8 +302,8 @@ impl ViewerApp {
         let wgpu_errors: Vec<String> = self.gpu.as_ref().map(|g| g.take_uncaptured()).unwrap_or_default();
         for e in wgpu_errors {
             // The same validation error tends to come back every frame: report it once.
-            if self.script.is_some() && self.script_failure.is_none() {
-                self.script_failure = Some(format!("GPU error: {e}"));
+            if let Some(h) = self.script.as_mut().filter(|h| h.runner.is_some() && h.failure.is_none()) {
+                h.failure = Some(format!("GPU error: {e}"));
             }
             if self.seen_gpu_errors.insert(e.clone()) {
                 self.error(format!("GPU: {e}"));

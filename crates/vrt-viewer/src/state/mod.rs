@@ -12,6 +12,7 @@ pub mod gpu_sync;
 pub mod input;
 pub mod loading;
 pub mod present;
+pub mod script_harness;
 pub mod script_runner;
 pub mod worker;
 
@@ -28,7 +29,7 @@ use crate::camera_controller::CameraController;
 use crate::loader::{Histogram, Loader, Source};
 use crate::script::Step;
 use gpu_sync::{FailedUpload, Gpu};
-use script_runner::ScriptRunner;
+use script_harness::ScriptHarness;
 
 /// When the process started (set first thing in `main`; the log says when the first frame was
 /// drawn after it).
@@ -173,19 +174,8 @@ pub struct ViewerApp {
     /// Render resolution relative to the view's pixels (1 = native).
     pub render_scale: f32,
     pub viewport_px: [u32; 2],
-    pub(crate) script: Option<ScriptRunner>,
-    /// The script waits for rendered frames: render every frame.
-    pub(crate) script_wants_frames: bool,
-    /// The script's next step is a screenshot: no new frame goes out (the target stays home).
-    pub(crate) script_holds_frames: bool,
-    /// Synthetic input events of the script, one batch per frame (fed by `raw_input_hook`), each
-    /// with the milliseconds its frame should be made longer by (test hook, usually 0).
-    pub(crate) input_queue: VecDeque<(Vec<egui::Event>, u64)>,
-    /// Files the script drops on the window (fed by `raw_input_hook`).
-    pub(crate) pending_drops: Vec<PathBuf>,
-    /// A render or GPU error while a script runs: the script fails.
-    pub(crate) script_failure: Option<String>,
-    pub(crate) exit_code: Arc<AtomicI32>,
+    /// The scripted test mode (`None` unscripted): its steps, queued input and test hooks.
+    pub(crate) script: Option<ScriptHarness>,
     // Interaction.
     /// The camera as last seen by the render loop, and when it last changed.
     pub(crate) last_seen_camera: Option<Camera>,
@@ -200,10 +190,6 @@ pub struct ViewerApp {
     pub(crate) fast_scale: f32,
     /// Frames that skipped rendering because the GPU was still busy with the last one.
     pub gpu_busy_skips: u64,
-    /// Test hook: the current frame takes this much longer (ms), as a slow render would.
-    pub(crate) debug_long_frame_ms: Option<u64>,
-    /// Test hook: every frame on the render thread takes this much longer (ms).
-    pub(crate) debug_slow_render_ms: u64,
     /// When the previous egui frame started, and how long it took (s).
     pub(crate) last_ui_start: Option<Instant>,
     pub last_ui_frame_s: f64,
@@ -259,8 +245,6 @@ impl ViewerApp {
         let mut loader = Loader::new(Some(cc.egui_ctx.clone()));
         let sources: Vec<Source> = if opts.inputs.is_empty() { vec![Source::DefaultScene] } else { opts.inputs.iter().cloned().map(Source::File).collect() };
         loader.spawn(sources);
-        let scripted = !opts.script.is_empty();
-        let exit_when_done = opts.script.last() == Some(&Step::Exit);
         let scene = Scene::default();
         let controller = CameraController::new(scene.camera);
         let mut app = Self {
@@ -297,23 +281,7 @@ impl ViewerApp {
             gpu_timing: opts.gpu_timing,
             render_scale: 1.0,
             viewport_px: [0, 0],
-            script: scripted.then(|| ScriptRunner {
-                steps: opts.script.into(),
-                frames_at_start: None,
-                errors_seen: 0,
-                exit_when_done,
-                started: Instant::now(),
-                window_shot: None,
-                input_started: false,
-                mark: None,
-                sleep_until: None,
-            }),
-            script_failure: None,
-            script_wants_frames: false,
-            script_holds_frames: false,
-            input_queue: VecDeque::new(),
-            pending_drops: Vec::new(),
-            exit_code: opts.exit_code,
+            script: ScriptHarness::new(opts.script, opts.exit_code),
             last_seen_camera: None,
             camera_moved_at: None,
             pointer_dragging_view: false,
@@ -321,8 +289,6 @@ impl ViewerApp {
             fast_camera: None,
             fast_scale: 1.0,
             gpu_busy_skips: 0,
-            debug_long_frame_ms: None,
-            debug_slow_render_ms: 0,
             last_ui_start: None,
             last_ui_frame_s: 0.0,
             tolerant_clicks: true,
@@ -347,8 +313,8 @@ impl ViewerApp {
         if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();
             app.error(e);
-            if app.script.is_some() {
-                app.exit_code.store(2, Ordering::SeqCst);
+            if let Some(h) = &app.script {
+                h.exit_code.store(2, Ordering::SeqCst);
             }
         }
         app
@@ -401,8 +367,8 @@ impl ViewerApp {
             Err(e) => {
                 self.gpu_error = Some(e.clone());
                 self.error(e);
-                if self.script.is_some() {
-                    self.exit_code.store(2, Ordering::SeqCst);
+                if let Some(h) = self.script.as_ref().filter(|h| h.runner.is_some()) {
+                    h.exit_code.store(2, Ordering::SeqCst);
                 }
             }
         }

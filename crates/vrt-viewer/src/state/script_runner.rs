@@ -70,8 +70,8 @@ impl ViewerApp {
             "reduce-while-moving" => self.interactive_reduction = on()?,
             "gpu-timing" => self.gpu_timing = on()?,
             "tolerant-clicks" => self.tolerant_clicks = on()?,
-            "debug-long-frame" => self.debug_long_frame_ms = Some(num()?.max(0.0) as u64),
-            "debug-slow-render" => self.debug_slow_render_ms = num()?.max(0.0) as u64,
+            "debug-long-frame" => self.harness().long_frame_ms = Some(num()?.max(0.0) as u64),
+            "debug-slow-render" => self.harness().slow_render_ms = num()?.max(0.0) as u64,
             "filter" => {
                 // The "filtered copy" action on volume instance 0.
                 let f = vrt_core::Filter::parse_list(value).map_err(|e| e.to_string())?;
@@ -209,8 +209,8 @@ impl ViewerApp {
     // Script
 
     pub(crate) fn run_script(&mut self, ctx: &egui::Context) {
-        let Some(mut sc) = self.script.take() else { return };
-        let mut fail: Option<String> = self.script_failure.take();
+        let Some(mut sc) = self.script.as_mut().and_then(|h| h.runner.take()) else { return };
+        let mut fail: Option<String> = self.harness().failure.take();
         let mut exit = false;
         while let Some(step) = sc.steps.front().cloned().filter(|_| fail.is_none()) {
             let done = match &step {
@@ -277,10 +277,10 @@ impl ViewerApp {
                 }
                 Step::ClickOn { name, hold_ms } => {
                     if !sc.input_started {
-                        match self.widget_rects.get(name.as_str()) {
+                        match self.widget_rects.get(name.as_str()).copied() {
                             Some(r) => {
                                 sc.input_started = true;
-                                self.input_queue.extend(super::input::click_batches(r.center(), *hold_ms));
+                                self.harness().input_queue.extend(super::input::click_batches(r.center(), *hold_ms));
                                 false
                             }
                             None => {
@@ -288,7 +288,7 @@ impl ViewerApp {
                                 true
                             }
                         }
-                    } else if self.input_queue.is_empty() {
+                    } else if self.harness().input_queue.is_empty() {
                         sc.input_started = false;
                         true
                     } else {
@@ -344,9 +344,9 @@ impl ViewerApp {
                 Step::MouseDrag { .. } | Step::Click { .. } | Step::Scroll { .. } => {
                     if !sc.input_started {
                         sc.input_started = true;
-                        self.input_queue.extend(input_batches(&step).into_iter().map(|b| (b, 0)));
+                        self.harness().input_queue.extend(input_batches(&step).into_iter().map(|b| (b, 0)));
                         false
-                    } else if self.input_queue.is_empty() {
+                    } else if self.harness().input_queue.is_empty() {
                         sc.input_started = false;
                         true
                     } else {
@@ -376,7 +376,7 @@ impl ViewerApp {
                     true
                 }
                 Step::Drop(p) => {
-                    self.pending_drops.push(p.clone());
+                    self.harness().pending_drops.push(p.clone());
                     true
                 }
                 Step::ExpectError => {
@@ -396,9 +396,9 @@ impl ViewerApp {
                 Step::Type(text) => {
                     if !sc.input_started {
                         sc.input_started = true;
-                        self.input_queue.extend(text.chars().map(|c| (vec![egui::Event::Text(c.to_string())], 0)));
+                        self.harness().input_queue.extend(text.chars().map(|c| (vec![egui::Event::Text(c.to_string())], 0)));
                         false
-                    } else if self.input_queue.is_empty() {
+                    } else if self.harness().input_queue.is_empty() {
                         sc.input_started = false;
                         true
                     } else {
@@ -410,7 +410,7 @@ impl ViewerApp {
                         match super::input::key_batches(name) {
                             Ok(b) => {
                                 sc.input_started = true;
-                                self.input_queue.extend(b.into_iter().map(|e| (e, 0)));
+                                self.harness().input_queue.extend(b.into_iter().map(|e| (e, 0)));
                                 false
                             }
                             Err(e) => {
@@ -418,7 +418,7 @@ impl ViewerApp {
                                 true
                             }
                         }
-                    } else if self.input_queue.is_empty() {
+                    } else if self.harness().input_queue.is_empty() {
                         sc.input_started = false;
                         true
                     } else {
@@ -493,13 +493,13 @@ impl ViewerApp {
         }
         if self.gpu.is_none() && !self.compiling() {
             fail = Some(self.gpu_error.clone().unwrap_or_else(|| "no GPU".into()));
-            self.exit_code.store(2, Ordering::SeqCst);
+            self.harness().exit_code.store(2, Ordering::SeqCst);
             exit = true;
         }
         if let Some(f) = fail {
             eprintln!("vrt-viewer: script failed: {f}");
-            if self.exit_code.load(Ordering::SeqCst) == 0 {
-                self.exit_code.store(1, Ordering::SeqCst);
+            if self.harness().exit_code.load(Ordering::SeqCst) == 0 {
+                self.harness().exit_code.store(1, Ordering::SeqCst);
             }
             exit = exit || sc.exit_when_done;
         }
@@ -507,11 +507,12 @@ impl ViewerApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             return;
         }
-        self.script_wants_frames = matches!(sc.steps.front(), Some(Step::Frames(_)));
+        let h = self.harness();
+        h.wants_frames = matches!(sc.steps.front(), Some(Step::Frames(_)));
         // A screenshot needs the target home: no new frame goes out until it is taken.
-        self.script_holds_frames = matches!(sc.steps.front(), Some(Step::Screenshot(_)));
+        h.holds_frames = matches!(sc.steps.front(), Some(Step::Screenshot(_)));
         if !sc.steps.is_empty() {
-            self.script = Some(sc);
+            h.runner = Some(sc);
         }
     }
 }
