@@ -75,3 +75,15 @@ pub fn apply_molecule_settings(s: &mut RenderSettings) {
     s.ao.surface_radius = 3.0;
     s.ambient = s.ambient.max(0.35);
 }
+
+/// Adds `m` to `scene` in its first picture ([`auto_molecule_representation`], built as
+/// assembly `assembly`) and turns on the molecule settings ([`apply_molecule_settings`]).
+/// Returns the new molecule instance and the one line saying what was chosen. The viewer, the
+/// Python `Scene.load` and library users call this; `vrt render` does the same.
+pub fn add_molecule_first_picture(scene: &mut crate::Scene, m: Molecule, transform: glam::Mat4, assembly: Option<&str>) -> (usize, String) {
+    let auto = auto_molecule_representation(&m, assembly);
+    apply_molecule_settings(&mut scene.settings);
+    let i = scene.add_molecule(m, transform, auto.representations);
+    scene.molecule_instances[i].assembly = assembly.map(str::to_string);
+    (i, auto.reason)
+}
