@@ -55,7 +55,7 @@ pub fn scene_warnings(scene: &Scene) -> Vec<String> {
         let Some(m) = scene.molecules.get(mi.molecule) else { continue };
         let what = format!("molecule instance {i} ({})", m.display_name());
         for (k, rep) in mi.representations.iter().enumerate() {
-            if !m.atoms.iter().any(|a| rep.selection.matches(a)) {
+            if !rep.selection.mask(m).contains(&true) {
                 out.push(format!(
                     "{what}: representation {k} selects none of the {} atoms (selection {}); it draws nothing",
                     m.atoms.len(),

@@ -111,8 +111,9 @@ fn rep_counts(m: &Molecule, rep: &Representation, chain_rank: &std::collections:
     let has_spheres = !(rep.style == Style::BallAndStick && rep.atom_scale == 0.0);
     let has_bonds = matches!(rep.style, Style::BallAndStick | Style::Licorice);
     let mut selected = vec![false; m.atoms.len()];
+    let mask = rep.selection.mask(m);
     for (i, a) in m.atoms.iter().enumerate() {
-        if !(a.position.is_finite() && rep.selection.matches(a)) {
+        if !(a.position.is_finite() && mask[i]) {
             continue;
         }
         selected[i] = true;

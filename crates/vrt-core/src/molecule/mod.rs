@@ -16,6 +16,7 @@ pub mod pdb;
 pub mod repr;
 pub mod scene_entry;
 pub mod secondary;
+pub mod selection;
 pub mod surface;
 
 use std::path::Path;

@@ -5,14 +5,14 @@
 //! Several representations of one molecule are drawn together (e.g. a licorice ligand inside a
 //! translucent space-filling protein); each has its own material (specular, shininess, opacity).
 
-use std::fmt;
-
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::backbone::{is_amino, is_nucleic};
-use super::{Atom, Element, Molecule};
+use super::backbone::is_nucleic;
+use super::selection::is_water;
+pub use super::selection::{Selection, SelectionError};
+use super::{Atom, Molecule};
 use crate::Material;
 
 /// How atoms and bonds are drawn.
@@ -119,208 +119,6 @@ impl ColorBy {
             ColorBy::Rainbow => "rainbow".into(),
             ColorBy::Uniform(c) => format!("{},{},{}", c[0], c[1], c[2]),
         }
-    }
-}
-
-/// One term of a selection.
-#[derive(Clone, Debug, PartialEq)]
-enum Term {
-    All,
-    Protein,
-    Nucleic,
-    Water,
-    /// Hetero atoms that are not water (ligands, ions).
-    Ligand,
-    Hetero,
-    Hydrogen,
-    Backbone,
-    /// Amino-acid atoms that are not backbone.
-    Sidechain,
-    /// Protein or nucleic acid.
-    Polymer,
-    /// Monatomic ions (by residue name: NA, K, CL, MG, CA, ZN, ...).
-    Ion,
-    /// Any of these chains.
-    Chain(Vec<String>),
-    ResName(String),
-    Element(Element),
-    /// Residue sequence numbers in any of the ranges `lo..=hi`.
-    Resid(Vec<(i32, i32)>),
-}
-
-/// Which atoms a representation draws: terms joined by `and`, each optionally negated with `not`,
-/// e.g. `"protein"`, `"ligand"`, `"not water"`, `"chain A and not hydrogen"`, `"resname RET"`,
-/// `"element S"`, `"resid 10-20"`, `"chain A,B"`, `"all"`. Terms: all, protein, nucleic,
-/// polymer (protein or nucleic), ion (monatomic ion residues), sidechain, water, ligand (hetero
-/// atoms that are not water), hetero, hydrogen, backbone, chain X, resname X, element X,
-/// resid N | N-M.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Selection {
-    text: String,
-    terms: Vec<(bool, Term)>,
-}
-
-/// Why a selection string did not parse.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("selection {}: {reason}", crate::io::quote::quoted(text, 60))]
-pub struct SelectionError {
-    pub text: String,
-    pub reason: String,
-}
-
-impl Default for Selection {
-    fn default() -> Self {
-        Selection::parse("all").expect("valid")
-    }
-}
-
-impl fmt::Display for Selection {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.text)
-    }
-}
-
-impl Selection {
-    pub fn parse(text: &str) -> Result<Selection, SelectionError> {
-        let err = |reason: String| SelectionError { text: text.to_string(), reason };
-        let mut terms = Vec::new();
-        let lowered = text.trim();
-        if lowered.is_empty() {
-            return Err(err("empty selection (use \"all\")".into()));
-        }
-        for clause in split_and(lowered) {
-            let mut words: Vec<&str> = clause.split_whitespace().collect();
-            let mut negate = false;
-            while words.first().is_some_and(|w| w.eq_ignore_ascii_case("not")) {
-                negate = !negate;
-                words.remove(0);
-            }
-            let Some(head) = words.first() else { return Err(err("a term is missing after \"not\" or \"and\"".into())) };
-            let arg = || -> Result<&str, SelectionError> {
-                match words.len() {
-                    2 => Ok(words[1]),
-                    _ => Err(err(format!("{} takes one argument", super::quote_term(head)))),
-                }
-            };
-            let single = |t: Term| -> Result<Term, SelectionError> {
-                if words.len() == 1 {
-                    Ok(t)
-                } else {
-                    Err(err(format!("{} takes no argument", super::quote_term(head))))
-                }
-            };
-            let term = match head.to_ascii_lowercase().as_str() {
-                "all" | "*" => single(Term::All)?,
-                "protein" => single(Term::Protein)?,
-                "nucleic" => single(Term::Nucleic)?,
-                "water" | "waters" | "solvent" => single(Term::Water)?,
-                "ligand" | "ligands" => single(Term::Ligand)?,
-                "hetero" | "hetatm" => single(Term::Hetero)?,
-                "hydrogen" | "hydrogens" => single(Term::Hydrogen)?,
-                "backbone" => single(Term::Backbone)?,
-                "sidechain" | "sidechains" => single(Term::Sidechain)?,
-                "polymer" => single(Term::Polymer)?,
-                "ion" | "ions" => single(Term::Ion)?,
-                // `chain A`, `chain A,B`, `chain A B C`.
-                "chain" | "chains" => {
-                    let list: Vec<String> = words[1..].iter().flat_map(|w| w.split(',')).filter(|c| !c.is_empty()).map(str::to_string).collect();
-                    if list.is_empty() {
-                        return Err(err("\"chain\" takes one or more chain ids (chain A, chain A,B)".into()));
-                    }
-                    Term::Chain(list)
-                }
-                "resname" => Term::ResName(arg()?.to_ascii_uppercase()),
-                "element" => {
-                    let a = arg()?;
-                    Term::Element(Element::from_symbol(a).ok_or_else(|| err(format!("unknown element {}", super::quote_term(a))))?)
-                }
-                // `resid 10`, `resid 10-20`, `resid 1-5,9,30-40`, `resid 1-5 9`.
-                "resid" | "resids" => {
-                    let mut ranges = Vec::new();
-                    for a in words[1..].iter().flat_map(|w| w.split(',')).filter(|a| !a.is_empty()) {
-                        // A '-' after the first character splits a range (the first may be a sign).
-                        let (lo, hi) = match a.char_indices().skip(1).find(|&(_, c)| c == '-').map(|(k, _)| k) {
-                            Some(k) => (a[..k].parse::<i32>(), a[k + 1..].parse::<i32>()),
-                            None => (a.parse::<i32>(), a.parse::<i32>()),
-                        };
-                        match (lo, hi) {
-                            (Ok(l), Ok(h)) if l <= h => ranges.push((l, h)),
-                            _ => return Err(err(format!("resid wants N or N-M (comma-separated), got {}", super::quote_term(a)))),
-                        }
-                    }
-                    if ranges.is_empty() {
-                        return Err(err("resid wants N or N-M (comma-separated)".into()));
-                    }
-                    Term::Resid(ranges)
-                }
-                other => {
-                    return Err(err(format!(
-                        "unknown term {}; known: all, protein, nucleic, polymer, water, ligand, ion, hetero, hydrogen, backbone, sidechain, chain X[,Y], resname X, element X, resid N-M[,K]",
-                        super::quote_term(other)
-                    )))
-                }
-            };
-            terms.push((negate, term));
-        }
-        Ok(Selection { text: text.trim().to_string(), terms })
-    }
-
-    pub fn as_str(&self) -> &str {
-        &self.text
-    }
-
-    /// Whether the atom is selected.
-    pub fn matches(&self, a: &Atom) -> bool {
-        self.terms.iter().all(|(neg, t)| term_matches(t, a) != *neg)
-    }
-}
-
-fn split_and(s: &str) -> Vec<String> {
-    let mut out = vec![String::new()];
-    for w in s.split_whitespace() {
-        if w.eq_ignore_ascii_case("and") {
-            out.push(String::new());
-        } else {
-            let cur = out.last_mut().expect("non-empty");
-            if !cur.is_empty() {
-                cur.push(' ');
-            }
-            cur.push_str(w);
-        }
-    }
-    out
-}
-
-const ION: [&str; 24] =
-    ["NA", "K", "CL", "MG", "CA", "ZN", "MN", "FE", "FE2", "CU", "CU1", "CO", "NI", "CD", "HG", "SR", "BA", "CS", "RB", "LI", "BR", "IOD", "F", "AL"];
-const WATER: [&str; 6] = ["HOH", "WAT", "H2O", "DOD", "SOL", "TIP3"];
-
-fn is_water(res: &str) -> bool {
-    WATER.contains(&res)
-}
-
-fn term_matches(t: &Term, a: &Atom) -> bool {
-    let res = a.residue_name.as_str();
-    match t {
-        Term::All => true,
-        Term::Protein => is_amino(res),
-        Term::Nucleic => is_nucleic(res),
-        Term::Water => is_water(res),
-        Term::Ligand => a.hetero && !is_water(res) && !is_amino(res) && !is_nucleic(res),
-        Term::Hetero => a.hetero,
-        Term::Hydrogen => a.element == Element::H || a.element.0 == 1,
-        Term::Backbone => {
-            let n = a.name.as_str();
-            (is_amino(res) && matches!(n, "N" | "CA" | "C" | "O" | "OXT"))
-                || (is_nucleic(res) && matches!(n, "P" | "OP1" | "OP2" | "O5'" | "C5'" | "C4'" | "C3'" | "O3'" | "O1P" | "O2P"))
-        }
-        Term::Sidechain => is_amino(res) && !matches!(a.name.as_str(), "N" | "CA" | "C" | "O" | "OXT" | "H" | "HA" | "H1" | "H2" | "H3"),
-        Term::Polymer => is_amino(res) || is_nucleic(res),
-        Term::Ion => ION.contains(&res),
-        Term::Chain(c) => c.contains(&a.chain),
-        Term::ResName(r) => res.eq_ignore_ascii_case(r),
-        Term::Element(e) => a.element == *e,
-        Term::Resid(r) => r.iter().any(|(lo, hi)| (*lo..=*hi).contains(&a.residue_seq)),
     }
 }
 
@@ -527,7 +325,8 @@ pub fn geometry_bounds(m: &Molecule, reps: &[Representation]) -> Option<(Vec3, V
     let mut hi = Vec3::splat(f32::NEG_INFINITY);
     let mut pad = 0.0f32;
     for rep in reps {
-        for a in m.atoms.iter().filter(|a| a.position.is_finite() && rep.selection.matches(a)) {
+        let sel = rep.selection.mask(m);
+        for a in m.atoms.iter().zip(&sel).filter(|(a, &s)| s && a.position.is_finite()).map(|(a, _)| a) {
             let r = match rep.style {
                 Style::SpaceFilling | Style::BallAndStick => (a.element.vdw_radius() * rep.atom_scale).max(rep.bond_radius),
                 Style::Licorice => rep.bond_radius,
@@ -550,7 +349,7 @@ pub fn build_geometry(m: &Molecule, reps: &[Representation]) -> MoleculeGeometry
     let mut g = MoleculeGeometry::default();
     for (ri, rep) in reps.iter().enumerate() {
         let colors = atom_colors(m, &rep.color);
-        let selected: Vec<bool> = m.atoms.par_iter().map(|a| a.position.is_finite() && rep.selection.matches(a)).collect();
+        let selected: Vec<bool> = m.atoms.par_iter().zip(rep.selection.mask(m)).map(|(a, s)| s && a.position.is_finite()).collect();
         let sphere_radius = |a: &Atom| match rep.style {
             Style::SpaceFilling | Style::BallAndStick => a.element.vdw_radius() * rep.atom_scale,
             Style::Licorice => rep.bond_radius,

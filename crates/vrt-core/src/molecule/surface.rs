@@ -65,8 +65,14 @@ impl SurfaceParams {
 /// surface closes inside it. `None` when no atom is selected.
 pub fn gaussian_density(m: &Molecule, sel: &Selection, keep: impl Fn(&Atom) -> bool + Sync, p: &SurfaceParams) -> Result<Option<Volume>, String> {
     p.validate()?;
-    let atoms: Vec<(Vec3, f32)> =
-        m.atoms.iter().filter(|a| a.position.is_finite() && sel.matches(a) && keep(a)).map(|a| (a.position, p.radius_scale * a.element.vdw_radius())).collect();
+    let mask = sel.mask(m);
+    let atoms: Vec<(Vec3, f32)> = m
+        .atoms
+        .iter()
+        .zip(&mask)
+        .filter(|(a, &s)| s && a.position.is_finite() && keep(a))
+        .map(|(a, _)| (a.position, p.radius_scale * a.element.vdw_radius()))
+        .collect();
     if atoms.is_empty() {
         return Ok(None);
     }

@@ -115,10 +115,11 @@ pub fn build_cartoon_with(
 ) -> Option<Mesh> {
     let kinds = drawn_kinds(res, ss);
     let colors = repr::atom_colors(m, &rep.color);
+    let mask = rep.selection.mask(m);
     let keep = |r: &Residue| {
         r.trace_atom().is_some_and(|a| {
             let atom = &m.atoms[a as usize];
-            rep.selection.matches(atom) && (chains.is_empty() || chains.contains(&atom.chain))
+            mask[a as usize] && (chains.is_empty() || chains.contains(&atom.chain))
         })
     };
     // Segments split where a residue is not selected.
