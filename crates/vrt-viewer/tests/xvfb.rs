@@ -98,9 +98,10 @@ fn a_lost_device_is_replaced_and_the_scene_uploaded_again() {
     }
 }
 
-/// A molecule file opens in the default representation (ball-and-stick by element) framed in
-/// the view; switching the style to space-filling covers more of the view, and colouring by
-/// chain changes the picture (the representation choosers drive the same fields).
+/// A molecule file opens in its first picture (a cartoon by chain, the ligands as
+/// ball-and-stick) framed in the view; switching the first representation to space-filling
+/// covers more of the view, and colouring by chain changes the picture (the representation
+/// choosers drive the same fields).
 #[test]
 fn molecule_opens_and_its_representation_changes() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());

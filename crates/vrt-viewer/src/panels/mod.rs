@@ -4,6 +4,7 @@ pub mod clipping;
 pub mod effects;
 pub mod files;
 pub mod light;
+pub mod molecules;
 pub mod objects;
 pub mod overlays;
 pub mod representation;

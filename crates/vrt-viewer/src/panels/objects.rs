@@ -200,6 +200,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     }
     let mut remove_molecule = None;
     let mut changed_molecule = false;
+    let volume_names: Vec<String> = app.scene.volumes.iter().map(|v| v.name.clone()).collect();
     for i in 0..app.scene.molecule_instances.len() {
         let scene = &mut app.scene;
         let mi = &mut scene.molecule_instances[i];
@@ -233,7 +234,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
                     });
                 });
             }
-            changed_molecule |= representations_ui(ui, i, &mut mi.representations);
+            changed_molecule |= representations_ui(ui, i, &mut mi.representations, &volume_names);
         });
     }
     // (A change shows in the scene signature, which triggers the new upload.)
@@ -261,7 +262,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
 /// Style, colouring, selection and opacity of each representation of molecule instance `mol`,
 /// with add and remove. Returns true on change. A selection is applied when it parses (the
 /// error is shown beside the field otherwise).
-fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Representation>) -> bool {
+fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Representation>, volumes: &[String]) -> bool {
     use vrt_core::molecule::{ColorBy, Selection, Style};
     let mut changed = false;
     let mut remove = None;
@@ -271,7 +272,7 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
         ui.horizontal(|ui| {
             let before = r.style;
             egui::ComboBox::from_id_salt(("style", mol, k)).selected_text(r.style.name()).show_ui(ui, |ui| {
-                for st in [Style::SpaceFilling, Style::BallAndStick, Style::Licorice] {
+                for st in super::molecules::STYLES {
                     ui.selectable_value(&mut r.style, st, st.name());
                 }
             });
@@ -286,8 +287,7 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
                 other => other.name(),
             };
             egui::ComboBox::from_id_salt(("color", mol, k)).selected_text(name).show_ui(ui, |ui| {
-                for (label, c) in [("element", ColorBy::Element), ("chain", ColorBy::Chain), ("residue", ColorBy::ResidueType), ("b-factor", ColorBy::BFactor)]
-                {
+                for (label, c) in super::molecules::color_schemes() {
                     changed |= ui.selectable_value(&mut r.color, c, label).changed();
                 }
                 if ui.selectable_label(matches!(r.color, ColorBy::Uniform(_)), "uniform").clicked() && !matches!(r.color, ColorBy::Uniform(_)) {
@@ -332,7 +332,11 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
             ui.label("opacity");
             changed |= ui.add(egui::Slider::new(&mut r.material.opacity, 0.0..=1.0)).changed();
         });
+        changed |= super::molecules::surface_ui(ui, mol, k, r, volumes);
         ui.horizontal(|ui| {
+            if matches!(r.style, Style::Cartoon | Style::Surface) {
+                return;
+            }
             if r.style != Style::Licorice {
                 ui.label("atoms ×");
                 changed |= ui

@@ -88,8 +88,12 @@ impl ViewerApp {
         // Uploaded with the head light, as every update sees the lights (`sync_gpu_scene`).
         let pushed = !self.head_light_pushed && self.head_light;
         self.push_head_light();
+        let attached = !self.derived.is_attached() && self.attach_derived();
         let gpu = self.gpu.as_ref().expect("checked");
         let r = gpu.renderer.prepare(&self.scene);
+        if attached {
+            self.derived.detach(&mut self.scene);
+        }
         if pushed {
             self.pop_head_light();
         }
@@ -116,6 +120,30 @@ impl ViewerApp {
     /// Keeps the GPU copy of the scene in step with `self.scene`, with the head light (see
     /// [`head_light`]) added to the scene's lights for the upload while it is on.
     pub(crate) fn sync_gpu_scene(&mut self, pointer_down: bool) {
+        // Cartoons and molecular surfaces in the scene for the upload or update (rebuilt only
+        // when a molecule's representations changed), out again after it.
+        let attached = !self.frame_out() && self.attach_derived();
+        self.sync_gpu_scene_head_light(pointer_down);
+        if attached {
+            self.derived.detach(&mut self.scene);
+        }
+    }
+
+    /// Attaches the derived molecule geometry to the scene (see `derived`), logging what a
+    /// rebuild made and reporting a failed build once. Returns whether it attached.
+    fn attach_derived(&mut self) -> bool {
+        if self.scene.molecule_instances.is_empty() {
+            return false;
+        }
+        match self.derived.attach(&mut self.scene) {
+            Ok(true) => eprintln!("vrt-viewer: molecule geometry: {}", self.derived.stats().summary()),
+            Ok(false) => {}
+            Err(e) => self.error(format!("molecule geometry: {e}")),
+        }
+        true
+    }
+
+    fn sync_gpu_scene_head_light(&mut self, pointer_down: bool) {
         if !self.head_light {
             return self.sync_gpu_scene_lights(pointer_down);
         }

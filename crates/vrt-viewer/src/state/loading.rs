@@ -83,7 +83,10 @@ impl ViewerApp {
                 Undo::PopMesh
             }
             Item::Molecule(m) => {
-                self.scene.add_molecule(*m, Mat4::IDENTITY, Vec::new());
+                // The first picture (vrt_core::first_picture_molecule): cartoon by chain,
+                // ligands as ball-and-stick, water hidden; AO and ambient light on.
+                let (_, reason) = vrt_core::first_picture_molecule::add_molecule_first_picture(&mut self.scene, *m, Mat4::IDENTITY, None);
+                first_picture = Some((reason, None));
                 Undo::PopMolecule
             }
         };

@@ -234,6 +234,9 @@ pub struct ViewerApp {
     pub(crate) head_light_dir: Option<glam::Vec3>,
     /// The head light is in `scene.lights` now (only around uploads and updates).
     pub(crate) head_light_pushed: bool,
+    /// Cartoons and molecular surfaces, in `scene` only around uploads and updates (as the
+    /// head light), so panels and saved scene files never see them.
+    pub(crate) derived: vrt_core::molecule::derived::DerivedGeometry,
     /// The Save PNG dialog is open, with the size it shows.
     pub save_dialog: Option<[u32; 2]>,
     /// A Save PNG waiting for the render thread: the file and the size.
@@ -342,6 +345,7 @@ impl ViewerApp {
             head_light: true,
             head_light_dir: None,
             head_light_pushed: false,
+            derived: Default::default(),
             slice_view: Default::default(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
