@@ -36,6 +36,30 @@ struct Timing {
     gpu_ms: Option<f64>,
 }
 
+/// A scene with its derived molecule geometry (cartoons, surfaces) attached for a render,
+/// detached again when dropped (also on an error), so the Python scene never shows it.
+struct Attached<'a, 'py> {
+    s: &'a mut PyRefMut<'py, PyScene>,
+}
+
+impl<'a, 'py> Attached<'a, 'py> {
+    fn new(s: &'a mut PyRefMut<'py, PyScene>) -> PyResult<Self> {
+        let PyScene { scene, derived, .. } = &mut **s;
+        if let Err(e) = derived.attach(scene) {
+            derived.detach(scene);
+            return Err(SceneError::new_err(e));
+        }
+        Ok(Attached { s })
+    }
+}
+
+impl Drop for Attached<'_, '_> {
+    fn drop(&mut self) {
+        let PyScene { scene, derived, .. } = &mut **self.s;
+        derived.detach(scene);
+    }
+}
+
 /// Pixels read back from a target.
 enum Pixels {
     Rgba8(Vec<u8>),
@@ -179,10 +203,11 @@ impl PyRenderer {
             "float32" => true,
             other => return Err(arg_err(format!("render: dtype={other:?} must be \"uint8\" or \"float32\""))),
         };
-        let s = scene.try_borrow()?;
+        let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
         let key = (s.id, s.generation);
-        let sc: &Scene = &s.scene;
+        let _attached = Attached::new(&mut s)?;
+        let sc: &Scene = &_attached.s.scene;
         let px = py.detach(|| {
             guard(|| {
                 let mut st = self.lock();
@@ -236,10 +261,11 @@ impl PyRenderer {
         if frames == 0 {
             return Err(arg_err("time_frames: frames must be >= 1"));
         }
-        let s = scene.try_borrow()?;
+        let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
         let key = (s.id, s.generation);
-        let sc: &Scene = &s.scene;
+        let _attached = Attached::new(&mut s)?;
+        let sc: &Scene = &_attached.s.scene;
         let (render, read, total, gpu) = py.detach(|| {
             guard(|| {
                 let mut st = self.lock();

@@ -36,6 +36,9 @@ pub struct PyScene {
     /// Volumes and meshes made from arrays (written beside the scene file by `save`).
     pub in_memory_volumes: Vec<usize>,
     pub in_memory_meshes: Vec<usize>,
+    /// Cartoons and molecular surfaces, attached to `scene` only while a renderer uploads it
+    /// (`vrt_core::molecule::derived::DerivedGeometry`).
+    pub derived: vrt_core::molecule::derived::DerivedGeometry,
 }
 
 fn default_light() -> Light {
@@ -44,7 +47,15 @@ fn default_light() -> Light {
 
 impl PyScene {
     pub fn from_scene(scene: Scene, camera_placed: bool) -> Self {
-        Self { scene, camera_placed, id: NEXT_ID.fetch_add(1, Ordering::Relaxed), generation: 0, in_memory_volumes: vec![], in_memory_meshes: vec![] }
+        Self {
+            scene,
+            camera_placed,
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            generation: 0,
+            in_memory_volumes: vec![],
+            in_memory_meshes: vec![],
+            derived: Default::default(),
+        }
     }
 
     fn changed(&mut self) {
@@ -180,7 +191,9 @@ impl PyScene {
             if let Some(n) = name {
                 mol.name = n;
             }
-            let i = self.scene.add_molecule(mol, t, Vec::new());
+            // The molecule first picture (vrt_core::first_picture_molecule), as `vrt render`
+            // and the viewer show it: cartoon by chain, ligands ball-and-stick, AO on.
+            let (i, _) = vrt_core::first_picture_molecule::add_molecule_first_picture(&mut self.scene, mol, t, None);
             self.changed();
             return Ok(i);
         }
@@ -287,6 +300,50 @@ impl PyScene {
     #[getter]
     fn molecule_count(&self) -> usize {
         self.scene.molecule_instances.len()
+    }
+
+    /// Replaces the representations of molecule instance `instance`: a list of dicts with the
+    /// scene file's keys (`style` = "cartoon" | "surface" | "space-filling" | "ball-and-stick" |
+    /// "licorice", `color`, `selection`, `opacity`, `surface_spacing`, `surface_radius_scale`,
+    /// `surface_level`, `surface_color_by`, ...). Cartoons and surfaces are rebuilt at the next
+    /// render.
+    fn set_representations(&mut self, instance: usize, representations: &Bound<'_, PyAny>) -> PyResult<()> {
+        use vrt_core::molecule::scene_entry::RepresentationSpec;
+        let n = self.scene.molecule_instances.len();
+        if instance >= n {
+            return Err(arg_err(format!("no molecule instance {instance} (the scene has {n})")));
+        }
+        let specs: Vec<RepresentationSpec> = convert::from_json(convert::to_json(representations, "representations")?, "representations")?;
+        if specs.is_empty() {
+            return Err(arg_err("set_representations: `representations` is empty".to_string()));
+        }
+        let reps = specs
+            .iter()
+            .enumerate()
+            .map(|(k, s)| s.to_representation().map_err(|e| arg_err(format!("set_representations: representation {k}: {e}"))))
+            .collect::<PyResult<Vec<_>>>()?;
+        self.scene.molecule_instances[instance].representations = reps;
+        self.changed();
+        Ok(())
+    }
+
+    /// The styles of molecule instance `instance`'s representations, in order.
+    fn molecule_styles(&self, instance: usize) -> PyResult<Vec<String>> {
+        let mi = self.scene.molecule_instances.get(instance).ok_or_else(|| arg_err(format!("no molecule instance {instance}")))?;
+        Ok(mi.representations.iter().map(|r| r.style.name().to_string()).collect())
+    }
+
+    /// What the last render derived from the molecules: `cartoon_meshes`, `cartoon_triangles`
+    /// (over every assembly copy), `surfaces` (volumes) and `surface_voxels`.
+    #[getter]
+    fn derived_geometry<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.derived.stats();
+        let d = PyDict::new(py);
+        d.set_item("cartoon_meshes", s.cartoon.meshes)?;
+        d.set_item("cartoon_triangles", s.cartoon.triangles)?;
+        d.set_item("surfaces", s.surfaces)?;
+        d.set_item("surface_voxels", s.surface_voxels)?;
+        Ok(d)
     }
 
     /// Replaces the transfer function of volume instance `instance`.

@@ -100,7 +100,7 @@ fn a_lost_device_is_replaced_and_the_scene_uploaded_again() {
 
 /// A molecule file opens in its first picture (a cartoon by chain, the ligands as
 /// ball-and-stick) framed in the view; switching the first representation to space-filling
-/// covers more of the view, and colouring by chain changes the picture (the representation
+/// covers more of the view, and colouring by element changes the picture (the representation
 /// choosers drive the same fields).
 #[test]
 fn molecule_opens_and_its_representation_changes() {
@@ -109,9 +109,9 @@ fn molecule_opens_and_its_representation_changes() {
         return;
     }
     let dir = out_dir("molecule");
-    let shots: Vec<PathBuf> = ["bs", "vdw", "chain"].iter().map(|s| dir.join(format!("molecule-{s}.png"))).collect();
+    let shots: Vec<PathBuf> = ["cartoon", "vdw", "element"].iter().map(|s| dir.join(format!("molecule-{s}.png"))).collect();
     let script = format!(
-        "wait-loaded; frames 1; screenshot {}; set molecule-style space-filling; frames 1; screenshot {}; set molecule-color chain; frames 1; screenshot {}; exit",
+        "wait-loaded; frames 1; screenshot {}; set molecule-style space-filling; frames 1; screenshot {}; set molecule-color element; frames 1; screenshot {}; exit",
         shots[0].display(),
         shots[1].display(),
         shots[2].display()
@@ -120,11 +120,11 @@ fn molecule_opens_and_its_representation_changes() {
     let bg = background();
     let ims: Vec<Image> = shots.iter().map(|p| Image::load(p)).collect();
     let shares: Vec<f64> = ims.iter().map(|im| foreground_share(im, bg)).collect();
-    eprintln!("molecule foreground share: ball-and-stick {:.3}, space-filling {:.3}, by chain {:.3}", shares[0], shares[1], shares[2]);
+    eprintln!("molecule foreground share: cartoon {:.3}, space-filling {:.3}, by element {:.3}", shares[0], shares[1], shares[2]);
     assert!(shares[0] > 0.02, "the molecule covers only {:.4} of the view", shares[0]);
-    assert!(shares[1] > 1.3 * shares[0], "space-filling must cover more than ball-and-stick: {shares:?}");
+    assert!(shares[1] > 1.3 * shares[0], "space-filling must cover more than the cartoon: {shares:?}");
     let diff = mean_abs_diff(&ims[1], &ims[2]);
-    assert!(diff > 2.0, "colouring by chain changed the picture by only {diff:.2}");
+    assert!(diff > 2.0, "colouring by element changed the picture by only {diff:.2}");
 }
 
 /// A scene clipping plane through betaGal's centre (normal +x, the view's right) removes the
