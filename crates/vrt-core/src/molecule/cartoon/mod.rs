@@ -8,7 +8,9 @@
 //! section (an ellipse of `sides` vertices) is swept along the curve: semi-axes blend smoothly
 //! between the kinds of neighbouring residues, and the last two residues of a strand carry the
 //! arrow head, which starts wider than the strand (a step) and narrows to the coil's tube.
+//! Nucleotides add a flat slab per base, from C1' across the base ring ([`bases`]).
 
+pub mod bases;
 pub mod scene;
 pub mod spline;
 
@@ -38,6 +40,8 @@ pub struct CartoonParams {
     pub arrow_half_width: f32,
     /// Radius of the nucleic-acid backbone tube.
     pub nucleic_radius: f32,
+    /// A flat slab per nucleotide base ([`bases`]).
+    pub base_slabs: bool,
     pub secondary: SecondarySource,
 }
 
@@ -51,6 +55,7 @@ impl Default for CartoonParams {
             strand: [1.0, 0.3],
             arrow_half_width: 1.7,
             nucleic_radius: 0.8,
+            base_slabs: true,
             secondary: SecondarySource::Auto,
         }
     }
@@ -142,7 +147,18 @@ pub fn build_cartoon_with(
     if segs.is_empty() {
         return None;
     }
-    let parts: Vec<Part> = segs.par_iter().map(|s| sweep(&rings(m, res, &kinds, s.clone(), params), params.sides as usize)).collect();
+    let mut parts: Vec<Part> = segs.par_iter().map(|s| sweep(&rings(m, res, &kinds, s.clone(), params), params.sides as usize)).collect();
+    if params.base_slabs {
+        let mut p = Part::default();
+        for s in &segs {
+            for k in s.clone().filter(|&k| res[k].kind == Polymer::Nucleic) {
+                if let Some(slab) = bases::slab(m, res, k) {
+                    bases::push_box(&slab, &mut p.positions, &mut p.normals, &mut p.indices, &mut p.residue);
+                }
+            }
+        }
+        parts.push(p);
+    }
     // Join, with one material per distinct colour.
     let (nv, nt) = parts.iter().fold((0, 0), |(v, t), p| (v + p.positions.len(), t + p.indices.len()));
     let mut mesh = Mesh { name: format!("{} cartoon", m.name), ..Default::default() };
