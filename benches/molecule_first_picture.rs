@@ -41,7 +41,7 @@ fn structure_60k() -> Molecule {
 
 fn bench(c: &mut Criterion) {
     let m = structure_60k();
-    eprintln!("{} atoms, {} cores", m.atoms.len(), rayon::current_num_threads());
+    eprintln!("{} atoms, {} threads available", m.atoms.len(), std::thread::available_parallelism().map_or(1, |n| n.get()));
     let mut g = c.benchmark_group("molecule_first_picture");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     let mut scene = vrt::Scene::default();
