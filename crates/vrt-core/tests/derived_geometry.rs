@@ -16,11 +16,7 @@ fn data(name: &str) -> PathBuf {
 }
 
 fn tiny_mesh() -> Mesh {
-    let mut m = Mesh::default();
-    m.positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
-    m.normals = vec![Vec3::Z; 3];
-    m.indices = vec![[0, 1, 2]];
-    m
+    Mesh { positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y], normals: vec![Vec3::Z; 3], indices: vec![[0, 1, 2]], ..Default::default() }
 }
 
 #[test]
