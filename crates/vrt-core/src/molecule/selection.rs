@@ -151,7 +151,7 @@ impl Selection {
                 }
                 other => {
                     return Err(err(format!(
-                        "unknown term {}; known: all, protein, nucleic, polymer, water, ligand, ion, hetero, hydrogen, backbone, sidechain, chain X[,Y], resname X, element X, resid N-M[,K], within D of SEL",
+                        "unknown term {}; known: all protein nucleic polymer water ligand ion hetero hydrogen backbone sidechain, chain X, resname X, element X, resid N-M, within D of SEL",
                         super::quote_term(other)
                     )))
                 }
