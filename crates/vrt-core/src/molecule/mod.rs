@@ -18,6 +18,7 @@ pub mod pdb;
 pub mod repr;
 pub mod scene_entry;
 pub mod secondary;
+pub mod selection;
 pub mod surface;
 pub mod trajectory;
 
