@@ -7,12 +7,18 @@
 @group(1) @binding(0) var<storage, read_write> out_color: array<vec4<f32>>;
 @group(1) @binding(1) var out_image: texture_storage_2d<rgba8unorm, write>;
 @group(1) @binding(2) var<storage, read_write> out_stats: array<atomic<u32>>;
+// Per pixel, the first composited surface's world normal (xyz) and view depth (w; -1 where the
+// ray hit no surface or isosurface): what the figure post pass (post_figure.wgsl) reads.
+@group(1) @binding(3) var<storage, read_write> out_gbuf: array<vec4<f32>>;
+// The target's place in the whole image (tiles, vrt_gpu::figure): xy its pixel offset, zw the
+// whole image's size. (0, 0, width, height) for an ordinary target.
+@group(1) @binding(4) var<uniform> view_window: vec4<u32>;
 
 fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
-    let w = f32(frame.width);
-    let h = f32(frame.height);
-    let sx = 2.0 * (f32(px.x) + 0.5) / w - 1.0;
-    let sy = 1.0 - 2.0 * (f32(px.y) + 0.5) / h;
+    let w = f32(view_window.z);
+    let h = f32(view_window.w);
+    let sx = 2.0 * (f32(px.x + view_window.x) + 0.5) / w - 1.0;
+    let sy = 1.0 - 2.0 * (f32(px.y + view_window.y) + 0.5) / h;
     if (frame.flags & FLAG_ORTHO) != 0u {
         return array<vec3<f32>, 2>(frame.eye + frame.cam_u * sx + frame.cam_v * sy, frame.cam_w);
     }
@@ -140,7 +146,10 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
 
     var st: MarchState;
     st.acc = vec4<f32>(0.0);
-    st.seed = pcg(idx ^ pcg(frame.frame_index * 9781u + frame.ao_seed));
+    // Seeded by the pixel's index in the whole image, so that a tile draws what the same pixel
+    // of a one-target render draws.
+    let image_idx = gid.x + view_window.x + (gid.y + view_window.y) * view_window.z;
+    st.seed = pcg(image_idx ^ pcg(frame.frame_index * 9781u + frame.ao_seed));
     st.samples = 0u;
     st.iso_t = INF;
     st.iso_vol = NONE;
@@ -155,6 +164,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     var t = 0.0;
     var layers = 0u;
     var hit: Hit;
+    var first = vec4<f32>(0.0, 0.0, 0.0, -1.0); // out_gbuf
     var traced = false; // `hit` is still the closest surface beyond t
     loop {
         if !traced {
@@ -184,6 +194,9 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
                 // An isosurface in front of the surface: shade and composite it like a
                 // triangle, then march on behind it up to the same surface.
                 let sp = iso_surface_point(st, wo, wd);
+                if layers == 0u {
+                    first = vec4<f32>(sp.n, st.iso_t * dot(wd, frame.cam_w));
+                }
                 let alpha = material_opacity(sp.mat);
                 let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
                 st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
@@ -200,6 +213,9 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
             break;
         }
         let sp = surface_point(hit, wo, wd);
+        if layers == 0u {
+            first = vec4<f32>(sp.n, hit.t * dot(wd, frame.cam_w));
+        }
         let alpha = material_opacity(sp.mat);
         let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
         st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
@@ -216,6 +232,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         c = mix(out_color[idx], c, blend);
     }
     out_color[idx] = c;
+    out_gbuf[idx] = first;
     textureStore(out_image, gid, clamp(c, vec4<f32>(0.0), vec4<f32>(1.0)));
     if lost != 0u {
         atomicAdd(&out_stats[1], 1u);

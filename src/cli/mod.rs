@@ -6,7 +6,10 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
 pub mod bench;
+pub mod figure;
+pub mod figure_args;
 pub mod filter_args;
+pub mod movie;
 pub mod render;
 pub mod render_args;
 
@@ -25,6 +28,8 @@ pub enum Command {
     Bench(Box<bench::BenchArgs>),
     /// Print what a volume or mesh file holds; with no file (or --gpu), the GPU adapter.
     Info(InfoArgs),
+    /// Render a movie (turntable, rock, keyframes) to a PNG sequence or, with ffmpeg, MP4 / WebM.
+    Movie(Box<movie::MovieArgs>),
 }
 
 /// Options shared by commands that open a GPU.
@@ -187,6 +192,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Render(a) => render::run(*a),
         Command::Bench(a) => bench::run(*a),
         Command::Info(a) => info(a),
+        Command::Movie(a) => movie::run(*a),
     }
 }
 

@@ -38,6 +38,8 @@ pub struct RenderArgs {
     pub filters: super::filter_args::FilterArgs,
     #[command(flatten)]
     pub storage: super::StorageArgs,
+    #[command(flatten)]
+    pub figure: super::figure_args::FigureArgs,
 }
 
 /// Builds a scene from inputs: a scene file, or volumes and meshes (camera fitted).
@@ -239,6 +241,10 @@ pub fn run(a: RenderArgs) -> Result<()> {
         eprintln!("warning: {why}");
     }
     let (w, h) = (scene.settings.width, scene.settings.height);
+    let figure = a.figure.apply(super::figure_args::scene_file_tables(&a.inputs)?.0)?;
+    if !figure.is_plain() || !super::figure::fits_one_target(&renderer, w, h) {
+        return super::figure::render_figure(&renderer, &prepared, &scene, &figure, &a.output, a.frames > 1 || a.progressive.is_some());
+    }
     let mut target = renderer.create_target(w, h)?;
     let frames = match a.progressive {
         Some(n) => {

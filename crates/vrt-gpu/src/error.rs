@@ -31,6 +31,10 @@ pub enum GpuError {
     DeviceLost { reason: String },
     #[error("GPU read-back failed: {0}")]
     Readback(String),
+    #[error(transparent)]
+    Figure(#[from] vrt_core::figure::FigureError),
+    #[error("writing {path}: {msg}")]
+    Write { path: std::path::PathBuf, msg: String },
     #[error("{0}")]
     Other(String),
 }

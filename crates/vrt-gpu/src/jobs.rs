@@ -134,3 +134,40 @@ vrt_core::gpu_struct! {
         pub pad1: u32,
     }
 }
+
+vrt_core::gpu_struct! {
+    /// The figure post pass over one target (`shaders/post_figure.wgsl`, `passes::figure`).
+    pub struct FigureJob as "FigureJob" {
+        /// Target size in pixels.
+        pub size: [u32; 2],
+        /// Outline width in rendered pixels (0: none).
+        pub outline_width: u32,
+        /// 1: orthographic camera (a pixel's world size does not grow with depth).
+        pub ortho: u32,
+        /// Outline colour, premultiplied (alpha 1).
+        pub outline_color: [f32; 4],
+        /// What the depth cue blends toward, premultiplied.
+        pub cue_color: [f32; 4],
+        /// Unit camera axes: right, up, view direction.
+        pub cam_right: [f32; 3],
+        /// World width of a pixel at view depth 1 (perspective) or everywhere (orthographic).
+        pub pixel_x: f32,
+        pub cam_up: [f32; 3],
+        pub pixel_y: f32,
+        pub cam_w: [f32; 3],
+        /// Depth jump of a silhouette, world units.
+        pub depth_jump: f32,
+        /// The scene's view-depth range.
+        pub near: f32,
+        pub far: f32,
+        /// Depth cue start and end, fractions of the scene depth.
+        pub cue_start: f32,
+        pub cue_end: f32,
+        /// 1: depth cue on.
+        pub depth_cue: u32,
+        /// 1: creases outlined too, where neighbouring normals' dot product is below `crease_cos`.
+        pub creases: u32,
+        pub crease_cos: f32,
+        pub pad0: u32,
+    }
+}

@@ -277,7 +277,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
 macro_rules! each_shared_struct {
     ($f:ident) => {{
         use vrt_core::accel::{GpuCylinder, GpuInstance, GpuSphere, GpuTriangle};
-        use $crate::jobs::{AoJob, CeilingJob, MacrocellJob, PreintJob, ShadowJob};
+        use $crate::jobs::{AoJob, CeilingJob, FigureJob, MacrocellJob, PreintJob, ShadowJob};
         vec![
             $f::<GpuFrame>(),
             $f::<GpuMaterial>(),
@@ -293,6 +293,7 @@ macro_rules! each_shared_struct {
             $f::<ShadowJob>(),
             $f::<CeilingJob>(),
             $f::<PreintJob>(),
+            $f::<FigureJob>(),
         ]
     }};
 }

@@ -5,9 +5,11 @@
 pub mod bricks;
 pub mod context;
 pub mod error;
+pub mod figure;
 pub mod gpu_error;
 pub mod jobs;
 pub mod layout;
+pub mod movie;
 pub mod passes;
 pub mod plan;
 pub mod renderer;

@@ -216,7 +216,7 @@ impl Renderer {
     /// A render target of the given size.
     pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, GpuError> {
         self.check_device()?;
-        let bytes = width as u64 * height as u64 * 20;
+        let bytes = width as u64 * height as u64 * 36;
         scoped(
             &self.device,
             || format!("a {width}x{height} render target ({})", vrt_core::io::human_bytes(bytes)),
@@ -289,7 +289,8 @@ impl Renderer {
     }
 
     fn frame_uniforms(&self, scene: &PreparedScene, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuFrame {
-        let aspect = target.width as f32 / target.height as f32;
+        // The whole image's aspect: a tile (RenderTarget::set_window) is a window of its plane.
+        let aspect = target.window[2] as f32 / target.window[3] as f32;
         let b = camera.basis(aspect);
         let mut flags = 0;
         if s.shadows {
@@ -382,6 +383,7 @@ impl Renderer {
         camera.validate().map_err(|e| GpuError::Scene(e.into()))?;
         let frame = self.frame_uniforms(scene, target, camera, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        self.queue.write_buffer(&target.window_buffer, 0, bytemuck::bytes_of(&target.window));
         // The target's output bind group is made once, not every frame.
         if target.outputs.is_none() {
             target.outputs = Some(self.primary.bind_group(&self.device, target));

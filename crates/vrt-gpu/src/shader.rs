@@ -24,6 +24,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/composite_functions.wgsl", include_str!("../../../shaders/lib/composite_functions.wgsl")),
     ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
+    ("post_figure.wgsl", include_str!("../../../shaders/post_figure.wgsl")),
     ("ao_volume.wgsl", include_str!("../../../shaders/ao_volume.wgsl")),
     ("light_volume.wgsl", include_str!("../../../shaders/light_volume.wgsl")),
     ("macrocells.wgsl", include_str!("../../../shaders/macrocells.wgsl")),
@@ -34,8 +35,17 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
 ];
 
 /// Entry files (one per pass); everything else is a library file.
-pub const ENTRY_FILES: &[&str] =
-    &["primary.wgsl", "ao_volume.wgsl", "light_volume.wgsl", "macrocells.wgsl", "macrocell_distance.wgsl", "ceiling.wgsl", "trivial.wgsl", "preint_table.wgsl"];
+pub const ENTRY_FILES: &[&str] = &[
+    "primary.wgsl",
+    "ao_volume.wgsl",
+    "light_volume.wgsl",
+    "macrocells.wgsl",
+    "macrocell_distance.wgsl",
+    "ceiling.wgsl",
+    "trivial.wgsl",
+    "preint_table.wgsl",
+    "post_figure.wgsl",
+];
 
 /// Composed WGSL with a map from composed line to (file, line).
 #[derive(Clone, Debug)]

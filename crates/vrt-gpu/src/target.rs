@@ -54,6 +54,13 @@ pub struct RenderTarget {
     pub image: wgpu::Texture,
     pub image_view: wgpu::TextureView,
     pub stats: wgpu::Buffer,
+    /// Per pixel the first surface's world normal and view depth (-1: none), for the figure
+    /// post pass (`passes::figure`).
+    pub gbuf: wgpu::Buffer,
+    /// This target's place in the whole image: pixel offset x, y and the whole image's width,
+    /// height ([`RenderTarget::set_window`]; `[0, 0, width, height]` unless tiled).
+    pub window: [u32; 4],
+    pub(crate) window_buffer: wgpu::Buffer,
     /// Frames accumulated since the last reset (progressive refinement).
     pub accumulated: u32,
     /// The primary pass's `@group(1)` over this target, made on first render.
@@ -95,7 +102,28 @@ impl RenderTarget {
         });
         let image_view = image.create_view(&Default::default());
         let stats = storage_buffer(device, "stats", &[0u32; STATS_WORDS]);
-        Ok(Self { width, height, color, image, image_view, stats, accumulated: 0, outputs: None })
+        let gbuf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("normal and depth"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let window = [0, 0, width, height];
+        let window_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("view window"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self { width, height, color, image, image_view, stats, gbuf, window, window_buffer, accumulated: 0, outputs: None })
+    }
+
+    /// Makes this target the `width x height` rectangle at pixel `(x, y)` of a `full_w x full_h`
+    /// image: its rays are those of the same pixels of the whole image (an off-centre window of
+    /// the camera's image plane), so tiles rendered this way join seamlessly.
+    pub fn set_window(&mut self, x: u32, y: u32, full_w: u32, full_h: u32) {
+        self.window = [x, y, full_w, full_h];
+        self.accumulated = 0;
     }
 
     /// The texture coordinates of the frame's bottom-right corner in [`Self::image`] (1, 1 unless
@@ -129,7 +157,7 @@ impl RenderTarget {
 
     /// Bytes of GPU memory held by the target.
     pub fn gpu_bytes(&self) -> u64 {
-        self.color.size() + self.width as u64 * self.height as u64 * 4 + self.stats.size()
+        self.color.size() + self.gbuf.size() + self.width as u64 * self.height as u64 * 4 + self.stats.size() + 16
     }
 
     /// Volume samples taken since the counter was last cleared.

@@ -108,6 +108,14 @@ pub struct SceneFile {
     /// Scene-wide clipping planes (`[[clip_planes]]` with `point`, `normal`, `surfaces`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub clip_planes: Vec<crate::SceneClipPlane>,
+    /// Figure options (`[figure]`: outlines, depth cue, supersampling, ...); read by
+    /// `figure_tables::load_figure_tables`, not part of [`crate::Scene`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub figure: Option<crate::figure::FigureSettings>,
+    /// A movie's camera path and keyframes (`[movie]`); read by
+    /// `figure_tables::load_figure_tables`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub movie: Option<crate::movie::MovieSpec>,
 }
 
 /// A volume and its instance(s).

@@ -1,6 +1,7 @@
 //! One module per GPU pass: its bind-group layout, pipeline and dispatch.
 pub mod ao_volume;
 pub mod ceiling;
+pub mod figure;
 pub mod light_volume;
 pub mod macrocells;
 pub mod preintegration;

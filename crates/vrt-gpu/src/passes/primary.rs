@@ -1,5 +1,5 @@
 //! The primary-ray megakernel pass (`shaders/primary.wgsl`): `@group(1)` = colour buffer, image,
-//! statistics counter; its pipelines specialised by [`Specialisation`].
+//! statistics counter, normal-and-depth buffer, view window; its pipelines specialised by [`Specialisation`].
 
 use std::sync::OnceLock;
 
@@ -96,6 +96,8 @@ impl PrimaryPass {
                 entry_storage(0, false),
                 entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
                 entry_storage(2, false),
+                entry_storage(3, false),
+                entry_uniform(4),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -131,6 +133,8 @@ impl PrimaryPass {
                 wgpu::BindGroupEntry { binding: 0, resource: target.color.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&target.image_view) },
                 wgpu::BindGroupEntry { binding: 2, resource: target.stats.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: target.gbuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: target.window_buffer.as_entire_binding() },
             ],
         })
     }
