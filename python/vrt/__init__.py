@@ -219,6 +219,57 @@ class Scene(_vrt.Scene):
         """Renders the scene and writes it to a PNG file."""
         self.render(width, height, renderer=renderer).save_png(path)
 
+    def save_image(
+        self,
+        path: Union[str, os.PathLike],
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        supersample: int = 1,
+        transparent: bool = False,
+        renderer: Optional[Renderer] = None,
+        **figure: Any,
+    ) -> int:
+        """Renders a figure into the PNG at ``path``: ``supersample`` x ``supersample`` samples
+        per pixel, a ``transparent`` background (straight alpha), and any other key of the scene
+        file's ``[figure]`` table (``outline_width``, ``outline_color``, ``depth_cue``,
+        ``depth_cue_start``, ``depth_cue_end``, ``png16``, ``tile``, ...). Any size: past the
+        adapter's limits it renders in tiles, seamlessly. Returns the number of tiles."""
+        r = renderer if renderer is not None else default_renderer()
+        fig = dict(figure, supersample=supersample, transparent=transparent)
+        return _vrt._save_image(r, self, os.fspath(path), width, height, fig)
+
+    def movie(
+        self,
+        out: Union[str, os.PathLike],
+        frames: Optional[int] = None,
+        *,
+        camera: str = "turntable",
+        keyframes: Optional[Sequence[dict]] = None,
+        resume: bool = False,
+        keep_frames: bool = False,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        figure: Optional[dict] = None,
+        renderer: Optional[Renderer] = None,
+        **movie: Any,
+    ) -> tuple:
+        """Renders a movie: ``camera`` is ``"turntable"``, ``"rock"``, ``"keyframes"`` or
+        ``"still"``; ``keyframes`` a list of dicts with the scene file's keyframe keys
+        (``frame``, ``eye``, ``target``, ``up``, ``fov``, ``iso_level``, ``opacity``, ``clip``,
+        ``ease``); other keywords are ``[movie]`` keys (``axis``, ``degrees``, ``rock_degrees``,
+        ``cycles``, ``fps``, ``codec``, ``volume``, ``isosurface``, ``clip_plane``). ``out`` is a
+        folder (PNG frames ``frame_000000.png``, ...) or a ``.mp4`` / ``.webm`` file (needs
+        ``ffmpeg`` on PATH). ``figure`` holds ``[figure]`` keys for every frame. Returns
+        (frames rendered, frames kept by ``resume``)."""
+        r = renderer if renderer is not None else default_renderer()
+        spec = dict(movie, path=camera)
+        if frames is not None:
+            spec["frames"] = frames
+        if keyframes is not None:
+            spec["keyframes"] = list(keyframes)
+        return _vrt._movie(r, self, os.fspath(out), spec, figure or {}, resume, keep_frames, width, height)
+
     def _repr_png_(self) -> bytes:
         """Jupyter's inline view: a render at the scene's ``width``/``height`` settings."""
         return self.render().to_png()

@@ -17,6 +17,8 @@ mod convert;
 #[cfg(feature = "python")]
 mod errors;
 #[cfg(feature = "python")]
+mod figure;
+#[cfg(feature = "python")]
 mod renderer;
 #[cfg(feature = "python")]
 mod scene;
@@ -61,6 +63,8 @@ mod module {
         m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
         m.add_function(wrap_pyfunction!(crate::scene::load_scene, m)?)?;
         m.add_function(wrap_pyfunction!(crate::renderer::encode_png, m)?)?;
+        m.add_function(wrap_pyfunction!(crate::figure::_save_image, m)?)?;
+        m.add_function(wrap_pyfunction!(crate::figure::_movie, m)?)?;
         m.add_function(wrap_pyfunction!(crate::renderer::rust_constant_box, m)?)?;
         Ok(())
     }

@@ -106,6 +106,30 @@ impl PyRenderer {
         st.last = timing;
         Ok(px)
     }
+
+    /// Runs `f` with the renderer and `scene` uploaded: this renderer's cached upload of the
+    /// scene `key` names, brought in line with it, or a new one (then cached). For the figure
+    /// and movie functions (`crate::figure`); call without the GIL.
+    pub(crate) fn with_prepared<R>(
+        &self,
+        key: (u64, u64),
+        scene: &mut Scene,
+        f: impl FnOnce(&Renderer, &mut PreparedScene, &mut Scene) -> PyResult<R>,
+    ) -> PyResult<R> {
+        let mut guard = self.lock();
+        let State { renderer, cache, .. } = &mut *guard;
+        match cache {
+            Some(c) if c.scene_id == key.0 => {
+                renderer.update(&mut c.prepared, scene).map_err(gpu_err)?;
+            }
+            _ => {
+                *cache = None;
+                let prepared = renderer.prepare(scene).map_err(gpu_err)?;
+                *cache = Some(Cached { scene_id: key.0, prepared, target: None });
+            }
+        }
+        f(renderer, &mut cache.as_mut().expect("just prepared").prepared, scene)
+    }
 }
 
 fn frame_settings(scene: &Scene, width: Option<u32>, height: Option<u32>) -> PyResult<RenderSettings> {
