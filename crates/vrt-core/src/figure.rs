@@ -191,7 +191,7 @@ pub fn plan_tiles(width: u32, height: u32, tile: u32, margin: u32, multiple: u32
         }
         e
     } else {
-        if tile % multiple != 0 {
+        if !tile.is_multiple_of(multiple) {
             return Err(FigureError::TileMultiple { tile, supersample: multiple });
         }
         if tile + 2 * margin > max_edge {

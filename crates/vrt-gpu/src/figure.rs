@@ -42,6 +42,9 @@ pub struct FigureImage {
     pub pixels: Vec<[f32; 4]>,
 }
 
+/// Receives a figure's rows in order: `(first_row, whole rows of premultiplied RGBA)`.
+pub type RowSink<'a> = dyn FnMut(u32, &[[f32; 4]]) -> Result<(), GpuError> + 'a;
+
 /// Renders figures with a renderer's device (one post-pass pipeline, made once).
 pub struct FigureRenderer {
     pass: FigurePass,
@@ -55,13 +58,7 @@ impl FigureRenderer {
     /// Renders `req` and hands its output rows to `sink` in order, a row of tiles at a time:
     /// `sink(first_row, pixels)` with `pixels` whole rows of `settings.width` premultiplied
     /// RGBA. The background is transparent (alpha 0) with `figure.transparent`.
-    pub fn render(
-        &self,
-        renderer: &Renderer,
-        prepared: &PreparedScene,
-        req: &FigureRequest,
-        sink: &mut dyn FnMut(u32, &[[f32; 4]]) -> Result<(), GpuError>,
-    ) -> Result<FigureStats, GpuError> {
+    pub fn render(&self, renderer: &Renderer, prepared: &PreparedScene, req: &FigureRequest, sink: &mut RowSink<'_>) -> Result<FigureStats, GpuError> {
         let fig = req.figure;
         fig.validate()?;
         let n = fig.supersample;
@@ -71,7 +68,7 @@ impl FigureRenderer {
             return Err(FigureError::ImageSize { width: fw, height: fh }.into());
         }
         let (fw, fh) = (fw as u32, fh as u32);
-        let mut settings = req.settings.clone();
+        let mut settings = *req.settings;
         settings.width = fw;
         settings.height = fh;
         if fig.transparent {
@@ -101,7 +98,7 @@ impl FigureRenderer {
             let tg = target.as_mut().expect("just made");
             tg.set_window(r.x, r.y, fw, fh);
             // The settings' size is the target's (their check bounds one target, not the image).
-            let tile_settings = RenderSettings { width: r.w, height: r.h, ..settings.clone() };
+            let tile_settings = RenderSettings { width: r.w, height: r.h, ..settings };
             renderer.render(prepared, tg, req.camera, &tile_settings)?;
             let px = if post { self.pass.run(device, queue, tg, &FigureJob { size: [r.w, r.h], ..job })? } else { tg.read_color(device, queue)? };
             let (cx, cy) = (t.core.x - r.x, t.core.y - r.y);

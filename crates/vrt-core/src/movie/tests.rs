@@ -3,9 +3,7 @@ use crate::{Camera, Scene};
 use glam::Vec3;
 
 fn scene() -> Scene {
-    let mut s = Scene::default();
-    s.camera = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 30.0);
-    s
+    Scene { camera: Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 30.0), ..Default::default() }
 }
 
 fn close(a: Vec3, b: Vec3) -> bool {
