@@ -9,22 +9,23 @@
 // image plane moves the hit along the surface by e - wd (n . e) / (n . wd), so f changes by
 // e . q with q = grad f - n (grad f . wd) / (n . wd); the pixel lies on the line where
 // d <= (line_width / 2) * pixel * |q projected on the image plane| (the analytic twin of a
-// fragment shader's fwidth). Uses iso_march's gradient and the frame's camera.
+// fragment shader's fwidth). Uses iso_march's gradient and the view's camera.
 #import "lib/iso_shading.wgsl"
 
 // World size of one pixel at ray parameter t along unit direction wd (at the depth t (wd . w)
 // for a perspective camera; the same everywhere for an orthographic one).
-fn pixel_world_size(t: f32, wd: vec3<f32>) -> f32 {
-    let h = 2.0 * length(frame.cam_v) / f32(frame.height);
-    if (frame.flags & FLAG_ORTHO) != 0u {
+// `image_height` is the whole image's height in pixels (a tile's window spans part of it).
+fn pixel_world_size(t: f32, wd: vec3<f32>, image_height: f32) -> f32 {
+    let h = 2.0 * length(view.cam_v) / image_height;
+    if (view.flags & FLAG_ORTHO) != 0u {
         return h;
     }
-    return h * t * max(dot(wd, frame.cam_w), 1e-6);
+    return h * t * max(dot(wd, view.cam_w), 1e-6);
 }
 
 // True when the crossing the march stopped at (st.iso_*) belongs to a mesh-style isosurface and
 // the pixel lies between its lines: the caller resumes the march behind it without shading.
-fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> bool {
+fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>, image_height: f32) -> bool {
     let lvl = isos[st.iso_level];
     if lvl.style != 1u {
         return false;
@@ -43,7 +44,7 @@ fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> bool {
         // Seen edge-on: every grid line crosses the pixel.
         return false;
     }
-    let half = 0.5 * lvl.line_width * pixel_world_size(st.iso_t, wd);
+    let half = 0.5 * lvl.line_width * pixel_world_size(st.iso_t, wd, image_height);
     let dims = vec3<f32>(vi.dims);
     let vox = u * dims - 0.5;
     for (var a = 0u; a < 3u; a++) {

@@ -216,7 +216,7 @@ impl Renderer {
     /// A render target of the given size.
     pub fn create_target(&self, width: u32, height: u32) -> Result<RenderTarget, GpuError> {
         self.check_device()?;
-        let bytes = width as u64 * height as u64 * 20;
+        let bytes = width as u64 * height as u64 * 36;
         scoped(
             &self.device,
             || format!("a {width}x{height} render target ({})", vrt_core::io::human_bytes(bytes)),
@@ -349,7 +349,8 @@ impl Renderer {
 
     /// The per-view block: the camera, the image and the target's progressive accumulation.
     fn view_block(&self, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuView {
-        let aspect = target.width as f32 / target.height as f32;
+        // The whole image's aspect: a tile (RenderTarget::set_window) is a window of its plane.
+        let aspect = target.window[2] as f32 / target.window[3] as f32;
         let b = camera.basis(aspect);
         let mut flags = 0;
         if self.debug_hits {
@@ -401,6 +402,7 @@ impl Renderer {
         let frame = self.scene_block(scene, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
         self.queue.write_buffer(&scene.view_buffer, 0, bytemuck::bytes_of(&self.view_block(target, camera, settings)));
+        self.queue.write_buffer(&target.window_buffer, 0, bytemuck::bytes_of(&target.window));
         // The target's output bind group is made once, not every frame.
         if target.outputs.is_none() {
             target.outputs = Some(self.primary.bind_group(&self.device, target));
