@@ -10,7 +10,10 @@
 // e . q with q = grad f - n (grad f . wd) / (n . wd); the pixel lies on the line where
 // d <= (line_width / 2) * pixel * |q projected on the image plane| (the analytic twin of a
 // fragment shader's fwidth). Uses iso_march's gradient and the view's camera.
-#import "lib/iso_shading.wgsl"
+#import "lib/scene_bindings.wgsl"
+#import "lib/bvh_functions.wgsl"
+#import "lib/march_types.wgsl"
+#import "lib/iso_functions.wgsl"
 
 // World size of one pixel at ray parameter t along unit direction wd (at the depth t (wd . w)
 // for a perspective camera; the same everywhere for an orthographic one).

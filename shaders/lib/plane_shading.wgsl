@@ -3,7 +3,10 @@
 // weights (iso_march's volume_value_exact; over `slab` samples along the plane's normal, their
 // maximum or mean) and shown through the material's colour-map LUT, unlit: a slice shows the
 // volume's values exactly as the colour map gives them, whatever the lights.
-#import "lib/iso_shading.wgsl"
+#import "lib/scene_bindings.wgsl"
+#import "lib/bvh_functions.wgsl"
+#import "lib/iso_functions.wgsl"
+#import "lib/shading_functions.wgsl"
 
 fn is_plane_material(m: u32) -> bool {
     return materials[m].tex_volume != NONE;

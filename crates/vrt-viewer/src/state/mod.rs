@@ -14,6 +14,7 @@ pub mod loading;
 pub mod present;
 pub mod script_harness;
 pub mod script_runner;
+pub mod undo_ops;
 pub mod worker;
 
 use std::collections::VecDeque;
