@@ -78,4 +78,18 @@ for t in molecule_accel_bench gpu_errors; do
     echo "SKIPPED $t" | tee -a "$LOG" "$SUM"
   fi
 done
+# 9. Figures and movies end to end (issue 27): an 8K still with outlines, and a 360-frame 1080p
+#    turntable as PNG frames (the device has no ffmpeg), both of the default scene; wall time.
+timed() {
+  local name=$1 limit=$2; shift 2
+  if [ "$(left)" -lt "$limit" ]; then echo "SKIPPED $name (budget)" | tee -a "$LOG" "$SUM"; return; fi
+  local t0; t0=$(date +%s%N)
+  timeout "$limit" "$@" >"$OUT/$name.txt" 2>&1
+  local rc=$?
+  { echo; echo "### $name"; echo; echo "\`$*\` rc=$rc, $(( ($(date +%s%N) - t0) / 1000000 )) ms wall"; echo; echo '```'; tail -5 "$OUT/$name.txt"; echo '```'; } >>"$SUM"
+}
+timed figure_8k 60 "$B" render -o "$OUT/figure_8k.png" --width 7680 --height 4320 --outline-width 2
+rm -f "$OUT/figure_8k.png"
+timed movie_360 90 "$B" movie -o "$OUT/movie/" --frames 360 --width 1920 --height 1080
+rm -rf "$OUT/movie"
 echo "done in $(( $(date +%s) - START )) s" | tee -a "$LOG" "$SUM"
