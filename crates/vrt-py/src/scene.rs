@@ -149,8 +149,6 @@ impl PyScene {
         material: Option<&Bound<'_, PyAny>>,
         transform: Option<&Bound<'_, PyAny>>,
         name: Option<String>,
-        trajectory: Option<PathBuf>,
-        frame: Option<usize>,
     ) -> PyResult<usize> {
         let mat = convert::material(material)?;
         let t = convert::transform(transform)?;
