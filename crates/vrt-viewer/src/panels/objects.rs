@@ -240,9 +240,14 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     // (A change shows in the scene signature, which triggers the new upload.)
     let _ = changed_molecule;
     // Trajectory playback of each molecule with frames (panels/trajectory.rs).
+    // A new frame also rebuilds that molecule's cartoons and surfaces at the next upload.
     for k in 0..app.scene.molecules.len() {
+        let before = app.scene.molecules[k].frame;
         if let Err(e) = crate::panels::trajectory::trajectory_ui(ui, k, &mut app.scene.molecules[k]) {
             app.error(e);
+        }
+        if app.scene.molecules[k].frame != before {
+            app.derived.update_for_frame(&app.scene, k);
         }
     }
     // Scene-wide clipping planes (rewritten in place by `Renderer::update`).
