@@ -226,16 +226,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     renderer.storage = a.storage.options()?;
     let derived = vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
     if !derived.is_empty() {
-        let c = &derived.cartoon;
-        eprintln!(
-            "molecule geometry: cartoons {} meshes, {} triangles in {:.1} ms; surfaces {} volumes, {} voxels in {:.1} ms (CPU)",
-            c.meshes,
-            c.triangles,
-            c.build_time.as_secs_f64() * 1e3,
-            derived.surfaces,
-            derived.surface_voxels,
-            derived.surface_time.as_secs_f64() * 1e3
-        );
+        eprintln!("molecule geometry: {} (CPU)", derived.summary());
     }
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;
