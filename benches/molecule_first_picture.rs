@@ -21,22 +21,7 @@ use vrt::molecule::{build_geometry, load_molecule, Molecule, Representation, Sel
 
 fn structure_60k() -> Molecule {
     let one = load_molecule(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/4UPY.pdb"))).expect("4UPY.pdb");
-    let (mut atoms, mut ranges) = (Vec::new(), Vec::new());
-    for k in 0..5 {
-        let shift = Vec3::new(120.0 * k as f32, 0.0, 0.0);
-        atoms.extend(one.atoms.iter().cloned().map(|mut a| {
-            a.position += shift;
-            a.chain = format!("{}{k}", a.chain);
-            a
-        }));
-        ranges.extend(one.secondary.iter().cloned().map(|mut r| {
-            r.chain = format!("{}{k}", r.chain);
-            r
-        }));
-    }
-    let mut m = Molecule::from_atoms("5x4UPY", atoms, Vec::new());
-    m.secondary = ranges;
-    m
+    vrt::synthetic::tiled_molecule(&one, 5, Vec3::new(120.0, 0.0, 0.0))
 }
 
 fn bench(c: &mut Criterion) {

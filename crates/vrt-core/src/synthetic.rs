@@ -229,3 +229,25 @@ fn chain_name(i: u32) -> String {
         format!("{}{}", letters(i / 26 - 1), letters(i))
     }
 }
+
+/// `copies` copies of `one` side by side, copy k shifted by `k * shift` with its chain ids
+/// suffixed by k (secondary-structure ranges follow): a large real structure made from a small
+/// one, for benches and build-time tests (e.g. 5 x 4UPY = 60k atoms).
+pub fn tiled_molecule(one: &crate::Molecule, copies: u32, shift: glam::Vec3) -> crate::Molecule {
+    let (mut atoms, mut ranges) = (Vec::new(), Vec::new());
+    for k in 0..copies {
+        let d = shift * k as f32;
+        atoms.extend(one.atoms.iter().cloned().map(|mut a| {
+            a.position += d;
+            a.chain = format!("{}{k}", a.chain);
+            a
+        }));
+        ranges.extend(one.secondary.iter().cloned().map(|mut r| {
+            r.chain = format!("{}{k}", r.chain);
+            r
+        }));
+    }
+    let mut m = crate::Molecule::from_atoms(&format!("{copies}x{}", one.name), atoms, Vec::new());
+    m.secondary = ranges;
+    m
+}

@@ -301,22 +301,7 @@ fn record_counts_and_bad_records() {
 #[test]
 fn cartoon_build_time_of_60k_atoms() {
     let one = load_molecule(&data("4UPY.pdb")).unwrap();
-    let mut atoms = Vec::new();
-    let mut ranges = Vec::new();
-    for k in 0..5 {
-        let shift = Vec3::new(120.0 * k as f32, 0.0, 0.0);
-        atoms.extend(one.atoms.iter().cloned().map(|mut a| {
-            a.position += shift;
-            a.chain = format!("{}{k}", a.chain);
-            a
-        }));
-        ranges.extend(one.secondary.iter().cloned().map(|mut r| {
-            r.chain = format!("{}{k}", r.chain);
-            r
-        }));
-    }
-    let mut m = Molecule::from_atoms("5x4UPY", atoms, Vec::new());
-    m.secondary = ranges;
+    let m = vrt_core::synthetic::tiled_molecule(&one, 5, Vec3::new(120.0, 0.0, 0.0));
     assert!(m.atoms.len() >= 60_000);
     let mut scene = vrt_core::Scene::default();
     scene.add_molecule(m, glam::Mat4::IDENTITY, vec![Representation::new(Style::Cartoon)]);
