@@ -13,15 +13,12 @@
 // Per pixel, the first composited surface's world normal (xyz) and view depth (w; -1 where the
 // ray hit no surface or isosurface): what the figure post pass (post_figure.wgsl) reads.
 @group(1) @binding(3) var<storage, read_write> out_gbuf: array<vec4<f32>>;
-// The target's place in the whole image (tiles, vrt_gpu::figure): xy its pixel offset, zw the
-// whole image's size. (0, 0, width, height) for an ordinary target.
-@group(1) @binding(4) var<uniform> view_window: vec4<u32>;
 
 fn camera_ray(px: vec2<u32>) -> array<vec3<f32>, 2> {
-    let w = f32(view_window.z);
-    let h = f32(view_window.w);
-    let sx = 2.0 * (f32(px.x + view_window.x) + 0.5) / w - 1.0;
-    let sy = 1.0 - 2.0 * (f32(px.y + view_window.y) + 0.5) / h;
+    let w = f32(view.window.z);
+    let h = f32(view.window.w);
+    let sx = 2.0 * (f32(px.x + view.window.x) + 0.5) / w - 1.0;
+    let sy = 1.0 - 2.0 * (f32(px.y + view.window.y) + 0.5) / h;
     if (view.flags & FLAG_ORTHO) != 0u {
         return array<vec3<f32>, 2>(view.eye + view.cam_u * sx + view.cam_v * sy, view.cam_w);
     }
@@ -151,7 +148,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     st.acc = vec4<f32>(0.0);
     // Seeded by the pixel's index in the whole image, so that a tile draws what the same pixel
     // of a one-target render draws.
-    let image_idx = gid.x + view_window.x + (gid.y + view_window.y) * view_window.z;
+    let image_idx = gid.x + view.window.x + (gid.y + view.window.y) * view.window.z;
     st.seed = pcg(image_idx ^ pcg(view.frame_index * 9781u + view.ao_seed));
     st.samples = 0u;
     st.iso_t = INF;
@@ -197,7 +194,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
                 // An isosurface in front of the surface: shade and composite it like a
                 // triangle, then march on behind it up to the same surface (mesh style:
                 // only on its grid lines).
-                if iso_mesh_hides(st, wo, wd, f32(view_window.w)) {
+                if iso_mesh_hides(st, wo, wd) {
                     t = st.iso_resume;
                     traced = true;
                     continue;

@@ -17,9 +17,9 @@
 
 // World size of one pixel at ray parameter t along unit direction wd (at the depth t (wd . w)
 // for a perspective camera; the same everywhere for an orthographic one).
-// `image_height` is the whole image's height in pixels (a tile's window spans part of it).
-fn pixel_world_size(t: f32, wd: vec3<f32>, image_height: f32) -> f32 {
-    let h = 2.0 * length(view.cam_v) / image_height;
+// Over the whole image's height (view.window.w): a tile's window spans part of it.
+fn pixel_world_size(t: f32, wd: vec3<f32>) -> f32 {
+    let h = 2.0 * length(view.cam_v) / f32(view.window.w);
     if (view.flags & FLAG_ORTHO) != 0u {
         return h;
     }
@@ -28,7 +28,7 @@ fn pixel_world_size(t: f32, wd: vec3<f32>, image_height: f32) -> f32 {
 
 // True when the crossing the march stopped at (st.iso_*) belongs to a mesh-style isosurface and
 // the pixel lies between its lines: the caller resumes the march behind it without shading.
-fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>, image_height: f32) -> bool {
+fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> bool {
     let lvl = isos[st.iso_level];
     if lvl.style != 1u {
         return false;
@@ -47,7 +47,7 @@ fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>, image_height: f3
         // Seen edge-on: every grid line crosses the pixel.
         return false;
     }
-    let half = 0.5 * lvl.line_width * pixel_world_size(st.iso_t, wd, image_height);
+    let half = 0.5 * lvl.line_width * pixel_world_size(st.iso_t, wd);
     let dims = vec3<f32>(vi.dims);
     let vox = u * dims - 0.5;
     for (var a = 0u; a < 3u; a++) {

@@ -117,6 +117,9 @@ gpu_struct! {
         pub ao_seed: u32,
         /// Blend weight of this frame into the progressive accumulation, 1 / (accumulated frames).
         pub ao_blend: f32,
+        /// The target's place in the whole image (tiles, `vrt_gpu::figure`): xy its pixel
+        /// offset, zw the whole image's size; `(0, 0, width, height)` for an ordinary target.
+        pub window: [u32; 4],
     }
 }
 

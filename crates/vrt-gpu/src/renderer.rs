@@ -383,6 +383,7 @@ impl Renderer {
             ao_directions_per_frame: per_frame,
             ao_seed: 0x9e37_79b9,
             ao_blend: blend,
+            window: target.window,
         }
     }
 
@@ -402,7 +403,6 @@ impl Renderer {
         let frame = self.scene_block(scene, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
         self.queue.write_buffer(&scene.view_buffer, 0, bytemuck::bytes_of(&self.view_block(target, camera, settings)));
-        self.queue.write_buffer(&target.window_buffer, 0, bytemuck::bytes_of(&target.window));
         // The target's output bind group is made once, not every frame.
         if target.outputs.is_none() {
             target.outputs = Some(self.primary.bind_group(&self.device, target));

@@ -60,7 +60,6 @@ pub struct RenderTarget {
     /// This target's place in the whole image: pixel offset x, y and the whole image's width,
     /// height ([`RenderTarget::set_window`]; `[0, 0, width, height]` unless tiled).
     pub window: [u32; 4],
-    pub(crate) window_buffer: wgpu::Buffer,
     /// Frames accumulated since the last reset (progressive refinement).
     pub accumulated: u32,
     /// The primary pass's `@group(1)` over this target, made on first render.
@@ -109,13 +108,7 @@ impl RenderTarget {
             mapped_at_creation: false,
         });
         let window = [0, 0, width, height];
-        let window_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("view window"),
-            size: 16,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(Self { width, height, color, image, image_view, stats, gbuf, window, window_buffer, accumulated: 0, outputs: None })
+        Ok(Self { width, height, color, image, image_view, stats, gbuf, window, accumulated: 0, outputs: None })
     }
 
     /// Makes this target the `width x height` rectangle at pixel `(x, y)` of a `full_w x full_h`

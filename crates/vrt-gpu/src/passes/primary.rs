@@ -97,7 +97,6 @@ impl PrimaryPass {
                 entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
                 entry_storage(2, false),
                 entry_storage(3, false),
-                entry_uniform(4),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -134,7 +133,6 @@ impl PrimaryPass {
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&target.image_view) },
                 wgpu::BindGroupEntry { binding: 2, resource: target.stats.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 3, resource: target.gbuf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: target.window_buffer.as_entire_binding() },
             ],
         })
     }
