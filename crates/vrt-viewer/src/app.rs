@@ -41,6 +41,14 @@ impl ViewerApp {
 }
 
 impl eframe::App for ViewerApp {
+    fn on_exit(&mut self) {
+        // A frame (or a Save PNG) still out on the render thread finishes first.
+        let ended = self.gpu.as_mut().is_none_or(|g| g.shutdown(std::time::Duration::from_secs(120)));
+        // A pipeline build still running is inside the shader compiler: `main` then ends the
+        // process without running the driver's exit handlers (see `main::exit`).
+        crate::state::THREADS_IN_DRIVER.store(!ended || self.compiling(), std::sync::atomic::Ordering::SeqCst);
+    }
+
     fn raw_input_hook(&mut self, ctx: &egui::Context, raw_input: &mut egui::RawInput) {
         self.feed_raw_input(raw_input);
         // Before egui reads this frame's input, so a release after a slow frame sees the limit.

@@ -167,6 +167,8 @@ pub struct Loader {
     /// What is loading right now (for the progress line), and since when.
     pub current: Option<String>,
     pub current_since: Option<Instant>,
+    /// Results received from the worker, not yet acted on (see [`Loader::take`]).
+    waiting: std::collections::VecDeque<Msg>,
     /// Bytes read of the current load (the status bar draws a bar for loads over a second).
     pub progress: LoadProgress,
     repaint: Option<egui::Context>,
@@ -181,7 +183,7 @@ impl Default for Loader {
 impl Loader {
     pub fn new(repaint: Option<egui::Context>) -> Self {
         let (tx, rx) = channel();
-        Self { tx, rx, pending: 0, current: None, current_since: None, progress: LoadProgress::default(), repaint }
+        Self { tx, rx, pending: 0, current: None, current_since: None, waiting: Default::default(), progress: LoadProgress::default(), repaint }
     }
 
     pub fn busy(&self) -> bool {
@@ -237,24 +239,48 @@ impl Loader {
         }
     }
 
-    /// Messages that arrived since the last call (non-blocking).
+    /// Messages that arrived since the last call (non-blocking), every one of them.
+    #[cfg(test)]
     pub fn poll(&mut self) -> Vec<Msg> {
-        let mut out = Vec::new();
+        self.receive();
+        self.take(true)
+    }
+
+    /// Moves what the worker sent into the loader's own queue (non-blocking; call it every UI
+    /// frame, whether or not a loaded item can be merged now).
+    pub fn receive(&mut self) {
         while let Ok(m) = self.rx.try_recv() {
-            match &m {
-                Msg::Started(l) => {
-                    self.current = Some(l.clone());
-                    self.current_since = Some(Instant::now());
-                }
-                Msg::Loaded { .. } | Msg::Failed { .. } => {
-                    self.pending = self.pending.saturating_sub(1);
-                    if self.pending == 0 {
-                        self.current = None;
-                        self.current_since = None;
-                    }
-                }
+            if let Msg::Started(l) = &m {
+                self.current = Some(l.clone());
+                self.current_since = Some(Instant::now());
+                continue;
             }
-            out.push(m);
+            self.waiting.push_back(m);
+        }
+    }
+
+    /// A loaded item is waiting to be merged into the scene.
+    pub fn has_loaded_waiting(&self) -> bool {
+        self.waiting.iter().any(|m| matches!(m, Msg::Loaded { .. }))
+    }
+
+    /// The received results to act on now: every failure (an error is only reported), and the
+    /// loaded items too when `merge` is true (they wait in the queue otherwise, in order).
+    pub fn take(&mut self, merge: bool) -> Vec<Msg> {
+        let mut out = Vec::new();
+        let mut keep = std::collections::VecDeque::new();
+        for m in self.waiting.drain(..) {
+            if merge || matches!(m, Msg::Failed { .. }) {
+                out.push(m);
+            } else {
+                keep.push_back(m);
+            }
+        }
+        self.waiting = keep;
+        self.pending = self.pending.saturating_sub(out.len());
+        if self.pending == 0 {
+            self.current = None;
+            self.current_since = None;
         }
         out
     }
@@ -307,6 +333,32 @@ mod tests {
             _ => panic!("default scene did not load"),
         }
         assert!(!l.busy());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// While a frame is out (`take(false)`), a failure is still reported at once and a loaded
+    /// item waits, in order, and keeps the loader busy; it comes out with the next `take(true)`.
+    #[test]
+    fn loaded_items_wait_for_a_merge_and_failures_do_not() {
+        let mut l = Loader::new(None);
+        let dir = std::env::temp_dir().join(format!("vrt-viewer-loader-wait-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        l.spawn(vec![Source::DefaultScene, Source::File(dir.join("missing.obj"))]);
+        let t0 = Instant::now();
+        while l.waiting.len() < 2 {
+            l.receive();
+            assert!(t0.elapsed().as_secs() < 60, "loader timed out");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert!(l.has_loaded_waiting());
+        let now = l.take(false);
+        assert_eq!(now.len(), 1);
+        assert!(matches!(&now[0], Msg::Failed { label, .. } if label.contains("missing.obj")));
+        assert!(l.busy(), "the waiting scene keeps the loader busy");
+        assert!(l.has_loaded_waiting());
+        let later = l.take(true);
+        assert!(matches!(later.as_slice(), [Msg::Loaded { item: Item::Scene(..), .. }]));
+        assert!(!l.busy() && !l.has_loaded_waiting() && l.current.is_none());
         let _ = std::fs::remove_dir_all(&dir);
     }
 

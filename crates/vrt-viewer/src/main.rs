@@ -219,5 +219,20 @@ fn main() {
         eprintln!("vrt-viewer: cannot open the window: {e}");
         std::process::exit(2);
     }
-    std::process::exit(exit_code.load(Ordering::SeqCst));
+    exit(exit_code.load(Ordering::SeqCst));
+}
+
+/// Ends the process with `code`. When a background thread may still be inside the GPU driver
+/// ([`state::THREADS_IN_DRIVER`]), the C exit handlers are skipped (`_exit`): the driver's
+/// teardown under a running thread is what crashed. Rust's own buffers are flushed first.
+fn exit(code: i32) -> ! {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    #[cfg(unix)]
+    if state::THREADS_IN_DRIVER.load(Ordering::SeqCst) {
+        // SAFETY: `_exit` only ends the process; nothing runs after it.
+        unsafe { libc::_exit(code) }
+    }
+    std::process::exit(code)
 }

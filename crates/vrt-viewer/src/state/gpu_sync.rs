@@ -338,7 +338,8 @@ impl ViewerApp {
         if changed {
             target.reset_accumulation();
         }
-        let accumulating = !fast && s.ao.enabled && self.progressive && target.accumulated < self.max_accumulation;
+        // A loaded file waiting to be merged stops accumulation (the merge needs the scene home).
+        let accumulating = !fast && s.ao.enabled && self.progressive && target.accumulated < self.max_accumulation && !self.loader.has_loaded_waiting();
         if !(changed || accumulating || self.continuous || self.script.as_ref().is_some_and(|h| h.wants_frames)) {
             return;
         }

@@ -290,8 +290,14 @@ impl ViewerApp {
 
     pub(crate) fn poll_background(&mut self, ctx: &egui::Context) {
         // A loaded item is merged (and uploaded) only while no frame is out: the uploaded scene
-        // is lent to the render thread meanwhile. The results wait in the loader's channel.
-        let loaded = if self.frame_out() || self.compiling() { Vec::new() } else { self.loader.poll() };
+        // is lent to the render thread meanwhile. It waits in the loader's queue, and no new
+        // accumulation frame goes out while it waits (`render_if_needed`), so it is merged as
+        // soon as the frame out comes home. Errors are reported at once.
+        self.loader.receive();
+        let loaded = self.loader.take(!(self.frame_out() || self.compiling()));
+        if self.loader.has_loaded_waiting() {
+            ctx.request_repaint();
+        }
         for m in loaded {
             match m {
                 Msg::Started(_) => {}

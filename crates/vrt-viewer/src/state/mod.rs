@@ -34,6 +34,11 @@ use script_harness::ScriptHarness;
 
 /// When the process started (set first thing in `main`; the log says when the first frame was
 /// drawn after it).
+/// Set at window close when a background thread may still be inside the GPU driver (a pipeline
+/// build, or a frame that did not finish in time): the process then exits without the C exit
+/// handlers, which on lavapipe crashed (SIGSEGV) when they tore down LLVM under such a thread.
+pub static THREADS_IN_DRIVER: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 pub static PROCESS_START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
 
 /// Options from the command line.

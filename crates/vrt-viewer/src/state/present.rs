@@ -237,6 +237,12 @@ impl Gpu {
     /// after a loss may wait for the compile), dropping every GPU resource of the old one
     /// (targets, a frame still out). The view keeps its last image until the first frame of the
     /// new renderer lands. The caller uploads the scene again.
+    /// Window closing: waits (up to `limit`) for the frame out on the render thread, so the
+    /// process never exits while that thread is inside the driver. Returns whether it ended.
+    pub fn shutdown(&mut self, limit: std::time::Duration) -> bool {
+        self.worker.as_mut().is_none_or(|w| w.shutdown(limit))
+    }
+
     pub fn restart(&mut self) -> Result<(), String> {
         let parts = open_own()?;
         let (ctx, adapter) = parts.own.expect("own device");

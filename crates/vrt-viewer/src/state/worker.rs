@@ -50,17 +50,20 @@ pub struct Done {
 }
 
 /// The worker thread and its two channels; the thread ends when this goes (its job channel
-/// closes), e.g. when the renderer is restarted on a new device.
+/// closes), e.g. when the renderer is restarted on a new device. [`Worker::shutdown`] also waits
+/// for it: a process that exits while the thread is inside the driver (a frame out on a
+/// software rasteriser) can crash in the driver's exit handlers.
 pub struct Worker {
-    jobs: Sender<Job>,
+    jobs: Option<Sender<Job>>,
     done: Receiver<Done>,
+    thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Worker {
     pub fn spawn(device: wgpu::Device, queue: wgpu::Queue, repaint: egui::Context) -> Result<Self, String> {
         let (jobs, job_rx) = channel::<Job>();
         let (done_tx, done) = channel();
-        std::thread::Builder::new()
+        let thread = std::thread::Builder::new()
             .name("vrt-render".into())
             .spawn(move || {
                 for job in job_rx {
@@ -72,11 +75,35 @@ impl Worker {
                 }
             })
             .map_err(|e| format!("cannot start the render thread: {e}"))?;
-        Ok(Self { jobs, done })
+        Ok(Self { jobs: Some(jobs), done, thread: Some(thread) })
     }
 
     pub fn send(&self, job: Job) -> Result<(), String> {
-        self.jobs.send(job).map_err(|_| "the render thread has ended".to_string())
+        self.jobs.as_ref().ok_or("the render thread was shut down")?.send(job).map_err(|_| "the render thread has ended".to_string())
+    }
+
+    /// Ends the thread: no new job goes out, the one it runs finishes (a Save PNG is written to
+    /// the end). Waits up to `limit`; returns whether the thread has ended.
+    pub fn shutdown(&mut self, limit: Duration) -> bool {
+        self.jobs = None;
+        let Some(t) = self.thread.take() else { return true };
+        let t0 = Instant::now();
+        let mut told = false;
+        while !t.is_finished() {
+            if t0.elapsed() > limit {
+                eprintln!("vrt-viewer: the render thread is still busy after {:.0} s; exiting without it", limit.as_secs_f64());
+                return false;
+            }
+            if !told && t0.elapsed() > Duration::from_secs(1) {
+                eprintln!("vrt-viewer: waiting for the frame on the render thread to finish");
+                told = true;
+            }
+            // Results the UI will not take: dropping them frees their buffers on this thread.
+            while self.done.try_recv().is_ok() {}
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = t.join();
+        true
     }
 
     pub fn try_recv(&self) -> Option<Done> {
