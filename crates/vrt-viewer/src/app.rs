@@ -11,8 +11,8 @@ use crate::state::ViewerApp;
 /// up to that), so the view keeps at least a fifth of it with both panels open.
 const SIDE_PANEL_MAX_SHARE: f32 = 0.4;
 
-/// Default widths of the side panels (points): their widest rows (the level histogram with its
-/// numbers, the isosurface row with its opacity slider, the CT window buttons) fit unclipped.
+/// Widths the side panels open at (points) before they grow to fit their widest rows
+/// (`panels::fit`).
 const LEFT_PANEL_WIDTH: f32 = 340.0;
 const RIGHT_PANEL_WIDTH: f32 = 270.0;
 
@@ -40,8 +40,38 @@ impl ViewerApp {
     }
 }
 
+impl ViewerApp {
+    /// Side panel `k` (0 left: the scene; 1 right: rendering): resizable, at most `max_side`
+    /// wide, opened at its default width and grown to fit its widest row until the user drags its
+    /// edge (`panels::fit`); its rows wrap and it scrolls only vertically.
+    fn side_panel(&mut self, ui: &mut egui::Ui, k: usize, max_side: f32, add: impl FnOnce(&mut Self, &mut egui::Ui)) {
+        let (id, default, left) = if k == 0 { ("scene-panel", LEFT_PANEL_WIDTH, true) } else { ("render-panel", RIGHT_PANEL_WIDTH, false) };
+        let mut panel = if left { egui::Panel::left(id) } else { egui::Panel::right(id) };
+        panel = panel.resizable(true).default_size(default.min(max_side)).size_range(120f32.min(max_side)..=max_side);
+        let imposed = self.panel_fit[k].pending.take();
+        if let Some(w) = imposed {
+            panel = panel.exact_size(w.min(max_side));
+        }
+        let measure_rows = self.panel_fit[k].fitting();
+        let r = panel.show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .show(ui, |ui| {
+                    ui.spacing_mut().slider_width = 90.0;
+                    panels::fit::measured(ui, measure_rows, |ui| add(self, ui))
+                })
+                .inner
+        });
+        if self.panel_fit[k].observe(r.response.rect.width(), max_side, r.inner, imposed.is_some()) {
+            ui.ctx().request_repaint();
+        }
+    }
+}
+
 impl eframe::App for ViewerApp {
     fn on_exit(&mut self) {
+        // A recording's frames are all written (and encoded) before the process ends.
+        self.stop_recording();
+        self.poll_recording(true);
         // A frame (or a Save PNG) still out on the render thread finishes first.
         let ended = self.gpu.as_mut().is_none_or(|g| g.shutdown(std::time::Duration::from_secs(120)));
         // A pipeline build still running is inside the shader compiler: `main` then ends the
@@ -65,6 +95,7 @@ impl eframe::App for ViewerApp {
         }
         self.poll_renderer_build();
         self.poll_background(&ctx);
+        self.poll_recording(false);
         for a in crate::shortcuts::pressed(&ctx) {
             match a {
                 Action::TogglePanels => self.show_panels = !self.show_panels,
@@ -83,32 +114,20 @@ impl eframe::App for ViewerApp {
         egui::Panel::bottom("status").show(ui, |ui| panels::status::status_bar(self, ui));
         let max_side = (ctx.content_rect().width() * SIDE_PANEL_MAX_SHARE).max(80.0);
         if self.show_panels && self.show_left {
-            egui::Panel::left("scene-panel").resizable(true).default_size(LEFT_PANEL_WIDTH.min(max_side)).size_range(120f32.min(max_side)..=max_side).show(
-                ui,
-                |ui| {
-                    // Rows wrap to the panel's width; it scrolls only vertically.
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        ui.spacing_mut().slider_width = 90.0;
-                        panels::objects::objects_panel(self, ui);
-                        ui.separator();
-                        panels::transfer::transfer_panel(self, ui);
-                    });
-                },
-            );
+            self.side_panel(ui, 0, max_side, |app, ui| {
+                panels::objects::objects_panel(app, ui);
+                ui.separator();
+                panels::transfer::transfer_panel(app, ui);
+            });
         }
         if self.show_panels && self.show_right {
-            egui::Panel::right("render-panel").resizable(true).default_size(RIGHT_PANEL_WIDTH.min(max_side)).size_range(120f32.min(max_side)..=max_side).show(
-                ui,
-                |ui| {
-                    // Rows wrap to the panel's width; it scrolls only vertically.
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        ui.spacing_mut().slider_width = 90.0;
-                        panels::effects::effects_panel(self, ui);
-                        ui.separator();
-                        panels::light::light_panel(self, ui);
-                    });
-                },
-            );
+            self.side_panel(ui, 1, max_side, |app, ui| {
+                panels::effects::effects_panel(app, ui);
+                ui.separator();
+                panels::light::light_panel(app, ui);
+                ui.separator();
+                panels::movie::movie_panel(app, ui);
+            });
         }
         if let Some((p, size)) = self.pending_save.clone() {
             match self.start_save(&p, size) {

@@ -12,6 +12,7 @@ mod app;
 mod camera_controller;
 mod level;
 mod loader;
+mod movie;
 mod panels;
 mod refine;
 mod scene_util;

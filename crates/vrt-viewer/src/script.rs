@@ -27,7 +27,10 @@
 //!                        # renderer's own device destroyed), debug-slow-render MS (every frame
 //!                        # on the render thread takes MS longer), filter F[,F...] (the
 //!                        # "filtered copy" of volume instance 0, e.g. gaussian:1.5), slices on|off,
-//!                        # head-light on|off, save-png WxH:PATH (the Save PNG dialog's Save)
+//!                        # head-light on|off, save-png WxH:PATH (the Save PNG dialog's Save),
+//!                        # window-size WxH (points; as a user's resize), record DIR|off
+//!                        # (the Record button, recording into DIR), keyframe add|clear,
+//!                        # export-camera-path PATH (the scene file with the keyframes)
 //! expect KEY VALUE       # fail unless: panels on|off, size-warning on|off, iso on|off (volume
 //!                        # instance 0 shows isosurfaces), dvr on|off, device-restarts N,
 //!                        # prepares N (scene uploads so far), scene-clip-planes N,
@@ -35,7 +38,10 @@
 //!                        # frame is out on the render thread), pictures-since-mark N,
 //!                        # help on|off (the help window shows), slice on|off (the slice view),
 //!                        # volumes N (volume instances), camera-home on|off (the camera is the
-//!                        # one the scene opened with)
+//!                        # one the scene opened with), left-panel-fits on|off (the left side
+//!                        # panel is at least as wide as its content's natural width: its widest
+//!                        # unwrapped row), left-panel-clipped on|off (a control runs past its
+//!                        # edge); right-panel-fits, right-panel-clipped likewise
 //! fit                    # the toolbar's Fit
 //! frame volume|mesh I    # the object list's "frame" button of one instance
 //! click-on NAME [MS]     # click the named toolbar widget (panels, scene-panel, render-panel);

@@ -47,7 +47,7 @@ fn opacity_scale_slider(ui: &mut egui::Ui, scale: &mut f32) -> bool {
     let (lo, hi) = OPACITY_SCALE_RANGE;
     let mut e = scale.clamp(lo, hi).log10();
     let mut changed = false;
-    ui.horizontal(|ui| {
+    crate::panels::fit::row(ui, |ui| {
         ui.label("Opacity scale");
         let r = ui.add(egui::Slider::new(&mut e, lo.log10()..=hi.log10()).show_value(false));
         if r.changed() {
@@ -104,7 +104,7 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
     let mut st: EditState = ui.data_mut(|d| d.get_temp::<EditState>(id)).unwrap_or_default();
     let mut changed = false;
 
-    ui.horizontal(|ui| {
+    crate::panels::fit::row(ui, |ui| {
         ui.label("Preset:");
         for (name, p) in [("Grey", Preset::Grey), ("Density", Preset::Density), ("Diverging", Preset::Diverging)] {
             if ui.button(name).on_hover_text("Replaces every point and resets the opacity scale to 1").clicked() {
@@ -172,7 +172,7 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
         a if a >= 1.0 => format!("{v:.2}"),
         _ => format!("{v:.4}"),
     };
-    ui.horizontal(|ui| {
+    crate::panels::fit::row(ui, |ui| {
         ui.small(short(vlo)).on_hover_text("Data value at the left edge");
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
             ui.small(short(vhi)).on_hover_text("Data value at the right edge");
@@ -266,7 +266,7 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
 
     // --- selected point ---
     if let Some(i) = st.selected.filter(|&i| i < tf.points.len()) {
-        ui.horizontal_wrapped(|ui| {
+        crate::panels::fit::row(ui, |ui| {
             ui.label(format!("point {i}:"));
             let lo = if i > 0 { tf.points[i - 1].value } else { f32::MIN };
             let hi = if i + 1 < tf.points.len() { tf.points[i + 1].value } else { f32::MAX };

@@ -61,7 +61,7 @@ pub fn plane_ui(ui: &mut egui::Ui, point: &mut [f32; 3], normal: &mut [f32; 3], 
     let offset0 = (Vec3::from(*point) - c).dot(n0);
     let mut n = n0;
     let mut changed = false;
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         let before = axis;
         for (a, name) in [(Axis::X, "X"), (Axis::Y, "Y"), (Axis::Z, "Z"), (Axis::Custom, "custom")] {
             ui.selectable_value(&mut axis, a, name).on_hover_text(match a {
@@ -88,7 +88,7 @@ pub fn plane_ui(ui: &mut egui::Ui, point: &mut [f32; 3], normal: &mut [f32; 3], 
     });
     if axis == Axis::Custom {
         let (mut az, mut el) = angles_of(n);
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             let a = ui.add(egui::Slider::new(&mut az, -180.0..=180.0).text("azimuth").suffix("°")).on_hover_text("Normal's angle about z, from x");
             let e = ui.add(egui::Slider::new(&mut el, -90.0..=90.0).text("elevation").suffix("°")).on_hover_text("Normal's angle out of the xy plane");
             if (a.changed() || e.changed()) && az.is_finite() && el.is_finite() {
@@ -126,7 +126,7 @@ pub fn instance_clip_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v:
         let mut remove = None;
         for (k, p) in d.clip_planes.iter_mut().enumerate() {
             ui.push_id(("clip-plane", i, k), |ui| {
-                ui.horizontal(|ui| {
+                super::fit::row(ui, |ui| {
                     ui.label(format!("plane {k}"));
                     if ui.small_button("remove").on_hover_text("Remove this plane").clicked() {
                         remove = Some(k);
@@ -139,7 +139,7 @@ pub fn instance_clip_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v:
             d.clip_planes.remove(k);
             changed = true;
         }
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             if ui
                 .add_enabled(d.clip_planes.len() < MAX_CLIP_PLANES, egui::Button::new("+ plane"))
                 .on_hover_text(format!("Add a clipping plane through the centre (at most {MAX_CLIP_PLANES}); the side its normal points to is kept"))
@@ -158,7 +158,7 @@ pub fn instance_clip_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v:
         if let Some(b) = &mut d.clip_box {
             for (a, name) in ["i", "j", "k"].into_iter().enumerate() {
                 let hi = v.dims[a] as f32 - 0.5;
-                ui.horizontal(|ui| {
+                super::fit::row(ui, |ui| {
                     ui.label(name);
                     let lo_changed = ui.add(egui::Slider::new(&mut b.min[a], -0.5..=hi).text("min").max_decimals(1)).changed();
                     let hi_changed = ui.add(egui::Slider::new(&mut b.max[a], -0.5..=hi).text("max").max_decimals(1)).changed();
@@ -192,7 +192,7 @@ pub fn scene_clip_ui(ui: &mut egui::Ui, scene: &mut Scene) -> bool {
         let mut remove = None;
         for (k, p) in scene.clip_planes.iter_mut().enumerate() {
             ui.push_id(("scene-clip-plane", k), |ui| {
-                ui.horizontal(|ui| {
+                super::fit::row(ui, |ui| {
                     ui.label(format!("plane {k}"));
                     changed |= ui
                         .checkbox(&mut p.surfaces, "clip surfaces")

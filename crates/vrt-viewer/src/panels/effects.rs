@@ -38,7 +38,7 @@ pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     });
 
     ui.separator();
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("Background");
         let mut rgb = [s.background[0], s.background[1], s.background[2]];
         if color_edit(ui, &mut rgb) {

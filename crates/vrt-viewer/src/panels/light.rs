@@ -50,7 +50,7 @@ pub fn light_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     }
     ui.data_mut(|d| d.insert_temp(id, (az, el, *direction)));
     ui.add(egui::Slider::new(intensity, 0.0..=4.0).text("intensity"));
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("colour");
         color_edit(ui, color);
     });

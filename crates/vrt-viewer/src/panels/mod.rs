@@ -3,8 +3,10 @@
 pub mod clipping;
 pub mod effects;
 pub mod files;
+pub mod fit;
 pub mod light;
 pub mod molecules;
+pub mod movie;
 pub mod objects;
 pub mod overlays;
 pub mod representation;

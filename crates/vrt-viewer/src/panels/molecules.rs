@@ -31,7 +31,7 @@ pub fn surface_ui(ui: &mut egui::Ui, mol: usize, k: usize, r: &mut Representatio
     }
     let mut changed = false;
     let p = &mut r.surface;
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("grid Å");
         changed |= ui
             .add(egui::DragValue::new(&mut p.spacing).update_while_editing(false).speed(0.01).range(0.2..=4.0))
@@ -48,7 +48,7 @@ pub fn surface_ui(ui: &mut egui::Ui, mol: usize, k: usize, r: &mut Representatio
             .on_hover_text("The density the surface is drawn at (lower: fatter)")
             .changed();
     });
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("colour by volume");
         let current = p.color_by.map_or("none".to_string(), |c| volumes.get(c.volume).cloned().unwrap_or_else(|| format!("volume {}", c.volume)));
         egui::ComboBox::from_id_salt(("surface-color-by", mol, k)).selected_text(current).show_ui(ui, |ui| {
@@ -72,7 +72,7 @@ pub fn surface_ui(ui: &mut egui::Ui, mol: usize, k: usize, r: &mut Representatio
         }
     });
     if let Some(c) = &mut p.color_by {
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             let mut on = c.range.is_some();
             if ui.checkbox(&mut on, "range").on_hover_text("Off: the colouring volume's whole value range").changed() {
                 c.range = on.then_some([-5.0, 5.0]);

@@ -14,7 +14,7 @@ use vrt_core::{Filter, SigmaUnit};
 /// centre before the transform. Returns true on change.
 fn transform_ui(ui: &mut egui::Ui, t: &mut Mat4, local_centre: Vec3, speed: f32) -> bool {
     let mut changed = false;
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("move");
         for (axis, name) in [(0usize, "x "), (1, "y "), (2, "z ")] {
             let mut v = t.w_axis[axis];
@@ -24,7 +24,7 @@ fn transform_ui(ui: &mut egui::Ui, t: &mut Mat4, local_centre: Vec3, speed: f32)
             }
         }
     });
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("scale");
         let s0 = uniform_scale(t);
         let mut s = s0;
@@ -55,7 +55,7 @@ fn filter_ui(ui: &mut egui::Ui, instance: usize) -> Option<Filter> {
     let (mut kind, mut sigma, mut world): (usize, f32, bool) = ui.data_mut(|d| d.get_temp(id)).unwrap_or((0, 1.0, false));
     let names = ["Gaussian", "median 3x3x3", "bin 2", "bin 4", "invert", "normalise"];
     let mut make = false;
-    ui.horizontal_wrapped(|ui| {
+    super::fit::row(ui, |ui| {
         egui::ComboBox::from_id_salt(("filter-kind", instance)).selected_text(names[kind]).show_ui(ui, |ui| {
             for (k, n) in names.iter().enumerate() {
                 ui.selectable_value(&mut kind, k, *n);
@@ -137,7 +137,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let c = v.world_corners().iter().fold(Vec3::ZERO, |a, &p| a + p) / 8.0;
         let title = format!("{} ({}x{}x{} {})", v.name, v.dims[0], v.dims[1], v.dims[2], v.data.voxel_type().name());
         egui::CollapsingHeader::new(format!("volume {i}")).id_salt(("vol", i)).default_open(true).show(ui, |ui| {
-            ui.horizontal(|ui| {
+            super::fit::row(ui, |ui| {
                 ui.checkbox(&mut vi.visible, "").on_hover_text("visible");
                 // Buttons first: a long name must not push them out of a narrow panel.
                 if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
@@ -172,7 +172,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let c = m.bounds().map(|(lo, hi)| (lo + hi) * 0.5).unwrap_or(Vec3::ZERO);
         let title = format!("{} ({} triangles)", m.name, m.triangle_count());
         egui::CollapsingHeader::new(format!("mesh {i}")).id_salt(("mesh", i)).default_open(true).show(ui, |ui| {
-            ui.horizontal(|ui| {
+            super::fit::row(ui, |ui| {
                 ui.checkbox(&mut mi.visible, "").on_hover_text("visible");
                 // Buttons first: a long name must not push them out of a narrow panel.
                 if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
@@ -185,7 +185,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             });
             transform_ui(ui, &mut mi.transform, c, speed);
             let mut opacity = mi.material_override.map(|m| m.opacity).unwrap_or_else(|| m.materials.first().map(|m| m.opacity).unwrap_or(1.0));
-            ui.horizontal(|ui| {
+            super::fit::row(ui, |ui| {
                 ui.label("opacity");
                 if ui.add(egui::Slider::new(&mut opacity, 0.0..=1.0)).changed() {
                     let mut mat = mi.material_override.unwrap_or_else(|| m.materials.first().copied().unwrap_or_default());
@@ -210,7 +210,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
         let title =
             format!("{} ({} atoms, {} bonds{})", m.name, m.atoms.len(), m.bonds.len(), if copies > 1 { format!(", {copies} copies") } else { String::new() });
         egui::CollapsingHeader::new(format!("molecule {i}")).id_salt(("mol", i)).default_open(true).show(ui, |ui| {
-            ui.horizontal(|ui| {
+            super::fit::row(ui, |ui| {
                 changed_molecule |= ui.checkbox(&mut mi.visible, "").on_hover_text("visible").changed();
                 if ui.small_button("frame").on_hover_text("Point the camera at this object and fit it to the view").clicked() {
                     frame = Some(ObjectRef::Molecule(i));
@@ -222,7 +222,7 @@ pub fn objects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
             });
             changed_molecule |= transform_ui(ui, &mut mi.transform, c, speed);
             if !m.assemblies.is_empty() {
-                ui.horizontal(|ui| {
+                super::fit::row(ui, |ui| {
                     ui.label("assembly");
                     let current = mi.assembly.clone().unwrap_or_else(|| "as stored".into());
                     egui::ComboBox::from_id_salt(("assembly", i)).selected_text(current).show_ui(ui, |ui| {
@@ -280,7 +280,7 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
     let n = reps.len();
     for (k, r) in reps.iter_mut().enumerate() {
         ui.separator();
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             let before = r.style;
             egui::ComboBox::from_id_salt(("style", mol, k)).selected_text(r.style.name()).show_ui(ui, |ui| {
                 for st in super::molecules::STYLES {
@@ -313,7 +313,7 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
                 remove = Some(k);
             }
         });
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             ui.label("atoms");
             let id = egui::Id::unique(("vrt-molecule-selection", mol, k));
             let mut text: String = ui.data_mut(|d| d.get_temp::<String>(id)).unwrap_or_else(|| r.selection.as_str().to_string());
@@ -339,12 +339,12 @@ fn representations_ui(ui: &mut egui::Ui, mol: usize, reps: &mut Vec<vrt_core::Re
                 }
             }
         });
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             ui.label("opacity");
             changed |= ui.add(egui::Slider::new(&mut r.material.opacity, 0.0..=1.0)).changed();
         });
         changed |= super::molecules::surface_ui(ui, mol, k, r, volumes);
-        ui.horizontal(|ui| {
+        super::fit::row(ui, |ui| {
             if matches!(r.style, Style::Cartoon | Style::Surface) {
                 return;
             }

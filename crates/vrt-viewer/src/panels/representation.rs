@@ -23,7 +23,7 @@ fn new_level(v: &Volume, existing: &[Isosurface]) -> f32 {
 /// (in the colouring volume's data units, sliders over its minimum..maximum). Returns true on change.
 fn color_by_ui(ui: &mut egui::Ui, i: usize, color_by: &mut Option<ColorByVolume>, volumes: &[Volume]) -> bool {
     let mut changed = false;
-    ui.horizontal_wrapped(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("colour by").on_hover_text(
             "Colour the DVR samples and isosurfaces by another volume sampled at the same world point \
              (e.g. a local-resolution map); outside its box the own colour is kept",
@@ -56,7 +56,7 @@ fn color_by_ui(ui: &mut egui::Ui, i: usize, color_by: &mut Option<ColorByVolume>
         let [mut lo, mut hi] = cb.effective_range(&w.stats);
         let (a, b) = (w.stats.min.min(lo), w.stats.max.max(hi));
         let (a, b) = if b > a { (a, b) } else { (a - 0.5, a + 0.5) };
-        ui.horizontal_wrapped(|ui| {
+        super::fit::row(ui, |ui| {
             let r0 = ui.add(egui::Slider::new(&mut lo, a..=b).text("low")).on_hover_text("Value at the colour map's low end (data units)");
             let r1 = ui.add(egui::Slider::new(&mut hi, a..=b).text("high")).on_hover_text("Value at the colour map's high end (data units)");
             if (r0.changed() || r1.changed()) && lo.is_finite() && hi.is_finite() {
@@ -85,7 +85,7 @@ fn color_by_ui(ui: &mut egui::Ui, i: usize, color_by: &mut Option<ColorByVolume>
 pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v: &Volume, volumes: &[Volume]) -> bool {
     let mut changed = false;
     let d = &mut vi.display;
-    ui.horizontal_wrapped(|ui| {
+    super::fit::row(ui, |ui| {
         changed |= ui.checkbox(&mut d.dvr, "DVR").on_hover_text("Draw the transfer function's emission-absorption volume").changed();
         changed |= ui
             .add_enabled(d.dvr, egui::Checkbox::new(&mut d.lit, "lit"))
@@ -110,7 +110,7 @@ pub fn representation_ui(ui: &mut egui::Ui, i: usize, vi: &mut VolumeInstance, v
     let mut remove = None;
     for (k, s) in d.isosurfaces.iter_mut().enumerate() {
         ui.push_id(("iso", i, k), |ui| {
-            ui.horizontal_wrapped(|ui| {
+            super::fit::row(ui, |ui| {
                 ui.label(format!("iso {k}"));
                 let mut l = s.level;
                 if ui.add(egui::DragValue::new(&mut l).update_while_editing(false).speed(speed).max_decimals(5)).on_hover_text("Level in data units").changed()

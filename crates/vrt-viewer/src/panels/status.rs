@@ -7,6 +7,9 @@ use crate::state::ViewerApp;
 pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
     // One line; narrow windows clip the tail rather than growing the bar.
     ui.horizontal(|ui| {
+        if let Some(t) = super::movie::recording_label(app) {
+            ui.colored_label(egui::Color32::from_rgb(230, 70, 60), t);
+        }
         if app.loader.busy() {
             ui.spinner();
             ui.label(format!("loading {} ({} queued)", app.loader.current.clone().unwrap_or_default(), app.loader.pending));

@@ -44,7 +44,7 @@ pub fn trajectory_ui(ui: &mut egui::Ui, k: usize, m: &mut Molecule) -> Result<()
     let id = egui::Id::unique(("vrt-trajectory", k));
     let mut pb: Playback = ui.ctx().data_mut(|d| d.get_temp(id)).unwrap_or_default();
     let mut want = m.frame;
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("frame");
         let play = if pb.playing { "pause" } else { "play" };
         if ui.small_button(play).on_hover_text("Play the trajectory at the frames per second set here").clicked() {
@@ -53,7 +53,7 @@ pub fn trajectory_ui(ui: &mut egui::Ui, k: usize, m: &mut Molecule) -> Result<()
         }
         ui.add(egui::Slider::new(&mut want, 0..=count - 1).text(format!("of {count}")));
     });
-    ui.horizontal(|ui| {
+    super::fit::row(ui, |ui| {
         ui.checkbox(&mut pb.looping, "loop");
         ui.add(egui::DragValue::new(&mut pb.fps).range(0.5..=120.0).speed(0.5).suffix(" fps"));
         if let Some(b) = &m.periodic_box {

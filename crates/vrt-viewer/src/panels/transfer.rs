@@ -77,7 +77,7 @@ fn transfer_panel_inner(app: &mut ViewerApp, ui: &mut egui::Ui) {
             } else if !pointer_down {
                 hist.in_gesture = false;
             }
-            ui.horizontal(|ui| {
+            super::fit::row(ui, |ui| {
                 let undo = ui
                     .add_enabled(!hist.undo.is_empty(), egui::Button::new(format!("Undo ({})", hist.undo.len())))
                     .on_hover_text("Undo the last edit of this volume's representation or transfer function (Ctrl+Z undoes every change, camera included)");
@@ -168,7 +168,7 @@ pub fn level_control(ui: &mut egui::Ui, vi: &mut VolumeInstance, hist: Option<&H
     axis_labels(ui, lo, hi, stats, width);
 
     // --- numbers ---
-    ui.horizontal_wrapped(|ui| {
+    super::fit::row(ui, |ui| {
         let speed = ((hi - lo) / 500.0).max(1e-9);
         let mut l = level::volume_level(vi);
         ui.label(if iso { "iso level" } else { "level" });
@@ -203,7 +203,7 @@ pub fn level_control(ui: &mut egui::Ui, vi: &mut VolumeInstance, hist: Option<&H
         ui.weak("This function is opaque at its lowest value: moving the level switches to the density preset.");
     }
     if level::looks_like_hounsfield(stats) {
-        ui.horizontal_wrapped(|ui| {
+        super::fit::row(ui, |ui| {
             ui.label("CT window:");
             for win in level::CT_WINDOWS {
                 if ui.button(win.name).on_hover_text(format!("centre {} HU, width {} HU", win.centre, win.width)).clicked() {

@@ -36,7 +36,7 @@ pub fn zone_ui(ui: &mut egui::Ui, volume: usize, zoned: Option<&Zone>, molecules
     let id = ui.make_persistent_id(("zone", volume));
     let mut f: Fields = ui.data_mut(|d| d.get_temp::<Fields>(id)).unwrap_or_default();
     let mut out = None;
-    ui.horizontal_wrapped(|ui| {
+    super::fit::row(ui, |ui| {
         ui.label("zone").on_hover_text("Show this volume only within a distance of the selected atoms (ChimeraX's volume zone)");
         ui.add(egui::DragValue::new(&mut f.distance).update_while_editing(false).speed(0.05).range(0.1..=1000.0).suffix(" Å"));
         ui.add(egui::TextEdit::singleline(&mut f.selection).desired_width(90.0)).on_hover_text("Atoms, e.g. all, chain A, ligand, resid 10-20");

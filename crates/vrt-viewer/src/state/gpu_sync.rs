@@ -247,7 +247,8 @@ impl ViewerApp {
     /// The resolution of the next frame (`crate::refine`): the moving step while the camera
     /// moves, else the next step up the ladder for this camera (1 once full resolution is done).
     fn next_scale(&self, moving: bool, camera: &vrt_core::Camera) -> f32 {
-        if !self.interactive_reduction {
+        // A recording takes only full-resolution pictures.
+        if !self.interactive_reduction || self.recording.is_some() {
             return 1.0;
         }
         let m = self.gpu.as_ref().and_then(|g| g.done.lock().ok().map(|d| d.measured)).unwrap_or_default();
@@ -394,10 +395,13 @@ impl ViewerApp {
         let Some((prepared, outcome)) = gpu.poll() else { return };
         self.prepared = Some(prepared);
         match outcome {
-            super::present::Outcome::Shown { full, gpu_ms } => {
+            super::present::Outcome::Shown { full, gpu_ms, pixels } => {
                 let ms = gpu.done.lock().ok().and_then(|d| if full { d.measured.full_ms } else { d.measured.reduced.map(|r| r.0) }).unwrap_or(0.0);
                 self.stats.rendered(ms, gpu_ms, full);
                 self.last_render_error = None;
+                if let (true, Some((w, h, px))) = (full, pixels) {
+                    self.record_frame(w, h, &px);
+                }
             }
             super::present::Outcome::Saved(Ok(msg)) => self.toast(msg),
             super::present::Outcome::Saved(Err(e)) => self.error(format!("Save PNG: {e}")),

@@ -12,6 +12,7 @@ pub mod gpu_sync;
 pub mod input;
 pub mod loading;
 pub mod present;
+pub mod recording;
 pub mod script_harness;
 pub mod script_runner;
 pub mod undo_ops;
@@ -241,6 +242,16 @@ pub struct ViewerApp {
     pub(crate) history: crate::undo::History,
     /// Volumes masked by a zone (`panels::zone`): their index and unmasked voxels.
     pub(crate) zone_originals: Vec<(usize, vrt_core::Volume)>,
+    /// The left and right side panels' widths (`panels::fit`).
+    pub panel_fit: [crate::panels::fit::PanelFit; 2],
+    /// A movie recording in progress (`crate::movie`), and a stopped one still being written.
+    pub recording: Option<crate::movie::Recorder>,
+    pub(crate) finishing: Option<crate::movie::Finishing>,
+    /// Folder the next recording goes to (a numbered one beside it when it holds files).
+    pub record_dir: String,
+    /// The camera path being built ("Add keyframe"), and frames between its keyframes.
+    pub keyframes: Vec<vrt_core::movie::Keyframe>,
+    pub keyframe_spacing: u32,
 }
 
 impl ViewerApp {
@@ -325,6 +336,12 @@ impl ViewerApp {
             slice_view: Default::default(),
             history: Default::default(),
             zone_originals: Vec::new(),
+            panel_fit: Default::default(),
+            recording: None,
+            finishing: None,
+            record_dir: "vrt-recording".into(),
+            keyframes: Vec::new(),
+            keyframe_spacing: crate::movie::DEFAULT_KEYFRAME_SPACING,
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();

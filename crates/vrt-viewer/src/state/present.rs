@@ -43,6 +43,9 @@ pub enum Outcome {
     Shown {
         full: bool,
         gpu_ms: Option<f64>,
+        /// The picture's pixels (`w`, `h`, premultiplied RGBA8) when [`Gpu::keep_pixels`] is on
+        /// (a recording takes them).
+        pixels: Option<(u32, u32, Vec<u8>)>,
     },
     /// A Save PNG frame: the message (the file and size) or the error.
     Saved(Result<String, String>),
@@ -90,6 +93,8 @@ pub struct Gpu {
     worker: Option<Worker>,
     /// Own device: the egui textures the frames land in, full resolution and reduced.
     copy_textures: [Option<egui::TextureHandle>; 2],
+    /// Hand each shown frame's pixels back with its outcome (while recording).
+    pub keep_pixels: bool,
 }
 
 /// Builds a renderer on `device`; a shader the driver's compiler rejects must not take the
@@ -202,6 +207,7 @@ impl Gpu {
             has_timestamps,
             worker,
             copy_textures: [None, None],
+            keep_pixels: false,
         })
     }
 
@@ -357,7 +363,7 @@ impl Gpu {
                 if let Ok(mut d) = self.done.lock() {
                     d.record(scale, submitted.elapsed().as_secs_f64() * 1e3);
                 }
-                Outcome::Shown { full, gpu_ms: info.gpu_ms }
+                Outcome::Shown { full, gpu_ms: info.gpu_ms, pixels: self.keep_pixels.then_some((w, h, pixels)) }
             }
             Err(e) => Outcome::Failed(e),
         };

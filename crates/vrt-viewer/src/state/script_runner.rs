@@ -81,6 +81,28 @@ impl ViewerApp {
                 self.filtered_copy(0, f);
             }
             "slices" => self.slice_view.open = on()?,
+            "record" => {
+                // `set record DIR` starts recording into DIR (as the Record button with DIR in
+                // its folder field), `set record off` stops it.
+                if value.eq_ignore_ascii_case("off") {
+                    self.stop_recording();
+                } else {
+                    self.record_dir = value.to_string();
+                    self.start_recording()?;
+                }
+            }
+            "keyframe" => match value {
+                "add" => self.add_keyframe(),
+                "clear" => self.keyframes.clear(),
+                _ => return Err(format!("expected add or clear, got {value:?}")),
+            },
+            "export-camera-path" => self.export_camera_path(std::path::Path::new(value))?,
+            "window-size" => {
+                // The window's inner size in points, as a user's resize would set it.
+                let (w, h) = value.split_once('x').ok_or("expected WxH")?;
+                let n = |t: &str| t.parse::<f32>().map_err(|_| format!("bad size {value:?}"));
+                self.egui_ctx.send_viewport_cmd(egui::ViewportCommand::InnerSize(egui::vec2(n(w)?, n(h)?)));
+            }
             "head-light" => self.head_light = on()?,
             "save-png" => {
                 // The Save PNG dialog's Save: `set save-png WxH:PATH`.
@@ -253,6 +275,22 @@ impl ViewerApp {
                         "frame-out" => Some(onoff(self.frame_out())),
                         "scene-clip-planes" => Some(self.scene.clip_planes.len().to_string()),
                         "size-warning" => Some(onoff(crate::scene_util::size_mismatch(&self.scene).is_some())),
+                        "left-panel-fits" | "left-panel-clipped" | "right-panel-fits" | "right-panel-clipped" => {
+                            // Of the last frame: the panel is at least its content's natural
+                            // width (`fits`), or some control runs past its edge (`clipped`).
+                            let f = &self.panel_fit[usize::from(k.starts_with("right"))];
+                            let m = f.last;
+                            eprintln!(
+                                "vrt-viewer: script: {k}: panel {:.1} wide (cap {:.1}), content had {:.1}, took {:.1}, natural {:.1}{}",
+                                f.outer,
+                                f.cap,
+                                m.available,
+                                m.used,
+                                m.natural_width(),
+                                if f.user_sized { ", sized by the user" } else { "" }
+                            );
+                            Some(onoff(if k.ends_with("fits") { m.natural_width() <= m.available + 0.5 } else { m.overflow() > 0.5 }))
+                        }
                         _ => None,
                     };
                     match got {
