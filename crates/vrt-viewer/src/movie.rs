@@ -65,6 +65,19 @@ fn straight(px: &mut [u8]) {
     }
 }
 
+/// A PNG with fast compression: the writer keeps up with the view at larger sizes (the pixels
+/// are the same as with the default compression).
+fn write_png(path: &Path, px: &[u8], w: u32, h: u32) -> Result<(), String> {
+    use image::ImageEncoder;
+    let f = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let enc = image::codecs::png::PngEncoder::new_with_quality(
+        std::io::BufWriter::new(f),
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    );
+    enc.write_image(px, w, h, image::ExtendedColorType::Rgba8).map_err(|e| e.to_string())
+}
+
 impl Recorder {
     /// Starts a recording into `dir` (made here; it should be new or empty, see [`fresh_folder`]).
     pub fn start(dir: PathBuf, fps: f32) -> Result<Self, String> {
@@ -78,8 +91,7 @@ impl Recorder {
                 for (i, w, h, mut px) in rx {
                     straight(&mut px);
                     let p = vrt_gpu::movie::frame_path(&out, i);
-                    image::save_buffer_with_format(&p, &px, w, h, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                    write_png(&p, &px, w, h).map_err(|e| format!("{}: {e}", p.display()))?;
                     n += 1;
                 }
                 let mp4 = out.with_extension("mp4");

@@ -25,7 +25,9 @@
 //!                        # debug-long-frame MS (the next rendered frame takes MS longer),
 //!                        # debug-lose-device mark|destroy (a device loss: recorded, or the
 //!                        # renderer's own device destroyed), debug-slow-render MS (every frame
-//!                        # on the render thread takes MS longer), filter F[,F...] (the
+//!                        # on the render thread takes MS longer), debug-no-render on|off
+//!                        # (nothing renders; wait-loaded then waits for the upload only),
+//!                        # filter F[,F...] (the
 //!                        # "filtered copy" of volume instance 0, e.g. gaussian:1.5), slices on|off,
 //!                        # head-light on|off, save-png WxH:PATH (the Save PNG dialog's Save),
 //!                        # window-size WxH (points; as a user's resize), record DIR|off

@@ -40,6 +40,8 @@ fn write_ct(path: &std::path::Path) {
     std::fs::write(path, bytes).unwrap();
 }
 
+/// Nothing is rendered (`set debug-no-render on`): the panels need no picture, and this scene's
+/// pipeline variant (DVR with an isosurface) would cost minutes of cold compile on lavapipe.
 #[test]
 fn the_left_panel_fits_its_widest_row_and_wraps_at_the_cap() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -51,7 +53,7 @@ fn the_left_panel_fits_its_widest_row_and_wraps_at_the_cap() {
     write_ct(&ct);
     let (wide, narrow) = (dir.join("panels-1280.png"), dir.join("panels-700.png"));
     let script = format!(
-        "at-launch; set scale 0.1; wait-loaded; set ao off; sleep 600; expect left-panel-fits on; expect left-panel-clipped off; expect right-panel-fits on; expect right-panel-clipped off; window-screenshot {}; \
+        "at-launch; set debug-no-render on; wait-loaded; sleep 600; expect left-panel-fits on; expect left-panel-clipped off; expect right-panel-fits on; expect right-panel-clipped off; window-screenshot {}; \
          set window-size 700x600; sleep 800; expect left-panel-clipped off; expect left-panel-fits off; window-screenshot {}; exit",
         wide.display(),
         narrow.display()

@@ -285,7 +285,7 @@ impl ViewerApp {
             return;
         }
         self.take_finished_frame();
-        if self.script.as_ref().is_some_and(|h| h.holds_frames) {
+        if self.script.as_ref().is_some_and(|h| h.holds_frames || h.no_render) {
             return;
         }
         let Some(gpu) = self.gpu.as_mut() else { return };

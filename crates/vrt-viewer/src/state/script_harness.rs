@@ -33,6 +33,9 @@ pub(crate) struct ScriptHarness {
     pub(crate) long_frame_ms: Option<u64>,
     /// Test hook: every frame on the render thread takes this much longer (ms).
     pub(crate) slow_render_ms: u64,
+    /// Test hook (`set debug-no-render on`): nothing is rendered (a test of the panels alone
+    /// then compiles no pipeline variant for its scene).
+    pub(crate) no_render: bool,
 }
 
 impl ScriptHarness {
@@ -63,6 +66,7 @@ impl ScriptHarness {
             exit_code,
             long_frame_ms: None,
             slow_render_ms: 0,
+            no_render: false,
         })
     }
 }

@@ -72,6 +72,7 @@ impl ViewerApp {
             "tolerant-clicks" => self.tolerant_clicks = on()?,
             "debug-long-frame" => self.harness().long_frame_ms = Some(num()?.max(0.0) as u64),
             "debug-slow-render" => self.harness().slow_render_ms = num()?.max(0.0) as u64,
+            "debug-no-render" => self.harness().no_render = on()?,
             "filter" => {
                 // The "filtered copy" action on volume instance 0.
                 let f = vrt_core::Filter::parse_list(value).map_err(|e| e.to_string())?;
@@ -240,7 +241,7 @@ impl ViewerApp {
                     !self.loader.busy()
                         && (self.prepared.is_some() || self.frame_out() || self.scene_is_empty())
                         && self.gpu.as_ref().is_some_and(|g| g.target.is_some() || g.in_flight.is_some())
-                        && !self.force_render
+                        && (!self.force_render || self.script.as_ref().is_some_and(|h| h.no_render))
                 }
                 Step::Frames(n) => {
                     // Full-resolution frames (reduced ones while the camera moves do not count).
