@@ -16,6 +16,10 @@ const SIDE_PANEL_MAX_SHARE: f32 = 0.4;
 const LEFT_PANEL_WIDTH: f32 = 340.0;
 const RIGHT_PANEL_WIDTH: f32 = 270.0;
 
+/// Points a slider row takes besides the slider: its value field and its longest label ("volume
+/// radius (voxels)", about 145 points in the default font) with the spacing between.
+const SLIDER_ROW_EXTRA: f32 = 215.0;
+
 /// egui's default longest click (s); see `frame_time_tolerant_clicks`.
 const CLICK_SECONDS: f64 = 0.8;
 
@@ -53,10 +57,13 @@ impl ViewerApp {
             panel = panel.exact_size(w.min(max_side));
         }
         let measure_rows = self.panel_fit[k].fitting();
+        // At the cap (a narrow window) sliders narrow so that a slider with its value and label
+        // still fits; below the cap the panel grows to them instead.
+        let capped = self.panel_fit[k].outer > 0.0 && self.panel_fit[k].outer >= max_side - 0.5;
         let r = panel.show(ui, |ui| {
             egui::ScrollArea::vertical()
                 .show(ui, |ui| {
-                    ui.spacing_mut().slider_width = 90.0;
+                    ui.spacing_mut().slider_width = if capped { (ui.available_width() - SLIDER_ROW_EXTRA).clamp(40.0, 90.0) } else { 90.0 };
                     panels::fit::measured(ui, measure_rows, |ui| add(self, ui))
                 })
                 .inner

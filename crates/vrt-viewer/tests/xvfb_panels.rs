@@ -6,7 +6,9 @@
 //! panel opens at 340 points, its content's natural width is 367 (the CT volume's rows), and it
 //! grows to 384 (content 367 plus margins); at 700x600 it is capped at 280, rows wrap (a volume's
 //! title under its buttons, "world units" under the filter), nothing is clipped. Before the panel
-//! fitted itself, the 1280x800 check failed (340 points for 367 of content).
+//! fitted itself, the 1280x800 check failed (340 points for 367 of content). The right panel grows
+//! 270 -> 320 (303 of content); at the cap its sliders narrow (90 -> 48 points) so each slider
+//! row still fits.
 //!
 //! Needs an X display (`xvfb-run -a`); without `DISPLAY` the test is skipped.
 
@@ -54,7 +56,7 @@ fn the_left_panel_fits_its_widest_row_and_wraps_at_the_cap() {
     let (wide, narrow) = (dir.join("panels-1280.png"), dir.join("panels-700.png"));
     let script = format!(
         "at-launch; set debug-no-render on; wait-loaded; sleep 600; expect left-panel-fits on; expect left-panel-clipped off; expect right-panel-fits on; expect right-panel-clipped off; window-screenshot {}; \
-         set window-size 700x600; sleep 800; expect left-panel-clipped off; expect left-panel-fits off; window-screenshot {}; exit",
+         set window-size 700x600; sleep 800; expect left-panel-clipped off; expect left-panel-fits off; expect right-panel-clipped off; window-screenshot {}; exit",
         wide.display(),
         narrow.display()
     );
