@@ -6,12 +6,12 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use vrt_core::movie::{CameraPath, MoviePlan, MovieSpec};
+use vrt_core::movie::{CameraPath, MoviePlan, MovieSpec, SeriesSpec, TimeTrack};
 use vrt_gpu::figure::FigureRenderer;
 use vrt_gpu::Renderer;
 
 use super::figure_args::FigureArgs;
-use super::render::EffectArgs;
+use super::render::{EffectArgs, MoleculeArgs};
 use super::{GpuArgs, RawArgs};
 
 #[derive(Args, Debug)]
@@ -46,6 +46,19 @@ pub struct MovieArgs {
     /// Video codec: h264 or vp9 (default by the output's extension).
     #[arg(long)]
     pub codec: Option<String>,
+    /// Time: "linear" (frame i shows trajectory frame / series volume time_start + i *
+    /// time_stride; without --frames, one frame per step) or "none".
+    #[arg(long, value_name = "TRACK")]
+    pub time: Option<String>,
+    #[arg(long, value_name = "STEP")]
+    pub time_start: Option<u32>,
+    #[arg(long, value_name = "STEPS")]
+    pub time_stride: Option<u32>,
+    /// A numbered volume series replacing the first volume (`[movie] volume`), one file per
+    /// time step: a pattern such as "maps/map_*.mrc" (quote it) or one file; sets --time linear
+    /// unless a time track is given.
+    #[arg(long, value_name = "PATTERN")]
+    pub series: Option<String>,
     /// Keep the frames already rendered (an interrupted movie) and render the rest.
     #[arg(long)]
     pub resume: bool,
@@ -55,6 +68,8 @@ pub struct MovieArgs {
     /// Keep the PNG frames of an encoded movie (OUTPUT.frames/).
     #[arg(long)]
     pub keep_frames: bool,
+    #[command(flatten)]
+    pub molecules: MoleculeArgs,
     #[command(flatten)]
     pub effects: EffectArgs,
     #[command(flatten)]
@@ -110,6 +125,25 @@ impl MovieArgs {
         if let Some(c) = &self.codec {
             s.codec = Some(c.clone());
         }
+        if let Some(t) = &self.time {
+            s.time = match t.as_str() {
+                "linear" => TimeTrack::Linear,
+                "none" => TimeTrack::None,
+                _ => bail!("--time {t:?}: expected linear or none"),
+            };
+        }
+        if let Some(v) = self.time_start {
+            s.time_start = v;
+        }
+        if let Some(v) = self.time_stride {
+            s.time_stride = v;
+        }
+        if let Some(p) = &self.series {
+            s.series = Some(SeriesSpec::Pattern(p.clone()));
+            if self.time.is_none() && !s.keyframes.iter().any(|k| k.time.is_some()) {
+                s.time = TimeTrack::Linear;
+            }
+        }
         s.validate()?;
         Ok(s)
     }
@@ -156,7 +190,12 @@ pub fn run(a: MovieArgs) -> Result<()> {
     if existing && !a.resume && !a.overwrite {
         bail!("{} already holds frames: --resume continues that movie, --overwrite renders them again", dir.display());
     }
-    let mut scene = super::render::scene_from_inputs_with(&a.inputs, &a.raw, &Default::default(), Some(&a.effects))?;
+    let mut scene = super::render::scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
+    if a.inputs.iter().any(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"))) {
+        if let Some(f) = a.molecules.given().first() {
+            bail!("{f} applies to molecule files on the command line; a scene file sets it in [[molecules]]");
+        }
+    }
     a.effects.apply(&mut scene.settings)?;
     scene.validate().context("the movie's scene")?;
     let plan = MoviePlan::new(&spec, &scene).map_err(|e| anyhow::anyhow!("[movie]: {e}"))?;
@@ -164,7 +203,10 @@ pub fn run(a: MovieArgs) -> Result<()> {
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&ctx.info()));
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.storage = a.storage.options()?;
-    vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
+    let derived = vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
+    if !derived.is_empty() && plan.time.as_ref().is_some_and(|t| !t.molecules.is_empty()) {
+        bail!("a movie through trajectory frames draws spheres, bonds and sticks only: cartoons and molecular surfaces do not follow the frames yet (choose --style space-filling, ball-and-stick or licorice)");
+    }
     let mut prepared = renderer.prepare(&scene)?;
     let figures = FigureRenderer::new(&renderer)?;
     let (w, h) = (scene.settings.width, scene.settings.height);

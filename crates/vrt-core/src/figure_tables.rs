@@ -12,8 +12,12 @@ pub fn load_figure_tables(path: &std::path::Path) -> Result<(Option<crate::figur
     if let Some(f) = &file.figure {
         f.validate().map_err(|e| fail(format!("[figure]: {e}")))?;
     }
-    if let Some(m) = &file.movie {
+    let mut movie = file.movie;
+    if let Some(m) = &mut movie {
         m.validate().map_err(|e| fail(format!("[movie]: {e}")))?;
+        // A series' paths are relative to the scene file (as its volumes' are).
+        let base = path.parent().unwrap_or(std::path::Path::new(""));
+        m.series = m.series.as_ref().map(|s| s.resolved(base));
     }
-    Ok((file.figure, file.movie))
+    Ok((file.figure, movie))
 }

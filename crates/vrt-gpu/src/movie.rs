@@ -3,7 +3,8 @@
 //! and renamed when complete, so that an interrupted movie (Ctrl-C) leaves only whole frames and
 //! `resume` renders just the missing ones; then, optionally, encoded by an `ffmpeg` found on
 //! `PATH`. Each frame's camera and keyed values go through [`Renderer::update`], which rewrites
-//! only what changed (a level, a LUT, a clipping plane) without a new upload.
+//! only what changed (a level, a LUT, a clipping plane, a molecule's trajectory frame) without a
+//! new upload; a series volume's new file is uploaded again.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -87,6 +88,7 @@ pub fn render_frames(
         if resume && path.is_file() {
             stats.skipped += 1;
         } else {
+            plan.apply_time(i, scene).map_err(|e| GpuError::Other(format!("movie frame {i}: {e}")))?;
             plan.apply(i, scene);
             renderer.update(prepared, scene)?;
             let req = FigureRequest { camera: &scene.camera, settings: &scene.settings, figure, bounds };

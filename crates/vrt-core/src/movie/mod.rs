@@ -3,12 +3,14 @@
 //! `[movie]` table says. [`MoviePlan`] turns the table into each frame's camera and values; the
 //! renderer (`vrt_gpu::movie`) renders the frames. No GPU here.
 //!
-//! A trajectory or a numbered volume series would be one more keyframed track ("time": the
-//! model or volume of frame i) read by [`MoviePlan::apply`]; the frame loop needs nothing else.
+//! Time ([`time`]): trajectory frames and a numbered volume series, keyed by keyframes'
+//! `time` or linear (`time = "linear"`), put in by [`MoviePlan::apply_time`].
 
 mod path;
+pub mod time;
 
 pub use path::{ease, MoviePlan};
+pub use time::{SeriesSpec, TimeTrack};
 
 use serde::{Deserialize, Serialize};
 
@@ -62,6 +64,8 @@ pub struct Keyframe {
     /// Offset of scene clipping plane `movie.clip_plane` along its normal (world units) from
     /// where the scene file puts it.
     pub clip: Option<f32>,
+    /// Time step (trajectory frame, series volume), interpolated and rounded to the nearest step.
+    pub time: Option<f32>,
     /// The ease of the segment that ends at this keyframe.
     pub ease: Ease,
 }
@@ -98,6 +102,14 @@ pub struct MovieSpec {
     /// Video codec of an encoded movie: "h264" (MP4) or "vp9" (WebM); default by the output's
     /// extension.
     pub codec: Option<String>,
+    /// Time: "linear" (frame i shows step `time_start + i * time_stride`) or "none"; keyframes
+    /// that set `time` key it instead.
+    pub time: TimeTrack,
+    pub time_start: u32,
+    pub time_stride: u32,
+    /// A numbered volume series replacing volume instance `volume`'s volume, one file per time
+    /// step: a list of files or a pattern such as "maps/map_*.mrc" (relative to the scene file).
+    pub series: Option<SeriesSpec>,
 }
 
 impl Default for MovieSpec {
@@ -115,6 +127,10 @@ impl Default for MovieSpec {
             isosurface: 0,
             clip_plane: 0,
             codec: None,
+            time: TimeTrack::None,
+            time_start: 0,
+            time_stride: 1,
+            series: None,
         }
     }
 }
@@ -149,6 +165,8 @@ pub enum MovieError {
     Codec(String),
     #[error("{0}")]
     Scene(String),
+    #[error("time: {0}")]
+    Time(String),
 }
 
 impl MovieSpec {
@@ -166,6 +184,12 @@ impl MovieSpec {
         }
     }
 
+    /// Whether the frame count comes from the scene's time steps (linear time, no `frames`, no
+    /// keyframes).
+    pub fn frames_from_time(&self) -> bool {
+        self.time == TimeTrack::Linear && self.frames.is_none() && self.keyframes.is_empty()
+    }
+
     /// Checks the table on its own (what needs the scene is checked by [`MoviePlan::new`]).
     pub fn validate(&self) -> Result<(), MovieError> {
         for (index, w) in self.keyframes.windows(2).enumerate() {
@@ -173,7 +197,13 @@ impl MovieSpec {
                 return Err(MovieError::KeyframeOrder { index: index + 1, frame: w[1].frame, previous: w[0].frame });
             }
         }
-        let frames = self.frame_count()?;
+        if self.time_stride == 0 {
+            return Err(MovieError::Range { name: "time_stride", value: 0.0, range: ">= 1" });
+        }
+        if self.time == TimeTrack::Linear && self.keyframes.iter().any(|k| k.time.is_some()) {
+            return Err(MovieError::Time("time = \"linear\" and keyframes that set time: give one or the other".into()));
+        }
+        let frames = if self.frames_from_time() { MAX_FRAMES } else { self.frame_count()? };
         if !(self.fps > 0.0 && self.fps <= 1000.0) {
             return Err(MovieError::Range { name: "fps", value: self.fps, range: "in (0, 1000]" });
         }
@@ -219,6 +249,11 @@ impl MovieSpec {
             }
             if k.iso_level.is_some_and(|v| !v.is_finite()) || k.clip.is_some_and(|v| !v.is_finite()) {
                 return bad("iso_level and clip must be finite");
+            }
+            if let Some(t) = k.time {
+                if !(t >= 0.0 && t.is_finite()) {
+                    return bad(&format!("time {t} must be a step >= 0"));
+                }
             }
         }
         if self.path == CameraPath::Keyframes && !self.keyframes.iter().any(|k| k.eye.is_some()) {

@@ -2,7 +2,8 @@
 
 use glam::{Quat, Vec3};
 
-use super::{CameraPath, Ease, Keyframe, MovieError, MovieSpec};
+use super::time::{apply_time, TimePlan};
+use super::{CameraPath, Ease, Keyframe, MovieError, MovieSpec, TimeTrack, MAX_FRAMES};
 use crate::{Camera, Projection, Scene};
 
 /// The eased fraction of a segment: `s` in 0..=1 mapped by `e` (in: s^2, out: 1 - (1 - s)^2,
@@ -27,6 +28,8 @@ pub struct MoviePlan {
     base_opacity: f32,
     base_clip: Option<[f32; 3]>,
     axis: Vec3,
+    /// What time moves (`None`: time stays).
+    pub time: Option<TimePlan>,
 }
 
 impl MoviePlan {
@@ -34,7 +37,18 @@ impl MoviePlan {
     /// exist) and keeps what the frames start from.
     pub fn new(spec: &MovieSpec, scene: &Scene) -> Result<Self, MovieError> {
         spec.validate()?;
-        let frames = spec.frame_count()?;
+        let time = TimePlan::new(spec, scene)?;
+        let frames = match (&time, spec.frames_from_time()) {
+            (Some(t), true) => {
+                let left = t.steps.saturating_sub(spec.time_start as usize);
+                let n = left.div_ceil(spec.time_stride as usize);
+                if n == 0 {
+                    return Err(MovieError::Time(format!("time_start {} is past the last step {} of the scene", spec.time_start, t.steps - 1)));
+                }
+                u32::try_from(n).ok().filter(|&n| n <= MAX_FRAMES).ok_or(MovieError::TooManyFrames(MAX_FRAMES))?
+            }
+            _ => spec.frame_count()?,
+        };
         let keyed = |f: fn(&Keyframe) -> bool| spec.keyframes.iter().any(f);
         let vi = scene.volume_instances.get(spec.volume);
         if keyed(|k| k.iso_level.is_some()) && vi.and_then(|v| v.display.isosurfaces.get(spec.isosurface)).is_none() {
@@ -63,7 +77,44 @@ impl MoviePlan {
             base_opacity: vi.map_or(1.0, |v| v.transfer.opacity_scale),
             base_clip: scene.clip_planes.get(spec.clip_plane).map(|c| c.point),
             axis,
+            time,
         })
+        .and_then(|p| p.check_time())
+    }
+
+    /// Every frame's time step is one the scene holds.
+    fn check_time(self) -> Result<Self, MovieError> {
+        if let Some(t) = &self.time {
+            let last = (0..self.frames).filter_map(|i| self.time_step(i)).max().unwrap_or(0);
+            if last >= t.steps {
+                return Err(MovieError::Time(format!(
+                    "the movie reaches time step {last} but the scene has {} steps (0..={}){}",
+                    t.steps,
+                    t.steps - 1,
+                    if t.series.is_empty() { String::new() } else { format!("; the series has {} files", t.series.len()) }
+                )));
+            }
+        }
+        Ok(self)
+    }
+
+    /// The time step of frame `i` (`None` where time stays).
+    pub fn time_step(&self, i: u32) -> Option<usize> {
+        self.time.as_ref()?;
+        let s = &self.spec;
+        if s.time == TimeTrack::Linear {
+            return Some(s.time_start as usize + i as usize * s.time_stride as usize);
+        }
+        self.value(i, |k| k.time).map(|t| t.round().max(0.0) as usize)
+    }
+
+    /// Puts frame `i`'s time step into `scene` (molecule frames, the series' volume); reads
+    /// trajectory frames and volume files, so it can fail (naming the file).
+    pub fn apply_time(&self, i: u32, scene: &mut Scene) -> Result<(), MovieError> {
+        match (&self.time, self.time_step(i)) {
+            (Some(plan), Some(t)) => apply_time(plan, t, scene),
+            _ => Ok(()),
+        }
     }
 
     /// The turn angle in degrees of frame `i` of a turntable or rock. A turntable of a whole

@@ -98,3 +98,39 @@ ease = "linear"
     spec.validate().unwrap();
     assert!(toml::from_str::<MovieSpec>("frams = 3").is_err());
 }
+
+#[test]
+fn time_steps_are_linear_or_keyed_and_stay_within_the_series() {
+    let d = std::env::temp_dir().join(format!("vrt-movie-series-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    for i in [2, 0, 1, 3] {
+        std::fs::write(d.join(format!("map_{i:03}.mrc")), b"").unwrap();
+    }
+    std::fs::write(d.join("other.mrc"), b"").unwrap();
+    let mut s = scene();
+    s.add_volume(crate::synthetic::gaussian_atoms(4, 1, 1), glam::Mat4::IDENTITY, crate::TransferFunction::constant(0.0, 1.0, [1.0; 4]));
+    let series = Some(SeriesSpec::Pattern(d.join("map_*.mrc").to_string_lossy().into_owned()));
+    // Linear without frames: one frame per step from time_start, every time_stride steps.
+    let spec = MovieSpec { path: CameraPath::Still, time: TimeTrack::Linear, series: series.clone(), time_start: 1, ..Default::default() };
+    let plan = MoviePlan::new(&spec, &s).unwrap();
+    let t = plan.time.as_ref().unwrap();
+    let names: Vec<String> = t.series.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["map_000.mrc", "map_001.mrc", "map_002.mrc", "map_003.mrc"]);
+    assert_eq!(plan.frames, 3);
+    assert_eq!((0..3).map(|i| plan.time_step(i).unwrap()).collect::<Vec<_>>(), [1, 2, 3]);
+    let plan = MoviePlan::new(&MovieSpec { time_start: 0, time_stride: 2, ..spec.clone() }, &s).unwrap();
+    assert_eq!((plan.frames, plan.time_step(1)), (2, Some(2)));
+    // Past the series: refused, naming the count.
+    let e = MoviePlan::new(&MovieSpec { frames: Some(5), time_start: 0, ..spec.clone() }, &s).unwrap_err().to_string();
+    assert!(e.contains("time step 4") && e.contains("4 files"), "{e}");
+    // Keyed: linear between keys, rounded to the nearest step.
+    let k = |frame, time| Keyframe { frame, time: Some(time), ease: Ease::Linear, ..Default::default() };
+    let keyed = MovieSpec { path: CameraPath::Still, series, keyframes: vec![k(0, 0.0), k(6, 3.0)], ..Default::default() };
+    let plan = MoviePlan::new(&keyed, &s).unwrap();
+    assert_eq!((0..7).map(|i| plan.time_step(i).unwrap()).collect::<Vec<_>>(), [0, 1, 1, 2, 2, 3, 3]);
+    // Time with nothing to move, and linear time beside keyed time, are refused.
+    let e = MoviePlan::new(&MovieSpec { path: CameraPath::Still, time: TimeTrack::Linear, ..Default::default() }, &s).unwrap_err().to_string();
+    assert!(e.contains("nothing moves"), "{e}");
+    assert!(MovieSpec { time: TimeTrack::Linear, ..keyed }.validate().is_err());
+    std::fs::remove_dir_all(&d).ok();
+}
