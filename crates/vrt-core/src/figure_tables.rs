@@ -21,3 +21,10 @@ pub fn load_figure_tables(path: &std::path::Path) -> Result<(Option<crate::figur
     }
     Ok((file.figure, movie))
 }
+
+/// [`load_figure_tables`] as the [`crate::scene_file::SceneTables`] that
+/// `scene_file::save_scene_with` writes.
+pub fn load_scene_tables(path: &std::path::Path) -> Result<crate::scene_file::SceneTables, crate::SceneError> {
+    let (figure, movie) = load_figure_tables(path)?;
+    Ok(crate::scene_file::SceneTables { figure, movie })
+}

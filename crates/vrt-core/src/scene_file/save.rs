@@ -247,19 +247,44 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
     Ok(out)
 }
 
+/// The `[figure]` and `[movie]` tables a scene file carries beside the scene (as
+/// `figure_tables::load_figure_tables` reads them: a series' paths absolute or relative to the
+/// working folder).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneTables {
+    pub figure: Option<crate::figure::FigureSettings>,
+    pub movie: Option<crate::movie::MovieSpec>,
+}
+
 /// Scene-file text for a scene (paths relative to `scene_dir`).
 pub fn scene_to_string(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) -> Result<String, SceneError> {
-    let f = to_scene_file(scene, scene_dir, name_for_errors)?;
+    scene_to_string_with(scene, &SceneTables::default(), scene_dir, name_for_errors)
+}
+
+/// Scene-file text for a scene and its `[figure]` and `[movie]` tables (paths, a series' too,
+/// relative to `scene_dir`).
+pub fn scene_to_string_with(scene: &Scene, tables: &SceneTables, scene_dir: &Path, name_for_errors: &Path) -> Result<String, SceneError> {
+    let mut f = to_scene_file(scene, scene_dir, name_for_errors)?;
+    f.figure = tables.figure.clone();
+    f.movie = tables.movie.clone();
+    if let Some(m) = &mut f.movie {
+        m.series = m.series.as_ref().map(|s| s.map_paths(|p| path_string(&relative_path(Path::new(p), scene_dir))));
+    }
     let body = toml::to_string(&f).map_err(|e| SceneError::SceneFile { path: name_for_errors.to_path_buf(), msg: format!("cannot serialise: {e}") })?;
     Ok(format!("# vrt scene file (paths are relative to this file)\n{body}"))
 }
 
 /// Writes a scene file.
 pub fn save_scene(scene: &Scene, path: &Path) -> Result<(), SceneError> {
+    save_scene_with(scene, &SceneTables::default(), path)
+}
+
+/// Writes a scene file with its `[figure]` and `[movie]` tables.
+pub fn save_scene_with(scene: &Scene, tables: &SceneTables, path: &Path) -> Result<(), SceneError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let text = scene_to_string(scene, &dir, path)?;
+    let text = scene_to_string_with(scene, tables, &dir, path)?;
     std::fs::write(path, text).map_err(|e| SceneError::SceneFile { path: path.to_path_buf(), msg: format!("cannot write: {e}") })
 }
