@@ -28,6 +28,7 @@ __all__ = [
     "Image",
     "adapters",
     "load_scene",
+    "render_movie",
     "default_renderer",
     "colormap_transfer",
     "PRESETS",
@@ -280,3 +281,41 @@ def load_scene(path: Union[str, os.PathLike]) -> Scene:
     s = Scene()
     s._take_from(_vrt.load_scene(os.fspath(path)))
     return s
+
+
+def render_movie(
+    scene: Scene,
+    path: Union[str, os.PathLike],
+    frames: Optional[int] = None,
+    *,
+    cluster: Optional[str] = None,
+    address: Optional[str] = None,
+    camera: str = "turntable",
+    keyframes: Optional[Sequence[dict]] = None,
+    figure: Optional[dict] = None,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    resume: bool = False,
+    keep_frames: bool = False,
+    renderer: Optional[Renderer] = None,
+    num_gpus: Optional[float] = None,
+    max_retries: int = 3,
+    **movie: Any,
+) -> tuple:
+    """Renders a movie of ``scene`` into ``path`` (a folder of PNG frames or .mp4 / .webm), with
+    ``Scene.movie``'s arguments. ``cluster=None``: in this process (``Scene.movie``);
+    ``cluster="ray"``: each frame a Ray task (``vrt.ray_movie``; ``address`` of the cluster, or
+    the running / a local Ray; ``num_gpus`` per task, default 1 where Ray has GPUs; failed tasks
+    retried ``max_retries`` times). Both write the same frames bit for bit. Returns (frames
+    rendered, frames kept by ``resume``)."""
+    from . import ray_movie
+
+    spec = ray_movie.movie_spec(frames, camera, keyframes, **movie)
+    if cluster is None:
+        r = renderer if renderer is not None else default_renderer()
+        return _vrt._movie(r, scene, os.fspath(path), spec, figure or {}, resume, keep_frames, width, height)
+    if cluster != "ray":
+        raise ArgumentError(f"render_movie: cluster {cluster!r}: expected None (this process) or \"ray\"")
+    return ray_movie.render_on_ray(
+        scene, path, spec, figure, address=address, resume=resume, keep_frames=keep_frames, width=width, height=height, num_gpus=num_gpus, max_retries=max_retries
+    )

@@ -15,6 +15,36 @@ use crate::errors::*;
 use crate::renderer::PyRenderer;
 use crate::scene::PyScene;
 
+/// A `[figure]` or `[movie]` table as a Python dict (`{}` for none).
+pub fn table_to_py<'py, T: serde::Serialize>(py: Python<'py>, t: Option<&T>) -> PyResult<Bound<'py, PyAny>> {
+    let v = t.map_or(serde_json::json!({}), |t| serde_json::to_value(t).expect("serialisable"));
+    convert::json_to_py(py, &v)
+}
+
+/// `scene.figure = {...}`: checked as a scene file's `[figure]` (`None` or `{}`: none).
+pub fn figure_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FigureSettings>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
+    let j = convert::to_json(v, "figure")?;
+    if j.as_object().is_some_and(|o| o.is_empty()) {
+        return Ok(None);
+    }
+    let f: FigureSettings = convert::from_json(j, "figure")?;
+    f.validate().map_err(|e| arg_err(format!("figure: {e}")))?;
+    Ok(Some(f))
+}
+
+/// `scene.movie = {...}`: checked as a scene file's `[movie]` (`None` or `{}`: none).
+pub fn movie_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MovieSpec>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
+    let j = convert::to_json(v, "movie")?;
+    if j.as_object().is_some_and(|o| o.is_empty()) {
+        return Ok(None);
+    }
+    let m: MovieSpec = convert::from_json(j, "movie")?;
+    m.validate().map_err(|e| arg_err(format!("movie: {e}")))?;
+    Ok(Some(m))
+}
+
 fn figure_settings(figure: Option<&Bound<'_, PyDict>>) -> PyResult<FigureSettings> {
     let f: FigureSettings = match figure {
         Some(d) => convert::from_json(convert::to_json(d.as_any(), "figure")?, "figure options")?,
@@ -110,6 +140,8 @@ pub fn _movie(
     scene_ref.settings.validate().map_err(|e| arg_err(format!("movie: {e}")))?;
     // What the frames change, put back afterwards.
     let saved = (scene_ref.camera, scene_ref.volume_instances.clone(), scene_ref.clip_planes.clone());
+    // Time moves molecules and may swap a series' volume: put back too.
+    let saved_time = plan.time.as_ref().map(|_| (scene_ref.volumes.clone(), scene_ref.molecules.iter().map(|m| m.frame).collect::<Vec<_>>()));
     let r = renderer.get();
     let result = py.detach(|| {
         guard(|| {
@@ -127,5 +159,13 @@ pub fn _movie(
         })
     });
     (scene_ref.camera, scene_ref.volume_instances, scene_ref.clip_planes) = saved;
+    if let Some((volumes, frames)) = saved_time {
+        scene_ref.volumes = volumes;
+        for (m, f) in scene_ref.molecules.iter_mut().zip(frames) {
+            if m.frame != f {
+                m.set_frame(f).map_err(trajectory_err)?;
+            }
+        }
+    }
     result
 }

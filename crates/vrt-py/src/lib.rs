@@ -13,6 +13,8 @@
 pub mod sidecar;
 
 #[cfg(feature = "python")]
+mod cluster;
+#[cfg(feature = "python")]
 mod convert;
 #[cfg(feature = "python")]
 mod errors;
@@ -22,6 +24,8 @@ mod figure;
 mod renderer;
 #[cfg(feature = "python")]
 mod scene;
+#[cfg(feature = "python")]
+mod scene_load;
 
 #[cfg(feature = "python")]
 mod module {
@@ -65,6 +69,9 @@ mod module {
         m.add_function(wrap_pyfunction!(crate::renderer::encode_png, m)?)?;
         m.add_function(wrap_pyfunction!(crate::figure::_save_image, m)?)?;
         m.add_function(wrap_pyfunction!(crate::figure::_movie, m)?)?;
+        m.add_function(wrap_pyfunction!(crate::cluster::_movie_bundle, m)?)?;
+        m.add_function(wrap_pyfunction!(crate::cluster::_movie_frame, m)?)?;
+        m.add_function(wrap_pyfunction!(crate::cluster::_encode_movie, m)?)?;
         m.add_function(wrap_pyfunction!(crate::renderer::rust_constant_box, m)?)?;
         Ok(())
     }

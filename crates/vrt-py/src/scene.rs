@@ -7,7 +7,6 @@ use glam::{Mat3, Vec3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
-use vrt_core::io::{LoadOptions, RawSpec, Units};
 use vrt_core::{Camera, Light, Projection, Scene};
 
 use crate::convert::{self, AxisOrder};
@@ -39,6 +38,9 @@ pub struct PyScene {
     /// Cartoons and molecular surfaces, attached to `scene` only while a renderer uploads it
     /// (`vrt_core::molecule::derived::DerivedGeometry`).
     pub derived: vrt_core::molecule::derived::DerivedGeometry,
+    /// The scene file's `[figure]` and `[movie]` tables (read by `load_scene`, written by
+    /// `save` and `to_toml`; the defaults of `save_image` and `movie`).
+    pub tables: vrt_core::scene_file::SceneTables,
 }
 
 fn default_light() -> Light {
@@ -55,10 +57,11 @@ impl PyScene {
             in_memory_volumes: vec![],
             in_memory_meshes: vec![],
             derived: Default::default(),
+            tables: Default::default(),
         }
     }
 
-    fn changed(&mut self) {
+    pub(crate) fn changed(&mut self) {
         self.generation += 1;
         if !self.camera_placed {
             self.scene.fit_camera();
@@ -178,57 +181,7 @@ impl PyScene {
         material: Option<&Bound<'_, PyAny>>,
         name: Option<String>,
     ) -> PyResult<usize> {
-        let t = convert::transform(transform)?;
-        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
-        if vrt_core::molecule::is_molecule_path(&path) {
-            if given(transfer) || given(raw) || cube_units.is_some() || given(material) {
-                return Err(arg_err(format!(
-                    "load {}: `transfer`, `raw`, `cube_units` and `material` do not apply to molecules (see add_molecule)",
-                    path.display()
-                )));
-            }
-            let mut mol = py.detach(|| guard(|| vrt_core::molecule::load_molecule(&path).map_err(load_err)))?;
-            if let Some(n) = name {
-                mol.name = n;
-            }
-            // The molecule first picture (vrt_core::first_picture_molecule), as `vrt render`
-            // and the viewer show it: cartoon by chain, ligands ball-and-stick, AO on.
-            let (i, _) = vrt_core::first_picture_molecule::add_molecule_first_picture(&mut self.scene, mol, t, None);
-            self.changed();
-            return Ok(i);
-        }
-        if vrt_core::io::is_mesh_path(&path) {
-            if given(transfer) || given(raw) || cube_units.is_some() {
-                return Err(arg_err(format!("load {}: `transfer`, `raw` and `cube_units` apply to volumes, not meshes", path.display())));
-            }
-            let mat = material.filter(|m| !m.is_none()).map(|m| convert::material(Some(m))).transpose()?;
-            let mut mesh = py.detach(|| guard(|| vrt_core::io::load_mesh(&path).map_err(load_err)))?;
-            if let Some(n) = name {
-                mesh.name = n;
-            }
-            let i = self.scene.add_mesh(mesh, t);
-            self.scene.mesh_instances[i].material_override = mat;
-            self.changed();
-            return Ok(i);
-        }
-        if given(material) {
-            return Err(arg_err(format!("load {}: `material` applies to meshes, not volumes", path.display())));
-        }
-        let mut opts = LoadOptions::default();
-        if let Some(r) = raw.filter(|r| !r.is_none()) {
-            opts.raw = Some(convert::from_json::<RawSpec>(convert::to_json(r, "raw")?, "raw")?);
-        }
-        if let Some(u) = cube_units {
-            opts.cube_units = Some(convert::from_json::<Units>(Value::from(u), "cube_units")?);
-        }
-        let mut vol = py.detach(|| guard(|| vrt_core::io::load_volume_with(&path, &opts).map_err(load_err)))?;
-        if let Some(n) = name {
-            vol.name = n;
-        }
-        let tf = convert::transfer(transfer, &vol.stats)?;
-        let i = self.scene.add_volume(vol, t, tf);
-        self.changed();
-        Ok(i)
+        self.load_file(py, path, transfer, raw, cube_units, transform, material, name)
     }
 
     /// Adds an atomic model from a PDB or mmCIF file (plain or `.gz`), in the file's frame (a
@@ -257,51 +210,7 @@ impl PyScene {
         trajectory: Option<PathBuf>,
         frame: Option<usize>,
     ) -> PyResult<usize> {
-        use vrt_core::molecule::scene_entry::{ColorSpec, RepresentationSpec};
-        let t = convert::transform(transform)?;
-        let given = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
-        let single = style.is_some() || given(color) || selection.is_some() || opacity.is_some();
-        let specs: Vec<RepresentationSpec> = match representations.filter(|r| !r.is_none()) {
-            Some(r) => {
-                if single {
-                    return Err(arg_err("add_molecule: give either `representations` or `style`/`color`/`selection`/`opacity`, not both".to_string()));
-                }
-                convert::from_json(convert::to_json(r, "representations")?, "representations")?
-            }
-            None => {
-                let color = match color.filter(|c| !c.is_none()) {
-                    Some(c) => Some(convert::from_json::<ColorSpec>(convert::to_json(c, "color")?, "color")?),
-                    None => None,
-                };
-                vec![RepresentationSpec { style, color, selection, opacity, ..Default::default() }]
-            }
-        };
-        if specs.is_empty() {
-            return Err(arg_err("add_molecule: `representations` is empty".to_string()));
-        }
-        let reps = specs
-            .iter()
-            .enumerate()
-            .map(|(k, s)| s.to_representation().map_err(|e| arg_err(format!("add_molecule {}: representation {k}: {e}", path.display()))))
-            .collect::<PyResult<Vec<_>>>()?;
-        let opts = vrt_core::molecule::MoleculeOptions { model, ..Default::default() };
-        let mut mol = py.detach(|| guard(|| vrt_core::molecule::load_molecule_with(&path, &opts).map_err(load_err)))?;
-        if let Some(a) = &assembly {
-            mol.assembly_operators(Some(a)).map_err(|e| arg_err(format!("add_molecule {}: {e}", path.display())))?;
-        }
-        if let Some(n) = name {
-            mol.name = n;
-        }
-        if let Some(tp) = &trajectory {
-            py.detach(|| guard(|| mol.attach_trajectory(tp).map_err(trajectory_err)))?;
-        }
-        if let Some(f) = frame {
-            mol.set_frame(f).map_err(trajectory_err)?;
-        }
-        let i = self.scene.add_molecule(mol, t, reps);
-        self.scene.molecule_instances[i].assembly = assembly;
-        self.changed();
-        Ok(i)
+        self.add_molecule_file(py, path, style, color, selection, opacity, representations, model, assembly, transform, name, trajectory, frame)
     }
 
     /// Number of molecule instances.
@@ -662,7 +571,7 @@ impl PyScene {
                  scene.save(path) writes them beside the scene file (as .raw and .obj) and then the TOML"
             )));
         }
-        guard(|| vrt_core::scene_file::scene_to_string(&self.scene, &dir, std::path::Path::new("<scene>")).map_err(scene_err))
+        guard(|| vrt_core::scene_file::scene_to_string_with(&self.scene, &self.tables, &dir, std::path::Path::new("<scene>")).map_err(scene_err))
     }
 
     /// Writes the scene file `path`. Volumes and meshes made from arrays are first written
@@ -670,11 +579,11 @@ impl PyScene {
     /// records dims, type and spacing, and the origin moves into the instance transform) and
     /// `<stem>.mesh<i>.obj`; `vrt.load_scene(path)` reads it all back.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let (scene, vols, meshes) = (&self.scene, &self.in_memory_volumes, &self.in_memory_meshes);
+        let (scene, vols, meshes, tables) = (&self.scene, &self.in_memory_volumes, &self.in_memory_meshes, &self.tables);
         py.detach(|| {
             guard(|| {
                 let with_files = crate::sidecar::with_sidecars(scene, &path, vols, meshes).map_err(scene_err)?;
-                vrt_core::scene_file::save_scene(&with_files, &path).map_err(scene_err)
+                vrt_core::scene_file::save_scene_with(&with_files, tables, &path).map_err(scene_err)
             })
         })
     }
@@ -687,8 +596,36 @@ impl PyScene {
         self.camera_placed = o.camera_placed;
         self.in_memory_volumes = std::mem::take(&mut o.in_memory_volumes);
         self.in_memory_meshes = std::mem::take(&mut o.in_memory_meshes);
+        self.tables = std::mem::take(&mut o.tables);
         self.generation += 1;
         o.generation += 1;
+        Ok(())
+    }
+
+    /// The scene file's `[figure]` table as a dict (`{}`: none); assign a dict of its keys
+    /// (`outline_width`, `depth_cue`, `supersample`, ...) or `None`. `save_image` and `movie`
+    /// start from it; `save` writes it.
+    #[getter]
+    fn get_figure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::figure::table_to_py(py, self.tables.figure.as_ref())
+    }
+
+    #[setter]
+    fn set_figure(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        self.tables.figure = crate::figure::figure_from_py(value)?;
+        Ok(())
+    }
+
+    /// The scene file's `[movie]` table as a dict (`{}`: none; keys as `movie(...)` takes
+    /// them, `path` for the camera path); assign a dict or `None`. `save` writes it.
+    #[getter]
+    fn get_movie<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::figure::table_to_py(py, self.tables.movie.as_ref())
+    }
+
+    #[setter]
+    fn set_movie(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        self.tables.movie = crate::figure::movie_from_py(value)?;
         Ok(())
     }
 
@@ -708,6 +645,10 @@ impl PyScene {
 /// Reads a scene file (TOML; docs/scene-files.md) into a `Scene`.
 #[pyfunction]
 pub fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
-    let scene = py.detach(|| guard(|| vrt_core::scene_file::load_scene(&path).map_err(scene_err)))?;
-    Ok(PyScene::from_scene(scene, true))
+    let (scene, tables) = py.detach(|| {
+        guard(|| Ok((vrt_core::scene_file::load_scene(&path).map_err(scene_err)?, vrt_core::figure_tables::load_scene_tables(&path).map_err(scene_err)?)))
+    })?;
+    let mut s = PyScene::from_scene(scene, true);
+    s.tables = tables;
+    Ok(s)
 }

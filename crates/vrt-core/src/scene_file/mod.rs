@@ -80,7 +80,7 @@ use crate::io::{RawSpec, Units};
 use crate::{Camera, Light, Material, RenderSettings};
 
 pub use load::{load_scene, load_scene_str, MAX_SCENE_FILE_BYTES};
-pub use save::{relative_path, save_scene, save_scene_with, scene_to_string, scene_to_string_with, to_scene_file, SceneTables};
+pub use save::{relative_path, save_scene, save_scene_with, scene_file_text, scene_to_string, scene_to_string_with, to_scene_file, SceneTables};
 pub use transform::{rotation_from_deg, Scale, TransferSpec, TransformSpec};
 
 /// Current scene file version (written by [`save_scene`]; files without one are accepted).

@@ -270,7 +270,12 @@ pub fn scene_to_string_with(scene: &Scene, tables: &SceneTables, scene_dir: &Pat
     if let Some(m) = &mut f.movie {
         m.series = m.series.as_ref().map(|s| s.map_paths(|p| path_string(&relative_path(Path::new(p), scene_dir))));
     }
-    let body = toml::to_string(&f).map_err(|e| SceneError::SceneFile { path: name_for_errors.to_path_buf(), msg: format!("cannot serialise: {e}") })?;
+    scene_file_text(&f, name_for_errors)
+}
+
+/// The text of a [`SceneFile`].
+pub fn scene_file_text(f: &SceneFile, name_for_errors: &Path) -> Result<String, SceneError> {
+    let body = toml::to_string(f).map_err(|e| SceneError::SceneFile { path: name_for_errors.to_path_buf(), msg: format!("cannot serialise: {e}") })?;
     Ok(format!("# vrt scene file (paths are relative to this file)\n{body}"))
 }
 
