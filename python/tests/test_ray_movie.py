@@ -55,3 +55,26 @@ def test_a_movie_on_ray_equals_the_one_process_movie_and_retries_killed_workers(
     assert (local / frames[2]).read_bytes() == (remote / frames[2]).read_bytes()
     with pytest.raises(vrt.ArgumentError, match="cluster"):
         vrt.render_movie(s, remote, 6, cluster="dask")
+
+
+def test_the_cli_driver_renders_a_scene_file_on_ray(renderer, tmp_path, local_ray):
+    """``python -m vrt.ray_movie`` (what ``vrt movie --ray`` runs) on a saved scene file."""
+    import json
+
+    from vrt import ray_movie
+
+    s = scene(tmp_path)
+    path = tmp_path / "scene.toml"
+    s.movie_table = {"frames": 3, "path": "rock"}
+    s.figure_table = {"outline_width": 1}
+    s.save(path)
+    loaded = vrt.load_scene(path)
+    assert loaded.movie_table["frames"] == 3 and loaded.movie_table["path"] == "rock" and loaded.figure_table["outline_width"] == 1
+    local, remote = tmp_path / "local", tmp_path / "ray"
+    assert vrt.render_movie(loaded, local, 3, camera="rock", figure={"outline_width": 1}, renderer=renderer) == (3, 0)
+    assert ray_movie.main(["--scene", str(path), "-o", str(remote)]) == 0
+    for i in range(3):
+        f = f"frame_{i:06d}.png"
+        assert (local / f).read_bytes() == (remote / f).read_bytes(), f
+    # Bad input: a clear error, exit status 2.
+    assert ray_movie.main(["--scene", str(path), "-o", str(remote), "--spec", json.dumps({"frames": 0})]) == 2

@@ -177,8 +177,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         import vrt
 
         scene = vrt.load_scene(a.scene)
-        spec = json.loads(a.spec) if a.spec else scene.movie
-        figure = json.loads(a.figure) if a.figure else scene.figure
+        spec = json.loads(a.spec) if a.spec else scene.movie_table
+        figure = json.loads(a.figure) if a.figure else scene.figure_table
         done = {"n": 0}
 
         def progress(n, total):

@@ -11,6 +11,7 @@ pub mod figure_args;
 pub mod filter_args;
 pub mod map_args;
 pub mod movie;
+pub mod movie_ray;
 pub mod render;
 pub mod render_args;
 

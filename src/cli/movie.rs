@@ -59,6 +59,11 @@ pub struct MovieArgs {
     /// unless a time track is given.
     #[arg(long, value_name = "PATTERN")]
     pub series: Option<String>,
+    /// Render the frames as tasks on the Ray cluster at ADDRESS ("auto", "ray://head:10001",
+    /// "local": a Ray started on this machine) through the Python driver `python -m
+    /// vrt.ray_movie` (python3 or $VRT_PYTHON, with `pip install ray` and the vrt wheel).
+    #[arg(long, value_name = "ADDRESS")]
+    pub ray: Option<String>,
     /// Keep the frames already rendered (an interrupted movie) and render the rest.
     #[arg(long)]
     pub resume: bool,
@@ -199,6 +204,9 @@ pub fn run(a: MovieArgs) -> Result<()> {
     a.effects.apply(&mut scene.settings)?;
     scene.validate().context("the movie's scene")?;
     let plan = MoviePlan::new(&spec, &scene).map_err(|e| anyhow::anyhow!("[movie]: {e}"))?;
+    if let Some(address) = &a.ray {
+        return super::movie_ray::run(&a, address, &scene, &spec, &figure);
+    }
     let ctx = super::open_gpu(&a.gpu)?;
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&ctx.info()));
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue)?;

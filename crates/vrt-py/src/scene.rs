@@ -603,28 +603,29 @@ impl PyScene {
     }
 
     /// The scene file's `[figure]` table as a dict (`{}`: none); assign a dict of its keys
-    /// (`outline_width`, `depth_cue`, `supersample`, ...) or `None`. `save_image` and `movie`
-    /// start from it; `save` writes it.
+    /// (`outline_width`, `depth_cue`, `supersample`, ...) or `None`. `load_scene` reads it,
+    /// `save` and `to_toml` write it (`save_image` takes its options as arguments).
     #[getter]
-    fn get_figure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn get_figure_table<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         crate::figure::table_to_py(py, self.tables.figure.as_ref())
     }
 
     #[setter]
-    fn set_figure(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_figure_table(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         self.tables.figure = crate::figure::figure_from_py(value)?;
         Ok(())
     }
 
     /// The scene file's `[movie]` table as a dict (`{}`: none; keys as `movie(...)` takes
-    /// them, `path` for the camera path); assign a dict or `None`. `save` writes it.
+    /// them, `path` for the camera path); assign a dict or `None`. `load_scene` reads it,
+    /// `save` and `to_toml` write it; `python -m vrt.ray_movie` renders it.
     #[getter]
-    fn get_movie<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn get_movie_table<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         crate::figure::table_to_py(py, self.tables.movie.as_ref())
     }
 
     #[setter]
-    fn set_movie(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_movie_table(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         self.tables.movie = crate::figure::movie_from_py(value)?;
         Ok(())
     }
