@@ -45,6 +45,9 @@ fn resolve(dir: &Path, p: &str) -> PathBuf {
     out
 }
 
+/// A bundle: the scene-file text, (bundle name, file on this machine) pairs, the frame count.
+type Bundle = (String, Vec<(String, String)>, u32);
+
 /// The scene, `spec` and `figure` as one bundle: (scene-file text, [(bundle name, file on this
 /// machine)], frame count). Data made from arrays is written into `dir` first. The text names
 /// every file by its bundle name, so a worker that writes each file under its name beside the
@@ -59,7 +62,7 @@ pub fn _movie_bundle(
     figure: Option<&Bound<'_, PyDict>>,
     width: Option<u32>,
     height: Option<u32>,
-) -> PyResult<(String, Vec<(String, String)>, u32)> {
+) -> PyResult<Bundle> {
     let mut spec = spec_of(spec)?;
     let fig = figure_of(figure)?;
     let s = scene.try_borrow()?;
