@@ -82,5 +82,8 @@ fn a_trajectory_movie_shows_frame_n_as_vrt_render_frame_n() {
     let f2 = s(&d.join("f2"));
     let e = format!("{:#}", vrt(&["movie", &tops, "--trajectory", &trajs, "--path", "still", "--time", "linear", "--frames", "4", "-o", &f2]).unwrap_err());
     assert!(e.contains("time step 3") && e.contains("3 steps"), "{e}");
+    // A cartoon would not follow the atoms: refused, saying what to draw instead.
+    let e = format!("{:#}", vrt(&["movie", &tops, "--trajectory", &trajs, "--style", "cartoon", "--time", "linear", "-o", &f2]).unwrap_err());
+    assert!(e.contains("cartoon or surface") && e.contains("space-filling"), "{e}");
     std::fs::remove_dir_all(&d).ok();
 }

@@ -211,10 +211,8 @@ pub fn run(a: MovieArgs) -> Result<()> {
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&ctx.info()));
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.storage = a.storage.options()?;
-    let derived = vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
-    if !derived.is_empty() && plan.time.as_ref().is_some_and(|t| !t.molecules.is_empty()) {
-        bail!("a movie through trajectory frames draws spheres, bonds and sticks only: cartoons and molecular surfaces do not follow the frames yet (choose --style space-filling, ball-and-stick or licorice)");
-    }
+    // (A moving molecule drawn as a cartoon or surface was refused by MoviePlan::new.)
+    vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
     let mut prepared = renderer.prepare(&scene)?;
     let figures = FigureRenderer::new(&renderer)?;
     let (w, h) = (scene.settings.width, scene.settings.height);

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{MovieError, MovieSpec};
+use crate::molecule::Style;
 use crate::Scene;
 
 /// How the time step follows the movie frame.
@@ -125,6 +126,15 @@ impl TimePlan {
             return Ok(None);
         }
         let molecules: Vec<usize> = scene.molecules.iter().enumerate().filter(|(_, m)| m.frame_count() > 1).map(|(k, _)| k).collect();
+        // Cartoons and surfaces are built once per movie (`molecule::derived`), so they would
+        // stand still while the atoms move: refused rather than drawn wrong.
+        let derived = |mi: &crate::MoleculeInstance| mi.representations.iter().any(|r| matches!(r.style, Style::Cartoon | Style::Surface));
+        if let Some(mi) = scene.molecule_instances.iter().find(|mi| molecules.contains(&mi.molecule) && derived(mi)) {
+            return Err(MovieError::Time(format!(
+                "molecule {} moves through its trajectory but is drawn as a cartoon or surface, which do not follow the frames in a movie yet: draw it space-filling, ball-and-stick or licorice",
+                scene.molecules[mi.molecule].name
+            )));
+        }
         let mut steps = molecules.iter().map(|&k| scene.molecules[k].frame_count()).min();
         let (mut series, mut volume) = (Vec::new(), None);
         if let Some(s) = &spec.series {
