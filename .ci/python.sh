@@ -20,7 +20,8 @@ VPY="$WORK/venv/bin/python"
 "$VPY" -m pip install -q maturin numpy pytest mrcfile
 # Optional dependency: without it the colormap test is skipped, nothing else changes.
 "$VPY" -m pip install -q matplotlib || echo "python.sh: matplotlib did not install; the colormap test will be skipped"
-# Optional: Ray for the movie-on-a-cluster test (measured here: about 10 s, an 81 MB wheel).
+# Optional: Ray for the movie-on-a-cluster test (an 81 MB wheel: 18 s here on a quiet machine,
+# 70 s beside a cargo build).
 "$VPY" -m pip install -q ray || echo "python.sh: ray did not install; the Ray movie test will be skipped"
 # The wheel (abi3, Python >= 3.9).
 (cd python && "$WORK/venv/bin/maturin" build --release -i "$VPY" --out "$WORK/wheels")
