@@ -20,21 +20,101 @@
 #import "lib/composite_functions.wgsl"
 #import "lib/random_functions.wgsl"
 
+// One step [w.t, w.end) of a volume instance's segment walk as march_one_iso and the overlap
+// march (march_overlap) take it: the crossing test at its ends, and the DVR sample of the part
+// in front of the first crossing (the whole step when there is none), coloured and shaded as
+// the instance asks. `above` is the level mask at w.t from the last step, read again on a
+// `fresh` start (the segment's first step, or after skipped cells), where `known_level` (an
+// index into `isos`, NONE: none) is a level whose side is known, `known_side` (the march
+// resumes behind that crossing). `count`: the samples taken so far (seeds the AO rays).
+fn iso_step(vi: VolumeInfo, inst: Instance, vol: u32, w: SegmentWalk, above_in: u32, fresh: bool, known_level: u32, known_side: u32, front: StepFront, seed: u32, count: u32, wo: vec3<f32>, wd: vec3<f32>) -> IsoStep {
+    let dvr = !HAS_ISO || vi.dvr != 0u;
+    // Lit DVR or self-shadowing: the samples are shaded (shade_sample).
+    let shade = HAS_ISO && (vi.lit != 0u || vi.shadow_slot != NONE);
+    let colored = HAS_ISO && vi.color_on != 0u;
+    let has_iso = HAS_ISO && HAS_ISO_LEVELS && vi.iso_count > 0u;
+    var r: IsoStep;
+    r.rgb = vec3<f32>(0.0);
+    r.ao = 1.0;
+    r.sigma = 0.0;
+    r.end = w.end;
+    r.front = front;
+    r.reads = 0u;
+    r.hit = INF;
+    r.resume = INF;
+    r.level = NONE;
+    r.side = 0u;
+    var above = above_in;
+    if has_iso && fresh {
+        above = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.t));
+        r.reads += 1u;
+        if known_level != NONE {
+            // Resuming behind a crossing of this instance: that level's side is known.
+            let bit = 1u << (known_level - vi.iso_first);
+            above = (above & ~bit) | select(0u, bit, known_side != 0u);
+        }
+    }
+    var above_end = 0u;
+    if has_iso {
+        above_end = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.end));
+        r.reads += 1u;
+    }
+    r.above = above_end;
+    let changed = above ^ above_end;
+    if HAS_ISO_LEVELS && changed != 0u {
+        // The earliest crossing among the levels crossed in this step.
+        let tol = ISO_TOL / vi.inv_reference_length;
+        var best = vec2<f32>(INF, INF);
+        var best_k = 0u;
+        for (var k = 0u; k < vi.iso_count; k++) {
+            if (changed & (1u << k)) != 0u {
+                let c = iso_refine(vi, w.uo, w.ud, isos[vi.iso_first + k].texel, w.t, w.end, tol);
+                if c.x < best.x {
+                    best = c;
+                    best_k = k;
+                }
+            }
+        }
+        r.hit = best.x;
+        r.resume = best.y;
+        r.level = vi.iso_first + best_k;
+        r.side = (above_end >> best_k) & 1u;
+        // The volume in front of the surface, [w.t, crossing).
+        r.end = best.x;
+    }
+    if dvr && r.end > w.t {
+        let tm = 0.5 * (w.t + r.end);
+        let p = w.uo + w.ud * tm;
+        let ss = step_sample(vi, w.uo, w.ud, w.t, r.end, front);
+        r.reads += ss.reads;
+        // (Behind a crossing the march resumes elsewhere, so that front is not carried on.)
+        if r.hit == INF {
+            r.front = ss.front;
+        }
+        if ss.smp.sigma > 0.0 {
+            var rgb = ss.smp.rgb;
+            if colored {
+                rgb = color_by_volume(vi, p, rgb);
+            }
+            if shade {
+                rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
+            }
+            r.rgb = rgb;
+            r.sigma = ss.smp.sigma;
+            r.ao = volume_ao(vol, vi, p, pcg(seed + (count + r.reads) * 7919u));
+        }
+    }
+    return r;
+}
+
 // march_one for an instance with isosurfaces, lit DVR, self-shadowing or colour by a second
-// volume: the same walk and DVR composite, plus the crossing test at step ends, the colouring
-// and the shading of samples. Stops at the first crossing with
-// st.iso_* set (st.iso_t < INF).
+// volume: the same walk and DVR composite, each step taken by iso_step. Stops at the first
+// crossing with st.iso_* set (st.iso_t < INF).
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.early_termination;
     let vi = volumes[iv.vol];
-    let dvr = vi.dvr != 0u;
-    // Lit DVR or self-shadowing: the samples are shaded (shade_sample).
-    let shade = vi.lit != 0u || vi.shadow_slot != NONE;
-    let colored = vi.color_on != 0u;
-    let has_iso = HAS_ISO_LEVELS && vi.iso_count > 0u;
     let inst = volume_instances[iv.slot];
-    let tol = ISO_TOL / vi.inv_reference_length;
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
     var prev_end = -INF;
@@ -48,86 +128,25 @@ fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, 
         if w.t >= w.t_end {
             break;
         }
-        if has_iso && w.t != prev_end {
-            // A fresh start (the segment's first step, or after skipped cells).
-            above = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.t));
-            samples += 1u;
-            if st.iso_vol == iv.vol {
-                // Resuming behind a crossing of this instance: that level's side is known.
-                let bit = 1u << (st.iso_level - vi.iso_first);
-                above = (above & ~bit) | select(0u, bit, st.iso_side != 0u);
-            }
-        }
+        let known = select(NONE, st.iso_level, st.iso_vol == iv.vol);
+        let s = iso_step(vi, inst, iv.vol, w, above, w.t != prev_end, known, st.iso_side, front, st.seed, st.samples + samples, wo, wd);
+        samples += s.reads;
         st.iso_vol = NONE;
-        var above_end = 0u;
-        if has_iso {
-            above_end = iso_above(vi, volume_texel(vi, w.uo + w.ud * w.end));
-            samples += 1u;
+        if s.sigma > 0.0 {
+            let alpha = 1.0 - exp(-s.sigma * (s.end - w.t));
+            st.acc = over(st.acc, vec4<f32>(s.rgb * (alpha * s.ao), alpha));
         }
-        let changed = above ^ above_end;
-        if HAS_ISO_LEVELS && changed != 0u {
-            // The earliest crossing among the levels crossed in this step.
-            var best = vec2<f32>(INF, INF);
-            var best_k = 0u;
-            for (var k = 0u; k < vi.iso_count; k++) {
-                if (changed & (1u << k)) != 0u {
-                    let r = iso_refine(vi, w.uo, w.ud, isos[vi.iso_first + k].texel, w.t, w.end, tol);
-                    if r.x < best.x {
-                        best = r;
-                        best_k = k;
-                    }
-                }
-            }
-            if dvr && best.x > w.t {
-                // The volume in front of the surface, [w.t, crossing).
-                let tm = 0.5 * (w.t + best.x);
-                let p = w.uo + w.ud * tm;
-                // (The march resumes behind the surface, so the front is not carried on.)
-                let ss = step_sample(vi, w.uo, w.ud, w.t, best.x, front);
-                let smp = ss.smp;
-                samples += ss.reads;
-                if smp.sigma > 0.0 {
-                    var rgb = smp.rgb;
-                    if colored {
-                        rgb = color_by_volume(vi, p, rgb);
-                    }
-                    if shade {
-                        rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
-                    }
-                    let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
-                    let alpha = 1.0 - exp(-smp.sigma * (best.x - w.t));
-                    st.acc = over(st.acc, vec4<f32>(rgb * (alpha * ao), alpha));
-                }
-            }
-            st.iso_t = best.x;
-            st.iso_resume = best.y;
+        if s.hit < INF {
+            st.iso_t = s.hit;
+            st.iso_resume = s.resume;
             st.iso_vol = iv.vol;
             st.iso_slot = iv.slot;
-            st.iso_level = vi.iso_first + best_k;
-            st.iso_side = (above_end >> best_k) & 1u;
+            st.iso_level = s.level;
+            st.iso_side = s.side;
             break;
         }
-        if dvr {
-            let tm = 0.5 * (w.t + w.end);
-            let p = w.uo + w.ud * tm;
-            let ss = step_sample(vi, w.uo, w.ud, w.t, w.end, front);
-            let smp = ss.smp;
-            front = ss.front;
-            samples += ss.reads;
-            if smp.sigma > 0.0 {
-                var rgb = smp.rgb;
-                if colored {
-                    rgb = color_by_volume(vi, p, rgb);
-                }
-                if shade {
-                    rgb = shade_sample(vi, inst, p, rgb, wo + wd * tm, wd);
-                }
-                let ao = volume_ao(iv.vol, vi, p, pcg(st.seed + (st.samples + samples) * 7919u));
-                let alpha = 1.0 - exp(-smp.sigma * (w.end - w.t));
-                st.acc = over(st.acc, vec4<f32>(rgb * (alpha * ao), alpha));
-            }
-        }
-        above = above_end;
+        front = s.front;
+        above = s.above;
         prev_end = w.end;
         w.t = w.end;
     }

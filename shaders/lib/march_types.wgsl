@@ -1,6 +1,6 @@
 // The structs the volume march functions pass around (by value: naga 30's SPIR-V writer
 // panics on pointers to struct members, gfx-rs/wgpu#6875): a sample, the pre-integration front
-// carried between steps, a march's state and one volume's segment walk.
+// carried between steps, a march's state, one volume's segment walk and one step of it.
 
 struct Sample {
     rgb: vec3<f32>,
@@ -58,4 +58,20 @@ struct SegmentWalk {
     cell_until: f32,    // t up to which the current macrocell is known to be occupied
     mult: f32,          // grid steps per step in the current cell
     cell_grid_end: f32, // first grid point at or after the current cell's exit
+};
+
+// One step of a segment walk as iso_step (lib/iso_march.wgsl) takes it: what to composite over
+// [w.t, end), and the crossing that ends it, if any.
+struct IsoStep {
+    rgb: vec3<f32>,     // the sample's colour, coloured and shaded (before AO)
+    ao: f32,            // its AO factor
+    sigma: f32,         // its extinction per world length (0: nothing to composite)
+    end: f32,           // the composited part is [w.t, end): the step, or up to the crossing
+    above: u32,         // the level mask at the step's end
+    front: StepFront,   // PREINT: the front of the next step
+    reads: u32,         // volume reads taken
+    hit: f32,           // the crossing's t (INF: none), where the march resumes behind it, its
+    resume: f32,        // level (index into `isos`) and 1 when the ray leaves it above the level
+    level: u32,
+    side: u32,
 };

@@ -260,9 +260,9 @@ fn volume_occlusion(vi: VolumeInfo, u: vec3<f32>, ndir: u32, rot: f32) -> f32 {
     return occ / f32(ndir);
 }
 
-// Macrocells examined by the skipping walks of this invocation (walk_next and the overlap loop
-// of march_volumes; shadow rays included): primary.wgsl adds it to the statistics counter once
-// per workgroup. Private variables start at zero in every invocation.
+// Macrocells examined by the skipping walks of this invocation (walk_next, for every march and
+// shadow ray): primary.wgsl adds it to the statistics counter once per workgroup. Private
+// variables start at zero in every invocation.
 var<private> cells_visited: u32;
 
 // The macrocell holding unit position u of instance vi.

@@ -11,7 +11,6 @@
 // sub-interval instead takes the values at its two ends (the back one is the next one's front,
 // so one texture read per step; the front is read again after a skip) and composites the
 // pre-integrated segment between them.
-#import "lib/preintegration.wgsl"
 #import "lib/scene_bindings.wgsl"
 #import "lib/volume_functions.wgsl"
 #import "lib/march_types.wgsl"
@@ -19,7 +18,6 @@
 #import "lib/composite_functions.wgsl"
 #import "lib/random_functions.wgsl"
 #import "lib/iso_march.wgsl"
-#import "lib/volume_lighting.wgsl"
 
 // The common case, one volume along the ray: its info is loaded once, and the segment walk skips
 // empty macrocells (checking a cell once on entry, not every step). Same step grid, same
@@ -61,7 +59,9 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
 
 // Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back,
 // stopping at the first isosurface crossing (st.iso_t < INF; the caller sets iso_t = INF).
-// Isosurfaces are found where one volume is marched alone, not inside overlaps of volumes.
+// The ray is cut at every box entry and exit in [a, b]: a span inside one box is marched by
+// march_one, a span inside several by march_overlap, each on step grids anchored at the span's
+// start (the last entry or exit).
 // (State passes by value: naga 30's SPIR-V writer panics on struct pointers used this way.)
 fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
@@ -73,15 +73,6 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
         return march_one(st, ivs.iv[0], wo, wd, a, b);
     }
     let term = frame.early_termination;
-    let ess = (frame.flags & FLAG_ESS) != 0u;
-    // Unit-space rays of each interval's volume.
-    var uo: array<vec3<f32>, MAX_INTERVALS>;
-    var ud: array<vec3<f32>, MAX_INTERVALS>;
-    for (var i = 0u; i < n; i++) {
-        let inst = volume_instances[ivs.iv[i].slot];
-        uo[i] = xform_point(inst.world_to_object, wo);
-        ud[i] = xform_vector(inst.world_to_object, wd);
-    }
     var t = max(a, ivs.iv[0].t0);
     var guard = 0u;
     loop {
@@ -95,7 +86,6 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
         // Active set, next event and grid anchor at t.
         var next_event = b;
         var anchor = -INF;
-        var dt = INF;
         var live = 0u; // bit mask over intervals
         for (var i = 0u; i < n; i++) {
             let iv = ivs.iv[i];
@@ -103,7 +93,6 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
                 next_event = min(next_event, iv.t0);
             } else if iv.t1 > t {
                 live |= 1u << i;
-                dt = min(dt, frame.step_size * volumes[iv.vol].reference_length);
                 next_event = min(next_event, iv.t1);
                 anchor = max(anchor, iv.t0);
             } else {
@@ -114,97 +103,125 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             t = next_event;
             continue;
         }
+        let stop = min(b, next_event);
         if countOneBits(live) == 1u {
             // One volume over this span (no overlap): the single-volume loop, on the grid
             // anchored at the span's start event, up to the next event.
             var one = ivs.iv[firstTrailingBit(live)];
             one.t0 = anchor;
             one.t1 = min(one.t1, next_event);
-            let stop = min(b, next_event);
             st = march_one(st, one, wo, wd, t, stop);
-            if st.iso_t < INF {
-                return st; // an isosurface hit: the main loop shades it and resumes behind it
-            }
-            t = stop;
+        } else {
+            st = march_overlap(st, ivs, live, anchor, wo, wd, t, stop);
+        }
+        if st.iso_t < INF {
+            return st; // an isosurface hit: the main loop shades it and resumes behind it
+        }
+        t = stop;
+    }
+    return st;
+}
+
+// The volumes of `live` (a mask over ivs.iv, two or more) over [a, b], where every one of them
+// covers the whole span. Each volume walks its own segment (walk_begin / walk_next on its own
+// step grid, anchored at `anchor`, with its own macrocell skipping and adaptive step, as
+// march_one walks one volume), and each of its steps is taken by iso_step, as march_one_iso
+// takes it (crossings, colour by a second volume, lit DVR and self-shadowing, pre-integration
+// with the front carried on). Between consecutive step boundaries of all the walks, the
+// extinctions of the volumes whose steps cover that piece add and their colours mix in
+// proportion to them; the march stops at the first crossing of any volume.
+fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
+    var st = st_in;
+    let term = frame.early_termination;
+    // Per volume of the span: its interval, its walk (its current step [w.t, w.end), or done
+    // when w.t >= w.t_end) and that step as iso_step took it.
+    var lane_iv: array<Interval, MAX_INTERVALS>;
+    var walks: array<SegmentWalk, MAX_INTERVALS>;
+    var steps: array<IsoStep, MAX_INTERVALS>;
+    var m = 0u;
+    var samples = 0u;
+    for (var i = 0u; i < ivs.n; i++) {
+        if (live & (1u << i)) == 0u {
             continue;
         }
-        let k = floor((t - anchor) / dt);
-        var end = min(anchor + (k + 1.0) * dt, next_event);
-        if end <= t {
-            end = min(t + dt, next_event);
+        var iv = ivs.iv[i];
+        iv.t0 = anchor;
+        let vi = volumes[iv.vol];
+        let w = walk_next(vi, walk_begin(vi, iv, wo, wd, a, b));
+        if w.t < w.t_end {
+            let known = select(NONE, st.iso_level, st.iso_vol == iv.vol);
+            let s = iso_step(vi, volume_instances[iv.slot], iv.vol, w, 0u, true, known, st.iso_side, StepFront(0.0, -INF), st.seed, st.samples + samples, wo, wd);
+            samples += s.reads;
+            lane_iv[m] = iv;
+            walks[m] = w;
+            steps[m] = s;
+            m += 1u;
         }
-        if ess {
-            // Skip whole grid steps inside macrocells (or, with the distance walk, empty cubes
-            // of them) that are empty for every live volume.
-            var skip_to = INF;
-            var empty = true;
-            for (var i = 0u; i < n; i++) {
-                if (live & (1u << i)) == 0u {
-                    continue;
-                }
-                let vi = volumes[ivs.iv[i].vol];
-                let p = uo[i] + ud[i] * t;
-                let c = macrocell_cell(vi, p);
-                cells_visited += 1u;
-                let sigma_cell = macrocell_sigma(vi, c);
-                if sigma_cell > 0.0 {
-                    empty = false;
-                    break;
-                }
-                skip_to = min(skip_to, macrocell_cube_exit(vi, c, empty_cube_radius(sigma_cell), uo[i], ud[i]));
-            }
-            if empty {
-                let target_t = min(skip_to, next_event);
-                let snapped = anchor + floor((target_t - anchor) / dt) * dt;
-                if snapped > t {
-                    t = min(snapped, b);
-                    continue;
-                }
-            }
+    }
+    st.iso_vol = NONE;
+    var t = a;
+    for (var guard = 0u; guard < 1000000u; guard++) {
+        if st.acc.a >= term {
+            break;
         }
-        let mid = 0.5 * (t + end);
+        // The piece [t, next): up to the nearest step boundary of any walk.
+        var next = INF;
         var sigma = 0.0;
         var col = vec3<f32>(0.0);
-        for (var i = 0u; i < n; i++) {
-            if (live & (1u << i)) == 0u {
+        for (var k = 0u; k < m; k++) {
+            let w = walks[k];
+            if w.t >= w.t_end {
                 continue;
             }
-            let vidx = ivs.iv[i].vol;
-            let vi = volumes[vidx];
-            let p = uo[i] + ud[i] * mid;
-            var smp: Sample;
-            if PREINT {
-                // Both ends read every step here (the overlap loop carries no per-volume state).
-                let e = preint_segment(vi, volume_texel(vi, uo[i] + ud[i] * t), volume_texel(vi, uo[i] + ud[i] * end), end - t);
-                smp = Sample(e.rgb, e.a);
-            } else {
-                smp = sample_volume(vi, p);
+            if w.t > t {
+                next = min(next, w.t); // this walk skips empty cells up to w.t
+                continue;
             }
-            if smp.sigma > 0.0 {
-                // Seeds pass by value: naga 30's SPIR-V writer panics on pointers to members
-                // passed to functions (gfx-rs/wgpu#6875).
-                let ao = volume_ao(vidx, vi, p, pcg(st.seed + st.samples * 7919u + i));
-                var rgb = smp.rgb;
-                if HAS_ISO && vi.color_on != 0u {
-                    rgb = color_by_volume(vi, p, rgb);
-                }
-                if HAS_ISO && (vi.lit != 0u || vi.shadow_slot != NONE) {
-                    // Lit DVR and self-shadowing inside overlaps too: the sample is shaded as
-                    // march_one_iso shades one (shade_sample; with self-shadowing alone it is
-                    // rgb * shadow_factor(sample_shadow(..)), as before).
-                    rgb = shade_sample(vi, volume_instances[ivs.iv[i].slot], p, rgb, wo + wd * mid, wd);
-                }
-                sigma += smp.sigma;
-                col += rgb * (smp.sigma * ao);
+            let s = steps[k];
+            next = min(next, s.end);
+            if s.sigma > 0.0 {
+                sigma += s.sigma;
+                col += s.rgb * (s.sigma * s.ao);
             }
         }
-        st.samples += 1u;
-        if sigma > 0.0 {
-            let alpha = 1.0 - exp(-sigma * (end - t));
-            let c = col / sigma;
-            st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
+        if next == INF {
+            break;
         }
-        t = end;
+        if sigma > 0.0 && next > t {
+            let alpha = 1.0 - exp(-sigma * (next - t));
+            st.acc = over(st.acc, vec4<f32>(col / sigma * alpha, alpha));
+        }
+        t = next;
+        // The steps ending at t: a crossing there stops the march, the other walks go on.
+        for (var k = 0u; k < m; k++) {
+            var w = walks[k];
+            let s = steps[k];
+            if w.t >= w.t_end || w.t > t || s.end > t {
+                continue;
+            }
+            let iv = lane_iv[k];
+            if s.hit < INF {
+                st.iso_t = s.hit;
+                st.iso_resume = s.resume;
+                st.iso_vol = iv.vol;
+                st.iso_slot = iv.slot;
+                st.iso_level = s.level;
+                st.iso_side = s.side;
+                st.samples += samples;
+                return st;
+            }
+            let vi = volumes[iv.vol];
+            let prev_end = w.end;
+            w.t = w.end;
+            w = walk_next(vi, w);
+            walks[k] = w;
+            if w.t < w.t_end {
+                let s2 = iso_step(vi, volume_instances[iv.slot], iv.vol, w, s.above, w.t != prev_end, NONE, 0u, s.front, st.seed, st.samples + samples, wo, wd);
+                samples += s2.reads;
+                steps[k] = s2;
+            }
+        }
     }
+    st.samples += samples;
     return st;
 }
