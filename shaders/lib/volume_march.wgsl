@@ -122,22 +122,64 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
     return st;
 }
 
+// One volume of an overlap: its walk, whose current step is [w.t, s.end) (done when w.t >=
+// w.t_end), that step as iso_step took it, and the volume reads the last lane_next took.
+struct OverlapLane {
+    w: SegmentWalk,
+    s: IsoStep,
+    reads: u32,
+};
+
+// Walks the lane on from its current step (or, when `first`, from the segment's start) to its
+// next step that composites something or crosses a level, past steps of zero extinction (so
+// the pieces of march_overlap, and where its early termination stops, do not depend on how
+// far the walk skips). `count`: the samples taken so far (seeds the AO rays).
+fn lane_next(vi: VolumeInfo, iv: Interval, lane: OverlapLane, first: bool, known_level: u32, known_side: u32, seed: u32, count: u32, wo: vec3<f32>, wd: vec3<f32>) -> OverlapLane {
+    var l = lane;
+    let inst = volume_instances[iv.slot];
+    var prev_end = -INF;
+    var above = 0u;
+    var front = StepFront(0.0, -INF);
+    var known = known_level;
+    if !first {
+        prev_end = l.w.end;
+        above = l.s.above;
+        front = l.s.front;
+        l.w.t = l.w.end;
+    }
+    l.reads = 0u;
+    loop {
+        l.w = walk_next(vi, l.w);
+        if l.w.t >= l.w.t_end {
+            break;
+        }
+        l.s = iso_step(vi, inst, iv.vol, l.w, above, l.w.t != prev_end, known, known_side, front, seed, count + l.reads, wo, wd);
+        l.reads += l.s.reads;
+        known = NONE;
+        if l.s.sigma > 0.0 || l.s.hit < INF {
+            break;
+        }
+        prev_end = l.w.end;
+        above = l.s.above;
+        front = l.s.front;
+        l.w.t = l.w.end;
+    }
+    return l;
+}
+
 // The volumes of `live` (a mask over ivs.iv, two or more) over [a, b], where every one of them
 // covers the whole span. Each volume walks its own segment (walk_begin / walk_next on its own
 // step grid, anchored at `anchor`, with its own macrocell skipping and adaptive step, as
 // march_one walks one volume), and each of its steps is taken by iso_step, as march_one_iso
 // takes it (crossings, colour by a second volume, lit DVR and self-shadowing, pre-integration
-// with the front carried on). Between consecutive step boundaries of all the walks, the
-// extinctions of the volumes whose steps cover that piece add and their colours mix in
-// proportion to them; the march stops at the first crossing of any volume.
+// with the front carried on). Between consecutive boundaries of the walks' steps that
+// composite something, the extinctions of the volumes whose steps cover that piece add and
+// their colours mix in proportion to them; the march stops at the first crossing of any volume.
 fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.early_termination;
-    // Per volume of the span: its interval, its walk (its current step [w.t, w.end), or done
-    // when w.t >= w.t_end) and that step as iso_step took it.
     var lane_iv: array<Interval, MAX_INTERVALS>;
-    var walks: array<SegmentWalk, MAX_INTERVALS>;
-    var steps: array<IsoStep, MAX_INTERVALS>;
+    var lanes: array<OverlapLane, MAX_INTERVALS>;
     var m = 0u;
     var samples = 0u;
     for (var i = 0u; i < ivs.n; i++) {
@@ -147,14 +189,14 @@ fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: 
         var iv = ivs.iv[i];
         iv.t0 = anchor;
         let vi = volumes[iv.vol];
-        let w = walk_next(vi, walk_begin(vi, iv, wo, wd, a, b));
-        if w.t < w.t_end {
-            let known = select(NONE, st.iso_level, st.iso_vol == iv.vol);
-            let s = iso_step(vi, volume_instances[iv.slot], iv.vol, w, 0u, true, known, st.iso_side, StepFront(0.0, -INF), st.seed, st.samples + samples, wo, wd);
-            samples += s.reads;
+        var l: OverlapLane;
+        l.w = walk_begin(vi, iv, wo, wd, a, b);
+        let known = select(NONE, st.iso_level, st.iso_vol == iv.vol);
+        l = lane_next(vi, iv, l, true, known, st.iso_side, st.seed, st.samples + samples, wo, wd);
+        samples += l.reads;
+        if l.w.t < l.w.t_end {
             lane_iv[m] = iv;
-            walks[m] = w;
-            steps[m] = s;
+            lanes[m] = l;
             m += 1u;
         }
     }
@@ -164,24 +206,23 @@ fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: 
         if st.acc.a >= term {
             break;
         }
-        // The piece [t, next): up to the nearest step boundary of any walk.
+        // The piece [t, next): up to the nearest step boundary of any lane.
         var next = INF;
         var sigma = 0.0;
         var col = vec3<f32>(0.0);
         for (var k = 0u; k < m; k++) {
-            let w = walks[k];
-            if w.t >= w.t_end {
+            let l = lanes[k];
+            if l.w.t >= l.w.t_end {
                 continue;
             }
-            if w.t > t {
-                next = min(next, w.t); // this walk skips empty cells up to w.t
+            if l.w.t > t {
+                next = min(next, l.w.t); // its next step begins at w.t
                 continue;
             }
-            let s = steps[k];
-            next = min(next, s.end);
-            if s.sigma > 0.0 {
-                sigma += s.sigma;
-                col += s.rgb * (s.sigma * s.ao);
+            next = min(next, l.s.end);
+            if l.s.sigma > 0.0 {
+                sigma += l.s.sigma;
+                col += l.s.rgb * (l.s.sigma * l.s.ao);
             }
         }
         if next == INF {
@@ -192,34 +233,26 @@ fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: 
             st.acc = over(st.acc, vec4<f32>(col / sigma * alpha, alpha));
         }
         t = next;
-        // The steps ending at t: a crossing there stops the march, the other walks go on.
+        // The steps ending at t: a crossing there stops the march, the other lanes walk on.
         for (var k = 0u; k < m; k++) {
-            var w = walks[k];
-            let s = steps[k];
-            if w.t >= w.t_end || w.t > t || s.end > t {
+            let l = lanes[k];
+            if l.w.t >= l.w.t_end || l.w.t > t || l.s.end > t {
                 continue;
             }
             let iv = lane_iv[k];
-            if s.hit < INF {
-                st.iso_t = s.hit;
-                st.iso_resume = s.resume;
+            if l.s.hit < INF {
+                st.iso_t = l.s.hit;
+                st.iso_resume = l.s.resume;
                 st.iso_vol = iv.vol;
                 st.iso_slot = iv.slot;
-                st.iso_level = s.level;
-                st.iso_side = s.side;
+                st.iso_level = l.s.level;
+                st.iso_side = l.s.side;
                 st.samples += samples;
                 return st;
             }
-            let vi = volumes[iv.vol];
-            let prev_end = w.end;
-            w.t = w.end;
-            w = walk_next(vi, w);
-            walks[k] = w;
-            if w.t < w.t_end {
-                let s2 = iso_step(vi, volume_instances[iv.slot], iv.vol, w, s.above, w.t != prev_end, NONE, 0u, s.front, st.seed, st.samples + samples, wo, wd);
-                samples += s2.reads;
-                steps[k] = s2;
-            }
+            let n = lane_next(volumes[iv.vol], iv, l, false, NONE, 0u, st.seed, st.samples + samples, wo, wd);
+            samples += n.reads;
+            lanes[k] = n;
         }
     }
     st.samples += samples;
