@@ -1,10 +1,10 @@
 //! Gaussian molecular surfaces against their closed forms: one atom gives a sphere of radius
-//! sigma sqrt(2 ln(1/level)); two equal atoms 2a apart meet in a neck of radius
-//! sqrt(2 sigma^2 ln(2/level) - a^2). The surface is the level crossing of the grid's trilinear
+//! sigma sqrt(2 ln(1/(level + t))); two equal atoms 2a apart meet in a neck of radius
+//! sqrt(2 sigma^2 ln(2/(level + 2t)) - a^2) (t: each Gaussian's value at its cutoff, subtracted). The surface is the level crossing of the grid's trilinear
 //! interpolation (what the renderer's exact isosurface intersects), found by bisection.
 
 use glam::Vec3;
-use vrt_core::molecule::surface::{gaussian_density, SurfaceParams};
+use vrt_core::molecule::surface::{cutoff_tail, gaussian_density, SurfaceParams};
 use vrt_core::molecule::{Atom, Element, Molecule, Selection};
 use vrt_core::Volume;
 
@@ -68,7 +68,7 @@ fn one_atom_is_a_sphere_of_the_predicted_radius() {
         let p = SurfaceParams { spacing, ..Default::default() };
         let v = gaussian_density(&m, &Selection::default(), |_| true, &p).unwrap().unwrap();
         let sigma = p.radius_scale * Element::C.vdw_radius();
-        let want = sigma * (2.0 * (1.0 / p.level).ln()).sqrt();
+        let want = sigma * (2.0 * (1.0 / (p.level + cutoff_tail())).ln()).sqrt();
         assert!((want - p.sphere_radius(sigma)).abs() < 1e-6);
         let mut worst = 0.0f32;
         for d in directions() {
@@ -87,7 +87,7 @@ fn two_atoms_meet_in_the_closed_form_neck() {
     let p = SurfaceParams { spacing: 0.25, ..Default::default() };
     let v = gaussian_density(&m, &Selection::default(), |_| true, &p).unwrap().unwrap();
     let sigma = p.radius_scale * Element::C.vdw_radius();
-    let want = (2.0 * sigma * sigma * (2.0 / p.level).ln() - a * a).sqrt();
+    let want = (2.0 * sigma * sigma * (2.0 / (p.level + 2.0 * cutoff_tail())).ln() - a * a).sqrt();
     for k in 0..12 {
         let t = std::f32::consts::TAU * k as f32 / 12.0;
         let d = Vec3::new(0.0, t.cos(), t.sin());

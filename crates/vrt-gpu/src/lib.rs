@@ -24,6 +24,7 @@ pub use context::{describe_adapter, GpuContext};
 pub use error::GpuError;
 pub use gpu_error::{DeviceHealth, ErrorScope};
 pub use passes::ceiling;
+pub use passes::gaussian_density::{gaussian_density, GpuDensity};
 pub use passes::trivial::run_trivial;
 pub use plan::SceneSnapshot;
 pub use plan::{clip, iso, Change, Limits, ScenePlan};

@@ -38,6 +38,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("ceiling.wgsl", include_str!("../../../shaders/ceiling.wgsl")),
     ("trivial.wgsl", include_str!("../../../shaders/trivial.wgsl")),
     ("preint_table.wgsl", include_str!("../../../shaders/preint_table.wgsl")),
+    ("gaussian_density.wgsl", include_str!("../../../shaders/gaussian_density.wgsl")),
 ];
 
 /// Entry files (one per pass); everything else is a library file.
@@ -51,6 +52,7 @@ pub const ENTRY_FILES: &[&str] = &[
     "trivial.wgsl",
     "preint_table.wgsl",
     "post_figure.wgsl",
+    "gaussian_density.wgsl",
 ];
 
 /// Composed WGSL with a map from composed line to (file, line).

@@ -13,11 +13,13 @@
 //!   edits never see them. A trajectory calls [`DerivedGeometry::update_for_frame`] when the
 //!   atoms of a molecule moved in place.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::Mat4;
 
 use super::cartoon::{scene::instance_cartoons, CartoonParams};
+use super::surface::{CpuDensity, DensityProvider};
 use super::{repr, ColorBy, Representation, Style};
 use crate::{Isosurface, Mesh, MeshInstance, MoleculeInstance, Scene, TransferFunction, Volume, VolumeDisplay, VolumeInstance};
 
@@ -29,6 +31,10 @@ pub struct DerivedStats {
     pub surfaces: usize,
     pub surface_voxels: u64,
     pub surface_time: Duration,
+    /// Where the surface densities were computed ("CPU", "GPU"; empty: no surface).
+    pub surface_on: &'static str,
+    /// Why a density provider's grid was computed on the CPU instead (its error), if one was.
+    pub surface_fallback: Option<String>,
 }
 
 impl DerivedStats {
@@ -44,19 +50,27 @@ impl DerivedStats {
         self.surfaces += o.surfaces;
         self.surface_voxels += o.surface_voxels;
         self.surface_time += o.surface_time;
+        if self.surface_on.is_empty() {
+            self.surface_on = o.surface_on;
+        }
+        if self.surface_fallback.is_none() {
+            self.surface_fallback.clone_from(&o.surface_fallback);
+        }
     }
 
     /// One line for a log: what was built and how long it took.
     pub fn summary(&self) -> String {
         let c = &self.cartoon;
         format!(
-            "cartoons {} meshes, {} triangles in {:.1} ms; surfaces {} volumes, {} voxels in {:.1} ms",
+            "cartoons {} meshes, {} triangles in {:.1} ms; surfaces {} volumes, {} voxels in {:.1} ms{}{}",
             c.meshes,
             c.triangles,
             c.build_time.as_secs_f64() * 1e3,
             self.surfaces,
             self.surface_voxels,
-            self.surface_time.as_secs_f64() * 1e3
+            self.surface_time.as_secs_f64() * 1e3,
+            if self.surfaces > 0 { format!(" on the {}", self.surface_on) } else { String::new() },
+            self.surface_fallback.as_ref().map_or(String::new(), |e| format!(" (CPU fallback: {e})"))
         )
     }
 }
@@ -66,7 +80,13 @@ impl DerivedStats {
 /// per scene, before the upload; the meshes and volumes become the scene's own (a front end that
 /// keeps editing the scene uses [`DerivedGeometry`] instead).
 pub fn add_derived_geometry(scene: &mut Scene) -> Result<DerivedStats, String> {
-    let mut d = DerivedGeometry::default();
+    add_derived_geometry_with(scene, None)
+}
+
+/// [`add_derived_geometry`] with surface densities computed by `density` (a GPU pass:
+/// `vrt_gpu::GpuDensity`; `None`: the CPU).
+pub fn add_derived_geometry_with(scene: &mut Scene, density: Option<Arc<dyn DensityProvider>>) -> Result<DerivedStats, String> {
+    let mut d = DerivedGeometry { density, ..Default::default() };
     d.attach(scene)?;
     // Dropped while attached: the scene keeps the geometry.
     Ok(d.stats())
@@ -128,6 +148,10 @@ pub struct DerivedGeometry {
     attached: Option<Attached>,
     /// Cartoon shape settings used for every build.
     pub cartoon: CartoonParams,
+    /// Who computes surface densities (`None`: the CPU). Front ends with a GPU set
+    /// `vrt_gpu::GpuDensity`; where it fails (a grid past the device's limits) the CPU computes
+    /// that grid and [`DerivedStats::surface_fallback`] says why.
+    pub density: Option<Arc<dyn DensityProvider>>,
 }
 
 impl DerivedGeometry {
@@ -154,7 +178,8 @@ impl DerivedGeometry {
             if !mi.visible {
                 continue;
             }
-            if let Err(e) = build_instance(scene, mi, &self.cartoon, parts) {
+            let density: &dyn DensityProvider = self.density.as_deref().unwrap_or(&CpuDensity);
+            if let Err(e) = build_instance(scene, mi, &self.cartoon, density, parts) {
                 let name = scene.molecules.get(mi.molecule).map_or(String::new(), |m| m.name.clone());
                 first_err.get_or_insert(format!("molecule {name}: {e}"));
                 parts.meshes.clear();
@@ -246,7 +271,13 @@ impl DerivedGeometry {
     }
 }
 
-fn build_instance(scene: &Scene, mi: &MoleculeInstance, cartoon: &CartoonParams, parts: &mut InstanceParts) -> Result<(), String> {
+fn build_instance(
+    scene: &Scene,
+    mi: &MoleculeInstance,
+    cartoon: &CartoonParams,
+    density: &dyn DensityProvider,
+    parts: &mut InstanceParts,
+) -> Result<(), String> {
     let t0 = Instant::now();
     let meshes = instance_cartoons(scene, mi, cartoon)?;
     let s = &mut parts.stats.cartoon;
@@ -256,7 +287,10 @@ fn build_instance(scene: &Scene, mi: &MoleculeInstance, cartoon: &CartoonParams,
     s.build_time = t0.elapsed();
     parts.meshes = meshes.into_iter().map(|(m, ops)| (Some(m), ops)).collect();
     let t1 = Instant::now();
-    let surfaces = instance_surfaces(scene, mi)?;
+    let mut fallback = None;
+    let surfaces = instance_surfaces_with(scene, mi, density, &mut fallback)?;
+    parts.stats.surface_on = if fallback.is_some() { "CPU" } else { density.name() };
+    parts.stats.surface_fallback = fallback;
     parts.stats.surfaces = surfaces.len();
     parts.stats.surface_voxels = surfaces.iter().map(|s| s.volume.voxel_count()).sum();
     parts.stats.surface_time = t1.elapsed();
@@ -272,6 +306,17 @@ fn build_instance(scene: &Scene, mi: &MoleculeInstance, cartoon: &CartoonParams,
 /// surface. With `surface.color_by`, the surface takes the colours of that volume of the scene
 /// instead.
 pub fn instance_surfaces(scene: &Scene, mi: &MoleculeInstance) -> Result<Vec<SurfacePart>, String> {
+    instance_surfaces_with(scene, mi, &CpuDensity, &mut None)
+}
+
+/// [`instance_surfaces`] with the densities computed by `density`; a grid it fails on is
+/// computed on the CPU, and the first such error is kept in `fallback`.
+pub fn instance_surfaces_with(
+    scene: &Scene,
+    mi: &MoleculeInstance,
+    density: &dyn DensityProvider,
+    fallback: &mut Option<String>,
+) -> Result<Vec<SurfacePart>, String> {
     let mut out = Vec::new();
     let Some(m) = scene.molecules.get(mi.molecule) else { return Ok(out) };
     for rep in mi.representations.iter().filter(|r| r.style == Style::Surface) {
@@ -288,7 +333,16 @@ pub fn instance_surfaces(scene: &Scene, mi: &MoleculeInstance) -> Result<Vec<Sur
         for (chains, ops) in &parts {
             for (chain, color) in &groups {
                 let keep = |a: &super::Atom| chain.as_ref().is_none_or(|c| *c == a.chain) && (chains.is_empty() || chains.contains(&a.chain));
-                let Some(v) = super::surface::gaussian_density(m, &rep.selection, keep, &rep.surface)? else { continue };
+                let Some(grid) = super::surface::density_grid(m, &rep.selection, keep, &rep.surface)? else { continue };
+                let filled = density.fill(&grid).and_then(|d| match d.len() as u64 == grid.voxels() {
+                    true => Ok(d),
+                    false => Err(format!("the {} density gave {} values for {} voxels", density.name(), d.len(), grid.voxels())),
+                });
+                let data = filled.unwrap_or_else(|e| {
+                    fallback.get_or_insert(e);
+                    grid.fill_cpu()
+                });
+                let v = grid.into_volume(data);
                 let iso = Isosurface {
                     color: *color,
                     opacity: rep.material.opacity,

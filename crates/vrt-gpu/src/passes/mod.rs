@@ -2,6 +2,7 @@
 pub mod ao_volume;
 pub mod ceiling;
 pub mod figure;
+pub mod gaussian_density;
 pub mod light_volume;
 pub mod macrocells;
 pub mod preintegration;
