@@ -8,6 +8,10 @@
 //! - `cartoon_computed_ss_60k`: the cartoon with secondary structure from the hydrogen-bond
 //!   rule instead of the file's records (a file without HELIX/SHEET).
 //! - `within_5_of_ligand_60k`: the `within` selection's spatial grid.
+//! - `gaussian_surface_cpu_60k` / `gaussian_surface_gpu_60k`: the Gaussian surface density of
+//!   all 60k atoms at 1 Å spacing on the CPU (rayon) and on the first GPU adapter
+//!   (`vrt_gpu::GpuDensity`, read-back included), with the atoms the GPU pass visits per voxel
+//!   (adapter-independent) printed first.
 //!
 //! Run: `cargo bench --bench molecule_first_picture` (add `-- --quick` for a shorter run).
 
@@ -52,6 +56,36 @@ fn bench(c: &mut Criterion) {
     });
     let within = Selection::parse("within 5 of ligand").expect("valid");
     g.bench_function("within_5_of_ligand_60k", |b| b.iter(|| within.mask(&m).iter().filter(|&&x| x).count()));
+    g.finish();
+    surface_rows(c, &m);
+}
+
+fn surface_rows(c: &mut Criterion, m: &Molecule) {
+    use vrt::molecule::surface::{density_grid, SurfaceParams};
+    let p = SurfaceParams { spacing: 1.0, ..Default::default() };
+    let grid = density_grid(m, &Selection::default(), |_| true, &p).expect("grid").expect("atoms");
+    let bins = vrt::gpu::passes::gaussian_density::DensityBins::new(&grid);
+    let visited = bins.atoms_visited(&grid) as f64;
+    eprintln!(
+        "gaussian surface 60k at 1 Å: {:?} grid ({:.1} M voxels), GPU pass visits {:.1} atoms per voxel ({:.2} G atom reads), cells of {:.2} Å",
+        grid.dims,
+        grid.voxels() as f64 / 1e6,
+        visited / grid.voxels() as f64,
+        visited / 1e9,
+        bins.cell_size
+    );
+    let mut g = c.benchmark_group("molecule_surface");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.bench_function("gaussian_surface_cpu_60k", |b| b.iter(|| grid.fill_cpu().len()));
+    match vrt::GpuContext::new(None) {
+        Ok(ctx) => {
+            eprintln!("GPU rows on {}", vrt::gpu::describe_adapter(&ctx.info()));
+            let gpu = vrt::gpu::GpuDensity::new(&ctx.device, &ctx.queue);
+            gpu.compute(&grid).expect("GPU density (warm-up: pipeline build)");
+            g.bench_function("gaussian_surface_gpu_60k", |b| b.iter(|| gpu.compute(&grid).expect("GPU density").len()));
+        }
+        Err(e) => eprintln!("no GPU row: {e}"),
+    }
     g.finish();
 }
 

@@ -1,5 +1,5 @@
-//! Gaussian molecular surfaces on the GPU: the exact isosurface of one atom's density is a disc
-//! of the closed-form radius in an orthographic picture, and a real model's surface by chain
+//! Gaussian molecular surfaces on the GPU: the exact isosurface of one atom's density (computed
+//! by the GPU density pass) is a disc of the closed-form radius in an orthographic picture, and a real model's surface by chain
 //! shows each chain's palette hue.
 
 mod common;
@@ -31,9 +31,11 @@ fn one_atom_surface_is_a_disc_of_the_predicted_radius() {
         glam::Mat4::IDENTITY,
         vec![surface_rep(ColorBy::Uniform([1.0; 3]), 0.25)],
     );
-    let stats = vrt::molecule::derived::add_derived_geometry(&mut s).unwrap();
-    assert_eq!((stats.surfaces, s.volume_instances.len()), (1, 1));
-    let img = render_color(shared_renderer(), &s);
+    // The density computed on the GPU (as `vrt render`, the viewer and Python do).
+    let r = shared_renderer();
+    let stats = vrt::molecule::derived::add_derived_geometry_with(&mut s, Some(vrt::gpu::GpuDensity::shared(r.device(), r.queue()))).unwrap();
+    assert_eq!((stats.surfaces, s.volume_instances.len(), stats.surface_on), (1, 1, "GPU"));
+    let img = render_color(r, &s);
     let covered = img.iter().filter(|p| p[3] > 0.5).count() as f32;
     let px = 3.0 / n as f32;
     let r = (covered / std::f32::consts::PI).sqrt() * px;

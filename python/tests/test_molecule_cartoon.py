@@ -36,6 +36,8 @@ def test_load_gives_the_first_picture_and_its_cartoon(renderer):
     surf = s.render(renderer=renderer)
     d = s.derived_geometry
     assert d["cartoon_meshes"] == 0 and d["surfaces"] == 1 and d["surface_voxels"] > 1000, d
+    # Its density was computed on the renderer's GPU.
+    assert d["surface_on"] == "GPU" and d["surface_fallback"] is None, d
     assert s.volume_count == 0
     assert share(surf) > cartoon
     assert np.abs(surf.astype(np.int16) - img.astype(np.int16)).mean() > 2.0

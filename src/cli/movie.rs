@@ -164,7 +164,8 @@ pub fn run(a: MovieArgs) -> Result<()> {
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&ctx.info()));
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.storage = a.storage.options()?;
-    vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
+    vrt_core::molecule::derived::add_derived_geometry_with(&mut scene, Some(vrt_gpu::GpuDensity::shared(&ctx.device, &ctx.queue)))
+        .map_err(anyhow::Error::msg)?;
     let mut prepared = renderer.prepare(&scene)?;
     let figures = FigureRenderer::new(&renderer)?;
     let (w, h) = (scene.settings.width, scene.settings.height);

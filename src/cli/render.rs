@@ -224,9 +224,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.shadow_mode = a.volumes.shadow_mode()?;
     renderer.storage = a.storage.options()?;
-    let derived = vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
+    // Surface densities on this GPU (the CPU where a grid does not fit it; the summary says).
+    let density = Some(vrt_gpu::GpuDensity::shared(&ctx.device, &ctx.queue));
+    let derived = vrt_core::molecule::derived::add_derived_geometry_with(&mut scene, density).map_err(anyhow::Error::msg)?;
     if !derived.is_empty() {
-        eprintln!("molecule geometry: {} (CPU)", derived.summary());
+        eprintln!("molecule geometry: {}", derived.summary());
     }
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;

@@ -230,6 +230,8 @@ impl PyRenderer {
         let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
         let key = (s.id, s.generation);
+        // Molecular surface densities on this renderer's device.
+        s.derived.density.get_or_insert_with(|| vrt_gpu::GpuDensity::shared(&self.ctx.device, &self.ctx.queue));
         let _attached = Attached::new(&mut s)?;
         let sc: &Scene = &_attached.s.scene;
         let px = py.detach(|| {
@@ -288,6 +290,8 @@ impl PyRenderer {
         let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
         let key = (s.id, s.generation);
+        // Molecular surface densities on this renderer's device.
+        s.derived.density.get_or_insert_with(|| vrt_gpu::GpuDensity::shared(&self.ctx.device, &self.ctx.queue));
         let _attached = Attached::new(&mut s)?;
         let sc: &Scene = &_attached.s.scene;
         let (render, read, total, gpu) = py.detach(|| {

@@ -379,7 +379,9 @@ impl PyScene {
     }
 
     /// What the last render derived from the molecules: `cartoon_meshes`, `cartoon_triangles`
-    /// (over every assembly copy), `surfaces` (volumes) and `surface_voxels`.
+    /// (over every assembly copy), `surfaces` (volumes), `surface_voxels`, `surface_on`
+    /// (where the densities were computed: "GPU" or "CPU") and `surface_fallback` (why a grid
+    /// was computed on the CPU instead of the GPU, or None).
     #[getter]
     fn derived_geometry<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.derived.stats();
@@ -388,6 +390,8 @@ impl PyScene {
         d.set_item("cartoon_triangles", s.cartoon.triangles)?;
         d.set_item("surfaces", s.surfaces)?;
         d.set_item("surface_voxels", s.surface_voxels)?;
+        d.set_item("surface_on", s.surface_on)?;
+        d.set_item("surface_fallback", s.surface_fallback)?;
         Ok(d)
     }
 

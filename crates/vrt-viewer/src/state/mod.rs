@@ -377,6 +377,8 @@ impl ViewerApp {
                     g.adapter,
                     if g.has_timestamps { "available" } else { "unavailable" }
                 );
+                // Molecular surface densities on the renderer's device from now on.
+                self.derived.density = Some(vrt_gpu::GpuDensity::shared(g.device(), g.queue()));
                 self.gpu = Some(g);
                 self.force_render = true;
             }
