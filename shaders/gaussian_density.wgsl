@@ -34,6 +34,8 @@ struct DensityJob {
 @group(0) @binding(1) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(2) var<storage, read_write> density: array<f32>;
 @group(0) @binding(3) var<uniform> job: DensityJob;
+// Per cell: 1 where an atom is within two cells (the reach of its voxels), else 0.
+@group(0) @binding(4) var<storage, read> near: array<u32>;
 
 @compute @workgroup_size(64, 1, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -46,6 +48,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let idx = vec3<u32>(v % nx, (v / nx) % ny, v / (nx * ny) + job.z_first);
     let p = job.lo + vec3<f32>(idx) * job.spacing;
     let top = vec3<f32>(job.cell_dims - vec3<u32>(1u));
+    let home = vec3<u32>(clamp(floor((p - job.lo) / job.cell_size), vec3<f32>(0.0), top));
+    if near[(home.z * job.cell_dims.y + home.y) * job.cell_dims.x + home.x] == 0u {
+        // No atom within reach: the CPU's sum is an exact 0 there too.
+        density[v] = 0.0;
+        return;
+    }
     let c0 = vec3<u32>(clamp(floor((p - job.reach - job.lo) / job.cell_size), vec3<f32>(0.0), top));
     let c1 = vec3<u32>(clamp(floor((p + job.reach - job.lo) / job.cell_size), vec3<f32>(0.0), top));
     var sum = 0.0;

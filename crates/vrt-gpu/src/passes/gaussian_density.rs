@@ -53,13 +53,19 @@ vrt_core::gpu_struct! {
 pub struct DensityBins {
     pub atoms: Vec<[f32; 4]>,
     pub cell_start: Vec<u32>,
+    /// Per cell: 1 where a cell within two cells of it (the reach of any of its voxels) holds an
+    /// atom, else 0: the voxels of a 0 cell are 0 without a look at the atoms (most of a
+    /// molecule's box: 5.4 atoms visited per voxel on average for 5 x 4UPY at 1 Å).
+    pub near: Vec<u32>,
     pub cell_dims: UVec3,
     pub cell_size: f32,
 }
 
 impl DensityBins {
     pub fn new(grid: &DensityGrid) -> Self {
-        let cell_size = (0.5 * grid.reach).max(grid.spacing);
+        // Just over half the reach, so a voxel's cells within reach are at most two cells from
+        // its own along each axis despite rounding (what `near` is dilated by).
+        let cell_size = (0.5005 * grid.reach).max(grid.spacing);
         let extent = (grid.dims - 1).as_vec3() * grid.spacing;
         let cell_dims = (extent / cell_size).floor().as_uvec3() + 1;
         let top = cell_dims - 1;
@@ -83,7 +89,19 @@ impl DensityBins {
             atoms[next[cell as usize] as usize] = [c.x, c.y, c.z, -0.5 / (sigma * sigma)];
             next[cell as usize] += 1;
         }
-        DensityBins { atoms, cell_start, cell_dims, cell_size }
+        // Occupancy dilated by two cells along each axis in turn (separable).
+        let mut near: Vec<u32> = (0..n).map(|c| (cell_start[c + 1] > cell_start[c]) as u32).collect();
+        let d = [cell_dims.x as usize, cell_dims.y as usize, cell_dims.z as usize];
+        let stride = [1, d[0], d[0] * d[1]];
+        for axis in 0..3 {
+            let src = near.clone();
+            for (c, v) in near.iter_mut().enumerate() {
+                let i = (c / stride[axis]) % d[axis];
+                let (a, b) = (i.saturating_sub(2), (i + 2).min(d[axis] - 1));
+                *v = (a..=b).any(|j| src[c - i * stride[axis] + j * stride[axis]] != 0) as u32;
+            }
+        }
+        DensityBins { atoms, cell_start, near, cell_dims, cell_size }
     }
 
     /// Atoms the GPU pass reads over the whole grid (its work, independent of the adapter): for
@@ -96,12 +114,20 @@ impl DensityBins {
             (a, b)
         };
         let mut total = 0u64;
+        let home = |x: f32, lo: f32, top: f32| ((x - lo) / self.cell_size).floor().clamp(0.0, top) as u32;
         for k in 0..grid.dims.z {
-            let (z0, z1) = range(grid.lo.z + k as f32 * grid.spacing, grid.lo.z, top.z);
+            let z = grid.lo.z + k as f32 * grid.spacing;
+            let (z0, z1) = range(z, grid.lo.z, top.z);
             for j in 0..grid.dims.y {
-                let (y0, y1) = range(grid.lo.y + j as f32 * grid.spacing, grid.lo.y, top.y);
+                let y = grid.lo.y + j as f32 * grid.spacing;
+                let (y0, y1) = range(y, grid.lo.y, top.y);
                 for i in 0..grid.dims.x {
-                    let (x0, x1) = range(grid.lo.x + i as f32 * grid.spacing, grid.lo.x, top.x);
+                    let x = grid.lo.x + i as f32 * grid.spacing;
+                    let c = (home(z, grid.lo.z, top.z) * self.cell_dims.y + home(y, grid.lo.y, top.y)) * self.cell_dims.x + home(x, grid.lo.x, top.x);
+                    if self.near[c as usize] == 0 {
+                        continue;
+                    }
+                    let (x0, x1) = range(x, grid.lo.x, top.x);
                     for cz in z0..=z1 {
                         for cy in y0..=y1 {
                             let row = ((cz * self.cell_dims.y + cy) * self.cell_dims.x) as usize;
@@ -127,7 +153,7 @@ impl DensityPass {
         let shader = Shader::load(device, "gaussian_density.wgsl")?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("gaussian density"),
-            entries: &[entry_storage(0, true), entry_storage(1, true), entry_storage(2, false), entry_uniform(3)],
+            entries: &[entry_storage(0, true), entry_storage(1, true), entry_storage(2, false), entry_uniform(3), entry_storage(4, true)],
         });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("gaussian density"),
@@ -156,7 +182,7 @@ pub fn slab_slices(grid: &DensityGrid, bins: &DensityBins, limits: &wgpu::Limits
     let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
     let mib = |b: u64| b as f64 / (1 << 20) as f64;
     let atom_bytes = bins.atoms.len() as u64 * 16;
-    let cell_bytes = bins.cell_start.len() as u64 * 4;
+    let cell_bytes = bins.cell_start.len() as u64 * 4; // `near` is one entry shorter
     for (what, bytes) in [("atoms", atom_bytes), ("cells", cell_bytes)] {
         if bytes > binding {
             return Err(GpuError::Limits(format!(
@@ -225,6 +251,7 @@ impl GpuDensity {
         let scope = ErrorScope::push(device);
         let atoms = storage_buffer(device, "density atoms", &bins.atoms);
         let cells = storage_buffer(device, "density cells", &bins.cell_start);
+        let near = storage_buffer(device, "density near cells", &bins.near);
         let slice = grid.dims.x as u64 * grid.dims.y as u64;
         let out = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("density slab"),
@@ -246,6 +273,7 @@ impl GpuDensity {
                 wgpu::BindGroupEntry { binding: 1, resource: cells.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: out.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 3, resource: uniform.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: near.as_entire_binding() },
             ],
         });
         scope.pop(|| {
