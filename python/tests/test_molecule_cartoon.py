@@ -15,7 +15,10 @@ def share(img, bg=(0, 0, 0)):
     return float((diff > 2).mean())
 
 
-def test_load_gives_the_first_picture_and_its_cartoon(renderer):
+def test_load_gives_the_first_picture_and_its_cartoon(renderer, monkeypatch):
+    # Surface densities on the renderer's GPU even on a CPU adapter (where the default is the
+    # CPU, faster there): read at the scene's first render.
+    monkeypatch.setenv("VRT_SURFACE_ON", "gpu")
     s = vrt.Scene(width=64, height=48, background=(0.0, 0.0, 0.0))
     i = s.load(DATA / "3pqr.pdb")
     assert s.molecule_styles(i) == ["cartoon", "ball-and-stick"]
@@ -36,6 +39,8 @@ def test_load_gives_the_first_picture_and_its_cartoon(renderer):
     surf = s.render(renderer=renderer)
     d = s.derived_geometry
     assert d["cartoon_meshes"] == 0 and d["surfaces"] == 1 and d["surface_voxels"] > 1000, d
+    # Its density was computed on the renderer's GPU.
+    assert d["surface_on"] == "GPU" and d["surface_fallback"] is None, d
     assert s.volume_count == 0
     assert share(surf) > cartoon
     assert np.abs(surf.astype(np.int16) - img.astype(np.int16)).mean() > 2.0

@@ -212,7 +212,8 @@ pub fn run(a: MovieArgs) -> Result<()> {
     let mut renderer = Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.storage = a.storage.options()?;
     // (A moving molecule drawn as a cartoon or surface was refused by MoviePlan::new.)
-    vrt_core::molecule::derived::add_derived_geometry(&mut scene).map_err(anyhow::Error::msg)?;
+    vrt_core::molecule::derived::add_derived_geometry_with(&mut scene, vrt_gpu::density_provider_for(&ctx.info(), &ctx.device, &ctx.queue)?)
+        .map_err(anyhow::Error::msg)?;
     let mut prepared = renderer.prepare(&scene)?;
     let figures = FigureRenderer::new(&renderer)?;
     let (w, h) = (scene.settings.width, scene.settings.height);

@@ -230,6 +230,10 @@ impl PyRenderer {
         let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
         let key = (s.id, s.generation);
+        // Molecular surface densities on this renderer's device.
+        if s.derived.density.is_none() {
+            s.derived.density = vrt_gpu::density_provider_for(&self.ctx.info(), &self.ctx.device, &self.ctx.queue).map_err(|e| arg_err(e.to_string()))?;
+        }
         let _attached = Attached::new(&mut s)?;
         let sc: &Scene = &_attached.s.scene;
         let px = py.detach(|| {
@@ -288,6 +292,10 @@ impl PyRenderer {
         let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
         let key = (s.id, s.generation);
+        // Molecular surface densities on this renderer's device.
+        if s.derived.density.is_none() {
+            s.derived.density = vrt_gpu::density_provider_for(&self.ctx.info(), &self.ctx.device, &self.ctx.queue).map_err(|e| arg_err(e.to_string()))?;
+        }
         let _attached = Attached::new(&mut s)?;
         let sc: &Scene = &_attached.s.scene;
         let (render, read, total, gpu) = py.detach(|| {

@@ -394,6 +394,12 @@ impl ViewerApp {
                     g.adapter,
                     if g.has_timestamps { "available" } else { "unavailable" }
                 );
+                // Molecular surface densities on the renderer's device from now on (on the CPU
+                // when that is a CPU adapter: faster there).
+                match vrt_gpu::density_provider_for(&g.adapter_info(), g.device(), g.queue()) {
+                    Ok(d) => self.derived.density = d,
+                    Err(e) => self.error(format!("molecular surfaces: {e}; computing them on the CPU")),
+                }
                 self.gpu = Some(g);
                 self.force_render = true;
             }

@@ -299,6 +299,11 @@ impl Gpu {
     }
 
     /// Whether frames go to the render thread (own device) rather than render here.
+    /// The renderer's adapter (its own device's, or the window's).
+    pub fn adapter_info(&self) -> wgpu::AdapterInfo {
+        self.own.as_ref().map(|c| c.info()).unwrap_or_else(|| self.render_state.adapter.get_info())
+    }
+
     pub fn threaded(&self) -> bool {
         self.worker.is_some()
     }
