@@ -17,7 +17,7 @@ pub enum LoadErrorKind {
     Unsupported(String),
     #[error("too large: {0}")]
     TooLarge(String),
-    #[error("unknown file format (extension {0:?}); supported: .mrc .map .ccp4 .mrcs (.gz), .dx (.gz), .cube .cub, .nrrd .nhdr, .raw (with dims), .obj")]
+    #[error("unknown file format (extension {0:?}); supported: .mrc .map .ccp4 .mrcs (.gz), .dx (.gz), .cube .cub, .nrrd .nhdr, .raw (with dims), .zarr (OME-Zarr), .obj")]
     UnknownFormat(String),
 }
 

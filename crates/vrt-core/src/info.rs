@@ -21,6 +21,8 @@ pub fn describe_file_with(path: &Path, opts: &LoadOptions) -> Result<String, Loa
     } else if io::is_mesh_path(path) {
         let m = io::load_mesh(path)?;
         Ok(describe_mesh(&m))
+    } else if io::volume_format(path) == Some(io::VolumeFormat::Zarr) {
+        io::zarr::describe_pyramid(path, opts)
     } else {
         let v = io::load_volume_with(path, opts)?;
         Ok(describe_volume(&v))

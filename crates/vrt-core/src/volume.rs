@@ -145,6 +145,8 @@ pub enum VolumeFileFormat {
     /// Headerless voxels read with this layout (byte order, header bytes, voxel type, dims,
     /// spacing: what reloading needs).
     Raw(crate::io::RawSpec),
+    /// One level, channel and time point of an OME-Zarr image.
+    Zarr(crate::io::zarr::ZarrSource),
     /// Made by vrt (the C60 test density, the synthetic generators).
     Synthetic,
     /// Voxels handed over in memory (e.g. a numpy array): no file behind them. The default of
@@ -163,6 +165,7 @@ impl VolumeFileFormat {
             VolumeFileFormat::Cube { .. } => Some(F::Cube),
             VolumeFileFormat::Nrrd => Some(F::Nrrd),
             VolumeFileFormat::Raw(_) => Some(F::Raw),
+            VolumeFileFormat::Zarr(_) => Some(F::Zarr),
             VolumeFileFormat::Synthetic | VolumeFileFormat::InMemory => None,
         }
     }

@@ -11,6 +11,7 @@
 //! | `.cube .cub` | [`cube`]: Gaussian cube files |
 //! | `.nrrd .nhdr` | [`nrrd`]: NRRD, attached or detached, raw / gzip / text encodings |
 //! | `.raw` | [`raw`]: headerless voxels described by a [`RawSpec`] |
+//! | `.zarr` (a directory) | [`zarr`]: OME-Zarr multiscale images, one level, channel and time point |
 //!
 //! Every loader returns voxels x fastest in the file's own grid frame and places them with
 //! `Volume::origin` (centre of voxel 0,0,0) and `Volume::axes` (one column per grid step), in
@@ -32,6 +33,7 @@ pub mod nrrd;
 pub mod quote;
 pub mod raw;
 pub(crate) mod text;
+pub mod zarr;
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -100,11 +102,13 @@ pub struct LoadOptions {
     /// Called as voxel data are read (MRC/CCP4, raw, NRRD, DX and cube, compressed or not):
     /// bytes read so far and bytes in all, of the voxel data (text formats: 4 bytes a value).
     pub progress: Progress,
+    /// Level, channel and time point of an OME-Zarr image (ignored for other formats).
+    pub zarr: zarr::ZarrOptions,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        Self { max_bytes: DEFAULT_MAX_BYTES, raw: None, cube_units: None, progress: Progress::default() }
+        Self { max_bytes: DEFAULT_MAX_BYTES, raw: None, cube_units: None, progress: Progress::default(), zarr: Default::default() }
     }
 }
 
@@ -144,6 +148,7 @@ pub enum VolumeFormat {
     Cube,
     Nrrd,
     Raw,
+    Zarr,
 }
 
 /// Lower-case extension of a path after removing a trailing `.gz`, and whether `.gz` was there.
@@ -167,6 +172,7 @@ pub fn volume_format(path: &Path) -> Option<VolumeFormat> {
         "cube" | "cub" => Some(VolumeFormat::Cube),
         "nrrd" | "nhdr" => Some(VolumeFormat::Nrrd),
         "raw" => Some(VolumeFormat::Raw),
+        "zarr" => Some(VolumeFormat::Zarr),
         _ => None,
     }
 }
@@ -197,6 +203,7 @@ pub fn load_volume_with(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadE
         VolumeFormat::Dx => dx::load_dx(path, opts),
         VolumeFormat::Cube => cube::load_cube(path, opts),
         VolumeFormat::Nrrd => nrrd::load_nrrd(path, opts),
+        VolumeFormat::Zarr => zarr::load_zarr(path, opts),
         VolumeFormat::Raw => match &opts.raw {
             Some(spec) => raw::load_raw(path, spec, opts),
             None => Err(LoadError::new(

@@ -52,8 +52,8 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             (Some(_), Some(_)) => return Err(ctx("give either `file` or `builtin`, not both".into())),
             (None, None) => return Err(ctx("needs `file = \"...\"` or `builtin = \"bucky\"`".into())),
             (None, Some(b)) => {
-                if e.raw.is_some() || e.cube_units.is_some() {
-                    return Err(ctx("`raw` and `cube_units` apply to files, not builtins".into()));
+                if e.raw.is_some() || e.cube_units.is_some() || e.level.is_some() || e.channel.is_some() || e.time.is_some() {
+                    return Err(ctx("`raw`, `cube_units`, `level`, `channel` and `time` apply to files, not builtins".into()));
                 }
                 match b.as_str() {
                     "bucky" => {
@@ -71,7 +71,11 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     return Err(ctx("`size` applies to builtin volumes only".into()));
                 }
                 let p = resolve(base_dir, f);
-                let opts = LoadOptions { raw: e.raw, cube_units: e.cube_units, ..Default::default() };
+                let zarr = crate::io::zarr::ZarrOptions { level: e.level, channel: e.channel.clone(), time: e.time, level_budget: None };
+                if zarr != Default::default() && io::volume_format(&p) != Some(io::VolumeFormat::Zarr) {
+                    return Err(ctx("`level`, `channel` and `time` apply to OME-Zarr (.zarr) volumes only".into()));
+                }
+                let opts = LoadOptions { raw: e.raw, cube_units: e.cube_units, zarr, ..Default::default() };
                 let v = io::load_volume_with(&p, &opts).map_err(|err| fail(format!("volume {i}: {err}")))?;
                 (v, None)
             }

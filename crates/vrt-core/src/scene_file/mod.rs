@@ -138,6 +138,15 @@ pub struct VolumeEntry {
     pub raw: Option<RawSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cube_units: Option<Units>,
+    /// OME-Zarr resolution level (0 = finest; default: the finest within the load budget).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<usize>,
+    /// OME-Zarr channel: an index or an omero label (default the first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channel: Option<crate::io::zarr::Channel>,
+    /// OME-Zarr time point (default the first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<u64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub visible: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

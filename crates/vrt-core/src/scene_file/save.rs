@@ -101,6 +101,11 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                 let (raw, units) = io::reload_hints(v);
                 e.raw = raw;
                 e.cube_units = units;
+                if let crate::VolumeFileFormat::Zarr(z) = v.file_format {
+                    e.level = Some(z.level as usize);
+                    e.channel = (z.channel > 0).then_some(crate::io::zarr::Channel::Index(z.channel as u64));
+                    e.time = (z.time > 0).then_some(z.time as u64);
+                }
                 if v.name != io::volume_name(src) {
                     e.name = Some(v.name.clone());
                 }
