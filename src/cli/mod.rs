@@ -13,6 +13,7 @@ pub mod map_args;
 pub mod movie;
 pub mod render;
 pub mod render_args;
+pub mod zarr_args;
 
 #[derive(Parser, Debug)]
 #[command(name = "vrt", version, about = "Real-time ray tracing of volumetric data with triangle meshes (wgpu)")]
@@ -43,7 +44,7 @@ pub struct GpuArgs {
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// Volume (.mrc .map .ccp4 .dx .cube .nrrd .nhdr .raw, optionally .gz), mesh (.obj),
+    /// Volume (.mrc .map .ccp4 .dx .cube .nrrd .nhdr .raw, optionally .gz; .zarr), mesh (.obj),
     /// molecule (.pdb .cif .gro) or trajectory (.xtc .dcd: frames, atoms, box) files.
     pub files: Vec<PathBuf>,
     /// Also open the GPU, list adapters and run a trivial compute shader.
@@ -150,11 +151,13 @@ pub struct RawArgs {
     /// A .raw volume is big-endian.
     #[arg(long)]
     pub raw_big_endian: bool,
+    #[command(flatten)]
+    pub zarr: zarr_args::ZarrArgs,
 }
 
 impl RawArgs {
     pub fn load_options(&self) -> Result<vrt_core::io::LoadOptions> {
-        let mut o = vrt_core::io::LoadOptions::default();
+        let mut o = vrt_core::io::LoadOptions { zarr: self.zarr.options()?, ..Default::default() };
         if let Some(d) = &self.raw_dims {
             let dims: Vec<u32> = d
                 .split(['x', 'X', ','])
@@ -219,7 +222,7 @@ fn info(a: InfoArgs) -> Result<()> {
         let text = if vrt_core::molecule::trajectory::TrajectoryFormat::of_path(f).is_some() {
             vrt_core::molecule::trajectory::describe_trajectory(f)?
         } else if vrt_core::io::is_mesh_path(f) || vrt_core::molecule::is_molecule_path(f) || opts.raw.is_none() {
-            vrt_core::info::describe_file(f)?
+            vrt_core::info::describe_file_with(f, &opts)?
         } else {
             let v = vrt_core::io::load_volume_with(f, &with_progress(&opts, f))?;
             vrt_core::info::describe_volume(&v)

@@ -58,7 +58,11 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
         return Ok(vrt_core::default_scene());
     }
     if inputs.len() == 1 && is_scene_file(&inputs[0]) {
-        return Ok(vrt_core::scene_file::load_scene(&inputs[0])?);
+        let scene = vrt_core::scene_file::load_scene(&inputs[0])?;
+        for v in scene.volumes.iter().filter(|v| matches!(v.file_format, vrt_core::VolumeFileFormat::Zarr(z) if z.auto_level)) {
+            eprintln!("{}: {}", v.source.as_deref().unwrap_or(std::path::Path::new(&v.name)).display(), v.format);
+        }
+        return Ok(scene);
     }
     let opts = raw.load_options()?;
     let mut scene = Scene::default();
@@ -107,6 +111,9 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             scene.add_mesh(m, glam::Mat4::IDENTITY);
         } else {
             let v = vrt_core::io::load_volume_with(f, &super::with_progress(&opts, f))?;
+            if matches!(v.file_format, vrt_core::VolumeFileFormat::Zarr(z) if z.auto_level) {
+                eprintln!("{}: {}", f.display(), v.format);
+            }
             // The first picture: one rule for the CLI, the viewer and the library.
             let auto = vrt_core::auto_representation(&v);
             eprintln!("{}: {}", f.display(), auto.reason);

@@ -115,6 +115,15 @@ fn write_level(root: &Path, s: &Spec, l: u32, lead: usize) {
         let mut codecs = vec![json!({"name": "bytes", "configuration": {"endian": "little"}})];
         match s.codec {
             "raw" => {}
+            // Shards of the chunk shape, each of two inner chunks along z, with a crc32c index.
+            "sharding" => {
+                let mut inner = vec![1u64; lead];
+                inner.extend([CHUNK[0] / 2, CHUNK[1], CHUNK[2]]);
+                let zstd = json!({"name": "zstd", "configuration": {"level": 3, "checksum": false}});
+                let conf = json!({"chunk_shape": inner, "codecs": [codecs[0].clone(), zstd],
+                    "index_codecs": [codecs[0].clone(), {"name": "crc32c"}], "index_location": "end"});
+                codecs = vec![json!({"name": "sharding_indexed", "configuration": conf})];
+            }
             "zstd" => codecs.push(json!({"name": "zstd", "configuration": {"level": 3, "checksum": false}})),
             c => codecs.push(json!({"name": c, "configuration": {"level": 5}})),
         }
@@ -195,6 +204,7 @@ fn pyramids_v2_and_v3_read_back_at_every_level() {
         ("v2-f32-raw", Spec { v3: false, ty: Ty::F32, codec: "raw", channels: 1, times: 1, levels: 2, fill: 0.0 }),
         ("v3-u16-gzip", Spec { v3: true, ty: Ty::U16, codec: "gzip", channels: 2, times: 2, levels: 2, fill: 0.0 }),
         ("v3-f32-zstd", Spec { v3: true, ty: Ty::F32, codec: "zstd", channels: 1, times: 1, levels: 3, fill: 0.0 }),
+        ("v3-u16-sharded", Spec { v3: true, ty: Ty::U16, codec: "sharding", channels: 2, times: 1, levels: 2, fill: 0.0 }),
     ];
     for (name, s) in &cases {
         let root = tmp(name).join("img.zarr");

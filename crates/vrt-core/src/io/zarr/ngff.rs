@@ -297,11 +297,11 @@ fn read_array_meta(root: &Path, path: &str, zarr_format: u8) -> Result<Level, Lo
     Ok(Level { path: path.to_string(), shape, chunks, dtype, codecs, scale: Vec::new(), translation: Vec::new() })
 }
 
-/// A v3 codec's name; a sharding codec lists its inner codecs: `sharding[bytes, zstd]`.
+/// A v3 codec's name; a sharding codec lists its inner codecs: `sharding_indexed[bytes, zstd]`.
 fn v3_codec_name(c: &Value) -> String {
     let name = c.get("name").and_then(Value::as_str).unwrap_or("?");
     match c.get("configuration").and_then(|k| k.get("codecs")).and_then(Value::as_array) {
-        Some(inner) if name == "sharding_indexed" => format!("sharding[{}]", inner.iter().map(v3_codec_name).collect::<Vec<_>>().join(", ")),
+        Some(inner) if name == "sharding_indexed" => format!("sharding_indexed[{}]", inner.iter().map(v3_codec_name).collect::<Vec<_>>().join(", ")),
         _ => name.to_string(),
     }
 }
