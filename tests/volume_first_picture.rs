@@ -28,8 +28,8 @@ fn covered(name: &str, raw: &RawArgs) -> f64 {
 
 #[test]
 fn every_test_volume_shows_its_structure() {
-    let plain = RawArgs { raw_dims: None, raw_type: "u8".into(), raw_big_endian: false };
-    let bucky = RawArgs { raw_dims: Some("32x32x32".into()), raw_type: "u8".into(), raw_big_endian: false };
+    let plain = RawArgs { raw_dims: None, raw_type: "u8".into(), raw_big_endian: false, ..Default::default() };
+    let bucky = RawArgs { raw_dims: Some("32x32x32".into()), raw_type: "u8".into(), raw_big_endian: false, ..Default::default() };
     // Every volume file in tests/data (BallBinary30x30x30.raw is the data file of the .nhdr).
     let mut files: Vec<String> = std::fs::read_dir(data(""))
         .expect("tests/data")

@@ -66,7 +66,8 @@ fn info_lists_the_levels_and_the_flags_pick_level_and_channel() {
     assert_eq!(v.dims, [5, 3, 3]);
     let vrt::VoxelData::U16(d) = &v.data else { panic!("u16 expected") };
     // Voxel (i, j, k) of level 1 is level-0 voxel (2i, 2j, 2k), channel 1.
-    assert_eq!(d[1 + 5 * (2 + 3 * 1)], (2 + 10 * 4 + 100 * 2 + 1000) as u16);
+    let (i, j, k) = (1, 2, 1);
+    assert_eq!(d[i + 5 * (j + 3 * k)], (2 * i + 10 * 2 * j + 100 * 2 * k + 1000) as u16);
     assert_eq!(v.axes.x_axis.x, 2.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
