@@ -116,12 +116,11 @@ pub fn choose_level(root: &Path, ms: &Multiscale, z: &ZarrOptions, max_bytes: u6
         let b = block_bytes(root, ms, l)?;
         if b <= budget {
             let why = (n > 1).then(|| {
-                let finer = if i == 0 { "the finest level".to_string() } else { format!("level 0 needs {}", human_bytes(sizes[0])) };
-                format!(
-                    "level {i} of {n} ({}): the finest within the {} load budget ({finer}); choose one with --zarr-level N or a scene file's `level`",
-                    human_bytes(b),
-                    human_bytes(budget)
-                )
+                let fit = match i {
+                    0 => format!("fits the {} load budget", human_bytes(budget)),
+                    _ => format!("the finest within the {} load budget (level 0 needs {})", human_bytes(budget), human_bytes(sizes[0])),
+                };
+                format!("level {i} of {n} ({}): {fit}; choose one with --zarr-level N or a scene file's `level`", human_bytes(b))
             });
             return Ok((i, why));
         }
@@ -282,7 +281,8 @@ pub fn describe_pyramid(path: &Path, opts: &LoadOptions) -> Result<String, LoadE
     }
     let space: Vec<usize> = (0..ms.axes.len()).filter(|&a| ms.axes[a].kind == AxisKind::Space).collect();
     let join = |xs: Vec<String>| xs.join(" x ");
-    let _ = writeln!(w, "levels:      {} (space axes {})", ms.levels.len(), join(space.iter().map(|&a| ms.axes[a].name.clone()).collect()));
+    let names: Vec<&str> = space.iter().map(|&a| ms.axes[a].name.as_str()).collect();
+    let _ = writeln!(w, "levels:      {} (voxel and origin along {})", ms.levels.len(), names.join(", "));
     for (i, l) in ms.levels.iter().enumerate() {
         let bytes = block_bytes(path, &ms, l).map(human_bytes).unwrap_or_else(|_| "unsupported type".into());
         let _ = writeln!(
@@ -293,7 +293,7 @@ pub fn describe_pyramid(path: &Path, opts: &LoadOptions) -> Result<String, LoadE
             l.dtype,
             join(l.chunks.iter().map(u64::to_string).collect()),
             join(space.iter().map(|&a| l.scale[a].to_string()).collect()),
-            join(space.iter().map(|&a| l.translation[a].to_string()).collect()),
+            format!("({})", space.iter().map(|&a| l.translation[a].to_string()).collect::<Vec<_>>().join(", ")),
             l.codecs.join(", "),
             bytes
         );
