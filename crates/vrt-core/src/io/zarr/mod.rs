@@ -285,15 +285,15 @@ pub fn describe_pyramid(path: &Path, opts: &LoadOptions) -> Result<String, LoadE
     let _ = writeln!(w, "levels:      {} (voxel and origin along {})", ms.levels.len(), names.join(", "));
     for (i, l) in ms.levels.iter().enumerate() {
         let bytes = block_bytes(path, &ms, l).map(human_bytes).unwrap_or_else(|_| "unsupported type".into());
+        let origin = space.iter().map(|&a| l.translation[a].to_string()).collect::<Vec<_>>().join(", ");
         let _ = writeln!(
             w,
-            "  level {i} (\"{}\"): shape {}, {}, chunks {}, voxel {}, origin {}, codecs {}, {} a block",
+            "  level {i} (\"{}\"): shape {}, {}, chunks {}, voxel {}, origin ({origin}), codecs {}, {} a block",
             l.path,
             join(l.shape.iter().map(u64::to_string).collect()),
             l.dtype,
             join(l.chunks.iter().map(u64::to_string).collect()),
             join(space.iter().map(|&a| l.scale[a].to_string()).collect()),
-            format!("({})", space.iter().map(|&a| l.translation[a].to_string()).collect::<Vec<_>>().join(", ")),
             l.codecs.join(", "),
             bytes
         );
