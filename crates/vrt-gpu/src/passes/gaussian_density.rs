@@ -351,7 +351,6 @@ fn surface_on_gpu(device_type: wgpu::DeviceType, env: Option<&str>) -> Result<bo
     }
 }
 
-
 /// The Gaussian density of the atoms of `m` that `sel` selects, computed on the GPU: the grid
 /// of `vrt_core::molecule::surface::gaussian_density` (`None` when no atom is selected).
 pub fn gaussian_density(device: &wgpu::Device, queue: &wgpu::Queue, m: &Molecule, sel: &Selection, p: &SurfaceParams) -> Result<Option<Volume>, GpuError> {
