@@ -205,7 +205,8 @@ pub fn run(a: MovieArgs) -> Result<()> {
     scene.validate().context("the movie's scene")?;
     let plan = MoviePlan::new(&spec, &scene).map_err(|e| anyhow::anyhow!("[movie]: {e}"))?;
     if let Some(address) = &a.ray {
-        return super::movie_ray::run(&a, address, &scene, &spec, &figure);
+        let out = super::movie_ray::RayOutput { output: &a.output, resume: a.resume, keep_frames: a.keep_frames };
+        return super::movie_ray::run(&out, address, &scene, &spec, &figure);
     }
     let ctx = super::open_gpu(&a.gpu)?;
     eprintln!("adapter: {}", vrt_gpu::describe_adapter(&ctx.info()));

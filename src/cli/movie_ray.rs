@@ -12,8 +12,6 @@ use vrt_core::movie::MovieSpec;
 use vrt_core::scene_file::SceneTables;
 use vrt_core::Scene;
 
-use super::movie::MovieArgs;
-
 /// The Python that runs the driver: $VRT_PYTHON, else python3.
 fn python() -> PathBuf {
     std::env::var_os("VRT_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("python3"))
@@ -21,7 +19,14 @@ fn python() -> PathBuf {
 
 const INSTALL: &str = "vrt movie --ray runs the Python driver `python -m vrt.ray_movie`: install Python 3 with the vrt wheel and Ray (`pip install ray` and the wheel built from python/ by maturin) on this machine and every Ray node, or point VRT_PYTHON at such a Python";
 
-pub fn run(a: &MovieArgs, address: &str, scene: &Scene, spec: &MovieSpec, figure: &FigureSettings) -> Result<()> {
+/// Where the Ray driver writes and how (`vrt movie`'s `-o`, `--resume`, `--keep-frames`).
+pub struct RayOutput<'a> {
+    pub output: &'a std::path::Path,
+    pub resume: bool,
+    pub keep_frames: bool,
+}
+
+pub fn run(a: &RayOutput<'_>, address: &str, scene: &Scene, spec: &MovieSpec, figure: &FigureSettings) -> Result<()> {
     let py = python();
     let probe = Command::new(&py).args(["-c", "import ray, vrt.ray_movie"]).output();
     match probe {
@@ -39,7 +44,7 @@ pub fn run(a: &MovieArgs, address: &str, scene: &Scene, spec: &MovieSpec, figure
     let tables = SceneTables { figure: Some(figure.clone()), movie: Some(spec.clone()) };
     vrt_core::scene_file::save_scene_with(scene, &tables, &file).context("writing the scene for Ray (every volume, mesh and molecule needs a file)")?;
     let mut cmd = Command::new(&py);
-    cmd.args(["-m", "vrt.ray_movie", "--scene"]).arg(&file).arg("--output").arg(&a.output);
+    cmd.args(["-m", "vrt.ray_movie", "--scene"]).arg(&file).arg("--output").arg(a.output);
     if address != "local" {
         cmd.args(["--address", address]);
     }

@@ -27,7 +27,7 @@ fn spec_of(spec: &Bound<'_, PyDict>) -> PyResult<MovieSpec> {
 }
 
 fn figure_of(figure: Option<&Bound<'_, PyDict>>) -> PyResult<FigureSettings> {
-    Ok(crate::figure::figure_from_py(figure.map(|f| f.as_any()))?.unwrap_or_default())
+    Ok(crate::convert::figure_from_py(figure.map(|f| f.as_any()))?.unwrap_or_default())
 }
 
 /// Lexically normalised `dir/p` (p as the scene file names it).

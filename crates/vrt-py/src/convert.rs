@@ -9,6 +9,8 @@ use numpy::{PyArray2, PyArray3, PyUntypedArray};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::{Map, Value};
+use vrt_core::figure::FigureSettings;
+use vrt_core::movie::MovieSpec;
 use vrt_core::scene_file::{TransferSpec, TransformSpec};
 use vrt_core::{Light, Material, Mesh, Preset, RenderSettings, TransferFunction, Volume, VolumeStats, VoxelData};
 
@@ -347,4 +349,34 @@ pub fn light(kwargs: &Bound<'_, PyAny>) -> PyResult<Light> {
 pub fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
     let json = py.import("json")?;
     json.call_method1("loads", (v.to_string(),))
+}
+
+/// A `[figure]` or `[movie]` table as a Python dict (`{}` for none).
+pub fn table_to_py<'py, T: serde::Serialize>(py: Python<'py>, t: Option<&T>) -> PyResult<Bound<'py, PyAny>> {
+    let v = t.map_or(serde_json::json!({}), |t| serde_json::to_value(t).expect("serialisable"));
+    json_to_py(py, &v)
+}
+
+/// `scene.figure = {...}`: checked as a scene file's `[figure]` (`None` or `{}`: none).
+pub fn figure_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FigureSettings>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
+    let j = to_json(v, "figure")?;
+    if j.as_object().is_some_and(|o| o.is_empty()) {
+        return Ok(None);
+    }
+    let f: FigureSettings = from_json(j, "figure")?;
+    f.validate().map_err(|e| arg_err(format!("figure: {e}")))?;
+    Ok(Some(f))
+}
+
+/// `scene.movie = {...}`: checked as a scene file's `[movie]` (`None` or `{}`: none).
+pub fn movie_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MovieSpec>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
+    let j = to_json(v, "movie")?;
+    if j.as_object().is_some_and(|o| o.is_empty()) {
+        return Ok(None);
+    }
+    let m: MovieSpec = from_json(j, "movie")?;
+    m.validate().map_err(|e| arg_err(format!("movie: {e}")))?;
+    Ok(Some(m))
 }

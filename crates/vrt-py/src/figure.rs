@@ -15,36 +15,6 @@ use crate::errors::*;
 use crate::renderer::PyRenderer;
 use crate::scene::PyScene;
 
-/// A `[figure]` or `[movie]` table as a Python dict (`{}` for none).
-pub fn table_to_py<'py, T: serde::Serialize>(py: Python<'py>, t: Option<&T>) -> PyResult<Bound<'py, PyAny>> {
-    let v = t.map_or(serde_json::json!({}), |t| serde_json::to_value(t).expect("serialisable"));
-    convert::json_to_py(py, &v)
-}
-
-/// `scene.figure = {...}`: checked as a scene file's `[figure]` (`None` or `{}`: none).
-pub fn figure_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<FigureSettings>> {
-    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
-    let j = convert::to_json(v, "figure")?;
-    if j.as_object().is_some_and(|o| o.is_empty()) {
-        return Ok(None);
-    }
-    let f: FigureSettings = convert::from_json(j, "figure")?;
-    f.validate().map_err(|e| arg_err(format!("figure: {e}")))?;
-    Ok(Some(f))
-}
-
-/// `scene.movie = {...}`: checked as a scene file's `[movie]` (`None` or `{}`: none).
-pub fn movie_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MovieSpec>> {
-    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
-    let j = convert::to_json(v, "movie")?;
-    if j.as_object().is_some_and(|o| o.is_empty()) {
-        return Ok(None);
-    }
-    let m: MovieSpec = convert::from_json(j, "movie")?;
-    m.validate().map_err(|e| arg_err(format!("movie: {e}")))?;
-    Ok(Some(m))
-}
-
 fn figure_settings(figure: Option<&Bound<'_, PyDict>>) -> PyResult<FigureSettings> {
     let f: FigureSettings = match figure {
         Some(d) => convert::from_json(convert::to_json(d.as_any(), "figure")?, "figure options")?,

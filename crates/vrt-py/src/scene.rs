@@ -611,12 +611,12 @@ impl PyScene {
     /// `save` and `to_toml` write it (`save_image` takes its options as arguments).
     #[getter]
     fn get_figure_table<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::figure::table_to_py(py, self.tables.figure.as_ref())
+        crate::convert::table_to_py(py, self.tables.figure.as_ref())
     }
 
     #[setter]
     fn set_figure_table(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        self.tables.figure = crate::figure::figure_from_py(value)?;
+        self.tables.figure = crate::convert::figure_from_py(value)?;
         Ok(())
     }
 
@@ -625,12 +625,12 @@ impl PyScene {
     /// `save` and `to_toml` write it; `python -m vrt.ray_movie` renders it.
     #[getter]
     fn get_movie_table<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        crate::figure::table_to_py(py, self.tables.movie.as_ref())
+        crate::convert::table_to_py(py, self.tables.movie.as_ref())
     }
 
     #[setter]
     fn set_movie_table(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        self.tables.movie = crate::figure::movie_from_py(value)?;
+        self.tables.movie = crate::convert::movie_from_py(value)?;
         Ok(())
     }
 

@@ -188,20 +188,15 @@ impl PreparedScene {
             bind_group,
         };
         scene.memory = scene.measure();
-        let (ao_size, sh) = (scene.plan.ao.stack, scene.plan.shadow.stack);
-        scope.pop(|| {
-            format!(
-                "the scene buffers ({} in all, AO atlas {}x{}x{}, light atlas {}x{}x{}) and the scene bind group",
-                vrt_core::io::human_bytes(scene.memory.gpu_bytes - scene.memory.atlas_bytes),
-                ao_size[0],
-                ao_size[1],
-                ao_size[2],
-                sh[0],
-                sh[1],
-                sh[2]
-            )
-        })?;
+        scope.pop(|| scene.buffers_description())?;
         Ok(scene)
+    }
+
+    /// What `new` allocated besides the volume atlas, for an out-of-memory error's message.
+    fn buffers_description(&self) -> String {
+        let ([ax, ay, az], [lx, ly, lz]) = (self.plan.ao.stack, self.plan.shadow.stack);
+        let bytes = vrt_core::io::human_bytes(self.memory.gpu_bytes - self.memory.atlas_bytes);
+        format!("the scene buffers ({bytes} in all, AO atlas {ax}x{ay}x{az}, light atlas {lx}x{ly}x{lz}) and the scene bind group")
     }
 
     /// The bytes of every buffer and texture.
