@@ -12,7 +12,6 @@ use vrt_core::gpu_layout::GpuStruct;
 use vrt_core::molecule::derived::add_derived_geometry_with;
 use vrt_core::molecule::surface::{density_grid, DensityGrid, SurfaceParams};
 use vrt_core::molecule::{Atom, ColorBy, Element, Molecule, Representation, Selection, Style};
-use vrt_core::Volume;
 use vrt_gpu::passes::gaussian_density::{slab_slices, DensityBins, DensityJob};
 use vrt_gpu::{GpuContext, GpuDensity};
 
@@ -109,23 +108,9 @@ fn real_model_equals_the_cpu_grid() {
     compare("1U19 derived", d, &cpu);
 }
 
-/// Trilinear interpolation of the voxel centres at world point p (0 outside).
-fn trilinear(v: &Volume, p: Vec3) -> f32 {
-    let u = (p - v.origin) / Vec3::new(v.axes.x_axis.x, v.axes.y_axis.y, v.axes.z_axis.z);
-    let f = u.floor();
-    let t = u - f;
-    let mut s = 0.0;
-    for k in 0..8u32 {
-        let o = Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, ((k >> 2) & 1) as f32);
-        let i = f + o;
-        if i.min_element() < 0.0 || i.x >= v.dims[0] as f32 || i.y >= v.dims[1] as f32 || i.z >= v.dims[2] as f32 {
-            continue;
-        }
-        let w = (if k & 1 == 1 { t.x } else { 1.0 - t.x }) * (if k & 2 == 2 { t.y } else { 1.0 - t.y }) * (if k & 4 == 4 { t.z } else { 1.0 - t.z });
-        s += w * v.value(i.x as u32, i.y as u32, i.z as u32);
-    }
-    s
-}
+#[path = "../../vrt-core/tests/support/level_crossing.rs"]
+mod level_crossing;
+use level_crossing::crossing;
 
 #[test]
 fn one_atom_on_the_gpu_is_a_sphere_of_the_predicted_radius() {
@@ -136,18 +121,7 @@ fn one_atom_on_the_gpu_is_a_sphere_of_the_predicted_radius() {
     let want = p.sphere_radius(p.radius_scale * Element::C.vdw_radius());
     let mut worst = 0.0f32;
     for d in [Vec3::X, Vec3::NEG_Y, Vec3::Z, Vec3::ONE.normalize(), Vec3::new(0.3, 0.5, -0.81).normalize(), Vec3::new(-1.0, 1.0, 0.0).normalize()] {
-        // Bisection for the level crossing along d.
-        let (mut a, mut b) = (0.0f32, 3.0 * want);
-        assert!(trilinear(&v, c) > p.level && trilinear(&v, c + d * b) < p.level);
-        for _ in 0..40 {
-            let mid = 0.5 * (a + b);
-            if trilinear(&v, c + d * mid) > p.level {
-                a = mid;
-            } else {
-                b = mid;
-            }
-        }
-        worst = worst.max((0.5 * (a + b) - want).abs() / want);
+        worst = worst.max((crossing(&v, c, d, p.level, 3.0 * want) - want).abs() / want);
     }
     eprintln!("one atom on the GPU at 0.25 Å: radius {want:.4} Å, worst relative error {worst:.5}");
     assert!(worst < 0.01, "crossing off by {:.2}% of {want}", 100.0 * worst);

@@ -239,13 +239,6 @@ impl Loader {
         }
     }
 
-    /// Messages that arrived since the last call (non-blocking), every one of them.
-    #[cfg(test)]
-    pub fn poll(&mut self) -> Vec<Msg> {
-        self.receive();
-        self.take(true)
-    }
-
     /// Moves what the worker sent into the loader's own queue (non-blocking; call it every UI
     /// frame, whether or not a loaded item can be merged now).
     pub fn receive(&mut self) {
@@ -304,7 +297,8 @@ mod tests {
         let t0 = Instant::now();
         let mut got = Vec::new();
         while got.iter().filter(|m| !matches!(m, Msg::Started(_))).count() < n {
-            got.extend(l.poll());
+            l.receive();
+            got.extend(l.take(true));
             assert!(t0.elapsed().as_secs() < 60, "loader timed out");
             std::thread::sleep(std::time::Duration::from_millis(5));
         }
