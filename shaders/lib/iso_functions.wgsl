@@ -29,6 +29,9 @@ fn volume_value_exact(vi: VolumeInfo, u: vec3<f32>) -> f32 {
         if (page & PAGE_CONSTANT) != 0u {
             return page_constant(page);
         }
+        if (page & PAGE_FALLBACK) != 0u {
+            return brick_texel(vi, u); // streamed, not resident: the coarser level's (filtered)
+        }
         base = vec3<i32>(pool_origin(vi, page)) - b * bs;
     } else {
         base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(atlas_dims(vi.atlas16))));

@@ -107,10 +107,19 @@ fn page_constant(page: u32) -> f32 {
 // eight texels are all in it and seams match a dense texture), or the brick's constant.
 fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     let dims = vec3<f32>(vi.dims);
-    let x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
+    var x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
     let bs = f32(vi.brick_size);
-    let b = min(vec3<u32>(x / bs), vi.brick_dims - vec3<u32>(1u));
-    let page = brick_page(vi, b);
+    var b = min(vec3<u32>(x / bs), vi.brick_dims - vec3<u32>(1u));
+    var page = brick_page(vi, b);
+    // A streamed volume's brick that is not resident: the next coarser level's (crate::stream).
+    for (var level = 0u; level < 16u && (page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK; level++) {
+        let d = page & ~PAGE_FALLBACK;
+        let ld = vec3<f32>(f32(pages[d]), f32(pages[d + 1u]), f32(pages[d + 2u]));
+        let lb = vec3<u32>(pages[d + 3u], pages[d + 4u], pages[d + 5u]);
+        x = clamp(u * ld - 0.5, vec3<f32>(0.0), ld - 1.0);
+        b = min(vec3<u32>(x / bs), lb - vec3<u32>(1u));
+        page = pages[pages[d + 6u] + b.x + lb.x * (b.y + lb.y * b.z)];
+    }
     if (page & PAGE_CONSTANT) != 0u {
         return page_constant(page);
     }

@@ -14,6 +14,7 @@ pub mod movie;
 pub mod movie_ray;
 pub mod render;
 pub mod render_args;
+pub mod stream;
 pub mod zarr_args;
 
 #[derive(Parser, Debug)]
@@ -82,7 +83,9 @@ pub struct InfoArgs {
 #[derive(Args, Debug, Clone, Default)]
 pub struct StorageArgs {
     /// Volume storage: auto (dense where a volume fits one 3D texture and the atlas, bricked
-    /// where not or where the memory budget needs it), always (every volume bricked) or never.
+    /// where not or where the memory budget needs it), always (every volume bricked), never, or
+    /// streamed (a resolution pyramid in a brick cache of --gpu-memory; only the bricks the view
+    /// needs are uploaded, coarser levels stand in for the others until they arrive).
     #[arg(long, value_name = "MODE", default_value = "auto")]
     pub bricks: String,
     /// Brick edge in voxels (a multiple of 8; stored with a one-voxel apron).
@@ -101,6 +104,12 @@ pub struct StorageArgs {
     /// float textures); u8 and i8 are exact either way.
     #[arg(long, value_name = "P", default_value = "auto")]
     pub precision: String,
+    /// GPU brick cache of each streamed volume (--bricks streamed), e.g. 2G.
+    #[arg(long, value_name = "BYTES", default_value = "2G")]
+    pub gpu_memory: String,
+    /// Host memory for decoded bricks of each streamed volume (--bricks streamed), e.g. 1G.
+    #[arg(long, value_name = "BYTES", default_value = "1G")]
+    pub host_cache: String,
 }
 
 impl StorageArgs {
@@ -109,7 +118,8 @@ impl StorageArgs {
             "auto" => vrt_gpu::BrickMode::Auto,
             "always" => vrt_gpu::BrickMode::Always,
             "never" => vrt_gpu::BrickMode::Never,
-            m => bail!("--bricks {m:?}: expected auto, always or never"),
+            "streamed" => vrt_gpu::BrickMode::Streamed,
+            m => bail!("--bricks {m:?}: expected auto, always, never or streamed"),
         };
         let budget = match (&self.gpu_budget, std::env::var("VRT_GPU_BUDGET").ok()) {
             (Some(b), _) => Some(parse_bytes(b).with_context(|| format!("--gpu-budget {b:?}"))?),
@@ -117,9 +127,32 @@ impl StorageArgs {
             (None, None) => None,
         };
         let precision = vrt_core::precision::Precision::parse(&self.precision).map_err(|e| anyhow::anyhow!("--{e}"))?;
-        let o = vrt_gpu::StorageOptions { mode, brick_size: self.brick_size, sparse: self.sparse, max_texture_3d: None, memory_budget: budget, precision };
+        let o = vrt_gpu::StorageOptions {
+            mode,
+            brick_size: self.brick_size,
+            sparse: self.sparse,
+            max_texture_3d: None,
+            memory_budget: budget,
+            precision,
+            stream: self.stream_options()?,
+        };
         o.validate().map_err(|e| anyhow::anyhow!("--brick-size: {e}"))?;
         Ok(o)
+    }
+}
+
+impl StorageArgs {
+    /// The streamed-storage budgets (`--gpu-memory`, `--host-cache`); an empty default (no flag
+    /// parsed: `StorageArgs::default()`) keeps the library's.
+    fn stream_options(&self) -> Result<vrt_gpu::stream::StreamOptions> {
+        let mut s = vrt_gpu::stream::StreamOptions::default();
+        if !self.gpu_memory.is_empty() {
+            s.gpu_bytes = parse_bytes(&self.gpu_memory).with_context(|| format!("--gpu-memory {:?}", self.gpu_memory))?;
+        }
+        if !self.host_cache.is_empty() {
+            s.host_bytes = parse_bytes(&self.host_cache).with_context(|| format!("--host-cache {:?}", self.host_cache))?;
+        }
+        Ok(s)
     }
 }
 

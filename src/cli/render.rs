@@ -254,6 +254,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     if let (true, Some(why)) = (scene.settings.preintegrate, prepared.preint_unavailable()) {
         eprintln!("warning: {why}");
     }
+    super::stream::refine(&renderer, &prepared, &scene)?;
     let (w, h) = (scene.settings.width, scene.settings.height);
     let figure = a.figure.apply(super::figure_args::scene_file_tables(&a.inputs)?.0)?;
     if !figure.is_plain() || !super::figure::fits_one_target(&renderer, w, h) {

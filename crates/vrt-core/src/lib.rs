@@ -23,6 +23,7 @@ pub mod movie;
 pub mod placement;
 pub mod planes;
 pub mod precision;
+pub mod pyramid;
 pub mod scene;
 pub mod scene_file;
 pub mod scene_warnings;

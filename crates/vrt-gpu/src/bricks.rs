@@ -38,6 +38,9 @@ pub enum BrickMode {
     Always,
     /// Every volume dense (a volume that does not fit is an error).
     Never,
+    /// Every volume bricked in a resolution pyramid, only the bricks a view wants on the GPU, in
+    /// a brick cache of fixed size ([`crate::stream`]; `StorageOptions::stream`).
+    Streamed,
 }
 
 /// GPU storage of volumes: brick size, residency and the limits they are planned against.
@@ -59,11 +62,21 @@ pub struct StorageOptions {
     /// R32Float, bricked (twice the memory; needs `FLOAT32_FILTERABLE`). u8 and i8 volumes are
     /// exact either way.
     pub precision: Precision,
+    /// Budgets of streamed storage (`BrickMode::Streamed`).
+    pub stream: crate::stream::StreamOptions,
 }
 
 impl Default for StorageOptions {
     fn default() -> Self {
-        Self { mode: BrickMode::Auto, brick_size: 64, sparse: true, max_texture_3d: None, memory_budget: None, precision: Precision::Auto }
+        Self {
+            mode: BrickMode::Auto,
+            brick_size: 64,
+            sparse: true,
+            max_texture_3d: None,
+            memory_budget: None,
+            precision: Precision::Auto,
+            stream: crate::stream::StreamOptions::default(),
+        }
     }
 }
 

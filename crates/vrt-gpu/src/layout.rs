@@ -298,6 +298,11 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("ATLAS_BRICKED", ATLAS_BRICKED, "VolumeInfo.atlas16: bricked, in the brick pool through `pages`"),
         SharedConst::u32("ATLAS_F32", ATLAS_F32, "VolumeInfo.atlas16: R32Float, in the 32-bit brick pool (with ATLAS_BRICKED)"),
         SharedConst::u32("PAGE_CONSTANT", crate::bricks::PAGE_CONSTANT, "pages: a brick not resident; the low 16 bits are its f16 texel value"),
+        SharedConst::u32(
+            "PAGE_FALLBACK",
+            crate::stream::PAGE_FALLBACK,
+            "pages: a streamed brick not resident; the low 30 bits index the next coarser level's descriptor",
+        ),
         SharedConst::u32("FLAG_DISTANCE_WALK", FLAG_DISTANCE_WALK, "skipping leaves empty cubes of macrocells in one step"),
         SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),

@@ -67,6 +67,8 @@ pub struct AtlasPlan {
     pub per_volume: Vec<u64>,
     /// Per bricked volume: its macrocell texel ranges (uploaded in place of the GPU range pass).
     pub mc_ranges: Vec<Option<Vec<[f32; 2]>>>,
+    /// Per streamed volume ([`BrickMode::Streamed`]): its levels' page tables and pool slots.
+    pub streams: Vec<Option<crate::stream::StreamSlot>>,
 }
 
 impl AtlasPlan {
@@ -117,7 +119,7 @@ impl AtlasPlan {
                     && !colours[i]
                     && (texels[i] == Texels::Float
                         || match options.mode {
-                            BrickMode::Always => true,
+                            BrickMode::Always | BrickMode::Streamed => true,
                             BrickMode::Never => false,
                             BrickMode::Auto => !fits(v),
                         })
@@ -222,6 +224,7 @@ impl AtlasPlan {
         let mut grids: Vec<Option<BrickGrid>> = vec![None; n];
         let mut per_volume = vec![0u64; n];
         let mut mc_ranges = vec![None; n];
+        let mut streams = vec![None; n];
         let mut ext = [[1u32, 1, 0]; 2];
         let mut pool_slots = [0u64; 3];
         let mut pages: Vec<u32> = Vec::new();
@@ -241,10 +244,20 @@ impl AtlasPlan {
                 g.resident = g.needed(&instance_needs(scene, i, &slot), options.sparse, colours[i]);
                 let k = pool_index(texels);
                 let first = pages.len() as u32;
-                pages.extend(g.pages(pool_slots[k] as u32));
-                pool_slots[k] += g.resident_count() as u64;
-                let p = options.brick_size as u64 + 1;
-                per_volume[i] = g.resident_count() as u64 * p * p * p * bpp + g.count() as u64 * 4;
+                if options.mode == BrickMode::Streamed {
+                    let st = crate::stream::StreamSlot::plan(v.dims, options.brick_size, bpp, options.stream.gpu_bytes, first, pool_slots[k] as u32, max3d)
+                        .map_err(|e| GpuError::Limits(format!("volume {}: {e}", v.name)))?;
+                    g.resident = vec![false; g.count()];
+                    pages.extend(st.initial_words());
+                    pool_slots[k] += st.capacity as u64;
+                    per_volume[i] = st.pool_bytes(bpp) + st.words as u64 * 4;
+                    streams[i] = Some(st);
+                } else {
+                    pages.extend(g.pages(pool_slots[k] as u32));
+                    pool_slots[k] += g.resident_count() as u64;
+                    let p = options.brick_size as u64 + 1;
+                    per_volume[i] = g.resident_count() as u64 * p * p * p * bpp + g.count() as u64 * 4;
+                }
                 slot.bricks = Some(BrickRef { page_first: first, dims: g.dims, brick: options.brick_size });
                 grids[i] = Some(g);
                 mc_ranges[i] = Some(mc);
@@ -285,7 +298,7 @@ impl AtlasPlan {
         let pool_bytes = pool_layouts[0].texels() + 2 * pool_layouts[1].texels() + 4 * pool_layouts[2].texels();
         let bytes = texels(ext[0]) + 2 * texels(ext[1]) + pool_bytes + pages.len() as u64 * 4;
         let voxel_bytes: u64 = scene.volumes.iter().zip(&slots).filter_map(|(v, s)| s.map(|s| v.voxel_count() * s.texels.bytes())).sum();
-        Ok(Self { slots, ext, grids, pool_layouts, pages, bytes, voxel_bytes, per_volume, mc_ranges })
+        Ok(Self { slots, ext, grids, pool_layouts, pages, bytes, voxel_bytes, per_volume, mc_ranges, streams })
     }
 
     /// Per volume: name, storage and bytes.

@@ -1,0 +1,66 @@
+//! `vrt render --bricks streamed`: before the PNG is written, the streamed volumes' bricks are
+//! brought in frame by frame (the loader pool fetching, uploads between frames) until the view
+//! misses none, or a frame limit; each frame's counters are printed.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use vrt_core::Scene;
+use vrt_gpu::stream::{StreamStats, Streamer};
+use vrt_gpu::{PreparedScene, Renderer};
+
+/// Frames rendered at most while bricks stream in.
+pub const MAX_STREAM_FRAMES: usize = 256;
+
+/// Streams every streamed volume of `prepared` for `scene`'s camera until nothing is missing;
+/// returns the frames rendered. A no-op (0) when no volume is streamed.
+pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> Result<usize> {
+    let streamed: Vec<usize> = (0..scene.volumes.len()).filter(|&i| prepared.atlas().streams.get(i).is_some_and(|s| s.is_some())).collect();
+    if streamed.is_empty() {
+        return Ok(0);
+    }
+    let t0 = Instant::now();
+    let opts = prepared.storage().stream;
+    let mut streamers = streamed.iter().map(|&i| Streamer::new(renderer.queue(), prepared, scene, i, opts)).collect::<Result<Vec<_>, _>>()?;
+    let (w, h) = (scene.settings.width, scene.settings.height);
+    let mut target = renderer.create_target(w, h)?;
+    let mut first = None;
+    for n in 0..MAX_STREAM_FRAMES {
+        renderer.render(prepared, &mut target, &scene.camera, &scene.settings)?;
+        renderer.wait()?;
+        if first.is_none() {
+            first = Some(t0.elapsed());
+        }
+        let mut sum = StreamStats::default();
+        for s in streamers.iter_mut() {
+            let u = s.update(renderer.queue(), prepared, scene, &scene.camera, w, h, true)?;
+            sum.wanted += u.wanted;
+            sum.requested += u.requested;
+            sum.uploaded += u.uploaded;
+            sum.evicted += u.evicted;
+            sum.missing += u.missing;
+            sum.resident += u.resident;
+        }
+        eprintln!(
+            "stream frame {n}: {} bricks wanted, {} requested, {} uploaded, {} evicted, {} missing, {} resident",
+            sum.wanted, sum.requested, sum.uploaded, sum.evicted, sum.missing, sum.resident
+        );
+        if sum.missing == 0 && sum.uploaded == 0 {
+            let host: u64 = streamers.iter().map(|s| s.host_peak).max().unwrap_or(0);
+            let pool: u64 = streamers.iter().map(|s| s.pool_bytes()).sum();
+            eprintln!(
+                "streamed: first (coarse) picture after {:.1} ms, refined in {} frames, {:.1} ms; GPU brick pool {}, host cache peak {}",
+                first.unwrap_or_default().as_secs_f64() * 1e3,
+                n + 1,
+                t0.elapsed().as_secs_f64() * 1e3,
+                vrt_core::io::human_bytes(pool),
+                vrt_core::io::human_bytes(host)
+            );
+            return Ok(n + 1);
+        }
+    }
+    eprintln!(
+        "warning: bricks still missing after {MAX_STREAM_FRAMES} frames (a larger --gpu-memory holds more of the view); the picture shows coarser levels there"
+    );
+    Ok(MAX_STREAM_FRAMES)
+}

@@ -1,0 +1,144 @@
+//! Streamed storage (`vrt_gpu::stream`): a 128³ u16 volume (4 MiB of voxels at 16 bits) with
+//! two Gaussian blobs, streamed through a brick cache of 12 bricks' bytes (9 slots of 17³ texels:
+//! the volume is 35x the budget; 9 is under a fiftieth of its 512 level-0 bricks) and a host cache of 6 bricks.
+//! The first frame shows the coarsest level (the blob is visible everywhere the final picture
+//! shows it: never a hole); a few uploads a frame refine it; after at most N = 5 frames the image
+//! equals the bricked render of the full volume (pixels compared in 255ths; see the threshold).
+//! A second view of the other blob evicts the first blob's bricks (least recently used) and
+//! converges the same way. GPU pool and host cache bytes stay within their budgets throughout.
+
+mod common;
+
+use common::*;
+use glam::{Mat3, Vec3};
+use vrt::gpu::stream::{StreamOptions, StreamStats, Streamer};
+use vrt::{BrickMode, Camera, Projection, Scene, StorageOptions, Volume, VoxelData};
+
+const N: u32 = 128;
+const BLOBS: [[f32; 3]; 2] = [[64.0, 64.0, 64.0], [32.0, 32.0, 96.0]];
+const MAX_FRAMES: usize = 5;
+/// A frame may show the background only where the full volume's alpha is at most this: the faint
+/// rim (measured up to 0.024 on llvmpipe) where the transfer function's ramp starts (5% of the
+/// peak) and the coarse level's box means fall under it. Elsewhere a hole is a failure.
+const HOLE_ALPHA: f32 = 0.03;
+
+fn blobs() -> Volume {
+    let mut d = Vec::with_capacity((N * N * N) as usize);
+    for z in 0..N {
+        for y in 0..N {
+            for x in 0..N {
+                let v: f32 = BLOBS
+                    .iter()
+                    .map(|c| {
+                        let r2 = (x as f32 - c[0]).powi(2) + (y as f32 - c[1]).powi(2) + (z as f32 - c[2]).powi(2);
+                        60000.0 * (-r2 / 50.0).exp()
+                    })
+                    .sum();
+                d.push(v.round().min(65535.0) as u16);
+            }
+        }
+    }
+    let voxel = 1.0 / N as f32;
+    Volume::new("blobs", [N; 3], VoxelData::U16(d), Vec3::splat(-0.5 + 0.5 * voxel), Mat3::from_diagonal(Vec3::splat(voxel)), "test")
+}
+
+/// World position of voxel `c`.
+fn world(c: [f32; 3]) -> Vec3 {
+    Vec3::from(c) / N as f32 - Vec3::splat(0.5) + Vec3::splat(0.5 / N as f32)
+}
+
+/// An orthographic view 0.24 high (0.24 / 64 < one voxel a pixel: level 0) centred on blob `k`;
+/// the bricks of the other blob lie just outside it.
+fn view(k: usize) -> Camera {
+    let t = world(BLOBS[k]);
+    Camera { eye: t + Vec3::Z * 3.0, target: t, up: Vec3::Y, projection: Projection::Orthographic { height: 0.24 } }
+}
+
+fn scene() -> Scene {
+    let mut s = analytic_scene(64);
+    s.add_volume(blobs(), glam::Mat4::IDENTITY, vrt::TransferFunction::grey(3000.0, 60000.0, 0.8));
+    s.camera = view(0);
+    s
+}
+
+fn gpu_budget() -> u64 {
+    12 * 17 * 17 * 17 * 2
+}
+
+fn storage(mode: BrickMode) -> StorageOptions {
+    let stream = StreamOptions { gpu_bytes: gpu_budget(), host_bytes: 6 * 17 * 17 * 17 * 2, uploads_per_frame: 3, lod_bias: 0.0, threads: 2 };
+    StorageOptions { mode, brick_size: 16, sparse: true, max_texture_3d: Some(128), stream, ..Default::default() }
+}
+
+fn frame(p: &vrt::PreparedScene, s: &Scene, cam: &Camera) -> Vec<[f32; 4]> {
+    let g = gpu();
+    let mut t = shared_renderer().create_target(64, 64).expect("target");
+    shared_renderer().render(p, &mut t, cam, &s.settings).expect("render");
+    t.read_color(&g.device, &g.queue).expect("read back")
+}
+
+fn max_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    a.iter().zip(b).flat_map(|(p, q)| (0..4).map(move |k| (p[k] - q[k]).abs() * 255.0)).fold(0.0, f32::max)
+}
+
+/// Streams `cam`'s view until nothing is missing; checks every frame for holes against `full`;
+/// returns the frames rendered and the summed counters.
+fn converge(st: &mut Streamer, p: &vrt::PreparedScene, s: &Scene, cam: &Camera, full: &[[f32; 4]], name: &str) -> (usize, StreamStats, Vec<Vec<[f32; 4]>>) {
+    let q = &gpu().queue;
+    let mut total = StreamStats::default();
+    let mut frames = Vec::new();
+    for n in 0..=MAX_FRAMES {
+        let img = frame(p, s, cam);
+        let holes: Vec<f32> = full.iter().zip(&img).filter(|(f, i)| f[3] > 0.0 && i[3] == 0.0).map(|(f, _)| f[3]).collect();
+        let worst = holes.iter().fold(0.0f32, |m, &a| m.max(a));
+        eprintln!("{name}, frame {n}: {} background pixels where the full volume has alpha > 0 (largest {worst:.4})", holes.len());
+        assert!(worst <= HOLE_ALPHA, "{name}, frame {n}: {} pixels show the background where the volume is (alpha up to {worst})", holes.len());
+        frames.push(img);
+        let u = st.update(q, p, s, cam, 64, 64, true).expect("stream update");
+        assert!(st.pool_bytes() <= gpu_budget(), "GPU pool {} over its budget", st.pool_bytes());
+        assert!(st.host_bytes() <= 6 * 17 * 17 * 17 * 2 && st.host_peak <= 6 * 17 * 17 * 17 * 2, "host cache over its budget");
+        eprintln!("{name}, frame {n}: {u:?}");
+        total.wanted = u.wanted;
+        total.requested += u.requested;
+        total.uploaded += u.uploaded;
+        total.evicted += u.evicted;
+        if u.missing == 0 && u.uploaded == 0 {
+            return (n + 1, total, frames);
+        }
+    }
+    panic!("{name}: still missing bricks after {MAX_FRAMES} frames");
+}
+
+#[test]
+fn streamed_render_converges_to_the_resident_volume() {
+    let s = scene();
+    let r = shared_renderer();
+    let volume_bytes = s.volumes[0].voxel_count() * 2;
+    assert!(volume_bytes >= 16 * gpu_budget(), "the volume is at least 16x the GPU budget");
+    let pb = r.prepare_with(&s, &storage(BrickMode::Always)).expect("bricked");
+    let p = r.prepare_with(&s, &storage(BrickMode::Streamed)).expect("streamed");
+    let pool = p.atlas().pool_layouts[1];
+    assert!(pool.texels() * 2 <= gpu_budget(), "the 16-bit pool texture ({} texels) fits the budget", pool.texels());
+    let mut st = Streamer::new(&gpu().queue, &p, &s, 0, storage(BrickMode::Streamed).stream).expect("streamer");
+    assert_eq!(st.levels(), 4, "128, 64, 32, 16 voxels a side");
+    assert_eq!(st.capacity(), 9, "12 bricks' bytes: a 3x3x1 grid of slots (3x3x2 would pass the budget)");
+    for k in 0..2 {
+        let cam = view(k);
+        let full = frame(&pb, &s, &cam);
+        let visible = full.iter().filter(|p| p[3] > 0.02).count();
+        assert!(visible > 300, "blob {k} is seen ({visible} pixels)");
+        let (n, total, frames) = converge(&mut st, &p, &s, &cam, &full, &format!("blob {k}"));
+        let first = max_diff(&frames[0], &full);
+        let last = max_diff(frames.last().unwrap(), &full);
+        eprintln!("blob {k}: {n} frames, {total:?}; first frame differs by {first:.3}/255, last by {last:.4}/255");
+        assert!(first > 2.0, "the first frame is the coarse level's ({first}/255 from the full volume)");
+        // The same texels through the same filter; only the pool's size and slot positions
+        // change the float rounding of texture coordinates (as sparse against full bricks).
+        assert!(last <= 0.01, "blob {k}: converged image differs by {last}/255 (allowed 0.01/255)");
+        assert!(n >= 3, "three uploads a frame refine over frames ({n})");
+        assert_eq!((total.wanted, total.uploaded), (8, 8), "the blob's 8 bricks, each uploaded once");
+        if k == 1 {
+            assert_eq!(total.evicted, 8, "the second blob's bricks evict the first's ({})", total.evicted);
+        }
+    }
+}
