@@ -94,7 +94,12 @@ fn converge(st: &mut Streamer, p: &vrt::PreparedScene, s: &Scene, cam: &Camera, 
         eprintln!("{name}, frame {n}: {} background pixels where the full volume has alpha > 0 (largest {worst:.4})", holes.len());
         assert!(worst <= HOLE_ALPHA, "{name}, frame {n}: {} pixels show the background where the volume is (alpha up to {worst})", holes.len());
         frames.push(img);
+        st.read_feedback(&gpu().device, q, p).expect("feedback");
         let u = st.update(q, p, s, cam, 64, 64, true).expect("stream update");
+        if n == 0 {
+            // The rays of the first frame asked for the blob's 8 level-0 bricks, no others.
+            assert_eq!((u.flagged, u.wanted, u.requested), (8, 8, 8), "{name}: feedback of the first frame");
+        }
         assert!(st.pool_bytes() <= gpu_budget(), "GPU pool {} over its budget", st.pool_bytes());
         assert!(st.host_bytes() <= 6 * 17 * 17 * 17 * 2 && st.host_peak <= 6 * 17 * 17 * 17 * 2, "host cache over its budget");
         eprintln!("{name}, frame {n}: {u:?}");

@@ -111,6 +111,10 @@ fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     let bs = f32(vi.brick_size);
     var b = min(vec3<u32>(x / bs), vi.brick_dims - vec3<u32>(1u));
     var page = brick_page(vi, b);
+    if (page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK {
+        // Feedback: this ray needed level-0 brick b of a streamed volume, not resident.
+        atomicStore(&stream_feedback[vi.page_first + b.x + vi.brick_dims.x * (b.y + vi.brick_dims.y * b.z)], 1u);
+    }
     // A streamed volume's brick that is not resident: the next coarser level's (crate::stream).
     for (var level = 0u; level < 16u && (page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK; level++) {
         let d = page & ~PAGE_FALLBACK;

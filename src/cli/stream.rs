@@ -33,7 +33,9 @@ pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> R
         }
         let mut sum = StreamStats::default();
         for s in streamers.iter_mut() {
+            s.read_feedback(renderer.device(), renderer.queue(), prepared)?;
             let u = s.update(renderer.queue(), prepared, scene, &scene.camera, w, h, true)?;
+            sum.flagged += u.flagged;
             sum.wanted += u.wanted;
             sum.requested += u.requested;
             sum.uploaded += u.uploaded;
@@ -42,8 +44,8 @@ pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> R
             sum.resident += u.resident;
         }
         eprintln!(
-            "stream frame {n}: {} bricks wanted, {} requested, {} uploaded, {} evicted, {} missing, {} resident",
-            sum.wanted, sum.requested, sum.uploaded, sum.evicted, sum.missing, sum.resident
+            "stream frame {n}: {} bricks asked for by rays, {} wanted, {} requested, {} uploaded, {} evicted, {} missing, {} resident",
+            sum.flagged, sum.wanted, sum.requested, sum.uploaded, sum.evicted, sum.missing, sum.resident
         );
         if sum.missing == 0 && sum.uploaded == 0 {
             let host: u64 = streamers.iter().map(|s| s.host_peak).max().unwrap_or(0);

@@ -27,6 +27,9 @@ pub struct VolumeAtlas {
     pub pool_views: [wgpu::TextureView; 3],
     /// The page tables.
     pub pages: wgpu::Buffer,
+    /// Per page word: set by rays that needed a streamed brick that was not resident
+    /// ([`crate::stream::Streamer::read_feedback`] reads and clears it).
+    pub feedback: wgpu::Buffer,
 }
 
 impl VolumeAtlas {
@@ -56,6 +59,7 @@ impl VolumeAtlas {
             texture_3d(device, "brick pool (32-bit)", pool_layouts[2].size(), format32, wgpu::TextureUsages::empty()),
         ];
         let page_buffer = storage_buffer(device, "brick pages", if pages.is_empty() { &[0u32][..] } else { pages });
+        let feedback = storage_buffer(device, "streamed brick feedback", &vec![0u32; pages.len().max(1)]);
         let mut staged = 0u64;
         for (i, v) in scene.volumes.iter().enumerate() {
             let Some(slot) = slots[i] else { continue };
@@ -141,6 +145,6 @@ impl VolumeAtlas {
         let view = texture.create_view(&Default::default());
         let view16 = texture16.create_view(&Default::default());
         let pool_views = [pools[0].create_view(&Default::default()), pools[1].create_view(&Default::default()), pools[2].create_view(&Default::default())];
-        Ok(Self { texture, view, texture16, view16, pools, pool_views, pages: page_buffer })
+        Ok(Self { texture, view, texture16, view16, pools, pool_views, pages: page_buffer, feedback })
     }
 }

@@ -11,6 +11,8 @@ pub enum BindingKind {
     Frame,
     /// A read-only storage buffer.
     Storage,
+    /// A read-write storage buffer (the streamed bricks' feedback).
+    StorageRw,
     /// A filterable float 3D texture.
     Texture3d,
     /// A filterable float 2D array texture.
@@ -76,6 +78,12 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
         "pre-integration: per LUT (layer lut_first / lut_size) the segment colour and opacity at the base step by (front, back) LUT coordinate",
     ),
     b("view", Frame, "View", "the per-view block: camera, image size, progressive accumulation (the primary pass)"),
+    b(
+        "stream_feedback",
+        StorageRw,
+        "array<atomic<u32>>",
+        "per word of `pages`: 1 once a ray sampled that level-0 brick of a streamed volume while it was not resident (crate::stream)",
+    ),
 ];
 
 /// Binding index of a scene binding by its WGSL name.
@@ -120,6 +128,7 @@ pub fn wgsl(block: FrameBlock) -> String {
             Frame if block == FrameBlock::UniformBuffer => "var<uniform>",
             Frame => "var<storage, read>",
             Storage => "var<storage, read>",
+            StorageRw => "var<storage, read_write>",
             Texture3d | Texture2dArray | Sampler => "var",
         };
         let doc = if e.doc.is_empty() { String::new() } else { format!(" // {}", e.doc) };
@@ -138,6 +147,7 @@ pub fn layout_entries(block: FrameBlock) -> Vec<wgpu::BindGroupLayoutEntry> {
             Uniform => entry_uniform(i as u32),
             Frame if block == FrameBlock::UniformBuffer => entry_uniform(i as u32),
             Storage | Frame => entry_storage(i as u32, true),
+            StorageRw => entry_storage(i as u32, false),
             Texture3d => entry_texture_3d(i as u32),
             Texture2dArray => entry_texture_2d_array(i as u32),
             Sampler => entry_sampler(i as u32),

@@ -65,6 +65,7 @@ impl SceneParts<'_> {
                 ("preint_sums", self.preint.sums.as_entire_binding()),
                 ("preint_table", TextureView(&self.preint.view)),
                 ("view", view.as_entire_binding()),
+                ("stream_feedback", a.feedback.as_entire_binding()),
             ],
         )
     }

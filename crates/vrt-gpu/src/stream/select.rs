@@ -2,7 +2,10 @@
 //! needed (its range is seen by a transfer function or holds a level) and whose box meets the
 //! view frustum asks for the brick covering it at the level its screen-space voxel footprint
 //! asks for (one level-0 voxel to a pixel or finer: level 0; 2 voxels: level 1; ...). Coarse
-//! bricks come first, then nearer ones, so the picture refines from coarse to fine.
+//! bricks come first, then nearer ones, so the picture refines from coarse to fine. With the
+//! rays' feedback (`flagged`: the level-0 bricks that rays sampled while they were not
+//! resident), each wanted brick says whether a ray asked for it: occluded or skipped bricks
+//! then stay off the GPU.
 
 use glam::{Mat4, Vec3};
 use vrt_core::Camera;
@@ -19,8 +22,9 @@ pub struct View<'a> {
     pub lod_bias: f32,
 }
 
-/// The wanted bricks (levels of bricks of `brick` voxels), best first: coarse levels, then near.
-pub fn wanted(levels: &[LevelPages], brick: u32, needed: &[Vec<bool>], view: &View) -> Vec<BrickKey> {
+/// The wanted bricks (levels of bricks of `brick` voxels), best first: coarse levels, then near;
+/// each with whether a level-0 brick it stands for is in `flagged` (all are without feedback).
+pub fn wanted(levels: &[LevelPages], brick: u32, needed: &[Vec<bool>], flagged: Option<&[bool]>, view: &View) -> Vec<(BrickKey, bool)> {
     let basis = view.camera.basis(view.width as f32 / view.height.max(1) as f32);
     let (u2, v2) = (basis.u.length_squared().max(1e-30), basis.v.length_squared().max(1e-30));
     let l0 = &levels[0];
@@ -36,7 +40,7 @@ pub fn wanted(levels: &[LevelPages], brick: u32, needed: &[Vec<bool>], view: &Vi
         }
     };
     let top = levels.len() - 1;
-    let mut best: std::collections::HashMap<BrickKey, f32> = std::collections::HashMap::new();
+    let mut best: std::collections::HashMap<BrickKey, (f32, bool)> = std::collections::HashMap::new();
     for i in 0..l0.count() {
         if !needed[0][i as usize] {
             continue;
@@ -80,12 +84,13 @@ pub fn wanted(levels: &[LevelPages], brick: u32, needed: &[Vec<bool>], view: &Vi
             continue;
         }
         let key = BrickKey { level: level as u32, index };
-        let e = best.entry(key).or_insert(f32::INFINITY);
-        *e = e.min(dmin);
+        let e = best.entry(key).or_insert((f32::INFINITY, false));
+        e.0 = e.0.min(dmin);
+        e.1 |= flagged.is_none_or(|f| f[i as usize]);
     }
-    let mut out: Vec<(BrickKey, f32)> = best.into_iter().collect();
-    out.sort_by(|a, b| b.0.level.cmp(&a.0.level).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
-    out.into_iter().map(|(k, _)| k).collect()
+    let mut out: Vec<(BrickKey, (f32, bool))> = best.into_iter().collect();
+    out.sort_by(|a, b| b.0.level.cmp(&a.0.level).then(a.1 .0.total_cmp(&b.1 .0)).then(a.0.cmp(&b.0)));
+    out.into_iter().map(|(k, (_, f))| (k, f)).collect()
 }
 
 #[cfg(test)]
@@ -110,22 +115,29 @@ mod tests {
         let unit = Mat4::from_translation(Vec3::splat(-0.5));
         let cam = |h: f32, target: Vec3| Camera { eye: target + Vec3::Z * 5.0, target, up: Vec3::Y, projection: Projection::Orthographic { height: h } };
         let c = cam(1.2, Vec3::ZERO);
-        let w = wanted(&s.levels, 16, &all(&s), &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
+        let w = wanted(&s.levels, 16, &all(&s), None, &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
         assert_eq!(w.len(), 64, "1.2 / 128 world per pixel, 1/64 per voxel: level 0, every brick");
-        assert!(w.iter().all(|k| k.level == 0));
-        let w = wanted(&s.levels, 16, &all(&s), &View { camera: &c, width: 32, height: 32, unit_to_world: unit, lod_bias: 0.0 });
-        assert!(w.iter().all(|k| k.level == 1), "2.4 voxels a pixel: level 1");
-        let w = wanted(&s.levels, 16, &all(&s), &View { camera: &c, width: 32, height: 32, unit_to_world: unit, lod_bias: 1.0 });
-        assert!(w.iter().all(|k| k.level == 2) && w.len() == 1, "one level coarser with a bias of 1");
+        assert!(w.iter().all(|k| k.0.level == 0));
+        let w = wanted(&s.levels, 16, &all(&s), None, &View { camera: &c, width: 32, height: 32, unit_to_world: unit, lod_bias: 0.0 });
+        assert!(w.iter().all(|k| k.0.level == 1), "2.4 voxels a pixel: level 1");
+        let w = wanted(&s.levels, 16, &all(&s), None, &View { camera: &c, width: 32, height: 32, unit_to_world: unit, lod_bias: 1.0 });
+        assert!(w.iter().all(|k| k.0.level == 2) && w.len() == 1, "one level coarser with a bias of 1");
         // Looking at the corner (-0.5, -0.5) with a window of 0.2: the bricks at x, y = 0 only.
         let c = cam(0.2, Vec3::new(-0.45, -0.45, 0.0));
-        let w = wanted(&s.levels, 16, &all(&s), &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
+        let w = wanted(&s.levels, 16, &all(&s), None, &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
         assert_eq!(w.len(), 4, "{w:?}");
-        assert!(w.iter().all(|k| k.level == 0 && s.levels[0].coords(k.index)[..2] == [0, 0]));
+        assert!(w.iter().all(|k| k.0.level == 0 && s.levels[0].coords(k.0.index)[..2] == [0, 0]));
         // Bricks not needed are never wanted.
         let mut need = all(&s);
         need[0][0] = false;
-        let w = wanted(&s.levels, 16, &need, &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
+        let w = wanted(&s.levels, 16, &need, None, &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
         assert_eq!(w.len(), 3);
+        assert!(w.iter().all(|k| k.1), "without feedback every wanted brick counts as asked for");
+        // Feedback: of the corner's four bricks the rays asked for brick 16 (z = 1) only.
+        let mut flagged = vec![false; 64];
+        flagged[16] = true;
+        let w = wanted(&s.levels, 16, &all(&s), Some(&flagged), &View { camera: &c, width: 128, height: 128, unit_to_world: unit, lod_bias: 0.0 });
+        let asked: Vec<u32> = w.iter().filter(|k| k.1).map(|k| k.0.index).collect();
+        assert_eq!((w.len(), asked), (4, vec![16]));
     }
 }

@@ -38,6 +38,9 @@ pub struct StreamStats {
     pub missing: u32,
     /// Bricks on the GPU.
     pub resident: u32,
+    /// Level-0 bricks the rays of the frames since the last update sampled while not resident
+    /// (the GPU feedback; 0 when none was read).
+    pub flagged: u32,
 }
 
 pub struct Streamer {
@@ -55,6 +58,8 @@ pub struct Streamer {
     frame: u64,
     /// Most bytes the host cache held after any update.
     pub host_peak: u64,
+    /// The rays' feedback since the last update (level-0 bricks), once read.
+    feedback: Option<Vec<bool>>,
 }
 
 impl Streamer {
@@ -97,6 +102,7 @@ impl Streamer {
             options,
             frame: 0,
             host_peak: 0,
+            feedback: None,
             slot: stream,
         };
         let top = s.slot.levels.len() - 1;
@@ -157,9 +163,17 @@ impl Streamer {
         let inst = scene.volume_instances.iter().find(|vi| vi.visible && vi.volume == self.volume);
         let Some(inst) = inst else { return Ok(StreamStats { resident: self.cache.len() as u32, ..Default::default() }) };
         let view = View { camera, width, height, unit_to_world: inst.transform * scene.volumes[self.volume].unit_to_world(), lod_bias: self.options.lod_bias };
-        let mut want = wanted(&self.slot.levels, self.slot.brick, &self.needed, &view);
+        let flagged = self.feedback.take();
+        let mut stats = StreamStats { flagged: flagged.as_ref().map_or(0, |f| f.iter().filter(|&&x| x).count() as u32), ..Default::default() };
+        // Wanted: what a ray asked for (all, without feedback), and what is resident and in
+        // view (kept, so that it is used, not evicted).
+        let mut want: Vec<BrickKey> = wanted(&self.slot.levels, self.slot.brick, &self.needed, flagged.as_deref(), &view)
+            .into_iter()
+            .filter(|&(k, asked)| asked || self.cache.slot(k).is_some())
+            .map(|(k, _)| k)
+            .collect();
         want.truncate(self.cache.capacity() as usize - self.cache.pinned());
-        let mut stats = StreamStats { wanted: want.len() as u32, ..Default::default() };
+        stats.wanted = want.len() as u32;
         let wanted_set: HashSet<BrickKey> = want.iter().copied().collect();
         let mut ready: Vec<(BrickKey, Arc<Vec<u8>>)> = Vec::new();
         for &k in &want {
@@ -199,6 +213,33 @@ impl Streamer {
         stats.missing = want.iter().filter(|&&k| self.cache.slot(k).is_none()).count() as u32;
         stats.resident = self.cache.len() as u32;
         Ok(stats)
+    }
+
+    /// Reads and clears the rays' feedback of the frames rendered since the last call (call it
+    /// after rendering, before [`Streamer::update`]); blocks on the read-back.
+    pub fn read_feedback(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, prepared: &PreparedScene) -> Result<(), GpuError> {
+        let l0 = &self.slot.levels[0];
+        let (offset, size) = (l0.table as u64 * 4, l0.count() as u64 * 4);
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("stream feedback read-back"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("stream feedback") });
+        enc.copy_buffer_to_buffer(&prepared.atlas.feedback, offset, &staging, 0, size);
+        enc.clear_buffer(&prepared.atlas.feedback, offset, Some(size));
+        queue.submit([enc.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        let bytes = staging.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?.to_vec();
+        staging.unmap();
+        self.feedback = Some(bytes.chunks_exact(4).map(|w| w != [0, 0, 0, 0]).collect());
+        Ok(())
     }
 
     fn upload(&self, queue: &wgpu::Queue, prepared: &PreparedScene, slot: u32, data: &[u8]) {
