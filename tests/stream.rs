@@ -95,7 +95,7 @@ fn converge(st: &mut Streamer, p: &vrt::PreparedScene, s: &Scene, cam: &Camera, 
         assert!(worst <= HOLE_ALPHA, "{name}, frame {n}: {} pixels show the background where the volume is (alpha up to {worst})", holes.len());
         frames.push(img);
         st.read_feedback(&gpu().device, q, p).expect("feedback");
-        let u = st.update(q, p, s, cam, 64, 64, true).expect("stream update");
+        let u = st.update(q, p, s, cam, (64, 64), true).expect("stream update");
         if n == 0 {
             // The rays of the first frame asked for the blob's 8 level-0 bricks, no others.
             assert_eq!((u.flagged, u.wanted, u.requested), (8, 8, 8), "{name}: feedback of the first frame");

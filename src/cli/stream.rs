@@ -34,7 +34,7 @@ pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> R
         let mut sum = StreamStats::default();
         for s in streamers.iter_mut() {
             s.read_feedback(renderer.device(), renderer.queue(), prepared)?;
-            let u = s.update(renderer.queue(), prepared, scene, &scene.camera, w, h, true)?;
+            let u = s.update(renderer.queue(), prepared, scene, &scene.camera, (w, h), true)?;
             sum.flagged += u.flagged;
             sum.wanted += u.wanted;
             sum.requested += u.requested;

@@ -14,6 +14,7 @@ use serde::Serialize;
 use vrt_core::{RenderSettings, Scene};
 
 mod configs;
+mod stream;
 
 use super::render::{median_and_spread, scene_from_inputs, EffectArgs};
 use super::{open_gpu, GpuArgs, RawArgs};
@@ -67,6 +68,11 @@ pub struct BenchArgs {
     /// texel and table reads, shadow steps; the same on every adapter). JSON always has them.
     #[arg(long)]
     pub counters: bool,
+    /// Instead of the standard rows, the streamed-storage row: a generated u16 volume of --big
+    /// voxels a side streamed through a brick cache of BYTES (first coarse picture, frames and
+    /// time to full refinement, bricks per frame).
+    #[arg(long, value_name = "BYTES")]
+    pub stream_cache: Option<String>,
     #[command(flatten)]
     pub effects: EffectArgs,
     #[command(flatten)]
@@ -219,6 +225,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "full" => vrt_gpu::AoMode::Full,
         m => anyhow::bail!("--ao-mode {m:?}: expected precomputed, progressive or full"),
     };
+    if let Some(c) = &a.stream_cache {
+        let bytes = super::parse_bytes(c).map_err(|e| anyhow::anyhow!("--stream-cache {c:?}: {e}"))?;
+        eprintln!("adapter: {}", vrt_gpu::describe_adapter(&info));
+        return stream::run(&renderer, if a.quick { 64 } else { a.big }, bytes, a.quick, a.json);
+    }
     let (frames, warmup) = if a.quick { (2, 1) } else { (a.frames.max(1), a.warmup) };
     let skip_walk = match a.skip_walk {
         SkipWalkArg::Distance => vrt_core::SkipWalk::Distance,

@@ -24,7 +24,7 @@ use crate::plan::slots::pool_index;
 use crate::scene_gpu::PreparedScene;
 
 /// What one update did (adapter-independent counters: the same on every GPU).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct StreamStats {
     /// Bricks the view wants (within the cache's room).
     pub wanted: u32,
@@ -154,8 +154,7 @@ impl Streamer {
         prepared: &PreparedScene,
         scene: &Scene,
         camera: &Camera,
-        width: u32,
-        height: u32,
+        (width, height): (u32, u32),
         wait: bool,
     ) -> Result<StreamStats, GpuError> {
         self.frame += 1;
