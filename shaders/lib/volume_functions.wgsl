@@ -8,6 +8,7 @@
 #import "lib/random_functions.wgsl"
 #import "lib/preintegration.wgsl"
 #import "lib/march_types.wgsl"
+#import "lib/stream_functions.wgsl"
 
 // Pipeline-overridable: false compiles the isosurface / lit-DVR / self-shadowing march out (the renderer sets it
 // from the scene). The megakernel's registers are sized for everything it contains, so a scene
@@ -107,27 +108,17 @@ fn page_constant(page: u32) -> f32 {
 // eight texels are all in it and seams match a dense texture), or the brick's constant.
 fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     let dims = vec3<f32>(vi.dims);
-    var x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
+    let x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
     let bs = f32(vi.brick_size);
-    var b = min(vec3<u32>(x / bs), vi.brick_dims - vec3<u32>(1u));
-    var page = brick_page(vi, b);
-    if (page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK {
-        // Feedback: this ray needed level-0 brick b of a streamed volume, not resident.
-        atomicStore(&stream_feedback[vi.page_first + b.x + vi.brick_dims.x * (b.y + vi.brick_dims.y * b.z)], 1u);
+    let b = min(vec3<u32>(x / bs), vi.brick_dims - vec3<u32>(1u));
+    var hit = StreamHit(brick_page(vi, b), x - vec3<f32>(b) * bs);
+    if (hit.page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK {
+        hit = stream_fallback(vi, u, b, hit.page); // streamed, not resident: a coarser level's
     }
-    // A streamed volume's brick that is not resident: the next coarser level's (crate::stream).
-    for (var level = 0u; level < 16u && (page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK; level++) {
-        let d = page & ~PAGE_FALLBACK;
-        let ld = vec3<f32>(f32(pages[d]), f32(pages[d + 1u]), f32(pages[d + 2u]));
-        let lb = vec3<u32>(pages[d + 3u], pages[d + 4u], pages[d + 5u]);
-        x = clamp(u * ld - 0.5, vec3<f32>(0.0), ld - 1.0);
-        b = min(vec3<u32>(x / bs), lb - vec3<u32>(1u));
-        page = pages[pages[d + 6u] + b.x + lb.x * (b.y + lb.y * b.z)];
+    if (hit.page & PAGE_CONSTANT) != 0u {
+        return page_constant(hit.page);
     }
-    if (page & PAGE_CONSTANT) != 0u {
-        return page_constant(page);
-    }
-    let tc = (vec3<f32>(pool_origin(vi, page)) + (x - vec3<f32>(b) * bs) + 0.5) * vi.pool_inv_size;
+    let tc = (vec3<f32>(pool_origin(vi, hit.page)) + hit.local + 0.5) * vi.pool_inv_size;
     return atlas_sample(vi.atlas16, tc);
 }
 

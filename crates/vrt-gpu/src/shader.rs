@@ -16,6 +16,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/counters.wgsl", include_str!("../../../shaders/lib/counters.wgsl")),
     ("lib/bvh_functions.wgsl", include_str!("../../../shaders/lib/bvh_functions.wgsl")),
     ("lib/march_types.wgsl", include_str!("../../../shaders/lib/march_types.wgsl")),
+    ("lib/stream_functions.wgsl", include_str!("../../../shaders/lib/stream_functions.wgsl")),
     ("lib/volume_functions.wgsl", include_str!("../../../shaders/lib/volume_functions.wgsl")),
     ("lib/volume_march.wgsl", include_str!("../../../shaders/lib/volume_march.wgsl")),
     ("lib/volume_transmittance.wgsl", include_str!("../../../shaders/lib/volume_transmittance.wgsl")),
