@@ -79,6 +79,8 @@ pub enum SettingsError {
     AoRadius(f32, f32),
     #[error("AO strength {0} must be in [0, 1]")]
     AoStrength(f32),
+    #[error(transparent)]
+    Path(#[from] crate::path_settings::PathSettingsError),
 }
 
 /// Ambient occlusion (Hernell et al. 2010 local AO for volumes; ray-cast AO for surfaces).
@@ -157,6 +159,10 @@ pub struct RenderSettings {
     /// instead of one midpoint sample. Needs the scene prepared with it on (the tables are
     /// allocated then). docs/rendering-model.md, "Pre-integrated transfer functions".
     pub preintegrate: bool,
+    /// Which light-transport model renders (`"direct"`, the default, or `"path"`).
+    pub integrator: crate::path_settings::Integrator,
+    /// The path integrator's settings (read when `integrator` is `Path`).
+    pub path: crate::path_settings::PathSettings,
 }
 
 impl Default for RenderSettings {
@@ -177,6 +183,8 @@ impl Default for RenderSettings {
             adaptive_step: DEFAULT_ADAPTIVE_STEP,
             early_termination: 0.995,
             preintegrate: false,
+            integrator: Default::default(),
+            path: Default::default(),
         }
     }
 }
@@ -223,6 +231,9 @@ impl RenderSettings {
             if !(0.0..=1.0).contains(&ao.strength) {
                 return Err(E::AoStrength(ao.strength));
             }
+        }
+        if self.integrator == crate::path_settings::Integrator::Path {
+            self.path.validate()?;
         }
         Ok(())
     }

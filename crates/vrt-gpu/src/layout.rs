@@ -332,6 +332,7 @@ macro_rules! each_shared_struct {
             $f::<CeilingJob>(),
             $f::<PreintJob>(),
             $f::<FigureJob>(),
+            $f::<$crate::passes::path_trace_buffers::PathParams>(),
         ]
     }};
 }

@@ -68,15 +68,17 @@ pub struct FrameInfo {
 }
 
 pub struct Renderer {
-    device: wgpu::Device,
-    queue: wgpu::Queue,
+    pub(crate) device: wgpu::Device,
+    pub(crate) queue: wgpu::Queue,
     scene_layout: wgpu::BindGroupLayout,
     primary: PrimaryPass,
+    /// The path-tracing pass (`settings.integrator = Path`; `passes::path_trace_render`).
+    pub(crate) path: crate::passes::path_trace::PathTracePass,
     macrocells: MacrocellPass,
     ao_pass: AoVolumePass,
     light_pass: LightVolumePass,
     preint_pass: PreintPass,
-    timer: Option<GpuTimer>,
+    pub(crate) timer: Option<GpuTimer>,
     health: DeviceHealth,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
     pub timing: bool,
@@ -90,6 +92,8 @@ pub struct Renderer {
     /// Debug mode: write the first isosurface hit's world normal (xyz) and t (w; -1 for none)
     /// instead of colour (tests).
     pub debug_iso: bool,
+    /// Debug mode of the path integrator (tests: media transmittance and free paths).
+    pub path_debug: crate::passes::path_trace_render::PathDebug,
 }
 
 impl Renderer {
@@ -101,18 +105,19 @@ impl Renderer {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Self, GpuError> {
         let health = DeviceHealth::install(device);
         health.install_error_handler(device);
-        let (scene_layout, primary, timer, macrocells, ao_pass, light_pass, preint_pass) = scoped(
+        let (scene_layout, primary, path, timer, macrocells, ao_pass, light_pass, preint_pass) = scoped(
             device,
             || "the render pipelines".to_string(),
             || -> Result<_, GpuError> {
                 let scene_layout = crate::scene_gpu::bindings::scene_layout(device);
                 let primary = PrimaryPass::new(device, &scene_layout)?;
+                let path = crate::passes::path_trace::PathTracePass::new(device, &scene_layout)?;
                 let timer = GpuTimer::new(device, queue);
                 let macrocells = MacrocellPass::new(device)?;
                 let ao_pass = AoVolumePass::new(device, &scene_layout)?;
                 let light_pass = LightVolumePass::new(device, &scene_layout)?;
                 let preint_pass = PreintPass::new(device, &scene_layout)?;
-                Ok((scene_layout, primary, timer, macrocells, ao_pass, light_pass, preint_pass))
+                Ok((scene_layout, primary, path, timer, macrocells, ao_pass, light_pass, preint_pass))
             },
         )??;
         Ok(Self {
@@ -120,6 +125,7 @@ impl Renderer {
             queue: queue.clone(),
             scene_layout,
             primary,
+            path,
             macrocells,
             timer,
             health,
@@ -129,6 +135,7 @@ impl Renderer {
             storage: Default::default(),
             debug_hits: false,
             debug_iso: false,
+            path_debug: Default::default(),
             ao_pass,
             light_pass,
             preint_pass,
@@ -296,7 +303,7 @@ impl Renderer {
 
     /// The scene block: the scene's roots and counts and the settings that shape how it is
     /// marched and shaded (no camera, no target: the precomputes read only this).
-    fn scene_block(&self, scene: &PreparedScene, s: &RenderSettings) -> GpuFrame {
+    pub(crate) fn scene_block(&self, scene: &PreparedScene, s: &RenderSettings) -> GpuFrame {
         let mut flags = 0;
         if s.shadows {
             flags |= FLAG_SHADOWS;
@@ -348,7 +355,7 @@ impl Renderer {
     }
 
     /// The per-view block: the camera, the image and the target's progressive accumulation.
-    fn view_block(&self, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuView {
+    pub(crate) fn view_block(&self, target: &RenderTarget, camera: &Camera, s: &RenderSettings) -> GpuView {
         // The whole image's aspect: a tile (RenderTarget::set_window) is a window of its plane.
         let aspect = target.window[2] as f32 / target.window[3] as f32;
         let b = camera.basis(aspect);
@@ -403,6 +410,9 @@ impl Renderer {
         let frame = self.scene_block(scene, settings);
         self.queue.write_buffer(&scene.frame_buffer, 0, bytemuck::bytes_of(&frame));
         self.queue.write_buffer(&scene.view_buffer, 0, bytemuck::bytes_of(&self.view_block(target, camera, settings)));
+        if settings.integrator == vrt_core::Integrator::Path {
+            return self.render_path_frame(scene, target, camera, settings);
+        }
         // The target's output bind group is made once, not every frame.
         if target.outputs.is_none() {
             target.outputs = Some(self.primary.bind_group(&self.device, target));

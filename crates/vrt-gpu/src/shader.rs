@@ -29,7 +29,11 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
     ("lib/composite_functions.wgsl", include_str!("../../../shaders/lib/composite_functions.wgsl")),
     ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
+    ("lib/pt_rng.wgsl", include_str!("../../../shaders/lib/pt_rng.wgsl")),
+    ("lib/pt_media.wgsl", include_str!("../../../shaders/lib/pt_media.wgsl")),
+    ("lib/pt_surface.wgsl", include_str!("../../../shaders/lib/pt_surface.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
+    ("path_trace.wgsl", include_str!("../../../shaders/path_trace.wgsl")),
     ("post_figure.wgsl", include_str!("../../../shaders/post_figure.wgsl")),
     ("ao_volume.wgsl", include_str!("../../../shaders/ao_volume.wgsl")),
     ("light_volume.wgsl", include_str!("../../../shaders/light_volume.wgsl")),
@@ -44,6 +48,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
 /// Entry files (one per pass); everything else is a library file.
 pub const ENTRY_FILES: &[&str] = &[
     "primary.wgsl",
+    "path_trace.wgsl",
     "ao_volume.wgsl",
     "light_volume.wgsl",
     "macrocells.wgsl",

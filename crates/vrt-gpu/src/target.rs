@@ -64,6 +64,9 @@ pub struct RenderTarget {
     pub accumulated: u32,
     /// The primary pass's `@group(1)` over this target, made on first render.
     pub(crate) outputs: Option<wgpu::BindGroup>,
+    /// The path-tracing pass's running means, guides and counters, made on the first
+    /// path-traced frame (`passes::path_trace`).
+    pub path: Option<crate::passes::path_trace::PathBuffers>,
 }
 
 impl RenderTarget {
@@ -108,7 +111,7 @@ impl RenderTarget {
             mapped_at_creation: false,
         });
         let window = [0, 0, width, height];
-        Ok(Self { width, height, color, image, image_view, stats, gbuf, window, accumulated: 0, outputs: None })
+        Ok(Self { width, height, color, image, image_view, stats, gbuf, window, accumulated: 0, outputs: None, path: None })
     }
 
     /// Makes this target the `width x height` rectangle at pixel `(x, y)` of a `full_w x full_h`
@@ -150,7 +153,21 @@ impl RenderTarget {
 
     /// Bytes of GPU memory held by the target.
     pub fn gpu_bytes(&self) -> u64 {
-        self.color.size() + self.gbuf.size() + self.width as u64 * self.height as u64 * 4 + self.stats.size() + 16
+        self.color.size()
+            + self.gbuf.size()
+            + self.width as u64 * self.height as u64 * 4
+            + self.stats.size()
+            + 16
+            + self.path.as_ref().map_or(0, |p| p.gpu_bytes())
+    }
+
+    /// Samples per pixel the path integrator has accumulated since the last reset (0 before
+    /// the first path-traced frame).
+    pub fn path_samples(&self) -> u32 {
+        if self.accumulated == 0 {
+            return 0;
+        }
+        self.path.as_ref().map_or(0, |p| p.samples)
     }
 
     /// Volume samples taken since the counter was last cleared.

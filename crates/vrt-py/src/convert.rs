@@ -301,7 +301,8 @@ pub fn transform(obj: Option<&Bound<'_, PyAny>>) -> PyResult<glam::Mat4> {
 }
 
 /// Applies keyword settings (the scene file's `[settings]` names) to `s`. `ao` takes a dict of
-/// AO keys (merged into the current ones) or a bool (`ao.enabled`); `background` takes 3 or 4
+/// AO keys (merged into the current ones) or a bool (`ao.enabled`); `path` a dict of path-tracer
+/// keys (merged likewise; `integrator="path"` selects it); `background` takes 3 or 4
 /// numbers. Unknown names and values of the wrong type raise, naming the setting.
 pub fn apply_settings(s: &mut RenderSettings, kwargs: &Bound<'_, PyDict>) -> PyResult<()> {
     let mut cur = serde_json::to_value(*s).expect("serialisable");
@@ -316,6 +317,8 @@ pub fn apply_settings(s: &mut RenderSettings, kwargs: &Bound<'_, PyDict>) -> PyR
         match (key.as_str(), val) {
             ("ao", Value::Bool(b)) => map["ao"]["enabled"] = Value::Bool(b),
             ("ao", given @ Value::Object(_)) => merge_known(&mut map["ao"], given, "ao setting")?,
+            // The path tracer's keys ([settings.path]), merged into the current ones.
+            ("path", given @ Value::Object(_)) => merge_known(&mut map["path"], given, "path setting")?,
             ("background", Value::Array(mut a)) if a.len() == 3 => {
                 a.push(Value::from(1.0));
                 map.insert(key.clone(), Value::Array(a));

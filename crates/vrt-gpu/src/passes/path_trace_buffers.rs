@@ -1,0 +1,127 @@
+//! What the path-tracing pass keeps per render target: the running means it accumulates
+//! (colour, luminance moments, first-vertex guides), its work counters and its parameter block.
+
+use crate::util::*;
+
+/// `PathParams::mode`: render paths (`PT_MODE_PATHS` in `shaders/path_trace.wgsl`).
+pub const PT_MODE_PATHS: u32 = 0;
+/// `PathParams::mode`: per pixel, the camera ray's ratio-tracking transmittance and first
+/// delta-tracking collision t instead of colour (tests; `PT_MODE_MEDIA`).
+pub const PT_MODE_MEDIA: u32 = 1;
+/// `PathParams::flags`: jitter samples inside their pixel (`PT_FLAG_JITTER`).
+pub const PT_FLAG_JITTER: u32 = 1;
+
+vrt_core::gpu_struct! {
+    /// The path-tracing pass's parameters for one dispatch (`params` in `shaders/path_trace.wgsl`).
+    pub struct PathParams as "PathParams" {
+        /// Samples per pixel accumulated before this dispatch (the first sample index).
+        pub sample_base: u32,
+        /// Samples per pixel this dispatch adds.
+        pub samples: u32,
+        pub seed: u32,
+        /// Most scattering vertices of a path.
+        pub max_bounces: u32,
+        /// Vertices after which Russian roulette may end a path.
+        pub rr_start: u32,
+        /// `PT_MODE_PATHS` or `PT_MODE_MEDIA`.
+        pub mode: u32,
+        /// `PT_FLAG_*` bits.
+        pub flags: u32,
+        pub pad0: u32,
+        /// Single-scattering albedo of the media (times the transfer function's colour).
+        pub albedo: f32,
+        /// Henyey-Greenstein asymmetry of the media.
+        pub g: f32,
+        /// Thin-lens radius (world; 0: pinhole).
+        pub aperture: f32,
+        /// Distance of the plane in focus along the view direction.
+        pub focus: f32,
+    }
+}
+
+/// Words of the path pass's counter buffer.
+pub const PATH_STATS_WORDS: usize = 4;
+
+/// What the path pass counted since the counters were last cleared: the same on every adapter
+/// for the same scene, camera, settings and seed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct PathCounters {
+    /// Paths traced (samples over pixels).
+    pub paths: u64,
+    /// Scattering vertices (medium collisions and surface bounces) of those paths.
+    pub bounces: u64,
+    /// Majorant cells walked by delta and ratio tracking.
+    pub majorant_cells: u64,
+    /// Tentative collisions (real and null) of delta and ratio tracking.
+    pub collisions: u64,
+}
+
+/// The per-target buffers of the path pass (made on the first path-traced frame of a target).
+pub struct PathBuffers {
+    /// Running mean of the samples: premultiplied linear RGBA (`array<vec4<f32>>`).
+    pub color: wgpu::Buffer,
+    /// Running mean of the samples' luminance and squared luminance (`array<vec2<f32>>`).
+    pub moments: wgpu::Buffer,
+    /// Mean first-vertex albedo (rgb; `array<vec4<f32>>`).
+    pub albedo: wgpu::Buffer,
+    /// First sample's first-vertex world normal (xyz) and view depth (w; < 0: no hit).
+    pub normal_depth: wgpu::Buffer,
+    /// Work counters ([`PathCounters`]).
+    pub stats: wgpu::Buffer,
+    pub params: wgpu::Buffer,
+    /// Samples per pixel accumulated.
+    pub samples: u32,
+    pub(crate) bind_group: Option<wgpu::BindGroup>,
+}
+
+impl PathBuffers {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+        let px = width as u64 * height as u64;
+        let buf = |label: &str, bytes: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(16),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let params = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("path params"),
+            size: std::mem::size_of::<PathParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            color: buf("path colour mean", px * 16),
+            moments: buf("path luminance moments", px * 8),
+            albedo: buf("path albedo guide", px * 16),
+            normal_depth: buf("path normal-depth guide", px * 16),
+            stats: storage_buffer(device, "path stats", &[0u32; PATH_STATS_WORDS]),
+            params,
+            samples: 0,
+            bind_group: None,
+        }
+    }
+
+    /// Bytes of GPU memory held.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.color.size() + self.moments.size() + self.albedo.size() + self.normal_depth.size() + self.stats.size() + self.params.size()
+    }
+
+    /// Zeroes the counters (queued).
+    pub fn clear_stats(&self, queue: &wgpu::Queue) {
+        queue.write_buffer(&self.stats, 0, &[0u8; PATH_STATS_WORDS * 4]);
+    }
+
+    pub fn read_counters(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<PathCounters, crate::GpuError> {
+        let b = read_buffer(device, queue, &self.stats, PATH_STATS_WORDS as u64 * 4)?;
+        let w: &[u32] = bytemuck::cast_slice(&b);
+        Ok(PathCounters { paths: w[0] as u64, bounces: w[1] as u64, majorant_cells: w[2] as u64, collisions: w[3] as u64 })
+    }
+
+    /// A `array<vec4<f32>>` buffer of this set read back (colour, albedo, normal-depth).
+    pub fn read_vec4(&self, device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Buffer) -> Result<Vec<[f32; 4]>, crate::GpuError> {
+        let b = read_buffer(device, queue, buffer, buffer.size())?;
+        Ok(bytemuck::cast_slice(&b).to_vec())
+    }
+}

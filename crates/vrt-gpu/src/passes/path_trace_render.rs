@@ -1,0 +1,106 @@
+//! The renderer's path-tracing frames: `Renderer::render` of a frame whose settings choose the
+//! path integrator lands here ([`Renderer::render_path_frame`]); [`Renderer::render_still`]
+//! renders a whole still (all `spp` samples, either integrator).
+
+use vrt_core::{Camera, Integrator, Projection, RenderSettings};
+
+use super::path_trace::{PathParams, PathSpec, PT_FLAG_JITTER, PT_MODE_MEDIA, PT_MODE_PATHS};
+use crate::renderer::{FrameInfo, Renderer};
+use crate::scene_gpu::PreparedScene;
+use crate::target::RenderTarget;
+use crate::GpuError;
+
+/// Options of the path pass that are not render settings (tests).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathDebug {
+    /// Render paths.
+    #[default]
+    Off,
+    /// Per pixel, the camera ray's ratio-tracking transmittance (r) and the t of its first
+    /// delta-tracking collision (g; -1 for none) in the colour buffer, one estimate per frame.
+    Media,
+}
+
+impl Renderer {
+    /// One path-traced frame: `settings.path.samples_per_frame` more samples per pixel (fewer
+    /// when that would pass `spp`; none once `spp` are in), averaged into the target's running
+    /// mean, which goes to its colour buffer and image. The accumulation restarts when the
+    /// target's was reset ([`RenderTarget::reset_accumulation`]): call that on any change.
+    pub(crate) fn render_path_frame(
+        &self,
+        scene: &PreparedScene,
+        target: &mut RenderTarget,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<FrameInfo, GpuError> {
+        let ps = settings.path;
+        let fresh = target.accumulated == 0;
+        let debug = self.path_debug;
+        let focus = ps.focus_distance.max(0.0);
+        let focus = if focus > 0.0 { focus } else { (camera.target - camera.eye).length() };
+        let aperture = if matches!(camera.projection, Projection::Perspective { .. }) { ps.aperture } else { 0.0 };
+        let spec = PathSpec {
+            surfaces: scene.accel.has_surfaces(),
+            volumes: scene.accel.volume_tlas_root != crate::layout::NONE,
+            bricks: scene.accel.volume_tlas_root != crate::layout::NONE && scene.has_bricks(),
+        };
+        let size = [target.width, target.height];
+        let pb = self.path.buffers(&self.device, target);
+        if fresh {
+            pb.samples = 0;
+        }
+        let samples = match debug {
+            PathDebug::Media => 1,
+            PathDebug::Off => ps.samples_per_frame.min(ps.spp.saturating_sub(pb.samples)),
+        };
+        if samples == 0 {
+            return Ok(FrameInfo::default());
+        }
+        let params = PathParams {
+            sample_base: pb.samples,
+            samples,
+            seed: ps.seed,
+            max_bounces: ps.max_bounces,
+            rr_start: ps.rr_start,
+            mode: if debug == PathDebug::Media { PT_MODE_MEDIA } else { PT_MODE_PATHS },
+            flags: if ps.jitter { PT_FLAG_JITTER } else { 0 },
+            pad0: 0,
+            albedo: ps.albedo,
+            g: ps.g,
+            aperture,
+            focus,
+        };
+        self.queue.write_buffer(&pb.params, 0, bytemuck::bytes_of(&params));
+        let timer = self.timer.as_ref().filter(|_| self.timing);
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("vrt path frame") });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("path trace"), timestamp_writes: timer.map(|t| t.writes()) });
+            self.path.dispatch(&self.device, &mut pass, &scene.bind_group, pb, size, spec);
+        }
+        pb.samples += samples;
+        if let Some(t) = timer {
+            t.resolve(&mut enc);
+        }
+        self.queue.submit([enc.finish()]);
+        target.accumulated = target.accumulated.saturating_add(1);
+        let gpu_ms = match timer {
+            Some(t) => Some(t.read_ms(&self.device, &self.queue)?),
+            None => None,
+        };
+        Ok(FrameInfo { gpu_ms, ..Default::default() })
+    }
+
+    /// Renders a whole still into `target` from a fresh accumulation: one frame for the direct
+    /// integrator; for the path integrator frames until `settings.path.spp` samples per pixel
+    /// are in. Submits; returns the last frame's info (its GPU time is the last frame's).
+    pub fn render_still(&self, scene: &PreparedScene, target: &mut RenderTarget, camera: &Camera, settings: &RenderSettings) -> Result<FrameInfo, GpuError> {
+        target.reset_accumulation();
+        let mut info = self.render(scene, target, camera, settings)?;
+        if settings.integrator == Integrator::Path {
+            while target.path_samples() < settings.path.spp {
+                info = self.render(scene, target, camera, settings)?;
+            }
+        }
+        Ok(info)
+    }
+}

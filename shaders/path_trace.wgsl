@@ -1,0 +1,310 @@
+// Path-tracing integrator (RenderSettings::integrator = "path"): per pixel, `params.samples`
+// paths from the camera (thin lens, jittered in the pixel), each scattering in the volumes (media:
+// lib/pt_media.wgsl) and off the surfaces until it leaves the scene, is absorbed, ends by Russian
+// roulette or reaches max_bounces; next-event estimation towards every light at every vertex. The
+// samples are averaged into this pass's running means (colour, luminance moments, guides) and the
+// mean written into the target's colour buffer and image as primary.wgsl writes them.
+#import "lib/scene_bindings.wgsl"
+#import "lib/bvh_functions.wgsl"
+#import "lib/shading_functions.wgsl"
+#import "lib/pt_rng.wgsl"
+#import "lib/pt_media.wgsl"
+#import "lib/pt_surface.wgsl"
+
+@group(1) @binding(0) var<storage, read_write> acc_color: array<vec4<f32>>;
+@group(1) @binding(1) var<storage, read_write> acc_moments: array<vec2<f32>>;
+@group(1) @binding(2) var<storage, read_write> guide_albedo: array<vec4<f32>>;
+@group(1) @binding(3) var<storage, read_write> guide_normal_depth: array<vec4<f32>>;
+@group(1) @binding(4) var<storage, read_write> out_color: array<vec4<f32>>;
+@group(1) @binding(5) var out_image: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(6) var<storage, read_write> pt_stats: array<atomic<u32>>;
+@group(1) @binding(7) var<uniform> params: PathParams;
+
+// PathParams.mode: render paths, or the media debug output (tests).
+const PT_MODE_PATHS: u32 = 0u;
+const PT_MODE_MEDIA: u32 = 1u;
+// PathParams.flags: jitter samples inside their pixel.
+const PT_FLAG_JITTER: u32 = 1u;
+
+override HAS_SURFACES: bool = true;
+override HAS_VOLUMES: bool = true;
+
+// The camera ray of image point (x, y) in pixels (x right, y down, whole-image coordinates),
+// through the thin lens when params.aperture > 0 (lens point from `u`).
+fn camera_ray_at(x: f32, y: f32, u: vec2<f32>) -> array<vec3<f32>, 2> {
+    let sx = 2.0 * x / f32(view.window.z) - 1.0;
+    let sy = 1.0 - 2.0 * y / f32(view.window.w);
+    if (view.flags & FLAG_ORTHO) != 0u {
+        return array<vec3<f32>, 2>(view.eye + view.cam_u * sx + view.cam_v * sy, view.cam_w);
+    }
+    let d = view.cam_w + view.cam_u * sx + view.cam_v * sy;
+    if params.aperture <= 0.0 {
+        return array<vec3<f32>, 2>(view.eye, normalize(d));
+    }
+    // Focus plane at distance params.focus along cam_w: d (cam_w component 1) scaled meets it.
+    let focus_point = view.eye + d * params.focus;
+    let r = params.aperture * sqrt(u.x);
+    let phi = 6.283185307179586 * u.y;
+    let o = view.eye + normalize(view.cam_u) * (r * cos(phi)) + normalize(view.cam_v) * (r * sin(phi));
+    return array<vec3<f32>, 2>(o, normalize(focus_point - o));
+}
+
+// Radiance arriving along a ray that leaves the scene: the background colour, a uniform
+// environment (until an environment light is given).
+fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
+    return view.background.rgb;
+}
+
+fn luminance(c: vec3<f32>) -> f32 {
+    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}
+
+// Visibility of light i from p (offset already applied): surfaces (opaque stop it, translucent
+// pass 1 - opacity) times the media's ratio-tracking transmittance.
+fn light_visibility(p: vec3<f32>, ldir: vec3<f32>, ldist: f32) -> f32 {
+    var vis = 1.0;
+    if HAS_SURFACES {
+        vis = surface_transmittance(p, ldir, ldist);
+    }
+    if HAS_VOLUMES && vis > 0.0 {
+        vis *= media_transmittance(p, ldir, ldist);
+    }
+    return vis;
+}
+
+// Irradiance (at normal incidence) from light i at p: its colour times intensity, over the
+// squared distance for a point light.
+fn light_irradiance(i: u32, dist: f32) -> vec3<f32> {
+    let l = lights[i];
+    if l.kind == LIGHT_POINT {
+        return l.color / max(dist * dist, 1e-12);
+    }
+    return l.color;
+}
+
+// One path's result: radiance, alpha (1: the camera ray met something) and its first vertex's
+// guides (albedo; normal and view depth, w < 0: none).
+struct PathResult {
+    l: vec3<f32>,
+    alpha: f32,
+    albedo: vec3<f32>,
+    normal_depth: vec4<f32>,
+    bounces: u32,
+};
+
+fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
+    var res: PathResult;
+    res.l = vec3<f32>(0.0);
+    res.alpha = view.background.a;
+    res.albedo = vec3<f32>(0.0);
+    res.normal_depth = vec4<f32>(0.0, 0.0, 0.0, -1.0);
+    res.bounces = 0u;
+    var o = o_in;
+    var d = d_in;
+    var beta = vec3<f32>(1.0);
+    var vertex = 0u; // scattering vertices so far
+    for (var guard = 0u; guard < 4096u; guard++) {
+        var hit: Hit;
+        hit.inst = NONE;
+        if HAS_SURFACES {
+            hit = trace_surfaces(o, d, 0.0, INF, TRACE_CLOSEST);
+        }
+        let t_surf = select(INF, hit.t, hit.inst != NONE);
+        var col = no_collision();
+        if HAS_VOLUMES {
+            col = media_collision(o, d, t_surf);
+        }
+        if col.t == INF && hit.inst == NONE {
+            res.l += beta * select(pt_miss_radiance(d), view.background.rgb, vertex == 0u);
+            break;
+        }
+        if col.t < INF {
+            // A real collision: scattering (weight albedo * TF colour), absorption the rest.
+            let p = o + d * col.t;
+            let a = params.albedo * col.rgb;
+            if vertex == 0u {
+                res.alpha = 1.0;
+                res.albedo = a;
+                res.normal_depth = vec4<f32>(-d, col.t * dot(d, view.cam_w));
+            }
+            if vertex >= params.max_bounces {
+                break;
+            }
+            vertex += 1u;
+            beta *= a;
+            for (var i = 0u; i < frame.light_count; i++) {
+                let lt = light_toward(i, p);
+                let vis = light_visibility(p, lt.xyz, lt.w);
+                if vis > 0.0 {
+                    res.l += beta * hg_phase(dot(d, lt.xyz), params.g) * light_irradiance(i, lt.w) * vis;
+                }
+            }
+            d = hg_sample(d, params.g, vec2<f32>(rnd(), rnd()));
+            o = p;
+        } else {
+            let sp = surface_point(hit, o, d);
+            // Translucent surfaces (opacity < 1, a thin sheet): passed straight through with
+            // probability 1 - opacity.
+            if rnd() >= material_opacity(sp.mat) {
+                o = sp.p + d * (2e-4 * max(1.0, max(abs(sp.p.x), max(abs(sp.p.y), abs(sp.p.z)))));
+                continue;
+            }
+            if vertex == 0u {
+                res.alpha = 1.0;
+                res.albedo = sp.albedo;
+                res.normal_depth = vec4<f32>(sp.n, hit.t * dot(d, view.cam_w));
+            }
+            if vertex >= params.max_bounces {
+                break;
+            }
+            vertex += 1u;
+            let po = offset_origin(sp.p, sp.ng);
+            for (var i = 0u; i < frame.light_count; i++) {
+                let lt = light_toward(i, sp.p);
+                if dot(sp.ng, lt.xyz) <= 0.0 {
+                    continue;
+                }
+                let f = surface_eval(sp, -d, lt.xyz);
+                if all(f == vec3<f32>(0.0)) {
+                    continue;
+                }
+                let vis = light_visibility(po, lt.xyz, lt.w);
+                if vis > 0.0 {
+                    res.l += beta * f * light_irradiance(i, lt.w) * vis;
+                }
+            }
+            let bs = surface_sample(sp, -d, vec3<f32>(rnd(), rnd(), rnd()));
+            if bs.pdf <= 0.0 || dot(bs.wi, sp.ng) <= 0.0 {
+                break;
+            }
+            beta *= bs.weight;
+            d = bs.wi;
+            o = po;
+        }
+        // Russian roulette from rr_start scattering vertices on: survival by the throughput.
+        if vertex >= params.rr_start {
+            let q = clamp(max(beta.x, max(beta.y, beta.z)), 0.05, 1.0);
+            if rnd() >= q {
+                break;
+            }
+            beta /= q;
+        }
+        if all(beta == vec3<f32>(0.0)) {
+            break;
+        }
+    }
+    res.bounces = vertex;
+    return res;
+}
+
+// Debug (tests: PathParams.mode = PT_MODE_MEDIA): the camera ray's ratio-tracking transmittance
+// to infinity (x) and its first delta-tracking collision (y: t, -1 for none), through the very
+// functions the paths use.
+fn debug_media(idx: u32, o: vec3<f32>, d: vec3<f32>) {
+    let tr = media_transmittance(o, d, INF);
+    let c = media_collision(o, d, INF);
+    out_color[idx] = vec4<f32>(tr, select(-1.0, c.t, c.t < INF), 0.0, 1.0);
+}
+
+// Work counters (pt_stats): [0] paths, [1] scattering vertices, [2] majorant cells walked,
+// [3] tentative collisions (real and null), summed per workgroup, added once per workgroup.
+var<workgroup> wg_stats: array<atomic<u32>, 4>;
+
+override WG_X: u32 = 8u;
+override WG_Y: u32 = 8u;
+@compute @workgroup_size(WG_X, WG_Y, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    if lid < 4u {
+        atomicStore(&wg_stats[lid], 0u);
+    }
+    workgroupBarrier();
+    if gid.x < view.width && gid.y < view.height {
+        render_pixel(gid.xy);
+    }
+    workgroupBarrier();
+    if lid < 4u {
+        let v = atomicLoad(&wg_stats[lid]);
+        if v > 0u {
+            atomicAdd(&pt_stats[lid], v);
+        }
+    }
+}
+
+fn render_pixel(px: vec2<u32>) {
+    let idx = px.x + px.y * view.width;
+    let gx = px.x + view.window.x;
+    let gy = px.y + view.window.y;
+    let image_idx = gx + gy * view.window.z;
+    if params.mode == PT_MODE_MEDIA {
+        pt_rng_begin(image_idx, params.sample_base, params.seed);
+        let cr = camera_ray_at(f32(gx) + 0.5, f32(gy) + 0.5, vec2<f32>(0.0));
+        debug_media(idx, cr[0], cr[1]);
+        atomicAdd(&wg_stats[2], pt_cells);
+        atomicAdd(&wg_stats[3], pt_collisions);
+        return;
+    }
+    var sum = vec4<f32>(0.0);
+    var m = vec2<f32>(0.0);
+    var alb = vec3<f32>(0.0);
+    var nd = vec4<f32>(0.0, 0.0, 0.0, -1.0);
+    var bounces = 0u;
+    let n = params.samples;
+    for (var s = 0u; s < n; s++) {
+        let sample = params.sample_base + s;
+        pt_rng_begin(image_idx, sample, params.seed);
+        var jx = 0.5;
+        var jy = 0.5;
+        if (params.flags & PT_FLAG_JITTER) != 0u {
+            jx = rnd();
+            jy = rnd();
+        }
+        let lens = vec2<f32>(rnd(), rnd());
+        let cr = camera_ray_at(f32(gx) + jx, f32(gy) + jy, lens);
+        let r = trace_path(cr[0], cr[1]);
+        // A sample's colour, premultiplied by its alpha as the background is.
+        let c = vec4<f32>(r.l, r.alpha);
+        sum += c;
+        let lum = luminance(c.rgb);
+        m += vec2<f32>(lum, lum * lum);
+        alb += r.albedo;
+        if s == 0u {
+            nd = r.normal_depth;
+        }
+        bounces += r.bounces;
+    }
+    // Running means: the old mean of sample_base samples and this dispatch's n.
+    let k = f32(n) / f32(params.sample_base + n);
+    var mean = sum / f32(n);
+    var mom = m / f32(n);
+    var ga = vec4<f32>(alb / f32(n), 1.0);
+    if params.sample_base > 0u {
+        mean = mix(acc_color[idx], mean, k);
+        mom = mix(acc_moments[idx], mom, k);
+        ga = mix(guide_albedo[idx], ga, k);
+        nd = guide_normal_depth[idx];
+    }
+    acc_color[idx] = mean;
+    acc_moments[idx] = mom;
+    guide_albedo[idx] = ga;
+    guide_normal_depth[idx] = nd;
+    out_color[idx] = mean;
+    textureStore(out_image, px, clamp(mean, vec4<f32>(0.0), vec4<f32>(1.0)));
+    atomicAdd(&wg_stats[0], n);
+    atomicAdd(&wg_stats[1], bounces);
+    atomicAdd(&wg_stats[2], pt_cells);
+    atomicAdd(&wg_stats[3], pt_collisions);
+}
+
+// Copies a colour buffer (the denoiser's output) into the target's colour buffer and image.
+@group(1) @binding(8) var<storage, read> resolve_src: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn resolve(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if gid.x >= view.width || gid.y >= view.height {
+        return;
+    }
+    let idx = gid.x + gid.y * view.width;
+    let c = resolve_src[idx];
+    out_color[idx] = c;
+    textureStore(out_image, gid.xy, clamp(c, vec4<f32>(0.0), vec4<f32>(1.0)));
+}
