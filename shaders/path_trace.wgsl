@@ -26,6 +26,10 @@ const PT_MODE_MEDIA: u32 = 1u;
 // PathParams.flags: jitter samples inside their pixel.
 const PT_FLAG_JITTER: u32 = 1u;
 
+fn pt_majorant_scale() -> f32 {
+    return max(params.majorant_scale, 1.0);
+}
+
 override HAS_SURFACES: bool = true;
 override HAS_VOLUMES: bool = true;
 

@@ -22,6 +22,7 @@
 var<private> pt_cells: u32;
 var<private> pt_collisions: u32;
 
+// The factor on the majorants (PathParams.majorant_scale; the entry file defines it).
 // A real collision: its t (INF: none), volume instance, and the transfer function's colour there.
 struct Collision {
     t: f32,
@@ -47,7 +48,7 @@ fn majorant_segment(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t: f32, t_end:
     pt_cells += 1u;
     let m_ref = macrocell_sigma(vi, c);
     let exit = macrocell_cube_exit(vi, c, empty_cube_radius(m_ref), uo, ud);
-    return MajorantSeg(min(max(exit, t + eps), t_end), max(m_ref, 0.0) * vi.inv_reference_length);
+    return MajorantSeg(min(max(exit, t + eps), t_end), max(m_ref, 0.0) * vi.inv_reference_length * pt_majorant_scale());
 }
 
 // Delta tracking through volume box `iv` over [a, b] of the world ray (wo, wd).

@@ -272,7 +272,11 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut gpu = Vec::new();
     for _ in 0..frames {
         let t = Instant::now();
-        let fi = renderer.render(&prepared, &mut target, &scene.camera, &scene.settings)?;
+        // The path integrator renders all of its spp into the still (frame by frame).
+        let fi = match scene.settings.integrator {
+            vrt_core::Integrator::Path => renderer.render_still(&prepared, &mut target, &scene.camera, &scene.settings)?,
+            vrt_core::Integrator::Direct => renderer.render(&prepared, &mut target, &scene.camera, &scene.settings)?,
+        };
         renderer.wait()?;
         wall.push(t.elapsed().as_secs_f64() * 1e3);
         if let Some(g) = fi.gpu_ms {

@@ -62,6 +62,78 @@ pub struct EffectArgs {
     /// Background colour as r,g,b (0..1).
     #[arg(long, value_name = "R,G,B")]
     pub background: Option<String>,
+    /// The path tracer's flags (`--integrator path`).
+    #[command(flatten)]
+    pub path: PathArgs,
+}
+
+/// The path integrator's flags (`[settings.path]` in a scene file).
+#[derive(Args, Debug, Clone, Default)]
+pub struct PathArgs {
+    /// Light transport: `direct` (emission-absorption DVR and local shading, the default) or
+    /// `path` (progressive path tracing; volumes scatter).
+    #[arg(long, value_name = "direct|path")]
+    pub integrator: Option<String>,
+    /// Path tracing: samples per pixel of the still.
+    #[arg(long, value_name = "N")]
+    pub spp: Option<u32>,
+    /// Path tracing: most scattering events per path.
+    #[arg(long, value_name = "B")]
+    pub max_bounces: Option<u32>,
+    /// Path tracing: seed of the random numbers (same seed and spp, same image).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u32>,
+    /// Path tracing: single-scattering albedo of the volumes in [0, 1] (times the TF colour).
+    #[arg(long, value_name = "A")]
+    pub albedo: Option<f32>,
+    /// Path tracing: Henyey-Greenstein asymmetry g of the volumes, |g| < 1.
+    #[arg(long, value_name = "G", allow_hyphen_values = true)]
+    pub anisotropy: Option<f32>,
+    /// Path tracing: thin-lens radius in world units (0 = pinhole).
+    #[arg(long, value_name = "R")]
+    pub aperture: Option<f32>,
+    /// Path tracing: distance of the plane in focus (0 = the camera target's).
+    #[arg(long, value_name = "D")]
+    pub focus_distance: Option<f32>,
+    /// Path tracing: denoise the still.
+    #[arg(long)]
+    pub denoise: bool,
+}
+
+impl PathArgs {
+    pub fn apply(&self, s: &mut vrt_core::RenderSettings) -> Result<()> {
+        if let Some(i) = &self.integrator {
+            s.integrator = vrt_core::Integrator::parse(i).with_context(|| format!("--integrator {i:?}: expected `direct` or `path`"))?;
+        }
+        let p = &mut s.path;
+        if let Some(v) = self.spp {
+            p.spp = v;
+            // A still renders its samples in frames of at most 16 (progress between them).
+            p.samples_per_frame = p.samples_per_frame.max(v.min(16));
+        }
+        if let Some(v) = self.max_bounces {
+            p.max_bounces = v;
+        }
+        if let Some(v) = self.seed {
+            p.seed = v;
+        }
+        if let Some(v) = self.albedo {
+            p.albedo = v;
+        }
+        if let Some(v) = self.anisotropy {
+            p.g = v;
+        }
+        if let Some(v) = self.aperture {
+            p.aperture = v;
+        }
+        if let Some(v) = self.focus_distance {
+            p.focus_distance = v;
+        }
+        if self.denoise {
+            p.denoise = true;
+        }
+        Ok(())
+    }
 }
 
 impl EffectArgs {
@@ -122,6 +194,7 @@ impl EffectArgs {
             }
             s.background = [c[0], c[1], c[2], 1.0];
         }
+        self.path.apply(s)?;
         s.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         Ok(())
     }

@@ -41,8 +41,10 @@ impl Integrator {
 pub const MAX_SPP: u32 = 1 << 20;
 /// Largest path length in bounces (`PathSettings::max_bounces`).
 pub const MAX_BOUNCES: u32 = 256;
-/// Largest samples per pixel one dispatch takes (`PathSettings::samples_per_frame`).
-pub const MAX_SAMPLES_PER_FRAME: u32 = 256;
+/// Largest samples per pixel one dispatch takes (`PathSettings::samples_per_frame`). (On
+/// llvmpipe a dispatch of 256 samples per pixel lost about an eighth of its samples, 128 none:
+/// not understood yet, so the limit stays well below.)
+pub const MAX_SAMPLES_PER_FRAME: u32 = 64;
 
 /// The path tracer's settings (`[settings.path]` in a scene file).
 ///

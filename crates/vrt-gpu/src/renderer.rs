@@ -94,6 +94,8 @@ pub struct Renderer {
     pub debug_iso: bool,
     /// Debug mode of the path integrator (tests: media transmittance and free paths).
     pub path_debug: crate::passes::path_trace_render::PathDebug,
+    /// Factor (>= 1) on the path integrator's majorants: 1 normally; tests loosen them.
+    pub path_majorant_scale: f32,
 }
 
 impl Renderer {
@@ -136,6 +138,7 @@ impl Renderer {
             debug_hits: false,
             debug_iso: false,
             path_debug: Default::default(),
+            path_majorant_scale: 1.0,
             ao_pass,
             light_pass,
             preint_pass,

@@ -213,7 +213,34 @@ pub(super) fn standard_configs(a: &BenchArgs) -> Vec<Config> {
         }
         out.push(Config::new(format!("{label}_{w}x{h}"), s));
     }
+    path_configs(&mut out, n, (w, h), bucky, a.quick);
     out
+}
+
+/// The path integrator's rows: the big synthetic as a scattering medium (albedo 0.8, up to 4
+/// bounces; a frame is one sample per pixel, so samples per pixel per second = 1000 / ms and
+/// paths per second = width x height x that), and the thesis scene (bucky ball and cow) under the
+/// uniform environment of its background at 1024x768, one sample per pixel per frame.
+fn path_configs(out: &mut Vec<Config>, n: u32, (w, h): (u32, u32), bucky: u32, quick: bool) {
+    let path = |s: &mut RenderSettings| {
+        s.integrator = vrt_core::Integrator::Path;
+        s.path.spp = vrt_core::path_settings::MAX_SPP;
+        s.path.samples_per_frame = 1;
+        s.path.max_bounces = 4;
+        s.path.albedo = 0.8;
+    };
+    let mut s = big_scene(n, false, quick);
+    s.settings.width = w;
+    s.settings.height = h;
+    path(&mut s.settings);
+    out.push(Config::new(format!("big{n}_path_scatter_{w}x{h}"), s));
+    let (tw, th) = if quick { (64, 48) } else { (1024, 768) };
+    let mut s = vrt_core::default_scene::thesis_scene(bucky, 1, 1);
+    s.settings.width = tw;
+    s.settings.height = th;
+    path(&mut s.settings);
+    s.settings.background = [0.8, 0.85, 0.9, 1.0];
+    out.push(Config::new(format!("thesis_small_path_{tw}x{th}"), s));
 }
 
 /// The large u8 maps (issue 13), built only when `--scene` names them (a 2048³ map is 8 GiB

@@ -27,7 +27,9 @@ vrt_core::gpu_struct! {
         pub mode: u32,
         /// `PT_FLAG_*` bits.
         pub flags: u32,
-        pub pad0: u32,
+        /// Factor on every macrocell majorant (1; > 1 makes the majorants loose, for tests:
+        /// delta and ratio tracking stay unbiased with any majorant at least the extinction).
+        pub majorant_scale: f32,
         /// Single-scattering albedo of the media (times the transfer function's colour).
         pub albedo: f32,
         /// Henyey-Greenstein asymmetry of the media.

@@ -64,7 +64,7 @@ impl Renderer {
             rr_start: ps.rr_start,
             mode: if debug == PathDebug::Media { PT_MODE_MEDIA } else { PT_MODE_PATHS },
             flags: if ps.jitter { PT_FLAG_JITTER } else { 0 },
-            pad0: 0,
+            majorant_scale: self.path_majorant_scale,
             albedo: ps.albedo,
             g: ps.g,
             aperture,

@@ -6,6 +6,7 @@ use crate::tf_editor::color_edit;
 
 pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.heading("Rendering");
+    path_panel(app, ui);
     let s = &mut app.scene.settings;
     ui.checkbox(&mut s.shadows, "Shadows").on_hover_text("Shadow rays from surface hits to each light");
     ui.add_enabled(s.shadows, egui::Checkbox::new(&mut s.volume_shadows, "Volumes cast shadows"))
@@ -55,4 +56,33 @@ pub fn effects_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.add_enabled(has_ts, egui::Checkbox::new(&mut app.gpu_timing, "GPU timing"))
         .on_hover_text("Timestamp queries around the render pass (waits for the GPU each frame)")
         .on_disabled_hover_text("This device has no TIMESTAMP_QUERY feature");
+}
+
+/// The integrator toggle and the path tracer's settings, with the running sample count.
+fn path_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
+    let samples = app.gpu.as_ref().and_then(|g| g.target.as_ref()).map(|t| t.path_samples());
+    let s = &mut app.scene.settings;
+    ui.horizontal(|ui| {
+        ui.label("Integrator");
+        ui.selectable_value(&mut s.integrator, vrt_core::Integrator::Direct, "Direct")
+            .on_hover_text("Emission-absorption DVR and local shading (interactive)");
+        ui.selectable_value(&mut s.integrator, vrt_core::Integrator::Path, "Path")
+            .on_hover_text("Progressive path tracing: volumes scatter light; restarts on any change");
+    });
+    if s.integrator != vrt_core::Integrator::Path {
+        return;
+    }
+    let p = &mut s.path;
+    ui.label(match samples {
+        Some(n) => format!("{n} / {} samples per pixel", p.spp),
+        None => format!("? / {} samples per pixel", p.spp),
+    });
+    ui.add(egui::Slider::new(&mut p.spp, 1..=65536).logarithmic(true).text("samples per pixel"));
+    ui.add(egui::Slider::new(&mut p.samples_per_frame, 1..=vrt_core::path_settings::MAX_SAMPLES_PER_FRAME).text("samples / frame"));
+    ui.add(egui::Slider::new(&mut p.max_bounces, 0..=64).text("max bounces"));
+    ui.add(egui::Slider::new(&mut p.albedo, 0.0..=1.0).text("volume albedo"));
+    ui.add(egui::Slider::new(&mut p.g, -0.95..=0.95).text("anisotropy g"));
+    ui.add(egui::Slider::new(&mut p.aperture, 0.0..=0.5).text("aperture"));
+    ui.add(egui::Slider::new(&mut p.focus_distance, 0.0..=20.0).text("focus distance (0: target)"));
+    ui.separator();
 }

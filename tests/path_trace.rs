@@ -1,0 +1,236 @@
+//! The path-tracing integrator (`settings.integrator = "path"`) against closed forms, on one
+//! pipeline variant (every scene holds a volume and a mesh, dense storage) so that llvmpipe
+//! compiles the kernel once for the whole binary. Each check states its samples and the Monte
+//! Carlo error bound it allows.
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use vrt::gpu::passes::path_trace_render::PathDebug;
+use vrt::{Integrator, Light, Renderer, Scene};
+
+/// A path-traced analytic scene of `size`^2 pixels: orthographic camera down -z from z = 5
+/// (view height 3), no lights, black background, jitter off, and a tiny mesh far outside the
+/// view (so that every scene of this binary has surfaces and volumes: one pipeline variant).
+fn pt_scene(size: u32) -> Scene {
+    let mut s = analytic_scene(size);
+    s.settings.integrator = Integrator::Path;
+    s.settings.path.jitter = false;
+    s.settings.path.max_bounces = 64;
+    s.settings.path.rr_start = 64;
+    s.add_mesh(quad(flat([0.0; 3], 1.0)), Mat4::from_translation(Vec3::new(1e3, 1e3, 1e3)) * scale(1e-3));
+    s
+}
+
+/// The constant box [-1, 1]^3 of opacity `alpha` per reference length (0.25) and colour `rgb`:
+/// extinction sigma = -ln(1 - alpha) / 0.25.
+fn add_box(s: &mut Scene, alpha: f32, rgb: [f32; 3]) -> f32 {
+    s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(alpha, rgb));
+    -(1.0 - alpha).ln() / 0.25
+}
+
+/// Renders `frames` frames into a fresh target and returns the colour buffer (the running mean).
+fn render_frames(r: &Renderer, s: &Scene, frames: u32) -> Vec<[f32; 4]> {
+    let g = gpu();
+    let p = r.prepare(s).expect("prepare");
+    let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
+    for _ in 0..frames {
+        r.render(&p, &mut t, &s.camera, &s.settings).expect("render");
+    }
+    t.read_color(&g.device, &g.queue).expect("read back")
+}
+
+/// Renders a still of `settings.path.spp` samples.
+fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
+    let g = gpu();
+    let p = r.prepare(s).expect("prepare");
+    let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
+    r.render_still(&p, &mut t, &s.camera, &s.settings).expect("render");
+    assert_eq!(t.path_samples(), s.settings.path.spp);
+    t.read_color(&g.device, &g.queue).expect("read back")
+}
+
+/// Ratio tracking through the constant box [-1, 1]^3 (central rays cross L = 2) estimates
+/// exp(-sigma L); delta tracking's free paths (first collision t minus the entry at t = 4,
+/// censored at L) give sigma back by the censored-exponential maximum likelihood estimate
+/// (collisions / total distance travelled in the box): 64 frames of 16x16 rays (16384 each), with
+/// the tight majorant and with majorants 4x too large. Bounds: 4 standard deviations
+/// (transmittance: Bernoulli sqrt(T(1-T)/N) with the tight majorant; free paths: sigma /
+/// sqrt(collisions)).
+#[test]
+fn ratio_and_delta_tracking_match_the_closed_form() {
+    let mut r = renderer();
+    r.path_debug = PathDebug::Media;
+    let mut s = pt_scene(16);
+    // Every pixel's ray crosses the box: a view 1.5 high.
+    s.camera.projection = vrt::Projection::Orthographic { height: 1.5 };
+    let sigma = add_box(&mut s, 0.2, [1.0; 3]);
+    let len = 2.0f32;
+    let t_exact = (-sigma * len).exp();
+    for scale in [1.0f32, 4.0] {
+        r.path_majorant_scale = scale;
+        let g = gpu();
+        let p = r.prepare(&s).expect("prepare");
+        let mut t = r.create_target(16, 16).expect("target");
+        let (mut tr_sum, mut n, mut hits, mut travelled) = (0.0f64, 0u32, 0u32, 0.0f64);
+        for _ in 0..64 {
+            r.render(&p, &mut t, &s.camera, &s.settings).expect("render");
+            for px in t.read_color(&g.device, &g.queue).expect("read") {
+                tr_sum += px[0] as f64;
+                n += 1;
+                if px[1] >= 0.0 {
+                    let d = px[1] - 4.0;
+                    assert!((-1e-4..=len + 1e-4).contains(&d), "collision at t = {} lies outside the box", px[1]);
+                    hits += 1;
+                    travelled += d as f64;
+                } else {
+                    travelled += len as f64;
+                }
+            }
+        }
+        let tr = tr_sum / n as f64;
+        let tr_bound = 4.0 * (t_exact as f64 * (1.0 - t_exact as f64) / n as f64).sqrt();
+        assert!((tr - t_exact as f64).abs() < tr_bound, "majorant x{scale}: transmittance {tr} vs exp(-sigma L) = {t_exact} (bound {tr_bound})");
+        let sigma_hat = hits as f64 / travelled;
+        let s_bound = 4.0 * sigma as f64 / (hits as f64).sqrt();
+        assert!((sigma_hat - sigma as f64).abs() < s_bound, "majorant x{scale}: free paths give sigma {sigma_hat} vs {sigma} (bound {s_bound})");
+        eprintln!("majorant x{scale}: T {tr:.4} (exact {t_exact:.4}), mean free path {:.4} (exact {:.4})", 1.0 / sigma_hat, 1.0 / sigma);
+    }
+}
+
+/// White furnace: inside a uniform environment of radiance 1 (the background, with no
+/// environment light), a medium of albedo 1 renders 1 everywhere, for any g (each path's
+/// estimate is exactly 1 unless it reaches max_bounces = 256: bound 1e-3 per pixel, 8 spp); a
+/// diffuse square of albedo 0.4 renders 0.4 where it covers the pixel (one bounce, then the
+/// environment; bound 1e-4), the background 1 around it.
+#[test]
+fn white_furnace() {
+    let r = shared_renderer();
+    for g in [0.0f32, 0.7, -0.5] {
+        let mut s = pt_scene(16);
+        s.settings.background = [1.0; 4];
+        s.settings.path.max_bounces = 256;
+        s.settings.path.spp = 8;
+        s.settings.path.samples_per_frame = 8;
+        s.settings.path.albedo = 1.0;
+        s.settings.path.g = g;
+        add_box(&mut s, 0.5, [1.0; 3]);
+        for (i, px) in render_still(r, &s).iter().enumerate() {
+            assert!((px[0] - 1.0).abs() < 1e-3 && (px[3] - 1.0).abs() < 1e-6, "g {g}: pixel {i} = {px:?}, not 1");
+        }
+    }
+    let mut s = pt_scene(16);
+    s.settings.background = [1.0; 4];
+    s.settings.path.spp = 8;
+    s.settings.path.samples_per_frame = 8;
+    s.add_mesh(quad(flat([0.4; 3], 1.0)), Mat4::IDENTITY);
+    // A volume of zero extinction keeps the pipeline variant.
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, -3.0)), constant_tf(0.0, [1.0; 3]));
+    let img = render_still(r, &s);
+    for y in 0..16 {
+        for x in 0..16 {
+            // Pixel centres at (x + 0.5) * 3 / 16 - 1.5: inside the square |x|, |y| < 1.
+            let (wx, wy) = ((x as f32 + 0.5) * 3.0 / 16.0 - 1.5, 1.5 - (y as f32 + 0.5) * 3.0 / 16.0);
+            let want = if wx.abs() < 1.0 && wy.abs() < 1.0 { 0.4 } else { 1.0 };
+            let px = img[y * 16 + x];
+            assert!((px[1] - want).abs() < 1e-4, "pixel ({x}, {y}) = {px:?}, want {want}");
+        }
+    }
+}
+
+/// Single scattering (max_bounces 1) in an optically thin slab (|x|, |y| < 4, thickness H = 0.2,
+/// sigma H = 0.3, albedo 1) lit from below by a directional light of irradiance E = 2 at 45
+/// degrees, seen from above: L = sigma E p(theta) int_0^H exp(-sigma s) exp(-sigma (H - s) /
+/// cos 45) ds, with p the Henyey-Greenstein phase at the angle between the light's and the
+/// view's travel directions (cos = cos 45). Mean of 32x32 pixels x 256 spp (262144 paths) within
+/// 2% for g = 0 and g = 0.7 (the estimate's standard deviation is about 0.4% here).
+#[test]
+fn single_scattering_in_a_thin_slab() {
+    let r = shared_renderer();
+    let (h, sigma, e) = (0.2f32, 1.5f32, 2.0f32);
+    let mut s = pt_scene(32);
+    let transform = Mat4::from_scale(Vec3::new(8.0, 8.0, h));
+    s.add_volume(constant_volume(8, 1.0), transform, constant_tf(0.0, [1.0; 3]));
+    let reference = vrt::gpu::renderer::instance_reference_length(&s, 0);
+    s.volume_instances[0].transfer = constant_tf(1.0 - (-sigma * reference).exp(), [1.0; 3]);
+    let c = std::f32::consts::FRAC_1_SQRT_2;
+    s.lights = vec![Light::Directional { direction: Vec3::new(c, 0.0, c), color: [1.0; 3], intensity: e }];
+    s.settings.path.max_bounces = 1;
+    s.settings.path.spp = 256;
+    s.settings.path.samples_per_frame = 64;
+    let k = sigma * (1.0 - 1.0 / c);
+    let integral = (-sigma * h / c).exp() * (1.0 - (-k * h).exp()) / k;
+    for g in [0.0f32, 0.7] {
+        s.settings.path.g = g;
+        let hg = (1.0 - g * g) / (4.0 * std::f32::consts::PI * (1.0 + g * g - 2.0 * g * c).powf(1.5));
+        let want = sigma * e * hg * integral;
+        let img = render_still(r, &s);
+        let mean = img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
+        let rel = (mean / want as f64 - 1.0).abs();
+        eprintln!("g {g}: single scattering {mean:.5} vs analytic {want:.5} ({:.2}%)", rel * 100.0);
+        assert!(rel < 0.02, "g {g}: {mean} vs analytic {want}");
+    }
+}
+
+/// Convergence: the RMSE against a 2048-spp reference (another seed) of 4, 16 and 64 spp
+/// renders of a lit scattering box (albedo 0.8, up to 4 bounces) falls as spp^-0.5: fitted
+/// log-log slope in -0.5 +- 0.1. Also: the same seed gives the same picture bit for bit, another
+/// seed does not.
+#[test]
+fn convergence_and_reproducibility() {
+    let r = shared_renderer();
+    let mut s = pt_scene(16);
+    s.settings.background = [0.2, 0.2, 0.2, 1.0];
+    s.settings.path.max_bounces = 4;
+    s.settings.path.rr_start = 2;
+    s.settings.path.albedo = 0.8;
+    s.settings.path.jitter = true;
+    s.lights = vec![Light::Directional { direction: Vec3::new(-0.3, -0.5, -0.8).normalize(), color: [1.0; 3], intensity: 3.0 }];
+    add_box(&mut s, 0.3, [1.0, 0.8, 0.6]);
+    let mut reference = s.clone();
+    reference.settings.path.seed = 12345;
+    reference.settings.path.spp = 2048;
+    reference.settings.path.samples_per_frame = 64;
+    let ref_img = render_still(r, &reference);
+    let mut pts = Vec::new();
+    for spp in [4u32, 16, 64] {
+        s.settings.path.spp = spp;
+        s.settings.path.samples_per_frame = spp.min(16);
+        let img = render_still(r, &s);
+        let mse = img.iter().zip(&ref_img).map(|(a, b)| (0..3).map(|k| ((a[k] - b[k]) as f64).powi(2)).sum::<f64>() / 3.0).sum::<f64>() / img.len() as f64;
+        pts.push(((spp as f64).ln(), mse.sqrt().ln()));
+        eprintln!("{spp} spp: RMSE {:.5}", mse.sqrt());
+        if spp == 16 {
+            let again = render_still(r, &s);
+            assert!(img.iter().flatten().zip(again.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits()), "same seed, different picture");
+            let mut other = s.clone();
+            other.settings.path.seed = 7;
+            assert_ne!(render_still(r, &other), img, "another seed gave the same picture");
+        }
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    eprintln!("fitted RMSE slope {slope:.3}");
+    assert!((slope + 0.5).abs() < 0.1, "RMSE falls as spp^{slope}, not spp^-0.5");
+}
+
+/// Bad path settings are rejected before anything is dispatched, the message naming the key.
+#[test]
+fn bad_settings_name_the_key() {
+    let r = shared_renderer();
+    let mut s = pt_scene(8);
+    add_box(&mut s, 0.2, [1.0; 3]);
+    let p = r.prepare(&s).expect("prepare");
+    let mut t = r.create_target(8, 8).expect("target");
+    for (edit, key) in [
+        (Box::new(|s: &mut Scene| s.settings.path.spp = 0) as Box<dyn Fn(&mut Scene)>, "settings.path.spp"),
+        (Box::new(|s: &mut Scene| s.settings.path.g = 1.0), "settings.path.g"),
+        (Box::new(|s: &mut Scene| s.settings.path.albedo = 1.2), "settings.path.albedo"),
+    ] {
+        let mut bad = s.clone();
+        edit(&mut bad);
+        let err = r.render(&p, &mut t, &bad.camera, &bad.settings).expect_err("bad settings rendered").to_string();
+        assert!(err.contains(key), "{err:?} does not name {key}");
+    }
+}
