@@ -86,7 +86,7 @@ pub fn quad(material: Material) -> Mesh {
 }
 
 pub fn flat(rgb: [f32; 3], opacity: f32) -> Material {
-    Material { diffuse: rgb, specular: [0.0; 3], shininess: 1.0, opacity }
+    Material { diffuse: rgb, specular: [0.0; 3], shininess: 1.0, opacity, ..Default::default() }
 }
 
 /// An empty analytic scene: no lights, ambient 1 (surfaces show their diffuse colour exactly),

@@ -12,7 +12,7 @@ pub const SPOT_OBJ: &str = include_str!("../assets/spot_triangulated.obj");
 pub fn spot_cow() -> Mesh {
     let mut m = parse_obj_str("spot", SPOT_OBJ).expect("embedded Spot OBJ parses");
     for mat in &mut m.materials {
-        *mat = Material { diffuse: [0.75, 0.75, 0.78], specular: [0.35, 0.35, 0.35], shininess: 40.0, opacity: 0.75 };
+        *mat = Material { diffuse: [0.75, 0.75, 0.78], specular: [0.35, 0.35, 0.35], shininess: 40.0, opacity: 0.75, ..Default::default() };
     }
     m
 }

@@ -62,7 +62,7 @@ impl Isosurface {
 
     /// The surface material it is shaded with.
     pub fn material(&self) -> Material {
-        Material { diffuse: self.color, specular: self.specular, shininess: self.shininess, opacity: self.opacity }
+        Material { diffuse: self.color, specular: self.specular, shininess: self.shininess, opacity: self.opacity, ..Default::default() }
     }
 }
 

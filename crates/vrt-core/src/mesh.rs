@@ -3,7 +3,10 @@
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
-/// A Phong material. `opacity` < 1 makes the surface translucent.
+/// A surface material: Phong for the direct integrator (`diffuse`, `specular`, `shininess`,
+/// `opacity` < 1 makes the surface translucent) and the path tracer's physically based fields
+/// (`shaders/lib/pt_bsdf.wgsl`), whose defaults follow the Phong ones (see [`Material::pbr`]),
+/// so files without them keep their look.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Material {
     pub diffuse: [f32; 3],
@@ -13,6 +16,55 @@ pub struct Material {
     pub shininess: f32,
     #[serde(default = "default_opacity")]
     pub opacity: f32,
+    /// GGX roughness in [0, 1] (alpha = roughness^2); `None`: from `shininess`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roughness: Option<f32>,
+    /// In [0, 1]: 0 a dielectric, 1 a conductor whose reflectance at normal incidence is `diffuse`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub metalness: f32,
+    /// Index of refraction of the dielectric, in [1, 4] (1: no specular coat).
+    #[serde(default = "default_ior", skip_serializing_if = "is_default_ior")]
+    pub ior: f32,
+    /// Share of light transmitted, in [0, 1]; `None`: `1 - opacity`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transmission: Option<f32>,
+    /// true (default): a thin surface, the transmitted share passes straight through (as
+    /// `opacity` does); false: a refracting interface (glass), `ior` bending the rays.
+    #[serde(default = "default_thin", skip_serializing_if = "is_true")]
+    pub thin: bool,
+}
+
+/// The physically based parameters of a [`Material`], resolved ([`Material::pbr`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PbrParams {
+    pub base_color: [f32; 3],
+    pub roughness: f32,
+    pub metalness: f32,
+    pub transmission: f32,
+    pub ior: f32,
+    pub thin: bool,
+}
+
+fn default_ior() -> f32 {
+    1.5
+}
+fn default_thin() -> bool {
+    true
+}
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
+}
+fn is_default_ior(x: &f32) -> bool {
+    *x == default_ior()
+}
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// GGX roughness of a Blinn-Phong exponent: alpha = sqrt(2 / (n + 2)) (Walter et al. 2007's
+/// Beckmann-Phong correspondence), roughness = sqrt(alpha). 32 gives 0.49, 1 gives 0.90.
+pub fn roughness_of_shininess(shininess: f32) -> f32 {
+    (2.0 / (shininess.max(0.0) + 2.0)).sqrt().sqrt()
 }
 
 fn default_specular() -> [f32; 3] {
@@ -27,14 +79,43 @@ fn default_opacity() -> f32 {
 
 impl Default for Material {
     fn default() -> Self {
-        Self { diffuse: [0.8, 0.8, 0.8], specular: default_specular(), shininess: 32.0, opacity: 1.0 }
+        Self {
+            diffuse: [0.8, 0.8, 0.8],
+            specular: default_specular(),
+            shininess: 32.0,
+            opacity: 1.0,
+            roughness: None,
+            metalness: 0.0,
+            ior: default_ior(),
+            transmission: None,
+            thin: true,
+        }
     }
 }
 
 impl Material {
+    /// A Phong material with the default physically based fields.
+    pub fn phong(diffuse: [f32; 3], specular: [f32; 3], shininess: f32, opacity: f32) -> Self {
+        Self { diffuse, specular, shininess, opacity, ..Default::default() }
+    }
+
+    /// The path tracer's parameters: unset roughness from `shininess`
+    /// ([`roughness_of_shininess`]), unset transmission `1 - opacity`.
+    pub fn pbr(&self) -> PbrParams {
+        PbrParams {
+            base_color: self.diffuse,
+            roughness: self.roughness.unwrap_or_else(|| roughness_of_shininess(self.shininess)),
+            metalness: self.metalness,
+            transmission: self.transmission.unwrap_or(1.0 - self.opacity),
+            ior: self.ior,
+            thin: self.thin,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), MaterialError> {
-        let all = self.diffuse.iter().chain(self.specular.iter()).chain([&self.shininess, &self.opacity]);
-        if all.clone().any(|x| !x.is_finite()) {
+        let all = self.diffuse.iter().chain(self.specular.iter()).chain([&self.shininess, &self.opacity, &self.metalness, &self.ior]);
+        let opt = [self.roughness, self.transmission];
+        if all.clone().any(|x| !x.is_finite()) || opt.iter().flatten().any(|x| !x.is_finite()) {
             return Err(MaterialError::NotFinite(*self));
         }
         if !(0.0..=1.0).contains(&self.opacity) {
@@ -42,6 +123,18 @@ impl Material {
         }
         if self.shininess < 0.0 {
             return Err(MaterialError::Shininess(self.shininess));
+        }
+        let unit =
+            |key: &'static str, v: f32| if (0.0..=1.0).contains(&v) { Ok(()) } else { Err(MaterialError::OutOfRange { key, value: v, range: "[0, 1]" }) };
+        if let Some(r) = self.roughness {
+            unit("roughness", r)?;
+        }
+        unit("metalness", self.metalness)?;
+        if let Some(t) = self.transmission {
+            unit("transmission", t)?;
+        }
+        if !(1.0..=4.0).contains(&self.ior) {
+            return Err(MaterialError::OutOfRange { key: "ior", value: self.ior, range: "[1, 4]" });
         }
         Ok(())
     }
@@ -56,6 +149,8 @@ pub enum MaterialError {
     Opacity(f32),
     #[error("material shininess {0} must be >= 0")]
     Shininess(f32),
+    #[error("material {key} {value} outside {range}")]
+    OutOfRange { key: &'static str, value: f32, range: &'static str },
 }
 
 /// What [`Mesh::validate`] found wrong.

@@ -104,8 +104,10 @@ pub fn recenter(scene: &mut Scene) -> Option<DVec3> {
     scene.camera.eye = mv(scene.camera.eye);
     scene.camera.target = mv(scene.camera.target);
     for l in &mut scene.lights {
-        if let Light::Point { position, .. } = l {
-            *position = mv(*position);
+        match l {
+            Light::Point { position, .. } | Light::Sphere { position, .. } => *position = mv(*position),
+            Light::Rect { corner, .. } => *corner = mv(*corner),
+            Light::Directional { .. } => {}
         }
     }
     Some(c)

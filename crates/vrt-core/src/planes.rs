@@ -259,7 +259,7 @@ pub fn cube_section(p0: Vec3, n: Vec3) -> Vec<Vec3> {
 /// A triangle fan over a convex polygon (unit space), one material.
 fn fan_mesh(name: String, poly: Vec<Vec3>, opacity: f32) -> Mesh {
     let indices = (1..poly.len().saturating_sub(1) as u32).map(|i| [0, i, i + 1]).collect();
-    Mesh::from_triangles(name, poly, indices, Material { diffuse: [1.0; 3], specular: [0.0; 3], shininess: 1.0, opacity })
+    Mesh::from_triangles(name, poly, indices, Material { diffuse: [1.0; 3], specular: [0.0; 3], shininess: 1.0, opacity, ..Default::default() })
 }
 
 /// The unit-space planes of `planes` for volume `v` placed by `to_world` (instance transform):

@@ -57,6 +57,8 @@ pub struct Scene {
     /// Planes of volume instances (`crate::planes`): each set's meshes and mesh instances are in
     /// `meshes` / `mesh_instances`, drawn textured from its volume.
     pub planes: Vec<crate::planes::VolumePlanes>,
+    /// The path tracer's environment light (`None`: black; the direct integrator ignores it).
+    pub environment: Option<crate::Environment>,
 }
 
 impl Scene {
@@ -146,6 +148,9 @@ impl Scene {
                 r.validate().map_err(|e| inv(format!("molecule instance {i} ({}): {e}", m.name)))?;
             }
             m.assembly_operators(mi.assembly.as_deref()).map_err(inv)?;
+        }
+        if let Some(env) = &self.environment {
+            env.validate().map_err(|e| inv(e.to_string()))?;
         }
         self.camera.validate()?;
         Ok(())

@@ -17,6 +17,25 @@ pub enum Light {
         color: [f32; 3],
         intensity: f32,
     },
+    /// A sphere of uniform emitted radiance `color * intensity` (every point, every outward
+    /// direction). The direct integrator lights with it as a point light at its centre of the
+    /// same power ([`Light::point_equivalent`]); the path tracer samples its surface.
+    Sphere {
+        position: Vec3,
+        radius: f32,
+        color: [f32; 3],
+        intensity: f32,
+    },
+    /// A parallelogram `corner + a * edge_u + b * edge_v` (a, b in [0, 1]) emitting radiance
+    /// `color * intensity` from the side `edge_u x edge_v` points to (one-sided). The direct
+    /// integrator lights with it as a point light at its centre of the same power.
+    Rect {
+        corner: Vec3,
+        edge_u: Vec3,
+        edge_v: Vec3,
+        color: [f32; 3],
+        intensity: f32,
+    },
 }
 
 impl Light {
@@ -35,11 +54,68 @@ impl Light {
                 (*direction, color, intensity)
             }
             Light::Point { position, color, intensity } => (*position, color, intensity),
+            Light::Sphere { position, radius, color, intensity } => {
+                if !(radius.is_finite() && *radius > 0.0) {
+                    return Err(LightError::Radius(*radius));
+                }
+                (*position, color, intensity)
+            }
+            Light::Rect { corner, edge_u, edge_v, color, intensity } => {
+                if !(edge_u.is_finite() && edge_v.is_finite()) || edge_u.cross(*edge_v).length_squared() < 1e-20 {
+                    return Err(LightError::DegenerateRect(*edge_u, *edge_v));
+                }
+                (*corner, color, intensity)
+            }
         };
-        if !v.is_finite() || c.iter().any(|x| !x.is_finite() || *x < 0.0) || !i.is_finite() || *i < 0.0 {
+        if !i.is_finite() || *i < 0.0 {
+            return Err(LightError::Intensity(*i));
+        }
+        if !v.is_finite() || c.iter().any(|x| !x.is_finite() || *x < 0.0) {
             return Err(LightError::BadValue(*self));
         }
         Ok(())
+    }
+
+    /// The light's power, in the scene's units: an area light's is pi * L * area (L = `color *
+    /// intensity`, the sphere's area 4 pi r^2, the one-sided rectangle's |u x v|); a point
+    /// light's 4 pi I; a directional light has none (`None`).
+    pub fn power(&self) -> Option<[f32; 3]> {
+        let l = |c: &[f32; 3], i: f32, k: f32| Some(c.map(|x| x * i * k));
+        match self {
+            Light::Directional { .. } => None,
+            Light::Point { color, intensity, .. } => l(color, *intensity, 4.0 * std::f32::consts::PI),
+            Light::Sphere { radius, color, intensity, .. } => l(color, *intensity, 4.0 * std::f32::consts::PI.powi(2) * radius * radius),
+            Light::Rect { edge_u, edge_v, color, intensity, .. } => l(color, *intensity, std::f32::consts::PI * edge_u.cross(*edge_v).length()),
+        }
+    }
+
+    /// The colour the direct integrator lights with (RGB times intensity): a directional
+    /// light's irradiance, a point light's intensity, and for an area light the intensity of
+    /// the point light at its centre of the same power (power / 4 pi: pi r^2 L for a sphere,
+    /// which is also its intensity in every direction; |u x v| L / 4 for a rectangle).
+    pub fn point_equivalent(&self) -> [f32; 3] {
+        match self {
+            Light::Directional { color, intensity, .. } | Light::Point { color, intensity, .. } => color.map(|c| c * intensity),
+            _ => self.power().unwrap_or([0.0; 3]).map(|p| p / (4.0 * std::f32::consts::PI)),
+        }
+    }
+
+    /// Where a point or area light is (an area light's centre); `None` for a directional light.
+    pub fn centre(&self) -> Option<Vec3> {
+        match *self {
+            Light::Directional { .. } => None,
+            Light::Point { position, .. } | Light::Sphere { position, .. } => Some(position),
+            Light::Rect { corner, edge_u, edge_v, .. } => Some(corner + 0.5 * (edge_u + edge_v)),
+        }
+    }
+
+    /// The light's intensity key (every kind has one).
+    pub fn intensity_mut(&mut self) -> &mut f32 {
+        match self {
+            Light::Directional { intensity, .. } | Light::Point { intensity, .. } | Light::Sphere { intensity, .. } | Light::Rect { intensity, .. } => {
+                intensity
+            }
+        }
     }
 }
 
@@ -50,6 +126,12 @@ pub enum LightError {
     ZeroDirection,
     #[error("light {0:?} has a non-finite or negative value")]
     BadValue(Light),
+    #[error("light intensity {0} must be finite and >= 0 (a light of negative power)")]
+    Intensity(f32),
+    #[error("sphere light radius {0} must be finite and > 0")]
+    Radius(f32),
+    #[error("rect light edges edge_u {0} and edge_v {1} span no area (or are not finite)")]
+    DegenerateRect(Vec3, Vec3),
 }
 
 /// What [`RenderSettings::validate`] found wrong; each message names the setting.

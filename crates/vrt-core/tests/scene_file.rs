@@ -205,7 +205,8 @@ fn round_trip_default_scene() {
             color_by: Some(vrt_core::ColorByVolume { volume: 0, map: vrt_core::ColorMap::Viridis, range: Some([10.0, 90.0]) }),
         },
     });
-    s.mesh_instances[0].material_override = Some(Material { diffuse: [0.9, 0.2, 0.1], specular: [0.5; 3], shininess: 10.0, opacity: 0.5 });
+    s.mesh_instances[0].material_override =
+        Some(Material { diffuse: [0.9, 0.2, 0.1], specular: [0.5; 3], shininess: 10.0, opacity: 0.5, ..Default::default() });
     let mut shear = Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0));
     shear.y_axis.x = 0.4;
     s.mesh_instances.push(vrt_core::MeshInstance { mesh: 0, transform: shear, material_override: None, visible: true });

@@ -33,6 +33,8 @@ pub enum GpuError {
     Readback(String),
     #[error(transparent)]
     Figure(#[from] vrt_core::figure::FigureError),
+    #[error(transparent)]
+    Environment(#[from] vrt_core::EnvironmentError),
     #[error("writing {path}: {msg}")]
     Write { path: std::path::PathBuf, msg: String },
     #[error("{0}")]

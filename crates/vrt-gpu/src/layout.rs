@@ -37,8 +37,16 @@ pub const MACROCELL_DISTANCE_CAP: u32 = 32;
 pub const NONE: u32 = u32::MAX;
 /// `Light::kind` of a directional light (`position` is the unit direction towards the light).
 pub const LIGHT_DIRECTIONAL: u32 = 0;
-/// `Light::kind` of a point light.
+/// `Light::kind` of a point light (and of an area light, which the direct integrator lights
+/// as a point at its centre: `Light::shape` says which area light it is).
 pub const LIGHT_POINT: u32 = 1;
+/// `Light::shape`: not an area light.
+pub const LIGHT_SHAPE_NONE: u32 = 0;
+/// `Light::shape`: a sphere of radius `radius` about `position`.
+pub const LIGHT_SHAPE_SPHERE: u32 = 1;
+/// `Light::shape`: a rectangle centred at `position` spanned by `edge_u` and `edge_v`, emitting
+/// on the side of `edge_u x edge_v`.
+pub const LIGHT_SHAPE_RECT: u32 = 2;
 
 gpu_struct! {
     /// The scene block (`frame`): what the scene and its render settings are, whoever looks at
@@ -144,18 +152,46 @@ gpu_struct! {
         /// Slab samples in the low 16 bits (1: the plane alone); bit 16 set: their maximum, else
         /// their mean.
         pub tex_slab: u32,
+        /// The path tracer's material (`shaders/lib/pt_bsdf.wgsl`), resolved on the CPU
+        /// (`vrt_core::Material::pbr`): GGX roughness in [0, 1] (alpha = roughness^2).
+        pub roughness: f32,
+        /// 0: dielectric, 1: conductor with F0 = `diffuse`.
+        pub metalness: f32,
+        /// Share of light transmitted, in [0, 1].
+        pub transmission: f32,
+        /// Index of refraction of the dielectric (>= 1; 1: no coat reflection).
+        pub ior: f32,
+        /// 1: thin surface (the transmitted share passes straight through); 0: refracting interface.
+        pub thin: u32,
+        pub pbr_pad0: u32,
+        pub pbr_pad1: u32,
+        pub pbr_pad2: u32,
     }
 }
 
 gpu_struct! {
     /// A light.
     pub struct GpuLight as "Light" {
-        /// `LIGHT_DIRECTIONAL`: the unit direction towards the light; `LIGHT_POINT`: its position.
+        /// `LIGHT_DIRECTIONAL`: the unit direction towards the light; `LIGHT_POINT`: its
+        /// position (an area light's centre).
         pub position: [f32; 3],
         pub kind: u32,
-        /// RGB times intensity.
+        /// RGB times intensity: a directional light's irradiance, a point light's intensity;
+        /// for an area light the intensity of the point light of the same power that the
+        /// direct integrator uses (`vrt_core::Light::point_equivalent`).
         pub color: [f32; 3],
-        pub pad: u32,
+        /// `LIGHT_SHAPE_*`.
+        pub shape: u32,
+        /// Rectangle: its first edge; sphere: unused.
+        pub edge_u: [f32; 3],
+        /// Sphere: its radius.
+        pub radius: f32,
+        /// Rectangle: its second edge.
+        pub edge_v: [f32; 3],
+        pub area_pad0: u32,
+        /// Area lights: emitted radiance (RGB times intensity), uniform over the surface.
+        pub radiance: [f32; 3],
+        pub area_pad1: u32,
     }
 }
 
@@ -302,6 +338,12 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
+        SharedConst::u32("ENV_KIND_NONE", crate::passes::environment::ENV_KIND_NONE, "EnvParams.kind: no environment (black)"),
+        SharedConst::u32("ENV_KIND_CONSTANT", crate::passes::environment::ENV_KIND_CONSTANT, "EnvParams.kind: constant radiance"),
+        SharedConst::u32("ENV_KIND_MAP", crate::passes::environment::ENV_KIND_MAP, "EnvParams.kind: equirectangular map"),
+        SharedConst::u32("LIGHT_SHAPE_NONE", LIGHT_SHAPE_NONE, "Light.shape"),
+        SharedConst::u32("LIGHT_SHAPE_SPHERE", LIGHT_SHAPE_SPHERE, "Light.shape"),
+        SharedConst::u32("LIGHT_SHAPE_RECT", LIGHT_SHAPE_RECT, "Light.shape"),
         SharedConst::u32("SHADOW_LIGHTS", crate::jobs::SHADOW_LIGHTS as u32, "lights whose shadows fall on self-shadowed volumes (light atlas channels)"),
         SharedConst::u32("COLOR_LUT_SIZE", vrt_core::COLOR_LUT_SIZE as u32, "entries per colour-map LUT (colour by a second volume)"),
         SharedConst::u32("PREINT_TABLE_SIZE", crate::jobs::TABLE_SIZE, "texels per side of a pre-integration table"),
@@ -332,6 +374,8 @@ macro_rules! each_shared_struct {
             $f::<CeilingJob>(),
             $f::<PreintJob>(),
             $f::<FigureJob>(),
+            $f::<$crate::passes::environment::EnvParams>(),
+            $f::<$crate::passes::denoise::DenoiseJob>(),
         ]
     }};
 }

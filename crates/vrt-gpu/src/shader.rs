@@ -29,6 +29,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/random_functions.wgsl", include_str!("../../../shaders/lib/random_functions.wgsl")),
     ("lib/composite_functions.wgsl", include_str!("../../../shaders/lib/composite_functions.wgsl")),
     ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
+    ("lib/pt_bsdf.wgsl", include_str!("../../../shaders/lib/pt_bsdf.wgsl")),
+    ("lib/pt_env.wgsl", include_str!("../../../shaders/lib/pt_env.wgsl")),
+    ("lib/pt_light_functions.wgsl", include_str!("../../../shaders/lib/pt_light_functions.wgsl")),
+    ("lib/pt_lights.wgsl", include_str!("../../../shaders/lib/pt_lights.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
     ("post_figure.wgsl", include_str!("../../../shaders/post_figure.wgsl")),
     ("ao_volume.wgsl", include_str!("../../../shaders/ao_volume.wgsl")),
@@ -39,6 +43,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("trivial.wgsl", include_str!("../../../shaders/trivial.wgsl")),
     ("preint_table.wgsl", include_str!("../../../shaders/preint_table.wgsl")),
     ("gaussian_density.wgsl", include_str!("../../../shaders/gaussian_density.wgsl")),
+    ("denoise.wgsl", include_str!("../../../shaders/denoise.wgsl")),
+    ("pt_sampling_test.wgsl", include_str!("../../../shaders/pt_sampling_test.wgsl")),
 ];
 
 /// Entry files (one per pass); everything else is a library file.
@@ -53,6 +59,8 @@ pub const ENTRY_FILES: &[&str] = &[
     "preint_table.wgsl",
     "post_figure.wgsl",
     "gaussian_density.wgsl",
+    "denoise.wgsl",
+    "pt_sampling_test.wgsl",
 ];
 
 /// Composed WGSL with a map from composed line to (file, line).

@@ -93,7 +93,13 @@ pub fn big_scene(n: u32, with_mesh: bool, quick: bool) -> Scene {
     s.add_volume(v, Mat4::from_scale(Vec3::splat(2.0)), atoms_transfer());
     if with_mesh {
         let (su, sv) = if quick { (40, 20) } else { (400, 150) };
-        let m = vrt_core::synthetic::torus(0.55, 0.12, su, sv, Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6 });
+        let m = vrt_core::synthetic::torus(
+            0.55,
+            0.12,
+            su,
+            sv,
+            Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6, ..Default::default() },
+        );
         s.add_mesh(m, Mat4::from_rotation_x(0.5));
     }
     s.lights.push(Light::default_key());

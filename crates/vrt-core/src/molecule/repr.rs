@@ -145,7 +145,7 @@ impl Representation {
             style,
             color: ColorBy::Element,
             selection: Selection::parse("not water").expect("valid"),
-            material: Material { diffuse: [1.0; 3], specular: [0.25; 3], shininess: 48.0, opacity: 1.0 },
+            material: Material { diffuse: [1.0; 3], specular: [0.25; 3], shininess: 48.0, opacity: 1.0, ..Default::default() },
             atom_scale: style.default_atom_scale(),
             bond_radius: style.default_bond_radius(),
             surface: super::surface::SurfaceParams::default(),

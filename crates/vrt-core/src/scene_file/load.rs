@@ -262,6 +262,12 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
         Some(l) => l,
         None => vec![Light::default_key()],
     };
+    scene.environment = match file.environment {
+        Some(crate::Environment::Map { path, intensity, rotation_deg }) => {
+            Some(crate::Environment::Map { path: resolve(base_dir, &path.to_string_lossy()), intensity, rotation_deg })
+        }
+        other => other,
+    };
     scene.settings = file.settings.unwrap_or_default();
     scene.clip_planes = file.clip_planes;
     match file.camera {

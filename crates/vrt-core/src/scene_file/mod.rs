@@ -13,10 +13,16 @@
 //! height = 600
 //!
 //! [[lights]]                    # absent: one white directional light; `lights = []`: none
-//! type = "directional"          # or "point" with `position`
-//! direction = [-0.4, -0.8, -0.5]
+//! type = "directional"          # or "point" with `position`; "sphere" with `position`,
+//! direction = [-0.4, -0.8, -0.5] # `radius`; "rect" with `corner`, `edge_u`, `edge_v`
 //! color = [1.0, 1.0, 1.0]
 //! intensity = 1.0
+//!
+//! [environment]                 # the path tracer's; absent: black
+//! type = "map"                  # or "constant" with `color = [r, g, b]`
+//! path = "sky.hdr"              # Radiance .hdr, relative to this file
+//! intensity = 1.0
+//! rotation_deg = 0.0            # about +Y
 //!
 //! [[volumes]]
 //! file = "../data/EMD-3197.map" # or builtin = "bucky" (with size = 64)
@@ -52,6 +58,8 @@
 //! builtin = "spot"              # or file = "cow.obj"
 //! transform = { translate = [0.2, -0.1, 0.1], rotate_deg = [0, -34.4, 0], scale = 1.1 }
 //! material = { diffuse = [0.8, 0.3, 0.2], specular = [0.3, 0.3, 0.3], shininess = 32, opacity = 1 }
+//! # path tracer: roughness (default from shininess), metalness = 0, ior = 1.5,
+//! # transmission (default 1 - opacity), thin = true (false: refracting glass)
 //! ```
 //!
 //! Several instances of one volume or mesh: `instances = [{ transform = {...}, transfer = {...},
@@ -101,6 +109,10 @@ pub struct SceneFile {
     pub settings: Option<RenderSettings>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lights: Option<Vec<Light>>,
+    /// The path tracer's environment light (`[environment]`, [`crate::Environment`]; a map's
+    /// `path` is relative to the scene file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub environment: Option<crate::Environment>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub volumes: Vec<VolumeEntry>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

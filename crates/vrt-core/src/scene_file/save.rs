@@ -90,6 +90,12 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         camera: Some(scene.camera),
         settings: Some(scene.settings),
         lights: Some(scene.lights.clone()),
+        environment: scene.environment.clone().map(|e| match e {
+            crate::Environment::Map { path, intensity, rotation_deg } => {
+                crate::Environment::Map { path: PathBuf::from(path_string(&relative_path(&path, scene_dir))), intensity, rotation_deg }
+            }
+            c => c,
+        }),
         clip_planes: scene.clip_planes.clone(),
         ..Default::default()
     };

@@ -1,6 +1,8 @@
 //! One module per GPU pass: its bind-group layout, pipeline and dispatch.
 pub mod ao_volume;
 pub mod ceiling;
+pub mod denoise;
+pub mod environment;
 pub mod figure;
 pub mod gaussian_density;
 pub mod light_volume;

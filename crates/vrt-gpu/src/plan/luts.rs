@@ -59,16 +59,42 @@ pub fn material_gpu(m: &vrt_core::Material) -> GpuMaterial {
         tex_lut_offset: 0.0,
         tex_slab_step: [0.0; 3],
         tex_slab: 1,
+        ..pbr_fields(m)
+    }
+}
+
+/// A material record with only the path tracer's fields set from `m` (the rest zero).
+pub fn pbr_fields(m: &vrt_core::Material) -> GpuMaterial {
+    let p = m.pbr();
+    GpuMaterial {
+        roughness: p.roughness,
+        metalness: p.metalness,
+        transmission: p.transmission,
+        ior: p.ior,
+        thin: p.thin as u32,
+        ..bytemuck::Zeroable::zeroed()
     }
 }
 
 pub fn light_gpu(l: &Light) -> GpuLight {
+    use crate::layout::{LIGHT_SHAPE_NONE, LIGHT_SHAPE_RECT, LIGHT_SHAPE_SPHERE};
+    let scaled = |color: [f32; 3], intensity: f32| color.map(|c| c * intensity);
+    let base = GpuLight { color: l.point_equivalent(), ..bytemuck::Zeroable::zeroed() };
     match *l {
-        Light::Directional { direction, color, intensity } => {
-            let d = -direction.normalize();
-            GpuLight { position: d.into(), kind: LIGHT_DIRECTIONAL, color: color.map(|c| c * intensity), pad: 0 }
+        Light::Directional { direction, .. } => GpuLight { position: (-direction.normalize()).into(), kind: LIGHT_DIRECTIONAL, ..base },
+        Light::Point { position, .. } => GpuLight { position: position.into(), kind: LIGHT_POINT, shape: LIGHT_SHAPE_NONE, ..base },
+        Light::Sphere { position, radius, color, intensity } => {
+            GpuLight { position: position.into(), kind: LIGHT_POINT, shape: LIGHT_SHAPE_SPHERE, radius, radiance: scaled(color, intensity), ..base }
         }
-        Light::Point { position, color, intensity } => GpuLight { position: position.into(), kind: LIGHT_POINT, color: color.map(|c| c * intensity), pad: 0 },
+        Light::Rect { corner, edge_u, edge_v, color, intensity } => GpuLight {
+            position: (corner + 0.5 * (edge_u + edge_v)).into(),
+            kind: LIGHT_POINT,
+            shape: LIGHT_SHAPE_RECT,
+            edge_u: edge_u.into(),
+            edge_v: edge_v.into(),
+            radiance: scaled(color, intensity),
+            ..base
+        },
     }
 }
 

@@ -6,8 +6,6 @@ use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use vrt_core::Light;
-
 use super::input::input_batches;
 use super::ViewerApp;
 use crate::script::Step;
@@ -57,9 +55,7 @@ impl ViewerApp {
             "light-intensity" => {
                 let v = num()?;
                 for l in &mut self.scene.lights {
-                    match l {
-                        Light::Directional { intensity, .. } | Light::Point { intensity, .. } => *intensity = v,
-                    }
+                    *l.intensity_mut() = v;
                 }
             }
             "ao-radius" => s.ao.radius_voxels = num()?,
