@@ -198,6 +198,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
     check_flags_apply(&scene, &a.inputs, &a.volumes, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
+    a.effects.apply_environment(&mut scene)?;
     if let Some(c) = vrt_core::placement::recenter(&mut scene) {
         eprintln!(
             "warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)",

@@ -62,9 +62,28 @@ pub struct EffectArgs {
     /// Background colour as r,g,b (0..1).
     #[arg(long, value_name = "R,G,B")]
     pub background: Option<String>,
+    /// The path tracer's environment light: a Radiance .hdr equirectangular map, or a constant
+    /// radiance r,g,b (replaces the scene file's `[environment]`; the direct integrator
+    /// ignores it).
+    #[arg(long, value_name = "FILE|R,G,B")]
+    pub environment: Option<String>,
 }
 
 impl EffectArgs {
+    /// `--environment` onto the scene (checked here: a missing file or bad colour is named).
+    pub fn apply_environment(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(e) = &self.environment {
+            let env = vrt_core::Environment::parse_arg(e).with_context(|| format!("--environment {e:?}"))?;
+            if let vrt_core::Environment::Map { path, .. } = &env {
+                if !path.is_file() {
+                    bail!("--environment {e:?}: no such file {}", path.display());
+                }
+            }
+            scene.environment = Some(env);
+        }
+        Ok(())
+    }
+
     pub fn apply(&self, s: &mut vrt_core::RenderSettings) -> Result<()> {
         if let Some(v) = self.width {
             s.width = v;

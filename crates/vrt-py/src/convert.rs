@@ -346,6 +346,17 @@ pub fn light(kwargs: &Bound<'_, PyAny>) -> PyResult<Light> {
     Ok(l)
 }
 
+/// An environment from a scene-file dict (`type = "constant"` with `color`, or `"map"` with
+/// `path`; `intensity`, `rotation_deg`); a string is a map file or `"r,g,b"`, as the CLI's.
+pub fn environment(value: &Bound<'_, PyAny>) -> PyResult<vrt_core::Environment> {
+    if let Ok(s) = value.extract::<String>() {
+        return vrt_core::Environment::parse_arg(&s).map_err(|e| arg_err(e.to_string()));
+    }
+    let env: vrt_core::Environment = from_json(to_json(value, "environment")?, "environment")?;
+    env.validate().map_err(|e| arg_err(e.to_string()))?;
+    Ok(env)
+}
+
 pub fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
     let json = py.import("json")?;
     json.call_method1("loads", (v.to_string(),))

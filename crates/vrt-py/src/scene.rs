@@ -515,6 +515,20 @@ impl PyScene {
         Ok(())
     }
 
+    /// The path tracer's environment light as a scene-file dict (`None`: black). Assign a dict
+    /// (`{"type": "constant", "color": [r, g, b]}`, `{"type": "map", "path": "sky.hdr",
+    /// "intensity": 1.0, "rotation_deg": 0.0}`), a string (an .hdr file or "r,g,b") or `None`.
+    #[getter]
+    fn get_environment<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::json_to_py(py, &serde_json::to_value(&self.scene.environment).expect("serialisable"))
+    }
+
+    #[setter]
+    fn set_environment(&mut self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        self.scene.environment = value.filter(|v| !v.is_none()).map(convert::environment).transpose()?;
+        Ok(())
+    }
+
     // --- clipping -------------------------------------------------------------------------
 
     /// The scene-wide clipping planes as scene-file dicts (`point`, `normal`, `surfaces`);
