@@ -9,7 +9,9 @@
 #import "lib/shading_functions.wgsl"
 #import "lib/pt_rng.wgsl"
 #import "lib/pt_media.wgsl"
-#import "lib/pt_surface.wgsl"
+#import "lib/pt_bsdf.wgsl"
+#import "lib/pt_lights.wgsl"
+#import "lib/pt_env.wgsl"
 
 @group(1) @binding(0) var<storage, read_write> acc_color: array<vec4<f32>>;
 @group(1) @binding(1) var<storage, read_write> acc_moments: array<vec2<f32>>;
@@ -53,10 +55,81 @@ fn camera_ray_at(x: f32, y: f32, u: vec2<f32>) -> array<vec3<f32>, 2> {
     return array<vec3<f32>, 2>(o, normalize(focus_point - o));
 }
 
-// Radiance arriving along a ray that leaves the scene: the background colour, a uniform
-// environment (until an environment light is given).
+// Radiance arriving along a ray that leaves the scene: the environment light's, or without
+// one the background colour as a uniform environment (not sampled by next-event estimation:
+// only paths that escape see it).
 fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
+    if env_present() {
+        return env_radiance(d);
+    }
     return view.background.rgb;
+}
+
+// Power heuristic (beta = 2) weight of a sample of pdf a against a strategy of pdf b.
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    return a2 / max(a2 + b * b, 1e-30);
+}
+
+// The surface's material for the path tracer (PTAUX's pt_bsdf): the record's PBR fields, the
+// base colour the hit's (a molecule primitive's own colour); opacity as the direct integrator
+// honours it.
+fn surface_material(sp: SurfacePoint) -> PbrMaterial {
+    var m = pbr_from_material(materials[sp.mat]);
+    m.base_color = sp.albedo;
+    if (frame.flags & FLAG_TRANSPARENCY) == 0u && m.thin != 0u {
+        m.transmission = 0.0;
+    }
+    return m;
+}
+
+// Next-event estimation from a vertex at p: every light (each sampled once: selection
+// probability 1) and the environment, weighted against the scattering function's own sampling by
+// the power heuristic. `surface`: evaluate the BSDF m at normal n (else the phase function);
+// wo = -(incoming travel direction).
+fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
+    var l = vec3<f32>(0.0);
+    for (var i = 0u; i < pt_light_count(); i++) {
+        let ls = pt_sample_light(i, p, vec2<f32>(rnd(), rnd()));
+        if ls.pdf <= 0.0 || all(ls.radiance == vec3<f32>(0.0)) {
+            continue;
+        }
+        let f = scatter_eval(surface, m, n, wo, ls.wi);
+        if all(f.rgb == vec3<f32>(0.0)) {
+            continue;
+        }
+        let o = select(p, offset_origin(p, ng * sign(dot(ng, ls.wi))), surface);
+        let vis = light_visibility(o, ls.wi, ls.dist * (1.0 - 1e-4));
+        if vis <= 0.0 {
+            continue;
+        }
+        let w = select(power_heuristic(ls.pdf, f.a), 1.0, ls.delta != 0u);
+        l += f.rgb * ls.radiance * (vis * w / ls.pdf);
+    }
+    if env_present() {
+        let es = env_sample(vec2<f32>(rnd(), rnd()));
+        if es.pdf > 0.0 {
+            let f = scatter_eval(surface, m, n, wo, es.wi);
+            if any(f.rgb != vec3<f32>(0.0)) {
+                let o = select(p, offset_origin(p, ng * sign(dot(ng, es.wi))), surface);
+                let vis = light_visibility(o, es.wi, INF);
+                if vis > 0.0 {
+                    l += f.rgb * es.radiance * (vis * power_heuristic(es.pdf, f.a) / es.pdf);
+                }
+            }
+        }
+    }
+    return l;
+}
+
+// f * |cos| (surfaces) or the phase function (media) towards wi, and (a) the solid-angle pdf
+// with which the path's own sampling would pick wi.
+fn scatter_eval(surface: bool, m: PbrMaterial, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
+    if surface {
+        return bsdf_eval(m, n, wo, wi);
+    }
+    let ph = hg_phase(dot(-wo, wi), params.g);
+    return vec4<f32>(vec3<f32>(ph), ph);
 }
 
 fn luminance(c: vec3<f32>) -> f32 {
@@ -74,16 +147,6 @@ fn light_visibility(p: vec3<f32>, ldir: vec3<f32>, ldist: f32) -> f32 {
         vis *= media_transmittance(p, ldir, ldist);
     }
     return vis;
-}
-
-// Irradiance (at normal incidence) from light i at p: its colour times intensity, over the
-// squared distance for a point light.
-fn light_irradiance(i: u32, dist: f32) -> vec3<f32> {
-    let l = lights[i];
-    if l.kind == LIGHT_POINT {
-        return l.color / max(dist * dist, 1e-12);
-    }
-    return l.color;
 }
 
 // One path's result: radiance, alpha (1: the camera ray met something) and its first vertex's
@@ -107,19 +170,45 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
     var d = d_in;
     var beta = vec3<f32>(1.0);
     var vertex = 0u; // scattering vertices so far
+    // The solid-angle pdf of the direction d was sampled with (0: camera ray or a delta lobe:
+    // lights it reaches count in full, next-event estimation did not sample them).
+    var prev_pdf = 0.0;
     for (var guard = 0u; guard < 4096u; guard++) {
         var hit: Hit;
         hit.inst = NONE;
         if HAS_SURFACES {
             hit = trace_surfaces(o, d, 0.0, INF, TRACE_CLOSEST);
         }
-        let t_surf = select(INF, hit.t, hit.inst != NONE);
+        var t_surf = select(INF, hit.t, hit.inst != NONE);
         var col = no_collision();
         if HAS_VOLUMES {
             col = media_collision(o, d, t_surf);
         }
+        let t_next = min(t_surf, col.t);
+        // An area light in front of everything else along the ray: its emission (MIS-weighted
+        // against next-event estimation, which sampled it from the last vertex).
+        let al = pt_area_light_hit(o, d, t_next);
+        if al.a > 0.0 {
+            var w = 1.0;
+            if prev_pdf > 0.0 {
+                w = power_heuristic(prev_pdf, pt_area_light_pdf(o, d, al.a));
+            }
+            res.l += beta * al.rgb * w;
+            if vertex == 0u {
+                res.alpha = 1.0;
+            }
+            break;
+        }
         if col.t == INF && hit.inst == NONE {
-            res.l += beta * select(pt_miss_radiance(d), view.background.rgb, vertex == 0u);
+            if vertex == 0u {
+                res.l += beta * view.background.rgb;
+            } else {
+                var w = 1.0;
+                if env_present() && prev_pdf > 0.0 {
+                    w = power_heuristic(prev_pdf, env_pdf(d));
+                }
+                res.l += beta * pt_miss_radiance(d) * w;
+            }
             break;
         }
         if col.t < INF {
@@ -136,54 +225,35 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             }
             vertex += 1u;
             beta *= a;
-            for (var i = 0u; i < frame.light_count; i++) {
-                let lt = light_toward(i, p);
-                let vis = light_visibility(p, lt.xyz, lt.w);
-                if vis > 0.0 {
-                    res.l += beta * hg_phase(dot(d, lt.xyz), params.g) * light_irradiance(i, lt.w) * vis;
-                }
-            }
-            d = hg_sample(d, params.g, vec2<f32>(rnd(), rnd()));
+            var unused: PbrMaterial;
+            res.l += beta * next_event(p, false, unused, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), -d);
+            let nd = hg_sample(d, params.g, vec2<f32>(rnd(), rnd()));
+            prev_pdf = hg_phase(dot(d, nd), params.g);
+            d = nd;
             o = p;
         } else {
             let sp = surface_point(hit, o, d);
-            // Translucent surfaces (opacity < 1, a thin sheet): passed straight through with
-            // probability 1 - opacity.
-            if rnd() >= material_opacity(sp.mat) {
-                o = sp.p + d * (2e-4 * max(1.0, max(abs(sp.p.x), max(abs(sp.p.y), abs(sp.p.z)))));
-                continue;
-            }
+            let m = surface_material(sp);
             if vertex == 0u {
                 res.alpha = 1.0;
-                res.albedo = sp.albedo;
+                res.albedo = m.base_color;
                 res.normal_depth = vec4<f32>(sp.n, hit.t * dot(d, view.cam_w));
             }
             if vertex >= params.max_bounces {
                 break;
             }
             vertex += 1u;
-            let po = offset_origin(sp.p, sp.ng);
-            for (var i = 0u; i < frame.light_count; i++) {
-                let lt = light_toward(i, sp.p);
-                if dot(sp.ng, lt.xyz) <= 0.0 {
-                    continue;
-                }
-                let f = surface_eval(sp, -d, lt.xyz);
-                if all(f == vec3<f32>(0.0)) {
-                    continue;
-                }
-                let vis = light_visibility(po, lt.xyz, lt.w);
-                if vis > 0.0 {
-                    res.l += beta * f * light_irradiance(i, lt.w) * vis;
-                }
-            }
-            let bs = surface_sample(sp, -d, vec3<f32>(rnd(), rnd(), rnd()));
-            if bs.pdf <= 0.0 || dot(bs.wi, sp.ng) <= 0.0 {
+            let wo = -d;
+            res.l += beta * next_event(sp.p, true, m, sp.n, sp.ng, wo);
+            let bs = bsdf_sample(m, sp.n, wo, vec3<f32>(rnd(), rnd(), rnd()));
+            if all(bs.weight == vec3<f32>(0.0)) {
                 break;
             }
             beta *= bs.weight;
+            prev_pdf = select(bs.pdf, 0.0, (bs.flags & BSDF_DELTA) != 0u);
             d = bs.wi;
-            o = po;
+            // Leave on the side the new direction goes to.
+            o = offset_origin(sp.p, sp.ng * sign(dot(sp.ng, d)));
         }
         // Russian roulette from rr_start scattering vertices on: survival by the throughput.
         if vertex >= params.rr_start {

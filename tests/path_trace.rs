@@ -98,8 +98,9 @@ fn ratio_and_delta_tracking_match_the_closed_form() {
     }
 }
 
-/// White furnace: inside a uniform environment of radiance 1 (the background, with no
-/// environment light), a medium of albedo 1 renders 1 everywhere, for any g (each path's
+/// White furnace: inside a uniform environment of radiance 1 (the background with no
+/// environment light; then a constant environment light, sampled by next-event estimation with
+/// MIS), a medium of albedo 1 renders 1 everywhere, for any g (each path's
 /// estimate is exactly 1 unless it reaches max_bounces = 256: bound 1e-3 per pixel, 8 spp); a
 /// diffuse square of albedo 0.4 renders 0.4 where it covers the pixel (one bounce, then the
 /// environment; bound 1e-4), the background 1 around it.
@@ -119,11 +120,29 @@ fn white_furnace() {
             assert!((px[0] - 1.0).abs() < 1e-3 && (px[3] - 1.0).abs() < 1e-6, "g {g}: pixel {i} = {px:?}, not 1");
         }
     }
+    // The environment light (constant radiance 1) instead: next-event estimation and phase
+    // sampling share the estimate by MIS, so a sample is no longer exactly 1; 64 spp of 256
+    // pixels, the image mean within 1% (and every pixel within 15%).
+    // (Camera rays that leave the scene show the background, 1 as well.)
+    let mut s = pt_scene(16);
+    s.settings.background = [1.0; 4];
+    s.settings.path.max_bounces = 256;
+    s.settings.path.spp = 64;
+    s.settings.path.samples_per_frame = 64;
+    add_box(&mut s, 0.5, [1.0; 3]);
+    r.set_environment(Some(&vrt::Environment::Constant { color: [1.0; 3], intensity: 1.0 })).expect("environment");
+    let img = render_still(r, &s);
+    r.set_environment(None).expect("environment");
+    let mean = img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
+    eprintln!("furnace under the environment light: mean {mean:.4}");
+    assert!((mean - 1.0).abs() < 0.01, "environment-lit furnace mean {mean}");
+    assert!(img.iter().all(|p| (p[0] - 1.0).abs() < 0.15), "a pixel of the environment-lit furnace is off by more than 15%");
     let mut s = pt_scene(16);
     s.settings.background = [1.0; 4];
     s.settings.path.spp = 8;
     s.settings.path.samples_per_frame = 8;
-    s.add_mesh(quad(flat([0.4; 3], 1.0)), Mat4::IDENTITY);
+    // ior 1: no coat reflection, a pure Lambert surface (lib/pt_bsdf.wgsl).
+    s.add_mesh(quad(vrt::Material { ior: 1.0, ..flat([0.4; 3], 1.0) }), Mat4::IDENTITY);
     // A volume of zero extinction keeps the pipeline variant.
     s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, -3.0)), constant_tf(0.0, [1.0; 3]));
     let img = render_still(r, &s);

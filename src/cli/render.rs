@@ -198,6 +198,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
     check_flags_apply(&scene, &a.inputs, &a.volumes, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
+    a.effects.apply_environment(&mut scene)?;
     if let Some(c) = vrt_core::placement::recenter(&mut scene) {
         eprintln!(
             "warning: the scene lies far from the origin; moved by -({:.6e}, {:.6e}, {:.6e}) so 32-bit floats resolve its voxels (the picture is the same)",
@@ -240,6 +241,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     let t0 = Instant::now();
     let prepared = renderer.prepare(&scene)?;
+    if scene.settings.integrator == vrt_core::Integrator::Path {
+        renderer.set_environment(scene.environment.as_ref())?;
+    }
     eprintln!(
         "prepared in {:.1} ms: {} volume instances, {} mesh instances, {} triangles, {} molecule copies ({} spheres, {} cylinders), {:.1} MiB on the GPU",
         t0.elapsed().as_secs_f64() * 1e3,

@@ -113,7 +113,7 @@ impl Renderer {
             || -> Result<_, GpuError> {
                 let scene_layout = crate::scene_gpu::bindings::scene_layout(device);
                 let primary = PrimaryPass::new(device, &scene_layout)?;
-                let path = crate::passes::path_trace::PathTracePass::new(device, &scene_layout)?;
+                let path = crate::passes::path_trace::PathTracePass::new(device, queue, &scene_layout)?;
                 let timer = GpuTimer::new(device, queue);
                 let macrocells = MacrocellPass::new(device)?;
                 let ao_pass = AoVolumePass::new(device, &scene_layout)?;

@@ -31,7 +31,10 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
     ("lib/pt_rng.wgsl", include_str!("../../../shaders/lib/pt_rng.wgsl")),
     ("lib/pt_media.wgsl", include_str!("../../../shaders/lib/pt_media.wgsl")),
-    ("lib/pt_surface.wgsl", include_str!("../../../shaders/lib/pt_surface.wgsl")),
+    ("lib/pt_bsdf.wgsl", include_str!("../../../shaders/lib/pt_bsdf.wgsl")),
+    ("lib/pt_env.wgsl", include_str!("../../../shaders/lib/pt_env.wgsl")),
+    ("lib/pt_light_functions.wgsl", include_str!("../../../shaders/lib/pt_light_functions.wgsl")),
+    ("lib/pt_lights.wgsl", include_str!("../../../shaders/lib/pt_lights.wgsl")),
     ("primary.wgsl", include_str!("../../../shaders/primary.wgsl")),
     ("path_trace.wgsl", include_str!("../../../shaders/path_trace.wgsl")),
     ("post_figure.wgsl", include_str!("../../../shaders/post_figure.wgsl")),
@@ -43,6 +46,8 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("trivial.wgsl", include_str!("../../../shaders/trivial.wgsl")),
     ("preint_table.wgsl", include_str!("../../../shaders/preint_table.wgsl")),
     ("gaussian_density.wgsl", include_str!("../../../shaders/gaussian_density.wgsl")),
+    ("denoise.wgsl", include_str!("../../../shaders/denoise.wgsl")),
+    ("pt_sampling_test.wgsl", include_str!("../../../shaders/pt_sampling_test.wgsl")),
 ];
 
 /// Entry files (one per pass); everything else is a library file.
@@ -58,6 +63,8 @@ pub const ENTRY_FILES: &[&str] = &[
     "preint_table.wgsl",
     "post_figure.wgsl",
     "gaussian_density.wgsl",
+    "denoise.wgsl",
+    "pt_sampling_test.wgsl",
 ];
 
 /// Composed WGSL with a map from composed line to (file, line).

@@ -113,7 +113,13 @@ impl PyRenderer {
         let target = c.target.as_mut().expect("just made");
         target.reset_accumulation();
         let t0 = Instant::now();
-        let fi = renderer.render(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?;
+        // The path integrator renders all of its spp (under the scene's environment light).
+        let fi = if settings.integrator == vrt_core::Integrator::Path {
+            renderer.set_environment(scene.environment.as_ref()).map_err(gpu_err)?;
+            renderer.render_still(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?
+        } else {
+            renderer.render(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?
+        };
         renderer.wait().map_err(gpu_err)?;
         timing.render_ms = t0.elapsed().as_secs_f64() * 1e3;
         timing.gpu_ms = fi.gpu_ms;

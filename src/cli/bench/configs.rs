@@ -93,7 +93,13 @@ pub fn big_scene(n: u32, with_mesh: bool, quick: bool) -> Scene {
     s.add_volume(v, Mat4::from_scale(Vec3::splat(2.0)), atoms_transfer());
     if with_mesh {
         let (su, sv) = if quick { (40, 20) } else { (400, 150) };
-        let m = vrt_core::synthetic::torus(0.55, 0.12, su, sv, Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6 });
+        let m = vrt_core::synthetic::torus(
+            0.55,
+            0.12,
+            su,
+            sv,
+            Material { diffuse: [0.3, 0.8, 0.4], specular: [0.3; 3], shininess: 30.0, opacity: 0.6, ..Default::default() },
+        );
         s.add_mesh(m, Mat4::from_rotation_x(0.5));
     }
     s.lights.push(Light::default_key());
@@ -219,8 +225,8 @@ pub(super) fn standard_configs(a: &BenchArgs) -> Vec<Config> {
 
 /// The path integrator's rows: the big synthetic as a scattering medium (albedo 0.8, up to 4
 /// bounces; a frame is one sample per pixel, so samples per pixel per second = 1000 / ms and
-/// paths per second = width x height x that), and the thesis scene (bucky ball and cow) under the
-/// uniform environment of its background at 1024x768, one sample per pixel per frame.
+/// paths per second = width x height x that), denoised at 1 spp, and the thesis scene (bucky
+/// ball and cow) under a constant environment light at 1024x768, one sample per pixel per frame.
 fn path_configs(out: &mut Vec<Config>, n: u32, (w, h): (u32, u32), bucky: u32, quick: bool) {
     let path = |s: &mut RenderSettings| {
         s.integrator = vrt_core::Integrator::Path;
@@ -233,13 +239,15 @@ fn path_configs(out: &mut Vec<Config>, n: u32, (w, h): (u32, u32), bucky: u32, q
     s.settings.width = w;
     s.settings.height = h;
     path(&mut s.settings);
-    out.push(Config::new(format!("big{n}_path_scatter_{w}x{h}"), s));
+    out.push(Config::new(format!("big{n}_path_scatter_{w}x{h}"), s.clone()));
+    s.settings.path.denoise = true;
+    out.push(Config::new(format!("big{n}_path_denoised_1spp_{w}x{h}"), s));
     let (tw, th) = if quick { (64, 48) } else { (1024, 768) };
     let mut s = vrt_core::default_scene::thesis_scene(bucky, 1, 1);
     s.settings.width = tw;
     s.settings.height = th;
     path(&mut s.settings);
-    s.settings.background = [0.8, 0.85, 0.9, 1.0];
+    s.environment = Some(vrt_core::Environment::Constant { color: [0.8, 0.85, 0.9], intensity: 1.0 });
     out.push(Config::new(format!("thesis_small_path_{tw}x{th}"), s));
 }
 

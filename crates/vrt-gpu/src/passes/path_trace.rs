@@ -32,6 +32,12 @@ impl PathSpec {
 
 pub struct PathTracePass {
     pub layout: wgpu::BindGroupLayout,
+    /// `@group(2)`: the environment light (`passes::environment`).
+    pub env_layout: wgpu::BindGroupLayout,
+    /// The environment the frames light with ([`crate::Renderer::set_environment`]; black at first).
+    pub env: std::sync::Mutex<super::environment::EnvironmentGpu>,
+    /// The denoiser, made on the first denoised frame (its pipelines cost compile time).
+    pub denoiser: OnceLock<Result<super::denoise::Denoiser, GpuError>>,
     resolve_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     resolve_pipeline_layout: wgpu::PipelineLayout,
@@ -42,8 +48,10 @@ pub struct PathTracePass {
 }
 
 impl PathTracePass {
-    pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "path_trace.wgsl")?;
+        let env_layout = super::environment::EnvironmentGpu::layout(device);
+        let env = super::environment::EnvironmentGpu::new(device, queue, &env_layout, None)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("path outputs"),
             entries: &[
@@ -77,6 +85,9 @@ impl PathTracePass {
         let workgroup = super::primary::workgroup_shape()?;
         Ok(Self {
             layout,
+            env_layout,
+            env: std::sync::Mutex::new(env),
+            denoiser: OnceLock::new(),
             resolve_layout,
             pipeline_layout,
             resolve_pipeline_layout,
@@ -142,6 +153,8 @@ impl PathTracePass {
         pass.set_pipeline(self.pipeline(device, spec));
         pass.set_bind_group(0, scene_group, &[]);
         pass.set_bind_group(1, buffers.bind_group.as_ref().expect("made by PathTracePass::buffers"), &[]);
+        let env = self.env.lock().unwrap_or_else(|e| e.into_inner());
+        pass.set_bind_group(2, &env.bind_group, &[]);
         pass.dispatch_workgroups(size[0].div_ceil(self.workgroup[0]), size[1].div_ceil(self.workgroup[1]), 1);
     }
 
@@ -178,6 +191,8 @@ impl PathTracePass {
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, scene_group, &[]);
         pass.set_bind_group(1, &bg, &[]);
+        let env = self.env.lock().unwrap_or_else(|e| e.into_inner());
+        pass.set_bind_group(2, &env.bind_group, &[]);
         pass.dispatch_workgroups(target.width.div_ceil(8), target.height.div_ceil(8), 1);
     }
 }

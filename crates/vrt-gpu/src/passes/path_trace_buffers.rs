@@ -68,6 +68,8 @@ pub struct PathBuffers {
     pub albedo: wgpu::Buffer,
     /// First sample's first-vertex world normal (xyz) and view depth (w; < 0: no hit).
     pub normal_depth: wgpu::Buffer,
+    /// The denoiser's output (like `color`).
+    pub denoised: wgpu::Buffer,
     /// Work counters ([`PathCounters`]).
     pub stats: wgpu::Buffer,
     pub params: wgpu::Buffer,
@@ -98,6 +100,7 @@ impl PathBuffers {
             moments: buf("path luminance moments", px * 8),
             albedo: buf("path albedo guide", px * 16),
             normal_depth: buf("path normal-depth guide", px * 16),
+            denoised: buf("path denoised", px * 16),
             stats: storage_buffer(device, "path stats", &[0u32; PATH_STATS_WORDS]),
             params,
             samples: 0,
@@ -107,7 +110,7 @@ impl PathBuffers {
 
     /// Bytes of GPU memory held.
     pub fn gpu_bytes(&self) -> u64 {
-        self.color.size() + self.moments.size() + self.albedo.size() + self.normal_depth.size() + self.stats.size() + self.params.size()
+        self.color.size() + self.moments.size() + self.albedo.size() + self.normal_depth.size() + self.denoised.size() + self.stats.size() + self.params.size()
     }
 
     /// Zeroes the counters (queued).

@@ -78,6 +78,25 @@ impl Renderer {
             self.path.dispatch(&self.device, &mut pass, &scene.bind_group, pb, size, spec);
         }
         pb.samples += samples;
+        let total = pb.samples;
+        // Denoised: the a-trous filter over the running mean, resolved into the target instead.
+        if ps.denoise && debug == PathDebug::Off {
+            let denoiser = self.path.denoiser.get_or_init(|| super::denoise::Denoiser::new(&self.device));
+            let denoiser = denoiser.as_ref().map_err(|e| GpuError::Other(format!("the denoiser: {e}")))?;
+            let pb = target.path.as_ref().expect("made above");
+            let inputs = super::denoise::DenoiseInputs {
+                width: size[0],
+                height: size[1],
+                color: &pb.color,
+                moments: &pb.moments,
+                samples: total,
+                albedo: &pb.albedo,
+                normal_depth: &pb.normal_depth,
+                out: &pb.denoised,
+            };
+            denoiser.encode(&self.device, &mut enc, &inputs, &Default::default());
+            self.path.encode_resolve(&self.device, &mut enc, &scene.bind_group, target, &pb.denoised);
+        }
         if let Some(t) = timer {
             t.resolve(&mut enc);
         }
@@ -88,6 +107,15 @@ impl Renderer {
             None => None,
         };
         Ok(FrameInfo { gpu_ms, ..Default::default() })
+    }
+
+    /// Sets the environment light of the path integrator's frames (`None`: black, and the
+    /// background colour lights the scene as a uniform environment). Loads and uploads a map
+    /// file; errors name it.
+    pub fn set_environment(&self, env: Option<&vrt_core::Environment>) -> Result<(), GpuError> {
+        let e = super::environment::EnvironmentGpu::new(&self.device, &self.queue, &self.path.env_layout, env)?;
+        *self.path.env.lock().unwrap_or_else(|e| e.into_inner()) = e;
+        Ok(())
     }
 
     /// Renders a whole still into `target` from a fresh accumulation: one frame for the direct
