@@ -76,7 +76,7 @@ impl PathTracePass {
         let pl = |label, l: &wgpu::BindGroupLayout| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(label),
-                bind_group_layouts: &[Some(scene_layout), Some(l)],
+                bind_group_layouts: &[Some(scene_layout), Some(l), Some(&env_layout)],
                 immediate_size: 0,
             })
         };

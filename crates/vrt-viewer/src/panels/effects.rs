@@ -64,8 +64,7 @@ fn path_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     let s = &mut app.scene.settings;
     ui.horizontal(|ui| {
         ui.label("Integrator");
-        ui.selectable_value(&mut s.integrator, vrt_core::Integrator::Direct, "Direct")
-            .on_hover_text("Emission-absorption DVR and local shading (interactive)");
+        ui.selectable_value(&mut s.integrator, vrt_core::Integrator::Direct, "Direct").on_hover_text("Emission-absorption DVR and local shading (interactive)");
         ui.selectable_value(&mut s.integrator, vrt_core::Integrator::Path, "Path")
             .on_hover_text("Progressive path tracing: volumes scatter light; restarts on any change");
     });
@@ -80,6 +79,7 @@ fn path_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.add(egui::Slider::new(&mut p.spp, 1..=65536).logarithmic(true).text("samples per pixel"));
     ui.add(egui::Slider::new(&mut p.samples_per_frame, 1..=vrt_core::path_settings::MAX_SAMPLES_PER_FRAME).text("samples / frame"));
     ui.add(egui::Slider::new(&mut p.max_bounces, 0..=64).text("max bounces"));
+    ui.checkbox(&mut p.denoise, "Denoise").on_hover_text("Edge-aware a-trous filter over the running estimate (blurs fine detail while few samples are in)");
     ui.add(egui::Slider::new(&mut p.albedo, 0.0..=1.0).text("volume albedo"));
     ui.add(egui::Slider::new(&mut p.g, -0.95..=0.95).text("anisotropy g"));
     ui.add(egui::Slider::new(&mut p.aperture, 0.0..=0.5).text("aperture"));

@@ -342,8 +342,8 @@ impl ViewerApp {
         // A loaded file waiting to be merged stops accumulation (the merge needs the scene home).
         let accumulating = !fast && s.ao.enabled && self.progressive && target.accumulated < self.max_accumulation && !self.loader.has_loaded_waiting();
         // The path integrator accumulates samples until its spp are in (restarted on any change).
-        let accumulating = accumulating
-            || (s.integrator == vrt_core::Integrator::Path && target.path_samples() < s.path.spp && !self.loader.has_loaded_waiting());
+        let accumulating =
+            accumulating || (s.integrator == vrt_core::Integrator::Path && target.path_samples() < s.path.spp && !self.loader.has_loaded_waiting());
         if !(changed || accumulating || self.continuous || self.script.as_ref().is_some_and(|h| h.wants_frames)) {
             return;
         }
