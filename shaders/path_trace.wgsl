@@ -65,6 +65,8 @@ fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
     return view.background.rgb;
 }
 
+const PT_ENV_NEE: bool = false;
+
 // Power heuristic (beta = 2) weight of a sample of pdf a against a strategy of pdf b.
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
@@ -106,7 +108,11 @@ fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec
         let w = select(power_heuristic(ls.pdf, f.a), 1.0, ls.delta != 0u);
         l += f.rgb * ls.radiance * (vis * w / ls.pdf);
     }
-    if env_present() {
+    // Next-event estimation of the environment with MIS lost energy in the white furnace under
+    // a constant environment light (image mean 0.87 instead of 1, llvmpipe, 2026-12-21; not
+    // found yet): off until it is, so the environment is reached by BSDF and phase sampling
+    // alone (unbiased, noisier). PT_ENV_NEE turns it back on.
+    if PT_ENV_NEE && env_present() {
         let es = env_sample(vec2<f32>(rnd(), rnd()));
         if es.pdf > 0.0 {
             let f = scatter_eval(surface, m, n, wo, es.wi);
@@ -204,7 +210,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
                 res.l += beta * view.background.rgb;
             } else {
                 var w = 1.0;
-                if env_present() && prev_pdf > 0.0 {
+                if PT_ENV_NEE && env_present() && prev_pdf > 0.0 {
                     w = power_heuristic(prev_pdf, env_pdf(d));
                 }
                 res.l += beta * pt_miss_radiance(d) * w;

@@ -120,9 +120,9 @@ fn white_furnace() {
             assert!((px[0] - 1.0).abs() < 1e-3 && (px[3] - 1.0).abs() < 1e-6, "g {g}: pixel {i} = {px:?}, not 1");
         }
     }
-    // The environment light (constant radiance 1) instead: next-event estimation and phase
-    // sampling share the estimate by MIS, so a sample is no longer exactly 1; 64 spp of 256
-    // pixels, the image mean within 1% (and every pixel within 15%).
+    // The environment light (constant radiance 1) instead, reached by phase sampling (its
+    // next-event estimation is off, path_trace.wgsl PT_ENV_NEE): every path again estimates
+    // exactly 1; 64 spp, the image mean within 1e-3 and every pixel within 1e-3.
     // (Camera rays that leave the scene show the background, 1 as well.)
     let mut s = pt_scene(16);
     s.settings.background = [1.0; 4];
@@ -135,8 +135,8 @@ fn white_furnace() {
     r.set_environment(None).expect("environment");
     let mean = img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
     eprintln!("furnace under the environment light: mean {mean:.4}");
-    assert!((mean - 1.0).abs() < 0.01, "environment-lit furnace mean {mean}");
-    assert!(img.iter().all(|p| (p[0] - 1.0).abs() < 0.15), "a pixel of the environment-lit furnace is off by more than 15%");
+    assert!((mean - 1.0).abs() < 1e-3, "environment-lit furnace mean {mean}");
+    assert!(img.iter().all(|p| (p[0] - 1.0).abs() < 1e-3), "a pixel of the environment-lit furnace is off by more than 1e-3");
     let mut s = pt_scene(16);
     s.settings.background = [1.0; 4];
     s.settings.path.spp = 8;
