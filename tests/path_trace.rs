@@ -29,17 +29,6 @@ fn add_box(s: &mut Scene, alpha: f32, rgb: [f32; 3]) -> f32 {
     -(1.0 - alpha).ln() / 0.25
 }
 
-/// Renders `frames` frames into a fresh target and returns the colour buffer (the running mean).
-fn render_frames(r: &Renderer, s: &Scene, frames: u32) -> Vec<[f32; 4]> {
-    let g = gpu();
-    let p = r.prepare(s).expect("prepare");
-    let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
-    for _ in 0..frames {
-        r.render(&p, &mut t, &s.camera, &s.settings).expect("render");
-    }
-    t.read_color(&g.device, &g.queue).expect("read back")
-}
-
 /// Renders a still of `settings.path.spp` samples.
 fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
     let g = gpu();
