@@ -295,6 +295,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
         let s = c.scene.settings;
         renderer.shadow_mode = if c.run.shadow_rays { vrt_gpu::ShadowMode::Rays } else { vrt_gpu::ShadowMode::LightVolume };
+        renderer.set_environment(c.scene.environment.as_ref())?;
         let t_prepare = Instant::now();
         let prepared = if c.run.bricked {
             renderer.prepare_with(&c.scene, &vrt_gpu::StorageOptions { mode: vrt_gpu::BrickMode::Always, sparse: true, ..renderer.storage })?

@@ -1,10 +1,15 @@
 //! One module per GPU pass: its bind-group layout, pipeline and dispatch.
 pub mod ao_volume;
 pub mod ceiling;
+pub mod denoise;
+pub mod environment;
 pub mod figure;
 pub mod gaussian_density;
 pub mod light_volume;
 pub mod macrocells;
+pub mod path_trace;
+pub mod path_trace_buffers;
+pub mod path_trace_render;
 pub mod preintegration;
 pub mod primary;
 pub mod trivial;

@@ -1,0 +1,390 @@
+// Path-tracing integrator (RenderSettings::integrator = "path"): per pixel, `params.samples`
+// paths from the camera (thin lens, jittered in the pixel), each scattering in the volumes (media:
+// lib/pt_media.wgsl) and off the surfaces until it leaves the scene, is absorbed, ends by Russian
+// roulette or reaches max_bounces; next-event estimation towards every light at every vertex. The
+// samples are averaged into this pass's running means (colour, luminance moments, guides) and the
+// mean written into the target's colour buffer and image as primary.wgsl writes them.
+#import "lib/scene_bindings.wgsl"
+#import "lib/bvh_functions.wgsl"
+#import "lib/shading_functions.wgsl"
+#import "lib/pt_rng.wgsl"
+#import "lib/pt_media.wgsl"
+#import "lib/pt_bsdf.wgsl"
+#import "lib/pt_lights.wgsl"
+#import "lib/pt_env.wgsl"
+
+@group(1) @binding(0) var<storage, read_write> acc_color: array<vec4<f32>>;
+@group(1) @binding(1) var<storage, read_write> acc_moments: array<vec2<f32>>;
+@group(1) @binding(2) var<storage, read_write> guide_albedo: array<vec4<f32>>;
+@group(1) @binding(3) var<storage, read_write> guide_normal_depth: array<vec4<f32>>;
+@group(1) @binding(4) var<storage, read_write> out_color: array<vec4<f32>>;
+@group(1) @binding(5) var out_image: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(6) var<storage, read_write> pt_stats: array<atomic<u32>>;
+@group(1) @binding(7) var<uniform> params: PathParams;
+
+// PathParams.mode: render paths, or the media debug output (tests).
+const PT_MODE_PATHS: u32 = 0u;
+const PT_MODE_MEDIA: u32 = 1u;
+// PathParams.flags: jitter samples inside their pixel.
+const PT_FLAG_JITTER: u32 = 1u;
+
+fn pt_majorant_scale() -> f32 {
+    return max(params.majorant_scale, 1.0);
+}
+
+override HAS_SURFACES: bool = true;
+override HAS_VOLUMES: bool = true;
+
+// The camera ray of image point (x, y) in pixels (x right, y down, whole-image coordinates),
+// through the thin lens when params.aperture > 0 (lens point from `u`).
+fn camera_ray_at(x: f32, y: f32, u: vec2<f32>) -> array<vec3<f32>, 2> {
+    let sx = 2.0 * x / f32(view.window.z) - 1.0;
+    let sy = 1.0 - 2.0 * y / f32(view.window.w);
+    if (view.flags & FLAG_ORTHO) != 0u {
+        return array<vec3<f32>, 2>(view.eye + view.cam_u * sx + view.cam_v * sy, view.cam_w);
+    }
+    let d = view.cam_w + view.cam_u * sx + view.cam_v * sy;
+    if params.aperture <= 0.0 {
+        return array<vec3<f32>, 2>(view.eye, normalize(d));
+    }
+    // Focus plane at distance params.focus along cam_w: d (cam_w component 1) scaled meets it.
+    let focus_point = view.eye + d * params.focus;
+    let r = params.aperture * sqrt(u.x);
+    let phi = 6.283185307179586 * u.y;
+    let o = view.eye + normalize(view.cam_u) * (r * cos(phi)) + normalize(view.cam_v) * (r * sin(phi));
+    return array<vec3<f32>, 2>(o, normalize(focus_point - o));
+}
+
+// Radiance arriving along a ray that leaves the scene: the environment light's, or without
+// one the background colour as a uniform environment (not sampled by next-event estimation:
+// only paths that escape see it).
+fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
+    if env_present() {
+        return env_radiance(d);
+    }
+    return view.background.rgb;
+}
+
+const PT_ENV_NEE: bool = false;
+
+// Power heuristic (beta = 2) weight of a sample of pdf a against a strategy of pdf b.
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    return a2 / max(a2 + b * b, 1e-30);
+}
+
+// The surface's material for the path tracer (PTAUX's pt_bsdf): the record's PBR fields, the
+// base colour the hit's (a molecule primitive's own colour); opacity as the direct integrator
+// honours it.
+fn surface_material(sp: SurfacePoint) -> PbrMaterial {
+    var m = pbr_from_material(materials[sp.mat]);
+    m.base_color = sp.albedo;
+    if (frame.flags & FLAG_TRANSPARENCY) == 0u && m.thin != 0u {
+        m.transmission = 0.0;
+    }
+    return m;
+}
+
+// Next-event estimation from a vertex at p: every light (each sampled once: selection
+// probability 1) and the environment, weighted against the scattering function's own sampling by
+// the power heuristic. `surface`: evaluate the BSDF m at normal n (else the phase function);
+// wo = -(incoming travel direction).
+fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
+    var l = vec3<f32>(0.0);
+    for (var i = 0u; i < pt_light_count(); i++) {
+        let ls = pt_sample_light(i, p, vec2<f32>(rnd(), rnd()));
+        if ls.pdf <= 0.0 || all(ls.radiance == vec3<f32>(0.0)) {
+            continue;
+        }
+        let f = scatter_eval(surface, m, n, wo, ls.wi);
+        if all(f.rgb == vec3<f32>(0.0)) {
+            continue;
+        }
+        let o = select(p, offset_origin(p, ng * sign(dot(ng, ls.wi))), surface);
+        let vis = light_visibility(o, ls.wi, ls.dist * (1.0 - 1e-4));
+        if vis <= 0.0 {
+            continue;
+        }
+        let w = select(power_heuristic(ls.pdf, f.a), 1.0, ls.delta != 0u);
+        l += f.rgb * ls.radiance * (vis * w / ls.pdf);
+    }
+    // Next-event estimation of the environment with MIS lost energy in the white furnace under
+    // a constant environment light (image mean 0.87 instead of 1, llvmpipe, 2026-12-21; not
+    // found yet): off until it is, so the environment is reached by BSDF and phase sampling
+    // alone (unbiased, noisier). PT_ENV_NEE turns it back on.
+    if PT_ENV_NEE && env_present() {
+        let es = env_sample(vec2<f32>(rnd(), rnd()));
+        if es.pdf > 0.0 {
+            let f = scatter_eval(surface, m, n, wo, es.wi);
+            if any(f.rgb != vec3<f32>(0.0)) {
+                let o = select(p, offset_origin(p, ng * sign(dot(ng, es.wi))), surface);
+                let vis = light_visibility(o, es.wi, INF);
+                if vis > 0.0 {
+                    l += f.rgb * es.radiance * (vis * power_heuristic(es.pdf, f.a) / es.pdf);
+                }
+            }
+        }
+    }
+    return l;
+}
+
+// f * |cos| (surfaces) or the phase function (media) towards wi, and (a) the solid-angle pdf
+// with which the path's own sampling would pick wi.
+fn scatter_eval(surface: bool, m: PbrMaterial, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
+    if surface {
+        return bsdf_eval(m, n, wo, wi);
+    }
+    let ph = hg_phase(dot(-wo, wi), params.g);
+    return vec4<f32>(vec3<f32>(ph), ph);
+}
+
+fn luminance(c: vec3<f32>) -> f32 {
+    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}
+
+// Visibility of light i from p (offset already applied): surfaces (opaque stop it, translucent
+// pass 1 - opacity) times the media's ratio-tracking transmittance.
+fn light_visibility(p: vec3<f32>, ldir: vec3<f32>, ldist: f32) -> f32 {
+    var vis = 1.0;
+    if HAS_SURFACES {
+        vis = surface_transmittance(p, ldir, ldist);
+    }
+    if HAS_VOLUMES && vis > 0.0 {
+        vis *= media_transmittance(p, ldir, ldist);
+    }
+    return vis;
+}
+
+// One path's result: radiance, alpha (1: the camera ray met something) and its first vertex's
+// guides (albedo; normal and view depth, w < 0: none).
+struct PathResult {
+    l: vec3<f32>,
+    alpha: f32,
+    albedo: vec3<f32>,
+    normal_depth: vec4<f32>,
+    bounces: u32,
+};
+
+fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
+    var res: PathResult;
+    res.l = vec3<f32>(0.0);
+    res.alpha = view.background.a;
+    res.albedo = vec3<f32>(0.0);
+    res.normal_depth = vec4<f32>(0.0, 0.0, 0.0, -1.0);
+    res.bounces = 0u;
+    var o = o_in;
+    var d = d_in;
+    var beta = vec3<f32>(1.0);
+    var vertex = 0u; // scattering vertices so far
+    // The solid-angle pdf of the direction d was sampled with (0: camera ray or a delta lobe:
+    // lights it reaches count in full, next-event estimation did not sample them).
+    var prev_pdf = 0.0;
+    for (var guard = 0u; guard < 4096u; guard++) {
+        var hit: Hit;
+        hit.inst = NONE;
+        if HAS_SURFACES {
+            hit = trace_surfaces(o, d, 0.0, INF, TRACE_CLOSEST);
+        }
+        var t_surf = select(INF, hit.t, hit.inst != NONE);
+        var col = no_collision();
+        if HAS_VOLUMES {
+            col = media_collision(o, d, t_surf);
+        }
+        let t_next = min(t_surf, col.t);
+        // An area light in front of everything else along the ray: its emission (MIS-weighted
+        // against next-event estimation, which sampled it from the last vertex).
+        let al = pt_area_light_hit(o, d, t_next);
+        if al.a > 0.0 {
+            var w = 1.0;
+            if prev_pdf > 0.0 {
+                w = power_heuristic(prev_pdf, pt_area_light_pdf(o, d, al.a));
+            }
+            res.l += beta * al.rgb * w;
+            if vertex == 0u {
+                res.alpha = 1.0;
+            }
+            break;
+        }
+        if col.t == INF && hit.inst == NONE {
+            if vertex == 0u {
+                res.l += beta * view.background.rgb;
+            } else {
+                var w = 1.0;
+                if PT_ENV_NEE && env_present() && prev_pdf > 0.0 {
+                    w = power_heuristic(prev_pdf, env_pdf(d));
+                }
+                res.l += beta * pt_miss_radiance(d) * w;
+            }
+            break;
+        }
+        if col.t < INF {
+            // A real collision: scattering (weight albedo * TF colour), absorption the rest.
+            let p = o + d * col.t;
+            let a = params.albedo * col.rgb;
+            if vertex == 0u {
+                res.alpha = 1.0;
+                res.albedo = a;
+                res.normal_depth = vec4<f32>(-d, col.t * dot(d, view.cam_w));
+            }
+            if vertex >= params.max_bounces {
+                break;
+            }
+            vertex += 1u;
+            beta *= a;
+            var unused: PbrMaterial;
+            res.l += beta * next_event(p, false, unused, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), -d);
+            let nd = hg_sample(d, params.g, vec2<f32>(rnd(), rnd()));
+            prev_pdf = hg_phase(dot(d, nd), params.g);
+            d = nd;
+            o = p;
+        } else {
+            let sp = surface_point(hit, o, d);
+            let m = surface_material(sp);
+            if vertex == 0u {
+                res.alpha = 1.0;
+                res.albedo = m.base_color;
+                res.normal_depth = vec4<f32>(sp.n, hit.t * dot(d, view.cam_w));
+            }
+            if vertex >= params.max_bounces {
+                break;
+            }
+            vertex += 1u;
+            let wo = -d;
+            res.l += beta * next_event(sp.p, true, m, sp.n, sp.ng, wo);
+            let bs = bsdf_sample(m, sp.n, wo, vec3<f32>(rnd(), rnd(), rnd()));
+            if all(bs.weight == vec3<f32>(0.0)) {
+                break;
+            }
+            beta *= bs.weight;
+            prev_pdf = select(bs.pdf, 0.0, (bs.flags & BSDF_DELTA) != 0u);
+            d = bs.wi;
+            // Leave on the side the new direction goes to.
+            o = offset_origin(sp.p, sp.ng * sign(dot(sp.ng, d)));
+        }
+        // Russian roulette from rr_start scattering vertices on: survival by the throughput.
+        if vertex >= params.rr_start {
+            let q = clamp(max(beta.x, max(beta.y, beta.z)), 0.05, 1.0);
+            if rnd() >= q {
+                break;
+            }
+            beta /= q;
+        }
+        if all(beta == vec3<f32>(0.0)) {
+            break;
+        }
+    }
+    res.bounces = vertex;
+    return res;
+}
+
+// Debug (tests: PathParams.mode = PT_MODE_MEDIA): the camera ray's ratio-tracking transmittance
+// to infinity (x) and its first delta-tracking collision (y: t, -1 for none), through the very
+// functions the paths use.
+fn debug_media(idx: u32, o: vec3<f32>, d: vec3<f32>) {
+    let tr = media_transmittance(o, d, INF);
+    let c = media_collision(o, d, INF);
+    out_color[idx] = vec4<f32>(tr, select(-1.0, c.t, c.t < INF), 0.0, 1.0);
+}
+
+// Work counters (pt_stats): [0] paths, [1] scattering vertices, [2] majorant cells walked,
+// [3] tentative collisions (real and null), summed per workgroup, added once per workgroup.
+var<workgroup> wg_stats: array<atomic<u32>, 4>;
+
+override WG_X: u32 = 8u;
+override WG_Y: u32 = 8u;
+@compute @workgroup_size(WG_X, WG_Y, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    if lid < 4u {
+        atomicStore(&wg_stats[lid], 0u);
+    }
+    workgroupBarrier();
+    if gid.x < view.width && gid.y < view.height {
+        render_pixel(gid.xy);
+    }
+    workgroupBarrier();
+    if lid < 4u {
+        let v = atomicLoad(&wg_stats[lid]);
+        if v > 0u {
+            atomicAdd(&pt_stats[lid], v);
+        }
+    }
+}
+
+fn render_pixel(px: vec2<u32>) {
+    let idx = px.x + px.y * view.width;
+    let gx = px.x + view.window.x;
+    let gy = px.y + view.window.y;
+    let image_idx = gx + gy * view.window.z;
+    if params.mode == PT_MODE_MEDIA {
+        pt_rng_begin(image_idx, params.sample_base, params.seed);
+        let cr = camera_ray_at(f32(gx) + 0.5, f32(gy) + 0.5, vec2<f32>(0.0));
+        debug_media(idx, cr[0], cr[1]);
+        atomicAdd(&wg_stats[2], pt_cells);
+        atomicAdd(&wg_stats[3], pt_collisions);
+        return;
+    }
+    var sum = vec4<f32>(0.0);
+    var m = vec2<f32>(0.0);
+    var alb = vec3<f32>(0.0);
+    var nd = vec4<f32>(0.0, 0.0, 0.0, -1.0);
+    var bounces = 0u;
+    let n = params.samples;
+    for (var s = 0u; s < n; s++) {
+        let sample = params.sample_base + s;
+        pt_rng_begin(image_idx, sample, params.seed);
+        var jx = 0.5;
+        var jy = 0.5;
+        if (params.flags & PT_FLAG_JITTER) != 0u {
+            jx = rnd();
+            jy = rnd();
+        }
+        let lens = vec2<f32>(rnd(), rnd());
+        let cr = camera_ray_at(f32(gx) + jx, f32(gy) + jy, lens);
+        let r = trace_path(cr[0], cr[1]);
+        // A sample's colour, premultiplied by its alpha as the background is.
+        let c = vec4<f32>(r.l, r.alpha);
+        sum += c;
+        let lum = luminance(c.rgb);
+        m += vec2<f32>(lum, lum * lum);
+        alb += r.albedo;
+        if s == 0u {
+            nd = r.normal_depth;
+        }
+        bounces += r.bounces;
+    }
+    // Running means: the old mean of sample_base samples and this dispatch's n.
+    let k = f32(n) / f32(params.sample_base + n);
+    var mean = sum / f32(n);
+    var mom = m / f32(n);
+    var ga = vec4<f32>(alb / f32(n), 1.0);
+    if params.sample_base > 0u {
+        mean = mix(acc_color[idx], mean, k);
+        mom = mix(acc_moments[idx], mom, k);
+        ga = mix(guide_albedo[idx], ga, k);
+        nd = guide_normal_depth[idx];
+    }
+    acc_color[idx] = mean;
+    acc_moments[idx] = mom;
+    guide_albedo[idx] = ga;
+    guide_normal_depth[idx] = nd;
+    out_color[idx] = mean;
+    textureStore(out_image, px, clamp(mean, vec4<f32>(0.0), vec4<f32>(1.0)));
+    atomicAdd(&wg_stats[0], n);
+    atomicAdd(&wg_stats[1], bounces);
+    atomicAdd(&wg_stats[2], pt_cells);
+    atomicAdd(&wg_stats[3], pt_collisions);
+}
+
+// Copies a colour buffer (the denoiser's output) into the target's colour buffer and image.
+@group(1) @binding(8) var<storage, read> resolve_src: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn resolve(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if gid.x >= view.width || gid.y >= view.height {
+        return;
+    }
+    let idx = gid.x + gid.y * view.width;
+    let c = resolve_src[idx];
+    out_color[idx] = c;
+    textureStore(out_image, gid.xy, clamp(c, vec4<f32>(0.0), vec4<f32>(1.0)));
+}
