@@ -20,6 +20,11 @@ pub fn scene_warnings(scene: &Scene) -> Vec<String> {
             out.push(format!("{}: {w}", m.display_name()));
         }
     }
+    for v in &scene.volumes {
+        for w in &v.warnings {
+            out.push(format!("volume {}: {w}", v.name));
+        }
+    }
     for (i, vi) in scene.volume_instances.iter().enumerate().filter(|(_, vi)| vi.visible) {
         let Some(v) = scene.volumes.get(vi.volume) else { continue };
         let what = format!("volume instance {i} ({})", v.name);

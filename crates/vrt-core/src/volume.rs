@@ -205,6 +205,9 @@ pub struct Volume {
     /// The zone this volume was masked to (`crate::zone`), if any; saved as the scene file's
     /// `zone` key.
     pub zone: Option<crate::zone::Zone>,
+    /// What the reader noticed but did not fail on (e.g. OME-Zarr chunks refilled from a
+    /// coarser level); `scene_warnings` reports them.
+    pub warnings: Vec<String>,
 }
 
 /// A grid placement that replaces the file header's: the world position of voxel (0, 0, 0)'s
@@ -234,6 +237,7 @@ impl Volume {
             precision: Default::default(),
             filters: Vec::new(),
             zone: None,
+            warnings: Vec::new(),
         }
     }
 

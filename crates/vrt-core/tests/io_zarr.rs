@@ -166,7 +166,7 @@ fn write_level(root: &Path, s: &Spec, l: u32, lead: usize) {
 }
 
 fn opts(level: Option<usize>, channel: Option<Channel>, time: Option<u64>) -> LoadOptions {
-    LoadOptions { zarr: ZarrOptions { level, channel, time, level_budget: None }, ..Default::default() }
+    LoadOptions { zarr: ZarrOptions { level, channel, time, level_budget: None, ..Default::default() }, ..Default::default() }
 }
 
 fn values(d: &VoxelData) -> Vec<f64> {

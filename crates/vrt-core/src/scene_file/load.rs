@@ -71,7 +71,7 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     return Err(ctx("`size` applies to builtin volumes only".into()));
                 }
                 let p = resolve(base_dir, f);
-                let zarr = crate::io::zarr::ZarrOptions { level: e.level, channel: e.channel.clone(), time: e.time, level_budget: None };
+                let zarr = crate::io::zarr::ZarrOptions { level: e.level, channel: e.channel.clone(), time: e.time, ..Default::default() };
                 if zarr != Default::default() && io::volume_format(&p) != Some(io::VolumeFormat::Zarr) {
                     return Err(ctx("`level`, `channel` and `time` apply to OME-Zarr (.zarr) volumes only".into()));
                 }
@@ -297,7 +297,7 @@ fn spec_matrix(spec: Option<&TransformSpec>) -> Result<Mat4, String> {
 
 fn resolve(base: &Path, file: &str) -> PathBuf {
     let p = Path::new(file);
-    if p.is_absolute() {
+    if p.is_absolute() || crate::io::zarr::store::is_url_path(p) {
         p.to_path_buf()
     } else {
         base.join(p)

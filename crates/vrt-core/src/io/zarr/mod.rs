@@ -1,4 +1,5 @@
-//! OME-Zarr multiscale images (OME-NGFF 0.4 on Zarr v2, 0.5 on Zarr v3) from a local directory.
+//! OME-Zarr multiscale images (OME-NGFF 0.4 on Zarr v2, 0.5 on Zarr v3) from a local directory
+//! or an `http(s)://` URL ([`store`], [`http`]).
 //!
 //! [`read_pyramid`] reads the group's metadata (axes, levels, transforms, codecs) without
 //! touching a chunk; [`load_zarr`] loads one level's 3D block at one channel and time point as
@@ -17,11 +18,15 @@
 //! [`LoadOptions::max_bytes`](crate::io::LoadOptions::max_bytes); the volume's `format` then
 //! says which level was chosen and why.
 
+mod holes;
+pub mod http;
 pub mod ngff;
 pub mod read;
+pub mod store;
 
 use std::fmt::Write;
 use std::path::Path;
+use std::time::Duration;
 
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
@@ -62,6 +67,9 @@ pub struct ZarrOptions {
     pub time: Option<u64>,
     /// Voxel bytes in memory the default level may take (default [`DEFAULT_LEVEL_BUDGET`]).
     pub level_budget: Option<u64>,
+    /// Connect and read timeout of an `http(s)://` image (default: the `VRT_HTTP_TIMEOUT`
+    /// environment variable in seconds, else [`http::DEFAULT_HTTP_TIMEOUT`]).
+    pub http_timeout: Option<Duration>,
 }
 
 /// What an OME-Zarr volume was loaded from: enough to load the same block again.
@@ -79,9 +87,17 @@ fn err(path: &Path, kind: LoadErrorKind) -> LoadError {
     LoadError::new(path, kind)
 }
 
-/// Reads the multiscale metadata of the OME-Zarr group at `path`.
+/// Reads the multiscale metadata of the OME-Zarr group at `path` (a directory or an
+/// `http(s)://` URL).
 pub fn read_pyramid(path: &Path) -> Result<Multiscale, LoadError> {
     ngff::read_multiscale(path).map_err(|k| err(path, k))
+}
+
+/// [`read_pyramid`] with its store (HTTP timeout from `z`), for reading chunks after it.
+pub fn open_pyramid(path: &Path, z: &ZarrOptions) -> Result<(store::ZarrStore, Multiscale), LoadError> {
+    let s = store::open_store(path, z.http_timeout).map_err(|k| err(path, k))?;
+    let ms = ngff::read_multiscale_in(&s, path).map_err(|k| err(path, k))?;
+    Ok((s, ms))
 }
 
 /// Voxels of a level's 3D block (one channel, one time point).
@@ -159,12 +175,16 @@ fn pick(ms: &Multiscale, l: &Level, kind: AxisKind, want: Option<u64>, label: Op
 }
 
 /// Loads one level, channel and time point of the OME-Zarr image at `path`.
+///
+/// A chunk that fails (does not decode; over HTTP, is missing or stalls past the timeout) is
+/// refilled from the next coarser level and named in the volume's `warnings`; where no coarser
+/// level exists it is an error naming the chunk.
 pub fn load_zarr(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
-    let ms = read_pyramid(path)?;
-    load_from(path, &ms, opts).map_err(|k| err(path, k))
+    let (store, ms) = open_pyramid(path, &opts.zarr)?;
+    load_from(path, &store, &ms, opts).map_err(|k| err(path, k))
 }
 
-fn load_from(root: &Path, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
+fn load_from(root: &Path, store: &store::ZarrStore, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     let z = &opts.zarr;
     let (li, why) = choose_level(root, ms, z, opts.max_bytes)?;
     let l = &ms.levels[li];
@@ -196,7 +216,7 @@ fn load_from(root: &Path, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume,
     let bytes_per = block_bytes(root, ms, l)? / block_voxels(ms, l).max(1);
     let count = super::checked_voxel_count(dims64, bytes_per, opts.max_bytes)?;
     let dims = dims64.map(|d| d as u32);
-    let array = read::open_level(root, l)?;
+    let array = read::open_level_in(store, root, l)?;
     if array.shape() != l.shape.as_slice() {
         return Err(LoadErrorKind::BadHeader(format!(
             "{}: zarrs reads shape {:?}, the metadata says {:?}",
@@ -205,7 +225,8 @@ fn load_from(root: &Path, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume,
             l.shape
         )));
     }
-    let data = read::read_block(root, l, &array, &read::Selection { fixed }, count, &opts.progress)?;
+    let refill = read::Refill { store, ms, level: li };
+    let (data, holes) = read::read_block_refilled(root, &refill, &array, &read::Selection { fixed }, count, &opts.progress)?;
     // World axis of each volume axis: by name where the space axes are named x, y, z.
     let names: Vec<String> = (0..ns).map(|k| ms.axes[vol_axis(k).unwrap()].name.to_ascii_lowercase()).collect();
     let by_name: Option<Vec<usize>> = names.iter().map(|n| ["x", "y", "z"].iter().position(|w| w == n)).collect();
@@ -243,18 +264,22 @@ fn load_from(root: &Path, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume,
     if let Some(w) = &why {
         let _ = write!(format, "; {w}");
     }
+    if !holes.is_empty() {
+        let _ = write!(format, "; {} failed chunk{} refilled from coarser levels", holes.len(), if holes.len() == 1 { "" } else { "s" });
+    }
     let source = ZarrSource { level: li as u32, levels: ms.levels.len() as u32, channel: c_idx as u32, time: t_idx as u32, auto_level: why.is_some() };
     let mut v = super::finish(root, dims, data, origin, Mat3::from_cols(cols[0], cols[1], cols[2]), format, VolumeFileFormat::Zarr(source))?;
     let name = v.name.strip_suffix(".ome").map(str::to_string);
     if let Some(n) = name {
         v.name = n;
     }
+    v.warnings.extend(holes.iter().map(|h| h.to_string()));
     Ok(v)
 }
 
 /// `vrt info`'s text for an OME-Zarr image: its axes, channels, time points and every level.
 pub fn describe_pyramid(path: &Path, opts: &LoadOptions) -> Result<String, LoadError> {
-    let ms = read_pyramid(path)?;
+    let (_, ms) = open_pyramid(path, &opts.zarr)?;
     let mut s = String::new();
     let w = &mut s;
     let _ = writeln!(w, "file:        {}", path.display());

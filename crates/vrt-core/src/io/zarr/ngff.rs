@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
+use super::store::{get_key, is_url_path, key_location, open_store, ZarrStore};
 use crate::LoadErrorKind;
 
 /// What an axis indexes (NGFF `axes[].type`; from the name where a 0.3 file gives names only).
@@ -70,24 +71,23 @@ fn bad(file: &Path, msg: impl std::fmt::Display) -> LoadErrorKind {
     LoadErrorKind::BadHeader(format!("{}: {msg}", file.display()))
 }
 
-/// Reads and parses a JSON metadata file; a missing file is `None`.
-fn read_json(file: &Path) -> Result<Option<Value>, LoadErrorKind> {
-    let text = match std::fs::read(file) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(LoadErrorKind::Io(std::io::Error::new(e.kind(), format!("{}: {e}", file.display())))),
-    };
-    serde_json::from_slice(&text).map(Some).map_err(|e| bad(file, format!("not valid JSON: {e}")))
+/// Reads and parses a JSON metadata document of the group; a missing one is `None`. Returns
+/// its location (file or URL) for messages.
+fn read_json(store: &ZarrStore, root: &Path, key: &str) -> Result<(Option<Value>, PathBuf), LoadErrorKind> {
+    let file = PathBuf::from(key_location(root, key));
+    let Some(text) = get_key(store, root, key)? else { return Ok((None, file)) };
+    let v = serde_json::from_slice(&text).map_err(|e| bad(&file, format!("not valid JSON: {e}")))?;
+    Ok((Some(v), file))
 }
 
 /// The group's metadata: `(zarr_format, attributes, file they came from)`.
-fn group_attributes(root: &Path) -> Result<(u8, Value, PathBuf), LoadErrorKind> {
-    if !root.is_dir() {
+fn group_attributes(store: &ZarrStore, root: &Path) -> Result<(u8, Value, PathBuf), LoadErrorKind> {
+    if !is_url_path(root) && !root.is_dir() {
         let why = if root.exists() { "is not a directory" } else { "does not exist" };
         return Err(LoadErrorKind::Io(std::io::Error::new(std::io::ErrorKind::NotFound, format!("the Zarr group {why}"))));
     }
-    let v3 = root.join("zarr.json");
-    if let Some(meta) = read_json(&v3)? {
+    let (meta, v3) = read_json(store, root, "zarr.json")?;
+    if let Some(meta) = meta {
         if meta.get("zarr_format").and_then(Value::as_u64) != Some(3) {
             return Err(bad(&v3, "`zarr_format` is not 3"));
         }
@@ -97,16 +97,22 @@ fn group_attributes(root: &Path) -> Result<(u8, Value, PathBuf), LoadErrorKind> 
         let attrs = meta.get("attributes").cloned().unwrap_or(Value::Null);
         return Ok((3, attrs, v3));
     }
-    let zattrs = root.join(".zattrs");
-    match read_json(&zattrs)? {
+    let (attrs, zattrs) = read_json(store, root, ".zattrs")?;
+    match attrs {
         Some(a) => Ok((2, a, zattrs)),
         None => Err(LoadErrorKind::BadHeader(format!("neither {} (Zarr v3) nor {} (Zarr v2) exists: not an OME-Zarr group", v3.display(), zattrs.display()))),
     }
 }
 
-/// Reads the multiscale image of the OME-Zarr group at `root` (its first `multiscales` entry).
+/// Reads the multiscale image of the OME-Zarr group at `root` (a directory or an `http(s)://`
+/// URL; its first `multiscales` entry).
 pub fn read_multiscale(root: &Path) -> Result<Multiscale, LoadErrorKind> {
-    let (zarr_format, attrs, file) = group_attributes(root)?;
+    read_multiscale_in(&open_store(root, None)?, root)
+}
+
+/// [`read_multiscale`] through an opened store.
+pub fn read_multiscale_in(store: &ZarrStore, root: &Path) -> Result<Multiscale, LoadErrorKind> {
+    let (zarr_format, attrs, file) = group_attributes(store, root)?;
     // NGFF 0.5 keeps its keys under `ome`; 0.4 at the top of `.zattrs`.
     let (ome, outer_version) = match attrs.get("ome") {
         Some(o) => (o, o.get("version").and_then(Value::as_str).map(str::to_string)),
@@ -131,7 +137,7 @@ pub fn read_multiscale(root: &Path) -> Result<Multiscale, LoadErrorKind> {
         let (gs, gt) = &global;
         let scale: Vec<f64> = (0..axes.len()).map(|a| gs[a] * ds[a]).collect();
         let translation: Vec<f64> = (0..axes.len()).map(|a| gs[a] * dt[a] + gt[a]).collect();
-        let mut level = read_array_meta(root, path, zarr_format)?;
+        let mut level = read_array_meta(store, root, path, zarr_format)?;
         if level.shape.len() != axes.len() {
             return Err(bad(
                 &file,
@@ -256,10 +262,10 @@ fn parse_transforms(v: Option<&Value>, n: usize, file: &Path, what: &str) -> Res
 }
 
 /// The array metadata of a level, as written (`.zarray` or `zarr.json`); transforms unset.
-fn read_array_meta(root: &Path, path: &str, zarr_format: u8) -> Result<Level, LoadErrorKind> {
-    let dir = root.join(path);
-    let file = dir.join(if zarr_format == 3 { "zarr.json" } else { ".zarray" });
-    let m = read_json(&file)?.ok_or_else(|| LoadErrorKind::BadHeader(format!("{}: missing (the metadata of dataset {path:?})", file.display())))?;
+fn read_array_meta(store: &ZarrStore, root: &Path, path: &str, zarr_format: u8) -> Result<Level, LoadErrorKind> {
+    let key = format!("{path}/{}", if zarr_format == 3 { "zarr.json" } else { ".zarray" });
+    let (m, file) = read_json(store, root, &key)?;
+    let m = m.ok_or_else(|| LoadErrorKind::BadHeader(format!("{}: missing (the metadata of dataset {path:?})", file.display())))?;
     let u64s = |v: Option<&Value>, key: &str| -> Result<Vec<u64>, LoadErrorKind> {
         let xs: Option<Vec<u64>> = v.and_then(Value::as_array).map(|a| a.iter().map(Value::as_u64).collect()).unwrap_or(None);
         xs.ok_or_else(|| bad(&file, format!("`{key}` is not a list of non-negative integers")))

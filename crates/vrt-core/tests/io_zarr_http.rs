@@ -1,0 +1,174 @@
+//! OME-Zarr over HTTP: a pyramid written here (Zarr v2, raw little-endian u16 chunks, the
+//! layout the spec defines) served from 127.0.0.1 by a tiny test server, with one chunk that
+//! answers 404 and one that stalls past a 0.3 s timeout. The load completes; those chunks hold
+//! the coarser level's values (nearest voxel by world position, the rule of
+//! `io/zarr/holes.rs`), the warnings name both; every other voxel equals the field exactly. A
+//! group whose metadata is missing or malformed, and a failed chunk of the coarsest level, are
+//! errors naming the URL.
+
+#[path = "support/http_server.rs"]
+mod http_server;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use http_server::{serve, Rule};
+use vrt_core::io::zarr::ZarrOptions;
+use vrt_core::io::{load_volume_with, LoadOptions};
+use vrt_core::VoxelData;
+
+/// Level 0 is N^3 in chunks of C0^3; level l subsamples it by 2^l (voxel 2^l i), chunks C0/2^l
+/// (at least 1), 3 levels.
+const N: u64 = 8;
+const C0: u64 = 4;
+const LEVELS: u32 = 3;
+
+fn field(i: u64, j: u64, k: u64) -> u16 {
+    (i + 10 * j + 100 * k) as u16
+}
+
+fn write_pyramid(root: &Path) {
+    std::fs::create_dir_all(root).unwrap();
+    std::fs::write(root.join(".zgroup"), r#"{"zarr_format": 2}"#).unwrap();
+    let axes = r#"[{"name": "z", "type": "space"}, {"name": "y", "type": "space"}, {"name": "x", "type": "space"}]"#;
+    let ds: Vec<String> = (0..LEVELS)
+        .map(|l| format!(r#"{{"path": "{l}", "coordinateTransformations": [{{"type": "scale", "scale": [{s}, {s}, {s}]}}]}}"#, s = 1u32 << l))
+        .collect();
+    std::fs::write(root.join(".zattrs"), format!(r#"{{"multiscales": [{{"version": "0.4", "axes": {axes}, "datasets": [{}]}}]}}"#, ds.join(", "))).unwrap();
+    for l in 0..LEVELS {
+        let f = 1u64 << l;
+        let (n, c) = (N / f, (C0 / f).max(1));
+        let dir = root.join(l.to_string());
+        std::fs::create_dir_all(&dir).unwrap();
+        let meta = format!(
+            r#"{{"zarr_format": 2, "shape": [{n}, {n}, {n}], "chunks": [{c}, {c}, {c}], "dtype": "<u2", "compressor": null, "fill_value": 0, "order": "C", "filters": null}}"#
+        );
+        std::fs::write(dir.join(".zarray"), meta).unwrap();
+        for (ck, cj, ci) in (0..n / c).flat_map(|a| (0..n / c).flat_map(move |b| (0..n / c).map(move |d| (a, b, d)))) {
+            let mut bytes = Vec::new();
+            for k in ck * c..(ck + 1) * c {
+                for j in cj * c..(cj + 1) * c {
+                    for i in ci * c..(ci + 1) * c {
+                        bytes.extend_from_slice(&field(i * f, j * f, k * f).to_le_bytes());
+                    }
+                }
+            }
+            std::fs::write(dir.join(format!("{ck}.{cj}.{ci}")), bytes).unwrap();
+        }
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vrt-zarr-http-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Index at level l+1 of index i at level l (scales 2^l, translations 0): round(i / 2), clamped.
+fn coarser(i: u64, n_coarse: u64) -> u64 {
+    ((i as f64 / 2.0 + 0.5).floor() as u64).min(n_coarse - 1)
+}
+
+fn opts(level: Option<usize>) -> LoadOptions {
+    LoadOptions { zarr: ZarrOptions { level, http_timeout: Some(Duration::from_millis(300)), ..Default::default() }, ..Default::default() }
+}
+
+fn u16s(d: &VoxelData) -> &[u16] {
+    match d {
+        VoxelData::U16(v) => v,
+        _ => panic!("u16 expected"),
+    }
+}
+
+#[test]
+fn a_404_and_a_stalled_chunk_are_refilled_from_the_coarser_levels_and_named() {
+    let root = tmp("holes").join("field.zarr");
+    write_pyramid(&root);
+    // Level 0 chunk (z 0, y 0, x 1) answers 404; level 1's chunk under it too (so it comes
+    // from level 2); level 0 chunk (1, 1, 0) stalls 3 s, ten times the timeout.
+    let rules = vec![
+        ("/field.zarr/0/0.0.1".to_string(), Rule::NotFound),
+        ("/field.zarr/1/0.0.1".to_string(), Rule::NotFound),
+        ("/field.zarr/0/1.1.0".to_string(), Rule::Stall(Duration::from_secs(3))),
+    ];
+    let server = serve(root.parent().unwrap(), rules);
+    let url = format!("{}/field.zarr", server.base);
+    let t = Instant::now();
+    let v = load_volume_with(Path::new(&url), &opts(None)).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(secs < 2.5, "the load took {secs} s: the stalled chunk was waited for more than about once");
+    assert_eq!(v.dims, [8, 8, 8]);
+    let d = u16s(&v.data);
+    let (mut exact, mut from1, mut from2) = (0, 0, 0);
+    for k in 0..N {
+        for j in 0..N {
+            for i in 0..N {
+                let got = d[(i + N * (j + N * k)) as usize];
+                let chunk = (k / C0, j / C0, i / C0);
+                let want = if chunk == (0, 0, 1) {
+                    // Level 0 -> level 1 (4^3, chunks 2^3); where that level-1 voxel lies in
+                    // its failed chunk (0, 0, 1), level 1 -> level 2 (2^3).
+                    let c1 = [k, j, i].map(|x| coarser(x, 4));
+                    if c1.map(|x| x / 2) == [0, 0, 1] {
+                        from2 += 1;
+                        let c2 = c1.map(|x| coarser(x, 2) * 4);
+                        field(c2[2], c2[1], c2[0])
+                    } else {
+                        from1 += 1;
+                        field(c1[2] * 2, c1[1] * 2, c1[0] * 2)
+                    }
+                } else if chunk == (1, 1, 0) {
+                    let c1 = |x: u64| coarser(x, 4) * 2;
+                    from1 += 1;
+                    field(c1(i), c1(j), c1(k))
+                } else {
+                    exact += 1;
+                    field(i, j, k)
+                };
+                assert_eq!(got, want, "voxel ({i}, {j}, {k}) in chunk {chunk:?}");
+            }
+        }
+    }
+    // Chunk (0, 0, 1): x 4..8 -> level-1 x 2, 3, 3, 3 (all in its chunk x 1); y, z 0..4 ->
+    // 0, 1, 1, 2 (3 of 4 in its chunk 0): 4 * 3 * 3 voxels from level 2, 28 from level 1.
+    assert_eq!((exact, from1, from2), (6 * 64, 64 + 28, 36));
+    let w = v.warnings.join("\n");
+    assert_eq!(v.warnings.len(), 3, "{w}");
+    assert!(w.contains(&format!("{url}/0/0.0.1")) && w.contains("HTTP 404"), "{w}");
+    assert!(w.contains(&format!("{url}/1/0.0.1")), "{w}");
+    assert!(w.contains(&format!("{url}/0/1.1.0")) && w.contains("0.3 s HTTP timeout"), "{w}");
+    assert!(v.format.contains("3 failed chunks refilled"), "{}", v.format);
+    // The stalled chunk was asked for once by the layer read, then failed at once.
+    let asked = server.log.lock().unwrap().iter().filter(|p| p.ends_with("/0/1.1.0")).count();
+    assert_eq!(asked, 1, "{:?}", server.log.lock().unwrap());
+    eprintln!("holes test: load {secs:.2} s");
+}
+
+#[test]
+fn missing_or_malformed_metadata_and_a_failed_coarsest_chunk_are_errors_naming_the_url() {
+    let dir = tmp("errors");
+    write_pyramid(&dir.join("field.zarr"));
+    std::fs::create_dir_all(dir.join("bad.zarr")).unwrap();
+    std::fs::write(dir.join("bad.zarr/.zattrs"), "{\"multiscales\": [").unwrap();
+    let server = serve(&dir, vec![("/field.zarr/2/0.0.0".to_string(), Rule::NotFound)]);
+    let t = Instant::now();
+    let missing = format!("{}/missing.zarr", server.base);
+    let e = load_volume_with(Path::new(&missing), &opts(None)).unwrap_err().to_string();
+    assert!(e.contains(&format!("{missing}/zarr.json")) && e.contains(&format!("{missing}/.zattrs")) && e.contains("not an OME-Zarr group"), "{e}");
+    let bad = format!("{}/bad.zarr", server.base);
+    let e = load_volume_with(Path::new(&bad), &opts(None)).unwrap_err().to_string();
+    assert!(e.contains(&format!("{bad}/.zattrs")) && e.contains("not valid JSON"), "{e}");
+    // Level 2 is the coarsest: its failed chunk cannot be refilled.
+    let url = format!("{}/field.zarr", server.base);
+    let e = load_volume_with(Path::new(&url), &opts(Some(2))).unwrap_err().to_string();
+    assert!(e.contains(&format!("{url}/2/0.0.0")) && e.contains("HTTP 404") && e.contains("no coarser level"), "{e}");
+    // Nothing listens on this port any more: a connection error naming the URL, no hang.
+    let dead = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        format!("http://{}/x.zarr", l.local_addr().unwrap())
+    };
+    let e = load_volume_with(Path::new(&dead), &opts(None)).unwrap_err().to_string();
+    assert!(e.contains(&format!("{dead}/zarr.json")), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+    let _ = std::fs::remove_dir_all(&dir);
+}
