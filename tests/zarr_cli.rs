@@ -3,6 +3,9 @@
 //! what the scene gets. The pyramid is written by hand: Zarr v2 with uncompressed chunks
 //! (little-endian u16 in C order), the layout the spec defines.
 
+#[path = "../crates/vrt-core/tests/support/http_server.rs"]
+mod http_server;
+
 use std::path::Path;
 
 use clap::Parser;
@@ -39,8 +42,12 @@ fn write_pyramid(root: &Path, n: [u64; 3]) {
     }
 }
 
+fn vrt_info(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_vrt")).arg("info").args(args).output().unwrap()
+}
+
 fn info(args: &[&str]) -> String {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vrt")).arg("info").args(args).output().unwrap();
+    let out = vrt_info(args);
     assert!(out.status.success(), "vrt info {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout).unwrap()
 }
@@ -69,5 +76,26 @@ fn info_lists_the_levels_and_the_flags_pick_level_and_channel() {
     let (i, j, k) = (1, 2, 1);
     assert_eq!(d[i + 5 * (j + 3 * k)], (2 * i + 10 * 2 * j + 100 * 2 * k + 1000) as u16);
     assert_eq!(v.axes.x_axis.x, 2.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn info_and_inputs_read_a_url_and_a_missing_url_is_an_error_naming_it() {
+    let dir = std::env::temp_dir().join(format!("vrt-zarr-cli-http-{}", std::process::id()));
+    write_pyramid(&dir.join("field.zarr"), [10, 6, 5]);
+    let server = http_server::serve(&dir, Vec::new());
+    let url = format!("{}/field.zarr", server.base);
+    let text = info(&[&url, "--http-timeout", "2"]);
+    assert!(text.contains(&format!("file:        {url}")) && text.contains("OME-Zarr 0.4 (Zarr v2)"), "{text}");
+    assert!(text.contains("level 1 (\"1\"): shape 2 x 3 x 3 x 5, <u2, chunks 2 x 3 x 3 x 5, voxel 2 x 2 x 2"), "{text}");
+    let cli = vrt::cli::Cli::try_parse_from(["vrt", "info", &url, "--zarr-level", "1", "--zarr-channel", "1"]).unwrap();
+    let vrt::cli::Command::Info(a) = cli.command else { panic!("not info") };
+    let scene = vrt::cli::render::scene_from_inputs(&a.files, &a.raw).unwrap();
+    let vrt::VoxelData::U16(d) = &scene.volumes[0].data else { panic!("u16 expected") };
+    assert_eq!(d[1 + 5 * (2 + 3)], (2 + 10 * 2 * 2 + 100 * 2 + 1000) as u16);
+    let missing = format!("{}/nothing.zarr", server.base);
+    let out = vrt_info(&[&missing]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains(&format!("{missing}/.zattrs")) && err.contains("not an OME-Zarr group"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

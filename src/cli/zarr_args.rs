@@ -20,6 +20,11 @@ pub struct ZarrArgs {
     /// Memory the default OME-Zarr level may take, e.g. 512M or 8G (default 4G).
     #[arg(long, value_name = "BYTES")]
     pub zarr_budget: Option<String>,
+    /// Connect and read timeout of an http:// OME-Zarr URL, in seconds (default: the
+    /// VRT_HTTP_TIMEOUT environment variable, else 10). A chunk that does not arrive in time is
+    /// refilled from a coarser level, with a warning naming it.
+    #[arg(long, value_name = "SECONDS")]
+    pub http_timeout: Option<f64>,
 }
 
 impl ZarrArgs {
@@ -32,6 +37,11 @@ impl ZarrArgs {
             Some(b) => Some(super::parse_bytes(b).with_context(|| format!("--zarr-budget {b:?}"))?),
             None => None,
         };
-        Ok(ZarrOptions { level: self.zarr_level, channel, time: self.zarr_time, level_budget })
+        let http_timeout = match self.http_timeout {
+            Some(t) if t > 0.0 && t.is_finite() => Some(std::time::Duration::from_secs_f64(t)),
+            Some(t) => anyhow::bail!("--http-timeout {t}: give a positive number of seconds"),
+            None => None,
+        };
+        Ok(ZarrOptions { level: self.zarr_level, channel, time: self.zarr_time, level_budget, http_timeout })
     }
 }

@@ -287,6 +287,15 @@ fn bad_files_give_errors_naming_them() {
         assert!(e.contains(&root.join(key).display().to_string()) && e.contains("does not decode"), "{e}");
         // The other level still loads.
         check_level(&root, 0, 0, 0, &opts(Some(0), None, None), |_| false, 0.0);
+        // A corrupt chunk of level 0 (level 1 intact) is a hole refilled from level 1, named
+        // in the warnings.
+        let root = d.join(format!("corrupt0-{v3}.zarr"));
+        write_pyramid(&root, &spec(v3));
+        let key0 = if v3 { "0/c/1/1/0" } else { "0/1/1/0" };
+        std::fs::write(root.join(key0), b"not zstd either").unwrap();
+        let v = load_volume_with(&root, &opts(Some(0), None, None)).unwrap();
+        assert_eq!(v.warnings.len(), 1, "{:?}", v.warnings);
+        assert!(v.warnings[0].contains(&root.join(key0).display().to_string()) && v.warnings[0].contains("level 1's"), "{:?}", v.warnings);
     }
     // Malformed group metadata.
     let root = d.join("badjson.zarr");

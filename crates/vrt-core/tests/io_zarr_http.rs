@@ -169,6 +169,36 @@ fn missing_or_malformed_metadata_and_a_failed_coarsest_chunk_are_errors_naming_t
     };
     let e = load_volume_with(Path::new(&dead), &opts(None)).unwrap_err().to_string();
     assert!(e.contains(&format!("{dead}/zarr.json")), "{e}");
+    // https:// needs the `https` feature (rustls); without it, an error saying so.
+    let https = dead.replacen("http://", "https://", 1);
+    let e = load_volume_with(Path::new(&https), &opts(None)).unwrap_err().to_string();
+    if cfg!(feature = "https") {
+        assert!(e.contains(&https), "{e}");
+    } else {
+        assert!(e.contains(&https) && e.contains("`https` cargo feature"), "{e}");
+    }
     assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_scene_file_names_a_url_with_level_and_saves_it_as_given() {
+    let dir = tmp("scene");
+    write_pyramid(&dir.join("field.zarr"));
+    let server = serve(&dir, Vec::new());
+    let url = format!("{}/field.zarr", server.base);
+    let text = format!("[[volumes]]\nfile = \"{url}\"\nlevel = 1\n");
+    let scene = vrt_core::scene_file::load_scene_str(&text, &dir, Path::new("t.toml")).unwrap();
+    let v = &scene.volumes[0];
+    assert_eq!(v.dims, [4, 4, 4]);
+    let d = u16s(&v.data);
+    for (n, &got) in d.iter().enumerate() {
+        let (i, j, k) = (n as u64 % 4, n as u64 / 4 % 4, n as u64 / 16);
+        assert_eq!(got, field(2 * i, 2 * j, 2 * k), "level-1 voxel ({i}, {j}, {k})");
+    }
+    assert!(v.warnings.is_empty(), "{:?}", v.warnings);
+    assert_eq!(v.axes.x_axis.x, 2.0);
+    let saved = vrt_core::scene_file::scene_to_string(&scene, &dir, Path::new("t.toml")).unwrap();
+    assert!(saved.contains(&format!("file = \"{url}\"")) && saved.contains("level = 1"), "{saved}");
     let _ = std::fs::remove_dir_all(&dir);
 }

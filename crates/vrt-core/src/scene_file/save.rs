@@ -97,7 +97,11 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
         let mut e = VolumeEntry::default();
         match &v.source {
             Some(src) => {
-                e.file = Some(path_string(&relative_path(src, scene_dir)));
+                // A URL (an OME-Zarr over HTTP) is written as given.
+                e.file = Some(match src.to_str().filter(|s| io::zarr::http::is_url(s)) {
+                    Some(url) => url.to_string(),
+                    None => path_string(&relative_path(src, scene_dir)),
+                });
                 let (raw, units) = io::reload_hints(v);
                 e.raw = raw;
                 e.cube_units = units;

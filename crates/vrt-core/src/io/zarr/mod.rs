@@ -4,8 +4,11 @@
 //! [`read_pyramid`] reads the group's metadata (axes, levels, transforms, codecs) without
 //! touching a chunk; [`load_zarr`] loads one level's 3D block at one channel and time point as
 //! a [`Volume`]. Chunks are decoded by the `zarrs` crate (codecs: raw/bytes, gzip, zstd,
-//! sharding with crc32c); a chunk file that is missing reads as the array's fill value, as the
-//! Zarr spec says; a chunk that fails to decode is an error naming its file.
+//! sharding with crc32c; blosc with the `blosc` cargo feature); a chunk file that is missing
+//! reads as the array's fill value, as the Zarr spec says. A chunk that fails (does not decode;
+//! over HTTP, answers 404 or stalls past [`ZarrOptions::http_timeout`]) is refilled from the
+//! next coarser level and named in [`Volume::warnings`](crate::Volume::warnings)
+//! (`holes.rs`); one of the coarsest level is an error naming it.
 //!
 //! Placement: the level's composed `coordinateTransformations` (dataset scale and translation,
 //! then the multiscale's) give the world step per voxel and the centre of voxel 0; the space
