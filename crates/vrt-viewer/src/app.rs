@@ -155,6 +155,7 @@ impl eframe::App for ViewerApp {
         panels::viewport::messages_window(self, &ctx);
         panels::slice_view::slice_window(self, &ctx);
         panels::files::save_dialog(self, &ctx);
+        panels::zarr_pick::window(self, &ctx);
         if self.show_help {
             let mut open = true;
             panels::overlays::help_window(&mut open, &ctx);

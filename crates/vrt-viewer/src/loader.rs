@@ -42,6 +42,9 @@ pub enum Source {
     /// The built-in default scene (`vrt_core::default_scene`).
     DefaultScene,
     File(PathBuf),
+    /// An OME-Zarr image (directory or `http(s)://` URL) at the level, channel and time point
+    /// picked in the files panel.
+    Zarr(PathBuf, vrt_core::io::zarr::ZarrOptions),
     /// A filtered copy of volume instance `instance` (its volume and transform), made on the
     /// loader thread (`vrt_core::filters`; a median of 256^3 takes seconds).
     Filtered {
@@ -57,6 +60,7 @@ impl Source {
         match self {
             Source::DefaultScene => "default scene".into(),
             Source::File(p) => p.display().to_string(),
+            Source::Zarr(p, z) => format!("{} (level {})", p.display(), z.level.map_or("auto".into(), |l| l.to_string())),
             Source::Filtered { volume, filters, .. } => {
                 format!("{} filtered ({})", volume.name, filters.iter().map(|f| f.text()).collect::<Vec<_>>().join(", "))
             }
@@ -142,23 +146,26 @@ pub fn load_with(src: &Source, progress: &LoadProgress) -> Result<Item, String> 
             }
             Ok(Item::Mesh(Box::new(m)))
         }
-        Source::File(p) => {
-            if !p.exists() {
-                return Err(format!("{}: no such file", p.display()));
-            }
-            let pr = progress.clone();
-            let opts = vrt_core::io::LoadOptions { progress: vrt_core::io::Progress::new(move |d, t| pr.set(d, t)), ..Default::default() };
-            let v = vrt_core::io::load_volume_with(p, &opts).map_err(|e| e.to_string())?;
-            // The one first-picture rule (also `vrt render`'s), on the worker thread: it sorts a
-            // sample of the values and scans the grid for the structure's bounds.
-            let auto = vrt_core::auto_representation(&v);
-            let h = Histogram::compute(&v);
-            Ok(Item::Volume(Box::new(v), Box::new(auto), h))
-        }
+        Source::File(p) => load_volume(p, Default::default(), progress),
+        Source::Zarr(p, z) => load_volume(p, z.clone(), progress),
     }
 }
 
-/// Runs loads on worker threads; poll [`Loader::poll`] each frame.
+/// A volume file (or OME-Zarr URL) with its first picture.
+fn load_volume(p: &Path, zarr: vrt_core::io::zarr::ZarrOptions, progress: &LoadProgress) -> Result<Item, String> {
+    if !p.exists() && !vrt_core::io::zarr::store::is_url_path(p) {
+        return Err(format!("{}: no such file", p.display()));
+    }
+    let pr = progress.clone();
+    let opts = vrt_core::io::LoadOptions { progress: vrt_core::io::Progress::new(move |d, t| pr.set(d, t)), zarr, ..Default::default() };
+    let v = vrt_core::io::load_volume_with(p, &opts).map_err(|e| e.to_string())?;
+    // The one first-picture rule (also `vrt render`'s), on the worker thread: it sorts a
+    // sample of the values and scans the grid for the structure's bounds.
+    let auto = vrt_core::auto_representation(&v);
+    let h = Histogram::compute(&v);
+    Ok(Item::Volume(Box::new(v), Box::new(auto), h))
+}
+
 pub struct Loader {
     tx: Sender<Msg>,
     rx: Receiver<Msg>,
@@ -200,6 +207,7 @@ impl Loader {
             .into_iter()
             .map(|s| match s {
                 Source::File(p) => Source::File(std::fs::canonicalize(&p).unwrap_or(p)),
+                Source::Zarr(p, z) => Source::Zarr(std::fs::canonicalize(&p).unwrap_or(p), z),
                 other => other,
             })
             .collect();

@@ -51,7 +51,11 @@ pub fn toolbar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         }
         // The path field and the save buttons stay in the toolbar whatever panels show.
         ui.separator();
-        let r = ui.add(egui::TextEdit::singleline(&mut app.open_path).hint_text("path to a volume, .obj, .pdb, .cif or .toml").desired_width(180.0));
+        let r = ui.add(
+            egui::TextEdit::singleline(&mut app.open_path)
+                .hint_text("path to a volume, .zarr or its http:// URL, .obj, .pdb, .cif or .toml")
+                .desired_width(180.0),
+        );
         let go = ui
             .add_enabled(path_of(&app.open_path).is_some(), egui::Button::new("Open"))
             .on_hover_text("Load in the background; files can also be dropped on the window");

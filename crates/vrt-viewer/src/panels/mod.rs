@@ -15,4 +15,5 @@ pub mod status;
 pub mod trajectory;
 pub mod transfer;
 pub mod viewport;
+pub mod zarr_pick;
 pub mod zone;

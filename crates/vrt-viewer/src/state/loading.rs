@@ -18,7 +18,13 @@ impl ViewerApp {
         if paths.is_empty() {
             return;
         }
-        self.loader.spawn(paths.into_iter().map(Source::File).collect());
+        // An OME-Zarr image opens the level/channel/time picker first (panels/zarr_pick.rs).
+        let (zarr, files): (Vec<PathBuf>, Vec<PathBuf>) =
+            paths.into_iter().partition(|p| vrt_core::io::volume_format(p) == Some(vrt_core::io::VolumeFormat::Zarr));
+        if let Some(z) = zarr.into_iter().last() {
+            self.zarr_pick = Some(crate::panels::zarr_pick::ZarrPick::start(z, Some(self.egui_ctx.clone())));
+        }
+        self.loader.spawn(files.into_iter().map(Source::File).collect());
     }
 
     /// Starts making a filtered copy of volume instance `instance` in the background.

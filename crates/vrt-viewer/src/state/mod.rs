@@ -232,6 +232,8 @@ pub struct ViewerApp {
     pub(crate) derived: vrt_core::molecule::derived::DerivedGeometry,
     /// The Save PNG dialog is open, with the size it shows.
     pub save_dialog: Option<[u32; 2]>,
+    /// The OME-Zarr picker (level, channel, time) of a `.zarr` being opened.
+    pub zarr_pick: Option<crate::panels::zarr_pick::ZarrPick>,
     /// A Save PNG waiting for the render thread: the file and the size.
     pub pending_save: Option<(PathBuf, [u32; 2])>,
     /// The help window (keyboard shortcuts) shows.
@@ -328,6 +330,7 @@ impl ViewerApp {
             show_right: true,
             show_help: false,
             save_dialog: None,
+            zarr_pick: None,
             pending_save: None,
             head_light: true,
             head_light_dir: None,

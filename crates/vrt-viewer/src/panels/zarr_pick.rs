@@ -1,0 +1,108 @@
+//! The OME-Zarr picker: opening a `.zarr` (a typed path or URL, or a dropped folder) first
+//! reads its pyramid's metadata on a worker thread (no chunk), then shows its levels (shape,
+//! data type, size in memory), channels and time points; "Load" loads the chosen block in the
+//! background as any volume.
+
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, Receiver};
+
+use vrt_core::io::zarr::{AxisKind, Channel, Multiscale, ZarrOptions};
+
+use crate::loader::Source;
+use crate::state::ViewerApp;
+
+/// An open picker: the image and what is chosen.
+pub struct ZarrPick {
+    pub path: PathBuf,
+    rx: Option<Receiver<Result<Multiscale, String>>>,
+    pub pyramid: Option<Result<Multiscale, String>>,
+    pub level: usize,
+    pub channel: u64,
+    pub time: u64,
+}
+
+impl ZarrPick {
+    /// Starts reading the metadata of `path` in the background.
+    pub fn start(path: PathBuf, repaint: Option<egui::Context>) -> Self {
+        let (tx, rx) = channel();
+        let p = path.clone();
+        let _ = std::thread::Builder::new().name("vrt-zarr-meta".into()).spawn(move || {
+            let _ = tx.send(vrt_core::io::zarr::read_pyramid(&p).map_err(|e| e.to_string()));
+            if let Some(c) = repaint {
+                c.request_repaint();
+            }
+        });
+        Self { path, rx: Some(rx), pyramid: None, level: 0, channel: 0, time: 0 }
+    }
+
+    fn poll(&mut self) {
+        if let Some(rx) = &self.rx {
+            if let Ok(r) = rx.try_recv() {
+                // Default level: the one a plain load would choose (the budget rule).
+                if let Ok(ms) = &r {
+                    let opts = vrt_core::io::LoadOptions::default();
+                    self.level =
+                        vrt_core::io::zarr::choose_level(&self.path, ms, &ZarrOptions::default(), opts.max_bytes).map_or(ms.levels.len() - 1, |(l, _)| l);
+                }
+                self.pyramid = Some(r);
+                self.rx = None;
+            }
+        }
+    }
+
+    /// The options for the loader.
+    pub fn options(&self) -> ZarrOptions {
+        ZarrOptions { level: Some(self.level), channel: Some(Channel::Index(self.channel)), time: Some(self.time), ..Default::default() }
+    }
+}
+
+/// The extent of the axis of `kind` at level 0 (`None` where the image has no such axis).
+fn axis_len(ms: &Multiscale, kind: AxisKind) -> Option<u64> {
+    ms.axes.iter().position(|a| a.kind == kind).map(|a| ms.levels[0].shape[a])
+}
+
+/// The picker window, while one is open.
+pub fn window(app: &mut ViewerApp, ctx: &egui::Context) {
+    let Some(pick) = app.zarr_pick.as_mut() else { return };
+    pick.poll();
+    let mut open = true;
+    let mut load = false;
+    egui::Window::new("Open OME-Zarr").open(&mut open).collapsible(false).show(ctx, |ui| {
+        ui.label(pick.path.display().to_string());
+        match &pick.pyramid {
+            None => {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label("reading the pyramid's metadata…");
+                });
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            Some(Ok(ms)) => {
+                ui.label(format!("OME-Zarr {} (Zarr v{}), {} levels", ms.version, ms.zarr_format, ms.levels.len()));
+                egui::ComboBox::from_label("level").selected_text(format!("level {}", pick.level)).show_ui(ui, |ui| {
+                    for (i, l) in ms.levels.iter().enumerate() {
+                        let shape = l.shape.iter().map(u64::to_string).collect::<Vec<_>>().join(" x ");
+                        ui.selectable_value(&mut pick.level, i, format!("level {i}: {shape} ({})", l.dtype));
+                    }
+                });
+                if let Some(n) = axis_len(ms, AxisKind::Channel) {
+                    let label = ms.channel_labels.get(pick.channel as usize).cloned().unwrap_or_default();
+                    ui.add(egui::Slider::new(&mut pick.channel, 0..=n.saturating_sub(1)).text(format!("channel {label}")));
+                }
+                if let Some(n) = axis_len(ms, AxisKind::Time) {
+                    ui.add(egui::Slider::new(&mut pick.time, 0..=n.saturating_sub(1)).text("time point"));
+                }
+                load = ui.button("Load").on_hover_text("Load this level, channel and time point in the background").clicked();
+            }
+        }
+    });
+    if load {
+        let src = Source::Zarr(pick.path.clone(), pick.options());
+        app.zarr_pick = None;
+        app.loader.spawn(vec![src]);
+    } else if !open {
+        app.zarr_pick = None;
+    }
+}
