@@ -71,6 +71,9 @@ class Scene:
         transform: Transform = None,
         material: Optional[Dict[str, Any]] = None,
         name: Optional[str] = None,
+        level: Optional[int] = None,
+        channel: Union[int, str, None] = None,
+        time: Optional[int] = None,
     ) -> int: ...
     def add_molecule(
         self,

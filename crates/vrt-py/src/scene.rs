@@ -168,7 +168,10 @@ impl PyScene {
     /// Loads a volume or mesh file of any format vrt reads (MRC/CCP4, DX, cube, NRRD, raw with
     /// `raw={"dims": [...], "type": "u8", ...}`, OBJ); returns the new volume or mesh instance
     /// index. A volume takes `transfer` (default: the grey preset, as in scene files).
-    #[pyo3(signature = (path, transfer=None, *, raw=None, cube_units=None, transform=None, material=None, name=None))]
+    /// An OME-Zarr image (a `.zarr` directory or an `http://.../x.zarr` URL) takes `level`
+    /// (0 = finest; default the finest within 4 GiB), `channel` (an index or an omero label)
+    /// and `time`.
+    #[pyo3(signature = (path, transfer=None, *, raw=None, cube_units=None, transform=None, material=None, name=None, level=None, channel=None, time=None))]
     #[allow(clippy::too_many_arguments)]
     fn load(
         &mut self,
@@ -180,8 +183,12 @@ impl PyScene {
         transform: Option<&Bound<'_, PyAny>>,
         material: Option<&Bound<'_, PyAny>>,
         name: Option<String>,
+        level: Option<usize>,
+        channel: Option<&Bound<'_, PyAny>>,
+        time: Option<u64>,
     ) -> PyResult<usize> {
-        self.load_file(py, path, transfer, raw, cube_units, transform, material, name)
+        let zarr = crate::scene_load::zarr_options(&path, level, channel, time)?;
+        self.load_file(py, path, transfer, raw, cube_units, transform, material, name, zarr)
     }
 
     /// Adds an atomic model from a PDB or mmCIF file (plain or `.gz`), in the file's frame (a
