@@ -7,7 +7,7 @@
 
 use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -43,7 +43,7 @@ pub fn serve(root: &Path, rules: Vec<(String, Rule)>) -> Server {
     Server { base, log }
 }
 
-fn answer(mut s: TcpStream, root: &PathBuf, rules: &[(String, Rule)], log: &Mutex<Vec<String>>) -> std::io::Result<()> {
+fn answer(mut s: TcpStream, root: &Path, rules: &[(String, Rule)], log: &Mutex<Vec<String>>) -> std::io::Result<()> {
     let mut r = BufReader::new(s.try_clone()?);
     let mut line = String::new();
     r.read_line(&mut line)?;
