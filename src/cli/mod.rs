@@ -30,7 +30,7 @@ pub enum Command {
     /// Benchmark standard scenes (or given files) and print a table (or JSON).
     Bench(Box<bench::BenchArgs>),
     /// Print what a volume or mesh file holds; with no file (or --gpu), the GPU adapter.
-    Info(InfoArgs),
+    Info(Box<InfoArgs>),
     /// Render a movie (turntable, rock, keyframes) to a PNG sequence or, with ffmpeg, MP4 / WebM.
     Movie(Box<movie::MovieArgs>),
 }
@@ -197,7 +197,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(a) => render::run(*a),
         Command::Bench(a) => bench::run(*a),
-        Command::Info(a) => info(a),
+        Command::Info(a) => info(*a),
         Command::Movie(a) => movie::run(*a),
     }
 }
