@@ -102,9 +102,9 @@ fn environment_sampler_cdfs_are_normalised_and_follow_the_weights() {
         })
         .collect();
     let total: f64 = w.iter().sum();
-    for j in 0..3 {
+    for (j, wj) in w.iter().enumerate() {
         let p = (s.marginal[j + 1] - s.marginal[j]) as f64;
-        assert!((p - w[j] / total).abs() < 1e-6, "row {j}: {p} vs {}", w[j] / total);
+        assert!((p - wj / total).abs() < 1e-6, "row {j}: {p} vs {}", wj / total);
     }
     // A black map still samples (by solid angle), with a finite pdf.
     let black = EnvironmentSampler::new(EnvironmentMap::from_texels(Path::new("b"), 2, 2, vec![[0.0; 3]; 4]).unwrap(), 1.0, 0.0);

@@ -350,9 +350,9 @@ fn area_light_sampling_gives_closed_form_irradiance() {
             exact[1],
             exact[2]
         );
-        for ch in 0..3 {
-            let d = (e.mean(ch) - exact[ch]).abs();
-            assert!(d <= Z * e.se(ch) + 1e-4 * exact[ch], "receiver {r}, channel {ch}: E {} vs {}", e.mean(ch), exact[ch]);
+        for (ch, &ex) in exact.iter().enumerate() {
+            let d = (e.mean(ch) - ex).abs();
+            assert!(d <= Z * e.se(ch) + 1e-4 * ex, "receiver {r}, channel {ch}: E {} vs {ex}", e.mean(ch));
         }
         assert!(worst_pdf < 1e-3 && worst_t < 1e-3, "receiver {r}: pdf or hit distance disagree");
     }

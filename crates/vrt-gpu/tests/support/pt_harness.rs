@@ -158,9 +158,9 @@ impl Stats {
     }
     pub fn add3(&mut self, x: [f32; 3]) {
         self.n += 1;
-        for c in 0..3 {
-            self.sum[c] += x[c] as f64;
-            self.sum2[c] += (x[c] as f64).powi(2);
+        for (c, v) in x.iter().enumerate() {
+            self.sum[c] += *v as f64;
+            self.sum2[c] += (*v as f64).powi(2);
         }
     }
     pub fn mean(&self, c: usize) -> f64 {
@@ -180,10 +180,11 @@ impl Stats {
     }
 }
 
-/// The cosine-weighted solid angle (projected solid angle) of the parallelogram `corner + a u
-/// + b v` seen from p with normal n, wholly above p's horizon, by Lambert's formula
-/// (1/2) sum over the edges of theta_i (n . gamma_i), gamma_i the unit normal of the plane
-/// through p and the edge: a surface of radiance L gives irradiance E = L * this. In f64.
+/// The projected (cosine-weighted) solid angle of the parallelogram with corners `corner`,
+/// `corner + u`, `corner + u + v`, `corner + v` seen from p with normal n, wholly above p's
+/// horizon, by Lambert's formula: half the sum over the edges of theta_i (n . gamma_i),
+/// gamma_i the unit normal of the plane through p and the edge. A surface of radiance L gives
+/// irradiance E = L * this. In f64.
 pub fn cos_weighted_rect_irradiance(p: Vec3, n: Vec3, corner: Vec3, u: Vec3, v: Vec3) -> f64 {
     let (p, n) = (p.as_dvec3(), n.as_dvec3());
     let c = corner.as_dvec3();
