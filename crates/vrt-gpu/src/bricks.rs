@@ -63,7 +63,7 @@ pub struct StorageOptions {
     /// exact either way.
     pub precision: Precision,
     /// Budgets of streamed storage (`BrickMode::Streamed`).
-    pub stream: crate::stream::StreamOptions,
+    pub stream: StreamOptions,
 }
 
 impl Default for StorageOptions {
@@ -75,7 +75,7 @@ impl Default for StorageOptions {
             max_texture_3d: None,
             memory_budget: None,
             precision: Precision::Auto,
-            stream: crate::stream::StreamOptions::default(),
+            stream: StreamOptions::default(),
         }
     }
 }
@@ -428,5 +428,26 @@ mod tests {
         let between = 0.5 * (third + f16_to_f32(f32_to_f16(third)));
         let need = InstanceNeed { lut: vec![[0.0; 4]; 11], scale: 1.0, offset: 0.0, levels: vec![between], gradients: false };
         assert_eq!(g.needed(&[need], true, false), vec![true, false]);
+    }
+}
+
+/// Budgets of streamed storage (`--gpu-memory`, `--host-cache`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StreamOptions {
+    /// Bytes of brick pool per streamed volume (its slots: this over one brick's bytes).
+    pub gpu_bytes: u64,
+    /// Bytes of decoded bricks kept on the host.
+    pub host_bytes: u64,
+    /// Most bricks uploaded between two frames.
+    pub uploads_per_frame: u32,
+    /// Added to the level a brick's screen-space voxel footprint asks for (log2; > 0 coarser).
+    pub lod_bias: f32,
+    /// Loader threads.
+    pub threads: u32,
+}
+
+impl Default for StreamOptions {
+    fn default() -> Self {
+        Self { gpu_bytes: 2 << 30, host_bytes: 1 << 30, uploads_per_frame: 512, lod_bias: 0.0, threads: 2 }
     }
 }

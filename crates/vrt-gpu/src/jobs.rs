@@ -171,3 +171,73 @@ vrt_core::gpu_struct! {
         pub pad0: u32,
     }
 }
+
+vrt_core::gpu_struct! {
+    /// One denoiser dispatch (`job` in shaders/denoise.wgsl).
+    pub struct DenoiseJob as "DenoiseJob" {
+        pub width: u32,
+        pub height: u32,
+        /// Tap spacing of this a-trous pass (2^i).
+        pub step: u32,
+        /// Samples averaged into each pixel's mean.
+        pub samples: u32,
+        pub sigma_color: f32,
+        pub sigma_normal: f32,
+        pub sigma_depth: f32,
+        pub pad: u32,
+    }
+}
+
+vrt_core::gpu_struct! {
+    /// The path-tracing pass's parameters for one dispatch (`params` in `shaders/path_trace.wgsl`).
+    pub struct PathParams as "PathParams" {
+        /// Samples per pixel accumulated before this dispatch (the first sample index).
+        pub sample_base: u32,
+        /// Samples per pixel this dispatch adds.
+        pub samples: u32,
+        pub seed: u32,
+        /// Most scattering vertices of a path.
+        pub max_bounces: u32,
+        /// Vertices after which Russian roulette may end a path.
+        pub rr_start: u32,
+        /// `PT_MODE_PATHS` or `PT_MODE_MEDIA`.
+        pub mode: u32,
+        /// `PT_FLAG_*` bits.
+        pub flags: u32,
+        /// Factor on every macrocell majorant (1; > 1 makes the majorants loose, for tests:
+        /// delta and ratio tracking stay unbiased with any majorant at least the extinction).
+        pub majorant_scale: f32,
+        /// Single-scattering albedo of the media (times the transfer function's colour).
+        pub albedo: f32,
+        /// Henyey-Greenstein asymmetry of the media.
+        pub g: f32,
+        /// Thin-lens radius (world; 0: pinhole).
+        pub aperture: f32,
+        /// Distance of the plane in focus along the view direction.
+        pub focus: f32,
+    }
+}
+
+/// `EnvParams::kind`: no environment (black).
+pub const ENV_KIND_NONE: u32 = 0;
+/// `EnvParams::kind`: constant radiance `constant`.
+pub const ENV_KIND_CONSTANT: u32 = 1;
+/// `EnvParams::kind`: an equirectangular map.
+pub const ENV_KIND_MAP: u32 = 2;
+
+vrt_core::gpu_struct! {
+    /// The environment uniform (`env_params` in shaders/lib/pt_env.wgsl).
+    pub struct EnvParams as "EnvParams" {
+        /// `ENV_KIND_CONSTANT`: the radiance (colour times intensity).
+        pub constant: [f32; 3],
+        /// `ENV_KIND_*`.
+        pub kind: u32,
+        /// Map: scale of its texels.
+        pub intensity: f32,
+        /// Map: radians about +Y (added to the image's azimuth).
+        pub rotation: f32,
+        /// Map size in texels (1 x 1 without a map).
+        pub width: u32,
+        pub height: u32,
+    }
+}

@@ -343,9 +343,9 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("MACROCELL_DISTANCE_CAP", MACROCELL_DISTANCE_CAP, "largest stored distance to an occupied macrocell"),
         SharedConst::u32("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL, "Light.kind"),
         SharedConst::u32("LIGHT_POINT", LIGHT_POINT, "Light.kind"),
-        SharedConst::u32("ENV_KIND_NONE", crate::passes::environment::ENV_KIND_NONE, "EnvParams.kind: no environment (black)"),
-        SharedConst::u32("ENV_KIND_CONSTANT", crate::passes::environment::ENV_KIND_CONSTANT, "EnvParams.kind: constant radiance"),
-        SharedConst::u32("ENV_KIND_MAP", crate::passes::environment::ENV_KIND_MAP, "EnvParams.kind: equirectangular map"),
+        SharedConst::u32("ENV_KIND_NONE", crate::jobs::ENV_KIND_NONE, "EnvParams.kind: no environment (black)"),
+        SharedConst::u32("ENV_KIND_CONSTANT", crate::jobs::ENV_KIND_CONSTANT, "EnvParams.kind: constant radiance"),
+        SharedConst::u32("ENV_KIND_MAP", crate::jobs::ENV_KIND_MAP, "EnvParams.kind: equirectangular map"),
         SharedConst::u32("LIGHT_SHAPE_NONE", LIGHT_SHAPE_NONE, "Light.shape"),
         SharedConst::u32("LIGHT_SHAPE_SPHERE", LIGHT_SHAPE_SPHERE, "Light.shape"),
         SharedConst::u32("LIGHT_SHAPE_RECT", LIGHT_SHAPE_RECT, "Light.shape"),
@@ -379,9 +379,9 @@ macro_rules! each_shared_struct {
             $f::<CeilingJob>(),
             $f::<PreintJob>(),
             $f::<FigureJob>(),
-            $f::<$crate::passes::path_trace_buffers::PathParams>(),
-            $f::<$crate::passes::environment::EnvParams>(),
-            $f::<$crate::passes::denoise::DenoiseJob>(),
+            $f::<$crate::jobs::PathParams>(),
+            $f::<$crate::jobs::EnvParams>(),
+            $f::<$crate::jobs::DenoiseJob>(),
         ]
     }};
 }

@@ -93,7 +93,7 @@ pub struct Renderer {
     /// instead of colour (tests).
     pub debug_iso: bool,
     /// Debug mode of the path integrator (tests: media transmittance and free paths).
-    pub path_debug: crate::passes::path_trace_render::PathDebug,
+    pub path_debug: crate::passes::path_trace::PathDebug,
     /// Factor (>= 1) on the path integrator's majorants: 1 normally; tests loosen them.
     pub path_majorant_scale: f32,
 }

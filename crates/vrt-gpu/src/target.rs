@@ -66,7 +66,7 @@ pub struct RenderTarget {
     pub(crate) outputs: Option<wgpu::BindGroup>,
     /// The path-tracing pass's running means, guides and counters, made on the first
     /// path-traced frame (`passes::path_trace`).
-    pub path: Option<crate::passes::path_trace::PathBuffers>,
+    pub path: Option<crate::passes::path_trace_buffers::PathBuffers>,
 }
 
 impl RenderTarget {

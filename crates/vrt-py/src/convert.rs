@@ -394,3 +394,25 @@ pub fn movie_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MovieSpec>
     m.validate().map_err(|e| arg_err(format!("movie: {e}")))?;
     Ok(Some(m))
 }
+
+/// `Scene.load`'s `level`, `channel` (an index or a label) and `time`: OME-Zarr only.
+pub(crate) fn zarr_options(
+    path: &std::path::Path,
+    level: Option<usize>,
+    channel: Option<&Bound<'_, PyAny>>,
+    time: Option<u64>,
+) -> PyResult<vrt_core::io::zarr::ZarrOptions> {
+    let channel = match channel.filter(|c| !c.is_none()) {
+        None => None,
+        Some(c) => match (c.extract::<u64>(), c.extract::<String>()) {
+            (Ok(i), _) => Some(vrt_core::io::zarr::Channel::Index(i)),
+            (_, Ok(l)) => Some(vrt_core::io::zarr::Channel::Label(l)),
+            _ => return Err(arg_err(format!("load {}: `channel` is a channel index (int) or an omero label (str)", path.display()))),
+        },
+    };
+    let z = vrt_core::io::zarr::ZarrOptions { level, channel, time, ..Default::default() };
+    if z != vrt_core::io::zarr::ZarrOptions::default() && vrt_core::io::volume_format(path) != Some(vrt_core::io::VolumeFormat::Zarr) {
+        return Err(arg_err(format!("load {}: `level`, `channel` and `time` apply to OME-Zarr (.zarr) images only", path.display())));
+    }
+    Ok(z)
+}

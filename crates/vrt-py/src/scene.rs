@@ -187,7 +187,7 @@ impl PyScene {
         channel: Option<&Bound<'_, PyAny>>,
         time: Option<u64>,
     ) -> PyResult<usize> {
-        let zarr = crate::scene_load::zarr_options(&path, level, channel, time)?;
+        let zarr = crate::convert::zarr_options(&path, level, channel, time)?;
         self.load_file(py, path, transfer, raw, cube_units, transform, material, name, zarr)
     }
 

@@ -6,29 +6,12 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use serde_json::Value;
-use vrt_core::io::zarr::{Channel, ZarrOptions};
+use vrt_core::io::zarr::ZarrOptions;
 use vrt_core::io::{LoadOptions, RawSpec, Units};
 
 use crate::convert;
 use crate::errors::*;
 use crate::scene::PyScene;
-
-/// `Scene.load`'s `level`, `channel` (an index or a label) and `time`: OME-Zarr only.
-pub(crate) fn zarr_options(path: &std::path::Path, level: Option<usize>, channel: Option<&Bound<'_, PyAny>>, time: Option<u64>) -> PyResult<ZarrOptions> {
-    let channel = match channel.filter(|c| !c.is_none()) {
-        None => None,
-        Some(c) => match (c.extract::<u64>(), c.extract::<String>()) {
-            (Ok(i), _) => Some(Channel::Index(i)),
-            (_, Ok(l)) => Some(Channel::Label(l)),
-            _ => return Err(arg_err(format!("load {}: `channel` is a channel index (int) or an omero label (str)", path.display()))),
-        },
-    };
-    let z = ZarrOptions { level, channel, time, ..Default::default() };
-    if z != ZarrOptions::default() && vrt_core::io::volume_format(path) != Some(vrt_core::io::VolumeFormat::Zarr) {
-        return Err(arg_err(format!("load {}: `level`, `channel` and `time` apply to OME-Zarr (.zarr) images only", path.display())));
-    }
-    Ok(z)
-}
 
 impl PyScene {
     #[allow(clippy::too_many_arguments)]

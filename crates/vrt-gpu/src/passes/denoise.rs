@@ -19,21 +19,7 @@ use crate::shader::Shader;
 use crate::util::*;
 use crate::GpuError;
 
-vrt_core::gpu_struct! {
-    /// One denoiser dispatch (`job` in shaders/denoise.wgsl).
-    pub struct DenoiseJob as "DenoiseJob" {
-        pub width: u32,
-        pub height: u32,
-        /// Tap spacing of this a-trous pass (2^i).
-        pub step: u32,
-        /// Samples averaged into each pixel's mean.
-        pub samples: u32,
-        pub sigma_color: f32,
-        pub sigma_normal: f32,
-        pub sigma_depth: f32,
-        pub pad: u32,
-    }
-}
+pub use crate::jobs::DenoiseJob;
 
 /// The buffers the denoiser reads and writes (all `width * height` entries, row-major).
 pub struct DenoiseInputs<'a> {

@@ -11,29 +11,7 @@ use crate::gpu_error::ErrorScope;
 use crate::util::*;
 use crate::GpuError;
 
-/// `EnvParams::kind`: no environment (black).
-pub const ENV_KIND_NONE: u32 = 0;
-/// `EnvParams::kind`: constant radiance `constant`.
-pub const ENV_KIND_CONSTANT: u32 = 1;
-/// `EnvParams::kind`: an equirectangular map.
-pub const ENV_KIND_MAP: u32 = 2;
-
-vrt_core::gpu_struct! {
-    /// The environment uniform (`env_params` in shaders/lib/pt_env.wgsl).
-    pub struct EnvParams as "EnvParams" {
-        /// `ENV_KIND_CONSTANT`: the radiance (colour times intensity).
-        pub constant: [f32; 3],
-        /// `ENV_KIND_*`.
-        pub kind: u32,
-        /// Map: scale of its texels.
-        pub intensity: f32,
-        /// Map: radians about +Y (added to the image's azimuth).
-        pub rotation: f32,
-        /// Map size in texels (1 x 1 without a map).
-        pub width: u32,
-        pub height: u32,
-    }
-}
+pub use crate::jobs::{EnvParams, ENV_KIND_CONSTANT, ENV_KIND_MAP, ENV_KIND_NONE};
 
 /// The environment's GPU resources and their bind group.
 pub struct EnvironmentGpu {

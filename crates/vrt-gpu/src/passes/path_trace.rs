@@ -200,3 +200,14 @@ impl PathTracePass {
 fn e(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry { binding, resource: b.as_entire_binding() }
 }
+
+/// Options of the path pass that are not render settings (tests).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathDebug {
+    /// Render paths.
+    #[default]
+    Off,
+    /// Per pixel, the camera ray's ratio-tracking transmittance (r) and the t of its first
+    /// delta-tracking collision (g; -1 for none) in the colour buffer, one estimate per frame.
+    Media,
+}

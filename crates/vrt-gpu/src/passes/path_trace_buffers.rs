@@ -11,35 +11,7 @@ pub const PT_MODE_MEDIA: u32 = 1;
 /// `PathParams::flags`: jitter samples inside their pixel (`PT_FLAG_JITTER`).
 pub const PT_FLAG_JITTER: u32 = 1;
 
-vrt_core::gpu_struct! {
-    /// The path-tracing pass's parameters for one dispatch (`params` in `shaders/path_trace.wgsl`).
-    pub struct PathParams as "PathParams" {
-        /// Samples per pixel accumulated before this dispatch (the first sample index).
-        pub sample_base: u32,
-        /// Samples per pixel this dispatch adds.
-        pub samples: u32,
-        pub seed: u32,
-        /// Most scattering vertices of a path.
-        pub max_bounces: u32,
-        /// Vertices after which Russian roulette may end a path.
-        pub rr_start: u32,
-        /// `PT_MODE_PATHS` or `PT_MODE_MEDIA`.
-        pub mode: u32,
-        /// `PT_FLAG_*` bits.
-        pub flags: u32,
-        /// Factor on every macrocell majorant (1; > 1 makes the majorants loose, for tests:
-        /// delta and ratio tracking stay unbiased with any majorant at least the extinction).
-        pub majorant_scale: f32,
-        /// Single-scattering albedo of the media (times the transfer function's colour).
-        pub albedo: f32,
-        /// Henyey-Greenstein asymmetry of the media.
-        pub g: f32,
-        /// Thin-lens radius (world; 0: pinhole).
-        pub aperture: f32,
-        /// Distance of the plane in focus along the view direction.
-        pub focus: f32,
-    }
-}
+pub use crate::jobs::PathParams;
 
 /// Words of the path pass's counter buffer.
 pub const PATH_STATS_WORDS: usize = 4;

@@ -10,16 +10,7 @@ use crate::scene_gpu::PreparedScene;
 use crate::target::RenderTarget;
 use crate::GpuError;
 
-/// Options of the path pass that are not render settings (tests).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum PathDebug {
-    /// Render paths.
-    #[default]
-    Off,
-    /// Per pixel, the camera ray's ratio-tracking transmittance (r) and the t of its first
-    /// delta-tracking collision (g; -1 for none) in the colour buffer, one estimate per frame.
-    Media,
-}
+pub use super::path_trace::PathDebug;
 
 impl Renderer {
     /// One path-traced frame: `settings.path.samples_per_frame` more samples per pixel (fewer

@@ -28,26 +28,7 @@ pub const PAGE_FALLBACK: u32 = 0x4000_0000;
 /// Words of a level descriptor.
 pub const DESCRIPTOR_WORDS: u32 = 8;
 
-/// Budgets of streamed storage (`--gpu-memory`, `--host-cache`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StreamOptions {
-    /// Bytes of brick pool per streamed volume (its slots: this over one brick's bytes).
-    pub gpu_bytes: u64,
-    /// Bytes of decoded bricks kept on the host.
-    pub host_bytes: u64,
-    /// Most bricks uploaded between two frames.
-    pub uploads_per_frame: u32,
-    /// Added to the level a brick's screen-space voxel footprint asks for (log2; > 0 coarser).
-    pub lod_bias: f32,
-    /// Loader threads.
-    pub threads: u32,
-}
-
-impl Default for StreamOptions {
-    fn default() -> Self {
-        Self { gpu_bytes: 2 << 30, host_bytes: 1 << 30, uploads_per_frame: 512, lod_bias: 0.0, threads: 2 }
-    }
-}
+pub use crate::bricks::StreamOptions;
 
 /// One level of a streamed volume as laid out in `pages`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,58 +3,10 @@
 //! data type, size in memory), channels and time points; "Load" loads the chosen block in the
 //! background as any volume.
 
-use std::path::PathBuf;
-use std::sync::mpsc::{channel, Receiver};
-
-use vrt_core::io::zarr::{AxisKind, Channel, Multiscale, ZarrOptions};
+use vrt_core::io::zarr::{AxisKind, Multiscale};
 
 use crate::loader::Source;
 use crate::state::ViewerApp;
-
-/// An open picker: the image and what is chosen.
-pub struct ZarrPick {
-    pub path: PathBuf,
-    rx: Option<Receiver<Result<Multiscale, String>>>,
-    pub pyramid: Option<Result<Multiscale, String>>,
-    pub level: usize,
-    pub channel: u64,
-    pub time: u64,
-}
-
-impl ZarrPick {
-    /// Starts reading the metadata of `path` in the background.
-    pub fn start(path: PathBuf, repaint: Option<egui::Context>) -> Self {
-        let (tx, rx) = channel();
-        let p = path.clone();
-        let _ = std::thread::Builder::new().name("vrt-zarr-meta".into()).spawn(move || {
-            let _ = tx.send(vrt_core::io::zarr::read_pyramid(&p).map_err(|e| e.to_string()));
-            if let Some(c) = repaint {
-                c.request_repaint();
-            }
-        });
-        Self { path, rx: Some(rx), pyramid: None, level: 0, channel: 0, time: 0 }
-    }
-
-    fn poll(&mut self) {
-        if let Some(rx) = &self.rx {
-            if let Ok(r) = rx.try_recv() {
-                // Default level: the one a plain load would choose (the budget rule).
-                if let Ok(ms) = &r {
-                    let opts = vrt_core::io::LoadOptions::default();
-                    self.level =
-                        vrt_core::io::zarr::choose_level(&self.path, ms, &ZarrOptions::default(), opts.max_bytes).map_or(ms.levels.len() - 1, |(l, _)| l);
-                }
-                self.pyramid = Some(r);
-                self.rx = None;
-            }
-        }
-    }
-
-    /// The options for the loader.
-    pub fn options(&self) -> ZarrOptions {
-        ZarrOptions { level: Some(self.level), channel: Some(Channel::Index(self.channel)), time: Some(self.time), ..Default::default() }
-    }
-}
 
 /// The extent of the axis of `kind` at level 0 (`None` where the image has no such axis).
 fn axis_len(ms: &Multiscale, kind: AxisKind) -> Option<u64> {

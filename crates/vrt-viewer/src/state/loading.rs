@@ -22,7 +22,7 @@ impl ViewerApp {
         let (zarr, files): (Vec<PathBuf>, Vec<PathBuf>) =
             paths.into_iter().partition(|p| vrt_core::io::volume_format(p) == Some(vrt_core::io::VolumeFormat::Zarr));
         if let Some(z) = zarr.into_iter().last() {
-            self.zarr_pick = Some(crate::panels::zarr_pick::ZarrPick::start(z, Some(self.egui_ctx.clone())));
+            self.zarr_pick = Some(super::zarr_pick::ZarrPick::start(z, Some(self.egui_ctx.clone())));
         }
         self.loader.spawn(files.into_iter().map(Source::File).collect());
     }

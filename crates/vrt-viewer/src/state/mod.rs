@@ -17,6 +17,7 @@ pub mod script_harness;
 pub mod script_runner;
 pub mod undo_ops;
 pub mod worker;
+pub mod zarr_pick;
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -233,7 +234,7 @@ pub struct ViewerApp {
     /// The Save PNG dialog is open, with the size it shows.
     pub save_dialog: Option<[u32; 2]>,
     /// The OME-Zarr picker (level, channel, time) of a `.zarr` being opened.
-    pub zarr_pick: Option<crate::panels::zarr_pick::ZarrPick>,
+    pub zarr_pick: Option<zarr_pick::ZarrPick>,
     /// A Save PNG waiting for the render thread: the file and the size.
     pub pending_save: Option<(PathBuf, [u32; 2])>,
     /// The help window (keyboard shortcuts) shows.

@@ -15,7 +15,7 @@ use std::path::Path;
 use zarrs::array::ElementOwned;
 
 use super::ngff::{AxisKind, Level, Multiscale};
-use super::read::open_level_in;
+use super::open::open_level_in;
 use super::store::{key_location, LevelArray, ZarrStore};
 use crate::LoadErrorKind;
 

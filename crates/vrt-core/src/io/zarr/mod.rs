@@ -24,6 +24,7 @@
 mod holes;
 pub mod http;
 pub mod ngff;
+mod open;
 pub mod read;
 pub mod store;
 

@@ -9,22 +9,16 @@ use std::ops::Range;
 use std::path::Path;
 
 use zarrs::array::data_type::{Float32DataType, Float64DataType, Int16DataType, Int32DataType, Int8DataType, UInt16DataType, UInt32DataType, UInt8DataType};
-use zarrs::array::{Array, ElementOwned};
+use zarrs::array::ElementOwned;
 
 use super::holes::read_region;
 pub use super::holes::{Hole, Refill};
 use super::ngff::Level;
+pub use super::open::{open_level, open_level_in, SUPPORTED_CODECS};
+use super::store::key_location;
 pub use super::store::LevelArray;
-use super::store::{key_location, open_store, ZarrStore};
 use crate::io::Progress;
 use crate::{LoadErrorKind, VoxelData};
-
-/// Codecs (Zarr v3 names and v2 compressor ids) this build decodes.
-#[cfg(not(feature = "blosc"))]
-pub const SUPPORTED_CODECS: &[&str] = &["raw", "bytes", "gzip", "zstd", "sharding_indexed", "crc32c"];
-/// Codecs (Zarr v3 names and v2 compressor ids) this build decodes.
-#[cfg(feature = "blosc")]
-pub const SUPPORTED_CODECS: &[&str] = &["raw", "bytes", "gzip", "zstd", "blosc", "sharding_indexed", "crc32c"];
 
 /// The in-memory voxel type of a level's data type name (v3 names after zarrs' parsing), and
 /// whether values are converted to f32 on load.
@@ -61,41 +55,6 @@ pub fn memory_bytes_per_voxel(dtype: &str) -> Option<u64> {
         "f4" | "float32" | "u4" | "i4" | "uint32" | "int32" | "f8" | "float64" => Some(4),
         _ => None,
     }
-}
-
-/// The codec check: an unsupported codec is named with the array, before `zarrs` opens it.
-fn check_codecs(root: &Path, level: &Level) -> Result<(), LoadErrorKind> {
-    for c in &level.codecs {
-        let base = c.split('[').next().unwrap_or(c);
-        let inner: Vec<&str> = c.split(['[', ']', ',']).skip(1).map(str::trim).filter(|s| !s.is_empty()).collect();
-        if let Some(bad) = std::iter::once(base).chain(inner).find(|n| !SUPPORTED_CODECS.contains(n)) {
-            let hint = if bad == "blosc" && !cfg!(feature = "blosc") {
-                " (blosc is a cargo feature of vrt-core, off by default: build with `--features vrt-core/blosc`; it needs a C compiler)"
-            } else {
-                ""
-            };
-            return Err(LoadErrorKind::Unsupported(format!(
-                "{}: codec {bad:?}{hint}; this vrt decodes {}",
-                key_location(root, &level.path),
-                SUPPORTED_CODECS.iter().filter(|n| **n != "sharding_indexed").cloned().collect::<Vec<_>>().join(", ")
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// The opened array of a level, with the codec check done first so that an unsupported codec
-/// is named as such. `root` is a directory or an `http(s)://` URL (default HTTP timeout).
-pub fn open_level(root: &Path, level: &Level) -> Result<LevelArray, LoadErrorKind> {
-    check_codecs(root, level)?;
-    open_level_in(&open_store(root, None)?, root, level)
-}
-
-/// [`open_level`] through an opened store (one HTTP client and its memory of failed keys).
-pub fn open_level_in(store: &ZarrStore, root: &Path, level: &Level) -> Result<LevelArray, LoadErrorKind> {
-    check_codecs(root, level)?;
-    let node = format!("/{}", level.path);
-    Array::open(store.clone(), &node).map_err(|e| LoadErrorKind::BadHeader(format!("{}: cannot open the array: {e}", key_location(root, &level.path))))
 }
 
 /// What to read: for every array axis, the fixed index (non-space axes) or `None` (space axes,
