@@ -78,6 +78,13 @@ for t in molecule_accel_bench gpu_errors; do
     echo "SKIPPED $t" | tee -a "$LOG" "$SUM"
   fi
 done
+# 8b. The path tracer (issue 25): the 512³ synthetic as a scattering medium (albedo 0.8, 4
+#     bounces, 1 spp a frame; spp/s = 1000 / ms), its denoised 1-spp frame, the thesis scene under
+#     an environment light (1024x768). Then streamed storage (issue 30): a generated 2048³ u16
+#     volume (16 GiB, the pyramid is built in host memory) through a 4 GiB brick cache: first
+#     coarse picture and frames / ms to full refinement.
+step path_build 150 "$B" bench --scene path "${F[@]}"
+step stream_build 200 "$B" bench --stream-cache 4G --big 2048
 # 9. Figures and movies end to end (issue 27): an 8K still with outlines, and a 360-frame 1080p
 #    turntable as PNG frames (the device has no ffmpeg), both of the default scene; wall time.
 timed() {
