@@ -28,10 +28,6 @@ const PT_MODE_MEDIA: u32 = 1u;
 // PathParams.flags: jitter samples inside their pixel.
 const PT_FLAG_JITTER: u32 = 1u;
 
-fn pt_majorant_scale() -> f32 {
-    return max(params.majorant_scale, 1.0);
-}
-
 override HAS_SURFACES: bool = true;
 override HAS_VOLUMES: bool = true;
 
@@ -297,6 +293,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     if lid < 4u {
         atomicStore(&wg_stats[lid], 0u);
     }
+    pt_majorant_scale = max(params.majorant_scale, 1.0);
     workgroupBarrier();
     if gid.x < view.width && gid.y < view.height {
         render_pixel(gid.xy);

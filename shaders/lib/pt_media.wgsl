@@ -17,9 +17,13 @@
 #import "lib/bvh_functions.wgsl"
 #import "lib/volume_functions.wgsl"
 #import "lib/pt_rng.wgsl"
+#import "lib/random_functions.wgsl"
 
 // Majorant cells walked and tentative collisions (real and null) of this invocation.
 var<private> pt_cells: u32;
+// Factor on every majorant (1; larger in tests: tracking stays unbiased with any majorant at
+// least the extinction). The entry point sets it from its parameters.
+var<private> pt_majorant_scale: f32 = 1.0;
 var<private> pt_collisions: u32;
 
 // The factor on the majorants (PathParams.majorant_scale; the entry file defines it).
@@ -48,7 +52,7 @@ fn majorant_segment(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t: f32, t_end:
     pt_cells += 1u;
     let m_ref = macrocell_sigma(vi, c);
     let exit = macrocell_cube_exit(vi, c, empty_cube_radius(m_ref), uo, ud);
-    return MajorantSeg(min(max(exit, t + eps), t_end), max(m_ref, 0.0) * vi.inv_reference_length * pt_majorant_scale());
+    return MajorantSeg(min(max(exit, t + eps), t_end), max(m_ref, 0.0) * vi.inv_reference_length * pt_majorant_scale);
 }
 
 // Delta tracking through volume box `iv` over [a, b] of the world ray (wo, wd).
