@@ -55,14 +55,28 @@ fn majorant_segment(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t: f32, t_end:
     return MajorantSeg(min(max(exit, t + eps), t_end), max(m_ref, 0.0) * vi.inv_reference_length * pt_majorant_scale);
 }
 
+// The world ray (wo, wd) over [a, b] in volume box `iv`'s object space, clipped to the box: what
+// delta and ratio tracking walk.
+struct MediaRay {
+    uo: vec3<f32>,
+    t0: f32,
+    ud: vec3<f32>,
+    t_end: f32,
+};
+
+fn media_ray(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MediaRay {
+    let inst = volume_instances[iv.slot];
+    return MediaRay(xform_point(inst.world_to_object, wo), max(a, iv.t0), xform_vector(inst.world_to_object, wd), min(b, iv.t1));
+}
+
 // Delta tracking through volume box `iv` over [a, b] of the world ray (wo, wd).
 fn delta_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> Collision {
     let vi = volumes[iv.vol];
-    let inst = volume_instances[iv.slot];
-    let uo = xform_point(inst.world_to_object, wo);
-    let ud = xform_vector(inst.world_to_object, wd);
-    var t = max(a, iv.t0);
-    let t_end = min(b, iv.t1);
+    let r = media_ray(iv, wo, wd, a, b);
+    let uo = r.uo;
+    let ud = r.ud;
+    var t = r.t0;
+    let t_end = r.t_end;
     for (var guard = 0u; guard < 100000u; guard++) {
         if t >= t_end {
             break;
@@ -89,11 +103,11 @@ fn delta_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f
 // Ratio-tracking transmittance of volume box `iv` over [a, b].
 fn ratio_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
     let vi = volumes[iv.vol];
-    let inst = volume_instances[iv.slot];
-    let uo = xform_point(inst.world_to_object, wo);
-    let ud = xform_vector(inst.world_to_object, wd);
-    var t = max(a, iv.t0);
-    let t_end = min(b, iv.t1);
+    let r = media_ray(iv, wo, wd, a, b);
+    let uo = r.uo;
+    let ud = r.ud;
+    var t = r.t0;
+    let t_end = r.t_end;
     var tr = 1.0;
     for (var guard = 0u; guard < 100000u; guard++) {
         if t >= t_end || tr <= 0.0 {

@@ -452,16 +452,19 @@ impl Renderer {
             let spec = specialisation(scene, shadow_rays, preint);
             self.primary.dispatch(&self.device, &mut pass, &scene.bind_group, outputs, [target.width, target.height], spec);
         }
+        let gpu_ms = self.finish_frame(enc, target, timer)?;
+        Ok(FrameInfo { gpu_ms, preintegrated: preint, preint_built })
+    }
+
+    /// The end of every frame, either integrator: resolves the timestamps (when timing), submits
+    /// `enc`, counts the frame into the target's accumulation and reads the GPU time back.
+    pub(crate) fn finish_frame(&self, mut enc: wgpu::CommandEncoder, target: &mut RenderTarget, timer: Option<&GpuTimer>) -> Result<Option<f64>, GpuError> {
         if let Some(t) = timer {
             t.resolve(&mut enc);
         }
         self.queue.submit([enc.finish()]);
         target.accumulated = target.accumulated.saturating_add(1);
-        let gpu_ms = match timer {
-            Some(t) => Some(t.read_ms(&self.device, &self.queue)?),
-            None => None,
-        };
-        Ok(FrameInfo { gpu_ms, preintegrated: preint, preint_built })
+        timer.map(|t| t.read_ms(&self.device, &self.queue)).transpose()
     }
 
     /// What of the scene block the light pass reads, as the key of its build: the scene block

@@ -83,6 +83,13 @@ pub use vrt_core::precision::f32_to_f16;
 
 /// Copies a GPU buffer to the CPU (blocking).
 pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, GpuError> {
+    read_buffer_range(device, queue, src, 0, size, false)
+}
+
+/// Copies `size` bytes of `src` from `offset` to the CPU (blocking); with `clear`, the range is
+/// zeroed on the GPU right after the copy, in the same submission (a read-and-reset counter or
+/// feedback buffer).
+pub fn read_buffer_range(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, offset: u64, size: u64, clear: bool) -> Result<Vec<u8>, GpuError> {
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size,
@@ -90,7 +97,10 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffe
         mapped_at_creation: false,
     });
     let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+    enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
+    if clear {
+        enc.clear_buffer(src, offset, Some(size));
+    }
     queue.submit([enc.finish()]);
     let (tx, rx) = std::sync::mpsc::channel();
     staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {

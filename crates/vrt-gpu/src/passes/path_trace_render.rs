@@ -88,15 +88,7 @@ impl Renderer {
             denoiser.encode(&self.device, &mut enc, &inputs, &Default::default());
             self.path.encode_resolve(&self.device, &mut enc, &scene.bind_group, target, &pb.denoised);
         }
-        if let Some(t) = timer {
-            t.resolve(&mut enc);
-        }
-        self.queue.submit([enc.finish()]);
-        target.accumulated = target.accumulated.saturating_add(1);
-        let gpu_ms = match timer {
-            Some(t) => Some(t.read_ms(&self.device, &self.queue)?),
-            None => None,
-        };
+        let gpu_ms = self.finish_frame(enc, target, timer)?;
         Ok(FrameInfo { gpu_ms, ..Default::default() })
     }
 

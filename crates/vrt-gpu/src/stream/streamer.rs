@@ -219,24 +219,7 @@ impl Streamer {
     pub fn read_feedback(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, prepared: &PreparedScene) -> Result<(), GpuError> {
         let l0 = &self.slot.levels[0];
         let (offset, size) = (l0.table as u64 * 4, l0.count() as u64 * 4);
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("stream feedback read-back"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("stream feedback") });
-        enc.copy_buffer_to_buffer(&prepared.atlas.feedback, offset, &staging, 0, size);
-        enc.clear_buffer(&prepared.atlas.feedback, offset, Some(size));
-        queue.submit([enc.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
-        let bytes = staging.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?.to_vec();
-        staging.unmap();
+        let bytes = crate::util::read_buffer_range(device, queue, &prepared.atlas.feedback, offset, size, true)?;
         self.feedback = Some(bytes.chunks_exact(4).map(|w| w != [0, 0, 0, 0]).collect());
         Ok(())
     }
