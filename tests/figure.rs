@@ -168,3 +168,59 @@ fn transparent_supersampled_16_bit_png() {
     assert_eq!(c[0], (img.pixels[k][0] / img.pixels[k][3] * 65535.0).round() as u16);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A path-traced scene in the pipeline variant of `tests/path_trace.rs` (a volume and a mesh,
+/// dense storage): a scattering box (albedo 0.8, up to 4 bounces) behind a grey square, under a
+/// directional light and a uniform background environment, jitter on; 8 spp in frames of 2.
+/// The box [-1, 1]^3 is stretched by `stretch` (the orthographic view is 3 high).
+fn path_scene(w: u32, h: u32, stretch: Vec3) -> Scene {
+    let mut s = analytic_scene(w);
+    s.settings.height = h;
+    s.settings.integrator = vrt::Integrator::Path;
+    s.settings.background = [0.3, 0.3, 0.3, 1.0];
+    s.settings.path.spp = 8;
+    s.settings.path.samples_per_frame = 2;
+    s.settings.path.max_bounces = 4;
+    s.settings.path.albedo = 0.8;
+    s.lights = vec![vrt::Light::Directional { direction: Vec3::new(-0.3, -0.5, -0.8).normalize(), color: [1.0; 3], intensity: 3.0 }];
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_scale(2.0 * stretch), constant_tf(0.3, [1.0, 0.8, 0.6]));
+    s.add_mesh(quad(flat([0.6; 3], 1.0)), Mat4::from_translation(Vec3::new(0.6, 0.5, 1.5)) * scale(0.7));
+    s
+}
+
+fn bits_differ(a: &FigureImage, b: &FigureImage) -> usize {
+    a.pixels.iter().zip(&b.pixels).filter(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits)).count()
+}
+
+/// With the path integrator every tile accumulates all `spp` samples (frames of 2 up to 8) and
+/// the random numbers follow the whole image's pixel index, so 64x64 in four tiles of 32 equals
+/// the one-target render bit for bit (and differs from a 2-spp render). Denoised, each tile
+/// renders a margin of the filter's reach (65 pixels): 160x32 in five tiles of 32 (the first
+/// and last render 97 columns, not the whole image) equals the one-target denoised render bit
+/// for bit; the denoised picture differs from the noisy one.
+#[test]
+fn tiled_path_figures_accumulate_every_sample_and_denoise_across_tile_borders() {
+    let s = path_scene(64, 64, Vec3::ONE);
+    let tiled = FigureSettings { tile: 32, ..Default::default() };
+    let one = figure(&s, &FigureSettings::default());
+    let four = figure(&s, &tiled);
+    let differ = bits_differ(&one, &four);
+    assert_eq!(differ, 0, "{differ} of {} pixels differ between the tiled and the one-target path figure", one.pixels.len());
+    let mut two = s.clone();
+    two.settings.path.spp = 2;
+    assert!(bits_differ(&one, &figure(&two, &FigureSettings::default())) > 1000, "8 spp look like 2 spp");
+    let lit = one.pixels.iter().filter(|p| p[0] > 0.05).count();
+    assert!(lit > 2000, "only {lit} lit pixels: the scene is not in the picture");
+
+    // The view is 15 wide: the box stretched to [-3.5, 3.5] in x spans pixels 43 to 117,
+    // across the tile borders at 64 and 96.
+    let mut s = path_scene(160, 32, Vec3::new(3.5, 0.6, 1.0));
+    s.settings.path.denoise = true;
+    let one = figure(&s, &FigureSettings::default());
+    let five = figure(&s, &tiled);
+    let differ = bits_differ(&one, &five);
+    assert_eq!(differ, 0, "{differ} of {} pixels differ between the tiled and the one-target denoised figure", one.pixels.len());
+    let mut noisy = s.clone();
+    noisy.settings.path.denoise = false;
+    assert!(bits_differ(&one, &figure(&noisy, &FigureSettings::default())) > 500, "the denoiser changed nothing");
+}

@@ -3,14 +3,22 @@
 //! by the figure post pass (depth cue, outlines), supersampled (N x N samples per pixel,
 //! box-filtered) and delivered in rows of tiles, so that a 16000 x 12000 PNG never needs the
 //! whole image in GPU memory nor in host memory. The plan lives in [`vrt_core::figure`].
+//!
+//! With the path integrator every tile accumulates all `settings.path.spp` samples
+//! ([`Renderer::render_still`] per tile; the random numbers are keyed by the whole image's
+//! pixel index, so a tile's pixels get the samples the untiled render gives them). With
+//! `settings.path.denoise` each tile is denoised on its own, rendered with a margin of the
+//! filter's reach ([`DenoiseParams::reach`], 65 pixels at 5 passes) so that its core sees every
+//! neighbour the untiled filter would: tiled and untiled figures agree bit for bit.
 
 use std::io::Write;
 use std::path::Path;
 
 use vrt_core::figure::{box_filter, plan_tiles, scene_depth_range, straight_rgba16, FigureError, FigureSettings, TargetLimits, MAX_IMAGE_SIDE};
-use vrt_core::{Camera, RenderSettings};
+use vrt_core::{Camera, Integrator, RenderSettings};
 
 use crate::jobs::FigureJob;
+use crate::passes::denoise::DenoiseParams;
 use crate::passes::figure::FigurePass;
 use crate::{GpuError, PreparedScene, RenderTarget, Renderer};
 
@@ -76,7 +84,7 @@ impl FigureRenderer {
         }
         let l = renderer.device().limits();
         let limits = TargetLimits { max_texture_2d: l.max_texture_dimension_2d, max_binding: l.max_storage_buffer_binding_size };
-        let tiles = plan_tiles(fw, fh, fig.tile, fig.margin(), n, &limits)?;
+        let tiles = plan_tiles(fw, fh, fig.tile, tile_margin(fig, &settings), n, &limits)?;
         let job = figure_job(req, &settings, fw, fh);
         let post = job.outline_width > 0 || job.depth_cue != 0;
         let (device, queue) = (renderer.device(), renderer.queue());
@@ -99,7 +107,11 @@ impl FigureRenderer {
             tg.set_window(r.x, r.y, fw, fh);
             // The settings' size is the target's (their check bounds one target, not the image).
             let tile_settings = RenderSettings { width: r.w, height: r.h, ..settings };
-            renderer.render(prepared, tg, req.camera, &tile_settings)?;
+            if settings.integrator == Integrator::Path {
+                renderer.render_still(prepared, tg, req.camera, &tile_settings)?;
+            } else {
+                renderer.render(prepared, tg, req.camera, &tile_settings)?;
+            }
             let px = if post { self.pass.run(device, queue, tg, &FigureJob { size: [r.w, r.h], ..job })? } else { tg.read_color(device, queue)? };
             let (cx, cy) = (t.core.x - r.x, t.core.y - r.y);
             let mut core = Vec::with_capacity((t.core.w * t.core.h) as usize);
@@ -138,6 +150,13 @@ impl FigureRenderer {
         png.finish()?;
         Ok(stats)
     }
+}
+
+/// Pixels each tile renders past its core: the post pass's kernel, and with the path
+/// integrator's denoiser the filter's reach (the viewer's and `render_path_frame`'s defaults).
+fn tile_margin(fig: &FigureSettings, settings: &RenderSettings) -> u32 {
+    let denoise = settings.integrator == Integrator::Path && settings.path.denoise;
+    fig.margin().max(if denoise { DenoiseParams::default().reach() } else { 0 })
 }
 
 /// The post pass's constants for a `fw x fh` rendered image.

@@ -51,6 +51,16 @@ pub struct DenoiseParams {
     pub sigma_depth: f32,
 }
 
+impl DenoiseParams {
+    /// The farthest pixel (in x or y) whose inputs reach a pixel's output: the 7x7 variance
+    /// estimate of `prepare` (3), then each a-trous pass's taps (2 x 2^i; its 3x3 variance blur
+    /// reaches less). A tile rendered with this margin around its core denoises its core as
+    /// the whole image does (`figure.rs`).
+    pub fn reach(&self) -> u32 {
+        3 + 2 * ((1u32 << self.iterations.min(31)) - 1)
+    }
+}
+
 impl Default for DenoiseParams {
     fn default() -> Self {
         Self { iterations: 5, sigma_color: 4.0, sigma_normal: 128.0, sigma_depth: 0.02 }
