@@ -20,6 +20,7 @@ mod script;
 mod shortcuts;
 mod slice_state;
 mod state;
+mod stream_view;
 mod tf_editor;
 mod undo;
 
@@ -58,6 +59,12 @@ OPTIONS:
                              zoom D, open P, set K V, expect K V, fit, frame volume|mesh I,
                              click-on NAME [MS], expect-error, save-scene P, exit; see script.rs)
   --exit                     scripted: exit when the script is done (status 1 if a step failed)
+  --bricks auto|never|always|streamed
+                             volume storage (default auto); streamed: bricks stream into a GPU
+                             cache of --gpu-memory while the view refines (a loading indicator
+                             shows until nothing is missing)
+  --gpu-memory SIZE          streamed: GPU brick cache per volume (default 2GiB; e.g. 512MiB)
+  --host-cache SIZE          streamed: host cache of decoded bricks (default 1GiB)
   -h, --help                 this help
 
 ENVIRONMENT:
@@ -82,6 +89,7 @@ fn parse_args() -> Result<Args> {
     let mut drag = None;
     let mut script_arg = None;
     let mut exit = false;
+    let mut storage = vrt_gpu::StorageOptions::default();
     let mut it = std::env::args().skip(1);
     let value = |it: &mut dyn Iterator<Item = String>, flag: &str| it.next().ok_or_else(|| anyhow!("{flag} needs a value"));
     while let Some(a) = it.next() {
@@ -126,6 +134,17 @@ fn parse_args() -> Result<Args> {
             }
             "--test-script" => script_arg = Some(val(&mut it)?),
             "--exit" => exit = true,
+            "--bricks" => {
+                storage.mode = match val(&mut it)?.as_str() {
+                    "auto" => vrt_gpu::BrickMode::Auto,
+                    "never" => vrt_gpu::BrickMode::Never,
+                    "always" => vrt_gpu::BrickMode::Always,
+                    "streamed" => vrt_gpu::BrickMode::Streamed,
+                    v => bail!("--bricks wants auto, never, always or streamed, got {v:?}"),
+                }
+            }
+            "--gpu-memory" => storage.stream.gpu_bytes = stream_view::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--gpu-memory: {e}"))?,
+            "--host-cache" => storage.stream.host_bytes = stream_view::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--host-cache: {e}"))?,
             f if f.starts_with('-') && f.len() > 1 => bail!("unknown option {f}\n\n{USAGE}"),
             _ => inputs.push(PathBuf::from(a)),
         }
@@ -150,7 +169,7 @@ fn parse_args() -> Result<Args> {
             steps.push(script::Step::Exit);
         }
     }
-    Ok(Args { app: state::Options { inputs, script: steps, hide_panels, gpu_timing, own_device, exit_code: Arc::new(AtomicI32::new(0)) }, size })
+    Ok(Args { app: state::Options { inputs, script: steps, hide_panels, gpu_timing, own_device, storage, exit_code: Arc::new(AtomicI32::new(0)) }, size })
 }
 
 /// Picks the adapter: `$VRT_ADAPTER` if set, else the best ranked one that can present to the

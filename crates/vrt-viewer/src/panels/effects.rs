@@ -82,7 +82,26 @@ fn path_panel(app: &mut ViewerApp, ui: &mut egui::Ui) {
     ui.checkbox(&mut p.denoise, "Denoise").on_hover_text("Edge-aware a-trous filter over the running estimate (blurs fine detail while few samples are in)");
     ui.add(egui::Slider::new(&mut p.albedo, 0.0..=1.0).text("volume albedo"));
     ui.add(egui::Slider::new(&mut p.g, -0.95..=0.95).text("anisotropy g"));
-    ui.add(egui::Slider::new(&mut p.aperture, 0.0..=0.5).text("aperture"));
-    ui.add(egui::Slider::new(&mut p.focus_distance, 0.0..=20.0).text("focus distance (0: target)"));
+    ui.add(egui::Slider::new(&mut p.aperture, 0.0..=0.5).text("aperture")).on_hover_text("Thin-lens radius in world units (0: pinhole)");
+    ui.add(egui::Slider::new(&mut p.focus_distance, 0.0..=1e4).logarithmic(true).text("focus distance (0: target)"));
+    super::fit::row(ui, |ui| {
+        let armed = app.focus.armed;
+        if ui
+            .selectable_label(armed, "Pick focus")
+            .on_hover_text("Then click the view (or Ctrl+click it any time): focus on the depth under the pointer")
+            .clicked()
+        {
+            app.focus.armed = !armed;
+        }
+        match &app.focus.last {
+            Some(Ok(d)) => ui.label(format!("picked {d:.4}")),
+            Some(Err(e)) => ui.label(e.as_str()),
+            None if app.focus.pending.is_some() => ui.label("picking..."),
+            None => ui.label("Ctrl+click the view"),
+        };
+    });
+    if !app.environment.note.is_empty() {
+        ui.label(app.environment.note.as_str());
+    }
     ui.separator();
 }

@@ -37,6 +37,15 @@ pub fn status_bar(app: &mut ViewerApp, ui: &mut egui::Ui) {
         } else {
             ui.label("idle").on_hover_text("Nothing changed, so nothing is re-rendered; turn on 'continuous' to measure");
         }
+        if let Some(i) = app.stream.indicator() {
+            if i.loading() {
+                ui.spinner();
+            }
+            ui.label(i.text()).on_hover_text(
+                "Streamed volumes (--bricks streamed): bricks the view needs but the GPU cache does not hold yet are drawn from coarser levels; the picture refines as the loader threads bring them",
+            );
+            ui.separator();
+        }
         let pps = app.stats.pictures_per_second();
         ui.label(if pps > 0.0 && pps < 10.0 { format!("{pps:.2} pictures/s") } else { format!("{pps:.1} pictures/s") })
             .on_hover_text("Rendered pictures shown per second (over the last 2 s)");

@@ -46,6 +46,18 @@ pub fn viewport(app: &mut ViewerApp, ui: &mut egui::Ui) {
             });
         });
     }
+    // Streamed bricks still loading: a small spinner in the view's top right corner.
+    if let Some(i) = app.stream.indicator().filter(|i| i.loading()) {
+        let text = format!("{} bricks loading", i.missing);
+        egui::Area::new(egui::Id::unique("stream-overlay")).fixed_pos(rect.right_top() + egui::vec2(-170.0, 8.0)).show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(text);
+                });
+            });
+        });
+    }
     let hovering = ui.input(|i| !i.raw.hovered_files.is_empty());
     if hovering {
         painter.rect_filled(rect, 0.0, Color32::from_black_alpha(120));

@@ -48,6 +48,7 @@ impl ViewerApp {
     pub fn restart_renderer(&mut self) {
         let Some(g) = self.gpu.as_mut() else { return };
         self.prepared = None;
+        self.stream.clear();
         self.prepare_failed = None;
         self.last_settings = None;
         self.last_camera = None;
@@ -90,7 +91,7 @@ impl ViewerApp {
         self.push_head_light();
         let attached = !self.derived.is_attached() && self.attach_derived();
         let gpu = self.gpu.as_ref().expect("checked");
-        let r = gpu.renderer.prepare(&self.scene);
+        let r = gpu.renderer.prepare_with(&self.scene, &self.storage);
         if attached {
             self.derived.detach(&mut self.scene);
         }
@@ -285,6 +286,9 @@ impl ViewerApp {
             return;
         }
         self.take_finished_frame();
+        self.apply_pending_focus();
+        self.sync_environment();
+        self.step_streaming();
         if self.script.as_ref().is_some_and(|h| h.holds_frames || h.no_render) {
             return;
         }
@@ -457,6 +461,10 @@ impl ViewerApp {
             // compute frame for the rasteriser threads, which is why it is not more often.
             return Some(std::time::Duration::from_millis(BUSY_POLL_MS));
         }
+        if self.stream.indicator().is_some_and(|i| i.loading()) && !busy {
+            // Bricks are loading: look for finished ones a few times a frame-time.
+            return Some(std::time::Duration::from_millis(STREAM_POLL_MS));
+        }
         if self.continuous || accumulating || self.loader.busy() || self.scripted() {
             return Some(std::time::Duration::ZERO);
         }
@@ -472,6 +480,9 @@ impl ViewerApp {
 /// A device lost again within this many seconds of an automatic restart is not restarted
 /// automatically.
 const AUTO_RESTART_MIN_S: f64 = 10.0;
+
+/// While streamed bricks are missing, the UI looks for loaded ones this often (ms).
+const STREAM_POLL_MS: u64 = 20;
 
 /// While a frame is out, the UI redraws this often (ms): 20 times a second.
 const BUSY_POLL_MS: u64 = 50;
@@ -489,3 +500,33 @@ pub fn head_light(w: glam::Vec3, u: glam::Vec3, v: glam::Vec3) -> glam::Vec3 {
 
 /// The camera counts as resting this long (ms) after its last change.
 pub const REST_MS: f64 = 250.0;
+
+impl ViewerApp {
+    /// Streamed volumes: with the uploaded scene home, makes the streamers for this upload and
+    /// steps them (feedback of the frames shown since, loads finished by the loader threads,
+    /// uploads; never waiting for a load). New bricks restart the picture (render again).
+    fn step_streaming(&mut self) {
+        if self.frame_out() || self.device_lost {
+            return;
+        }
+        let (Some(gpu), Some(prepared)) = (self.gpu.as_ref(), self.prepared.as_ref()) else {
+            self.stream.clear();
+            return;
+        };
+        let r = self.stream.ensure(&gpu.renderer, prepared, &self.scene, self.stats.prepares).and_then(|active| {
+            if !active {
+                return Ok(false);
+            }
+            let size = (self.viewport_px[0].max(1), self.viewport_px[1].max(1));
+            self.stream.step(&gpu.renderer, prepared, &self.scene, &self.controller.camera, size, self.stats.frames)
+        });
+        match r {
+            Ok(true) => self.force_render = true,
+            Ok(false) => {}
+            Err(e) => {
+                // Reported once (render_error keeps repeats out); the coarse levels stay shown.
+                self.render_error(format!("streaming bricks: {e}"));
+            }
+        }
+    }
+}

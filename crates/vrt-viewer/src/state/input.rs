@@ -62,6 +62,13 @@ impl ViewerApp {
         }
         if resp.double_clicked() {
             self.fit_view();
+        } else if resp.clicked() {
+            // Ctrl+click (or "pick focus", then a click) in path mode: click-to-focus.
+            if let Some(p) = resp.interact_pointer_pos() {
+                let at = [(p.x - rect.left()) / rect.width().max(1.0), (p.y - rect.top()) / rect.height().max(1.0)];
+                let ctrl = ui.input(|i| i.modifiers.ctrl || i.modifiers.command);
+                self.focus_click(at, ctrl);
+            }
         }
 
         self.ensure_target(w, h);

@@ -8,6 +8,8 @@
 //! every frame, input changes it. `Scene::camera` is only the hand-over at the edges: a loaded
 //! scene file's camera becomes the controller's, and saving writes the controller's camera.
 
+pub mod environment;
+pub mod focus;
 pub mod gpu_sync;
 pub mod input;
 pub mod loading;
@@ -51,6 +53,8 @@ pub struct Options {
     pub gpu_timing: bool,
     /// The renderer gets a device of its own (else it shares eframe's; see `present`).
     pub own_device: bool,
+    /// Volume storage (`--bricks`, `--gpu-memory`, `--host-cache`).
+    pub storage: vrt_gpu::StorageOptions,
     /// Exit status of the process, set by the script (0 ok, 1 a step failed, 2 no GPU).
     pub exit_code: Arc<AtomicI32>,
 }
@@ -255,6 +259,14 @@ pub struct ViewerApp {
     /// The camera path being built ("Add keyframe"), and frames between its keyframes.
     pub keyframes: Vec<vrt_core::movie::Keyframe>,
     pub keyframe_spacing: u32,
+    /// Click-to-focus for the path tracer's thin lens (`focus`).
+    pub focus: focus::FocusPick,
+    /// The path tracer's environment light as last set on the renderer (`environment`).
+    pub(crate) environment: environment::EnvironmentState,
+    /// Volume storage of every upload (`Options::storage`).
+    pub storage: vrt_gpu::StorageOptions,
+    /// The streamed volumes' streamers and the loading indicator (`crate::stream_view`).
+    pub stream: crate::stream_view::StreamView,
 }
 
 impl ViewerApp {
@@ -346,6 +358,10 @@ impl ViewerApp {
             record_dir: "vrt-recording".into(),
             keyframes: Vec::new(),
             keyframe_spacing: crate::movie::DEFAULT_KEYFRAME_SPACING,
+            focus: Default::default(),
+            environment: Default::default(),
+            storage: opts.storage,
+            stream: Default::default(),
         };
         if app.gpu.is_none() && app.renderer_build.is_none() {
             let e = app.gpu_error.clone().unwrap_or_default();
