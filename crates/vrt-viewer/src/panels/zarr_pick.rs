@@ -3,15 +3,7 @@
 //! data type, size in memory), channels and time points; "Load" loads the chosen block in the
 //! background as any volume.
 
-use vrt_core::io::zarr::{AxisKind, Multiscale};
-
-use crate::loader::Source;
 use crate::state::ViewerApp;
-
-/// The extent of the axis of `kind` at level 0 (`None` where the image has no such axis).
-fn axis_len(ms: &Multiscale, kind: AxisKind) -> Option<u64> {
-    ms.axes.iter().position(|a| a.kind == kind).map(|a| ms.levels[0].shape[a])
-}
 
 /// The picker window, while one is open.
 pub fn window(app: &mut ViewerApp, ctx: &egui::Context) {
@@ -19,6 +11,7 @@ pub fn window(app: &mut ViewerApp, ctx: &egui::Context) {
     pick.poll();
     let mut open = true;
     let mut load = false;
+    let (channels, times) = (pick.channels(), pick.times());
     egui::Window::new("Open OME-Zarr").open(&mut open).collapsible(false).show(ctx, |ui| {
         ui.label(pick.path.display().to_string());
         match &pick.pyramid {
@@ -39,19 +32,18 @@ pub fn window(app: &mut ViewerApp, ctx: &egui::Context) {
                         ui.selectable_value(&mut pick.level, i, format!("level {i}: {shape} ({})", l.dtype));
                     }
                 });
-                if let Some(n) = axis_len(ms, AxisKind::Channel) {
+                if let Some(n) = channels {
                     let label = ms.channel_labels.get(pick.channel as usize).cloned().unwrap_or_default();
                     ui.add(egui::Slider::new(&mut pick.channel, 0..=n.saturating_sub(1)).text(format!("channel {label}")));
                 }
-                if let Some(n) = axis_len(ms, AxisKind::Time) {
+                if let Some(n) = times {
                     ui.add(egui::Slider::new(&mut pick.time, 0..=n.saturating_sub(1)).text("time point"));
                 }
                 load = ui.button("Load").on_hover_text("Load this level, channel and time point in the background").clicked();
             }
         }
     });
-    if load {
-        let src = Source::Zarr(pick.path.clone(), pick.options());
+    if let Some(src) = load.then(|| pick.load_source()).flatten() {
         app.zarr_pick = None;
         app.loader.spawn(vec![src]);
     } else if !open {
