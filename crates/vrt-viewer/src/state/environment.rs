@@ -1,7 +1,8 @@
 //! The path tracer's environment light in the viewer: the scene's `[environment]` (a constant
 //! radiance or an HDR map, `vrt_core::Environment`) is set on the renderer as `vrt render`
 //! does (`Renderer::set_environment`), whenever it differs from what the renderer has: a scene
-//! file loaded or reloaded, a new renderer after a device loss, the first path-traced frame.
+//! file loaded or reloaded, the map file rewritten, a new renderer after a device loss, the
+//! first path-traced frame. The map is read on the UI thread (once per change).
 //! Without one the background colour lights the scene as a uniform environment.
 
 use vrt_core::Environment;
@@ -11,9 +12,10 @@ use super::ViewerApp;
 /// What the renderer was last given.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EnvironmentState {
-    /// The environment set, and on which renderer (its address and the restart count): `None`
-    /// until the first path-traced frame.
-    applied: Option<(Option<Environment>, usize, u64)>,
+    /// The environment set, and on which renderer (its address and the restart count), with
+    /// the map file's modification time (a rewritten file loads again): `None` until the first
+    /// path-traced frame.
+    applied: Option<(Option<Environment>, usize, u64, Option<std::time::SystemTime>)>,
     /// The panel's line: which environment lights the path tracer.
     pub note: String,
 }
@@ -39,7 +41,11 @@ impl ViewerApp {
             return;
         }
         let Some(gpu) = self.gpu.as_ref() else { return };
-        let key = (self.scene.environment.clone(), std::sync::Arc::as_ptr(&gpu.renderer) as usize, self.device_restarts);
+        let modified = match &self.scene.environment {
+            Some(Environment::Map { path, .. }) => std::fs::metadata(path).and_then(|m| m.modified()).ok(),
+            _ => None,
+        };
+        let key = (self.scene.environment.clone(), std::sync::Arc::as_ptr(&gpu.renderer) as usize, self.device_restarts, modified);
         if self.environment.applied.as_ref() == Some(&key) {
             return;
         }
