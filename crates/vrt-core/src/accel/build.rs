@@ -4,10 +4,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use super::cwbvh_build::build_cwbvh;
 use bytemuck::Zeroable;
 use glam::{Vec3, Vec3A};
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::cwbvh::CwBvh;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
@@ -51,7 +51,10 @@ fn build_blas(mi: usize, mesh: &Mesh, params: &AccelParams) -> Result<Option<Bla
     let bvh = if super::bounded::mostly_identical(&tris) {
         super::bounded::build_bounded_cwbvh(&tris, blas_params.max_prims_per_leaf)
     } else {
-        build_cwbvh_from_tris(&tris, blas_params, &mut build_time)
+        let t = Instant::now();
+        let bvh = build_cwbvh(&tris, blas_params);
+        build_time += t.elapsed();
+        bvh
     };
     let bvh = super::bounded::shallow_enough(bvh, &tris, super::bounded::depth_budget(params.stack_size), blas_params.max_prims_per_leaf);
     Ok(Some(Blas { bvh, build_time }))
@@ -124,11 +127,10 @@ fn build_tlas(nodes: &mut Vec<CwBvhNode>, boxes: &[Aabb], params: &AccelParams) 
     if boxes.is_empty() {
         return Ok((INVALID, 0, 0, Vec::new()));
     }
-    let mut core_time = Duration::ZERO;
     let bvh = if super::bounded::mostly_identical(boxes) {
         super::bounded::build_bounded_cwbvh(boxes, params.tlas.max_prims_per_leaf)
     } else {
-        build_cwbvh(boxes, params.tlas, &mut core_time)
+        build_cwbvh(boxes, params.tlas)
     };
     let bvh = super::bounded::shallow_enough(bvh, boxes, super::bounded::depth_budget(params.stack_size), params.tlas.max_prims_per_leaf);
     debug_assert_eq!(bvh.primitive_indices.len(), boxes.len());

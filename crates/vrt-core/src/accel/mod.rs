@@ -180,6 +180,7 @@ pub mod bounded;
 pub mod budget;
 mod build;
 mod check;
+mod cwbvh_build;
 mod depth;
 pub mod molecules;
 #[doc(hidden)]
