@@ -19,7 +19,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let wx = w % words_x;
     let y = (w / words_x) % job.dims.y;
     let z = w / (words_x * job.dims.y);
-    let vi = volumes[job.instance];
+    let vi = volume_at(job.instance);
     var packed = 0u;
     for (var k = 0u; k < 4u; k++) {
         let x = wx * 4u + k;

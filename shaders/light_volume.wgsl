@@ -22,7 +22,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let y = (w / job.dims.x) % job.dims.y;
     let z = w / (job.dims.x * job.dims.y);
     let u = (vec3<f32>(f32(x), f32(y), f32(z)) + 0.5) / vec3<f32>(job.dims);
-    let p = xform_point(volume_instances[job.slot].object_to_world, u);
+    let p = xform_point(volume_instance_at(job.slot).object_to_world, u);
     var packed = 0u;
     for (var i = 0u; i < min(frame.light_count, SHADOW_LIGHTS); i++) {
         let t = light_transmittance(p, i);

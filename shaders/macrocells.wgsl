@@ -15,7 +15,10 @@ const ISO_CELL_SIGMA: f32 = 1.0e20;
 
 @group(0) @binding(0) var atlas: texture_3d<f32>;
 @group(0) @binding(1) var<storage, read_write> minmax: array<vec2<f32>>;
-@group(0) @binding(2) var<storage, read> luts: array<vec4<f32>>;
+// read_write only because `luts` and `cells` are parts of one buffer (the packed scene tables,
+// crates/vrt-gpu/src/scene_gpu/pack.rs) and WebGPU forbids one buffer read-only and writable
+// in one dispatch; this pass only reads it.
+@group(0) @binding(2) var<storage, read_write> luts: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> cells: array<u32>;
 @group(0) @binding(4) var<uniform> job: MacrocellJob;
 

@@ -13,14 +13,24 @@
 #import "lib/pt_lights.wgsl"
 #import "lib/pt_env.wgsl"
 
-@group(1) @binding(0) var<storage, read_write> acc_color: array<vec4<f32>>;
+// The running means of colour (MEAN_COLOR), first-vertex albedo (MEAN_ALBEDO) and normal-depth
+// (MEAN_NORMAL_DEPTH) as three planes of one buffer (PathBuffers::means; one storage buffer of
+// the pass's budget, crates/vrt-gpu/src/scene_gpu/budget.rs): index them with mean_index.
+@group(1) @binding(0) var<storage, read_write> path_means: array<vec4<f32>>;
 @group(1) @binding(1) var<storage, read_write> acc_moments: array<vec2<f32>>;
-@group(1) @binding(2) var<storage, read_write> guide_albedo: array<vec4<f32>>;
-@group(1) @binding(3) var<storage, read_write> guide_normal_depth: array<vec4<f32>>;
 @group(1) @binding(4) var<storage, read_write> out_color: array<vec4<f32>>;
 @group(1) @binding(5) var out_image: texture_storage_2d<rgba8unorm, write>;
 @group(1) @binding(6) var<storage, read_write> pt_stats: array<atomic<u32>>;
 @group(1) @binding(7) var<uniform> params: PathParams;
+
+const MEAN_COLOR: u32 = 0u;
+const MEAN_ALBEDO: u32 = 1u;
+const MEAN_NORMAL_DEPTH: u32 = 2u;
+
+// Index of pixel `idx` in plane `plane` of path_means (three planes of equal stride).
+fn mean_index(plane: u32, idx: u32) -> u32 {
+    return plane * (arrayLength(&path_means) / 3u) + idx;
+}
 
 // PathParams.mode: render paths, or the media debug output (tests).
 const PT_MODE_PATHS: u32 = 0u;
@@ -73,7 +83,7 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
 // base colour the hit's (a molecule primitive's own colour); opacity as the direct integrator
 // honours it.
 fn surface_material(sp: SurfacePoint) -> PbrMaterial {
-    var m = pbr_from_material(materials[sp.mat]);
+    var m = pbr_from_material(material_at(sp.mat));
     m.base_color = sp.albedo;
     if (frame.flags & FLAG_TRANSPARENCY) == 0u && m.thin != 0u {
         m.transmission = 0.0;
@@ -355,15 +365,15 @@ fn render_pixel(px: vec2<u32>) {
     var mom = m / f32(n);
     var ga = vec4<f32>(alb / f32(n), 1.0);
     if params.sample_base > 0u {
-        mean = mix(acc_color[idx], mean, k);
+        mean = mix(path_means[mean_index(MEAN_COLOR, idx)], mean, k);
         mom = mix(acc_moments[idx], mom, k);
-        ga = mix(guide_albedo[idx], ga, k);
-        nd = guide_normal_depth[idx];
+        ga = mix(path_means[mean_index(MEAN_ALBEDO, idx)], ga, k);
+        nd = path_means[mean_index(MEAN_NORMAL_DEPTH, idx)];
     }
-    acc_color[idx] = mean;
+    path_means[mean_index(MEAN_COLOR, idx)] = mean;
     acc_moments[idx] = mom;
-    guide_albedo[idx] = ga;
-    guide_normal_depth[idx] = nd;
+    path_means[mean_index(MEAN_ALBEDO, idx)] = ga;
+    path_means[mean_index(MEAN_NORMAL_DEPTH, idx)] = nd;
     out_color[idx] = mean;
     textureStore(out_image, px, clamp(mean, vec4<f32>(0.0), vec4<f32>(1.0)));
     atomicAdd(&wg_stats[0], n);

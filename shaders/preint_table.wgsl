@@ -19,12 +19,12 @@
 fn emission_prefix(first: u32, n: u32, x: f32) -> vec3<f32> {
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
-    let e0 = luts[first + i0];
-    let e1 = luts[first + i0 + 1u];
+    let e0 = lut_at(first + i0);
+    let e1 = lut_at(first + i0 + 1u);
     let dc = e1.rgb - e0.rgb;
     let ds = e1.a - e0.a;
     let part = e0.rgb * (e0.a * f) + (e0.rgb * ds + dc * e0.a) * (0.5 * f * f) + dc * (ds * f * f * f / 3.0);
-    return preint_sums[first + i0].rgb + part;
+    return preint_sum_at(first + i0).rgb + part;
 }
 
 // Extinction-weighted mean colour over the LUT coordinates [lo, hi].

@@ -131,13 +131,13 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         var tri = NONE;
         var kind = 0.0;
         if h.inst != NONE {
-            let inst = surface_instances[h.inst];
+            let inst = surface_instance_at(h.inst);
             id = inst.index;
             if (inst.flags & MOLECULE_INSTANCE) != 0u {
-                tri = prim_refs[h.tri];
+                tri = prim_ref_at(h.tri);
                 kind = 1.0;
             } else {
-                tri = triangles[h.tri].prim;
+                tri = triangle_at(h.tri).prim;
             }
         }
         out_color[idx] = vec4<f32>(bitcast<f32>(id), bitcast<f32>(tri), select(-1.0, h.t, h.inst != NONE), kind);

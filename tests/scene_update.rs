@@ -7,7 +7,6 @@ mod common;
 use common::*;
 use glam::{Mat4, Vec3};
 use vrt::gpu::scene_gpu::lut_entries;
-use vrt::gpu::util::read_buffer;
 use vrt::gpu::GpuWrite;
 use vrt::{ControlPoint, Isosurface, Light, Scene, TransferFunction};
 
@@ -45,13 +44,13 @@ fn render(r: &vrt::Renderer, p: &vrt::PreparedScene, s: &Scene) -> Vec<u8> {
 
 fn luts(p: &vrt::PreparedScene) -> Vec<[f32; 4]> {
     let g = gpu();
-    let b = read_buffer(&g.device, &g.queue, p.lut_buffer(), p.lut_buffer().size()).unwrap();
+    let b = p.lut_buffer().read(&g.device, &g.queue).unwrap();
     bytemuck::cast_slice(&b).to_vec()
 }
 
 fn cells(p: &vrt::PreparedScene) -> Vec<u32> {
     let g = gpu();
-    let b = read_buffer(&g.device, &g.queue, p.macrocell_buffer(), p.macrocell_buffer().size()).unwrap();
+    let b = p.macrocell_buffer().read(&g.device, &g.queue).unwrap();
     bytemuck::cast_slice(&b).to_vec()
 }
 

@@ -154,7 +154,7 @@ fn gpu_distance_transform_matches_brute_force() {
     let r = shared_renderer();
     let check = |s: &Scene, what: &str| -> (usize, usize) {
         let p = r.prepare(s).expect("prepare");
-        let b = vrt::gpu::util::read_buffer(&g.device, &g.queue, p.macrocell_buffer(), p.macrocell_buffer().size()).unwrap();
+        let b = p.macrocell_buffer().read(&g.device, &g.queue).unwrap();
         let cells: &[u32] = bytemuck::cast_slice(&b);
         let st = &p.states()[0];
         let dims = st.mc_dims.map(|d| d as usize);
@@ -215,7 +215,7 @@ fn gpu_distance_transform_matches_brute_force() {
     let mut edited = s.clone();
     edited.volume_instances[0].transfer = tf;
     let read = |p: &vrt::PreparedScene| -> Vec<u32> {
-        let b = vrt::gpu::util::read_buffer(&g.device, &g.queue, p.macrocell_buffer(), p.macrocell_buffer().size()).unwrap();
+        let b = p.macrocell_buffer().read(&g.device, &g.queue).unwrap();
         bytemuck::cast_slice(&b).to_vec()
     };
     let fresh = r.prepare(&edited).unwrap();

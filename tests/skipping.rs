@@ -62,7 +62,7 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     let s = scene(40);
     let mut p = r.prepare(&s).unwrap();
     let read = |p: &vrt::PreparedScene| -> Vec<u32> {
-        let b = vrt::gpu::util::read_buffer(&g.device, &g.queue, p.macrocell_buffer(), p.macrocell_buffer().size()).unwrap();
+        let b = p.macrocell_buffer().read(&g.device, &g.queue).unwrap();
         bytemuck::cast_slice(&b).to_vec()
     };
     let v = &s.volumes[0];

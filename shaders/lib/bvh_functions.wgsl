@@ -56,11 +56,11 @@ fn firstbithigh(x: u32) -> u32 {
 // 24..31 (by traversal priority), leaf primitives in bits 0..23.
 fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
     bvh_nodes += 1u;
-    let q0 = nodes[ni * 5u + 0u];
-    let q1 = nodes[ni * 5u + 1u];
-    let q2 = nodes[ni * 5u + 2u];
-    let q3 = nodes[ni * 5u + 3u];
-    let q4 = nodes[ni * 5u + 4u];
+    let q0 = node_row(ni * 5u + 0u);
+    let q1 = node_row(ni * 5u + 1u);
+    let q2 = node_row(ni * 5u + 2u);
+    let q3 = node_row(ni * 5u + 3u);
+    let q4 = node_row(ni * 5u + 4u);
     let p = vec3<f32>(bitcast<f32>(q0.x), bitcast<f32>(q0.y), bitcast<f32>(q0.z));
     let e = vec3<u32>(q0.w & 0xffu, (q0.w >> 8u) & 0xffu, (q0.w >> 16u) & 0xffu);
     let extent = vec3<f32>(bitcast<f32>(e.x << 23u), bitcast<f32>(e.y << 23u), bitcast<f32>(e.z << 23u));
@@ -232,19 +232,19 @@ fn cylinder_interval(p0: vec3<f32>, p1: vec3<f32>, radius: f32, r: Ray) -> vec4<
 fn primitive_interval(pref: u32, r: Ray) -> vec4<f32> {
     let i = pref & ~PRIM_CYLINDER;
     if (pref & PRIM_CYLINDER) != 0u {
-        let c = cylinders[i];
+        let c = cylinder_at(i);
         return cylinder_interval(c.p0, c.p1, c.radius, r);
     }
-    let s = spheres[i];
+    let s = sphere_at(i);
     return sphere_interval(s.center, s.radius, r);
 }
 
 fn primitive_representation(pref: u32) -> u32 {
     let i = pref & ~PRIM_CYLINDER;
     if (pref & PRIM_CYLINDER) != 0u {
-        return cylinders[i].representation;
+        return cylinder_at(i).representation;
     }
-    return spheres[i].representation;
+    return sphere_at(i).representation;
 }
 
 // Whether world point p lies outside a scene clipping plane that clips surfaces (the first
@@ -252,7 +252,7 @@ fn primitive_representation(pref: u32) -> u32 {
 // such plane the loop does no work.
 fn surface_clipped(p: vec3<f32>) -> bool {
     for (var k = 0u; k < frame.surface_clip_count; k++) {
-        let h = clips[k];
+        let h = clip_at(k);
         if dot(h.xyz, p) + h.w < 0.0 {
             return true;
         }
@@ -268,11 +268,11 @@ const TRACE_TRANSMIT: u32 = 2u;  // product of (1 - opacity) over every surface 
 // Material of a surface hit: a triangle's (or its instance's override), or a molecule
 // primitive's representation (the instance's first material + representation).
 fn hit_material(inst: u32, tri: u32) -> u32 {
-    let flags = surface_instances[inst].flags;
+    let flags = surface_instance_at(inst).flags;
     if (flags & MOLECULE_INSTANCE) != 0u {
-        return (flags & ~MOLECULE_INSTANCE) + primitive_representation(prim_refs[tri]);
+        return (flags & ~MOLECULE_INSTANCE) + primitive_representation(prim_ref_at(tri));
     }
-    return select(tri_attrs[tri].w, flags - 1u, flags != 0u);
+    return select(tri_attr_at(tri).w, flags - 1u, flags != 0u);
 }
 
 // Surfaces with t in (tmin, tmax): the mesh group (mesh TLAS + triangle BLASes), then the
@@ -334,7 +334,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                     stack[sp] = cur;
                     sp += 1u;
                 }
-                let inst = surface_instances[index];
+                let inst = surface_instance_at(index);
                 cur_inst = index;
                 tlas_sp = sp;
                 r = make_ray(xform_point(inst.world_to_object, wo), xform_vector(inst.world_to_object, wd));
@@ -349,12 +349,12 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 // The object-space ray shares the world ray's t, so wo + t wd is the hit point.
                 let clipping = frame.surface_clip_count != 0u;
                 if group == 0u {
-                    h = intersect_triangle(triangles[index], r, tmin, hit.t);
+                    h = intersect_triangle(triangle_at(index), r, tmin, hit.t);
                     if clipping && h.x < hit.t && surface_clipped(wo + h.x * wd) {
                         h.x = INF;
                     }
                 } else {
-                    let iv = primitive_interval(prim_refs[index], r);
+                    let iv = primitive_interval(prim_ref_at(index), r);
                     var in_ok = iv.x > tmin && iv.x < hit.t;
                     var out_ok = iv.y > tmin && iv.y < hit.t;
                     if clipping {
@@ -370,7 +370,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 }
                 if h.x < hit.t {
                     if mode == TRACE_TRANSMIT {
-                        hit.u *= pow(1.0 - materials[hit_material(cur_inst, index)].opacity, crossings);
+                        hit.u *= pow(1.0 - material_at(hit_material(cur_inst, index)).opacity, crossings);
                         if hit.u < 1e-3 {
                             hit.u = 0.0;
                             hit.inst = cur_inst;
@@ -451,12 +451,12 @@ fn box_unit(o: vec3<f32>, d: vec3<f32>) -> vec2<f32> {
 // region, so one interval. The scene planes are entries [0, frame.scene_clip_count).
 fn clip_interval(vol: u32, wo: vec3<f32>, wd: vec3<f32>, tt: vec2<f32>) -> vec2<f32> {
     var t = tt;
-    let own = volumes[vol].clip_count;
-    let first = volumes[vol].clip_first;
+    let own = volume_at(vol).clip_count;
+    let first = volume_at(vol).clip_first;
     let n = frame.scene_clip_count + own;
     for (var j = 0u; j < n; j++) {
         let k = select(first + j - frame.scene_clip_count, j, j < frame.scene_clip_count);
-        let h = clips[k];
+        let h = clip_at(k);
         let num = dot(h.xyz, wo) + h.w;
         let den = dot(h.xyz, wd);
         if den > 0.0 {
@@ -503,7 +503,7 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32, after: f
             let local = firstbithigh(prim.y);
             prim.y &= ~(1u << local);
             let slot = prim.x + local;
-            let inst = volume_instances[slot];
+            let inst = volume_instance_at(slot);
             let uo = xform_point(inst.world_to_object, wo);
             let ud = xform_vector(inst.world_to_object, wd);
             let tt = clip_interval(inst.index, wo, wd, box_unit(uo, ud));

@@ -57,7 +57,7 @@ fn volume_value_exact(vi: VolumeInfo, u: vec3<f32>) -> f32 {
 fn iso_above(vi: VolumeInfo, v: f32) -> u32 {
     var m = 0u;
     for (var k = 0u; k < vi.iso_count; k++) {
-        if v >= isos[vi.iso_first + k].texel {
+        if v >= iso_at(vi.iso_first + k).texel {
             m |= 1u << k;
         }
     }
@@ -108,7 +108,7 @@ fn iso_refine(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, level: f32, t0: f32,
 
 // Opacity of isosurface `k` (index into `isos`), as triangles see it (1 with transparency off).
 fn iso_opacity(k: u32) -> f32 {
-    return select(1.0, materials[isos[k].material].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
+    return select(1.0, material_at(iso_at(k).material).opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
 // World-space gradient direction of the field (towards higher values) at unit position u of a

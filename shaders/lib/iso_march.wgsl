@@ -68,7 +68,7 @@ fn iso_step(vi: VolumeInfo, inst: Instance, vol: u32, w: SegmentWalk, above_in: 
         var best_k = 0u;
         for (var k = 0u; k < vi.iso_count; k++) {
             if (changed & (1u << k)) != 0u {
-                let c = iso_refine(vi, w.uo, w.ud, isos[vi.iso_first + k].texel, w.t, w.end, tol);
+                let c = iso_refine(vi, w.uo, w.ud, iso_at(vi.iso_first + k).texel, w.t, w.end, tol);
                 if c.x < best.x {
                     best = c;
                     best_k = k;
@@ -113,8 +113,8 @@ fn iso_step(vi: VolumeInfo, inst: Instance, vol: u32, w: SegmentWalk, above_in: 
 fn march_one_iso(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
     var st = st_in;
     let term = frame.early_termination;
-    let vi = volumes[iv.vol];
-    let inst = volume_instances[iv.slot];
+    let vi = volume_at(iv.vol);
+    let inst = volume_instance_at(iv.slot);
     var w = walk_begin(vi, iv, wo, wd, a, b);
     var samples = 0u;
     var prev_end = -INF;

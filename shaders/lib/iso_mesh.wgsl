@@ -29,12 +29,12 @@ fn pixel_world_size(t: f32, wd: vec3<f32>) -> f32 {
 // True when the crossing the march stopped at (st.iso_*) belongs to a mesh-style isosurface and
 // the pixel lies between its lines: the caller resumes the march behind it without shading.
 fn iso_mesh_hides(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> bool {
-    let lvl = isos[st.iso_level];
+    let lvl = iso_at(st.iso_level);
     if lvl.style != 1u {
         return false;
     }
-    let inst = volume_instances[st.iso_slot];
-    let vi = volumes[st.iso_vol];
+    let inst = volume_instance_at(st.iso_slot);
+    let vi = volume_at(st.iso_vol);
     let u = xform_point(inst.world_to_object, wo + wd * st.iso_t);
     let g = iso_gradient(vi, inst, u);
     let len = length(g);

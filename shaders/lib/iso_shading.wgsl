@@ -10,8 +10,8 @@
 #import "lib/shading_functions.wgsl"
 
 fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
-    let inst = volume_instances[st.iso_slot];
-    let vi = volumes[st.iso_vol];
+    let inst = volume_instance_at(st.iso_slot);
+    let vi = volume_at(st.iso_vol);
     var sp: SurfacePoint;
     sp.p = wo + wd * st.iso_t;
     let u = xform_point(inst.world_to_object, sp.p);
@@ -23,8 +23,8 @@ fn iso_surface_point(st: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoi
     }
     sp.n = n;
     sp.ng = n;
-    sp.mat = isos[st.iso_level].material;
-    sp.albedo = materials[sp.mat].diffuse;
+    sp.mat = iso_at(st.iso_level).material;
+    sp.albedo = material_at(sp.mat).diffuse;
     if vi.color_on != 0u {
         sp.albedo = color_by_volume(vi, u, sp.albedo);
     }

@@ -9,14 +9,14 @@
 #import "lib/shading_functions.wgsl"
 
 fn is_plane_material(m: u32) -> bool {
-    return materials[m].tex_volume != NONE;
+    return material_at(m).tex_volume != NONE;
 }
 
 // The colour of a plane hit (straight, not premultiplied).
 fn plane_color(hit: Hit, sp: SurfacePoint) -> vec3<f32> {
-    let m = materials[sp.mat];
-    let vi = volumes[m.tex_volume];
-    let u = xform_point(surface_instances[hit.inst].world_to_object, sp.p);
+    let m = material_at(sp.mat);
+    let vi = volume_at(m.tex_volume);
+    let u = xform_point(surface_instance_at(hit.inst).world_to_object, sp.p);
     let n = max(m.tex_slab & 0xffffu, 1u);
     let use_max = (m.tex_slab & 0x10000u) != 0u;
     var acc = 0.0;
@@ -38,5 +38,5 @@ fn plane_color(hit: Hit, sp: SurfacePoint) -> vec3<f32> {
     let lc = clamp(acc * m.tex_lut_scale + m.tex_lut_offset, 0.0, 1.0) * f32(COLOR_LUT_SIZE - 1u);
     let i0 = min(u32(lc), COLOR_LUT_SIZE - 2u);
     let f = lc - f32(i0);
-    return mix(luts[m.tex_lut_first + i0].rgb, luts[m.tex_lut_first + i0 + 1u].rgb, f);
+    return mix(lut_at(m.tex_lut_first + i0).rgb, lut_at(m.tex_lut_first + i0 + 1u).rgb, f);
 }

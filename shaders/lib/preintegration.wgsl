@@ -42,7 +42,7 @@ fn preint_lut_sigma(first: u32, n: u32, x: f32) -> f32 {
     table_reads += 1u;
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
-    return mix(luts[first + i0].a, luts[first + i0 + 1u].a, f);
+    return mix(lut_at(first + i0).a, lut_at(first + i0 + 1u).a, f);
 }
 
 // S(x) = integral of the extinction over [0, x] (in LUT entries), exact for the piecewise-linear
@@ -51,9 +51,9 @@ fn preint_prefix(first: u32, n: u32, x: f32) -> f32 {
     table_reads += 1u;
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
-    let s0 = luts[first + i0].a;
-    let s1 = luts[first + i0 + 1u].a;
-    return preint_sums[first + i0].a + f * (s0 + 0.5 * (s1 - s0) * f);
+    let s0 = lut_at(first + i0).a;
+    let s1 = lut_at(first + i0 + 1u).a;
+    return preint_sum_at(first + i0).a + f * (s0 + 0.5 * (s1 - s0) * f);
 }
 
 // Mean extinction (per reference length) over the LUT coordinates between xa and xb (either
@@ -73,7 +73,7 @@ fn preint_mean_sigma(first: u32, n: u32, xa: f32, xb: f32) -> f32 {
     }
     let below = max(min(hi, 0.0) - lo, 0.0);
     let above = max(hi - max(lo, top), 0.0);
-    var sum = below * luts[first].a + above * luts[first + n - 1u].a;
+    var sum = below * lut_at(first).a + above * lut_at(first + n - 1u).a;
     if chi > clo {
         sum += (chi - clo) * preint_mean_sigma_inside(first, n, clo, chi);
     }
@@ -102,7 +102,7 @@ fn preint_lut_rgb(first: u32, n: u32, x: f32) -> vec3<f32> {
     table_reads += 1u;
     let i0 = min(u32(x), n - 2u);
     let f = x - f32(i0);
-    return mix(luts[first + i0].rgb, luts[first + i0 + 1u].rgb, f);
+    return mix(lut_at(first + i0).rgb, lut_at(first + i0 + 1u).rgb, f);
 }
 
 // The table entry (C rgb, A) of the segment from LUT coordinate xf to xb of the LUT at `first`.

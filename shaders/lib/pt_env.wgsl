@@ -7,10 +7,18 @@
 
 @group(2) @binding(0) var<uniform> env_params: EnvParams;
 @group(2) @binding(1) var env_map: texture_2d<f32>;
-// Row CDF, height + 1 entries (0 .. 1).
-@group(2) @binding(2) var<storage, read> env_marginal: array<f32>;
-// Per row, width + 1 entries (0 .. 1).
-@group(2) @binding(3) var<storage, read> env_conditional: array<f32>;
+// Both CDFs in one binding (one storage buffer of the pass's budget,
+// crates/vrt-gpu/src/scene_gpu/budget.rs): the row CDF (height + 1 entries, 0 .. 1), then per
+// row its conditional CDF (width + 1 entries, 0 .. 1); read through the two accessors below.
+@group(2) @binding(2) var<storage, read> env_cdf: array<f32>;
+
+fn env_marginal_at(i: u32) -> f32 {
+    return env_cdf[i];
+}
+
+fn env_conditional_at(i: u32) -> f32 {
+    return env_cdf[env_params.height + 1u + i];
+}
 
 const ENV_PI: f32 = 3.141592653589793;
 
@@ -47,9 +55,9 @@ fn env_texel_radiance(t: vec2<u32>) -> vec3<f32> {
 // Texel probability times the texel count (the image-space density).
 fn env_density_uv(t: vec2<u32>) -> f32 {
     let w = env_params.width;
-    let pj = env_marginal[t.y + 1u] - env_marginal[t.y];
+    let pj = env_marginal_at(t.y + 1u) - env_marginal_at(t.y);
     let row = t.y * (w + 1u);
-    let pi = env_conditional[row + t.x + 1u] - env_conditional[row + t.x];
+    let pi = env_conditional_at(row + t.x + 1u) - env_conditional_at(row + t.x);
     return pj * pi * f32(w * env_params.height);
 }
 
@@ -84,7 +92,7 @@ fn env_find_row(u: f32) -> u32 {
     var hi = env_params.height;
     while hi - lo > 1u {
         let mid = (lo + hi) / 2u;
-        if env_marginal[mid] <= u {
+        if env_marginal_at(mid) <= u {
             lo = mid;
         } else {
             hi = mid;
@@ -100,7 +108,7 @@ fn env_find_column(j: u32, u: f32) -> u32 {
     var hi = env_params.width;
     while hi - lo > 1u {
         let mid = (lo + hi) / 2u;
-        if env_conditional[base + mid] <= u {
+        if env_conditional_at(base + mid) <= u {
             lo = mid;
         } else {
             hi = mid;
@@ -125,12 +133,12 @@ fn env_sample(u: vec2<f32>) -> EnvSample {
     }
     let w = env_params.width;
     let j = env_find_row(u.y);
-    let m0 = env_marginal[j];
-    let dv = (u.y - m0) / max(env_marginal[j + 1u] - m0, 1e-30);
+    let m0 = env_marginal_at(j);
+    let dv = (u.y - m0) / max(env_marginal_at(j + 1u) - m0, 1e-30);
     let i = env_find_column(j, u.x);
     let base = j * (w + 1u);
-    let c0 = env_conditional[base + i];
-    let du = (u.x - c0) / max(env_conditional[base + i + 1u] - c0, 1e-30);
+    let c0 = env_conditional_at(base + i);
+    let du = (u.x - c0) / max(env_conditional_at(base + i + 1u) - c0, 1e-30);
     let uu = (f32(i) + clamp(du, 0.0, 1.0)) / f32(w);
     let vv = (f32(j) + clamp(dv, 0.0, 1.0)) / f32(env_params.height);
     let theta = ENV_PI * vv;

@@ -16,14 +16,14 @@ fn pt_light_count() -> u32 {
 }
 
 fn pt_sample_light(i: u32, p: vec3<f32>, u: vec2<f32>) -> LightSample {
-    return pt_sample_light_record(lights[i], p, u);
+    return pt_sample_light_record(light_at(i), p, u);
 }
 
 fn pt_area_light_nearest(o: vec3<f32>, d: vec3<f32>, tmax: f32) -> AreaLightHit {
     var best = AreaLightHit(vec3<f32>(0.0), -1.0, NONE);
     var tm = tmax;
     for (var i = 0u; i < frame.light_count; i++) {
-        let l = lights[i];
+        let l = light_at(i);
         if !pt_light_is_area(l) {
             continue;
         }
@@ -50,5 +50,5 @@ fn pt_area_light_pdf(o: vec3<f32>, d: vec3<f32>, t: f32) -> f32 {
     if h.light == NONE {
         return 0.0;
     }
-    return pt_light_pdf_record(lights[h.light], o, d, h.t);
+    return pt_light_pdf_record(light_at(h.light), o, d, h.t);
 }

@@ -65,13 +65,13 @@ struct MediaRay {
 };
 
 fn media_ray(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MediaRay {
-    let inst = volume_instances[iv.slot];
+    let inst = volume_instance_at(iv.slot);
     return MediaRay(xform_point(inst.world_to_object, wo), max(a, iv.t0), xform_vector(inst.world_to_object, wd), min(b, iv.t1));
 }
 
 // Delta tracking through volume box `iv` over [a, b] of the world ray (wo, wd).
 fn delta_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> Collision {
-    let vi = volumes[iv.vol];
+    let vi = volume_at(iv.vol);
     let r = media_ray(iv, wo, wd, a, b);
     let uo = r.uo;
     let ud = r.ud;
@@ -102,7 +102,7 @@ fn delta_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f
 
 // Ratio-tracking transmittance of volume box `iv` over [a, b].
 fn ratio_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
-    let vi = volumes[iv.vol];
+    let vi = volume_at(iv.vol);
     let r = media_ray(iv, wo, wd, a, b);
     let uo = r.uo;
     let ud = r.ud;

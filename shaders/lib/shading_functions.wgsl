@@ -28,7 +28,7 @@ struct SurfacePoint {
 fn molecule_normal_color(pref: u32, po: vec3<f32>, code: u32) -> array<vec3<f32>, 2> {
     let i = pref & ~PRIM_CYLINDER;
     if (pref & PRIM_CYLINDER) != 0u {
-        let c = cylinders[i];
+        let c = cylinder_at(i);
         let ba = c.p1 - c.p0;
         let y = clamp(dot(po - c.p0, ba) / dot(ba, ba), 0.0, 1.0);
         var n = po - (c.p0 + ba * y);
@@ -41,31 +41,31 @@ fn molecule_normal_color(pref: u32, po: vec3<f32>, code: u32) -> array<vec3<f32>
         let col = unpack4x8unorm(select(c.color0, c.color1, y >= 0.5)).rgb;
         return array<vec3<f32>, 2>(n, col);
     }
-    let s = spheres[i];
+    let s = sphere_at(i);
     return array<vec3<f32>, 2>(po - s.center, unpack4x8unorm(s.color).rgb);
 }
 
 fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
-    let inst = surface_instances[hit.inst];
+    let inst = surface_instance_at(hit.inst);
     var sp: SurfacePoint;
     sp.p = wo + wd * hit.t;
     var n_obj: vec3<f32>;
     var ng_obj: vec3<f32>;
     if (inst.flags & MOLECULE_INSTANCE) != 0u {
         let po = xform_point(inst.world_to_object, sp.p);
-        let nc = molecule_normal_color(prim_refs[hit.tri], po, u32(hit.u));
+        let nc = molecule_normal_color(prim_ref_at(hit.tri), po, u32(hit.u));
         n_obj = nc[0];
         ng_obj = nc[0];
         sp.albedo = nc[1];
         sp.mat = hit_material(hit.inst, hit.tri);
     } else {
-        let tri = triangles[hit.tri];
-        let at = tri_attrs[hit.tri];
+        let tri = triangle_at(hit.tri);
+        let at = tri_attr_at(hit.tri);
         let w = 1.0 - hit.u - hit.v;
         n_obj = oct_decode(at.x) * w + oct_decode(at.y) * hit.u + oct_decode(at.z) * hit.v;
         ng_obj = cross(tri.e1, tri.e2);
         sp.mat = select(at.w, inst.flags - 1u, inst.flags != 0u);
-        sp.albedo = materials[sp.mat].diffuse;
+        sp.albedo = material_at(sp.mat).diffuse;
     }
     // Normals transform by the inverse transpose: n_world = transpose(W2O) * n_obj.
     let n = normalize(inst.world_to_object[0].xyz * n_obj.x + inst.world_to_object[1].xyz * n_obj.y + inst.world_to_object[2].xyz * n_obj.z);
@@ -80,7 +80,7 @@ fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
 }
 
 fn material_opacity(m: u32) -> f32 {
-    return select(1.0, materials[m].opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
+    return select(1.0, material_at(m).opacity, (frame.flags & FLAG_TRANSPARENCY) != 0u);
 }
 
 // Offset along the geometric normal, scaled to the magnitude of the position (float spacing).
@@ -102,7 +102,7 @@ fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
 // Unit direction from world point p towards light i (xyz) and its distance (w; INF for a
 // directional light).
 fn light_toward(i: u32, p: vec3<f32>) -> vec4<f32> {
-    let l = lights[i];
+    let l = light_at(i);
     if l.kind == LIGHT_DIRECTIONAL {
         return vec4<f32>(l.position, INF);
     }
@@ -159,23 +159,23 @@ fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
 
 // Phong shading of a surface point, straight (not premultiplied) colour.
 fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Intervals, weight: f32) -> vec3<f32> {
-    let m = materials[sp.mat];
+    let m = material_at(sp.mat);
     var ao = surface_ao(sp, seed, weight);
     // Volumes occlude surfaces inside them too: the volume AO at the surface point.
     if (frame.flags & FLAG_AO) != 0u {
         for (var i = 0u; i < ivs.n; i++) {
             let iv = ivs.iv[i];
             if iv.t0 <= t && t <= iv.t1 {
-                let inst = volume_instances[iv.slot];
+                let inst = volume_instance_at(iv.slot);
                 let u = xform_point(inst.world_to_object, sp.p);
-                ao *= volume_ao(iv.vol, volumes[iv.vol], clamp(u, vec3<f32>(0.0), vec3<f32>(1.0)), pcg(seed + i));
+                ao *= volume_ao(iv.vol, volume_at(iv.vol), clamp(u, vec3<f32>(0.0), vec3<f32>(1.0)), pcg(seed + i));
             }
         }
     }
     var c = sp.albedo * frame.ambient * ao;
     let o = offset_origin(sp.p, sp.ng);
     for (var i = 0u; i < frame.light_count; i++) {
-        let l = lights[i];
+        let l = light_at(i);
         let lt = light_toward(i, sp.p);
         let ldir = lt.xyz;
         let ldist = lt.w;

@@ -19,11 +19,11 @@ fn stream_fallback(vi: VolumeInfo, u: vec3<f32>, b0: vec3<u32>, page0: u32) -> S
     var hit = StreamHit(page0, vec3<f32>(0.0));
     for (var level = 0u; level < 16u && (hit.page & (PAGE_CONSTANT | PAGE_FALLBACK)) == PAGE_FALLBACK; level++) {
         let d = hit.page & ~PAGE_FALLBACK;
-        let dims = vec3<f32>(f32(pages[d]), f32(pages[d + 1u]), f32(pages[d + 2u]));
-        let bricks = vec3<u32>(pages[d + 3u], pages[d + 4u], pages[d + 5u]);
+        let dims = vec3<f32>(f32(page_at(d)), f32(page_at(d + 1u)), f32(page_at(d + 2u)));
+        let bricks = vec3<u32>(page_at(d + 3u), page_at(d + 4u), page_at(d + 5u));
         let x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
         let b = min(vec3<u32>(x / bs), bricks - vec3<u32>(1u));
-        hit = StreamHit(pages[pages[d + 6u] + b.x + bricks.x * (b.y + bricks.y * b.z)], x - vec3<f32>(b) * bs);
+        hit = StreamHit(page_at(page_at(d + 6u) + b.x + bricks.x * (b.y + bricks.y * b.z)), x - vec3<f32>(b) * bs);
     }
     return hit;
 }

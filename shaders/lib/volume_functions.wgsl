@@ -96,7 +96,7 @@ fn pool_origin(vi: VolumeInfo, s: u32) -> vec3<u32> {
 // The page of brick b (brick coordinates) of a bricked volume: a pool slot, or PAGE_CONSTANT
 // with the f16 texel value of a brick that is not resident.
 fn brick_page(vi: VolumeInfo, b: vec3<u32>) -> u32 {
-    return pages[vi.page_first + b.x + vi.brick_dims.x * (b.y + vi.brick_dims.y * b.z)];
+    return page_at(vi.page_first + b.x + vi.brick_dims.x * (b.y + vi.brick_dims.y * b.z));
 }
 
 fn page_constant(page: u32) -> f32 {
@@ -142,7 +142,7 @@ fn lut_lookup(vi: VolumeInfo, s: f32) -> vec4<f32> {
     let i0 = min(u32(lc), n - 2u);
     let f = lc - f32(i0);
     let base = vi.lut_first;
-    return mix(luts[base + i0], luts[base + i0 + 1u], f);
+    return mix(lut_at(base + i0), lut_at(base + i0 + 1u), f);
 }
 
 // Colour by a second volume (VolumeInfo.color_*, set when color_on != 0): the colour map's
@@ -160,7 +160,7 @@ fn color_by_volume(vi: VolumeInfo, u: vec3<f32>, fallback: vec3<f32>) -> vec3<f3
     let i0 = min(u32(lc), COLOR_LUT_SIZE - 2u);
     let f = lc - f32(i0);
     let base = vi.color_lut_first;
-    return mix(luts[base + i0].rgb, luts[base + i0 + 1u].rgb, f);
+    return mix(lut_at(base + i0).rgb, lut_at(base + i0 + 1u).rgb, f);
 }
 
 fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
@@ -282,7 +282,7 @@ fn macrocell_cell(vi: VolumeInfo, u: vec3<f32>) -> vec3<u32> {
 // shaders/macrocell_distance.wgsl), so every cell within distance - 1 of it is empty too.
 fn macrocell_sigma(vi: VolumeInfo, c: vec3<u32>) -> f32 {
     let idx = vi.first_macrocell + c.x + vi.mc_dims.x * (c.y + vi.mc_dims.y * c.z);
-    return bitcast<f32>(macrocells[idx]);
+    return bitcast<f32>(macrocell_at(idx));
 }
 
 // Adaptive step: how many base steps one step may span in a cell whose extinction is at most
@@ -332,7 +332,7 @@ fn empty_cube_radius(sigma_cell: f32) -> u32 {
 }
 
 fn walk_begin(vi: VolumeInfo, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> SegmentWalk {
-    let inst = volume_instances[iv.slot];
+    let inst = volume_instance_at(iv.slot);
     var w: SegmentWalk;
     w.uo = xform_point(inst.world_to_object, wo);
     w.ud = xform_vector(inst.world_to_object, wd);

@@ -25,7 +25,7 @@ fn lit_sample_color(vi: VolumeInfo, inst: Instance, u: vec3<f32>, rgb: vec3<f32>
     let n = g / mag;
     var c = rgb * frame.ambient;
     for (var i = 0u; i < frame.light_count; i++) {
-        let l = lights[i];
+        let l = light_at(i);
         var ldir = l.position;
         if l.kind == LIGHT_POINT {
             ldir = normalize(l.position - p_world);
@@ -74,7 +74,7 @@ fn shadow_factor(tr: vec4<f32>) -> vec3<f32> {
     var reach = vec3<f32>(frame.ambient);
     var all = vec3<f32>(frame.ambient);
     for (var i = 0u; i < frame.light_count; i++) {
-        let c = lights[i].color;
+        let c = light_at(i).color;
         all += c;
         reach += c * light_share(tr, i);
     }

@@ -24,7 +24,7 @@
 // midpoint samples as the general loop below (with the adaptive step off), so the two give the
 // same image.
 fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> MarchState {
-    let vi = volumes[iv.vol];
+    let vi = volume_at(iv.vol);
     if HAS_ISO && (vi.iso_count > 0u || vi.lit != 0u || vi.shadow_slot != NONE || vi.color_on != 0u) {
         return march_one_iso(st_in, iv, wo, wd, a, b);
     }
@@ -136,7 +136,7 @@ struct OverlapLane {
 // far the walk skips). `count`: the samples taken so far (seeds the AO rays).
 fn lane_next(vi: VolumeInfo, iv: Interval, lane: OverlapLane, first: bool, known_level: u32, known_side: u32, seed: u32, count: u32, wo: vec3<f32>, wd: vec3<f32>) -> OverlapLane {
     var l = lane;
-    let inst = volume_instances[iv.slot];
+    let inst = volume_instance_at(iv.slot);
     var prev_end = -INF;
     var above = 0u;
     var front = StepFront(0.0, -INF);
@@ -188,7 +188,7 @@ fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: 
         }
         var iv = ivs.iv[i];
         iv.t0 = anchor;
-        let vi = volumes[iv.vol];
+        let vi = volume_at(iv.vol);
         var l: OverlapLane;
         l.w = walk_begin(vi, iv, wo, wd, a, b);
         let known = select(NONE, st.iso_level, st.iso_vol == iv.vol);
@@ -250,7 +250,7 @@ fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: 
                 st.samples += samples;
                 return st;
             }
-            let n = lane_next(volumes[iv.vol], iv, l, false, NONE, 0u, st.seed, st.samples + samples, wo, wd);
+            let n = lane_next(volume_at(iv.vol), iv, l, false, NONE, 0u, st.seed, st.samples + samples, wo, wd);
             samples += n.reads;
             lanes[k] = n;
         }

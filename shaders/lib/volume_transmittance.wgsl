@@ -10,7 +10,7 @@
 // Optical depth of volume interval `iv` over [a, b] of the world ray (wo, wd), for shadow rays:
 // the same segment walk as march_one, extinction only.
 fn interval_optical_depth(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
-    let vi = volumes[iv.vol];
+    let vi = volume_at(iv.vol);
     if HAS_ISO && HAS_ISO_LEVELS && vi.iso_count > 0u {
         return interval_optical_depth_iso(iv, wo, wd, a, b);
     }
@@ -62,7 +62,7 @@ fn volume_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
 // interval_optical_depth for an instance with isosurfaces: each crossing of a level adds the
 // optical depth of its opacity (-ln(1 - opacity)), beyond ISO_SHADOW_START voxels of the origin.
 fn interval_optical_depth_iso(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f32) -> f32 {
-    let vi = volumes[iv.vol];
+    let vi = volume_at(iv.vol);
     let dvr = vi.dvr != 0u;
     // Measured from the shadow ray's origin (t = 0), also in a later list window (a > 0).
     let t_min = ISO_SHADOW_START / vi.inv_reference_length;

@@ -14,6 +14,10 @@ pub enum GpuError {
     ShaderImport(String),
     #[error("the scene does not fit this GPU: {0}")]
     Limits(String),
+    /// A pipeline binds more resources of one kind in its shader stage than the device allows
+    /// (`scene_gpu::budget`; WebGPU's default is 8 storage buffers).
+    #[error("the {pipeline} pipeline binds {need} {what} in one shader stage, above this GPU's limit of {limit}: use an adapter that allows more")]
+    BindingBudget { pipeline: String, what: &'static str, need: u32, limit: u32 },
     #[error(transparent)]
     Scene(#[from] vrt_core::SceneError),
     #[error(transparent)]

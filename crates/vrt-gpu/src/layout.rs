@@ -92,9 +92,28 @@ gpu_struct! {
         /// The light-grid pass's shadow-ray step, same unit (`passes::light_volume::light_step`;
         /// read where the `LIGHT_GRID` override is on).
         pub light_step: f32,
+        /// Where each scene table starts in its packed binding (`scene_gpu::pack`: rows of
+        /// `scene_geometry` / `scene_tables`; words for `prim_refs`, `macrocells`, `pages`),
+        /// read by the generated accessors (`material_at`, ...).
+        pub node_base: u32,
+        pub tri_attr_base: u32,
+        pub triangle_base: u32,
+        pub sphere_base: u32,
+        pub cylinder_base: u32,
+        pub prim_ref_base: u32,
+        pub surface_instance_base: u32,
+        pub volume_instance_base: u32,
+        pub material_base: u32,
+        pub light_base: u32,
+        pub volume_base: u32,
+        pub iso_base: u32,
+        pub lut_base: u32,
+        pub clip_base: u32,
+        pub preint_sum_base: u32,
+        pub macrocell_base: u32,
+        pub page_base: u32,
         pub pad0: u32,
         pub pad1: u32,
-        pub pad2: u32,
     }
 }
 

@@ -353,7 +353,7 @@ impl Renderer {
             adaptive_depth: if s.empty_space_skipping { -(1.0 - s.adaptive_step.min(0.5)).ln() } else { 0.0 },
             step_size: s.step_size,
             light_step: light_step(s.step_size, factor),
-            ..Default::default()
+            ..scene.pack_bases()
         }
     }
 

@@ -6,6 +6,7 @@
 use std::sync::OnceLock;
 
 use vrt_gpu::passes::denoise::{DenoiseInputs, DenoiseParams, Denoiser};
+use vrt_gpu::scene_gpu::pack::Slot;
 use vrt_gpu::util::{read_buffer, storage_buffer};
 use vrt_gpu::GpuContext;
 
@@ -81,7 +82,17 @@ fn denoise(f: &Frame, params: &DenoiseParams) -> Vec<[f32; 4]> {
     let nd = storage_buffer(device, "normal depth", &f.normal_depth);
     let out = storage_buffer(device, "out", &vec![[0.0f32; 4]; (W * H) as usize]);
     let mut enc = device.create_command_encoder(&Default::default());
-    let inputs = DenoiseInputs { width: W, height: H, color: &color, moments: &moments, samples: f.samples, albedo: &albedo, normal_depth: &nd, out: &out };
+    let w = Slot::whole;
+    let inputs = DenoiseInputs {
+        width: W,
+        height: H,
+        color: &w(&color),
+        moments: &w(&moments),
+        samples: f.samples,
+        albedo: &w(&albedo),
+        normal_depth: &w(&nd),
+        out: &w(&out),
+    };
     d.encode(device, &mut enc, &inputs, params);
     queue.submit([enc.finish()]);
     let bytes = read_buffer(device, queue, &out, (W * H * 16) as u64).unwrap();

@@ -101,6 +101,11 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Uploads the texture, runs `warmup` + `frames` frames of the dense march and returns the rate.
+/// The volume texture and its sampler, the output, the timings, the job.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_texture_3d(0), entry_sampler(1), entry_storage(2, false), entry_storage(3, false), entry_uniform(4)]
+}
+
 pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>) -> Result<CeilingResult, GpuError> {
     let dims = s.volume.dims;
     let max3d = device.limits().max_texture_dimension_3d;
@@ -111,10 +116,8 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>)
         return Err(GpuError::Other(format!("ceiling: resolution {}x{} and step {} must be positive", s.width, s.height, s.step)));
     }
     let shader = Shader::load(device, "ceiling.wgsl")?;
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("ceiling"),
-        entries: &[entry_texture_3d(0), entry_sampler(1), entry_storage(2, false), entry_storage(3, false), entry_uniform(4)],
-    });
+    crate::scene_gpu::budget::check(device, "ceiling")?;
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("ceiling"), entries: &layout_entries() });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("ceiling"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("ceiling"),

@@ -15,6 +15,7 @@
 use std::sync::Mutex;
 
 use crate::gpu_error::ErrorScope;
+use crate::scene_gpu::pack::Slot;
 use crate::shader::Shader;
 use crate::util::*;
 use crate::GpuError;
@@ -26,16 +27,16 @@ pub struct DenoiseInputs<'a> {
     pub width: u32,
     pub height: u32,
     /// `array<vec4<f32>>`: the linear premultiplied mean.
-    pub color: &'a wgpu::Buffer,
+    pub color: &'a Slot,
     /// `array<vec2<f32>>`: per pixel the mean luminance and mean squared luminance of the samples.
-    pub moments: &'a wgpu::Buffer,
+    pub moments: &'a Slot,
     pub samples: u32,
     /// `array<vec4<f32>>`: first-hit albedo rgb.
-    pub albedo: &'a wgpu::Buffer,
+    pub albedo: &'a Slot,
     /// `array<vec4<f32>>`: world normal xyz, view depth w (w < 0: no hit).
-    pub normal_depth: &'a wgpu::Buffer,
+    pub normal_depth: &'a Slot,
     /// `array<vec4<f32>>`, like `color` (a different buffer).
-    pub out: &'a wgpu::Buffer,
+    pub out: &'a Slot,
 }
 
 /// The filter's strengths.
@@ -73,18 +74,23 @@ pub struct Denoiser {
     scratch: Mutex<Option<Scratch>>,
 }
 
+/// The job, the five inputs, the ping-pong pair's source and destination, the output.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    (0..8)
+        .map(|b| match b {
+            0 => entry_uniform(0),
+            6 | 7 => entry_storage(b, false),
+            _ => entry_storage(b, true),
+        })
+        .collect()
+}
+
 impl Denoiser {
     pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "denoise.wgsl")?;
         let scope = ErrorScope::push(device);
-        let entries: Vec<_> = (0..8)
-            .map(|b| match b {
-                0 => entry_uniform(0),
-                6 | 7 => entry_storage(b, false),
-                _ => entry_storage(b, true),
-            })
-            .collect();
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("denoise"), entries: &entries });
+        crate::scene_gpu::budget::check(device, "denoise")?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("denoise"), entries: &layout_entries() });
         let pl =
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("denoise"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
         let pipeline = |entry: &str| {
@@ -134,9 +140,17 @@ impl Denoiser {
                 device,
                 &wgpu::util::BufferInitDescriptor { label: Some("denoise job"), contents: bytemuck::bytes_of(&job(step)), usage: wgpu::BufferUsages::UNIFORM },
             );
-            let bufs = [&uniform, inputs.color, inputs.moments, inputs.albedo, inputs.normal_depth, src, dst, inputs.out];
-            let entries: Vec<_> =
-                bufs.iter().enumerate().map(|(b, buf)| wgpu::BindGroupEntry { binding: b as u32, resource: buf.as_entire_binding() }).collect();
+            let resources = [
+                uniform.as_entire_binding(),
+                inputs.color.binding(),
+                inputs.moments.binding(),
+                inputs.albedo.binding(),
+                inputs.normal_depth.binding(),
+                src.as_entire_binding(),
+                dst.as_entire_binding(),
+                inputs.out.binding(),
+            ];
+            let entries: Vec<_> = resources.into_iter().enumerate().map(|(b, resource)| wgpu::BindGroupEntry { binding: b as u32, resource }).collect();
             let bg = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("denoise"), layout: &self.layout, entries: &entries });
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("denoise"), timestamp_writes: None });
             pass.set_pipeline(pipeline);

@@ -18,12 +18,17 @@ pub struct EnvironmentGpu {
     pub bind_group: wgpu::BindGroup,
     pub params: EnvParams,
     _texture: wgpu::Texture,
-    _buffers: [wgpu::Buffer; 3],
+    _buffers: [wgpu::Buffer; 2],
 }
 
 impl EnvironmentGpu {
     /// The bind-group layout (PT's pipeline puts it at @group(2)).
     pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("environment"), entries: &Self::layout_entries() })
+    }
+
+    /// The parameters, the map (unfiltered), the CDFs (marginal, then conditional).
+    pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
         let texture = wgpu::BindGroupLayoutEntry {
             binding: 1,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -34,10 +39,7 @@ impl EnvironmentGpu {
             },
             count: None,
         };
-        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("environment"),
-            entries: &[entry_uniform(0), texture, entry_storage(2, true), entry_storage(3, true)],
-        })
+        vec![entry_uniform(0), texture, entry_storage(2, true)]
     }
 
     /// Loads `env` (a map file is read and its CDFs built here) and uploads it; `None`: black.
@@ -101,8 +103,11 @@ impl EnvironmentGpu {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let marginal = storage_buffer(device, "environment marginal cdf", marginal);
-        let conditional = storage_buffer(device, "environment conditional cdfs", conditional);
+        // One binding: the marginal CDF (height + 1 entries), then the conditional ones
+        // (`env_cdf` in shaders/lib/pt_env.wgsl).
+        debug_assert_eq!(marginal.len(), params.height as usize + 1);
+        let cdf: Vec<f32> = marginal.iter().chain(conditional).copied().collect();
+        let cdf = storage_buffer(device, "environment cdfs", &cdf);
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("environment"),
@@ -110,11 +115,10 @@ impl EnvironmentGpu {
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&view) },
-                wgpu::BindGroupEntry { binding: 2, resource: marginal.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: conditional.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: cdf.as_entire_binding() },
             ],
         });
-        scope.pop(|| format!("the environment ({}x{} texels, {} CDF entries)", params.width, params.height, conditional.size() / 4))?;
-        Ok(Self { bind_group, params, _texture: texture, _buffers: [uniform, marginal, conditional] })
+        scope.pop(|| format!("the environment ({}x{} texels, {} CDF entries)", params.width, params.height, cdf.size() / 4))?;
+        Ok(Self { bind_group, params, _texture: texture, _buffers: [uniform, cdf] })
     }
 }

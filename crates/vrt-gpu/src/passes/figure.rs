@@ -14,13 +14,16 @@ pub struct FigurePass {
     workgroup: [u32; 3],
 }
 
+/// The job, the colour buffer, the G-buffer, the output.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_uniform(0), entry_storage(1, true), entry_storage(2, true), entry_storage(3, false)]
+}
+
 impl FigurePass {
     pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "post_figure.wgsl")?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("figure"),
-            entries: &[entry_uniform(0), entry_storage(1, true), entry_storage(2, true), entry_storage(3, false)],
-        });
+        crate::scene_gpu::budget::check(device, "figure")?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("figure"), entries: &layout_entries() });
         let pl =
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("figure"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

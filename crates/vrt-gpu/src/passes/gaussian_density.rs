@@ -148,13 +148,16 @@ struct DensityPass {
     workgroup: u32,
 }
 
+/// The splats' inputs, the output grid, the job.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_storage(0, true), entry_storage(1, true), entry_storage(2, false), entry_uniform(3), entry_storage(4, true)]
+}
+
 impl DensityPass {
     fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "gaussian_density.wgsl")?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("gaussian density"),
-            entries: &[entry_storage(0, true), entry_storage(1, true), entry_storage(2, false), entry_uniform(3), entry_storage(4, true)],
-        });
+        crate::scene_gpu::budget::check(device, "gaussian density")?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("gaussian density"), entries: &layout_entries() });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("gaussian density"),
             bind_group_layouts: &[Some(&layout)],

@@ -5,6 +5,7 @@
 //! write buffers the scene group reads.
 
 pub use crate::jobs::MacrocellJob;
+use crate::scene_gpu::pack::Slot;
 use crate::shader::Shader;
 use crate::util::*;
 use crate::GpuError;
@@ -27,13 +28,23 @@ fn groups_2d(count: u32, workgroup: u32) -> (u32, u32) {
     (groups.min(65535), groups.div_ceil(65535))
 }
 
+/// The atlas, the ranges, the LUTs and the cells (parts of the packed scene tables, so bound
+/// writable both: one buffer may not be read-only and writable in one dispatch), the job.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_texture_3d(0), entry_storage(1, false), entry_storage(2, false), entry_storage(3, false), entry_uniform(4)]
+}
+
+/// The distance transform: the cells, its scratch, the job.
+pub fn distance_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_storage(0, false), entry_storage(1, false), entry_uniform(2)]
+}
+
 impl MacrocellPass {
     pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "macrocells.wgsl")?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("macrocells"),
-            entries: &[entry_texture_3d(0), entry_storage(1, false), entry_storage(2, true), entry_storage(3, false), entry_uniform(4)],
-        });
+        crate::scene_gpu::budget::check(device, "macrocells")?;
+        crate::scene_gpu::budget::check(device, "macrocell distance")?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("macrocells"), entries: &layout_entries() });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("macrocells"),
             bind_group_layouts: &[Some(&layout)],
@@ -50,10 +61,8 @@ impl MacrocellPass {
             })
         };
         let dshader = Shader::load(device, "macrocell_distance.wgsl")?;
-        let distance_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("macrocell distance"),
-            entries: &[entry_storage(0, false), entry_storage(1, false), entry_uniform(2)],
-        });
+        let distance_layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("macrocell distance"), entries: &distance_layout_entries() });
         let dpl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("macrocell distance"),
             bind_group_layouts: &[Some(&distance_layout)],
@@ -91,8 +100,8 @@ impl MacrocellPass {
         queue: &wgpu::Queue,
         atlas: &wgpu::TextureView,
         minmax: &wgpu::Buffer,
-        luts: &wgpu::Buffer,
-        cells: &wgpu::Buffer,
+        luts: &Slot,
+        cells: &Slot,
         job: &MacrocellJob,
         classify: bool,
     ) {
@@ -109,8 +118,8 @@ impl MacrocellPass {
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(atlas) },
                 wgpu::BindGroupEntry { binding: 1, resource: minmax.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: luts.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: cells.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: luts.binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: cells.binding() },
                 wgpu::BindGroupEntry { binding: 4, resource: uniform.as_entire_binding() },
             ],
         });
@@ -131,7 +140,7 @@ impl MacrocellPass {
 
     /// The three passes of the distance transform over the job's cells (after classification,
     /// in the same encoder; each pass sees the previous one's writes).
-    fn encode_distance(&self, device: &wgpu::Device, enc: &mut wgpu::CommandEncoder, cells: &wgpu::Buffer, job: &wgpu::Buffer, count: u32) {
+    fn encode_distance(&self, device: &wgpu::Device, enc: &mut wgpu::CommandEncoder, cells: &Slot, job: &wgpu::Buffer, count: u32) {
         let scratch = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("macrocell distance scratch"),
             size: (2 * count.max(1) as u64) * 4,
@@ -142,7 +151,7 @@ impl MacrocellPass {
             label: Some("macrocell distance"),
             layout: &self.distance_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: cells.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 0, resource: cells.binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: scratch.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: job.as_entire_binding() },
             ],

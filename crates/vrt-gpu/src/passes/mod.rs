@@ -37,6 +37,11 @@ pub(crate) struct GridCopy<'a> {
     pub pitch_bytes: u32,
 }
 
+/// A grid pass's `@group(1)`: its output and its job.
+pub fn grid_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_storage(0, false), entry_uniform(1)]
+}
+
 impl GridPass {
     /// The pass of entry file `file`, its pipeline with these override `constants`.
     pub fn new(
@@ -47,8 +52,8 @@ impl GridPass {
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
         let shader = Shader::load(device, file)?;
-        let layout =
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &[entry_storage(0, false), entry_uniform(1)] });
+        crate::scene_gpu::budget::check(device, label)?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &grid_entries() });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(label),
             bind_group_layouts: &[Some(scene_layout), Some(&layout)],

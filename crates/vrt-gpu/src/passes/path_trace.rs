@@ -47,32 +47,34 @@ pub struct PathTracePass {
     pub workgroup: [u32; 3],
 }
 
+/// `@group(1)` of the path pass: the running means (three planes, `PathBuffers::means`), the
+/// moments, the target's colour buffer and image, the counters, the parameters.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![
+        entry_storage(0, false),
+        entry_storage(1, false),
+        entry_storage(4, false),
+        entry_storage_texture(5, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
+        entry_storage(6, false),
+        entry_uniform(7),
+    ]
+}
+
+/// `@group(1)` of the resolve entry: the target's colour buffer and image, the source colours.
+pub fn resolve_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_storage(4, false), entry_storage_texture(5, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2), entry_storage(8, true)]
+}
+
 impl PathTracePass {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "path_trace.wgsl")?;
         let env_layout = super::environment::EnvironmentGpu::layout(device);
         let env = super::environment::EnvironmentGpu::new(device, queue, &env_layout, None)?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("path outputs"),
-            entries: &[
-                entry_storage(0, false),
-                entry_storage(1, false),
-                entry_storage(2, false),
-                entry_storage(3, false),
-                entry_storage(4, false),
-                entry_storage_texture(5, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
-                entry_storage(6, false),
-                entry_uniform(7),
-            ],
-        });
-        let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("path resolve"),
-            entries: &[
-                entry_storage(4, false),
-                entry_storage_texture(5, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
-                entry_storage(8, true),
-            ],
-        });
+        crate::scene_gpu::budget::check(device, "path trace")?;
+        crate::scene_gpu::budget::check(device, "path resolve")?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("path outputs"), entries: &layout_entries() });
+        let resolve_layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("path resolve"), entries: &resolve_layout_entries() });
         let pl = |label, l: &wgpu::BindGroupLayout| {
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(label),
@@ -126,10 +128,8 @@ impl PathTracePass {
                 label: Some("path outputs"),
                 layout: &self.layout,
                 entries: &[
-                    e(0, &pb.color),
+                    e(0, &pb.means),
                     e(1, &pb.moments),
-                    e(2, &pb.albedo),
-                    e(3, &pb.normal_depth),
                     e(4, color),
                     wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(image_view) },
                     e(6, &pb.stats),

@@ -1,6 +1,7 @@
 //! What the path-tracing pass keeps per render target: the running means it accumulates
 //! (colour, luminance moments, first-vertex guides), its work counters and its parameter block.
 
+use crate::scene_gpu::pack::{Range, Slot};
 use crate::util::*;
 
 /// `PathParams::mode`: render paths (`PT_MODE_PATHS` in `shaders/path_trace.wgsl`).
@@ -32,14 +33,18 @@ pub struct PathCounters {
 
 /// The per-target buffers of the path pass (made on the first path-traced frame of a target).
 pub struct PathBuffers {
+    /// The three running-mean planes (`path_means` in `shaders/path_trace.wgsl`), one buffer so
+    /// that the pass fits WebGPU's storage-buffer budget (`scene_gpu::budget`); `color`,
+    /// `albedo` and `normal_depth` are its planes.
+    pub means: wgpu::Buffer,
     /// Running mean of the samples: premultiplied linear RGBA (`array<vec4<f32>>`).
-    pub color: wgpu::Buffer,
+    pub color: Slot,
     /// Running mean of the samples' luminance and squared luminance (`array<vec2<f32>>`).
     pub moments: wgpu::Buffer,
     /// Mean first-vertex albedo (rgb; `array<vec4<f32>>`).
-    pub albedo: wgpu::Buffer,
+    pub albedo: Slot,
     /// First sample's first-vertex world normal (xyz) and view depth (w; < 0: no hit).
-    pub normal_depth: wgpu::Buffer,
+    pub normal_depth: Slot,
     /// The denoiser's output (like `color`).
     pub denoised: wgpu::Buffer,
     /// Work counters ([`PathCounters`]).
@@ -48,6 +53,12 @@ pub struct PathBuffers {
     /// Samples per pixel accumulated.
     pub samples: u32,
     pub(crate) bind_group: Option<wgpu::BindGroup>,
+}
+
+/// Pixels per plane of [`PathBuffers::means`]: `px` rounded up to 16, so that each plane
+/// starts on a 256-byte boundary (WebGPU's largest storage-offset alignment) and binds alone.
+pub fn mean_plane_stride(px: u64) -> u64 {
+    px.div_ceil(16) * 16
 }
 
 impl PathBuffers {
@@ -67,11 +78,15 @@ impl PathBuffers {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let plane = mean_plane_stride(px) * 16;
+        let means = buf("path means (colour, albedo, normal-depth)", 3 * plane);
+        let slot = |k: u64| Slot::new(&means, Range { offset: k * plane, size: plane });
         Self {
-            color: buf("path colour mean", px * 16),
+            color: slot(0),
+            albedo: slot(1),
+            normal_depth: slot(2),
+            means,
             moments: buf("path luminance moments", px * 8),
-            albedo: buf("path albedo guide", px * 16),
-            normal_depth: buf("path normal-depth guide", px * 16),
             denoised: buf("path denoised", px * 16),
             stats: storage_buffer(device, "path stats", &[0u32; PATH_STATS_WORDS]),
             params,
@@ -82,7 +97,7 @@ impl PathBuffers {
 
     /// Bytes of GPU memory held.
     pub fn gpu_bytes(&self) -> u64 {
-        self.color.size() + self.moments.size() + self.albedo.size() + self.normal_depth.size() + self.denoised.size() + self.stats.size() + self.params.size()
+        self.means.size() + self.moments.size() + self.denoised.size() + self.stats.size() + self.params.size()
     }
 
     /// Zeroes the counters (queued).
@@ -96,9 +111,10 @@ impl PathBuffers {
         Ok(PathCounters { paths: w[0] as u64, bounces: w[1] as u64, majorant_cells: w[2] as u64, collisions: w[3] as u64 })
     }
 
-    /// A `array<vec4<f32>>` buffer of this set read back (colour, albedo, normal-depth).
-    pub fn read_vec4(&self, device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Buffer) -> Result<Vec<[f32; 4]>, crate::GpuError> {
-        let b = read_buffer(device, queue, buffer, buffer.size())?;
-        Ok(bytemuck::cast_slice(&b).to_vec())
+    /// A plane of this set read back (colour, albedo, normal-depth: `array<vec4<f32>>`), its
+    /// pixels only.
+    pub fn read_vec4(&self, device: &wgpu::Device, queue: &wgpu::Queue, plane: &Slot, pixels: usize) -> Result<Vec<[f32; 4]>, crate::GpuError> {
+        let b = plane.read(device, queue)?;
+        Ok(bytemuck::cast_slice(&b)[..pixels].to_vec())
     }
 }

@@ -6,6 +6,7 @@ use vrt_core::{Camera, Integrator, Projection, RenderSettings};
 
 use super::path_trace::{PathParams, PathSpec, PT_FLAG_JITTER, PT_MODE_MEDIA, PT_MODE_PATHS};
 use crate::renderer::{FrameInfo, Renderer};
+use crate::scene_gpu::pack::Slot;
 use crate::scene_gpu::PreparedScene;
 use crate::target::RenderTarget;
 use crate::GpuError;
@@ -79,11 +80,11 @@ impl Renderer {
                 width: size[0],
                 height: size[1],
                 color: &pb.color,
-                moments: &pb.moments,
+                moments: &Slot::whole(&pb.moments),
                 samples: total,
                 albedo: &pb.albedo,
                 normal_depth: &pb.normal_depth,
-                out: &pb.denoised,
+                out: &Slot::whole(&pb.denoised),
             };
             denoiser.encode(&self.device, &mut enc, &inputs, &Default::default());
             self.path.encode_resolve(&self.device, &mut enc, &scene.bind_group, target, &pb.denoised);

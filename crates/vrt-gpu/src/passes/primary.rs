@@ -87,18 +87,21 @@ pub fn workgroup_shape() -> Result<[u32; 3], GpuError> {
     Ok([w, h, 1])
 }
 
+/// `@group(1)`: colour, image, counters, G-buffer.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![
+        entry_storage(0, false),
+        entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
+        entry_storage(2, false),
+        entry_storage(3, false),
+    ]
+}
+
 impl PrimaryPass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "primary.wgsl")?;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("primary outputs"),
-            entries: &[
-                entry_storage(0, false),
-                entry_storage_texture(1, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
-                entry_storage(2, false),
-                entry_storage(3, false),
-            ],
-        });
+        crate::scene_gpu::budget::check(device, "primary")?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("primary outputs"), entries: &layout_entries() });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("primary"),
             bind_group_layouts: &[Some(scene_layout), Some(&layout)],

@@ -5,10 +5,15 @@ use crate::shader::Shader;
 use crate::util::*;
 use crate::GpuError;
 
+/// Input, output.
+pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    vec![entry_storage(0, true), entry_storage(1, false)]
+}
+
 pub fn run_trivial(device: &wgpu::Device, queue: &wgpu::Queue, input: &[u32]) -> Result<Vec<u32>, GpuError> {
     let shader = Shader::load(device, "trivial.wgsl")?;
-    let layout = device
-        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("trivial"), entries: &[entry_storage(0, true), entry_storage(1, false)] });
+    crate::scene_gpu::budget::check(device, "trivial")?;
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("trivial"), entries: &layout_entries() });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("trivial"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("trivial"),

@@ -26,7 +26,8 @@ pub struct VolumeAtlas {
     pub pools: [wgpu::Texture; 3],
     pub pool_views: [wgpu::TextureView; 3],
     /// The page tables.
-    pub pages: wgpu::Buffer,
+    /// The `pages` part of the packed scene tables ([`super::pack`]).
+    pub pages: super::pack::Slot,
     /// Per page word: set by rays that needed a streamed brick that was not resident
     /// ([`crate::stream::Streamer::read_feedback`] reads and clears it).
     pub feedback: wgpu::Buffer,
@@ -43,7 +44,8 @@ impl VolumeAtlas {
     }
 
     /// Creates the atlases, pools and page table of `plan` and uploads `scene`'s voxels into them.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, plan: &AtlasPlan) -> Result<Self, GpuError> {
+    /// `page_slot`: the `pages` part of the packed tables (`plan.pages.len()` words), written here.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene, plan: &AtlasPlan, page_slot: super::pack::Slot) -> Result<Self, GpuError> {
         let AtlasPlan { slots, ext, grids, pool_layouts, pages, bytes, .. } = plan;
         let (ext, pool_layouts, bytes) = (*ext, *pool_layouts, *bytes);
         let scope = ErrorScope::push(device);
@@ -58,7 +60,8 @@ impl VolumeAtlas {
             texture_3d(device, "brick pool (16-bit)", pool_layouts[1].size(), wgpu::TextureFormat::R16Float, wgpu::TextureUsages::empty()),
             texture_3d(device, "brick pool (32-bit)", pool_layouts[2].size(), format32, wgpu::TextureUsages::empty()),
         ];
-        let page_buffer = storage_buffer(device, "brick pages", if pages.is_empty() { &[0u32][..] } else { pages });
+        page_slot.write(queue, 0, bytemuck::cast_slice(pages));
+        let page_buffer = page_slot;
         let feedback = storage_buffer(device, "streamed brick feedback", &vec![0u32; pages.len().max(1)]);
         let mut staged = 0u64;
         for (i, v) in scene.volumes.iter().enumerate() {

@@ -1,6 +1,8 @@
 //! The scene's `@group(0)`, listed once: the WGSL declarations (the generated
 //! `gen/scene_bindings.wgsl`), the bind-group layout and the bind group all come from
-//! [`SCENE_BINDINGS`]. A pass adds only its own `@group(1)`.
+//! [`SCENE_BINDINGS`]. A pass adds only its own `@group(1)`. The read-only tables are packed
+//! into two storage bindings ([`super::pack`]) so that the group holds 3 storage buffers (5
+//! where the frame blocks are storage buffers), leaving a pass room under WebGPU's 8.
 
 /// What a binding holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,37 +42,27 @@ use BindingKind::*;
 
 /// Every binding of the scene group, in binding order.
 pub const SCENE_BINDINGS: &[SceneBinding] = &[
-    b("frame", Frame, "Frame", "the scene block: roots, counts, march, shading and AO settings (no camera)"),
-    b("nodes", Storage, "array<vec4<u32>>", "obvhs CwBvhNode, 5 x vec4<u32> each: every BLAS, then the mesh, volume and molecule TLAS"),
-    b("triangles", Storage, "array<Triangle>", "object-space triangles in BLAS primitive order"),
-    b("tri_attrs", Storage, "array<vec4<u32>>", "per triangle: oct-encoded vertex normals n0, n1, n2; material"),
-    b("surface_instances", Storage, "array<Instance>", "mesh instances, then molecule instances (TLAS order)"),
-    b("volume_instances", Storage, "array<Instance>", "volume boxes in volume-TLAS order"),
-    b("materials", Storage, "array<Material>", "mesh materials, overrides, molecule representations, isosurfaces"),
-    b("lights", Storage, "array<Light>", ""),
-    b("volumes", Storage, "array<VolumeInfo>", "one per scene volume instance"),
-    b("luts", Storage, "array<vec4<f32>>", "transfer-function LUTs: rgb, extinction per reference length"),
+    b("frame", Frame, "Frame", "the scene block: roots, counts, march, shading and AO settings, where each packed table starts (no camera)"),
+    b(
+        "scene_geometry",
+        Storage,
+        "array<vec4<u32>>",
+        "packed (scene_gpu::pack): BVH nodes, triangle attributes, triangles, molecule spheres, cylinders and primitive references; read through node_row, triangle_at, ...",
+    ),
+    b(
+        "scene_tables",
+        Storage,
+        "array<vec4<u32>>",
+        "packed (scene_gpu::pack): instances, materials, lights, volumes, isosurfaces, LUTs, clips, pre-integration sums, macrocells, pages; read through material_at, lut_at, page_at, ...",
+    ),
     b("atlas", Texture3d, "texture_3d<f32>", "the 8-bit volume atlas (R8Unorm: u8 and i8 volumes)"),
     b("atlas16", Texture3d, "texture_3d<f32>", "the 16-bit volume atlas (R16Float of normalised values: u16, i16, f32 volumes)"),
     b("linear_clamp", Sampler, "sampler", ""),
-    b("macrocells", Storage, "array<u32>", "per macrocell: the largest extinction in its value range (f32 bits, 0 = empty)"),
     b("ao_atlas", Texture3d, "texture_3d<f32>", "precomputed volume occlusion (0 = unoccluded)"),
-    b("spheres", Storage, "array<Sphere>", "molecule spheres, each BLAS's block in its primitive order"),
-    b("cylinders", Storage, "array<Cylinder>", "molecule cylinders"),
-    b("prim_refs", Storage, "array<u32>", "molecule BLAS leaves: PRIM_CYLINDER | index, or a sphere index"),
-    b("isos", Storage, "array<IsoLevel>", "isosurfaces of every volume instance (VolumeInfo.iso_first)"),
-    b("clips", Storage, "array<vec4<f32>>", "clipping half-spaces n.x + d >= 0 (world): the scene planes (Frame.scene_clip_count), then VolumeInfo.clip_first"),
     b("shadow_atlas", Texture3d, "texture_3d<f32>", "light atlas: transmittance towards each of the first SHADOW_LIGHTS lights (self-shadowing)"),
     b("bricks", Texture3d, "texture_3d<f32>", "the 8-bit brick pool (bricked volumes, crate::bricks)"),
     b("bricks16", Texture3d, "texture_3d<f32>", "the 16-bit brick pool"),
     b("bricks32", Texture3d, "texture_3d<f32>", "the 32-bit brick pool (R32Float: volumes of precision f32)"),
-    b("pages", Storage, "array<u32>", "page tables of bricked volumes (VolumeInfo.page_first): pool slot, or PAGE_CONSTANT | f16 value"),
-    b(
-        "preint_sums",
-        Storage,
-        "array<vec4<f32>>",
-        "pre-integration: per transfer-function LUT entry (VolumeInfo.lut_first) the prefix integrals of emission (rgb) and extinction (a)",
-    ),
     b(
         "preint_table",
         Texture2dArray,
@@ -82,7 +74,7 @@ pub const SCENE_BINDINGS: &[SceneBinding] = &[
         "stream_feedback",
         StorageRw,
         "array<atomic<u32>>",
-        "per word of `pages`: 1 once a ray sampled that level-0 brick of a streamed volume while it was not resident (crate::stream)",
+        "per word of the pages table (page_at): 1 once a ray sampled that level-0 brick of a streamed volume while it was not resident (crate::stream)",
     ),
 ];
 
@@ -108,8 +100,13 @@ pub enum FrameBlock {
 
 impl FrameBlock {
     /// The block for a device: `VRT_FRAME_BLOCK` if set, else a storage buffer on CPU adapters
-    /// and a uniform buffer on the others.
+    /// and a uniform buffer on the others. Always a uniform buffer on the web (wasm32): the
+    /// storage choice is for Mesa's lavapipe, and in WebGPU's budget of 8 storage buffers per
+    /// stage the path pass has no room for two more (`super::budget`).
     pub fn for_device(device: &wgpu::Device) -> Self {
+        if cfg!(target_arch = "wasm32") {
+            return Self::UniformBuffer;
+        }
         match std::env::var("VRT_FRAME_BLOCK").as_deref() {
             Ok("uniform") => Self::UniformBuffer,
             Ok("storage") => Self::StorageBuffer,
@@ -134,6 +131,7 @@ pub fn wgsl(block: FrameBlock) -> String {
         let doc = if e.doc.is_empty() { String::new() } else { format!(" // {}", e.doc) };
         s.push_str(&format!("@group(0) @binding({i}) {var} {}: {};{doc}\n", e.name, e.wgsl_type));
     }
+    s.push_str(&super::pack::wgsl());
     s
 }
 

@@ -10,7 +10,7 @@ use crate::jobs::{LUT_SIZE, TABLE_SIZE};
 use crate::layout::{GpuFrame, GpuLight};
 use crate::plan::luts::{instance_lut, prefix_sums};
 use crate::plan::{Change, ScenePlan};
-use crate::util::{storage_buffer, texture_3d};
+use crate::util::texture_3d;
 
 /// What the AO atlas was last built for: (radius, directions, steps, transfer generation).
 pub type AoKey = (f32, u32, u32, u64);
@@ -120,7 +120,8 @@ pub struct PreintTables {
     /// Rgba16Float, `TABLE_SIZE`^2 x `layers` (1 x 1 x 1 when not allocated).
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
-    pub sums: wgpu::Buffer,
+    /// The `preint_sums` part of the packed scene tables ([`super::pack`]).
+    pub sums: super::pack::Slot,
     /// Tables held (0: not allocated).
     pub layers: u32,
     /// What they were last built for: (step size bits, generation).
@@ -132,7 +133,7 @@ pub struct PreintTables {
 impl PreintTables {
     /// The tables of the plan's LUTs from `luts` (the LUT buffer's contents), or placeholders
     /// when the plan has none.
-    pub fn new(device: &wgpu::Device, plan: &ScenePlan, luts: &[[f32; 4]]) -> Self {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, plan: &ScenePlan, luts: &[[f32; 4]], sums: super::pack::Slot) -> Self {
         let layers = plan.preint.layers;
         let size = if layers > 0 { TABLE_SIZE } else { 1 };
         let texture = device.create_texture(&wgpu::TextureDescriptor {
@@ -146,8 +147,9 @@ impl PreintTables {
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
-        let sums: Vec<[f32; 4]> = luts[..(layers as usize * LUT_SIZE)].chunks(LUT_SIZE).flat_map(prefix_sums).collect();
-        Self { texture, view, sums: storage_buffer(device, "pre-integration sums", &sums), layers, built: Cell::new(None), generation: Cell::new(0) }
+        let contents: Vec<[f32; 4]> = luts[..(layers as usize * LUT_SIZE)].chunks(LUT_SIZE).flat_map(prefix_sums).collect();
+        sums.write(queue, 0, bytemuck::cast_slice(&contents));
+        Self { texture, view, sums, layers, built: Cell::new(None), generation: Cell::new(0) }
     }
     /// Bytes of the tables and sums.
     pub fn bytes(&self) -> u64 {
@@ -160,7 +162,7 @@ impl PreintTables {
             let st = &plan.states[k];
             if st.slot.is_some() {
                 let sums = prefix_sums(&instance_lut(&st.transfer, &st.display));
-                queue.write_buffer(&self.sums, st.lut_first as u64 * 16, bytemuck::cast_slice(&sums));
+                self.sums.write(queue, st.lut_first as u64 * 16, bytemuck::cast_slice(&sums));
                 self.generation.set(self.generation.get() + 1);
             }
         }

@@ -2,28 +2,40 @@
 //! transfer-function LUTs, then the colour-map LUTs), isosurface levels (`isos`) and clipping
 //! half-spaces (`clips`), each written from the plan and rewritten by the changes that touch it.
 
+use super::pack::{Part, ScenePack, Slot};
 use super::GpuWrite;
 use crate::jobs::LUT_SIZE;
 use crate::layout::GpuVolumeInfo;
 use crate::plan::luts::{color_lut, instance_lut};
 use crate::plan::{Change, ScenePlan};
-use crate::util::storage_buffer;
 
+/// Each table's part of the packed scene buffers ([`super::pack`]).
 pub struct VolumeInstances {
-    pub info_buffer: wgpu::Buffer,
-    pub lut_buffer: wgpu::Buffer,
-    pub iso_buffer: wgpu::Buffer,
-    pub clip_buffer: wgpu::Buffer,
+    pub info_buffer: Slot,
+    pub lut_buffer: Slot,
+    pub iso_buffer: Slot,
+    pub clip_buffer: Slot,
+}
+
+/// The element counts of the volume-instance tables (for [`super::pack::PackLayout`]).
+pub fn part_counts(plan: &ScenePlan, luts: &[[f32; 4]]) -> Vec<(Part, usize)> {
+    vec![(Part::Volumes, plan.infos.len()), (Part::Luts, luts.len()), (Part::Isos, plan.isos.len()), (Part::Clips, plan.clips.half_spaces.len())]
 }
 
 impl VolumeInstances {
-    /// The buffers of `plan`, the LUT buffer holding `luts` ([`ScenePlan::lut_contents`]).
-    pub fn new(device: &wgpu::Device, plan: &ScenePlan, luts: &[[f32; 4]]) -> Self {
+    /// The tables of `plan` written into `pack`, the LUTs holding `luts` ([`ScenePlan::lut_contents`]).
+    pub fn new(queue: &wgpu::Queue, plan: &ScenePlan, luts: &[[f32; 4]], pack: &ScenePack) -> Self {
+        let put = |part: Part, bytes: &[u8]| {
+            let slot = pack.slot(part);
+            slot.write(queue, 0, bytes);
+            slot
+        };
+        use bytemuck::cast_slice as b;
         Self {
-            info_buffer: storage_buffer(device, "volume info", &plan.infos),
-            lut_buffer: storage_buffer(device, "luts", luts),
-            iso_buffer: storage_buffer(device, "isosurfaces", &plan.isos),
-            clip_buffer: storage_buffer(device, "clipping half-spaces", &plan.clips.half_spaces),
+            info_buffer: put(Part::Volumes, b(&plan.infos)),
+            lut_buffer: put(Part::Luts, b(luts)),
+            iso_buffer: put(Part::Isos, b(&plan.isos)),
+            clip_buffer: put(Part::Clips, b(&plan.clips.half_spaces)),
         }
     }
 
@@ -35,7 +47,7 @@ impl VolumeInstances {
                 let st = &plan.states[k];
                 let lut = instance_lut(&st.transfer, &st.display);
                 debug_assert_eq!(lut.len(), LUT_SIZE);
-                queue.write_buffer(&self.lut_buffer, st.lut_first as u64 * 16, bytemuck::cast_slice(&lut));
+                self.lut_buffer.write(queue, st.lut_first as u64 * 16, bytemuck::cast_slice(&lut));
                 self.write_info(queue, plan, k);
                 vec![GpuWrite::Lut(k), GpuWrite::VolumeInfo(k)]
             }
@@ -46,17 +58,17 @@ impl VolumeInstances {
             Change::ColorMap(k) => {
                 let st = &plan.states[k];
                 let (Some(c), Some(cb)) = (st.color, &st.display.color_by) else { return Vec::new() };
-                queue.write_buffer(&self.lut_buffer, c.lut_first as u64 * 16, bytemuck::cast_slice(&color_lut(cb)));
+                self.lut_buffer.write(queue, c.lut_first as u64 * 16, bytemuck::cast_slice(&color_lut(cb)));
                 vec![GpuWrite::ColorByVolume(k)]
             }
             Change::Isosurfaces { .. } => {
-                queue.write_buffer(&self.iso_buffer, 0, bytemuck::cast_slice(&plan.isos));
+                self.iso_buffer.write(queue, 0, bytemuck::cast_slice(&plan.isos));
                 vec![GpuWrite::Isosurfaces]
             }
             Change::Clips { ref records } => {
                 // Fixed layout (room for every plane): the half-spaces, and the records of the
                 // instances whose count changed.
-                queue.write_buffer(&self.clip_buffer, 0, bytemuck::cast_slice(&plan.clips.half_spaces));
+                self.clip_buffer.write(queue, 0, bytemuck::cast_slice(&plan.clips.half_spaces));
                 let mut writes = vec![GpuWrite::Clips];
                 for &k in records {
                     self.write_info(queue, plan, k);
@@ -70,10 +82,6 @@ impl VolumeInstances {
 
     /// Rewrites instance `k`'s record from the plan.
     fn write_info(&self, queue: &wgpu::Queue, plan: &ScenePlan, k: usize) {
-        queue.write_buffer(&self.info_buffer, (k * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&plan.infos[k]));
-    }
-
-    pub fn buffers(&self) -> [&wgpu::Buffer; 4] {
-        [&self.info_buffer, &self.lut_buffer, &self.iso_buffer, &self.clip_buffer]
+        self.info_buffer.write(queue, (k * std::mem::size_of::<GpuVolumeInfo>()) as u64, bytemuck::bytes_of(&plan.infos[k]));
     }
 }

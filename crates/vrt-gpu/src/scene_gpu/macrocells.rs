@@ -11,18 +11,18 @@ use crate::util::storage_buffer;
 
 pub struct MacrocellGrid {
     pub minmax: wgpu::Buffer,
-    pub cells: wgpu::Buffer,
+    /// The `macrocells` part of the packed scene tables ([`super::pack`]), written by the
+    /// classification pass.
+    pub cells: super::pack::Slot,
 }
 
 impl MacrocellGrid {
     /// The buffers of `plan`; `ranges`: per bricked volume its macrocell texel ranges (from
     /// [`crate::plan::AtlasPlan::mc_ranges`]), written here in place of the GPU range pass.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, plan: &ScenePlan, ranges: Vec<Option<Vec<[f32; 2]>>>) -> Self {
+    /// `cells`: the zeroed `macrocells` part (`plan.macrocells.cell_count` words).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, plan: &ScenePlan, ranges: Vec<Option<Vec<[f32; 2]>>>, cells: super::pack::Slot) -> Self {
         let mc = &plan.macrocells;
-        let grid = Self {
-            minmax: storage_buffer(device, "macrocell ranges", &vec![[0f32; 2]; mc.minmax_len as usize]),
-            cells: storage_buffer(device, "macrocells", &vec![0u32; mc.cell_count as usize]),
-        };
+        let grid = Self { minmax: storage_buffer(device, "macrocell ranges", &vec![[0f32; 2]; mc.minmax_len as usize]), cells };
         for (i, r) in ranges.into_iter().enumerate() {
             if let (Some(r), Some((_, base))) = (r, mc.per_volume[i]) {
                 queue.write_buffer(&grid.minmax, base as u64 * 8, bytemuck::cast_slice(&r));

@@ -14,11 +14,13 @@
 
 pub mod atlas;
 pub mod bindings;
+pub mod budget;
 pub mod derived;
 pub mod group;
 pub mod instances;
 pub mod macrocells;
 mod molecule_frame;
+pub mod pack;
 pub mod surfaces;
 
 use vrt_core::accel::SceneAccel;
@@ -40,7 +42,20 @@ use crate::layout::{GpuFrame, GpuView};
 use atlas::VolumeAtlas;
 use instances::VolumeInstances;
 use macrocells::MacrocellGrid;
+use pack::{PackLayout, Part, ScenePack, Slot};
 use surfaces::{LightBuffer, SurfaceData};
+
+/// Where every scene table lies in the packed buffers ([`pack`]), from the element counts.
+fn pack_layout(device: &wgpu::Device, accel: &SceneAccel, plan: &ScenePlan, luts: &[[f32; 4]]) -> PackLayout {
+    let mut counts = surfaces::part_counts(accel, plan);
+    counts.extend(instances::part_counts(plan, luts));
+    counts.extend([
+        (Part::PreintSums, plan.preint.layers as usize * LUT_SIZE),
+        (Part::Macrocells, plan.macrocells.cell_count as usize),
+        (Part::Pages, plan.atlas.pages.len()),
+    ]);
+    PackLayout::new(&counts, device.limits().min_storage_buffer_offset_alignment as u64)
+}
 
 /// What the plan needs to know of `device`.
 pub fn device_limits(device: &wgpu::Device) -> Limits {
@@ -117,6 +132,8 @@ pub struct PreparedScene {
     pub(crate) ao: AoAtlas,
     pub(crate) shadow: ShadowAtlas,
     pub(crate) preint: PreintTables,
+    /// The packed read-only tables (`scene_geometry`, `scene_tables`) the resources' slots lie in.
+    pub(crate) pack: ScenePack,
     /// The scene block (`GpuFrame`), written by the renderer before each frame and precompute.
     pub(crate) frame_buffer: wgpu::Buffer,
     /// The per-view block (`GpuView`), written by the renderer before each frame.
@@ -148,26 +165,19 @@ impl PreparedScene {
         scene.validate()?;
         let accel = SceneAccel::build(scene)?;
         let mut plan = ScenePlan::with_accel(scene, &accel, &device_limits(device), storage)?;
-        let atlas = VolumeAtlas::new(device, queue, scene, &plan.atlas)?;
-        let scope = ErrorScope::push(device);
         let luts = plan.lut_contents();
+        let pack = ScenePack::new(device, pack_layout(device, &accel, &plan, &luts))?;
+        let atlas = VolumeAtlas::new(device, queue, scene, &plan.atlas, pack.slot(Part::Pages))?;
+        let scope = ErrorScope::push(device);
         let ranges = std::mem::take(&mut plan.atlas.mc_ranges);
-        let (volumes, macrocells) = (VolumeInstances::new(device, &plan, &luts), MacrocellGrid::new(device, queue, &plan, ranges));
-        let (ao, preint) = (AoAtlas::new(device, &plan), PreintTables::new(device, &plan, &luts));
-        let (surfaces, lights) = (SurfaceData::new(device, scene, &accel, &plan), LightBuffer::new(device, &plan));
+        let volumes = VolumeInstances::new(queue, &plan, &luts, &pack);
+        let macrocells = MacrocellGrid::new(device, queue, &plan, ranges, pack.slot(Part::Macrocells));
+        let (ao, preint) = (AoAtlas::new(device, &plan), PreintTables::new(device, queue, &plan, &luts, pack.slot(Part::PreintSums)));
+        let (surfaces, lights) = (SurfaceData::new(queue, scene, &accel, &plan, &pack), LightBuffer::new(queue, &plan, &pack));
         let frame_buffer = frame_uniform(device, "scene block", std::mem::size_of::<GpuFrame>());
         let view_buffer = frame_uniform(device, "view block", std::mem::size_of::<GpuView>());
         let shadow_texture = ShadowAtlas::texture(device, &plan);
-        let parts = group::SceneParts {
-            surfaces: &surfaces,
-            lights: &lights,
-            atlas: &atlas,
-            volumes: &volumes,
-            macrocells: &macrocells,
-            ao: &ao,
-            shadow: &shadow_texture.1,
-            preint: &preint,
-        };
+        let parts = group::SceneParts { pack: &pack, atlas: &atlas, ao: &ao, shadow: &shadow_texture.1, preint: &preint };
         let sampler = crate::util::linear_clamp_sampler(device, "linear clamp");
         let bind_group = parts.bind_group(device, layout, (&frame_buffer, &view_buffer), &sampler)?;
         let shadow = ShadowAtlas::new(&plan, shadow_texture);
@@ -183,6 +193,7 @@ impl PreparedScene {
             ao,
             shadow,
             preint,
+            pack,
             frame_buffer,
             view_buffer,
             bind_group,
@@ -203,13 +214,7 @@ impl PreparedScene {
     fn measure(&self) -> GpuMemory {
         let [bx, by, bz] = self.plan.ao.stack;
         let derived = bx as u64 * by as u64 * bz as u64 + self.shadow.bytes() + self.preint.bytes();
-        let buffers = self.surfaces.buffers().into_iter().chain(self.volumes.buffers()).chain([
-            &self.lights.buffer,
-            &self.macrocells.minmax,
-            &self.macrocells.cells,
-            &self.frame_buffer,
-            &self.view_buffer,
-        ]);
+        let buffers = self.pack.buffers.iter().chain([&self.macrocells.minmax, &self.atlas.feedback, &self.frame_buffer, &self.view_buffer]);
         let buffer_bytes: u64 = buffers.map(|b| b.size()).sum();
         let atlas = &self.plan.atlas;
         GpuMemory { gpu_bytes: atlas.bytes + derived + buffer_bytes, atlas_bytes: atlas.bytes, voxel_bytes: atlas.voxel_bytes }
@@ -271,13 +276,21 @@ impl PreparedScene {
     pub fn states(&self) -> &[VolumeInstanceState] {
         &self.plan.states
     }
-    /// The LUT buffer (`luts`: transfer-function LUTs, then colour-map LUTs; tests read it).
-    pub fn lut_buffer(&self) -> &wgpu::Buffer {
+    /// The LUTs' part of the packed tables (`luts`: transfer-function LUTs, then colour-map
+    /// LUTs; tests read it).
+    pub fn lut_buffer(&self) -> &Slot {
         &self.volumes.lut_buffer
     }
-    /// The macrocell classification buffer (`macrocells`; tests read it).
-    pub fn macrocell_buffer(&self) -> &wgpu::Buffer {
+    /// The macrocell classification's part of the packed tables (`macrocells`; tests read it).
+    pub fn macrocell_buffer(&self) -> &Slot {
         &self.macrocells.cells
+    }
+    /// A scene block holding only where each packed table starts (`Frame.*_base`); the
+    /// renderer fills in the rest.
+    pub fn pack_bases(&self) -> GpuFrame {
+        let mut frame = GpuFrame::default();
+        self.pack.layout.set_bases(&mut frame);
+        frame
     }
     /// The structure it was prepared from.
     pub fn snapshot(&self) -> &SceneSnapshot {

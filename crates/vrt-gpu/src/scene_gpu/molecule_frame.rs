@@ -31,26 +31,19 @@ impl PreparedScene {
             return vec![GpuWrite::Full];
         }
         let s = &self.surfaces;
-        queue.write_buffer(&s.nodes, 0, bytemuck::cast_slice(&accel.nodes));
-        write_nonempty(queue, &s.spheres, bytemuck::cast_slice(&accel.spheres));
-        write_nonempty(queue, &s.cylinders, bytemuck::cast_slice(&accel.cylinders));
-        write_nonempty(queue, &s.prim_refs, bytemuck::cast_slice(&accel.prim_refs));
-        write_nonempty(queue, &s.triangles, bytemuck::cast_slice(&accel.triangles));
-        write_nonempty(queue, &s.volume_instances, bytemuck::cast_slice(&accel.volume_instances));
+        s.nodes.write(queue, 0, bytemuck::cast_slice(&accel.nodes));
+        s.spheres.write(queue, 0, bytemuck::cast_slice(&accel.spheres));
+        s.cylinders.write(queue, 0, bytemuck::cast_slice(&accel.cylinders));
+        s.prim_refs.write(queue, 0, bytemuck::cast_slice(&accel.prim_refs));
+        s.triangles.write(queue, 0, bytemuck::cast_slice(&accel.triangles));
+        s.volume_instances.write(queue, 0, bytemuck::cast_slice(&accel.volume_instances));
         // The surface instance table as `SurfaceData::new` writes it: mesh, then molecule
         // instances, with the plan's flags.
         let flags = &self.plan.surfaces.instance_flags;
         let instances: Vec<vrt_core::accel::GpuInstance> =
             accel.mesh_instances.iter().chain(&accel.molecule_instances).zip(flags).map(|(gi, &f)| vrt_core::accel::GpuInstance { flags: f, ..*gi }).collect();
-        write_nonempty(queue, &s.instances, bytemuck::cast_slice(&instances));
+        s.instances.write(queue, 0, bytemuck::cast_slice(&instances));
         self.accel = accel;
         vec![GpuWrite::MoleculeFrame]
-    }
-}
-
-/// Writes `bytes` at 0 unless empty (an empty array is a placeholder element on the GPU).
-fn write_nonempty(queue: &wgpu::Queue, buffer: &wgpu::Buffer, bytes: &[u8]) {
-    if !bytes.is_empty() {
-        queue.write_buffer(buffer, 0, bytes);
     }
 }

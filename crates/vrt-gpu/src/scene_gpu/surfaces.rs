@@ -4,26 +4,44 @@
 use vrt_core::accel::SceneAccel;
 use vrt_core::Scene;
 
+use super::pack::{Part, ScenePack, Slot};
 use super::GpuWrite;
 use crate::layout::oct_encode;
 use crate::plan::{Change, ScenePlan};
-use crate::util::storage_buffer;
 
+/// Each table's part of the packed scene buffers ([`super::pack`]).
 pub struct SurfaceData {
-    pub nodes: wgpu::Buffer,
-    pub triangles: wgpu::Buffer,
-    pub tri_attrs: wgpu::Buffer,
-    pub instances: wgpu::Buffer,
-    pub volume_instances: wgpu::Buffer,
-    pub spheres: wgpu::Buffer,
-    pub cylinders: wgpu::Buffer,
-    pub prim_refs: wgpu::Buffer,
+    pub nodes: Slot,
+    pub triangles: Slot,
+    pub tri_attrs: Slot,
+    pub instances: Slot,
+    pub volume_instances: Slot,
+    pub spheres: Slot,
+    pub cylinders: Slot,
+    pub prim_refs: Slot,
     /// [`ScenePlan::materials`].
-    pub material_buffer: wgpu::Buffer,
+    pub material_buffer: Slot,
+}
+
+/// The element counts of the surface tables (for [`super::pack::PackLayout`]).
+pub fn part_counts(accel: &SceneAccel, plan: &ScenePlan) -> Vec<(Part, usize)> {
+    vec![
+        (Part::Nodes, accel.nodes.len() * 5),
+        (Part::TriAttrs, accel.triangles.len()),
+        (Part::Triangles, accel.triangles.len()),
+        (Part::Spheres, accel.spheres.len()),
+        (Part::Cylinders, accel.cylinders.len()),
+        (Part::PrimRefs, accel.prim_refs.len()),
+        (Part::SurfaceInstances, accel.mesh_instances.len() + accel.molecule_instances.len()),
+        (Part::VolumeInstances, accel.volume_instances.len()),
+        (Part::Materials, plan.materials.len()),
+        (Part::Lights, plan.lights.len()),
+    ]
 }
 
 impl SurfaceData {
-    pub fn new(device: &wgpu::Device, scene: &Scene, accel: &SceneAccel, plan: &ScenePlan) -> Self {
+    /// Writes the tables into their parts of `pack`.
+    pub fn new(queue: &wgpu::Queue, scene: &Scene, accel: &SceneAccel, plan: &ScenePlan, pack: &ScenePack) -> Self {
         // The surface instance array (mesh instances, then molecule instances) with their flags.
         let flags = &plan.surfaces.instance_flags;
         let instances: Vec<_> =
@@ -39,16 +57,22 @@ impl SurfaceData {
                 [n[0], n[1], n[2], plan.surfaces.mat_base[t.mesh as usize] + mesh.material_ids[t.prim as usize]]
             })
             .collect();
+        let put = |part: Part, bytes: &[u8]| {
+            let slot = pack.slot(part);
+            slot.write(queue, 0, bytes);
+            slot
+        };
+        use bytemuck::cast_slice as b;
         Self {
-            nodes: storage_buffer(device, "bvh nodes", &accel.nodes),
-            triangles: storage_buffer(device, "triangles", &accel.triangles),
-            tri_attrs: storage_buffer(device, "triangle attributes", &tri_attrs),
-            instances: storage_buffer(device, "surface instances", &instances),
-            volume_instances: storage_buffer(device, "volume instances", &accel.volume_instances),
-            spheres: storage_buffer(device, "molecule spheres", &accel.spheres),
-            cylinders: storage_buffer(device, "molecule cylinders", &accel.cylinders),
-            prim_refs: storage_buffer(device, "molecule primitive references", &accel.prim_refs),
-            material_buffer: storage_buffer(device, "materials", &plan.materials),
+            nodes: put(Part::Nodes, b(&accel.nodes)),
+            triangles: put(Part::Triangles, b(&accel.triangles)),
+            tri_attrs: put(Part::TriAttrs, b(&tri_attrs)),
+            instances: put(Part::SurfaceInstances, b(&instances)),
+            volume_instances: put(Part::VolumeInstances, b(&accel.volume_instances)),
+            spheres: put(Part::Spheres, b(&accel.spheres)),
+            cylinders: put(Part::Cylinders, b(&accel.cylinders)),
+            prim_refs: put(Part::PrimRefs, b(&accel.prim_refs)),
+            material_buffer: put(Part::Materials, b(&plan.materials)),
         }
     }
 
@@ -56,36 +80,24 @@ impl SurfaceData {
     pub fn apply(&self, queue: &wgpu::Queue, plan: &ScenePlan, change: &Change) -> Vec<GpuWrite> {
         match change {
             Change::Isosurfaces { .. } => {
-                queue.write_buffer(&self.material_buffer, 0, bytemuck::cast_slice(&plan.materials));
+                self.material_buffer.write(queue, 0, bytemuck::cast_slice(&plan.materials));
                 vec![GpuWrite::Materials]
             }
             _ => Vec::new(),
         }
     }
-
-    pub fn buffers(&self) -> [&wgpu::Buffer; 9] {
-        [
-            &self.nodes,
-            &self.triangles,
-            &self.tri_attrs,
-            &self.instances,
-            &self.volume_instances,
-            &self.spheres,
-            &self.cylinders,
-            &self.prim_refs,
-            &self.material_buffer,
-        ]
-    }
 }
 
 /// The scene's lights (room for [`ScenePlan::light_capacity`]).
 pub struct LightBuffer {
-    pub buffer: wgpu::Buffer,
+    pub buffer: Slot,
 }
 
 impl LightBuffer {
-    pub fn new(device: &wgpu::Device, plan: &ScenePlan) -> Self {
-        Self { buffer: storage_buffer(device, "lights", &plan.lights) }
+    pub fn new(queue: &wgpu::Queue, plan: &ScenePlan, pack: &ScenePack) -> Self {
+        let lights = Self { buffer: pack.slot(Part::Lights) };
+        lights.write(queue, plan);
+        lights
     }
 
     pub fn apply(&self, queue: &wgpu::Queue, plan: &ScenePlan, change: &Change) -> Vec<GpuWrite> {
@@ -101,7 +113,7 @@ impl LightBuffer {
     /// Writes the plan's lights.
     pub fn write(&self, queue: &wgpu::Queue, plan: &ScenePlan) {
         if !plan.lights.is_empty() {
-            queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(&plan.lights));
+            self.buffer.write(queue, 0, bytemuck::cast_slice(&plan.lights));
         }
     }
 }

@@ -261,6 +261,6 @@ impl Streamer {
 
     fn write_pages(&self, queue: &wgpu::Queue, prepared: &PreparedScene) {
         let w = self.page_words();
-        queue.write_buffer(&prepared.atlas.pages, self.slot.levels[0].table as u64 * 4, bytemuck::cast_slice(&w));
+        prepared.atlas.pages.write(queue, self.slot.levels[0].table as u64 * 4, bytemuck::cast_slice(&w));
     }
 }
