@@ -62,7 +62,7 @@ pub struct EffectArgs {
     /// Background colour as r,g,b (0..1).
     #[arg(long, value_name = "R,G,B")]
     pub background: Option<String>,
-    /// The path tracer's environment light: a Radiance .hdr equirectangular map, or a constant
+    /// The path tracer's environment light: a Radiance .hdr or OpenEXR .exr equirectangular map, or a constant
     /// radiance r,g,b (replaces the scene file's `[environment]`; the direct integrator
     /// ignores it).
     #[arg(long, value_name = "FILE|R,G,B")]

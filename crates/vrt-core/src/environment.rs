@@ -1,6 +1,6 @@
 //! The environment light of the path tracer: radiance arriving from infinitely far away, a
 //! constant colour or an HDR equirectangular image (`.hdr`, Radiance RGBE, through the `image`
-//! crate), importance sampled by luminance.
+//! crate, or `.exr`, OpenEXR, through [`crate::io::exr`]), importance sampled by luminance.
 //!
 //! Directions: the image's row v (0 at the top) is the polar angle theta = pi v from +Y (up),
 //! its column u the azimuth phi = 2 pi u + rotation about +Y, direction
@@ -117,15 +117,20 @@ pub struct EnvironmentMap {
 }
 
 impl EnvironmentMap {
-    /// Reads a Radiance `.hdr` file (the image crate's decoder; other formats are refused by
-    /// name, since 8-bit images hold no radiance).
+    /// Reads a Radiance `.hdr` file (the image crate's decoder) or an OpenEXR `.exr` file
+    /// ([`crate::io::exr`]); other formats are refused by name, since 8-bit images hold no
+    /// radiance.
     pub fn load(path: &Path) -> Result<Self, EnvironmentError> {
         let file_err = |msg: String| EnvironmentError::File { path: path.to_path_buf(), msg };
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-        if ext != "hdr" {
-            return Err(file_err(format!("unsupported extension {ext:?}: an environment map must be a Radiance .hdr (RGBE) file")));
+        if ext != "hdr" && ext != "exr" {
+            return Err(file_err(format!("unsupported extension {ext:?}: an environment map must be a Radiance .hdr (RGBE) or OpenEXR .exr file")));
         }
         let bytes = std::fs::read(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+        if ext == "exr" {
+            let img = crate::io::exr::read_exr_rgb(&bytes).map_err(|e| file_err(e.to_string()))?;
+            return Self::from_texels(path, img.width, img.height, img.texels);
+        }
         let format = image::guess_format(&bytes).map_err(|e| file_err(format!("not an image: {e}")))?;
         if format != image::ImageFormat::Hdr {
             return Err(file_err(format!("is a {format:?} image, not a Radiance .hdr (RGBE) file")));

@@ -28,6 +28,7 @@ pub use obj::{load_obj, parse_obj_bytes, parse_obj_str};
 pub mod compress;
 pub mod cube;
 pub mod dx;
+pub mod exr;
 pub mod mrc;
 pub mod nrrd;
 pub mod quote;
