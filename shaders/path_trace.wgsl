@@ -27,6 +27,9 @@ const PT_MODE_PATHS: u32 = 0u;
 const PT_MODE_MEDIA: u32 = 1u;
 // PathParams.flags: jitter samples inside their pixel.
 const PT_FLAG_JITTER: u32 = 1u;
+// PathParams.flags: no next-event estimation (tests of the MIS weights: lights and the
+// environment reached by BSDF and phase sampling alone, at full weight).
+const PT_FLAG_NO_NEE: u32 = 2u;
 
 override HAS_SURFACES: bool = true;
 override HAS_VOLUMES: bool = true;
@@ -61,7 +64,15 @@ fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
     return view.background.rgb;
 }
 
-const PT_ENV_NEE: bool = false;
+// Next-event estimation of the environment light, MIS-weighted against BSDF and phase sampling.
+// (It was off for a while: the white furnace under a constant environment lost 13% with it on,
+// 64 samples per dispatch, llvmpipe. The estimator was right; llvmpipe's loop limiter cut the
+// dispatch short: see the sample loop in render_pixel.)
+const PT_ENV_NEE: bool = true;
+
+fn pt_nee_on() -> bool {
+    return (params.flags & PT_FLAG_NO_NEE) == 0u;
+}
 
 // Power heuristic (beta = 2) weight of a sample of pdf a against a strategy of pdf b.
 fn power_heuristic(a: f32, b: f32) -> f32 {
@@ -87,6 +98,9 @@ fn surface_material(sp: SurfacePoint) -> PbrMaterial {
 // wo = -(incoming travel direction).
 fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
     var l = vec3<f32>(0.0);
+    if !pt_nee_on() {
+        return l;
+    }
     for (var i = 0u; i < pt_light_count(); i++) {
         let ls = pt_sample_light(i, p, vec2<f32>(rnd(), rnd()));
         if ls.pdf <= 0.0 || all(ls.radiance == vec3<f32>(0.0)) {
@@ -104,10 +118,9 @@ fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec
         let w = select(power_heuristic(ls.pdf, f.a), 1.0, ls.delta != 0u);
         l += f.rgb * ls.radiance * (vis * w / ls.pdf);
     }
-    // Next-event estimation of the environment with MIS lost energy in the white furnace under
-    // a constant environment light (image mean 0.87 instead of 1, llvmpipe, 2026-12-21; not
-    // found yet): off until it is, so the environment is reached by BSDF and phase sampling
-    // alone (unbiased, noisier). PT_ENV_NEE turns it back on.
+    // The environment: one sample by env_sample (by luminance x sin(theta), or uniform for a
+    // constant one), weighted against the scattering function's pdf of the same direction; the
+    // miss in trace_path weights the other strategy with env_pdf, the same density.
     if PT_ENV_NEE && env_present() {
         let es = env_sample(vec2<f32>(rnd(), rnd()));
         if es.pdf > 0.0 {
@@ -192,7 +205,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
         let al = pt_area_light_hit(o, d, t_next);
         if al.a > 0.0 {
             var w = 1.0;
-            if prev_pdf > 0.0 {
+            if prev_pdf > 0.0 && pt_nee_on() {
                 w = power_heuristic(prev_pdf, pt_area_light_pdf(o, d, al.a));
             }
             res.l += beta * al.rgb * w;
@@ -206,7 +219,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
                 res.l += beta * view.background.rgb;
             } else {
                 var w = 1.0;
-                if PT_ENV_NEE && env_present() && prev_pdf > 0.0 {
+                if PT_ENV_NEE && env_present() && prev_pdf > 0.0 && pt_nee_on() {
                     w = power_heuristic(prev_pdf, env_pdf(d));
                 }
                 res.l += beta * pt_miss_radiance(d) * w;
@@ -326,6 +339,17 @@ fn render_pixel(px: vec2<u32>) {
     var nd = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     var bounces = 0u;
     let n = params.samples;
+    // llvmpipe (Mesa's gallivm, LP_MAX_TGSI_LOOP_ITERATIONS in lp_bld_limits.h) ends every loop
+    // of a shader invocation once 65535 loop iterations have run in it, summed over all loops
+    // (this one, the path's, the BVH walk, delta and ratio tracking, the CDF searches) and
+    // counted per 8-lane SIMD group: past that budget the paths are cut short with no error, so
+    // a dispatch of many samples per pixel of long paths renders dark there (a 256-sample
+    // dispatch lost about 1/8 of its samples; the environment-lit white furnace at 64 samples
+    // per dispatch with next-event estimation rendered 0.87). Real GPUs have no such limit;
+    // MAX_SAMPLES_PER_FRAME (64) stays as the cap so that one dispatch stays short (watchdogs,
+    // interactivity), and tests on llvmpipe keep samples_per_frame small enough for their
+    // scene's loop budget (tests/path_trace.rs). The running mean below is exact for any
+    // split of the samples into dispatches.
     for (var s = 0u; s < n; s++) {
         let sample = params.sample_base + s;
         pt_rng_begin(image_idx, sample, params.seed);

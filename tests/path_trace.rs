@@ -88,8 +88,7 @@ fn ratio_and_delta_tracking_match_the_closed_form() {
 }
 
 /// White furnace: inside a uniform environment of radiance 1 (the background with no
-/// environment light; then a constant environment light, sampled by next-event estimation with
-/// MIS), a medium of albedo 1 renders 1 everywhere, for any g (each path's
+/// environment light), a medium of albedo 1 renders 1 everywhere, for any g (each path's
 /// estimate is exactly 1 unless it reaches max_bounces = 256: bound 1e-3 per pixel, 8 spp); a
 /// diffuse square of albedo 0.4 renders 0.4 where it covers the pixel (one bounce, then the
 /// environment; bound 1e-4), the background 1 around it.
@@ -109,23 +108,8 @@ fn white_furnace() {
             assert!((px[0] - 1.0).abs() < 1e-3 && (px[3] - 1.0).abs() < 1e-6, "g {g}: pixel {i} = {px:?}, not 1");
         }
     }
-    // The environment light (constant radiance 1) instead, reached by phase sampling (its
-    // next-event estimation is off, path_trace.wgsl PT_ENV_NEE): every path again estimates
-    // exactly 1; 64 spp, the image mean within 1e-3 and every pixel within 1e-3.
-    // (Camera rays that leave the scene show the background, 1 as well.)
-    let mut s = pt_scene(16);
-    s.settings.background = [1.0; 4];
-    s.settings.path.max_bounces = 256;
-    s.settings.path.spp = 64;
-    s.settings.path.samples_per_frame = 64;
-    add_box(&mut s, 0.5, [1.0; 3]);
-    r.set_environment(Some(&vrt::Environment::Constant { color: [1.0; 3], intensity: 1.0 })).expect("environment");
-    let img = render_still(r, &s);
-    r.set_environment(None).expect("environment");
-    let mean = img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
-    eprintln!("furnace under the environment light: mean {mean:.4}");
-    assert!((mean - 1.0).abs() < 1e-3, "environment-lit furnace mean {mean}");
-    assert!(img.iter().all(|p| (p[0] - 1.0).abs() < 1e-3), "a pixel of the environment-lit furnace is off by more than 1e-3");
+    // The environment light instead (constant radiance 1): white_furnace_with_environment_next_event_estimation,
+    // on a renderer of its own (the environment is per renderer).
     let mut s = pt_scene(16);
     s.settings.background = [1.0; 4];
     s.settings.path.spp = 8;
@@ -240,5 +224,208 @@ fn bad_settings_name_the_key() {
         edit(&mut bad);
         let err = r.render(&p, &mut t, &bad.camera, &bad.settings).expect_err("bad settings rendered").to_string();
         assert!(err.contains(key), "{err:?} does not name {key}");
+    }
+}
+
+/// A renderer of its own (the environment is per renderer: tests running in parallel on the
+/// shared one would see it), with `env` set and next-event estimation on or off.
+fn env_renderer(env: &vrt::Environment, nee: bool) -> Renderer {
+    let mut r = renderer();
+    r.path_nee = nee;
+    r.set_environment(Some(env)).expect("environment");
+    r
+}
+
+/// Mean and standard error of the mean of per-pixel values.
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+/// White furnace under a constant environment light of radiance 1 with next-event estimation of
+/// the environment and MIS on (path_trace.wgsl PT_ENV_NEE): an albedo-1 medium renders 1. Each
+/// path's estimate is no longer exactly 1 (part of the environment comes through ratio-tracked
+/// shadow rays; g = 0 weights both strategies 1/2), so the bound is on the image mean: 5
+/// standard errors of the image's pixels (measured 0.0022 and 0.0016 at 16x16 x 128 spp, i.e.
+/// about +-0.01; a bound of 1e-3 would take about 25 times the paths). 8 samples per dispatch: llvmpipe's
+/// loop limiter (65535 loop iterations per shader invocation, path_trace.wgsl render_pixel)
+/// cuts 64-sample dispatches of these long paths short (printed, not asserted: a real GPU has no
+/// such limit). With NEE off (phase sampling alone) every pixel is 1 within 1e-3.
+#[test]
+fn white_furnace_with_environment_next_event_estimation() {
+    let r = env_renderer(&vrt::Environment::Constant { color: [1.0; 3], intensity: 1.0 }, true);
+    for g in [0.0f32, 0.7] {
+        let mut s = pt_scene(16);
+        s.settings.background = [1.0; 4];
+        s.settings.path.max_bounces = 256;
+        s.settings.path.spp = 128;
+        s.settings.path.samples_per_frame = 8;
+        s.settings.path.g = g;
+        add_box(&mut s, 0.5, [1.0; 3]);
+        let img = render_still(&r, &s);
+        let (mean, se) = mean_se(&img.iter().map(|p| p[0] as f64).collect::<Vec<_>>());
+        let worst = img.iter().map(|p| (p[0] - 1.0).abs()).fold(0.0f32, f32::max);
+        eprintln!("furnace, environment NEE + MIS, g {g}: mean {mean:.5} +- {se:.5}, worst pixel off by {worst:.4}");
+        assert!((mean - 1.0).abs() < 5.0 * se && se < 3e-3, "g {g}: environment-lit furnace mean {mean} +- {se} with NEE");
+        if g == 0.0 {
+            s.settings.path.samples_per_frame = 64;
+            let cut = render_still(&r, &s);
+            let m = cut.iter().map(|p| p[0] as f64).sum::<f64>() / cut.len() as f64;
+            eprintln!("furnace, 64 samples per dispatch: mean {m:.4} (below 1 on llvmpipe: its loop limiter)");
+        }
+    }
+    // Next-event estimation off: the environment is reached by phase sampling alone at full
+    // weight, and every path estimates exactly 1 again: every pixel within 1e-3 (64 spp).
+    let r = env_renderer(&vrt::Environment::Constant { color: [1.0; 3], intensity: 1.0 }, false);
+    let mut s = pt_scene(16);
+    s.settings.background = [1.0; 4];
+    s.settings.path.max_bounces = 256;
+    s.settings.path.spp = 64;
+    s.settings.path.samples_per_frame = 16;
+    add_box(&mut s, 0.5, [1.0; 3]);
+    let img = render_still(&r, &s);
+    assert!(img.iter().all(|p| (p[0] - 1.0).abs() < 1e-3), "a pixel of the phase-sampled environment furnace is off by more than 1e-3");
+}
+
+/// `width` x `height` equirectangular texels: a dim sky of 0.2 and one bright texel (column 0,
+/// row 2: towards +Z, 22.5 to 33.75 degrees from +Y) of 300, written as a Radiance .hdr.
+fn write_sun_sky(path: &std::path::Path, width: usize, height: usize) {
+    let mut px = vec![image::Rgb([0.2f32, 0.2, 0.2]); width * height];
+    px[2 * width] = image::Rgb([300.0, 280.0, 250.0]);
+    let file = std::io::BufWriter::new(std::fs::File::create(path).expect("create .hdr"));
+    image::codecs::hdr::HdrEncoder::new(file).encode(&px, width, height).expect("write .hdr");
+}
+
+/// Closed form for a Lambert square facing +Z under an equirectangular map (nearest texels,
+/// rotation 0): L = a / pi * sum over texels of L_t * int_t max(0, n . d) dw, with n . d =
+/// sin(theta) cos(phi), so int_t = int sin^2(theta) dtheta * int max(0, cos phi) dphi over the
+/// texel's rectangle (columns never straddle phi = +-pi/2 when the width is a multiple of 4).
+fn lambert_under_map(map: &vrt_core::environment::EnvironmentMap, albedo: f64) -> [f64; 3] {
+    use std::f64::consts::PI;
+    let (w, h) = (map.width as usize, map.height as usize);
+    let mut e = [0.0f64; 3];
+    for j in 0..h {
+        let (t0, t1) = (PI * j as f64 / h as f64, PI * (j + 1) as f64 / h as f64);
+        let st = |t: f64| t / 2.0 - (2.0 * t).sin() / 4.0;
+        let theta_part = st(t1) - st(t0);
+        for i in 0..w {
+            let (p0, p1) = (2.0 * PI * i as f64 / w as f64, 2.0 * PI * (i + 1) as f64 / w as f64);
+            let phi_part = (p1.sin() - p0.sin()).max(0.0) * if ((p0 + p1) / 2.0).cos() > 0.0 { 1.0 } else { 0.0 };
+            for (c, ec) in e.iter_mut().enumerate() {
+                *ec += map.texels[j * w + i][c] as f64 * theta_part * phi_part;
+            }
+        }
+    }
+    e.map(|x| albedo / PI * x)
+}
+
+/// A Lambert square (albedo 0.5, one bounce) under an HDR map with a small bright sun: next-event
+/// estimation of the environment with MIS and BSDF sampling alone both render the closed form
+/// (every pixel on the square has the same expectation: orthographic view, light at infinity),
+/// the image means within 5 standard errors of it; NEE's per-pixel variance is lower (both
+/// printed; asserted at most half). 16x16, 64 spp, 196 pixels on the square.
+#[test]
+fn environment_map_nee_matches_bsdf_sampling() {
+    let dir = std::env::temp_dir().join(format!("vrt-pt-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("sun_sky.hdr");
+    write_sun_sky(&path, 16, 8);
+    let map = vrt_core::environment::EnvironmentMap::load(&path).expect("load the .hdr");
+    let albedo = 0.5;
+    let want = lambert_under_map(&map, albedo as f64);
+    let env = vrt::Environment::Map { path: path.clone(), intensity: 1.0, rotation_deg: 0.0 };
+    let mut s = pt_scene(16);
+    s.settings.path.max_bounces = 1;
+    s.settings.path.spp = 64;
+    s.settings.path.samples_per_frame = 16;
+    s.add_mesh(quad(vrt::Material { ior: 1.0, ..flat([albedo; 3], 1.0) }), Mat4::IDENTITY);
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, -3.0)), constant_tf(0.0, [1.0; 3]));
+    let mut stats = Vec::new();
+    for nee in [true, false] {
+        let r = env_renderer(&env, nee);
+        let img = render_still(&r, &s);
+        let mut on_square = Vec::new();
+        for y in 0..16 {
+            for x in 0..16 {
+                let (wx, wy) = ((x as f32 + 0.5) * 3.0 / 16.0 - 1.5, 1.5 - (y as f32 + 0.5) * 3.0 / 16.0);
+                if wx.abs() < 1.0 && wy.abs() < 1.0 {
+                    on_square.push(img[y * 16 + x]);
+                }
+            }
+        }
+        for c in 0..3 {
+            let (m, se) = mean_se(&on_square.iter().map(|p| p[c] as f64).collect::<Vec<_>>());
+            assert!((m - want[c]).abs() < 5.0 * se + 1e-4, "NEE {nee}, channel {c}: mean {m} vs closed form {} (se {se})", want[c]);
+            if c == 1 {
+                let var = se * se * on_square.len() as f64;
+                eprintln!("environment map, NEE {nee}: green mean {m:.5} +- {se:.5} vs closed form {:.5}; per-pixel variance at 64 spp {var:.3e}", want[1]);
+                stats.push((m, var));
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(stats[0].1 < 0.5 * stats[1].1, "NEE variance {} not below half of BSDF sampling's {}", stats[0].1, stats[1].1);
+}
+
+/// Area lights through the whole path tracer: a Lambert square (albedo 0.5, z = 0, one bounce)
+/// lit by a sphere light and, separately, by a rect light (both outside the view, wholly above
+/// the square's plane) renders a / pi * E per pixel, with E the closed form: a sphere of radiance
+/// L above the horizon gives E = pi L r^2 cos(theta) / D^2 (its centre at distance D, angle
+/// theta from the normal); a rectangle gives L times Lambert's polygon formula. With MIS (NEE
+/// plus paths that hit the light, power heuristic) and with NEE off (hits alone, full weight):
+/// each strategy alone is unbiased, so a wrong MIS weight pair (not summing to 1) shows as a
+/// biased MIS image. Bound: the image's mean residual within 5 standard errors, and with MIS
+/// within 2% (hits alone are too noisy for 2% at 128 spp: about 4% standard error on the
+/// sphere). 16x16, 128 spp.
+#[test]
+fn area_lights_match_closed_form_irradiance() {
+    use std::f64::consts::PI;
+    let albedo = 0.5f64;
+    let radiance = 5.0f32;
+    let (c, radius) = (Vec3::new(2.6, 0.0, 1.2), 0.8f32);
+    let (corner, eu, ev) = (Vec3::new(1.6, -1.5, 1.2), Vec3::new(0.0, 3.0, 0.0), Vec3::new(1.5, 0.0, 0.0));
+    let sphere = Light::Sphere { position: c, radius, color: [1.0; 3], intensity: radiance };
+    let rect = Light::Rect { corner, edge_u: eu, edge_v: ev, color: [1.0; 3], intensity: radiance };
+    let sphere_e = |p: Vec3| {
+        let d = (c - p).as_dvec3();
+        PI * radiance as f64 * (radius as f64).powi(2) * (d.z / d.length()) / d.length_squared()
+    };
+    let rect_e = |p: Vec3| {
+        let (p, c0, u, v) = (p.as_dvec3(), corner.as_dvec3(), eu.as_dvec3(), ev.as_dvec3());
+        let r: Vec<glam::DVec3> = [c0, c0 + u, c0 + u + v, c0 + v].iter().map(|q| (*q - p).normalize()).collect();
+        let sum: f64 = (0..4).map(|i| r[i].dot(r[(i + 1) % 4]).clamp(-1.0, 1.0).acos() * r[i].cross(r[(i + 1) % 4]).normalize().z).sum();
+        radiance as f64 * 0.5 * sum.abs()
+    };
+    let mut base = pt_scene(16);
+    base.settings.path.max_bounces = 1;
+    base.settings.path.spp = 128;
+    base.settings.path.samples_per_frame = 16;
+    base.add_mesh(quad(vrt::Material { ior: 1.0, ..flat([albedo as f32; 3], 1.0) }), Mat4::IDENTITY);
+    base.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(0.0, 0.0, -3.0)), constant_tf(0.0, [1.0; 3]));
+    for nee in [true, false] {
+        let mut r = renderer();
+        r.path_nee = nee;
+        for (name, light, e) in [("sphere", sphere.clone(), &sphere_e as &dyn Fn(Vec3) -> f64), ("rect", rect.clone(), &rect_e)] {
+            let mut s = base.clone();
+            s.lights = vec![light];
+            let img = render_still(&r, &s);
+            let (mut resid, mut want_sum) = (Vec::new(), 0.0);
+            for y in 0..16 {
+                for x in 0..16 {
+                    let (wx, wy) = ((x as f32 + 0.5) * 3.0 / 16.0 - 1.5, 1.5 - (y as f32 + 0.5) * 3.0 / 16.0);
+                    if wx.abs() < 1.0 && wy.abs() < 1.0 {
+                        let want = albedo / PI * e(Vec3::new(wx, wy, 0.0));
+                        resid.push(img[y * 16 + x][0] as f64 - want);
+                        want_sum += want;
+                    }
+                }
+            }
+            let want_mean = want_sum / resid.len() as f64;
+            let (m, se) = mean_se(&resid);
+            eprintln!("{name} light, NEE {nee}: mean {:.5} vs closed form {want_mean:.5} (residual {m:+.5} +- {se:.5})", want_mean + m);
+            assert!(m.abs() < 5.0 * se + 1e-5 && (!nee || m.abs() < 0.02 * want_mean), "{name} light, NEE {nee}: residual {m} (se {se}) on {want_mean}");
+        }
     }
 }

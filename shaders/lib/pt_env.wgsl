@@ -25,12 +25,15 @@ fn env_present() -> bool {
     return env_params.kind != ENV_KIND_NONE;
 }
 
-// Image coordinates in [0, 1)^2 of a direction.
+// Image coordinates in [0, 1)^2 of a direction. theta by atan2(sin, cos), not acos(cos): acos
+// loses the angle near the poles in f32 (at 6e-4 rad from a pole, 6% of sin(theta), which
+// env_pdf divides by, so the pdf next-event estimation sampled with and the one the miss's MIS
+// weight looks up disagreed there; crates/vrt-gpu/tests/pt_sampling_gpu.rs checks they agree).
 fn env_uv(wi: vec3<f32>) -> vec2<f32> {
     let d = normalize(wi);
     let phi = atan2(d.x, d.z) - env_params.rotation;
     let u = fract(phi / (2.0 * ENV_PI));
-    let v = acos(clamp(d.y, -1.0, 1.0)) / ENV_PI;
+    let v = atan2(length(d.xz), d.y) / ENV_PI;
     return vec2<f32>(u, v);
 }
 
@@ -71,7 +74,8 @@ fn env_pdf(wi: vec3<f32>) -> f32 {
         return 0.0;
     }
     let uv = env_uv(wi);
-    let s = sin(ENV_PI * uv.y);
+    // sin(theta) of the direction itself (exact near the poles, unlike sin of a rounded theta).
+    let s = length(wi.xz) / length(wi);
     if s <= 0.0 {
         return 0.0;
     }

@@ -15,7 +15,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The scene's environment (`[environment]` in scene files; `Scene::environment`).
@@ -279,7 +279,8 @@ impl EnvironmentSampler {
         let d = wi.normalize();
         let phi = d.x.atan2(d.z) - self.rotation;
         let u = (phi / (2.0 * PI)).rem_euclid(1.0);
-        let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+        // atan2, not acos(y): acos loses theta near the poles in f32 (pt_env.wgsl env_uv).
+        let v = Vec2::new(d.x, d.z).length().atan2(d.y) / PI;
         (u, v)
     }
 
@@ -305,7 +306,8 @@ impl EnvironmentSampler {
 
     pub fn pdf(&self, wi: Vec3) -> f32 {
         let (u, v) = self.uv_of(wi);
-        let s = (PI * v).sin();
+        // sin(theta) of the direction itself (exact near the poles).
+        let s = Vec2::new(wi.x, wi.z).length() / wi.length();
         if s <= 0.0 {
             return 0.0;
         }

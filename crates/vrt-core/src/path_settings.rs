@@ -41,9 +41,14 @@ impl Integrator {
 pub const MAX_SPP: u32 = 1 << 20;
 /// Largest path length in bounces (`PathSettings::max_bounces`).
 pub const MAX_BOUNCES: u32 = 256;
-/// Largest samples per pixel one dispatch takes (`PathSettings::samples_per_frame`). (On
-/// llvmpipe a dispatch of 256 samples per pixel lost about an eighth of its samples, 128 none:
-/// not understood yet, so the limit stays well below.)
+/// Largest samples per pixel one dispatch takes (`PathSettings::samples_per_frame`): it keeps a
+/// dispatch short (GPU watchdogs, interactivity). On llvmpipe a dispatch may lose samples well
+/// below it: Mesa's gallivm ends every loop of a shader invocation once 65535 loop iterations
+/// have run in it (all loops together, per 8-lane SIMD group; LP_MAX_TGSI_LOOP_ITERATIONS), so
+/// many samples of long paths in one dispatch come out cut short and dark, with no error (a
+/// 256-sample dispatch lost about an eighth; the environment-lit white furnace with next-event
+/// estimation rendered 0.87 at 64 samples per dispatch, 1.000 at 8). Use few samples per
+/// frame there (shaders/path_trace.wgsl, render_pixel). Real GPUs have no such limit.
 pub const MAX_SAMPLES_PER_FRAME: u32 = 64;
 
 /// The path tracer's settings (`[settings.path]` in a scene file).

@@ -96,6 +96,10 @@ pub struct Renderer {
     pub path_debug: crate::passes::path_trace::PathDebug,
     /// Factor (>= 1) on the path integrator's majorants: 1 normally; tests loosen them.
     pub path_majorant_scale: f32,
+    /// Test switch of the path integrator: false turns next-event estimation off (lights and
+    /// the environment are then reached only by the paths' own BSDF and phase sampling, with
+    /// full weight; delta lights are not reached at all). True normally.
+    pub path_nee: bool,
 }
 
 impl Renderer {
@@ -139,6 +143,7 @@ impl Renderer {
             debug_iso: false,
             path_debug: Default::default(),
             path_majorant_scale: 1.0,
+            path_nee: true,
             ao_pass,
             light_pass,
             preint_pass,

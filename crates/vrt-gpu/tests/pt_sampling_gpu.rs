@@ -257,6 +257,41 @@ fn environment_sampling_cpu_and_gpu() {
     println!("environment GPU vs CPU ({n}): direction {worst_dir:.1e}, pdf {worst_pdf:.1e}, radiance {worst_rad:.1e} (relative)");
     assert!(worst_dir < 1e-3 && worst_pdf < 1e-3 && worst_rad < 1e-4, "GPU environment differs from the CPU twin");
 
+    // On the GPU alone, what next-event estimation with MIS relies on: env_pdf of the direction
+    // env_sample returned is the pdf env_sample gave it (the light-sampling pdf and the pdf the
+    // miss's MIS weight looks up agree), and env_pdf integrates to 1 over the sphere (uniform
+    // directions, Z standard errors). Directions that land within 1e-3 of a texel edge in u or v
+    // may round into the neighbour (whose density differs): they are skipped and counted.
+    let round_trip: Vec<[f32; 4]> = (0..n).flat_map(|k| [input[2 * k], [out[3 * k][0], out[3 * k][1], out[3 * k][2], 0.0]]).collect();
+    let back = harness.run("env_main", &round_trip, 3, Some(&light), &[]);
+    let (mut worst_rt, mut skipped) = (0.0f32, 0usize);
+    for k in 0..n {
+        let sampled_pdf = out[3 * k][3];
+        let (u, v) = sampler.uv_of(Vec3::from_slice(&out[3 * k][..3]));
+        let (fu, fv) = ((u * w as f32).fract(), (v * h as f32).fract());
+        if fu.min(1.0 - fu) < 1e-3 || fv.min(1.0 - fv) < 1e-3 {
+            skipped += 1;
+            continue;
+        }
+        worst_rt = worst_rt.max((back[3 * k + 2][3] - sampled_pdf).abs() / sampled_pdf.max(1e-6));
+    }
+    println!("environment GPU env_pdf(env_sample(u).wi) vs its pdf ({n}, {skipped} at texel edges skipped): worst relative {worst_rt:.1e}");
+    assert!(worst_rt < 1e-3 && skipped < n / 50, "GPU env_pdf of a sampled direction differs from env_sample's pdf");
+    let n_int = 65536;
+    let uniform: Vec<[f32; 4]> = (0..n_int)
+        .flat_map(|_| {
+            let d = rng.sphere();
+            [[0.5, 0.5, 0.0, 0.0], [d.x, d.y, d.z, 0.0]]
+        })
+        .collect();
+    let res = harness.run("env_main", &uniform, 3, Some(&light), &[]);
+    let mut gpu_int = Stats::scalar();
+    for k in 0..n_int {
+        gpu_int.add(res[3 * k + 2][3] as f64 * 4.0 * std::f64::consts::PI);
+    }
+    println!("environment GPU: int env_pdf = {:.4} +- {:.4} ({n_int} uniform directions)", gpu_int.mean(0), gpu_int.se(0));
+    assert!((gpu_int.mean(0) - 1.0).abs() <= Z * gpu_int.se(0), "GPU env_pdf does not integrate to 1");
+
     // A constant environment returns its colour everywhere, pdf 1 / 4 pi; none is black.
     let color = [0.3, 0.6, 1.2];
     let out = harness.run("env_main", &input, 3, Some(&EnvironmentLight::Constant { radiance: color }), &[]);

@@ -10,6 +10,8 @@ pub const PT_MODE_PATHS: u32 = 0;
 pub const PT_MODE_MEDIA: u32 = 1;
 /// `PathParams::flags`: jitter samples inside their pixel (`PT_FLAG_JITTER`).
 pub const PT_FLAG_JITTER: u32 = 1;
+/// `PathParams::flags`: no next-event estimation (`PT_FLAG_NO_NEE`; tests of the MIS weights).
+pub const PT_FLAG_NO_NEE: u32 = 2;
 
 pub use crate::jobs::PathParams;
 

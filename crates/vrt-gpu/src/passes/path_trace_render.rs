@@ -4,7 +4,7 @@
 
 use vrt_core::{Camera, Integrator, Projection, RenderSettings};
 
-use super::path_trace::{PathParams, PathSpec, PT_FLAG_JITTER, PT_MODE_MEDIA, PT_MODE_PATHS};
+use super::path_trace::{PathParams, PathSpec, PT_FLAG_JITTER, PT_FLAG_NO_NEE, PT_MODE_MEDIA, PT_MODE_PATHS};
 use crate::renderer::{FrameInfo, Renderer};
 use crate::scene_gpu::PreparedScene;
 use crate::target::RenderTarget;
@@ -54,7 +54,7 @@ impl Renderer {
             max_bounces: ps.max_bounces,
             rr_start: ps.rr_start,
             mode: if debug == PathDebug::Media { PT_MODE_MEDIA } else { PT_MODE_PATHS },
-            flags: if ps.jitter { PT_FLAG_JITTER } else { 0 },
+            flags: if ps.jitter { PT_FLAG_JITTER } else { 0 } | if self.path_nee { 0 } else { PT_FLAG_NO_NEE },
             majorant_scale: self.path_majorant_scale,
             albedo: ps.albedo,
             g: ps.g,
