@@ -64,10 +64,8 @@ fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
     return view.background.rgb;
 }
 
-// Next-event estimation of the environment light, MIS-weighted against BSDF and phase sampling.
-// (It was off for a while: the white furnace under a constant environment lost 13% with it on,
-// 64 samples per dispatch, llvmpipe. The estimator was right; llvmpipe's loop limiter cut the
-// dispatch short: see the sample loop in render_pixel.)
+// Next-event estimation of the environment light, MIS-weighted against BSDF and phase sampling
+// (its furnace loss, 0.87, was llvmpipe's loop limiter: see render_pixel's sample loop).
 const PT_ENV_NEE: bool = true;
 
 fn pt_nee_on() -> bool {
@@ -339,17 +337,9 @@ fn render_pixel(px: vec2<u32>) {
     var nd = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     var bounces = 0u;
     let n = params.samples;
-    // llvmpipe (Mesa's gallivm, LP_MAX_TGSI_LOOP_ITERATIONS in lp_bld_limits.h) ends every loop
-    // of a shader invocation once 65535 loop iterations have run in it, summed over all loops
-    // (this one, the path's, the BVH walk, delta and ratio tracking, the CDF searches) and
-    // counted per 8-lane SIMD group: past that budget the paths are cut short with no error, so
-    // a dispatch of many samples per pixel of long paths renders dark there (a 256-sample
-    // dispatch lost about 1/8 of its samples; the environment-lit white furnace at 64 samples
-    // per dispatch with next-event estimation rendered 0.87). Real GPUs have no such limit;
-    // MAX_SAMPLES_PER_FRAME (64) stays as the cap so that one dispatch stays short (watchdogs,
-    // interactivity), and tests on llvmpipe keep samples_per_frame small enough for their
-    // scene's loop budget (tests/path_trace.rs). The running mean below is exact for any
-    // split of the samples into dispatches.
+    // On llvmpipe every loop of an invocation ends after 65535 loop iterations in all (Mesa's
+    // LP_MAX_TGSI_LOOP_ITERATIONS): too many samples of long paths per dispatch come out cut
+    // short, silently (vrt-core MAX_SAMPLES_PER_FRAME). The running mean is exact for any split.
     for (var s = 0u; s < n; s++) {
         let sample = params.sample_base + s;
         pt_rng_begin(image_idx, sample, params.seed);

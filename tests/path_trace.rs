@@ -407,7 +407,7 @@ fn area_lights_match_closed_form_irradiance() {
     for nee in [true, false] {
         let mut r = renderer();
         r.path_nee = nee;
-        for (name, light, e) in [("sphere", sphere.clone(), &sphere_e as &dyn Fn(Vec3) -> f64), ("rect", rect.clone(), &rect_e)] {
+        for (name, light, e) in [("sphere", sphere, &sphere_e as &dyn Fn(Vec3) -> f64), ("rect", rect, &rect_e)] {
             let mut s = base.clone();
             s.lights = vec![light];
             let img = render_still(&r, &s);
