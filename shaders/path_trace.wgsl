@@ -37,6 +37,9 @@ const PT_MODE_PATHS: u32 = 0u;
 const PT_MODE_MEDIA: u32 = 1u;
 // PathParams.flags: jitter samples inside their pixel.
 const PT_FLAG_JITTER: u32 = 1u;
+// PathParams.flags: no next-event estimation (tests of the MIS weights: lights and the
+// environment reached by BSDF and phase sampling alone, at full weight).
+const PT_FLAG_NO_NEE: u32 = 2u;
 
 override HAS_SURFACES: bool = true;
 override HAS_VOLUMES: bool = true;
@@ -71,7 +74,13 @@ fn pt_miss_radiance(d: vec3<f32>) -> vec3<f32> {
     return view.background.rgb;
 }
 
-const PT_ENV_NEE: bool = false;
+// Next-event estimation of the environment light, MIS-weighted against BSDF and phase sampling
+// (its furnace loss, 0.87, was llvmpipe's loop limiter: see render_pixel's sample loop).
+const PT_ENV_NEE: bool = true;
+
+fn pt_nee_on() -> bool {
+    return (params.flags & PT_FLAG_NO_NEE) == 0u;
+}
 
 // Power heuristic (beta = 2) weight of a sample of pdf a against a strategy of pdf b.
 fn power_heuristic(a: f32, b: f32) -> f32 {
@@ -97,6 +106,9 @@ fn surface_material(sp: SurfacePoint) -> PbrMaterial {
 // wo = -(incoming travel direction).
 fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
     var l = vec3<f32>(0.0);
+    if !pt_nee_on() {
+        return l;
+    }
     for (var i = 0u; i < pt_light_count(); i++) {
         let ls = pt_sample_light(i, p, vec2<f32>(rnd(), rnd()));
         if ls.pdf <= 0.0 || all(ls.radiance == vec3<f32>(0.0)) {
@@ -114,10 +126,9 @@ fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec
         let w = select(power_heuristic(ls.pdf, f.a), 1.0, ls.delta != 0u);
         l += f.rgb * ls.radiance * (vis * w / ls.pdf);
     }
-    // Next-event estimation of the environment with MIS lost energy in the white furnace under
-    // a constant environment light (image mean 0.87 instead of 1, llvmpipe, 2026-12-21; not
-    // found yet): off until it is, so the environment is reached by BSDF and phase sampling
-    // alone (unbiased, noisier). PT_ENV_NEE turns it back on.
+    // The environment: one sample by env_sample (by luminance x sin(theta), or uniform for a
+    // constant one), weighted against the scattering function's pdf of the same direction; the
+    // miss in trace_path weights the other strategy with env_pdf, the same density.
     if PT_ENV_NEE && env_present() {
         let es = env_sample(vec2<f32>(rnd(), rnd()));
         if es.pdf > 0.0 {
@@ -202,7 +213,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
         let al = pt_area_light_hit(o, d, t_next);
         if al.a > 0.0 {
             var w = 1.0;
-            if prev_pdf > 0.0 {
+            if prev_pdf > 0.0 && pt_nee_on() {
                 w = power_heuristic(prev_pdf, pt_area_light_pdf(o, d, al.a));
             }
             res.l += beta * al.rgb * w;
@@ -216,7 +227,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
                 res.l += beta * view.background.rgb;
             } else {
                 var w = 1.0;
-                if PT_ENV_NEE && env_present() && prev_pdf > 0.0 {
+                if PT_ENV_NEE && env_present() && prev_pdf > 0.0 && pt_nee_on() {
                     w = power_heuristic(prev_pdf, env_pdf(d));
                 }
                 res.l += beta * pt_miss_radiance(d) * w;
@@ -336,6 +347,9 @@ fn render_pixel(px: vec2<u32>) {
     var nd = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     var bounces = 0u;
     let n = params.samples;
+    // On llvmpipe every loop of an invocation ends after 65535 loop iterations in all (Mesa's
+    // LP_MAX_TGSI_LOOP_ITERATIONS): too many samples of long paths per dispatch come out cut
+    // short, silently (vrt-core MAX_SAMPLES_PER_FRAME). The running mean is exact for any split.
     for (var s = 0u; s < n; s++) {
         let sample = params.sample_base + s;
         pt_rng_begin(image_idx, sample, params.seed);

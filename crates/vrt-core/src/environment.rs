@@ -1,6 +1,6 @@
 //! The environment light of the path tracer: radiance arriving from infinitely far away, a
 //! constant colour or an HDR equirectangular image (`.hdr`, Radiance RGBE, through the `image`
-//! crate), importance sampled by luminance.
+//! crate, or `.exr`, OpenEXR, through [`crate::io::exr`]), importance sampled by luminance.
 //!
 //! Directions: the image's row v (0 at the top) is the polar angle theta = pi v from +Y (up),
 //! its column u the azimuth phi = 2 pi u + rotation about +Y, direction
@@ -15,7 +15,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The scene's environment (`[environment]` in scene files; `Scene::environment`).
@@ -117,15 +117,20 @@ pub struct EnvironmentMap {
 }
 
 impl EnvironmentMap {
-    /// Reads a Radiance `.hdr` file (the image crate's decoder; other formats are refused by
-    /// name, since 8-bit images hold no radiance).
+    /// Reads a Radiance `.hdr` file (the image crate's decoder) or an OpenEXR `.exr` file
+    /// ([`crate::io::exr`]); other formats are refused by name, since 8-bit images hold no
+    /// radiance.
     pub fn load(path: &Path) -> Result<Self, EnvironmentError> {
         let file_err = |msg: String| EnvironmentError::File { path: path.to_path_buf(), msg };
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-        if ext != "hdr" {
-            return Err(file_err(format!("unsupported extension {ext:?}: an environment map must be a Radiance .hdr (RGBE) file")));
+        if ext != "hdr" && ext != "exr" {
+            return Err(file_err(format!("unsupported extension {ext:?}: an environment map must be a Radiance .hdr (RGBE) or OpenEXR .exr file")));
         }
         let bytes = std::fs::read(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+        if ext == "exr" {
+            let img = crate::io::exr::read_exr_rgb(&bytes).map_err(|e| file_err(e.to_string()))?;
+            return Self::from_texels(path, img.width, img.height, img.texels);
+        }
         let format = image::guess_format(&bytes).map_err(|e| file_err(format!("not an image: {e}")))?;
         if format != image::ImageFormat::Hdr {
             return Err(file_err(format!("is a {format:?} image, not a Radiance .hdr (RGBE) file")));
@@ -274,7 +279,8 @@ impl EnvironmentSampler {
         let d = wi.normalize();
         let phi = d.x.atan2(d.z) - self.rotation;
         let u = (phi / (2.0 * PI)).rem_euclid(1.0);
-        let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+        // atan2, not acos(y): acos loses theta near the poles in f32 (pt_env.wgsl env_uv).
+        let v = Vec2::new(d.x, d.z).length().atan2(d.y) / PI;
         (u, v)
     }
 
@@ -300,7 +306,8 @@ impl EnvironmentSampler {
 
     pub fn pdf(&self, wi: Vec3) -> f32 {
         let (u, v) = self.uv_of(wi);
-        let s = (PI * v).sin();
+        // sin(theta) of the direction itself (exact near the poles).
+        let s = Vec2::new(wi.x, wi.z).length() / wi.length();
         if s <= 0.0 {
             return 0.0;
         }
