@@ -195,7 +195,10 @@ fn redo_first_pictures(scene: &mut Scene) {
 }
 
 pub fn run(a: RenderArgs) -> Result<()> {
-    let mut scene = scene_from_inputs_with(&a.inputs, &a.raw, &a.molecules, Some(&a.effects))?;
+    // --bricks streamed: an OME-Zarr streams from its own levels (level 0 is never loaded whole).
+    let mut raw = a.raw.clone();
+    raw.zarr.stream = a.storage.bricks == "streamed";
+    let mut scene = scene_from_inputs_with(&a.inputs, &raw, &a.molecules, Some(&a.effects))?;
     check_flags_apply(&scene, &a.inputs, &a.volumes, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
     a.effects.apply_environment(&mut scene)?;

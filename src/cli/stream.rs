@@ -35,6 +35,12 @@ pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> R
         for s in streamers.iter_mut() {
             s.read_feedback(renderer.device(), renderer.queue(), prepared)?;
             let u = s.update(renderer.queue(), prepared, scene, &scene.camera, (w, h), true)?;
+            if u.tightened > 0 {
+                renderer.reclassify_volume(prepared, s.volume());
+            }
+            for warning in s.warnings.drain(..) {
+                eprintln!("warning: {warning}");
+            }
             sum.flagged += u.flagged;
             sum.wanted += u.wanted;
             sum.requested += u.requested;

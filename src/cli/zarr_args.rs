@@ -25,6 +25,9 @@ pub struct ZarrArgs {
     /// refilled from a coarser level, with a warning naming it.
     #[arg(long, value_name = "SECONDS")]
     pub http_timeout: Option<f64>,
+    /// Stream an OME-Zarr from its own levels (set by `--bricks streamed`, not a flag).
+    #[arg(skip)]
+    pub stream: bool,
 }
 
 impl ZarrArgs {
@@ -42,6 +45,6 @@ impl ZarrArgs {
             Some(t) => anyhow::bail!("--http-timeout {t}: give a positive number of seconds"),
             None => None,
         };
-        Ok(ZarrOptions { level: self.zarr_level, channel, time: self.zarr_time, level_budget, http_timeout })
+        Ok(ZarrOptions { level: self.zarr_level, channel, time: self.zarr_time, level_budget, http_timeout, stream: self.stream })
     }
 }

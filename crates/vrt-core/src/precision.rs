@@ -122,6 +122,9 @@ pub fn f16_to_f32(h: u16) -> f32 {
 /// `(value_min, value_range)` of the atlas: data = value_min + texel * value_range. u8: 0, 255;
 /// i8: -128, 255 (both exact in 8 bits); others: the volume's min and range.
 pub fn atlas_value_range(v: &Volume) -> (f32, f32) {
+    if let Some(l) = &v.levels {
+        return l.value_range();
+    }
     match v.data {
         VoxelData::U8(_) => (0.0, 255.0),
         VoxelData::I8(_) => (-128.0, 255.0),

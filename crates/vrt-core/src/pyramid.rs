@@ -7,7 +7,75 @@
 //! coarse level stay conservative: a mean can hide a bright voxel, the max cannot).
 
 use crate::precision::{f16_to_f32, f32_to_f16, TexelMap, Texels};
-use crate::Volume;
+use crate::{Volume, VoxelData};
+
+/// The levels of a volume read on demand from its file (an OME-Zarr pyramid streamed from its
+/// own levels, `io::zarr::levels`): the [`Volume`] in memory holds only the coarsest level, placed
+/// so that it spans level 0's box (each level's voxel is the box over its dims: the streamed
+/// sampler's convention), and its [`Volume::levels`] reads blocks of the finer ones.
+///
+/// A file's coarse levels are means or subsamples of the finer ones, so they bound nothing:
+/// residency and empty-space skipping treat every region whose level-0 voxels have not been
+/// read as holding any value of the texel range ([`LevelSource::value_range`]).
+pub trait LevelSource: Send + Sync + std::fmt::Debug {
+    /// Dims (volume order, x first) of every level, finest first; the last is the volume's own.
+    fn level_dims(&self) -> &[[u32; 3]];
+    /// The voxels `lo .. hi` (exclusive, inside the level) of `level`, x fastest, in the volume's
+    /// data type; an error names the file and chunk that failed.
+    fn read(&self, level: usize, lo: [u32; 3], hi: [u32; 3]) -> Result<VoxelData, String>;
+    /// `(value_min, value_range)` the GPU texels are normalised to: the data type's whole range
+    /// for 8- and 16-bit integers (no level-0 value is clamped), the coarsest level's range for
+    /// floats (finer values outside it are clamped to it).
+    fn value_range(&self) -> (f32, f32);
+    /// What [`LevelSource::read`] reported but did not fail on (chunks refilled from coarser
+    /// levels), drained.
+    fn take_warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// Voxel axes (world step per voxel, columns) of level 0 of `v`: `v.axes` itself, or for a volume
+/// streamed from its file's levels, the coarsest level's axes scaled to level 0's dims.
+pub fn finest_axes(v: &Volume) -> glam::Mat3 {
+    match &v.levels {
+        Some(l) => {
+            let d0 = l.level_dims()[0];
+            let s = std::array::from_fn::<f32, 3, _>(|k| v.dims[k] as f32 / d0[k].max(1) as f32);
+            glam::Mat3::from_cols(v.axes.x_axis * s[0], v.axes.y_axis * s[1], v.axes.z_axis * s[2])
+        }
+        None => v.axes,
+    }
+}
+
+/// Level-0 dims of `v` (its own, or its streamed source's).
+pub fn finest_dims(v: &Volume) -> [u32; 3] {
+    v.levels.as_ref().map_or(v.dims, |l| l.level_dims()[0])
+}
+
+/// Brick `b` of level `l` of `src`, as [`TexelPyramid::brick_texels`] lays it out ((brick+1)³
+/// texels with the apron, voxels past the level's edge repeating the edge), stored as `map` says.
+pub fn source_brick_texels(src: &dyn LevelSource, map: &TexelMap, l: usize, b: [u32; 3], brick: u32) -> Result<Vec<u8>, String> {
+    let dims = src.level_dims()[l];
+    let lo: [u32; 3] = std::array::from_fn(|k| (b[k] * brick).min(dims[k] - 1));
+    let hi: [u32; 3] = std::array::from_fn(|k| ((b[k] + 1) * brick + 1).min(dims[k]));
+    let data = src.read(l, lo, hi)?;
+    let n: [usize; 3] = std::array::from_fn(|k| (hi[k] - lo[k]) as usize);
+    if data.len() != n[0] * n[1] * n[2] {
+        return Err(format!("level {l}: a block of {n:?} voxels read as {} voxels", data.len()));
+    }
+    let p = brick as usize + 1;
+    let mut out = Vec::with_capacity(p * p * p * map.bpp() as usize);
+    for z in 0..p {
+        let vz = z.min(n[2] - 1);
+        for y in 0..p {
+            let row = n[0] * (y.min(n[1] - 1) + n[1] * vz);
+            for x in 0..p {
+                map.push(&data, row + x.min(n[0] - 1), &mut out);
+            }
+        }
+    }
+    Ok(out)
+}
 
 /// One level: its texels (storage format, x fastest) and, for levels past 0, the min and max of
 /// the level-0 texels each voxel covers.
@@ -35,6 +103,11 @@ pub fn level_dims(dims: [u32; 3], brick: u32) -> Vec<[u32; 3]> {
         out.push(d.map(|n| n.div_ceil(2)));
     }
     out
+}
+
+/// Texel `i` of `bytes` stored as `format`, as the GPU reads it (normalised).
+pub fn decode_texel(format: Texels, bytes: &[u8], i: usize) -> f32 {
+    decode(format, bytes, i)
 }
 
 fn decode(format: Texels, bytes: &[u8], i: usize) -> f32 {

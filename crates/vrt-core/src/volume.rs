@@ -208,6 +208,10 @@ pub struct Volume {
     /// What the reader noticed but did not fail on (e.g. OME-Zarr chunks refilled from a
     /// coarser level); `scene_warnings` reports them.
     pub warnings: Vec<String>,
+    /// Finer levels read on demand (an OME-Zarr pyramid streamed from its own levels: the voxels
+    /// here are its coarsest level; `vrt_core::pyramid::LevelSource`); `None` for a volume whose
+    /// voxels are all here.
+    pub levels: Option<std::sync::Arc<dyn crate::pyramid::LevelSource>>,
 }
 
 /// A grid placement that replaces the file header's: the world position of voxel (0, 0, 0)'s
@@ -238,6 +242,7 @@ impl Volume {
             filters: Vec::new(),
             zone: None,
             warnings: Vec::new(),
+            levels: None,
         }
     }
 

@@ -207,6 +207,17 @@ impl Renderer {
         }
     }
 
+    /// Classifies the macrocells of every instance of volume `volume` again, after their texel
+    /// ranges changed on the GPU (a volume streamed from its file's levels: call it when
+    /// `stream::StreamStats::tightened` is not 0, before the next frame).
+    pub fn reclassify_volume(&self, p: &PreparedScene, volume: usize) {
+        for k in 0..p.plan().states.len() {
+            if p.plan().states[k].volume == volume {
+                self.reclassify(p, k);
+            }
+        }
+    }
+
     /// Runs the classifications `writes` ask for (`GpuWrite::Classify`), each once, and returns
     /// the writes without duplicates.
     fn finish_writes(&self, p: &PreparedScene, writes: impl IntoIterator<Item = GpuWrite>) -> Vec<GpuWrite> {

@@ -236,16 +236,29 @@ impl AtlasPlan {
             let texels = planned_texels(scene, &colours, options, i);
             let (vmin, vrange) = vrt_core::precision::atlas_value_range(v);
             let bpp = texels.bytes();
-            let mut slot = AtlasSlot { texels, z_offset: 0, dims: v.dims, value_min: vmin, value_range: vrange, bricks: None };
+            // A volume streamed from its file's levels (`Volume::levels`) is laid out at level 0,
+            // whose voxels are not in memory: its macrocells start at the bound its coarsest
+            // level gives (`stream::bounds`; the streamer tightens them as level-0 bricks arrive).
+            let from_file = bricked[i] && options.mode == BrickMode::Streamed && v.levels.is_some();
+            let dims = if from_file { vrt_core::pyramid::finest_dims(v) } else { v.dims };
+            let mut slot = AtlasSlot { texels, z_offset: 0, dims, value_min: vmin, value_range: vrange, bricks: None };
             if bricked[i] {
                 let map = TexelMap::stored(v, texels);
-                let (mc_dims, mc) = macrocell_texel_ranges(v, &map, MACROCELL);
-                let mut g = BrickGrid::new(v.dims, options.brick_size, MACROCELL, mc_dims, &mc);
+                let (mc_dims, mc) = if let (true, Some(l)) = (from_file, &v.levels) {
+                    crate::stream::bounds::CoarseBounds::new(v, map, l.level_dims()).macrocells(MACROCELL)
+                } else {
+                    macrocell_texel_ranges(v, &map, MACROCELL)
+                };
+                let mut g = BrickGrid::new(dims, options.brick_size, MACROCELL, mc_dims, &mc);
                 g.resident = g.needed(&instance_needs(scene, i, &slot), options.sparse, colours[i]);
                 let k = pool_index(texels);
                 let first = pages.len() as u32;
                 if options.mode == BrickMode::Streamed {
-                    let st = crate::stream::StreamSlot::plan(v.dims, options.brick_size, bpp, options.stream.gpu_bytes, first, pool_slots[k] as u32, max3d)
+                    let levels = match (&v.levels, from_file) {
+                        (Some(l), true) => l.level_dims().to_vec(),
+                        _ => vrt_core::pyramid::level_dims(v.dims, options.brick_size),
+                    };
+                    let st = crate::stream::StreamSlot::plan(&levels, options.brick_size, bpp, options.stream.gpu_bytes, first, pool_slots[k] as u32, max3d)
                         .map_err(|e| GpuError::Limits(format!("volume {}: {e}", v.name)))?;
                     g.resident = vec![false; g.count()];
                     pages.extend(st.initial_words());

@@ -167,9 +167,10 @@ pub fn classify(r: &MacrocellRanges, lut: &[[f32; 4]], tf: &TransferFunction) ->
         .collect()
 }
 
-/// World length of the shortest voxel edge of a volume instance.
+/// World length of the shortest voxel edge of a volume instance (of level 0, for a volume
+/// streamed from its file's levels).
 pub fn reference_length(v: &Volume, transform: &glam::Mat4) -> f32 {
-    let l = Mat3::from_mat4(*transform) * v.axes;
+    let l = Mat3::from_mat4(*transform) * vrt_core::pyramid::finest_axes(v);
     l.x_axis.length().min(l.y_axis.length()).min(l.z_axis.length())
 }
 

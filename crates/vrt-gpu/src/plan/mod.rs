@@ -172,9 +172,10 @@ impl ScenePlan {
         // Per-volume macrocell grids (texel ranges computed on the GPU, or from the CPU for
         // bricked volumes).
         let mut macrocells = MacrocellPlan { per_volume: vec![None; scene.volumes.len()], ..Default::default() };
-        for (i, v) in scene.volumes.iter().enumerate() {
-            if atlas.slots[i].is_some() {
-                let d = v.dims.map(|n| n.div_ceil(MACROCELL));
+        for i in 0..scene.volumes.len() {
+            if let Some(slot) = atlas.slots[i] {
+                // The slot's dims: level 0's for a volume streamed from its file's levels.
+                let d = slot.dims.map(|n| n.div_ceil(MACROCELL));
                 macrocells.per_volume[i] = Some((d, macrocells.minmax_len));
                 macrocells.minmax_len += d[0] * d[1] * d[2];
             }

@@ -1,5 +1,6 @@
-//! The loader pool: worker threads that cut (later: fetch and decode) bricks off the render
-//! thread. Requests go in by [`Loader::request`]; finished bricks come back by
+//! The loader pool: worker threads that cut bricks out of a pyramid built on load, or read and
+//! decode them from a file's own levels, off the render thread. Requests go in by
+//! [`Loader::request`]; finished bricks (or the error of one that failed) come back by
 //! [`Loader::receive`]. A brick is asked for once while in flight.
 
 use std::collections::HashSet;
@@ -8,33 +9,34 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use vrt_core::pyramid::TexelPyramid;
-
 use super::cache::BrickKey;
+
+/// What a loader thread does with a request: the brick's texels, or why it failed.
+pub type BrickFn = Arc<dyn Fn(BrickKey) -> Result<Vec<u8>, String> + Send + Sync>;
+
+/// A finished request.
+pub type Loaded = (BrickKey, Result<Vec<u8>, String>);
 
 pub struct Loader {
     tx: Option<Sender<BrickKey>>,
-    rx: Receiver<(BrickKey, Vec<u8>)>,
+    rx: Receiver<Loaded>,
     in_flight: HashSet<BrickKey>,
     workers: Vec<JoinHandle<()>>,
 }
 
 impl Loader {
-    /// `threads` workers cutting bricks of `brick` voxels out of `pyramid`.
-    pub fn new(pyramid: Arc<TexelPyramid>, brick: u32, threads: usize) -> Self {
+    /// `threads` workers making bricks with `make`.
+    pub fn new(make: BrickFn, threads: usize) -> Self {
         let (tx, jobs) = channel::<BrickKey>();
         let (done, rx) = channel();
         let jobs = Arc::new(Mutex::new(jobs));
         let workers = (0..threads.max(1))
             .map(|_| {
-                let (jobs, done, pyramid) = (jobs.clone(), done.clone(), pyramid.clone());
+                let (jobs, done, make) = (jobs.clone(), done.clone(), make.clone());
                 std::thread::spawn(move || loop {
                     let job = jobs.lock().map(|j| j.recv());
                     let Ok(Ok(key)) = job else { break };
-                    let bd = pyramid.brick_dims(key.level as usize, brick);
-                    let i = key.index;
-                    let b = [i % bd[0], (i / bd[0]) % bd[1], i / (bd[0] * bd[1])];
-                    if done.send((key, pyramid.brick_texels(key.level as usize, b, brick))).is_err() {
+                    if done.send((key, make(key))).is_err() {
                         break;
                     }
                 })
@@ -65,8 +67,8 @@ impl Loader {
 
     /// Bricks finished so far; with `wait`, first waits (up to `timeout`) for one when none is
     /// ready and some are in flight.
-    pub fn receive(&mut self, wait: bool, timeout: Duration) -> Vec<(BrickKey, Vec<u8>)> {
-        let mut out: Vec<(BrickKey, Vec<u8>)> = self.rx.try_iter().collect();
+    pub fn receive(&mut self, wait: bool, timeout: Duration) -> Vec<Loaded> {
+        let mut out: Vec<Loaded> = self.rx.try_iter().collect();
         if out.is_empty() && wait && !self.in_flight.is_empty() {
             match self.rx.recv_timeout(timeout) {
                 Ok(r) => {

@@ -12,10 +12,12 @@
 //! per axis (3), the index of its table, 0. Level 0's table is at the volume's `page_first`
 //! (its dims are the volume's), so a fully resident level 0 reads exactly as bricked storage.
 
+pub mod bounds;
 pub mod cache;
 pub mod loader;
 pub mod select;
 pub mod streamer;
+pub mod tighten;
 
 pub use cache::{BrickKey, HostCache, SlotCache};
 pub use streamer::{StreamStats, Streamer};
@@ -66,15 +68,16 @@ pub struct StreamSlot {
 }
 
 impl StreamSlot {
-    /// Lays out the levels of a volume of `dims` in bricks of `brick` from `page_first`, with
+    /// Lays out `levels` (their dims, finest first: `vrt_core::pyramid::level_dims` of a pyramid
+    /// built on load, or a file's own levels) in bricks of `brick` from `page_first`, with
     /// `gpu_bytes` of pool (bricks of `bpp` bytes a texel) from pool slot `first_slot`, in a pool
     /// texture of at most `max3d` texels a side. The slots are as many as the pool's near-cubic
     /// grid holds within the budget (a grid rounds up: a volume alone in its pool gets exactly
     /// the grid's slots, so the texture itself stays within `gpu_bytes`).
-    pub fn plan(dims: [u32; 3], brick: u32, bpp: u64, gpu_bytes: u64, page_first: u32, first_slot: u32, max3d: u32) -> Result<Self, String> {
+    pub fn plan(level_dims: &[[u32; 3]], brick: u32, bpp: u64, gpu_bytes: u64, page_first: u32, first_slot: u32, max3d: u32) -> Result<Self, String> {
         let mut levels = Vec::new();
         let mut at = page_first;
-        for (l, d) in vrt_core::pyramid::level_dims(dims, brick).into_iter().enumerate() {
+        for (l, &d) in level_dims.iter().enumerate() {
             let bricks = d.map(|n| n.div_ceil(brick));
             let descriptor = (l > 0).then(|| {
                 at += DESCRIPTOR_WORDS;
@@ -137,7 +140,7 @@ mod tests {
     /// the tables are, and the cache holds the pool bytes it was given at most.
     #[test]
     fn layout_of_the_levels() {
-        let s = StreamSlot::plan([64, 64, 32], 16, 2, 64 * 17 * 17 * 17 * 2 + 5, 100, 0, 2048).unwrap();
+        let s = StreamSlot::plan(&vrt_core::pyramid::level_dims([64, 64, 32], 16), 16, 2, 64 * 17 * 17 * 17 * 2 + 5, 100, 0, 2048).unwrap();
         assert_eq!(s.capacity, 64);
         assert_eq!(s.levels.len(), 3);
         assert_eq!(s.levels[0], LevelPages { dims: [64, 64, 32], bricks: [4, 4, 2], table: 100, descriptor: None });
@@ -150,11 +153,11 @@ mod tests {
         assert!(s.pool_bytes(2) <= 64 * 17 * 17 * 17 * 2 + 5);
         // 70 bricks' bytes: a grid of 5x5x3 = 75 would overshoot, so the slots are 5x5x2 = 50...
         // unless another grid of at most 70 holds more: whatever is chosen fits the budget.
-        let s = StreamSlot::plan([64, 64, 32], 16, 2, 70 * 17 * 17 * 17 * 2, 0, 0, 2048).unwrap();
+        let s = StreamSlot::plan(&vrt_core::pyramid::level_dims([64, 64, 32], 16), 16, 2, 70 * 17 * 17 * 17 * 2, 0, 0, 2048).unwrap();
         let l = PoolLayout::plan(s.capacity as u64, 17, 2048).unwrap();
         assert_eq!(l.grid.iter().product::<u32>(), s.capacity);
         assert!(s.pool_bytes(2) <= 70 * 17 * 17 * 17 * 2 && s.capacity >= 50, "{}", s.capacity);
-        let err = StreamSlot::plan([64, 64, 32], 16, 2, 17 * 17 * 17 * 2, 0, 0, 2048).unwrap_err();
+        let err = StreamSlot::plan(&vrt_core::pyramid::level_dims([64, 64, 32], 16), 16, 2, 17 * 17 * 17 * 2, 0, 0, 2048).unwrap_err();
         assert!(err.contains("--gpu-memory"), "{err}");
     }
 }

@@ -77,8 +77,9 @@ pub fn wanted(levels: &[LevelPages], brick: u32, needed: &[Vec<bool>], flagged: 
         }
         let ratio = pixel_at(dmin.max(0.0)) / voxel.max(1e-30);
         let level = ((ratio.max(1e-30).log2() + view.lod_bias).floor().max(0.0) as usize).min(top);
-        let lb = b.map(|x| x >> level);
         let lp = &levels[level];
+        // A file's level may be rounded down (13 -> 6 voxels): its last brick covers the rest.
+        let lb: [u32; 3] = std::array::from_fn(|k| (b[k] >> level).min(lp.bricks[k] - 1));
         let index = lb[0] + lp.bricks[0] * (lb[1] + lp.bricks[1] * lb[2]);
         if !needed[level][index as usize] {
             continue;
@@ -100,7 +101,7 @@ mod tests {
     use vrt_core::Projection;
 
     fn slot() -> StreamSlot {
-        StreamSlot::plan([64, 64, 64], 16, 1, 1 << 30, 0, 0, 4096).unwrap()
+        StreamSlot::plan(&vrt_core::pyramid::level_dims([64, 64, 64], 16), 16, 1, 1 << 30, 0, 0, 4096).unwrap()
     }
 
     fn all(s: &StreamSlot) -> Vec<Vec<bool>> {

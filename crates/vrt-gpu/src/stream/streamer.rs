@@ -4,18 +4,28 @@
 //! slots and rewrites the volume's page tables (resident slot, constant for an empty brick, or
 //! fallback to the next coarser level). The coarsest level's needed bricks are uploaded once and
 //! never leave.
+//!
+//! Two sources: a pyramid built on load from a volume in memory (its coarse voxels keep the
+//! min/max of the level-0 texels under them, so residency and skipping are exact from the
+//! start), or a file's own levels (`Volume::levels`: an OME-Zarr read brick by brick), whose
+//! coarse levels bound nothing: there every brick counts as holding the whole texel range until
+//! its level-0 data is read, and the level-0 macrocells are tightened as those bricks arrive
+//! ([`super::tighten`]; the caller then reclassifies the volume,
+//! `Renderer::reclassify_volume`, when [`StreamStats::tightened`] is not 0).
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use vrt_core::precision::{f16_to_f32, f32_to_f16};
-use vrt_core::pyramid::TexelPyramid;
+use vrt_core::precision::{f16_to_f32, f32_to_f16, Texels};
+use vrt_core::pyramid::{decode_texel, source_brick_texels, LevelSource, TexelPyramid};
 use vrt_core::{Camera, Scene};
 
+use super::bounds::CoarseBounds;
 use super::cache::{BrickKey, HostCache, SlotCache};
-use super::loader::Loader;
+use super::loader::{BrickFn, Loader};
 use super::select::{wanted, View};
+use super::tighten::Tightener;
 use super::{StreamOptions, StreamSlot, PAGE_FALLBACK};
 use crate::bricks::{BrickGrid, PoolLayout, TexelMap, PAGE_CONSTANT};
 use crate::error::GpuError;
@@ -34,13 +44,20 @@ pub struct StreamStats {
     pub uploaded: u32,
     /// Bricks that left the GPU for them.
     pub evicted: u32,
-    /// Wanted bricks still not on the GPU after the update (drawn from a coarser level).
+    /// Wanted bricks still not on the GPU after the update (drawn from a coarser level), and
+    /// bricks rays asked for that did not fit the cache this time.
     pub missing: u32,
     /// Bricks on the GPU.
     pub resident: u32,
     /// Level-0 bricks the rays of the frames since the last update sampled while not resident
     /// (the GPU feedback; 0 when none was read).
     pub flagged: u32,
+    /// Level-0 macrocells that became exact in this update (a volume streamed from its file's
+    /// levels): reclassify the volume (`Renderer::reclassify_volume`) before the next frame.
+    pub tightened: u32,
+    /// Bricks that failed to read in this update (each named in [`Streamer::warnings`]; drawn from
+    /// a coarser level, not asked for again).
+    pub failed: u32,
 }
 
 pub struct Streamer {
@@ -48,7 +65,17 @@ pub struct Streamer {
     slot: StreamSlot,
     pool: usize,
     layout: PoolLayout,
-    pyramid: Arc<TexelPyramid>,
+    format: Texels,
+    /// The pyramid built on load (`None` when streaming from the file's own levels).
+    pyramid: Option<Arc<TexelPyramid>>,
+    /// Level-0 macrocells refined as bricks arrive (file levels only), and the index of the
+    /// volume's first macrocell range in the GPU buffer.
+    tighten: Option<(Tightener, u32)>,
+    failed: HashSet<BrickKey>,
+    /// What the visible instances need (residency of a brick from its range).
+    needs: Vec<crate::bricks::InstanceNeed>,
+    /// Bricks that failed to read and chunks refilled from coarser levels, in order.
+    pub warnings: Vec<String>,
     ranges: Vec<Vec<[f32; 2]>>,
     needed: Vec<Vec<bool>>,
     cache: SlotCache,
@@ -72,11 +99,34 @@ impl Streamer {
         };
         let v = &scene.volumes[volume];
         let map = TexelMap::stored(v, slot.texels);
-        let pyramid = Arc::new(TexelPyramid::build(v, &map, stream.brick));
+        let brick = stream.brick;
+        let bricks: Vec<[u32; 3]> = stream.levels.iter().map(|l| l.bricks).collect();
+        let coords = move |k: BrickKey| {
+            let d = bricks[k.level as usize];
+            [k.index % d[0], (k.index / d[0]) % d[1], k.index / (d[0] * d[1])]
+        };
+        let level_dims: Vec<[u32; 3]> = stream.levels.iter().map(|x| x.dims).collect();
+        let source: Option<Arc<dyn LevelSource>> = v.levels.clone().filter(|l| l.level_dims() == stream.levels.iter().map(|x| x.dims).collect::<Vec<_>>());
+        let (pyramid, make): (Option<Arc<TexelPyramid>>, BrickFn) = match &source {
+            Some(src) => {
+                let src = src.clone();
+                (None, Arc::new(move |k| source_brick_texels(&*src, &map, k.level as usize, coords(k), brick)))
+            }
+            None => {
+                let p = Arc::new(TexelPyramid::build(v, &map, brick));
+                let q = p.clone();
+                (Some(p), Arc::new(move |k| Ok(q.brick_texels(k.level as usize, coords(k), brick))))
+            }
+        };
         let needs = instance_needs(scene, volume, &slot);
         let (mut ranges, mut needed) = (Vec::new(), Vec::new());
         for (l, lp) in stream.levels.iter().enumerate() {
-            let mut r = pyramid.brick_ranges(l, stream.brick);
+            // A file's levels: each brick's bound from the coarsest level until its level-0 data
+            // is read (`super::bounds`).
+            let mut r = match &pyramid {
+                Some(p) => p.brick_ranges(l, brick),
+                None => CoarseBounds::new(v, map, &level_dims).bricks(lp.dims, brick),
+            };
             // An empty brick reads as the f16 of its range minimum: keep that inside the range
             // residency is decided on (as `BrickGrid::new` does).
             for x in r.iter_mut().filter(|x| x[0].is_finite()) {
@@ -89,12 +139,24 @@ impl Streamer {
             ranges.push(g.ranges);
         }
         let pool = pool_index(slot.texels);
+        let tighten = match (&pyramid, prepared.plan().macrocells.per_volume.get(volume).copied().flatten()) {
+            (None, Some((_, base))) => {
+                let (_, initial) = CoarseBounds::new(v, map, &level_dims).macrocells(crate::jobs::MACROCELL);
+                Some((Tightener::new(stream.levels[0].dims, brick, initial), base))
+            }
+            _ => None,
+        };
         let mut s = Self {
             volume,
             layout: plan.pool_layouts[pool],
             pool,
-            loader: Loader::new(pyramid.clone(), stream.brick, options.threads as usize),
+            format: slot.texels,
+            loader: Loader::new(make.clone(), options.threads as usize),
             pyramid,
+            tighten,
+            failed: HashSet::new(),
+            needs,
+            warnings: Vec::new(),
             ranges,
             needed,
             cache: SlotCache::new(stream.capacity),
@@ -109,13 +171,40 @@ impl Streamer {
         for i in 0..s.slot.levels[top].count() {
             if s.needed[top][i as usize] {
                 let key = BrickKey { level: top as u32, index: i };
-                let data = s.pyramid.brick_texels(top, s.slot.levels[top].coords(i), s.slot.brick);
+                let data = make(key).map_err(|e| GpuError::Other(format!("volume {}: the coarsest level: {e}", v.name)))?;
+                if top == 0 {
+                    s.tighten_with(key, &data);
+                }
                 let (slot, _) = s.cache.insert(key, 0, true).expect("the plan leaves room for the coarsest level");
                 s.upload(queue, prepared, slot, &data);
             }
         }
         s.write_pages(queue, prepared);
         Ok(s)
+    }
+
+    /// Folds a level-0 brick's texels into the macrocells (file levels); the cells now exact.
+    fn tighten_with(&mut self, key: BrickKey, data: &[u8]) -> Vec<u32> {
+        match (&mut self.tighten, key.level) {
+            (Some((t, _)), 0) => t.add(key.index, data, self.format),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Writes the macrocell ranges of `cells` to the GPU, in runs of consecutive cells.
+    fn write_macrocells(&self, queue: &wgpu::Queue, prepared: &PreparedScene, cells: &mut [u32]) {
+        let Some((t, base)) = &self.tighten else { return };
+        cells.sort_unstable();
+        let mut i = 0;
+        while i < cells.len() {
+            let mut j = i + 1;
+            while j < cells.len() && cells[j] == cells[j - 1] + 1 {
+                j += 1;
+            }
+            let run: Vec<[f32; 2]> = (cells[i]..=cells[j - 1]).map(|c| t.range(c as usize)).collect();
+            queue.write_buffer(&prepared.macrocells.minmax, (*base as u64 + cells[i] as u64) * 8, bytemuck::cast_slice(&run));
+            i = j;
+        }
     }
 
     pub fn volume(&self) -> usize {
@@ -127,15 +216,20 @@ impl Streamer {
     }
     /// GPU bytes of this volume's pool slots (fixed at prepare).
     pub fn pool_bytes(&self) -> u64 {
-        self.slot.pool_bytes(self.pyramid.format.bytes())
+        self.slot.pool_bytes(self.format.bytes())
     }
     /// Host bytes of decoded bricks held now.
     pub fn host_bytes(&self) -> u64 {
         self.host.bytes()
     }
-    /// Host bytes of the pyramid the bricks are cut from (the built-on-load source).
+    /// Host bytes of the pyramid the bricks are cut from (the built-on-load source; 0 when the
+    /// bricks are read from the file's levels).
     pub fn source_bytes(&self) -> u64 {
-        self.pyramid.bytes()
+        self.pyramid.as_ref().map_or(0, |p| p.bytes())
+    }
+    /// Whether the bricks are read from the volume's file levels (`Volume::levels`).
+    pub fn from_file(&self) -> bool {
+        self.pyramid.is_none()
     }
     pub fn capacity(&self) -> u32 {
         self.cache.capacity()
@@ -165,13 +259,27 @@ impl Streamer {
         let flagged = self.feedback.take();
         let mut stats = StreamStats { flagged: flagged.as_ref().map_or(0, |f| f.iter().filter(|&&x| x).count() as u32), ..Default::default() };
         // Wanted: what a ray asked for (all, without feedback), and what is resident and in
-        // view (kept, so that it is used, not evicted).
-        let mut want: Vec<BrickKey> = wanted(&self.slot.levels, self.slot.brick, &self.needed, flagged.as_deref(), &view)
-            .into_iter()
-            .filter(|&(k, asked)| asked || self.cache.slot(k).is_some())
-            .map(|(k, _)| k)
-            .collect();
-        want.truncate(self.cache.capacity() as usize - self.cache.pinned());
+        // view (kept, so that it is used, not evicted). When both do not fit, the bricks rays
+        // asked for get at least half the room (a brick read once has its exact range and may
+        // turn out empty, so the set a view needs shrinks); the rest wait, counted missing.
+        let room = self.cache.capacity() as usize - self.cache.pinned();
+        let (mut kept, mut asked) = (Vec::new(), Vec::new());
+        for (k, a) in wanted(&self.slot.levels, self.slot.brick, &self.needed, flagged.as_deref(), &view) {
+            if self.failed.contains(&k) {
+                continue;
+            }
+            if self.cache.slot(k).is_some() {
+                kept.push(k);
+            } else if a {
+                asked.push(k);
+            }
+        }
+        let reserve = asked.len().min(room.div_ceil(2));
+        kept.truncate(room - reserve);
+        let take = asked.len().min(room - kept.len());
+        let waiting = asked.len() - take;
+        asked.truncate(take);
+        let want: Vec<BrickKey> = kept.into_iter().chain(asked).collect();
         stats.wanted = want.len() as u32;
         let wanted_set: HashSet<BrickKey> = want.iter().copied().collect();
         let mut ready: Vec<(BrickKey, Arc<Vec<u8>>)> = Vec::new();
@@ -185,9 +293,33 @@ impl Streamer {
             }
         }
         let deadline = Instant::now() + Duration::from_secs(60);
+        let mut exact = Vec::new();
+        let mut refresh = false;
         loop {
             for (k, d) in self.loader.receive(wait, Duration::from_millis(50)) {
-                let d = Arc::new(d);
+                let d = match d {
+                    Ok(d) => Arc::new(d),
+                    Err(e) => {
+                        self.failed.insert(k);
+                        stats.failed += 1;
+                        self.warnings.push(format!(
+                            "level {} brick {:?}: {e}; drawn from a coarser level",
+                            k.level,
+                            self.slot.levels[k.level as usize].coords(k.index)
+                        ));
+                        continue;
+                    }
+                };
+                exact.extend(self.tighten_with(k, &d));
+                if self.tighten.is_some() && k.level == 0 {
+                    // Its exact range replaces the coarse bound (residency as bricked storage's).
+                    let r = (0..d.len() / self.format.bytes() as usize)
+                        .map(|i| decode_texel(self.format, &d, i))
+                        .fold([f32::INFINITY, f32::NEG_INFINITY], |r, t| [r[0].min(t), r[1].max(t)]);
+                    let c = f16_to_f32(f32_to_f16(r[0]));
+                    self.ranges[0][k.index as usize] = [r[0].min(c), r[1].max(c)];
+                    refresh = true;
+                }
                 self.host.insert(k, d.clone());
                 if wanted_set.contains(&k) && self.cache.slot(k).is_none() {
                     ready.push((k, d));
@@ -198,8 +330,20 @@ impl Streamer {
             }
         }
         self.host_peak = self.host_peak.max(self.host.bytes());
+        if let Some(src) = self.pyramid.is_none().then(|| scene.volumes[self.volume].levels.clone()).flatten() {
+            self.warnings.extend(src.take_warnings());
+        }
+        if refresh {
+            let l0 = &self.slot.levels[0];
+            let g = BrickGrid { brick: self.slot.brick, dims: l0.bricks, resident: vec![false; l0.count() as usize], ranges: self.ranges[0].clone() };
+            self.needed[0] = g.needed(&self.needs, true, false);
+        }
+        stats.tightened = exact.len() as u32;
+        if !exact.is_empty() {
+            self.write_macrocells(queue, prepared, &mut exact);
+        }
         // Best first, at most uploads_per_frame; the rest wait in the host cache.
-        let rank: std::collections::HashMap<BrickKey, usize> = want.iter().enumerate().map(|(i, &k)| (k, i)).collect();
+        let rank: HashMap<BrickKey, usize> = want.iter().enumerate().map(|(i, &k)| (k, i)).collect();
         ready.sort_by_key(|(k, _)| rank.get(k).copied().unwrap_or(usize::MAX));
         ready.dedup_by_key(|(k, _)| *k);
         for (k, d) in ready.into_iter().take(self.options.uploads_per_frame as usize) {
@@ -209,7 +353,7 @@ impl Streamer {
             stats.evicted += u32::from(evicted.is_some());
         }
         self.write_pages(queue, prepared);
-        stats.missing = want.iter().filter(|&&k| self.cache.slot(k).is_none()).count() as u32;
+        stats.missing = (want.iter().filter(|&&k| self.cache.slot(k).is_none()).count() + waiting) as u32;
         stats.resident = self.cache.len() as u32;
         Ok(stats)
     }
@@ -235,7 +379,7 @@ impl Streamer {
                 aspect: wgpu::TextureAspect::All,
             },
             data,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(p * self.pyramid.format.bytes() as u32), rows_per_image: Some(p) },
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(p * self.format.bytes() as u32), rows_per_image: Some(p) },
             wgpu::Extent3d { width: p, height: p, depth_or_array_layers: p },
         );
     }

@@ -23,6 +23,7 @@
 
 mod holes;
 pub mod http;
+pub mod levels;
 pub mod ngff;
 mod open;
 pub mod read;
@@ -74,6 +75,11 @@ pub struct ZarrOptions {
     /// Connect and read timeout of an `http(s)://` image (default: the `VRT_HTTP_TIMEOUT`
     /// environment variable in seconds, else [`http::DEFAULT_HTTP_TIMEOUT`]).
     pub http_timeout: Option<Duration>,
+    /// Stream from the file's own levels ([`levels::open_streamed`]: only the metadata and the
+    /// coarsest level are read now, finer bricks on demand) when no [`ZarrOptions::level`] is
+    /// asked for and the image has more than one level (`--bricks streamed`, a scene file's
+    /// `storage = "streamed"`).
+    pub stream: bool,
 }
 
 /// What an OME-Zarr volume was loaded from: enough to load the same block again.
@@ -185,6 +191,9 @@ fn pick(ms: &Multiscale, l: &Level, kind: AxisKind, want: Option<u64>, label: Op
 /// level exists it is an error naming the chunk.
 pub fn load_zarr(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     let (store, ms) = open_pyramid(path, &opts.zarr)?;
+    if opts.zarr.stream && opts.zarr.level.is_none() && ms.levels.len() > 1 {
+        return levels::open_in(path, store, ms, opts).map_err(|k| err(path, k));
+    }
     load_from(path, &store, &ms, opts).map_err(|k| err(path, k))
 }
 
