@@ -53,7 +53,14 @@ pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> R
             "stream frame {n}: {} bricks asked for by rays, {} wanted, {} requested, {} uploaded, {} evicted, {} missing, {} resident",
             sum.flagged, sum.wanted, sum.requested, sum.uploaded, sum.evicted, sum.missing, sum.resident
         );
-        if sum.missing == 0 && sum.uploaded == 0 {
+        let stuck = sum.missing > 0 && sum.uploaded == 0 && sum.requested == 0;
+        if stuck {
+            eprintln!(
+                "warning: the view needs more bricks than the brick cache holds (a larger --gpu-memory holds more of it); {} are drawn from coarser levels",
+                sum.missing
+            );
+        }
+        if (sum.missing == 0 || stuck) && sum.uploaded == 0 {
             let host: u64 = streamers.iter().map(|s| s.host_peak).max().unwrap_or(0);
             let pool: u64 = streamers.iter().map(|s| s.pool_bytes()).sum();
             eprintln!(

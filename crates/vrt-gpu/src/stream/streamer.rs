@@ -259,22 +259,27 @@ impl Streamer {
         let flagged = self.feedback.take();
         let mut stats = StreamStats { flagged: flagged.as_ref().map_or(0, |f| f.iter().filter(|&&x| x).count() as u32), ..Default::default() };
         // Wanted: what a ray asked for (all, without feedback), and what is resident and in
-        // view (kept, so that it is used, not evicted). When both do not fit, the bricks rays
-        // asked for get at least half the room (a brick read once has its exact range and may
-        // turn out empty, so the set a view needs shrinks); the rest wait, counted missing.
+        // view (kept, so that it is used, not evicted). When both do not fit, the level-0 bricks
+        // rays asked for that were never read from the file get at least half the room (read
+        // once, a brick has its exact range and may turn out empty, so the set a view needs
+        // shrinks; each is read once, so this ends); the rest wait, counted missing.
         let room = self.cache.capacity() as usize - self.cache.pinned();
-        let (mut kept, mut asked) = (Vec::new(), Vec::new());
+        let (mut kept, mut fresh, mut asked) = (Vec::new(), Vec::new(), Vec::new());
         for (k, a) in wanted(&self.slot.levels, self.slot.brick, &self.needed, flagged.as_deref(), &view) {
             if self.failed.contains(&k) {
                 continue;
             }
             if self.cache.slot(k).is_some() {
                 kept.push(k);
+            } else if a && self.tighten.as_ref().is_some_and(|(t, _)| k.level == 0 && !t.seen(k.index)) {
+                fresh.push(k);
             } else if a {
                 asked.push(k);
             }
         }
-        let reserve = asked.len().min(room.div_ceil(2));
+        let reserve = fresh.len().min(room.div_ceil(2));
+        fresh.append(&mut asked);
+        let mut asked = fresh;
         kept.truncate(room - reserve);
         let take = asked.len().min(room - kept.len());
         let waiting = asked.len() - take;

@@ -58,6 +58,11 @@ impl Tightener {
         Self { dims, brick, bricks, mc_dims, initial, seen_range: vec![[f32::INFINITY, f32::NEG_INFINITY]; n], pending, seen: vec![false; count] }
     }
 
+    /// Whether level-0 brick `index` was read.
+    pub fn seen(&self, index: u32) -> bool {
+        self.seen.get(index as usize).copied().unwrap_or(false)
+    }
+
     pub fn mc_dims(&self) -> [u32; 3] {
         self.mc_dims
     }
