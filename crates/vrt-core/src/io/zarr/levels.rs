@@ -78,23 +78,7 @@ pub(super) fn open_in(root: &Path, store: ZarrStore, ms: Multiscale, opts: &Load
     let ns = array_space.len();
     let space: Vec<usize> = (0..ns).map(|k| array_space[ns - 1 - k]).collect();
     let dims: Vec<[u32; 3]> = ms.levels.iter().map(|l| std::array::from_fn(|k| space.get(k).map_or(1, |&a| l.shape[a] as u32))).collect();
-    for l in 1..n {
-        for (k, &a) in space.iter().enumerate() {
-            let (f, c) = (&ms.levels[l - 1], &ms.levels[l]);
-            let ratio = c.scale[a] / f.scale[a];
-            let halved = [(f.shape[a]).div_ceil(2), f.shape[a] / 2];
-            if (ratio - 2.0).abs() > 2e-6 || !halved.contains(&c.shape[a]) || c.shape[a] == 0 {
-                return Err(LoadErrorKind::Unsupported(format!(
-                    "level {l} (\"{}\") is not level {}'s halved along axis {:?} (volume axis {k}): scale ratio {ratio}, shape {} from {}; streaming from the file's levels needs 2x steps in every space axis (load one level with --zarr-level N instead)",
-                    c.path,
-                    l - 1,
-                    ms.axes[a].name,
-                    c.shape[a],
-                    f.shape[a]
-                )));
-            }
-        }
-    }
+    halving(&ms, &space).map_err(LoadErrorKind::Unsupported)?;
     let mut coarse_opts = opts.clone();
     coarse_opts.zarr.level = Some(top);
     let mut v = load_from(root, &store, &ms, &coarse_opts)?;
@@ -129,6 +113,39 @@ pub(super) fn open_in(root: &Path, store: ZarrStore, ms: Multiscale, opts: &Load
     let src = ZarrLevels { root: root.to_path_buf(), store, dtype: l0.dtype.clone(), ms, arrays, fixed, space, dims, range, warnings: Mutex::new(Vec::new()) };
     v.levels = Some(Arc::new(src));
     Ok(v)
+}
+
+/// Whether every level of `ms` halves the one before along the array axes `space` (scale ratio 2
+/// within 2e-6, shape halved rounding up or down); else why not, naming the level and axis.
+fn halving(ms: &Multiscale, space: &[usize]) -> Result<(), String> {
+    for l in 1..ms.levels.len() {
+        for &a in space {
+            let (f, c) = (&ms.levels[l - 1], &ms.levels[l]);
+            let ratio = c.scale[a] / f.scale[a];
+            let halved = [(f.shape[a]).div_ceil(2), f.shape[a] / 2];
+            if (ratio - 2.0).abs() > 2e-6 || !halved.contains(&c.shape[a]) || c.shape[a] == 0 {
+                return Err(format!(
+                    "level {l} (\"{}\") is not level {}'s halved along axis {:?}: scale ratio {ratio}, shape {} from {}; streaming from the file's levels needs 2x steps in every space axis (load one level with --zarr-level N instead)",
+                    c.path,
+                    l - 1,
+                    ms.axes[a].name,
+                    c.shape[a],
+                    f.shape[a]
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `vrt info`'s line on streaming the image from its own levels (`--bricks streamed`).
+pub fn describe_streaming(ms: &Multiscale) -> String {
+    let space: Vec<usize> = (0..ms.axes.len()).filter(|&a| ms.axes[a].kind == AxisKind::Space).collect();
+    match (ms.levels.len(), halving(ms, &space)) {
+        (1, _) => "one level: --bricks streamed builds a pyramid from it on load".to_string(),
+        (n, Ok(())) => format!("from its {n} levels with --bricks streamed (reads the metadata and level {} now, finer bricks on demand)", n - 1),
+        (_, Err(e)) => format!("not from its levels: {e}"),
+    }
 }
 
 impl ZarrLevels {

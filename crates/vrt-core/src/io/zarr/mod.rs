@@ -340,5 +340,6 @@ pub fn describe_pyramid(path: &Path, opts: &LoadOptions) -> Result<String, LoadE
         Ok((li, why)) => write!(w, "loads:       level {li}{}", why.map(|y| format!(" ({y})")).unwrap_or_default()),
         Err(e) => write!(w, "loads:       nothing by default: {e}"),
     };
+    let _ = write!(w, "\nstreams:     {}", levels::describe_streaming(&ms));
     Ok(s)
 }
