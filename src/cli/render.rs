@@ -195,9 +195,17 @@ fn redo_first_pictures(scene: &mut Scene) {
 }
 
 pub fn run(a: RenderArgs) -> Result<()> {
-    // --bricks streamed: an OME-Zarr streams from its own levels (level 0 is never loaded whole).
+    // --bricks streamed: an OME-Zarr streams from its own levels (level 0 is never loaded whole);
+    // with --bricks auto, so does one whose level 0 is larger than --gpu-memory.
     let mut raw = a.raw.clone();
-    raw.zarr.stream = a.storage.bricks == "streamed";
+    let auto = match (a.storage.bricks.as_str(), raw.zarr.zarr_level) {
+        ("auto", None) => super::stream::auto_stream(&a.inputs, a.storage.options()?.stream.gpu_bytes)?,
+        _ => None,
+    };
+    if let Some(why) = &auto {
+        eprintln!("{why}");
+    }
+    raw.zarr.stream = a.storage.bricks == "streamed" || auto.is_some();
     let mut scene = scene_from_inputs_with(&a.inputs, &raw, &a.molecules, Some(&a.effects))?;
     check_flags_apply(&scene, &a.inputs, &a.volumes, &a.molecules)?;
     a.effects.apply(&mut scene.settings)?;
@@ -235,6 +243,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.shadow_mode = a.volumes.shadow_mode()?;
     renderer.storage = a.storage.options()?;
+    if auto.is_some() {
+        renderer.storage.mode = vrt_gpu::BrickMode::Streamed;
+    }
     // Surface densities on this GPU unless it is a CPU adapter (and on the CPU where a grid does
     // not fit it; the summary says).
     let density = vrt_gpu::density_provider_for(&info, &ctx.device, &ctx.queue)?;

@@ -9,6 +9,29 @@ use vrt_core::Scene;
 use vrt_gpu::stream::{StreamStats, Streamer};
 use vrt_gpu::{PreparedScene, Renderer};
 
+/// `vrt render --bricks auto` of an OME-Zarr whose level 0 (one channel and time point) is larger
+/// than `--gpu-memory` and whose levels halve: why it streams from its own levels (`None` when no
+/// input does). Reads the inputs' metadata only.
+pub fn auto_stream(inputs: &[std::path::PathBuf], gpu_memory: u64) -> Result<Option<String>> {
+    use vrt_core::io::zarr::{levels, read::memory_bytes_per_voxel, read_pyramid, AxisKind};
+    for f in inputs.iter().filter(|f| vrt_core::io::volume_format(f) == Some(vrt_core::io::VolumeFormat::Zarr)) {
+        let ms = read_pyramid(f)?;
+        let l0 = &ms.levels[0];
+        let voxels: u64 = ms.axes.iter().zip(&l0.shape).filter(|(a, _)| a.kind == AxisKind::Space).map(|(_, &n)| n).product();
+        let bytes = voxels.saturating_mul(memory_bytes_per_voxel(&l0.dtype).unwrap_or(1));
+        if bytes > gpu_memory && ms.levels.len() > 1 && levels::describe_streaming(&ms).starts_with("from its") {
+            return Ok(Some(format!(
+                "{}: level 0 ({}) is larger than --gpu-memory ({}): streamed from its {} levels (--bricks streamed; --bricks always or --zarr-level N to load one level)",
+                f.display(),
+                vrt_core::io::human_bytes(bytes),
+                vrt_core::io::human_bytes(gpu_memory),
+                ms.levels.len()
+            )));
+        }
+    }
+    Ok(None)
+}
+
 /// Frames rendered at most while bricks stream in.
 pub const MAX_STREAM_FRAMES: usize = 256;
 
