@@ -243,7 +243,9 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let mut renderer = vrt_gpu::Renderer::new(&ctx.device, &ctx.queue)?;
     renderer.shadow_mode = a.volumes.shadow_mode()?;
     renderer.storage = a.storage.options()?;
-    if auto.is_some() {
+    // A volume streamed from its file's levels (--bricks streamed, the auto rule above, or a scene
+    // file's `storage = "streamed"`) needs streamed storage.
+    if auto.is_some() || scene.volumes.iter().any(|v| v.levels.is_some()) {
         renderer.storage.mode = vrt_gpu::BrickMode::Streamed;
     }
     // Surface densities on this GPU unless it is a CPU adapter (and on the CPU where a grid does

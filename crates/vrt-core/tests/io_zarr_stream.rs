@@ -4,7 +4,8 @@
 //! `Volume::levels` reads any block of any level equal to the field. Over HTTP (a test server on
 //! 127.0.0.1) a level-0 chunk answering 404 and one stalling past a 0.3 s timeout are refilled
 //! from level 1 and named in the source's warnings; the read does not hang. A pyramid whose
-//! levels do not halve is refused naming the level and the axis.
+//! levels do not halve is refused naming the level and the axis. A scene file's `storage =
+//! "streamed"` opens the same way and is saved back.
 
 #[path = "support/http_server.rs"]
 mod http_server;
@@ -128,7 +129,7 @@ fn over_http_a_404_and_a_stalled_chunk_are_refilled_and_named() {
                 let g = got[(i + N * (j + N * k)) as usize];
                 if chunk == (0, 0, 1) || chunk == (1, 1, 0) {
                     // Refilled from level 1: the field at an even level-0 index.
-                    assert!(g % 2 == 0 && (g / 10) % 2 == 0 && (g / 100) % 2 == 0, "voxel {i},{j},{k}: {g}");
+                    assert!(g.is_multiple_of(2) && (g / 10).is_multiple_of(2) && (g / 100).is_multiple_of(2), "voxel {i},{j},{k}: {g}");
                     refilled += 1;
                 } else {
                     assert_eq!(g, field(i, j, k), "voxel {i},{j},{k}");
@@ -155,4 +156,19 @@ fn levels_that_do_not_halve_are_refused_naming_the_level() {
     let mut o = opts();
     o.zarr.level = Some(1);
     assert_eq!(load_volume_with(&root, &o).expect("one level").dims, [4; 3]);
+}
+
+#[test]
+fn a_scene_file_streams_with_storage_streamed_and_saves_it_back() {
+    let dir = tmp("scene");
+    write_pyramid(&dir.join("field.zarr"), |l| (1u32 << l) as f64);
+    let text = "[[volumes]]\nfile = \"field.zarr\"\nstorage = \"streamed\"\n";
+    let scene = vrt_core::scene_file::load_scene_str(text, &dir, Path::new("t.toml")).unwrap();
+    let v = &scene.volumes[0];
+    assert!(v.levels.is_some() && v.dims == [2; 3], "the coarsest level, finer ones on demand");
+    let saved = vrt_core::scene_file::scene_to_string(&scene, &dir, Path::new("t.toml")).unwrap();
+    assert!(saved.contains("storage = \"streamed\"") && !saved.contains("level ="), "{saved}");
+    let bad = vrt_core::scene_file::load_scene_str("[[volumes]]\nfile = \"field.zarr\"\nstorage = \"dense\"\n", &dir, Path::new("t.toml"));
+    assert!(bad.unwrap_err().to_string().contains("storage \"dense\""));
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -71,9 +71,14 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     return Err(ctx("`size` applies to builtin volumes only".into()));
                 }
                 let p = resolve(base_dir, f);
-                let zarr = crate::io::zarr::ZarrOptions { level: e.level, channel: e.channel.clone(), time: e.time, ..Default::default() };
+                let stream = match e.storage.as_deref() {
+                    None => false,
+                    Some("streamed") => true,
+                    Some(other) => return Err(ctx(format!("storage {other:?}: the only storage a volume entry names is \"streamed\""))),
+                };
+                let zarr = crate::io::zarr::ZarrOptions { level: e.level, channel: e.channel.clone(), time: e.time, stream, ..Default::default() };
                 if zarr != Default::default() && io::volume_format(&p) != Some(io::VolumeFormat::Zarr) {
-                    return Err(ctx("`level`, `channel` and `time` apply to OME-Zarr (.zarr) volumes only".into()));
+                    return Err(ctx("`level`, `channel`, `time` and `storage` apply to OME-Zarr (.zarr) volumes only".into()));
                 }
                 let opts = LoadOptions { raw: e.raw, cube_units: e.cube_units, zarr, ..Default::default() };
                 let v = io::load_volume_with(&p, &opts).map_err(|err| fail(format!("volume {i}: {err}")))?;

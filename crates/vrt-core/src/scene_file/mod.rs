@@ -159,6 +159,10 @@ pub struct VolumeEntry {
     /// OME-Zarr time point (default the first).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<u64>,
+    /// `"streamed"`: an OME-Zarr streamed from its own levels (its metadata and coarsest level
+    /// read now, finer bricks on demand; `vrt render` then uses streamed storage).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub storage: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub visible: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -112,7 +112,9 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                 e.raw = raw;
                 e.cube_units = units;
                 if let crate::VolumeFileFormat::Zarr(z) = v.file_format {
-                    e.level = Some(z.level as usize);
+                    // Streamed from its own levels: the level in memory is the coarsest.
+                    e.level = v.levels.is_none().then_some(z.level as usize);
+                    e.storage = v.levels.is_some().then(|| "streamed".to_string());
                     e.channel = (z.channel > 0).then_some(crate::io::zarr::Channel::Index(z.channel as u64));
                     e.time = (z.time > 0).then_some(z.time as u64);
                 }
