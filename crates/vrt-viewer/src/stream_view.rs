@@ -23,6 +23,8 @@ pub struct StreamView {
     pub stats: StreamStats,
     /// Steps since the last time nothing was missing.
     pub steps_refining: u64,
+    /// The streamers' warnings (chunks refilled from coarser levels), for the messages panel.
+    pub warnings: Vec<String>,
 }
 
 /// The indicator's numbers (bricks, summed over the streamed volumes).
@@ -106,11 +108,19 @@ impl StreamView {
         let fresh = frames_shown != self.frames_read;
         self.frames_read = frames_shown;
         let mut sum = StreamStats::default();
+        let mut changed = false;
         for s in &mut self.streamers {
             if fresh {
                 s.read_feedback(renderer.device(), renderer.queue(), prepared)?;
             }
             let u = s.update(renderer.queue(), prepared, scene, camera, size, false)?;
+            // Macrocells tightened by bricks read from the file: skipping and the picture
+            // change, as when bricks upload.
+            if u.tightened > 0 {
+                renderer.reclassify_volume(prepared, s.volume());
+                changed = true;
+            }
+            self.warnings.append(&mut s.warnings);
             sum.flagged += u.flagged;
             sum.wanted += u.wanted;
             sum.requested += u.requested;
@@ -121,7 +131,7 @@ impl StreamView {
         }
         self.stats = sum;
         self.steps_refining = if sum.missing > 0 { self.steps_refining + 1 } else { 0 };
-        Ok(sum.uploaded > 0)
+        Ok(sum.uploaded > 0 || changed)
     }
 
     /// What the loading indicator shows; `None` when nothing streams.

@@ -62,8 +62,15 @@ pub fn focus_at(device: &wgpu::Device, queue: &wgpu::Queue, target: &RenderTarge
     let y = ((at[1] * h as f32) as u32).min(h - 1);
     let (y0, y1) = (y.saturating_sub(FOCUS_RADIUS), (y + FOCUS_RADIUS + 1).min(h));
     let row_bytes = w as u64 * 16;
-    let bytes = vrt_gpu::util::read_buffer_range(device, queue, &pb.normal_depth.buffer, pb.normal_depth.offset + y0 as u64 * row_bytes, (y1 - y0) as u64 * row_bytes, false)
-        .map_err(|e| format!("reading the depth guide: {e}"))?;
+    let bytes = vrt_gpu::util::read_buffer_range(
+        device,
+        queue,
+        &pb.normal_depth.buffer,
+        pb.normal_depth.offset + y0 as u64 * row_bytes,
+        (y1 - y0) as u64 * row_bytes,
+        false,
+    )
+    .map_err(|e| format!("reading the depth guide: {e}"))?;
     let rows: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
     Ok(median_depth(rows, w, y0, x, y, FOCUS_RADIUS))
 }

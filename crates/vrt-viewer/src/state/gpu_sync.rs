@@ -520,6 +520,9 @@ impl ViewerApp {
             let size = (self.viewport_px[0].max(1), self.viewport_px[1].max(1));
             self.stream.step(&gpu.renderer, prepared, &self.scene, &self.controller.camera, size, self.stats.frames)
         });
+        for w in std::mem::take(&mut self.stream.warnings) {
+            self.info(format!("warning: {w}"));
+        }
         match r {
             Ok(true) => self.force_render = true,
             Ok(false) => {}
