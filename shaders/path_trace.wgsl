@@ -9,6 +9,7 @@
 #import "lib/shading_functions.wgsl"
 #import "lib/pt_rng.wgsl"
 #import "lib/pt_media.wgsl"
+#import "lib/pt_iso.wgsl"
 #import "lib/pt_bsdf.wgsl"
 #import "lib/pt_lights.wgsl"
 #import "lib/pt_env.wgsl"
@@ -21,6 +22,9 @@
 @group(1) @binding(5) var out_image: texture_storage_2d<rgba8unorm, write>;
 @group(1) @binding(6) var<storage, read_write> pt_stats: array<atomic<u32>>;
 @group(1) @binding(7) var<uniform> params: PathParams;
+// The target's statistics, laid out as primary.wgsl's out_stats: [0] volume samples, [2]
+// macrocells, [3..8) the work counters of lib/counters.wgsl (add_work).
+@group(1) @binding(9) var<storage, read_write> frame_stats: array<atomic<u32>>;
 
 // PathParams.mode: render paths, or the media debug output (tests).
 const PT_MODE_PATHS: u32 = 0u;
@@ -124,13 +128,21 @@ fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec
     return l;
 }
 
+// The current vertex, as next-event estimation and its shadow rays need it beyond their
+// arguments (set by trace_path before each next_event): the Henyey-Greenstein g of the medium it
+// scatters in, and the isosurface level it lies on with the field's gradient there (level NONE:
+// not on one), from which a shadow ray knows the side it leaves into.
+var<private> pt_vertex_g: f32;
+var<private> pt_vertex_level: u32 = NONE;
+var<private> pt_vertex_up: vec3<f32>;
+
 // f * |cos| (surfaces) or the phase function (media) towards wi, and (a) the solid-angle pdf
 // with which the path's own sampling would pick wi.
 fn scatter_eval(surface: bool, m: PbrMaterial, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
     if surface {
         return bsdf_eval(m, n, wo, wi);
     }
-    let ph = hg_phase(dot(-wo, wi), params.g);
+    let ph = hg_phase(dot(-wo, wi), pt_vertex_g);
     return vec4<f32>(vec3<f32>(ph), ph);
 }
 
@@ -138,12 +150,19 @@ fn luminance(c: vec3<f32>) -> f32 {
     return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
 }
 
-// Visibility of light i from p (offset already applied): surfaces (opaque stop it, translucent
-// pass 1 - opacity) times the media's ratio-tracking transmittance.
+// Visibility of light i from p (offset already applied): surfaces and isosurfaces (opaque stop
+// it, translucent pass 1 - opacity per crossing) times the media's ratio-tracking transmittance.
 fn light_visibility(p: vec3<f32>, ldir: vec3<f32>, ldist: f32) -> f32 {
     var vis = 1.0;
     if HAS_SURFACES {
         vis = surface_transmittance(p, ldir, ldist);
+    }
+    if HAS_VOLUMES && HAS_ISO_LEVELS && vis > 0.0 {
+        var start = iso_start_none();
+        if pt_vertex_level != NONE {
+            start = iso_start_leaving(pt_vertex_level, pt_vertex_up, ldir);
+        }
+        vis *= iso_transmittance(p, ldir, ldist, start);
     }
     if HAS_VOLUMES && vis > 0.0 {
         vis *= media_transmittance(p, ldir, ldist);
@@ -175,13 +194,21 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
     // The solid-angle pdf of the direction d was sampled with (0: camera ray or a delta lobe:
     // lights it reaches count in full, next-event estimation did not sample them).
     var prev_pdf = 0.0;
+    // The isosurface the segment leaves (a path off an isosurface hit: the side it goes into).
+    var seg_start = iso_start_none();
     for (var guard = 0u; guard < 4096u; guard++) {
         var hit: Hit;
         hit.inst = NONE;
         if HAS_SURFACES {
             hit = trace_surfaces(o, d, 0.0, INF, TRACE_CLOSEST);
         }
+        // Surfaces: triangles and molecule primitives, then the isosurfaces in front of them.
         var t_surf = select(INF, hit.t, hit.inst != NONE);
+        var ih = no_iso_hit();
+        if HAS_VOLUMES && HAS_ISO_LEVELS {
+            ih = iso_first_hit(o, d, t_surf, seg_start);
+            t_surf = min(t_surf, ih.t);
+        }
         var col = no_collision();
         if HAS_VOLUMES {
             col = media_collision(o, d, t_surf);
@@ -201,7 +228,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             }
             break;
         }
-        if col.t == INF && hit.inst == NONE {
+        if col.t == INF && t_surf == INF {
             if vertex == 0u {
                 res.l += beta * view.background.rgb;
             } else {
@@ -216,7 +243,9 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
         if col.t < INF {
             // A real collision: scattering (weight albedo * TF colour), absorption the rest.
             let p = o + d * col.t;
-            let a = params.albedo * col.rgb;
+            // The collided volume's own albedo and g (else the frame's).
+            let a = medium_albedo(col.vol, params.albedo) * col.rgb;
+            let g = medium_g(col.vol, params.g);
             if vertex == 0u {
                 res.alpha = 1.0;
                 res.albedo = a;
@@ -228,24 +257,39 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             vertex += 1u;
             beta *= a;
             var unused: PbrMaterial;
+            pt_vertex_g = g;
+            pt_vertex_level = NONE;
             res.l += beta * next_event(p, false, unused, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), -d);
-            let nd = hg_sample(d, params.g, vec2<f32>(rnd(), rnd()));
-            prev_pdf = hg_phase(dot(d, nd), params.g);
+            let nd = hg_sample(d, g, vec2<f32>(rnd(), rnd()));
+            prev_pdf = hg_phase(dot(d, nd), g);
             d = nd;
             o = p;
+            seg_start = iso_start_none();
         } else {
-            let sp = surface_point(hit, o, d);
+            var sp: SurfacePoint;
+            var on_iso = false;
+            var iso_up = vec3<f32>(0.0);
+            if ih.t <= t_surf && ih.t < INF {
+                let ip = iso_point(ih, o, d);
+                sp = ip.sp;
+                iso_up = ip.up;
+                on_iso = true;
+            } else {
+                sp = surface_point(hit, o, d);
+            }
             let m = surface_material(sp);
             if vertex == 0u {
                 res.alpha = 1.0;
                 res.albedo = m.base_color;
-                res.normal_depth = vec4<f32>(sp.n, hit.t * dot(d, view.cam_w));
+                res.normal_depth = vec4<f32>(sp.n, t_surf * dot(d, view.cam_w));
             }
             if vertex >= params.max_bounces {
                 break;
             }
             vertex += 1u;
             let wo = -d;
+            pt_vertex_level = select(NONE, ih.level, on_iso);
+            pt_vertex_up = iso_up;
             res.l += beta * next_event(sp.p, true, m, sp.n, sp.ng, wo);
             let bs = bsdf_sample(m, sp.n, wo, vec3<f32>(rnd(), rnd(), rnd()));
             if all(bs.weight == vec3<f32>(0.0)) {
@@ -256,6 +300,10 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             d = bs.wi;
             // Leave on the side the new direction goes to.
             o = offset_origin(sp.p, sp.ng * sign(dot(sp.ng, d)));
+            seg_start = iso_start_none();
+            if on_iso {
+                seg_start = iso_start_leaving(ih.level, iso_up, d);
+            }
         }
         // Russian roulette from rr_start scattering vertices on: survival by the throughput.
         if vertex >= params.rr_start {
@@ -286,6 +334,22 @@ fn debug_media(idx: u32, o: vec3<f32>, d: vec3<f32>) {
 // [3] tentative collisions (real and null), summed per workgroup, added once per workgroup.
 var<workgroup> wg_stats: array<atomic<u32>, 4>;
 
+// The gate's work counters (`vrt bench --counters`, tests/counters_gate.rs) of this
+// invocation's paths, in frame_stats order: volume samples = tentative collisions of delta and
+// ratio tracking (each reads the volume once) plus the isosurface search's step-end reads
+// counted as texel reads below; macrocells = majorant cells walked plus the isosurface search's
+// walk; then BVH nodes, primitives, texel reads, table reads, shadow steps (lib/counters.wgsl).
+var<workgroup> wg_work: array<atomic<u32>, 7>;
+
+fn add_work() {
+    let w = array<u32, 7>(pt_collisions, pt_cells + cells_visited, bvh_nodes, prims_tested, texel_reads, table_reads, shadow_steps);
+    for (var i = 0u; i < 7u; i++) {
+        if w[i] > 0u {
+            atomicAdd(&wg_work[i], w[i]);
+        }
+    }
+}
+
 override WG_X: u32 = 8u;
 override WG_Y: u32 = 8u;
 @compute @workgroup_size(WG_X, WG_Y, 1)
@@ -293,16 +357,27 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     if lid < 4u {
         atomicStore(&wg_stats[lid], 0u);
     }
+    if lid < 7u {
+        atomicStore(&wg_work[lid], 0u);
+    }
     pt_majorant_scale = max(params.majorant_scale, 1.0);
     workgroupBarrier();
     if gid.x < view.width && gid.y < view.height {
         render_pixel(gid.xy);
+        add_work();
     }
     workgroupBarrier();
     if lid < 4u {
         let v = atomicLoad(&wg_stats[lid]);
         if v > 0u {
             atomicAdd(&pt_stats[lid], v);
+        }
+    }
+    if lid < 7u {
+        let v = atomicLoad(&wg_work[lid]);
+        if v > 0u {
+            // [0] samples, [1] cells -> frame_stats[2], [2..7) -> frame_stats[3..8).
+            atomicAdd(&frame_stats[select(lid + 1u, 0u, lid == 0u)], v);
         }
     }
 }

@@ -29,8 +29,18 @@ fn add_box(s: &mut Scene, alpha: f32, rgb: [f32; 3]) -> f32 {
     -(1.0 - alpha).ln() / 0.25
 }
 
+/// Held for reading by every render of this binary and for writing while `white_furnace` lights
+/// the shared renderer with an environment, so that no other test renders under it (the tests
+/// run in parallel on one renderer).
+static ENVIRONMENT: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
 /// Renders a still of `settings.path.spp` samples.
 fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
+    let _env = ENVIRONMENT.read().unwrap_or_else(|e| e.into_inner());
+    render_still_unlocked(r, s)
+}
+
+fn render_still_unlocked(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
     let g = gpu();
     let p = r.prepare(s).expect("prepare");
     let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
@@ -119,9 +129,11 @@ fn white_furnace() {
     s.settings.path.spp = 64;
     s.settings.path.samples_per_frame = 64;
     add_box(&mut s, 0.5, [1.0; 3]);
+    let env = ENVIRONMENT.write().unwrap_or_else(|e| e.into_inner());
     r.set_environment(Some(&vrt::Environment::Constant { color: [1.0; 3], intensity: 1.0 })).expect("environment");
-    let img = render_still(r, &s);
+    let img = render_still_unlocked(r, &s);
     r.set_environment(None).expect("environment");
+    drop(env);
     let mean = img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
     eprintln!("furnace under the environment light: mean {mean:.4}");
     assert!((mean - 1.0).abs() < 1e-3, "environment-lit furnace mean {mean}");
@@ -241,4 +253,253 @@ fn bad_settings_name_the_key() {
         let err = r.render(&p, &mut t, &bad.camera, &bad.settings).expect_err("bad settings rendered").to_string();
         assert!(err.contains(key), "{err:?} does not name {key}");
     }
+}
+
+/// A 32^3 field over the box [-1, 1]^3 whose value is the distance to the box centre in unit-cube
+/// units (world distance / 2): its level 0.3 is a sphere of world radius 0.6 (the trilinear
+/// field's level set lies within 1e-3 of it). `iso`: the isosurface's colour and opacity (a
+/// pure Lambert surface: ior 1); `tf`: the transfer function (DVR off when `None`).
+fn add_iso_sphere(s: &mut Scene, centre: Vec3, rgb: [f32; 3], opacity: f32, tf: Option<vrt::TransferFunction>) -> usize {
+    let n = 32u32;
+    let c = |i: u32| (i as f32 + 0.5) / n as f32 - 0.5;
+    let v = field("radial", n, |x, y, z| (c(x) * c(x) + c(y) * c(y) + c(z) * c(z)).sqrt());
+    let k = s.add_volume(v, Mat4::from_translation(centre) * scale(2.0), tf.clone().unwrap_or_else(|| constant_tf(0.0, [1.0; 3])));
+    let iso = vrt::Isosurface { color: rgb, opacity, ior: 1.0, ..vrt::Isosurface::new(0.3) };
+    s.volume_instances[k].display = vrt::VolumeDisplay { isosurfaces: vec![iso], dvr: tf.is_some(), ..Default::default() };
+    k
+}
+
+/// World (x, y) of pixel (x, y)'s centre in a `size`^2 image of the orthographic view `height`.
+fn pixel_xy(x: usize, y: usize, size: usize, height: f32) -> (f32, f32) {
+    let p = height / size as f32;
+    ((x as f32 + 0.5) * p - 0.5 * height, 0.5 * height - (y as f32 + 0.5) * p)
+}
+
+/// Isosurfaces are surfaces for the paths (one pipeline variant with isosurface levels, shared by
+/// the three scenes), with the sphere of `add_iso_sphere` (radius R = 0.6):
+/// 1. White furnace (background radiance 1 as the environment): a Lambert sphere of albedo 0.45
+///    renders 0.45 where the pixel's ray hits it (one bounce off a convex surface, then the
+///    environment: every path's estimate is exactly 0.45; bound 1e-4), 1 around it; pixels
+///    within 0.03 of the outline are skipped.
+/// 2. The opaque sphere inside a constant medium of extinction sigma = 1 and albedo 0 (a pure
+///    absorber, the volume's own albedo key over the default 1), lit by a directional light E = 2
+///    shining down the view axis, black background: a pixel whose ray meets the sphere at height
+///    z = sqrt(R^2 - r^2) sees exp(-sigma L) (L = 1 - z, the medium in front, delta tracking) of
+///    the sphere's radiance (a / pi) E (z / R) exp(-sigma L) (its light crosses the same medium,
+///    ratio tracking); pixels beside it see 0. Then the same scene without the light and with a
+///    background of radiance 1: the rays beside the sphere see exp(-2 sigma) (the medium alone).
+///    32x32, 512 spp; the means over the pixels of each kind within 4 standard deviations of the
+///    closed form (bounded by a Bernoulli variance, stated below).
+/// 3. Shadow rays: a Lambert square of albedo 0.5 at z = 0 under the sphere (centre z = 0.8), lit
+///    from 45 degrees (E = 2): where the sphere stands between a point and the light, its
+///    next-event estimate is 0 (opaque sphere) or 0.25 of the lit value (opacity 0.5: two
+///    crossings, 0.5 each); elsewhere (a / pi) E cos 45. One vertex, black background: exact
+///    per path (bound 1e-4); points within 0.03 of the shadow's edge are skipped.
+#[test]
+fn isosurfaces_are_hit_shaded_and_cast_shadows() {
+    let r = shared_renderer();
+    let radius = 0.6f32;
+    // 1. The white furnace.
+    let a = 0.45f32;
+    let mut s = pt_scene(16);
+    s.settings.background = [1.0; 4];
+    s.settings.path.spp = 4;
+    s.settings.path.samples_per_frame = 4;
+    add_iso_sphere(&mut s, Vec3::ZERO, [a; 3], 1.0, None);
+    let img = render_still(r, &s);
+    let (mut on, mut off) = (0, 0);
+    for y in 0..16 {
+        for x in 0..16 {
+            let (wx, wy) = pixel_xy(x, y, 16, 3.0);
+            let rr = (wx * wx + wy * wy).sqrt();
+            let px = img[y * 16 + x];
+            if rr < radius - 0.03 {
+                assert!((px[1] - a).abs() < 1e-4, "furnace: pixel ({x}, {y}) on the sphere = {px:?}, want {a}");
+                on += 1;
+            } else if rr > radius + 0.03 {
+                assert!((px[1] - 1.0).abs() < 1e-4, "furnace: pixel ({x}, {y}) beside the sphere = {px:?}, want 1");
+                off += 1;
+            }
+        }
+    }
+    assert!(on > 20 && off > 20, "furnace: {on} pixels on the sphere, {off} beside");
+
+    // 3. Shadow rays stopped (or dimmed) by the isosurface.
+    let e = 2.0f32;
+    for opacity in [1.0f32, 0.5] {
+        let mut s = pt_scene(32);
+        s.settings.path.spp = 4;
+        s.settings.path.samples_per_frame = 4;
+        s.settings.path.max_bounces = 1;
+        s.add_mesh(quad(vrt::Material { ior: 1.0, ..flat([0.5; 3], 1.0) }), Mat4::IDENTITY);
+        let centre = Vec3::new(0.0, 0.0, 0.8);
+        add_iso_sphere(&mut s, centre, [0.5; 3], opacity, None);
+        let c = std::f32::consts::FRAC_1_SQRT_2;
+        let l = Vec3::new(c, 0.0, c);
+        s.lights = vec![Light::Directional { direction: -l, color: [1.0; 3], intensity: e }];
+        let img = render_still(r, &s);
+        let lit = 0.5 / std::f32::consts::PI * e * c;
+        let shadowed = (1.0 - opacity) * (1.0 - opacity) * lit;
+        let (mut n_lit, mut n_shadow) = (0, 0);
+        for y in 0..32 {
+            for x in 0..32 {
+                let (wx, wy) = pixel_xy(x, y, 32, 3.0);
+                if wx.abs() > 0.97 || wy.abs() > 0.97 || (wx * wx + wy * wy).sqrt() < radius + 0.03 {
+                    continue; // off the square, or behind the sphere
+                }
+                // Distance from the sphere's centre to the shadow ray's line from the point.
+                let p = Vec3::new(wx, wy, 0.0);
+                let dc = centre - p;
+                let dist = (dc - l * dc.dot(l)).length();
+                let px = img[y * 32 + x];
+                if dist < radius - 0.03 {
+                    assert!((px[0] - shadowed).abs() < 1e-4, "opacity {opacity}: shadowed pixel ({x}, {y}) = {px:?}, want {shadowed}");
+                    n_shadow += 1;
+                } else if dist > radius + 0.03 {
+                    assert!((px[0] - lit).abs() < 1e-4, "opacity {opacity}: lit pixel ({x}, {y}) = {px:?}, want {lit}");
+                    n_lit += 1;
+                }
+            }
+        }
+        eprintln!("opacity {opacity}: {n_shadow} shadowed and {n_lit} lit pixels");
+        assert!(n_shadow > 10 && n_lit > 100, "opacity {opacity}: {n_shadow} shadowed, {n_lit} lit pixels");
+    }
+    // 2. The sphere in a constant absorbing medium.
+    let (size, height, sigma, e) = (32usize, 1.4f32, 1.0f32, 2.0f32);
+    let spp = 512u32;
+    let mut s = pt_scene(size as u32);
+    s.camera.projection = vrt::Projection::Orthographic { height };
+    s.settings.path.spp = spp;
+    s.settings.path.samples_per_frame = 64;
+    s.settings.path.max_bounces = 1;
+    let k = add_iso_sphere(&mut s, Vec3::ZERO, [a; 3], 1.0, Some(constant_tf(0.0, [1.0; 3])));
+    let reference = vrt::gpu::renderer::instance_reference_length(&s, k);
+    s.volume_instances[k].transfer = constant_tf(1.0 - (-sigma * reference).exp(), [1.0; 3]);
+    s.volume_instances[k].display.albedo = Some(0.0);
+    s.lights = vec![Light::Directional { direction: Vec3::new(0.0, 0.0, -1.0), color: [1.0; 3], intensity: e }];
+    let img = render_still(r, &s);
+    let (mut got, mut want, mut var, mut n_on, mut beside_max) = (0.0f64, 0.0f64, 0.0f64, 0usize, 0.0f32);
+    for y in 0..size {
+        for x in 0..size {
+            let (wx, wy) = pixel_xy(x, y, size, height);
+            let rr = (wx * wx + wy * wy).sqrt();
+            let px = img[y * size + x];
+            if rr < radius - 0.03 {
+                let z = (radius * radius - rr * rr).sqrt();
+                let t = (-sigma * (1.0 - z)).exp() as f64;
+                let k_px = (a / std::f32::consts::PI * e * z / radius) as f64;
+                got += px[0] as f64;
+                want += k_px * t * t;
+                // The estimate is K * Bernoulli(T) * (ratio-tracking estimate <= 1 of T): its
+                // variance is at most K^2 T^2 per sample.
+                var += (k_px * t).powi(2) / spp as f64;
+                n_on += 1;
+            } else if rr > radius + 0.03 {
+                beside_max = beside_max.max(px[0].abs());
+            }
+        }
+    }
+    let bound = 4.0 * var.sqrt();
+    eprintln!("sphere in a medium: {n_on} pixels sum {got:.3} vs closed form {want:.3} (bound {bound:.3})");
+    assert!(n_on > 300 && (got - want).abs() < bound, "sphere in a medium: {got} vs exp(-2 sigma L) closed form {want} (bound {bound})");
+    assert_eq!(beside_max, 0.0, "pixels beside the sphere saw light in a black, absorbing scene");
+    s.lights.clear();
+    s.settings.background = [1.0; 4];
+    let img = render_still(r, &s);
+    let t_box = (-2.0 * sigma).exp() as f64;
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for y in 0..size {
+        for x in 0..size {
+            let (wx, wy) = pixel_xy(x, y, size, height);
+            if (wx * wx + wy * wy).sqrt() > radius + 0.03 {
+                sum += img[y * size + x][0] as f64;
+                n += 1;
+            }
+        }
+    }
+    let mean = sum / n as f64;
+    let bound = 4.0 * (t_box * (1.0 - t_box) / (n as f64 * spp as f64)).sqrt();
+    eprintln!("beside the sphere: mean {mean:.4} over {n} pixels vs exp(-2 sigma) = {t_box:.4} (bound {bound:.4})");
+    assert!(n > 200 && (mean - t_box).abs() < bound, "beside the sphere: {mean} vs exp(-2 sigma) {t_box}");
+}
+
+/// Per-volume albedo and g (`[[volumes]] albedo`, `anisotropy`) over the frame's defaults:
+/// - white furnace (background 1, 8 spp): the box of albedo 1 renders 1 at every pixel (bound
+///   1e-3) although the default albedo is 0.3;
+/// - two boxes side by side (albedo 1 and 0.5): the picture with the albedos given per volume is
+///   bit for bit the one where the default supplies either (the same seed draws the same
+///   numbers, so only which albedo a collision uses could differ), and the 0.5 box is darker
+///   than the albedo-1 one (its mean below 0.9, the other's 1 within 1e-3);
+/// - the thin slab of `single_scattering_in_a_thin_slab` with g = 0.7 given on the volume (the
+///   default 0) matches the analytic single-scattering integral for g = 0.7 within 2%.
+#[test]
+fn per_volume_albedo_and_anisotropy() {
+    let r = shared_renderer();
+    let mut s = pt_scene(16);
+    s.settings.background = [1.0; 4];
+    s.settings.path.max_bounces = 256;
+    s.settings.path.spp = 8;
+    s.settings.path.samples_per_frame = 8;
+    s.settings.path.albedo = 0.3;
+    add_box(&mut s, 0.5, [1.0; 3]);
+    s.volume_instances[0].display.albedo = Some(1.0);
+    for (i, px) in render_still(r, &s).iter().enumerate() {
+        assert!((px[0] - 1.0).abs() < 1e-3, "per-volume albedo 1: pixel {i} = {px:?}, not 1");
+    }
+    // Two boxes 1.2 wide, 0.4 apart, filling the left and right of the view.
+    let two = |albedo: f32, own: [Option<f32>; 2]| {
+        let mut s = pt_scene(16);
+        s.settings.background = [1.0; 4];
+        s.settings.path.max_bounces = 256;
+        s.settings.path.spp = 8;
+        s.settings.path.samples_per_frame = 8;
+        s.settings.path.albedo = albedo;
+        for (k, x) in [-0.8f32, 0.8].into_iter().enumerate() {
+            s.add_volume(constant_volume(8, 1.0), Mat4::from_translation(Vec3::new(x, 0.0, 0.0)) * scale(1.2), constant_tf(0.5, [1.0; 3]));
+            s.volume_instances[k].display.albedo = own[k];
+        }
+        render_still(r, &s)
+    };
+    let both = two(0.8, [Some(1.0), Some(0.5)]);
+    assert_eq!(both, two(1.0, [None, Some(0.5)]), "the left box's albedo 1 from the default differs from its own");
+    assert_eq!(both, two(0.5, [Some(1.0), None]), "the right box's albedo 0.5 from the default differs from its own");
+    let side_mean = |img: &[[f32; 4]], left: bool| {
+        let px: Vec<f32> = (0..16 * 16).filter(|i| ((i % 16) < 8) == left).map(|i| img[i][0]).collect();
+        px.iter().sum::<f32>() / px.len() as f32
+    };
+    let (l, rt) = (side_mean(&both, true), side_mean(&both, false));
+    eprintln!("two boxes: albedo 1 side {l:.4}, albedo 0.5 side {rt:.4}");
+    assert!(rt < 0.9 && rt < l, "the albedo-0.5 box is not darker: {rt} vs {l}");
+
+    // The slab, g on the volume.
+    let (h, sigma, e) = (0.2f32, 1.5f32, 2.0f32);
+    let mut s = pt_scene(32);
+    s.add_volume(constant_volume(8, 1.0), Mat4::from_scale(Vec3::new(8.0, 8.0, h)), constant_tf(0.0, [1.0; 3]));
+    let reference = vrt::gpu::renderer::instance_reference_length(&s, 0);
+    s.volume_instances[0].transfer = constant_tf(1.0 - (-sigma * reference).exp(), [1.0; 3]);
+    s.volume_instances[0].display.anisotropy = Some(0.7);
+    let c = std::f32::consts::FRAC_1_SQRT_2;
+    s.lights = vec![Light::Directional { direction: Vec3::new(c, 0.0, c), color: [1.0; 3], intensity: e }];
+    s.settings.path.max_bounces = 1;
+    s.settings.path.spp = 256;
+    s.settings.path.samples_per_frame = 64;
+    let k = sigma * (1.0 - 1.0 / c);
+    let integral = (-sigma * h / c).exp() * (1.0 - (-k * h).exp()) / k;
+    let g = 0.7f32;
+    let hg = (1.0 - g * g) / (4.0 * std::f32::consts::PI * (1.0 + g * g - 2.0 * g * c).powf(1.5));
+    let want = sigma * e * hg * integral;
+    let img = render_still(r, &s);
+    let mean = img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
+    let rel = (mean / want as f64 - 1.0).abs();
+    eprintln!("per-volume g 0.7: single scattering {mean:.5} vs analytic {want:.5} ({:.2}%)", rel * 100.0);
+    assert!(rel < 0.02, "per-volume g 0.7: {mean} vs analytic {want}");
+    // A bad per-volume value is refused naming the key.
+    let mut bad = s.clone();
+    bad.volume_instances[0].display.anisotropy = Some(1.0);
+    let err = r.prepare(&bad).err().expect("|g| = 1 prepared").to_string();
+    assert!(err.contains("anisotropy"), "{err:?} does not name anisotropy");
+    bad.volume_instances[0].display.anisotropy = None;
+    bad.volume_instances[0].display.albedo = Some(-0.5);
+    let err = r.prepare(&bad).err().expect("albedo -0.5 prepared").to_string();
+    assert!(err.contains("albedo"), "{err:?} does not name albedo");
 }

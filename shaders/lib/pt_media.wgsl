@@ -26,6 +26,9 @@ var<private> pt_cells: u32;
 var<private> pt_majorant_scale: f32 = 1.0;
 var<private> pt_collisions: u32;
 
+// Macrocell values at or above this are isosurface cells (ISO_CELL_SIGMA = 1e20).
+const PT_ISO_CELL_SIGMA: f32 = 1.0e19;
+
 // The factor on the majorants (PathParams.majorant_scale; the entry file defines it).
 // A real collision: its t (INF: none), volume instance, and the transfer function's colour there.
 struct Collision {
@@ -50,8 +53,14 @@ fn majorant_segment(vi: VolumeInfo, uo: vec3<f32>, ud: vec3<f32>, t: f32, t_end:
     let eps = 1e-4 * vi.reference_length;
     let c = macrocell_cell(vi, uo + ud * (t + eps));
     pt_cells += 1u;
-    let m_ref = macrocell_sigma(vi, c);
+    var m_ref = macrocell_sigma(vi, c);
     let exit = macrocell_cube_exit(vi, c, empty_cube_radius(m_ref), uo, ud);
+    // A cell holding an isosurface level stores ISO_CELL_SIGMA (1e20, shaders/macrocells.wgsl),
+    // which keeps the march from skipping it but bounds nothing useful here: there the majorant
+    // is the transfer function's largest extinction.
+    if m_ref >= PT_ISO_CELL_SIGMA {
+        m_ref = vi.sigma_max;
+    }
     return MajorantSeg(min(max(exit, t + eps), t_end), max(m_ref, 0.0) * vi.inv_reference_length * pt_majorant_scale);
 }
 
@@ -178,6 +187,18 @@ fn media_transmittance(o: vec3<f32>, d: vec3<f32>, tmax: f32) -> f32 {
         a = b;
     }
     return tr;
+}
+
+// The path tracer's single-scattering albedo and Henyey-Greenstein g of volume `vol`: its own
+// (VolumeInfo.pt_albedo >= 0, |pt_g| < 1), else the frame's defaults given.
+fn medium_albedo(vol: u32, default_albedo: f32) -> f32 {
+    let a = volumes[vol].pt_albedo;
+    return select(default_albedo, a, a >= 0.0);
+}
+
+fn medium_g(vol: u32, default_g: f32) -> f32 {
+    let g = volumes[vol].pt_g;
+    return select(default_g, g, abs(g) < 1.0);
 }
 
 // Henyey-Greenstein phase function: density over solid angle of scattering by angle theta

@@ -30,6 +30,15 @@ pub struct Isosurface {
     /// Mesh style: the lines' width on screen, in pixels.
     #[serde(default = "default_line_width", skip_serializing_if = "is_default_line_width")]
     pub line_width: f32,
+    /// The path tracer's material (`Material`'s keys): GGX roughness in [0, 1] (`None`: from
+    /// `shininess`), metalness in [0, 1], index of refraction in [1, 4] (1: no specular coat, a
+    /// pure Lambert surface). `opacity` < 1 is a thin transmission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roughness: Option<f32>,
+    #[serde(default, skip_serializing_if = "crate::mesh::is_zero")]
+    pub metalness: f32,
+    #[serde(default = "crate::mesh::default_ior", skip_serializing_if = "crate::mesh::is_default_ior")]
+    pub ior: f32,
 }
 
 /// The default isosurface colour: a light grey-blue.
@@ -57,12 +66,24 @@ impl Isosurface {
             shininess: default_shininess(),
             style: IsoStyle::Solid,
             line_width: default_line_width(),
+            roughness: None,
+            metalness: 0.0,
+            ior: crate::mesh::default_ior(),
         }
     }
 
     /// The surface material it is shaded with.
     pub fn material(&self) -> Material {
-        Material { diffuse: self.color, specular: self.specular, shininess: self.shininess, opacity: self.opacity, ..Default::default() }
+        Material {
+            diffuse: self.color,
+            specular: self.specular,
+            shininess: self.shininess,
+            opacity: self.opacity,
+            roughness: self.roughness,
+            metalness: self.metalness,
+            ior: self.ior,
+            ..Default::default()
+        }
     }
 }
 
@@ -88,6 +109,14 @@ pub struct VolumeDisplay {
     /// Colour by a second volume: replaces the RGB of the DVR samples and the colour of the
     /// isosurfaces (off by default).
     pub color_by: Option<ColorByVolume>,
+    /// The path tracer's single-scattering albedo of this medium, in [0, 1] (times the transfer
+    /// function's colour); `None`: `settings.path.albedo`.
+    #[serde(default)]
+    pub albedo: Option<f32>,
+    /// The path tracer's Henyey-Greenstein asymmetry g of this medium, |g| < 1; `None`:
+    /// `settings.path.g`.
+    #[serde(default)]
+    pub anisotropy: Option<f32>,
 }
 
 /// Colouring a volume instance by another volume sampled at the same world point through a
@@ -244,7 +273,17 @@ pub struct ClipBox {
 
 impl Default for VolumeDisplay {
     fn default() -> Self {
-        Self { dvr: true, isosurfaces: Vec::new(), lit: false, shadows: false, clip_planes: Vec::new(), clip_box: None, color_by: None }
+        Self {
+            dvr: true,
+            isosurfaces: Vec::new(),
+            lit: false,
+            shadows: false,
+            clip_planes: Vec::new(),
+            clip_box: None,
+            color_by: None,
+            albedo: None,
+            anisotropy: None,
+        }
     }
 }
 
@@ -271,6 +310,16 @@ impl VolumeDisplay {
         }
         if let Some(c) = &self.color_by {
             c.validate()?;
+        }
+        if let Some(a) = self.albedo {
+            if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
+                return Err(format!("albedo = {a}: the single-scattering albedo must be in [0, 1]"));
+            }
+        }
+        if let Some(g) = self.anisotropy {
+            if !(g.is_finite() && g.abs() < 1.0) {
+                return Err(format!("anisotropy = {g}: the Henyey-Greenstein asymmetry must satisfy |g| < 1"));
+            }
         }
         for s in &self.isosurfaces {
             if !s.level.is_finite() {

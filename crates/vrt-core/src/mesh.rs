@@ -45,16 +45,16 @@ pub struct PbrParams {
     pub thin: bool,
 }
 
-fn default_ior() -> f32 {
+pub(crate) fn default_ior() -> f32 {
     1.5
 }
 fn default_thin() -> bool {
     true
 }
-fn is_zero(x: &f32) -> bool {
+pub(crate) fn is_zero(x: &f32) -> bool {
     *x == 0.0
 }
-fn is_default_ior(x: &f32) -> bool {
+pub(crate) fn is_default_ior(x: &f32) -> bool {
     *x == default_ior()
 }
 fn is_true(b: &bool) -> bool {

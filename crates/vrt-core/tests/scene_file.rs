@@ -170,6 +170,11 @@ fn scene_errors_name_the_files() {
     assert!(e.contains("bad.toml"), "{e}");
     let e = err("[[meshes]]\nbuiltin = \"spot\"\nmaterial = { diffuse = [1, 1, 1], opacity = 2 }\n");
     assert!(e.contains("opacity"), "{e}");
+    // The path tracer's per-volume medium keys.
+    let e = err("[[volumes]]\nbuiltin = \"bucky\"\nsize = 8\nalbedo = 1.5\n");
+    assert!(e.contains("albedo = 1.5") && e.contains("[0, 1]") && e.contains("volume 0"), "{e}");
+    let e = err("[[volumes]]\nbuiltin = \"bucky\"\nsize = 8\ninstances = [{ anisotropy = -1.0 }]\n");
+    assert!(e.contains("anisotropy = -1") && e.contains("|g| < 1"), "{e}");
     let e = err("version = 99\n");
     assert!(e.contains("version"), "{e}");
     // A missing scene file.
@@ -203,6 +208,8 @@ fn round_trip_default_scene() {
             clip_planes: vec![vrt_core::ClipPlane { point: [1.0, 2.0, 3.0], normal: [0.0, 0.0, -1.0] }],
             clip_box: Some(vrt_core::ClipBox { min: [0.0, 1.0, 2.0], max: [10.0, 11.0, 12.0] }),
             color_by: Some(vrt_core::ColorByVolume { volume: 0, map: vrt_core::ColorMap::Viridis, range: Some([10.0, 90.0]) }),
+            albedo: Some(0.6),
+            anisotropy: Some(-0.3),
         },
     });
     s.mesh_instances[0].material_override =

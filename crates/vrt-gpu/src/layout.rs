@@ -252,7 +252,8 @@ gpu_struct! {
         pub atlas16: u32,
         /// Light-atlas texcoord per unit.
         pub shadow_scale: [f32; 3],
-        pub shadow_pad1: u32,
+        /// Largest LUT extinction: path majorant in iso cells.
+        pub sigma_max: f32,
         /// Lowest light-atlas texcoord (half a texel in).
         pub shadow_lo: [f32; 3],
         pub shadow_pad2: u32,
@@ -297,8 +298,10 @@ gpu_struct! {
         /// Slots per row and per slab of the brick pool.
         pub pool_grid_x: u32,
         pub pool_grid_y: u32,
-        pub brick_pad0: u32,
-        pub brick_pad1: u32,
+        /// Path albedo; < 0: PathParams.albedo.
+        pub pt_albedo: f32,
+        /// Path phase g; |g| >= 1: PathParams.g.
+        pub pt_g: f32,
     }
 }
 

@@ -32,6 +32,7 @@ pub const SHADER_FILES: &[(&str, &str)] = &[
     ("lib/preintegration.wgsl", include_str!("../../../shaders/lib/preintegration.wgsl")),
     ("lib/pt_rng.wgsl", include_str!("../../../shaders/lib/pt_rng.wgsl")),
     ("lib/pt_media.wgsl", include_str!("../../../shaders/lib/pt_media.wgsl")),
+    ("lib/pt_iso.wgsl", include_str!("../../../shaders/lib/pt_iso.wgsl")),
     ("lib/pt_bsdf.wgsl", include_str!("../../../shaders/lib/pt_bsdf.wgsl")),
     ("lib/pt_env.wgsl", include_str!("../../../shaders/lib/pt_env.wgsl")),
     ("lib/pt_light_functions.wgsl", include_str!("../../../shaders/lib/pt_light_functions.wgsl")),

@@ -108,8 +108,8 @@ impl PyScene {
     /// to float32. vrt keeps its own x-fastest copy of the voxels (the GPU upload reads it): a
     /// C-ordered `zyx` array (or a Fortran-ordered `xyz` one) is copied with one memcpy, any
     /// other layout (Fortran order, strided slices) in one strided pass; no temporary copy is
-    /// made in either case.
-    #[pyo3(signature = (array, spacing=None, origin=None, transfer=None, *, axes="zyx", name=None, transform=None))]
+    /// made in either case. `albedo`, `anisotropy`: the path tracer's medium (`set_medium`).
+    #[pyo3(signature = (array, spacing=None, origin=None, transfer=None, *, axes="zyx", name=None, transform=None, albedo=None, anisotropy=None))]
     #[allow(clippy::too_many_arguments)]
     fn add_volume(
         &mut self,
@@ -121,6 +121,8 @@ impl PyScene {
         axes: &str,
         name: Option<String>,
         transform: Option<&Bound<'_, PyAny>>,
+        albedo: Option<f32>,
+        anisotropy: Option<f32>,
     ) -> PyResult<usize> {
         let order = AxisOrder::parse(axes)?;
         let spacing = match spacing {
@@ -138,7 +140,20 @@ impl PyScene {
         let i = self.scene.add_volume(vol, t, tf);
         self.in_memory_volumes.push(self.scene.volumes.len() - 1);
         self.changed();
+        self.set_medium(i, albedo, anisotropy)?;
         Ok(i)
+    }
+
+    /// Sets the path tracer's medium of volume instance `instance`: its single-scattering
+    /// `albedo` in [0, 1] and Henyey-Greenstein `anisotropy` g (|g| < 1); None: the settings'
+    /// `path` default (`albedo`, `g`). Bad values raise ArgumentError naming the key.
+    #[pyo3(signature = (instance, albedo=None, anisotropy=None))]
+    fn set_medium(&mut self, instance: usize, albedo: Option<f32>, anisotropy: Option<f32>) -> PyResult<()> {
+        self.check_volume(instance)?;
+        let d = vrt_core::VolumeDisplay { albedo, anisotropy, ..self.scene.volume_instances[instance].display.clone() };
+        d.validate().map_err(|e| arg_err(format!("set_medium: volume instance {instance}: {e}")))?;
+        (self.scene.volume_instances[instance].display, self.generation) = (d, self.generation + 1);
+        Ok(())
     }
 
     /// Adds a triangle mesh from `vertices` (N, 3) and `faces` (M, 3) vertex indices; returns

@@ -116,6 +116,8 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
             clip_planes: planes.cloned().unwrap_or_default(),
             clip_box,
             color_by,
+            albedo: None,
+            anisotropy: None,
         };
         let mut instances = Vec::new();
         match &e.instances {
@@ -135,6 +137,8 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                         inst.color_by.or(e.color_by),
                     );
                     display.shadows = inst.shadows.or(e.shadows).unwrap_or(false);
+                    display.albedo = inst.albedo.or(e.albedo);
+                    display.anisotropy = inst.anisotropy.or(e.anisotropy);
                     instances.push((transform, transfer, inst.visible.unwrap_or(true), display));
                 }
             }
@@ -146,6 +150,8 @@ pub fn load_scene_str(text: &str, base_dir: &Path, name_for_errors: &Path) -> Re
                     e.visible.unwrap_or(true),
                     crate::VolumeDisplay {
                         shadows: e.shadows.unwrap_or(false),
+                        albedo: e.albedo,
+                        anisotropy: e.anisotropy,
                         ..make_display(e.isosurfaces.as_ref(), e.dvr, e.lit, e.clip_planes.as_ref(), e.clip_box, e.color_by)
                     },
                 ));

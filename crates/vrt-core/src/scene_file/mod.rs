@@ -38,6 +38,8 @@
 //! # dvr = false                # draw only the isosurfaces (default true)
 //! # lit = true                 # lit DVR: gradient Blinn-Phong from the lights (default false)
 //! # shadows = true             # self-shadowing: samples shadowed towards each light (default false)
+//! # albedo = 0.8               # path tracer: single-scattering albedo in [0, 1] (default settings.path.albedo)
+//! # anisotropy = 0.7           # path tracer: Henyey-Greenstein g, |g| < 1 (default settings.path.g)
 //! # clip_planes = [{ point = [0, 0, 0], normal = [0, 0, -1] }]   # keep the side the normal points to
 //! # clip_box = { min = [0, 0, 0], max = [31, 31, 15] }          # in voxel index coordinates
 //! # color_by = { volume = 1, map = "rainbow", range = [7.0, 14.0] } # colour by [[volumes]] entry 1
@@ -190,6 +192,14 @@ pub struct VolumeEntry {
     /// range = [low, high] }` (`crate::ColorByVolume`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub color_by: Option<crate::ColorByVolume>,
+    /// The path tracer's single-scattering albedo of this medium, in [0, 1] (default
+    /// `settings.path.albedo`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<f32>,
+    /// The path tracer's Henyey-Greenstein asymmetry g of this medium, |g| < 1 (default
+    /// `settings.path.g`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anisotropy: Option<f32>,
     /// World position of voxel (0, 0, 0)'s centre, replacing the file header's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<[f32; 3]>,
@@ -241,6 +251,12 @@ pub struct VolumeInstanceEntry {
     /// Colour by another volume (see [`VolumeEntry::color_by`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub color_by: Option<crate::ColorByVolume>,
+    /// See [`VolumeEntry::albedo`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<f32>,
+    /// See [`VolumeEntry::anisotropy`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anisotropy: Option<f32>,
 }
 
 /// A mesh and its instance(s).

@@ -148,6 +148,7 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
             (e.clip_planes, e.clip_box) = clip_entry(&insts[0].display);
             e.shadows = insts[0].display.shadows.then_some(true);
             e.color_by = insts[0].display.color_by;
+            (e.albedo, e.anisotropy) = (insts[0].display.albedo, insts[0].display.anisotropy);
         } else {
             e.instances = Some(
                 insts
@@ -166,6 +167,8 @@ pub fn to_scene_file(scene: &Scene, scene_dir: &Path, name_for_errors: &Path) ->
                             clip_planes,
                             clip_box,
                             color_by: vi.display.color_by,
+                            albedo: vi.display.albedo,
+                            anisotropy: vi.display.anisotropy,
                         }
                     })
                     .collect(),

@@ -1,6 +1,6 @@
 //! The path-tracing pass (`shaders/path_trace.wgsl`, `RenderSettings::integrator = Path`):
 //! `@group(1)` = the target's [`PathBuffers`] (running means, guides, counters, parameters) and
-//! its colour buffer and image; pipelines specialised on whether the scene has surfaces and
+//! its colour buffer, image and work counters; pipelines specialised on whether the scene has surfaces and
 //! volumes (and bricks), each compiled on first use; a small `resolve` entry that writes a
 //! colour buffer (the denoiser's output) into the target.
 
@@ -12,21 +12,23 @@ use crate::target::RenderTarget;
 use crate::util::*;
 use crate::GpuError;
 
-/// Which code a path pipeline carries: `HAS_SURFACES`, `HAS_VOLUMES`, `HAS_BRICKS`.
+/// Which code a path pipeline carries: `HAS_SURFACES`, `HAS_VOLUMES`, `HAS_BRICKS`,
+/// `HAS_ISO_LEVELS` (the isosurface search of `shaders/lib/pt_iso.wgsl`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PathSpec {
     pub surfaces: bool,
     pub volumes: bool,
     pub bricks: bool,
+    pub isos: bool,
 }
 
 impl PathSpec {
     fn index(self) -> usize {
-        usize::from(self.surfaces) | usize::from(self.volumes) << 1 | usize::from(self.bricks) << 2
+        usize::from(self.surfaces) | usize::from(self.volumes) << 1 | usize::from(self.bricks) << 2 | usize::from(self.isos) << 3
     }
     fn constants(self) -> Vec<(&'static str, f64)> {
         let b = |x: bool| f64::from(u8::from(x));
-        vec![("HAS_SURFACES", b(self.surfaces)), ("HAS_VOLUMES", b(self.volumes)), ("HAS_BRICKS", b(self.bricks))]
+        vec![("HAS_SURFACES", b(self.surfaces)), ("HAS_VOLUMES", b(self.volumes)), ("HAS_BRICKS", b(self.bricks)), ("HAS_ISO_LEVELS", b(self.isos))]
     }
 }
 
@@ -42,7 +44,7 @@ pub struct PathTracePass {
     pipeline_layout: wgpu::PipelineLayout,
     resolve_pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    pipelines: [OnceLock<wgpu::ComputePipeline>; 8],
+    pipelines: [OnceLock<wgpu::ComputePipeline>; 16],
     resolve: OnceLock<wgpu::ComputePipeline>,
     pub workgroup: [u32; 3],
 }
@@ -63,6 +65,7 @@ impl PathTracePass {
                 entry_storage_texture(5, wgpu::TextureFormat::Rgba8Unorm, wgpu::TextureViewDimension::D2),
                 entry_storage(6, false),
                 entry_uniform(7),
+                entry_storage(9, false),
             ],
         });
         let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -119,7 +122,7 @@ impl PathTracePass {
         if target.path.is_none() {
             target.path = Some(PathBuffers::new(device, w, h));
         }
-        let (color, image_view) = (&target.color, &target.image_view);
+        let (color, image_view, stats) = (&target.color, &target.image_view, &target.stats);
         let pb = target.path.as_mut().expect("just made");
         if pb.bind_group.is_none() {
             pb.bind_group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -134,6 +137,8 @@ impl PathTracePass {
                     wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(image_view) },
                     e(6, &pb.stats),
                     e(7, &pb.params),
+                    // The target's work counters (`RenderTarget::read_counters`), as primary.wgsl feeds them.
+                    e(9, stats),
                 ],
             }));
         }

@@ -34,15 +34,22 @@ impl Renderer {
             surfaces: scene.accel.has_surfaces(),
             volumes: scene.accel.volume_tlas_root != crate::layout::NONE,
             bricks: scene.accel.volume_tlas_root != crate::layout::NONE && scene.has_bricks(),
+            isos: scene.accel.volume_tlas_root != crate::layout::NONE && scene.has_iso_levels(),
         };
         let size = [target.width, target.height];
         let pb = self.path.buffers(&self.device, target);
         if fresh {
             pb.samples = 0;
         }
+        // With isosurface levels, one sample per dispatch: several samples of one invocation
+        // came out biased (the medium in front of an isosurface darker than exp(-sigma L): 0.93
+        // and 0.74 of the closed form in tests/path_trace.rs at 64 per dispatch, 0.99 and 1.00 at
+        // one, llvmpipe, 2026-12-21; the same random numbers, so some state carried between the
+        // samples of an invocation; not found yet). Costs dispatches, not correctness.
+        let per_dispatch = if spec.isos { 1 } else { ps.samples_per_frame };
         let samples = match debug {
             PathDebug::Media => 1,
-            PathDebug::Off => ps.samples_per_frame.min(ps.spp.saturating_sub(pb.samples)),
+            PathDebug::Off => per_dispatch.min(ps.spp.saturating_sub(pb.samples)),
         };
         if samples == 0 {
             return Ok(FrameInfo::default());

@@ -85,7 +85,9 @@ impl ScenePlan {
             let clip = st.display.clip_planes != vi.display.clip_planes || st.display.clip_box != vi.display.clip_box;
             // Same colouring volume or none (else the snapshot differs): its map or range.
             let color = st.display.color_by != vi.display.color_by;
-            if !(tf || dvr || lit || iso || clip || color) {
+            // The path tracer's medium (albedo, g): the record only.
+            let medium = st.display.albedo != vi.display.albedo || st.display.anisotropy != vi.display.anisotropy;
+            if !(tf || dvr || lit || iso || clip || color || medium) {
                 continue;
             }
             if tf {
@@ -96,7 +98,7 @@ impl ScenePlan {
             vi.display.validate().map_err(|e| GpuError::Scene(SceneError::Invalid(format!("volume instance {k}: {e}"))))?;
             if tf || dvr {
                 out.push(Change::Transfer(k));
-            } else if lit || color {
+            } else if lit || color || medium {
                 out.push(Change::Display(k));
             }
             if color && st.color.is_some() {

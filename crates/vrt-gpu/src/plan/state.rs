@@ -125,6 +125,10 @@ impl VolumeInstanceState {
                 Texels::Half => ATLAS_WIDE,
                 Texels::Float => ATLAS_WIDE | ATLAS_F32,
             },
+            sigma_max: super::luts::instance_lut(&self.transfer, &self.display).iter().fold(0.0f32, |m, c| m.max(c[3])),
+            // Sentinels for "the frame's default" (path_trace.wgsl reads them so).
+            pt_albedo: self.display.albedo.unwrap_or(-1.0),
+            pt_g: self.display.anisotropy.unwrap_or(2.0),
             ..Default::default()
         };
         if let Some(b) = slot.bricks {
