@@ -288,8 +288,9 @@ fn pixel_xy(x: usize, y: usize, size: usize, height: f32) -> (f32, f32) {
 ///    the sphere's radiance (a / pi) E (z / R) exp(-sigma L) (its light crosses the same medium,
 ///    ratio tracking); pixels beside it see 0. Then the same scene without the light and with a
 ///    background of radiance 1: the rays beside the sphere see exp(-2 sigma) (the medium alone).
-///    32x32, 512 spp; the means over the pixels of each kind within 4 standard deviations of the
-///    closed form (bounded by a Bernoulli variance, stated below).
+///    32x32, 256 spp (64 without the light); the sums over the pixels of each kind within 4
+///    standard deviations of the closed form (bounded by a Bernoulli variance, stated below).
+///    (With isosurfaces a frame takes one sample per dispatch: path_trace_render.rs.)
 /// 3. Shadow rays: a Lambert square of albedo 0.5 at z = 0 under the sphere (centre z = 0.8), lit
 ///    from 45 degrees (E = 2): where the sphere stands between a point and the light, its
 ///    next-event estimate is 0 (opaque sphere) or 0.25 of the lit value (opacity 0.5: two
@@ -366,7 +367,7 @@ fn isosurfaces_are_hit_shaded_and_cast_shadows() {
     }
     // 2. The sphere in a constant absorbing medium.
     let (size, height, sigma, e) = (32usize, 1.4f32, 1.0f32, 2.0f32);
-    let spp = 512u32;
+    let spp = 256u32;
     let mut s = pt_scene(size as u32);
     s.camera.projection = vrt::Projection::Orthographic { height };
     s.settings.path.spp = spp;
@@ -405,6 +406,8 @@ fn isosurfaces_are_hit_shaded_and_cast_shadows() {
     assert_eq!(beside_max, 0.0, "pixels beside the sphere saw light in a black, absorbing scene");
     s.lights.clear();
     s.settings.background = [1.0; 4];
+    let spp = 64u32;
+    s.settings.path.spp = spp;
     let img = render_still(r, &s);
     let t_box = (-2.0 * sigma).exp() as f64;
     let (mut sum, mut n) = (0.0f64, 0usize);
