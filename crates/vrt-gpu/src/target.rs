@@ -8,6 +8,9 @@ use crate::GpuError;
 
 /// u32 words of the statistics buffer (`out_stats` in primary.wgsl).
 const STATS_WORDS: usize = 8;
+/// The path pass's counters follow them in the same buffer.
+const _: () = assert!(STATS_WORDS == crate::passes::path_trace_buffers::PATH_STATS_FIRST_WORD);
+const STATS_BUFFER_WORDS: usize = STATS_WORDS + crate::passes::path_trace_buffers::PATH_STATS_WORDS;
 
 /// What a frame (or the frames since [`RenderTarget::clear_stats`]) did, counted by the primary
 /// pass itself: the same on every adapter for the same scene, camera and settings, so a change's
@@ -103,7 +106,7 @@ impl RenderTarget {
             view_formats: &[],
         });
         let image_view = image.create_view(&Default::default());
-        let stats = storage_buffer(device, "stats", &[0u32; STATS_WORDS]);
+        let stats = storage_buffer(device, "stats", &[0u32; STATS_BUFFER_WORDS]);
         let gbuf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("normal and depth"),
             size: bytes,

@@ -16,8 +16,12 @@ pub const PT_FLAG_NO_NEE: u32 = 2;
 
 pub use crate::jobs::PathParams;
 
-/// Words of the path pass's counter buffer.
+/// Words of the path pass's own counters ([`PathCounters`]).
 pub const PATH_STATS_WORDS: usize = 4;
+/// Where they start in the target's statistics buffer (`RenderTarget::stats`, after the frame's
+/// statistics words; `PT_STATS_BASE` in path_trace.wgsl): one buffer for both keeps the pass
+/// within the storage-buffer budget (`scene_gpu::budget`).
+pub const PATH_STATS_FIRST_WORD: usize = 8;
 
 /// What the path pass counted since the counters were last cleared: the same on every adapter
 /// for the same scene, camera, settings and seed.
@@ -49,7 +53,8 @@ pub struct PathBuffers {
     pub normal_depth: Slot,
     /// The denoiser's output (like `color`).
     pub denoised: wgpu::Buffer,
-    /// Work counters ([`PathCounters`]).
+    /// The target's statistics buffer, whose words from [`PATH_STATS_FIRST_WORD`] are the path
+    /// pass's work counters ([`PathCounters`]).
     pub stats: wgpu::Buffer,
     pub params: wgpu::Buffer,
     /// Samples per pixel accumulated.
@@ -64,7 +69,7 @@ pub fn mean_plane_stride(px: u64) -> u64 {
 }
 
 impl PathBuffers {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, target_stats: &wgpu::Buffer) -> Self {
         let px = width as u64 * height as u64;
         let buf = |label: &str, bytes: u64| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -90,7 +95,7 @@ impl PathBuffers {
             means,
             moments: buf("path luminance moments", px * 8),
             denoised: buf("path denoised", px * 16),
-            stats: storage_buffer(device, "path stats", &[0u32; PATH_STATS_WORDS]),
+            stats: target_stats.clone(),
             params,
             samples: 0,
             bind_group: None,
@@ -99,16 +104,16 @@ impl PathBuffers {
 
     /// Bytes of GPU memory held.
     pub fn gpu_bytes(&self) -> u64 {
-        self.means.size() + self.moments.size() + self.denoised.size() + self.stats.size() + self.params.size()
+        self.means.size() + self.moments.size() + self.denoised.size() + self.params.size()
     }
 
     /// Zeroes the counters (queued).
     pub fn clear_stats(&self, queue: &wgpu::Queue) {
-        queue.write_buffer(&self.stats, 0, &[0u8; PATH_STATS_WORDS * 4]);
+        queue.write_buffer(&self.stats, PATH_STATS_FIRST_WORD as u64 * 4, &[0u8; PATH_STATS_WORDS * 4]);
     }
 
     pub fn read_counters(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<PathCounters, crate::GpuError> {
-        let b = read_buffer(device, queue, &self.stats, PATH_STATS_WORDS as u64 * 4)?;
+        let b = read_buffer_range(device, queue, &self.stats, PATH_STATS_FIRST_WORD as u64 * 4, PATH_STATS_WORDS as u64 * 4, false)?;
         let w: &[u32] = bytemuck::cast_slice(&b);
         Ok(PathCounters { paths: w[0] as u64, bounces: w[1] as u64, majorant_cells: w[2] as u64, collisions: w[3] as u64 })
     }

@@ -11,6 +11,9 @@ use crate::scene_gpu::PreparedScene;
 use crate::target::RenderTarget;
 use crate::GpuError;
 
+/// Most samples per pixel one path dispatch takes on a CPU adapter (see `render_path`).
+pub const CPU_SAMPLES_PER_DISPATCH: u32 = 8;
+
 pub use super::path_trace::PathDebug;
 
 impl Renderer {
@@ -35,15 +38,33 @@ impl Renderer {
             surfaces: scene.accel.has_surfaces(),
             volumes: scene.accel.volume_tlas_root != crate::layout::NONE,
             bricks: scene.accel.volume_tlas_root != crate::layout::NONE && scene.has_bricks(),
+            isos: scene.accel.volume_tlas_root != crate::layout::NONE && scene.has_iso_levels(),
         };
         let size = [target.width, target.height];
         let pb = self.path.buffers(&self.device, target);
         if fresh {
             pb.samples = 0;
         }
+        // On CPU adapters, few samples per dispatch: Mesa's llvmpipe ends every loop of a shader
+        // invocation once 65535 loop iterations have run in it (all loops together,
+        // LP_MAX_TGSI_LOOP_ITERATIONS; vrt_core::path_settings::MAX_SAMPLES_PER_FRAME), so many
+        // samples of long paths in one invocation come out cut short and dark, with no error
+        // (the environment-lit furnace: 0.87 at 64 per dispatch, 1.000 at 8; with isosurfaces,
+        // whose search walks the march's step grid, the medium in front of one 0.93 and 0.74 of
+        // exp(-sigma L) at 64, 0.99 and 1.00 at 1; tests/path_trace.rs, 2026-12-21). The random
+        // numbers are keyed by (pixel, sample), so the split changes rounding, not the estimate.
+        let per_dispatch = if crate::util::cpu_adapter(&self.device) {
+            if spec.isos {
+                1
+            } else {
+                ps.samples_per_frame.min(CPU_SAMPLES_PER_DISPATCH)
+            }
+        } else {
+            ps.samples_per_frame
+        };
         let samples = match debug {
             PathDebug::Media => 1,
-            PathDebug::Off => ps.samples_per_frame.min(ps.spp.saturating_sub(pb.samples)),
+            PathDebug::Off => per_dispatch.min(ps.spp.saturating_sub(pb.samples)),
         };
         if samples == 0 {
             return Ok(FrameInfo::default());
