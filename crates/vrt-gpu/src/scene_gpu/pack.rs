@@ -294,7 +294,7 @@ impl ScenePack {
     /// Checks `layout` against `device`'s limits and creates its (zeroed) buffers.
     pub fn new(device: &wgpu::Device, layout: PackLayout) -> Result<Self, GpuError> {
         let l = device.limits();
-        layout.check(l.max_storage_buffer_binding_size as u64, l.max_buffer_size)?;
+        layout.check(l.max_storage_buffer_binding_size, l.max_buffer_size)?;
         let buffers = [0, 1].map(|k| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(Packed::ALL[k].wgsl_name()),
