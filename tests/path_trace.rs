@@ -29,18 +29,9 @@ fn add_box(s: &mut Scene, alpha: f32, rgb: [f32; 3]) -> f32 {
     -(1.0 - alpha).ln() / 0.25
 }
 
-/// Held for reading by every render of this binary and for writing while `white_furnace` lights
-/// the shared renderer with an environment, so that no other test renders under it (the tests
-/// run in parallel on one renderer).
-static ENVIRONMENT: std::sync::RwLock<()> = std::sync::RwLock::new(());
-
-/// Renders a still of `settings.path.spp` samples.
+/// Renders a still of `settings.path.spp` samples (environment tests render on renderers of
+/// their own: the environment is per renderer and these tests share one).
 fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
-    let _env = ENVIRONMENT.read().unwrap_or_else(|e| e.into_inner());
-    render_still_unlocked(r, s)
-}
-
-fn render_still_unlocked(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
     let g = gpu();
     let p = r.prepare(s).expect("prepare");
     let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");

@@ -190,8 +190,7 @@ fn window_alpha(img: &[[f32; 4]], x: std::ops::Range<usize>, y: std::ops::Range<
 /// cell (> 0), minus the distance to one of an empty (skipped) cell.
 fn cells(p: &vrt::PreparedScene) -> Vec<f32> {
     let g = gpu();
-    let b = p.macrocell_buffer();
-    let bytes = vrt::gpu::util::read_buffer(&g.device, &g.queue, b, b.size()).expect("cells");
+    let bytes = p.macrocell_buffer().read(&g.device, &g.queue).expect("cells");
     bytemuck::cast_slice::<u8, u32>(&bytes).iter().map(|&c| f32::from_bits(c)).collect()
 }
 
