@@ -417,7 +417,7 @@ fn the_path_tracer_libraries_compose_together() {
     let entry = "#import \"lib/scene_bindings.wgsl\"\n#import \"lib/pt_bsdf.wgsl\"\n#import \"lib/pt_env.wgsl\"\n#import \"lib/pt_lights.wgsl\"\n\
         @compute @workgroup_size(1) fn main() {\n  let s = pt_sample_light(0u, vec3<f32>(0.0), vec2<f32>(0.5));\n\
           let h = pt_area_light_hit(vec3<f32>(0.0), vec3<f32>(0.0, 0.0, 1.0), 1e30);\n  let p = pt_area_light_pdf(vec3<f32>(0.0), vec3<f32>(0.0, 0.0, 1.0), h.a);\n\
-          let e = env_sample(vec2<f32>(0.5));\n  let m = pbr_from_material(materials[0]);\n  let b = bsdf_sample(m, vec3<f32>(0.0, 0.0, 1.0), e.wi, vec3<f32>(0.5));\n\
+          let e = env_sample(vec2<f32>(0.5));\n  let m = pbr_from_material(material_at(0u));\n  let b = bsdf_sample(m, vec3<f32>(0.0, 0.0, 1.0), e.wi, vec3<f32>(0.5));\n\
           let c = pbr_from_color(vec3<f32>(1.0), 1.0);\n  let f = bsdf_eval(c, vec3<f32>(0.0, 0.0, 1.0), e.wi, b.wi);\n\
           if s.pdf + p + f.a + env_pdf(b.wi) + f32(pt_light_count()) < 0.0 && env_present() { lights_used_marker(); }\n}\nfn lights_used_marker() {}\n";
     files.push(("pt_compose_check.wgsl", entry));

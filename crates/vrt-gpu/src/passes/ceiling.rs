@@ -102,6 +102,9 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Uploads the texture, runs `warmup` + `frames` frames of the dense march and returns the rate.
 /// The volume texture and its sampler, the output, the timings, the job.
+/// This pass's bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("ceiling", "ceiling.wgsl", |_| vec![layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![entry_texture_3d(0), entry_sampler(1), entry_storage(2, false), entry_storage(3, false), entry_uniform(4)]
 }
@@ -116,7 +119,7 @@ pub fn measure(device: &wgpu::Device, queue: &wgpu::Queue, s: &CeilingSetup<'_>)
         return Err(GpuError::Other(format!("ceiling: resolution {}x{} and step {} must be positive", s.width, s.height, s.step)));
     }
     let shader = Shader::load(device, "ceiling.wgsl")?;
-    crate::scene_gpu::budget::check(device, "ceiling")?;
+    crate::scene_gpu::budget::check(device, &BINDINGS)?;
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("ceiling"), entries: &layout_entries() });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("ceiling"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

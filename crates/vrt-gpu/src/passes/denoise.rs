@@ -85,6 +85,9 @@ pub struct Denoiser {
 }
 
 /// The job, the five inputs, the ping-pong pair's source and destination, the output.
+/// This pass's bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("denoise", "denoise.wgsl", |_| vec![layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     (0..8)
         .map(|b| match b {
@@ -99,7 +102,7 @@ impl Denoiser {
     pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "denoise.wgsl")?;
         let scope = ErrorScope::push(device);
-        crate::scene_gpu::budget::check(device, "denoise")?;
+        crate::scene_gpu::budget::check(device, &BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("denoise"), entries: &layout_entries() });
         let pl =
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("denoise"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });

@@ -15,6 +15,9 @@ pub struct FigurePass {
 }
 
 /// The job, the colour buffer, the G-buffer, the output.
+/// This pass's bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("figure", "post_figure.wgsl", |_| vec![layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![entry_uniform(0), entry_storage(1, true), entry_storage(2, true), entry_storage(3, false)]
 }
@@ -22,7 +25,7 @@ pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 impl FigurePass {
     pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "post_figure.wgsl")?;
-        crate::scene_gpu::budget::check(device, "figure")?;
+        crate::scene_gpu::budget::check(device, &BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("figure"), entries: &layout_entries() });
         let pl =
             device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("figure"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });

@@ -149,6 +149,10 @@ struct DensityPass {
 }
 
 /// The splats' inputs, the output grid, the job.
+/// This pass's bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings =
+    crate::scene_gpu::budget::p("gaussian density", "gaussian_density.wgsl", |_| vec![layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![entry_storage(0, true), entry_storage(1, true), entry_storage(2, false), entry_uniform(3), entry_storage(4, true)]
 }
@@ -156,7 +160,7 @@ pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 impl DensityPass {
     fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "gaussian_density.wgsl")?;
-        crate::scene_gpu::budget::check(device, "gaussian density")?;
+        crate::scene_gpu::budget::check(device, &BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("gaussian density"), entries: &layout_entries() });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("gaussian density"),

@@ -30,6 +30,11 @@ fn groups_2d(count: u32, workgroup: u32) -> (u32, u32) {
 
 /// The atlas, the ranges, the LUTs and the cells (parts of the packed scene tables, so bound
 /// writable both: one buffer may not be read-only and writable in one dispatch), the job.
+/// The macrocell passes' bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("macrocells", "macrocells.wgsl", |_| vec![layout_entries()]);
+pub const DISTANCE_BINDINGS: crate::scene_gpu::budget::PipelineBindings =
+    crate::scene_gpu::budget::p("macrocell distance", "macrocell_distance.wgsl", |_| vec![distance_layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![entry_texture_3d(0), entry_storage(1, false), entry_storage(2, false), entry_storage(3, false), entry_uniform(4)]
 }
@@ -42,8 +47,8 @@ pub fn distance_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 impl MacrocellPass {
     pub fn new(device: &wgpu::Device) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "macrocells.wgsl")?;
-        crate::scene_gpu::budget::check(device, "macrocells")?;
-        crate::scene_gpu::budget::check(device, "macrocell distance")?;
+        crate::scene_gpu::budget::check(device, &BINDINGS)?;
+        crate::scene_gpu::budget::check(device, &DISTANCE_BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("macrocells"), entries: &layout_entries() });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("macrocells"),

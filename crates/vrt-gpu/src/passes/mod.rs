@@ -1,5 +1,6 @@
 //! One module per GPU pass: its bind-group layout, pipeline and dispatch.
 pub mod ao_volume;
+pub mod budget_list;
 pub mod ceiling;
 pub mod denoise;
 pub mod environment;
@@ -37,6 +38,17 @@ pub(crate) struct GridCopy<'a> {
     pub pitch_bytes: u32,
 }
 
+/// The grid passes' bindings (the binding budget: `scene_gpu::budget`), by `GridPass::new`'s label.
+pub const GRID_PIPELINES: [crate::scene_gpu::budget::PipelineBindings; 3] = [
+    crate::scene_gpu::budget::p("ao volume", "ao_volume.wgsl", grid_groups),
+    crate::scene_gpu::budget::p("light volume", "light_volume.wgsl", grid_groups),
+    crate::scene_gpu::budget::p("pre-integration table", "preint_table.wgsl", grid_groups),
+];
+
+fn grid_groups(b: crate::scene_gpu::bindings::FrameBlock) -> Vec<Vec<wgpu::BindGroupLayoutEntry>> {
+    vec![crate::scene_gpu::bindings::layout_entries(b), grid_entries()]
+}
+
 /// A grid pass's `@group(1)`: its output and its job.
 pub fn grid_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![entry_storage(0, false), entry_uniform(1)]
@@ -52,7 +64,8 @@ impl GridPass {
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
         let shader = Shader::load(device, file)?;
-        crate::scene_gpu::budget::check(device, label)?;
+        let bindings = GRID_PIPELINES.iter().find(|p| p.name == label).ok_or_else(|| GpuError::Other(format!("grid pass {label} is not in GRID_PIPELINES")))?;
+        crate::scene_gpu::budget::check(device, bindings)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &grid_entries() });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(label),

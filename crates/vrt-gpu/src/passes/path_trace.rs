@@ -51,6 +51,14 @@ pub struct PathTracePass {
 
 /// `@group(1)` of the path pass: the running means (three planes, `PathBuffers::means`), the
 /// moments, the target's colour buffer and image, the counters, the parameters.
+/// The path pass's bindings and its resolve entry's (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("path trace", "path_trace.wgsl", |b| {
+    vec![crate::scene_gpu::bindings::layout_entries(b), layout_entries(), super::environment::EnvironmentGpu::layout_entries()]
+});
+pub const RESOLVE_BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("path resolve", "path_trace.wgsl", |b| {
+    vec![crate::scene_gpu::bindings::layout_entries(b), resolve_layout_entries(), super::environment::EnvironmentGpu::layout_entries()]
+});
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![
         entry_storage(0, false),
@@ -72,8 +80,8 @@ impl PathTracePass {
         let shader = Shader::load(device, "path_trace.wgsl")?;
         let env_layout = super::environment::EnvironmentGpu::layout(device);
         let env = super::environment::EnvironmentGpu::new(device, queue, &env_layout, None)?;
-        crate::scene_gpu::budget::check(device, "path trace")?;
-        crate::scene_gpu::budget::check(device, "path resolve")?;
+        crate::scene_gpu::budget::check(device, &BINDINGS)?;
+        crate::scene_gpu::budget::check(device, &RESOLVE_BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("path outputs"), entries: &layout_entries() });
         let resolve_layout =
             device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("path resolve"), entries: &resolve_layout_entries() });

@@ -88,6 +88,10 @@ pub fn workgroup_shape() -> Result<[u32; 3], GpuError> {
 }
 
 /// `@group(1)`: colour, image, counters, G-buffer.
+/// The primary pass's bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings =
+    crate::scene_gpu::budget::p("primary", "primary.wgsl", |b| vec![crate::scene_gpu::bindings::layout_entries(b), layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![
         entry_storage(0, false),
@@ -100,7 +104,7 @@ pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 impl PrimaryPass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
         let shader = Shader::load(device, "primary.wgsl")?;
-        crate::scene_gpu::budget::check(device, "primary")?;
+        crate::scene_gpu::budget::check(device, &BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("primary outputs"), entries: &layout_entries() });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("primary"),

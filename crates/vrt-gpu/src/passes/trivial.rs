@@ -6,13 +6,16 @@ use crate::util::*;
 use crate::GpuError;
 
 /// Input, output.
+/// This pass's bindings (the binding budget: `scene_gpu::budget`).
+pub const BINDINGS: crate::scene_gpu::budget::PipelineBindings = crate::scene_gpu::budget::p("trivial", "trivial.wgsl", |_| vec![layout_entries()]);
+
 pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     vec![entry_storage(0, true), entry_storage(1, false)]
 }
 
 pub fn run_trivial(device: &wgpu::Device, queue: &wgpu::Queue, input: &[u32]) -> Result<Vec<u32>, GpuError> {
     let shader = Shader::load(device, "trivial.wgsl")?;
-    crate::scene_gpu::budget::check(device, "trivial")?;
+    crate::scene_gpu::budget::check(device, &BINDINGS)?;
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("trivial"), entries: &layout_entries() });
     let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("trivial"), bind_group_layouts: &[Some(&layout)], immediate_size: 0 });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

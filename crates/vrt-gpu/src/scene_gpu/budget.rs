@@ -9,11 +9,12 @@
 //! they are storage buffers (CPU adapters, [`FrameBlock`]); the path pass is the largest at
 //! 8 / 10. A pipeline over the device's limit is refused by [`check`] with a
 //! [`GpuError::BindingBudget`] naming it, its need and the limit, instead of a wgpu validation
-//! panic; the unit tests below hold every pipeline to the web's numbers.
+//! panic; `passes::budget_list` lists every pipeline and holds each to the web's numbers (its unit tests).
+//! Each pass keeps its own [`PipelineBindings`] beside its layouts and checks it before it makes
+//! its pipeline.
 
-use super::bindings::{layout_entries as scene, FrameBlock};
+use super::bindings::FrameBlock;
 use crate::error::GpuError;
-use crate::passes;
 
 /// The bind-group layouts of a pipeline, in group order, for a frame-block choice.
 pub type Groups = fn(FrameBlock) -> Vec<Vec<wgpu::BindGroupLayoutEntry>>;
@@ -26,34 +27,9 @@ pub struct PipelineBindings {
     pub groups: Groups,
 }
 
-const fn p(name: &'static str, file: &'static str, groups: Groups) -> PipelineBindings {
+pub const fn p(name: &'static str, file: &'static str, groups: Groups) -> PipelineBindings {
     PipelineBindings { name, file, groups }
 }
-
-/// Every pipeline vrt builds (each entry file of [`crate::shader::ENTRY_FILES`] at least once).
-pub const PIPELINES: &[PipelineBindings] = &[
-    p("primary", "primary.wgsl", |b| vec![scene(b), passes::primary::layout_entries()]),
-    p("path trace", "path_trace.wgsl", |b| vec![scene(b), passes::path_trace::layout_entries(), passes::environment::EnvironmentGpu::layout_entries()]),
-    p("path resolve", "path_trace.wgsl", |b| {
-        vec![scene(b), passes::path_trace::resolve_layout_entries(), passes::environment::EnvironmentGpu::layout_entries()]
-    }),
-    p("ao volume", "ao_volume.wgsl", |b| vec![scene(b), passes::grid_entries()]),
-    p("light volume", "light_volume.wgsl", |b| vec![scene(b), passes::grid_entries()]),
-    p("pre-integration table", "preint_table.wgsl", |b| vec![scene(b), passes::grid_entries()]),
-    p("macrocells", "macrocells.wgsl", |_| vec![passes::macrocells::layout_entries()]),
-    p("macrocell distance", "macrocell_distance.wgsl", |_| vec![passes::macrocells::distance_layout_entries()]),
-    p("denoise", "denoise.wgsl", |_| vec![passes::denoise::layout_entries()]),
-    p("figure", "post_figure.wgsl", |_| vec![passes::figure::layout_entries()]),
-    p("gaussian density", "gaussian_density.wgsl", |_| vec![passes::gaussian_density::layout_entries()]),
-    p("ceiling", "ceiling.wgsl", |_| vec![passes::ceiling::layout_entries()]),
-    p("trivial", "trivial.wgsl", |_| vec![passes::trivial::layout_entries()]),
-    // The sampling tests' harness (crates/vrt-gpu/tests/support/pt_harness.rs): inputs,
-    // outputs, parameters; the environment at @group(2).
-    p("pt sampling test", "pt_sampling_test.wgsl", |_| {
-        use crate::util::entry_storage;
-        vec![vec![entry_storage(0, true), entry_storage(1, false), entry_storage(2, true)], vec![], passes::environment::EnvironmentGpu::layout_entries()]
-    }),
-];
 
 /// What a pipeline binds in its (compute) stage.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -96,70 +72,15 @@ impl StageCounts {
     }
 }
 
-/// The pipeline named `name` in [`PIPELINES`].
-pub fn pipeline(name: &str) -> Option<&'static PipelineBindings> {
-    PIPELINES.iter().find(|p| p.name == name)
-}
-
-/// Whether pipeline `name` fits `limits` with frame blocks as `block` says.
-pub fn check_limits(name: &str, block: FrameBlock, limits: &wgpu::Limits) -> Result<(), GpuError> {
-    let p = pipeline(name).ok_or_else(|| GpuError::Other(format!("no pipeline named {name} in the binding budget (scene_gpu/budget.rs)")))?;
+/// Whether pipeline `p` fits `limits` with frame blocks as `block` says.
+pub fn check_limits(p: &PipelineBindings, block: FrameBlock, limits: &wgpu::Limits) -> Result<(), GpuError> {
     match StageCounts::of(&(p.groups)(block)).over(limits) {
         None => Ok(()),
-        Some((what, need, limit)) => Err(GpuError::BindingBudget { pipeline: name.to_string(), what, need, limit }),
+        Some((what, need, limit)) => Err(GpuError::BindingBudget { pipeline: p.name.to_string(), what, need, limit }),
     }
 }
 
-/// Refuses pipeline `name` on `device` when its bindings exceed the device's per-stage limits.
-pub fn check(device: &wgpu::Device, name: &str) -> Result<(), GpuError> {
-    check_limits(name, FrameBlock::for_device(device), &device.limits())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// WebGPU's default limits (what a browser grants without asking).
-    fn web() -> wgpu::Limits {
-        wgpu::Limits::default()
-    }
-
-    /// Every pipeline fits the web's defaults with uniform frame blocks, and 10 storage buffers
-    /// (SwiftShader's, and what CPU adapters get natively) with storage frame blocks; a binding
-    /// added past the budget fails here, naming the pipeline.
-    #[test]
-    fn every_pipeline_fits_the_web_budget() {
-        assert_eq!(web().max_storage_buffers_per_shader_stage, 8, "WebGPU's default");
-        let mut failures = Vec::new();
-        for p in PIPELINES {
-            let uniform = StageCounts::of(&(p.groups)(FrameBlock::UniformBuffer));
-            let storage = StageCounts::of(&(p.groups)(FrameBlock::StorageBuffer));
-            if let Some(o) = uniform.over(&web()) {
-                failures.push(format!("{} (uniform frame blocks): {o:?}", p.name));
-            }
-            let cpu = wgpu::Limits { max_storage_buffers_per_shader_stage: 10, ..web() };
-            if let Some(o) = storage.over(&cpu) {
-                failures.push(format!("{} (storage frame blocks): {o:?}", p.name));
-            }
-        }
-        assert!(failures.is_empty(), "pipelines over the binding budget: {failures:#?}");
-        let path = StageCounts::of(&(pipeline("path trace").unwrap().groups)(FrameBlock::UniformBuffer));
-        assert_eq!(path.storage_buffers, 8, "the path pass uses the whole budget: a new storage binding anywhere in it must be packed");
-    }
-
-    #[test]
-    fn every_entry_file_is_budgeted() {
-        for f in crate::shader::ENTRY_FILES {
-            assert!(PIPELINES.iter().any(|p| p.file == *f), "{f} has no row in PIPELINES");
-        }
-    }
-
-    #[test]
-    fn a_pipeline_over_the_limit_is_refused_by_name() {
-        let small = wgpu::Limits { max_storage_buffers_per_shader_stage: 8, ..web() };
-        assert!(check_limits("path trace", FrameBlock::UniformBuffer, &small).is_ok());
-        let e = check_limits("path trace", FrameBlock::StorageBuffer, &small).unwrap_err().to_string();
-        assert!(e.contains("path trace") && e.contains("10 storage buffers") && e.contains("limit of 8"), "{e}");
-        assert!(check_limits("primary", FrameBlock::StorageBuffer, &small).is_ok(), "primary: 5 + 3");
-    }
+/// Refuses pipeline `p` on `device` when its bindings exceed the device's per-stage limits.
+pub fn check(device: &wgpu::Device, p: &PipelineBindings) -> Result<(), GpuError> {
+    check_limits(p, FrameBlock::for_device(device), &device.limits())
 }
