@@ -64,13 +64,7 @@ pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> R
             for warning in s.warnings.drain(..) {
                 eprintln!("warning: {warning}");
             }
-            sum.flagged += u.flagged;
-            sum.wanted += u.wanted;
-            sum.requested += u.requested;
-            sum.uploaded += u.uploaded;
-            sum.evicted += u.evicted;
-            sum.missing += u.missing;
-            sum.resident += u.resident;
+            sum += u;
         }
         eprintln!(
             "stream frame {n}: {} bricks asked for by rays, {} wanted, {} requested, {} uploaded, {} evicted, {} missing, {} resident",

@@ -121,13 +121,7 @@ impl StreamView {
                 changed = true;
             }
             self.warnings.append(&mut s.warnings);
-            sum.flagged += u.flagged;
-            sum.wanted += u.wanted;
-            sum.requested += u.requested;
-            sum.uploaded += u.uploaded;
-            sum.evicted += u.evicted;
-            sum.missing += u.missing;
-            sum.resident += u.resident;
+            sum += u;
         }
         self.stats = sum;
         self.steps_refining = if sum.missing > 0 { self.steps_refining + 1 } else { 0 };

@@ -60,6 +60,21 @@ pub struct StreamStats {
     pub failed: u32,
 }
 
+/// Counters summed over volumes (the CLI's and the viewer's totals).
+impl std::ops::AddAssign for StreamStats {
+    fn add_assign(&mut self, o: Self) {
+        self.wanted += o.wanted;
+        self.requested += o.requested;
+        self.uploaded += o.uploaded;
+        self.evicted += o.evicted;
+        self.missing += o.missing;
+        self.resident += o.resident;
+        self.flagged += o.flagged;
+        self.tightened += o.tightened;
+        self.failed += o.failed;
+    }
+}
+
 pub struct Streamer {
     volume: usize,
     slot: StreamSlot,
