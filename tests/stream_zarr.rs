@@ -263,7 +263,11 @@ fn zarr_streams_from_its_own_levels() {
         st.read_feedback(&gpu().device, q, &p).expect("feedback");
         PEAK.store(CURRENT.load(Ordering::Relaxed), Ordering::Relaxed);
         let u = st.update(q, &p, &ss, &ss.camera, (64, 64), true).expect("update");
-        peak = peak.max(PEAK.load(Ordering::Relaxed).saturating_sub(base));
+        // The test's own two images (the first and the last frame) are live during the update and
+        // were not at `base`: not the streamer's memory (128 KiB of the 256 KiB budget; counted,
+        // the peak came within 2% of the budget and past it in 1 of 5 runs).
+        let held = (first_img.as_ref().map_or(0, Vec::capacity) + last.capacity()) * std::mem::size_of::<[f32; 4]>();
+        peak = peak.max(PEAK.load(Ordering::Relaxed).saturating_sub(base + held));
         if u.tightened > 0 {
             renderer.reclassify_volume(&p, 0);
         }
