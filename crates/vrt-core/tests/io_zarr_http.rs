@@ -8,6 +8,8 @@
 
 #[path = "support/http_server.rs"]
 mod http_server;
+#[path = "support/zarr_pyramid.rs"]
+mod zarr_pyramid;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -16,46 +18,11 @@ use http_server::{serve, Rule};
 use vrt_core::io::zarr::ZarrOptions;
 use vrt_core::io::{load_volume_with, LoadOptions};
 use vrt_core::VoxelData;
+use zarr_pyramid::{field, C0, N};
 
-/// Level 0 is N^3 in chunks of C0^3; level l subsamples it by 2^l (voxel 2^l i), chunks C0/2^l
-/// (at least 1), 3 levels.
-const N: u64 = 8;
-const C0: u64 = 4;
-const LEVELS: u32 = 3;
-
-fn field(i: u64, j: u64, k: u64) -> u16 {
-    (i + 10 * j + 100 * k) as u16
-}
-
+/// The shared pyramid with scales 1, 2, 4.
 fn write_pyramid(root: &Path) {
-    std::fs::create_dir_all(root).unwrap();
-    std::fs::write(root.join(".zgroup"), r#"{"zarr_format": 2}"#).unwrap();
-    let axes = r#"[{"name": "z", "type": "space"}, {"name": "y", "type": "space"}, {"name": "x", "type": "space"}]"#;
-    let ds: Vec<String> = (0..LEVELS)
-        .map(|l| format!(r#"{{"path": "{l}", "coordinateTransformations": [{{"type": "scale", "scale": [{s}, {s}, {s}]}}]}}"#, s = 1u32 << l))
-        .collect();
-    std::fs::write(root.join(".zattrs"), format!(r#"{{"multiscales": [{{"version": "0.4", "axes": {axes}, "datasets": [{}]}}]}}"#, ds.join(", "))).unwrap();
-    for l in 0..LEVELS {
-        let f = 1u64 << l;
-        let (n, c) = (N / f, (C0 / f).max(1));
-        let dir = root.join(l.to_string());
-        std::fs::create_dir_all(&dir).unwrap();
-        let meta = format!(
-            r#"{{"zarr_format": 2, "shape": [{n}, {n}, {n}], "chunks": [{c}, {c}, {c}], "dtype": "<u2", "compressor": null, "fill_value": 0, "order": "C", "filters": null}}"#
-        );
-        std::fs::write(dir.join(".zarray"), meta).unwrap();
-        for (ck, cj, ci) in (0..n / c).flat_map(|a| (0..n / c).flat_map(move |b| (0..n / c).map(move |d| (a, b, d)))) {
-            let mut bytes = Vec::new();
-            for k in ck * c..(ck + 1) * c {
-                for j in cj * c..(cj + 1) * c {
-                    for i in ci * c..(ci + 1) * c {
-                        bytes.extend_from_slice(&field(i * f, j * f, k * f).to_le_bytes());
-                    }
-                }
-            }
-            std::fs::write(dir.join(format!("{ck}.{cj}.{ci}")), bytes).unwrap();
-        }
-    }
+    zarr_pyramid::write_pyramid(root, |l| (1u32 << l) as f64);
 }
 
 fn tmp(name: &str) -> PathBuf {
