@@ -151,10 +151,11 @@ impl PreintTables {
         sums.write(queue, 0, bytemuck::cast_slice(&contents));
         Self { texture, view, sums, layers, built: Cell::new(None), generation: Cell::new(0) }
     }
-    /// Bytes of the tables and sums.
+    /// Bytes of the tables' texture as allocated (one layer at least). The prefix sums are not
+    /// counted here: they lie in the packed scene tables, which `GpuMemory` counts as buffers.
     pub fn bytes(&self) -> u64 {
         let t = TABLE_SIZE as u64;
-        self.layers as u64 * (t * t * 8 + LUT_SIZE as u64 * 16)
+        self.layers.max(1) as u64 * t * t * 8
     }
     /// A rewritten LUT rewrites its sums and marks the tables for a rebuild.
     pub fn apply(&self, queue: &wgpu::Queue, plan: &ScenePlan, change: &Change) -> Vec<GpuWrite> {
