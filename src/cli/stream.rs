@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use vrt_core::Scene;
-use vrt_gpu::stream::{StreamStats, Streamer};
+use vrt_gpu::stream::{self, Progress, RefineEnd};
 use vrt_gpu::{PreparedScene, Renderer};
 
 /// `vrt render --bricks auto` of an OME-Zarr whose level 0 (one channel and time point) is larger
@@ -33,66 +33,47 @@ pub fn auto_stream(inputs: &[std::path::PathBuf], gpu_memory: u64) -> Result<Opt
 }
 
 /// Frames rendered at most while bricks stream in.
-pub const MAX_STREAM_FRAMES: usize = 256;
+pub const MAX_STREAM_FRAMES: usize = vrt_gpu::stream::refine::MAX_FRAMES;
 
-/// Streams every streamed volume of `prepared` for `scene`'s camera until nothing is missing;
-/// returns the frames rendered. A no-op (0) when no volume is streamed.
+/// Streams every streamed volume of `prepared` for `scene`'s camera until nothing is missing
+/// (`vrt_gpu::stream::refine`), printing each frame's counters; returns the frames rendered. A
+/// no-op (0) when no volume is streamed.
 pub fn refine(renderer: &Renderer, prepared: &PreparedScene, scene: &Scene) -> Result<usize> {
-    let streamed: Vec<usize> = (0..scene.volumes.len()).filter(|&i| prepared.atlas().streams.get(i).is_some_and(|s| s.is_some())).collect();
-    if streamed.is_empty() {
+    // Timed from before the streamers are made (pyramids built on load, coarsest levels uploaded).
+    let t0 = Instant::now();
+    let mut streamers = stream::streamers_for(renderer, prepared, scene)?;
+    if streamers.is_empty() {
         return Ok(0);
     }
-    let t0 = Instant::now();
-    let opts = prepared.storage().stream;
-    let mut streamers = streamed.iter().map(|&i| Streamer::new(renderer.queue(), prepared, scene, i, opts)).collect::<Result<Vec<_>, _>>()?;
-    let (w, h) = (scene.settings.width, scene.settings.height);
-    let mut target = renderer.create_target(w, h)?;
-    let mut first = None;
-    for n in 0..MAX_STREAM_FRAMES {
-        renderer.render(prepared, &mut target, &scene.camera, &scene.settings)?;
-        renderer.wait()?;
-        if first.is_none() {
-            first = Some(t0.elapsed());
-        }
-        let mut sum = StreamStats::default();
-        for s in streamers.iter_mut() {
-            s.read_feedback(renderer.device(), renderer.queue(), prepared)?;
-            let u = s.update(renderer.queue(), prepared, scene, &scene.camera, (w, h), true)?;
-            if u.tightened > 0 {
-                renderer.reclassify_volume(prepared, s.volume());
-            }
-            for warning in s.warnings.drain(..) {
-                eprintln!("warning: {warning}");
-            }
-            sum += u;
-        }
-        eprintln!(
+    let mut target = renderer.create_target(scene.settings.width, scene.settings.height)?;
+    let print = |p: Progress<'_>| match p {
+        Progress::Warning(w) => eprintln!("warning: {w}"),
+        Progress::Frame(n, sum) => eprintln!(
             "stream frame {n}: {} bricks asked for by rays, {} wanted, {} requested, {} uploaded, {} evicted, {} missing, {} resident",
             sum.flagged, sum.wanted, sum.requested, sum.uploaded, sum.evicted, sum.missing, sum.resident
+        ),
+    };
+    let setup = t0.elapsed();
+    let r = stream::refine(renderer, prepared, scene, &scene.camera, &scene.settings, &mut streamers, &mut target, MAX_STREAM_FRAMES, print)?;
+    if r.end == RefineEnd::FrameLimit {
+        eprintln!(
+            "warning: bricks still missing after {MAX_STREAM_FRAMES} frames (a larger --gpu-memory holds more of the view); the picture shows coarser levels there"
         );
-        let stuck = sum.missing > 0 && sum.uploaded == 0 && sum.requested == 0;
-        if stuck {
-            eprintln!(
-                "warning: the view needs more bricks than the brick cache holds (a larger --gpu-memory holds more of it); {} are drawn from coarser levels",
-                sum.missing
-            );
-        }
-        if (sum.missing == 0 || stuck) && sum.uploaded == 0 {
-            let host: u64 = streamers.iter().map(|s| s.host_peak).max().unwrap_or(0);
-            let pool: u64 = streamers.iter().map(|s| s.pool_bytes()).sum();
-            eprintln!(
-                "streamed: first (coarse) picture after {:.1} ms, refined in {} frames, {:.1} ms; GPU brick pool {}, host cache peak {}",
-                first.unwrap_or_default().as_secs_f64() * 1e3,
-                n + 1,
-                t0.elapsed().as_secs_f64() * 1e3,
-                vrt_core::io::human_bytes(pool),
-                vrt_core::io::human_bytes(host)
-            );
-            return Ok(n + 1);
-        }
+        return Ok(r.frames);
+    }
+    if r.end == RefineEnd::CacheFull {
+        eprintln!(
+            "warning: the view needs more bricks than the brick cache holds (a larger --gpu-memory holds more of it); {} are drawn from coarser levels",
+            r.last.missing
+        );
     }
     eprintln!(
-        "warning: bricks still missing after {MAX_STREAM_FRAMES} frames (a larger --gpu-memory holds more of the view); the picture shows coarser levels there"
+        "streamed: first (coarse) picture after {:.1} ms, refined in {} frames, {:.1} ms; GPU brick pool {}, host cache peak {}",
+        (setup + r.first_frame).as_secs_f64() * 1e3,
+        r.frames,
+        t0.elapsed().as_secs_f64() * 1e3,
+        vrt_core::io::human_bytes(r.pool_bytes),
+        vrt_core::io::human_bytes(r.host_peak)
     );
-    Ok(MAX_STREAM_FRAMES)
+    Ok(r.frames)
 }

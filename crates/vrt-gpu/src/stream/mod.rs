@@ -15,11 +15,13 @@
 pub mod bounds;
 pub mod cache;
 pub mod loader;
+pub mod refine;
 pub mod select;
 pub mod streamer;
 pub mod tighten;
 
 pub use cache::{BrickKey, HostCache, SlotCache};
+pub use refine::{refine, streamers_for, Progress, RefineEnd, Refinement};
 pub use streamer::{StreamStats, Streamer};
 
 use crate::bricks::{PoolLayout, PAGE_CONSTANT};
