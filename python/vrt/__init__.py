@@ -209,12 +209,23 @@ class Scene(_vrt.Scene):
             hi = lo + 1.0
         super().set_transfer(instance, colormap_transfer(name, lo, hi))
 
-    def render(self, width: Optional[int] = None, height: Optional[int] = None, *, renderer: Optional[Renderer] = None, dtype: str = "uint8") -> Image:
+    def render(
+        self,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        renderer: Optional[Renderer] = None,
+        dtype: str = "uint8",
+        refine: bool = True,
+        max_frames: Optional[int] = None,
+    ) -> Image:
         """Renders the scene (default size: the ``width``/``height`` settings) with ``renderer``
         (default: ``vrt.default_renderer()``); returns an (H, W, 4) ``Image``, uint8 RGBA or,
-        with ``dtype="float32"``, the linear premultiplied colour buffer."""
+        with ``dtype="float32"``, the linear premultiplied colour buffer. Streamed volumes
+        refine until nothing the view wants is missing (at most ``max_frames``), or with
+        ``refine=False`` show one frame of what is resident (see ``Renderer.render``)."""
         r = renderer if renderer is not None else default_renderer()
-        return r.render(self, width, height, dtype=dtype).view(Image)
+        return r.render(self, width, height, dtype=dtype, refine=refine, max_frames=max_frames).view(Image)
 
     def save_png(self, path: Union[str, os.PathLike], width: Optional[int] = None, height: Optional[int] = None, *, renderer: Optional[Renderer] = None) -> None:
         """Renders the scene and writes it to a PNG file."""

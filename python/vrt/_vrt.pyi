@@ -74,6 +74,7 @@ class Scene:
         level: Optional[int] = None,
         channel: Union[int, str, None] = None,
         time: Optional[int] = None,
+        storage: Optional[str] = None,
     ) -> int: ...
     def add_molecule(
         self,
@@ -132,13 +133,33 @@ class Scene:
     def _take_from(self, other: Scene) -> None: ...
 
 class Renderer:
-    def __init__(self, adapter: Optional[str] = None) -> None: ...
+    def __init__(
+        self,
+        adapter: Optional[str] = None,
+        *,
+        bricks: str = "auto",
+        brick_size: Optional[int] = None,
+        gpu_memory: Union[int, str, None] = None,
+        host_cache: Union[int, str, None] = None,
+    ) -> None: ...
     @property
     def adapter(self) -> str: ...
     @property
     def has_timestamps(self) -> bool: ...
+    @property
+    def storage(self) -> Dict[str, Any]: ...
+    @property
+    def last_stream_stats(self) -> Optional[Dict[str, Any]]: ...
     def render(
-        self, scene: Scene, width: Optional[int] = None, height: Optional[int] = None, *, dtype: str = "uint8", timing: bool = False
+        self,
+        scene: Scene,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        *,
+        dtype: str = "uint8",
+        timing: bool = False,
+        refine: bool = True,
+        max_frames: Optional[int] = None,
     ) -> npt.NDArray[Any]: ...
     @property
     def last_timing(self) -> Dict[str, Optional[float]]: ...

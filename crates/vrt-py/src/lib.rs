@@ -26,6 +26,8 @@ mod renderer;
 mod scene;
 #[cfg(feature = "python")]
 mod scene_load;
+#[cfg(feature = "python")]
+mod storage;
 
 #[cfg(feature = "python")]
 mod module {

@@ -9,22 +9,41 @@ use numpy::PyArray3;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use vrt_core::{RenderSettings, Scene};
-use vrt_gpu::{GpuContext, PreparedScene, RenderTarget, Renderer};
+use vrt_gpu::stream::Streamer;
+use vrt_gpu::{GpuContext, PreparedScene, RenderTarget, Renderer, StorageOptions};
 
 use crate::errors::*;
 use crate::scene::PyScene;
+use crate::storage::{self, StreamReport};
 
 /// The prepared (uploaded) scene of the last render, reused while the scene is unchanged.
 struct Cached {
     scene_id: u64,
     prepared: PreparedScene,
     target: Option<RenderTarget>,
+    /// The storage it was uploaded with (`storage::for_scene`).
+    storage: StorageOptions,
+    /// One per streamed volume of the upload, kept between renders (bricks stay resident);
+    /// `None`: to be made (after a full prepare, or a figure or movie that may have made one).
+    streamers: Option<Vec<Streamer>>,
 }
 
 struct State {
     renderer: Renderer,
     cache: Option<Cached>,
     last: Timing,
+    /// `Renderer(bricks=..., gpu_memory=..., ...)`.
+    storage: StorageOptions,
+    /// What the last render's streaming did (`None`: nothing streamed).
+    stream: Option<StreamReport>,
+}
+
+/// How far a render refines streamed volumes: frames at most, and whether a frame is rendered
+/// after the refinement when its last update changed what the GPU holds.
+#[derive(Clone, Copy)]
+struct Refine {
+    max_frames: usize,
+    finish: bool,
 }
 
 /// Milliseconds spent by the last `render` call, by stage.
@@ -82,29 +101,44 @@ impl PyRenderer {
         })
     }
 
-    /// Prepares (or reuses) `scene` and a `width x height` target, renders one frame and, when
-    /// `read` is set, reads it back. Runs without the GIL.
-    fn render_frame(&self, st: &mut State, key: (u64, u64), scene: &Scene, settings: &RenderSettings, read: Option<bool>) -> PyResult<Option<Pixels>> {
-        let (w, h) = (settings.width, settings.height);
-        let mut timing = Timing::default();
-        // The same scene object: bring its upload in line (only what changed is rewritten,
-        // see `Renderer::update`); another scene: prepare it.
+    /// Brings the cached upload in line with `scene` (the scene `key` names): the same scene
+    /// object with the same storage is updated (only what changed is rewritten, see
+    /// `Renderer::update`), anything else prepared anew. Returns the milliseconds of a full
+    /// prepare (0 when the upload was reused).
+    fn sync(st: &mut State, key: (u64, u64), scene: &Scene) -> PyResult<f64> {
+        let storage = storage::for_scene(st.storage, scene);
+        st.renderer.storage = storage;
+        let t0 = Instant::now();
         match &mut st.cache {
-            Some(c) if c.scene_id == key.0 => {
-                let t0 = Instant::now();
-                if st.renderer.update(&mut c.prepared, scene).map_err(gpu_err)?.is_full() {
-                    timing.prepare_ms = t0.elapsed().as_secs_f64() * 1e3;
+            Some(c) if c.scene_id == key.0 && c.storage == storage => {
+                if !st.renderer.update(&mut c.prepared, scene).map_err(gpu_err)?.is_full() {
+                    return Ok(0.0);
                 }
+                c.streamers = None; // a new upload: new brick pools
             }
             _ => {
                 st.cache = None; // free the old upload before making the new one
-                let t0 = Instant::now();
                 let prepared = st.renderer.prepare(scene).map_err(gpu_err)?;
-                timing.prepare_ms = t0.elapsed().as_secs_f64() * 1e3;
-                st.cache = Some(Cached { scene_id: key.0, prepared, target: None });
+                st.cache = Some(Cached { scene_id: key.0, prepared, target: None, storage, streamers: None });
             }
         }
-        let State { renderer, cache, .. } = st;
+        Ok(t0.elapsed().as_secs_f64() * 1e3)
+    }
+
+    /// Prepares (or reuses) `scene` and a `width x height` target, refines its streamed volumes
+    /// (`refine`), renders one frame and, when `read` is set, reads it back. Runs without the GIL.
+    fn render_frame(
+        &self,
+        st: &mut State,
+        key: (u64, u64),
+        scene: &Scene,
+        settings: &RenderSettings,
+        read: Option<bool>,
+        refine: Refine,
+    ) -> PyResult<Option<Pixels>> {
+        let (w, h) = (settings.width, settings.height);
+        let mut timing = Timing { prepare_ms: Self::sync(st, key, scene)?, ..Default::default() };
+        let State { renderer, cache, stream, .. } = st;
         let c = cache.as_mut().expect("just prepared");
         if !matches!(&c.target, Some(t) if t.width == w && t.height == h) {
             c.target = None;
@@ -113,16 +147,40 @@ impl PyRenderer {
         let target = c.target.as_mut().expect("just made");
         target.reset_accumulation();
         let t0 = Instant::now();
-        // The path integrator renders all of its spp (under the scene's environment light).
-        let fi = if settings.integrator == vrt_core::Integrator::Path {
-            renderer.set_environment(scene.environment.as_ref()).map_err(gpu_err)?;
-            renderer.render_still(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?
-        } else {
-            renderer.render(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?
-        };
-        renderer.wait().map_err(gpu_err)?;
+        if c.streamers.is_none() {
+            c.streamers = Some(vrt_gpu::stream::streamers_for(renderer, &c.prepared, scene).map_err(gpu_err)?);
+        }
+        let streamers = c.streamers.as_mut().expect("just made");
+        // Streamed volumes: frames until nothing the view wants is missing (or the limit), as
+        // `vrt render` does; the direct integrator's last frame is the picture unless the last
+        // update changed what the GPU holds.
+        let mut final_frame = true;
+        *stream = None;
+        if !streamers.is_empty() {
+            let mut warnings = Vec::new();
+            let note = |p: vrt_gpu::stream::Progress<'_>| {
+                if let vrt_gpu::stream::Progress::Warning(w) = p {
+                    warnings.push(w);
+                }
+            };
+            let r =
+                vrt_gpu::stream::refine(renderer, &c.prepared, scene, &scene.camera, settings, streamers, target, refine.max_frames, note).map_err(gpu_err)?;
+            final_frame = settings.integrator == vrt_core::Integrator::Path || (refine.finish && r.changed_after_last_frame());
+            *stream = Some(StreamReport { refinement: r, volumes: streamers.len(), options: c.storage, warnings });
+            target.reset_accumulation();
+        }
+        if final_frame {
+            // The path integrator renders all of its spp (under the scene's environment light).
+            let fi = if settings.integrator == vrt_core::Integrator::Path {
+                renderer.set_environment(scene.environment.as_ref()).map_err(gpu_err)?;
+                renderer.render_still(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?
+            } else {
+                renderer.render(&c.prepared, target, &scene.camera, settings).map_err(gpu_err)?
+            };
+            renderer.wait().map_err(gpu_err)?;
+            timing.gpu_ms = fi.gpu_ms;
+        }
         timing.render_ms = t0.elapsed().as_secs_f64() * 1e3;
-        timing.gpu_ms = fi.gpu_ms;
         let t1 = Instant::now();
         let px = match read {
             None => None,
@@ -147,20 +205,19 @@ impl PyRenderer {
         f: impl FnOnce(&Renderer, &mut PreparedScene, &mut Scene) -> PyResult<R>,
     ) -> PyResult<R> {
         let mut guard = self.lock();
+        Self::sync(&mut guard, key, scene)?;
         let State { renderer, cache, .. } = &mut *guard;
-        match cache {
-            Some(c) if c.scene_id == key.0 => {
-                renderer.update(&mut c.prepared, scene).map_err(gpu_err)?;
-            }
-            _ => {
-                *cache = None;
-                let prepared = renderer.prepare(scene).map_err(gpu_err)?;
-                *cache = Some(Cached { scene_id: key.0, prepared, target: None });
-            }
-        }
-        f(renderer, &mut cache.as_mut().expect("just prepared").prepared, scene)
+        let c = cache.as_mut().expect("just prepared");
+        // `f` may prepare again (a movie's edits): the streamers are made anew for the next
+        // render. Figures and movies draw streamed volumes from what is resident.
+        c.streamers = None;
+        f(renderer, &mut c.prepared, scene)
     }
 }
+
+/// One frame and, for streamed volumes, one update after it (`time_frames`: what an interactive
+/// frame costs while bricks stream).
+const ONE_FRAME: Refine = Refine { max_frames: 1, finish: false };
 
 fn frame_settings(scene: &Scene, width: Option<u32>, height: Option<u32>) -> PyResult<RenderSettings> {
     let mut s = scene.settings;
@@ -188,16 +245,52 @@ impl PyRenderer {
     /// Opens a GPU device once; reuse the renderer for every render. `adapter` picks one by a
     /// case-insensitive substring of its name or a backend (`"vulkan"`, `"gl"`); default
     /// `$VRT_ADAPTER`, else the best (a discrete GPU on Vulkan first). `vrt.adapters()` lists them.
+    /// Volume storage as `vrt render --bricks --brick-size --gpu-memory --host-cache`: `bricks`
+    /// is "auto" (dense where a volume fits, bricked where not), "always", "never" or "streamed"
+    /// (a resolution pyramid in a brick cache); `gpu_memory` and `host_cache` are each streamed
+    /// volume's GPU brick cache and host cache of decoded bricks (an int of bytes or a string
+    /// such as "2GiB"; default 2 GiB and 1 GiB). A scene with a volume loaded with
+    /// `storage="streamed"` is always streamed.
     #[new]
-    #[pyo3(signature = (adapter=None))]
-    fn new(py: Python<'_>, adapter: Option<String>) -> PyResult<Self> {
+    #[pyo3(signature = (adapter=None, *, bricks="auto", brick_size=None, gpu_memory=None, host_cache=None))]
+    fn new(
+        py: Python<'_>,
+        adapter: Option<String>,
+        bricks: &str,
+        brick_size: Option<u32>,
+        gpu_memory: Option<&Bound<'_, PyAny>>,
+        host_cache: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let storage = storage::storage_options(bricks, brick_size, gpu_memory, host_cache)?;
         py.detach(|| {
             guard(|| {
                 let ctx = GpuContext::new(adapter.as_deref()).map_err(gpu_err)?;
                 let renderer = Renderer::new(&ctx.device, &ctx.queue).map_err(gpu_err)?;
-                Ok(Self { ctx, state: Mutex::new(State { renderer, cache: None, last: Timing::default() }) })
+                Ok(Self { ctx, state: Mutex::new(State { renderer, cache: None, last: Timing::default(), storage, stream: None }) })
             })
         })
+    }
+
+    /// The volume storage options (`bricks`, `brick_size`, `gpu_memory`, `host_cache` in bytes).
+    #[getter]
+    fn storage<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let o = self.lock().storage;
+        storage::options_dict(py, &o)
+    }
+
+    /// What the last `render` did to stream its streamed volumes, or None when none streamed:
+    /// `frames` rendered, `end` ("converged", "cache_full": the view needs more bricks than the
+    /// cache holds, "frame_limit"), `converged`; over the render's updates `requested` (bricks
+    /// asked of the loader threads: read from the file or cut from the pyramid), `uploaded`,
+    /// `evicted`, `failed` (bricks that failed to read, drawn from a coarser level) and
+    /// `tightened` (macrocells made exact); after the last update `missing` and `resident`;
+    /// `volumes`, `pool_bytes` (their GPU brick pools) and `gpu_memory` (the budget per volume),
+    /// `host_peak` and `host_cache` (bytes), `first_frame_ms`, `refine_ms` and `warnings` (chunks
+    /// refilled from coarser levels, bricks that failed).
+    #[getter]
+    fn last_stream_stats<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let r = self.lock().stream.clone();
+        r.map(|r| r.to_dict(py)).transpose()
     }
 
     /// The adapter in use: name, type, backend, driver.
@@ -218,7 +311,15 @@ impl PyRenderer {
     /// `dtype="float32"` the linear, premultiplied colour buffer. The GIL is released while
     /// the scene is uploaded (only when it changed since this renderer's last render), while
     /// the frame renders and while it is read back.
-    #[pyo3(signature = (scene, width=None, height=None, *, dtype="uint8", timing=false))]
+    ///
+    /// Streamed volumes refine as `vrt render` does: frames until no brick the view wants is
+    /// missing (or `max_frames`, default 256), the loader threads reading bricks between them;
+    /// the picture is then rendered with every brick resident. With `refine=False` one frame is
+    /// rendered from what is resident now (at first the coarsest level) and its bricks are asked
+    /// for, so the next render shows more (for interactive use). The bricks stay resident
+    /// between renders of the same scene; `last_stream_stats` says what streaming did.
+    #[pyo3(signature = (scene, width=None, height=None, *, dtype="uint8", timing=false, refine=true, max_frames=None))]
+    #[allow(clippy::too_many_arguments)]
     fn render<'py>(
         &self,
         py: Python<'py>,
@@ -227,11 +328,19 @@ impl PyRenderer {
         height: Option<u32>,
         dtype: &str,
         timing: bool,
+        refine: bool,
+        max_frames: Option<usize>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let float = match dtype {
             "uint8" => false,
             "float32" => true,
             other => return Err(arg_err(format!("render: dtype={other:?} must be \"uint8\" or \"float32\""))),
+        };
+        let refine = match (refine, max_frames) {
+            (_, Some(0)) => return Err(arg_err("render: max_frames must be >= 1")),
+            (false, Some(n)) if n > 1 => return Err(arg_err(format!("render: refine=False renders one frame; max_frames={n} asks for more"))),
+            (false, _) => Refine { max_frames: 1, finish: false },
+            (true, n) => Refine { max_frames: n.unwrap_or(vrt_gpu::stream::refine::MAX_FRAMES), finish: true },
         };
         let mut s = scene.try_borrow_mut()?;
         let settings = frame_settings(&s.scene, width, height)?;
@@ -246,7 +355,7 @@ impl PyRenderer {
             guard(|| {
                 let mut st = self.lock();
                 st.renderer.timing = timing && st.renderer.has_timestamps();
-                self.render_frame(&mut st, key, sc, &settings, Some(float))
+                self.render_frame(&mut st, key, sc, &settings, Some(float), refine)
             })
         })?;
         let (h, w) = (settings.height as usize, settings.width as usize);
@@ -279,7 +388,8 @@ impl PyRenderer {
     /// work as `render` minus Python. Returns medians in milliseconds: `render_ms` (submit to
     /// GPU idle), `readback_ms` (uint8 copy-out), `total_ms` (their per-frame sum), and
     /// `gpu_ms` (timestamps of `frames` more renders, None without timestamps or with
-    /// `gpu_timestamps=False`).
+    /// `gpu_timestamps=False`). A frame of streamed volumes is one frame and one update after
+    /// it (as `render(refine=False)`).
     #[pyo3(signature = (scene, width=None, height=None, *, frames=10, warmup=2, gpu_timestamps=true))]
     #[allow(clippy::too_many_arguments)]
     fn time_frames<'py>(
@@ -311,7 +421,7 @@ impl PyRenderer {
                 let (mut render, mut read, mut total, mut gpu) = (vec![], vec![], vec![], vec![]);
                 for i in 0..warmup + frames {
                     st.renderer.timing = false;
-                    self.render_frame(&mut st, key, sc, &settings, Some(false))?;
+                    self.render_frame(&mut st, key, sc, &settings, Some(false), ONE_FRAME)?;
                     if i >= warmup {
                         render.push(st.last.render_ms);
                         read.push(st.last.readback_ms);
@@ -321,7 +431,7 @@ impl PyRenderer {
                 if ts {
                     st.renderer.timing = true;
                     for _ in 0..frames {
-                        self.render_frame(&mut st, key, sc, &settings, None)?;
+                        self.render_frame(&mut st, key, sc, &settings, None, ONE_FRAME)?;
                         gpu.extend(st.last.gpu_ms);
                     }
                     st.renderer.timing = false;
@@ -423,7 +533,7 @@ pub fn rust_constant_box<'py>(
             s.camera = vrt_core::Camera::look_at(Vec3::new(0.3, 0.4, 4.0), Vec3::ZERO, Vec3::Y, 45.0);
             let mut st = r.lock();
             st.cache = None;
-            let out = r.render_frame(&mut st, (0, 0), &s, &s.settings, Some(true));
+            let out = r.render_frame(&mut st, (0, 0), &s, &s.settings, Some(true), ONE_FRAME);
             st.cache = None;
             out
         })

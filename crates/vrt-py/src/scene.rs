@@ -184,9 +184,10 @@ impl PyScene {
     /// `raw={"dims": [...], "type": "u8", ...}`, OBJ); returns the new volume or mesh instance
     /// index. A volume takes `transfer` (default: the grey preset, as in scene files).
     /// An OME-Zarr image (a `.zarr` directory or an `http://.../x.zarr` URL) takes `level`
-    /// (0 = finest; default the finest within 4 GiB), `channel` (an index or an omero label)
-    /// and `time`.
-    #[pyo3(signature = (path, transfer=None, *, raw=None, cube_units=None, transform=None, material=None, name=None, level=None, channel=None, time=None))]
+    /// (0 = finest; default the finest within 4 GiB), `channel` (an index or an omero label),
+    /// `time`, and `storage`: "memory" (default) or "streamed" (only the metadata and coarsest
+    /// level are read now, finer bricks while rendering: `Renderer(gpu_memory=...)`).
+    #[pyo3(signature = (path, transfer=None, *, raw=None, cube_units=None, transform=None, material=None, name=None, level=None, channel=None, time=None, storage=None))]
     #[allow(clippy::too_many_arguments)]
     fn load(
         &mut self,
@@ -201,8 +202,9 @@ impl PyScene {
         level: Option<usize>,
         channel: Option<&Bound<'_, PyAny>>,
         time: Option<u64>,
+        storage: Option<&str>,
     ) -> PyResult<usize> {
-        let zarr = crate::convert::zarr_options(&path, level, channel, time)?;
+        let zarr = crate::scene_load::zarr_options(&path, level, channel, time, storage)?;
         self.load_file(py, path, transfer, raw, cube_units, transform, material, name, zarr)
     }
 
