@@ -159,6 +159,12 @@ def test_bad_storage_arguments_name_themselves(pyramid):
     ]:
         with pytest.raises(vrt.ArgumentError, match=match):
             vrt.Renderer(**kw)
+    # A cache that cannot hold the coarsest level and one brick more: refused when the scene is
+    # prepared, naming the argument (not the CLI's flag).
+    s = vrt.Scene(width=16, height=16)
+    s.load(pyramid[0], storage="streamed")
+    with pytest.raises(vrt.GpuError, match=r"coarsest level needs 1 .*\(Renderer\(gpu_memory=\.\.\.\)\)"):
+        vrt.Renderer(brick_size=8, gpu_memory=1000).render(s)
     with pytest.raises(vrt.ArgumentError, match="storage=\"disk\""):
         vrt.Scene().load(pyramid[0], storage="disk")
     with pytest.raises(vrt.ArgumentError, match="OME-Zarr"):
@@ -171,3 +177,17 @@ def test_render_arguments_of_streaming(renderer, pyramid):
         renderer.render(s, max_frames=0)
     with pytest.raises(vrt.ArgumentError, match="max_frames"):
         renderer.render(s, refine=False, max_frames=3)
+
+
+def test_a_scene_file_keeps_the_streamed_storage(pyramid, resident, tmp_path):
+    s = scene(pyramid[0], storage="streamed")
+    s.save(tmp_path / "scene.toml")
+    text = (tmp_path / "scene.toml").read_text()
+    assert 'storage = "streamed"' in text, text
+    back = vrt.load_scene(tmp_path / "scene.toml")
+    assert tuple(back.volume_info(0)["dims"]) == (N >> (LEVELS - 1),) * 3, "the scene file opens the coarsest level only"
+    r = vrt.Renderer(brick_size=8, gpu_memory=GPU_MEMORY, host_cache=HOST_CACHE)
+    first = back.render(renderer=r, dtype="float32", refine=False)
+    st = r.last_stream_stats
+    assert st is not None and st["frames"] == 1 and st["requested"] > 0, st
+    assert diff255(first, resident) > 5, "one coarse frame"

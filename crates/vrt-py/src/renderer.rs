@@ -111,14 +111,14 @@ impl PyRenderer {
         let t0 = Instant::now();
         match &mut st.cache {
             Some(c) if c.scene_id == key.0 && c.storage == storage => {
-                if !st.renderer.update(&mut c.prepared, scene).map_err(gpu_err)?.is_full() {
+                if !st.renderer.update(&mut c.prepared, scene).map_err(|e| gpu_err(storage::with_python_names(e)))?.is_full() {
                     return Ok(0.0);
                 }
                 c.streamers = None; // a new upload: new brick pools
             }
             _ => {
                 st.cache = None; // free the old upload before making the new one
-                let prepared = st.renderer.prepare(scene).map_err(gpu_err)?;
+                let prepared = st.renderer.prepare(scene).map_err(|e| gpu_err(storage::with_python_names(e)))?;
                 st.cache = Some(Cached { scene_id: key.0, prepared, target: None, storage, streamers: None });
             }
         }

@@ -46,6 +46,21 @@ pub fn size_from_str(s: &str) -> Result<u64, String> {
     Ok(b as u64)
 }
 
+/// A GPU error as Python sees it: a budget message names the renderer's keyword arguments
+/// instead of the CLI's flags (`(--gpu-memory)` becomes `(Renderer(gpu_memory=...))`).
+pub fn with_python_names(e: vrt_gpu::GpuError) -> vrt_gpu::GpuError {
+    match e {
+        vrt_gpu::GpuError::Limits(m) => {
+            let mut m = m;
+            for (flag, arg) in [("--gpu-memory", "gpu_memory"), ("--host-cache", "host_cache"), ("--brick-size", "brick_size"), ("--bricks", "bricks")] {
+                m = m.replace(&format!("({flag})"), &format!("(Renderer({arg}=...))"));
+            }
+            vrt_gpu::GpuError::Limits(m)
+        }
+        other => other,
+    }
+}
+
 /// The mode named by `bricks=`.
 pub fn brick_mode(s: &str) -> PyResult<BrickMode> {
     Ok(match s {
