@@ -114,14 +114,22 @@ def resident(pyramid):
     return img
 
 
+@pytest.fixture(scope="module")
+def streaming():
+    """One renderer (one device: its pipelines are built once) with a GPU brick cache of 1/8 of
+    level 0; each scene object gets its own upload and streamers."""
+    r = vrt.Renderer(brick_size=8, gpu_memory=GPU_MEMORY, host_cache=HOST_CACHE)
+    assert r.storage == {"bricks": "auto", "brick_size": 8, "gpu_memory": GPU_MEMORY, "host_cache": 256 << 10}
+    return r
+
+
 @pytest.mark.parametrize("over", ["file", "http"])
-def test_streamed_render_converges_to_the_resident_one(renderer, pyramid, resident, over):
+def test_streamed_render_converges_to_the_resident_one(streaming, pyramid, resident, over):
     source = pyramid[0] if over == "file" else pyramid[1]
     s = scene(source, storage="streamed")
     info = s.volume_info(0)
     assert tuple(info["dims"]) == (N >> (LEVELS - 1),) * 3, f"only the coarsest level is in memory: {info['dims']}"
-    r = vrt.Renderer(brick_size=8, gpu_memory=GPU_MEMORY, host_cache=HOST_CACHE)
-    assert r.storage["gpu_memory"] == GPU_MEMORY and r.storage["host_cache"] == 256 << 10
+    r = streaming
 
     first = r.render(s, dtype="float32", refine=False)
     st = r.last_stream_stats
@@ -179,14 +187,14 @@ def test_render_arguments_of_streaming(renderer, pyramid):
         renderer.render(s, refine=False, max_frames=3)
 
 
-def test_a_scene_file_keeps_the_streamed_storage(pyramid, resident, tmp_path):
+def test_a_scene_file_keeps_the_streamed_storage(streaming, pyramid, resident, tmp_path):
     s = scene(pyramid[0], storage="streamed")
     s.save(tmp_path / "scene.toml")
     text = (tmp_path / "scene.toml").read_text()
     assert 'storage = "streamed"' in text, text
     back = vrt.load_scene(tmp_path / "scene.toml")
     assert tuple(back.volume_info(0)["dims"]) == (N >> (LEVELS - 1),) * 3, "the scene file opens the coarsest level only"
-    r = vrt.Renderer(brick_size=8, gpu_memory=GPU_MEMORY, host_cache=HOST_CACHE)
+    r = streaming
     first = back.render(renderer=r, dtype="float32", refine=False)
     st = r.last_stream_stats
     assert st is not None and st["frames"] == 1 and st["requested"] > 0, st
