@@ -266,8 +266,10 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
         if col.t < INF {
             // A real collision: scattering (weight albedo * TF colour), absorption the rest.
             let p = o + d * col.t;
-            // The collided volume's own albedo and g (else the frame's).
-            let a = medium_albedo(col.vol, params.albedo) * col.rgb;
+            // The albedo at the collision (its transfer function's, else the collided volume's
+            // own, else the frame's) and the volume's g (else the frame's). The scatter weight,
+            // next-event estimation and the phase sampling below all use these.
+            let a = medium_albedo(col, params.albedo) * col.rgb;
             let g = medium_g(col.vol, params.g);
             if vertex == 0u {
                 res.alpha = 1.0;

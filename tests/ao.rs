@@ -12,10 +12,10 @@ const N: u32 = 24;
 /// Opaque (alpha 0.99 per voxel) where the value passes 0.5, transparent below.
 fn step_tf() -> TransferFunction {
     TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 0.45, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 0.55, rgba: [1.0, 1.0, 1.0, 0.99] },
-        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.99] },
+        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.45, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.55, rgba: [1.0, 1.0, 1.0, 0.99], albedo: None },
+        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.99], albedo: None },
     ])
 }
 
@@ -84,10 +84,10 @@ fn point_on_an_opaque_half_space_is_half_occluded() {
         std::cmp::Ordering::Greater => 0.0,
     }));
     s.volume_instances[0].transfer = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 0.5, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 0.52, rgba: [1.0, 1.0, 1.0, 0.99] },
-        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.99] },
+        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.5, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.52, rgba: [1.0, 1.0, 1.0, 0.99], albedo: None },
+        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.99], albedo: None },
     ]);
     let occ = occlusion(&s);
     let on = at(&occ, N / 2, N / 2, N / 2);

@@ -49,7 +49,7 @@ fn ramp_value(uz: f64) -> f64 {
 }
 
 fn cp(value: f32, rgba: [f32; 4]) -> ControlPoint {
-    ControlPoint { value, rgba }
+    ControlPoint::new(value, rgba)
 }
 
 /// Alpha rising from 0.05 to 0.6 across one voxel's change of value (200 to 208), held for one

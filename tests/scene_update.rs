@@ -25,8 +25,8 @@ fn two_volumes() -> Scene {
     };
     let tf = |rgb: [f32; 3]| {
         TransferFunction::new(vec![
-            ControlPoint { value: 0.0, rgba: [rgb[0], rgb[1], rgb[2], 0.0] },
-            ControlPoint { value: 1.0, rgba: [rgb[0], rgb[1], rgb[2], 0.6] },
+            ControlPoint { value: 0.0, rgba: [rgb[0], rgb[1], rgb[2], 0.0], albedo: None },
+            ControlPoint { value: 1.0, rgba: [rgb[0], rgb[1], rgb[2], 0.6], albedo: None },
         ])
     };
     s.add_volume(ramp("a", 1.0), Mat4::from_translation(Vec3::new(-0.6, 0.0, 0.0)), tf([1.0, 0.2, 0.2]));
@@ -66,9 +66,9 @@ fn one_transfer_function_of_two_same_sized_volumes_rewrites_only_its_lut() {
 
     // A second instance's new function: opaque green from 0.5 up (its low half becomes empty).
     let tf = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 0.5, rgba: [0.0, 1.0, 0.0, 0.0] },
-        ControlPoint { value: 1.0, rgba: [0.0, 1.0, 0.0, 0.9] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 0.5, rgba: [0.0, 1.0, 0.0, 0.0], albedo: None },
+        ControlPoint { value: 1.0, rgba: [0.0, 1.0, 0.0, 0.9], albedo: None },
     ]);
     s.volume_instances[1].transfer = tf.clone();
     let u = r.update(&mut p, &s).unwrap();
@@ -127,11 +127,11 @@ fn render_follows_the_step_size_without_another_call() {
     let mut s = two_volumes();
     // A narrow opaque band of values: how many samples land in it depends on the step.
     let band = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 0.45, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 0.5, rgba: [1.0, 1.0, 1.0, 0.95] },
-        ControlPoint { value: 0.55, rgba: [1.0, 1.0, 1.0, 0.0] },
-        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.0] },
+        ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.45, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.5, rgba: [1.0, 1.0, 1.0, 0.95], albedo: None },
+        ControlPoint { value: 0.55, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
     ]);
     s.volume_instances[0].transfer = band;
     // Values rising along the view direction (z), so each ray crosses the band.

@@ -24,10 +24,10 @@ const CENTRES: [[f32; 3]; 5] = [[0.2, 0.25, 0.3], [0.75, 0.3, 0.6], [0.5, 0.7, 0
 
 fn blob_transfer() -> TransferFunction {
     TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 0.25, rgba: [0.3, 0.5, 1.0, 0.0] },
-        ControlPoint { value: 0.4, rgba: [0.9, 0.7, 0.4, 0.3] },
-        ControlPoint { value: 1.0, rgba: [1.0, 0.9, 0.8, 0.9] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 0.25, rgba: [0.3, 0.5, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.4, rgba: [0.9, 0.7, 0.4, 0.3], albedo: None },
+        ControlPoint { value: 1.0, rgba: [1.0, 0.9, 0.8, 0.9], albedo: None },
     ])
 }
 
@@ -198,18 +198,18 @@ fn gpu_distance_transform_matches_brute_force() {
     // No occupied cell at all: every cell holds the cap.
     let mut none = blob_scene(false);
     none.volume_instances[0].transfer = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 1.5, rgba: [0.0; 4] },
-        ControlPoint { value: 2.0, rgba: [1.0; 4] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 1.5, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 2.0, rgba: [1.0; 4], albedo: None },
     ]);
     let (occ_none, _) = check(&none, "empty");
     assert_eq!(occ_none, 0, "a transfer function zero over the whole field left cells occupied");
     // After a transfer-function edit the distances follow the new classification.
     let mut p = r.prepare(&s).unwrap();
     let tf = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 0.8, rgba: [0.0; 4] },
-        ControlPoint { value: 1.0, rgba: [1.0; 4] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 0.8, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 1.0, rgba: [1.0; 4], albedo: None },
     ]);
     r.set_transfer(&mut p, 0, &tf).unwrap();
     let mut edited = s.clone();

@@ -12,10 +12,10 @@ fn scene(n: u32) -> vrt::Scene {
     let mut s = vrt::Scene::default();
     let v = vrt::synthetic::gaussian_atoms(n, 150, 3);
     let tf = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 0.3, rgba: [0.3, 0.5, 1.0, 0.0] },
-        ControlPoint { value: 0.6, rgba: [0.9, 0.7, 0.4, 0.3] },
-        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 0.3, rgba: [0.3, 0.5, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.6, rgba: [0.9, 0.7, 0.4, 0.3], albedo: None },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9], albedo: None },
     ]);
     s.add_volume(v, Mat4::from_scale(Vec3::splat(2.0)), tf);
     s.add_mesh(vrt::synthetic::torus(0.5, 0.1, 48, 16, flat([0.3, 0.8, 0.4], 0.5)), Mat4::from_rotation_x(0.4));
@@ -31,11 +31,11 @@ fn scene(n: u32) -> vrt::Scene {
 /// like those used for cryo-EM maps with a faint envelope around the high-density core.
 fn haze_transfer() -> TransferFunction {
     TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 0.15, rgba: [0.3, 0.5, 1.0, 0.02] },
-        ControlPoint { value: 0.7, rgba: [0.4, 0.6, 1.0, 0.03] },
-        ControlPoint { value: 0.9, rgba: [0.9, 0.7, 0.4, 0.5] },
-        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 0.15, rgba: [0.3, 0.5, 1.0, 0.02], albedo: None },
+        ControlPoint { value: 0.7, rgba: [0.4, 0.6, 1.0, 0.03], albedo: None },
+        ControlPoint { value: 0.9, rgba: [0.9, 0.7, 0.4, 0.5], albedo: None },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9], albedo: None },
     ])
 }
 
@@ -86,9 +86,9 @@ fn gpu_macrocells_match_cpu_reference_and_follow_transfer_changes() {
     assert!(occ > 0 && occ < n, "{occ} of {n} cells occupied: the test needs both kinds");
     // A transfer function opaque only at the very top leaves fewer cells occupied.
     let tf2 = TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0; 4] },
-        ControlPoint { value: 1.0, rgba: [0.0; 4] },
-        ControlPoint { value: 1.3, rgba: [1.0, 1.0, 1.0, 1.0] },
+        ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 1.0, rgba: [0.0; 4], albedo: None },
+        ControlPoint { value: 1.3, rgba: [1.0, 1.0, 1.0, 1.0], albedo: None },
     ]);
     r.set_transfer(&mut p, 0, &tf2).unwrap();
     let (occ2, _) = check(&read(&p), &tf2);

@@ -10,9 +10,10 @@ __version__: str
 
 PathLike = Union[str, os.PathLike]
 Vec3 = Sequence[float]
-#: A preset name, a list of (value, (r, g, b, a)) points, or a scene-file dict
-#: ({"preset": ...} or {"points": [{"value": v, "rgba": [r, g, b, a]}, ...], "opacity_scale": s}).
-Transfer = Union[str, Sequence[Tuple[float, Sequence[float]]], Dict[str, Any], None]
+#: A preset name, a list of (value, (r, g, b, a)) or (value, (r, g, b, a), albedo) points (albedo:
+#: the path tracer's single-scattering albedo there), or a scene-file dict ({"preset": ...} or
+#: {"points": [{"value": v, "rgba": [r, g, b, a], "albedo": a}, ...], "opacity_scale": s}).
+Transfer = Union[str, Sequence[Union[Tuple[float, Sequence[float]], Tuple[float, Sequence[float], float]]], Dict[str, Any], None]
 #: A 4x4 matrix (rows; translation in the last column) or {"translate", "rotate_deg", "scale"}.
 Transform = Union[Sequence[Sequence[float]], npt.NDArray[Any], Dict[str, Any], None]
 

@@ -30,15 +30,30 @@ var<private> pt_collisions: u32;
 const PT_ISO_CELL_SIGMA: f32 = 1.0e19;
 
 // The factor on the majorants (PathParams.majorant_scale; the entry file defines it).
-// A real collision: its t (INF: none), volume instance, and the transfer function's colour there.
+// A real collision: its t (INF: none), volume instance, the transfer function's colour there,
+// and its albedo there as (own, weight of the volume's or frame's albedo): see medium_albedo.
 struct Collision {
     t: f32,
     vol: u32,
     rgb: vec3<f32>,
+    albedo_mix: vec2<f32>,
 };
 
 fn no_collision() -> Collision {
-    return Collision(INF, NONE, vec3<f32>(0.0));
+    return Collision(INF, NONE, vec3<f32>(0.0), vec2<f32>(0.0, 1.0));
+}
+
+// The albedo mix of the transfer function at unit position u of volume `vi`: its albedo LUT
+// (VolumeInfo.pt_albedo_first; same size and lookup as the colour LUT) at the value there, or
+// (0, 1) (the volume's or frame's albedo) when no point of the function gives one. Only a real
+// collision asks, so it reads the texel again rather than change sample_volume.
+fn tf_albedo_mix(vi: VolumeInfo, u: vec3<f32>) -> vec2<f32> {
+    if vi.pt_albedo_first == NONE {
+        return vec2<f32>(0.0, 1.0);
+    }
+    var va = vi;
+    va.lut_first = vi.pt_albedo_first;
+    return lut_lookup(va, volume_texel(vi, u)).xy;
 }
 
 // One majorant segment of a volume's ray: [t, exit) with majorant m (world extinction; 0 where
@@ -100,7 +115,7 @@ fn delta_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f
                 pt_collisions += 1u;
                 let s = sample_volume(vi, uo + ud * t);
                 if rnd() * seg.m < s.sigma {
-                    return Collision(t, iv.vol, s.rgb);
+                    return Collision(t, iv.vol, s.rgb, tf_albedo_mix(vi, uo + ud * t));
                 }
             }
         }
@@ -189,11 +204,14 @@ fn media_transmittance(o: vec3<f32>, d: vec3<f32>, tmax: f32) -> f32 {
     return tr;
 }
 
-// The path tracer's single-scattering albedo and Henyey-Greenstein g of volume `vol`: its own
-// (VolumeInfo.pt_albedo >= 0, |pt_g| < 1), else the frame's defaults given.
-fn medium_albedo(vol: u32, default_albedo: f32) -> f32 {
-    let a = volume_at(vol).pt_albedo;
-    return select(default_albedo, a, a >= 0.0);
+// The path tracer's single-scattering albedo at collision `col` and Henyey-Greenstein g of volume
+// `vol`. The albedo: the transfer function's at the collision's value where its points give
+// albedos (a point without one taking the volume's there), else the volume's own
+// (VolumeInfo.pt_albedo >= 0), else the frame's default given; g: its own (|pt_g| < 1), else the
+// frame's. Without albedo points albedo_mix is (0, 1): exactly the volume's or frame's value.
+fn medium_albedo(col: Collision, default_albedo: f32) -> f32 {
+    let a = volume_at(col.vol).pt_albedo;
+    return col.albedo_mix.x + col.albedo_mix.y * select(default_albedo, a, a >= 0.0);
 }
 
 fn medium_g(vol: u32, default_g: f32) -> f32 {

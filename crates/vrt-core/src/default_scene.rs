@@ -21,11 +21,11 @@ pub fn spot_cow() -> Mesh {
 pub fn bucky_transfer() -> TransferFunction {
     use crate::ControlPoint as P;
     TransferFunction::new(vec![
-        P { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
-        P { value: 40.0, rgba: [0.1, 0.3, 0.9, 0.0] },
-        P { value: 90.0, rgba: [0.2, 0.5, 1.0, 0.08] },
-        P { value: 160.0, rgba: [1.0, 0.6, 0.2, 0.35] },
-        P { value: 255.0, rgba: [1.0, 0.95, 0.8, 0.8] },
+        P { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0], albedo: None },
+        P { value: 40.0, rgba: [0.1, 0.3, 0.9, 0.0], albedo: None },
+        P { value: 90.0, rgba: [0.2, 0.5, 1.0, 0.08], albedo: None },
+        P { value: 160.0, rgba: [1.0, 0.6, 0.2, 0.35], albedo: None },
+        P { value: 255.0, rgba: [1.0, 0.95, 0.8, 0.8], albedo: None },
     ])
 }
 

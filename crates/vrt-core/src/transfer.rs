@@ -4,14 +4,32 @@
 //! *reference length*, which is one voxel (the volume's smallest voxel spacing); the marcher
 //! corrects it for its actual step `dt` as `1 - (1 - alpha)^(dt / ref)`, so the picture does not
 //! depend on the step size. Equivalently the extinction is `sigma = -ln(1 - alpha) / ref`.
+//!
+//! A point may also give the path tracer's single-scattering albedo (`albedo`, in [0, 1]). Where
+//! any point of a function gives one, the albedo is piecewise linear between the points like the
+//! colour, a point without one taking the volume's own albedo (or the frame's default) there:
+//! see [`TransferFunction::albedo_mix`]. Where no point gives one, the volume's albedo holds over
+//! the whole range. The direct integrator ignores it.
 
 use serde::{Deserialize, Serialize};
 
-/// One control point: a value in data units and its colour and opacity.
+/// One control point: a value in data units, its colour and opacity, and optionally the path
+/// tracer's single-scattering albedo there.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControlPoint {
     pub value: f32,
     pub rgba: [f32; 4],
+    /// Single-scattering albedo in [0, 1] at this value (path tracer); `None`: the volume's
+    /// (or the frame's default) albedo here.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<f32>,
+}
+
+impl ControlPoint {
+    /// A point with no albedo of its own.
+    pub const fn new(value: f32, rgba: [f32; 4]) -> Self {
+        Self { value, rgba, albedo: None }
+    }
 }
 
 /// A piecewise-linear transfer function.
@@ -48,12 +66,15 @@ impl TransferFunction {
 
     /// A constant colour and opacity over the domain `[lo, hi]`.
     pub fn constant(lo: f32, hi: f32, rgba: [f32; 4]) -> Self {
-        Self::new(vec![ControlPoint { value: lo, rgba }, ControlPoint { value: hi, rgba }])
+        Self::new(vec![ControlPoint { value: lo, rgba, albedo: None }, ControlPoint { value: hi, rgba, albedo: None }])
     }
 
     /// Grey ramp over `[lo, hi]`: transparent black to white with the given peak opacity.
     pub fn grey(lo: f32, hi: f32, max_alpha: f32) -> Self {
-        Self::new(vec![ControlPoint { value: lo, rgba: [0.0, 0.0, 0.0, 0.0] }, ControlPoint { value: hi, rgba: [1.0, 1.0, 1.0, max_alpha] }])
+        Self::new(vec![
+            ControlPoint { value: lo, rgba: [0.0, 0.0, 0.0, 0.0], albedo: None },
+            ControlPoint { value: hi, rgba: [1.0, 1.0, 1.0, max_alpha], albedo: None },
+        ])
     }
 
     /// Density preset for cryo-EM maps: zero below `mean + k*rms`, ramping to a warm opaque
@@ -65,10 +86,10 @@ impl TransferFunction {
         let t2 = (mean + (k + 3.0) * rms).max(t1 + 1e-6);
         let hi = max.max(t2 + 1e-6);
         Self::new(vec![
-            ControlPoint { value: t0.min(t1 - 1e-6), rgba: [0.9, 0.6, 0.3, 0.0] },
-            ControlPoint { value: t1, rgba: [0.95, 0.75, 0.4, 0.3] },
-            ControlPoint { value: t2, rgba: [1.0, 0.9, 0.7, 0.8] },
-            ControlPoint { value: hi, rgba: [1.0, 0.95, 0.85, 0.9] },
+            ControlPoint { value: t0.min(t1 - 1e-6), rgba: [0.9, 0.6, 0.3, 0.0], albedo: None },
+            ControlPoint { value: t1, rgba: [0.95, 0.75, 0.4, 0.3], albedo: None },
+            ControlPoint { value: t2, rgba: [1.0, 0.9, 0.7, 0.8], albedo: None },
+            ControlPoint { value: hi, rgba: [1.0, 0.95, 0.85, 0.9], albedo: None },
         ])
     }
 
@@ -76,11 +97,11 @@ impl TransferFunction {
     pub fn diverging(a: f32) -> Self {
         let a = if a > 0.0 { a } else { 1.0 };
         Self::new(vec![
-            ControlPoint { value: -a, rgba: [0.8, 0.05, 0.05, 0.8] },
-            ControlPoint { value: -0.2 * a, rgba: [1.0, 0.6, 0.6, 0.05] },
-            ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0] },
-            ControlPoint { value: 0.2 * a, rgba: [0.6, 0.6, 1.0, 0.05] },
-            ControlPoint { value: a, rgba: [0.05, 0.1, 0.8, 0.8] },
+            ControlPoint { value: -a, rgba: [0.8, 0.05, 0.05, 0.8], albedo: None },
+            ControlPoint { value: -0.2 * a, rgba: [1.0, 0.6, 0.6, 0.05], albedo: None },
+            ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
+            ControlPoint { value: 0.2 * a, rgba: [0.6, 0.6, 1.0, 0.05], albedo: None },
+            ControlPoint { value: a, rgba: [0.05, 0.1, 0.8, 0.8], albedo: None },
         ])
     }
 
@@ -130,11 +151,57 @@ impl TransferFunction {
         (0..n).map(|i| self.eval(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect()
     }
 
-    /// Checks that the function is usable: finite values, alpha in [0, 1].
+    /// Whether any point gives an albedo (then the path tracer reads [`Self::albedo_lut`]).
+    pub fn has_albedo(&self) -> bool {
+        self.points.iter().any(|p| p.albedo.is_some())
+    }
+
+    /// The albedo at a value as `(own, default weight)`: the albedo is `own + weight * d`, with
+    /// `d` the volume's (or the frame's default) albedo. Each point contributes `(albedo, 0)`
+    /// when it gives one and `(0, 1)` when not, interpolated piecewise linearly (clamped) as
+    /// [`Self::eval`] interpolates colour, so between a point of albedo 0.2 and one without, half
+    /// way, the albedo is 0.1 + 0.5 d. With no albedo anywhere it is `(0, 1)`: `d` everywhere.
+    pub fn albedo_mix(&self, v: f32) -> [f32; 2] {
+        let mix = |p: &ControlPoint| p.albedo.map_or([0.0, 1.0], |a| [a, 0.0]);
+        let p = &self.points;
+        match p.len() {
+            0 => [0.0, 1.0],
+            _ if v <= p[0].value => mix(&p[0]),
+            _ if v >= p[p.len() - 1].value => mix(&p[p.len() - 1]),
+            _ => {
+                let i = p.partition_point(|q| q.value <= v).max(1);
+                let (a, b) = (mix(&p[i - 1]), mix(&p[i]));
+                let (va, vb) = (p[i - 1].value, p[i].value);
+                let t = if vb > va { (v - va) / (vb - va) } else { 0.0 };
+                std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t)
+            }
+        }
+    }
+
+    /// The albedo at `v` where the volume's (or the frame's default) albedo is `default`.
+    pub fn albedo_at(&self, v: f32, default: f32) -> f32 {
+        let [own, w] = self.albedo_mix(v);
+        own + w * default
+    }
+
+    /// [`Self::albedo_mix`] at the values of [`Self::lut`]'s `n` entries, `None` when no point
+    /// gives an albedo.
+    pub fn albedo_lut(&self, n: usize) -> Option<Vec<[f32; 2]>> {
+        if !self.has_albedo() {
+            return None;
+        }
+        let n = n.max(2);
+        let (lo, hi) = self.domain();
+        Some((0..n).map(|i| self.albedo_mix(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect())
+    }
+
+    /// Checks that the function is usable: finite values, alpha in [0, 1], albedo (where given)
+    /// in [0, 1].
     pub fn validate(&self) -> Result<(), TransferError> {
         if self.points.is_empty() {
             return Err(TransferError::NoPoints);
         }
+        check_albedo(&self.points)?;
         for p in &self.points {
             if !p.value.is_finite() || p.rgba.iter().any(|c| !c.is_finite()) {
                 return Err(TransferError::NotFinite(*p));
@@ -150,6 +217,19 @@ impl TransferFunction {
     }
 }
 
+/// Each point's albedo, where given, is in [0, 1] (NaN is not); the error names the point's
+/// index in `points` (scene files check their points in the file's order, before sorting).
+pub fn check_albedo(points: &[ControlPoint]) -> Result<(), TransferError> {
+    for (index, p) in points.iter().enumerate() {
+        if let Some(albedo) = p.albedo {
+            if !(0.0..=1.0).contains(&albedo) {
+                return Err(TransferError::Albedo { index, albedo });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// What [`TransferFunction::validate`] found wrong.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum TransferError {
@@ -161,4 +241,6 @@ pub enum TransferError {
     Alpha(f32),
     #[error("opacity scale {0} must be finite and >= 0")]
     OpacityScale(f32),
+    #[error("transfer function point {index}: albedo = {albedo}: the single-scattering albedo must be in [0, 1]")]
+    Albedo { index: usize, albedo: f32 },
 }

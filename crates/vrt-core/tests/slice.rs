@@ -32,7 +32,10 @@ fn spec(view: View, index: u32) -> SliceSpec {
 fn a_ramps_slice_shows_the_ramp_through_the_colour_map() {
     let v = ramp([5, 4, 3], Mat3::IDENTITY);
     // Black at 0, (1, 0.5, 0.25) at 400: channel c of value x is 255 * c * x / 400.
-    let tf = TransferFunction::new(vec![ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] }, ControlPoint { value: 400.0, rgba: [1.0, 0.5, 0.25, 1.0] }]);
+    let tf = TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0], albedo: None },
+        ControlPoint { value: 400.0, rgba: [1.0, 0.5, 0.25, 1.0], albedo: None },
+    ]);
     for (view, index) in [(View::Axial, 2u32), (View::Coronal, 1), (View::Sagittal, 3)] {
         let s = extract(&v, &spec(view, index)).unwrap();
         let px = s.rgba8(&vrt_core::slice::Shading::Transfer(&tf));

@@ -321,6 +321,14 @@ gpu_struct! {
         pub pt_albedo: f32,
         /// Path phase g; |g| >= 1: PathParams.g.
         pub pt_g: f32,
+        /// First entry of its albedo LUT in `luts` (`LUT_SIZE` entries, indexed like the
+        /// transfer-function LUT: `lut_scale`, `lut_offset`), each (own albedo, weight of
+        /// `pt_albedo` or PathParams.albedo, 0, 0): the albedo is own + weight * default. NONE:
+        /// no transfer-function point gives an albedo.
+        pub pt_albedo_first: u32,
+        pub pt_pad0: u32,
+        pub pt_pad1: u32,
+        pub pt_pad2: u32,
     }
 }
 

@@ -250,7 +250,8 @@ fn merge_known(base: &mut Value, given: Value, what: &str) -> PyResult<()> {
     Ok(())
 }
 
-/// A transfer function from a preset name, a list of `(value, (r, g, b, a))` points, or a
+/// A transfer function from a preset name, a list of `(value, (r, g, b, a))` or
+/// `(value, (r, g, b, a), albedo)` points, or a
 /// scene-file dict (`{"preset": ...}` or `{"points": [...], "opacity_scale": ...}`).
 /// `None` gives the grey preset, as in scene files.
 pub fn transfer(obj: Option<&Bound<'_, PyAny>>, stats: &VolumeStats) -> PyResult<TransferFunction> {
@@ -269,15 +270,21 @@ pub fn transfer(obj: Option<&Bound<'_, PyAny>>, stats: &VolumeStats) -> PyResult
                 .into_iter()
                 .enumerate()
                 .map(|(i, p)| match p {
-                    Value::Array(mut pair) if pair.len() == 2 => {
-                        let rgba = pair.pop().expect("two");
-                        let value = pair.pop().expect("two");
-                        Ok(serde_json::json!({ "value": value, "rgba": rgba }))
+                    // (value, rgba) or (value, rgba, albedo): the albedo of the path tracer there.
+                    Value::Array(mut tuple) if tuple.len() == 2 || tuple.len() == 3 => {
+                        let albedo = if tuple.len() == 3 { tuple.pop() } else { None };
+                        let rgba = tuple.pop().expect("two");
+                        let value = tuple.pop().expect("two");
+                        let mut point = serde_json::json!({ "value": value, "rgba": rgba });
+                        if let Some(a) = albedo {
+                            point["albedo"] = a;
+                        }
+                        Ok(point)
                     }
                     obj @ Value::Object(_) => Ok(obj),
-                    other => {
-                        Err(arg_err(format!("transfer point {i}: expected (value, (r, g, b, a)) or {{\"value\": v, \"rgba\": [r, g, b, a]}}, got {other}")))
-                    }
+                    other => Err(arg_err(format!(
+                        "transfer point {i}: expected (value, (r, g, b, a)), (value, (r, g, b, a), albedo) or {{\"value\": v, \"rgba\": [r, g, b, a], \"albedo\": a}}, got {other}"
+                    ))),
                 })
                 .collect::<PyResult<Vec<_>>>()?;
             from_json(serde_json::json!({ "points": pts }), "transfer")?

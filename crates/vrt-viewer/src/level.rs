@@ -229,10 +229,10 @@ mod tests {
     #[test]
     fn width_stretches_above_the_level_only() {
         let mut tf = TransferFunction::new(vec![
-            ControlPoint { value: -1.0, rgba: [0.0; 4] },
-            ControlPoint { value: 0.0, rgba: [0.0; 4] },
-            ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.4] },
-            ControlPoint { value: 2.0, rgba: [1.0, 1.0, 1.0, 0.8] },
+            ControlPoint { value: -1.0, rgba: [0.0; 4], albedo: None },
+            ControlPoint { value: 0.0, rgba: [0.0; 4], albedo: None },
+            ControlPoint { value: 1.0, rgba: [1.0, 1.0, 1.0, 0.4], albedo: None },
+            ControlPoint { value: 2.0, rgba: [1.0, 1.0, 1.0, 0.8], albedo: None },
         ]);
         assert_eq!(level(&tf), 0.0);
         assert_eq!(width(&tf), 2.0);

@@ -1,7 +1,8 @@
 //! Transfer-function editor widget: the volume's value histogram (log counts) drawn with the egui
 //! painter, the opacity curve through the control points, a colour strip, and draggable control
 //! points (x = value, y = opacity). Click on empty space adds a point, right-click or
-//! double-click deletes one; the selected point's colour, value and opacity are edited below.
+//! double-click deletes one; the selected point's colour, value, opacity and (path tracer)
+//! albedo are edited below.
 
 use egui::{pos2, vec2, Color32, Rect, Sense, Stroke, StrokeKind};
 use vrt_core::{ControlPoint, Preset, TransferFunction, VolumeStats};
@@ -232,7 +233,10 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
                     let c = tf.eval(v);
                     let a = from_y(pos.y);
                     let idx = tf.points.partition_point(|p| p.value <= v);
-                    tf.points.insert(idx, ControlPoint { value: v, rgba: [c[0], c[1], c[2], a] });
+                    // Its albedo where the function's is its points' own there (none where it
+                    // leans on the volume's).
+                    let [own, w] = tf.albedo_mix(v);
+                    tf.points.insert(idx, ControlPoint { value: v, rgba: [c[0], c[1], c[2], a], albedo: (w == 0.0).then_some(own) });
                     st.selected = Some(idx);
                     changed = true;
                 }
@@ -278,6 +282,15 @@ pub fn tf_editor(ui: &mut egui::Ui, id_salt: usize, tf: &mut TransferFunction, h
             if color_edit(ui, &mut rgb) {
                 p.rgba[..3].copy_from_slice(&rgb);
                 changed = true;
+            }
+            // The path tracer's albedo at this point (off: the volume's there).
+            let mut own = p.albedo.is_some();
+            if ui.checkbox(&mut own, "albedo").on_hover_text("Path tracer: this point's single-scattering albedo (off: the volume's)").changed() {
+                p.albedo = own.then_some(p.albedo.unwrap_or(1.0));
+                changed = true;
+            }
+            if let Some(a) = p.albedo.as_mut() {
+                changed |= ui.add(egui::DragValue::new(a).update_while_editing(false).speed(0.005).range(0.0..=1.0)).changed();
             }
             if ui.add_enabled(tf.points.len() > 2, egui::Button::new("Delete")).clicked() {
                 tf.points.remove(i);

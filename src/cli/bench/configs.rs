@@ -66,10 +66,10 @@ fn effects(s: &mut RenderSettings, name: &str) {
 /// The density preset of the big synthetic volume: opaque above about half an atom's peak.
 pub(super) fn atoms_transfer() -> TransferFunction {
     TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
-        ControlPoint { value: 0.25, rgba: [0.3, 0.5, 1.0, 0.0] },
-        ControlPoint { value: 0.5, rgba: [0.9, 0.7, 0.4, 0.25] },
-        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0], albedo: None },
+        ControlPoint { value: 0.25, rgba: [0.3, 0.5, 1.0, 0.0], albedo: None },
+        ControlPoint { value: 0.5, rgba: [0.9, 0.7, 0.4, 0.25], albedo: None },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9], albedo: None },
     ])
 }
 
@@ -77,11 +77,11 @@ pub(super) fn atoms_transfer() -> TransferFunction {
 /// transfer function (a translucent envelope around the high density) the adaptive step is for.
 fn haze_transfer() -> TransferFunction {
     TransferFunction::new(vec![
-        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0] },
-        ControlPoint { value: 0.05, rgba: [0.3, 0.5, 1.0, 0.01] },
-        ControlPoint { value: 0.6, rgba: [0.4, 0.6, 1.0, 0.02] },
-        ControlPoint { value: 0.8, rgba: [0.9, 0.7, 0.4, 0.4] },
-        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9] },
+        ControlPoint { value: 0.0, rgba: [0.0, 0.0, 0.0, 0.0], albedo: None },
+        ControlPoint { value: 0.05, rgba: [0.3, 0.5, 1.0, 0.01], albedo: None },
+        ControlPoint { value: 0.6, rgba: [0.4, 0.6, 1.0, 0.02], albedo: None },
+        ControlPoint { value: 0.8, rgba: [0.9, 0.7, 0.4, 0.4], albedo: None },
+        ControlPoint { value: 1.2, rgba: [1.0, 0.9, 0.8, 0.9], albedo: None },
     ])
 }
 
@@ -272,7 +272,7 @@ pub(super) fn large_configs(filter: &str, quick: bool) -> Vec<Config> {
             continue;
         }
         let v = vrt_core::synthetic::gaussian_atoms_u8(if quick { 64 } else { n }, 4000, 7);
-        let tf = TransferFunction::new(atoms_transfer().points.iter().map(|p| ControlPoint { value: p.value * 200.0, rgba: p.rgba }).collect());
+        let tf = TransferFunction::new(atoms_transfer().points.iter().map(|p| ControlPoint { value: p.value * 200.0, rgba: p.rgba, albedo: None }).collect());
         for (name, bricked) in wanted {
             let mut s = Scene::default();
             s.add_volume(v.clone(), Mat4::from_scale(Vec3::splat(2.0)), tf.clone());

@@ -122,7 +122,11 @@ impl TransferSpec {
         let mut tf = match (&self.preset, &self.points) {
             (Some(_), Some(_)) => return Err("give either `preset` or `points`, not both".into()),
             (Some(p), None) => TransferFunction::preset(*p, stats),
-            (None, Some(pts)) => TransferFunction::new(pts.clone()),
+            (None, Some(pts)) => {
+                // Albedo errors name the point's index as written (`new` sorts by value).
+                crate::transfer::check_albedo(pts).map_err(|e| e.to_string())?;
+                TransferFunction::new(pts.clone())
+            }
             (None, None) => TransferFunction::preset(Preset::Grey, stats),
         };
         if let Some(s) = self.opacity_scale {

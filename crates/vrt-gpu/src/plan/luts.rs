@@ -16,8 +16,8 @@ use crate::layout::{GpuLight, GpuMaterial, LIGHT_DIRECTIONAL, LIGHT_POINT};
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct LutKey {
     pub volume: usize,
-    /// Per control point: its value and rgba, as f32 bits.
-    pub points: Vec<[u32; 5]>,
+    /// Per control point: its value, rgba and albedo (`u32::MAX`, a NaN, where none), as f32 bits.
+    pub points: Vec<[u32; 6]>,
     pub opacity_scale: u32,
     pub dvr: bool,
     pub levels: Vec<u32>,
@@ -31,7 +31,10 @@ impl LutKey {
                 .transfer
                 .points
                 .iter()
-                .map(|p| [p.value.to_bits(), p.rgba[0].to_bits(), p.rgba[1].to_bits(), p.rgba[2].to_bits(), p.rgba[3].to_bits()])
+                .map(|p| {
+                    let albedo = p.albedo.map_or(u32::MAX, f32::to_bits);
+                    [p.value.to_bits(), p.rgba[0].to_bits(), p.rgba[1].to_bits(), p.rgba[2].to_bits(), p.rgba[3].to_bits(), albedo]
+                })
                 .collect(),
             opacity_scale: vi.transfer.opacity_scale.to_bits(),
             dvr: vi.display.dvr,
@@ -108,6 +111,13 @@ pub fn lut_entries(tf: &TransferFunction) -> Vec<[f32; 4]> {
             [c[0], c[1], c[2], 0.0 - (1.0 - a).ln()]
         })
         .collect()
+}
+
+/// The path tracer's albedo LUT of a transfer function whose points give albedos (`None` when
+/// none does): `LUT_SIZE` entries at the colour LUT's values, each (own albedo, weight of the
+/// volume's or frame's albedo, 0, 0) ([`TransferFunction::albedo_mix`]).
+pub fn albedo_lut_entries(tf: &TransferFunction) -> Option<Vec<[f32; 4]>> {
+    tf.albedo_lut(LUT_SIZE).map(|l| l.into_iter().map(|[own, w]| [own, w, 0.0, 0.0]).collect())
 }
 
 /// CPU reference of the GPU `minmax_main` pass (in data values): macrocell value ranges

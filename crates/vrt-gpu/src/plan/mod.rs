@@ -44,7 +44,7 @@ use crate::error::GpuError;
 use crate::jobs::{LUT_SIZE, MACROCELL, MAX_TABLES, TABLE_SIZE};
 use crate::layout::{GpuIsoLevel, GpuLight, GpuMaterial, GpuVolumeInfo};
 use crate::util::npot;
-use luts::{color_lut, instance_lut, light_gpu, material_gpu, reference_length};
+use luts::{albedo_lut_entries, color_lut, instance_lut, light_gpu, material_gpu, reference_length};
 
 /// What the plan needs to know of the GPU (read from a device by
 /// [`crate::scene_gpu::device_limits`]; [`Limits::default`] is WebGPU's defaults).
@@ -127,7 +127,7 @@ pub struct ScenePlan {
     pub infos: Vec<GpuVolumeInfo>,
     pub macrocells: MacrocellPlan,
     /// Entries of the LUT buffer: the transfer-function LUTs (`tf_lut_blocks` of them), then the
-    /// colour-map LUTs.
+    /// colour-map LUTs, the planes' LUTs, the path tracer's albedo LUTs.
     pub lut_len: u32,
     pub tf_lut_blocks: u32,
     /// The planes' colour-map LUTs, at the end of the LUT buffer (`planes`).
@@ -198,6 +198,15 @@ impl ScenePlan {
         let plane_luts = planes::plane_luts(scene, &states, &plane_materials, &mut surfaces.materials, lut_len);
         surfaces.plane_materials = plane_materials;
         lut_len += plane_luts.len() as u32;
+        // The path tracer's albedo LUTs of the transfer functions whose points give albedos, at
+        // the very end (nothing before moves: scenes without them keep their buffer as it was).
+        let mut albedo_of: HashMap<u32, u32> = HashMap::new();
+        for st in states.iter_mut().filter(|st| st.slot.is_some() && st.transfer.has_albedo()) {
+            st.albedo_first = *albedo_of.entry(st.lut_first).or_insert_with(|| {
+                lut_len += LUT_SIZE as u32;
+                lut_len - LUT_SIZE as u32
+            });
+        }
         let (ao, shadow) = grid_atlases(&mut states, scene, limits)?;
         let mut materials = surfaces.materials.clone();
         let isos = iso::levels(&mut states, &mut materials, material_gpu);
@@ -236,7 +245,8 @@ impl ScenePlan {
     }
 
     /// The LUT buffer's contents: each transfer-function LUT once (shared ones at their first
-    /// instance), in `lut_first` order, then the colour-map LUTs.
+    /// instance), in `lut_first` order, then the colour-map LUTs, the planes' LUTs and the
+    /// albedo LUTs (each once, in `albedo_first` order).
     pub fn lut_contents(&self) -> Vec<[f32; 4]> {
         let mut luts: Vec<[f32; 4]> = Vec::with_capacity(self.lut_len as usize);
         for st in self.states.iter().filter(|s| s.slot.is_some()) {
@@ -250,6 +260,11 @@ impl ScenePlan {
             }
         }
         luts.extend_from_slice(&self.plane_luts);
+        for st in self.states.iter().filter(|s| s.slot.is_some()) {
+            if st.albedo_first as usize == luts.len() {
+                luts.extend(albedo_lut_entries(&st.transfer).expect("an albedo LUT was allotted"));
+            }
+        }
         luts
     }
 
@@ -321,7 +336,9 @@ fn instance_states(scene: &Scene, atlas: &AtlasPlan, limits: &Limits, mc: &mut M
     // One LUT and classification per instance, unless that would not fit the storage-buffer
     // binding: then instances of the same volume, transfer function, DVR switch and isosurface
     // levels share them (10,000 copies of a map need one).
-    let uploaded = scene.volume_instances.iter().filter(|vi| atlas.slots[vi.volume].is_some()).count() as u64;
+    // Each uploaded instance holds a LUT, and a second (its albedo LUT) where its transfer
+    // function's points give albedos.
+    let uploaded = scene.volume_instances.iter().filter(|vi| atlas.slots[vi.volume].is_some()).map(|vi| 1 + u64::from(vi.transfer.has_albedo())).sum::<u64>();
     let share = uploaded * (LUT_SIZE as u64) * 16 > limits.max_storage_buffer_binding_size;
     let mut shared_by: HashMap<LutKey, (u32, u32, usize)> = HashMap::new();
     for vi in &scene.volume_instances {

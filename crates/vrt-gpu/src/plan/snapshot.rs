@@ -4,8 +4,8 @@ use glam::{Mat3, Mat4, Vec3};
 use vrt_core::{Scene, Volume, VoxelData};
 
 /// A scene's structure: what needs a new upload when it changes (volumes, meshes, molecules,
-/// instances, transforms, visibility, the number of isosurfaces of each volume instance and
-/// which volume colours it, if any; not clipping, whose buffer has room for every plane). Data arrays are compared by identity (address and length), not content:
+/// instances, transforms, visibility, the number of isosurfaces of each volume instance,
+/// which volume colours it, if any, and whether its transfer function gives albedos; not clipping, whose buffer has room for every plane). Data arrays are compared by identity (address and length), not content:
 /// after editing voxels, vertices or atoms in place, prepare again.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneSnapshot {
@@ -49,9 +49,11 @@ fn mesh_key(m: &vrt_core::Mesh) -> MeshKey {
 fn molecule_key(m: &vrt_core::Molecule) -> (usize, usize, usize, usize) {
     (m.atoms.as_ptr() as usize, m.atoms.len(), m.bonds.as_ptr() as usize, m.bonds.len())
 }
-type VolumeInstanceKey = (usize, bool, Mat4, usize, Option<usize>);
+/// (volume, visible, transform, isosurface count, colouring volume, whether its transfer
+/// function has an albedo LUT: gaining or losing one moves the LUT buffer's layout).
+type VolumeInstanceKey = (usize, bool, Mat4, usize, Option<usize>, bool);
 fn volume_instance_key(v: &vrt_core::VolumeInstance) -> VolumeInstanceKey {
-    (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), v.display.color_by.map(|c| c.volume))
+    (v.volume, v.visible, v.transform, v.display.isosurfaces.len(), v.display.color_by.map(|c| c.volume), v.transfer.has_albedo())
 }
 fn mesh_instance_key(m: &vrt_core::MeshInstance) -> (usize, bool, Mat4, Option<vrt_core::Material>) {
     (m.mesh, m.visible, m.transform, m.material_override)

@@ -23,6 +23,9 @@ pub struct VolumeInstanceState {
     pub display: VolumeDisplay,
     /// First entry of its LUT in the LUT buffer.
     pub lut_first: u32,
+    /// First entry of its albedo LUT (after every other LUT), `NONE` when no point of its
+    /// transfer function gives an albedo. Shared with the instances that share `lut_first`.
+    pub albedo_first: u32,
     /// First cell of its classification in the macrocell buffer, and the grid's dims.
     pub first_macrocell: u32,
     pub mc_dims: [u32; 3],
@@ -78,6 +81,7 @@ impl VolumeInstanceState {
             transfer: vi.transfer.clone(),
             display: vi.display.clone(),
             lut_first: 0,
+            albedo_first: NONE,
             first_macrocell: 0,
             mc_dims: [0; 3],
             reference_length,
@@ -129,6 +133,7 @@ impl VolumeInstanceState {
             // Sentinels for "the frame's default" (path_trace.wgsl reads them so).
             pt_albedo: self.display.albedo.unwrap_or(-1.0),
             pt_g: self.display.anisotropy.unwrap_or(2.0),
+            pt_albedo_first: self.albedo_first,
             ..Default::default()
         };
         if let Some(b) = slot.bricks {

@@ -23,7 +23,10 @@ fn ramp(name: &str, n: u32) -> Volume {
 }
 
 fn tf(alpha: f32) -> TransferFunction {
-    TransferFunction::new(vec![ControlPoint { value: 0.0, rgba: [1.0, 0.5, 0.2, 0.0] }, ControlPoint { value: 255.0, rgba: [1.0, 0.5, 0.2, alpha] }])
+    TransferFunction::new(vec![
+        ControlPoint { value: 0.0, rgba: [1.0, 0.5, 0.2, 0.0], albedo: None },
+        ControlPoint { value: 255.0, rgba: [1.0, 0.5, 0.2, alpha], albedo: None },
+    ])
 }
 
 /// Two volumes (8^3 and 12^3), one instance each, one light.
@@ -267,4 +270,50 @@ fn invalid_edits_are_errors_not_changes() {
     s.clip_planes.push(SceneClipPlane { point: [0.0; 3], normal: [0.0; 3], surfaces: false });
     let e = p.diff(&s).unwrap_err().to_string();
     assert!(e.contains("normal"), "{e}");
+}
+
+/// The path tracer's albedo LUTs: after every other LUT, one per transfer function whose points
+/// give albedos (instances sharing a LUT share it too), its entries the albedo mix (own albedo,
+/// weight of the volume's); the other LUTs and records stay as they were. Gaining albedos
+/// prepares again (the buffer's layout moves); changing one is a transfer edit.
+#[test]
+fn albedo_luts_follow_every_other_lut() {
+    use crate::layout::NONE;
+    let mut s = two_volumes();
+    let before = plan(&s);
+    s.volume_instances[1].transfer.points[0].albedo = Some(0.25);
+    assert_eq!(before.diff(&s).unwrap(), vec![Change::Prepare(PrepareReason::Structure)]);
+    let p = plan(&s);
+    let first = before.lut_len;
+    assert_eq!(p.lut_len, first + LUT_SIZE as u32);
+    assert_eq!((p.states[0].albedo_first, p.infos[0].pt_albedo_first, p.infos[1].pt_albedo_first), (NONE, NONE, first));
+    let luts = p.lut_contents();
+    assert_eq!(luts.len(), p.lut_len as usize);
+    assert_eq!(&luts[..first as usize], &before.lut_contents()[..], "the other LUTs do not move");
+    let albedo = &luts[first as usize..];
+    // Point 0 (value 0) gives 0.25; point 1 (value 255) none: the volume's there.
+    assert_eq!((albedo[0], albedo[LUT_SIZE - 1]), ([0.25, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]));
+    let t = 512.0 / (LUT_SIZE - 1) as f32;
+    assert!((albedo[512][0] - 0.25 * (1.0 - t)).abs() < 1e-6 && (albedo[512][1] - t).abs() < 1e-6, "{:?}", albedo[512]);
+    let mut without = before.infos[1];
+    without.pt_albedo_first = first;
+    assert_eq!(bytemuck::bytes_of(&p.infos[1]), bytemuck::bytes_of(&without), "only the albedo LUT's index is new");
+    // Another albedo value: a transfer edit, applied as a fresh plan would have it.
+    s.volume_instances[1].transfer.points[0].albedo = Some(0.75);
+    assert_eq!(p.diff(&s).unwrap(), vec![Change::Transfer(1)]);
+    let mut q = p.clone();
+    q.apply(&s, &Change::Transfer(1));
+    assert_eq!(q.lut_contents(), plan(&s).lut_contents());
+    // Two instances with albedos need four LUTs; with room for three they share theirs, the
+    // albedo LUT too.
+    let mut shared = Scene::default();
+    let v = shared.add_volume(ramp("a", 8), Mat4::IDENTITY, s.volume_instances[1].transfer.clone());
+    let mut vi = shared.volume_instances[v].clone();
+    vi.transform = Mat4::from_translation(Vec3::X);
+    shared.volume_instances.push(vi);
+    assert!(plan(&shared).states.iter().all(|st| !st.shared), "room for four LUTs: none shared");
+    let limits = Limits { max_storage_buffer_binding_size: 3 * LUT_SIZE as u64 * 16, ..Default::default() };
+    let p = ScenePlan::new(&shared, &limits, &StorageOptions::default()).unwrap();
+    assert!(p.states.iter().all(|st| st.shared && st.albedo_first == LUT_SIZE as u32), "{:?}", p.states.iter().map(|st| st.albedo_first).collect::<Vec<_>>());
+    assert_eq!(p.lut_len, 2 * LUT_SIZE as u32);
 }

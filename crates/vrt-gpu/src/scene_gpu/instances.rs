@@ -1,12 +1,13 @@
 //! The volume instances on the GPU: their records (`volumes`), LUTs (`luts`: the
-//! transfer-function LUTs, then the colour-map LUTs), isosurface levels (`isos`) and clipping
+//! transfer-function LUTs, then the colour-map LUTs, the planes' LUTs and the path tracer's
+//! albedo LUTs), isosurface levels (`isos`) and clipping
 //! half-spaces (`clips`), each written from the plan and rewritten by the changes that touch it.
 
 use super::pack::{Part, ScenePack, Slot};
 use super::GpuWrite;
 use crate::jobs::LUT_SIZE;
 use crate::layout::GpuVolumeInfo;
-use crate::plan::luts::{color_lut, instance_lut};
+use crate::plan::luts::{albedo_lut_entries, color_lut, instance_lut};
 use crate::plan::{Change, ScenePlan};
 
 /// Each table's part of the packed scene buffers ([`super::pack`]).
@@ -48,6 +49,11 @@ impl VolumeInstances {
                 let lut = instance_lut(&st.transfer, &st.display);
                 debug_assert_eq!(lut.len(), LUT_SIZE);
                 self.lut_buffer.write(queue, st.lut_first as u64 * 16, bytemuck::cast_slice(&lut));
+                // Its albedo LUT (there is one exactly when the function gives albedos: gaining
+                // or losing them prepares the scene again, `SceneSnapshot`).
+                if let Some(albedo) = albedo_lut_entries(&st.transfer) {
+                    self.lut_buffer.write(queue, st.albedo_first as u64 * 16, bytemuck::cast_slice(&albedo));
+                }
                 self.write_info(queue, plan, k);
                 vec![GpuWrite::Lut(k), GpuWrite::VolumeInfo(k)]
             }
