@@ -23,10 +23,13 @@ fn pt_scene(size: u32) -> Scene {
 }
 
 fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
+    render_prepared(r, &r.prepare(s).expect("prepare"), s)
+}
+
+fn render_prepared(r: &Renderer, p: &vrt::PreparedScene, s: &Scene) -> Vec<[f32; 4]> {
     let g = gpu();
-    let p = r.prepare(s).expect("prepare");
     let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
-    r.render_still(&p, &mut t, &s.camera, &s.settings).expect("render");
+    r.render_still(p, &mut t, &s.camera, &s.settings).expect("render");
     assert_eq!(t.path_samples(), s.settings.path.spp);
     t.read_color(&g.device, &g.queue).expect("read back")
 }
@@ -51,7 +54,9 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 /// - white furnace (background 1, 8 spp, up to 256 bounces): a box whose transfer function
 ///   gives albedo 1 at both its points renders 1 at every pixel (bound 1e-3) although the
 ///   volume's own albedo is 0 and the frame's 0.3; the same box without point albedos renders
-///   its transmittance only (mean below 0.9), so the points' value is the one used;
+///   its transmittance only (mean below 0.9), so the points' value is the one used; point
+///   albedos of 0.5 updated in place (`Renderer::update`: the LUTs rewritten, no new upload)
+///   draw the same picture as a fresh upload, bit for bit, between the two;
 /// - single scattering (`max_bounces` 1) in an optically thin slab (sigma H = 0.3, extinction
 ///   uniform) under a 45-degree directional light, its field a step in x (value 0 for x < 0, 1
 ///   for x > 0, over 16 voxels: the trilinear ramp spans |x| < 0.25): the transfer function's
@@ -72,15 +77,29 @@ fn per_point_albedo() {
         s.settings.path.albedo = 0.3;
         s.add_volume(constant_volume(8, 1.0), scale(2.0), tf_with_albedo(0.0, 2.0, 0.5, albedo));
         s.volume_instances[0].display.albedo = Some(0.0);
-        render_still(r, &s)
+        s
     };
-    for (i, px) in furnace([Some(1.0), Some(1.0)]).iter().enumerate() {
+    let mean = |img: &[[f32; 4]]| img.iter().map(|p| p[0] as f64).sum::<f64>() / img.len() as f64;
+    let mut s = furnace([Some(1.0), Some(1.0)]);
+    let mut prepared = r.prepare(&s).expect("prepare");
+    for (i, px) in render_prepared(r, &prepared, &s).iter().enumerate() {
         assert!((px[0] - 1.0).abs() < 1e-3, "point albedo 1: pixel {i} = {px:?}, not 1");
     }
-    let plain = furnace([None, None]);
-    let mean = plain.iter().map(|p| p[0] as f64).sum::<f64>() / plain.len() as f64;
-    eprintln!("furnace without point albedos (the volume's 0): mean {mean:.4}");
-    assert!(mean < 0.9, "the volume's albedo 0 should darken the box: mean {mean}");
+    let plain = mean(&render_still(r, &furnace([None, None])));
+    eprintln!("furnace without point albedos (the volume's 0): mean {plain:.4}");
+    assert!(plain < 0.9, "the volume's albedo 0 should darken the box: mean {plain}");
+    // Another point albedo, updated in place (the LUTs and the record rewritten, no new
+    // upload), draws what a fresh upload draws, to the byte, and darker than albedo 1.
+    for p in &mut s.volume_instances[0].transfer.points {
+        p.albedo = Some(0.5);
+    }
+    let u = r.update(&mut prepared, &s).expect("update");
+    assert!(u.writes.contains(&vrt::GpuWrite::Lut(0)) && !u.writes.contains(&vrt::GpuWrite::Full), "{:?}", u.writes);
+    let updated = render_prepared(r, &prepared, &s);
+    assert_eq!(updated, render_still(r, &s), "the updated albedo LUT draws otherwise than a fresh upload");
+    let half = mean(&updated);
+    eprintln!("furnace with point albedos 0.5 (updated in place): mean {half:.4}");
+    assert!(half < 0.95 && half > plain, "albedo 0.5: mean {half} (albedo 0: {plain})");
 
     // The step slab.
     let (h, sigma, e) = (0.2f32, 1.5f32, 2.0f32);
