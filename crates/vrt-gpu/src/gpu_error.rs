@@ -30,6 +30,15 @@ pub struct ErrorScope {
 }
 
 impl ErrorScope {
+    /// On the web (WebGPU) a scope's result is a promise that only the browser's event loop
+    /// settles, so no scope is pushed there (a frame never waits): errors reach the
+    /// uncaptured-error handler, whose record ([`DeviceHealth::take_uncaptured`]) the page reads.
+    #[cfg(target_arch = "wasm32")]
+    pub fn push(_: &wgpu::Device) -> Self {
+        Self { guards: Vec::new() }
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn push(device: &wgpu::Device) -> Self {
         let guards = [wgpu::ErrorFilter::OutOfMemory, wgpu::ErrorFilter::Validation, wgpu::ErrorFilter::Internal].map(|f| device.push_error_scope(f));
         Self { guards: guards.into() }

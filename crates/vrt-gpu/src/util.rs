@@ -103,6 +103,53 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffe
     Ok(data)
 }
 
+/// Copies a GPU buffer to the CPU without blocking: resolves once the browser (or, natively,
+/// a later `Device::poll`) has mapped the copy. The web build's readback (save PNG, the test
+/// page's pixels), where [`read_buffer`] cannot wait.
+pub async fn read_buffer_async(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, GpuError> {
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+    queue.submit([enc.finish()]);
+    let mapped = MapFuture::default();
+    let done = mapped.0.clone();
+    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let mut s = done.lock().unwrap_or_else(|e| e.into_inner());
+        s.0 = Some(r.map_err(|e| e.to_string()));
+        if let Some(w) = s.1.take() {
+            w.wake();
+        }
+    });
+    mapped.await.map_err(GpuError::Readback)?;
+    let data = staging.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?.to_vec();
+    staging.unmap();
+    Ok(data)
+}
+
+/// The result of a `map_async` callback as a future: the result once set, and the waker to call.
+#[derive(Default)]
+struct MapFuture(std::sync::Arc<std::sync::Mutex<MapState>>);
+type MapState = (Option<Result<(), String>>, Option<std::task::Waker>);
+
+impl std::future::Future for MapFuture {
+    type Output = Result<(), String>;
+    fn poll(self: std::pin::Pin<&mut Self>, cx: &mut std::task::Context<'_>) -> std::task::Poll<Self::Output> {
+        let mut s = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        match s.0.take() {
+            Some(r) => std::task::Poll::Ready(r),
+            None => {
+                s.1 = Some(cx.waker().clone());
+                std::task::Poll::Pending
+            }
+        }
+    }
+}
+
 /// Whether `device` is a CPU adapter (lavapipe), where vrt works around the driver's shader
 /// specialisations: the frame block as a storage buffer (`scene_gpu::bindings::FrameBlock`) and
 /// texture sizes off the powers of two ([`npot_textures`]).

@@ -319,7 +319,7 @@ fn encode_top(bvh2: &Bvh2, top: &Top, child_base: u32, prim_base: u32) -> CwBvhN
 /// obvhs's `build_cwbvh` (PLOC, reinsertion, conversion) with the conversion split as above;
 /// adds the time spent to `core_time`.
 pub(super) fn build_cwbvh_split(boxes: &[Aabb], params: obvhs::BvhBuildParams, split: SplitParams, core_time: &mut std::time::Duration) -> CwBvh {
-    let t = std::time::Instant::now();
+    let t = web_time::Instant::now();
     let indices: Vec<u32> = (0..boxes.len() as u32).into_par_iter().collect();
     let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(boxes.len()).build(
         params.ploc_search_distance,

@@ -1,9 +1,15 @@
 //! Transparent gzip input: files are recognised as gzip by their magic bytes (`1f 8b`), not by
 //! their name, and decompressed as a stream (multi-member gzip included).
+//!
+//! Every loader opens its file through [`open_regular`]; inside [`with_file_bytes`] a path
+//! reads as bytes handed in instead (a file dropped on the web page, which has no file system),
+//! so the loaders, their checks and their messages are the same for both.
 
+use std::cell::RefCell;
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read};
-use std::path::Path;
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use crate::LoadErrorKind;
 
@@ -25,10 +31,72 @@ pub struct Input {
     pub file_len: u64,
 }
 
+thread_local! {
+    /// Paths that read as in-memory bytes on this thread ([`with_file_bytes`]).
+    static IN_MEMORY: RefCell<Vec<(PathBuf, Arc<Vec<u8>>)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` with `path` reading as `bytes` (for every loader `f` calls on this thread): the
+/// loaders' entry for data that are not in a file, e.g. [`crate::io::load_volume_from_bytes`].
+/// Any other path still reads from disk (a detached NRRD's data file, an OBJ's `.mtl`).
+pub fn with_file_bytes<T>(path: &Path, bytes: Arc<Vec<u8>>, f: impl FnOnce() -> T) -> T {
+    struct Pop;
+    impl Drop for Pop {
+        fn drop(&mut self) {
+            IN_MEMORY.with(|m| m.borrow_mut().pop());
+        }
+    }
+    IN_MEMORY.with(|m| m.borrow_mut().push((path.to_path_buf(), bytes)));
+    let _pop = Pop;
+    f()
+}
+
+/// A file opened by [`open_regular`]: on disk, or bytes from [`with_file_bytes`].
+pub enum Opened {
+    Disk(File),
+    Memory { bytes: Arc<Vec<u8>>, pos: u64 },
+}
+
+impl Read for Opened {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            Opened::Disk(f) => f.read(buf),
+            Opened::Memory { bytes, pos } => {
+                let start = (*pos).min(bytes.len() as u64) as usize;
+                let n = buf.len().min(bytes.len() - start);
+                buf[..n].copy_from_slice(&bytes[start..start + n]);
+                *pos += n as u64;
+                Ok(n)
+            }
+        }
+    }
+}
+
+impl Seek for Opened {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        match self {
+            Opened::Disk(f) => f.seek(to),
+            Opened::Memory { bytes, pos } => {
+                let at = match to {
+                    SeekFrom::Start(n) => Some(n),
+                    SeekFrom::End(d) => (bytes.len() as u64).checked_add_signed(d),
+                    SeekFrom::Current(d) => pos.checked_add_signed(d),
+                };
+                *pos = at.ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "seek before the start"))?;
+                Ok(*pos)
+            }
+        }
+    }
+}
+
 /// Opens a regular file for reading and returns it with its size. Directories, devices
 /// (`/dev/zero`), pipes and sockets are refused before a byte is read: their size says nothing
 /// about what reading them would cost, and `/dev/zero` never ends.
-pub fn open_regular(path: &Path) -> Result<(File, u64), LoadErrorKind> {
+pub fn open_regular(path: &Path) -> Result<(Opened, u64), LoadErrorKind> {
+    if let Some(bytes) = IN_MEMORY.with(|m| m.borrow().iter().rev().find(|(p, _)| p == path).map(|(_, b)| b.clone())) {
+        let len = bytes.len() as u64;
+        return Ok((Opened::Memory { bytes, pos: 0 }, len));
+    }
     let f = File::open(path)?;
     let meta = f.metadata()?;
     if meta.is_dir() {
@@ -37,7 +105,7 @@ pub fn open_regular(path: &Path) -> Result<(File, u64), LoadErrorKind> {
     if !meta.is_file() {
         return Err(LoadErrorKind::Unsupported("not a regular file (a device, pipe or socket): vrt reads only regular files".into()));
     }
-    Ok((f, meta.len()))
+    Ok((Opened::Disk(f), meta.len()))
 }
 
 /// Reads a whole regular, uncompressed text file of at most `limit` bytes (checked against its

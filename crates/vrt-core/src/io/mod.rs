@@ -219,6 +219,21 @@ pub fn load_volume_with(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadE
     Ok(vol)
 }
 
+/// Loads a volume from bytes in memory (the web page's dropped file; gzip detected by its magic
+/// bytes): `name` is the file name, which picks the reader as [`load_volume_with`] does and
+/// names the volume and every error.
+pub fn load_volume_from_bytes(name: &str, bytes: std::sync::Arc<Vec<u8>>, opts: &LoadOptions) -> Result<Volume, LoadError> {
+    let path = Path::new(name);
+    compress::with_file_bytes(path, bytes, || load_volume_with(path, opts))
+}
+
+/// Loads an OBJ mesh from bytes in memory (`name`: its file name; materials from `.mtl` files
+/// are not read: there are no other files).
+pub fn load_mesh_from_bytes(name: &str, bytes: std::sync::Arc<Vec<u8>>) -> Result<Mesh, LoadError> {
+    let path = Path::new(name);
+    compress::with_file_bytes(path, bytes, || load_mesh(path))
+}
+
 /// Loads a triangle mesh (Wavefront OBJ with its `.mtl` materials).
 pub fn load_mesh(path: &Path) -> Result<Mesh, LoadError> {
     if !is_mesh_path(path) {

@@ -484,7 +484,7 @@ mod tests {
                 el.push(Element::C);
             }
         }
-        let t = std::time::Instant::now();
+        let t = web_time::Instant::now();
         let (b, notes) = distance_bonds_noted(&pos, &el, DEFAULT_TOLERANCE);
         assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());
         let mut degree = vec![0usize; pos.len()];
@@ -500,7 +500,7 @@ mod tests {
         assert!(notes.degree_cut > 0 && !notes.warnings().is_empty(), "{notes:?}");
         // A pile of coincident atoms costs at most MAX_PAIR_TESTS_PER_ATOM tests an atom.
         let pile = vec![Vec3::ZERO; 200_000];
-        let t = std::time::Instant::now();
+        let t = web_time::Instant::now();
         let (b, notes) = distance_bonds_noted(&pile, &vec![Element::C; pile.len()], DEFAULT_TOLERANCE);
         assert!(b.is_empty() && notes.search_cut > 0, "{notes:?}");
         assert!(t.elapsed().as_secs_f64() < 2.0, "{:?}", t.elapsed());

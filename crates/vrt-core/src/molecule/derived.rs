@@ -14,7 +14,8 @@
 //!   atoms of a molecule moved in place.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 use glam::Mat4;
 

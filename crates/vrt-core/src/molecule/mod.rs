@@ -350,6 +350,19 @@ pub fn load_molecule_with(path: &Path, opts: &MoleculeOptions) -> Result<Molecul
     if !meta.is_file() {
         return Err(fail(LoadErrorKind::Unsupported("not a regular file".into())));
     }
+    read_molecule(path, opts)
+}
+
+/// Reads a PDB, mmCIF or GRO file (plain or gzip) from bytes in memory, as
+/// [`load_molecule_with`] reads a file: `name` is its file name (format, molecule name, errors).
+pub fn load_molecule_from_bytes(name: &str, bytes: Arc<Vec<u8>>, opts: &MoleculeOptions) -> Result<Molecule, LoadError> {
+    let path = Path::new(name);
+    crate::io::compress::with_file_bytes(path, bytes, || read_molecule(path, opts))
+}
+
+/// [`load_molecule_with`] after the regular-file check.
+fn read_molecule(path: &Path, opts: &MoleculeOptions) -> Result<Molecule, LoadError> {
+    let fail = |kind| LoadError::new(path, kind);
     let (bytes, _gz) = crate::io::compress::read_all_with(path, MAX_MOLECULE_FILE_BYTES, Some(MAX_MOLECULE_GZIP_RATIO)).map_err(fail)?;
     let format = molecule_format(path).or_else(|| sniff_format(&bytes)).ok_or_else(|| {
         fail(LoadErrorKind::Unsupported(

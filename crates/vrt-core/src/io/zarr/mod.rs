@@ -18,6 +18,9 @@
 //! says which level was chosen and why.
 
 pub mod ngff;
+// Chunk decoding (zarrs, whose zstd codec is C code that does not build for wasm32) is the
+// `zarr` feature; without it the metadata still reads and a load says the build lacks it.
+#[cfg(feature = "zarr")]
 pub mod read;
 
 use std::fmt::Write;
@@ -91,7 +94,7 @@ fn block_voxels(ms: &Multiscale, l: &Level) -> u64 {
 
 /// Bytes in memory of a level's block; `Unsupported` for a data type vrt cannot read.
 fn block_bytes(root: &Path, ms: &Multiscale, l: &Level) -> Result<u64, LoadErrorKind> {
-    let per = read::memory_bytes_per_voxel(&l.dtype).ok_or_else(|| {
+    let per = memory_bytes_per_voxel(&l.dtype).ok_or_else(|| {
         LoadErrorKind::Unsupported(format!(
             "{}: data type {:?} (vrt reads u8, i8, u16, i16, f32, and u32, i32, f64 as f32)",
             root.join(&l.path).display(),
@@ -158,6 +161,39 @@ fn pick(ms: &Multiscale, l: &Level, kind: AxisKind, want: Option<u64>, label: Op
     Ok(Some((a, i)))
 }
 
+/// Bytes per voxel in memory for a level's data type as the metadata names it (v2 `"<u2"` or v3
+/// `"uint16"`); `None` where vrt cannot read it.
+pub fn memory_bytes_per_voxel(dtype: &str) -> Option<u64> {
+    let d = dtype.trim_start_matches(['<', '>', '|', '=']);
+    match d {
+        "u1" | "i1" | "uint8" | "int8" => Some(1),
+        "u2" | "i2" | "uint16" | "int16" => Some(2),
+        "f4" | "float32" | "u4" | "i4" | "uint32" | "int32" | "f8" | "float64" => Some(4),
+        _ => None,
+    }
+}
+
+/// The level's 3D block at the `fixed` channel and time point, decoded by zarrs.
+#[cfg(feature = "zarr")]
+fn read_level(root: &Path, l: &Level, fixed: Vec<Option<u64>>, count: usize, opts: &LoadOptions) -> Result<crate::VoxelData, LoadErrorKind> {
+    let array = read::open_level(root, l)?;
+    if array.shape() != l.shape.as_slice() {
+        return Err(LoadErrorKind::BadHeader(format!(
+            "{}: zarrs reads shape {:?}, the metadata says {:?}",
+            root.join(&l.path).display(),
+            array.shape(),
+            l.shape
+        )));
+    }
+    read::read_block(root, l, &array, &read::Selection { fixed }, count, &opts.progress)
+}
+
+/// Without the `zarr` feature (the wasm build) no chunk is decoded.
+#[cfg(not(feature = "zarr"))]
+fn read_level(root: &Path, l: &Level, _: Vec<Option<u64>>, _: usize, _: &LoadOptions) -> Result<crate::VoxelData, LoadErrorKind> {
+    Err(LoadErrorKind::Unsupported(format!("{}: this build of vrt reads no OME-Zarr chunks (built without the `zarr` feature)", root.join(&l.path).display())))
+}
+
 /// Loads one level, channel and time point of the OME-Zarr image at `path`.
 pub fn load_zarr(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     let ms = read_pyramid(path)?;
@@ -196,16 +232,7 @@ fn load_from(root: &Path, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume,
     let bytes_per = block_bytes(root, ms, l)? / block_voxels(ms, l).max(1);
     let count = super::checked_voxel_count(dims64, bytes_per, opts.max_bytes)?;
     let dims = dims64.map(|d| d as u32);
-    let array = read::open_level(root, l)?;
-    if array.shape() != l.shape.as_slice() {
-        return Err(LoadErrorKind::BadHeader(format!(
-            "{}: zarrs reads shape {:?}, the metadata says {:?}",
-            root.join(&l.path).display(),
-            array.shape(),
-            l.shape
-        )));
-    }
-    let data = read::read_block(root, l, &array, &read::Selection { fixed }, count, &opts.progress)?;
+    let data = read_level(root, l, fixed, count, opts)?;
     // World axis of each volume axis: by name where the space axes are named x, y, z.
     let names: Vec<String> = (0..ns).map(|k| ms.axes[vol_axis(k).unwrap()].name.to_ascii_lowercase()).collect();
     let by_name: Option<Vec<usize>> = names.iter().map(|n| ["x", "y", "z"].iter().position(|w| w == n)).collect();

@@ -43,17 +43,7 @@ fn voxel_kind(array: &Array<FilesystemStore>) -> Option<(&'static str, bool)> {
     })
 }
 
-/// Bytes per voxel in memory for a level's data type as the metadata names it (v2 `"<u2"` or v3
-/// `"uint16"`); `None` where vrt cannot read it.
-pub fn memory_bytes_per_voxel(dtype: &str) -> Option<u64> {
-    let d = dtype.trim_start_matches(['<', '>', '|', '=']);
-    match d {
-        "u1" | "i1" | "uint8" | "int8" => Some(1),
-        "u2" | "i2" | "uint16" | "int16" => Some(2),
-        "f4" | "float32" | "u4" | "i4" | "uint32" | "int32" | "f8" | "float64" => Some(4),
-        _ => None,
-    }
-}
+pub use super::memory_bytes_per_voxel;
 
 /// The opened array of a level, with the codec check done first so that an unsupported codec
 /// is named as such.

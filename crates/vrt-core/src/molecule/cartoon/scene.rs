@@ -9,7 +9,8 @@
 //! cartoon representations (which add no spheres), so a saved scene file keeps `style =
 //! "cartoon"` and not the meshes.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 use glam::Mat4;
 
