@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# The browser test of vrt's web build (issue 28), from a clean clone on a machine without a GPU:
+# builds the page (`cargo xtask web`: wasm32 + wasm-bindgen + the 8 MB gzipped size check),
+# renders the same scenes natively with `vrt render` (lavapipe), serves web/ on 127.0.0.1 and
+# opens web/test.html in headless Chromium on its SwiftShader WebGPU adapter. The page renders
+# the default scene and tests/data/EMD-3197.map at 128x96, opens a truncated copy of the map
+# (its loader's message must show and the map stay), times the default scene's frames, and
+# POSTs it all back; `cargo xtask compare` checks the pixels against the native PNGs (metric
+# and tolerance: xtask/src/compare.rs). Installs chromium and the wasm32 target if missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+T0=$SECONDS
+step() { echo "== $1 ($((SECONDS - T0)) s)"; }
+
+step "tools"
+rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+if ! command -v chromium >/dev/null; then
+  (apt-get update -qq && apt-get install -y -qq chromium) >/dev/null
+fi
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+chmod 700 "$XDG_RUNTIME_DIR"
+
+step "build the page"
+cargo xtask web
+
+step "native references (lavapipe)"
+OUT=$(mktemp -d)
+cargo build --release --bin vrt
+./target/release/vrt render --width 128 --height 96 -o "$OUT/default.png"
+./target/release/vrt render tests/data/EMD-3197.map --width 128 --height 96 -o "$OUT/map.png"
+# The native frame time of the same view: median wall time of rendered-and-waited frames.
+./target/release/vrt render --width 128 --height 96 --frames 6 -o "$OUT/frames.png" 2>&1 | grep -E "adapter|wall median" || true
+
+step "headless Chromium (SwiftShader WebGPU)"
+PORT=${VRT_WEB_PORT:-8765}
+cargo xtask serve --port "$PORT" --data tests/data --result "$OUT/result.json" &
+SERVER=$!
+for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$PORT") 2>/dev/null && break; sleep 0.2; done
+chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-webgpu-adapter=swiftshader \
+  --enable-logging=stderr --user-data-dir="$OUT/profile" "http://127.0.0.1:$PORT/test.html" >"$OUT/chromium.log" 2>&1 &
+BROWSER=$!
+# The server exits once the page has POSTed its result; SwiftShader compiles the megakernel.
+LIMIT=${VRT_WEB_TIMEOUT:-900}
+for _ in $(seq "$LIMIT"); do kill -0 "$SERVER" 2>/dev/null || break; sleep 1; done
+kill "$BROWSER" 2>/dev/null || true
+if kill -0 "$SERVER" 2>/dev/null; then
+  kill "$SERVER"
+  grep -a "CONSOLE" "$OUT/chromium.log" | tail -20 || true
+  echo "web.sh: no result from the page within $LIMIT s" >&2
+  exit 1
+fi
+
+step "compare"
+cargo xtask compare "$OUT/result.json" default="$OUT/default.png" map="$OUT/map.png" \
+  --expect-error "EMD-3197.map" --expect-error "truncated"
+step "done"

@@ -1,0 +1,11 @@
+//! vrt in the browser: vrt-core's loaders and first-picture rule and vrt-gpu's renderer on
+//! WebGPU, driven by the page in `web/` (build it with `cargo run -p xtask -- web`).
+//!
+//! [`scene`] (scenes from files given as bytes) and [`orbit`] (camera gestures) are plain Rust
+//! and tested natively; `viewer` (the wasm-bindgen API the page calls) exists on wasm32 only.
+
+pub mod orbit;
+pub mod scene;
+
+#[cfg(target_arch = "wasm32")]
+pub mod viewer;

@@ -1,0 +1,427 @@
+//! The browser entry points (wasm-bindgen): a [`Viewer`] on a canvas, through wgpu's WebGPU
+//! backend. The page's JS module (web/vrt.js) drives it; nothing here blocks: a frame is
+//! submitted and copied to the canvas, and the next one waits until the GPU has finished it.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use vrt_core::molecule::derived::DerivedGeometry;
+use vrt_core::{Camera, Scene};
+use vrt_gpu::{PreparedScene, RenderTarget, Renderer};
+use wasm_bindgen::prelude::*;
+
+use crate::scene::{self, InputFile};
+
+fn js_err(e: impl std::fmt::Display) -> JsValue {
+    JsValue::from_str(&e.to_string())
+}
+
+struct Inner {
+    adapter: String,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    renderer: Renderer,
+    scene: Scene,
+    derived: DerivedGeometry,
+    prepared: PreparedScene,
+    target: RenderTarget,
+    home: Camera,
+    dirty: bool,
+    /// A frame is on the GPU: the next waits (frames never pile up behind a slow adapter).
+    busy: Arc<AtomicBool>,
+}
+
+/// A vrt view on a canvas: create it with [`create_viewer`].
+#[wasm_bindgen]
+pub struct Viewer {
+    inner: Rc<RefCell<Inner>>,
+}
+
+/// Opens WebGPU on `canvas` (the adapter's own limits, so large maps go to bricks only where
+/// the adapter needs it) and shows the default scene at the canvas's size.
+#[wasm_bindgen(js_name = createViewer)]
+pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer, JsValue> {
+    std::panic::set_hook(Box::new(|p| web_sys::console::error_1(&JsValue::from_str(&format!("vrt panicked: {p}")))));
+    let (w, h) = (canvas.width().max(1), canvas.height().max(1));
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = wgpu::Backends::BROWSER_WEBGPU;
+    let instance = wgpu::Instance::new(desc);
+    let surface = instance.create_surface(wgpu::SurfaceTarget::Canvas(canvas)).map_err(js_err)?;
+    let adapter = instance
+        .request_adapter(&wgpu::RequestAdapterOptions { compatible_surface: Some(&surface), ..Default::default() })
+        .await
+        .map_err(|e| js_err(format!("no WebGPU adapter ({e}): this browser has WebGPU off or no GPU for it")))?;
+    let info = adapter.get_info();
+    let adapter_name = if info.name.is_empty() { format!("{:?} adapter ({})", info.backend, info.driver) } else { info.name.clone() };
+    let desc = wgpu::DeviceDescriptor {
+        label: Some("vrt"),
+        required_features: vrt_gpu::context::wanted_features(&adapter),
+        required_limits: adapter.limits(),
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    };
+    let (device, queue) = adapter.request_device(&desc).await.map_err(|e| js_err(format!("WebGPU device on {adapter_name}: {e}")))?;
+    let caps = surface.get_capabilities(&adapter);
+    if !caps.formats.contains(&wgpu::TextureFormat::Rgba8Unorm) {
+        return Err(js_err(format!("the canvas offers no rgba8unorm format (it offers {:?})", caps.formats)));
+    }
+    // The frame is copied into the canvas texture (same format), no extra pass.
+    let config = wgpu::SurfaceConfiguration {
+        usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::RENDER_ATTACHMENT,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        width: w,
+        height: h,
+        present_mode: wgpu::PresentMode::Fifo,
+        desired_maximum_frame_latency: 2,
+        alpha_mode: caps.alpha_modes[0],
+        view_formats: vec![],
+        color_space: wgpu::SurfaceColorSpace::Auto,
+    };
+    surface.configure(&device, &config);
+    check_storage_buffers(&device, &adapter_name)?;
+    let renderer = Renderer::new(&device, &queue).map_err(js_err)?;
+    let mut scene = scene::default_scene(w, h);
+    let mut derived = DerivedGeometry::default();
+    derived.attach(&mut scene).map_err(js_err)?;
+    let prepared = renderer.prepare(&scene).map_err(js_err)?;
+    derived.detach(&mut scene);
+    let target = renderer.create_target(w, h).map_err(js_err)?;
+    let home = scene.camera;
+    let inner = Inner {
+        adapter: vrt_gpu::describe_adapter(&info).replace(&info.name, &adapter_name),
+        device,
+        queue,
+        surface,
+        config,
+        renderer,
+        scene,
+        derived,
+        prepared,
+        target,
+        home,
+        dirty: true,
+        busy: Arc::new(AtomicBool::new(false)),
+    };
+    Ok(Viewer { inner: Rc::new(RefCell::new(inner)) })
+}
+
+/// The renderer's scene group alone binds more storage buffers in the compute stage than many
+/// WebGPU adapters allow (`maxStorageBuffersPerShaderStage`: 8 by default, 10 on Chromium's
+/// SwiftShader); said plainly here instead of as a bind-group-layout validation error.
+fn check_storage_buffers(device: &wgpu::Device, adapter: &str) -> Result<(), JsValue> {
+    use vrt_gpu::scene_gpu::bindings::{BindingKind, SCENE_BINDINGS};
+    let frame_in_storage = vrt_gpu::FrameBlock::for_device(device) == vrt_gpu::FrameBlock::StorageBuffer;
+    let need = SCENE_BINDINGS.iter().filter(|b| b.kind == BindingKind::Storage || (b.kind == BindingKind::Frame && frame_in_storage)).count() as u32;
+    let have = device.limits().max_storage_buffers_per_shader_stage;
+    if need > have {
+        return Err(js_err(format!(
+            "vrt's scene bindings need {need} storage buffers in one compute stage, but WebGPU on {adapter} allows {have} \
+             (maxStorageBuffersPerShaderStage): this renderer cannot run on this adapter yet"
+        )));
+    }
+    Ok(())
+}
+
+impl Inner {
+    /// Uploads the scene's edits (in place where the plan allows, else prepared again).
+    fn sync(&mut self) -> Result<(), String> {
+        self.derived.attach(&mut self.scene)?;
+        let r = self.renderer.update(&mut self.prepared, &self.scene);
+        self.derived.detach(&mut self.scene);
+        r.map_err(|e| e.to_string())?;
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// Replaces the scene with `next` and uploads it; on failure the previous scene stays.
+    fn replace(&mut self, mut next: Scene) -> Result<(), String> {
+        let mut derived = DerivedGeometry::default();
+        derived.attach(&mut next)?;
+        let prepared = self.renderer.prepare(&next).map_err(|e| e.to_string())?;
+        derived.detach(&mut next);
+        self.errors()?;
+        self.home = next.camera;
+        (self.scene, self.derived, self.prepared) = (next, derived, prepared);
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// Errors the browser reported outside any scope since the last call (WebGPU validation,
+    /// out of memory), and a lost device.
+    fn errors(&self) -> Result<(), String> {
+        let h = self.renderer.health();
+        h.check().map_err(|e| e.to_string())?;
+        let errs = h.take_uncaptured();
+        if errs.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("WebGPU: {}", errs.join("; ")))
+        }
+    }
+
+    /// Renders and presents one frame (submitted, not waited for).
+    fn frame(&mut self) -> Result<(), String> {
+        self.target.reset_accumulation();
+        self.renderer.render(&self.prepared, &mut self.target, &self.scene.camera, &self.scene.settings).map_err(|e| e.to_string())?;
+        let out = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            _ => return Err("the canvas gave no texture for this frame".into()),
+        };
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("to canvas") });
+        enc.copy_texture_to_texture(
+            self.target.image.as_image_copy(),
+            out.texture.as_image_copy(),
+            wgpu::Extent3d { width: self.target.width.min(self.config.width), height: self.target.height.min(self.config.height), depth_or_array_layers: 1 },
+        );
+        self.queue.submit([enc.finish()]);
+        self.queue.present(out);
+        self.busy.store(true, Ordering::Release);
+        let busy = self.busy.clone();
+        self.queue.on_submitted_work_done(move || busy.store(false, Ordering::Release));
+        self.dirty = false;
+        self.errors()
+    }
+}
+
+#[wasm_bindgen]
+impl Viewer {
+    /// The WebGPU adapter, as `vrt info --gpu` names adapters.
+    #[wasm_bindgen(getter)]
+    pub fn adapter(&self) -> String {
+        self.inner.borrow().adapter.clone()
+    }
+
+    /// Opens files as a new scene (names pick the readers: .mrc .map .ccp4 .dx .cube .nrrd
+    /// .obj .pdb .cif, each optionally .gz). Returns one line per file saying how it is shown;
+    /// throws the loader's message on a bad file, keeping the scene shown before.
+    pub fn open(&self, names: Vec<String>, contents: Vec<js_sys::Uint8Array>) -> Result<String, JsValue> {
+        let files: Vec<InputFile> = names.into_iter().zip(contents).map(|(name, b)| InputFile { name, bytes: Arc::new(b.to_vec()) }).collect();
+        let mut s = self.inner.borrow_mut();
+        let (w, h) = (s.target.width, s.target.height);
+        let built = scene::scene_from_files(&files, w, h).map_err(js_err)?;
+        s.replace(built.scene).map_err(js_err)?;
+        Ok(built.notes.join("\n"))
+    }
+
+    /// Shows the built-in default scene again.
+    #[wasm_bindgen(js_name = openDefault)]
+    pub fn open_default(&self) -> Result<(), JsValue> {
+        let mut s = self.inner.borrow_mut();
+        let (w, h) = (s.target.width, s.target.height);
+        s.replace(scene::default_scene(w, h)).map_err(js_err)
+    }
+
+    /// Renders a frame if something changed and the GPU is free; returns whether it did.
+    pub fn frame(&self) -> Result<bool, JsValue> {
+        let mut s = self.inner.borrow_mut();
+        if !s.dirty || s.busy.load(Ordering::Acquire) {
+            return Ok(false);
+        }
+        s.frame().map_err(js_err)?;
+        Ok(true)
+    }
+
+    /// Whether the GPU is still working on the last frame.
+    #[wasm_bindgen(getter)]
+    pub fn busy(&self) -> bool {
+        self.inner.borrow().busy.load(Ordering::Acquire)
+    }
+
+    pub fn orbit(&self, dx: f32, dy: f32) {
+        let mut s = self.inner.borrow_mut();
+        crate::orbit::orbit(&mut s.scene.camera, dx, dy);
+        s.dirty = true;
+    }
+
+    pub fn pan(&self, dx: f32, dy: f32) {
+        let mut s = self.inner.borrow_mut();
+        let h = s.target.height;
+        crate::orbit::pan(&mut s.scene.camera, dx, dy, h);
+        s.dirty = true;
+    }
+
+    pub fn zoom(&self, factor: f32) {
+        let mut s = self.inner.borrow_mut();
+        crate::orbit::zoom(&mut s.scene.camera, factor);
+        s.dirty = true;
+    }
+
+    /// Back to the camera the scene opened with.
+    #[wasm_bindgen(js_name = resetView)]
+    pub fn reset_view(&self) {
+        let mut s = self.inner.borrow_mut();
+        s.scene.camera = s.home;
+        s.dirty = true;
+    }
+
+    /// Resizes the view (the canvas's new pixel size); the camera keeps its framing height.
+    pub fn resize(&self, width: u32, height: u32) -> Result<(), JsValue> {
+        let mut s = self.inner.borrow_mut();
+        let (width, height) = (width.max(1), height.max(1));
+        let target = s.renderer.create_target(width, height).map_err(js_err)?;
+        s.target = target;
+        s.config.width = width;
+        s.config.height = height;
+        let Inner { surface, device, config, .. } = &*s;
+        surface.configure(device, config);
+        s.scene.settings.width = width;
+        s.scene.settings.height = height;
+        s.dirty = true;
+        Ok(())
+    }
+
+    /// The first isosurface's level as `{level, sigma, min, max, mean, std}`, or null when no
+    /// volume is drawn as an isosurface.
+    #[wasm_bindgen(js_name = levelInfo)]
+    pub fn level_info(&self) -> JsValue {
+        let s = self.inner.borrow();
+        let Some((_, l)) = scene::level_info(&s.scene) else { return JsValue::NULL };
+        let o = js_sys::Object::new();
+        for (k, v) in [("level", l.level as f64), ("sigma", l.sigma()), ("min", l.min as f64), ("max", l.max as f64), ("mean", l.mean), ("std", l.std)] {
+            let _ = js_sys::Reflect::set(&o, &JsValue::from_str(k), &JsValue::from_f64(v));
+        }
+        o.into()
+    }
+
+    /// Sets the first isosurface's level in the data's units.
+    #[wasm_bindgen(js_name = setLevel)]
+    pub fn set_level(&self, level: f32) -> Result<(), JsValue> {
+        let mut s = self.inner.borrow_mut();
+        if scene::set_level(&mut s.scene, level) {
+            s.sync().map_err(js_err)?;
+        }
+        Ok(())
+    }
+
+    /// Molecule representation (`auto`, `cartoon`, `ball-and-stick`, `licorice`,
+    /// `space-filling`, `surface`) and colour (`chain`, `element`, `residue`, `b-factor`,
+    /// `secondary-structure`, `rainbow`).
+    #[wasm_bindgen(js_name = setMoleculeStyle)]
+    pub fn set_molecule_style(&self, style: &str, color: &str) -> Result<(), JsValue> {
+        let mut s = self.inner.borrow_mut();
+        scene::set_molecule_style(&mut s.scene, style, color).map_err(js_err)?;
+        s.sync().map_err(js_err)
+    }
+
+    /// Turns an effect on or off: `shadows`, `ao`.
+    #[wasm_bindgen(js_name = setEffect)]
+    pub fn set_effect(&self, name: &str, on: bool) -> Result<(), JsValue> {
+        let mut s = self.inner.borrow_mut();
+        match name {
+            "shadows" => s.scene.settings.shadows = on,
+            "ao" => s.scene.settings.ao.enabled = on,
+            _ => return Err(js_err(format!("unknown effect {name:?} (shadows, ao)"))),
+        }
+        s.sync().map_err(js_err)
+    }
+
+    /// Whether an effect is on.
+    pub fn effect(&self, name: &str) -> bool {
+        let s = self.inner.borrow();
+        match name {
+            "shadows" => s.scene.settings.shadows,
+            "ao" => s.scene.settings.ao.enabled,
+            _ => false,
+        }
+    }
+
+    /// Whether the scene holds a molecule (the page shows its menus then).
+    #[wasm_bindgen(js_name = hasMolecules)]
+    pub fn has_molecules(&self) -> bool {
+        !self.inner.borrow().scene.molecules.is_empty()
+    }
+
+    /// Renders a frame now and resolves to its pixels: RGBA8, straight alpha, rows top to
+    /// bottom, exactly what `vrt render` writes to its PNG (save PNG, tests).
+    pub fn pixels(&self) -> js_sys::Promise {
+        let inner = self.inner.clone();
+        wasm_bindgen_futures::future_to_promise(async move {
+            let (device, queue, color, w, h) = {
+                let mut s = inner.borrow_mut();
+                s.frame().map_err(js_err)?;
+                (s.device.clone(), s.queue.clone(), s.target.color.clone(), s.target.width, s.target.height)
+            };
+            let b = vrt_gpu::util::read_buffer_async(&device, &queue, &color, color.size()).await.map_err(js_err)?;
+            let px = vrt_gpu::target::straight_rgba8(&as_colors(&b));
+            debug_assert_eq!(px.len(), (w * h * 4) as usize);
+            Ok(js_sys::Uint8Array::from(&px[..]).into())
+        })
+    }
+
+    /// Times `frames` frames after one warm-up, each rendered and waited for (the GPU queue
+    /// done); resolves to the median wall time in milliseconds, as `vrt render --frames N`
+    /// reports it natively.
+    pub fn bench(&self, frames: u32) -> js_sys::Promise {
+        let inner = self.inner.clone();
+        wasm_bindgen_futures::future_to_promise(async move {
+            let perf = web_sys::window().and_then(|w| w.performance()).ok_or_else(|| js_err("no performance clock"))?;
+            let mut times = Vec::new();
+            for i in 0..=frames.max(1) {
+                let t0 = perf.now();
+                let queue = {
+                    let mut s = inner.borrow_mut();
+                    s.target.reset_accumulation();
+                    let Inner { renderer, prepared, target, scene, .. } = &mut *s;
+                    renderer.render(prepared, target, &scene.camera, &scene.settings).map_err(js_err)?;
+                    s.queue.clone()
+                };
+                done(&queue).await;
+                if i > 0 {
+                    times.push(perf.now() - t0);
+                }
+            }
+            times.sort_by(|a, b| a.total_cmp(b));
+            Ok(JsValue::from_f64(times[times.len() / 2]))
+        })
+    }
+}
+
+/// Resolves when the GPU has finished the work submitted to `queue` so far.
+async fn done(queue: &wgpu::Queue) {
+    let (tx, rx) = futures_oneshot();
+    queue.on_submitted_work_done(move || tx.set());
+    rx.await;
+}
+
+/// The colour buffer's bytes as premultiplied RGBA floats (16 bytes a pixel, little-endian).
+fn as_colors(b: &[u8]) -> Vec<[f32; 4]> {
+    let f = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+    b.chunks_exact(16).map(|p| [f(&p[0..4]), f(&p[4..8]), f(&p[8..12]), f(&p[12..16])]).collect()
+}
+
+/// A one-shot signal for a `Send` callback and an awaiting future.
+fn futures_oneshot() -> (Signal, Signal) {
+    let s = Signal(Arc::new(std::sync::Mutex::new((false, None))));
+    (s.clone(), s)
+}
+
+#[derive(Clone)]
+struct Signal(Arc<std::sync::Mutex<(bool, Option<std::task::Waker>)>>);
+
+impl Signal {
+    fn set(&self) {
+        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        g.0 = true;
+        if let Some(w) = g.1.take() {
+            w.wake();
+        }
+    }
+}
+
+impl std::future::Future for Signal {
+    type Output = ();
+    fn poll(self: std::pin::Pin<&mut Self>, cx: &mut std::task::Context<'_>) -> std::task::Poll<()> {
+        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if g.0 {
+            std::task::Poll::Ready(())
+        } else {
+            g.1 = Some(cx.waker().clone());
+            std::task::Poll::Pending
+        }
+    }
+}
