@@ -56,7 +56,7 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
         .await
         .map_err(|e| js_err(format!("no WebGPU adapter ({e}): this browser has WebGPU off or no GPU for it")))?;
     let info = adapter.get_info();
-    let adapter_name = if info.name.is_empty() { format!("{:?} adapter ({})", info.backend, info.driver) } else { info.name.clone() };
+    let adapter_name = if info.name.is_empty() { format!("the browser's WebGPU adapter ({:?})", info.device_type) } else { info.name.clone() };
     let desc = wgpu::DeviceDescriptor {
         label: Some("vrt"),
         required_features: vrt_gpu::context::wanted_features(&adapter),
