@@ -37,7 +37,7 @@ fn read_png(p: &Path) -> Result<(u32, u32, Vec<u8>), String> {
 
 fn hex(s: &str) -> Result<Vec<u8>, String> {
     let b = s.as_bytes();
-    if b.len() % 2 != 0 {
+    if !b.len().is_multiple_of(2) {
         return Err("odd hex length".into());
     }
     let d = |c: u8| (c as char).to_digit(16).map(|v| v as u8).ok_or("not hex");
