@@ -22,10 +22,7 @@ pub type ZarrStore = Arc<dyn ReadableStorageTraits>;
 /// An opened level array over either store.
 pub type LevelArray = Array<dyn ReadableStorageTraits>;
 
-/// Whether a path is an `http://` or `https://` URL.
-pub fn is_url_path(p: &Path) -> bool {
-    p.to_str().is_some_and(http::is_url)
-}
+pub use super::url::is_url_path;
 
 /// The location of `key` inside the group, for messages: `root/key` (a file or a URL).
 pub fn key_location(root: &Path, key: &str) -> String {
