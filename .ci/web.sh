@@ -3,8 +3,8 @@
 # builds the page (`cargo xtask web`: wasm32 + wasm-bindgen + the 8 MB gzipped size check),
 # renders the same scenes natively with `vrt render` (lavapipe), serves web/ on 127.0.0.1 and
 # opens web/test.html in headless Chromium on its SwiftShader WebGPU adapter. The page renders
-# the default scene and tests/data/EMD-3197.map at 128x96, opens a truncated copy of the map
-# (its loader's message must show and the map stay), times the default scene's frames, and
+# the default scene at 128x96, times its frames, opens a truncated copy of the map (its
+# loader's message must show and the default scene stay), renders the map (tests/data), and
 # POSTs it all back; `cargo xtask compare` checks the pixels against the native PNGs (metric
 # and tolerance: xtask/src/compare.rs). Installs chromium and the wasm32 target if missing.
 #
@@ -29,6 +29,10 @@ cargo xtask web
 
 step "native references (lavapipe)"
 OUT=$(mktemp -d)
+# The map: a CT scan (NRRD, i16), shown by its first picture (a DVR ramp). Not EMD-3197.map:
+# its first picture, an isosurface, crashes Chromium 156's GPU process (SwiftShader, SIGSEGV,
+# exit code 11) while the isosurface pipeline is built (docs/web.md).
+MAP=${VRT_WEB_MAP:-BallBinary30x30x30.nrrd}
 # CI (.ci/run) starts this script after `cargo test --workspace --release --no-run`, while the
 # tests run in the foreground holding target/'s lock: the native binary is already built and
 # used as it is; built here only when missing (a run of this script alone).
@@ -38,7 +42,7 @@ if [ ! -x "$VRT" ]; then
   cargo build --release --bin vrt
 fi
 "$VRT" render --width 128 --height 96 -o "$OUT/default.png"
-"$VRT" render tests/data/EMD-3197.map --width 128 --height 96 -o "$OUT/map.png"
+"$VRT" render "tests/data/$MAP" --width 128 --height 96 -o "$OUT/map.png"
 # The native frame time of the same view: median wall time of rendered-and-waited frames.
 "$VRT" render --width 128 --height 96 --frames 6 -o "$OUT/frames.png" 2>&1 | grep -E "adapter|wall median" || true
 
@@ -48,7 +52,7 @@ cargo xtask serve --port "$PORT" --data tests/data --result "$OUT/result.json" &
 SERVER=$!
 for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$PORT") 2>/dev/null && break; sleep 0.2; done
 chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-webgpu-adapter=swiftshader \
-  --enable-logging=stderr --user-data-dir="$OUT/profile" "http://127.0.0.1:$PORT/test.html" >"$OUT/chromium.log" 2>&1 &
+  --enable-logging=stderr --user-data-dir="$OUT/profile" "http://127.0.0.1:$PORT/test.html?map=$MAP" >"$OUT/chromium.log" 2>&1 &
 BROWSER=$!
 # The server exits once the page has POSTed its result; SwiftShader compiles the megakernel.
 LIMIT=${VRT_WEB_TIMEOUT:-900}
@@ -63,5 +67,5 @@ fi
 
 step "compare"
 cargo xtask compare "$OUT/result.json" default="$OUT/default.png" map="$OUT/map.png" \
-  --expect-error "EMD-3197.map" --expect-error "truncated"
+  --expect-error "$MAP" --expect-error "truncated"
 step "done"

@@ -25,7 +25,8 @@ async function readAll(stream, total, onProgress) {
 
 /**
  * Opens a vrt view on `canvas` (its width and height attributes are the render size).
- * opts: { wasmUrl, onError(message), onProgress(done, total, name), onInfo(text) }.
+ * opts: { wasmUrl, onError(message), onProgress(done, total, name), onInfo(text), show }
+ * (show: false renders frames without drawing them on the canvas, for pixels() and bench()).
  * Resolves to a viewer whose frames are submitted from requestAnimationFrame, never waited for.
  */
 export async function createViewer(canvas, opts = {}) {
@@ -34,6 +35,7 @@ export async function createViewer(canvas, opts = {}) {
   await wasmReady;
   opts.onInfo?.('wasm loaded');
   const raw = await createRaw(canvas);
+  if (opts.show === false) raw.show = false;
   return new Viewer(raw, canvas, opts);
 }
 

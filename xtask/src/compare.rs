@@ -5,21 +5,23 @@
 //! Metric and tolerance: the mean absolute difference over all pixels and channels at most
 //! [`MAX_MEAN_LEVELS`] 8-bit levels, and at most [`MAX_OUTLIER_FRACTION`] of the pixels with a
 //! channel more than [`OUTLIER_LEVELS`] levels off. Needed because the two are different
-//! compilers and rasterisers of the same WGSL: Chromium's Tint to SwiftShader (its own
-//! LLVM-based JIT, its own trilinear filtering precision) against naga to SPIR-V to lavapipe;
-//! float rounding (fused multiply-adds, transcendental precision) moves ray steps and
-//! isosurface bisections by a little, which shows as +-1-level noise and a few changed pixels
-//! on silhouettes. A wrong camera, a missing effect, a wrong level or colour moves the mean by
-//! tens of levels and the outliers by tens of percent.
+//! compilers and executors of the same WGSL: Chromium's Tint to SwiftShader (its own LLVM JIT,
+//! 4-wide, its own texture filtering) against naga to SPIR-V to llvmpipe; float rounding
+//! (fused multiply-adds, transcendental precision) moves a channel across an 8-bit rounding
+//! boundary here and there. Measured (128x96, the default scene, SwiftShader in Chromium 156
+//! against llvmpipe, Mesa 22.3.6): mean 0.015 levels, 626 of 12288 pixels with a channel 1
+//! level off, none more than 1. The bounds sit well above that and far below what a real
+//! fault makes: a wrong camera, a missing effect, a wrong level or colour moves the mean by
+//! tens of levels and puts tens of percent of the pixels off by more than 4.
 //!
 //! The rest of the result: `error` (the message a truncated file gave) must contain every
 //! `--expect-error` text, and `kept` (the previous scene still shown after it) must be true.
 
 use std::path::Path;
 
-pub const MAX_MEAN_LEVELS: f64 = 1.5;
-pub const OUTLIER_LEVELS: u8 = 24;
-pub const MAX_OUTLIER_FRACTION: f64 = 0.01;
+pub const MAX_MEAN_LEVELS: f64 = 0.1;
+pub const OUTLIER_LEVELS: u8 = 4;
+pub const MAX_OUTLIER_FRACTION: f64 = 0.005;
 
 fn read_png(p: &Path) -> Result<(u32, u32, Vec<u8>), String> {
     let f = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
@@ -56,11 +58,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let (result, rest) = args.split_first().ok_or("compare: RESULT.json KEY=REF.png ...")?;
     let text = std::fs::read_to_string(result).map_err(|e| format!("{result}: {e}"))?;
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{result}: {e}"))?;
-    if let Some(f) = v.get("failure").and_then(|f| f.as_str()) {
-        return Err(format!("the test page failed: {f}"));
-    }
     println!("browser adapter: {}", v["adapter"].as_str().unwrap_or("?"));
     let mut failed = Vec::new();
+    // What the page got before it failed is still checked and shown.
+    if let Some(f) = v.get("failure").and_then(|f| f.as_str()) {
+        failed.push(format!("the test page failed: {f}"));
+    }
     let mut it = rest.iter();
     while let Some(a) = it.next() {
         if a == "--expect-error" {
@@ -77,6 +80,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
         }
         let (key, reference) = a.split_once('=').ok_or_else(|| format!("{a}: expected KEY=REF.png"))?;
         let img = &v["images"][key];
+        if img.is_null() {
+            failed.push(format!("{key}: the page sent no image"));
+            continue;
+        }
         let (w, h) = (img["width"].as_u64().unwrap_or(0) as u32, img["height"].as_u64().unwrap_or(0) as u32);
         let px = hex(img["hex"].as_str().ok_or_else(|| format!("the result has no image {key:?}"))?)?;
         let (rw, rh, rpx) = read_png(Path::new(reference))?;
@@ -86,7 +93,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         }
         let (mean, outliers) = difference(&px, &rpx);
         println!(
-            "{key}: {w}x{h}, mean |difference| {mean:.3} levels (max {MAX_MEAN_LEVELS}), {:.2}% of pixels off by more than {OUTLIER_LEVELS} (max {:.0}%)",
+            "{key}: {w}x{h}, mean |difference| {mean:.3} levels (max {MAX_MEAN_LEVELS}), {:.2}% of pixels off by more than {OUTLIER_LEVELS} (max {:.1}%)",
             outliers * 100.0,
             MAX_OUTLIER_FRACTION * 100.0
         );

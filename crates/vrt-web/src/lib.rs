@@ -8,4 +8,6 @@ pub mod orbit;
 pub mod scene;
 
 #[cfg(target_arch = "wasm32")]
+pub mod present;
+#[cfg(target_arch = "wasm32")]
 pub mod viewer;

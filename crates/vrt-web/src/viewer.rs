@@ -12,6 +12,7 @@ use vrt_core::{Camera, Scene};
 use vrt_gpu::{PreparedScene, RenderTarget, Renderer};
 use wasm_bindgen::prelude::*;
 
+use crate::present;
 use crate::scene::{self, InputFile};
 
 fn js_err(e: impl std::fmt::Display) -> JsValue {
@@ -19,11 +20,18 @@ fn js_err(e: impl std::fmt::Display) -> JsValue {
 }
 
 struct Inner {
+    /// Kept for the viewer's life: the browser loses the device once its instance is gone
+    /// ("A valid external Instance reference no longer exists").
+    _instance: wgpu::Instance,
+    _adapter: wgpu::Adapter,
     adapter: String,
     device: wgpu::Device,
     queue: wgpu::Queue,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
+    present: present::Present,
+    /// Frames go to the canvas (off: rendered only, for pixels and timing).
+    show: bool,
     renderer: Renderer,
     scene: Scene,
     derived: DerivedGeometry,
@@ -55,8 +63,12 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
         .request_adapter(&wgpu::RequestAdapterOptions { compatible_surface: Some(&surface), ..Default::default() })
         .await
         .map_err(|e| js_err(format!("no WebGPU adapter ({e}): this browser has WebGPU off or no GPU for it")))?;
-    let info = adapter.get_info();
-    let adapter_name = if info.name.is_empty() { format!("the browser's WebGPU adapter ({:?})", info.device_type) } else { info.name.clone() };
+    let mut info = adapter.get_info();
+    // WebGPU may hide the adapter's name: then its type names it.
+    if info.name.is_empty() {
+        info.name = format!("the browser's WebGPU adapter ({:?})", info.device_type);
+    }
+    let adapter_name = info.name.clone();
     let desc = wgpu::DeviceDescriptor {
         label: Some("vrt"),
         required_features: vrt_gpu::context::wanted_features(&adapter),
@@ -67,13 +79,17 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
     };
     let (device, queue) = adapter.request_device(&desc).await.map_err(|e| js_err(format!("WebGPU device on {adapter_name}: {e}")))?;
     let caps = surface.get_capabilities(&adapter);
-    if !caps.formats.contains(&wgpu::TextureFormat::Rgba8Unorm) {
-        return Err(js_err(format!("the canvas offers no rgba8unorm format (it offers {:?})", caps.formats)));
-    }
-    // The frame is copied into the canvas texture (same format), no extra pass.
+    let format = caps
+        .formats
+        .iter()
+        .copied()
+        .find(|f| present::CANVAS_FORMATS.contains(f))
+        .ok_or_else(|| js_err(format!("the canvas offers none of the formats {:?} (it offers {:?})", present::CANVAS_FORMATS, caps.formats)))?;
+    // The frame is drawn into the canvas texture by a blit (`present`): no copy usage, which
+    // headless SwiftShader's swap chain lacks.
     let config = wgpu::SurfaceConfiguration {
-        usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::RENDER_ATTACHMENT,
-        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        format,
         width: w,
         height: h,
         present_mode: wgpu::PresentMode::Fifo,
@@ -83,7 +99,9 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
         color_space: wgpu::SurfaceColorSpace::Auto,
     };
     surface.configure(&device, &config);
-    check_storage_buffers(&device, &adapter_name)?;
+    // Over the adapter's binding limits (maxStorageBuffersPerShaderStage: 8 by default, 10 on
+    // SwiftShader) the renderer refuses with GpuError::BindingBudget naming the pass.
+    let present = present::Present::new(&device, format);
     let renderer = Renderer::new(&device, &queue).map_err(js_err)?;
     let mut scene = scene::default_scene(w, h);
     let mut derived = DerivedGeometry::default();
@@ -93,11 +111,15 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
     let target = renderer.create_target(w, h).map_err(js_err)?;
     let home = scene.camera;
     let inner = Inner {
-        adapter: vrt_gpu::describe_adapter(&info).replace(&info.name, &adapter_name),
+        _instance: instance,
+        _adapter: adapter,
+        adapter: vrt_gpu::describe_adapter(&info),
         device,
         queue,
         surface,
         config,
+        present,
+        show: true,
         renderer,
         scene,
         derived,
@@ -108,23 +130,6 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
         busy: Arc::new(AtomicBool::new(false)),
     };
     Ok(Viewer { inner: Rc::new(RefCell::new(inner)) })
-}
-
-/// The renderer's scene group alone binds more storage buffers in the compute stage than many
-/// WebGPU adapters allow (`maxStorageBuffersPerShaderStage`: 8 by default, 10 on Chromium's
-/// SwiftShader); said plainly here instead of as a bind-group-layout validation error.
-fn check_storage_buffers(device: &wgpu::Device, adapter: &str) -> Result<(), JsValue> {
-    use vrt_gpu::scene_gpu::bindings::{BindingKind, SCENE_BINDINGS};
-    let frame_in_storage = vrt_gpu::FrameBlock::for_device(device) == vrt_gpu::FrameBlock::StorageBuffer;
-    let need = SCENE_BINDINGS.iter().filter(|b| b.kind == BindingKind::Storage || (b.kind == BindingKind::Frame && frame_in_storage)).count() as u32;
-    let have = device.limits().max_storage_buffers_per_shader_stage;
-    if need > have {
-        return Err(js_err(format!(
-            "vrt's scene bindings need {need} storage buffers in one compute stage, but WebGPU on {adapter} allows {have} \
-             (maxStorageBuffersPerShaderStage): this renderer cannot run on this adapter yet"
-        )));
-    }
-    Ok(())
 }
 
 impl Inner {
@@ -168,18 +173,17 @@ impl Inner {
     fn frame(&mut self) -> Result<(), String> {
         self.target.reset_accumulation();
         self.renderer.render(&self.prepared, &mut self.target, &self.scene.camera, &self.scene.settings).map_err(|e| e.to_string())?;
-        let out = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            _ => return Err("the canvas gave no texture for this frame".into()),
-        };
-        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("to canvas") });
-        enc.copy_texture_to_texture(
-            self.target.image.as_image_copy(),
-            out.texture.as_image_copy(),
-            wgpu::Extent3d { width: self.target.width.min(self.config.width), height: self.target.height.min(self.config.height), depth_or_array_layers: 1 },
-        );
-        self.queue.submit([enc.finish()]);
-        self.queue.present(out);
+        if self.show {
+            let out = match self.surface.get_current_texture() {
+                wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+                _ => return Err("the canvas gave no texture for this frame".into()),
+            };
+            let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("to canvas") });
+            let view = out.texture.create_view(&Default::default());
+            self.present.encode(&self.device, &mut enc, &self.target.image_view, &view);
+            self.queue.submit([enc.finish()]);
+            self.queue.present(out);
+        }
         self.busy.store(true, Ordering::Release);
         let busy = self.busy.clone();
         self.queue.on_submitted_work_done(move || busy.store(false, Ordering::Release));
@@ -224,6 +228,13 @@ impl Viewer {
         }
         s.frame().map_err(js_err)?;
         Ok(true)
+    }
+
+    /// Whether frames are drawn on the canvas (on by default); off, they are rendered for
+    /// [`Viewer::pixels`] and [`Viewer::bench`] only.
+    #[wasm_bindgen(setter)]
+    pub fn set_show(&self, on: bool) {
+        self.inner.borrow_mut().show = on;
     }
 
     /// Whether the GPU is still working on the last frame.
@@ -346,7 +357,9 @@ impl Viewer {
                 s.frame().map_err(js_err)?;
                 (s.device.clone(), s.queue.clone(), s.target.color.clone(), s.target.width, s.target.height)
             };
-            let b = vrt_gpu::util::read_buffer_async(&device, &queue, &color, color.size()).await.map_err(js_err)?;
+            let read = vrt_gpu::util::read_buffer_async(&device, &queue, &color, color.size()).await;
+            // A failed read-back says why where the browser told (validation, a lost device).
+            let b = read.map_err(|e| js_err(format!("{e}{}", inner.borrow().errors().err().map(|w| format!(" ({w})")).unwrap_or_default())))?;
             let px = vrt_gpu::target::straight_rgba8(&as_colors(&b));
             debug_assert_eq!(px.len(), (w * h * 4) as usize);
             Ok(js_sys::Uint8Array::from(&px[..]).into())
