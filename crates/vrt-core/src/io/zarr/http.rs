@@ -26,11 +26,7 @@ pub const DEFAULT_HTTP_TIMEOUT: Duration = Duration::from_secs(10);
 /// option does.
 pub const HTTP_TIMEOUT_ENV: &str = "VRT_HTTP_TIMEOUT";
 
-/// Whether a path-or-URL string names an HTTP(S) location.
-pub fn is_url(s: &str) -> bool {
-    let l = s.get(..8).unwrap_or(s).to_ascii_lowercase();
-    l.starts_with("http://") || l.starts_with("https://")
-}
+pub use super::url::is_url;
 
 /// The timeout to use: the option, else [`HTTP_TIMEOUT_ENV`], else [`DEFAULT_HTTP_TIMEOUT`].
 pub fn http_timeout(option: Option<Duration>) -> Result<Duration, String> {

@@ -21,25 +21,46 @@
 //! [`LoadOptions::max_bytes`](crate::io::LoadOptions::max_bytes); the volume's `format` then
 //! says which level was chosen and why.
 
+// Everything that reads an image needs zarrs (and ureq for URLs): the `zarr` feature. Without
+// it (the web build) only the options and the source record are here, and `off.rs` stands in:
+// a load or `vrt info` says the build lacks OME-Zarr.
+#[cfg(feature = "zarr")]
 mod holes;
+#[cfg(feature = "zarr")]
 pub mod http;
+#[cfg(feature = "zarr")]
 pub mod levels;
+#[cfg(feature = "zarr")]
 pub mod ngff;
+#[cfg(not(feature = "zarr"))]
+mod off;
+#[cfg(feature = "zarr")]
 mod open;
+#[cfg(feature = "zarr")]
 pub mod read;
+#[cfg(feature = "zarr")]
 pub mod store;
+mod url;
 
+#[cfg(feature = "zarr")]
 use std::fmt::Write;
 use std::path::Path;
 use std::time::Duration;
 
+#[cfg(feature = "zarr")]
 use glam::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 
+#[cfg(feature = "zarr")]
 pub use ngff::{Axis, AxisKind, Level, Multiscale};
+#[cfg(not(feature = "zarr"))]
+pub use off::{describe_pyramid, http, load_zarr, store};
 
+#[cfg(feature = "zarr")]
 use super::{human_bytes, LoadOptions};
-use crate::{LoadError, LoadErrorKind, Volume, VolumeFileFormat};
+use crate::{LoadError, LoadErrorKind};
+#[cfg(feature = "zarr")]
+use crate::{Volume, VolumeFileFormat};
 
 /// Default [`ZarrOptions::level_budget`]: 4 GiB of voxels in memory.
 pub const DEFAULT_LEVEL_BUDGET: u64 = 4 << 30;
@@ -97,12 +118,14 @@ fn err(path: &Path, kind: LoadErrorKind) -> LoadError {
     LoadError::new(path, kind)
 }
 
+#[cfg(feature = "zarr")]
 /// Reads the multiscale metadata of the OME-Zarr group at `path` (a directory or an
 /// `http(s)://` URL).
 pub fn read_pyramid(path: &Path) -> Result<Multiscale, LoadError> {
     ngff::read_multiscale(path).map_err(|k| err(path, k))
 }
 
+#[cfg(feature = "zarr")]
 /// [`read_pyramid`] with its store (HTTP timeout from `z`), for reading chunks after it.
 pub fn open_pyramid(path: &Path, z: &ZarrOptions) -> Result<(store::ZarrStore, Multiscale), LoadError> {
     let s = store::open_store(path, z.http_timeout).map_err(|k| err(path, k))?;
@@ -110,11 +133,13 @@ pub fn open_pyramid(path: &Path, z: &ZarrOptions) -> Result<(store::ZarrStore, M
     Ok((s, ms))
 }
 
+#[cfg(feature = "zarr")]
 /// Voxels of a level's 3D block (one channel, one time point).
 fn block_voxels(ms: &Multiscale, l: &Level) -> u64 {
     ms.axes.iter().zip(&l.shape).filter(|(a, _)| a.kind == AxisKind::Space).map(|(_, &n)| n).product()
 }
 
+#[cfg(feature = "zarr")]
 /// Bytes in memory of a level's block; `Unsupported` for a data type vrt cannot read.
 fn block_bytes(root: &Path, ms: &Multiscale, l: &Level) -> Result<u64, LoadErrorKind> {
     let per = read::memory_bytes_per_voxel(&l.dtype).ok_or_else(|| {
@@ -127,6 +152,7 @@ fn block_bytes(root: &Path, ms: &Multiscale, l: &Level) -> Result<u64, LoadError
     Ok(block_voxels(ms, l).saturating_mul(per))
 }
 
+#[cfg(feature = "zarr")]
 /// The level to load and, when chosen by the budget, why.
 pub fn choose_level(root: &Path, ms: &Multiscale, z: &ZarrOptions, max_bytes: u64) -> Result<(usize, Option<String>), LoadErrorKind> {
     let n = ms.levels.len();
@@ -160,6 +186,7 @@ pub fn choose_level(root: &Path, ms: &Multiscale, z: &ZarrOptions, max_bytes: u6
     )))
 }
 
+#[cfg(feature = "zarr")]
 /// The index of the asked-for position along the axis of `kind` (0 by default).
 fn pick(ms: &Multiscale, l: &Level, kind: AxisKind, want: Option<u64>, label: Option<&str>, what: &str) -> Result<Option<(usize, u64)>, LoadErrorKind> {
     let Some(a) = ms.axes.iter().position(|x| x.kind == kind) else {
@@ -184,6 +211,7 @@ fn pick(ms: &Multiscale, l: &Level, kind: AxisKind, want: Option<u64>, label: Op
     Ok(Some((a, i)))
 }
 
+#[cfg(feature = "zarr")]
 /// Loads one level, channel and time point of the OME-Zarr image at `path`.
 ///
 /// A chunk that fails (does not decode; over HTTP, is missing or stalls past the timeout) is
@@ -197,6 +225,7 @@ pub fn load_zarr(path: &Path, opts: &LoadOptions) -> Result<Volume, LoadError> {
     load_from(path, &store, &ms, opts).map_err(|k| err(path, k))
 }
 
+#[cfg(feature = "zarr")]
 fn load_from(root: &Path, store: &store::ZarrStore, ms: &Multiscale, opts: &LoadOptions) -> Result<Volume, LoadErrorKind> {
     let z = &opts.zarr;
     let (li, why) = choose_level(root, ms, z, opts.max_bytes)?;
@@ -290,6 +319,7 @@ fn load_from(root: &Path, store: &store::ZarrStore, ms: &Multiscale, opts: &Load
     Ok(v)
 }
 
+#[cfg(feature = "zarr")]
 /// `vrt info`'s text for an OME-Zarr image: its axes, channels, time points and every level.
 pub fn describe_pyramid(path: &Path, opts: &LoadOptions) -> Result<String, LoadError> {
     let (_, ms) = open_pyramid(path, &opts.zarr)?;
