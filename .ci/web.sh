@@ -48,21 +48,37 @@ fi
 
 step "headless Chromium (SwiftShader WebGPU)"
 PORT=${VRT_WEB_PORT:-8765}
-cargo xtask serve --port "$PORT" --data tests/data --result "$OUT/result.json" &
-SERVER=$!
-for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$PORT") 2>/dev/null && break; sleep 0.2; done
-chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-webgpu-adapter=swiftshader \
-  --enable-logging=stderr --user-data-dir="$OUT/profile" "http://127.0.0.1:$PORT/test.html?map=$MAP" >"$OUT/chromium.log" 2>&1 &
-BROWSER=$!
-# The server exits once the page has POSTed its result; SwiftShader compiles the megakernel.
 LIMIT=${VRT_WEB_TIMEOUT:-900}
-for _ in $(seq "$LIMIT"); do kill -0 "$SERVER" 2>/dev/null || break; sleep 1; done
-kill "$BROWSER" 2>/dev/null || true
-if kill -0 "$SERVER" 2>/dev/null; then
-  kill "$SERVER"
-  grep -a "CONSOLE" "$OUT/chromium.log" | tail -20 || true
-  echo "web.sh: no result from the page within $LIMIT s" >&2
-  exit 1
+# One browser run: the server exits once the page has POSTed its result (SwiftShader compiles the
+# megakernel first). Returns 1 when no result came (the browser died, or the time limit passed).
+browser_run() {
+  rm -f "$OUT/result.json"
+  cargo xtask serve --port "$PORT" --data tests/data --result "$OUT/result.json" &
+  local server=$! browser
+  for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$PORT") 2>/dev/null && break; sleep 0.2; done
+  chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-webgpu-adapter=swiftshader \
+    --enable-logging=stderr --user-data-dir="$OUT/profile-$1" "http://127.0.0.1:$PORT/test.html?map=$MAP" >"$OUT/chromium-$1.log" 2>&1 &
+  browser=$!
+  for _ in $(seq "$LIMIT"); do
+    kill -0 "$server" 2>/dev/null || break
+    kill -0 "$browser" 2>/dev/null || { echo "web.sh: chromium exited before the page's result"; break; }
+    sleep 1
+  done
+  kill "$browser" 2>/dev/null || true
+  if kill -0 "$server" 2>/dev/null; then
+    kill "$server" 2>/dev/null || true
+    wait "$server" 2>/dev/null || true
+    grep -a "CONSOLE\|GPU process" "$OUT/chromium-$1.log" | tail -20 || true
+    return 1
+  fi
+  wait "$server" 2>/dev/null || true
+  [ -s "$OUT/result.json" ]
+}
+# A second run only when the first gave no result at all (a browser that died): a result that
+# does not match fails below, never retried.
+if ! browser_run 1; then
+  echo "web.sh: no result from the page (run 1); running the browser once more"
+  browser_run 2 || { echo "web.sh: no result from the page within $LIMIT s (twice)" >&2; exit 1; }
 fi
 
 step "compare"
