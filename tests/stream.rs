@@ -3,9 +3,13 @@
 //! the volume is 35x the budget; 9 is under a fiftieth of its 512 level-0 bricks) and a host cache of 6 bricks.
 //! The first frame shows the coarsest level (the blob is visible everywhere the final picture
 //! shows it: never a hole); a few uploads a frame refine it; after at most N = 5 frames the image
-//! equals the bricked render of the full volume (pixels compared in 255ths; see the threshold).
-//! A second view of the other blob evicts the first blob's bricks (least recently used) and
-//! converges the same way. GPU pool and host cache bytes stay within their budgets throughout.
+//! equals, bit for bit (every pixel's f32 RGBA), the render of the fully resident volume: the same
+//! scene streamed through a cache of 64 slots that holds every brick the views need and evicts
+//! none, so its bricks sit in other slots of a pool texture of another size (a second slot
+//! assignment of the same bricks). A second view of the other blob evicts the first blob's bricks
+//! (least recently used), refills their slots and converges the same way. The resident render
+//! stays within 0.01/255 of plain bricked storage (the sampler's filter there, the shader's for
+//! streamed bricks). GPU pool and host cache bytes stay within their budgets throughout.
 
 mod common;
 
@@ -16,7 +20,10 @@ use vrt::{BrickMode, Camera, Projection, Scene, StorageOptions, Volume, VoxelDat
 
 const N: u32 = 128;
 const BLOBS: [[f32; 3]; 2] = [[64.0, 64.0, 64.0], [32.0, 32.0, 96.0]];
+/// N: the frames within which the streamed render equals the resident one.
 const MAX_FRAMES: usize = 5;
+/// Slots of the resident reference's cache: every brick both views need, with room to spare.
+const RESIDENT_SLOTS: u64 = 64;
 /// A frame may show the background only where the full volume's alpha is at most this: the faint
 /// rim (measured up to 0.024 on llvmpipe) where the transfer function's ramp starts (5% of the
 /// peak) and the coarse level's box means fall under it. Elsewhere a hole is a failure.
@@ -70,6 +77,13 @@ fn storage(mode: BrickMode) -> StorageOptions {
     StorageOptions { mode, brick_size: 16, sparse: true, max_texture_3d: Some(128), stream, ..Default::default() }
 }
 
+/// Streamed through a cache that holds every brick the views need (the resident reference).
+fn resident_storage() -> StorageOptions {
+    let bytes = RESIDENT_SLOTS * 17 * 17 * 17 * 2;
+    let stream = StreamOptions { gpu_bytes: bytes, host_bytes: bytes, uploads_per_frame: 512, lod_bias: 0.0, threads: 2 };
+    StorageOptions { stream, ..storage(BrickMode::Streamed) }
+}
+
 fn frame(p: &vrt::PreparedScene, s: &Scene, cam: &Camera) -> Vec<[f32; 4]> {
     let g = gpu();
     let mut t = shared_renderer().create_target(64, 64).expect("target");
@@ -81,9 +95,35 @@ fn max_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
     a.iter().zip(b).flat_map(|(p, q)| (0..4).map(move |k| (p[k] - q[k]).abs() * 255.0)).fold(0.0, f32::max)
 }
 
+/// Pixels whose f32 RGBA bits differ.
+fn differing_bits(a: &[[f32; 4]], b: &[[f32; 4]]) -> usize {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).filter(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits)).count()
+}
+
+/// Pool texel origin of every resident level-0 brick (page word below the flags) of a streamer.
+fn slot_origins(st: &Streamer, p: &vrt::PreparedScene) -> Vec<(usize, [u32; 3])> {
+    let g = p.atlas().pool_layouts[1].grid;
+    let words = st.page_words();
+    words[..(N as usize / 16).pow(3)]
+        .iter()
+        .enumerate()
+        .filter(|(_, &w)| w & 0xc000_0000 == 0)
+        .map(|(i, &s)| (i, [s % g[0], (s / g[0]) % g[1], s / (g[0] * g[1])].map(|c| c * 17)))
+        .collect()
+}
+
 /// Streams `cam`'s view until nothing is missing; checks every frame for holes against `full`;
 /// returns the frames rendered and the summed counters.
-fn converge(st: &mut Streamer, p: &vrt::PreparedScene, s: &Scene, cam: &Camera, full: &[[f32; 4]], name: &str) -> (usize, StreamStats, Vec<Vec<[f32; 4]>>) {
+fn converge(
+    st: &mut Streamer,
+    p: &vrt::PreparedScene,
+    s: &Scene,
+    cam: &Camera,
+    full: &[[f32; 4]],
+    budget: StreamOptions,
+    name: &str,
+) -> (usize, StreamStats, Vec<Vec<[f32; 4]>>) {
     let q = &gpu().queue;
     let mut total = StreamStats::default();
     let mut frames = Vec::new();
@@ -100,8 +140,8 @@ fn converge(st: &mut Streamer, p: &vrt::PreparedScene, s: &Scene, cam: &Camera, 
             // The rays of the first frame asked for the blob's 8 level-0 bricks, no others.
             assert_eq!((u.flagged, u.wanted, u.requested), (8, 8, 8), "{name}: feedback of the first frame");
         }
-        assert!(st.pool_bytes() <= gpu_budget(), "GPU pool {} over its budget", st.pool_bytes());
-        assert!(st.host_bytes() <= 6 * 17 * 17 * 17 * 2 && st.host_peak <= 6 * 17 * 17 * 17 * 2, "host cache over its budget");
+        assert!(st.pool_bytes() <= budget.gpu_bytes, "GPU pool {} over its budget", st.pool_bytes());
+        assert!(st.host_bytes() <= budget.host_bytes && st.host_peak <= budget.host_bytes, "host cache over its budget");
         eprintln!("{name}, frame {n}: {u:?}");
         total.wanted = u.wanted;
         total.requested += u.requested;
@@ -127,19 +167,37 @@ fn streamed_render_converges_to_the_resident_volume() {
     let mut st = Streamer::new(&gpu().queue, &p, &s, 0, storage(BrickMode::Streamed).stream).expect("streamer");
     assert_eq!(st.levels(), 4, "128, 64, 32, 16 voxels a side");
     assert_eq!(st.capacity(), 9, "12 bricks' bytes: a 3x3x1 grid of slots (3x3x2 would pass the budget)");
+    // The resident reference: the same streamed scene, its cache holding every brick it needs.
+    let pr = r.prepare_with(&s, &resident_storage()).expect("streamed, resident");
+    let mut sr = Streamer::new(&gpu().queue, &pr, &s, 0, resident_storage().stream).expect("resident streamer");
+    assert_eq!(sr.capacity() as u64, RESIDENT_SLOTS);
+    let (small_grid, resident_grid) = (pool.grid, pr.atlas().pool_layouts[1].grid);
+    assert_ne!(small_grid, resident_grid, "the two pools differ in size");
     for k in 0..2 {
         let cam = view(k);
-        let full = frame(&pb, &s, &cam);
-        let visible = full.iter().filter(|p| p[3] > 0.02).count();
+        let bricked = frame(&pb, &s, &cam);
+        let visible = bricked.iter().filter(|p| p[3] > 0.02).count();
         assert!(visible > 300, "blob {k} is seen ({visible} pixels)");
-        let (n, total, frames) = converge(&mut st, &p, &s, &cam, &full, &format!("blob {k}"));
+        let (nr, rt, rf) = converge(&mut sr, &pr, &s, &cam, &bricked, resident_storage().stream, &format!("resident, blob {k}"));
+        assert_eq!((rt.uploaded, rt.evicted), (8, 0), "resident, blob {k}: the blob's 8 bricks uploaded, none evicted");
+        let full = rf.last().unwrap().clone();
+        let (n, total, frames) = converge(&mut st, &p, &s, &cam, &full, storage(BrickMode::Streamed).stream, &format!("blob {k}"));
         let first = max_diff(&frames[0], &full);
-        let last = max_diff(frames.last().unwrap(), &full);
-        eprintln!("blob {k}: {n} frames, {total:?}; first frame differs by {first:.3}/255, last by {last:.4}/255");
+        let last = frames.last().unwrap();
+        let (differ, by) = (differing_bits(last, &full), max_diff(last, &full));
+        let to_bricked = max_diff(&full, &bricked);
+        eprintln!(
+            "blob {k}: {n} frames (resident: {nr}), {total:?}; first frame differs by {first:.3}/255; last: {differ} pixels differ, by {by:.5}/255; resident vs bricked {to_bricked:.5}/255"
+        );
         assert!(first > 2.0, "the first frame is the coarse level's ({first}/255 from the full volume)");
-        // The same texels through the same filter; only the pool's size and slot positions
-        // change the float rounding of texture coordinates (as sparse against full bricks).
-        assert!(last <= 0.01, "blob {k}: converged image differs by {last}/255 (allowed 0.01/255)");
+        // The same bricks in other slots of a pool of another size: every pixel's bits equal.
+        let (small, resident) = (slot_origins(&st, &p), slot_origins(&sr, &pr));
+        let moved = small.iter().filter(|(i, o)| resident.iter().any(|(j, q)| i == j && o != q)).count();
+        eprintln!("blob {k}: {moved} of {} resident level-0 bricks sit at other pool texels than in the resident cache", small.len());
+        assert!(moved >= 4, "blob {k}: {moved} of the view's level-0 bricks sit at other pool texels in the two caches");
+        assert_eq!(differ, 0, "blob {k}: the converged image differs from the resident one in {differ} pixels (by up to {by}/255)");
+        // Plain bricked storage keeps the sampler's filter: equal up to its rounding.
+        assert!(to_bricked <= 0.01, "blob {k}: the resident streamed image differs from bricked storage by {to_bricked}/255 (allowed 0.01/255)");
         assert!(n >= 3, "three uploads a frame refine over frames ({n})");
         assert_eq!((total.wanted, total.uploaded), (8, 8), "the blob's 8 bricks, each uploaded once");
         if k == 1 {

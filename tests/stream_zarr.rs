@@ -9,8 +9,11 @@
 //! image has alpha > 0.03, outside the spike, which no coarse level shows), the spike's macrocells never skipped before its brick arrives, the
 //! pool within its budget, and the process's peak host allocation during the updates (a counting
 //! global allocator) under 1/16 of level 0. The first frame is the file's coarsest level (the
-//! marker shows, the spike does not); the refined frame equals the bricked render of the level-0
-//! voxels (same normalisation) within the pool-rounding tolerance, spike drawn, marker gone.
+//! marker shows, the spike does not); after at most N = 24 frames the refined frame equals, bit
+//! for bit (every pixel's f32 RGBA), the fully resident render: the same file streamed through a
+//! cache that holds every brick the view needs (another pool size, other slots). Spike drawn,
+//! marker gone; the resident render is within 0.01/255 of the bricked render of the level-0 voxels
+//! (same normalisation; the sampler's filter there, the shader's for streamed bricks).
 
 mod common;
 
@@ -51,6 +54,7 @@ const BLOB: [f32; 3] = [64.0, 64.0, 64.0];
 const SPIKE: [u32; 3] = [84, 70, 70];
 /// Level-2 voxel of the marker (level-0 voxels 44..48, 64..68, 64..68).
 const MARKER: [u32; 3] = [11, 16, 16];
+/// N: the frames within which the streamed render equals the resident one.
 const MAX_FRAMES: usize = 24;
 const HOLE_ALPHA: f32 = 0.03;
 
@@ -170,6 +174,41 @@ fn storage(mode: BrickMode) -> StorageOptions {
     StorageOptions { mode, brick_size: 16, sparse: true, max_texture_3d: Some(128), stream, ..Default::default() }
 }
 
+/// Streamed through a cache of half of level 0 (213 slots), which holds every brick the view
+/// needs: the resident reference.
+fn resident_storage() -> StorageOptions {
+    let bytes = level0_bytes() / 2;
+    let stream = StreamOptions { gpu_bytes: bytes, host_bytes: bytes, uploads_per_frame: 512, lod_bias: 0.0, threads: 2 };
+    StorageOptions { stream, ..storage(BrickMode::Streamed) }
+}
+
+/// The resident reference: streams `s` through `resident_storage` until nothing is missing (no
+/// eviction on the way); returns its last frame, the frames it took and its macrocells then.
+fn resident_frame(s: &Scene) -> (Vec<[f32; 4]>, usize, Vec<f32>) {
+    let (r, q) = (shared_renderer(), &gpu().queue);
+    let p = r.prepare_with(s, &resident_storage()).expect("streamed, resident");
+    let mut st = Streamer::new(q, &p, s, 0, resident_storage().stream).expect("resident streamer");
+    for n in 0..=MAX_FRAMES {
+        let img = frame(&p, s);
+        st.read_feedback(&gpu().device, q, &p).expect("feedback");
+        let u = st.update(q, &p, s, &s.camera, (64, 64), true).expect("update");
+        if u.tightened > 0 {
+            r.reclassify_volume(&p, 0);
+        }
+        assert!(u.evicted == 0 && u.failed == 0, "resident reference, frame {n}: {u:?}");
+        if u.missing == 0 && u.uploaded == 0 {
+            return (img, n + 1, cells(&p));
+        }
+    }
+    panic!("the resident reference still misses bricks after {MAX_FRAMES} frames");
+}
+
+/// Pixels whose f32 RGBA bits differ.
+fn differing_bits(a: &[[f32; 4]], b: &[[f32; 4]]) -> usize {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).filter(|(p, q)| p.map(f32::to_bits) != q.map(f32::to_bits)).count()
+}
+
 fn frame(p: &vrt::PreparedScene, s: &Scene) -> Vec<[f32; 4]> {
     let g = gpu();
     let mut t = shared_renderer().create_target(64, 64).expect("target");
@@ -222,6 +261,7 @@ fn zarr_streams_from_its_own_levels() {
     let occupied_ref = cells(&pb).iter().filter(|&&c| c > 0.0).count();
     drop(pb);
     drop(sr);
+    let (resident, resident_frames, resident_cells) = resident_frame(&ss);
     let p = renderer.prepare_with(&ss, &storage(BrickMode::Streamed)).expect("streamed");
     let mut st = Streamer::new(&gpu().queue, &p, &ss, 0, storage(BrickMode::Streamed).stream).expect("streamer");
     assert!(st.from_file() && st.levels() == 3);
@@ -283,15 +323,20 @@ fn zarr_streams_from_its_own_levels() {
     }
     let first_img = first_img.unwrap();
     let nonempty = cells(&p).iter().filter(|&&c| c > 0.0).count();
-    let (d0, dl) = (max_diff(&first_img, &full), max_diff(&last, &full));
+    let (d0, dl) = (max_diff(&first_img, &full), max_diff(&resident, &full));
+    let (differ, by) = (differing_bits(&last, &resident), max_diff(&last, &resident));
     eprintln!(
-        "{n_frames} frames; first frame differs by {d0:.3}/255, last by {dl:.5}/255; {tightened} macrocells tightened, occupied {nonempty0} -> {nonempty} (resident volume: {occupied_ref}); host peak {peak} bytes (budget {budget}), opened {opened}"
+        "{n_frames} frames (resident reference: {resident_frames}); first frame differs from the bricked render by {d0:.3}/255, the resident one from it by {dl:.5}/255; the last from the resident in {differ} pixels, by {by:.5}/255; {tightened} macrocells tightened, occupied {nonempty0} -> {nonempty} (bricked level 0: {occupied_ref}); host peak {peak} bytes (budget {budget}), opened {opened}"
     );
+    // The macrocells tightened by the two histories agree (so do the steps and skips they give).
+    let same_cells = cells(&p).iter().zip(&resident_cells).all(|(a, b)| a.to_bits() == b.to_bits());
+    assert!(same_cells, "the refined macrocells differ from the resident reference's");
+    assert_eq!(differ, 0, "the refined frame differs from the resident render in {differ} pixels (by up to {by}/255)");
     assert!(window_alpha(&first_img, marker_x.clone(), rows.clone()) > 0.05, "the first frame is the file's level 2: the marker shows");
     assert!(window_alpha(&first_img, spike_x.clone(), spike_rows.clone()) < 0.01, "level 2's mean hides the spike");
     assert!(window_alpha(&last, spike_x, spike_rows) > 0.05, "the spike is drawn once its brick arrives");
     assert!(window_alpha(&last, marker_x, rows) < 0.01, "the marker is gone at level 0");
-    assert!(dl <= 0.01, "the refined frame differs from the resident render by {dl}/255 (allowed 0.01/255)");
+    assert!(dl <= 0.01, "the resident streamed render differs from the bricked render by {dl}/255 (allowed 0.01/255)");
     assert!(tightened > 0 && nonempty < nonempty0, "macrocells tightened as level-0 bricks arrived");
     assert!(peak <= budget, "host allocation peaked {peak} bytes above the start while streaming (budget {budget})");
     assert!(level0_bytes() >= 16 * budget as u64);

@@ -103,9 +103,39 @@ fn page_constant(page: u32) -> f32 {
     return unpack2x16float(page & 0xffffu).x;
 }
 
+// Trilinear value of the brick in pool slot s at texel position `local` inside it (0 <= local <
+// brick_size on each axis): its eight texels (the slot holds one more on each axis, the apron)
+// blended with f32 weights fract(local) in a fixed order. Only brick-local values decide the
+// weights, so a brick gives the same bits in every slot; the hardware filter's weights come from
+// the pool texture coordinate, whose float rounding (and, on NVIDIA, 8-bit weight quantisation)
+// depends on where the slot is. textureLoad of a unorm texel returns the normalised value the
+// filter blends.
+fn brick_trilinear(vi: VolumeInfo, s: u32, local: vec3<f32>) -> f32 {
+    let top = vec3<f32>(f32(vi.brick_size) - 1.0);
+    let i0 = clamp(floor(local), vec3<f32>(0.0), top);
+    let f = clamp(local - i0, vec3<f32>(0.0), vec3<f32>(1.0));
+    let a = vec3<i32>(pool_origin(vi, s)) + vec3<i32>(i0);
+    let b = a + vec3<i32>(1);
+    let kind = vi.atlas16;
+    let c000 = atlas_load(kind, vec3<i32>(a.x, a.y, a.z));
+    let c100 = atlas_load(kind, vec3<i32>(b.x, a.y, a.z));
+    let c010 = atlas_load(kind, vec3<i32>(a.x, b.y, a.z));
+    let c110 = atlas_load(kind, vec3<i32>(b.x, b.y, a.z));
+    let c001 = atlas_load(kind, vec3<i32>(a.x, a.y, b.z));
+    let c101 = atlas_load(kind, vec3<i32>(b.x, a.y, b.z));
+    let c011 = atlas_load(kind, vec3<i32>(a.x, b.y, b.z));
+    let c111 = atlas_load(kind, vec3<i32>(b.x, b.y, b.z));
+    let x00 = mix(c000, c100, f.x);
+    let x10 = mix(c010, c110, f.x);
+    let x01 = mix(c001, c101, f.x);
+    let x11 = mix(c011, c111, f.x);
+    return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
+}
+
 // Trilinear texel value of a bricked volume at unit position u: the brick holding the sample's
 // lower texel, read from its slot (which holds one more voxel on each axis, so the filter's
-// eight texels are all in it and seams match a dense texture), or the brick's constant.
+// eight texels are all in it and seams match a dense texture), or the brick's constant. With
+// ATLAS_SLOT_EXACT (streamed volumes) the shader filters (brick_trilinear), else the sampler.
 fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     let dims = vec3<f32>(vi.dims);
     let x = clamp(u * dims - 0.5, vec3<f32>(0.0), dims - 1.0);
@@ -117,6 +147,9 @@ fn brick_texel(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     }
     if (hit.page & PAGE_CONSTANT) != 0u {
         return page_constant(hit.page);
+    }
+    if (vi.atlas16 & ATLAS_SLOT_EXACT) != 0u {
+        return brick_trilinear(vi, hit.page, hit.local);
     }
     let tc = (vec3<f32>(pool_origin(vi, hit.page)) + hit.local + 0.5) * vi.pool_inv_size;
     return atlas_sample(vi.atlas16, tc);

@@ -26,6 +26,10 @@ pub const ATLAS_BRICKED: u32 = 2;
 /// `VolumeInfo.atlas16` bit: stored as R32Float (precision f32; always with `ATLAS_BRICKED`, in
 /// the 32-bit brick pool).
 pub const ATLAS_F32: u32 = 4;
+/// `VolumeInfo.atlas16` bit: bricked samples are filtered in the shader from the slot's eight
+/// texels with weights from the brick-local position, so a brick renders the same bits in every
+/// pool slot (streamed volumes, whose slots change as bricks come and go; with `ATLAS_BRICKED`).
+pub const ATLAS_SLOT_EXACT: u32 = 8;
 /// Empty-space skipping leaves an empty macrocell's whole empty cube in one step (the distance
 /// walk, `SkipWalk::Distance`) instead of cell by cell.
 pub const FLAG_DISTANCE_WALK: u32 = 4096;
@@ -355,6 +359,7 @@ pub fn shared_constants() -> Vec<SharedConst> {
         SharedConst::u32("ATLAS_WIDE", ATLAS_WIDE, "VolumeInfo.atlas16: the 16-bit texture (R16Float)"),
         SharedConst::u32("ATLAS_BRICKED", ATLAS_BRICKED, "VolumeInfo.atlas16: bricked, in the brick pool through `pages`"),
         SharedConst::u32("ATLAS_F32", ATLAS_F32, "VolumeInfo.atlas16: R32Float, in the 32-bit brick pool (with ATLAS_BRICKED)"),
+        SharedConst::u32("ATLAS_SLOT_EXACT", ATLAS_SLOT_EXACT, "VolumeInfo.atlas16: bricked samples filtered in the shader, the same in every slot"),
         SharedConst::u32("PAGE_CONSTANT", crate::bricks::PAGE_CONSTANT, "pages: a brick not resident; the low 16 bits are its f16 texel value"),
         SharedConst::u32(
             "PAGE_FALLBACK",

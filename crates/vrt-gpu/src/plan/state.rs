@@ -10,7 +10,7 @@ use super::atlas::AtlasPlan;
 use super::luts::lut_mapping;
 use super::slots::{dense_index, pool_index, AoSlot, AtlasSlot, ShadowSlot};
 use crate::jobs::{MacrocellJob, LUT_SIZE, MACROCELL};
-use crate::layout::{GpuIsoLevel, GpuVolumeInfo, ATLAS_BRICKED, ATLAS_F32, ATLAS_WIDE, NONE};
+use crate::layout::{GpuIsoLevel, GpuVolumeInfo, ATLAS_BRICKED, ATLAS_F32, ATLAS_SLOT_EXACT, ATLAS_WIDE, NONE};
 
 /// What one volume instance is on the GPU: the CPU values its [`GpuVolumeInfo`] is derived from.
 #[derive(Clone, Debug)]
@@ -134,6 +134,11 @@ impl VolumeInstanceState {
         if let Some(b) = slot.bricks {
             let pool = atlas.pool_layouts[pool_index(slot.texels)];
             info.atlas16 |= ATLAS_BRICKED;
+            if atlas.streams.get(self.volume).is_some_and(Option::is_some) {
+                // Streamed: its bricks move between slots; filtered in the shader, a brick's
+                // samples are the same bits in any slot (shaders/lib/volume_functions.wgsl).
+                info.atlas16 |= ATLAS_SLOT_EXACT;
+            }
             info.brick_dims = b.dims;
             info.page_first = b.page_first;
             info.brick_size = b.brick;
