@@ -205,3 +205,46 @@ fn streamed_render_converges_to_the_resident_volume() {
         }
     }
 }
+
+/// The 8-bit (R8Unorm, whose loads return the normalised value the sampler blends) and, where the
+/// adapter filters them, the 32-bit float (R32Float) brick pools: blob 0 streamed through 9 slots
+/// converges to the frame of a 64-slot cache holding every brick, bit for bit.
+#[test]
+fn eight_and_thirty_two_bit_pools_render_the_same_in_any_slot() {
+    let s = scene();
+    let r = shared_renderer();
+    // (precision, bytes a texel, allowed difference of the resident streamed image from plain
+    // bricked storage in 255ths). The level-0 texels are the same bytes in both (TexelPyramid's
+    // level 0 is TexelMap::texel_bytes, as BrickGrid's); the sampler filters R8Unorm with coarse
+    // weights (measured on llvmpipe: 4.26/255 after compositing, the shader's f32 weights against
+    // the sampler's), R32Float in f32.
+    let mut precisions = vec![(vrt::precision::Precision::U8, 1u64, 6.0)];
+    if gpu().device.features().contains(wgpu::Features::FLOAT32_FILTERABLE) {
+        precisions.push((vrt::precision::Precision::F32, 4, 0.01));
+    } else {
+        eprintln!("no FLOAT32_FILTERABLE: the 32-bit pool is not tried");
+    }
+    let cam = view(0);
+    for (precision, bpp, allowed) in precisions {
+        let brick = 17 * 17 * 17 * bpp;
+        let small = StreamOptions { gpu_bytes: 12 * brick, host_bytes: 6 * brick, uploads_per_frame: 3, lod_bias: 0.0, threads: 2 };
+        let resident = StreamOptions { gpu_bytes: RESIDENT_SLOTS * brick, host_bytes: RESIDENT_SLOTS * brick, uploads_per_frame: 512, ..small };
+        let with = |mode, stream| StorageOptions { precision, stream, ..storage(mode) };
+        let bricked = frame(&r.prepare_with(&s, &with(BrickMode::Always, small)).expect("bricked"), &s, &cam);
+        let mut images = Vec::new();
+        for (name, o) in [("resident", resident), ("9 slots", small)] {
+            let p = r.prepare_with(&s, &with(BrickMode::Streamed, o)).expect("streamed");
+            let texels = p.atlas().slots[0].expect("uploaded").texels;
+            assert_eq!(texels.bytes(), bpp, "{precision:?}: the pool of its precision");
+            let mut st = Streamer::new(&gpu().queue, &p, &s, 0, o).expect("streamer");
+            let (n, _, frames) = converge(&mut st, &p, &s, &cam, &bricked, o, &format!("{precision:?}, {name}"));
+            eprintln!("{precision:?}, {name}: {} slots, converged in {n} frames", st.capacity());
+            images.push(frames.last().unwrap().clone());
+        }
+        let (differ, by) = (differing_bits(&images[1], &images[0]), max_diff(&images[1], &images[0]));
+        let to_bricked = max_diff(&images[0], &bricked);
+        eprintln!("{precision:?}: {differ} pixels differ, by {by:.5}/255; resident vs bricked {to_bricked:.5}/255");
+        assert_eq!(differ, 0, "{precision:?}: the converged image differs from the resident one in {differ} pixels (by up to {by}/255)");
+        assert!(to_bricked <= allowed, "{precision:?}: resident streamed against bricked storage {to_bricked}/255 (allowed {allowed}/255)");
+    }
+}
