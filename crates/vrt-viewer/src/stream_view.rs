@@ -1,20 +1,36 @@
 //! Streamed volumes in the viewer (`--bricks streamed`, docs/rendering-model.md "Streamed
-//! bricks"): one `vrt_gpu::stream::Streamer` per streamed volume of the uploaded scene. Between
-//! frames, on the UI thread, [`StreamView::step`] reads the rays' feedback of the frames shown
+//! bricks"): one `vrt_gpu::stream::Streamer` per streamed volume of the uploaded scene. The
+//! pyramid a volume in memory streams from is built on a thread of its own
+//! ([`StreamView::ensure`] starts it and makes the streamers once every pyramid is built), so a
+//! new upload never stalls the UI; until then the indicator says the pyramids are building and the
+//! volume is not drawn. Between frames, on the UI thread, [`StreamView::step`] reads the rays' feedback of the frames shown
 //! since the last step (a small read-back) and runs the streamer's update without waiting: it
 //! asks the loader threads for the bricks the view wants and uploads only the ones they have
 //! finished, so the UI never waits for a load. While bricks are missing the view keeps
 //! rendering (each upload changes the picture: a new frame) and shows a loading indicator
 //! ([`StreamView::indicator`]) until nothing the view wants is missing.
 
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+use vrt_core::pyramid::TexelPyramid;
 use vrt_core::{Camera, Scene};
 use vrt_gpu::stream::{StreamStats, Streamer};
 use vrt_gpu::{GpuError, PreparedScene, Renderer};
+
+/// A streamed volume whose streamer is not made yet: its index and the thread building its
+/// pyramid (`None`: it streams from its file's levels, nothing to build).
+type Pending = (usize, Option<JoinHandle<Arc<TexelPyramid>>>);
 
 /// The viewer's streaming state.
 #[derive(Default)]
 pub struct StreamView {
     streamers: Vec<Streamer>,
+    /// The streamed volumes of this upload while their pyramids build (empty once made).
+    pending: Vec<Pending>,
+    /// The streamers were just made (their coarsest levels uploaded): the next step says the
+    /// picture changed.
+    fresh: bool,
     /// The upload (`FrameStats::prepares`) the streamers were made for.
     prepare: Option<u64>,
     /// Pictures shown when the feedback was last read.
@@ -37,6 +53,8 @@ pub struct StreamIndicator {
     /// GPU bytes of the brick slots (the budget).
     pub pool_bytes: u64,
     pub volumes: usize,
+    /// Volumes whose pyramids are still building (off the UI thread; not drawn yet).
+    pub building: usize,
     /// The last step uploaded bricks: the next frame shows more detail.
     pub refining: bool,
 }
@@ -44,13 +62,15 @@ pub struct StreamIndicator {
 impl StreamIndicator {
     /// Not converged yet: bricks are missing, or the last step's uploads are not shown yet.
     pub fn loading(&self) -> bool {
-        self.missing > 0 || self.refining
+        self.building > 0 || self.missing > 0 || self.refining
     }
 
     /// The status bar's text.
     pub fn text(&self) -> String {
         let budget = vrt_core::io::human_bytes(self.pool_bytes);
-        if self.missing > 0 {
+        if self.building > 0 {
+            format!("streaming: building the pyramid of {} volume(s)", self.building)
+        } else if self.missing > 0 {
             format!("streaming: {} bricks missing, {} of {} resident ({budget})", self.missing, self.resident, self.capacity)
         } else {
             format!("streamed: {} of {} bricks resident ({budget})", self.resident, self.capacity)
@@ -69,27 +89,40 @@ impl StreamView {
         *self = Self::default();
     }
 
-    /// Makes the streamers for upload number `prepare` of `scene` if they are not made for it
-    /// (a new upload replaces the GPU brick pools). Returns whether any volume streams.
+    /// For upload number `prepare` of `scene` (a new upload replaces the GPU brick pools):
+    /// starts building the pyramids of its streamed volumes on threads of their own, and once
+    /// all are built makes the streamers (without waiting: called again between frames until
+    /// then). Returns whether the streamers are made (and any volume streams).
     pub fn ensure(&mut self, renderer: &Renderer, prepared: &PreparedScene, scene: &Scene, prepare: u64) -> Result<bool, GpuError> {
-        if self.prepare == Some(prepare) {
+        if self.prepare != Some(prepare) {
+            self.clear();
+            self.prepare = Some(prepare);
+            for i in (0..scene.volumes.len()).filter(|&i| prepared.atlas().streams.get(i).is_some_and(|s| s.is_some())) {
+                let job = Streamer::pyramid_job(prepared, scene, i)?;
+                let build = job.map(|j| std::thread::Builder::new().name(format!("vrt pyramid {i}")).spawn(move || j.build()));
+                let handle = build.transpose().map_err(|e| GpuError::Other(format!("volume {}: a thread for its pyramid: {e}", scene.volumes[i].name)))?;
+                self.pending.push((i, handle));
+            }
+        }
+        if self.pending.is_empty() || self.pending.iter().any(|(_, h)| h.as_ref().is_some_and(|h| !h.is_finished())) {
             return Ok(self.active());
         }
-        self.clear();
-        self.prepare = Some(prepare);
         let opts = prepared.storage().stream;
-        for i in 0..scene.volumes.len() {
-            if prepared.atlas().streams.get(i).is_some_and(|s| s.is_some()) {
-                match Streamer::new(renderer.queue(), prepared, scene, i, opts) {
-                    Ok(s) => self.streamers.push(s),
-                    Err(e) => {
-                        // Not retried for this upload.
-                        self.streamers.clear();
-                        return Err(e);
-                    }
+        for (i, h) in std::mem::take(&mut self.pending) {
+            let pyramid = match h.map(JoinHandle::join).transpose() {
+                Ok(p) => p,
+                Err(_) => Err(GpuError::Other(format!("volume {}: building its pyramid failed (the thread panicked)", scene.volumes[i].name)))?,
+            };
+            match Streamer::with_pyramid(renderer.queue(), prepared, scene, i, opts, pyramid) {
+                Ok(s) => self.streamers.push(s),
+                Err(e) => {
+                    // Not retried for this upload.
+                    self.streamers.clear();
+                    return Err(e);
                 }
             }
         }
+        self.fresh = true;
         Ok(self.active())
     }
 
@@ -125,17 +158,18 @@ impl StreamView {
         }
         self.stats = sum;
         self.steps_refining = if sum.missing > 0 { self.steps_refining + 1 } else { 0 };
-        Ok(sum.uploaded > 0 || changed)
+        Ok(sum.uploaded > 0 || changed || std::mem::take(&mut self.fresh))
     }
 
     /// What the loading indicator shows; `None` when nothing streams.
     pub fn indicator(&self) -> Option<StreamIndicator> {
-        self.active().then(|| StreamIndicator {
+        (self.active() || !self.pending.is_empty()).then(|| StreamIndicator {
             missing: self.stats.missing,
             resident: self.stats.resident,
             capacity: self.streamers.iter().map(|s| s.capacity()).sum(),
             pool_bytes: self.streamers.iter().map(|s| s.pool_bytes()).sum(),
-            volumes: self.streamers.len(),
+            volumes: self.streamers.len() + self.pending.len(),
+            building: self.pending.iter().filter(|(_, h)| h.is_some()).count(),
             refining: self.stats.uploaded > 0,
         })
     }
@@ -183,7 +217,10 @@ mod tests {
 
     #[test]
     fn the_indicator_says_what_is_missing_until_nothing_is() {
-        let mut i = StreamIndicator { missing: 7, resident: 5, capacity: 9, pool_bytes: 9 * 17 * 17 * 17 * 2, volumes: 1, refining: true };
+        let mut i = StreamIndicator { missing: 0, resident: 0, capacity: 0, pool_bytes: 0, volumes: 1, building: 1, refining: false };
+        assert!(i.loading());
+        assert_eq!(i.text(), "streaming: building the pyramid of 1 volume(s)");
+        i = StreamIndicator { missing: 7, resident: 5, capacity: 9, pool_bytes: 9 * 17 * 17 * 17 * 2, volumes: 1, building: 0, refining: true };
         assert!(i.loading());
         assert_eq!(i.text(), "streaming: 7 bricks missing, 5 of 9 resident (86.4 KiB)");
         i.missing = 0;
@@ -246,7 +283,16 @@ mod tests {
         let full = read(&r.prepare_with(&s, &storage(BrickMode::Always)).expect("bricked"));
         let p = r.prepare_with(&s, &storage(BrickMode::Streamed)).expect("streamed");
         let mut sv = StreamView::default();
-        assert!(sv.ensure(&r, &p, &s, 1).expect("streamers"));
+        // The pyramid builds on its own thread: ensure does not wait for it, the indicator
+        // says so, and the streamers come once it is built.
+        let started = std::time::Instant::now();
+        while !sv.ensure(&r, &p, &s, 1).expect("streamers") {
+            let i = sv.indicator().expect("a streamed volume");
+            assert!(i.loading() && i.building == 1 && i.volumes == 1, "{i:?}");
+            assert!(started.elapsed().as_secs() < 120, "the pyramid of a 128³ volume takes over 2 minutes");
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert_eq!(sv.indicator().map(|i| i.building), Some(0));
         assert!(sv.ensure(&r, &p, &s, 1).expect("same upload"), "the same upload keeps its streamers");
         let mut last = Vec::new();
         let mut uploads = 0;

@@ -20,7 +20,7 @@ pub mod streamer;
 pub mod tighten;
 
 pub use cache::{BrickKey, HostCache, SlotCache};
-pub use streamer::{StreamStats, Streamer};
+pub use streamer::{PyramidJob, StreamStats, Streamer};
 
 use crate::bricks::{PoolLayout, PAGE_CONSTANT};
 

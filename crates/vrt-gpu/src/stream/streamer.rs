@@ -108,10 +108,31 @@ impl Streamer {
     /// Starts streaming volume `volume` of `scene`, prepared in streamed mode as `prepared`:
     /// builds its pyramid, uploads the coarsest level and writes its page tables.
     pub fn new(queue: &wgpu::Queue, prepared: &PreparedScene, scene: &Scene, volume: usize, options: StreamOptions) -> Result<Self, GpuError> {
+        Self::with_pyramid(queue, prepared, scene, volume, options, None)
+    }
+
+    /// The CPU half of [`Streamer::new`] for volume `volume` (the pyramid it cuts bricks from),
+    /// to be built on another thread ([`PyramidJob::build`]) and passed to
+    /// [`Streamer::with_pyramid`]; `None` when the volume streams from its file's levels (no
+    /// pyramid to build). The job holds a copy of the volume.
+    pub fn pyramid_job(prepared: &PreparedScene, scene: &Scene, volume: usize) -> Result<Option<PyramidJob>, GpuError> {
+        let (slot, stream) = streamed_slot(prepared, volume)?;
+        let v = &scene.volumes[volume];
+        Ok(file_levels(v, &stream).is_none().then(|| PyramidJob { volume: v.clone(), map: TexelMap::stored(v, slot.texels), brick: stream.brick }))
+    }
+
+    /// [`Streamer::new`] with the pyramid built beforehand (`Some`, from [`Streamer::pyramid_job`]
+    /// of this prepared scene and volume); `None` builds it here (or reads the file's levels).
+    pub fn with_pyramid(
+        queue: &wgpu::Queue,
+        prepared: &PreparedScene,
+        scene: &Scene,
+        volume: usize,
+        options: StreamOptions,
+        built: Option<Arc<TexelPyramid>>,
+    ) -> Result<Self, GpuError> {
         let plan = prepared.atlas();
-        let (Some(slot), Some(stream)) = (plan.slots.get(volume).copied().flatten(), plan.streams.get(volume).cloned().flatten()) else {
-            return Err(GpuError::Limits(format!("volume {volume} is not stored streamed (prepare it with BrickMode::Streamed)")));
-        };
+        let (slot, stream) = streamed_slot(prepared, volume)?;
         let v = &scene.volumes[volume];
         let map = TexelMap::stored(v, slot.texels);
         let brick = stream.brick;
@@ -121,14 +142,18 @@ impl Streamer {
             [k.index % d[0], (k.index / d[0]) % d[1], k.index / (d[0] * d[1])]
         };
         let level_dims: Vec<[u32; 3]> = stream.levels.iter().map(|x| x.dims).collect();
-        let source: Option<Arc<dyn LevelSource>> = v.levels.clone().filter(|l| l.level_dims() == stream.levels.iter().map(|x| x.dims).collect::<Vec<_>>());
+        let source = file_levels(v, &stream);
         let (pyramid, make): (Option<Arc<TexelPyramid>>, BrickFn) = match &source {
             Some(src) => {
                 let src = src.clone();
                 (None, Arc::new(move |k| source_brick_texels(&*src, &map, k.level as usize, coords(k), brick)))
             }
             None => {
-                let p = Arc::new(TexelPyramid::build(v, &map, brick));
+                let p = match built {
+                    Some(p) if p.format == map.texels && p.levels.iter().map(|l| l.dims).eq(level_dims.iter().copied()) => p,
+                    Some(_) => return Err(GpuError::Other(format!("volume {}: the pyramid given was built for other storage", v.name))),
+                    None => Arc::new(TexelPyramid::build(v, &map, brick)),
+                };
                 let q = p.clone();
                 (Some(p), Arc::new(move |k| Ok(q.brick_texels(k.level as usize, coords(k), brick))))
             }
@@ -427,4 +452,31 @@ impl Streamer {
         let w = self.page_words();
         prepared.atlas.pages.write(queue, self.slot.levels[0].table as u64 * 4, bytemuck::cast_slice(&w));
     }
+}
+
+/// The CPU work of a streamer (a volume's texel pyramid), movable to another thread.
+pub struct PyramidJob {
+    volume: vrt_core::Volume,
+    map: TexelMap,
+    brick: u32,
+}
+
+impl PyramidJob {
+    pub fn build(self) -> Arc<TexelPyramid> {
+        Arc::new(TexelPyramid::build(&self.volume, &self.map, self.brick))
+    }
+}
+
+/// Volume `volume`'s atlas slot and stream layout, or why it does not stream.
+fn streamed_slot(prepared: &PreparedScene, volume: usize) -> Result<(crate::plan::slots::AtlasSlot, StreamSlot), GpuError> {
+    let plan = prepared.atlas();
+    match (plan.slots.get(volume).copied().flatten(), plan.streams.get(volume).cloned().flatten()) {
+        (Some(slot), Some(stream)) => Ok((slot, stream)),
+        _ => Err(GpuError::Limits(format!("volume {volume} is not stored streamed (prepare it with BrickMode::Streamed)"))),
+    }
+}
+
+/// The file's own levels when `v` streams from them (they match the stream's level dims).
+fn file_levels(v: &vrt_core::Volume, stream: &StreamSlot) -> Option<Arc<dyn LevelSource>> {
+    v.levels.clone().filter(|l| l.level_dims() == stream.levels.iter().map(|x| x.dims).collect::<Vec<_>>())
 }
