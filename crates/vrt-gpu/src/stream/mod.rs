@@ -22,7 +22,7 @@ pub mod tighten;
 
 pub use cache::{BrickKey, HostCache, SlotCache};
 pub use refine::{refine, streamers_for, Progress, RefineEnd, Refinement};
-pub use streamer::{StreamStats, Streamer};
+pub use streamer::{PyramidJob, StreamStats, Streamer};
 
 use crate::bricks::{PoolLayout, PAGE_CONSTANT};
 
