@@ -403,7 +403,7 @@ pub fn movie_from_py(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MovieSpec>
 }
 
 /// `Scene.load`'s `level`, `channel` (an index or a label) and `time`: OME-Zarr only.
-pub(crate) fn zarr_options(
+fn zarr_level_options(
     path: &std::path::Path,
     level: Option<usize>,
     channel: Option<&Bound<'_, PyAny>>,
@@ -420,6 +420,31 @@ pub(crate) fn zarr_options(
     let z = vrt_core::io::zarr::ZarrOptions { level, channel, time, ..Default::default() };
     if z != vrt_core::io::zarr::ZarrOptions::default() && vrt_core::io::volume_format(path) != Some(vrt_core::io::VolumeFormat::Zarr) {
         return Err(arg_err(format!("load {}: `level`, `channel` and `time` apply to OME-Zarr (.zarr) images only", path.display())));
+    }
+    Ok(z)
+}
+
+/// The OME-Zarr options of `Scene.load`: `level`, `channel`, `time` (`zarr_level_options`)
+/// and `storage`: `None` or `"memory"` loads one level into memory (`level`, else the finest
+/// within 4 GiB); `"streamed"` streams a multi-level image from its own levels, as `vrt render
+/// --bricks streamed` and a scene file's `storage = "streamed"` do: only its metadata and its
+/// coarsest level are read now, finer bricks on demand while rendering (the renderer then uses
+/// streamed storage). With `level` as well, or an image of one level, that level is loaded whole.
+pub(crate) fn zarr_options(
+    path: &std::path::Path,
+    level: Option<usize>,
+    channel: Option<&Bound<'_, PyAny>>,
+    time: Option<u64>,
+    storage: Option<&str>,
+) -> PyResult<vrt_core::io::zarr::ZarrOptions> {
+    let mut z = zarr_level_options(path, level, channel, time)?;
+    z.stream = match storage {
+        None | Some("memory") => false,
+        Some("streamed") => true,
+        Some(other) => return Err(arg_err(format!("load {}: storage={other:?}: expected \"memory\" or \"streamed\"", path.display()))),
+    };
+    if z.stream && vrt_core::io::volume_format(path) != Some(vrt_core::io::VolumeFormat::Zarr) {
+        return Err(arg_err(format!("load {}: storage=\"streamed\" applies to OME-Zarr (.zarr) images only", path.display())));
     }
     Ok(z)
 }

@@ -204,7 +204,7 @@ impl PyScene {
         time: Option<u64>,
         storage: Option<&str>,
     ) -> PyResult<usize> {
-        let zarr = crate::scene_load::zarr_options(&path, level, channel, time, storage)?;
+        let zarr = crate::convert::zarr_options(&path, level, channel, time, storage)?;
         self.load_file(py, path, transfer, raw, cube_units, transform, material, name, zarr)
     }
 

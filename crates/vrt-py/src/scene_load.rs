@@ -13,31 +13,6 @@ use crate::convert;
 use crate::errors::*;
 use crate::scene::PyScene;
 
-/// The OME-Zarr options of `Scene.load`: `level`, `channel`, `time` (`convert::zarr_options`)
-/// and `storage`: `None` or `"memory"` loads one level into memory (`level`, else the finest
-/// within 4 GiB); `"streamed"` streams a multi-level image from its own levels, as `vrt render
-/// --bricks streamed` and a scene file's `storage = "streamed"` do: only its metadata and its
-/// coarsest level are read now, finer bricks on demand while rendering (the renderer then uses
-/// streamed storage). With `level` as well, or an image of one level, that level is loaded whole.
-pub(crate) fn zarr_options(
-    path: &std::path::Path,
-    level: Option<usize>,
-    channel: Option<&Bound<'_, PyAny>>,
-    time: Option<u64>,
-    storage: Option<&str>,
-) -> PyResult<ZarrOptions> {
-    let mut z = convert::zarr_options(path, level, channel, time)?;
-    z.stream = match storage {
-        None | Some("memory") => false,
-        Some("streamed") => true,
-        Some(other) => return Err(arg_err(format!("load {}: storage={other:?}: expected \"memory\" or \"streamed\"", path.display()))),
-    };
-    if z.stream && vrt_core::io::volume_format(path) != Some(vrt_core::io::VolumeFormat::Zarr) {
-        return Err(arg_err(format!("load {}: storage=\"streamed\" applies to OME-Zarr (.zarr) images only", path.display())));
-    }
-    Ok(z)
-}
-
 impl PyScene {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn load_file(
