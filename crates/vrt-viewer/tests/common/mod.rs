@@ -9,7 +9,10 @@ use glam::Vec3;
 
 /// The whole run takes about 30 s with lavapipe on an idle 2-core machine; busy machines are
 /// several times slower.
-pub const TIMEOUT: Duration = Duration::from_secs(240);
+// 600 s: on lavapipe the first isosurface frame of betaGal compiles the iso megakernel variant
+// (about 200 s of one core cold) while eframe also draws on llvmpipe; the framing test's viewer
+// did not finish that frame within the earlier 240 s in a cold rehearsal (2026-12-21).
+pub const TIMEOUT: Duration = Duration::from_secs(600);
 
 pub struct Image {
     pub w: u32,
