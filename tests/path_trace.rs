@@ -4,40 +4,17 @@
 //! Carlo error bound it allows.
 mod common;
 
+use common::path::*;
 use common::*;
 use glam::{Mat4, Vec3};
 use vrt::gpu::passes::path_trace_render::PathDebug;
-use vrt::{Integrator, Light, Renderer, Scene};
-
-/// A path-traced analytic scene of `size`^2 pixels: orthographic camera down -z from z = 5
-/// (view height 3), no lights, black background, jitter off, and a tiny mesh far outside the
-/// view (so that every scene of this binary has surfaces and volumes: one pipeline variant).
-fn pt_scene(size: u32) -> Scene {
-    let mut s = analytic_scene(size);
-    s.settings.integrator = Integrator::Path;
-    s.settings.path.jitter = false;
-    s.settings.path.max_bounces = 64;
-    s.settings.path.rr_start = 64;
-    s.add_mesh(quad(flat([0.0; 3], 1.0)), Mat4::from_translation(Vec3::new(1e3, 1e3, 1e3)) * scale(1e-3));
-    s
-}
+use vrt::{Light, Renderer, Scene};
 
 /// The constant box [-1, 1]^3 of opacity `alpha` per reference length (0.25) and colour `rgb`:
 /// extinction sigma = -ln(1 - alpha) / 0.25.
 fn add_box(s: &mut Scene, alpha: f32, rgb: [f32; 3]) -> f32 {
     s.add_volume(constant_volume(8, 1.0), scale(2.0), constant_tf(alpha, rgb));
     -(1.0 - alpha).ln() / 0.25
-}
-
-/// Renders a still of `settings.path.spp` samples (environment tests render on renderers of
-/// their own: the environment is per renderer and these tests share one).
-fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
-    let g = gpu();
-    let p = r.prepare(s).expect("prepare");
-    let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
-    r.render_still(&p, &mut t, &s.camera, &s.settings).expect("render");
-    assert_eq!(t.path_samples(), s.settings.path.spp);
-    t.read_color(&g.device, &g.queue).expect("read back")
 }
 
 /// Ratio tracking through the constant box [-1, 1]^3 (central rays cross L = 2) estimates
@@ -235,14 +212,6 @@ fn env_renderer(env: &vrt::Environment, nee: bool) -> Renderer {
     r.path_nee = nee;
     r.set_environment(Some(env)).expect("environment");
     r
-}
-
-/// Mean and standard error of the mean of per-pixel values.
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
 }
 
 /// White furnace under a constant environment light of radiance 1 with next-event estimation of

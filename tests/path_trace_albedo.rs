@@ -5,49 +5,16 @@
 
 mod common;
 
+use common::path::*;
 use common::*;
 use glam::{Mat4, Vec3};
-use vrt::{ControlPoint, Integrator, Light, Renderer, Scene, TransferFunction};
-
-/// `tests/path_trace.rs`'s `pt_scene`: a path-traced analytic scene of `size`^2 pixels
-/// (orthographic camera down -z from z = 5, view height 3), black background, jitter off, and a
-/// tiny mesh far outside the view.
-fn pt_scene(size: u32) -> Scene {
-    let mut s = analytic_scene(size);
-    s.settings.integrator = Integrator::Path;
-    s.settings.path.jitter = false;
-    s.settings.path.max_bounces = 64;
-    s.settings.path.rr_start = 64;
-    s.add_mesh(quad(flat([0.0; 3], 1.0)), Mat4::from_translation(Vec3::new(1e3, 1e3, 1e3)) * scale(1e-3));
-    s
-}
-
-fn render_still(r: &Renderer, s: &Scene) -> Vec<[f32; 4]> {
-    render_prepared(r, &r.prepare(s).expect("prepare"), s)
-}
-
-fn render_prepared(r: &Renderer, p: &vrt::PreparedScene, s: &Scene) -> Vec<[f32; 4]> {
-    let g = gpu();
-    let mut t = r.create_target(s.settings.width, s.settings.height).expect("target");
-    r.render_still(p, &mut t, &s.camera, &s.settings).expect("render");
-    assert_eq!(t.path_samples(), s.settings.path.spp);
-    t.read_color(&g.device, &g.queue).expect("read back")
-}
+use vrt::{ControlPoint, Light, TransferFunction};
 
 /// Two points of one colour and opacity at values 0 and 2 (as `constant_tf`), with the albedos
 /// given.
 fn tf_with_albedo(lo: f32, hi: f32, alpha: f32, albedo: [Option<f32>; 2]) -> TransferFunction {
     let rgba = [1.0, 1.0, 1.0, alpha];
     TransferFunction::new(vec![ControlPoint { value: lo, rgba, albedo: albedo[0] }, ControlPoint { value: hi, rgba, albedo: albedo[1] }])
-}
-
-/// Mean and standard error of the mean of pixel values (the pixels are independent estimates
-/// of one expected value).
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
 }
 
 /// Albedo per transfer-function point:

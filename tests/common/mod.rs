@@ -2,6 +2,8 @@
 //! small analytic scenes.
 #![allow(dead_code)]
 
+pub mod path;
+
 use std::sync::OnceLock;
 
 use glam::{Mat3, Mat4, Vec3};
