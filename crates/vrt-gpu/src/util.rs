@@ -90,6 +90,19 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffe
 /// zeroed on the GPU right after the copy, in the same submission (a read-and-reset counter or
 /// feedback buffer).
 pub fn read_buffer_range(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, offset: u64, size: u64, clear: bool) -> Result<Vec<u8>, GpuError> {
+    let staging = copy_to_staging(device, queue, src, offset, size, clear);
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
+    rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+    take_mapped(&staging)
+}
+
+/// Submits a copy of `size` bytes of `src` from `offset` into a new mappable staging buffer
+/// (with `clear`, the range is zeroed on the GPU right after the copy, in the same submission).
+fn copy_to_staging(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, offset: u64, size: u64, clear: bool) -> wgpu::Buffer {
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
         size,
@@ -102,12 +115,11 @@ pub fn read_buffer_range(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu:
         enc.clear_buffer(src, offset, Some(size));
     }
     queue.submit([enc.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Readback(e.to_string()))?;
-    rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+    staging
+}
+
+/// The bytes of a mapped staging buffer (then unmapped).
+fn take_mapped(staging: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
     let data = staging.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?.to_vec();
     staging.unmap();
     Ok(data)
@@ -117,15 +129,7 @@ pub fn read_buffer_range(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu:
 /// a later `Device::poll`) has mapped the copy. The web build's readback (save PNG, the test
 /// page's pixels), where [`read_buffer`] cannot wait.
 pub async fn read_buffer_async(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, GpuError> {
-    let staging = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
-    queue.submit([enc.finish()]);
+    let staging = copy_to_staging(device, queue, src, 0, size, false);
     let mapped = MapFuture::default();
     let done = mapped.0.clone();
     staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
@@ -136,9 +140,7 @@ pub async fn read_buffer_async(device: &wgpu::Device, queue: &wgpu::Queue, src: 
         }
     });
     mapped.await.map_err(GpuError::Readback)?;
-    let data = staging.slice(..).get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?.to_vec();
-    staging.unmap();
-    Ok(data)
+    take_mapped(&staging)
 }
 
 /// The result of a `map_async` callback as a future: the result once set, and the waker to call.
