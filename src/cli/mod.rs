@@ -156,21 +156,9 @@ impl StorageArgs {
     }
 }
 
-/// Bytes from `123`, `512K`, `64M`, `1.5G` (powers of 1024).
+/// Bytes from `123`, `512K`, `64M`, `1.5G`, `2GiB` (powers of 1024; `vrt_core::io::parse_bytes`).
 pub fn parse_bytes(s: &str) -> Result<u64> {
-    let t = s.trim();
-    let (num, mult) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
-        Some('K') => (&t[..t.len() - 1], 1u64 << 10),
-        Some('M') => (&t[..t.len() - 1], 1 << 20),
-        Some('G') => (&t[..t.len() - 1], 1 << 30),
-        Some('T') => (&t[..t.len() - 1], 1 << 40),
-        _ => (t, 1),
-    };
-    let x: f64 = num.trim().parse().map_err(|_| anyhow::anyhow!("expected a size such as 512M or 6G"))?;
-    if !x.is_finite() || x <= 0.0 {
-        bail!("expected a positive size such as 512M or 6G");
-    }
-    Ok((x * mult as f64) as u64)
+    vrt_core::io::parse_bytes(s).map_err(anyhow::Error::msg)
 }
 
 /// How to read a headerless `.raw` volume.

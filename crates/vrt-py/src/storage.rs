@@ -20,30 +20,7 @@ pub fn parse_size(arg: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
         return Ok(n as u64);
     }
     let s: String = v.extract().map_err(|_| arg_err(format!("{arg}: give a number of bytes (an int, or a string such as \"2GiB\")")))?;
-    size_from_str(&s).map_err(|why| arg_err(format!("{arg}={s:?}: {why}")))
-}
-
-/// The byte count of `"2GiB"`, `"512 M"`, `"1.5G"`, `"4096"`.
-pub fn size_from_str(s: &str) -> Result<u64, String> {
-    let t = s.trim();
-    let split = t.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let x: f64 = num.parse().map_err(|_| "not a size (e.g. 512MiB, 2GiB, or an int of bytes)".to_string())?;
-    let u = unit.trim().to_ascii_lowercase();
-    let u = u.strip_suffix("ib").or_else(|| u.strip_suffix('b')).unwrap_or(&u);
-    let mult = match u {
-        "" => 1u64,
-        "k" => 1 << 10,
-        "m" => 1 << 20,
-        "g" => 1 << 30,
-        "t" => 1 << 40,
-        _ => return Err(format!("unknown unit {:?} (B, KiB, MiB, GiB, TiB)", unit.trim())),
-    };
-    let b = x * mult as f64;
-    if !b.is_finite() || b < 1.0 || b > u64::MAX as f64 {
-        return Err("must be at least 1 byte".into());
-    }
-    Ok(b as u64)
+    vrt_core::io::parse_bytes(&s).map_err(|why| arg_err(format!("{arg}={why}")))
 }
 
 /// A GPU error as Python sees it: a budget message names the renderer's keyword arguments

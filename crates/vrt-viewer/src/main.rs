@@ -143,8 +143,8 @@ fn parse_args() -> Result<Args> {
                     v => bail!("--bricks wants auto, never, always or streamed, got {v:?}"),
                 }
             }
-            "--gpu-memory" => storage.stream.gpu_bytes = stream_view::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--gpu-memory: {e}"))?,
-            "--host-cache" => storage.stream.host_bytes = stream_view::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--host-cache: {e}"))?,
+            "--gpu-memory" => storage.stream.gpu_bytes = vrt_core::io::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--gpu-memory: {e}"))?,
+            "--host-cache" => storage.stream.host_bytes = vrt_core::io::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--host-cache: {e}"))?,
             f if f.starts_with('-') && f.len() > 1 => bail!("unknown option {f}\n\n{USAGE}"),
             _ => inputs.push(PathBuf::from(a)),
         }

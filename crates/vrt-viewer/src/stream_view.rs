@@ -180,40 +180,9 @@ impl StreamView {
     }
 }
 
-/// Parses a byte size: `512MiB`, `2GiB`, `1.5G`, `4096` (bytes); K/M/G/T are powers of 1024.
-pub fn parse_bytes(s: &str) -> Result<u64, String> {
-    let t = s.trim();
-    let split = t.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let n: f64 = num.parse().map_err(|_| format!("{s:?} is not a size (e.g. 512MiB, 2GiB)"))?;
-    let k = match unit.trim().to_ascii_lowercase().trim_end_matches("ib").trim_end_matches('b') {
-        "" => 1u64,
-        "k" => 1 << 10,
-        "m" => 1 << 20,
-        "g" => 1 << 30,
-        "t" => 1 << 40,
-        _ => return Err(format!("{s:?}: unknown unit {unit:?} (B, KiB, MiB, GiB, TiB)")),
-    };
-    if !n.is_finite() || n <= 0.0 {
-        return Err(format!("{s:?} must be more than 0 bytes"));
-    }
-    Ok((n * k as f64) as u64)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn sizes_parse_in_binary_units_and_bad_ones_name_themselves() {
-        assert_eq!(parse_bytes("2GiB"), Ok(2 << 30));
-        assert_eq!(parse_bytes("512 MiB"), Ok(512 << 20));
-        assert_eq!(parse_bytes("1.5G"), Ok(3 << 29));
-        assert_eq!(parse_bytes("4096"), Ok(4096));
-        assert!(parse_bytes("lots").unwrap_err().contains("\"lots\""));
-        assert!(parse_bytes("3 parsecs").unwrap_err().contains("unknown unit"));
-        assert!(parse_bytes("0").is_err());
-    }
 
     #[test]
     fn the_indicator_says_what_is_missing_until_nothing_is() {

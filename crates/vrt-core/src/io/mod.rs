@@ -33,6 +33,8 @@ pub mod mrc;
 pub mod nrrd;
 pub mod quote;
 pub mod raw;
+mod size;
+pub use size::{human_bytes, parse_bytes};
 pub(crate) mod text;
 pub mod zarr;
 
@@ -341,22 +343,6 @@ pub(crate) fn checked_voxel_count(dims: [u64; 3], mem_elem: u64, max_bytes: u64)
             human_bytes(max_bytes)
         ))),
         _ => Err(LoadErrorKind::TooLarge(format!("grid size {}x{}x{}: the voxel count overflows 64 bits", dims[0], dims[1], dims[2]))),
-    }
-}
-
-/// "1.5 MiB" style sizes.
-pub fn human_bytes(b: u64) -> String {
-    const U: [&str; 5] = ["bytes", "KiB", "MiB", "GiB", "TiB"];
-    let mut v = b as f64;
-    let mut i = 0;
-    while v >= 1024.0 && i + 1 < U.len() {
-        v /= 1024.0;
-        i += 1;
-    }
-    if i == 0 {
-        format!("{b} bytes")
-    } else {
-        format!("{v:.1} {}", U[i])
     }
 }
 
