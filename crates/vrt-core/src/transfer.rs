@@ -66,15 +66,12 @@ impl TransferFunction {
 
     /// A constant colour and opacity over the domain `[lo, hi]`.
     pub fn constant(lo: f32, hi: f32, rgba: [f32; 4]) -> Self {
-        Self::new(vec![ControlPoint { value: lo, rgba, albedo: None }, ControlPoint { value: hi, rgba, albedo: None }])
+        Self::new(vec![ControlPoint::new(lo, rgba), ControlPoint::new(hi, rgba)])
     }
 
     /// Grey ramp over `[lo, hi]`: transparent black to white with the given peak opacity.
     pub fn grey(lo: f32, hi: f32, max_alpha: f32) -> Self {
-        Self::new(vec![
-            ControlPoint { value: lo, rgba: [0.0, 0.0, 0.0, 0.0], albedo: None },
-            ControlPoint { value: hi, rgba: [1.0, 1.0, 1.0, max_alpha], albedo: None },
-        ])
+        Self::new(vec![ControlPoint::new(lo, [0.0, 0.0, 0.0, 0.0]), ControlPoint::new(hi, [1.0, 1.0, 1.0, max_alpha])])
     }
 
     /// Density preset for cryo-EM maps: zero below `mean + k*rms`, ramping to a warm opaque
@@ -86,10 +83,10 @@ impl TransferFunction {
         let t2 = (mean + (k + 3.0) * rms).max(t1 + 1e-6);
         let hi = max.max(t2 + 1e-6);
         Self::new(vec![
-            ControlPoint { value: t0.min(t1 - 1e-6), rgba: [0.9, 0.6, 0.3, 0.0], albedo: None },
-            ControlPoint { value: t1, rgba: [0.95, 0.75, 0.4, 0.3], albedo: None },
-            ControlPoint { value: t2, rgba: [1.0, 0.9, 0.7, 0.8], albedo: None },
-            ControlPoint { value: hi, rgba: [1.0, 0.95, 0.85, 0.9], albedo: None },
+            ControlPoint::new(t0.min(t1 - 1e-6), [0.9, 0.6, 0.3, 0.0]),
+            ControlPoint::new(t1, [0.95, 0.75, 0.4, 0.3]),
+            ControlPoint::new(t2, [1.0, 0.9, 0.7, 0.8]),
+            ControlPoint::new(hi, [1.0, 0.95, 0.85, 0.9]),
         ])
     }
 
@@ -97,11 +94,11 @@ impl TransferFunction {
     pub fn diverging(a: f32) -> Self {
         let a = if a > 0.0 { a } else { 1.0 };
         Self::new(vec![
-            ControlPoint { value: -a, rgba: [0.8, 0.05, 0.05, 0.8], albedo: None },
-            ControlPoint { value: -0.2 * a, rgba: [1.0, 0.6, 0.6, 0.05], albedo: None },
-            ControlPoint { value: 0.0, rgba: [1.0, 1.0, 1.0, 0.0], albedo: None },
-            ControlPoint { value: 0.2 * a, rgba: [0.6, 0.6, 1.0, 0.05], albedo: None },
-            ControlPoint { value: a, rgba: [0.05, 0.1, 0.8, 0.8], albedo: None },
+            ControlPoint::new(-a, [0.8, 0.05, 0.05, 0.8]),
+            ControlPoint::new(-0.2 * a, [1.0, 0.6, 0.6, 0.05]),
+            ControlPoint::new(0.0, [1.0, 1.0, 1.0, 0.0]),
+            ControlPoint::new(0.2 * a, [0.6, 0.6, 1.0, 0.05]),
+            ControlPoint::new(a, [0.05, 0.1, 0.8, 0.8]),
         ])
     }
 
@@ -126,29 +123,42 @@ impl TransferFunction {
 
     /// Evaluates at a value (piecewise linear, clamped), alpha scaled by `opacity_scale`.
     pub fn eval(&self, v: f32) -> [f32; 4] {
+        let mut c = self.interpolate(v, [0.0; 4], |p| p.rgba);
+        c[3] = (c[3] * self.opacity_scale).clamp(0.0, 1.0);
+        c
+    }
+
+    /// `at(point)` interpolated piecewise linearly between the points at value `v`, clamped to
+    /// the first and last point (`empty` without points): colour, and the albedo mix.
+    fn interpolate<const N: usize>(&self, v: f32, empty: [f32; N], at: impl Fn(&ControlPoint) -> [f32; N]) -> [f32; N] {
         let p = &self.points;
-        let mut c = match p.len() {
-            0 => [0.0; 4],
-            _ if v <= p[0].value => p[0].rgba,
-            _ if v >= p[p.len() - 1].value => p[p.len() - 1].rgba,
+        match p.len() {
+            0 => empty,
+            _ if v <= p[0].value => at(&p[0]),
+            _ if v >= p[p.len() - 1].value => at(&p[p.len() - 1]),
             _ => {
                 let i = p.partition_point(|q| q.value <= v).max(1);
                 let (a, b) = (&p[i - 1], &p[i]);
                 let t = if b.value > a.value { (v - a.value) / (b.value - a.value) } else { 0.0 };
-                std::array::from_fn(|k| a.rgba[k] + (b.rgba[k] - a.rgba[k]) * t)
+                let (ca, cb) = (at(a), at(b));
+                std::array::from_fn(|k| ca[k] + (cb[k] - ca[k]) * t)
             }
-        };
-        c[3] = (c[3] * self.opacity_scale).clamp(0.0, 1.0);
-        c
+        }
+    }
+
+    /// `f` at `n` values uniformly over the domain (`n` at least 2): entry `i` at
+    /// `lo + (hi - lo) * i / (n - 1)`.
+    fn sample<T>(&self, n: usize, f: impl Fn(f32) -> T) -> Vec<T> {
+        let n = n.max(2);
+        let (lo, hi) = self.domain();
+        (0..n).map(|i| f(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect()
     }
 
     /// Samples `n` entries uniformly over the domain: entry `i` is the value at
     /// `lo + (hi - lo) * i / (n - 1)`, so a linearly filtered texture read at
     /// `(0.5 + t * (n - 1)) / n` reproduces the function at normalised value `t`.
     pub fn lut(&self, n: usize) -> Vec<[f32; 4]> {
-        let n = n.max(2);
-        let (lo, hi) = self.domain();
-        (0..n).map(|i| self.eval(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect()
+        self.sample(n, |v| self.eval(v))
     }
 
     /// Whether any point gives an albedo (then the path tracer reads [`Self::albedo_lut`]).
@@ -162,20 +172,7 @@ impl TransferFunction {
     /// [`Self::eval`] interpolates colour, so between a point of albedo 0.2 and one without, half
     /// way, the albedo is 0.1 + 0.5 d. With no albedo anywhere it is `(0, 1)`: `d` everywhere.
     pub fn albedo_mix(&self, v: f32) -> [f32; 2] {
-        let mix = |p: &ControlPoint| p.albedo.map_or([0.0, 1.0], |a| [a, 0.0]);
-        let p = &self.points;
-        match p.len() {
-            0 => [0.0, 1.0],
-            _ if v <= p[0].value => mix(&p[0]),
-            _ if v >= p[p.len() - 1].value => mix(&p[p.len() - 1]),
-            _ => {
-                let i = p.partition_point(|q| q.value <= v).max(1);
-                let (a, b) = (mix(&p[i - 1]), mix(&p[i]));
-                let (va, vb) = (p[i - 1].value, p[i].value);
-                let t = if vb > va { (v - va) / (vb - va) } else { 0.0 };
-                std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t)
-            }
-        }
+        self.interpolate(v, [0.0, 1.0], |p| p.albedo.map_or([0.0, 1.0], |a| [a, 0.0]))
     }
 
     /// The albedo at `v` where the volume's (or the frame's default) albedo is `default`.
@@ -190,9 +187,7 @@ impl TransferFunction {
         if !self.has_albedo() {
             return None;
         }
-        let n = n.max(2);
-        let (lo, hi) = self.domain();
-        Some((0..n).map(|i| self.albedo_mix(lo + (hi - lo) * i as f32 / (n - 1) as f32)).collect())
+        Some(self.sample(n, |v| self.albedo_mix(v)))
     }
 
     /// Checks that the function is usable: finite values, alpha in [0, 1], albedo (where given)
