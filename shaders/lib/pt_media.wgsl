@@ -43,17 +43,14 @@ fn no_collision() -> Collision {
     return Collision(INF, NONE, vec3<f32>(0.0), vec2<f32>(0.0, 1.0));
 }
 
-// The albedo mix of the transfer function at unit position u of volume `vi`: its albedo LUT
-// (VolumeInfo.pt_albedo_first; same size and lookup as the colour LUT) at the value there, or
-// (0, 1) (the volume's or frame's albedo) when no point of the function gives one. Only a real
-// collision asks, so it reads the texel again rather than change sample_volume.
-fn tf_albedo_mix(vi: VolumeInfo, u: vec3<f32>) -> vec2<f32> {
+// The albedo mix of volume `vi`'s transfer function at texel value s (a real collision's): its
+// albedo LUT (VolumeInfo.pt_albedo_first; same size and lookup as the colour LUT), or (0, 1)
+// (the volume's or frame's albedo) when no point of the function gives one.
+fn tf_albedo_mix(vi: VolumeInfo, s: f32) -> vec2<f32> {
     if vi.pt_albedo_first == NONE {
         return vec2<f32>(0.0, 1.0);
     }
-    var va = vi;
-    va.lut_first = vi.pt_albedo_first;
-    return lut_lookup(va, volume_texel(vi, u)).xy;
+    return lut_lookup_in(vi, vi.pt_albedo_first, s).xy;
 }
 
 // One majorant segment of a volume's ray: [t, exit) with majorant m (world extinction; 0 where
@@ -113,9 +110,10 @@ fn delta_track_interval(iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f32, b: f
                     break;
                 }
                 pt_collisions += 1u;
-                let s = sample_volume(vi, uo + ud * t);
+                let value = volume_texel(vi, uo + ud * t);
+                let s = sample_value(vi, value);
                 if rnd() * seg.m < s.sigma {
-                    return Collision(t, iv.vol, s.rgb, tf_albedo_mix(vi, uo + ud * t));
+                    return Collision(t, iv.vol, s.rgb, tf_albedo_mix(vi, value));
                 }
             }
         }

@@ -169,13 +169,18 @@ fn atlas_coord(vi: VolumeInfo, u: vec3<f32>) -> vec3<f32> {
 }
 
 fn lut_lookup(vi: VolumeInfo, s: f32) -> vec4<f32> {
+    return lut_lookup_in(vi, vi.lut_first, s);
+}
+
+// The LUT that starts at table row `first` (one of `vi`'s: its colour LUT, or its path-tracing
+// albedo LUT, VolumeInfo.pt_albedo_first) at texel value s, mapped and filtered as lut_lookup.
+fn lut_lookup_in(vi: VolumeInfo, first: u32, s: f32) -> vec4<f32> {
     table_reads += 1u;
     let n = frame.lut_size;
     let lc = clamp(s * vi.lut_scale + vi.lut_offset, 0.0, 1.0) * f32(n - 1u);
     let i0 = min(u32(lc), n - 2u);
     let f = lc - f32(i0);
-    let base = vi.lut_first;
-    return mix(lut_at(base + i0), lut_at(base + i0 + 1u), f);
+    return mix(lut_at(first + i0), lut_at(first + i0 + 1u), f);
 }
 
 // Colour by a second volume (VolumeInfo.color_*, set when color_on != 0): the colour map's
@@ -197,7 +202,11 @@ fn color_by_volume(vi: VolumeInfo, u: vec3<f32>, fallback: vec3<f32>) -> vec3<f3
 }
 
 fn sample_volume(vi: VolumeInfo, u: vec3<f32>) -> Sample {
-    let s = volume_texel(vi, u);
+    return sample_value(vi, volume_texel(vi, u));
+}
+
+// The transfer function's colour and extinction per world length at texel value s.
+fn sample_value(vi: VolumeInfo, s: f32) -> Sample {
     let c = lut_lookup(vi, s);
     return Sample(c.rgb, c.a * vi.inv_reference_length);
 }
