@@ -7,7 +7,7 @@
 
 use std::cell::RefCell;
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::io::{BufRead, BufReader, Cursor, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -54,20 +54,23 @@ pub fn with_file_bytes<T>(path: &Path, bytes: Arc<Vec<u8>>, f: impl FnOnce() -> 
 /// A file opened by [`open_regular`]: on disk, or bytes from [`with_file_bytes`].
 pub enum Opened {
     Disk(File),
-    Memory { bytes: Arc<Vec<u8>>, pos: u64 },
+    Memory(Cursor<SharedBytes>),
+}
+
+/// Bytes shared with the caller of [`with_file_bytes`], readable through a [`Cursor`].
+pub struct SharedBytes(Arc<Vec<u8>>);
+
+impl AsRef<[u8]> for SharedBytes {
+    fn as_ref(&self) -> &[u8] {
+        &self.0
+    }
 }
 
 impl Read for Opened {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         match self {
             Opened::Disk(f) => f.read(buf),
-            Opened::Memory { bytes, pos } => {
-                let start = (*pos).min(bytes.len() as u64) as usize;
-                let n = buf.len().min(bytes.len() - start);
-                buf[..n].copy_from_slice(&bytes[start..start + n]);
-                *pos += n as u64;
-                Ok(n)
-            }
+            Opened::Memory(c) => c.read(buf),
         }
     }
 }
@@ -76,15 +79,7 @@ impl Seek for Opened {
     fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
         match self {
             Opened::Disk(f) => f.seek(to),
-            Opened::Memory { bytes, pos } => {
-                let at = match to {
-                    SeekFrom::Start(n) => Some(n),
-                    SeekFrom::End(d) => (bytes.len() as u64).checked_add_signed(d),
-                    SeekFrom::Current(d) => pos.checked_add_signed(d),
-                };
-                *pos = at.ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "seek before the start"))?;
-                Ok(*pos)
-            }
+            Opened::Memory(c) => c.seek(to),
         }
     }
 }
@@ -95,7 +90,7 @@ impl Seek for Opened {
 pub fn open_regular(path: &Path) -> Result<(Opened, u64), LoadErrorKind> {
     if let Some(bytes) = IN_MEMORY.with(|m| m.borrow().iter().rev().find(|(p, _)| p == path).map(|(_, b)| b.clone())) {
         let len = bytes.len() as u64;
-        return Ok((Opened::Memory { bytes, pos: 0 }, len));
+        return Ok((Opened::Memory(Cursor::new(SharedBytes(bytes))), len));
     }
     let f = File::open(path)?;
     let meta = f.metadata()?;
