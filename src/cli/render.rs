@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use vrt_core::{Light, Scene};
+use vrt_core::Scene;
 
 use super::{open_gpu, GpuArgs, RawArgs};
 
@@ -66,9 +66,8 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
     }
     let opts = raw.load_options()?;
     let mut scene = Scene::default();
-    // The structure's bounds when every input is a volume whose first picture has a focus.
-    let mut focus: Option<(glam::Vec3, glam::Vec3)> = None;
-    let mut all_focused = true;
+    // The first picture's camera: on the structure when every input is a volume with a focus.
+    let mut view = vrt_core::first_picture::FirstView::default();
     for f in inputs {
         if is_scene_file(f) {
             bail!("{}: a scene file must be given alone", f.display());
@@ -114,26 +113,15 @@ pub fn scene_from_inputs_with(inputs: &[PathBuf], raw: &RawArgs, mol: &MoleculeA
             if matches!(v.file_format, vrt_core::VolumeFileFormat::Zarr(z) if z.auto_level) {
                 eprintln!("{}: {}", f.display(), v.format);
             }
-            // The first picture: one rule for the CLI, the viewer and the library.
-            let auto = vrt_core::auto_representation(&v);
-            eprintln!("{}: {}", f.display(), auto.reason);
-            let k = scene.add_volume(v, glam::Mat4::IDENTITY, auto.transfer);
-            scene.volume_instances[k].display = auto.display;
-            match auto.focus {
-                Some((a, b)) => focus = Some(focus.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b)))),
-                None => all_focused = false,
-            }
+            // The first picture: one rule for the CLI, the viewer, the web page and the library.
+            let (_, reason) = view.add_volume(&mut scene, v);
+            eprintln!("{}: {reason}", f.display());
         }
     }
-    scene.lights.push(Light::default_key());
-    scene.camera = vrt_core::Camera::look_at(glam::Vec3::new(0.0, 0.0, 1.0), glam::Vec3::ZERO, glam::Vec3::Y, 40.0);
     if let Some(e) = effects {
         e.apply(&mut scene.settings)?;
     }
-    scene.fit_camera();
-    if let (true, true, Some((lo, hi))) = (all_focused, scene.meshes.is_empty() && scene.molecules.is_empty(), focus) {
-        scene.fit_camera_to(lo, hi);
-    }
+    view.frame(&mut scene);
     Ok(scene)
 }
 

@@ -164,6 +164,42 @@ pub fn bounds_above(v: &Volume, level: f32) -> Option<(glam::Vec3, glam::Vec3)> 
     Some((wlo, whi))
 }
 
+/// Where the first view of files opened together looks, one rule for `vrt render FILES` and the
+/// web page: on the structure (the union of the volumes' [`AutoRepresentation::focus`]) when
+/// every input is a volume whose first picture has one, else on the whole scene.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FirstView {
+    focus: Option<(glam::Vec3, glam::Vec3)>,
+    unfocused: bool,
+}
+
+impl FirstView {
+    /// Adds `v` to `scene` as its first picture shows it (its transfer function and display, by
+    /// [`auto_representation`]); returns the instance and the line saying what was chosen.
+    pub fn add_volume(&mut self, scene: &mut crate::Scene, v: Volume) -> (usize, String) {
+        let auto = auto_representation(&v);
+        let k = scene.add_volume(v, glam::Mat4::IDENTITY, auto.transfer);
+        scene.volume_instances[k].display = auto.display;
+        match auto.focus {
+            Some((a, b)) => self.focus = Some(self.focus.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b)))),
+            None => self.unfocused = true,
+        }
+        (k, auto.reason)
+    }
+
+    /// The first picture's light and camera: the default key light and a camera looking down -z,
+    /// fitted to the scene in both fields of view of a `settings.width x settings.height` image,
+    /// then to the structure when every input was a volume with a focus.
+    pub fn frame(&self, scene: &mut crate::Scene) {
+        scene.lights.push(crate::Light::default_key());
+        scene.camera = crate::Camera::look_at(glam::Vec3::new(0.0, 0.0, 1.0), glam::Vec3::ZERO, glam::Vec3::Y, 40.0);
+        scene.fit_camera();
+        if let (false, true, Some((lo, hi))) = (self.unfocused, scene.meshes.is_empty() && scene.molecules.is_empty(), self.focus) {
+            scene.fit_camera_to(lo, hi);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

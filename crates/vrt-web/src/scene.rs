@@ -1,13 +1,13 @@
 //! Scenes from files handed in as bytes: the page's drop, picker and `?url=` all end here. The
 //! same rule as `vrt render FILES` (src/cli/render.rs `scene_from_inputs_with`): every file's
-//! first picture (`vrt_core::first_picture`, `first_picture_molecule`), the default key light,
-//! the camera fitted to the structure. Plain Rust: built and tested natively as well.
+//! first picture (`vrt_core::first_picture`, `first_picture_molecule`), and the light and camera
+//! of `first_picture::FirstView`. Plain Rust: built and tested natively as well.
 
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 use vrt_core::molecule::{self, Style};
-use vrt_core::{io, Camera, Light, LoadError, Scene};
+use vrt_core::{io, LoadError, Scene};
 
 /// A file the page was given: its name (which picks the reader) and its bytes.
 pub struct InputFile {
@@ -27,8 +27,7 @@ pub struct Built {
 pub fn scene_from_files(files: &[InputFile], width: u32, height: u32) -> Result<Built, LoadError> {
     let mut scene = Scene::default();
     let mut notes = Vec::new();
-    let mut focus: Option<(Vec3, Vec3)> = None;
-    let mut all_focused = true;
+    let mut view = vrt_core::first_picture::FirstView::default();
     for f in files {
         let path = std::path::Path::new(&f.name);
         if molecule::is_molecule_path(path) {
@@ -43,24 +42,13 @@ pub fn scene_from_files(files: &[InputFile], width: u32, height: u32) -> Result<
             scene.add_mesh(m, Mat4::IDENTITY);
         } else {
             let v = io::load_volume_from_bytes(&f.name, f.bytes.clone(), &Default::default())?;
-            let auto = vrt_core::auto_representation(&v);
-            notes.push(format!("{}: {}", f.name, auto.reason));
-            let k = scene.add_volume(v, Mat4::IDENTITY, auto.transfer);
-            scene.volume_instances[k].display = auto.display;
-            match auto.focus {
-                Some((a, b)) => focus = Some(focus.map_or((a, b), |(lo, hi)| (lo.min(a), hi.max(b)))),
-                None => all_focused = false,
-            }
+            let (_, reason) = view.add_volume(&mut scene, v);
+            notes.push(format!("{}: {reason}", f.name));
         }
     }
-    scene.lights.push(Light::default_key());
-    scene.camera = Camera::look_at(Vec3::new(0.0, 0.0, 1.0), Vec3::ZERO, Vec3::Y, 40.0);
     scene.settings.width = width;
     scene.settings.height = height;
-    scene.fit_camera();
-    if let (true, true, Some((lo, hi))) = (all_focused, scene.meshes.is_empty() && scene.molecules.is_empty(), focus) {
-        scene.fit_camera_to(lo, hi);
-    }
+    view.frame(&mut scene);
     Ok(Built { scene, notes })
 }
 
@@ -137,6 +125,8 @@ pub fn set_molecule_style(scene: &mut Scene, style: &str, color: &str) -> Result
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
+    use vrt_core::Camera;
 
     fn data(name: &str) -> InputFile {
         let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data").join(name);
