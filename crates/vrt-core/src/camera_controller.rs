@@ -1,4 +1,5 @@
-//! Orbit / pan / zoom camera control as pure math on a [`vrt_core::Camera`] (no UI types).
+//! Orbit / pan / zoom camera control as pure math on a [`crate::Camera`] (no UI types): the
+//! desktop viewer's mouse and the web page's mouse and touch gestures.
 //!
 //! * Orbit (left drag): rotates the eye about the target around the camera's up axis (yaw) and
 //!   the camera's right axis (pitch), keeping the eye-target distance. Pitch stops short of the
@@ -9,8 +10,8 @@
 //!   target), never closer than `min_distance`, so the eye never reaches or crosses the target.
 //!   Orthographic cameras scale their view height instead.
 
+use crate::{Camera, Projection};
 use glam::{Quat, Vec3};
-use vrt_core::{Camera, Projection};
 
 /// Radians of orbit per pixel of drag.
 pub const ORBIT_RAD_PER_PIXEL: f32 = 0.01;
@@ -114,7 +115,16 @@ impl CameraController {
         if delta.is_nan() {
             return;
         }
-        let factor = (-delta * ZOOM_RATE).clamp(-60.0, 60.0).exp();
+        self.zoom_by((-delta * ZOOM_RATE).clamp(-60.0, 60.0).exp());
+    }
+
+    /// Zooms by `factor` of the distance (0.9: 10% closer; a pinch's ratio of finger spans),
+    /// clamped as [`Self::zoom`]; an orthographic camera scales its view height. A factor that is
+    /// not finite and positive is ignored.
+    pub fn zoom_by(&mut self, factor: f32) {
+        if !(factor.is_finite() && factor > 0.0) {
+            return;
+        }
         match &mut self.camera.projection {
             Projection::Orthographic { height } => {
                 let h = (*height * factor).clamp(self.min_distance, self.max_distance);
@@ -262,6 +272,14 @@ mod tests {
         assert!(c.camera.forward().dot(dir0) > 0.9999);
         c.zoom(-100.0);
         assert!(close(c.distance(), d0, 1e-4));
+        // A factor (the web page's wheel step and pinch): the distance times it; a factor that
+        // is not finite and positive changes nothing.
+        c.zoom_by(0.5);
+        assert!(close(c.distance(), 0.5 * d0, 1e-4));
+        for bad in [0.0, -2.0, f32::NAN, f32::INFINITY] {
+            c.zoom_by(bad);
+            assert!(close(c.distance(), 0.5 * d0, 1e-4), "zoom_by({bad}) moved the camera");
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 pub mod accel;
 pub mod bucky;
 pub mod camera;
+pub mod camera_controller;
 pub mod colormap;
 pub mod default_scene;
 pub mod display;

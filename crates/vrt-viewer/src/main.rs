@@ -9,7 +9,6 @@
 //! replaces the scene, the others are added). Files can also be dropped on the window or typed into the path field.
 
 mod app;
-mod camera_controller;
 mod level;
 mod loader;
 mod movie;

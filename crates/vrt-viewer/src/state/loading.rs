@@ -7,9 +7,9 @@ use glam::{Mat4, Vec3};
 use vrt_core::Light;
 
 use super::ViewerApp;
-use crate::camera_controller::CameraController;
 use crate::loader::{Histogram, Item, Msg, Source};
 use crate::scene_util::{object_bounds, ObjectRef};
+use vrt_core::camera_controller::CameraController;
 use vrt_core::Scene;
 
 impl ViewerApp {

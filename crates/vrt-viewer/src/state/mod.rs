@@ -30,11 +30,11 @@ use std::time::Instant;
 use vrt_core::{Camera, RenderSettings, Scene};
 use vrt_gpu::{AoMode, PreparedScene};
 
-use crate::camera_controller::CameraController;
 use crate::loader::{Histogram, Loader, Source};
 use crate::script::Step;
 use gpu_sync::{FailedUpload, Gpu};
 use script_harness::ScriptHarness;
+use vrt_core::camera_controller::CameraController;
 
 /// When the process started (set first thing in `main`; the log says when the first frame was
 /// drawn after it).
