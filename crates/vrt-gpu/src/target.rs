@@ -139,7 +139,7 @@ impl RenderTarget {
     /// The float colour buffer: premultiplied RGBA per pixel, rows top to bottom.
     pub fn read_color(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<[f32; 4]>, GpuError> {
         let b = read_buffer(device, queue, &self.color, self.color.size())?;
-        Ok(bytemuck::cast_slice(&b).to_vec())
+        Ok(colors_from_bytes(&b))
     }
 
     /// The colour buffer as 8-bit RGBA with straight (not premultiplied) alpha, as PNG
@@ -147,6 +147,14 @@ impl RenderTarget {
     /// With a background alpha of 1 this is the colour buffer itself.
     pub fn read_rgba8(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u8>, GpuError> {
         Ok(straight_rgba8(&self.read_color(device, queue)?))
+    }
+
+    /// [`Self::read_rgba8`] without blocking (the web build, where nothing may wait): `color` is
+    /// a target's colour buffer (a clone of [`Self::color`], so no borrow of the target is held
+    /// while the read-back is awaited).
+    pub async fn read_rgba8_async(device: &wgpu::Device, queue: &wgpu::Queue, color: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+        let b = read_buffer_async(device, queue, color, color.size()).await?;
+        Ok(straight_rgba8(&colors_from_bytes(&b)))
     }
 
     /// Zeroes the statistics counters (queued; takes effect before the next frame).
@@ -212,6 +220,15 @@ impl RenderTarget {
         let b = read_buffer(device, queue, &self.stats, STATS_WORDS as u64 * 4)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&b)[1])
     }
+}
+
+/// The colour buffer's bytes as RGBA floats (copied into f32-aligned memory: a read-back's
+/// byte vector need not be aligned for a cast in place).
+fn colors_from_bytes(b: &[u8]) -> Vec<[f32; 4]> {
+    let n = b.len() / 16;
+    let mut c = vec![[0.0f32; 4]; n];
+    bytemuck::cast_slice_mut::<[f32; 4], u8>(&mut c).copy_from_slice(&b[..n * 16]);
+    c
 }
 
 /// Premultiplied linear RGBA to 8-bit straight-alpha RGBA: colour divided by alpha (0 where

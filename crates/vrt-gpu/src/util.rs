@@ -130,30 +130,48 @@ fn take_mapped(staging: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
 /// page's pixels), where [`read_buffer`] cannot wait.
 pub async fn read_buffer_async(device: &wgpu::Device, queue: &wgpu::Queue, src: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, GpuError> {
     let staging = copy_to_staging(device, queue, src, 0, size, false);
-    let mapped = MapFuture::default();
-    let done = mapped.0.clone();
-    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        let mut s = done.lock().unwrap_or_else(|e| e.into_inner());
-        s.0 = Some(r.map_err(|e| e.to_string()));
-        if let Some(w) = s.1.take() {
-            w.wake();
-        }
-    });
+    let mapped = Callback::default();
+    let done = mapped.clone();
+    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| done.set(r.map_err(|e| e.to_string())));
     mapped.await.map_err(GpuError::Readback)?;
     take_mapped(&staging)
 }
 
-/// The result of a `map_async` callback as a future: the result once set, and the waker to call.
-#[derive(Default)]
-struct MapFuture(std::sync::Arc<std::sync::Mutex<MapState>>);
-type MapState = (Option<Result<(), String>>, Option<std::task::Waker>);
+/// A value that a callback delivers later (a `map_async` or `on_submitted_work_done` callback)
+/// as a future: one clone goes into the callback, which [`Callback::set`]s it; the other is
+/// awaited. Resolves once, with the value set.
+pub struct Callback<T>(std::sync::Arc<std::sync::Mutex<CallbackState<T>>>);
+type CallbackState<T> = (Option<T>, Option<std::task::Waker>);
 
-impl std::future::Future for MapFuture {
-    type Output = Result<(), String>;
-    fn poll(self: std::pin::Pin<&mut Self>, cx: &mut std::task::Context<'_>) -> std::task::Poll<Self::Output> {
+impl<T> Default for Callback<T> {
+    fn default() -> Self {
+        Self(Default::default())
+    }
+}
+
+impl<T> Clone for Callback<T> {
+    fn clone(&self) -> Self {
+        Self(self.0.clone())
+    }
+}
+
+impl<T> Callback<T> {
+    /// Delivers the value and wakes the task awaiting it.
+    pub fn set(&self, v: T) {
+        let mut s = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        s.0 = Some(v);
+        if let Some(w) = s.1.take() {
+            w.wake();
+        }
+    }
+}
+
+impl<T> std::future::Future for Callback<T> {
+    type Output = T;
+    fn poll(self: std::pin::Pin<&mut Self>, cx: &mut std::task::Context<'_>) -> std::task::Poll<T> {
         let mut s = self.0.lock().unwrap_or_else(|e| e.into_inner());
         match s.0.take() {
-            Some(r) => std::task::Poll::Ready(r),
+            Some(v) => std::task::Poll::Ready(v),
             None => {
                 s.1 = Some(cx.waker().clone());
                 std::task::Poll::Pending

@@ -25,14 +25,16 @@ fn fs(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
 /// values already).
 pub const CANVAS_FORMATS: [wgpu::TextureFormat; 2] = [wgpu::TextureFormat::Bgra8Unorm, wgpu::TextureFormat::Rgba8Unorm];
 
-/// The blit pipeline for canvas textures of `format`.
+/// The blit pipeline for canvas textures of `format`, bound to one target's image.
 pub struct Present {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    bind: wgpu::BindGroup,
 }
 
 impl Present {
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+    /// The blit of `image` (the target's display image; [`Present::bind`] a new target's).
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, image: &wgpu::TextureView) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("present"), source: wgpu::ShaderSource::Wgsl(SHADER.into()) });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("present"),
@@ -65,16 +67,17 @@ impl Present {
             multiview_mask: None,
             cache: None,
         });
-        Self { pipeline, layout }
+        let bind = bind_image(device, &layout, image);
+        Self { pipeline, layout, bind }
     }
 
-    /// Encodes the blit of `image` (the target's display image) into `out` (the canvas texture).
-    pub fn encode(&self, device: &wgpu::Device, enc: &mut wgpu::CommandEncoder, image: &wgpu::TextureView, out: &wgpu::TextureView) {
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("present"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(image) }],
-        });
+    /// Binds the blit to a new target's image (after a resize), once, not per frame.
+    pub fn bind(&mut self, device: &wgpu::Device, image: &wgpu::TextureView) {
+        self.bind = bind_image(device, &self.layout, image);
+    }
+
+    /// Encodes the blit of the bound image into `out` (the canvas texture).
+    pub fn encode(&self, enc: &mut wgpu::CommandEncoder, out: &wgpu::TextureView) {
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("present"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -89,7 +92,15 @@ impl Present {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &bind, &[]);
+        pass.set_bind_group(0, &self.bind, &[]);
         pass.draw(0..3, 0..1);
     }
+}
+
+fn bind_image(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, image: &wgpu::TextureView) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("present"),
+        layout,
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(image) }],
+    })
 }

@@ -7,8 +7,9 @@ use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+use vrt_core::camera_controller::CameraController;
 use vrt_core::molecule::derived::DerivedGeometry;
-use vrt_core::{Camera, Scene};
+use vrt_core::Scene;
 use vrt_gpu::{PreparedScene, RenderTarget, Renderer};
 use wasm_bindgen::prelude::*;
 
@@ -37,7 +38,9 @@ struct Inner {
     derived: DerivedGeometry,
     prepared: PreparedScene,
     target: RenderTarget,
-    home: Camera,
+    /// Orbit, pan and zoom of the scene's camera (the desktop viewer's controller); its camera is
+    /// copied to the scene after each gesture.
+    controller: CameraController,
     dirty: bool,
     /// A frame is on the GPU: the next waits (frames never pile up behind a slow adapter).
     busy: Arc<AtomicBool>,
@@ -101,7 +104,6 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
     surface.configure(&device, &config);
     // Over the adapter's binding limits (maxStorageBuffersPerShaderStage: 8 by default, 10 on
     // SwiftShader) the renderer refuses with GpuError::BindingBudget naming the pass.
-    let present = present::Present::new(&device, format);
     let renderer = Renderer::new(&device, &queue).map_err(js_err)?;
     let mut scene = scene::default_scene(w, h);
     let mut derived = DerivedGeometry::default();
@@ -109,7 +111,8 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
     let prepared = renderer.prepare(&scene).map_err(js_err)?;
     derived.detach(&mut scene);
     let target = renderer.create_target(w, h).map_err(js_err)?;
-    let home = scene.camera;
+    let present = present::Present::new(&device, format, &target.image_view);
+    let controller = CameraController::new(scene.camera);
     let inner = Inner {
         _instance: instance,
         _adapter: adapter,
@@ -125,7 +128,7 @@ pub async fn create_viewer(canvas: web_sys::HtmlCanvasElement) -> Result<Viewer,
         derived,
         prepared,
         target,
-        home,
+        controller,
         dirty: true,
         busy: Arc::new(AtomicBool::new(false)),
     };
@@ -150,7 +153,7 @@ impl Inner {
         let prepared = self.renderer.prepare(&next).map_err(|e| e.to_string())?;
         derived.detach(&mut next);
         self.errors()?;
-        self.home = next.camera;
+        self.controller = CameraController::new(next.camera);
         (self.scene, self.derived, self.prepared) = (next, derived, prepared);
         self.dirty = true;
         Ok(())
@@ -180,7 +183,7 @@ impl Inner {
             };
             let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("to canvas") });
             let view = out.texture.create_view(&Default::default());
-            self.present.encode(&self.device, &mut enc, &self.target.image_view, &view);
+            self.present.encode(&mut enc, &view);
             self.queue.submit([enc.finish()]);
             self.queue.present(out);
         }
@@ -243,31 +246,25 @@ impl Viewer {
         self.inner.borrow().busy.load(Ordering::Acquire)
     }
 
+    /// Orbits by a drag of `(dx, dy)` pixels (x right, y down).
     pub fn orbit(&self, dx: f32, dy: f32) {
-        let mut s = self.inner.borrow_mut();
-        crate::orbit::orbit(&mut s.scene.camera, dx, dy);
-        s.dirty = true;
+        self.gesture(|c, _| c.orbit(dx, dy));
     }
 
+    /// Pans by a drag of `(dx, dy)` pixels: the point under the pointer follows it.
     pub fn pan(&self, dx: f32, dy: f32) {
-        let mut s = self.inner.borrow_mut();
-        let h = s.target.height;
-        crate::orbit::pan(&mut s.scene.camera, dx, dy, h);
-        s.dirty = true;
+        self.gesture(|c, h| c.pan(dx, dy, h));
     }
 
+    /// Zooms by `factor` of the distance (a wheel step's `exp(deltaY / 1000)`, a pinch's ratio).
     pub fn zoom(&self, factor: f32) {
-        let mut s = self.inner.borrow_mut();
-        crate::orbit::zoom(&mut s.scene.camera, factor);
-        s.dirty = true;
+        self.gesture(|c, _| c.zoom_by(factor));
     }
 
     /// Back to the camera the scene opened with.
     #[wasm_bindgen(js_name = resetView)]
     pub fn reset_view(&self) {
-        let mut s = self.inner.borrow_mut();
-        s.scene.camera = s.home;
-        s.dirty = true;
+        self.gesture(|c, _| c.reset());
     }
 
     /// Resizes the view (the canvas's new pixel size); the camera keeps its framing height.
@@ -275,6 +272,8 @@ impl Viewer {
         let mut s = self.inner.borrow_mut();
         let (width, height) = (width.max(1), height.max(1));
         let target = s.renderer.create_target(width, height).map_err(js_err)?;
+        let Inner { present, device, .. } = &mut *s;
+        present.bind(device, &target.image_view);
         s.target = target;
         s.config.width = width;
         s.config.height = height;
@@ -357,10 +356,9 @@ impl Viewer {
                 s.frame().map_err(js_err)?;
                 (s.device.clone(), s.queue.clone(), s.target.color.clone(), s.target.width, s.target.height)
             };
-            let read = vrt_gpu::util::read_buffer_async(&device, &queue, &color, color.size()).await;
+            let read = RenderTarget::read_rgba8_async(&device, &queue, &color).await;
             // A failed read-back says why where the browser told (validation, a lost device).
-            let b = read.map_err(|e| js_err(format!("{e}{}", inner.borrow().errors().err().map(|w| format!(" ({w})")).unwrap_or_default())))?;
-            let px = vrt_gpu::target::straight_rgba8(&as_colors(&b));
+            let px = read.map_err(|e| js_err(format!("{e}{}", inner.borrow().errors().err().map(|w| format!(" ({w})")).unwrap_or_default())))?;
             debug_assert_eq!(px.len(), (w * h * 4) as usize);
             Ok(js_sys::Uint8Array::from(&px[..]).into())
         })
@@ -396,45 +394,19 @@ impl Viewer {
 
 /// Resolves when the GPU has finished the work submitted to `queue` so far.
 async fn done(queue: &wgpu::Queue) {
-    let (tx, rx) = futures_oneshot();
-    queue.on_submitted_work_done(move || tx.set());
-    rx.await;
+    let finished = vrt_gpu::util::Callback::default();
+    let tx = finished.clone();
+    queue.on_submitted_work_done(move || tx.set(()));
+    finished.await;
 }
 
-/// The colour buffer's bytes as premultiplied RGBA floats (16 bytes a pixel, little-endian).
-fn as_colors(b: &[u8]) -> Vec<[f32; 4]> {
-    let f = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-    b.chunks_exact(16).map(|p| [f(&p[0..4]), f(&p[4..8]), f(&p[8..12]), f(&p[12..16])]).collect()
-}
-
-/// A one-shot signal for a `Send` callback and an awaiting future.
-fn futures_oneshot() -> (Signal, Signal) {
-    let s = Signal(Arc::new(std::sync::Mutex::new((false, None))));
-    (s.clone(), s)
-}
-
-#[derive(Clone)]
-struct Signal(Arc<std::sync::Mutex<(bool, Option<std::task::Waker>)>>);
-
-impl Signal {
-    fn set(&self) {
-        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        g.0 = true;
-        if let Some(w) = g.1.take() {
-            w.wake();
-        }
-    }
-}
-
-impl std::future::Future for Signal {
-    type Output = ();
-    fn poll(self: std::pin::Pin<&mut Self>, cx: &mut std::task::Context<'_>) -> std::task::Poll<()> {
-        let mut g = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if g.0 {
-            std::task::Poll::Ready(())
-        } else {
-            g.1 = Some(cx.waker().clone());
-            std::task::Poll::Pending
-        }
+impl Viewer {
+    /// Applies a camera gesture (given the view's height in pixels) and redraws.
+    fn gesture(&self, f: impl FnOnce(&mut CameraController, f32)) {
+        let mut s = self.inner.borrow_mut();
+        let h = s.target.height as f32;
+        f(&mut s.controller, h);
+        s.scene.camera = s.controller.camera;
+        s.dirty = true;
     }
 }
