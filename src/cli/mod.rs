@@ -114,13 +114,7 @@ pub struct StorageArgs {
 
 impl StorageArgs {
     pub fn options(&self) -> Result<vrt_gpu::StorageOptions> {
-        let mode = match self.bricks.as_str() {
-            "auto" => vrt_gpu::BrickMode::Auto,
-            "always" => vrt_gpu::BrickMode::Always,
-            "never" => vrt_gpu::BrickMode::Never,
-            "streamed" => vrt_gpu::BrickMode::Streamed,
-            m => bail!("--bricks {m:?}: expected auto, always, never or streamed"),
-        };
+        let Some(mode) = vrt_gpu::BrickMode::parse(&self.bricks) else { bail!("--bricks {:?}: expected {}", self.bricks, vrt_gpu::BrickMode::NAMES) };
         let budget = match (&self.gpu_budget, std::env::var("VRT_GPU_BUDGET").ok()) {
             (Some(b), _) => Some(parse_bytes(b).with_context(|| format!("--gpu-budget {b:?}"))?),
             (None, Some(b)) => Some(parse_bytes(&b).with_context(|| format!("VRT_GPU_BUDGET={b:?}"))?),

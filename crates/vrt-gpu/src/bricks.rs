@@ -43,6 +43,22 @@ pub enum BrickMode {
     Streamed,
 }
 
+impl BrickMode {
+    /// The mode's names as `--bricks`, the viewer's `--bricks` and Python's `bricks=` take them.
+    pub const NAMES: &'static str = "auto, always, never or streamed";
+
+    /// The mode named `s` (`auto`, `always`, `never`, `streamed`).
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "auto" => Self::Auto,
+            "always" => Self::Always,
+            "never" => Self::Never,
+            "streamed" => Self::Streamed,
+            _ => return None,
+        })
+    }
+}
+
 /// GPU storage of volumes: brick size, residency and the limits they are planned against.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StorageOptions {

@@ -40,13 +40,7 @@ pub fn with_python_names(e: vrt_gpu::GpuError) -> vrt_gpu::GpuError {
 
 /// The mode named by `bricks=`.
 pub fn brick_mode(s: &str) -> PyResult<BrickMode> {
-    Ok(match s {
-        "auto" => BrickMode::Auto,
-        "always" => BrickMode::Always,
-        "never" => BrickMode::Never,
-        "streamed" => BrickMode::Streamed,
-        other => return Err(arg_err(format!("bricks={other:?}: expected \"auto\", \"always\", \"never\" or \"streamed\""))),
-    })
+    BrickMode::parse(s).ok_or_else(|| arg_err(format!("bricks={s:?}: expected {}", BrickMode::NAMES)))
 }
 
 /// The renderer's storage options from its keyword arguments (`None`: the library's default).

@@ -134,13 +134,9 @@ fn parse_args() -> Result<Args> {
             "--test-script" => script_arg = Some(val(&mut it)?),
             "--exit" => exit = true,
             "--bricks" => {
-                storage.mode = match val(&mut it)?.as_str() {
-                    "auto" => vrt_gpu::BrickMode::Auto,
-                    "never" => vrt_gpu::BrickMode::Never,
-                    "always" => vrt_gpu::BrickMode::Always,
-                    "streamed" => vrt_gpu::BrickMode::Streamed,
-                    v => bail!("--bricks wants auto, never, always or streamed, got {v:?}"),
-                }
+                let v = val(&mut it)?;
+                let Some(mode) = vrt_gpu::BrickMode::parse(&v) else { bail!("--bricks wants {}, got {v:?}", vrt_gpu::BrickMode::NAMES) };
+                storage.mode = mode;
             }
             "--gpu-memory" => storage.stream.gpu_bytes = vrt_core::io::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--gpu-memory: {e}"))?,
             "--host-cache" => storage.stream.host_bytes = vrt_core::io::parse_bytes(&val(&mut it)?).map_err(|e| anyhow!("--host-cache: {e}"))?,
