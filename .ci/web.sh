@@ -43,8 +43,22 @@ if [ ! -x "$VRT" ]; then
 fi
 "$VRT" render --width 128 --height 96 -o "$OUT/default.png"
 "$VRT" render "tests/data/$MAP" --width 128 --height 96 -o "$OUT/map.png"
-# The native frame time of the same view: median wall time of rendered-and-waited frames.
-"$VRT" render --width 128 --height 96 --frames 6 -o "$OUT/frames.png" 2>&1 | grep -E "adapter|wall median" || true
+# The native frame time of the same view (median wall time of rendered-and-waited frames), on
+# lavapipe and on the browser's own adapter: Chromium ships SwiftShader's Vulkan driver, and the
+# native binary runs on it through that ICD file, so the page is also timed against native code
+# on the same adapter (docs/web.md, Speed). Timings are reported, never asserted.
+native_ms() {
+  "$@" render --width 128 --height 96 --frames 6 -o "$OUT/frames.png" 2>"$OUT/frames.log" || { cat "$OUT/frames.log" >&2; return 0; }
+  grep -E "^adapter" "$OUT/frames.log" >&2 || true
+  sed -n 's/.*wall median \([0-9.]*\) ms.*/\1/p' "$OUT/frames.log" | head -1
+}
+LVP_MS=$(native_ms "$VRT")
+SS_ICD=${VRT_SWIFTSHADER_ICD:-/usr/lib/chromium/vk_swiftshader_icd.json}
+SS_MS=
+if [ -f "$SS_ICD" ]; then
+  SS_MS=$(VK_DRIVER_FILES=$SS_ICD VK_ICD_FILENAMES=$SS_ICD native_ms "$VRT")
+fi
+echo "native frame time, 128x96: lavapipe ${LVP_MS:-?} ms, SwiftShader ${SS_MS:-?} ms"
 
 step "headless Chromium (SwiftShader WebGPU)"
 PORT=${VRT_WEB_PORT:-8765}
@@ -56,7 +70,10 @@ browser_run() {
   cargo xtask serve --port "$PORT" --data tests/data --result "$OUT/result.json" &
   local server=$! browser
   for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$PORT") 2>/dev/null && break; sleep 0.2; done
+  # The compositor on Vulkan (SwiftShader too) gives the WebGPU canvas a swap-chain backing
+  # headless, so the page's canvas blit is checked as well (test.html).
   chromium --headless=new --no-sandbox --enable-unsafe-webgpu --use-webgpu-adapter=swiftshader \
+    --enable-features=Vulkan --use-vulkan=swiftshader --use-angle=vulkan \
     --enable-logging=stderr --user-data-dir="$OUT/profile-$1" "http://127.0.0.1:$PORT/test.html?map=$MAP" >"$OUT/chromium-$1.log" 2>&1 &
   browser=$!
   for _ in $(seq "$LIMIT"); do
@@ -82,6 +99,7 @@ if ! browser_run 1; then
 fi
 
 step "compare"
-cargo xtask compare "$OUT/result.json" default="$OUT/default.png" map="$OUT/map.png" \
-  --expect-error "$MAP" --expect-error "truncated"
+cargo xtask compare "$OUT/result.json" default="$OUT/default.png" canvas="$OUT/default.png" map="$OUT/map.png" \
+  --expect-error "$MAP" --expect-error "truncated" \
+  ${LVP_MS:+--native "lavapipe=$LVP_MS"} ${SS_MS:+--native "SwiftShader=$SS_MS"}
 step "done"

@@ -45,10 +45,19 @@ class Viewer {
     this.canvas = canvas;
     this.opts = opts;
     this.stopped = false;
+    this.framesDrawn = 0;
+    this.waiting = [];
     this.gestures();
     const loop = () => {
       if (this.stopped) return;
-      try { this.raw.frame(); } catch (e) { this.error(String(e)); }
+      let drew = false, err = null;
+      try { drew = this.raw.frame(); } catch (e) { err = String(e); this.error(err); }
+      if (drew || err !== null) {
+        if (drew) this.framesDrawn++;
+        const w = this.waiting;
+        this.waiting = [];
+        for (const [ok, no] of w) err === null ? ok() : no(new Error(err));
+      }
       requestAnimationFrame(loop);
     };
     requestAnimationFrame(loop);
@@ -80,6 +89,22 @@ class Viewer {
     return this.raw.open([name], [data]);
   }
 
+  /** Renders the view again on the next animation frame. */
+  redraw() { this.raw.redraw(); }
+  /** Whether frames are drawn on the canvas (on unless created with show: false). */
+  get show() { return this.raw.show; }
+  set show(on) { this.raw.show = on; }
+  /**
+   * Renders the view again and resolves right after that frame is submitted, in the same
+   * animation frame: the canvas still holds it then, so `drawImage(canvas)` or
+   * `canvas.toDataURL()` in the code after `await v.drawn()` reads this frame (a WebGPU canvas
+   * read in a later task may come back blank: headless Chromium gives transparent black).
+   * Rejects with the error if the frame fails.
+   */
+  drawn() {
+    this.redraw();
+    return new Promise((ok, no) => this.waiting.push([ok, no]));
+  }
   openDefault() { this.raw.openDefault(); }
   resetView() { this.raw.resetView(); }
   levelInfo() { return this.raw.levelInfo(); }

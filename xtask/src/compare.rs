@@ -1,6 +1,7 @@
 //! The browser test's check (`cargo xtask compare RESULT.json KEY=REF.png ... [--expect-error
-//! TEXT]`): each image the test page sent (`images.KEY`: width, height, RGBA8 as hex) against
-//! the native render of the same scene and camera (`vrt render ... -o REF.png`, lavapipe).
+//! TEXT] [--native ADAPTER=MS]`): each image the test page sent (`images.KEY`: width, height,
+//! RGBA8 as hex) against the native render of the same scene and camera (`vrt render ... -o
+//! REF.png`, lavapipe).
 //!
 //! Metric and tolerance: the mean absolute difference over all pixels and channels at most
 //! [`MAX_MEAN_LEVELS`] 8-bit levels, and at most [`MAX_OUTLIER_FRACTION`] of the pixels with a
@@ -13,6 +14,9 @@
 //! level off, none more than 1. The bounds sit well above that and far below what a real
 //! fault makes: a wrong camera, a missing effect, a wrong level or colour moves the mean by
 //! tens of levels and puts tens of percent of the pixels off by more than 4.
+//!
+//! `--native ADAPTER=MS` (repeatable) gives the native frame time of the same view on an adapter;
+//! the page's frame time is printed as a multiple of each (a report, not a check).
 //!
 //! The rest of the result: `error` (the message a truncated file gave) must contain every
 //! `--expect-error` text, and `kept` (the previous scene still shown after it) must be true.
@@ -64,17 +68,29 @@ pub fn run(args: &[String]) -> Result<(), String> {
     if let Some(f) = v.get("failure").and_then(|f| f.as_str()) {
         failed.push(format!("the test page failed: {f}"));
     }
+    let mut native = Vec::new();
+    let mut error_shown = false;
     let mut it = rest.iter();
     while let Some(a) = it.next() {
+        if a == "--native" {
+            let spec = it.next().ok_or("--native needs ADAPTER=MS")?;
+            let (name, ms) = spec.split_once('=').ok_or_else(|| format!("--native {spec}: expected ADAPTER=MS"))?;
+            let ms: f64 = ms.parse().map_err(|_| format!("--native {spec}: {ms:?} is not a time in ms"))?;
+            native.push((name.to_string(), ms));
+            continue;
+        }
         if a == "--expect-error" {
             let want = it.next().ok_or("--expect-error needs a text")?;
             let got = v["error"].as_str().unwrap_or("");
-            println!("truncated file: {got:?}; previous scene kept: {}", v["kept"]);
             if !got.contains(want.as_str()) {
                 failed.push(format!("the error {got:?} does not contain {want:?}"));
             }
-            if v["kept"] != serde_json::Value::Bool(true) {
-                failed.push("the previous scene was not kept after the bad file".into());
+            if !error_shown {
+                println!("truncated file: {got:?}; previous scene kept: {}", v["kept"]);
+                if v["kept"] != serde_json::Value::Bool(true) {
+                    failed.push("the previous scene was not kept after the bad file".into());
+                }
+                error_shown = true;
             }
             continue;
         }
@@ -99,7 +115,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
         );
         if mean > MAX_MEAN_LEVELS || outliers > MAX_OUTLIER_FRACTION {
             failed.push(format!("{key}: the browser's picture differs from {reference}"));
-            let out = Path::new(reference).with_extension("browser.png");
+            // Named by key: two keys may share one reference (the read-back and the canvas).
+            let out = Path::new(reference).with_extension(format!("{key}.browser.png"));
             if let Ok(f) = std::fs::File::create(&out) {
                 let mut e = png::Encoder::new(std::io::BufWriter::new(f), w, h);
                 e.set_color(png::ColorType::Rgba);
@@ -113,6 +130,11 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     if let Some(ms) = v.get("frame_ms").and_then(|m| m.as_f64()) {
         println!("browser frame time (default scene, {}): median {ms:.1} ms", v["frame_size"].as_str().unwrap_or("?"));
+        // Reported, not asserted (timings on a shared CI machine are not a test): the page
+        // against native code on each adapter named (docs/web.md, Speed).
+        for (name, n) in &native {
+            println!("  native on {name}: median {n:.1} ms; the page takes {:.2}x", ms / n.max(1e-9));
+        }
     }
     if failed.is_empty() {
         Ok(())

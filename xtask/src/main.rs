@@ -26,7 +26,7 @@ fn main() -> ExitCode {
         Some("web") => web(),
         Some("serve") => serve::run(&args[1..]),
         Some("compare") => compare::run(&args[1..]),
-        _ => Err("usage: cargo xtask web | serve [--port N] [--data DIR] [--result FILE] | compare RESULT.json KEY=REF.png ...".into()),
+        _ => Err("usage: cargo xtask web | serve [--port N] [--data DIR] [--result FILE] | compare RESULT.json KEY=REF.png ... [--expect-error TEXT] [--native ADAPTER=MS]".into()),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -233,11 +233,22 @@ impl Viewer {
         Ok(true)
     }
 
+    /// Asks for a new frame (the next animation frame renders it, as after any change).
+    pub fn redraw(&self) {
+        self.inner.borrow_mut().dirty = true;
+    }
+
     /// Whether frames are drawn on the canvas (on by default); off, they are rendered for
     /// [`Viewer::pixels`] and [`Viewer::bench`] only.
     #[wasm_bindgen(setter)]
     pub fn set_show(&self, on: bool) {
         self.inner.borrow_mut().show = on;
+    }
+
+    /// Whether frames are drawn on the canvas.
+    #[wasm_bindgen(getter)]
+    pub fn show(&self) -> bool {
+        self.inner.borrow().show
     }
 
     /// Whether the GPU is still working on the last frame.
