@@ -99,9 +99,10 @@ class Viewer {
    * animation frame: the canvas still holds it then, so `drawImage(canvas)` or
    * `canvas.toDataURL()` in the code after `await v.drawn()` reads this frame (a WebGPU canvas
    * read in a later task may come back blank: headless Chromium gives transparent black).
-   * Rejects with the error if the frame fails.
+   * Rejects with the error if the frame fails, or if the viewer is stopped first.
    */
   drawn() {
+    if (this.stopped) return Promise.reject(new Error('the viewer was stopped'));
     this.redraw();
     return new Promise((ok, no) => this.waiting.push([ok, no]));
   }
@@ -133,7 +134,12 @@ class Viewer {
     setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   }
 
-  stop() { this.stopped = true; }
+  stop() {
+    this.stopped = true;
+    const w = this.waiting;
+    this.waiting = [];
+    for (const [, no] of w) no(new Error('the viewer was stopped'));
+  }
 
   /** Mouse: left drag orbits, right drag (or shift) pans, the wheel zooms. Touch: one finger
    * orbits, two pan and pinch-zoom. */
