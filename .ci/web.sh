@@ -56,7 +56,7 @@ LVP_MS=$(native_ms "$VRT")
 SS_ICD=${VRT_SWIFTSHADER_ICD:-/usr/lib/chromium/vk_swiftshader_icd.json}
 SS_MS=
 if [ -f "$SS_ICD" ]; then
-  SS_MS=$(VK_DRIVER_FILES=$SS_ICD VK_ICD_FILENAMES=$SS_ICD native_ms "$VRT")
+  SS_MS=$(VK_DRIVER_FILES=$SS_ICD native_ms "$VRT")
 fi
 echo "native frame time, 128x96: lavapipe ${LVP_MS:-?} ms, SwiftShader ${SS_MS:-?} ms"
 

@@ -45,18 +45,15 @@ class Viewer {
     this.canvas = canvas;
     this.opts = opts;
     this.stopped = false;
-    this.framesDrawn = 0;
     this.waiting = [];
     this.gestures();
     const loop = () => {
       if (this.stopped) return;
-      let drew = false, err = null;
-      try { drew = this.raw.frame(); } catch (e) { err = String(e); this.error(err); }
-      if (drew || err !== null) {
-        if (drew) this.framesDrawn++;
-        const w = this.waiting;
-        this.waiting = [];
-        for (const [ok, no] of w) err === null ? ok() : no(new Error(err));
+      try {
+        if (this.raw.frame()) this.settle(null);
+      } catch (e) {
+        this.error(String(e));
+        this.settle(String(e));
       }
       requestAnimationFrame(loop);
     };
@@ -136,9 +133,14 @@ class Viewer {
 
   stop() {
     this.stopped = true;
+    this.settle('the viewer was stopped');
+  }
+
+  /** Resolves the drawn() promises waiting for a frame, or rejects them with `err`. */
+  settle(err) {
     const w = this.waiting;
     this.waiting = [];
-    for (const [, no] of w) no(new Error('the viewer was stopped'));
+    for (const [ok, no] of w) err === null ? ok() : no(new Error(err));
   }
 
   /** Mouse: left drag orbits, right drag (or shift) pans, the wheel zooms. Touch: one finger

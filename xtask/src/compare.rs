@@ -69,7 +69,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         failed.push(format!("the test page failed: {f}"));
     }
     let mut native = Vec::new();
-    let mut error_shown = false;
+    let mut expect_error = false;
     let mut it = rest.iter();
     while let Some(a) = it.next() {
         if a == "--native" {
@@ -85,13 +85,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
             if !got.contains(want.as_str()) {
                 failed.push(format!("the error {got:?} does not contain {want:?}"));
             }
-            if !error_shown {
-                println!("truncated file: {got:?}; previous scene kept: {}", v["kept"]);
-                if v["kept"] != serde_json::Value::Bool(true) {
-                    failed.push("the previous scene was not kept after the bad file".into());
-                }
-                error_shown = true;
-            }
+            expect_error = true;
             continue;
         }
         let (key, reference) = a.split_once('=').ok_or_else(|| format!("{a}: expected KEY=REF.png"))?;
@@ -126,6 +120,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
                     println!("  wrote the browser's picture to {}", out.display());
                 }
             }
+        }
+    }
+    if expect_error {
+        println!("truncated file: {:?}; previous scene kept: {}", v["error"].as_str().unwrap_or(""), v["kept"]);
+        if v["kept"] != serde_json::Value::Bool(true) {
+            failed.push("the previous scene was not kept after the bad file".into());
         }
     }
     if let Some(ms) = v.get("frame_ms").and_then(|m| m.as_f64()) {
