@@ -15,6 +15,7 @@ pub mod plan;
 pub mod renderer;
 pub mod scene_gpu;
 pub mod shader;
+pub mod specialise;
 pub mod stream;
 pub mod target;
 pub mod timing;

@@ -206,11 +206,41 @@ impl Shader {
     /// Composes (the frame block as [`FrameBlock::for_device`] says), validates with naga
     /// (errors name file and line) and creates the wgpu module.
     pub fn load(device: &wgpu::Device, entry: &str) -> Result<Self, GpuError> {
-        let composed = compose_with(entry, FrameBlock::for_device(device))?;
-        let naga = validate(&composed)?;
+        let ShaderIr { naga, composed } = ShaderIr::load(device, entry)?;
         let module =
             device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(entry), source: wgpu::ShaderSource::Wgsl(composed.source.clone().into()) });
         Ok(Self { module, naga, composed })
+    }
+
+    pub fn workgroup_size(&self, entry_point: &str) -> [u32; 3] {
+        workgroup_size(&self.naga, entry_point).unwrap_or([1, 1, 1])
+    }
+}
+
+/// A validated shader that pipelines with override constants are made from: each pipeline gets
+/// its own module, pruned for its constants ([`crate::specialise::prune`]), so the driver never
+/// sees the branches those constants rule out.
+pub struct ShaderIr {
+    pub naga: naga::Module,
+    pub composed: Composed,
+}
+
+impl ShaderIr {
+    /// Composes (the frame block as [`FrameBlock::for_device`] says) and validates with naga
+    /// (errors name file and line); no wgpu module yet.
+    pub fn load(device: &wgpu::Device, entry: &str) -> Result<Self, GpuError> {
+        let composed = compose_with(entry, FrameBlock::for_device(device))?;
+        let naga = validate(&composed)?;
+        Ok(Self { naga, composed })
+    }
+
+    /// The wgpu module for a pipeline with these override `constants` (pass the same ones to the
+    /// pipeline: the overrides stay in the module). wgpu takes the naga module as it is on native
+    /// backends and, on the web, hands the browser naga's WGSL of it.
+    pub fn module(&self, device: &wgpu::Device, label: &str, constants: &[(&str, f64)]) -> wgpu::ShaderModule {
+        let pruned = crate::specialise::prune(&self.naga, constants);
+        device
+            .create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(label), source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(pruned.module)) })
     }
 
     pub fn workgroup_size(&self, entry_point: &str) -> [u32; 3] {

@@ -15,7 +15,7 @@ pub mod preintegration;
 pub mod primary;
 pub mod trivial;
 
-use crate::shader::Shader;
+use crate::shader::ShaderIr;
 use crate::util::*;
 use crate::GpuError;
 
@@ -63,7 +63,7 @@ impl GridPass {
         label: &'static str,
         constants: &[(&str, f64)],
     ) -> Result<Self, GpuError> {
-        let shader = Shader::load(device, file)?;
+        let shader = ShaderIr::load(device, file)?;
         let bindings = GRID_PIPELINES.iter().find(|p| p.name == label).ok_or_else(|| GpuError::Other(format!("grid pass {label} is not in GRID_PIPELINES")))?;
         crate::scene_gpu::budget::check(device, bindings)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &grid_entries() });
@@ -75,7 +75,7 @@ impl GridPass {
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(label),
             layout: Some(&pl),
-            module: &shader.module,
+            module: &shader.module(device, label, constants),
             entry_point: Some("main"),
             compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,

@@ -7,7 +7,7 @@
 use std::sync::OnceLock;
 
 pub use super::path_trace_buffers::*;
-use crate::shader::Shader;
+use crate::shader::ShaderIr;
 use crate::target::RenderTarget;
 use crate::util::*;
 use crate::GpuError;
@@ -43,7 +43,7 @@ pub struct PathTracePass {
     resolve_layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     resolve_pipeline_layout: wgpu::PipelineLayout,
-    module: wgpu::ShaderModule,
+    shader: ShaderIr,
     pipelines: [OnceLock<wgpu::ComputePipeline>; 16],
     resolve: OnceLock<wgpu::ComputePipeline>,
     pub workgroup: [u32; 3],
@@ -77,7 +77,7 @@ pub fn resolve_layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 
 impl PathTracePass {
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
-        let shader = Shader::load(device, "path_trace.wgsl")?;
+        let shader = ShaderIr::load(device, "path_trace.wgsl")?;
         let env_layout = super::environment::EnvironmentGpu::layout(device);
         let env = super::environment::EnvironmentGpu::new(device, queue, &env_layout, None)?;
         crate::scene_gpu::budget::check(device, &BINDINGS)?;
@@ -103,7 +103,7 @@ impl PathTracePass {
             resolve_layout,
             pipeline_layout,
             resolve_pipeline_layout,
-            module: shader.module,
+            shader,
             pipelines: std::array::from_fn(|_| OnceLock::new()),
             resolve: OnceLock::new(),
             workgroup,
@@ -117,7 +117,7 @@ impl PathTracePass {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("path trace"),
                 layout: Some(&self.pipeline_layout),
-                module: &self.module,
+                module: &self.shader.module(device, "path trace", &constants),
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 cache: None,
@@ -183,7 +183,7 @@ impl PathTracePass {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("path resolve"),
                 layout: Some(&self.resolve_pipeline_layout),
-                module: &self.module,
+                module: &self.shader.module(device, "path resolve", &[]),
                 entry_point: Some("resolve"),
                 compilation_options: Default::default(),
                 cache: None,

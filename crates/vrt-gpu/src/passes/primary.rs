@@ -3,7 +3,7 @@
 
 use std::sync::OnceLock;
 
-use crate::shader::Shader;
+use crate::shader::ShaderIr;
 use crate::target::RenderTarget;
 use crate::util::*;
 use crate::GpuError;
@@ -68,7 +68,7 @@ impl Specialisation {
 pub struct PrimaryPass {
     pub layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    module: wgpu::ShaderModule,
+    shader: ShaderIr,
     pipelines: [OnceLock<wgpu::ComputePipeline>; Specialisation::COUNT],
     pub workgroup: [u32; 3],
 }
@@ -103,7 +103,7 @@ pub fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 
 impl PrimaryPass {
     pub fn new(device: &wgpu::Device, scene_layout: &wgpu::BindGroupLayout) -> Result<Self, GpuError> {
-        let shader = Shader::load(device, "primary.wgsl")?;
+        let shader = ShaderIr::load(device, "primary.wgsl")?;
         crate::scene_gpu::budget::check(device, &BINDINGS)?;
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("primary outputs"), entries: &layout_entries() });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -112,10 +112,10 @@ impl PrimaryPass {
             immediate_size: 0,
         });
         let workgroup = workgroup_shape()?;
-        Ok(Self { layout, pipeline_layout, module: shader.module, pipelines: std::array::from_fn(|_| OnceLock::new()), workgroup })
+        Ok(Self { layout, pipeline_layout, shader, pipelines: std::array::from_fn(|_| OnceLock::new()), workgroup })
     }
 
-    /// The pipeline of specialisation `spec` (compiled on first use).
+    /// The pipeline of specialisation `spec` (compiled on first use, from the module pruned for it).
     pub fn pipeline(&self, device: &wgpu::Device, spec: Specialisation) -> &wgpu::ComputePipeline {
         self.pipelines[spec.index()].get_or_init(|| {
             let mut constants = spec.constants();
@@ -123,7 +123,7 @@ impl PrimaryPass {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some("primary"),
                 layout: Some(&self.pipeline_layout),
-                module: &self.module,
+                module: &self.shader.module(device, "primary", &constants),
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 cache: None,
