@@ -87,23 +87,98 @@ fn spirv_instructions(words: &[u32]) -> u64 {
     n
 }
 
+/// Expressions of the entry points with every call inlined: what a compiler that inlines first
+/// (Mesa's NIR, behind lavapipe and most Linux drivers) starts from, so its compile time follows it.
+fn inlined_expressions(m: &naga::Module) -> u64 {
+    fn callees(b: &naga::Block, out: &mut Vec<naga::Handle<naga::Function>>) {
+        for s in b.iter() {
+            match s {
+                naga::Statement::Call { function, .. } => out.push(*function),
+                naga::Statement::Block(b) => callees(b, out),
+                naga::Statement::If { accept, reject, .. } => {
+                    callees(accept, out);
+                    callees(reject, out);
+                }
+                naga::Statement::Loop { body, continuing, .. } => {
+                    callees(body, out);
+                    callees(continuing, out);
+                }
+                naga::Statement::Switch { cases, .. } => cases.iter().for_each(|c| callees(&c.body, out)),
+                _ => {}
+            }
+        }
+    }
+    fn size(m: &naga::Module, f: &naga::Function, memo: &mut std::collections::HashMap<naga::Handle<naga::Function>, u64>) -> u64 {
+        let mut calls = Vec::new();
+        callees(&f.body, &mut calls);
+        f.expressions.len() as u64
+            + calls
+                .into_iter()
+                .map(|h| match memo.get(&h) {
+                    Some(&n) => n,
+                    None => {
+                        let n = size(m, &m.functions[h], memo);
+                        memo.insert(h, n);
+                        n
+                    }
+                })
+                .sum::<u64>()
+    }
+    let mut memo = std::collections::HashMap::new();
+    m.entry_points.iter().map(|ep| size(m, &ep.function, &mut memo)).sum()
+}
+
+/// SPIR-V and inlined sizes of `module` for these override `constants`, as a pipeline gets it:
+/// the overrides resolved and the module compacted to the entry points, as wgpu does.
+fn module_sizes(module: &naga::Module, constants: &[(&str, f64)]) -> Counts {
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all()).validate(module).unwrap();
+    let values: naga::back::PipelineConstants = constants.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    let (m, i) = naga::back::pipeline_constants::process_overrides(
+        module,
+        &info,
+        Some((naga::ShaderStage::Compute, "main")).filter(|_| module.entry_points.len() == 1),
+        &values,
+    )
+    .unwrap();
+    let words = naga::back::spv::write_vec(&m, &i, &naga::back::spv::Options::default(), None).unwrap();
+    let mut counts = Counts::new();
+    counts.insert("spirv_words".into(), words.len() as u64);
+    counts.insert("spirv_instructions".into(), spirv_instructions(&words));
+    counts.insert("inlined_expressions".into(), inlined_expressions(&m));
+    counts
+}
+
+/// The primary pass's specialisations the gate follows, by their override constants set: the
+/// default scene's (surfaces and volumes), each alone, isosurfaces, bricks, and every one.
+const PRIMARY_SPECS: &[&[&str]] = &[
+    &["HAS_SURFACES", "HAS_VOLUMES"],
+    &["HAS_SURFACES"],
+    &["HAS_VOLUMES"],
+    &["HAS_VOLUMES", "HAS_ISO", "HAS_ISO_LEVELS"],
+    &["HAS_VOLUMES", "HAS_BRICKS"],
+    &["HAS_SURFACES", "HAS_VOLUMES", "HAS_ISO", "SHADOW_RAYS", "HAS_ISO_LEVELS", "PREINT", "HAS_BRICKS"],
+];
+
 fn pipeline_sizes() -> BTreeMap<String, Counts> {
     let mut out = BTreeMap::new();
-    let opts = naga::back::spv::Options::default();
     for entry in vrt_gpu::shader::ENTRY_FILES {
         let c = vrt_gpu::shader::compose(entry).unwrap();
         let module = vrt_gpu::shader::validate(&c).unwrap();
-        let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all()).validate(&module).unwrap();
-        // Override constants at their defaults (every feature compiled in): naga's override
-        // processing replaces them by constants but keeps the dead branches, which the driver
-        // removes, so every specialisation has this size here.
-        let (m, i) = naga::back::pipeline_constants::process_overrides(&module, &info, None, &Default::default()).unwrap();
-        let words = naga::back::spv::write_vec(&m, &i, &opts, None).unwrap();
-        let mut counts = Counts::new();
+        // Override constants at their defaults, nothing pruned (every feature compiled in): what
+        // a driver would be given without vrt_gpu::specialise.
+        let mut counts = module_sizes(&module, &[]);
         counts.insert("wgsl_bytes".into(), c.source.len() as u64);
-        counts.insert("spirv_words".into(), words.len() as u64);
-        counts.insert("spirv_instructions".into(), spirv_instructions(&words));
-        out.insert(entry.trim_end_matches(".wgsl").to_string(), counts);
+        let name = entry.trim_end_matches(".wgsl");
+        out.insert(name.to_string(), counts);
+        if *entry == "primary.wgsl" {
+            // What each specialisation's pipeline is made from: the module pruned for its constants.
+            for on in PRIMARY_SPECS {
+                let constants: Vec<(&str, f64)> =
+                    vrt_gpu::passes::primary::Specialisation::BITS.iter().map(|(_, n)| (*n, f64::from(u8::from(on.contains(n))))).collect();
+                let pruned = vrt_gpu::specialise::prune(&module, &constants);
+                out.insert(format!("{name}[{}]", on.join(",")), module_sizes(&pruned.module, &constants));
+            }
+        }
     }
     out
 }
