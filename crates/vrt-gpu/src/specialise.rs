@@ -6,9 +6,9 @@
 //! function into the entry point, and the megakernel's helpers are called from hundreds of places
 //! (the volume texel fetch alone about 230 times, each with the bricked path behind
 //! `HAS_BRICKS`), so a compiler that inlines first (Mesa's NIR, for lavapipe and most Linux
-//! drivers) spends most of a pipeline's compile on code it then throws away: 7 to 10 s per
-//! variant on lavapipe, and the specialisation that compiles out the most costs nearly as much as
-//! the one that keeps it all. [`prune`] evaluates the conditions that the constants decide and keeps
+//! drivers) spends most of a pipeline's compile on code it then throws away: 7 to 10 s of NIR
+//! work per variant on lavapipe, even for the specialisation that compiles out the most (surfaces
+//! alone: 7.3 s, 0.6 s pruned; docs/performance.md). [`prune`] evaluates the conditions that the constants decide and keeps
 //! only the taken branch, so the functions reached only through dead branches are gone when wgpu
 //! compacts the module for the pipeline.
 //!
