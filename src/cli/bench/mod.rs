@@ -247,32 +247,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
         configs.extend(large_configs(f, a.quick));
     }
     let mut results = Vec::new();
-    // Bring the GPU out of its idle clocks before the first configuration: render it until the
-    // median frame time of the last 50 frames is within 2% of the 50 before (at least 0.5 s,
-    // at most 5 s). A fixed 0.5 s was not always enough on a freshly started machine.
+    // Bring the GPU out of its idle clocks before the first configuration (warm_clocks).
     if let (Some(c), false) = (configs.first(), a.quick) {
         let p = renderer.prepare(&c.scene)?;
         let mut t = renderer.create_target(c.scene.settings.width, c.scene.settings.height)?;
-        let t0 = Instant::now();
-        let mut times: Vec<f64> = Vec::new();
-        loop {
-            let f = Instant::now();
-            renderer.render(&p, &mut t, &c.scene.camera, &c.scene.settings)?;
-            renderer.wait()?;
-            times.push(f.elapsed().as_secs_f64());
-            let elapsed = t0.elapsed().as_secs_f64();
-            if elapsed > 5.0 {
-                break;
-            }
-            if elapsed >= 0.5 && times.len() >= 100 {
-                let n = times.len();
-                let (mut prev, mut last) = (times[n - 100..n - 50].to_vec(), times[n - 50..].to_vec());
-                let (pm, lm) = (median_and_spread(&mut prev).0, median_and_spread(&mut last).0);
-                if (lm - pm).abs() <= 0.02 * pm {
-                    break;
-                }
-            }
-        }
+        warm_clocks(&renderer, &p, &mut t, &c.scene.camera, &c.scene.settings)?;
     }
     // The ceilings after the clocks are up, before the configurations that are shares of them.
     let ceiling = if a.ceiling { measure_ceilings(&ctx, &a, frames, warmup)? } else { Vec::new() };
@@ -326,6 +305,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
             renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
         }
         renderer.wait()?;
+        // A preparation long enough for the clocks to drop (a 512³ volume: about 0.85 s with the
+        // GPU idle) is followed by the same warm-up as the first configuration: after one, the
+        // big512 rows of BENCHMARKS.md run 6 came out 2-5x slow with 5 warm-up frames.
+        if !a.quick && prepare_ms > REWARM_AFTER_PREPARE_MS {
+            warm_clocks(&renderer, &prepared, &mut target, &c.scene.camera, &s)?;
+        }
         // Samples of one frame.
         target.clear_stats(&ctx.queue);
         renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
@@ -495,5 +480,70 @@ fn print_counters(results: &[BenchResult]) {
         let rays = (r.width as f64 * r.height as f64).max(1.0);
         let cols: Vec<String> = r.counters.named().iter().map(|(_, v)| format!("{:.2}", *v as f64 / rays)).collect();
         println!("| {} | {} |", r.name, cols.join(" | "));
+    }
+}
+
+/// Preparations longer than this (ms) are followed by [`warm_clocks`] before the configuration is timed.
+const REWARM_AFTER_PREPARE_MS: f64 = 100.0;
+
+/// Renders `prepared` until the GPU's clocks have settled ([`clocks_settled`]; at least 0.5 s, at
+/// most 5 s). A fixed 0.5 s was not always enough on a freshly started machine.
+fn warm_clocks(
+    renderer: &vrt_gpu::Renderer,
+    prepared: &vrt_gpu::PreparedScene,
+    target: &mut vrt_gpu::RenderTarget,
+    camera: &vrt_core::Camera,
+    settings: &vrt_core::RenderSettings,
+) -> Result<()> {
+    let t0 = Instant::now();
+    let mut times: Vec<f64> = Vec::new();
+    loop {
+        let f = Instant::now();
+        renderer.render(prepared, target, camera, settings)?;
+        renderer.wait()?;
+        times.push(f.elapsed().as_secs_f64());
+        let elapsed = t0.elapsed().as_secs_f64();
+        if elapsed > 5.0 || (elapsed >= 0.5 && clocks_settled(&times)) {
+            return Ok(());
+        }
+    }
+}
+
+/// Whether frame times `times` (oldest first) have settled: the median of the last 50 within 2%
+/// of the median of the 50 before.
+fn clocks_settled(times: &[f64]) -> bool {
+    let n = times.len();
+    if n < 100 {
+        return false;
+    }
+    let (mut prev, mut last) = (times[n - 100..n - 50].to_vec(), times[n - 50..].to_vec());
+    let (pm, lm) = (median_and_spread(&mut prev).0, median_and_spread(&mut last).0);
+    (lm - pm).abs() <= 0.02 * pm
+}
+
+#[cfg(test)]
+mod warm_tests {
+    use super::clocks_settled;
+
+    #[test]
+    fn clocks_settle_only_when_the_last_frames_match_the_ones_before() {
+        assert!(!clocks_settled(&[1.0; 99]), "fewer than 100 frames");
+        assert!(clocks_settled(&[1.0; 100]));
+        // Clocks still ramping: the last 50 frames 10% faster than the 50 before.
+        let ramp: Vec<f64> = (0..100).map(|i| if i < 50 { 1.0 } else { 0.9 }).collect();
+        assert!(!clocks_settled(&ramp));
+        // Within 2%: settled; an old slow start does not count.
+        let late: Vec<f64> = (0..150)
+            .map(|i| {
+                if i < 50 {
+                    3.0
+                } else if i < 100 {
+                    1.0
+                } else {
+                    0.985
+                }
+            })
+            .collect();
+        assert!(clocks_settled(&late));
     }
 }
