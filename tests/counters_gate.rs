@@ -90,27 +90,9 @@ fn spirv_instructions(words: &[u32]) -> u64 {
 /// Expressions of the entry points with every call inlined: what a compiler that inlines first
 /// (Mesa's NIR, behind lavapipe and most Linux drivers) starts from, so its compile time follows it.
 fn inlined_expressions(m: &naga::Module) -> u64 {
-    fn callees(b: &naga::Block, out: &mut Vec<naga::Handle<naga::Function>>) {
-        for s in b.iter() {
-            match s {
-                naga::Statement::Call { function, .. } => out.push(*function),
-                naga::Statement::Block(b) => callees(b, out),
-                naga::Statement::If { accept, reject, .. } => {
-                    callees(accept, out);
-                    callees(reject, out);
-                }
-                naga::Statement::Loop { body, continuing, .. } => {
-                    callees(body, out);
-                    callees(continuing, out);
-                }
-                naga::Statement::Switch { cases, .. } => cases.iter().for_each(|c| callees(&c.body, out)),
-                _ => {}
-            }
-        }
-    }
     fn size(m: &naga::Module, f: &naga::Function, memo: &mut std::collections::HashMap<naga::Handle<naga::Function>, u64>) -> u64 {
         let mut calls = Vec::new();
-        callees(&f.body, &mut calls);
+        vrt_gpu::specialise::callees(&f.body, &mut calls);
         f.expressions.len() as u64
             + calls
                 .into_iter()

@@ -106,6 +106,27 @@ pub fn prune(module: &Module, constants: &[(&str, f64)]) -> Pruned {
     Pruned { module: m, folded }
 }
 
+/// The functions `block` calls, once per call statement (nested blocks included): the counter
+/// gate's inlined sizes and this module's tests count them.
+pub fn callees(block: &Block, out: &mut Vec<Handle<naga::Function>>) {
+    for s in block.iter() {
+        match s {
+            Statement::Call { function, .. } => out.push(*function),
+            Statement::Block(b) => callees(b, out),
+            Statement::If { accept, reject, .. } => {
+                callees(accept, out);
+                callees(reject, out);
+            }
+            Statement::Loop { body, continuing, .. } => {
+                callees(body, out);
+                callees(continuing, out);
+            }
+            Statement::Switch { cases, .. } => cases.iter().for_each(|c| callees(&c.body, out)),
+            _ => {}
+        }
+    }
+}
+
 /// The expressions `block` evaluates: those it emits and the results its statements define.
 fn defined_in(block: &Block, out: &mut std::collections::HashSet<Handle<Expression>>) {
     for s in block.iter() {
@@ -343,20 +364,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 
     fn calls_of(m: &Module, name: &str) -> usize {
-        fn count(b: &Block, target: Handle<naga::Function>) -> usize {
-            b.iter()
-                .map(|s| match s {
-                    Statement::Call { function, .. } => usize::from(*function == target),
-                    Statement::Block(b) => count(b, target),
-                    Statement::If { accept, reject, .. } => count(accept, target) + count(reject, target),
-                    Statement::Loop { body, continuing, .. } => count(body, target) + count(continuing, target),
-                    Statement::Switch { cases, .. } => cases.iter().map(|c| count(&c.body, target)).sum(),
-                    _ => 0,
-                })
-                .sum()
-        }
         let target = m.functions.iter().find(|(_, f)| f.name.as_deref() == Some(name)).unwrap().0;
-        m.functions.iter().map(|(_, f)| count(&f.body, target)).sum::<usize>() + m.entry_points.iter().map(|e| count(&e.function.body, target)).sum::<usize>()
+        let mut calls = Vec::new();
+        m.functions.iter().map(|(_, f)| &f.body).chain(m.entry_points.iter().map(|e| &e.function.body)).for_each(|b| callees(b, &mut calls));
+        calls.iter().filter(|&&f| f == target).count()
     }
 
     fn validate(m: &Module) {
