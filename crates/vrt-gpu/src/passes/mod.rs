@@ -21,11 +21,16 @@ use crate::GpuError;
 
 /// A pass that writes one volume instance's precomputed grid (the AO volume, the light atlas):
 /// a compute pipeline over the scene group and a pass group of (row-padded storage output, job
-/// uniform); each job's output is copied into a slot of a 3D atlas texture.
+/// uniform); each job's output is copied into a slot of a 3D atlas texture. The pipeline is made
+/// at the first job: most scenes never need some of the grids, and on a driver that compiles
+/// when the pipeline is made (Mesa's NIR behind lavapipe) each costs time at every start.
 pub(crate) struct GridPass {
     label: &'static str,
     layout: wgpu::BindGroupLayout,
-    pipeline: wgpu::ComputePipeline,
+    pipeline_layout: wgpu::PipelineLayout,
+    shader: ShaderIr,
+    constants: Vec<(&'static str, f64)>,
+    pipeline: std::sync::OnceLock<wgpu::ComputePipeline>,
     workgroup: u32,
 }
 
@@ -61,7 +66,7 @@ impl GridPass {
         scene_layout: &wgpu::BindGroupLayout,
         file: &str,
         label: &'static str,
-        constants: &[(&str, f64)],
+        constants: &[(&'static str, f64)],
     ) -> Result<Self, GpuError> {
         let shader = ShaderIr::load(device, file)?;
         let bindings = GRID_PIPELINES.iter().find(|p| p.name == label).ok_or_else(|| GpuError::Other(format!("grid pass {label} is not in GRID_PIPELINES")))?;
@@ -72,15 +77,22 @@ impl GridPass {
             bind_group_layouts: &[Some(scene_layout), Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pl),
-            module: &shader.module(device, label, constants),
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-            cache: None,
-        });
-        Ok(Self { label, layout, pipeline, workgroup: shader.workgroup_size("main")[0] })
+        let workgroup = shader.workgroup_size("main")[0];
+        Ok(Self { label, layout, pipeline_layout: pl, shader, constants: constants.to_vec(), pipeline: std::sync::OnceLock::new(), workgroup })
+    }
+
+    /// The pipeline, made (from the module pruned for its constants) on first use.
+    fn pipeline(&self, device: &wgpu::Device) -> &wgpu::ComputePipeline {
+        self.pipeline.get_or_init(|| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(self.label),
+                layout: Some(&self.pipeline_layout),
+                module: &self.shader.module(device, self.label, &self.constants),
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &self.constants, ..Default::default() },
+                cache: None,
+            })
+        })
     }
 
     /// Encodes one job: `threads` invocations (flattened over x and y by 65535 groups) with
@@ -120,7 +132,7 @@ impl GridPass {
         });
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(self.label), timestamp_writes: None });
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(self.pipeline(device));
             pass.set_bind_group(0, scene_group, &[]);
             pass.set_bind_group(1, &bg, &[]);
             let groups = threads.div_ceil(self.workgroup);
