@@ -239,11 +239,26 @@ impl ShaderIr {
     /// backends and, on the web, hands the browser naga's WGSL of it.
     pub fn module(&self, device: &wgpu::Device, label: &str, constants: &[(&str, f64)]) -> wgpu::ShaderModule {
         let pruned = crate::specialise::prune(&self.naga, constants);
+        log_pipeline(label, constants);
         device
             .create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(label), source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(pruned.module)) })
     }
 
     pub fn workgroup_size(&self, entry_point: &str) -> [u32; 3] {
         workgroup_size(&self.naga, entry_point).unwrap_or([1, 1, 1])
+    }
+}
+
+/// `VRT_LOG_PIPELINES=FILE`: appends a line per specialised pipeline module made (the program,
+/// the pipeline's label, the override constants set to 1), so that the variants a run (the test
+/// suite, a viewer session) makes can be counted: each is one LLVM compile on lavapipe
+/// (docs/testing.md). A diagnostic; nothing is written without it.
+fn log_pipeline(label: &str, constants: &[(&str, f64)]) {
+    let Some(path) = std::env::var_os("VRT_LOG_PIPELINES") else { return };
+    use std::io::Write;
+    let on: Vec<&str> = constants.iter().filter(|(_, v)| *v == 1.0).map(|(k, _)| *k).collect();
+    let exe = std::env::current_exe().ok().and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())).unwrap_or_default();
+    if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(path) {
+        let _ = writeln!(f, "{exe}\t{label}\t{}", on.join(","));
     }
 }
