@@ -97,21 +97,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
     }
 }
 
-// Debug output (tests): the first isosurface hit's world normal (facing the viewer) and t, or
-// t = -1 where the ray crosses none.
-fn debug_first_iso(idx: u32, st_in: MarchState, wo: vec3<f32>, wd: vec3<f32>) -> u32 {
-    var st = st_in;
-    var out = vec4<f32>(0.0, 0.0, 0.0, -1.0);
-    if HAS_VOLUMES {
-        st = march_volumes(st, volume_intervals(wo, wd, 0.0, INF, -INF), wo, wd, 0.0, INF);
-        if st.iso_t < INF {
-            out = vec4<f32>(iso_surface_point(st, wo, wd).n, st.iso_t);
-        }
-    }
-    out_color[idx] = out;
-    return st.samples;
-}
-
 // Renders one pixel; returns the number of volume samples taken.
 fn render_pixel(gid: vec2<u32>) -> u32 {
     let idx = gid.x + gid.y * view.width;
@@ -157,9 +142,10 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     // t_trunc when the ray crosses more than one list holds).
     var ivs = no_intervals();
     var lost = 0u;
-    if HAS_ISO && HAS_ISO_LEVELS && (view.flags & FLAG_DEBUG_ISO) != 0u {
-        return debug_first_iso(idx, st, wo, wd);
-    }
+    // Debug output (tests): the first isosurface hit's world normal (facing the viewer) and t,
+    // or t = -1 where the ray crosses none; surfaces are not traced. The main loop's own march
+    // and isosurface point serve it (a second copy of the march would double the pipeline).
+    let debug_iso = HAS_ISO && HAS_ISO_LEVELS && (view.flags & FLAG_DEBUG_ISO) != 0u;
     let term = frame.early_termination;
     var t = 0.0;
     var layers = 0u;
@@ -169,12 +155,13 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     loop {
         if !traced {
             hit.inst = NONE;
-            if HAS_SURFACES {
+            if HAS_SURFACES && !debug_iso {
                 hit = trace_surfaces(wo, wd, t, INF, TRACE_CLOSEST);
             }
         }
         traced = false;
         let t_end = select(INF, hit.t, hit.inst != NONE);
+        var iso_hit = false;
         if HAS_VOLUMES {
             st.iso_t = INF;
             var a = t;
@@ -190,51 +177,61 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
                 }
                 a = b;
             }
-            if HAS_ISO && HAS_ISO_LEVELS && st.iso_t < INF && st.acc.a < term {
-                // An isosurface in front of the surface: shade and composite it like a
-                // triangle, then march on behind it up to the same surface (mesh style:
-                // only on its grid lines).
-                if iso_mesh_hides(st, wo, wd) {
+            if HAS_ISO && HAS_ISO_LEVELS && st.iso_t < INF && (st.acc.a < term || debug_iso) {
+                // An isosurface in front of the surface: shaded and composited below like a
+                // triangle, then the march goes on behind it up to the same surface (mesh
+                // style: only on its grid lines).
+                if !debug_iso && iso_mesh_hides(st, wo, wd) {
                     t = st.iso_resume;
                     traced = true;
                     continue;
                 }
-                let sp = iso_surface_point(st, wo, wd);
-                if layers == 0u {
-                    first = vec4<f32>(sp.n, st.iso_t * dot(wd, view.cam_w));
-                }
-                let alpha = material_opacity(sp.mat);
-                let c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), st.iso_t, ivs, 1.0 - st.acc.a);
-                st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
-                layers += 1u;
-                if st.acc.a >= term || layers >= view.max_layers {
-                    break;
-                }
-                t = st.iso_resume;
-                traced = true;
-                continue;
+                iso_hit = true;
             }
         }
-        if st.acc.a >= term || hit.inst == NONE || !HAS_SURFACES {
+        if !iso_hit && (st.acc.a >= term || hit.inst == NONE || !HAS_SURFACES) {
             break;
         }
-        let sp = surface_point(hit, wo, wd);
+        // The isosurface or triangle hit, shaded through one call site of shade_surface (a
+        // compiler that inlines every call would otherwise compile the shading twice).
+        var sp: SurfacePoint;
+        var t_hit: f32;
+        if HAS_ISO && HAS_ISO_LEVELS && iso_hit {
+            sp = iso_surface_point(st, wo, wd);
+            t_hit = st.iso_t;
+            if debug_iso {
+                out_color[idx] = vec4<f32>(sp.n, st.iso_t);
+                return st.samples;
+            }
+        } else {
+            sp = surface_point(hit, wo, wd);
+            t_hit = hit.t;
+        }
         if layers == 0u {
-            first = vec4<f32>(sp.n, hit.t * dot(wd, view.cam_w));
+            first = vec4<f32>(sp.n, t_hit * dot(wd, view.cam_w));
         }
         let alpha = material_opacity(sp.mat);
         var c: vec3<f32>;
-        if HAS_VOLUMES && is_plane_material(sp.mat) {
+        if HAS_VOLUMES && !iso_hit && is_plane_material(sp.mat) {
             c = plane_color(hit, sp);
         } else {
-            c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), hit.t, ivs, 1.0 - st.acc.a);
+            c = shade_surface(sp, wd, pcg(st.seed + layers * 104729u), t_hit, ivs, 1.0 - st.acc.a);
         }
         st.acc = over(st.acc, vec4<f32>(c * alpha, alpha));
         layers += 1u;
         if st.acc.a >= term || layers >= view.max_layers {
             break;
         }
-        t = hit.t;
+        if HAS_ISO && HAS_ISO_LEVELS && iso_hit {
+            t = st.iso_resume;
+            traced = true;
+        } else {
+            t = hit.t;
+        }
+    }
+    if debug_iso {
+        out_color[idx] = vec4<f32>(0.0, 0.0, 0.0, -1.0);
+        return st.samples;
     }
     var c = over(st.acc, view.background);
     // Progressive refinement: running mean over frames since the last reset.

@@ -131,13 +131,18 @@ fn module_sizes(module: &naga::Module, constants: &[(&str, f64)]) -> Counts {
 }
 
 /// The primary pass's specialisations the gate follows, by their override constants set: the
-/// default scene's (surfaces and volumes), each alone, isosurfaces, bricks, and every one.
+/// default scene's (surfaces and volumes), each alone, isosurfaces, lit volumes without levels,
+/// bricks, bricked isosurfaces, pre-integration, and every one (the ones the tests make most,
+/// as `VRT_LOG_PIPELINES` lists them: docs/testing.md).
 const PRIMARY_SPECS: &[&[&str]] = &[
     &["HAS_SURFACES", "HAS_VOLUMES"],
     &["HAS_SURFACES"],
     &["HAS_VOLUMES"],
     &["HAS_VOLUMES", "HAS_ISO", "HAS_ISO_LEVELS"],
+    &["HAS_VOLUMES", "HAS_ISO"],
     &["HAS_VOLUMES", "HAS_BRICKS"],
+    &["HAS_VOLUMES", "HAS_ISO", "HAS_ISO_LEVELS", "HAS_BRICKS"],
+    &["HAS_VOLUMES", "PREINT"],
     &["HAS_SURFACES", "HAS_VOLUMES", "HAS_ISO", "SHADOW_RAYS", "HAS_ISO_LEVELS", "PREINT", "HAS_BRICKS"],
 ];
 

@@ -36,21 +36,7 @@ fn volume_value_exact(vi: VolumeInfo, u: vec3<f32>) -> f32 {
     } else {
         base = vec3<i32>(round(vi.atlas_offset * vec3<f32>(atlas_dims(vi.atlas16))));
     }
-    let a = base + i0;
-    let b = base + i1;
-    let c000 = atlas_load(vi.atlas16, vec3<i32>(a.x, a.y, a.z));
-    let c100 = atlas_load(vi.atlas16, vec3<i32>(b.x, a.y, a.z));
-    let c010 = atlas_load(vi.atlas16, vec3<i32>(a.x, b.y, a.z));
-    let c110 = atlas_load(vi.atlas16, vec3<i32>(b.x, b.y, a.z));
-    let c001 = atlas_load(vi.atlas16, vec3<i32>(a.x, a.y, b.z));
-    let c101 = atlas_load(vi.atlas16, vec3<i32>(b.x, a.y, b.z));
-    let c011 = atlas_load(vi.atlas16, vec3<i32>(a.x, b.y, b.z));
-    let c111 = atlas_load(vi.atlas16, vec3<i32>(b.x, b.y, b.z));
-    let x00 = mix(c000, c100, f.x);
-    let x10 = mix(c010, c110, f.x);
-    let x01 = mix(c001, c101, f.x);
-    let x11 = mix(c011, c111, f.x);
-    return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
+    return trilinear_loads(vi.atlas16, base + i0, base + i1, f);
 }
 
 // Bit k set when texel value v is at or above the instance's level k.
@@ -117,10 +103,16 @@ fn iso_opacity(k: u32) -> f32 {
 fn iso_gradient(vi: VolumeInfo, inst: Instance, u: vec3<f32>) -> vec3<f32> {
     let dims = vec3<f32>(vi.dims);
     let d = 1.0 / dims;
-    let gx = volume_texel(vi, u + vec3<f32>(d.x, 0.0, 0.0)) - volume_texel(vi, u - vec3<f32>(d.x, 0.0, 0.0));
-    let gy = volume_texel(vi, u + vec3<f32>(0.0, d.y, 0.0)) - volume_texel(vi, u - vec3<f32>(0.0, d.y, 0.0));
-    let gz = volume_texel(vi, u + vec3<f32>(0.0, 0.0, d.z)) - volume_texel(vi, u - vec3<f32>(0.0, 0.0, d.z));
-    let g = vec3<f32>(gx, gy, gz) * (0.5 * dims);
+    // The six samples through one call site, in the order +x, -x, +y, -y, +z, -z (a compiler
+    // that inlines every call would otherwise copy the volume read six times).
+    var v: array<f32, 6>;
+    for (var i = 0u; i < 6u; i++) {
+        let k = i >> 1u;
+        var e = vec3<f32>(0.0);
+        e[k] = select(d[k], -d[k], (i & 1u) != 0u);
+        v[i] = volume_texel(vi, u + e);
+    }
+    let g = vec3<f32>(v[0] - v[1], v[2] - v[3], v[4] - v[5]) * (0.5 * dims);
     // Unit-space gradient to world: transpose(W2O) * g.
     return inst.world_to_object[0].xyz * g.x + inst.world_to_object[1].xyz * g.y + inst.world_to_object[2].xyz * g.z;
 }

@@ -116,19 +116,23 @@ fn brick_trilinear(vi: VolumeInfo, s: u32, local: vec3<f32>) -> f32 {
     let f = clamp(local - i0, vec3<f32>(0.0), vec3<f32>(1.0));
     let a = vec3<i32>(pool_origin(vi, s)) + vec3<i32>(i0);
     let b = a + vec3<i32>(1);
-    let kind = vi.atlas16;
-    let c000 = atlas_load(kind, vec3<i32>(a.x, a.y, a.z));
-    let c100 = atlas_load(kind, vec3<i32>(b.x, a.y, a.z));
-    let c010 = atlas_load(kind, vec3<i32>(a.x, b.y, a.z));
-    let c110 = atlas_load(kind, vec3<i32>(b.x, b.y, a.z));
-    let c001 = atlas_load(kind, vec3<i32>(a.x, a.y, b.z));
-    let c101 = atlas_load(kind, vec3<i32>(b.x, a.y, b.z));
-    let c011 = atlas_load(kind, vec3<i32>(a.x, b.y, b.z));
-    let c111 = atlas_load(kind, vec3<i32>(b.x, b.y, b.z));
-    let x00 = mix(c000, c100, f.x);
-    let x10 = mix(c010, c110, f.x);
-    let x01 = mix(c001, c101, f.x);
-    let x11 = mix(c011, c111, f.x);
+    return trilinear_loads(vi.atlas16, a, b, f);
+}
+
+// The eight texels of the cell from texel a to texel b = a + 1 (clamped by the caller) of the
+// texture `kind` names, blended with weights f in a fixed order (x, then y, then z). The loads
+// share one call site: a compiler that inlines every call (Mesa's NIR) would otherwise copy
+// atlas_load's five texture branches eight times per caller.
+fn trilinear_loads(kind: u32, a: vec3<i32>, b: vec3<i32>, f: vec3<f32>) -> f32 {
+    var c: array<f32, 8>;
+    for (var i = 0u; i < 8u; i++) {
+        let corner = vec3<u32>(i, i >> 1u, i >> 2u) & vec3<u32>(1u);
+        c[i] = atlas_load(kind, select(a, b, corner != vec3<u32>(0u)));
+    }
+    let x00 = mix(c[0], c[1], f.x);
+    let x10 = mix(c[2], c[3], f.x);
+    let x01 = mix(c[4], c[5], f.x);
+    let x11 = mix(c[6], c[7], f.x);
     return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
 }
 

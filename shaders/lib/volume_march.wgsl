@@ -69,52 +69,59 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
     if n == 0u {
         return st;
     }
-    if n == 1u {
-        return march_one(st, ivs.iv[0], wo, wd, a, b);
-    }
     let term = frame.early_termination;
     var t = max(a, ivs.iv[0].t0);
     var guard = 0u;
+    // One call site each of march_one and march_overlap (compilers that inline every call,
+    // Mesa's NIR among them, would otherwise compile the single-volume march twice).
     loop {
-        if t >= b || st.acc.a >= term {
-            break;
-        }
-        guard += 1u;
-        if guard > 1000000u {
-            break;
-        }
-        // Active set, next event and grid anchor at t.
-        var next_event = b;
+        // One volume along the whole ray: the single-volume loop over [a, b], once.
+        var one = ivs.iv[0];
+        var start = a;
+        var stop = b;
+        var live = 1u; // bit mask over intervals
         var anchor = -INF;
-        var live = 0u; // bit mask over intervals
-        for (var i = 0u; i < n; i++) {
-            let iv = ivs.iv[i];
-            if iv.t0 > t {
-                next_event = min(next_event, iv.t0);
-            } else if iv.t1 > t {
-                live |= 1u << i;
-                next_event = min(next_event, iv.t1);
-                anchor = max(anchor, iv.t0);
-            } else {
-                anchor = max(anchor, iv.t1);
+        if n > 1u {
+            if t >= b || st.acc.a >= term {
+                break;
             }
-        }
-        if live == 0u {
-            t = next_event;
-            continue;
-        }
-        let stop = min(b, next_event);
-        if countOneBits(live) == 1u {
+            guard += 1u;
+            if guard > 1000000u {
+                break;
+            }
+            // Active set, next event and grid anchor at t.
+            var next_event = b;
+            live = 0u;
+            for (var i = 0u; i < n; i++) {
+                let iv = ivs.iv[i];
+                if iv.t0 > t {
+                    next_event = min(next_event, iv.t0);
+                } else if iv.t1 > t {
+                    live |= 1u << i;
+                    next_event = min(next_event, iv.t1);
+                    anchor = max(anchor, iv.t0);
+                } else {
+                    anchor = max(anchor, iv.t1);
+                }
+            }
+            if live == 0u {
+                t = next_event;
+                continue;
+            }
+            stop = min(b, next_event);
+            start = t;
             // One volume over this span (no overlap): the single-volume loop, on the grid
             // anchored at the span's start event, up to the next event.
-            var one = ivs.iv[firstTrailingBit(live)];
+            one = ivs.iv[firstTrailingBit(live)];
             one.t0 = anchor;
             one.t1 = min(one.t1, next_event);
-            st = march_one(st, one, wo, wd, t, stop);
+        }
+        if countOneBits(live) == 1u {
+            st = march_one(st, one, wo, wd, start, stop);
         } else {
             st = march_overlap(st, ivs, live, anchor, wo, wd, t, stop);
         }
-        if st.iso_t < INF {
+        if n == 1u || st.iso_t < INF {
             return st; // an isosurface hit: the main loop shades it and resumes behind it
         }
         t = stop;
@@ -188,72 +195,82 @@ fn march_overlap(st_in: MarchState, ivs: Intervals, live: u32, anchor: f32, wo: 
         }
         var iv = ivs.iv[i];
         iv.t0 = anchor;
-        let vi = volume_at(iv.vol);
-        var l: OverlapLane;
-        l.w = walk_begin(vi, iv, wo, wd, a, b);
-        let known = select(NONE, st.iso_level, st.iso_vol == iv.vol);
-        l = lane_next(vi, iv, l, true, known, st.iso_side, st.seed, st.samples + samples, wo, wd);
-        samples += l.reads;
-        if l.w.t < l.w.t_end {
-            lane_iv[m] = iv;
-            lanes[m] = l;
-            m += 1u;
-        }
+        lanes[m].w = walk_begin(volume_at(iv.vol), iv, wo, wd, a, b);
+        lane_iv[m] = iv;
+        m += 1u;
     }
+    // The crossing the caller knows of (the march resumes behind it), for the first steps.
+    let known_vol = st.iso_vol;
+    let known_level = st.iso_level;
+    let known_side = st.iso_side;
     st.iso_vol = NONE;
     var t = a;
+    // The first pass (started false) takes each lane's first step; every later pass composites
+    // the piece up to the nearest step boundary and walks on the lanes whose steps end there.
+    // One call site of lane_next for both: it inlines iso_step.
+    var started = false;
     for (var guard = 0u; guard < 1000000u; guard++) {
-        if st.acc.a >= term {
-            break;
-        }
-        // The piece [t, next): up to the nearest step boundary of any lane.
-        var next = INF;
-        var sigma = 0.0;
-        var col = vec3<f32>(0.0);
-        for (var k = 0u; k < m; k++) {
-            let l = lanes[k];
-            if l.w.t >= l.w.t_end {
-                continue;
+        if started {
+            if st.acc.a >= term {
+                break;
             }
-            if l.w.t > t {
-                next = min(next, l.w.t); // its next step begins at w.t
-                continue;
+            // The piece [t, next): up to the nearest step boundary of any lane.
+            var next = INF;
+            var sigma = 0.0;
+            var col = vec3<f32>(0.0);
+            for (var k = 0u; k < m; k++) {
+                let l = lanes[k];
+                if l.w.t >= l.w.t_end {
+                    continue;
+                }
+                if l.w.t > t {
+                    next = min(next, l.w.t); // its next step begins at w.t
+                    continue;
+                }
+                next = min(next, l.s.end);
+                if l.s.sigma > 0.0 {
+                    sigma += l.s.sigma;
+                    col += l.s.rgb * (l.s.sigma * l.s.ao);
+                }
             }
-            next = min(next, l.s.end);
-            if l.s.sigma > 0.0 {
-                sigma += l.s.sigma;
-                col += l.s.rgb * (l.s.sigma * l.s.ao);
+            if next == INF {
+                break;
             }
+            if sigma > 0.0 && next > t {
+                let alpha = 1.0 - exp(-sigma * (next - t));
+                st.acc = over(st.acc, vec4<f32>(col / sigma * alpha, alpha));
+            }
+            t = next;
         }
-        if next == INF {
-            break;
-        }
-        if sigma > 0.0 && next > t {
-            let alpha = 1.0 - exp(-sigma * (next - t));
-            st.acc = over(st.acc, vec4<f32>(col / sigma * alpha, alpha));
-        }
-        t = next;
         // The steps ending at t: a crossing there stops the march, the other lanes walk on.
         for (var k = 0u; k < m; k++) {
             let l = lanes[k];
-            if l.w.t >= l.w.t_end || l.w.t > t || l.s.end > t {
-                continue;
-            }
             let iv = lane_iv[k];
-            if l.s.hit < INF {
-                st.iso_t = l.s.hit;
-                st.iso_resume = l.s.resume;
-                st.iso_vol = iv.vol;
-                st.iso_slot = iv.slot;
-                st.iso_level = l.s.level;
-                st.iso_side = l.s.side;
-                st.samples += samples;
-                return st;
+            var known = NONE;
+            var side = 0u;
+            if started {
+                if l.w.t >= l.w.t_end || l.w.t > t || l.s.end > t {
+                    continue;
+                }
+                if l.s.hit < INF {
+                    st.iso_t = l.s.hit;
+                    st.iso_resume = l.s.resume;
+                    st.iso_vol = iv.vol;
+                    st.iso_slot = iv.slot;
+                    st.iso_level = l.s.level;
+                    st.iso_side = l.s.side;
+                    st.samples += samples;
+                    return st;
+                }
+            } else {
+                known = select(NONE, known_level, known_vol == iv.vol);
+                side = known_side;
             }
-            let n = lane_next(volume_at(iv.vol), iv, l, false, NONE, 0u, st.seed, st.samples + samples, wo, wd);
-            samples += n.reads;
-            lanes[k] = n;
+            let next_l = lane_next(volume_at(iv.vol), iv, l, !started, known, side, st.seed, st.samples + samples, wo, wd);
+            samples += next_l.reads;
+            lanes[k] = next_l;
         }
+        started = true;
     }
     st.samples += samples;
     return st;
