@@ -115,38 +115,53 @@ fn next_event(p: vec3<f32>, surface: bool, m: PbrMaterial, n: vec3<f32>, ng: vec
     if !pt_nee_on() {
         return l;
     }
-    for (var i = 0u; i < pt_light_count(); i++) {
-        let ls = pt_sample_light(i, p, vec2<f32>(rnd(), rnd()));
-        if ls.pdf <= 0.0 || all(ls.radiance == vec3<f32>(0.0)) {
-            continue;
+    // Every light in turn, then (i == count) the environment: one sample by env_sample (by
+    // luminance x sin(theta), or uniform for a constant one), weighted against the scattering
+    // function's pdf of the same direction; the miss in trace_path weights the other strategy
+    // with env_pdf, the same density. One pass of the loop each, so that the scattering
+    // function and the shadow ray have one call site (a compiler that inlines every call would
+    // otherwise copy them).
+    let count = pt_light_count();
+    for (var i = 0u; i <= count; i++) {
+        var wi: vec3<f32>;
+        var dist: f32;
+        var radiance: vec3<f32>;
+        var pdf: f32;
+        var delta = false;
+        if i < count {
+            let ls = pt_sample_light(i, p, vec2<f32>(rnd(), rnd()));
+            if ls.pdf <= 0.0 || all(ls.radiance == vec3<f32>(0.0)) {
+                continue;
+            }
+            wi = ls.wi;
+            dist = ls.dist * (1.0 - 1e-4);
+            radiance = ls.radiance;
+            pdf = ls.pdf;
+            delta = ls.delta != 0u;
+        } else {
+            if !(PT_ENV_NEE && env_present()) {
+                break;
+            }
+            let es = env_sample(vec2<f32>(rnd(), rnd()));
+            if !(es.pdf > 0.0) {
+                break;
+            }
+            wi = es.wi;
+            dist = INF;
+            radiance = es.radiance;
+            pdf = es.pdf;
         }
-        let f = scatter_eval(surface, m, n, wo, ls.wi);
+        let f = scatter_eval(surface, m, n, wo, wi);
         if all(f.rgb == vec3<f32>(0.0)) {
             continue;
         }
-        let o = select(p, offset_origin(p, ng * sign(dot(ng, ls.wi))), surface);
-        let vis = light_visibility(o, ls.wi, ls.dist * (1.0 - 1e-4));
+        let o = select(p, offset_origin(p, ng * sign(dot(ng, wi))), surface);
+        let vis = light_visibility(o, wi, dist);
         if vis <= 0.0 {
             continue;
         }
-        let w = select(power_heuristic(ls.pdf, f.a), 1.0, ls.delta != 0u);
-        l += f.rgb * ls.radiance * (vis * w / ls.pdf);
-    }
-    // The environment: one sample by env_sample (by luminance x sin(theta), or uniform for a
-    // constant one), weighted against the scattering function's pdf of the same direction; the
-    // miss in trace_path weights the other strategy with env_pdf, the same density.
-    if PT_ENV_NEE && env_present() {
-        let es = env_sample(vec2<f32>(rnd(), rnd()));
-        if es.pdf > 0.0 {
-            let f = scatter_eval(surface, m, n, wo, es.wi);
-            if any(f.rgb != vec3<f32>(0.0)) {
-                let o = select(p, offset_origin(p, ng * sign(dot(ng, es.wi))), surface);
-                let vis = light_visibility(o, es.wi, INF);
-                if vis > 0.0 {
-                    l += f.rgb * es.radiance * (vis * power_heuristic(es.pdf, f.a) / es.pdf);
-                }
-            }
-        }
+        let w = select(power_heuristic(pdf, f.a), 1.0, delta);
+        l += f.rgb * radiance * (vis * w / pdf);
     }
     return l;
 }
@@ -263,6 +278,16 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             }
             break;
         }
+        // The scattering vertex: a medium collision or a surface (triangle, molecule or
+        // isosurface) hit.
+        var nee_p: vec3<f32>;
+        var on_surface = false;
+        var m: PbrMaterial; // a surface's material (unused at a medium vertex)
+        var n = vec3<f32>(0.0, 0.0, 1.0);
+        var ng = vec3<f32>(0.0, 0.0, 1.0);
+        var g = 0.0;
+        var on_iso = false;
+        var iso_up = vec3<f32>(0.0);
         if col.t < INF {
             // A real collision: scattering (weight albedo * TF colour), absorption the rest.
             let p = o + d * col.t;
@@ -270,7 +295,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             // own, else the frame's) and the volume's g (else the frame's). The scatter weight,
             // next-event estimation and the phase sampling below all use these.
             let a = medium_albedo(col, params.albedo) * col.rgb;
-            let g = medium_g(col.vol, params.g);
+            g = medium_g(col.vol, params.g);
             if vertex == 0u {
                 res.alpha = 1.0;
                 res.albedo = a;
@@ -281,19 +306,11 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             }
             vertex += 1u;
             beta *= a;
-            var unused: PbrMaterial;
             pt_vertex_g = g;
             pt_vertex_level = NONE;
-            res.l += beta * next_event(p, false, unused, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0, 0.0, 1.0), -d);
-            let nd = hg_sample(d, g, vec2<f32>(rnd(), rnd()));
-            prev_pdf = hg_phase(dot(d, nd), g);
-            d = nd;
-            o = p;
-            seg_start = iso_start_none();
+            nee_p = p;
         } else {
             var sp: SurfacePoint;
-            var on_iso = false;
-            var iso_up = vec3<f32>(0.0);
             if ih.t <= t_surf && ih.t < INF {
                 let ip = iso_point(ih, o, d);
                 sp = ip.sp;
@@ -302,7 +319,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             } else {
                 sp = surface_point(hit, o, d);
             }
-            let m = surface_material(sp);
+            m = surface_material(sp);
             if vertex == 0u {
                 res.alpha = 1.0;
                 res.albedo = m.base_color;
@@ -312,11 +329,26 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
                 break;
             }
             vertex += 1u;
-            let wo = -d;
             pt_vertex_level = select(NONE, ih.level, on_iso);
             pt_vertex_up = iso_up;
-            res.l += beta * next_event(sp.p, true, m, sp.n, sp.ng, wo);
-            let bs = bsdf_sample(m, sp.n, wo, vec3<f32>(rnd(), rnd(), rnd()));
+            nee_p = sp.p;
+            n = sp.n;
+            ng = sp.ng;
+            on_surface = true;
+        }
+        // Next-event estimation from the vertex (one call site for both kinds: a compiler that
+        // inlines every call would otherwise copy it with its shadow rays), then the scattering
+        // function's own sample of the next direction.
+        let wo = -d;
+        res.l += beta * next_event(nee_p, on_surface, m, n, ng, wo);
+        if !on_surface {
+            let nd = hg_sample(d, g, vec2<f32>(rnd(), rnd()));
+            prev_pdf = hg_phase(dot(d, nd), g);
+            d = nd;
+            o = nee_p;
+            seg_start = iso_start_none();
+        } else {
+            let bs = bsdf_sample(m, n, wo, vec3<f32>(rnd(), rnd(), rnd()));
             if all(bs.weight == vec3<f32>(0.0)) {
                 break;
             }
@@ -324,7 +356,7 @@ fn trace_path(o_in: vec3<f32>, d_in: vec3<f32>) -> PathResult {
             prev_pdf = select(bs.pdf, 0.0, (bs.flags & BSDF_DELTA) != 0u);
             d = bs.wi;
             // Leave on the side the new direction goes to.
-            o = offset_origin(sp.p, sp.ng * sign(dot(sp.ng, d)));
+            o = offset_origin(nee_p, ng * sign(dot(ng, d)));
             seg_start = iso_start_none();
             if on_iso {
                 seg_start = iso_start_leaving(ih.level, iso_up, d);
