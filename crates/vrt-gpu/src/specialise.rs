@@ -106,54 +106,51 @@ pub fn prune(module: &Module, constants: &[(&str, f64)]) -> Pruned {
     Pruned { module: m, folded }
 }
 
-/// The functions `block` calls, once per call statement (nested blocks included): the counter
-/// gate's inlined sizes and this module's tests count them.
-pub fn callees(block: &Block, out: &mut Vec<Handle<naga::Function>>) {
+/// Calls `f` on every statement of `block` and of the blocks nested in it, outer first.
+fn walk(block: &Block, f: &mut impl FnMut(&Statement)) {
     for s in block.iter() {
+        f(s);
         match s {
-            Statement::Call { function, .. } => out.push(*function),
-            Statement::Block(b) => callees(b, out),
+            Statement::Block(b) => walk(b, f),
             Statement::If { accept, reject, .. } => {
-                callees(accept, out);
-                callees(reject, out);
+                walk(accept, f);
+                walk(reject, f);
             }
             Statement::Loop { body, continuing, .. } => {
-                callees(body, out);
-                callees(continuing, out);
+                walk(body, f);
+                walk(continuing, f);
             }
-            Statement::Switch { cases, .. } => cases.iter().for_each(|c| callees(&c.body, out)),
+            Statement::Switch { cases, .. } => cases.iter().for_each(|c| walk(&c.body, f)),
             _ => {}
         }
     }
 }
 
+/// The functions `block` calls, once per call statement (nested blocks included): the counter
+/// gate's inlined sizes and this module's tests count them.
+pub fn callees(block: &Block, out: &mut Vec<Handle<naga::Function>>) {
+    walk(block, &mut |s| {
+        if let Statement::Call { function, .. } = s {
+            out.push(*function);
+        }
+    });
+}
+
 /// The expressions `block` evaluates: those it emits and the results its statements define.
 fn defined_in(block: &Block, out: &mut std::collections::HashSet<Handle<Expression>>) {
-    for s in block.iter() {
-        match s {
-            Statement::Emit(range) => out.extend(range.clone()),
-            Statement::Call { result: Some(r), .. } | Statement::Atomic { result: Some(r), .. } => {
-                out.insert(*r);
-            }
-            Statement::WorkGroupUniformLoad { result, .. } | Statement::SubgroupBallot { result, .. } => {
-                out.insert(*result);
-            }
-            Statement::SubgroupGather { result, .. } | Statement::SubgroupCollectiveOperation { result, .. } => {
-                out.insert(*result);
-            }
-            Statement::Block(b) => defined_in(b, out),
-            Statement::If { accept, reject, .. } => {
-                defined_in(accept, out);
-                defined_in(reject, out);
-            }
-            Statement::Loop { body, continuing, .. } => {
-                defined_in(body, out);
-                defined_in(continuing, out);
-            }
-            Statement::Switch { cases, .. } => cases.iter().for_each(|c| defined_in(&c.body, out)),
-            _ => {}
+    walk(block, &mut |s| match s {
+        Statement::Emit(range) => out.extend(range.clone()),
+        Statement::Call { result: Some(r), .. } | Statement::Atomic { result: Some(r), .. } => {
+            out.insert(*r);
         }
-    }
+        Statement::WorkGroupUniformLoad { result, .. } | Statement::SubgroupBallot { result, .. } => {
+            out.insert(*result);
+        }
+        Statement::SubgroupGather { result, .. } | Statement::SubgroupCollectiveOperation { result, .. } => {
+            out.insert(*result);
+        }
+        _ => {}
+    });
 }
 
 struct Ctx {
@@ -211,33 +208,21 @@ impl Walk<'_> {
 
     /// Forgets every local that `block` may write (stores, and pointers passed to calls).
     fn forget_written(&self, block: &Block, k: &mut Known) {
-        for s in block.iter() {
-            match s {
-                Statement::Store { pointer, .. } => {
-                    if let Some(v) = self.local_root(*pointer) {
+        walk(block, &mut |s| match s {
+            Statement::Store { pointer, .. } => {
+                if let Some(v) = self.local_root(*pointer) {
+                    k.vars.remove(&v);
+                }
+            }
+            Statement::Call { arguments, .. } => {
+                for a in arguments {
+                    if let Some(v) = self.local_root(*a) {
                         k.vars.remove(&v);
                     }
                 }
-                Statement::Call { arguments, .. } => {
-                    for a in arguments {
-                        if let Some(v) = self.local_root(*a) {
-                            k.vars.remove(&v);
-                        }
-                    }
-                }
-                Statement::Block(b) => self.forget_written(b, k),
-                Statement::If { accept, reject, .. } => {
-                    self.forget_written(accept, k);
-                    self.forget_written(reject, k);
-                }
-                Statement::Loop { body, continuing, .. } => {
-                    self.forget_written(body, k);
-                    self.forget_written(continuing, k);
-                }
-                Statement::Switch { cases, .. } => cases.iter().for_each(|c| self.forget_written(&c.body, k)),
-                _ => {}
             }
-        }
+            _ => {}
+        });
     }
 
     /// The pruned `block`, and whether it always leaves the enclosing construct (ends in a
