@@ -118,7 +118,7 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
         if h.inst != NONE {
             let inst = surface_instance_at(h.inst);
             id = inst.index;
-            if (inst.flags & MOLECULE_INSTANCE) != 0u {
+            if !HAS_MESHES || (HAS_MOLECULES && (inst.flags & MOLECULE_INSTANCE) != 0u) {
                 tri = prim_ref_at(h.tri);
                 kind = 1.0;
             } else {

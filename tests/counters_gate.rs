@@ -130,20 +130,22 @@ fn module_sizes(module: &naga::Module, constants: &[(&str, f64)]) -> Counts {
     counts
 }
 
-/// The primary pass's specialisations the gate follows, by their override constants set: the
-/// default scene's (surfaces and volumes), each alone, isosurfaces, lit volumes without levels,
+/// The primary pass's specialisations the gate follows, by their override constants set
+/// (`HAS_SURFACES` follows from meshes or molecules): the default scene's (meshes and volumes),
+/// meshes alone, molecules alone, volumes alone, isosurfaces, lit volumes without levels,
 /// bricks, bricked isosurfaces, pre-integration, and every one (the ones the tests make most,
 /// as `VRT_LOG_PIPELINES` lists them: docs/testing.md).
 const PRIMARY_SPECS: &[&[&str]] = &[
-    &["HAS_SURFACES", "HAS_VOLUMES"],
-    &["HAS_SURFACES"],
+    &["HAS_MESHES", "HAS_VOLUMES"],
+    &["HAS_MESHES"],
+    &["HAS_MOLECULES"],
     &["HAS_VOLUMES"],
     &["HAS_VOLUMES", "HAS_ISO", "HAS_ISO_LEVELS"],
     &["HAS_VOLUMES", "HAS_ISO"],
     &["HAS_VOLUMES", "HAS_BRICKS"],
     &["HAS_VOLUMES", "HAS_ISO", "HAS_ISO_LEVELS", "HAS_BRICKS"],
     &["HAS_VOLUMES", "PREINT"],
-    &["HAS_SURFACES", "HAS_VOLUMES", "HAS_ISO", "SHADOW_RAYS", "HAS_ISO_LEVELS", "PREINT", "HAS_BRICKS"],
+    &["HAS_MESHES", "HAS_MOLECULES", "HAS_VOLUMES", "HAS_OVERLAP", "HAS_ISO", "SHADOW_RAYS", "HAS_ISO_LEVELS", "PREINT", "HAS_BRICKS"],
 ];
 
 fn pipeline_sizes() -> BTreeMap<String, Counts> {
@@ -160,8 +162,7 @@ fn pipeline_sizes() -> BTreeMap<String, Counts> {
         if *entry == "primary.wgsl" {
             // What each specialisation's pipeline is made from: the module pruned for its constants.
             for on in PRIMARY_SPECS {
-                let constants: Vec<(&str, f64)> =
-                    vrt_gpu::passes::primary::Specialisation::BITS.iter().map(|(_, n)| (*n, f64::from(u8::from(on.contains(n))))).collect();
+                let constants = vrt_gpu::passes::primary::Specialisation::from_names(on).constants();
                 let pruned = vrt_gpu::specialise::prune(&module, &constants);
                 out.insert(format!("{name}[{}]", on.join(",")), module_sizes(&pruned.module, &constants));
             }

@@ -11,6 +11,13 @@
 #import "lib/scene_bindings.wgsl"
 
 
+// Pipeline-overridable (passes::primary::Specialisation): the scene holds triangle meshes, or
+// molecule primitives. The traversal below keeps the intersection code of only the groups the
+// scene has: an adapter that runs both sides of every branch under a lane mask (SwiftShader,
+// docs/performance.md) would otherwise pay for the sphere and cylinder tests at every triangle.
+override HAS_MESHES: bool = true;
+override HAS_MOLECULES: bool = true;
+
 struct Ray {
     o: vec3<f32>,
     d: vec3<f32>,
@@ -269,7 +276,7 @@ const TRACE_TRANSMIT: u32 = 2u;  // product of (1 - opacity) over every surface 
 // primitive's representation (the instance's first material + representation).
 fn hit_material(inst: u32, tri: u32) -> u32 {
     let flags = surface_instance_at(inst).flags;
-    if (flags & MOLECULE_INSTANCE) != 0u {
+    if !HAS_MESHES || (HAS_MOLECULES && (flags & MOLECULE_INSTANCE) != 0u) {
         return (flags & ~MOLECULE_INSTANCE) + primitive_representation(prim_ref_at(tri));
     }
     return select(tri_attr_at(tri).w, flags - 1u, flags != 0u);
@@ -348,7 +355,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 prims_tested += 1u;
                 // The object-space ray shares the world ray's t, so wo + t wd is the hit point.
                 let clipping = frame.surface_clip_count != 0u;
-                if group == 0u {
+                if HAS_MESHES && (!HAS_MOLECULES || group == 0u) {
                     h = intersect_triangle(triangle_at(index), r, tmin, hit.t);
                     if clipping && h.x < hit.t && surface_clipped(wo + h.x * wd) {
                         h.x = INF;
@@ -397,7 +404,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 r = world;
             }
             if sp == 0u {
-                if group == 0u && frame.molecule_root != NONE {
+                if HAS_MOLECULES && group == 0u && frame.molecule_root != NONE {
                     // Mesh group done: the molecule group, with the t_max found so far.
                     group = 1u;
                     cur = vec2<u32>(frame.molecule_root, 0x80000000u);

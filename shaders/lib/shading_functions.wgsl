@@ -51,7 +51,7 @@ fn surface_point(hit: Hit, wo: vec3<f32>, wd: vec3<f32>) -> SurfacePoint {
     sp.p = wo + wd * hit.t;
     var n_obj: vec3<f32>;
     var ng_obj: vec3<f32>;
-    if (inst.flags & MOLECULE_INSTANCE) != 0u {
+    if !HAS_MESHES || (HAS_MOLECULES && (inst.flags & MOLECULE_INSTANCE) != 0u) {
         let po = xform_point(inst.world_to_object, sp.p);
         let nc = molecule_normal_color(prim_ref_at(hit.tri), po, u32(hit.u));
         n_obj = nc[0];

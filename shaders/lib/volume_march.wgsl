@@ -57,6 +57,13 @@ fn march_one(st_in: MarchState, iv: Interval, wo: vec3<f32>, wd: vec3<f32>, a: f
     return st;
 }
 
+// Pipeline-overridable (passes::primary::Specialisation::OVERLAP): the scene has more than one
+// volume instance, so boxes may overlap along a ray. With one, a ray crosses at most one box and
+// march_overlap is compiled out: an adapter that runs both sides of every branch under a lane
+// mask (SwiftShader, docs/performance.md) would otherwise take a masked pass through its loops
+// at every call.
+override HAS_OVERLAP: bool = true;
+
 // Composites every volume over [a, b] of the world ray (wo, wd) over st.acc, front to back,
 // stopping at the first isosurface crossing (st.iso_t < INF; the caller sets iso_t = INF).
 // The ray is cut at every box entry and exit in [a, b]: a span inside one box is marched by
@@ -81,7 +88,7 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
         var stop = b;
         var live = 1u; // bit mask over intervals
         var anchor = -INF;
-        if n > 1u {
+        if HAS_OVERLAP && n > 1u {
             if t >= b || st.acc.a >= term {
                 break;
             }
@@ -116,7 +123,7 @@ fn march_volumes(st_in: MarchState, ivs: Intervals, wo: vec3<f32>, wd: vec3<f32>
             one.t0 = anchor;
             one.t1 = min(one.t1, next_event);
         }
-        if countOneBits(live) == 1u {
+        if !HAS_OVERLAP || countOneBits(live) == 1u {
             st = march_one(st, one, wo, wd, start, stop);
         } else {
             st = march_overlap(st, ivs, live, anchor, wo, wd, t, stop);

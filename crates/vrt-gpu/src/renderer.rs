@@ -602,8 +602,10 @@ pub fn specialisation(scene: &PreparedScene, shadow_rays: bool, preint: bool) ->
     let vols = scene.accel.volume_tlas_root != crate::layout::NONE;
     let iso = vols && scene.has_iso();
     Specialisation::default()
-        .with(Specialisation::SURFACES, scene.accel.has_surfaces())
+        .with(Specialisation::MESHES, scene.accel.mesh_tlas_root != crate::layout::NONE)
+        .with(Specialisation::MOLECULES, scene.accel.molecule_tlas_root != crate::layout::NONE)
         .with(Specialisation::VOLUMES, vols)
+        .with(Specialisation::OVERLAP, vols && scene.accel.volume_instances.len() > 1)
         .with(Specialisation::ISO, iso)
         .with(Specialisation::SHADOW_RAYS, iso && shadow_rays && scene.has_self_shadows())
         .with(Specialisation::ISO_LEVELS, iso && scene.has_iso_levels())

@@ -9,14 +9,16 @@ use crate::util::*;
 use crate::GpuError;
 
 /// The primary pipeline's specialisation: one bit per WGSL override constant of
-/// `shaders/primary.wgsl`, in the order of [`Specialisation::BITS`] (written once, there), which
-/// is also the pipeline's index in [`PrimaryPass`]'s cache. Each is compiled on first use.
+/// `shaders/primary.wgsl` and the libraries it imports, in the order of [`Specialisation::BITS`]
+/// (written once, there), which is also the pipeline's index in [`PrimaryPass`]'s cache. Each is
+/// compiled on first use. `HAS_SURFACES` is not a bit of its own: it is on where meshes or
+/// molecules are.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Specialisation(u8);
+pub struct Specialisation(u16);
 
 impl Specialisation {
-    /// Surfaces: triangles or molecule primitives.
-    pub const SURFACES: Self = Self(1 << 0);
+    /// Triangle meshes (the mesh group of the surface traversal).
+    pub const MESHES: Self = Self(1 << 0);
     pub const VOLUMES: Self = Self(1 << 1);
     /// Some volume instance has isosurfaces, lit DVR, self-shadowing or colour by a second volume.
     pub const ISO: Self = Self(1 << 2);
@@ -28,28 +30,47 @@ impl Specialisation {
     pub const PREINT: Self = Self(1 << 5);
     /// Some volume is bricked (without, the page-table path is compiled out).
     pub const BRICKS: Self = Self(1 << 6);
+    /// Molecule primitives, spheres and cylinders (the molecule group of the surface traversal).
+    /// Without, their intersection and shading are compiled out: an adapter that runs every
+    /// branch masked (SwiftShader, docs/performance.md) otherwise pays for them at every
+    /// primitive a mesh ray tests.
+    pub const MOLECULES: Self = Self(1 << 7);
+    /// More than one volume instance, so that boxes may overlap along a ray (without,
+    /// `march_overlap` is compiled out, for the same reason).
+    pub const OVERLAP: Self = Self(1 << 8);
     /// Every bit with its override constant, in bit order.
-    pub const BITS: [(Self, &'static str); 7] = [
-        (Self::SURFACES, "HAS_SURFACES"),
+    pub const BITS: [(Self, &'static str); 9] = [
+        (Self::MESHES, "HAS_MESHES"),
         (Self::VOLUMES, "HAS_VOLUMES"),
         (Self::ISO, "HAS_ISO"),
         (Self::SHADOW_RAYS, "SHADOW_RAYS"),
         (Self::ISO_LEVELS, "HAS_ISO_LEVELS"),
         (Self::PREINT, "PREINT"),
         (Self::BRICKS, "HAS_BRICKS"),
+        (Self::MOLECULES, "HAS_MOLECULES"),
+        (Self::OVERLAP, "HAS_OVERLAP"),
     ];
     /// Specialisations there are.
     pub const COUNT: usize = 1 << Self::BITS.len();
 
     /// The specialisation of index `i` (< [`Specialisation::COUNT`]).
     pub fn from_index(i: usize) -> Self {
-        Self(i as u8 & (Self::COUNT - 1) as u8)
+        Self((i & (Self::COUNT - 1)) as u16)
+    }
+    /// The specialisation with the override constants `names` on (names of [`Specialisation::BITS`];
+    /// others are ignored).
+    pub fn from_names(names: &[&str]) -> Self {
+        Self::BITS.iter().filter(|(_, n)| names.contains(n)).fold(Self::default(), |s, &(bit, _)| s.with(bit, true))
     }
     pub fn index(self) -> usize {
         self.0 as usize
     }
     pub fn contains(self, other: Self) -> bool {
         self.0 & other.0 == other.0
+    }
+    /// Meshes or molecules: `HAS_SURFACES`.
+    pub fn surfaces(self) -> bool {
+        self.0 & (Self::MESHES.0 | Self::MOLECULES.0) != 0
     }
     /// `self` with `other` set where `on`.
     pub fn with(self, other: Self, on: bool) -> Self {
@@ -59,9 +80,10 @@ impl Specialisation {
             self
         }
     }
-    /// The override constants' values (1.0 or 0.0), in bit order.
+    /// The override constants' values (1.0 or 0.0): `HAS_SURFACES`, then the bits in order.
     pub fn constants(self) -> Vec<(&'static str, f64)> {
-        Self::BITS.iter().map(|&(bit, name)| (name, f64::from(u8::from(self.contains(bit))))).collect()
+        let b = |on: bool| f64::from(u8::from(on));
+        std::iter::once(("HAS_SURFACES", b(self.surfaces()))).chain(Self::BITS.iter().map(|&(bit, name)| (name, b(self.contains(bit))))).collect()
     }
 }
 
