@@ -46,9 +46,11 @@ fi
 # The native frame time of the same view (median wall time of rendered-and-waited frames), on
 # lavapipe and on the browser's own adapter: Chromium ships SwiftShader's Vulkan driver, and the
 # native binary runs on it through that ICD file, so the page is also timed against native code
-# on the same adapter (docs/web.md, Speed). Timings are reported, never asserted.
+# on the same adapter (docs/web.md, Speed). Timings are reported, never asserted. llvmpipe runs
+# with LLVM's optimisation passes, as a user's does: .ci/run sets GALLIVM_PERF=nopt for the tests'
+# compiles, and with it the same frame takes about 2.4x longer (373 against 152 ms, docs/web.md).
 native_ms() {
-  "$@" render --width 128 --height 96 --frames 6 -o "$OUT/frames.png" 2>"$OUT/frames.log" || { cat "$OUT/frames.log" >&2; return 0; }
+  env -u GALLIVM_PERF "$@" render --width 128 --height 96 --frames 6 -o "$OUT/frames.png" 2>"$OUT/frames.log" || { cat "$OUT/frames.log" >&2; return 0; }
   grep -E "^adapter" "$OUT/frames.log" >&2 || true
   sed -n 's/.*wall median \([0-9.]*\) ms.*/\1/p' "$OUT/frames.log" | head -1
 }
