@@ -104,31 +104,6 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     let wo = cr[0];
     let wd = cr[1];
 
-    if (view.flags & FLAG_DEBUG_HITS) != 0u {
-        // Closest-hit ids and t of the primary ray, for tests against the CPU traversal.
-        var h: Hit;
-        h.inst = NONE;
-        if HAS_SURFACES {
-            h = trace_surfaces(wo, wd, 0.0, INF, TRACE_CLOSEST);
-        }
-        // (scene instance, triangle's index in its mesh or the prim_refs entry, t, 1 for a molecule hit)
-        var id = NONE;
-        var tri = NONE;
-        var kind = 0.0;
-        if h.inst != NONE {
-            let inst = surface_instance_at(h.inst);
-            id = inst.index;
-            if !HAS_MESHES || (HAS_MOLECULES && (inst.flags & MOLECULE_INSTANCE) != 0u) {
-                tri = prim_ref_at(h.tri);
-                kind = 1.0;
-            } else {
-                tri = triangle_at(h.tri).prim;
-            }
-        }
-        out_color[idx] = vec4<f32>(bitcast<f32>(id), bitcast<f32>(tri), select(-1.0, h.t, h.inst != NONE), kind);
-        return 0u;
-    }
-
     var st: MarchState;
     st.acc = vec4<f32>(0.0);
     // Seeded by the pixel's index in the whole image, so that a tile draws what the same pixel
@@ -152,12 +127,33 @@ fn render_pixel(gid: vec2<u32>) -> u32 {
     var hit: Hit;
     var first = vec4<f32>(0.0, 0.0, 0.0, -1.0); // out_gbuf
     var traced = false; // `hit` is still the closest surface beyond t
+    // Debug output (tests against the CPU traversal): the primary ray's closest-hit ids and t,
+    // from the main loop's first trace (t = 0; a second call site would copy the traversal).
+    let debug_hits = (view.flags & FLAG_DEBUG_HITS) != 0u;
     loop {
         if !traced {
             hit.inst = NONE;
-            if HAS_SURFACES && !debug_iso {
+            if HAS_SURFACES && (!debug_iso || debug_hits) {
                 hit = trace_surfaces(wo, wd, t, INF, TRACE_CLOSEST);
             }
+        }
+        if debug_hits {
+            // (scene instance, triangle's index in its mesh or the prim_refs entry, t, 1 for a molecule hit)
+            var id = NONE;
+            var tri = NONE;
+            var kind = 0.0;
+            if hit.inst != NONE {
+                let inst = surface_instance_at(hit.inst);
+                id = inst.index;
+                if !HAS_MESHES || (HAS_MOLECULES && (inst.flags & MOLECULE_INSTANCE) != 0u) {
+                    tri = prim_ref_at(hit.tri);
+                    kind = 1.0;
+                } else {
+                    tri = triangle_at(hit.tri).prim;
+                }
+            }
+            out_color[idx] = vec4<f32>(bitcast<f32>(id), bitcast<f32>(tri), select(-1.0, hit.t, hit.inst != NONE), kind);
+            return 0u;
         }
         traced = false;
         let t_end = select(INF, hit.t, hit.inst != NONE);

@@ -296,6 +296,11 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
     hit.u = 1.0;
     hit.inst = NONE;
     hit.tri = NONE;
+    if !HAS_MESHES && !HAS_MOLECULES {
+        // A pipeline for a scene without surfaces: the shadow and AO rays of lit volumes and
+        // isosurfaces call this too, and nothing of the traversal is compiled in.
+        return hit;
+    }
     var group = 0u;
     var root = frame.mesh_root;
     if root == NONE {

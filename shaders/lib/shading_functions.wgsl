@@ -91,12 +91,15 @@ fn offset_origin(p: vec3<f32>, ng: vec3<f32>) -> vec3<f32> {
 
 // Fraction of light passing along (o, dir) up to tmax through the surfaces (triangles and
 // molecule primitives): an opaque one stops it, each crossing of a translucent one passes
-// 1 - opacity. Shadow and AO rays, one traversal each.
+// 1 - opacity. Shadow and AO rays, one traversal each, through one call site of trace_surfaces
+// (a compiler that inlines every call would otherwise copy the traversal for each mode).
 fn surface_transmittance(o: vec3<f32>, dir: vec3<f32>, tmax: f32) -> f32 {
-    if (frame.flags & FLAG_TRANSPARENCY) == 0u {
-        return select(1.0, 0.0, trace_surfaces(o, dir, 0.0, tmax, TRACE_ANY).inst != NONE);
+    let opaque = (frame.flags & FLAG_TRANSPARENCY) == 0u;
+    let h = trace_surfaces(o, dir, 0.0, tmax, select(TRACE_TRANSMIT, TRACE_ANY, opaque));
+    if opaque {
+        return select(1.0, 0.0, h.inst != NONE);
     }
-    return trace_surfaces(o, dir, 0.0, tmax, TRACE_TRANSMIT).u;
+    return h.u;
 }
 
 // Unit direction from world point p towards light i (xyz) and its distance (w; INF for a
