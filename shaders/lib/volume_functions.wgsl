@@ -40,6 +40,12 @@ fn march_step() -> f32 {
     return frame.step_size;
 }
 
+// Pipeline-overridable: false compiles volume AO by rays per sample out (volume_ao then only reads
+// the AO volume): the renderer sets it when AO is off or every volume has its AO volume in the
+// atlas (the default, precomputed mode). SwiftShader runs the rays' loops masked at every step
+// of every march even where no lane takes them (docs/web.md, Speed).
+override AO_RAYS: bool = true;
+
 // Pipeline-overridable: false compiles the bricked-volume path (page table, brick pool) out;
 // the renderer sets it when no uploaded volume is bricked (crate::bricks).
 override HAS_BRICKS: bool = true;
@@ -258,6 +264,9 @@ fn volume_ao(vol: u32, vi: VolumeInfo, u: vec3<f32>, seed: u32) -> f32 {
         let tc = clamp(vi.ao_offset + u * vi.ao_scale, vi.ao_lo, vi.ao_hi);
         table_reads += 1u;
         return 1.0 - frame.ao_strength * textureSampleLevel(ao_atlas, linear_clamp, tc, 0.0).r;
+    }
+    if !AO_RAYS {
+        return 1.0; // not reached: without AO_RAYS every volume reads its AO volume above
     }
     let progressive = (view.flags & FLAG_AO_PROGRESSIVE) != 0u;
     if progressive {

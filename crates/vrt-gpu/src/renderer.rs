@@ -465,7 +465,9 @@ impl Renderer {
         }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            let spec = specialisation(scene, shadow_rays, preint);
+            // Volume AO by rays per sample: AO on, and not every volume reads an AO volume.
+            let ao_rays = frame.flags & FLAG_AO != 0 && (frame.flags & FLAG_AO_VOLUME_TEX == 0 || scene.states().iter().any(|s| s.ao_slot.is_none()));
+            let spec = specialisation(scene, shadow_rays, preint).with(Specialisation::AO_RAYS, ao_rays);
             self.primary.dispatch(&self.device, &mut pass, &scene.bind_group, outputs, [target.width, target.height], spec);
         }
         let gpu_ms = self.finish_frame(enc, target, timer)?;

@@ -38,8 +38,11 @@ impl Specialisation {
     /// More than one volume instance, so that boxes may overlap along a ray (without,
     /// `march_overlap` is compiled out, for the same reason).
     pub const OVERLAP: Self = Self(1 << 8);
+    /// Volume AO by rays per sample (progressive or full AO, or a volume without its AO
+    /// volume); without, `volume_ao` only reads the AO volume.
+    pub const AO_RAYS: Self = Self(1 << 9);
     /// Every bit with its override constant, in bit order.
-    pub const BITS: [(Self, &'static str); 9] = [
+    pub const BITS: [(Self, &'static str); 10] = [
         (Self::MESHES, "HAS_MESHES"),
         (Self::VOLUMES, "HAS_VOLUMES"),
         (Self::ISO, "HAS_ISO"),
@@ -49,6 +52,7 @@ impl Specialisation {
         (Self::BRICKS, "HAS_BRICKS"),
         (Self::MOLECULES, "HAS_MOLECULES"),
         (Self::OVERLAP, "HAS_OVERLAP"),
+        (Self::AO_RAYS, "AO_RAYS"),
     ];
     /// Specialisations there are.
     pub const COUNT: usize = 1 << Self::BITS.len();
