@@ -5,10 +5,12 @@
 # (lavapipe in CI: .ci/run installs it before calling this). Exits non-zero on any failure.
 #
 #   .ci/python.sh          build the wheel, then test it
-#   .ci/python.sh build    only the venv and the wheel (into target/ci-python)
+#   .ci/python.sh deps     only the venv and the Python packages (into target/ci-python)
+#   .ci/python.sh build    the wheel (and the venv first, unless `deps` made it)
 #   .ci/python.sh test     only the tests of the wheel `build` installed
-# (.ci/run builds first, then runs the tests beside the Rust tests: cargo holds the build
-# directory's lock while it runs tests, so the wheel cannot be built then.)
+# (.ci/run makes the venv beside the Rust build, builds the wheel after it, then runs the tests
+# beside the Rust tests: cargo holds the build directory's lock while it runs tests, so the wheel
+# cannot be built then.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PHASE=${1:-all}
@@ -16,7 +18,8 @@ PY=${PYTHON:-python3}
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}; chmod 700 "$XDG_RUNTIME_DIR"
 WORK=$PWD/target/ci-python
 VPY="$WORK/venv/bin/python"
-if [ "$PHASE" = all ] || [ "$PHASE" = build ]; then
+DEPS_DONE="$WORK/deps-done"
+if [ "$PHASE" = deps ] || [ "$PHASE" = all ] || { [ "$PHASE" = build ] && [ ! -f "$DEPS_DONE" ]; }; then
   rm -rf "$WORK"; mkdir -p "$WORK"
   # Debian's python3 makes venvs only with python3-venv (ensurepip) installed.
   if ! { command -v "$PY" >/dev/null && "$PY" -m venv "$WORK/venv" >/dev/null 2>&1; }; then
@@ -32,6 +35,9 @@ if [ "$PHASE" = all ] || [ "$PHASE" = build ]; then
   # Optional: Ray for the movie-on-a-cluster test (an 81 MB wheel: 18 s here on a quiet machine,
   # 70 s beside a cargo build).
   "$VPY" -m pip install -q ray || echo "python.sh: ray did not install; the Ray movie test will be skipped"
+  touch "$DEPS_DONE"
+fi
+if [ "$PHASE" = all ] || [ "$PHASE" = build ]; then
   # The wheel (abi3, Python >= 3.9).
   (cd python && "$WORK/venv/bin/maturin" build --release -i "$VPY" --out "$WORK/wheels")
   "$VPY" -m pip install -q --force-reinstall --no-deps "$WORK"/wheels/vrt-*.whl
