@@ -465,9 +465,7 @@ impl Renderer {
         }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            // Volume AO by rays per sample: AO on, and not every volume reads an AO volume.
-            let ao_rays = frame.flags & FLAG_AO != 0 && (frame.flags & FLAG_AO_VOLUME_TEX == 0 || scene.states().iter().any(|s| s.ao_slot.is_none()));
-            let spec = specialisation(scene, shadow_rays, preint).with(Specialisation::AO_RAYS, ao_rays);
+            let spec = specialisation(scene, frame.flags, shadow_rays, preint);
             self.primary.dispatch(&self.device, &mut pass, &scene.bind_group, outputs, [target.width, target.height], spec);
         }
         let gpu_ms = self.finish_frame(enc, target, timer)?;
@@ -598,19 +596,23 @@ pub fn instance_reference_length(scene: &Scene, instance: usize) -> f32 {
     reference_length(&scene.volumes[vi.volume], &vi.transform)
 }
 
-/// The primary pipeline's specialisation for a prepared scene (`shadow_rays`: self-shadowing by
-/// per-sample shadow rays; `preint`: pre-integrated transfer functions, tables built).
-pub fn specialisation(scene: &PreparedScene, shadow_rays: bool, preint: bool) -> Specialisation {
+/// The primary pipeline's specialisation for a prepared scene and its frame's scene-block
+/// `flags` (`shadow_rays`: self-shadowing by per-sample shadow rays; `preint`: pre-integrated
+/// transfer functions, tables built).
+pub fn specialisation(scene: &PreparedScene, flags: u32, shadow_rays: bool, preint: bool) -> Specialisation {
     let vols = scene.accel.volume_tlas_root != crate::layout::NONE;
     let iso = vols && scene.has_iso();
+    // Volume AO by rays per sample: AO on, and not every volume reads an AO volume.
+    let ao_rays = flags & FLAG_AO != 0 && (flags & FLAG_AO_VOLUME_TEX == 0 || !scene.every_ao_volume());
     Specialisation::default()
         .with(Specialisation::MESHES, scene.accel.mesh_tlas_root != crate::layout::NONE)
         .with(Specialisation::MOLECULES, scene.accel.molecule_tlas_root != crate::layout::NONE)
         .with(Specialisation::VOLUMES, vols)
-        .with(Specialisation::OVERLAP, vols && scene.accel.volume_instances.len() > 1)
+        .with(Specialisation::OVERLAP, vols && scene.volume_instance_count() > 1)
         .with(Specialisation::ISO, iso)
         .with(Specialisation::SHADOW_RAYS, iso && shadow_rays && scene.has_self_shadows())
         .with(Specialisation::ISO_LEVELS, iso && scene.has_iso_levels())
         .with(Specialisation::PREINT, vols && preint)
         .with(Specialisation::BRICKS, vols && scene.has_bricks())
+        .with(Specialisation::AO_RAYS, ao_rays)
 }

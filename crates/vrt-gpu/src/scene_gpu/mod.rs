@@ -337,6 +337,10 @@ impl PreparedScene {
     pub fn has_ao_volume(&self) -> bool {
         self.plan.states.iter().any(|s| s.ao_slot.is_some())
     }
+    /// Whether every volume instance has its precomputed AO volume (then no march needs AO rays).
+    pub fn every_ao_volume(&self) -> bool {
+        self.plan.states.iter().all(|s| s.ao_slot.is_some())
+    }
     pub fn mesh_instance_count(&self) -> u32 {
         self.accel.mesh_instances.len() as u32
     }
