@@ -59,6 +59,34 @@ fn firstbithigh(x: u32) -> u32 {
     return 31u - countLeadingZeros(x);
 }
 
+// Hit bits of four children of a node (one half: their meta bytes and quantised bounds).
+fn child_hits(meta4: u32, lo_x: u32, hi_x: u32, lo_y: u32, hi_y: u32, lo_z: u32, hi_z: u32, r: Ray, adj_inv: vec3<f32>, adj_o: vec3<f32>, pad: vec3<f32>, neg: vec3<bool>, tmin: f32, tmax: f32) -> u32 {
+    // Inner children (meta in [24, 32)) have both bits 3 and 4 set.
+    let is_inner4 = (meta4 & (meta4 << 1u)) & 0x10101010u;
+    let inner_mask4 = (is_inner4 >> 4u) * 0xffu;
+    let bit_index4 = (meta4 ^ (r.oct_inv4 & inner_mask4)) & 0x1f1f1f1fu;
+    let child_bits4 = (meta4 >> 5u) & 0x07070707u;
+    return child_hit(0u, child_bits4, bit_index4, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z, adj_inv, adj_o, pad, neg, tmin, tmax)
+        | child_hit(1u, child_bits4, bit_index4, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z, adj_inv, adj_o, pad, neg, tmin, tmax)
+        | child_hit(2u, child_bits4, bit_index4, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z, adj_inv, adj_o, pad, neg, tmin, tmax)
+        | child_hit(3u, child_bits4, bit_index4, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z, adj_inv, adj_o, pad, neg, tmin, tmax);
+}
+
+// Hit bits of child j (a constant at each call) of a half: none for an empty slot or a miss.
+fn child_hit(j: u32, child_bits4: u32, bit_index4: u32, lo_x: u32, hi_x: u32, lo_y: u32, hi_y: u32, lo_z: u32, hi_z: u32, adj_inv: vec3<f32>, adj_o: vec3<f32>, pad: vec3<f32>, neg: vec3<bool>, tmin: f32, tmax: f32) -> u32 {
+    let child_bits = byte_of(child_bits4, j);
+    let qlo = vec3<f32>(f32(byte_of(lo_x, j)), f32(byte_of(lo_y, j)), f32(byte_of(lo_z, j)));
+    let qhi = vec3<f32>(f32(byte_of(hi_x, j)), f32(byte_of(hi_y, j)), f32(byte_of(hi_z, j)));
+    let near = select(qlo, qhi, neg);
+    let far = select(qhi, qlo, neg);
+    let t0 = near * adj_inv + adj_o - pad;
+    let t1 = far * adj_inv + adj_o + pad;
+    let tn = max(max(t0.x, t0.y), max(t0.z, tmin));
+    let tf = min(min(t1.x, t1.y), min(t1.z, tmax));
+    // An empty slot has child_bits 0, so its bits are 0 whatever the box test says.
+    return select(0u, child_bits << byte_of(bit_index4, j), tn <= tf);
+}
+
 // Hit mask of the children of node `ni` for ray `r` within (tmin, tmax): inner children in bits
 // 24..31 (by traversal priority), leaf primitives in bits 0..23.
 fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
@@ -77,38 +105,12 @@ fn intersect_node(ni: u32, r: Ray, tmin: f32, tmax: f32) -> vec4<u32> {
     // Conservative padding: quantised child boxes must not miss a ray that the exact triangle
     // test would accept at an edge.
     let pad = NODE_PAD * (abs(adj_o) + 255.0 * abs(adj_inv));
-    var hitmask = 0u;
-    for (var half = 0u; half < 2u; half++) {
-        let meta4 = select(q1.z, q1.w, half == 1u);
-        // Inner children (meta in [24, 32)) have both bits 3 and 4 set.
-        let is_inner4 = (meta4 & (meta4 << 1u)) & 0x10101010u;
-        let inner_mask4 = (is_inner4 >> 4u) * 0xffu;
-        let bit_index4 = (meta4 ^ (r.oct_inv4 & inner_mask4)) & 0x1f1f1f1fu;
-        let child_bits4 = (meta4 >> 5u) & 0x07070707u;
-        let lo_x = select(q2.x, q2.y, half == 1u);
-        let hi_x = select(q2.z, q2.w, half == 1u);
-        let lo_y = select(q3.x, q3.y, half == 1u);
-        let hi_y = select(q3.z, q3.w, half == 1u);
-        let lo_z = select(q4.x, q4.y, half == 1u);
-        let hi_z = select(q4.z, q4.w, half == 1u);
-        for (var j = 0u; j < 4u; j++) {
-            let child_bits = byte_of(child_bits4, j);
-            if child_bits == 0u {
-                continue;
-            }
-            let qlo = vec3<f32>(f32(byte_of(lo_x, j)), f32(byte_of(lo_y, j)), f32(byte_of(lo_z, j)));
-            let qhi = vec3<f32>(f32(byte_of(hi_x, j)), f32(byte_of(hi_y, j)), f32(byte_of(hi_z, j)));
-            let near = select(qlo, qhi, neg);
-            let far = select(qhi, qlo, neg);
-            let t0 = near * adj_inv + adj_o - pad;
-            let t1 = far * adj_inv + adj_o + pad;
-            let tn = max(max(t0.x, t0.y), max(t0.z, tmin));
-            let tf = min(min(t1.x, t1.y), min(t1.z, tmax));
-            if tn <= tf {
-                hitmask |= child_bits << byte_of(bit_index4, j);
-            }
-        }
-    }
+    // The eight children written out (two halves of four, byte j of each word): a loop here
+    // would stay a loop on an adapter whose compiler does not unroll (SwiftShader), paying its
+    // mask and loop-carried bookkeeping at every child of every node.
+    let h0 = child_hits(q1.z, q2.x, q2.z, q3.x, q3.z, q4.x, q4.z, r, adj_inv, adj_o, pad, neg, tmin, tmax);
+    let h1 = child_hits(q1.w, q2.y, q2.w, q3.y, q3.w, q4.y, q4.w, r, adj_inv, adj_o, pad, neg, tmin, tmax);
+    let hitmask = h0 | h1;
     return vec4<u32>(hitmask, q1.x, q1.y, (q0.w >> 24u) & 0xffu);
 }
 
