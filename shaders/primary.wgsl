@@ -47,51 +47,63 @@ fn work_counter(i: u32) -> u32 {
     }
 }
 
+// Pipeline-overridable (Specialisation::COUNTERS, Renderer::work_counters): count the work of
+// the frame into out_stats. Off, the kernel has no workgroup memory, atomics or barriers: a
+// kernel with barriers runs on SwiftShader as one coroutine per four invocations, switched at
+// each barrier, and costs every adapter the reduction. The lost-box count is kept either way.
+override COUNT_WORK: bool = true;
+
 // Statistics (out_stats): [0] volume samples, [1] pixels that lost volume boxes, [2] macrocells
 // examined by the skipping walks (cells_visited), [3..8] the work counters (work_counter), each
-// summed in workgroup memory and added once per workgroup.
+// summed in workgroup memory and added once per workgroup (COUNT_WORK; [1] always).
 // Workgroup shape (pixels): 8 x 8 unless VRT_WORKGROUP=WxH says otherwise (PrimaryPass).
 override WG_X: u32 = 8u;
 override WG_Y: u32 = 8u;
 @compute @workgroup_size(WG_X, WG_Y, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    if lid == 0u {
-        atomicStore(&wg_samples, 0u);
-        atomicStore(&wg_cells, 0u);
-        for (var i = 0u; i < WORK_COUNTERS; i++) {
-            atomicStore(&wg_work[i], 0u);
+    if COUNT_WORK {
+        if lid == 0u {
+            atomicStore(&wg_samples, 0u);
+            atomicStore(&wg_cells, 0u);
+            for (var i = 0u; i < WORK_COUNTERS; i++) {
+                atomicStore(&wg_work[i], 0u);
+            }
         }
+        workgroupBarrier();
     }
-    workgroupBarrier();
     if gid.x < view.width && gid.y < view.height {
         let n = render_pixel(gid.xy);
-        if n > 0u {
-            atomicAdd(&wg_samples, n);
-        }
-        if cells_visited > 0u {
-            atomicAdd(&wg_cells, cells_visited);
-        }
-        for (var i = 0u; i < WORK_COUNTERS; i++) {
-            let w = work_counter(i);
-            if w > 0u {
-                atomicAdd(&wg_work[i], w);
+        if COUNT_WORK {
+            if n > 0u {
+                atomicAdd(&wg_samples, n);
+            }
+            if cells_visited > 0u {
+                atomicAdd(&wg_cells, cells_visited);
+            }
+            for (var i = 0u; i < WORK_COUNTERS; i++) {
+                let w = work_counter(i);
+                if w > 0u {
+                    atomicAdd(&wg_work[i], w);
+                }
             }
         }
     }
-    workgroupBarrier();
-    if lid == 0u {
-        let total = atomicLoad(&wg_samples);
-        if total > 0u {
-            atomicAdd(&out_stats[0], total);
-        }
-        let cells = atomicLoad(&wg_cells);
-        if cells > 0u {
-            atomicAdd(&out_stats[2], cells);
-        }
-        for (var i = 0u; i < WORK_COUNTERS; i++) {
-            let w = atomicLoad(&wg_work[i]);
-            if w > 0u {
-                atomicAdd(&out_stats[3u + i], w);
+    if COUNT_WORK {
+        workgroupBarrier();
+        if lid == 0u {
+            let total = atomicLoad(&wg_samples);
+            if total > 0u {
+                atomicAdd(&out_stats[0], total);
+            }
+            let cells = atomicLoad(&wg_cells);
+            if cells > 0u {
+                atomicAdd(&out_stats[2], cells);
+            }
+            for (var i = 0u; i < WORK_COUNTERS; i++) {
+                let w = atomicLoad(&wg_work[i]);
+                if w > 0u {
+                    atomicAdd(&out_stats[3u + i], w);
+                }
             }
         }
     }

@@ -22,9 +22,14 @@ pub fn gpu() -> &'static vrt::GpuContext {
     })
 }
 
+/// A renderer that counts its work (`Renderer::work_counters`): the tests read the sample and
+/// cell counts, and one pipeline per specialisation serves them all (tests/work_counters.rs
+/// checks that the uncounted pipelines the viewer, the page and `vrt render` run draw the same).
 pub fn renderer() -> vrt::Renderer {
     let g = gpu();
-    vrt::Renderer::new(&g.device, &g.queue).expect("renderer")
+    let mut r = vrt::Renderer::new(&g.device, &g.queue).expect("renderer");
+    r.work_counters = true;
+    r
 }
 
 /// One renderer (default modes) for the whole test binary: lavapipe compiles each pipeline

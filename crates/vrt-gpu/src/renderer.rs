@@ -82,6 +82,13 @@ pub struct Renderer {
     health: DeviceHealth,
     /// Set to true to time every frame with timestamp queries (blocks on the result).
     pub timing: bool,
+    /// Count the direct integrator's work ([`crate::WorkCounters`], read by
+    /// [`RenderTarget::read_counters`]; the sample and cell counts too) in every frame. Off by
+    /// default: the counting kernel sums per workgroup with atomics and barriers, which cost
+    /// every adapter a little and SwiftShader (the browser's CPU adapter) much more
+    /// (docs/performance.md). The lost-box count ([`RenderTarget::read_lost_box_pixels`]) is
+    /// kept either way. The pictures are the same.
+    pub work_counters: bool,
     pub ao_mode: AoMode,
     pub shadow_mode: ShadowMode,
     /// How volumes are stored on the GPU (dense or bricked, sparse residency, memory budget);
@@ -136,6 +143,7 @@ impl Renderer {
             timer,
             health,
             timing: false,
+            work_counters: false,
             ao_mode: AoMode::Precomputed,
             shadow_mode: ShadowMode::LightVolume,
             storage: Default::default(),
@@ -465,7 +473,7 @@ impl Renderer {
         }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("primary"), timestamp_writes: timer.map(|t| t.writes()) });
-            let spec = specialisation(scene, frame.flags, shadow_rays, preint);
+            let spec = specialisation(scene, frame.flags, shadow_rays, preint).with(Specialisation::COUNTERS, self.work_counters);
             self.primary.dispatch(&self.device, &mut pass, &scene.bind_group, outputs, [target.width, target.height], spec);
         }
         let gpu_ms = self.finish_frame(enc, target, timer)?;

@@ -301,6 +301,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         } else {
             None
         };
+        renderer.work_counters = a.quick;
         for _ in 0..warmup {
             renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
         }
@@ -311,9 +312,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
         if !a.quick && prepare_ms > REWARM_AFTER_PREPARE_MS {
             warm_clocks(&renderer, &prepared, &mut target, &c.scene.camera, &s)?;
         }
-        // Samples of one frame.
+        // Samples of one frame, counted; the timed frames run the uncounted kernel users run
+        // (`Renderer::work_counters`), except with --quick, whose times are a smoke test and
+        // whose rows (the counter gate's) then need one pipeline each.
         target.clear_stats(&ctx.queue);
+        renderer.work_counters = true;
         renderer.render(&prepared, &mut target, &c.scene.camera, &s)?;
+        renderer.work_counters = a.quick;
         let counters = target.read_counters(&ctx.device, &ctx.queue)?;
         let (samples, cells) = (counters.samples, counters.cells);
         let format = scene_format(&c.scene);

@@ -41,8 +41,13 @@ impl Specialisation {
     /// Volume AO by rays per sample (progressive or full AO, or a volume without its AO
     /// volume); without, `volume_ao` only reads the AO volume.
     pub const AO_RAYS: Self = Self(1 << 9);
+    /// The work counters ([`crate::WorkCounters`]: samples, cells, nodes, primitives, reads)
+    /// summed per workgroup into the target's statistics ([`crate::Renderer::work_counters`]).
+    /// Without, the kernel has no workgroup memory, atomics or barriers (SwiftShader runs a
+    /// kernel with barriers as one coroutine per four invocations); the lost-box count is kept.
+    pub const COUNTERS: Self = Self(1 << 10);
     /// Every bit with its override constant, in bit order.
-    pub const BITS: [(Self, &'static str); 10] = [
+    pub const BITS: [(Self, &'static str); 11] = [
         (Self::MESHES, "HAS_MESHES"),
         (Self::VOLUMES, "HAS_VOLUMES"),
         (Self::ISO, "HAS_ISO"),
@@ -53,6 +58,7 @@ impl Specialisation {
         (Self::MOLECULES, "HAS_MOLECULES"),
         (Self::OVERLAP, "HAS_OVERLAP"),
         (Self::AO_RAYS, "AO_RAYS"),
+        (Self::COUNTERS, "COUNT_WORK"),
     ];
     /// Specialisations there are.
     pub const COUNT: usize = 1 << Self::BITS.len();
