@@ -269,6 +269,12 @@ fn surface_clipped(p: vec3<f32>) -> bool {
     return false;
 }
 
+// The node stack of both traversals (trace_surfaces, volume_intervals; neither calls the other):
+// one per invocation, zeroed once at its start rather than at every call (WGSL zeroes a
+// function's `var`s at each call: at each of a pixel's AO and shadow rays, 32 entries stored
+// under a lane mask on SwiftShader). Entries are written before they are read.
+var<private> trace_stack: array<vec2<u32>, STACK_SIZE>;
+
 // Traversal modes of trace_surfaces.
 const TRACE_CLOSEST: u32 = 0u;   // closest hit
 const TRACE_ANY: u32 = 1u;       // first hit found (opaque shadow and AO rays)
@@ -314,7 +320,6 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
     }
     let world = make_ray(wo, wd);
     var r = world;
-    var stack: array<vec2<u32>, STACK_SIZE>;
     var sp = 0u;
     var tlas_sp = NONE;      // stack size when the current BLAS was entered; NONE while in the TLAS
     var cur_inst = NONE;
@@ -324,7 +329,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
         if (cur.y & 0xff000000u) != 0u {
             let ns = node_step(cur, r, tmin, hit.t);
             if ns.push.y != 0u {
-                stack[sp] = ns.push;
+                trace_stack[sp] = ns.push;
                 sp += 1u;
             }
             cur = ns.cur;
@@ -341,11 +346,11 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
             if tlas_sp == NONE {
                 // TLAS leaf: an instance. Save what is left, enter its BLAS in object space.
                 if prim.y != 0u {
-                    stack[sp] = prim;
+                    trace_stack[sp] = prim;
                     sp += 1u;
                 }
                 if (cur.y & 0xff000000u) != 0u {
-                    stack[sp] = cur;
+                    trace_stack[sp] = cur;
                     sp += 1u;
                 }
                 let inst = surface_instance_at(index);
@@ -420,7 +425,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 break;
             }
             sp -= 1u;
-            cur = stack[sp];
+            cur = trace_stack[sp];
         }
     }
     return hit;
@@ -496,7 +501,6 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32, after: f
         return out;
     }
     let r = make_ray(wo, wd);
-    var stack: array<vec2<u32>, STACK_SIZE>;
     var sp = 0u;
     var cur = vec2<u32>(root, 0x80000000u);
     loop {
@@ -504,7 +508,7 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32, after: f
         if (cur.y & 0xff000000u) != 0u {
             let ns = node_step(cur, r, tmin, tmax);
             if ns.push.y != 0u {
-                stack[sp] = ns.push;
+                trace_stack[sp] = ns.push;
                 sp += 1u;
             }
             cur = ns.cur;
@@ -550,7 +554,7 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32, after: f
                 break;
             }
             sp -= 1u;
-            cur = stack[sp];
+            cur = trace_stack[sp];
         }
     }
     if out.t_trunc <= after {

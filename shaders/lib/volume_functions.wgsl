@@ -355,12 +355,7 @@ fn step_multiplier(vi: VolumeInfo, sigma_ref: f32, dt: f32) -> f32 {
     return min(MAX_STEP_MULT, exp2(floor(log2(tau / depth))));
 }
 
-// Parametric exit of the ray (unit space uo + t * ud) from macrocell c.
-fn macrocell_exit(vi: VolumeInfo, c: vec3<u32>, uo: vec3<f32>, ud: vec3<f32>) -> f32 {
-    return macrocell_cube_exit(vi, c, 0u, uo, ud);
-}
-
-// Parametric exit of the ray from the cube of macrocells within Chebyshev distance r of cell c,
+// Parametric exit of the ray (unit space uo + t * ud) from the cube of macrocells within Chebyshev distance r of cell c,
 // clipped to the grid (r = 0: the cell itself; its faces are computed exactly as the cell's).
 fn macrocell_cube_exit(vi: VolumeInfo, c: vec3<u32>, r: u32, uo: vec3<f32>, ud: vec3<f32>) -> f32 {
     let mcs = f32(frame.macrocell_size);
@@ -416,18 +411,19 @@ fn walk_next(vi: VolumeInfo, w_in: SegmentWalk) -> SegmentWalk {
             cells_visited += 1u;
             let sigma_cell = macrocell_sigma(vi, c);
             w.mult = 1.0;
+            // The exit of the cell, or of the empty cube around an empty one: one call for
+            // both (an adapter that runs both branches under a lane mask pays for each copy).
+            let exit = macrocell_cube_exit(vi, c, empty_cube_radius(sigma_cell), w.uo, w.ud);
             if sigma_cell <= 0.0 {
                 // Leave the empty cell, or with the distance walk the whole empty cube around
                 // it, at the last grid point before its exit.
-                let exit_empty = macrocell_cube_exit(vi, c, empty_cube_radius(sigma_cell), w.uo, w.ud);
-                let snapped = w.anchor + floor((min(exit_empty, w.t_end) - w.anchor) / w.dt) * w.dt;
+                let snapped = w.anchor + floor((min(exit, w.t_end) - w.anchor) / w.dt) * w.dt;
                 if snapped > w.t {
                     w.t = snapped;
                     continue;
                 }
                 w.cell_until = w.t; // exit within this step: march it and look again after
             } else {
-                let exit = macrocell_exit(vi, c, w.uo, w.ud);
                 w.cell_until = exit;
                 w.mult = step_multiplier(vi, sigma_cell, w.dt);
                 w.cell_grid_end = w.anchor + ceil((exit - w.anchor) / w.dt) * w.dt;
