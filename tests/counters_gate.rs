@@ -145,7 +145,20 @@ const PRIMARY_SPECS: &[&[&str]] = &[
     &["HAS_VOLUMES", "HAS_BRICKS"],
     &["HAS_VOLUMES", "HAS_ISO", "HAS_ISO_LEVELS", "HAS_BRICKS"],
     &["HAS_VOLUMES", "PREINT"],
-    &["HAS_MESHES", "HAS_MOLECULES", "HAS_VOLUMES", "HAS_OVERLAP", "HAS_ISO", "SHADOW_RAYS", "HAS_ISO_LEVELS", "PREINT", "HAS_BRICKS", "AO_RAYS"],
+    &[
+        "HAS_MESHES",
+        "HAS_MOLECULES",
+        "HAS_VOLUMES",
+        "HAS_OVERLAP",
+        "HAS_ISO",
+        "SHADOW_RAYS",
+        "HAS_ISO_LEVELS",
+        "PREINT",
+        "HAS_BRICKS",
+        "AO_RAYS",
+        "COUNT_WORK",
+        "HAS_SURFACE_CLIP",
+    ],
 ];
 
 fn pipeline_sizes() -> BTreeMap<String, Counts> {

@@ -17,6 +17,9 @@
 // docs/performance.md) would otherwise pay for the sphere and cylinder tests at every triangle.
 override HAS_MESHES: bool = true;
 override HAS_MOLECULES: bool = true;
+// Some scene clipping plane clips surfaces (without, the primitive tests hold no clipping loop,
+// which SwiftShader would enter at every primitive for a count of zero).
+override HAS_SURFACE_CLIP: bool = true;
 
 struct Ray {
     o: vec3<f32>,
@@ -369,14 +372,14 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                 let clipping = frame.surface_clip_count != 0u;
                 if HAS_MESHES && (!HAS_MOLECULES || group == 0u) {
                     h = intersect_triangle(triangle_at(index), r, tmin, hit.t);
-                    if clipping && h.x < hit.t && surface_clipped(wo + h.x * wd) {
+                    if HAS_SURFACE_CLIP && clipping && h.x < hit.t && surface_clipped(wo + h.x * wd) {
                         h.x = INF;
                     }
                 } else {
                     let iv = primitive_interval(prim_ref_at(index), r);
                     var in_ok = iv.x > tmin && iv.x < hit.t;
                     var out_ok = iv.y > tmin && iv.y < hit.t;
-                    if clipping {
+                    if HAS_SURFACE_CLIP && clipping {
                         in_ok = in_ok && !surface_clipped(wo + iv.x * wd);
                         out_ok = out_ok && !surface_clipped(wo + iv.y * wd);
                     }

@@ -612,9 +612,11 @@ pub fn specialisation(scene: &PreparedScene, flags: u32, shadow_rays: bool, prei
     let iso = vols && scene.has_iso();
     // Volume AO by rays per sample: AO on, and not every volume reads an AO volume.
     let ao_rays = flags & FLAG_AO != 0 && (flags & FLAG_AO_VOLUME_TEX == 0 || !scene.every_ao_volume());
+    let meshes = scene.accel.mesh_tlas_root != crate::layout::NONE;
+    let molecules = scene.accel.molecule_tlas_root != crate::layout::NONE;
     Specialisation::default()
-        .with(Specialisation::MESHES, scene.accel.mesh_tlas_root != crate::layout::NONE)
-        .with(Specialisation::MOLECULES, scene.accel.molecule_tlas_root != crate::layout::NONE)
+        .with(Specialisation::MESHES, meshes)
+        .with(Specialisation::MOLECULES, molecules)
         .with(Specialisation::VOLUMES, vols)
         .with(Specialisation::OVERLAP, vols && scene.volume_instance_count() > 1)
         .with(Specialisation::ISO, iso)
@@ -623,4 +625,5 @@ pub fn specialisation(scene: &PreparedScene, flags: u32, shadow_rays: bool, prei
         .with(Specialisation::PREINT, vols && preint)
         .with(Specialisation::BRICKS, vols && scene.has_bricks())
         .with(Specialisation::AO_RAYS, ao_rays)
+        .with(Specialisation::SURFACE_CLIP, (meshes || molecules) && scene.plan().clips.surface_count > 0)
 }

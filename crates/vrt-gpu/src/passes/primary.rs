@@ -46,8 +46,11 @@ impl Specialisation {
     /// Without, the kernel has no workgroup memory, atomics or barriers (SwiftShader runs a
     /// kernel with barriers as one coroutine per four invocations); the lost-box count is kept.
     pub const COUNTERS: Self = Self(1 << 10);
+    /// Some scene clipping plane clips surfaces (without, the primitive tests hold no
+    /// clipping loop: SwiftShader enters a loop once even for a count of zero).
+    pub const SURFACE_CLIP: Self = Self(1 << 11);
     /// Every bit with its override constant, in bit order.
-    pub const BITS: [(Self, &'static str); 11] = [
+    pub const BITS: [(Self, &'static str); 12] = [
         (Self::MESHES, "HAS_MESHES"),
         (Self::VOLUMES, "HAS_VOLUMES"),
         (Self::ISO, "HAS_ISO"),
@@ -59,6 +62,7 @@ impl Specialisation {
         (Self::OVERLAP, "HAS_OVERLAP"),
         (Self::AO_RAYS, "AO_RAYS"),
         (Self::COUNTERS, "COUNT_WORK"),
+        (Self::SURFACE_CLIP, "HAS_SURFACE_CLIP"),
     ];
     /// Specialisations there are.
     pub const COUNT: usize = 1 << Self::BITS.len();
