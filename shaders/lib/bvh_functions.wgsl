@@ -329,6 +329,7 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
     var cur = vec2<u32>(root, 0x80000000u);
     loop {
         var prim = vec2<u32>(0u, 0u);
+        var enter = NONE;
         if (cur.y & 0xff000000u) != 0u {
             let ns = node_step(cur, r, tmin, hit.t);
             if ns.push.y != 0u {
@@ -347,20 +348,13 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
             prim.y &= ~(1u << local);
             let index = prim.x + local;
             if tlas_sp == NONE {
-                // TLAS leaf: an instance. Save what is left, enter its BLAS in object space.
+                // TLAS leaf: an instance, entered after this loop (SwiftShader runs a loop's
+                // whole body at every pass, so the rare entry stays out of the primitive loop).
                 if prim.y != 0u {
                     trace_stack[sp] = prim;
                     sp += 1u;
                 }
-                if (cur.y & 0xff000000u) != 0u {
-                    trace_stack[sp] = cur;
-                    sp += 1u;
-                }
-                let inst = surface_instance_at(index);
-                cur_inst = index;
-                tlas_sp = sp;
-                r = make_ray(xform_point(inst.world_to_object, wo), xform_vector(inst.world_to_object, wd));
-                cur = vec2<u32>(inst.blas_root, 0x80000000u);
+                enter = index;
                 prim.y = 0u;
             } else {
                 // t, then (u, v) for a triangle or (surface code, -) for a molecule primitive;
@@ -411,6 +405,18 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
                     }
                 }
             }
+        }
+        if enter != NONE {
+            // Save what is left of the node group, enter the instance's BLAS in object space.
+            if (cur.y & 0xff000000u) != 0u {
+                trace_stack[sp] = cur;
+                sp += 1u;
+            }
+            let inst = surface_instance_at(enter);
+            cur_inst = enter;
+            tlas_sp = sp;
+            r = make_ray(xform_point(inst.world_to_object, wo), xform_vector(inst.world_to_object, wd));
+            cur = vec2<u32>(inst.blas_root, 0x80000000u);
         }
         if (cur.y & 0xff000000u) == 0u && (cur.y & 0x00ffffffu) == 0u {
             if sp == tlas_sp {
