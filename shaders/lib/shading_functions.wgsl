@@ -130,76 +130,117 @@ fn light_transmittance(p: vec3<f32>, i: u32) -> f32 {
     return vis;
 }
 
-// Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by its opacity.
-// `weight` is the share of the pixel this surface can still contribute (the transmittance in
-// front of it): a layer seen through translucent layers gets directions in proportion, at least
-// min(N, 4), so its share of the pixel's AO noise stays about that of the first layer.
-fn surface_ao(sp: SurfacePoint, seed_in: u32, weight: f32) -> f32 {
+// Lights whose shadow rays one pass of shade_surface's ray loop traces (the rest in further
+// passes, LIGHT_BATCH at a time).
+const LIGHT_BATCH: u32 = 4u;
+
+// Phong shading of a surface point, straight (not premultiplied) colour, with surface AO and
+// shadow rays. Surface AO: cosine-weighted rays of length R; a translucent occluder occludes by
+// its opacity. `weight` is the share of the pixel this surface can still contribute (the
+// transmittance in front of it): a layer seen through translucent layers gets directions in
+// proportion, at least min(N, 4), so its share of the pixel's AO noise stays about that of the
+// first layer. The AO rays and the shadow rays are traced in one loop, through one call site of
+// surface_transmittance (so one copy of the traversal, and one loop a pass of the layer runs:
+// SwiftShader runs every loop's whole body at least once, docs/performance.md); the lights are
+// then shaded in a second loop, which holds the volume shadow ray.
+fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed_in: u32, t: f32, ivs: Intervals, weight: f32) -> vec3<f32> {
+    let m = material_at(sp.mat);
+    let o = offset_origin(sp.p, sp.ng);
+    let ao_on = (frame.flags & FLAG_AO) != 0u;
+    let shadows = (frame.flags & FLAG_SHADOWS) != 0u;
+    // The AO directions: a Fibonacci spiral over the disk, jittered by rot; progressive: each
+    // stratum jittered per frame and pixel (unbiased), else its centre.
     var seed = seed_in;
-    if (frame.flags & FLAG_AO) == 0u {
-        return 1.0;
-    }
     let progressive = (view.flags & FLAG_AO_PROGRESSIVE) != 0u;
     let n_full = frame.ao_directions;
     let n_layer = max(min(n_full, 4u), u32(ceil(f32(n_full) * clamp(weight, 0.0, 1.0))));
-    let ndir = select(n_layer, view.ao_directions_per_frame, progressive);
+    let ndir = select(0u, select(n_layer, view.ao_directions_per_frame, progressive), ao_on);
     let radius = frame.surface_ao_radius;
     let basis = onb(sp.ng);
-    let o = offset_origin(sp.p, sp.ng);
-    let rot = select(0.5, rand01(&seed), (view.flags & FLAG_AO_PROGRESSIVE) != 0u);
-    var occ = 0.0;
-    for (var i = 0u; i < ndir; i++) {
-        // Stratified: direction i of ndir in a Fibonacci spiral over the disk, jittered by rot.
-        // Progressive: each stratum jittered per frame and pixel (unbiased); else its centre.
-        let u1 = (f32(i) + select(0.5, rand01(&seed), progressive)) / f32(ndir);
-        let u2 = fract(f32(i) * 0.6180339887 + rot);
-        let d = basis * cosine_hemisphere(u1, u2);
-        let trans = surface_transmittance(o, d, radius);
-        occ += 1.0 - trans;
+    var rot = 0.5;
+    if ao_on && progressive {
+        rot = rand01(&seed);
     }
-    return 1.0 - frame.ao_strength * occ / f32(ndir);
-}
-
-// Phong shading of a surface point, straight (not premultiplied) colour.
-fn shade_surface(sp: SurfacePoint, wd: vec3<f32>, seed: u32, t: f32, ivs: Intervals, weight: f32) -> vec3<f32> {
-    let m = material_at(sp.mat);
-    var ao = surface_ao(sp, seed, weight);
-    // Volumes occlude surfaces inside them too: the volume AO at the surface point.
-    if (frame.flags & FLAG_AO) != 0u {
-        for (var i = 0u; i < ivs.n; i++) {
-            let iv = ivs.iv[i];
-            if iv.t0 <= t && t <= iv.t1 {
-                let inst = volume_instance_at(iv.slot);
-                let u = xform_point(inst.world_to_object, sp.p);
-                ao *= volume_ao(iv.vol, volume_at(iv.vol), clamp(u, vec3<f32>(0.0), vec3<f32>(1.0)), pcg(seed + i));
+    var c = vec3<f32>(0.0);
+    var base = 0u;
+    loop {
+        // Rays k < nao: AO directions (first pass only); then the shadow rays of lights
+        // base + j, j < nl, for those facing the point (vis: their surface transmittance).
+        let nao = select(0u, ndir, base == 0u);
+        let nl = min(LIGHT_BATCH, frame.light_count - min(base, frame.light_count));
+        var vis = array<f32, LIGHT_BATCH>(1.0, 1.0, 1.0, 1.0);
+        var occ = 0.0;
+        for (var k = 0u; k < nao + nl; k++) {
+            var d: vec3<f32>;
+            var tmax: f32;
+            var traced = true;
+            if k < nao {
+                let u1 = (f32(k) + select(0.5, rand01(&seed), progressive)) / f32(ndir);
+                let u2 = fract(f32(k) * 0.6180339887 + rot);
+                d = basis * cosine_hemisphere(u1, u2);
+                tmax = radius;
+            } else {
+                let lt = light_toward(base + k - nao, sp.p);
+                d = lt.xyz;
+                tmax = lt.w;
+                // The lights the shading loop below skips (facing away) get no ray.
+                traced = shadows && !(dot(sp.n, d) <= 0.0 || dot(sp.ng, d) <= 0.0);
+            }
+            var trans = 1.0;
+            if traced {
+                trans = surface_transmittance(o, d, tmax);
+            }
+            if k < nao {
+                occ += 1.0 - trans;
+            } else {
+                vis[k - nao] = trans;
             }
         }
-    }
-    var c = sp.albedo * frame.ambient * ao;
-    let o = offset_origin(sp.p, sp.ng);
-    for (var i = 0u; i < frame.light_count; i++) {
-        let l = light_at(i);
-        let lt = light_toward(i, sp.p);
-        let ldir = lt.xyz;
-        let ldist = lt.w;
-        let ndl = dot(sp.n, ldir);
-        if ndl <= 0.0 || dot(sp.ng, ldir) <= 0.0 {
-            continue;
-        }
-        var vis = 1.0;
-        if (frame.flags & FLAG_SHADOWS) != 0u {
-            vis = surface_transmittance(o, ldir, ldist);
-            if vis > 0.0 && (frame.flags & FLAG_VOLUME_SHADOWS) != 0u {
-                // Volumes between the surface and the light absorb its light too.
-                vis *= volume_transmittance(o, ldir, ldist);
+        if base == 0u {
+            var ao = 1.0;
+            if ao_on {
+                ao = 1.0 - frame.ao_strength * occ / f32(ndir);
+                // Volumes occlude surfaces inside them too: the volume AO at the surface point.
+                for (var i = 0u; i < ivs.n; i++) {
+                    let iv = ivs.iv[i];
+                    if iv.t0 <= t && t <= iv.t1 {
+                        let inst = volume_instance_at(iv.slot);
+                        let u = xform_point(inst.world_to_object, sp.p);
+                        ao *= volume_ao(iv.vol, volume_at(iv.vol), clamp(u, vec3<f32>(0.0), vec3<f32>(1.0)), pcg(seed_in + i));
+                    }
+                }
             }
-            if vis <= 0.0 {
+            c = sp.albedo * frame.ambient * ao;
+        }
+        for (var j = 0u; j < nl; j++) {
+            let i = base + j;
+            let l = light_at(i);
+            let lt = light_toward(i, sp.p);
+            let ldir = lt.xyz;
+            let ldist = lt.w;
+            let ndl = dot(sp.n, ldir);
+            if ndl <= 0.0 || dot(sp.ng, ldir) <= 0.0 {
                 continue;
             }
+            var lvis = 1.0;
+            if shadows {
+                lvis = vis[j];
+                if lvis > 0.0 && (frame.flags & FLAG_VOLUME_SHADOWS) != 0u {
+                    // Volumes between the surface and the light absorb its light too.
+                    lvis *= volume_transmittance(o, ldir, ldist);
+                }
+                if lvis <= 0.0 {
+                    continue;
+                }
+            }
+            let r = reflect(-ldir, sp.n);
+            let spec = pow(max(dot(r, -wd), 0.0), max(m.shininess, 1.0));
+            c += lvis * l.color * (sp.albedo * ndl + m.specular * spec);
         }
-        let r = reflect(-ldir, sp.n);
-        let spec = pow(max(dot(r, -wd), 0.0), max(m.shininess, 1.0));
-        c += vis * l.color * (sp.albedo * ndl + m.specular * spec);
+        base += LIGHT_BATCH;
+        if base >= frame.light_count {
+            break;
+        }
     }
     return c;
 }
