@@ -328,21 +328,54 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
     var cur_inst = NONE;
     var cur = vec2<u32>(root, 0x80000000u);
     loop {
+        // Descend: node steps, and pops where a group is used up, until this lane has
+        // primitives to test (or the traversal is done). A lane that has them waits for the
+        // others of its group, so that the primitive loop below runs for all of them at once:
+        // an adapter that runs every block under a lane mask (SwiftShader) otherwise ran the
+        // primitive loop at every node step.
         var prim = vec2<u32>(0u, 0u);
-        var enter = NONE;
-        if (cur.y & 0xff000000u) != 0u {
-            let ns = node_step(cur, r, tmin, hit.t);
-            if ns.push.y != 0u {
-                trace_stack[sp] = ns.push;
-                sp += 1u;
+        var finished = false;
+        loop {
+            if (cur.y & 0xff000000u) != 0u {
+                let ns = node_step(cur, r, tmin, hit.t);
+                if ns.push.y != 0u {
+                    trace_stack[sp] = ns.push;
+                    sp += 1u;
+                }
+                cur = ns.cur;
+                prim = ns.prim;
+            } else {
+                // A group holding only primitives (pushed below, or left from a node), or none.
+                prim = cur;
+                cur = vec2<u32>(0u, 0u);
             }
-            cur = ns.cur;
-            prim = ns.prim;
-        } else {
-            // A group holding only primitives (pushed below, or left from a node).
-            prim = cur;
-            cur = vec2<u32>(0u, 0u);
+            if prim.y != 0u {
+                break;
+            }
+            if cur.y == 0u {
+                if sp == tlas_sp {
+                    // Leaving the BLAS: back to the world-space ray.
+                    tlas_sp = NONE;
+                    r = world;
+                }
+                if sp == 0u {
+                    if HAS_MOLECULES && group == 0u && frame.molecule_root != NONE {
+                        // Mesh group done: the molecule group, with the t_max found so far.
+                        group = 1u;
+                        cur = vec2<u32>(frame.molecule_root, 0x80000000u);
+                        continue;
+                    }
+                    finished = true;
+                    break;
+                }
+                sp -= 1u;
+                cur = trace_stack[sp];
+            }
         }
+        if finished {
+            break;
+        }
+        var enter = NONE;
         while prim.y != 0u {
             let local = firstbithigh(prim.y);
             prim.y &= ~(1u << local);
@@ -417,24 +450,6 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
             tlas_sp = sp;
             r = make_ray(xform_point(inst.world_to_object, wo), xform_vector(inst.world_to_object, wd));
             cur = vec2<u32>(inst.blas_root, 0x80000000u);
-        }
-        if (cur.y & 0xff000000u) == 0u && (cur.y & 0x00ffffffu) == 0u {
-            if sp == tlas_sp {
-                // Leaving the BLAS: back to the world-space ray.
-                tlas_sp = NONE;
-                r = world;
-            }
-            if sp == 0u {
-                if HAS_MOLECULES && group == 0u && frame.molecule_root != NONE {
-                    // Mesh group done: the molecule group, with the t_max found so far.
-                    group = 1u;
-                    cur = vec2<u32>(frame.molecule_root, 0x80000000u);
-                    continue;
-                }
-                break;
-            }
-            sp -= 1u;
-            cur = trace_stack[sp];
         }
     }
     return hit;
