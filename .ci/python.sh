@@ -8,9 +8,9 @@
 #   .ci/python.sh deps     only the venv and the Python packages (into target/ci-python)
 #   .ci/python.sh build    the wheel (and the venv first, unless `deps` made it)
 #   .ci/python.sh test     only the tests of the wheel `build` installed
-# (.ci/run makes the venv beside the Rust build, builds the wheel after it, then runs the tests
-# beside the Rust tests: cargo holds the build directory's lock while it runs tests, so the wheel
-# cannot be built then.)
+# (.ci/run makes the venv beside the Rust build, builds the wheel after it (cargo holds the build
+# directory's lock while it runs tests, so the wheel cannot be built then), and runs these tests
+# after the Rust tests, while the browser test and clippy run beside.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PHASE=${1:-all}
