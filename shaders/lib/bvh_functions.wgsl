@@ -272,6 +272,20 @@ fn surface_clipped(p: vec3<f32>) -> bool {
     return false;
 }
 
+// One step of either traversal on group `cur`: a node group's highest-priority inner child
+// (node_step), or a group holding only primitives (pushed, or left from a node) handed over
+// whole, leaving nothing to push and `cur` empty.
+fn group_step(cur: vec2<u32>, r: Ray, tmin: f32, tmax: f32) -> NodeStep {
+    if (cur.y & 0xff000000u) != 0u {
+        return node_step(cur, r, tmin, tmax);
+    }
+    var out: NodeStep;
+    out.push = vec2<u32>(0u, 0u);
+    out.cur = vec2<u32>(0u, 0u);
+    out.prim = cur;
+    return out;
+}
+
 // The node stack of both traversals (trace_surfaces, volume_intervals; neither calls the other):
 // one per invocation, zeroed once at its start rather than at every call (WGSL zeroes a
 // function's `var`s at each call: at each of a pixel's AO and shadow rays, 32 entries stored
@@ -336,19 +350,13 @@ fn trace_surfaces(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax_in: f32, mode: u
         var prim = vec2<u32>(0u, 0u);
         var finished = false;
         loop {
-            if (cur.y & 0xff000000u) != 0u {
-                let ns = node_step(cur, r, tmin, hit.t);
-                if ns.push.y != 0u {
-                    trace_stack[sp] = ns.push;
-                    sp += 1u;
-                }
-                cur = ns.cur;
-                prim = ns.prim;
-            } else {
-                // A group holding only primitives (pushed below, or left from a node), or none.
-                prim = cur;
-                cur = vec2<u32>(0u, 0u);
+            let ns = group_step(cur, r, tmin, hit.t);
+            if ns.push.y != 0u {
+                trace_stack[sp] = ns.push;
+                sp += 1u;
             }
+            cur = ns.cur;
+            prim = ns.prim;
             if prim.y != 0u {
                 break;
             }
@@ -528,19 +536,13 @@ fn volume_intervals(wo: vec3<f32>, wd: vec3<f32>, tmin: f32, tmax: f32, after: f
     var sp = 0u;
     var cur = vec2<u32>(root, 0x80000000u);
     loop {
-        var prim = vec2<u32>(0u, 0u);
-        if (cur.y & 0xff000000u) != 0u {
-            let ns = node_step(cur, r, tmin, tmax);
-            if ns.push.y != 0u {
-                trace_stack[sp] = ns.push;
-                sp += 1u;
-            }
-            cur = ns.cur;
-            prim = ns.prim;
-        } else {
-            prim = cur;
-            cur = vec2<u32>(0u, 0u);
+        let ns = group_step(cur, r, tmin, tmax);
+        if ns.push.y != 0u {
+            trace_stack[sp] = ns.push;
+            sp += 1u;
         }
+        cur = ns.cur;
+        var prim = ns.prim;
         while prim.y != 0u {
             let local = firstbithigh(prim.y);
             prim.y &= ~(1u << local);
